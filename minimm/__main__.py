@@ -1,0 +1,7 @@
+"""``python -m minimm`` is the ``minimm`` command."""
+
+import sys
+
+from minimm.cli import main
+
+sys.exit(main())

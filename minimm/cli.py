@@ -1,0 +1,176 @@
+"""Command line: ``minimm train …``, ``minimm replicate …``, ``minimm table …`` (also ``python -m minimm``).
+
+Every configuration field is a flag of ``train`` (``--lr-actor 3e-4``, ``--actor-hidden 64,64``,
+``--no-compile``), generated from :class:`minimm.config.Config` with its description as help.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import typing
+from pathlib import Path
+from typing import Any, Sequence
+
+from minimm.config import AGENT_KINDS, ENV_NAMES, Config, field_types, preset
+
+#: Fields set by dedicated arguments of ``train`` rather than generated flags.
+_DEDICATED = {"env", "agent", "seed", "episodes"}
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``"0-9"`` → 0..9, ``"1,3,5"`` → [1, 3, 5], ``"0-2,7"`` → [0, 1, 2, 7]."""
+    seeds: list[int] = []
+    try:
+        for part in text.split(","):
+            part = part.strip()
+            if "-" in part:
+                lo, hi = part.split("-")
+                if int(hi) < int(lo):
+                    raise ValueError
+                seeds.extend(range(int(lo), int(hi) + 1))
+            else:
+                seeds.append(int(part))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"seeds must look like 0-9 or 1,3,5; got {text!r}") from None
+    if len(set(seeds)) != len(seeds) or min(seeds) < 0:
+        raise argparse.ArgumentTypeError(f"seeds must be distinct non-negative integers; got {text!r}")
+    return seeds
+
+
+def parse_agents(text: str) -> list[str]:
+    """Comma-separated agent kinds; ``all`` is the four of Table I."""
+    agents = list(AGENT_KINDS) if text == "all" else [a.strip() for a in text.split(",")]
+    unknown = [a for a in agents if a not in AGENT_KINDS]
+    if unknown:
+        raise argparse.ArgumentTypeError(f"unknown agent {unknown[0]!r}; expected one of {', '.join(AGENT_KINDS)} or all")
+    return agents
+
+
+def _pair(text: str) -> tuple[int, int]:
+    try:
+        a, b = (int(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected two layer sizes like 40,30; got {text!r}") from None
+    return a, b
+
+
+def add_config_flags(parser: argparse.ArgumentParser) -> None:
+    """One ``--flag`` per configuration field (default: the preset's value)."""
+    types = field_types()
+    group = parser.add_argument_group("configuration (defaults: the paper's preset for ENV)")
+    for f in dataclasses.fields(Config):
+        if f.name in _DEDICATED:
+            continue
+        flag = "--" + f.name.replace("_", "-")
+        kind = types[f.name]
+        help_text = f.metadata.get("help", "")
+        if kind is bool:
+            group.add_argument(flag, dest=f.name, action=argparse.BooleanOptionalAction, default=None, help=help_text)
+        elif typing.get_origin(kind) is typing.Literal:
+            group.add_argument(flag, dest=f.name, choices=typing.get_args(kind), default=None, help=help_text)
+        elif kind == (int | None):
+            group.add_argument(flag, dest=f.name, type=int, default=None, help=help_text)
+        elif kind == tuple[int, int]:
+            group.add_argument(flag, dest=f.name, type=_pair, default=None, metavar="A,B", help=help_text)
+        else:
+            group.add_argument(flag, dest=f.name, type=kind, default=None, help=help_text)
+
+
+def config_overrides(args: argparse.Namespace) -> dict[str, Any]:
+    """The configuration fields given on the command line."""
+    names = {f.name for f in dataclasses.fields(Config)} - _DEDICATED
+    return {k: v for k, v in vars(args).items() if k in names and v is not None}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="minimm", description="Intrinsic motivation by predictive surprise: train agents and read results.")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    tr = sub.add_parser("train", help="train a population of runs (seeds × agents) with the paper's preset")
+    tr.add_argument("env", choices=ENV_NAMES, help="environment")
+    tr.add_argument("--agent", type=parse_agents, default=["gated"], help="agent kind(s), comma-separated, or all (default gated)")
+    tr.add_argument("--seeds", type=parse_seeds, default=[0], help="seeds, e.g. 0-9 or 1,3,5 (default 0)")
+    tr.add_argument("--episodes", type=int, default=None, help="training episodes per run (default: the preset's)")
+    tr.add_argument("--out", type=Path, default=None, help="experiment directory (default runs/ENV)")
+    tr.add_argument("--threads", type=int, default=1, help="torch threads (default 1: one core per process is fastest)")
+    tr.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_config_flags(tr)
+
+    rp = sub.add_parser("replicate", help="run the paper's grid (agents × seeds) for ENV in parallel, resuming what DIR holds")
+    rp.add_argument("env", choices=ENV_NAMES, help="environment")
+    rp.add_argument("--runs", type=int, default=None, help="seeds per agent (default: the paper's 10, 5, 5)")
+    rp.add_argument("--episodes", type=int, default=None, help="training episodes per run (default: the paper's)")
+    rp.add_argument("--agents", type=parse_agents, default=None, help="agent kinds, comma-separated (default: the paper's)")
+    rp.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
+    rp.add_argument("--out", type=Path, default=None, help="experiment directory (default book/results/ENV)")
+    rp.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_config_flags(rp)
+
+    tb = sub.add_parser("table", help="print the Table II figure for the runs in a directory")
+    tb.add_argument("directory", type=Path)
+    return parser
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    import torch
+
+    from minimm.analysis import format_table
+    from minimm.trainer import Trainer
+
+    torch.set_num_threads(args.threads)
+    overrides = config_overrides(args)
+    if args.episodes is not None:
+        overrides["episodes"] = args.episodes
+    configs = [preset(args.env, agent, seed=seed, **overrides) for agent in args.agent for seed in args.seeds]
+    out = args.out if args.out is not None else Path("runs") / args.env
+    trainer = Trainer(configs, out=out, progress=not args.quiet)
+    runs = trainer.run()
+    print(f"results in {out}")
+    print(format_table(runs))
+    return 0
+
+
+def cmd_replicate(args: argparse.Namespace) -> int:
+    from minimm.analysis import format_table
+    from minimm.replicate import make_grid, replicate
+    from minimm.results import load_experiment
+
+    grid = make_grid(args.env, runs=args.runs, episodes=args.episodes, agents=args.agents, out=args.out,
+                     **config_overrides(args))
+    replicate(grid, workers=args.workers, progress=not args.quiet)
+    print(f"results in {grid.out}")
+    print(format_table(load_experiment(grid.out)))
+    return 0
+
+
+def cmd_table(args: argparse.Namespace) -> int:
+    from minimm.analysis import format_table
+    from minimm.results import load_experiment
+
+    runs = load_experiment(args.directory)
+    if not runs:
+        print(f"{args.directory}: no run files (*-seed*.json)", file=sys.stderr)
+        return 1
+    print(format_table(runs))
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from minimm.results import ResultsError
+
+    args = build_parser().parse_args(argv)
+    try:
+        commands = {"train": cmd_train, "replicate": cmd_replicate, "table": cmd_table}
+        return commands[args.command](args)
+    except (ResultsError, ValueError) as err:
+        print(f"minimm: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("\nminimm: interrupted; run the same command again to resume from the last checkpoints", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

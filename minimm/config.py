@@ -1,0 +1,184 @@
+"""Every setting of a run in one typed dataclass, and the paper's presets (REPLICATION.md §2-3).
+
+``preset(env, agent)`` gives the configuration the replication uses for that pair; any field can be
+overridden from code (``preset("mountaincar", "gated", lr_actor=3e-4)``) or from the command line
+(``--lr-actor 3e-4``; the flags are generated from the fields below, with their descriptions as help).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+from dataclasses import dataclass, field, fields
+from typing import Any, Literal
+
+AGENT_KINDS: tuple[str, ...] = ("baseline", "forward_model", "meta_critic", "gated")
+"""The four agents of the paper's Table I."""
+
+ENV_NAMES: tuple[str, ...] = ("mountaincar", "lunarlander", "halfcheetah")
+
+
+def _doc(text: str, **kwargs: Any) -> Any:
+    """A dataclass field with a one-line description (shown by ``--help``)."""
+    return field(metadata={"help": text}, **kwargs)
+
+
+@dataclass
+class Config:
+    """All settings of one run (one environment, one agent kind, one seed)."""
+
+    env: str = _doc("environment: mountaincar, lunarlander or halfcheetah", default="mountaincar")
+    agent: str = _doc("agent kind (Table I): baseline, forward_model, meta_critic or gated", default="gated")
+    seed: int = _doc("seed of every random source of the run", default=0)
+    episodes: int = _doc("training episodes (each followed by a noise-free test episode)", default=1000)
+
+    # DDPG (REPLICATION.md §2)
+    gamma: float = _doc("discount factor γ", default=0.99)
+    tau: float = _doc("soft target update rate τ, applied after every update", default=1e-3)
+    batch_size: int = _doc("DDPG minibatch; updates start once the buffer holds more than this", default=64)
+    buffer_size: int = _doc("DDPG replay buffer capacity", default=10_000)
+    actor_hidden: tuple[int, int] = _doc("actor hidden layer sizes", default=(40, 30))
+    critic_hidden: tuple[int, int] = _doc("critic hidden layer sizes (the action joins after the first)", default=(40, 30))
+    lr_actor: float = _doc("actor Adam learning rate", default=1e-4)
+    lr_critic: float = _doc("critic Adam learning rate", default=2e-4)
+
+    # Motivation (paper §IV, eq. 1-7)
+    fm_hidden: tuple[int, int] = _doc("forward model hidden layer sizes", default=(50, 30))
+    mc_hidden: tuple[int, int] = _doc("meta-critic hidden layer sizes", default=(50, 30))
+    lr_fm: float = _doc("forward model Adam learning rate", default=1e-4)
+    lr_mc: float = _doc("meta-critic Adam learning rate", default=2e-4)
+    motivation_training: Literal["online", "replay"] = _doc(
+        "online: forward model and meta-critic learn from the current transition every step; "
+        "replay: each from its own replay buffer", default="online")
+    motivation_buffer_size: int = _doc("capacity of the motivation buffers (replay training)", default=100_000)
+    motivation_batch_size: int = _doc("minibatch of the motivation buffers (replay training)", default=64)
+    sigma: float = _doc("surprise threshold σ of eq. 5", default=0.01)
+    threshold: Literal["exceeds", "within"] = _doc(
+        "surprise where |e - ẽ| exceeds σ (text and code) or is within σ (eq. 5 as printed)", default="exceeds")
+    surprise_floor: float = _doc("e and ẽ are clamped below at this value inside eq. 5 (no NaN/inf)", default=1e-6)
+    squash_single: bool = _doc(
+        "tanh on the forward-model and meta-critic agents' rewards (the 2020 code); false: raw e and eq. 5 "
+        "as in the paper's text", default=True)
+    eps_fm: float = _doc("gate scale ε_fm of eq. 7", default=1.0)
+    eps_mc: float = _doc("gate scale ε_mc of eq. 7", default=1.0)
+
+    # Exploration
+    noise: Literal["ou", "gaussian"] = _doc("exploration noise: Ornstein-Uhlenbeck or Gaussian", default="ou")
+    noise_mu: float = _doc("OU mean μ (the state is reset to μ each episode)", default=0.4)
+    noise_sigma: float = _doc("noise scale σ (OU diffusion, or Gaussian std)", default=0.2)
+    noise_theta: float = _doc("OU mean reversion θ", default=0.15)
+    noise_dt: float = _doc("OU time step dt", default=0.01)
+
+    # Protocol and numerics
+    max_episode_steps: int | None = _doc(
+        "time limit of an episode (default: the environment's own, 999 or 1000 steps)", default=None)
+    bootstrap_truncation: bool = _doc(
+        "bootstrap the critic's target at a time limit (false: a time limit is terminal, as the 2020 code)",
+        default=False)
+    dtype: Literal["float32", "float64"] = _doc("floating point type of networks and buffers", default="float32")
+    compile: bool = _doc("compile the update with torch.compile (faster after a few seconds' warm-up)", default=True)
+    checkpoint_every: int = _doc("write a resumable checkpoint every this many episodes (0: never)", default=1)
+
+    def __post_init__(self) -> None:
+        if self.env not in ENV_NAMES:
+            raise ValueError(f"unknown environment {self.env!r}; expected one of {', '.join(ENV_NAMES)}")
+        if self.agent not in AGENT_KINDS:
+            raise ValueError(f"unknown agent {self.agent!r}; expected one of {', '.join(AGENT_KINDS)}")
+        for name in ("episodes", "batch_size", "buffer_size", "motivation_buffer_size", "motivation_batch_size"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        for name in ("lr_actor", "lr_critic", "lr_fm", "lr_mc", "surprise_floor", "noise_dt"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        if not 0 <= self.gamma <= 1 or not 0 < self.tau <= 1:
+            raise ValueError(f"need 0 <= gamma <= 1 and 0 < tau <= 1, got gamma={self.gamma}, tau={self.tau}")
+        for name in ("actor_hidden", "critic_hidden", "fm_hidden", "mc_hidden"):
+            value = tuple(getattr(self, name))
+            if len(value) != 2 or min(value) < 1:
+                raise ValueError(f"{name} must be two positive layer sizes, got {value}")
+            setattr(self, name, value)
+        for name, allowed in (("motivation_training", ("online", "replay")), ("threshold", ("exceeds", "within")),
+                              ("noise", ("ou", "gaussian")), ("dtype", ("float32", "float64"))):
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
+        if self.max_episode_steps is not None and self.max_episode_steps < 1:
+            raise ValueError(f"max_episode_steps must be >= 1, got {self.max_episode_steps}")
+        if self.checkpoint_every < 0:
+            raise ValueError(f"checkpoint_every must be >= 0, got {self.checkpoint_every}")
+
+    @property
+    def uses_motivation(self) -> bool:
+        """Whether this agent's reward depends on the forward model and meta-critic."""
+        return self.agent != "baseline"
+
+    def replace(self, **changes: Any) -> "Config":
+        """A copy with some fields changed (validated)."""
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "Config":
+        """Inverse of :meth:`to_dict`; unknown keys are an error (a file from another version)."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ValueError(f"unknown configuration fields {unknown}; known fields are {sorted(known)}")
+        return cls(**data)
+
+
+#: Fields that do not change what a run computes: a stored run may be continued with other values.
+NON_IDENTITY_FIELDS: frozenset[str] = frozenset({"episodes", "compile", "checkpoint_every"})
+
+#: Fields that may differ between the agents of one population (everything else is shared).
+PER_AGENT_FIELDS: frozenset[str] = frozenset({"agent", "seed", "episodes"})
+
+_PRESETS: dict[str, dict[str, Any]] = {
+    "mountaincar": dict(
+        actor_hidden=(40, 30), critic_hidden=(40, 30), fm_hidden=(50, 30), mc_hidden=(50, 30),
+        lr_fm=1e-4, lr_mc=2e-4, motivation_training="online", buffer_size=10_000,
+        noise="ou", noise_mu=0.4, noise_sigma=0.2, noise_theta=0.15, noise_dt=0.01,
+        episodes=1000, checkpoint_every=1,
+    ),
+    "lunarlander": dict(
+        actor_hidden=(160, 120), critic_hidden=(160, 120), fm_hidden=(200, 120), mc_hidden=(200, 120),
+        lr_fm=1e-4, lr_mc=2e-4, motivation_training="online", buffer_size=10_000,
+        noise="gaussian", noise_mu=0.0, noise_sigma=0.2, episodes=4000, checkpoint_every=1,
+    ),
+    "halfcheetah": dict(
+        actor_hidden=(128, 64), critic_hidden=(128, 64), fm_hidden=(128, 128), mc_hidden=(128, 64),
+        lr_fm=1e-3, lr_mc=2e-3, motivation_training="replay", buffer_size=100_000,
+        motivation_buffer_size=100_000, motivation_batch_size=64,
+        noise="gaussian", noise_mu=0.0, noise_sigma=0.2, episodes=6000, checkpoint_every=10,
+    ),
+}
+
+#: Runs per environment in the paper (Table II).
+PAPER_RUNS: dict[str, int] = {"mountaincar": 10, "lunarlander": 5, "halfcheetah": 5}
+
+
+def preset(env: str, agent: str = "gated", **overrides: Any) -> Config:
+    """The paper's configuration for ``env`` and ``agent``, with ``overrides`` applied.
+
+    Raises ValueError for an unknown environment, agent or field.
+    """
+    if env not in _PRESETS:
+        raise ValueError(f"unknown environment {env!r}; expected one of {', '.join(ENV_NAMES)}")
+    known = {f.name for f in fields(Config)}
+    unknown = sorted(set(overrides) - known)
+    if unknown:
+        raise ValueError(f"unknown configuration fields {unknown}; known fields are {sorted(known)}")
+    return Config(**{**_PRESETS[env], "env": env, "agent": agent, **overrides})
+
+
+def differences(a: Config, b: Config, ignore: frozenset[str] = frozenset()) -> dict[str, tuple[Any, Any]]:
+    """Fields whose values differ between two configurations, as ``{name: (a_value, b_value)}``."""
+    da, db = a.to_dict(), b.to_dict()
+    return {k: (da[k], db[k]) for k in da if k not in ignore and da[k] != db[k]}
+
+
+def field_types() -> dict[str, Any]:
+    """Resolved type of every field (used to build the command line)."""
+    return typing.get_type_hints(Config)

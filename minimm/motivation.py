@@ -1,0 +1,88 @@
+"""The paper's intrinsic rewards: prediction error (eq. 2-3), predictive surprise (eq. 5), the gate (eq. 7).
+
+These three functions are the whole of the paper's new mathematics. They are pure tensor functions of any
+shape, so the same code serves one transition, a minibatch, or a population of minibatches.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import torch
+from torch import Tensor
+
+Threshold = Literal["exceeds", "within"]
+
+#: Lower bound applied to e and ẽ inside :func:`surprise_reward`. Small next to Mountain Car's errors
+#: (~1e-4..1e-2) so the reward stays large where ẽ is near 0 and e is not.
+SURPRISE_FLOOR = 1e-6
+
+
+def prediction_error(predicted: Tensor, actual: Tensor) -> Tensor:
+    """Forward-model prediction error, eq. 2: ``e = (1/n) ||s' - ŝ'||²``.
+
+    The mean over the last dimension (the n state dimensions) of the squared difference; every leading
+    dimension (population, batch) is kept. Used as the forward model's reward ``r^ifm = e`` (eq. 3).
+
+    Raises
+    ------
+    ValueError
+        If the two tensors do not have the same shape.
+    """
+    if predicted.shape != actual.shape:
+        raise ValueError(
+            f"prediction_error: predicted has shape {tuple(predicted.shape)} but actual has shape "
+            f"{tuple(actual.shape)}; they must be equal (… × state dimension)"
+        )
+    return (predicted - actual).pow(2).mean(dim=-1)
+
+
+def surprise_reward(
+    error: Tensor | float,
+    estimate: Tensor | float,
+    sigma: float = 0.01,
+    threshold: Threshold = "exceeds",
+    floor: float = SURPRISE_FLOOR,
+) -> Tensor:
+    """Predictive surprise, eq. 5: ``e/ẽ + ẽ/e - 2`` where the meta-critic's estimate ẽ misses e.
+
+    ``threshold="exceeds"`` (default) rewards only where ``|e - ẽ| > σ``: the paper's text ("a threshold σ
+    which has to be exceeded") and every version of the authors' code. ``threshold="within"`` gives the
+    formula as printed in eq. 5, ``|e - ẽ| < σ``.
+
+    Why it can never return NaN or inf for finite inputs (the 2020 code could):
+
+    1. ``e`` and ``ẽ`` are clamped below at ``floor`` (ẽ comes from a linear layer and can be ≤ 0; e can
+       be 0). With both positive the reward is large where ẽ is near 0 and e is not, as intended.
+    2. ``e/ẽ + ẽ/e - 2`` is computed in the equal form ``(d/e)·(d/ẽ)`` with ``d = |e - ẽ|``: no
+       cancellation, so the result is ≥ 0 exactly (the raw form can round to a tiny negative number).
+    3. Each factor is capped at ``sqrt(max float)`` so the product cannot overflow.
+
+    The threshold test uses the unclamped inputs. Returns a tensor of the broadcast shape of the inputs.
+    """
+    if threshold not in ("exceeds", "within"):
+        raise ValueError(f"surprise_reward: threshold must be 'exceeds' or 'within', got {threshold!r}")
+    if floor <= 0:
+        raise ValueError(f"surprise_reward: floor must be > 0, got {floor}")
+    e = torch.as_tensor(error)
+    e_hat = torch.as_tensor(estimate, dtype=e.dtype if e.is_floating_point() else None)
+    if not e.is_floating_point():
+        e = e.to(e_hat.dtype if e_hat.is_floating_point() else torch.get_default_dtype())
+    e_hat = e_hat.to(e.dtype)
+    cap = torch.finfo(e.dtype).max ** 0.5
+    e_c = e.clamp(min=floor)
+    e_hat_c = e_hat.clamp(min=floor)
+    d = (e_c - e_hat_c).abs()  # difference of two positive finite numbers: never overflows
+    ratio = (d / e_c).clamp(max=cap) * (d / e_hat_c).clamp(max=cap)
+    gap = (e - e_hat).abs()  # may be inf for huge opposite-signed inputs; compares correctly
+    passes = gap > sigma if threshold == "exceeds" else gap < sigma
+    return torch.where(passes, ratio, torch.zeros_like(ratio))
+
+
+def gated_reward(r_fm: Tensor, r_mc: Tensor, eps_fm: float = 1.0, eps_mc: float = 1.0) -> Tensor:
+    """The gate, eq. 7: ``r^i = max(tanh(r^ifm)·ε_fm, tanh(r^imc)·ε_mc)``.
+
+    Each signal is squashed to (-1, 1) by tanh and scaled by its ε; the larger passes. The paper uses
+    ε_fm = ε_mc = 1.
+    """
+    return torch.maximum(torch.tanh(r_fm) * eps_fm, torch.tanh(r_mc) * eps_mc)

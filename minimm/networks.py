@@ -1,0 +1,128 @@
+"""The four networks of the paper (actor, critic, forward model, meta-critic) with a population axis.
+
+Every network is a two-hidden-layer perceptron (paper §V, "two-layer neural networks"). All its
+parameters live in one flat tensor ``[P, n_params]`` stacked on a leading population axis ``P``; the
+weights ``[P, in, out]`` and biases ``[P, 1, out]`` are views into it (:func:`layers`). One tensor per
+network keeps the optimiser to a dozen operations, and the forward pass is ``torch.baddbmm``: one batched
+matrix product runs all P agents at once, and agent i only ever touches row i, so agents stay independent.
+
+Initialisation follows the authors' 2020 code (REPLICATION.md §2): Xavier-uniform hidden weights, output
+weights uniform in ±``out_init`` (3e-3 for the critic, 0.3 for the others), biases as PyTorch's default
+``U(±1/sqrt(fan_in))``. Each agent draws its weights from its own generator, so agent i of a population
+starts exactly as agent i alone.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal, Sequence
+
+import numpy as np
+import torch
+from torch import Tensor
+
+#: The parameters of one network for the whole population: a flat ``[P, n_params]`` tensor.
+Params = Tensor
+
+
+@dataclass(frozen=True)
+class MLPSpec:
+    """Shape of one network.
+
+    Attributes
+    ----------
+    in_dim: input size of the first layer.
+    hidden: sizes of the two hidden layers.
+    out_dim: output size.
+    out_init: output weights are drawn from U(-out_init, out_init).
+    side_dim: size of an input joined after the first hidden layer (the critic's action), 0 for none.
+    output: ``"tanh"`` (the actor, actions in [-1, 1]) or ``"linear"``.
+    """
+
+    in_dim: int
+    hidden: tuple[int, int]
+    out_dim: int
+    out_init: float
+    side_dim: int = 0
+    output: Literal["linear", "tanh"] = "linear"
+
+    def layer_shapes(self) -> list[tuple[int, int]]:
+        """(fan_in, fan_out) of the three linear layers."""
+        h0, h1 = self.hidden
+        return [(self.in_dim, h0), (h0 + self.side_dim, h1), (h1, self.out_dim)]
+
+    @property
+    def n_params(self) -> int:
+        """Parameters of one agent's network."""
+        return sum(fi * fo + fo for fi, fo in self.layer_shapes())
+
+
+def actor_spec(obs_dim: int, action_dim: int, hidden: tuple[int, int]) -> MLPSpec:
+    """Actor μ(s): state → action in [-1, 1] (tanh output)."""
+    return MLPSpec(obs_dim, hidden, action_dim, out_init=0.3, output="tanh")
+
+
+def critic_spec(obs_dim: int, action_dim: int, hidden: tuple[int, int]) -> MLPSpec:
+    """Critic Q(s, a): the state passes the first layer, the action joins its output."""
+    return MLPSpec(obs_dim, hidden, 1, out_init=3e-3, side_dim=action_dim)
+
+
+def forward_model_spec(obs_dim: int, action_dim: int, hidden: tuple[int, int]) -> MLPSpec:
+    """Forward model Π(s, a) = ŝ' (eq. 1): predicts the next state itself, from [s, a]."""
+    return MLPSpec(obs_dim + action_dim, hidden, obs_dim, out_init=0.3)
+
+
+def meta_critic_spec(obs_dim: int, action_dim: int, hidden: tuple[int, int]) -> MLPSpec:
+    """Meta-critic MetaΠ(s, a) = ẽ (eq. 4): estimates the forward model's error, linear output."""
+    return MLPSpec(obs_dim + action_dim, hidden, 1, out_init=0.3)
+
+
+def layers(params: Params, spec: MLPSpec) -> dict[str, Tensor]:
+    """Views ``w0, b0, w1, b1, w2, b2`` into the flat parameters: weights ``[P, in, out]``, biases
+    ``[P, 1, out]``."""
+    if params.dim() != 2 or params.shape[1] != spec.n_params:
+        raise ValueError(f"parameters have shape {tuple(params.shape)}, expected (P, {spec.n_params})")
+    out: dict[str, Tensor] = {}
+    offset = 0
+    for k, (fan_in, fan_out) in enumerate(spec.layer_shapes()):
+        out[f"w{k}"] = params[:, offset:offset + fan_in * fan_out].view(-1, fan_in, fan_out)
+        offset += fan_in * fan_out
+        out[f"b{k}"] = params[:, offset:offset + fan_out].view(-1, 1, fan_out)
+        offset += fan_out
+    return out
+
+
+def init_mlp(spec: MLPSpec, generators: Sequence[np.random.Generator], dtype: torch.dtype) -> Params:
+    """Stacked parameters ``[len(generators), n_params]``, agent i drawn from ``generators[i]``.
+
+    Values are drawn in float64 and then cast, so a float32 and a float64 run start from the same weights
+    up to rounding.
+    """
+    shapes = spec.layer_shapes()
+    rows = []
+    for rng in generators:
+        parts = []
+        for k, (fan_in, fan_out) in enumerate(shapes):
+            w_bound = spec.out_init if k == len(shapes) - 1 else math.sqrt(6.0 / (fan_in + fan_out))
+            b_bound = 1.0 / math.sqrt(fan_in)
+            parts.append(rng.uniform(-w_bound, w_bound, size=fan_in * fan_out))
+            parts.append(rng.uniform(-b_bound, b_bound, size=fan_out))
+        rows.append(np.concatenate(parts))
+    return torch.as_tensor(np.stack(rows), dtype=dtype)
+
+
+def mlp_forward(params: Params, spec: MLPSpec, x: Tensor, side: Tensor | None = None) -> Tensor:
+    """Apply the network to ``x`` of shape ``[P, B, in_dim]``; ``side`` is ``[P, B, side_dim]``.
+
+    Returns ``[P, B, out_dim]``.
+    """
+    p = layers(params, spec)
+    h = torch.relu(torch.baddbmm(p["b0"], x, p["w0"]))
+    if spec.side_dim:
+        if side is None:
+            raise ValueError("this network takes a side input (the critic's action); none was given")
+        h = torch.cat([h, side], dim=-1)
+    h = torch.relu(torch.baddbmm(p["b1"], h, p["w1"]))
+    out = torch.baddbmm(p["b2"], h, p["w2"])
+    return torch.tanh(out) if spec.output == "tanh" else out

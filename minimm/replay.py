@@ -1,0 +1,88 @@
+"""Experience replay with a population axis: agent i's transitions live in slice i of each array.
+
+The buffer is a ring of ``capacity`` transitions per agent. Sampling is uniform with replacement, each
+agent drawing its indices from its own generator — and only when it actually updates, so an agent
+consumes random numbers exactly as it would alone.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+import torch
+from torch import Tensor
+
+Batch = dict[str, Tensor]
+
+
+class ReplayBuffer:
+    """Transitions ``(s, a, r, s', done)`` for P agents.
+
+    ``done`` is the flag that stops bootstrapping in the critic's target: 1 for a terminal state (and, as
+    the authors' code did, for a time limit unless truncation is bootstrapped), else 0.
+    """
+
+    def __init__(self, population: int, capacity: int, obs_dim: int, action_dim: int, dtype: torch.dtype) -> None:
+        if population < 1 or capacity < 1:
+            raise ValueError(f"population and capacity must be >= 1, got {population} and {capacity}")
+        self.population, self.capacity = population, capacity
+        self.obs_dim, self.action_dim = obs_dim, action_dim
+        # One array of rows [s, a, r, s', done]: a minibatch is then a single gather.
+        widths = {"obs": obs_dim, "action": action_dim, "reward": 1, "next_obs": obs_dim, "done": 1}
+        self.columns: dict[str, slice] = {}
+        start = 0
+        for name, width in widths.items():
+            self.columns[name] = slice(start, start + width)
+            start += width
+        self.data = torch.zeros(population, capacity, start, dtype=dtype)
+        self.size = np.zeros(population, dtype=np.int64)
+        self.pointer = np.zeros(population, dtype=np.int64)
+
+    def _split(self, rows: Tensor) -> Batch:
+        batch = {name: rows[..., cols] for name, cols in self.columns.items()}
+        batch["reward"] = batch["reward"].squeeze(-1)
+        batch["done"] = batch["done"].squeeze(-1)
+        return batch
+
+    def add(self, indices: np.ndarray, obs: Tensor, action: Tensor, reward: Tensor, next_obs: Tensor, done: Tensor) -> None:
+        """Append one transition for each agent in ``indices`` (row k of each argument is agent indices[k])."""
+        idx = torch.as_tensor(indices, dtype=torch.long)
+        pos = torch.as_tensor(self.pointer[indices], dtype=torch.long)
+        parts = [obs, action, reward.unsqueeze(-1), next_obs, done.unsqueeze(-1)]
+        self.data[idx, pos] = torch.cat([x.to(self.data.dtype) for x in parts], dim=-1)
+        self.pointer[indices] = (self.pointer[indices] + 1) % self.capacity
+        self.size[indices] = np.minimum(self.size[indices] + 1, self.capacity)
+
+    def sample(self, batch_size: int, generators: Sequence[np.random.Generator], mask: np.ndarray) -> Batch:
+        """A minibatch ``[P, batch_size, …]`` for every agent; rows of agents outside ``mask`` are filler.
+
+        Only agents in ``mask`` draw random numbers.
+        """
+        rows = np.zeros((self.population, batch_size), dtype=np.int64)
+        for i in np.flatnonzero(mask):
+            if self.size[i] == 0:
+                raise RuntimeError(f"agent {i} samples from an empty replay buffer")
+            rows[i] = generators[i].integers(0, self.size[i], size=batch_size)
+        picked = torch.gather(self.data, 1, torch.from_numpy(rows).unsqueeze(-1).expand(-1, -1, self.data.shape[-1]))
+        return self._split(picked)
+
+    def transitions(self, index: int) -> Batch:
+        """All transitions agent ``index`` holds, in storage order (views)."""
+        return self._split(self.data[index, : int(self.size[index])])
+
+    def get_state(self, index: int) -> dict[str, Any]:
+        """Agent ``index``'s transitions (only the filled part) and ring position."""
+        n = int(self.size[index])
+        return {"data": self.data[index, :n].clone(), "size": n, "pointer": int(self.pointer[index])}
+
+    def set_state(self, index: int, state: dict[str, Any]) -> None:
+        n = int(state["size"])
+        if n > self.capacity:
+            raise ValueError(f"saved buffer holds {n} transitions but capacity is {self.capacity}")
+        data = torch.as_tensor(state["data"])
+        if data.shape != (n, self.data.shape[-1]):
+            raise ValueError(f"saved buffer has shape {tuple(data.shape)}, expected ({n}, {self.data.shape[-1]})")
+        self.data[index, :n] = data
+        self.size[index] = n
+        self.pointer[index] = int(state["pointer"])

@@ -1,0 +1,181 @@
+"""Run the paper's whole grid for one environment: every (agent, seed), as populations in worker processes.
+
+``minimm replicate mountaincar`` trains the 4 agents × 10 seeds of REPLICATION.md §3 with the paper preset,
+split into one population per worker process (default: one per core, one torch thread each: separate
+processes scale better than threads for networks this small). Every run writes its own records and
+checkpoints (:mod:`minimm.results`), so stopping the command — Ctrl-C or ``kill -9`` — and starting it
+again loses at most the episodes since each run's last checkpoint, and finished runs are skipped.
+
+The experiment directory also gets ``experiment.json``: the minimm version, the configuration, the seeds,
+the machine, the wall time and the agent-steps/s.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing as mp
+import os
+import platform
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+from minimm import __version__
+from minimm.config import AGENT_KINDS, PAPER_RUNS, Config, preset
+from minimm.results import ResultsError, RunStore, atomic_write_bytes, load_run, run_name
+
+#: Agents of each environment in the paper's Table II (no meta-critic-only run on Half Cheetah).
+PAPER_AGENTS: dict[str, tuple[str, ...]] = {
+    "mountaincar": AGENT_KINDS,
+    "lunarlander": AGENT_KINDS,
+    "halfcheetah": ("baseline", "forward_model", "gated"),
+}
+
+
+@dataclass
+class Grid:
+    """The runs of one replication."""
+
+    env: str
+    configs: list[Config]
+    out: Path
+
+    @property
+    def total_episodes(self) -> int:
+        return sum(c.episodes for c in self.configs)
+
+
+def make_grid(env: str, runs: int | None = None, episodes: int | None = None, agents: Sequence[str] | None = None,
+              out: Path | str | None = None, **overrides: Any) -> Grid:
+    """The configurations of the paper's grid for ``env`` (seeds 0..runs-1 for each agent)."""
+    agents = list(agents) if agents else list(PAPER_AGENTS[env]) if env in PAPER_AGENTS else []
+    runs = PAPER_RUNS.get(env, 0) if runs is None else runs
+    if runs < 1:
+        raise ValueError(f"runs must be >= 1, got {runs}")
+    if episodes is not None:
+        overrides["episodes"] = episodes
+    configs = [preset(env, agent, seed=seed, **overrides) for agent in agents for seed in range(runs)]
+    return Grid(env, configs, Path(out) if out is not None else Path("book") / "results" / env)
+
+
+def split(configs: Sequence[Config], workers: int) -> list[list[Config]]:
+    """Deal the runs to ``workers`` populations, alternating so each holds a mix of agents and seeds
+    (agents of one kind tend to finish their episodes at similar speeds)."""
+    groups: list[list[Config]] = [[] for _ in range(max(1, min(workers, len(configs))))]
+    for k, c in enumerate(configs):
+        groups[k % len(groups)].append(c)
+    return groups
+
+
+def _worker(configs: list[Config], out: str, parent: int) -> None:
+    """Train one population; exit when the parent process is gone (e.g. killed with -9)."""
+    import torch
+
+    from minimm.trainer import Trainer
+
+    torch.set_num_threads(1)
+
+    def orphan_check(trainer: Trainer, index: int, run: Any) -> None:
+        if os.getppid() != parent:
+            raise SystemExit("minimm replicate: parent process gone, stopping after the checkpoint")
+
+    Trainer(configs, out=out, callbacks=[orphan_check]).run()
+
+
+def _episodes_on_disk(grid: Grid) -> dict[str, int]:
+    done = {}
+    for c in grid.configs:
+        path = grid.out / f"{run_name(c)}.json"
+        try:
+            done[run_name(c)] = min(load_run(path).episodes, c.episodes) if path.exists() else 0
+        except ResultsError:
+            done[run_name(c)] = 0  # being written or damaged: the worker reports real damage itself
+    return done
+
+
+def _write_experiment(grid: Grid, wall_time: float, steps_per_s: float | None, workers: int) -> None:
+    path = grid.out / "experiment.json"
+    previous: dict[str, Any] = {}
+    if path.exists():
+        try:
+            previous = json.loads(path.read_text())
+        except json.JSONDecodeError as err:
+            raise ResultsError(f"{path}: unreadable experiment file ({err}); it is not overwritten") from err
+    first = grid.configs[0].to_dict()
+    shared = {k: v for k, v in first.items() if k not in ("agent", "seed")}
+    sessions = previous.get("sessions", []) + [{
+        "finished": time.strftime("%Y-%m-%dT%H:%M:%S"), "wall_time_s": round(wall_time, 1),
+        "agent_steps_per_s": None if steps_per_s is None else round(steps_per_s, 1), "workers": workers,
+        "minimm_version": __version__,
+    }]
+    data = {
+        "environment": grid.env,
+        "minimm_version": __version__,
+        "configuration": shared,
+        "agents": sorted({c.agent for c in grid.configs}, key=AGENT_KINDS.index),
+        "seeds": sorted({c.seed for c in grid.configs}),
+        "machine": {"cores": os.cpu_count(), "platform": platform.platform(), "processor": platform.machine(),
+                    "python": platform.python_version()},
+        "wall_time_s": round(sum(s["wall_time_s"] for s in sessions), 1),
+        "sessions": sessions,
+    }
+    atomic_write_bytes(path, json.dumps(data, indent=1).encode())
+
+
+def replicate(grid: Grid, workers: int | None = None, progress: bool = True, poll_s: float = 2.0) -> None:
+    """Train every run of ``grid`` that is not finished, ``workers`` populations in parallel."""
+    grid.out.mkdir(parents=True, exist_ok=True)
+    for c in grid.configs:  # refuse a corrupt or foreign file now, before any worker starts
+        RunStore(grid.out, c).open()
+    todo = [c for c in grid.configs if _episodes_on_disk(grid)[run_name(c)] < c.episodes]
+    workers = workers or os.cpu_count() or 1
+    groups = split(todo, workers)
+    start = time.perf_counter()
+    done_before = _episodes_on_disk(grid)
+    steps_before = _agent_steps_on_disk(grid)
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=grid.total_episodes, initial=sum(done_before.values()), unit="ep", dynamic_ncols=True,
+                   desc=f"replicate {grid.env} ({len(grid.configs)} runs, {len(groups)} workers)")
+    ctx = mp.get_context("spawn")
+    procs = [ctx.Process(target=_worker, args=(g, str(grid.out), os.getpid()), daemon=True) for g in groups if g]
+    try:
+        for p in procs:
+            p.start()
+        while any(p.is_alive() for p in procs):
+            time.sleep(poll_s)
+            if bar is not None:
+                done = sum(_episodes_on_disk(grid).values())
+                bar.update(done - bar.n)
+                rate = (_agent_steps_on_disk(grid) - steps_before) / max(time.perf_counter() - start, 1e-9)
+                bar.set_postfix(agent_steps_per_s=f"{rate:.0f}")
+        failed = [p.exitcode for p in procs if p.exitcode != 0]
+        if failed:
+            raise RuntimeError(f"{len(failed)} worker(s) failed (exit codes {failed}); their runs resume on the next start")
+    finally:
+        for p in procs:
+            if p.is_alive():
+                p.terminate()
+        for p in procs:
+            p.join()
+        if bar is not None:
+            bar.close()
+        elapsed = time.perf_counter() - start
+        steps = _agent_steps_on_disk(grid) - steps_before
+        _write_experiment(grid, elapsed, steps / elapsed if elapsed > 0 else None, len(procs))
+
+
+def _agent_steps_on_disk(grid: Grid) -> int:
+    """Training steps recorded so far over all runs (their per-episode lengths summed)."""
+    total = 0
+    for c in grid.configs:
+        path = grid.out / f"{run_name(c)}.json"
+        if path.exists():
+            try:
+                total += int(sum(load_run(path).records["train_length"]))
+            except ResultsError:
+                pass
+    return total

@@ -1,0 +1,218 @@
+"""Results on disk: one folder per experiment, one small JSON file per run, one checkpoint per run.
+
+A run is identified by (environment, agent, seed): ``DIR/mountaincar-gated-seed3.json`` holds its
+configuration and its per-episode records, and is rewritten atomically (write a temporary file, then
+``os.replace``) after every episode, so a reader never sees half a file. ``…seed3.ckpt`` holds what the
+run needs to continue (networks, optimisers, buffers, noise, generators, environment RNG) at its last
+checkpointed episode boundary; checkpoints are large and are not meant to be committed.
+
+Nothing here overwrites a file it cannot read or that belongs to another configuration: such a file
+raises :class:`ResultsError` naming the file and the problem.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import json
+import math
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from minimm import __version__
+from minimm.config import NON_IDENTITY_FIELDS, Config, differences
+
+FORMAT = "minimm.run"
+FORMAT_VERSION = 1
+
+#: The per-episode quantities every run records.
+RECORD_FIELDS: tuple[str, ...] = (
+    "test_return",       # return of the noise-free test episode after this training episode
+    "test_length",       # its number of steps
+    "train_return",      # external return of the training episode
+    "train_length",      # its number of steps
+    "intrinsic_return",  # sum of the intrinsic reward over the training episode's transitions
+    "updates",           # DDPG updates made so far
+    "wall_time",         # seconds since the run (or its latest resumption) started
+)
+
+
+class ResultsError(RuntimeError):
+    """A results or checkpoint file that cannot be used as asked."""
+
+
+def run_name(config: Config) -> str:
+    """File stem of a run: ``{env}-{agent}-seed{seed}``."""
+    return f"{config.env}-{config.agent}-seed{config.seed}"
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` so that the file is either the old one or the new one, never a mix."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(tmp, 0o644)  # mkstemp makes 0600; results are meant to be shared
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+@dataclass
+class RunRecords:
+    """A run's configuration and its per-episode records (columns of equal length)."""
+
+    config: Config
+    records: dict[str, list[float]] = field(default_factory=lambda: {k: [] for k in RECORD_FIELDS})
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def episodes(self) -> int:
+        """Number of completed episodes."""
+        return len(self.records["test_return"])
+
+    @property
+    def complete(self) -> bool:
+        return self.episodes >= self.config.episodes
+
+    def append(self, **values: float) -> None:
+        missing = set(RECORD_FIELDS) - set(values)
+        if missing:
+            raise ValueError(f"episode record lacks {sorted(missing)}")
+        for k in RECORD_FIELDS:
+            self.records[k].append(float(values[k]))
+
+    def truncate(self, episodes: int) -> None:
+        """Keep the first ``episodes`` records (resuming from an earlier checkpoint)."""
+        for k in RECORD_FIELDS:
+            del self.records[k][episodes:]
+
+    def to_json(self) -> str:
+        return json.dumps({
+            "format": FORMAT, "format_version": FORMAT_VERSION, "minimm_version": __version__,
+            "run": run_name(self.config), "config": self.config.to_dict(), "episodes": self.episodes,
+            "meta": self.meta, "records": self.records,
+        }, separators=(",", ":"), allow_nan=False)
+
+
+def load_run(path: Path | str) -> RunRecords:
+    """Read and check one run file; any problem raises :class:`ResultsError` naming it."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ResultsError(f"{path}: not a readable minimm results file ({err})") from err
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise ResultsError(f"{path}: not a minimm results file (no format field {FORMAT!r})")
+    if data.get("format_version") != FORMAT_VERSION:
+        raise ResultsError(f"{path}: format version {data.get('format_version')}, this minimm reads {FORMAT_VERSION}")
+    try:
+        config = Config.from_dict(data["config"])
+        records = {k: [float(x) for x in data["records"][k]] for k in RECORD_FIELDS}
+    except (KeyError, TypeError, ValueError) as err:
+        raise ResultsError(f"{path}: corrupt results file ({type(err).__name__}: {err})") from err
+    lengths = {k: len(v) for k, v in records.items()}
+    if len(set(lengths.values())) != 1:
+        raise ResultsError(f"{path}: corrupt results file, record columns have different lengths {lengths}")
+    bad = [k for k, v in records.items() if any(not math.isfinite(x) for x in v)]
+    if bad:
+        raise ResultsError(f"{path}: corrupt results file, non-finite values in {bad}")
+    return RunRecords(config=config, records=records, meta=dict(data.get("meta", {})))
+
+
+def load_experiment(directory: Path | str) -> list[RunRecords]:
+    """Every run file in ``directory``, sorted by environment, agent and seed."""
+    directory = Path(directory)
+    if not directory.is_dir():
+        raise ResultsError(f"{directory}: no such results directory")
+    runs = [load_run(p) for p in sorted(directory.glob("*-seed*.json"))]
+    return sorted(runs, key=lambda r: (r.config.env, r.config.agent, r.config.seed))
+
+
+class RunStore:
+    """The files of one run inside an experiment directory."""
+
+    def __init__(self, directory: Path | str, config: Config) -> None:
+        self.directory = Path(directory)
+        self.config = config
+        self.records_path = self.directory / f"{run_name(config)}.json"
+        self.checkpoint_path = self.directory / f"{run_name(config)}.ckpt"
+        self._lock_file: Any = None
+
+    def lock(self) -> None:
+        """Claim the run for this process until it exits (or :meth:`unlock`): two processes writing one
+        run would corrupt it. Raises :class:`ResultsError` if another process holds it."""
+        self.directory.mkdir(parents=True, exist_ok=True)
+        f = open(self.directory / f".{run_name(self.config)}.lock", "w")
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            f.close()
+            raise ResultsError(f"{self.records_path} is being trained by another process") from None
+        self._lock_file = f
+
+    def unlock(self) -> None:
+        if self._lock_file is not None:
+            self._lock_file.close()
+            self._lock_file = None
+
+    def open(self) -> tuple[RunRecords, dict[str, Any] | None]:
+        """The run's records so far and its checkpoint (``None`` for a new run).
+
+        Records past the checkpoint are dropped: the resumed run recomputes them, identically.
+        Raises :class:`ResultsError` for a corrupt file, a file of another configuration, or records
+        that cannot be resumed.
+        """
+        if not self.records_path.exists():
+            if self.checkpoint_path.exists():
+                raise ResultsError(f"{self.checkpoint_path}: checkpoint without its records file "
+                                   f"{self.records_path.name}; remove it to start the run anew")
+            return RunRecords(self.config), None
+        stored = load_run(self.records_path)
+        diff = differences(stored.config, self.config, ignore=NON_IDENTITY_FIELDS)
+        if diff:
+            listed = ", ".join(f"{k}: {a!r} in the file, {b!r} asked" for k, (a, b) in diff.items())
+            raise ResultsError(f"{self.records_path} was made with another configuration ({listed}); "
+                               "use another output directory or remove the file")
+        stored.config = self.config  # e.g. a larger episode budget: continue the same run
+        if stored.episodes == 0:
+            return stored, None
+        if not self.checkpoint_path.exists():
+            raise ResultsError(f"{self.records_path} holds {stored.episodes} episodes but there is no "
+                               f"checkpoint {self.checkpoint_path.name} to continue from")
+        checkpoint = self.load_checkpoint()
+        done = int(checkpoint["episodes"])
+        if done > stored.episodes:
+            raise ResultsError(f"{self.checkpoint_path} is at episode {done} but {self.records_path.name} "
+                               f"holds only {stored.episodes}")
+        stored.truncate(done)
+        return stored, checkpoint
+
+    def write_records(self, run: RunRecords) -> None:
+        atomic_write_bytes(self.records_path, run.to_json().encode())
+
+    def save_checkpoint(self, episodes: int, state: dict[str, Any]) -> None:
+        import io
+
+        buffer = io.BytesIO()
+        torch.save({"format": FORMAT + ".checkpoint", "run": run_name(self.config), "episodes": episodes,
+                    "minimm_version": __version__, "state": state}, buffer)
+        atomic_write_bytes(self.checkpoint_path, buffer.getvalue())
+
+    def load_checkpoint(self) -> dict[str, Any]:
+        try:
+            data = torch.load(self.checkpoint_path, weights_only=False)
+        except Exception as err:  # torch raises many types for a damaged file
+            raise ResultsError(f"{self.checkpoint_path}: unreadable checkpoint ({type(err).__name__}: {err})") from err
+        if not isinstance(data, dict) or data.get("run") != run_name(self.config) or "state" not in data:
+            raise ResultsError(f"{self.checkpoint_path}: not a checkpoint of run {run_name(self.config)}")
+        return data

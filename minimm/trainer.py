@@ -1,0 +1,224 @@
+"""Train a population of agents with the paper's protocol: a training episode, then a noise-free test one.
+
+All P agents step their own training environments together, one batched update per step; each agent
+starts its next episode as soon as its last one ends, independently of the others. When an agent ends a
+training episode, its test episode runs at once with its current actor (no updates happen meanwhile), so
+the protocol of every agent is exactly that of the agent trained alone.
+
+With an output directory, each run's records are written after every episode and a checkpoint every
+``checkpoint_every`` episodes; a new :class:`Trainer` on the same directory continues every run from its
+checkpoint.
+"""
+
+from __future__ import annotations
+
+import collections
+import os
+import time
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+import torch
+
+from minimm.agents import PopulationAgent, check_population, environment_seeds
+from minimm.config import Config
+from minimm.envs import make_population_env
+from minimm.results import ResultsError, RunRecords, RunStore
+
+#: Called after every finished episode as ``callback(trainer, agent_index, run_records)``.
+EpisodeCallback = Callable[["Trainer", int, RunRecords], None]
+
+
+class Trainer:
+    """A population of runs (one per configuration) trained together.
+
+    Parameters
+    ----------
+    configs:
+        One per run; they may differ only in ``agent``, ``seed`` and ``episodes``.
+    out:
+        Experiment directory for records and checkpoints, or ``None`` to keep everything in memory.
+    progress:
+        Show a tqdm progress bar (episodes, recent test return, agent-steps/s).
+    callbacks:
+        Called after every finished episode (e.g. to take snapshots for the visual analysis tool).
+    threads:
+        torch threads while :meth:`run` trains (restored afterwards); ``None`` leaves torch's setting. One
+        is fastest for networks this small: a second thread costs more in synchronisation than it saves,
+        and on a busy machine spinning threads can slow a run down many times.
+    """
+
+    def __init__(self, configs: Sequence[Config], out: Path | str | None = None, progress: bool = False,
+                 callbacks: Sequence[EpisodeCallback] = (), threads: int | None = 1) -> None:
+        self.config = check_population(configs)
+        self.configs = list(configs)
+        names = [(c.agent, c.seed) for c in self.configs]
+        if len(set(names)) != len(names):
+            raise ValueError(f"a population cannot hold the same (agent, seed) twice: {names}")
+        self.out = Path(out) if out is not None else None
+        self.progress = progress
+        self.callbacks = list(callbacks)
+        self.threads = threads
+        seeds = [environment_seeds(c.seed) for c in self.configs]
+        limit = {} if self.config.max_episode_steps is None else {"max_episode_steps": self.config.max_episode_steps}
+        self.env = make_population_env(self.config.env, [s[0] for s in seeds], **limit)
+        self.test_env = make_population_env(self.config.env, [s[1] for s in seeds], **limit)
+        self.agent = PopulationAgent(self.configs, self.env.observation_dim, self.env.action_dim)
+        self.stores = [RunStore(self.out, c) for c in self.configs] if self.out is not None else None
+        self.runs: list[RunRecords] = []
+        try:
+            for store in self.stores or []:
+                store.lock()
+            for i, c in enumerate(self.configs):
+                run, checkpoint = self.stores[i].open() if self.stores else (RunRecords(c), None)
+                if checkpoint is not None:
+                    self._restore(i, checkpoint["state"])
+                self.runs.append(run)
+        except BaseException:
+            self.close()
+            raise
+        self.agent_steps = 0
+        self._recent_tests: collections.deque[float] = collections.deque(maxlen=20)
+
+    @property
+    def population(self) -> int:
+        return len(self.configs)
+
+    # ------------------------------------------------------------------ checkpoints
+    def _state(self, i: int) -> dict[str, Any]:
+        return {"agent": self.agent.get_agent_state(i), "env": self.env.get_state(i),
+                "test_env": self.test_env.get_state(i)}
+
+    def _restore(self, i: int, state: dict[str, Any]) -> None:
+        self.agent.set_agent_state(i, state["agent"])
+        self.env.set_state(i, state["env"])
+        self.test_env.set_state(i, state["test_env"])
+
+    def _episode_done(self, i: int, record: dict[str, float]) -> None:
+        run = self.runs[i]
+        run.append(**record)
+        if self.stores is not None:
+            every = self.configs[i].checkpoint_every
+            # Checkpoint first: if we die between the two writes the records are merely recomputed.
+            if every and (run.episodes % every == 0 or run.complete):
+                self.stores[i].save_checkpoint(run.episodes, self._state(i))
+            self.stores[i].write_records(run)
+        for callback in self.callbacks:
+            callback(self, i, run)
+
+    # ------------------------------------------------------------------ episodes
+    def _test_episodes(self, indices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Run one noise-free test episode for each agent in ``indices``; returns returns and lengths."""
+        returns = np.zeros(len(indices))
+        lengths = np.zeros(len(indices), dtype=np.int64)
+        obs = np.stack([self.test_env.reset(int(i)) for i in indices])
+        running = np.ones(len(indices), dtype=bool)
+        while running.any():
+            rows = np.flatnonzero(running)
+            action = self.agent.act(obs[rows], indices[rows], explore=False)
+            next_obs, reward, terminated, truncated = self.test_env.step(action, indices[rows])
+            returns[rows] += reward
+            lengths[rows] += 1
+            obs[rows] = next_obs
+            running[rows[terminated | truncated]] = False
+        return returns, lengths
+
+    def run(self, max_agent_steps: int | None = None) -> list[RunRecords]:
+        """Train until every run has its episodes (or ``max_agent_steps`` training steps were taken).
+
+        Returns the records of every run.
+        """
+        threads_before = torch.get_num_threads()
+        if self.threads is not None:
+            torch.set_num_threads(self.threads)
+        try:
+            return self._run(max_agent_steps)
+        finally:
+            torch.set_num_threads(threads_before)
+
+    def _run(self, max_agent_steps: int | None) -> list[RunRecords]:
+        start = time.perf_counter()
+        agent_steps_at_start = self.agent_steps
+        P = self.population
+        obs = np.zeros((P, self.env.observation_dim), dtype=np.float32)
+        active = np.array([not r.complete for r in self.runs])
+        for i in np.flatnonzero(active):
+            obs[i] = self.env.reset(int(i))
+            self.agent.reset_noise(int(i))
+        ep_return = np.zeros(P)
+        ep_intrinsic = np.zeros(P)
+        ep_length = np.zeros(P, dtype=np.int64)
+        bar = None
+        if self.progress:
+            from tqdm.auto import tqdm
+
+            bar = tqdm(total=sum(c.episodes for c in self.configs), initial=sum(min(r.episodes, r.config.episodes) for r in self.runs),
+                       desc=f"{self.config.env} ×{P}", unit="ep", dynamic_ncols=True)
+        bootstrap = self.config.bootstrap_truncation
+        try:
+            while active.any():
+                if max_agent_steps is not None and self.agent_steps - agent_steps_at_start >= max_agent_steps:
+                    break
+                idx = np.flatnonzero(active)
+                action = self.agent.act(obs[idx], idx, explore=True)
+                next_obs, reward, terminated, truncated = self.env.step(action, idx)
+                # A time limit is terminal unless truncation is bootstrapped (the authors treated it as terminal).
+                no_bootstrap = terminated | (truncated & (not bootstrap))
+                info = self.agent.observe(idx, obs[idx], action, reward, next_obs, no_bootstrap.astype(np.float64))
+                self.agent_steps += len(idx)
+                ep_return[idx] += reward
+                ep_intrinsic[idx] += info["intrinsic"]
+                ep_length[idx] += 1
+                obs[idx] = next_obs
+                ended = idx[terminated | truncated]
+                if len(ended):
+                    test_return, test_length = self._test_episodes(ended)
+                    elapsed = time.perf_counter() - start
+                    for k, i in enumerate(ended):
+                        self._episode_done(int(i), dict(
+                            test_return=test_return[k], test_length=test_length[k], train_return=ep_return[i],
+                            train_length=ep_length[i], intrinsic_return=ep_intrinsic[i],
+                            updates=self.agent.updates[i], wall_time=elapsed))
+                        self._recent_tests.append(float(test_return[k]))
+                        ep_return[i] = ep_intrinsic[i] = ep_length[i] = 0
+                        if self.runs[i].complete:
+                            active[i] = False
+                        else:
+                            obs[i] = self.env.reset(int(i))
+                            self.agent.reset_noise(int(i))
+                    if bar is not None:
+                        bar.update(len(ended))
+                        rate = (self.agent_steps - agent_steps_at_start) / max(elapsed, 1e-9)
+                        bar.set_postfix(test=f"{np.mean(self._recent_tests):.1f}", steps_per_s=f"{rate:.0f}")
+        finally:
+            if bar is not None:
+                bar.close()
+        elapsed = time.perf_counter() - start
+        rate = (self.agent_steps - agent_steps_at_start) / max(elapsed, 1e-9)
+        for i, run in enumerate(self.runs):
+            run.meta.update(agent_steps_per_s=rate, population=P, cores=os.cpu_count(),
+                            torch_threads=torch.get_num_threads())
+            if self.stores is not None:
+                self.stores[i].write_records(run)
+        return self.runs
+
+    def close(self) -> None:
+        """Release the claim on the runs' files (also released when the process exits)."""
+        for store in self.stores or []:
+            store.unlock()
+
+
+def train(configs: Config | Sequence[Config], out: Path | str | None = None, progress: bool = False,
+          callbacks: Sequence[EpisodeCallback] = (), threads: int | None = 1) -> list[RunRecords]:
+    """Train one run or a population of runs to completion and return their records."""
+    if isinstance(configs, Config):
+        configs = [configs]
+    trainer = Trainer(configs, out=out, progress=progress, callbacks=callbacks, threads=threads)
+    try:
+        return trainer.run()
+    finally:
+        trainer.close()
+
+
+__all__ = ["Trainer", "train", "ResultsError"]

@@ -1,0 +1,93 @@
+"""The population agent: intrinsic reward per kind, population equivalence, bad input."""
+
+import numpy as np
+import pytest
+import torch
+
+from minimm.agents import KIND_CODES, MotivationSettings, PopulationAgent, intrinsic_reward
+from minimm.config import preset
+from minimm.motivation import gated_reward, surprise_reward
+from minimm.trainer import Trainer
+
+
+def settings(**kw):
+    base = dict(sigma=0.01, threshold="exceeds", floor=1e-6, squash_single=True, eps_fm=1.0, eps_mc=1.0, lr_fm=1e-4, lr_mc=2e-4)
+    return MotivationSettings(**{**base, **kw})
+
+
+def test_intrinsic_reward_per_kind():
+    kinds = ["baseline", "forward_model", "meta_critic", "gated"]
+    codes = torch.tensor([KIND_CODES[k] for k in kinds])
+    e = torch.tensor([[0.3, 0.02]] * 4, dtype=torch.float64)
+    e_hat = torch.tensor([[0.1, 0.02]] * 4, dtype=torch.float64)
+    r = intrinsic_reward(codes, e, e_hat, settings())
+    surprise = surprise_reward(e[0], e_hat[0])  # [0.3/0.1 + 0.1/0.3 - 2, 0 (gap below σ)]
+    assert surprise[0].item() == pytest.approx(3 + 1 / 3 - 2)
+    assert torch.all(r[0] == 0)
+    assert torch.allclose(r[1], torch.tanh(e[0]))
+    assert torch.allclose(r[2], torch.tanh(surprise))
+    assert torch.allclose(r[3], gated_reward(e[0], surprise))
+    raw = intrinsic_reward(codes, e, e_hat, settings(squash_single=False))
+    assert torch.allclose(raw[1], e[0]) and torch.allclose(raw[2], surprise)
+
+
+def mixed_configs(**kw):
+    kinds = ["baseline", "forward_model", "meta_critic", "gated"]
+    return [preset("mountaincar", k, seed=10 + i, dtype="float64", compile=False, **kw) for i, k in enumerate(kinds)]
+
+
+def test_population_member_follows_the_agent_trained_alone():
+    """Agent i of a mixed population equals agent i alone (float64) after a few hundred updates."""
+    configs = mixed_configs()
+    together = Trainer(configs)
+    together.run(max_agent_steps=4 * 400)
+    assert together.agent.updates.tolist() == [400 - 64] * 4
+    for i, config in enumerate(configs):
+        alone = Trainer([config])
+        alone.run(max_agent_steps=400)
+        a, b = alone.agent.get_agent_state(0), together.agent.get_agent_state(i)
+        # A baseline alone trains no forward model or meta-critic (nothing uses them); in a mixed
+        # population they are trained but never reach its reward.
+        names = ["actor", "critic", "actor_target", "critic_target"] + ([] if config.agent == "baseline" else ["fm", "mc"])
+        for name in names:
+            torch.testing.assert_close(b["nets"][name], a["nets"][name], rtol=1e-10, atol=1e-12)
+        torch.testing.assert_close(b["buffer"]["data"], a["buffer"]["data"], rtol=1e-10, atol=1e-12)
+        assert a["generators"] == b["generators"]
+
+
+def test_agents_with_one_seed_start_alike_whatever_their_kind():
+    configs = [preset("mountaincar", k, seed=3, compile=False) for k in ("baseline", "gated")]
+    agent = PopulationAgent(configs, 2, 1)
+    for name in ("actor", "critic"):
+        assert torch.equal(agent.nets[name][0], agent.nets[name][1])
+
+
+def test_population_rejects_incompatible_configs():
+    with pytest.raises(ValueError, match="lr_actor"):
+        PopulationAgent([preset("mountaincar", seed=0), preset("mountaincar", seed=1, lr_actor=1.0)], 2, 1)
+
+
+def test_bad_input_gives_clear_errors():
+    agent = PopulationAgent([preset("mountaincar", "gated", compile=False)], 2, 1)
+    with pytest.raises(ValueError, match=r"obs has shape \(1, 3\), expected \(1, 2\)"):
+        agent.act(np.zeros((1, 3), np.float32), [0])
+    with pytest.raises(FloatingPointError, match=r"agent\(s\) \[0\].*NaN"):
+        agent.act(np.array([[np.nan, 0.0]], np.float32), [0])
+    ok = np.zeros((1, 2), np.float32)
+    with pytest.raises(ValueError, match="action has shape"):
+        agent.observe([0], ok, np.zeros((1, 2)), np.zeros(1), ok, np.zeros(1))
+    with pytest.raises(FloatingPointError, match="next_obs of agent"):
+        agent.observe([0], ok, np.zeros((1, 1)), np.zeros(1), np.array([[0.0, np.inf]]), np.zeros(1))
+    with pytest.raises(ValueError, match="unknown agent 'curious'"):
+        preset("mountaincar", "curious")
+    with pytest.raises(ValueError, match="unknown environment 'pong'"):
+        preset("pong")
+
+
+def test_evaluate_reports_every_module():
+    agent = PopulationAgent([preset("mountaincar", "gated", compile=False)], 2, 1)
+    s = np.random.default_rng(0).uniform(-1, 0.5, (7, 2))
+    out = agent.evaluate(0, s, np.zeros((7, 1)), s + 0.01)
+    assert set(out) == {"action", "q", "error", "estimate", "intrinsic"}
+    assert out["action"].shape == (7, 1) and out["q"].shape == (7,) and out["intrinsic"].shape == (7,)
+    assert np.all(np.abs(out["action"]) <= 1)

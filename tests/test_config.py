@@ -1,0 +1,70 @@
+"""Presets hold REPLICATION.md §2-3; every field can be overridden from code and from the command line."""
+
+import dataclasses
+
+import pytest
+
+from minimm.cli import build_parser, config_overrides
+from minimm.config import Config, differences, preset
+
+
+def test_presets_follow_the_replication_settings():
+    mc = preset("mountaincar", "gated")
+    assert (mc.actor_hidden, mc.critic_hidden, mc.fm_hidden, mc.mc_hidden) == ((40, 30), (40, 30), (50, 30), (50, 30))
+    assert (mc.noise, mc.noise_mu, mc.noise_sigma, mc.noise_theta, mc.noise_dt) == ("ou", 0.4, 0.2, 0.15, 0.01)
+    assert (mc.buffer_size, mc.episodes, mc.motivation_training) == (10_000, 1000, "online")
+    ll = preset("lunarlander", "baseline")
+    assert (ll.actor_hidden, ll.fm_hidden, ll.noise, ll.noise_sigma, ll.episodes) == ((160, 120), (200, 120), "gaussian", 0.2, 4000)
+    hc = preset("halfcheetah", "forward_model")
+    assert (hc.actor_hidden, hc.fm_hidden, hc.mc_hidden, hc.lr_fm, hc.lr_mc) == ((128, 64), (128, 128), (128, 64), 1e-3, 2e-3)
+    assert (hc.motivation_training, hc.buffer_size, hc.motivation_buffer_size, hc.episodes) == ("replay", 100_000, 100_000, 6000)
+    for c in (mc, ll, hc):
+        assert (c.gamma, c.tau, c.batch_size, c.lr_actor, c.lr_critic, c.sigma, c.threshold) == (0.99, 1e-3, 64, 1e-4, 2e-4, 0.01, "exceeds")
+        assert c.bootstrap_truncation is False and c.squash_single is True
+
+
+def test_override_from_code_and_roundtrip():
+    c = preset("mountaincar", "meta_critic", seed=4, lr_actor=3e-4, fm_hidden=(8, 8), threshold="within")
+    assert (c.seed, c.lr_actor, c.fm_hidden, c.threshold) == (4, 3e-4, (8, 8), "within")
+    assert Config.from_dict(c.to_dict()) == c
+    assert differences(c, preset("mountaincar", "meta_critic", seed=4)) == {
+        "lr_actor": (3e-4, 1e-4), "fm_hidden": ([8, 8], [50, 30]), "threshold": ("within", "exceeds")}
+
+
+def test_every_field_has_a_flag_and_help():
+    parser = build_parser()
+    train = parser._subparsers._group_actions[0].choices["train"]  # noqa: SLF001
+    dests = {a.dest for a in train._actions}  # noqa: SLF001
+    for f in dataclasses.fields(Config):
+        assert {"seed": "seeds"}.get(f.name, f.name) in dests, f.name
+        assert f.metadata.get("help"), f"field {f.name} has no description"
+
+
+def test_override_from_the_command_line():
+    args = build_parser().parse_args(["train", "lunarlander", "--lr-actor", "0.001", "--actor-hidden", "64,32",
+                                      "--no-squash-single", "--threshold", "within", "--dtype", "float64"])
+    over = config_overrides(args)
+    assert over == {"lr_actor": 0.001, "actor_hidden": (64, 32), "squash_single": False, "threshold": "within", "dtype": "float64"}
+    c = preset("lunarlander", "gated", **over)
+    assert c.actor_hidden == (64, 32) and c.critic_hidden == (160, 120)
+
+
+@pytest.mark.parametrize("bad,match", [
+    (dict(agent="curious"), "unknown agent 'curious'"),
+    (dict(env="pong"), "unknown environment 'pong'"),
+    (dict(batch_size=0), "batch_size must be >= 1"),
+    (dict(lr_actor=-1.0), "lr_actor must be > 0"),
+    (dict(actor_hidden=(3,)), "actor_hidden must be two positive layer sizes"),
+    (dict(noise="pink"), "noise must be one of"),
+    (dict(gamma=1.5), "gamma"),
+])
+def test_invalid_configuration_is_a_clear_error(bad, match):
+    with pytest.raises(ValueError, match=match):
+        Config(**bad)
+
+
+def test_unknown_field_is_an_error():
+    with pytest.raises(ValueError, match=r"unknown configuration fields \['learning_rate'\]"):
+        preset("mountaincar", learning_rate=1.0)
+    with pytest.raises(ValueError, match="unknown configuration fields"):
+        Config.from_dict({**Config().to_dict(), "extra": 1})

@@ -1,0 +1,166 @@
+"""The trainer: determinism, resume after interruption, the results store, the command line."""
+
+import json
+
+import numpy as np
+import pytest
+
+from minimm.cli import main, parse_seeds
+from minimm.config import preset
+from minimm.results import RECORD_FIELDS, ResultsError, RunStore, load_run
+from minimm.trainer import Trainer, train
+
+# Short episodes keep these tests fast; everything else is the paper's Mountain Car preset.
+FAST = dict(compile=False, max_episode_steps=150)
+
+
+def configs(seeds=(0, 1), agents=("gated",), episodes=3, **kw):
+    return [preset("mountaincar", a, seed=s, episodes=episodes, **{**FAST, **kw}) for a in agents for s in seeds]
+
+
+def comparable(run):
+    return {k: v for k, v in run.records.items() if k != "wall_time"}
+
+
+def test_records_have_every_field_and_the_protocol_lengths():
+    (run,) = train(configs(seeds=(0,), episodes=2))
+    assert set(run.records) == set(RECORD_FIELDS) and run.episodes == 2
+    assert all(1 <= n <= 150 for n in run.records["train_length"] + run.records["test_length"])
+    assert run.records["updates"][0] == run.records["train_length"][0] - 64
+    assert run.records["intrinsic_return"][0] > 0  # the gated reward is never negative here
+
+
+def test_same_seed_same_records_other_seed_other_records():
+    a = train(configs(seeds=(0, 1)))
+    b = train(configs(seeds=(0, 1)))
+    assert comparable(a[0]) == comparable(b[0]) and comparable(a[1]) == comparable(b[1])
+    assert comparable(a[0]) != comparable(a[1])
+
+
+def test_resume_after_interruption_gives_the_uninterrupted_records(tmp_path):
+    whole = train(configs(), out=tmp_path / "whole")
+    # Interrupted in the middle of the second episode of each run, then started again.
+    first = Trainer(configs(), out=tmp_path / "cut")
+    first.run(max_agent_steps=2 * 220)
+    first.close()
+    assert [r.episodes for r in first.runs] == [1, 1]
+    resumed = Trainer(configs(), out=tmp_path / "cut")
+    assert [r.episodes for r in resumed.runs] == [1, 1]
+    again = resumed.run()
+    for w, r in zip(whole, again):
+        assert comparable(w) == comparable(r)
+    on_disk = load_run(tmp_path / "cut" / "mountaincar-gated-seed1.json")
+    assert comparable(on_disk) == comparable(whole[1])
+
+
+def test_resume_drops_records_past_the_last_checkpoint(tmp_path):
+    cfg = configs(seeds=(0,), episodes=4, checkpoint_every=2)
+    whole = train(cfg, out=tmp_path / "whole")
+    partial = Trainer(cfg, out=tmp_path / "cut")
+    partial.run(max_agent_steps=3 * 150)  # three episodes of at most 150 steps: records for 3, checkpoint at 2
+    partial.close()
+    assert partial.runs[0].episodes == 3
+    resumed = Trainer(cfg, out=tmp_path / "cut")
+    assert resumed.runs[0].episodes == 2
+    assert comparable(resumed.run()[0]) == comparable(whole[0])
+
+
+def test_a_finished_run_is_skipped_and_can_be_extended(tmp_path):
+    train(configs(seeds=(0,), episodes=2), out=tmp_path)
+    again = Trainer(configs(seeds=(0,), episodes=2), out=tmp_path)
+    again.run()
+    again.close()
+    assert again.agent_steps == 0
+    longer = train(configs(seeds=(0,), episodes=3), out=tmp_path)
+    assert longer[0].episodes == 3
+    assert comparable(longer[0]) == comparable(train(configs(seeds=(0,), episodes=3))[0])
+
+
+def test_other_configuration_is_refused_and_nothing_is_overwritten(tmp_path):
+    train(configs(seeds=(0,), episodes=1), out=tmp_path)
+    path = tmp_path / "mountaincar-gated-seed0.json"
+    before = path.read_bytes()
+    with pytest.raises(ResultsError, match=r"another configuration \(lr_actor"):
+        Trainer(configs(seeds=(0,), episodes=1, lr_actor=1e-3), out=tmp_path)
+    assert path.read_bytes() == before
+
+
+@pytest.mark.parametrize("damage", ["truncate", "garbage", "nan", "columns"])
+def test_corrupt_results_file_is_a_clear_error(tmp_path, damage):
+    train(configs(seeds=(0,), episodes=1), out=tmp_path)
+    path = tmp_path / "mountaincar-gated-seed0.json"
+    text = path.read_text()
+    data = json.loads(text)
+    if damage == "truncate":
+        text = text[: len(text) // 2]
+    elif damage == "garbage":
+        text = "not json at all"
+    elif damage == "nan":
+        text = text.replace('"test_return":[', '"test_return":[NaN,', 1)
+    else:
+        data["records"]["train_length"].append(5)
+        text = json.dumps(data)
+    path.write_text(text)
+    with pytest.raises(ResultsError, match="mountaincar-gated-seed0.json"):
+        Trainer(configs(seeds=(0,), episodes=1), out=tmp_path)
+    assert path.read_text() == text
+
+
+def test_a_run_being_trained_cannot_be_opened_twice(tmp_path):
+    first = Trainer(configs(seeds=(0,), episodes=1), out=tmp_path)
+    with pytest.raises(ResultsError, match="being trained by another process"):
+        Trainer(configs(seeds=(0,), episodes=1), out=tmp_path)
+    first.close()
+    Trainer(configs(seeds=(0,), episodes=1), out=tmp_path).close()
+
+
+def test_corrupt_checkpoint_is_a_clear_error(tmp_path):
+    train(configs(seeds=(0,), episodes=1), out=tmp_path)
+    (tmp_path / "mountaincar-gated-seed0.ckpt").write_bytes(b"\x00broken")
+    with pytest.raises(ResultsError, match="unreadable checkpoint"):
+        RunStore(tmp_path, configs(seeds=(0,), episodes=2)[0]).open()
+
+
+def test_population_rejects_duplicates_and_bad_names():
+    with pytest.raises(ValueError, match="same \\(agent, seed\\) twice"):
+        Trainer(configs(seeds=(0, 0)))
+    with pytest.raises(ValueError, match="unknown environment 'cartpole'"):
+        preset("cartpole", "gated")
+
+
+def test_cli_train_and_table(tmp_path, capsys):
+    out = tmp_path / "cli"
+    code = main(["train", "mountaincar", "--agent", "baseline,gated", "--seeds", "0-1", "--episodes", "1",
+                 "--out", str(out), "--no-compile", "--max-episode-steps", "100", "--quiet"])
+    assert code == 0
+    assert sorted(p.name for p in out.glob("*.json")) == [
+        "mountaincar-baseline-seed0.json", "mountaincar-baseline-seed1.json",
+        "mountaincar-gated-seed0.json", "mountaincar-gated-seed1.json"]
+    capsys.readouterr()
+    assert main(["table", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "gated" in text and "82.9 ± 6.2" in text  # the paper's value beside ours
+
+
+def test_cli_errors(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        main(["train", "pong"])
+    assert "invalid choice: 'pong'" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["train", "mountaincar", "--agent", "curious"])
+    assert "unknown agent 'curious'" in capsys.readouterr().err
+    assert main(["table", str(tmp_path / "missing")]) == 2
+    assert "no such results directory" in capsys.readouterr().err
+
+
+def test_parse_seeds():
+    assert parse_seeds("0-3") == [0, 1, 2, 3] and parse_seeds("1,5,7") == [1, 5, 7] and parse_seeds("0-1,4") == [0, 1, 4]
+    for bad in ("3-1", "a", "1,1"):
+        with pytest.raises(Exception, match="seeds"):
+            parse_seeds(bad)
+
+
+def test_agent_steps_per_second_is_recorded(tmp_path):
+    (run,) = train(configs(seeds=(0,), episodes=1), out=tmp_path)
+    meta = load_run(tmp_path / "mountaincar-gated-seed0.json").meta
+    assert meta["agent_steps_per_s"] > 0 and meta["population"] == 1 and np.isfinite(run.meta["agent_steps_per_s"])
