@@ -37,7 +37,7 @@ RECORD_FIELDS: tuple[str, ...] = (
     "train_length",      # its number of steps
     "intrinsic_return",  # sum of the intrinsic reward over the training episode's transitions
     "updates",           # DDPG updates made so far
-    "wall_time",         # seconds since the run (or its latest resumption) started
+    "wall_time",         # seconds of training so far (cumulative over resumptions)
 )
 
 

@@ -80,6 +80,10 @@ class Trainer:
             raise
         self.agent_steps = 0
         self._recent_tests: collections.deque[float] = collections.deque(maxlen=20)
+        # Wall time is cumulative per run: what a resumed run had recorded, plus the time spent in run().
+        self._wall_offset = [r.records["wall_time"][-1] if r.episodes else 0.0 for r in self.runs]
+        self._time_in_run = 0.0
+        self._obs: np.ndarray | None = None  # episode state, set by the first run()
 
     @property
     def population(self) -> int:
@@ -137,18 +141,28 @@ class Trainer:
         finally:
             torch.set_num_threads(threads_before)
 
+    def _start_episodes(self) -> None:
+        """Reset every unfinished run's environment and noise: the state a stopped run continues from."""
+        P = self.population
+        self._obs = np.zeros((P, self.env.observation_dim), dtype=np.float32)
+        self._active = np.array([not r.complete for r in self.runs])
+        for i in np.flatnonzero(self._active):
+            self._obs[i] = self.env.reset(int(i))
+            self.agent.reset_noise(int(i))
+        self._ep_return = np.zeros(P)
+        self._ep_intrinsic = np.zeros(P)
+        self._ep_length = np.zeros(P, dtype=np.int64)
+
     def _run(self, max_agent_steps: int | None) -> list[RunRecords]:
         start = time.perf_counter()
         agent_steps_at_start = self.agent_steps
         P = self.population
-        obs = np.zeros((P, self.env.observation_dim), dtype=np.float32)
-        active = np.array([not r.complete for r in self.runs])
-        for i in np.flatnonzero(active):
-            obs[i] = self.env.reset(int(i))
-            self.agent.reset_noise(int(i))
-        ep_return = np.zeros(P)
-        ep_intrinsic = np.zeros(P)
-        ep_length = np.zeros(P, dtype=np.int64)
+        if self._obs is None:
+            self._start_episodes()
+        # Episode state lives on the trainer, so run(max_agent_steps=…) in chunks equals one long run.
+        obs, active = self._obs, self._active
+        assert obs is not None
+        ep_return, ep_intrinsic, ep_length = self._ep_return, self._ep_intrinsic, self._ep_length
         bar = None
         if self.progress:
             from tqdm.auto import tqdm
@@ -175,11 +189,12 @@ class Trainer:
                 if len(ended):
                     test_return, test_length = self._test_episodes(ended)
                     elapsed = time.perf_counter() - start
+                    wall = self._time_in_run + elapsed
                     for k, i in enumerate(ended):
                         self._episode_done(int(i), dict(
                             test_return=test_return[k], test_length=test_length[k], train_return=ep_return[i],
                             train_length=ep_length[i], intrinsic_return=ep_intrinsic[i],
-                            updates=self.agent.updates[i], wall_time=elapsed))
+                            updates=self.agent.updates[i], wall_time=self._wall_offset[i] + wall))
                         self._recent_tests.append(float(test_return[k]))
                         ep_return[i] = ep_intrinsic[i] = ep_length[i] = 0
                         if self.runs[i].complete:
@@ -195,6 +210,7 @@ class Trainer:
             if bar is not None:
                 bar.close()
         elapsed = time.perf_counter() - start
+        self._time_in_run += elapsed
         rate = (self.agent_steps - agent_steps_at_start) / max(elapsed, 1e-9)
         for i, run in enumerate(self.runs):
             run.meta.update(agent_steps_per_s=rate, population=P, cores=os.cpu_count(),

@@ -53,6 +53,16 @@ def test_resume_after_interruption_gives_the_uninterrupted_records(tmp_path):
     assert comparable(on_disk) == comparable(whole[1])
 
 
+def test_training_in_chunks_equals_one_run():
+    whole = train(configs(seeds=(0,), episodes=2))
+    chunked = Trainer(configs(seeds=(0,), episodes=2))
+    for _ in range(10):
+        chunked.run(max_agent_steps=37)  # stops mid-episode, then carries on
+    runs = chunked.run()
+    assert comparable(runs[0]) == comparable(whole[0])
+    assert np.all(np.diff(runs[0].records["wall_time"]) >= 0)
+
+
 def test_resume_drops_records_past_the_last_checkpoint(tmp_path):
     cfg = configs(seeds=(0,), episodes=4, checkpoint_every=2)
     whole = train(cfg, out=tmp_path / "whole")

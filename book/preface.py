@@ -1,0 +1,73 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # Preface
+#
+# This book rebuilds, one piece at a time, the paper *Intrinsic Motivation Based on Predictive Surprise
+# Model* by Pecháč, Chovanec and Farkaš. An agent that only chases the environment's reward can settle for
+# doing nothing when every action costs and the reward is far away. The paper gives such an agent a
+# curiosity of its own: a **forward model** whose prediction error is a reward, a **meta-critic** that
+# predicts that error and rewards the *surprise* when its prediction is wrong, and a **gate** that lets the
+# stronger of the two signals through.
+#
+# **Learning objectives.** After the book you can
+#
+# - state the reinforcement-learning problem and train a DDPG agent on a continuous-control task;
+# - write down the paper's three intrinsic rewards (eq. 3, 5 and 7) and say what each one rewards;
+# - train the four agents of the paper's Table I and read their learning curves honestly;
+# - train many independent agents at once and know why that changes nothing but the speed.
+#
+# **Who it is for.** Students and teachers of a reinforcement-learning course who know Python, NumPy and
+# a little PyTorch. Every chapter is a notebook you can execute from top to bottom; every piece of code
+# the chapters build by hand is checked against the tested library `minimm`, which you can import in
+# your own work.
+#
+# ## Running the book
+#
+# Two commands, on a fresh machine with Python 3.11 (they create `.venv` themselves):
+#
+# ```bash
+# make book   # install, execute every chapter, build the HTML book into book/_build/html
+# make test   # install, run the library's tests and every chapter under nbval
+# ```
+#
+# **Fast mode.** Training is the slow part of every chapter. With the environment variable
+# `MINIMM_FAST=1` (the test command sets it) every chapter shrinks its training budgets so the whole book
+# executes in minutes; the figures then show less learning, and the text says where that matters. Without
+# it, each chapter uses the budgets it states, still minutes rather than hours. The paper-scale
+# replications are never run inside a chapter: they come from the command line
+# (`minimm replicate mountaincar`), and the chapters that discuss them load their stored results.
+
+# %%
+import platform
+
+import torch
+
+import minimm
+from minimm.fast import fast_mode
+
+print(f"minimm {minimm.__version__}, torch {torch.__version__}, Python {platform.python_version()}")
+print("fast mode:", "on (MINIMM_FAST=1): small training budgets" if fast_mode() else "off: the budgets each chapter states")
+
+# %% [markdown]
+# ## The chapters
+#
+# 1. **Reinforcement learning and the three environments**: MDPs, returns, policies; gymnasium's API;
+#    Mountain Car, Lunar Lander and Half Cheetah, and why two of them punish exploration.
+# 2. **DDPG from scratch**: actor, critic, replay, target networks, exploration noise — built by hand,
+#    then checked against `minimm`.
+# 3. **Prediction error as a reward**: the forward model (eq. 1–3).
+# 4. **The meta-critic and predictive surprise** (eq. 4–6).
+# 5. **Gating** (eq. 7) and the four agents side by side.
+# 6. **Training many agents at once**: the population axis, why it is exact, how fast it is.
