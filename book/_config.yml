@@ -31,5 +31,6 @@ sphinx:
         - jupytext.reads
         - fmt: py:percent
     nb_execution_show_tb: true
+    nb_render_markdown_format: myst  # Markdown outputs (display(Markdown(...)) tables) rendered like the text
     suppress_warnings: ["mystnb.unknown_mime_type"]
     html_show_copyright: false

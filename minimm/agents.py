@@ -43,6 +43,7 @@ from minimm.networks import (MLPSpec, Params, actor_spec, critic_spec, forward_m
 from minimm.noise import GaussianNoise, Noise, OrnsteinUhlenbeckNoise
 from minimm.optim import AdamState, adam_init, adam_step
 from minimm.replay import Batch, ReplayBuffer
+from minimm.rng import BlockStream
 
 KIND_CODES: dict[str, int] = {kind: code for code, kind in enumerate(AGENT_KINDS)}
 
@@ -111,8 +112,14 @@ def check_population(configs: Sequence[Config]) -> Config:
     return first
 
 
-def _stack(dicts: Sequence[Params]) -> Params:
-    return {k: torch.stack([d[k] for d in dicts]) for k in dicts[0]}
+def _check_finite(name: str, value: np.ndarray, indices: np.ndarray) -> None:
+    """Raise FloatingPointError naming the agents whose rows of ``value`` hold NaN or inf."""
+    value = np.asarray(value)
+    if np.isfinite(value.sum()):  # one reduction on the hot path; locate the culprits only on failure
+        return
+    rows = ~np.isfinite(value.reshape(len(indices), -1)).all(axis=1)
+    if rows.any():
+        raise FloatingPointError(f"{name} of agent(s) {indices[rows].tolist()} contains NaN or inf: {value[rows].tolist()}")
 
 
 class PopulationAgent:
@@ -173,6 +180,12 @@ class PopulationAgent:
             self.noise = GaussianNoise(noise_rngs, action_dim, c.noise_sigma)
         self.ddpg_settings = DDPGSettings(c.gamma, c.tau, c.lr_actor, c.lr_critic)
         self.motivation_settings = MotivationSettings.from_config(c)
+        # Minibatch rows come from per-agent uniform streams, one per purpose.
+        self.samplers = {
+            name: BlockStream([g[name] for g in self.generators], "uniform", 64 * batch)
+            for name, batch in (("replay", c.batch_size), ("fm_replay", c.motivation_batch_size),
+                                ("mc_replay", c.motivation_batch_size))
+        }
         self.updates = np.zeros(self.population, dtype=np.int64)
         step: Callable[..., Any] = self._train_step
         act: Callable[..., Tensor] = self._actor_forward
@@ -206,9 +219,7 @@ class PopulationAgent:
         obs = np.asarray(obs)
         if obs.shape != (len(idx), self.obs_dim):
             raise ValueError(f"obs has shape {obs.shape}, expected ({len(idx)}, {self.obs_dim})")
-        if not np.isfinite(obs).all():
-            bad = idx[~np.isfinite(obs).all(axis=1)]
-            raise FloatingPointError(f"state of agent(s) {bad.tolist()} contains NaN or inf: {obs[~np.isfinite(obs).all(axis=1)]}")
+        _check_finite("state", obs, idx)
         with torch.no_grad():
             out = self._act_fn(self.nets["actor"], self._padded(obs, idx, self.obs_dim))
         action = out[idx, 0].numpy().astype(np.float64)
@@ -225,13 +236,16 @@ class PopulationAgent:
                            mask: Tensor) -> tuple[dict[str, Params], dict[str, AdamState], Tensor, Tensor]:
         """Online step on the current transition; also returns its e and ẽ (before the step)."""
         specs, s = self.specs, self.motivation_settings
-        obs, action, next_obs = current["obs"], current["action"], current["next_obs"]
+        # The transition twice: the mean over two equal samples gives exactly the same loss and gradient,
+        # but torch.compile then keeps the weight gradient a matrix product instead of turning the
+        # one-sample outer product into a slow loop fused with Adam (a quarter of the compiled time).
+        obs, action, next_obs = (current[k].expand(-1, 2, -1) for k in ("obs", "action", "next_obs"))
         g_fm, error = grad(forward_model_loss, has_aux=True)(mot["fm"], specs["fm"], obs, action, next_obs)
         # The meta-critic's target is the error of the forward model before its own step.
         g_mc, estimate = grad(meta_critic_loss, has_aux=True)(mot["mc"], specs["mc"], obs, action, error)
         fm, opt_fm = adam_step(mot["fm"], g_fm, opt["fm"], s.lr_fm, mask)
         mc, opt_mc = adam_step(mot["mc"], g_mc, opt["mc"], s.lr_mc, mask)
-        return {"fm": fm, "mc": mc}, {"fm": opt_fm, "mc": opt_mc}, error, estimate
+        return {"fm": fm, "mc": mc}, {"fm": opt_fm, "mc": opt_mc}, error[:, :1], estimate[:, :1]
 
     def _motivation_replay(self, mot: dict[str, Params], opt: dict[str, AdamState], fm_batch: Batch,
                            mc_batch: Batch, mask: Tensor) -> tuple[dict[str, Params], dict[str, AdamState]]:
@@ -289,9 +303,7 @@ class PopulationAgent:
         if np.shape(reward) != (n,) or np.shape(done) != (n,):
             raise ValueError(f"reward and done must have shape ({n},), got {np.shape(reward)} and {np.shape(done)}")
         for name, value in (("obs", obs), ("action", action), ("reward", reward), ("next_obs", next_obs)):
-            finite = np.isfinite(np.asarray(value, dtype=np.float64)).reshape(n, -1).all(axis=1)
-            if not finite.all():
-                raise FloatingPointError(f"{name} of agent(s) {idx[~finite].tolist()} contains NaN or inf")
+            _check_finite(name, value, idx)
         t = lambda x: torch.as_tensor(np.asarray(x, dtype=self.np_dtype))  # noqa: E731
         self.buffer.add(idx, t(obs), t(action), t(reward), t(next_obs), t(done))
         if self.motivation_buffer is not self.buffer:
@@ -299,7 +311,7 @@ class PopulationAgent:
         stepping = np.zeros(self.population, dtype=bool)
         stepping[idx] = True
         ddpg_mask = stepping & (self.buffer.size > self.config.batch_size)
-        batch = self.buffer.sample(self.config.batch_size, [g["replay"] for g in self.generators], ddpg_mask)
+        batch = self.buffer.sample(self.config.batch_size, self.samplers["replay"], ddpg_mask)
         current = {
             "obs": self._padded(np.asarray(obs), idx, self.obs_dim),
             "action": self._padded(np.asarray(action), idx, self.action_dim),
@@ -310,8 +322,8 @@ class PopulationAgent:
             motivation_mask = stepping & (self.motivation_buffer.size > self.config.motivation_batch_size)
             if self.uses_motivation:
                 b = self.config.motivation_batch_size
-                fm_batch = self.motivation_buffer.sample(b, [g["fm_replay"] for g in self.generators], motivation_mask)
-                mc_batch = self.motivation_buffer.sample(b, [g["mc_replay"] for g in self.generators], motivation_mask)
+                fm_batch = self.motivation_buffer.sample(b, self.samplers["fm_replay"], motivation_mask)
+                mc_batch = self.motivation_buffer.sample(b, self.samplers["mc_replay"], motivation_mask)
         else:
             motivation_mask = stepping
         self.nets, self.opt, info = self._step_fn(
@@ -358,6 +370,7 @@ class PopulationAgent:
             "motivation_buffer": None if self.motivation_buffer is self.buffer else self.motivation_buffer.get_state(index),
             "noise": self.noise.get_state(index),
             "generators": {name: g.bit_generator.state for name, g in self.generators[index].items()},
+            "samplers": {name: stream.get_state(index) for name, stream in self.samplers.items()},
         }
 
     def set_agent_state(self, index: int, state: dict[str, Any]) -> None:
@@ -376,4 +389,6 @@ class PopulationAgent:
         self.noise.set_state(index, state["noise"])
         for name, g in self.generators[index].items():
             g.bit_generator.state = state["generators"][name]
+        for name, stream in self.samplers.items():
+            stream.set_state(index, state["samplers"][name])
         self.updates[index] = state["updates"]

@@ -1,14 +1,25 @@
-"""From per-episode records to the paper's figures: Table II and the smoothed curves of Fig. 3."""
+"""From per-episode records to the paper's results: Table II with confidence intervals, the smoothed
+learning curves of Fig. 3, and a significance test for each of the paper's claims.
+
+The paper reports mean ± std over 10 (Mountain Car) or 5 runs and draws its conclusions by eye. Here every
+conclusion it states is a :class:`Claim` with a one-sided test, and the verdicts say what 5-10 runs can and
+cannot show. Nothing here needs torch: the functions read :class:`minimm.results.RunRecords`.
+"""
 
 from __future__ import annotations
 
+import math
 from collections import defaultdict
-from typing import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
-from minimm.config import AGENT_KINDS
-from minimm.results import RunRecords
+from minimm.config import AGENT_KINDS, ENV_NAMES
+from minimm.statistics import PermutationResult, TTestResult, bootstrap_ci, holm, permutation_test, welch_t_test
+
+if TYPE_CHECKING:  # only for annotations: importing minimm.results loads torch
+    from minimm.results import RunRecords
 
 #: The paper's Table II (average cumulative reward per episode), mean ± std across runs.
 PAPER_TABLE_II: dict[str, dict[str, tuple[float, float] | None]] = {
@@ -17,9 +28,25 @@ PAPER_TABLE_II: dict[str, dict[str, tuple[float, float] | None]] = {
     "halfcheetah": {"baseline": (782.6, 174.2), "forward_model": (523.6, 133.3), "meta_critic": None, "gated": (485.3, 178.3)},
 }
 
+#: The paper's names of the environments (Fig. 3 panel titles) and of the agents (Table I).
+ENV_TITLES: dict[str, str] = {"mountaincar": "Mountain car", "lunarlander": "Lunar lander", "halfcheetah": "Half cheetah"}
+AGENT_LABELS: dict[str, str] = {"baseline": "baseline", "forward_model": "forward model",
+                                "meta_critic": "meta-critic", "gated": "meta-critic gated"}
+
+_AGENT_ORDER = {k: i for i, k in enumerate(AGENT_KINDS)}
+_ENV_ORDER = {k: i for i, k in enumerate(ENV_NAMES)}
+
+
+def _key_order(key: tuple[str, str]) -> tuple[int, int]:
+    return _ENV_ORDER.get(key[0], len(_ENV_ORDER)), _AGENT_ORDER.get(key[1], len(_AGENT_ORDER))
+
 
 def smooth(values: Sequence[float] | np.ndarray, alpha: float = 0.01) -> np.ndarray:
-    """The paper's smoothing ``r̃_t = (1 - α) r̃_{t-1} + α r_t`` with ``r̃_0 = 0`` (α = 0.01)."""
+    """The paper's smoothing ``r̃_t = (1 - α) r̃_{t-1} + α r_t`` with ``r̃_0 = 0`` (α = 0.01, §V).
+
+    Starting from 0 pulls the first ~1/α = 100 episodes towards 0 whatever the agent does; we keep it for
+    curves comparable with Fig. 3. ``smooth([100, 100])`` → ``[1.0, 1.99]``.
+    """
     out = np.empty(len(values))
     acc = 0.0
     for t, v in enumerate(values):
@@ -28,45 +55,360 @@ def smooth(values: Sequence[float] | np.ndarray, alpha: float = 0.01) -> np.ndar
     return out
 
 
-def run_score(run: RunRecords) -> float:
-    """Table II value of one run: the mean test return over all its episodes."""
+def run_score(run: RunRecords, episodes: int | None = None) -> float:
+    """Table II value of one run: the mean test return over all its episodes (or its first ``episodes``)."""
     if run.episodes == 0:
         raise ValueError(f"run {run.config.agent} seed {run.config.seed} has no episodes")
-    return float(np.mean(run.records["test_return"]))
+    returns = run.records["test_return"]
+    return float(np.mean(returns if episodes is None else returns[:episodes]))
 
 
-def table(runs: Sequence[RunRecords]) -> dict[tuple[str, str], dict[str, float]]:
-    """Per (environment, agent): number of runs, mean and std (ddof=1) of the run scores, and the
-    episodes per run (minimum over runs)."""
+def _groups(runs: Sequence[RunRecords]) -> dict[tuple[str, str], list[RunRecords]]:
+    """Runs with at least one episode, by (environment, agent), in the paper's order."""
     groups: dict[tuple[str, str], list[RunRecords]] = defaultdict(list)
     for run in runs:
         if run.episodes:
             groups[(run.config.env, run.config.agent)].append(run)
+    return dict(sorted(groups.items(), key=lambda kv: _key_order(kv[0])))
+
+
+def table(runs: Sequence[RunRecords], confidence: float = 0.95, seed: int = 0) -> dict[tuple[str, str], dict[str, float]]:
+    """Table II per (environment, agent).
+
+    Returns
+    -------
+    dict
+        ``runs``; ``mean`` and ``std`` (ddof = 1; nan for one run) of the run scores (:func:`run_score`);
+        ``ci_low`` and ``ci_high``, the percentile bootstrap interval of the mean
+        (:func:`minimm.statistics.bootstrap_ci`, 10,000 resamples, seeded; nan for one run); and
+        ``episodes``, the fewest episodes of any of its runs.
+    """
     out = {}
-    for key, members in groups.items():
+    for key, members in _groups(runs).items():
         scores = np.array([run_score(r) for r in members])
+        low, high = bootstrap_ci(scores, confidence=confidence, seed=seed)
         out[key] = {
             "runs": len(scores),
             "mean": float(scores.mean()),
             "std": float(scores.std(ddof=1)) if len(scores) > 1 else float("nan"),
+            "ci_low": low,
+            "ci_high": high,
             "episodes": min(r.episodes for r in members),
         }
     return out
 
 
 def format_table(runs: Sequence[RunRecords]) -> str:
-    """Table II as text: each run's score, then mean ± std per agent beside the paper's value."""
+    """Table II as text: each run's score, then per agent mean ± std, the 95 % bootstrap interval of the
+    mean, and the paper's mean ± std."""
     lines = ["run                                   episodes   mean test return"]
     for r in runs:
         if r.episodes:
             lines.append(f"{r.config.env:12s} {r.config.agent:14s} seed {r.config.seed:<4d} {r.episodes:8d}   {run_score(r):10.2f}")
     lines.append("")
-    lines.append("environment  agent           runs  episodes   ours (mean ± std)    paper")
-    summary = table(runs)
-    order = {k: i for i, k in enumerate(AGENT_KINDS)}
-    for (env, agent), s in sorted(summary.items(), key=lambda kv: (kv[0][0], order[kv[0][1]])):
+    lines.append("environment  agent           runs  episodes   ours (mean ± std)    95 % CI of the mean    paper")
+    for (env, agent), s in table(runs).items():
         paper = PAPER_TABLE_II.get(env, {}).get(agent)
         paper_text = f"{paper[0]:.1f} ± {paper[1]:.1f}" if paper else "–"
         std = "n/a" if np.isnan(s["std"]) else f"{s['std']:.1f}"
-        lines.append(f"{env:12s} {agent:14s} {s['runs']:4d}  {s['episodes']:8d}   {s['mean']:8.1f} ± {std:<8s}  {paper_text}")
+        ci = "n/a" if np.isnan(s["ci_low"]) else f"[{s['ci_low']:.1f}, {s['ci_high']:.1f}]"
+        lines.append(f"{env:12s} {agent:14s} {s['runs']:4d}  {s['episodes']:8d}   "
+                     f"{s['mean']:8.1f} ± {std:<8s}  {ci:<21s}  {paper_text}")
+    lines.append("(95 % CI: percentile bootstrap of the mean of the run scores, 10,000 resamples; "
+                 "with 5 runs it covers nearer 85 % than 95 %)")
+    return "\n".join(lines)
+
+
+def curves(runs: Sequence[RunRecords], smoothing: float = 0.01) -> dict[tuple[str, str], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+    """Learning curves as in Fig. 3: smoothed test returns, averaged over runs.
+
+    Each run's test returns are smoothed with the paper's ``r̃_t = 0.99 r̃_{t−1} + 0.01 r_t``, ``r̃_0 = 0``
+    (:func:`smooth`, ``smoothing`` = α); then, per episode, the mean over runs and a band of **mean ± one
+    standard deviation across runs** (ddof = 1). The band shows how much runs differ from each other, not
+    the uncertainty of the mean (that would be narrower by √runs). Runs of unequal length (some still
+    training) are cut to their common prefix, so every point averages the same runs.
+
+    Returns
+    -------
+    dict
+        ``(env, agent)`` → ``(episodes, mean, low, high)``; ``episodes`` counts from 1. With a single run
+        the band is empty (``low = high = mean``).
+    """
+    out = {}
+    for key, members in _groups(runs).items():
+        n = min(r.episodes for r in members)
+        smoothed = np.array([smooth(r.records["test_return"][:n], alpha=smoothing) for r in members])
+        mean = smoothed.mean(axis=0)
+        std = smoothed.std(axis=0, ddof=1) if len(members) > 1 else np.zeros(n)
+        out[key] = (np.arange(1, n + 1), mean, mean - std, mean + std)
+    return out
+
+
+def instability(returns: Sequence[float] | np.ndarray, fraction: float = 0.5, detrend: bool = False) -> float:
+    """How much a run's test return swings once learning has settled: the standard deviation (ddof = 1)
+    of its test returns over the last ``fraction`` of its episodes. Smaller = more stable.
+
+    Why this measure: the paper's Half Cheetah claim (Fig. 3c) is that the baseline "did not reach stable
+    policy" while the motivated agents "were more stable". The test episodes are noise-free, so the
+    episode-to-episode spread of their return is the policy changing (or being fragile), not exploration
+    noise. The first half of training is left out because there every agent's return moves a lot as it
+    learns; what the paper calls stability is the second half. It is measured per run, so the runs of an
+    agent give a sample that can be tested like the Table II scores.
+
+    Caveats, said in the book: an agent whose return is still climbing steadily in the second half gets
+    a larger value for that trend (``detrend=True`` takes the residuals of a least-squares line instead),
+    and the value scales with the return, so an agent with higher returns may swing more in absolute terms.
+
+    Parameters
+    ----------
+    returns
+        One run's test returns, episode by episode.
+    fraction
+        Share of the episodes, counted from the end, that is measured (0.5: the last half).
+    detrend
+        Subtract the least-squares line through the measured episodes first.
+    """
+    if not 0.0 < fraction <= 1.0:
+        raise ValueError(f"fraction must be in (0, 1], got {fraction}")
+    r = np.asarray(returns, dtype=float)
+    tail = r[int(len(r) * (1.0 - fraction)):]
+    needed = 3 if detrend else 2
+    if len(tail) < needed:
+        raise ValueError(f"instability needs at least {needed} episodes in the measured part, got {len(tail)} "
+                         f"of {len(r)} episodes")
+    if detrend:
+        x = np.arange(len(tail), dtype=float)
+        slope, intercept = np.polyfit(x, tail, 1)
+        return float(np.std(tail - (slope * x + intercept), ddof=2))  # two parameters fitted
+    return float(np.std(tail, ddof=1))
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """One one-sided comparison inside a :class:`Claim`: is ``subject``'s measure greater than ``other``'s?
+
+    ``difference`` is mean(subject) − mean(other); ``welch`` and ``permutation`` are the raw tests (None
+    when an agent has fewer than 2 runs); ``p_welch`` and ``p_permutation`` are Holm-adjusted over the
+    claim's comparisons; ``p_value`` is the larger of those two. ``p_reverse`` is the same for the
+    opposite hypothesis (other's measure greater): it says whether a contradiction is more than chance.
+    """
+
+    subject: str
+    other: str
+    n_subject: int
+    n_other: int
+    mean_subject: float
+    mean_other: float
+    difference: float
+    welch: TTestResult | None
+    permutation: PermutationResult | None
+    p_welch: float
+    p_permutation: float
+    p_value: float
+    p_reverse: float
+    verdict: str
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One of the paper's claims and the verdict of these runs on it.
+
+    Attributes
+    ----------
+    name, environment
+        E.g. "gated best on Mountain Car", "mountaincar".
+    statement
+        What the paper says, quoted, with where.
+    test
+        The test used, in words: measure, tests, correction.
+    statistic
+        Welch's t of the comparison that decides the verdict (the one with the largest adjusted p-value);
+        nan when nothing could be tested.
+    p_value
+        That comparison's adjusted p-value: the larger of the Holm-corrected Welch and permutation
+        p-values. The claim holds only if every comparison holds, so this is the claim's p-value.
+    verdict
+        "supported (p = …)", "not supported at these run counts (…)", "contradicted: …" or
+        "cannot be tested: …".
+    comparisons
+        Each comparison with its own tests.
+    episodes, alpha
+        Episodes per run used (the common prefix of the environment's runs) and the significance level.
+    """
+
+    name: str
+    environment: str
+    statement: str
+    test: str
+    statistic: float
+    p_value: float
+    verdict: str
+    comparisons: tuple[Comparison, ...]
+    episodes: int
+    alpha: float
+
+
+def _p_text(p: float) -> str:
+    if math.isnan(p):
+        return "p = n/a"
+    return "p < 0.001" if p < 0.001 else f"p = {p:.2g}"
+
+
+# name, environment, subject agent, the others, measure, the paper's words
+_CLAIMS: tuple[tuple[str, str, str, tuple[str, ...], str, str], ...] = (
+    ("gated best on Mountain Car", "mountaincar", "gated", ("baseline", "forward_model", "meta_critic"), "score",
+     "\"The model with gated meta-critic was the best of all\" (§V, Fig. 3a; Table II: 82.9 against at most 68.8)"),
+    ("gated best on Lunar Lander", "lunarlander", "gated", ("baseline", "forward_model", "meta_critic"), "score",
+     "\"the most effective was the agent with a gated meta-critic module\" (Fig. 3 caption; Table II: 130.8 "
+     "against at most 79.5)"),
+    ("baseline best on Half Cheetah", "halfcheetah", "baseline", ("forward_model", "gated"), "score",
+     "\"the baseline agent outperformed both agents with motivation\" (§V, Fig. 3c; Table II: 782.6 against "
+     "523.6 and 485.3)"),
+    ("motivated agents more stable on Half Cheetah", "halfcheetah", "baseline", ("forward_model", "gated"), "instability",
+     "\"Both agents with motivation modules were more stable\" (Fig. 3 caption; §V adds that the gated agent's "
+     "\"stability was very similar\" to the baseline's)"),
+)
+
+
+def _measure(runs: list[RunRecords], measure: str, episodes: int) -> np.ndarray:
+    if measure == "score":
+        return np.array([run_score(r, episodes) for r in runs])
+    return np.array([instability(r.records["test_return"][:episodes]) for r in runs])
+
+
+def _contradiction(measure: str, subject: str, other: str) -> str:
+    if measure == "score":
+        return f"{other} scored higher"
+    return f"{subject}'s returns swing less than {other}'s"
+
+
+def claims(runs: Sequence[RunRecords], alpha: float = 0.05, seed: int = 0, max_exact: int = 20_000,
+           resamples: int = 20_000) -> list[Claim]:
+    """Test the paper's claims on these runs.
+
+    The claims (REPLICATION.md §4): the gated agent is best on Mountain Car and on Lunar Lander (gated
+    against each other agent present); the baseline is best on Half Cheetah (against forward_model and
+    gated); the motivated agents are more stable on Half Cheetah (the baseline's :func:`instability` is
+    greater than forward_model's and gated's). A claim whose environment, subject agent or all of whose
+    other agents are absent is skipped.
+
+    Each comparison is one-sided, on one value per run: the run score (mean test return, Table II) or
+    the instability, both over the first N episodes, N being the fewest episodes of any run of that
+    environment, so that runs still training are compared on equal terms. Two tests: Welch's t-test
+    (scipy's ``ttest_ind(equal_var=False, alternative="greater")``) and a permutation test on the
+    difference of means (exact up to ``max_exact`` arrangements, else ``resamples`` seeded random ones).
+    Each test's p-values are Holm-corrected over the claim's comparisons, and a comparison's p-value is
+    the larger of the two, so a verdict needs both tests. (The claim needs every comparison to hold; for
+    such an intersection–union claim Holm is conservative, which at 5-10 runs we prefer.)
+
+    Verdicts: "cannot be tested: agent X has fewer than 2 runs"; "contradicted: …" when the observed
+    difference has the wrong sign, with the p-value of the reverse hypothesis (same tests, same
+    correction) and "which could be chance" when that is not below ``alpha`` either; "supported (p = …)"
+    when p < ``alpha``; otherwise "not supported at these run counts (p = …): the difference could be
+    chance". Not supported is not evidence against the claim: 5 runs detect only large differences.
+    """
+    groups = _groups(runs)
+    found: list[Claim] = []
+    for name, env, subject, others, measure, statement in _CLAIMS:
+        present = [o for o in others if (env, o) in groups]
+        if (env, subject) not in groups or not present:
+            continue
+        episodes = min(r.episodes for (e, _), members in groups.items() if e == env for r in members)
+        if measure == "score":
+            what = f"run scores (each run's mean test return over episodes 1-{episodes})"
+        else:
+            start = int(episodes * 0.5)
+            what = f"each run's std of its test returns over episodes {start + 1}-{episodes} (instability)"
+        test = (f"one-sided Welch t-test and one-sided permutation test on the difference of means of {what}; "
+                f"p = the larger of the two, each Holm-corrected over {len(present)} comparison"
+                f"{'s' if len(present) > 1 else ''}; alpha = {alpha}")
+        if measure == "instability" and episodes < 3:
+            verdict = f"cannot be tested: the runs have only {episodes} episode{'s' if episodes > 1 else ''}"
+            found.append(Claim(name, env, statement, test, float("nan"), float("nan"), verdict, (), episodes, alpha))
+            continue
+
+        raw = []  # (other, values of other, welch, permutation, reverse welch, reverse permutation)
+        a = _measure(groups[(env, subject)], measure, episodes)
+        for other in present:
+            b = _measure(groups[(env, other)], measure, episodes)
+            if len(a) >= 2 and len(b) >= 2:
+                tests = [welch_t_test(a, b, alternative=alt) for alt in ("greater", "less")]
+                tests += [permutation_test(a, b, alternative=alt, max_exact=max_exact, resamples=resamples, seed=seed)
+                          for alt in ("greater", "less")]
+                raw.append((other, b, tests[0], tests[2], tests[1], tests[3]))
+            else:
+                raw.append((other, b, None, None, None, None))
+        testable = [i for i, r in enumerate(raw) if r[2] is not None]
+
+        def adjusted(column: int) -> dict[int, float]:
+            # A Welch p of nan (both samples constant and equal) is no evidence: count it as 1.
+            ps = [raw[i][column].p_value for i in testable]
+            return dict(zip(testable, holm([1.0 if math.isnan(x) else x for x in ps]).tolist()))
+
+        adj_w, adj_p, adj_w_rev, adj_p_rev = (adjusted(col) for col in (2, 3, 4, 5))
+
+        comparisons = []
+        for i, (other, b, w, p, _, _) in enumerate(raw):
+            diff = float(a.mean() - b.mean())
+            if w is None:
+                short = [ag for ag, n in ((subject, len(a)), (other, len(b))) if n < 2]
+                verdict = "cannot be tested: " + " and ".join(f"agent {ag}" for ag in short) + \
+                          (" has" if len(short) == 1 else " have") + " fewer than 2 runs"
+                pw = pp = pv = prev = float("nan")
+            else:
+                pw, pp = adj_w[i], adj_p[i]
+                pv, prev = max(pw, pp), max(adj_w_rev[i], adj_p_rev[i])
+                if diff < 0:
+                    # The wrong sign is a contradiction of the claim as stated; whether the reverse is more
+                    # than chance is a separate question, answered by the reverse test.
+                    chance = ", which could be chance" if prev >= alpha else ""
+                    verdict = (f"contradicted: {_contradiction(measure, subject, other)} "
+                               f"(difference {diff:+.3g}; reverse {_p_text(prev)}{chance})")
+                elif pv < alpha:
+                    verdict = f"supported ({_p_text(pv)})"
+                else:
+                    verdict = f"not supported at these run counts ({_p_text(pv)}): the difference could be chance"
+            comparisons.append(Comparison(subject, other, len(a), len(b), float(a.mean()), float(b.mean()), diff,
+                                          w, p, pw, pp, pv, prev, verdict))
+
+        contradicted = [c for c in comparisons if c.verdict.startswith("contradicted")]
+        untestable = [c for c in comparisons if c.welch is None]
+        tested = [c for c in comparisons if c.welch is not None]
+        decider = max(tested, key=lambda c: c.p_value) if tested else None
+        if contradicted:
+            verdict = "contradicted: " + "; ".join(c.verdict.removeprefix("contradicted: ") for c in contradicted)
+        elif untestable:
+            verdict = "; ".join(c.verdict for c in untestable)
+        elif all(c.p_value < alpha for c in tested):
+            verdict = f"supported ({_p_text(decider.p_value)})"
+        else:
+            against = f"against {decider.other}: " if len(tested) > 1 else ""
+            verdict = f"not supported at these run counts ({against}{_p_text(decider.p_value)}): the difference could be chance"
+        statistic = decider.welch.statistic if decider else float("nan")
+        p_value = decider.p_value if decider else float("nan")
+        found.append(Claim(name, env, statement, test, statistic, p_value, verdict, tuple(comparisons), episodes, alpha))
+    return found
+
+
+def format_claims(found: Sequence[Claim]) -> str:
+    """The claims as text: per claim the paper's words, the test, the verdict, then each comparison."""
+    if not found:
+        return ("Claims of the paper: none can be tested on these runs (they need gated and another agent on "
+                "Mountain Car or Lunar Lander, or baseline and forward_model or gated on Half Cheetah).")
+    lines = ["Claims of the paper, tested on these runs",
+             "(one-sided tests; p: the larger of Welch's t-test and a permutation test, Holm-corrected "
+             "over the claim's comparisons)"]
+    for c in found:
+        lines += ["", f"{c.name}  [{c.environment}, {c.episodes} episodes per run]",
+                  f"  paper:   {c.statement}", f"  test:    {c.test}", f"  verdict: {c.verdict}"]
+        for k in c.comparisons:
+            head = f"    {k.subject} vs {k.other:14s} runs {k.n_subject} vs {k.n_other}   " \
+                   f"means {k.mean_subject:.2f} vs {k.mean_other:.2f} (difference {k.difference:+.2f})"
+            lines.append(head)
+            if k.welch is not None and k.permutation is not None:
+                kind = "exact" if k.permutation.exact else "Monte Carlo"
+                lines.append(f"      Welch t = {k.welch.statistic:.2f} (df {k.welch.df:.1f}), p = {k.welch.p_value:.3g}, "
+                             f"Holm {k.p_welch:.3g};  permutation ({kind}, {k.permutation.arrangements} splits) "
+                             f"p = {k.permutation.p_value:.3g}, Holm {k.p_permutation:.3g}")
+            lines.append(f"      → {k.verdict}")
     return "\n".join(lines)

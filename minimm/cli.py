@@ -1,4 +1,5 @@
-"""Command line: ``minimm train …``, ``minimm replicate …``, ``minimm table …`` (also ``python -m minimm``).
+"""Command line: ``minimm train …``, ``minimm replicate …``, ``minimm table …``, ``minimm plot …``
+(also ``python -m minimm``).
 
 Every configuration field is a flag of ``train`` (``--lr-actor 3e-4``, ``--actor-hidden 64,64``,
 ``--no-compile``), generated from :class:`minimm.config.Config` with its description as help.
@@ -108,8 +109,12 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--quiet", action="store_true", help="no progress bar")
     add_config_flags(rp)
 
-    tb = sub.add_parser("table", help="print the Table II figure for the runs in a directory")
+    tb = sub.add_parser("table", help="print the Table II figure for the runs in a directory, and test the paper's claims")
     tb.add_argument("directory", type=Path)
+
+    pl = sub.add_parser("plot", help="draw the learning curves (Fig. 3) of the runs in a directory to a PNG")
+    pl.add_argument("directory", type=Path)
+    pl.add_argument("--out", type=Path, default=None, help="image file to write (default DIRECTORY/curves.png)")
     return parser
 
 
@@ -146,7 +151,7 @@ def cmd_replicate(args: argparse.Namespace) -> int:
 
 
 def cmd_table(args: argparse.Namespace) -> int:
-    from minimm.analysis import format_table
+    from minimm.analysis import claims, format_claims, format_table
     from minimm.results import load_experiment
 
     runs = load_experiment(args.directory)
@@ -154,6 +159,21 @@ def cmd_table(args: argparse.Namespace) -> int:
         print(f"{args.directory}: no run files (*-seed*.json)", file=sys.stderr)
         return 1
     print(format_table(runs))
+    print()
+    print(format_claims(claims(runs)))
+    return 0
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    from minimm.plots import plot_experiment
+    from minimm.results import load_experiment
+
+    runs = load_experiment(args.directory)
+    if not any(r.episodes for r in runs):
+        print(f"{args.directory}: no run files with episodes (*-seed*.json)", file=sys.stderr)
+        return 1
+    out = args.out if args.out is not None else args.directory / "curves.png"
+    print(plot_experiment(args.directory, out))
     return 0
 
 
@@ -162,7 +182,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     args = build_parser().parse_args(argv)
     try:
-        commands = {"train": cmd_train, "replicate": cmd_replicate, "table": cmd_table}
+        commands = {"train": cmd_train, "replicate": cmd_replicate, "table": cmd_table, "plot": cmd_plot}
         return commands[args.command](args)
     except (ResultsError, ValueError) as err:
         print(f"minimm: error: {err}", file=sys.stderr)

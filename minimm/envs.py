@@ -47,11 +47,13 @@ Findings about the wrapped environments (gymnasium 1.4, pybullet-envs-gymnasium 
 from __future__ import annotations
 
 import abc
+import contextlib
 import copy
 import importlib
 import importlib.util
+import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 import gymnasium
@@ -115,6 +117,35 @@ def _ensure_lunar_lander_importable() -> None:
     importlib.import_module("gymnasium.envs").box2d = package  # as a normal import would
 
 
+def _flush_c_stdio() -> None:
+    try:
+        import ctypes
+
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError):
+        pass
+
+
+@contextlib.contextmanager
+def _quiet_stdout() -> Iterator[None]:
+    """Silence the process's file descriptor 1 (C-level prints that Python cannot capture)."""
+    sys.stdout.flush()
+    try:
+        saved = os.dup(1)
+    except OSError:  # no usable stdout at all: nothing to silence
+        yield
+        return
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        yield
+    finally:
+        _flush_c_stdio()  # C's stdout buffer would otherwise empty itself later, into the real stdout
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(devnull)
+
+
 def _connect_direct(env: gymnasium.Env) -> None:
     """Give a pybullet env its own DIRECT physics client before its first reset.
 
@@ -127,7 +158,8 @@ def _connect_direct(env: gymnasium.Env) -> None:
     base = env.unwrapped
     if getattr(base, "physicsClientId", 0) >= 0:
         return  # already connected (or not a pybullet env)
-    client = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
+    with _quiet_stdout():  # pybullet's C code prints "argv[0]=" on every connection
+        client = bullet_client.BulletClient(connection_mode=pybullet.DIRECT)
     client.resetSimulation()
     client.setPhysicsEngineParameter(deterministicOverlappingPairs=1)
     client.configureDebugVisualizer(pybullet.COV_ENABLE_GUI, 0)
@@ -160,7 +192,8 @@ def make_env(name: str, **kwargs: Any) -> gymnasium.Env:
     """
     env_id = ENV_IDS[_check_name(name)]
     if name == "halfcheetah":
-        import pybullet_envs_gymnasium  # noqa: F401  # registers HalfCheetahBulletEnv-v0
+        with _quiet_stdout():  # pybullet prints its build time when first imported
+            import pybullet_envs_gymnasium  # noqa: F401  # registers HalfCheetahBulletEnv-v0
     elif name == "lunarlander":
         _ensure_lunar_lander_importable()
     env = gymnasium.make(env_id, **kwargs)

@@ -1,7 +1,7 @@
 """Exploration noise added to the actor's output, one independent process per agent of a population.
 
-Each agent draws from its own ``numpy.random.Generator``, so agent i's noise is the same whether it is
-trained alone or in a population of any size.
+Each agent draws from its own ``numpy.random.Generator`` (in blocks, :class:`minimm.rng.BlockStream`), so
+agent i's noise is the same whether it is trained alone or in a population of any size.
 """
 
 from __future__ import annotations
@@ -10,6 +10,11 @@ import abc
 from typing import Any, Sequence
 
 import numpy as np
+
+from minimm.rng import BlockStream
+
+#: Steps of noise drawn at a time per agent.
+NOISE_BLOCK = 256
 
 
 class Noise(abc.ABC):
@@ -20,6 +25,7 @@ class Noise(abc.ABC):
             raise ValueError(f"action_dim must be >= 1, got {action_dim}")
         self.generators = list(generators)
         self.action_dim = action_dim
+        self.normals = BlockStream(self.generators, "normal", NOISE_BLOCK * action_dim)
 
     @property
     def population(self) -> int:
@@ -35,10 +41,11 @@ class Noise(abc.ABC):
 
     def get_state(self, index: int) -> dict[str, Any]:
         """What is needed to continue agent ``index``'s noise identically (picklable)."""
-        return {"rng": self.generators[index].bit_generator.state}
+        return {"rng": self.generators[index].bit_generator.state, "normals": self.normals.get_state(index)}
 
     def set_state(self, index: int, state: dict[str, Any]) -> None:
         self.generators[index].bit_generator.state = state["rng"]
+        self.normals.set_state(index, state["normals"])
 
 
 class GaussianNoise(Noise):
@@ -51,10 +58,7 @@ class GaussianNoise(Noise):
         self.sigma = sigma
 
     def sample(self, indices: Sequence[int]) -> np.ndarray:
-        out = np.empty((len(indices), self.action_dim))
-        for row, i in enumerate(indices):
-            out[row] = self.generators[i].normal(0.0, self.sigma, size=self.action_dim)
-        return out
+        return self.sigma * self.normals.draw(indices, self.action_dim)
 
     def reset(self, index: int) -> None:
         """Gaussian noise has no state besides its generator."""
@@ -84,7 +88,7 @@ class OrnsteinUhlenbeckNoise(Noise):
 
     def sample(self, indices: Sequence[int]) -> np.ndarray:
         idx = np.asarray(indices, dtype=np.int64)
-        shocks = np.stack([self.generators[i].standard_normal(self.action_dim) for i in idx]) if len(idx) else np.empty((0, self.action_dim))
+        shocks = self.normals.draw(idx, self.action_dim)
         x = self.x[idx]
         x = x + self.theta * (self.mu - x) * self.dt + self.sigma * np.sqrt(self.dt) * shocks
         self.x[idx] = x
@@ -94,7 +98,7 @@ class OrnsteinUhlenbeckNoise(Noise):
         self.x[index] = self.mu
 
     def get_state(self, index: int) -> dict[str, Any]:
-        return {"rng": self.generators[index].bit_generator.state, "x": self.x[index].copy()}
+        return {**super().get_state(index), "x": self.x[index].copy()}
 
     def set_state(self, index: int, state: dict[str, Any]) -> None:
         super().set_state(index, state)

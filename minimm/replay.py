@@ -1,7 +1,7 @@
 """Experience replay with a population axis: agent i's transitions live in slice i of each array.
 
 The buffer is a ring of ``capacity`` transitions per agent. Sampling is uniform with replacement, each
-agent drawing its indices from its own generator — and only when it actually updates, so an agent
+agent drawing its indices from its own random stream — and only when it actually updates, so an agent
 consumes random numbers exactly as it would alone.
 """
 
@@ -12,6 +12,8 @@ from typing import Any, Sequence
 import numpy as np
 import torch
 from torch import Tensor
+
+from minimm.rng import BlockStream
 
 Batch = dict[str, Tensor]
 
@@ -54,16 +56,18 @@ class ReplayBuffer:
         self.pointer[indices] = (self.pointer[indices] + 1) % self.capacity
         self.size[indices] = np.minimum(self.size[indices] + 1, self.capacity)
 
-    def sample(self, batch_size: int, generators: Sequence[np.random.Generator], mask: np.ndarray) -> Batch:
+    def sample(self, batch_size: int, stream: BlockStream, mask: np.ndarray) -> Batch:
         """A minibatch ``[P, batch_size, …]`` for every agent; rows of agents outside ``mask`` are filler.
 
-        Only agents in ``mask`` draw random numbers.
+        Only agents in ``mask`` draw from ``stream`` (uniform numbers u give the rows ⌊u · size⌋).
         """
         rows = np.zeros((self.population, batch_size), dtype=np.int64)
-        for i in np.flatnonzero(mask):
-            if self.size[i] == 0:
-                raise RuntimeError(f"agent {i} samples from an empty replay buffer")
-            rows[i] = generators[i].integers(0, self.size[i], size=batch_size)
+        drawing = np.flatnonzero(mask)
+        if len(drawing):
+            if np.any(self.size[drawing] == 0):
+                raise RuntimeError(f"agent(s) {drawing[self.size[drawing] == 0].tolist()} sample from an empty replay buffer")
+            u = stream.draw(drawing, batch_size)
+            rows[drawing] = (u * self.size[drawing, None]).astype(np.int64)
         picked = torch.gather(self.data, 1, torch.from_numpy(rows).unsqueeze(-1).expand(-1, -1, self.data.shape[-1]))
         return self._split(picked)
 

@@ -5,6 +5,11 @@ import pytest
 import torch
 
 from minimm.replay import ReplayBuffer
+from minimm.rng import BlockStream
+
+
+def streams(*seeds):
+    return BlockStream([np.random.default_rng(s) for s in seeds], "uniform", 64)
 
 
 def add(buf, indices, value):
@@ -27,11 +32,11 @@ def test_sampling_only_draws_for_masked_agents():
     buf = ReplayBuffer(2, capacity=10, obs_dim=2, action_dim=1, dtype=torch.float64)
     for v in range(10):
         add(buf, [0, 1], v)
-    g = [np.random.default_rng(0), np.random.default_rng(1)]
-    untouched = g[1].bit_generator.state
-    batch = buf.sample(4, g, np.array([True, False]))
+    stream = streams(0, 1)
+    untouched = stream.generators[1].bit_generator.state
+    batch = buf.sample(4, stream, np.array([True, False]))
     assert batch["obs"].shape == (2, 4, 2) and batch["reward"].shape == (2, 4) and batch["done"].shape == (2, 4)
-    assert g[1].bit_generator.state == untouched
+    assert stream.generators[1].bit_generator.state == untouched and stream.pos[1] == 64
     # Agent 0's rows are whole transitions: s' = s + 0.5 and a = r = s.
     assert torch.equal(batch["next_obs"][0], batch["obs"][0] + 0.5)
     assert torch.equal(batch["action"][0, :, 0], batch["reward"][0])
@@ -43,8 +48,8 @@ def test_sampling_matches_agent_alone():
     for v in range(15):
         add(alone, [0], v)
         add(pop, [0, 1, 2], v)
-    a = alone.sample(8, [np.random.default_rng(7)], np.array([True]))
-    p = pop.sample(8, [np.random.default_rng(1), np.random.default_rng(7), np.random.default_rng(2)], np.ones(3, bool))
+    a = alone.sample(8, streams(7), np.array([True]))
+    p = pop.sample(8, streams(1, 7, 2), np.ones(3, bool))
     assert torch.equal(a["obs"][0], p["obs"][1])
 
 
@@ -61,4 +66,14 @@ def test_state_roundtrip_and_errors():
         small.set_state(0, state)
     empty = ReplayBuffer(1, 3, 2, 1, torch.float32)
     with pytest.raises(RuntimeError, match="empty"):
-        empty.sample(2, [np.random.default_rng(0)], np.array([True]))
+        empty.sample(2, streams(0), np.array([True]))
+
+
+def test_rows_are_uniform_over_the_filled_part():
+    buf = ReplayBuffer(1, 100, 2, 1, torch.float64)
+    for v in range(10):
+        add(buf, [0], v)
+    stream = BlockStream([np.random.default_rng(0)], "uniform", 640)
+    rewards = torch.cat([buf.sample(64, stream, np.array([True]))["reward"][0] for _ in range(100)])
+    counts = np.bincount(rewards.numpy().astype(int), minlength=10)
+    assert counts.sum() == 6400 and counts.min() > 500 and counts.max() < 780  # 640 expected each

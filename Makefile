@@ -1,0 +1,53 @@
+# make book   create .venv if needed, then execute every chapter and build the HTML book
+# make test   create .venv if needed, then run every test
+# make bench  throughput benchmark against stable-baselines3 (installs requirements-bench.txt)
+# make clean  remove build outputs, caches and the quick-start runs (make distclean: .venv too)
+
+PYTHON_BOOTSTRAP := $(shell command -v python3.11 2>/dev/null || command -v python3)
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+BENCH_STAMP := $(VENV)/.installed-bench
+
+# The chapters' notebooks, generated from their py:percent sources for nbval (never committed).
+NOTEBOOKS := build/notebooks
+NBVAL_FLAGS := --nbval-current-env --nbval-cell-timeout=900 --nbval-sanitize-with book/sanitize.cfg
+
+TEST_ENV := MINIMM_FAST=1 OMP_NUM_THREADS=1
+
+.PHONY: all test book bench clean distclean venv
+all: test
+
+venv: $(STAMP)
+
+# (Re)install when .venv is missing or requirements.txt / pyproject.toml changed since the last install.
+$(STAMP): requirements.txt pyproject.toml
+	@test -x $(PY) || { echo "creating $(VENV) with $(PYTHON_BOOTSTRAP)"; $(PYTHON_BOOTSTRAP) -m venv $(VENV); }
+	$(PY) -m pip install -r requirements.txt
+	$(PY) -m pip install -e .
+	@touch $@
+
+$(BENCH_STAMP): requirements-bench.txt $(STAMP)
+	$(PY) -m pip install -r requirements-bench.txt
+	@touch $@
+
+# The library's tests, then every chapter executed top to bottom under nbval in fast mode.
+test: $(STAMP)
+	rm -rf $(NOTEBOOKS) && $(PY) book/make_notebooks.py $(NOTEBOOKS)
+	$(TEST_ENV) $(PY) -m pytest tests
+	$(TEST_ENV) $(PY) -m pytest --nbval $(NOTEBOOKS) $(NBVAL_FLAGS) -p no:cacheprovider
+
+# Execute every chapter with the budgets it states and build the HTML book offline into
+# book/_build/html; Sphinx warnings are errors. Execution is cached on the sources.
+book: $(STAMP)
+	OMP_NUM_THREADS=1 $(VENV)/bin/jupyter-book build book --builder html -W --keep-going
+
+bench: $(BENCH_STAMP)
+	$(PY) benchmarks/throughput.py $(BENCH_ARGS)
+
+clean:
+	rm -rf runs/quickstart book/_build build .pytest_cache .hypothesis
+	find . -path ./$(VENV) -prune -o -name __pycache__ -type d -prune -exec rm -rf {} +
+
+distclean: clean
+	rm -rf $(VENV)

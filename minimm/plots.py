@@ -1,0 +1,119 @@
+"""Figures of the paper drawn from run records: the learning curves of Fig. 3.
+
+Nothing here chooses a matplotlib backend: :func:`plot_curves` draws on the Axes it is given (or pyplot's
+current one, so it works inline in a notebook), and :func:`plot_experiment` builds its figure with
+matplotlib's object API and renders it with the Agg canvas, so saving a PNG works on a machine without a
+display and leaves pyplot's backend as it was.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Sequence
+
+from minimm.analysis import AGENT_LABELS, ENV_TITLES, curves
+from minimm.config import AGENT_KINDS, ENV_NAMES
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from minimm.results import RunRecords
+
+#: One colour per agent, the same in every panel.
+AGENT_COLORS: dict[str, str] = dict(zip(AGENT_KINDS, ("tab:blue", "tab:orange", "tab:green", "tab:red")))
+
+
+def plot_curves(runs: Sequence[RunRecords], ax: Axes | None = None, smoothing: float = 0.01) -> Axes:
+    """Fig. 3 for one environment: per agent the mean over runs of the smoothed test return, with a band
+    of ± one standard deviation across runs (:func:`minimm.analysis.curves`).
+
+    Parameters
+    ----------
+    runs
+        Runs of one environment (any agents); runs without episodes are ignored.
+    ax
+        Where to draw; default pyplot's current Axes.
+    smoothing
+        α of the paper's smoothing ``r̃_t = (1 − α) r̃_{t−1} + α r_t`` (0.01).
+
+    Returns
+    -------
+    Axes
+        ``ax``, with one line per agent (labelled with its Table I name and run count), a legend and the
+        environment as title.
+
+    Raises
+    ------
+    ValueError
+        When the runs hold no episodes or come from more than one environment.
+    """
+    data = curves(runs, smoothing=smoothing)
+    envs = sorted({env for env, _ in data})
+    if not envs:
+        raise ValueError("no run with episodes to plot")
+    if len(envs) > 1:
+        raise ValueError(f"plot_curves draws one environment, got runs of {', '.join(envs)}; "
+                         "use plot_experiment for one panel per environment")
+    if ax is None:
+        import matplotlib.pyplot as plt  # only here: a caller that passes ax never touches pyplot
+
+        ax = plt.gca()
+    counts: dict[str, int] = {}
+    for run in runs:
+        if run.episodes:
+            counts[run.config.agent] = counts.get(run.config.agent, 0) + 1
+    for (env, agent), (episodes, mean, low, high) in data.items():
+        color = AGENT_COLORS.get(agent)
+        runs_text = f"{counts[agent]} run{'s' if counts[agent] > 1 else ''}"
+        ax.plot(episodes, mean, color=color, label=f"{AGENT_LABELS.get(agent, agent)} ({runs_text})")
+        ax.fill_between(episodes, low, high, color=color, alpha=0.2, linewidth=0)
+    ax.set_title(ENV_TITLES.get(envs[0], envs[0]))
+    ax.set_xlabel("episode")
+    ax.set_ylabel("smoothed test return")
+    ax.legend(loc="best", fontsize="small")
+    ax.grid(alpha=0.3)
+    return ax
+
+
+def plot_experiment(directory: Path | str, out_path: Path | str, smoothing: float = 0.01, dpi: int = 120) -> Path:
+    """Write a PNG of Fig. 3 for the runs in ``directory``: one panel per environment found, side by side.
+
+    Parameters
+    ----------
+    directory
+        An experiment directory (:func:`minimm.results.load_experiment`).
+    out_path
+        The image file to write (its parent folders are made); the format follows the suffix.
+    smoothing, dpi
+        α of the paper's smoothing, and the resolution.
+
+    Returns
+    -------
+    Path
+        ``out_path``.
+
+    Raises
+    ------
+    minimm.results.ResultsError
+        For a missing directory or an unreadable run file.
+    ValueError
+        When the directory holds no run with episodes.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from minimm.results import load_experiment
+
+    runs = [r for r in load_experiment(directory) if r.episodes]
+    if not runs:
+        raise ValueError(f"{directory}: no run with episodes to plot")
+    envs = sorted({r.config.env for r in runs}, key=lambda e: ENV_NAMES.index(e) if e in ENV_NAMES else len(ENV_NAMES))
+    fig = Figure(figsize=(5.5 * len(envs), 4.2), layout="constrained")
+    FigureCanvasAgg(fig)  # render with Agg without switching pyplot's backend
+    axes: Any = fig.subplots(1, len(envs), squeeze=False)[0]
+    for ax, env in zip(axes, envs):
+        plot_curves([r for r in runs if r.config.env == env], ax=ax, smoothing=smoothing)
+    out = Path(out_path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=dpi)
+    return out

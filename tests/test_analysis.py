@@ -1,0 +1,300 @@
+"""Table II, Fig. 3 and the claims' tests, on synthetic run records with hand-computed answers."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from minimm.analysis import (Claim, claims, curves, format_claims, format_table, instability, run_score, smooth,
+                             table)
+from minimm.cli import main
+from minimm.config import preset
+from minimm.results import RECORD_FIELDS, RunRecords, RunStore
+from minimm.statistics import bootstrap_ci, holm, permutation_test, welch_t_test
+
+
+def make_run(env: str, agent: str, seed: int, test_returns) -> RunRecords:
+    """A run whose every record field is filled; only test_return matters to the analysis."""
+    n = len(test_returns)
+    records = {
+        "test_return": [float(x) for x in test_returns],
+        "test_length": [999.0] * n,
+        "train_return": [float(x) - 1.0 for x in test_returns],
+        "train_length": [999.0] * n,
+        "intrinsic_return": [0.0 if agent == "baseline" else 0.5] * n,
+        "updates": [999.0 * (i + 1) for i in range(n)],
+        "wall_time": [0.1 * (i + 1) for i in range(n)],
+    }
+    assert set(records) == set(RECORD_FIELDS)
+    return RunRecords(config=preset(env, agent, seed=seed, episodes=max(n, 1)), records=records)
+
+
+def population(env: str, scores: dict[str, list[float]], episodes: int = 4) -> list[RunRecords]:
+    """Runs whose constant test return is the given score: run_score = that score."""
+    return [make_run(env, agent, seed, [s] * episodes) for agent, values in scores.items() for seed, s in enumerate(values)]
+
+
+# --- Table II ---------------------------------------------------------------------------------------
+
+def test_smooth_is_the_papers_exponential_decay_from_zero():
+    np.testing.assert_allclose(smooth([100, 100]), [1.0, 1.99])
+    np.testing.assert_allclose(smooth([100, 0, 50]), [1.0, 0.99, 0.99 * 0.99 + 0.5])
+    np.testing.assert_allclose(smooth([10, 10], alpha=0.5), [5.0, 7.5])
+    assert smooth([]).shape == (0,)
+
+
+def test_run_score_and_table_by_hand():
+    runs = [make_run("mountaincar", "gated", 0, [1, 2, 3]), make_run("mountaincar", "gated", 1, [4, 5, 6, 7]),
+            make_run("mountaincar", "baseline", 0, [10, 20]), make_run("mountaincar", "baseline", 1, [])]
+    assert run_score(runs[0]) == 2.0 and run_score(runs[1]) == 5.5 and run_score(runs[1], episodes=3) == 5.0
+    with pytest.raises(ValueError, match="no episodes"):
+        run_score(runs[3])
+    t = table(runs)
+    gated = t[("mountaincar", "gated")]
+    assert gated["runs"] == 2 and gated["episodes"] == 3
+    assert gated["mean"] == pytest.approx(3.75)
+    assert gated["std"] == pytest.approx(math.sqrt((1.75**2 + 1.75**2) / 1))  # ddof = 1
+    assert gated["ci_low"] <= gated["mean"] <= gated["ci_high"]
+    baseline = t[("mountaincar", "baseline")]  # the empty run is ignored
+    assert baseline["runs"] == 1 and baseline["mean"] == 15.0 and math.isnan(baseline["std"])
+    assert math.isnan(baseline["ci_low"])
+    text = format_table(runs)
+    assert "82.9 ± 6.2" in text and "56.4 ± 16.6" in text and "3.8 ± 2.5" in text
+    assert f"[{gated['ci_low']:.1f}, {gated['ci_high']:.1f}]" in text
+
+
+# --- statistics ---------------------------------------------------------------------------------------
+
+def test_bootstrap_ci_contains_the_mean_is_seeded_and_is_the_percentiles_of_resampled_means():
+    scores = np.array([56.0, 70.0, 61.0, 90.0, 48.0])
+    low, high = bootstrap_ci(scores)
+    assert low < scores.mean() < high
+    assert bootstrap_ci(scores) == (low, high)
+    assert bootstrap_ci(scores, seed=1) != (low, high)
+    rng = np.random.default_rng(7)
+    means = scores[rng.integers(0, 5, size=(2000, 5))].mean(axis=1)
+    expected = tuple(np.percentile(means, [5.0, 95.0]))
+    assert bootstrap_ci(scores, confidence=0.9, resamples=2000, seed=7) == pytest.approx(expected)
+    assert bootstrap_ci([3.0, 3.0]) == (3.0, 3.0)
+    assert all(math.isnan(x) for x in bootstrap_ci([3.0]))
+    with pytest.raises(ValueError, match="confidence"):
+        bootstrap_ci(scores, confidence=95)
+
+
+@pytest.mark.parametrize("alternative", ["greater", "less", "two-sided"])
+def test_welch_t_test_equals_scipy(alternative):
+    examples = [([82.0, 85.0, 79.0, 90.0, 84.0], [56.0, 70.0, 61.0, 40.0, 48.0]),
+                ([1.0, 2.0, 3.0], [1.5, 2.5, 2.0, 9.0, 0.5, 3.0]),
+                ([0.1, 0.2], [0.3, 0.1, 0.2])]
+    for a, b in examples:
+        ours = welch_t_test(a, b, alternative=alternative)
+        theirs = stats.ttest_ind(a, b, equal_var=False, alternative=alternative)
+        assert ours.statistic == pytest.approx(theirs.statistic, rel=1e-12)
+        assert ours.p_value == pytest.approx(theirs.pvalue, rel=1e-9)
+        assert ours.df == pytest.approx(theirs.df, rel=1e-12)
+
+
+def test_welch_t_test_degenerate_cases():
+    assert welch_t_test([2.0, 2.0], [1.0, 1.0]).p_value == 0.0
+    assert welch_t_test([1.0, 1.0], [2.0, 2.0]).p_value == 1.0
+    assert math.isnan(welch_t_test([1.0, 1.0], [1.0, 1.0]).p_value)
+    with pytest.raises(ValueError, match="at least 2"):
+        welch_t_test([1.0], [1.0, 2.0])
+
+
+def test_exact_permutation_test_by_enumeration():
+    # The 6 splits of {1, 2, 3, 4} into pairs: only {3, 4} vs {1, 2} has a difference of means >= 2.
+    r = permutation_test([3, 4], [1, 2], alternative="greater")
+    assert r.exact and r.arrangements == 6 and r.statistic == 2.0 and r.p_value == pytest.approx(1 / 6)
+    assert permutation_test([1, 2], [3, 4], alternative="less").p_value == pytest.approx(1 / 6)
+    assert permutation_test([1, 2], [3, 4], alternative="greater").p_value == pytest.approx(1.0)
+    assert permutation_test([1, 2], [3, 4], alternative="two-sided").p_value == pytest.approx(2 / 6)
+    # ties count as extreme: equal samples give p = 1
+    assert permutation_test([5, 5], [5, 5]).p_value == 1.0
+
+
+def test_monte_carlo_permutation_test_is_seeded_and_near_the_exact_one():
+    a, b = [5.1, 6.3, 4.8, 7.0, 6.1], [4.9, 5.0, 4.2, 6.2, 3.9]
+    exact = permutation_test(a, b)
+    assert exact.exact and exact.arrangements == 252
+    # brute force over all 252 splits
+    pooled = np.array(a + b)
+    diffs = [pooled[list(s)].mean() - np.delete(pooled, list(s)).mean() for s in itertools.combinations(range(10), 5)]
+    assert exact.p_value == pytest.approx(np.mean(np.array(diffs) >= exact.statistic - 1e-12))
+    mc = permutation_test(a, b, max_exact=100, resamples=20_000, seed=3)
+    assert not mc.exact and mc.arrangements == 20_000
+    assert mc.p_value == permutation_test(a, b, max_exact=100, resamples=20_000, seed=3).p_value
+    assert mc.p_value == pytest.approx(exact.p_value, abs=0.01)
+
+
+def test_holm_by_hand():
+    # sorted 0.01, 0.03, 0.04 → 0.03, 0.06, max(0.04, 0.06)
+    np.testing.assert_allclose(holm([0.01, 0.04, 0.03]), [0.03, 0.06, 0.06])
+    np.testing.assert_allclose(holm([0.5, 0.01]), [0.5, 0.02])
+    np.testing.assert_allclose(holm([0.6, 0.7]), [1.0, 1.0])  # 0.6·2 capped at 1
+    assert holm([]).shape == (0,)
+    with pytest.raises(ValueError, match=r"\[0, 1\]"):
+        holm([0.5, 1.5])
+
+
+# --- Fig. 3 -------------------------------------------------------------------------------------------
+
+def test_curves_smooth_each_run_then_average_over_the_common_prefix():
+    runs = [make_run("mountaincar", "gated", 0, [100, 100, 100]), make_run("mountaincar", "gated", 1, [0, 0]),
+            make_run("mountaincar", "baseline", 0, [50, 50])]
+    c = curves(runs)
+    episodes, mean, low, high = c[("mountaincar", "gated")]
+    np.testing.assert_array_equal(episodes, [1, 2])
+    np.testing.assert_allclose(mean, [0.5, 0.995])
+    std = np.array([1.0, 1.99]) / math.sqrt(2)  # std (ddof = 1) of {x, 0} is x / sqrt(2)
+    np.testing.assert_allclose(low, mean - std)
+    np.testing.assert_allclose(high, mean + std)
+    _, mean_b, low_b, high_b = c[("mountaincar", "baseline")]
+    np.testing.assert_allclose(mean_b, [0.5, 0.995])
+    np.testing.assert_array_equal(low_b, mean_b)  # one run: no band
+    np.testing.assert_array_equal(high_b, mean_b)
+
+
+# --- the claims -----------------------------------------------------------------------------------------
+
+def test_instability_is_the_std_over_the_last_half():
+    assert instability([1000, -1000, 0, 10, 0, 10]) == pytest.approx(np.std([10, 0, 10], ddof=1))
+    assert instability([0, 0, 0, 10, 0, 10, 0, 10]) == pytest.approx(np.std([0, 10, 0, 10], ddof=1))
+    assert instability([5, 5, 5, 5]) == 0.0
+    ramp = [0, 0, 1, 2, 3, 4]
+    assert instability(ramp) > 0 and instability(ramp, detrend=True) == pytest.approx(0.0, abs=1e-9)
+    assert instability(list(range(10)), fraction=0.2) == pytest.approx(np.std([8, 9], ddof=1))
+    with pytest.raises(ValueError, match="at least 2 episodes"):
+        instability([1.0, 2.0])
+
+
+def _claim(found: list[Claim], name: str) -> Claim:
+    (c,) = [c for c in found if c.name == name]
+    return c
+
+
+def test_claim_gated_best_supported_contradicted_and_not_supported():
+    others = {"baseline": [50, 55, 60, 52, 58], "forward_model": [62, 66, 60, 64, 65], "meta_critic": [70, 65, 68, 72, 66]}
+    best = claims(population("mountaincar", {**others, "gated": [90, 95, 88, 92, 94]}))
+    assert [c.name for c in best] == ["gated best on Mountain Car"]  # nothing else is present
+    c = best[0]
+    # 5 vs 5: exact permutation p = 1/252 per comparison, Holm × 3 (then monotone) → 3/252
+    assert c.verdict.startswith("supported") and c.p_value == pytest.approx(3 / 252)
+    assert len(c.comparisons) == 3 and all(k.permutation.exact for k in c.comparisons)
+    assert all(k.verdict.startswith("supported") for k in c.comparisons)
+    assert c.statistic > 0 and "Welch" in c.test and "Holm" in c.test
+
+    worse = _claim(claims(population("mountaincar", {**others, "gated": [40, 42, 45, 38, 41]})), "gated best on Mountain Car")
+    assert worse.verdict.startswith("contradicted") and "baseline scored higher" in worse.verdict
+    assert "could be chance" not in worse.verdict  # the reverse is clear: reverse p = 3/252
+    assert all(k.p_reverse == pytest.approx(3 / 252) for k in worse.comparisons)
+
+    # a hair below meta_critic: the wrong sign, but the reverse could be chance as well
+    hair = _claim(claims(population("mountaincar", {**others, "gated": [69.5, 64.5, 67.5, 71.5, 65.5]})),
+                  "gated best on Mountain Car")
+    assert hair.verdict.startswith("contradicted: meta_critic scored higher") and "which could be chance" in hair.verdict
+
+    # gated a hair above meta_critic: not supported, and the verdict names the weak comparison
+    tie = _claim(claims(population("mountaincar", {**others, "gated": [70.5, 65.5, 68.5, 72.5, 66.5]})),
+                 "gated best on Mountain Car")
+    assert tie.verdict.startswith("not supported at these run counts (against meta_critic")
+    assert "could be chance" in tie.verdict and tie.p_value > 0.05
+
+
+def test_claims_need_two_runs_and_skip_what_is_absent():
+    one = claims(population("lunarlander", {"baseline": [10, 20, 30], "gated": [100]}))
+    assert [c.name for c in one] == ["gated best on Lunar Lander"]
+    assert one[0].verdict == "cannot be tested: agent gated has fewer than 2 runs" and math.isnan(one[0].p_value)
+    assert claims(population("lunarlander", {"gated": [1, 2, 3]})) == []  # no other agent
+    assert claims(population("mountaincar", {"baseline": [1, 2, 3], "forward_model": [1, 2]})) == []  # no gated
+    assert "none can be tested" in format_claims([])
+
+
+def test_half_cheetah_baseline_best_and_stability():
+    rng = np.random.default_rng(0)
+    runs = []
+    for seed in range(5):
+        # baseline: high but swinging returns; motivated: lower, steadier
+        runs.append(make_run("halfcheetah", "baseline", seed, 800 + 200 * np.tile([1, -1], 10) + rng.normal(0, 5, 20)))
+        runs.append(make_run("halfcheetah", "forward_model", seed, 500 + rng.normal(0, 10, 20)))
+        runs.append(make_run("halfcheetah", "gated", seed, 480 + rng.normal(0, 10, 20)))
+    found = claims(runs)
+    assert [c.name for c in found] == ["baseline best on Half Cheetah", "motivated agents more stable on Half Cheetah"]
+    best, stable = found
+    assert best.verdict.startswith("supported") and stable.verdict.startswith("supported")
+    assert [k.other for k in stable.comparisons] == ["forward_model", "gated"]
+    assert stable.comparisons[0].mean_subject == pytest.approx(
+        np.mean([instability(r.records["test_return"]) for r in runs if r.config.agent == "baseline"]))
+    assert "episodes 11-20" in stable.test
+
+    # the other way round: the baseline is the steady one
+    steady = [make_run("halfcheetah", "baseline", s, 800 + rng.normal(0, 1, 20)) for s in range(3)] + \
+             [make_run("halfcheetah", "gated", s, 500 + 100 * np.tile([1, -1], 10)) for s in range(3)]
+    stable = _claim(claims(steady), "motivated agents more stable on Half Cheetah")
+    assert stable.verdict.startswith("contradicted: baseline's returns swing less than gated's (difference")
+    text = format_claims(claims(steady))
+    assert "Both agents with motivation modules were more stable" in text and "permutation (exact, 20 splits)" in text
+
+
+def test_claims_compare_runs_on_their_common_episodes():
+    # gated's extra episodes (still improving) must not count against the baseline's shorter runs
+    runs = [make_run("lunarlander", "gated", s, [10, 10] + [1000] * 8) for s in range(3)] + \
+           [make_run("lunarlander", "baseline", s, [20 + s, 20 + s]) for s in range(3)]
+    c = _claim(claims(runs), "gated best on Lunar Lander")
+    assert c.episodes == 2 and c.verdict.startswith("contradicted")
+
+
+# --- figures and command line ---------------------------------------------------------------------------
+
+def test_plot_curves_draws_one_line_per_agent():
+    from matplotlib.figure import Figure
+
+    from minimm.plots import plot_curves
+
+    ax = Figure().subplots()
+    runs = population("lunarlander", {"baseline": [1, 2], "gated": [3, 4, 5]}, episodes=30)
+    assert plot_curves(runs, ax=ax) is ax
+    assert len(ax.get_lines()) == 2 and ax.get_title() == "Lunar lander"
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["baseline (2 runs)", "meta-critic gated (3 runs)"]
+    with pytest.raises(ValueError, match="one environment"):
+        plot_curves(runs + population("mountaincar", {"gated": [1]}), ax=ax)
+
+
+def write_experiment(directory, runs) -> None:
+    for run in runs:
+        RunStore(directory, run.config).write_records(run)
+
+
+def test_plot_experiment_writes_a_png(tmp_path):
+    from minimm.plots import plot_experiment
+
+    write_experiment(tmp_path, population("mountaincar", {"baseline": [1, 2], "gated": [3, 4]}, episodes=50)
+                     + population("halfcheetah", {"baseline": [700, 800]}, episodes=40))
+    out = plot_experiment(tmp_path, tmp_path / "figs" / "fig3.png")
+    data = out.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 1000
+
+
+def test_cli_table_and_plot(tmp_path, capsys):
+    write_experiment(tmp_path, population("mountaincar", {"baseline": [50, 55, 60], "gated": [90, 95, 88]}, episodes=20))
+    assert main(["table", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    assert "82.9 ± 6.2" in text and "95 % CI" in text
+    assert "gated best on Mountain Car" in text and "verdict:" in text
+    assert main(["plot", str(tmp_path)]) == 0
+    assert capsys.readouterr().out.strip() == str(tmp_path / "curves.png")
+    assert (tmp_path / "curves.png").stat().st_size > 1000
+    out = tmp_path / "other.png"
+    assert main(["plot", str(tmp_path), "--out", str(out)]) == 0 and out.exists()
+
+
+def test_cli_plot_errors(tmp_path, capsys):
+    assert main(["plot", str(tmp_path / "missing")]) == 2
+    assert "no such results directory" in capsys.readouterr().err
+    assert main(["plot", str(tmp_path)]) == 1
+    assert "no run files" in capsys.readouterr().err
+    assert main(["table", str(tmp_path)]) == 1
