@@ -114,8 +114,8 @@ def format_table(runs: Sequence[RunRecords]) -> str:
         ci = "n/a" if np.isnan(s["ci_low"]) else f"[{s['ci_low']:.1f}, {s['ci_high']:.1f}]"
         lines.append(f"{env:12s} {agent:14s} {s['runs']:4d}  {s['episodes']:8d}   "
                      f"{s['mean']:8.1f} ± {std:<8s}  {ci:<21s}  {paper_text}")
-    lines.append("(95 % CI: percentile bootstrap of the mean of the run scores, 10,000 resamples; "
-                 "with 5 runs it covers nearer 85 % than 95 %)")
+    lines.append("(95 % CI: percentile bootstrap of the mean of the run scores, 10,000 resamples; with as few "
+                 "as 5 runs a percentile bootstrap covers nearer 85 % than 95 %)")
     return "\n".join(lines)
 
 

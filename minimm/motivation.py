@@ -54,8 +54,9 @@ def surprise_reward(
 
     1. ``e`` and ``ẽ`` are clamped below at ``floor`` (ẽ comes from a linear layer and can be ≤ 0; e can
        be 0). With both positive the reward is large where ẽ is near 0 and e is not, as intended.
-    2. ``e/ẽ + ẽ/e - 2`` is computed in the equal form ``(d/e)·(d/ẽ)`` with ``d = |e - ẽ|``: no
-       cancellation, so the result is ≥ 0 exactly (the raw form can round to a tiny negative number).
+    2. ``e/ẽ + ẽ/e - 2`` is computed in the equal form ``(d/e)·(d/ẽ)`` with ``d = |e - ẽ|``: a product
+       of non-negative numbers, so ≥ 0 by construction, and without the cancellation that costs the raw
+       form its accuracy when e and ẽ are close.
     3. Each factor is capped at ``sqrt(max float)`` so the product cannot overflow.
 
     The threshold test uses the unclamped inputs. Returns a tensor of the broadcast shape of the inputs.

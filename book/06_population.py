@@ -1,0 +1,500 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 6. Training many agents at once
+#
+# The paper's Mountain Car table alone needs 40 training runs (four agents, ten seeds), each of 1,000
+# episodes of up to 999 steps with one update per step. Run one after the other, each agent spends most of
+# its time not computing but *waiting on the framework*: the networks are so small that launching an
+# operation costs more than doing it. `minimm` therefore trains a whole population of independent agents
+# at once, stacked on a leading axis. This chapter shows what that axis is, shows that it changes nothing
+# in what any agent computes, and measures what it buys.
+#
+# **Learning objectives.** After this chapter you can
+#
+# - find the population axis $P$ in every network, optimiser, replay buffer, noise process and environment
+#   batch of `minimm`, and say what shape each has;
+# - explain the three reasons why agent $i$ of a population follows the trajectory of agent $i$ trained
+#   alone: its own random generators, masked updates, and batched products that keep rows apart;
+# - check that claim numerically in float64, and tell the float32 rounding drift from a real difference;
+# - measure agent-steps per second against $P$ on your machine, timing only the steady state.
+
+# %%
+import time
+
+import matplotlib.pyplot as plt
+import numpy as np
+import torch
+
+from minimm.agents import STREAMS, PopulationAgent, agent_generators
+from minimm.config import AGENT_KINDS, preset
+from minimm.envs import make_population_env
+from minimm.fast import budget, fast_mode
+from minimm.networks import init_mlp, layers, mlp_forward
+from minimm.optim import adam_init, adam_step
+from minimm.trainer import Trainer
+
+torch.set_num_threads(1)  # one thread: these networks are too small for a second one to help
+torch.manual_seed(0)
+np.random.seed(0)
+print("fast mode:", "on (MINIMM_FAST=1): small budgets" if fast_mode() else "off: the full budgets below")
+
+# %% [markdown]
+# ## 6.1 Background: where one agent's time goes
+#
+# One DDPG update of a Mountain Car agent with a forward model and a meta-critic is a few hundred tensor
+# operations (forward passes, gradients, four Adam steps, two soft updates) on matrices of at most
+# $64 \times 50$. Each operation costs PyTorch a few microseconds to dispatch, whatever its size; the
+# arithmetic inside is a small part of that. Measured on the small machines this project was developed on, more
+# than 90 % of a single agent's step is such overhead.
+#
+# The way out is to make each operation do more work. Give every tensor a leading axis of $P$ agents,
+# replace each matrix product $x W + b$ by a *batched* product (one per agent, all in one call), and one
+# update of the population costs about as many dispatches as one update of one agent. The agents share
+# nothing but the arrays they are stored in.
+
+# %% [markdown]
+# ## 6.2 The population axis
+#
+# A population is a list of configurations, one per agent; they may differ in `agent` (the kind of
+# Table I), `seed` and `episodes`, and must agree on everything else. Here is a small mixed one: one agent
+# of each kind.
+
+# %%
+configs = [preset("mountaincar", kind, seed=s, compile=False) for s, kind in enumerate(AGENT_KINDS)]
+env = make_population_env("mountaincar", [100 + s for s in range(len(configs))])
+agent = PopulationAgent(configs, env.observation_dim, env.action_dim)
+P = agent.population
+print(f"P = {P} agents: {list(zip(agent.kinds, agent.seeds))}")
+for name, params in agent.nets.items():
+    spec = agent.specs[name.removesuffix("_target")]
+    print(f"nets[{name!r:16s}] {str(list(params.shape)):12s} = [P, n_params], n_params = {spec.n_params}")
+
+# %% [markdown]
+# Each network is **one flat tensor** `[P, n_params]`. The layers are views into it:
+# `minimm.networks.layers` cuts out weights `[P, in, out]` and biases `[P, 1, out]`, without copying. One
+# tensor per network keeps the optimiser to a handful of large operations instead of one per layer.
+
+# %%
+view = layers(agent.nets["actor"], agent.specs["actor"])
+for key, tensor in view.items():
+    print(f"actor {key}: {list(tensor.shape)}")
+# Views, not copies: they share the flat tensor's memory.
+assert all(t.untyped_storage().data_ptr() == agent.nets["actor"].untyped_storage().data_ptr() for t in view.values())
+
+# %% [markdown]
+# The same axis runs through everything else an agent owns: the Adam moments and step counters, the
+# replay buffer (one ring of `capacity` rows per agent, each row $[s, a, r, s', \text{done}]$), the
+# exploration noise's state, and the environments, which take and return one row per agent.
+
+# %%
+print("Adam state of the critic: m", list(agent.opt["critic"]["m"].shape), " v", list(agent.opt["critic"]["v"].shape),
+      " t", list(agent.opt["critic"]["t"].shape), "(one step counter per agent)")
+print("replay buffer data:", list(agent.buffer.data.shape), "= [P, capacity, width]; columns",
+      {k: (v.start, v.stop) for k, v in agent.buffer.columns.items()})
+print("Ornstein-Uhlenbeck noise state:", list(agent.noise.x.shape), "= [P, action_dim]")
+print("random generators:", len(agent.generators), "agents ×", list(agent.generators[0]))
+obs = np.stack([env.reset(i) for i in range(P)])
+action = agent.act(obs, np.arange(P), explore=True)
+next_obs, reward, terminated, truncated = env.step(action, np.arange(P))
+print("environment batch: obs", obs.shape, " action", action.shape, " reward", reward.shape)
+assert agent.buffer.data.shape == (P, configs[0].buffer_size, 2 * 2 + 1 + 1 + 1)
+
+# %% [markdown]
+# A forward pass is `minimm.networks.mlp_forward`: inputs `[P, B, in]` go through `torch.baddbmm`, which
+# computes $b_i + x_i W_i$ for every $i$ in one call. Acting uses $B = 1$ (one state per agent), an update
+# uses the minibatch $B = 64$.
+
+# %%
+states = torch.as_tensor(obs).unsqueeze(1)                       # [P, 1, 2]: one state per agent
+print("actor on one state each:", list(mlp_forward(agent.nets["actor"], agent.specs["actor"], states).shape))
+batch = agent.buffer.data.new_zeros(P, 64, 2)                     # [P, B, 2]: a minibatch per agent
+print("actor on a minibatch each:", list(mlp_forward(agent.nets["actor"], agent.specs["actor"], batch).shape))
+
+# %% [markdown]
+# ## 6.3 Why it is exact
+#
+# "Agent $i$ of a population does what agent $i$ alone does" rests on three things.
+#
+# **1. Every random number comes from the agent's own generators.** `minimm.agents.agent_generators(seed)`
+# derives one NumPy generator per purpose (initial weights, exploration noise, replay sampling, ...) from
+# the seed alone, with `SeedSequence(seed, spawn_key=(k,))`. Agent $i$'s draws do not depend on how many
+# agents sit beside it, or in what order. So a population and a lone agent start from the same weights, bit
+# for bit:
+
+# %%
+print("streams per agent:", STREAMS)
+for i, c in enumerate(configs):
+    alone = PopulationAgent([c], env.observation_dim, env.action_dim)
+    for name in agent.nets:
+        assert torch.equal(agent.nets[name][i], alone.nets[name][0]), (c.agent, name)
+# The init stream is drawn in a fixed order whatever the kind: one seed, one starting actor and critic.
+by_hand = init_mlp(agent.specs["actor"], [agent_generators(configs[2].seed)["init"]], agent.dtype)
+assert torch.equal(by_hand[0], agent.nets["actor"][2])
+print("every agent of the population starts exactly as it would alone")
+
+# %% [markdown]
+# **2. Batched products keep rows apart.** In $b_i + x_i W_i$ agent $i$'s output reads only agent $i$'s
+# input and weights. Change agent 1's weights and no other agent's output moves, not even in the last bit:
+
+# %%
+gen = torch.Generator().manual_seed(0)
+x = torch.randn(P, 64, 30, generator=gen)
+W = torch.randn(P, 30, 20, generator=gen)
+b = torch.randn(P, 1, 20, generator=gen)
+stacked = torch.baddbmm(b, x, W)
+one_by_one = torch.stack([b[i] + x[i] @ W[i] for i in range(P)])
+print("stacked vs one by one, max |difference|:", (stacked - one_by_one).abs().max().item())
+W_changed = W.clone()
+W_changed[1] += 1.0
+moved = torch.baddbmm(b, x, W_changed)
+assert torch.equal(moved[[0, 2, 3]], stacked[[0, 2, 3]]) and not torch.equal(moved[1], stacked[1])
+print("changing agent 1's weights moves agent 1's output only")
+
+# %% [markdown]
+# The losses are per agent too. Each module's loss is *summed* over agents, $L = \sum_i L_i(\theta_i)$, so
+# that one gradient call serves the population; since $L_j$ does not depend on $\theta_i$ for $j \ne i$,
+# $\partial L / \partial \theta_i = \partial L_i / \partial \theta_i$: every agent gets exactly its own
+# gradient. (A *mean* over agents would scale every gradient by $1/P$: Adam would mostly undo that, but
+# not exactly, through its $\varepsilon$. The sum needs no such luck.)
+#
+# **3. Updates are masked per agent.** Not every agent updates at every step: a buffer that holds no more
+# than one minibatch does not update, and an agent that has finished its episodes while others train has
+# to stay as it is. `minimm.optim.adam_step` takes a boolean mask `[P]` and leaves the parameters, moments
+# and step counter of masked agents untouched:
+
+# %%
+params = agent.nets["critic"].clone()
+state = adam_init(params)
+grads = torch.randn(params.shape, generator=gen)
+mask = torch.tensor([True, False, True, True])
+new_params, new_state = adam_step(params, grads, state, lr=1e-3, mask=mask)
+assert torch.equal(new_params[1], params[1]) and torch.equal(new_state["m"][1], state["m"][1])
+assert not torch.equal(new_params[0], params[0])
+print("step counters after one masked step:", new_state["t"].tolist())
+
+# %% [markdown]
+# ### The proof: a population against each agent alone
+#
+# Now the whole thing, end to end. We train the mixed population for a few hundred steps and, separately,
+# each of its agents alone with its own seed, all in **float64** and without `torch.compile` (so the
+# arithmetic is as close to exact as it gets). `Trainer.run(max_agent_steps=n)` stops after `n` agent-steps
+# in total, so the population gets $P \cdot n$. We pass `max_episode_steps=50` to `preset` so that episodes
+# end often, and a callback (called after every episode as `callback(trainer, agent_index, run)`) keeps a
+# copy of the agent's networks at each episode's end.
+#
+# One thing to know before comparing. A population that has any motivated agent trains a forward model and
+# a meta-critic for *every* agent, its baselines included (it is one batched update; the baseline's
+# intrinsic reward is masked to 0, so those modules never reach its critic). A baseline alone trains none.
+# So for the baseline we compare the actor and critic (and their targets) only.
+
+# %%
+EXACT_STEPS = budget(full=1000, fast=150)   # environment steps per agent; updates start after 64
+EPISODE_STEPS = 50
+
+
+def snapshots_into(store: dict):
+    """A Trainer callback that copies the agent's networks at the end of each of its episodes."""
+    def callback(trainer: Trainer, i: int, run) -> None:
+        nets = {name: p[i].clone() for name, p in trainer.agent.nets.items()}
+        store[(run.config.agent, run.episodes)] = (int(trainer.agent.updates[i]), nets, run.records["test_return"][-1])
+    return callback
+
+
+def population_and_alone(dtype: str) -> tuple[dict, dict]:
+    """Train the mixed population, then every agent alone; return both sets of snapshots."""
+    cfgs = [preset("mountaincar", kind, seed=s, dtype=dtype, compile=False, max_episode_steps=EPISODE_STEPS)
+            for s, kind in enumerate(AGENT_KINDS)]
+    together: dict = {}
+    alone: dict = {}
+    Trainer(cfgs, callbacks=[snapshots_into(together)]).run(max_agent_steps=len(cfgs) * EXACT_STEPS)
+    for c in cfgs:
+        Trainer([c], callbacks=[snapshots_into(alone)]).run(max_agent_steps=EXACT_STEPS)
+    return together, alone
+
+
+def compared_nets(kind: str) -> list[str]:
+    ddpg = ["actor", "critic", "actor_target", "critic_target"]
+    return ddpg if kind == "baseline" else ddpg + ["fm", "mc"]
+
+
+def max_difference(a: dict, b: dict, kind: str, episode: int) -> float:
+    return max((a[(kind, episode)][1][n] - b[(kind, episode)][1][n]).abs().max().item() for n in compared_nets(kind))
+
+
+start = time.perf_counter()
+together64, alone64 = population_and_alone("float64")
+print(f"float64: population and {len(AGENT_KINDS)} lone agents, {EXACT_STEPS} steps each, "
+      f"in {time.perf_counter() - start:.1f} s")
+last = EXACT_STEPS // EPISODE_STEPS
+for kind in AGENT_KINDS:
+    updates = together64[(kind, last)][0]
+    print(f"{kind:14s} {updates} updates, max |θ_population − θ_alone| = {max_difference(together64, alone64, kind, last):.1e}"
+          f" over {', '.join(compared_nets(kind))}")
+    assert max_difference(together64, alone64, kind, last) < 1e-10
+    assert abs(together64[(kind, last)][2] - alone64[(kind, last)][2]) < 1e-8  # the same test return
+
+# %% [markdown]
+# Every agent agrees with its lone self to about $10^{-16}$, the rounding of float64 (fast mode: 150 steps
+# per agent, 86 updates; full mode: 1,000 steps, 936 updates). Why not exactly 0? The matrix-product
+# kernels choose how to block and sum by the shapes and memory layout they are given, so a stack of four
+# agents may add the same terms in another order than a stack of one. The mathematics is the same; the
+# last bit is not always.
+#
+# The baseline's forward model shows the caveat above: in the population it has been trained, alone it is
+# still its initial self.
+
+# %%
+fm_pop, fm_alone = together64[("baseline", last)][1]["fm"], alone64[("baseline", last)][1]["fm"]
+fm_init = PopulationAgent([preset("mountaincar", "baseline", seed=0, dtype="float64", compile=False)], 2, 1).nets["fm"][0]
+assert torch.equal(fm_alone, fm_init) and not torch.equal(fm_pop, fm_init)
+print(f"baseline's forward model: alone = its initial weights; in the population it moved by up to "
+      f"{(fm_pop - fm_init).abs().max():.1e} (and never reached its critic)")
+
+# %% [markdown]
+# ### Float32 drifts, slowly
+#
+# The library trains in float32 by default. There the same comparison does not give $10^{-16}$ but the
+# rounding of float32, about $10^{-7}$ relative, and it grows: Adam divides each step by the square root of
+# a running mean of squared gradients, so a parameter whose gradient is tiny takes a full-sized step whose
+# direction depends on that tiny gradient's last bits. Rounding differences are amplified, fed back through
+# the next actions and the next states, and accumulate. Let us measure how much, for the population against
+# the lone agents, and, for scale, for float32 against float64 of the same lone agent.
+
+# %%
+start = time.perf_counter()
+together32, alone32 = population_and_alone("float32")
+print(f"float32 runs in {time.perf_counter() - start:.1f} s")
+episodes = np.arange(1, last + 1)
+updates_axis = np.array([together64[("gated", k)][0] for k in episodes])
+drift = {
+    "float64: population vs alone": [max(max_difference(together64, alone64, kind, k) for kind in AGENT_KINDS) for k in episodes],
+    "float32: population vs alone": [max(max_difference(together32, alone32, kind, k) for kind in AGENT_KINDS) for k in episodes],
+    "float32 vs float64, alone": [max((alone32[(kind, k)][1][n].double() - alone64[(kind, k)][1][n]).abs().max().item()
+                                      for kind in AGENT_KINDS for n in compared_nets(kind)) for k in episodes],
+}
+for label, values in drift.items():
+    print(f"{label:30s} after {updates_axis[-1]} updates: {values[-1]:.1e}")
+assert drift["float32: population vs alone"][-1] < 1e-3
+
+# %%
+FLOOR = 1e-18  # a difference of exactly 0 is drawn here (before the first update nothing can differ)
+fig, ax = plt.subplots(figsize=(7, 4))
+for (label, values), style in zip(drift.items(), ["o-", "s-", "^--"]):
+    ax.plot(updates_axis, np.maximum(values, FLOOR), style, label=label)
+ax.set(yscale="log", xlabel="updates per agent", ylabel="max |θ − θ'| over all agents and networks",
+       title="population against lone agents")
+ax.legend(fontsize=8)
+plt.show()
+
+# %% [markdown]
+# Read the figure from the bottom. In float64 (circles) the population and the lone agents stay at the
+# rounding floor, $10^{-16}$ to $10^{-15}$. In float32 (squares) they differ by a few units of float32's last
+# bit after the first updates, and the gap grows in steps as training goes on (the full budget, 936 updates,
+# reaches about $10^{-5}$; fast mode's 86 updates show only the first step). For scale, the triangles compare
+# float32 with float64 for the *same* lone agent: they start at the rounding of the initial weights (drawn
+# in float64, then cast) and grow much faster, to $10^{-2}$ or more in the full run: by then the two are
+# different trajectories. That is the price of float32 whatever we do, and it is far larger than what
+# stacking costs. So stacking is exact up to the rounding of the arithmetic; over a long float32 run "the
+# same" agent alone and in a population will eventually take different paths, just as it would on another
+# machine or with another BLAS library. Statistics across seeds, which is all a paper like this one
+# reports, are not affected.
+
+# %% [markdown]
+# ## 6.4 How fast
+#
+# Now the payoff. We time the training loop of a population of $P$ gated agents (the most expensive kind:
+# DDPG plus forward model plus meta-critic at every step), as the trainer runs it: act with noise, step the
+# environments, `observe` (store and one batched update). One agent-step is one action, one environment
+# step, one stored transition and one update of that agent, so the rate is $P \cdot$ steps / second.
+#
+# Only the **steady state** is timed. The warm-up (the first 64 steps do no update at all, because the
+# buffer must hold more than a minibatch, and `torch.compile`, where it is on, compiles at the first call)
+# runs first and is not counted. Then each measurement is short: under a second per $P$ in fast mode, three
+# seconds in full mode.
+#
+# **On timings.** The numbers you see are measured on your machine when the chapter runs. The book's own
+# numbers come from a small machine shared with other jobs, where the same measurement can vary by tens of
+# per cent from one run to the next: read the shape of the curve, not its third digit.
+
+# %%
+POPULATIONS = [1, 2, 4, 8, 16, 32]
+SECONDS = budget(full=3.0, fast=0.75)   # timed steady state per measurement
+WARMUP = 70                            # untimed: > 64 steps, so updates have begun
+COMPILE_MODES = budget(full=[False, True], fast=[False])
+# A cold torch.compile of each new P costs tens of seconds: the compiled curve gets fewer points.
+POPULATIONS_OF = {False: POPULATIONS, True: [1, 2, 8, 32]}
+print(f"P = {POPULATIONS}, about {SECONDS} s timed each, compile in {COMPILE_MODES}")
+
+
+def agent_steps_per_second(population: int, compile: bool, seconds: float) -> float:
+    """Steady-state agent-steps/s of P gated Mountain Car agents trained together."""
+    cfgs = [preset("mountaincar", "gated", seed=s, compile=compile) for s in range(population)]
+    envs = make_population_env("mountaincar", list(range(population)))
+    pop = PopulationAgent(cfgs, envs.observation_dim, envs.action_dim)
+    everyone = np.arange(population)
+    obs = np.stack([envs.reset(i) for i in everyone])
+
+    def steps(n: int) -> None:
+        nonlocal obs
+        for _ in range(n):
+            action = pop.act(obs, everyone, explore=True)
+            next_obs, reward, terminated, truncated = envs.step(action, everyone)
+            pop.observe(everyone, obs, action, reward, next_obs, (terminated | truncated).astype(np.float64))
+            obs = next_obs
+            for i in np.flatnonzero(terminated | truncated):
+                obs[i] = envs.reset(int(i))
+                pop.reset_noise(int(i))
+
+    steps(WARMUP)                                  # not timed
+    n, start = 0, time.perf_counter()
+    while True:
+        steps(10)
+        n += 10
+        elapsed = time.perf_counter() - start
+        if elapsed >= seconds:
+            return population * n / elapsed
+
+
+rates: dict[bool, dict[int, float]] = {}
+for compiled in COMPILE_MODES:
+    rates[compiled] = {}
+    for p in POPULATIONS_OF[compiled]:
+        rates[compiled][p] = agent_steps_per_second(p, compiled, SECONDS)
+        print(f"compile={compiled!s:5s} P={p:2d}: {rates[compiled][p]:7.0f} agent-steps/s")
+
+# %%
+fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(11, 4))
+for compiled, by_p in rates.items():
+    ps = np.array(list(by_p))
+    r = np.array(list(by_p.values()))
+    label = "compiled (torch.compile)" if compiled else "eager (compile=False)"
+    line, = ax0.plot(ps, r, "o-", label=label)
+    ax0.plot(ps, r[0] * ps, ":", color=line.get_color(), label=f"{label}: P × rate at P = 1")
+    ax1.plot(ps, 1e3 * ps / r, "o-", color=line.get_color(), label=label)
+ax0.set(xscale="log", yscale="log", xlabel="agents in the population P", ylabel="agent-steps / s",
+        title="throughput of the whole training loop")
+ax1.set(xscale="log", xlabel="agents in the population P", ylabel="ms per step of the whole population",
+        title="cost of one population step")
+for ax in (ax0, ax1):
+    ax.set_xticks(POPULATIONS, [str(p) for p in POPULATIONS])
+    ax.legend(fontsize=8)
+ax1.set_ylim(bottom=0)
+plt.tight_layout()
+plt.show()
+eager = rates[False]
+print(f"eager: P=32 gives {eager[32] / eager[1]:.1f}× the agent-steps/s of P=1")
+if True in rates:
+    print("compiled / eager:", ", ".join(f"P={p}: {rates[True][p] / eager[p]:.1f}×" for p in rates[True]))
+
+# %% [markdown]
+# What to look at. **Right:** one step of the whole population costs about the same for 1, 2 or 4 agents:
+# that flat start is the framework's overhead, paid once per step whatever $P$. From about 8 agents on
+# the arithmetic itself begins to show and the cost per step grows. **Left:** accordingly, agent-steps per
+# second first follow the dotted line "$P$ times the lone agent", then fall behind it; by $P = 32$ a
+# population trains about an order of magnitude more agent-steps per second than one agent, on one
+# thread, with results that are the same up to rounding.
+#
+# The eager loop (`compile=False`) is all that fast mode measures. Compiling the update as one graph with
+# `torch.compile` (`compile=True`, the library's default) removes much of the remaining overhead: on the
+# book's machine, compiled steps were three to seven times faster than eager ones, depending on $P$ and the load, after a
+# warm-up of tens of seconds per new $P$. The full budget of this chapter adds that curve (at four values
+# of $P$, to keep the compile time down); the benchmark `benchmarks/throughput.py` (`make bench`) measures
+# it properly, with fresh processes, longer timed phases, both cores and stable-baselines3 for reference.
+# The replication runs use compiled populations.
+
+# %% [markdown]
+# ## Summary
+#
+# - Every tensor an agent owns has a leading axis of $P$ agents: networks `[P, n_params]` with layer views
+#   `[P, in, out]`, Adam states, the replay buffer `[P, capacity, width]`, the noise state, the environment
+#   batch.
+# - Agent $i$ of a population does what agent $i$ alone does: its own generators, per-agent losses summed so
+#   each gets its own gradient, masked updates, batched products that keep rows apart. In float64 the two
+#   agree to about $10^{-16}$; in float32 they drift slowly, far less than float32 differs from float64.
+# - Stacking turns per-operation overhead into useful work: agent-steps per second grow nearly in
+#   proportion to $P$ at first.
+
+# %% [markdown]
+# ## Exercises
+#
+# ### Exercise 1: one agent's weights, everyone's actions
+#
+# Take the population `agent` of section 6.2. Add 0.1 to every actor parameter of agent 2 and compute
+# noise-free actions for all agents on the same states. Check that only agent 2's action changes.
+
+# %% tags=["hide-cell"]
+states_np = np.stack([env.reset(i) for i in range(P)])
+before = agent.act(states_np, np.arange(P), explore=False)
+saved = agent.nets["actor"].clone()
+agent.nets["actor"][2] += 0.1
+after = agent.act(states_np, np.arange(P), explore=False)
+agent.nets["actor"] = saved  # put the population back as it was
+changed = np.flatnonzero((before != after).any(axis=1))
+print("agents whose action changed:", changed.tolist())
+assert changed.tolist() == [2]
+
+# %% [markdown]
+# ### Exercise 2: masks and step counters
+#
+# Make three Adam steps on the critics of the population with the masks `[1, 1, 0, 0]`, `[1, 0, 1, 0]`
+# and `[0, 0, 0, 0]` (1 = step). What is each agent's step counter afterwards, and which agents' parameters
+# are still exactly their initial values? Why does each agent need its own counter?
+
+# %% tags=["hide-cell"]
+p0 = agent.nets["critic"].clone()
+p, s = p0, adam_init(p0)
+for m in ([1, 1, 0, 0], [1, 0, 1, 0], [0, 0, 0, 0]):
+    g = torch.randn(p.shape, generator=gen)
+    p, s = adam_step(p, g, s, lr=1e-3, mask=torch.tensor(m, dtype=torch.bool))
+print("step counters:", s["t"].tolist())
+assert s["t"].tolist() == [2.0, 1.0, 1.0, 0.0]
+untouched = [i for i in range(P) if torch.equal(p[i], p0[i])]
+assert untouched == [3]
+
+# %% [markdown]
+# :::{admonition} Solution
+# :class: dropdown
+# The counters are `[2, 1, 1, 0]`: each agent counts only its own steps, and only agent 3, never stepped,
+# keeps its initial parameters. Adam's bias correction divides by $1 - \beta^t$ with the agent's *own*
+# $t$: an agent whose first update comes late (its buffer filled later, say) must still see $t = 1$ at its
+# first step, or its first steps would be far too small. A shared counter would make an agent's update
+# depend on its neighbours.
+# :::
+
+# %% [markdown]
+# ### Exercise 3: overhead and marginal cost
+#
+# Model the eager measurements of section 6.4 as a cost per population step $t(P) = a + bP$: $a$ is the
+# overhead paid once per step, $b$ the cost of one more agent. Fit $a$ and $b$ by least squares. How large
+# is the overhead compared with the cost of one agent, and what rate does the model predict as $P$ grows
+# without bound?
+
+# %% tags=["hide-cell"]
+ps = np.array(POPULATIONS, dtype=float)
+step_time = ps / np.array([eager[p] for p in POPULATIONS])            # seconds per population step
+b_fit, a_fit = np.polyfit(ps, step_time, 1)
+print(f"a = {1e3 * a_fit:.2f} ms per step (overhead), b = {1e3 * b_fit:.3f} ms per agent")
+print(f"overhead / one agent's share = {a_fit / b_fit:.1f}; limit of the rate 1/b = {1 / b_fit:.0f} agent-steps/s")
+assert eager[32] > eager[1], "a population of 32 should train faster per agent-step than one agent"
+
+# %% [markdown]
+# :::{admonition} Solution
+# :class: dropdown
+# On the book's machine the overhead $a$ was worth ten or more agents' marginal cost $b$: with $P = 1$
+# nearly all of a step is overhead, which is why stacking pays. The rate $P/(a + bP)$ tends to $1/b$ as $P$ grows:
+# once the arithmetic dominates, more agents cost proportionally more time and the rate stops growing
+# (measured rates at large $P$ may even dip a little, as the arrays leave the processor's caches). The
+# numbers are noisy on a shared machine; the fit can be off by tens of per cent, its shape cannot.
+# :::
