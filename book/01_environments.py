@@ -567,9 +567,11 @@ print(f"reward of the action 2.0: {overshoot_reward:.2f} (it pushes no harder th
 # $0.5 \cdot 0.75 \cdot 0.3 + 0.5 \cdot 0.75 \cdot 0.03 \approx 0.124$ per frame. The landing bonus needs a
 # controlled descent, which random firing does not produce; random firing mostly tilts and drifts the
 # lander before it crashes. Doing nothing also crashes, but cheaper, so once again the first lesson of
-# random exploration is "fire less". Avoiding the crash is expensive too. Hovering needs the main engine
-# at 50 % throttle or more, at least 0.15 per frame, and over a 1000-step episode that comes to $-150$,
-# worse than the $-100$ of a crash.
+# random exploration is "fire less". Avoiding the crash costs fuel too. Hovering needs the main engine
+# at 50 % throttle or more, at least 0.15 per frame, and over a 1000-step episode its fuel alone comes to
+# $-150$, more than the $-100$ of a crash. (The shaping reward for coming down and slowing pays part of
+# that back, so hovering is not worse than crashing overall: it is another local optimum, as Exercise 4
+# shows.)
 
 # %%
 random_fuel_per_frame = 0.5 * 0.75 * 0.3 + 0.5 * 0.75 * 0.03

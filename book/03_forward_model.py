@@ -166,10 +166,9 @@ print("minimm e:", theirs_fm.numpy().round(5))
 # §5). For each grid state we take a fixed action, $a = 0$ (no push), and ask `BatchedMountainCar` — the
 # library's bit-exact copy of gymnasium's `MountainCarContinuous-v0` — for the next state.
 #
-# `BatchedMountainCar` has no public way to *put* an environment in a given state (environments start
-# where their reset puts them), so we write the state into its private `_state` array after a reset; we
-# then check a few grid states against gymnasium's own environment, whose `unwrapped.state` attribute
-# can be set.
+# Environments start where their reset puts them; `BatchedMountainCar.place` puts every car at a chosen
+# state instead, as if a step had brought it there. We then check a few grid states against gymnasium's
+# own environment, whose `unwrapped.state` attribute can be set.
 
 # %%
 def true_next_states(states, action):
@@ -177,8 +176,7 @@ def true_next_states(states, action):
     env = BatchedMountainCar(seeds=list(range(len(states))))
     for i in range(len(states)):
         env.reset(i)
-    env._state[:] = states  # no public setter: write the physical state after the reset
-    env._fresh[:] = False  # "the state came from a step", as for every state but the first of an episode
+    env.place(states)
     next_states, _, _, _ = env.step(np.full((len(states), 1), action, dtype=np.float32))
     return next_states
 

@@ -538,6 +538,24 @@ class BatchedMountainCar(PopulationEnv):
         self._fresh[index] = True
         return self._state[index].copy()
 
+    def place(self, states: np.ndarray) -> None:
+        """Put every car at a given ``[position, velocity]`` (``[num_envs, 2]``), as if a step had taken it
+        there: the next :meth:`step` moves on from exactly these states (float32, as gymnasium stores them).
+
+        Used to evaluate what happens from chosen states, e.g. a grid for the visual analysis tool. Each
+        env must have been reset once (so it is in an episode).
+        """
+        states = np.asarray(states)
+        if states.shape != (self.num_envs, 2):
+            raise ValueError(f"states has shape {states.shape}, expected ({self.num_envs}, 2)")
+        if not np.isfinite(states).all():
+            raise ValueError("states contain NaN or inf")
+        never = [i for i in range(self.num_envs) if self._rngs[i] is None]
+        if never:
+            raise RuntimeError(f"env(s) {never} were never reset; reset them before placing them")
+        self._state[:] = states.astype(np.float32)
+        self._fresh[:] = False
+
     def _step_envs(
         self, actions: np.ndarray, sel: slice | np.ndarray, env_ids: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -531,3 +531,27 @@ def test_nan_observation_raises_floating_point_error() -> None:
         env.step(np.zeros((1, 1)), np.array([1]))
     env.step(np.zeros((1, 1)), np.array([0]))  # the healthy env goes on
     env.close()
+
+
+def test_place_puts_cars_at_chosen_states_like_gymnasium():
+    import gymnasium
+
+    from minimm.envs import BatchedMountainCar
+
+    states = np.array([[-0.5, 0.01], [0.3, -0.02], [-1.1, -0.06]], dtype=np.float32)
+    env = BatchedMountainCar(seeds=[0, 1, 2])
+    for i in range(3):
+        env.reset(i)
+    env.place(states)
+    actions = np.array([[0.3], [-1.5], [0.0]], dtype=np.float32)
+    obs, reward, _, _ = env.step(actions)
+    for i in range(3):
+        ref = gymnasium.make("MountainCarContinuous-v0")
+        ref.reset(seed=i)
+        ref.unwrapped.state = states[i].copy()
+        ref_obs, ref_reward, *_ = ref.step(actions[i])
+        assert np.array_equal(obs[i], ref_obs) and reward[i] == ref_reward
+    with pytest.raises(ValueError, match=r"states has shape \(2, 2\)"):
+        env.place(states[:2])
+    with pytest.raises(RuntimeError, match="never reset"):
+        BatchedMountainCar(seeds=[0]).place(states[:1])
