@@ -227,6 +227,15 @@ class PopulationAgent:
             action = action + self.noise.sample(idx)
         return action.astype(self.np_dtype)
 
+    def greedy_actions(self, actor: Params, obs: np.ndarray, indices: Sequence[int] | np.ndarray) -> np.ndarray:
+        """Noise-free actions of the agents in ``indices`` under ``actor`` (e.g. a snapshot taken when an
+        episode ended: the trainer's test episodes run on such snapshots while training goes on)."""
+        idx = np.asarray(indices, dtype=np.int64)
+        _check_finite("state", np.asarray(obs), idx)
+        with torch.no_grad():
+            out = self._act_fn(actor, self._padded(np.asarray(obs), idx, self.obs_dim))
+        return out[idx, 0].numpy().astype(self.np_dtype)
+
     def reset_noise(self, index: int) -> None:
         """Start a new episode of agent ``index``'s exploration noise."""
         self.noise.reset(index)

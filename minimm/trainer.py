@@ -2,8 +2,10 @@
 
 All P agents step their own training environments together, one batched update per step; each agent
 starts its next episode as soon as its last one ends, independently of the others. When an agent ends a
-training episode, its test episode runs at once with its current actor (no updates happen meanwhile), so
-the protocol of every agent is exactly that of the agent trained alone.
+training episode, its test episode is played by a snapshot of its actor at that moment, in its own test
+environment, step by step beside the training that goes on: the result is exactly the test episode the
+agent alone would have played right then, without pausing the population for it. An episode's record
+(and its checkpoint) is written when its test episode ends.
 
 With an output directory, each run's records are written after every episode and a checkpoint every
 ``checkpoint_every`` episodes; a new :class:`Trainer` on the same directory continues every run from its
@@ -26,7 +28,8 @@ from minimm.config import Config
 from minimm.envs import make_population_env
 from minimm.results import ResultsError, RunRecords, RunStore
 
-#: Called after every finished episode as ``callback(trainer, agent_index, run_records)``.
+#: Called after every finished episode, when its test episode has ended and its record is written, as
+#: ``callback(trainer, agent_index, run_records)``.
 EpisodeCallback = Callable[["Trainer", int, RunRecords], None]
 
 
@@ -90,43 +93,69 @@ class Trainer:
         return len(self.configs)
 
     # ------------------------------------------------------------------ checkpoints
-    def _state(self, i: int) -> dict[str, Any]:
-        return {"agent": self.agent.get_agent_state(i), "env": self.env.get_state(i),
-                "test_env": self.test_env.get_state(i)}
-
     def _restore(self, i: int, state: dict[str, Any]) -> None:
         self.agent.set_agent_state(i, state["agent"])
         self.env.set_state(i, state["env"])
         self.test_env.set_state(i, state["test_env"])
 
-    def _episode_done(self, i: int, record: dict[str, float]) -> None:
+    def _checkpoint_due(self, i: int, episodes: int) -> bool:
+        every = self.configs[i].checkpoint_every
+        return self.stores is not None and bool(every) and (episodes % every == 0 or episodes >= self.configs[i].episodes)
+
+    def _episode_done(self, i: int, record: dict[str, float], state: dict[str, Any] | None) -> None:
+        """Record a finished episode (training and test); ``state`` is the checkpoint, if one is due."""
         run = self.runs[i]
         run.append(**record)
         if self.stores is not None:
-            every = self.configs[i].checkpoint_every
             # Checkpoint first: if we die between the two writes the records are merely recomputed.
-            if every and (run.episodes % every == 0 or run.complete):
-                self.stores[i].save_checkpoint(run.episodes, self._state(i))
+            if state is not None:
+                self.stores[i].save_checkpoint(run.episodes, state)
             self.stores[i].write_records(run)
         for callback in self.callbacks:
             callback(self, i, run)
 
     # ------------------------------------------------------------------ episodes
-    def _test_episodes(self, indices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Run one noise-free test episode for each agent in ``indices``; returns returns and lengths."""
-        returns = np.zeros(len(indices))
-        lengths = np.zeros(len(indices), dtype=np.int64)
-        obs = np.stack([self.test_env.reset(int(i)) for i in indices])
-        running = np.ones(len(indices), dtype=bool)
-        while running.any():
-            rows = np.flatnonzero(running)
-            action = self.agent.act(obs[rows], indices[rows], explore=False)
-            next_obs, reward, terminated, truncated = self.test_env.step(action, indices[rows])
-            returns[rows] += reward
-            lengths[rows] += 1
-            obs[rows] = next_obs
-            running[rows[terminated | truncated]] = False
-        return returns, lengths
+    def _start_test(self, i: int, record: dict[str, float]) -> None:
+        """Begin agent ``i``'s test episode on a snapshot of its actor, keeping the training record (and,
+        if due, the agent's checkpoint state as of now) until the test ends."""
+        if self._testing[i]:
+            self._step_tests(only=i)  # the previous test is still running: finish it first
+        self._test_actor[i] = self.agent.nets["actor"][i]
+        self._test_obs[i] = self.test_env.reset(i)
+        self._test_return[i] = 0.0
+        self._test_length[i] = 0
+        self._testing[i] = True
+        due = self._checkpoint_due(i, self.runs[i].episodes + 1)
+        state = {"agent": self.agent.get_agent_state(i), "env": self.env.get_state(i)} if due else None
+        self._pending[i] = (record, state)
+
+    def _step_tests(self, only: int | None = None) -> list[int]:
+        """One step of every running test episode (or, with ``only``, agent ``only``'s test to its end).
+
+        Returns the agents whose test ended and whose episode was recorded.
+        """
+        finished: list[int] = []
+        while True:
+            idx = np.flatnonzero(self._testing) if only is None else np.array([only] if self._testing[only] else [], dtype=np.int64)
+            if len(idx) == 0:
+                return finished
+            action = self.agent.greedy_actions(self._test_actor, self._test_obs[idx], idx)
+            next_obs, reward, terminated, truncated = self.test_env.step(action, idx)
+            self._test_return[idx] += reward
+            self._test_length[idx] += 1
+            self._test_obs[idx] = next_obs
+            for i in idx[terminated | truncated]:
+                i = int(i)
+                self._testing[i] = False
+                record, state = self._pending.pop(i)
+                record.update(test_return=self._test_return[i], test_length=self._test_length[i])
+                if state is not None:
+                    state["test_env"] = self.test_env.get_state(i)
+                self._episode_done(i, record, state)
+                self._recent_tests.append(float(self._test_return[i]))
+                finished.append(i)
+            if only is None:
+                return finished
 
     def run(self, max_agent_steps: int | None = None) -> list[RunRecords]:
         """Train until every run has its episodes (or ``max_agent_steps`` training steps were taken).
@@ -152,6 +181,14 @@ class Trainer:
         self._ep_return = np.zeros(P)
         self._ep_intrinsic = np.zeros(P)
         self._ep_length = np.zeros(P, dtype=np.int64)
+        self._trained = np.array([r.episodes for r in self.runs])  # training episodes ended, tested or not
+        # Test episodes in progress, each on a snapshot of its agent's actor.
+        self._testing = np.zeros(P, dtype=bool)
+        self._test_actor = self.agent.nets["actor"].clone()
+        self._test_obs = np.zeros((P, self.test_env.observation_dim), dtype=np.float32)
+        self._test_return = np.zeros(P)
+        self._test_length = np.zeros(P, dtype=np.int64)
+        self._pending: dict[int, tuple[dict[str, float], dict[str, Any] | None]] = {}
 
     def _run(self, max_agent_steps: int | None) -> list[RunRecords]:
         start = time.perf_counter()
@@ -171,41 +208,46 @@ class Trainer:
                        desc=f"{self.config.env} ×{P}", unit="ep", dynamic_ncols=True)
         bootstrap = self.config.bootstrap_truncation
         try:
-            while active.any():
+            while active.any() or self._testing.any():
                 if max_agent_steps is not None and self.agent_steps - agent_steps_at_start >= max_agent_steps:
+                    # Stopping: finish the test episodes under way (they change no agent), so every
+                    # training episode that ended has its record, as if its test had run at once.
+                    while self._testing.any():
+                        self._step_tests()
                     break
                 idx = np.flatnonzero(active)
-                action = self.agent.act(obs[idx], idx, explore=True)
-                next_obs, reward, terminated, truncated = self.env.step(action, idx)
-                # A time limit is terminal unless truncation is bootstrapped (the authors treated it as terminal).
-                no_bootstrap = terminated | (truncated & (not bootstrap))
-                info = self.agent.observe(idx, obs[idx], action, reward, next_obs, no_bootstrap.astype(np.float64))
-                self.agent_steps += len(idx)
-                ep_return[idx] += reward
-                ep_intrinsic[idx] += info["intrinsic"]
-                ep_length[idx] += 1
-                obs[idx] = next_obs
-                ended = idx[terminated | truncated]
-                if len(ended):
-                    test_return, test_length = self._test_episodes(ended)
-                    elapsed = time.perf_counter() - start
-                    wall = self._time_in_run + elapsed
-                    for k, i in enumerate(ended):
-                        self._episode_done(int(i), dict(
-                            test_return=test_return[k], test_length=test_length[k], train_return=ep_return[i],
-                            train_length=ep_length[i], intrinsic_return=ep_intrinsic[i],
-                            updates=self.agent.updates[i], wall_time=self._wall_offset[i] + wall))
-                        self._recent_tests.append(float(test_return[k]))
-                        ep_return[i] = ep_intrinsic[i] = ep_length[i] = 0
-                        if self.runs[i].complete:
-                            active[i] = False
-                        else:
-                            obs[i] = self.env.reset(int(i))
-                            self.agent.reset_noise(int(i))
-                    if bar is not None:
-                        bar.update(len(ended))
-                        rate = (self.agent_steps - agent_steps_at_start) / max(elapsed, 1e-9)
-                        bar.set_postfix(test=f"{np.mean(self._recent_tests):.1f}", steps_per_s=f"{rate:.0f}")
+                if len(idx):
+                    action = self.agent.act(obs[idx], idx, explore=True)
+                    next_obs, reward, terminated, truncated = self.env.step(action, idx)
+                    # A time limit is terminal unless truncation is bootstrapped (the authors treated it as terminal).
+                    no_bootstrap = terminated | (truncated & (not bootstrap))
+                    info = self.agent.observe(idx, obs[idx], action, reward, next_obs, no_bootstrap.astype(np.float64))
+                    self.agent_steps += len(idx)
+                    ep_return[idx] += reward
+                    ep_intrinsic[idx] += info["intrinsic"]
+                    ep_length[idx] += 1
+                    obs[idx] = next_obs
+                    ended = idx[terminated | truncated]
+                else:
+                    ended = idx
+                recorded = self._step_tests()
+                wall = self._time_in_run + time.perf_counter() - start
+                for i in ended:
+                    i = int(i)
+                    self._start_test(i, dict(
+                        train_return=ep_return[i], train_length=ep_length[i], intrinsic_return=ep_intrinsic[i],
+                        updates=self.agent.updates[i], wall_time=self._wall_offset[i] + wall))
+                    self._trained[i] += 1
+                    ep_return[i] = ep_intrinsic[i] = ep_length[i] = 0
+                    if self._trained[i] >= self.configs[i].episodes:
+                        active[i] = False
+                    else:
+                        obs[i] = self.env.reset(i)
+                        self.agent.reset_noise(i)
+                if bar is not None and recorded:
+                    bar.update(len(recorded))
+                    rate = (self.agent_steps - agent_steps_at_start) / max(time.perf_counter() - start, 1e-9)
+                    bar.set_postfix(test=f"{np.mean(self._recent_tests):.1f}", steps_per_s=f"{rate:.0f}")
         finally:
             if bar is not None:
                 bar.close()
