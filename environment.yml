@@ -1,8 +1,6 @@
 # Conda environment for Binder (and for anyone who prefers conda to `make`).
-# Everything but Python comes from pip, pinned in requirements.txt. torch is pinned there to
-# torch==2.13.0, the CPU build used by the project; the book and the library run on the CPU only.
-# (Where pip would pick a CUDA wheel instead, add
-#  --extra-index-url https://download.pytorch.org/whl/cpu before the -r line.)
+# Everything but Python comes from pip, pinned in requirements.txt (torch==2.13.0 there: the CPU
+# build the project uses; the book and the library run on the CPU only).
 name: minimm
 channels:
   - conda-forge
