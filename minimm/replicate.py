@@ -16,6 +16,7 @@ import json
 import multiprocessing as mp
 import os
 import platform
+import signal
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -140,6 +141,8 @@ def replicate(grid: Grid, workers: int | None = None, progress: bool = True, pol
 
         bar = tqdm(total=grid.total_episodes, initial=sum(done_before.values()), unit="ep", dynamic_ncols=True,
                    desc=f"replicate {grid.env} ({len(grid.configs)} runs, {len(groups)} workers)")
+    # `kill` (SIGTERM) stops the grid like Ctrl-C: workers end, experiment.json records the session.
+    previous_handler = signal.signal(signal.SIGTERM, _raise_keyboard_interrupt)
     ctx = mp.get_context("spawn")
     procs = [ctx.Process(target=_worker, args=(g, str(grid.out), os.getpid()), daemon=True) for g in groups if g]
     try:
@@ -163,9 +166,14 @@ def replicate(grid: Grid, workers: int | None = None, progress: bool = True, pol
             p.join()
         if bar is not None:
             bar.close()
+        signal.signal(signal.SIGTERM, previous_handler)
         elapsed = time.perf_counter() - start
         steps = _agent_steps_on_disk(grid) - steps_before
         _write_experiment(grid, elapsed, steps / elapsed if elapsed > 0 else None, len(procs))
+
+
+def _raise_keyboard_interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt
 
 
 def _agent_steps_on_disk(grid: Grid) -> int:
