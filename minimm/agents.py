@@ -215,25 +215,21 @@ class PopulationAgent:
         With ``explore`` the agent's noise is added; the result is not clipped (the environment clips, and
         the buffer stores the noisy action, as the authors' code did).
         """
+        action = self.greedy_actions(self.nets["actor"], obs, indices)
+        if explore:
+            action = (action.astype(np.float64) + self.noise.sample(np.asarray(indices, dtype=np.int64))).astype(self.np_dtype)
+        return action
+
+    def greedy_actions(self, actor: Params, obs: np.ndarray, indices: Sequence[int] | np.ndarray) -> np.ndarray:
+        """Noise-free actions of the agents in ``indices`` under ``actor`` (e.g. a snapshot taken when an
+        episode ended: the trainer's test episodes run on such snapshots while training goes on)."""
         idx = np.asarray(indices, dtype=np.int64)
         obs = np.asarray(obs)
         if obs.shape != (len(idx), self.obs_dim):
             raise ValueError(f"obs has shape {obs.shape}, expected ({len(idx)}, {self.obs_dim})")
         _check_finite("state", obs, idx)
         with torch.no_grad():
-            out = self._act_fn(self.nets["actor"], self._padded(obs, idx, self.obs_dim))
-        action = out[idx, 0].numpy().astype(np.float64)
-        if explore:
-            action = action + self.noise.sample(idx)
-        return action.astype(self.np_dtype)
-
-    def greedy_actions(self, actor: Params, obs: np.ndarray, indices: Sequence[int] | np.ndarray) -> np.ndarray:
-        """Noise-free actions of the agents in ``indices`` under ``actor`` (e.g. a snapshot taken when an
-        episode ended: the trainer's test episodes run on such snapshots while training goes on)."""
-        idx = np.asarray(indices, dtype=np.int64)
-        _check_finite("state", np.asarray(obs), idx)
-        with torch.no_grad():
-            out = self._act_fn(actor, self._padded(np.asarray(obs), idx, self.obs_dim))
+            out = self._act_fn(actor, self._padded(obs, idx, self.obs_dim))
         return out[idx, 0].numpy().astype(self.np_dtype)
 
     def reset_noise(self, index: int) -> None:

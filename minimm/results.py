@@ -13,6 +13,7 @@ raises :class:`ResultsError` naming the file and the problem.
 from __future__ import annotations
 
 import fcntl
+import io
 import json
 import math
 import os
@@ -201,8 +202,6 @@ class RunStore:
         atomic_write_bytes(self.records_path, run.to_json().encode())
 
     def save_checkpoint(self, episodes: int, state: dict[str, Any]) -> None:
-        import io
-
         buffer = io.BytesIO()
         torch.save({"format": FORMAT + ".checkpoint", "run": run_name(self.config), "episodes": episodes,
                     "minimm_version": __version__, "state": state}, buffer)

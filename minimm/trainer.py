@@ -228,7 +228,7 @@ class Trainer:
                     ep_length[idx] += 1
                     obs[idx] = next_obs
                     ended = idx[terminated | truncated]
-                else:
+                else:  # only test episodes are left to finish
                     ended = idx
                 recorded = self._step_tests()
                 wall = self._time_in_run + time.perf_counter() - start
