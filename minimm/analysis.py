@@ -72,20 +72,36 @@ def _groups(runs: Sequence[RunRecords]) -> dict[tuple[str, str], list[RunRecords
     return dict(sorted(groups.items(), key=lambda kv: _key_order(kv[0])))
 
 
+def common_episodes(runs: Sequence[RunRecords]) -> dict[str, int]:
+    """Per environment, the fewest episodes of any of its runs (with at least one episode).
+
+    Runs still training (a grid stopped part-way) are compared on this common prefix: the mean over all
+    of a longer run's episodes would favour it whenever returns improve with training.
+    """
+    out: dict[str, int] = {}
+    for (env, _), members in _groups(runs).items():
+        out[env] = min(out.get(env, members[0].episodes), *(r.episodes for r in members))
+    return out
+
+
 def table(runs: Sequence[RunRecords], confidence: float = 0.95, seed: int = 0) -> dict[tuple[str, str], dict[str, float]]:
     """Table II per (environment, agent).
+
+    Every run is scored (:func:`run_score`) on the same number of episodes: the fewest any run of its
+    environment has (:func:`common_episodes`), which for a finished grid is all of them.
 
     Returns
     -------
     dict
-        ``runs``; ``mean`` and ``std`` (ddof = 1; nan for one run) of the run scores (:func:`run_score`);
+        ``runs``; ``mean`` and ``std`` (ddof = 1; nan for one run) of the run scores;
         ``ci_low`` and ``ci_high``, the percentile bootstrap interval of the mean
         (:func:`minimm.statistics.bootstrap_ci`, 10,000 resamples, seeded; nan for one run); and
-        ``episodes``, the fewest episodes of any of its runs.
+        ``episodes``, the episodes each run was scored on.
     """
     out = {}
+    common = common_episodes(runs)
     for key, members in _groups(runs).items():
-        scores = np.array([run_score(r) for r in members])
+        scores = np.array([run_score(r, common[key[0]]) for r in members])
         low, high = bootstrap_ci(scores, confidence=confidence, seed=seed)
         out[key] = {
             "runs": len(scores),
@@ -93,7 +109,7 @@ def table(runs: Sequence[RunRecords], confidence: float = 0.95, seed: int = 0) -
             "std": float(scores.std(ddof=1)) if len(scores) > 1 else float("nan"),
             "ci_low": low,
             "ci_high": high,
-            "episodes": min(r.episodes for r in members),
+            "episodes": common[key[0]],
         }
     return out
 
@@ -101,12 +117,15 @@ def table(runs: Sequence[RunRecords], confidence: float = 0.95, seed: int = 0) -
 def format_table(runs: Sequence[RunRecords]) -> str:
     """Table II as text: each run's score, then per agent mean ± std, the 95 % bootstrap interval of the
     mean, and the paper's mean ± std."""
-    lines = ["run                                   episodes   mean test return"]
+    common = common_episodes(runs)
+    lines = ["run                                   episodes   mean test return (over the first N episodes)"]
     for r in runs:
         if r.episodes:
-            lines.append(f"{r.config.env:12s} {r.config.agent:14s} seed {r.config.seed:<4d} {r.episodes:8d}   {run_score(r):10.2f}")
+            n = common[r.config.env]
+            lines.append(f"{r.config.env:12s} {r.config.agent:14s} seed {r.config.seed:<4d} {r.episodes:8d}   "
+                         f"{run_score(r, n):10.2f}   (N = {n})")
     lines.append("")
-    lines.append("environment  agent           runs  episodes   ours (mean ± std)    95 % CI of the mean    paper")
+    lines.append("environment  agent           runs  N episodes ours (mean ± std)    95 % CI of the mean    paper")
     for (env, agent), s in table(runs).items():
         paper = PAPER_TABLE_II.get(env, {}).get(agent)
         paper_text = f"{paper[0]:.1f} ± {paper[1]:.1f}" if paper else "–"

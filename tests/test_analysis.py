@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from minimm.analysis import (Claim, claims, curves, format_claims, format_table, instability, run_score, smooth,
-                             table)
+from minimm.analysis import (Claim, claims, common_episodes, curves, format_claims, format_table, instability,
+                             run_score, smooth, table)
 from minimm.cli import main
 from minimm.config import preset
 from minimm.results import RECORD_FIELDS, RunRecords, RunStore
@@ -53,17 +53,22 @@ def test_run_score_and_table_by_hand():
     assert run_score(runs[0]) == 2.0 and run_score(runs[1]) == 5.5 and run_score(runs[1], episodes=3) == 5.0
     with pytest.raises(ValueError, match="no episodes"):
         run_score(runs[3])
-    t = table(runs)
+    assert common_episodes(runs) == {"mountaincar": 2}  # the empty run is ignored
+    t = table(runs)  # every run scored on its environment's common 2 episodes
     gated = t[("mountaincar", "gated")]
-    assert gated["runs"] == 2 and gated["episodes"] == 3
-    assert gated["mean"] == pytest.approx(3.75)
-    assert gated["std"] == pytest.approx(math.sqrt((1.75**2 + 1.75**2) / 1))  # ddof = 1
+    assert gated["runs"] == 2 and gated["episodes"] == 2
+    assert gated["mean"] == pytest.approx(3.0)  # (1.5 + 4.5) / 2
+    assert gated["std"] == pytest.approx(math.sqrt((1.5**2 + 1.5**2) / 1))  # ddof = 1
     assert gated["ci_low"] <= gated["mean"] <= gated["ci_high"]
-    baseline = t[("mountaincar", "baseline")]  # the empty run is ignored
+    baseline = t[("mountaincar", "baseline")]
     assert baseline["runs"] == 1 and baseline["mean"] == 15.0 and math.isnan(baseline["std"])
     assert math.isnan(baseline["ci_low"])
     text = format_table(runs)
-    assert "82.9 ± 6.2" in text and "56.4 ± 16.6" in text and "3.8 ± 2.5" in text
+    assert "82.9 ± 6.2" in text and "56.4 ± 16.6" in text and "3.0 ± 2.1" in text
+    # Once every run has all its episodes, they are all used; other environments keep their own N.
+    done = runs[:1] + [make_run("mountaincar", "gated", 1, [4, 5, 6]), make_run("lunarlander", "gated", 0, [7])]
+    assert common_episodes(done) == {"mountaincar": 3, "lunarlander": 1}
+    assert table(done)[("mountaincar", "gated")]["mean"] == pytest.approx(3.5)  # (2 + 5) / 2
     assert f"[{gated['ci_low']:.1f}, {gated['ci_high']:.1f}]" in text
 
 
