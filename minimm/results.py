@@ -188,6 +188,11 @@ class RunStore:
         if stored.episodes == 0:
             return stored, None
         if not self.checkpoint_path.exists():
+            if 0 < self.config.checkpoint_every and stored.episodes < self.config.checkpoint_every:
+                # Stopped before its first checkpoint was due: nothing to continue from, so the run
+                # starts again and recomputes these episodes identically.
+                stored.truncate(0)
+                return stored, None
             raise ResultsError(f"{self.records_path} holds {stored.episodes} episodes but there is no "
                                f"checkpoint {self.checkpoint_path.name} to continue from")
         checkpoint = self.load_checkpoint()

@@ -75,6 +75,23 @@ def test_resume_drops_records_past_the_last_checkpoint(tmp_path):
     assert comparable(resumed.run()[0]) == comparable(whole[0])
 
 
+def test_a_run_stopped_before_its_first_checkpoint_starts_again(tmp_path):
+    cfg = configs(seeds=(0,), episodes=3, checkpoint_every=3)
+    whole = train(cfg, out=tmp_path / "whole")
+    partial = Trainer(cfg, out=tmp_path / "cut")
+    partial.run(max_agent_steps=2 * 150)
+    partial.close()
+    assert partial.runs[0].episodes == 2 and not (tmp_path / "cut" / "mountaincar-gated-seed0.ckpt").exists()
+    resumed = Trainer(cfg, out=tmp_path / "cut")
+    assert resumed.runs[0].episodes == 0
+    assert comparable(resumed.run()[0]) == comparable(whole[0])
+    resumed.close()
+    # Past the first checkpoint's episode, a missing checkpoint is an error, not a silent restart.
+    (tmp_path / "cut" / "mountaincar-gated-seed0.ckpt").unlink()
+    with pytest.raises(ResultsError, match="no checkpoint"):
+        Trainer(cfg, out=tmp_path / "cut")
+
+
 def test_a_finished_run_is_skipped_and_can_be_extended(tmp_path):
     train(configs(seeds=(0,), episodes=2), out=tmp_path)
     again = Trainer(configs(seeds=(0,), episodes=2), out=tmp_path)
