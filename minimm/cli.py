@@ -1,5 +1,5 @@
-"""Command line: ``minimm train …``, ``minimm replicate …``, ``minimm table …``, ``minimm plot …``
-(also ``python -m minimm``).
+"""Command line: ``minimm train …``, ``minimm replicate …``, ``minimm table …``, ``minimm plot …``,
+``minimm stateset …``, ``minimm animate …`` (also ``python -m minimm``).
 
 Every configuration field is a flag of ``train`` (``--lr-actor 3e-4``, ``--actor-hidden 64,64``,
 ``--no-compile``), generated from :class:`minimm.config.Config` with its description as help.
@@ -104,7 +104,15 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--runs", type=int, default=None, help="seeds per agent (default: the paper's 10, 5, 5)")
     rp.add_argument("--episodes", type=int, default=None, help="training episodes per run (default: the paper's)")
     rp.add_argument("--agents", type=parse_agents, default=None, help="agent kinds, comma-separated (default: the paper's)")
-    rp.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
+    rp.add_argument("--workers", type=int, default=None,
+                    help="worker processes, or with --backend ray populations (default: one per core; "
+                         "with Ray one per CPU of the cluster, at most one run each)")
+    rp.add_argument("--backend", choices=("local", "ray"), default="local",
+                    help="local: worker processes on this machine (default); ray: one Ray task per population "
+                         "(needs pip install 'minimm[ray]')")
+    rp.add_argument("--address", default=None,
+                    help="with --backend ray: the cluster to join, auto or HOST:PORT (default: RAY_ADDRESS, "
+                         "else a Ray instance on this machine)")
     rp.add_argument("--out", type=Path, default=None, help="experiment directory (default book/results/ENV)")
     rp.add_argument("--quiet", action="store_true", help="no progress bar")
     add_config_flags(rp)
@@ -115,6 +123,29 @@ def build_parser() -> argparse.ArgumentParser:
     pl = sub.add_parser("plot", help="draw the learning curves (Fig. 3) of the runs in a directory to a PNG")
     pl.add_argument("directory", type=Path)
     pl.add_argument("--out", type=Path, default=None, help="image file to write (default DIRECTORY/curves.png)")
+
+    st = sub.add_parser("stateset", help="build the visual analysis tool's state set of ENV into DIR/stateset.npz "
+                        "(Mountain Car: a grid; others: k-means over a recorded baseline run, and its t-SNE)")
+    st.add_argument("env", choices=ENV_NAMES, help="environment")
+    st.add_argument("--out", type=Path, required=True, help="experiment directory that will hold stateset.npz")
+    st.add_argument("--clusters", type=int, default=None, help="k-means clusters (default 500; the paper used 2000)")
+    st.add_argument("--episodes", type=int, default=None,
+                    help="baseline training episodes to record (default 40 for lunarlander, 10 for halfcheetah)")
+    st.add_argument("--seed", type=int, default=0, help="seed of the recorded baseline run and of k-means (default 0)")
+    st.add_argument("--grid", type=_pair, default=(20, 20), metavar="P,V", help="Mountain Car grid (default 20,20)")
+    st.add_argument("--max-episode-steps", type=int, default=None, help="time limit of the recorded episodes")
+    st.add_argument("--compile", action=argparse.BooleanOptionalAction, default=True,
+                    help="compile the recorded agent's update (default; --no-compile for a short recording)")
+    st.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    an = sub.add_parser("animate", help="render one run's snapshots (train with --snapshot-every K) as an mp4 or gif")
+    an.add_argument("directory", type=Path, help="experiment directory with stateset.npz and *.snapshots.npz")
+    an.add_argument("--agent", default="gated", help="agent kind of the run (default gated)")
+    an.add_argument("--seed", type=int, default=0, help="seed of the run (default 0)")
+    an.add_argument("--out", type=Path, default=None, help="file to write, .mp4 or .gif (default DIRECTORY/RUN.mp4)")
+    an.add_argument("--fps", type=float, default=5.0, help="frames per second (default 5)")
+    an.add_argument("--dpi", type=int, default=80, help="resolution (default 80)")
+    an.add_argument("--every", type=int, default=1, help="draw every n-th snapshot (default 1: all)")
     return parser
 
 
@@ -144,7 +175,14 @@ def cmd_replicate(args: argparse.Namespace) -> int:
 
     grid = make_grid(args.env, runs=args.runs, episodes=args.episodes, agents=args.agents, out=args.out,
                      **config_overrides(args))
-    replicate(grid, workers=args.workers, progress=not args.quiet)
+    if args.backend == "ray":
+        from minimm.ray_backend import replicate_ray
+
+        replicate_ray(grid, address=args.address, populations=args.workers, progress=not args.quiet)
+    elif args.address is not None:
+        raise ValueError("--address is the Ray cluster's address: it needs --backend ray")
+    else:
+        replicate(grid, workers=args.workers, progress=not args.quiet)
     print(f"results in {grid.out}")
     print(format_table(load_experiment(grid.out)))
     return 0
@@ -177,14 +215,47 @@ def cmd_plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_stateset(args: argparse.Namespace) -> int:
+    from minimm.projection import project
+    from minimm.results import ResultsError
+    from minimm.statesets import DEFAULT_CLUSTERS, STATESET_FILE, build_stateset
+
+    path = args.out / STATESET_FILE
+    if path.exists():
+        raise ResultsError(f"{path} exists (snapshots made on it would no longer match); remove it or use another --out")
+    overrides: dict[str, Any] = {"compile": args.compile}
+    if args.max_episode_steps is not None:
+        overrides["max_episode_steps"] = args.max_episode_steps
+    stateset = build_stateset(args.env, clusters=args.clusters or DEFAULT_CLUSTERS, episodes=args.episodes,
+                              seed=args.seed, grid=args.grid, progress=not args.quiet, **overrides)
+    stateset.save(path)
+    print(f"{path}: {len(stateset)} states of {args.env} ({stateset.rule}), {stateset.provenance}")
+    if stateset.states.shape[1] > 2:
+        project(stateset, cache=args.out)
+        print(f"t-SNE projection cached in {args.out}")
+    return 0
+
+
+def cmd_animate(args: argparse.Namespace) -> int:
+    from minimm.animation import load_animation_data, save_animation
+
+    data = load_animation_data(args.directory, agent=args.agent, seed=args.seed)
+    out = args.out if args.out is not None else args.directory / f"{data.snapshots.run}.mp4"
+    frames = list(range(0, len(data.snapshots), max(1, args.every)))
+    print(save_animation(data, out, fps=args.fps, dpi=args.dpi, frames=frames))
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    from minimm.ray_backend import RayNotInstalledError
     from minimm.results import ResultsError
 
     args = build_parser().parse_args(argv)
     try:
-        commands = {"train": cmd_train, "replicate": cmd_replicate, "table": cmd_table, "plot": cmd_plot}
+        commands = {"train": cmd_train, "replicate": cmd_replicate, "table": cmd_table, "plot": cmd_plot,
+                    "stateset": cmd_stateset, "animate": cmd_animate}
         return commands[args.command](args)
-    except (ResultsError, ValueError) as err:
+    except (ResultsError, ValueError, RayNotInstalledError) as err:
         print(f"minimm: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

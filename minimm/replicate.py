@@ -69,6 +69,19 @@ def split(configs: Sequence[Config], workers: int) -> list[list[Config]]:
     return groups
 
 
+def populations(grid: Grid, workers: int) -> list[list[Config]]:
+    """The populations to train: the whole grid dealt to ``workers`` groups (:func:`split`), finished
+    runs included, keeping every group that has an unfinished run.
+
+    A resumed grid must rebuild the populations it started with: in float32 a run's records depend, in
+    the last bits, on the size of the population it shares (the compiled kernels differ), so re-dealing
+    only the unfinished runs would change the records of every run continued after a stop. A finished
+    run in a population is opened and skipped; it costs only its share of the batched update.
+    """
+    done = _episodes_on_disk(grid)
+    return [g for g in split(grid.configs, workers) if any(done[run_name(c)] < c.episodes for c in g)]
+
+
 def _worker(configs: list[Config], out: str, parent: int) -> None:
     """Train one population; exit when the parent process is gone (e.g. killed with -9)."""
     import torch
@@ -95,7 +108,9 @@ def _episodes_on_disk(grid: Grid) -> dict[str, int]:
     return done
 
 
-def _write_experiment(grid: Grid, wall_time: float, steps_per_s: float | None, workers: int) -> None:
+def _write_experiment(grid: Grid, wall_time: float, steps_per_s: float | None, workers: int,
+                      backend: dict[str, Any] | None = None) -> None:
+    """Add this session to ``experiment.json``; ``backend`` describes a non-local backend (e.g. the Ray cluster)."""
     path = grid.out / "experiment.json"
     previous: dict[str, Any] = {}
     if path.exists():
@@ -108,7 +123,7 @@ def _write_experiment(grid: Grid, wall_time: float, steps_per_s: float | None, w
     sessions = previous.get("sessions", []) + [{
         "finished": time.strftime("%Y-%m-%dT%H:%M:%S"), "wall_time_s": round(wall_time, 1),
         "agent_steps_per_s": None if steps_per_s is None else round(steps_per_s, 1), "workers": workers,
-        "minimm_version": __version__,
+        "minimm_version": __version__, **(backend or {}),
     }]
     data = {
         "environment": grid.env,
@@ -129,9 +144,7 @@ def replicate(grid: Grid, workers: int | None = None, progress: bool = True, pol
     grid.out.mkdir(parents=True, exist_ok=True)
     for c in grid.configs:  # refuse a corrupt or foreign file now, before any worker starts
         RunStore(grid.out, c).open()
-    todo = [c for c in grid.configs if _episodes_on_disk(grid)[run_name(c)] < c.episodes]
-    workers = workers or os.cpu_count() or 1
-    groups = split(todo, workers)
+    groups = populations(grid, workers or os.cpu_count() or 1)
     start = time.perf_counter()
     done_before = _episodes_on_disk(grid)
     steps_before = _agent_steps_on_disk(grid)

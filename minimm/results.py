@@ -175,8 +175,12 @@ class RunStore:
         """
         if not self.records_path.exists():
             if self.checkpoint_path.exists():
-                raise ResultsError(f"{self.checkpoint_path}: checkpoint without its records file "
-                                   f"{self.records_path.name}; remove it to start the run anew")
+                checkpoint = self.load_checkpoint()
+                carried = self._records_in_checkpoint(checkpoint)
+                if carried is None:
+                    raise ResultsError(f"{self.checkpoint_path}: checkpoint without its records file "
+                                       f"{self.records_path.name}; remove it to start the run anew")
+                return carried, checkpoint  # stopped between the first checkpoint and its records file
             return RunRecords(self.config), None
         stored = load_run(self.records_path)
         diff = differences(stored.config, self.config, ignore=NON_IDENTITY_FIELDS)
@@ -198,18 +202,50 @@ class RunStore:
         checkpoint = self.load_checkpoint()
         done = int(checkpoint["episodes"])
         if done > stored.episodes:
-            raise ResultsError(f"{self.checkpoint_path} is at episode {done} but {self.records_path.name} "
-                               f"holds only {stored.episodes}")
+            carried = self._records_in_checkpoint(checkpoint)
+            if carried is None:
+                raise ResultsError(f"{self.checkpoint_path} is at episode {done} but {self.records_path.name} "
+                                   f"holds only {stored.episodes}")
+            carried.meta = stored.meta  # stopped between a checkpoint and its records file
+            return carried, checkpoint
         stored.truncate(done)
         return stored, checkpoint
+
+    def _records_in_checkpoint(self, checkpoint: dict[str, Any]) -> RunRecords | None:
+        """The records a checkpoint carries (up to its episode), or ``None`` for a checkpoint without them.
+
+        A checkpoint is written just before its records file, so a process killed between the two leaves
+        a checkpoint one episode (or one checkpoint) ahead of the records; its own copy fills the gap.
+        """
+        records, config = checkpoint.get("records"), checkpoint.get("config")
+        if records is None or config is None:
+            return None
+        try:
+            diff = differences(Config.from_dict(config), self.config, ignore=NON_IDENTITY_FIELDS)
+            run = RunRecords(self.config, records={k: [float(x) for x in records[k]] for k in RECORD_FIELDS})
+        except (KeyError, TypeError, ValueError) as err:
+            raise ResultsError(f"{self.checkpoint_path}: corrupt records in the checkpoint "
+                               f"({type(err).__name__}: {err})") from err
+        if diff:
+            listed = ", ".join(f"{k}: {a!r} in the checkpoint, {b!r} asked" for k, (a, b) in diff.items())
+            raise ResultsError(f"{self.checkpoint_path} was made with another configuration ({listed}); "
+                               "use another output directory or remove the file")
+        if {len(v) for v in run.records.values()} != {int(checkpoint["episodes"])}:
+            raise ResultsError(f"{self.checkpoint_path}: its records do not hold its {checkpoint['episodes']} episodes")
+        return run
 
     def write_records(self, run: RunRecords) -> None:
         atomic_write_bytes(self.records_path, run.to_json().encode())
 
-    def save_checkpoint(self, episodes: int, state: dict[str, Any]) -> None:
+    def save_checkpoint(self, episodes: int, state: dict[str, Any], records: RunRecords | None = None) -> None:
+        """Write the checkpoint at ``episodes``; with ``records`` (the run's records up to it) it can also
+        stand in for a records file that a kill kept from being written."""
+        data = {"format": FORMAT + ".checkpoint", "run": run_name(self.config), "episodes": episodes,
+                "minimm_version": __version__, "state": state}
+        if records is not None:
+            data.update(config=self.config.to_dict(), records={k: list(v) for k, v in records.records.items()})
         buffer = io.BytesIO()
-        torch.save({"format": FORMAT + ".checkpoint", "run": run_name(self.config), "episodes": episodes,
-                    "minimm_version": __version__, "state": state}, buffer)
+        torch.save(data, buffer)
         atomic_write_bytes(self.checkpoint_path, buffer.getvalue())
 
     def load_checkpoint(self) -> dict[str, Any]:

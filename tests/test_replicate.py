@@ -1,0 +1,231 @@
+"""The replication runner (`minimm replicate`): complete results, resume after kill -9, SIGTERM, corrupt files."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+import minimm.replicate as replicate_module
+from minimm import __version__
+from minimm.cli import main
+from minimm.config import preset
+from minimm.replicate import make_grid, populations, replicate, split
+from minimm.results import ResultsError, load_run, run_name
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# 2 runs × 2 agents of short episodes, on both cores: a few seconds of training.
+AGENTS, RUNS, EPISODES, STEPS = ("baseline", "gated"), 2, 5, 40
+OVERRIDES = dict(compile=False, max_episode_steps=STEPS)
+CLI_ARGS = ["mountaincar", "--runs", str(RUNS), "--agents", ",".join(AGENTS), "--episodes", str(EPISODES),
+            "--no-compile", "--max-episode-steps", str(STEPS), "--workers", "2", "--quiet"]
+
+
+def tiny_grid(out):
+    return make_grid("mountaincar", runs=RUNS, episodes=EPISODES, agents=AGENTS, out=out, **OVERRIDES)
+
+
+def comparable(run):
+    return {k: v for k, v in run.records.items() if k != "wall_time"}
+
+
+def episodes_on_disk(out):
+    counts = {}
+    for c in tiny_grid(out).configs:
+        path = Path(out) / f"{run_name(c)}.json"
+        try:
+            counts[run_name(c)] = load_run(path).episodes if path.exists() else 0
+        except ResultsError:  # caught mid-write by a reader: not yet
+            counts[run_name(c)] = 0
+    return counts
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory):
+    """The tiny grid trained in one go by the runner: its directory."""
+    out = tmp_path_factory.mktemp("uninterrupted")
+    replicate(tiny_grid(out), workers=2, progress=False, poll_s=0.1)
+    return out
+
+
+def start_cli(out):
+    """`python -m minimm replicate …` in its own process group (so the workers can be killed with it)."""
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    return subprocess.Popen([sys.executable, "-m", "minimm", "replicate", *CLI_ARGS, "--out", str(out)], cwd=ROOT,
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+
+
+def wait_for_first_checkpoint(proc, out, timeout=120.0):
+    """Poll until some run has a checkpoint while none is finished; returns the episodes on disk then."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if any(Path(out).glob("*.ckpt")):
+            return episodes_on_disk(out)
+        if proc.poll() is not None:
+            raise AssertionError(f"replicate ended before its first checkpoint: {proc.communicate()}")
+        time.sleep(0.02)
+    raise AssertionError("no checkpoint appeared")
+
+
+def wait_until_group_gone(pgid, timeout=60.0):
+    """The process group is empty: the runner and all its workers have exited."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            os.killpg(pgid, 0)
+        except ProcessLookupError:
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"processes of group {pgid} still alive after {timeout} s")
+
+
+def test_split_deals_runs_alternately():
+    configs = [preset("mountaincar", a, seed=s) for a in AGENTS for s in range(RUNS)]
+    names = lambda groups: [[(c.agent, c.seed) for c in g] for g in groups]  # noqa: E731
+    assert names(split(configs, 2)) == [[("baseline", 0), ("gated", 0)], [("baseline", 1), ("gated", 1)]]
+    assert names(split(configs, 3)) == [[("baseline", 0), ("gated", 1)], [("baseline", 1)], [("gated", 0)]]
+    assert len(split(configs, 10)) == 4 and len(split(configs, 0)) == 1
+
+
+def test_a_resumed_grid_keeps_its_populations_finished_runs_included(uninterrupted, tmp_path):
+    """Resuming re-deals the whole grid, so every unfinished run shares the population it started in."""
+    names = lambda groups: [[(c.agent, c.seed) for c in g] for g in groups]  # noqa: E731
+    for p in uninterrupted.glob("mountaincar-gated-*"):  # the gated runs finished, the baselines not started
+        (tmp_path / p.name).write_bytes(p.read_bytes())
+    grid = tiny_grid(tmp_path)
+    assert names(populations(grid, 2)) == names(split(grid.configs, 2))
+    assert names(populations(grid, 2)) == [[("baseline", 0), ("gated", 0)], [("baseline", 1), ("gated", 1)]]
+    assert names(populations(grid, 4)) == [[("baseline", 0)], [("baseline", 1)]]  # all-finished groups dropped
+    assert populations(tiny_grid(uninterrupted), 2) == []
+
+
+def test_grid_completes_with_every_file_and_the_experiment_record(uninterrupted):
+    grid = tiny_grid(uninterrupted)
+    runs = {run_name(c): load_run(uninterrupted / f"{run_name(c)}.json") for c in grid.configs}
+    assert sorted(runs) == ["mountaincar-baseline-seed0", "mountaincar-baseline-seed1",
+                            "mountaincar-gated-seed0", "mountaincar-gated-seed1"]
+    for run in runs.values():
+        assert run.episodes == EPISODES and all(len(v) == EPISODES for v in run.records.values())
+        assert all(1 <= n <= STEPS for n in run.records["train_length"] + run.records["test_length"])
+        assert (uninterrupted / f"{run_name(run.config)}.ckpt").exists()
+    experiment = json.loads((uninterrupted / "experiment.json").read_text())
+    assert experiment["environment"] == "mountaincar" and experiment["minimm_version"] == __version__
+    assert experiment["configuration"]["max_episode_steps"] == STEPS and experiment["configuration"]["episodes"] == EPISODES
+    assert "agent" not in experiment["configuration"] and "seed" not in experiment["configuration"]
+    assert experiment["agents"] == list(AGENTS) and experiment["seeds"] == list(range(RUNS))
+    assert experiment["machine"]["cores"] == os.cpu_count()
+    (session,) = experiment["sessions"]
+    assert session["workers"] == 2 and "backend" not in session
+    assert experiment["wall_time_s"] == session["wall_time_s"] > 0
+    # agent-steps/s is the training steps the records hold over the session's wall time
+    steps = sum(sum(r.records["train_length"]) for r in runs.values())
+    assert session["agent_steps_per_s"] == pytest.approx(steps / session["wall_time_s"], rel=0.05)
+
+
+def test_each_population_trains_as_split_says(uninterrupted):
+    """The worker processes change nothing: a population trained here gives the runner's records."""
+    from minimm.trainer import train
+
+    population = split(tiny_grid(None).configs, 2)[1]
+    for run in train(population):
+        assert comparable(run) == comparable(load_run(uninterrupted / f"{run_name(run.config)}.json"))
+
+
+def test_a_finished_grid_is_skipped(uninterrupted, tmp_path):
+    out = tmp_path / "again"
+    out.mkdir()
+    for p in uninterrupted.glob("mountaincar-*"):
+        (out / p.name).write_bytes(p.read_bytes())
+    before = {p.name: p.read_bytes() for p in out.glob("mountaincar-*")}
+    replicate(tiny_grid(out), workers=2, progress=False, poll_s=0.05)
+    assert {p.name: p.read_bytes() for p in out.glob("mountaincar-*")} == before
+    (session,) = json.loads((out / "experiment.json").read_text())["sessions"]
+    assert session["workers"] == 0 and session["agent_steps_per_s"] == 0
+
+
+def test_killed_mid_way_then_resumed_gives_the_uninterrupted_records(uninterrupted, tmp_path):
+    out = tmp_path / "killed"
+    proc = start_cli(out)
+    try:
+        at_kill = wait_for_first_checkpoint(proc, out)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)  # the runner and its workers, all at once
+        proc.communicate()
+    wait_until_group_gone(proc.pid)
+    assert proc.returncode == -signal.SIGKILL
+    # Killed mid-way: no run was finished (so the resumed grid splits into the same populations).
+    assert max(at_kill.values()) < EPISODES
+    assert sum(episodes_on_disk(out).values()) < len(at_kill) * EPISODES
+    replicate(tiny_grid(out), workers=2, progress=False, poll_s=0.1)
+    for c in tiny_grid(out).configs:
+        resumed, whole = (load_run(d / f"{run_name(c)}.json") for d in (out, uninterrupted))
+        assert resumed.episodes == EPISODES
+        assert comparable(resumed) == comparable(whole), run_name(c)
+    sessions = json.loads((out / "experiment.json").read_text())["sessions"]
+    assert len(sessions) == 1  # the killed session could not record itself; the resumed one did
+
+
+def test_sigterm_stops_the_runner_cleanly_and_records_the_session(tmp_path):
+    out = tmp_path / "terminated"
+    proc = start_cli(out)
+    try:
+        wait_for_first_checkpoint(proc, out)
+        proc.send_signal(signal.SIGTERM)  # `kill PID`: the runner alone, as a user or a scheduler would
+        _, stderr = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130, stderr
+    assert "interrupted; run the same command again to resume" in stderr
+    wait_until_group_gone(proc.pid, timeout=30)  # the workers were stopped too
+    (session,) = json.loads((out / "experiment.json").read_text())["sessions"]
+    assert session["workers"] == 2 and session["wall_time_s"] > 0
+    done = episodes_on_disk(out)
+    assert sum(done.values()) < len(done) * EPISODES  # stopped before the end, every file still readable
+
+
+def test_a_corrupt_run_file_stops_the_runner_before_any_worker_starts(tmp_path, monkeypatch, capsys):
+    out = tmp_path / "corrupt"
+    out.mkdir()
+    bad = out / "mountaincar-gated-seed1.json"
+    bad.write_text('{"format": "minimm.run", "format_version": 1, "config": {"env": "mount')
+
+    def no_workers(*args, **kwargs):
+        raise AssertionError("a worker was started")
+
+    monkeypatch.setattr(replicate_module.mp, "get_context", no_workers)
+    assert main(["replicate", *CLI_ARGS, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "mountaincar-gated-seed1.json" in err and "not a readable minimm results file" in err
+    assert bad.read_text() == '{"format": "minimm.run", "format_version": 1, "config": {"env": "mount'
+    assert sorted(p.name for p in out.iterdir()) == [bad.name]  # nothing else written, no experiment.json
+
+
+@pytest.mark.parametrize("records_file", ["one episode behind", "never written"])
+def test_killed_between_a_checkpoint_and_its_records_file_resumes_identically(tmp_path, records_file):
+    """A checkpoint is written just before its records file; a kill -9 between the two must not lose the run."""
+    from minimm.results import RunRecords, RunStore
+    from minimm.trainer import Trainer, train
+
+    (config,) = [preset("mountaincar", "gated", seed=3, episodes=4, **OVERRIDES)]
+    (whole,) = train([config])
+    first = Trainer([config], out=tmp_path)
+    first.run(max_agent_steps=2 * STEPS)  # two episodes, each with its checkpoint
+    first.close()
+    path = tmp_path / f"{run_name(config)}.json"
+    assert load_run(path).episodes == 2 and (tmp_path / f"{run_name(config)}.ckpt").exists()
+    if records_file == "never written":
+        path.unlink()
+    else:
+        behind = RunRecords(config, records={k: v[:1] for k, v in load_run(path).records.items()})
+        RunStore(tmp_path, config).write_records(behind)
+    resumed = Trainer([config], out=tmp_path)
+    assert resumed.runs[0].episodes == 2  # the checkpoint's own copy of the records
+    (run,) = resumed.run()
+    resumed.close()
+    assert comparable(run) == comparable(whole) == comparable(load_run(path))
