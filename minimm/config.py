@@ -78,6 +78,9 @@ class Config:
     dtype: Literal["float32", "float64"] = _doc("floating point type of networks and buffers", default="float32")
     compile: bool = _doc("compile the update with torch.compile (faster after a few seconds' warm-up)", default=True)
     checkpoint_every: int = _doc("write a resumable checkpoint every this many episodes (0: never)", default=1)
+    snapshot_every: int = _doc(
+        "every this many episodes, snapshot actor, critic, forward model, meta-critic and intrinsic reward on "
+        "the state set (visual analysis tool; 0: never)", default=0)
 
     def __post_init__(self) -> None:
         if self.env not in ENV_NAMES:
@@ -105,6 +108,8 @@ class Config:
             raise ValueError(f"max_episode_steps must be >= 1, got {self.max_episode_steps}")
         if self.checkpoint_every < 0:
             raise ValueError(f"checkpoint_every must be >= 0, got {self.checkpoint_every}")
+        if self.snapshot_every < 0:
+            raise ValueError(f"snapshot_every must be >= 0, got {self.snapshot_every}")
 
     @property
     def uses_motivation(self) -> bool:
@@ -130,7 +135,7 @@ class Config:
 
 
 #: Fields that do not change what a run computes: a stored run may be continued with other values.
-NON_IDENTITY_FIELDS: frozenset[str] = frozenset({"episodes", "compile", "checkpoint_every"})
+NON_IDENTITY_FIELDS: frozenset[str] = frozenset({"episodes", "compile", "checkpoint_every", "snapshot_every"})
 
 #: Fields that may differ between the agents of one population (everything else is shared).
 PER_AGENT_FIELDS: frozenset[str] = frozenset({"agent", "seed", "episodes"})

@@ -10,6 +10,10 @@ agent alone would have played right then, without pausing the population for it.
 With an output directory, each run's records are written after every episode and a checkpoint every
 ``checkpoint_every`` episodes; a new :class:`Trainer` on the same directory continues every run from its
 checkpoint.
+
+With ``snapshot_every`` = k > 0 the trainer also takes the visual analysis tool's snapshots
+(:mod:`minimm.snapshots`) every k-th episode, at the moment the test actor is snapshotted, and keeps them
+through resumption like the records.
 """
 
 from __future__ import annotations
@@ -27,6 +31,8 @@ from minimm.agents import PopulationAgent, check_population, environment_seeds
 from minimm.config import Config
 from minimm.envs import make_population_env
 from minimm.results import ResultsError, RunRecords, RunStore
+from minimm.snapshots import SnapshotRecorder
+from minimm.statesets import StateSet, default_stateset
 
 #: Called after every finished episode, when its test episode has ended and its record is written, as
 #: ``callback(trainer, agent_index, run_records)``.
@@ -50,10 +56,15 @@ class Trainer:
         torch threads while :meth:`run` trains (restored afterwards); ``None`` leaves torch's setting. One
         is fastest for networks this small: a second thread costs more in synchronisation than it saves,
         and on a busy machine spinning threads can slow a run down many times.
+    stateset:
+        The states of the visual analysis tool's snapshots (with ``snapshot_every`` > 0); default
+        ``out/stateset.npz``, or for Mountain Car the 20 × 20 grid (:func:`minimm.statesets.default_stateset`).
+        The snapshots are in :attr:`snapshots` (and ``out/<run>.snapshots.npz``).
     """
 
     def __init__(self, configs: Sequence[Config], out: Path | str | None = None, progress: bool = False,
-                 callbacks: Sequence[EpisodeCallback] = (), threads: int | None = 1) -> None:
+                 callbacks: Sequence[EpisodeCallback] = (), threads: int | None = 1,
+                 stateset: StateSet | None = None) -> None:
         self.config = check_population(configs)
         self.configs = list(configs)
         names = [(c.agent, c.seed) for c in self.configs]
@@ -70,6 +81,7 @@ class Trainer:
         self.agent = PopulationAgent(self.configs, self.env.observation_dim, self.env.action_dim)
         self.stores = [RunStore(self.out, c) for c in self.configs] if self.out is not None else None
         self.runs: list[RunRecords] = []
+        visits: dict[int, Any] = {}
         try:
             for store in self.stores or []:
                 store.lock()
@@ -77,7 +89,16 @@ class Trainer:
                 run, checkpoint = self.stores[i].open() if self.stores else (RunRecords(c), None)
                 if checkpoint is not None:
                     self._restore(i, checkpoint["state"])
+                    visits[i] = checkpoint["state"].get("snapshot_visits")
                 self.runs.append(run)
+            self.snapshots: SnapshotRecorder | None = None
+            if self.config.snapshot_every:
+                chosen = stateset if stateset is not None else default_stateset(self.config.env, self.out)
+                chosen.check(self.env.observation_dim, self.env.action_dim)
+                self.snapshots = SnapshotRecorder(self.configs, chosen, self.out, [r.episodes for r in self.runs])
+                for i, v in visits.items():
+                    if v is not None:
+                        self.snapshots.set_visits(i, v)
         except BaseException:
             self.close()
             raise
@@ -102,14 +123,20 @@ class Trainer:
         every = self.configs[i].checkpoint_every
         return self.stores is not None and bool(every) and (episodes % every == 0 or episodes >= self.configs[i].episodes)
 
-    def _episode_done(self, i: int, record: dict[str, float], state: dict[str, Any] | None) -> None:
-        """Record a finished episode (training and test); ``state`` is the checkpoint, if one is due."""
+    def _episode_done(self, i: int, record: dict[str, float], state: dict[str, Any] | None,
+                      snapshot: dict[str, Any] | None = None) -> None:
+        """Record a finished episode (training and test); ``state`` is the checkpoint, if one is due, and
+        ``snapshot`` the visual analysis snapshot taken when its training episode ended, if one is due."""
         run = self.runs[i]
         run.append(**record)
+        if snapshot is not None and self.snapshots is not None:
+            # Before the checkpoint: a resumed run must find every snapshot up to its checkpoint.
+            self.snapshots.record(i, run.episodes, record["test_return"], snapshot)
         if self.stores is not None:
-            # Checkpoint first: if we die between the two writes the records are merely recomputed.
+            # Checkpoint first, with a copy of the records: if we die between the two writes, the
+            # checkpoint's copy stands in for the records file that was not written (RunStore.open).
             if state is not None:
-                self.stores[i].save_checkpoint(run.episodes, state)
+                self.stores[i].save_checkpoint(run.episodes, state, records=run)
             self.stores[i].write_records(run)
         for callback in self.callbacks:
             callback(self, i, run)
@@ -125,9 +152,13 @@ class Trainer:
         self._test_return[i] = 0.0
         self._test_length[i] = 0
         self._testing[i] = True
+        # The visual analysis snapshot, of the same networks as the test actor.
+        snapshot = self.snapshots.capture(self.agent, i, self.runs[i].episodes + 1) if self.snapshots is not None else None
         due = self._checkpoint_due(i, self.runs[i].episodes + 1)
         state = {"agent": self.agent.get_agent_state(i), "env": self.env.get_state(i)} if due else None
-        self._pending[i] = (record, state)
+        if state is not None and self.snapshots is not None:
+            state["snapshot_visits"] = self.snapshots.visits(i)
+        self._pending[i] = (record, state, snapshot)
 
     def _step_tests(self, only: int | None = None) -> list[int]:
         """One step of every running test episode (or, with ``only``, agent ``only``'s test to its end).
@@ -147,11 +178,11 @@ class Trainer:
             for i in idx[terminated | truncated]:
                 i = int(i)
                 self._testing[i] = False
-                record, state = self._pending.pop(i)
+                record, state, snapshot = self._pending.pop(i)
                 record.update(test_return=self._test_return[i], test_length=self._test_length[i])
                 if state is not None:
                     state["test_env"] = self.test_env.get_state(i)
-                self._episode_done(i, record, state)
+                self._episode_done(i, record, state, snapshot)
                 self._recent_tests.append(float(self._test_return[i]))
                 finished.append(i)
             if only is None:
@@ -188,7 +219,7 @@ class Trainer:
         self._test_obs = np.zeros((P, self.test_env.observation_dim), dtype=np.float32)
         self._test_return = np.zeros(P)
         self._test_length = np.zeros(P, dtype=np.int64)
-        self._pending: dict[int, tuple[dict[str, float], dict[str, Any] | None]] = {}
+        self._pending: dict[int, tuple[dict[str, float], dict[str, Any] | None, dict[str, Any] | None]] = {}
 
     def _run(self, max_agent_steps: int | None) -> list[RunRecords]:
         start = time.perf_counter()
@@ -222,6 +253,8 @@ class Trainer:
                     # A time limit is terminal unless truncation is bootstrapped (the authors treated it as terminal).
                     no_bootstrap = terminated | (truncated & (not bootstrap))
                     info = self.agent.observe(idx, obs[idx], action, reward, next_obs, no_bootstrap.astype(np.float64))
+                    if self.snapshots is not None:
+                        self.snapshots.visit(idx, obs[idx])
                     self.agent_steps += len(idx)
                     ep_return[idx] += reward
                     ep_intrinsic[idx] += info["intrinsic"]
@@ -268,11 +301,12 @@ class Trainer:
 
 
 def train(configs: Config | Sequence[Config], out: Path | str | None = None, progress: bool = False,
-          callbacks: Sequence[EpisodeCallback] = (), threads: int | None = 1) -> list[RunRecords]:
+          callbacks: Sequence[EpisodeCallback] = (), threads: int | None = 1,
+          stateset: StateSet | None = None) -> list[RunRecords]:
     """Train one run or a population of runs to completion and return their records."""
     if isinstance(configs, Config):
         configs = [configs]
-    trainer = Trainer(configs, out=out, progress=progress, callbacks=callbacks, threads=threads)
+    trainer = Trainer(configs, out=out, progress=progress, callbacks=callbacks, threads=threads, stateset=stateset)
     try:
         return trainer.run()
     finally:

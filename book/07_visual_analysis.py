@@ -1,0 +1,640 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 7. Watching an agent learn: the visual analysis tool
+#
+# A learning curve says *how well* an agent does, episode after episode; it does not say *what its modules
+# believe*. The paper's authors built a tool for that (§IV, "Visual analysis of agent learning", and Fig. 4):
+# at the end of every episode they evaluated the actor, the critic, the forward model and the meta-critic on
+# one fixed set of states, drew each as a scatter plot coloured by its output, and played the plots as a
+# video. Their reading of those videos is the paper's only evidence for *why* the gated agent helps:
+# surprise "mainly occurs at the beginning of the training ... but then it happens when the agent visits an
+# unusual state ... for the first time", and "the metacritic started to underestimate the prediction error
+# ... when the length of trajectories increased".
+#
+# This chapter rebuilds the tool (`minimm.statesets`, `minimm.snapshots`, `minimm.projection`,
+# `minimm.animation`), applies it to a Mountain Car and a Lunar Lander gated agent, and measures both
+# observations with numbers instead of reading them off a video.
+#
+# **Learning objectives.** After this chapter you can
+#
+# - build the fixed state set $S_n$ for a low-dimensional state space (a grid) and a high-dimensional one
+#   (k-means over a recorded run), and say why each member needs a *real* transition $(s, a, s')$;
+# - say exactly when a snapshot is taken and what its five quantities are, and check one snapshot against
+#   the networks by hand;
+# - read a frame of the animation, on the raw axes of Mountain Car or on a t-SNE map of Lunar Lander;
+# - turn the paper's two observations into measurements (surprise on first visits; $\tilde e - e$ on
+#   visited and unvisited states) and say what our runs do and do not show.
+
+# %%
+import tempfile
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+import torch
+from scipy.stats import spearmanr
+
+import minimm
+from minimm.animation import frame_strip, load_animation_data, save_animation, show
+from minimm.config import preset
+from minimm.forward_model import forward_model_error
+from minimm.meta_critic import estimate_error
+from minimm.fast import budget, fast_mode
+from minimm.motivation import gated_reward, surprise_reward
+from minimm.networks import mlp_forward
+from minimm.results import load_run
+from minimm.snapshots import QUANTITIES
+from minimm.statesets import (DEFAULT_CLUSTERS, build_stateset, cluster_transitions, load_stateset,
+                              mountain_car_grid, mountain_car_next_states, nearest_transitions,
+                              record_transitions, standardise)
+from minimm.trainer import Trainer
+
+torch.set_num_threads(1)  # one thread: these networks are too small for a second one to help
+np.random.seed(0)
+print("fast mode:", "on (MINIMM_FAST=1): tiny runs trained here" if fast_mode() else "off: the committed runs")
+
+
+def results_dir(env: str) -> Path:
+    """book/results/ENV: beside the chapter when the book is built, else found from the minimm checkout."""
+    here = Path("results") / env
+    return here if here.is_dir() else Path(minimm.__file__).resolve().parents[1] / "book" / "results" / env
+
+
+def committed(env: str, agent: str = "gated", seed: int = 0) -> Path | None:
+    """book/results/ENV/animation when it holds that run's snapshots and the state set, else None."""
+    d = results_dir(env) / "animation"
+    ok = (d / "stateset.npz").exists() and (d / f"{env}-{agent}-seed{seed}.snapshots.npz").exists()
+    return d if ok else None
+
+
+WORK = tempfile.TemporaryDirectory()  # everything this chapter trains goes here
+work = Path(WORK.name)
+
+# %% [markdown]
+# ## 7.1 The state set $S_n$
+#
+# Every frame must show the *same* states, or a change of colour could be a change of state rather than a
+# change of mind. So the tool first fixes a set $S_n$ of $n$ states that covers the part of the state space
+# the agent can reach. Three of the five quantities need only a state: the actor's action $\mu(s)$, the
+# critic's $Q(s, \mu(s))$ and (with an action) the meta-critic's $\tilde e(s, a)$. The forward model's error
+# (eq. 2), $e = \frac{1}{n}\lVert \Pi(s, a) - s' \rVert^2$, also needs the **next state** $s'$ that really
+# follows. The authors patched their environments with a `set_state`; `minimm` needs no patch.
+#
+# **Mountain Car: a grid, stepped exactly.** The state is two numbers, position in $[-1.2, 0.6]$ and velocity
+# in $[-0.07, 0.07]$, so a $20 \times 20$ grid covers it (the paper's choice). At each snapshot every grid
+# state is stepped with the actor's *own* noise-free action by `minimm.envs.BatchedMountainCar`, which is bit
+# for bit gymnasium's Mountain Car and can be `place()`d at any state: $e$ is the error on the next state of
+# the action the agent would take there.
+
+# %%
+grid = mountain_car_grid()
+print(f"{len(grid)} states, rule {grid.rule!r}, first {grid.states[0]}, last {grid.states[-1]}")
+actions = np.random.default_rng(0).uniform(-1, 1, size=(len(grid), 1)).astype(np.float32)
+next_states = mountain_car_next_states(grid.states, actions)
+
+# Checked against gymnasium itself on a few grid states: place the car, step, compare every bit.
+import gymnasium  # noqa: E402
+
+env = gymnasium.make("MountainCarContinuous-v0")
+env.reset(seed=0)
+for k in (0, 57, 210, 399):
+    env.unwrapped.state = grid.states[k].copy()
+    assert np.array_equal(env.step(actions[k])[0], next_states[k])
+print("grid steps equal gymnasium's:", next_states[[0, 57, 210, 399]].tolist())
+
+# %% [markdown]
+# **Higher dimensions: k-means and the nearest real transition.** Lunar Lander has 8 state dimensions and
+# Half Cheetah 26; a grid is out of the question, and most of such a box is never reached. The authors
+# recorded the states of one complete baseline training run and kept 2,000 k-means centres. A centre is an
+# *average* of states, not a state anything ever went through, and it has no next state. `minimm` therefore
+# keeps, for each cluster, the **recorded transition nearest its centre**: its state, its recorded action
+# (the noisy one the agent really took) and its real next state.
+#
+# `minimm.statesets.cluster_transitions` does it in four steps: standardise every dimension (Lunar Lander's
+# velocities and its 0/1 leg-contact flags live on different scales), round the two contact flags of Lunar
+# Lander, run a seeded `MiniBatchKMeans`, and pick the nearest recorded state of each centre. The picture is
+# easiest to see in two dimensions, so here is the rule applied to a short recorded Mountain Car run.
+
+# %%
+recorded = record_transitions("mountaincar", episodes=budget(full=3, fast=1), seed=0, compile=False,
+                              max_episode_steps=budget(full=None, fast=300))
+demo_set = cluster_transitions("mountaincar", recorded, clusters=25, seed=0)
+print(f"recorded {len(recorded.states)} transitions in {recorded.episode.max() + 1} baseline episode(s); "
+      f"kept {len(demo_set)} of 25 clusters")
+
+# The library's choice, redone by hand: standardise, then the nearest recorded state of each k-means centre.
+from sklearn.cluster import MiniBatchKMeans  # noqa: E402
+
+z = standardise(recorded.states)
+centres = MiniBatchKMeans(n_clusters=25, random_state=0, n_init=3, batch_size=4096).fit(z).cluster_centers_
+by_hand = np.argmin(((z[None, :, :] - centres[:, None, :]) ** 2).sum(-1), axis=1)
+assert np.array_equal(by_hand, nearest_transitions(z, centres))
+assert {tuple(r) for r in recorded.states[by_hand].tolist()} == {tuple(r) for r in demo_set.states.tolist()}
+# Every member is a real transition: its next state is the one the environment returned.
+k = int(np.flatnonzero((recorded.states == demo_set.states[0]).all(axis=1))[0])
+assert np.array_equal(demo_set.next_states[0], recorded.next_states[k])
+
+mean, std = recorded.states.mean(0), recorded.states.std(0)
+fig, ax = plt.subplots(figsize=(6.5, 4))
+ax.plot(recorded.states[:, 0], recorded.states[:, 1], ".", color="0.8", ms=2, label="recorded states")
+ax.plot(centres[:, 0] * std[0] + mean[0], centres[:, 1] * std[1] + mean[1], "x", color="C3", label="k-means centres")
+ax.plot(demo_set.states[:, 0], demo_set.states[:, 1], "o", mfc="none", color="C0", label="kept: nearest real state")
+ax.set_xlabel("position")
+ax.set_ylabel("velocity")
+ax.set_title("k-means state set on a recorded baseline run")
+ax.legend(fontsize=8)
+plt.show()
+
+# %% [markdown]
+# Each red cross is a centre; the blue circle next to it is the recorded state that represents it in $S_n$.
+# The circles lie on the trajectories, the crosses sometimes between them. (Mountain Car itself uses the
+# grid; this is only the rule made visible.)
+#
+# How many clusters? The paper used 2,000 over a whole training run (4,000 episodes of Lunar Lander). Our
+# state sets come from a few dozen baseline episodes, thousands of states (the cell below prints how many),
+# where 2,000 clusters would keep nearly every recorded state; `minimm` defaults to `DEFAULT_CLUSTERS` = 500,
+# which also keeps t-SNE to seconds and the snapshot files and animations small. The price: a short baseline
+# run covers only what an *early* agent does (on Lunar Lander, mostly falling and crashing), so states that
+# a later agent reaches, such as hovering or resting on the pad, are represented only by their nearest early
+# neighbours. The committed sets were made by `minimm stateset ENV --out DIR`; each records how it was made:
+
+# %%
+for env_name in ("lunarlander", "halfcheetah"):
+    d = committed(env_name)
+    if d is None:
+        print(f"{env_name}: no committed state set yet")
+        continue
+    s = load_stateset(d)
+    p = s.provenance
+    print(f"{env_name}: {len(s)} members (rule {s.rule!r}) from {p['recorded_transitions']} transitions of "
+          f"{p['episodes']} baseline episodes (seed {p['seed']}), {p['clusters']} clusters, rounded dims {p['rounded_dimensions']}")
+print("default clusters:", DEFAULT_CLUSTERS)
+
+# %% [markdown]
+# ## 7.2 Snapshots: what is recorded, and when
+#
+# A snapshot evaluates, for one agent, on every member of $S_n$:
+#
+# | quantity | what it is |
+# |---|---|
+# | `action` | the actor's action $\mu(s)$ |
+# | `q` | the critic's $Q(s, \mu(s))$ |
+# | `error` | the forward model's error $e$ on the member's transition (eq. 2) |
+# | `estimate` | the meta-critic's estimate $\tilde e(s, a)$ of that error (eq. 4) |
+# | `intrinsic` | the agent's own intrinsic reward from $e$ and $\tilde e$: none for the baseline, $\tanh(e)$, $\tanh$(eq. 5), or the gate of eq. 7 |
+#
+# through `PopulationAgent.evaluate`, which computes the intrinsic reward with `minimm.agents.intrinsic_reward`,
+# the same function the updates use. Beside them each snapshot stores `visits`: how many states of the
+# training episodes since the previous snapshot lay nearest each member (in standardised coordinates). Those
+# counts let us tell visited states from unvisited ones below.
+#
+# **When.** Set `snapshot_every = k` (a `Config` field, so `minimm train ... --snapshot-every 10`) and every
+# $k$-th episode is snapshotted at the moment its training episode ends: the same moment the trainer copies
+# the actor that plays the noise-free test episode (`Trainer._start_test`, where a small hook calls the
+# recorder). The trainer's episode callbacks would be too late: they run when the test episode has ended, and
+# by then the population has trained on. So the snapshot of episode $k$ shows exactly the networks whose test
+# return is point $k$ of the learning curve, and it is stored with that return.
+#
+# **On disk and on resume.** Each run writes `<run>.snapshots.npz` beside its records, atomically, before
+# the episode's checkpoint. A stopped run therefore holds every snapshot up to its checkpoint, and a resumed
+# run drops those past it, as it drops records, so it ends with exactly the snapshots of an uninterrupted run
+# (the visit counts since the last snapshot are part of the checkpoint). A corrupt or foreign file is an
+# error, never overwritten.
+#
+# Here is a tiny run in memory, and its last snapshot recomputed by hand from the networks: after its last
+# training episode an agent trains no more, so `trainer.agent.nets` are the networks of that snapshot.
+
+# %%
+cfg = preset("mountaincar", "gated", seed=1, episodes=2, compile=False, max_episode_steps=150, snapshot_every=1)
+tiny = Trainer([cfg])
+tiny.run()
+snap = tiny.snapshots.runs[0]
+print(f"{snap.run}: snapshots of episodes {snap.episodes}, test returns {np.round(snap.test_return, 2).tolist()}")
+print({k: snap.array(k).shape for k in QUANTITIES + ("visits",)})
+
+nets, specs = tiny.agent.nets, tiny.agent.specs
+with torch.no_grad():
+    s = torch.as_tensor(grid.states).unsqueeze(0)                         # [P=1, n, 2]
+    mu = mlp_forward(nets["actor"], specs["actor"], s)                     # the actor's own action
+    s_next = torch.as_tensor(mountain_car_next_states(grid.states, mu[0].numpy())).unsqueeze(0)
+    e = forward_model_error(nets["fm"], specs["fm"], s, mu, s_next)       # eq. 2 on the real next state
+    e_hat = estimate_error(nets["mc"], specs["mc"], s, mu)                 # eq. 4
+    r = gated_reward(e, surprise_reward(e, e_hat, cfg.sigma, cfg.threshold, cfg.surprise_floor))  # eq. 5, 7
+for name, mine in (("action", mu[0]), ("error", e[0]), ("estimate", e_hat[0]), ("intrinsic", r[0])):
+    assert np.allclose(snap.values[name][-1], mine.numpy(), rtol=1e-5, atol=1e-7), name
+assert snap.array("visits")[-1].sum() == tiny.runs[0].records["train_length"][-1]  # every training state counted once
+print("the last snapshot equals the networks evaluated by hand")
+
+# %% [markdown]
+# ## 7.3 Where each state is drawn
+#
+# Mountain Car's frames use its own axes: position across, velocity up. For Lunar Lander and Half Cheetah
+# the members are mapped to the plane once by t-SNE (the paper's choice: it keeps states that are close in
+# the full space close on the map, at the price of distances between far-apart groups meaning little).
+# `minimm.projection.project` runs scikit-learn's t-SNE, seeded, on the standardised states and caches the
+# map beside the state set as `stateset.tsne.npz`, keyed by a hash of the states, so a changed set is
+# recomputed and an unchanged one is read back.
+#
+# Each frame then has one panel per quantity (two for Lunar Lander's two-dimensional action). Every panel's
+# colour scale is **fixed across frames**, from the 1st to the 99th percentile of its values over the whole
+# run, so a colour means the same number in every frame; $e$ and $\tilde e$ share one scale so that they can
+# be compared at a glance (where $\tilde e$ is darker than $e$, the meta-critic underestimates).
+#
+# ## 7.4 Mountain Car: the gated agent
+#
+# The committed run is `minimm train mountaincar --agent gated --seeds 0 --snapshot-every 10` into
+# `book/results/mountaincar/animation/` (its `README.md` there gives the exact commands and the budget). In
+# fast mode, or if that directory is missing, the chapter trains a short run itself and says so.
+
+# %%
+MC_DIR = None if fast_mode() else committed("mountaincar")
+if MC_DIR is not None:
+    mc = load_animation_data(MC_DIR, "gated", 0)
+    mc_records = load_run(MC_DIR / "mountaincar-gated-seed0.json").records
+    print(f"showing the committed run in {MC_DIR}")
+else:
+    mc_cfg = preset("mountaincar", "gated", seed=0, compile=False, episodes=budget(full=40, fast=6),
+                    max_episode_steps=budget(full=None, fast=200), snapshot_every=budget(full=2, fast=1))
+    mc_trainer = Trainer([mc_cfg], out=work / "mountaincar")
+    mc_trainer.run()
+    mc_trainer.close()
+    mc = load_animation_data(work / "mountaincar", "gated", 0)
+    mc_records = mc_trainer.runs[0].records
+    print(f"showing a short run trained here: {mc_cfg.episodes} episodes (not the committed data)")
+mc_snaps = mc.snapshots
+print(f"{len(mc_records['test_return'])} episodes, {len(mc_snaps)} snapshots (episodes {mc_snaps.episodes[0]}.."
+      f"{mc_snaps.episodes[-1]} every {mc_snaps.every}), {len(mc.stateset)} grid states")
+reached = np.flatnonzero(np.asarray(mc_records["test_length"]) < 999)  # a test episode that ends early reached the flag
+print(f"mean test return {np.mean(mc_records['test_return']):.1f}; first test episode at the flag: "
+      f"{reached[0] + 1 if len(reached) else 'none'}")
+
+# %% [markdown]
+# Three frames, early, middle and late. Read each row left to right: where the actor pushes (red: right,
+# blue: left), what the critic expects, the forward model's error and the meta-critic's estimate of it on
+# one colour scale, and the gated reward the agent would get for each state.
+
+# %%
+fig = frame_strip(mc, dpi=80)
+plt.show()
+
+# %% [markdown]
+# The whole run as a video (one frame per snapshot, within a 2 MB budget: fewer frames or a lower resolution
+# if needed). Without ffmpeg (`imageio-ffmpeg`) the cell shows a strip of frames instead.
+
+# %% tags=["nbval-ignore-output"]
+show(mc, fps=budget(full=8, fast=3), dpi=budget(full=64, fast=48))
+
+# %% [markdown]
+# ## 7.5 The paper's observations, measured
+#
+# **(a) "Large values of an intrinsic signal ... mainly ... at the beginning of the training ... then when the
+# agent visits an unusual state ... for the first time."** Two measurements. The first is the intrinsic reward
+# the agent really received, per training step, episode by episode (the records' `intrinsic_return` over
+# `train_length`). The second uses the visit counts. Take the snapshot *before* a window of $k$ episodes; among
+# the grid states the agent reaches in that window, some are reached **for the first time** in the run. If
+# surprise rewards first visits, the reward the agent's modules assign to those states just before it gets
+# there should be higher than on states it has visited before.
+
+# %%
+def first_visit_table(snaps):
+    """Per window j: mean intrinsic reward at snapshot j-1 on states first visited in window j, and on
+    states visited before; also the count of first visits."""
+    visits = snaps.array("visits") > 0
+    seen = np.cumsum(visits, axis=0) > 0          # visited at least once up to snapshot j
+    r = snaps.array("intrinsic")
+    rows = []
+    for j in range(1, len(visits)):
+        new = visits[j] & ~seen[j - 1]
+        old = seen[j - 1]
+        if new.any() and old.any():
+            rows.append((snaps.episodes[j], new.sum(), r[j - 1][new].mean(), r[j - 1][old].mean()))
+    return np.array(rows).reshape(-1, 4)
+
+
+def per_step_intrinsic(records):
+    return np.asarray(records["intrinsic_return"]) / np.asarray(records["train_length"])
+
+
+mc_step_r = per_step_intrinsic(mc_records)
+mc_first = first_visit_table(mc_snaps)
+tenth = max(1, len(mc_step_r) // 10)
+print(f"intrinsic reward per training step: first {tenth} episodes {mc_step_r[:tenth].mean():.3g}, "
+      f"the rest {mc_step_r[tenth:].mean():.3g}")
+if len(mc_first):
+    better = (mc_first[:, 2] > mc_first[:, 3]).mean()
+    print(f"{len(mc_first)} windows with first visits ({int(mc_first[:, 1].sum())} states in all); the reward "
+          f"just before was higher on first-visited states than on visited ones in {better:.0%} of them "
+          f"(means {mc_first[:, 2].mean():.3f} vs {mc_first[:, 3].mean():.3f})")
+
+fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 3.6))
+episodes = np.arange(1, len(mc_step_r) + 1)
+ax1.plot(episodes, mc_step_r, lw=0.8, label="received, per training step")
+ax1.plot(mc_snaps.episodes, mc_snaps.array("intrinsic").mean(axis=1), "o-", ms=3, label="mean over the grid (snapshots)")
+ax1.set_xlabel("episode")
+ax1.set_ylabel("gated intrinsic reward")
+ax1.legend(fontsize=8)
+ax1.set_title("intrinsic reward over training")
+if len(mc_first):
+    ax2.plot(mc_first[:, 0], mc_first[:, 2], "o-", ms=3, label="states first visited in the next window")
+    ax2.plot(mc_first[:, 0], mc_first[:, 3], "s-", ms=3, label="states visited before")
+ax2.set_xlabel("episode (end of the window)")
+ax2.set_ylabel("reward at the snapshot before")
+ax2.legend(fontsize=8)
+ax2.set_title("surprise ahead of first visits")
+plt.tight_layout()
+plt.show()
+
+# %% [markdown]
+# Look at the left panel's first episodes and at whether the circles in the right panel lie above the
+# squares. (An honest caveat: the gated reward saturates at 1 wherever $\lvert e - \tilde e\rvert$ is large,
+# so the comparison is mostly about *where* it is saturated.)
+#
+# **(b) "The metacritic started to underestimate the prediction error ... when the length of trajectories
+# increased."** Underestimation is $\tilde e - e < 0$. We split the grid at each snapshot into the states the
+# agent has visited so far and those it has never visited, and set the gap beside the training episodes'
+# length.
+
+# %%
+def gap_table(snaps, records):
+    """Per snapshot: mean ẽ - e on visited-so-far and never-visited states, and the mean training length of
+    the episodes since the previous snapshot."""
+    seen = np.cumsum(snaps.array("visits") > 0, axis=0) > 0
+    gap = snaps.array("estimate") - snaps.array("error")
+    lengths = np.asarray(records["train_length"])
+    rows = []
+    for j, ep in enumerate(snaps.episodes):
+        window = lengths[max(0, ep - snaps.every):ep]
+        rows.append((ep, gap[j][seen[j]].mean() if seen[j].any() else np.nan,
+                     gap[j][~seen[j]].mean() if (~seen[j]).any() else np.nan, window.mean(), seen[j].mean()))
+    return np.array(rows)
+
+
+mc_gap = gap_table(mc_snaps, mc_records)
+ok = np.isfinite(mc_gap[:, 1])
+print(f"ẽ - e on visited states: mean {np.nanmean(mc_gap[:, 1]):.4f}, negative in {(mc_gap[ok, 1] < 0).mean():.0%} of snapshots; "
+      f"on never-visited states: mean {np.nanmean(mc_gap[:, 2]):.4f}")
+print(f"visited fraction of the grid at the last snapshot: {mc_gap[-1, 4]:.0%}")
+if ok.sum() >= 3 and np.ptp(mc_gap[ok, 3]) > 0:  # a correlation needs episode lengths that vary
+    rho = spearmanr(mc_gap[ok, 3], mc_gap[ok, 1]).statistic
+    print(f"Spearman correlation of the visited states' gap with the episodes' length: {rho:+.2f} over {ok.sum()} snapshots")
+
+fig, ax = plt.subplots(figsize=(8, 3.6))
+ax.axhline(0, color="0.6", lw=0.8)
+ax.plot(mc_gap[:, 0], mc_gap[:, 1], "o-", ms=3, label="ẽ − e, visited states")
+ax.plot(mc_gap[:, 0], mc_gap[:, 2], "s-", ms=3, label="ẽ − e, never-visited states")
+ax.set_xlabel("episode")
+ax.set_ylabel("ẽ − e (mean over states)")
+twin = ax.twinx()
+twin.plot(mc_gap[:, 0], mc_gap[:, 3], color="0.5", lw=1, label="training episode length")
+twin.set_ylabel("steps per training episode", color="0.4")
+ax.legend(fontsize=8, loc="upper left")
+ax.set_title("Mountain Car: does the meta-critic underestimate e as episodes lengthen?")
+plt.tight_layout()
+plt.show()
+
+# %% [markdown]
+# Below zero means the meta-critic underestimates; the grey line is how long the agent's training episodes
+# were. Mountain Car's episodes *shorten* as the agent learns to reach the flag (999 steps until it does),
+# so here the paper's condition, lengthening trajectories, is the reverse of what training brings.
+#
+# **What the committed Mountain Car run shows.** The numbers are those the cells above print from the
+# committed run (1,000 episodes, one seed; fast mode prints numbers from six short episodes, which mean
+# nothing).
+#
+# - *Early surprise: yes, clearly.* The gated reward the agent received averages 0.0554 per training step
+#   over the first 100 episodes and 3.5e-05 over the other 900. The grid panels say why it stops: once the
+#   forward model is accurate everywhere the agent goes and the meta-critic follows it, $\lvert e - 	ilde e
+#   
+vert$ stays below $\sigma = 0.01$, eq. 5 gives 0, and what is left is $	anh(e) pprox e$, of order
+#   $10^{-4}$. On the whole grid, which includes states the agent never goes to, the reward lasts longer
+#   (the orange curve), until the models agree there too. In this run the intrinsic reward is an
+#   early-training phenomenon; the agent first reaches the flag in a test episode at episode 120.
+# - *Surprise ahead of first visits: a hint, no more.* In the 18 windows in which the agent reached grid
+#   states for the first time, those states carried more reward just before than the states it had already
+#   visited in 61 % of the windows (means 0.211 against 0.120). That is the direction the paper describes,
+#   but one seed and 18 windows cannot make it more than a hint.
+# - *Underestimation as trajectories lengthen: in direction, but confounded.* On visited states the
+#   meta-critic underestimates in 93 % of the snapshots, by about $10^{-3}$ on average, and the gap is more
+#   negative when the episodes are longer (Spearman $-0.42$). In Mountain Car, though, the long episodes are
+#   the *early* ones, when both models are also at their worst: this correlation cannot tell "longer
+#   trajectories" from "earlier in training". Lunar Lander, whose episodes lengthen as an agent learns, is
+#   the better test.
+#
+# ## 7.6 Lunar Lander through t-SNE
+#
+# The committed Lunar Lander data are a state set from a short baseline run (`minimm stateset lunarlander`)
+# and a gated run with a snapshot every 5th episode (`book/results/lunarlander/animation/README.md` gives the
+# commands and the budget, far below the paper's 4,000 episodes). In fast mode the chapter builds a tiny set
+# and run itself.
+
+# %%
+LL_DIR = None if fast_mode() else committed("lunarlander")
+if LL_DIR is not None:
+    ll = load_animation_data(LL_DIR, "gated", 0)
+    ll_records = load_run(LL_DIR / "lunarlander-gated-seed0.json").records
+    print(f"showing the committed run in {LL_DIR}")
+else:
+    small = dict(compile=False, max_episode_steps=budget(full=300, fast=100))
+    ll_set = build_stateset("lunarlander", clusters=budget(full=200, fast=40), episodes=budget(full=10, fast=2), **small)
+    ll_set.save(work / "lunarlander")
+    ll_cfg = preset("lunarlander", "gated", seed=0, episodes=budget(full=20, fast=4), snapshot_every=1, **small)
+    ll_trainer = Trainer([ll_cfg], out=work / "lunarlander")
+    ll_trainer.run()
+    ll_trainer.close()
+    ll = load_animation_data(work / "lunarlander", "gated", 0)
+    ll_records = ll_trainer.runs[0].records
+    print(f"showing a short run trained here: {ll_cfg.episodes} episodes (not the committed data)")
+ll_snaps = ll.snapshots
+print(f"{len(ll_records['test_return'])} episodes, {len(ll_snaps)} snapshots, {len(ll.stateset)} states on a t-SNE map")
+
+# %% [markdown]
+# First the map itself, coloured by what the states are: height above the pad and whether a leg touches the
+# ground. Groups on a t-SNE map are groups of similar states; the distance between two groups means little.
+
+# %%
+fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+st = ll.stateset.states
+sc = axes[0].scatter(ll.coords[:, 0], ll.coords[:, 1], c=st[:, 1], cmap="viridis", s=10)
+fig.colorbar(sc, ax=axes[0], label="height y")
+axes[1].scatter(ll.coords[:, 0], ll.coords[:, 1], c=st[:, 6] + st[:, 7], cmap="coolwarm", s=10, vmin=0, vmax=2)
+axes[1].set_title("legs touching: blue none, red both")
+axes[0].set_title("Lunar Lander state set on its t-SNE map")
+for ax in axes:
+    ax.set_xlabel(ll.axes[0])
+    ax.set_ylabel(ll.axes[1])
+plt.tight_layout()
+plt.show()
+
+# %%
+fig = frame_strip(ll, dpi=72)
+plt.show()
+
+# %% tags=["nbval-ignore-output"]
+show(ll, fps=budget(full=6, fast=3), dpi=budget(full=56, fast=44))
+
+# %% [markdown]
+# The same two measurements on Lunar Lander's set (visits are counted at the nearest member in standardised
+# coordinates). Unlike Mountain Car, Lunar Lander's episodes *lengthen* as the agent learns to hover
+# instead of crashing, which is the paper's condition for the meta-critic's underestimation.
+
+# %%
+ll_step_r = per_step_intrinsic(ll_records)
+ll_first = first_visit_table(ll_snaps)
+ll_gap = gap_table(ll_snaps, ll_records)
+tenth = max(1, len(ll_step_r) // 10)
+print(f"intrinsic reward per training step: first {tenth} episodes {ll_step_r[:tenth].mean():.3g}, the rest {ll_step_r[tenth:].mean():.3g}")
+print(f"test returns from {min(ll_records['test_return']):.0f} to {max(ll_records['test_return']):.0f}; training episodes of "
+      f"{min(ll_records['train_length']):.0f} to {max(ll_records['train_length']):.0f} steps")
+if len(ll_first):
+    print(f"{len(ll_first)} windows with first visits; reward just before higher on first-visited states in "
+          f"{(ll_first[:, 2] > ll_first[:, 3]).mean():.0%} of them (means {ll_first[:, 2].mean():.3f} vs {ll_first[:, 3].mean():.3f})")
+ok = np.isfinite(ll_gap[:, 1])
+print(f"ẽ - e on visited states: mean {np.nanmean(ll_gap[:, 1]):.4f}, negative in {(ll_gap[ok, 1] < 0).mean():.0%} of snapshots; "
+      f"never visited: mean {np.nanmean(ll_gap[:, 2]):.4f}")
+if ok.sum() >= 3 and np.ptp(ll_gap[ok, 3]) > 0:
+    print(f"Spearman correlation of the visited states' gap with the episodes' length: "
+          f"{spearmanr(ll_gap[ok, 3], ll_gap[ok, 1]).statistic:+.2f} over {ok.sum()} snapshots")
+
+fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 3.6))
+ax1.plot(np.arange(1, len(ll_step_r) + 1), ll_step_r, lw=0.8)
+ax1.set_xlabel("episode")
+ax1.set_ylabel("gated reward per training step")
+ax1.set_title("Lunar Lander: intrinsic reward received")
+ax2.axhline(0, color="0.6", lw=0.8)
+ax2.plot(ll_gap[:, 0], ll_gap[:, 1], "o-", ms=3, label="ẽ − e, visited")
+ax2.plot(ll_gap[:, 0], ll_gap[:, 2], "s-", ms=3, label="ẽ − e, never visited")
+ax2.set_xlabel("episode")
+ax2.set_ylabel("ẽ − e")
+twin = ax2.twinx()
+twin.plot(ll_gap[:, 0], ll_gap[:, 3], color="0.5", lw=1)
+twin.set_ylabel("steps per training episode", color="0.4")
+ax2.legend(fontsize=8)
+ax2.set_title("gap and episode length")
+plt.tight_layout()
+plt.show()
+
+# %% [markdown]
+# **What the committed Lunar Lander run shows** (300 episodes of the paper's 4,000, one seed; the numbers
+# are those printed above).
+#
+# - *No early spike: the reward is saturated.* The agent is still crashing after 300 episodes (test
+#   returns from −1040 to 21, training episodes of 49 to 116 steps). With both models far from the
+#   8-dimensional dynamics, $\lvert e - 	ilde e
+vert$ exceeds σ almost everywhere and the gate passes
+#   $	anh$(eq. 5) near its ceiling of 1: 0.806 per step over the first 30 episodes, 0.764 over the rest.
+#   The first-visit comparison says the same: higher on first-visited states in 71 % of the 21 windows, but
+#   with equal means (0.849 against 0.853). On top of a saturated signal there is nothing to single out.
+# - *Underestimation: not tied to length here.* The meta-critic underestimates strongly at first (its
+#   linear output starts below zero), then its gap on visited states changes sign from snapshot to snapshot
+#   (negative in 53 %), and it does not follow the episodes' length (Spearman $-0.03$). But the episodes
+#   never lengthen in these 300 episodes, so the paper's condition does not arise; the run is too short to
+#   test the observation, not evidence against it.
+#
+# ## 7.7 Half Cheetah
+#
+# Half Cheetah's committed data (`book/results/halfcheetah/animation/`) are a 26-dimensional state set from a
+# short baseline run and a short gated run; the frames below are read from there when present (this section
+# trains nothing).
+
+# %%
+HC_DIR = committed("halfcheetah")
+if HC_DIR is None:
+    print("no committed Half Cheetah snapshots")
+else:
+    hc = load_animation_data(HC_DIR, "gated", 0)
+    hc_records = load_run(HC_DIR / "halfcheetah-gated-seed0.json").records
+    hc_gap = gap_table(hc.snapshots, hc_records)
+    print(f"{len(hc.snapshots)} snapshots of episodes {hc.snapshots.episodes[0]}..{hc.snapshots.episodes[-1]}, "
+          f"{len(hc.stateset)} states; test return {hc_records['test_return'][0]:.0f} -> {hc_records['test_return'][-1]:.0f}")
+    print("intrinsic reward per training step, by episode:", np.round(per_step_intrinsic(hc_records), 2).tolist())
+    print("ẽ - e on visited states, by snapshot:", np.round(hc_gap[:, 1], 3).tolist())
+    print("mean e over the set, by snapshot:", np.round(hc.snapshots.array("error").mean(axis=1).astype(float), 3).tolist())
+    fig = frame_strip(hc, frames=[0, len(hc.snapshots) // 2, len(hc.snapshots) - 1], dpi=60)
+    plt.show()
+
+# %% [markdown]
+# In these 30 episodes (of the paper's 6,000) the meta-critic underestimates $e$ on visited states at every
+# snapshot, by about 0.04 where $e$ itself is about 0.06, and the intrinsic reward per step swings from
+# episode to episode between 0.01 and 0.49. The paper reports both for Half Cheetah (oscillating intrinsic
+# signals, an underestimating meta-critic). Half Cheetah's episodes always last 1,000 steps, so lengthening
+# trajectories cannot be the cause here; with one short run this is an observation, not a test.
+#
+# ## Exercises
+#
+# ### Exercise 1: where is the surprise?
+#
+# At the first snapshot of the Mountain Car run, which grid state gets the largest gated reward, and is the
+# meta-critic over- or underestimating the error there? Give position, velocity and $\tilde e - e$.
+
+# %% tags=["hide-cell"]
+r0 = mc_snaps.array("intrinsic")[0]
+k = int(np.argmax(r0))
+gap0 = mc_snaps.array("estimate")[0, k] - mc_snaps.array("error")[0, k]
+print(f"largest reward {r0[k]:.3f} at position {mc.stateset.states[k, 0]:.2f}, velocity {mc.stateset.states[k, 1]:.3f}; "
+      f"ẽ - e = {gap0:+.4f} ({'under' if gap0 < 0 else 'over'}estimate)")
+assert r0[k] == r0.max() and abs(gap0) > 0
+
+# %% [markdown]
+# ### Exercise 2: why not the centres?
+#
+# `cluster_transitions` keeps the recorded transition nearest each k-means centre instead of the centre
+# itself. Show on `demo_set` that the centres are not states the car ever occupied, and say why the forward
+# model's error could not be computed on a centre.
+
+# %% tags=["hide-cell"]
+raw_centres = centres * std + mean
+nearest_distance = np.sqrt(((raw_centres[:, None, :] - recorded.states[None, :, :]) ** 2).sum(-1)).min(axis=1)
+print(f"distance from each centre to the nearest recorded state: min {nearest_distance.min():.2e}, "
+      f"median {np.median(nearest_distance):.2e}")
+assert (nearest_distance > 0).all()
+
+# %% [markdown]
+# :::{admonition} Solution
+# :class: dropdown
+# A centre is an average of states. No episode passed through it, so there is no next state $s'$ that the
+# environment returned from it, and eq. 2 needs one; Lunar Lander's and Half Cheetah's simulators cannot be
+# placed at an arbitrary state without patching them. Averages can also be impossible states (a leg contact of
+# 0.5). The nearest recorded transition is a real state with its real next state.
+# :::
+#
+# ### Exercise 3: coverage
+#
+# From the visit counts, compute the fraction of the Mountain Car grid that the agent has visited by each
+# snapshot. Why must it never decrease, and what does its final value say about exploration?
+
+# %% tags=["hide-cell"]
+coverage = (np.cumsum(mc_snaps.array("visits") > 0, axis=0) > 0).mean(axis=1)
+print("coverage at the snapshots:", np.round(coverage[:: max(1, len(coverage) // 8)], 2).tolist(), "... final", round(coverage[-1], 2))
+assert np.all(np.diff(coverage) >= 0) and 0 < coverage[-1] <= 1
+
+# %% [markdown]
+# :::{admonition} Solution
+# :class: dropdown
+# It is the fraction of grid states visited at least once so far: a running union, so it can only grow. Grid
+# states that are never visited are either unreachable (high speed far from the valley floor) or not yet
+# explored; the final value bounds how much of the reachable space the agent has seen.
+# :::
+#
+# ### Exercise 4: a gif of your own
+#
+# Write the first three frames of the Lunar Lander animation to a gif in a temporary directory with
+# `minimm.animation.save_animation`, and check the file is a gif.
+
+# %% tags=["hide-cell"]
+with tempfile.TemporaryDirectory() as tmp:
+    gif = save_animation(ll, Path(tmp) / "lunarlander.gif", fps=2, dpi=40, frames=range(min(3, len(ll_snaps))))
+    head = gif.read_bytes()[:6]
+    print(gif.name, gif.stat().st_size, "bytes")
+assert head == b"GIF89a"
