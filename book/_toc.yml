@@ -7,3 +7,9 @@ chapters:
   - file: 04_meta_critic
   - file: 05_gating
   - file: 06_population
+  - file: 07_visual_analysis
+  - file: 08_mountaincar
+  - file: 09_lunarlander
+  - file: 10_halfcheetah
+  - file: 11_scale
+  - file: 12_conclusions

@@ -1,0 +1,569 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 8. Replicating Mountain Car
+#
+# Chapters 1 to 6 built every piece of the paper's four agents and trained them for a few dozen episodes.
+# This chapter is the first of three that put them to the paper's own test: Mountain Car at the paper's
+# scale, ten runs of each of the four agents of Table I, each run 1,000 training episodes, each training
+# episode followed by a noise-free test episode. That is 40 runs and up to 80 million environment steps,
+# far too much to train inside a chapter: the grid was trained from the command line with
+# `minimm replicate mountaincar`, and its results are committed in `book/results/mountaincar/`. Here we
+# load them, draw the paper's Fig. 3a, put our Table II beside the paper's, test each of the paper's claims
+# about Mountain Car, and look into the runs for what explains the differences.
+#
+# **Learning objectives.** After this chapter you can
+#
+# - list every way this replication departs from the paper, and why each choice was made;
+# - run the replication command yourself, and stop and resume it;
+# - read a learning curve with a band across runs, and a Table II with confidence intervals;
+# - say what ten runs per agent can and cannot show about a claim, with a test behind each verdict;
+# - take a Table II number apart into what the runs did: how many reached the goal, how early, how often.
+
+# %%
+import json
+import tempfile
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+import torch
+from scipy.stats import norm
+
+import minimm
+from minimm.analysis import (AGENT_LABELS, PAPER_TABLE_II, claims, common_episodes, curves, format_claims,
+                             format_table, run_score, smooth, table)
+from minimm.cli import main as minimm_cli
+from minimm.config import AGENT_KINDS, NON_IDENTITY_FIELDS, PAPER_RUNS, differences, preset
+from minimm.envs import ENV_IDS, make_population_env
+from minimm.fast import budget, fast_mode
+from minimm.plots import AGENT_COLORS, plot_curves
+from minimm.replicate import make_grid, replicate
+from minimm.results import load_experiment
+
+torch.set_num_threads(1)  # tiny networks: a second thread only adds synchronisation
+np.random.seed(0)
+print("fast mode:", "on (MINIMM_FAST=1): a tiny live replication" if fast_mode() else "off: the live replication's full budget")
+
+ENV = "mountaincar"
+PAPER_EPISODES = 1000  # REPLICATION.md §3: the paper's text states no number for Mountain Car
+
+
+def results_dir(env: str) -> Path:
+    """book/results/ENV: beside the chapter when the book is built, else found from the minimm checkout."""
+    here = Path("results") / env
+    return here if here.is_dir() else Path(minimm.__file__).resolve().parents[1] / "book" / "results" / env
+
+
+RESULTS = results_dir(ENV)
+print("results:", RESULTS)
+
+# %% [markdown]
+# ## 8.1 The setup, and every deviation from the paper
+#
+# The paper gives its learning rates, $\gamma$, the noise type and the number of runs; "more
+# hyper-parameters and further details of learning process can be found in our source codes". The
+# replication takes those details from the authors' public 2020 code (github.com/Iskandor/MotivationModels),
+# which the project's `REPLICATION.md` records. Where the paper's text and that code disagree, or where
+# neither says, we had to choose. Every such point, for Mountain Car:
+#
+# | | paper | the authors' 2020 code | this replication |
+# |---|---|---|---|
+# | environment | OpenAI Gym's Mountain Car (continuous), version not given | gym's `MountainCarContinuous-v0` | gymnasium 1.4's `MountainCarContinuous-v0` (999 steps), re-implemented in NumPy for a population and checked bit for bit against gymnasium's (chapter 1) |
+# | threshold of eq. 5 | printed as $\lvert e - \tilde e\rvert < \sigma$, but the text says σ "has to be exceeded" | $\lvert e - \tilde e\rvert > \sigma$ | $>$ (`threshold="exceeds"`), σ = 0.01 |
+# | forward-model and meta-critic agents' rewards | raw $e$ (eq. 3) and raw eq. 5 | $\tanh$ of each | $\tanh$ (`squash_single=True`), so the gated reward is the max of the other two (chapter 5) |
+# | eq. 5 when $\tilde e \le 0$ or $e = 0$ | not discussed | no guard: inf or NaN possible | $e$ and $\tilde e$ clamped below at $10^{-6}$ inside eq. 5 (`surprise_floor`), never NaN |
+# | intrinsic reward | added to the external one | computed at replay time on each minibatch, with the current models | the same |
+# | forward model and meta-critic training | online | online, one transition per step; the meta-critic regresses onto the error before the forward model's step | the same |
+# | network sizes, buffer, batch, τ | not given | actor and critic 40-30, forward model and meta-critic 50-30, buffer 10,000, batch 64, τ = 0.001, Xavier init | the same |
+# | exploration | Ornstein–Uhlenbeck, parameters not given | μ = 0.4, σ = 0.2, θ = 0.15, dt = 0.01, reset to μ each episode | the same (note μ ≠ 0: a steady push to the right) |
+# | time limit | not discussed | terminal: no bootstrap at the 999th step | the same (`bootstrap_truncation=False`) |
+# | episodes per run | not stated for Mountain Car | 1,000 | 1,000 |
+# | what a curve point is | "average cumulative external reward for each episode" | a noise-free test episode after every training episode | the same |
+# | how Table II was computed | "average cumulative reward per episode", no more | not in the code | each run's mean test return over its episodes, then mean ± std across runs (section 8.6 tries other readings) |
+# | seeds | not given | none set | seeds 0–9 for each agent; every run is reproducible |
+# | numerics | not given | PyTorch, float32 | PyTorch 2.13 on CPU, float32, the update compiled with `torch.compile` |
+#
+# The runs count (10 per agent), the learning rates ($10^{-4}$ actor and forward model,
+# $2\cdot10^{-4}$ critic and meta-critic), $\gamma = 0.99$ and $\epsilon_{\rm fm} = \epsilon_{\rm mc} = 1$ are
+# the paper's. The cell below reads the configuration the runs were trained with from their files and checks
+# that it is the library's Mountain Car preset, `preset("mountaincar", agent)`, in every field that changes
+# what a run computes.
+
+# %%
+runs = [r for r in load_experiment(RESULTS) if r.episodes]
+assert runs, f"{RESULTS} holds no run with episodes: the committed Mountain Car results are missing"
+for r in runs:
+    changed = differences(r.config, preset(ENV, r.config.agent, seed=r.config.seed), ignore=NON_IDENTITY_FIELDS)
+    assert not changed, f"{r.config.agent} seed {r.config.seed} differs from the preset: {changed}"
+c = runs[0].config
+print(f"every run is preset({ENV!r}, agent) with its seed; environment {ENV_IDS[ENV]}, "
+      f"{make_population_env(ENV, [0]).max_episode_steps} steps per episode")
+print(f"threshold={c.threshold!r}, sigma={c.sigma}, squash_single={c.squash_single}, surprise_floor={c.surprise_floor}, "
+      f"bootstrap_truncation={c.bootstrap_truncation}, dtype={c.dtype}")
+print(f"actor {c.actor_hidden}, critic {c.critic_hidden}, forward model {c.fm_hidden}, meta-critic {c.mc_hidden}; "
+      f"lr actor/critic/fm/mc = {c.lr_actor}/{c.lr_critic}/{c.lr_fm}/{c.lr_mc}")
+print(f"noise {c.noise}: mu={c.noise_mu}, sigma={c.noise_sigma}, theta={c.noise_theta}, dt={c.noise_dt}; "
+      f"buffer {c.buffer_size}, batch {c.batch_size}, tau {c.tau}, gamma {c.gamma}")
+
+# %% [markdown]
+# ## 8.2 The command, live and tiny
+#
+# The whole grid is one command. `minimm replicate mountaincar` builds the 4 × 10 configurations with the
+# preset, deals them to one worker process per core (each a population, chapter 6), writes every run's
+# records after every episode and a checkpoint beside them, and records the machine and the wall time in
+# `experiment.json`. Stopped (Ctrl-C, `kill`, a power cut), the same command continues every run from its
+# last checkpoint. Then `minimm table DIR` prints Table II with the claims tested, and `minimm plot DIR`
+# draws Fig. 3.
+#
+# Below, the same machinery at toy scale in a temporary folder, through the Python API (`make_grid`,
+# `replicate`) and the command line's entry point (`minimm table`). In fast mode: two seeds of each
+# agent, two episodes of 200 steps. In full mode: two seeds, five episodes of the full 999 steps. Neither
+# shows learning; they show the command.
+
+# %%
+LIVE_RUNS = 2
+LIVE_EPISODES = budget(full=5, fast=2)
+LIVE_STEPS = budget(full=None, fast=200)  # None: the environment's own 999 steps
+with tempfile.TemporaryDirectory() as tmp:
+    grid = make_grid(ENV, runs=LIVE_RUNS, episodes=LIVE_EPISODES, agents=list(AGENT_KINDS), out=tmp,
+                     compile=False, max_episode_steps=LIVE_STEPS)
+    print(f"{len(grid.configs)} runs, {grid.total_episodes} episodes in all")
+    replicate(grid, workers=1, progress=False)
+    first = {r.config.agent + str(r.config.seed): r.records for r in load_experiment(tmp)}
+    replicate(grid, workers=1, progress=False)  # again: every run is finished, so nothing is trained
+    again = {r.config.agent + str(r.config.seed): r.records for r in load_experiment(tmp)}
+    assert again == first, "a second replicate of a finished grid must not change any record"
+    sessions = json.loads((Path(tmp) / "experiment.json").read_text())["sessions"]
+    print(f"experiment.json: {len(sessions)} sessions, the second trained "
+          f"{sessions[-1]['agent_steps_per_s'] or 0:.0f} agent-steps/s (nothing left to do)")
+    assert minimm_cli(["table", tmp]) == 0  # `minimm table DIR`: Table II and the claims
+
+# %% [markdown]
+# With two episodes a run, the table and the claims say nothing about the agents, and the verdicts say so.
+# The rest of the chapter reads the real grid.
+#
+# ## 8.3 What is on disk
+#
+# The grid was trained on this project's 2-core machine. Its state when this page was built: the runs of
+# each agent, their episodes, and the wall time and speed of each session of the command.
+
+# %%
+by_agent = {k: [r for r in runs if r.config.agent == k] for k in AGENT_KINDS if any(r.config.agent == k for r in runs)}
+N = common_episodes(runs)[ENV]
+for kind, members in by_agent.items():
+    eps = [r.episodes for r in members]
+    print(f"{AGENT_LABELS[kind]:18s} {len(members):2d} runs (paper {PAPER_RUNS[ENV]}), episodes {min(eps)}–{max(eps)} "
+          f"of {members[0].config.episodes}")
+done = sum(r.episodes for r in runs)
+target = sum(r.config.episodes for r in runs)
+complete = all(r.episodes >= PAPER_EPISODES for r in runs)
+print(f"{done:,} of {target:,} episodes on disk; "
+      + ("the grid is complete." if complete else
+         f"the grid is NOT complete: every comparison below uses the first {N} episodes of every run "
+         f"(the common prefix), of the paper's {PAPER_EPISODES}."))
+train_steps = sum(int(np.sum(r.records["train_length"])) for r in runs)
+test_steps = sum(int(np.sum(r.records["test_length"])) for r in runs)
+print(f"agent-steps trained (one update each): {train_steps:,}; test steps (no update): {test_steps:,}")
+experiment_file = RESULTS / "experiment.json"
+if experiment_file.exists():
+    experiment = json.loads(experiment_file.read_text())
+    machine = experiment["machine"]
+    print(f"experiment.json: minimm {experiment['minimm_version']}, {machine['cores']} cores, {machine['platform']}, "
+          f"Python {machine['python']}; wall time {experiment['wall_time_s'] / 3600:.2f} h over "
+          f"{len(experiment['sessions'])} session(s)")
+    for s in experiment["sessions"]:
+        rate = "n/a" if s["agent_steps_per_s"] is None else f"{s['agent_steps_per_s']:,.0f}"
+        print(f"  session ending {s['finished']}: {s['wall_time_s'] / 60:.0f} min, {s['workers']} workers, "
+              f"{rate} agent-steps/s")
+    print("(a session still running is recorded when it ends; the episodes on disk may be ahead of it)")
+else:
+    print("no experiment.json yet: the first session of the command has not ended")
+
+# %% [markdown]
+# ## 8.4 The learning curves (Fig. 3a)
+#
+# As in the paper, each run's test returns are smoothed with $\tilde r_t = 0.99\,\tilde r_{t-1} + 0.01\,r_t$
+# from $\tilde r_0 = 0$; the line is the mean over the runs of an agent and the band one standard deviation
+# across runs on either side (`minimm.plots.plot_curves`). The zero start drags the first hundred or so
+# episodes towards 0 whatever the agent does (exercise 2). The right panels show each run alone, smoothed
+# the same way: a mean curve can hide that runs split into groups.
+
+# %%
+fig = plt.figure(figsize=(14, 5.2), layout="constrained")
+left, right = fig.subfigures(1, 2, width_ratios=[1.1, 1])
+plot_curves(runs, ax=left.subplots())
+small = right.subplots(2, 2, sharex=True, sharey=True)
+for ax, kind in zip(small.ravel(), AGENT_KINDS):
+    for r in by_agent.get(kind, []):
+        ax.plot(np.arange(1, r.episodes + 1), smooth(r.records["test_return"]), color=AGENT_COLORS[kind], lw=0.8, alpha=0.7)
+    ax.axvline(N, color="k", lw=0.6, ls=":")
+    ax.set_title(f"{AGENT_LABELS[kind]}: each run", fontsize=9)
+    ax.grid(alpha=0.3)
+for ax in small[1]:
+    ax.set_xlabel("episode")
+for ax in small[:, 0]:
+    ax.set_ylabel("smoothed test return")
+plt.show()
+
+# %% [markdown]
+# What to look at. On the left, where each agent's mean curve ends up and how wide its band is: a wide band
+# means runs of one agent behaved very differently. On the right, whether the runs of an agent climb
+# together or split into runs that climb to near 90 (they reach the goal in almost every test episode)
+# and runs that stay near 0 (the "do nothing" trap of chapter 1) or dive towards −100 (pushing hard for the
+# whole episode without reaching the goal). The dotted line marks the common prefix that the table and the
+# tests use. The paper describes the gated agent's curve as a "steep ascent of an external reward between
+# episodes 200 and 400 after which it stabilized"; the printout gives each mean curve at those episodes.
+
+# %%
+data = curves(runs)
+for kind in by_agent:
+    episodes_axis, mean, low, high = data[(ENV, kind)]
+    at = {e: mean[e - 1] for e in (200, 400, len(mean)) if e <= len(mean)}
+    print(f"{AGENT_LABELS[kind]:18s} mean smoothed test return " + ", ".join(f"at {e}: {v:6.1f}" for e, v in at.items()))
+
+# %% [markdown]
+# ## 8.5 What the gated agent believes
+#
+# The animation of one gated run, showing its actor, critic, forward model and meta-critic over Mountain Car's
+# state plane episode after episode, comes from chapter 7's visual analysis tool.
+
+# %% [markdown]
+# ## 8.6 Table II
+#
+# Each run's score is its mean test return over the first $N$ episodes, $N$ being the common prefix (all
+# 1,000 once the grid is complete); per agent, the mean ± standard deviation of the scores across runs, as
+# the paper reports, and a 95 % bootstrap interval of the mean, which the paper does not give. The paper's
+# values are printed beside ours.
+
+# %%
+print(format_table(runs))
+
+# %%
+stats = table(runs)
+fig, ax = plt.subplots(figsize=(8, 4.2))
+for k, kind in enumerate(by_agent):
+    scores = np.array([run_score(r, N) for r in by_agent[kind]])
+    s = stats[(ENV, kind)]
+    ax.scatter(k - 0.15 + np.linspace(-0.07, 0.07, len(scores)), scores, s=14, color=AGENT_COLORS[kind], alpha=0.5,
+               label="ours: one run" if k == 0 else None)
+    if np.isnan(s["ci_low"]):
+        ax.plot(k - 0.15, s["mean"], "o", color=AGENT_COLORS[kind])
+    else:
+        ax.errorbar(k - 0.15, s["mean"], yerr=[[s["mean"] - s["ci_low"]], [s["ci_high"] - s["mean"]]], fmt="o",
+                    color=AGENT_COLORS[kind], capsize=4, label="ours: mean, 95 % bootstrap CI" if k == 0 else None)
+    paper_mean, paper_std = PAPER_TABLE_II[ENV][kind]
+    ax.errorbar(k + 0.2, paper_mean, yerr=paper_std, fmt="s", color="k", mfc="white", capsize=4,
+                label="paper: mean ± std" if k == 0 else None)
+ax.set_xticks(range(len(by_agent)), [AGENT_LABELS[k] for k in by_agent])
+ax.set_ylabel(f"score: mean test return, episodes 1–{N}")
+ax.set_title("Table II, Mountain car: ours beside the paper's")
+ax.axhline(0, color="k", lw=0.5)
+ax.legend(fontsize=8, loc="lower right")
+ax.grid(alpha=0.3, axis="y")
+plt.show()
+
+# %% [markdown]
+# What to look at: the open squares are the paper's means with their ± one standard deviation; the filled
+# dots our means with a 95 % interval *of the mean*, and the faint dots our single runs. Compare two things:
+# the level (are our scores as high as the paper's?) and the spread of the single runs (the paper's
+# standard deviations, 6.2 to 16.6, say its ten runs of an agent scored within a few tens of points of each
+# other).
+#
+# **How was Table II computed?** The paper says "average cumulative reward per episode" and nothing more.
+# Our reading (the mean test return over all episodes) is the most likely, but not the only one. The cell
+# below computes three others on the same runs: the mean *training* return (episodes with exploration
+# noise), the mean test return over the last tenth of the episodes (the level reached), and the mean of the
+# smoothed curve. A reading under which our ordering of the agents changes would be a warning that the
+# comparison hinges on the definition.
+
+# %%
+def readings(run, n: int) -> dict[str, float]:
+    test = np.asarray(run.records["test_return"][:n])
+    train = np.asarray(run.records["train_return"][:n])
+    return {"test, all episodes (ours)": test.mean(), "training returns": train.mean(),
+            "test, last tenth": test[-max(1, n // 10):].mean(), "smoothed curve": smooth(test).mean()}
+
+
+names = list(readings(runs[0], N))
+print(f"{'reading (episodes 1-' + str(N) + ')':28s}" + "".join(f"{AGENT_LABELS[k]:>20s}" for k in by_agent))
+for name in names:
+    cells = []
+    for kind in by_agent:
+        values = np.array([readings(r, N)[name] for r in by_agent[kind]])
+        cells.append(f"{values.mean():8.1f} ± {values.std(ddof=1) if len(values) > 1 else float('nan'):<7.1f}")
+    print(f"{name:28s}" + "".join(f"{cell:>20s}" for cell in cells))
+print(f"{'paper (Table II)':28s}" + "".join(f"{PAPER_TABLE_II[ENV][k][0]:8.1f} ± {PAPER_TABLE_II[ENV][k][1]:<7.1f}".rjust(20)
+                                          for k in by_agent))
+print()
+for name in names:
+    means = {k: np.mean([readings(r, N)[name] for r in by_agent[k]]) for k in by_agent}
+    print(f"highest mean under '{name}': {AGENT_LABELS[max(means, key=means.get)]}")
+
+# %% [markdown]
+# ## 8.7 The paper's claims
+#
+# The paper's one claim about Mountain Car is that the gated agent "was the best of all". Each comparison
+# (gated against each other agent) is a one-sided test on the ten run scores per agent: Welch's t-test and
+# a permutation test, each Holm-corrected over the three comparisons, the larger p-value deciding
+# (`minimm.analysis.claims`, chapter 6's statistics). The claim holds only if all three comparisons do.
+
+# %%
+found = [c for c in claims(runs) if c.environment == ENV]
+print(format_claims(found))
+
+# %% [markdown]
+# A test that does not reject says only that the difference could be chance *at this many runs*. How large a
+# difference could ten runs per agent have detected? With the spreads measured here, the cell below
+# estimates, for each comparison, the smallest true difference that a one-sided test at the Holm-corrected
+# level would detect four times out of five (normal approximation, so a little optimistic at ten runs),
+# and then says in words what the runs show.
+
+# %%
+def detectable(a: np.ndarray, b: np.ndarray, alpha: float, power: float = 0.8) -> float:
+    """Smallest difference of means detected with this power by a one-sided test at level alpha."""
+    se = np.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
+    return float((norm.ppf(1 - alpha) + norm.ppf(power)) * se)
+
+
+def plain_verdict(claim, paper_episodes: int) -> str:
+    """The verdict of a claim in words, with what its run counts and episodes allow."""
+    partial = "" if claim.episodes >= paper_episodes else \
+        f" (on the first {claim.episodes} of the paper's {paper_episodes} episodes: it may change as the grid completes)"
+    if claim.verdict.startswith("supported"):
+        return (f"These runs support the claim{partial}: every comparison is unlikely under chance alone "
+                f"({claim.verdict.removeprefix('supported ')}). That is evidence from one grid of seeds, not proof.")
+    if claim.verdict.startswith("contradicted"):
+        strong = [k for k in claim.comparisons if k.verdict.startswith("contradicted") and k.p_reverse < claim.alpha]
+        which = " and ".join(AGENT_LABELS.get(k.other, k.other) for k in claim.comparisons if k.verdict.startswith("contradicted"))
+        return (f"These runs do not bear the claim out{partial}: against {which} the ordering is the reverse of "
+                f"the paper's, and " + ("the reverse ordering is itself unlikely to be chance."
+                                        if strong else "that reverse ordering could itself be chance."))
+    if claim.verdict.startswith("cannot"):
+        return f"The claim cannot be tested on these runs: {claim.verdict.removeprefix('cannot be tested: ')}."
+    return (f"These runs agree with the paper's ordering but do not confirm it{partial}: differences this "
+            f"size could be chance with these run counts. Not confirmed is not refuted.")
+
+
+groups = {k: np.array([run_score(r, N) for r in members]) for k, members in by_agent.items()}
+for claim in found:
+    m = len(claim.comparisons)
+    for k in claim.comparisons:
+        if k.welch is not None:
+            need = detectable(groups[k.subject], groups[k.other], claim.alpha / m)
+            print(f"{k.subject} vs {k.other}: observed difference {k.difference:+.1f}; detectable (80 % power) "
+                  f"from about {need:.0f} points")
+    print()
+    print(f"Verdict on '{claim.name}': {plain_verdict(claim, PAPER_EPISODES)}")
+
+# %% [markdown]
+# ## 8.8 What is behind the numbers
+#
+# A Mountain Car test return is easy to take apart. Every step costs $0.1\,a^2$ and reaching the flag pays
+# 100 and ends the episode, so a test episode that ends before the 999th step reached the goal. Any
+# other episode's return is $-0.1 \sum_t a_t^2$, from which we get the actor's mean squared action. We sort
+# every test episode into three kinds: **goal**; **idle**, no goal and a mean squared action under 0.1 (the
+# actor barely pushes: the "do nothing" trap); **pushing**, no goal although the actor pushes (mean squared
+# action of 0.1 or more). The figure shows, for every run, the share of its first $N$ test episodes of each
+# kind.
+
+# %%
+LIMIT = make_population_env(ENV, [0]).max_episode_steps  # 999: an episode shorter than this reached the goal
+
+
+def kinds_of(run, n: int) -> dict[str, np.ndarray]:
+    returns = np.asarray(run.records["test_return"][:n])
+    lengths = np.asarray(run.records["test_length"][:n])
+    goal = lengths < (run.config.max_episode_steps or LIMIT)
+    mean_sq_action = -returns / (0.1 * lengths)
+    return {"goal": goal, "idle": ~goal & (mean_sq_action < 0.1), "pushing": ~goal & (mean_sq_action >= 0.1)}
+
+
+kind_colors = {"goal": "tab:green", "idle": "0.75", "pushing": "tab:red"}
+fig, ax = plt.subplots(figsize=(13, 3.8))
+x, ticks, labels = 0, [], []
+for kind in by_agent:
+    start = x
+    for r in by_agent[kind]:
+        bottom = 0.0
+        for name, mask in kinds_of(r, N).items():
+            ax.bar(x, mask.mean(), bottom=bottom, color=kind_colors[name], width=0.8,
+                   label=name if x == 0 else None)
+            bottom += mask.mean()
+        x += 1
+    ticks.append((start + x - 1) / 2)
+    labels.append(AGENT_LABELS[kind])
+    x += 1  # a gap between agents
+ax.set_xticks(ticks, labels)
+ax.set_ylabel(f"share of test episodes 1–{N}")
+ax.set_title("every run's test episodes by outcome (one bar per run, seeds in order)")
+ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
+plt.tight_layout()
+plt.show()
+
+# %% [markdown]
+# What to look at: how many bars of each agent are mostly green, and how many have no green at all. A run's
+# score is almost a count of its green episodes: a goal episode is worth 100 minus its pushing (the
+# printout gives the mean), an idle one about 0, a pushing one down to −100. The printout counts, per agent, the runs that ever reached the goal, when they first
+# did, the share of goal episodes, and how closely the share of goal episodes alone predicts a run's score.
+
+# %%
+shares, scores_all = [], []
+for kind in by_agent:
+    members = by_agent[kind]
+    table_kinds = [kinds_of(r, N) for r in members]
+    reached = [t["goal"].any() for t in table_kinds]
+    first = [int(np.argmax(t["goal"])) + 1 for t in table_kinds if t["goal"].any()]
+    late_goal = [t["goal"][-max(1, N // 10):].mean() for t in table_kinds]
+    share = {name: np.mean([t[name].mean() for t in table_kinds]) for name in kind_colors}
+    print(f"{AGENT_LABELS[kind]:18s} reached the goal in {sum(reached)} of {len(members)} runs"
+          + (f", first at episode {min(first)}–{max(first)} (median {int(np.median(first))})" if first else "")
+          + f"; goal in {share['goal']:.0%} of test episodes, idle {share['idle']:.0%}, pushing {share['pushing']:.0%}; "
+          f"runs reaching the goal in most of their last {max(1, N // 10)} episodes: {sum(g > 0.5 for g in late_goal)}")
+    goal_returns = np.concatenate([np.asarray(r.records["test_return"][:N])[t["goal"]] for r, t in zip(members, table_kinds)])
+    if len(goal_returns):
+        print(f"{'':18s} mean return of its goal episodes {goal_returns.mean():.1f}")
+    shares += [t["goal"].mean() for t in table_kinds]
+    scores_all += [run_score(r, N) for r in members]
+r_corr = np.corrcoef(shares, scores_all)[0, 1] if np.std(shares) > 0 else float("nan")
+print(f"\ncorrelation across all {len(shares)} runs between a run's share of goal episodes and its score: {r_corr:.2f}")
+never = {k: sum(not kinds_of(r, N)["goal"].any() for r in members) for k, members in by_agent.items()}
+paper_best = max(PAPER_TABLE_II[ENV], key=lambda k: PAPER_TABLE_II[ENV][k][0])
+our_best = max(by_agent, key=lambda k: stats[(ENV, k)]["mean"])
+print("runs that never reached the goal in episodes 1-" + str(N) + ": "
+      + ", ".join(f"{AGENT_LABELS[k]} {v}" for k, v in never.items()))
+print(f"highest Table II mean: ours {AGENT_LABELS[our_best]}, the paper's {AGENT_LABELS[paper_best]}")
+
+# %% [markdown]
+# **What we think explains the differences.** We read them from the printout above, not the other way round.
+#
+# - *The level.* The paper's standard deviations (6.2 for the gated agent, 16.6 for the baseline) leave
+#   little room for runs that never reach the goal: a run stuck at 0 for 1,000 episodes would add a score of
+#   about 0 to a mean of 56–83 and blow up the spread. If the printout shows runs of an agent that never
+#   reached the goal, or reached it only late, that alone pulls our mean below the paper's, and the
+#   correlation line says how much of a score is that count.
+# - *The ordering.* Whether an agent wins Table II here is decided by how many of its ten runs escape the
+#   "do nothing" trap and how early. Intrinsic motivation makes the actor keep pushing (the **pushing**
+#   share), which is the price of exploration and costs score in the episodes before the goal is found.
+#   A mean over all episodes charges that price in full, so an agent that explores first and then reaches
+#   the goal reliably can rank lower on it than on the level it ends at; the "highest mean" lines of
+#   section 8.6 say whether the readings disagree here.
+# - *What we cannot check.* The 2020 code set no seeds, ran on an older gym, and the paper does not say how
+#   Table II was computed (section 8.6 shows what other readings give). Ten unseeded runs of the paper
+#   and our ten seeded runs are two samples; with spreads as wide as those of section 8.6, two samples of
+#   ten can differ a lot. A second grid with seeds 10–19 (`minimm replicate mountaincar --runs 20`, which
+#   keeps the first ten) is the cheapest way to know whether our ordering is stable.
+
+# %% [markdown]
+# ## Summary
+#
+# - The replication uses the paper's values where it gives them and the authors' 2020 code elsewhere; the
+#   table of section 8.1 lists every choice, the threshold direction of eq. 5 and the $\tanh$ on the single
+#   signals first among them.
+# - `minimm replicate mountaincar` trains the grid resumably; `minimm table` and `minimm plot` give Table II
+#   with intervals, the claims tested and Fig. 3.
+# - Each claim gets a one-sided test on one score per run. With ten runs per agent, only differences of the
+#   size printed in section 8.7 can be detected; the verdicts say which claims these runs support.
+# - A Mountain Car score is mostly the share of test episodes that reach the goal; the runs of one agent
+#   split into those that find it and those that do not, and that split explains the spread.
+
+# %% [markdown]
+# ## Exercises
+#
+# ### Exercise 1: Table II by hand
+#
+# From the records alone (`run.records["test_return"]`), compute each agent's mean ± std of the run scores
+# over the first $N$ episodes and check them against `minimm.analysis.table`.
+
+# %% tags=["hide-cell"]
+for kind, members in by_agent.items():
+    scores = [float(np.mean(r.records["test_return"][:N])) for r in members]
+    mean = sum(scores) / len(scores)
+    std = (sum((s - mean) ** 2 for s in scores) / (len(scores) - 1)) ** 0.5
+    print(f"{AGENT_LABELS[kind]:18s} {mean:7.2f} ± {std:.2f}")
+    assert np.isclose(mean, stats[(ENV, kind)]["mean"]) and np.isclose(std, stats[(ENV, kind)]["std"])
+
+# %% [markdown]
+# :::{admonition} Solution
+# :class: dropdown
+# A score is the plain mean of a run's test returns over the common prefix, and the table's spread is the
+# sample standard deviation (ddof = 1) of the ten scores, as the paper's ± most likely is. Nothing is
+# smoothed: the smoothing of Fig. 3 is for the curves only.
+# :::
+
+# %% [markdown]
+# ### Exercise 2: the cost of starting the smoothing at zero
+#
+# The paper smooths from $\tilde r_0 = 0$. For a run that scores a constant $c$ from the first episode, what
+# is $\tilde r_t$? After how many episodes is it within 5 % of $c$? Then compare, for the gated runs, the
+# smoothed curve at episode 100 with one started at $\tilde r_0 = r_1$ instead.
+
+# %% tags=["hide-cell"]
+c_const = 90.0
+closed_form = c_const * (1 - 0.99 ** np.arange(1, 1001))
+assert np.allclose(smooth(np.full(1000, c_const)), closed_form)
+t95 = int(np.argmax(closed_form >= 0.95 * c_const)) + 1
+print(f"within 5 % of c after {t95} episodes (0.99^t <= 0.05: t >= ln 0.05 / ln 0.99 = {np.log(0.05) / np.log(0.99):.1f})")
+assert t95 == int(np.ceil(np.log(0.05) / np.log(0.99)))
+for r in by_agent["gated"][:3]:
+    ret = np.asarray(r.records["test_return"])
+    from_first = ret[0] + smooth(ret - ret[0])  # the same filter started at r_1
+    print(f"gated seed {r.config.seed}: at episode 100 from 0: {smooth(ret)[99]:6.1f}, from r_1: {from_first[99]:6.1f}")
+
+# %% [markdown]
+# :::{admonition} Solution
+# :class: dropdown
+# $\tilde r_t = c\,(1 - 0.99^t)$: the filter forgets its start like $0.99^t$, so it needs about 299 episodes to
+# come within 5 % of a constant. In the first few hundred episodes of Fig. 3 the curves are therefore lower
+# than the returns were; started from the first return (the second formula, since the filter is linear)
+# the early curve follows the returns instead. The paper's curves and ours share the zero start, so they
+# compare like with like.
+# :::
+
+# %% [markdown]
+# ### Exercise 3: how many runs?
+#
+# Take the comparison of the Mountain Car claim with the smallest observed difference in favour of the gated
+# agent (or the largest against it). Assuming the spreads stay as measured, how many runs per agent would
+# a one-sided test at level 0.05 / 3 need to detect the *paper's* difference between those two agents four
+# times out of five?
+
+# %% tags=["hide-cell"]
+claim = found[0]
+worst = min(claim.comparisons, key=lambda k: k.difference)
+a, b = groups[worst.subject], groups[worst.other]
+paper_gap = PAPER_TABLE_II[ENV][worst.subject][0] - PAPER_TABLE_II[ENV][worst.other][0]
+z = norm.ppf(1 - claim.alpha / len(claim.comparisons)) + norm.ppf(0.8)
+n_needed = int(np.ceil(z**2 * (a.var(ddof=1) + b.var(ddof=1)) / paper_gap**2))
+print(f"{worst.subject} vs {worst.other}: paper's difference {paper_gap:.1f}, our spreads {a.std(ddof=1):.1f} and "
+      f"{b.std(ddof=1):.1f} → about {n_needed} runs per agent")
+assert n_needed >= 1
+for other in ("baseline", "forward_model", "meta_critic"):
+    sd_g, sd_o = PAPER_TABLE_II[ENV]["gated"][1], PAPER_TABLE_II[ENV][other][1]
+    paper_detectable = z * np.sqrt((sd_g**2 + sd_o**2) / PAPER_RUNS[ENV])
+    print(f"paper's spreads, gated vs {other}: ten runs detect about {paper_detectable:.0f} points "
+          f"(paper's difference {PAPER_TABLE_II[ENV]['gated'][0] - PAPER_TABLE_II[ENV][other][0]:.1f})")
+# the formula's promise: with n_needed runs and these spreads, the detectable difference is at most the paper's
+assert z * np.sqrt((a.var(ddof=1) + b.var(ddof=1)) / n_needed) <= abs(paper_gap) + 1e-9
+
+# %% [markdown]
+# :::{admonition} Solution
+# :class: dropdown
+# The runs needed grow with the square of the spread over the difference: $n \approx (z_{1-\alpha} +
+# z_{0.8})^2 (s_a^2 + s_b^2) / \Delta^2$. The paper's differences between the gated agent and the others are
+# 14 to 27 points (Table II); the printout says how many runs our spreads would need for one of them, and
+# what ten runs with the paper's own spreads would detect. The paper's small standard deviations are what
+# made its ten runs look decisive; whether runs of these agents really are that alike is what a
+# replication with wider spreads calls into question.
+# :::

@@ -1,0 +1,533 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 9. Replicating Lunar Lander
+#
+# The second environment of the paper is a harder exploration problem. The lander pays for every frame an
+# engine fires, so, as in Mountain Car, an agent that finds no reward soon can learn to do little; unlike
+# Mountain Car, the state has eight dimensions, the action two, and the reward is shaped (closer to the pad,
+# slower, upright and on its legs is better), so there is something to learn from every episode. The paper
+# trained five runs of each of its four agents and reports that the gated agent was the most effective.
+# This chapter loads the replication grid from `book/results/lunarlander/`, in whatever state it is, and
+# puts the paper's Fig. 3b, Table II and claim beside ours.
+#
+# **Learning objectives.** After this chapter you can
+#
+# - list the ways this replication departs from the paper on Lunar Lander, and why;
+# - tell from the files how far a grid has come, and read a partial grid honestly (on its common prefix);
+# - read a Lunar Lander test return: what a crash, a landing and a hover until the time limit look like;
+# - say what five runs per agent can show about "the gated agent was the best", with a test behind it.
+
+# %%
+import json
+import tempfile
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+import torch
+from scipy.stats import norm
+
+import minimm
+from minimm.analysis import (AGENT_LABELS, PAPER_TABLE_II, claims, common_episodes, curves, format_claims,
+                             format_table, instability, run_score, smooth, table)
+from minimm.cli import main as minimm_cli
+from minimm.config import AGENT_KINDS, NON_IDENTITY_FIELDS, PAPER_RUNS, differences, preset
+from minimm.envs import ENV_IDS, make_population_env
+from minimm.fast import budget, fast_mode
+from minimm.plots import AGENT_COLORS, plot_curves
+from minimm.replicate import make_grid, replicate
+from minimm.results import load_experiment
+
+torch.set_num_threads(1)  # tiny networks: a second thread only adds synchronisation
+np.random.seed(0)
+print("fast mode:", "on (MINIMM_FAST=1): a tiny live replication" if fast_mode() else "off: the live replication's full budget")
+
+ENV = "lunarlander"
+PAPER_EPISODES = 4000  # the authors' run script (the paper's text gives no number for Lunar Lander)
+
+
+def results_dir(env: str) -> Path:
+    """book/results/ENV: beside the chapter when the book is built, else found from the minimm checkout."""
+    here = Path("results") / env
+    return here if here.is_dir() else Path(minimm.__file__).resolve().parents[1] / "book" / "results" / env
+
+
+RESULTS = results_dir(ENV)
+runs = [r for r in load_experiment(RESULTS) if r.episodes] if RESULTS.is_dir() else []
+HAVE = bool(runs)
+print("results:", RESULTS, "" if HAVE else "(none yet)")
+
+# %% [markdown]
+# ## 9.1 The setup, and every deviation from the paper
+#
+# The paper gives the learning rates, $\gamma$, the noise type and the number of runs; the rest comes from
+# the authors' 2020 code, as recorded in the project's `REPLICATION.md`. For Lunar Lander:
+#
+# | | paper | the authors' 2020 code | this replication |
+# |---|---|---|---|
+# | environment | OpenAI Gym's Lunar Lander (continuous), version not given | gym's `LunarLanderContinuous-v2` | gymnasium 1.4's `LunarLanderContinuous-v3`: v2 is gone from gymnasium 1.x. v3 resets the wind at every reset (wind is off by default, as here), destroys the Box2D world fully (v2 could be non-deterministic) and widens the observation bounds; the dynamics and the reward are v2's. 1,000 steps per episode |
+# | episodes | not given in the text | 4,000 in the authors' run script | 4,000 |
+# | forward model and meta-critic learning rates | $10^{-4}$ and $2\cdot10^{-4}$ | $2\cdot10^{-4}$ and $2\cdot10^{-3}$ | the paper's, $10^{-4}$ and $2\cdot10^{-4}$: where text and code disagree on a value the paper states, the paper wins |
+# | threshold of eq. 5 | printed as $\lvert e - \tilde e\rvert < \sigma$, the text says "has to be exceeded" | $>$ | $>$ (`threshold="exceeds"`), σ = 0.01 |
+# | forward-model and meta-critic agents' rewards | raw $e$ and raw eq. 5 | $\tanh$ of each | $\tanh$ (`squash_single=True`) |
+# | eq. 5 when $\tilde e \le 0$ or $e = 0$ | not discussed | no guard: inf or NaN possible | clamped below at $10^{-6}$ (`surprise_floor`) |
+# | intrinsic reward, module training | added to the external reward; online | at replay time on each minibatch; online, one transition per step, the meta-critic before the forward model | the same |
+# | network sizes, buffer, batch, τ | not given | actor and critic 160-120, forward model and meta-critic 200-120, buffer 10,000, batch 64, τ = 0.001 | the same |
+# | exploration | Gaussian noise, scale not given | $\mathcal N(0, 0.2^2)$, no decay | the same |
+# | time limit, test episodes | not discussed | a time limit is terminal; a noise-free test episode after each training episode | the same |
+# | how Table II was computed | "average cumulative reward per episode" | not in the code | each run's mean test return over its episodes, then mean ± std across runs |
+# | seeds | not given | none set | seeds 0–4 for each agent, reproducible |
+#
+# The cell below reads the configuration of the runs on disk and lists every field in which they differ
+# from the library's Lunar Lander preset (fields that do not change what a run computes, such as the
+# episode target or `compile`, are left out).
+
+# %%
+if HAVE:
+    changed = {}
+    for r in runs:
+        for name, (ours, preset_value) in differences(r.config, preset(ENV, r.config.agent, seed=r.config.seed),
+                                                      ignore=NON_IDENTITY_FIELDS).items():
+            changed.setdefault(name, set()).add((str(ours), str(preset_value)))
+    print("the runs use the preset in every field" if not changed else
+          "the runs differ from the preset in: " + "; ".join(f"{k} {sorted(v)}" for k, v in changed.items()))
+    c = runs[0].config
+    print(f"environment {ENV_IDS[ENV]}, {c.max_episode_steps or make_population_env(ENV, [0]).max_episode_steps} steps "
+          f"per episode; threshold={c.threshold!r}, sigma={c.sigma}, squash_single={c.squash_single}")
+    print(f"actor {c.actor_hidden}, critic {c.critic_hidden}, forward model {c.fm_hidden}, meta-critic {c.mc_hidden}; "
+          f"lr actor/critic/fm/mc = {c.lr_actor}/{c.lr_critic}/{c.lr_fm}/{c.lr_mc}; noise {c.noise} σ = {c.noise_sigma}")
+else:
+    c = preset(ENV, "gated")
+    print(f"no runs on disk; the preset they will use: lr fm/mc = {c.lr_fm}/{c.lr_mc}, noise {c.noise} σ = {c.noise_sigma}")
+
+# %% [markdown]
+# ## 9.2 The command, live and tiny
+#
+# `minimm replicate lunarlander` trains the paper's 4 agents × 5 seeds × 4,000 episodes, resumably (chapter
+# 8 shows the mechanics). The cell below runs the same machinery at toy scale in a temporary folder: two
+# seeds of each agent, two episodes, cut at 100 steps in fast mode and at the environment's 1,000 in full
+# mode. Then `minimm table` on that folder.
+
+# %%
+LIVE_EPISODES = 2
+LIVE_STEPS = budget(full=None, fast=100)  # None: the environment's own 1,000 steps
+with tempfile.TemporaryDirectory() as tmp:
+    grid = make_grid(ENV, runs=2, episodes=LIVE_EPISODES, agents=list(AGENT_KINDS), out=tmp, compile=False,
+                     max_episode_steps=LIVE_STEPS)
+    print(f"{len(grid.configs)} runs, {grid.total_episodes} episodes in all")
+    replicate(grid, workers=1, progress=False)
+    live = load_experiment(tmp)
+    assert len(live) == len(grid.configs) and all(r.episodes == LIVE_EPISODES for r in live)
+    assert minimm_cli(["table", tmp]) == 0  # `minimm table DIR`: Table II and the claims
+
+# %% [markdown]
+# ## 9.3 What is on disk
+#
+# The state of the grid when this page was built. If the grid is still training, every table, curve and
+# test below compares the runs on their **common prefix**: the first $N$ episodes, $N$ being the fewest any
+# run has. A mean over all of a longer run's episodes would favour it whenever returns improve with
+# training.
+
+# %%
+by_agent = {k: [r for r in runs if r.config.agent == k] for k in AGENT_KINDS if any(r.config.agent == k for r in runs)}
+N = common_episodes(runs)[ENV] if HAVE else 0
+if not HAVE:
+    print(f"No Lunar Lander results in {RESULTS} yet: the replication has not written a run. Everything below "
+          f"this point waits for them; the live replication above is all this page can show. To make them: "
+          f"minimm replicate {ENV}")
+else:
+    for kind, members in by_agent.items():
+        eps = [r.episodes for r in members]
+        print(f"{AGENT_LABELS[kind]:18s} {len(members)} runs (paper {PAPER_RUNS[ENV]}), episodes {min(eps)}–{max(eps)} "
+              f"(target {members[0].config.episodes}, paper {PAPER_EPISODES})")
+    done, target = sum(r.episodes for r in runs), len(runs) * PAPER_EPISODES
+    complete = all(r.episodes >= PAPER_EPISODES for r in runs) and len(by_agent) == 4 and \
+        all(len(m) >= PAPER_RUNS[ENV] for m in by_agent.values())
+    print(f"{done:,} episodes on disk, {done / target:.1%} of the paper's grid of this many runs; "
+          + ("the grid is complete." if complete else
+             f"the grid is NOT complete: every comparison below uses the first {N} episodes of every run, "
+             f"{N / PAPER_EPISODES:.1%} of the paper's {PAPER_EPISODES}."))
+    train_steps = sum(int(np.sum(r.records["train_length"])) for r in runs)
+    print(f"agent-steps trained (one update each): {train_steps:,}")
+    experiment_file = RESULTS / "experiment.json"
+    if experiment_file.exists():
+        experiment = json.loads(experiment_file.read_text())
+        print(f"experiment.json: minimm {experiment['minimm_version']}, {experiment['machine']['cores']} cores; "
+              f"wall time {experiment['wall_time_s'] / 3600:.2f} h over {len(experiment['sessions'])} session(s)")
+        for s in experiment["sessions"]:
+            rate = "n/a" if s["agent_steps_per_s"] is None else f"{s['agent_steps_per_s']:,.0f}"
+            print(f"  session ending {s['finished']}: {s['wall_time_s'] / 60:.0f} min, {s['workers']} workers, "
+                  f"{rate} agent-steps/s")
+    else:
+        longest = max(r.records["wall_time"][-1] for r in runs)
+        print(f"no experiment.json yet (the first session of the command has not ended); the runs' own clocks "
+              f"show {longest / 3600:.2f} h of training so far, {train_steps / longest:,.0f} agent-steps/s")
+
+# %% [markdown]
+# ## 9.4 The learning curves (Fig. 3b)
+#
+# The paper's smoothing ($\tilde r_t = 0.99\,\tilde r_{t-1} + 0.01\,r_t$ from $\tilde r_0 = 0$), the mean over
+# an agent's runs and a band of one standard deviation across them; on the right each run alone. Below
+# a few hundred episodes the smoothing is still climbing out of its zero start (chapter 8, exercise 2) and
+# the curves say more about that start than about the agents.
+
+# %%
+if HAVE:
+    fig = plt.figure(figsize=(14, 5.2), layout="constrained")
+    left, right = fig.subfigures(1, 2, width_ratios=[1.1, 1])
+    plot_curves(runs, ax=left.subplots())
+    small = right.subplots(2, 2, sharex=True, sharey=True)
+    for ax, kind in zip(small.ravel(), AGENT_KINDS):
+        for r in by_agent.get(kind, []):
+            ax.plot(np.arange(1, r.episodes + 1), smooth(r.records["test_return"]), color=AGENT_COLORS[kind],
+                    lw=0.8, alpha=0.7)
+        ax.axvline(N, color="k", lw=0.6, ls=":")
+        ax.axhline(200, color="k", lw=0.6, ls="--")
+        ax.set_title(f"{AGENT_LABELS[kind]}: each run", fontsize=9)
+        ax.grid(alpha=0.3)
+    for ax in small[1]:
+        ax.set_xlabel("episode")
+    for ax in small[:, 0]:
+        ax.set_ylabel("smoothed test return")
+    plt.show()
+    for kind in by_agent:
+        mean = curves(runs)[(ENV, kind)][1]
+        at = {e: mean[e - 1] for e in (500, 1500, 2500, len(mean)) if e <= len(mean)}
+        print(f"{AGENT_LABELS[kind]:18s} mean smoothed test return " + ", ".join(f"at {e}: {v:7.1f}" for e, v in at.items()))
+else:
+    print("no results to draw yet")
+
+# %% [markdown]
+# What to look at. The dashed line at 200 is gymnasium's threshold for a solved episode ("an episode is
+# considered a solution if it scores at least 200 points"). The paper reads its Fig. 3b as: the gated agent
+# "found optimal policy after 1500 episodes but then exhibited stable behavior compared to the baseline where
+# several runs ended in a sub-optimal policy", and the forward-model and meta-critic agents "performed
+# similarly". So look at the gated runs after episode 1,500 (if the grid is that far): do they all sit near
+# or above 200 and stay there? And at the baseline's runs: do some of them level off lower? The printout
+# gives each mean curve at episodes 500, 1,500 and 2,500 and at its end.
+#
+# ## 9.5 What the gated agent believes
+#
+# The animation of one gated run, showing its actor, critic, forward model and meta-critic over a fixed set
+# of Lunar Lander states (k-means centres of a baseline run, projected to 2D with t-SNE, as in the paper's
+# Fig. 4), comes from chapter 7's visual analysis tool.
+
+# %% [markdown]
+# ## 9.6 Table II
+#
+# Each run's score is its mean test return over the common prefix; per agent, the mean ± standard deviation
+# of the five scores as the paper reports, the 95 % bootstrap interval of the mean (with five runs it covers
+# nearer 85 % than 95 %), and the paper's values.
+
+# %%
+if HAVE:
+    print(format_table(runs))
+    stats = table(runs)
+    fig, ax = plt.subplots(figsize=(8, 4.2))
+    for k, kind in enumerate(by_agent):
+        scores = np.array([run_score(r, N) for r in by_agent[kind]])
+        s = stats[(ENV, kind)]
+        ax.scatter(k - 0.15 + np.linspace(-0.07, 0.07, len(scores)), scores, s=14, color=AGENT_COLORS[kind], alpha=0.5,
+                   label="ours: one run" if k == 0 else None)
+        if np.isnan(s["ci_low"]):
+            ax.plot(k - 0.15, s["mean"], "o", color=AGENT_COLORS[kind])
+        else:
+            ax.errorbar(k - 0.15, s["mean"], yerr=[[s["mean"] - s["ci_low"]], [s["ci_high"] - s["mean"]]], fmt="o",
+                        color=AGENT_COLORS[kind], capsize=4, label="ours: mean, 95 % bootstrap CI" if k == 0 else None)
+        paper_mean, paper_std = PAPER_TABLE_II[ENV][kind]
+        ax.errorbar(k + 0.2, paper_mean, yerr=paper_std, fmt="s", color="k", mfc="white", capsize=4,
+                    label="paper: mean ± std" if k == 0 else None)
+    ax.set_xticks(range(len(by_agent)), [AGENT_LABELS[k] for k in by_agent])
+    ax.set_ylabel(f"score: mean test return, episodes 1–{N}")
+    ax.set_title("Table II, Lunar lander: ours beside the paper's")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.legend(fontsize=8, loc="best")
+    ax.grid(alpha=0.3, axis="y")
+    plt.show()
+else:
+    print("no results yet; the paper's Table II for Lunar Lander:",
+          ", ".join(f"{AGENT_LABELS[k]} {m:.1f} ± {s:.1f}" for k, (m, s) in PAPER_TABLE_II[ENV].items()))
+
+# %% [markdown]
+# What to look at: the paper's open squares against our filled dots and their intervals, and the faint
+# single runs: with five runs per agent, one run that crashes for a thousand episodes moves an agent's mean
+# by a fifth of its own score. If the grid is partial, our scores average the early episodes only, where
+# every agent is still crashing often, so they are expected to lie below the paper's means over 4,000
+# episodes; that is no disagreement yet.
+
+# %% [markdown]
+# ## 9.7 The paper's claim
+#
+# "The most effective was the agent with a gated meta-critic module" (Fig. 3 caption; Table II: 130.8
+# against at most 79.5). As for Mountain Car, each comparison is one-sided, Welch's t-test and a permutation
+# test on the run scores (with 5 against 5 runs the permutation test is exact: 252 splits), Holm-corrected
+# over the three comparisons; the claim needs all three.
+
+# %%
+def detectable(a: np.ndarray, b: np.ndarray, alpha: float, power: float = 0.8) -> float:
+    """Smallest difference of means detected with this power by a one-sided test at level alpha (normal
+    approximation: optimistic at five runs)."""
+    se = np.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
+    return float((norm.ppf(1 - alpha) + norm.ppf(power)) * se)
+
+
+def plain_verdict(claim, paper_episodes: int) -> str:
+    """The verdict of a claim in words, with what its run counts and episodes allow."""
+    partial = "" if claim.episodes >= paper_episodes else \
+        f" (on the first {claim.episodes} of the paper's {paper_episodes} episodes: it may change as the grid completes)"
+    if claim.verdict.startswith("supported"):
+        return (f"These runs support the claim{partial}: every comparison is unlikely under chance alone "
+                f"({claim.verdict.removeprefix('supported ')}). That is evidence from one grid of seeds, not proof.")
+    if claim.verdict.startswith("contradicted"):
+        strong = [k for k in claim.comparisons if k.verdict.startswith("contradicted") and k.p_reverse < claim.alpha]
+        which = " and ".join(AGENT_LABELS.get(k.other, k.other) for k in claim.comparisons if k.verdict.startswith("contradicted"))
+        return (f"These runs do not bear the claim out{partial}: against {which} the ordering is the reverse of "
+                f"the paper's, and " + ("the reverse ordering is itself unlikely to be chance."
+                                        if strong else "that reverse ordering could itself be chance."))
+    if claim.verdict.startswith("cannot"):
+        return f"The claim cannot be tested on these runs: {claim.verdict.removeprefix('cannot be tested: ')}."
+    return (f"These runs agree with the paper's ordering but do not confirm it{partial}: differences this "
+            f"size could be chance with these run counts. Not confirmed is not refuted.")
+
+
+found = [c for c in claims(runs) if c.environment == ENV] if HAVE else []
+print(format_claims(found))
+groups = {k: np.array([run_score(r, N) for r in members]) for k, members in by_agent.items()}
+for claim in found:
+    print()
+    for k in claim.comparisons:
+        if k.welch is not None:
+            need = detectable(groups[k.subject], groups[k.other], claim.alpha / len(claim.comparisons))
+            print(f"{k.subject} vs {k.other}: observed difference {k.difference:+.1f}; detectable (80 % power) "
+                  f"from about {need:.0f} points")
+    print(f"Verdict on '{claim.name}': {plain_verdict(claim, PAPER_EPISODES)}")
+
+# %% [markdown]
+# ## 9.8 What is behind the numbers
+#
+# The records hold each test episode's return and length, not how it ended, but on Lunar Lander the two
+# together say a lot. An episode that runs the full 1,000 steps ended by the **time limit**: the lander
+# hovered or drifted without touching down for good. A shorter episode ended by one of the environment's
+# terminations (chapter 1): a crash or leaving the screen (−100), or coming to rest (+100). We sort every
+# test episode into four kinds:
+#
+# - **solved**: a return of 200 or more, gymnasium's threshold;
+# - **ended, positive**: ended before the limit with a return between 0 and 200 (most likely a landing
+#   that was slow, off the pad or fuel-hungry);
+# - **ended, negative**: ended before the limit with a return of 0 or less (most likely a crash);
+# - **time limit**: ran all 1,000 steps without reaching 200.
+#
+# The figure shows the share of each kind in every run, over the first $N$ test episodes and, separately,
+# over the last tenth of them: where each run *ended up*, which is what the paper's "stable" and
+# "sub-optimal policy" are about.
+
+# %%
+KIND_COLORS = {"solved": "tab:green", "ended, positive": "yellowgreen", "ended, negative": "tab:red",
+               "time limit": "0.7"}
+
+
+def kinds_of(run, n: int, limit: int) -> dict[str, np.ndarray]:
+    returns = np.asarray(run.records["test_return"][:n])
+    lengths = np.asarray(run.records["test_length"][:n])
+    solved = returns >= 200
+    ended = (lengths < limit) & ~solved
+    return {"solved": solved, "ended, positive": ended & (returns > 0), "ended, negative": ended & (returns <= 0),
+            "time limit": (lengths >= limit) & ~solved}
+
+
+if HAVE:
+    LIMIT = runs[0].config.max_episode_steps or make_population_env(ENV, [0]).max_episode_steps
+    TAIL = max(1, N // 10)
+    fig, axes = plt.subplots(1, 2, figsize=(14, 3.8), sharey=True)
+    for ax, (title, lo) in zip(axes, ((f"test episodes 1–{N}", 0), (f"the last tenth: episodes {N - TAIL + 1}–{N}", N - TAIL))):
+        x, ticks, labels = 0, [], []
+        for kind in by_agent:
+            start = x
+            for r in by_agent[kind]:
+                bottom = 0.0
+                for name, mask in kinds_of(r, N, LIMIT).items():
+                    share = mask[lo:].mean()
+                    ax.bar(x, share, bottom=bottom, color=KIND_COLORS[name], width=0.8, label=name if x == 0 else None)
+                    bottom += share
+                x += 1
+            ticks.append((start + x - 1) / 2)
+            labels.append(AGENT_LABELS[kind])
+            x += 1
+        ax.set_xticks(ticks, labels, fontsize=8)
+        ax.set_title(title, fontsize=10)
+    axes[0].set_ylabel("share of test episodes")
+    axes[1].legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
+    plt.tight_layout()
+    plt.show()
+else:
+    print("no results yet")
+
+# %% [markdown]
+# What to look at: the colour mix per agent on the left (over everything) and on the right (the end). A run
+# whose right bar is mostly green has settled on a landing policy; one that is mostly red still crashes;
+# grey means hovering to the time limit, the Lunar Lander version of "doing little". The printout gives, per
+# agent, the runs that ever solved an episode and when they first did, each run's mean return over the last
+# tenth, and the spread of the test returns there (`minimm.analysis.instability`: the standard deviation of a
+# run's test returns over a window; the paper's "stable behavior").
+
+# %%
+if HAVE:
+    for kind in by_agent:
+        members = by_agent[kind]
+        kinds = [kinds_of(r, N, LIMIT) for r in members]
+        firsts = [int(np.argmax(k["solved"])) + 1 for k in kinds if k["solved"].any()]
+        tail_means = [float(np.mean(r.records["test_return"][N - TAIL:N])) for r in members]
+        swings = [instability(r.records["test_return"][N - TAIL:N], fraction=1.0) if TAIL >= 2 else float("nan")
+                  for r in members]
+        share = {name: np.mean([k[name].mean() for k in kinds]) for name in KIND_COLORS}
+        print(f"{AGENT_LABELS[kind]}: solved an episode in {len(firsts)} of {len(members)} runs"
+              + (f" (first at episode {min(firsts)}–{max(firsts)})" if firsts else "")
+              + "; shares over episodes 1-" + str(N) + ": " + ", ".join(f"{n} {v:.0%}" for n, v in share.items()))
+        print(f"    last {TAIL} episodes, per run: mean return " + ", ".join(f"{m:6.1f}" for m in tail_means)
+              + ";  std " + ", ".join(f"{s:5.1f}" for s in swings))
+    tail_all = {k: np.array([np.mean(r.records["test_return"][N - TAIL:N]) for r in m]) for k, m in by_agent.items()}
+    best_end = max(tail_all, key=lambda k: tail_all[k].mean())
+    print(f"\nhighest mean over the last {TAIL} episodes: {AGENT_LABELS[best_end]}; runs whose last-tenth mean is "
+          f"at least 200: " + ", ".join(f"{AGENT_LABELS[k]} {int((v >= 200).sum())} of {len(v)}" for k, v in tail_all.items()))
+else:
+    print("no results yet")
+
+# %% [markdown]
+# **What we think explains the differences.** As in chapter 8 we read the explanation off the printout.
+#
+# - *The level.* A Lunar Lander score averages every test episode from the first, and early episodes are
+#   mostly crashes, with returns far below 0 (the "ended, negative" share). Until the grid has run most of
+#   its 4,000 episodes, our scores are dominated by that learning phase; the last-tenth means say where
+#   each agent stands now, and they are the fairer comparison with the level of the paper's curves.
+# - *The paper's reading of Fig. 3b.* "Several runs" of the baseline "ended in a sub-optimal policy":
+#   the printout counts, per agent, the runs whose last tenth averages 200 or more. With five runs per agent,
+#   one or two runs stuck in a crash or hover policy decide the ordering of the means, which is why the
+#   tests above need large differences.
+# - *What we cannot check.* The paper's v2 environment with an older Box2D, unseeded runs, the 2020 code's
+#   forward-model and meta-critic learning rates (ten times the meta-critic's here; exercise 3 asks what that
+#   might change), and how Table II was computed.
+
+# %% [markdown]
+# ## Summary
+#
+# - The Lunar Lander replication uses gymnasium's `LunarLanderContinuous-v3` (v2 is gone), the paper's
+#   learning rates where the 2020 code had others, and the code's settings elsewhere; section 9.1 lists all.
+# - A partial grid is compared on its common prefix; the page says how far the grid has come.
+# - The paper's claim that the gated agent was the most effective is tested per comparison; with five runs
+#   per agent only large differences can be told from chance, and the verdict says which case this is.
+# - Return and length of a test episode sort it into solved, landed, crashed and hovering; the end of each
+#   run shows which runs settled on a landing policy.
+
+# %% [markdown]
+# ## Exercises
+#
+# ### Exercise 1: the permutation test by hand
+#
+# With five runs against five, the permutation test enumerates all $\binom{10}{5} = 252$ ways to split the
+# ten scores into two groups. Compute the one-sided p-value of "gated scores higher than the baseline" by
+# hand and check it against `minimm.statistics.permutation_test`. What is the smallest p-value five against
+# five can ever give?
+
+# %% tags=["hide-cell"]
+import itertools
+import math
+
+from minimm.statistics import permutation_test
+
+
+def permutation_by_hand(a: np.ndarray, b: np.ndarray) -> float:
+    pooled = np.concatenate([a, b])
+    observed = a.mean() - b.mean()
+    splits = list(itertools.combinations(range(len(pooled)), len(a)))
+    hits = 0
+    for idx in splits:
+        mask = np.zeros(len(pooled), bool)
+        mask[list(idx)] = True
+        hits += pooled[mask].mean() - pooled[~mask].mean() >= observed - 1e-9
+    return hits / len(splits)
+
+
+if HAVE and "gated" in groups and "baseline" in groups:
+    a, b = groups["gated"], groups["baseline"]
+else:  # no results yet: two made-up samples of five show the same computation
+    a, b = np.array([120.0, 140.0, 90.0, 150.0, 110.0]), np.array([60.0, 100.0, -20.0, 80.0, 40.0])
+p_hand = permutation_by_hand(a, b)
+p_lib = permutation_test(a, b, alternative="greater").p_value
+splits = math.comb(len(a) + len(b), len(a))
+print(f"p by hand {p_hand:.4f}, library {p_lib:.4f}; smallest possible with {len(a)} vs {len(b)} runs: "
+      f"1/{splits} = {1 / splits:.4f}")
+assert np.isclose(p_hand, p_lib) and p_hand >= 1 / splits - 1e-12
+
+# %% [markdown]
+# :::{admonition} Solution
+# :class: dropdown
+# The p-value is the share of the 252 splits whose difference of means is at least the observed one; the
+# observed split is one of them, so p ≥ 1/252 ≈ 0.004 whatever the data. After Holm's correction over three
+# comparisons the smallest claim-level p-value is 3/252 ≈ 0.012: five runs per agent *can* support a claim
+# at α = 0.05, but only when the gated agent's five runs all score above every run of the other agent, or
+# nearly.
+# :::
+
+# %% [markdown]
+# ### Exercise 2: a threshold for "sub-optimal"
+#
+# The paper says several baseline runs "ended in a sub-optimal policy" without saying what sub-optimal
+# means. Count, for every agent, the runs whose last-tenth mean is below 200, then below 100 and 0. Does
+# the ordering of the agents depend on the threshold you pick?
+
+# %% tags=["hide-cell"]
+if HAVE:
+    counts = {t: {k: int((v < t).sum()) for k, v in tail_all.items()} for t in (200, 100, 0)}
+    for t, per_agent in counts.items():
+        print(f"last-tenth mean below {t:3d}: " + ", ".join(f"{AGENT_LABELS[k]} {n}" for k, n in per_agent.items()))
+    # a lower threshold can only flag fewer runs
+    assert all(counts[0][k] <= counts[100][k] <= counts[200][k] for k in tail_all)
+else:
+    print("no results yet")
+
+# %% [markdown]
+# :::{admonition} Solution
+# :class: dropdown
+# The counts can only shrink as the threshold falls; whether the agents' *ordering* changes depends on
+# where their runs sit. An agent with many runs just under 200 looks bad at 200 and good at 100. A
+# replication should fix such a threshold before looking at the data, or report the counts for several,
+# as here.
+# :::
+
+# %% [markdown]
+# ### Exercise 3: the 2020 code's learning rates
+#
+# The 2020 code trained the forward model and the meta-critic of Lunar Lander with learning rates
+# $2\cdot10^{-4}$ and $2\cdot10^{-3}$, where the paper says $10^{-4}$ and $2\cdot10^{-4}$. Build both configurations
+# with `preset` and list how they differ. Which signal would you expect to change most, and how could you
+# measure it in a short run?
+
+# %% tags=["hide-cell"]
+ours = preset(ENV, "gated")
+code_2020 = preset(ENV, "gated", lr_fm=2e-4, lr_mc=2e-3)
+diff = differences(ours, code_2020)
+print(diff)
+assert diff == {"lr_fm": (1e-4, 2e-4), "lr_mc": (2e-4, 2e-3)}
+
+# %% [markdown]
+# :::{admonition} Solution
+# :class: dropdown
+# Only the two learning rates differ. A meta-critic that learns ten times faster tracks the error more
+# closely, so $\lvert e - \tilde e\rvert$ falls below σ sooner and surprise (eq. 5) passes the gate less often;
+# the forward model's error falls faster too. To measure it, train two small populations of gated agents
+# (chapter 5's loop) with the two settings and compare the share of steps on which surprise passes, and
+# the summed intrinsic reward per episode (`intrinsic_return` in the records). On the full grid:
+# `minimm replicate lunarlander --lr-fm 2e-4 --lr-mc 2e-3 --out runs/lunarlander-2020-rates`.
+# :::

@@ -1,0 +1,528 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 10. Replicating Half Cheetah
+#
+# The paper's third environment is the odd one out. Half Cheetah is a two-legged planar runner in the
+# PyBullet physics engine; its reward is dense (forward progress at every step, minus the cost of the
+# torques), so an agent never lacks a signal and exploration is not the problem. The paper chose it "to
+# verify our hypothesis of increasing stability of the agent by motivation modules", and reports the
+# opposite of its other two environments: the baseline scored highest, the motivated agents were "more
+# stable". This chapter loads the replication's runs from `book/results/halfcheetah/`, at the budget they
+# reached on this project's 2-core machine, and tests both claims, with the stability measure defined.
+#
+# **Learning objectives.** After this chapter you can
+#
+# - list the ways this replication departs from the paper on Half Cheetah, the environment itself first;
+# - say how far a reduced budget is from the paper's 6,000 episodes, and what it would cost to go all the way;
+# - define a stability measure for a learning curve, say why it is defined so, and where it misleads;
+# - test "the baseline scores higher" and "the motivated agents are more stable" on five runs per agent.
+
+# %%
+import json
+import tempfile
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+import torch
+
+import minimm
+from minimm.analysis import (AGENT_LABELS, PAPER_TABLE_II, claims, common_episodes, curves, format_claims,
+                             format_table, instability, run_score, smooth, table)
+from minimm.cli import main as minimm_cli
+from minimm.config import NON_IDENTITY_FIELDS, PAPER_RUNS, differences, preset
+from minimm.envs import ENV_IDS, make_population_env
+from minimm.fast import budget, fast_mode
+from minimm.plots import AGENT_COLORS, plot_curves
+from minimm.replicate import PAPER_AGENTS, make_grid, replicate
+from minimm.results import load_experiment
+from minimm.statistics import holm, permutation_test, welch_t_test
+
+torch.set_num_threads(1)  # tiny networks: a second thread only adds synchronisation
+np.random.seed(0)
+print("fast mode:", "on (MINIMM_FAST=1): a tiny live replication" if fast_mode() else "off: the live replication's full budget")
+
+ENV = "halfcheetah"
+PAPER_EPISODES = 6000  # "5 training runs of each agent in the Half-cheetah environment with during 6000 episodes" (§V)
+AGENTS = PAPER_AGENTS[ENV]  # baseline, forward model, gated: the paper ran no meta-critic-only agent here
+
+
+def results_dir(env: str) -> Path:
+    """book/results/ENV: beside the chapter when the book is built, else found from the minimm checkout."""
+    here = Path("results") / env
+    return here if here.is_dir() else Path(minimm.__file__).resolve().parents[1] / "book" / "results" / env
+
+
+RESULTS = results_dir(ENV)
+runs = [r for r in load_experiment(RESULTS) if r.episodes] if RESULTS.is_dir() else []
+HAVE = bool(runs)
+print("results:", RESULTS, "" if HAVE else "(none yet)")
+
+# %% [markdown]
+# ## 10.1 The setup, and every deviation from the paper
+#
+# | | paper | the authors' 2020 code | this replication |
+# |---|---|---|---|
+# | environment | "Half cheetah from PyBullet Gym": pybullet-gym's `HalfCheetahPyBulletEnv-v0` | the same | `HalfCheetahBulletEnv-v0` from PyPI's `pybullet-envs-gymnasium` 0.6 (pybullet 3.2.7), 1,000 steps per episode: pybullet-gym is not on PyPI. Both are ports of Roboschool's Half Cheetah and their sources define the same robot (26-dimensional state, 6 torques, the same joint powers and alive bonus), but they are separate packages of different ages on different pybullet versions, and we have not compared their dynamics: **returns are not directly comparable with the paper's**, only the ordering of the agents is |
+# | episodes | 6,000 | 6,000 | a reduced budget, the largest reachable on this project's 2-core machine (section 10.3 says how many) |
+# | agents | baseline, forward model, gated (no meta-critic-only run: "–" in Table II) | the same | the same |
+# | forward model and meta-critic | learnt from replay buffers, learning rates $10^{-3}$ and $2\cdot10^{-3}$ | buffers of 100,000, minibatch 64, one step of each per environment step; the forward model steps first and the meta-critic regresses onto the *updated* model's error on its own minibatch | the same (`motivation_training="replay"`) |
+# | threshold of eq. 5 | printed as $\lvert e - \tilde e\rvert < \sigma$, the text says "has to be exceeded" | $>$ | $>$ (`threshold="exceeds"`), σ = 0.01 |
+# | forward-model agent's reward | raw $e$ (eq. 3) | $\tanh(e)$ | $\tanh(e)$ (`squash_single=True`) |
+# | eq. 5 when $\tilde e \le 0$ or $e = 0$ | not discussed | no guard | clamped below at $10^{-6}$ (`surprise_floor`) |
+# | network sizes, DDPG buffer, batch, τ | not given | actor and critic 128-64, forward model 128-128, meta-critic 128-64; buffer 100,000, batch 64, τ = 0.001 | the same |
+# | exploration | Gaussian noise | $\mathcal N(0, 0.2^2)$, no decay | the same |
+# | time limit, test episodes | not discussed | a time limit is terminal; a noise-free test episode after each training episode | the same; this Half Cheetah never terminates before the limit (its `_isDone` is always false), so every episode is 1,000 steps |
+# | how Table II was computed | "average cumulative reward per episode" | not in the code | each run's mean test return over its episodes, then mean ± std across runs |
+# | "more stable" | not defined | not in the code | the standard deviation of a run's test returns over the second half of its episodes (section 10.7) |
+# | seeds | not given | none set | seeds 0–4 for each agent, reproducible |
+#
+# The cell below lists every field in which the runs on disk differ from the library's Half Cheetah preset
+# (fields that change nothing a run computes, such as the episode target, are left out), and the settings
+# that matter most.
+
+# %%
+if HAVE:
+    changed = {}
+    for r in runs:
+        for name, (ours, preset_value) in differences(r.config, preset(ENV, r.config.agent, seed=r.config.seed),
+                                                      ignore=NON_IDENTITY_FIELDS).items():
+            changed.setdefault(name, set()).add((str(ours), str(preset_value)))
+    print("the runs use the preset in every field" if not changed else
+          "the runs differ from the preset in: " + "; ".join(f"{k} {sorted(v)}" for k, v in changed.items()))
+    c = runs[0].config
+else:
+    c = preset(ENV, "gated")
+    print("no runs on disk; the preset they will use:")
+env_probe = make_population_env(ENV, [0])
+LIMIT = env_probe.max_episode_steps  # the environment's own time limit, the paper's episode length
+print(f"environment {ENV_IDS[ENV]}: state {env_probe.observation_dim}, action {env_probe.action_dim}, "
+      f"{LIMIT} steps per episode" + (f" (the runs cut them at {c.max_episode_steps})" if c.max_episode_steps else ""))
+env_probe.close()
+print(f"motivation_training={c.motivation_training!r} (buffers {c.motivation_buffer_size}, batch {c.motivation_batch_size}); "
+      f"lr fm/mc = {c.lr_fm}/{c.lr_mc}; actor {c.actor_hidden}, critic {c.critic_hidden}, fm {c.fm_hidden}, "
+      f"mc {c.mc_hidden}; noise {c.noise} σ = {c.noise_sigma}; threshold={c.threshold!r}")
+
+# %% [markdown]
+# ## 10.2 The command, live and tiny
+#
+# The paper's grid is `minimm replicate halfcheetah`: with its defaults, 3 agents × 5 seeds × 6,000 episodes,
+# resumable and in parallel (chapter 8 shows the mechanics). Here it runs at toy scale in a temporary folder:
+# two seeds of each agent, two episodes, cut at 50 steps in fast mode and at the environment's 1,000 in full
+# mode. The physics is the slow part: a Half Cheetah step costs much more than a Mountain Car one.
+
+# %%
+LIVE_STEPS = budget(full=None, fast=50)  # None: the environment's own 1,000 steps
+with tempfile.TemporaryDirectory() as tmp:
+    grid = make_grid(ENV, runs=2, episodes=2, out=tmp, compile=False, max_episode_steps=LIVE_STEPS)
+    print(f"{len(grid.configs)} runs ({', '.join(sorted({c.agent for c in grid.configs}))}), {grid.total_episodes} episodes")
+    replicate(grid, workers=1, progress=False)
+    live = load_experiment(tmp)
+    assert sorted({r.config.agent for r in live}) == sorted(AGENTS) and all(r.episodes == 2 for r in live)
+    assert minimm_cli(["table", tmp]) == 0  # `minimm table DIR`: Table II and the claims
+
+# %% [markdown]
+# ## 10.3 What is on disk, and what the paper's budget would cost
+#
+# The Half Cheetah grid could not reach the paper's 6,000 episodes on this machine: one Half Cheetah run of
+# 6,000 episodes is 6 million updates and 12 million physics steps, and the grid has fifteen. The cell below
+# says how many episodes every run has, compares them with the paper's, and estimates from the measured
+# speed what the rest would take.
+
+# %%
+by_agent = {k: [r for r in runs if r.config.agent == k] for k in AGENTS if any(r.config.agent == k for r in runs)}
+N = common_episodes(runs)[ENV] if HAVE else 0
+if not HAVE:
+    print(f"No Half Cheetah results in {RESULTS} yet: everything below waits for them, and the live replication "
+          f"above is all this page can show. To make them: minimm replicate {ENV}")
+else:
+    for kind, members in by_agent.items():
+        eps = [r.episodes for r in members]
+        print(f"{AGENT_LABELS[kind]:18s} {len(members)} runs (paper {PAPER_RUNS[ENV]}), episodes {min(eps)}–{max(eps)} "
+              f"of the paper's {PAPER_EPISODES} ({min(eps) / PAPER_EPISODES:.1%}–{max(eps) / PAPER_EPISODES:.1%})")
+    print(f"every comparison below uses the first N = {N} episodes of every run (the common prefix), "
+          f"{N / PAPER_EPISODES:.1%} of the paper's {PAPER_EPISODES}")
+    train_steps = sum(int(np.sum(r.records["train_length"])) for r in runs)
+    experiment_file = RESULTS / "experiment.json"
+    rate, rate_processes = None, 1
+    if experiment_file.exists():
+        experiment = json.loads(experiment_file.read_text())
+        print(f"experiment.json: {experiment['machine']['cores']} cores, wall time {experiment['wall_time_s'] / 3600:.2f} h "
+              f"over {len(experiment['sessions'])} session(s)")
+        for s in experiment["sessions"]:
+            shown = "n/a" if s["agent_steps_per_s"] is None else f"{s['agent_steps_per_s']:,.0f}"
+            print(f"  session ending {s['finished']}: {s['wall_time_s'] / 60:.0f} min, {s['workers']} workers, "
+                  f"{shown} agent-steps/s")
+        measured = [s for s in experiment["sessions"] if s["agent_steps_per_s"]]
+        if measured:
+            last = measured[-1]
+            rate, rate_processes = float(last["agent_steps_per_s"]), int(last["workers"])
+    if rate is None:  # no finished session yet: the runs' own clocks, assuming they shared one process
+        longest = max(r.records["wall_time"][-1] for r in runs)
+        rate, rate_processes = (train_steps / longest if longest > 0 else None), 1
+        print(f"no finished session in experiment.json yet; the runs' clocks show {longest / 3600:.2f} h of training "
+              f"(assumed: one process)")
+    needed = len(runs) * PAPER_EPISODES * LIMIT - train_steps
+    print(f"agent-steps trained so far: {train_steps:,}; the paper's budget for these {len(runs)} runs needs "
+          f"{needed:,} more")
+    if rate:
+        print(f"at the measured {rate:,.0f} agent-steps/s (with the test episodes' physics on top) that is about "
+              f"{needed / rate / 3600:,.0f} more hours on this machine")
+
+# %% [markdown]
+# **To run the paper's budget**, on a machine with more cores (the command resumes the runs on disk and
+# stops at 6,000 episodes each):
+#
+# ```bash
+# minimm replicate halfcheetah          # 3 agents × 5 seeds × 6,000 episodes, one worker per core
+# minimm table book/results/halfcheetah
+# minimm plot book/results/halfcheetah
+# ```
+#
+# On a cluster, chapter 11 ("Replicating at scale") describes a Ray backend that spreads the runs over many
+# machines.
+#
+# ## 10.4 The learning curves (Fig. 3c)
+#
+# The paper's smoothing, the mean over runs and a band of one standard deviation across runs; on the right
+# each run alone. The paper reads its Fig. 3c as: the baseline "outperformed both agents with motivation,
+# but did not reach stable policy. Both agents with motivation modules were more stable but the intrinsic
+# signals prevented them from finding a closer-to-optimal policy." At a reduced budget we see only the
+# first part of that picture; the printout gives the mean curves at a few episodes.
+
+# %%
+if HAVE:
+    fig = plt.figure(figsize=(14, 4.6), layout="constrained")
+    left, right = fig.subfigures(1, 2, width_ratios=[1.1, 1])
+    plot_curves(runs, ax=left.subplots())
+    small = right.subplots(1, len(AGENTS), sharey=True)
+    for ax, kind in zip(small, AGENTS):
+        for r in by_agent.get(kind, []):
+            ax.plot(np.arange(1, r.episodes + 1), smooth(r.records["test_return"]), color=AGENT_COLORS[kind],
+                    lw=0.8, alpha=0.7)
+        ax.axvline(N, color="k", lw=0.6, ls=":")
+        ax.set_title(f"{AGENT_LABELS[kind]}: each run", fontsize=9)
+        ax.set_xlabel("episode")
+        ax.grid(alpha=0.3)
+    small[0].set_ylabel("smoothed test return")
+    plt.show()
+    for kind in by_agent:
+        mean = curves(runs)[(ENV, kind)][1]
+        at = {e: mean[e - 1] for e in sorted({max(1, len(mean) // 4), max(1, len(mean) // 2), len(mean)})}
+        print(f"{AGENT_LABELS[kind]:18s} mean smoothed test return " + ", ".join(f"at {e}: {v:7.1f}" for e, v in at.items()))
+else:
+    print("no results to draw yet")
+
+# %% [markdown]
+# What to look at: whether the baseline's mean curve lies above the other two, and, for the stability claim,
+# how ragged the single runs are once they have risen. A smoothed curve hides most of the episode-to-episode
+# swing that "stable" is about: with $\alpha = 0.01$ it averages about a hundred episodes. Section 10.7 measures
+# the swing on the raw test returns.
+#
+# ## 10.5 What the gated agent believes
+#
+# The animation of one gated run, showing its actor, critic, forward model and meta-critic over a fixed set
+# of Half Cheetah states (k-means centres projected to 2D with t-SNE), comes from chapter 7's visual
+# analysis tool.
+
+# %% [markdown]
+# ## 10.6 Table II
+#
+# Each run's score is its mean test return over the common prefix, then mean ± std over the five runs, the
+# 95 % bootstrap interval of the mean, and the paper's values. The paper's returns come from another
+# implementation of Half Cheetah and from 6,000 episodes: compare the *ordering* of the agents, not the
+# numbers.
+
+# %%
+if HAVE:
+    print(format_table(runs))
+    stats = table(runs)
+    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(11, 4))
+    for k, kind in enumerate(by_agent):
+        scores = np.array([run_score(r, N) for r in by_agent[kind]])
+        s = stats[(ENV, kind)]
+        ax0.scatter(k + np.linspace(-0.07, 0.07, len(scores)), scores, s=14, color=AGENT_COLORS[kind], alpha=0.5,
+                    label="one run" if k == 0 else None)
+        if np.isnan(s["ci_low"]):
+            ax0.plot(k, s["mean"], "o", color=AGENT_COLORS[kind])
+        else:
+            ax0.errorbar(k, s["mean"], yerr=[[s["mean"] - s["ci_low"]], [s["ci_high"] - s["mean"]]], fmt="o",
+                         color=AGENT_COLORS[kind], capsize=4, label="mean, 95 % bootstrap CI" if k == 0 else None)
+        paper_mean, paper_std = PAPER_TABLE_II[ENV][kind]
+        ax1.errorbar(k, paper_mean, yerr=paper_std, fmt="s", color=AGENT_COLORS[kind], mfc="white", capsize=4)
+    for ax, title in ((ax0, f"ours ({ENV_IDS[ENV]}, episodes 1–{N})"),
+                      (ax1, f"paper (HalfCheetahPyBulletEnv-v0, {PAPER_EPISODES} episodes): mean ± std")):
+        ax.set_xticks(range(len(by_agent)), [AGENT_LABELS[k] for k in by_agent])
+        ax.set_title(title, fontsize=10)
+        ax.grid(alpha=0.3, axis="y")
+    ax0.set_ylabel("score: mean test return")
+    ax0.legend(fontsize=8)
+    plt.tight_layout()
+    plt.show()
+else:
+    print("no results yet; the paper's Table II for Half Cheetah:",
+          ", ".join(f"{AGENT_LABELS[k]} {v[0]:.1f} ± {v[1]:.1f}" for k, v in PAPER_TABLE_II[ENV].items() if v))
+
+# %% [markdown]
+# What to look at: the two panels have their own scales on purpose, because the environments differ. Is the
+# baseline the highest in both? Is the forward-model agent ahead of the gated one, as in the paper?
+
+# %% [markdown]
+# ## 10.7 The two claims: higher, and more stable
+#
+# **The stability measure.** The paper never defines "stable". We measure, per run, the **standard
+# deviation of its test returns over the second half of its episodes** (`minimm.analysis.instability`;
+# smaller is more stable), because:
+#
+# - the test episodes are noise-free, so their episode-to-episode spread is the *policy* changing from one
+#   episode to the next (or being fragile to the start state), not exploration noise;
+# - the first half is left out because there every agent's return moves a lot simply because it is
+#   learning; what the paper calls a stable or unstable policy is what happens after that;
+# - one number per run gives a sample per agent that can be tested like the Table II scores.
+#
+# Two caveats, which the cell after the claims checks. A run whose return is *still climbing* steadily in
+# its second half gets a larger value for that trend, although a steady climb is not what anyone means by
+# unstable (`detrend=True` measures the spread around a fitted line instead). And the measure scales with
+# the return: an agent with twice the returns may swing twice as much in absolute terms.
+#
+# Both claims are tested as before: one-sided Welch and permutation tests, Holm-corrected over the two
+# comparisons (baseline against forward model and against gated).
+
+# %%
+def plain_verdict(claim, paper_episodes: int) -> str:
+    """The verdict of a claim in words, with what its run counts and episodes allow."""
+    partial = "" if claim.episodes >= paper_episodes else \
+        f" (on the first {claim.episodes} of the paper's {paper_episodes} episodes: it may change with a longer budget)"
+    if claim.verdict.startswith("supported"):
+        return (f"These runs support the claim{partial}: every comparison is unlikely under chance alone "
+                f"({claim.verdict.removeprefix('supported ')}). That is evidence from one grid of seeds, not proof.")
+    if claim.verdict.startswith("contradicted"):
+        strong = [k for k in claim.comparisons if k.verdict.startswith("contradicted") and k.p_reverse < claim.alpha]
+        which = " and ".join(AGENT_LABELS.get(k.other, k.other) for k in claim.comparisons if k.verdict.startswith("contradicted"))
+        return (f"These runs do not bear the claim out{partial}: against {which} the ordering is the reverse of "
+                f"the paper's, and " + ("the reverse ordering is itself unlikely to be chance."
+                                        if strong else "that reverse ordering could itself be chance."))
+    if claim.verdict.startswith("cannot"):
+        return f"The claim cannot be tested on these runs: {claim.verdict.removeprefix('cannot be tested: ')}."
+    return (f"These runs agree with the paper's ordering but do not confirm it{partial}: differences this "
+            f"size could be chance with these run counts. Not confirmed is not refuted.")
+
+
+found = [c for c in claims(runs) if c.environment == ENV] if HAVE else []
+print(format_claims(found))
+print()
+for claim in found:
+    print(f"Verdict on '{claim.name}': {plain_verdict(claim, PAPER_EPISODES)}")
+
+# %% [markdown]
+# The figure shows each run's instability against its level over the same second half, and the test returns
+# of that half run by run. Then the caveats: the same comparison with `detrend=True`, and with the
+# instability divided by the run's mean second-half return (a relative swing; meaningful only where those
+# means are clearly positive, which the printout checks).
+
+# %%
+if HAVE and N >= 4:
+    half = N // 2
+    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(14, 4.2), gridspec_kw={"width_ratios": [1, 2]})
+    position, ticks, labels = 0, [], []
+    for kind in by_agent:
+        tails = [np.asarray(r.records["test_return"][half:N]) for r in by_agent[kind]]
+        ax0.scatter([t.mean() for t in tails], [instability(r.records["test_return"][:N]) for r in by_agent[kind]],
+                    color=AGENT_COLORS[kind], label=AGENT_LABELS[kind])
+        places = position + np.arange(len(tails))
+        box = ax1.boxplot(tails, positions=places, widths=0.6, patch_artist=True, showfliers=True,
+                          flierprops={"markersize": 2}, medianprops={"color": "k"})
+        for patch in box["boxes"]:
+            patch.set_facecolor(AGENT_COLORS[kind])
+            patch.set_alpha(0.5)
+        ticks.append(places.mean())
+        labels.append(AGENT_LABELS[kind])
+        position += len(tails) + 1
+    ax0.set(xlabel=f"mean test return, episodes {half + 1}–{N}", ylabel="instability: std of those test returns",
+            title="each run: level and swing in the second half")
+    ax0.legend(fontsize=8)
+    ax0.grid(alpha=0.3)
+    ax1.set_xticks(ticks, labels)
+    ax1.set_ylabel("test return")
+    ax1.set_title(f"test returns of episodes {half + 1}–{N}, one box per run (seeds in order)")
+    ax1.grid(alpha=0.3, axis="y")
+    plt.tight_layout()
+    plt.show()
+
+    def measure(kind: str, how: str) -> np.ndarray:
+        values = []
+        for r in by_agent[kind]:
+            ret = r.records["test_return"][:N]
+            if how == "detrended":
+                values.append(instability(ret, detrend=True) if N - half >= 3 else float("nan"))
+            elif how == "relative":
+                values.append(instability(ret) / abs(np.mean(ret[half:])))
+            else:
+                values.append(instability(ret))
+        return np.array(values)
+
+    others = [k for k in ("forward_model", "gated") if k in by_agent]
+    tail_means = {k: np.array([np.mean(r.records["test_return"][half:N]) for r in by_agent[k]]) for k in by_agent}
+    for how in ("raw", "detrended", "relative"):
+        if "baseline" not in by_agent or not others or how == "detrended" and N - half < 3:
+            continue
+        base = measure("baseline", how)
+        tests = [(o, measure(o, how)) for o in others if len(by_agent[o]) >= 2 and len(base) >= 2]
+        if not tests:
+            continue
+        p_w = holm([welch_t_test(base, v).p_value for _, v in tests])
+        p_p = holm([permutation_test(base, v).p_value for _, v in tests])
+        line = "; ".join(f"baseline {base.mean():.3g} vs {AGENT_LABELS[o]} {v.mean():.3g}: "
+                         f"p(baseline swings more) = {max(pw, pp):.2g}"
+                         for (o, v), pw, pp in zip(tests, p_w, p_p))
+        print(f"instability ({how}): {line}")
+    positive = all((v > 0).all() for v in tail_means.values())
+    print("second-half means all positive: the relative swing is meaningful" if positive else
+          "some second-half means are 0 or negative: read the relative swing with care (it divides by them)")
+else:
+    print("not enough episodes for the stability measure yet" if HAVE else "no results yet")
+
+# %% [markdown]
+# What to look at. Left: a run up and to the right swings more *and* scores higher; if the baseline's runs
+# sit there, its larger instability may be partly the scale caveat, and the relative line of the printout
+# says whether the difference survives dividing by the level. Right: the boxes are the raw material of the
+# measure; a tall box or long whiskers is a run whose noise-free returns jump from episode to episode. The
+# printout repeats the stability comparison three ways (Holm over both comparisons, the larger of the Welch
+# and permutation p-values): if the verdict holds on the raw measure but not on the detrended or relative
+# one, it rests on trend or scale rather than on swing.
+#
+# **Intrinsic reward in a dense-reward task.** The paper's explanation for the motivated agents' lower
+# returns is that "motivation signals could introduce noise into the critic" where the external reward is
+# already dense. The records hold, per training episode, the summed intrinsic reward and the external
+# return, so we can see how large the intrinsic part of the critic's reward is.
+
+# %%
+if HAVE:
+    for kind in by_agent:
+        intr = np.array([r.records["intrinsic_return"][:N] for r in by_agent[kind]])
+        ext = np.array([r.records["train_return"][:N] for r in by_agent[kind]])
+        tenth = max(1, N // 10)
+        print(f"{AGENT_LABELS[kind]:18s} per training episode: intrinsic {intr[:, :tenth].mean():8.2f} (first tenth) → "
+              f"{intr[:, -tenth:].mean():8.2f} (last tenth); external {ext[:, :tenth].mean():8.1f} → {ext[:, -tenth:].mean():8.1f}")
+else:
+    print("no results yet")
+
+# %% [markdown]
+# An intrinsic reward of $\tanh(\cdot) \le 1$ per step can add at most 1,000 to a 1,000-step episode; the
+# printout says how much of that the agents collect, early and late, next to the external return. A
+# gated agent whose intrinsic reward stays high late in training is the paper's "constant generation of an
+# intrinsic reward which fed the critic with a noisy signal".
+
+# %% [markdown]
+# ## Summary
+#
+# - The environment itself is replaced (pybullet-envs-gymnasium's `HalfCheetahBulletEnv-v0` for pybullet-gym's
+#   `HalfCheetahPyBulletEnv-v0`), so only the ordering of the agents can be compared with the paper; the
+#   budget is reduced, and section 10.3 says by how much and what the rest would cost.
+# - The forward model and the meta-critic learn from their own replay buffers here, with ten times the
+#   learning rates of the other environments, as in the paper.
+# - Stability is measured as the spread of a run's noise-free test returns over its second half, one number
+#   per run; its two caveats (trend, scale) are checked by a detrended and a relative variant.
+# - Both claims are tested on five runs per agent; the verdicts say what such a test can show.
+
+# %% [markdown]
+# ## Exercises
+#
+# ### Exercise 1: the measure on made-up curves
+#
+# Build three made-up "runs" of 200 episodes: a flat return of 1,000 with Gaussian noise of std 50; the same
+# noise on a line climbing from 500 to 1,500; and a flat 1,000 that jumps between 700 and 1,300 every ten
+# episodes. Compute `instability` with and without `detrend` for each, and explain the ranking.
+
+# %% tags=["hide-cell"]
+rng = np.random.default_rng(0)
+t = np.arange(200)
+noise = rng.normal(0, 50, 200)
+made_up = {"flat + noise": 1000 + noise, "climbing + noise": 500 + 5 * t + noise,
+           "jumping": 1000 + 300 * np.where((t // 10) % 2 == 0, -1, 1)}
+for name, ret in made_up.items():
+    print(f"{name:18s} instability {instability(ret):7.1f}, detrended {instability(ret, detrend=True):7.1f}")
+assert instability(made_up["climbing + noise"]) > 2 * instability(made_up["flat + noise"])       # trend inflates it
+assert abs(instability(made_up["climbing + noise"], detrend=True) - instability(made_up["flat + noise"], detrend=True)) < 10
+assert instability(made_up["jumping"], detrend=True) > 5 * instability(made_up["flat + noise"], detrend=True)
+
+# %% [markdown]
+# :::{admonition} Solution
+# :class: dropdown
+# The climbing run has the same noise as the flat one, yet its raw instability is several times larger:
+# over its second half the line alone spans 500 points. Detrending removes the line, and the two become
+# equal (about the noise's 50). The jumping run is unstable in the sense the paper means, a policy that
+# switches between two behaviours, and stays so under both measures. A measure should be chosen for
+# what it has to detect; here the raw one is the paper's claim read literally, the detrended one guards
+# against reading a still-learning run as an unstable one.
+# :::
+
+# %% [markdown]
+# ### Exercise 2: how the window changes the verdict
+#
+# `instability` measures the last half by default (`fraction=0.5`). Recompute the stability comparison of
+# the baseline against the gated agent with the last quarter and the last three quarters. Does the sign of
+# the difference change?
+
+# %% tags=["hide-cell"]
+if HAVE and N >= 8 and "baseline" in by_agent and "gated" in by_agent:
+    for fraction in (0.25, 0.5, 0.75):
+        b = np.array([instability(r.records["test_return"][:N], fraction=fraction) for r in by_agent["baseline"]])
+        g = np.array([instability(r.records["test_return"][:N], fraction=fraction) for r in by_agent["gated"]])
+        print(f"last {fraction:.0%} of episodes 1-{N}: baseline {b.mean():8.1f}, gated {g.mean():8.1f}, "
+              f"difference {b.mean() - g.mean():+8.1f}")
+        assert (b >= 0).all() and (g >= 0).all()
+else:
+    print("not enough results yet: the same computation on the made-up runs of exercise 1")
+    for fraction in (0.25, 0.5, 0.75):
+        print(fraction, {k: round(instability(v, fraction=fraction), 1) for k, v in made_up.items()})
+    assert instability(made_up["climbing + noise"], fraction=0.25) < instability(made_up["climbing + noise"], fraction=0.75)
+
+# %% [markdown]
+# :::{admonition} Solution
+# :class: dropdown
+# A shorter window looks at the most recent behaviour only and is noisier (fewer episodes); a longer one
+# reaches back into the learning phase and so grows with the climb that every agent makes. If the sign of
+# the difference flips between windows, the claim depends on an arbitrary choice and should not be made
+# from these runs; the window should be fixed before the data are seen, as `claims` fixes it at one half.
+# :::
+
+# %% [markdown]
+# ### Exercise 3: the price of the paper's budget
+#
+# With the throughput measured in section 10.3, how many cores would finish the paper's 15 runs of 6,000
+# episodes within one day, if the runs scaled perfectly over processes (one run per core at most)?
+
+# %% tags=["hide-cell"]
+total = 15 * PAPER_EPISODES * LIMIT  # agent-steps (updates) of the paper's grid
+if HAVE and rate:
+    per_core = rate / rate_processes  # section 10.3's rate, per process (one core each)
+else:
+    per_core = 1000.0  # nothing measured yet: an assumed rate of one core
+hours_one_core = total / per_core / 3600
+cores = int(np.ceil(hours_one_core / 24))
+print(f"{total:,} agent-steps at {per_core:,.0f} per core-second: {hours_one_core:,.0f} core-hours; "
+      f"within a day: {cores} cores" + (" (more than one run per core: not possible with 15 runs)" if cores > 15 else ""))
+assert cores >= 1 and total / (per_core * cores) <= 24 * 3600 + 1e-6
+
+# %% [markdown]
+# :::{admonition} Solution
+# :class: dropdown
+# The grid is $15 \times 6000 \times 1000 = 9\cdot10^7$ updates, plus as many test steps of physics. Divided by
+# one core's rate it is many core-hours; spread over enough cores it fits a day, but only up to one run per
+# core: a single run of 6 million updates cannot be split over processes, so the grid's length is at least
+# one run's. A population of several runs per process (chapter 6) raises the rate per core; more machines
+# (chapter 11) raise the number of cores.
+# :::

@@ -1,0 +1,439 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 11. Replicating at scale
+#
+# A replication of the paper is a grid of runs, every agent with every seed; on one core of this project's
+# machine the paper's Half Cheetah grid would take days (section 11.5). The work is easy to share out,
+# because the runs are independent, but a single run cannot be shared: each of its steps starts from the
+# update before it.
+#
+# This chapter moves `minimm replicate` from one machine's worker processes to a cluster with
+# [Ray](https://docs.ray.io), the Python library for running tasks on many machines. It shows what the
+# cluster is given to do, checks that the records do not change, and estimates what more cores buy.
+#
+# **Learning objectives.** After this chapter you can
+#
+# - say what the cluster's unit of work is (a population of runs, one Ray task of one CPU), how the grid is
+#   split into populations, and why more cores than runs do not help;
+# - explain why a worker killed mid-run loses nothing: Ray retries its task, and the retry continues every run
+#   of the population from its checkpoint;
+# - start a Ray cluster by hand or under SLURM, run the paper-scale Half Cheetah grid on it, and bring the
+#   results back into the book;
+# - project a grid's wall time from a measured rate per core, and say what that projection assumes.
+
+# %%
+import os
+import tempfile
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+import torch
+
+from minimm.envs import make_population_env
+from minimm.fast import budget, fast_mode
+from minimm.ray_backend import INSTALL_HINT, plan_populations, replicate_ray, start_ray, train_population
+from minimm.replicate import PAPER_AGENTS, make_grid, replicate
+from minimm.results import ResultsError, load_experiment, run_name
+
+torch.set_num_threads(1)  # one thread: these networks are too small for a second one to help
+np.random.seed(0)
+os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # Ray sends nothing anywhere
+print("fast mode:", "on (MINIMM_FAST=1): a tiny grid" if fast_mode() else "off: the full budgets below")
+
+# %% [markdown]
+# ## 11.1 What the paper's grids cost
+#
+# A grid is every agent of Table II trained with every seed; one agent-step is one environment step and one
+# update of that agent (chapter 6). Each training episode is followed by a test episode, so the physics
+# runs about twice as many steps again, but the updates are what cost most. The most a grid can take is
+# runs × episodes × the environment's time limit:
+
+# %%
+cost = {}
+for env in ("mountaincar", "lunarlander", "halfcheetah"):
+    grid = make_grid(env)
+    limit = make_population_env(env, [0]).max_episode_steps
+    cost[env] = len(grid.configs) * grid.configs[0].episodes * limit
+    print(f"{env:12s} {len(PAPER_AGENTS[env])} agents × {len(grid.configs) // len(PAPER_AGENTS[env])} seeds "
+          f"= {len(grid.configs):2d} runs × {grid.configs[0].episodes:,} episodes × up to {limit:,} steps "
+          f"= {cost[env] / 1e6:5.1f} M agent-steps at most")
+HALFCHEETAH_STEPS = cost["halfcheetah"]
+assert HALFCHEETAH_STEPS == 5 * 3 * 6000 * 1000  # 90 M: Half Cheetah's episodes always last 1,000 steps
+
+# %% [markdown]
+# Mountain Car and Lunar Lander episodes usually end early once an agent has learnt; Half Cheetah's never
+# do, so its 90 million agent-steps are exact.
+#
+# ## 11.2 One population, one Ray task
+#
+# The local backend (`minimm replicate ENV`) deals the runs into one population per core and trains each
+# population in a worker process on one torch thread. The Ray backend (`--backend ray`) makes each
+# population a **Ray task** that declares `num_cpus=1`; Ray places the tasks on the cluster's CPUs, and
+# each task trains its population with the same `Trainer`, writing the same run files and checkpoints into
+# the results folder. With several machines that folder must be a path every machine sees, a shared
+# filesystem: each task checks that it sees a marker file the driver wrote there and stops with an error
+# if it does not (exercise 3).
+#
+# **How many populations?** A population of $P$ runs on one core trains more agent-steps per second than
+# one run (chapter 6), but each of its runs moves $P$ times more slowly than the population's steps. With
+# a cluster, cores are the cheap part, so the backend takes the split that finishes first: one population
+# per CPU, with at least one run each, that is $\min(\text{runs}, \text{CPUs})$ populations. Past 15 CPUs
+# the Half Cheetah grid does not change any more: 15 runs, 15 populations of one run.
+
+# %%
+with tempfile.TemporaryDirectory() as tmp:
+    grid = make_grid("halfcheetah", out=tmp)  # nothing on disk: every run is still to do
+    plans = {cpus: plan_populations(grid, cpus) for cpus in (1, 2, 4, 8, 16, 64, 256)}
+for cpus, groups in plans.items():
+    sizes = sorted({len(g) for g in groups})
+    print(f"{cpus:3d} CPUs: {len(groups):2d} populations of {' or '.join(map(str, sizes))} run(s), "
+          f"{min(cpus, len(groups))} CPUs busy")
+assert [len(plans[c]) for c in (1, 8, 16, 256)] == [1, 8, 15, 15]
+
+# %% [markdown]
+# **Nothing finished is lost.** When a worker process dies (killed, out of memory, its machine gone), Ray
+# starts the task again, up to `max_retries` times (3 by default). The new attempt opens the run files,
+# loads each run's last checkpoint (every episode on Mountain Car and Lunar Lander, every 10 on Half
+# Cheetah) and continues: the records after the checkpoint are recomputed, identically. Runs already
+# complete on disk are skipped when the command is started again. The populations are dealt from the
+# whole grid, finished runs included (they sit idle in their population), so a grid started again on a
+# cluster of the same size trains the populations it began with. That matters because a run's records
+# depend, in the last bits of float arithmetic, on which runs share its population (chapter 6).
+#
+# The library's tests (`tests/test_ray_backend.py`) kill a Ray worker with `SIGKILL` in the middle of its
+# task and check that the grid still ends complete and with the same records as the local backend.
+#
+# ## 11.3 The same records on Ray
+#
+# A tiny grid on both backends: the local one with two worker processes, then Ray on a local instance of
+# two CPUs (`ray.init(num_cpus=2)`, no dashboard). Both split it into the same two populations, so the
+# records must be identical, except the clock (`wall_time`). The grid is 2 agents × 2 seeds × 3 episodes
+# of at most 50 steps in fast mode, and all 4 agents × 2 seeds × 10 episodes of at most 200 steps with the
+# full budget; neither learns anything, the point is the identity of the records.
+
+# %%
+TINY = budget(full=dict(runs=2, agents=("baseline", "forward_model", "meta_critic", "gated"), episodes=10, steps=200),
+              fast=dict(runs=2, agents=("baseline", "gated"), episodes=3, steps=50))
+print("tiny grid:", TINY)
+
+
+def tiny_grid(out):
+    return make_grid("mountaincar", runs=TINY["runs"], agents=TINY["agents"], episodes=TINY["episodes"], out=out,
+                     compile=False, max_episode_steps=TINY["steps"])
+
+
+workdir = tempfile.TemporaryDirectory()
+local_dir, ray_dir = Path(workdir.name) / "local", Path(workdir.name) / "ray"
+replicate(tiny_grid(local_dir), workers=2, progress=False, poll_s=0.2)
+
+import ray  # noqa: E402  (the optional extra: pip install 'minimm[ray]')
+
+# ray.init(num_cpus=2) with no dashboard and no usage statistics; Ray's sockets and logs in the temporary folder
+start_ray(num_cpus=2, temp_dir=str(Path(workdir.name) / "ray-session"))
+reports = replicate_ray(tiny_grid(ray_dir), progress=False, poll_s=0.2)  # uses the Ray started above
+ray.shutdown()
+for r in reports:
+    print(f"Ray task ran {', '.join(r['runs'])}: {r['agent_steps']:,} agent-steps in {r['seconds']:.1f} s")
+
+# %%
+local_runs, ray_runs = load_experiment(local_dir), load_experiment(ray_dir)
+print(f"{'run':30s} {'test returns, local backend':>32s}   {'Ray backend':>24s}")
+for a, b in zip(local_runs, ray_runs):
+    assert run_name(a.config) == run_name(b.config)
+    print(f"{run_name(a.config):30s} {str(np.round(a.records['test_return'][-3:], 2)):>32s}   "
+          f"{str(np.round(b.records['test_return'][-3:], 2)):>24s}")
+    for field in a.records:
+        if field != "wall_time":
+            assert a.records[field] == b.records[field], (run_name(a.config), field)
+print("every record of every run is identical on both backends (wall_time aside)")
+
+# %% [markdown]
+# ## 11.4 What two workers buy here, and one core of Half Cheetah
+#
+# Two measurements, taken on this project's 2-vCPU machine (Intel Xeon, torch 2.13.0, Ray 2.60.0) with
+# `benchmarks/ray_scaling.py` on 2026-12-13:
+#
+# - **Ray with 1 and 2 CPUs**, side by side: one Mountain Car grid of 8 runs (4 agents × 2 seeds, 10
+#   episodes of at most 200 steps, `compile=False`), split into the same 2 populations, on a local Ray
+#   instance of 1 CPU (the two tasks one after the other) and then of 2 CPUs (side by side). The rate is
+#   the grid's training steps over the wall time of `replicate_ray`, Ray's start and the workers' imports
+#   not included.
+# - **Half Cheetah on one core**, with the preset (`compile=True`) and 3 episodes of at most 300 steps per
+#   run: P = 1 (one gated run) and P = 15 (the whole grid as one population), timed after the first 150
+#   steps per run, for 600 steps per run with the test episodes beside them.
+#
+# The machine was not quiet. Session A ran with the background replications paused
+# (`--pause "minimm replicate"`); another program at normal priority took part of a core during its 2-CPU
+# grid. Session B (`--parts ray --repeat 2`, nothing paused, 1 and 2 CPUs alternating) ran beside another
+# engineer's test suite. The load average was about 9 to 11 throughout (on 2 vCPUs). The numbers they printed:
+
+# %%
+MEASURED = {  # printed by benchmarks/ray_scaling.py on this project's 2-vCPU machine, 2026-12-13 (see above)
+    "ray": [  # (session, agent-steps/s with 1 CPU, with 2 CPUs) of the same Mountain Car grid
+        ("A", 444.6, 298.7),
+        ("B", 241.6, 285.4),
+        ("B", 266.7, 291.6),
+    ],
+    "halfcheetah_p1": 120.7,   # session A: agent-steps/s of one Half Cheetah run alone on one core
+    "halfcheetah_p15": 255.1,  # session A: the 15 runs of the grid as one population on one core
+}
+for session, one, two in MEASURED["ray"]:
+    print(f"session {session}: Ray with 1 CPU {one:5.0f} agent-steps/s, with 2 CPUs {two:5.0f}: {two / one:.2f}×")
+print(f"Half Cheetah on one core: one run {MEASURED['halfcheetah_p1']:,.0f} agent-steps/s, fifteen as one "
+      f"population {MEASURED['halfcheetah_p15']:,.0f} ({MEASURED['halfcheetah_p15'] / MEASURED['halfcheetah_p1']:.1f}×)")
+
+# %% [markdown]
+# On this machine the second Ray worker bought between 0.67× (a slowdown: the second vCPU was busy with
+# another program) and 1.18× the rate of one, never the 2× of two free cores. The two tasks share nothing
+# but the results folder, so this says more about the machine than about Ray: the README's benchmark finds
+# the same for local worker processes (there the second vCPU adds 20 to 60 % with nothing else running),
+# and here other programs ran too. How the backend scales over real, idle cores is not something this
+# machine can measure. What the projection below needs is Half Cheetah's rate per core: the whole grid
+# as one population trains about twice the agent-steps per second of one run on the same core (the
+# physics, one PyBullet step per agent and per test episode, is not batched), but each of its 15 runs
+# then advances at a fifteenth of that.
+#
+# ## 11.5 The paper-scale Half Cheetah grid: a projection
+#
+# With those rates, on paper. On $C$ cores the backend makes $\min(15, C)$ populations. On one core the
+# whole grid is one population of 15 runs at the P = 15 rate: $9 \cdot 10^7$ agent-steps at that rate. From
+# 15 cores on, each run has a core of its own and the grid lasts as long as one run alone: $6 \cdot 10^6$
+# agent-steps at the P = 1 rate. Between the two, populations of 2 to 8 runs, which were not measured. The
+# projection assumes every core is as fast as one of this machine's and that cores do not slow each other
+# down (section 11.4 shows that this machine's two vCPUs do); it leaves out the minutes Ray takes to start
+# workers and the time to write checkpoints.
+
+# %%
+RUN_STEPS = HALFCHEETAH_STEPS // 15  # one run: 6,000 episodes × 1,000 steps
+
+
+def projected_hours(cores: int, runs: int = 15) -> float | None:
+    """Wall time in hours of the paper's Half Cheetah grid (``runs`` runs of RUN_STEPS) on ``cores`` cores,
+    at the measured rates; None where the population size was not measured (2 to runs - 1 runs each)."""
+    if cores == 1 and runs == 15:
+        return runs * RUN_STEPS / MEASURED["halfcheetah_p15"] / 3600  # one population of all 15
+    if cores >= runs:
+        return RUN_STEPS / MEASURED["halfcheetah_p1"] / 3600  # one run per core: the grid lasts one run
+    return None
+
+
+CORES = (1, 16, 64, 256)
+print(f"{'cores':>6s} {'populations':>12s} {'runs each':>10s} {'idle cores':>11s} {'wall time':>22s}")
+for c in CORES:
+    hours = projected_hours(c)
+    print(f"{c:6d} {min(15, c):12d} {-(-15 // c):10d} {max(0, c - 15):11d} {hours:10,.0f} h = {hours / 24:4.1f} days")
+assert projected_hours(16) == projected_hours(64) == projected_hours(256)  # past 15 cores nothing changes
+more_seeds = {c: c // 3 for c in CORES[1:]}  # seeds per agent that c cores train in the same time, one run each
+print("in the same wall time, one run per core:", ", ".join(f"{c} cores train {3 * s} runs ({s} seeds per agent)"
+                                                          for c, s in more_seeds.items()))
+
+# %%
+fig, ax = plt.subplots(figsize=(7, 3.8))
+cores = np.array(CORES)
+hours = np.array([projected_hours(c) for c in CORES])
+ax.plot(cores[:2], hours[:2], ":", color="grey", label="2 to 14 cores: populations of 2 to 8 runs, not measured")
+ax.plot(cores[1:], hours[1:], "-", color="C0")
+ax.plot(cores, hours, "o", color="C0", label="the paper's grid, 15 runs, at the measured rates per core")
+ax.axvline(15, color="C3", ls="--", lw=1, label="15 cores: one run per core")
+for c, h in zip(cores, hours):
+    ax.annotate(f"{h:.0f} h", (c, h), textcoords="offset points", xytext=(4, 6), fontsize=8)
+ax.set(xscale="log", xlabel="cores of the cluster", ylabel="projected wall time (hours)", xlim=(0.8, 420),
+       ylim=(0, 1.15 * hours.max()),
+       title="Half Cheetah, 5 seeds × 3 agents × 6,000 episodes")
+ax.set_xticks(cores, [str(c) for c in cores])
+ax.legend(fontsize=8)
+plt.tight_layout()
+plt.show()
+
+# %% [markdown]
+# What to look at: the wall time falls from 1 core to 16 (how it falls in between was not measured) and is
+# flat after that. Sixteen, 64 and 256 cores finish the paper's grid in the same time, the time of one run
+# alone, because a grid of 15 runs can use at most 15 cores. Beyond that, more cores pay only for more runs:
+# more seeds per agent (tighter confidence intervals in Table II) at no extra wall time, or the other
+# environments' grids at once. A single run gets faster only on a faster core, or with several environments
+# per agent, which would change the paper's protocol of one environment step per update.
+#
+# ## 11.6 Running it on a cluster
+#
+# Install the package with the Ray extra in the same environment (same Python, same paths) on every node:
+#
+# ```bash
+# pip install 'minimm[ray]'            # from a clone: pip install -e '.[ray]'
+# ```
+#
+# **By hand.** Start the head node, then every other node, then the grid from the head node. The results
+# folder (`--out`) must be on a filesystem that all nodes share, at the same path. Ray 2.60, the version
+# pinned here, authenticates with a token: `ray get-auth-token --generate` writes one to
+# `~/.ray/auth_token` (a home directory the nodes share gives every node the same file; otherwise copy it
+# or set `RAY_AUTH_TOKEN`), and `RAY_AUTH_MODE=token` makes every `ray` command and the driver use it
+# (without it, `ray status` was refused on this project's machine).
+#
+# ```bash
+# # on every node
+# export RAY_USAGE_STATS_ENABLED=0 RAY_AUTH_MODE=token
+# # on the head node
+# ray get-auth-token --generate > /dev/null       # once: writes ~/.ray/auth_token
+# ray start --head --port=6379 --include-dashboard=false --num-cpus=$(nproc)
+# # on every other node (HEAD = the head node's address)
+# ray start --address=HEAD:6379 --num-cpus=$(nproc)
+# # on any node: the nodes and CPUs Ray sees
+# ray status
+# # on the head node: the paper-scale Half Cheetah grid (5 seeds × 3 agents × 6,000 episodes)
+# minimm replicate halfcheetah --backend ray --address auto --out /shared/path/minimm/halfcheetah
+# # on every node, at the end
+# ray stop
+# ```
+#
+# The `replicate` line is the paper's grid as it stands: the Half Cheetah preset, its 5 seeds and 3
+# agents (the paper ran no meta-critic-only agent there) and 6,000 episodes, as `make_grid("halfcheetah")`
+# builds it in section 11.1. On this project's machine these commands, with `--num-cpus=2` and a tiny
+# grid, started Ray, trained on it, and stopped it again.
+#
+# **On SLURM**, one job holds the nodes, starts Ray on them and runs the grid from the first node, where
+# the batch script itself runs:
+#
+# ```bash
+# #!/bin/bash
+# #SBATCH --job-name=minimm-halfcheetah
+# #SBATCH --nodes=2                      # 2 × 8 = 16 CPUs: one per run, and one spare
+# #SBATCH --ntasks-per-node=1
+# #SBATCH --cpus-per-task=8
+# #SBATCH --time=2-00:00:00              # more than section 11.5's projection; resubmitting resumes
+# set -euo pipefail
+# source ~/venvs/minimm/bin/activate     # the environment with pip install 'minimm[ray]', on every node
+# export RAY_USAGE_STATS_ENABLED=0 RAY_AUTH_MODE=token
+# ray get-auth-token --generate > /dev/null    # ~/.ray/auth_token, seen by every node through the shared home
+# nodes=($(scontrol show hostnames "$SLURM_JOB_NODELIST"))
+# head=${nodes[0]}
+# head_ip=$(srun --nodes=1 --ntasks=1 -w "$head" hostname --ip-address | awk '{print $1}')
+# port=6379
+# srun --nodes=1 --ntasks=1 -w "$head" ray start --head --node-ip-address="$head_ip" --port=$port \
+#      --num-cpus="$SLURM_CPUS_PER_TASK" --include-dashboard=false --block &
+# sleep 30
+# for node in "${nodes[@]:1}"; do
+#   srun --nodes=1 --ntasks=1 -w "$node" ray start --address="$head_ip:$port" \
+#        --num-cpus="$SLURM_CPUS_PER_TASK" --block &
+# done
+# sleep 30
+# minimm replicate halfcheetah --backend ray --address auto --out /shared/path/minimm/halfcheetah --quiet
+# ```
+#
+# If the job ends before the grid does (its time limit, a failed node), submit it again: finished runs are
+# skipped and every other run continues from its last checkpoint. `experiment.json` gets one session per
+# job, with the cluster's CPUs and nodes.
+#
+# **Back into the book.** The book reads the run files and `experiment.json`. The checkpoints (`*.ckpt`:
+# every run's networks, optimisers and replay buffers) stay on the cluster and are never committed:
+#
+# ```bash
+# rsync -av --include='*-seed*.json' --include='experiment.json' --exclude='*' \
+#       cluster:/shared/path/minimm/halfcheetah/ book/results/halfcheetah/
+# minimm table book/results/halfcheetah    # Table II and the paper's claims
+# minimm plot book/results/halfcheetah     # Fig. 3c
+# ```
+#
+# To continue the runs that `book/results/halfcheetah` already holds instead of starting anew, copy that
+# folder to the shared path first, with its checkpoints (they exist only where the runs were trained)
+# and its `experiment.json` (so its sessions are kept), and start the grid on it.
+#
+# ## Summary
+#
+# - `minimm replicate ENV --backend ray [--address auto|HOST:PORT]` trains each population as one Ray task of
+#   one CPU, into a results folder every node shares; without `--address` it starts Ray on this machine.
+# - The grid is split into $\min(\text{runs}, \text{CPUs})$ populations: one per CPU, at least one run
+#   each, dealt from the whole grid so that a resumed grid keeps its populations.
+# - A dead worker's task is retried and resumes from its checkpoints; complete runs are skipped; the
+#   records are those of the local backend.
+# - A run cannot be split, so a grid is never shorter than its longest run: the paper's Half Cheetah grid
+#   stops speeding up at 15 cores.
+
+# %% [markdown]
+# ## Exercises
+#
+# ### Exercise 1: Lunar Lander on a cluster
+#
+# The paper's Lunar Lander grid has 4 agents × 5 seeds. Into how many populations, of how many runs, does
+# the Ray backend split it on 8 CPUs, and on 32? How many CPUs are busy on 32?
+
+# %% tags=["hide-cell"]
+with tempfile.TemporaryDirectory() as tmp:
+    lunar = make_grid("lunarlander", out=tmp)
+    on8, on32 = plan_populations(lunar, cpus=8), plan_populations(lunar, cpus=32)
+print(f"8 CPUs: {len(on8)} populations of {sorted({len(g) for g in on8})} runs; "
+      f"32 CPUs: {len(on32)} populations of {sorted({len(g) for g in on32})} run, {len(on32)} CPUs busy")
+assert len(lunar.configs) == 20
+assert len(on8) == 8 and sorted(len(g) for g in on8) == [2, 2, 2, 2, 3, 3, 3, 3]
+assert len(on32) == 20 and all(len(g) == 1 for g in on32)
+
+# %% [markdown]
+# :::{admonition} Solution
+# :class: dropdown
+# On 8 CPUs, 8 populations: the 20 runs dealt in turn give four populations of 3 runs and four of 2. The
+# grid lasts as long as a population of 3. On 32 CPUs, 20 populations of one run each: 20 CPUs busy, 12 idle.
+# :::
+#
+# ### Exercise 2: what 256 cores are good for
+#
+# The paper ran 5 seeds per agent. With one run per core, how many seeds per agent of the Half Cheetah grid
+# (3 agents) fit on 256 cores in the time of the paper's grid on 16, and how much wider is the 95 %
+# confidence interval of a mean over 5 runs than over that many, if it shrinks like $1/\sqrt{n}$?
+
+# %% tags=["hide-cell"]
+seeds_256 = 256 // 3
+assert projected_hours(256, runs=3 * seeds_256) == projected_hours(16)  # one run per core: same wall time
+ratio = np.sqrt(seeds_256 / 5)
+print(f"{seeds_256} seeds per agent ({3 * seeds_256} runs) in {projected_hours(16):.0f} hours; "
+      f"the interval over 5 runs is {ratio:.1f}× wider")
+assert seeds_256 == 85 and 4.0 < ratio < 4.2
+
+# %% [markdown]
+# :::{admonition} Solution
+# :class: dropdown
+# $\lfloor 256 / 3 \rfloor = 85$ seeds per agent, 255 runs, each on its own core: the wall time is still that
+# of one run. The interval narrows by $\sqrt{85 / 5} \approx 4.1$. Whether the paper's differences between
+# agents survive at that precision is exactly what five seeds cannot say (chapters 8 to 10).
+# :::
+#
+# ### Exercise 3: a node without the shared folder
+#
+# Call `train_population` (the body of each Ray task) directly, as a node would that does not see the
+# driver's results folder: give it a marker file name that is not in the folder (and no time to wait for
+# it, `marker_wait_s=0`). What happens, and what is written?
+
+# %% tags=["hide-cell"]
+with tempfile.TemporaryDirectory() as tmp:
+    lonely = tiny_grid(tmp).configs[:1]
+    try:
+        train_population(lonely, tmp, ".ray-0123456789abcdef", marker_wait_s=0)
+        raise AssertionError("a task that cannot see the driver's folder must not train")
+    except ResultsError as err:
+        print("ResultsError:", err)
+        assert "shares" in str(err)
+    assert list(Path(tmp).iterdir()) == []  # nothing was written
+print("without the shared folder the task refuses to start; Ray does not retry it (it is the task's own error)")
+print("and without Ray installed, the backend's error says:", INSTALL_HINT)
+assert INSTALL_HINT == "pip install 'minimm[ray]'"
+workdir.cleanup()
+
+# %% [markdown]
+# :::{admonition} Solution
+# :class: dropdown
+# It raises `ResultsError` before it opens any run: the folder it was given is not the one the driver
+# wrote its marker into, so it is a different disk (a local `/tmp`, say, rather than the shared path) and
+# any result written there would be lost to the driver, and to you. The driver reports the failed
+# population; Ray retries only tasks whose worker died, not tasks that raise. Without Ray installed, the
+# backend says how to get it: `pip install 'minimm[ray]'`.
+# :::

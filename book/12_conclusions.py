@@ -1,0 +1,408 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 12. Conclusions
+#
+# The paper ends with a short list of conclusions and one of plans. This chapter takes each of them, and
+# the claims of its results section, and puts beside it what our replication says, computed from the
+# results committed in `book/results/` for the three environments, in whatever state they are when this
+# page is built. Nothing is trained here: fast mode changes nothing in this chapter.
+#
+# **Learning objectives.** After this chapter you can
+#
+# - state the paper's conclusions and its open questions in its own words;
+# - say, for each, what the replication's runs support, what they contradict and what they cannot decide;
+# - read a summary of three replications at once without mixing up environments, run counts and budgets;
+# - name what a stronger test of each conclusion would need.
+
+# %%
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+import torch
+from IPython.display import Markdown, display
+
+import minimm
+from minimm.analysis import (AGENT_LABELS, ENV_TITLES, PAPER_TABLE_II, claims, common_episodes, format_claims,
+                             run_score, table)
+from minimm.config import AGENT_KINDS, ENV_NAMES, PAPER_RUNS
+from minimm.envs import make_population_env
+from minimm.fast import fast_mode
+from minimm.plots import AGENT_COLORS
+from minimm.results import load_experiment
+from minimm.statistics import holm, permutation_test, welch_t_test
+
+torch.set_num_threads(1)  # nothing is trained here, but keep the book's rule
+print("fast mode:", "on (MINIMM_FAST=1): no effect here, nothing is trained" if fast_mode() else "off")
+
+#: Episodes per run: Half Cheetah from the paper's §V, Mountain Car and Lunar Lander from the authors' setup
+#: (REPLICATION.md §3; the paper's text gives no number for them).
+PAPER_EPISODES = {"mountaincar": 1000, "lunarlander": 4000, "halfcheetah": 6000}
+
+
+def results_dir(env: str) -> Path:
+    """book/results/ENV: beside the chapter when the book is built, else found from the minimm checkout."""
+    here = Path("results") / env
+    return here if here.is_dir() else Path(minimm.__file__).resolve().parents[1] / "book" / "results" / env
+
+
+runs_by_env = {}
+for env in ENV_NAMES:
+    directory = results_dir(env)
+    runs_by_env[env] = [r for r in load_experiment(directory) if r.episodes] if directory.is_dir() else []
+all_runs = [r for env in ENV_NAMES for r in runs_by_env[env]]
+N = common_episodes(all_runs)
+for env in ENV_NAMES:
+    members = runs_by_env[env]
+    if not members:
+        print(f"{ENV_TITLES[env]:13s} no results yet")
+        continue
+    kinds = sorted({r.config.agent for r in members}, key=AGENT_KINDS.index)
+    print(f"{ENV_TITLES[env]:13s} {len(members)} runs ({', '.join(kinds)}); compared on the first {N[env]} episodes "
+          f"of every run, {N[env] / PAPER_EPISODES[env]:.0%} of the paper's {PAPER_EPISODES[env]}; "
+          f"paper: {PAPER_RUNS[env]} runs per agent")
+
+# %% [markdown]
+# ## 12.1 The summary table
+#
+# Our Table II beside the paper's, for every environment with results: per agent the number of runs, the
+# episodes each run is scored on (the common prefix of its environment), the mean ± std of the run scores,
+# the 95 % bootstrap interval of the mean, and the paper's mean ± std. The Half Cheetah numbers come from a
+# different implementation of the environment (chapter 10) and are comparable with the paper's only in their
+# ordering; a partial grid's scores average its early episodes only.
+
+# %%
+stats = table(all_runs) if all_runs else {}
+rows = ["| environment | agent | runs | episodes (paper) | ours: mean ± std | 95 % CI of the mean | paper: mean ± std |",
+        "|---|---|---:|---:|---:|---:|---:|"]
+for env in ENV_NAMES:
+    for kind in AGENT_KINDS:
+        paper = PAPER_TABLE_II[env].get(kind)
+        s = stats.get((env, kind))
+        if s is None and paper is None:
+            continue
+        paper_text = f"{paper[0]:.1f} ± {paper[1]:.1f}" if paper else "–"
+        if s is None:
+            ours, ci, n_runs, eps = "no runs", "", "0", "–"
+        else:
+            std = "n/a" if np.isnan(s["std"]) else f"{s['std']:.1f}"
+            ours = f"{s['mean']:.1f} ± {std}"
+            ci = "n/a" if np.isnan(s["ci_low"]) else f"[{s['ci_low']:.1f}, {s['ci_high']:.1f}]"
+            n_runs, eps = str(s["runs"]), f"{s['episodes']} ({PAPER_EPISODES[env]})"
+        rows.append(f"| {ENV_TITLES[env]} | {AGENT_LABELS[kind]} | {n_runs} | {eps} | {ours} | {ci} | {paper_text} |")
+display(Markdown("\n".join(rows)))
+
+# %%
+fig, axes = plt.subplots(1, 3, figsize=(15, 4))
+for ax, env in zip(axes, ENV_NAMES):
+    kinds = [k for k in AGENT_KINDS if PAPER_TABLE_II[env].get(k) is not None]
+    for x, kind in enumerate(kinds):
+        paper_mean, paper_std = PAPER_TABLE_II[env][kind]
+        ax.errorbar(x + 0.15, paper_mean, yerr=paper_std, fmt="s", mfc="white", color="k", capsize=4,
+                    label="paper: mean ± std" if x == 0 else None)
+        s = stats.get((env, kind))
+        if s is not None:
+            low, high = (s["mean"], s["mean"]) if np.isnan(s["ci_low"]) else (s["ci_low"], s["ci_high"])
+            ax.errorbar(x - 0.15, s["mean"], yerr=[[s["mean"] - low], [high - s["mean"]]], fmt="o",
+                        color=AGENT_COLORS[kind], capsize=4, label="ours: mean, 95 % CI" if x == 0 else None)
+    ax.set_xticks(range(len(kinds)), [AGENT_LABELS[k] for k in kinds], fontsize=8)
+    title = ENV_TITLES[env] + (f" (ours: episodes 1–{N[env]})" if env in N else " (ours: no results yet)")
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend(fontsize=7, loc="best")
+axes[0].set_ylabel("score: mean test return per episode")
+plt.tight_layout()
+plt.show()
+
+# %% [markdown]
+# What to look at: in each panel, whether our dots (with their intervals) reach the paper's squares, and
+# whether they come in the paper's order. The panels have their own scales; on Half Cheetah only the order
+# means anything.
+#
+# ## 12.2 The claims, side by side
+#
+# The four claims of the paper's results section (REPLICATION.md §4), each tested as in chapters 8–10: one
+# score (or one instability) per run, one-sided Welch and permutation tests, Holm-corrected over the
+# comparisons of the claim.
+
+# %%
+found = claims(all_runs) if all_runs else []
+tested = {c.name: c for c in found}
+rows = ["| claim | the paper says | episodes per run (paper) | our verdict |", "|---|---|---:|---|"]
+for name, env, statement in (
+        ("gated best on Mountain Car", "mountaincar", "gated 82.9, the others at most 68.8"),
+        ("gated best on Lunar Lander", "lunarlander", "gated 130.8, the others at most 79.5"),
+        ("baseline best on Half Cheetah", "halfcheetah", "baseline 782.6, forward model 523.6, gated 485.3"),
+        ("motivated agents more stable on Half Cheetah", "halfcheetah", "\"more stable\", no measure given")):
+    c = tested.get(name)
+    verdict = c.verdict if c else "not tested: no results for this environment yet"
+    episodes = f"{c.episodes} ({PAPER_EPISODES[env]})" if c else "–"
+    rows.append(f"| {name} | {statement} | {episodes} | {verdict} |")
+display(Markdown("\n".join(rows)))
+
+# %% [markdown]
+# The same verdicts in words, with what the run counts and budgets behind them allow, and then the full
+# test reports, comparison by comparison:
+
+# %%
+def plain_verdict(claim) -> str:
+    """The verdict of a claim in words, with what its run counts and episodes allow."""
+    paper_episodes = PAPER_EPISODES[claim.environment]
+    partial = "" if claim.episodes >= paper_episodes else \
+        f" (on the first {claim.episodes} of the paper's {paper_episodes} episodes)"
+    if claim.verdict.startswith("supported"):
+        return f"supported{partial}: unlikely under chance alone; evidence from one grid of seeds, not proof"
+    if claim.verdict.startswith("contradicted"):
+        strong = any(k.verdict.startswith("contradicted") and k.p_reverse < claim.alpha for k in claim.comparisons)
+        which = " and ".join(AGENT_LABELS.get(k.other, k.other) for k in claim.comparisons
+                             if k.verdict.startswith("contradicted"))
+        return (f"not borne out{partial}: against {which} the ordering is the reverse of the paper's, "
+                + ("and the reverse is unlikely to be chance" if strong else "though the reverse could be chance too"))
+    if claim.verdict.startswith("cannot"):
+        return "cannot be tested yet: " + claim.verdict.removeprefix("cannot be tested: ")
+    return f"in the paper's direction but not confirmed{partial}: the difference could be chance at these run counts"
+
+
+for c in found:
+    print(f"{c.name}: {plain_verdict(c)}")
+print()
+print(format_claims(found))
+
+# %% [markdown]
+# ## 12.3 The paper's conclusions, one by one
+#
+# **"With the last approach [gating] we obtained the best results for tested environments"** (§VI). This is
+# stronger than the paper's own Table II, in which the gated agent is the *lowest* of three on Half
+# Cheetah (485.3 against 782.6 and 523.6); the claims of §V are the careful version, and 12.2 tests them.
+# Here the plain question: where does the gated agent rank in each of our tables, against its rank in the
+# paper's?
+
+# %%
+for env in ENV_NAMES:
+    paper = {k: v[0] for k, v in PAPER_TABLE_II[env].items() if v is not None}
+    paper_rank = sorted(paper, key=paper.get, reverse=True).index("gated") + 1
+    ours = {k: stats[(env, k)]["mean"] for k in paper if (env, k) in stats}
+    if "gated" not in ours:
+        print(f"{ENV_TITLES[env]:13s} paper: gated ranks {paper_rank} of {len(paper)}; ours: no gated runs yet")
+        continue
+    our_rank = sorted(ours, key=ours.get, reverse=True).index("gated") + 1
+    print(f"{ENV_TITLES[env]:13s} paper: gated ranks {paper_rank} of {len(paper)}; ours: {our_rank} of {len(ours)} "
+          f"(episodes 1–{N[env]})")
+
+# %% [markdown]
+# **"The agents using some kind of intrinsic motivation overcame the baseline agent in the first two
+# environments"** (Fig. 3 caption). Each motivated agent against the baseline, on Mountain Car and Lunar
+# Lander: a one-sided test that its run scores are higher, with the same two tests and Holm's correction over
+# the three motivated agents of an environment.
+
+# %%
+def one_sided(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
+    """Raw one-sided p-values (Welch, permutation) of mean(a) > mean(b)."""
+    return welch_t_test(a, b).p_value, permutation_test(a, b).p_value
+
+
+for env in ("mountaincar", "lunarlander"):
+    members = runs_by_env[env]
+    score = {k: np.array([run_score(r, N[env]) for r in members if r.config.agent == k]) for k in AGENT_KINDS} \
+        if members else {}
+    motivated = [k for k in ("forward_model", "meta_critic", "gated") if len(score.get(k, [])) >= 2]
+    if len(score.get("baseline", [])) < 2 or not motivated:
+        print(f"{ENV_TITLES[env]}: not testable yet (needs at least 2 runs of the baseline and of a motivated agent)")
+        continue
+    raw = [one_sided(score[k], score["baseline"]) for k in motivated]
+    p = np.maximum(holm([w for w, _ in raw]), holm([q for _, q in raw]))
+    for k, pk in zip(motivated, p):
+        diff = score[k].mean() - score["baseline"].mean()
+        word = "higher, beyond chance" if diff > 0 and pk < 0.05 else "higher, could be chance" if diff > 0 else "lower"
+        print(f"{ENV_TITLES[env]:13s} {AGENT_LABELS[k]:18s} vs baseline: difference {diff:+7.1f}, p = {pk:.2g} → {word}")
+
+# %% [markdown]
+# **"Such large intrinsic rewards seemed to have positive effect and pushed the agent to further explore the
+# revealed subspace of state space"** (§V, visual analysis). Exploration is measurable where success is a
+# rare event. On Mountain Car a test episode that ends before the time limit reached the flag; on Lunar
+# Lander we count episodes of 200 or more, gymnasium's "solved". Per agent: how many runs ever got there, and
+# how early.
+
+# %%
+for env, success_text in (("mountaincar", "reached the goal"), ("lunarlander", "solved an episode (≥ 200)")):
+    members = runs_by_env[env]
+    if not members:
+        print(f"{ENV_TITLES[env]}: no results yet")
+        continue
+    limit = make_population_env(env, [0]).max_episode_steps
+    for kind in AGENT_KINDS:
+        mine = [r for r in members if r.config.agent == kind]
+        if not mine:
+            continue
+        firsts = []
+        for r in mine:
+            ret = np.asarray(r.records["test_return"][:N[env]])
+            length = np.asarray(r.records["test_length"][:N[env]])
+            success = length < (r.config.max_episode_steps or limit) if env == "mountaincar" else ret >= 200
+            if success.any():
+                firsts.append(int(np.argmax(success)) + 1)
+        median = f", median first success at episode {int(np.median(firsts))}" if firsts else ""
+        print(f"{ENV_TITLES[env]:13s} {AGENT_LABELS[kind]:18s} {success_text} in {len(firsts)} of {len(mine)} runs "
+              f"within episodes 1–{N[env]}{median}")
+
+# %% [markdown]
+# **"The metacritic started to underestimate the prediction error ... It led to constant generation of an
+# intrinsic reward which fed the critic with a noisy signal and degraded the agent's performance"**, which
+# the paper observed on Half Cheetah and "partially" on Lunar Lander, where trajectories are long and states
+# have more dimensions. The records hold the intrinsic reward summed over each training episode; divided by
+# the episode's length it is the mean intrinsic reward per step, between 0 and 1 for every agent here
+# ($\tanh$ of non-negative signals, exercise 3). Does it die out as the models learn, or stay?
+
+# %%
+rows = ["| environment | agent | intrinsic reward per step, first tenth | last tenth | ratio last / first |",
+        "|---|---|---:|---:|---:|"]
+for env in ENV_NAMES:
+    for kind in ("forward_model", "meta_critic", "gated"):
+        mine = [r for r in runs_by_env[env] if r.config.agent == kind]
+        if not mine:
+            continue
+        n = N[env]
+        tenth = max(1, n // 10)
+        per_step = np.array([np.asarray(r.records["intrinsic_return"][:n]) / np.asarray(r.records["train_length"][:n])
+                             for r in mine])
+        first, last = per_step[:, :tenth].mean(), per_step[:, -tenth:].mean()
+        ratio = f"{last / first:.2f}" if first > 0 else "n/a"
+        rows.append(f"| {ENV_TITLES[env]} | {AGENT_LABELS[kind]} | {first:.2e} | {last:.2e} | {ratio} |")
+display(Markdown("\n".join(rows) if len(rows) > 2 else "No motivated runs on disk yet."))
+
+# %% [markdown]
+# Read the ratio: well below 1, the intrinsic reward fades as the forward model and the meta-critic learn
+# what the agent sees; near or above 1, it keeps flowing into the critic's target, which is the paper's
+# "constant generation". Compare it across environments: the paper's account predicts the most persistent
+# intrinsic reward on Half Cheetah, the least on Mountain Car. A partial grid shows only the start of this.
+#
+# **"We chose the last Half-cheetah environment to verify our hypothesis of increasing stability of the agent
+# by motivation modules"** (§V). The fourth claim of 12.2 tests it, with the measure of chapter 10. The paper
+# is of two minds here: its Fig. 3 caption says "both agents with motivation modules were more stable", its
+# text that the forward-model agent "was able to stabilize it's policy" while the gated agent's "stability
+# was very similar" to the baseline's. The claim's two comparisons, printed in 12.2, answer both readings.
+#
+# **The open questions** (§VI): "to elaborate the gating mechanism in a more detail and perform tests on
+# challenging environments with very sparse reward and high-dimensional state space". The replication does
+# not answer them, but the library is built to ask them: the gate's scales `eps_fm` and `eps_mc` (eq. 7), the
+# threshold `sigma` and its direction `threshold` (eq. 5), and the raw or squashed single signals
+# (`squash_single`) are command-line flags (`minimm replicate mountaincar --eps-mc 0.5 --out runs/eps-mc`), and
+# a new environment needs one entry in `minimm/envs.py` and a preset in `minimm/config.py`.
+
+# %% [markdown]
+# ## 12.4 What this replication can and cannot say
+#
+# - **Run counts.** Five or ten runs per agent detect only large differences (chapter 8, section 8.7, prints
+#   how large). A claim "not supported at these run counts" is not refuted; a claim "contradicted" has the
+#   wrong sign in our runs, and the reverse p-value says whether that is more than chance.
+# - **Budgets.** A grid that is not complete is compared on its common prefix; the early episodes weigh more
+#   in such a score than in the paper's. Half Cheetah ran at a reduced budget; `minimm replicate halfcheetah`
+#   continues it to the paper's 6,000 episodes, and chapter 11 describes how to spread that over a cluster.
+# - **Environments.** Lunar Lander is gymnasium's v3 (the paper's v2 is gone); Half Cheetah is another
+#   package's port of the same robot, so its returns are not comparable in level.
+# - **What the paper leaves open.** How Table II was computed, the direction of eq. 5's threshold, the
+#   squashing of the single signals, the guard of eq. 5 against $\tilde e \le 0$: each is a choice listed in
+#   chapters 8–10 and a flag of the library, so each can be tried the other way.
+#
+# ## Summary
+#
+# - The summary table and the claims table above put our results for every environment beside the paper's,
+#   with the episodes and runs they rest on.
+# - Each of the paper's conclusions maps to a measurement on the runs: the gated agent's rank, motivated
+#   against baseline, how many runs find the rare success, whether the intrinsic reward fades, and the
+#   stability measure.
+# - The paper's open questions remain open; the library's flags are where to start.
+
+# %% [markdown]
+# ## Exercises
+#
+# ### Exercise 1: a stricter α
+#
+# Test the claims again with $\alpha = 0.01$. Which verdicts change? Can a claim supported at 0.01 be
+# unsupported at 0.05?
+
+# %% tags=["hide-cell"]
+strict = {c.name: c for c in claims(all_runs, alpha=0.01)} if all_runs else {}
+for name, c in tested.items():
+    print(f"{name}: α = 0.05 → {c.verdict.split(' (')[0]};  α = 0.01 → {strict[name].verdict.split(' (')[0]}")
+    if strict[name].verdict.startswith("supported"):
+        assert c.verdict.startswith("supported"), "supported at 0.01 must be supported at 0.05"
+    assert np.isclose(c.p_value, strict[name].p_value, equal_nan=True), "α changes the verdict, not the p-value"
+
+# %% [markdown]
+# :::{admonition} Solution
+# :class: dropdown
+# The p-values do not depend on α; only the line drawn through them does. A claim supported at 0.01 has
+# p < 0.01 < 0.05 and is supported at 0.05 too; the converse fails for p between 0.01 and 0.05. A
+# contradiction stays a contradiction: it is about the sign of the difference.
+# :::
+
+# %% [markdown]
+# ### Exercise 2: one test for "motivation helps"
+#
+# Section 12.3 tests each motivated agent against the baseline separately. Pool the three motivated agents
+# of Mountain Car into one group and test it against the baseline once. Why is that a different question,
+# and when is it the better one?
+
+# %% tags=["hide-cell"]
+mc = runs_by_env["mountaincar"]
+if mc:
+    n = N["mountaincar"]
+    base = np.array([run_score(r, n) for r in mc if r.config.agent == "baseline"])
+    pooled = np.array([run_score(r, n) for r in mc if r.config.agent != "baseline"])
+    w, q = one_sided(pooled, base)
+    print(f"{len(pooled)} motivated runs vs {len(base)} baseline runs: difference {pooled.mean() - base.mean():+.1f}, "
+          f"Welch p = {w:.2g}, permutation p = {q:.2g}")
+    assert len(pooled) + len(base) == len(mc)
+else:
+    print("no Mountain Car results yet")
+
+# %% [markdown]
+# :::{admonition} Solution
+# :class: dropdown
+# Pooled, the test asks whether *some* intrinsic motivation, of the paper's three kinds, helps on average;
+# separately, whether *each* does. The pooled test has more runs on one side and needs no correction, so it
+# detects a smaller common effect, but a strong agent can carry a weak or harmful one with it. It is the
+# better question when the claim is about motivation in general, as the Fig. 3 caption's is.
+# :::
+
+# %% [markdown]
+# ### Exercise 3: bounds on the recorded intrinsic reward
+#
+# Every intrinsic reward here is a $\tanh$ of a non-negative signal: $\tanh(e)$ with $e \ge 0$, $\tanh$ of
+# eq. 5 (which is $\ge 0$, since $x + 1/x \ge 2$ for $x > 0$), or the larger of the two. Check on the records
+# that each motivated run's intrinsic reward per step lies in $[0, 1]$, and that the baseline's is exactly 0.
+
+# %% tags=["hide-cell"]
+checked = 0
+for r in all_runs:
+    per_step = np.asarray(r.records["intrinsic_return"]) / np.asarray(r.records["train_length"])
+    if r.config.agent == "baseline":
+        assert np.all(per_step == 0.0), f"{r.config.env} baseline seed {r.config.seed} has an intrinsic reward"
+    else:
+        assert np.all((per_step >= 0.0) & (per_step <= 1.0)), f"{r.config.env} {r.config.agent} seed {r.config.seed}"
+    checked += r.episodes
+print(f"checked {checked:,} training episodes of {len(all_runs)} runs")
+
+# %% [markdown]
+# :::{admonition} Solution
+# :class: dropdown
+# For $x = e/\tilde e > 0$, $x + 1/x - 2 = (\sqrt x - 1/\sqrt x)^2 \ge 0$, so eq. 5 is never negative (the
+# library clamps $e$ and $\tilde e$ at $10^{-6}$ so that $x$ is always positive and finite), and $\tanh$ maps
+# $[0, \infty)$ into $[0, 1)$. Per step the reward is below 1, so per episode it is below the episode's
+# length: a gated agent on a 1,000-step Half Cheetah episode can collect at most 1,000, the order of the
+# external return itself. That is the scale at which the paper's worry about a "noisy signal" in the critic
+# becomes plausible.
+# :::
