@@ -50,7 +50,7 @@ from minimm.envs import ENV_IDS, make_population_env
 from minimm.fast import budget, fast_mode
 from minimm.plots import AGENT_COLORS, plot_curves
 from minimm.replicate import make_grid, replicate
-from minimm.results import load_experiment
+from minimm.results import load_experiment, load_run
 
 torch.set_num_threads(1)  # tiny networks: a second thread only adds synchronisation
 np.random.seed(0)
@@ -236,8 +236,31 @@ for kind in by_agent:
 # %% [markdown]
 # ## 8.5 What the gated agent believes
 #
-# The animation of one gated run, showing its actor, critic, forward model and meta-critic over Mountain Car's
-# state plane episode after episode, comes from chapter 7's visual analysis tool.
+# Chapter 7's visual analysis tool on one gated agent: its actor, critic, forward model, meta-critic and
+# gated reward on the 20 × 20 grid of Mountain Car's state plane, episode after episode (the panels are
+# read as in chapter 7). The snapshots come from a separate run of gated seed 0 with `--snapshot-every 10`,
+# committed in `book/results/mountaincar/animation/`: trained alone rather than in the grid's population,
+# its float32 trajectory differs in detail from the grid's gated seed 0 (chapter 6), so its return is
+# printed beside it. Early, middle and late frames, then the whole run.
+
+# %%
+from minimm.animation import frame_strip, load_animation_data, show
+
+ANIMATION = RESULTS / "animation"
+anim = load_animation_data(ANIMATION, "gated", 0)
+snaps = anim.snapshots
+anim_returns = load_run(ANIMATION / "mountaincar-gated-seed0.json").records["test_return"]
+print(f"gated seed 0 with snapshots, trained alone ({ANIMATION.name}/README.md has the command): "
+      f"{len(anim_returns)} episodes (the paper's budget: {PAPER_EPISODES}), {len(snaps)} snapshots "
+      f"(episodes {snaps.episodes[0]}..{snaps.episodes[-1]}), {len(anim.stateset)} states; "
+      f"its mean test return {np.mean(anim_returns):.1f}")
+fig = frame_strip(anim, dpi=72)
+plt.show()
+
+# %% tags=["nbval-ignore-output"]
+# The whole run as a video within 2 MB (in fast mode every few snapshots only, to keep the encoding short).
+stride = budget(full=1, fast=max(1, len(snaps) // 8))
+show(anim, fps=budget(full=8, fast=3), dpi=budget(full=64, fast=48), frames=range(0, len(snaps), stride))
 
 # %% [markdown]
 # ## 8.6 Table II

@@ -48,7 +48,7 @@ from minimm.envs import ENV_IDS, make_population_env
 from minimm.fast import budget, fast_mode
 from minimm.plots import AGENT_COLORS, plot_curves
 from minimm.replicate import make_grid, replicate
-from minimm.results import load_experiment
+from minimm.results import load_experiment, load_run
 
 torch.set_num_threads(1)  # tiny networks: a second thread only adds synchronisation
 np.random.seed(0)
@@ -220,9 +220,31 @@ else:
 #
 # ## 9.5 What the gated agent believes
 #
-# The animation of one gated run, showing its actor, critic, forward model and meta-critic over a fixed set
-# of Lunar Lander states (k-means centres of a baseline run, projected to 2D with t-SNE, as in the paper's
-# Fig. 4), comes from chapter 7's visual analysis tool.
+# Chapter 7's visual analysis tool on one gated agent: its actor (main engine), critic, forward model,
+# meta-critic and gated reward on a fixed set of Lunar Lander states (the recorded transitions nearest
+# k-means centres of a baseline run, drawn on their t-SNE map, as in the paper's Fig. 4). The snapshots
+# come from a separate, shorter run of gated seed 0 with `--snapshot-every 5`, committed in
+# `book/results/lunarlander/animation/` (its budget is printed below: far from the paper's 4,000 episodes,
+# so these frames show early learning only). Early, middle and late frames, then the whole run.
+
+# %%
+from minimm.animation import frame_strip, load_animation_data, show
+
+ANIMATION = RESULTS / "animation"
+anim = load_animation_data(ANIMATION, "gated", 0)
+snaps = anim.snapshots
+anim_returns = load_run(ANIMATION / "lunarlander-gated-seed0.json").records["test_return"]
+print(f"gated seed 0 with snapshots, trained alone ({ANIMATION.name}/README.md has the command): "
+      f"{len(anim_returns)} episodes (the paper's budget: {PAPER_EPISODES}), {len(snaps)} snapshots "
+      f"(episodes {snaps.episodes[0]}..{snaps.episodes[-1]}), {len(anim.stateset)} states; "
+      f"its mean test return {np.mean(anim_returns):.1f}")
+fig = frame_strip(anim, dpi=72)
+plt.show()
+
+# %% tags=["nbval-ignore-output"]
+# The whole run as a video within 2 MB (in fast mode every few snapshots only, to keep the encoding short).
+stride = budget(full=1, fast=max(1, len(snaps) // 8))
+show(anim, fps=budget(full=8, fast=3), dpi=budget(full=64, fast=48), frames=range(0, len(snaps), stride))
 
 # %% [markdown]
 # ## 9.6 Table II

@@ -47,7 +47,7 @@ from minimm.envs import ENV_IDS, make_population_env
 from minimm.fast import budget, fast_mode
 from minimm.plots import AGENT_COLORS, plot_curves
 from minimm.replicate import PAPER_AGENTS, make_grid, replicate
-from minimm.results import load_experiment
+from minimm.results import load_experiment, load_run
 from minimm.statistics import holm, permutation_test, welch_t_test
 
 torch.set_num_threads(1)  # tiny networks: a second thread only adds synchronisation
@@ -233,9 +233,30 @@ else:
 #
 # ## 10.5 What the gated agent believes
 #
-# The animation of one gated run, showing its actor, critic, forward model and meta-critic over a fixed set
-# of Half Cheetah states (k-means centres projected to 2D with t-SNE), comes from chapter 7's visual
-# analysis tool.
+# Chapter 7's visual analysis tool on one gated agent: its actor (first joint), critic, forward model,
+# meta-critic and gated reward on a fixed set of Half Cheetah states (the recorded transitions nearest
+# k-means centres of a baseline run, on their t-SNE map). The snapshots come from a separate short run of
+# gated seed 0 with a snapshot every episode, committed in `book/results/halfcheetah/animation/`; its
+# budget, printed below, is a sliver of the paper's 6,000 episodes, so this is the very start of learning.
+
+# %%
+from minimm.animation import frame_strip, load_animation_data, show
+
+ANIMATION = RESULTS / "animation"
+anim = load_animation_data(ANIMATION, "gated", 0)
+snaps = anim.snapshots
+anim_returns = load_run(ANIMATION / "halfcheetah-gated-seed0.json").records["test_return"]
+print(f"gated seed 0 with snapshots, trained alone ({ANIMATION.name}/README.md has the command): "
+      f"{len(anim_returns)} episodes (the paper's budget: {PAPER_EPISODES}), {len(snaps)} snapshots "
+      f"(episodes {snaps.episodes[0]}..{snaps.episodes[-1]}), {len(anim.stateset)} states; "
+      f"its mean test return {np.mean(anim_returns):.1f}")
+fig = frame_strip(anim, dpi=72)
+plt.show()
+
+# %% tags=["nbval-ignore-output"]
+# The whole run as a video within 2 MB (in fast mode every few snapshots only, to keep the encoding short).
+stride = budget(full=1, fast=max(1, len(snaps) // 8))
+show(anim, fps=budget(full=8, fast=3), dpi=budget(full=64, fast=48), frames=range(0, len(snaps), stride))
 
 # %% [markdown]
 # ## 10.6 Table II
