@@ -71,3 +71,9 @@ print("fast mode:", "on (MINIMM_FAST=1): small training budgets" if fast_mode() 
 # 4. **The meta-critic and predictive surprise** (eq. 4–6).
 # 5. **Gating** (eq. 7) and the four agents side by side.
 # 6. **Training many agents at once**: the population axis, why it is exact, how fast it is.
+# 7. **Watching an agent learn**: the paper's visual analysis tool (Fig. 4): what actor, critic, forward
+#    model and meta-critic believe about a fixed set of states, animated; t-SNE for Lunar Lander.
+# 8. **Replicating Mountain Car**, 9. **Lunar Lander**, 10. **Half Cheetah**: the paper's grids from the
+#    command line, every deviation listed, Fig. 3 and Table II beside the paper's, each claim tested.
+# 11. **Replicating at scale**: the same grid on a Ray cluster (by hand or on SLURM).
+# 12. **Conclusions**: the paper's conclusions and open questions, and what the replication says of each.
