@@ -37,18 +37,18 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 import torch
-from scipy.stats import norm
 
 import minimm
 from minimm.analysis import (AGENT_LABELS, PAPER_TABLE_II, claims, common_episodes, curves, format_claims,
-                             format_table, instability, run_score, smooth, table)
+                             format_table, instability, run_score, smooth, verdict_in_words)
 from minimm.cli import main as minimm_cli
 from minimm.config import AGENT_KINDS, NON_IDENTITY_FIELDS, PAPER_RUNS, differences, preset
 from minimm.envs import ENV_IDS, make_population_env
 from minimm.fast import budget, fast_mode
-from minimm.plots import AGENT_COLORS, plot_curves
+from minimm.plots import AGENT_COLORS, plot_curves, plot_scores
 from minimm.replicate import make_grid, replicate
 from minimm.results import load_experiment, load_run
+from minimm.statistics import detectable_difference
 
 torch.set_num_threads(1)  # tiny networks: a second thread only adds synchronisation
 np.random.seed(0)
@@ -256,27 +256,9 @@ show(anim, fps=budget(full=8, fast=3), dpi=budget(full=64, fast=48), frames=rang
 # %%
 if HAVE:
     print(format_table(runs))
-    stats = table(runs)
     fig, ax = plt.subplots(figsize=(8, 4.2))
-    for k, kind in enumerate(by_agent):
-        scores = np.array([run_score(r, N) for r in by_agent[kind]])
-        s = stats[(ENV, kind)]
-        ax.scatter(k - 0.15 + np.linspace(-0.07, 0.07, len(scores)), scores, s=14, color=AGENT_COLORS[kind], alpha=0.5,
-                   label="ours: one run" if k == 0 else None)
-        if np.isnan(s["ci_low"]):
-            ax.plot(k - 0.15, s["mean"], "o", color=AGENT_COLORS[kind])
-        else:
-            ax.errorbar(k - 0.15, s["mean"], yerr=[[s["mean"] - s["ci_low"]], [s["ci_high"] - s["mean"]]], fmt="o",
-                        color=AGENT_COLORS[kind], capsize=4, label="ours: mean, 95 % bootstrap CI" if k == 0 else None)
-        paper_mean, paper_std = PAPER_TABLE_II[ENV][kind]
-        ax.errorbar(k + 0.2, paper_mean, yerr=paper_std, fmt="s", color="k", mfc="white", capsize=4,
-                    label="paper: mean ± std" if k == 0 else None)
-    ax.set_xticks(range(len(by_agent)), [AGENT_LABELS[k] for k in by_agent])
-    ax.set_ylabel(f"score: mean test return, episodes 1–{N}")
-    ax.set_title("Table II, Lunar lander: ours beside the paper's")
-    ax.axhline(0, color="k", lw=0.5)
+    plot_scores(runs, ax=ax)
     ax.legend(fontsize=8, loc="best")
-    ax.grid(alpha=0.3, axis="y")
     plt.show()
 else:
     print("no results yet; the paper's Table II for Lunar Lander:",
@@ -298,32 +280,6 @@ else:
 # over the three comparisons; the claim needs all three.
 
 # %%
-def detectable(a: np.ndarray, b: np.ndarray, alpha: float, power: float = 0.8) -> float:
-    """Smallest difference of means detected with this power by a one-sided test at level alpha (normal
-    approximation: optimistic at five runs)."""
-    se = np.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
-    return float((norm.ppf(1 - alpha) + norm.ppf(power)) * se)
-
-
-def plain_verdict(claim, paper_episodes: int) -> str:
-    """The verdict of a claim in words, with what its run counts and episodes allow."""
-    partial = "" if claim.episodes >= paper_episodes else \
-        f" (on the first {claim.episodes} of the paper's {paper_episodes} episodes: it may change as the grid completes)"
-    if claim.verdict.startswith("supported"):
-        return (f"These runs support the claim{partial}: every comparison is unlikely under chance alone "
-                f"({claim.verdict.removeprefix('supported ')}). That is evidence from one grid of seeds, not proof.")
-    if claim.verdict.startswith("contradicted"):
-        strong = [k for k in claim.comparisons if k.verdict.startswith("contradicted") and k.p_reverse < claim.alpha]
-        which = " and ".join(AGENT_LABELS.get(k.other, k.other) for k in claim.comparisons if k.verdict.startswith("contradicted"))
-        return (f"These runs do not bear the claim out{partial}: against {which} the ordering is the reverse of "
-                f"the paper's, and " + ("the reverse ordering is itself unlikely to be chance."
-                                        if strong else "that reverse ordering could itself be chance."))
-    if claim.verdict.startswith("cannot"):
-        return f"The claim cannot be tested on these runs: {claim.verdict.removeprefix('cannot be tested: ')}."
-    return (f"These runs agree with the paper's ordering but do not confirm it{partial}: differences this "
-            f"size could be chance with these run counts. Not confirmed is not refuted.")
-
-
 found = [c for c in claims(runs) if c.environment == ENV] if HAVE else []
 print(format_claims(found))
 groups = {k: np.array([run_score(r, N) for r in members]) for k, members in by_agent.items()}
@@ -331,10 +287,10 @@ for claim in found:
     print()
     for k in claim.comparisons:
         if k.welch is not None:
-            need = detectable(groups[k.subject], groups[k.other], claim.alpha / len(claim.comparisons))
+            need = detectable_difference(groups[k.subject], groups[k.other], claim.alpha / len(claim.comparisons))
             print(f"{k.subject} vs {k.other}: observed difference {k.difference:+.1f}; detectable (80 % power) "
                   f"from about {need:.0f} points")
-    print(f"Verdict on '{claim.name}': {plain_verdict(claim, PAPER_EPISODES)}")
+    print(f"Verdict on '{claim.name}': {verdict_in_words(claim, PAPER_EPISODES)}")
 
 # %% [markdown]
 # ## 9.8 What is behind the numbers

@@ -40,7 +40,8 @@ import torch
 
 import minimm
 from minimm.analysis import (AGENT_LABELS, PAPER_TABLE_II, claims, common_episodes, curves, format_claims,
-                             format_table, instability, run_score, smooth, table)
+                             format_table, instability, run_score, smooth, table,
+                             verdict_in_words)
 from minimm.cli import main as minimm_cli
 from minimm.config import NON_IDENTITY_FIELDS, PAPER_RUNS, differences, preset
 from minimm.envs import ENV_IDS, make_population_env
@@ -322,30 +323,13 @@ else:
 # comparisons (baseline against forward model and against gated).
 
 # %%
-def plain_verdict(claim, paper_episodes: int) -> str:
-    """The verdict of a claim in words, with what its run counts and episodes allow."""
-    partial = "" if claim.episodes >= paper_episodes else \
-        f" (on the first {claim.episodes} of the paper's {paper_episodes} episodes: it may change with a longer budget)"
-    if claim.verdict.startswith("supported"):
-        return (f"These runs support the claim{partial}: every comparison is unlikely under chance alone "
-                f"({claim.verdict.removeprefix('supported ')}). That is evidence from one grid of seeds, not proof.")
-    if claim.verdict.startswith("contradicted"):
-        strong = [k for k in claim.comparisons if k.verdict.startswith("contradicted") and k.p_reverse < claim.alpha]
-        which = " and ".join(AGENT_LABELS.get(k.other, k.other) for k in claim.comparisons if k.verdict.startswith("contradicted"))
-        return (f"These runs do not bear the claim out{partial}: against {which} the ordering is the reverse of "
-                f"the paper's, and " + ("the reverse ordering is itself unlikely to be chance."
-                                        if strong else "that reverse ordering could itself be chance."))
-    if claim.verdict.startswith("cannot"):
-        return f"The claim cannot be tested on these runs: {claim.verdict.removeprefix('cannot be tested: ')}."
-    return (f"These runs agree with the paper's ordering but do not confirm it{partial}: differences this "
-            f"size could be chance with these run counts. Not confirmed is not refuted.")
 
 
 found = [c for c in claims(runs) if c.environment == ENV] if HAVE else []
 print(format_claims(found))
 print()
 for claim in found:
-    print(f"Verdict on '{claim.name}': {plain_verdict(claim, PAPER_EPISODES)}")
+    print(f"Verdict on '{claim.name}': {verdict_in_words(claim, PAPER_EPISODES)}")
 
 # %% [markdown]
 # The figure shows each run's instability against its level over the same second half, and the test returns

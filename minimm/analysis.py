@@ -409,6 +409,27 @@ def claims(runs: Sequence[RunRecords], alpha: float = 0.05, seed: int = 0, max_e
     return found
 
 
+def verdict_in_words(claim: Claim, paper_episodes: int) -> str:
+    """A claim's verdict as a sentence for a reader, saying what its run counts and episodes allow
+    (``paper_episodes``: the paper's budget, to flag a grid compared before it is complete)."""
+    partial = "" if claim.episodes >= paper_episodes else \
+        f" (on the first {claim.episodes} of the paper's {paper_episodes} episodes: it may change with more episodes)"
+    if claim.verdict.startswith("supported"):
+        return (f"These runs support the claim{partial}: every comparison is unlikely under chance alone "
+                f"({claim.verdict.removeprefix('supported ')}). That is evidence from one grid of seeds, not proof.")
+    if claim.verdict.startswith("contradicted"):
+        against = [k for k in claim.comparisons if k.verdict.startswith("contradicted")]
+        strong = any(k.p_reverse < claim.alpha for k in against)
+        which = " and ".join(AGENT_LABELS.get(k.other, k.other) for k in against)
+        return (f"These runs do not bear the claim out{partial}: against {which} the ordering is the reverse of "
+                f"the paper's, and " + ("the reverse ordering is itself unlikely to be chance."
+                                        if strong else "that reverse ordering could itself be chance."))
+    if claim.verdict.startswith("cannot"):
+        return f"The claim cannot be tested on these runs: {claim.verdict.removeprefix('cannot be tested: ')}."
+    return (f"These runs agree with the paper's ordering but do not confirm it{partial}: differences this "
+            f"size could be chance with these run counts. Not confirmed is not refuted.")
+
+
 def format_claims(found: Sequence[Claim]) -> str:
     """The claims as text: per claim the paper's words, the test, the verdict, then each comparison."""
     if not found:

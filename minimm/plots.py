@@ -1,4 +1,4 @@
-"""Figures of the paper drawn from run records: the learning curves of Fig. 3.
+"""Figures of the paper drawn from run records: the learning curves of Fig. 3, and Table II as a figure.
 
 Nothing here chooses a matplotlib backend: :func:`plot_curves` draws on the Axes it is given (or pyplot's
 current one, so it works inline in a notebook), and :func:`plot_experiment` builds its figure with
@@ -11,7 +11,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Sequence
 
-from minimm.analysis import AGENT_LABELS, ENV_TITLES, curves
+import numpy as np
+
+from minimm.analysis import AGENT_LABELS, ENV_TITLES, PAPER_TABLE_II, common_episodes, curves, run_score, table
 from minimm.config import AGENT_KINDS, ENV_NAMES
 
 if TYPE_CHECKING:
@@ -72,6 +74,40 @@ def plot_curves(runs: Sequence[RunRecords], ax: Axes | None = None, smoothing: f
     ax.set_ylabel("smoothed test return")
     ax.legend(loc="best", fontsize="small")
     ax.grid(alpha=0.3)
+    return ax
+
+
+def plot_scores(runs: Sequence[RunRecords], ax: Axes | None = None) -> Axes:
+    """Table II for one environment as a figure: per agent each run's score (dots), our mean with its
+    95 % bootstrap interval (:func:`minimm.analysis.table`) and, beside it, the paper's mean ± std."""
+    import matplotlib.pyplot as plt
+
+    stats = table(runs)
+    if len({env for env, _ in stats}) != 1:
+        raise ValueError(f"plot_scores draws one environment; these runs hold {sorted({e for e, _ in stats})}")
+    env = next(iter(stats))[0]
+    n = common_episodes(runs)[env]
+    ax = ax if ax is not None else plt.gca()
+    kinds = [agent for _, agent in stats]
+    for k, kind in enumerate(kinds):
+        scores = np.array([run_score(r, n) for r in runs if r.config.agent == kind and r.episodes])
+        s, color = stats[(env, kind)], AGENT_COLORS.get(kind)
+        ax.scatter(k - 0.15 + np.linspace(-0.07, 0.07, len(scores)), scores, s=14, color=color, alpha=0.5,
+                   label="ours: one run" if k == 0 else None)
+        if np.isnan(s["ci_low"]):
+            ax.plot(k - 0.15, s["mean"], "o", color=color)
+        else:
+            ax.errorbar(k - 0.15, s["mean"], yerr=[[s["mean"] - s["ci_low"]], [s["ci_high"] - s["mean"]]], fmt="o",
+                        color=color, capsize=4, label="ours: mean, 95 % bootstrap CI" if k == 0 else None)
+        paper = PAPER_TABLE_II.get(env, {}).get(kind)
+        if paper is not None:
+            ax.errorbar(k + 0.2, paper[0], yerr=paper[1], fmt="s", color="k", mfc="white", capsize=4,
+                        label="paper: mean ± std" if k == 0 else None)
+    ax.set_xticks(range(len(kinds)), [AGENT_LABELS.get(k, k) for k in kinds])
+    ax.set_ylabel(f"score: mean test return, episodes 1–{n}")
+    ax.set_title(f"Table II, {ENV_TITLES.get(env, env)}: ours beside the paper's")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.grid(alpha=0.3, axis="y")
     return ax
 
 

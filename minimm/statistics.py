@@ -247,3 +247,20 @@ def holm(p_values: Sequence[float] | np.ndarray) -> np.ndarray:
     out = np.empty(m)
     out[order] = adjusted
     return out
+
+
+def detectable_difference(a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray, alpha: float = 0.05,
+                          power: float = 0.8) -> float:
+    """The smallest difference of means a one-sided test at level ``alpha`` detects with probability
+    ``power``, for samples as spread as ``a`` and ``b``: ``(z_{1-α} + z_{power}) · sqrt(s_a²/n_a + s_b²/n_b)``.
+
+    A normal approximation, so optimistic at five runs (the t distribution has heavier tails). It says
+    what a "not supported" verdict can mean: differences below it would often go unseen.
+    """
+    from scipy.stats import norm
+
+    x, y = _sample(a, "a", minimum=2), _sample(b, "b", minimum=2)
+    if not (0.0 < alpha < 1.0 and 0.0 < power < 1.0):
+        raise ValueError(f"alpha and power must lie in (0, 1), got {alpha} and {power}")
+    se = math.sqrt(x.var(ddof=1) / len(x) + y.var(ddof=1) / len(y))
+    return float((norm.ppf(1.0 - alpha) + norm.ppf(power)) * se)

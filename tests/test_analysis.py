@@ -10,11 +10,11 @@ import pytest
 from scipy import stats
 
 from minimm.analysis import (Claim, claims, common_episodes, curves, format_claims, format_table, instability,
-                             run_score, smooth, table)
+                             run_score, smooth, table, verdict_in_words)
 from minimm.cli import main
 from minimm.config import preset
 from minimm.results import RECORD_FIELDS, RunRecords, RunStore
-from minimm.statistics import bootstrap_ci, holm, permutation_test, welch_t_test
+from minimm.statistics import bootstrap_ci, detectable_difference, holm, permutation_test, welch_t_test
 
 
 def make_run(env: str, agent: str, seed: int, test_returns) -> RunRecords:
@@ -210,6 +210,31 @@ def test_claim_gated_best_supported_contradicted_and_not_supported():
     assert "could be chance" in tie.verdict and tie.p_value > 0.05
 
 
+def test_verdict_in_words_follows_the_verdict_and_flags_a_partial_grid():
+    others = {"baseline": [50, 55, 60, 52, 58], "forward_model": [62, 66, 60, 64, 65], "meta_critic": [70, 65, 68, 72, 66]}
+    name = "gated best on Mountain Car"
+    best = _claim(claims(population("mountaincar", {**others, "gated": [90, 95, 88, 92, 94]})), name)
+    assert verdict_in_words(best, paper_episodes=4).startswith("These runs support the claim: ")
+    assert "(on the first 4 of the paper's 1000 episodes" in verdict_in_words(best, paper_episodes=1000)
+    worse = _claim(claims(population("mountaincar", {**others, "gated": [40, 42, 45, 38, 41]})), name)
+    text = verdict_in_words(worse, paper_episodes=4)
+    assert "against baseline and forward model and meta-critic the ordering is the reverse" in text
+    assert text.endswith("itself unlikely to be chance.")
+    tie = _claim(claims(population("mountaincar", {**others, "gated": [70.5, 65.5, 68.5, 72.5, 66.5]})), name)
+    assert verdict_in_words(tie, paper_episodes=4).startswith("These runs agree with the paper's ordering but do not confirm it")
+
+
+def test_detectable_difference_by_hand():
+    a, b = np.array([1.0, 3.0]), np.array([2.0, 4.0, 6.0])  # variances 2 and 4
+    se = math.sqrt(2 / 2 + 4 / 3)
+    assert detectable_difference(a, b, alpha=0.05, power=0.8) == pytest.approx((1.6448536 + 0.8416212) * se)
+    assert detectable_difference(a, b, alpha=0.01) > detectable_difference(a, b, alpha=0.05)
+    with pytest.raises(ValueError):
+        detectable_difference([1.0], b)
+    with pytest.raises(ValueError, match="alpha and power"):
+        detectable_difference(a, b, power=1.0)
+
+
 def test_claims_need_two_runs_and_skip_what_is_absent():
     one = claims(population("lunarlander", {"baseline": [10, 20, 30], "gated": [100]}))
     assert [c.name for c in one] == ["gated best on Lunar Lander"]
@@ -267,6 +292,22 @@ def test_plot_curves_draws_one_line_per_agent():
     assert [t.get_text() for t in ax.get_legend().get_texts()] == ["baseline (2 runs)", "meta-critic gated (3 runs)"]
     with pytest.raises(ValueError, match="one environment"):
         plot_curves(runs + population("mountaincar", {"gated": [1]}), ax=ax)
+
+
+def test_plot_scores_draws_each_run_our_interval_and_the_papers_values():
+    from matplotlib.figure import Figure
+
+    from minimm.plots import plot_scores
+
+    ax = Figure().subplots()
+    runs = population("mountaincar", {"baseline": [50, 55, 60], "gated": [80, 85, 90]})
+    assert plot_scores(runs, ax=ax) is ax
+    dots = [c for c in ax.collections if len(c.get_offsets()) == 3]  # one scatter of 3 runs per agent
+    assert [sorted(c.get_offsets()[:, 1].tolist()) for c in dots] == [[50.0, 55.0, 60.0], [80.0, 85.0, 90.0]]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["baseline", "meta-critic gated"]
+    assert ax.get_title() == "Table II, Mountain car: ours beside the paper's"
+    with pytest.raises(ValueError, match="one environment"):
+        plot_scores(runs + population("lunarlander", {"gated": [1]}), ax=ax)
 
 
 def write_experiment(directory, runs) -> None:
