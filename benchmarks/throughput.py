@@ -27,8 +27,9 @@ Usage::
     python benchmarks/throughput.py --quick       # smoke check, a few seconds per configuration
 
 The last line printed is ``ratio minimm(P=40)/SB3: <value>x``, where minimm(P=40) is the faster of the two
-P = 40 configurations that use both cores. Ratios are meaningful only side by side, in one run, on one
-machine.
+P = 40 configurations that use both cores. stable-baselines3 runs first and again last, and the faster of
+its two rates is the reference: on a shared machine a single slow reference would flatter the ratio.
+Ratios are meaningful only side by side, in one run, on one machine.
 """
 
 from __future__ import annotations
@@ -229,6 +230,7 @@ def main(argv: list[str] | None = None) -> int:
     groups.append(("minimm gated P=40 as 2 x P=20", _minimm_worker,
                    [(20, 0, 1, seconds, warmup, calibration), (20, 20, 1, seconds, warmup, calibration)], 1))
     groups.append(("minimm gated P=40, 2 threads", _minimm_worker, [(40, 0, 2, seconds, warmup, calibration)], 2))
+    groups.append(("stable-baselines3 DDPG, again", _sb3_worker, [(seconds, warmup, calibration)], 1))
     both_core_names = {"minimm gated P=40 as 2 x P=20", "minimm gated P=40, 2 threads"}
 
     results: list[Result] = []
@@ -239,8 +241,10 @@ def main(argv: list[str] | None = None) -> int:
         except RuntimeError as err:
             print(err, file=sys.stderr, flush=True)
             failed.append(name)
-    sb3 = next((r.rate for r in results if r.name.startswith("stable-baselines3")), float("nan"))
+    # The faster of the two reference runs (the conservative choice for the ratio).
+    sb3 = max((r.rate for r in results if r.name.startswith("stable-baselines3")), default=float("nan"))
 
+    print(f"reference: stable-baselines3 at {sb3:,.0f} agent-steps/s, the faster of its runs")
     header = f"{'configuration':32s} {'agents':>6s} {'procs':>5s} {'threads':>7s} {'agent-steps/s':>13s} {'vs SB3':>7s}"
     print()
     print(header)

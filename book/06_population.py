@@ -41,7 +41,7 @@ from minimm.agents import STREAMS, PopulationAgent, agent_generators
 from minimm.config import AGENT_KINDS, preset
 from minimm.envs import make_population_env
 from minimm.fast import budget, fast_mode
-from minimm.networks import init_mlp, layers, mlp_forward
+from minimm.networks import init_mlp, layers, linear, mlp_forward
 from minimm.optim import adam_init, adam_step
 from minimm.trainer import Trainer
 
@@ -112,8 +112,9 @@ print("environment batch: obs", obs.shape, " action", action.shape, " reward", r
 assert agent.buffer.data.shape == (P, configs[0].buffer_size, 2 * 2 + 1 + 1 + 1)
 
 # %% [markdown]
-# A forward pass is `minimm.networks.mlp_forward`: inputs `[P, B, in]` go through `torch.baddbmm`, which
-# computes $b_i + x_i W_i$ for every $i$ in one call. Acting uses $B = 1$ (one state per agent), an update
+# A forward pass is `minimm.networks.mlp_forward`: inputs `[P, B, in]` go through `minimm.networks.linear`,
+# which computes $b_i + x_i W_i$ for every $i$ in one call (a `torch.bmm` and a bias add; for a first layer
+# with only 2 or 3 inputs, a sum of products, which is faster on the CPU). Acting uses $B = 1$ (one state per agent), an update
 # uses the minibatch $B = 64$.
 
 # %%
@@ -153,12 +154,12 @@ gen = torch.Generator().manual_seed(0)
 x = torch.randn(P, 64, 30, generator=gen)
 W = torch.randn(P, 30, 20, generator=gen)
 b = torch.randn(P, 1, 20, generator=gen)
-stacked = torch.baddbmm(b, x, W)
+stacked = linear(x, W, b)
 one_by_one = torch.stack([b[i] + x[i] @ W[i] for i in range(P)])
 print("stacked vs one by one, max |difference|:", (stacked - one_by_one).abs().max().item())
 W_changed = W.clone()
 W_changed[1] += 1.0
-moved = torch.baddbmm(b, x, W_changed)
+moved = linear(x, W_changed, b)
 assert torch.equal(moved[[0, 2, 3]], stacked[[0, 2, 3]]) and not torch.equal(moved[1], stacked[1])
 print("changing agent 1's weights moves agent 1's output only")
 

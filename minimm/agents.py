@@ -31,7 +31,6 @@ from typing import Any, Callable, Sequence
 import numpy as np
 import torch
 from torch import Tensor
-from torch.func import grad
 
 from minimm.config import AGENT_KINDS, PER_AGENT_FIELDS, Config, differences
 from minimm.ddpg import DDPGSettings, ddpg_update, q_value
@@ -39,12 +38,14 @@ from minimm.forward_model import forward_model_error, forward_model_loss
 from minimm.meta_critic import estimate_error, meta_critic_loss
 from minimm.motivation import gated_reward, surprise_reward
 from minimm.networks import (MLPSpec, Params, actor_spec, critic_spec, forward_model_spec, init_mlp,
-                             meta_critic_spec, mlp_forward)
+                             layerwise_grad, meta_critic_spec, mlp_forward)
 from minimm.noise import GaussianNoise, Noise, OrnsteinUhlenbeckNoise
-from minimm.optim import AdamState, adam_init, adam_step
+from minimm.optim import AdamFactors, AdamState, adam_factors, adam_init, adam_step
 from minimm.replay import Batch, ReplayBuffer
 from minimm.rng import BlockStream
 
+#: The networks with an Adam state, in the order of the rows of the factors passed to the compiled update.
+OPTIMISED: tuple[str, ...] = ("actor", "critic", "fm", "mc")
 KIND_CODES: dict[str, int] = {kind: code for code, kind in enumerate(AGENT_KINDS)}
 
 #: Independent random streams of one agent, each derived from its seed alone.
@@ -64,6 +65,17 @@ def environment_seeds(seed: int) -> tuple[int, int]:
     train = np.random.SeedSequence(seed, spawn_key=(100,)).generate_state(1)[0]
     test = np.random.SeedSequence(seed, spawn_key=(101,)).generate_state(1)[0]
     return int(train), int(test)
+
+
+@dataclass(frozen=True)
+class _NextActions:
+    """Greedy actions the last update computed, with its new actor, for the states it ended in."""
+
+    position: np.ndarray  # [P]: row of each agent in the arrays below, -1 for agents not in that update
+    obs: np.ndarray  # [n, obs_dim]
+    action: np.ndarray  # [n, action_dim]
+    actor: Tensor  # the actor tensor they come from, and its version counter: any change invalidates them
+    version: int
 
 
 @dataclass(frozen=True)
@@ -179,6 +191,8 @@ class PopulationAgent:
         else:
             self.noise = GaussianNoise(noise_rngs, action_dim, c.noise_sigma)
         self.ddpg_settings = DDPGSettings(c.gamma, c.tau, c.lr_actor, c.lr_critic)
+        self._learning_rates = np.array([[c.lr_actor], [c.lr_critic], [c.lr_fm], [c.lr_mc]])
+        self._adam_steps = np.stack([self.opt[name]["t"].numpy().astype(np.float64) for name in OPTIMISED])
         self.motivation_settings = MotivationSettings.from_config(c)
         # Minibatch rows come from per-agent uniform streams, one per purpose.
         self.samplers = {
@@ -194,6 +208,7 @@ class PopulationAgent:
             act = torch.compile(act, fullgraph=True, dynamic=False)
         self._step_fn = step
         self._act_fn = act
+        self._next_actions: _NextActions | None = None
 
     @property
     def population(self) -> int:
@@ -215,10 +230,29 @@ class PopulationAgent:
         With ``explore`` the agent's noise is added; the result is not clipped (the environment clips, and
         the buffer stores the noisy action, as the authors' code did).
         """
-        action = self.greedy_actions(self.nets["actor"], obs, indices)
+        idx = np.asarray(indices, dtype=np.int64)
+        action = self._greedy_now(np.asarray(obs), idx)
         if explore:
-            action = (action.astype(np.float64) + self.noise.sample(np.asarray(indices, dtype=np.int64))).astype(self.np_dtype)
+            action = (action.astype(np.float64) + self.noise.sample(idx)).astype(self.np_dtype)
         return action
+
+    def _greedy_now(self, obs: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        """Greedy actions of the current actor. Where an agent's state is the one its last update ended in
+        (every step but the first of an episode), the update already computed the action, with this very
+        actor, inside its compiled graph: reusing it saves a second compiled call per step."""
+        cache = self._next_actions
+        actor = self.nets["actor"]
+        if cache is None or cache.actor is not actor or actor._version != cache.version or obs.shape != (len(idx), self.obs_dim):
+            return self.greedy_actions(actor, obs, idx)
+        pos = cache.position[idx]
+        hit = pos >= 0
+        hit[hit] = (cache.obs[pos[hit]] == obs[hit]).all(axis=1)  # a NaN never matches: it is checked below
+        if hit.all():
+            return cache.action[pos]
+        out = np.empty((len(idx), self.action_dim), dtype=self.np_dtype)
+        out[hit] = cache.action[pos[hit]]
+        out[~hit] = self.greedy_actions(actor, obs[~hit], idx[~hit])
+        return out
 
     def greedy_actions(self, actor: Params, obs: np.ndarray, indices: Sequence[int] | np.ndarray) -> np.ndarray:
         """Noise-free actions of the agents in ``indices`` under ``actor`` (e.g. a snapshot taken when an
@@ -238,38 +272,54 @@ class PopulationAgent:
 
     # ------------------------------------------------------------------ learning
     def _motivation_online(self, mot: dict[str, Params], opt: dict[str, AdamState], current: Batch,
-                           mask: Tensor) -> tuple[dict[str, Params], dict[str, AdamState], Tensor, Tensor]:
+                           mask: Tensor, factors: dict[str, AdamFactors],
+                           ) -> tuple[dict[str, Params], dict[str, AdamState], Tensor, Tensor]:
         """Online step on the current transition; also returns its e and ẽ (before the step)."""
         specs, s = self.specs, self.motivation_settings
         # The transition twice: the mean over two equal samples gives exactly the same loss and gradient,
         # but torch.compile then keeps the weight gradient a matrix product instead of turning the
         # one-sample outer product into a slow loop fused with Adam (a quarter of the compiled time).
         obs, action, next_obs = (current[k].expand(-1, 2, -1) for k in ("obs", "action", "next_obs"))
-        g_fm, error = grad(forward_model_loss, has_aux=True)(mot["fm"], specs["fm"], obs, action, next_obs)
+        g_fm, error = layerwise_grad(forward_model_loss, has_aux=True)(mot["fm"], specs["fm"], obs, action, next_obs)
         # The meta-critic's target is the error of the forward model before its own step.
-        g_mc, estimate = grad(meta_critic_loss, has_aux=True)(mot["mc"], specs["mc"], obs, action, error)
-        fm, opt_fm = adam_step(mot["fm"], g_fm, opt["fm"], s.lr_fm, mask)
-        mc, opt_mc = adam_step(mot["mc"], g_mc, opt["mc"], s.lr_mc, mask)
+        g_mc, estimate = layerwise_grad(meta_critic_loss, has_aux=True)(mot["mc"], specs["mc"], obs, action, error)
+        fm, opt_fm = adam_step(mot["fm"], g_fm, opt["fm"], s.lr_fm, mask, factors=factors.get("fm"))
+        mc, opt_mc = adam_step(mot["mc"], g_mc, opt["mc"], s.lr_mc, mask, factors=factors.get("mc"))
         return {"fm": fm, "mc": mc}, {"fm": opt_fm, "mc": opt_mc}, error[:, :1], estimate[:, :1]
 
     def _motivation_replay(self, mot: dict[str, Params], opt: dict[str, AdamState], fm_batch: Batch,
-                           mc_batch: Batch, mask: Tensor) -> tuple[dict[str, Params], dict[str, AdamState]]:
+                           mc_batch: Batch, mask: Tensor, factors: dict[str, AdamFactors],
+                           ) -> tuple[dict[str, Params], dict[str, AdamState]]:
         """Replay step: forward model on its minibatch, then the meta-critic on the updated model's error."""
         specs, s = self.specs, self.motivation_settings
-        g_fm, _ = grad(forward_model_loss, has_aux=True)(
+        g_fm, _ = layerwise_grad(forward_model_loss, has_aux=True)(
             mot["fm"], specs["fm"], fm_batch["obs"], fm_batch["action"], fm_batch["next_obs"])
-        fm, opt_fm = adam_step(mot["fm"], g_fm, opt["fm"], s.lr_fm, mask)
+        fm, opt_fm = adam_step(mot["fm"], g_fm, opt["fm"], s.lr_fm, mask, factors=factors.get("fm"))
         error = forward_model_error(fm, specs["fm"], mc_batch["obs"], mc_batch["action"], mc_batch["next_obs"]).detach()
-        g_mc, _ = grad(meta_critic_loss, has_aux=True)(mot["mc"], specs["mc"], mc_batch["obs"], mc_batch["action"], error)
-        mc, opt_mc = adam_step(mot["mc"], g_mc, opt["mc"], s.lr_mc, mask)
+        g_mc, _ = layerwise_grad(meta_critic_loss, has_aux=True)(mot["mc"], specs["mc"], mc_batch["obs"], mc_batch["action"], error)
+        mc, opt_mc = adam_step(mot["mc"], g_mc, opt["mc"], s.lr_mc, mask, factors=factors.get("mc"))
         return {"fm": fm, "mc": mc}, {"fm": opt_fm, "mc": opt_mc}
 
-    def _train_step(self, nets: dict[str, Params], opt: dict[str, AdamState], batch: Batch, current: Batch,
-                    fm_batch: Batch | None, mc_batch: Batch | None, kind_codes: Tensor, ddpg_mask: Tensor,
-                    motivation_mask: Tensor) -> tuple[dict[str, Params], dict[str, AdamState], dict[str, Tensor]]:
-        """One update of the whole population (pure: returns new tensors). Compiled as one graph."""
+    def _train_step(self, nets: dict[str, Params], opt: dict[str, AdamState], data: Tensor, rows: Tensor,
+                    current: Batch, motivation_data: Tensor, fm_rows: Tensor | None, mc_rows: Tensor | None,
+                    kind_codes: Tensor, ddpg_mask: Tensor, motivation_mask: Tensor, adam: AdamFactors | None,
+                    ) -> tuple[dict[str, Params], dict[str, AdamState], dict[str, Tensor]]:
+        """One update of the whole population (pure: returns new tensors). Compiled as one graph.
+
+        The minibatches are gathered here, at ``rows`` of the buffers' ``data``; ``adam`` holds each
+        network's Adam bias corrections, one row per :data:`OPTIMISED` network, computed on the host
+        (:func:`adam_factors`); ``None`` lets each Adam step compute its own (eager only).
+        """
         specs, settings = self.specs, self.motivation_settings
         info: dict[str, Tensor] = {}
+        factors: dict[str, AdamFactors] = {}
+        if adam is not None:
+            factors = {name: AdamFactors(adam.step_size[k], adam.bias2_sqrt[k]) for k, name in enumerate(OPTIMISED)}
+        batch = self.buffer.gather(data, rows)
+        fm_batch = mc_batch = None
+        if fm_rows is not None and mc_rows is not None:
+            fm_batch = self.motivation_buffer.gather(motivation_data, fm_rows)
+            mc_batch = self.motivation_buffer.gather(motivation_data, mc_rows)
         r_i: Tensor | float = 0.0
         if self.uses_motivation:
             e = forward_model_error(nets["fm"], specs["fm"], batch["obs"], batch["action"], batch["next_obs"])
@@ -277,20 +327,35 @@ class PopulationAgent:
             r_i = intrinsic_reward(kind_codes, e, e_hat, settings)
         ddpg_nets = {k: nets[k] for k in ("actor", "critic", "actor_target", "critic_target")}
         ddpg_opt = {k: opt[k] for k in ("actor", "critic")}
-        new_nets, new_opt, info["critic_loss"] = ddpg_update(ddpg_nets, ddpg_opt, specs, batch, r_i, ddpg_mask, self.ddpg_settings)
+        new_nets, new_opt, info["critic_loss"] = ddpg_update(ddpg_nets, ddpg_opt, specs, batch, r_i, ddpg_mask,
+                                                               self.ddpg_settings, factors)
+        # The next action of each agent, by the actor just updated (reused by act(), see _greedy_now).
+        info["next_action"] = mlp_forward(new_nets["actor"], specs["actor"], current["next_obs"])[:, 0]
         mot = {"fm": nets["fm"], "mc": nets["mc"]}
         mot_opt = {"fm": opt["fm"], "mc": opt["mc"]}
         if self.uses_motivation:
             if fm_batch is None or mc_batch is None:
-                mot, mot_opt, e_cur, e_hat_cur = self._motivation_online(mot, mot_opt, current, motivation_mask)
+                mot, mot_opt, e_cur, e_hat_cur = self._motivation_online(mot, mot_opt, current, motivation_mask, factors)
             else:
                 # The current transition's own error and estimate, with the modules before this step.
                 e_cur = forward_model_error(nets["fm"], specs["fm"], current["obs"], current["action"], current["next_obs"])
                 e_hat_cur = estimate_error(nets["mc"], specs["mc"], current["obs"], current["action"])
-                mot, mot_opt = self._motivation_replay(mot, mot_opt, fm_batch, mc_batch, motivation_mask)
+                mot, mot_opt = self._motivation_replay(mot, mot_opt, fm_batch, mc_batch, motivation_mask, factors)
             info["intrinsic"] = intrinsic_reward(kind_codes, e_cur, e_hat_cur, settings)[:, 0]
             info["error"], info["estimate"] = e_cur[:, 0], e_hat_cur[:, 0]
         return {**new_nets, **mot}, {**new_opt, **mot_opt}, info
+
+    def _adam_steps_after(self, ddpg_mask: np.ndarray, motivation_mask: np.ndarray) -> np.ndarray:
+        """Each :data:`OPTIMISED` network's step counts after this update, ``[4, P]``, from host copies of
+        the counters (reading the four counter tensors back would cost more than the rest of the work)."""
+        steps = self._adam_steps.copy()
+        steps[:2] += ddpg_mask
+        steps[2:] += motivation_mask
+        return steps
+
+    def _adam_factors(self, steps_after: np.ndarray) -> AdamFactors | None:
+        """The Adam bias corrections of this update, one row per :data:`OPTIMISED` network."""
+        return adam_factors(steps_after, self._learning_rates, self.dtype)
 
     def observe(self, indices: Sequence[int] | np.ndarray, obs: np.ndarray, action: np.ndarray, reward: np.ndarray,
                 next_obs: np.ndarray, done: np.ndarray) -> dict[str, np.ndarray]:
@@ -309,33 +374,41 @@ class PopulationAgent:
             raise ValueError(f"reward and done must have shape ({n},), got {np.shape(reward)} and {np.shape(done)}")
         for name, value in (("obs", obs), ("action", action), ("reward", reward), ("next_obs", next_obs)):
             _check_finite(name, value, idx)
-        t = lambda x: torch.as_tensor(np.asarray(x, dtype=self.np_dtype))  # noqa: E731
-        self.buffer.add(idx, t(obs), t(action), t(reward), t(next_obs), t(done))
+        self.buffer.add(idx, obs, action, reward, next_obs, done)
         if self.motivation_buffer is not self.buffer:
-            self.motivation_buffer.add(idx, t(obs), t(action), t(reward), t(next_obs), t(done))
+            self.motivation_buffer.add(idx, obs, action, reward, next_obs, done)
         stepping = np.zeros(self.population, dtype=bool)
         stepping[idx] = True
         ddpg_mask = stepping & (self.buffer.size > self.config.batch_size)
-        batch = self.buffer.sample(self.config.batch_size, self.samplers["replay"], ddpg_mask)
+        rows = self.buffer.draw_rows(self.config.batch_size, self.samplers["replay"], ddpg_mask)
         current = {
             "obs": self._padded(np.asarray(obs), idx, self.obs_dim),
             "action": self._padded(np.asarray(action), idx, self.action_dim),
             "next_obs": self._padded(np.asarray(next_obs), idx, self.obs_dim),
         }
-        fm_batch = mc_batch = None
+        fm_rows = mc_rows = None
         if self.config.motivation_training == "replay":
             motivation_mask = stepping & (self.motivation_buffer.size > self.config.motivation_batch_size)
             if self.uses_motivation:
                 b = self.config.motivation_batch_size
-                fm_batch = self.motivation_buffer.sample(b, self.samplers["fm_replay"], motivation_mask)
-                mc_batch = self.motivation_buffer.sample(b, self.samplers["mc_replay"], motivation_mask)
+                fm_rows = self.motivation_buffer.draw_rows(b, self.samplers["fm_replay"], motivation_mask)
+                mc_rows = self.motivation_buffer.draw_rows(b, self.samplers["mc_replay"], motivation_mask)
         else:
             motivation_mask = stepping
+        steps_after = self._adam_steps_after(ddpg_mask, motivation_mask)
         self.nets, self.opt, info = self._step_fn(
-            self.nets, self.opt, batch, current, fm_batch, mc_batch, self.kind_codes,
-            torch.from_numpy(ddpg_mask), torch.from_numpy(motivation_mask))
+            self.nets, self.opt, self.buffer.data, rows, current, self.motivation_buffer.data, fm_rows, mc_rows,
+            self.kind_codes, torch.from_numpy(ddpg_mask), torch.from_numpy(motivation_mask),
+            self._adam_factors(steps_after))
+        self._adam_steps = steps_after
         self.updates += ddpg_mask
-        out = {k: v.detach()[idx].numpy().astype(np.float64) for k, v in info.items()}
+        position = np.full(self.population, -1, dtype=np.int64)
+        position[idx] = np.arange(n)
+        actor = self.nets["actor"]
+        self._next_actions = _NextActions(position, np.array(next_obs, dtype=self.np_dtype),
+                                          info.pop("next_action").detach().numpy()[idx].astype(self.np_dtype),
+                                          actor, actor._version)
+        out = {k: v.detach().numpy()[idx].astype(np.float64) for k, v in info.items()}
         if "intrinsic" not in out:
             out["intrinsic"] = np.zeros(n)
         return out
@@ -388,6 +461,8 @@ class PopulationAgent:
         for name, o in self.opt.items():
             for part in ("m", "v", "t"):
                 o[part][index] = state["opt"][name][part]
+        for k, name in enumerate(OPTIMISED):
+            self._adam_steps[k, index] = float(self.opt[name]["t"][index])
         self.buffer.set_state(index, state["buffer"])
         if self.motivation_buffer is not self.buffer:
             self.motivation_buffer.set_state(index, state["motivation_buffer"])

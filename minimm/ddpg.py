@@ -15,10 +15,9 @@ from dataclasses import dataclass
 
 import torch
 from torch import Tensor
-from torch.func import grad
 
-from minimm.networks import MLPSpec, Params, mlp_forward
-from minimm.optim import AdamState, adam_step, soft_update
+from minimm.networks import MLPSpec, Params, layerwise_grad, mlp_forward
+from minimm.optim import AdamFactors, AdamState, adam_step, soft_update
 from minimm.replay import Batch
 
 
@@ -65,19 +64,24 @@ def actor_loss(actor: Params, actor_spec: MLPSpec, critic: Params, critic_spec: 
 def ddpg_update(
     nets: dict[str, Params], opt: dict[str, AdamState], specs: dict[str, MLPSpec], batch: Batch,
     intrinsic: Tensor | float, mask: Tensor, settings: DDPGSettings,
+    factors: dict[str, AdamFactors] | None = None,
 ) -> tuple[dict[str, Params], dict[str, AdamState], Tensor]:
     """One DDPG update (steps 1-4 above) for the agents in ``mask``.
 
     ``nets`` holds ``actor``, ``critic``, ``actor_target``, ``critic_target``; ``opt`` the Adam states of
-    ``actor`` and ``critic``. Returns the new networks, the new optimiser states and each agent's critic
-    loss before the step (``[P]``).
+    ``actor`` and ``critic``; ``factors`` their :func:`~minimm.optim.adam_factors` (needed under
+    ``torch.compile``; computed from ``opt`` when omitted). Returns the new networks, the new optimiser
+    states and each agent's critic loss before the step (``[P]``).
     """
+    factors = factors or {}
     a_spec, c_spec = specs["actor"], specs["critic"]
     y = critic_target(nets["actor_target"], nets["critic_target"], a_spec, c_spec, batch, intrinsic, settings.gamma)
-    g_critic, loss = grad(critic_loss, has_aux=True)(nets["critic"], c_spec, batch["obs"], batch["action"], y)
-    critic, opt_critic = adam_step(nets["critic"], g_critic, opt["critic"], settings.lr_critic, mask)
-    g_actor = grad(actor_loss)(nets["actor"], a_spec, critic, c_spec, batch["obs"])
-    actor, opt_actor = adam_step(nets["actor"], g_actor, opt["actor"], settings.lr_actor, mask)
+    g_critic, loss = layerwise_grad(critic_loss, has_aux=True)(nets["critic"], c_spec, batch["obs"], batch["action"], y)
+    critic, opt_critic = adam_step(nets["critic"], g_critic, opt["critic"], settings.lr_critic, mask,
+                                       factors=factors.get("critic"))
+    g_actor = layerwise_grad(actor_loss)(nets["actor"], a_spec, critic, c_spec, batch["obs"])
+    actor, opt_actor = adam_step(nets["actor"], g_actor, opt["actor"], settings.lr_actor, mask,
+                                     factors=factors.get("actor"))
     new_nets = {
         "actor": actor,
         "critic": critic,

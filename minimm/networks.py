@@ -3,8 +3,8 @@
 Every network is a two-hidden-layer perceptron (paper §V, "two-layer neural networks"). All its
 parameters live in one flat tensor ``[P, n_params]`` stacked on a leading population axis ``P``; the
 weights ``[P, in, out]`` and biases ``[P, 1, out]`` are views into it (:func:`layers`). One tensor per
-network keeps the optimiser to a dozen operations, and the forward pass is ``torch.baddbmm``: one batched
-matrix product runs all P agents at once, and agent i only ever touches row i, so agents stay independent.
+network keeps the optimiser to a dozen operations, and a layer is one batched matrix product
+(:func:`linear`) that runs all P agents at once; agent i only ever touches row i, so agents stay independent.
 
 Initialisation follows the authors' 2020 code (REPLICATION.md §2): Xavier-uniform hidden weights, output
 weights uniform in ±``out_init`` (3e-3 for the critic, 0.3 for the others), biases as PyTorch's default
@@ -16,14 +16,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal, Sequence
+from typing import Any, Callable, Literal, Sequence
 
 import numpy as np
 import torch
 from torch import Tensor
+from torch.func import grad
 
 #: The parameters of one network for the whole population: a flat ``[P, n_params]`` tensor.
 Params = Tensor
+#: The same parameters split by layer (:func:`layers`): ``w0, b0, w1, b1, w2, b2``.
+Layers = dict[str, Tensor]
 
 
 @dataclass(frozen=True)
@@ -93,6 +96,35 @@ def layers(params: Params, spec: MLPSpec) -> dict[str, Tensor]:
     return out
 
 
+def flatten_layers(pieces: Layers, spec: MLPSpec) -> Params:
+    """The inverse of :func:`layers`: one flat ``[P, n_params]`` tensor from the six pieces."""
+    population = pieces["w0"].shape[0]
+    flat = torch.cat([pieces[f"{kind}{k}"].reshape(population, -1)
+                      for k in range(len(spec.layer_shapes())) for kind in ("w", "b")], dim=1)
+    if flat.shape[1] != spec.n_params:
+        raise ValueError(f"layers hold {flat.shape[1]} parameters per agent, expected {spec.n_params}")
+    return flat
+
+
+def layerwise_grad(loss: Callable[..., Any], has_aux: bool = False) -> Callable[..., Any]:
+    """``torch.func.grad(loss)`` with respect to its first argument, flat parameters ``[P, n_params]``,
+    where ``loss(params, spec, *args)`` takes the network's spec second.
+
+    The gradient is taken with respect to each layer and then concatenated. Taken with respect to the flat
+    tensor directly, autograd assembles it from six zero-padded slices, which the CPU compiler turned into
+    one masked loop fused with Adam: a sixth of the compiled update (benchmarks/README.md). The values are
+    the same either way.
+    """
+    def wrapped(params: Params, spec: MLPSpec, *args: Any) -> Any:
+        result = grad(lambda pieces, *rest: loss(pieces, spec, *rest), has_aux=has_aux)(layers(params, spec), *args)
+        if has_aux:
+            pieces, aux = result
+            return flatten_layers(pieces, spec), aux
+        return flatten_layers(result, spec)
+
+    return wrapped
+
+
 def init_mlp(spec: MLPSpec, generators: Sequence[np.random.Generator], dtype: torch.dtype) -> Params:
     """Stacked parameters ``[len(generators), n_params]``, agent i drawn from ``generators[i]``.
 
@@ -112,17 +144,39 @@ def init_mlp(spec: MLPSpec, generators: Sequence[np.random.Generator], dtype: to
     return torch.as_tensor(np.stack(rows), dtype=dtype)
 
 
-def mlp_forward(params: Params, spec: MLPSpec, x: Tensor, side: Tensor | None = None) -> Tensor:
+#: Layers with at most this many inputs are computed as a sum of products rather than by ``torch.bmm``.
+POINTWISE_MAX_FAN_IN = 4
+
+
+def linear(x: Tensor, w: Tensor, b: Tensor) -> Tensor:
+    """``x @ w + b`` for every agent: ``x [P, B, in]``, ``w [P, in, out]``, ``b [P, 1, out]``.
+
+    Two CPU-speed choices (measured side by side, benchmarks/README.md): ``bmm`` then a bias add rather
+    than ``baddbmm``, which first copies the bias into its output and was 1.7× slower at these sizes
+    (compiled, the add fuses into the next ReLU); and for a first layer with only a few inputs (Mountain
+    Car's 2 or 3) a sum of broadcast products, which the compiler fuses into one loop, where a batched
+    matrix product with so short an inner dimension ran several times slower per element than the others.
+    """
+    fan_in = w.shape[1]
+    if fan_in <= POINTWISE_MAX_FAN_IN:
+        out = b
+        for k in range(fan_in):
+            out = out + x[..., k:k + 1] * w[:, k:k + 1, :]
+        return out
+    return torch.bmm(x, w) + b
+
+
+def mlp_forward(params: Params | Layers, spec: MLPSpec, x: Tensor, side: Tensor | None = None) -> Tensor:
     """Apply the network to ``x`` of shape ``[P, B, in_dim]``; ``side`` is ``[P, B, side_dim]``.
 
-    Returns ``[P, B, out_dim]``.
+    ``params`` is the flat tensor or its :func:`layers`. Returns ``[P, B, out_dim]``.
     """
-    p = layers(params, spec)
-    h = torch.relu(torch.baddbmm(p["b0"], x, p["w0"]))
+    p = params if isinstance(params, dict) else layers(params, spec)
+    h = torch.relu(linear(x, p["w0"], p["b0"]))
     if spec.side_dim:
         if side is None:
             raise ValueError("this network takes a side input (the critic's action); none was given")
         h = torch.cat([h, side], dim=-1)
-    h = torch.relu(torch.baddbmm(p["b1"], h, p["w1"]))
-    out = torch.baddbmm(p["b2"], h, p["w2"])
+    h = torch.relu(linear(h, p["w1"], p["b1"]))
+    out = linear(h, p["w2"], p["b2"])
     return torch.tanh(out) if spec.output == "tanh" else out

@@ -8,8 +8,9 @@ buffer is still too small, share one batched update without being changed by it.
 
 from __future__ import annotations
 
-from typing import TypedDict
+from typing import NamedTuple, TypedDict
 
+import numpy as np
 import torch
 from torch import Tensor
 
@@ -24,6 +25,34 @@ class AdamState(TypedDict):
     # Kept as a [P] tensor, not a 0-dim one: under torch.compile an in-place 0-dim counter lost its
     # update (PERFORMANCE.md); we never update it in place anyway.
     t: Tensor
+
+
+class AdamFactors(NamedTuple):
+    """The per-agent scalars of one Adam step ``[P]``: ``step_size`` = lr / (1 − β₁ᵗ) and
+    ``bias2_sqrt`` = √(1 − β₂ᵗ), with t the agent's step count after this step."""
+
+    step_size: Tensor
+    bias2_sqrt: Tensor
+
+
+def adam_factors(steps_after: np.ndarray | Tensor, lr: float | np.ndarray, dtype: torch.dtype,
+                 betas: tuple[float, float] = (0.9, 0.999)) -> AdamFactors:
+    """Adam's bias corrections for step counts ``steps_after`` ``[P]``, computed in float64 as
+    ``torch.optim.Adam`` computes them (Python floats), then cast to ``dtype``. Any shape works, with
+    ``lr`` broadcast against it (several networks at once: ``[N, P]`` counts, ``[N, 1]`` rates).
+
+    Agents at t = 0 (never stepped, masked now) get t = 1: their step is discarded anyway.
+
+    Why a separate function: computed inside the compiled update, ``β ** t`` was evaluated again for every
+    16 parameters (the compiler inlines it into the loop over parameters), a fifth of the update's time.
+    :class:`~minimm.agents.PopulationAgent` computes these on the host from the step counters and passes
+    them in (benchmarks/README.md).
+    """
+    t = np.maximum(np.asarray(steps_after, dtype=np.float64), 1.0)
+    beta1, beta2 = betas
+    step_size = lr / (1.0 - beta1**t)
+    bias2_sqrt = np.sqrt(1.0 - beta2**t)
+    return AdamFactors(torch.as_tensor(step_size, dtype=dtype), torch.as_tensor(bias2_sqrt, dtype=dtype))
 
 
 def adam_init(params: Params) -> AdamState:
@@ -45,19 +74,25 @@ def adam_step(
     mask: Tensor,
     betas: tuple[float, float] = (0.9, 0.999),
     eps: float = 1e-8,
+    factors: AdamFactors | None = None,
 ) -> tuple[Params, AdamState]:
-    """One Adam step for the agents where ``mask`` (bool ``[P]``) is true; returns new params and state."""
+    """One Adam step for the agents where ``mask`` (bool ``[P]``) is true; returns new params and state.
+
+    ``factors`` are :func:`adam_factors` of the step counts after this step; without them they are
+    computed here from ``state["t"]`` (on the host: ``state["t"]`` must then be a concrete tensor, not
+    one inside a compiled graph).
+    """
     beta1, beta2 = betas
     t = state["t"] + mask.to(state["t"].dtype)
-    # Agents at t = 0 (never stepped, masked now) would divide by zero: their result is discarded anyway.
-    t_safe = t.clamp(min=1.0)
-    bias1 = _per_agent(1.0 - beta1**t_safe, params)
-    bias2_sqrt = _per_agent((1.0 - beta2**t_safe).sqrt(), params)
+    if factors is None:
+        factors = adam_factors(t.detach().cpu().numpy(), lr, params.dtype, betas)
+    step_size = _per_agent(factors.step_size, params)
+    bias2_sqrt = _per_agent(factors.bias2_sqrt, params)
     keep = _per_agent(mask, params)
     m = torch.lerp(state["m"], grads, 1.0 - beta1)
     v = state["v"] * beta2 + (1.0 - beta2) * grads * grads
     denom = v.sqrt() / bias2_sqrt + eps
-    stepped = params - (lr / bias1) * (m / denom)
+    stepped = params - step_size * (m / denom)
     return torch.where(keep, stepped, params), AdamState(
         m=torch.where(keep, m, state["m"]), v=torch.where(keep, v, state["v"]), t=t)
 

@@ -16,6 +16,7 @@ from torch import Tensor
 from minimm.rng import BlockStream
 
 Batch = dict[str, Tensor]
+ArrayLike = np.ndarray | Tensor
 
 
 class ReplayBuffer:
@@ -38,6 +39,7 @@ class ReplayBuffer:
             self.columns[name] = slice(start, start + width)
             start += width
         self.data = torch.zeros(population, capacity, start, dtype=dtype)
+        self._data_np = self.data.numpy()  # shares memory with data
         self.size = np.zeros(population, dtype=np.int64)
         self.pointer = np.zeros(population, dtype=np.int64)
 
@@ -47,17 +49,23 @@ class ReplayBuffer:
         batch["done"] = batch["done"].squeeze(-1)
         return batch
 
-    def add(self, indices: np.ndarray, obs: Tensor, action: Tensor, reward: Tensor, next_obs: Tensor, done: Tensor) -> None:
-        """Append one transition for each agent in ``indices`` (row k of each argument is agent indices[k])."""
-        idx = torch.as_tensor(indices, dtype=torch.long)
-        pos = torch.as_tensor(self.pointer[indices], dtype=torch.long)
-        parts = [obs, action, reward.unsqueeze(-1), next_obs, done.unsqueeze(-1)]
-        self.data[idx, pos] = torch.cat([x.to(self.data.dtype) for x in parts], dim=-1)
-        self.pointer[indices] = (self.pointer[indices] + 1) % self.capacity
+    def add(self, indices: np.ndarray, obs: ArrayLike, action: ArrayLike, reward: ArrayLike, next_obs: ArrayLike,
+            done: ArrayLike) -> None:
+        """Append one transition for each agent in ``indices`` (row k of each argument is agent indices[k]).
+
+        The arguments may be numpy arrays or tensors; they are written through a numpy view of
+        :attr:`data` (one fancy assignment, several times cheaper than the same write as a tensor op).
+        """
+        indices = np.asarray(indices, dtype=np.int64)
+        pos = self.pointer[indices]
+        parts = [np.asarray(x) for x in (obs, action, reward, next_obs, done)]
+        parts[2], parts[4] = parts[2][:, None], parts[4][:, None]
+        self._data_np[indices, pos] = np.concatenate(parts, axis=1)
+        self.pointer[indices] = (pos + 1) % self.capacity
         self.size[indices] = np.minimum(self.size[indices] + 1, self.capacity)
 
-    def sample(self, batch_size: int, stream: BlockStream, mask: np.ndarray) -> Batch:
-        """A minibatch ``[P, batch_size, …]`` for every agent; rows of agents outside ``mask`` are filler.
+    def draw_rows(self, batch_size: int, stream: BlockStream, mask: np.ndarray) -> Tensor:
+        """Row indices ``[P, batch_size]`` of a minibatch; rows of agents outside ``mask`` are 0 (filler).
 
         Only agents in ``mask`` draw from ``stream`` (uniform numbers u give the rows ⌊u · size⌋).
         """
@@ -68,8 +76,20 @@ class ReplayBuffer:
                 raise RuntimeError(f"agent(s) {drawing[self.size[drawing] == 0].tolist()} sample from an empty replay buffer")
             u = stream.draw(drawing, batch_size)
             rows[drawing] = (u * self.size[drawing, None]).astype(np.int64)
-        picked = torch.gather(self.data, 1, torch.from_numpy(rows).unsqueeze(-1).expand(-1, -1, self.data.shape[-1]))
+        return torch.from_numpy(rows)
+
+    def gather(self, data: Tensor, rows: Tensor) -> Batch:
+        """The minibatch ``[P, B, …]`` at ``rows`` of ``data`` (this buffer's :attr:`data`, passed in so that
+        a compiled update can take it as an input and fuse the gather into its first layers)."""
+        picked = torch.gather(data, 1, rows.unsqueeze(-1).expand(-1, -1, data.shape[-1]))
         return self._split(picked)
+
+    def sample(self, batch_size: int, stream: BlockStream, mask: np.ndarray) -> Batch:
+        """A minibatch ``[P, batch_size, …]`` for every agent; rows of agents outside ``mask`` are filler.
+
+        Only agents in ``mask`` draw from ``stream`` (:meth:`draw_rows`, then :meth:`gather`).
+        """
+        return self.gather(self.data, self.draw_rows(batch_size, stream, mask))
 
     def transitions(self, index: int) -> Batch:
         """All transitions agent ``index`` holds, in storage order (views)."""

@@ -36,11 +36,18 @@ class BlockStream:
         if n > self.block:
             raise ValueError(f"cannot draw {n} numbers from blocks of {self.block}")
         idx = np.asarray(indices, dtype=np.int64)
+        pos = self.pos[idx]
         # The rest of a block too short for the draw is skipped: with n dividing block, nothing is.
-        for i in idx[self.pos[idx] + n > self.block]:
-            self._refill(int(i))
-        out = self.buffer[idx[:, None], self.pos[idx][:, None] + np.arange(n)]
-        self.pos[idx] += n
+        short = pos + n > self.block
+        if short.any():
+            for i in idx[short]:
+                self._refill(int(i))
+            pos = self.pos[idx]
+        if len(idx) and (pos == pos[0]).all():  # the usual case: every agent at the same place in its block
+            out = self.buffer[idx, pos[0]:pos[0] + n]
+        else:
+            out = self.buffer[idx[:, None], pos[:, None] + np.arange(n)]
+        self.pos[idx] = pos + n
         return out
 
     def get_state(self, index: int) -> dict[str, Any]:

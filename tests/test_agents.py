@@ -55,6 +55,54 @@ def test_population_member_follows_the_agent_trained_alone():
         assert a["generators"] == b["generators"]
 
 
+@pytest.mark.parametrize("training", ["online", "replay"])
+def test_compiled_update_equals_the_eager_update(training):
+    """The compiled update (Adam factors from the host, gathers inside the graph) computes what eager code
+    does with each Adam step computing its own factors from its own learning rate."""
+    kw = dict(dtype="float64", max_episode_steps=60, motivation_training=training, motivation_batch_size=16,
+              motivation_buffer_size=500)
+    kinds = ["gated", "meta_critic", "baseline"]
+    runs = {}
+    for compiled in (False, True):
+        trainer = Trainer([preset("mountaincar", k, seed=i, compile=compiled, **kw) for i, k in enumerate(kinds)])
+        if not compiled:
+            trainer.agent._adam_factors = lambda steps: None  # type: ignore[method-assign]
+        trainer.run(max_agent_steps=3 * 200)
+        runs[compiled] = trainer.agent
+    assert runs[True].updates.tolist() == runs[False].updates.tolist() == [200 - 64] * 3
+    for name in runs[False].nets:
+        torch.testing.assert_close(runs[True].nets[name], runs[False].nets[name], rtol=1e-9, atol=1e-11)
+    for name in runs[False].opt:
+        assert torch.equal(runs[True].opt[name]["t"], runs[False].opt[name]["t"])
+
+
+def test_act_reuses_the_actions_of_the_last_update_and_notices_changed_weights():
+    agent = PopulationAgent([preset("mountaincar", "gated", seed=s, dtype="float64", compile=False) for s in (0, 1, 2)], 2, 1)
+    g = np.random.default_rng(0)
+    idx = np.arange(3)
+    obs = g.uniform(-1, 0.5, size=(3, 2))
+    for _ in range(70):  # past the batch size, so the actor is updated
+        action = agent.act(obs, idx)
+        next_obs = g.uniform(-1, 0.5, size=(3, 2))
+        agent.observe(idx, obs, action, -0.1 * np.ones(3), next_obs, np.zeros(3))
+        obs = next_obs
+    greedy = agent.greedy_actions(agent.nets["actor"], obs, idx)
+    np.testing.assert_allclose(agent.act(obs, idx, explore=False), greedy, rtol=1e-12, atol=1e-14)
+    # One agent's episode starts again: its new state is not one the update saw; the others reuse theirs.
+    fresh = obs.copy()
+    fresh[1] = [-0.5, 0.0]
+    np.testing.assert_allclose(agent.act(fresh, idx, explore=False), agent.greedy_actions(agent.nets["actor"], fresh, idx),
+                               rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(agent.act(obs[[2, 0]], [2, 0], explore=False), greedy[[2, 0]], rtol=1e-12, atol=1e-14)
+    # Weights changed in place after the update: the reused actions are stale and must not be used.
+    agent.nets["actor"][1] += 0.1
+    changed = agent.act(obs, idx, explore=False)
+    assert changed[1] != pytest.approx(greedy[1]) and changed[[0, 2]] == pytest.approx(greedy[[0, 2]])
+    np.testing.assert_array_equal(changed, agent.greedy_actions(agent.nets["actor"], obs, idx))
+    with pytest.raises(FloatingPointError, match="state"):
+        agent.act(np.full((3, 2), np.nan), idx)
+
+
 def test_agents_with_one_seed_start_alike_whatever_their_kind():
     configs = [preset("mountaincar", k, seed=3, compile=False) for k in ("baseline", "gated")]
     agent = PopulationAgent(configs, 2, 1)

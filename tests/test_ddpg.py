@@ -7,7 +7,7 @@ import torch
 
 from minimm.ddpg import DDPGSettings, critic_target, ddpg_update
 from minimm.networks import actor_spec, critic_spec, init_mlp, layers, mlp_forward
-from minimm.optim import adam_init, adam_step, soft_update
+from minimm.optim import adam_factors, adam_init, adam_step, soft_update
 
 OBS, ACT, HIDDEN = 2, 1, (3, 2)
 
@@ -152,6 +152,24 @@ def test_adam_matches_torch_optim_over_many_masked_steps():
         for k, p in layers(params, spec).items():
             torch.testing.assert_close(p[i], ps[k].detach(), rtol=1e-13, atol=1e-15)
         assert state["t"][i].item() == sum(m[i] for m in masks)
+
+
+def test_adam_factors_by_hand():
+    """t = 1: lr / (1 - 0.9) and sqrt(1 - 0.999); t = 0 counts as 1; t = 2: lr / 0.19 and sqrt(1 - 0.999²)."""
+    f = adam_factors(np.array([[0.0, 1.0, 2.0], [1.0, 1.0, 1.0]]), np.array([[1e-3], [2e-3]]), torch.float64)
+    torch.testing.assert_close(f.step_size, torch.tensor([[1e-2, 1e-2, 1e-3 / 0.19], [2e-2, 2e-2, 2e-2]], dtype=torch.float64))
+    torch.testing.assert_close(f.bias2_sqrt[0], torch.tensor([0.001, 0.001, 1 - 0.999**2], dtype=torch.float64).sqrt())
+    assert adam_factors(np.array([3.0]), 1e-3, torch.float32).step_size.dtype == torch.float32
+
+
+def test_adam_step_with_given_factors_equals_adam_step_without():
+    params = torch.tensor(np.random.default_rng(0).normal(size=(3, 5)))
+    state = adam_init(params)
+    state["t"] = torch.tensor([0.0, 4.0, 9.0], dtype=torch.float64)
+    grads, mask = torch.ones_like(params), torch.tensor([True, True, False])
+    plain = adam_step(params, grads, state, 1e-3, mask)
+    given = adam_step(params, grads, state, 1e-3, mask, factors=adam_factors(state["t"] + mask, 1e-3, torch.float64))
+    assert torch.equal(plain[0], given[0]) and torch.equal(plain[1]["t"], given[1]["t"])
 
 
 def test_soft_update_is_polyak_average():

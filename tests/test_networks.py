@@ -1,0 +1,49 @@
+"""The layer primitives behind every network: ``linear``'s two paths, per-layer gradients, flattening."""
+
+import numpy as np
+import pytest
+import torch
+from torch.func import grad
+
+from minimm.networks import (POINTWISE_MAX_FAN_IN, critic_spec, flatten_layers, forward_model_spec, init_mlp,
+                             layers, layerwise_grad, linear, mlp_forward)
+
+
+@pytest.mark.parametrize("fan_in", [1, 2, POINTWISE_MAX_FAN_IN, POINTWISE_MAX_FAN_IN + 1, 30])
+def test_linear_is_x_times_w_plus_b_on_both_paths(fan_in):
+    """Small fan-in takes the sum-of-products path, larger the bmm path: both are x @ w + b per agent."""
+    g = np.random.default_rng(fan_in)
+    x, w, b = (torch.tensor(g.normal(size=s)) for s in ((3, 5, fan_in), (3, fan_in, 7), (3, 1, 7)))
+    out = linear(x, w, b)
+    assert out.shape == (3, 5, 7)
+    for i in range(3):
+        np.testing.assert_allclose(out[i].numpy(), x[i].numpy() @ w[i].numpy() + b[i].numpy(), rtol=1e-12, atol=1e-14)
+
+
+def test_flatten_layers_inverts_layers_and_checks_the_count():
+    spec = critic_spec(2, 1, (6, 5))
+    params = init_mlp(spec, [np.random.default_rng(s) for s in range(2)], torch.float64)
+    pieces = layers(params, spec)
+    assert torch.equal(flatten_layers(pieces, spec), params)
+    pieces["w1"] = pieces["w1"][:, :-1]
+    with pytest.raises(ValueError, match="parameters per agent"):
+        flatten_layers(pieces, spec)
+
+
+def test_layerwise_grad_equals_the_gradient_of_the_flat_parameters():
+    spec = forward_model_spec(3, 2, (8, 6))
+    params = init_mlp(spec, [np.random.default_rng(s) for s in range(3)], torch.float64)
+    g = np.random.default_rng(7)
+    x, y = torch.tensor(g.normal(size=(3, 10, 5))), torch.tensor(g.normal(size=(3, 10, 3)))
+
+    def loss(p, spec, x, y):
+        err = (mlp_forward(p, spec, x) - y).pow(2).mean(dim=(1, 2))
+        return err.sum(), err.detach()
+
+    flat, aux_flat = grad(loss, has_aux=True)(params, spec, x, y)
+    by_layer, aux = layerwise_grad(loss, has_aux=True)(params, spec, x, y)
+    assert by_layer.shape == params.shape
+    torch.testing.assert_close(by_layer, flat, rtol=1e-13, atol=1e-15)
+    assert torch.equal(aux, aux_flat)
+    plain = layerwise_grad(lambda p, spec, x, y: loss(p, spec, x, y)[0])(params, spec, x, y)
+    assert torch.equal(plain, by_layer)
