@@ -353,7 +353,7 @@ class PopulationAgent:
         steps[2:] += motivation_mask
         return steps
 
-    def _adam_factors(self, steps_after: np.ndarray) -> AdamFactors | None:
+    def _adam_factors(self, steps_after: np.ndarray) -> AdamFactors:
         """The Adam bias corrections of this update, one row per :data:`OPTIMISED` network."""
         return adam_factors(steps_after, self._learning_rates, self.dtype)
 

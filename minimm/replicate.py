@@ -17,6 +17,7 @@ import multiprocessing as mp
 import os
 import platform
 import signal
+import subprocess
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -108,6 +109,20 @@ def _episodes_on_disk(grid: Grid) -> dict[str, int]:
     return done
 
 
+def code_revision() -> str | None:
+    """The git commit of the minimm being run (``-dirty`` when its package folder has uncommitted changes),
+    or None outside a git checkout: ``minimm_version`` alone does not say which code a session ran."""
+    package = Path(__file__).resolve().parent
+    try:
+        commit = subprocess.run(["git", "-C", str(package), "rev-parse", "--short=12", "HEAD"], capture_output=True,
+                                text=True, timeout=10, check=True).stdout.strip()
+        changes = subprocess.run(["git", "-C", str(package), "status", "--porcelain", "--", "."], capture_output=True,
+                                 text=True, timeout=10, check=True).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return f"{commit}-dirty" if changes else commit
+
+
 def _write_experiment(grid: Grid, wall_time: float, steps_per_s: float | None, workers: int,
                       backend: dict[str, Any] | None = None) -> None:
     """Add this session to ``experiment.json``; ``backend`` describes a non-local backend (e.g. the Ray cluster)."""
@@ -123,7 +138,7 @@ def _write_experiment(grid: Grid, wall_time: float, steps_per_s: float | None, w
     sessions = previous.get("sessions", []) + [{
         "finished": time.strftime("%Y-%m-%dT%H:%M:%S"), "wall_time_s": round(wall_time, 1),
         "agent_steps_per_s": None if steps_per_s is None else round(steps_per_s, 1), "workers": workers,
-        "minimm_version": __version__, **(backend or {}),
+        "minimm_version": __version__, "code": code_revision(), **(backend or {}),
     }]
     data = {
         "environment": grid.env,

@@ -10,11 +10,12 @@ from pathlib import Path
 
 import pytest
 
+import minimm
 import minimm.replicate as replicate_module
 from minimm import __version__
 from minimm.cli import main
 from minimm.config import preset
-from minimm.replicate import make_grid, populations, replicate, split
+from minimm.replicate import code_revision, make_grid, populations, replicate, split
 from minimm.results import ResultsError, load_run, run_name
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -121,10 +122,19 @@ def test_grid_completes_with_every_file_and_the_experiment_record(uninterrupted)
     assert experiment["machine"]["cores"] == os.cpu_count()
     (session,) = experiment["sessions"]
     assert session["workers"] == 2 and "backend" not in session
+    assert session["code"] == code_revision()
     assert experiment["wall_time_s"] == session["wall_time_s"] > 0
     # agent-steps/s is the training steps the records hold over the session's wall time
     steps = sum(sum(r.records["train_length"]) for r in runs.values())
     assert session["agent_steps_per_s"] == pytest.approx(steps / session["wall_time_s"], rel=0.05)
+
+
+def test_code_revision_names_the_checkout_or_nothing(tmp_path, monkeypatch):
+    revision = code_revision()
+    if (Path(minimm.__file__).resolve().parent.parent / ".git").exists():
+        assert revision is not None and len(revision.split("-")[0]) == 12
+    monkeypatch.setattr(subprocess, "run", lambda *a, **k: (_ for _ in ()).throw(OSError("no git")))
+    assert code_revision() is None
 
 
 def test_each_population_trains_as_split_says(uninterrupted):
