@@ -37,7 +37,7 @@ from typing import Any
 
 from minimm.config import Config
 from minimm.replicate import (Grid, _agent_steps_on_disk, _episodes_on_disk, _raise_keyboard_interrupt,
-                              _write_experiment)
+                              _write_experiment, code_revision)
 from minimm.replicate import populations as grid_populations
 from minimm.results import ResultsError, RunStore, run_name
 
@@ -171,6 +171,7 @@ def replicate_ray(grid: Grid, address: str | None = None, populations: int | Non
     # ray.init replaces the SIGTERM handler, so ours goes in afterwards: `kill` stops the grid like Ctrl-C.
     in_main = threading.current_thread() is threading.main_thread()
     previous_handler = signal.signal(signal.SIGTERM, _raise_keyboard_interrupt) if in_main else None
+    code = code_revision()
     start = time.perf_counter()
     steps_before = _agent_steps_on_disk(grid)
     try:
@@ -212,7 +213,7 @@ def replicate_ray(grid: Grid, address: str | None = None, populations: int | Non
         elapsed = time.perf_counter() - start
         steps = _agent_steps_on_disk(grid) - steps_before
         _write_experiment(grid, elapsed, steps / elapsed if elapsed > 0 else None, len(groups),
-                          backend={"backend": "ray", "cluster_cpus": cpus, "cluster_nodes": nodes})
+                          backend={"backend": "ray", "cluster_cpus": cpus, "cluster_nodes": nodes}, code=code)
         if started:
             ray.shutdown()
     return reports

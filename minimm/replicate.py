@@ -124,7 +124,7 @@ def code_revision() -> str | None:
 
 
 def _write_experiment(grid: Grid, wall_time: float, steps_per_s: float | None, workers: int,
-                      backend: dict[str, Any] | None = None) -> None:
+                      backend: dict[str, Any] | None = None, code: str | None = None) -> None:
     """Add this session to ``experiment.json``; ``backend`` describes a non-local backend (e.g. the Ray cluster)."""
     path = grid.out / "experiment.json"
     previous: dict[str, Any] = {}
@@ -138,7 +138,7 @@ def _write_experiment(grid: Grid, wall_time: float, steps_per_s: float | None, w
     sessions = previous.get("sessions", []) + [{
         "finished": time.strftime("%Y-%m-%dT%H:%M:%S"), "wall_time_s": round(wall_time, 1),
         "agent_steps_per_s": None if steps_per_s is None else round(steps_per_s, 1), "workers": workers,
-        "minimm_version": __version__, "code": code_revision(), **(backend or {}),
+        "minimm_version": __version__, "code": code, **(backend or {}),
     }]
     data = {
         "environment": grid.env,
@@ -164,6 +164,7 @@ def replicate(grid: Grid, workers: int | None = None, progress: bool = True, pol
     for c in grid.configs:  # refuse a corrupt or foreign file now, before any worker starts
         RunStore(grid.out, c).open()
     groups = populations(grid, workers or os.cpu_count() or 1)
+    code = code_revision()  # now: the files may change while the session runs
     start = time.perf_counter()
     done_before = _episodes_on_disk(grid)
     steps_before = _agent_steps_on_disk(grid)
@@ -201,7 +202,7 @@ def replicate(grid: Grid, workers: int | None = None, progress: bool = True, pol
         signal.signal(signal.SIGTERM, previous_handler)
         elapsed = time.perf_counter() - start
         steps = _agent_steps_on_disk(grid) - steps_before
-        _write_experiment(grid, elapsed, steps / elapsed if elapsed > 0 else None, len(procs))
+        _write_experiment(grid, elapsed, steps / elapsed if elapsed > 0 else None, len(procs), code=code)
 
 
 def _raise_keyboard_interrupt(signum: int, frame: Any) -> None:

@@ -136,6 +136,15 @@ def test_negative_max_lead_is_refused_before_anything_is_written(tmp_path):
     assert not (tmp_path / "grid").exists()
 
 
+def test_a_session_records_the_code_it_started_with(tmp_path, monkeypatch):
+    revisions = iter(["started-with", "changed-meanwhile"])
+    monkeypatch.setattr(replicate_module, "code_revision", lambda: next(revisions))
+    grid = make_grid("mountaincar", runs=1, episodes=1, agents=["baseline"], out=tmp_path, **OVERRIDES)
+    replicate(grid, workers=1, progress=False, poll_s=0.1)
+    (session,) = json.loads((tmp_path / "experiment.json").read_text())["sessions"]
+    assert session["code"] == "started-with"
+
+
 def test_code_revision_names_the_checkout_or_nothing(tmp_path, monkeypatch):
     revision = code_revision()
     if (Path(minimm.__file__).resolve().parent.parent / ".git").exists():
