@@ -139,13 +139,6 @@ with tempfile.TemporaryDirectory() as tmp:
 # test below compares the runs on their **common prefix**: the first $N$ episodes, $N$ being the fewest any
 # run has. A mean over all of a longer run's episodes would favour it whenever returns improve with
 # training.
-#
-# In one population the runs drift apart: every active agent takes a step each time, so a lander that
-# crashes quickly finishes episodes many times faster than one that hovers until the 1,000-step limit.
-# When this was switched on, in the project's third session, the runs held 114 to 1,048 episodes, so $N$
-# was 114. Since then the grid has run with `--max-lead 10` (and `--workers 2`): a run more than 10
-# episodes ahead of the slowest in its population waits at an episode boundary until that run catches up. It changes no record, only the order
-# in which they are made (`tests/test_trainer.py` checks this), and $N$ now grows with the grid.
 
 # %%
 by_agent = {k: [r for r in runs if r.config.agent == k] for k in AGENT_KINDS if any(r.config.agent == k for r in runs)}

@@ -107,9 +107,6 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--workers", type=int, default=None,
                     help="worker processes, or with --backend ray populations (default: one per core; "
                          "with Ray one per CPU of the cluster, at most one run each)")
-    rp.add_argument("--max-lead", type=int, default=None, metavar="N",
-                    help="a run more than N episodes ahead of the slowest run of its population waits for it "
-                         "(the records do not change; default: no run waits)")
     rp.add_argument("--backend", choices=("local", "ray"), default="local",
                     help="local: worker processes on this machine (default); ray: one Ray task per population "
                          "(needs pip install 'minimm[ray]')")
@@ -181,12 +178,11 @@ def cmd_replicate(args: argparse.Namespace) -> int:
     if args.backend == "ray":
         from minimm.ray_backend import replicate_ray
 
-        replicate_ray(grid, address=args.address, populations=args.workers, progress=not args.quiet,
-                      max_lead=args.max_lead)
+        replicate_ray(grid, address=args.address, populations=args.workers, progress=not args.quiet)
     elif args.address is not None:
         raise ValueError("--address is the Ray cluster's address: it needs --backend ray")
     else:
-        replicate(grid, workers=args.workers, progress=not args.quiet, max_lead=args.max_lead)
+        replicate(grid, workers=args.workers, progress=not args.quiet)
     print(f"results in {grid.out}")
     print(format_table(load_experiment(grid.out)))
     return 0

@@ -110,8 +110,7 @@ def plan_populations(grid: Grid, cpus: int, populations: int | None = None) -> l
     return grid_populations(grid, count)
 
 
-def train_population(configs: list[Config], out: str, marker: str, marker_wait_s: float = 10.0,
-                     max_lead: int | None = None) -> dict[str, Any]:
+def train_population(configs: list[Config], out: str, marker: str, marker_wait_s: float = 10.0) -> dict[str, Any]:
     """Ray task: train one population to completion in ``out``; report where it ran.
 
     ``marker`` is a file the driver wrote into ``out``: a node that cannot see it within ``marker_wait_s``
@@ -130,7 +129,7 @@ def train_population(configs: list[Config], out: str, marker: str, marker_wait_s
                            "nodes, --out must be a path on a filesystem that every node shares")
     torch.set_num_threads(1)  # Ray gave this task one CPU
     start = time.perf_counter()
-    trainer = Trainer(configs, out=out, max_lead=max_lead)
+    trainer = Trainer(configs, out=out)
     try:
         trainer.run()
     finally:
@@ -140,8 +139,7 @@ def train_population(configs: list[Config], out: str, marker: str, marker_wait_s
 
 
 def replicate_ray(grid: Grid, address: str | None = None, populations: int | None = None, progress: bool = True,
-                  poll_s: float = 2.0, max_retries: int = DEFAULT_MAX_RETRIES,
-                  max_lead: int | None = None) -> list[dict[str, Any]]:
+                  poll_s: float = 2.0, max_retries: int = DEFAULT_MAX_RETRIES) -> list[dict[str, Any]]:
     """Train every unfinished run of ``grid`` as Ray tasks, one per population (:func:`plan_populations`),
     and add the session to ``experiment.json`` as :func:`minimm.replicate.replicate` does.
 
@@ -185,7 +183,7 @@ def replicate_ray(grid: Grid, address: str | None = None, populations: int | Non
         task = ray.remote(num_cpus=1, max_retries=max_retries)(train_population)
         for k, g in enumerate(groups):
             name = f"minimm {grid.env} population {k + 1}/{len(groups)}"  # also the worker's process title
-            ref = task.options(name=name).remote(g, str(out), marker.name, max_lead=max_lead)
+            ref = task.options(name=name).remote(g, str(out), marker.name)
             names[ref] = name
             pending.append(ref)
         while pending:

@@ -83,7 +83,7 @@ def populations(grid: Grid, workers: int) -> list[list[Config]]:
     return [g for g in split(grid.configs, workers) if any(done[run_name(c)] < c.episodes for c in g)]
 
 
-def _worker(configs: list[Config], out: str, parent: int, max_lead: int | None = None) -> None:
+def _worker(configs: list[Config], out: str, parent: int) -> None:
     """Train one population; exit when the parent process is gone (e.g. killed with -9)."""
     import torch
 
@@ -95,7 +95,7 @@ def _worker(configs: list[Config], out: str, parent: int, max_lead: int | None =
         if os.getppid() != parent:
             raise SystemExit("minimm replicate: parent process gone, stopping after the checkpoint")
 
-    Trainer(configs, out=out, callbacks=[orphan_check], max_lead=max_lead).run()
+    Trainer(configs, out=out, callbacks=[orphan_check]).run()
 
 
 def _episodes_on_disk(grid: Grid) -> dict[str, int]:
@@ -154,12 +154,8 @@ def _write_experiment(grid: Grid, wall_time: float, steps_per_s: float | None, w
     atomic_write_bytes(path, json.dumps(data, indent=1).encode())
 
 
-def replicate(grid: Grid, workers: int | None = None, progress: bool = True, poll_s: float = 2.0,
-              max_lead: int | None = None) -> None:
-    """Train every run of ``grid`` that is not finished, ``workers`` populations in parallel; ``max_lead``
-    as :class:`~minimm.trainer.Trainer`'s (records are the same with or without it)."""
-    if max_lead is not None and max_lead < 0:
-        raise ValueError(f"max_lead must be >= 0 (or None), got {max_lead}")
+def replicate(grid: Grid, workers: int | None = None, progress: bool = True, poll_s: float = 2.0) -> None:
+    """Train every run of ``grid`` that is not finished, ``workers`` populations in parallel."""
     grid.out.mkdir(parents=True, exist_ok=True)
     for c in grid.configs:  # refuse a corrupt or foreign file now, before any worker starts
         RunStore(grid.out, c).open()
@@ -177,7 +173,7 @@ def replicate(grid: Grid, workers: int | None = None, progress: bool = True, pol
     # `kill` (SIGTERM) stops the grid like Ctrl-C: workers end, experiment.json records the session.
     previous_handler = signal.signal(signal.SIGTERM, _raise_keyboard_interrupt)
     ctx = mp.get_context("spawn")
-    procs = [ctx.Process(target=_worker, args=(g, str(grid.out), os.getpid(), max_lead), daemon=True) for g in groups if g]
+    procs = [ctx.Process(target=_worker, args=(g, str(grid.out), os.getpid()), daemon=True) for g in groups if g]
     try:
         for p in procs:
             p.start()

@@ -60,22 +60,11 @@ class Trainer:
         The states of the visual analysis tool's snapshots (with ``snapshot_every`` > 0); default
         ``out/stateset.npz``, or for Mountain Car the 20 × 20 grid (:func:`minimm.statesets.default_stateset`).
         The snapshots are in :attr:`snapshots` (and ``out/<run>.snapshots.npz``).
-    max_lead:
-        A run more than this many training episodes ahead of the slowest unfinished run of the population
-        waits, between two of its episodes, until that run catches up; ``None`` (default): no run waits.
-        Runs whose episodes are short (a lander that crashes at once) otherwise race ahead of runs whose
-        episodes last the time limit, and a table over the episodes that all runs have stays short. Waiting
-        changes no run's records, only when they are made: agents share nothing, and a waiting agent is
-        masked out of the batched update bit for bit. It costs throughput, since the update still runs
-        over the whole population.
     """
 
     def __init__(self, configs: Sequence[Config], out: Path | str | None = None, progress: bool = False,
                  callbacks: Sequence[EpisodeCallback] = (), threads: int | None = 1,
-                 stateset: StateSet | None = None, max_lead: int | None = None) -> None:
-        if max_lead is not None and max_lead < 0:
-            raise ValueError(f"max_lead must be >= 0 (or None), got {max_lead}")
-        self.max_lead = max_lead
+                 stateset: StateSet | None = None) -> None:
         self.config = check_population(configs)
         self.configs = list(configs)
         names = [(c.agent, c.seed) for c in self.configs]
@@ -212,13 +201,6 @@ class Trainer:
         finally:
             torch.set_num_threads(threads_before)
 
-    def _within_lead(self, active: np.ndarray) -> np.ndarray | bool:
-        """The runs allowed to step now under ``max_lead``. A run only ever starts waiting when it has just
-        ended an episode (its own count is what moves it ahead), so it waits at an episode boundary."""
-        if self.max_lead is None or not active.any():
-            return True
-        return self._trained <= self._trained[active].min() + self.max_lead
-
     def _start_episodes(self) -> None:
         """Reset every unfinished run's environment and noise: the state a stopped run continues from."""
         P = self.population
@@ -264,7 +246,7 @@ class Trainer:
                     while self._testing.any():
                         self._step_tests()
                     break
-                idx = np.flatnonzero(active & self._within_lead(active))
+                idx = np.flatnonzero(active)
                 if len(idx):
                     action = self.agent.act(obs[idx], idx, explore=True)
                     next_obs, reward, terminated, truncated = self.env.step(action, idx)
@@ -320,12 +302,11 @@ class Trainer:
 
 def train(configs: Config | Sequence[Config], out: Path | str | None = None, progress: bool = False,
           callbacks: Sequence[EpisodeCallback] = (), threads: int | None = 1,
-          stateset: StateSet | None = None, max_lead: int | None = None) -> list[RunRecords]:
+          stateset: StateSet | None = None) -> list[RunRecords]:
     """Train one run or a population of runs to completion and return their records."""
     if isinstance(configs, Config):
         configs = [configs]
-    trainer = Trainer(configs, out=out, progress=progress, callbacks=callbacks, threads=threads, stateset=stateset,
-                      max_lead=max_lead)
+    trainer = Trainer(configs, out=out, progress=progress, callbacks=callbacks, threads=threads, stateset=stateset)
     try:
         return trainer.run()
     finally:

@@ -129,13 +129,6 @@ def test_grid_completes_with_every_file_and_the_experiment_record(uninterrupted)
     assert session["agent_steps_per_s"] == pytest.approx(steps / session["wall_time_s"], rel=0.05)
 
 
-def test_negative_max_lead_is_refused_before_anything_is_written(tmp_path):
-    grid = make_grid("mountaincar", runs=1, episodes=1, agents=["baseline"], out=tmp_path / "grid")
-    with pytest.raises(ValueError, match="max_lead"):
-        replicate(grid, workers=1, progress=False, max_lead=-2)
-    assert not (tmp_path / "grid").exists()
-
-
 def test_a_session_records_the_code_it_started_with(tmp_path, monkeypatch):
     revisions = iter(["started-with", "changed-meanwhile"])
     monkeypatch.setattr(replicate_module, "code_revision", lambda: next(revisions))

@@ -191,22 +191,3 @@ def test_agent_steps_per_second_is_recorded(tmp_path):
     (run,) = train(configs(seeds=(0,), episodes=1), out=tmp_path)
     meta = load_run(tmp_path / "mountaincar-gated-seed0.json").meta
     assert meta["agent_steps_per_s"] > 0 and meta["population"] == 1 and np.isfinite(run.meta["agent_steps_per_s"])
-
-
-def test_max_lead_keeps_runs_together_and_changes_no_record():
-    """Lunar Lander episodes end at different times; with max_lead=0 no run gets more than one episode ahead
-    of the slowest, and every record but the wall time is the same as without it."""
-    configs = [preset("lunarlander", k, seed=s, episodes=6, max_episode_steps=100, compile=False, dtype="float64")
-               for s, k in enumerate(["baseline", "gated", "forward_model"])]
-    spreads = {}
-    records = {}
-    for lead in (None, 0):
-        seen: list[int] = []
-        trainer = Trainer(configs, max_lead=lead, callbacks=[lambda t, i, run: seen.append(int(np.ptp(t._trained)))])
-        records[lead] = [r.records for r in trainer.run()]
-        spreads[lead] = max(seen)
-    assert spreads[0] <= 1 < spreads[None]
-    for free, held in zip(records[None], records[0]):
-        assert {k: v for k, v in free.items() if k != "wall_time"} == {k: v for k, v in held.items() if k != "wall_time"}
-    with pytest.raises(ValueError, match="max_lead"):
-        Trainer(configs, max_lead=-1)
