@@ -139,6 +139,12 @@ with tempfile.TemporaryDirectory() as tmp:
 # test below compares the runs on their **common prefix**: the first $N$ episodes, $N$ being the fewest any
 # run has. A mean over all of a longer run's episodes would favour it whenever returns improve with
 # training.
+#
+# The runs of one population drift apart in episodes: every unfinished agent takes a step each time, and
+# a lander that crashes at once ends episodes many times faster than one that hovers to the 1,000-step
+# limit (after the third session: 114 to 1,048 episodes). Holding the fast runs back would not help the
+# slow ones: the batched update costs the same whether an agent steps or is masked, so a waiting run only
+# gives up work it would have had for free. (We tried it for four minutes; `experiment.json` records it.)
 
 # %%
 by_agent = {k: [r for r in runs if r.config.agent == k] for k in AGENT_KINDS if any(r.config.agent == k for r in runs)}
