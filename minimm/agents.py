@@ -21,6 +21,10 @@ current forward model and meta-critic) and then the motivation update:
   forward model's error *before* the forward model's own step (the authors' order);
 * ``replay`` (Half Cheetah): the forward model steps on a minibatch of its own buffer first, then the
   meta-critic regresses onto the *updated* model's error on its own minibatch.
+
+The same compiled call also gathers the minibatches (their rows are drawn on the host) and computes each
+agent's greedy action in the state it has just reached, with the actor it has just produced, which
+:meth:`PopulationAgent.act` then reuses. Speed notes: benchmarks/README.md.
 """
 
 from __future__ import annotations
