@@ -44,7 +44,7 @@ def adam_factors(steps_after: np.ndarray | Tensor, lr: float | np.ndarray, dtype
     Agents at t = 0 (never stepped, masked now) get t = 1: their step is discarded anyway.
 
     Why a separate function: computed inside the compiled update, ``β ** t`` was evaluated again for every
-    16 parameters (the compiler inlines it into the loop over parameters), a fifth of the update's time.
+    16 parameters (the compiler inlined it into the loop over parameters).
     :class:`~minimm.agents.PopulationAgent` computes these on the host from the step counters and passes
     them in (benchmarks/README.md).
     """
