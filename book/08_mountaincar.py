@@ -48,7 +48,7 @@ from minimm.cli import main as minimm_cli
 from minimm.config import AGENT_KINDS, NON_IDENTITY_FIELDS, PAPER_RUNS, differences, preset
 from minimm.envs import ENV_IDS, make_population_env
 from minimm.fast import budget, fast_mode
-from minimm.plots import AGENT_COLORS, plot_curves, plot_scores
+from minimm.plots import plot_curves, plot_each_run, plot_scores
 from minimm.replicate import make_grid, replicate
 from minimm.results import load_experiment, load_run
 from minimm.statistics import detectable_difference
@@ -206,12 +206,7 @@ fig = plt.figure(figsize=(14, 5.2), layout="constrained")
 left, right = fig.subfigures(1, 2, width_ratios=[1.1, 1])
 plot_curves(runs, ax=left.subplots())
 small = right.subplots(2, 2, sharex=True, sharey=True)
-for ax, kind in zip(small.ravel(), AGENT_KINDS):
-    for r in by_agent.get(kind, []):
-        ax.plot(np.arange(1, r.episodes + 1), smooth(r.records["test_return"]), color=AGENT_COLORS[kind], lw=0.8, alpha=0.7)
-    ax.axvline(N, color="k", lw=0.6, ls=":")
-    ax.set_title(f"{AGENT_LABELS[kind]}: each run", fontsize=9)
-    ax.grid(alpha=0.3)
+plot_each_run(runs, small.ravel(), AGENT_KINDS, mark_episode=N)
 for ax in small[1]:
     ax.set_xlabel("episode")
 for ax in small[:, 0]:
@@ -245,16 +240,12 @@ for kind in by_agent:
 # printed beside it. Early, middle and late frames, then the whole run.
 
 # %%
-from minimm.animation import frame_strip, load_animation_data, show
+from minimm.animation import describe_run, frame_strip, load_animation_data, show
 
-ANIMATION = RESULTS / "animation"
+ANIMATION = RESULTS / "animation"  # its README.md has the command that made it
 anim = load_animation_data(ANIMATION, "gated", 0)
 snaps = anim.snapshots
-anim_returns = load_run(ANIMATION / "mountaincar-gated-seed0.json").records["test_return"]
-print(f"gated seed 0 with snapshots, trained alone ({ANIMATION.name}/README.md has the command): "
-      f"{len(anim_returns)} episodes (the paper's budget: {PAPER_EPISODES}), {len(snaps)} snapshots "
-      f"(episodes {snaps.episodes[0]}..{snaps.episodes[-1]}), {len(anim.stateset)} states; "
-      f"its mean test return {np.mean(anim_returns):.1f}")
+print(describe_run(anim, load_run(ANIMATION / "mountaincar-gated-seed0.json").records["test_return"], PAPER_EPISODES))
 fig = frame_strip(anim, dpi=72)
 plt.show()
 

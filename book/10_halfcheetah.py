@@ -40,13 +40,13 @@ import torch
 
 import minimm
 from minimm.analysis import (AGENT_LABELS, PAPER_TABLE_II, claims, common_episodes, curves, format_claims,
-                             format_table, instability, run_score, smooth, table,
+                             format_table, instability, run_score, table,
                              verdict_in_words)
 from minimm.cli import main as minimm_cli
 from minimm.config import NON_IDENTITY_FIELDS, PAPER_RUNS, differences, preset
 from minimm.envs import ENV_IDS, make_population_env
 from minimm.fast import budget, fast_mode
-from minimm.plots import AGENT_COLORS, plot_curves
+from minimm.plots import AGENT_COLORS, plot_curves, plot_each_run
 from minimm.replicate import PAPER_AGENTS, make_grid, replicate
 from minimm.results import load_experiment, load_run
 from minimm.statistics import holm, permutation_test, welch_t_test
@@ -209,14 +209,9 @@ if HAVE:
     left, right = fig.subfigures(1, 2, width_ratios=[1.1, 1])
     plot_curves(runs, ax=left.subplots())
     small = right.subplots(1, len(AGENTS), sharey=True)
-    for ax, kind in zip(small, AGENTS):
-        for r in by_agent.get(kind, []):
-            ax.plot(np.arange(1, r.episodes + 1), smooth(r.records["test_return"]), color=AGENT_COLORS[kind],
-                    lw=0.8, alpha=0.7)
-        ax.axvline(N, color="k", lw=0.6, ls=":")
-        ax.set_title(f"{AGENT_LABELS[kind]}: each run", fontsize=9)
+    plot_each_run(runs, small, AGENTS, mark_episode=N)
+    for ax in small:
         ax.set_xlabel("episode")
-        ax.grid(alpha=0.3)
     small[0].set_ylabel("smoothed test return")
     plt.show()
     for kind in by_agent:
@@ -241,16 +236,12 @@ else:
 # budget, printed below, is a sliver of the paper's 6,000 episodes, so this is the very start of learning.
 
 # %%
-from minimm.animation import frame_strip, load_animation_data, show
+from minimm.animation import describe_run, frame_strip, load_animation_data, show
 
-ANIMATION = RESULTS / "animation"
+ANIMATION = RESULTS / "animation"  # its README.md has the command that made it
 anim = load_animation_data(ANIMATION, "gated", 0)
 snaps = anim.snapshots
-anim_returns = load_run(ANIMATION / "halfcheetah-gated-seed0.json").records["test_return"]
-print(f"gated seed 0 with snapshots, trained alone ({ANIMATION.name}/README.md has the command): "
-      f"{len(anim_returns)} episodes (the paper's budget: {PAPER_EPISODES}), {len(snaps)} snapshots "
-      f"(episodes {snaps.episodes[0]}..{snaps.episodes[-1]}), {len(anim.stateset)} states; "
-      f"its mean test return {np.mean(anim_returns):.1f}")
+print(describe_run(anim, load_run(ANIMATION / "halfcheetah-gated-seed0.json").records["test_return"], PAPER_EPISODES))
 fig = frame_strip(anim, dpi=72)
 plt.show()
 

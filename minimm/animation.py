@@ -112,6 +112,15 @@ def robust_limits(values: np.ndarray, low: float = 1.0, high: float = 99.0) -> t
     return lo, hi
 
 
+def describe_run(data: AnimationData, test_returns: Sequence[float], paper_episodes: int) -> str:
+    """One line on a snapshot run: its episodes beside the paper's budget, its snapshots and states, and its
+    mean test return (``test_returns``: the run's records), as chapters 8–10 print it."""
+    snaps = data.snapshots
+    return (f"{snaps.agent} seed {snaps.seed} with snapshots, trained alone: {len(test_returns)} episodes (the paper's budget: "
+            f"{paper_episodes}), {len(snaps)} snapshots (episodes {snaps.episodes[0]}..{snaps.episodes[-1]}), "
+            f"{len(data.stateset)} states; its mean test return {np.mean(test_returns):.1f}")
+
+
 def panels(data: AnimationData) -> list[Panel]:
     """The panels of a run's frames, in drawing order (see the module docstring)."""
     s = data.snapshots

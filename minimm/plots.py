@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
-from minimm.analysis import AGENT_LABELS, ENV_TITLES, PAPER_TABLE_II, common_episodes, curves, run_score, table
+from minimm.analysis import AGENT_LABELS, ENV_TITLES, PAPER_TABLE_II, common_episodes, curves, run_score, smooth, table
 from minimm.config import AGENT_KINDS, ENV_NAMES
 
 if TYPE_CHECKING:
@@ -75,6 +75,28 @@ def plot_curves(runs: Sequence[RunRecords], ax: Axes | None = None, smoothing: f
     ax.legend(loc="best", fontsize="small")
     ax.grid(alpha=0.3)
     return ax
+
+
+def plot_each_run(runs: Sequence[RunRecords], axes: Sequence[Axes], agents: Sequence[str] = AGENT_KINDS,
+                  mark_episode: int | None = None, target: float | None = None, smoothing: float = 0.01) -> None:
+    """Fig. 3 run by run: one panel per agent of ``agents`` (in that order, on ``axes``), each of its runs'
+    test returns smoothed as :func:`plot_curves` smooths them, so that runs that split into groups show.
+
+    ``mark_episode`` draws a dotted line there (e.g. the common prefix that the table uses), ``target`` a
+    dashed one at that return (e.g. Lunar Lander's 200 for a solved episode). Axis labels are left to the
+    caller, whose layout decides where they go.
+    """
+    for ax, agent in zip(axes, agents):
+        for run in runs:
+            if run.config.agent == agent and run.episodes:
+                ax.plot(np.arange(1, run.episodes + 1), smooth(run.records["test_return"], alpha=smoothing),
+                        color=AGENT_COLORS.get(agent), lw=0.8, alpha=0.7)
+        if mark_episode is not None:
+            ax.axvline(mark_episode, color="k", lw=0.6, ls=":")
+        if target is not None:
+            ax.axhline(target, color="k", lw=0.6, ls="--")
+        ax.set_title(f"{AGENT_LABELS.get(agent, agent)}: each run", fontsize=9)
+        ax.grid(alpha=0.3)
 
 
 def plot_scores(runs: Sequence[RunRecords], ax: Axes | None = None) -> Axes:

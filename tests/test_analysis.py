@@ -310,6 +310,24 @@ def test_plot_scores_draws_each_run_our_interval_and_the_papers_values():
         plot_scores(runs + population("lunarlander", {"gated": [1]}), ax=ax)
 
 
+def test_plot_each_run_draws_every_run_of_each_agent_smoothed_with_the_marks():
+    from matplotlib.figure import Figure
+
+    from minimm.plots import plot_each_run
+
+    axes = Figure().subplots(1, 2)
+    runs = population("mountaincar", {"baseline": [50, 60], "gated": [80]})
+    plot_each_run(runs, axes, ["gated", "baseline"], mark_episode=3, target=90.0)
+    gated, baseline = axes
+    assert [ax.get_title() for ax in axes] == ["meta-critic gated: each run", "baseline: each run"]
+    curves_of = lambda ax: [line.get_ydata() for line in ax.lines if len(line.get_xdata()) == 4]  # noqa: E731
+    np.testing.assert_allclose(curves_of(gated)[0], [0.8, 0.8 * 0.99 + 0.8, (0.8 * 0.99 + 0.8) * 0.99 + 0.8,
+                                                     ((0.8 * 0.99 + 0.8) * 0.99 + 0.8) * 0.99 + 0.8])
+    assert len(curves_of(baseline)) == 2
+    marks = [line for line in gated.lines if len(line.get_xdata()) == 2]  # axvline and axhline
+    assert sorted((tuple(m.get_xdata()), tuple(m.get_ydata())) for m in marks) == [((0, 1), (90.0, 90.0)), ((3, 3), (0, 1))]
+
+
 def write_experiment(directory, runs) -> None:
     for run in runs:
         RunStore(directory, run.config).write_records(run)

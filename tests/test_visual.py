@@ -10,7 +10,7 @@ import pytest
 
 import minimm.animation as animation_module
 import minimm.projection as projection_module
-from minimm.animation import (embed_video, frame_strip, load_animation_data, panels, robust_limits, save_animation,
+from minimm.animation import (describe_run, embed_video, frame_strip, load_animation_data, panels, robust_limits, save_animation,
                               show)
 from minimm.cli import main
 from minimm.config import preset
@@ -304,6 +304,16 @@ def test_panels_fix_each_colour_scale_across_frames(tiny_run):
     assert error.limits == estimate.limits  # e and ẽ on one scale
     baseline = load_animation_data(out, "baseline", 0)
     assert "intrinsic reward" not in [p.title for p in panels(baseline)]
+
+
+def test_describe_run_gives_the_budget_snapshots_and_mean_return(tiny_run):
+    out, _ = tiny_run
+    data = load_animation_data(out, "gated", 0)
+    line = describe_run(data, [10.0, 20.0, 60.0], paper_episodes=1000)
+    snaps = data.snapshots
+    assert line.startswith("gated seed 0 with snapshots, trained alone: 3 episodes (the paper's budget: 1000)")
+    assert f"{len(snaps)} snapshots (episodes {snaps.episodes[0]}..{snaps.episodes[-1]})" in line
+    assert f"{len(data.stateset)} states; its mean test return 30.0" in line
 
 
 def test_embedded_video_is_an_mp4_within_its_budget(tiny_run):
