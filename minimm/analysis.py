@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from collections import defaultdict
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
 
@@ -84,24 +84,88 @@ def common_episodes(runs: Sequence[RunRecords]) -> dict[str, int]:
     return out
 
 
-def table(runs: Sequence[RunRecords], confidence: float = 0.95, seed: int = 0) -> dict[tuple[str, str], dict[str, float]]:
+def common_steps(runs: Sequence[RunRecords]) -> dict[str, int]:
+    """Per environment, the fewest training steps (summed ``train_length``) of any of its runs."""
+    out: dict[str, int] = {}
+    for (env, _), members in _groups(runs).items():
+        fewest = min(int(np.sum(r.records["train_length"])) for r in members)
+        out[env] = min(out.get(env, fewest), fewest)
+    return out
+
+
+def episodes_within(run: RunRecords, steps: int) -> int:
+    """How many of ``run``'s episodes ended within its first ``steps`` training steps.
+
+    ``episodes_within(run, 250)`` for training episodes of 100, 100 and 100 steps is 2.
+    """
+    ends = np.cumsum(run.records["train_length"])
+    return int(np.searchsorted(ends, steps, side="right"))
+
+
+#: The ways to give every run of an environment the same budget before comparing them (:func:`equal_budget`).
+BUDGETS: tuple[str, ...] = ("episodes", "steps")
+
+
+def equal_budget(runs: Sequence[RunRecords], budget: str = "episodes") -> Callable[[RunRecords], int]:
+    """How many leading episodes of each run a comparison of ``runs`` uses, so every run of an environment
+    gets the same budget.
+
+    ``"episodes"``: the first N episodes, N the fewest any run of the environment has
+    (:func:`common_episodes`): the paper's unit, and all episodes of a finished grid.
+    ``"steps"``: the episodes that ended within the first S training steps, S the fewest any run has
+    (:func:`common_steps`). The runs of one population take their steps together, so S is nearly every
+    run's whole record: in a partial grid whose runs have drifted apart in episodes (short crashes against
+    1,000-step hovers), this compares the runs at equal experience and leaves out almost nothing, where
+    the common prefix may keep a tenth of a fast run's episodes.
+    """
+    if budget == "episodes":
+        common = common_episodes(runs)
+        return lambda run: common[run.config.env]
+    if budget == "steps":
+        steps = common_steps(runs)
+
+        def within(run: RunRecords) -> int:
+            n = episodes_within(run, steps[run.config.env])
+            if n == 0:
+                raise ValueError(f"run {_label(run)} has no episode that ended within the first "
+                                 f"{steps[run.config.env]} training steps")
+            return n
+        return within
+    raise ValueError(f"unknown budget {budget!r}: expected one of {', '.join(BUDGETS)}")
+
+
+def _label(run: RunRecords) -> str:
+    return f"{run.config.env} {run.config.agent} seed {run.config.seed}"
+
+
+def _budget_text(budget: str) -> str:
+    """Words for the episodes a comparison used."""
+    return "the episodes that ended within the first S training steps" if budget == "steps" else "the first N episodes"
+
+
+def table(runs: Sequence[RunRecords], confidence: float = 0.95, seed: int = 0,
+          budget: str = "episodes") -> dict[tuple[str, str], dict[str, float]]:
     """Table II per (environment, agent).
 
-    Every run is scored (:func:`run_score`) on the same number of episodes: the fewest any run of its
-    environment has (:func:`common_episodes`), which for a finished grid is all of them.
+    Every run is scored (:func:`run_score`) on the same budget (:func:`equal_budget`): by default the
+    fewest episodes any run of its environment has (:func:`common_episodes`), which for a finished grid
+    is all of them; with ``budget="steps"``, the episodes within the fewest training steps.
 
     Returns
     -------
     dict
         ``runs``; ``mean`` and ``std`` (ddof = 1; nan for one run) of the run scores;
         ``ci_low`` and ``ci_high``, the percentile bootstrap interval of the mean
-        (:func:`minimm.statistics.bootstrap_ci`, 10,000 resamples, seeded; nan for one run); and
-        ``episodes``, the episodes each run was scored on.
+        (:func:`minimm.statistics.bootstrap_ci`, 10,000 resamples, seeded; nan for one run);
+        ``episodes`` and ``episodes_max``, the fewest and most episodes a run was scored on; and
+        ``steps``, the common training steps (``budget="steps"``; else nan).
     """
     out = {}
-    common = common_episodes(runs)
+    used = equal_budget(runs, budget)
+    steps = common_steps(runs) if budget == "steps" else {}
     for key, members in _groups(runs).items():
-        scores = np.array([run_score(r, common[key[0]]) for r in members])
+        counts = [used(r) for r in members]
+        scores = np.array([run_score(r, n) for r, n in zip(members, counts)])
         low, high = bootstrap_ci(scores, confidence=confidence, seed=seed)
         out[key] = {
             "runs": len(scores),
@@ -109,29 +173,35 @@ def table(runs: Sequence[RunRecords], confidence: float = 0.95, seed: int = 0) -
             "std": float(scores.std(ddof=1)) if len(scores) > 1 else float("nan"),
             "ci_low": low,
             "ci_high": high,
-            "episodes": common[key[0]],
+            "episodes": min(counts),
+            "episodes_max": max(counts),
+            "steps": float(steps[key[0]]) if key[0] in steps else float("nan"),
         }
     return out
 
 
-def format_table(runs: Sequence[RunRecords]) -> str:
+def format_table(runs: Sequence[RunRecords], budget: str = "episodes") -> str:
     """Table II as text: each run's score, then per agent mean ± std, the 95 % bootstrap interval of the
-    mean, and the paper's mean ± std."""
-    common = common_episodes(runs)
-    lines = ["run                                   episodes   mean test return (over the first N episodes)"]
+    mean, and the paper's mean ± std. ``budget``: see :func:`equal_budget`."""
+    used = equal_budget(runs, budget)
+    steps = common_steps(runs)
+    per_env = "; ".join(f"{env}: S = {s:,}" for env, s in steps.items()) if budget == "steps" else ""
+    lines = [f"run                                   episodes   mean test return (over {_budget_text(budget)})"
+             + (f"   [{per_env}]" if per_env else "")]
     for r in runs:
         if r.episodes:
-            n = common[r.config.env]
+            n = used(r)
             lines.append(f"{r.config.env:12s} {r.config.agent:14s} seed {r.config.seed:<4d} {r.episodes:8d}   "
                          f"{run_score(r, n):10.2f}   (N = {n})")
     lines.append("")
     lines.append("environment  agent           runs  N episodes ours (mean ± std)    95 % CI of the mean    paper")
-    for (env, agent), s in table(runs).items():
+    for (env, agent), s in table(runs, budget=budget).items():
         paper = PAPER_TABLE_II.get(env, {}).get(agent)
         paper_text = f"{paper[0]:.1f} ± {paper[1]:.1f}" if paper else "–"
         std = "n/a" if np.isnan(s["std"]) else f"{s['std']:.1f}"
         ci = "n/a" if np.isnan(s["ci_low"]) else f"[{s['ci_low']:.1f}, {s['ci_high']:.1f}]"
-        lines.append(f"{env:12s} {agent:14s} {s['runs']:4d}  {s['episodes']:8d}   "
+        n_text = f"{s['episodes']}" if s["episodes"] == s["episodes_max"] else f"{s['episodes']}-{s['episodes_max']}"
+        lines.append(f"{env:12s} {agent:14s} {s['runs']:4d}  {n_text:>8s}   "
                      f"{s['mean']:8.1f} ± {std:<8s}  {ci:<21s}  {paper_text}")
     lines.append("(95 % CI: percentile bootstrap of the mean of the run scores, 10,000 resamples; with as few "
                  "as 5 runs a percentile bootstrap covers nearer 85 % than 95 %)")
@@ -252,7 +322,10 @@ class Claim:
     comparisons
         Each comparison with its own tests.
     episodes, alpha
-        Episodes per run used (the common prefix of the environment's runs) and the significance level.
+        Episodes per run used (the common prefix of the environment's runs; with a steps budget, the
+        fewest any run contributed) and the significance level.
+    steps
+        With a steps budget, the training steps every run was compared on; else None.
     """
 
     name: str
@@ -265,6 +338,7 @@ class Claim:
     comparisons: tuple[Comparison, ...]
     episodes: int
     alpha: float
+    steps: int | None = None
 
 
 def _p_text(p: float) -> str:
@@ -289,10 +363,10 @@ _CLAIMS: tuple[tuple[str, str, str, tuple[str, ...], str, str], ...] = (
 )
 
 
-def _measure(runs: list[RunRecords], measure: str, episodes: int) -> np.ndarray:
+def _measure(runs: list[RunRecords], measure: str, used: Callable[[RunRecords], int]) -> np.ndarray:
     if measure == "score":
-        return np.array([run_score(r, episodes) for r in runs])
-    return np.array([instability(r.records["test_return"][:episodes]) for r in runs])
+        return np.array([run_score(r, used(r)) for r in runs])
+    return np.array([instability(r.records["test_return"][:used(r)]) for r in runs])
 
 
 def _contradiction(measure: str, subject: str, other: str) -> str:
@@ -302,7 +376,7 @@ def _contradiction(measure: str, subject: str, other: str) -> str:
 
 
 def claims(runs: Sequence[RunRecords], alpha: float = 0.05, seed: int = 0, max_exact: int = 20_000,
-           resamples: int = 20_000) -> list[Claim]:
+           resamples: int = 20_000, budget: str = "episodes") -> list[Claim]:
     """Test the paper's claims on these runs.
 
     The claims (REPLICATION.md §4): the gated agent is best on Mountain Car and on Lunar Lander (gated
@@ -313,7 +387,8 @@ def claims(runs: Sequence[RunRecords], alpha: float = 0.05, seed: int = 0, max_e
 
     Each comparison is one-sided, on one value per run: the run score (mean test return, Table II) or
     the instability, both over the first N episodes, N being the fewest episodes of any run of that
-    environment, so that runs still training are compared on equal terms. Two tests: Welch's t-test
+    environment, so that runs still training are compared on equal terms (``budget="steps"``: over the
+    episodes within the fewest training steps of any run instead, :func:`equal_budget`). Two tests: Welch's t-test
     (scipy's ``ttest_ind(equal_var=False, alternative="greater")``) and a permutation test on the
     difference of means (exact up to ``max_exact`` arrangements, else ``resamples`` seeded random ones).
     Each test's p-values are Holm-corrected over the claim's comparisons, and a comparison's p-value is
@@ -332,24 +407,32 @@ def claims(runs: Sequence[RunRecords], alpha: float = 0.05, seed: int = 0, max_e
         present = [o for o in others if (env, o) in groups]
         if (env, subject) not in groups or not present:
             continue
-        episodes = min(r.episodes for (e, _), members in groups.items() if e == env for r in members)
-        if measure == "score":
-            what = f"run scores (each run's mean test return over episodes 1-{episodes})"
+        env_runs = [r for (e, _), members in groups.items() if e == env for r in members]
+        used = equal_budget(env_runs, budget)
+        episodes = min(used(r) for r in env_runs)
+        steps = common_steps(env_runs)[env] if budget == "steps" else None
+        if budget == "steps":
+            which = f"episodes 1-N, N = {episodes}-{max(used(r) for r in env_runs)}: those that ended within the first {steps:,} training steps"
         else:
-            start = int(episodes * 0.5)
-            what = f"each run's std of its test returns over episodes {start + 1}-{episodes} (instability)"
+            which = f"episodes 1-{episodes}"
+        if measure == "score":
+            what = f"run scores (each run's mean test return over {which})"
+        else:
+            what = ("each run's std of its test returns over the last half of "
+                    + (f"its episodes within the first {steps:,} training steps" if budget == "steps"
+                       else f"episodes 1-{episodes}, episodes {int(episodes * 0.5) + 1}-{episodes}") + " (instability)")
         test = (f"one-sided Welch t-test and one-sided permutation test on the difference of means of {what}; "
                 f"p = the larger of the two, each Holm-corrected over {len(present)} comparison"
                 f"{'s' if len(present) > 1 else ''}; alpha = {alpha}")
         if measure == "instability" and episodes < 3:
             verdict = f"cannot be tested: the runs have only {episodes} episode{'s' if episodes > 1 else ''}"
-            found.append(Claim(name, env, statement, test, float("nan"), float("nan"), verdict, (), episodes, alpha))
+            found.append(Claim(name, env, statement, test, float("nan"), float("nan"), verdict, (), episodes, alpha, steps))
             continue
 
         raw = []  # (other, values of other, welch, permutation, reverse welch, reverse permutation)
-        a = _measure(groups[(env, subject)], measure, episodes)
+        a = _measure(groups[(env, subject)], measure, used)
         for other in present:
-            b = _measure(groups[(env, other)], measure, episodes)
+            b = _measure(groups[(env, other)], measure, used)
             if len(a) >= 2 and len(b) >= 2:
                 tests = [welch_t_test(a, b, alternative=alt) for alt in ("greater", "less")]
                 tests += [permutation_test(a, b, alternative=alt, max_exact=max_exact, resamples=resamples, seed=seed)
@@ -405,15 +488,21 @@ def claims(runs: Sequence[RunRecords], alpha: float = 0.05, seed: int = 0, max_e
             verdict = f"not supported at these run counts ({against}{_p_text(decider.p_value)}): the difference could be chance"
         statistic = decider.welch.statistic if decider else float("nan")
         p_value = decider.p_value if decider else float("nan")
-        found.append(Claim(name, env, statement, test, statistic, p_value, verdict, tuple(comparisons), episodes, alpha))
+        found.append(Claim(name, env, statement, test, statistic, p_value, verdict, tuple(comparisons), episodes, alpha,
+                           steps))
     return found
 
 
 def verdict_in_words(claim: Claim, paper_episodes: int) -> str:
     """A claim's verdict as a sentence for a reader, saying what its run counts and episodes allow
     (``paper_episodes``: the paper's budget, to flag a grid compared before it is complete)."""
-    partial = "" if claim.episodes >= paper_episodes else \
-        f" (on the first {claim.episodes} of the paper's {paper_episodes} episodes: it may change with more episodes)"
+    if claim.episodes >= paper_episodes:
+        partial = ""
+    elif claim.steps is not None:
+        partial = (f" (on the episodes within the first {claim.steps:,} training steps, at least {claim.episodes} per "
+                   f"run, of the paper's {paper_episodes}: it may change with more episodes)")
+    else:
+        partial = f" (on the first {claim.episodes} of the paper's {paper_episodes} episodes: it may change with more episodes)"
     if claim.verdict.startswith("supported"):
         return (f"These runs support the claim{partial}: every comparison is unlikely under chance alone "
                 f"({claim.verdict.removeprefix('supported ')}). That is evidence from one grid of seeds, not proof.")
@@ -439,7 +528,9 @@ def format_claims(found: Sequence[Claim]) -> str:
              "(one-sided tests; p: the larger of Welch's t-test and a permutation test, Holm-corrected "
              "over the claim's comparisons)"]
     for c in found:
-        lines += ["", f"{c.name}  [{c.environment}, {c.episodes} episodes per run]",
+        per_run = (f"the episodes within the first {c.steps:,} training steps, at least {c.episodes} per run"
+                   if c.steps is not None else f"{c.episodes} episodes per run")
+        lines += ["", f"{c.name}  [{c.environment}, {per_run}]",
                   f"  paper:   {c.statement}", f"  test:    {c.test}", f"  verdict: {c.verdict}"]
         for k in c.comparisons:
             head = f"    {k.subject} vs {k.other:14s} runs {k.n_subject} vs {k.n_other}   " \

@@ -119,6 +119,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     tb = sub.add_parser("table", help="print the Table II figure for the runs in a directory, and test the paper's claims")
     tb.add_argument("directory", type=Path)
+    tb.add_argument("--budget", choices=("episodes", "steps"), default="episodes",
+                    help="what every run of an environment is compared on: its first N episodes, N the fewest "
+                         "any run has (default, the paper's unit), or the episodes within the fewest training "
+                         "steps any run has (equal experience: for a partial grid whose runs drifted apart)")
 
     pl = sub.add_parser("plot", help="draw the learning curves (Fig. 3) of the runs in a directory to a PNG")
     pl.add_argument("directory", type=Path)
@@ -196,9 +200,9 @@ def cmd_table(args: argparse.Namespace) -> int:
     if not runs:
         print(f"{args.directory}: no run files (*-seed*.json)", file=sys.stderr)
         return 1
-    print(format_table(runs))
+    print(format_table(runs, budget=args.budget))
     print()
-    print(format_claims(claims(runs)))
+    print(format_claims(claims(runs, budget=args.budget)))
     return 0
 
 

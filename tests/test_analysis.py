@@ -9,22 +9,23 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from minimm.analysis import (Claim, claims, common_episodes, curves, format_claims, format_table, instability,
-                             run_score, smooth, table, verdict_in_words)
+from minimm.analysis import (Claim, claims, common_episodes, common_steps, curves, episodes_within, equal_budget,
+                             format_claims, format_table, instability, run_score, smooth, table, verdict_in_words)
 from minimm.cli import main
 from minimm.config import preset
 from minimm.results import RECORD_FIELDS, RunRecords, RunStore
 from minimm.statistics import bootstrap_ci, detectable_difference, holm, permutation_test, welch_t_test
 
 
-def make_run(env: str, agent: str, seed: int, test_returns) -> RunRecords:
-    """A run whose every record field is filled; only test_return matters to the analysis."""
+def make_run(env: str, agent: str, seed: int, test_returns, train_lengths=None) -> RunRecords:
+    """A run whose every record field is filled; only test_return (and, for a steps budget, train_length)
+    matters to the analysis."""
     n = len(test_returns)
     records = {
         "test_return": [float(x) for x in test_returns],
         "test_length": [999.0] * n,
         "train_return": [float(x) - 1.0 for x in test_returns],
-        "train_length": [999.0] * n,
+        "train_length": [999.0] * n if train_lengths is None else [float(x) for x in train_lengths],
         "intrinsic_return": [0.0 if agent == "baseline" else 0.5] * n,
         "updates": [999.0 * (i + 1) for i in range(n)],
         "wall_time": [0.1 * (i + 1) for i in range(n)],
@@ -70,6 +71,55 @@ def test_run_score_and_table_by_hand():
     assert common_episodes(done) == {"mountaincar": 3, "lunarlander": 1}
     assert table(done)[("mountaincar", "gated")]["mean"] == pytest.approx(3.5)  # (2 + 5) / 2
     assert f"[{gated['ci_low']:.1f}, {gated['ci_high']:.1f}]" in text
+
+
+def test_equal_steps_budget_by_hand():
+    # Run a crashes fast (100-step episodes), run b hovers (1,000 steps): after about the same experience
+    # a has ten times the episodes. The steps budget compares them at the fewest training steps, 2,100.
+    a = make_run("lunarlander", "gated", 0, [-100] * 10 + [50] * 11 + [200] * 4, train_lengths=[100] * 25)  # 2,500 steps
+    b = make_run("lunarlander", "baseline", 0, [-20, -10, 40], train_lengths=[1000, 1000, 100])  # 2,100 steps
+    c = make_run("lunarlander", "baseline", 1, [0] * 3, train_lengths=[900, 900, 900])  # 2,700 steps
+    runs = [a, b, c]
+    assert common_steps(runs) == {"lunarlander": 2100}
+    assert common_episodes(runs) == {"lunarlander": 3}
+    assert episodes_within(a, 2100) == 21 and episodes_within(a, 2099) == 20 and episodes_within(c, 2100) == 2
+    assert episodes_within(b, 2100) == 3 and episodes_within(b, 999) == 0
+    used = equal_budget(runs, "steps")
+    assert [used(r) for r in runs] == [21, 3, 2]
+    assert [equal_budget(runs)(r) for r in runs] == [3, 3, 3]
+    t = table(runs, budget="steps")
+    assert t[("lunarlander", "gated")]["mean"] == pytest.approx((10 * -100 + 11 * 50) / 21)
+    base = t[("lunarlander", "baseline")]
+    assert base["mean"] == pytest.approx((10 / 3 + 0) / 2) and base["episodes"] == 2 and base["episodes_max"] == 3
+    assert base["steps"] == 2100 and math.isnan(table(runs)[("lunarlander", "baseline")]["steps"])
+    assert t[("lunarlander", "gated")]["episodes"] == t[("lunarlander", "gated")]["episodes_max"] == 21
+    # the episodes budget keeps the paper's unit: a's first 3 episodes only
+    assert table(runs)[("lunarlander", "gated")]["mean"] == -100
+    text = format_table(runs, budget="steps")
+    assert "lunarlander: S = 2,100" in text and "(N = 21)" in text and " 2-3 " in text
+    with pytest.raises(ValueError, match="unknown budget 'hours'"):
+        equal_budget(runs, "hours")
+    # A run none of whose episodes ended within the common steps cannot be scored: say which.
+    short = make_run("lunarlander", "gated", 1, [5], train_lengths=[50])
+    with pytest.raises(ValueError, match="lunarlander baseline seed 0 has no episode"):
+        equal_budget([short, b], "steps")(b)
+
+
+def test_claims_on_an_equal_steps_budget():
+    # gated runs crash early then land; the baseline hovers. On the common 2 episodes the gated agent
+    # looks worst; at equal experience (the steps budget) it is ahead.
+    runs = [make_run("lunarlander", "gated", s, [-300, -300] + [150 + s] * 18, train_lengths=[100] * 20) for s in range(3)] + \
+           [make_run("lunarlander", "baseline", s, [-50 - s, -60], train_lengths=[1000, 1000]) for s in range(3)]
+    by_episodes = _claim(claims(runs), "gated best on Lunar Lander")
+    assert by_episodes.episodes == 2 and by_episodes.steps is None and by_episodes.verdict.startswith("contradicted")
+    by_steps = _claim(claims(runs, budget="steps"), "gated best on Lunar Lander")
+    assert by_steps.steps == 2000 and by_steps.episodes == 2  # the baseline's runs have 2 episodes each
+    k = by_steps.comparisons[0]
+    assert k.mean_subject == pytest.approx(np.mean([(-600 + 18 * (150 + s)) / 20 for s in range(3)]))
+    assert k.difference > 0 and not by_steps.verdict.startswith("contradicted")
+    assert "first 2,000 training steps" in by_steps.test
+    assert "within the first 2,000 training steps, at least 2 per run" in format_claims([by_steps])
+    assert "within the first 2,000 training steps" in verdict_in_words(by_steps, 4000)
 
 
 # --- statistics ---------------------------------------------------------------------------------------
@@ -349,6 +399,9 @@ def test_cli_table_and_plot(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "82.9 ± 6.2" in text and "95 % CI" in text
     assert "gated best on Mountain Car" in text and "verdict:" in text
+    assert main(["table", str(tmp_path), "--budget", "steps"]) == 0
+    text = capsys.readouterr().out
+    assert "mountaincar: S = 19,980" in text and "first 19,980 training steps" in text
     assert main(["plot", str(tmp_path)]) == 0
     assert capsys.readouterr().out.strip() == str(tmp_path / "curves.png")
     assert (tmp_path / "curves.png").stat().st_size > 1000
