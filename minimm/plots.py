@@ -13,7 +13,8 @@ from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
-from minimm.analysis import AGENT_LABELS, ENV_TITLES, PAPER_TABLE_II, common_episodes, curves, run_score, smooth, table
+from minimm.analysis import (AGENT_LABELS, ENV_TITLES, PAPER_TABLE_II, common_episodes, common_steps, curves,
+                             equal_budget, run_score, smooth, table)
 from minimm.config import AGENT_KINDS, ENV_NAMES
 
 if TYPE_CHECKING:
@@ -99,20 +100,21 @@ def plot_each_run(runs: Sequence[RunRecords], axes: Sequence[Axes], agents: Sequ
         ax.grid(alpha=0.3)
 
 
-def plot_scores(runs: Sequence[RunRecords], ax: Axes | None = None) -> Axes:
+def plot_scores(runs: Sequence[RunRecords], ax: Axes | None = None, budget: str = "episodes") -> Axes:
     """Table II for one environment as a figure: per agent each run's score (dots), our mean with its
-    95 % bootstrap interval (:func:`minimm.analysis.table`) and, beside it, the paper's mean ± std."""
+    95 % bootstrap interval (:func:`minimm.analysis.table`) and, beside it, the paper's mean ± std.
+    ``budget``: what the runs are scored on (:func:`minimm.analysis.equal_budget`)."""
     import matplotlib.pyplot as plt
 
-    stats = table(runs)
+    stats = table(runs, budget=budget)
     if len({env for env, _ in stats}) != 1:
         raise ValueError(f"plot_scores draws one environment; these runs hold {sorted({e for e, _ in stats})}")
     env = next(iter(stats))[0]
-    n = common_episodes(runs)[env]
+    used = equal_budget(runs, budget)
     ax = ax if ax is not None else plt.gca()
     kinds = [agent for _, agent in stats]
     for k, kind in enumerate(kinds):
-        scores = np.array([run_score(r, n) for r in runs if r.config.agent == kind and r.episodes])
+        scores = np.array([run_score(r, used(r)) for r in runs if r.config.agent == kind and r.episodes])
         s, color = stats[(env, kind)], AGENT_COLORS.get(kind)
         ax.scatter(k - 0.15 + np.linspace(-0.07, 0.07, len(scores)), scores, s=14, color=color, alpha=0.5,
                    label="ours: one run" if k == 0 else None)
@@ -126,7 +128,10 @@ def plot_scores(runs: Sequence[RunRecords], ax: Axes | None = None) -> Axes:
             ax.errorbar(k + 0.2, paper[0], yerr=paper[1], fmt="s", color="k", mfc="white", capsize=4,
                         label="paper: mean ± std" if k == 0 else None)
     ax.set_xticks(range(len(kinds)), [AGENT_LABELS.get(k, k) for k in kinds])
-    ax.set_ylabel(f"score: mean test return, episodes 1–{n}")
+    if budget == "steps":
+        ax.set_ylabel(f"score: mean test return, episodes\nwithin the first {common_steps(runs)[env]:,} training steps")
+    else:
+        ax.set_ylabel(f"score: mean test return, episodes 1–{common_episodes(runs)[env]}")
     ax.set_title(f"Table II, {ENV_TITLES.get(env, env)}: ours beside the paper's")
     ax.axhline(0, color="k", lw=0.5)
     ax.grid(alpha=0.3, axis="y")

@@ -358,6 +358,13 @@ def test_plot_scores_draws_each_run_our_interval_and_the_papers_values():
     assert ax.get_title() == "Table II, Mountain car: ours beside the paper's"
     with pytest.raises(ValueError, match="one environment"):
         plot_scores(runs + population("lunarlander", {"gated": [1]}), ax=ax)
+    # On a steps budget each run is scored on its own episodes within the common steps.
+    ax = Figure().subplots()
+    fast = make_run("lunarlander", "gated", 0, [-100, -100, 100, 100], train_lengths=[100] * 4)
+    slow = make_run("lunarlander", "baseline", 0, [-50, 10], train_lengths=[200, 200])
+    plot_scores([fast, slow], ax=ax, budget="steps")
+    dots = sorted(float(c.get_offsets()[0, 1]) for c in ax.collections if type(c).__name__ == "PathCollection")
+    assert dots == [-20.0, 0.0] and "within the first 400 training steps" in ax.get_ylabel()
 
 
 def test_plot_each_run_draws_every_run_of_each_agent_smoothed_with_the_marks():
