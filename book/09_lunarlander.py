@@ -25,7 +25,8 @@
 # **Learning objectives.** After this chapter you can
 #
 # - list the ways this replication departs from the paper on Lunar Lander, and why;
-# - tell from the files how far a grid has come, and read a partial grid honestly (on its common prefix);
+# - tell from the files how far a grid has come, and read a partial grid honestly (on its common prefix, and
+#   at equal training steps);
 # - read a Lunar Lander test return: what a crash, a landing and a hover until the time limit look like;
 # - say what five runs per agent can show about "the gated agent was the best", with a test behind it.
 
@@ -142,9 +143,11 @@ with tempfile.TemporaryDirectory() as tmp:
 #
 # The runs of one population drift apart in episodes: every unfinished agent takes a step each time, and
 # a lander that crashes at once ends episodes many times faster than one that hovers to the 1,000-step
-# limit (after the third session: 114 to 1,048 episodes). Holding the fast runs back would not help the
-# slow ones: the batched update costs the same whether an agent steps or is masked, so a waiting run only
-# gives up work it would have had for free. (We tried it for four minutes; `experiment.json` records it.)
+# limit (the printout gives each agent's range, and the range of training steps, which is narrow). Holding
+# the fast runs back would not help the slow ones: the batched update costs the same whether an agent
+# steps or is masked, so a waiting run only gives up work it would have had for free. (We tried it for four
+# minutes; `experiment.json` records it.) Because the runs have had nearly the same experience, section 9.6
+# also compares them at equal training steps.
 
 # %%
 by_agent = {k: [r for r in runs if r.config.agent == k] for k in AGENT_KINDS if any(r.config.agent == k for r in runs)}
@@ -165,8 +168,9 @@ else:
           + ("the grid is complete." if complete else
              f"the grid is NOT complete: every comparison below uses the first {N} episodes of every run, "
              f"{N / PAPER_EPISODES:.1%} of the paper's {PAPER_EPISODES}."))
-    train_steps = sum(int(np.sum(r.records["train_length"])) for r in runs)
-    print(f"agent-steps trained (one update each): {train_steps:,}")
+    per_run_steps = [int(np.sum(r.records["train_length"])) for r in runs]
+    train_steps = sum(per_run_steps)
+    print(f"agent-steps trained (one update each): {train_steps:,}; per run {min(per_run_steps):,}–{max(per_run_steps):,}")
     experiment_file = RESULTS / "experiment.json"
     if experiment_file.exists():
         experiment = json.loads(experiment_file.read_text())
@@ -180,6 +184,44 @@ else:
         longest = max(r.records["wall_time"][-1] for r in runs)
         print(f"no experiment.json yet (the first session of the command has not ended); the runs' own clocks "
               f"show {longest / 3600:.2f} h of training so far, {train_steps / longest:,.0f} agent-steps/s")
+
+# %% [markdown]
+# ### How far this machine can take the grid
+#
+# A population finishes when its run with the most steps still to take finishes, since every run takes
+# one step per update. The cell below estimates that from the records: each run's remaining episodes times
+# the mean length of its last 100 training episodes, assuming episodes stay as long as they are now
+# (landers that learn to land in a few hundred steps would shorten it; it is a projection, not a promise).
+# The rates are measurements on this project's 2-core machine in its fourth session, with nothing else
+# running, test episodes and checkpoints included: 31 agent-steps per second per agent for the grid's
+# two populations of ten (the two vCPUs give only 1.2–1.6 times one), and 257 for a single run alone on a
+# core, which is what each run gets on a cluster with a CPU per run (chapter 11).
+
+# %%
+RATE_PER_AGENT = {"this 2-core machine (2 populations of 10)": 31.0, "a cluster, one run per CPU": 257.0}
+if HAVE and not complete:
+    def steps_left(run) -> float:
+        lengths = run.records["train_length"][-100:]
+        return max(0, PAPER_EPISODES - run.episodes) * float(np.mean(lengths))
+
+    left = np.array([steps_left(r) for r in runs])
+    worst = runs[int(np.argmax(left))]
+    print(f"training steps still to take: {left.sum() / 1e6:.1f} M over all runs; the most for one run: "
+          f"{left.max() / 1e6:.2f} M ({AGENT_LABELS[worst.config.agent]} seed {worst.config.seed}, "
+          f"{PAPER_EPISODES - worst.episodes:,} episodes to go)")
+    for where, rate in RATE_PER_AGENT.items():
+        print(f"  on {where}: about {left.max() / rate / 3600:.0f} h more")
+elif HAVE:
+    print("the grid is complete")
+
+# %% [markdown]
+# When the fourth session ended, the projection was about 30 hours on this machine: more than the
+# project's sessions could give, so the Lunar Lander grid is committed at the **largest budget reached**
+# here, and every comparison below says on how many episodes it rests. With the checkpoints, `minimm replicate lunarlander --workers 2` continues it on this
+# machine; on a cluster (chapter 11), `minimm replicate lunarlander --backend ray --address auto --out
+# /shared/path/minimm/lunarlander` with the run files and checkpoints copied there deals the unfinished runs
+# one per CPU (a re-dealt run's records then differ from a `--workers 2` continuation in the last bits of
+# float32, as chapter 11 explains).
 
 # %% [markdown]
 # ## 9.4 The learning curves (Fig. 3b)
@@ -265,6 +307,30 @@ else:
 # by a fifth of its own score. If the grid is partial, our scores average the early episodes only, where
 # every agent is still crashing often, so they are expected to lie below the paper's means over 4,000
 # episodes; that is no disagreement yet.
+#
+# **At equal experience.** The common prefix is the paper's unit, but in a partial grid whose runs drifted
+# apart it compares unequal things: the first $N$ episodes of a run that crashes in 70 steps are a tenth of
+# the experience of a run that hovers for 1,000, and most of the fast runs' episodes are left out. So the
+# same table once more, with every run scored on the episodes that ended within its first $S$ training
+# steps, $S$ the fewest any run has (`minimm table DIR --budget steps`, `minimm.analysis.equal_budget`).
+# The runs of one population step together and the two populations nearly so, so $S$ leaves out only the
+# last few thousand steps of some runs (9.3 prints the range of training steps per run). For a finished
+# grid the two tables differ; the paper's is the first.
+
+# %%
+if HAVE:
+    print(format_table(runs, budget="steps"))
+    fig, ax = plt.subplots(figsize=(8, 4.2))
+    plot_scores(runs, ax=ax, budget="steps")
+    ax.legend(fontsize=8, loc="best")
+    plt.show()
+else:
+    print("no results yet")
+
+# %% [markdown]
+# What to look at: how far each agent's mean moves between the two tables. Where it rises a lot, the
+# agent's fast runs (the ones that crash or land quickly) improved after the common prefix; the ordering
+# of the agents at equal experience is the better guide to where a partial grid stands.
 
 # %% [markdown]
 # ## 9.7 The paper's claim
@@ -272,11 +338,13 @@ else:
 # "The most effective was the agent with a gated meta-critic module" (Fig. 3 caption; Table II: 130.8
 # against at most 79.5). As for Mountain Car, each comparison is one-sided, Welch's t-test and a permutation
 # test on the run scores (with 5 against 5 runs the permutation test is exact: 252 splits), Holm-corrected
-# over the three comparisons; the claim needs all three.
+# over the three comparisons; the claim needs all three. First on the common prefix, then, more briefly,
+# at equal experience (the steps budget of 9.6).
 
 # %%
 found = [c for c in claims(runs) if c.environment == ENV] if HAVE else []
 print(format_claims(found))
+found_steps = [c for c in claims(runs, budget="steps") if c.environment == ENV] if HAVE else []
 groups = {k: np.array([run_score(r, N) for r in members]) for k, members in by_agent.items()}
 for claim in found:
     print()
@@ -286,6 +354,11 @@ for claim in found:
             print(f"{k.subject} vs {k.other}: observed difference {k.difference:+.1f}; detectable (80 % power) "
                   f"from about {need:.0f} points")
     print(f"Verdict on '{claim.name}': {verdict_in_words(claim, PAPER_EPISODES)}")
+for claim in found_steps:
+    print(f"\nAt equal experience: {claim.verdict}")
+    for k in claim.comparisons:
+        print(f"  {k.subject} vs {k.other}: means {k.mean_subject:.1f} vs {k.mean_other:.1f} → {k.verdict}")
+    print(f"Verdict at equal experience: {verdict_in_words(claim, PAPER_EPISODES)}")
 
 # %% [markdown]
 # ## 9.8 What is behind the numbers
@@ -397,7 +470,9 @@ else:
 #
 # - The Lunar Lander replication uses gymnasium's `LunarLanderContinuous-v3` (v2 is gone), the paper's
 #   learning rates where the 2020 code had others, and the code's settings elsewhere; section 9.1 lists all.
-# - A partial grid is compared on its common prefix; the page says how far the grid has come.
+# - A partial grid is compared on its common prefix, and, because its runs drift apart in episodes, also at
+#   equal training steps; the page says how far the grid has come and what finishing it would take. The
+#   committed grid is the largest budget reached on this project's machine.
 # - The paper's claim that the gated agent was the most effective is tested per comparison; with five runs
 #   per agent only large differences can be told from chance, and the verdict says which case this is.
 # - Return and length of a test episode sort it into solved, landed, crashed and hovering; the end of each
