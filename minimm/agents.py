@@ -400,10 +400,18 @@ class PopulationAgent:
         else:
             motivation_mask = stepping
         steps_after = self._adam_steps_after(ddpg_mask, motivation_mask)
-        self.nets, self.opt, info = self._step_fn(
-            self.nets, self.opt, self.buffer.data, rows, current, self.motivation_buffer.data, fm_rows, mc_rows,
-            self.kind_codes, torch.from_numpy(ddpg_mask), torch.from_numpy(motivation_mask),
-            self._adam_factors(steps_after))
+        # Subnormal floats (|x| < 1.2e-38 in float32) are flushed to zero during the update. The Adam moments
+        # of weights whose gradient stays zero (dead ReLU units, a meta-critic whose error is tiny) decay into
+        # that range and stick there, and the CPU computes on subnormals many times slower: flushing made the
+        # Lunar Lander grid 2.4x faster (benchmarks/README.md). What it changes in an update is below 1e-30.
+        torch.set_flush_denormal(True)
+        try:
+            self.nets, self.opt, info = self._step_fn(
+                self.nets, self.opt, self.buffer.data, rows, current, self.motivation_buffer.data, fm_rows, mc_rows,
+                self.kind_codes, torch.from_numpy(ddpg_mask), torch.from_numpy(motivation_mask),
+                self._adam_factors(steps_after))
+        finally:
+            torch.set_flush_denormal(False)  # PyTorch's default, for whatever runs next in this thread
         self._adam_steps = steps_after
         self.updates += ddpg_mask
         position = np.full(self.population, -1, dtype=np.int64)

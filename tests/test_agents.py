@@ -103,6 +103,37 @@ def test_act_reuses_the_actions_of_the_last_update_and_notices_changed_weights()
         agent.act(np.full((3, 2), np.nan), idx)
 
 
+def _subnormal_survives() -> bool:
+    """Whether float32 arithmetic in this thread keeps a subnormal result (False: flushed to zero)."""
+    return bool((torch.tensor([1e-30], dtype=torch.float32) * 1e-10).item() != 0.0)
+
+
+@pytest.mark.parametrize("compile_", [False, True])
+def test_the_update_flushes_subnormal_adam_moments_and_then_restores_the_default(compile_):
+    from minimm.networks import layers
+
+    agent = PopulationAgent([preset("mountaincar", "baseline", seed=0, compile=compile_)], 2, 1)
+    g = np.random.default_rng(0)
+    idx = np.arange(1)
+    obs = g.uniform(-1, 0.5, size=(1, 2)).astype(np.float32)
+    for _ in range(70):  # past the batch size, so the actor is updated
+        next_obs = g.uniform(-1, 0.5, size=(1, 2)).astype(np.float32)
+        agent.observe(idx, obs, agent.act(obs, idx), -0.1 * np.ones(1), next_obs, np.zeros(1))
+        obs = next_obs
+    assert _subnormal_survives()
+    # A dead first hidden unit of the actor: its outgoing weights get a gradient of exactly zero, so their
+    # Adam first moment only decays (m <- 0.9 m). Start it at a subnormal value.
+    spec = agent.specs["actor"]
+    layers(agent.nets["actor"], spec)["b0"][0, 0, 0] = -1e6
+    m = layers(agent.opt["actor"]["m"], spec)
+    m["w1"][0, 0, :] = 1e-44
+    agent.observe(idx, obs, agent.act(obs, idx), -0.1 * np.ones(1), obs, np.zeros(1))
+    after = layers(agent.opt["actor"]["m"], spec)
+    assert torch.all(after["w1"][0, 0, :] == 0.0)  # flushed: without it, 0.9 * 1e-44 is still subnormal
+    assert torch.any(after["w1"][0, 1:, :] != 0.0)  # live units learn as before
+    assert _subnormal_survives()  # the thread is back to PyTorch's default after the update
+
+
 def test_agents_with_one_seed_start_alike_whatever_their_kind():
     configs = [preset("mountaincar", k, seed=3, compile=False) for k in ("baseline", "gated")]
     agent = PopulationAgent(configs, 2, 1)
