@@ -192,13 +192,16 @@ else:
 # one step per update. The cell below estimates that from the records: each run's remaining episodes times
 # the mean length of its last 100 training episodes, assuming episodes stay as long as they are now
 # (landers that learn to land in a few hundred steps would shorten it; it is a projection, not a promise).
-# The rates are measurements on this project's 2-core machine in its fourth session, with nothing else
-# running, test episodes and checkpoints included: 31 agent-steps per second per agent for the grid's
-# two populations of ten (the two vCPUs give only 1.2–1.6 times one), and 257 for a single run alone on a
-# core, which is what each run gets on a cluster with a CPU per run (chapter 11).
+# The rates are measurements on this project's 2-core machine in its fourth session, from copies of the
+# grid's checkpoints, with nothing else running, test episodes and checkpoints included: 69 agent-steps
+# per second per agent for the grid's two populations of ten (the two vCPUs give only 1.2–1.6 times one),
+# and 640 for a single run alone on a core, which is what each run gets on a cluster with a CPU per run
+# (chapter 11). Both are with the update's subnormal floats flushed to zero, which the fourth session
+# found and which made the grid's populations 2.4 times faster: hours of the grid before it ran at 31
+# agent-steps per second per agent.
 
 # %%
-RATE_PER_AGENT = {"this 2-core machine (2 populations of 10)": 31.0, "a cluster, one run per CPU": 257.0}
+RATE_PER_AGENT = {"this 2-core machine (2 populations of 10)": 69.0, "a cluster, one run per CPU": 640.0}
 if HAVE and not complete:
     def steps_left(run) -> float:
         lengths = run.records["train_length"][-100:]
