@@ -197,8 +197,8 @@ else:
 # per second per agent for the grid's two populations of ten (the two vCPUs give only 1.2–1.6 times one),
 # and 640 for a single run alone on a core, which is what each run gets on a cluster with a CPU per run
 # (chapter 11). Both are with the update's subnormal floats flushed to zero, which the fourth session
-# found and which made the grid's populations 2.4 times faster: hours of the grid before it ran at 31
-# agent-steps per second per agent.
+# found and which made the grid's populations 2.4 times faster (benchmarks/README.md); the grid's earlier
+# sessions ran at about 31 agent-steps per second per agent.
 
 # %%
 RATE_PER_AGENT = {"this 2-core machine (2 populations of 10)": 69.0, "a cluster, one run per CPU": 640.0}
