@@ -214,7 +214,11 @@ print(f"Half Cheetah on one core: one run {MEASURED['halfcheetah_p1']:,.0f} agen
 # agent-steps at the P = 1 rate. Between the two, populations of 2 to 8 runs, which were not measured. The
 # projection assumes every core is as fast as one of this machine's and that cores do not slow each other
 # down (section 11.4 shows that this machine's two vCPUs do); it leaves out the minutes Ray takes to start
-# workers and the time to write checkpoints.
+# workers and the time to write checkpoints. The rates come from runs of 3 episodes. In long runs Adam's
+# moments decay into subnormal floats, which the CPU computes on many times slower: before the update
+# flushed them to zero (fourth session, benchmarks/README.md) they had slowed the committed Half Cheetah
+# grid by 15 % at episode 70 and the Lunar Lander grid 2.4 times. With the flush, that no longer pulls a
+# long run below the short runs' rates; other slowdowns of long runs were not measured.
 
 # %%
 RUN_STEPS = HALFCHEETAH_STEPS // 15  # one run: 6,000 episodes × 1,000 steps
