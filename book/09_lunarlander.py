@@ -31,6 +31,7 @@
 # - say what five runs per agent can show about "the gated agent was the best", with a test behind it.
 
 # %%
+import itertools
 import json
 import tempfile
 from pathlib import Path
@@ -454,6 +455,32 @@ else:
     print("no results yet")
 
 # %% [markdown]
+# A stuck crash policy can be so stuck that two runs become one. Agents of different kinds with the same
+# seed start from the same actor and critic, draw the same exploration noise and meet the same
+# environments. If both actors saturate (tanh at ±1, where the noise is clipped away), the two runs take
+# the same actions in the same states from then on, whatever their intrinsic rewards, and their records
+# coincide. The cell looks for such pairs: runs of one seed whose last 100 training returns are equal.
+
+# %%
+if HAVE:
+    identical = 0
+    for a, b in itertools.combinations(runs, 2):
+        if a.config.seed != b.config.seed:
+            continue
+        ra, rb = np.asarray(a.records["train_return"]), np.asarray(b.records["train_return"])
+        n = min(len(ra), len(rb))
+        same = ra[:n] == rb[:n]
+        if n >= 100 and same[-100:].all():
+            identical += 1
+            since = int(np.flatnonzero(~same).max()) + 2 if not same.all() else 1
+            print(f"seed {a.config.seed}: {AGENT_LABELS[a.config.agent]} and {AGENT_LABELS[b.config.agent]} have "
+                  f"the same training returns from episode {since:,} to {n:,} (mean test return there "
+                  f"{np.mean(a.records['test_return'][since - 1:n]):.0f})")
+    print(f"{identical} pair(s) of runs that became identical")
+else:
+    print("no results yet")
+
+# %% [markdown]
 # **What we think explains the differences.** As in chapter 8 we read the explanation off the printout.
 #
 # - *The level.* A Lunar Lander score averages every test episode from the first, and early episodes are
@@ -492,7 +519,6 @@ else:
 # five can ever give?
 
 # %% tags=["hide-cell"]
-import itertools
 import math
 
 from minimm.statistics import permutation_test
