@@ -219,13 +219,16 @@ elif HAVE:
     print("the grid is complete")
 
 # %% [markdown]
-# When the fourth session ended, the projection was about 30 hours on this machine: more than the
-# project's sessions could give, so the Lunar Lander grid is committed at the **largest budget reached**
-# here, and every comparison below says on how many episodes it rests. With the checkpoints, `minimm replicate lunarlander --workers 2` continues it on this
-# machine; on a cluster (chapter 11), `minimm replicate lunarlander --backend ray --address auto --out
-# /shared/path/minimm/lunarlander` with the run files and checkpoints copied there deals the unfinished runs
-# one per CPU (a re-dealt run's records then differ from a `--workers 2` continuation in the last bits of
-# float32, as chapter 11 explains).
+# When the fourth session ended, the projection was about 13 hours on this machine, set by one run that
+# still hovered to the time limit in every episode, so the grid goes on in later sessions; until it is
+# complete, every comparison below says on how many episodes it rests. With the checkpoints,
+# `minimm replicate lunarlander --workers 2` continues it here. Once only a few runs are left, a run in a
+# population of ten still pays for the ten's update, so `--workers 20` (one population per run, the
+# finished ones skipped) finishes them several times sooner; a re-dealt run's records then differ from a
+# `--workers 2` continuation in the last bits of float32, and `experiment.json` records each session's
+# worker count. On a cluster (chapter 11), `minimm replicate lunarlander --backend ray --address auto
+# --out /shared/path/minimm/lunarlander`, with the run files and checkpoints copied there, deals the
+# unfinished runs one per CPU in the same way.
 
 # %% [markdown]
 # ## 9.4 The learning curves (Fig. 3b)
@@ -501,8 +504,7 @@ else:
 # - The Lunar Lander replication uses gymnasium's `LunarLanderContinuous-v3` (v2 is gone), the paper's
 #   learning rates where the 2020 code had others, and the code's settings elsewhere; section 9.1 lists all.
 # - A partial grid is compared on its common prefix, and, because its runs drift apart in episodes, also at
-#   equal training steps; the page says how far the grid has come and what finishing it would take. The
-#   committed grid is the largest budget reached on this project's machine.
+#   equal training steps; the page says how far the grid has come and what finishing it would take.
 # - The paper's claim that the gated agent was the most effective is tested per comparison; with five runs
 #   per agent only large differences can be told from chance, and the verdict says which case this is.
 # - Return and length of a test episode sort it into solved, landed, crashed and hovering; the end of each
