@@ -221,14 +221,15 @@ elif HAVE:
 # %% [markdown]
 # When the fourth session ended, the projection was about 13 hours on this machine, set by one run that
 # still hovered to the time limit in every episode, so the grid goes on in later sessions; until it is
-# complete, every comparison below says on how many episodes it rests. With the checkpoints,
-# `minimm replicate lunarlander --workers 2` continues it here. Once only a few runs are left, a run in a
-# population of ten still pays for the ten's update, so `--workers 20` (one population per run, the
-# finished ones skipped) finishes them several times sooner; a re-dealt run's records then differ from a
-# `--workers 2` continuation in the last bits of float32, and `experiment.json` records each session's
-# worker count. On a cluster (chapter 11), `minimm replicate lunarlander --backend ray --address auto
-# --out /shared/path/minimm/lunarlander`, with the run files and checkpoints copied there, deals the
-# unfinished runs one per CPU in the same way.
+# complete, every comparison below says on how many episodes it rests. With the checkpoints, `minimm
+# replicate lunarlander --workers 2` continues it here. Once only a few runs are left, a run in a population
+# of ten still pays for the ten's update: `--workers 20` deals one population per run and skips the finished
+# ones, and a run alone on a core trains at 640 agent-steps/s against 69 in a population of ten on this
+# machine (above; with more processes than cores they share them). A re-dealt run's records then differ from
+# a `--workers 2` continuation in the last bits of float32, and `experiment.json` records each session's
+# worker count. On a cluster (chapter 11), `minimm replicate lunarlander --backend ray --address auto --out
+# /shared/path/minimm/lunarlander`, with the run files and checkpoints copied there, deals the unfinished
+# runs one per CPU in the same way.
 
 # %% [markdown]
 # ## 9.4 The learning curves (Fig. 3b)
