@@ -219,7 +219,7 @@ elif HAVE:
     print("the grid is complete")
 
 # %% [markdown]
-# When the fourth session ended, the projection was about 13 hours on this machine, set by one run that
+# When the fourth session ended, the projection was about 10 hours on this machine, set by one run that
 # still hovered to the time limit in every episode, so the grid goes on in later sessions; until it is
 # complete, every comparison below says on how many episodes it rests. With the checkpoints, `minimm
 # replicate lunarlander --workers 2` continues it here. Once only a few runs are left, a run in a population
@@ -320,7 +320,8 @@ else:
 # apart it compares unequal things: the first $N$ episodes of a run that crashes in 70 steps are a tenth of
 # the experience of a run that hovers for 1,000, and most of the fast runs' episodes are left out. So the
 # same table once more, with every run scored on the episodes that ended within its first $S$ training
-# steps, $S$ the fewest any run has (`minimm table DIR --budget steps`, `minimm.analysis.equal_budget`).
+# steps, $S$ the fewest any unfinished run has (`minimm table DIR --budget steps`,
+# `minimm.analysis.equal_budget`); a finished run, which has stopped taking steps, gives all its episodes.
 # The runs of one population step together and the two populations nearly so, so $S$ leaves out only the
 # last few thousand steps of some runs (9.3 prints the range of training steps per run). For a finished
 # grid the two tables differ; the paper's is the first.

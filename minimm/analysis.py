@@ -85,12 +85,18 @@ def common_episodes(runs: Sequence[RunRecords]) -> dict[str, int]:
 
 
 def common_steps(runs: Sequence[RunRecords]) -> dict[str, int]:
-    """Per environment, the fewest training steps (summed ``train_length``) of any of its runs."""
-    out: dict[str, int] = {}
+    """Per environment, the fewest training steps (summed ``train_length``) of any of its unfinished runs
+    (of any run, once all are finished).
+
+    A finished run has stopped taking steps, often early (a lander that crashes in 70 steps reaches its
+    4,000 episodes first): it does not hold the others back, and is scored on all its episodes.
+    """
+    steps: dict[str, list[int]] = defaultdict(list)
+    finished: dict[str, list[int]] = defaultdict(list)
     for (env, _), members in _groups(runs).items():
-        fewest = min(int(np.sum(r.records["train_length"])) for r in members)
-        out[env] = min(out.get(env, fewest), fewest)
-    return out
+        for r in members:
+            (finished if r.complete else steps)[env].append(int(np.sum(r.records["train_length"])))
+    return {env: min(steps[env] or finished[env]) for env in {**finished, **steps}}
 
 
 def episodes_within(run: RunRecords, steps: int) -> int:
@@ -112,8 +118,8 @@ def equal_budget(runs: Sequence[RunRecords], budget: str = "episodes") -> Callab
 
     ``"episodes"``: the first N episodes, N the fewest any run of the environment has
     (:func:`common_episodes`): the paper's unit, and all episodes of a finished grid.
-    ``"steps"``: the episodes that ended within the first S training steps, S the fewest any run has
-    (:func:`common_steps`). The runs of one population take their steps together, so S is nearly every
+    ``"steps"``: the episodes that ended within the first S training steps, S the fewest any unfinished run
+    has (:func:`common_steps`; a finished run with fewer steps gives all its episodes). The runs of one population take their steps together, so S is nearly every
     run's whole record: in a partial grid whose runs have drifted apart in episodes (short crashes against
     1,000-step hovers), this compares the runs at equal experience and leaves out almost nothing, where
     the common prefix may keep a tenth of a fast run's episodes.

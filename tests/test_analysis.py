@@ -17,7 +17,7 @@ from minimm.results import RECORD_FIELDS, RunRecords, RunStore
 from minimm.statistics import bootstrap_ci, detectable_difference, holm, permutation_test, welch_t_test
 
 
-def make_run(env: str, agent: str, seed: int, test_returns, train_lengths=None) -> RunRecords:
+def make_run(env: str, agent: str, seed: int, test_returns, train_lengths=None, target: int | None = None) -> RunRecords:
     """A run whose every record field is filled; only test_return (and, for a steps budget, train_length)
     matters to the analysis."""
     n = len(test_returns)
@@ -31,7 +31,7 @@ def make_run(env: str, agent: str, seed: int, test_returns, train_lengths=None) 
         "wall_time": [0.1 * (i + 1) for i in range(n)],
     }
     assert set(records) == set(RECORD_FIELDS)
-    return RunRecords(config=preset(env, agent, seed=seed, episodes=max(n, 1)), records=records)
+    return RunRecords(config=preset(env, agent, seed=seed, episodes=target or max(n, 1)), records=records)
 
 
 def population(env: str, scores: dict[str, list[float]], episodes: int = 4) -> list[RunRecords]:
@@ -97,6 +97,16 @@ def test_equal_steps_budget_by_hand():
     assert table(runs)[("lunarlander", "gated")]["mean"] == -100
     text = format_table(runs, budget="steps")
     assert "lunarlander: S = 2,100" in text and "(N = 21)" in text and " 2-3 " in text
+    # A finished run stops taking steps: it does not hold the unfinished ones back, and gives all its episodes.
+    crasher = make_run("lunarlander", "gated", 1, [-100] * 5 + [-50] * 10, train_lengths=[100] * 15)  # 1,500 steps, done
+    b4, c4 = (make_run("lunarlander", "baseline", r.config.seed, r.records["test_return"], r.records["train_length"],
+                       target=4000) for r in (b, c))
+    assert not b4.complete and crasher.complete
+    mixed = [crasher, b4, c4]
+    assert common_steps(mixed) == {"lunarlander": 2100}
+    assert [equal_budget(mixed, "steps")(r) for r in mixed] == [15, 3, 2]
+    assert table(mixed, budget="steps")[("lunarlander", "gated")]["mean"] == pytest.approx(-1000 / 15)
+    assert common_steps([crasher]) == {"lunarlander": 1500}  # all finished: the fewest of all
     with pytest.raises(ValueError, match="unknown budget 'hours'"):
         equal_budget(runs, "hours")
     # A run none of whose episodes ended within the common steps cannot be scored: say which.
