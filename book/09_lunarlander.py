@@ -144,11 +144,12 @@ with tempfile.TemporaryDirectory() as tmp:
 #
 # The runs of one population drift apart in episodes: every unfinished agent takes a step each time, and
 # a lander that crashes at once ends episodes many times faster than one that hovers to the 1,000-step
-# limit (the printout gives each agent's range, and the range of training steps, which is narrow). Holding
+# limit (the printout gives each agent's range, and the range of training steps, narrow among the runs
+# still training: a finished run stops taking steps). Holding
 # the fast runs back would not help the slow ones: the batched update costs the same whether an agent
 # steps or is masked, so a waiting run only gives up work it would have had for free. (We tried it for four
-# minutes; `experiment.json` records it.) Because the runs have had nearly the same experience, section 9.6
-# also compares them at equal training steps.
+# minutes; `experiment.json` records it.) Because the unfinished runs have had nearly the same experience,
+# section 9.6 also compares them at equal training steps.
 
 # %%
 by_agent = {k: [r for r in runs if r.config.agent == k] for k in AGENT_KINDS if any(r.config.agent == k for r in runs)}
@@ -323,7 +324,7 @@ else:
 # steps, $S$ the fewest any unfinished run has (`minimm table DIR --budget steps`,
 # `minimm.analysis.equal_budget`); a finished run, which has stopped taking steps, gives all its episodes.
 # The runs of one population step together and the two populations nearly so, so $S$ leaves out only the
-# last few thousand steps of some runs (9.3 prints the range of training steps per run). For a finished
+# last few percent of some runs' steps (9.3 prints the range of training steps per run). For a finished
 # grid the two tables differ; the paper's is the first.
 
 # %%
@@ -462,9 +463,9 @@ else:
 # %% [markdown]
 # A stuck crash policy can be so stuck that two runs become one. Agents of different kinds with the same
 # seed start from the same actor and critic, draw the same exploration noise and meet the same
-# environments. If both actors saturate (tanh at ±1, where the noise is clipped away), the two runs take
-# the same actions in the same states from then on, whatever their intrinsic rewards, and their records
-# coincide. The cell looks for such pairs: runs of one seed whose last 100 training returns are equal.
+# environments. If both actors saturate (tanh rounds to exactly ±1 in float32), they choose the same
+# actions, the same noise is added to them, and the two runs follow the same trajectories from then on,
+# whatever their intrinsic rewards: their records coincide. The cell looks for such pairs: runs of one seed whose last 100 training returns are equal.
 
 # %%
 if HAVE:
