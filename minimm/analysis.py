@@ -119,10 +119,11 @@ def equal_budget(runs: Sequence[RunRecords], budget: str = "episodes") -> Callab
     ``"episodes"``: the first N episodes, N the fewest any run of the environment has
     (:func:`common_episodes`): the paper's unit, and all episodes of a finished grid.
     ``"steps"``: the episodes that ended within the first S training steps, S the fewest any unfinished run
-    has (:func:`common_steps`; a finished run with fewer steps gives all its episodes). The runs of one population take their steps together, so S is nearly every
-    run's whole record: in a partial grid whose runs have drifted apart in episodes (short crashes against
-    1,000-step hovers), this compares the runs at equal experience and leaves out almost nothing, where
-    the common prefix may keep a tenth of a fast run's episodes.
+    has (:func:`common_steps`; a finished run with fewer steps gives all its episodes). The runs of one
+    population take their steps together, so S is nearly every run's whole record: in a partial grid whose
+    runs have drifted apart in episodes (short crashes against 1,000-step hovers), this compares the runs
+    at equal experience and leaves out almost nothing, where the common prefix may keep a tenth of a fast
+    run's episodes.
     """
     if budget == "episodes":
         common = common_episodes(runs)
@@ -142,11 +143,6 @@ def equal_budget(runs: Sequence[RunRecords], budget: str = "episodes") -> Callab
 
 def _label(run: RunRecords) -> str:
     return f"{run.config.env} {run.config.agent} seed {run.config.seed}"
-
-
-def _budget_text(budget: str) -> str:
-    """Words for the episodes a comparison used."""
-    return "the episodes that ended within the first S training steps" if budget == "steps" else "the first N episodes"
 
 
 def table(runs: Sequence[RunRecords], confidence: float = 0.95, seed: int = 0,
@@ -190,10 +186,12 @@ def format_table(runs: Sequence[RunRecords], budget: str = "episodes") -> str:
     """Table II as text: each run's score, then per agent mean ± std, the 95 % bootstrap interval of the
     mean, and the paper's mean ± std. ``budget``: see :func:`equal_budget`."""
     used = equal_budget(runs, budget)
-    steps = common_steps(runs)
-    per_env = "; ".join(f"{env}: S = {s:,}" for env, s in steps.items()) if budget == "steps" else ""
-    lines = [f"run                                   episodes   mean test return (over {_budget_text(budget)})"
-             + (f"   [{per_env}]" if per_env else "")]
+    if budget == "steps":
+        per_env = "; ".join(f"{env}: S = {s:,}" for env, s in common_steps(runs).items())
+        over = f"the episodes that ended within the first S training steps)   [{per_env}]"
+    else:
+        over = "the first N episodes)"
+    lines = [f"run                                   episodes   mean test return (over {over}"]
     for r in runs:
         if r.episodes:
             n = used(r)
@@ -417,16 +415,16 @@ def claims(runs: Sequence[RunRecords], alpha: float = 0.05, seed: int = 0, max_e
         used = equal_budget(env_runs, budget)
         episodes = min(used(r) for r in env_runs)
         steps = common_steps(env_runs)[env] if budget == "steps" else None
-        if budget == "steps":
-            which = f"episodes 1-N, N = {episodes}-{max(used(r) for r in env_runs)}: those that ended within the first {steps:,} training steps"
+        if steps is None:
+            which, half = f"episodes 1-{episodes}", f"episodes {int(episodes * 0.5) + 1}-{episodes}"
         else:
-            which = f"episodes 1-{episodes}"
+            which = (f"episodes 1-N, N = {episodes}-{max(used(r) for r in env_runs)}: those that ended within the "
+                     f"first {steps:,} training steps")
+            half = f"the last half of its episodes within the first {steps:,} training steps"
         if measure == "score":
             what = f"run scores (each run's mean test return over {which})"
         else:
-            what = ("each run's std of its test returns over the last half of "
-                    + (f"its episodes within the first {steps:,} training steps" if budget == "steps"
-                       else f"episodes 1-{episodes}, episodes {int(episodes * 0.5) + 1}-{episodes}") + " (instability)")
+            what = f"each run's std of its test returns over {half} (instability)"
         test = (f"one-sided Welch t-test and one-sided permutation test on the difference of means of {what}; "
                 f"p = the larger of the two, each Holm-corrected over {len(present)} comparison"
                 f"{'s' if len(present) > 1 else ''}; alpha = {alpha}")

@@ -14,6 +14,7 @@ import typing
 from pathlib import Path
 from typing import Any, Sequence
 
+from minimm.analysis import BUDGETS
 from minimm.config import AGENT_KINDS, ENV_NAMES, Config, field_types, preset
 
 #: Fields set by dedicated arguments of ``train`` rather than generated flags.
@@ -119,7 +120,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     tb = sub.add_parser("table", help="print the Table II figure for the runs in a directory, and test the paper's claims")
     tb.add_argument("directory", type=Path)
-    tb.add_argument("--budget", choices=("episodes", "steps"), default="episodes",
+    tb.add_argument("--budget", choices=BUDGETS, default="episodes",
                     help="what every run of an environment is compared on: its first N episodes, N the fewest "
                          "any run has (default, the paper's unit), or the episodes within the fewest training "
                          "steps any run has (equal experience: for a partial grid whose runs drifted apart)")

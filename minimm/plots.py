@@ -13,8 +13,8 @@ from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
-from minimm.analysis import (AGENT_LABELS, ENV_TITLES, PAPER_TABLE_II, common_episodes, common_steps, curves,
-                             equal_budget, run_score, smooth, table)
+from minimm.analysis import (AGENT_LABELS, ENV_TITLES, PAPER_TABLE_II, curves, equal_budget, run_score, smooth,
+                             table)
 from minimm.config import AGENT_KINDS, ENV_NAMES
 
 if TYPE_CHECKING:
@@ -128,10 +128,11 @@ def plot_scores(runs: Sequence[RunRecords], ax: Axes | None = None, budget: str 
             ax.errorbar(k + 0.2, paper[0], yerr=paper[1], fmt="s", color="k", mfc="white", capsize=4,
                         label="paper: mean ± std" if k == 0 else None)
     ax.set_xticks(range(len(kinds)), [AGENT_LABELS.get(k, k) for k in kinds])
+    first = stats[(env, kinds[0])]
     if budget == "steps":
-        ax.set_ylabel(f"score: mean test return, episodes\nwithin the first {common_steps(runs)[env]:,} training steps")
+        ax.set_ylabel(f"score: mean test return, episodes\nwithin the first {int(first['steps']):,} training steps")
     else:
-        ax.set_ylabel(f"score: mean test return, episodes 1–{common_episodes(runs)[env]}")
+        ax.set_ylabel(f"score: mean test return, episodes 1–{first['episodes']}")
     ax.set_title(f"Table II, {ENV_TITLES.get(env, env)}: ours beside the paper's")
     ax.axhline(0, color="k", lw=0.5)
     ax.grid(alpha=0.3, axis="y")
