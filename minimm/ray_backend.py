@@ -37,7 +37,7 @@ from typing import Any
 
 from minimm.config import Config
 from minimm.replicate import (Grid, _agent_steps_on_disk, _episodes_on_disk, _raise_keyboard_interrupt,
-                              _write_experiment, code_revision)
+                              _write_experiment, code_revision, configure_worker_torch)
 from minimm.replicate import populations as grid_populations
 from minimm.results import ResultsError, RunStore, run_name
 
@@ -117,8 +117,6 @@ def train_population(configs: list[Config], out: str, marker: str, marker_wait_s
     seconds (a network filesystem may show a new file late) is not looking at the driver's folder (no
     shared filesystem), and the task stops before it writes anything.
     """
-    import torch
-
     from minimm.trainer import Trainer
 
     deadline = time.monotonic() + marker_wait_s
@@ -127,7 +125,7 @@ def train_population(configs: list[Config], out: str, marker: str, marker_wait_s
     if not (Path(out) / marker).exists():
         raise ResultsError(f"{out} on node {platform.node()} is not the driver's results folder: on several "
                            "nodes, --out must be a path on a filesystem that every node shares")
-    torch.set_num_threads(1)  # Ray gave this task one CPU
+    configure_worker_torch()  # one thread: Ray gave this task one CPU
     start = time.perf_counter()
     trainer = Trainer(configs, out=out)
     try:

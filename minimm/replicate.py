@@ -83,13 +83,26 @@ def populations(grid: Grid, workers: int) -> list[list[Config]]:
     return [g for g in split(grid.configs, workers) if any(done[run_name(c)] < c.episodes for c in g)]
 
 
-def _worker(configs: list[Config], out: str, parent: int) -> None:
-    """Train one population; exit when the parent process is gone (e.g. killed with -9)."""
-    import torch
+def configure_worker_torch() -> None:
+    """Set up PyTorch in a process that trains a grid's population: one thread, and inductor's C++ launcher.
 
-    from minimm.trainer import Trainer
+    ``cpp_wrapper`` calls the compiled kernels from generated C++ instead of Python. On a single Lunar Lander
+    run it measured 1.09x (benchmarks/README.md), records bit-identical. Its cold compile costs about 20 s
+    more per graph, once per machine (inductor caches it): nothing beside a grid's hours, but every chapter
+    and test would pay it, so only the grid's workers set it.
+    """
+    import torch
+    import torch._inductor.config as inductor_config
 
     torch.set_num_threads(1)
+    inductor_config.cpp_wrapper = True
+
+
+def _worker(configs: list[Config], out: str, parent: int) -> None:
+    """Train one population; exit when the parent process is gone (e.g. killed with -9)."""
+    from minimm.trainer import Trainer
+
+    configure_worker_torch()
 
     def orphan_check(trainer: Trainer, index: int, run: Any) -> None:
         if os.getppid() != parent:

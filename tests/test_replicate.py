@@ -248,3 +248,36 @@ def test_killed_between_a_checkpoint_and_its_records_file_resumes_identically(tm
     (run,) = resumed.run()
     resumed.close()
     assert comparable(run) == comparable(whole) == comparable(load_run(path))
+
+
+# Trains one compiled run in a fresh process, set up as a grid's worker or as PyTorch's default, and prints
+# its records: inductor's settings are process-wide, so each variant needs a process of its own.
+TRAIN_ONE = """
+import json, sys
+import torch
+import torch._inductor.config as inductor_config
+from minimm.config import preset
+from minimm.replicate import configure_worker_torch
+from minimm.trainer import train
+if sys.argv[1] == "worker":
+    configure_worker_torch()
+else:
+    torch.set_num_threads(1)
+(run,) = train(preset("mountaincar", "gated", seed=3, episodes=3, max_episode_steps=60, compile=True))
+records = {k: [float(x) for x in v] for k, v in run.records.items() if k != "wall_time"}
+print(json.dumps({"cpp_wrapper": inductor_config.cpp_wrapper, "threads": torch.get_num_threads(), "records": records}))
+"""
+
+
+def test_the_grid_workers_use_inductors_cpp_wrapper_and_train_bit_identical_runs():
+    """The runner's workers launch the compiled kernels from C++ (faster for long runs); the records stay the same."""
+    results = {}
+    for variant in ("worker", "default"):
+        done = subprocess.run([sys.executable, "-c", TRAIN_ONE, variant], cwd=ROOT, capture_output=True, text=True,
+                              env={**os.environ, "OMP_NUM_THREADS": "1"}, timeout=600)
+        assert done.returncode == 0, done.stderr[-2000:]
+        results[variant] = json.loads(done.stdout.strip().splitlines()[-1])
+    assert results["worker"]["cpp_wrapper"] is True and results["default"]["cpp_wrapper"] is False
+    assert results["worker"]["threads"] == 1
+    assert results["worker"]["records"] == results["default"]["records"]
+    assert len(results["worker"]["records"]["train_return"]) == 3
