@@ -23,9 +23,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
+import numpy as np
+
 from minimm import __version__
 from minimm.config import AGENT_KINDS, PAPER_RUNS, Config, preset
-from minimm.results import ResultsError, RunStore, atomic_write_bytes, load_run, run_name
+from minimm.results import ResultsError, RunRecords, RunStore, atomic_write_bytes, load_run, run_name
 
 #: Agents of each environment in the paper's Table II (no meta-critic-only run on Half Cheetah).
 PAPER_AGENTS: dict[str, tuple[str, ...]] = {
@@ -81,6 +83,42 @@ def populations(grid: Grid, workers: int) -> list[list[Config]]:
     """
     done = _episodes_on_disk(grid)
     return [g for g in split(grid.configs, workers) if any(done[run_name(c)] < c.episodes for c in g)]
+
+
+def steps_left(run: RunRecords, episodes: int | None = None, window: int = 100) -> float:
+    """Training steps ``run`` has still to take to reach ``episodes`` (its configuration's by default).
+
+    The episodes left times the mean length of its last ``window`` training episodes: a projection as if
+    its episodes stayed as long as they are now (a lander that learns to land shortens them).
+    """
+    episodes = run.config.episodes if episodes is None else episodes
+    if run.episodes >= episodes:
+        return 0.0
+    if run.episodes == 0:
+        raise ValueError(f"{run_name(run.config)} has no episodes yet to project its length from")
+    return (episodes - run.episodes) * float(np.mean(run.records["train_length"][-window:]))
+
+
+def finish_seconds(steps: Sequence[float], total_rate: float, rate_alone: float) -> float:
+    """Seconds until runs of one process each (``--workers`` at least the number of runs), sharing a machine,
+    have taken ``steps`` training steps each.
+
+    While ``n`` runs are left, each trains at ``min(rate_alone, total_rate / n)`` agent-steps/s: the
+    machine's ``total_rate`` shared evenly, but no run faster than ``rate_alone``, its rate with a core to
+    itself. Runs that finish hand their share to the others, which populations cannot do: a population's
+    runs take one step per update, so it finishes with its longest run (``max(steps) / rate``).
+    """
+    left = np.asarray(steps, dtype=np.float64)
+    if left.ndim != 1 or not np.all(np.isfinite(left)) or np.any(left < 0):
+        raise ValueError(f"steps must be a list of finite, non-negative numbers, got {steps!r}")
+    if not (total_rate > 0 and rate_alone > 0):  # also refuses NaN
+        raise ValueError(f"rates must be positive, got total_rate={total_rate!r}, rate_alone={rate_alone!r}")
+    seconds, done = 0.0, 0.0
+    for k, target in enumerate(np.sort(left[left > 0])):
+        n = int(np.sum(left > 0)) - k  # runs still going while the k-th shortest finishes
+        seconds += (target - done) / min(rate_alone, total_rate / n)
+        done = target
+    return seconds
 
 
 def configure_worker_torch() -> None:

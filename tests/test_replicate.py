@@ -281,3 +281,41 @@ def test_the_grid_workers_use_inductors_cpp_wrapper_and_train_bit_identical_runs
     assert results["worker"]["threads"] == 1
     assert results["worker"]["records"] == results["default"]["records"]
     assert len(results["worker"]["records"]["train_return"]) == 3
+
+
+def run_of_lengths(lengths, episodes):
+    from minimm.results import RECORD_FIELDS, RunRecords
+
+    run = RunRecords(preset("lunarlander", "baseline", episodes=episodes))
+    for n in lengths:
+        run.append(**{**{k: 0.0 for k in RECORD_FIELDS}, "train_length": n})
+    return run
+
+
+def test_steps_left_projects_the_remaining_episodes_at_the_recent_length():
+    from minimm.replicate import steps_left
+
+    assert steps_left(run_of_lengths([1000, 10, 30], episodes=5), window=2) == 2 * 20
+    assert steps_left(run_of_lengths([1000, 10, 30], episodes=5)) == pytest.approx(2 * 1040 / 3)  # all in the window
+    assert steps_left(run_of_lengths([1000, 10, 30], episodes=5), episodes=4, window=1) == 30
+    assert steps_left(run_of_lengths([70, 70], episodes=2)) == 0
+    with pytest.raises(ValueError, match="no episodes yet"):
+        steps_left(run_of_lengths([], episodes=2))
+
+
+def test_finish_seconds_shares_the_machine_and_hands_a_finished_runs_share_on():
+    from minimm.replicate import finish_seconds
+
+    # Two runs share 100 steps/s (50 each) until the first has its 100 steps (2 s); the other then trains
+    # alone, at its own 60 steps/s, for its 200 left.
+    assert finish_seconds([300, 100], total_rate=100, rate_alone=60) == pytest.approx(2 + 200 / 60)
+    assert finish_seconds([100, 100, 100], total_rate=150, rate_alone=100) == pytest.approx(2)
+    assert finish_seconds([120], total_rate=1000, rate_alone=60) == pytest.approx(2)  # one run: one core
+    assert finish_seconds([0, 300, 0], total_rate=100, rate_alone=60) == pytest.approx(5)  # finished runs wait for nothing
+    assert finish_seconds([], total_rate=100, rate_alone=60) == 0
+    for steps, total, alone in (([-1, 5], 100, 60), ([float("nan")], 100, 60), ([[1, 2]], 100, 60)):
+        with pytest.raises(ValueError, match="finite, non-negative"):
+            finish_seconds(steps, total, alone)
+    for total, alone in ((0, 60), (100, float("nan")), (-5, 60)):
+        with pytest.raises(ValueError, match="rates must be positive"):
+            finish_seconds([10], total, alone)
