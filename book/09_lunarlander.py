@@ -48,7 +48,7 @@ from minimm.config import AGENT_KINDS, NON_IDENTITY_FIELDS, PAPER_RUNS, differen
 from minimm.envs import ENV_IDS, make_population_env
 from minimm.fast import budget, fast_mode
 from minimm.plots import plot_curves, plot_each_run, plot_scores
-from minimm.replicate import make_grid, replicate
+from minimm.replicate import finish_seconds, make_grid, replicate, steps_left
 from minimm.results import load_experiment, load_run
 from minimm.statistics import detectable_difference
 
@@ -190,47 +190,55 @@ else:
 # %% [markdown]
 # ### How far this machine can take the grid
 #
-# A population finishes when its run with the most steps still to take finishes, since every run takes
-# one step per update. The cell below estimates that from the records: each run's remaining episodes times
-# the mean length of its last 100 training episodes, assuming episodes stay as long as they are now
-# (landers that learn to land in a few hundred steps would shorten it; it is a projection, not a promise).
-# The rates are measurements on this project's 2-core machine in its fourth session, from copies of the
-# grid's checkpoints, with nothing else running, test episodes and checkpoints included: 69 agent-steps
-# per second per agent for the grid's two populations of ten (the two vCPUs give only 1.2–1.6 times one),
-# and 640 for a single run alone on a core, which is what each run gets on a cluster with a CPU per run
-# (chapter 11). Both are with the update's subnormal floats flushed to zero, which the fourth session
-# found and which made the grid's populations 2.4 times faster (benchmarks/README.md); the grid's earlier
-# sessions ran at about 31 agent-steps per second per agent.
+# `replicate.steps_left` estimates what each run still has to do: its remaining episodes times the mean
+# length of its last 100 training episodes, as if its episodes stayed as long as they are now (landers
+# that learn to land in a few hundred steps would shorten them; it is a projection, not a promise). How
+# long that takes depends on how the runs are dealt to processes:
+#
+# - **Populations** (`--workers 2`: two populations of ten). A population takes one step per update for
+#   all its runs, so it finishes with its longest run, and a finished run still costs its share of the
+#   update. Measured in the fifth session from copies of the grid's checkpoints, the grid paused: 738
+#   agent-steps/s for the two, 37 per run.
+# - **One process per run** (`--workers 20`). A finished run's process ends and hands its share of the
+#   cores to the others (`replicate.finish_seconds`). Per agent-step that is 1.4 times dearer here (two
+#   single runs side by side: 514 agent-steps/s), but nobody waits for the longest run. With its 17
+#   processes the grid ran at about 650; a run alone on a core at 397–436.
+# - **A cluster** with a CPU per run (chapter 11): the grid lasts as long as its longest run alone.
+#
+# All with test episodes and checkpoints included, and with the update's subnormal floats flushed to zero,
+# which the fourth session found (2.4 times faster on these runs, benchmarks/README.md). The host was
+# slower in the fifth session than in the fourth, when one run alone reached 641: compare only rates from
+# one session.
 
 # %%
-RATE_PER_AGENT = {"this 2-core machine (2 populations of 10)": 69.0, "a cluster, one run per CPU": 640.0}
+POPULATION_RATE_PER_RUN = 37.0  # the grid's 2 populations of 10, fifth session
+SHARED_RATE, RATE_ALONE = 650.0, 420.0  # one process per run: the whole machine, and one run alone on a core
 if HAVE and not complete:
-    def steps_left(run) -> float:
-        lengths = run.records["train_length"][-100:]
-        return max(0, PAPER_EPISODES - run.episodes) * float(np.mean(lengths))
-
-    left = np.array([steps_left(r) for r in runs])
+    left = np.array([steps_left(r, PAPER_EPISODES) for r in runs])
     worst = runs[int(np.argmax(left))]
     print(f"training steps still to take: {left.sum() / 1e6:.1f} M over all runs; the most for one run: "
           f"{left.max() / 1e6:.2f} M ({AGENT_LABELS[worst.config.agent]} seed {worst.config.seed}, "
           f"{PAPER_EPISODES - worst.episodes:,} episodes to go)")
-    for where, rate in RATE_PER_AGENT.items():
-        print(f"  on {where}: about {left.max() / rate / 3600:.0f} h more")
+    hours = {
+        "this machine, 2 populations of 10": left.max() / POPULATION_RATE_PER_RUN / 3600,
+        "this machine, one process per run": finish_seconds(left, SHARED_RATE, RATE_ALONE) / 3600,
+        "a cluster, one run per CPU": left.max() / RATE_ALONE / 3600,
+    }
+    for where, h in hours.items():
+        print(f"  {where}: about {h:.1f} h more")
 elif HAVE:
     print("the grid is complete")
 
 # %% [markdown]
-# When the fourth session ended, the projection was about 10 hours on this machine, set by one run that
-# still hovered to the time limit in every episode, so the grid goes on in later sessions; until it is
+# When the fifth session ended, the projection was about HOURS_LEFT hours on this machine with one process per
+# run, against about POP_HOURS_LEFT with the two populations, so the grid goes on in later sessions; until it is
 # complete, every comparison below says on how many episodes it rests. With the checkpoints, `minimm
-# replicate lunarlander --workers 2` continues it here. Once only a few runs are left, a run in a population
-# of ten still pays for the ten's update: `--workers 20` deals one population per run and skips the finished
-# ones, and a run alone on a core trains at 640 agent-steps/s against 69 in a population of ten on this
-# machine (above; with more processes than cores they share them). A re-dealt run's records then differ from
-# a `--workers 2` continuation in the last bits of float32, and `experiment.json` records each session's
-# worker count. On a cluster (chapter 11), `minimm replicate lunarlander --backend ray --address auto --out
-# /shared/path/minimm/lunarlander`, with the run files and checkpoints copied there, deals the unfinished
-# runs one per CPU in the same way.
+# replicate lunarlander --workers 20` continues it here, as the fifth session did (single runs' records
+# do not depend on how the processes are scheduled, and their resumes are exact). A run re-dealt from a
+# population of ten to a process of its own differs from a continuation in its population in the last
+# bits of float32, and `experiment.json` records each session's worker count. On a cluster (chapter 11),
+# `minimm replicate lunarlander --backend ray --address auto --out /shared/path/minimm/lunarlander`,
+# with the run files and checkpoints copied there, deals the unfinished runs one per CPU in the same way.
 
 # %% [markdown]
 # ## 9.4 The learning curves (Fig. 3b)

@@ -92,6 +92,15 @@ assert HALFCHEETAH_STEPS == 5 * 3 * 6000 * 1000  # 90 M: Half Cheetah's episodes
 # a cluster, cores are the cheap part, so the backend takes the split that finishes first: one population
 # per CPU, with at least one run each, that is $\min(\text{runs}, \text{CPUs})$ populations. Past 15 CPUs
 # the Half Cheetah grid does not change any more: 15 runs, 15 populations of one run.
+#
+# **When runs drift apart.** Half Cheetah's episodes all last 1,000 steps, so its runs stay in step. Lunar
+# Lander's do not: a lander that has learnt takes a few hundred steps an episode, one that hovers 1,000,
+# and in its fifth session the grid's unfinished runs had between 0.14 M and 2.45 M training steps left.
+# Its two populations of ten would then have needed about 17 more hours, set by their longest runs, against
+# about 7 for one process per run on the same 2 cores, where a finished run's process ends and the others
+# take its share (`replicate.finish_seconds`; chapter 9, benchmarks/README.md). So with fewer cores than
+# runs, populations pay while the runs keep pace, and `--workers` equal to the number of runs pays for
+# the tail.
 
 # %%
 with tempfile.TemporaryDirectory() as tmp:

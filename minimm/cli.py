@@ -107,7 +107,9 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--agents", type=parse_agents, default=None, help="agent kinds, comma-separated (default: the paper's)")
     rp.add_argument("--workers", type=int, default=None,
                     help="worker processes, or with --backend ray populations (default: one per core; "
-                         "with Ray one per CPU of the cluster, at most one run each)")
+                         "with Ray one per CPU of the cluster, at most one run each). Once the runs' "
+                         "episode lengths drift apart, as many as there are runs finishes sooner: "
+                         "a population waits for its longest run")
     rp.add_argument("--backend", choices=("local", "ray"), default="local",
                     help="local: worker processes on this machine (default); ray: one Ray task per population "
                          "(needs pip install 'minimm[ray]')")
