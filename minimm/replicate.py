@@ -113,10 +113,10 @@ def finish_seconds(steps: Sequence[float], total_rate: float, rate_alone: float)
         raise ValueError(f"steps must be a list of finite, non-negative numbers, got {steps!r}")
     if not (total_rate > 0 and rate_alone > 0):  # also refuses NaN
         raise ValueError(f"rates must be positive, got total_rate={total_rate!r}, rate_alone={rate_alone!r}")
+    going = np.sort(left[left > 0])
     seconds, done = 0.0, 0.0
-    for k, target in enumerate(np.sort(left[left > 0])):
-        n = int(np.sum(left > 0)) - k  # runs still going while the k-th shortest finishes
-        seconds += (target - done) / min(rate_alone, total_rate / n)
+    for k, target in enumerate(going):  # the k-th shortest finishes while len(going) - k runs are left
+        seconds += (target - done) / min(rate_alone, total_rate / (len(going) - k))
         done = target
     return seconds
 
