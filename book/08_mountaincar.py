@@ -49,7 +49,7 @@ from minimm.config import AGENT_KINDS, NON_IDENTITY_FIELDS, PAPER_RUNS, differen
 from minimm.envs import ENV_IDS, make_population_env
 from minimm.fast import budget, fast_mode
 from minimm.plots import plot_curves, plot_each_run, plot_scores
-from minimm.replicate import make_grid, replicate
+from minimm.replicate import format_sessions, make_grid, replicate
 from minimm.results import load_experiment, load_run
 from minimm.statistics import detectable_difference
 
@@ -179,15 +179,7 @@ test_steps = sum(int(np.sum(r.records["test_length"])) for r in runs)
 print(f"agent-steps trained (one update each): {train_steps:,}; test steps (no update): {test_steps:,}")
 experiment_file = RESULTS / "experiment.json"
 if experiment_file.exists():
-    experiment = json.loads(experiment_file.read_text())
-    machine = experiment["machine"]
-    print(f"experiment.json: minimm {experiment['minimm_version']}, {machine['cores']} cores, {machine['platform']}, "
-          f"Python {machine['python']}; wall time {experiment['wall_time_s'] / 3600:.2f} h over "
-          f"{len(experiment['sessions'])} session(s)")
-    for s in experiment["sessions"]:
-        rate = "n/a" if s["agent_steps_per_s"] is None else f"{s['agent_steps_per_s']:,.0f}"
-        print(f"  session ending {s['finished']}: {s['wall_time_s'] / 60:.0f} min, {s['workers']} workers, "
-              f"{rate} agent-steps/s")
+    print(format_sessions(json.loads(experiment_file.read_text())))
     print("(a session still running is recorded when it ends; the episodes on disk may be ahead of it)")
 else:
     print("no experiment.json yet: the first session of the command has not ended")

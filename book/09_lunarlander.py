@@ -48,7 +48,7 @@ from minimm.config import AGENT_KINDS, NON_IDENTITY_FIELDS, PAPER_RUNS, differen
 from minimm.envs import ENV_IDS, make_population_env
 from minimm.fast import budget, fast_mode
 from minimm.plots import plot_curves, plot_each_run, plot_scores
-from minimm.replicate import finish_seconds, make_grid, replicate, steps_left
+from minimm.replicate import finish_seconds, format_sessions, make_grid, replicate, steps_left
 from minimm.results import load_experiment, load_run
 from minimm.statistics import detectable_difference
 
@@ -175,13 +175,7 @@ else:
     print(f"agent-steps trained (one update each): {train_steps:,}; per run {min(per_run_steps):,}–{max(per_run_steps):,}")
     experiment_file = RESULTS / "experiment.json"
     if experiment_file.exists():
-        experiment = json.loads(experiment_file.read_text())
-        print(f"experiment.json: minimm {experiment['minimm_version']}, {experiment['machine']['cores']} cores; "
-              f"wall time {experiment['wall_time_s'] / 3600:.2f} h over {len(experiment['sessions'])} session(s)")
-        for s in experiment["sessions"]:
-            rate = "n/a" if s["agent_steps_per_s"] is None else f"{s['agent_steps_per_s']:,.0f}"
-            print(f"  session ending {s['finished']}: {s['wall_time_s'] / 60:.0f} min, {s['workers']} workers, "
-                  f"{rate} agent-steps/s")
+        print(format_sessions(json.loads(experiment_file.read_text())))
     else:
         longest = max(r.records["wall_time"][-1] for r in runs)
         print(f"no experiment.json yet (the first session of the command has not ended); the runs' own clocks "

@@ -47,7 +47,7 @@ from minimm.config import NON_IDENTITY_FIELDS, PAPER_RUNS, differences, preset
 from minimm.envs import ENV_IDS, make_population_env
 from minimm.fast import budget, fast_mode
 from minimm.plots import AGENT_COLORS, plot_curves, plot_each_run
-from minimm.replicate import PAPER_AGENTS, make_grid, replicate
+from minimm.replicate import PAPER_AGENTS, format_sessions, make_grid, replicate
 from minimm.results import load_experiment, load_run
 from minimm.statistics import holm, permutation_test, welch_t_test
 
@@ -160,12 +160,7 @@ else:
     rate, rate_processes = None, 1
     if experiment_file.exists():
         experiment = json.loads(experiment_file.read_text())
-        print(f"experiment.json: {experiment['machine']['cores']} cores, wall time {experiment['wall_time_s'] / 3600:.2f} h "
-              f"over {len(experiment['sessions'])} session(s)")
-        for s in experiment["sessions"]:
-            shown = "n/a" if s["agent_steps_per_s"] is None else f"{s['agent_steps_per_s']:,.0f}"
-            print(f"  session ending {s['finished']}: {s['wall_time_s'] / 60:.0f} min, {s['workers']} workers, "
-                  f"{shown} agent-steps/s")
+        print(format_sessions(experiment))
         measured = [s for s in experiment["sessions"] if s["agent_steps_per_s"]]
         if measured:
             last = measured[-1]

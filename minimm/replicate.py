@@ -205,6 +205,28 @@ def _write_experiment(grid: Grid, wall_time: float, steps_per_s: float | None, w
     atomic_write_bytes(path, json.dumps(data, indent=1).encode())
 
 
+def format_sessions(experiment: dict[str, Any], width: int = 100) -> str:
+    """``experiment.json`` (as read by ``json.loads``) in words: the machine and the total wall time, then one
+    line per session (when it ended, how long, how many workers, its agent-steps/s) with its ``note``, if it
+    has one, wrapped below it. The notes say where a recorded rate is not the code's (pauses, other work)."""
+    import textwrap
+
+    try:
+        machine, sessions = experiment["machine"], experiment["sessions"]
+        lines = [f"experiment.json: minimm {experiment['minimm_version']}, {machine['cores']} cores, "
+                 f"{machine['platform']}, Python {machine['python']}; wall time {experiment['wall_time_s'] / 3600:.2f} h "
+                 f"over {len(sessions)} session(s)"]
+        for s in sessions:
+            rate = "n/a" if s["agent_steps_per_s"] is None else f"{s['agent_steps_per_s']:,.0f}"
+            lines.append(f"  session ending {s['finished']}: {s['wall_time_s'] / 60:.0f} min, {s['workers']} "
+                         f"worker(s), {rate} agent-steps/s")
+            if s.get("note"):
+                lines.append(textwrap.fill(s["note"], width, initial_indent=" " * 6, subsequent_indent=" " * 6))
+    except (KeyError, TypeError) as err:
+        raise ResultsError(f"experiment.json lacks or mangles a field ({err!r}): not one minimm replicate wrote") from err
+    return "\n".join(lines)
+
+
 def replicate(grid: Grid, workers: int | None = None, progress: bool = True, poll_s: float = 2.0) -> None:
     """Train every run of ``grid`` that is not finished, ``workers`` populations in parallel."""
     grid.out.mkdir(parents=True, exist_ok=True)

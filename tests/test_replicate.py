@@ -319,3 +319,27 @@ def test_finish_seconds_shares_the_machine_and_hands_a_finished_runs_share_on():
     for total, alone in ((0, 60), (100, float("nan")), (-5, 60)):
         with pytest.raises(ValueError, match="rates must be positive"):
             finish_seconds([10], total, alone)
+
+
+def test_format_sessions_lists_every_session_with_its_note(uninterrupted):
+    from minimm.replicate import format_sessions
+
+    experiment = json.loads((uninterrupted / "experiment.json").read_text())
+    experiment["sessions"] = [
+        {**experiment["sessions"][0], "finished": "2026-01-01T10:00:00", "wall_time_s": 600.0,
+         "agent_steps_per_s": 1234.4, "workers": 2},
+        {**experiment["sessions"][0], "finished": "2026-01-01T12:00:00", "wall_time_s": 90.0,
+         "agent_steps_per_s": None, "workers": 17, "note": "paused for a measurement " * 8},
+    ]
+    experiment["wall_time_s"] = 690.0
+    lines = format_sessions(experiment, width=60).splitlines()
+    assert lines[0].startswith(f"experiment.json: minimm {__version__}, {os.cpu_count()} cores, ")
+    assert lines[0].endswith("wall time 0.19 h over 2 session(s)")
+    assert lines[1] == "  session ending 2026-01-01T10:00:00: 10 min, 2 worker(s), 1,234 agent-steps/s"
+    assert lines[2] == "  session ending 2026-01-01T12:00:00: 2 min, 17 worker(s), n/a agent-steps/s"
+    note = lines[3:]
+    assert len(note) > 1 and all(len(line) <= 60 and line.startswith(" " * 6) for line in note)
+    assert " ".join(line.strip() for line in note) == ("paused for a measurement " * 8).strip()
+    del experiment["sessions"][0]["workers"]
+    with pytest.raises(ResultsError, match="experiment.json lacks or mangles a field.*workers"):
+        format_sessions(experiment)
