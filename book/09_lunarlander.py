@@ -325,9 +325,11 @@ else:
 # same table once more, with every run scored on the episodes that ended within its first $S$ training
 # steps, $S$ the fewest any unfinished run has (`minimm table DIR --budget steps`,
 # `minimm.analysis.equal_budget`); a finished run, which has stopped taking steps, gives all its episodes.
-# The runs of one population step together and the two populations nearly so, so $S$ leaves out only the
-# last few percent of some runs' steps (9.3 prints the range of training steps per run). For a finished
-# grid the two tables differ; the paper's is the first.
+# The runs of one population step together, and runs of one process each share the cores about evenly, so
+# $S$ leaves out only the last few percent of most runs' steps (9.3 prints the range of training steps per
+# run). A run that got more than its share gives up the surplus here: baseline seed 4 had a larger share
+# of the cores for 25 minutes of the fifth session, while it had the most steps left. For a finished grid
+# the two tables differ; the paper's is the first.
 
 # %%
 if HAVE:
