@@ -196,7 +196,8 @@ else:
 # - **One process per run** (`--workers 20`). A finished run's process ends and hands its share of the
 #   cores to the others (`replicate.finish_seconds`). Per agent-step that is 1.4 times dearer here (two
 #   single runs side by side: 514 agent-steps/s), but nobody waits for the longest run. With its 17
-#   processes the grid ran at about 650; a run alone on a core at 397–436.
+#   processes the grid recorded 509 agent-steps/s over the fifth session's 105 minutes (beside that
+#   session's tests, on a host that took 14–22 % of the CPU time for others); a run alone on a core 397–436.
 # - **A cluster** with a CPU per run (chapter 11): the grid lasts as long as its longest run alone.
 #
 # All with test episodes and checkpoints included, and with the update's subnormal floats flushed to zero,
@@ -206,7 +207,7 @@ else:
 
 # %%
 POPULATION_RATE_PER_RUN = 37.0  # the grid's 2 populations of 10, fifth session
-SHARED_RATE, RATE_ALONE = 650.0, 420.0  # one process per run: the whole machine, and one run alone on a core
+SHARED_RATE, RATE_ALONE = 510.0, 420.0  # one process per run: the whole machine, and one run alone on a core
 if HAVE and not complete:
     left = np.array([steps_left(r, PAPER_EPISODES) for r in runs])
     worst = runs[int(np.argmax(left))]
@@ -224,8 +225,9 @@ elif HAVE:
     print("the grid is complete")
 
 # %% [markdown]
-# When the fifth session ended, the projection was about HOURS_LEFT hours on this machine with one process per
-# run, against about POP_HOURS_LEFT with the two populations, so the grid goes on in later sessions; until it is
+# When the fifth session ended, the projection was about 6 hours on this machine with one process per run,
+# against about 7 with the two populations (the longest run then had about 1 M steps left, against 2.45 M
+# when the session began, so the gap had narrowed). The grid goes on in later sessions; until it is
 # complete, every comparison below says on how many episodes it rests. With the checkpoints, `minimm
 # replicate lunarlander --workers 20` continues it here, as the fifth session did (single runs' records
 # do not depend on how the processes are scheduled, and their resumes are exact). A run re-dealt from a
