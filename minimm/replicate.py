@@ -18,6 +18,7 @@ import os
 import platform
 import signal
 import subprocess
+import textwrap
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -209,8 +210,6 @@ def format_sessions(experiment: dict[str, Any], width: int = 100) -> str:
     """``experiment.json`` (as read by ``json.loads``) in words: the machine and the total wall time, then one
     line per session (when it ended, how long, how many workers, its agent-steps/s) with its ``note``, if it
     has one, wrapped below it. The notes say where a recorded rate is not the code's (pauses, other work)."""
-    import textwrap
-
     try:
         machine, sessions = experiment["machine"], experiment["sessions"]
         lines = [f"experiment.json: minimm {experiment['minimm_version']}, {machine['cores']} cores, "
