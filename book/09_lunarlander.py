@@ -225,8 +225,8 @@ elif HAVE:
     print("the grid is complete")
 
 # %% [markdown]
-# When the fifth session ended, the projection was about 6 hours on this machine with one process per run,
-# against about 7 with the two populations (the longest run then had about 1 M steps left, against 2.45 M
+# When the fifth session ended, the projection was about 5 hours on this machine with one process per run,
+# against about 6 with the two populations (the longest run then had 0.85 M steps left, against 2.45 M
 # when the session began, so the gap had narrowed). The grid goes on in later sessions; until it is
 # complete, every comparison below says on how many episodes it rests. With the checkpoints, `minimm
 # replicate lunarlander --workers 20` continues it here, as the fifth session did (single runs' records
