@@ -36,7 +36,7 @@ from pathlib import Path
 from typing import Any
 
 from minimm.config import Config
-from minimm.replicate import (Grid, _agent_steps_on_disk, _episodes_on_disk, _raise_keyboard_interrupt,
+from minimm.replicate import (Grid, GridOnDisk, _ProgressBar, _raise_keyboard_interrupt,
                               _write_experiment, code_revision, configure_worker_torch)
 from minimm.replicate import populations as grid_populations
 from minimm.results import ResultsError, RunStore, run_name
@@ -137,7 +137,7 @@ def train_population(configs: list[Config], out: str, marker: str, marker_wait_s
 
 
 def replicate_ray(grid: Grid, address: str | None = None, populations: int | None = None, progress: bool = True,
-                  poll_s: float = 2.0, max_retries: int = DEFAULT_MAX_RETRIES) -> list[dict[str, Any]]:
+                  poll_s: float = 5.0, max_retries: int = DEFAULT_MAX_RETRIES) -> list[dict[str, Any]]:
     """Train every unfinished run of ``grid`` as Ray tasks, one per population (:func:`plan_populations`),
     and add the session to ``experiment.json`` as :func:`minimm.replicate.replicate` does.
 
@@ -169,14 +169,12 @@ def replicate_ray(grid: Grid, address: str | None = None, populations: int | Non
     previous_handler = signal.signal(signal.SIGTERM, _raise_keyboard_interrupt) if in_main else None
     code = code_revision()
     start = time.perf_counter()
-    steps_before = _agent_steps_on_disk(grid)
+    disk = GridOnDisk(grid)
+    steps_before = disk.agent_steps()
     try:
         if progress:
-            from tqdm.auto import tqdm
-
-            bar = tqdm(total=grid.total_episodes, initial=sum(_episodes_on_disk(grid).values()), unit="ep",
-                       dynamic_ncols=True, desc=f"replicate {grid.env} on Ray ({len(grid.configs)} runs, "
-                                                f"{len(groups)} populations, {cpus} CPUs)")
+            bar = _ProgressBar(grid, disk, f"replicate {grid.env} on Ray ({len(grid.configs)} runs, "
+                                           f"{len(groups)} populations, {cpus} CPUs)")
         marker.write_text(f"written by the minimm replicate driver on {platform.node()}, pid {os.getpid()}\n")
         task = ray.remote(num_cpus=1, max_retries=max_retries)(train_population)
         for k, g in enumerate(groups):
@@ -192,9 +190,7 @@ def replicate_ray(grid: Grid, address: str | None = None, populations: int | Non
                 except Exception as err:  # the task's own error, re-raised here: report it, let the others finish
                     failures.append(f"{names[ref]}: {err}")
             if bar is not None:
-                bar.update(sum(_episodes_on_disk(grid).values()) - bar.n)
-                rate = (_agent_steps_on_disk(grid) - steps_before) / max(time.perf_counter() - start, 1e-9)
-                bar.set_postfix(agent_steps_per_s=f"{rate:.0f}")
+                bar.refresh()
         if failures:
             raise RuntimeError(f"{len(failures)} population(s) failed; their runs resume on the next start:\n"
                                + "\n".join(failures))
@@ -207,7 +203,7 @@ def replicate_ray(grid: Grid, address: str | None = None, populations: int | Non
             signal.signal(signal.SIGTERM, previous_handler)
         marker.unlink(missing_ok=True)
         elapsed = time.perf_counter() - start
-        steps = _agent_steps_on_disk(grid) - steps_before
+        steps = disk.agent_steps() - steps_before
         _write_experiment(grid, elapsed, steps / elapsed if elapsed > 0 else None, len(groups),
                           backend={"backend": "ray", "cluster_cpus": cpus, "cluster_nodes": nodes}, code=code)
         if started:

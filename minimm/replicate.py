@@ -150,15 +150,100 @@ def _worker(configs: list[Config], out: str, parent: int) -> None:
     Trainer(configs, out=out, callbacks=[orphan_check]).run()
 
 
+@dataclass(frozen=True)
+class RunProgress:
+    """One run's progress on disk; ``steps_left`` is :func:`steps_left`'s projection, None before its first episode."""
+
+    episodes: int
+    agent_steps: int
+    steps_left: float | None
+
+
+class GridOnDisk:
+    """What a grid's records files say now, per run: episodes, training steps and steps left.
+
+    The driver asks every few seconds while the workers rewrite the files after each episode. It re-reads
+    only the files whose size or modification time changed: parsing all twenty Lunar Lander files (300 kB
+    each) twice every two seconds cost the driver 7 % of a core, taken from the workers.
+    """
+
+    def __init__(self, grid: Grid) -> None:
+        self.grid = grid
+        self._seen: dict[str, tuple[tuple[int, int], RunProgress]] = {}
+
+    def runs(self) -> dict[str, RunProgress]:
+        """Each run's progress; a run without a records file, or with one caught damaged, counts as not started
+        (the worker reports real damage itself)."""
+        progress = {}
+        for c in self.grid.configs:
+            name = run_name(c)
+            path = self.grid.out / f"{name}.json"
+            try:
+                stat = path.stat()
+            except FileNotFoundError:
+                progress[name] = RunProgress(0, 0, None)
+                continue
+            key = (stat.st_mtime_ns, stat.st_size)
+            seen = self._seen.get(name)
+            if seen is None or seen[0] != key:
+                try:
+                    run = load_run(path)
+                    left = steps_left(run, c.episodes) if run.episodes else None
+                    seen = key, RunProgress(min(run.episodes, c.episodes), int(sum(run.records["train_length"])), left)
+                except ResultsError:
+                    seen = key, RunProgress(0, 0, None)
+                self._seen[name] = seen
+            progress[name] = seen[1]
+        return progress
+
+    def episodes(self) -> int:
+        return sum(p.episodes for p in self.runs().values())
+
+    def agent_steps(self) -> int:
+        return sum(p.agent_steps for p in self.runs().values())
+
+
+def progress_postfix(progress: dict[str, RunProgress], steps_done: int, seconds: float) -> dict[str, str]:
+    """The progress bar's measurements: this session's agent-steps/s, the training steps left over all runs
+    (:func:`steps_left`) and the hours they take at this rate.
+
+    tqdm's own ETA counts episodes, and their lengths differ up to tenfold (a lander that has learned lands in
+    a few hundred steps; one that hovers runs to the time limit). The steps-based one assumes the machine
+    stays busy: runs of one process each finish close to it (:func:`finish_seconds`); populations finish
+    later, with their longest run.
+    """
+    rate = steps_done / seconds if seconds > 0 else 0.0
+    postfix = {"agent_steps_per_s": f"{rate:.0f}"}
+    lefts = [p.steps_left for p in progress.values()]
+    if all(left is not None for left in lefts):  # every run has an episode to project from
+        total = float(sum(lefts))  # type: ignore[arg-type]
+        postfix["steps_left"] = f"{total / 1e6:.2f}M"
+        if rate > 0:
+            postfix["hours_at_this_rate"] = f"{total / rate / 3600:.1f}"
+    return postfix
+
+
+class _ProgressBar:
+    """The drivers' tqdm bar over a grid's episodes, with :func:`progress_postfix` beside it."""
+
+    def __init__(self, grid: Grid, disk: GridOnDisk, desc: str) -> None:
+        from tqdm.auto import tqdm
+
+        self.disk, self.start, self.steps_before = disk, time.perf_counter(), disk.agent_steps()
+        self.bar = tqdm(total=grid.total_episodes, initial=disk.episodes(), unit="ep", dynamic_ncols=True, desc=desc)
+
+    def refresh(self) -> None:
+        progress = self.disk.runs()
+        self.bar.update(sum(p.episodes for p in progress.values()) - self.bar.n)
+        steps = sum(p.agent_steps for p in progress.values()) - self.steps_before
+        self.bar.set_postfix(progress_postfix(progress, steps, time.perf_counter() - self.start))
+
+    def close(self) -> None:
+        self.bar.close()
+
+
 def _episodes_on_disk(grid: Grid) -> dict[str, int]:
-    done = {}
-    for c in grid.configs:
-        path = grid.out / f"{run_name(c)}.json"
-        try:
-            done[run_name(c)] = min(load_run(path).episodes, c.episodes) if path.exists() else 0
-        except ResultsError:
-            done[run_name(c)] = 0  # being written or damaged: the worker reports real damage itself
-    return done
+    return {name: p.episodes for name, p in GridOnDisk(grid).runs().items()}
 
 
 def code_revision() -> str | None:
@@ -226,7 +311,7 @@ def format_sessions(experiment: dict[str, Any], width: int = 100) -> str:
     return "\n".join(lines)
 
 
-def replicate(grid: Grid, workers: int | None = None, progress: bool = True, poll_s: float = 2.0) -> None:
+def replicate(grid: Grid, workers: int | None = None, progress: bool = True, poll_s: float = 5.0) -> None:
     """Train every run of ``grid`` that is not finished, ``workers`` populations in parallel."""
     grid.out.mkdir(parents=True, exist_ok=True)
     for c in grid.configs:  # refuse a corrupt or foreign file now, before any worker starts
@@ -234,14 +319,10 @@ def replicate(grid: Grid, workers: int | None = None, progress: bool = True, pol
     groups = populations(grid, workers or os.cpu_count() or 1)
     code = code_revision()  # now: the files may change while the session runs
     start = time.perf_counter()
-    done_before = _episodes_on_disk(grid)
-    steps_before = _agent_steps_on_disk(grid)
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=grid.total_episodes, initial=sum(done_before.values()), unit="ep", dynamic_ncols=True,
-                   desc=f"replicate {grid.env} ({len(grid.configs)} runs, {len(groups)} workers)")
+    disk = GridOnDisk(grid)
+    steps_before = disk.agent_steps()
+    bar = _ProgressBar(grid, disk, f"replicate {grid.env} ({len(grid.configs)} runs, {len(groups)} workers)") \
+        if progress else None
     # `kill` (SIGTERM) stops the grid like Ctrl-C: workers end, experiment.json records the session.
     previous_handler = signal.signal(signal.SIGTERM, _raise_keyboard_interrupt)
     ctx = mp.get_context("spawn")
@@ -252,10 +333,7 @@ def replicate(grid: Grid, workers: int | None = None, progress: bool = True, pol
         while any(p.is_alive() for p in procs):
             time.sleep(poll_s)
             if bar is not None:
-                done = sum(_episodes_on_disk(grid).values())
-                bar.update(done - bar.n)
-                rate = (_agent_steps_on_disk(grid) - steps_before) / max(time.perf_counter() - start, 1e-9)
-                bar.set_postfix(agent_steps_per_s=f"{rate:.0f}")
+                bar.refresh()
         failed = [p.exitcode for p in procs if p.exitcode != 0]
         if failed:
             raise RuntimeError(f"{len(failed)} worker(s) failed (exit codes {failed}); their runs resume on the next start")
@@ -269,22 +347,9 @@ def replicate(grid: Grid, workers: int | None = None, progress: bool = True, pol
             bar.close()
         signal.signal(signal.SIGTERM, previous_handler)
         elapsed = time.perf_counter() - start
-        steps = _agent_steps_on_disk(grid) - steps_before
+        steps = disk.agent_steps() - steps_before
         _write_experiment(grid, elapsed, steps / elapsed if elapsed > 0 else None, len(procs), code=code)
 
 
 def _raise_keyboard_interrupt(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt
-
-
-def _agent_steps_on_disk(grid: Grid) -> int:
-    """Training steps recorded so far over all runs (their per-episode lengths summed)."""
-    total = 0
-    for c in grid.configs:
-        path = grid.out / f"{run_name(c)}.json"
-        if path.exists():
-            try:
-                total += int(sum(load_run(path).records["train_length"]))
-            except ResultsError:
-                pass
-    return total

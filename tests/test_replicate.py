@@ -343,3 +343,52 @@ def test_format_sessions_lists_every_session_with_its_note(uninterrupted):
     del experiment["sessions"][0]["workers"]
     with pytest.raises(ResultsError, match="experiment.json lacks or mangles a field.*workers"):
         format_sessions(experiment)
+
+
+def test_grid_on_disk_reads_what_load_run_reads_and_only_the_files_that_changed(uninterrupted, tmp_path, monkeypatch):
+    import shutil
+
+    from minimm.replicate import GridOnDisk, RunProgress, steps_left
+
+    out = tmp_path / "grid"
+    shutil.copytree(uninterrupted, out)
+    grid = tiny_grid(out)
+    first, second = (out / f"{run_name(c)}.json" for c in grid.configs[:2])
+    first.unlink()
+    second.write_text("{ not json")
+    reads = []
+    monkeypatch.setattr(replicate_module, "load_run", lambda path: reads.append(Path(path).name) or load_run(path))
+
+    disk = GridOnDisk(grid)
+    progress = disk.runs()
+    # missing and damaged files count as not started; the others as load_run says
+    assert progress[first.stem] == progress[second.stem] == RunProgress(0, 0, None)
+    for c in grid.configs[2:]:
+        run = load_run(out / f"{run_name(c)}.json")
+        assert progress[run_name(c)] == RunProgress(EPISODES, int(sum(run.records["train_length"])), 0.0)
+    assert disk.episodes() == EPISODES * (len(grid.configs) - 2)
+    assert len(reads) == len(grid.configs) - 1  # the damaged file tried, the missing one not; then no re-reads
+
+    shutil.copy(uninterrupted / first.name, first)  # a worker writes two runs' records
+    run = load_run(uninterrupted / second.name)
+    run.records = {k: v[:3] for k, v in run.records.items()}
+    second.write_text(json.dumps({**json.loads((uninterrupted / second.name).read_text()), "records": run.records}))
+    reads.clear()
+    progress = disk.runs()
+    assert sorted(reads) == sorted([first.name, second.name])
+    shortened = load_run(second)
+    assert shortened.episodes == 3
+    assert progress[second.stem] == RunProgress(3, int(sum(run.records["train_length"])), steps_left(shortened, EPISODES))
+    assert progress[second.stem].steps_left == pytest.approx(2 * sum(run.records["train_length"]) / 3)
+
+
+def test_progress_postfix_projects_the_steps_left_at_this_sessions_rate():
+    from minimm.replicate import RunProgress, progress_postfix
+
+    runs = {"a": RunProgress(10, 5000, 1.5e6), "b": RunProgress(40, 9000, 0.5e6), "c": RunProgress(4000, 1, 0.0)}
+    # 1.8 M steps in an hour: 500 agent-steps/s; 2 M steps left take 2e6 / 500 s = 1.11 h
+    assert progress_postfix(runs, 1_800_000, 3600) == {"agent_steps_per_s": "500", "steps_left": "2.00M",
+                                                       "hours_at_this_rate": "1.1"}
+    assert progress_postfix(runs, 0, 0) == {"agent_steps_per_s": "0", "steps_left": "2.00M"}  # no rate yet
+    runs["d"] = RunProgress(0, 0, None)  # a run not started: nothing to project its length from
+    assert progress_postfix(runs, 1_800_000, 3600) == {"agent_steps_per_s": "500"}
