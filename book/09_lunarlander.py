@@ -225,10 +225,10 @@ elif HAVE:
     print("the grid is complete")
 
 # %% [markdown]
-# When the sixth session ended, the projection was about 2.6 hours on this machine with one process per
-# run (4.7 M steps left, at most 0.70 M for one run, against 2.45 M when the fifth session re-dealt the
+# When the sixth session ended, the projection was about 2.4 hours on this machine with one process per
+# run (4.3 M steps left, at most 0.67 M for one run, against 2.45 M when the fifth session re-dealt the
 # grid); at the sixth session's own 622 agent-steps/s, which it recorded over 145 minutes with its tests
-# beside it, about 2.1. The grid goes on in later sessions; until it is
+# beside it, about 1.9. The grid goes on in later sessions; until it is
 # complete, every comparison below says on how many episodes it rests. With the checkpoints, `minimm
 # replicate lunarlander --workers 20` continues it here, as the fifth and sixth sessions did (single runs' records
 # do not depend on how the processes are scheduled, and their resumes are exact). A run re-dealt from a
