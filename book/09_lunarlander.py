@@ -225,17 +225,15 @@ elif HAVE:
     print("the grid is complete")
 
 # %% [markdown]
-# When the sixth session ended, the projection was about 2.4 hours on this machine with one process per
-# run (4.3 M steps left, at most 0.67 M for one run, against 2.45 M when the fifth session re-dealt the
-# grid); at the sixth session's own 622 agent-steps/s, which it recorded over 145 minutes with its tests
-# beside it, about 1.9. The grid goes on in later sessions; until it is
-# complete, every comparison below says on how many episodes it rests. With the checkpoints, `minimm
-# replicate lunarlander --workers 20` continues it here, as the fifth and sixth sessions did (single runs' records
-# do not depend on how the processes are scheduled, and their resumes are exact). A run re-dealt from a
-# population of ten to a process of its own differs from a continuation in its population in the last
-# bits of float32, and `experiment.json` records each session's worker count. On a cluster (chapter 11),
-# `minimm replicate lunarlander --backend ray --address auto --out /shared/path/minimm/lunarlander`,
-# with the run files and checkpoints copied there, deals the unfinished runs one per CPU in the same way.
+# The grid took seven sessions of this project (`experiment.json`, printed in 9.3, lists them, with their
+# worker counts and notes): populations of ten or twenty runs in the first four, then one process per run
+# from the fifth on, when the runs had drifted far apart (the longest then had 2.45 M steps left, about 17
+# hours for its population against about 7 for single runs). Single runs' records do not depend on how the
+# processes are scheduled, and their resumes are exact. A run re-dealt from a population to a process of
+# its own differs from a continuation in its population in the last bits of float32. On a cluster
+# (chapter 11), `minimm replicate lunarlander --backend ray --address auto --out
+# /shared/path/minimm/lunarlander` deals the runs one per CPU in the same way, and a grid run there from
+# the start lasts as long as its longest run alone.
 
 # %% [markdown]
 # ## 9.4 The learning curves (Fig. 3b)

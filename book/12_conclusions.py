@@ -309,9 +309,9 @@ display(Markdown("\n".join(rows) if len(rows) > 2 else "No motivated runs on dis
 #   wrong sign in our runs, and the reverse p-value says whether that is more than chance.
 # - **Budgets.** A grid that is not complete is compared on its common prefix; the early episodes weigh more
 #   in such a score than in the paper's. Half Cheetah is committed at the largest budget this project's
-#   machine could reach, and the Lunar Lander grid may still be training (chapter 9 says how far it is);
-#   `minimm replicate lunarlander` (or `halfcheetah`) continues them to the paper's 4,000 and 6,000
-#   episodes, and chapter 11 describes how to spread that over a cluster. Lunar
+#   machine could reach (Mountain Car and Lunar Lander are complete at the paper's 1,000 and 4,000
+#   episodes); `minimm replicate halfcheetah` continues it to the paper's 6,000 episodes, and chapter 11
+#   describes how to spread that over a cluster. Lunar
 #   Lander's runs drifted far apart in episodes (a crash ends an episode in 70 steps, a hover lasts 1,000),
 #   so chapter 9 also compares them at equal training steps (`minimm table DIR --budget steps`).
 # - **Environments.** Lunar Lander is gymnasium's v3 (the paper's v2 is gone); Half Cheetah is another
