@@ -41,8 +41,8 @@ import numpy as np
 import torch
 
 import minimm
-from minimm.analysis import (AGENT_LABELS, PAPER_TABLE_II, claims, common_episodes, curves, format_claims,
-                             format_table, instability, run_score, verdict_in_words)
+from minimm.analysis import (AGENT_LABELS, PAPER_TABLE_II, claims, common_episodes, common_steps, curves,
+                             format_claims, format_table, instability, run_score, verdict_in_words)
 from minimm.cli import main as minimm_cli
 from minimm.config import AGENT_KINDS, NON_IDENTITY_FIELDS, PAPER_RUNS, differences, preset
 from minimm.envs import ENV_IDS, make_population_env
@@ -329,11 +329,20 @@ else:
 # The runs of one population step together, and runs of one process each share the cores about evenly, so
 # $S$ leaves out only the last few percent of most runs' steps (9.3 prints the range of training steps per
 # run). A run that got more than its share gives up the surplus here: baseline seed 4 had a larger share
-# of the cores for 25 minutes of the fifth session, while it had the most steps left. For a finished grid
-# the two tables differ; the paper's is the first.
+# of the cores for 25 minutes of the fifth session, while it had the most steps left.
+#
+# **Once the grid is finished**, every run has stopped, and $S$ is the fewest steps of any run: a run stuck
+# in a crash loop, whose 4,000 episodes of about 70 steps are the least experience of all (the cell prints
+# it). The table then compares every agent's first few hundred thousand steps, its learning phase, and
+# leaves out most of each landing run's episodes. It answers "who learns faster at first", not the paper's
+# question; for a finished grid the paper's table is the first.
 
 # %%
 if HAVE:
+    S = common_steps(runs)[ENV]
+    setter = min(runs, key=lambda r: abs(int(np.sum(r.records["train_length"])) - S))
+    print(f"S = {S:,} training steps, set by {AGENT_LABELS[setter.config.agent]} seed {setter.config.seed} "
+          f"({setter.episodes:,} episodes, {'finished' if setter.complete else 'still training'})")
     print(format_table(runs, budget="steps"))
     fig, ax = plt.subplots(figsize=(8, 4.2))
     plot_scores(runs, ax=ax, budget="steps")
