@@ -340,7 +340,7 @@ else:
 # %%
 if HAVE:
     S = common_steps(runs)[ENV]
-    setter = min(runs, key=lambda r: abs(int(np.sum(r.records["train_length"])) - S))
+    setter = runs[per_run_steps.index(S)]  # S is one run's own step count (9.3's per-run sums)
     print(f"S = {S:,} training steps, set by {AGENT_LABELS[setter.config.agent]} seed {setter.config.seed} "
           f"({setter.episodes:,} episodes, {'finished' if setter.complete else 'still training'})")
     print(format_table(runs, budget="steps"))
