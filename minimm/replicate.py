@@ -3,9 +3,21 @@
 ``minimm replicate mountaincar`` trains the paper's 4 agents × 10 seeds with the preset,
 split into one population per worker process (default: one per core, one torch thread each: separate
 processes scale better than threads for networks this small). Every run writes its own records and
-checkpoints (:mod:`minimm.results`), so stopping the command — Ctrl-C or ``kill -9`` — and starting it
-again loses at most the episodes since each run's last checkpoint, and finished runs are skipped: on a
-folder whose runs are all finished (a committed grid, which carries no checkpoints) it has nothing to do.
+checkpoints (:mod:`minimm.results`, :mod:`minimm.trainer`): Ctrl-C or ``kill`` stops the workers after
+they have checkpointed every run at its last episode end, ``kill -9`` loses at most the work since each
+run's last checkpoint (about a minute), and starting the command again continues every run exactly;
+finished runs are skipped: on a folder whose runs are all finished (a committed grid, which
+carries no checkpoints) it has nothing to do.
+
+Regrouping. A population takes one step for all of its runs at every update and pays for the runs that
+have finished as for the others, so it ends with its longest run, at the speed of the whole population.
+:func:`replicate` therefore trains in rounds: a worker stops (checkpointing every run) once half of the
+unfinished runs it started with have finished, the others are stopped when a worker is done and could take
+over part of their work, and the runs still unfinished are dealt anew (:func:`regroup`). A run's records do
+not change: resuming a run is exact, and a run's records do not depend on which runs share its population,
+only on whether it trains alone (P = 1) or stacked with others, and on whether its population trains
+motivation modules (a population of baselines only runs another compiled update); both are kept
+(:func:`run_classes`). ``tests/test_replicate.py`` checks this against populations that never change.
 
 The experiment directory also gets ``experiment.json``: the minimm version, the configuration, the seeds,
 the machine, the wall time and the agent-steps/s.
@@ -15,6 +27,7 @@ from __future__ import annotations
 
 import json
 import multiprocessing as mp
+import multiprocessing.connection as mp_connection
 import os
 import platform
 import signal
@@ -76,16 +89,107 @@ def split(configs: Sequence[Config], workers: int) -> list[list[Config]]:
 
 
 def populations(grid: Grid, workers: int) -> list[list[Config]]:
-    """The populations to train: the whole grid dealt to ``workers`` groups (:func:`split`), finished
-    runs included, keeping every group that has an unfinished run.
+    """The populations of the grid as first dealt: the whole grid dealt to ``workers`` groups
+    (:func:`split`), finished runs included, keeping every group that has an unfinished run.
 
-    A resumed grid must rebuild the populations it started with: in float32 a run's records depend, in
-    the last bits, on the size of the population it shares (the compiled kernels differ), so re-dealing
-    only the unfinished runs would change the records of every run continued after a stop. A finished
-    run in a population is opened and skipped; it costs only its share of the batched update.
+    Trained to the end (``replicate(regroup_runs=False)``, the Ray backend), each run keeps the population it
+    started in. A finished run in a population is opened and skipped; it still costs its share of the
+    batched update. :func:`regroup` deals the unfinished runs anew instead.
     """
     done = _episodes_on_disk(grid)
     return [g for g in split(grid.configs, workers) if any(done[run_name(c)] < c.episodes for c in g)]
+
+
+def run_classes(configs: Sequence[Config], workers: int) -> dict[str, tuple[bool, bool]]:
+    """Each run's class, ``(stacked, motivated)``, from the populations :func:`split` first deals it to:
+    whether its population holds more than one run, and whether any of them trains motivation modules.
+
+    In float32 a run's records depend, in the last bits, on its class and on nothing else about its
+    population: measured bit for bit on every environment, populations of 2 to 20 runs in any order give
+    the same records, but one run alone (P = 1) gets other compiled kernels, and so does a population of
+    baselines only (no forward model or meta-critic). :func:`regroup` keeps every run in its class.
+    """
+    classes = {}
+    for group in split(configs, workers):
+        key = (len(group) > 1, any(c.uses_motivation for c in group))
+        for c in group:
+            classes[run_name(c)] = key
+    return classes
+
+
+def _shares(workers: int, sizes: Sequence[int]) -> list[int]:
+    """``workers`` shared among groups of runs of these sizes: at least one each, at most one per run,
+    the rest one at a time to the group with the most runs per worker."""
+    shares = [1] * len(sizes)
+    for _ in range(workers - len(sizes)):
+        open_ = [k for k in range(len(sizes)) if shares[k] < sizes[k]]
+        if not open_:
+            break
+        k = max(open_, key=lambda k: (sizes[k] / shares[k], -k))
+        shares[k] += 1
+    return shares
+
+
+def _deal_class(runs: list[Config], groups: int, motivated: bool, finished: list[Config]) -> list[list[Config]] | None:
+    """``runs`` (unfinished, of one stacked class) dealt to ``groups`` populations of at least two runs,
+    each with a motivated run if the class is motivated: as :func:`split` deals them where that holds, else
+    with the motivated runs dealt first, finished runs of the class filling in as passengers. None where
+    there are not enough passengers."""
+    dealt = split(runs, groups)
+    if all(len(g) >= 2 and (not motivated or any(c.uses_motivation for c in g)) for g in dealt):
+        return dealt
+    dealt = split(sorted(runs, key=lambda c: not c.uses_motivation) if motivated else runs, groups)
+    spare = list(finished)
+    for group in dealt:
+        if motivated and not any(c.uses_motivation for c in group):
+            passenger = next((c for c in spare if c.uses_motivation), None)
+            if passenger is None:
+                return None
+            spare.remove(passenger)
+            group.append(passenger)
+        if len(group) < 2:
+            if not spare:
+                return None
+            group.append(spare.pop(0))
+    return dealt
+
+
+def regroup(grid: Grid, workers: int) -> list[list[Config]]:
+    """The populations of a round of :func:`replicate`: the grid's unfinished runs dealt anew, each kept in
+    its class (:func:`run_classes`).
+
+    A run that :func:`split` deals alone trains alone. The others are dealt class by class to the workers
+    left (shared in proportion to the unfinished runs), to populations of at least two runs with, in a
+    motivated class, at least one run that trains motivation modules; finished runs of the class join as
+    passengers where needed (opened and skipped, as in :func:`populations`).
+    """
+    done = _episodes_on_disk(grid)
+    classes = run_classes(grid.configs, workers)
+    unfinished = [c for c in grid.configs if done[run_name(c)] < c.episodes]
+    finished = [c for c in grid.configs if done[run_name(c)] >= c.episodes]
+    groups = [[c] for c in unfinished if not classes[run_name(c)][0]]
+    stacked: dict[tuple[bool, bool], list[Config]] = {}
+    for c in unfinished:
+        if classes[run_name(c)][0]:
+            stacked.setdefault(classes[run_name(c)], []).append(c)
+    shares = _shares(max(len(stacked), workers - len(groups)), [len(v) for v in stacked.values()])
+    for (key, runs), share in zip(stacked.items(), shares):
+        passengers = [c for c in finished if classes[run_name(c)] == key]
+        for count in range(min(share, len(runs)), 0, -1):
+            dealt = _deal_class(runs, count, key[1], passengers)
+            if dealt is not None:
+                groups.extend(dealt)
+                break
+        else:  # unreachable for a class dealt by split(): a stacked class always has its passengers
+            raise ResultsError(f"cannot regroup {[run_name(c) for c in runs]}: no finished run of their class to join them")
+    return groups
+
+
+def stop_when_training(group: Sequence[Config], done: dict[str, int]) -> int:
+    """A round's worker stops once at most this many of its runs are still training: half of the unfinished
+    runs it starts with, from four on (0: it trains its runs to the end)."""
+    unfinished = sum(done[run_name(c)] < c.episodes for c in group)
+    return unfinished // 2 if unfinished >= 4 else 0
 
 
 def steps_left(run: RunRecords, episodes: int | None = None, window: int = 100) -> float:
@@ -139,17 +243,44 @@ def configure_worker_torch() -> None:
     inductor_config.cpp_wrapper = True
 
 
-def _worker(configs: list[Config], out: str, parent: int) -> None:
-    """Train one population; exit when the parent process is gone (e.g. killed with -9)."""
-    from minimm.trainer import Trainer
+def _worker(configs: list[Config], out: str, parent: int, stop_at: int = 0,
+            checkpoint_seconds: float | None = None) -> None:
+    """Train one population until at most ``stop_at`` of its runs are still training (0: to the end).
 
+    SIGTERM and SIGINT (Ctrl-C reaches the whole process group) stop it after it has checkpointed every
+    run at its last episode end; it exits when the parent process is gone (e.g. killed with -9).
+    """
+    from minimm.trainer import CHECKPOINT_SECONDS, Trainer
+
+    stop: list[Any] = []  # the trainer, once built; a signal before that stops it as soon as it exists
+
+    def on_signal(signum: int, frame: Any) -> None:
+        stop.append(None)
+        if isinstance(stop[0], Trainer):
+            stop[0].request_stop()
+
+    signal.signal(signal.SIGTERM, on_signal)
+    signal.signal(signal.SIGINT, on_signal)
     configure_worker_torch()
 
     def orphan_check(trainer: Trainer, index: int, run: Any) -> None:
         if os.getppid() != parent:
             raise SystemExit("minimm replicate: parent process gone, stopping after the checkpoint")
 
-    Trainer(configs, out=out, callbacks=[orphan_check]).run()
+    def round_over(trainer: Trainer, index: int, run: Any) -> None:
+        if trainer.training <= stop_at:
+            trainer.request_stop()
+
+    trainer = Trainer(configs, out=out, callbacks=[orphan_check, round_over],
+                      checkpoint_seconds=CHECKPOINT_SECONDS if checkpoint_seconds is None else checkpoint_seconds)
+    try:
+        stopped = bool(stop)
+        stop.insert(0, trainer)
+        if stopped:
+            trainer.request_stop()
+        trainer.run()
+    finally:
+        trainer.close()
 
 
 @dataclass(frozen=True)
@@ -263,9 +394,10 @@ def code_revision() -> str | None:
 
 
 def _write_experiment(grid: Grid, wall_time: float, steps_per_s: float | None, workers: int,
-                      backend: dict[str, Any] | None = None, code: str | None = None) -> None:
+                      backend: dict[str, Any] | None = None, code: str | None = None, rounds: int | None = None) -> None:
     """Add the ending session (one run of the command) to ``experiment.json``; ``backend`` describes a
-    non-local backend (e.g. the Ray cluster)."""
+    non-local backend (e.g. the Ray cluster), ``rounds`` how many rounds of workers :func:`replicate` started
+    (with regrouping)."""
     path = grid.out / "experiment.json"
     previous: dict[str, Any] = {}
     if path.exists():
@@ -278,7 +410,7 @@ def _write_experiment(grid: Grid, wall_time: float, steps_per_s: float | None, w
     sessions = previous.get("sessions", []) + [{
         "finished": time.strftime("%Y-%m-%dT%H:%M:%S"), "wall_time_s": round(wall_time, 1),
         "agent_steps_per_s": None if steps_per_s is None else round(steps_per_s, 1), "workers": workers,
-        "minimm_version": __version__, "code": code, **(backend or {}),
+        "minimm_version": __version__, "code": code, **({} if rounds is None else {"rounds": rounds}), **(backend or {}),
     }]
     data = {
         "environment": grid.env,
@@ -314,12 +446,19 @@ def format_sessions(experiment: dict[str, Any], width: int = 100) -> str:
     return "\n".join(lines)
 
 
-def replicate(grid: Grid, workers: int | None = None, progress: bool = True, poll_s: float = 5.0) -> None:
-    """Train every run of ``grid`` that is not finished, ``workers`` populations in parallel."""
+def replicate(grid: Grid, workers: int | None = None, progress: bool = True, poll_s: float = 5.0,
+              regroup_runs: bool = True, checkpoint_seconds: float | None = None) -> None:
+    """Train every run of ``grid`` that is not finished, ``workers`` populations in parallel.
+
+    With ``regroup_runs`` (the default) in rounds whose populations :func:`regroup` deals; without, each
+    population of :func:`populations` trains to its end. ``checkpoint_seconds``: the workers' trainers'
+    (default :data:`minimm.trainer.CHECKPOINT_SECONDS`).
+    """
     grid.out.mkdir(parents=True, exist_ok=True)
     for c in grid.configs:  # refuse a corrupt or foreign file now, before any worker starts
         RunStore(grid.out, c).open()
-    groups = populations(grid, workers or os.cpu_count() or 1)
+    workers = workers or os.cpu_count() or 1
+    groups = regroup(grid, workers) if regroup_runs else populations(grid, workers)
     if not groups:
         print(f"{grid.out}: every run of the grid ({len(grid.configs)}) has its episodes; nothing left to do")
         return
@@ -332,29 +471,73 @@ def replicate(grid: Grid, workers: int | None = None, progress: bool = True, pol
     # `kill` (SIGTERM) stops the grid like Ctrl-C: workers end, experiment.json records the session.
     previous_handler = signal.signal(signal.SIGTERM, _raise_keyboard_interrupt)
     ctx = mp.get_context("spawn")
-    procs = [ctx.Process(target=_worker, args=(g, str(grid.out), os.getpid()), daemon=True) for g in groups if g]
+    procs: list[Any] = []
+    most, rounds = 0, 0
     try:
-        for p in procs:
-            p.start()
-        while any(p.is_alive() for p in procs):
-            time.sleep(poll_s)
-            if bar is not None:
-                bar.refresh()
-        failed = [p.exitcode for p in procs if p.exitcode != 0]
-        if failed:
-            raise RuntimeError(f"{len(failed)} worker(s) failed (exit codes {failed}); their runs resume on the next start")
+        while groups:
+            rounds += 1
+            done = _episodes_on_disk(grid)
+            before = sum(done.values())
+            stops = [stop_when_training(g, done) if regroup_runs else 0 for g in groups]
+            procs = [ctx.Process(target=_worker, args=(g, str(grid.out), os.getpid(), s, checkpoint_seconds), daemon=True)
+                     for g, s in zip(groups, stops)]
+            for p in procs:
+                p.start()
+            most = max(most, len(procs))
+            stopped: set[int] = set()
+            while any(p.is_alive() for p in procs):
+                mp_connection.wait([p.sentinel for p in procs if p.is_alive()], timeout=poll_s)
+                if bar is not None:
+                    bar.refresh()
+                if regroup_runs and not stopped and _round_over(disk, groups, procs):
+                    for k, p in enumerate(procs):
+                        if p.is_alive():
+                            stopped.add(k)
+                            p.terminate()  # the worker checkpoints its runs and exits
+            for p in procs:
+                p.join()
+            # A worker stopped before its handler was installed (still starting) ends by the signal, having
+            # written nothing: not a failure.
+            failed = [p.exitcode for k, p in enumerate(procs)
+                      if p.exitcode != 0 and not (k in stopped and p.exitcode == -signal.SIGTERM)]
+            if failed:
+                raise RuntimeError(f"{len(failed)} worker(s) failed (exit codes {failed}); their runs resume on the next start")
+            if not regroup_runs:
+                break
+            if sum(_episodes_on_disk(grid).values()) <= before:
+                raise RuntimeError("a round of workers ended without recording an episode")
+            groups = regroup(grid, workers)
     finally:
+        procs = [p for p in procs if p.pid is not None]  # started
         for p in procs:
             if p.is_alive():
                 p.terminate()
         for p in procs:
-            p.join()
+            p.join(timeout=300)
+            if p.is_alive():  # not stopping (e.g. stuck): what it checkpointed stays
+                p.kill()
+                p.join()
         if bar is not None:
             bar.close()
         signal.signal(signal.SIGTERM, previous_handler)
         elapsed = time.perf_counter() - start
         steps = disk.agent_steps() - steps_before
-        _write_experiment(grid, elapsed, steps / elapsed if elapsed > 0 else None, len(procs), code=code)
+        _write_experiment(grid, elapsed, steps / elapsed if elapsed > 0 else None, most, code=code,
+                          rounds=rounds if regroup_runs else None)
+
+
+def _round_over(disk: GridOnDisk, groups: Sequence[Sequence[Config]], procs: Sequence[Any]) -> bool:
+    """Whether to stop a round's workers and deal the runs anew: a worker has exited, and either left
+    unfinished runs (it stopped at half) or its core could take over part of a population still training
+    (one with two unfinished runs or more). Not after a failed worker: the others finish their runs."""
+    ended = [k for k, p in enumerate(procs) if not p.is_alive()]
+    if not ended or any(procs[k].exitcode != 0 for k in ended):
+        return False
+    done = disk.runs()
+    unfinished = [sum(done[run_name(c)].episodes < c.episodes for c in g) for g in groups]
+    if any(unfinished[k] for k in ended):
+        return True
+    return any(unfinished[k] >= 2 for k, p in enumerate(procs) if p.is_alive())
 
 
 def _raise_keyboard_interrupt(signum: int, frame: Any) -> None:

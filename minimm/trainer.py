@@ -5,11 +5,19 @@ starts its next episode as soon as its last one ends, independently of the other
 training episode, its test episode is played by a snapshot of its actor at that moment, in its own test
 environment, step by step beside the training that goes on: the result is exactly the test episode the
 agent alone would have played right then, without pausing the population for it. An episode's record
-(and its checkpoint) is written when its test episode ends.
+is complete when its test episode ends.
 
-With an output directory, each run's records are written after every episode and a checkpoint every
-``checkpoint_every`` episodes; a new :class:`Trainer` on the same directory continues every run from its
-checkpoint.
+With an output directory, each run keeps on disk its records and a checkpoint: the state at the end of an
+episode (every ``checkpoint_every``-th), from which a new :class:`Trainer` on the same directory continues
+the run exactly as if it had not stopped. The state is taken in memory at every such episode end (a copy of
+a few MB at most); it is written to disk at the run's first such episode, then whenever
+``checkpoint_seconds`` have passed since the run's last checkpoint, at its last episode, and when
+:meth:`Trainer.run` returns or is stopped (:meth:`Trainer.request_stop`, Ctrl-C, ``SystemExit``). The
+records file is rewritten with each checkpoint and at most every ``records_seconds`` in between. A run
+killed with ``kill -9`` therefore redoes, when it resumes, at most the work since its last checkpoint:
+about ``checkpoint_seconds`` plus the episode that was under way. Writing a checkpoint after every
+episode instead (``checkpoint_seconds=0``) costs a Mountain Car grid about a tenth of its time
+(benchmarks/README.md); the records are the same either way.
 
 With ``snapshot_every`` = k > 0 the trainer also takes the visual analysis tool's snapshots
 (:mod:`minimm.snapshots`) every k-th episode, at the moment the test actor is snapshotted, and keeps them
@@ -34,9 +42,16 @@ from minimm.results import ResultsError, RunRecords, RunStore
 from minimm.snapshots import SnapshotRecorder
 from minimm.statesets import StateSet, default_stateset
 
-#: Called after every finished episode, when its test episode has ended and its record is written, as
+#: Called after every finished episode, when its test episode has ended and its record is appended, as
 #: ``callback(trainer, agent_index, run_records)``.
 EpisodeCallback = Callable[["Trainer", int, RunRecords], None]
+
+#: Default seconds between two checkpoints of a run (see the module docstring).
+CHECKPOINT_SECONDS = 60.0
+
+#: Default seconds between two writes of a run's records file between checkpoints (what a reader of a
+#: grid in progress, e.g. its progress bar, sees).
+RECORDS_SECONDS = 10.0
 
 
 class Trainer:
@@ -60,11 +75,18 @@ class Trainer:
         The states of the visual analysis tool's snapshots (with ``snapshot_every`` > 0); default
         ``out/stateset.npz``, or for Mountain Car the 20 × 20 grid (:func:`minimm.statesets.default_stateset`).
         The snapshots are in :attr:`snapshots` (and ``out/<run>.snapshots.npz``).
+    checkpoint_seconds, records_seconds:
+        With ``out``: at least this long between two checkpoints of a run, and between two writes of its
+        records file (module docstring). 0 writes both after every episode.
     """
 
     def __init__(self, configs: Sequence[Config], out: Path | str | None = None, progress: bool = False,
                  callbacks: Sequence[EpisodeCallback] = (), threads: int | None = 1,
-                 stateset: StateSet | None = None) -> None:
+                 stateset: StateSet | None = None, checkpoint_seconds: float = CHECKPOINT_SECONDS,
+                 records_seconds: float = RECORDS_SECONDS) -> None:
+        if not (checkpoint_seconds >= 0 and records_seconds >= 0):  # also refuses NaN
+            raise ValueError(f"checkpoint_seconds and records_seconds must be >= 0, got {checkpoint_seconds!r} "
+                             f"and {records_seconds!r}")
         self.config = check_population(configs)
         self.configs = list(configs)
         names = [(c.agent, c.seed) for c in self.configs]
@@ -103,6 +125,14 @@ class Trainer:
             self.close()
             raise
         self._finished_when_opened = [r.complete for r in self.runs]
+        self.checkpoint_seconds, self.records_seconds = float(checkpoint_seconds), float(records_seconds)
+        # The last episode-end state of each run not yet on disk, as (episodes, state), and when each run's
+        # checkpoint and records file were last written (None: no checkpoint written by this trainer yet).
+        self._unsaved: dict[int, tuple[int, dict[str, Any]]] = {}
+        self._checkpoint_time: list[float | None] = [None] * len(self.configs)
+        self._records_time = [time.perf_counter()] * len(self.configs)
+        self._trained_here = [False] * len(self.configs)  # runs that recorded an episode in this trainer
+        self._stop_requested = False
         self.agent_steps = 0
         self._recent_tests: collections.deque[float] = collections.deque(maxlen=20)
         # Wall time is cumulative per run: what a resumed run had recorded, plus the time spent in run().
@@ -120,32 +150,77 @@ class Trainer:
         self.env.set_state(i, state["env"])
         self.test_env.set_state(i, state["test_env"])
 
-    def _checkpoint_due(self, i: int, episodes: int) -> bool:
+    def _checkpointable(self, i: int, episodes: int) -> bool:
+        """Whether the state at the end of run ``i``'s episode ``episodes`` may become its checkpoint."""
         every = self.configs[i].checkpoint_every
         return self.stores is not None and bool(every) and (episodes % every == 0 or episodes >= self.configs[i].episodes)
 
+    def _checkpoint_due(self, i: int, now: float) -> bool:
+        last = self._checkpoint_time[i]
+        return last is None or now - last >= self.checkpoint_seconds or self.runs[i].complete
+
+    def _save(self, i: int) -> None:
+        """Write run ``i``'s last episode-end state as its checkpoint (with a copy of the records up to it),
+        then its records file."""
+        assert self.stores is not None
+        episodes, state = self._unsaved[i]
+        run = self.runs[i]
+        upto = RunRecords(run.config, records={k: v[:episodes] for k, v in run.records.items()})
+        # Checkpoint first, with its records: if we die between the two writes, the checkpoint's copy
+        # stands in for the records file that was not written (RunStore.open).
+        self.stores[i].save_checkpoint(episodes, state, records=upto)
+        del self._unsaved[i]
+        self._checkpoint_time[i] = time.perf_counter()
+        self._write_records(i)
+
+    def _write_records(self, i: int) -> None:
+        assert self.stores is not None
+        self.stores[i].write_records(self.runs[i])
+        self._records_time[i] = time.perf_counter()
+
+    def _save_unsaved(self) -> None:
+        """Write every run's last episode-end state not yet on disk (when stopping)."""
+        for i in sorted(self._unsaved):
+            self._save(i)
+
     def _episode_done(self, i: int, record: dict[str, float], state: dict[str, Any] | None,
                       snapshot: dict[str, Any] | None = None) -> None:
-        """Record a finished episode (training and test); ``state`` is the checkpoint, if one is due, and
-        ``snapshot`` the visual analysis snapshot taken when its training episode ended, if one is due."""
+        """Record a finished episode (training and test); ``state`` is the state at the end of its training
+        episode (and of its test), if it may become the checkpoint, and ``snapshot`` the visual analysis
+        snapshot taken when its training episode ended, if one is due."""
         run = self.runs[i]
         run.append(**record)
+        self._trained_here[i] = True
         if snapshot is not None and self.snapshots is not None:
             # Before the checkpoint: a resumed run must find every snapshot up to its checkpoint.
             self.snapshots.record(i, run.episodes, record["test_return"], snapshot)
         if self.stores is not None:
-            # Checkpoint first, with a copy of the records: if we die between the two writes, the
-            # checkpoint's copy stands in for the records file that was not written (RunStore.open).
+            now = time.perf_counter()
             if state is not None:
-                self.stores[i].save_checkpoint(run.episodes, state, records=run)
-            self.stores[i].write_records(run)
+                self._unsaved[i] = (run.episodes, state)
+            if i in self._unsaved and self._checkpoint_due(i, now):
+                self._save(i)
+            elif now - self._records_time[i] >= self.records_seconds:
+                self._write_records(i)
         for callback in self.callbacks:
             callback(self, i, run)
+
+    def request_stop(self) -> None:
+        """Make :meth:`run` return soon (e.g. from a signal handler): it finishes the test episodes under way,
+        writes every run's last episode-end state as its checkpoint, and returns."""
+        self._stop_requested = True
+
+    @property
+    def training(self) -> int:
+        """How many runs are still training (their last training episode has not ended)."""
+        if self._obs is None:
+            return sum(not r.complete for r in self.runs)
+        return int(np.count_nonzero(self._active))
 
     # ------------------------------------------------------------------ episodes
     def _start_test(self, i: int, record: dict[str, float]) -> None:
         """Begin agent ``i``'s test episode on a snapshot of its actor, keeping the training record (and,
-        if due, the agent's checkpoint state as of now) until the test ends."""
+        where it may become the checkpoint, the agent's state as of now) until the test ends."""
         if self._testing[i]:
             self._step_tests(only=i)  # the previous test is still running: finish it first
         self._test_actor[i] = self.agent.nets["actor"][i]
@@ -155,8 +230,8 @@ class Trainer:
         self._testing[i] = True
         # The visual analysis snapshot, of the same networks as the test actor.
         snapshot = self.snapshots.capture(self.agent, i, self.runs[i].episodes + 1) if self.snapshots is not None else None
-        due = self._checkpoint_due(i, self.runs[i].episodes + 1)
-        state = {"agent": self.agent.get_agent_state(i), "env": self.env.get_state(i)} if due else None
+        keep = self._checkpointable(i, self.runs[i].episodes + 1)
+        state = {"agent": self.agent.get_agent_state(i), "env": self.env.get_state(i)} if keep else None
         if state is not None and self.snapshots is not None:
             state["snapshot_visits"] = self.snapshots.visits(i)
         self._pending[i] = (record, state, snapshot)
@@ -241,7 +316,8 @@ class Trainer:
         bootstrap = self.config.bootstrap_truncation
         try:
             while active.any() or self._testing.any():
-                if max_agent_steps is not None and self.agent_steps - agent_steps_at_start >= max_agent_steps:
+                if self._stop_requested or (max_agent_steps is not None
+                                            and self.agent_steps - agent_steps_at_start >= max_agent_steps):
                     # Stopping: finish the test episodes under way (they change no agent), so every
                     # training episode that ended has its record, as if its test had run at once.
                     while self._testing.any():
@@ -282,19 +358,25 @@ class Trainer:
                     bar.update(len(recorded))
                     rate = (self.agent_steps - agent_steps_at_start) / max(time.perf_counter() - start, 1e-9)
                     bar.set_postfix(test=f"{np.mean(self._recent_tests):.1f}", steps_per_s=f"{rate:.0f}")
+        except (KeyboardInterrupt, SystemExit):
+            # Stopped from outside (Ctrl-C, a worker whose parent is gone): keep what the last episode ends hold.
+            self._save_unsaved()
+            raise
         finally:
+            self._stop_requested = False
             if bar is not None:
                 bar.close()
+        self._save_unsaved()
         elapsed = time.perf_counter() - start
         self._time_in_run += elapsed
         rate = (self.agent_steps - agent_steps_at_start) / max(elapsed, 1e-9)
         for i, run in enumerate(self.runs):
-            if self._finished_when_opened[i]:
-                continue  # a kept run (e.g. a committed one) is left as it was written
+            if self._finished_when_opened[i] or not self._trained_here[i]:
+                continue  # a kept run (e.g. a committed one, or a finished one sharing the population) is left as written
             run.meta.update(agent_steps_per_s=rate, population=P, cores=os.cpu_count(),
                             torch_threads=torch.get_num_threads())
             if self.stores is not None:
-                self.stores[i].write_records(run)
+                self._write_records(i)
         return self.runs
 
     def close(self) -> None:
@@ -305,15 +387,17 @@ class Trainer:
 
 def train(configs: Config | Sequence[Config], out: Path | str | None = None, progress: bool = False,
           callbacks: Sequence[EpisodeCallback] = (), threads: int | None = 1,
-          stateset: StateSet | None = None) -> list[RunRecords]:
+          stateset: StateSet | None = None, checkpoint_seconds: float = CHECKPOINT_SECONDS,
+          records_seconds: float = RECORDS_SECONDS) -> list[RunRecords]:
     """Train one run or a population of runs to completion and return their records."""
     if isinstance(configs, Config):
         configs = [configs]
-    trainer = Trainer(configs, out=out, progress=progress, callbacks=callbacks, threads=threads, stateset=stateset)
+    trainer = Trainer(configs, out=out, progress=progress, callbacks=callbacks, threads=threads, stateset=stateset,
+                      checkpoint_seconds=checkpoint_seconds, records_seconds=records_seconds)
     try:
         return trainer.run()
     finally:
         trainer.close()
 
 
-__all__ = ["Trainer", "train", "ResultsError"]
+__all__ = ["CHECKPOINT_SECONDS", "RECORDS_SECONDS", "Trainer", "train", "ResultsError"]

@@ -15,8 +15,8 @@ import minimm.replicate as replicate_module
 from minimm import __version__
 from minimm.cli import main
 from minimm.config import preset
-from minimm.replicate import code_revision, make_grid, populations, replicate, split
-from minimm.results import ResultsError, load_run, run_name
+from minimm.replicate import Grid, code_revision, make_grid, populations, regroup, replicate, run_classes, split
+from minimm.results import RECORD_FIELDS, ResultsError, RunRecords, RunStore, load_run, run_name
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -205,6 +205,9 @@ def test_sigterm_stops_the_runner_cleanly_and_records_the_session(tmp_path):
     assert session["workers"] == 2 and session["wall_time_s"] > 0
     done = episodes_on_disk(out)
     assert sum(done.values()) < len(done) * EPISODES  # stopped before the end, every file still readable
+    for c in tiny_grid(out).configs:  # each worker checkpointed its runs at their last recorded episode
+        if done[run_name(c)]:
+            assert int(RunStore(out, c).load_checkpoint()["episodes"]) == done[run_name(c)], run_name(c)
 
 
 def test_a_corrupt_run_file_stops_the_runner_before_any_worker_starts(tmp_path, monkeypatch, capsys):
@@ -391,3 +394,85 @@ def test_progress_postfix_projects_the_steps_left_at_this_sessions_rate():
     assert progress_postfix(runs, 0, 0) == {"agent_steps_per_s": "0", "steps_left": "2.00M"}  # no rate yet
     runs["d"] = RunProgress(0, 0, None)  # a run not started: nothing to project its length from
     assert progress_postfix(runs, 1_800_000, 3600) == {"agent_steps_per_s": "500"}
+
+
+def runs_of_different_lengths(out, agents, count, **kw):
+    """``count`` runs cycling through ``agents`` (seeds counting up), run k with 2 + k episodes: they finish one
+    after the other, so a grid of them is regrouped as it goes."""
+    configs = [preset("mountaincar", agents[k % len(agents)], seed=k // len(agents), episodes=2 + k, **{**OVERRIDES, **kw})
+               for k in range(count)]
+    return Grid("mountaincar", configs, Path(out))
+
+
+def write_episodes(out, config, episodes):
+    run = RunRecords(config)
+    for _ in range(episodes):
+        run.append(**{k: 1.0 for k in RECORD_FIELDS})
+    RunStore(out, config).write_records(run)
+
+
+def test_run_classes_say_alone_or_stacked_and_whether_the_population_trains_motivation():
+    configs = [preset("mountaincar", a, seed=s) for a in ("baseline", "gated") for s in range(3)]  # b0 b1 b2 g0 g1 g2
+    assert set(run_classes(configs, 2).values()) == {(True, True)}  # [b0 b2 g1] [b1 g0 g2]
+    classes = run_classes(configs, 4)  # [b0 g1] [b1 g2] [b2] [g0]
+    assert classes == {"mountaincar-baseline-seed0": (True, True), "mountaincar-gated-seed1": (True, True),
+                       "mountaincar-baseline-seed1": (True, True), "mountaincar-gated-seed2": (True, True),
+                       "mountaincar-baseline-seed2": (False, False), "mountaincar-gated-seed0": (False, True)}
+    assert set(run_classes(configs[:3], 1).values()) == {(True, False)}  # baselines only
+
+
+def test_regroup_deals_the_unfinished_runs_anew_each_in_its_class(tmp_path):
+    names = lambda groups: [[(c.agent, c.seed) for c in g] for g in groups]  # noqa: E731
+    grid = make_grid("mountaincar", runs=4, episodes=3, agents=["baseline", "gated"], out=tmp_path)
+    assert names(regroup(grid, 2)) == names(split(grid.configs, 2))  # nothing on disk yet: as first dealt
+    for c in grid.configs:  # finished: baselines 0-2 and gated 0; half-way: baseline 3
+        write_episodes(tmp_path, c, {"baseline": 3 if c.seed < 3 else 1, "gated": 3 if c.seed == 0 else 0}[c.agent])
+    assert names(regroup(grid, 2)) == [[("baseline", 3), ("gated", 2)], [("gated", 1), ("gated", 3)]]
+    # on four workers, one run each: finished runs join as passengers, a motivated one beside the baseline
+    assert names(regroup(grid, 4)) == [[("gated", 1), ("baseline", 0)], [("gated", 2), ("baseline", 1)],
+                                       [("gated", 3), ("baseline", 2)], [("baseline", 3), ("gated", 0)]]
+    for c in grid.configs:
+        write_episodes(tmp_path, c, 3 if (c.agent, c.seed) != ("baseline", 3) else 2)
+    # one unfinished baseline: a finished gated run joins it, as a passenger, so that it is not a baselines-only
+    # population (other compiled kernels) nor alone (P = 1)
+    assert names(regroup(grid, 2)) == [[("baseline", 3), ("gated", 0)]]
+    write_episodes(tmp_path, grid.configs[3], 3)
+    assert regroup(grid, 2) == []
+
+
+def test_regroup_keeps_runs_that_split_deals_alone_alone(tmp_path):
+    grid = make_grid("mountaincar", runs=2, episodes=3, agents=["baseline", "gated"], out=tmp_path)
+    assert [len(g) for g in regroup(grid, 4)] == [1, 1, 1, 1]
+    grid3 = make_grid("mountaincar", runs=3, episodes=3, agents=["baseline"], out=tmp_path / "b")
+    assert [[c.seed for c in g] for g in split(grid3.configs, 2)] == [[0, 2], [1]]
+    write_episodes(grid3.out, grid3.configs[2], 3)
+    # seed 0 is stacked, its population baselines only: it keeps a (finished) baseline beside it; seed 1 stays alone
+    assert [[c.seed for c in g] for g in regroup(grid3, 2)] == [[1], [0, 2]]
+
+
+def test_a_regrouped_grid_gives_the_records_of_populations_that_never_change(tmp_path):
+    """Rounds change who shares a population and its size, not a run's records."""
+    from minimm.trainer import train
+
+    grid = runs_of_different_lengths(tmp_path, ["baseline", "forward_model", "meta_critic", "gated"], 12)
+    replicate(grid, workers=2, progress=False, poll_s=0.1)
+    (session,) = json.loads((tmp_path / "experiment.json").read_text())["sessions"]
+    assert session["rounds"] >= 2 and session["workers"] == 2
+    for population in split(grid.configs, 2):  # as first dealt, trained to the end, nothing on disk
+        for run in train(population):
+            assert comparable(load_run(tmp_path / f"{run_name(run.config)}.json")) == comparable(run), run_name(run.config)
+
+
+def test_a_regrouped_grid_of_baselines_gives_the_records_of_the_code_before_regrouping(tmp_path):
+    """A golden: the digest of these records as minimm computed them before checkpoints by time and regrouping
+    (populations trained to the end, a checkpoint after every episode). A baselines-only grid, so that the
+    motivation's settings, which change separately, do not enter it."""
+    import hashlib
+
+    grid = runs_of_different_lengths(tmp_path, ["baseline"], 8)
+    replicate(grid, workers=2, progress=False, poll_s=0.1)
+    assert json.loads((tmp_path / "experiment.json").read_text())["sessions"][0]["rounds"] >= 2
+    records = {run_name(c): comparable(load_run(tmp_path / f"{run_name(c)}.json")) for c in grid.configs}
+    assert records["mountaincar-baseline-seed3"]["test_return"][-1] == -0.003951919280822922
+    digest = hashlib.sha256(json.dumps(records, sort_keys=True).encode()).hexdigest()
+    assert digest == "db7e14077878f6c930d9f1da66188edb71c95d5312f367951c230fbf46f63a75"

@@ -193,3 +193,93 @@ def test_agent_steps_per_second_is_recorded(tmp_path):
     (run,) = train(configs(seeds=(0,), episodes=1), out=tmp_path)
     meta = load_run(tmp_path / "mountaincar-gated-seed0.json").meta
     assert meta["agent_steps_per_s"] > 0 and meta["population"] == 1 and np.isfinite(run.meta["agent_steps_per_s"])
+
+
+def checkpoint_writes(monkeypatch):
+    """The episodes at which RunStore.save_checkpoint is called, per run, from now on."""
+    writes: dict = {}
+    original = RunStore.save_checkpoint
+
+    def counting(self, episodes, state, records=None):
+        writes.setdefault(self.records_path.stem, []).append(episodes)
+        assert records is not None and records.episodes == episodes  # the checkpoint carries its own records
+        return original(self, episodes, state, records=records)
+
+    monkeypatch.setattr(RunStore, "save_checkpoint", counting)
+    return writes
+
+
+def test_checkpoints_follow_the_clock_and_the_records_do_not_change(tmp_path, monkeypatch):
+    every = train(configs(episodes=4), out=tmp_path / "every", checkpoint_seconds=0)
+    writes = checkpoint_writes(monkeypatch)
+    timed = train(configs(episodes=4), out=tmp_path / "timed", checkpoint_seconds=3600)
+    # A run's first episode end in a trainer, then (an hour later) its last: nothing in between.
+    assert writes == {"mountaincar-gated-seed0": [1, 4], "mountaincar-gated-seed1": [1, 4]}
+    for a, b in zip(every, timed):
+        assert comparable(a) == comparable(b)
+        assert comparable(load_run(tmp_path / "timed" / f"{a.config.env}-gated-seed{a.config.seed}.json")) == comparable(a)
+    writes.clear()
+    train(configs(episodes=4), out=tmp_path / "each", checkpoint_seconds=0)
+    assert writes == {"mountaincar-gated-seed0": [1, 2, 3, 4], "mountaincar-gated-seed1": [1, 2, 3, 4]}
+
+
+def test_checkpoint_every_still_chooses_the_episodes_a_checkpoint_may_be_taken_at(tmp_path, monkeypatch):
+    writes = checkpoint_writes(monkeypatch)
+    train(configs(seeds=(0,), episodes=5, checkpoint_every=2), out=tmp_path, checkpoint_seconds=0)
+    assert writes == {"mountaincar-gated-seed0": [2, 4, 5]}  # and the last episode, whatever its number
+
+
+def test_a_stopped_trainer_checkpoints_every_run_at_its_last_episode_end(tmp_path):
+    whole = train(configs(episodes=4))
+    stopper = lambda trainer, index, run: trainer.request_stop() if run.episodes == 2 else None  # noqa: E731
+    first = Trainer(configs(episodes=4), out=tmp_path, callbacks=[stopper], checkpoint_seconds=3600)
+    first.run()
+    first.close()
+    stopped_at = [r.episodes for r in first.runs]
+    # stopped at the end of a second episode, after the tests under way (a later training episode may have ended)
+    assert min(stopped_at) >= 2 and max(stopped_at) < 4
+    for run in first.runs:  # nothing recorded is lost: each run's checkpoint is at its last recorded episode
+        store = RunStore(tmp_path, run.config)
+        assert int(store.load_checkpoint()["episodes"]) == run.episodes == load_run(store.records_path).episodes
+    resumed = Trainer(configs(episodes=4), out=tmp_path, checkpoint_seconds=3600)
+    assert [r.episodes for r in resumed.runs] == stopped_at
+    for w, r in zip(whole, resumed.run()):
+        assert comparable(w) == comparable(r)
+    resumed.close()
+
+
+def test_the_files_at_any_episode_end_resume_to_the_uninterrupted_records(tmp_path):
+    """What kill -9 leaves: the files as they are at some moment. Checkpoints an hour apart (so only the first
+    episode's), records written after every episode: each copy resumes to the same records."""
+    import shutil
+
+    out = tmp_path / "live"
+    copies = []
+
+    def copy_files(trainer, index, run):
+        copies.append(shutil.copytree(out, tmp_path / f"copy{len(copies)}"))
+
+    whole = train(configs(episodes=4), out=out, callbacks=[copy_files], checkpoint_seconds=3600, records_seconds=0)
+    assert len(copies) == 8
+    for copy in (copies[2], copies[5], copies[6]):  # after episodes 2 and 3 of both runs; one run finished, not the other
+        for lock in copy.glob(".*.lock"):
+            lock.unlink()
+        again = Trainer(configs(episodes=4), out=copy, checkpoint_seconds=3600)
+        assert all(r.episodes in (1, 4) for r in again.runs)  # records past the checkpoint are dropped
+        for w, r in zip(whole, again.run()):
+            assert comparable(w) == comparable(r), copy.name
+        again.close()
+
+
+def test_checkpoint_and_records_intervals_must_not_be_negative():
+    for bad in (dict(checkpoint_seconds=-1), dict(records_seconds=float("nan"))):
+        with pytest.raises(ValueError, match="must be >= 0"):
+            Trainer(configs(seeds=(0,), episodes=1), **bad)
+
+
+def test_a_finished_run_sharing_a_population_keeps_its_file_as_it_is(tmp_path):
+    train(configs(seeds=(0,), episodes=2), out=tmp_path)
+    path = tmp_path / "mountaincar-gated-seed0.json"
+    before = path.read_bytes()
+    both = train(configs(seeds=(0, 1), episodes=2), out=tmp_path)
+    assert path.read_bytes() == before and both[1].episodes == 2

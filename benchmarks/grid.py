@@ -1,0 +1,349 @@
+"""A replication grid measured whole, beside the per-step rate of the same populations, in one run.
+
+What is measured, for each configuration: the grid's rate, in training agent-steps per second, while
+``minimm.replicate.replicate`` trains it with everything a grid does (two worker processes, test episodes,
+records files, checkpoints, the driver polling the disk), against the rate of the bare update loop of the
+same two populations (act, environment step, store, update: what ``throughput.py`` times), side by side.
+
+* ``mountaincar-999``: the Mountain Car grid as the paper has it, 4 agents x 10 seeds dealt to 2 workers
+  (populations of 20), episodes to the environment's 999 steps: a grid's early life.
+* ``mountaincar-150``: the same with episodes capped at 150 steps (``max_episode_steps``), the length a
+  solved run reaches: a grid's later life, where every step carries more episode ends, tests, records and
+  checkpoints.
+
+For each configuration the bare loop runs first and again last: two processes (the grid's two
+populations, one thread each, ``configure_worker_torch`` as in the grid's workers), started together,
+warmed up (compilation, the buffer past a batch), then timed for ``--seconds``; the faster of the two runs
+is the reference. The grid runs in between, in a fresh directory: it starts, and once every run has
+recorded its first episode (compilation over) it trains ``--grid-seconds`` more, then it is stopped as
+``kill`` stops it (each worker checkpoints its runs and exits). Its rate is taken from the records, over
+the window from the moment each population's last run ended its first episode to its last recorded
+episode end (training steps of the episodes that ended in it, divided by its length): the steady rate of
+a grid's hours, which a start-up of a few seconds does not disturb. The session's own rate, start-up
+included (what ``experiment.json`` records), is printed beside it.
+
+Usage::
+
+    python benchmarks/grid.py                 # both configurations, about 8 minutes
+    python benchmarks/grid.py --quick         # smoke run: 2 seeds per agent, a few seconds each
+    python benchmarks/grid.py --profile mountaincar-150   # where one worker's time goes (needs py-spy)
+
+The last line is ``grid/step ratio: X``, the smaller of the configurations' ratios. Ratios are meaningful
+only side by side, in one run, on one machine; the load average is printed with every figure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import json
+import multiprocessing as mp
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import traceback
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+BARRIER_TIMEOUT_S = 900.0
+
+#: name -> overrides of the Mountain Car preset
+CONFIGURATIONS: dict[str, dict[str, Any]] = {
+    "mountaincar-999": dict(max_episode_steps=None),
+    "mountaincar-150": dict(max_episode_steps=150),
+}
+
+WORKERS = 2
+
+
+def _load() -> str:
+    return f"load {os.getloadavg()[0]:.2f}"
+
+
+def make_benchmark_grid(name: str, runs: int, out: Path, episodes: int = 1000):
+    from minimm.replicate import make_grid
+
+    return make_grid("mountaincar", runs=runs, episodes=episodes, out=out, **CONFIGURATIONS[name])
+
+
+# ----------------------------------------------------------------------------------------- bare loop
+def _step_worker(configs: list, seconds: float, warmup: int, barrier: Any, queue: Any) -> None:
+    """The bare update loop of one population (the trainer's loop without tests, records or checkpoints)."""
+    try:
+        from minimm.replicate import configure_worker_torch
+
+        configure_worker_torch()
+        import numpy as np
+
+        from minimm.agents import PopulationAgent, environment_seeds
+        from minimm.envs import make_population_env
+
+        c = configs[0]
+        limit = {} if c.max_episode_steps is None else {"max_episode_steps": c.max_episode_steps}
+        env = make_population_env(c.env, [environment_seeds(x.seed)[0] for x in configs], **limit)
+        agent = PopulationAgent(configs, env.observation_dim, env.action_dim)
+        P = len(configs)
+        idx = np.arange(P)
+        obs = np.stack([env.reset(i) for i in range(P)])
+        for i in range(P):
+            agent.reset_noise(i)
+
+        def run(steps: int) -> None:
+            nonlocal obs
+            for _ in range(steps):
+                action = agent.act(obs, idx, explore=True)
+                next_obs, reward, terminated, truncated = env.step(action, idx)
+                ended = terminated | truncated
+                agent.observe(idx, obs, action, reward, next_obs, ended.astype(np.float64))
+                obs = next_obs
+                for i in np.flatnonzero(ended):
+                    obs[i] = env.reset(int(i))
+                    agent.reset_noise(int(i))
+
+        t = time.perf_counter()
+        run(warmup)
+        warmup_s = time.perf_counter() - t
+        barrier.wait(BARRIER_TIMEOUT_S)
+        steps, t0 = 0, time.perf_counter()
+        while time.perf_counter() - t0 < seconds:
+            run(25)
+            steps += 25
+        t1 = time.perf_counter()
+        queue.put(dict(ok=True, rate=steps * P / (t1 - t0), start=t0, end=t1, warmup_s=warmup_s))
+    except BaseException:  # noqa: BLE001 - reported to the parent, which must not wait forever
+        try:
+            barrier.abort()
+        except Exception:
+            pass
+        queue.put(dict(ok=False, error=traceback.format_exc()))
+
+
+def step_rate(ctx: Any, groups: list[list], seconds: float, warmup: int) -> dict[str, float]:
+    """Agent-steps/s of the bare loop of ``groups``, one process each, summed."""
+    barrier, queue = ctx.Barrier(len(groups)), ctx.Queue()
+    procs = [ctx.Process(target=_step_worker, args=(g, seconds, warmup, barrier, queue), daemon=True) for g in groups]
+    for p in procs:
+        p.start()
+    results = [queue.get() for _ in procs]
+    for p in procs:
+        p.join()
+    errors = [r["error"] for r in results if not r["ok"]]
+    if errors:
+        raise RuntimeError("bare loop failed:\n" + "\n".join(errors))
+    overlap = max(0.0, min(r["end"] for r in results) - max(r["start"] for r in results)) / \
+        max(r["end"] - r["start"] for r in results)
+    return dict(rate=sum(r["rate"] for r in results), overlap=overlap, warmup_s=max(r["warmup_s"] for r in results))
+
+
+# ---------------------------------------------------------------------------------------------- grid
+def _grid_driver(name: str, runs: int, out: str) -> None:
+    from minimm.replicate import replicate
+
+    try:
+        replicate(make_benchmark_grid(name, runs, Path(out)), workers=WORKERS, progress=False, poll_s=1.0)
+    except KeyboardInterrupt:  # stopped by the benchmark (SIGTERM), as `kill` stops a grid
+        pass
+
+
+def _records(out: Path, grid: Any) -> list:
+    from minimm.results import load_run, run_name
+
+    return [load_run(out / f"{run_name(c)}.json") for c in grid.configs if (out / f"{run_name(c)}.json").exists()]
+
+
+def windowed_rate(runs_by_group: list[list]) -> tuple[float, float]:
+    """(agent-steps/s, window seconds) of populations from their runs' records: per population, the
+    training steps of the episodes that ended after its last run's first episode end, up to its last
+    episode end, over that window's length; rates summed over the populations."""
+    total, windows = 0.0, []
+    for runs in runs_by_group:
+        ends = [r.records["wall_time"] for r in runs]
+        t1 = max(w[0] for w in ends)
+        t2 = max(w[-1] for w in ends)
+        steps = sum(n for r in runs for w, n in zip(r.records["wall_time"], r.records["train_length"]) if t1 < w <= t2)
+        total += steps / (t2 - t1)
+        windows.append(t2 - t1)
+    return total, min(windows)
+
+
+def grid_rate(ctx: Any, name: str, runs: int, seconds: float, base: Path) -> dict[str, Any]:
+    """Train the grid until every run has an episode, then ``seconds`` more; stop it as `kill` does."""
+    from minimm.replicate import split
+    from minimm.results import run_name
+
+    out = Path(tempfile.mkdtemp(prefix=f"grid-{name}-", dir=base))
+    grid = make_benchmark_grid(name, runs, out)
+    load_start = os.getloadavg()[0]
+    driver = ctx.Process(target=_grid_driver, args=(name, runs, str(out)))
+    t0 = time.perf_counter()
+    driver.start()
+    try:
+        while len(_records(out, grid)) < len(grid.configs) or min(r.episodes for r in _safe(out, grid)) < 1:
+            if not driver.is_alive():
+                raise RuntimeError(f"the grid's driver ended early (exit code {driver.exitcode})")
+            time.sleep(0.5)
+        started = time.perf_counter() - t0
+        time.sleep(seconds)
+    finally:
+        if driver.is_alive():
+            driver.terminate()
+        driver.join()
+    records = {run_name(r.config): r for r in _records(out, grid)}
+    groups = [[records[run_name(c)] for c in g] for g in split(grid.configs, WORKERS)]
+    rate, window = windowed_rate(groups)
+    experiment = json.loads((out / "experiment.json").read_text())
+    (session,) = experiment["sessions"]
+    episodes = sum(r.episodes for r in records.values())
+    checkpoints = sum(1 for _ in out.glob("*.ckpt"))
+    shutil.rmtree(out, ignore_errors=True)
+    return dict(rate=rate, window=window, session_rate=session["agent_steps_per_s"], session_s=session["wall_time_s"],
+                started_s=started, episodes=episodes, checkpoints=checkpoints, load_start=load_start,
+                load_end=os.getloadavg()[0])
+
+
+def _safe(out: Path, grid: Any) -> list:
+    from minimm.results import ResultsError
+
+    try:
+        return _records(out, grid)
+    except ResultsError:  # caught mid-write
+        return []
+
+
+# ------------------------------------------------------------------------------------------- profile
+def _profile_target(name: str, runs: int, out: str, warmup_steps: int, ready: Any) -> None:
+    """One worker's population of the grid, trained as a worker trains it (records, tests, checkpoints)."""
+    from minimm.replicate import configure_worker_torch, split
+    from minimm.trainer import Trainer
+
+    configure_worker_torch()
+    grid = make_benchmark_grid(name, runs, Path(out))
+    trainer = Trainer(split(grid.configs, WORKERS)[0], out=out)
+    trainer.run(max_agent_steps=warmup_steps)
+    ready.set()
+    trainer.run()
+
+
+def summarize_profile(path: Path, top: int = 18) -> str:
+    """The heaviest frames of a py-spy raw profile: minimm's functions by inclusive share, and all by own share."""
+    own: collections.Counter = collections.Counter()
+    inclusive: collections.Counter = collections.Counter()
+    total = 0
+    for line in path.read_text().splitlines():
+        if not line.strip():
+            continue
+        stack, count = line.rsplit(" ", 1)
+        n = int(count)
+        total += n
+        frames = [re.sub(r":\d+\)$", ")", f) for f in stack.split(";")]
+        own[frames[-1]] += n
+        for f in set(frames):
+            inclusive[f] += n
+    lines = [f"{total} samples", "inclusive (minimm):"]
+    lines += [f"  {100 * n / total:5.1f} %  {f}" for f, n in inclusive.most_common() if "minimm/" in f][:top]
+    lines.append("own:")
+    lines += [f"  {100 * n / total:5.1f} %  {f}" for f, n in own.most_common(top)]
+    return "\n".join(lines)
+
+
+def profile(ctx: Any, name: str, runs: int, seconds: float, base: Path) -> int:
+    spy = shutil.which("py-spy") or str(Path(sys.executable).with_name("py-spy"))
+    if not Path(spy).exists():
+        print("py-spy not found: pip install py-spy", file=sys.stderr)
+        return 2
+    out = Path(tempfile.mkdtemp(prefix=f"profile-{name}-", dir=base))
+    ready = ctx.Event()
+    target = ctx.Process(target=_profile_target, args=(name, runs, str(out), 400 * 2 * runs, ready), daemon=True)
+    target.start()
+    try:
+        ready.wait(BARRIER_TIMEOUT_S)
+        raw = out / "profile.txt"
+        print(f"profiling {name}, one worker's population of {2 * runs} runs, {seconds:g} s, {_load()}", flush=True)
+        subprocess.run([spy, "record", "--pid", str(target.pid), "--duration", str(int(seconds)), "--rate", "200",
+                        "--format", "raw", "--nonblocking", "-o", str(raw)], check=True, capture_output=True)
+        print(summarize_profile(raw))
+        print(_load())
+    finally:
+        target.kill()
+        target.join()
+        shutil.rmtree(out, ignore_errors=True)
+    return 0
+
+
+# -------------------------------------------------------------------------------------------- driver
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seconds", type=float, default=20.0, help="timed seconds of each bare-loop run (default 20)")
+    parser.add_argument("--grid-seconds", type=float, default=90.0,
+                        help="seconds the grid trains after every run's first episode (default 90)")
+    parser.add_argument("--runs", type=int, default=10, help="seeds per agent (default 10: populations of 20)")
+    parser.add_argument("--configurations", default=",".join(CONFIGURATIONS),
+                        help=f"comma-separated, of {', '.join(CONFIGURATIONS)}")
+    parser.add_argument("--quick", action="store_true", help="smoke run: 2 seeds per agent, a few seconds each")
+    parser.add_argument("--profile", choices=CONFIGURATIONS, default=None,
+                        help="instead: profile one worker of this configuration with py-spy for --grid-seconds")
+    parser.add_argument("--dir", type=Path, default=None, help="where the grids are written (default: a temporary folder)")
+    args = parser.parse_args(argv)
+    if args.quick:
+        args.seconds, args.grid_seconds, args.runs = 3.0, 12.0, 2
+    warmup = 300
+    ctx = mp.get_context("spawn")
+    base = args.dir or Path(tempfile.mkdtemp(prefix="minimm-grid-bench-"))
+    base.mkdir(parents=True, exist_ok=True)
+    if args.profile:
+        return profile(ctx, args.profile, args.runs, args.grid_seconds, base)
+
+    import torch
+
+    from minimm.replicate import split
+
+    names = [n.strip() for n in args.configurations.split(",") if n.strip()]
+    print(f"python {sys.version.split()[0]}, torch {torch.__version__}, {os.cpu_count()} cores, {_load()} at start; "
+          f"{4 * args.runs} runs on {WORKERS} workers, bare loop {args.seconds:g} s x 2, grid {args.grid_seconds:g} s",
+          flush=True)
+    rows = []
+    for name in names:
+        groups = split(make_benchmark_grid(name, args.runs, base).configs, WORKERS)
+        print(f"  {name}: bare loop ({_load()}) ...", file=sys.stderr, flush=True)
+        first = step_rate(ctx, groups, args.seconds, warmup)
+        print(f"  {name}: grid ({_load()}) ...", file=sys.stderr, flush=True)
+        grid = grid_rate(ctx, name, args.runs, args.grid_seconds, base)
+        print(f"  {name}: bare loop again ({_load()}) ...", file=sys.stderr, flush=True)
+        last = step_rate(ctx, groups, args.seconds, warmup)
+        step = max(first["rate"], last["rate"])
+        rows.append((name, step, first, last, grid))
+    if args.dir is None:
+        shutil.rmtree(base, ignore_errors=True)
+
+    print()
+    header = f"{'configuration':18s} {'bare loop':>11s} {'grid':>9s} {'ratio':>6s} {'grid session':>13s}"
+    print(header)
+    print("-" * len(header))
+    for name, step, first, last, grid in rows:
+        print(f"{name:18s} {step:11,.0f} {grid['rate']:9,.0f} {grid['rate'] / step:6.2f} {grid['session_rate']:13,.0f}")
+    print("(agent-steps/s; bare loop: the faster of its two runs; grid: its steady window; grid session: the whole\n"
+          " session from start to stop, start-up included)")
+    print()
+    for name, step, first, last, grid in rows:
+        print(f"  {name}: bare loop {first['rate']:,.0f} then {last['rate']:,.0f} (processes overlapped "
+              f"{100 * min(first['overlap'], last['overlap']):.0f} %); grid window {grid['window']:.0f} s, "
+              f"{grid['episodes']} episodes, first episodes after {grid['started_s']:.0f} s, session "
+              f"{grid['session_s']:.0f} s; load {grid['load_start']:.2f} -> {grid['load_end']:.2f}")
+    print(f"{_load()} at the end")
+    ratio = min(grid["rate"] / step for _, step, _, _, grid in rows)
+    print(f"grid/step ratio: {ratio:.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
