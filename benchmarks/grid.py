@@ -27,6 +27,16 @@ Usage::
     python benchmarks/grid.py                 # both configurations, about 8 minutes
     python benchmarks/grid.py --quick         # smoke run: 2 seeds per agent, a few seconds each
     python benchmarks/grid.py --profile mountaincar-150   # where one worker's time goes (needs py-spy)
+    python benchmarks/grid.py --project DIR --ratio 0.8   # a finished grid's wall time, kept or regrouped
+
+``--project`` measures the bare loop of Mountain Car populations of 2, 4, 10 and 20 (two processes side by
+side, as a grid's two workers) and replays the finished grid in ``DIR`` (its runs' training steps) two
+ways: populations as first dealt, each trained to its end (a population steps at the rate of its size
+until its longest run is done), and in rounds as ``replicate`` regroups them. Rates between the measured
+sizes are interpolated and multiplied by ``--ratio`` (the grid/step ratio of a grid.py run); each round
+costs ``--restart`` seconds (new processes, compiled kernels from the cache, half an episode of every run
+redone) and ``--compile`` more for a population size not seen before. It is a model: it says how much
+regrouping saves on that grid's run lengths, not what a new grid will take.
 
 The last line is ``grid/step ratio: X``, the smaller of the configurations' ratios. Ratios are meaningful
 only side by side, in one run, on one machine; the load average is printed with every figure.
@@ -279,6 +289,88 @@ def profile(ctx: Any, name: str, runs: int, seconds: float, base: Path) -> int:
     return 0
 
 
+# -------------------------------------------------------------------------------------------- project
+def _deal(runs: list, workers: int) -> list[list]:
+    groups: list[list] = [[] for _ in range(max(1, min(workers, len(runs))))]
+    for k, r in enumerate(runs):
+        groups[k % len(groups)].append(r)
+    return groups
+
+
+def kept_seconds(steps: list[float], rate: Any, workers: int) -> float:
+    """Populations as first dealt, each to its longest run, at ``rate(P)`` agent-steps/s per population."""
+    return max(max(steps[k] for k in g) * len(g) / rate(len(g)) for g in _deal(list(range(len(steps))), workers))
+
+
+def regrouped_seconds(steps: list[float], redo: list[float], rate: Any, workers: int, restart: float,
+                      compile_s: float) -> tuple[float, int]:
+    """Rounds as :func:`minimm.replicate.replicate` runs them (one stacked, motivated class): the unfinished
+    runs dealt anew, a population of at least two; a worker stops once half of the (four or more) runs it
+    started with are done; the round ends when a worker stops, or is done while another holds two unfinished
+    runs or more. Each round costs ``restart`` seconds plus ``redo`` steps of every run it continues."""
+    left = [float(x) for x in steps]
+    seconds, rounds, sizes_seen = 0.0, 0, set()
+    while any(x > 0 for x in left):
+        groups = _deal([k for k, x in enumerate(left) if x > 0], workers)
+        rounds += 1
+        sizes = [max(2, len(g)) for g in groups]
+        seconds += restart + (compile_s if set(sizes) - sizes_seen else 0.0)
+        sizes_seen |= set(sizes)
+        for g in groups:
+            for k in g:
+                left[k] += redo[k] if rounds > 1 else 0.0
+        speed = [rate(n) / n for n in sizes]  # steps per second of each run in the population
+        stop_at = [len(g) // 2 if len(g) >= 4 else 0 for g in groups]
+        running = list(range(len(groups)))
+        while running:
+            active = {j: [k for k in groups[j] if left[k] > 0] for j in running}
+            dt = min(min(left[k] for k in a) / speed[j] for j, a in active.items() if a)
+            for j, a in active.items():
+                for k in a:
+                    left[k] = max(0.0, left[k] - dt * speed[j]) if left[k] - dt * speed[j] > 1e-6 else 0.0
+            seconds += dt
+            active = {j: [k for k in groups[j] if left[k] > 0] for j in running}
+            ended = [j for j, a in active.items() if not a or (stop_at[j] and len(a) <= stop_at[j])]
+            if not ended:
+                continue
+            if any(active[j] for j in ended) or any(len(active[j]) >= 2 for j in running if j not in ended):
+                break  # a new round
+            running = [j for j in running if j not in ended]
+    return seconds, rounds
+
+
+def project(ctx: Any, directory: Path, ratio: float, seconds: float, restart: float, compile_s: float) -> int:
+    import numpy as np
+
+    from minimm.config import preset
+    from minimm.results import load_experiment
+
+    from minimm.config import AGENT_KINDS
+
+    # in the order make_grid deals them: agent by agent, seed by seed
+    runs = sorted(load_experiment(directory), key=lambda r: (AGENT_KINDS.index(r.config.agent), r.config.seed))
+    steps = [float(sum(r.records["train_length"])) for r in runs]
+    redo = [0.5 * float(np.mean(r.records["train_length"][-100:])) for r in runs]
+    kinds = ["baseline", "forward_model", "meta_critic", "gated"]
+    sizes, rates = [2, 4, 10, 20], []
+    print(f"{directory}: {len(runs)} runs, {sum(steps) / 1e6:.2f} M training steps, the longest {max(steps) / 1e6:.2f} M; "
+          f"{_load()}", flush=True)
+    for P in sizes:
+        groups = [[preset("mountaincar", kinds[k % 4], seed=100 * w + k) for k in range(P)] for w in range(WORKERS)]
+        r = step_rate(ctx, groups, seconds, 300)
+        rates.append(r["rate"] / WORKERS)
+        print(f"  bare loop, {WORKERS} populations of {P}: {r['rate']:,.0f} agent-steps/s ({_load()})", flush=True)
+
+    def rate(P: int) -> float:
+        return ratio * float(np.interp(P, sizes, rates))
+
+    kept = kept_seconds(steps, rate, WORKERS)
+    regrouped, rounds = regrouped_seconds(steps, redo, rate, WORKERS, restart, compile_s)
+    print(f"projected at {ratio:g} x the bare loop's rates: populations kept to their end {kept / 3600:.2f} h; "
+          f"regrouped {regrouped / 3600:.2f} h in {rounds} rounds")
+    return 0
+
+
 # -------------------------------------------------------------------------------------------- driver
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
@@ -293,6 +385,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--profile", choices=CONFIGURATIONS, default=None,
                         help="instead: profile one worker of this configuration with py-spy for --grid-seconds")
     parser.add_argument("--dir", type=Path, default=None, help="where the grids are written (default: a temporary folder)")
+    parser.add_argument("--project", type=Path, default=None, metavar="DIR",
+                        help="instead: project the wall time of the finished grid in DIR, kept or regrouped")
+    parser.add_argument("--ratio", type=float, default=1.0, help="with --project: the grid/step ratio (default 1)")
+    parser.add_argument("--restart", type=float, default=20.0, help="with --project: seconds per round (default 20)")
+    parser.add_argument("--compile", type=float, default=60.0,
+                        help="with --project: seconds more for a population size not yet compiled (default 60)")
     args = parser.parse_args(argv)
     if args.quick:
         args.seconds, args.grid_seconds, args.runs = 3.0, 12.0, 2
@@ -302,6 +400,8 @@ def main(argv: list[str] | None = None) -> int:
     base.mkdir(parents=True, exist_ok=True)
     if args.profile:
         return profile(ctx, args.profile, args.runs, args.grid_seconds, base)
+    if args.project:
+        return project(ctx, args.project, args.ratio, args.seconds, args.restart, args.compile)
 
     import torch
 

@@ -274,9 +274,8 @@ def _worker(configs: list[Config], out: str, parent: int, stop_at: int = 0,
     trainer = Trainer(configs, out=out, callbacks=[orphan_check, round_over],
                       checkpoint_seconds=CHECKPOINT_SECONDS if checkpoint_seconds is None else checkpoint_seconds)
     try:
-        stopped = bool(stop)
         stop.insert(0, trainer)
-        if stopped:
+        if len(stop) > 1:  # signalled while the trainer was being built
             trainer.request_stop()
         trainer.run()
     finally:

@@ -476,3 +476,17 @@ def test_a_regrouped_grid_of_baselines_gives_the_records_of_the_code_before_regr
     assert records["mountaincar-baseline-seed3"]["test_return"][-1] == -0.003951919280822922
     digest = hashlib.sha256(json.dumps(records, sort_keys=True).encode()).hexdigest()
     assert digest == "db7e14077878f6c930d9f1da66188edb71c95d5312f367951c230fbf46f63a75"
+
+
+def test_compiled_records_do_not_depend_on_who_else_is_in_the_population():
+    """What regrouping rests on, with the compiled update: a run stacked with others gets the same records in a
+    population of three and in one of two, in another slot, beside other runs."""
+    from minimm.trainer import train
+
+    def config(agent, seed):
+        return preset("mountaincar", agent, seed=seed, episodes=2, max_episode_steps=100, compile=True)
+
+    three = train([config("baseline", 1), config("forward_model", 0), config("gated", 0)])
+    two = train([config("gated", 0), config("meta_critic", 2)])
+    assert comparable(three[2]) == comparable(two[0])
+    assert len(two[0].records["test_return"]) == 2
