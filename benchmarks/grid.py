@@ -24,7 +24,7 @@ included (what ``experiment.json`` records), is printed beside it.
 
 Usage::
 
-    python benchmarks/grid.py                 # both configurations, about 8 minutes
+    python benchmarks/grid.py                 # both configurations, 7-9 minutes
     python benchmarks/grid.py --quick         # smoke run: 2 seeds per agent, a few seconds each
     python benchmarks/grid.py --profile mountaincar-150   # where one worker's time goes (needs py-spy)
     python benchmarks/grid.py --project DIR --ratio 0.8   # a finished grid's wall time, kept or regrouped
@@ -375,9 +375,9 @@ def project(ctx: Any, directory: Path, ratio: float, seconds: float, restart: fl
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seconds", type=float, default=20.0, help="timed seconds of each bare-loop run (default 20)")
-    parser.add_argument("--grid-seconds", type=float, default=90.0,
-                        help="seconds the grid trains after every run's first episode (default 90)")
+    parser.add_argument("--seconds", type=float, default=15.0, help="timed seconds of each bare-loop run (default 15)")
+    parser.add_argument("--grid-seconds", type=float, default=75.0,
+                        help="seconds the grid trains after every run's first episode (default 75)")
     parser.add_argument("--runs", type=int, default=10, help="seeds per agent (default 10: populations of 20)")
     parser.add_argument("--configurations", default=",".join(CONFIGURATIONS),
                         help=f"comma-separated, of {', '.join(CONFIGURATIONS)}")
