@@ -100,6 +100,13 @@ def populations(grid: Grid, workers: int) -> list[list[Config]]:
     return [g for g in split(grid.configs, workers) if any(done[run_name(c)] < c.episodes for c in g)]
 
 
+def _reads_modules(config: Config) -> bool:
+    """Whether a run's agent kind trains motivation modules (a population holding one compiles them in)."""
+    from minimm.motivations import MOTIVATIONS
+
+    return MOTIVATIONS[config.agent].reads_modules
+
+
 def run_classes(configs: Sequence[Config], workers: int) -> dict[str, tuple[bool, bool]]:
     """Each run's class, ``(stacked, motivated)``, from the populations :func:`split` first deals it to:
     whether its population holds more than one run, and whether any of them trains motivation modules.
@@ -111,7 +118,7 @@ def run_classes(configs: Sequence[Config], workers: int) -> dict[str, tuple[bool
     """
     classes = {}
     for group in split(configs, workers):
-        key = (len(group) > 1, any(c.uses_motivation for c in group))
+        key = (len(group) > 1, any(_reads_modules(c) for c in group))
         for c in group:
             classes[run_name(c)] = key
     return classes
@@ -136,13 +143,13 @@ def _deal_class(runs: list[Config], groups: int, motivated: bool, finished: list
     with the motivated runs dealt first, finished runs of the class filling in as passengers. None where
     there are not enough passengers."""
     dealt = split(runs, groups)
-    if all(len(g) >= 2 and (not motivated or any(c.uses_motivation for c in g)) for g in dealt):
+    if all(len(g) >= 2 and (not motivated or any(_reads_modules(c) for c in g)) for g in dealt):
         return dealt
-    dealt = split(sorted(runs, key=lambda c: not c.uses_motivation) if motivated else runs, groups)
+    dealt = split(sorted(runs, key=lambda c: not _reads_modules(c)) if motivated else runs, groups)
     spare = list(finished)
     for group in dealt:
-        if motivated and not any(c.uses_motivation for c in group):
-            passenger = next((c for c in spare if c.uses_motivation), None)
+        if motivated and not any(_reads_modules(c) for c in group):
+            passenger = next((c for c in spare if _reads_modules(c)), None)
             if passenger is None:
                 return None
             spare.remove(passenger)
