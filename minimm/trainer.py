@@ -15,9 +15,9 @@ a few MB at most); it is written to disk at the run's first such episode, then w
 :meth:`Trainer.run` returns or is stopped (:meth:`Trainer.request_stop`, Ctrl-C, ``SystemExit``). The
 records file is rewritten with each checkpoint and at most every ``records_seconds`` in between. A run
 killed with ``kill -9`` therefore redoes, when it resumes, at most the work since its last checkpoint:
-about ``checkpoint_seconds`` plus the episode that was under way. Writing a checkpoint after every
-episode instead (``checkpoint_seconds=0``) costs a Mountain Car grid about a tenth of its time
-(benchmarks/README.md); the records are the same either way.
+about ``checkpoint_seconds`` plus the episode that was under way. A checkpoint after every episode
+(``checkpoint_seconds=0``) gives the same records, but once episodes are short its writes take a large part
+of a grid's time (benchmarks/README.md).
 
 With ``snapshot_every`` = k > 0 the trainer also takes the visual analysis tool's snapshots
 (:mod:`minimm.snapshots`) every k-th episode, at the moment the test actor is snapshotted, and keeps them
