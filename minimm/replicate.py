@@ -114,7 +114,9 @@ def run_classes(configs: Sequence[Config], workers: int) -> dict[str, tuple[bool
     In float32 a run's records depend, in the last bits, on its class and on nothing else about its
     population: measured bit for bit on every environment, populations of 2 to 20 runs in any order give
     the same records, but one run alone (P = 1) gets other compiled kernels, and so does a population of
-    baselines only (no forward model or meta-critic). :func:`regroup` keeps every run in its class.
+    baselines only (no forward model or meta-critic). :func:`regroup` keeps every run in its class. The
+    classes come from ``workers``: a grid resumed with another count than it started with may move runs
+    between them (as :func:`populations` would deal it differently).
     """
     classes = {}
     for group in split(configs, workers):
