@@ -118,6 +118,15 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--address", default=None,
                     help="with --backend ray: the cluster to join, auto or HOST:PORT (default: RAY_ADDRESS, "
                          "else a Ray instance on this machine)")
+    rp.add_argument("--no-regroup", action="store_true",
+                    help="train each population as first dealt to its end, instead of in rounds that deal the "
+                         "unfinished runs anew as runs finish (same records; the Ray backend never regroups)")
+    rp.add_argument("--checkpoint-seconds", type=float, default=None,
+                    help="seconds between two checkpoints of a run (default 60; 0: after every episode); "
+                         "a kill -9 loses at most about this much work")
+    rp.add_argument("--restart-unresumable", action="store_true",
+                    help="start again an unfinished run whose checkpoint is lost (its records moved to "
+                         "DIR/unresumable/), instead of stopping with an error")
     rp.add_argument("--out", type=Path, default=None, help="experiment directory (default book/results/ENV)")
     rp.add_argument("--quiet", action="store_true", help="no progress bar")
     add_config_flags(rp)
@@ -187,11 +196,17 @@ def cmd_replicate(args: argparse.Namespace) -> int:
     if args.backend == "ray":
         from minimm.ray_backend import replicate_ray
 
+        local_only = [f for f, on in (("--no-regroup", args.no_regroup), ("--restart-unresumable", args.restart_unresumable),
+                                      ("--checkpoint-seconds", args.checkpoint_seconds is not None)) if on]
+        if local_only:
+            raise ValueError(f"{', '.join(local_only)}: only with the local backend (--backend local)")
+
         replicate_ray(grid, address=args.address, populations=args.workers, progress=not args.quiet)
     elif args.address is not None:
         raise ValueError("--address is the Ray cluster's address: it needs --backend ray")
     else:
-        replicate(grid, workers=args.workers, progress=not args.quiet)
+        replicate(grid, workers=args.workers, progress=not args.quiet, regroup_runs=not args.no_regroup,
+                  checkpoint_seconds=args.checkpoint_seconds, restart_unresumable=args.restart_unresumable)
     print(f"results in {grid.out}")
     print(format_table(load_experiment(grid.out)))
     return 0

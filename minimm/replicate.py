@@ -455,16 +455,25 @@ def format_sessions(experiment: dict[str, Any], width: int = 100) -> str:
 
 
 def replicate(grid: Grid, workers: int | None = None, progress: bool = True, poll_s: float = 5.0,
-              regroup_runs: bool = True, checkpoint_seconds: float | None = None) -> None:
+              regroup_runs: bool = True, checkpoint_seconds: float | None = None,
+              restart_unresumable: bool = False) -> None:
     """Train every run of ``grid`` that is not finished, ``workers`` populations in parallel.
 
     With ``regroup_runs`` (the default) in rounds whose populations :func:`regroup` deals; without, each
     population of :func:`populations` trains to its end. ``checkpoint_seconds``: the workers' trainers'
-    (default :data:`minimm.trainer.CHECKPOINT_SECONDS`).
+    (default :data:`minimm.trainer.CHECKPOINT_SECONDS`). With ``restart_unresumable``, an unfinished run
+    whose checkpoint is lost starts again from its first episode, its records moved aside
+    (:meth:`~minimm.results.RunStore.set_aside_if_unresumable`); without, such a run is an error.
     """
     grid.out.mkdir(parents=True, exist_ok=True)
     for c in grid.configs:  # refuse a corrupt or foreign file now, before any worker starts
-        RunStore(grid.out, c).open()
+        store = RunStore(grid.out, c)
+        if restart_unresumable:
+            moved = store.set_aside_if_unresumable()
+            if moved is not None:
+                print(f"{store.records_path.name}: no checkpoint to continue from; starting anew, "
+                      f"the records so far kept in {moved}")
+        store.open()
     workers = workers or os.cpu_count() or 1
     groups = regroup(grid, workers) if regroup_runs else populations(grid, workers)
     if not groups:

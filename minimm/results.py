@@ -30,6 +30,9 @@ from minimm.config import Config, identity_differences
 FORMAT = "minimm.run"
 FORMAT_VERSION = 1
 
+#: Where :meth:`RunStore.set_aside_if_unresumable` moves the records of a run that lost its checkpoint.
+UNRESUMABLE_DIR = "unresumable"
+
 #: The per-episode quantities every run records.
 RECORD_FIELDS: tuple[str, ...] = (
     "test_return",       # return of the noise-free test episode after this training episode
@@ -208,7 +211,9 @@ class RunStore:
                 stored.truncate(0)
                 return stored, None
             raise ResultsError(f"{self.records_path} holds {stored.episodes} episodes but there is no "
-                               f"checkpoint {self.checkpoint_path.name} to continue from")
+                               f"checkpoint {self.checkpoint_path.name} to continue from; `minimm replicate "
+                               f"--restart-unresumable` starts such runs anew, keeping these records in "
+                               f"{UNRESUMABLE_DIR}/")
         checkpoint = self.load_checkpoint()
         done = int(checkpoint["episodes"])
         if done > stored.episodes:
@@ -220,6 +225,31 @@ class RunStore:
             return carried, checkpoint
         stored.truncate(done)
         return stored, checkpoint
+
+    def set_aside_if_unresumable(self) -> Path | None:
+        """Move the records of an unfinished run that lost its checkpoint to ``UNRESUMABLE_DIR/`` of the
+        directory, so that the run starts again from its first episode; returns where they went, or ``None``
+        where the run can be opened as it is (new, finished, or resumable).
+
+        A checkpoint can be lost where a results folder reaches another machine without them (they are
+        not committed); the records move rather than vanish, so nothing written is lost.
+        """
+        if not self.records_path.exists() or self.checkpoint_path.exists():
+            return None
+        stored = load_run(self.records_path)
+        diff = identity_differences(stored.config, self.config)
+        every = self.config.checkpoint_every
+        if diff or stored.episodes >= self.config.episodes or stored.episodes == 0 or (0 < every and stored.episodes < every):
+            return None  # open() refuses, keeps or restarts these itself
+        aside = self.directory / UNRESUMABLE_DIR
+        aside.mkdir(exist_ok=True)
+        target = aside / f"{run_name(self.config)}.{stored.episodes}-episodes.json"
+        n = 1
+        while target.exists():
+            n += 1
+            target = aside / f"{run_name(self.config)}.{stored.episodes}-episodes.{n}.json"
+        os.replace(self.records_path, target)
+        return target
 
     def _records_in_checkpoint(self, checkpoint: dict[str, Any]) -> RunRecords | None:
         """The records a checkpoint carries (up to its episode), or ``None`` for a checkpoint without them.

@@ -119,3 +119,27 @@ def test_a_grid_of_other_seeds_in_a_folder_of_its_own(tmp_path):
 
     args = build_parser().parse_args(["replicate", "mountaincar", "--agents", "baseline", "--seeds", "10-19"])
     assert args.seeds == list(range(10, 20))
+
+
+def test_a_run_that_lost_its_checkpoint_is_an_error_or_starts_anew_keeping_its_records(tmp_path, capsys):
+    out = finished_folder(tmp_path / "grid", agents=("gated",))  # 2 episodes, checkpoints removed
+    two = (out / "mountaincar-gated-seed0.json").read_bytes()
+    longer = ["replicate", "mountaincar", "--agents", "gated", *CLI, "--out", str(out)]
+    longer[longer.index("--episodes") + 1] = "4"
+    assert main(longer) == 2
+    assert "no checkpoint" in (err := capsys.readouterr().err) and "--restart-unresumable" in err
+    assert (out / "mountaincar-gated-seed0.json").read_bytes() == two  # nothing touched
+    assert main([*longer, "--restart-unresumable"]) == 0
+    assert "starting anew" in capsys.readouterr().out
+    assert (out / "unresumable" / "mountaincar-gated-seed0.2-episodes.json").read_bytes() == two
+    fresh = Trainer([preset("mountaincar", "gated", seed=0, episodes=4, **OVERRIDES)])
+    assert comparable(load_run(out / "mountaincar-gated-seed0.json")) == comparable(fresh.run()[0])
+    fresh.close()
+    # Nothing left to restart: the flag is a no-op on a folder of finished runs.
+    assert main([*longer, "--restart-unresumable"]) == 0
+    assert sorted(p.name for p in (out / "unresumable").iterdir()) == ["mountaincar-gated-seed0.2-episodes.json"]
+
+
+def test_local_only_flags_are_refused_with_ray(tmp_path, capsys):
+    assert main(["replicate", "mountaincar", *CLI, "--out", str(tmp_path), "--backend", "ray", "--no-regroup"]) == 2
+    assert "--no-regroup: only with the local backend" in capsys.readouterr().err
