@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 
 from minimm import __version__
@@ -116,6 +117,28 @@ class RunRecords:
         }, separators=(",", ":"), allow_nan=False)
 
 
+def check_header(path: Path, header: Any, kind: str, fmt: str, version: int) -> dict[str, Any]:
+    """The header of one of minimm's files (results, snapshots, state sets: a JSON object with ``format``
+    and ``format_version``), checked against the format this minimm writes; ``kind`` names the file in the
+    :class:`ResultsError` raised otherwise."""
+    if not isinstance(header, dict) or header.get("format") != fmt:
+        raise ResultsError(f"{path}: not a {kind} (no format field {fmt!r})")
+    if header.get("format_version") != version:
+        raise ResultsError(f"{path}: {kind} of format version {header.get('format_version')}, this minimm reads {version}")
+    return header
+
+
+def read_npz(path: Path, kind: str) -> tuple[dict[str, Any], Any]:
+    """The arrays of a NumPy ``.npz`` file of minimm's and its header (the JSON in its ``meta`` array,
+    not yet checked: :func:`check_header`); an unreadable file raises :class:`ResultsError` naming it."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {k: data[k] for k in data.files}
+        return arrays, json.loads(str(arrays.pop("meta")))
+    except Exception as err:  # a damaged file raises OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError...
+        raise ResultsError(f"{path}: not a readable {kind} ({type(err).__name__}: {err})") from err
+
+
 def load_run(path: Path | str) -> RunRecords:
     """Read and check one run file; any problem raises :class:`ResultsError` naming it."""
     path = Path(path)
@@ -123,10 +146,7 @@ def load_run(path: Path | str) -> RunRecords:
         data = json.loads(path.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
         raise ResultsError(f"{path}: not a readable minimm results file ({err})") from err
-    if not isinstance(data, dict) or data.get("format") != FORMAT:
-        raise ResultsError(f"{path}: not a minimm results file (no format field {FORMAT!r})")
-    if data.get("format_version") != FORMAT_VERSION:
-        raise ResultsError(f"{path}: format version {data.get('format_version')}, this minimm reads {FORMAT_VERSION}")
+    check_header(path, data, "minimm results file", FORMAT, FORMAT_VERSION)
     try:
         config = Config.from_dict(data["config"])
         records = {k: [float(x) for x in data["records"][k]] for k in RECORD_FIELDS}

@@ -41,7 +41,7 @@ from typing import TYPE_CHECKING, Sequence
 import numpy as np
 
 from minimm.config import Config
-from minimm.results import ResultsError, atomic_write_bytes, run_name
+from minimm.results import ResultsError, atomic_write_bytes, check_header, read_npz, run_name
 from minimm.statesets import StateSet, mountain_car_next_states, standardise
 
 if TYPE_CHECKING:
@@ -138,16 +138,8 @@ class Snapshots:
 def load_snapshots(path: Path | str) -> Snapshots:
     """Read and check a snapshot file; any problem raises :class:`minimm.results.ResultsError` naming it."""
     path = Path(path)
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            arrays = {k: data[k] for k in data.files}
-        meta = json.loads(str(arrays["meta"]))
-    except Exception as err:  # a damaged file raises OSError, ValueError, zipfile.BadZipFile, EOFError...
-        raise ResultsError(f"{path}: not a readable minimm snapshot file ({type(err).__name__}: {err})") from err
-    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
-        raise ResultsError(f"{path}: not a minimm snapshot file (no format field {FORMAT!r})")
-    if meta.get("format_version") != FORMAT_VERSION:
-        raise ResultsError(f"{path}: snapshot format version {meta.get('format_version')}, this minimm reads {FORMAT_VERSION}")
+    arrays, meta = read_npz(path, "minimm snapshot file")
+    check_header(path, meta, "minimm snapshot file", FORMAT, FORMAT_VERSION)
     try:
         snaps = Snapshots(str(meta["run"]), str(meta["agent"]), int(meta["seed"]), int(meta["every"]),
                           str(meta["stateset_digest"]))

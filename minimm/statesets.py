@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from minimm.config import ENV_NAMES, NON_IDENTITY_FIELDS, preset
-from minimm.results import ResultsError, atomic_write_bytes
+from minimm.results import ResultsError, atomic_write_bytes, check_header, read_npz
 
 FORMAT = "minimm.stateset"
 FORMAT_VERSION = 1
@@ -158,16 +158,8 @@ def load_stateset(path: Path | str) -> StateSet:
     path = Path(path)
     if path.is_dir():
         path = path / STATESET_FILE
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            arrays = {k: data[k] for k in data.files}
-        meta = json.loads(str(arrays.pop("meta")))
-    except Exception as err:  # a damaged file raises OSError, ValueError, zipfile.BadZipFile, EOFError...
-        raise ResultsError(f"{path}: not a readable minimm state set ({type(err).__name__}: {err})") from err
-    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
-        raise ResultsError(f"{path}: not a minimm state set (no format field {FORMAT!r})")
-    if meta.get("format_version") != FORMAT_VERSION:
-        raise ResultsError(f"{path}: state set format version {meta.get('format_version')}, this minimm reads {FORMAT_VERSION}")
+    arrays, meta = read_npz(path, "minimm state set")
+    check_header(path, meta, "minimm state set", FORMAT, FORMAT_VERSION)
     try:
         return StateSet(meta["env"], arrays["states"], arrays.get("actions"), arrays.get("next_states"),
                         dict(meta.get("provenance", {})))

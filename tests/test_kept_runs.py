@@ -143,3 +143,13 @@ def test_a_run_that_lost_its_checkpoint_is_an_error_or_starts_anew_keeping_its_r
 def test_local_only_flags_are_refused_with_ray(tmp_path, capsys):
     assert main(["replicate", "mountaincar", *CLI, "--out", str(tmp_path), "--backend", "ray", "--no-regroup"]) == 2
     assert "--no-regroup: only with the local backend" in capsys.readouterr().err
+
+
+def test_a_results_file_of_another_format_version_is_refused_by_name(tmp_path):
+    out = finished_folder(tmp_path / "grid", agents=("baseline",))
+    path = out / "mountaincar-baseline-seed0.json"
+    data = json.loads(path.read_text())
+    data["format_version"] = 99
+    path.write_text(json.dumps(data))
+    with pytest.raises(ResultsError, match=f"{path}: minimm results file of format version 99, this minimm reads 1"):
+        load_run(path)

@@ -2,6 +2,7 @@
 
 import base64
 import io
+import json
 import shutil
 
 import gymnasium
@@ -134,6 +135,19 @@ def test_state_set_file_round_trip_and_bad_input(tmp_path):
     path.write_bytes(b"not a state set")
     with pytest.raises(ResultsError, match="not a readable minimm state set"):
         load_stateset(path)
+
+
+@pytest.mark.parametrize("kind", ["state set", "snapshot file"])
+def test_a_file_of_another_format_or_version_names_both(tmp_path, kind):
+    """State sets and snapshot files share one header check (``results.check_header``)."""
+    fmt = {"state set": "minimm.stateset", "snapshot file": "minimm.snapshots"}[kind]
+    load = {"state set": load_stateset, "snapshot file": load_snapshots}[kind]
+    for meta, message in (({"format": "other"}, f"not a minimm {kind} \\(no format field"),
+                          ({"format": fmt, "format_version": 99}, f"minimm {kind} of format version 99, this minimm reads 1")):
+        path = tmp_path / "file.npz"
+        np.savez(path, meta=np.array(json.dumps(meta)), states=np.zeros((1, 2)))
+        with pytest.raises(ResultsError, match=message):
+            load(path)
 
 
 def test_a_state_set_of_another_environment_is_refused():
