@@ -96,6 +96,7 @@ def _step_worker(configs: list, seconds: float, warmup: int, barrier: Any, queue
 
         from minimm.agents import PopulationAgent, environment_seeds
         from minimm.envs import make_population_env
+        from minimm.trainer import training_step
 
         c = configs[0]
         limit = {} if c.max_episode_steps is None else {"max_episode_steps": c.max_episode_steps}
@@ -110,12 +111,9 @@ def _step_worker(configs: list, seconds: float, warmup: int, barrier: Any, queue
         def run(steps: int) -> None:
             nonlocal obs
             for _ in range(steps):
-                action = agent.act(obs, idx, explore=True)
-                next_obs, reward, terminated, truncated = env.step(action, idx)
-                ended = terminated | truncated
-                agent.observe(idx, obs, action, reward, next_obs, ended.astype(np.float64))
-                obs = next_obs
-                for i in np.flatnonzero(ended):
+                step = training_step(agent, env, obs, idx, c.bootstrap_truncation)
+                obs = step.next_obs
+                for i in np.flatnonzero(step.terminated | step.truncated):
                     obs[i] = env.reset(int(i))
                     agent.reset_noise(int(i))
 

@@ -79,8 +79,9 @@ class _MinimmLoop:
         from minimm.agents import PopulationAgent
         from minimm.config import preset
         from minimm.envs import make_population_env
+        from minimm.trainer import training_step
 
-        self.np = np
+        self.np, self.training_step = np, training_step
         seeds = list(range(first_seed, first_seed + population))
         configs = [preset("mountaincar", "gated", seed=s) for s in seeds]
         assert configs[0].compile and configs[0].batch_size == 64
@@ -92,16 +93,12 @@ class _MinimmLoop:
             self.agent.reset_noise(i)
 
     def run(self, steps: int) -> None:
-        np, env, agent, idx = self.np, self.env, self.agent, self.idx
+        np, env, agent, idx, training_step = self.np, self.env, self.agent, self.idx, self.training_step
         obs = self.obs
         for _ in range(steps):
-            action = agent.act(obs, idx, explore=True)
-            next_obs, reward, terminated, truncated = env.step(action, idx)
-            # A time limit is terminal (bootstrap_truncation=False, the preset's and the authors' choice).
-            done = (terminated | truncated).astype(np.float64)
-            agent.observe(idx, obs, action, reward, next_obs, done)
-            obs = next_obs
-            for i in np.flatnonzero(terminated | truncated):
+            step = training_step(agent, env, obs, idx)  # the trainer's step: a time limit is terminal
+            obs = step.next_obs
+            for i in np.flatnonzero(step.terminated | step.truncated):
                 obs[i] = env.reset(int(i))
                 agent.reset_noise(int(i))
         self.obs = obs

@@ -49,7 +49,7 @@ from minimm.config import AGENT_KINDS, preset
 from minimm.envs import make_population_env
 from minimm.fast import budget, fast_mode
 from minimm.motivation import gated_reward, surprise_reward
-from minimm.trainer import Trainer
+from minimm.trainer import Trainer, training_step
 
 torch.set_num_threads(1)  # tiny networks: a second thread only adds synchronisation
 torch.manual_seed(0)
@@ -362,11 +362,12 @@ print("gated agent: 'signed' == 'zero' everywhere; tanh(e) wherever ẽ ≤ 0; '
 # $\sigma$ on familiar states and surprise should fall silent, except when the agent reaches somewhere new.
 #
 # To watch that we need the error and the estimate of every transition an agent learns from. The
-# `Trainer` hides its loop, so we write the loop ourselves, as `minimm/trainer.py` does it:
-# act with exploration noise, step the environments, and hand the transitions to
-# `PopulationAgent.observe`, which stores them and makes one update. For a population with motivation
-# modules, `observe` returns for each agent its current transition's error `error`, the estimate
-# `estimate` and the intrinsic reward `intrinsic`, computed with the modules *before* this step's update.
+# `Trainer` hides its loop, so we write the loop ourselves around the step chapter 4 wrote by hand, which
+# the library has as `minimm.trainer.training_step` (the trainer steps with it too): act with exploration
+# noise, step the environments, and hand the transitions to `PopulationAgent.observe`, which stores them
+# and makes one update. For a population with motivation modules, `observe` returns (in the step's `info`)
+# for each agent its current transition's error `error`, the estimate `estimate` and the intrinsic reward
+# `intrinsic`, computed with the modules *before* this step's update.
 # We train a small population of gated agents (one row per seed) and keep those numbers.
 
 # %%
@@ -391,15 +392,13 @@ record = {"error": np.zeros((GATE_STEPS, P)), "estimate": np.zeros((GATE_STEPS, 
           "intrinsic": np.zeros((GATE_STEPS, P)), "position": np.zeros((GATE_STEPS, P))}
 start = time.perf_counter()
 for t in range(GATE_STEPS):
-    action = agent.act(obs, everyone, explore=True)            # actor + noise, not clipped (the env clips)
-    next_obs, reward, terminated, truncated = env.step(action, everyone)
-    done = (terminated | truncated).astype(np.float64)         # the 2020 code: a time limit is terminal too
-    info = agent.observe(everyone, obs, action, reward, next_obs, done)
+    # Chapter 4's step (act with noise, step, observe; a time limit is terminal), as the library has it.
+    step = training_step(agent, env, obs, everyone)
     for key in ("error", "estimate", "intrinsic"):
-        record[key][t] = info[key]
-    record["position"][t] = next_obs[:, 0]
-    obs = next_obs
-    for i in np.flatnonzero(terminated | truncated):           # a new episode: reset env and noise
+        record[key][t] = step.info[key]
+    record["position"][t] = step.next_obs[:, 0]
+    obs = step.next_obs
+    for i in np.flatnonzero(step.terminated | step.truncated):  # a new episode: reset env and noise
         obs[i] = env.reset(int(i))
         agent.reset_noise(int(i))
 print(f"{GATE_STEPS * P} agent-steps in {time.perf_counter() - start:.1f} s")

@@ -43,7 +43,7 @@ from minimm.envs import make_population_env
 from minimm.fast import budget, fast_mode
 from minimm.networks import init_mlp, layers, linear, mlp_forward
 from minimm.optim import adam_init, adam_step
-from minimm.trainer import Trainer
+from minimm.trainer import Trainer, training_step
 
 torch.set_num_threads(1)  # one thread: these networks are too small for a second one to help
 torch.manual_seed(0)
@@ -317,8 +317,8 @@ plt.show()
 # ## 6.4 How fast
 #
 # Now the payoff. We time the training loop of a population of $P$ gated agents (the most expensive kind:
-# DDPG plus forward model plus meta-critic at every step), as the trainer runs it: act with noise, step the
-# environments, `observe` (store and one batched update). One agent-step is one action, one environment
+# DDPG plus forward model plus meta-critic at every step), as the trainer runs it (`training_step`): act
+# with noise, step the environments, `observe` (store and one batched update). One agent-step is one action, one environment
 # step, one stored transition and one update of that agent, so the rate is $P \cdot$ steps / second.
 #
 # Only the **steady state** is timed. The warm-up (the first 64 steps do no update at all, because the
@@ -351,11 +351,9 @@ def agent_steps_per_second(population: int, compile: bool, seconds: float) -> fl
     def steps(n: int) -> None:
         nonlocal obs
         for _ in range(n):
-            action = pop.act(obs, everyone, explore=True)
-            next_obs, reward, terminated, truncated = envs.step(action, everyone)
-            pop.observe(everyone, obs, action, reward, next_obs, (terminated | truncated).astype(np.float64))
-            obs = next_obs
-            for i in np.flatnonzero(terminated | truncated):
+            step = training_step(pop, envs, obs, everyone)
+            obs = step.next_obs
+            for i in np.flatnonzero(step.terminated | step.truncated):
                 obs[i] = envs.reset(int(i))
                 pop.reset_noise(int(i))
 

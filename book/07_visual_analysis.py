@@ -200,10 +200,13 @@ print("default clusters:", DEFAULT_CLUSTERS)
 #
 # **When.** Set `snapshot_every = k` (a `Config` field, so `minimm train ... --snapshot-every 10`) and every
 # $k$-th episode is snapshotted at the moment its training episode ends: the same moment the trainer copies
-# the actor that plays the noise-free test episode (`Trainer._start_test`, where a small hook calls the
-# recorder). The trainer's episode callbacks would be too late: they run when the test episode has ended, and
-# by then the population has trained on. So the snapshot of episode $k$ shows exactly the networks whose test
-# return is point $k$ of the learning curve, and it is stored with that return.
+# the actor that plays the noise-free test episode. The recorder is a trainer hook,
+# `minimm.snapshots.SnapshotRecorder` (a `minimm.trainer.TrainerHook`; a population with `snapshot_every > 0`
+# gets one by default, or pass `hooks=[SnapshotRecorder(stateset)]`): the trainer calls its `on_step` after
+# every training step (to count visits), its `on_episode_end` at that moment, and its `on_record` once the
+# test episode is over. A callback run when the record is complete would be too late: by then the
+# population has trained on. So the snapshot of episode $k$ shows exactly the networks whose test return is
+# point $k$ of the learning curve, and it is stored with that return.
 #
 # **On disk and on resume.** Each run writes `<run>.snapshots.npz` beside its records, atomically, before
 # the episode's checkpoint. A stopped run therefore holds every snapshot up to its checkpoint, and a resumed

@@ -15,10 +15,11 @@ the state set S_n (:mod:`minimm.statesets`):
 all through :meth:`minimm.agents.PopulationAgent.evaluate`. Beside them each snapshot keeps ``visits``:
 for every member of the set, how many states of the training episodes since the previous snapshot lay
 nearer to it than to any other member (in the set's standardised coordinates), to tell the states the agent
-visited from those it did not. The snapshot is taken at the moment a training
-episode ends, when the trainer also snapshots the actor that plays the test episode
-(``Trainer._start_test``), so snapshot k shows exactly the networks whose test return is the k-th point of
-the learning curve; it is stored, with that test return, when the test episode ends.
+visited from those it did not. :class:`SnapshotRecorder` is a trainer hook
+(:class:`minimm.trainer.TrainerHook`): it takes the snapshot at the moment a training episode ends, when
+the trainer also copies the actor that plays the test episode, so snapshot k shows exactly the networks
+whose test return is the k-th point of the learning curve; it is stored, with that test return, when the
+test episode ends.
 
 On disk each run has ``<run_name>.snapshots.npz`` beside its records, rewritten atomically at each
 snapshot, *before* the episode's checkpoint: a run stopped at any moment holds at least the snapshots up to
@@ -36,16 +37,19 @@ import io
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
 from minimm.config import Config
 from minimm.results import ResultsError, atomic_write_bytes, check_header, read_npz, run_name
-from minimm.statesets import StateSet, mountain_car_next_states, standardise
+from minimm.statesets import StateSet, default_stateset, mountain_car_next_states, standardise
+from minimm.trainer import TrainerHook
 
 if TYPE_CHECKING:
     from minimm.agents import PopulationAgent
+    from minimm.results import RunRecords
+    from minimm.trainer import Trainer
 
 FORMAT = "minimm.snapshots"
 FORMAT_VERSION = 1
@@ -202,19 +206,48 @@ class SnapshotStore:
         atomic_write_bytes(self.path, snapshots.to_bytes())
 
 
-class SnapshotRecorder:
-    """Takes and keeps the snapshots of every run of a trainer's population (see the module docstring).
+class SnapshotRecorder(TrainerHook):
+    """Takes and keeps the snapshots of every run of a trainer's population (see the module docstring):
+    ``Trainer(configs, hooks=[SnapshotRecorder(stateset)])``, which a population with ``snapshot_every`` > 0
+    gets by default (:func:`minimm.trainer.default_hooks`).
 
-    Parameters
-    ----------
-    configs: the population's configurations (their ``snapshot_every`` must be > 0).
-    stateset: the fixed states.
-    directory: where the snapshot files go, or ``None`` to keep them in memory only.
-    episodes: per run, the episodes it already has (where it resumes).
+    ``stateset``: the fixed states; default the experiment directory's ``stateset.npz``, or for Mountain
+    Car the 20 × 20 grid (:func:`minimm.statesets.default_stateset`). The snapshots go to
+    ``out/<run>.snapshots.npz`` (in memory only for a trainer without ``out``) and are in :attr:`runs`.
     """
 
-    def __init__(self, configs: Sequence[Config], stateset: StateSet, directory: Path | str | None,
-                 episodes: Sequence[int]) -> None:
+    key = "snapshot_visits"  # the visit counts since the last snapshot, kept in each checkpoint
+
+    def __init__(self, stateset: StateSet | None = None) -> None:
+        self._chosen = stateset
+
+    # ------------------------------------------------------------------ the trainer's hook
+    def on_open(self, trainer: Trainer, states: list[Any]) -> None:
+        stateset = self._chosen if self._chosen is not None else default_stateset(trainer.config.env, trainer.out)
+        stateset.check(trainer.env.observation_dim, trainer.env.action_dim)
+        self.start(trainer.configs, stateset, trainer.out, [r.episodes for r in trainer.runs])
+        for i, visits in enumerate(states):
+            if visits is not None:
+                self.set_visits(i, visits)
+
+    def on_step(self, trainer: Trainer, idx: np.ndarray, obs: np.ndarray) -> None:
+        self.visit(idx, obs)
+
+    def on_episode_end(self, trainer: Trainer, i: int, episode: int) -> dict[str, np.ndarray] | None:
+        return self.capture(trainer.agent, i, episode)
+
+    def on_record(self, trainer: Trainer, i: int, run: RunRecords, value: Any) -> None:
+        if value is not None:
+            self.record(i, run.episodes, run.records["test_return"][-1], value)
+
+    def state(self, i: int) -> np.ndarray:
+        return self.visits(i)
+
+    # ------------------------------------------------------------------ recording
+    def start(self, configs: Sequence[Config], stateset: StateSet, directory: Path | str | None,
+              episodes: Sequence[int]) -> None:
+        """Begin recording ``configs`` (their ``snapshot_every`` must be > 0) on ``stateset``, into
+        ``directory`` (``None``: in memory only), each run resuming after its ``episodes``."""
         from scipy.spatial import cKDTree
 
         self.every = configs[0].snapshot_every

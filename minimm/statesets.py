@@ -224,6 +224,7 @@ def record_transitions(env: str, episodes: int, seed: int = 0, agent: str = "bas
     """
     from minimm.agents import PopulationAgent, environment_seeds
     from minimm.envs import make_population_env
+    from minimm.trainer import training_step
 
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
@@ -243,15 +244,12 @@ def record_transitions(env: str, episodes: int, seed: int = 0, agent: str = "bas
             obs = population_env.reset(0)[None]
             learner.reset_noise(0)
             while True:
-                action = learner.act(obs, idx, explore=True)
-                next_obs, reward, terminated, truncated = population_env.step(action, idx)
-                no_bootstrap = terminated | (truncated & (not config.bootstrap_truncation))
-                learner.observe(idx, obs, action, reward, next_obs, no_bootstrap.astype(np.float64))
-                for key, value in (("states", obs), ("actions", action), ("next_states", next_obs),
-                                   ("rewards", reward), ("episode", np.array([episode]))):
+                step = training_step(learner, population_env, obs, idx, config.bootstrap_truncation)
+                for key, value in (("states", obs), ("actions", step.action), ("next_states", step.next_obs),
+                                   ("rewards", step.reward), ("episode", np.array([episode]))):
                     columns[key].append(np.asarray(value))
-                obs = next_obs
-                if terminated[0] or truncated[0]:
+                obs = step.next_obs
+                if step.terminated[0] or step.truncated[0]:
                     break
             if bar is not None:
                 bar.update(1)

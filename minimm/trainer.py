@@ -19,9 +19,11 @@ about ``checkpoint_seconds`` plus the episode that was under way. A checkpoint a
 (``checkpoint_seconds=0``) gives the same records, but once episodes are short its writes take a large part
 of a grid's time (benchmarks/README.md).
 
-With ``snapshot_every`` = k > 0 the trainer also takes the visual analysis tool's snapshots
-(:mod:`minimm.snapshots`) every k-th episode, at the moment the test actor is snapshotted, and keeps them
-through resumption like the records.
+Hooks (:class:`TrainerHook`) watch the training from outside the loop: each training step, each
+training episode's end (the moment its test actor is copied), each finished record, and a state of their
+own carried in every checkpoint. The visual analysis tool's snapshots are such a hook
+(:class:`minimm.snapshots.SnapshotRecorder`), which a configuration with ``snapshot_every`` = k > 0 gets by
+default.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ import collections
 import os
 import time
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import TYPE_CHECKING, Any, Callable, NamedTuple, Sequence
 
 import numpy as np
 import torch
@@ -39,8 +41,9 @@ from minimm.agents import PopulationAgent, check_population, environment_seeds
 from minimm.config import Config
 from minimm.envs import make_population_env
 from minimm.results import ResultsError, RunRecords, RunStore
-from minimm.snapshots import SnapshotRecorder
-from minimm.statesets import StateSet, default_stateset
+
+if TYPE_CHECKING:
+    from minimm.statesets import StateSet
 
 #: Called after every finished episode, when its test episode has ended and its record is appended, as
 #: ``callback(trainer, agent_index, run_records)``.
@@ -52,6 +55,76 @@ CHECKPOINT_SECONDS = 60.0
 #: Default seconds between two writes of a run's records file between checkpoints (what a reader of a
 #: grid in progress, e.g. its progress bar, sees).
 RECORDS_SECONDS = 10.0
+
+
+class StepResult(NamedTuple):
+    """What one training step of agents ``idx`` gives (arrays over ``idx``)."""
+
+    action: np.ndarray
+    next_obs: np.ndarray
+    reward: np.ndarray
+    terminated: np.ndarray
+    truncated: np.ndarray
+    #: What :meth:`PopulationAgent.observe` returned: ``intrinsic``, ``error``, ``estimate`` per agent.
+    info: dict[str, np.ndarray]
+
+
+def training_step(agent: PopulationAgent, env: Any, obs: np.ndarray, idx: np.ndarray,
+                  bootstrap_truncation: bool = False) -> StepResult:
+    """One training step of the agents ``idx`` of a population in their environments (chapter 5): act with
+    exploration noise in states ``obs [len(idx), obs_dim]``, step the environments, store the transitions
+    and update (:meth:`PopulationAgent.observe`).
+
+    A time limit ends the episode as a terminal state (the authors' code) unless ``bootstrap_truncation``.
+    The trainer, the state-set recorder and the benchmarks all step with this function.
+    """
+    action = agent.act(obs, idx, explore=True)
+    next_obs, reward, terminated, truncated = env.step(action, idx)
+    no_bootstrap = terminated | (truncated & (not bootstrap_truncation))
+    info = agent.observe(idx, obs, action, reward, next_obs, no_bootstrap.astype(np.float64))
+    return StepResult(action, next_obs, reward, terminated, truncated, info)
+
+
+class TrainerHook:
+    """Watches a :class:`Trainer` train (e.g. :class:`minimm.snapshots.SnapshotRecorder`); every method does
+    nothing unless overridden.
+
+    The trainer calls :meth:`on_open` once its runs are opened, :meth:`on_step` after each training step,
+    :meth:`on_episode_end` when a run's training episode ends and :meth:`on_record` when that episode's
+    record is complete (its test episode over), before the episode's checkpoint may be written. A hook with
+    a ``key`` keeps :meth:`state` under that key in every checkpoint, and gets it back in :meth:`on_open`.
+    """
+
+    #: The name of the hook's per-run state in a checkpoint (``None``: it keeps none).
+    key: str | None = None
+
+    def on_open(self, trainer: Trainer, states: list[Any]) -> None:
+        """The runs are open; ``states[i]``: run ``i``'s state from its checkpoint (``None`` if none)."""
+
+    def on_step(self, trainer: Trainer, idx: np.ndarray, obs: np.ndarray) -> None:
+        """Agents ``idx`` took a training step from states ``obs``."""
+
+    def on_episode_end(self, trainer: Trainer, i: int, episode: int) -> Any:
+        """Run ``i``'s training episode ``episode`` (1-based) ended now; what this returns is passed to
+        :meth:`on_record`."""
+        return None
+
+    def on_record(self, trainer: Trainer, i: int, run: RunRecords, value: Any) -> None:
+        """The record of run ``i``'s episode ``run.episodes`` is complete; ``value``: what
+        :meth:`on_episode_end` returned for it."""
+
+    def state(self, i: int) -> Any:
+        """Run ``i``'s state as of now, for its checkpoint."""
+        return None
+
+
+def default_hooks(configs: Sequence[Config], stateset: StateSet | None = None) -> list[TrainerHook]:
+    """The hooks a population's configuration asks for: the snapshot recorder if ``snapshot_every`` > 0."""
+    if not configs[0].snapshot_every:
+        return []
+    from minimm.snapshots import SnapshotRecorder
+
+    return [SnapshotRecorder(stateset)]
 
 
 class Trainer:
@@ -66,15 +139,17 @@ class Trainer:
     progress:
         Show a tqdm progress bar (episodes, recent test return, agent-steps/s).
     callbacks:
-        Called after every finished episode (e.g. to take snapshots for the visual analysis tool).
+        Called after every finished episode, once its record (and checkpoint, if one is due) is written.
     threads:
         torch threads while :meth:`run` trains (restored afterwards); ``None`` leaves torch's setting. One
         is fastest for networks this small: a second thread costs more in synchronisation than it saves,
         and on a busy machine spinning threads can slow a run down many times.
     stateset:
-        The states of the visual analysis tool's snapshots (with ``snapshot_every`` > 0); default
-        ``out/stateset.npz``, or for Mountain Car the 20 × 20 grid (:func:`minimm.statesets.default_stateset`).
-        The snapshots are in :attr:`snapshots` (and ``out/<run>.snapshots.npz``).
+        With the default hooks and ``snapshot_every`` > 0, the states of the visual analysis tool's
+        snapshots (:class:`minimm.snapshots.SnapshotRecorder`).
+    hooks:
+        :class:`TrainerHook` objects; default :func:`default_hooks`. The snapshot recorder among them is
+        also :attr:`snapshots`.
     checkpoint_seconds, records_seconds:
         With ``out``: at least this long between two checkpoints of a run, and between two writes of its
         records file (module docstring). 0 writes both after every episode.
@@ -83,7 +158,7 @@ class Trainer:
     def __init__(self, configs: Sequence[Config], out: Path | str | None = None, progress: bool = False,
                  callbacks: Sequence[EpisodeCallback] = (), threads: int | None = 1,
                  stateset: StateSet | None = None, checkpoint_seconds: float = CHECKPOINT_SECONDS,
-                 records_seconds: float = RECORDS_SECONDS) -> None:
+                 records_seconds: float = RECORDS_SECONDS, hooks: Sequence[TrainerHook] | None = None) -> None:
         if not (checkpoint_seconds >= 0 and records_seconds >= 0):  # also refuses NaN
             raise ValueError(f"checkpoint_seconds and records_seconds must be >= 0, got {checkpoint_seconds!r} "
                              f"and {records_seconds!r}")
@@ -103,7 +178,8 @@ class Trainer:
         self.agent = PopulationAgent(self.configs, self.env.observation_dim, self.env.action_dim)
         self.stores = [RunStore(self.out, c) for c in self.configs] if self.out is not None else None
         self.runs: list[RunRecords] = []
-        visits: dict[int, Any] = {}
+        self.hooks = list(default_hooks(self.configs, stateset) if hooks is None else hooks)
+        states: list[dict[str, Any] | None] = []
         try:
             for store in self.stores or []:
                 store.lock()
@@ -111,16 +187,10 @@ class Trainer:
                 run, checkpoint = self.stores[i].open() if self.stores else (RunRecords(c), None)
                 if checkpoint is not None:
                     self._restore(i, checkpoint["state"])
-                    visits[i] = checkpoint["state"].get("snapshot_visits")
+                states.append(None if checkpoint is None else checkpoint["state"])
                 self.runs.append(run)
-            self.snapshots: SnapshotRecorder | None = None
-            if self.config.snapshot_every:
-                chosen = stateset if stateset is not None else default_stateset(self.config.env, self.out)
-                chosen.check(self.env.observation_dim, self.env.action_dim)
-                self.snapshots = SnapshotRecorder(self.configs, chosen, self.out, [r.episodes for r in self.runs])
-                for i, v in visits.items():
-                    if v is not None:
-                        self.snapshots.set_visits(i, v)
+            for hook in self.hooks:
+                hook.on_open(self, [None if st is None or hook.key is None else st.get(hook.key) for st in states])
         except BaseException:
             self.close()
             raise
@@ -143,6 +213,11 @@ class Trainer:
     @property
     def population(self) -> int:
         return len(self.configs)
+
+    @property
+    def snapshots(self) -> Any:
+        """The visual analysis tool's snapshot recorder among the hooks (``None`` if there is none)."""
+        return next((h for h in self.hooks if h.key == "snapshot_visits"), None)
 
     # ------------------------------------------------------------------ checkpoints
     def _restore(self, i: int, state: dict[str, Any]) -> None:
@@ -184,16 +259,16 @@ class Trainer:
             self._save(i)
 
     def _episode_done(self, i: int, record: dict[str, float], state: dict[str, Any] | None,
-                      snapshot: dict[str, Any] | None = None) -> None:
+                      hook_values: list[Any]) -> None:
         """Record a finished episode (training and test); ``state`` is the state at the end of its training
-        episode (and of its test), if it may become the checkpoint, and ``snapshot`` the visual analysis
-        snapshot taken when its training episode ended, if one is due."""
+        episode (and of its test), if it may become the checkpoint, and ``hook_values`` what each hook's
+        ``on_episode_end`` returned when its training episode ended."""
         run = self.runs[i]
         run.append(**record)
         self._trained_here[i] = True
-        if snapshot is not None and self.snapshots is not None:
-            # Before the checkpoint: a resumed run must find every snapshot up to its checkpoint.
-            self.snapshots.record(i, run.episodes, record["test_return"], snapshot)
+        for hook, value in zip(self.hooks, hook_values):
+            # Before the checkpoint: a resumed run must find every hook's output up to its checkpoint.
+            hook.on_record(self, i, run, value)
         if self.stores is not None:
             now = time.perf_counter()
             if state is not None:
@@ -228,13 +303,13 @@ class Trainer:
         self._test_return[i] = 0.0
         self._test_length[i] = 0
         self._testing[i] = True
-        # The visual analysis snapshot, of the same networks as the test actor.
-        snapshot = self.snapshots.capture(self.agent, i, self.runs[i].episodes + 1) if self.snapshots is not None else None
+        # The hooks see the same networks as the test actor (e.g. the visual analysis snapshot).
+        hook_values = [hook.on_episode_end(self, i, self.runs[i].episodes + 1) for hook in self.hooks]
         keep = self._checkpointable(i, self.runs[i].episodes + 1)
         state = {"agent": self.agent.get_agent_state(i), "env": self.env.get_state(i)} if keep else None
-        if state is not None and self.snapshots is not None:
-            state["snapshot_visits"] = self.snapshots.visits(i)
-        self._pending[i] = (record, state, snapshot)
+        if state is not None:
+            state.update({hook.key: hook.state(i) for hook in self.hooks if hook.key is not None})
+        self._pending[i] = (record, state, hook_values)
 
     def _step_tests(self, only: int | None = None) -> list[int]:
         """One step of every running test episode (or, with ``only``, agent ``only``'s test to its end).
@@ -254,11 +329,11 @@ class Trainer:
             for i in idx[terminated | truncated]:
                 i = int(i)
                 self._testing[i] = False
-                record, state, snapshot = self._pending.pop(i)
+                record, state, hook_values = self._pending.pop(i)
                 record.update(test_return=self._test_return[i], test_length=self._test_length[i])
                 if state is not None:
                     state["test_env"] = self.test_env.get_state(i)
-                self._episode_done(i, record, state, snapshot)
+                self._episode_done(i, record, state, hook_values)
                 self._recent_tests.append(float(self._test_return[i]))
                 finished.append(i)
             if only is None:
@@ -295,7 +370,7 @@ class Trainer:
         self._test_obs = np.zeros((P, self.test_env.observation_dim), dtype=np.float32)
         self._test_return = np.zeros(P)
         self._test_length = np.zeros(P, dtype=np.int64)
-        self._pending: dict[int, tuple[dict[str, float], dict[str, Any] | None, dict[str, Any] | None]] = {}
+        self._pending: dict[int, tuple[dict[str, float], dict[str, Any] | None, list[Any]]] = {}
 
     def _run(self, max_agent_steps: int | None) -> list[RunRecords]:
         start = time.perf_counter()
@@ -325,13 +400,9 @@ class Trainer:
                     break
                 idx = np.flatnonzero(active)
                 if len(idx):
-                    action = self.agent.act(obs[idx], idx, explore=True)
-                    next_obs, reward, terminated, truncated = self.env.step(action, idx)
-                    # A time limit is terminal unless truncation is bootstrapped (the authors treated it as terminal).
-                    no_bootstrap = terminated | (truncated & (not bootstrap))
-                    info = self.agent.observe(idx, obs[idx], action, reward, next_obs, no_bootstrap.astype(np.float64))
-                    if self.snapshots is not None:
-                        self.snapshots.visit(idx, obs[idx])
+                    _, next_obs, reward, terminated, truncated, info = training_step(self.agent, self.env, obs[idx], idx, bootstrap)
+                    for hook in self.hooks:
+                        hook.on_step(self, idx, obs[idx])
                     self.agent_steps += len(idx)
                     ep_return[idx] += reward
                     ep_intrinsic[idx] += info["intrinsic"]
@@ -388,16 +459,17 @@ class Trainer:
 def train(configs: Config | Sequence[Config], out: Path | str | None = None, progress: bool = False,
           callbacks: Sequence[EpisodeCallback] = (), threads: int | None = 1,
           stateset: StateSet | None = None, checkpoint_seconds: float = CHECKPOINT_SECONDS,
-          records_seconds: float = RECORDS_SECONDS) -> list[RunRecords]:
+          records_seconds: float = RECORDS_SECONDS, hooks: Sequence[TrainerHook] | None = None) -> list[RunRecords]:
     """Train one run or a population of runs to completion and return their records."""
     if isinstance(configs, Config):
         configs = [configs]
     trainer = Trainer(configs, out=out, progress=progress, callbacks=callbacks, threads=threads, stateset=stateset,
-                      checkpoint_seconds=checkpoint_seconds, records_seconds=records_seconds)
+                      checkpoint_seconds=checkpoint_seconds, records_seconds=records_seconds, hooks=hooks)
     try:
         return trainer.run()
     finally:
         trainer.close()
 
 
-__all__ = ["CHECKPOINT_SECONDS", "RECORDS_SECONDS", "Trainer", "train", "ResultsError"]
+__all__ = ["CHECKPOINT_SECONDS", "RECORDS_SECONDS", "StepResult", "Trainer", "TrainerHook", "default_hooks", "train",
+           "training_step", "ResultsError"]

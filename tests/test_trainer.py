@@ -8,7 +8,7 @@ import pytest
 from minimm.cli import main, parse_seeds
 from minimm.config import preset
 from minimm.results import RECORD_FIELDS, ResultsError, RunStore, load_run
-from minimm.trainer import Trainer, train
+from minimm.trainer import Trainer, TrainerHook, train, training_step
 
 # Short episodes keep these tests fast; everything else is the paper's Mountain Car preset.
 FAST = dict(compile=False, max_episode_steps=150)
@@ -283,3 +283,78 @@ def test_a_finished_run_sharing_a_population_keeps_its_file_as_it_is(tmp_path):
     before = path.read_bytes()
     both = train(configs(seeds=(0, 1), episodes=2), out=tmp_path)
     assert path.read_bytes() == before and both[1].episodes == 2
+
+
+class CountingHook(TrainerHook):
+    """A hook that counts each run's training steps and keeps the count in its checkpoints."""
+
+    key = "steps_seen"
+
+    def __init__(self):
+        self.log, self.steps = [], None
+
+    def on_open(self, trainer, states):
+        self.steps = [0 if s is None else s for s in states]
+        self.log.append(("open", list(self.steps)))
+
+    def on_step(self, trainer, idx, obs):
+        assert obs.shape == (len(idx), trainer.env.observation_dim)
+        for i in idx:
+            self.steps[i] += 1
+
+    def on_episode_end(self, trainer, i, episode):
+        return (episode, self.steps[i])
+
+    def on_record(self, trainer, i, run, value):
+        episode, steps = value
+        assert episode == run.episodes  # the record of the episode that ended then
+        self.log.append(("record", i, episode, steps))
+
+    def state(self, i):
+        return self.steps[i]
+
+
+def test_hooks_see_every_step_and_episode_and_keep_their_state_through_a_resume(tmp_path):
+    cfg = configs(seeds=(0, 1), episodes=3, checkpoint_every=1)
+    whole_hook = CountingHook()
+    whole = train(cfg, hooks=[whole_hook])
+    recorded = {(i, ep): steps for _, i, ep, steps in (e for e in whole_hook.log if e[0] == "record")}
+    for i, run in enumerate(whole):  # the count at an episode's end is the training steps up to it
+        assert [recorded[i, ep] for ep in (1, 2, 3)] == list(np.cumsum(run.records["train_length"]))
+    # Stopped after 2 episodes of run 0 and resumed: the count comes back from the checkpoint.
+    first = Trainer(cfg, out=tmp_path, hooks=[CountingHook()], checkpoint_seconds=0)
+    first.run(max_agent_steps=2 * int(sum(whole[0].records["train_length"][:2])))
+    first.close()
+    again_hook = CountingHook()
+    again = Trainer(cfg, out=tmp_path, hooks=[again_hook])
+    assert 0 < again.runs[0].episodes < 3  # resumed in the middle
+    assert again_hook.log[0] == ("open", [int(sum(r.records["train_length"])) for r in again.runs])
+    again.run()
+    again.close()
+    assert again_hook.steps == whole_hook.steps
+    assert [comparable(r) for r in again.runs] == [comparable(r) for r in whole]
+
+
+def test_the_snapshot_recorder_is_a_default_hook_only_where_snapshots_are_asked_for():
+    assert Trainer(configs(seeds=(0,))).hooks == [] and Trainer(configs(seeds=(0,))).snapshots is None
+    with_snapshots = Trainer(configs(seeds=(0,), snapshot_every=1))
+    assert [type(h).__name__ for h in with_snapshots.hooks] == ["SnapshotRecorder"]
+    assert with_snapshots.snapshots is with_snapshots.hooks[0]
+
+
+def test_training_step_is_the_trainers_step():
+    """Two steps by hand with training_step equal the trainer's records of the same two steps."""
+    from minimm.agents import PopulationAgent, environment_seeds
+    from minimm.envs import make_population_env
+
+    (cfg,) = configs(seeds=(0,), episodes=1, max_episode_steps=2)
+    env = make_population_env("mountaincar", [environment_seeds(0)[0]], max_episode_steps=2)
+    agent = PopulationAgent([cfg], env.observation_dim, env.action_dim)
+    obs, idx, total, intrinsic = env.reset(0)[None], np.zeros(1, dtype=np.int64), 0.0, 0.0
+    agent.reset_noise(0)
+    for _ in range(2):
+        step = training_step(agent, env, obs, idx)
+        total, intrinsic, obs = total + step.reward[0], intrinsic + step.info["intrinsic"][0], step.next_obs
+    assert step.truncated[0] and not step.terminated[0]
+    (run,) = train([cfg])
+    assert run.records["train_return"] == [total] and run.records["intrinsic_return"] == [intrinsic]
