@@ -80,7 +80,7 @@ def _load() -> str:
 
 
 def make_benchmark_grid(name: str, runs: int, out: Path, episodes: int = 1000):
-    from minimm.replicate import make_grid
+    from minimm.grid import make_grid
 
     return make_grid("mountaincar", runs=runs, episodes=episodes, out=out, **CONFIGURATIONS[name])
 
@@ -185,7 +185,7 @@ def windowed_rate(runs_by_group: list[list]) -> tuple[float, float]:
 
 def grid_rate(ctx: Any, name: str, runs: int, seconds: float, base: Path) -> dict[str, Any]:
     """Train the grid until every run has an episode, then ``seconds`` more; stop it as `kill` does."""
-    from minimm.replicate import split
+    from minimm.grid import split
     from minimm.results import run_name
 
     out = Path(tempfile.mkdtemp(prefix=f"grid-{name}-", dir=base))
@@ -230,7 +230,8 @@ def _safe(out: Path, grid: Any) -> list:
 # ------------------------------------------------------------------------------------------- profile
 def _profile_target(name: str, runs: int, out: str, warmup_steps: int, ready: Any) -> None:
     """One worker's population of the grid, trained as a worker trains it (records, tests, checkpoints)."""
-    from minimm.replicate import configure_worker_torch, split
+    from minimm.grid import split
+    from minimm.replicate import configure_worker_torch
     from minimm.trainer import Trainer
 
     configure_worker_torch()
@@ -403,7 +404,7 @@ def main(argv: list[str] | None = None) -> int:
 
     import torch
 
-    from minimm.replicate import split
+    from minimm.grid import split
 
     names = [n.strip() for n in args.configurations.split(",") if n.strip()]
     print(f"python {sys.version.split()[0]}, torch {torch.__version__}, {os.cpu_count()} cores, {_load()} at start; "

@@ -120,7 +120,7 @@ def ray_grid_rate(cpus: int, episodes: int, pause: str | None) -> dict[str, Any]
     import ray
 
     from minimm.ray_backend import replicate_ray, start_ray
-    from minimm.replicate import make_grid
+    from minimm.grid import make_grid
     from minimm.results import load_experiment
 
     start_ray(num_cpus=cpus)
@@ -150,7 +150,7 @@ def _warm_worker() -> int:
 def halfcheetah_rate(population: int, pause: str | None, warm_steps: int = 150, timed_steps: int = 600) -> dict[str, Any]:
     """Agent-steps/s of P Half Cheetah runs in one process on one thread (P = 1: one gated run; 15: the grid)."""
     from minimm.config import preset
-    from minimm.replicate import make_grid
+    from minimm.grid import make_grid
     from minimm.trainer import Trainer
 
     if population == 15:

@@ -15,8 +15,9 @@
 # # 3. Prediction error as a reward
 #
 # Mountain Car punishes every push and pays only at the flag. An agent that has never seen the flag
-# learns that the cheapest thing to do is nothing. The oldest cure is curiosity: give the agent a model of
-# the world, and pay it where the model is wrong. Where the model is wrong is where the agent has not been.
+# learns that the cheapest thing to do is nothing. One of the oldest cures is curiosity
+# {cite:p}`schmidhuber1991`: give the agent a model of the world, and pay it where the model is wrong. Where
+# the model is wrong is, at first, where the agent has not been.
 #
 # **Learning objectives.** After this chapter you can
 #

@@ -50,9 +50,11 @@ from minimm.analysis import (AGENT_LABELS, PAPER_TABLE_II, claims, common_episod
 from minimm.cli import main as minimm_cli
 from minimm.config import AGENT_KINDS, CODE_RATES, identity_differences, preset
 from minimm.envs import ENV_IDS, make_population_env
+from minimm.experiment import format_sessions
 from minimm.fast import budget, fast_mode
+from minimm.grid import make_grid
 from minimm.plots import plot_ablation, plot_curves, plot_each_run, plot_scores
-from minimm.replicate import format_sessions, make_grid, replicate
+from minimm.replicate import replicate
 from minimm import paper
 from minimm.paper import PAPER_RUNS, PAPER_TEXT_RATES
 from minimm.results import book_results, load_experiment, load_run
@@ -167,10 +169,12 @@ print(f"noise {c.noise}: mu={c.noise_mu}, sigma={c.noise_sigma}, theta={c.noise_
 # ## 8.2 The command, live and tiny
 #
 # The whole grid is one command. `minimm replicate mountaincar` builds the 4 × 10 configurations with the
-# preset, deals them to one worker process per core (each a population, chapter 6), writes every run's
-# records after every episode and a checkpoint beside them, and records the machine and the wall time in
-# `experiment.json`. Stopped (Ctrl-C, `kill`, a power cut), the same command continues every run from its
-# last checkpoint. Then `minimm table DIR` prints Table II with the claims tested, and `minimm plot DIR`
+# preset, deals them to one worker process per core (each a population, chapter 6), keeps every run's
+# records and a checkpoint beside them (written about once a minute; the records every few seconds), deals
+# the unfinished runs anew each time half of a worker's runs have finished, and records the machine and the
+# wall time in `experiment.json`. Stopped with Ctrl-C or `kill`, the workers first checkpoint every run;
+# after a power cut or `kill -9` the same command redoes at most the minute or so since each run's last
+# checkpoint, and continues every run exactly. Then `minimm table DIR` prints Table II with the claims tested, and `minimm plot DIR`
 # draws Fig. 3.
 #
 # Below, the same machinery at toy scale in a temporary folder, through the Python API (`make_grid`,
@@ -518,7 +522,7 @@ else:
 # runs, ten of each, are kept in `book/results/ablations/negative-estimate-clamp/mountaincar/`. They also ran
 # the paper's text learning rates ($10^{-4}$ / $2\cdot10^{-4}$ for forward model and meta-critic, the code's
 # being $2\cdot10^{-4}$ / $2\cdot10^{-4}$), so what differs below is the effect of both changes together.
-# No one has published this comparison; it shows what a NaN guard in the wrong place does to the signal.
+# It shows how much a guard against division by a non-positive estimate can change the signal.
 
 # %%
 n_abl = min([r.episodes for r in runs if r.config.agent in ("meta_critic", "gated")] + [1000])

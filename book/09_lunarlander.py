@@ -48,9 +48,12 @@ from minimm.analysis import (AGENT_LABELS, PAPER_TABLE_II, claims, common_episod
 from minimm.cli import main as minimm_cli
 from minimm.config import AGENT_KINDS, CODE_RATES, differences, identity_differences, preset
 from minimm.envs import ENV_IDS, make_population_env
+from minimm.experiment import format_sessions
 from minimm.fast import budget, fast_mode
+from minimm.grid import make_grid
 from minimm.plots import plot_ablation, plot_curves, plot_each_run, plot_scores
-from minimm.replicate import finish_seconds, format_sessions, make_grid, replicate, steps_left
+from minimm.progress import finish_seconds, steps_left
+from minimm.replicate import replicate
 from minimm import paper
 from minimm.paper import PAPER_RUNS, PAPER_TEXT_RATES
 from minimm.results import book_results, load_experiment, load_run
@@ -214,7 +217,7 @@ else:
 # %% [markdown]
 # ### Projecting how long a grid has left
 #
-# `replicate.steps_left` estimates what each run still has to do: its remaining episodes times the mean
+# `progress.steps_left` estimates what each run still has to do: its remaining episodes times the mean
 # length of its last 100 training episodes, as if its episodes stayed as long as they are now (landers
 # that learn to land in a few hundred steps would shorten them; it is a projection, not a promise). How
 # long that takes depends on how the runs are dealt to processes:
@@ -224,7 +227,7 @@ else:
 #   update. On the machine the book's results were made on (2 cores, Intel Xeon), two populations of ten
 #   of this grid, measured from copies of its checkpoints, trained 738 agent-steps/s, 37 per run.
 # - **One process per run** (`--workers 20`). A finished run's process ends and hands its share of the
-#   cores to the others (`replicate.finish_seconds`). Per agent-step that is 1.4 times dearer there (two
+#   cores to the others (`progress.finish_seconds`). Per agent-step that is 1.4 times dearer there (two
 #   single runs side by side: 514 agent-steps/s), but nobody waits for the longest run. With 17 such
 #   processes the grid trained about 510 agent-steps/s in all, a run alone on a core 397–436, while other
 #   work took part of the CPU time.
@@ -782,7 +785,7 @@ for name, text, ours in (("forward model", text_fm, code.lr_fm), ("meta-critic",
 # training steps each, when the machine trains `total_rate` agent-steps/s in all and no run goes faster
 # than `rate_alone` (while $n$ runs are left, each trains at the smaller of `rate_alone` and `total_rate` / $n$;
 # a run that finishes hands its share to the others). The check compares it with
-# `minimm.replicate.finish_seconds` on given numbers. (b) The cell below it measures your machine: one gated
+# `minimm.progress.finish_seconds` on given numbers. (b) The cell below it measures your machine: one gated
 # Lunar Lander run alone for a few episodes gives `rate_alone`, and `rate_alone` times your number of cores
 # an optimistic total rate. The check then projects the whole grid from the start on your machine, if every
 # run took as many training steps as it did here (9.3's per-run sums), and a cluster of one CPU per run.
@@ -825,7 +828,7 @@ given = [([1e6] * 4, 500.0, 400.0), ([3e5, 1e6, 2e6], 300.0, 250.0), ([5e5, 0.0,
          ([1.2e6, 8e5, 1.3e6, 9e5, 1.1e6], 510.0, 420.0)]
 for steps, total, alone in given:
     assert np.isclose(finish_hours(steps, total, alone), finish_seconds(steps, total, alone) / 3600, rtol=1e-9), \
-        f"steps {steps}, rates {total}/{alone}: finish_hours differs from minimm.replicate.finish_seconds"
+        f"steps {steps}, rates {total}/{alone}: finish_hours differs from minimm.progress.finish_seconds"
 assert np.isclose(finish_hours([3600 * 100.0] * 2, 100.0, 100.0), 2.0), "two runs share one run's rate: twice as long"
 grid_steps = per_run_steps if HAVE else [1.3e6] * 20  # no results: twenty runs of a typical length
 one_process_each = finish_hours(grid_steps, rate_alone * cores, rate_alone)

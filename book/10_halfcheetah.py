@@ -46,11 +46,13 @@ from minimm.analysis import (AGENT_LABELS, PAPER_TABLE_II, claims, common_episod
 from minimm.cli import main as minimm_cli
 from minimm.config import identity_differences, preset
 from minimm.envs import ENV_IDS, make_population_env
+from minimm.experiment import format_sessions
 from minimm.fast import budget, fast_mode
+from minimm.grid import make_grid
 from minimm.plots import AGENT_COLORS, plot_curves, plot_each_run
-from minimm.replicate import PAPER_AGENTS, format_sessions, make_grid, replicate
+from minimm.replicate import replicate
 from minimm import paper
-from minimm.paper import PAPER_RUNS
+from minimm.paper import PAPER_AGENTS, PAPER_RUNS
 from minimm.results import book_results, load_experiment, load_run
 from minimm.statistics import holm, permutation_test, welch_t_test
 

@@ -28,8 +28,8 @@
 #
 # - say what the cluster's unit of work is (a population of runs, one Ray task of one CPU), how the grid is
 #   split into populations, and why more cores than runs do not help;
-# - explain why a worker killed mid-run loses nothing: Ray retries its task, and the retry continues every run
-#   of the population from its checkpoint;
+# - explain why a worker killed mid-run loses at most about a minute of work: Ray retries its task, and the
+#   retry continues every run of the population from its last checkpoint;
 # - start a Ray cluster by hand or under SLURM, run the paper-scale Half Cheetah grid on it, and bring the
 #   results back into the book;
 # - project a grid's wall time from a measured rate per core, and say what that projection assumes.
@@ -45,8 +45,10 @@ import torch
 
 from minimm.envs import make_population_env
 from minimm.fast import budget, fast_mode
+from minimm.grid import make_grid
+from minimm.paper import PAPER_AGENTS
 from minimm.ray_backend import INSTALL_HINT, plan_populations, replicate_ray, start_ray, train_population
-from minimm.replicate import PAPER_AGENTS, make_grid, replicate
+from minimm.replicate import replicate
 from minimm.results import ResultsError, load_experiment, run_name
 
 torch.set_num_threads(1)  # one thread: these networks are too small for a second one to help
@@ -96,12 +98,13 @@ assert HALFCHEETAH_STEPS == 5 * 3 * 6000 * 1000  # 90 M: Half Cheetah's episodes
 #
 # **When runs drift apart.** Half Cheetah's episodes all last 1,000 steps, so its runs stay in step. Lunar
 # Lander's do not: a lander that has learnt takes a few hundred steps an episode, one that hovers 1,000,
-# and at one point the grid's unfinished runs had between 0.14 M and 2.45 M training steps left.
-# Its two populations of ten would then have needed about 17 more hours, set by their longest runs, against
-# about 7 for one process per run on the same 2 cores, where a finished run's process ends and the others
-# take its share (`replicate.finish_seconds`; chapter 9, benchmarks/README.md). So with fewer cores than
-# runs, populations pay while the runs keep pace, and `--workers` equal to the number of runs pays for
-# the tail.
+# and at one point the grid's unfinished runs had between 0.14 M and 2.45 M training steps left. A
+# population kept to its end would then have needed about 17 more hours, set by its longest run, while its
+# finished runs still cost their share of every batched update. The local backend therefore trains in
+# **rounds**: a worker stops (checkpointing every run) once half of the runs it started with have finished,
+# and the unfinished runs are dealt anew to populations of the workers left (`grid.regroup`; chapter 9
+# and benchmarks/README.md). The Ray backend keeps each population to its end: with a CPU per run there is
+# nothing to regroup.
 
 # %%
 with tempfile.TemporaryDirectory() as tmp:
@@ -116,12 +119,14 @@ assert [len(plans[c]) for c in (1, 8, 16, 256)] == [1, 8, 15, 15]
 # %% [markdown]
 # **Nothing finished is lost.** When a worker process dies (killed, out of memory, its machine gone), Ray
 # starts the task again, up to `max_retries` times (3 by default). The new attempt opens the run files,
-# loads each run's last checkpoint (every episode on Mountain Car and Lunar Lander, every 10 on Half
-# Cheetah) and continues: the records after the checkpoint are recomputed, identically. Runs already
-# complete on disk are skipped when the command is started again. The populations are dealt from the
-# whole grid, finished runs included (they sit idle in their population), so a grid started again on a
-# cluster of the same size trains the populations it began with. That matters because a run's records
-# depend, in the last bits of float arithmetic, on which runs share its population (chapter 6).
+# loads each run's last checkpoint (written about once a minute, and whenever a worker is stopped with
+# Ctrl-C or `kill`) and continues: the records after the checkpoint are recomputed, identically. Runs
+# already complete on disk are skipped when the command is started again. The populations are dealt from
+# the whole grid, finished runs included (they sit idle in their population), so a grid started again on a
+# cluster of the same size trains the populations it began with. In float32 a run's records depend, in the
+# last bits, on whether it trains alone or stacked with others, and on whether its population trains
+# motivation modules (the compiled kernels differ; chapter 6), not on which other runs share it: a grid
+# resumed with the same worker count keeps every run in its class, on Ray as with regrouping.
 #
 # The library's tests (`tests/test_ray_backend.py`) kill a Ray worker with `SIGKILL` in the middle of its
 # task and check that the grid still ends complete and with the same records as the local backend.

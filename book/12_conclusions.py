@@ -307,10 +307,10 @@ display(Markdown("\n".join(rows) if len(rows) > 2 else "No motivated runs on dis
 #   how large). A claim "not supported at these run counts" is not refuted; a claim "contradicted" has the
 #   wrong sign in our runs, and the reverse p-value says whether that is more than chance.
 # - **Budgets.** A grid that is not complete is compared on its common prefix; the early episodes weigh more
-#   in such a score than in the paper's. Half Cheetah is committed at the largest budget this project's
-#   machine could reach (Mountain Car and Lunar Lander are complete at the paper's 1,000 and 4,000
-#   episodes); `minimm replicate halfcheetah` continues it to the paper's 6,000 episodes, and chapter 11
-#   describes how to spread that over a cluster. Lunar
+#   in such a score than in the paper's. The budget line of each claim above says which grids are complete
+#   at the paper's episodes and which are compared on fewer; `minimm replicate ENV` continues any grid from
+#   what is committed (and its checkpoints, where they survive), and chapter 11 describes how to spread Half
+#   Cheetah's 6,000 episodes over a cluster. Lunar
 #   Lander's runs drifted far apart in episodes (a crash ends an episode in 70 steps, a hover lasts 1,000),
 #   so chapter 9 also compares them at equal training steps (`minimm table DIR --budget steps`).
 # - **Environments.** Lunar Lander is gymnasium's v3 (the paper's v2 is gone); Half Cheetah is another

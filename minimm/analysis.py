@@ -541,7 +541,7 @@ def key_findings(runs: Sequence[RunRecords], paper_episodes: int | dict[str, int
         episodes = paper_episodes[env] if isinstance(paper_episodes, dict) else paper_episodes
         cells = {agent: s for (e, agent), s in stats.items() if e == env}
         n = min(s["episodes"] for s in cells.values())
-        counts = ", ".join(f"{AGENT_LABELS[a]} {s['runs']}" for a, s in cells.items())
+        counts = ", ".join(f"{AGENT_LABELS.get(a, a)} {s['runs']}" for a, s in cells.items())
         complete = "every run complete" if n >= episodes else f"the first {n:,} of the paper's {episodes:,} episodes"
         lines.append(f"- **Budget** ({ENV_TITLES[env]}): runs per agent: {counts}; {complete}.")
         for claim in found:
@@ -553,7 +553,7 @@ def key_findings(runs: Sequence[RunRecords], paper_episodes: int | dict[str, int
             if paper is None or math.isnan(s["ci_low"]):
                 continue
             where = ("below" if paper[0] < s["ci_low"] else "above" if paper[0] > s["ci_high"] else "inside")
-            level.append(f"{AGENT_LABELS[agent]} {s['mean']:.1f} [{s['ci_low']:.1f}, {s['ci_high']:.1f}], "
+            level.append(f"{AGENT_LABELS.get(agent, agent)} {s['mean']:.1f} [{s['ci_low']:.1f}, {s['ci_high']:.1f}], "
                          f"paper {paper[0]:.1f}, {where} our interval")
         if level:
             lines.append(f"- **Level** ({ENV_TITLES[env]}). Our mean score with its 95 % interval, beside the paper's "

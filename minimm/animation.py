@@ -25,7 +25,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from minimm.config import AGENT_KINDS
+from minimm.config import agent_kinds
 from minimm.projection import project
 from minimm.results import ResultsError
 from minimm.snapshots import Snapshots, load_snapshots
@@ -74,8 +74,8 @@ def load_animation_data(directory: Path | str, agent: str = "gated", seed: int =
     them), :class:`ResultsError` for a missing or damaged file.
     """
     directory = Path(directory)
-    if agent not in AGENT_KINDS:
-        raise ValueError(f"unknown agent {agent!r}; expected one of {', '.join(AGENT_KINDS)}")
+    if agent not in agent_kinds():  # the paper's four and any kind added with minimm.motivations.register
+        raise ValueError(f"unknown agent {agent!r}; expected one of {', '.join(agent_kinds())}")
     if not directory.is_dir():
         raise ResultsError(f"{directory}: no such results directory")
     files = sorted(directory.glob("*.snapshots.npz"))

@@ -188,7 +188,8 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 def cmd_replicate(args: argparse.Namespace) -> int:
     from minimm.analysis import format_table
-    from minimm.replicate import make_grid, replicate
+    from minimm.grid import make_grid
+    from minimm.replicate import replicate
     from minimm.results import load_experiment
 
     grid = make_grid(args.env, runs=args.runs, episodes=args.episodes, agents=args.agents, out=args.out,

@@ -1,5 +1,7 @@
 """What makes the update fast on a CPU, kept apart from the mathematics (:mod:`minimm.update`).
 
+Chapter 6 measures what it buys.
+
 :class:`FastUpdate` wraps the pure update:
 
 * the minibatches are gathered inside the update, at rows drawn on the host, so that ``torch.compile``

@@ -1,5 +1,7 @@
 """DDPG (Lillicrap et al.), the learner under all four agents, as pure functions over a population.
 
+Chapter 2 builds it by hand and checks it against this module.
+
 One update, for every agent whose mask is set:
 
 1. critic target ``y = r + r_i + γ (1 - done) Q'(s', μ'(s'))`` with the target networks, where ``r_i`` is the

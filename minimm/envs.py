@@ -49,8 +49,6 @@ from __future__ import annotations
 import abc
 import contextlib
 import copy
-import importlib
-import importlib.util
 import os
 import sys
 from collections.abc import Iterator, Sequence
@@ -84,37 +82,6 @@ def _check_name(name: str) -> str:
         known = ", ".join(repr(k) for k in sorted(ENV_IDS))
         raise ValueError(f"unknown environment name {name!r}; known names: {known}")
     return name
-
-
-def _ensure_lunar_lander_importable() -> None:
-    """Make ``gymnasium.envs.box2d.lunar_lander`` importable without pygame.
-
-    ``gymnasium/envs/box2d/__init__.py`` imports ``CarRacing``, which raises
-    ``DependencyNotInstalled`` when pygame is missing, although LunarLander needs
-    pygame only for rendering. When (and only when) that happens, the package is
-    registered without running its ``__init__`` so that ``gymnasium.make`` can load the
-    LunarLander entry point. With pygame installed this function changes nothing.
-    """
-    if "gymnasium.envs.box2d.lunar_lander" in sys.modules:
-        return
-    try:
-        importlib.import_module("gymnasium.envs.box2d")
-        return
-    except gymnasium.error.DependencyNotInstalled as err:
-        if "pygame" not in str(err):
-            raise  # Box2D itself is missing: nothing to work around
-    spec = importlib.util.find_spec("gymnasium.envs.box2d")
-    assert spec is not None
-    package = importlib.util.module_from_spec(spec)  # sets __path__, skips __init__
-    sys.modules[spec.name] = package
-    try:
-        lunar_lander = importlib.import_module("gymnasium.envs.box2d.lunar_lander")
-    except BaseException:
-        del sys.modules[spec.name]
-        raise
-    package.LunarLander = lunar_lander.LunarLander  # type: ignore[attr-defined]
-    package.LunarLanderContinuous = lunar_lander.LunarLanderContinuous  # type: ignore[attr-defined]
-    importlib.import_module("gymnasium.envs").box2d = package  # as a normal import would
 
 
 def _flush_c_stdio() -> None:
@@ -194,8 +161,6 @@ def make_env(name: str, **kwargs: Any) -> gymnasium.Env:
     if name == "halfcheetah":
         with _quiet_stdout():  # pybullet prints its build time when first imported
             import pybullet_envs_gymnasium  # noqa: F401  # registers HalfCheetahBulletEnv-v0
-    elif name == "lunarlander":
-        _ensure_lunar_lander_importable()
     env = gymnasium.make(env_id, **kwargs)
     if name == "halfcheetah" and kwargs.get("render_mode") != "human":
         _connect_direct(env)

@@ -1,4 +1,7 @@
-"""The forward model Π(s, a; θ_fm) = ŝ' (eq. 1) and its training objective (first term of eq. 6)."""
+"""The forward model Π(s, a; θ_fm) = ŝ' (eq. 1) and its training objective (first term of eq. 6).
+
+Chapter 3 introduces it.
+"""
 
 from __future__ import annotations
 

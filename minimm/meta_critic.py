@@ -1,5 +1,7 @@
 """The meta-critic MetaΠ(s, a; θ_mc) = ẽ (eq. 4): it learns to predict the forward model's error.
 
+Chapter 4 introduces it.
+
 Its output is linear (so ẽ can be negative: :func:`minimm.motivation.surprise_reward` guards that), and it is
 regressed by mean squared error onto the detached error e (second term of eq. 6).
 """

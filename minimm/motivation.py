@@ -1,5 +1,7 @@
 """The paper's intrinsic rewards: prediction error (eq. 2-3), predictive surprise (eq. 5), the gate (eq. 7).
 
+Chapters 3 (eq. 2-3), 4 (eq. 5) and 5 (eq. 7) derive them.
+
 These three functions are the whole of the paper's new mathematics. They are pure tensor functions of any
 shape, so the same code serves one transition, a minibatch, or a population of minibatches.
 """

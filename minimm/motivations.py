@@ -44,7 +44,7 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class MotivationSettings:
-    """How e and ẽ become each kind's intrinsic reward, and how the two modules learn.
+    """How e and ẽ become each kind's intrinsic reward, and how the two modules learn (chapters 3–5).
 
     ``lr_fm`` and ``lr_mc`` are one rate for every agent, or one per agent of the population.
     """
@@ -74,7 +74,7 @@ class MotivationSettings:
 
 class Signals(NamedTuple):
     """What the modules say about transitions, each ``[P, B]``: the forward model's error e (eq. 2) and the
-    meta-critic's estimate ẽ of it (eq. 4)."""
+    meta-critic's estimate ẽ of it (eq. 4); chapters 3 and 4."""
 
     error: Tensor
     estimate: Tensor
@@ -168,7 +168,8 @@ M = TypeVar("M", bound=type[Motivation])
 
 
 def register(cls: M) -> M:
-    """Class decorator: make ``cls`` the kind named ``cls.name`` (a configuration may then name it)."""
+    """Class decorator: make ``cls`` the kind named ``cls.name`` (a configuration may then name it);
+    chapter 5's exercise 4 registers a fifth kind."""
     if not cls.name or cls.name in MOTIVATIONS:
         raise ValueError(f"a kind needs a new name; {cls.name!r} is {'taken' if cls.name else 'empty'}")
     KIND_CODES[cls.name] = max(KIND_CODES.values(), default=-1) + 1
@@ -177,7 +178,7 @@ def register(cls: M) -> M:
 
 
 def unregister(name: str) -> None:
-    """Remove the kind ``name`` added by :func:`register` (the others keep their codes)."""
+    """Remove the kind ``name`` added by :func:`register` (the others keep their codes); chapter 5."""
     del MOTIVATIONS[name], KIND_CODES[name]
 
 

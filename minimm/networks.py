@@ -1,5 +1,7 @@
 """The four networks of the paper (actor, critic, forward model, meta-critic) with a population axis.
 
+Chapter 2 introduces the networks, chapter 6 the population axis.
+
 Every network is a two-hidden-layer perceptron (paper §V, "two-layer neural networks"). All its
 parameters live in one flat tensor ``[P, n_params]`` stacked on a leading population axis ``P``; the
 weights ``[P, in, out]`` and biases ``[P, 1, out]`` are views into it (:func:`layers`). One tensor per

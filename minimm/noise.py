@@ -1,5 +1,7 @@
 """Exploration noise added to the actor's output, one independent process per agent of a population.
 
+Chapter 2 introduces it.
+
 Each agent draws from its own ``numpy.random.Generator`` (in blocks, :class:`minimm.rng.BlockStream`), so
 agent i's noise is the same whether it is trained alone or in a population of any size.
 """

@@ -1,5 +1,7 @@
 """Adam written as tensor operations over a population, so one update can be compiled as a single graph.
 
+Chapter 6 checks it against ``torch.optim.Adam``.
+
 It computes exactly what ``torch.optim.Adam`` computes (same order of operations), for P agents at once.
 Each agent has its own step counter, and a boolean ``mask`` says which agents take a step now: the others
 keep their parameters and moments bit for bit. That is how agents that have finished, or whose replay

@@ -1,6 +1,6 @@
 """The paper's facts in one place: its Table II, its runs and episodes per environment, its agents, its
 claims, and the learning rates its text gives. Everything that compares our runs with the paper reads them
-from here (chapters 8-10 and 12, :mod:`minimm.analysis`, :mod:`minimm.config`, :mod:`minimm.replicate`).
+from here (chapters 8-10 and 12, :mod:`minimm.analysis`, :mod:`minimm.config`, :mod:`minimm.grid`).
 
 The settings the authors' code ran, where it differs from the text, are the presets' defaults
 (:data:`minimm.config.CODE_RATES`); the book's settings appendix lists both with their sources.

@@ -36,9 +36,11 @@ from pathlib import Path
 from typing import Any
 
 from minimm.config import Config
-from minimm.replicate import (Grid, GridOnDisk, _ProgressBar, _raise_keyboard_interrupt,
-                              _write_experiment, code_revision, configure_worker_torch)
-from minimm.replicate import populations as grid_populations
+from minimm.experiment import code_revision, write_experiment
+from minimm.grid import Grid
+from minimm.grid import populations as grid_populations
+from minimm.progress import GridOnDisk, ProgressBar
+from minimm.replicate import configure_worker_torch, raise_keyboard_interrupt
 from minimm.results import ResultsError, RunStore, run_name
 
 #: How to get Ray, said by every error about its absence.
@@ -166,15 +168,15 @@ def replicate_ray(grid: Grid, address: str | None = None, populations: int | Non
     bar = None
     # ray.init replaces the SIGTERM handler, so ours goes in afterwards: `kill` stops the grid like Ctrl-C.
     in_main = threading.current_thread() is threading.main_thread()
-    previous_handler = signal.signal(signal.SIGTERM, _raise_keyboard_interrupt) if in_main else None
+    previous_handler = signal.signal(signal.SIGTERM, raise_keyboard_interrupt) if in_main else None
     code = code_revision()
     start = time.perf_counter()
     disk = GridOnDisk(grid)
     steps_before = disk.agent_steps()
     try:
         if progress:
-            bar = _ProgressBar(grid, disk, f"replicate {grid.env} on Ray ({len(grid.configs)} runs, "
-                                           f"{len(groups)} populations, {cpus} CPUs)")
+            bar = ProgressBar(grid, disk, f"replicate {grid.env} on Ray ({len(grid.configs)} runs, "
+                                          f"{len(groups)} populations, {cpus} CPUs)")
         marker.write_text(f"written by the minimm replicate driver on {platform.node()}, pid {os.getpid()}\n")
         task = ray.remote(num_cpus=1, max_retries=max_retries)(train_population)
         for k, g in enumerate(groups):
@@ -204,8 +206,8 @@ def replicate_ray(grid: Grid, address: str | None = None, populations: int | Non
         marker.unlink(missing_ok=True)
         elapsed = time.perf_counter() - start
         steps = disk.agent_steps() - steps_before
-        _write_experiment(grid, elapsed, steps / elapsed if elapsed > 0 else None, len(groups),
-                          backend={"backend": "ray", "cluster_cpus": cpus, "cluster_nodes": nodes}, code=code)
+        write_experiment(grid, elapsed, steps / elapsed if elapsed > 0 else None, len(groups),
+                         backend={"backend": "ray", "cluster_cpus": cpus, "cluster_nodes": nodes}, code=code)
         if started:
             ray.shutdown()
     return reports

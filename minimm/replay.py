@@ -1,5 +1,7 @@
 """Experience replay with a population axis: agent i's transitions live in slice i of each array.
 
+Chapter 2 introduces it.
+
 The buffer is a ring of ``capacity`` transitions per agent. Sampling is uniform with replacement, each
 agent drawing its indices from its own random stream — and only when it actually updates, so an agent
 consumes random numbers exactly as it would alone.

@@ -32,7 +32,8 @@ DDPG_OPTIMISED: tuple[str, ...] = ("actor", "critic")
 
 @dataclass(frozen=True)
 class UpdateSettings:
-    """What an update needs besides tensors: the networks' shapes, DDPG's settings and the population's kinds."""
+    """What an update needs besides tensors: the networks' shapes, DDPG's settings and the population's kinds
+    (chapters 2 and 6)."""
 
     specs: dict[str, MLPSpec]
     ddpg: DDPGSettings
@@ -40,7 +41,7 @@ class UpdateSettings:
 
 
 class StepData(NamedTuple):
-    """The tensors one update reads besides the networks and their Adam states."""
+    """The tensors one update reads besides the networks and their Adam states (chapters 2 and 6)."""
 
     batch: Batch                     # the DDPG minibatch of every agent, [P, B, …]
     current: Batch                   # each agent's transition of this step, [P, 1, …]

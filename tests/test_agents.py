@@ -380,6 +380,23 @@ def test_kinds_that_read_different_modules_cannot_share_a_population(rnd):
         register(RandomNetworkDistillation)
 
 
+def test_the_grid_tools_know_a_fifth_kind_by_its_name(rnd, tmp_path):
+    """experiment.json lists a registered kind after the paper's, in the registry's order, and the
+    animation tool looks for its runs' snapshots (rather than calling the kind unknown)."""
+    import json
+
+    from minimm.animation import load_animation_data
+    from minimm.experiment import write_experiment
+    from minimm.grid import make_grid
+
+    grid = make_grid("mountaincar", runs=1, agents=[rnd, "gated", "baseline"], out=tmp_path)
+    write_experiment(grid, 1.0, None, 1)
+    assert json.loads((tmp_path / "experiment.json").read_text())["agents"] == ["baseline", "gated", "rnd"]
+    (tmp_path / "mountaincar-baseline-seed0.snapshots.npz").touch()
+    with pytest.raises(ValueError, match="no snapshots of agent 'rnd' with seed 0; there are: mountaincar-baseline-seed0$"):
+        load_animation_data(tmp_path, rnd, 0)
+
+
 def test_an_unregistered_kind_is_unknown():
     with pytest.raises(ValueError, match="unknown agent 'rnd'"):
         preset("mountaincar", "rnd")

@@ -8,7 +8,8 @@ import pytest
 
 from minimm.cli import main
 from minimm.config import preset
-from minimm.replicate import make_grid, replicate
+from minimm.grid import make_grid
+from minimm.replicate import replicate
 from minimm.results import ResultsError, load_run, run_name
 from minimm.trainer import Trainer
 

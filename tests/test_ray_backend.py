@@ -11,8 +11,9 @@ from pathlib import Path
 import pytest
 
 from minimm.cli import main
+from minimm.grid import make_grid
 from minimm.ray_backend import INSTALL_HINT, RayNotInstalledError, plan_populations
-from minimm.replicate import make_grid, replicate
+from minimm.replicate import replicate
 from minimm.results import ResultsError, load_run, run_name
 
 # 2 runs × 2 agents of short episodes: the same grid on both backends.

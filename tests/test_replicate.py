@@ -11,11 +11,14 @@ from pathlib import Path
 import pytest
 
 import minimm
+import minimm.progress as progress_module
 import minimm.replicate as replicate_module
 from minimm import __version__
 from minimm.cli import main
 from minimm.config import preset
-from minimm.replicate import Grid, code_revision, make_grid, populations, regroup, replicate, run_classes, split
+from minimm.experiment import code_revision
+from minimm.grid import Grid, make_grid, populations, regroup, run_classes, split
+from minimm.replicate import replicate
 from minimm.results import RECORD_FIELDS, ResultsError, RunRecords, RunStore, load_run, run_name
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -252,6 +255,20 @@ def test_killed_between_a_checkpoint_and_its_records_file_resumes_identically(tm
     assert comparable(run) == comparable(whole) == comparable(load_run(path))
 
 
+def test_minimm_replicate_re_exports_the_grid_progress_and_experiment_names():
+    import inspect
+
+    import minimm.experiment
+    import minimm.grid
+
+    for module in (minimm.grid, progress_module, minimm.experiment):
+        public = [name for name, obj in vars(module).items() if not name.startswith("_")
+                  and (inspect.isfunction(obj) or inspect.isclass(obj)) and obj.__module__ == module.__name__]
+        assert public, module.__name__
+        for name in public:
+            assert getattr(replicate_module, name, None) is getattr(module, name), f"minimm.replicate.{name}"
+
+
 # Trains one compiled run in a fresh process, set up as a grid's worker or as PyTorch's default, and prints
 # its records: inductor's settings are process-wide, so each variant needs a process of its own.
 TRAIN_ONE = """
@@ -295,7 +312,7 @@ def run_of_lengths(lengths, episodes):
 
 
 def test_steps_left_projects_the_remaining_episodes_at_the_recent_length():
-    from minimm.replicate import steps_left
+    from minimm.progress import steps_left
 
     assert steps_left(run_of_lengths([1000, 10, 30], episodes=5), window=2) == 2 * 20
     assert steps_left(run_of_lengths([1000, 10, 30], episodes=5)) == pytest.approx(2 * 1040 / 3)  # all in the window
@@ -306,7 +323,7 @@ def test_steps_left_projects_the_remaining_episodes_at_the_recent_length():
 
 
 def test_finish_seconds_shares_the_machine_and_hands_a_finished_runs_share_on():
-    from minimm.replicate import finish_seconds
+    from minimm.progress import finish_seconds
 
     # Two runs share 100 steps/s (50 each) until the first has its 100 steps (2 s); the other then trains
     # alone, at its own 60 steps/s, for its 200 left.
@@ -324,7 +341,7 @@ def test_finish_seconds_shares_the_machine_and_hands_a_finished_runs_share_on():
 
 
 def test_format_sessions_lists_every_session_with_its_note(uninterrupted):
-    from minimm.replicate import format_sessions
+    from minimm.experiment import format_sessions
 
     experiment = json.loads((uninterrupted / "experiment.json").read_text())
     experiment["sessions"] = [
@@ -350,7 +367,7 @@ def test_format_sessions_lists_every_session_with_its_note(uninterrupted):
 def test_grid_on_disk_reads_what_load_run_reads_and_only_the_files_that_changed(uninterrupted, tmp_path, monkeypatch):
     import shutil
 
-    from minimm.replicate import GridOnDisk, RunProgress, steps_left
+    from minimm.progress import GridOnDisk, RunProgress, steps_left
 
     out = tmp_path / "grid"
     shutil.copytree(uninterrupted, out)
@@ -359,7 +376,7 @@ def test_grid_on_disk_reads_what_load_run_reads_and_only_the_files_that_changed(
     first.unlink()
     second.write_text("{ not json")
     reads = []
-    monkeypatch.setattr(replicate_module, "load_run", lambda path: reads.append(Path(path).name) or load_run(path))
+    monkeypatch.setattr(progress_module, "load_run", lambda path: reads.append(Path(path).name) or load_run(path))
 
     disk = GridOnDisk(grid)
     progress = disk.runs()
@@ -385,7 +402,7 @@ def test_grid_on_disk_reads_what_load_run_reads_and_only_the_files_that_changed(
 
 
 def test_progress_postfix_projects_the_steps_left_at_this_sessions_rate():
-    from minimm.replicate import RunProgress, progress_postfix
+    from minimm.progress import RunProgress, progress_postfix
 
     runs = {"a": RunProgress(10, 5000, 1.5e6), "b": RunProgress(40, 9000, 0.5e6), "c": RunProgress(4000, 1, 0.0)}
     # 1.8 M steps in an hour: 500 agent-steps/s; 2 M steps left take 2e6 / 500 s = 1.11 h
