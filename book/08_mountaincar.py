@@ -283,14 +283,11 @@ for kind in by_agent:
 # printed beside it. Early, middle and late frames, then the whole run.
 
 # %%
-from minimm.animation import describe_run, frame_strip, load_animation_data, show
+from minimm.animation import show, show_committed_run
 
 ANIMATION = RESULTS / "animation"  # its README.md has the command that made it
-anim = load_animation_data(ANIMATION, "gated", 0)
+anim = show_committed_run(ANIMATION, ENV, "gated", 0, PAPER_EPISODES)
 snaps = anim.snapshots
-print(describe_run(anim, load_run(ANIMATION / "mountaincar-gated-seed0.json").records["test_return"], PAPER_EPISODES))
-fig = frame_strip(anim, dpi=72)
-plt.show()
 
 # %% tags=["nbval-ignore-output"]
 # The whole run as a video within 2 MB (in fast mode every few snapshots only, to keep the encoding short).

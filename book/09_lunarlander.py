@@ -43,8 +43,8 @@ import torch
 import minimm
 from IPython.display import Markdown, display
 from minimm.analysis import (AGENT_LABELS, PAPER_TABLE_II, claims, common_episodes, common_steps, curves,
-                             format_claims, format_table, instability, intrinsic_per_step, key_findings,
-                             run_score, smooth, verdict_in_words)
+                             format_claims, format_curve_points, format_table, instability, intrinsic_per_step,
+                             key_findings, run_score, smooth, verdict_in_words)
 from minimm.cli import main as minimm_cli
 from minimm.config import AGENT_KINDS, CODE_RATES, differences, identity_differences, preset
 from minimm.envs import ENV_IDS, make_population_env
@@ -289,10 +289,7 @@ if HAVE:
     for ax in small[:, 0]:
         ax.set_ylabel("smoothed test return")
     plt.show()
-    for kind in by_agent:
-        mean = curves(runs)[(ENV, kind)][1]
-        at = {e: mean[e - 1] for e in (500, 1500, 2500, len(mean)) if e <= len(mean)}
-        print(f"{AGENT_LABELS[kind]:18s} mean smoothed test return " + ", ".join(f"at {e}: {v:7.1f}" for e, v in at.items()))
+    print(format_curve_points(runs, (500, 1500, 2500)))
 else:
     print("no results to draw yet")
 
@@ -315,14 +312,11 @@ else:
 # so these frames show early learning only). Early, middle and late frames, then the whole run.
 
 # %%
-from minimm.animation import describe_run, frame_strip, load_animation_data, show
+from minimm.animation import show, show_committed_run
 
 ANIMATION = RESULTS / "animation"  # its README.md has the command that made it
-anim = load_animation_data(ANIMATION, "gated", 0)
+anim = show_committed_run(ANIMATION, ENV, "gated", 0, PAPER_EPISODES)
 snaps = anim.snapshots
-print(describe_run(anim, load_run(ANIMATION / "lunarlander-gated-seed0.json").records["test_return"], PAPER_EPISODES))
-fig = frame_strip(anim, dpi=72)
-plt.show()
 
 # %% tags=["nbval-ignore-output"]
 # The whole run as a video within 2 MB (in fast mode every few snapshots only, to keep the encoding short).

@@ -41,7 +41,7 @@ import torch
 
 import minimm
 from minimm.analysis import (AGENT_LABELS, PAPER_TABLE_II, claims, common_episodes, curves, format_claims,
-                             format_table, instability, run_score, table,
+                             format_curve_points, format_table, instability, run_score, table,
                              verdict_in_words)
 from minimm.cli import main as minimm_cli
 from minimm.config import identity_differences, preset
@@ -214,10 +214,7 @@ if HAVE:
         ax.set_xlabel("episode")
     small[0].set_ylabel("smoothed test return")
     plt.show()
-    for kind in by_agent:
-        mean = curves(runs)[(ENV, kind)][1]
-        at = {e: mean[e - 1] for e in sorted({max(1, len(mean) // 4), max(1, len(mean) // 2), len(mean)})}
-        print(f"{AGENT_LABELS[kind]:18s} mean smoothed test return " + ", ".join(f"at {e}: {v:7.1f}" for e, v in at.items()))
+    print(format_curve_points(runs))
 else:
     print("no results to draw yet")
 
@@ -236,14 +233,11 @@ else:
 # budget, printed below, is a sliver of the paper's 6,000 episodes, so this is the very start of learning.
 
 # %%
-from minimm.animation import describe_run, frame_strip, load_animation_data, show
+from minimm.animation import show, show_committed_run
 
 ANIMATION = RESULTS / "animation"  # its README.md has the command that made it
-anim = load_animation_data(ANIMATION, "gated", 0)
+anim = show_committed_run(ANIMATION, ENV, "gated", 0, PAPER_EPISODES)
 snaps = anim.snapshots
-print(describe_run(anim, load_run(ANIMATION / "halfcheetah-gated-seed0.json").records["test_return"], PAPER_EPISODES))
-fig = frame_strip(anim, dpi=72)
-plt.show()
 
 # %% tags=["nbval-ignore-output"]
 # The whole run as a video within 2 MB (in fast mode every few snapshots only, to keep the encoding short).

@@ -227,6 +227,20 @@ def curves(runs: Sequence[RunRecords], smoothing: float = 0.01) -> dict[tuple[st
     return out
 
 
+def format_curve_points(runs: Sequence[RunRecords], episodes: Sequence[int] | None = None) -> str:
+    """Each agent's mean smoothed test return (:func:`curves`) at ``episodes`` that its curve reaches and
+    at its end, one line per (environment, agent); default a quarter, half and the whole of each curve.
+    Chapters 9 and 10 print it under Fig. 3."""
+    lines = []
+    for (env, agent), (_, mean, _, _) in curves(runs).items():
+        n = len(mean)
+        wanted = [max(1, n // 4), max(1, n // 2)] if episodes is None else list(episodes)
+        at = sorted({e for e in wanted if 1 <= e <= n} | {n})
+        label = AGENT_LABELS.get(agent, agent)
+        lines.append(f"{label:18s} mean smoothed test return " + ", ".join(f"at {e}: {mean[e - 1]:7.1f}" for e in at))
+    return "\n".join(lines)
+
+
 def instability(returns: Sequence[float] | np.ndarray, fraction: float = 0.5, detrend: bool = False) -> float:
     """How much a run's test return swings once learning has settled: the standard deviation (ddof = 1)
     of its test returns over the last ``fraction`` of its episodes. Smaller = more stable.

@@ -121,6 +121,24 @@ def describe_run(data: AnimationData, test_returns: Sequence[float], paper_episo
             f"{len(data.stateset)} states; its mean test return {np.mean(test_returns):.1f}")
 
 
+def show_committed_run(directory: Path | str, env: str, agent: str, seed: int, paper_episodes: int,
+                       dpi: float = 72) -> AnimationData:
+    """Load a committed snapshot run (``directory/<env>-<agent>-seed<seed>``), print :func:`describe_run`
+    and draw its early, middle and late frames (:func:`frame_strip`); chapters 8–10 open their animations
+    with it. Returns the run's :class:`AnimationData` for the video (:func:`show`)."""
+    import matplotlib.pyplot as plt
+
+    from minimm.results import load_run
+
+    directory = Path(directory)
+    data = load_animation_data(directory, agent, seed)
+    records = load_run(directory / f"{env}-{agent}-seed{seed}.json").records
+    print(describe_run(data, records["test_return"], paper_episodes))
+    frame_strip(data, dpi=dpi)
+    plt.show()
+    return data
+
+
 def panels(data: AnimationData) -> list[Panel]:
     """The panels of a run's frames, in drawing order (see the module docstring)."""
     s = data.snapshots

@@ -10,7 +10,8 @@ import pytest
 from scipy import stats
 
 from minimm.analysis import (Claim, claims, common_episodes, common_steps, curves, episodes_within, equal_budget,
-                             format_claims, format_table, instability, run_score, smooth, table, verdict_in_words)
+                             format_claims, format_curve_points, format_table, instability, run_score, smooth, table,
+                             verdict_in_words)
 from minimm.cli import main
 from minimm.config import preset
 from minimm.results import RECORD_FIELDS, RunRecords, RunStore
@@ -481,3 +482,14 @@ def test_plot_ablation_draws_each_version_of_each_kind():
     assert [len(line.get_xdata()) for line in axes[0].lines] == [5, 8]
     assert axes[0].lines[1].get_linestyle() == "--" and axes[1].get_xscale() == "log"
     plt.close(fig)
+
+
+def test_format_curve_points_reads_the_mean_smoothed_curve_where_it_reaches():
+    # Two runs of constant returns 100 and 300: the smoothed mean is 200 (1 - 0.99^t) at episode t.
+    runs = [make_run("mountaincar", "gated", s, [v] * 8) for s, v in ((0, 100.0), (1, 300.0))]
+    text = format_curve_points(runs, (2, 50))
+    want = {t: 200 * (1 - 0.99 ** t) for t in (2, 8)}
+    assert text == f"meta-critic gated  mean smoothed test return at 2: {want[2]:7.1f}, at 8: {want[8]:7.1f}"
+    # By default a quarter, a half and the end of the curve.
+    assert [part.split(":")[0] for part in format_curve_points(runs).split("return ")[1].split(", ")] == \
+        ["at 2", "at 4", "at 8"]
