@@ -222,15 +222,19 @@ else:
 # that learn to land in a few hundred steps would shorten them; it is a projection, not a promise). How
 # long that takes depends on how the runs are dealt to processes:
 #
-# - **Populations** (`--workers 2`: two populations of ten). A population takes one step per update for
-#   all its runs, so it finishes with its longest run, and a finished run still costs its share of the
-#   update. On the machine the book's results were made on (2 cores, Intel Xeon), two populations of ten
+# - **Populations kept to their end** (`--workers 2 --no-regroup`: two populations of ten). A population
+#   takes one step per update for all its runs, so it finishes with its longest run, and a finished run
+#   still costs its share of the update. On the machine the book's results were made on (2 cores, Intel Xeon), two populations of ten
 #   of this grid, measured from copies of its checkpoints, trained 738 agent-steps/s, 37 per run.
 # - **One process per run** (`--workers 20`). A finished run's process ends and hands its share of the
 #   cores to the others (`progress.finish_seconds`). Per agent-step that is 1.4 times dearer there (two
 #   single runs side by side: 514 agent-steps/s), but nobody waits for the longest run. With 17 such
 #   processes the grid trained about 510 agent-steps/s in all, a run alone on a core 397–436, while other
 #   work took part of the CPU time.
+# - **Populations regrouped in rounds** (`--workers 2`, the default). A worker stops once half of the runs
+#   it started with have finished, and the unfinished runs are dealt anew to populations of the workers
+#   left (`grid.regroup`), so finished runs stop costing while the rest still share batched updates. It
+#   lies between the two above: its rounds pay a restart and, for each new population size, a compilation.
 # - **A cluster** with a CPU per run (chapter 11): the grid lasts as long as its longest run alone.
 #
 # All with test episodes and checkpoints included, and with the update's subnormal floats flushed to zero
@@ -249,7 +253,7 @@ if HAVE and not complete:
           f"{left.max() / 1e6:.2f} M ({AGENT_LABELS[worst.config.agent]} seed {worst.config.seed}, "
           f"{PAPER_EPISODES - worst.episodes:,} episodes to go)")
     hours = {
-        "2 cores, 2 populations of 10": left.max() / POPULATION_RATE_PER_RUN / 3600,
+        "2 cores, 2 populations of 10 kept to their end": left.max() / POPULATION_RATE_PER_RUN / 3600,
         "2 cores, one process per run": finish_seconds(left, SHARED_RATE, RATE_ALONE) / 3600,
         "a cluster, one run per CPU": left.max() / RATE_ALONE / 3600,
     }
@@ -259,12 +263,14 @@ elif HAVE:
     print("the grid is complete")
 
 # %% [markdown]
-# The grid ran first as populations of ten or twenty runs, then as one process per run once the runs had
-# drifted far apart (the longest then had 2.45 M steps left: about 17 hours for its population against
-# about 7 for single runs); `experiment.json`, printed in 9.3, lists each run of the command with its
-# worker count and a note where other work shared the cores or the grid was paused. Single runs' records do
-# not depend on how the processes are scheduled, and their resumes are exact. A run re-dealt from a population to a process of
-# its own differs from a continuation in its population in the last bits of float32. On a cluster
+# The baseline and forward-model runs trained first as populations of ten or twenty runs, then as one
+# process per run once the runs had drifted far apart (the longest then had 2.45 M steps left: about 17
+# hours for its population against about 7 for single runs); the meta-critic and gated runs train in
+# populations, regrouped in rounds. `experiment.json`, printed in 9.3, lists each run of the command with
+# its worker count and a note where other work shared the cores or the grid was paused. Single runs'
+# records do not depend on how the processes are scheduled, and their resumes are exact. A run re-dealt
+# from a population to a process of its own differs from a continuation in its population in the last
+# bits of float32; regrouping keeps every run stacked with others, so it changes nothing. On a cluster
 # (chapter 11), `minimm replicate lunarlander --backend ray --address auto --out
 # /shared/path/minimm/lunarlander` deals the runs one per CPU in the same way, and a grid run there from
 # the start lasts as long as its longest run alone.
