@@ -318,16 +318,14 @@ else:
 # so these frames show early learning only). Early, middle and late frames, then the whole run.
 
 # %%
-from minimm.animation import show, show_committed_run
+from minimm.animation import show_committed_run, show_run_video
 
 ANIMATION = RESULTS / "animation"  # its README.md has the command that made it
 anim = show_committed_run(ANIMATION, ENV, "gated", 0, PAPER_EPISODES)
-snaps = anim.snapshots
 
 # %% tags=["nbval-ignore-output"]
-# The whole run as a video within 2 MB (in fast mode every few snapshots only, to keep the encoding short).
-stride = budget(full=1, fast=max(1, len(snaps) // 8))
-show(anim, fps=budget(full=8, fast=3), dpi=budget(full=64, fast=48), frames=range(0, len(snaps), stride))
+# The whole run as a video within 2 MB.
+show_run_video(anim)
 
 # %% [markdown]
 # ## 9.6 Table II

@@ -139,6 +139,17 @@ def show_committed_run(directory: Path | str, env: str, agent: str, seed: int, p
     return data
 
 
+def show_run_video(data: AnimationData) -> Any:
+    """A whole snapshot run as a notebook video within 2 MB (:func:`show`): every snapshot at 8 frames/s,
+    or in fast mode (:mod:`minimm.fast`) about eight of them, small, to keep the encoding short. Chapters
+    8–10 end their animation sections with it."""
+    from minimm.fast import budget
+
+    stride = budget(full=1, fast=max(1, len(data.snapshots) // 8))
+    return show(data, fps=budget(full=8, fast=3), dpi=budget(full=64, fast=48),
+                frames=range(0, len(data.snapshots), stride))
+
+
 def panels(data: AnimationData) -> list[Panel]:
     """The panels of a run's frames, in drawing order (see the module docstring)."""
     s = data.snapshots

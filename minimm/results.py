@@ -252,7 +252,8 @@ class RunStore:
         where the run can be opened as it is (new, finished, or resumable).
 
         A checkpoint can be lost where a results folder reaches another machine without them (they are
-        not committed); the records move rather than vanish, so nothing written is lost.
+        not committed); the records (and the run's other files, such as its snapshots) move rather than
+        vanish, so nothing written is lost.
         """
         if not self.records_path.exists() or self.checkpoint_path.exists():
             return None
@@ -263,13 +264,16 @@ class RunStore:
             return None  # open() refuses, keeps or restarts these itself
         aside = self.directory / UNRESUMABLE_DIR
         aside.mkdir(exist_ok=True)
-        target = aside / f"{run_name(self.config)}.{stored.episodes}-episodes.json"
-        n = 1
-        while target.exists():
+        name = run_name(self.config)
+        # The run's other files (e.g. its snapshots, <name>.snapshots.npz) go with its records.
+        files = sorted(self.directory.glob(f"{name}.*"))
+        n, tag = 1, f"{stored.episodes}-episodes"
+        while any((aside / f"{name}.{tag}{f.name[len(name):]}").exists() for f in files):
             n += 1
-            target = aside / f"{run_name(self.config)}.{stored.episodes}-episodes.{n}.json"
-        os.replace(self.records_path, target)
-        return target
+            tag = f"{stored.episodes}-episodes.{n}"
+        for f in files:
+            os.replace(f, aside / f"{name}.{tag}{f.name[len(name):]}")
+        return aside / f"{name}.{tag}.json"
 
     def _records_in_checkpoint(self, checkpoint: dict[str, Any]) -> RunRecords | None:
         """The records a checkpoint carries (up to its episode), or ``None`` for a checkpoint without them.

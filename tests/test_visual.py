@@ -426,3 +426,18 @@ def test_train_without_a_state_set_for_lunar_lander_says_how_to_make_one(tmp_pat
     cfg = [preset("lunarlander", "gated", seed=0, episodes=1, compile=False, max_episode_steps=20, snapshot_every=1)]
     with pytest.raises(ValueError, match="minimm stateset lunarlander"):
         Trainer(cfg, out=tmp_path)
+
+
+def test_a_snapshot_run_set_aside_takes_its_snapshots_along(tmp_path):
+    from minimm.results import RunStore
+
+    train(mc_configs(agents=("gated",), episodes=2), out=tmp_path)
+    (tmp_path / "mountaincar-gated-seed0.ckpt").unlink()
+    longer = mc_configs(agents=("gated",), episodes=4)[0]
+    moved = RunStore(tmp_path, longer).set_aside_if_unresumable()
+    assert moved == tmp_path / "unresumable" / "mountaincar-gated-seed0.2-episodes.json"
+    assert sorted(p.name for p in moved.parent.iterdir()) == ["mountaincar-gated-seed0.2-episodes.json",
+                                                            "mountaincar-gated-seed0.2-episodes.snapshots.npz"]
+    assert not list(tmp_path.glob("mountaincar-gated-seed0.*"))
+    run = Trainer([longer], out=tmp_path).run()[0]  # starts anew, snapshots and all
+    assert run.episodes == 4 and load_snapshots(snapshot_path(tmp_path, longer)).episodes == [2, 4]
