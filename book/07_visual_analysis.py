@@ -546,8 +546,8 @@ plt.show()
 # ## 7.7 Half Cheetah
 #
 # Half Cheetah's committed data (`book/results/halfcheetah/animation/`) are a 26-dimensional state set from a
-# short baseline run and a short gated run; the frames below are read from there when present (this section
-# trains nothing).
+# short baseline run and a gated run with a snapshot every 5 episodes (its episodes are printed below); the
+# frames below are read from there when present (this section trains nothing).
 
 # %%
 HC_DIR = committed("halfcheetah")
@@ -559,18 +559,28 @@ else:
     hc_gap = gap_table(hc.snapshots, hc_records)
     print(f"{len(hc.snapshots)} snapshots of episodes {hc.snapshots.episodes[0]}..{hc.snapshots.episodes[-1]}, "
           f"{len(hc.stateset)} states; test return {hc_records['test_return'][0]:.0f} -> {hc_records['test_return'][-1]:.0f}")
-    print("intrinsic reward per training step, by episode:", np.round(per_step_intrinsic(hc_records), 2).tolist())
-    print("ẽ - e on visited states, by snapshot:", np.round(hc_gap[:, 1], 3).tolist())
-    print("mean e over the set, by snapshot:", np.round(hc.snapshots.array("error").mean(axis=1).astype(float), 3).tolist())
+    hc_step_r = per_step_intrinsic(hc_records)
+    hc_e = hc.snapshots.array("error").mean(axis=1).astype(float)
+    tenth = max(1, len(hc_step_r) // 10)
+    blocks = [hc_step_r[i:i + tenth] for i in range(0, len(hc_step_r), tenth)]
+    print(f"intrinsic reward per training step, mean of each tenth of the run ({tenth} episodes):",
+          np.round([b.mean() for b in blocks], 3).tolist())
+    print(f"  episode to episode it ranges {hc_step_r.min():.2f}-{hc_step_r.max():.2f}; the mean absolute change "
+          f"between consecutive episodes is {np.abs(np.diff(hc_step_r)).mean():.3f}")
+    under = hc_gap[:, 1] < 0
+    print(f"ẽ - e on visited states: negative (the meta-critic underestimates) in {under.mean():.0%} of "
+          f"{len(under)} snapshots; mean gap {np.nanmean(hc_gap[:, 1]):+.3f} where the mean e over the set is "
+          f"{hc_e.mean():.3f} (first snapshot {hc_e[0]:.3f}, last {hc_e[-1]:.3f})")
     fig = frame_strip(hc, frames=[0, len(hc.snapshots) // 2, len(hc.snapshots) - 1], dpi=60)
     plt.show()
 
 # %% [markdown]
-# In these 30 episodes (of the paper's 6,000) the meta-critic underestimates $e$ on visited states at every
-# snapshot, by about 0.04 where $e$ itself is about 0.06, and the intrinsic reward per step swings from
-# episode to episode between 0.01 and 0.49. The paper reports both for Half Cheetah (oscillating intrinsic
-# signals, an underestimating meta-critic). Half Cheetah's episodes always last 1,000 steps, so lengthening
-# trajectories cannot be the cause here; with one short run this is an observation, not a test.
+# The printout gives the two things the paper reports for Half Cheetah: an intrinsic signal that oscillates
+# (how much the reward per step changes from one episode to the next) and an underestimating meta-critic
+# (how often $\tilde e - e$ is negative on the states visited so far, and by how much, beside the size of $e$).
+# Half Cheetah's episodes always last 1,000 steps, so lengthening trajectories cannot be the cause here.
+# The run is a small part of the paper's 6,000 episodes, and one seed: what it shows is an observation,
+# not a test.
 #
 # ```{admonition} Summary
 # :class: tip
@@ -584,8 +594,8 @@ else:
 #   the visit: a hint from one seed. The meta-critic underestimates on visited states, but in Mountain
 #   Car that cannot be told apart from "early in training".
 # - The committed Lunar Lander and Half Cheetah runs are far shorter than the paper's: the gated reward is
-#   saturated near 1 on Lunar Lander, and the meta-critic underestimates throughout on Half Cheetah. They
-#   are observations, not tests.
+#   saturated near 1 on Lunar Lander, and on Half Cheetah the printout measures how often the meta-critic
+#   underestimates and how much the signal oscillates. They are observations, not tests.
 # ```
 #
 # ## Exercises

@@ -280,7 +280,9 @@ for kind in by_agent:
 # read as in chapter 7). The snapshots come from a separate run of gated seed 0 with `--snapshot-every 10`,
 # committed in `book/results/mountaincar/animation/`: trained alone rather than in the grid's population,
 # its float32 trajectory differs in detail from the grid's gated seed 0 (chapter 6), so its return is
-# printed beside it. Early, middle and late frames, then the whole run.
+# printed beside it. The printout also names any setting in which it differs from the grid's preset: a
+# snapshot run made with the clamp of section 8.10 shows that ablation's agent, not the grid's. Early,
+# middle and late frames, then the whole run.
 
 # %%
 from minimm.animation import show_committed_run, show_run_video

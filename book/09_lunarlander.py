@@ -315,7 +315,9 @@ else:
 # k-means centres of a baseline run, drawn on their t-SNE map, as in the paper's Fig. 4). The snapshots
 # come from a separate, shorter run of gated seed 0 with `--snapshot-every 5`, committed in
 # `book/results/lunarlander/animation/` (its budget is printed below: far from the paper's 4,000 episodes,
-# so these frames show early learning only). Early, middle and late frames, then the whole run.
+# so these frames show early learning only). The printout also names any setting in which it differs from
+# the grid's preset: a snapshot run made with the clamp of section 9.9 shows that ablation's agent, not the
+# grid's. Early, middle and late frames, then the whole run.
 
 # %%
 from minimm.animation import show_committed_run, show_run_video

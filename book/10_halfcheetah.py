@@ -228,9 +228,10 @@ else:
 #
 # Chapter 7's visual analysis tool on one gated agent: its actor (first joint), critic, forward model,
 # meta-critic and gated reward on a fixed set of Half Cheetah states (the recorded transitions nearest
-# k-means centres of a baseline run, on their t-SNE map). The snapshots come from a separate short run of
-# gated seed 0 with a snapshot every episode, committed in `book/results/halfcheetah/animation/`; its
-# budget, printed below, is a sliver of the paper's 6,000 episodes, so this is the very start of learning.
+# k-means centres of a baseline run, on their t-SNE map). The snapshots come from a separate run of gated
+# seed 0 with a snapshot every 5 episodes, committed in `book/results/halfcheetah/animation/`, with the
+# authors' eq. 5 on negative estimates; its budget, printed below, is a small part of the paper's 6,000
+# episodes, so these frames show the first phase of learning.
 
 # %%
 from minimm.animation import show_committed_run, show_run_video

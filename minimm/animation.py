@@ -124,16 +124,23 @@ def describe_run(data: AnimationData, test_returns: Sequence[float], paper_episo
 def show_committed_run(directory: Path | str, env: str, agent: str, seed: int, paper_episodes: int,
                        dpi: float = 72) -> AnimationData:
     """Load a committed snapshot run (``directory/<env>-<agent>-seed<seed>``), print :func:`describe_run`
-    and draw its early, middle and late frames (:func:`frame_strip`); chapters 8–10 open their animations
-    with it. Returns the run's :class:`AnimationData` for the video (:func:`show`)."""
+    and any setting in which the run differs from the environment's preset, and draw its early, middle and
+    late frames (:func:`frame_strip`); chapters 8–10 open their animations with it. Returns the run's :class:`AnimationData` for the video (:func:`show`)."""
     import matplotlib.pyplot as plt
 
     from minimm.results import load_run
 
+    from minimm.config import identity_differences, preset
+
     directory = Path(directory)
     data = load_animation_data(directory, agent, seed)
-    records = load_run(directory / f"{env}-{agent}-seed{seed}.json").records
-    print(describe_run(data, records["test_return"], paper_episodes))
+    run = load_run(directory / f"{env}-{agent}-seed{seed}.json")
+    print(describe_run(data, run.records["test_return"], paper_episodes))
+    # A snapshot run made before a change of the preset shows another agent than the grid's: say so.
+    diff = identity_differences(run.config, preset(env, agent, seed=seed))
+    if diff:
+        print("its settings differ from the preset the grid uses: "
+              + ", ".join(f"{k} {a!r} (the preset: {b!r})" for k, (a, b) in diff.items()))
     frame_strip(data, dpi=dpi)
     plt.show()
     return data

@@ -441,3 +441,16 @@ def test_a_snapshot_run_set_aside_takes_its_snapshots_along(tmp_path):
     assert not list(tmp_path.glob("mountaincar-gated-seed0.*"))
     run = Trainer([longer], out=tmp_path).run()[0]  # starts anew, snapshots and all
     assert run.episodes == 4 and load_snapshots(snapshot_path(tmp_path, longer)).episodes == [2, 4]
+
+
+def test_show_committed_run_names_the_settings_that_differ_from_the_preset(tmp_path, capsys):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from minimm.animation import show_committed_run
+
+    train(mc_configs(agents=("gated",), episodes=2, negative_estimate="clamp"), out=tmp_path)
+    data = show_committed_run(tmp_path, "mountaincar", "gated", 0, paper_episodes=1000)
+    printed = capsys.readouterr().out
+    assert len(data.snapshots) == 1 and "2 episodes (the paper's budget: 1000)" in printed
+    assert "negative_estimate 'clamp' (the preset: 'signed')" in printed and "max_episode_steps 80" in printed
