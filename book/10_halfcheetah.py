@@ -40,8 +40,9 @@ import numpy as np
 import torch
 
 import minimm
+from IPython.display import Markdown, display
 from minimm.analysis import (AGENT_LABELS, PAPER_TABLE_II, claims, common_episodes, curves, format_claims,
-                             format_curve_points, format_table, instability, run_score, table,
+                             format_curve_points, format_table, instability, key_findings, run_score, table,
                              verdict_in_words)
 from minimm.cli import main as minimm_cli
 from minimm.config import identity_differences, preset
@@ -71,6 +72,17 @@ RESULTS = book_results(ENV)
 runs = [r for r in load_experiment(RESULTS) if r.episodes] if RESULTS.is_dir() else []
 HAVE = bool(runs)
 print("results:", RESULTS, "" if HAVE else "(none yet)")
+
+# %% tags=["remove-input"]
+if HAVE:
+    clamped = [f"{r.config.agent} seed {r.config.seed}" for r in runs
+               if r.config.agent == "gated" and r.config.negative_estimate != "signed"]
+    notes = [f"**The gated runs on disk predate the authors' eq. 5 on negative estimates** ({', '.join(clamped)}: "
+             "`negative_estimate='clamp'`, a maximal surprise where the meta-critic's estimate is not positive); "
+             "their cell of Table II is the earlier setting's."] if clamped else []
+    notes.append("**The level is not comparable**: the paper's returns come from another implementation of Half "
+                 "Cheetah (section 10.1), so only the ordering of the agents can be set beside the paper's.")
+    display(Markdown(key_findings(runs, PAPER_EPISODES, notes=notes)))
 
 # %% [markdown]
 # ## 10.1 The setup, and every deviation from the paper
