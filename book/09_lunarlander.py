@@ -557,8 +557,8 @@ else:
 # rates ($10^{-4}$ / $2\cdot10^{-4}$, the code's being $2\cdot10^{-4}$ / $2\cdot10^{-3}$ for these two agents). Its
 # meta-critic and gated runs, 5 × 4,000 episodes each, are kept in
 # `book/results/ablations/negative-estimate-clamp/lunarlander/`. What differs below is the effect of both
-# changes together. A *crash loop* here is a run whose test returns over its last 400 episodes average
-# below −300: it crashes at once, every episode.
+# changes together. A *crash loop* here is a run whose test episodes over its last 400 episodes last fewer
+# than 100 steps on average and return less than 0: it crashes at once, every episode.
 
 # %%
 fig, axes = plt.subplots(1, 2, figsize=(13, 4.2), layout="constrained")
@@ -567,7 +567,8 @@ plt.show()
 
 
 def crash_loop(run) -> bool:
-    return run.episodes >= 400 and float(np.mean(run.records["test_return"][-400:])) < -300
+    last = {k: float(np.mean(run.records[k][-400:])) for k in ("test_return", "test_length")}
+    return run.episodes >= 400 and last["test_length"] < 100 and last["test_return"] < 0
 
 
 for kind in ("meta_critic", "gated"):
@@ -592,7 +593,8 @@ if clamp_runs:
 # estimates; the forward-model agent of section 9.4 earns a few hundredths at most. On the left, whether
 # that signal bought or cost external return where both versions have run. The printout names the runs
 # stuck in a crash loop: in the clamp grid, gated seed 4 and meta-critic seed 4, which coincide (section
-# 9.8); whether the authors' formula avoids them can be read once its runs are long enough.
+# 9.8); with the authors' formula the printout names its own, so the formula does not remove crash loops,
+# and five runs per agent cannot say whether it makes them rarer.
 
 # %% [markdown]
 # ## Summary
