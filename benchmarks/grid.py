@@ -64,6 +64,8 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+from processes import run_together  # noqa: E402  (benchmarks/processes.py, beside this script)
+
 BARRIER_TIMEOUT_S = 900.0
 
 #: name -> overrides of the Mountain Car preset
@@ -137,16 +139,7 @@ def _step_worker(configs: list, seconds: float, warmup: int, barrier: Any, queue
 
 def step_rate(ctx: Any, groups: list[list], seconds: float, warmup: int) -> dict[str, float]:
     """Agent-steps/s of the bare loop of ``groups``, one process each, summed."""
-    barrier, queue = ctx.Barrier(len(groups)), ctx.Queue()
-    procs = [ctx.Process(target=_step_worker, args=(g, seconds, warmup, barrier, queue), daemon=True) for g in groups]
-    for p in procs:
-        p.start()
-    results = [queue.get() for _ in procs]
-    for p in procs:
-        p.join()
-    errors = [r["error"] for r in results if not r["ok"]]
-    if errors:
-        raise RuntimeError("bare loop failed:\n" + "\n".join(errors))
+    results = run_together(ctx, _step_worker, [(g, seconds, warmup) for g in groups], "bare loop")
     overlap = max(0.0, min(r["end"] for r in results) - max(r["start"] for r in results)) / \
         max(r["end"] - r["start"] for r in results)
     return dict(rate=sum(r["rate"] for r in results), overlap=overlap, warmup_s=max(r["warmup_s"] for r in results))

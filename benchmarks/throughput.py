@@ -44,6 +44,8 @@ import traceback
 from dataclasses import dataclass
 from typing import Any
 
+from processes import run_together  # benchmarks/processes.py, beside this script
+
 BARRIER_TIMEOUT_S = 900.0
 
 
@@ -180,18 +182,8 @@ class Result:
 
 def _run_group(ctx: Any, name: str, target: Any, args_per_proc: list[tuple], threads: int) -> Result:
     """Start one process per argument tuple together; wait for all; sum their rates."""
-    barrier = ctx.Barrier(len(args_per_proc))
-    queue = ctx.Queue()
-    procs = [ctx.Process(target=target, args=(*a, barrier, queue), daemon=True) for a in args_per_proc]
     print(f"  running {name} ...", file=sys.stderr, flush=True)
-    for p in procs:
-        p.start()
-    results = [queue.get() for _ in procs]
-    for p in procs:
-        p.join()
-    errors = [r["error"] for r in results if not r["ok"]]
-    if errors:
-        raise RuntimeError(f"{name} failed:\n" + "\n".join(errors))
+    results = run_together(ctx, target, args_per_proc, name)
     start = max(r["start"] for r in results)
     end = min(r["end"] for r in results)
     longest = max(r["elapsed"] for r in results)
