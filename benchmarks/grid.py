@@ -56,7 +56,6 @@ import subprocess
 import sys
 import tempfile
 import time
-import traceback
 from pathlib import Path
 from typing import Any
 
@@ -64,7 +63,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from processes import run_together  # noqa: E402  (benchmarks/processes.py, beside this script)
+from processes import report_failure, run_together  # noqa: E402  (benchmarks/processes.py, beside this script)
 
 BARRIER_TIMEOUT_S = 900.0
 
@@ -130,11 +129,7 @@ def _step_worker(configs: list, seconds: float, warmup: int, barrier: Any, queue
         t1 = time.perf_counter()
         queue.put(dict(ok=True, rate=steps * P / (t1 - t0), start=t0, end=t1, warmup_s=warmup_s))
     except BaseException:  # noqa: BLE001 - reported to the parent, which must not wait forever
-        try:
-            barrier.abort()
-        except Exception:
-            pass
-        queue.put(dict(ok=False, error=traceback.format_exc()))
+        report_failure(barrier, queue)
 
 
 def step_rate(ctx: Any, groups: list[list], seconds: float, warmup: int) -> dict[str, float]:

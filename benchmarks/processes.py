@@ -6,6 +6,7 @@ workers overlap, then puts one dict on ``queue`` with ``ok`` (and ``error``, a t
 
 from __future__ import annotations
 
+import traceback
 from typing import Any, Callable, Sequence
 
 
@@ -23,3 +24,13 @@ def run_together(ctx: Any, target: Callable[..., None], args_per_proc: Sequence[
     if errors:
         raise RuntimeError(f"{label} failed:\n" + "\n".join(errors))
     return results
+
+
+def report_failure(barrier: Any, queue: Any) -> None:
+    """In a worker's ``except`` block: release the workers waiting at ``barrier`` and report the traceback,
+    so that the parent never waits for a worker that died."""
+    try:
+        barrier.abort()
+    except Exception:
+        pass
+    queue.put(dict(ok=False, error=traceback.format_exc()))

@@ -40,11 +40,10 @@ import os
 import platform
 import sys
 import time
-import traceback
 from dataclasses import dataclass
 from typing import Any
 
-from processes import run_together  # benchmarks/processes.py, beside this script
+from processes import report_failure, run_together  # benchmarks/processes.py, beside this script
 
 BARRIER_TIMEOUT_S = 900.0
 
@@ -124,11 +123,7 @@ def _minimm_worker(population: int, first_seed: int, threads: int, seconds: floa
         queue.put(dict(ok=True, population=population, steps=steps, elapsed=t1 - t0, start=t0, end=t1,
                        warmup_s=warmup_s, rate=steps * population / (t1 - t0)))
     except BaseException:  # noqa: BLE001 - reported to the parent, which must not wait forever
-        try:
-            barrier.abort()
-        except Exception:
-            pass
-        queue.put(dict(ok=False, error=traceback.format_exc()))
+        report_failure(barrier, queue)
 
 
 # ------------------------------------------------------------------------------------ stable-baselines3
@@ -159,11 +154,7 @@ def _sb3_worker(seconds: float, warmup: int, calibration: int, barrier: Any, que
         queue.put(dict(ok=True, population=1, steps=steps, elapsed=t1 - t0, start=t0, end=t1, warmup_s=warmup_s,
                        rate=steps / (t1 - t0)))
     except BaseException:  # noqa: BLE001
-        try:
-            barrier.abort()
-        except Exception:
-            pass
-        queue.put(dict(ok=False, error=traceback.format_exc()))
+        report_failure(barrier, queue)
 
 
 # ------------------------------------------------------------------------------------------- driver
