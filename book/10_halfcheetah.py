@@ -427,6 +427,62 @@ else:
 # intrinsic reward which fed the critic with a noisy signal".
 
 # %% [markdown]
+# ## 10.8 What this budget can and cannot show
+#
+# The paper's Half Cheetah numbers describe 6,000 episodes; ours stop at the $N$ printed in section 10.3.
+# Three facts decide what such a prefix can say about the paper's claims, and the cell below measures them:
+# how large a share of the paper's budget it is; whether the agents come in the same order by the
+# Table II score (all $N$ episodes) as by their most recent episodes (the last tenth), since a score over a
+# prefix still carries the climb from the first episodes; and whether the runs are still climbing at $N$
+# (the mean test return of the last quarter of episodes against the quarter before it), since a run that
+# still climbs is measured, by the stability measure, partly on its learning.
+
+# %%
+if HAVE and N >= 8:
+    tenth, quarter = max(1, N // 10), N // 4
+    score = {k: np.mean([run_score(r, N) for r in by_agent[k]]) for k in by_agent}
+    recent = {k: np.mean([np.mean(r.records["test_return"][N - tenth:N]) for r in by_agent[k]]) for k in by_agent}
+    paper_order = sorted((k for k in by_agent if PAPER_TABLE_II[ENV].get(k)), key=lambda k: -PAPER_TABLE_II[ENV][k][0])
+
+    def order(values: dict) -> str:
+        return " > ".join(AGENT_LABELS[k] for k in sorted(values, key=lambda k: -values[k]))
+
+    print(f"budget: the first {N:,} of the paper's {PAPER_EPISODES:,} episodes per run ({N / PAPER_EPISODES:.1%})")
+    print(f"order by the Table II score (episodes 1-{N}):     {order(score)}")
+    print(f"order by the last tenth (episodes {N - tenth + 1}-{N}): {order(recent)}")
+    print(f"order in the paper's Table II ({PAPER_EPISODES:,} episodes): " + " > ".join(AGENT_LABELS[k] for k in paper_order))
+    for kind, members in by_agent.items():
+        rises = np.array([np.mean(r.records["test_return"][N - quarter:N]) - np.mean(r.records["test_return"][N - 2 * quarter:N - quarter])
+                          for r in members])
+        print(f"{AGENT_LABELS[kind]:18s} last quarter against the quarter before: {np.mean(rises):+8.1f} on average, "
+              f"{int(np.sum(rises > 0))} of {len(members)} runs higher")
+else:
+    print("not enough episodes on disk for this section yet" if HAVE else "no results yet")
+
+# %% [markdown]
+# **What it can show.** Whether the agents, trained with the paper's settings on this Half Cheetah, come
+# in the paper's order over the same first $N$ episodes, and whether the motivated agents' test returns
+# swing less than the baseline's over the second half of those episodes. Both are tested above on five runs
+# per agent, and the verdicts carry the budget in their wording; a claim this prefix supports or
+# contradicts is a statement about the first $N$ episodes. The printout also says how large the intrinsic
+# reward is against the dense external one, the paper's explanation for the motivated agents' lower scores.
+#
+# **What it cannot show.**
+#
+# - *The paper's numbers at the same episode.* The paper gives its curves only as the plot of Fig. 3c, and
+#   its text names no value on them, so this book has no paper value at episode $N$ to put beside ours.
+#   Its Table II values are means over all 6,000 episodes, most of them long after the climb; ours are
+#   means over the first $N$, which a run still climbing has not finished. And the level is not comparable
+#   in any case (section 10.1).
+# - *The long-run ordering.* Where the order by the last tenth differs from the order by the score, the
+#   ranking is still moving, and the paper's 6,000 episodes may rank the agents differently again.
+# - *Stability at a learnt policy.* The paper's reading is that the baseline "did not reach stable policy"
+#   while the motivated agents settled. Where most runs are still climbing at $N$, their second half is still
+#   learning, and the instability measured on it says how ragged the climb is, not how stable the policy
+#   the agent converges to is. The detrended variant of section 10.7 removes a steady climb, not a change
+#   of regime.
+
+# %% [markdown]
 # ## Summary
 #
 # - The environment itself is replaced (pybullet-envs-gymnasium's `HalfCheetahBulletEnv-v0` for pybullet-gym's
@@ -436,7 +492,9 @@ else:
 #   learning rates of the other environments, as in the paper.
 # - Stability is measured as the spread of a run's noise-free test returns over its second half, one number
 #   per run; its two caveats (trend, scale) are checked by a detrended and a relative variant.
-# - Both claims are tested on five runs per agent; the verdicts say what such a test can show.
+# - Both claims are tested on five runs per agent; the verdicts say what such a test can show, and
+#   section 10.8 what a prefix of the paper's 6,000 episodes can show: the order over the same episodes,
+#   not the paper's numbers at that episode (its text gives none), nor stability at a learnt policy.
 
 # %% [markdown]
 # ## Exercises

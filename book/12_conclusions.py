@@ -261,8 +261,9 @@ for env, success_text in (("mountaincar", "reached the goal"), ("lunarlander", "
 # intrinsic reward which fed the critic with a noisy signal and degraded the agent's performance"**, which
 # the paper observed on Half Cheetah and "partially" on Lunar Lander, where trajectories are long and states
 # have more dimensions. The records hold the intrinsic reward summed over each training episode; divided by
-# the episode's length it is the mean intrinsic reward per step, between 0 and 1 for every agent here
-# ($\tanh$ of non-negative signals, exercise 3). Does it die out as the models learn, or stay?
+# the episode's length it is the mean intrinsic reward per step: between 0 and 1 for the forward-model and
+# gated agents, between −1 and 1 for the meta-critic agent, whose surprise pays about −1 where its estimate
+# is not positive (exercise 3). Does it die out as the models learn, or stay?
 
 # %%
 rows = ["| environment | agent | intrinsic reward per step, first tenth | last tenth | ratio last / first |",
@@ -284,7 +285,8 @@ display(Markdown("\n".join(rows) if len(rows) > 2 else "No motivated runs on dis
 # %% [markdown]
 # Read the ratio: well below 1, the intrinsic reward fades as the forward model and the meta-critic learn
 # what the agent sees; near or above 1, it keeps flowing into the critic's target, which is the paper's
-# "constant generation". Compare it across environments: the paper's account predicts the most persistent
+# "constant generation". A negative mean, possible for the meta-critic agent only, would say that its
+# estimate is mostly not positive. Compare it across environments: the paper's account predicts the most persistent
 # intrinsic reward on Half Cheetah, the least on Mountain Car. A partial grid shows only the start of this.
 #
 # **"We chose the last Half-cheetah environment to verify our hypothesis of increasing stability of the agent

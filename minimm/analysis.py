@@ -492,9 +492,9 @@ def verdict_in_words(claim: Claim, paper_episodes: int) -> str:
         partial = ""
     elif claim.steps is not None:
         partial = (f" (on the episodes within the first {claim.steps:,} training steps, at least {claim.episodes} per "
-                   f"run, of the paper's {paper_episodes}: it may change with more episodes)")
+                   f"run, of the paper's {paper_episodes:,}: it may change with more episodes)")
     else:
-        partial = f" (on the first {claim.episodes} of the paper's {paper_episodes} episodes: it may change with more episodes)"
+        partial = f" (on the first {claim.episodes:,} of the paper's {paper_episodes:,} episodes: it may change with more episodes)"
     if claim.verdict.startswith("supported"):
         return (f"These runs support the claim{partial}: every comparison is unlikely under chance alone "
                 f"{claim.verdict.removeprefix('supported ')}. That is evidence from one grid of seeds, not proof.")

@@ -276,7 +276,7 @@ def test_verdict_in_words_follows_the_verdict_and_flags_a_partial_grid():
     name = "gated best on Mountain Car"
     best = _claim(claims(population("mountaincar", {**others, "gated": [90, 95, 88, 92, 94]})), name)
     assert verdict_in_words(best, paper_episodes=4).startswith("These runs support the claim: ")
-    assert "(on the first 4 of the paper's 1000 episodes" in verdict_in_words(best, paper_episodes=1000)
+    assert "(on the first 4 of the paper's 1,000 episodes" in verdict_in_words(best, paper_episodes=1000)
     worse = _claim(claims(population("mountaincar", {**others, "gated": [40, 42, 45, 38, 41]})), name)
     text = verdict_in_words(worse, paper_episodes=4)
     assert "against baseline and forward model and meta-critic the ordering is the reverse" in text
