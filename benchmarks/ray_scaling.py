@@ -11,9 +11,10 @@ What is measured, side by side in one run:
   imports minimm first).
 * **Half Cheetah per core.** ``Trainer`` with the Half Cheetah preset (``compile=True``, as the paper-scale
   grid runs) for P = 1 (one gated run) and P = 15 (the whole grid: 3 agents × 5 seeds) in this process on
-  one thread, 3 episodes of at most 300 steps per run. The first 150 steps per run (compilation, the
-  buffers filling past a batch) are not timed; the next 600 per run are, with the test episodes that run
-  beside them, one test step per training step as in the real protocol.
+  one thread, set up as a grid's worker (:func:`minimm.replicate.configure_worker_torch`), 3 episodes of at
+  most 300 steps per run. The first 150 steps per run (compilation, the buffers filling past a batch) are
+  not timed; the next 600 per run are, with the test episodes that run beside them, one test step per
+  training step as in the real protocol.
 
 ``--pause PATTERN`` stops (SIGSTOP) every other process whose command line contains PATTERN, and its
 children, during each timed section only, and continues them (SIGCONT) right after, also on an error.
@@ -148,10 +149,14 @@ def _warm_worker() -> int:
 
 
 def halfcheetah_rate(population: int, pause: str | None, warm_steps: int = 150, timed_steps: int = 600) -> dict[str, Any]:
-    """Agent-steps/s of P Half Cheetah runs in one process on one thread (P = 1: one gated run; 15: the grid)."""
+    """Agent-steps/s of P Half Cheetah runs in one process on one thread (P = 1: one gated run; 15: the grid),
+    with PyTorch set up as in a grid's worker."""
     from minimm.config import preset
     from minimm.grid import make_grid
+    from minimm.replicate import configure_worker_torch
     from minimm.trainer import Trainer
+
+    configure_worker_torch()
 
     if population == 15:
         configs = make_grid("halfcheetah", episodes=3, max_episode_steps=300).configs
@@ -186,10 +191,10 @@ def main(argv: list[str] | None = None) -> int:
         started=time.strftime("%Y-%m-%dT%H:%M:%S"), machine=dict(cores=os.cpu_count(), platform=platform.platform(),
                                                                 python=platform.python_version(), torch=torch.__version__),
         load_average_before=os.getloadavg())
-    import ray
-
-    result["ray"] = ray.__version__
     if "ray" in parts:
+        import ray
+
+        result["ray"] = ray.__version__
         result["ray_grid"] = [ray_grid_rate(cpus, args.episodes, args.pause) for _ in range(args.repeat) for cpus in (1, 2)]
         rate = {c: sum(r["agent_steps_per_s"] for r in result["ray_grid"] if r["cpus"] == c) / args.repeat for c in (1, 2)}
         result["ray_2_vs_1"] = round(rate[2] / rate[1], 2)

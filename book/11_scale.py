@@ -35,6 +35,7 @@
 # - project a grid's wall time from a measured rate per core, and say what that projection assumes.
 
 # %%
+import json
 import os
 import tempfile
 from pathlib import Path
@@ -49,7 +50,7 @@ from minimm.grid import make_grid
 from minimm.paper import PAPER_AGENTS
 from minimm.ray_backend import INSTALL_HINT, plan_populations, replicate_ray, start_ray, train_population
 from minimm.replicate import replicate
-from minimm.results import ResultsError, load_experiment, run_name
+from minimm.results import ResultsError, book_results, load_experiment, run_name
 
 torch.set_num_threads(1)  # one thread: these networks are too small for a second one to help
 np.random.seed(0)
@@ -186,14 +187,17 @@ print("every record of every run is identical on both backends (wall_time aside)
 #   instance of 1 CPU (the two tasks one after the other) and then of 2 CPUs (side by side). The rate is
 #   the grid's training steps over the wall time of `replicate_ray`, Ray's start and the workers' imports
 #   not included.
-# - **Half Cheetah on one core**, with the preset (`compile=True`) and 3 episodes of at most 300 steps per
-#   run: P = 1 (one gated run) and P = 15 (the whole grid as one population), timed after the first 150
-#   steps per run, for 600 steps per run with the test episodes beside them.
+# - **Half Cheetah on one core**, with the preset (`compile=True`), PyTorch set up as in a grid's worker,
+#   and 3 episodes of at most 300 steps per run: P = 1 (one gated run) and P = 15 (the whole grid as one
+#   population), timed after the first 150 steps per run, for 600 steps per run with the test episodes
+#   beside them.
 #
-# Both sets of measurements shared the cores with other programs, so neither is the rate of two free cores.
+# The Ray measurements shared the cores with other programs, so neither set is the rate of two free cores.
 # Set A ran with the background replications paused (`--pause "minimm replicate"`), but another program
 # took part of a core during its 2-CPU grid. Set B (`--parts ray --repeat 2`, 1 and 2 CPUs alternating) ran
-# with nothing paused, both vCPUs busy with other work throughout. The numbers they printed:
+# with nothing paused, both vCPUs busy with other work throughout. The Half Cheetah rates (set C, `--parts
+# halfcheetah --pause "minimm replicate"`, twice) were timed with the Half Cheetah grid paused and nothing
+# else running. The numbers they printed:
 
 # %%
 MEASURED = {  # printed by benchmarks/ray_scaling.py on the 2-vCPU machine of the book's results (see above)
@@ -202,13 +206,14 @@ MEASURED = {  # printed by benchmarks/ray_scaling.py on the 2-vCPU machine of th
         ("B", 241.6, 285.4),
         ("B", 266.7, 291.6),
     ],
-    "halfcheetah_p1": 120.7,   # set A: agent-steps/s of one Half Cheetah run alone on one core
-    "halfcheetah_p15": 255.1,  # set A: the 15 runs of the grid as one population on one core
+    "halfcheetah_p1": (398.1, 416.0),   # set C: agent-steps/s of one Half Cheetah run alone on one core
+    "halfcheetah_p15": (647.5, 602.0),  # set C: the 15 runs of the grid as one population on one core
 }
 for label, one, two in MEASURED["ray"]:
     print(f"set {label}: Ray with 1 CPU {one:5.0f} agent-steps/s, with 2 CPUs {two:5.0f}: {two / one:.2f}×")
-print(f"Half Cheetah on one core: one run {MEASURED['halfcheetah_p1']:,.0f} agent-steps/s, fifteen as one "
-      f"population {MEASURED['halfcheetah_p15']:,.0f} ({MEASURED['halfcheetah_p15'] / MEASURED['halfcheetah_p1']:.1f}×)")
+HALFCHEETAH_P1, HALFCHEETAH_P15 = (float(np.mean(MEASURED[k])) for k in ("halfcheetah_p1", "halfcheetah_p15"))
+print(f"Half Cheetah on one core (set C, the mean of two): one run {HALFCHEETAH_P1:,.0f} agent-steps/s, fifteen as "
+      f"one population {HALFCHEETAH_P15:,.0f} ({HALFCHEETAH_P15 / HALFCHEETAH_P1:.1f}×)")
 
 # %% [markdown]
 # On that machine the second Ray worker bought between 0.67× (a slowdown: the second vCPU was busy with
@@ -217,10 +222,11 @@ print(f"Half Cheetah on one core: one run {MEASURED['halfcheetah_p1']:,.0f} agen
 # (`benchmarks/README.md`) finds the same for local worker processes (there the second vCPU adds much less
 # than a core even with nothing else running), and here other programs ran too. How the backend scales
 # over real, idle cores is not something that machine can measure: measure it on yours with
-# `python benchmarks/ray_scaling.py` (about 2 minutes). What the projection below needs is Half Cheetah's rate per core: the whole grid
-# as one population trains about twice the agent-steps per second of one run on the same core (the
-# physics, one PyBullet step per agent and per test episode, is not batched), but each of its 15 runs
-# then advances at a fifteenth of that.
+# `python benchmarks/ray_scaling.py` (about 2 minutes). What the projection below needs is Half Cheetah's
+# rate per core: the whole grid as one population trains about one and a half times the agent-steps per
+# second of one run on the same core (the updates are batched over the population, the physics, one
+# PyBullet step per agent and per test episode, is not), but each of its 15 runs then advances at a
+# fifteenth of that.
 #
 # ## 11.5 The paper-scale Half Cheetah grid: a projection
 #
@@ -244,9 +250,9 @@ def projected_hours(cores: int, runs: int = 15) -> float | None:
     """Wall time in hours of the paper's Half Cheetah grid (``runs`` runs of RUN_STEPS) on ``cores`` cores,
     at the measured rates; None where the population size was not measured (2 to runs - 1 runs each)."""
     if cores == 1 and runs == 15:
-        return runs * RUN_STEPS / MEASURED["halfcheetah_p15"] / 3600  # one population of all 15
+        return runs * RUN_STEPS / HALFCHEETAH_P15 / 3600  # one population of all 15
     if cores >= runs:
-        return RUN_STEPS / MEASURED["halfcheetah_p1"] / 3600  # one run per core: the grid lasts one run
+        return RUN_STEPS / HALFCHEETAH_P1 / 3600  # one run per core: the grid lasts one run
     return None
 
 
@@ -256,6 +262,21 @@ for c in CORES:
     hours = projected_hours(c)
     print(f"{c:6d} {min(15, c):12d} {-(-15 // c):10d} {max(0, c - 15):11d} {hours:10,.0f} h = {hours / 24:4.1f} days")
 assert projected_hours(16) == projected_hours(64) == projected_hours(256)  # past 15 cores nothing changes
+
+# A measured point in between: the committed Half Cheetah grid's own sessions on the 2 vCPUs of that machine.
+GRID_RATE = None
+experiment_file = book_results("halfcheetah") / "experiment.json"
+if experiment_file.exists():
+    two_workers = [s for s in json.loads(experiment_file.read_text())["sessions"]
+                   if s.get("agent_steps_per_s") and s["workers"] == 2]
+    if two_workers:
+        GRID_RATE = float(two_workers[-1]["agent_steps_per_s"])
+        note = two_workers[-1].get("note")
+        print(f"the committed Half Cheetah grid, 2 populations of 7 and 8 runs on 2 vCPUs, its latest session: "
+              f"{GRID_RATE:,.0f} agent-steps/s ({GRID_RATE / 2:,.0f} per vCPU); the paper's grid at that rate: "
+              f"{HALFCHEETAH_STEPS / GRID_RATE / 3600:,.0f} h" + (f"\n  (experiment.json: {note})" if note else ""))
+if GRID_RATE is None:
+    print("no session of the Half Cheetah grid with 2 workers in book/results/halfcheetah/experiment.json yet")
 more_seeds = {c: c // 3 for c in CORES[1:]}  # seeds per agent that c cores train in the same time, one run each
 print("in the same wall time, one run per core:", ", ".join(f"{c} cores train {3 * s} runs ({s} seeds per agent)"
                                                           for c, s in more_seeds.items()))
@@ -264,7 +285,9 @@ print("in the same wall time, one run per core:", ", ".join(f"{c} cores train {3
 fig, ax = plt.subplots(figsize=(7, 3.8))
 cores = np.array(CORES)
 hours = np.array([projected_hours(c) for c in CORES])
-ax.plot(cores[:2], hours[:2], ":", color="grey", label="2 to 14 cores: populations of 2 to 8 runs, not measured")
+ax.plot(cores[:2], hours[:2], ":", color="grey", label="2 to 14 cores: populations of 2 to 8 runs, not benchmarked")
+if GRID_RATE:
+    ax.plot(2, HALFCHEETAH_STEPS / GRID_RATE / 3600, "D", color="C2", label="the committed grid's own rate, 2 vCPUs")
 ax.plot(cores[1:], hours[1:], "-", color="C0")
 ax.plot(cores, hours, "o", color="C0", label="the paper's grid, 15 runs, at the measured rates per core")
 ax.axvline(15, color="C3", ls="--", lw=1, label="15 cores: one run per core")
@@ -279,8 +302,9 @@ plt.tight_layout()
 plt.show()
 
 # %% [markdown]
-# What to look at: the wall time falls from 1 core to 16 (how it falls in between was not measured) and is
-# flat after that. Sixteen, 64 and 256 cores finish the paper's grid in the same time, the time of one run
+# What to look at: the wall time falls from 1 core to 16 and is flat after that. In between, the one measured
+# point is the grid's own rate on 2 vCPUs, where they exist: two vCPUs of that machine are less than two
+# free cores (section 11.4), so that point need not be half of one core's time. Sixteen, 64 and 256 cores finish the paper's grid in the same time, the time of one run
 # alone, because a grid of 15 runs can use at most 15 cores. Beyond that, more cores pay only for more runs:
 # more seeds per agent (tighter confidence intervals in Table II) at no extra wall time, or the other
 # environments' grids at once. A single run gets faster only on a faster core, or with several environments
