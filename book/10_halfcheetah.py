@@ -45,7 +45,7 @@ from minimm.analysis import (AGENT_LABELS, PAPER_TABLE_II, claims, common_episod
                              format_curve_points, format_table, instability, key_findings, run_score, table,
                              verdict_in_words)
 from minimm.cli import main as minimm_cli
-from minimm.config import identity_differences, preset
+from minimm.config import format_preset_differences, preset
 from minimm.envs import ENV_IDS, make_population_env
 from minimm.experiment import format_sessions
 from minimm.fast import budget, fast_mode
@@ -113,13 +113,7 @@ if HAVE:
 
 # %%
 if HAVE:
-    changed = {}
-    for r in runs:
-        for name, (ours, preset_value) in identity_differences(r.config, preset(ENV, r.config.agent,
-                                                                                seed=r.config.seed)).items():
-            changed.setdefault(name, set()).add((str(ours), str(preset_value)))
-    print("the runs use the preset in every field" if not changed else
-          "the runs differ from the preset in: " + "; ".join(f"{k} {sorted(v)}" for k, v in changed.items()))
+    print(format_preset_differences([r.config for r in runs]))
     c = runs[0].config
 else:
     c = preset(ENV, "gated")

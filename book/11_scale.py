@@ -276,7 +276,7 @@ if experiment_file.exists():
               f"{GRID_RATE:,.0f} agent-steps/s ({GRID_RATE / 2:,.0f} per vCPU); the paper's grid at that rate: "
               f"{HALFCHEETAH_STEPS / GRID_RATE / 3600:,.0f} h" + (f"\n  (experiment.json: {note})" if note else ""))
 if GRID_RATE is None:
-    print("no session of the Half Cheetah grid with 2 workers in book/results/halfcheetah/experiment.json yet")
+    print("no session of the Half Cheetah grid with 2 workers in its experiment.json yet")
 more_seeds = {c: c // 3 for c in CORES[1:]}  # seeds per agent that c cores train in the same time, one run each
 print("in the same wall time, one run per core:", ", ".join(f"{c} cores train {3 * s} runs ({s} seeds per agent)"
                                                           for c, s in more_seeds.items()))

@@ -215,6 +215,7 @@ def cmd_replicate(args: argparse.Namespace) -> int:
 
 def cmd_table(args: argparse.Namespace) -> int:
     from minimm.analysis import claims, format_claims, format_table
+    from minimm.config import format_preset_differences
     from minimm.results import load_experiment
 
     runs = load_experiment(args.directory)
@@ -222,6 +223,10 @@ def cmd_table(args: argparse.Namespace) -> int:
         print(f"{args.directory}: no run files (*-seed*.json)", file=sys.stderr)
         return 1
     print(format_table(runs, budget=args.budget))
+    try:
+        print(format_preset_differences([r.config for r in runs]))
+    except ValueError as err:  # an environment registered without a preset
+        print(f"settings: not compared with a preset ({err})")
     print()
     print(format_claims(claims(runs, budget=args.budget)))
     return 0

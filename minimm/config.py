@@ -10,7 +10,7 @@ from __future__ import annotations
 import dataclasses
 import typing
 from dataclasses import dataclass, field, fields
-from typing import Any, Literal
+from typing import Any, Literal, Sequence
 
 from minimm.paper import PAPER_RUNS, PAPER_TEXT_RATES  # noqa: F401 (re-exported: the presets' neighbours)
 
@@ -239,6 +239,36 @@ def identity_differences(stored: Config, asked: Config) -> dict[str, tuple[Any, 
     if stored.agent == asked.agent:
         ignore = ignore | UNUSED_FIELDS.get(asked.agent, frozenset())
     return differences(stored, asked, ignore=ignore)
+
+
+def format_preset_differences(configs: Sequence[Config]) -> str:
+    """One line for a reader: whether ``configs`` (a grid's runs) are each their environment's and agent's
+    preset in every field their agent reads (:func:`identity_differences`), else every field that differs
+    with its values, the preset's and in how many runs; then the policy of eq. 5 on negative estimates
+    (``negative_estimate``) of the runs that read it. ``minimm table`` and chapters 9 and 10 print it.
+
+    Raises ValueError for a configuration of an environment without a preset.
+    """
+    changed: dict[str, dict[tuple[Any, Any], int]] = {}
+    for c in configs:
+        for name, (ours, theirs) in identity_differences(c, preset(c.env, c.agent, seed=c.seed)).items():
+            values = (tuple(ours) if isinstance(ours, list) else ours, tuple(theirs) if isinstance(theirs, list) else theirs)
+            changed.setdefault(name, {})[values] = changed.get(name, {}).get(values, 0) + 1
+    n = len(configs)
+    if not changed:
+        line = f"settings: {'the run is' if n == 1 else f'each of the {n} runs is'} its environment's preset in every field its agent reads"
+    else:
+        line = f"settings differing from the preset ({n} {'run' if n == 1 else 'runs'} in all): " + "; ".join(
+            f"{name} {ours!r} in {n} (the preset: {theirs!r})"
+            for name, counts in changed.items() for (ours, theirs), n in counts.items())
+    readers = [c for c in configs if "negative_estimate" not in UNUSED_FIELDS.get(c.agent, frozenset())]
+    if readers:
+        policies: dict[str, int] = {}
+        for c in readers:
+            policies[c.negative_estimate] = policies.get(c.negative_estimate, 0) + 1
+        line += ("; eq. 5 on negative estimates: " + ", ".join(f"{p!r} in {n}" for p, n in policies.items())
+                 + f" of the {len(readers)} runs that read it")
+    return line
 
 
 def field_types() -> dict[str, Any]:

@@ -6,7 +6,7 @@ import dataclasses
 import pytest
 
 from minimm.cli import build_parser, config_overrides
-from minimm.config import PAPER_TEXT_RATES, Config, differences, identity_differences, preset
+from minimm.config import PAPER_TEXT_RATES, Config, differences, format_preset_differences, identity_differences, preset
 
 
 def test_presets_follow_the_replication_settings():
@@ -116,3 +116,19 @@ def test_identity_differences_ignore_what_an_agent_kind_never_reads():
                                 preset("mountaincar", "meta_critic")) == {"negative_estimate": ("zero", "signed")}
     # the run's length and the speed switches never count
     assert identity_differences(preset("mountaincar", "gated", episodes=3, compile=False), preset("mountaincar", "gated")) == {}
+
+
+def test_format_preset_differences_names_each_changed_field_and_the_policy_of_eq_5():
+    grid = [preset("mountaincar", agent, seed=s, episodes=7) for agent in ("baseline", "forward_model", "gated") for s in (0, 1)]
+    assert format_preset_differences(grid) == (
+        "settings: each of the 6 runs is its environment's preset in every field its agent reads; "
+        "eq. 5 on negative estimates: 'signed' in 2 of the 2 runs that read it")
+    old = [preset("mountaincar", "gated", seed=0, lr_fm=1e-4, negative_estimate="clamp"),
+           preset("mountaincar", "gated", seed=1, lr_fm=1e-4),
+           preset("mountaincar", "baseline", seed=0, negative_estimate="clamp")]  # a baseline never reads it
+    assert format_preset_differences(old) == (
+        "settings differing from the preset (3 runs in all): lr_fm 0.0001 in 2 (the preset: 0.0002); "
+        "negative_estimate 'clamp' in 1 (the preset: 'signed'); "
+        "eq. 5 on negative estimates: 'clamp' in 1, 'signed' in 1 of the 2 runs that read it")
+    assert format_preset_differences([preset("halfcheetah", "baseline", actor_hidden=(8, 8))]) == (
+        "settings differing from the preset (1 run in all): actor_hidden (8, 8) in 1 (the preset: (128, 64))")
