@@ -499,6 +499,13 @@ tenth = max(1, len(ll_step_r) // 10)
 print(f"intrinsic reward per training step: first {tenth} episodes {ll_step_r[:tenth].mean():.3g}, the rest {ll_step_r[tenth:].mean():.3g}")
 print(f"test returns from {min(ll_records['test_return']):.0f} to {max(ll_records['test_return']):.0f}; training episodes of "
       f"{min(ll_records['train_length']):.0f} to {max(ll_records['train_length']):.0f} steps")
+ll_lengths = np.asarray(ll_records["train_length"], dtype=float)
+print(f"per tenth of the run ({tenth} episodes): reward per step "
+      f"{np.round([ll_step_r[i:i + tenth].mean() for i in range(0, len(ll_step_r), tenth)], 2).tolist()}, "
+      f"steps per training episode {np.round([ll_lengths[i:i + tenth].mean() for i in range(0, len(ll_lengths), tenth)]).astype(int).tolist()}")
+ll_estimate = ll_snaps.array("estimate")
+print(f"the meta-critic's estimate is not positive on {(ll_estimate[0] <= 0).mean():.0%} of the set at the first snapshot, "
+      f"{(ll_estimate[-1] <= 0).mean():.0%} at the last")
 if len(ll_first):
     print(f"{len(ll_first)} windows with first visits; reward just before higher on first-visited states in "
           f"{(ll_first[:, 2] > ll_first[:, 3]).mean():.0%} of them (means {ll_first[:, 2].mean():.3f} vs {ll_first[:, 3].mean():.3f})")
@@ -531,17 +538,20 @@ plt.show()
 # **What the committed Lunar Lander run shows** (300 episodes of the paper's 4,000, one seed; the numbers
 # are those printed above).
 #
-# - *No early spike: the reward is saturated.* The agent is still crashing after 300 episodes (test
-#   returns from −1040 to 21, training episodes of 49 to 116 steps). With both models far from the
-#   8-dimensional dynamics, $\lvert e - \tilde e\rvert$ exceeds σ almost everywhere and the gate passes
-#   $\tanh$(eq. 5) near its ceiling of 1: 0.806 per step over the first 30 episodes, 0.764 over the rest.
-#   The first-visit comparison says the same: higher on first-visited states in 71 % of the 21 windows, but
-#   with equal means (0.849 against 0.853). On top of a saturated signal there is nothing to single out.
-# - *Underestimation: not tied to length here.* The meta-critic underestimates strongly at first (its
-#   linear output starts below zero), then its gap on visited states changes sign from snapshot to snapshot
-#   (negative in 53 %), and it does not follow the episodes' length (Spearman $-0.03$). But the episodes
-#   never lengthen in these 300 episodes, so the paper's condition does not arise; the run is too short to
-#   test the observation, not evidence against it.
+# - *Early reward, then a fall as the agent starts to hover.* The gated reward averages 0.494 per step over
+#   the first 30 episodes and 0.294 over the rest. For most of the run the agent crashes within about 70
+#   steps (test returns from −1278 to 17); in the last two tenths its training episodes lengthen to 231 and
+#   359 steps on average, and the reward per step falls to about 0.05. Where the meta-critic's estimate is
+#   not positive (76 % of the set at the first snapshot, 4 % at the last), the gate passes $\tanh(e)$, not a
+#   maximal surprise, so the reward is far from saturated.
+# - *Surprise ahead of first visits: not seen here.* In 21 windows with first visits, the first-visited
+#   states carried less reward just before than the states visited already (higher in 43 % of the windows,
+#   means 0.314 against 0.377).
+# - *Underestimation as trajectories lengthen: in direction, but confounded.* On visited states the
+#   meta-critic underestimates in 90 % of the snapshots (mean $\tilde e - e$ of −0.10), and the gap is more
+#   negative when the episodes are longer (Spearman $-0.36$ over 60 snapshots). The episodes lengthen only
+#   in the last 60 episodes, so here too the long episodes are also the late ones; one seed of 300 episodes
+#   is an observation, not a test.
 #
 # ## 7.7 Half Cheetah
 #
@@ -593,9 +603,11 @@ else:
 #   clearly an early-training phenomenon, and first-visited states carry a little more reward just before
 #   the visit: a hint from one seed. The meta-critic underestimates on visited states, but in Mountain
 #   Car that cannot be told apart from "early in training".
-# - The committed Lunar Lander and Half Cheetah runs are far shorter than the paper's: the gated reward is
-#   saturated near 1 on Lunar Lander, and on Half Cheetah the printout measures how often the meta-critic
-#   underestimates and how much the signal oscillates. They are observations, not tests.
+# - The committed Lunar Lander and Half Cheetah runs are far shorter than the paper's. On Lunar Lander the
+#   gated reward falls once the agent starts to hover, and the meta-critic underestimates more where the
+#   episodes are longer, as the paper observed, though long episodes are also late ones; on Half Cheetah the
+#   printout measures how often the meta-critic underestimates and how much the signal oscillates. They are
+#   observations, not tests.
 # ```
 #
 # ## Exercises
