@@ -389,6 +389,9 @@ ok = np.isfinite(mc_gap[:, 1])
 print(f"ẽ - e on visited states: mean {np.nanmean(mc_gap[:, 1]):.4f}, negative in {(mc_gap[ok, 1] < 0).mean():.0%} of snapshots; "
       f"on never-visited states: mean {np.nanmean(mc_gap[:, 2]):.4f}")
 print(f"visited fraction of the grid at the last snapshot: {mc_gap[-1, 4]:.0%}")
+mc_estimate = mc_snaps.array("estimate")
+print(f"the meta-critic's estimate is not positive on {(mc_estimate[0] <= 0).mean():.0%} of the grid at the first snapshot, "
+      f"{(mc_estimate[-1] <= 0).mean():.0%} at the last")
 if ok.sum() >= 3 and np.ptp(mc_gap[ok, 3]) > 0:  # a correlation needs episode lengths that vary
     rho = spearmanr(mc_gap[ok, 3], mc_gap[ok, 1]).statistic
     print(f"Spearman correlation of the visited states' gap with the episodes' length: {rho:+.2f} over {ok.sum()} snapshots")
@@ -416,23 +419,26 @@ plt.show()
 # committed run (1,000 episodes, one seed; fast mode prints numbers from six short episodes, which mean
 # nothing).
 #
-# - *Early surprise: yes, clearly.* The gated reward the agent received averages 0.0554 per training step
-#   over the first 100 episodes and 3.5e-05 over the other 900. The grid panels say why it stops: once the
-#   forward model is accurate everywhere the agent goes and the meta-critic follows it,
-#   $\lvert e - \tilde e\rvert$ stays below $\sigma = 0.01$, eq. 5 gives 0, and what is left is $\tanh(e) \approx e$, of order
-#   $10^{-4}$. On the whole grid, which includes states the agent never goes to, the reward lasts longer
-#   (the orange curve), until the models agree there too. In this run the intrinsic reward is an
-#   early-training phenomenon; the agent first reaches the flag in a test episode at episode 120.
-# - *Surprise ahead of first visits: a hint, no more.* In the 18 windows in which the agent reached grid
-#   states for the first time, those states carried more reward just before than the states it had already
-#   visited in 61 % of the windows (means 0.211 against 0.120). That is the direction the paper describes,
-#   but one seed and 18 windows cannot make it more than a hint.
+# - *Early surprise: yes, clearly.* The gated reward the agent received averages 0.0273 per training step
+#   over the first 100 episodes and 4.46e-05 over the other 900. The grid panels say why it stops: once the
+#   forward model is accurate everywhere the agent goes, $e$ is of order $10^{-4}$. Where the meta-critic's
+#   estimate is positive, $\lvert e - \tilde e\rvert$ then stays below $\sigma = 0.01$ and eq. 5 gives 0;
+#   where it is not (98 % of the grid at the last snapshot), the gate passes $\tanh(e)$. Either way what is
+#   left is $\tanh(e) \approx e$. On the whole grid, which includes states the agent never goes to, the
+#   reward lasts longer (the orange curve), until the models agree there too. In this run the intrinsic
+#   reward is an early-training phenomenon; the agent first reaches the flag in a test episode at episode
+#   134.
+# - *Surprise ahead of first visits: not shown.* In the 20 windows in which the agent reached grid states
+#   for the first time, those states carried more reward just before than the states it had already
+#   visited in only 30 % of the windows, although their mean over the windows is higher (0.027 against
+#   0.007): a few windows with a large reward on new states carry the mean. One seed and 20 windows give
+#   no evidence for the paper's description, nor against it.
 # - *Underestimation as trajectories lengthen: in direction, but confounded.* On visited states the
-#   meta-critic underestimates in 93 % of the snapshots, by about $10^{-3}$ on average, and the gap is more
-#   negative when the episodes are longer (Spearman $-0.42$). In Mountain Car, though, the long episodes are
-#   the *early* ones, when both models are also at their worst: this correlation cannot tell "longer
-#   trajectories" from "earlier in training". Lunar Lander, whose episodes lengthen as an agent learns, is
-#   the better test.
+#   meta-critic underestimates in 96 % of the snapshots, by about $7 \cdot 10^{-4}$ on average, and the gap
+#   is more negative when the episodes are longer (Spearman $-0.27$). In Mountain Car, though, the long
+#   episodes are the *early* ones, when both models are also at their worst: this correlation cannot tell
+#   "longer trajectories" from "earlier in training". Lunar Lander, whose episodes lengthen as an agent
+#   learns, is the better test.
 #
 # ## 7.6 Lunar Lander through t-SNE
 #
@@ -600,9 +606,9 @@ else:
 # - $\mathcal S_V$ is a grid for Mountain Car, stepped exactly; for higher dimensions it is the recorded transition
 #   nearest each k-means centre, so that every member has a real next state. t-SNE draws it in the plane.
 # - The paper's two observations become measurements. On the committed Mountain Car run surprise is
-#   clearly an early-training phenomenon, and first-visited states carry a little more reward just before
-#   the visit: a hint from one seed. The meta-critic underestimates on visited states, but in Mountain
-#   Car that cannot be told apart from "early in training".
+#   clearly an early-training phenomenon; whether first-visited states carry more reward just before the
+#   visit, one seed cannot say (more on average, less in most windows). The meta-critic underestimates on
+#   visited states, but in Mountain Car that cannot be told apart from "early in training".
 # - The committed Lunar Lander and Half Cheetah runs are far shorter than the paper's. On Lunar Lander the
 #   gated reward falls once the agent starts to hover, and the meta-critic underestimates more where the
 #   episodes are longer, as the paper observed, though long episodes are also late ones; on Half Cheetah the
