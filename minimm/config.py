@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import typing
+from collections import Counter
 from dataclasses import dataclass, field, fields
 from typing import Any, Literal, Sequence
 
@@ -249,24 +250,23 @@ def format_preset_differences(configs: Sequence[Config]) -> str:
 
     Raises ValueError for a configuration of an environment without a preset.
     """
-    changed: dict[str, dict[tuple[Any, Any], int]] = {}
+    changed: Counter[tuple[str, Any, Any]] = Counter()  # (field, ours, the preset's) -> runs
     for c in configs:
-        for name, (ours, theirs) in identity_differences(c, preset(c.env, c.agent, seed=c.seed)).items():
-            values = (tuple(ours) if isinstance(ours, list) else ours, tuple(theirs) if isinstance(theirs, list) else theirs)
-            changed.setdefault(name, {})[values] = changed.get(name, {}).get(values, 0) + 1
-    n = len(configs)
+        for name, values in identity_differences(c, preset(c.env, c.agent, seed=c.seed)).items():
+            ours, theirs = (tuple(v) if isinstance(v, list) else v for v in values)
+            changed[(name, ours, theirs)] += 1
+    total = len(configs)
     if not changed:
-        line = f"settings: {'the run is' if n == 1 else f'each of the {n} runs is'} its environment's preset in every field its agent reads"
+        runs = "the run is" if total == 1 else f"each of the {total} runs is"
+        line = f"settings: {runs} its environment's preset in every field its agent reads"
     else:
-        line = f"settings differing from the preset ({n} {'run' if n == 1 else 'runs'} in all): " + "; ".join(
-            f"{name} {ours!r} in {n} (the preset: {theirs!r})"
-            for name, counts in changed.items() for (ours, theirs), n in counts.items())
+        line = (f"settings differing from the preset ({total} {'run' if total == 1 else 'runs'} in all): "
+                + "; ".join(f"{name} {ours!r} in {count} (the preset: {theirs!r})"
+                            for (name, ours, theirs), count in changed.items()))
     readers = [c for c in configs if "negative_estimate" not in UNUSED_FIELDS.get(c.agent, frozenset())]
     if readers:
-        policies: dict[str, int] = {}
-        for c in readers:
-            policies[c.negative_estimate] = policies.get(c.negative_estimate, 0) + 1
-        line += ("; eq. 5 on negative estimates: " + ", ".join(f"{p!r} in {n}" for p, n in policies.items())
+        policies = Counter(c.negative_estimate for c in readers)
+        line += ("; eq. 5 on negative estimates: " + ", ".join(f"{p!r} in {count}" for p, count in policies.items())
                  + f" of the {len(readers)} runs that read it")
     return line
 
