@@ -361,8 +361,9 @@ plt.show()
 
 # %% [markdown]
 # Look at the left panel's first episodes and at whether the circles in the right panel lie above the
-# squares. (An honest caveat: the gated reward saturates at 1 wherever $\lvert e - \tilde e\rvert$ is large,
-# so the comparison is mostly about *where* it is saturated.)
+# squares. (An honest caveat: the gated reward saturates at 1 wherever the meta-critic's estimate is positive
+# and $\lvert e - \tilde e\rvert$ is large against it, so the comparison is mostly about *where* it is
+# saturated.)
 #
 # **(b) "The metacritic started to underestimate the prediction error ... when the length of trajectories
 # increased."** Underestimation is $\tilde e - e < 0$. We split the grid at each snapshot into the states the
