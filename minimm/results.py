@@ -225,7 +225,7 @@ class RunStore:
         if stored.episodes == 0 or stored.complete:
             return stored, None  # nothing to continue: a finished run needs no checkpoint
         if not self.checkpoint_path.exists():
-            if 0 < self.config.checkpoint_every and stored.episodes < self.config.checkpoint_every:
+            if not self._lost_its_checkpoint(stored):
                 # Stopped before its first checkpoint was due: nothing to continue from, so the run
                 # starts again and recomputes these episodes identically.
                 stored.truncate(0)
@@ -255,13 +255,11 @@ class RunStore:
         not committed); the records (and the run's other files, such as its snapshots) move rather than
         vanish, so nothing written is lost.
         """
-        if not self.records_path.exists() or self.checkpoint_path.exists():
+        if not self.records_path.exists():
             return None
         stored = load_run(self.records_path)
-        diff = identity_differences(stored.config, self.config)
-        every = self.config.checkpoint_every
-        if diff or stored.episodes >= self.config.episodes or stored.episodes == 0 or (0 < every and stored.episodes < every):
-            return None  # open() refuses, keeps or restarts these itself
+        if identity_differences(stored.config, self.config) or not self._lost_its_checkpoint(stored):
+            return None  # open() refuses, keeps, restarts or resumes these itself
         aside = self.directory / UNRESUMABLE_DIR
         aside.mkdir(exist_ok=True)
         name = run_name(self.config)
@@ -274,6 +272,15 @@ class RunStore:
         for f in files:
             os.replace(f, aside / f"{name}.{tag}{f.name[len(name):]}")
         return aside / f"{name}.{tag}.json"
+
+    def _lost_its_checkpoint(self, stored: RunRecords) -> bool:
+        """Whether ``stored``, this run's records, are those of an unfinished run that had a checkpoint
+        and has none now: past the episode its first checkpoint was due, short of this configuration's
+        episodes, and no checkpoint file beside them. :meth:`open` refuses such a run;
+        :meth:`set_aside_if_unresumable` moves it aside."""
+        every = self.config.checkpoint_every
+        return (0 < stored.episodes < self.config.episodes and not (0 < every and stored.episodes < every)
+                and not self.checkpoint_path.exists())
 
     def _records_in_checkpoint(self, checkpoint: dict[str, Any]) -> RunRecords | None:
         """The records a checkpoint carries (up to its episode), or ``None`` for a checkpoint without them.
