@@ -47,7 +47,7 @@ from minimm.analysis import (AGENT_LABELS, PAPER_TABLE_II, claims, common_episod
 from minimm.cli import main as minimm_cli
 from minimm.config import format_preset_differences, preset
 from minimm.envs import ENV_IDS, make_population_env
-from minimm.experiment import format_sessions
+from minimm.experiment import format_sessions, latest_measured_session
 from minimm.fast import budget, fast_mode
 from minimm.grid import make_grid
 from minimm.plots import AGENT_COLORS, plot_curves, plot_each_run
@@ -172,9 +172,8 @@ else:
     if experiment_file.exists():
         experiment = json.loads(experiment_file.read_text())
         print(format_sessions(experiment))
-        measured = [s for s in experiment["sessions"] if s["agent_steps_per_s"]]
-        if measured:
-            last = measured[-1]
+        last = latest_measured_session(experiment)
+        if last is not None:
             rate, rate_processes = float(last["agent_steps_per_s"]), int(last["workers"])
     if rate is None:  # no finished session yet: the runs' own clocks, assuming they shared one process
         longest = max(r.records["wall_time"][-1] for r in runs)

@@ -45,6 +45,7 @@ import numpy as np
 import torch
 
 from minimm.envs import make_population_env
+from minimm.experiment import latest_measured_session
 from minimm.fast import budget, fast_mode
 from minimm.grid import make_grid
 from minimm.paper import PAPER_AGENTS
@@ -267,11 +268,10 @@ assert projected_hours(16) == projected_hours(64) == projected_hours(256)  # pas
 GRID_RATE = None
 experiment_file = book_results("halfcheetah") / "experiment.json"
 if experiment_file.exists():
-    two_workers = [s for s in json.loads(experiment_file.read_text())["sessions"]
-                   if s.get("agent_steps_per_s") and s["workers"] == 2]
-    if two_workers:
-        GRID_RATE = float(two_workers[-1]["agent_steps_per_s"])
-        note = two_workers[-1].get("note")
+    two_workers = latest_measured_session(json.loads(experiment_file.read_text()), workers=2)
+    if two_workers is not None:
+        GRID_RATE = float(two_workers["agent_steps_per_s"])
+        note = two_workers.get("note")
         print(f"the committed Half Cheetah grid, 2 populations of 7 and 8 runs on 2 vCPUs, its latest session: "
               f"{GRID_RATE:,.0f} agent-steps/s ({GRID_RATE / 2:,.0f} per vCPU); the paper's grid at that rate: "
               f"{HALFCHEETAH_STEPS / GRID_RATE / 3600:,.0f} h" + (f"\n  (experiment.json: {note})" if note else ""))

@@ -3,7 +3,8 @@
 Every run of ``minimm replicate`` (a session) adds itself to the file when it ends, trained to the end or
 stopped: when it ended, its wall time, its workers, its agent-steps/s, the minimm version and the git commit
 it ran (:func:`code_revision`). The file also holds what the sessions share: the environment, the
-configuration, the agents, the seeds and the machine. :func:`format_sessions` says it in words.
+configuration, the agents, the seeds and the machine. :func:`format_sessions` says it in words, and
+:func:`latest_measured_session` gives the rate a projection of cost reads.
 """
 
 from __future__ import annotations
@@ -96,3 +97,15 @@ def format_sessions(experiment: dict[str, Any], width: int = 100) -> str:
     except (KeyError, TypeError) as err:
         raise ResultsError(f"experiment.json lacks or mangles a field ({err!r}): not one minimm replicate wrote") from err
     return "\n".join(lines)
+
+
+def latest_measured_session(experiment: dict[str, Any], workers: int | None = None) -> dict[str, Any] | None:
+    """The last session of ``experiment`` (``experiment.json`` as read by ``json.loads``) that measured a rate
+    (a positive ``agent_steps_per_s``), among those with ``workers`` workers when given; None when no
+    session did. A projection of cost reads its rate here, and its ``note`` says whether that is the code's."""
+    try:
+        measured = [s for s in experiment["sessions"] if (s["agent_steps_per_s"] or 0) > 0
+                    and (workers is None or s["workers"] == workers)]
+    except (KeyError, TypeError) as err:
+        raise ResultsError(f"experiment.json lacks or mangles a field ({err!r}): not one minimm replicate wrote") from err
+    return measured[-1] if measured else None

@@ -507,3 +507,21 @@ def test_compiled_records_do_not_depend_on_who_else_is_in_the_population():
     two = train([config("gated", 0), config("meta_critic", 2)])
     assert comparable(three[2]) == comparable(two[0])
     assert len(two[0].records["test_return"]) == 2
+
+
+def test_latest_measured_session_skips_sessions_without_a_rate_and_filters_by_workers():
+    from minimm.experiment import latest_measured_session
+
+    sessions = [{"finished": "a", "agent_steps_per_s": 1100.0, "workers": 2},
+                {"finished": "b", "agent_steps_per_s": 640.0, "workers": 1},
+                {"finished": "c", "agent_steps_per_s": None, "workers": 2},
+                {"finished": "d", "agent_steps_per_s": 0.0, "workers": 2}]
+    experiment = {"sessions": sessions}
+    assert latest_measured_session(experiment)["finished"] == "b"
+    assert latest_measured_session(experiment, workers=2)["finished"] == "a"
+    assert latest_measured_session(experiment, workers=16) is None
+    assert latest_measured_session({"sessions": []}) is None
+    with pytest.raises(ResultsError, match="experiment.json lacks or mangles a field.*sessions"):
+        latest_measured_session({})
+    with pytest.raises(ResultsError, match="experiment.json lacks or mangles a field.*workers"):
+        latest_measured_session({"sessions": [{"agent_steps_per_s": 5.0}]}, workers=2)
