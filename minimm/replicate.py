@@ -37,7 +37,8 @@ import time
 from typing import Any, Sequence
 
 from minimm.config import Config
-from minimm.experiment import code_revision, format_sessions, write_experiment  # noqa: F401 (re-exported)
+from minimm.experiment import (code_revision, format_sessions, latest_measured_session,  # noqa: F401 (re-exported)
+                               write_experiment)
 from minimm.grid import (Grid, episodes_on_disk, make_grid, populations, regroup, run_classes,  # noqa: F401
                          split, stop_when_training)
 from minimm.paper import PAPER_AGENTS  # noqa: F401 (re-exported)
