@@ -100,9 +100,9 @@ def format_sessions(experiment: dict[str, Any], width: int = 100) -> str:
 
 
 def latest_measured_session(experiment: dict[str, Any], workers: int | None = None) -> dict[str, Any] | None:
-    """The last session of ``experiment`` (``experiment.json`` as read by ``json.loads``) that measured a rate
-    (a positive ``agent_steps_per_s``), among those with ``workers`` workers when given; None when no
-    session did. A projection of cost reads its rate here, and its ``note`` says whether that is the code's."""
+    """Of the runs of the command recorded in ``experiment`` (``experiment.json`` as read by ``json.loads``),
+    the latest entry with a measured rate (a positive ``agent_steps_per_s``), among those with ``workers``
+    workers when given; None when there is none. A projection of cost reads its rate here, and its ``note`` says whether that is the code's."""
     try:
         measured = [s for s in experiment["sessions"] if (s["agent_steps_per_s"] or 0) > 0
                     and (workers is None or s["workers"] == workers)]
