@@ -272,7 +272,7 @@ if experiment_file.exists():
     if two_workers is not None:
         GRID_RATE = float(two_workers["agent_steps_per_s"])
         note = two_workers.get("note")
-        print(f"the committed Half Cheetah grid, 2 populations of 7 and 8 runs on 2 vCPUs, its latest session: "
+        print(f"the committed Half Cheetah grid, 2 worker processes on 2 vCPUs, its latest session: "
               f"{GRID_RATE:,.0f} agent-steps/s ({GRID_RATE / 2:,.0f} per vCPU); the paper's grid at that rate: "
               f"{HALFCHEETAH_STEPS / GRID_RATE / 3600:,.0f} h" + (f"\n  (experiment.json: {note})" if note else ""))
 if GRID_RATE is None:
