@@ -199,7 +199,8 @@ class PopulationAgent:
         stepping = np.zeros(self.population, dtype=bool)
         stepping[idx] = True
         ddpg_mask = stepping & (self.buffer.size > c.batch_size)
-        rows = self.buffer.draw_rows(c.batch_size, self.samplers["replay"], ddpg_mask)
+        distinct = c.replay_sampling == "distinct"
+        rows = self.buffer.draw_rows(c.batch_size, self.samplers["replay"], ddpg_mask, distinct)
         current = {k: self._padded(np.asarray(v), idx, w) for k, v, w in
                    (("obs", obs, self.obs_dim), ("action", action, self.action_dim), ("next_obs", next_obs, self.obs_dim))}
         replay_rows = None
@@ -208,7 +209,7 @@ class PopulationAgent:
             motivation_mask = stepping & (self.motivation_buffer.size > c.motivation_batch_size)
             if self.motivation.trains:
                 replay_rows = {k: self.motivation_buffer.draw_rows(c.motivation_batch_size, self.samplers[f"{k}_replay"],
-                                                                   motivation_mask) for k in ("fm", "mc")}
+                                                                   motivation_mask, distinct) for k in ("fm", "mc")}
         masks = {name: ddpg_mask if name in DDPG_OPTIMISED else motivation_mask for name in self.opt}
         steps_after = self.clock.after(masks)
         self.nets, self.opt, info = self.fast(self.nets, self.opt, rows, replay_rows, current, self.kind_codes,

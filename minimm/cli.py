@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from minimm.analysis import BUDGETS
-from minimm.config import AGENT_KINDS, ENV_NAMES, Config, agent_kinds, field_types, preset
+from minimm.config import AGENT_KINDS, ENV_NAMES, ERAS, Config, agent_kinds, field_types, preset
 
 #: Fields set by dedicated arguments of ``train`` rather than generated flags.
 _DEDICATED = {"env", "agent", "seed", "episodes"}
@@ -97,6 +97,8 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--episodes", type=int, default=None, help="training episodes per run (default: the preset's)")
     tr.add_argument("--out", type=Path, default=None, help="experiment directory (default runs/ENV)")
     tr.add_argument("--threads", type=int, default=1, help="torch threads (default 1: one core per process is fastest)")
+    tr.add_argument("--era", choices=tuple(ERAS), default=None,
+                    help="the settings of an earlier version of the authors' code (e.g. 2020-04-10: 400-300 networks)")
     tr.add_argument("--quiet", action="store_true", help="no progress bar")
     add_config_flags(tr)
 
@@ -107,6 +109,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="the seeds of every agent instead of 0..RUNS-1, e.g. 10-19 (more runs in a folder of their own)")
     rp.add_argument("--episodes", type=int, default=None, help="training episodes per run (default: the paper's)")
     rp.add_argument("--agents", type=parse_agents, default=None, help="agent kinds, comma-separated (default: the paper's)")
+    rp.add_argument("--era", choices=tuple(ERAS), default=None,
+                    help="the settings of an earlier version of the authors' code (e.g. 2020-04-10: 400-300 networks, "
+                         "its episodes per agent, the gated agent's exp surprise)")
     rp.add_argument("--workers", type=int, default=None,
                     help="worker processes, or with --backend ray populations (default: one per core; "
                          "with Ray one per CPU of the cluster, at most one run each). Once the runs' "
@@ -177,7 +182,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     overrides = config_overrides(args)
     if args.episodes is not None:
         overrides["episodes"] = args.episodes
-    configs = [preset(args.env, agent, seed=seed, **overrides) for agent in args.agent for seed in args.seeds]
+    configs = [preset(args.env, agent, era=args.era, seed=seed, **overrides) for agent in args.agent for seed in args.seeds]
     out = args.out if args.out is not None else Path("runs") / args.env
     trainer = Trainer(configs, out=out, progress=not args.quiet)
     runs = trainer.run()
@@ -193,7 +198,7 @@ def cmd_replicate(args: argparse.Namespace) -> int:
     from minimm.results import load_experiment
 
     grid = make_grid(args.env, runs=args.runs, episodes=args.episodes, agents=args.agents, out=args.out,
-                     seeds=args.seeds, **config_overrides(args))
+                     seeds=args.seeds, era=args.era, **config_overrides(args))
     if args.backend == "ray":
         from minimm.ray_backend import replicate_ray
 

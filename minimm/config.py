@@ -47,6 +47,9 @@ class Config:
     gamma: float = _doc("discount factor γ", default=0.99)
     tau: float = _doc("soft target update rate τ, applied after every update", default=1e-3)
     batch_size: int = _doc("DDPG minibatch; updates start once the buffer holds more than this", default=64)
+    replay_sampling: Literal["replacement", "distinct"] = _doc(
+        "minibatch rows drawn with replacement, or distinct (without replacement, the 2020 code's random.sample); "
+        "every minibatch of the run", default="replacement")
     buffer_size: int = _doc("DDPG replay buffer capacity", default=10_000)
     actor_hidden: tuple[int, int] = _doc("actor hidden layer sizes", default=(40, 30))
     critic_hidden: tuple[int, int] = _doc("critic hidden layer sizes (the action joins after the first)", default=(40, 30))
@@ -67,6 +70,9 @@ class Config:
     threshold: Literal["exceeds", "within"] = _doc(
         "surprise where |e - ẽ| exceeds σ (text and code) or is within σ (eq. 5 as printed)", default="exceeds")
     surprise_floor: float = _doc("e and |ẽ| are clamped below at this value inside eq. 5 (no NaN/inf)", default=1e-6)
+    surprise: Literal["ratio", "exp"] = _doc(
+        "the surprise signal: ratio (eq. 5, e/ẽ + ẽ/e - 2 where |e - ẽ| passes σ) or exp (exp(|e - ẽ|) - 1, no "
+        "threshold and unsquashed in the gate: the April 2020 code's variant B)", default="ratio")
     negative_estimate: Literal["signed", "zero", "clamp"] = _doc(
         "eq. 5 where the meta-critic's estimate ẽ <= 0: signed (the bracket with ẽ's sign, the July 2020 code: "
         "tanh pays about -1, the gate passes tanh(e)), zero (pays 0, the April 2020 code) or clamp (ẽ raised "
@@ -116,7 +122,8 @@ class Config:
                 raise ValueError(f"{name} must be two positive layer sizes, got {value}")
             setattr(self, name, value)
         for name, allowed in (("motivation_training", ("online", "replay")), ("threshold", ("exceeds", "within")),
-                              ("negative_estimate", ("signed", "zero", "clamp")),
+                              ("negative_estimate", ("signed", "zero", "clamp")), ("surprise", ("ratio", "exp")),
+                              ("replay_sampling", ("replacement", "distinct")),
                               ("noise", ("ou", "gaussian")), ("dtype", ("float32", "float64"))):
             if getattr(self, name) not in allowed:
                 raise ValueError(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
@@ -161,7 +168,7 @@ NON_IDENTITY_FIELDS: frozenset[str] = frozenset({"episodes", "compile", "checkpo
 #: rates are per agent because the authors' code ran different ones for the agents of one environment.
 PER_AGENT_FIELDS: frozenset[str] = frozenset({"agent", "seed", "episodes", "lr_actor", "lr_critic", "lr_fm", "lr_mc"})
 
-_SURPRISE_FIELDS = frozenset({"sigma", "threshold", "surprise_floor", "negative_estimate", "eps_fm", "eps_mc"})
+_SURPRISE_FIELDS = frozenset({"sigma", "threshold", "surprise_floor", "negative_estimate", "surprise", "eps_fm", "eps_mc"})
 _MOTIVATION_FIELDS = _SURPRISE_FIELDS | {"fm_hidden", "mc_hidden", "lr_fm", "lr_mc", "squash_single", "motivation_training",
                                          "motivation_buffer_size", "motivation_batch_size"}
 
@@ -208,11 +215,42 @@ CODE_RATES: dict[str, dict[str, tuple[float, float]]] = {
 }
 
 
+#: Earlier versions of the authors' code, as the settings in which each differs from the preset, per
+#: environment and agent. ``"2020-04-10"`` is the Mountain Car script of commit 8184426 (10 April 2020,
+#: ``DDPG_MountainCar.py``), the last before the 40-30 networks: actor and critic 400-300 (forward model and
+#: meta-critic 50-30, rates and noise as the preset), its baseline run for 500 episodes, its forward-model agent
+#: for 2,000 and its gated agent for 1,000 with the surprise ``exp(|e - ẽ|) - 1`` (variant B). That script has
+#: no pure meta-critic agent. Its trials per agent were 7, 3 and 9 (:data:`ERA_TRIALS`).
+ERAS: dict[str, dict[str, dict[str, dict[str, Any]]]] = {
+    "2020-04-10": {"mountaincar": {
+        "baseline": dict(actor_hidden=(400, 300), critic_hidden=(400, 300), episodes=500),
+        "forward_model": dict(actor_hidden=(400, 300), critic_hidden=(400, 300), episodes=2000),
+        "gated": dict(actor_hidden=(400, 300), critic_hidden=(400, 300), surprise="exp", episodes=1000),
+    }},
+}
 
-def preset(env: str, agent: str = "gated", **overrides: Any) -> Config:
-    """The paper's configuration for ``env`` and ``agent``, with ``overrides`` applied.
+#: How many trials of each agent the era's script ran (``for i in range(…)``).
+ERA_TRIALS: dict[str, dict[str, dict[str, int]]] = {
+    "2020-04-10": {"mountaincar": {"baseline": 7, "forward_model": 3, "gated": 9}},
+}
 
-    Raises ValueError for an unknown environment, agent or field.
+
+def era_settings(era: str, env: str, agent: str) -> dict[str, Any]:
+    """The settings in which the authors' code of ``era`` (a key of :data:`ERAS`) differs from the preset
+    for ``env`` and ``agent``. Raises ValueError where that code had no such environment or agent."""
+    if era not in ERAS:
+        raise ValueError(f"unknown era {era!r}; known: {', '.join(ERAS)}")
+    if env not in ERAS[era] or agent not in ERAS[era][env]:
+        have = ", ".join(f"{e} ({', '.join(kinds)})" for e, kinds in ERAS[era].items())
+        raise ValueError(f"the code of {era} has no {agent} agent for {env}; it has: {have}")
+    return dict(ERAS[era][env][agent])
+
+
+def preset(env: str, agent: str = "gated", era: str | None = None, **overrides: Any) -> Config:
+    """The paper's configuration for ``env`` and ``agent``, with ``overrides`` applied; with ``era``, the
+    settings of that earlier version of the authors' code first (:data:`ERAS`).
+
+    Raises ValueError for an unknown environment, agent, era or field.
     """
     if env not in _PRESETS:
         raise ValueError(f"unknown environment {env!r}; expected one of {', '.join(ENV_NAMES)}")
@@ -223,7 +261,8 @@ def preset(env: str, agent: str = "gated", **overrides: Any) -> Config:
     if agent not in agent_kinds():
         raise ValueError(f"unknown agent {agent!r}; expected one of {', '.join(agent_kinds())}")
     lr_fm, lr_mc = CODE_RATES[env].get(agent, PAPER_TEXT_RATES[env])  # a kind the paper has not: its text's rates
-    return Config(**{**_PRESETS[env], "lr_fm": lr_fm, "lr_mc": lr_mc, "env": env, "agent": agent, **overrides})
+    past = era_settings(era, env, agent) if era is not None else {}
+    return Config(**{**_PRESETS[env], "lr_fm": lr_fm, "lr_mc": lr_mc, "env": env, "agent": agent, **past, **overrides})
 
 
 def differences(a: Config, b: Config, ignore: frozenset[str] = frozenset()) -> dict[str, tuple[Any, Any]]:

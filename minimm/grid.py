@@ -33,9 +33,11 @@ class Grid:
 
 
 def make_grid(env: str, runs: int | None = None, episodes: int | None = None, agents: Sequence[str] | None = None,
-              out: Path | str | None = None, seeds: Sequence[int] | None = None, **overrides: Any) -> Grid:
+              out: Path | str | None = None, seeds: Sequence[int] | None = None, era: str | None = None,
+              **overrides: Any) -> Grid:
     """The configurations of the paper's grid for ``env``: each agent with seeds 0..runs-1, or with ``seeds``
-    (e.g. more runs of one agent in a folder of their own)."""
+    (e.g. more runs of one agent in a folder of their own); with ``era``, the settings of that earlier
+    version of the authors' code (:data:`minimm.config.ERAS`)."""
     agents = list(agents) if agents else list(PAPER_AGENTS[env]) if env in PAPER_AGENTS else []
     if seeds is not None and runs is not None:
         raise ValueError("give runs (seeds 0..runs-1) or seeds, not both")
@@ -48,7 +50,7 @@ def make_grid(env: str, runs: int | None = None, episodes: int | None = None, ag
         raise ValueError(f"seeds must be distinct non-negative integers, got {list(seeds)}")
     if episodes is not None:
         overrides["episodes"] = episodes
-    configs = [preset(env, agent, seed=seed, **overrides) for agent in agents for seed in seeds]
+    configs = [preset(env, agent, era=era, seed=seed, **overrides) for agent in agents for seed in seeds]
     return Grid(env, configs, Path(out) if out is not None else Path("book") / "results" / env)
 
 

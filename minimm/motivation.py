@@ -15,6 +15,10 @@ from torch import Tensor
 
 Threshold = Literal["exceeds", "within"]
 NegativeEstimate = Literal["signed", "zero", "clamp"]
+SurpriseForm = Literal["ratio", "exp"]
+
+#: The forms of the surprise signal: eq. 5's ratio (the paper) and the April 2020 code's ``exp(|e - ẽ|) - 1``.
+SURPRISE_FORMS: tuple[str, ...] = ("ratio", "exp")
 
 #: What :func:`surprise_reward` pays where the meta-critic's estimate ẽ is zero or negative.
 NEGATIVE_ESTIMATE_POLICIES: tuple[str, ...] = ("signed", "zero", "clamp")
@@ -117,6 +121,22 @@ def surprise_reward(
     gap = (e - e_hat).abs()  # may be inf for huge opposite-signed inputs; compares correctly
     passes = gap > sigma if threshold == "exceeds" else gap < sigma
     return torch.where(passes, bracket, torch.zeros_like(bracket))
+
+
+def exp_surprise_reward(error: Tensor | float, estimate: Tensor | float) -> Tensor:
+    """The surprise of the authors' code of April 2020 ("variant B"): ``exp(|e - ẽ|) - 1``. Chapter 8.
+
+    Before eq. 5 took its final form, the Mountain Car script of 10 April 2020 paid this to its gated agent,
+    ``max(tanh(e), exp(|e - ẽ|) - 1)``: no threshold σ, no ratio, no sign of ẽ, and not squashed by tanh.
+    It grows with the meta-critic's miss whichever way it misses, and is 0 where ẽ = e. The book's test of
+    that era (``preset(..., era="2020-04-10")``) uses it; it is capped at the largest float, so it never returns
+    inf for finite inputs. Returns a tensor of the broadcast shape of the inputs.
+    """
+    e = torch.as_tensor(error)
+    if not e.is_floating_point():
+        e = e.to(torch.get_default_dtype())
+    e_hat = torch.as_tensor(estimate).to(e.dtype)
+    return (torch.exp((e - e_hat).abs()) - 1.0).clamp(max=torch.finfo(e.dtype).max)
 
 
 def gated_reward(r_fm: Tensor, r_mc: Tensor, eps_fm: float = 1.0, eps_mc: float = 1.0) -> Tensor:

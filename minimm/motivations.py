@@ -33,7 +33,7 @@ from torch import Tensor
 
 from minimm.forward_model import forward_model_error, forward_model_loss
 from minimm.meta_critic import estimate_error, meta_critic_loss
-from minimm.motivation import gated_reward, surprise_reward
+from minimm.motivation import exp_surprise_reward, gated_reward, surprise_reward
 from minimm.networks import MLPSpec, Params, forward_model_spec, layerwise_grad, meta_critic_spec
 from minimm.optim import AdamFactors, AdamState, adam_step
 from minimm.replay import Batch
@@ -58,6 +58,7 @@ class MotivationSettings:
     lr_fm: float | tuple[float, ...]
     lr_mc: float | tuple[float, ...]
     negative_estimate: str = "signed"
+    surprise: str = "ratio"
 
     @classmethod
     def from_config(cls, c: Config) -> "MotivationSettings":
@@ -69,7 +70,8 @@ class MotivationSettings:
         per agent."""
         c = configs[0]
         return cls(c.sigma, c.threshold, c.surprise_floor, c.squash_single, c.eps_fm, c.eps_mc,
-                   tuple(x.lr_fm for x in configs), tuple(x.lr_mc for x in configs), c.negative_estimate)
+                   tuple(x.lr_fm for x in configs), tuple(x.lr_mc for x in configs), c.negative_estimate,
+                   c.surprise)
 
 
 class Signals(NamedTuple):
@@ -153,8 +155,11 @@ class Motivation:
         raise NotImplementedError
 
     def surprise(self, signals: Signals) -> Tensor:
-        """Predictive surprise, eq. 5, under these settings (chapter 4)."""
+        """Predictive surprise, eq. 5, under these settings (chapter 4); with ``surprise="exp"`` the April
+        2020 code's ``exp(|e - ẽ|) - 1`` instead (:func:`minimm.motivation.exp_surprise_reward`)."""
         s = self.settings
+        if s.surprise == "exp":
+            return exp_surprise_reward(signals.error, signals.estimate)
         return surprise_reward(signals.error, signals.estimate, s.sigma, s.threshold, s.floor,  # type: ignore[arg-type]
                                s.negative_estimate)  # type: ignore[arg-type]
 
@@ -221,7 +226,10 @@ class Gated(Motivation):
     name = "gated"
 
     def reward(self, signals: Signals) -> Tensor:
-        return gated_reward(signals.error, self.surprise(signals), self.settings.eps_fm, self.settings.eps_mc)
+        s = self.settings
+        if s.surprise == "exp":  # the April 2020 code: max(tanh(e), exp(|e - ẽ|) - 1), the surprise unsquashed
+            return torch.maximum(torch.tanh(signals.error) * s.eps_fm, self.surprise(signals) * s.eps_mc)
+        return gated_reward(signals.error, self.surprise(signals), s.eps_fm, s.eps_mc)
 
 
 def _modules_of(cls: type[Motivation]) -> tuple[Any, ...]:

@@ -30,7 +30,7 @@ from torch import Tensor, nn
 
 from minimm.agents import agent_generators
 from minimm.config import Config
-from minimm.motivation import gated_reward, prediction_error, surprise_reward
+from minimm.motivation import exp_surprise_reward, gated_reward, prediction_error, surprise_reward
 from minimm.networks import MLPSpec, actor_spec, critic_spec, forward_model_spec, meta_critic_spec
 
 Batch = dict[str, Tensor]
@@ -79,9 +79,23 @@ class RingBuffer:
             self.items[self.next] = transition
         self.next = (self.next + 1) % self.capacity
 
-    def sample(self, batch_size: int, rng: np.random.Generator) -> Batch:
-        """A minibatch drawn uniformly with replacement (the rows ⌊u · size⌋ of uniform numbers u)."""
-        rows = (rng.random(batch_size) * len(self.items)).astype(np.int64)
+    def sample(self, batch_size: int, rng: np.random.Generator, distinct: bool = False) -> Batch:
+        """A minibatch drawn uniformly: with replacement, the rows ⌊u · size⌋ of uniform numbers u; with
+        ``distinct``, without replacement (as Python's ``random.sample`` in the authors' code) by a partial
+        Fisher-Yates shuffle of the row numbers on the same numbers u: step j swaps position j with
+        position j + ⌊u_j · (size - j)⌋ and takes what lands at j."""
+        u = rng.random(batch_size)
+        if not distinct:
+            rows = (u * len(self.items)).astype(np.int64)
+        else:
+            if batch_size > len(self.items):
+                raise ValueError(f"cannot draw {batch_size} distinct rows from {len(self.items)} transitions")
+            moved: dict[int, int] = {}  # position -> row number now there, where the shuffle changed it
+            rows = np.empty(batch_size, dtype=np.int64)
+            for j in range(batch_size):
+                k = j + int(u[j] * (len(self.items) - j))
+                rows[j] = moved.get(k, k)
+                moved[k] = moved.get(j, j)
         columns = zip(*(self.items[i] for i in rows))
         return dict(zip(("obs", "action", "reward", "next_obs", "done"), map(torch.stack, columns)))
 
@@ -115,6 +129,7 @@ class ReferenceAgent:
         replay = c.motivation_training == "replay"
         self.motivation_buffer = RingBuffer(c.motivation_buffer_size) if replay and c.motivation_buffer_size != c.buffer_size else self.buffer
         self.action_dim = action_dim
+        self.distinct = c.replay_sampling == "distinct"
         self.reset_noise()
 
     # -------------------------------------------------------------- acting (chapter 2)
@@ -154,10 +169,15 @@ class ReferenceAgent:
             return torch.zeros_like(e)
         if c.agent == "forward_model":
             return torch.tanh(e) if c.squash_single else e
-        surprise = surprise_reward(e, self.estimate(obs, action), c.sigma, c.threshold, c.surprise_floor,
-                                   c.negative_estimate)
+        if c.surprise == "exp":  # the April 2020 code's variant B, unsquashed inside the gate
+            surprise = exp_surprise_reward(e, self.estimate(obs, action))
+        else:
+            surprise = surprise_reward(e, self.estimate(obs, action), c.sigma, c.threshold, c.surprise_floor,
+                                       c.negative_estimate)
         if c.agent == "meta_critic":
             return torch.tanh(surprise) if c.squash_single else surprise
+        if c.surprise == "exp":
+            return torch.maximum(torch.tanh(e) * c.eps_fm, surprise * c.eps_mc)
         return gated_reward(e, surprise, c.eps_fm, c.eps_mc)
 
     def step(self, name: str, loss: Tensor) -> None:
@@ -177,8 +197,8 @@ class ReferenceAgent:
             self.step("fm", e.mean())
             self.step("mc", mc_loss)
         elif len(self.motivation_buffer) > c.motivation_batch_size:
-            fm_batch = self.motivation_buffer.sample(c.motivation_batch_size, self.rng["fm_replay"])
-            mc_batch = self.motivation_buffer.sample(c.motivation_batch_size, self.rng["mc_replay"])
+            fm_batch = self.motivation_buffer.sample(c.motivation_batch_size, self.rng["fm_replay"], self.distinct)
+            mc_batch = self.motivation_buffer.sample(c.motivation_batch_size, self.rng["mc_replay"], self.distinct)
             self.step("fm", self.error(fm_batch["obs"], fm_batch["action"], fm_batch["next_obs"]).mean())
             with torch.no_grad():
                 e = self.error(mc_batch["obs"], mc_batch["action"], mc_batch["next_obs"])
@@ -212,7 +232,7 @@ class ReferenceAgent:
         with torch.no_grad():
             r_i = float(self.intrinsic_reward(current["obs"], current["action"], current["next_obs"])[0])
         if len(self.buffer) > self.config.batch_size:
-            self.ddpg_update(self.buffer.sample(self.config.batch_size, self.rng["replay"]))
+            self.ddpg_update(self.buffer.sample(self.config.batch_size, self.rng["replay"], self.distinct))
         if self.config.agent != "baseline":  # a baseline reads no module: it trains none
             self.learn_modules(current)
         return r_i

@@ -2,8 +2,9 @@
 
 Chapter 2 introduces it.
 
-The buffer is a ring of ``capacity`` transitions per agent. Sampling is uniform with replacement, each
-agent drawing its indices from its own random stream — and only when it actually updates, so an agent
+The buffer is a ring of ``capacity`` transitions per agent. Sampling is uniform, with replacement or
+(``replay_sampling="distinct"``, as the authors' code) without, each agent drawing its indices from its own
+random stream — and only when it actually updates, so an agent
 consumes random numbers exactly as it would alone.
 """
 
@@ -19,6 +20,43 @@ from minimm.rng import BlockStream
 
 Batch = dict[str, Tensor]
 ArrayLike = np.ndarray | Tensor
+
+
+def distinct_rows(u: np.ndarray, sizes: np.ndarray) -> np.ndarray:
+    """Rows drawn without replacement: ``u [A, B]`` uniform numbers in [0, 1) give each of A agents B
+    distinct rows of its ``sizes[a]`` (every ordered choice equally likely).
+
+    A partial Fisher-Yates shuffle of the row numbers 0..size-1, run for all agents at once: step j swaps
+    position j with position k = j + ⌊u_j · (size - j)⌋ and takes the row now at j. Only the positions
+    already swapped are remembered: the row at position x is the one the latest step that swapped x put
+    there, else x itself. The first row equals the first row drawn with replacement, ⌊u_0 · size⌋.
+    :meth:`minimm.reference.RingBuffer.sample` is the same algorithm for one agent, as a plain loop.
+
+    Raises ValueError where an agent holds fewer rows than B.
+    """
+    u = np.asarray(u, dtype=np.float64)
+    sizes = np.asarray(sizes, dtype=np.int64)
+    agents, batch = u.shape
+    if np.any(sizes < batch):
+        raise ValueError(f"cannot draw {batch} distinct rows from buffers of {sizes.min()} transitions")
+    rows = np.empty((agents, batch), dtype=np.int64)
+    swapped = np.empty((agents, batch), dtype=np.int64)  # step i swapped position swapped[:, i] ...
+    put = np.empty((agents, batch), dtype=np.int64)  # ... and put row put[:, i] there
+    every = np.arange(agents)
+
+    def row_at(position: np.ndarray, steps: int) -> np.ndarray:
+        if steps == 0:
+            return position
+        hit = swapped[:, :steps] == position[:, None]
+        latest = steps - 1 - np.argmax(hit[:, ::-1], axis=1)
+        return np.where(hit.any(axis=1), put[every, latest], position)
+
+    for j in range(batch):
+        k = j + (u[:, j] * (sizes - j)).astype(np.int64)
+        at_j = row_at(np.full(agents, j, dtype=np.int64), j)
+        rows[:, j] = row_at(k, j)
+        swapped[:, j], put[:, j] = k, at_j
+    return rows
 
 
 class ReplayBuffer:
@@ -66,10 +104,12 @@ class ReplayBuffer:
         self.pointer[indices] = (pos + 1) % self.capacity
         self.size[indices] = np.minimum(self.size[indices] + 1, self.capacity)
 
-    def draw_rows(self, batch_size: int, stream: BlockStream, mask: np.ndarray) -> Tensor:
+    def draw_rows(self, batch_size: int, stream: BlockStream, mask: np.ndarray, distinct: bool = False) -> Tensor:
         """Row indices ``[P, batch_size]`` of a minibatch; rows of agents outside ``mask`` are 0 (filler).
 
-        Only agents in ``mask`` draw from ``stream`` (uniform numbers u give the rows ⌊u · size⌋).
+        Only agents in ``mask`` draw from ``stream``. With replacement (the default) uniform numbers u give
+        the rows ⌊u · size⌋; with ``distinct``, the same numbers give distinct rows (:func:`distinct_rows`),
+        as the authors' ``random.sample`` did.
         """
         rows = np.zeros((self.population, batch_size), dtype=np.int64)
         drawing = np.flatnonzero(mask)
@@ -77,7 +117,8 @@ class ReplayBuffer:
             if np.any(self.size[drawing] == 0):
                 raise RuntimeError(f"agent(s) {drawing[self.size[drawing] == 0].tolist()} sample from an empty replay buffer")
             u = stream.draw(drawing, batch_size)
-            rows[drawing] = (u * self.size[drawing, None]).astype(np.int64)
+            sizes = self.size[drawing]
+            rows[drawing] = distinct_rows(u, sizes) if distinct else (u * sizes[:, None]).astype(np.int64)
         return torch.from_numpy(rows)
 
     def gather(self, data: Tensor, rows: Tensor) -> Batch:

@@ -132,3 +132,47 @@ def test_format_preset_differences_names_each_changed_field_and_the_policy_of_eq
         "eq. 5 on negative estimates: 'clamp' in 1, 'signed' in 1 of the 2 runs that read it")
     assert format_preset_differences([preset("halfcheetah", "baseline", actor_hidden=(8, 8))]) == (
         "settings differing from the preset (1 run in all): actor_hidden (8, 8) in 1 (the preset: (128, 64))")
+
+
+def test_the_april_2020_era_is_the_script_of_commit_8184426():
+    """DDPG_MountainCar.py at 8184426: actor and critic Linear(2, 400), Linear(400 [+ 1], 300), Linear(300, ·)
+    with output weights U(±0.3) and U(±3e-3); forward model and meta-critic 50-30; 500 baseline episodes,
+    2,000 forward-model and 1,000 gated ones, the gated agent on exp(|e - ẽ|) - 1."""
+    from minimm.config import ERA_TRIALS, era_settings
+    from minimm.networks import actor_spec, critic_spec, forward_model_spec, meta_critic_spec
+
+    episodes = {"baseline": 500, "forward_model": 2000, "gated": 1000}
+    for agent, n in episodes.items():
+        c = preset("mountaincar", agent, era="2020-04-10", seed=2)
+        assert actor_spec(2, 1, c.actor_hidden).layer_shapes() == [(2, 400), (400, 300), (300, 1)]
+        assert critic_spec(2, 1, c.critic_hidden).layer_shapes() == [(2, 400), (401, 300), (300, 1)]
+        assert actor_spec(2, 1, c.actor_hidden).out_init == 0.3 and critic_spec(2, 1, c.critic_hidden).out_init == 3e-3
+        assert forward_model_spec(2, 1, c.fm_hidden).layer_shapes() == [(3, 50), (50, 30), (30, 2)]
+        assert meta_critic_spec(2, 1, c.mc_hidden).layer_shapes() == [(3, 50), (50, 30), (30, 1)]
+        assert (c.episodes, c.seed, c.lr_actor, c.lr_critic, c.lr_fm, c.lr_mc) == (n, 2, 1e-4, 2e-4, 2e-4, 2e-4)
+        assert (c.noise, c.noise_mu, c.noise_sigma, c.buffer_size, c.batch_size) == ("ou", 0.4, 0.2, 10_000, 64)
+        assert c.surprise == ("exp" if agent == "gated" else "ratio")
+    assert ERA_TRIALS["2020-04-10"]["mountaincar"] == {"baseline": 7, "forward_model": 3, "gated": 9}
+    assert preset("mountaincar", "gated", era="2020-04-10", episodes=30).episodes == 30  # overrides come last
+    with pytest.raises(ValueError, match="has no meta_critic agent for mountaincar"):
+        era_settings("2020-04-10", "mountaincar", "meta_critic")
+    with pytest.raises(ValueError, match="unknown era '2019'"):
+        preset("mountaincar", "gated", era="2019")
+
+
+def test_hypothesis_settings_default_to_the_preset_and_have_flags():
+    c = preset("mountaincar", "baseline")
+    assert (c.replay_sampling, c.surprise) == ("replacement", "ratio")
+    old = c.to_dict()
+    del old["replay_sampling"], old["surprise"]  # a run file written before the fields existed
+    assert Config.from_dict(old) == c
+    args = build_parser().parse_args(["replicate", "mountaincar", "--replay-sampling", "distinct", "--era", "2020-04-10"])
+    assert config_overrides(args) == {"replay_sampling": "distinct"} and args.era == "2020-04-10"
+    for bad, message in ((dict(replay_sampling="random"), "replay_sampling must be one of"),
+                         (dict(surprise="log"), "surprise must be one of")):
+        with pytest.raises(ValueError, match=message):
+            preset("mountaincar", "gated", **bad)
+    # The baseline and the forward-model agent never read the surprise's form.
+    assert identity_differences(preset("mountaincar", "forward_model", surprise="exp"), preset("mountaincar", "forward_model")) == {}
+    assert identity_differences(preset("mountaincar", "gated", surprise="exp"), preset("mountaincar", "gated")) == {
+        "surprise": ("exp", "ratio")}

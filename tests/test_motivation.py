@@ -214,3 +214,15 @@ def test_gated_reward_hand_computed():
 def test_gated_reward_bounded_and_finite(a, b):
     r = gated_reward(torch.tensor(a, dtype=torch.float64), torch.tensor(b, dtype=torch.float64))
     assert torch.isfinite(r) and -1 <= r <= 1
+
+
+def test_exp_surprise_is_the_april_2020_variant_b():
+    """``torch.exp(1 * torch.abs(error - prediction)) - 1`` of MateLearnerMotivation._surprise_reward at
+    commit 8184426, against hand-computed values; the gate of that code is max(tanh(e), it)."""
+    from minimm.motivation import exp_surprise_reward
+
+    e = torch.tensor([0.5, 0.2, 0.01, 0.3])
+    e_hat = torch.tensor([0.2, 0.5, -0.04, 0.3])
+    expected = torch.tensor([math.exp(0.3) - 1, math.exp(0.3) - 1, math.exp(0.05) - 1, 0.0])
+    torch.testing.assert_close(exp_surprise_reward(e, e_hat), expected)
+    assert torch.isfinite(exp_surprise_reward(torch.tensor(1e30), torch.tensor(-1e30)))

@@ -5,6 +5,11 @@ every record of a short grid (float32, compiled and eager, online and replay tra
 and eq. 5 policy) and a digest of every agent's final networks and Adam moments must equal, to the last
 bit, what ``tests/data/short_grid_records.json`` holds. That file is written by this module's ``main``
 (``python tests/test_records_unchanged.py --write``) with the library the committed grids were trained with.
+
+The bits are those of one kind of CPU: PyTorch's kernels differ by instruction set (AVX2 and AVX-512 round
+float32 sums differently, eager and compiled alike), so the file holds one set of records per
+``torch.backends.cpu.get_cpu_capability()``, and ``--write`` adds or replaces the current CPU's. On a CPU
+with no committed set the test is skipped and says how to add one.
 """
 
 from __future__ import annotations
@@ -68,9 +73,21 @@ def run_grid(name: str) -> list[dict[str, Any]]:
     return out
 
 
+def cpu_capability() -> str:
+    """The instruction set PyTorch's CPU kernels use here (``AVX2``, ``AVX512``, …): the records' key."""
+    import torch
+
+    return torch.backends.cpu.get_cpu_capability()
+
+
 @pytest.mark.parametrize("name", list(GRIDS))
 def test_a_short_grid_computes_the_committed_bits(name):
-    expected = json.loads(DATA.read_text())[name]
+    committed = json.loads(DATA.read_text())
+    capability = cpu_capability()
+    if capability not in committed:
+        pytest.skip(f"no committed bits for a {capability} CPU (have {', '.join(committed)}): "
+                    "`python tests/test_records_unchanged.py --write` with the committed grids' library adds them")
+    expected = committed[capability][name]
     got = run_grid(name)
     for want, have in zip(expected, got):
         assert (have["agent"], have["seed"]) == (want["agent"], want["seed"])
@@ -85,8 +102,10 @@ def main(argv: list[str]) -> None:
     import torch
 
     torch.set_num_threads(1)
+    committed = json.loads(DATA.read_text()) if DATA.exists() else {}
+    committed[cpu_capability()] = {name: run_grid(name) for name in GRIDS}
     DATA.parent.mkdir(exist_ok=True)
-    DATA.write_text(json.dumps({name: run_grid(name) for name in GRIDS}, indent=1) + "\n")
+    DATA.write_text(json.dumps(committed, indent=1) + "\n")
 
 
 if __name__ == "__main__":

@@ -73,6 +73,16 @@ def test_one_agent_alone(kind, policy):
     assert_same_parameters(population, 0, ref, DDPG if kind == "baseline" else DDPG + ("fm", "mc"))
 
 
+@pytest.mark.parametrize("kind, overrides", [("baseline", dict(replay_sampling="distinct")),
+                                             ("gated", dict(era="2020-04-10", actor_hidden=(40, 30), critic_hidden=(40, 30),
+                                                            replay_sampling="distinct"))])
+def test_minibatches_without_replacement_and_the_april_2020_gate(kind, overrides):
+    """Minibatches of distinct rows (the reference's plain loop against the vectorised shuffle), and the April
+    2020 gate max(tanh(e), exp(|e - ẽ|) - 1) (its networks made small to keep the test short)."""
+    population, (ref,) = run_side_by_side([preset("mountaincar", kind, seed=5, **FAST, **overrides)])
+    assert_same_parameters(population, 0, ref, DDPG if kind == "baseline" else DDPG + ("fm", "mc"))
+
+
 def test_three_agents_of_a_population():
     """Each agent of a mixed population is the reference agent of its kind and seed."""
     configs = [preset("mountaincar", kind, seed=s, **FAST) for s, kind in enumerate(["forward_model", "meta_critic", "gated"])]

@@ -77,3 +77,64 @@ def test_rows_are_uniform_over_the_filled_part():
     rewards = torch.cat([buf.sample(64, stream, np.array([True]))["reward"][0] for _ in range(100)])
     counts = np.bincount(rewards.numpy().astype(int), minlength=10)
     assert counts.sum() == 6400 and counts.min() > 500 and counts.max() < 780  # 640 expected each
+
+
+# ---------------------------------------------------------------- minibatches without replacement
+from minimm.reference import RingBuffer  # noqa: E402
+from minimm.replay import distinct_rows  # noqa: E402
+
+
+def test_distinct_rows_are_distinct_and_start_as_with_replacement():
+    rng = np.random.default_rng(7)
+    u = rng.random((5, 64))
+    sizes = np.array([65, 100, 1_000, 10_000, 64])
+    rows = distinct_rows(u, sizes)
+    for a in range(5):
+        assert len(set(rows[a].tolist())) == 64
+        assert rows[a].min() >= 0 and rows[a].max() < sizes[a]
+    assert rows[:, 0].tolist() == (u[:, 0] * sizes).astype(np.int64).tolist()
+    # A buffer of exactly B rows gives a permutation of them.
+    assert sorted(rows[4].tolist()) == list(range(64))
+
+
+def test_distinct_rows_equal_the_plain_loop_of_the_reference():
+    """The vectorised shuffle of the library and the reference's dictionary loop, on the same numbers."""
+    sizes = [65, 70, 300]
+    vectorised = distinct_rows(np.stack([np.random.default_rng(s).random(64) for s in range(3)]), np.array(sizes))
+    for s, size in enumerate(sizes):
+        ring = RingBuffer(size)
+        for k in range(size):
+            ring.add((torch.tensor([float(k)]),) * 5)
+        batch = ring.sample(64, np.random.default_rng(s), distinct=True)
+        assert batch["obs"][:, 0].long().tolist() == vectorised[s].tolist()
+
+
+def test_distinct_rows_are_uniform():
+    """Each row of 10 is drawn with probability B/n = 3/10, and each ordered pair of first two rows with
+    probability 1/90 (chi-square against those counts, 20,000 draws)."""
+    from scipy import stats
+
+    u = np.random.default_rng(0).random((20_000, 3))
+    rows = distinct_rows(u, np.full(20_000, 10))
+    counts = np.bincount(rows.ravel(), minlength=10)
+    assert stats.chisquare(counts).pvalue > 1e-3
+    pairs = np.bincount(rows[:, 0] * 10 + rows[:, 1], minlength=100)
+    off_diagonal = np.delete(pairs, np.arange(10) * 11)
+    assert pairs[np.arange(10) * 11].sum() == 0
+    assert stats.chisquare(off_diagonal).pvalue > 1e-3
+
+
+def test_distinct_rows_need_enough_transitions():
+    with pytest.raises(ValueError, match="cannot draw 64 distinct rows from buffers of 63"):
+        distinct_rows(np.zeros((2, 64)), np.array([100, 63]))
+
+
+def test_buffer_draws_distinct_rows_when_asked():
+    buf = ReplayBuffer(2, capacity=80, obs_dim=2, action_dim=1, dtype=torch.float64)
+    for v in range(70):
+        add(buf, [0, 1], v)
+    with_replacement = buf.draw_rows(64, streams(3, 4), np.array([True, True]))
+    distinct = buf.draw_rows(64, streams(3, 4), np.array([True, True]), distinct=True)
+    assert all(len(set(r.tolist())) == 64 for r in distinct)
+    assert any(len(set(r.tolist())) < 64 for r in with_replacement)  # 64 of 70 with replacement repeat
+    assert distinct[:, 0].tolist() == with_replacement[:, 0].tolist()
