@@ -76,7 +76,9 @@ def surprise_reward(
         bracket (``tanh`` ≈ +1, a maximal surprise). Not what any code of the authors ran: kept for the
         book's ablation.
 
-    Where ẽ > 0 the three agree. ẽ = 0 exactly (where the 2020 code divided by zero) counts as ≤ 0.
+    Where ẽ > 0 the three agree. At ẽ = 0 exactly the 2020 code divided by zero: ``+0.0`` gave a bracket of
+    +inf (``tanh`` pays +1), ``-0.0`` one of -inf, so ``+0.0`` counts as positive (the limit from above, a
+    maximal surprise under every policy) and ``-0.0`` as negative.
 
     Why it can never return NaN or inf for finite inputs (the 2020 code could):
 
@@ -108,7 +110,7 @@ def surprise_reward(
         d = (e_c - e_hat_c).abs()  # difference of two positive finite numbers: never overflows
         bracket = (d / e_c).clamp(max=cap) * (d / e_hat_c).clamp(max=cap)
     else:
-        positive = e_hat > 0
+        positive = (e_hat > 0) | ((e_hat == 0) & ~torch.signbit(e_hat))  # +0.0 as the code: the limit from above
         size = e_hat.abs().clamp(min=floor)
         d = (e_c - size).abs()
         first = torch.where(positive, d / e_c, 1.0 + size / e_c).clamp(max=cap)

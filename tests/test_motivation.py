@@ -63,9 +63,10 @@ def test_surprise_reward_edge_cases_are_finite_with_the_policy_sign(e, e_hat, po
         e_t, e_hat_t = (torch.tensor(max(-lim, min(lim, x)), dtype=dtype) for x in (e, e_hat))
         r = surprise_reward(e_t, e_hat_t, negative_estimate=policy)
         assert torch.isfinite(r), (e, e_hat, policy, dtype, r)
-        if policy == "signed" and e_hat <= 0:
+        negative = e_hat < 0 or (e_hat == 0 and math.copysign(1.0, e_hat) < 0)
+        if policy == "signed" and negative:
             assert r <= 0
-        elif policy == "zero" and e_hat <= 0:
+        elif policy == "zero" and negative:
             assert r == 0
         else:
             assert r >= 0
@@ -78,16 +79,22 @@ def test_surprise_reward_where_the_estimate_is_zero_or_negative():
     signed = surprise_reward(e, e_hat)
     assert signed[1].item() == pytest.approx(0.5 / -0.3 + -0.3 / 0.5 - 2, rel=1e-12)
     assert signed[2].item() == pytest.approx(0.5 / -1e-5 + -1e-5 / 0.5 - 2, rel=1e-12)
-    assert signed[0] < -1e4  # ẽ = 0 counts as negative: tanh pays -1, never a maximal surprise
-    assert torch.all(torch.tanh(signed) < -0.999)
-    assert torch.all(surprise_reward(e, e_hat, negative_estimate="zero") == 0)
+    # ẽ = +0.0: the code's e/ẽ is +inf, so tanh pays +1 (the limit from above) under every policy
+    assert signed[0] > 1e4 and torch.tanh(signed[0]) == 1.0
+    assert torch.all(torch.tanh(signed[1:]) < -0.999)
+    assert torch.all(surprise_reward(e, e_hat, negative_estimate="zero")[1:] == 0)
+    # ẽ = -0.0: -inf in the code, a negative estimate here too
+    minus_zero = torch.tensor(-0.0, dtype=torch.float64)
+    assert torch.tanh(surprise_reward(e[0], minus_zero)) == -1.0
+    assert surprise_reward(e[0], minus_zero, negative_estimate="zero") == 0
     # clamp raises ẽ to the floor 1e-6: a huge positive bracket
     clamp = surprise_reward(e, e_hat, negative_estimate="clamp")
     assert torch.all(clamp > 1e4) and clamp[0] == clamp[1]
     # the gate then passes tanh(e) under signed and zero, ≈ 1 under clamp
     for policy in ("signed", "zero"):
         gated = gated_reward(e, surprise_reward(e, e_hat, negative_estimate=policy))
-        torch.testing.assert_close(gated, torch.tanh(e), rtol=0, atol=0)
+        torch.testing.assert_close(gated[1:], torch.tanh(e[1:]), rtol=0, atol=0)
+        assert gated[0] == 1.0
     assert torch.all(gated_reward(e, clamp) == 1.0)
     # both zero: the estimate is right, no surprise under any policy
     for policy in POLICIES:
@@ -125,7 +132,8 @@ def test_surprise_reward_never_nan_or_inf(e, e_hat, threshold, dtype, policy):
     e_hat_t = torch.tensor(e_hat, dtype=dtype)  # a tiny float64 may round to 0 in float32
     r = surprise_reward(torch.tensor(e, dtype=dtype), e_hat_t, threshold=threshold, negative_estimate=policy)
     assert torch.isfinite(r)
-    assert r >= 0 if e_hat_t > 0 or policy != "signed" else r <= 0
+    positive = bool(e_hat_t > 0) or (bool(e_hat_t == 0) and not bool(torch.signbit(e_hat_t)))  # +0.0: from above
+    assert r >= 0 if positive or policy != "signed" else r <= 0
 
 
 # ---- the authors' formulas, transcribed from github.com/Iskandor/MotivationModels -------------------------
@@ -180,6 +188,21 @@ def test_the_reward_equals_a_transcription_of_the_authors_code(pairs):
         assert torch.all(torch.isfinite(ours(policy)[row]))
         torch.testing.assert_close(ours(policy)[row][finite], theirs[finite], rtol=1e-12, atol=1e-12,
                                    msg=f"{policy} row {row}")
+
+
+def test_a_zero_estimate_pays_what_the_code_paid():
+    """At ẽ = +0.0 the July and April code compute e/ẽ = +inf: every variant pays its maximal surprise."""
+    from minimm.agents import KIND_CODES, MotivationSettings, intrinsic_reward
+
+    e, e_hat = torch.tensor([0.3], dtype=torch.float64), torch.tensor([0.0], dtype=torch.float64)
+    codes = torch.tensor([KIND_CODES["meta_critic"], KIND_CODES["gated"]])
+    for policy, theirs in (("signed", (july_2020(e, e_hat, "C"), july_2020(e, e_hat, "A"))),
+                           ("zero", (None, april_2020_gated(e, e_hat)))):
+        s = MotivationSettings(0.01, "exceeds", 1e-6, True, 1.0, 1.0, 2e-4, 2e-3, negative_estimate=policy)
+        ours = intrinsic_reward(codes, e.expand(2, -1), e_hat.expand(2, -1), s)
+        for row, expected in enumerate(theirs):
+            if expected is not None:
+                assert expected.item() == 1.0 and ours[row].item() == expected.item(), (policy, row)
 
 
 def test_the_transcription_sees_negative_estimates():

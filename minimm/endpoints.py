@@ -1,0 +1,124 @@
+"""The exploration endpoint: whether, and when, a run first reaches its environment's goal. Chapter 8b.
+
+The paper's hypothesis is that intrinsic motivation helps an agent explore: on Mountain Car, escape the
+trap of standing still (every push costs reward, and the goal is far). Table II's mean return mixes that
+with how well a run drives once it has found the goal. This module measures the exploration part on its
+own, from the records every run keeps, fixed in advance for every environment where reaching is defined:
+
+* **Mountain Car**: a test episode *reaches the goal* when it ends before its time limit (999 steps, or
+  ``max_episode_steps``): the goal is the only way to end it early.
+* **Lunar Lander**: a test episode *lands* when its return is at least 200, gymnasium's threshold for a
+  solved episode (a crash or a hover never earns it).
+* Half Cheetah has no goal: its episodes never end before the time limit; asking is an error.
+
+From that, per run: the episode of its first success (:func:`first_success`, censored at the run's length
+when it never succeeds) and what its last episodes do (:func:`run_life`). Across runs: the Kaplan-Meier
+curve of the first success (:func:`first_success_curve`) and the log-rank test between two agents
+(:func:`compare_first_success`), both from :mod:`scipy.stats` on censored data, and Fisher's exact test on
+the share of runs that ever succeed (:func:`compare_success_share`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal, Sequence
+
+import numpy as np
+from scipy import stats
+
+from minimm.results import RunRecords, run_name
+
+#: Each environment's time limit, where its episodes can also end at a goal.
+TIME_LIMITS: dict[str, int] = {"mountaincar": 999, "lunarlander": 1000}
+#: A Lunar Lander test return at or above this is a landing (gymnasium's threshold for a solved episode).
+LANDING_RETURN = 200.0
+#: What :func:`run_life` calls each kind of run.
+LIVES: tuple[str, ...] = ("solved", "unsettled", "collapsed", "never")
+
+Life = Literal["solved", "unsettled", "collapsed", "never"]
+
+
+def successes(run: RunRecords) -> np.ndarray:
+    """Whether each of ``run``'s test episodes reached the goal (Mountain Car) or landed (Lunar Lander).
+
+    Raises ValueError for an environment without a goal (Half Cheetah) or a run without test records.
+    """
+    env = run.config.env
+    if env not in TIME_LIMITS:
+        raise ValueError(f"{run_name(run.config)}: {env} has no goal to reach; the exploration endpoint is defined for "
+                         f"{', '.join(TIME_LIMITS)}")
+    if "test_length" not in run.records or "test_return" not in run.records:
+        raise ValueError(f"{run_name(run.config)}: no test_length/test_return records")
+    if env == "mountaincar":
+        limit = run.config.max_episode_steps or TIME_LIMITS[env]
+        return np.asarray(run.records["test_length"], dtype=np.int64) < limit
+    return np.asarray(run.records["test_return"], dtype=np.float64) >= LANDING_RETURN
+
+
+def first_success(run: RunRecords) -> int | None:
+    """The episode (1-based) of ``run``'s first successful test episode, or None if it has none yet."""
+    hits = successes(run)
+    return int(np.argmax(hits)) + 1 if hits.any() else None
+
+
+def run_life(run: RunRecords, window: int = 100, high: float = 0.9, low: float = 0.1) -> Life:
+    """What ``run``'s test episodes did, in one word:
+
+    * ``"never"``: no test episode succeeded (on Mountain Car: the idle trap, or pushing in vain);
+    * ``"solved"``: at least ``high`` of its last ``window`` test episodes succeed;
+    * ``"collapsed"``: it succeeded at some point, but at most ``low`` of its last ``window`` episodes do;
+    * ``"unsettled"``: in between.
+
+    Raises ValueError for a run shorter than ``window`` episodes (its end is not yet an end).
+    """
+    hits = successes(run)
+    if len(hits) < window:
+        raise ValueError(f"{run_name(run.config)}: {len(hits)} episodes, fewer than the window of {window}")
+    if not hits.any():
+        return "never"
+    recent = hits[-window:].mean()
+    return "solved" if recent >= high else "collapsed" if recent <= low else "unsettled"
+
+
+def _censored(runs: Sequence[RunRecords]) -> stats.CensoredData:
+    """First successes as censored data: a run without one is right-censored at its number of episodes."""
+    if not runs:
+        raise ValueError("no runs")
+    found = [first_success(r) for r in runs]
+    return stats.CensoredData(uncensored=[f for f in found if f is not None],
+                              right=[r.episodes for r, f in zip(runs, found) if f is None])
+
+
+def first_success_curve(runs: Sequence[RunRecords]) -> tuple[np.ndarray, np.ndarray]:
+    """The Kaplan-Meier estimate of the share of ``runs`` that have not yet succeeded, by episode:
+    ``(episodes, share)`` at each episode where some run first succeeds."""
+    curve = stats.ecdf(_censored(runs)).sf
+    found = [f for f in (first_success(r) for r in runs) if f is not None]
+    at_success = np.isin(curve.quantiles, found)  # scipy also lists the censoring times
+    return np.asarray(curve.quantiles)[at_success], np.asarray(curve.probabilities)[at_success]
+
+
+@dataclass(frozen=True)
+class EndpointComparison:
+    """An agent's runs against another's on the exploration endpoint."""
+
+    succeeded: tuple[int, int]  # runs with a first success, of each agent
+    runs: tuple[int, int]
+    share_p: float  # Fisher's exact test, one-sided: the first agent's share is greater
+    logrank_p: float  # log-rank test, one-sided: the first agent succeeds sooner
+
+
+def compare_success_share(a: Sequence[RunRecords], b: Sequence[RunRecords]) -> float:
+    """One-sided p of Fisher's exact test that more of ``a``'s runs than ``b``'s ever succeed."""
+    sa, sb = (sum(first_success(r) is not None for r in runs) for runs in (a, b))
+    table = [[sa, len(a) - sa], [sb, len(b) - sb]]
+    return float(stats.fisher_exact(table, alternative="greater").pvalue)
+
+
+def compare_first_success(a: Sequence[RunRecords], b: Sequence[RunRecords]) -> EndpointComparison:
+    """``a`` against ``b``: the share of runs that ever succeed (Fisher) and how soon they first do
+    (log-rank, one-sided: ``a`` succeeds sooner, that is, its curve of runs not yet successful lies lower)."""
+    sa, sb = (sum(first_success(r) is not None for r in runs) for runs in (a, b))
+    # "greater": a's rate of first successes (scipy's failure rate) is the greater, so a succeeds sooner.
+    logrank = stats.logrank(_censored(a), _censored(b), alternative="greater")
+    return EndpointComparison((sa, sb), (len(a), len(b)), compare_success_share(a, b), float(logrank.pvalue))
