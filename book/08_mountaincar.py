@@ -16,9 +16,10 @@
 #
 # Chapters 1 to 6 built every piece of the paper's four agents and trained them for a few dozen episodes.
 # This chapter is the first of three that put them to the paper's own test: Mountain Car at the paper's
-# scale, ten runs of each of the four agents of Table I, each run 1,000 training episodes, each training
-# episode followed by a noise-free test episode. That is 40 runs and up to 80 million environment steps,
-# far too much to train inside a chapter: the grid was trained from the command line with
+# scale, the four agents of Table I, each run 1,000 training episodes, each training episode followed by a
+# noise-free test episode: the paper's ten runs per agent (seeds 0–9), and more seeds of every agent beyond
+# the paper's protocol (seeds 10 and up). Every 40 runs are up to 80 million environment steps, far too much
+# to train inside a chapter: the grid was trained from the command line with
 # `minimm replicate mountaincar`, and its results are committed in `book/results/mountaincar/`. Here we
 # load them, draw the paper's Fig. 3a, put our Table II beside the paper's, test each of the paper's claims
 # about Mountain Car, and look into the runs for what explains the differences.
@@ -71,34 +72,41 @@ PAPER_EPISODES = paper.PAPER_EPISODES[ENV]  # the authors' run script: the paper
 
 
 RESULTS = book_results(ENV)
-MORE_BASELINES = book_results("mountaincar-baseline-seeds10-19")  # ten more baseline runs, seeds 10-19
 CLAMP = book_results("ablations") / "negative-estimate-clamp" / ENV  # the superseded eq. 5 (section 8.10)
 print("results:", RESULTS)
 runs = [r for r in load_experiment(RESULTS) if r.episodes]
 assert runs, f"{RESULTS} holds no run with episodes: the committed Mountain Car results are missing"
-more_baselines = [r for r in load_experiment(MORE_BASELINES) if r.episodes] if MORE_BASELINES.is_dir() else []
 clamp_runs = load_experiment(CLAMP)
 
 
-def twenty_baselines() -> tuple[np.ndarray, int]:
-    """The scores of every finished baseline run, seeds 0-19, and how many of seeds 10-19 are finished."""
-    finished = [r for r in more_baselines if r.complete]
-    scores = [run_score(r) for r in runs if r.config.agent == "baseline" and r.complete]
-    return np.array(scores + [run_score(r) for r in finished]), len(finished)
+def paper_welch(scores: np.ndarray, kind: str) -> float:
+    """Two-sided Welch p of our runs' mean against the paper's, from the paper's summary (n, mean, std): the
+    paper's mean is itself a mean of ten noisy runs, not a known constant."""
+    mean, std = PAPER_TABLE_II[ENV][kind]
+    return scipy_stats.ttest_ind_from_stats(scores.mean(), scores.std(ddof=1), len(scores), mean, std,
+                                            PAPER_RUNS[ENV], equal_var=False).pvalue
 
 
 def findings_notes() -> list[str]:
     notes = []
-    scores, extra = twenty_baselines()
-    if extra:
+    scores = np.array([run_score(r) for r in runs if r.config.agent == "baseline" and r.complete])
+    if len(scores) > PAPER_RUNS[ENV]:
         low, high = bootstrap_ci(scores)
-        p = scipy_stats.ttest_1samp(scores, PAPER_TABLE_II[ENV]["baseline"][0]).pvalue
         where = "inside" if low <= PAPER_TABLE_II[ENV]["baseline"][0] <= high else "outside"
-        notes.append(f"**{len(scores)} baseline runs** (seeds 0–{9 + extra}) score {scores.mean():.1f} "
-                     f"[{low:.1f}, {high:.1f}]; the paper's 56.4 is {where} that interval (one-sample t-test "
-                     f"p = {p:.2g}). The baseline follows the authors' code, so a gap this size says the paper's "
-                     "ten runs and ours are not samples of one distribution, or that Table II was computed "
-                     "otherwise (section 8.6).")
+        notes.append(f"**{len(scores)} baseline runs** score {scores.mean():.1f} [{low:.1f}, {high:.1f}]; the "
+                     f"paper's 56.4 is {where} that interval (Welch's test against the paper's summary, "
+                     f"p = {paper_welch(scores, 'baseline'):.2g}). The baseline follows the authors' code, so a "
+                     "gap this size says the paper's ten runs and ours are not samples of one distribution, or "
+                     "that Table II was computed otherwise; chapter 8b tests the explanations.")
+    never = {k: sum(not (np.asarray(r.records["test_length"]) < 999).any() for r in runs if r.config.agent == k)
+             for k in ("baseline", "forward_model", "meta_critic", "gated")}
+    counts = {k: sum(r.config.agent == k for r in runs) for k in never}
+    if counts["baseline"]:
+        motivated = sum(never[k] for k in never if k != "baseline")
+        notes.append(f"**Escaping the idle trap**: {never['baseline']} of {counts['baseline']} baseline runs never "
+                     f"reach the goal in a test episode, against {motivated} of "
+                     f"{sum(counts[k] for k in counts if k != 'baseline')} motivated runs: the paper's hypothesis "
+                     "that motivation helps exploration, measured on its own in chapter 8b.")
     n = min(min(r.episodes for r in runs), 100)
     for kind in ("meta_critic", "gated"):
         new = [intrinsic_per_step(r, n) for r in runs if r.config.agent == kind]
@@ -139,7 +147,7 @@ display(Markdown(key_findings(runs, PAPER_EPISODES, notes=findings_notes())))
 # | episodes per run | not stated for Mountain Car | 1,000 | 1,000 |
 # | what a curve point is | "average cumulative external reward for each episode" | a noise-free test episode after every training episode | the same |
 # | how Table II was computed | "average cumulative reward per episode", no more | not in the code | each run's mean test return over its episodes, then mean ± std across runs (section 8.6 tries other readings) |
-# | seeds | not given | none set | seeds 0–9 for each agent; every run is reproducible |
+# | seeds | not given | none set | seeds 0–9 for each agent (the paper's ten), more seeds beyond; every run is reproducible |
 # | numerics | not given | PyTorch, float32 | PyTorch 2.13 on CPU, float32, the update compiled with `torch.compile` |
 #
 # The runs count (10 per agent), the actor's and critic's learning rates ($10^{-4}$ and $2\cdot10^{-4}$),
@@ -149,7 +157,7 @@ display(Markdown(key_findings(runs, PAPER_EPISODES, notes=findings_notes())))
 # (`identity_differences`: a baseline's file may name a forward-model rate, which a baseline never reads).
 
 # %%
-for r in runs + more_baselines:
+for r in runs:
     changed = identity_differences(r.config, preset(ENV, r.config.agent, seed=r.config.seed))
     assert not changed, f"{r.config.agent} seed {r.config.seed} differs from the preset: {changed}"
 assert {r.config.negative_estimate for r in runs if r.config.agent in ("meta_critic", "gated")} <= {"signed"}
@@ -479,37 +487,33 @@ print(f"highest Table II mean: ours {AGENT_LABELS[our_best]}, the paper's {AGENT
 #   ten can differ a lot. Section 8.9 asks that question of the baseline with ten more runs.
 
 # %% [markdown]
-# ## 8.9 Twenty baseline runs
+# ## 8.9 The paper's ten seeds, and the seeds after them
 #
-# Our baseline follows the authors' code in every setting, yet its ten runs score far below the paper's
-# 56.4 ± 16.6. Is that our seeds or the code? Ten more baseline runs, seeds 10–19, trained with
-# `minimm replicate mountaincar --agents baseline --seeds 10-19 --out book/results/mountaincar-baseline-seeds10-19`,
-# answer part of it: if seeds 10–19 score like seeds 0–9, the gap is not a bad draw of ten seeds. The cell
-# compares the two sets (two-sided Welch test) and puts the paper's mean beside the interval of all twenty.
+# The paper ran ten runs per agent; the grid holds more seeds of every agent (seeds 10 and up), trained
+# with the same command and the same code. If seeds 10 and up scored like seeds 0–9, the gap to the paper
+# is not a bad draw of ten seeds. The cell compares the two sets of each agent (two-sided Welch test) and
+# sets the paper's mean beside the interval of all of them, with Welch's test from the paper's summary.
 
 # %%
-scores20, extra = twenty_baselines()
-first_ten = np.array([run_score(r) for r in runs if r.config.agent == "baseline" and r.complete])
-print(f"baseline seeds 0-9: {len(first_ten)} finished runs, mean {first_ten.mean():.1f} ± {first_ten.std(ddof=1):.1f}")
-if extra >= 2:
-    second = scores20[len(first_ten):]
-    print(f"baseline seeds 10-{9 + extra}: {extra} finished runs, mean {second.mean():.1f} ± {second.std(ddof=1):.1f}")
-    same = welch_t_test(first_ten, second, alternative="two-sided")
-    print(f"the two sets, two-sided Welch test: t = {same.statistic:.2f}, p = {same.p_value:.2g}")
-    low, high = bootstrap_ci(scores20)
-    test = scipy_stats.ttest_1samp(scores20, PAPER_TABLE_II[ENV]["baseline"][0])
-    print(f"all {len(scores20)}: mean {scores20.mean():.1f} [95 % bootstrap interval {low:.1f}, {high:.1f}]; "
-          f"against the paper's 56.4: t = {test.statistic:.2f}, p = {test.pvalue:.2g}")
-else:
-    running = len(more_baselines)
-    print(f"seeds 10-19: {extra} finished of {running} started; the comparison needs at least two finished runs")
+for kind, members in by_agent.items():
+    done = [r for r in members if r.complete]
+    first = np.array([run_score(r) for r in done if r.config.seed < PAPER_RUNS[ENV]])
+    later = np.array([run_score(r) for r in done if r.config.seed >= PAPER_RUNS[ENV]])
+    line = f"{AGENT_LABELS[kind]:18s} seeds 0-9: {first.mean():5.1f} ± {first.std(ddof=1):4.1f}"
+    if len(later) >= 2:
+        same = welch_t_test(first, later, alternative="two-sided")
+        every = np.concatenate([first, later])
+        low, high = bootstrap_ci(every)
+        line += (f"; seeds 10+: {later.mean():5.1f} ± {later.std(ddof=1):4.1f} ({len(later)} runs; the two sets, "
+                 f"Welch p = {same.p_value:.2f}); all {len(every)}: [{low:.1f}, {high:.1f}], the paper's "
+                 f"{PAPER_TABLE_II[ENV][kind][0]}: Welch p = {paper_welch(every, kind):.2g}")
+    print(line)
 
 # %% [markdown]
-# What to look at: the Welch p-value says whether the second ten could come from the same distribution as
-# the first (a large p: nothing tells them apart); the last line whether the paper's baseline mean is a
-# plausible mean for runs like ours. A paper's mean far outside an interval of twenty runs points away from
-# our seeds, towards what the paper's runs did differently (unseeded, an older gym) or towards another
-# reading of Table II (section 8.6).
+# What to look at: the first Welch p-value says whether the later seeds could come from the same
+# distribution as the first ten (a large p: nothing tells them apart); the last whether the paper's mean is
+# a plausible mean for runs like ours. Chapter {doc}`8b <08b_mountaincar_gap>` takes the gap apart: the
+# hypotheses the authors' repository suggests, each tested with a grid, and what a run's life is made of.
 #
 # ## 8.10 The ablation: a maximal surprise for a negative estimate
 #
@@ -556,8 +560,9 @@ print(format_table([r for r in clamp_runs]))
 #   size printed in section 8.7 can be detected; the verdicts say which claims these runs support.
 # - A Mountain Car score is mostly the share of test episodes that reach the goal; the runs of one agent
 #   split into those that find it and those that do not, and that split explains the spread.
-# - Twenty baseline runs say whether our low baseline is a draw of seeds (section 8.9); the clamp ablation
-#   shows what paying a maximal surprise for a negative estimate does (section 8.10).
+# - More seeds of every agent say whether our low scores are a draw of seeds (section 8.9; chapter 8b takes
+#   the gap apart); the clamp ablation shows what paying a maximal surprise for a negative estimate does
+#   (section 8.10).
 
 # %% [markdown]
 # ## Exercises

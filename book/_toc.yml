@@ -15,6 +15,7 @@ parts:
       - file: 07_visual_analysis
       - file: compare_agents
       - file: 08_mountaincar
+      - file: 08b_mountaincar_gap
       - file: 09_lunarlander
       - file: 10_halfcheetah
       - file: 12_conclusions

@@ -1,0 +1,451 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 8b. What Mountain Car's gap is made of
+#
+# Chapter {doc}`8 <08_mountaincar>` ends with a gap: every agent's Mountain Car score is below the paper's,
+# by 20 to 50 points, for all four agents alike. Before this chapter, the gap had two candidate causes
+# ruled out. The protocol of the authors' Mountain Car script (24 April – 30 June 2020) matches ours point
+# by point: the 999-step limit treated as terminal, one noise-free test episode after each training
+# episode, the Ornstein–Uhlenbeck noise reset to μ, actions clipped by the environment only, no reward
+# scaling, one update per step once the buffer holds more than 64 transitions. And the update equals an
+# agent written the authors' way (`minimm.reference`) to $10^{-10}$. Two more explanations are also
+# excluded: keeping the state in float64 as the 2020 gym did changes the outcome of none of 80,000
+# episodes, and chance alone is too unlikely (section 8b.1).
+#
+# This chapter tests the other explanations the authors' repository suggests, one grid each, and looks at
+# what a Mountain Car run's life is made of:
+#
+# - **H1, the code before 24 April 2020**: 400-300 networks, other episode budgets, and another surprise
+#   (the settings appendix lists that era);
+# - **H2, a patched environment**: the 2020 scripts call `env.set_state`, which stock Mountain Car lacks;
+# - **H3, another statistic, or a subset of the runs**: which selection of our runs looks like the paper's;
+# - **H4, minibatches without replacement**, as the code's `random.sample` drew them.
+#
+# Every grid was trained from the command line; this chapter only reads `book/results/`.
+#
+# **Learning objectives.** After this chapter you can
+#
+# - turn a suspicion about a paper's numbers into a hypothesis with a grid that can reject it;
+# - describe an RL run by its life (found the goal, kept it, lost it, never found it) and compare agents on
+#   that exploration endpoint with a Kaplan–Meier curve, a log-rank test and Fisher's exact test;
+# - say how many runs a claim needs before it can be decided.
+
+# %%
+import numpy as np
+import matplotlib.pyplot as plt
+from IPython.display import Markdown, display
+from scipy import stats
+
+from minimm.analysis import claims, format_claims, format_table, run_score, table
+from minimm.config import ERAS, format_preset_differences
+from minimm.endpoints import LIVES, compare_first_success, first_success_curve, run_life
+from minimm.paper import AGENT_LABELS, PAPER_RUNS, PAPER_TABLE_II
+from minimm.results import book_results, load_experiment
+from minimm.statistics import bootstrap_ci, detectable_difference, welch_t_test
+
+ENV = "mountaincar"
+PAPER = PAPER_TABLE_II[ENV]
+KINDS = ("baseline", "forward_model", "meta_critic", "gated")
+
+
+def finished(folder):
+    """The finished runs in a committed results folder (none if the folder is absent), and how many of its
+    runs are still training."""
+    path = book_results(folder)
+    runs = load_experiment(path) if path.is_dir() else []
+    done = [r for r in runs if r.complete]
+    return done, len(runs) - len(done)
+
+
+def by_kind(runs):
+    return {k: sorted((r for r in runs if r.config.agent == k), key=lambda r: r.config.seed) for k in KINDS
+            if any(r.config.agent == k for r in runs)}
+
+
+main_runs, main_training = finished(ENV)
+grid = by_kind(main_runs)
+first_ten = by_kind([r for r in main_runs if r.config.seed < PAPER_RUNS[ENV]])
+N = {k: len(v) for k, v in grid.items()}
+print(f"{ENV}: {len(main_runs)} finished runs ({', '.join(f'{AGENT_LABELS[k]} {n}' for k, n in N.items())}), "
+      f"{main_training} still training")
+print(format_preset_differences([r.config for r in main_runs]))
+assert all(len(v) == PAPER_RUNS[ENV] for v in first_ten.values()), "the paper's ten seeds 0-9 must all be there"
+
+# %% [markdown]
+# ## 8b.1 The gap, at ten runs and at all of them
+#
+# The paper ran ten runs per agent; the main grid now holds seeds 0 to 29 as they finish, so Table II can
+# be read at the paper's ten (seeds 0–9, the same files) and at every finished run. Beside each of our
+# means: the paper's, and Welch's two-sample test of the two means from the summaries alone (the paper's
+# mean, standard deviation and ten runs), because the paper's mean is itself a mean of ten noisy runs, not a
+# known constant.
+
+# %%
+def gap_rows(groups):
+    rows = []
+    for k, members in groups.items():
+        scores = np.array([run_score(r) for r in members])
+        low, high = bootstrap_ci(scores)
+        p_mean, p_std = PAPER[k]
+        welch = stats.ttest_ind_from_stats(scores.mean(), scores.std(ddof=1), len(scores), p_mean, p_std,
+                                           PAPER_RUNS[ENV], equal_var=False)
+        rows.append(dict(kind=k, n=len(scores), mean=scores.mean(), std=scores.std(ddof=1), low=low, high=high,
+                         paper=p_mean, paper_std=p_std, p=welch.pvalue))
+    return rows
+
+
+def gap_table(rows):
+    lines = ["| agent | runs | ours | 95 % CI | paper | Welch p (two-sided) |", "|---|---:|---:|---:|---:|---:|"]
+    for row in rows:
+        lines.append(f"| {AGENT_LABELS[row['kind']]} | {row['n']} | {row['mean']:.1f} ± {row['std']:.1f} | "
+                     f"[{row['low']:.1f}, {row['high']:.1f}] | {row['paper']:.1f} ± {row['paper_std']:.1f} | "
+                     f"{row['p']:.2g} |")
+    return "\n".join(lines)
+
+
+ten_rows, all_rows = gap_rows(first_ten), gap_rows(grid)
+display(Markdown("**Seeds 0–9, the paper's ten runs per agent**\n\n" + gap_table(ten_rows)))
+display(Markdown(f"**Every finished run (seeds 0–{max(r.config.seed for r in main_runs)})**\n\n" + gap_table(all_rows)))
+below = [row for row in all_rows if row["high"] < row["paper"]]
+
+# %% [markdown]
+# What to look at: the last column. A small p says our runs and the paper's are unlikely to be samples of
+# one distribution of scores. The sentence below is computed from the second table.
+
+# %%
+display(Markdown(
+    f"With every finished run, the paper's mean lies above our 95 % interval for {len(below)} of the "
+    f"{len(all_rows)} agents; Welch's p against the paper's summary is "
+    + ", ".join(f"{row['p']:.1g} ({AGENT_LABELS[row['kind']]}, {row['n']} runs)" for row in all_rows) + "."))
+
+# %% [markdown]
+# **Chance alone?** If our baseline runs and the paper's came from one distribution, how often would ten of
+# ours, drawn at random, average as much as the paper's 56.4? The cell draws 200,000 sets of ten from our
+# baseline scores (without replacement).
+
+# %%
+rng = np.random.default_rng(0)
+base = np.array([run_score(r) for r in grid["baseline"]])
+draws = np.array([rng.choice(base, PAPER_RUNS[ENV], replace=False).mean() for _ in range(200_000)])
+chance = (draws >= PAPER["baseline"][0]).mean()
+best_ten = np.sort(base)[-PAPER_RUNS[ENV]:].mean()
+print(f"{len(base)} baseline runs; sets of ten averaging at least {PAPER['baseline'][0]}: "
+      f"{chance:.2g} of 200,000; the best ten of all average {best_ten:.1f}")
+chance_words = (f"no set of ten of our {len(base)} baseline runs reaches the paper's baseline mean (the best ten "
+                f"average {best_ten:.1f})" if best_ten < PAPER["baseline"][0] else
+                f"sets of ten of our baseline runs reach the paper's baseline mean {chance:.2g} of the time")
+
+# %% [markdown]
+# **A seed fixes the random numbers, not the outcome.** Baseline seeds 10–19 were also trained in a
+# population of baselines only (`book/results/mountaincar-baseline-seeds10-19`). Such a population runs
+# other compiled kernels (chapter {doc}`6 <06_population>`), so the same seed's run differs from its twin in
+# the main grid only in the last bits of float32 rounding, from the first update on. The cell puts the twins
+# side by side.
+
+# %%
+twins, _ = finished("mountaincar-baseline-seeds10-19")
+twin_of = {r.config.seed: run_score(r) for r in twins}
+pairs = [(run_score(r), twin_of[r.config.seed]) for r in grid["baseline"] if r.config.seed in twin_of]
+for (here, there), seed in zip(pairs, sorted(twin_of)):
+    print(f"seed {seed}: {here:6.1f} in the main grid, {there:6.1f} among baselines only")
+if len(pairs) > 2:
+    here, there = np.array(pairs).T
+    r_twins = np.corrcoef(here, there)[0, 1]
+    differ = int(np.sum(np.abs(here - there) > 10))
+    display(Markdown(f"Of {len(pairs)} twin runs, {differ} differ by more than 10 points; the correlation of twin "
+                     f"scores is {r_twins:.2f}, and the two sets of ten average {here.mean():.1f} and "
+                     f"{there.mean():.1f}. Which run of a seed escapes the trap is decided by rounding: a gap of "
+                     "tens of points between two sets of ten runs needs no code difference to explain it, but a "
+                     "gap of the whole distribution, as section 8b.1 measures, does."))
+
+# %% [markdown]
+# ## 8b.2 A run's life
+#
+# A Mountain Car test return is mostly a count: an episode that reaches the flag is worth about 100 minus
+# the pushing, one that does not is worth 0 (standing still) down to −100 (pushing in vain). So a run's
+# score mostly says how early it found the goal and whether it kept finding it. `minimm.endpoints` calls a
+# test episode that ends before its 999th step a **success** (the goal is the only early end), and sorts a
+# run by its last 100 test episodes: **solved** (at least 90 % successes), **collapsed** (it succeeded once,
+# but at most 10 % of its last episodes do), **unsettled** (in between) or **never** (no success at all:
+# the idle trap). These definitions are fixed in advance for every grid of the book, so that they cannot be
+# tuned to a result.
+
+# %%
+lives = {k: [run_life(r) for r in members] for k, members in grid.items()}
+lines = ["| agent | runs | " + " | ".join(LIVES) + " | mean score of the solved |", "|---|---:|" + "---:|" * (len(LIVES) + 1)]
+for k, members in grid.items():
+    solved = [run_score(r) for r, life in zip(members, lives[k]) if life == "solved"]
+    lines.append(f"| {AGENT_LABELS[k]} | {len(members)} | " + " | ".join(str(lives[k].count(x)) for x in LIVES)
+                 + (f" | {np.mean(solved):.1f} |" if solved else " | – |"))
+display(Markdown("\n".join(lines)))
+
+# %%
+fig, axes = plt.subplots(1, 4, figsize=(13, 3), sharey=True)
+examples = {}
+for k, members in grid.items():
+    for r, life in zip(members, lives[k]):
+        examples.setdefault(life, (k, r))
+for ax, life in zip(axes, LIVES):
+    if life in examples:
+        k, r = examples[life]
+        ax.plot(r.records["test_return"], lw=0.6, color="0.3")
+        ax.set_title(f"{life}: {AGENT_LABELS[k]}, seed {r.config.seed}", fontsize=9)
+    ax.set_xlabel("episode")
+axes[0].set_ylabel("test return")
+plt.tight_layout()
+plt.show()
+
+# %% [markdown]
+# What to look at: one run of each life, its raw test returns. A solved run jumps from about 0 to about 90
+# and stays; a collapsed one finds the goal and then settles back on standing still or pushing in vain; a
+# run that never succeeds stays near 0 (idle) or below (pushing).
+#
+# **The exploration endpoint.** The paper's hypothesis is that intrinsic motivation helps the agent escape
+# the trap. That is a statement about the first success, not about the mean return, so it gets its own
+# test: the share of runs that ever succeed (Fisher's exact test, one-sided) and how soon they first do (a
+# Kaplan–Meier curve of the runs not yet successful, and a one-sided log-rank test), each motivated agent
+# against the baseline. This endpoint was chosen after chapter 8 printed the counts on the first ten seeds;
+# on those seeds it is exploratory. Seeds 10–29 are a fresh test of it.
+
+# %%
+fig, ax = plt.subplots(figsize=(7, 3.8))
+for k, members in grid.items():
+    episodes, share = first_success_curve(members)
+    ax.step(np.r_[0, episodes, 1000], np.r_[1.0, share, share[-1] if len(share) else 1.0], where="post",
+            label=f"{AGENT_LABELS[k]} ({len(members)} runs)")
+ax.set_xlabel("episode")
+ax.set_ylabel("share of runs without a success yet")
+ax.set_title("first success in a test episode (Kaplan–Meier)")
+ax.legend(fontsize=8)
+plt.tight_layout()
+plt.show()
+
+
+def endpoint_lines(groups, label):
+    out = []
+    for k in ("forward_model", "meta_critic", "gated"):
+        if k in groups and "baseline" in groups:
+            c = compare_first_success(groups[k], groups["baseline"])
+            out.append(f"- {AGENT_LABELS[k]} against the baseline ({label}): {c.succeeded[0]} of {c.runs[0]} runs "
+                       f"ever succeed against {c.succeeded[1]} of {c.runs[1]} (Fisher p = {c.share_p:.2g}); "
+                       f"sooner by the log-rank test p = {c.logrank_p:.2g}")
+    return out
+
+
+fresh = by_kind([r for r in main_runs if r.config.seed >= PAPER_RUNS[ENV]])
+display(Markdown("\n".join(endpoint_lines(first_ten, "seeds 0–9, exploratory") + endpoint_lines(fresh, "seeds 10 and up, confirmatory")
+                           if fresh else endpoint_lines(first_ten, "seeds 0–9, exploratory"))))
+
+# %% [markdown]
+# What to look at: the curves' heights at episode 1,000 (the runs that never found the goal) and how fast
+# each falls. The lines under the figure are the tests, on the exploratory seeds and on the fresh ones.
+
+# %% [markdown]
+# ## 8b.3 H3: which of our runs look like the paper's?
+#
+# The paper's gated agent scored 82.9 ± 6.2 over ten runs. The order statistics of our runs say which
+# selection of them would look like that: for each agent, the mean and standard deviation of our best $k$
+# runs, and the largest $k$ whose mean still reaches the paper's.
+
+# %%
+h3 = []
+for k, members in grid.items():
+    scores = np.sort([run_score(r) for r in members])[::-1]
+    top = [scores[:j].mean() for j in range(1, len(scores) + 1)]
+    reach = max((j for j in range(1, len(scores) + 1) if top[j - 1] >= PAPER[k][0]), default=0)
+    spread = scores[:reach].std(ddof=1) if reach > 1 else float("nan")
+    h3.append((k, len(scores), reach, spread))
+    print(f"{AGENT_LABELS[k]:18s} the best {reach} of {len(scores)} runs average at least the paper's {PAPER[k][0]}"
+          + (f" (their std {spread:.1f}, the paper's {PAPER[k][1]})" if reach > 1 else "")
+          + f"; the best ten average {scores[:10].mean():.1f} ± {scores[:10].std(ddof=1):.1f}")
+
+# %% [markdown]
+# Other readings of all the runs (training returns, the last tenth, the smoothed curve) are in chapter 8,
+# section 8.6: none reaches the paper's level. What does is keeping only the best runs, and only for some
+# agents. That is a description, not an accusation: the paper says nothing about discarding runs, and its
+# §IV says network sizes were varied, so Table II may come from runs of several settings (H1 tests the one
+# other setting the repository records).
+
+# %% [markdown]
+# ## 8b.4 H4: minibatches without replacement
+#
+# The code drew each minibatch with Python's `random.sample`, 64 distinct transitions; minimm draws with
+# replacement (`replay_sampling="replacement"`). With 10,000 transitions about one minibatch in five holds a
+# repeated row, so a large effect is not expected, but the grid settles it: 20 baseline runs with
+# `--replay-sampling distinct`, against the 20 baseline runs of seeds 0–19 of the main grid.
+
+# %%
+def compare_grid(folder, kind, against, label):
+    """One sentence: the runs of ``folder`` (agent ``kind``) against ``against``'s scores."""
+    runs, training = finished(folder)
+    ours = [r for r in runs if r.config.agent == kind]
+    if len(ours) < 2:
+        return f"- {label}: {len(ours)} runs finished, {training} still training: not yet testable."
+    a = np.array([run_score(r) for r in ours])
+    b = np.array([run_score(r) for r in against])
+    low, high = bootstrap_ci(a)
+    two_sided = welch_t_test(a, b, "two-sided").p_value
+    paper = PAPER[kind]
+    to_paper = stats.ttest_ind_from_stats(a.mean(), a.std(ddof=1), len(a), paper[0], paper[1], PAPER_RUNS[ENV],
+                                          equal_var=False).pvalue
+    lives_here = [run_life(r) for r in ours]
+    return (f"- {label}: {len(a)} runs score {a.mean():.1f} ± {a.std(ddof=1):.1f} [{low:.1f}, {high:.1f}], against "
+            f"{b.mean():.1f} for the {len(b)} runs it is compared with (difference {a.mean() - b.mean():+.1f}, Welch "
+            f"p = {two_sided:.2g} two-sided, detectable difference {detectable_difference(a, b):.0f}); "
+            f"the paper's {paper[0]} is {'inside' if low <= paper[0] <= high else 'outside'} its interval "
+            f"(Welch p = {to_paper:.2g}); {lives_here.count('never')} of its runs never succeed"
+            + (f" ({training} still training)" if training else "") + ".")
+
+
+baselines_0_19 = [r for r in grid["baseline"] if r.config.seed < 20]
+display(Markdown(compare_grid("mountaincar-hypotheses/h4-distinct-minibatches", "baseline", baselines_0_19,
+                              "H4, distinct minibatches")))
+
+# %% [markdown]
+# ## 8b.5 H1: the code of 10 April 2020
+#
+# Until commit `8184426` the script's actor and critic had 400 and 300 units, its baseline ran 500
+# episodes (seven trials), and its gated agent 1,000 episodes (nine trials) on another surprise,
+# $\max(\tanh e, \exp\lvert e - \tilde e\rvert - 1)$, with no threshold. `preset(env, agent,
+# era="2020-04-10")` holds those settings; the grid trains ten runs of the baseline and of the gated
+# agent with them. Each run is compared with the main grid's runs of its agent, over each run's own episodes
+# (so the era's 500 baseline episodes against the preset's 1,000).
+
+# %%
+print({agent: settings for agent, settings in ERAS["2020-04-10"][ENV].items()})
+display(Markdown("\n".join([
+    compare_grid("mountaincar-hypotheses/h1-april-2020", "baseline", grid["baseline"], "H1, baseline at 400-300"),
+    compare_grid("mountaincar-hypotheses/h1-april-2020", "gated", grid["gated"], "H1, gated at 400-300 (variant B)")])))
+
+# %% [markdown]
+# ## 8b.6 H2: a patched environment
+#
+# The visualisers of the 2020 Mountain Car script, and from 24 April its gated agent's training loop
+# (`visualize_metalearner_model`, called after every test episode), call `env.set_state(s)`. Reading the
+# 2020 gym release (gym 0.17.3, `gym/envs/classic_control/continuous_mountain_car.py`) settles two
+# questions:
+#
+# - **`set_state` does not exist there**, nor in `gym.Env` or the `TimeLimit` wrapper (only the MuJoCo
+#   environments define one). The gated script as committed would stop with an `AttributeError` after its
+#   first test episode, so its runs were made with a patched environment or with the visualiser switched
+#   off; the repository holds neither.
+# - **The dynamics and the reward are gymnasium 1.4's, line for line**: the same force, gravity term,
+#   clipping of speed and position, goal test ($x \ge 0.45$, $v \ge 0$), +100 at the goal, $-0.1\,a^2$ on the
+#   unclipped action, start in $[-0.6, -0.4]$ at rest, 999-step limit. The one difference is that gym 0.17.3
+#   keeps the state in float64 where gymnasium rounds it to float32 after every step: the difference
+#   already tested and rejected (0 of 80,000 episodes change outcome).
+#
+# What `set_state` could change is limited by where it is called: after the test episode and before the
+# next training episode's `env.reset()`, which sets the state and the time limit's counter afresh. Whatever
+# the patch set, the next episode started from `reset`. **H2 is rejected as a cause of the gap**, with one
+# thing left unknowable: what else a patched environment changed.
+
+# %% [markdown]
+# ## 8b.7 The claim "gated best", at every finished run
+#
+# The paper's claim is that the gated agent is the best of the four. With every finished run per agent:
+
+# %%
+found = [c for c in claims(main_runs) if c.environment == ENV]
+print(format_claims(found))
+
+
+def word(comparison, alpha=0.05):
+    """supported, opposite (significant) or inconclusive: the sign of a difference alone decides nothing."""
+    return ("supported" if comparison.p_value < alpha else
+            "opposite (significant)" if comparison.p_reverse < alpha else "inconclusive")
+
+
+verdicts = {c.other: word(c) for c in found[0].comparisons} if found else {}
+claim_word = ("supported" if verdicts and all(v == "supported" for v in verdicts.values()) else
+              "opposite (significant)" if any(v == "opposite (significant)" for v in verdicts.values()) else
+              "inconclusive")
+print("in three words, comparison by comparison:", {AGENT_LABELS[k]: v for k, v in verdicts.items()})
+gated = np.array([run_score(r) for r in grid["gated"]])
+needed = {}
+for k in ("baseline", "forward_model", "meta_critic"):
+    other = np.array([run_score(r) for r in grid[k]])
+    delta = gated.mean() - other.mean()
+    pooled = np.sqrt((gated.var(ddof=1) + other.var(ddof=1)) / 2)
+    # runs per agent for a one-sided test at 5 % to see this difference with probability 0.8 (normal approx.)
+    needed[k] = int(np.ceil(2 * ((stats.norm.ppf(0.95) + stats.norm.ppf(0.8)) * pooled / delta) ** 2)) if delta > 0 else None
+    print(f"gated - {AGENT_LABELS[k]}: {delta:+.1f}; "
+          + (f"runs per agent to detect it with power 0.8: {needed[k]}" if delta > 0 else "the gated agent is not ahead"))
+
+# %% [markdown]
+# ## 8b.8 What we now know, and what we do not
+#
+# The summary below is generated from the cells above.
+
+# %%
+def summary():
+    gated_row = next(row for row in all_rows if row["kind"] == "gated")
+    worst = max(all_rows, key=lambda row: row["p"])
+    never_base = lives["baseline"].count("never")
+    never_mot = sum(lives[k].count("never") for k in grid if k != "baseline")
+    n_mot = sum(N[k] for k in grid if k != "baseline")
+    lines = [
+        f"- **The gap is real.** With {min(N.values())}–{max(N.values())} runs per agent, the largest Welch p "
+        f"against the paper's summaries is {worst['p']:.2g} ({AGENT_LABELS[worst['kind']]}); {chance_words}.",
+        f"- **Escaping the trap.** {never_base} of {N['baseline']} baseline runs never reach the goal, against "
+        f"{never_mot} of {n_mot} motivated runs: the paper's hypothesis that motivation helps exploration, on "
+        f"the endpoint that measures it (section 8b.2, with its tests).",
+        f"- **H3.** Our best runs look like the paper's: " + "; ".join(
+            f"{AGENT_LABELS[k]}: the best {reach} of {n}" for k, n, reach, _ in h3) + " average at least its mean.",
+        f"- **The gated agent** scores {gated_row['mean']:.1f} [{gated_row['low']:.1f}, {gated_row['high']:.1f}]; "
+        f"the claim that it is best is **{claim_word}** ("
+        + ", ".join(f"against the {AGENT_LABELS[k]}: {v}" for k, v in verdicts.items()) + ")."
+        + ("" if not any(needed.values()) else " Deciding it at the observed differences would take about "
+           + ", ".join(f"{v} runs per agent against the {AGENT_LABELS[k]}" for k, v in needed.items() if v) + "."),
+        "- **Still unknown**: what a patched environment changed (H2), how Table II was computed, and whether the "
+        "paper's runs came from one setting.",
+    ]
+    return "\n".join(lines)
+
+
+display(Markdown(summary()))
+
+# %% [markdown]
+# ## Summary
+#
+# - A gap to a paper is a list of hypotheses, each with a grid that can reject it; this chapter's are the
+#   2020 code's earlier networks and reward (H1), its environment (H2), a selection of runs (H3) and its
+#   minibatches (H4).
+# - A Mountain Car run is mostly its first success and whether it keeps it; the exploration endpoint
+#   measures that directly, and it is where motivation shows an effect.
+# - Whether one agent is "best" needs far more runs than the paper's ten when runs are as spread as ours.
+#
+# ## Exercises
+#
+# ### Exercise 1: the idle trap by hand
+#
+# Write `never_reached(lengths, limit=999)`, which returns True when none of a run's test episode lengths
+# is below the limit (the run never reached the goal), and check it against `minimm.endpoints.run_life` on
+# every baseline run of the grid.
+
+# %%
+def never_reached(lengths, limit=999):
+    """True when no test episode length is below ``limit``: the run never reached the goal."""
+    raise NotImplementedError
+
+# %% tags=["solution", "hide-cell"]
+def never_reached(lengths, limit=999):
+    return not any(length < limit for length in lengths)
+
+# %% tags=["check"]
+for r in grid["baseline"]:
+    assert never_reached(r.records["test_length"]) == (run_life(r) == "never"), f"seed {r.config.seed}"
+assert never_reached([999, 999]) and not never_reached([999, 400])
+print("never_reached agrees with run_life on every baseline run")
