@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
+import signal
 import sys
 import typing
 from pathlib import Path
@@ -48,6 +50,35 @@ def parse_agents(text: str) -> list[str]:
     if unknown:
         raise argparse.ArgumentTypeError(f"unknown agent {unknown[0]!r}; expected one of {', '.join(agent_kinds())} or all")
     return agents
+
+
+def positive_int(text: str) -> int:
+    """An integer of at least 1 (workers, threads, runs, episodes, clusters)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def output_dir(text: str) -> Path:
+    """A folder results can be written to: not empty, not an existing file, and writable (itself or, where
+    it does not exist yet, its nearest existing parent). Checked here, before any work starts."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("the output folder is empty; name a folder")
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text} is a file, not a folder")
+    existing = path
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise argparse.ArgumentTypeError(f"{existing} is a file, so {text} cannot be a folder")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise argparse.ArgumentTypeError(f"{existing} is not writable")
+    return path
 
 
 def _pair(text: str) -> tuple[int, int]:
@@ -94,9 +125,9 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("env", choices=ENV_NAMES, help="environment")
     tr.add_argument("--agent", type=parse_agents, default=["gated"], help="agent kind(s), comma-separated, or all (default gated)")
     tr.add_argument("--seeds", type=parse_seeds, default=[0], help="seeds, e.g. 0-9 or 1,3,5 (default 0)")
-    tr.add_argument("--episodes", type=int, default=None, help="training episodes per run (default: the preset's)")
-    tr.add_argument("--out", type=Path, default=None, help="experiment directory (default runs/ENV)")
-    tr.add_argument("--threads", type=int, default=1, help="torch threads (default 1: one core per process is fastest)")
+    tr.add_argument("--episodes", type=positive_int, default=None, help="training episodes per run (default: the preset's)")
+    tr.add_argument("--out", type=output_dir, default=None, help="experiment directory (default runs/ENV)")
+    tr.add_argument("--threads", type=positive_int, default=1, help="torch threads (default 1: one core per process is fastest)")
     tr.add_argument("--era", choices=tuple(ERAS), default=None,
                     help="the settings of an earlier version of the authors' code (e.g. 2020-04-10: 400-300 networks)")
     tr.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -104,15 +135,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     rp = sub.add_parser("replicate", help="run the paper's grid (agents × seeds) for ENV in parallel, resuming what DIR holds")
     rp.add_argument("env", choices=ENV_NAMES, help="environment")
-    rp.add_argument("--runs", type=int, default=None, help="seeds per agent (default: the paper's 10, 5, 5)")
+    rp.add_argument("--runs", type=positive_int, default=None, help="seeds per agent (default: the paper's 10, 5, 5)")
     rp.add_argument("--seeds", type=parse_seeds, default=None,
                     help="the seeds of every agent instead of 0..RUNS-1, e.g. 10-19 (more runs in a folder of their own)")
-    rp.add_argument("--episodes", type=int, default=None, help="training episodes per run (default: the paper's)")
+    rp.add_argument("--episodes", type=positive_int, default=None, help="training episodes per run (default: the paper's)")
     rp.add_argument("--agents", type=parse_agents, default=None, help="agent kinds, comma-separated (default: the paper's)")
     rp.add_argument("--era", choices=tuple(ERAS), default=None,
                     help="the settings of an earlier version of the authors' code (e.g. 2020-04-10: 400-300 networks, "
                          "its episodes per agent, the gated agent's exp surprise)")
-    rp.add_argument("--workers", type=int, default=None,
+    rp.add_argument("--workers", type=positive_int, default=None,
                     help="worker processes, or with --backend ray populations (default: one per core; "
                          "with Ray one per CPU of the cluster, at most one run each). Once the runs' "
                          "episode lengths drift apart, as many as there are runs finishes sooner: "
@@ -132,7 +163,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--restart-unresumable", action="store_true",
                     help="start again an unfinished run whose checkpoint is lost (its records moved to "
                          "DIR/unresumable/), instead of stopping with an error")
-    rp.add_argument("--out", type=Path, default=None, help="experiment directory (default book/results/ENV)")
+    rp.add_argument("--out", type=output_dir, default=None, help="experiment directory (default book/results/ENV)")
     rp.add_argument("--quiet", action="store_true", help="no progress bar")
     add_config_flags(rp)
 
@@ -150,8 +181,8 @@ def build_parser() -> argparse.ArgumentParser:
     st = sub.add_parser("stateset", help="build the visual analysis tool's state set of ENV into DIR/stateset.npz "
                         "(Mountain Car: a grid; others: k-means over a recorded baseline run, and its t-SNE)")
     st.add_argument("env", choices=ENV_NAMES, help="environment")
-    st.add_argument("--out", type=Path, required=True, help="experiment directory that will hold stateset.npz")
-    st.add_argument("--clusters", type=int, default=None, help="k-means clusters (default 500; the paper used 2000)")
+    st.add_argument("--out", type=output_dir, required=True, help="experiment directory that will hold stateset.npz")
+    st.add_argument("--clusters", type=positive_int, default=None, help="k-means clusters (default 500; the paper used 2000)")
     st.add_argument("--episodes", type=int, default=None,
                     help="baseline training episodes to record (default 40 for lunarlander, 10 for halfcheetah)")
     st.add_argument("--seed", type=int, default=0, help="seed of the recorded baseline run and of k-means (default 0)")
@@ -185,8 +216,23 @@ def cmd_train(args: argparse.Namespace) -> int:
     configs = [preset(args.env, agent, era=args.era, seed=seed, **overrides) for agent in args.agent for seed in args.seeds]
     out = args.out if args.out is not None else Path("runs") / args.env
     trainer = Trainer(configs, out=out, progress=not args.quiet)
-    runs = trainer.run()
+    stopped: list[int] = []
+
+    def on_sigterm(signum: int, frame: Any) -> None:  # `kill`, `timeout`: stop as Ctrl-C does, checkpointed
+        stopped.append(signum)
+        trainer.request_stop()
+
+    previous = signal.signal(signal.SIGTERM, on_sigterm)
+    try:
+        runs = trainer.run()
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        trainer.close()
     print(f"results in {out}")
+    if stopped:
+        print("minimm: stopped by SIGTERM; every run is checkpointed at its last episode end: run the same "
+              "command again to resume", file=sys.stderr)
+        return 128 + signal.SIGTERM
     print(format_table(runs))
     return 0
 

@@ -8,6 +8,8 @@ overridden from code (``preset("mountaincar", "gated", lr_actor=3e-4)``) or from
 from __future__ import annotations
 
 import dataclasses
+import math
+import numbers
 import typing
 from collections import Counter
 from dataclasses import dataclass, field, fields
@@ -104,6 +106,7 @@ class Config:
         "the state set (visual analysis tool; 0: never)", default=0)
 
     def __post_init__(self) -> None:
+        self._check_types()
         if self.env not in ENV_NAMES:
             raise ValueError(f"unknown environment {self.env!r}; expected one of {', '.join(ENV_NAMES)}")
         if self.agent not in agent_kinds():
@@ -133,6 +136,33 @@ class Config:
             raise ValueError(f"checkpoint_every must be >= 0, got {self.checkpoint_every}")
         if self.snapshot_every < 0:
             raise ValueError(f"snapshot_every must be >= 0, got {self.snapshot_every}")
+        if self.seed < 0:
+            raise ValueError(f"seed must be >= 0, got {self.seed}")
+        for name in ("sigma", "noise_sigma", "noise_theta"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+
+    def _check_types(self) -> None:
+        """Every field of the type it is declared with, and every number finite: the same errors from Python
+        as from the command line, before any work (a NaN rate would otherwise train an episode, then fail
+        to write its records)."""
+        for f in fields(self):
+            value, kind = getattr(self, f.name), _FIELD_KINDS[f.name]
+            if kind == "int" or (kind == "int?" and value is not None):
+                if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+                    raise ValueError(f"{f.name} must be an integer, got {value!r}")
+                setattr(self, f.name, int(value))  # a numpy integer, say, as the int its JSON needs
+            elif kind == "float":
+                if isinstance(value, bool) or not isinstance(value, numbers.Real):
+                    raise ValueError(f"{f.name} must be a number, got {value!r}")
+                if not math.isfinite(value):
+                    raise ValueError(f"{f.name} must be finite, got {value!r}")
+            elif kind == "bool" and not isinstance(value, bool):
+                raise ValueError(f"{f.name} must be true or false, got {value!r}")
+            elif kind == "pair":
+                if (not isinstance(value, (tuple, list))
+                        or any(isinstance(x, bool) or not isinstance(x, int) for x in value)):
+                    raise ValueError(f"{f.name} must be two integer layer sizes, got {value!r}")
 
     @property
     def uses_motivation(self) -> bool:
@@ -160,6 +190,23 @@ class Config:
             raise ValueError(f"unknown configuration fields {unknown}; known fields are {sorted(known)}")
         return cls(**{"negative_estimate": "clamp", **data})
 
+
+def _field_kind(annotation: Any) -> str:
+    """How :meth:`Config._check_types` checks a field of this (resolved) type."""
+    if annotation is bool:
+        return "bool"
+    if annotation is int:
+        return "int"
+    if annotation == (int | None):
+        return "int?"
+    if annotation is float:
+        return "float"
+    if annotation == tuple[int, int]:
+        return "pair"
+    return "other"  # strings: checked against their choices in __post_init__
+
+
+_FIELD_KINDS: dict[str, str] = {name: _field_kind(kind) for name, kind in typing.get_type_hints(Config).items()}
 
 #: Fields that do not change what a run computes: a stored run may be continued with other values.
 NON_IDENTITY_FIELDS: frozenset[str] = frozenset({"episodes", "compile", "checkpoint_every", "snapshot_every"})

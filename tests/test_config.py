@@ -59,6 +59,19 @@ def test_override_from_the_command_line():
     (dict(noise="pink"), "noise must be one of"),
     (dict(negative_estimate="abs"), "negative_estimate must be one of"),
     (dict(gamma=1.5), "gamma"),
+    (dict(lr_critic=float("inf")), "lr_critic must be finite, got inf"),
+    (dict(sigma=float("nan")), "sigma must be finite, got nan"),
+    (dict(eps_fm=float("nan")), "eps_fm must be finite"),
+    (dict(noise_sigma=float("nan")), "noise_sigma must be finite"),
+    (dict(noise_sigma=-0.1), "noise_sigma must be >= 0"),
+    (dict(seed="3"), "seed must be an integer, got '3'"),
+    (dict(seed=-1), "seed must be >= 0, got -1"),
+    (dict(episodes=1.5), "episodes must be an integer, got 1.5"),
+    (dict(episodes=True), "episodes must be an integer"),
+    (dict(compile="no"), "compile must be true or false, got 'no'"),
+    (dict(max_episode_steps=2.5), "max_episode_steps must be an integer"),
+    (dict(lr_actor="fast"), "lr_actor must be a number"),
+    (dict(actor_hidden=(40.5, 30)), "actor_hidden must be two integer layer sizes"),
 ])
 def test_invalid_configuration_is_a_clear_error(bad, match):
     with pytest.raises(ValueError, match=match):
