@@ -208,8 +208,10 @@ def _field_kind(annotation: Any) -> str:
 
 _FIELD_KINDS: dict[str, str] = {name: _field_kind(kind) for name, kind in typing.get_type_hints(Config).items()}
 
-#: Fields that do not change what a run computes: a stored run may be continued with other values.
-NON_IDENTITY_FIELDS: frozenset[str] = frozenset({"episodes", "compile", "checkpoint_every", "snapshot_every"})
+#: Fields that do not change what a run computes: a stored run may be continued with other values. ``compile``
+#: is not one of them: the compiled update rounds float32 differently from the eager one (the same algorithm,
+#: other last bits), so a run resumed with the other value would go on from other bits than it started on.
+NON_IDENTITY_FIELDS: frozenset[str] = frozenset({"episodes", "checkpoint_every", "snapshot_every"})
 
 #: Fields that may differ between the agents of one population (everything else is shared). The learning
 #: rates are per agent because the authors' code ran different ones for the agents of one environment.

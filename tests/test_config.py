@@ -127,8 +127,8 @@ def test_identity_differences_ignore_what_an_agent_kind_never_reads():
         "lr_fm": (1e-4, 2e-4), "negative_estimate": ("clamp", "signed")}
     assert identity_differences(preset("mountaincar", "meta_critic", negative_estimate="zero"),
                                 preset("mountaincar", "meta_critic")) == {"negative_estimate": ("zero", "signed")}
-    # the run's length and the speed switches never count
-    assert identity_differences(preset("mountaincar", "gated", episodes=3, compile=False), preset("mountaincar", "gated")) == {}
+    # the run's length and the checkpoint schedule never count (compile does: test_compile_is_part_of_a_runs_identity)
+    assert identity_differences(preset("mountaincar", "gated", episodes=3, checkpoint_every=4), preset("mountaincar", "gated")) == {}
 
 
 def test_format_preset_differences_names_each_changed_field_and_the_policy_of_eq_5():
@@ -189,3 +189,11 @@ def test_hypothesis_settings_default_to_the_preset_and_have_flags():
     assert identity_differences(preset("mountaincar", "forward_model", surprise="exp"), preset("mountaincar", "forward_model")) == {}
     assert identity_differences(preset("mountaincar", "gated", surprise="exp"), preset("mountaincar", "gated")) == {
         "surprise": ("exp", "ratio")}
+
+
+def test_compile_is_part_of_a_runs_identity():
+    """The compiled and the eager update differ in float32's last bits: resuming with the other is refused."""
+    assert identity_differences(preset("mountaincar", "gated", compile=False), preset("mountaincar", "gated")) == {
+        "compile": (False, True)}
+    assert identity_differences(preset("mountaincar", "gated", episodes=5, checkpoint_every=3),
+                                preset("mountaincar", "gated")) == {}

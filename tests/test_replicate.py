@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
+import torch
 
 import minimm
 import minimm.progress as progress_module
@@ -467,6 +468,10 @@ def test_regroup_keeps_runs_that_split_deals_alone_alone(tmp_path):
     assert [[c.seed for c in g] for g in regroup(grid3, 2)] == [[1], [0, 2]]
 
 
+@pytest.mark.xfail(torch.backends.cpu.get_cpu_capability() != "AVX512", strict=True,
+                   reason="measured: on an AVX2 CPU the eager update's float32 records of a run depend on its "
+                          "population's size, so regrouping changes their last bits (the compiled update's do not: "
+                          "test_compiled_records_do_not_depend_on_who_else_is_in_the_population)")
 def test_a_regrouped_grid_gives_the_records_of_populations_that_never_change(tmp_path):
     """Rounds change who shares a population and its size, not a run's records."""
     from minimm.trainer import train
@@ -490,9 +495,17 @@ def test_a_regrouped_grid_of_baselines_gives_the_records_of_the_code_before_regr
     replicate(grid, workers=2, progress=False, poll_s=0.1)
     assert json.loads((tmp_path / "experiment.json").read_text())["sessions"][0]["rounds"] >= 2
     records = {run_name(c): comparable(load_run(tmp_path / f"{run_name(c)}.json")) for c in grid.configs}
-    assert records["mountaincar-baseline-seed3"]["test_return"][-1] == -0.003951919280822922
+    # One golden per instruction set: PyTorch's kernels round float32 differently on AVX2 and AVX-512
+    # (tests/test_records_unchanged.py); both were computed by the code before regrouping.
+    golden = {"AVX512": (-0.003951919280822922, "db7e14077878f6c930d9f1da66188edb71c95d5312f367951c230fbf46f63a75"),
+              "AVX2": (-0.0039519193206768895, "a9c922e0d6bc14b89fc30e365f0f23fc83fcff2e96b525df9cef85f35e44f110")}
+    capability = torch.backends.cpu.get_cpu_capability()
+    if capability not in golden:
+        pytest.skip(f"no golden digest for a {capability} CPU")
+    last, expected = golden[capability]
+    assert records["mountaincar-baseline-seed3"]["test_return"][-1] == last
     digest = hashlib.sha256(json.dumps(records, sort_keys=True).encode()).hexdigest()
-    assert digest == "db7e14077878f6c930d9f1da66188edb71c95d5312f367951c230fbf46f63a75"
+    assert digest == expected
 
 
 def test_compiled_records_do_not_depend_on_who_else_is_in_the_population():

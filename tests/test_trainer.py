@@ -169,9 +169,9 @@ def test_cli_train_and_table(tmp_path, capsys):
     assert main(["table", str(out)]) == 0
     text = capsys.readouterr().out
     assert "gated" in text and "82.9 ± 6.2" in text  # the paper's value beside ours
-    # the settings line: the time limit is the one field that changes what these runs compute
+    # the settings line: the time limit and the eager update are the fields that change what these runs compute
     assert ("settings differing from the preset (4 runs in all): max_episode_steps 100 in 4 (the preset: None); "
-            "eq. 5 on negative estimates: 'signed' in 2 of the 2 runs that read it") in text
+            "compile False in 4 (the preset: True); eq. 5 on negative estimates: 'signed' in 2 of the 2 runs that read it") in text
 
 
 def test_cli_errors(tmp_path, capsys):
