@@ -34,7 +34,7 @@ from minimm.statesets import StateSet, load_stateset
 #: Default size budget of an embedded video, in bytes of HTML.
 MAX_HTML_BYTES = 2 * 1024 * 1024
 
-_LABELS = {"action": "actor μ(s)", "q": "critic Q(s, μ(s))", "error": "forward-model error e",
+_LABELS = {"action": "actor π(s)", "q": "critic Q(s, π(s))", "error": "forward-model error e",
            "estimate": "meta-critic estimate ẽ", "intrinsic": "intrinsic reward"}
 _CMAPS = {"action": "coolwarm", "q": "viridis", "error": "magma", "estimate": "magma", "intrinsic": "inferno"}
 

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-#: The paper's Table II (average cumulative reward per episode), mean ± std across runs; None: not run.
+#: The paper's Table II (average cumulative reward per episode), mean ± std across runs, or None for an
+#: agent the paper did not run.
 PAPER_TABLE_II: dict[str, dict[str, tuple[float, float] | None]] = {
     "mountaincar": {"baseline": (56.4, 16.6), "forward_model": (64.4, 12.3), "meta_critic": (68.8, 11.5), "gated": (82.9, 6.2)},
     "lunarlander": {"baseline": (70.5, 50.8), "forward_model": (54.8, 63.8), "meta_critic": (79.5, 76.9), "gated": (130.8, 21.7)},

@@ -4,8 +4,8 @@ Every ``snapshot_every``-th episode, for every agent of the population, five qua
 the state set S_n (:mod:`minimm.statesets`):
 
 =============  ===================================================================================
-``action``     the actor's action μ(s), ``[n, action_dim]``
-``q``          the critic's Q(s, μ(s))
+``action``     the actor's action π(s), ``[n, action_dim]``
+``q``          the critic's Q(s, π(s))
 ``error``      the forward model's error e on the set's transitions (eq. 2)
 ``estimate``   the meta-critic's estimate ẽ(s, a) of that error (eq. 4)
 ``intrinsic``  the agent's own intrinsic reward from e and ẽ (Table I; zero for the baseline), computed
