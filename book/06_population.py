@@ -248,10 +248,10 @@ for kind in AGENT_KINDS:
     assert abs(together64[(kind, last)][2] - alone64[(kind, last)][2]) < 1e-8  # the same test return
 
 # %% [markdown]
-# Every agent agrees with its lone self to about $10^{-16}$, the rounding of float64 (fast mode: 150 steps
-# per agent, 86 updates; full mode: 1,000 steps, 936 updates). Why not exactly 0? The matrix-product
-# kernels choose how to block and sum by the shapes and memory layout they are given, so a stack of four
-# agents may add the same terms in another order than a stack of one. The mathematics is the same; the
+# Every agent agrees with its lone self to the rounding of float64, $10^{-16}$ to $10^{-15}$ in the printout
+# (fast mode: 150 steps per agent, 86 updates; full mode: 1,000 steps, 936 updates). Why not exactly 0?
+# The matrix-product kernels choose how to block and sum by the shapes and memory layout they are given, so
+# a stack of four agents may add the same terms in another order than a stack of one. The mathematics is the same; the
 # last bit is not always.
 #
 # The baseline's forward model shows the caveat above: in the population it has been trained, alone it is
@@ -265,10 +265,10 @@ print(f"baseline's forward model: alone = its initial weights; in the population
       f"{(fm_pop - fm_init).abs().max():.1e} (and never reached its critic)")
 
 # %% [markdown]
-# ### Float32 drifts, slowly
+# ### Float32 rounding drifts
 #
 # The library trains in float32 by default. There the same comparison does not give $10^{-16}$ but the
-# rounding of float32, about $10^{-7}$ relative, and it grows: Adam divides each step by the square root of
+# rounding of float32, about $10^{-7}$ relative, and it can grow: Adam divides each step by the square root of
 # a running mean of squared gradients, so a parameter whose gradient is tiny takes a full-sized step whose
 # direction depends on that tiny gradient's last bits. Rounding differences are amplified, fed back through
 # the next actions and the next states, and accumulate. Let us measure how much, for the population against
@@ -288,7 +288,14 @@ drift = {
 }
 for label, values in drift.items():
     print(f"{label:30s} after {updates_axis[-1]} updates: {values[-1]:.1e}")
-assert drift["float32: population vs alone"][-1] < 1e-3
+pop32, precision = np.array(drift["float32: population vs alone"]), np.array(drift["float32 vs float64, alone"])
+# What holds on every processor: stacking's float32 drift is a last-bit difference amplified by training,
+# as float32's own rounding is, so it grows no larger than float32 differs from float64 for the same agent.
+# Where the kernels' last bits make the two trajectories part, both curves reach the same size and cross
+# each other; the factor 2 leaves room for that crossing. (An absolute bound would only say how soon the
+# kernels of one processor let the trajectories part.)
+assert pop32.max() <= 2 * precision.max(), \
+    f"float32 stacking drifts by {pop32.max():.1e}, more than float32 vs float64 ({precision.max():.1e})"
 
 # %%
 FLOOR = 1e-18  # a difference of exactly 0 is drawn here (before the first update nothing can differ)
@@ -300,18 +307,37 @@ ax.set(yscale="log", xlabel="updates per agent", ylabel="max |ψ − ψ'| over a
 ax.legend(fontsize=8)
 plt.show()
 
-# %% [markdown]
-# Read the figure from the bottom. In float64 (circles) the population and the lone agents stay at the
-# rounding floor, $10^{-16}$ to $10^{-15}$. In float32 (squares) they differ by a few units of float32's last
-# bit after the first updates, and the gap grows in steps as training goes on (the full budget, 936 updates,
-# reaches about $10^{-5}$; fast mode's 86 updates show only the first step). For scale, the triangles compare
-# float32 with float64 for the *same* lone agent: they start at the rounding of the initial weights (drawn
-# in float64, then cast) and grow much faster, to $10^{-2}$ or more in the full run: by then the two are
-# different trajectories. That is the price of float32 whatever we do, and it is far larger than what
-# stacking costs. So stacking is exact up to the rounding of the arithmetic; over a long float32 run "the
-# same" agent alone and in a population will eventually take different paths, just as it would on another
-# machine or with another BLAS library. Statistics across seeds, which is all a paper like this one
-# reports, are not affected.
+# %%
+from IPython.display import Markdown, display  # noqa: E402
+
+pop64 = np.array(drift["float64: population vs alone"])
+n_updates = int(updates_axis[-1])
+ratio = precision[-1] / max(pop32[-1], FLOOR)
+if ratio >= 2:
+    float32_story = (
+        f"In this run stacking costs {'far ' if ratio >= 10 else ''}less than float32 itself: after {n_updates} "
+        f"updates the population and the lone agents differ by {pop32[-1]:.1e} (squares), float32 and float64 of "
+        f"the same agent by {precision[-1]:.1e} (triangles), {ratio:.0f} times more.")
+else:
+    float32_story = (
+        f"In this run the two float32 curves meet: after {n_updates} updates the population and the lone agents "
+        f"differ by {pop32[-1]:.1e} (squares), as much as float32 and float64 of the same agent "
+        f"({precision[-1]:.1e}, triangles). A last-bit difference of the stacked products has been amplified "
+        f"into another trajectory, the same divergence that float32 rounding causes on its own.")
+display(Markdown(
+    f"Read the figure from the bottom. In float64 (circles) the population and the lone agents stay at the "
+    f"rounding floor, at most {pop64.max():.1e}. In float32 (squares) they differ by {pop32[0]:.1e} after the "
+    f"first episode and by at most {pop32.max():.1e} over the run. The "
+    f"triangles compare float32 with float64 for the *same* lone agent: they start at the rounding of the "
+    f"initial weights (drawn in float64, then cast) and reach {precision.max():.1e}. " + float32_story +
+    "\n\nWhich of the two a run shows depends on the processor: how its matrix-product kernels block their "
+    "sums decides whether and when a stacked product differs from a lone one in the last bit, and training "
+    "amplifies any difference that appears, as it amplifies the rounding of float32 itself. On some processors "
+    "the float32 curves stay apart over the full budget, on others they meet. What holds on every one is "
+    "what the cells assert: in float64 stacking is exact up to rounding, and in float32 its drift grows no "
+    "larger than float32 differs from float64. So over a long float32 run \"the same\" agent alone and in a "
+    "population may take different paths, just as it would on another machine or with another BLAS library. "
+    "Statistics across seeds, which is all a paper like this one reports, are not affected."))
 
 # %% [markdown]
 # ## 6.4 How fast
@@ -422,7 +448,8 @@ if True in rates:
 #   batch.
 # - Agent $i$ of a population does what agent $i$ alone does: its own generators, per-agent losses summed so
 #   each gets its own gradient, masked updates, batched products that keep rows apart. In float64 the two
-#   agree to about $10^{-16}$; in float32 they drift slowly, far less than float32 differs from float64.
+#   agree to the rounding of float64; in float32 they may drift apart, by no more than float32 differs from
+#   float64.
 # - Stacking turns per-operation overhead into useful work: agent-steps per second grow nearly in
 #   proportion to $P$ at first.
 
