@@ -563,13 +563,23 @@ assert np.array_equal(paid_by["zero"][~differ], paid_by["clamp"][~differ])
 assert (paid_by["signed"][differ] < -0.99).all() and (paid_by["zero"][differ] == 0).all()
 assert (paid_by["clamp"][differ & (E > 1e-4)] > 0.99).all()
 
+# %%
+from IPython.display import Markdown, display  # noqa: E402
+
+mean_paid = {policy: float(r.mean()) for policy, r in paid_by.items()}
+signed_up, signed_down = np.mean(paid_by["signed"] > 0.5), np.mean(paid_by["signed"] < -0.5)
+display(Markdown(
+    f"Where the policies differ, `\"clamp\"` pays the largest surprise there is and `\"signed\"` the largest "
+    f"punishment: the same transitions count as the best and the worst thing that can happen to the agent. "
+    f"In this run ({STEPS:,} steps) they are {differ.mean():.1%} of the transitions, about one in "
+    f"{round(1 / max(differ.mean(), 1 / STEPS))}, and {worst:.0%} in the busiest block of {block:,} steps. Under "
+    f"`\"clamp\"` the mean reward per transition is {mean_paid['clamp']:+.3f}, "
+    f"{mean_paid['clamp'] / mean_paid['zero']:.1f} times the {mean_paid['zero']:+.3f} that `\"zero\"` pays. "
+    f"`\"signed\"` pays {mean_paid['signed']:+.3f} on balance: its rewards (about +1 on {signed_up:.1%} of the "
+    f"transitions) and punishments (about −1 on {signed_down:.1%}) "
+    + ("nearly cancel." if abs(mean_paid["signed"]) < 0.2 * mean_paid["zero"] else "partly cancel.")))
+
 # %% [markdown]
-# Where the policies differ, `"clamp"` pays the largest surprise there is and `"signed"` the largest
-# punishment: the same transitions count as the best and the worst thing that can happen to the agent.
-# In the full run they are about one transition in seven, and a third of the transitions in the busiest
-# stretches. Under `"clamp"` the mean reward per transition is about twice what `"zero"` pays, and
-# `"signed"` pays almost nothing on balance, its rewards and punishments nearly cancelling.
-#
 # ## The threshold on real data
 #
 # Now the two readings of σ on the pairs $(e_t, \tilde e_t)$ this agent actually met. Each panel shows
