@@ -72,10 +72,10 @@ print("fast mode:", "on (MINIMM_FAST=1): small budgets" if fast_mode() else "off
 # $s_{t+1} - s_t$ (the authors' code did so; in Mountain Car the change is tiny next to the state).
 # And $e_t$ is one number per transition: the mean over the $n$ state dimensions.
 #
-# We build the network by hand: two hidden ReLU layers of 50 and 30 units (the paper's Mountain Car
-# sizes), the input is $[s, a]$ concatenated, the output is linear. The initialisation follows the
-# authors' code: Xavier-uniform hidden weights, output weights uniform in $\pm 0.3$, biases uniform in
-# $\pm 1/\sqrt{\text{fan-in}}$.
+# We build the network by hand: two hidden ReLU layers of 50 and 30 units (the authors' code's Mountain
+# Car sizes; the paper gives none), the input is $[s, a]$ concatenated, the output is linear. The
+# initialisation follows the authors' code: Xavier-uniform hidden weights, output weights uniform in
+# $\pm 0.3$, biases uniform in $\pm 1/\sqrt{\text{fan-in}}$.
 
 # %%
 class HandForwardModel:
@@ -163,9 +163,10 @@ print("minimm e:", theirs_fm.numpy().round(5))
 #
 # To see what the model knows we need the true next state of many states, not only of the states an
 # agent happens to visit. Mountain Car's state is two numbers, position in $[-1.2, 0.6]$ and velocity in
-# $[-0.07, 0.07]$, so a $20\times 20$ grid covers it (the paper's visual tool does the same, chapter
-# 7). For each grid state we take a fixed action, $a = 0$ (no push), and ask `BatchedMountainCar` — the
-# library's bit-exact copy of gymnasium's `MountainCarContinuous-v0` — for the next state.
+# $[-0.07, 0.07]$, so a $20\times 20$ grid covers it (the paper's visual tool covers it by a grid too, and
+# the authors' code's is $20 \times 20$, chapter 7). For each grid state we take a fixed action, $a = 0$
+# (no push), and ask `BatchedMountainCar` — the library's bit-exact copy of gymnasium's
+# `MountainCarContinuous-v0` — for the next state.
 #
 # Environments start where their reset puts them; `BatchedMountainCar.place` puts every car at a chosen
 # state instead, as if a step had brought it there. We then check a few grid states against gymnasium's
@@ -415,11 +416,7 @@ print(intrinsic.round(3))
 # second: the model is good where the agent goes and poor elsewhere, which is what makes its error a
 # novelty signal.
 #
-# In fast mode each agent has made only 1,200 steps: the drop after the first episode shows, the rest is
-# a bumpy plateau. In the full run the intrinsic return falls by about two orders of magnitude in the
-# first ten episodes and then hovers, with bumps; the grid error falls less, and later even grows again —
-# trained only on what the agent does now, the model is free to drift everywhere else (including on the
-# action $a = 0$ of our grid, which the agent need not take).
+# The paragraph under the figure puts this run's numbers on it.
 
 # %%
 episodes = np.arange(1, EPISODES + 1)
@@ -448,11 +445,36 @@ print(f"last episode: error per step on own transitions {own_error[:, -1].mean()
 assert last < first / 2  # the reward dies out where the agent has been
 assert own_error[:, -1].mean() < grid_median[:, -1].mean() / 5  # ... and stays where it has not
 
+# %%
+from IPython.display import Markdown, display  # noqa: E402
+
+mean_return, mean_grid = intrinsic.mean(axis=0), grid_median.mean(axis=0)
+k = min(10, EPISODES)  # the first ten episodes (all of them in fast mode)
+fall, grid_fall = mean_return[0] / mean_return[k - 1], mean_grid[0] / mean_grid[k - 1]
+low = int(np.argmin(mean_grid[:k]))  # the grid error's lowest point in those episodes
+regrowth = mean_grid[low:].max() / mean_grid[low]
+text = (f"In this run ({EPISODES} episodes of {int(runs[0].records['train_length'][0])} steps) the mean of the "
+        f"seeds' intrinsic returns goes from {mean_return[0]:.2f} in the first episode to {mean_return[k - 1]:.2f} "
+        f"in episode {k}, {fall:.1f} times less. It is noisy: single episodes of single seeds dip as low as "
+        f"{intrinsic.min():.3f}"
+        + (f", and after episode {k} some still reach {intrinsic[:, k:].max():.2f}" if EPISODES > k else "")
+        + f". The grid error falls from "
+        f"{mean_grid[0]:.3f} to {mean_grid[k - 1]:.3f} by episode {k}, {grid_fall:.1f} times, "
+        + ("less" if grid_fall < fall else "more") + " than the intrinsic return. ")
+if regrowth > 1.5:
+    text += (f"Later it grows again, from {mean_grid[low]:.4f} in episode {low + 1} to {mean_grid[low:].max():.4f} "
+             f"in episode {low + 1 + int(np.argmax(mean_grid[low:]))}: trained only on what the agent does now, the "
+             f"model is free to drift everywhere else (including on the action $a = 0$ of our grid, which the "
+             f"agent need not take).")
+else:
+    text += "It does not grow again within these episodes."
+display(Markdown(text))
+
 # %% [markdown]
 # A reward that dies out is the point: it is an exploration bonus, not a goal. Whether it lasts long
 # enough to carry the car to the flag is the question chapter 5 answers with the full learning curves.
 # But the error is not a clean visit count either. It falls where the agent practises and can grow again
-# elsewhere, as the grid error above does once the model drifts on states the agent no longer visits;
+# elsewhere, once the model drifts on states the agent no longer visits;
 # and where the outcome is random it never falls at all (the white-noise section). So eq. 3 cannot tell a
 # state that is new from one that is merely hard or noisy. Chapter 4 does not fix that. It adds a second
 # network that learns how large the error usually is, and pays for *surprise*: an error far from what was
