@@ -90,10 +90,10 @@ work = Path(WORK.name)
 # follows. The authors patched their environments with a `set_state`; `minimm` needs no patch.
 #
 # **Mountain Car: a grid, stepped exactly.** The state is two numbers, position in $[-1.2, 0.6]$ and velocity
-# in $[-0.07, 0.07]$, so a $20 \times 20$ grid covers it (the paper's choice). At each snapshot every grid
-# state is stepped with the actor's *own* noise-free action by `minimm.envs.BatchedMountainCar`, which is bit
-# for bit gymnasium's Mountain Car and can be `place()`d at any state: $e$ is the error on the next state of
-# the action the agent would take there.
+# in $[-0.07, 0.07]$, so a $20 \times 20$ grid covers it (the paper says a grid; $20 \times 20$ is the
+# authors' code's). At each snapshot every grid state is stepped with the actor's *own* noise-free action
+# by `minimm.envs.BatchedMountainCar`, which is bit for bit gymnasium's Mountain Car and can be `place()`d
+# at any state: $e$ is the error on the next state of the action the agent would take there.
 
 # %%
 grid = mountain_car_grid()
@@ -160,9 +160,10 @@ plt.show()
 # The circles lie on the trajectories, the crosses sometimes between them. (Mountain Car itself uses the
 # grid; this is only the rule made visible.)
 #
-# How many clusters? The paper used 2,000 over a whole training run (4,000 episodes of Lunar Lander). Our
-# state sets come from a few dozen baseline episodes, thousands of states (the cell below prints how many),
-# where 2,000 clusters would keep nearly every recorded state; `minimm` defaults to `DEFAULT_CLUSTERS` = 500,
+# How many clusters? The paper does not say; the authors' code ran k-means with 2,000 over a whole
+# training run (4,000 episodes of Lunar Lander). Our state sets come from a few dozen baseline episodes,
+# thousands of states (the cell below prints how many), where 2,000 clusters would keep nearly every
+# recorded state; `minimm` defaults to `DEFAULT_CLUSTERS` = 500,
 # which also keeps t-SNE to seconds and the snapshot files and animations small. The price: a short baseline
 # run covers only what an *early* agent does (on Lunar Lander, mostly falling and crashing), so states that
 # a later agent reaches, such as hovering or resting on the pad, are represented only by their nearest early
@@ -364,7 +365,37 @@ plt.show()
 # squares. (An honest caveat: the gated reward saturates at 1 wherever the meta-critic's estimate is positive
 # and $\lvert e - \tilde e\rvert$ is large against it, so the comparison is mostly about *where* it is
 # saturated.)
-#
+
+# %% [markdown]
+# Is the early reward surprise, or $\tanh(e)$ of a forward model that is still poor everywhere? The records
+# keep one sum per episode and cannot say; the snapshots can, on the grid. At each snapshot a grid state's
+# gated reward was won by surprise where it exceeds $\tanh(e)$, what the gate passes otherwise. Weighting
+# each state by how often the agent visited it since the previous snapshot gives the share of the reward on
+# visited states that surprise paid, the share chapter 5 measures step by step on its own runs.
+
+# %%
+def surprise_share(snaps, until: int) -> float:
+    """Of the gated reward on the grid states the agent visited, over the snapshots up to episode ``until``
+    and weighted by the visits, the share paid where eq. 5's surprise won the gate (more than tanh(e))."""
+    r, e, visits = snaps.array("intrinsic"), snaps.array("error"), snaps.array("visits")
+    won = r > np.tanh(e.astype(np.float64)) * (1 + 1e-5) + 1e-9  # float32 values: room for the last bit
+    early = np.asarray(snaps.episodes) <= until
+    paid = (visits * r)[early]
+    return float((paid * won[early]).sum() / paid.sum()) if paid.sum() > 0 else float("nan")
+
+
+early_share = surprise_share(mc_snaps, tenth)
+first_ten = min(10, tenth)
+in_first_ten = mc_step_r[:first_ten].sum() / mc_step_r[:tenth].sum()
+print(f"of the reward received in the first {tenth} episodes, {in_first_ten:.0%} came in the first {first_ten}; "
+      f"snapshots up to episode {tenth} (the first at episode {mc_snaps.episodes[0]}): surprise paid "
+      f"{early_share:.1%} of the gated reward on visited grid states")
+if MC_DIR is not None:  # the numbers the text below gives for the committed run
+    assert f"{mc_step_r[:tenth].mean():.3g} {mc_step_r[tenth:].mean():.3g}" == "0.0273 4.46e-05"
+    assert (tenth, mc_snaps.episodes[0], f"{in_first_ten:.0%}", f"{early_share:.1%}") == (100, 10, "60%", "99.8%")
+    assert f"{(mc_snaps.array('estimate')[-1] <= 0).mean():.0%}" == "98%" and reached[0] + 1 == 134
+
+# %% [markdown]
 # **(b) "The metacritic started to underestimate the prediction error ... when the length of trajectories
 # increased."** Underestimation is $\tilde e - e < 0$. We split the grid at each snapshot into the states the
 # agent has visited so far and those it has never visited, and set the gap beside the training episodes'
@@ -420,10 +451,14 @@ plt.show()
 # committed run (1,000 episodes, one seed; fast mode prints numbers from six short episodes, which mean
 # nothing).
 #
-# - *Early surprise: yes, clearly.* The gated reward the agent received averages 0.0273 per training step
-#   over the first 100 episodes and 4.46e-05 over the other 900. The grid panels say why it stops: once the
-#   forward model is accurate everywhere the agent goes, $e$ is of order $10^{-4}$. Where the meta-critic's
-#   estimate is positive, $\lvert e - \tilde e\rvert$ then stays below $\sigma = 0.01$ and eq. 5 gives 0;
+# - *Early surprise: yes, and it is surprise.* The gated reward the agent received averages 0.0273 per
+#   training step over the first 100 episodes and 4.46e-05 over the other 900; 60 % of the first 100
+#   episodes' reward came in the first 10. Weighted by the agent's visits, surprise paid 99.8 % of the gated
+#   reward on the grid states it visited, in the snapshots up to episode 100. The first snapshot is taken
+#   at episode 10, so this share covers the later 40 % of that early reward, not the first 60 %; for the
+#   very first episodes chapter 5's step-by-step share on its own runs is the evidence. The grid panels say
+#   why the reward stops: once the forward model is accurate everywhere the agent goes, $e$ is of order
+#   $10^{-4}$. Where the meta-critic's estimate is positive, $\lvert e - \tilde e\rvert$ then stays below $\sigma = 0.01$ and eq. 5 gives 0;
 #   where it is not (98 % of the grid at the last snapshot), the gate passes $\tanh(e)$. Either way what is
 #   left is $\tanh(e) \approx e$. On the whole grid, which includes states the agent never goes to, the
 #   reward lasts longer (the orange curve), until the models agree there too. In this run the intrinsic
@@ -606,8 +641,9 @@ else:
 #   episode, exactly on the networks whose test return is that point of the learning curve.
 # - $\mathcal S_V$ is a grid for Mountain Car, stepped exactly; for higher dimensions it is the recorded transition
 #   nearest each k-means centre, so that every member has a real next state. t-SNE draws it in the plane.
-# - The paper's two observations become measurements. On the committed Mountain Car run surprise is
-#   clearly an early-training phenomenon; whether first-visited states carry more reward just before the
+# - The paper's two observations become measurements. On the committed Mountain Car run the intrinsic
+#   reward is an early-training phenomenon, and on the grid states the agent visits it is almost all paid
+#   by surprise; whether first-visited states carry more reward just before the
 #   visit, one seed cannot say (more on average, less in most windows). The meta-critic underestimates on
 #   visited states, but in Mountain Car that cannot be told apart from "early in training".
 # - The committed Lunar Lander and Half Cheetah runs are far shorter than the paper's. On Lunar Lander the
