@@ -77,23 +77,40 @@ print("fast mode:", "on (MINIMM_FAST=1): tiny training budget" if fast_mode() el
 # $$y = r + r^{\rm i} + \gamma\,(1 - d)\,Q_{\theta'}\big(s', \pi_{\phi'}(s')\big), \qquad
 #   L(\theta) = \frac{1}{B}\sum_{b=1}^{B} \big(Q_\theta(s_b, a_b) - y_b\big)^2 \tag{D1}$$
 #
-# where $d = 1$ when the episode ended at $s'$ (nothing to bootstrap from) and $r^{\rm i}$ is the intrinsic
+# where $d$ is the done flag the target uses: $d = 1$ when the episode ended at $s'$ (nothing to bootstrap
+# from), at the goal and, as the paper's code and the replication run it, also at the time limit
+# (`bootstrap_truncation=False`, exercise 3); $r^{\rm i}$ is the intrinsic
 # reward — eq. 3, 5 or 7 in the chapters to come, $0$ for the baseline of this chapter. The actor climbs the
-# critic: its loss is minus the critic's value of its own action,
+# critic: its loss $L_\pi(\phi)$ is minus the critic's value of its own action,
 #
-# $$J(\phi) = -\frac{1}{B}\sum_{b} Q_\theta\big(s_b, \pi_\phi(s_b)\big), \qquad
-#   \nabla_\phi J = -\frac{1}{B}\sum_b \nabla_a Q_\theta(s_b, a)\big|_{a=\pi_\phi(s_b)}\,\nabla_\phi \pi_\phi(s_b)
+# $$L_\pi(\phi) = -\frac{1}{B}\sum_{b} Q_\theta\big(s_b, \pi_\phi(s_b)\big), \qquad
+#   \nabla_\phi L_\pi = -\frac{1}{B}\sum_b \nabla_a Q_\theta(s_b, a)\big|_{a=\pi_\phi(s_b)}\,\nabla_\phi \pi_\phi(s_b)
 #   \tag{D2}$$
 #
 # the *deterministic policy gradient*: move the action in the direction that raises $Q$.
 #
-# **Why that is the right gradient.** The actor's true objective is the return it earns, the critic's
-# value of its own actions on the states it visits, $J(\phi) = \mathbb E_{s \sim \rho^\pi}
-# \big[Q^\pi(s, \pi_\phi(s))\big]$. Changing $\phi$ changes the actions, and through them which states
-# are visited; the *deterministic policy gradient theorem* {cite:p}`silver2014` says that the second
-# effect does not have to be differentiated: the gradient of $J$ is the expectation of
-# $\nabla_a Q^\pi(s, a)\,\nabla_\phi \pi_\phi(s)$ at $a = \pi_\phi(s)$, exactly the form of (D2). Read it
-# in two steps. At each state the critic is a local map of how the return changes with the
+# **Why that is the right gradient.** The actor's true objective is the return it earns from the episode's
+# start, $J(\phi) = \mathbb E_{s_0 \sim p_0}\big[V^\pi(s_0)\big]$, where $p_0$ is the distribution of the
+# first state and $V^\pi(s) = Q^\pi(s, \pi_\phi(s))$ is the true value of following the actor from $s$.
+# Changing $\phi$ changes the actions, and through them which states are visited. The *deterministic
+# policy gradient theorem* {cite:p}`silver2014` says that the second effect does not have to be
+# differentiated:
+#
+# $$\nabla_\phi J = \mathbb E_{s \sim \rho^\pi}\Big[\nabla_a Q^\pi(s, a)\big|_{a = \pi_\phi(s)}\,
+#   \nabla_\phi \pi_\phi(s)\Big],$$
+#
+# where $\rho^\pi$ is the discounted distribution of the states the actor visits from $p_0$
+# ($\rho^\pi(s) = \sum_t \gamma^t\, p(s_t = s)$, not normalised). The gradient of (D2) estimates minus
+# this expression, up to a positive factor, with two substitutions: the critic $Q_\theta$ for the unknown
+# $Q^\pi$, and the states of a minibatch for $s \sim \rho^\pi$. Those
+# states come from the replay buffer (below), which holds what earlier actors with their noise visited:
+# **DDPG replaces $\rho^\pi$ by the buffer's distribution, an approximation.** For the critic's target (D1)
+# any transition is as good as another. For the actor it is not: averaged over states from another
+# distribution $\rho^\beta$, the expression is the gradient of the off-policy objective
+# $\mathbb E_{s \sim \rho^\beta}[Q^\pi(s, \pi_\phi(s))]$ with one term left out, the change of $Q^\pi$ itself
+# with $\phi$; the off-policy form of the theorem drops it {cite:p}`silver2014`.
+#
+# Read the gradient in two steps. At each state the critic is a local map of how the return changes with the
 # action; $\nabla_a Q$ is its slope at the action the actor takes now, "a little more force here would be
 # worth this much"; the chain rule through $\pi_\phi$ turns that wish into a change of the actor's weights.
 # Nothing is sampled over actions, as a stochastic policy gradient must do, because the policy puts all
@@ -115,14 +132,14 @@ print("fast mode:", "on (MINIMM_FAST=1): tiny training budget" if fast_mode() el
 # $$\theta' \leftarrow \theta' + \tau(\theta - \theta'), \qquad \phi' \leftarrow \phi' + \tau(\phi - \phi'),
 #   \qquad \tau = 10^{-3}. \tag{D3}$$
 #
-# The minibatches come from a **replay buffer** of past transitions $(s, a, r, s', d)$, and exploration comes
+# The paper gives no $\tau$; $10^{-3}$ is the authors' code's. The minibatches come from a **replay buffer** of past transitions $(s, a, r, s', d)$, and exploration comes
 # from **noise** added to the actor's output, $a_t = \pi_\phi(s_t) + x_t$ (D4, the section on noise). One step
 # of the algorithm, as the authors' 2020 code ran it:
 #
 # ```text
 # a = π(s) + x                  # x: exploration noise, not clipped (the environment clips)
 # s', r, d = env.step(a)
-# buffer.add(s, a, r, s', d)    # d = 1 at the goal AND at the time limit (the paper's convention)
+# buffer.add(s, a, r, s', d)    # d = 1 at the goal AND at the time limit (the authors' code)
 # if len(buffer) > 64:          # no random warm-up: learning starts after 64 transitions
 #     batch = buffer.sample(64)
 #     critic step on (D1), then actor step on (D2) with the critic just updated, then (D3)
@@ -145,7 +162,7 @@ print("fast mode:", "on (MINIMM_FAST=1): tiny training budget" if fast_mode() el
 # %%
 DTYPE = torch.float64
 OBS_DIM, ACTION_DIM = 2, 1        # Mountain Car: (position, velocity) -> force
-HIDDEN = (40, 30)                 # the paper's sizes for actor and critic
+HIDDEN = (40, 30)                 # the authors' code's sizes for actor and critic (the paper gives none)
 
 
 class Actor(nn.Module):
@@ -257,7 +274,8 @@ print("critic matches minimm.ddpg.q_value; Q of a fresh critic:", lib_q[:4].nump
 # ## The replay buffer
 #
 # DDPG is *off-policy*: any transition, from any earlier version of the actor, is a valid sample of the
-# environment's dynamics for (D1). A ring buffer keeps the last `capacity` transitions (10,000 for Mountain
+# environment's dynamics for (D1); for the actor's step (D2) the buffer's states stand in for the states the
+# current actor would visit, the approximation of the section above. A ring buffer keeps the last `capacity` transitions (10,000 for Mountain
 # Car, about ten episodes) and a minibatch is 64 indices drawn uniformly **with replacement**. Sampling from
 # the whole buffer breaks the correlation of consecutive steps, which would otherwise make the critic chase
 # the last few seconds of the episode.
@@ -339,7 +357,7 @@ print("replay: same minibatches as minimm.replay.ReplayBuffer after the ring wra
 # wrong networks would fail the check.
 
 # %%
-GAMMA, TAU, LR_ACTOR, LR_CRITIC = 0.99, 1e-3, 1e-4, 2e-4   # the paper's DDPG settings
+GAMMA, TAU, LR_ACTOR, LR_CRITIC = 0.99, 1e-3, 1e-4, 2e-4   # γ and the learning rates: the paper's §V; τ: the authors' code
 
 
 def critic_target(actor_t: Actor, critic_t: Critic, batch: dict[str, torch.Tensor], gamma: float) -> torch.Tensor:
@@ -827,13 +845,49 @@ plt.show()
 # local optimum. The global one is far better: a policy that pushes with its velocity reaches the goal in
 # about 100 steps and earns about $+90$ (exercise 1).
 #
-# How honest is this? On that machine the full budget gives **10 of 10 seeds settled on doing nothing, and 0
-# of 10 reached the goal** in any of their 60 episodes (30 training, 30 test; the table above gives the
-# counts of your run). The RMS action of the last test episodes is between 0.01 and 0.07. This agrees with
-# the gated agent's first 30 episodes, in which reaching the goal is rare too (1 of 10 seeds); that is why
-# the full budget is 30 episodes. But the paper's
-# baseline averages **56.4** over 1,000 episodes (Table II), so its runs did escape, later. If a run scored
-# about $0$ until episode $k$ and about $+90$ from then on, its mean would be $90(1 - k/1000)$; $56.4$ puts
+# How honest is this? The paragraph below is written by the cell from the table above and from the
+# committed Mountain Car grid of chapter 8, so its numbers are those of the run you are reading.
+
+# %%
+from IPython.display import Markdown, display  # noqa: E402
+from minimm.results import book_results, load_experiment  # noqa: E402
+
+rms = np.array([r["rms_last"] for r in rows])
+near_threshold = int(sum(r["nothing"] and r["rms_last"] > 0.08 for r in rows))
+FULL_EPISODES = 30  # the full budget's episodes, whichever budget runs here
+grid_runs = {kind: [r for r in load_experiment(book_results("mountaincar"))
+               if r.config.agent == kind and r.episodes >= FULL_EPISODES] for kind in ("baseline", "gated")}
+
+
+def reached_in(run, key: str) -> int:
+    """1 if one of the run's first FULL_EPISODES episodes of `key` (train_length or test_length) ended at the goal."""
+    return int(np.any(np.asarray(run.records[key][:FULL_EPISODES]) < EPISODE))
+
+
+reached = {(kind, key): sum(reached_in(r, key) for r in grid_runs[kind])
+           for kind in grid_runs for key in ("train_length", "test_length")}
+text = (f"In this run ({'fast' if fast_mode() else 'full'} budget) **{n_nothing} of {len(rows)} seeds settled on "
+        f"doing nothing, and {n_goal} of {len(rows)} reached the goal** in any of their {2 * episodes} episodes "
+        f"({episodes} training, {episodes} test). The RMS action of the last test episodes lies between "
+        f"{rms.min():.3f} and {rms.max():.3f}. {near_threshold} of the seeds counted as doing nothing lie between "
+        f"0.08 and the threshold of 0.1, so that count depends on where the threshold is drawn; the last test "
+        f"returns in the table are the same measure without a threshold.")
+if all(grid_runs.values()):
+    text += (f"\n\nThe committed Mountain Car grid_runs of chapter 8 shows the start of its runs over the full budget's "
+             f"{FULL_EPISODES} episodes: {reached['baseline', 'train_length']} of {len(grid_runs['baseline'])} baseline "
+             f"runs and {reached['gated', 'train_length']} of {len(grid_runs['gated'])} gated runs reached the goal in a "
+             f"training episode, with the noise, and {reached['baseline', 'test_length']} and "
+             f"{reached['gated', 'test_length']} in a noise-free test episode. "
+             + (f"Within {FULL_EPISODES} episodes the intrinsic reward has not yet taught the gated actor to reach "
+                "the goal either" if reached["gated", "test_length"] == 0 else
+                f"Within {FULL_EPISODES} episodes the intrinsic reward has taught few gated actors to reach the goal")
+             + f", so this chapter's budget shows the trap every agent starts in; that is why the full budget is "
+             f"{FULL_EPISODES} episodes.")
+display(Markdown(text))
+
+# %% [markdown]
+# The paper's baseline averages **56.4** over 1,000 episodes (Table II), so its runs did escape, later. If a
+# run scored about $0$ until episode $k$ and about $+90$ from then on, its mean would be $90(1 - k/1000)$; $56.4$ puts
 # $k$ near 370 on average — more than ten times our budget. A 30-episode run **cannot** tell us how often,
 # or how late, the baseline escapes: only that it starts in the do-nothing optimum and does not leave it
 # quickly. The paper-scale runs come from `minimm replicate mountaincar`, not from this chapter.
@@ -1030,13 +1084,13 @@ print("on truncated transitions the paper's convention drops γ·Q'(s', π'(s'))
 
 # %%
 def actor_gradient_chain_rule(actor: Actor, critic: Critic, states: torch.Tensor) -> list[torch.Tensor]:
-    """∇_φ J of (D2) as (critic's slope at the actor's action) × (the actor's Jacobian), one per parameter."""
+    """∇_φ L_π of (D2) as (critic's slope at the actor's action) × (the actor's Jacobian), one per parameter."""
     raise NotImplementedError("Exercise 4: the actor's gradient through ∇_a Q and the actor alone")
 
 
 # %% tags=["solution", "hide-cell"]
 def actor_gradient_chain_rule(actor: Actor, critic: Critic, states: torch.Tensor) -> list[torch.Tensor]:
-    """∇_φ J of (D2) as (critic's slope at the actor's action) × (the actor's Jacobian), one per parameter."""
+    """∇_φ L_π of (D2) as (critic's slope at the actor's action) × (the actor's Jacobian), one per parameter."""
     actions = actor(states)
     probe_actions = actions.detach().requires_grad_()
     slope, = torch.autograd.grad(critic(states, probe_actions).sum(), probe_actions)  # ∇_a Q, [B, action_dim]
