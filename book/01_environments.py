@@ -868,6 +868,11 @@ assert np.allclose(hold_cost, 0.1 / 3, rtol=0.2), \
 assert hold_success[0] == 0 and hold_success[-1] == 0, "single-step noise and one constant push never reach the flag"
 assert HOLDS[np.argmax(hold_success)] in (25, 50) and hold_success.max() > 0.5, \
     "holding an action for about half a swing (25-50 steps) should bring most cars to the flag"
+matched = np.isin(HOLDS, (10, 25, 50))  # the holds whose time scale matches the swing
+assert hold_success[matched].min() > 0.6 > hold_success[~matched].max(), \
+    f"holds of 10 to 50 steps should bring most cars to the flag and no other hold should; got {hold_success.round(2)}"
+assert hold_success[HOLDS == 25][0] > 0.8 and hold_success[HOLDS == 250][0] < 0.2, \
+    "with k = 25 about nine cars in ten should reach the flag, with k = 250 about one in ten at most"
 rising, falling = HOLDS <= 25, HOLDS >= 50
 for measure in (hold_return, hold_success):
     assert np.all(np.diff(measure[rising]) > 0) and np.all(np.diff(measure[falling]) < 0), \
@@ -889,8 +894,13 @@ for measure in (hold_return, hold_success):
 # push held for hundreds of steps is a constant force. Like "full right" in §1.2, it only shifts where the
 # car rocks.
 #
-# This is why DDPG's Ornstein–Uhlenbeck noise (chapter 2) is temporally correlated: exploration that
-# holds its direction for part of a swing finds the flag, white noise of the same size does not.
+# So correlated exploration helps when its time scale matches the swing: holds of about 10 to 50 steps
+# here, which bring most cars to the flag. Longer holds fail again: with $k = 250$ at most about one car in
+# ten reaches it, with $k = 999$ none.
+# Correlation alone is no cure. DDPG's Ornstein–Uhlenbeck noise (chapter 2) is temporally correlated too,
+# but the Mountain Car preset's keeps a deviation for about $1/(\kappa\,dt) \approx 667$ steps, two thirds of
+# an episode: on this scale it is a slowly drifting push, like the holds of hundreds of steps, and chapter 2
+# shows that it alone does not bring the car to the flag.
 # :::
 
 # %% [markdown]
