@@ -126,6 +126,13 @@ env_probe.close()
 print(f"motivation_training={c.motivation_training!r} (buffers {c.motivation_buffer_size}, batch {c.motivation_batch_size}); "
       f"lr fm/mc = {c.lr_fm}/{c.lr_mc}; actor {c.actor_hidden}, critic {c.critic_hidden}, fm {c.fm_hidden}, "
       f"mc {c.mc_hidden}; noise {c.noise} σₓ = {c.noise_sigma}; threshold={c.threshold!r}")
+# The summary's learning rates: ten times the paper's text rates of the other two environments, and Lunar
+# Lander's code rates for its surprise agents already at Half Cheetah's lr_mc.
+rates = {env: (preset(env, "gated").lr_fm, preset(env, "gated").lr_mc) for env in ("lunarlander", ENV)}
+assert rates[ENV] == paper.PAPER_TEXT_RATES[ENV] == (1e-3, 2e-3)
+assert all(np.isclose(hc, 10 * text) for env in ("mountaincar", "lunarlander")
+           for hc, text in zip(rates[ENV], paper.PAPER_TEXT_RATES[env]))
+assert rates["lunarlander"] == (2e-4, 2e-3) and preset("lunarlander", "meta_critic").lr_mc == rates[ENV][1]
 
 # %% [markdown]
 # ## 10.2 The command, live and tiny
@@ -481,8 +488,10 @@ else:
 # - The environment itself is replaced (pybullet-envs-gymnasium's `HalfCheetahBulletEnv-v0` for pybullet-gym's
 #   `HalfCheetahPyBulletEnv-v0`), so only the ordering of the agents can be compared with the paper; the
 #   budget is reduced, and section 10.3 says by how much and what the rest would cost.
-# - The forward model and the meta-critic learn from their own replay buffers here, with ten times the
-#   learning rates of the other environments, as in the paper.
+# - The forward model and the meta-critic learn from their own replay buffers here, at learning rates
+#   $10^{-3}$ and $2\cdot10^{-3}$: ten times those the paper's text gives for Mountain Car and Lunar Lander.
+#   The authors' code narrows the step: its Lunar Lander meta-critic and gated agents already run the same
+#   $\alpha_{\rm mc} = 2\cdot10^{-3}$ (and $\alpha_{\rm fm} = 2\cdot10^{-4}$), as the settings appendix lists.
 # - Stability is measured as the spread of a run's noise-free test returns over its second half, one number
 #   per run; its two caveats (trend, scale) are checked by a detrended and a relative variant.
 # - Both claims are tested on five runs per agent; the verdicts say what such a test can show, and
