@@ -565,18 +565,26 @@ def crash_loop(run) -> bool:
     return run.episodes >= 400 and last["test_length"] < 100 and last["test_return"] < 0
 
 
+def crash_loops(group) -> str:
+    """How many runs of ``group`` are in a crash loop, and which seeds: "1 of 5 runs (seed 4)"."""
+    seeds = [r.config.seed for r in group if crash_loop(r)]
+    named = f" (seed{'s' if len(seeds) > 1 else ''} {', '.join(map(str, seeds))})" if seeds else ""
+    finished = all(r.episodes >= r.config.episodes for r in group)
+    lengths = sorted({r.episodes for r in group})
+    span = f"{lengths[0]:,}" if len(lengths) == 1 else f"{lengths[0]:,}-{lengths[-1]:,}"
+    return f"{len(seeds)} of {len(group)} runs{named}" + ("" if finished else f" so far, at {span} episodes")
+
+
 for kind in ("meta_critic", "gated"):
     new = [r for r in runs if r.config.agent == kind]
     old = [r for r in clamp_runs if r.config.agent == kind]
     if old:
         early = min([500] + [r.episodes for r in new])
         line = (f"{AGENT_LABELS[kind]:18s} clamp: intrinsic reward per step over episodes 1-{early} "
-                f"{np.mean([intrinsic_per_step(r, early) for r in old]):.3f}, crash loops "
-                f"{[r.config.seed for r in old if crash_loop(r)]} of {len(old)} runs")
+                f"{np.mean([intrinsic_per_step(r, early) for r in old]):.3f}, crash loops: {crash_loops(old)}")
         if new:
-            line += (f"; authors' formula: {np.mean([intrinsic_per_step(r, early) for r in new]):.3f}, crash loops so far "
-                     f"{[r.config.seed for r in new if crash_loop(r)]} of {len(new)} runs (episodes "
-                     f"{min(r.episodes for r in new)}-{max(r.episodes for r in new)})")
+            line += (f"; authors' formula: {np.mean([intrinsic_per_step(r, early) for r in new]):.3f}, "
+                     f"crash loops: {crash_loops(new)}")
         print(line)
 if clamp_runs:
     print(format_table(clamp_runs))
