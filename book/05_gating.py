@@ -108,7 +108,8 @@ def draw_agent(ax) -> None:
         "error": (8.6, 1.9, 2.4, 1.1, "#fee6ce", "prediction error\n" r"$e_t = \frac{1}{n}\|s_{t+1} - \hat s_{t+1}\|^2$ (eq. 2)"),
         "surprise": (8.6, -0.3, 2.4, 1.1, "#fee6ce", "surprise\n" r"$r^{\rm imc}_t$ from $e_t, \tilde e_t$ (eq. 5)"),
         "gate": (12.2, 0.8, 2.2, 1.1, "#fdae6b", "gate (eq. 7)\n" r"$r^{\rm i}_t = \max(\tanh r^{\rm ifm}, \tanh r^{\rm imc})$"),
-        "target": (12.2, 4.2, 2.2, 1.1, "#c7e9c0", "critic target (D1)\n" r"$r_t + r^{\rm i}_t + \gamma Q_{\theta'}(s', \pi_{\phi'}(s'))$"),
+        "target": (12.2, 4.2, 2.2, 1.1, "#c7e9c0", "critic target (D1)\n" r"$r_t + r^{\rm i}_t$" "\n"
+                   r"$+\ \gamma\,(1 - d)\,Q_{\theta'}(s', \pi_{\phi'}(s'))$"),
     }
     for x, y, w, h, colour, label in boxes.values():
         ax.add_patch(FancyBboxPatch((x, y), w, h, boxstyle="round,pad=0.08", fc=colour, ec="k", lw=1))
@@ -129,7 +130,7 @@ def draw_agent(ax) -> None:
 
     arrow(side("actor", "left"), (1.9, 5.35), r"action $a_t = \pi_\phi(s_t)$ + noise", at=(2.9, 6.35), rad=0.3)
     arrow((0.7, 5.35), side("actor", "left"), r"state $s_t$", at=(0.5, 6.7), rad=-0.5)
-    arrow(side("env", "right"), side("critic", "left"), r"$(s, a, r, s')$" "\n" "replay", at=(3.5, 5.2))
+    arrow(side("env", "right"), side("critic", "left"), r"$(s, a, r, s', d)$" "\n" "replay", at=(3.5, 5.2))
     arrow((0.9, 4.2), side("fm", "left"), r"$(s_t, a_t)$", at=(2.1, 2.55), rad=0.2)
     arrow((0.5, 4.2), side("mc", "left"), r"$(s_t, a_t)$", at=(1.2, 0.35), rad=0.3)
     arrow(side("fm", "right"), side("error", "left"), r"$\hat s_{t+1}$")
