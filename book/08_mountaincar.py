@@ -201,8 +201,9 @@ with tempfile.TemporaryDirectory() as tmp:
     assert minimm_cli(["table", tmp]) == 0  # `minimm table DIR`: Table II and the claims
 
 # %% [markdown]
-# With two episodes a run, the table and the claims say nothing about the agents, and the verdicts say so.
-# The rest of the chapter reads the real grid.
+# With two runs per agent and a few episodes each, the table and the claims show the command at work, not
+# the agents: whatever the verdicts print, runs this short are no evidence of which agent is better. The
+# rest of the chapter reads the real grid.
 #
 # ## 8.3 What is on disk
 #
@@ -608,7 +609,9 @@ for kind, members in by_agent.items():
 # ### Exercise 2: the cost of starting the smoothing at zero
 #
 # The paper smooths from $\tilde r_0 = 0$. For a run that scores a constant $c$ from the first episode,
-# $\tilde r_t = c\,(1 - (1-\lambda)^t)$, with $\lambda$ = `alpha`. (a) Complete `episodes_to_within(fraction, alpha)`: the first
+# $\tilde r_t = c\,(1 - (1-\lambda)^t)$. The functions of this exercise call $\lambda$ `alpha`, because the
+# library's `minimm.analysis.smooth(values, alpha)`, which the checks compare with, names it so; in the text
+# $\alpha$ alone is the level of a test, as in Exercise 3. (a) Complete `episodes_to_within(fraction, alpha)`: the first
 # episode $t$ at which that curve is within `fraction` of $c$. (b) Complete `smooth_from_first(returns,
 # alpha)`: the same filter started at $\tilde r_0 = r_1$ instead of 0. The checks compare (a) with
 # `minimm.analysis.smooth` on constant runs and (b) with the filter's recursion; then they compare both
