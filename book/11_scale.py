@@ -459,7 +459,7 @@ for cpus in (8, 32):
 # The paper ran 5 seeds per agent. Complete `seeds_in_the_same_time(cores, agents, seeds)`: with one run
 # per core, how many seeds per agent fit on `cores` cores in the time of one run, and by what factor the
 # 95 % confidence interval of a mean over that many runs is narrower than over `seeds`, if it shrinks like
-# $1/\sqrt{n}$. The check tests it against section 11.4's projection (`projected_hours`) and a simulation.
+# $1/\sqrt{n}$. The check tests it against section 11.5's projection (`projected_hours`) and a simulation.
 
 # %%
 def seeds_in_the_same_time(cores: int, agents: int = 3, seeds: int = 5) -> tuple[int, float]:
