@@ -63,17 +63,33 @@ print("fast mode:", "on (MINIMM_FAST=1): small training budgets" if fast_mode() 
 # %% [markdown]
 # ## The chapters
 #
-# 1. **Reinforcement learning and the three environments**: MDPs, returns, policies; gymnasium's API;
-#    Mountain Car, Lunar Lander and Half Cheetah, and why two of them punish exploration.
-# 2. **DDPG from scratch**: actor, critic, replay, target networks, exploration noise — built by hand,
-#    then checked against `minimm`.
-# 3. **Prediction error as a reward**: the forward model (eq. 1–3).
-# 4. **The meta-critic and predictive surprise** (eq. 4–6).
-# 5. **Gating** (eq. 7) and the four agents side by side.
-# 6. **Training many agents at once**: the population axis, why it is exact, how fast it is.
-# 7. **Watching an agent learn**: the paper's visual analysis tool (Fig. 4): what actor, critic, forward
-#    model and meta-critic believe about a fixed set of states, animated; t-SNE for Lunar Lander.
-# 8. **Replicating Mountain Car**, 9. **Lunar Lander**, 10. **Half Cheetah**: the paper's grids from the
-#    command line, every deviation listed, Fig. 3 and Table II beside the paper's, each claim tested.
-# 11. **Replicating at scale**: the same grid on a Ray cluster (by hand or on SLURM).
-# 12. **Conclusions**: the paper's conclusions and open questions, and what the replication says of each.
+# The book has three parts, as its table of contents shows. The chapters keep their numbers wherever they
+# stand, so chapters 6 and 11, which are about engineering rather than the paper, are numbered among the
+# others but placed in the appendices.
+#
+# **Foundations.**
+#
+# - **1. Reinforcement learning and the three environments**: MDPs, returns, policies; gymnasium's API;
+#   Mountain Car, Lunar Lander and Half Cheetah, and why two of them punish exploration.
+# - **2. DDPG from scratch**: actor, critic, replay, target networks, exploration noise — built by hand,
+#   then checked against `minimm`.
+# - **3. Prediction error as a reward**: the forward model (eq. 1–3).
+# - **4. The meta-critic and predictive surprise** (eq. 4–6).
+# - **5. Gating** (eq. 7) and the four agents side by side.
+#
+# **The paper's results.**
+#
+# - **7. Watching an agent learn**: the paper's visual analysis tool (Fig. 4): what actor, critic, forward
+#   model and meta-critic believe about a fixed set of states, animated; t-SNE for Lunar Lander.
+# - **How we compare agents**: the statistics every results chapter uses.
+# - **8. Replicating Mountain Car**, **9. Lunar Lander**, **10. Half Cheetah**: the paper's grids from the
+#   command line, every deviation listed, Fig. 3 and Table II beside the paper's, each claim tested.
+# - **12. Conclusions**: the paper's conclusions and open questions, and what the replication says of each.
+#
+# **Appendices.**
+#
+# - **6. Training many agents at once**: the population axis, why it is exact, how fast it is. Chapters 2,
+#   3 and 5 train their agents as populations and refer to it.
+# - **11. Replicating at scale**: the same grid on a Ray cluster (by hand or on SLURM).
+# - The settings and deviations of the replication, the notation, the references, the API of `minimm`, a
+#   course map and how to launch the chapters.
