@@ -869,15 +869,19 @@ reached = {(kind, key): sum(reached_in(r, key) for r in grid_runs[kind])
 text = (f"In this run ({'fast' if fast_mode() else 'full'} budget) **{n_nothing} of {len(rows)} seeds settled on "
         f"doing nothing, and {n_goal} of {len(rows)} reached the goal** in any of their {2 * episodes} episodes "
         f"({episodes} training, {episodes} test). The RMS action of the last test episodes lies between "
-        f"{rms.min():.3f} and {rms.max():.3f}. {near_threshold} of the seeds counted as doing nothing lie between "
-        f"0.08 and the threshold of 0.1, so that count depends on where the threshold is drawn; the last test "
-        f"returns in the table are the same measure without a threshold.")
+        f"{rms.min():.3f} and {rms.max():.3f}. "
+        + (f"{near_threshold} of the {n_nothing} seeds counted as doing nothing lie between 0.08 and the threshold "
+           f"of 0.1, so that count depends on where the threshold is drawn. " if near_threshold else
+           "No seed counted as doing nothing lies between 0.08 and the threshold of 0.1. ")
+        + "The last test returns in the table are the same measure without a threshold.")
 if all(grid_runs.values()):
-    text += (f"\n\nThe committed Mountain Car grid_runs of chapter 8 shows the start of its runs over the full budget's "
+    text += (f"\n\nThe committed Mountain Car grid of chapter 8 shows the start of its runs over the full budget's "
              f"{FULL_EPISODES} episodes: {reached['baseline', 'train_length']} of {len(grid_runs['baseline'])} baseline "
              f"runs and {reached['gated', 'train_length']} of {len(grid_runs['gated'])} gated runs reached the goal in a "
-             f"training episode, with the noise, and {reached['baseline', 'test_length']} and "
-             f"{reached['gated', 'test_length']} in a noise-free test episode. "
+             f"training episode, with the noise, and "
+             + (f"{reached['baseline', 'test_length']} and {reached['gated', 'test_length']}"
+                if reached["baseline", "test_length"] + reached["gated", "test_length"] else "none")
+             + " in a noise-free test episode. "
              + (f"Within {FULL_EPISODES} episodes the intrinsic reward has not yet taught the gated actor to reach "
                 "the goal either" if reached["gated", "test_length"] == 0 else
                 f"Within {FULL_EPISODES} episodes the intrinsic reward has taught few gated actors to reach the goal")

@@ -459,7 +459,7 @@ text = (f"In this run ({EPISODES} episodes of {int(runs[0].records['train_length
         f"{intrinsic.min():.3f}"
         + (f", and after episode {k} some still reach {intrinsic[:, k:].max():.2f}" if EPISODES > k else "")
         + f". The grid error falls from "
-        f"{mean_grid[0]:.3f} to {mean_grid[k - 1]:.3f} by episode {k}, {grid_fall:.1f} times, "
+        f"{mean_grid[0]:.3f} to {mean_grid[k - 1]:.3f} by episode {k}, by a factor of {grid_fall:.1f}, "
         + ("less" if grid_fall < fall else "more") + " than the intrinsic return. ")
 if regrowth > 1.5:
     text += (f"Later it grows again, from {mean_grid[low]:.4f} in episode {low + 1} to {mean_grid[low:].max():.4f} "

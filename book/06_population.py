@@ -317,7 +317,8 @@ if ratio >= 2:
     float32_story = (
         f"In this run stacking costs {'far ' if ratio >= 10 else ''}less than float32 itself: after {n_updates} "
         f"updates the population and the lone agents differ by {pop32[-1]:.1e} (squares), float32 and float64 of "
-        f"the same agent by {precision[-1]:.1e} (triangles), {ratio:.0f} times more.")
+        f"the same agent by {precision[-1]:.1e} (triangles), "
+        + (f"{ratio:.0f} times more." if ratio < 100 else f"over {10 ** int(np.log10(ratio)):,} times more."))
 else:
     float32_story = (
         f"In this run the two float32 curves meet: after {n_updates} updates the population and the lone agents "
@@ -330,10 +331,11 @@ display(Markdown(
     f"first episode and by at most {pop32.max():.1e} over the run. The "
     f"triangles compare float32 with float64 for the *same* lone agent: they start at the rounding of the "
     f"initial weights (drawn in float64, then cast) and reach {precision.max():.1e}. " + float32_story +
-    "\n\nWhich of the two a run shows depends on the processor: how its matrix-product kernels block their "
-    "sums decides whether and when a stacked product differs from a lone one in the last bit, and training "
-    "amplifies any difference that appears, as it amplifies the rounding of float32 itself. On some processors "
-    "the float32 curves stay apart over the full budget, on others they meet. What holds on every one is "
+    "\n\nWhether the two float32 curves stay apart or meet depends on the processor: how its matrix-product "
+    "kernels block their sums decides whether and when a stacked product differs from a lone one in the last "
+    "bit, and training amplifies any difference that appears, as it amplifies the rounding of float32 itself. "
+    "On some processors the curves stay apart over the full budget; on others the population's drift grows to "
+    "the size of float32 against float64 and the curves meet. What holds on every processor is "
     "what the cells assert: in float64 stacking is exact up to rounding, and in float32 its drift grows no "
     "larger than float32 differs from float64. So over a long float32 run \"the same\" agent alone and in a "
     "population may take different paths, just as it would on another machine or with another BLAS library. "
