@@ -853,7 +853,8 @@ from IPython.display import Markdown, display  # noqa: E402
 from minimm.results import book_results, load_experiment  # noqa: E402
 
 rms = np.array([r["rms_last"] for r in rows])
-near_threshold = int(sum(r["nothing"] and r["rms_last"] > 0.08 for r in rows))
+near_below = int(sum(r["nothing"] and r["rms_last"] > 0.08 for r in rows))  # counted, just under the threshold
+near_above = int(sum(not r["nothing"] and 0.1 <= r["rms_last"] < 0.12 for r in rows))  # not counted, just over
 FULL_EPISODES = 30  # the full budget's episodes, whichever budget runs here
 grid_runs = {kind: [r for r in load_experiment(book_results("mountaincar"))
                if r.config.agent == kind and r.episodes >= FULL_EPISODES] for kind in ("baseline", "gated")}
@@ -870,9 +871,10 @@ text = (f"In this run ({'fast' if fast_mode() else 'full'} budget) **{n_nothing}
         f"doing nothing, and {n_goal} of {len(rows)} reached the goal** in any of their {2 * episodes} episodes "
         f"({episodes} training, {episodes} test). The RMS action of the last test episodes lies between "
         f"{rms.min():.3f} and {rms.max():.3f}. "
-        + (f"{near_threshold} of the {n_nothing} seeds counted as doing nothing lie between 0.08 and the threshold "
-           f"of 0.1, so that count depends on where the threshold is drawn. " if near_threshold else
-           "No seed counted as doing nothing lies between 0.08 and the threshold of 0.1. ")
+        + (f"Near the threshold of 0.1 lie {near_below} of the seeds counted as doing nothing (between 0.08 and "
+           f"0.1) and {near_above} of the others (between 0.1 and 0.12), so the count depends on where the "
+           f"threshold is drawn. " if near_below + near_above else
+           "No seed lies between 0.08 and 0.12, near the threshold of 0.1. ")
         + "The last test returns in the table are the same measure without a threshold.")
 if all(grid_runs.values()):
     text += (f"\n\nThe committed Mountain Car grid of chapter 8 shows the start of its runs over the full budget's "
