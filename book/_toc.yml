@@ -6,6 +6,8 @@ parts:
   - caption: Foundations
     chapters:
       - file: 01_environments
+      - file: 01b_rl_bridge
+      - file: 01c_toy_exploration
       - file: 02_ddpg
       - file: 03_forward_model
       - file: 04_meta_critic

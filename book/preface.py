@@ -64,7 +64,11 @@ print("fast mode:", "on (MINIMM_FAST=1): small training budgets" if fast_mode() 
 # ## The chapters
 #
 # 1. **Reinforcement learning and the three environments**: MDPs, returns, policies; gymnasium's API;
-#    Mountain Car, Lunar Lander and Half Cheetah, and why two of them punish exploration.
+#    Mountain Car, Lunar Lander and Half Cheetah, and why two of them punish exploration. Two short
+#    chapters follow it: 1b, **the RL bridge** (value functions, the Bellman equations, TD(0) and
+#    Q-learning on a small gridworld, up to DDPG's critic target), and 1c, **exploration in a toy world**
+#    (tabular agents driven by the paper's intrinsic rewards, a count bonus and surprisal, with and
+#    without a noisy TV, 50 seeds in seconds).
 # 2. **DDPG from scratch**: actor, critic, replay, target networks, exploration noise — built by hand,
 #    then checked against `minimm`.
 # 3. **Prediction error as a reward**: the forward model (eq. 1–3).

@@ -697,7 +697,7 @@ def q_learning(world: GridWorld | str, gamma: float, episodes: int, learning_rat
                epsilon: float = 0.1, seed: int = 0, episode_length: int = 100) -> np.ndarray:
     """Q-learning, ``Q(s, a) ← Q(s, a) + α [y - Q(s, a)]`` with the target of :func:`q_learning_target`.
 
-    ε-greedy on the current table (ties to the first best action), random starts as in :func:`td0`, from
+    ε-greedy on the current table (ties broken at random), random starts as in :func:`td0`, from
     ``Q = 0``. Returns ``[n_states, n_actions]``. Chapter 1b.
     """
     w = _world(world)
@@ -708,7 +708,11 @@ def q_learning(world: GridWorld | str, gamma: float, episodes: int, learning_rat
     for _ in range(episodes):
         s = _random_start(w, rng)
         for _ in range(episode_length):
-            a = int(rng.integers(w.n_actions)) if rng.random() < epsilon else int(q[s].argmax())
+            if rng.random() < epsilon:
+                a = int(rng.integers(w.n_actions))
+            else:  # a random one of the best actions: with Q = 0 at the start, a random walk
+                best = np.flatnonzero(q[s] == q[s].max())
+                a = int(best[rng.integers(len(best))])
             s2 = int(w.next_cell[s, a])
             y = r[s, a] + gamma * (1.0 - done[s, a]) * q[s2].max()
             q[s, a] += learning_rate * (y - q[s, a])

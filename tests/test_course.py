@@ -44,7 +44,8 @@ def part(caption: str) -> list[str]:
 def test_toc_is_in_three_parts():
     assert [p["caption"] for p in toc()["parts"]] == ["Foundations", "The paper's results", "Appendices"]
     assert "chapters" not in toc(), "with parts, every chapter belongs to a part"
-    assert part("Foundations") == ["01_environments", "02_ddpg", "03_forward_model", "04_meta_critic", "05_gating"]
+    assert part("Foundations") == ["01_environments", "01b_rl_bridge", "01c_toy_exploration", "02_ddpg",
+                                   "03_forward_model", "04_meta_critic", "05_gating"]
     assert part("The paper's results") == ["07_visual_analysis", "compare_agents", "08_mountaincar",
                                            "09_lunarlander", "10_halfcheetah", "12_conclusions"]
 
