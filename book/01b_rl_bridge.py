@@ -482,8 +482,9 @@ print(f"(D1) by the formula equals minimm.ddpg.critic_target; the untrained acto
 #   step $\alpha$; $(1 - d)$ stops the bootstrap at a terminal step. Q-learning is off-policy.
 # - DDPG's target (D1) is Q-learning's with a critic network, target networks and replay, and an actor
 #   in place of the maximum over actions; with an exact argmax actor the two targets are equal.
-# - On the rooms, an $\varepsilon$-greedy Q-learner finds a sparse reward far from the start late:
-#   the question of exploration, which chapter 1c takes up.
+# - On the rooms, Q-learning's greedy policy becomes optimal from more and more cells as the goal's
+#   reward is carried back; where the agent finds that reward depends on how it explores, the question
+#   chapter 1c takes up.
 # ```
 #
 # ## Exercises

@@ -304,8 +304,9 @@ assert effect["error"]["ci"][1] < 0, "the TV holds back the error agent"
 # %% [markdown]
 # **What to look at.** Every reward pays more on the TV than on the familiar rest of the world, as the
 # formulas predict for the four that measure how unpredictable the outcome is. The prediction error stays
-# at its floor there (the printout checks the value the formula gives), and the error agent, the one the
-# noisy TV was invented for, loses coverage. The count bonus also pays more on the TV, because it counts
+# at 4/3 of its floor there, the value for a table moved half-way to each outcome (the printout checks
+# it), and the error agent, the one the noisy TV was devised against, loses coverage. The count bonus
+# also pays more on the TV, because it counts
 # the screen's values as observations, but only until each has been seen often; surprisal's payment
 # does not fall, since each screen value keeps a probability near $1/\text{channels}$ (exercise 1).
 # Whether a larger pull becomes a loss of coverage depends on how much the agent explores at all, and in
