@@ -20,8 +20,8 @@ observation of a step that ends on the TV can never be predicted, whatever a for
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 

@@ -10,12 +10,30 @@ import numpy as np
 import pytest
 import torch
 
-from minimm import motivation
-from minimm import toy
-from minimm.toy import (ExplorationSettings, action_values, count_bonus, coverage_curve, explore, gated_reward,
-                        greedy_policy, make_world, observation_id, observe, policy_evaluation, prediction_error,
-                        q_learning, q_learning_target, surprisal, surprise_reward, td0, transition_model,
-                        uniform_policy, value_iteration, world_from_layout)
+from minimm import motivation, toy
+from minimm.toy import (
+    ExplorationSettings,
+    action_values,
+    count_bonus,
+    coverage_curve,
+    explore,
+    gated_reward,
+    greedy_policy,
+    make_world,
+    observation_id,
+    observe,
+    policy_evaluation,
+    prediction_error,
+    q_learning,
+    q_learning_target,
+    surprisal,
+    surprise_reward,
+    td0,
+    transition_model,
+    uniform_policy,
+    value_iteration,
+    world_from_layout,
+)
 
 UP, RIGHT, DOWN, LEFT, STAY = range(5)
 SHORT = ExplorationSettings(steps=300, episode_length=50)
