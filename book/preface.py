@@ -71,6 +71,10 @@ print("fast mode:", "on (MINIMM_FAST=1): small training budgets" if fast_mode() 
 #
 # - **1. Reinforcement learning and the three environments**: MDPs, returns, policies; gymnasium's API;
 #   Mountain Car, Lunar Lander and Half Cheetah, and why two of them punish exploration.
+# - **1b. The RL bridge**: value functions, the Bellman equations, TD(0) and Q-learning on a small
+#   gridworld, up to DDPG's critic target.
+# - **1c. Exploration in a toy world**: tabular agents driven by the paper's intrinsic rewards, a count bonus
+#   and surprisal, with and without a noisy TV, 50 seeds in seconds.
 # - **2. DDPG from scratch**: actor, critic, replay, target networks, exploration noise — built by hand,
 #   then checked against `minimm`.
 # - **3. Prediction error as a reward**: the forward model (eq. 1–3).
@@ -83,7 +87,8 @@ print("fast mode:", "on (MINIMM_FAST=1): small training budgets" if fast_mode() 
 #   model and meta-critic believe about a fixed set of states, animated; t-SNE for Lunar Lander.
 # - **How we compare agents**: the statistics every results chapter uses.
 # - **8. Replicating Mountain Car**, **9. Lunar Lander**, **10. Half Cheetah**: the paper's grids from the
-#   command line, every deviation listed, Fig. 3 and Table II beside the paper's, each claim tested.
+#   command line, every deviation listed, Fig. 3 and Table II beside the paper's, each claim tested;
+#   **8b** takes Mountain Car's gap to the paper apart, hypothesis by hypothesis.
 # - **12. Conclusions**: the paper's conclusions and open questions, and what the replication says of each.
 #
 # **Appendices.**
