@@ -272,7 +272,7 @@ def _surprise(e: np.ndarray, e_hat: np.ndarray, sigma: float, threshold: str = "
             d = np.abs(e_c - e_hat_c)
             bracket = np.minimum(d / e_c, cap) * np.minimum(d / e_hat_c, cap)
         else:
-            positive = e_hat > 0
+            positive = (e_hat > 0) | ((e_hat == 0) & ~np.signbit(e_hat))  # +0.0: from above, as eq. 5
             size = np.maximum(np.abs(e_hat), floor)
             d = np.abs(e_c - size)
             first = np.minimum(np.where(positive, d / e_c, 1.0 + size / e_c), cap)
