@@ -33,8 +33,10 @@ $(BENCH_STAMP): requirements-bench.txt $(STAMP)
 	$(PY) -m pip install -r requirements-bench.txt
 	@touch $@
 
-# The library's tests, then every chapter executed top to bottom under nbval in fast mode.
+# Lint and types of the library, its tests, then every chapter executed top to bottom under nbval in fast mode.
 test: $(STAMP)
+	$(PY) -m ruff check minimm
+	$(PY) -m mypy
 	rm -rf $(NOTEBOOKS) && $(PY) book/make_notebooks.py $(NOTEBOOKS)
 	$(TEST_ENV) $(PY) -m pytest tests
 	$(TEST_ENV) $(PY) -m pytest --nbval $(NOTEBOOKS) $(NBVAL_FLAGS) -p no:cacheprovider
@@ -52,7 +54,7 @@ bench: $(BENCH_STAMP)
 	$(PY) benchmarks/throughput.py $(BENCH_ARGS)
 
 clean:
-	rm -rf runs/quickstart book/_build build .pytest_cache .hypothesis
+	rm -rf runs/quickstart book/_build build .pytest_cache .hypothesis .mypy_cache .ruff_cache
 	find . -path ./$(VENV) -prune -o -name __pycache__ -type d -prune -exec rm -rf {} +
 
 distclean: clean

@@ -1,7 +1,7 @@
 """A replication grid measured whole, beside the per-step rate of the same populations, in one run.
 
 What is measured, for each configuration: the grid's rate, in training agent-steps per second, while
-``minimm.replicate.replicate`` trains it with everything a grid does (two worker processes, test episodes,
+``minimm.grid.local.replicate`` trains it with everything a grid does (two worker processes, test episodes,
 records files, checkpoints, the driver polling the disk), against the rate of the bare update loop of the
 same two populations (act, environment step, store, update: what ``throughput.py`` times), side by side.
 
@@ -81,7 +81,7 @@ def _load() -> str:
 
 
 def make_benchmark_grid(name: str, runs: int, out: Path, episodes: int = 1000):
-    from minimm.grid import make_grid
+    from minimm.grid.plan import make_grid
 
     return make_grid("mountaincar", runs=runs, episodes=episodes, out=out, **CONFIGURATIONS[name])
 
@@ -90,14 +90,15 @@ def make_benchmark_grid(name: str, runs: int, out: Path, episodes: int = 1000):
 def _step_worker(configs: list, seconds: float, warmup: int, barrier: Any, queue: Any) -> None:
     """The bare update loop of one population (the trainer's loop without tests, records or checkpoints)."""
     try:
-        from minimm.replicate import configure_worker_torch
+        from minimm.grid.local import configure_worker_torch
 
         configure_worker_torch()
         import numpy as np
 
-        from minimm.agents import PopulationAgent, environment_seeds
+        from minimm.agent.population import PopulationAgent
+        from minimm.core.rng import environment_seeds
         from minimm.envs import make_population_env
-        from minimm.trainer import training_step
+        from minimm.run.trainer import training_step
 
         c = configs[0]
         limit = {} if c.max_episode_steps is None else {"max_episode_steps": c.max_episode_steps}
@@ -142,7 +143,7 @@ def step_rate(ctx: Any, groups: list[list], seconds: float, warmup: int) -> dict
 
 # ---------------------------------------------------------------------------------------------- grid
 def _grid_driver(name: str, runs: int, out: str) -> None:
-    from minimm.replicate import replicate
+    from minimm.grid.local import replicate
 
     try:
         replicate(make_benchmark_grid(name, runs, Path(out)), workers=WORKERS, progress=False, poll_s=1.0)
@@ -151,7 +152,7 @@ def _grid_driver(name: str, runs: int, out: str) -> None:
 
 
 def _records(out: Path, grid: Any) -> list:
-    from minimm.results import load_run, run_name
+    from minimm.run.records import load_run, run_name
 
     return [load_run(out / f"{run_name(c)}.json") for c in grid.configs if (out / f"{run_name(c)}.json").exists()]
 
@@ -173,8 +174,8 @@ def windowed_rate(runs_by_group: list[list]) -> tuple[float, float]:
 
 def grid_rate(ctx: Any, name: str, runs: int, seconds: float, base: Path) -> dict[str, Any]:
     """Train the grid until every run has an episode, then ``seconds`` more; stop it as `kill` does."""
-    from minimm.grid import split
-    from minimm.results import run_name
+    from minimm.grid.plan import split
+    from minimm.run.records import run_name
 
     out = Path(tempfile.mkdtemp(prefix=f"grid-{name}-", dir=base))
     grid = make_benchmark_grid(name, runs, out)
@@ -207,7 +208,7 @@ def grid_rate(ctx: Any, name: str, runs: int, seconds: float, base: Path) -> dic
 
 
 def _safe(out: Path, grid: Any) -> list:
-    from minimm.results import ResultsError
+    from minimm.run.records import ResultsError
 
     try:
         return _records(out, grid)
@@ -218,9 +219,9 @@ def _safe(out: Path, grid: Any) -> list:
 # ------------------------------------------------------------------------------------------- profile
 def _profile_target(name: str, runs: int, out: str, warmup_steps: int, ready: Any) -> None:
     """One worker's population of the grid, trained as a worker trains it (records, tests, checkpoints)."""
-    from minimm.grid import split
-    from minimm.replicate import configure_worker_torch
-    from minimm.trainer import Trainer
+    from minimm.grid.local import configure_worker_torch
+    from minimm.grid.plan import split
+    from minimm.run.trainer import Trainer
 
     configure_worker_torch()
     grid = make_benchmark_grid(name, runs, Path(out))
@@ -291,7 +292,7 @@ def kept_seconds(steps: list[float], rate: Any, workers: int) -> float:
 
 def regrouped_seconds(steps: list[float], redo: list[float], rate: Any, workers: int, restart: float,
                       compile_s: float) -> tuple[float, int]:
-    """Rounds as :func:`minimm.replicate.replicate` runs them (one stacked, motivated class): the unfinished
+    """Rounds as :func:`minimm.grid.local.replicate` runs them (one stacked, motivated class): the unfinished
     runs dealt anew, a population of at least two; a worker stops once half of the (four or more) runs it
     started with are done; the round ends when a worker stops, or is done while another holds two unfinished
     runs or more. Each round costs ``restart`` seconds plus ``redo`` steps of every run it continues."""
@@ -329,10 +330,8 @@ def regrouped_seconds(steps: list[float], redo: list[float], rate: Any, workers:
 def project(ctx: Any, directory: Path, ratio: float, seconds: float, restart: float, compile_s: float) -> int:
     import numpy as np
 
-    from minimm.config import preset
-    from minimm.results import load_experiment
-
-    from minimm.config import AGENT_KINDS
+    from minimm.config import AGENT_KINDS, preset
+    from minimm.run.records import load_experiment
 
     # in the order make_grid deals them: agent by agent, seed by seed
     runs = sorted(load_experiment(directory), key=lambda r: (AGENT_KINDS.index(r.config.agent), r.config.seed))
@@ -392,7 +391,7 @@ def main(argv: list[str] | None = None) -> int:
 
     import torch
 
-    from minimm.grid import split
+    from minimm.grid.plan import split
 
     names = [n.strip() for n in args.configurations.split(",") if n.strip()]
     print(f"python {sys.version.split()[0]}, torch {torch.__version__}, {os.cpu_count()} cores, {_load()} at start; "

@@ -4,14 +4,14 @@ What is measured, side by side in one run:
 
 * **Ray, 1 vs 2 workers.** One small Mountain Car grid (4 agents × 2 seeds, ``--episodes`` episodes of at
   most 200 steps, ``compile=False``) split into the same 2 populations, trained by
-  :func:`minimm.ray_backend.replicate_ray` on a local Ray instance of 1 CPU (the two tasks run one after
+  :func:`minimm.grid.ray_backend.replicate_ray` on a local Ray instance of 1 CPU (the two tasks run one after
   the other) and then of 2 CPUs (side by side), its workers at niceness 0 (Ray's default is 15). The
   rate is the grid's training steps (the records' ``train_length`` summed) over the wall time of
   ``replicate_ray``; Ray's start and its workers' imports are not timed (a warm-up task on every worker
   imports minimm first).
 * **Half Cheetah per core.** ``Trainer`` with the Half Cheetah preset (``compile=True``, as the paper-scale
   grid runs) for P = 1 (one gated run) and P = 15 (the whole grid: 3 agents × 5 seeds) in this process on
-  one thread, set up as a grid's worker (:func:`minimm.replicate.configure_worker_torch`), 3 episodes of at
+  one thread, set up as a grid's worker (:func:`minimm.grid.local.configure_worker_torch`), 3 episodes of at
   most 300 steps per run. The first 150 steps per run (compilation, the buffers filling past a batch) are
   not timed; the next 600 per run are, with the test episodes that run beside them, one test step per
   training step as in the real protocol.
@@ -120,9 +120,9 @@ def ray_grid_rate(cpus: int, episodes: int, pause: str | None) -> dict[str, Any]
     """Agent-steps/s of the small Mountain Car grid on a local Ray instance of ``cpus`` CPUs."""
     import ray
 
-    from minimm.ray_backend import replicate_ray, start_ray
-    from minimm.grid import make_grid
-    from minimm.results import load_experiment
+    from minimm.grid.plan import make_grid
+    from minimm.grid.ray_backend import replicate_ray, start_ray
+    from minimm.run.records import load_experiment
 
     start_ray(num_cpus=cpus)
     try:
@@ -142,7 +142,7 @@ def ray_grid_rate(cpus: int, episodes: int, pause: str | None) -> dict[str, Any]
 
 
 def _warm_worker() -> int:
-    import minimm.trainer  # noqa: F401 - the import (torch, gymnasium) is not part of the timing
+    import minimm.run.trainer  # noqa: F401 - the import (torch, gymnasium) is not part of the timing
 
     time.sleep(1.0)  # hold this worker so the next warm-up task lands on another
     return os.getpid()
@@ -152,9 +152,9 @@ def halfcheetah_rate(population: int, pause: str | None, warm_steps: int = 150, 
     """Agent-steps/s of P Half Cheetah runs in one process on one thread (P = 1: one gated run; 15: the grid),
     with PyTorch set up as in a grid's worker."""
     from minimm.config import preset
-    from minimm.grid import make_grid
-    from minimm.replicate import configure_worker_torch
-    from minimm.trainer import Trainer
+    from minimm.grid.local import configure_worker_torch
+    from minimm.grid.plan import make_grid
+    from minimm.run.trainer import Trainer
 
     configure_worker_torch()
 

@@ -77,10 +77,10 @@ class _MinimmLoop:
     def __init__(self, population: int, first_seed: int) -> None:
         import numpy as np
 
-        from minimm.agents import PopulationAgent
+        from minimm.agent.population import PopulationAgent
         from minimm.config import preset
         from minimm.envs import make_population_env
-        from minimm.trainer import training_step
+        from minimm.run.trainer import training_step
 
         self.np, self.training_step = np, training_step
         seeds = list(range(first_seed, first_seed + population))

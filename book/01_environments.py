@@ -40,9 +40,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 from IPython.display import Markdown, display
 
+from minimm.book import budget, fast_mode
 from minimm.config import Config, preset
 from minimm.envs import ENV_IDS, BatchedMountainCar, GymPopulationEnv, make_env
-from minimm.fast import budget, fast_mode
 
 GAMMA = 0.99  # the paper's discount factor, in all three environments
 print("fast mode:", fast_mode())

@@ -38,22 +38,23 @@ import time
 
 import gymnasium
 import matplotlib.pyplot as plt
-from matplotlib.ticker import MaxNLocator
 import numpy as np
 import torch
+from matplotlib.ticker import MaxNLocator
 from torch import nn
 
-import minimm.ddpg
-import minimm.noise
-import minimm.replay
-from minimm.agents import PopulationAgent, agent_generators, environment_seeds
+import minimm.core.ddpg
+import minimm.core.noise
+import minimm.core.replay
+from minimm.agent.population import PopulationAgent
+from minimm.book import budget, fast_mode
 from minimm.config import preset
+from minimm.core.networks import actor_spec, critic_spec, init_mlp, layers, mlp_forward
+from minimm.core.optim import adam_init, soft_update
+from minimm.core.rng import BlockStream, agent_generators, environment_seeds
 from minimm.envs import make_population_env
-from minimm.fast import budget, fast_mode
-from minimm.networks import actor_spec, critic_spec, init_mlp, layers, mlp_forward
-from minimm.optim import adam_init, soft_update
-from minimm.rng import BlockStream
-from minimm.trainer import Trainer
+from minimm.run.hooks import EachEpisode
+from minimm.run.trainer import Trainer
 
 torch.set_num_threads(1)  # tiny networks: a second thread only costs synchronisation
 print("fast mode:", "on (MINIMM_FAST=1): tiny training budget" if fast_mode() else "off: the full budget of this chapter")
@@ -168,7 +169,7 @@ class Actor(nn.Module):
 
 # %% [markdown]
 # `minimm` keeps the parameters of a whole *population* of networks in one flat tensor of shape
-# `[P, n_params]` (chapter 6 says why). `minimm.networks.layers(params, spec)` returns views into it:
+# `[P, n_params]` (chapter 6 says why). `minimm.core.networks.layers(params, spec)` returns views into it:
 # weights `[P, in, out]`, used as `x @ W + b`, and biases `[P, 1, out]`. An `nn.Linear` stores its weight the
 # other way round, `[out, in]`, and computes `x @ W.T + b`: the easy-to-miss step in copying is the
 # transpose.
@@ -249,9 +250,9 @@ print("critic layer shapes (fan_in, fan_out):", c_spec.layer_shapes())
 actions = torch.as_tensor(rng.uniform(-1, 1, (16, 1)))
 mine_critic = Critic(OBS_DIM, ACTION_DIM, HIDDEN)
 load_from_minimm(mine_critic, critic_params, c_spec)
-lib_q = minimm.ddpg.q_value(critic_params, c_spec, states[None], actions[None])[0]
+lib_q = minimm.core.ddpg.q_value(critic_params, c_spec, states[None], actions[None])[0]
 torch.testing.assert_close(mine_critic(states, actions), lib_q, rtol=0, atol=1e-15)
-print("critic matches minimm.ddpg.q_value; Q of a fresh critic:", lib_q[:4].numpy().round(4))
+print("critic matches minimm.core.ddpg.q_value; Q of a fresh critic:", lib_q[:4].numpy().round(4))
 
 # %% [markdown]
 # ## The replay buffer
@@ -295,7 +296,7 @@ class ReplayBuffer:
 # %% [markdown]
 # To have realistic transitions to test with, we drive gymnasium's `MountainCarContinuous-v0` with random
 # forces for 150 steps and store them in a small buffer of capacity 100, so the ring wraps around and
-# overwrites its 50 oldest entries. `minimm.replay.ReplayBuffer` (a population of one agent here) gets the
+# overwrites its 50 oldest entries. `minimm.core.replay.ReplayBuffer` (a population of one agent here) gets the
 # same transitions; with two generators seeded alike, both must return the same minibatches.
 
 # %%
@@ -310,7 +311,7 @@ for t in range(150):
 env.close()
 
 mine_buffer = ReplayBuffer(100, OBS_DIM, ACTION_DIM, np.random.default_rng(42))
-lib_buffer = minimm.replay.ReplayBuffer(1, 100, OBS_DIM, ACTION_DIM, DTYPE)
+lib_buffer = minimm.core.replay.ReplayBuffer(1, 100, OBS_DIM, ACTION_DIM, DTYPE)
 # minimm draws its uniform numbers in blocks (4,096 at a time per agent), the same sequence as ours.
 lib_stream = BlockStream([np.random.default_rng(42)], "uniform", 64 * 64)
 for s, a, r, s2, d in transitions:
@@ -324,7 +325,7 @@ for _ in range(3):
     lib_batch = lib_buffer.sample(64, lib_stream, mask=np.array([True]))
     for name in mine_batch:
         torch.testing.assert_close(mine_batch[name], lib_batch[name][0], rtol=0, atol=0)
-print("replay: same minibatches as minimm.replay.ReplayBuffer after the ring wrapped around")
+print("replay: same minibatches as minimm.core.replay.ReplayBuffer after the ring wrapped around")
 
 # %% [markdown]
 # ## The critic's target (D1)
@@ -362,11 +363,11 @@ load_from_minimm(critic_t, nets0["critic_target"], c_spec)
 batch = mine_buffer.sample(64)
 batch["done"][:8] = 1.0      # mark a few transitions terminal so that (1 - d) is exercised
 y_mine = critic_target(actor_t, critic_t, batch, GAMMA)
-y_lib = minimm.ddpg.critic_target(nets0["actor_target"], nets0["critic_target"], a_spec, c_spec,
+y_lib = minimm.core.ddpg.critic_target(nets0["actor_target"], nets0["critic_target"], a_spec, c_spec,
                                   {k: v[None] for k, v in batch.items()}, 0.0, GAMMA)[0]
 torch.testing.assert_close(y_mine, y_lib, rtol=0, atol=1e-14)
 torch.testing.assert_close(y_mine[:8], batch["reward"][:8])   # terminal: y = r, no bootstrap
-print("critic target matches minimm.ddpg.critic_target; y[:4] =", y_mine[:4].numpy().round(4))
+print("critic target matches minimm.core.ddpg.critic_target; y[:4] =", y_mine[:4].numpy().round(4))
 
 # %% [markdown]
 # ## One update: critic, then actor, then the targets
@@ -416,8 +417,8 @@ class DDPG:
 
 
 # %% [markdown]
-# `minimm.ddpg.ddpg_update` does the same four steps as pure functions on the stacked parameters, with its
-# own Adam (`minimm.optim.adam_step`, written to compute what `torch.optim.Adam` computes, for a whole
+# `minimm.core.ddpg.ddpg_update` does the same four steps as pure functions on the stacked parameters, with its
+# own Adam (`minimm.core.optim.adam_step`, written to compute what `torch.optim.Adam` computes, for a whole
 # population at once). Both start from the same four networks; after each of three updates on three
 # minibatches, all four networks must agree. That also checks Adam's moments and step counts, which carry
 # over from one update to the next.
@@ -429,14 +430,14 @@ for name, spec in (("actor", a_spec), ("critic", c_spec)):
     load_from_minimm(getattr(agent, name + "_target"), nets0[name + "_target"], spec)
 
 specs = {"actor": a_spec, "critic": c_spec}
-settings = minimm.ddpg.DDPGSettings(gamma=GAMMA, tau=TAU, lr_actor=LR_ACTOR, lr_critic=LR_CRITIC)
+settings = minimm.core.ddpg.DDPGSettings(gamma=GAMMA, tau=TAU, lr_actor=LR_ACTOR, lr_critic=LR_CRITIC)
 lib_nets, lib_opt = dict(nets0), {"actor": adam_init(nets0["actor"]), "critic": adam_init(nets0["critic"])}
 everyone = torch.ones(1, dtype=torch.bool)      # the mask: the one agent of this population updates
 
 for step in range(3):
     batch = mine_buffer.sample(64)
     loss_mine = agent.update(batch)
-    lib_nets, lib_opt, loss_lib = minimm.ddpg.ddpg_update(
+    lib_nets, lib_opt, loss_lib = minimm.core.ddpg.ddpg_update(
         lib_nets, lib_opt, specs, {k: v[None] for k, v in batch.items()}, 0.0, everyone, settings)
     assert math.isclose(loss_mine, loss_lib.item(), rel_tol=1e-12)
     for name in ("actor", "critic", "actor_target", "critic_target"):
@@ -445,7 +446,7 @@ for step in range(3):
 
 # %% [markdown]
 # The soft update is a slow average: with $\tau = 10^{-3}$ a target network moves a thousandth of the way to
-# its online network per update. `minimm.optim.soft_update` is the same line; here it is checked on its own.
+# its online network per update. `minimm.core.optim.soft_update` is the same line; here it is checked on its own.
 
 # %%
 online, target = nets0["critic"], nets0["critic_target"]
@@ -520,14 +521,14 @@ class Gaussian:
 
 # %% [markdown]
 # Three episodes of 999 steps, with a reset before each, from generators seeded alike: the hand-built
-# processes and `minimm.noise`'s must produce the same numbers.
+# processes and `minimm.core.noise`'s must produce the same numbers.
 
 # %%
 EPISODE = 999
 mine_ou = OrnsteinUhlenbeck(np.random.default_rng(7), ACTION_DIM)
-lib_ou = minimm.noise.OrnsteinUhlenbeckNoise([np.random.default_rng(7)], ACTION_DIM, mu=0.4, sigma=0.2, theta=0.15, dt=0.01)
+lib_ou = minimm.core.noise.OrnsteinUhlenbeckNoise([np.random.default_rng(7)], ACTION_DIM, mu=0.4, sigma=0.2, theta=0.15, dt=0.01)
 mine_gauss = Gaussian(np.random.default_rng(8), ACTION_DIM)
-lib_gauss = minimm.noise.GaussianNoise([np.random.default_rng(8)], ACTION_DIM, sigma=0.2)
+lib_gauss = minimm.core.noise.GaussianNoise([np.random.default_rng(8)], ACTION_DIM, sigma=0.2)
 for episode in range(3):
     for noise in (mine_ou, mine_gauss):
         noise.reset()
@@ -536,7 +537,7 @@ for episode in range(3):
     for t in range(EPISODE):
         np.testing.assert_array_equal(mine_ou.sample(), lib_ou.sample([0])[0])
         np.testing.assert_array_equal(mine_gauss.sample(), lib_gauss.sample([0])[0])
-print("OU and Gaussian noise match minimm.noise over 3 episodes with resets")
+print("OU and Gaussian noise match minimm.core.noise over 3 episodes with resets")
 
 # %% [markdown]
 # The mean and variance formulas, checked on 5,000 independent OU paths (the same recursion, vectorised over
@@ -662,7 +663,7 @@ assert abs(pos_ou - x_rest) < 0.05 and pos_ou > np.nanmean(rollouts["OU, μ = 0"
 # ## The whole agent, step by step, against minimm's
 #
 # Every piece agrees on fixed inputs; does the assembled agent also *behave* like `minimm`'s? We run our
-# hand-built DDPG on gymnasium's own Mountain Car and `minimm.agents.PopulationAgent` (float64, not compiled)
+# hand-built DDPG on gymnasium's own Mountain Car and `minimm.agent.population.PopulationAgent` (float64, not compiled)
 # on `minimm`'s batched copy of it for 300 steps of the first episode: 64 steps of pure collection, then an
 # update after every step. To use the same random numbers we take `minimm`'s per-agent generators
 # (`agent_generators(seed)`: one stream for the initial weights, one for the noise, one for replay sampling)
@@ -724,7 +725,7 @@ print(f"{STEPS} steps, {lib_agent.updates[0]} updates: same actions, states and 
 # of 999), without `torch.compile`: enough to see the first collapse of the actor, not enough to say anything
 # about how often it recovers.
 #
-# After each episode a callback asks every agent's actor for its action on a fixed $20 \times 20$ grid of
+# After each episode a hook (`EachEpisode`, the trainer's way to let code watch it) asks every agent's actor for its action on a fixed $20 \times 20$ grid of
 # states covering the whole state space (the grid of the paper's visual analysis tool): the mean of
 # $|\pi_\phi(s)|$ over the grid says how hard the actor pushes anywhere, not just where its test episode went.
 
@@ -747,8 +748,8 @@ def record_push(trainer: Trainer, i: int, run) -> None:
 
 
 started = time.perf_counter()
-trainer = Trainer(configs, progress=True, callbacks=[record_push])
-runs = trainer.run()
+with Trainer(configs, progress=True, hooks=[EachEpisode(record_push)]) as trainer:
+    runs = trainer.run()
 elapsed = time.perf_counter() - started
 print(f"{len(seeds)} seeds × {episodes} episodes of at most {max_steps} steps: "
       f"{trainer.agent_steps} agent-steps in {elapsed:.0f} s")
@@ -929,7 +930,7 @@ assert (lengths < 999).all() and returns.mean() > 80, "pumping energy reaches th
 # With $\tau = 10^{-3}$, after how many soft updates (D3) has a target network closed half of the gap to a
 # *fixed* online network? Derive it, and complete `half_gap_updates(tau)`, the smallest number of updates
 # after which at least half the gap is closed. The check counts the updates by looping
-# `minimm.optim.soft_update`.
+# `minimm.core.optim.soft_update`.
 
 # %%
 def half_gap_updates(tau: float) -> int:
@@ -951,7 +952,7 @@ for rate in (TAU, 1e-2, 0.1):
         target = soft_update(target, online, rate, mask=everyone)
         counted += 1
     assert half_gap_updates(rate) == counted, f"τ = {rate}: half_gap_updates gives {half_gap_updates(rate)}, " \
-                                              f"minimm.optim.soft_update needs {counted} updates"
+                                              f"minimm.core.optim.soft_update needs {counted} updates"
 print(f"τ = {TAU}: {half_gap_updates(TAU)} updates close half the gap")
 
 # %% [markdown] tags=["solution"]
@@ -970,7 +971,7 @@ print(f"τ = {TAU}: {half_gap_updates(TAU)} updates close half the gap")
 # The paper's code sets $d = 1$ when the 999-step limit ends an episode, although the car's world goes on.
 # Complete `bootstrapped_target(actor_t, critic_t, batch, terminated, gamma)`, the critic target that
 # bootstraps at a time limit: it stops the bootstrap only where `terminated` is 1 (the goal), whatever
-# `batch["done"]` says. The check compares it with `minimm.ddpg.critic_target` given the right `done`
+# `batch["done"]` says. The check compares it with `minimm.core.ddpg.critic_target` given the right `done`
 # flags. By how much does the paper's convention change $y$ on a truncated transition?
 
 # %%
@@ -997,10 +998,10 @@ truncated_flag = torch.zeros(64, dtype=DTYPE)
 truncated_flag[:10] = 1.0     # and the time limit ended these
 paper_done = torch.maximum(terminated_flag, truncated_flag)
 y_bootstrap = bootstrapped_target(actor_t, critic_t, {**batch, "done": paper_done}, terminated_flag, GAMMA)
-y_lib = minimm.ddpg.critic_target(nets0["actor_target"], nets0["critic_target"], a_spec, c_spec,
+y_lib = minimm.core.ddpg.critic_target(nets0["actor_target"], nets0["critic_target"], a_spec, c_spec,
                                   {**{k: v[None] for k, v in batch.items()}, "done": terminated_flag[None]}, 0.0, GAMMA)[0]
 torch.testing.assert_close(y_bootstrap, y_lib, rtol=0, atol=1e-14,
-                           msg="bootstrapped_target differs from minimm.ddpg.critic_target with done = terminated")
+                           msg="bootstrapped_target differs from minimm.core.ddpg.critic_target with done = terminated")
 y_paper = critic_target(actor_t, critic_t, {**batch, "done": paper_done}, GAMMA)
 with torch.no_grad():
     next_q = critic_t(batch["next_obs"], actor_t(batch["next_obs"]))

@@ -36,14 +36,15 @@ import torch
 
 torch.set_num_threads(1)  # tiny networks: a second thread only costs synchronisation
 
-from minimm.agents import KIND_CODES, MotivationSettings, intrinsic_reward
+from minimm.book import budget, fast_mode
 from minimm.config import preset
+from minimm.core.forward_model import forward_model_error, predict_next_state
+from minimm.core.motivations import KIND_CODES, MotivationSettings, intrinsic_reward
+from minimm.core.networks import forward_model_spec, layers
 from minimm.envs import BatchedMountainCar, make_env
-from minimm.fast import budget, fast_mode
-from minimm.forward_model import forward_model_error, predict_next_state
-from minimm.motivation import prediction_error
-from minimm.networks import forward_model_spec, layers
-from minimm.trainer import Trainer
+from minimm.paper.formulas import prediction_error
+from minimm.run.hooks import EachEpisode
+from minimm.run.trainer import Trainer
 
 print("fast mode:", "on (MINIMM_FAST=1): small budgets" if fast_mode() else "off: the full budgets of this chapter")
 
@@ -119,7 +120,7 @@ class HandForwardModel:
 # ### Checking it against `minimm`
 #
 # `minimm` stores all parameters of a network in one flat tensor `[P, n_params]` (a leading population
-# axis, chapter 6); `minimm.networks.layers(params, spec)` returns *views* into it: weights `[P, in, out]`
+# axis, chapter 6); `minimm.core.networks.layers(params, spec)` returns *views* into it: weights `[P, in, out]`
 # used as `x @ W + b`, biases `[P, 1, out]`. Writing our weights into those views fills the flat tensor,
 # and then the library's forward model must compute exactly our error. We check in float64 on random
 # inputs, with the library's `prediction_error` (eq. 2) on our prediction and its `forward_model_error`
@@ -377,7 +378,7 @@ assert torch.equal(text_reward, errors) and torch.allclose(code_reward, torch.ta
 # %% [markdown]
 # We train three forward-model agents (seeds 0, 1, 2) as one population — `Trainer` steps them together
 # and they share nothing (chapter 6) — because one seed is an anecdote. After every episode a `Trainer`
-# callback, called as `callback(trainer, agent_index, run_records)`, asks the agent's forward model for
+# hook, `EachEpisode(function)`, calls `function(trainer, agent_index, run_records)`, which asks the agent's forward model for
 # its error on our grid through `PopulationAgent.evaluate(index, states, actions, next_states)`.
 #
 # The budget: in full mode 30 episodes of Mountain Car's own 999 steps; in fast mode 6 episodes cut to
@@ -397,8 +398,8 @@ def snapshot_grid(trainer, agent_index, run):
     grid_errors[agent_index].append(out["error"])
 
 
-trainer = Trainer(configs, callbacks=[snapshot_grid])
-runs = trainer.run()
+with Trainer(configs, hooks=[EachEpisode(snapshot_grid)]) as trainer:
+    runs = trainer.run()
 intrinsic = np.array([run.records["intrinsic_return"] for run in runs])  # [seeds, episodes]
 grid_median = np.array([[np.median(m) for m in grid_errors[i]] for i in range(len(SEEDS))])
 print("steps per episode:", runs[0].records["train_length"][0])

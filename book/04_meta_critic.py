@@ -52,14 +52,14 @@ from matplotlib.colors import LogNorm
 
 torch.set_num_threads(1)  # tiny networks: a second thread only costs synchronisation
 
-from minimm.agents import PopulationAgent
+from minimm.agent.population import PopulationAgent
+from minimm.book import budget, fast_mode
 from minimm.config import preset
+from minimm.core.forward_model import forward_model_error
+from minimm.core.meta_critic import estimate_error, meta_critic_loss
+from minimm.core.networks import layers
 from minimm.envs import make_population_env
-from minimm.fast import budget, fast_mode
-from minimm.forward_model import forward_model_error
-from minimm.meta_critic import estimate_error, meta_critic_loss
-from minimm.motivation import SURPRISE_FLOOR, surprise_reward
-from minimm.networks import layers
+from minimm.paper.formulas import SURPRISE_FLOOR, surprise_reward
 
 print("fast mode:", "on (MINIMM_FAST=1): small budgets" if fast_mode() else "off: the full budgets of this chapter")
 
@@ -218,7 +218,7 @@ assert torch.isinf(naive[0]) and torch.isinf(naive[1]) and torch.isnan(naive[2])
 # Look at the lower half of each panel, below the solid line.
 
 # %%
-from minimm.motivation import NEGATIVE_ESTIMATE_POLICIES, gated_reward  # noqa: E402
+from minimm.paper.formulas import NEGATIVE_ESTIMATE_POLICIES, gated_reward  # noqa: E402
 
 e_lin = np.linspace(0.0, 0.04, 241)
 eh_lin = np.linspace(-0.02, 0.02, 241)
@@ -281,7 +281,7 @@ print("where ẽ > 0 the three policies agree; for the gated agent 'signed' and 
 # replication.
 
 # %% [markdown]
-# `minimm.motivation.surprise_reward` is written so that this cannot happen. Its docstring says how:
+# `minimm.paper.formulas.surprise_reward` is written so that this cannot happen. Its docstring says how:
 
 # %%
 print(surprise_reward.__doc__)
@@ -381,7 +381,7 @@ torch.testing.assert_close(surprise_reward(e32, eh32, sigma=0.0).double(), truth
 #
 # To check our step against `minimm` we make a `PopulationAgent` with one meta-critic agent in float64,
 # copy its initial forward model and meta-critic into our hand-made networks through the views of
-# `minimm.networks.layers`, and let both take one step on the same transition.
+# `minimm.core.networks.layers`, and let both take one step on the same transition.
 
 # %%
 class HandMLP:
@@ -860,7 +860,7 @@ def april_gated(e: torch.Tensor, e_hat: torch.Tensor, sigma: float = 0.01) -> to
 
 
 # %% tags=["check"]
-from minimm.agents import KIND_CODES, MotivationSettings, intrinsic_reward  # noqa: E402
+from minimm.core.motivations import KIND_CODES, MotivationSettings, intrinsic_reward  # noqa: E402
 
 g = torch.Generator().manual_seed(4)
 e_pairs = torch.rand(1, 20_000, generator=g, dtype=torch.float64) * 0.05

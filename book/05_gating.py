@@ -39,17 +39,19 @@ import time
 
 import matplotlib.pyplot as plt
 import numpy as np
+import torch
 from matplotlib.colors import ListedColormap, LogNorm
 from matplotlib.ticker import MaxNLocator
-import torch
 
-from minimm.agents import KIND_CODES, MotivationSettings, PopulationAgent, intrinsic_reward
-from minimm.analysis import PAPER_TABLE_II, format_table, smooth
+from minimm.agent.population import PopulationAgent
+from minimm.analysis.scores import format_table, smooth
+from minimm.book import budget, fast_mode
 from minimm.config import AGENT_KINDS, preset
+from minimm.core.motivations import KIND_CODES, MotivationSettings, intrinsic_reward
 from minimm.envs import make_population_env
-from minimm.fast import budget, fast_mode
-from minimm.motivation import gated_reward, surprise_reward
-from minimm.trainer import Trainer, training_step
+from minimm.paper.facts import PAPER_TABLE_II
+from minimm.paper.formulas import gated_reward, surprise_reward
+from minimm.run.trainer import Trainer, training_step
 
 torch.set_num_threads(1)  # tiny networks: a second thread only adds synchronisation
 torch.manual_seed(0)
@@ -177,8 +179,8 @@ def gate_by_hand(error: torch.Tensor, estimate: torch.Tensor, sigma: float = SIG
 # %% [markdown]
 # Fixed inputs: every pair from a list of errors and estimates that includes the awkward cases, $e = 0$,
 # $\tilde e = 0$ and a negative estimate (the meta-critic's output is linear, so it can go below zero).
-# We check the hand-built gate against `minimm.motivation.gated_reward` (the gate alone, fed the two
-# signals) and against `minimm.agents.intrinsic_reward`, which the agents call on every minibatch: there
+# We check the hand-built gate against `minimm.paper.formulas.gated_reward` (the gate alone, fed the two
+# signals) and against `minimm.core.motivations.intrinsic_reward`, which the agents call on every minibatch: there
 # the gate is selected by the agent's kind code.
 
 # %%
@@ -194,8 +196,8 @@ gated_code = torch.tensor([KIND_CODES["gated"]])
 library_agent = intrinsic_reward(gated_code, e_fixed, e_hat_fixed, settings)
 
 assert torch.isfinite(ours).all()
-assert torch.equal(ours, library_gate), "the hand-built gate differs from minimm.motivation.gated_reward"
-assert torch.equal(ours, library_agent), "the hand-built gate differs from minimm.agents.intrinsic_reward"
+assert torch.equal(ours, library_gate), "the hand-built gate differs from minimm.paper.formulas.gated_reward"
+assert torch.equal(ours, library_agent), "the hand-built gate differs from minimm.core.motivations.intrinsic_reward"
 # The factors ε_fm, ε_mc: scale each branch before the max (here ε_fm = 2, ε_mc = 0.5).
 assert torch.equal(gate_by_hand(e_fixed, e_hat_fixed, eps_fm=2.0, eps_mc=0.5),
                    gated_reward(e_fixed, surprise_reward(e_fixed, e_hat_fixed, SIGMA), 2.0, 0.5))
@@ -309,7 +311,7 @@ print("spot checks agree with the figure")
 # and loses), and the contours are the gated reward $r^{\rm i}$.
 
 # %%
-from minimm.motivation import NEGATIVE_ESTIMATE_POLICIES  # noqa: E402
+from minimm.paper.formulas import NEGATIVE_ESTIMATE_POLICIES  # noqa: E402
 
 e_lin, eh_lin = np.meshgrid(np.linspace(0.0, 0.04, 241), np.linspace(-0.02, 0.02, 241), indexing="xy")
 e_lin_t, eh_lin_t = torch.tensor(e_lin), torch.tensor(eh_lin)
@@ -363,7 +365,7 @@ print("gated agent: 'signed' == 'zero' everywhere; tanh(e) wherever ẽ ≤ 0; '
 #
 # To watch that we need the error and the estimate of every transition an agent learns from. The
 # `Trainer` hides its loop, so we write the loop ourselves around the step chapter 4 wrote by hand, which
-# the library has as `minimm.trainer.training_step` (the trainer steps with it too): act with exploration
+# the library has as `minimm.run.trainer.training_step` (the trainer steps with it too): act with exploration
 # noise, step the environments, and hand the transitions to `PopulationAgent.observe`, which stores them
 # and makes one update. For a population with motivation modules, `observe` returns (in the step's `info`)
 # for each agent its current transition's error `error`, the estimate `estimate` and the intrinsic reward
@@ -510,12 +512,13 @@ table_configs = [preset("mountaincar", kind, seed=s, episodes=EPISODES, compile=
                         max_episode_steps=MAX_EPISODE_STEPS)
                  for kind in AGENT_KINDS for s in SEEDS]
 start = time.perf_counter()
-runs = Trainer(table_configs).run()
+with Trainer(table_configs) as trainer:
+    runs = trainer.run()
 print(f"{len(runs)} runs × {EPISODES} episodes in {time.perf_counter() - start:.0f} s")
 
 # %% [markdown]
 # The paper smooths its curves with $\tilde r_t = 0.99\,\tilde r_{t-1} + 0.01\,r_t$ from $\tilde r_0 = 0$
-# (`minimm.analysis.smooth`). Over a few dozen episodes that filter is still climbing out of its zero
+# (`minimm.analysis.scores.smooth`). Over a few dozen episodes that filter is still climbing out of its zero
 # start and would show nothing but the start, so below 200 episodes we draw the raw test returns: the
 # mean over seeds as a thick line, each seed as a thin one.
 
@@ -595,6 +598,29 @@ print("paper, Table II (Mountain car):",
 # this chapter only shows the machinery working and what the intrinsic rewards look like early on.
 
 # %% [markdown]
+# ## 5.6 The whole agent in plain PyTorch
+#
+# Everything above runs through the population machinery: P agents in one tensor, one compiled update.
+# `minimm.agent.reference` is the same agent written for one agent at a time, with `nn.Module` networks,
+# `torch.optim.Adam` and a list for its replay buffer, and its `train(config)` is the paper's protocol in
+# a plain loop: a training episode with exploration noise, learning at every step, then a noise-free test
+# episode of the actor as it is then. It imports only the paper's formulas, the settings, the environments and
+# the library's core, so it can be read in one sitting. It draws its random numbers as the library does, so in float64 it records
+# what the trainer records (`tests/test_reference.py` checks every parameter to $10^{-10}$).
+
+# %%
+from minimm.agent.reference import train as train_one  # noqa: E402
+
+plain_config = preset("mountaincar", "gated", seed=0, episodes=2, dtype="float64", compile=False,
+                      max_episode_steps=budget(full=300, fast=100))
+plain = train_one(plain_config)
+with Trainer([plain_config]) as trainer:
+    (population_run,) = trainer.run()
+for key in ("train_return", "test_return"):
+    assert np.allclose(plain[key], population_run.records[key], rtol=0, atol=1e-8), key
+print("plain loop test returns:", np.round(plain["test_return"], 3).tolist(), "(the trainer's: the same)")
+
+# %% [markdown]
 # ```{admonition} Summary
 # :class: tip
 # - The gated agent is four networks: actor and critic (DDPG), forward model and meta-critic (the
@@ -610,6 +636,7 @@ print("paper, Table II (Mountain car):",
 #   intrinsic reward.
 # - All four agents of Table I train together in one `Trainer`; a few dozen episodes show the machinery,
 #   not the paper's result.
+# - `minimm.agent.reference.train` is the same agent and protocol as a plain loop, one agent at a time.
 # ```
 
 # %% [markdown]
@@ -780,9 +807,9 @@ for k, s in enumerate(GATE_SEEDS):
 #
 # **(b)** The open part: make RND a fifth agent and compare it with the forward-model and gated agents on
 # Mountain Car. `PopulationAgent` computes only the paper's four rewards, so write the loop yourself, as
-# chapter 2 did, from the library's functional pieces: `minimm.networks` (`actor_spec`, `critic_spec`,
-# `init_mlp`), `minimm.replay.ReplayBuffer`, `minimm.noise.OrnsteinUhlenbeckNoise`, `minimm.optim.adam_init`,
-# and `minimm.ddpg.ddpg_update`, whose argument `intrinsic` takes the intrinsic reward of each minibatch
+# chapter 2 did, from the library's functional pieces: `minimm.core.networks` (`actor_spec`, `critic_spec`,
+# `init_mlp`), `minimm.core.replay.ReplayBuffer`, `minimm.core.noise.OrnsteinUhlenbeckNoise`, `minimm.core.optim.adam_init`,
+# and `minimm.core.ddpg.ddpg_update`, whose argument `intrinsic` takes the intrinsic reward of each minibatch
 # transition, `[P, B]`. Compute it with `rnd_error` on the minibatch's next states, train the predictor
 # online on the current transition (as the paper's forward model learns), and scale it as you see fit
 # (the paper's agents pay $\tanh$; RND usually divides by a running standard deviation). Train 5 to 10
@@ -872,7 +899,7 @@ assert unvisited > 2 * after, "the error must stay higher where the agent has no
 # also sees, while the forward model's error stays at the noise floor $\sigma_\xi^2/n$ and the
 # forward-model agent is paid for the noise forever. Whether RND reaches the flag more often than the
 # gated agent is an empirical question: report the share of seeds with its confidence interval
-# (`minimm.statistics.bootstrap_ci`), not a single run.
+# (`minimm.analysis.statistics.bootstrap_ci`), not a single run.
 # :::
 
 # %% [markdown]
@@ -889,9 +916,9 @@ assert unvisited > 2 * after, "the error must stay higher where the agent has no
 # $e = 0$, $\tilde e = 0$, $\tilde e < 0$ and huge numbers), values in $[-1, 1]$, and $\tanh(e)$ when the
 # meta-critic is exactly right. It then prints, on the steps recorded in section 5.4, what your gate pays
 # beside eq. 7. **(b)** The open part: train it. As in exercise 4, write the loop with
-# `minimm.ddpg.ddpg_update` and pass your gate's reward as `intrinsic`, with the forward model and
-# meta-critic trained as the library trains them (`minimm.forward_model.forward_model_loss`,
-# `minimm.meta_critic.meta_critic_loss`, the authors' order of chapter 4). Compare it with the gated agent
+# `minimm.core.ddpg.ddpg_update` and pass your gate's reward as `intrinsic`, with the forward model and
+# meta-critic trained as the library trains them (`minimm.core.forward_model.forward_model_loss`,
+# `minimm.core.meta_critic.meta_critic_loss`, the authors' order of chapter 4). Compare it with the gated agent
 # on Mountain Car at equal budgets, and say in a paragraph what your gate was meant to change and whether
 # the runs show it.
 

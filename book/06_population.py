@@ -37,13 +37,15 @@ import matplotlib.pyplot as plt
 import numpy as np
 import torch
 
-from minimm.agents import STREAMS, PopulationAgent, agent_generators
+from minimm.agent.population import PopulationAgent
+from minimm.book import budget, fast_mode
 from minimm.config import AGENT_KINDS, preset
+from minimm.core.networks import init_mlp, layers, linear, mlp_forward
+from minimm.core.optim import adam_init, adam_step
+from minimm.core.rng import STREAMS, agent_generators
 from minimm.envs import make_population_env
-from minimm.fast import budget, fast_mode
-from minimm.networks import init_mlp, layers, linear, mlp_forward
-from minimm.optim import adam_init, adam_step
-from minimm.trainer import Trainer, training_step
+from minimm.run.hooks import EachEpisode
+from minimm.run.trainer import Trainer, training_step
 
 torch.set_num_threads(1)  # one thread: these networks are too small for a second one to help
 torch.manual_seed(0)
@@ -83,7 +85,7 @@ for name, params in agent.nets.items():
 
 # %% [markdown]
 # Each network is **one flat tensor** `[P, n_params]`. The layers are views into it:
-# `minimm.networks.layers` cuts out weights `[P, in, out]` and biases `[P, 1, out]`, without copying. One
+# `minimm.core.networks.layers` cuts out weights `[P, in, out]` and biases `[P, 1, out]`, without copying. One
 # tensor per network keeps the optimiser to a handful of large operations instead of one per layer.
 
 # %%
@@ -112,7 +114,7 @@ print("environment batch: obs", obs.shape, " action", action.shape, " reward", r
 assert agent.buffer.data.shape == (P, configs[0].buffer_size, 2 * 2 + 1 + 1 + 1)
 
 # %% [markdown]
-# A forward pass is `minimm.networks.mlp_forward`: inputs `[P, B, in]` go through `minimm.networks.linear`,
+# A forward pass is `minimm.core.networks.mlp_forward`: inputs `[P, B, in]` go through `minimm.core.networks.linear`,
 # which computes $b_i + x_i W_i$ for every $i$ in one call (a `torch.bmm` and a bias add; for a first layer
 # with only 2 or 3 inputs, a sum of products, which is faster on the CPU). Acting uses $B = 1$ (one state per agent), an update
 # uses the minibatch $B = 64$.
@@ -128,7 +130,7 @@ print("actor on a minibatch each:", list(mlp_forward(agent.nets["actor"], agent.
 #
 # "Agent $i$ of a population does what agent $i$ alone does" rests on three things.
 #
-# **1. Every random number comes from the agent's own generators.** `minimm.agents.agent_generators(seed)`
+# **1. Every random number comes from the agent's own generators.** `minimm.core.rng.agent_generators(seed)`
 # derives one NumPy generator per purpose (initial weights, exploration noise, replay sampling, ...) from
 # the seed alone, with `SeedSequence(seed, spawn_key=(k,))`. Agent $i$'s draws do not depend on how many
 # agents sit beside it, or in what order. So a population and a lone agent start from the same weights, bit
@@ -173,7 +175,7 @@ print("changing agent 1's weights moves agent 1's output only")
 #
 # **3. Updates are masked per agent.** Not every agent updates at every step: a buffer that holds no more
 # than one minibatch does not update, and an agent that has finished its episodes while others train has
-# to stay as it is. `minimm.optim.adam_step` takes a boolean mask `[P]` and leaves the parameters, moments
+# to stay as it is. `minimm.core.optim.adam_step` takes a boolean mask `[P]` and leaves the parameters, moments
 # and step counter of masked agents untouched:
 
 # %%
@@ -193,8 +195,8 @@ print("step counters after one masked step:", new_state["t"].tolist())
 # each of its agents alone with its own seed, all in **float64** and without `torch.compile` (so the
 # arithmetic is as close to exact as it gets). `Trainer.run(max_agent_steps=n)` stops after `n` agent-steps
 # in total, so the population gets $P \cdot n$. We pass `max_episode_steps=50` to `preset` so that episodes
-# end often, and a callback (called after every episode as `callback(trainer, agent_index, run)`) keeps a
-# copy of the agent's networks at each episode's end.
+# end often, and a hook (`EachEpisode(function)` calls `function(trainer, agent_index, run)` after every
+# episode) keeps a copy of the agent's networks at each episode's end.
 #
 # One thing to know before comparing. A population that has any motivated agent trains a forward model and
 # a meta-critic for *every* agent, its baselines included (it is one batched update; the baseline's
@@ -207,11 +209,11 @@ EPISODE_STEPS = 50
 
 
 def snapshots_into(store: dict):
-    """A Trainer callback that copies the agent's networks at the end of each of its episodes."""
-    def callback(trainer: Trainer, i: int, run) -> None:
+    """A function for `EachEpisode` that copies the agent's networks at the end of each of its episodes."""
+    def copy_nets(trainer: Trainer, i: int, run) -> None:
         nets = {name: p[i].clone() for name, p in trainer.agent.nets.items()}
         store[(run.config.agent, run.episodes)] = (int(trainer.agent.updates[i]), nets, run.records["test_return"][-1])
-    return callback
+    return copy_nets
 
 
 def population_and_alone(dtype: str) -> tuple[dict, dict]:
@@ -220,9 +222,11 @@ def population_and_alone(dtype: str) -> tuple[dict, dict]:
             for s, kind in enumerate(AGENT_KINDS)]
     together: dict = {}
     alone: dict = {}
-    Trainer(cfgs, callbacks=[snapshots_into(together)]).run(max_agent_steps=len(cfgs) * EXACT_STEPS)
+    with Trainer(cfgs, hooks=[EachEpisode(snapshots_into(together))]) as trainer:
+        trainer.run(max_agent_steps=len(cfgs) * EXACT_STEPS)
     for c in cfgs:
-        Trainer([c], callbacks=[snapshots_into(alone)]).run(max_agent_steps=EXACT_STEPS)
+        with Trainer([c], hooks=[EachEpisode(snapshots_into(alone))]) as trainer:
+            trainer.run(max_agent_steps=EXACT_STEPS)
     return together, alone
 
 
@@ -483,7 +487,7 @@ print("nudging one agent's actor changes that agent's action only:", [changed_by
 # %%
 def masked_counters(params: torch.Tensor, masks: list[list[int]], seed: int = 0) -> tuple[list[int], list[int]]:
     """(each agent's Adam step counter after one masked step per mask, the agents whose parameters never moved)."""
-    raise NotImplementedError("Exercise 2: masked Adam steps with minimm.optim.adam_step")
+    raise NotImplementedError("Exercise 2: masked Adam steps with minimm.core.optim.adam_step")
 
 
 # %% tags=["solution", "hide-cell"]

@@ -23,8 +23,8 @@
 # unusual state ... for the first time", and "the metacritic started to underestimate the prediction error
 # ... when the length of trajectories increased".
 #
-# This chapter rebuilds the tool (`minimm.statesets`, `minimm.snapshots`, `minimm.projection`,
-# `minimm.animation`), applies it to a Mountain Car and a Lunar Lander gated agent, and measures both
+# This chapter rebuilds the tool (`minimm.run.statesets`, `minimm.run.snapshots`, `minimm.visual.projection`,
+# `minimm.visual.animation`), applies it to a Mountain Car and a Lunar Lander gated agent, and measures both
 # observations with numbers instead of reading them off a video.
 #
 # **Learning objectives.** After this chapter you can
@@ -48,19 +48,24 @@ import torch
 from scipy.stats import spearmanr
 
 import minimm
-from minimm.animation import frame_strip, load_animation_data, save_animation, show
+from minimm.book import book_results, budget, fast_mode
 from minimm.config import preset
-from minimm.forward_model import forward_model_error
-from minimm.meta_critic import estimate_error
-from minimm.fast import budget, fast_mode
-from minimm.motivation import gated_reward, surprise_reward
-from minimm.networks import mlp_forward
-from minimm.results import book_results, load_run
-from minimm.snapshots import QUANTITIES
-from minimm.statesets import (DEFAULT_CLUSTERS, build_stateset, cluster_transitions, load_stateset,
-                              mountain_car_grid, mountain_car_next_states, nearest_transitions,
-                              record_transitions, standardise)
-from minimm.trainer import Trainer
+from minimm.core.forward_model import forward_model_error
+from minimm.core.meta_critic import estimate_error
+from minimm.core.networks import mlp_forward
+from minimm.paper.formulas import gated_reward, surprise_reward
+from minimm.run.records import load_run
+from minimm.run.snapshots import QUANTITIES
+from minimm.run.statesets import load_stateset, mountain_car_grid, mountain_car_next_states, standardise
+from minimm.run.trainer import Trainer
+from minimm.visual.animation import frame_strip, load_animation_data, save_animation, show
+from minimm.visual.build import (
+    DEFAULT_CLUSTERS,
+    build_stateset,
+    cluster_transitions,
+    nearest_transitions,
+    record_transitions,
+)
 
 torch.set_num_threads(1)  # one thread: these networks are too small for a second one to help
 np.random.seed(0)
@@ -120,7 +125,7 @@ print("grid steps equal gymnasium's:", next_states[[0, 57, 210, 399]].tolist())
 # transition nearest its centre**: its state, its recorded action (the noisy one the agent really took) and
 # its real next state.
 #
-# `minimm.statesets.cluster_transitions` does it in four steps: standardise every dimension (Lunar Lander's
+# `minimm.visual.build.cluster_transitions` does it in four steps: standardise every dimension (Lunar Lander's
 # velocities and its 0/1 leg-contact flags live on different scales), round the two contact flags of Lunar
 # Lander, run a seeded `MiniBatchKMeans`, and pick the nearest recorded state of each centre. The picture is
 # easiest to see in two dimensions, so here is the rule applied to a short recorded Mountain Car run.
@@ -193,7 +198,7 @@ print("default clusters:", DEFAULT_CLUSTERS)
 # | `estimate` | the meta-critic's estimate $\tilde e(s, a)$ of that error (eq. 4) |
 # | `intrinsic` | the agent's own intrinsic reward from $e$ and $\tilde e$: none for the baseline, $\tanh(e)$, $\tanh$(eq. 5), or the gate of eq. 7 |
 #
-# through `PopulationAgent.evaluate`, which computes the intrinsic reward with `minimm.agents.intrinsic_reward`,
+# through `PopulationAgent.evaluate`, which computes the intrinsic reward with `minimm.core.motivations.intrinsic_reward`,
 # the same function the updates use. Beside them each snapshot stores `visits`: how many states of the
 # training episodes since the previous snapshot lay nearest each member (in standardised coordinates). Those
 # counts let us tell visited states from unvisited ones below.
@@ -201,10 +206,10 @@ print("default clusters:", DEFAULT_CLUSTERS)
 # **When.** Set `snapshot_every = k` (a `Config` field, so `minimm train ... --snapshot-every 10`) and every
 # $k$-th episode is snapshotted at the moment its training episode ends: the same moment the trainer copies
 # the actor that plays the noise-free test episode. The recorder is a trainer hook,
-# `minimm.snapshots.SnapshotRecorder` (a `minimm.trainer.TrainerHook`; a population with `snapshot_every > 0`
+# `minimm.run.snapshots.SnapshotRecorder` (a `minimm.run.hooks.TrainerHook`; a population with `snapshot_every > 0`
 # gets one by default, or pass `hooks=[SnapshotRecorder(stateset)]`): the trainer calls its `on_step` after
 # every training step (to count visits), its `on_episode_end` at that moment, and its `on_record` once the
-# test episode is over. A callback run when the record is complete would be too late: by then the
+# test episode is over. Taken only when the record is complete, the snapshot would come too late: by then the
 # population has trained on. So the snapshot of episode $k$ shows exactly the networks whose test return is
 # point $k$ of the learning curve, and it is stored with that return.
 #
@@ -219,8 +224,8 @@ print("default clusters:", DEFAULT_CLUSTERS)
 
 # %%
 cfg = preset("mountaincar", "gated", seed=1, episodes=2, compile=False, max_episode_steps=150, snapshot_every=1)
-tiny = Trainer([cfg])
-tiny.run()
+with Trainer([cfg]) as tiny:
+    tiny.run()
 snap = tiny.snapshots.runs[0]
 print(f"{snap.run}: snapshots of episodes {snap.episodes}, test returns {np.round(snap.test_return, 2).tolist()}")
 print({k: snap.array(k).shape for k in QUANTITIES + ("visits",)})
@@ -246,7 +251,7 @@ print("the last snapshot equals the networks evaluated by hand")
 # the members are mapped to the plane once by t-SNE {cite:p}`vandermaaten2008` (the paper's choice: it
 # keeps states that are close in the full space close on the map, at the price of distances between
 # far-apart groups meaning little).
-# `minimm.projection.project` runs scikit-learn's t-SNE, seeded, on the standardised states and caches the
+# `minimm.visual.projection.project` runs scikit-learn's t-SNE, seeded, on the standardised states and caches the
 # map beside the state set as `stateset.tsne.npz`, keyed by a hash of the states, so a changed set is
 # recomputed and an unchanged one is read back.
 #
@@ -270,9 +275,8 @@ if MC_DIR is not None:
 else:
     mc_cfg = preset("mountaincar", "gated", seed=0, compile=False, episodes=budget(full=40, fast=6),
                     max_episode_steps=budget(full=None, fast=200), snapshot_every=budget(full=2, fast=1))
-    mc_trainer = Trainer([mc_cfg], out=work / "mountaincar")
-    mc_trainer.run()
-    mc_trainer.close()
+    with Trainer([mc_cfg], out=work / "mountaincar") as mc_trainer:
+        mc_trainer.run()
     mc = load_animation_data(work / "mountaincar", "gated", 0)
     mc_records = mc_trainer.runs[0].records
     print(f"showing a short run trained here: {mc_cfg.episodes} episodes (not the committed data)")
@@ -459,9 +463,8 @@ else:
     ll_set = build_stateset("lunarlander", clusters=budget(full=200, fast=40), episodes=budget(full=10, fast=2), **small)
     ll_set.save(work / "lunarlander")
     ll_cfg = preset("lunarlander", "gated", seed=0, episodes=budget(full=20, fast=4), snapshot_every=1, **small)
-    ll_trainer = Trainer([ll_cfg], out=work / "lunarlander")
-    ll_trainer.run()
-    ll_trainer.close()
+    with Trainer([ll_cfg], out=work / "lunarlander") as ll_trainer:
+        ll_trainer.run()
     ll = load_animation_data(work / "lunarlander", "gated", 0)
     ll_records = ll_trainer.runs[0].records
     print(f"showing a short run trained here: {ll_cfg.episodes} episodes (not the committed data)")

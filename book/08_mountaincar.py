@@ -39,26 +39,25 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 import torch
+from IPython.display import Markdown, display
 from scipy import stats as scipy_stats
 from scipy.stats import norm
 
 import minimm
-from IPython.display import Markdown, display
-from minimm.analysis import (AGENT_LABELS, PAPER_TABLE_II, claims, common_episodes, curves, format_claims,
-                             format_table, intrinsic_per_step, key_findings, run_score, smooth, table,
-                             verdict_in_words)
+from minimm.analysis.claims import claims, format_claims, verdict_in_words
+from minimm.analysis.plots import plot_ablation, plot_curves, plot_each_run, plot_scores
+from minimm.analysis.scores import common_episodes, curves, format_table, intrinsic_per_step, run_score, smooth, table
+from minimm.analysis.statistics import bootstrap_ci, detectable_difference, welch_t_test
+from minimm.book import book_results, budget, fast_mode, key_findings, show_committed_run, show_run_video
 from minimm.cli import main as minimm_cli
 from minimm.config import AGENT_KINDS, CODE_RATES, identity_differences, preset
 from minimm.envs import ENV_IDS, make_population_env
-from minimm.experiment import format_sessions
-from minimm.fast import budget, fast_mode
-from minimm.grid import make_grid
-from minimm.plots import plot_ablation, plot_curves, plot_each_run, plot_scores
-from minimm.replicate import replicate
-from minimm import paper
-from minimm.paper import PAPER_RUNS, PAPER_TEXT_RATES
-from minimm.results import book_results, load_experiment, load_run
-from minimm.statistics import bootstrap_ci, detectable_difference, welch_t_test
+from minimm.grid.experiment import format_sessions
+from minimm.grid.local import replicate
+from minimm.grid.plan import make_grid
+from minimm.paper import facts as paper
+from minimm.paper.facts import AGENT_LABELS, PAPER_RUNS, PAPER_TABLE_II, PAPER_TEXT_RATES
+from minimm.run.records import load_experiment, load_run
 
 torch.set_num_threads(1)  # tiny networks: a second thread only adds synchronisation
 np.random.seed(0)
@@ -240,7 +239,7 @@ else:
 #
 # As in the paper, each run's test returns are smoothed with $\tilde r_t = (1-\lambda)\,\tilde r_{t-1} + \lambda\,r_t$,
 # $\lambda = 0.01$, from $\tilde r_0 = 0$; the line is the mean over the runs of an agent and the band one standard deviation
-# across runs on either side (`minimm.plots.plot_curves`). The zero start drags the first hundred or so
+# across runs on either side (`minimm.analysis.plots.plot_curves`). The zero start drags the first hundred or so
 # episodes towards 0 whatever the agent does (exercise 2). The right panels show each run alone, smoothed
 # the same way: a mean curve can hide that runs split into groups.
 
@@ -285,8 +284,6 @@ for kind in by_agent:
 # middle and late frames, then the whole run.
 
 # %%
-from minimm.animation import show_committed_run, show_run_video
-
 ANIMATION = RESULTS / "animation"  # its README.md has the command that made it
 anim = show_committed_run(ANIMATION, ENV, "gated", 0, PAPER_EPISODES)
 
@@ -355,7 +352,7 @@ for name in names:
 # The paper's one claim about Mountain Car is that the gated agent "was the best of all". Each comparison
 # (gated against each other agent) is a one-sided test on the ten run scores per agent: Welch's t-test and
 # a permutation test, each Holm-corrected over the three comparisons, the larger p-value deciding
-# (`minimm.analysis.claims`, built on `minimm.statistics`, whose docstrings give each test's formula).
+# (`minimm.analysis.scores.claims`, built on `minimm.analysis.statistics`, whose docstrings give each test's formula).
 # The claim holds only if all three comparisons do.
 
 # %%
@@ -571,7 +568,7 @@ print(format_table([r for r in clamp_runs]))
 #
 # Complete `mean_and_std(members, n)`: from the records alone (`run.records["test_return"]`), each run's
 # score over its first `n` episodes, then the mean and the standard deviation of those scores. The check
-# compares it, agent by agent, with `minimm.analysis.table`.
+# compares it, agent by agent, with `minimm.analysis.scores.table`.
 
 # %%
 def mean_and_std(members: list, n: int) -> tuple[float, float]:
@@ -593,8 +590,8 @@ for kind, members in by_agent.items():
     mean, std = mean_and_std(members, N)
     print(f"{AGENT_LABELS[kind]:18s} {mean:7.2f} ± {std:.2f}  (table: {stats[(ENV, kind)]['mean']:7.2f} ± "
           f"{stats[(ENV, kind)]['std']:.2f})")
-    assert np.isclose(mean, stats[(ENV, kind)]["mean"]), f"{kind}: the mean differs from minimm.analysis.table"
-    assert np.isclose(std, stats[(ENV, kind)]["std"]), f"{kind}: the spread differs from minimm.analysis.table"
+    assert np.isclose(mean, stats[(ENV, kind)]["mean"]), f"{kind}: the mean differs from minimm.analysis.scores.table"
+    assert np.isclose(std, stats[(ENV, kind)]["std"]), f"{kind}: the spread differs from minimm.analysis.scores.table"
 
 # %% [markdown] tags=["solution"]
 # :::{admonition} Solution
@@ -611,7 +608,7 @@ for kind, members in by_agent.items():
 # $\tilde r_t = c\,(1 - (1-\lambda)^t)$, with $\lambda$ = `alpha`. (a) Complete `episodes_to_within(fraction, alpha)`: the first
 # episode $t$ at which that curve is within `fraction` of $c$. (b) Complete `smooth_from_first(returns,
 # alpha)`: the same filter started at $\tilde r_0 = r_1$ instead of 0. The checks compare (a) with
-# `minimm.analysis.smooth` on constant runs and (b) with the filter's recursion; then they compare both
+# `minimm.analysis.scores.smooth` on constant runs and (b) with the filter's recursion; then they compare both
 # starts on the gated runs at episode 100 (or $N$, if fewer are on disk).
 
 # %%
@@ -671,7 +668,7 @@ for r in by_agent.get("gated", [])[:3]:
 #
 # Complete `runs_needed(sd_a, sd_b, difference, alpha, power)`: the smallest number of runs per agent at
 # which a one-sided test at level `alpha` detects `difference` with probability `power`, for two agents
-# whose runs spread as `sd_a` and `sd_b` (the normal approximation of `minimm.statistics.detectable_difference`).
+# whose runs spread as `sd_a` and `sd_b` (the normal approximation of `minimm.analysis.statistics.detectable_difference`).
 # The check tests it against `detectable_difference`, then applies it to the Mountain Car comparison with
 # the smallest observed difference in favour of the gated agent (or the largest against it), at the
 # claim's Holm-corrected level, for the *paper's* difference between those two agents.

@@ -39,25 +39,34 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 import torch
+from IPython.display import Markdown, display
 
 import minimm
-from IPython.display import Markdown, display
-from minimm.analysis import (AGENT_LABELS, PAPER_TABLE_II, claims, common_episodes, common_steps, curves,
-                             format_claims, format_curve_points, format_table, instability, intrinsic_per_step,
-                             key_findings, run_score, smooth, verdict_in_words)
+from minimm.analysis.claims import claims, format_claims, verdict_in_words
+from minimm.analysis.plots import plot_ablation, plot_curves, plot_each_run, plot_scores
+from minimm.analysis.scores import (
+    common_episodes,
+    common_steps,
+    curves,
+    format_curve_points,
+    format_table,
+    instability,
+    intrinsic_per_step,
+    run_score,
+    smooth,
+)
+from minimm.analysis.statistics import detectable_difference
+from minimm.book import book_results, budget, fast_mode, key_findings, show_committed_run, show_run_video
 from minimm.cli import main as minimm_cli
 from minimm.config import AGENT_KINDS, CODE_RATES, format_preset_differences, preset
 from minimm.envs import ENV_IDS, make_population_env
-from minimm.experiment import format_sessions
-from minimm.fast import budget, fast_mode
-from minimm.grid import make_grid
-from minimm.plots import plot_ablation, plot_curves, plot_each_run, plot_scores
-from minimm.progress import finish_seconds, steps_left
-from minimm.replicate import replicate
-from minimm import paper
-from minimm.paper import PAPER_RUNS, PAPER_TEXT_RATES
-from minimm.results import book_results, load_experiment, load_run
-from minimm.statistics import detectable_difference
+from minimm.grid.experiment import format_sessions
+from minimm.grid.local import replicate
+from minimm.grid.plan import make_grid
+from minimm.grid.progress import finish_seconds, steps_left
+from minimm.paper import facts as paper
+from minimm.paper.facts import AGENT_LABELS, PAPER_RUNS, PAPER_TABLE_II, PAPER_TEXT_RATES
+from minimm.run.records import load_experiment, load_run
 
 torch.set_num_threads(1)  # tiny networks: a second thread only adds synchronisation
 np.random.seed(0)
@@ -314,8 +323,6 @@ else:
 # grid's. Early, middle and late frames, then the whole run.
 
 # %%
-from minimm.animation import show_committed_run, show_run_video
-
 ANIMATION = RESULTS / "animation"  # its README.md has the command that made it
 anim = show_committed_run(ANIMATION, ENV, "gated", 0, PAPER_EPISODES)
 
@@ -353,7 +360,7 @@ else:
 # the experience of a run that hovers for 1,000, and most of the fast runs' episodes are left out. So the
 # same table once more, with every run scored on the episodes that ended within its first $S$ training
 # steps, $S$ the fewest any unfinished run has (`minimm table DIR --budget steps`,
-# `minimm.analysis.equal_budget`); a finished run, which has stopped taking steps, gives all its episodes.
+# `minimm.analysis.scores.equal_budget`); a finished run, which has stopped taking steps, gives all its episodes.
 # The runs of one population step together, and runs of one process each share the cores about evenly, so
 # $S$ leaves out only the last few percent of most runs' steps (9.3 prints the range of training steps per
 # run). A run that got more than its share gives up the surplus here: baseline seed 4 had a larger share
@@ -477,7 +484,7 @@ else:
 # whose right bar is mostly green has settled on a landing policy; one that is mostly red still crashes;
 # grey means hovering to the time limit, the Lunar Lander version of "doing little". The printout gives, per
 # agent, the runs that ever solved an episode and when they first did, each run's mean return over the last
-# tenth, and the spread of the test returns there (`minimm.analysis.instability`: the standard deviation of a
+# tenth, and the spread of the test returns there (`minimm.analysis.scores.instability`: the standard deviation of a
 # run's test returns over a window; the paper's "stable behavior").
 
 # %%
@@ -619,13 +626,13 @@ if clamp_runs:
 # With five runs against five, the permutation test enumerates all $\binom{10}{5} = 252$ ways to split the
 # ten scores into two groups. Complete `permutation_by_hand(a, b)`, the one-sided p-value of "`a` scores
 # higher than `b`": the share of the splits whose difference of means is at least the observed one. The
-# check compares it with `minimm.statistics.permutation_test` on made-up samples and on the gated and
+# check compares it with `minimm.analysis.statistics.permutation_test` on made-up samples and on the gated and
 # baseline scores. What is the smallest p-value five against five can ever give?
 
 # %%
 import math
 
-from minimm.statistics import permutation_test
+from minimm.analysis.statistics import permutation_test
 
 
 def permutation_by_hand(a: np.ndarray, b: np.ndarray) -> float:
@@ -723,10 +730,10 @@ if HAVE:
 #
 # The 2020 code trained the forward model and the meta-critic of Lunar Lander's gated agent with learning
 # rates $2\cdot10^{-4}$ and $2\cdot10^{-3}$ (the preset's defaults), where the paper's text says $10^{-4}$ and
-# $2\cdot10^{-4}$ (`minimm.paper.PAPER_TEXT_RATES`). How much faster does each network move? Adam's first
+# $2\cdot10^{-4}$ (`minimm.paper.facts.PAPER_TEXT_RATES`). How much faster does each network move? Adam's first
 # step does not depend on the gradient's size: complete `adam_first_step(grad, lr)`, the change of the
 # parameters after one Adam step from a fresh state ($\beta_1 = 0.9$, $\beta_2 = 0.999$, $\epsilon_{\rm Adam} = 10^{-8}$). The check compares
-# it with `minimm.optim.adam_step` and then prints the first step of each network under both settings.
+# it with `minimm.core.optim.adam_step` and then prints the first step of each network under both settings.
 # Which signal would you expect to change most, and how could you measure it in a short run?
 
 # %%
@@ -743,14 +750,14 @@ def adam_first_step(grad: torch.Tensor, lr: float, eps: float = 1e-8) -> torch.T
 
 
 # %% tags=["check"]
-from minimm.optim import adam_init, adam_step  # noqa: E402
+from minimm.core.optim import adam_init, adam_step  # noqa: E402
 
 grads = torch.tensor([[3.0, -2e-3, 0.5, 1e-7, 0.0]], dtype=torch.float64)
 theta = torch.zeros_like(grads)
 for lr in (1e-4, 2e-3):
     moved, _ = adam_step(theta, grads, adam_init(theta), lr=lr, mask=torch.tensor([True]))
     torch.testing.assert_close(adam_first_step(grads, lr), moved - theta, rtol=1e-6, atol=1e-15,
-                               msg=f"lr = {lr}: adam_first_step differs from minimm.optim.adam_step")
+                               msg=f"lr = {lr}: adam_first_step differs from minimm.core.optim.adam_step")
 text_fm, text_mc = PAPER_TEXT_RATES[ENV]
 code = preset(ENV, "gated")
 big, small = torch.tensor([1.0], dtype=torch.float64), torch.tensor([1e-3], dtype=torch.float64)
@@ -781,7 +788,7 @@ for name, text, ours in (("forward model", text_fm, code.lr_fm), ("meta-critic",
 # training steps each, when the machine trains `total_rate` agent-steps/s in all and no run goes faster
 # than `rate_alone` (while $n$ runs are left, each trains at the smaller of `rate_alone` and `total_rate` / $n$;
 # a run that finishes hands its share to the others). The check compares it with
-# `minimm.progress.finish_seconds` on given numbers. (b) The cell below it measures your machine: one gated
+# `minimm.grid.progress.finish_seconds` on given numbers. (b) The cell below it measures your machine: one gated
 # Lunar Lander run alone for a few episodes gives `rate_alone`, and `rate_alone` times your number of cores
 # an optimistic total rate. The check then projects the whole grid from the start on your machine, if every
 # run took as many training steps as it did here (9.3's per-run sums), and a cluster of one CPU per run.
@@ -790,13 +797,14 @@ for name, text, ours in (("forward model", text_fm, code.lr_fm), ("meta-critic",
 import os
 import time
 
-from minimm.trainer import Trainer
+from minimm.run.trainer import Trainer
 
 probe = preset(ENV, "gated", seed=0, episodes=budget(full=3, fast=1), compile=False,
                max_episode_steps=budget(full=None, fast=200))
 with tempfile.TemporaryDirectory() as tmp:
     started = time.perf_counter()
-    [probe_run] = Trainer([probe], out=tmp).run()
+    with Trainer([probe], out=tmp) as trainer:
+        [probe_run] = trainer.run()
     probe_seconds = time.perf_counter() - started
 rate_alone = float(np.sum(probe_run.records["train_length"])) / probe_seconds
 cores = os.cpu_count() or 1
@@ -824,7 +832,7 @@ given = [([1e6] * 4, 500.0, 400.0), ([3e5, 1e6, 2e6], 300.0, 250.0), ([5e5, 0.0,
          ([1.2e6, 8e5, 1.3e6, 9e5, 1.1e6], 510.0, 420.0)]
 for steps, total, alone in given:
     assert np.isclose(finish_hours(steps, total, alone), finish_seconds(steps, total, alone) / 3600, rtol=1e-9), \
-        f"steps {steps}, rates {total}/{alone}: finish_hours differs from minimm.progress.finish_seconds"
+        f"steps {steps}, rates {total}/{alone}: finish_hours differs from minimm.grid.progress.finish_seconds"
 assert np.isclose(finish_hours([3600 * 100.0] * 2, 100.0, 100.0), 2.0), "two runs share one run's rate: twice as long"
 grid_steps = per_run_steps if HAVE else [1.3e6] * 20  # no results: twenty runs of a typical length
 one_process_each = finish_hours(grid_steps, rate_alone * cores, rate_alone)

@@ -38,24 +38,31 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 import torch
+from IPython.display import Markdown, display
 
 import minimm
-from IPython.display import Markdown, display
-from minimm.analysis import (AGENT_LABELS, PAPER_TABLE_II, claims, common_episodes, curves, format_claims,
-                             format_curve_points, format_table, instability, key_findings, run_score, table,
-                             verdict_in_words)
+from minimm.analysis.claims import claims, format_claims, verdict_in_words
+from minimm.analysis.plots import AGENT_COLORS, plot_curves, plot_each_run
+from minimm.analysis.scores import (
+    common_episodes,
+    curves,
+    format_curve_points,
+    format_table,
+    instability,
+    run_score,
+    table,
+)
+from minimm.analysis.statistics import holm, permutation_test, welch_t_test
+from minimm.book import book_results, budget, fast_mode, key_findings, show_committed_run, show_run_video
 from minimm.cli import main as minimm_cli
 from minimm.config import format_preset_differences, preset
 from minimm.envs import ENV_IDS, make_population_env
-from minimm.experiment import format_sessions, latest_measured_session
-from minimm.fast import budget, fast_mode
-from minimm.grid import make_grid
-from minimm.plots import AGENT_COLORS, plot_curves, plot_each_run
-from minimm.replicate import replicate
-from minimm import paper
-from minimm.paper import PAPER_AGENTS, PAPER_RUNS
-from minimm.results import book_results, load_experiment, load_run
-from minimm.statistics import holm, permutation_test, welch_t_test
+from minimm.grid.experiment import format_sessions, latest_measured_session
+from minimm.grid.local import replicate
+from minimm.grid.plan import make_grid
+from minimm.paper import facts as paper
+from minimm.paper.facts import AGENT_LABELS, PAPER_AGENTS, PAPER_RUNS, PAPER_TABLE_II
+from minimm.run.records import load_experiment, load_run
 
 torch.set_num_threads(1)  # tiny networks: a second thread only adds synchronisation
 np.random.seed(0)
@@ -239,8 +246,6 @@ else:
 # episodes, so these frames show the first phase of learning.
 
 # %%
-from minimm.animation import show_committed_run, show_run_video
-
 ANIMATION = RESULTS / "animation"  # its README.md has the command that made it
 anim = show_committed_run(ANIMATION, ENV, "gated", 0, PAPER_EPISODES)
 
@@ -294,7 +299,7 @@ else:
 # ## 10.7 The two claims: higher, and more stable
 #
 # **The stability measure.** The paper never defines "stable". We measure, per run, the **standard
-# deviation of its test returns over the second half of its episodes** (`minimm.analysis.instability`;
+# deviation of its test returns over the second half of its episodes** (`minimm.analysis.scores.instability`;
 # smaller is more stable), because:
 #
 # - the test episodes are noise-free, so their episode-to-episode spread is the *policy* changing from one
@@ -502,7 +507,7 @@ else:
 # Complete `my_instability(returns, fraction, detrend)`: the sample standard deviation of the test returns
 # over the last `fraction` of the episodes, or, if `detrend`, that of their residuals from a least-squares
 # line (with ddof = 2, since the line has two fitted parameters). The
-# check compares it with `minimm.analysis.instability` on three made-up "runs" of 200 episodes: a flat
+# check compares it with `minimm.analysis.scores.instability` on three made-up "runs" of 200 episodes: a flat
 # return of 1,000 with Gaussian noise of std 50; the same noise on a line climbing from 500 to 1,500; and a
 # flat 1,000 that jumps between 700 and 1,300 every ten episodes. Explain the ranking it prints.
 

@@ -44,14 +44,14 @@ import matplotlib.pyplot as plt
 import numpy as np
 import torch
 
+from minimm.book import book_results, budget, fast_mode
 from minimm.envs import make_population_env
-from minimm.experiment import latest_measured_session
-from minimm.fast import budget, fast_mode
-from minimm.grid import make_grid
-from minimm.paper import PAPER_AGENTS
-from minimm.ray_backend import INSTALL_HINT, plan_populations, replicate_ray, start_ray, train_population
-from minimm.replicate import replicate
-from minimm.results import ResultsError, book_results, load_experiment, run_name
+from minimm.grid.experiment import latest_measured_session
+from minimm.grid.local import replicate
+from minimm.grid.plan import make_grid
+from minimm.grid.ray_backend import INSTALL_HINT, plan_populations, replicate_ray, start_ray, train_population
+from minimm.paper.facts import PAPER_AGENTS
+from minimm.run.records import ResultsError, load_experiment, run_name
 
 torch.set_num_threads(1)  # one thread: these networks are too small for a second one to help
 np.random.seed(0)
@@ -416,7 +416,7 @@ plt.show()
 # The paper's Lunar Lander grid has 4 agents × 5 seeds. The Ray backend deals a grid's runs in turn into
 # one population per CPU, at least one run each. Complete `population_sizes(runs, cpus)`: the sizes of the
 # populations, largest first, and the number of busy CPUs. The check compares it with
-# `minimm.ray_backend.plan_populations` on the Lunar Lander grid. How is the grid split on 8 CPUs, and how
+# `minimm.grid.ray_backend.plan_populations` on the Lunar Lander grid. How is the grid split on 8 CPUs, and how
 # many CPUs are busy on 32?
 
 # %%

@@ -35,15 +35,21 @@ import torch
 from IPython.display import Markdown, display
 
 import minimm
-from minimm.analysis import (AGENT_LABELS, ENV_TITLES, PAPER_TABLE_II, claims, common_episodes, format_claims,
-                             key_findings, run_score, table)
+from minimm.analysis.claims import claims, format_claims
+from minimm.analysis.plots import AGENT_COLORS
+from minimm.analysis.scores import common_episodes, run_score, table
+from minimm.analysis.statistics import holm, permutation_test, welch_t_test
+from minimm.book import book_results, fast_mode, key_findings
 from minimm.config import AGENT_KINDS, ENV_NAMES
 from minimm.envs import make_population_env
-from minimm.fast import fast_mode
-from minimm.plots import AGENT_COLORS
-from minimm.paper import PAPER_EPISODES, PAPER_RUNS  # episodes and runs per agent of each environment
-from minimm.results import book_results, load_experiment
-from minimm.statistics import holm, permutation_test, welch_t_test
+from minimm.paper.facts import (  # episodes and runs per agent of each environment
+    AGENT_LABELS,
+    ENV_TITLES,
+    PAPER_EPISODES,
+    PAPER_RUNS,
+    PAPER_TABLE_II,
+)
+from minimm.run.records import load_experiment
 
 torch.set_num_threads(1)  # nothing is trained here, but keep the book's rule
 print("fast mode:", "on (MINIMM_FAST=1): no effect here, nothing is trained" if fast_mode() else "off")
@@ -344,7 +350,7 @@ display(Markdown("\n".join(rows) if len(rows) > 2 else "No motivated runs on dis
 # comparisons with Holm's method. Complete `holm_adjust(p_values)`: sort the $m$ p-values,
 # $p_{(1)} \le \dots \le p_{(m)}$; the $k$-th smallest is multiplied by $m - k + 1$; then each adjusted value is
 # raised to the largest adjusted value before it in that order (so that the order is kept) and capped at 1;
-# return them in the order given. The check compares it with `minimm.statistics.holm`. Then test the claims
+# return them in the order given. The check compares it with `minimm.analysis.statistics.holm`. Then test the claims
 # again with $\alpha = 0.01$ (the solution does it). Which verdicts change? Can a claim supported at 0.01 be
 # unsupported at 0.05?
 
@@ -374,7 +380,7 @@ rng_holm = np.random.default_rng(0)
 for trial in range(200):
     p = rng_holm.uniform(0, 0.2, size=int(rng_holm.integers(1, 6)))
     np.testing.assert_allclose(holm_adjust(p), holm(p), rtol=0, atol=1e-15,
-                               err_msg=f"holm_adjust differs from minimm.statistics.holm on {p}")
+                               err_msg=f"holm_adjust differs from minimm.analysis.statistics.holm on {p}")
 np.testing.assert_allclose(holm_adjust([0.01, 0.04, 0.03]), [0.03, 0.06, 0.06], atol=1e-15)  # by hand
 strict_check = {c.name: c for c in claims(all_runs, alpha=0.01)} if all_runs else {}
 for name, c in tested.items():  # α moves the line, not the p-values
@@ -399,7 +405,7 @@ for name, c in tested.items():  # α moves the line, not the p-values
 # `pooled_vs_baseline(runs, n)`: pool the run scores (over the first `n` episodes, `run_score`) of every
 # motivated agent in `runs` into one group and test it once against the baseline's, one-sided; return the
 # difference of the means and the raw Welch and permutation p-values. The check applies it to Mountain Car
-# and compares with `minimm.statistics`. Why is that a different question, and when is it the better one?
+# and compares with `minimm.analysis.statistics`. Why is that a different question, and when is it the better one?
 
 # %%
 def pooled_vs_baseline(runs, n: int) -> tuple[float, float, float]:
@@ -450,7 +456,7 @@ else:
 # (since $x + 1/x \ge 2$ for $x > 0$), but what it pays where $\tilde e \le 0$ depends on the run's
 # `negative_estimate` policy (chapter 4). Complete `intrinsic_bounds(kind, negative_estimate)`: the
 # smallest interval $[\text{low}, \text{high}]$ that holds every per-step intrinsic reward of that agent
-# kind under that policy. The check compares your bounds with `minimm.agents.intrinsic_reward` on random
+# kind under that policy. The check compares your bounds with `minimm.core.motivations.intrinsic_reward` on random
 # $(e, \tilde e)$, negative estimates included, and then with the records: each run's intrinsic reward per
 # step must lie within the bounds of its kind and policy.
 
@@ -471,9 +477,9 @@ def intrinsic_bounds(kind: str, negative_estimate: str) -> tuple[float, float]:
 
 
 # %% tags=["check"]
-from minimm.agents import KIND_CODES, MotivationSettings, intrinsic_reward  # noqa: E402
 from minimm.config import preset  # noqa: E402
-from minimm.motivation import NEGATIVE_ESTIMATE_POLICIES  # noqa: E402
+from minimm.core.motivations import KIND_CODES, MotivationSettings, intrinsic_reward  # noqa: E402
+from minimm.paper.formulas import NEGATIVE_ESTIMATE_POLICIES  # noqa: E402
 
 g = torch.Generator().manual_seed(0)
 e_random = torch.rand(1, 50_000, generator=g, dtype=torch.float64) ** 3 * 5  # errors from 0 to 5, most small

@@ -55,7 +55,7 @@ import platform
 import torch
 
 import minimm
-from minimm.fast import fast_mode
+from minimm.book import fast_mode
 
 print(f"minimm {minimm.__version__}, torch {torch.__version__}, Python {platform.python_version()}")
 print("fast mode:", "on (MINIMM_FAST=1): small training budgets" if fast_mode() else "off: the budgets each chapter states")

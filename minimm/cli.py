@@ -14,8 +14,26 @@ import typing
 from pathlib import Path
 from typing import Any, Sequence
 
-from minimm.analysis import BUDGETS
+from minimm.analysis.scores import BUDGETS
 from minimm.config import AGENT_KINDS, ENV_NAMES, ERAS, Config, agent_kinds, field_types, preset
+
+
+class UsageError(Exception):
+    """A command asked for something it cannot do as given (a setting out of range, flags that do not go
+    together): printed as one line, without a traceback. Any other exception is a fault and shows its
+    traceback."""
+
+
+def user_input(function: Any, *args: Any, **kwargs: Any) -> Any:
+    """``function(*args, **kwargs)`` on what the user asked for (:func:`~minimm.config.preset`,
+    :func:`~minimm.grid.plan.make_grid`, :func:`~minimm.visual.animation.load_animation_data`), with the
+    ValueError by which it refuses the arguments as a :class:`UsageError`. It must not train or compute: a
+    ValueError from there would be a fault, and is raised with its traceback."""
+    try:
+        return function(*args, **kwargs)
+    except ValueError as err:
+        raise UsageError(str(err)) from err
+
 
 #: Fields set by dedicated arguments of ``train`` rather than generated flags.
 _DEDICATED = {"env", "agent", "seed", "episodes"}
@@ -175,41 +193,41 @@ def build_parser() -> argparse.ArgumentParser:
 def cmd_train(args: argparse.Namespace) -> int:
     import torch
 
-    from minimm.analysis import format_table
-    from minimm.trainer import Trainer
+    from minimm.analysis.scores import format_table
+    from minimm.run.trainer import Trainer
 
     torch.set_num_threads(args.threads)
     overrides = config_overrides(args)
     if args.episodes is not None:
         overrides["episodes"] = args.episodes
-    configs = [preset(args.env, agent, era=args.era, seed=seed, **overrides) for agent in args.agent for seed in args.seeds]
+    configs = [user_input(preset, args.env, agent, era=args.era, seed=seed, **overrides) for agent in args.agent for seed in args.seeds]
     out = args.out if args.out is not None else Path("runs") / args.env
-    trainer = Trainer(configs, out=out, progress=not args.quiet)
-    runs = trainer.run()
+    with Trainer(configs, out=out, progress=not args.quiet) as trainer:
+        runs = trainer.run()
     print(f"results in {out}")
     print(format_table(runs))
     return 0
 
 
 def cmd_replicate(args: argparse.Namespace) -> int:
-    from minimm.analysis import format_table
-    from minimm.grid import make_grid
-    from minimm.replicate import replicate
-    from minimm.results import load_experiment
+    from minimm.analysis.scores import format_table
+    from minimm.grid.local import replicate
+    from minimm.grid.plan import make_grid
+    from minimm.run.records import load_experiment
 
-    grid = make_grid(args.env, runs=args.runs, episodes=args.episodes, agents=args.agents, out=args.out,
-                     seeds=args.seeds, era=args.era, **config_overrides(args))
+    grid = user_input(make_grid, args.env, runs=args.runs, episodes=args.episodes, agents=args.agents, out=args.out,
+                      seeds=args.seeds, era=args.era, **config_overrides(args))
     if args.backend == "ray":
-        from minimm.ray_backend import replicate_ray
+        from minimm.grid.ray_backend import replicate_ray
 
         local_only = [f for f, on in (("--no-regroup", args.no_regroup), ("--restart-unresumable", args.restart_unresumable),
                                       ("--checkpoint-seconds", args.checkpoint_seconds is not None)) if on]
         if local_only:
-            raise ValueError(f"{', '.join(local_only)}: only with the local backend (--backend local)")
+            raise UsageError(f"{', '.join(local_only)}: only with the local backend (--backend local)")
 
         replicate_ray(grid, address=args.address, populations=args.workers, progress=not args.quiet)
     elif args.address is not None:
-        raise ValueError("--address is the Ray cluster's address: it needs --backend ray")
+        raise UsageError("--address is the Ray cluster's address: it needs --backend ray")
     else:
         replicate(grid, workers=args.workers, progress=not args.quiet, regroup_runs=not args.no_regroup,
                   checkpoint_seconds=args.checkpoint_seconds, restart_unresumable=args.restart_unresumable)
@@ -219,9 +237,10 @@ def cmd_replicate(args: argparse.Namespace) -> int:
 
 
 def cmd_table(args: argparse.Namespace) -> int:
-    from minimm.analysis import claims, format_claims, format_table
+    from minimm.analysis.claims import claims, format_claims
+    from minimm.analysis.scores import format_table
     from minimm.config import format_preset_differences
-    from minimm.results import load_experiment
+    from minimm.run.records import load_experiment
 
     runs = load_experiment(args.directory)
     if not runs:
@@ -238,8 +257,8 @@ def cmd_table(args: argparse.Namespace) -> int:
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
-    from minimm.plots import plot_experiment
-    from minimm.results import load_experiment
+    from minimm.analysis.plots import plot_experiment
+    from minimm.run.records import load_experiment
 
     runs = load_experiment(args.directory)
     if not any(r.episodes for r in runs):
@@ -251,13 +270,17 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 
 def cmd_stateset(args: argparse.Namespace) -> int:
-    from minimm.projection import project
-    from minimm.results import ResultsError
-    from minimm.statesets import DEFAULT_CLUSTERS, STATESET_FILE, build_stateset
+    from minimm.run.records import ResultsError
+    from minimm.run.statesets import STATESET_FILE
+    from minimm.visual.build import DEFAULT_CLUSTERS, build_stateset
+    from minimm.visual.projection import project
 
     path = args.out / STATESET_FILE
     if path.exists():
         raise ResultsError(f"{path} exists (snapshots made on it would no longer match); remove it or use another --out")
+    for flag, value in (("--clusters", args.clusters), ("--episodes", args.episodes)):
+        if value is not None and value < 1:
+            raise UsageError(f"{flag} must be >= 1, got {value}")
     overrides: dict[str, Any] = {"compile": args.compile}
     if args.max_episode_steps is not None:
         overrides["max_episode_steps"] = args.max_episode_steps
@@ -272,9 +295,9 @@ def cmd_stateset(args: argparse.Namespace) -> int:
 
 
 def cmd_animate(args: argparse.Namespace) -> int:
-    from minimm.animation import load_animation_data, save_animation
+    from minimm.visual.animation import load_animation_data, save_animation
 
-    data = load_animation_data(args.directory, agent=args.agent, seed=args.seed)
+    data = user_input(load_animation_data, args.directory, agent=args.agent, seed=args.seed)
     out = args.out if args.out is not None else args.directory / f"{data.snapshots.run}.mp4"
     frames = list(range(0, len(data.snapshots), max(1, args.every)))
     print(save_animation(data, out, fps=args.fps, dpi=args.dpi, frames=frames))
@@ -282,15 +305,24 @@ def cmd_animate(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    from minimm.ray_backend import RayNotInstalledError
-    from minimm.results import ResultsError
+    """Run one command. A user's error (:class:`UsageError`, an unusable results file, Ray asked for but
+    not installed) is one line on stderr and exit status 2; anything else is a fault, raised with its
+    traceback."""
+    from minimm.run.records import ResultsError
 
     args = build_parser().parse_args(argv)
     try:
         commands = {"train": cmd_train, "replicate": cmd_replicate, "table": cmd_table, "plot": cmd_plot,
                     "stateset": cmd_stateset, "animate": cmd_animate}
         return commands[args.command](args)
-    except (ResultsError, ValueError, RayNotInstalledError) as err:
+    except (ResultsError, UsageError) as err:
+        print(f"minimm: error: {err}", file=sys.stderr)
+        return 2
+    except ImportError as err:
+        from minimm.grid.ray_backend import RayNotInstalledError  # here: the Ray backend imports torch
+
+        if not isinstance(err, RayNotInstalledError):
+            raise
         print(f"minimm: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -13,18 +13,35 @@ from collections import Counter
 from dataclasses import dataclass, field, fields
 from typing import Any, Literal, Sequence
 
-from minimm.paper import PAPER_RUNS, PAPER_TEXT_RATES  # noqa: F401 (re-exported: the presets' neighbours)
+from minimm.paper.facts import PAPER_TEXT_RATES
 
 AGENT_KINDS: tuple[str, ...] = ("baseline", "forward_model", "meta_critic", "gated")
 """The four agents of the paper's Table I."""
 
 
+#: The one list of the kinds a configuration may name: the paper's four, then any kind a class adds with
+#: :func:`minimm.core.motivations.register`, which enters its name here (and its class in the registry beside
+#: it). The names live in this torch-free module so that a configuration is checked, and a results file read,
+#: without loading the kinds' classes.
+_KINDS: list[str] = list(AGENT_KINDS)
+
+
 def agent_kinds() -> tuple[str, ...]:
     """Every kind a configuration may name: the paper's four and any added with
-    :func:`minimm.motivations.register`."""
-    from minimm.motivations import MOTIVATIONS  # here, not above: the registry's module imports torch
+    :func:`minimm.core.motivations.register`."""
+    return tuple(_KINDS)
 
-    return tuple(MOTIVATIONS)
+
+def enter_kind(name: str) -> None:
+    """Let configurations name the kind ``name`` (:func:`minimm.core.motivations.register` calls it)."""
+    if name not in _KINDS:
+        _KINDS.append(name)
+
+
+def drop_kind(name: str) -> None:
+    """No longer let configurations name ``name`` (:func:`minimm.core.motivations.unregister` calls it)."""
+    _KINDS.remove(name)
+
 
 ENV_NAMES: tuple[str, ...] = ("mountaincar", "lunarlander", "halfcheetah")
 
@@ -133,11 +150,6 @@ class Config:
             raise ValueError(f"checkpoint_every must be >= 0, got {self.checkpoint_every}")
         if self.snapshot_every < 0:
             raise ValueError(f"snapshot_every must be >= 0, got {self.snapshot_every}")
-
-    @property
-    def uses_motivation(self) -> bool:
-        """Whether this agent's reward depends on the forward model and meta-critic."""
-        return self.agent != "baseline"
 
     def replace(self, **changes: Any) -> "Config":
         """A copy with some fields changed (validated)."""

@@ -250,6 +250,11 @@ class PopulationEnv(abc.ABC):
     def _load_state(self, index: int, state: dict) -> None:
         """Make env ``index`` continue from ``state`` (already validated) at its next reset."""
 
+    @property
+    def closed(self) -> bool:
+        """Whether :meth:`close` has been called."""
+        return self._closed
+
     @abc.abstractmethod
     def close(self) -> None:
         """Release the environments' resources; the population is unusable afterwards."""
@@ -622,7 +627,7 @@ class BatchedMountainCar(PopulationEnv):
     def _rng_state(self, index: int) -> dict:
         rng = self._rngs[index]
         assert rng is not None
-        return copy.deepcopy(rng.bit_generator.state)
+        return copy.deepcopy(dict(rng.bit_generator.state))
 
     def _load_state(self, index: int, state: dict) -> None:
         if state["has_reset"]:
@@ -668,6 +673,7 @@ class GymPopulationEnv(PopulationEnv):
                 env.close()
             raise
         first = self._envs[0]
+        assert first.observation_space.shape is not None and first.action_space.shape is not None  # Box spaces
         super().__init__(
             name,
             seeds,
@@ -707,7 +713,7 @@ class GymPopulationEnv(PopulationEnv):
         return obs, reward, terminated, truncated
 
     def _rng_state(self, index: int) -> dict:
-        return copy.deepcopy(self._generator(index).bit_generator.state)
+        return copy.deepcopy(dict(self._generator(index).bit_generator.state))
 
     def _load_state(self, index: int, state: dict) -> None:
         if not state["has_reset"]:

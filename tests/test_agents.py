@@ -5,15 +5,24 @@ import numpy as np
 import pytest
 import torch
 
-from minimm.agents import KIND_CODES, MotivationSettings, PopulationAgent, agent_generators, intrinsic_reward
+from minimm.agent.population import PopulationAgent
 from minimm.config import preset
-from minimm.forward_model import forward_model_error, forward_model_loss
-from minimm.meta_critic import estimate_error, meta_critic_loss
-from minimm.motivation import gated_reward, prediction_error, surprise_reward
-from minimm.motivations import Motivation, Signals, register, unregister
-from minimm.networks import MLPSpec, forward_model_spec, layerwise_grad, meta_critic_spec, mlp_forward
-from minimm.optim import adam_step
-from minimm.trainer import Trainer
+from minimm.core.forward_model import forward_model_error, forward_model_loss
+from minimm.core.meta_critic import estimate_error, meta_critic_loss
+from minimm.core.motivations import (
+    KIND_CODES,
+    Motivation,
+    MotivationSettings,
+    Signals,
+    intrinsic_reward,
+    register,
+    unregister,
+)
+from minimm.core.networks import MLPSpec, forward_model_spec, layerwise_grad, meta_critic_spec, mlp_forward
+from minimm.core.rng import agent_generators, environment_seeds
+from minimm.envs import make_population_env
+from minimm.paper.formulas import gated_reward, prediction_error, surprise_reward
+from minimm.run.trainer import Trainer, training_step
 
 
 def settings(**kw):
@@ -61,6 +70,20 @@ def test_population_member_follows_the_agent_trained_alone():
         assert a["generators"] == b["generators"]
 
 
+def steps_of(agent, configs, steps, limit=60):
+    """``agent`` after ``steps`` training steps of each of its agents in Mountain Car (episodes of ``limit``)."""
+    env = make_population_env("mountaincar", [environment_seeds(c.seed)[0] for c in configs], max_episode_steps=limit)
+    idx = np.arange(len(configs))
+    obs = np.stack([env.reset(int(i)) for i in idx])
+    for _ in range(steps):
+        step = training_step(agent, env, obs, idx)
+        obs = step.next_obs.copy()
+        for i in np.flatnonzero(step.terminated | step.truncated):
+            obs[i] = env.reset(int(i))
+            agent.reset_noise(int(i))
+    return agent
+
+
 @pytest.mark.parametrize("training", ["online", "replay"])
 def test_compiled_update_equals_the_eager_update(training):
     """The compiled update (Adam factors from the host, gathers inside the graph) computes what eager code
@@ -70,11 +93,8 @@ def test_compiled_update_equals_the_eager_update(training):
     kinds = ["gated", "meta_critic", "baseline"]
     runs = {}
     for compiled in (False, True):
-        trainer = Trainer([preset("mountaincar", k, seed=i, compile=compiled, **kw) for i, k in enumerate(kinds)])
-        if not compiled:
-            trainer.agent._adam_factors = lambda steps: None  # type: ignore[method-assign]
-        trainer.run(max_agent_steps=3 * 200)
-        runs[compiled] = trainer.agent
+        configs = [preset("mountaincar", k, seed=i, compile=compiled, **kw) for i, k in enumerate(kinds)]
+        runs[compiled] = steps_of(PopulationAgent(configs, 2, 1, host_adam_factors=compiled), configs, 200)
     assert runs[True].updates.tolist() == runs[False].updates.tolist() == [200 - 64] * 3
     for name in runs[False].nets:
         torch.testing.assert_close(runs[True].nets[name], runs[False].nets[name], rtol=1e-9, atol=1e-11)
@@ -116,7 +136,7 @@ def _subnormal_survives() -> bool:
 
 @pytest.mark.parametrize("compile_", [False, True])
 def test_the_update_flushes_subnormal_adam_moments_and_then_restores_the_default(compile_):
-    from minimm.networks import layers
+    from minimm.core.networks import layers
 
     agent = PopulationAgent([preset("mountaincar", "baseline", seed=0, compile=compile_)], 2, 1)
     g = np.random.default_rng(0)
@@ -331,12 +351,12 @@ class RandomNetworkDistillation(Motivation):
         error = (mlp_forward(nets["rnd"], specs["rnd"], next_obs) - target).pow(2).mean(dim=-1)
         return Signals(error, torch.zeros_like(error))
 
-    def learn(self, nets, opt, specs, current, replay, mask, factors):
+    def learn(self, nets, opt, specs, current, replay, mask, step):
         seen = self.signals(nets, specs, current["obs"], current["action"], current["next_obs"])
         target = mlp_forward(nets["rnd_target"], specs["rnd_target"], current["next_obs"])
         loss = lambda p, spec, s2: (mlp_forward(p, spec, s2) - target).pow(2).mean(dim=-1).mean(dim=1).sum()  # noqa: E731
         grads = layerwise_grad(loss)(nets["rnd"], specs["rnd"], current["next_obs"])
-        rnd, opt_rnd = adam_step(nets["rnd"], grads, opt["rnd"], self.settings.lr_fm, mask, factors=factors.get("rnd"))
+        rnd, opt_rnd = step("rnd", nets["rnd"], grads, opt["rnd"], mask)
         return {"rnd": rnd}, {"rnd": opt_rnd}, seen
 
     def reward(self, signals):
@@ -385,9 +405,9 @@ def test_the_grid_tools_know_a_fifth_kind_by_its_name(rnd, tmp_path):
     animation tool looks for its runs' snapshots (rather than calling the kind unknown)."""
     import json
 
-    from minimm.animation import load_animation_data
-    from minimm.experiment import write_experiment
-    from minimm.grid import make_grid
+    from minimm.grid.experiment import write_experiment
+    from minimm.grid.plan import make_grid
+    from minimm.visual.animation import load_animation_data
 
     grid = make_grid("mountaincar", runs=1, agents=[rnd, "gated", "baseline"], out=tmp_path)
     write_experiment(grid, 1.0, None, 1)
@@ -401,3 +421,18 @@ def test_an_unregistered_kind_is_unknown():
     with pytest.raises(ValueError, match="unknown agent 'rnd'"):
         preset("mountaincar", "rnd")
     assert list(KIND_CODES) == ["baseline", "forward_model", "meta_critic", "gated"]
+
+
+def test_a_fifth_kind_records_the_same_compiled_and_eager(rnd):
+    """Written against the optimiser step it is given, a new kind cannot miss what the compiled path needs:
+    its records compiled equal its records eager (float64)."""
+    records = {}
+    for compiled in (False, True):
+        configs = [preset("mountaincar", kind, seed=s, episodes=2, max_episode_steps=80, dtype="float64", compile=compiled)
+                   for s, kind in enumerate([rnd, "baseline"])]
+        with Trainer(configs) as trainer:
+            records[compiled] = [run.records for run in trainer.run()]
+    torch._dynamo.reset()  # each population compiles its own graph: leave the recompile limit to the tests after
+    for eager, fast in zip(records[False], records[True]):
+        for key in ("test_return", "train_return", "intrinsic_return", "updates"):
+            np.testing.assert_allclose(fast[key], eager[key], rtol=1e-9, atol=1e-9, err_msg=key)

@@ -9,13 +9,25 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from minimm.analysis import (Claim, claims, common_episodes, common_steps, curves, episodes_within, equal_budget,
-                             format_claims, format_curve_points, format_table, instability, run_score, smooth, table,
-                             verdict_in_words)
+from minimm.analysis.claims import Claim, claims, format_claims, verdict_in_words
+from minimm.analysis.scores import (
+    common_episodes,
+    common_steps,
+    curves,
+    episodes_within,
+    equal_budget,
+    format_curve_points,
+    format_table,
+    instability,
+    run_score,
+    smooth,
+    table,
+)
+from minimm.analysis.statistics import bootstrap_ci, detectable_difference, holm, permutation_test, welch_t_test
 from minimm.cli import main
 from minimm.config import preset
-from minimm.results import RECORD_FIELDS, RunRecords, RunStore
-from minimm.statistics import bootstrap_ci, detectable_difference, holm, permutation_test, welch_t_test
+from minimm.run.records import RECORD_FIELDS, RunRecords
+from minimm.run.store import RunStore
 
 
 def make_run(env: str, agent: str, seed: int, test_returns, train_lengths=None, target: int | None = None) -> RunRecords:
@@ -344,7 +356,7 @@ def test_claims_compare_runs_on_their_common_episodes():
 def test_plot_curves_draws_one_line_per_agent():
     from matplotlib.figure import Figure
 
-    from minimm.plots import plot_curves
+    from minimm.analysis.plots import plot_curves
 
     ax = Figure().subplots()
     runs = population("lunarlander", {"baseline": [1, 2], "gated": [3, 4, 5]}, episodes=30)
@@ -358,7 +370,7 @@ def test_plot_curves_draws_one_line_per_agent():
 def test_plot_scores_draws_each_run_our_interval_and_the_papers_values():
     from matplotlib.figure import Figure
 
-    from minimm.plots import plot_scores
+    from minimm.analysis.plots import plot_scores
 
     ax = Figure().subplots()
     runs = population("mountaincar", {"baseline": [50, 55, 60], "gated": [80, 85, 90]})
@@ -381,7 +393,7 @@ def test_plot_scores_draws_each_run_our_interval_and_the_papers_values():
 def test_plot_each_run_draws_every_run_of_each_agent_smoothed_with_the_marks():
     from matplotlib.figure import Figure
 
-    from minimm.plots import plot_each_run
+    from minimm.analysis.plots import plot_each_run
 
     axes = Figure().subplots(1, 2)
     runs = population("mountaincar", {"baseline": [50, 60], "gated": [80]})
@@ -402,7 +414,7 @@ def write_experiment(directory, runs) -> None:
 
 
 def test_plot_experiment_writes_a_png(tmp_path):
-    from minimm.plots import plot_experiment
+    from minimm.analysis.plots import plot_experiment
 
     write_experiment(tmp_path, population("mountaincar", {"baseline": [1, 2], "gated": [3, 4]}, episodes=50)
                      + population("halfcheetah", {"baseline": [700, 800]}, episodes=40))
@@ -436,7 +448,7 @@ def test_cli_plot_errors(tmp_path, capsys):
 
 
 def test_key_findings_state_the_budget_the_verdicts_and_the_level():
-    from minimm.analysis import key_findings
+    from minimm.book import key_findings
 
     gated = [make_run("mountaincar", "gated", s, [80.0 + s] * 4) for s in range(5)]
     base = [make_run("mountaincar", "baseline", s, [10.0 + s] * 4) for s in range(5)]
@@ -456,7 +468,7 @@ def test_key_findings_state_the_budget_the_verdicts_and_the_level():
 
 
 def test_intrinsic_per_step_divides_the_summed_reward_by_the_steps():
-    from minimm.analysis import intrinsic_per_step
+    from minimm.analysis.scores import intrinsic_per_step
 
     run = make_run("mountaincar", "gated", 0, [0.0] * 3, train_lengths=[100, 200, 700])
     run.records["intrinsic_return"] = [10.0, 0.0, 70.0]
@@ -472,7 +484,7 @@ def test_plot_ablation_draws_each_version_of_each_kind():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from minimm.plots import plot_ablation
+    from minimm.analysis.plots import plot_ablation
 
     new = [make_run("mountaincar", "gated", s, [1.0] * 5) for s in range(2)]
     old = [make_run("mountaincar", "gated", s, [2.0] * 8) for s in range(2)]

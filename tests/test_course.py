@@ -25,7 +25,7 @@ sys.path.insert(0, str(BOOK))
 import make_student  # noqa: E402
 from make_notebooks import chapters, toc_entries, toc_files  # noqa: E402
 
-from minimm.statistics import bootstrap_ci, detectable_difference, holm, permutation_test, welch_t_test  # noqa: E402
+from minimm.analysis.statistics import bootstrap_ci, detectable_difference, holm, permutation_test, welch_t_test  # noqa: E402
 
 
 def toc() -> dict:
@@ -246,7 +246,7 @@ def test_equations_render_with_the_bundled_mathjax(built):
 def test_api_and_bibliography_are_generated(built):
     html, _ = built
     api = (html / "api.html").read_text()
-    for name in ("minimm.motivation.surprise_reward", "minimm.statistics.welch_t_test", "minimm.config.Config"):
+    for name in ("minimm.paper.formulas.surprise_reward", "minimm.analysis.statistics.welch_t_test", "minimm.config.Config"):
         assert f'id="{name}"' in api, f"api.html documents no {name}"
     references = (html / "references.html").read_text()
     for author in ("Lillicrap", "Uhlenbeck", "Pathak", "Burda", "Schmidhuber", "Maaten", "Lloyd", "MacQueen"):

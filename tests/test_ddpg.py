@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 import torch
 
-from minimm.ddpg import DDPGSettings, critic_target, ddpg_update
-from minimm.networks import actor_spec, critic_spec, init_mlp, layers, mlp_forward
-from minimm.optim import adam_factors, adam_init, adam_step, soft_update
+from minimm.core.ddpg import DDPGSettings, critic_target, ddpg_update
+from minimm.core.networks import actor_spec, critic_spec, init_mlp, layers, mlp_forward
+from minimm.core.optim import adam_factors, adam_init, adam_step, soft_update
 
 OBS, ACT, HIDDEN = 2, 1, (3, 2)
 

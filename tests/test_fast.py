@@ -1,4 +1,4 @@
-from minimm.fast import budget, fast_mode
+from minimm.book import budget, fast_mode
 
 
 def test_budget_follows_the_environment_variable(monkeypatch):

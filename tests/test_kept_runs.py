@@ -8,10 +8,10 @@ import pytest
 
 from minimm.cli import main
 from minimm.config import preset
-from minimm.grid import make_grid
-from minimm.replicate import replicate
-from minimm.results import ResultsError, load_run, run_name
-from minimm.trainer import Trainer
+from minimm.grid.local import replicate
+from minimm.grid.plan import make_grid
+from minimm.run.records import ResultsError, load_run, run_name
+from minimm.run.trainer import Trainer
 
 ROOT = Path(__file__).resolve().parents[1]
 OVERRIDES = dict(compile=False, max_episode_steps=30)
@@ -97,7 +97,7 @@ def test_every_committed_run_names_its_negative_estimate_policy(env):
 
 
 def test_the_committed_baselines_are_kept_under_the_new_presets():
-    from minimm.results import RunStore
+    from minimm.run.store import RunStore
 
     for env in ("mountaincar", "lunarlander"):
         for path in sorted((ROOT / "book" / "results" / env).glob(f"{env}-baseline-seed*.json")):

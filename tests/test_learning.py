@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from minimm.config import preset
-from minimm.trainer import train
+from minimm.run.trainer import train
 
 SEEDS = range(10)
 EPISODES, LIMIT = 4, 300

@@ -7,7 +7,7 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from minimm.motivation import gated_reward, prediction_error, surprise_reward
+from minimm.paper.formulas import gated_reward, prediction_error, surprise_reward
 
 finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
 
@@ -161,7 +161,7 @@ def test_the_reward_equals_a_transcription_of_the_authors_code(pairs):
     """minimm's intrinsic reward beside the authors' three formulas, on (e, ẽ) with negative estimates:
     signed = July 'C' (pure) and July 'A' (gated), zero = April 'A' (gated), wherever the code's bracket is
     finite."""
-    from minimm.agents import KIND_CODES, MotivationSettings, intrinsic_reward
+    from minimm.core.motivations import KIND_CODES, MotivationSettings, intrinsic_reward
 
     e = torch.tensor([p[0] for p in pairs], dtype=torch.float64)
     e_hat = torch.tensor([p[1] for p in pairs], dtype=torch.float64)
@@ -219,7 +219,7 @@ def test_gated_reward_bounded_and_finite(a, b):
 def test_exp_surprise_is_the_april_2020_variant_b():
     """``torch.exp(1 * torch.abs(error - prediction)) - 1`` of MateLearnerMotivation._surprise_reward at
     commit 8184426, against hand-computed values; the gate of that code is max(tanh(e), it)."""
-    from minimm.motivation import exp_surprise_reward
+    from minimm.paper.formulas import exp_surprise_reward
 
     e = torch.tensor([0.5, 0.2, 0.01, 0.3])
     e_hat = torch.tensor([0.2, 0.5, -0.04, 0.3])

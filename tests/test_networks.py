@@ -5,8 +5,17 @@ import pytest
 import torch
 from torch.func import grad
 
-from minimm.networks import (POINTWISE_MAX_FAN_IN, critic_spec, flatten_layers, forward_model_spec, init_mlp,
-                             layers, layerwise_grad, linear, mlp_forward)
+from minimm.core.networks import (
+    POINTWISE_MAX_FAN_IN,
+    critic_spec,
+    flatten_layers,
+    forward_model_spec,
+    init_mlp,
+    layers,
+    layerwise_grad,
+    linear,
+    mlp_forward,
+)
 
 
 @pytest.mark.parametrize("fan_in", [1, 2, POINTWISE_MAX_FAN_IN, POINTWISE_MAX_FAN_IN + 1, 30])

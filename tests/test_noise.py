@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from minimm.noise import GaussianNoise, OrnsteinUhlenbeckNoise
+from minimm.core.noise import GaussianNoise, OrnsteinUhlenbeckNoise
 
 
 def gens(n, base=0):

@@ -11,10 +11,10 @@ from pathlib import Path
 import pytest
 
 from minimm.cli import main
-from minimm.grid import make_grid
-from minimm.ray_backend import INSTALL_HINT, RayNotInstalledError, plan_populations
-from minimm.replicate import replicate
-from minimm.results import ResultsError, load_run, run_name
+from minimm.grid.local import replicate
+from minimm.grid.plan import make_grid
+from minimm.grid.ray_backend import INSTALL_HINT, RayNotInstalledError, plan_populations
+from minimm.run.records import ResultsError, load_run, run_name
 
 # 2 runs × 2 agents of short episodes: the same grid on both backends.
 AGENTS, RUNS, EPISODES, STEPS = ("baseline", "gated"), 2, 6, 40
@@ -39,7 +39,7 @@ def assert_same_records(a, b):
 @pytest.fixture(scope="module")
 def ray(tmp_path_factory):
     ray = pytest.importorskip("ray")  # CI installs it (the `test` extra); this only spares people without it
-    from minimm.ray_backend import start_ray
+    from minimm.grid.ray_backend import start_ray
 
     # ray.init(num_cpus=2), offline (no dashboard, no usage statistics), its sockets and logs in a temporary folder
     assert start_ray(num_cpus=2, temp_dir=str(tmp_path_factory.mktemp("ray")))
@@ -85,7 +85,7 @@ def test_without_ray_the_error_says_how_to_install_it(tmp_path, monkeypatch, cap
     assert main(args) == 2
     assert INSTALL_HINT in capsys.readouterr().err and INSTALL_HINT == "pip install 'minimm[ray]'"
     with pytest.raises(RayNotInstalledError, match=r"minimm\[ray\]"):
-        from minimm.ray_backend import replicate_ray
+        from minimm.grid.ray_backend import replicate_ray
 
         replicate_ray(tiny_grid(tmp_path))
     assert list(tmp_path.iterdir()) == []
@@ -119,7 +119,7 @@ def test_plan_keeps_a_population_whole_while_one_of_its_runs_is_unfinished(local
 
 
 def test_a_tiny_grid_on_ray_gives_the_local_backends_records(ray, local_results, tmp_path):
-    from minimm.ray_backend import replicate_ray
+    from minimm.grid.ray_backend import replicate_ray
 
     out = tmp_path / "ray"
     reports = replicate_ray(tiny_grid(out), progress=False, poll_s=0.1)
@@ -136,7 +136,7 @@ def test_a_tiny_grid_on_ray_gives_the_local_backends_records(ray, local_results,
 
 
 def test_a_killed_ray_worker_is_retried_and_the_grid_ends_complete_and_identical(ray, local_results, tmp_path):
-    from minimm.ray_backend import replicate_ray
+    from minimm.grid.ray_backend import replicate_ray
 
     out = tmp_path / "ray-killed"
     groups = plan_populations(tiny_grid(out), cpus=2)  # population K of the task titles is groups[K - 1]
@@ -170,7 +170,7 @@ def test_a_killed_ray_worker_is_retried_and_the_grid_ends_complete_and_identical
 
 
 def test_a_corrupt_run_file_is_refused_before_ray_starts(ray, tmp_path):
-    from minimm.ray_backend import replicate_ray
+    from minimm.grid.ray_backend import replicate_ray
 
     bad = tmp_path / "mountaincar-baseline-seed0.json"
     bad.write_text("garbage")
@@ -180,7 +180,7 @@ def test_a_corrupt_run_file_is_refused_before_ray_starts(ray, tmp_path):
 
 
 def test_a_task_that_cannot_see_the_drivers_folder_refuses_to_train(tmp_path):
-    from minimm.ray_backend import train_population
+    from minimm.grid.ray_backend import train_population
 
     configs = tiny_grid(tmp_path).configs[:1]
     start = time.monotonic()

@@ -59,7 +59,7 @@ def digest(state: dict[str, Any]) -> str:
 def run_grid(name: str) -> list[dict[str, Any]]:
     """Each run of grid ``name``: its records (but wall time) and the digest of its final state."""
     from minimm.config import preset
-    from minimm.trainer import Trainer
+    from minimm.run.trainer import Trainer
 
     env, kinds, settings = GRIDS[name]
     trainer = Trainer([preset(env, kind, seed=k, episodes=2, **settings) for k, kind in enumerate(kinds)])

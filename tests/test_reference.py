@@ -1,4 +1,4 @@
-"""The plain agent of minimm.reference beside PopulationAgent: same seed, same states, same numbers.
+"""The plain agent of minimm.agent.reference beside PopulationAgent: same seed, same states, same numbers.
 
 Both see the same Mountain Car episodes (float64, not compiled): at every step each agent of the population
 and its reference agent choose their own actions in the same state, the environment steps with the
@@ -11,11 +11,12 @@ import numpy as np
 import pytest
 import torch
 
-from minimm.agents import PopulationAgent, environment_seeds
+from minimm.agent.population import PopulationAgent
+from minimm.agent.reference import ReferenceAgent
 from minimm.config import preset
+from minimm.core.networks import layers
+from minimm.core.rng import environment_seeds
 from minimm.envs import make_population_env
-from minimm.networks import layers
-from minimm.reference import ReferenceAgent
 
 STEPS = 1_000
 LIMIT = 250  # episodes of 250 steps: four noise resets and terminal transitions in STEPS
@@ -99,3 +100,68 @@ def test_replay_training_with_its_own_buffer():
     assert len(references[0].motivation_buffer) == 300 and references[0].motivation_buffer is not references[0].buffer
     for i, ref in enumerate(references):
         assert_same_parameters(population, i, ref, DDPG + ("fm", "mc"))
+
+
+def test_gated_under_zero_for_a_negative_estimate():
+    """The gate with eq. 5 paying 0 where ẽ <= 0 (the April 2020 code's policy)."""
+    population, (ref,) = run_side_by_side([preset("mountaincar", "gated", seed=4, negative_estimate="zero", **FAST)])
+    assert_same_parameters(population, 0, ref, DDPG + ("fm", "mc"))
+
+
+def test_lunar_lander_with_gaussian_noise():
+    """Lunar Lander's preset: Gaussian noise, 8-dimensional states, 2 actions, its larger networks (made
+    small to keep the test short); the environment steps with the population's actions, as above."""
+    config = preset("lunarlander", "gated", seed=2, dtype="float64", compile=False, max_episode_steps=100,
+                    actor_hidden=(16, 12), critic_hidden=(16, 12), fm_hidden=(16, 12), mc_hidden=(16, 12))
+    assert config.noise == "gaussian"
+    population, ref = PopulationAgent([config], 8, 2), ReferenceAgent(config, 8, 2)
+    env = make_population_env("lunarlander", [environment_seeds(config.seed)[0]], max_episode_steps=100)
+    idx = np.zeros(1, dtype=np.int64)
+    obs = env.reset(0)[None].astype(np.float64)
+    for _ in range(300):
+        action = population.act(obs, idx)
+        next_obs, reward, terminated, truncated = env.step(action, idx)
+        next_obs = next_obs.astype(np.float64)
+        done = terminated | truncated
+        info = population.observe(idx, obs, action, reward, next_obs, done.astype(np.float64))
+        own = ref.act(obs[0])
+        np.testing.assert_allclose(own, action[0], rtol=0, atol=TOL)
+        assert ref.observe(obs[0], own, float(reward[0]), next_obs[0], bool(done[0])) == pytest.approx(
+            info["intrinsic"][0], rel=0, abs=TOL)
+        obs = next_obs
+        if done[0]:
+            obs[0] = env.reset(0)
+            population.reset_noise(0)
+            ref.reset_noise()
+    env.close()
+    assert population.updates[0] == 300 - 64
+    assert_same_parameters(population, 0, ref, DDPG + ("fm", "mc"))
+
+
+@pytest.mark.parametrize("kind", ["baseline", "gated"])
+def test_the_reference_protocol_records_what_the_trainer_records(kind):
+    """``train(config)``, the reference's plain loop of training and test episodes, gives the returns the
+    trainer records for the same configuration."""
+    from minimm.agent.reference import train
+    from minimm.run.trainer import Trainer
+
+    config = preset("mountaincar", kind, seed=1, episodes=3, **{**FAST, "max_episode_steps": 120})
+    ours = train(config)
+    with Trainer([config]) as trainer:
+        (run,) = trainer.run()
+    for key in ("train_return", "intrinsic_return", "test_return"):
+        np.testing.assert_allclose(ours[key], run.records[key], rtol=0, atol=1e-8, err_msg=key)
+
+
+def test_an_unknown_kind_is_an_error():
+    from minimm.core.motivations import Gated, register, unregister
+
+    @register
+    class Renamed(Gated):
+        name = "renamed_gate"
+
+    try:
+        with pytest.raises(ValueError, match="renamed_gate"):
+            ReferenceAgent(preset("mountaincar", "renamed_gate", **FAST), 2, 1)
+    finally:
+        unregister("renamed_gate")

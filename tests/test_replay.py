@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 import torch
 
-from minimm.replay import ReplayBuffer
-from minimm.rng import BlockStream
+from minimm.core.replay import ReplayBuffer
+from minimm.core.rng import BlockStream
 
 
 def streams(*seeds):
@@ -80,8 +80,8 @@ def test_rows_are_uniform_over_the_filled_part():
 
 
 # ---------------------------------------------------------------- minibatches without replacement
-from minimm.reference import RingBuffer  # noqa: E402
-from minimm.replay import distinct_rows  # noqa: E402
+from minimm.agent.reference import RingBuffer  # noqa: E402
+from minimm.core.replay import distinct_rows  # noqa: E402
 
 
 def test_distinct_rows_are_distinct_and_start_as_with_replacement():

@@ -11,15 +11,16 @@ from pathlib import Path
 import pytest
 
 import minimm
-import minimm.progress as progress_module
-import minimm.replicate as replicate_module
+import minimm.grid.local as replicate_module
+import minimm.grid.progress as progress_module
 from minimm import __version__
 from minimm.cli import main
 from minimm.config import preset
-from minimm.experiment import code_revision
-from minimm.grid import Grid, make_grid, populations, regroup, run_classes, split
-from minimm.replicate import replicate
-from minimm.results import RECORD_FIELDS, ResultsError, RunRecords, RunStore, load_run, run_name
+from minimm.grid.experiment import code_revision
+from minimm.grid.local import replicate
+from minimm.grid.plan import Grid, make_grid, populations, regroup, run_classes, split
+from minimm.run.records import RECORD_FIELDS, ResultsError, RunRecords, load_run, run_name
+from minimm.run.store import RunStore
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -151,7 +152,7 @@ def test_code_revision_names_the_checkout_or_nothing(tmp_path, monkeypatch):
 
 def test_each_population_trains_as_split_says(uninterrupted):
     """The worker processes change nothing: a population trained here gives the runner's records."""
-    from minimm.trainer import train
+    from minimm.run.trainer import train
 
     population = split(tiny_grid(None).configs, 2)[1]
     for run in train(population):
@@ -233,8 +234,9 @@ def test_a_corrupt_run_file_stops_the_runner_before_any_worker_starts(tmp_path, 
 @pytest.mark.parametrize("records_file", ["one episode behind", "never written"])
 def test_killed_between_a_checkpoint_and_its_records_file_resumes_identically(tmp_path, records_file):
     """A checkpoint is written just before its records file; a kill -9 between the two must not lose the run."""
-    from minimm.results import RunRecords, RunStore
-    from minimm.trainer import Trainer, train
+    from minimm.run.records import RunRecords
+    from minimm.run.store import RunStore
+    from minimm.run.trainer import Trainer, train
 
     (config,) = [preset("mountaincar", "gated", seed=3, episodes=4, **OVERRIDES)]
     (whole,) = train([config])
@@ -255,20 +257,6 @@ def test_killed_between_a_checkpoint_and_its_records_file_resumes_identically(tm
     assert comparable(run) == comparable(whole) == comparable(load_run(path))
 
 
-def test_minimm_replicate_re_exports_the_grid_progress_and_experiment_names():
-    import inspect
-
-    import minimm.experiment
-    import minimm.grid
-
-    for module in (minimm.grid, progress_module, minimm.experiment):
-        public = [name for name, obj in vars(module).items() if not name.startswith("_")
-                  and (inspect.isfunction(obj) or inspect.isclass(obj)) and obj.__module__ == module.__name__]
-        assert public, module.__name__
-        for name in public:
-            assert getattr(replicate_module, name, None) is getattr(module, name), f"minimm.replicate.{name}"
-
-
 # Trains one compiled run in a fresh process, set up as a grid's worker or as PyTorch's default, and prints
 # its records: inductor's settings are process-wide, so each variant needs a process of its own.
 TRAIN_ONE = """
@@ -276,8 +264,8 @@ import json, sys
 import torch
 import torch._inductor.config as inductor_config
 from minimm.config import preset
-from minimm.replicate import configure_worker_torch
-from minimm.trainer import train
+from minimm.grid.local import configure_worker_torch
+from minimm.run.trainer import train
 if sys.argv[1] == "worker":
     configure_worker_torch()
 else:
@@ -303,7 +291,7 @@ def test_the_grid_workers_use_inductors_cpp_wrapper_and_train_bit_identical_runs
 
 
 def run_of_lengths(lengths, episodes):
-    from minimm.results import RECORD_FIELDS, RunRecords
+    from minimm.run.records import RECORD_FIELDS, RunRecords
 
     run = RunRecords(preset("lunarlander", "baseline", episodes=episodes))
     for n in lengths:
@@ -312,7 +300,7 @@ def run_of_lengths(lengths, episodes):
 
 
 def test_steps_left_projects_the_remaining_episodes_at_the_recent_length():
-    from minimm.progress import steps_left
+    from minimm.grid.progress import steps_left
 
     assert steps_left(run_of_lengths([1000, 10, 30], episodes=5), window=2) == 2 * 20
     assert steps_left(run_of_lengths([1000, 10, 30], episodes=5)) == pytest.approx(2 * 1040 / 3)  # all in the window
@@ -323,7 +311,7 @@ def test_steps_left_projects_the_remaining_episodes_at_the_recent_length():
 
 
 def test_finish_seconds_shares_the_machine_and_hands_a_finished_runs_share_on():
-    from minimm.progress import finish_seconds
+    from minimm.grid.progress import finish_seconds
 
     # Two runs share 100 steps/s (50 each) until the first has its 100 steps (2 s); the other then trains
     # alone, at its own 60 steps/s, for its 200 left.
@@ -341,7 +329,7 @@ def test_finish_seconds_shares_the_machine_and_hands_a_finished_runs_share_on():
 
 
 def test_format_sessions_lists_every_session_with_its_note(uninterrupted):
-    from minimm.experiment import format_sessions
+    from minimm.grid.experiment import format_sessions
 
     experiment = json.loads((uninterrupted / "experiment.json").read_text())
     experiment["sessions"] = [
@@ -367,7 +355,7 @@ def test_format_sessions_lists_every_session_with_its_note(uninterrupted):
 def test_grid_on_disk_reads_what_load_run_reads_and_only_the_files_that_changed(uninterrupted, tmp_path, monkeypatch):
     import shutil
 
-    from minimm.progress import GridOnDisk, RunProgress, steps_left
+    from minimm.grid.progress import GridOnDisk, RunProgress, steps_left
 
     out = tmp_path / "grid"
     shutil.copytree(uninterrupted, out)
@@ -378,7 +366,7 @@ def test_grid_on_disk_reads_what_load_run_reads_and_only_the_files_that_changed(
     reads = []
     monkeypatch.setattr(progress_module, "load_run", lambda path: reads.append(Path(path).name) or load_run(path))
 
-    disk = GridOnDisk(grid)
+    disk = GridOnDisk(grid.configs, grid.out)
     progress = disk.runs()
     # missing and damaged files count as not started; the others as load_run says
     assert progress[first.stem] == progress[second.stem] == RunProgress(0, 0, None)
@@ -402,7 +390,7 @@ def test_grid_on_disk_reads_what_load_run_reads_and_only_the_files_that_changed(
 
 
 def test_progress_postfix_projects_the_steps_left_at_this_sessions_rate():
-    from minimm.progress import RunProgress, progress_postfix
+    from minimm.grid.progress import RunProgress, progress_postfix
 
     runs = {"a": RunProgress(10, 5000, 1.5e6), "b": RunProgress(40, 9000, 0.5e6), "c": RunProgress(4000, 1, 0.0)}
     # 1.8 M steps in an hour: 500 agent-steps/s; 2 M steps left take 2e6 / 500 s = 1.11 h
@@ -469,7 +457,7 @@ def test_regroup_keeps_runs_that_split_deals_alone_alone(tmp_path):
 
 def test_a_regrouped_grid_gives_the_records_of_populations_that_never_change(tmp_path):
     """Rounds change who shares a population and its size, not a run's records."""
-    from minimm.trainer import train
+    from minimm.run.trainer import train
 
     grid = runs_of_different_lengths(tmp_path, ["baseline", "forward_model", "meta_critic", "gated"], 12)
     replicate(grid, workers=2, progress=False, poll_s=0.1)
@@ -498,7 +486,7 @@ def test_a_regrouped_grid_of_baselines_gives_the_records_of_the_code_before_regr
 def test_compiled_records_do_not_depend_on_who_else_is_in_the_population():
     """What regrouping rests on, with the compiled update: a run stacked with others gets the same records in a
     population of three and in one of two, in another slot, beside other runs."""
-    from minimm.trainer import train
+    from minimm.run.trainer import train
 
     def config(agent, seed):
         return preset("mountaincar", agent, seed=seed, episodes=2, max_episode_steps=100, compile=True)
@@ -510,7 +498,7 @@ def test_compiled_records_do_not_depend_on_who_else_is_in_the_population():
 
 
 def test_latest_measured_session_skips_sessions_without_a_rate_and_filters_by_workers():
-    from minimm.experiment import latest_measured_session
+    from minimm.grid.experiment import latest_measured_session
 
     sessions = [{"finished": "a", "agent_steps_per_s": 1100.0, "workers": 2},
                 {"finished": "b", "agent_steps_per_s": 640.0, "workers": 1},

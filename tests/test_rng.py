@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from minimm.rng import BlockStream
+from minimm.core.rng import BlockStream
 
 
 def test_draws_equal_the_generator_sequence():

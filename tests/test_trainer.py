@@ -7,8 +7,10 @@ import pytest
 
 from minimm.cli import main, parse_seeds
 from minimm.config import preset
-from minimm.results import RECORD_FIELDS, ResultsError, RunStore, load_run
-from minimm.trainer import Trainer, TrainerHook, train, training_step
+from minimm.run.hooks import EachEpisode, TrainerHook
+from minimm.run.records import RECORD_FIELDS, ResultsError, load_run
+from minimm.run.store import RunStore
+from minimm.run.trainer import Trainer, train, training_step
 
 # Short episodes keep these tests fast; everything else is the paper's Mountain Car preset.
 FAST = dict(compile=False, max_episode_steps=150)
@@ -235,7 +237,7 @@ def test_checkpoint_every_still_chooses_the_episodes_a_checkpoint_may_be_taken_a
 def test_a_stopped_trainer_checkpoints_every_run_at_its_last_episode_end(tmp_path):
     whole = train(configs(episodes=4))
     stopper = lambda trainer, index, run: trainer.request_stop() if run.episodes == 2 else None  # noqa: E731
-    first = Trainer(configs(episodes=4), out=tmp_path, callbacks=[stopper], checkpoint_seconds=3600)
+    first = Trainer(configs(episodes=4), out=tmp_path, hooks=[EachEpisode(stopper)], checkpoint_seconds=3600)
     first.run()
     first.close()
     stopped_at = [r.episodes for r in first.runs]
@@ -262,7 +264,7 @@ def test_the_files_at_any_episode_end_resume_to_the_uninterrupted_records(tmp_pa
     def copy_files(trainer, index, run):
         copies.append(shutil.copytree(out, tmp_path / f"copy{len(copies)}"))
 
-    whole = train(configs(episodes=4), out=out, callbacks=[copy_files], checkpoint_seconds=3600, records_seconds=0)
+    whole = train(configs(episodes=4), out=out, hooks=[EachEpisode(copy_files)], checkpoint_seconds=3600, records_seconds=0)
     assert len(copies) == 8
     for copy in (copies[2], copies[5], copies[6]):  # after episodes 2 and 3 of both runs; one run finished, not the other
         for lock in copy.glob(".*.lock"):
@@ -347,7 +349,8 @@ def test_the_snapshot_recorder_is_a_default_hook_only_where_snapshots_are_asked_
 
 def test_training_step_is_the_trainers_step():
     """Two steps by hand with training_step equal the trainer's records of the same two steps."""
-    from minimm.agents import PopulationAgent, environment_seeds
+    from minimm.agent.population import PopulationAgent
+    from minimm.core.rng import environment_seeds
     from minimm.envs import make_population_env
 
     (cfg,) = configs(seeds=(0,), episodes=1, max_episode_steps=2)
@@ -361,3 +364,22 @@ def test_training_step_is_the_trainers_step():
     assert step.truncated[0] and not step.terminated[0]
     (run,) = train([cfg])
     assert run.records["train_return"] == [total] and run.records["intrinsic_return"] == [intrinsic]
+
+
+def test_a_trainer_closes_its_environments_when_its_block_ends():
+    with Trainer(configs(seeds=(0,), episodes=1)) as trainer:
+        trainer.run()
+        assert not trainer.env.closed and not trainer.test_env.closed
+    assert trainer.env.closed and trainer.test_env.closed
+    assert trainer.runs[0].episodes == 1  # the records stay readable
+    trainer.close()  # a second close does nothing more
+
+
+def test_each_episode_hooks_run_after_the_record_is_written(tmp_path):
+    seen = []
+
+    def look(trainer, index, run):
+        seen.append((index, run.episodes, load_run(tmp_path / f"mountaincar-gated-seed{run.config.seed}.json").episodes))
+
+    train(configs(episodes=2), out=tmp_path, hooks=[EachEpisode(look)], checkpoint_seconds=0)
+    assert sorted(seen) == [(0, 1, 1), (0, 2, 2), (1, 1, 1), (1, 2, 2)]

@@ -9,19 +9,27 @@ import gymnasium
 import numpy as np
 import pytest
 
-import minimm.animation as animation_module
-import minimm.projection as projection_module
-from minimm.animation import (describe_run, embed_video, frame_strip, load_animation_data, panels, robust_limits, save_animation,
-                              show)
+import minimm.visual.animation as animation_module
+import minimm.visual.projection as projection_module
 from minimm.cli import main
 from minimm.config import preset
-from minimm.networks import layers
-from minimm.projection import TSNE_FILE, project
-from minimm.results import ResultsError
-from minimm.snapshots import QUANTITIES, load_snapshots, snapshot_path
-from minimm.statesets import (StateSet, Transitions, cluster_transitions, load_stateset, mountain_car_grid,
-                              mountain_car_next_states, nearest_transitions, record_transitions)
-from minimm.trainer import Trainer, train
+from minimm.core.networks import layers
+from minimm.run.records import ResultsError
+from minimm.run.snapshots import QUANTITIES, load_snapshots, snapshot_path
+from minimm.run.statesets import StateSet, load_stateset, mountain_car_grid, mountain_car_next_states
+from minimm.run.trainer import Trainer, train
+from minimm.visual.animation import (
+    describe_run,
+    embed_video,
+    frame_strip,
+    load_animation_data,
+    panels,
+    robust_limits,
+    save_animation,
+    show,
+)
+from minimm.visual.build import Transitions, cluster_transitions, nearest_transitions, record_transitions
+from minimm.visual.projection import TSNE_FILE, project
 
 FAST = dict(compile=False, max_episode_steps=80)
 
@@ -184,8 +192,8 @@ def test_snapshots_have_their_shapes_and_test_returns(tiny_run):
 
 
 def test_the_last_snapshot_is_a_direct_evaluation_of_the_checkpointed_networks(tiny_run):
-    from minimm.agents import PopulationAgent
-    from minimm.results import RunStore
+    from minimm.agent.population import PopulationAgent
+    from minimm.run.store import RunStore
 
     out, runs = tiny_run
     config = runs[1].config
@@ -429,7 +437,7 @@ def test_train_without_a_state_set_for_lunar_lander_says_how_to_make_one(tmp_pat
 
 
 def test_a_snapshot_run_set_aside_takes_its_snapshots_along(tmp_path):
-    from minimm.results import RunStore
+    from minimm.run.store import RunStore
 
     train(mc_configs(agents=("gated",), episodes=2), out=tmp_path)
     (tmp_path / "mountaincar-gated-seed0.ckpt").unlink()
@@ -447,7 +455,7 @@ def test_show_committed_run_names_the_settings_that_differ_from_the_preset(tmp_p
     import matplotlib
 
     matplotlib.use("Agg")
-    from minimm.animation import show_committed_run
+    from minimm.book import show_committed_run
 
     train(mc_configs(agents=("gated",), episodes=2, negative_estimate="clamp"), out=tmp_path)
     data = show_committed_run(tmp_path, "mountaincar", "gated", 0, paper_episodes=1000)

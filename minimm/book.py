@@ -1,0 +1,118 @@
+"""What only the book's chapters need: fast mode, the committed results folder, the "Key findings" box,
+and the opening of a chapter's animation section.
+
+Fast mode is one environment variable, ``MINIMM_FAST=1``, that shrinks every training budget in the book.
+The test command sets it so that every chapter executes in minutes; without it chapters use the budgets
+they state. Chapters call :func:`budget` rather than reading the variable themselves, so the switch has
+one meaning everywhere.
+
+The library below never imports this module: it is the chapters' glue, standing on top of every layer.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Any, Sequence, TypeVar
+
+from minimm.analysis.claims import claims, verdict_in_words
+from minimm.analysis.scores import table
+from minimm.config import ENV_NAMES, identity_differences, preset
+from minimm.paper.facts import AGENT_LABELS, ENV_TITLES, PAPER_TABLE_II
+from minimm.run.records import RunRecords, load_run
+from minimm.visual.animation import AnimationData, describe_run, frame_strip, load_animation_data, show
+
+T = TypeVar("T")
+
+FAST_ENV = "MINIMM_FAST"
+
+
+def fast_mode() -> bool:
+    """Whether ``MINIMM_FAST`` is set to a true value (1, true, yes)."""
+    return os.environ.get(FAST_ENV, "").strip().lower() in {"1", "true", "yes"}
+
+
+def budget(full: T, fast: T) -> T:
+    """``fast`` in fast mode, else ``full`` (e.g. ``episodes = budget(full=300, fast=5)``)."""
+    return fast if fast_mode() else full
+
+
+def book_results(name: str) -> Path:
+    """The book's committed results folder ``book/results/NAME`` (e.g. ``"mountaincar"``, or
+    ``"ablations"``): relative to the working directory when a chapter runs inside ``book/`` (the book's
+    build, nbval), else in the checkout this minimm is installed from. Introduced in chapter 7."""
+    here = Path("results") / name
+    return here if here.is_dir() else Path(__file__).resolve().parents[1] / "book" / "results" / name
+
+
+def key_findings(runs: Sequence[RunRecords], paper_episodes: int | dict[str, int], notes: Sequence[str] = ()) -> str:
+    """The "Key findings" box of a replication chapter, as MyST Markdown (display it with
+    ``IPython.display.Markdown``): what budget the runs reach, each claim's verdict in words
+    (:func:`~minimm.analysis.claims.verdict_in_words`), where the paper's Table II means fall against our 95 % intervals, and any
+    ``notes`` (one sentence each). Computed from the runs, so it is right for a partial grid too.
+    ``paper_episodes``: the paper's episodes per run, one number or one per environment. Introduced in
+    chapter 8."""
+    present = [r for r in runs if r.episodes]
+    if not present:
+        raise ValueError("key_findings: no run has an episode yet")
+    envs = sorted({r.config.env for r in present}, key=ENV_NAMES.index)
+    stats = table(present)
+    found = claims(present)
+    lines = [":::{admonition} Key findings", ":class: important", ""]
+    for env in envs:
+        episodes = paper_episodes[env] if isinstance(paper_episodes, dict) else paper_episodes
+        cells = {agent: s for (e, agent), s in stats.items() if e == env}
+        n = min(s["episodes"] for s in cells.values())
+        counts = ", ".join(f"{AGENT_LABELS.get(a, a)} {s['runs']}" for a, s in cells.items())
+        complete = "every run complete" if n >= episodes else f"the first {n:,} of the paper's {episodes:,} episodes"
+        lines.append(f"- **Budget** ({ENV_TITLES[env]}): runs per agent: {counts}; {complete}.")
+        for claim in found:
+            if claim.environment == env:
+                lines.append(f"- **{claim.name[0].upper() + claim.name[1:]}.** {verdict_in_words(claim, episodes)}")
+        level = []
+        for agent, s in cells.items():
+            paper = PAPER_TABLE_II.get(env, {}).get(agent)
+            if paper is None or math.isnan(s["ci_low"]):
+                continue
+            where = ("below" if paper[0] < s["ci_low"] else "above" if paper[0] > s["ci_high"] else "inside")
+            level.append(f"{AGENT_LABELS.get(agent, agent)} {s['mean']:.1f} [{s['ci_low']:.1f}, {s['ci_high']:.1f}], "
+                         f"paper {paper[0]:.1f}, {where} our interval")
+        if level:
+            lines.append(f"- **Level** ({ENV_TITLES[env]}). Our mean score with its 95 % interval, beside the paper's "
+                         "mean: " + "; ".join(level) + ".")
+    lines += [f"- {note}" for note in notes]
+    lines.append(":::")
+    return "\n".join(lines)
+
+
+def show_committed_run(directory: Path | str, env: str, agent: str, seed: int, paper_episodes: int,
+                       dpi: float = 72) -> AnimationData:
+    """Load a committed snapshot run (``directory/<env>-<agent>-seed<seed>``), print
+    :func:`~minimm.visual.animation.describe_run` and any setting in which the run differs from the
+    environment's preset, and draw its early, middle and late frames
+    (:func:`~minimm.visual.animation.frame_strip`); chapters 8–10 open their animations with it. Returns the
+    run's :class:`~minimm.visual.animation.AnimationData` for the video (:func:`show_run_video`)."""
+    import matplotlib.pyplot as plt  # here: a chapter that never draws a run need not load pyplot
+
+    directory = Path(directory)
+    data = load_animation_data(directory, agent, seed)
+    run = load_run(directory / f"{env}-{agent}-seed{seed}.json")
+    print(describe_run(data, run.records["test_return"], paper_episodes))
+    # A snapshot run made before a change of the preset shows another agent than the grid's: say so.
+    diff = identity_differences(run.config, preset(env, agent, seed=seed))
+    if diff:
+        print("its settings differ from the preset the grid uses: "
+              + ", ".join(f"{k} {a!r} (the preset: {b!r})" for k, (a, b) in diff.items()))
+    frame_strip(data, dpi=dpi)
+    plt.show()
+    return data
+
+
+def show_run_video(data: AnimationData) -> Any:
+    """A whole snapshot run as a notebook video within 2 MB (:func:`~minimm.visual.animation.show`): every
+    snapshot at 8 frames/s, or in fast mode about eight of them, small, to keep the encoding short.
+    Chapters 8–10 end their animation sections with it."""
+    stride = budget(full=1, fast=max(1, len(data.snapshots) // 8))
+    return show(data, fps=budget(full=8, fast=3), dpi=budget(full=64, fast=48),
+                frames=range(0, len(data.snapshots), stride))

@@ -1,0 +1,294 @@
+"""The agent kinds of Table I behind one small interface: each kind's intrinsic reward, and how its modules
+learn (chapters 3-5).
+
+A kind is a :class:`Motivation` subclass registered under its name, the ``agent`` field of a configuration.
+The paper's four kinds share their modules, the forward model of chapter 3 and the meta-critic of
+chapter 4, and the way those learn; they differ only in :meth:`Motivation.reward`:
+
+=================  ==============================================================
+``baseline``       none
+``forward_model``  tanh(e)  (raw e with ``squash_single=False``, the paper's text)
+``meta_critic``    tanh(eq. 5)  (raw eq. 5 with ``squash_single=False``)
+``gated``          eq. 7: max(tanh(e)·ε_fm, tanh(eq. 5)·ε_mc)
+=================  ==============================================================
+
+Eq. 5 where the meta-critic's estimate is ≤ 0 follows ``negative_estimate``
+(:func:`minimm.paper.formulas.surprise_reward`).
+
+A fifth kind is one more class. Random network distillation, say, pays the error of a predictor that learns
+to match a fixed random network: its class overrides :meth:`~Motivation.networks` (the two networks),
+:meth:`~Motivation.signals` (the predictor's error), :meth:`~Motivation.learn` (one step of the
+predictor, by the optimiser step it is given) and :meth:`~Motivation.reward`, and is decorated with
+:func:`register`; then ``preset("mountaincar", "rnd")`` trains it (``tests/test_agents.py`` does exactly that).
+"""
+
+from __future__ import annotations
+
+import inspect
+from dataclasses import dataclass
+from typing import Any, ClassVar, NamedTuple, Sequence, TypeVar
+
+import torch
+from torch import Tensor
+
+from minimm.config import Config, drop_kind, enter_kind
+from minimm.core.forward_model import forward_model_error, forward_model_loss
+from minimm.core.meta_critic import estimate_error, meta_critic_loss
+from minimm.core.networks import MLPSpec, Params, forward_model_spec, layerwise_grad, meta_critic_spec
+from minimm.core.optim import AdamState, OptimiserStep
+from minimm.core.replay import Batch
+from minimm.paper.formulas import exp_surprise_reward, gated_reward, surprise_reward
+
+
+@dataclass(frozen=True)
+class MotivationSettings:
+    """How e and ẽ become each kind's intrinsic reward, and how the two modules learn (chapters 3–5).
+
+    ``lr_fm`` and ``lr_mc`` are one rate for every agent, or one per agent of the population.
+    """
+
+    sigma: float
+    threshold: str
+    floor: float
+    squash_single: bool
+    eps_fm: float
+    eps_mc: float
+    lr_fm: float | tuple[float, ...]
+    lr_mc: float | tuple[float, ...]
+    negative_estimate: str = "signed"
+    surprise: str = "ratio"
+
+    @classmethod
+    def from_config(cls, c: Config) -> "MotivationSettings":
+        return cls.from_configs([c])
+
+    @classmethod
+    def from_configs(cls, configs: Sequence[Config]) -> "MotivationSettings":
+        """The settings of a population: shared fields from the first configuration, the learning rates
+        per agent."""
+        c = configs[0]
+        return cls(c.sigma, c.threshold, c.surprise_floor, c.squash_single, c.eps_fm, c.eps_mc,
+                   tuple(x.lr_fm for x in configs), tuple(x.lr_mc for x in configs), c.negative_estimate,
+                   c.surprise)
+
+
+class Signals(NamedTuple):
+    """What the modules say about transitions, each ``[P, B]``: the forward model's error e (eq. 2) and the
+    meta-critic's estimate ẽ of it (eq. 4); chapters 3 and 4."""
+
+    error: Tensor
+    estimate: Tensor
+
+
+class Motivation:
+    """One agent kind: the modules it reads, how they learn (the paper's, below) and its reward.
+
+    Every method is a pure function of tensors over a population ``[P, …]``, called inside the update
+    (:func:`minimm.core.update.update`). Introduced in chapter 3 (forward model), chapter 4 (meta-critic) and
+    chapter 5 (the gate and the four kinds side by side).
+
+    Parameters
+    ----------
+    settings:
+        The population's :class:`MotivationSettings`.
+    """
+
+    #: The kind's name, the ``agent`` field of a configuration.
+    name: ClassVar[str] = ""
+    #: Whether the reward reads the modules; a population in which no agent's does trains none.
+    reads_modules: ClassVar[bool] = True
+
+    def __init__(self, settings: MotivationSettings) -> None:
+        self.settings = settings
+
+    @classmethod
+    def networks(cls, obs_dim: int, action_dim: int, config: Config) -> dict[str, tuple[MLPSpec, str | None]]:
+        """The modules' networks, in the order their initial weights are drawn, each with the configuration
+        field of its Adam learning rate (``None``: never trained). Introduced in chapters 3 and 4."""
+        return {"fm": (forward_model_spec(obs_dim, action_dim, config.fm_hidden), "lr_fm"),
+                "mc": (meta_critic_spec(obs_dim, action_dim, config.mc_hidden), "lr_mc")}
+
+    def signals(self, nets: dict[str, Params], specs: dict[str, MLPSpec], obs: Tensor, action: Tensor,
+                next_obs: Tensor) -> Signals:
+        """e and ẽ of the transitions ``obs, action, next_obs`` ``[P, B, …]``. Introduced in chapters 3 and 4."""
+        return Signals(forward_model_error(nets["fm"], specs["fm"], obs, action, next_obs),
+                       estimate_error(nets["mc"], specs["mc"], obs, action))
+
+    def learn(self, nets: dict[str, Params], opt: dict[str, AdamState], specs: dict[str, MLPSpec], current: Batch,
+              replay: dict[str, Batch] | None, mask: Tensor, step: OptimiserStep,
+              ) -> tuple[dict[str, Params], dict[str, AdamState], Signals]:
+        """One step of the modules for the agents in ``mask``, each network's by ``step(name, params, grads,
+        state, mask)`` (:class:`~minimm.core.optim.OptimiserStep`: the update brings it, fast or plain); returns
+        their new networks and Adam states, and the :class:`Signals` of the current transition as the modules
+        saw it before this step.
+
+        * online (``replay`` is ``None``; Mountain Car, Lunar Lander): on the current transition, the
+          meta-critic regresses onto the forward model's error *before* the forward model's own step (the
+          authors' order; chapter 4);
+        * replay (``replay`` holds the minibatches ``"fm"`` and ``"mc"``; Half Cheetah): the forward model
+          steps on its minibatch first, then the meta-critic regresses onto the *updated* model's error on
+          its own (chapter 10).
+        """
+        if replay is None:
+            # The transition twice: the mean over two equal samples is the same loss and gradient, and the
+            # compiler keeps the weight gradient a matrix product instead of a loop fused with Adam.
+            obs, action, next_obs = (current[k].expand(-1, 2, -1) for k in ("obs", "action", "next_obs"))
+            g_fm, error = layerwise_grad(forward_model_loss, has_aux=True)(nets["fm"], specs["fm"], obs, action, next_obs)
+            g_mc, estimate = layerwise_grad(meta_critic_loss, has_aux=True)(nets["mc"], specs["mc"], obs, action, error)
+            fm, opt_fm = step("fm", nets["fm"], g_fm, opt["fm"], mask)
+            mc, opt_mc = step("mc", nets["mc"], g_mc, opt["mc"], mask)
+            return {"fm": fm, "mc": mc}, {"fm": opt_fm, "mc": opt_mc}, Signals(error[:, :1], estimate[:, :1])
+        seen = self.signals(nets, specs, current["obs"], current["action"], current["next_obs"])
+        b = replay["fm"]
+        g_fm, _ = layerwise_grad(forward_model_loss, has_aux=True)(nets["fm"], specs["fm"], b["obs"], b["action"], b["next_obs"])
+        fm, opt_fm = step("fm", nets["fm"], g_fm, opt["fm"], mask)
+        b = replay["mc"]
+        error = forward_model_error(fm, specs["fm"], b["obs"], b["action"], b["next_obs"]).detach()
+        g_mc, _ = layerwise_grad(meta_critic_loss, has_aux=True)(nets["mc"], specs["mc"], b["obs"], b["action"], error)
+        mc, opt_mc = step("mc", nets["mc"], g_mc, opt["mc"], mask)
+        return {"fm": fm, "mc": mc}, {"fm": opt_fm, "mc": opt_mc}, seen
+
+    def reward(self, signals: Signals) -> Tensor:
+        """This kind's intrinsic reward for every agent, shaped like ``signals.error`` (the population keeps
+        each agent's own kind's: :meth:`PopulationMotivation.reward`)."""
+        raise NotImplementedError
+
+    def surprise(self, signals: Signals) -> Tensor:
+        """Predictive surprise, eq. 5, under these settings (chapter 4); with ``surprise="exp"`` the April
+        2020 code's ``exp(|e - ẽ|) - 1`` instead (:func:`minimm.paper.formulas.exp_surprise_reward`)."""
+        s = self.settings
+        if s.surprise == "exp":
+            return exp_surprise_reward(signals.error, signals.estimate)
+        return surprise_reward(signals.error, signals.estimate, s.sigma, s.threshold, s.floor,  # type: ignore[arg-type]
+                               s.negative_estimate)  # type: ignore[arg-type]
+
+
+#: Every registered kind by name, in the order of their codes (:data:`KIND_CODES`).
+MOTIVATIONS: dict[str, type[Motivation]] = {}
+#: Each registered kind's integer code, its position in :data:`MOTIVATIONS`.
+KIND_CODES: dict[str, int] = {}
+
+M = TypeVar("M", bound=type[Motivation])
+
+
+def register(cls: M) -> M:
+    """Class decorator: make ``cls`` the kind named ``cls.name`` (a configuration may then name it);
+    chapter 5's exercise 4 registers a fifth kind."""
+    if not cls.name or cls.name in MOTIVATIONS:
+        raise ValueError(f"a kind needs a new name; {cls.name!r} is {'taken' if cls.name else 'empty'}")
+    enter_kind(cls.name)
+    KIND_CODES[cls.name] = max(KIND_CODES.values(), default=-1) + 1
+    MOTIVATIONS[cls.name] = cls
+    return cls
+
+
+def unregister(name: str) -> None:
+    """Remove the kind ``name`` added by :func:`register` (the others keep their codes); chapter 5."""
+    del MOTIVATIONS[name], KIND_CODES[name]
+    drop_kind(name)
+
+
+@register
+class Baseline(Motivation):
+    """DDPG alone (chapter 2): no intrinsic reward."""
+
+    name = "baseline"
+    reads_modules = False
+
+    def reward(self, signals: Signals) -> Tensor:
+        return torch.zeros_like(signals.error)
+
+
+@register
+class ForwardModel(Motivation):
+    """The forward model's error as reward, eqs. 2-3 (chapter 3)."""
+
+    name = "forward_model"
+
+    def reward(self, signals: Signals) -> Tensor:
+        return torch.tanh(signals.error) if self.settings.squash_single else signals.error
+
+
+@register
+class MetaCritic(Motivation):
+    """Predictive surprise as reward, eq. 5 (chapter 4)."""
+
+    name = "meta_critic"
+
+    def reward(self, signals: Signals) -> Tensor:
+        surprise = self.surprise(signals)
+        return torch.tanh(surprise) if self.settings.squash_single else surprise
+
+
+@register
+class Gated(Motivation):
+    """The gate of eq. 7 between the two signals (chapter 5)."""
+
+    name = "gated"
+
+    def reward(self, signals: Signals) -> Tensor:
+        s = self.settings
+        if s.surprise == "exp":  # the April 2020 code: max(tanh(e), exp(|e - ẽ|) - 1), the surprise unsquashed
+            return torch.maximum(torch.tanh(signals.error) * s.eps_fm, self.surprise(signals) * s.eps_mc)
+        return gated_reward(signals.error, self.surprise(signals), s.eps_fm, s.eps_mc)
+
+
+def _modules_of(cls: type[Motivation]) -> tuple[Any, ...]:
+    """What decides a kind's modules: the definitions of its networks, signals and learning."""
+    return tuple(inspect.getattr_static(cls, name) for name in ("networks", "signals", "learn"))
+
+
+class PopulationMotivation:
+    """The kinds of one population: the modules they share, and each agent's reward by its own kind.
+
+    Every kind that reads modules must read the same ones (inherit ``networks``, ``signals`` and
+    ``learn`` from one class); a baseline joins any population. Introduced in chapter 6.
+    """
+
+    def __init__(self, kinds: Sequence[str], settings: MotivationSettings) -> None:
+        unknown = sorted(set(kinds) - set(MOTIVATIONS))
+        if unknown:
+            raise ValueError(f"unknown agent kind(s) {unknown}; registered: {', '.join(MOTIVATIONS)}")
+        present = [MOTIVATIONS[k] for k in dict.fromkeys(kinds)]
+        readers = [cls for cls in present if cls.reads_modules]
+        owner = readers[0] if readers else present[0]
+        strangers = [cls.name for cls in readers if _modules_of(cls) != _modules_of(owner)]
+        if strangers:
+            raise ValueError(f"kinds {owner.name} and {strangers[0]} read different modules: they cannot "
+                             "share a population")
+        #: The modules' networks, signals and learning, those of every kind here that reads any.
+        self.modules = owner(settings)
+        #: Whether the population trains its modules (a population of baselines does not).
+        self.trains = bool(readers)
+        self.kind_codes = torch.tensor([KIND_CODES[k] for k in kinds], dtype=torch.long)
+        self._rewarders = _rewarders(owner, settings)
+
+    def networks(self, obs_dim: int, action_dim: int, config: Config) -> dict[str, tuple[MLPSpec, str | None]]:
+        return self.modules.networks(obs_dim, action_dim, config)
+
+    def reward(self, kind_codes: Tensor, signals: Signals) -> Tensor:
+        """Each agent's intrinsic reward by its kind (``kind_codes`` ``[P]``, :data:`KIND_CODES`)."""
+        return _select(self._rewarders, kind_codes, signals)
+
+
+def _rewarders(owner: type[Motivation], settings: MotivationSettings) -> list[tuple[int, Motivation]]:
+    """Every registered kind that reads ``owner``'s modules, with its code."""
+    return [(KIND_CODES[name], cls(settings)) for name, cls in MOTIVATIONS.items()
+            if cls.reads_modules and _modules_of(cls) == _modules_of(owner)]
+
+
+def _select(rewarders: list[tuple[int, Motivation]], kind_codes: Tensor, signals: Signals) -> Tensor:
+    """Row i of the result is the reward of agent i's kind (zero for a kind that reads no modules)."""
+    code = kind_codes.unsqueeze(-1)
+    reward = torch.zeros_like(signals.error)
+    for k, motivation in rewarders:
+        reward = torch.where(code == k, motivation.reward(signals), reward)
+    return reward
+
+
+def intrinsic_reward(kind_codes: Tensor, error: Tensor, estimate: Tensor, s: MotivationSettings) -> Tensor:
+    """Each agent's intrinsic reward (table above) from the prediction error and its estimate, ``[P, B]``.
+
+    ``kind_codes`` is ``[P]`` with :data:`KIND_CODES` values of the paper's kinds. Introduced in chapters 3-5.
+    """
+    return _select(_rewarders(Motivation, s), kind_codes, Signals(error, estimate))

@@ -1,0 +1,157 @@
+"""Results on disk: one folder per experiment, one small JSON file per run; no torch (the analysis reads them).
+
+A run is identified by (environment, agent, seed): ``DIR/mountaincar-gated-seed3.json`` holds its
+configuration and its per-episode records, and is rewritten atomically (write a temporary file, then
+``os.replace``) after every episode, so a reader never sees half a file. The run's checkpoint beside it
+(``…seed3.ckpt``, a torch file) is :mod:`minimm.run.store`'s.
+
+Nothing here overwrites a file it cannot read or that belongs to another configuration: such a file
+raises :class:`ResultsError` naming the file and the problem.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from minimm import __version__
+from minimm.config import Config
+
+FORMAT = "minimm.run"
+FORMAT_VERSION = 1
+
+#: The per-episode quantities every run records.
+RECORD_FIELDS: tuple[str, ...] = (
+    "test_return",       # return of the noise-free test episode after this training episode
+    "test_length",       # its number of steps
+    "train_return",      # external return of the training episode
+    "train_length",      # its number of steps
+    "intrinsic_return",  # sum of the intrinsic reward over the training episode's transitions
+    "updates",           # DDPG updates made so far
+    "wall_time",         # seconds of training so far (cumulative over resumptions)
+)
+
+
+class ResultsError(RuntimeError):
+    """A results or checkpoint file that cannot be used as asked."""
+
+
+def run_name(config: Config) -> str:
+    """File stem of a run: ``{env}-{agent}-seed{seed}``."""
+    return f"{config.env}-{config.agent}-seed{config.seed}"
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` so that the file is either the old one or the new one, never a mix."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(tmp, 0o644)  # mkstemp makes 0600; results are meant to be shared
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+@dataclass
+class RunRecords:
+    """A run's configuration and its per-episode records (columns of equal length)."""
+
+    config: Config
+    records: dict[str, list[float]] = field(default_factory=lambda: {k: [] for k in RECORD_FIELDS})
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def episodes(self) -> int:
+        """Number of completed episodes."""
+        return len(self.records["test_return"])
+
+    @property
+    def complete(self) -> bool:
+        return self.episodes >= self.config.episodes
+
+    def append(self, **values: float) -> None:
+        missing = set(RECORD_FIELDS) - set(values)
+        if missing:
+            raise ValueError(f"episode record lacks {sorted(missing)}")
+        for k in RECORD_FIELDS:
+            self.records[k].append(float(values[k]))
+
+    def truncate(self, episodes: int) -> None:
+        """Keep the first ``episodes`` records (resuming from an earlier checkpoint)."""
+        for k in RECORD_FIELDS:
+            del self.records[k][episodes:]
+
+    def to_json(self) -> str:
+        return json.dumps({
+            "format": FORMAT, "format_version": FORMAT_VERSION, "minimm_version": __version__,
+            "run": run_name(self.config), "config": self.config.to_dict(), "episodes": self.episodes,
+            "meta": self.meta, "records": self.records,
+        }, separators=(",", ":"), allow_nan=False)
+
+
+def check_header(path: Path, header: Any, kind: str, fmt: str, version: int) -> dict[str, Any]:
+    """The header of one of minimm's files (results, snapshots, state sets: a JSON object with ``format``
+    and ``format_version``), checked against the format this minimm writes; ``kind`` names the file in the
+    :class:`ResultsError` raised otherwise."""
+    if not isinstance(header, dict) or header.get("format") != fmt:
+        raise ResultsError(f"{path}: not a {kind} (no format field {fmt!r})")
+    if header.get("format_version") != version:
+        raise ResultsError(f"{path}: {kind} of format version {header.get('format_version')}, this minimm reads {version}")
+    return header
+
+
+def read_npz(path: Path, kind: str) -> tuple[dict[str, Any], Any]:
+    """The arrays of a NumPy ``.npz`` file of minimm's and its header (the JSON in its ``meta`` array,
+    not yet checked: :func:`check_header`); an unreadable file raises :class:`ResultsError` naming it."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {k: data[k] for k in data.files}
+        return arrays, json.loads(str(arrays.pop("meta")))
+    except Exception as err:  # a damaged file raises OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError...
+        raise ResultsError(f"{path}: not a readable {kind} ({type(err).__name__}: {err})") from err
+
+
+def load_run(path: Path | str) -> RunRecords:
+    """Read and check one run file; any problem raises :class:`ResultsError` naming it."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ResultsError(f"{path}: not a readable minimm results file ({err})") from err
+    check_header(path, data, "minimm results file", FORMAT, FORMAT_VERSION)
+    try:
+        config = Config.from_dict(data["config"])
+        records = {k: [float(x) for x in data["records"][k]] for k in RECORD_FIELDS}
+    except (KeyError, TypeError, ValueError) as err:
+        raise ResultsError(f"{path}: corrupt results file ({type(err).__name__}: {err})") from err
+    lengths = {k: len(v) for k, v in records.items()}
+    if len(set(lengths.values())) != 1:
+        raise ResultsError(f"{path}: corrupt results file, record columns have different lengths {lengths}")
+    bad = [k for k, v in records.items() if any(not math.isfinite(x) for x in v)]
+    if bad:
+        raise ResultsError(f"{path}: corrupt results file, non-finite values in {bad}")
+    return RunRecords(config=config, records=records, meta=dict(data.get("meta", {})))
+
+
+def load_experiment(directory: Path | str) -> list[RunRecords]:
+    """Every run file in ``directory``, sorted by environment, agent and seed."""
+    directory = Path(directory)
+    if not directory.is_dir():
+        raise ResultsError(f"{directory}: no such results directory")
+    runs = [load_run(p) for p in sorted(directory.glob("*-seed*.json"))]
+    return sorted(runs, key=lambda r: (r.config.env, r.config.agent, r.config.seed))
+
+

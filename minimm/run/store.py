@@ -1,0 +1,184 @@
+"""A run's files in an experiment directory: its records and the checkpoint it continues from.
+
+:class:`RunStore` claims a run for one process, opens what is on disk (records, checkpoint), and writes
+both back. The checkpoint (``…seed3.ckpt``) holds what the run needs to continue (networks, optimisers,
+buffers, noise, generators, environment RNG) at its last checkpointed episode boundary; it is a torch file,
+so this module, unlike :mod:`minimm.run.records`, imports torch. Checkpoints are large and are not meant to
+be committed.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import io
+import os
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from minimm import __version__
+from minimm.config import Config, identity_differences
+from minimm.run.records import FORMAT, RECORD_FIELDS, ResultsError, RunRecords, atomic_write_bytes, load_run, run_name
+
+#: Where :meth:`RunStore.set_aside_if_unresumable` moves the records of a run that lost its checkpoint.
+UNRESUMABLE_DIR = "unresumable"
+
+
+class RunStore:
+    """The files of one run inside an experiment directory."""
+
+    def __init__(self, directory: Path | str, config: Config) -> None:
+        self.directory = Path(directory)
+        self.config = config
+        self.records_path = self.directory / f"{run_name(config)}.json"
+        self.checkpoint_path = self.directory / f"{run_name(config)}.ckpt"
+        self._lock_file: Any = None
+
+    def lock(self) -> None:
+        """Claim the run for this process until it exits (or :meth:`unlock`): two processes writing one
+        run would corrupt it. Raises :class:`ResultsError` if another process holds it."""
+        self.directory.mkdir(parents=True, exist_ok=True)
+        f = open(self.directory / f".{run_name(self.config)}.lock", "w")
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            f.close()
+            raise ResultsError(f"{self.records_path} is being trained by another process") from None
+        self._lock_file = f
+
+    def unlock(self) -> None:
+        if self._lock_file is not None:
+            self._lock_file.close()
+            self._lock_file = None
+
+    def open(self) -> tuple[RunRecords, dict[str, Any] | None]:
+        """The run's records so far and its checkpoint (``None`` for a new run).
+
+        Records past the checkpoint are dropped: the resumed run recomputes them, identically. A run
+        that already has its episodes is returned as it is, checkpoint or not (a committed grid carries
+        no checkpoints). Fields the run's agent kind never reads may differ from the stored ones
+        (:func:`~minimm.config.identity_differences`). Raises :class:`ResultsError` for a corrupt file, a
+        file of another configuration, or records that cannot be resumed.
+        """
+        if not self.records_path.exists():
+            if self.checkpoint_path.exists():
+                checkpoint = self.load_checkpoint()
+                carried = self._records_in_checkpoint(checkpoint)
+                if carried is None:
+                    raise ResultsError(f"{self.checkpoint_path}: checkpoint without its records file "
+                                       f"{self.records_path.name}; remove it to start the run anew")
+                return carried, checkpoint  # stopped between the first checkpoint and its records file
+            return RunRecords(self.config), None
+        stored = load_run(self.records_path)
+        diff = identity_differences(stored.config, self.config)
+        if diff:
+            listed = ", ".join(f"{k}: {a!r} in the file, {b!r} asked" for k, (a, b) in diff.items())
+            raise ResultsError(f"{self.records_path} was made with another configuration ({listed}); "
+                               "use another output directory or remove the file")
+        stored.config = self.config  # e.g. a larger episode budget: continue the same run
+        if stored.episodes == 0 or stored.complete:
+            return stored, None  # nothing to continue: a finished run needs no checkpoint
+        if not self.checkpoint_path.exists():
+            if not self._lost_its_checkpoint(stored):
+                # Stopped before its first checkpoint was due: nothing to continue from, so the run
+                # starts again and recomputes these episodes identically.
+                stored.truncate(0)
+                return stored, None
+            raise ResultsError(f"{self.records_path} holds {stored.episodes} episodes but there is no "
+                               f"checkpoint {self.checkpoint_path.name} to continue from; `minimm replicate "
+                               f"--restart-unresumable` starts such runs anew, keeping these records in "
+                               f"{UNRESUMABLE_DIR}/")
+        checkpoint = self.load_checkpoint()
+        done = int(checkpoint["episodes"])
+        if done > stored.episodes:
+            carried = self._records_in_checkpoint(checkpoint)
+            if carried is None:
+                raise ResultsError(f"{self.checkpoint_path} is at episode {done} but {self.records_path.name} "
+                                   f"holds only {stored.episodes}")
+            carried.meta = stored.meta  # stopped between a checkpoint and its records file
+            return carried, checkpoint
+        stored.truncate(done)
+        return stored, checkpoint
+
+    def set_aside_if_unresumable(self) -> Path | None:
+        """Move the records of an unfinished run that lost its checkpoint to ``UNRESUMABLE_DIR/`` of the
+        directory, so that the run starts again from its first episode; returns where they went, or ``None``
+        where the run can be opened as it is (new, finished, or resumable).
+
+        A checkpoint can be lost where a results folder reaches another machine without them (they are
+        not committed); the records (and the run's other files, such as its snapshots) move rather than
+        vanish, so nothing written is lost.
+        """
+        if not self.records_path.exists():
+            return None
+        stored = load_run(self.records_path)
+        if identity_differences(stored.config, self.config) or not self._lost_its_checkpoint(stored):
+            return None  # open() refuses, keeps, restarts or resumes these itself
+        aside = self.directory / UNRESUMABLE_DIR
+        aside.mkdir(exist_ok=True)
+        name = run_name(self.config)
+        # The run's other files (e.g. its snapshots, <name>.snapshots.npz) go with its records.
+        files = sorted(self.directory.glob(f"{name}.*"))
+        n, tag = 1, f"{stored.episodes}-episodes"
+        while any((aside / f"{name}.{tag}{f.name[len(name):]}").exists() for f in files):
+            n += 1
+            tag = f"{stored.episodes}-episodes.{n}"
+        for f in files:
+            os.replace(f, aside / f"{name}.{tag}{f.name[len(name):]}")
+        return aside / f"{name}.{tag}.json"
+
+    def _lost_its_checkpoint(self, stored: RunRecords) -> bool:
+        """Whether ``stored``, this run's records, are those of an unfinished run that had a checkpoint
+        and has none now: past the episode its first checkpoint was due, short of this configuration's
+        episodes, and no checkpoint file beside them. :meth:`open` refuses such a run;
+        :meth:`set_aside_if_unresumable` moves it aside."""
+        every = self.config.checkpoint_every
+        return (0 < stored.episodes < self.config.episodes and not (0 < every and stored.episodes < every)
+                and not self.checkpoint_path.exists())
+
+    def _records_in_checkpoint(self, checkpoint: dict[str, Any]) -> RunRecords | None:
+        """The records a checkpoint carries (up to its episode), or ``None`` for a checkpoint without them.
+
+        A checkpoint is written just before its records file, so a process killed between the two leaves
+        a checkpoint one episode (or one checkpoint) ahead of the records; its own copy fills the gap.
+        """
+        records, config = checkpoint.get("records"), checkpoint.get("config")
+        if records is None or config is None:
+            return None
+        try:
+            diff = identity_differences(Config.from_dict(config), self.config)
+            run = RunRecords(self.config, records={k: [float(x) for x in records[k]] for k in RECORD_FIELDS})
+        except (KeyError, TypeError, ValueError) as err:
+            raise ResultsError(f"{self.checkpoint_path}: corrupt records in the checkpoint "
+                               f"({type(err).__name__}: {err})") from err
+        if diff:
+            listed = ", ".join(f"{k}: {a!r} in the checkpoint, {b!r} asked" for k, (a, b) in diff.items())
+            raise ResultsError(f"{self.checkpoint_path} was made with another configuration ({listed}); "
+                               "use another output directory or remove the file")
+        if {len(v) for v in run.records.values()} != {int(checkpoint["episodes"])}:
+            raise ResultsError(f"{self.checkpoint_path}: its records do not hold its {checkpoint['episodes']} episodes")
+        return run
+
+    def write_records(self, run: RunRecords) -> None:
+        atomic_write_bytes(self.records_path, run.to_json().encode())
+
+    def save_checkpoint(self, episodes: int, state: dict[str, Any], records: RunRecords | None = None) -> None:
+        """Write the checkpoint at ``episodes``; with ``records`` (the run's records up to it) it can also
+        stand in for a records file that a kill kept from being written."""
+        data = {"format": FORMAT + ".checkpoint", "run": run_name(self.config), "episodes": episodes,
+                "minimm_version": __version__, "state": state}
+        if records is not None:
+            data.update(config=self.config.to_dict(), records={k: list(v) for k, v in records.records.items()})
+        buffer = io.BytesIO()
+        torch.save(data, buffer)
+        atomic_write_bytes(self.checkpoint_path, buffer.getvalue())
+
+    def load_checkpoint(self) -> dict[str, Any]:
+        try:
+            data = torch.load(self.checkpoint_path, weights_only=False)
+        except Exception as err:  # torch raises many types for a damaged file
+            raise ResultsError(f"{self.checkpoint_path}: unreadable checkpoint ({type(err).__name__}: {err})") from err
+        if not isinstance(data, dict) or data.get("run") != run_name(self.config) or "state" not in data:
+            raise ResultsError(f"{self.checkpoint_path}: not a checkpoint of run {run_name(self.config)}")
+        return data

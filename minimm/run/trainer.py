@@ -1,0 +1,501 @@
+"""Train a population of agents with the paper's protocol: a training episode, then a noise-free test one.
+
+All P agents step their own training environments together, one batched update per step; each agent
+starts its next episode as soon as its last one ends, independently of the others. When an agent ends a
+training episode, its test episode is played by a snapshot of its actor at that moment, in its own test
+environment, step by step beside the training that goes on: the result is exactly the test episode the
+agent alone would have played right then, without pausing the population for it. An episode's record
+is complete when its test episode ends.
+
+With an output directory, each run keeps on disk its records and a checkpoint: the state at the end of an
+episode (every ``checkpoint_every``-th), from which a new :class:`Trainer` on the same directory continues
+the run exactly as if it had not stopped. The state is taken in memory at every such episode end (a copy of
+a few MB at most); it is written to disk at the run's first such episode, then whenever
+``checkpoint_seconds`` have passed since the run's last checkpoint, at its last episode, and when
+:meth:`Trainer.run` returns or is stopped (:meth:`Trainer.request_stop`, Ctrl-C, ``SystemExit``). The
+records file is rewritten with each checkpoint and at most every ``records_seconds`` in between. A run
+killed with ``kill -9`` therefore redoes, when it resumes, at most the work since its last checkpoint:
+about ``checkpoint_seconds`` plus the episode that was under way. A checkpoint after every episode
+(``checkpoint_seconds=0``) gives the same records, but once episodes are short its writes take a large part
+of a grid's time (benchmarks/README.md).
+
+Hooks (:class:`minimm.run.hooks.TrainerHook`) watch the training from outside the loop: each training step,
+each training episode's end (the moment its test actor is copied), each finished record, and a state of
+their own carried in every checkpoint. The visual analysis tool's snapshots are such a hook
+(:class:`minimm.run.snapshots.SnapshotRecorder`), which a configuration with ``snapshot_every`` = k > 0
+gets by default.
+
+:class:`Trainer` keeps the loop; the test episodes (:class:`TestEpisodes`), when the files are written
+(:class:`WriteSchedule`) and when to stop (:class:`Stopping`) are small classes of their own. Use a trainer
+as a context manager (``with Trainer(configs) as trainer:``): it closes its environments at the end.
+"""
+
+from __future__ import annotations
+
+import collections
+import os
+import time
+from pathlib import Path
+from typing import Any, NamedTuple, Sequence
+
+import numpy as np
+import torch
+
+from minimm.agent.population import PopulationAgent, check_population
+from minimm.config import Config
+from minimm.core.rng import environment_seeds
+from minimm.envs import PopulationEnv, make_population_env
+from minimm.run.hooks import TrainerHook
+from minimm.run.records import RunRecords
+from minimm.run.snapshots import SnapshotRecorder
+from minimm.run.statesets import StateSet
+from minimm.run.store import RunStore
+
+#: Default seconds between two checkpoints of a run (see the module docstring).
+CHECKPOINT_SECONDS = 60.0
+
+#: Default seconds between two writes of a run's records file between checkpoints (what a reader of a
+#: grid in progress, e.g. its progress bar, sees).
+RECORDS_SECONDS = 10.0
+
+
+class StepResult(NamedTuple):
+    """What one training step of agents ``idx`` gives (arrays over ``idx``)."""
+
+    action: np.ndarray
+    next_obs: np.ndarray
+    reward: np.ndarray
+    terminated: np.ndarray
+    truncated: np.ndarray
+    #: What :meth:`PopulationAgent.observe` returned: ``intrinsic``, ``error``, ``estimate`` per agent.
+    info: dict[str, np.ndarray]
+
+
+def training_step(agent: PopulationAgent, env: Any, obs: np.ndarray, idx: np.ndarray,
+                  bootstrap_truncation: bool = False) -> StepResult:
+    """One training step of the agents ``idx`` of a population in their environments (chapter 5): act with
+    exploration noise in states ``obs [len(idx), obs_dim]``, step the environments, store the transitions
+    and update (:meth:`PopulationAgent.observe`).
+
+    A time limit ends the episode as a terminal state (the authors' code) unless ``bootstrap_truncation``.
+    The trainer, the state-set recorder and the benchmarks all step with this function.
+    """
+    action = agent.act(obs, idx, explore=True)
+    next_obs, reward, terminated, truncated = env.step(action, idx)
+    no_bootstrap = terminated | (truncated & (not bootstrap_truncation))
+    info = agent.observe(idx, obs, action, reward, next_obs, no_bootstrap.astype(np.float64))
+    return StepResult(action, next_obs, reward, terminated, truncated, info)
+
+
+def default_hooks(configs: Sequence[Config], stateset: StateSet | None = None) -> list[TrainerHook]:
+    """The hooks a population's configuration asks for: the snapshot recorder if ``snapshot_every`` > 0."""
+    if not configs[0].snapshot_every:
+        return []
+    return [SnapshotRecorder(stateset)]
+
+
+class TestEpisodes:
+    """The noise-free test episodes of a population: each is played by a copy of its agent's actor taken
+    when the agent's training episode ended, in the agent's own test environment, one step at a time beside
+    the training that goes on (see the module docstring).
+
+    :meth:`start` begins agent ``i``'s test; :attr:`pending` keeps, until it ends, what the trainer hands it
+    (the episode's training record); :meth:`step` plays one step of every running test.
+    """
+
+    def __init__(self, agent: PopulationAgent, env: PopulationEnv) -> None:
+        self.agent, self.env = agent, env
+        P = agent.population
+        self.running = np.zeros(P, dtype=bool)
+        self.actor = agent.nets["actor"].clone()
+        self.obs = np.zeros((P, env.observation_dim), dtype=np.float32)
+        self.returns = np.zeros(P)
+        self.lengths = np.zeros(P, dtype=np.int64)
+        self.pending: dict[int, Any] = {}
+
+    def start(self, i: int) -> None:
+        """Begin agent ``i``'s test episode on its actor as it is now (a test of ``i`` still running must
+        have been played to its end first)."""
+        self.actor[i] = self.agent.nets["actor"][i]
+        self.obs[i] = self.env.reset(i)
+        self.returns[i] = 0.0
+        self.lengths[i] = 0
+        self.running[i] = True
+
+    def step(self, only: int | None = None) -> list[tuple[int, float, int, Any]]:
+        """One step of every running test (or, with ``only``, agent ``only``'s test to its end). Returns, for
+        each test that ended, in order: the agent, its test return, its length and what was pending for it."""
+        ended: list[tuple[int, float, int, Any]] = []
+        while True:
+            idx = np.flatnonzero(self.running) if only is None else np.array([only] if self.running[only] else [], dtype=np.int64)
+            if len(idx) == 0:
+                return ended
+            action = self.agent.greedy_actions(self.actor, self.obs[idx], idx)
+            next_obs, reward, terminated, truncated = self.env.step(action, idx)
+            self.returns[idx] += reward
+            self.lengths[idx] += 1
+            self.obs[idx] = next_obs
+            for i in idx[terminated | truncated]:
+                i = int(i)
+                self.running[i] = False
+                ended.append((i, self.returns[i], self.lengths[i], self.pending.pop(i)))
+            if only is None:
+                return ended
+
+
+class WriteSchedule:
+    """When a trainer writes each run's files (see the module docstring): the state at the end of every
+    ``checkpoint_every``-th episode is kept in memory, and written as the run's checkpoint at its first such
+    episode, then once ``checkpoint_seconds`` have passed since its last one, at its last episode, and when
+    the trainer stops; the records file is rewritten with each checkpoint and at most every
+    ``records_seconds`` in between.
+    """
+
+    def __init__(self, stores: Sequence[RunStore], configs: Sequence[Config], runs: Sequence[RunRecords],
+                 checkpoint_seconds: float, records_seconds: float) -> None:
+        self.stores, self.configs, self.runs = stores, configs, runs
+        self.checkpoint_seconds, self.records_seconds = float(checkpoint_seconds), float(records_seconds)
+        # The last episode-end state of each run not yet on disk, as (episodes, state), and when each run's
+        # checkpoint and records file were last written (None: no checkpoint written by this trainer yet).
+        self._unsaved: dict[int, tuple[int, dict[str, Any]]] = {}
+        self._checkpoint_time: list[float | None] = [None] * len(stores)
+        self._records_time = [time.perf_counter()] * len(stores)
+
+    def checkpointable(self, i: int, episodes: int) -> bool:
+        """Whether the state at the end of run ``i``'s episode ``episodes`` may become its checkpoint."""
+        every = self.configs[i].checkpoint_every
+        return bool(every) and (episodes % every == 0 or episodes >= self.configs[i].episodes)
+
+    def recorded(self, i: int, state: dict[str, Any] | None) -> None:
+        """Run ``i`` recorded an episode; ``state``: the state at its end, if it may become the checkpoint.
+        Writes what is due."""
+        now = time.perf_counter()
+        if state is not None:
+            self._unsaved[i] = (self.runs[i].episodes, state)
+        if i in self._unsaved and self._checkpoint_due(i, now):
+            self._save(i)
+        elif now - self._records_time[i] >= self.records_seconds:
+            self.write_records(i)
+
+    def _checkpoint_due(self, i: int, now: float) -> bool:
+        last = self._checkpoint_time[i]
+        return last is None or now - last >= self.checkpoint_seconds or self.runs[i].complete
+
+    def _save(self, i: int) -> None:
+        """Write run ``i``'s last episode-end state as its checkpoint (with a copy of the records up to it),
+        then its records file."""
+        episodes, state = self._unsaved[i]
+        run = self.runs[i]
+        upto = RunRecords(run.config, records={k: v[:episodes] for k, v in run.records.items()})
+        # Checkpoint first, with its records: if we die between the two writes, the checkpoint's copy
+        # stands in for the records file that was not written (RunStore.open).
+        self.stores[i].save_checkpoint(episodes, state, records=upto)
+        del self._unsaved[i]
+        self._checkpoint_time[i] = time.perf_counter()
+        self.write_records(i)
+
+    def write_records(self, i: int) -> None:
+        self.stores[i].write_records(self.runs[i])
+        self._records_time[i] = time.perf_counter()
+
+    def save_unsaved(self) -> None:
+        """Write every run's last episode-end state not yet on disk (when stopping)."""
+        for i in sorted(self._unsaved):
+            self._save(i)
+
+
+class Stopping:
+    """When :meth:`Trainer.run` returns before every run has its episodes: once asked to
+    (:meth:`Trainer.request_stop`), or once it has taken ``max_agent_steps`` training steps."""
+
+    def __init__(self) -> None:
+        self.requested = False
+
+    def due(self, steps_taken: int, max_agent_steps: int | None) -> bool:
+        return self.requested or (max_agent_steps is not None and steps_taken >= max_agent_steps)
+
+
+class Trainer:
+    """A population of runs (one per configuration) trained together.
+
+    Parameters
+    ----------
+    configs:
+        One per run; they may differ only in ``agent``, ``seed`` and ``episodes``.
+    out:
+        Experiment directory for records and checkpoints, or ``None`` to keep everything in memory.
+    progress:
+        Show a tqdm progress bar (episodes, recent test return, agent-steps/s).
+    threads:
+        torch threads while :meth:`run` trains (restored afterwards); ``None`` leaves torch's setting. One
+        is fastest for networks this small: a second thread costs more in synchronisation than it saves,
+        and on a busy machine spinning threads can slow a run down many times.
+    stateset:
+        With the default hooks and ``snapshot_every`` > 0, the states of the visual analysis tool's
+        snapshots (:class:`minimm.run.snapshots.SnapshotRecorder`).
+    hooks:
+        :class:`~minimm.run.hooks.TrainerHook` objects; default :func:`default_hooks`. The snapshot recorder among them is
+        also :attr:`snapshots`.
+    checkpoint_seconds, records_seconds:
+        With ``out``: at least this long between two checkpoints of a run, and between two writes of its
+        records file (module docstring). 0 writes both after every episode.
+    """
+
+    def __init__(self, configs: Sequence[Config], out: Path | str | None = None, progress: bool = False,
+                 threads: int | None = 1,
+                 stateset: StateSet | None = None, checkpoint_seconds: float = CHECKPOINT_SECONDS,
+                 records_seconds: float = RECORDS_SECONDS, hooks: Sequence[TrainerHook] | None = None) -> None:
+        if not (checkpoint_seconds >= 0 and records_seconds >= 0):  # also refuses NaN
+            raise ValueError(f"checkpoint_seconds and records_seconds must be >= 0, got {checkpoint_seconds!r} "
+                             f"and {records_seconds!r}")
+        self.config = check_population(configs)
+        self.configs = list(configs)
+        names = [(c.agent, c.seed) for c in self.configs]
+        if len(set(names)) != len(names):
+            raise ValueError(f"a population cannot hold the same (agent, seed) twice: {names}")
+        self.out = Path(out) if out is not None else None
+        self.progress = progress
+        self.threads = threads
+        seeds = [environment_seeds(c.seed) for c in self.configs]
+        limit = {} if self.config.max_episode_steps is None else {"max_episode_steps": self.config.max_episode_steps}
+        self.env = make_population_env(self.config.env, [s[0] for s in seeds], **limit)
+        self.test_env = make_population_env(self.config.env, [s[1] for s in seeds], **limit)
+        self.agent = PopulationAgent(self.configs, self.env.observation_dim, self.env.action_dim)
+        self.stores = [RunStore(self.out, c) for c in self.configs] if self.out is not None else None
+        self.runs: list[RunRecords] = []
+        self.hooks = list(default_hooks(self.configs, stateset) if hooks is None else hooks)
+        states: list[dict[str, Any] | None] = []
+        try:
+            for store in self.stores or []:
+                store.lock()
+            for i, c in enumerate(self.configs):
+                run, checkpoint = self.stores[i].open() if self.stores else (RunRecords(c), None)
+                if checkpoint is not None:
+                    self._restore(i, checkpoint["state"])
+                states.append(None if checkpoint is None else checkpoint["state"])
+                self.runs.append(run)
+            for hook in self.hooks:
+                hook.on_open(self, [None if st is None or hook.key is None else st.get(hook.key) for st in states])
+        except BaseException:
+            self.close()
+            raise
+        self._finished_when_opened = [r.complete for r in self.runs]
+        #: When each run's files are written (``None`` for a trainer without ``out``).
+        self.schedule = (WriteSchedule(self.stores, self.configs, self.runs, checkpoint_seconds, records_seconds)
+                         if self.stores is not None else None)
+        self._trained_here = [False] * len(self.configs)  # runs that recorded an episode in this trainer
+        self._stopping = Stopping()
+        self.agent_steps = 0
+        self._recent_tests: collections.deque[float] = collections.deque(maxlen=20)
+        # Wall time is cumulative per run: what a resumed run had recorded, plus the time spent in run().
+        self._wall_offset = [r.records["wall_time"][-1] if r.episodes else 0.0 for r in self.runs]
+        self._time_in_run = 0.0
+        self._obs: np.ndarray | None = None  # episode state, set by the first run()
+
+    @property
+    def population(self) -> int:
+        return len(self.configs)
+
+    @property
+    def snapshots(self) -> Any:
+        """The visual analysis tool's snapshot recorder among the hooks (``None`` if there is none)."""
+        return next((h for h in self.hooks if h.key == "snapshot_visits"), None)
+
+    # ------------------------------------------------------------------ checkpoints
+    def _restore(self, i: int, state: dict[str, Any]) -> None:
+        self.agent.set_agent_state(i, state["agent"])
+        self.env.set_state(i, state["env"])
+        self.test_env.set_state(i, state["test_env"])
+
+    def _save_unsaved(self) -> None:
+        if self.schedule is not None:
+            self.schedule.save_unsaved()
+
+    def _episode_done(self, i: int, record: dict[str, float], state: dict[str, Any] | None,
+                      hook_values: list[Any]) -> None:
+        """Record a finished episode (training and test); ``state`` is the state at the end of its training
+        episode (and of its test), if it may become the checkpoint, and ``hook_values`` what each hook's
+        ``on_episode_end`` returned when its training episode ended."""
+        run = self.runs[i]
+        run.append(**record)
+        self._trained_here[i] = True
+        for hook, value in zip(self.hooks, hook_values):
+            # Before the checkpoint: a resumed run must find every hook's output up to its checkpoint.
+            hook.on_record(self, i, run, value)
+        if self.schedule is not None:
+            self.schedule.recorded(i, state)
+        for hook in self.hooks:
+            hook.on_written(self, i, run)
+
+    def request_stop(self) -> None:
+        """Make :meth:`run` return soon (e.g. from a signal handler): it finishes the test episodes under way,
+        writes every run's last episode-end state as its checkpoint, and returns."""
+        self._stopping.requested = True
+
+    @property
+    def training(self) -> int:
+        """How many runs are still training (their last training episode has not ended)."""
+        if self._obs is None:
+            return sum(not r.complete for r in self.runs)
+        return int(np.count_nonzero(self._active))
+
+    # ------------------------------------------------------------------ episodes
+    def _start_test(self, i: int, record: dict[str, float]) -> None:
+        """Begin agent ``i``'s test episode on a snapshot of its actor, keeping the training record (and,
+        where it may become the checkpoint, the agent's state as of now) until the test ends."""
+        if self._tests.running[i]:
+            self._record_tests(self._tests.step(only=i))  # the previous test is still running: finish it first
+        self._tests.start(i)
+        # The hooks see the same networks as the test actor (e.g. the visual analysis snapshot).
+        hook_values = [hook.on_episode_end(self, i, self.runs[i].episodes + 1) for hook in self.hooks]
+        keep = self.schedule is not None and self.schedule.checkpointable(i, self.runs[i].episodes + 1)
+        state = {"agent": self.agent.get_agent_state(i), "env": self.env.get_state(i)} if keep else None
+        if state is not None:
+            state.update({hook.key: hook.state(i) for hook in self.hooks if hook.key is not None})
+        self._tests.pending[i] = (record, state, hook_values)
+
+    def _record_tests(self, ended: list[tuple[int, float, int, Any]]) -> list[int]:
+        """Record the episodes whose test ended (what :meth:`TestEpisodes.step` returns); returns their agents."""
+        for i, test_return, test_length, (record, state, hook_values) in ended:
+            record.update(test_return=test_return, test_length=test_length)
+            if state is not None:
+                state["test_env"] = self.test_env.get_state(i)
+            self._episode_done(i, record, state, hook_values)
+            self._recent_tests.append(float(test_return))
+        return [i for i, *_ in ended]
+
+    def run(self, max_agent_steps: int | None = None) -> list[RunRecords]:
+        """Train until every run has its episodes (or ``max_agent_steps`` training steps were taken).
+
+        Returns the records of every run.
+        """
+        threads_before = torch.get_num_threads()
+        if self.threads is not None:
+            torch.set_num_threads(self.threads)
+        try:
+            return self._run(max_agent_steps)
+        finally:
+            torch.set_num_threads(threads_before)
+
+    def _start_episodes(self) -> None:
+        """Reset every unfinished run's environment and noise: the state a stopped run continues from."""
+        P = self.population
+        self._obs = np.zeros((P, self.env.observation_dim), dtype=np.float32)
+        self._active = np.array([not r.complete for r in self.runs])
+        for i in np.flatnonzero(self._active):
+            self._obs[i] = self.env.reset(int(i))
+            self.agent.reset_noise(int(i))
+        self._ep_return = np.zeros(P)
+        self._ep_intrinsic = np.zeros(P)
+        self._ep_length = np.zeros(P, dtype=np.int64)
+        self._trained = np.array([r.episodes for r in self.runs])  # training episodes ended, tested or not
+        self._tests = TestEpisodes(self.agent, self.test_env)
+
+    def _run(self, max_agent_steps: int | None) -> list[RunRecords]:
+        start = time.perf_counter()
+        agent_steps_at_start = self.agent_steps
+        P = self.population
+        if self._obs is None:
+            self._start_episodes()
+        # Episode state lives on the trainer, so run(max_agent_steps=…) in chunks equals one long run.
+        obs, active = self._obs, self._active
+        assert obs is not None
+        ep_return, ep_intrinsic, ep_length = self._ep_return, self._ep_intrinsic, self._ep_length
+        bar = None
+        if self.progress:
+            from tqdm.auto import tqdm
+
+            bar = tqdm(total=sum(c.episodes for c in self.configs), initial=sum(min(r.episodes, r.config.episodes) for r in self.runs),
+                       desc=f"{self.config.env} ×{P}", unit="ep", dynamic_ncols=True)
+        bootstrap = self.config.bootstrap_truncation
+        try:
+            while active.any() or self._tests.running.any():
+                if self._stopping.due(self.agent_steps - agent_steps_at_start, max_agent_steps):
+                    # Stopping: finish the test episodes under way (they change no agent), so every
+                    # training episode that ended has its record, as if its test had run at once.
+                    while self._tests.running.any():
+                        self._record_tests(self._tests.step())
+                    break
+                idx = np.flatnonzero(active)
+                if len(idx):
+                    _, next_obs, reward, terminated, truncated, info = training_step(self.agent, self.env, obs[idx], idx, bootstrap)
+                    for hook in self.hooks:
+                        hook.on_step(self, idx, obs[idx])
+                    self.agent_steps += len(idx)
+                    ep_return[idx] += reward
+                    ep_intrinsic[idx] += info["intrinsic"]
+                    ep_length[idx] += 1
+                    obs[idx] = next_obs
+                    ended = idx[terminated | truncated]
+                else:  # only test episodes are left to finish
+                    ended = idx
+                recorded = self._record_tests(self._tests.step())
+                wall = self._time_in_run + time.perf_counter() - start
+                for i in ended:
+                    i = int(i)
+                    self._start_test(i, dict(
+                        train_return=ep_return[i], train_length=ep_length[i], intrinsic_return=ep_intrinsic[i],
+                        updates=self.agent.updates[i], wall_time=self._wall_offset[i] + wall))
+                    self._trained[i] += 1
+                    ep_return[i] = ep_intrinsic[i] = ep_length[i] = 0
+                    if self._trained[i] >= self.configs[i].episodes:
+                        active[i] = False
+                    else:
+                        obs[i] = self.env.reset(i)
+                        self.agent.reset_noise(i)
+                if bar is not None and recorded:
+                    bar.update(len(recorded))
+                    rate = (self.agent_steps - agent_steps_at_start) / max(time.perf_counter() - start, 1e-9)
+                    bar.set_postfix(test=f"{np.mean(self._recent_tests):.1f}", steps_per_s=f"{rate:.0f}")
+        except (KeyboardInterrupt, SystemExit):
+            # Stopped from outside (Ctrl-C, a worker whose parent is gone): keep what the last episode ends hold.
+            self._save_unsaved()
+            raise
+        finally:
+            self._stopping.requested = False
+            if bar is not None:
+                bar.close()
+        self._save_unsaved()
+        elapsed = time.perf_counter() - start
+        self._time_in_run += elapsed
+        rate = (self.agent_steps - agent_steps_at_start) / max(elapsed, 1e-9)
+        for i, run in enumerate(self.runs):
+            if self._finished_when_opened[i] or not self._trained_here[i]:
+                continue  # a kept run (e.g. a committed one, or a finished one sharing the population) is left as written
+            run.meta.update(agent_steps_per_s=rate, population=P, cores=os.cpu_count(),
+                            torch_threads=torch.get_num_threads())
+            if self.schedule is not None:
+                self.schedule.write_records(i)
+        return self.runs
+
+    def close(self) -> None:
+        """Release the claim on the runs' files (also released when the process exits) and close the
+        environments (Half Cheetah's physics clients disconnect). The records stay readable in :attr:`runs`;
+        the trainer trains no more. Closing twice does nothing more."""
+        for store in self.stores or []:
+            store.unlock()
+        for env in (self.env, self.test_env):
+            if not env.closed:
+                env.close()
+
+    def __enter__(self) -> Trainer:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def train(configs: Config | Sequence[Config], out: Path | str | None = None, progress: bool = False,
+          threads: int | None = 1,
+          stateset: StateSet | None = None, checkpoint_seconds: float = CHECKPOINT_SECONDS,
+          records_seconds: float = RECORDS_SECONDS, hooks: Sequence[TrainerHook] | None = None) -> list[RunRecords]:
+    """Train one run or a population of runs to completion and return their records."""
+    if isinstance(configs, Config):
+        configs = [configs]
+    with Trainer(configs, out=out, progress=progress, threads=threads, stateset=stateset,
+                 checkpoint_seconds=checkpoint_seconds, records_seconds=records_seconds, hooks=hooks) as trainer:
+        return trainer.run()
+
+
+__all__ = ["CHECKPOINT_SECONDS", "RECORDS_SECONDS", "StepResult", "Stopping", "TestEpisodes", "Trainer", "WriteSchedule",
+           "default_hooks", "train", "training_step"]

@@ -1,0 +1,349 @@
+"""The visual analysis tool's frames and animation (paper §IV, Fig. 4).
+
+One frame per snapshot (:mod:`minimm.run.snapshots`), one scatter panel per quantity: the actor's action (one
+panel per action dimension), the critic's Q, the forward model's error e, the meta-critic's estimate ẽ and
+the intrinsic reward (left out for the baseline, whose reward has none). Each point is a member of the state
+set, placed by :func:`minimm.visual.projection.project` (Mountain Car: position and velocity; otherwise t-SNE),
+its colour the value. Every panel's colour scale is fixed across frames, from the 1st to the 99th
+percentile of its values over all frames (e and ẽ share one scale, so they can be compared; the action's is
+symmetric about 0), so a colour means the same value in every frame and a rare spike saturates instead of
+washing out the rest. The title gives the episode and its test return.
+
+Output: an mp4 (ffmpeg, from ``imageio-ffmpeg`` or the system) or a gif (Pillow); in a notebook
+:func:`show` embeds an HTML5 ``<video>`` within a size budget (2 MB by default: fewer frames and a lower
+resolution until it fits), or, without ffmpeg, a static strip of frames.
+"""
+
+from __future__ import annotations
+
+import base64
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from minimm.config import agent_kinds
+from minimm.run.records import ResultsError
+from minimm.run.snapshots import Snapshots, load_snapshots
+from minimm.run.statesets import StateSet, load_stateset
+from minimm.visual.projection import project
+
+#: Default size budget of an embedded video, in bytes of HTML.
+MAX_HTML_BYTES = 2 * 1024 * 1024
+
+_LABELS = {"action": "actor μ(s)", "q": "critic Q(s, μ(s))", "error": "forward-model error e",
+           "estimate": "meta-critic estimate ẽ", "intrinsic": "intrinsic reward"}
+_CMAPS = {"action": "coolwarm", "q": "viridis", "error": "magma", "estimate": "magma", "intrinsic": "inferno"}
+
+
+@dataclass
+class AnimationData:
+    """What the frames of one run are drawn from: its snapshots, the 2-D position of every state and the
+    axis labels."""
+
+    snapshots: Snapshots
+    stateset: StateSet
+    coords: np.ndarray
+    axes: tuple[str, str]
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if len(self.snapshots) == 0:
+            raise ValueError(f"{self.snapshots.run} has no snapshots to draw")
+        if self.coords.shape != (len(self.stateset), 2):
+            raise ValueError(f"coords have shape {self.coords.shape}, expected ({len(self.stateset)}, 2)")
+        if self.snapshots.array("q").shape[1] != len(self.stateset):
+            raise ValueError(f"the snapshots hold {self.snapshots.array('q').shape[1]} states, the state set {len(self.stateset)}")
+
+
+def animation_data(snapshots: Snapshots, stateset: StateSet, cache: Path | str | None = None) -> AnimationData:
+    """Pair a run's snapshots with their state set (checked by its digest) and project the states."""
+    if snapshots.stateset_digest != stateset.digest():
+        raise ResultsError(f"the snapshots of {snapshots.run} were taken on another state set")
+    coords, axes = project(stateset, cache=cache)
+    return AnimationData(snapshots, stateset, coords, axes)
+
+
+def load_animation_data(directory: Path | str, agent: str = "gated", seed: int = 0) -> AnimationData:
+    """The snapshots of run (``agent``, ``seed``) in an experiment directory, with its state set.
+
+    Raises ValueError for an unknown agent kind or a run without snapshots there (naming those that have
+    them), :class:`ResultsError` for a missing or damaged file.
+    """
+    directory = Path(directory)
+    if agent not in agent_kinds():  # the paper's four and any kind added with minimm.core.motivations.register
+        raise ValueError(f"unknown agent {agent!r}; expected one of {', '.join(agent_kinds())}")
+    if not directory.is_dir():
+        raise ResultsError(f"{directory}: no such results directory")
+    files = sorted(directory.glob("*.snapshots.npz"))
+    if not files:
+        raise ResultsError(f"{directory}: no snapshot files (*.snapshots.npz); train with --snapshot-every K")
+    wanted = [p for p in files if p.name.endswith(f"-{agent}-seed{seed}.snapshots.npz")]
+    if not wanted:
+        have = ", ".join(p.name.removesuffix(".snapshots.npz") for p in files)
+        raise ValueError(f"{directory}: no snapshots of agent {agent!r} with seed {seed}; there are: {have}")
+    return animation_data(load_snapshots(wanted[0]), load_stateset(directory), cache=directory)
+
+
+# ---------------------------------------------------------------------- panels and colour scales
+@dataclass
+class Panel:
+    """One scatter panel: its title, its values ``[m, n]`` over all frames, colour map and fixed limits."""
+
+    title: str
+    values: np.ndarray
+    cmap: str
+    limits: tuple[float, float]
+
+
+def robust_limits(values: np.ndarray, low: float = 1.0, high: float = 99.0) -> tuple[float, float]:
+    """The ``low``-th and ``high``-th percentiles of all finite values (widened if they coincide)."""
+    finite = np.asarray(values, dtype=np.float64)
+    finite = finite[np.isfinite(finite)]
+    if finite.size == 0:
+        return 0.0, 1.0
+    lo, hi = (float(x) for x in np.percentile(finite, [low, high]))
+    if hi <= lo:
+        pad = max(abs(lo) * 0.01, 1e-12)
+        lo, hi = lo - pad, hi + pad
+    return lo, hi
+
+
+def describe_run(data: AnimationData, test_returns: Sequence[float], paper_episodes: int) -> str:
+    """One line on a snapshot run: its episodes beside the paper's budget, its snapshots and states, and its
+    mean test return (``test_returns``: the run's records), as chapters 8–10 print it."""
+    snaps = data.snapshots
+    return (f"{snaps.agent} seed {snaps.seed} with snapshots, trained alone: {len(test_returns)} episodes (the paper's budget: "
+            f"{paper_episodes}), {len(snaps)} snapshots (episodes {snaps.episodes[0]}..{snaps.episodes[-1]}), "
+            f"{len(data.stateset)} states; its mean test return {np.mean(test_returns):.1f}")
+
+
+def panels(data: AnimationData) -> list[Panel]:
+    """The panels of a run's frames, in drawing order (see the module docstring)."""
+    s = data.snapshots
+    out: list[Panel] = []
+    action = s.array("action")
+    for k in range(action.shape[2]):
+        lo, hi = robust_limits(action[:, :, k])
+        bound = max(abs(lo), abs(hi))
+        title = _LABELS["action"] + (f"[{k}]" if action.shape[2] > 1 else "")
+        out.append(Panel(title, action[:, :, k], _CMAPS["action"], (-bound, bound)))
+    out.append(Panel(_LABELS["q"], s.array("q"), _CMAPS["q"], robust_limits(s.array("q"))))
+    both = np.concatenate([s.array("error"), s.array("estimate")])
+    shared = robust_limits(both)
+    for name in ("error", "estimate"):
+        out.append(Panel(_LABELS[name], s.array(name), _CMAPS[name], shared))
+    if s.agent != "baseline":
+        out.append(Panel(_LABELS["intrinsic"], s.array("intrinsic"), _CMAPS["intrinsic"], robust_limits(s.array("intrinsic"))))
+    return out
+
+
+def frame_title(data: AnimationData, j: int) -> str:
+    s = data.snapshots
+    return f"{s.run}: episode {s.episodes[j]}, test return {s.test_return[j]:.1f}"
+
+
+# ---------------------------------------------------------------------- drawing
+def _scatter_size(n: int) -> float:
+    return float(np.clip(16000.0 / n, 3.0, 40.0))
+
+
+def _figure(data: AnimationData, dpi: float) -> tuple[Any, Callable[[int], None]]:
+    """A figure with one panel per quantity, and a function that draws frame j into it."""
+    import matplotlib.pyplot as plt
+
+    ps = panels(data)
+    fig, axes = plt.subplots(1, len(ps), figsize=(2.9 * len(ps), 3.1), dpi=dpi, squeeze=False,
+                             layout="constrained")
+    marker = "s" if data.stateset.env == "mountaincar" else "o"
+    scatters = []
+    for ax, p in zip(axes[0], ps):
+        sc = ax.scatter(data.coords[:, 0], data.coords[:, 1], c=p.values[0], cmap=p.cmap, vmin=p.limits[0],
+                        vmax=p.limits[1], s=_scatter_size(len(data.coords)), marker=marker, linewidths=0)
+        fig.colorbar(sc, ax=ax, shrink=0.85)
+        ax.set_title(p.title, fontsize=9)
+        ax.set_xlabel(data.axes[0], fontsize=8)
+        ax.set_ylabel(data.axes[1], fontsize=8)
+        ax.tick_params(labelsize=7)
+        scatters.append(sc)
+    title = fig.suptitle(frame_title(data, 0), fontsize=10)
+    # Lay the figure out once and freeze it: the constrained layout is most of a frame's drawing time, and
+    # the frames differ only in colours and title.
+    fig.canvas.draw()
+    fig.set_layout_engine("none")
+
+    def draw(j: int) -> None:
+        for sc, p in zip(scatters, ps):
+            sc.set_array(p.values[j])
+        title.set_text(frame_title(data, j))
+
+    return fig, draw
+
+
+def frame_figure(data: AnimationData, j: int, dpi: float = 100) -> Any:
+    """One frame (snapshot ``j``) as a static matplotlib figure."""
+    if not -len(data.snapshots) <= j < len(data.snapshots):
+        raise IndexError(f"snapshot {j} out of range: the run has {len(data.snapshots)}")
+    fig, draw = _figure(data, dpi)
+    draw(j % len(data.snapshots))
+    return fig
+
+
+def default_frames(data: AnimationData, count: int = 3) -> list[int]:
+    """``count`` snapshots spread from the first to the last (early, middle, late)."""
+    m = len(data.snapshots)
+    return sorted({int(round(x)) for x in np.linspace(0, m - 1, min(count, m))})
+
+
+def frame_strip(data: AnimationData, frames: Sequence[int] | None = None, dpi: float = 80) -> Any:
+    """Several frames as rows of one static figure (default: early, middle and late); the fallback when
+    no ffmpeg is found, and the book's printed view of an animation."""
+    import matplotlib.pyplot as plt
+
+    frames = default_frames(data) if frames is None else list(frames)
+    if not frames:
+        raise ValueError("frame_strip needs at least one frame")
+    ps = panels(data)
+    fig, axes = plt.subplots(len(frames), len(ps), figsize=(2.7 * len(ps), 2.5 * len(frames) + 0.3), dpi=dpi,
+                             squeeze=False, layout="constrained")
+    marker = "s" if data.stateset.env == "mountaincar" else "o"
+    for r, j in enumerate(frames):
+        for c, p in enumerate(ps):
+            ax = axes[r, c]
+            sc = ax.scatter(data.coords[:, 0], data.coords[:, 1], c=p.values[j], cmap=p.cmap, vmin=p.limits[0],
+                            vmax=p.limits[1], s=_scatter_size(len(data.coords)) * 0.8, marker=marker, linewidths=0)
+            if r == 0:
+                ax.set_title(p.title, fontsize=9)
+            if r == len(frames) - 1:
+                ax.set_xlabel(data.axes[0], fontsize=8)
+                fig.colorbar(sc, ax=axes[:, c], shrink=0.6, location="bottom")
+            if c == 0:
+                s = data.snapshots
+                ax.set_ylabel(f"ep {s.episodes[j]} (test {s.test_return[j]:.0f})\n{data.axes[1]}", fontsize=8)
+            ax.tick_params(labelsize=6)
+    fig.suptitle(f"{data.snapshots.run}: snapshots of episodes {[data.snapshots.episodes[j] for j in frames]}", fontsize=10)
+    return fig
+
+
+def _animation(data: AnimationData, frames: Sequence[int] | None, fps: float, dpi: float) -> tuple[Any, Any]:
+    from matplotlib.animation import FuncAnimation
+
+    frames = list(range(len(data.snapshots))) if frames is None else list(frames)
+    if not frames:
+        raise ValueError("an animation needs at least one frame")
+    if min(frames) < 0 or max(frames) >= len(data.snapshots):
+        raise IndexError(f"frames {min(frames)}..{max(frames)} out of range: the run has {len(data.snapshots)} snapshots")
+    fig, draw = _figure(data, dpi)
+    return FuncAnimation(fig, draw, frames=frames, interval=1000.0 / fps, blit=False, repeat=True), fig
+
+
+def animation(data: AnimationData, frames: Sequence[int] | None = None, fps: float = 5.0, dpi: float = 80) -> Any:
+    """A matplotlib ``FuncAnimation`` of the snapshots ``frames`` (default all)."""
+    return _animation(data, frames, fps, dpi)[0]
+
+
+def find_ffmpeg() -> str | None:
+    """Path of an ffmpeg executable: imageio-ffmpeg's, else one on PATH, else ``None``."""
+    try:
+        import imageio_ffmpeg
+
+        return imageio_ffmpeg.get_ffmpeg_exe()
+    except (ImportError, RuntimeError):
+        return shutil.which("ffmpeg")
+
+
+def save_animation(data: AnimationData, path: Path | str, fps: float = 5.0, dpi: float = 80,
+                   frames: Sequence[int] | None = None) -> Path:
+    """Write the animation to ``path``: ``.mp4`` (H.264, needs ffmpeg) or ``.gif`` (Pillow)."""
+    import matplotlib
+    import matplotlib.pyplot as plt
+    from matplotlib.animation import FFMpegWriter, PillowWriter
+
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in (".mp4", ".gif"):
+        raise ValueError(f"{path}: the animation is written as .mp4 or .gif, not {path.suffix or 'no suffix'!r}")
+    if fps <= 0 or dpi <= 0:
+        raise ValueError(f"fps and dpi must be > 0, got {fps} and {dpi}")
+    writer: Any
+    if suffix == ".mp4":
+        ffmpeg = find_ffmpeg()
+        if ffmpeg is None:
+            raise ValueError("writing an mp4 needs ffmpeg: pip install imageio-ffmpeg (or write a .gif)")
+        matplotlib.rcParams["animation.ffmpeg_path"] = ffmpeg
+        # codec "h264": matplotlib then rounds the frame to even pixel sizes, which yuv420p (the pixel format
+        # every browser plays) needs; -movflags faststart lets a browser start before the end.
+        writer = FFMpegWriter(fps=fps, codec="h264",  # type: ignore[arg-type]  # any rate works; the stubs say int
+                              extra_args=["-pix_fmt", "yuv420p", "-movflags", "+faststart"])
+    else:
+        writer = PillowWriter(fps=fps)  # type: ignore[arg-type]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    anim, fig = _animation(data, frames, fps, dpi)
+    try:
+        anim.save(str(path), writer=writer, dpi=dpi)
+    finally:
+        plt.close(fig)
+    return path
+
+
+@dataclass
+class EmbeddedVideo:
+    """An mp4 embedded in HTML, with the settings that made it fit its budget."""
+
+    html: str
+    mp4_bytes: int
+    frames: list[int]
+    fps: float
+    dpi: float
+
+    def _repr_html_(self) -> str:
+        return self.html
+
+
+def embed_video(data: AnimationData, max_bytes: int = MAX_HTML_BYTES, fps: float = 5.0, dpi: float = 72,
+                frames: Sequence[int] | None = None) -> EmbeddedVideo:
+    """An HTML5 ``<video>`` of the animation, at most ``max_bytes`` of HTML: first every frame at ``dpi``;
+    if that is too large, every 2nd, 4th, ... frame (each still shown 1/fps s; the size grows about
+    linearly with the frames, so the stride jumps to where it should fit), then 3/4 and 1/2 of ``dpi``.
+
+    Raises ValueError without ffmpeg, or if not even one frame at half the resolution fits.
+    """
+    frames = list(range(len(data.snapshots))) if frames is None else list(frames)
+    tried: list[tuple[int, float, int]] = []
+    stride = 1
+    with tempfile.TemporaryDirectory() as tmp:
+        for scale in (1.0, 0.75, 0.5):
+            stride = max(1, stride // 2)  # a lower resolution may afford more frames again
+            while True:
+                chosen = frames[::stride]
+                path = save_animation(data, Path(tmp) / "frames.mp4", fps=fps, dpi=dpi * scale, frames=chosen)
+                raw = path.read_bytes()
+                b64 = base64.b64encode(raw).decode("ascii")
+                html = (f'<video controls loop autoplay muted playsinline style="max-width:100%">'
+                        f'<source type="video/mp4" src="data:video/mp4;base64,{b64}"></video>')
+                tried.append((len(chosen), dpi * scale, len(html)))
+                if len(html) <= max_bytes:
+                    return EmbeddedVideo(html, len(raw), chosen, fps, dpi * scale)
+                if len(chosen) == 1:
+                    break
+                stride = max(2 * stride, int(np.ceil(1.1 * stride * len(html) / max_bytes)))
+    raise ValueError(f"no version of the video fits in {max_bytes} bytes; tried (frames, dpi, bytes) {tried}")
+
+
+def show(data: AnimationData, max_bytes: int = MAX_HTML_BYTES, fps: float = 5.0, dpi: float = 72,
+         frames: Sequence[int] | None = None) -> Any:
+    """For a notebook: the animation as an ``IPython.display.HTML`` video within ``max_bytes``, or, when no
+    ffmpeg is found, a static strip of early, middle and late frames (a matplotlib figure)."""
+    if find_ffmpeg() is None:
+        return frame_strip(data)
+    from IPython.display import HTML
+
+    return HTML(embed_video(data, max_bytes=max_bytes, fps=fps, dpi=dpi, frames=frames).html)
+
+
+__all__ = ["AnimationData", "Panel", "EmbeddedVideo", "animation", "animation_data", "default_frames",
+           "embed_video", "find_ffmpeg", "frame_figure", "frame_strip", "load_animation_data", "panels",
+           "robust_limits", "save_animation", "show"]
