@@ -23,8 +23,6 @@ only runs another compiled update); both are kept (:func:`~minimm.grid.plan.run_
 While the workers train, the driver shows a progress bar (:mod:`minimm.grid.progress`); when it ends, it adds
 the session to ``experiment.json`` (:mod:`minimm.grid.experiment`): the minimm version, the configuration, the
 seeds, the machine, the wall time and the agent-steps/s.
-
-It also re-exports the public names of :mod:`minimm.grid.plan`, :mod:`minimm.grid.progress` and :mod:`minimm.grid.experiment`.
 """
 
 from __future__ import annotations
