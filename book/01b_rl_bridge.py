@@ -45,10 +45,10 @@ from matplotlib.colors import LogNorm
 import numpy as np
 import torch
 
-import minimm.ddpg
+import minimm.core.ddpg
 from minimm import toy
-from minimm.fast import budget, fast_mode
-from minimm.networks import actor_spec, critic_spec, init_mlp, mlp_forward
+from minimm.book import budget, fast_mode
+from minimm.core.networks import actor_spec, critic_spec, init_mlp, mlp_forward
 
 torch.set_num_threads(1)  # tiny networks: a second thread only costs synchronisation
 print("fast mode:", "on (MINIMM_FAST=1): fewer learning episodes" if fast_mode() else "off: the budgets below")
@@ -446,7 +446,7 @@ print("with a greedy actor, y = r + γ(1-d) Q'(s', π'(s')) is Q-learning's targ
 # %% [markdown]
 # And the same formula is what `minimm`'s DDPG computes. We give it a small actor and critic (untrained,
 # random weights) over the grid's coordinates, with a one-dimensional action in $[-1, 1]$, and compare
-# the target built from the formula with `minimm.ddpg.critic_target`. An untrained actor is far from the
+# the target built from the formula with `minimm.core.ddpg.critic_target`. An untrained actor is far from the
 # critic's argmax; a grid search over actions shows by how much, the gap that the actor's training (D2)
 # exists to close.
 
@@ -462,13 +462,13 @@ batch = {"reward": torch.tensor(batch_r, dtype=DTYPE)[None], "done": torch.tenso
 
 with torch.no_grad():
     next_action = mlp_forward(actor_t, a_spec, next_obs)                           # π_φ'(s')
-    y_formula = batch["reward"] + GAMMA * (1.0 - batch["done"]) * minimm.ddpg.q_value(critic_t, c_spec, next_obs, next_action)
-    y_library = minimm.ddpg.critic_target(actor_t, critic_t, a_spec, c_spec, batch, 0.0, GAMMA)
+    y_formula = batch["reward"] + GAMMA * (1.0 - batch["done"]) * minimm.core.ddpg.q_value(critic_t, c_spec, next_obs, next_action)
+    y_library = minimm.core.ddpg.critic_target(actor_t, critic_t, a_spec, c_spec, batch, 0.0, GAMMA)
     actions = torch.linspace(-1, 1, 201, dtype=DTYPE)
-    q_grid = torch.stack([minimm.ddpg.q_value(critic_t, c_spec, next_obs, a.expand(1, 64, 1)) for a in actions])
+    q_grid = torch.stack([minimm.core.ddpg.q_value(critic_t, c_spec, next_obs, a.expand(1, 64, 1)) for a in actions])
 torch.testing.assert_close(y_formula, y_library, rtol=0, atol=1e-15)
-gap = (q_grid.max(dim=0).values - minimm.ddpg.q_value(critic_t, c_spec, next_obs, next_action)).squeeze(0)
-print(f"(D1) by the formula equals minimm.ddpg.critic_target; the untrained actor's action is worth "
+gap = (q_grid.max(dim=0).values - minimm.core.ddpg.q_value(critic_t, c_spec, next_obs, next_action)).squeeze(0)
+print(f"(D1) by the formula equals minimm.core.ddpg.critic_target; the untrained actor's action is worth "
       f"{gap.mean().item():.1e} less than the best of 201 actions, on average over the batch")
 
 # %% [markdown]

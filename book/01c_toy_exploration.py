@@ -51,9 +51,9 @@ import torch
 from IPython.display import Markdown, display
 
 from minimm import toy
-from minimm.fast import budget, fast_mode
-from minimm.motivation import gated_reward, prediction_error, surprise_reward
-from minimm.statistics import bootstrap_ci
+from minimm.book import budget, fast_mode
+from minimm.paper.formulas import gated_reward, prediction_error, surprise_reward
+from minimm.analysis.statistics import bootstrap_ci
 
 torch.set_num_threads(1)  # the torch formulas below run on a handful of numbers
 print("fast mode:", "on (MINIMM_FAST=1): shorter runs, still 50 seeds" if fast_mode() else "off: the full runs below")
@@ -152,7 +152,7 @@ r_gate = max(np.tanh(e), np.tanh(r_mc))                                       # 
 r_count = 1 / np.sqrt(1)                                                      # first sight of this observation
 r_surprisal = -np.log((0 + 0.1) / (0 + 0.1 * w.n_observations)) / np.log(w.n_observations)  # untried: 1
 
-# the same numbers from minimm.toy (NumPy) and from minimm.motivation (torch, the library's agents)
+# the same numbers from minimm.toy (NumPy) and from minimm.paper.formulas (torch, the library's agents)
 # (the library computes eq. 5 as (d/e)(d/ẽ) with d = |e - ẽ|, equal to the hand form up to rounding)
 assert abs(e - toy.prediction_error(predicted, observed)) < 1e-15
 assert abs(e - prediction_error(torch.tensor(predicted), torch.tensor(observed)).item()) < 1e-15
@@ -196,7 +196,7 @@ print(f"{len(runs)} runs x {len(SEEDS)} seeds x {SETTINGS.steps} steps in {elaps
 # ## 1c.4 Coverage over time
 #
 # The coverage of a run after $t$ steps is the share of the world's free cells it has visited. Below, the
-# mean over the 50 seeds, with a 95 % percentile-bootstrap interval of that mean (`minimm.statistics.bootstrap_ci`,
+# mean over the 50 seeds, with a 95 % percentile-bootstrap interval of that mean (`minimm.analysis.statistics.bootstrap_ci`,
 # {doc}`compare_agents`) at 20 points in time.
 
 # %%

@@ -20,7 +20,7 @@
 # by point: the 999-step limit treated as terminal, one noise-free test episode after each training
 # episode, the Ornstein–Uhlenbeck noise reset to μ, actions clipped by the environment only, no reward
 # scaling, one update per step once the buffer holds more than 64 transitions. And the update equals an
-# agent written the authors' way (`minimm.reference`) to $10^{-10}$. Two more explanations are also
+# agent written the authors' way (`minimm.agent.reference`) to $10^{-10}$. Two more explanations are also
 # excluded: keeping the state in float64 as the 2020 gym did changes the outcome of none of 80,000
 # episodes, and chance alone is too unlikely (section 8b.1).
 #
@@ -48,12 +48,14 @@ import matplotlib.pyplot as plt
 from IPython.display import Markdown, display
 from scipy import stats
 
-from minimm.analysis import claims, format_claims, format_table, run_score, table
+from minimm.analysis.claims import claims, format_claims
+from minimm.analysis.endpoints import LIVES, compare_first_success, first_success_curve, run_life
+from minimm.analysis.scores import run_score
+from minimm.analysis.statistics import bootstrap_ci, detectable_difference, welch_t_test
+from minimm.book import book_results
 from minimm.config import ERAS, format_preset_differences
-from minimm.endpoints import LIVES, compare_first_success, first_success_curve, run_life
-from minimm.paper import AGENT_LABELS, PAPER_RUNS, PAPER_TABLE_II
-from minimm.results import book_results, load_experiment
-from minimm.statistics import bootstrap_ci, detectable_difference, welch_t_test
+from minimm.paper.facts import AGENT_LABELS, PAPER_RUNS, PAPER_TABLE_II
+from minimm.run.records import load_experiment
 
 ENV = "mountaincar"
 PAPER = PAPER_TABLE_II[ENV]
@@ -175,7 +177,7 @@ if len(pairs) > 2:
 #
 # A Mountain Car test return is mostly a count: an episode that reaches the flag is worth about 100 minus
 # the pushing, one that does not is worth 0 (standing still) down to −100 (pushing in vain). So a run's
-# score mostly says how early it found the goal and whether it kept finding it. `minimm.endpoints` calls a
+# score mostly says how early it found the goal and whether it kept finding it. `minimm.analysis.endpoints` calls a
 # test episode that ends before its 999th step a **success** (the goal is the only early end), and sorts a
 # run by its last 100 test episodes: **solved** (at least 90 % successes), **collapsed** (it succeeded once,
 # but at most 10 % of its last episodes do), **unsettled** (in between) or **never** (no success at all:
@@ -432,7 +434,7 @@ display(Markdown(summary()))
 # ### Exercise 1: the idle trap by hand
 #
 # Write `never_reached(lengths, limit=999)`, which returns True when none of a run's test episode lengths
-# is below the limit (the run never reached the goal), and check it against `minimm.endpoints.run_life` on
+# is below the limit (the run never reached the goal), and check it against `minimm.analysis.endpoints.run_life` on
 # every baseline run of the grid.
 
 # %%

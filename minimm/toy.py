@@ -7,7 +7,7 @@ count-based bonus and surprisal, with and without a noisy TV; 50 seeds take seco
 
 The paper's formulas are here in NumPy (:func:`prediction_error`, :func:`surprise_reward`,
 :func:`gated_reward`), with the same arguments and the same arithmetic as the torch functions of
-:mod:`minimm.motivation`; ``tests/test_toy.py`` holds the two equal on fixed inputs.
+:mod:`minimm.paper.formulas`; ``tests/test_toy.py`` holds the two equal on fixed inputs.
 
 The world is a grid of cells drawn as text: ``.`` a free cell, ``#`` a wall, ``S`` the start, ``G`` the goal
 (reward 1 on arrival, and the episode ends), ``T`` the noisy TV. A state is a cell's index ``row * width +
@@ -30,7 +30,7 @@ ACTIONS: tuple[tuple[int, int], ...] = ((-1, 0), (0, 1), (1, 0), (0, -1), (0, 0)
 #: The actions' names, in the order of :data:`ACTIONS`.
 ACTION_NAMES: tuple[str, ...] = ("up", "right", "down", "left", "stay")
 
-#: Lower bound on ``e`` and the estimate's size inside :func:`surprise_reward`, as in :mod:`minimm.motivation`.
+#: Lower bound on ``e`` and the estimate's size inside :func:`surprise_reward`, as in :mod:`minimm.paper.formulas`.
 SURPRISE_FLOOR = 1e-6
 
 #: The worlds :func:`make_world` knows, as rows of text (row 0 is the top).
@@ -224,7 +224,7 @@ def _reject_nan(function: str, **arrays: np.ndarray) -> None:
 def prediction_error(predicted: np.ndarray, actual: np.ndarray) -> np.ndarray:
     """Eq. 2, ``e = (1/n) ||s' - ŝ'||²``: the mean over the last axis of the squared difference.
 
-    The NumPy twin of :func:`minimm.motivation.prediction_error`. Raises ``ValueError`` if the shapes
+    The NumPy twin of :func:`minimm.paper.formulas.prediction_error`. Raises ``ValueError`` if the shapes
     differ or an input holds NaN.
     """
     p, a = np.asarray(predicted, dtype=float), np.asarray(actual, dtype=float)
@@ -244,7 +244,7 @@ def surprise_reward(error: np.ndarray | float, estimate: np.ndarray | float, sig
                     negative_estimate: str = "signed") -> np.ndarray:
     """Predictive surprise, eq. 5: ``e/ẽ + ẽ/e - 2`` where ``|e - ẽ|`` exceeds ``sigma``, else 0.
 
-    The NumPy twin of :func:`minimm.motivation.surprise_reward`, with its arguments and its guards: ``e``
+    The NumPy twin of :func:`minimm.paper.formulas.surprise_reward`, with its arguments and its guards: ``e``
     and ``|ẽ|`` are floored at ``floor``, the bracket is computed as ``(d/e)·(d/ẽ)`` with ``d = |e - ẽ|``,
     each factor is capped at the square root of the largest float, and ``negative_estimate`` ("signed",
     "zero" or "clamp") says what is paid where ``ẽ ≤ 0`` (chapter 4). Raises ``ValueError`` for an unknown
@@ -286,7 +286,7 @@ def _surprise(e: np.ndarray, e_hat: np.ndarray, sigma: float, threshold: str = "
 
 def gated_reward(r_fm: np.ndarray | float, r_mc: np.ndarray | float, eps_fm: float = 1.0,
                  eps_mc: float = 1.0) -> np.ndarray:
-    """The gate, eq. 7: ``max(tanh(r_fm)·ε_fm, tanh(r_mc)·ε_mc)``; the twin of :func:`minimm.motivation.gated_reward`.
+    """The gate, eq. 7: ``max(tanh(r_fm)·ε_fm, tanh(r_mc)·ε_mc)``; the twin of :func:`minimm.paper.formulas.gated_reward`.
 
     Raises ``ValueError`` for a NaN input.
     """

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 from minimm.config import preset
-from minimm.endpoints import (compare_first_success, compare_success_share, first_success, first_success_curve,
+from minimm.analysis.endpoints import (compare_first_success, compare_success_share, first_success, first_success_curve,
                               run_life, successes)
-from minimm.results import RECORD_FIELDS, RunRecords
+from minimm.run.records import RECORD_FIELDS, RunRecords
 
 
 def run(lengths, env="mountaincar", returns=None, seed=0, **settings):

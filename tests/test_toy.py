@@ -1,5 +1,5 @@
 """The toy world (minimm.toy): the grid's dynamics, the paper's formulas in NumPy against hand-computed values
-and against the torch functions of minimm.motivation, the count bonus and surprisal, the exploration runs
+and against the torch functions of minimm.paper.formulas, the count bonus and surprisal, the exploration runs
 (shapes, seeds, what the rewards do), and the RL bridge's exact values, TD(0) and Q-learning."""
 
 from __future__ import annotations
@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 import torch
 
-from minimm import motivation, toy
+from minimm import toy
+from minimm.paper import formulas as motivation
 from minimm.toy import (
     ExplorationSettings,
     action_values,
