@@ -210,7 +210,9 @@ assert torch.isinf(naive[0]) and torch.isinf(naive[1]) and torch.isnan(naive[2])
 # | `"zero"` | 0 | 0 | $\tanh(e)$ | the authors' April–June 2020 code, which ran Mountain Car: $\max(\tanh(\cdot), 0)$ |
 # | `"clamp"` | $\tilde e$ raised to the floor $e_{\min} = 10^{-6}$ first: huge | $\approx +1$, a maximal surprise | $\approx +1$ | no code of the authors: `minimm`'s earlier behaviour, kept for an ablation |
 #
-# Where $\tilde e > 0$ the three agree. The maps below show the reward over $(e, \tilde e)$ with $\tilde e$
+# Where $\tilde e > 0$ the three agree. At $\tilde e = +0$ exactly the code's $e/\tilde e$ is $+\infty$ and its
+# $\tanh$ pays $+1$: minimm takes that limit from above under every policy (and $-0$ as negative, the code's
+# $-\infty$). The maps below show the reward over $(e, \tilde e)$ with $\tilde e$
 # from $-0.02$ to $0.02$, the range a Mountain Car meta-critic visits (the agent run below): the top row
 # the meta-critic agent's $\tanh(r^\text{imc})$, the bottom row the gated agent's $r^\text{i}$ (eq. 7,
 # chapter 5). The dashed lines are $\tilde e = e \pm \sigma$: between them eq. 5 pays nothing (the gated
@@ -247,7 +249,7 @@ for col, policy in enumerate(NEGATIVE_ESTIMATE_POLICIES):
 fig.colorbar(im, ax=axes, label="intrinsic reward (σ = 0.01)")
 plt.show()
 
-negative, passes = Eh_lin <= 0, np.abs(E_lin - Eh_lin) > 0.01
+negative, passes = np.signbit(Eh_lin), np.abs(E_lin - Eh_lin) > 0.01  # ẽ < 0 (+0.0 counts as positive)
 signed, zero, clamp = (policy_maps[p] for p in ("signed", "zero", "clamp"))
 for who in ("meta-critic agent", "gated agent"):  # where ẽ > 0 the policies agree
     assert np.array_equal(signed[who][~negative], zero[who][~negative])
@@ -307,7 +309,8 @@ print(surprise_reward.__doc__)
 
 # %%
 def surprise_by_hand(e, e_hat, sigma=0.01, threshold="exceeds", floor=SURPRISE_FLOOR, negative_estimate="signed"):
-    """Eq. 5 with minimm's three guards, and its three policies where ẽ <= 0."""
+    """Eq. 5 with minimm's three guards, and its three policies where ẽ is negative (ẽ = +0.0 counts as
+    positive: the code's e/ẽ is +inf there, the limit from above; -0.0 as negative)."""
     cap = torch.finfo(e.dtype).max ** 0.5
     e_c = e.clamp(min=floor)  # 1. the floor, on e ...
     if negative_estimate == "clamp":
@@ -319,7 +322,8 @@ def surprise_by_hand(e, e_hat, sigma=0.01, threshold="exceeds", floor=SURPRISE_F
         d = (e_c - size).abs()
         square = (d / e_c).clamp(max=cap) * (d / size).clamp(max=cap)  # ẽ > 0: (e - ẽ)² / (e ẽ)
         below = -(1 + size / e_c).clamp(max=cap) * (1 + e_c / size).clamp(max=cap)  # ẽ <= 0: -(e + |ẽ|)² / (e |ẽ|)
-        bracket = torch.where(e_hat > 0, square, below if negative_estimate == "signed" else torch.zeros_like(below))
+        positive = ~torch.signbit(e_hat)  # ẽ > 0, or +0.0
+        bracket = torch.where(positive, square, below if negative_estimate == "signed" else torch.zeros_like(below))
     gap = (e - e_hat).abs()  # the threshold sees the unclamped numbers
     passes = gap > sigma if threshold == "exceeds" else gap < sigma
     return torch.where(passes, bracket, torch.zeros_like(bracket))
@@ -339,7 +343,7 @@ for policy in NEGATIVE_ESTIMATE_POLICIES:
 default = surprise_reward(e_r, eh_r)
 torch.testing.assert_close(default, surprise_by_hand(e_r, eh_r), rtol=0, atol=0)
 passed = (e_r - eh_r).abs() > 0.01
-assert (default[eh_r > 0] >= 0).all() and (default[(eh_r <= 0) & passed] <= -4 + 1e-9).all()
+assert (default[~torch.signbit(eh_r)] >= 0).all() and (default[torch.signbit(eh_r) & passed] <= -4 + 1e-9).all()
 for policy in NEGATIVE_ESTIMATE_POLICIES:
     print(f"library on the edge cases, {policy:6s}:",
           [f"{v:.4g}" for v in surprise_reward(edge[:, 0], edge[:, 1], negative_estimate=policy).tolist()])

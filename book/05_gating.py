@@ -338,7 +338,7 @@ axes[2].text(0.001, -0.017, "surprise wins", fontsize=8)
 axes[0].text(0.009, 0.0135, r"band: $|e - \tilde e| \leq \sigma$", fontsize=8)
 plt.show()
 
-negative_lin = eh_lin <= 0
+negative_lin = np.signbit(eh_lin)  # ẽ < 0 (+0.0 counts as positive, as the code's +inf)
 assert np.array_equal(gate_maps["signed"], gate_maps["zero"])  # the same rule for the gated agent
 assert np.array_equal(gate_maps["signed"][negative_lin], torch.tanh(e_lin_t).numpy()[negative_lin])
 assert np.array_equal(gate_maps["signed"][~negative_lin], gate_maps["clamp"][~negative_lin])  # ẽ > 0: all agree
