@@ -33,38 +33,28 @@ ACTION_NAMES: tuple[str, ...] = ("up", "right", "down", "left", "stay")
 #: Lower bound on ``e`` and the estimate's size inside :func:`surprise_reward`, as in :mod:`minimm.paper.formulas`.
 SURPRISE_FLOOR = 1e-6
 
+# Four rooms joined by four doorways; start top left, goal bottom right.
+_FOUR_ROOMS: tuple[str, ...] = (
+    "S....#.....",
+    ".....#.....",
+    "...........",
+    ".....#.....",
+    ".....#.....",
+    "##.#####.##",
+    ".....#.....",
+    ".....#.....",
+    "...........",
+    ".....#.....",
+    ".....#....G",
+)
+
 #: The worlds :func:`make_world` knows, as rows of text (row 0 is the top).
 LAYOUTS: dict[str, tuple[str, ...]] = {
     # five cells in a row, the goal at the right end: small enough to solve by hand (chapter 1b)
     "corridor": ("S...G",),
-    # four rooms joined by four doorways; start top left, goal bottom right
-    "rooms": (
-        "S....#.....",
-        ".....#.....",
-        "...........",
-        ".....#.....",
-        ".....#.....",
-        "##.#####.##",
-        ".....#.....",
-        ".....#.....",
-        "...........",
-        ".....#.....",
-        ".....#....G",
-    ),
+    "rooms": _FOUR_ROOMS,
     # the same four rooms with a noisy TV in the first room, four steps from the start
-    "rooms_tv": (
-        "S....#.....",
-        "...T.#.....",
-        "...........",
-        ".....#.....",
-        ".....#.....",
-        "##.#####.##",
-        ".....#.....",
-        ".....#.....",
-        "...........",
-        ".....#.....",
-        ".....#....G",
-    ),
+    "rooms_tv": (_FOUR_ROOMS[0], "...T.#.....", *_FOUR_ROOMS[2:]),
 }
 
 #: The intrinsic rewards :func:`explore` can pay (chapter 1c).
