@@ -46,6 +46,7 @@ from scipy.stats import norm
 
 import minimm
 from minimm.analysis.claims import claims, format_claims, verdict_in_words
+from minimm.analysis.endpoints import first_success
 from minimm.analysis.plots import plot_ablation, plot_curves, plot_each_run, plot_scores
 from minimm.analysis.scores import common_episodes, curves, format_table, intrinsic_per_step, run_score, smooth, table
 from minimm.analysis.statistics import bootstrap_ci, detectable_difference, welch_t_test
@@ -97,7 +98,7 @@ def findings_notes() -> list[str]:
                      f"p = {paper_welch(scores, 'baseline'):.2g}). The baseline follows the authors' code, so a "
                      "gap this size says the paper's ten runs and ours are not samples of one distribution, or "
                      "that Table II was computed otherwise; chapter 8b tests the explanations.")
-    never = {k: sum(not (np.asarray(r.records["test_length"]) < 999).any() for r in runs if r.config.agent == k)
+    never = {k: sum(first_success(r) is None for r in runs if r.config.agent == k)
              for k in ("baseline", "forward_model", "meta_critic", "gated")}
     counts = {k: sum(r.config.agent == k for r in runs) for k in never}
     if counts["baseline"]:
