@@ -41,7 +41,6 @@ import matplotlib.pyplot as plt
 import numpy as np
 import torch
 from IPython.display import Markdown, display
-from scipy import stats as scipy_stats
 from scipy.stats import norm
 
 import minimm
@@ -49,7 +48,7 @@ from minimm.analysis.claims import claims, format_claims, verdict_in_words
 from minimm.analysis.endpoints import first_success
 from minimm.analysis.plots import plot_ablation, plot_curves, plot_each_run, plot_scores
 from minimm.analysis.scores import common_episodes, curves, format_table, intrinsic_per_step, run_score, smooth, table
-from minimm.analysis.statistics import bootstrap_ci, detectable_difference, welch_t_test
+from minimm.analysis.statistics import bootstrap_ci, detectable_difference, welch_against_summary, welch_t_test
 from minimm.book import book_results, budget, fast_mode, key_findings, show_committed_run, show_run_video
 from minimm.cli import main as minimm_cli
 from minimm.config import AGENT_KINDS, CODE_RATES, identity_differences, preset
@@ -83,8 +82,7 @@ def paper_welch(scores: np.ndarray, kind: str) -> float:
     """Two-sided Welch p of our runs' mean against the paper's, from the paper's summary (n, mean, std): the
     paper's mean is itself a mean of ten noisy runs, not a known constant."""
     mean, std = PAPER_TABLE_II[ENV][kind]
-    return scipy_stats.ttest_ind_from_stats(scores.mean(), scores.std(ddof=1), len(scores), mean, std,
-                                            PAPER_RUNS[ENV], equal_var=False).pvalue
+    return welch_against_summary(scores, mean, std, PAPER_RUNS[ENV])
 
 
 def findings_notes() -> list[str]:

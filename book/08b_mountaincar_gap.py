@@ -51,7 +51,7 @@ from scipy import stats
 from minimm.analysis.claims import claims, format_claims
 from minimm.analysis.endpoints import LIVES, compare_first_success, first_success_curve, run_life
 from minimm.analysis.scores import run_score
-from minimm.analysis.statistics import bootstrap_ci, detectable_difference, welch_t_test
+from minimm.analysis.statistics import bootstrap_ci, detectable_difference, welch_against_summary, welch_t_test
 from minimm.book import book_results
 from minimm.config import ERAS, format_preset_differences
 from minimm.paper.facts import AGENT_LABELS, PAPER_RUNS, PAPER_TABLE_II
@@ -101,10 +101,8 @@ def gap_rows(groups):
         scores = np.array([run_score(r) for r in members])
         low, high = bootstrap_ci(scores)
         p_mean, p_std = PAPER[k]
-        welch = stats.ttest_ind_from_stats(scores.mean(), scores.std(ddof=1), len(scores), p_mean, p_std,
-                                           PAPER_RUNS[ENV], equal_var=False)
         rows.append(dict(kind=k, n=len(scores), mean=scores.mean(), std=scores.std(ddof=1), low=low, high=high,
-                         paper=p_mean, paper_std=p_std, p=welch.pvalue))
+                         paper=p_mean, paper_std=p_std, p=welch_against_summary(scores, p_mean, p_std, PAPER_RUNS[ENV])))
     return rows
 
 
@@ -300,8 +298,7 @@ def compare_grid(folder, kind, against, label):
     low, high = bootstrap_ci(a)
     two_sided = welch_t_test(a, b, "two-sided").p_value
     paper = PAPER[kind]
-    to_paper = stats.ttest_ind_from_stats(a.mean(), a.std(ddof=1), len(a), paper[0], paper[1], PAPER_RUNS[ENV],
-                                          equal_var=False).pvalue
+    to_paper = welch_against_summary(a, paper[0], paper[1], PAPER_RUNS[ENV])
     lives_here = [run_life(r) for r in ours]
     return (f"- {label}: {len(a)} runs score {a.mean():.1f} ± {a.std(ddof=1):.1f} [{low:.1f}, {high:.1f}], against "
             f"{b.mean():.1f} for the {len(b)} runs it is compared with (difference {a.mean() - b.mean():+.1f}, Welch "

@@ -23,7 +23,8 @@ from minimm.analysis.scores import (
     smooth,
     table,
 )
-from minimm.analysis.statistics import bootstrap_ci, detectable_difference, holm, permutation_test, welch_t_test
+from minimm.analysis.statistics import (bootstrap_ci, detectable_difference, holm, permutation_test, welch_against_summary,
+                                        welch_t_test)
 from minimm.cli import main
 from minimm.config import preset
 from minimm.run.records import RECORD_FIELDS, RunRecords
@@ -505,3 +506,16 @@ def test_format_curve_points_reads_the_mean_smoothed_curve_where_it_reaches():
     # By default a quarter, a half and the end of the curve.
     assert [part.split(":")[0] for part in format_curve_points(runs).split("return ")[1].split(", ")] == \
         ["at 2", "at 4", "at 8"]
+
+
+def test_welch_against_a_summary_equals_welch_against_the_sample_behind_it():
+    """A sample known only by (n, mean, std) gives the two-sided Welch p of the sample itself."""
+    ours = np.array([18.8, -0.1, 62.5, 19.1, -0.4, 69.7, 18.2, -0.2, 15.4, 17.8])
+    theirs = np.array([40.0, 55.0, 70.0, 61.0, 48.0, 80.0, 52.0, 66.0, 44.0, 48.0])
+    p = welch_against_summary(ours, theirs.mean(), theirs.std(ddof=1), len(theirs))
+    assert p == pytest.approx(stats.ttest_ind(ours, theirs, equal_var=False).pvalue, rel=1e-12)
+    assert 0 < p < 0.05
+    with pytest.raises(ValueError, match="n >= 2 and std >= 0"):
+        welch_against_summary(ours, 56.4, 16.6, 1)
+    with pytest.raises(ValueError, match="n >= 2 and std >= 0"):
+        welch_against_summary(ours, 56.4, float("nan"), 10)

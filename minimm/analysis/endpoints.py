@@ -80,11 +80,15 @@ def run_life(run: RunRecords, window: int = 100, high: float = 0.9, low: float =
     return "solved" if recent >= high else "collapsed" if recent <= low else "unsettled"
 
 
-def _censored(runs: Sequence[RunRecords]) -> stats.CensoredData:
-    """First successes as censored data: a run without one is right-censored at its number of episodes."""
+def _first_successes(runs: Sequence[RunRecords]) -> list[int | None]:
+    """Each run's first success (:func:`first_success`), read once per comparison or curve."""
     if not runs:
         raise ValueError("no runs")
-    found = [first_success(r) for r in runs]
+    return [first_success(r) for r in runs]
+
+
+def _censored(runs: Sequence[RunRecords], found: Sequence[int | None]) -> stats.CensoredData:
+    """First successes as censored data: a run without one is right-censored at its number of episodes."""
     return stats.CensoredData(uncensored=[f for f in found if f is not None],
                               right=[r.episodes for r, f in zip(runs, found) if f is None])
 
@@ -92,9 +96,9 @@ def _censored(runs: Sequence[RunRecords]) -> stats.CensoredData:
 def first_success_curve(runs: Sequence[RunRecords]) -> tuple[np.ndarray, np.ndarray]:
     """The Kaplan-Meier estimate of the share of ``runs`` that have not yet succeeded, by episode:
     ``(episodes, share)`` at each episode where some run first succeeds."""
-    curve = stats.ecdf(_censored(runs)).sf
-    found = [f for f in (first_success(r) for r in runs) if f is not None]
-    at_success = np.isin(curve.quantiles, found)  # scipy also lists the censoring times
+    found = _first_successes(runs)
+    curve = stats.ecdf(_censored(runs, found)).sf
+    at_success = np.isin(curve.quantiles, [f for f in found if f is not None])  # scipy also lists censoring times
     return np.asarray(curve.quantiles)[at_success], np.asarray(curve.probabilities)[at_success]
 
 
@@ -108,17 +112,23 @@ class EndpointComparison:
     logrank_p: float  # log-rank test, one-sided: the first agent succeeds sooner
 
 
+def _fisher_greater(sa: int, na: int, sb: int, nb: int) -> float:
+    """One-sided p of Fisher's exact test that a share sa/na is greater than sb/nb."""
+    return float(stats.fisher_exact([[sa, na - sa], [sb, nb - sb]], alternative="greater").pvalue)
+
+
 def compare_success_share(a: Sequence[RunRecords], b: Sequence[RunRecords]) -> float:
     """One-sided p of Fisher's exact test that more of ``a``'s runs than ``b``'s ever succeed."""
-    sa, sb = (sum(first_success(r) is not None for r in runs) for runs in (a, b))
-    table = [[sa, len(a) - sa], [sb, len(b) - sb]]
-    return float(stats.fisher_exact(table, alternative="greater").pvalue)
+    sa, sb = (sum(f is not None for f in _first_successes(runs)) for runs in (a, b))
+    return _fisher_greater(sa, len(a), sb, len(b))
 
 
 def compare_first_success(a: Sequence[RunRecords], b: Sequence[RunRecords]) -> EndpointComparison:
     """``a`` against ``b``: the share of runs that ever succeed (Fisher) and how soon they first do
     (log-rank, one-sided: ``a`` succeeds sooner, that is, its curve of runs not yet successful lies lower)."""
-    sa, sb = (sum(first_success(r) is not None for r in runs) for runs in (a, b))
+    found_a, found_b = _first_successes(a), _first_successes(b)
+    sa, sb = (sum(f is not None for f in found) for found in (found_a, found_b))
     # "greater": a's rate of first successes (scipy's failure rate) is the greater, so a succeeds sooner.
-    logrank = stats.logrank(_censored(a), _censored(b), alternative="greater")
-    return EndpointComparison((sa, sb), (len(a), len(b)), compare_success_share(a, b), float(logrank.pvalue))
+    logrank = stats.logrank(_censored(a, found_a), _censored(b, found_b), alternative="greater")
+    return EndpointComparison((sa, sb), (len(a), len(b)), _fisher_greater(sa, len(a), sb, len(b)),
+                              float(logrank.pvalue))

@@ -249,6 +249,20 @@ def holm(p_values: Sequence[float] | np.ndarray) -> np.ndarray:
     return out
 
 
+def welch_against_summary(scores: Sequence[float] | np.ndarray, mean: float, std: float, n: int) -> float:
+    """Two-sided Welch p of ``scores``' mean against another sample known only by its summary: ``n`` runs
+    with this ``mean`` and standard deviation ``std`` (ddof = 1), as a paper reports them. A paper's mean is
+    itself a mean of noisy runs, not a known constant, so a one-sample test against it would be too sure.
+    The same number as ``scipy.stats.ttest_ind_from_stats(..., equal_var=False)``.
+    """
+    from scipy.stats import ttest_ind_from_stats
+
+    x = _sample(scores, "scores", minimum=2)
+    if n < 2 or not std >= 0:
+        raise ValueError(f"the summary needs n >= 2 and std >= 0, got n = {n}, std = {std}")
+    return float(ttest_ind_from_stats(x.mean(), x.std(ddof=1), len(x), mean, std, n, equal_var=False).pvalue)
+
+
 def detectable_difference(a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray, alpha: float = 0.05,
                           power: float = 0.8) -> float:
     """The smallest difference of means a one-sided test at level ``alpha`` detects with probability
