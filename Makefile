@@ -36,6 +36,7 @@ $(BENCH_STAMP): requirements-bench.txt $(STAMP)
 # Lint and types of the library, its tests, then every chapter executed top to bottom under nbval in fast mode.
 test: $(STAMP)
 	$(PY) -m ruff check minimm
+	$(PY) -m ruff format --check minimm
 	$(PY) -m mypy
 	rm -rf $(NOTEBOOKS) && $(PY) book/make_notebooks.py $(NOTEBOOKS)
 	$(TEST_ENV) $(PY) -m pytest tests

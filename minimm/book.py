@@ -75,19 +75,24 @@ def key_findings(runs: Sequence[RunRecords], paper_episodes: int | dict[str, int
             paper = PAPER_TABLE_II.get(env, {}).get(agent)
             if paper is None or math.isnan(s["ci_low"]):
                 continue
-            where = ("below" if paper[0] < s["ci_low"] else "above" if paper[0] > s["ci_high"] else "inside")
-            level.append(f"{AGENT_LABELS.get(agent, agent)} {s['mean']:.1f} [{s['ci_low']:.1f}, {s['ci_high']:.1f}], "
-                         f"paper {paper[0]:.1f}, {where} our interval")
+            where = "below" if paper[0] < s["ci_low"] else "above" if paper[0] > s["ci_high"] else "inside"
+            level.append(
+                f"{AGENT_LABELS.get(agent, agent)} {s['mean']:.1f} [{s['ci_low']:.1f}, {s['ci_high']:.1f}], "
+                f"paper {paper[0]:.1f}, {where} our interval"
+            )
         if level:
-            lines.append(f"- **Level** ({ENV_TITLES[env]}). Our mean score with its 95 % interval, beside the paper's "
-                         "mean: " + "; ".join(level) + ".")
+            lines.append(
+                f"- **Level** ({ENV_TITLES[env]}). Our mean score with its 95 % interval, beside the paper's "
+                "mean: " + "; ".join(level) + "."
+            )
     lines += [f"- {note}" for note in notes]
     lines.append(":::")
     return "\n".join(lines)
 
 
-def show_committed_run(directory: Path | str, env: str, agent: str, seed: int, paper_episodes: int,
-                       dpi: float = 72) -> AnimationData:
+def show_committed_run(
+    directory: Path | str, env: str, agent: str, seed: int, paper_episodes: int, dpi: float = 72
+) -> AnimationData:
     """Load a committed snapshot run (``directory/<env>-<agent>-seed<seed>``), print
     :func:`~minimm.visual.animation.describe_run` and any setting in which the run differs from the
     environment's preset, and draw its early, middle and late frames
@@ -102,8 +107,10 @@ def show_committed_run(directory: Path | str, env: str, agent: str, seed: int, p
     # A snapshot run made before a change of the preset shows another agent than the grid's: say so.
     diff = identity_differences(run.config, preset(env, agent, seed=seed))
     if diff:
-        print("its settings differ from the preset the grid uses: "
-              + ", ".join(f"{k} {a!r} (the preset: {b!r})" for k, (a, b) in diff.items()))
+        print(
+            "its settings differ from the preset the grid uses: "
+            + ", ".join(f"{k} {a!r} (the preset: {b!r})" for k, (a, b) in diff.items())
+        )
     frame_strip(data, dpi=dpi)
     plt.show()
     return data
@@ -114,5 +121,6 @@ def show_run_video(data: AnimationData) -> Any:
     snapshot at 8 frames/s, or in fast mode about eight of them, small, to keep the encoding short.
     Chapters 8–10 end their animation sections with it."""
     stride = budget(full=1, fast=max(1, len(data.snapshots) // 8))
-    return show(data, fps=budget(full=8, fast=3), dpi=budget(full=64, fast=48),
-                frames=range(0, len(data.snapshots), stride))
+    return show(
+        data, fps=budget(full=8, fast=3), dpi=budget(full=64, fast=48), frames=range(0, len(data.snapshots), stride)
+    )

@@ -66,7 +66,9 @@ def parse_agents(text: str) -> list[str]:
     agents = list(AGENT_KINDS) if text == "all" else [a.strip() for a in text.split(",")]
     unknown = [a for a in agents if a not in agent_kinds()]
     if unknown:
-        raise argparse.ArgumentTypeError(f"unknown agent {unknown[0]!r}; expected one of {', '.join(agent_kinds())} or all")
+        raise argparse.ArgumentTypeError(
+            f"unknown agent {unknown[0]!r}; expected one of {', '.join(agent_kinds())} or all"
+        )
     return agents
 
 
@@ -136,78 +138,144 @@ def config_overrides(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="minimm", description="Intrinsic motivation by predictive surprise: train agents and read results.")
+    parser = argparse.ArgumentParser(
+        prog="minimm", description="Intrinsic motivation by predictive surprise: train agents and read results."
+    )
     sub = parser.add_subparsers(dest="command", required=True)
 
     tr = sub.add_parser("train", help="train a population of runs (seeds × agents) with the paper's preset")
     tr.add_argument("env", choices=ENV_NAMES, help="environment")
-    tr.add_argument("--agent", type=parse_agents, default=["gated"], help="agent kind(s), comma-separated, or all (default gated)")
+    tr.add_argument(
+        "--agent", type=parse_agents, default=["gated"], help="agent kind(s), comma-separated, or all (default gated)"
+    )
     tr.add_argument("--seeds", type=parse_seeds, default=[0], help="seeds, e.g. 0-9 or 1,3,5 (default 0)")
-    tr.add_argument("--episodes", type=positive_int, default=None, help="training episodes per run (default: the preset's)")
+    tr.add_argument(
+        "--episodes", type=positive_int, default=None, help="training episodes per run (default: the preset's)"
+    )
     tr.add_argument("--out", type=output_dir, default=None, help="experiment directory (default runs/ENV)")
-    tr.add_argument("--threads", type=positive_int, default=1, help="torch threads (default 1: one core per process is fastest)")
-    tr.add_argument("--era", choices=tuple(ERAS), default=None,
-                    help="the settings of an earlier version of the authors' code (e.g. 2020-04-10: 400-300 networks)")
+    tr.add_argument(
+        "--threads", type=positive_int, default=1, help="torch threads (default 1: one core per process is fastest)"
+    )
+    tr.add_argument(
+        "--era",
+        choices=tuple(ERAS),
+        default=None,
+        help="the settings of an earlier version of the authors' code (e.g. 2020-04-10: 400-300 networks)",
+    )
     tr.add_argument("--quiet", action="store_true", help="no progress bar")
     add_config_flags(tr)
 
-    rp = sub.add_parser("replicate", help="run the paper's grid (agents × seeds) for ENV in parallel, resuming what DIR holds")
+    rp = sub.add_parser(
+        "replicate", help="run the paper's grid (agents × seeds) for ENV in parallel, resuming what DIR holds"
+    )
     rp.add_argument("env", choices=ENV_NAMES, help="environment")
     rp.add_argument("--runs", type=positive_int, default=None, help="seeds per agent (default: the paper's 10, 5, 5)")
-    rp.add_argument("--seeds", type=parse_seeds, default=None,
-                    help="the seeds of every agent instead of 0..RUNS-1, e.g. 10-19 (more runs in a folder of their own)")
-    rp.add_argument("--episodes", type=positive_int, default=None, help="training episodes per run (default: the paper's)")
-    rp.add_argument("--agents", type=parse_agents, default=None, help="agent kinds, comma-separated (default: the paper's)")
-    rp.add_argument("--era", choices=tuple(ERAS), default=None,
-                    help="the settings of an earlier version of the authors' code (e.g. 2020-04-10: 400-300 networks, "
-                         "its episodes per agent, the gated agent's exp surprise)")
-    rp.add_argument("--workers", type=positive_int, default=None,
-                    help="worker processes, or with --backend ray populations (default: one per core; "
-                         "with Ray one per CPU of the cluster, at most one run each). Once the runs' "
-                         "episode lengths drift apart, as many as there are runs finishes sooner: "
-                         "a population waits for its longest run")
-    rp.add_argument("--backend", choices=("local", "ray"), default="local",
-                    help="local: worker processes on this machine (default); ray: one Ray task per population "
-                         "(needs pip install 'minimm[ray]')")
-    rp.add_argument("--address", default=None,
-                    help="with --backend ray: the cluster to join, auto or HOST:PORT (default: RAY_ADDRESS, "
-                         "else a Ray instance on this machine)")
-    rp.add_argument("--no-regroup", action="store_true",
-                    help="train each population as first dealt to its end, instead of in rounds that deal the "
-                         "unfinished runs anew as runs finish (same records; the Ray backend never regroups)")
-    rp.add_argument("--checkpoint-seconds", type=float, default=None,
-                    help="seconds between two checkpoints of a run (default 60; 0: after every episode); "
-                         "a kill -9 loses at most about this much work")
-    rp.add_argument("--restart-unresumable", action="store_true",
-                    help="start again an unfinished run whose checkpoint is lost (its records moved to "
-                         "DIR/unresumable/), instead of stopping with an error")
+    rp.add_argument(
+        "--seeds",
+        type=parse_seeds,
+        default=None,
+        help="the seeds of every agent instead of 0..RUNS-1, e.g. 10-19 (more runs in a folder of their own)",
+    )
+    rp.add_argument(
+        "--episodes", type=positive_int, default=None, help="training episodes per run (default: the paper's)"
+    )
+    rp.add_argument(
+        "--agents", type=parse_agents, default=None, help="agent kinds, comma-separated (default: the paper's)"
+    )
+    rp.add_argument(
+        "--era",
+        choices=tuple(ERAS),
+        default=None,
+        help="the settings of an earlier version of the authors' code (e.g. 2020-04-10: 400-300 networks, "
+        "its episodes per agent, the gated agent's exp surprise)",
+    )
+    rp.add_argument(
+        "--workers",
+        type=positive_int,
+        default=None,
+        help="worker processes, or with --backend ray populations (default: one per core; "
+        "with Ray one per CPU of the cluster, at most one run each). Once the runs' "
+        "episode lengths drift apart, as many as there are runs finishes sooner: "
+        "a population waits for its longest run",
+    )
+    rp.add_argument(
+        "--backend",
+        choices=("local", "ray"),
+        default="local",
+        help="local: worker processes on this machine (default); ray: one Ray task per population "
+        "(needs pip install 'minimm[ray]')",
+    )
+    rp.add_argument(
+        "--address",
+        default=None,
+        help="with --backend ray: the cluster to join, auto or HOST:PORT (default: RAY_ADDRESS, "
+        "else a Ray instance on this machine)",
+    )
+    rp.add_argument(
+        "--no-regroup",
+        action="store_true",
+        help="train each population as first dealt to its end, instead of in rounds that deal the "
+        "unfinished runs anew as runs finish (same records; the Ray backend never regroups)",
+    )
+    rp.add_argument(
+        "--checkpoint-seconds",
+        type=float,
+        default=None,
+        help="seconds between two checkpoints of a run (default 60; 0: after every episode); "
+        "a kill -9 loses at most about this much work",
+    )
+    rp.add_argument(
+        "--restart-unresumable",
+        action="store_true",
+        help="start again an unfinished run whose checkpoint is lost (its records moved to "
+        "DIR/unresumable/), instead of stopping with an error",
+    )
     rp.add_argument("--out", type=output_dir, default=None, help="experiment directory (default book/results/ENV)")
     rp.add_argument("--quiet", action="store_true", help="no progress bar")
     add_config_flags(rp)
 
-    tb = sub.add_parser("table", help="print the Table II figure for the runs in a directory, and test the paper's claims")
+    tb = sub.add_parser(
+        "table", help="print the Table II figure for the runs in a directory, and test the paper's claims"
+    )
     tb.add_argument("directory", type=Path)
-    tb.add_argument("--budget", choices=BUDGETS, default="episodes",
-                    help="what every run of an environment is compared on: its first N episodes, N the fewest "
-                         "any run has (default, the paper's unit), or the episodes within the fewest training "
-                         "steps any run has (equal experience: for a partial grid whose runs drifted apart)")
+    tb.add_argument(
+        "--budget",
+        choices=BUDGETS,
+        default="episodes",
+        help="what every run of an environment is compared on: its first N episodes, N the fewest "
+        "any run has (default, the paper's unit), or the episodes within the fewest training "
+        "steps any run has (equal experience: for a partial grid whose runs drifted apart)",
+    )
 
     pl = sub.add_parser("plot", help="draw the learning curves (Fig. 3) of the runs in a directory to a PNG")
     pl.add_argument("directory", type=Path)
     pl.add_argument("--out", type=Path, default=None, help="image file to write (default DIRECTORY/curves.png)")
 
-    st = sub.add_parser("stateset", help="build the visual analysis tool's state set of ENV into DIR/stateset.npz "
-                        "(Mountain Car: a grid; others: k-means over a recorded baseline run, and its t-SNE)")
+    st = sub.add_parser(
+        "stateset",
+        help="build the visual analysis tool's state set of ENV into DIR/stateset.npz "
+        "(Mountain Car: a grid; others: k-means over a recorded baseline run, and its t-SNE)",
+    )
     st.add_argument("env", choices=ENV_NAMES, help="environment")
     st.add_argument("--out", type=output_dir, required=True, help="experiment directory that will hold stateset.npz")
-    st.add_argument("--clusters", type=positive_int, default=None, help="k-means clusters (default 500; the paper used 2000)")
-    st.add_argument("--episodes", type=int, default=None,
-                    help="baseline training episodes to record (default 40 for lunarlander, 10 for halfcheetah)")
+    st.add_argument(
+        "--clusters", type=positive_int, default=None, help="k-means clusters (default 500; the paper used 2000)"
+    )
+    st.add_argument(
+        "--episodes",
+        type=int,
+        default=None,
+        help="baseline training episodes to record (default 40 for lunarlander, 10 for halfcheetah)",
+    )
     st.add_argument("--seed", type=int, default=0, help="seed of the recorded baseline run and of k-means (default 0)")
     st.add_argument("--grid", type=_pair, default=(20, 20), metavar="P,V", help="Mountain Car grid (default 20,20)")
     st.add_argument("--max-episode-steps", type=int, default=None, help="time limit of the recorded episodes")
-    st.add_argument("--compile", action=argparse.BooleanOptionalAction, default=True,
-                    help="compile the recorded agent's update (default; --no-compile for a short recording)")
+    st.add_argument(
+        "--compile",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="compile the recorded agent's update (default; --no-compile for a short recording)",
+    )
     st.add_argument("--quiet", action="store_true", help="no progress bar")
 
     an = sub.add_parser("animate", help="render one run's snapshots (train with --snapshot-every K) as an mp4 or gif")
@@ -231,7 +299,11 @@ def cmd_train(args: argparse.Namespace) -> int:
     overrides = config_overrides(args)
     if args.episodes is not None:
         overrides["episodes"] = args.episodes
-    configs = [user_input(preset, args.env, agent, era=args.era, seed=seed, **overrides) for agent in args.agent for seed in args.seeds]
+    configs = [
+        user_input(preset, args.env, agent, era=args.era, seed=seed, **overrides)
+        for agent in args.agent
+        for seed in args.seeds
+    ]
     out = args.out if args.out is not None else Path("runs") / args.env
     stopped: list[int] = []
     with Trainer(configs, out=out, progress=not args.quiet) as trainer:
@@ -247,8 +319,11 @@ def cmd_train(args: argparse.Namespace) -> int:
             signal.signal(signal.SIGTERM, previous)
     print(f"results in {out}")
     if stopped:
-        print("minimm: stopped by SIGTERM; every run is checkpointed at its last episode end: run the same "
-              "command again to resume", file=sys.stderr)
+        print(
+            "minimm: stopped by SIGTERM; every run is checkpointed at its last episode end: run the same "
+            "command again to resume",
+            file=sys.stderr,
+        )
         return 128 + signal.SIGTERM
     print(format_table(runs))
     return 0
@@ -260,13 +335,29 @@ def cmd_replicate(args: argparse.Namespace) -> int:
     from minimm.grid.plan import make_grid
     from minimm.run.records import load_experiment
 
-    grid = user_input(make_grid, args.env, runs=args.runs, episodes=args.episodes, agents=args.agents, out=args.out,
-                      seeds=args.seeds, era=args.era, **config_overrides(args))
+    grid = user_input(
+        make_grid,
+        args.env,
+        runs=args.runs,
+        episodes=args.episodes,
+        agents=args.agents,
+        out=args.out,
+        seeds=args.seeds,
+        era=args.era,
+        **config_overrides(args),
+    )
     if args.backend == "ray":
         from minimm.grid.ray_backend import replicate_ray
 
-        local_only = [f for f, on in (("--no-regroup", args.no_regroup), ("--restart-unresumable", args.restart_unresumable),
-                                      ("--checkpoint-seconds", args.checkpoint_seconds is not None)) if on]
+        local_only = [
+            f
+            for f, on in (
+                ("--no-regroup", args.no_regroup),
+                ("--restart-unresumable", args.restart_unresumable),
+                ("--checkpoint-seconds", args.checkpoint_seconds is not None),
+            )
+            if on
+        ]
         if local_only:
             raise UsageError(f"{', '.join(local_only)}: only with the local backend (--backend local)")
 
@@ -274,8 +365,14 @@ def cmd_replicate(args: argparse.Namespace) -> int:
     elif args.address is not None:
         raise UsageError("--address is the Ray cluster's address: it needs --backend ray")
     else:
-        replicate(grid, workers=args.workers, progress=not args.quiet, regroup_runs=not args.no_regroup,
-                  checkpoint_seconds=args.checkpoint_seconds, restart_unresumable=args.restart_unresumable)
+        replicate(
+            grid,
+            workers=args.workers,
+            progress=not args.quiet,
+            regroup_runs=not args.no_regroup,
+            checkpoint_seconds=args.checkpoint_seconds,
+            restart_unresumable=args.restart_unresumable,
+        )
     print(f"results in {grid.out}")
     print(format_table(load_experiment(grid.out)))
     return 0
@@ -322,15 +419,24 @@ def cmd_stateset(args: argparse.Namespace) -> int:
 
     path = args.out / STATESET_FILE
     if path.exists():
-        raise ResultsError(f"{path} exists (snapshots made on it would no longer match); remove it or use another --out")
+        raise ResultsError(
+            f"{path} exists (snapshots made on it would no longer match); remove it or use another --out"
+        )
     for flag, value in (("--clusters", args.clusters), ("--episodes", args.episodes)):
         if value is not None and value < 1:
             raise UsageError(f"{flag} must be >= 1, got {value}")
     overrides: dict[str, Any] = {"compile": args.compile}
     if args.max_episode_steps is not None:
         overrides["max_episode_steps"] = args.max_episode_steps
-    stateset = build_stateset(args.env, clusters=args.clusters or DEFAULT_CLUSTERS, episodes=args.episodes,
-                              seed=args.seed, grid=args.grid, progress=not args.quiet, **overrides)
+    stateset = build_stateset(
+        args.env,
+        clusters=args.clusters or DEFAULT_CLUSTERS,
+        episodes=args.episodes,
+        seed=args.seed,
+        grid=args.grid,
+        progress=not args.quiet,
+        **overrides,
+    )
     stateset.save(path)
     print(f"{path}: {len(stateset)} states of {args.env} ({stateset.rule}), {stateset.provenance}")
     if stateset.states.shape[1] > 2:
@@ -357,8 +463,14 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     args = build_parser().parse_args(argv)
     try:
-        commands = {"train": cmd_train, "replicate": cmd_replicate, "table": cmd_table, "plot": cmd_plot,
-                    "stateset": cmd_stateset, "animate": cmd_animate}
+        commands = {
+            "train": cmd_train,
+            "replicate": cmd_replicate,
+            "table": cmd_table,
+            "plot": cmd_plot,
+            "stateset": cmd_stateset,
+            "animate": cmd_animate,
+        }
         return commands[args.command](args)
     except (ResultsError, UsageError) as err:
         print(f"minimm: error: {err}", file=sys.stderr)

@@ -68,10 +68,14 @@ class Config:
     batch_size: int = _doc("DDPG minibatch; updates start once the buffer holds more than this", default=64)
     replay_sampling: Literal["replacement", "distinct"] = _doc(
         "minibatch rows drawn with replacement, or distinct (without replacement, the 2020 code's random.sample); "
-        "every minibatch of the run", default="replacement")
+        "every minibatch of the run",
+        default="replacement",
+    )
     buffer_size: int = _doc("DDPG replay buffer capacity", default=10_000)
     actor_hidden: tuple[int, int] = _doc("actor hidden layer sizes", default=(40, 30))
-    critic_hidden: tuple[int, int] = _doc("critic hidden layer sizes (the action joins after the first)", default=(40, 30))
+    critic_hidden: tuple[int, int] = _doc(
+        "critic hidden layer sizes (the action joins after the first)", default=(40, 30)
+    )
     lr_actor: float = _doc("actor Adam learning rate", default=1e-4)
     lr_critic: float = _doc("critic Adam learning rate", default=2e-4)
 
@@ -82,23 +86,32 @@ class Config:
     lr_mc: float = _doc("meta-critic Adam learning rate", default=2e-4)
     motivation_training: Literal["online", "replay"] = _doc(
         "online: forward model and meta-critic learn from the current transition every step; "
-        "replay: each from its own replay buffer", default="online")
+        "replay: each from its own replay buffer",
+        default="online",
+    )
     motivation_buffer_size: int = _doc("capacity of the motivation buffers (replay training)", default=100_000)
     motivation_batch_size: int = _doc("minibatch of the motivation buffers (replay training)", default=64)
     sigma: float = _doc("surprise threshold σ of eq. 5", default=0.01)
     threshold: Literal["exceeds", "within"] = _doc(
-        "surprise where |e - ẽ| exceeds σ (text and code) or is within σ (eq. 5 as printed)", default="exceeds")
+        "surprise where |e - ẽ| exceeds σ (text and code) or is within σ (eq. 5 as printed)", default="exceeds"
+    )
     surprise_floor: float = _doc("e and |ẽ| are clamped below at this value inside eq. 5 (no NaN/inf)", default=1e-6)
     surprise: Literal["ratio", "exp"] = _doc(
         "the surprise signal: ratio (eq. 5, e/ẽ + ẽ/e - 2 where |e - ẽ| passes σ) or exp (exp(|e - ẽ|) - 1, no "
-        "threshold and unsquashed in the gate: the April 2020 code's variant B)", default="ratio")
+        "threshold and unsquashed in the gate: the April 2020 code's variant B)",
+        default="ratio",
+    )
     negative_estimate: Literal["signed", "zero", "clamp"] = _doc(
         "eq. 5 where the meta-critic's estimate ẽ <= 0: signed (the bracket with ẽ's sign, the July 2020 code: "
         "tanh pays about -1, the gate passes tanh(e)), zero (pays 0, the April 2020 code) or clamp (ẽ raised "
-        "to the floor: a maximal surprise, an ablation)", default="signed")
+        "to the floor: a maximal surprise, an ablation)",
+        default="signed",
+    )
     squash_single: bool = _doc(
         "tanh on the forward-model and meta-critic agents' rewards (the 2020 code); false: raw e and eq. 5 "
-        "as in the paper's text", default=True)
+        "as in the paper's text",
+        default=True,
+    )
     eps_fm: float = _doc("gate scale ε_fm of eq. 7", default=1.0)
     eps_mc: float = _doc("gate scale ε_mc of eq. 7", default=1.0)
 
@@ -111,16 +124,20 @@ class Config:
 
     # Protocol and numerics
     max_episode_steps: int | None = _doc(
-        "time limit of an episode (default: the environment's own, 999 or 1000 steps)", default=None)
+        "time limit of an episode (default: the environment's own, 999 or 1000 steps)", default=None
+    )
     bootstrap_truncation: bool = _doc(
         "bootstrap the critic's target at a time limit (false: a time limit is terminal, as the 2020 code)",
-        default=False)
+        default=False,
+    )
     dtype: Literal["float32", "float64"] = _doc("floating point type of networks and buffers", default="float32")
     compile: bool = _doc("compile the update with torch.compile (faster after a few seconds' warm-up)", default=True)
     checkpoint_every: int = _doc("write a resumable checkpoint every this many episodes (0: never)", default=1)
     snapshot_every: int = _doc(
         "every this many episodes, snapshot actor, critic, forward model, meta-critic and intrinsic reward on "
-        "the state set (visual analysis tool; 0: never)", default=0)
+        "the state set (visual analysis tool; 0: never)",
+        default=0,
+    )
 
     def __post_init__(self) -> None:
         self._check_types()
@@ -141,10 +158,15 @@ class Config:
             if len(value) != 2 or min(value) < 1:
                 raise ValueError(f"{name} must be two positive layer sizes, got {value}")
             setattr(self, name, value)
-        for name, allowed in (("motivation_training", ("online", "replay")), ("threshold", ("exceeds", "within")),
-                              ("negative_estimate", ("signed", "zero", "clamp")), ("surprise", ("ratio", "exp")),
-                              ("replay_sampling", ("replacement", "distinct")),
-                              ("noise", ("ou", "gaussian")), ("dtype", ("float32", "float64"))):
+        for name, allowed in (
+            ("motivation_training", ("online", "replay")),
+            ("threshold", ("exceeds", "within")),
+            ("negative_estimate", ("signed", "zero", "clamp")),
+            ("surprise", ("ratio", "exp")),
+            ("replay_sampling", ("replacement", "distinct")),
+            ("noise", ("ou", "gaussian")),
+            ("dtype", ("float32", "float64")),
+        ):
             if getattr(self, name) not in allowed:
                 raise ValueError(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
         if self.max_episode_steps is not None and self.max_episode_steps < 1:
@@ -177,8 +199,9 @@ class Config:
             elif kind == "bool" and not isinstance(value, bool):
                 raise ValueError(f"{f.name} must be true or false, got {value!r}")
             elif kind == "pair":
-                if (not isinstance(value, (tuple, list))
-                        or any(isinstance(x, bool) or not isinstance(x, int) for x in value)):
+                if not isinstance(value, (tuple, list)) or any(
+                    isinstance(x, bool) or not isinstance(x, int) for x in value
+                ):
                     raise ValueError(f"{f.name} must be two integer layer sizes, got {value!r}")
 
     def replace(self, **changes: Any) -> "Config":
@@ -229,9 +252,19 @@ NON_IDENTITY_FIELDS: frozenset[str] = frozenset({"episodes", "checkpoint_every",
 #: rates are per agent because the authors' code ran different ones for the agents of one environment.
 PER_AGENT_FIELDS: frozenset[str] = frozenset({"agent", "seed", "episodes", "lr_actor", "lr_critic", "lr_fm", "lr_mc"})
 
-_SURPRISE_FIELDS = frozenset({"sigma", "threshold", "surprise_floor", "negative_estimate", "surprise", "eps_fm", "eps_mc"})
-_MOTIVATION_FIELDS = _SURPRISE_FIELDS | {"fm_hidden", "mc_hidden", "lr_fm", "lr_mc", "squash_single", "motivation_training",
-                                         "motivation_buffer_size", "motivation_batch_size"}
+_SURPRISE_FIELDS = frozenset(
+    {"sigma", "threshold", "surprise_floor", "negative_estimate", "surprise", "eps_fm", "eps_mc"}
+)
+_MOTIVATION_FIELDS = _SURPRISE_FIELDS | {
+    "fm_hidden",
+    "mc_hidden",
+    "lr_fm",
+    "lr_mc",
+    "squash_single",
+    "motivation_training",
+    "motivation_buffer_size",
+    "motivation_batch_size",
+}
 
 #: Fields an agent kind never reads: its records are the same whatever their values (tested), so a stored run
 #: of that kind may be continued, or kept, under other values. A baseline reads no motivation setting; the
@@ -246,21 +279,47 @@ UNUSED_FIELDS: dict[str, frozenset[str]] = {
 
 _PRESETS: dict[str, dict[str, Any]] = {
     "mountaincar": dict(
-        actor_hidden=(40, 30), critic_hidden=(40, 30), fm_hidden=(50, 30), mc_hidden=(50, 30),
-        motivation_training="online", buffer_size=10_000,
-        noise="ou", noise_mu=0.4, noise_sigma=0.2, noise_theta=0.15, noise_dt=0.01,
-        episodes=1000, checkpoint_every=1,
+        actor_hidden=(40, 30),
+        critic_hidden=(40, 30),
+        fm_hidden=(50, 30),
+        mc_hidden=(50, 30),
+        motivation_training="online",
+        buffer_size=10_000,
+        noise="ou",
+        noise_mu=0.4,
+        noise_sigma=0.2,
+        noise_theta=0.15,
+        noise_dt=0.01,
+        episodes=1000,
+        checkpoint_every=1,
     ),
     "lunarlander": dict(
-        actor_hidden=(160, 120), critic_hidden=(160, 120), fm_hidden=(200, 120), mc_hidden=(200, 120),
-        motivation_training="online", buffer_size=10_000,
-        noise="gaussian", noise_mu=0.0, noise_sigma=0.2, episodes=4000, checkpoint_every=1,
+        actor_hidden=(160, 120),
+        critic_hidden=(160, 120),
+        fm_hidden=(200, 120),
+        mc_hidden=(200, 120),
+        motivation_training="online",
+        buffer_size=10_000,
+        noise="gaussian",
+        noise_mu=0.0,
+        noise_sigma=0.2,
+        episodes=4000,
+        checkpoint_every=1,
     ),
     "halfcheetah": dict(
-        actor_hidden=(128, 64), critic_hidden=(128, 64), fm_hidden=(128, 128), mc_hidden=(128, 64),
-        motivation_training="replay", buffer_size=100_000,
-        motivation_buffer_size=100_000, motivation_batch_size=64,
-        noise="gaussian", noise_mu=0.0, noise_sigma=0.2, episodes=6000, checkpoint_every=10,
+        actor_hidden=(128, 64),
+        critic_hidden=(128, 64),
+        fm_hidden=(128, 128),
+        mc_hidden=(128, 64),
+        motivation_training="replay",
+        buffer_size=100_000,
+        motivation_buffer_size=100_000,
+        motivation_batch_size=64,
+        noise="gaussian",
+        noise_mu=0.0,
+        noise_sigma=0.2,
+        episodes=6000,
+        checkpoint_every=10,
     ),
 }
 
@@ -270,8 +329,12 @@ _PRESETS: dict[str, dict[str, Any]] = {
 #: agents. A baseline reads neither; it is given its environment's forward-model agent's.
 CODE_RATES: dict[str, dict[str, tuple[float, float]]] = {
     "mountaincar": dict.fromkeys(AGENT_KINDS, (2e-4, 2e-4)),
-    "lunarlander": {"baseline": (1e-4, 2e-4), "forward_model": (1e-4, 2e-4),
-                    "meta_critic": (2e-4, 2e-3), "gated": (2e-4, 2e-3)},
+    "lunarlander": {
+        "baseline": (1e-4, 2e-4),
+        "forward_model": (1e-4, 2e-4),
+        "meta_critic": (2e-4, 2e-3),
+        "gated": (2e-4, 2e-3),
+    },
     "halfcheetah": dict.fromkeys(AGENT_KINDS, (1e-3, 2e-3)),
 }
 
@@ -283,11 +346,13 @@ CODE_RATES: dict[str, dict[str, tuple[float, float]]] = {
 #: for 2,000 and its gated agent for 1,000 with the surprise ``exp(|e - ẽ|) - 1`` (variant B). That script has
 #: no pure meta-critic agent. Its trials per agent were 7, 3 and 9 (:data:`ERA_TRIALS`).
 ERAS: dict[str, dict[str, dict[str, dict[str, Any]]]] = {
-    "2020-04-10": {"mountaincar": {
-        "baseline": dict(actor_hidden=(400, 300), critic_hidden=(400, 300), episodes=500),
-        "forward_model": dict(actor_hidden=(400, 300), critic_hidden=(400, 300), episodes=2000),
-        "gated": dict(actor_hidden=(400, 300), critic_hidden=(400, 300), surprise="exp", episodes=1000),
-    }},
+    "2020-04-10": {
+        "mountaincar": {
+            "baseline": dict(actor_hidden=(400, 300), critic_hidden=(400, 300), episodes=500),
+            "forward_model": dict(actor_hidden=(400, 300), critic_hidden=(400, 300), episodes=2000),
+            "gated": dict(actor_hidden=(400, 300), critic_hidden=(400, 300), surprise="exp", episodes=1000),
+        }
+    },
 }
 
 #: How many trials of each agent the era's script ran (``for i in range(…)``).
@@ -360,14 +425,17 @@ def format_preset_differences(configs: Sequence[Config]) -> str:
         runs = "the run is" if total == 1 else f"each of the {total} runs is"
         line = f"settings: {runs} its environment's preset in every field its agent reads"
     else:
-        line = (f"settings differing from the preset ({total} {'run' if total == 1 else 'runs'} in all): "
-                + "; ".join(f"{name} {ours!r} in {count} (the preset: {theirs!r})"
-                            for (name, ours, theirs), count in changed.items()))
+        line = f"settings differing from the preset ({total} {'run' if total == 1 else 'runs'} in all): " + "; ".join(
+            f"{name} {ours!r} in {count} (the preset: {theirs!r})" for (name, ours, theirs), count in changed.items()
+        )
     readers = [c for c in configs if "negative_estimate" not in UNUSED_FIELDS.get(c.agent, frozenset())]
     if readers:
         policies = Counter(c.negative_estimate for c in readers)
-        line += ("; eq. 5 on negative estimates: " + ", ".join(f"{p!r} in {count}" for p, count in policies.items())
-                 + f" of the {len(readers)} runs that read it")
+        line += (
+            "; eq. 5 on negative estimates: "
+            + ", ".join(f"{p!r} in {count}" for p, count in policies.items())
+            + f" of the {len(readers)} runs that read it"
+        )
     return line
 
 

@@ -362,8 +362,7 @@ class PopulationEnv(abc.ABC):
             i = int(env_ids[k])
             self._active[i] = False  # its physics is broken: force a reset
             raise FloatingPointError(
-                f"env {i} returned an observation with NaN at step {self._elapsed[i]} "
-                f"of its episode: {obs[k]}"
+                f"env {i} returned an observation with NaN at step {self._elapsed[i]} of its episode: {obs[k]}"
             )
         return obs, reward, terminated, truncated
 
@@ -547,9 +546,7 @@ class BatchedMountainCar(PopulationEnv):
         return obs, reward, terminated, truncated
 
     @staticmethod
-    def _dynamics_f32(
-        a: np.ndarray, pos: np.ndarray, vel: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _dynamics_f32(a: np.ndarray, pos: np.ndarray, vel: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """One step when every operand is float32 (float32 actions, no env just reset).
 
         The common case, kept short for speed; _dynamics_mixed handles the rest.
@@ -736,9 +733,7 @@ class GymPopulationEnv(PopulationEnv):
         self._closed = True
 
 
-def make_population_env(
-    name: str, seeds: Sequence[int], max_episode_steps: int | None = None
-) -> PopulationEnv:
+def make_population_env(name: str, seeds: Sequence[int], max_episode_steps: int | None = None) -> PopulationEnv:
     """Create the population of environments ``name``, one per seed.
 
     Parameters

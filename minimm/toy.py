@@ -63,6 +63,7 @@ REWARDS: tuple[str, ...] = ("none", "error", "surprise", "gate", "count", "surpr
 
 # --- the world ------------------------------------------------------------------------------------------
 
+
 @dataclass(frozen=True, eq=False)
 class GridWorld:
     """A gridworld built by :func:`make_world` or :func:`world_from_layout`. Introduced in chapter 1b.
@@ -150,8 +151,10 @@ def world_from_layout(layout: Sequence[str], name: str = "custom", channels: int
     for mark, what, needed in (("S", "start", True), ("G", "goal", False), ("T", "TV", False)):
         n = flat.count(mark)
         if n > 1 or (needed and n == 0):
-            raise ValueError(f"world {name!r}: the layout has {n} cells marked {mark!r} ({what}); "
-                             f"it needs {'exactly' if needed else 'at most'} one")
+            raise ValueError(
+                f"world {name!r}: the layout has {n} cells marked {mark!r} ({what}); "
+                f"it needs {'exactly' if needed else 'at most'} one"
+            )
     height, width = len(rows), len(rows[0])
     free = np.array([ch != "#" for ch in flat])
     next_cell = np.empty((height * width, len(ACTIONS)), dtype=np.int64)
@@ -161,8 +164,16 @@ def world_from_layout(layout: Sequence[str], name: str = "custom", channels: int
             r2, c2 = row + dr, col + dc
             inside = 0 <= r2 < height and 0 <= c2 < width
             next_cell[s, a] = r2 * width + c2 if inside and free[r2 * width + c2] and free[s] else s
-    return GridWorld(name=name, layout=rows, channels=int(channels), start=flat.index("S"),
-                     goal=flat.find("G"), tv=flat.find("T"), free=free, next_cell=next_cell)
+    return GridWorld(
+        name=name,
+        layout=rows,
+        channels=int(channels),
+        start=flat.index("S"),
+        goal=flat.find("G"),
+        tv=flat.find("T"),
+        free=free,
+        next_cell=next_cell,
+    )
 
 
 def make_world(name: str, channels: int = 8) -> GridWorld:
@@ -205,6 +216,7 @@ def observation_id(world: GridWorld, cells: np.ndarray, screens: np.ndarray) -> 
 
 # --- the paper's formulas, in NumPy ---------------------------------------------------------------------
 
+
 def _reject_nan(function: str, **arrays: np.ndarray) -> None:
     for name, x in arrays.items():
         if np.isnan(x).any():
@@ -219,8 +231,10 @@ def prediction_error(predicted: np.ndarray, actual: np.ndarray) -> np.ndarray:
     """
     p, a = np.asarray(predicted, dtype=float), np.asarray(actual, dtype=float)
     if p.shape != a.shape:
-        raise ValueError(f"prediction_error: predicted has shape {p.shape} but actual has shape {a.shape}; "
-                         "they must be equal (... x state dimension)")
+        raise ValueError(
+            f"prediction_error: predicted has shape {p.shape} but actual has shape {a.shape}; "
+            "they must be equal (... x state dimension)"
+        )
     _reject_nan("prediction_error", predicted=p, actual=a)
     return _error(p, a)
 
@@ -229,9 +243,14 @@ def _error(p: np.ndarray, a: np.ndarray) -> np.ndarray:
     return ((p - a) ** 2).mean(axis=-1)
 
 
-def surprise_reward(error: np.ndarray | float, estimate: np.ndarray | float, sigma: float = 0.01,
-                    threshold: str = "exceeds", floor: float = SURPRISE_FLOOR,
-                    negative_estimate: str = "signed") -> np.ndarray:
+def surprise_reward(
+    error: np.ndarray | float,
+    estimate: np.ndarray | float,
+    sigma: float = 0.01,
+    threshold: str = "exceeds",
+    floor: float = SURPRISE_FLOOR,
+    negative_estimate: str = "signed",
+) -> np.ndarray:
     """Predictive surprise, eq. 5: ``e/ẽ + ẽ/e - 2`` where ``|e - ẽ|`` exceeds ``sigma``, else 0.
 
     The NumPy twin of :func:`minimm.paper.formulas.surprise_reward`, with its arguments and its guards: ``e``
@@ -243,8 +262,9 @@ def surprise_reward(error: np.ndarray | float, estimate: np.ndarray | float, sig
     if threshold not in ("exceeds", "within"):
         raise ValueError(f"surprise_reward: threshold must be 'exceeds' or 'within', got {threshold!r}")
     if negative_estimate not in ("signed", "zero", "clamp"):
-        raise ValueError(f"surprise_reward: negative_estimate must be 'signed', 'zero' or 'clamp', "
-                         f"got {negative_estimate!r}")
+        raise ValueError(
+            f"surprise_reward: negative_estimate must be 'signed', 'zero' or 'clamp', got {negative_estimate!r}"
+        )
     if not floor > 0:
         raise ValueError(f"surprise_reward: floor must be > 0, got {floor}")
     e, e_hat = np.asarray(error, dtype=float), np.asarray(estimate, dtype=float)
@@ -252,8 +272,14 @@ def surprise_reward(error: np.ndarray | float, estimate: np.ndarray | float, sig
     return _surprise(e, e_hat, sigma, threshold, floor, negative_estimate)
 
 
-def _surprise(e: np.ndarray, e_hat: np.ndarray, sigma: float, threshold: str = "exceeds",
-              floor: float = SURPRISE_FLOOR, negative_estimate: str = "signed") -> np.ndarray:
+def _surprise(
+    e: np.ndarray,
+    e_hat: np.ndarray,
+    sigma: float,
+    threshold: str = "exceeds",
+    floor: float = SURPRISE_FLOOR,
+    negative_estimate: str = "signed",
+) -> np.ndarray:
     cap = np.finfo(float).max ** 0.5
     e_c = np.maximum(e, floor)
     with np.errstate(over="ignore"):  # |e - ẽ| of huge opposite-signed inputs is inf and compares correctly
@@ -274,8 +300,9 @@ def _surprise(e: np.ndarray, e_hat: np.ndarray, sigma: float, threshold: str = "
     return np.where(passes, bracket, 0.0)
 
 
-def gated_reward(r_fm: np.ndarray | float, r_mc: np.ndarray | float, eps_fm: float = 1.0,
-                 eps_mc: float = 1.0) -> np.ndarray:
+def gated_reward(
+    r_fm: np.ndarray | float, r_mc: np.ndarray | float, eps_fm: float = 1.0, eps_mc: float = 1.0
+) -> np.ndarray:
     """The gate, eq. 7: ``max(tanh(r_fm)·ε_fm, tanh(r_mc)·ε_mc)``; the twin of :func:`minimm.paper.formulas.gated_reward`.
 
     Raises ``ValueError`` for a NaN input.
@@ -298,8 +325,9 @@ def count_bonus(counts: np.ndarray | float) -> np.ndarray:
     return 1.0 / np.sqrt(n)
 
 
-def surprisal(count_next: np.ndarray | float, count_total: np.ndarray | float, n_outcomes: int,
-              prior: float = 0.1) -> np.ndarray:
+def surprisal(
+    count_next: np.ndarray | float, count_total: np.ndarray | float, n_outcomes: int, prior: float = 0.1
+) -> np.ndarray:
     """Surprisal (Achiam and Sastry), ``-log P̂(s' | s, a)``, under a tabular model with additive smoothing.
 
     ``P̂(s' | s, a) = (N(s, a, s') + prior) / (N(s, a) + prior · n_outcomes)``, from the counts *before*
@@ -322,6 +350,7 @@ def _surprisal(c: np.ndarray, total: np.ndarray, n_outcomes: int, prior: float) 
 
 
 # --- exploration ----------------------------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class ExplorationSettings:
@@ -360,13 +389,24 @@ class ExplorationSettings:
     optimism: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("gamma", "learning_rate", "epsilon", "fm_rate", "mc_rate", "mc_init", "sigma", "prior",
-                     "optimism"):
+        for name in (
+            "gamma",
+            "learning_rate",
+            "epsilon",
+            "fm_rate",
+            "mc_rate",
+            "mc_init",
+            "sigma",
+            "prior",
+            "optimism",
+        ):
             if math.isnan(getattr(self, name)):
                 raise ValueError(f"ExplorationSettings: {name} is NaN")
         if self.steps < 1 or self.episode_length < 1:
-            raise ValueError(f"ExplorationSettings: steps and episode_length must be >= 1, got {self.steps} "
-                             f"and {self.episode_length}")
+            raise ValueError(
+                f"ExplorationSettings: steps and episode_length must be >= 1, got {self.steps} "
+                f"and {self.episode_length}"
+            )
         if not 0.0 <= self.gamma < 1.0:
             raise ValueError(f"ExplorationSettings: gamma must be in [0, 1), got {self.gamma}")
         for name in ("learning_rate", "fm_rate", "mc_rate"):
@@ -375,7 +415,9 @@ class ExplorationSettings:
         if not 0.0 <= self.epsilon <= 1.0:
             raise ValueError(f"ExplorationSettings: epsilon must be in [0, 1], got {self.epsilon}")
         if self.sigma < 0 or self.prior <= 0:
-            raise ValueError(f"ExplorationSettings: sigma must be >= 0 and prior > 0, got {self.sigma} and {self.prior}")
+            raise ValueError(
+                f"ExplorationSettings: sigma must be >= 0 and prior > 0, got {self.sigma} and {self.prior}"
+            )
 
 
 @dataclass(frozen=True, eq=False)
@@ -426,8 +468,9 @@ def _seeds(seeds: Sequence[int] | int) -> tuple[int, ...]:
     return out
 
 
-def explore(world: GridWorld | str, reward: str, seeds: Sequence[int] | int,
-            settings: ExplorationSettings | None = None) -> ExplorationRun:
+def explore(
+    world: GridWorld | str, reward: str, seeds: Sequence[int] | int, settings: ExplorationSettings | None = None
+) -> ExplorationRun:
     """Run tabular Q-learning driven by the intrinsic reward ``reward`` alone, one agent per seed.
 
     ``reward`` is one of :data:`REWARDS`: ``"none"`` (the table stays at 0, so the agent walks at random),
@@ -483,7 +526,7 @@ def explore(world: GridWorld | str, reward: str, seeds: Sequence[int] | int,
         tried = np.zeros((n, w.n_states, n_actions))
 
     for t in range(steps):
-        values = q[idx, state]                                            # [N, A]
+        values = q[idx, state]  # [N, A]
         best = values == values.max(axis=1, keepdims=True)
         greedy = np.argmax(np.where(best, tie_break[:, t], -1.0), axis=1)  # a random one of the best
         action = np.where(u_explore[:, t] < cfg.epsilon, random_action[:, t], greedy)
@@ -492,17 +535,17 @@ def explore(world: GridWorld | str, reward: str, seeds: Sequence[int] | int,
         if reward == "none":
             r = np.zeros(n)
         elif model:
-            obs = observe(w, nxt, screen)                                 # [N, 3]
+            obs = observe(w, nxt, screen)  # [N, 3]
             predicted = forward[idx, state, action]
-            e = _error(predicted, obs)                                    # eq. 2
-            e_hat = meta[idx, state, action]                              # eq. 4
+            e = _error(predicted, obs)  # eq. 2
+            e_hat = meta[idx, state, action]  # eq. 4
             forward[idx, state, action] = predicted + cfg.fm_rate * (obs - predicted)
             meta[idx, state, action] = e_hat + cfg.mc_rate * (e - e_hat)  # eq. 6, one step per table entry
             error[:, t], estimate[:, t] = e, e_hat
             if reward == "error":
                 r = np.tanh(e)
             else:
-                s_mc = _surprise(e, e_hat, cfg.sigma)                    # eq. 5
+                s_mc = _surprise(e, e_hat, cfg.sigma)  # eq. 5
                 r = np.tanh(s_mc) if reward == "surprise" else np.maximum(np.tanh(e), np.tanh(s_mc))  # eq. 7
         elif reward == "count":
             o = observation_id(w, nxt, screen)
@@ -510,8 +553,9 @@ def explore(world: GridWorld | str, reward: str, seeds: Sequence[int] | int,
             r = 1.0 / np.sqrt(seen[idx, o])
         else:  # surprisal
             o = observation_id(w, nxt, screen)
-            r = _surprisal(transitions[idx, state, action, o].astype(float), tried[idx, state, action],
-                           w.n_observations, cfg.prior) / np.log(w.n_observations)
+            r = _surprisal(
+                transitions[idx, state, action, o].astype(float), tried[idx, state, action], w.n_observations, cfg.prior
+            ) / np.log(w.n_observations)
             transitions[idx, state, action, o] += 1
             tried[idx, state, action] += 1
         target = r + cfg.gamma * q[idx, nxt].max(axis=1)
@@ -522,8 +566,17 @@ def explore(world: GridWorld | str, reward: str, seeds: Sequence[int] | int,
         coverage[:, t] = covered / n_free
         intrinsic[:, t] = r
         state = np.full(n, w.start) if (t + 1) % cfg.episode_length == 0 else nxt
-    return ExplorationRun(world=w, reward=reward, seeds=seed_list, settings=cfg, cells=cells, coverage=coverage,
-                          intrinsic=intrinsic, error=error, estimate=estimate)
+    return ExplorationRun(
+        world=w,
+        reward=reward,
+        seeds=seed_list,
+        settings=cfg,
+        cells=cells,
+        coverage=coverage,
+        intrinsic=intrinsic,
+        error=error,
+        estimate=estimate,
+    )
 
 
 def coverage_curve(cells: np.ndarray, world: GridWorld) -> np.ndarray:
@@ -548,6 +601,7 @@ def coverage_curve(cells: np.ndarray, world: GridWorld) -> np.ndarray:
 
 
 # --- the RL bridge: a known model, exact values, TD(0) and Q-learning ------------------------------------
+
 
 def transition_model(world: GridWorld | str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The world as a Markov decision process: ``(P, R, done)``. Introduced in chapter 1b.
@@ -622,8 +676,9 @@ def action_values(world: GridWorld | str, v: np.ndarray, gamma: float) -> np.nda
     return r + gamma * p @ vv
 
 
-def value_iteration(world: GridWorld | str, gamma: float, tol: float = 1e-12,
-                    max_sweeps: int = 10_000) -> tuple[np.ndarray, int]:
+def value_iteration(
+    world: GridWorld | str, gamma: float, tol: float = 1e-12, max_sweeps: int = 10_000
+) -> tuple[np.ndarray, int]:
     """``(Q*, sweeps)``: the Bellman optimality equation ``Q(s, a) = R + γ Σ P max_a' Q(s', a')`` iterated
     from ``Q = 0`` until no entry moves by more than ``tol``. Chapter 1b.
 
@@ -640,8 +695,9 @@ def value_iteration(world: GridWorld | str, gamma: float, tol: float = 1e-12,
     raise RuntimeError(f"value_iteration: no convergence to {tol} in {max_sweeps} sweeps")
 
 
-def q_learning_target(reward: np.ndarray | float, done: np.ndarray | float, next_q: np.ndarray,
-                      gamma: float) -> np.ndarray:
+def q_learning_target(
+    reward: np.ndarray | float, done: np.ndarray | float, next_q: np.ndarray, gamma: float
+) -> np.ndarray:
     """The Q-learning target ``y = r + γ (1 - d) max_a' Q(s', a')``; ``next_q`` is ``[..., n_actions]``.
 
     DDPG's target (chapter 2, D1) is the same with the maximum replaced by the target actor's action,
@@ -658,8 +714,15 @@ def _random_start(w: GridWorld, rng: np.random.Generator) -> int:
     return int(starts[rng.integers(len(starts))])
 
 
-def td0(world: GridWorld | str, policy: np.ndarray, gamma: float, episodes: int, learning_rate: float = 0.1,
-        seed: int = 0, episode_length: int = 100) -> np.ndarray:
+def td0(
+    world: GridWorld | str,
+    policy: np.ndarray,
+    gamma: float,
+    episodes: int,
+    learning_rate: float = 0.1,
+    seed: int = 0,
+    episode_length: int = 100,
+) -> np.ndarray:
     """TD(0) estimate of ``V^π``, ``V(s) ← V(s) + α [r + γ (1 - d) V(s') - V(s)]``, from ``V = 0``. Chapter 1b.
 
     Each episode starts at a free cell drawn uniformly (not the goal) and runs until the goal or
@@ -683,8 +746,15 @@ def td0(world: GridWorld | str, policy: np.ndarray, gamma: float, episodes: int,
     return v
 
 
-def q_learning(world: GridWorld | str, gamma: float, episodes: int, learning_rate: float = 0.5,
-               epsilon: float = 0.1, seed: int = 0, episode_length: int = 100) -> np.ndarray:
+def q_learning(
+    world: GridWorld | str,
+    gamma: float,
+    episodes: int,
+    learning_rate: float = 0.5,
+    epsilon: float = 0.1,
+    seed: int = 0,
+    episode_length: int = 100,
+) -> np.ndarray:
     """Q-learning, ``Q(s, a) ← Q(s, a) + α [y - Q(s, a)]`` with the target of :func:`q_learning_target`.
 
     ε-greedy on the current table (ties broken at random), random starts as in :func:`td0`, from

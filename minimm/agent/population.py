@@ -55,7 +55,9 @@ def _check_finite(name: str, value: np.ndarray, indices: np.ndarray) -> None:
         return
     rows = ~np.isfinite(value.reshape(len(indices), -1)).all(axis=1)
     if rows.any():
-        raise FloatingPointError(f"{name} of agent(s) {indices[rows].tolist()} contains NaN or inf: {value[rows].tolist()}")
+        raise FloatingPointError(
+            f"{name} of agent(s) {indices[rows].tolist()} contains NaN or inf: {value[rows].tolist()}"
+        )
 
 
 class PopulationAgent:
@@ -74,7 +76,9 @@ class PopulationAgent:
         does (``tests/test_agents.py`` checks the two agree).
     """
 
-    def __init__(self, configs: Sequence[Config], obs_dim: int, action_dim: int, host_adam_factors: bool = True) -> None:
+    def __init__(
+        self, configs: Sequence[Config], obs_dim: int, action_dim: int, host_adam_factors: bool = True
+    ) -> None:
         self.config = c = check_population(configs)
         self.kinds, self.seeds = [x.agent for x in configs], [x.seed for x in configs]
         self.obs_dim, self.action_dim = obs_dim, action_dim
@@ -84,35 +88,63 @@ class PopulationAgent:
         self.motivation = PopulationMotivation(self.kinds, self.motivation_settings)
         self.kind_codes = self.motivation.kind_codes
         modules = self.motivation.networks(obs_dim, action_dim, c)
-        self.specs: dict[str, MLPSpec] = {"actor": actor_spec(obs_dim, action_dim, c.actor_hidden),
-                                          "critic": critic_spec(obs_dim, action_dim, c.critic_hidden),
-                                          **{name: spec for name, (spec, _) in modules.items()}}
+        self.specs: dict[str, MLPSpec] = {
+            "actor": actor_spec(obs_dim, action_dim, c.actor_hidden),
+            "critic": critic_spec(obs_dim, action_dim, c.critic_hidden),
+            **{name: spec for name, (spec, _) in modules.items()},
+        }
         self.generators = [agent_generators(seed) for seed in self.seeds]
         # Every agent draws its networks in this order from its own init stream, whatever its kind: agents
         # of every kind with one seed start from the same actor and critic.
-        init = {name: init_mlp(spec, [g["init"] for g in self.generators], self.dtype) for name, spec in self.specs.items()}
-        self.nets: dict[str, Params] = {"actor": init["actor"], "critic": init["critic"],
-                                        "actor_target": init["actor"].clone(), "critic_target": init["critic"].clone(),
-                                        **{name: init[name] for name in modules}}
-        rate_fields = {"actor": "lr_actor", "critic": "lr_critic", **{n: f for n, (_, f) in modules.items() if f is not None}}
+        init = {
+            name: init_mlp(spec, [g["init"] for g in self.generators], self.dtype) for name, spec in self.specs.items()
+        }
+        self.nets: dict[str, Params] = {
+            "actor": init["actor"],
+            "critic": init["critic"],
+            "actor_target": init["actor"].clone(),
+            "critic_target": init["critic"].clone(),
+            **{name: init[name] for name in modules},
+        }
+        rate_fields = {
+            "actor": "lr_actor",
+            "critic": "lr_critic",
+            **{n: f for n, (_, f) in modules.items() if f is not None},
+        }
         self.opt: dict[str, AdamState] = {name: adam_init(self.nets[name]) for name in rate_fields}
         rates = np.array([[getattr(x, field) for x in configs] for field in rate_fields.values()])
         self.clock = AdamClock(self.opt, list(rate_fields), rates, self.dtype)
         # One storage where the capacities agree: sampled by separate generators, it equals separate buffers.
-        self.buffer = self.motivation_buffer = ReplayBuffer(self.population, c.buffer_size, obs_dim, action_dim, self.dtype)
+        self.buffer = self.motivation_buffer = ReplayBuffer(
+            self.population, c.buffer_size, obs_dim, action_dim, self.dtype
+        )
         if c.motivation_training == "replay" and c.motivation_buffer_size != c.buffer_size:
-            self.motivation_buffer = ReplayBuffer(self.population, c.motivation_buffer_size, obs_dim, action_dim, self.dtype)
+            self.motivation_buffer = ReplayBuffer(
+                self.population, c.motivation_buffer_size, obs_dim, action_dim, self.dtype
+            )
         noise_rngs = [g["noise"] for g in self.generators]
-        self.noise: Noise = (OrnsteinUhlenbeckNoise(noise_rngs, action_dim, c.noise_mu, c.noise_sigma, c.noise_theta, c.noise_dt)
-                             if c.noise == "ou" else GaussianNoise(noise_rngs, action_dim, c.noise_sigma))
+        self.noise: Noise = (
+            OrnsteinUhlenbeckNoise(noise_rngs, action_dim, c.noise_mu, c.noise_sigma, c.noise_theta, c.noise_dt)
+            if c.noise == "ou"
+            else GaussianNoise(noise_rngs, action_dim, c.noise_sigma)
+        )
         # Minibatch rows come from per-agent uniform streams, one per purpose.
-        self.samplers = {name: BlockStream([g[name] for g in self.generators], "uniform", 64 * batch)
-                         for name, batch in (("replay", c.batch_size), ("fm_replay", c.motivation_batch_size),
-                                             ("mc_replay", c.motivation_batch_size))}
+        self.samplers = {
+            name: BlockStream([g[name] for g in self.generators], "uniform", 64 * batch)
+            for name, batch in (
+                ("replay", c.batch_size),
+                ("fm_replay", c.motivation_batch_size),
+                ("mc_replay", c.motivation_batch_size),
+            )
+        }
         self.updates = np.zeros(self.population, dtype=np.int64)
         ddpg = DDPGSettings(c.gamma, c.tau, tuple(rates[0]), tuple(rates[1]))
-        settings = UpdateSettings(self.specs, ddpg, self.motivation, {name: tuple(r) for name, r in zip(rate_fields, rates)})
-        self.fast = FastUpdate(settings, self.buffer, self.motivation_buffer, list(rate_fields), c.compile, host_adam_factors)
+        settings = UpdateSettings(
+            self.specs, ddpg, self.motivation, {name: tuple(r) for name, r in zip(rate_fields, rates)}
+        )
+        self.fast = FastUpdate(
+            settings, self.buffer, self.motivation_buffer, list(rate_fields), c.compile, host_adam_factors
+        )
         self._next_actions: NextActions | None = None
 
     @property
@@ -154,8 +186,15 @@ class PopulationAgent:
         """Start a new episode of agent ``index``'s exploration noise."""
         self.noise.reset(index)
 
-    def observe(self, indices: Sequence[int] | np.ndarray, obs: np.ndarray, action: np.ndarray, reward: np.ndarray,
-                next_obs: np.ndarray, done: np.ndarray) -> dict[str, np.ndarray]:
+    def observe(
+        self,
+        indices: Sequence[int] | np.ndarray,
+        obs: np.ndarray,
+        action: np.ndarray,
+        reward: np.ndarray,
+        next_obs: np.ndarray,
+        done: np.ndarray,
+    ) -> dict[str, np.ndarray]:
         """Store one transition per agent in ``indices`` and run one update of the population.
         Introduced in chapter 5.
 
@@ -165,7 +204,11 @@ class PopulationAgent:
         """
         idx = np.asarray(indices, dtype=np.int64)
         n, c = len(idx), self.config
-        for name, value, width in (("obs", obs, self.obs_dim), ("action", action, self.action_dim), ("next_obs", next_obs, self.obs_dim)):
+        for name, value, width in (
+            ("obs", obs, self.obs_dim),
+            ("action", action, self.action_dim),
+            ("next_obs", next_obs, self.obs_dim),
+        ):
             if np.shape(value) != (n, width):
                 raise ValueError(f"{name} has shape {np.shape(value)}, expected ({n}, {width})")
         if np.shape(reward) != (n,) or np.shape(done) != (n,):
@@ -180,34 +223,58 @@ class PopulationAgent:
         ddpg_mask = stepping & (self.buffer.size > c.batch_size)
         distinct = c.replay_sampling == "distinct"
         rows = self.buffer.draw_rows(c.batch_size, self.samplers["replay"], ddpg_mask, distinct)
-        current = {k: self._padded(np.asarray(v), idx, w) for k, v, w in
-                   (("obs", obs, self.obs_dim), ("action", action, self.action_dim), ("next_obs", next_obs, self.obs_dim))}
+        current = {
+            k: self._padded(np.asarray(v), idx, w)
+            for k, v, w in (
+                ("obs", obs, self.obs_dim),
+                ("action", action, self.action_dim),
+                ("next_obs", next_obs, self.obs_dim),
+            )
+        }
         replay_rows = None
         motivation_mask = stepping
         if c.motivation_training == "replay":
             motivation_mask = stepping & (self.motivation_buffer.size > c.motivation_batch_size)
             if self.motivation.trains:
-                replay_rows = {k: self.motivation_buffer.draw_rows(c.motivation_batch_size, self.samplers[f"{k}_replay"],
-                                                                   motivation_mask, distinct) for k in ("fm", "mc")}
+                replay_rows = {
+                    k: self.motivation_buffer.draw_rows(
+                        c.motivation_batch_size, self.samplers[f"{k}_replay"], motivation_mask, distinct
+                    )
+                    for k in ("fm", "mc")
+                }
         masks = {name: ddpg_mask if name in DDPG_OPTIMISED else motivation_mask for name in self.opt}
         steps_after = self.clock.after(masks)
-        self.nets, self.opt, info = self.fast(self.nets, self.opt, rows, replay_rows, current, self.kind_codes,
-                                              ddpg_mask, motivation_mask, self.clock.factors(steps_after))
+        self.nets, self.opt, info = self.fast(
+            self.nets,
+            self.opt,
+            rows,
+            replay_rows,
+            current,
+            self.kind_codes,
+            ddpg_mask,
+            motivation_mask,
+            self.clock.factors(steps_after),
+        )
         self.clock.steps = steps_after
         self.updates += ddpg_mask
         position = np.full(self.population, -1, dtype=np.int64)
         position[idx] = np.arange(n)
         actor = self.nets["actor"]
-        self._next_actions = NextActions(position, np.array(next_obs, dtype=self.np_dtype),
-                                         info.pop("next_action").detach().numpy()[idx].astype(self.np_dtype),
-                                         actor, actor._version)
+        self._next_actions = NextActions(
+            position,
+            np.array(next_obs, dtype=self.np_dtype),
+            info.pop("next_action").detach().numpy()[idx].astype(self.np_dtype),
+            actor,
+            actor._version,
+        )
         out = {k: v.detach().numpy()[idx].astype(np.float64) for k, v in info.items()}
         if "intrinsic" not in out:
             out["intrinsic"] = np.zeros(n)
         return out
 
-    def evaluate(self, index: int, obs: np.ndarray, action: np.ndarray | None = None,
-                 next_obs: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    def evaluate(
+        self, index: int, obs: np.ndarray, action: np.ndarray | None = None, next_obs: np.ndarray | None = None
+    ) -> dict[str, np.ndarray]:
         """What agent ``index``'s modules say on a set of states ``obs [n, obs_dim]``. Introduced in chapter 7.
 
         Returns the actor's action and the critic's Q at that action; with ``action`` and ``next_obs`` also
@@ -215,14 +282,14 @@ class PopulationAgent:
         """
         with torch.no_grad():
             s = torch.as_tensor(np.asarray(obs, dtype=self.np_dtype)).unsqueeze(0)
-            one = {name: p[index:index + 1] for name, p in self.nets.items()}
+            one = {name: p[index : index + 1] for name, p in self.nets.items()}
             mu = mlp_forward(one["actor"], self.specs["actor"], s)
             out = {"action": mu[0].numpy(), "q": q_value(one["critic"], self.specs["critic"], s, mu)[0].numpy()}
             if action is not None and next_obs is not None:
                 a = torch.as_tensor(np.asarray(action, dtype=self.np_dtype)).unsqueeze(0)
                 s2 = torch.as_tensor(np.asarray(next_obs, dtype=self.np_dtype)).unsqueeze(0)
                 seen = self.motivation.modules.signals(one, self.specs, s, a, s2)
-                r = self.motivation.reward(self.kind_codes[index:index + 1], seen)
+                r = self.motivation.reward(self.kind_codes[index : index + 1], seen)
                 out.update(error=seen.error[0].numpy(), estimate=seen.estimate[0].numpy(), intrinsic=r[0].numpy())
         return {k: v.astype(np.float64) for k, v in out.items()}
 
@@ -230,11 +297,15 @@ class PopulationAgent:
         """Everything agent ``index`` needs to continue identically: networks, optimisers, buffers, noise
         and the state of its generators (tensors cloned, picklable)."""
         return {
-            "kind": self.kinds[index], "seed": self.seeds[index], "updates": int(self.updates[index]),
+            "kind": self.kinds[index],
+            "seed": self.seeds[index],
+            "updates": int(self.updates[index]),
             "nets": {name: p[index].clone() for name, p in self.nets.items()},
             "opt": {name: {part: o[part][index].clone() for part in ("m", "v", "t")} for name, o in self.opt.items()},
             "buffer": self.buffer.get_state(index),
-            "motivation_buffer": None if self.motivation_buffer is self.buffer else self.motivation_buffer.get_state(index),
+            "motivation_buffer": None
+            if self.motivation_buffer is self.buffer
+            else self.motivation_buffer.get_state(index),
             "noise": self.noise.get_state(index),
             "generators": {name: g.bit_generator.state for name, g in self.generators[index].items()},
             "samplers": {name: stream.get_state(index) for name, stream in self.samplers.items()},
@@ -243,8 +314,10 @@ class PopulationAgent:
     def set_agent_state(self, index: int, state: dict[str, Any]) -> None:
         """Restore agent ``index`` from :meth:`get_agent_state`'s result."""
         if state["kind"] != self.kinds[index] or state["seed"] != self.seeds[index]:
-            raise ValueError(f"checkpoint of ({state['kind']}, seed {state['seed']}) cannot restore agent "
-                             f"{index} ({self.kinds[index]}, seed {self.seeds[index]})")
+            raise ValueError(
+                f"checkpoint of ({state['kind']}, seed {state['seed']}) cannot restore agent "
+                f"{index} ({self.kinds[index]}, seed {self.seeds[index]})"
+            )
         for name, p in self.nets.items():
             p[index] = state["nets"][name]
         for name, o in self.opt.items():

@@ -57,7 +57,9 @@ class MLP(nn.Module):
             for k, (layer, (fan_in, fan_out)) in enumerate(zip(linears, sizes)):
                 bound = spec.out_init if k == len(sizes) - 1 else math.sqrt(6.0 / (fan_in + fan_out))
                 layer.weight.copy_(torch.as_tensor(rng.uniform(-bound, bound, size=(fan_in, fan_out)).T))
-                layer.bias.copy_(torch.as_tensor(rng.uniform(-1 / math.sqrt(fan_in), 1 / math.sqrt(fan_in), size=fan_out)))
+                layer.bias.copy_(
+                    torch.as_tensor(rng.uniform(-1 / math.sqrt(fan_in), 1 / math.sqrt(fan_in), size=fan_out))
+                )
 
     def forward(self, x: Tensor, side: Tensor | None = None) -> Tensor:
         h = torch.relu(self.layers[0](x))
@@ -130,12 +132,18 @@ class ReferenceAgent:
         self.fm = MLP(forward_model_spec(obs_dim, action_dim, c.fm_hidden), init, self.dtype)
         self.mc = MLP(meta_critic_spec(obs_dim, action_dim, c.mc_hidden), init, self.dtype)
         self.actor_target, self.critic_target = copy.deepcopy(self.actor), copy.deepcopy(self.critic)
-        self.optimizers = {name: torch.optim.Adam(getattr(self, name).parameters(), lr=getattr(c, f"lr_{name}"))
-                           for name in ("actor", "critic", "fm", "mc")}
+        self.optimizers = {
+            name: torch.optim.Adam(getattr(self, name).parameters(), lr=getattr(c, f"lr_{name}"))
+            for name in ("actor", "critic", "fm", "mc")
+        }
         self.buffer = RingBuffer(c.buffer_size)
         # Replay training with buffers of the same capacity: one list, sampled by separate streams.
         replay = c.motivation_training == "replay"
-        self.motivation_buffer = RingBuffer(c.motivation_buffer_size) if replay and c.motivation_buffer_size != c.buffer_size else self.buffer
+        self.motivation_buffer = (
+            RingBuffer(c.motivation_buffer_size)
+            if replay and c.motivation_buffer_size != c.buffer_size
+            else self.buffer
+        )
         self.action_dim = action_dim
         self.distinct = c.replay_sampling == "distinct"
         self.reset_noise()
@@ -151,7 +159,9 @@ class ReferenceAgent:
         if c.noise == "gaussian":
             return c.noise_sigma * shock
         x = self.noise_state
-        self.noise_state = x + c.noise_theta * (c.noise_mu - x) * c.noise_dt + c.noise_sigma * np.sqrt(c.noise_dt) * shock
+        self.noise_state = (
+            x + c.noise_theta * (c.noise_mu - x) * c.noise_dt + c.noise_sigma * np.sqrt(c.noise_dt) * shock
+        )
         return self.noise_state.copy()
 
     def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
@@ -180,8 +190,9 @@ class ReferenceAgent:
         if c.surprise == "exp":  # the April 2020 code's variant B, unsquashed inside the gate
             surprise = exp_surprise_reward(e, self.estimate(obs, action))
         else:
-            surprise = surprise_reward(e, self.estimate(obs, action), c.sigma, c.threshold, c.surprise_floor,
-                                       c.negative_estimate)
+            surprise = surprise_reward(
+                e, self.estimate(obs, action), c.sigma, c.threshold, c.surprise_floor, c.negative_estimate
+            )
         if c.agent == "meta_critic":
             return torch.tanh(surprise) if c.squash_single else surprise
         if c.surprise == "exp":
@@ -231,8 +242,10 @@ class ReferenceAgent:
     def observe(self, obs: np.ndarray, action: np.ndarray, reward: float, next_obs: np.ndarray, done: bool) -> float:
         """Store one transition and learn from it: DDPG (once the buffer holds more than a minibatch), then
         the modules. Returns the transition's intrinsic reward, by the modules before this step."""
-        row = [torch.tensor(np.asarray(x, dtype=np.float64), dtype=self.dtype)  # a copy: the caller may reuse x
-               for x in (obs, action, reward, next_obs, float(done))]
+        row = [
+            torch.tensor(np.asarray(x, dtype=np.float64), dtype=self.dtype)  # a copy: the caller may reuse x
+            for x in (obs, action, reward, next_obs, float(done))
+        ]
         self.buffer.add(tuple(row))
         if self.motivation_buffer is not self.buffer:
             self.motivation_buffer.add(tuple(row))
@@ -278,7 +291,11 @@ def train(config: Config) -> dict[str, list[float]]:
                 next_obs, reward, terminated, truncated = test_env.step(agent.act(obs, explore=False)[None], only)
                 test_return += float(reward[0])
                 obs, over = next_obs[0], bool(terminated[0] or truncated[0])
-            for key, value in (("train_return", agent_reward), ("intrinsic_return", intrinsic), ("test_return", test_return)):
+            for key, value in (
+                ("train_return", agent_reward),
+                ("intrinsic_return", intrinsic),
+                ("test_return", test_return),
+            ):
                 returns[key].append(value)
     finally:
         env.close()

@@ -103,7 +103,7 @@ def _p_text(p: float) -> str:
 def _measure(runs: list[RunRecords], measure: str, used: Callable[[RunRecords], int]) -> np.ndarray:
     if measure == "score":
         return np.array([run_score(r, used(r)) for r in runs])
-    return np.array([instability(r.records["test_return"][:used(r)]) for r in runs])
+    return np.array([instability(r.records["test_return"][: used(r)]) for r in runs])
 
 
 def _contradiction(measure: str, subject: str, other: str) -> str:
@@ -112,8 +112,14 @@ def _contradiction(measure: str, subject: str, other: str) -> str:
     return f"{subject}'s returns swing less than {other}'s"
 
 
-def claims(runs: Sequence[RunRecords], alpha: float = 0.05, seed: int = 0, max_exact: int = 20_000,
-           resamples: int = 20_000, budget: str = "episodes") -> list[Claim]:
+def claims(
+    runs: Sequence[RunRecords],
+    alpha: float = 0.05,
+    seed: int = 0,
+    max_exact: int = 20_000,
+    resamples: int = 20_000,
+    budget: str = "episodes",
+) -> list[Claim]:
     """Test the paper's claims on these runs.
 
     The claims (the book's settings appendix lists them): the gated agent is best on Mountain Car and on
@@ -151,13 +157,17 @@ def claims(runs: Sequence[RunRecords], alpha: float = 0.05, seed: int = 0, max_e
         test = _test_in_words(measure, episodes, max(used(r) for r in env_runs), steps, len(present), alpha)
         if measure == "instability" and episodes < 3:
             verdict = f"cannot be tested: the runs have only {episodes} episode{'s' if episodes > 1 else ''}"
-            found.append(Claim(name, env, statement, test, float("nan"), float("nan"), verdict, (), episodes, alpha, steps))
+            found.append(
+                Claim(name, env, statement, test, float("nan"), float("nan"), verdict, (), episodes, alpha, steps)
+            )
             continue
         a = _measure(groups[(env, subject)], measure, used)
         measured = {other: _measure(groups[(env, other)], measure, used) for other in present}
         comparisons = compare(subject, a, measured, measure, alpha, seed=seed, max_exact=max_exact, resamples=resamples)
         verdict, statistic, p_value = claim_verdict(comparisons, alpha)
-        found.append(Claim(name, env, statement, test, statistic, p_value, verdict, comparisons, episodes, alpha, steps))
+        found.append(
+            Claim(name, env, statement, test, statistic, p_value, verdict, comparisons, episodes, alpha, steps)
+        )
     return found
 
 
@@ -166,16 +176,17 @@ def _test_in_words(measure: str, episodes: int, most: int, steps: int | None, co
     if steps is None:
         which, half = f"episodes 1-{episodes}", f"episodes {int(episodes * 0.5) + 1}-{episodes}"
     else:
-        which = (f"episodes 1-N, N = {episodes}-{most}: those that ended within the "
-                 f"first {steps:,} training steps")
+        which = f"episodes 1-N, N = {episodes}-{most}: those that ended within the first {steps:,} training steps"
         half = f"the last half of its episodes within the first {steps:,} training steps"
     if measure == "score":
         what = f"run scores (each run's mean test return over {which})"
     else:
         what = f"each run's std of its test returns over {half} (instability)"
-    return (f"one-sided Welch t-test and one-sided permutation test on the difference of means of {what}; "
-            f"p = the larger of the two, each Holm-corrected over {comparisons} comparison"
-            f"{'s' if comparisons > 1 else ''}; alpha = {alpha}")
+    return (
+        f"one-sided Welch t-test and one-sided permutation test on the difference of means of {what}; "
+        f"p = the larger of the two, each Holm-corrected over {comparisons} comparison"
+        f"{'s' if comparisons > 1 else ''}; alpha = {alpha}"
+    )
 
 
 class _Tests(NamedTuple):
@@ -189,8 +200,16 @@ class _Tests(NamedTuple):
     permutation_reverse: PermutationResult | None
 
 
-def compare(subject: str, a: np.ndarray, others: dict[str, np.ndarray], measure: str, alpha: float, seed: int = 0,
-            max_exact: int = 20_000, resamples: int = 20_000) -> tuple[Comparison, ...]:
+def compare(
+    subject: str,
+    a: np.ndarray,
+    others: dict[str, np.ndarray],
+    measure: str,
+    alpha: float,
+    seed: int = 0,
+    max_exact: int = 20_000,
+    resamples: int = 20_000,
+) -> tuple[Comparison, ...]:
     """The comparisons of one claim: is ``subject``'s measure (``a``, one value per run) greater than each
     other agent's (``others``)? Welch's t-test and a permutation test each way, Holm-corrected over the
     claim's comparisons (see :func:`claims`), each with its verdict (:func:`comparison_verdict`)."""
@@ -200,7 +219,8 @@ def compare(subject: str, a: np.ndarray, others: dict[str, np.ndarray], measure:
             welch, welch_reverse = (welch_t_test(a, b, alternative=alt) for alt in ("greater", "less"))
             permutation, permutation_reverse = (
                 permutation_test(a, b, alternative=alt, max_exact=max_exact, resamples=resamples, seed=seed)
-                for alt in ("greater", "less"))
+                for alt in ("greater", "less")
+            )
             raw.append(_Tests(other, b, welch, permutation, welch_reverse, permutation_reverse))
         else:
             raw.append(_Tests(other, b, None, None, None, None))
@@ -211,35 +231,46 @@ def compare(subject: str, a: np.ndarray, others: dict[str, np.ndarray], measure:
         ps = [getattr(raw[i], test).p_value for i in testable]
         return dict(zip(testable, holm([1.0 if math.isnan(x) else x for x in ps]).tolist()))
 
-    adj_w, adj_p, adj_w_rev, adj_p_rev = (adjusted(test) for test in
-                                          ("welch", "permutation", "welch_reverse", "permutation_reverse"))
+    adj_w, adj_p, adj_w_rev, adj_p_rev = (
+        adjusted(test) for test in ("welch", "permutation", "welch_reverse", "permutation_reverse")
+    )
     comparisons = []
     for i, (other, b, w, p, _, _) in enumerate(raw):
         diff = float(a.mean() - b.mean())
         if w is None:
             short = [ag for ag, n in ((subject, len(a)), (other, len(b))) if n < 2]
-            verdict = "cannot be tested: " + " and ".join(f"agent {ag}" for ag in short) + \
-                      (" has" if len(short) == 1 else " have") + " fewer than 2 runs"
+            verdict = (
+                "cannot be tested: "
+                + " and ".join(f"agent {ag}" for ag in short)
+                + (" has" if len(short) == 1 else " have")
+                + " fewer than 2 runs"
+            )
             pw = pp = pv = prev = float("nan")
         else:
             pw, pp = adj_w[i], adj_p[i]
             pv, prev = max(pw, pp), max(adj_w_rev[i], adj_p_rev[i])
             verdict = comparison_verdict(measure, subject, other, diff, pv, prev, alpha)
-        comparisons.append(Comparison(subject, other, len(a), len(b), float(a.mean()), float(b.mean()), diff,
-                                      w, p, pw, pp, pv, prev, verdict))
+        comparisons.append(
+            Comparison(
+                subject, other, len(a), len(b), float(a.mean()), float(b.mean()), diff, w, p, pw, pp, pv, prev, verdict
+            )
+        )
     return tuple(comparisons)
 
 
-def comparison_verdict(measure: str, subject: str, other: str, difference: float, p_value: float, p_reverse: float,
-                       alpha: float) -> str:
+def comparison_verdict(
+    measure: str, subject: str, other: str, difference: float, p_value: float, p_reverse: float, alpha: float
+) -> str:
     """The verdict of one tested comparison, in words: "contradicted: …" when the difference has the wrong
     sign, "supported (p = …)" when ``p_value`` < ``alpha``, else "not supported at these run counts"."""
     if difference < 0:
         # The wrong sign is a contradiction of the claim as stated; whether the reverse is more than chance
         # is a separate question, answered by the reverse test.
         chance = ", which could be chance" if p_reverse >= alpha else ""
-        return (f"contradicted: {_contradiction(measure, subject, other)} "
-                f"(difference {difference:+.3g}; reverse {_p_text(p_reverse)}{chance})")
+        return (
+            f"contradicted: {_contradiction(measure, subject, other)} "
+            f"(difference {difference:+.3g}; reverse {_p_text(p_reverse)}{chance})"
+        )
     if p_value < alpha:
         return f"supported ({_p_text(p_value)})"
     return f"not supported at these run counts ({_p_text(p_value)}): the difference could be chance"
@@ -261,7 +292,9 @@ def claim_verdict(comparisons: Sequence[Comparison], alpha: float) -> tuple[str,
     else:
         assert decider is not None  # a claim has at least one comparison, each tested or untestable
         against = f"against {decider.other}: " if len(tested) > 1 else ""
-        verdict = f"not supported at these run counts ({against}{_p_text(decider.p_value)}): the difference could be chance"
+        verdict = (
+            f"not supported at these run counts ({against}{_p_text(decider.p_value)}): the difference could be chance"
+        )
     statistic = decider.welch.statistic if decider and decider.welch else float("nan")
     p_value = decider.p_value if decider else float("nan")
     return verdict, statistic, p_value
@@ -273,47 +306,75 @@ def verdict_in_words(claim: Claim, paper_episodes: int) -> str:
     if claim.episodes >= paper_episodes:
         partial = ""
     elif claim.steps is not None:
-        partial = (f" (on the episodes within the first {claim.steps:,} training steps, at least {claim.episodes} per "
-                   f"run, of the paper's {paper_episodes:,}: it may change with more episodes)")
+        partial = (
+            f" (on the episodes within the first {claim.steps:,} training steps, at least {claim.episodes} per "
+            f"run, of the paper's {paper_episodes:,}: it may change with more episodes)"
+        )
     else:
         partial = f" (on the first {claim.episodes:,} of the paper's {paper_episodes:,} episodes: it may change with more episodes)"
     if claim.verdict.startswith("supported"):
-        return (f"These runs support the claim{partial}: every comparison is unlikely under chance alone "
-                f"{claim.verdict.removeprefix('supported ')}. That is evidence from one grid of seeds, not proof.")
+        return (
+            f"These runs support the claim{partial}: every comparison is unlikely under chance alone "
+            f"{claim.verdict.removeprefix('supported ')}. That is evidence from one grid of seeds, not proof."
+        )
     if claim.verdict.startswith("contradicted"):
         against = [k for k in claim.comparisons if k.verdict.startswith("contradicted")]
         strong = any(k.p_reverse < claim.alpha for k in against)
         which = " and ".join(AGENT_LABELS.get(k.other, k.other) for k in against)
-        return (f"These runs do not bear the claim out{partial}: against {which} the ordering is the reverse of "
-                f"the paper's, and " + ("the reverse ordering is itself unlikely to be chance."
-                                        if strong else "that reverse ordering could itself be chance."))
+        return (
+            f"These runs do not bear the claim out{partial}: against {which} the ordering is the reverse of "
+            f"the paper's, and "
+            + (
+                "the reverse ordering is itself unlikely to be chance."
+                if strong
+                else "that reverse ordering could itself be chance."
+            )
+        )
     if claim.verdict.startswith("cannot"):
         return f"The claim cannot be tested on these runs: {claim.verdict.removeprefix('cannot be tested: ')}."
-    return (f"These runs agree with the paper's ordering but do not confirm it{partial}: differences this "
-            f"size could be chance with these run counts. Not confirmed is not refuted.")
+    return (
+        f"These runs agree with the paper's ordering but do not confirm it{partial}: differences this "
+        f"size could be chance with these run counts. Not confirmed is not refuted."
+    )
 
 
 def format_claims(found: Sequence[Claim]) -> str:
     """The claims as text: per claim the paper's words, the test, the verdict, then each comparison."""
     if not found:
-        return ("Claims of the paper: none can be tested on these runs (they need gated and another agent on "
-                "Mountain Car or Lunar Lander, or baseline and forward_model or gated on Half Cheetah).")
-    lines = ["Claims of the paper, tested on these runs",
-             "(one-sided tests; p: the larger of Welch's t-test and a permutation test, Holm-corrected "
-             "over the claim's comparisons)"]
+        return (
+            "Claims of the paper: none can be tested on these runs (they need gated and another agent on "
+            "Mountain Car or Lunar Lander, or baseline and forward_model or gated on Half Cheetah)."
+        )
+    lines = [
+        "Claims of the paper, tested on these runs",
+        "(one-sided tests; p: the larger of Welch's t-test and a permutation test, Holm-corrected "
+        "over the claim's comparisons)",
+    ]
     for c in found:
-        per_run = (f"the episodes within the first {c.steps:,} training steps, at least {c.episodes} per run"
-                   if c.steps is not None else f"{c.episodes} episodes per run")
-        lines += ["", f"{c.name}  [{c.environment}, {per_run}]",
-                  f"  paper:   {c.statement}", f"  test:    {c.test}", f"  verdict: {c.verdict}"]
+        per_run = (
+            f"the episodes within the first {c.steps:,} training steps, at least {c.episodes} per run"
+            if c.steps is not None
+            else f"{c.episodes} episodes per run"
+        )
+        lines += [
+            "",
+            f"{c.name}  [{c.environment}, {per_run}]",
+            f"  paper:   {c.statement}",
+            f"  test:    {c.test}",
+            f"  verdict: {c.verdict}",
+        ]
         for k in c.comparisons:
-            head = f"    {k.subject} vs {k.other:14s} runs {k.n_subject} vs {k.n_other}   " \
-                   f"means {k.mean_subject:.2f} vs {k.mean_other:.2f} (difference {k.difference:+.2f})"
+            head = (
+                f"    {k.subject} vs {k.other:14s} runs {k.n_subject} vs {k.n_other}   "
+                f"means {k.mean_subject:.2f} vs {k.mean_other:.2f} (difference {k.difference:+.2f})"
+            )
             lines.append(head)
             if k.welch is not None and k.permutation is not None:
                 kind = "exact" if k.permutation.exact else "Monte Carlo"
-                lines.append(f"      Welch t = {k.welch.statistic:.2f} (df {k.welch.df:.1f}), p = {k.welch.p_value:.3g}, "
-                             f"Holm {k.p_welch:.3g};  permutation ({kind}, {k.permutation.arrangements} splits) "
-                             f"p = {k.permutation.p_value:.3g}, Holm {k.p_permutation:.3g}")
+                lines.append(
+                    f"      Welch t = {k.welch.statistic:.2f} (df {k.welch.df:.1f}), p = {k.welch.p_value:.3g}, "
+                    f"Holm {k.p_welch:.3g};  permutation ({kind}, {k.permutation.arrangements} splits) "
+                    f"p = {k.permutation.p_value:.3g}, Holm {k.p_permutation:.3g}"
+                )
             lines.append(f"      → {k.verdict}")
     return "\n".join(lines)

@@ -45,8 +45,10 @@ def successes(run: RunRecords) -> np.ndarray:
     """
     env = run.config.env
     if env not in TIME_LIMITS:
-        raise ValueError(f"{run_name(run.config)}: {env} has no goal to reach; the exploration endpoint is defined for "
-                         f"{', '.join(TIME_LIMITS)}")
+        raise ValueError(
+            f"{run_name(run.config)}: {env} has no goal to reach; the exploration endpoint is defined for "
+            f"{', '.join(TIME_LIMITS)}"
+        )
     if "test_length" not in run.records or "test_return" not in run.records:
         raise ValueError(f"{run_name(run.config)}: no test_length/test_return records")
     if env == "mountaincar":
@@ -89,8 +91,9 @@ def _first_successes(runs: Sequence[RunRecords]) -> list[int | None]:
 
 def _censored(runs: Sequence[RunRecords], found: Sequence[int | None]) -> stats.CensoredData:
     """First successes as censored data: a run without one is right-censored at its number of episodes."""
-    return stats.CensoredData(uncensored=[f for f in found if f is not None],
-                              right=[r.episodes for r, f in zip(runs, found) if f is None])
+    return stats.CensoredData(
+        uncensored=[f for f in found if f is not None], right=[r.episodes for r, f in zip(runs, found) if f is None]
+    )
 
 
 def first_success_curve(runs: Sequence[RunRecords]) -> tuple[np.ndarray, np.ndarray]:
@@ -130,5 +133,6 @@ def compare_first_success(a: Sequence[RunRecords], b: Sequence[RunRecords]) -> E
     sa, sb = (sum(f is not None for f in found) for found in (found_a, found_b))
     # "greater": a's rate of first successes (scipy's failure rate) is the greater, so a succeeds sooner.
     logrank = stats.logrank(_censored(a, found_a), _censored(b, found_b), alternative="greater")
-    return EndpointComparison((sa, sb), (len(a), len(b)), _fisher_greater(sa, len(a), sb, len(b)),
-                              float(logrank.pvalue))
+    return EndpointComparison(
+        (sa, sb), (len(a), len(b)), _fisher_greater(sa, len(a), sb, len(b)), float(logrank.pvalue)
+    )

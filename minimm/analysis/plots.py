@@ -54,8 +54,10 @@ def plot_curves(runs: Sequence[RunRecords], ax: Axes | None = None, smoothing: f
     if not envs:
         raise ValueError("no run with episodes to plot")
     if len(envs) > 1:
-        raise ValueError(f"plot_curves draws one environment, got runs of {', '.join(envs)}; "
-                         "use plot_experiment for one panel per environment")
+        raise ValueError(
+            f"plot_curves draws one environment, got runs of {', '.join(envs)}; "
+            "use plot_experiment for one panel per environment"
+        )
     if ax is None:
         import matplotlib.pyplot as plt  # only here: a caller that passes ax never touches pyplot
 
@@ -77,8 +79,14 @@ def plot_curves(runs: Sequence[RunRecords], ax: Axes | None = None, smoothing: f
     return ax
 
 
-def plot_each_run(runs: Sequence[RunRecords], axes: Sequence[Axes], agents: Sequence[str] = AGENT_KINDS,
-                  mark_episode: int | None = None, target: float | None = None, smoothing: float = 0.01) -> None:
+def plot_each_run(
+    runs: Sequence[RunRecords],
+    axes: Sequence[Axes],
+    agents: Sequence[str] = AGENT_KINDS,
+    mark_episode: int | None = None,
+    target: float | None = None,
+    smoothing: float = 0.01,
+) -> None:
     """Fig. 3 run by run: one panel per agent of ``agents`` (in that order, on ``axes``), each of its runs'
     test returns smoothed as :func:`plot_curves` smooths them, so that runs that split into groups show.
 
@@ -89,8 +97,13 @@ def plot_each_run(runs: Sequence[RunRecords], axes: Sequence[Axes], agents: Sequ
     for ax, agent in zip(axes, agents):
         for run in runs:
             if run.config.agent == agent and run.episodes:
-                ax.plot(np.arange(1, run.episodes + 1), smooth(run.records["test_return"], alpha=smoothing),
-                        color=AGENT_COLORS.get(agent), lw=0.8, alpha=0.7)
+                ax.plot(
+                    np.arange(1, run.episodes + 1),
+                    smooth(run.records["test_return"], alpha=smoothing),
+                    color=AGENT_COLORS.get(agent),
+                    lw=0.8,
+                    alpha=0.7,
+                )
         if mark_episode is not None:
             ax.axvline(mark_episode, color="k", lw=0.6, ls=":")
         if target is not None:
@@ -115,17 +128,38 @@ def plot_scores(runs: Sequence[RunRecords], ax: Axes | None = None, budget: str 
     for k, kind in enumerate(kinds):
         scores = np.array([run_score(r, used(r)) for r in runs if r.config.agent == kind and r.episodes])
         s, color = stats[(env, kind)], AGENT_COLORS.get(kind)
-        ax.scatter(k - 0.15 + np.linspace(-0.07, 0.07, len(scores)), scores, s=14, color=color, alpha=0.5,
-                   label="ours: one run" if k == 0 else None)
+        ax.scatter(
+            k - 0.15 + np.linspace(-0.07, 0.07, len(scores)),
+            scores,
+            s=14,
+            color=color,
+            alpha=0.5,
+            label="ours: one run" if k == 0 else None,
+        )
         if np.isnan(s["ci_low"]):
             ax.plot(k - 0.15, s["mean"], "o", color=color)
         else:
-            ax.errorbar(k - 0.15, s["mean"], yerr=[[s["mean"] - s["ci_low"]], [s["ci_high"] - s["mean"]]], fmt="o",
-                        color=color, capsize=4, label="ours: mean, 95 % bootstrap CI" if k == 0 else None)
+            ax.errorbar(
+                k - 0.15,
+                s["mean"],
+                yerr=[[s["mean"] - s["ci_low"]], [s["ci_high"] - s["mean"]]],
+                fmt="o",
+                color=color,
+                capsize=4,
+                label="ours: mean, 95 % bootstrap CI" if k == 0 else None,
+            )
         paper = PAPER_TABLE_II.get(env, {}).get(kind)
         if paper is not None:
-            ax.errorbar(k + 0.2, paper[0], yerr=paper[1], fmt="s", color="k", mfc="white", capsize=4,
-                        label="paper: mean ± std" if k == 0 else None)
+            ax.errorbar(
+                k + 0.2,
+                paper[0],
+                yerr=paper[1],
+                fmt="s",
+                color="k",
+                mfc="white",
+                capsize=4,
+                label="paper: mean ± std" if k == 0 else None,
+            )
     ax.set_xticks(range(len(kinds)), [AGENT_LABELS.get(k, k) for k in kinds])
     first = stats[(env, kinds[0])]
     if budget == "steps":
@@ -180,9 +214,14 @@ def plot_experiment(directory: Path | str, out_path: Path | str, smoothing: floa
     return out
 
 
-def plot_ablation(runs: Sequence[RunRecords], ablation: Sequence[RunRecords], axes: Sequence[Axes],
-                  kinds: Sequence[str] = ("meta_critic", "gated"), label: str = "replication",
-                  ablation_label: str = "ablation") -> None:
+def plot_ablation(
+    runs: Sequence[RunRecords],
+    ablation: Sequence[RunRecords],
+    axes: Sequence[Axes],
+    kinds: Sequence[str] = ("meta_critic", "gated"),
+    label: str = "replication",
+    ablation_label: str = "ablation",
+) -> None:
     """Two versions of the same agents side by side (chapters 8 and 9): on ``axes[0]`` each kind's mean
     smoothed test return, on ``axes[1]`` its mean intrinsic reward per training step (smoothed, log axis of
     episodes), solid for ``runs``, dashed for ``ablation``, each over the episodes all its runs have."""
@@ -194,13 +233,19 @@ def plot_ablation(runs: Sequence[RunRecords], ablation: Sequence[RunRecords], ax
             n = min(r.episodes for r in members)
             episodes = np.arange(1, n + 1)
             curve = np.mean([smooth(r.records["test_return"][:n]) for r in members], axis=0)
-            per_step = np.mean([np.asarray(r.records["intrinsic_return"][:n]) / np.asarray(r.records["train_length"][:n])
-                                for r in members], axis=0)
+            per_step = np.mean(
+                [
+                    np.asarray(r.records["intrinsic_return"][:n]) / np.asarray(r.records["train_length"][:n])
+                    for r in members
+                ],
+                axis=0,
+            )
             color = AGENT_COLORS.get(kind)
             axes[0].plot(episodes, curve, style, color=color, label=f"{AGENT_LABELS.get(kind, kind)}, {name}")
             axes[1].plot(episodes, smooth(per_step, 0.05), style, color=color)
     axes[0].set(xlabel="episode", ylabel="smoothed test return (mean over runs)", title="learning curves")
-    axes[1].set(xlabel="episode", ylabel="intrinsic reward per step (smoothed)", title="what the signal paid",
-                xscale="log")
+    axes[1].set(
+        xlabel="episode", ylabel="intrinsic reward per step (smoothed)", title="what the signal paid", xscale="log"
+    )
     if axes[0].lines:
         axes[0].legend(fontsize=8)

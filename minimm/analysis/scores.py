@@ -119,9 +119,12 @@ def equal_budget(runs: Sequence[RunRecords], budget: str = "episodes") -> Callab
         def within(run: RunRecords) -> int:
             n = episodes_within(run, steps[run.config.env])
             if n == 0:
-                raise ValueError(f"run {_label(run)} has no episode that ended within the first "
-                                 f"{steps[run.config.env]} training steps")
+                raise ValueError(
+                    f"run {_label(run)} has no episode that ended within the first "
+                    f"{steps[run.config.env]} training steps"
+                )
             return n
+
         return within
     raise ValueError(f"unknown budget {budget!r}: expected one of {', '.join(BUDGETS)}")
 
@@ -130,8 +133,9 @@ def _label(run: RunRecords) -> str:
     return f"{run.config.env} {run.config.agent} seed {run.config.seed}"
 
 
-def table(runs: Sequence[RunRecords], confidence: float = 0.95, seed: int = 0,
-          budget: str = "episodes") -> dict[tuple[str, str], dict[str, float]]:
+def table(
+    runs: Sequence[RunRecords], confidence: float = 0.95, seed: int = 0, budget: str = "episodes"
+) -> dict[tuple[str, str], dict[str, float]]:
     """Table II per (environment, agent).
 
     Every run is scored (:func:`run_score`) on the same budget (:func:`equal_budget`): by default the
@@ -180,8 +184,10 @@ def format_table(runs: Sequence[RunRecords], budget: str = "episodes") -> str:
     for r in runs:
         if r.episodes:
             n = used(r)
-            lines.append(f"{r.config.env:12s} {r.config.agent:14s} seed {r.config.seed:<4d} {r.episodes:8d}   "
-                         f"{run_score(r, n):10.2f}   (N = {n})")
+            lines.append(
+                f"{r.config.env:12s} {r.config.agent:14s} seed {r.config.seed:<4d} {r.episodes:8d}   "
+                f"{run_score(r, n):10.2f}   (N = {n})"
+            )
     lines.append("")
     lines.append("environment  agent           runs  N episodes ours (mean ± std)    95 % CI of the mean    paper")
     for (env, agent), s in table(runs, budget=budget).items():
@@ -190,14 +196,20 @@ def format_table(runs: Sequence[RunRecords], budget: str = "episodes") -> str:
         std = "n/a" if np.isnan(s["std"]) else f"{s['std']:.1f}"
         ci = "n/a" if np.isnan(s["ci_low"]) else f"[{s['ci_low']:.1f}, {s['ci_high']:.1f}]"
         n_text = f"{s['episodes']}" if s["episodes"] == s["episodes_max"] else f"{s['episodes']}-{s['episodes_max']}"
-        lines.append(f"{env:12s} {agent:14s} {s['runs']:4d}  {n_text:>8s}   "
-                     f"{s['mean']:8.1f} ± {std:<8s}  {ci:<21s}  {paper_text}")
-    lines.append("(95 % CI: percentile bootstrap of the mean of the run scores, 10,000 resamples; with as few "
-                 "as 5 runs a percentile bootstrap covers nearer 85 % than 95 %)")
+        lines.append(
+            f"{env:12s} {agent:14s} {s['runs']:4d}  {n_text:>8s}   "
+            f"{s['mean']:8.1f} ± {std:<8s}  {ci:<21s}  {paper_text}"
+        )
+    lines.append(
+        "(95 % CI: percentile bootstrap of the mean of the run scores, 10,000 resamples; with as few "
+        "as 5 runs a percentile bootstrap covers nearer 85 % than 95 %)"
+    )
     return "\n".join(lines)
 
 
-def curves(runs: Sequence[RunRecords], smoothing: float = 0.01) -> dict[tuple[str, str], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+def curves(
+    runs: Sequence[RunRecords], smoothing: float = 0.01
+) -> dict[tuple[str, str], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
     """Learning curves as in Fig. 3: smoothed test returns, averaged over runs.
 
     Each run's test returns are smoothed with the paper's ``r̃_t = 0.99 r̃_{t−1} + 0.01 r_t``, ``r̃_0 = 0``
@@ -263,11 +275,12 @@ def instability(returns: Sequence[float] | np.ndarray, fraction: float = 0.5, de
     if not 0.0 < fraction <= 1.0:
         raise ValueError(f"fraction must be in (0, 1], got {fraction}")
     r = np.asarray(returns, dtype=float)
-    tail = r[int(len(r) * (1.0 - fraction)):]
+    tail = r[int(len(r) * (1.0 - fraction)) :]
     needed = 3 if detrend else 2
     if len(tail) < needed:
-        raise ValueError(f"instability needs at least {needed} episodes in the measured part, got {len(tail)} "
-                         f"of {len(r)} episodes")
+        raise ValueError(
+            f"instability needs at least {needed} episodes in the measured part, got {len(tail)} of {len(r)} episodes"
+        )
     if detrend:
         x = np.arange(len(tail), dtype=float)
         slope, intercept = np.polyfit(x, tail, 1)

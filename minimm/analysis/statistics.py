@@ -57,8 +57,9 @@ def _check_alternative(alternative: str) -> None:
         raise ValueError(f"alternative must be one of {_ALTERNATIVES}, got {alternative!r}")
 
 
-def welch_t_test(a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray,
-                 alternative: Alternative = "greater") -> TTestResult:
+def welch_t_test(
+    a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray, alternative: Alternative = "greater"
+) -> TTestResult:
     """Welch's unequal-variance t-test of ``mean(a)`` against ``mean(b)``.
 
     ``t = (ā − b̄) / sqrt(s_a²/n_a + s_b²/n_b)`` with sample variances (ddof = 1), and the
@@ -108,9 +109,14 @@ def welch_t_test(a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarra
     return TTestResult(float(t), float(df), p)
 
 
-def permutation_test(a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray,
-                     alternative: Alternative = "greater", max_exact: int = 20_000,
-                     resamples: int = 20_000, seed: int = 0) -> PermutationResult:
+def permutation_test(
+    a: Sequence[float] | np.ndarray,
+    b: Sequence[float] | np.ndarray,
+    alternative: Alternative = "greater",
+    max_exact: int = 20_000,
+    resamples: int = 20_000,
+    seed: int = 0,
+) -> PermutationResult:
     """Permutation test on the difference of means ``mean(a) − mean(b)``.
 
     Under the null hypothesis that both samples come from one distribution, every split of the pooled
@@ -180,8 +186,9 @@ def permutation_test(a: Sequence[float] | np.ndarray, b: Sequence[float] | np.nd
     return PermutationResult(observed, (1 + hits) / (1 + resamples), False, resamples)
 
 
-def bootstrap_ci(scores: Sequence[float] | np.ndarray, confidence: float = 0.95, resamples: int = 10_000,
-                 seed: int = 0) -> tuple[float, float]:
+def bootstrap_ci(
+    scores: Sequence[float] | np.ndarray, confidence: float = 0.95, resamples: int = 10_000, seed: int = 0
+) -> tuple[float, float]:
     """Percentile bootstrap confidence interval of the mean of ``scores``.
 
     Draw ``resamples`` samples of ``len(scores)`` values with replacement, take each one's mean, and
@@ -263,8 +270,9 @@ def welch_against_summary(scores: Sequence[float] | np.ndarray, mean: float, std
     return float(ttest_ind_from_stats(x.mean(), x.std(ddof=1), len(x), mean, std, n, equal_var=False).pvalue)
 
 
-def detectable_difference(a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray, alpha: float = 0.05,
-                          power: float = 0.8) -> float:
+def detectable_difference(
+    a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray, alpha: float = 0.05, power: float = 0.8
+) -> float:
     """The smallest difference of means a one-sided test at level ``alpha`` detects with probability
     ``power``, for samples as spread as ``a`` and ``b``: ``(z_{1-α} + z_{power}) · sqrt(s_a²/n_a + s_b²/n_b)``.
 

@@ -90,14 +90,23 @@ class NextActions:
     version: int
 
 
-def cached_greedy(cache: NextActions | None, actor: Params, obs: np.ndarray, idx: np.ndarray,
-                  compute: Callable[[Params, np.ndarray, np.ndarray], np.ndarray]) -> np.ndarray:
+def cached_greedy(
+    cache: NextActions | None,
+    actor: Params,
+    obs: np.ndarray,
+    idx: np.ndarray,
+    compute: Callable[[Params, np.ndarray, np.ndarray], np.ndarray],
+) -> np.ndarray:
     """Greedy actions of ``actor`` for the agents ``idx`` in states ``obs``: from ``cache`` where an agent's
     state is the one its last update ended in and the actor is unchanged, else by ``compute(actor, obs, idx)``.
     Introduced in chapter 6.
     """
-    if (cache is None or cache.actor is not actor or actor._version != cache.version
-            or obs.shape != (len(idx),) + cache.obs.shape[1:]):
+    if (
+        cache is None
+        or cache.actor is not actor
+        or actor._version != cache.version
+        or obs.shape != (len(idx),) + cache.obs.shape[1:]
+    ):
         return compute(actor, obs, idx)
     pos = cache.position[idx]
     hit = pos >= 0
@@ -121,8 +130,15 @@ class FastUpdate:
     does: eager only, to test that the host's give the same numbers.
     """
 
-    def __init__(self, settings: UpdateSettings, buffer: ReplayBuffer, motivation_buffer: ReplayBuffer,
-                 optimised: Sequence[str], compile: bool, host_factors: bool = True) -> None:
+    def __init__(
+        self,
+        settings: UpdateSettings,
+        buffer: ReplayBuffer,
+        motivation_buffer: ReplayBuffer,
+        optimised: Sequence[str],
+        compile: bool,
+        host_factors: bool = True,
+    ) -> None:
         if compile and not host_factors:
             raise ValueError("the compiled update needs the Adam factors from the host (host_factors=True)")
         self.settings, self.buffer, self.motivation_buffer = settings, buffer, motivation_buffer
@@ -137,13 +153,25 @@ class FastUpdate:
     def _act(self, actor: Params, obs: Tensor) -> Tensor:
         return mlp_forward(actor, self.settings.specs["actor"], obs)
 
-    def _step(self, nets: dict[str, Params], opt: dict[str, AdamState], rows: Tensor, data: Tensor,
-              replay_rows: dict[str, Tensor] | None, replay_data: Tensor, current: Batch, kind_codes: Tensor,
-              ddpg_mask: Tensor, motivation_mask: Tensor, adam: AdamFactors | None,
-              ) -> tuple[dict[str, Params], dict[str, AdamState], dict[str, Tensor]]:
+    def _step(
+        self,
+        nets: dict[str, Params],
+        opt: dict[str, AdamState],
+        rows: Tensor,
+        data: Tensor,
+        replay_rows: dict[str, Tensor] | None,
+        replay_data: Tensor,
+        current: Batch,
+        kind_codes: Tensor,
+        ddpg_mask: Tensor,
+        motivation_mask: Tensor,
+        adam: AdamFactors | None,
+    ) -> tuple[dict[str, Params], dict[str, AdamState], dict[str, Tensor]]:
         factors: dict[str, AdamFactors] = {}
         if adam is not None:
-            factors = {name: AdamFactors(adam.step_size[k], adam.bias2_sqrt[k]) for k, name in enumerate(self.optimised)}
+            factors = {
+                name: AdamFactors(adam.step_size[k], adam.bias2_sqrt[k]) for k, name in enumerate(self.optimised)
+            }
         batch = self.buffer.gather(data, rows)
         replay = None
         if replay_rows is not None:
@@ -154,12 +182,30 @@ class FastUpdate:
         info["next_action"] = mlp_forward(nets["actor"], self.settings.specs["actor"], current["next_obs"])[:, 0]
         return nets, opt, info
 
-    def __call__(self, nets: dict[str, Params], opt: dict[str, AdamState], rows: Tensor,
-                 replay_rows: dict[str, Tensor] | None, current: Batch, kind_codes: Tensor, ddpg_mask: np.ndarray,
-                 motivation_mask: np.ndarray, adam: AdamFactors | None,
-                 ) -> tuple[dict[str, Params], dict[str, AdamState], dict[str, Tensor]]:
+    def __call__(
+        self,
+        nets: dict[str, Params],
+        opt: dict[str, AdamState],
+        rows: Tensor,
+        replay_rows: dict[str, Tensor] | None,
+        current: Batch,
+        kind_codes: Tensor,
+        ddpg_mask: np.ndarray,
+        motivation_mask: np.ndarray,
+        adam: AdamFactors | None,
+    ) -> tuple[dict[str, Params], dict[str, AdamState], dict[str, Tensor]]:
         """One update of the population; ``adam`` holds the Adam factors, one row per optimised network."""
         with flush_subnormals():
-            return self._step_fn(nets, opt, rows, self.buffer.data, replay_rows, self.motivation_buffer.data,
-                                 current, kind_codes, torch.from_numpy(ddpg_mask), torch.from_numpy(motivation_mask),
-                                 adam if self.host_factors else None)
+            return self._step_fn(
+                nets,
+                opt,
+                rows,
+                self.buffer.data,
+                replay_rows,
+                self.motivation_buffer.data,
+                current,
+                kind_codes,
+                torch.from_numpy(ddpg_mask),
+                torch.from_numpy(motivation_mask),
+                adam if self.host_factors else None,
+            )

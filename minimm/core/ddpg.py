@@ -41,8 +41,13 @@ def q_value(critic: Params, spec: MLPSpec, obs: Tensor, action: Tensor) -> Tenso
 
 
 def critic_target(
-    actor_target: Params, critic_target_params: Params, actor_spec: MLPSpec, critic_spec: MLPSpec,
-    batch: Batch, intrinsic: Tensor | float, gamma: float,
+    actor_target: Params,
+    critic_target_params: Params,
+    actor_spec: MLPSpec,
+    critic_spec: MLPSpec,
+    batch: Batch,
+    intrinsic: Tensor | float,
+    gamma: float,
 ) -> Tensor:
     """``y = r + r_i + γ (1 - done) Q'(s', μ'(s'))``, shape ``[P, B]``, without gradient. Introduced in chapter 2."""
     with torch.no_grad():
@@ -69,8 +74,14 @@ def actor_loss(actor: Params, actor_spec: MLPSpec, critic: Params, critic_spec: 
 
 
 def ddpg_update(
-    nets: dict[str, Params], opt: dict[str, AdamState], specs: dict[str, MLPSpec], batch: Batch,
-    intrinsic: Tensor | float, mask: Tensor, settings: DDPGSettings, step: OptimiserStep | None = None,
+    nets: dict[str, Params],
+    opt: dict[str, AdamState],
+    specs: dict[str, MLPSpec],
+    batch: Batch,
+    intrinsic: Tensor | float,
+    mask: Tensor,
+    settings: DDPGSettings,
+    step: OptimiserStep | None = None,
 ) -> tuple[dict[str, Params], dict[str, AdamState], Tensor]:
     """One DDPG update (steps 1-4 above) for the agents in ``mask``. Introduced in chapter 2.
 

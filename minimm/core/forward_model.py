@@ -24,7 +24,9 @@ def forward_model_error(params: Params, spec: MLPSpec, obs: Tensor, action: Tens
     return prediction_error(predict_next_state(params, spec, obs, action), next_obs)
 
 
-def forward_model_loss(params: Params, spec: MLPSpec, obs: Tensor, action: Tensor, next_obs: Tensor) -> tuple[Tensor, Tensor]:
+def forward_model_loss(
+    params: Params, spec: MLPSpec, obs: Tensor, action: Tensor, next_obs: Tensor
+) -> tuple[Tensor, Tensor]:
     """Mean prediction error over each agent's minibatch, summed over agents. Introduced in chapter 3.
 
     Summing over agents keeps them independent: agent i's gradient is that of its own mean loss. The

@@ -19,7 +19,9 @@ def estimate_error(params: Params, spec: MLPSpec, obs: Tensor, action: Tensor) -
     return mlp_forward(params, spec, torch.cat([obs, action], dim=-1)).squeeze(-1)
 
 
-def meta_critic_loss(params: Params, spec: MLPSpec, obs: Tensor, action: Tensor, error: Tensor) -> tuple[Tensor, Tensor]:
+def meta_critic_loss(
+    params: Params, spec: MLPSpec, obs: Tensor, action: Tensor, error: Tensor
+) -> tuple[Tensor, Tensor]:
     """``(ẽ - e)²`` averaged over each agent's minibatch, summed over agents; ``error`` is detached.
     Introduced in chapter 4.
 

@@ -67,9 +67,18 @@ class MotivationSettings:
         """The settings of a population: shared fields from the first configuration, the learning rates
         per agent."""
         c = configs[0]
-        return cls(c.sigma, c.threshold, c.surprise_floor, c.squash_single, c.eps_fm, c.eps_mc,
-                   tuple(x.lr_fm for x in configs), tuple(x.lr_mc for x in configs), c.negative_estimate,
-                   c.surprise)
+        return cls(
+            c.sigma,
+            c.threshold,
+            c.surprise_floor,
+            c.squash_single,
+            c.eps_fm,
+            c.eps_mc,
+            tuple(x.lr_fm for x in configs),
+            tuple(x.lr_mc for x in configs),
+            c.negative_estimate,
+            c.surprise,
+        )
 
 
 class Signals(NamedTuple):
@@ -105,18 +114,30 @@ class Motivation:
     def networks(cls, obs_dim: int, action_dim: int, config: Config) -> dict[str, tuple[MLPSpec, str | None]]:
         """The modules' networks, in the order their initial weights are drawn, each with the configuration
         field of its Adam learning rate (``None``: never trained). Introduced in chapters 3 and 4."""
-        return {"fm": (forward_model_spec(obs_dim, action_dim, config.fm_hidden), "lr_fm"),
-                "mc": (meta_critic_spec(obs_dim, action_dim, config.mc_hidden), "lr_mc")}
+        return {
+            "fm": (forward_model_spec(obs_dim, action_dim, config.fm_hidden), "lr_fm"),
+            "mc": (meta_critic_spec(obs_dim, action_dim, config.mc_hidden), "lr_mc"),
+        }
 
-    def signals(self, nets: dict[str, Params], specs: dict[str, MLPSpec], obs: Tensor, action: Tensor,
-                next_obs: Tensor) -> Signals:
+    def signals(
+        self, nets: dict[str, Params], specs: dict[str, MLPSpec], obs: Tensor, action: Tensor, next_obs: Tensor
+    ) -> Signals:
         """e and ẽ of the transitions ``obs, action, next_obs`` ``[P, B, …]``. Introduced in chapters 3 and 4."""
-        return Signals(forward_model_error(nets["fm"], specs["fm"], obs, action, next_obs),
-                       estimate_error(nets["mc"], specs["mc"], obs, action))
+        return Signals(
+            forward_model_error(nets["fm"], specs["fm"], obs, action, next_obs),
+            estimate_error(nets["mc"], specs["mc"], obs, action),
+        )
 
-    def learn(self, nets: dict[str, Params], opt: dict[str, AdamState], specs: dict[str, MLPSpec], current: Batch,
-              replay: dict[str, Batch] | None, mask: Tensor, step: OptimiserStep,
-              ) -> tuple[dict[str, Params], dict[str, AdamState], Signals]:
+    def learn(
+        self,
+        nets: dict[str, Params],
+        opt: dict[str, AdamState],
+        specs: dict[str, MLPSpec],
+        current: Batch,
+        replay: dict[str, Batch] | None,
+        mask: Tensor,
+        step: OptimiserStep,
+    ) -> tuple[dict[str, Params], dict[str, AdamState], Signals]:
         """One step of the modules for the agents in ``mask``, each network's by ``step(name, params, grads,
         state, mask)`` (:class:`~minimm.core.optim.OptimiserStep`: the update brings it, fast or plain); returns
         their new networks and Adam states, and the :class:`Signals` of the current transition as the modules
@@ -133,14 +154,18 @@ class Motivation:
             # The transition twice: the mean over two equal samples is the same loss and gradient, and the
             # compiler keeps the weight gradient a matrix product instead of a loop fused with Adam.
             obs, action, next_obs = (current[k].expand(-1, 2, -1) for k in ("obs", "action", "next_obs"))
-            g_fm, error = layerwise_grad(forward_model_loss, has_aux=True)(nets["fm"], specs["fm"], obs, action, next_obs)
+            g_fm, error = layerwise_grad(forward_model_loss, has_aux=True)(
+                nets["fm"], specs["fm"], obs, action, next_obs
+            )
             g_mc, estimate = layerwise_grad(meta_critic_loss, has_aux=True)(nets["mc"], specs["mc"], obs, action, error)
             fm, opt_fm = step("fm", nets["fm"], g_fm, opt["fm"], mask)
             mc, opt_mc = step("mc", nets["mc"], g_mc, opt["mc"], mask)
             return {"fm": fm, "mc": mc}, {"fm": opt_fm, "mc": opt_mc}, Signals(error[:, :1], estimate[:, :1])
         seen = self.signals(nets, specs, current["obs"], current["action"], current["next_obs"])
         b = replay["fm"]
-        g_fm, _ = layerwise_grad(forward_model_loss, has_aux=True)(nets["fm"], specs["fm"], b["obs"], b["action"], b["next_obs"])
+        g_fm, _ = layerwise_grad(forward_model_loss, has_aux=True)(
+            nets["fm"], specs["fm"], b["obs"], b["action"], b["next_obs"]
+        )
         fm, opt_fm = step("fm", nets["fm"], g_fm, opt["fm"], mask)
         b = replay["mc"]
         error = forward_model_error(fm, specs["fm"], b["obs"], b["action"], b["next_obs"]).detach()
@@ -159,8 +184,14 @@ class Motivation:
         s = self.settings
         if s.surprise == "exp":
             return exp_surprise_reward(signals.error, signals.estimate)
-        return surprise_reward(signals.error, signals.estimate, s.sigma, s.threshold, s.floor,  # type: ignore[arg-type]
-                               s.negative_estimate)  # type: ignore[arg-type]
+        return surprise_reward(
+            signals.error,
+            signals.estimate,
+            s.sigma,
+            s.threshold,  # type: ignore[arg-type]
+            s.floor,
+            s.negative_estimate,  # type: ignore[arg-type]
+        )
 
 
 #: Every registered kind by name, in the order of their codes (:data:`KIND_CODES`).
@@ -254,8 +285,9 @@ class PopulationMotivation:
         owner = readers[0] if readers else present[0]
         strangers = [cls.name for cls in readers if _modules_of(cls) != _modules_of(owner)]
         if strangers:
-            raise ValueError(f"kinds {owner.name} and {strangers[0]} read different modules: they cannot "
-                             "share a population")
+            raise ValueError(
+                f"kinds {owner.name} and {strangers[0]} read different modules: they cannot share a population"
+            )
         #: The modules' networks, signals and learning, those of every kind here that reads any.
         self.modules = owner(settings)
         #: Whether the population trains its modules (a population of baselines does not).
@@ -273,8 +305,11 @@ class PopulationMotivation:
 
 def _rewarders(owner: type[Motivation], settings: MotivationSettings) -> list[tuple[int, Motivation]]:
     """Every registered kind that reads ``owner``'s modules, with its code."""
-    return [(KIND_CODES[name], cls(settings)) for name, cls in MOTIVATIONS.items()
-            if cls.reads_modules and _modules_of(cls) == _modules_of(owner)]
+    return [
+        (KIND_CODES[name], cls(settings))
+        for name, cls in MOTIVATIONS.items()
+        if cls.reads_modules and _modules_of(cls) == _modules_of(owner)
+    ]
 
 
 def _select(rewarders: list[tuple[int, Motivation]], kind_codes: Tensor, signals: Signals) -> Tensor:

@@ -93,9 +93,9 @@ def layers(params: Params, spec: MLPSpec) -> dict[str, Tensor]:
     out: dict[str, Tensor] = {}
     offset = 0
     for k, (fan_in, fan_out) in enumerate(spec.layer_shapes()):
-        out[f"w{k}"] = params[:, offset:offset + fan_in * fan_out].view(-1, fan_in, fan_out)
+        out[f"w{k}"] = params[:, offset : offset + fan_in * fan_out].view(-1, fan_in, fan_out)
         offset += fan_in * fan_out
-        out[f"b{k}"] = params[:, offset:offset + fan_out].view(-1, 1, fan_out)
+        out[f"b{k}"] = params[:, offset : offset + fan_out].view(-1, 1, fan_out)
         offset += fan_out
     return out
 
@@ -103,8 +103,10 @@ def layers(params: Params, spec: MLPSpec) -> dict[str, Tensor]:
 def flatten_layers(pieces: Layers, spec: MLPSpec) -> Params:
     """The inverse of :func:`layers`: one flat ``[P, n_params]`` tensor from the six pieces. Introduced in chapter 2."""
     population = pieces["w0"].shape[0]
-    flat = torch.cat([pieces[f"{kind}{k}"].reshape(population, -1)
-                      for k in range(len(spec.layer_shapes())) for kind in ("w", "b")], dim=1)
+    flat = torch.cat(
+        [pieces[f"{kind}{k}"].reshape(population, -1) for k in range(len(spec.layer_shapes())) for kind in ("w", "b")],
+        dim=1,
+    )
     if flat.shape[1] != spec.n_params:
         raise ValueError(f"layers hold {flat.shape[1]} parameters per agent, expected {spec.n_params}")
     return flat
@@ -119,6 +121,7 @@ def layerwise_grad(loss: Callable[..., Any], has_aux: bool = False) -> Callable[
     one masked loop fused with Adam (benchmarks/README.md). The values are the same either way.
     Introduced in chapter 2.
     """
+
     def wrapped(params: Params, spec: MLPSpec, *args: Any) -> Any:
         result = grad(lambda pieces, *rest: loss(pieces, spec, *rest), has_aux=has_aux)(layers(params, spec), *args)
         if has_aux:
@@ -167,7 +170,7 @@ def linear(x: Tensor, w: Tensor, b: Tensor) -> Tensor:
     if fan_in <= POINTWISE_MAX_FAN_IN:
         out = b
         for k in range(fan_in):
-            out = out + x[..., k:k + 1] * w[:, k:k + 1, :]
+            out = out + x[..., k : k + 1] * w[:, k : k + 1, :]
         return out
     return torch.bmm(x, w) + b
 

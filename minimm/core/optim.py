@@ -39,8 +39,12 @@ class AdamFactors(NamedTuple):
     bias2_sqrt: Tensor
 
 
-def adam_factors(steps_after: np.ndarray | Tensor, lr: float | Sequence[float] | np.ndarray, dtype: torch.dtype,
-                 betas: tuple[float, float] = (0.9, 0.999)) -> AdamFactors:
+def adam_factors(
+    steps_after: np.ndarray | Tensor,
+    lr: float | Sequence[float] | np.ndarray,
+    dtype: torch.dtype,
+    betas: tuple[float, float] = (0.9, 0.999),
+) -> AdamFactors:
     """Adam's bias corrections for step counts ``steps_after`` ``[P]``, computed in float64 as
     ``torch.optim.Adam`` computes them (Python floats), then cast to ``dtype``. Any shape works, with
     ``lr`` broadcast against it (several networks at once: ``[N, P]`` counts, ``[N, 1]`` rates).
@@ -62,8 +66,9 @@ def adam_factors(steps_after: np.ndarray | Tensor, lr: float | Sequence[float] |
 
 def adam_init(params: Params) -> AdamState:
     """Zero moments and zero steps for every agent. Introduced in chapter 2."""
-    return AdamState(m=torch.zeros_like(params), v=torch.zeros_like(params),
-                     t=torch.zeros(params.shape[0], dtype=params.dtype))
+    return AdamState(
+        m=torch.zeros_like(params), v=torch.zeros_like(params), t=torch.zeros(params.shape[0], dtype=params.dtype)
+    )
 
 
 def _per_agent(x: Tensor, like: Tensor) -> Tensor:
@@ -102,7 +107,8 @@ def adam_step(
     denom = v.sqrt() / bias2_sqrt + eps
     stepped = params - step_size * (m / denom)
     return torch.where(keep, stepped, params), AdamState(
-        m=torch.where(keep, m, state["m"]), v=torch.where(keep, v, state["v"]), t=t)
+        m=torch.where(keep, m, state["m"]), v=torch.where(keep, v, state["v"]), t=t
+    )
 
 
 def soft_update(target: Params, online: Params, tau: float, mask: Tensor) -> Params:
@@ -118,12 +124,14 @@ class OptimiserStep(Protocol):
     kind's :meth:`~minimm.core.motivations.Motivation.learn`), so that none of them needs to know how the
     step is made fast. Introduced in chapter 6."""
 
-    def __call__(self, name: str, params: Params, grads: Tensor, state: AdamState,
-                 mask: Tensor) -> tuple[Params, AdamState]: ...
+    def __call__(
+        self, name: str, params: Params, grads: Tensor, state: AdamState, mask: Tensor
+    ) -> tuple[Params, AdamState]: ...
 
 
-def adam_stepper(rates: Mapping[str, float | Sequence[float]],
-                 factors: Mapping[str, AdamFactors] | None = None) -> OptimiserStep:
+def adam_stepper(
+    rates: Mapping[str, float | Sequence[float]], factors: Mapping[str, AdamFactors] | None = None
+) -> OptimiserStep:
     """Adam steps (:func:`adam_step`) of networks by name, each at its learning rate ``rates[name]``.
 
     With ``factors``, each network's bias corrections (:func:`adam_factors`): the compiled update passes

@@ -89,8 +89,15 @@ class ReplayBuffer:
         batch["done"] = batch["done"].squeeze(-1)
         return batch
 
-    def add(self, indices: np.ndarray, obs: ArrayLike, action: ArrayLike, reward: ArrayLike, next_obs: ArrayLike,
-            done: ArrayLike) -> None:
+    def add(
+        self,
+        indices: np.ndarray,
+        obs: ArrayLike,
+        action: ArrayLike,
+        reward: ArrayLike,
+        next_obs: ArrayLike,
+        done: ArrayLike,
+    ) -> None:
         """Append one transition for each agent in ``indices`` (row k of each argument is agent indices[k]).
 
         The arguments may be numpy arrays or tensors; they are written through a numpy view of
@@ -115,7 +122,9 @@ class ReplayBuffer:
         drawing = np.flatnonzero(mask)
         if len(drawing):
             if np.any(self.size[drawing] == 0):
-                raise RuntimeError(f"agent(s) {drawing[self.size[drawing] == 0].tolist()} sample from an empty replay buffer")
+                raise RuntimeError(
+                    f"agent(s) {drawing[self.size[drawing] == 0].tolist()} sample from an empty replay buffer"
+                )
             u = stream.draw(drawing, batch_size)
             sizes = self.size[drawing]
             rows[drawing] = distinct_rows(u, sizes) if distinct else (u * sizes[:, None]).astype(np.int64)

@@ -17,7 +17,9 @@ class BlockStream:
     Introduced in chapter 2.
     """
 
-    def __init__(self, generators: Sequence[np.random.Generator], kind: Literal["uniform", "normal"], block: int) -> None:
+    def __init__(
+        self, generators: Sequence[np.random.Generator], kind: Literal["uniform", "normal"], block: int
+    ) -> None:
         if kind not in ("uniform", "normal"):
             raise ValueError(f"kind must be 'uniform' or 'normal', got {kind!r}")
         if block < 1:
@@ -46,7 +48,7 @@ class BlockStream:
                 self._refill(int(i))
             pos = self.pos[idx]
         if len(idx) and (pos == pos[0]).all():  # the usual case: every agent at the same place in its block
-            out = self.buffer[idx, pos[0]:pos[0] + n]
+            out = self.buffer[idx, pos[0] : pos[0] + n]
         else:
             out = self.buffer[idx[:, None], pos[:, None] + np.arange(n)]
         self.pos[idx] = pos + n
@@ -76,8 +78,7 @@ def agent_generators(seed: int) -> dict[str, np.random.Generator]:
 
 
 def environment_seeds(seed: int) -> tuple[int, int]:
-    """Seeds of the agent's training and test environments, derived from its seed. Introduced in chapter 6.
-    """
+    """Seeds of the agent's training and test environments, derived from its seed. Introduced in chapter 6."""
     train = np.random.SeedSequence(seed, spawn_key=(100,)).generate_state(1)[0]
     test = np.random.SeedSequence(seed, spawn_key=(101,)).generate_state(1)[0]
     return int(train), int(test)

@@ -45,16 +45,21 @@ class UpdateSettings:
 class StepData(NamedTuple):
     """The tensors one update reads besides the networks and their Adam states (chapters 2 and 6)."""
 
-    batch: Batch                     # the DDPG minibatch of every agent, [P, B, …]
-    current: Batch                   # each agent's transition of this step, [P, 1, …]
+    batch: Batch  # the DDPG minibatch of every agent, [P, B, …]
+    current: Batch  # each agent's transition of this step, [P, 1, …]
     replay: dict[str, Batch] | None  # the modules' minibatches "fm" and "mc" (replay training), else None
-    kind_codes: Tensor               # [P], minimm.core.motivations.KIND_CODES
-    ddpg_mask: Tensor                # [P] bool: agents whose DDPG learner steps now
-    motivation_mask: Tensor          # [P] bool: agents whose modules step now
+    kind_codes: Tensor  # [P], minimm.core.motivations.KIND_CODES
+    ddpg_mask: Tensor  # [P] bool: agents whose DDPG learner steps now
+    motivation_mask: Tensor  # [P] bool: agents whose modules step now
 
 
-def update(s: UpdateSettings, nets: dict[str, Params], opt: dict[str, AdamState], data: StepData,
-           step: OptimiserStep | None = None) -> tuple[dict[str, Params], dict[str, AdamState], dict[str, Tensor]]:
+def update(
+    s: UpdateSettings,
+    nets: dict[str, Params],
+    opt: dict[str, AdamState],
+    data: StepData,
+    step: OptimiserStep | None = None,
+) -> tuple[dict[str, Params], dict[str, AdamState], dict[str, Tensor]]:
     """One update of every agent (steps 1-3 above). Introduced in chapter 5.
 
     ``step`` makes every optimiser step (:class:`~minimm.core.optim.OptimiserStep`); by default Adam at
@@ -72,12 +77,20 @@ def update(s: UpdateSettings, nets: dict[str, Params], opt: dict[str, AdamState]
         signals = motivation.modules.signals(nets, s.specs, batch["obs"], batch["action"], batch["next_obs"])
         r_i = motivation.reward(data.kind_codes, signals)
     new_nets, new_opt, info["critic_loss"] = ddpg_update(
-        {k: nets[k] for k in DDPG_NETS}, {k: opt[k] for k in DDPG_OPTIMISED}, s.specs, batch, r_i,
-        data.ddpg_mask, s.ddpg, step)
+        {k: nets[k] for k in DDPG_NETS},
+        {k: opt[k] for k in DDPG_OPTIMISED},
+        s.specs,
+        batch,
+        r_i,
+        data.ddpg_mask,
+        s.ddpg,
+        step,
+    )
     if not motivation.trains:
         return {**nets, **new_nets}, {**opt, **new_opt}, info
-    modules, modules_opt, seen = motivation.modules.learn(nets, opt, s.specs, data.current, data.replay,
-                                                          data.motivation_mask, step)
+    modules, modules_opt, seen = motivation.modules.learn(
+        nets, opt, s.specs, data.current, data.replay, data.motivation_mask, step
+    )
     info["intrinsic"] = motivation.reward(data.kind_codes, seen)[:, 0]
     info["error"], info["estimate"] = seen.error[:, 0], seen.estimate[:, 0]
     return {**nets, **new_nets, **modules}, {**opt, **new_opt, **modules_opt}, info

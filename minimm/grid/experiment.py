@@ -29,10 +29,20 @@ def code_revision() -> str | None:
     or None outside a git checkout: ``minimm_version`` alone does not say which code a session ran."""
     package = Path(__file__).resolve().parent
     try:
-        commit = subprocess.run(["git", "-C", str(package), "rev-parse", "--short=12", "HEAD"], capture_output=True,
-                                text=True, timeout=10, check=True).stdout.strip()
-        changes = subprocess.run(["git", "-C", str(package), "status", "--porcelain", "--", "."], capture_output=True,
-                                 text=True, timeout=10, check=True).stdout.strip()
+        commit = subprocess.run(
+            ["git", "-C", str(package), "rev-parse", "--short=12", "HEAD"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout.strip()
+        changes = subprocess.run(
+            ["git", "-C", str(package), "status", "--porcelain", "--", "."],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         return None
     return f"{commit}-dirty" if changes else commit
@@ -46,8 +56,15 @@ def _kind_order(agents: Iterable[str]) -> list[str]:
     return sorted(agents, key=lambda a: (kinds.index(a) if a in kinds else len(kinds), a))
 
 
-def write_experiment(grid: Grid, wall_time: float, steps_per_s: float | None, workers: int,
-                     backend: dict[str, Any] | None = None, code: str | None = None, rounds: int | None = None) -> None:
+def write_experiment(
+    grid: Grid,
+    wall_time: float,
+    steps_per_s: float | None,
+    workers: int,
+    backend: dict[str, Any] | None = None,
+    code: str | None = None,
+    rounds: int | None = None,
+) -> None:
     """Add the ending session (one run of the command) to ``experiment.json``; ``backend`` describes a
     non-local backend (e.g. the Ray cluster), ``rounds`` how many rounds of workers :func:`~minimm.grid.local.replicate`
     started (with regrouping)."""
@@ -60,19 +77,30 @@ def write_experiment(grid: Grid, wall_time: float, steps_per_s: float | None, wo
             raise ResultsError(f"{path}: unreadable experiment file ({err}); it is not overwritten") from err
     first = grid.configs[0].to_dict()
     shared = {k: v for k, v in first.items() if k not in ("agent", "seed")}
-    sessions = previous.get("sessions", []) + [{
-        "finished": time.strftime("%Y-%m-%dT%H:%M:%S"), "wall_time_s": round(wall_time, 1),
-        "agent_steps_per_s": None if steps_per_s is None else round(steps_per_s, 1), "workers": workers,
-        "minimm_version": __version__, "code": code, **({} if rounds is None else {"rounds": rounds}), **(backend or {}),
-    }]
+    sessions = previous.get("sessions", []) + [
+        {
+            "finished": time.strftime("%Y-%m-%dT%H:%M:%S"),
+            "wall_time_s": round(wall_time, 1),
+            "agent_steps_per_s": None if steps_per_s is None else round(steps_per_s, 1),
+            "workers": workers,
+            "minimm_version": __version__,
+            "code": code,
+            **({} if rounds is None else {"rounds": rounds}),
+            **(backend or {}),
+        }
+    ]
     data = {
         "environment": grid.env,
         "minimm_version": __version__,
         "configuration": shared,
         "agents": _kind_order({c.agent for c in grid.configs}),
         "seeds": sorted({c.seed for c in grid.configs}),
-        "machine": {"cores": os.cpu_count(), "platform": platform.platform(), "processor": platform.machine(),
-                    "python": platform.python_version()},
+        "machine": {
+            "cores": os.cpu_count(),
+            "platform": platform.platform(),
+            "processor": platform.machine(),
+            "python": platform.python_version(),
+        },
         "wall_time_s": round(sum(s["wall_time_s"] for s in sessions), 1),
         "sessions": sessions,
     }
@@ -85,17 +113,23 @@ def format_sessions(experiment: dict[str, Any], width: int = 100) -> str:
     has one, wrapped below it. The notes say where a recorded rate is not the code's (pauses, other work)."""
     try:
         machine, sessions = experiment["machine"], experiment["sessions"]
-        lines = [f"experiment.json: minimm {experiment['minimm_version']}, {machine['cores']} cores, "
-                 f"{machine['platform']}, Python {machine['python']}; wall time {experiment['wall_time_s'] / 3600:.2f} h "
-                 f"over {len(sessions)} session(s)"]
+        lines = [
+            f"experiment.json: minimm {experiment['minimm_version']}, {machine['cores']} cores, "
+            f"{machine['platform']}, Python {machine['python']}; wall time {experiment['wall_time_s'] / 3600:.2f} h "
+            f"over {len(sessions)} session(s)"
+        ]
         for s in sessions:
             rate = "n/a" if s["agent_steps_per_s"] is None else f"{s['agent_steps_per_s']:,.0f}"
-            lines.append(f"  session ending {s['finished']}: {s['wall_time_s'] / 60:.0f} min, {s['workers']} "
-                         f"worker(s), {rate} agent-steps/s")
+            lines.append(
+                f"  session ending {s['finished']}: {s['wall_time_s'] / 60:.0f} min, {s['workers']} "
+                f"worker(s), {rate} agent-steps/s"
+            )
             if s.get("note"):
                 lines.append(textwrap.fill(s["note"], width, initial_indent=" " * 6, subsequent_indent=" " * 6))
     except (KeyError, TypeError) as err:
-        raise ResultsError(f"experiment.json lacks or mangles a field ({err!r}): not one minimm replicate wrote") from err
+        raise ResultsError(
+            f"experiment.json lacks or mangles a field ({err!r}): not one minimm replicate wrote"
+        ) from err
     return "\n".join(lines)
 
 
@@ -104,8 +138,13 @@ def latest_measured_session(experiment: dict[str, Any], workers: int | None = No
     the latest entry with a measured rate (a positive ``agent_steps_per_s``), among those with ``workers``
     workers when given; None when there is none. A projection of cost reads its rate here, and its ``note`` says whether that is the code's."""
     try:
-        measured = [s for s in experiment["sessions"] if (s["agent_steps_per_s"] or 0) > 0
-                    and (workers is None or s["workers"] == workers)]
+        measured = [
+            s
+            for s in experiment["sessions"]
+            if (s["agent_steps_per_s"] or 0) > 0 and (workers is None or s["workers"] == workers)
+        ]
     except (KeyError, TypeError) as err:
-        raise ResultsError(f"experiment.json lacks or mangles a field ({err!r}): not one minimm replicate wrote") from err
+        raise ResultsError(
+            f"experiment.json lacks or mangles a field ({err!r}): not one minimm replicate wrote"
+        ) from err
     return measured[-1] if measured else None

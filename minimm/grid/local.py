@@ -57,8 +57,9 @@ def configure_worker_torch() -> None:
     inductor_config.cpp_wrapper = True
 
 
-def _worker(configs: list[Config], out: str, parent: int, stop_at: int = 0,
-            checkpoint_seconds: float | None = None) -> None:
+def _worker(
+    configs: list[Config], out: str, parent: int, stop_at: int = 0, checkpoint_seconds: float | None = None
+) -> None:
     """Train one population until at most ``stop_at`` of its runs are still training (0: to the end).
 
     SIGTERM and SIGINT (Ctrl-C reaches the whole process group) stop it after it has checkpointed every
@@ -86,17 +87,27 @@ def _worker(configs: list[Config], out: str, parent: int, stop_at: int = 0,
         if trainer.training <= stop_at:
             trainer.request_stop()
 
-    with Trainer(configs, out=out, hooks=[*default_hooks(configs), EachEpisode(orphan_check), EachEpisode(round_over)],
-                 checkpoint_seconds=CHECKPOINT_SECONDS if checkpoint_seconds is None else checkpoint_seconds) as trainer:
+    with Trainer(
+        configs,
+        out=out,
+        hooks=[*default_hooks(configs), EachEpisode(orphan_check), EachEpisode(round_over)],
+        checkpoint_seconds=CHECKPOINT_SECONDS if checkpoint_seconds is None else checkpoint_seconds,
+    ) as trainer:
         stop.insert(0, trainer)
         if len(stop) > 1:  # signalled while the trainer was being built
             trainer.request_stop()
         trainer.run()
 
 
-def replicate(grid: Grid, workers: int | None = None, progress: bool = True, poll_s: float = 5.0,
-              regroup_runs: bool = True, checkpoint_seconds: float | None = None,
-              restart_unresumable: bool = False) -> None:
+def replicate(
+    grid: Grid,
+    workers: int | None = None,
+    progress: bool = True,
+    poll_s: float = 5.0,
+    regroup_runs: bool = True,
+    checkpoint_seconds: float | None = None,
+    restart_unresumable: bool = False,
+) -> None:
     """Train every run of ``grid`` that is not finished, ``workers`` populations in parallel.
 
     With ``regroup_runs`` (the default) in rounds whose populations :func:`~minimm.grid.plan.regroup` deals;
@@ -111,8 +122,10 @@ def replicate(grid: Grid, workers: int | None = None, progress: bool = True, pol
         if restart_unresumable:
             moved = store.set_aside_if_unresumable()
             if moved is not None:
-                print(f"{store.records_path.name}: no checkpoint to continue from; starting anew, "
-                      f"the records so far kept in {moved}")
+                print(
+                    f"{store.records_path.name}: no checkpoint to continue from; starting anew, "
+                    f"the records so far kept in {moved}"
+                )
         store.open()
     workers = workers or os.cpu_count() or 1
     groups = regroup(grid, workers) if regroup_runs else populations(grid, workers)
@@ -123,8 +136,11 @@ def replicate(grid: Grid, workers: int | None = None, progress: bool = True, pol
     start = time.perf_counter()
     disk = GridOnDisk(grid.configs, grid.out)
     steps_before = disk.agent_steps()
-    bar = ProgressBar(disk, f"replicate {grid.env} ({len(grid.configs)} runs, {len(groups)} workers)") \
-        if progress else None
+    bar = (
+        ProgressBar(disk, f"replicate {grid.env} ({len(grid.configs)} runs, {len(groups)} workers)")
+        if progress
+        else None
+    )
     # `kill` (SIGTERM) stops the grid like Ctrl-C: workers end, experiment.json records the session.
     previous_handler = signal.signal(signal.SIGTERM, raise_keyboard_interrupt)
     ctx = mp.get_context("spawn")
@@ -136,8 +152,10 @@ def replicate(grid: Grid, workers: int | None = None, progress: bool = True, pol
             done = episodes_on_disk(grid)
             before = sum(done.values())
             stops = [stop_when_training(g, done) if regroup_runs else 0 for g in groups]
-            procs = [ctx.Process(target=_worker, args=(g, str(grid.out), os.getpid(), s, checkpoint_seconds), daemon=True)
-                     for g, s in zip(groups, stops)]
+            procs = [
+                ctx.Process(target=_worker, args=(g, str(grid.out), os.getpid(), s, checkpoint_seconds), daemon=True)
+                for g, s in zip(groups, stops)
+            ]
             for p in procs:
                 p.start()
             most = max(most, len(procs))
@@ -155,10 +173,15 @@ def replicate(grid: Grid, workers: int | None = None, progress: bool = True, pol
                 p.join()
             # A worker stopped before its handler was installed (still starting) ends by the signal, having
             # written nothing: not a failure.
-            failed = [p.exitcode for k, p in enumerate(procs)
-                      if p.exitcode != 0 and not (k in stopped and p.exitcode == -signal.SIGTERM)]
+            failed = [
+                p.exitcode
+                for k, p in enumerate(procs)
+                if p.exitcode != 0 and not (k in stopped and p.exitcode == -signal.SIGTERM)
+            ]
             if failed:
-                raise RuntimeError(f"{len(failed)} worker(s) failed (exit codes {failed}); their runs resume on the next start")
+                raise RuntimeError(
+                    f"{len(failed)} worker(s) failed (exit codes {failed}); their runs resume on the next start"
+                )
             if not regroup_runs:
                 break
             if sum(episodes_on_disk(grid).values()) <= before:
@@ -179,8 +202,14 @@ def replicate(grid: Grid, workers: int | None = None, progress: bool = True, pol
         signal.signal(signal.SIGTERM, previous_handler)
         elapsed = time.perf_counter() - start
         steps = disk.agent_steps() - steps_before
-        write_experiment(grid, elapsed, steps / elapsed if elapsed > 0 else None, most, code=code,
-                         rounds=rounds if regroup_runs else None)
+        write_experiment(
+            grid,
+            elapsed,
+            steps / elapsed if elapsed > 0 else None,
+            most,
+            code=code,
+            rounds=rounds if regroup_runs else None,
+        )
 
 
 def _round_over(disk: GridOnDisk, groups: Sequence[Sequence[Config]], procs: Sequence[Any]) -> bool:

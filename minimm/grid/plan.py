@@ -32,9 +32,16 @@ class Grid:
         return sum(c.episodes for c in self.configs)
 
 
-def make_grid(env: str, runs: int | None = None, episodes: int | None = None, agents: Sequence[str] | None = None,
-              out: Path | str | None = None, seeds: Sequence[int] | None = None, era: str | None = None,
-              **overrides: Any) -> Grid:
+def make_grid(
+    env: str,
+    runs: int | None = None,
+    episodes: int | None = None,
+    agents: Sequence[str] | None = None,
+    out: Path | str | None = None,
+    seeds: Sequence[int] | None = None,
+    era: str | None = None,
+    **overrides: Any,
+) -> Grid:
     """The configurations of the paper's grid for ``env``: each agent with seeds 0..runs-1, or with ``seeds``
     (e.g. more runs of one agent in a folder of their own); with ``era``, the settings of that earlier
     version of the authors' code (:data:`minimm.config.ERAS`)."""
@@ -165,7 +172,9 @@ def regroup(grid: Grid, workers: int) -> list[list[Config]]:
                 groups.extend(dealt)
                 break
         else:  # unreachable for a class dealt by split(): a stacked class always has its passengers
-            raise ResultsError(f"cannot regroup {[run_name(c) for c in runs]}: no finished run of their class to join them")
+            raise ResultsError(
+                f"cannot regroup {[run_name(c) for c in runs]}: no finished run of their class to join them"
+            )
     return groups
 
 

@@ -137,7 +137,13 @@ class ProgressBar:
         from tqdm.auto import tqdm
 
         self.disk, self.start, self.steps_before = disk, time.perf_counter(), disk.agent_steps()
-        self.bar = tqdm(total=sum(c.episodes for c in disk.configs), initial=disk.episodes(), unit="ep", dynamic_ncols=True, desc=desc)
+        self.bar = tqdm(
+            total=sum(c.episodes for c in disk.configs),
+            initial=disk.episodes(),
+            unit="ep",
+            dynamic_ncols=True,
+            desc=desc,
+        )
 
     def refresh(self) -> None:
         progress = self.disk.runs()

@@ -60,13 +60,15 @@ def import_ray() -> Any:
     try:
         import ray
     except ImportError as err:
-        raise RayNotInstalledError(f"the Ray backend needs Ray, which is not installed ({err}); "
-                                   f"install it with: {INSTALL_HINT}") from err
+        raise RayNotInstalledError(
+            f"the Ray backend needs Ray, which is not installed ({err}); install it with: {INSTALL_HINT}"
+        ) from err
     return ray
 
 
-def start_ray(address: str | None = None, num_cpus: int | None = None, temp_dir: str | None = None,
-              attempts: int = 2) -> bool:
+def start_ray(
+    address: str | None = None, num_cpus: int | None = None, temp_dir: str | None = None, attempts: int = 2
+) -> bool:
     """Connect to the cluster at ``address`` (``"auto"``, ``"HOST:PORT"``; ``None`` with ``RAY_ADDRESS``
     set: that one), or else start a private local instance with ``num_cpus`` CPUs (default: all cores)
     that keeps its sockets and logs in ``temp_dir`` (default: Ray's ``/tmp/ray``). Nothing goes to the
@@ -87,8 +89,9 @@ def start_ray(address: str | None = None, num_cpus: int | None = None, temp_dir:
         return True
     for attempt in range(1, attempts + 1):
         try:
-            ray.init(address="local", num_cpus=num_cpus, include_dashboard=False, log_to_driver=False,
-                     _temp_dir=temp_dir)
+            ray.init(
+                address="local", num_cpus=num_cpus, include_dashboard=False, log_to_driver=False, _temp_dir=temp_dir
+            )
             return True
         except Exception as err:  # Ray raises a bare Exception for this timeout
             if "timed out during startup" not in str(err) or attempt == attempts:
@@ -126,18 +129,31 @@ def train_population(configs: list[Config], out: str, marker: str, marker_wait_s
     while not (Path(out) / marker).exists() and time.monotonic() < deadline:
         time.sleep(0.5)
     if not (Path(out) / marker).exists():
-        raise ResultsError(f"{out} on node {platform.node()} is not the driver's results folder: on several "
-                           "nodes, --out must be a path on a filesystem that every node shares")
+        raise ResultsError(
+            f"{out} on node {platform.node()} is not the driver's results folder: on several "
+            "nodes, --out must be a path on a filesystem that every node shares"
+        )
     configure_worker_torch()  # one thread: Ray gave this task one CPU
     start = time.perf_counter()
     with Trainer(configs, out=out) as trainer:
         trainer.run()
-    return {"runs": [run_name(c) for c in configs], "pid": os.getpid(), "node": platform.node(),
-            "agent_steps": trainer.agent_steps, "seconds": round(time.perf_counter() - start, 3)}
+    return {
+        "runs": [run_name(c) for c in configs],
+        "pid": os.getpid(),
+        "node": platform.node(),
+        "agent_steps": trainer.agent_steps,
+        "seconds": round(time.perf_counter() - start, 3),
+    }
 
 
-def replicate_ray(grid: Grid, address: str | None = None, populations: int | None = None, progress: bool = True,
-                  poll_s: float = 5.0, max_retries: int = DEFAULT_MAX_RETRIES) -> list[dict[str, Any]]:
+def replicate_ray(
+    grid: Grid,
+    address: str | None = None,
+    populations: int | None = None,
+    progress: bool = True,
+    poll_s: float = 5.0,
+    max_retries: int = DEFAULT_MAX_RETRIES,
+) -> list[dict[str, Any]]:
     """Train every unfinished run of ``grid`` as Ray tasks, one per population (:func:`plan_populations`),
     and add the session to ``experiment.json`` as :func:`minimm.grid.local.replicate` does.
 
@@ -173,8 +189,9 @@ def replicate_ray(grid: Grid, address: str | None = None, populations: int | Non
     steps_before = disk.agent_steps()
     try:
         if progress:
-            bar = ProgressBar(disk, f"replicate {grid.env} on Ray ({len(grid.configs)} runs, "
-                                          f"{len(groups)} populations, {cpus} CPUs)")
+            bar = ProgressBar(
+                disk, f"replicate {grid.env} on Ray ({len(grid.configs)} runs, {len(groups)} populations, {cpus} CPUs)"
+            )
         marker.write_text(f"written by the minimm replicate driver on {platform.node()}, pid {os.getpid()}\n")
         task = ray.remote(num_cpus=1, max_retries=max_retries)(train_population)
         for k, g in enumerate(groups):
@@ -192,8 +209,9 @@ def replicate_ray(grid: Grid, address: str | None = None, populations: int | Non
             if bar is not None:
                 bar.refresh()
         if failures:
-            raise RuntimeError(f"{len(failures)} population(s) failed; their runs resume on the next start:\n"
-                               + "\n".join(failures))
+            raise RuntimeError(
+                f"{len(failures)} population(s) failed; their runs resume on the next start:\n" + "\n".join(failures)
+            )
     finally:
         for ref in pending:  # stopped early (Ctrl-C, SIGTERM): end the tasks still running
             ray.cancel(ref, force=True)
@@ -204,12 +222,27 @@ def replicate_ray(grid: Grid, address: str | None = None, populations: int | Non
         marker.unlink(missing_ok=True)
         elapsed = time.perf_counter() - start
         steps = disk.agent_steps() - steps_before
-        write_experiment(grid, elapsed, steps / elapsed if elapsed > 0 else None, len(groups),
-                         backend={"backend": "ray", "cluster_cpus": cpus, "cluster_nodes": nodes}, code=code)
+        write_experiment(
+            grid,
+            elapsed,
+            steps / elapsed if elapsed > 0 else None,
+            len(groups),
+            backend={"backend": "ray", "cluster_cpus": cpus, "cluster_nodes": nodes},
+            code=code,
+        )
         if started:
             ray.shutdown()
     return reports
 
 
-__all__ = ["INSTALL_HINT", "DEFAULT_MAX_RETRIES", "RayNotInstalledError", "import_ray", "start_ray", "cluster_cpus",
-           "plan_populations", "train_population", "replicate_ray"]
+__all__ = [
+    "INSTALL_HINT",
+    "DEFAULT_MAX_RETRIES",
+    "RayNotInstalledError",
+    "import_ray",
+    "start_ray",
+    "cluster_cpus",
+    "plan_populations",
+    "train_population",
+    "replicate_ray",
+]

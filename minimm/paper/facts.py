@@ -13,9 +13,24 @@ from typing import NamedTuple
 #: The paper's Table II (average cumulative reward per episode), mean ± std across runs, or None for an
 #: agent the paper did not run.
 PAPER_TABLE_II: dict[str, dict[str, tuple[float, float] | None]] = {
-    "mountaincar": {"baseline": (56.4, 16.6), "forward_model": (64.4, 12.3), "meta_critic": (68.8, 11.5), "gated": (82.9, 6.2)},
-    "lunarlander": {"baseline": (70.5, 50.8), "forward_model": (54.8, 63.8), "meta_critic": (79.5, 76.9), "gated": (130.8, 21.7)},
-    "halfcheetah": {"baseline": (782.6, 174.2), "forward_model": (523.6, 133.3), "meta_critic": None, "gated": (485.3, 178.3)},
+    "mountaincar": {
+        "baseline": (56.4, 16.6),
+        "forward_model": (64.4, 12.3),
+        "meta_critic": (68.8, 11.5),
+        "gated": (82.9, 6.2),
+    },
+    "lunarlander": {
+        "baseline": (70.5, 50.8),
+        "forward_model": (54.8, 63.8),
+        "meta_critic": (79.5, 76.9),
+        "gated": (130.8, 21.7),
+    },
+    "halfcheetah": {
+        "baseline": (782.6, 174.2),
+        "forward_model": (523.6, 133.3),
+        "meta_critic": None,
+        "gated": (485.3, 178.3),
+    },
 }
 
 #: Runs per agent in the paper (Table II).
@@ -34,13 +49,23 @@ PAPER_AGENTS: dict[str, tuple[str, ...]] = {
 
 #: The forward model's and meta-critic's learning rates (lr_fm, lr_mc) the paper's text gives.
 PAPER_TEXT_RATES: dict[str, tuple[float, float]] = {
-    "mountaincar": (1e-4, 2e-4), "lunarlander": (1e-4, 2e-4), "halfcheetah": (1e-3, 2e-3),
+    "mountaincar": (1e-4, 2e-4),
+    "lunarlander": (1e-4, 2e-4),
+    "halfcheetah": (1e-3, 2e-3),
 }
 
 #: The paper's names of the environments (Fig. 3 panel titles) and of the agents (Table I).
-ENV_TITLES: dict[str, str] = {"mountaincar": "Mountain car", "lunarlander": "Lunar lander", "halfcheetah": "Half cheetah"}
-AGENT_LABELS: dict[str, str] = {"baseline": "baseline", "forward_model": "forward model",
-                                "meta_critic": "meta-critic", "gated": "meta-critic gated"}
+ENV_TITLES: dict[str, str] = {
+    "mountaincar": "Mountain car",
+    "lunarlander": "Lunar lander",
+    "halfcheetah": "Half cheetah",
+}
+AGENT_LABELS: dict[str, str] = {
+    "baseline": "baseline",
+    "forward_model": "forward model",
+    "meta_critic": "meta-critic",
+    "gated": "meta-critic gated",
+}
 
 
 class PaperClaim(NamedTuple):
@@ -57,16 +82,39 @@ class PaperClaim(NamedTuple):
 
 
 CLAIMS: tuple[PaperClaim, ...] = (
-    PaperClaim("gated best on Mountain Car", "mountaincar", "gated", ("baseline", "forward_model", "meta_critic"),
-               "score", "\"The model with gated meta-critic was the best of all\" (§V, Fig. 3a; Table II: 82.9 "
-               "against at most 68.8)"),
-    PaperClaim("gated best on Lunar Lander", "lunarlander", "gated", ("baseline", "forward_model", "meta_critic"),
-               "score", "\"the most effective was the agent with a gated meta-critic module\" (Fig. 3 caption; "
-               "Table II: 130.8 against at most 79.5)"),
-    PaperClaim("baseline best on Half Cheetah", "halfcheetah", "baseline", ("forward_model", "gated"), "score",
-               "\"the baseline agent outperformed both agents with motivation\" (§V, Fig. 3c; Table II: 782.6 "
-               "against 523.6 and 485.3)"),
-    PaperClaim("motivated agents more stable on Half Cheetah", "halfcheetah", "baseline", ("forward_model", "gated"),
-               "instability", "\"Both agents with motivation modules were more stable\" (Fig. 3 caption; §V adds "
-               "that the gated agent's \"stability was very similar\" to the baseline's)"),
+    PaperClaim(
+        "gated best on Mountain Car",
+        "mountaincar",
+        "gated",
+        ("baseline", "forward_model", "meta_critic"),
+        "score",
+        '"The model with gated meta-critic was the best of all" (§V, Fig. 3a; Table II: 82.9 against at most 68.8)',
+    ),
+    PaperClaim(
+        "gated best on Lunar Lander",
+        "lunarlander",
+        "gated",
+        ("baseline", "forward_model", "meta_critic"),
+        "score",
+        '"the most effective was the agent with a gated meta-critic module" (Fig. 3 caption; '
+        "Table II: 130.8 against at most 79.5)",
+    ),
+    PaperClaim(
+        "baseline best on Half Cheetah",
+        "halfcheetah",
+        "baseline",
+        ("forward_model", "gated"),
+        "score",
+        '"the baseline agent outperformed both agents with motivation" (§V, Fig. 3c; Table II: 782.6 '
+        "against 523.6 and 485.3)",
+    ),
+    PaperClaim(
+        "motivated agents more stable on Half Cheetah",
+        "halfcheetah",
+        "baseline",
+        ("forward_model", "gated"),
+        "instability",
+        '"Both agents with motivation modules were more stable" (Fig. 3 caption; §V adds '
+        "that the gated agent's \"stability was very similar\" to the baseline's)",
+    ),
 )

@@ -94,8 +94,9 @@ def surprise_reward(
     if threshold not in ("exceeds", "within"):
         raise ValueError(f"surprise_reward: threshold must be 'exceeds' or 'within', got {threshold!r}")
     if negative_estimate not in NEGATIVE_ESTIMATE_POLICIES:
-        raise ValueError(f"surprise_reward: negative_estimate must be one of {NEGATIVE_ESTIMATE_POLICIES}, "
-                         f"got {negative_estimate!r}")
+        raise ValueError(
+            f"surprise_reward: negative_estimate must be one of {NEGATIVE_ESTIMATE_POLICIES}, got {negative_estimate!r}"
+        )
     if floor <= 0:
         raise ValueError(f"surprise_reward: floor must be > 0, got {floor}")
     e = torch.as_tensor(error)

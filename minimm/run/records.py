@@ -29,13 +29,13 @@ FORMAT_VERSION = 1
 
 #: The per-episode quantities every run records.
 RECORD_FIELDS: tuple[str, ...] = (
-    "test_return",       # return of the noise-free test episode after this training episode
-    "test_length",       # its number of steps
-    "train_return",      # external return of the training episode
-    "train_length",      # its number of steps
+    "test_return",  # return of the noise-free test episode after this training episode
+    "test_length",  # its number of steps
+    "train_return",  # external return of the training episode
+    "train_length",  # its number of steps
     "intrinsic_return",  # sum of the intrinsic reward over the training episode's transitions
-    "updates",           # DDPG updates made so far
-    "wall_time",         # seconds of training so far (cumulative over resumptions)
+    "updates",  # DDPG updates made so far
+    "wall_time",  # seconds of training so far (cumulative over resumptions)
 )
 
 
@@ -95,11 +95,20 @@ class RunRecords:
             del self.records[k][episodes:]
 
     def to_json(self) -> str:
-        return json.dumps({
-            "format": FORMAT, "format_version": FORMAT_VERSION, "minimm_version": __version__,
-            "run": run_name(self.config), "config": self.config.to_dict(), "episodes": self.episodes,
-            "meta": self.meta, "records": self.records,
-        }, separators=(",", ":"), allow_nan=False)
+        return json.dumps(
+            {
+                "format": FORMAT,
+                "format_version": FORMAT_VERSION,
+                "minimm_version": __version__,
+                "run": run_name(self.config),
+                "config": self.config.to_dict(),
+                "episodes": self.episodes,
+                "meta": self.meta,
+                "records": self.records,
+            },
+            separators=(",", ":"),
+            allow_nan=False,
+        )
 
 
 def check_header(path: Path, header: Any, kind: str, fmt: str, version: int) -> dict[str, Any]:
@@ -109,7 +118,9 @@ def check_header(path: Path, header: Any, kind: str, fmt: str, version: int) -> 
     if not isinstance(header, dict) or header.get("format") != fmt:
         raise ResultsError(f"{path}: not a {kind} (no format field {fmt!r})")
     if header.get("format_version") != version:
-        raise ResultsError(f"{path}: {kind} of format version {header.get('format_version')}, this minimm reads {version}")
+        raise ResultsError(
+            f"{path}: {kind} of format version {header.get('format_version')}, this minimm reads {version}"
+        )
     return header
 
 
@@ -153,5 +164,3 @@ def load_experiment(directory: Path | str) -> list[RunRecords]:
         raise ResultsError(f"{directory}: no such results directory")
     runs = [load_run(p) for p in sorted(directory.glob("*-seed*.json"))]
     return sorted(runs, key=lambda r: (r.config.env, r.config.agent, r.config.seed))
-
-

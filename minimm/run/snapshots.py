@@ -122,11 +122,20 @@ class Snapshots:
         return np.stack(self.values[name])
 
     def to_bytes(self) -> bytes:
-        meta = {"format": FORMAT, "format_version": FORMAT_VERSION, "run": self.run, "agent": self.agent,
-                "seed": self.seed, "every": self.every, "stateset_digest": self.stateset_digest}
-        arrays: dict[str, Any] = {"meta": np.array(json.dumps(meta)),
-                                         "episodes": np.array(self.episodes, dtype=np.int64),
-                                         "test_return": np.array(self.test_return, dtype=np.float64)}
+        meta = {
+            "format": FORMAT,
+            "format_version": FORMAT_VERSION,
+            "run": self.run,
+            "agent": self.agent,
+            "seed": self.seed,
+            "every": self.every,
+            "stateset_digest": self.stateset_digest,
+        }
+        arrays: dict[str, Any] = {
+            "meta": np.array(json.dumps(meta)),
+            "episodes": np.array(self.episodes, dtype=np.int64),
+            "test_return": np.array(self.test_return, dtype=np.float64),
+        }
         if self.episodes:
             arrays.update({k: self.array(k) for k in QUANTITIES})
             arrays["visits"] = self.array("visits").astype(np.int32)
@@ -141,17 +150,22 @@ def load_snapshots(path: Path | str) -> Snapshots:
     arrays, meta = read_npz(path, "minimm snapshot file")
     check_header(path, meta, "minimm snapshot file", FORMAT, FORMAT_VERSION)
     try:
-        snaps = Snapshots(str(meta["run"]), str(meta["agent"]), int(meta["seed"]), int(meta["every"]),
-                          str(meta["stateset_digest"]))
+        snaps = Snapshots(
+            str(meta["run"]), str(meta["agent"]), int(meta["seed"]), int(meta["every"]), str(meta["stateset_digest"])
+        )
         episodes, returns = arrays["episodes"], arrays["test_return"]
         m = len(episodes)
         if returns.shape != (m,) or (m and not np.all(np.diff(episodes) > 0)):
             raise ValueError("episodes and test returns do not match")
         stacked = {k: arrays[k] for k in RECORDED} if m else {}
         n = {v.shape[1] for v in stacked.values() if v.ndim >= 2}
-        if m and (any(len(v) != m for v in stacked.values()) or len(n) != 1
-                  or stacked["action"].ndim != 3 or any(stacked[k].ndim != 2 for k in RECORDED[1:])):
-            raise ValueError(f"arrays of inconsistent shapes {({k: v.shape for k, v in stacked.items()})}")
+        if m and (
+            any(len(v) != m for v in stacked.values())
+            or len(n) != 1
+            or stacked["action"].ndim != 3
+            or any(stacked[k].ndim != 2 for k in RECORDED[1:])
+        ):
+            raise ValueError(f"arrays of inconsistent shapes { ({k: v.shape for k, v in stacked.items()}) }")
         for j in range(m):
             snaps.append(int(episodes[j]), float(returns[j]), {k: v[j] for k, v in stacked.items()})
     except (KeyError, TypeError, ValueError) as err:
@@ -181,21 +195,30 @@ class SnapshotStore:
         expected = list(range(every, episodes + 1, every))
         if not self.path.exists():
             if expected:
-                raise ResultsError(f"{self.path.name} is missing but the run resumes at episode {episodes}, after "
-                                   f"snapshot episodes {expected[0]}..{expected[-1]}; use another output directory "
-                                   "or remove the run's files to start it anew")
+                raise ResultsError(
+                    f"{self.path.name} is missing but the run resumes at episode {episodes}, after "
+                    f"snapshot episodes {expected[0]}..{expected[-1]}; use another output directory "
+                    "or remove the run's files to start it anew"
+                )
             return self.new()
         stored = load_snapshots(self.path)
         mine = self.new()
-        for what, a, b in (("run", stored.run, mine.run), ("snapshot_every", stored.every, mine.every),
-                           ("state set", stored.stateset_digest, mine.stateset_digest)):
+        for what, a, b in (
+            ("run", stored.run, mine.run),
+            ("snapshot_every", stored.every, mine.every),
+            ("state set", stored.stateset_digest, mine.stateset_digest),
+        ):
             if a != b:
-                raise ResultsError(f"{self.path} was made with another {what} ({a!r} in the file, {b!r} asked); "
-                                   "use another output directory or remove the file")
+                raise ResultsError(
+                    f"{self.path} was made with another {what} ({a!r} in the file, {b!r} asked); "
+                    "use another output directory or remove the file"
+                )
         stored.truncate(episodes)
         if stored.episodes != expected:
-            raise ResultsError(f"{self.path} holds snapshots of episodes {stored.episodes[:5]}..., expected "
-                               f"{expected[:5]}... up to episode {episodes}")
+            raise ResultsError(
+                f"{self.path} holds snapshots of episodes {stored.episodes[:5]}..., expected "
+                f"{expected[:5]}... up to episode {episodes}"
+            )
         return stored
 
     def write(self, snapshots: Snapshots) -> None:
@@ -240,8 +263,9 @@ class SnapshotRecorder(TrainerHook):
         return self.visits(i)
 
     # ------------------------------------------------------------------ recording
-    def start(self, configs: Sequence[Config], stateset: StateSet, directory: Path | str | None,
-              episodes: Sequence[int]) -> None:
+    def start(
+        self, configs: Sequence[Config], stateset: StateSet, directory: Path | str | None, episodes: Sequence[int]
+    ) -> None:
         """Begin recording ``configs`` (their ``snapshot_every`` must be > 0) on ``stateset``, into
         ``directory`` (``None``: in memory only), each run resuming after its ``episodes``."""
         from scipy.spatial import cKDTree
@@ -281,8 +305,10 @@ class SnapshotRecorder(TrainerHook):
         """Restore :meth:`visits` from a checkpoint."""
         visits = np.asarray(visits)
         if visits.shape != self._visits[index].shape:
-            raise ResultsError(f"checkpoint of {self.runs[index].run} holds visit counts for {visits.shape} states, "
-                               f"the state set has {len(self.stateset)}")
+            raise ResultsError(
+                f"checkpoint of {self.runs[index].run} holds visit counts for {visits.shape} states, "
+                f"the state set has {len(self.stateset)}"
+            )
         self._visits[index] = visits
 
     def capture(self, agent: PopulationAgent, index: int, episode: int) -> dict[str, np.ndarray] | None:

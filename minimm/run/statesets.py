@@ -79,21 +79,27 @@ class StateSet:
         obs_dim, action_dim = DIMENSIONS[self.env]
         self.states = np.asarray(self.states, dtype=np.float32)
         if self.states.ndim != 2 or self.states.shape[1] != obs_dim or len(self.states) == 0:
-            raise ValueError(f"state set: states have shape {self.states.shape}, expected (n >= 1, {obs_dim}) for {self.env}")
+            raise ValueError(
+                f"state set: states have shape {self.states.shape}, expected (n >= 1, {obs_dim}) for {self.env}"
+            )
         n = len(self.states)
         if (self.actions is None) != (self.next_states is None):
             raise ValueError("state set: actions and next_states must be given together (or both None)")
         if self.actions is None:
             if self.env != "mountaincar":
-                raise ValueError(f"state set: {self.env} has no exact simulator to step a state with the actor's "
-                                 "action; give recorded actions and next_states")
+                raise ValueError(
+                    f"state set: {self.env} has no exact simulator to step a state with the actor's "
+                    "action; give recorded actions and next_states"
+                )
         else:
             self.actions = np.asarray(self.actions, dtype=np.float32)
             self.next_states = np.asarray(self.next_states, dtype=np.float32)
             if self.actions.shape != (n, action_dim):
                 raise ValueError(f"state set: actions have shape {self.actions.shape}, expected ({n}, {action_dim})")
             if self.next_states.shape != (n, obs_dim):
-                raise ValueError(f"state set: next_states have shape {self.next_states.shape}, expected ({n}, {obs_dim})")
+                raise ValueError(
+                    f"state set: next_states have shape {self.next_states.shape}, expected ({n}, {obs_dim})"
+                )
         for name in ("states", "actions", "next_states"):
             value = getattr(self, name)
             if value is not None and not np.isfinite(value).all():
@@ -118,12 +124,19 @@ class StateSet:
         """Raise ValueError unless the set fits an environment with these state and action sizes."""
         if self.states.shape[1] != obs_dim or (self.actions is not None and self.actions.shape[1] != action_dim):
             got = (self.states.shape[1], None if self.actions is None else self.actions.shape[1])
-            raise ValueError(f"state set of {self.env} has (state, action) sizes {got}, the environment "
-                             f"has ({obs_dim}, {action_dim})")
+            raise ValueError(
+                f"state set of {self.env} has (state, action) sizes {got}, the environment "
+                f"has ({obs_dim}, {action_dim})"
+            )
 
     def to_bytes(self) -> bytes:
-        meta = {"format": FORMAT, "format_version": FORMAT_VERSION, "env": self.env, "rule": self.rule,
-                "provenance": self.provenance}
+        meta = {
+            "format": FORMAT,
+            "format_version": FORMAT_VERSION,
+            "env": self.env,
+            "rule": self.rule,
+            "provenance": self.provenance,
+        }
         arrays: dict[str, Any] = {"meta": np.array(json.dumps(meta)), "states": self.states}
         if self.actions is not None and self.next_states is not None:
             arrays.update(actions=self.actions, next_states=self.next_states)
@@ -149,8 +162,13 @@ def load_stateset(path: Path | str) -> StateSet:
     arrays, meta = read_npz(path, "minimm state set")
     check_header(path, meta, "minimm state set", FORMAT, FORMAT_VERSION)
     try:
-        return StateSet(meta["env"], arrays["states"], arrays.get("actions"), arrays.get("next_states"),
-                        dict(meta.get("provenance", {})))
+        return StateSet(
+            meta["env"],
+            arrays["states"],
+            arrays.get("actions"),
+            arrays.get("next_states"),
+            dict(meta.get("provenance", {})),
+        )
     except (KeyError, ValueError) as err:
         raise ResultsError(f"{path}: corrupt state set ({err})") from err
 
@@ -164,8 +182,15 @@ def mountain_car_grid(positions: int = 20, velocities: int = 20) -> StateSet:
     (p_lo, p_hi), (v_lo, v_hi) = MOUNTAIN_CAR_BOUNDS
     p, v = np.meshgrid(np.linspace(p_lo, p_hi, positions), np.linspace(v_lo, v_hi, velocities), indexing="ij")
     states = np.stack([p.ravel(), v.ravel()], axis=1)
-    return StateSet("mountaincar", states, provenance={
-        "rule": "actor-step", "grid": [positions, velocities], "bounds": [list(b) for b in MOUNTAIN_CAR_BOUNDS]})
+    return StateSet(
+        "mountaincar",
+        states,
+        provenance={
+            "rule": "actor-step",
+            "grid": [positions, velocities],
+            "bounds": [list(b) for b in MOUNTAIN_CAR_BOUNDS],
+        },
+    )
 
 
 def mountain_car_next_states(states: np.ndarray, actions: np.ndarray) -> np.ndarray:
@@ -211,8 +236,10 @@ def default_stateset(env: str, directory: Path | str | None) -> StateSet:
         return stateset
     if env != "mountaincar":
         where = f" in {directory}" if directory is not None else ""
-        raise ValueError(f"snapshots of {env} need a state set{where}: make one first with "
-                         f"`minimm stateset {env} --out {directory or 'DIR'}`")
+        raise ValueError(
+            f"snapshots of {env} need a state set{where}: make one first with "
+            f"`minimm stateset {env} --out {directory or 'DIR'}`"
+        )
     stateset = mountain_car_grid()
     if path is not None:
         stateset.save(path)

@@ -66,16 +66,20 @@ class RunStore:
                 checkpoint = self.load_checkpoint()
                 carried = self._records_in_checkpoint(checkpoint)
                 if carried is None:
-                    raise ResultsError(f"{self.checkpoint_path}: checkpoint without its records file "
-                                       f"{self.records_path.name}; remove it to start the run anew")
+                    raise ResultsError(
+                        f"{self.checkpoint_path}: checkpoint without its records file "
+                        f"{self.records_path.name}; remove it to start the run anew"
+                    )
                 return carried, checkpoint  # stopped between the first checkpoint and its records file
             return RunRecords(self.config), None
         stored = load_run(self.records_path)
         diff = identity_differences(stored.config, self.config)
         if diff:
             listed = ", ".join(f"{k}: {a!r} in the file, {b!r} asked" for k, (a, b) in diff.items())
-            raise ResultsError(f"{self.records_path} was made with another configuration ({listed}); "
-                               "use another output directory or remove the file")
+            raise ResultsError(
+                f"{self.records_path} was made with another configuration ({listed}); "
+                "use another output directory or remove the file"
+            )
         stored.config = self.config  # e.g. a larger episode budget: continue the same run
         if stored.episodes == 0 or stored.complete:
             return stored, None  # nothing to continue: a finished run needs no checkpoint
@@ -85,17 +89,21 @@ class RunStore:
                 # starts again and recomputes these episodes identically.
                 stored.truncate(0)
                 return stored, None
-            raise ResultsError(f"{self.records_path} holds {stored.episodes} episodes but there is no "
-                               f"checkpoint {self.checkpoint_path.name} to continue from; `minimm replicate "
-                               f"--restart-unresumable` starts such runs anew, keeping these records in "
-                               f"{UNRESUMABLE_DIR}/")
+            raise ResultsError(
+                f"{self.records_path} holds {stored.episodes} episodes but there is no "
+                f"checkpoint {self.checkpoint_path.name} to continue from; `minimm replicate "
+                f"--restart-unresumable` starts such runs anew, keeping these records in "
+                f"{UNRESUMABLE_DIR}/"
+            )
         checkpoint = self.load_checkpoint()
         done = int(checkpoint["episodes"])
         if done > stored.episodes:
             carried = self._records_in_checkpoint(checkpoint)
             if carried is None:
-                raise ResultsError(f"{self.checkpoint_path} is at episode {done} but {self.records_path.name} "
-                                   f"holds only {stored.episodes}")
+                raise ResultsError(
+                    f"{self.checkpoint_path} is at episode {done} but {self.records_path.name} "
+                    f"holds only {stored.episodes}"
+                )
             carried.meta = stored.meta  # stopped between a checkpoint and its records file
             return carried, checkpoint
         stored.truncate(done)
@@ -121,11 +129,11 @@ class RunStore:
         # The run's other files (e.g. its snapshots, <name>.snapshots.npz) go with its records.
         files = sorted(self.directory.glob(f"{name}.*"))
         n, tag = 1, f"{stored.episodes}-episodes"
-        while any((aside / f"{name}.{tag}{f.name[len(name):]}").exists() for f in files):
+        while any((aside / f"{name}.{tag}{f.name[len(name) :]}").exists() for f in files):
             n += 1
             tag = f"{stored.episodes}-episodes.{n}"
         for f in files:
-            os.replace(f, aside / f"{name}.{tag}{f.name[len(name):]}")
+            os.replace(f, aside / f"{name}.{tag}{f.name[len(name) :]}")
         return aside / f"{name}.{tag}.json"
 
     def _lost_its_checkpoint(self, stored: RunRecords) -> bool:
@@ -134,8 +142,11 @@ class RunStore:
         episodes, and no checkpoint file beside them. :meth:`open` refuses such a run;
         :meth:`set_aside_if_unresumable` moves it aside."""
         every = self.config.checkpoint_every
-        return (0 < stored.episodes < self.config.episodes and not (0 < every and stored.episodes < every)
-                and not self.checkpoint_path.exists())
+        return (
+            0 < stored.episodes < self.config.episodes
+            and not (0 < every and stored.episodes < every)
+            and not self.checkpoint_path.exists()
+        )
 
     def _records_in_checkpoint(self, checkpoint: dict[str, Any]) -> RunRecords | None:
         """The records a checkpoint carries (up to its episode), or ``None`` for a checkpoint without them.
@@ -150,12 +161,15 @@ class RunStore:
             diff = identity_differences(Config.from_dict(config), self.config)
             run = RunRecords(self.config, records={k: [float(x) for x in records[k]] for k in RECORD_FIELDS})
         except (KeyError, TypeError, ValueError) as err:
-            raise ResultsError(f"{self.checkpoint_path}: corrupt records in the checkpoint "
-                               f"({type(err).__name__}: {err})") from err
+            raise ResultsError(
+                f"{self.checkpoint_path}: corrupt records in the checkpoint ({type(err).__name__}: {err})"
+            ) from err
         if diff:
             listed = ", ".join(f"{k}: {a!r} in the checkpoint, {b!r} asked" for k, (a, b) in diff.items())
-            raise ResultsError(f"{self.checkpoint_path} was made with another configuration ({listed}); "
-                               "use another output directory or remove the file")
+            raise ResultsError(
+                f"{self.checkpoint_path} was made with another configuration ({listed}); "
+                "use another output directory or remove the file"
+            )
         if {len(v) for v in run.records.values()} != {int(checkpoint["episodes"])}:
             raise ResultsError(f"{self.checkpoint_path}: its records do not hold its {checkpoint['episodes']} episodes")
         return run
@@ -166,8 +180,13 @@ class RunStore:
     def save_checkpoint(self, episodes: int, state: dict[str, Any], records: RunRecords | None = None) -> None:
         """Write the checkpoint at ``episodes``; with ``records`` (the run's records up to it) it can also
         stand in for a records file that a kill kept from being written."""
-        data = {"format": FORMAT + ".checkpoint", "run": run_name(self.config), "episodes": episodes,
-                "minimm_version": __version__, "state": state}
+        data = {
+            "format": FORMAT + ".checkpoint",
+            "run": run_name(self.config),
+            "episodes": episodes,
+            "minimm_version": __version__,
+            "state": state,
+        }
         if records is not None:
             data.update(config=self.config.to_dict(), records={k: list(v) for k, v in records.records.items()})
         buffer = io.BytesIO()

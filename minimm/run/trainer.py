@@ -71,8 +71,9 @@ class StepResult(NamedTuple):
     info: dict[str, np.ndarray]
 
 
-def training_step(agent: PopulationAgent, env: Any, obs: np.ndarray, idx: np.ndarray,
-                  bootstrap_truncation: bool = False) -> StepResult:
+def training_step(
+    agent: PopulationAgent, env: Any, obs: np.ndarray, idx: np.ndarray, bootstrap_truncation: bool = False
+) -> StepResult:
     """One training step of the agents ``idx`` of a population in their environments (chapter 5): act with
     exploration noise in states ``obs [len(idx), obs_dim]``, step the environments, store the transitions
     and update (:meth:`PopulationAgent.observe`).
@@ -127,7 +128,11 @@ class TestEpisodes:
         each test that ended, in order: the agent, its test return, its length and what was pending for it."""
         ended: list[tuple[int, float, int, Any]] = []
         while True:
-            idx = np.flatnonzero(self.running) if only is None else np.array([only] if self.running[only] else [], dtype=np.int64)
+            idx = (
+                np.flatnonzero(self.running)
+                if only is None
+                else np.array([only] if self.running[only] else [], dtype=np.int64)
+            )
             if len(idx) == 0:
                 return ended
             action = self.agent.greedy_actions(self.actor, self.obs[idx], idx)
@@ -151,8 +156,14 @@ class WriteSchedule:
     ``records_seconds`` in between.
     """
 
-    def __init__(self, stores: Sequence[RunStore], configs: Sequence[Config], runs: Sequence[RunRecords],
-                 checkpoint_seconds: float, records_seconds: float) -> None:
+    def __init__(
+        self,
+        stores: Sequence[RunStore],
+        configs: Sequence[Config],
+        runs: Sequence[RunRecords],
+        checkpoint_seconds: float,
+        records_seconds: float,
+    ) -> None:
         self.stores, self.configs, self.runs = stores, configs, runs
         self.checkpoint_seconds, self.records_seconds = float(checkpoint_seconds), float(records_seconds)
         # The last episode-end state of each run not yet on disk, as (episodes, state), and when each run's
@@ -241,13 +252,22 @@ class Trainer:
         records file (module docstring). 0 writes both after every episode.
     """
 
-    def __init__(self, configs: Sequence[Config], out: Path | str | None = None, progress: bool = False,
-                 threads: int | None = 1,
-                 stateset: StateSet | None = None, checkpoint_seconds: float = CHECKPOINT_SECONDS,
-                 records_seconds: float = RECORDS_SECONDS, hooks: Sequence[TrainerHook] | None = None) -> None:
+    def __init__(
+        self,
+        configs: Sequence[Config],
+        out: Path | str | None = None,
+        progress: bool = False,
+        threads: int | None = 1,
+        stateset: StateSet | None = None,
+        checkpoint_seconds: float = CHECKPOINT_SECONDS,
+        records_seconds: float = RECORDS_SECONDS,
+        hooks: Sequence[TrainerHook] | None = None,
+    ) -> None:
         if not (checkpoint_seconds >= 0 and records_seconds >= 0):  # also refuses NaN
-            raise ValueError(f"checkpoint_seconds and records_seconds must be >= 0, got {checkpoint_seconds!r} "
-                             f"and {records_seconds!r}")
+            raise ValueError(
+                f"checkpoint_seconds and records_seconds must be >= 0, got {checkpoint_seconds!r} "
+                f"and {records_seconds!r}"
+            )
         self.config = check_population(configs)
         self.configs = list(configs)
         names = [(c.agent, c.seed) for c in self.configs]
@@ -281,8 +301,11 @@ class Trainer:
             raise
         self._finished_when_opened = [r.complete for r in self.runs]
         #: When each run's files are written (``None`` for a trainer without ``out``).
-        self.schedule = (WriteSchedule(self.stores, self.configs, self.runs, checkpoint_seconds, records_seconds)
-                         if self.stores is not None else None)
+        self.schedule = (
+            WriteSchedule(self.stores, self.configs, self.runs, checkpoint_seconds, records_seconds)
+            if self.stores is not None
+            else None
+        )
         self._trained_here = [False] * len(self.configs)  # runs that recorded an episode in this trainer
         self._stopping = Stopping()
         self.agent_steps = 0
@@ -311,8 +334,9 @@ class Trainer:
         if self.schedule is not None:
             self.schedule.save_unsaved()
 
-    def _episode_done(self, i: int, record: dict[str, float], state: dict[str, Any] | None,
-                      hook_values: list[Any]) -> None:
+    def _episode_done(
+        self, i: int, record: dict[str, float], state: dict[str, Any] | None, hook_values: list[Any]
+    ) -> None:
         """Record a finished episode (training and test); ``state`` is the state at the end of its training
         episode (and of its test), if it may become the checkpoint, and ``hook_values`` what each hook's
         ``on_episode_end`` returned when its training episode ended."""
@@ -405,8 +429,13 @@ class Trainer:
         if self.progress:
             from tqdm.auto import tqdm
 
-            bar = tqdm(total=sum(c.episodes for c in self.configs), initial=sum(min(r.episodes, r.config.episodes) for r in self.runs),
-                       desc=f"{self.config.env} ×{P}", unit="ep", dynamic_ncols=True)
+            bar = tqdm(
+                total=sum(c.episodes for c in self.configs),
+                initial=sum(min(r.episodes, r.config.episodes) for r in self.runs),
+                desc=f"{self.config.env} ×{P}",
+                unit="ep",
+                dynamic_ncols=True,
+            )
         bootstrap = self.config.bootstrap_truncation
         try:
             while active.any() or self._tests.running.any():
@@ -418,7 +447,9 @@ class Trainer:
                     break
                 idx = np.flatnonzero(active)
                 if len(idx):
-                    _, next_obs, reward, terminated, truncated, info = training_step(self.agent, self.env, obs[idx], idx, bootstrap)
+                    _, next_obs, reward, terminated, truncated, info = training_step(
+                        self.agent, self.env, obs[idx], idx, bootstrap
+                    )
                     for hook in self.hooks:
                         hook.on_step(self, idx, obs[idx])
                     self.agent_steps += len(idx)
@@ -433,9 +464,16 @@ class Trainer:
                 wall = self._time_in_run + time.perf_counter() - start
                 for i in ended:
                     i = int(i)
-                    self._start_test(i, dict(
-                        train_return=ep_return[i], train_length=ep_length[i], intrinsic_return=ep_intrinsic[i],
-                        updates=self.agent.updates[i], wall_time=self._wall_offset[i] + wall))
+                    self._start_test(
+                        i,
+                        dict(
+                            train_return=ep_return[i],
+                            train_length=ep_length[i],
+                            intrinsic_return=ep_intrinsic[i],
+                            updates=self.agent.updates[i],
+                            wall_time=self._wall_offset[i] + wall,
+                        ),
+                    )
                     self._trained[i] += 1
                     ep_return[i] = ep_intrinsic[i] = ep_length[i] = 0
                     if self._trained[i] >= self.configs[i].episodes:
@@ -462,8 +500,9 @@ class Trainer:
         for i, run in enumerate(self.runs):
             if self._finished_when_opened[i] or not self._trained_here[i]:
                 continue  # a kept run (e.g. a committed one, or a finished one sharing the population) is left as written
-            run.meta.update(agent_steps_per_s=rate, population=P, cores=os.cpu_count(),
-                            torch_threads=torch.get_num_threads())
+            run.meta.update(
+                agent_steps_per_s=rate, population=P, cores=os.cpu_count(), torch_threads=torch.get_num_threads()
+            )
             if self.schedule is not None:
                 self.schedule.write_records(i)
         return self.runs
@@ -485,17 +524,41 @@ class Trainer:
         self.close()
 
 
-def train(configs: Config | Sequence[Config], out: Path | str | None = None, progress: bool = False,
-          threads: int | None = 1,
-          stateset: StateSet | None = None, checkpoint_seconds: float = CHECKPOINT_SECONDS,
-          records_seconds: float = RECORDS_SECONDS, hooks: Sequence[TrainerHook] | None = None) -> list[RunRecords]:
+def train(
+    configs: Config | Sequence[Config],
+    out: Path | str | None = None,
+    progress: bool = False,
+    threads: int | None = 1,
+    stateset: StateSet | None = None,
+    checkpoint_seconds: float = CHECKPOINT_SECONDS,
+    records_seconds: float = RECORDS_SECONDS,
+    hooks: Sequence[TrainerHook] | None = None,
+) -> list[RunRecords]:
     """Train one run or a population of runs to completion and return their records."""
     if isinstance(configs, Config):
         configs = [configs]
-    with Trainer(configs, out=out, progress=progress, threads=threads, stateset=stateset,
-                 checkpoint_seconds=checkpoint_seconds, records_seconds=records_seconds, hooks=hooks) as trainer:
+    with Trainer(
+        configs,
+        out=out,
+        progress=progress,
+        threads=threads,
+        stateset=stateset,
+        checkpoint_seconds=checkpoint_seconds,
+        records_seconds=records_seconds,
+        hooks=hooks,
+    ) as trainer:
         return trainer.run()
 
 
-__all__ = ["CHECKPOINT_SECONDS", "RECORDS_SECONDS", "StepResult", "Stopping", "TestEpisodes", "Trainer", "WriteSchedule",
-           "default_hooks", "train", "training_step"]
+__all__ = [
+    "CHECKPOINT_SECONDS",
+    "RECORDS_SECONDS",
+    "StepResult",
+    "Stopping",
+    "TestEpisodes",
+    "Trainer",
+    "WriteSchedule",
+    "default_hooks",
+    "train",
+    "training_step",
+]

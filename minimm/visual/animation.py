@@ -34,8 +34,13 @@ from minimm.visual.projection import project
 #: Default size budget of an embedded video, in bytes of HTML.
 MAX_HTML_BYTES = 2 * 1024 * 1024
 
-_LABELS = {"action": "actor π(s)", "q": "critic Q(s, π(s))", "error": "forward-model error e",
-           "estimate": "meta-critic estimate ẽ", "intrinsic": "intrinsic reward"}
+_LABELS = {
+    "action": "actor π(s)",
+    "q": "critic Q(s, π(s))",
+    "error": "forward-model error e",
+    "estimate": "meta-critic estimate ẽ",
+    "intrinsic": "intrinsic reward",
+}
 _CMAPS = {"action": "coolwarm", "q": "viridis", "error": "magma", "estimate": "magma", "intrinsic": "inferno"}
 
 
@@ -56,7 +61,9 @@ class AnimationData:
         if self.coords.shape != (len(self.stateset), 2):
             raise ValueError(f"coords have shape {self.coords.shape}, expected ({len(self.stateset)}, 2)")
         if self.snapshots.array("q").shape[1] != len(self.stateset):
-            raise ValueError(f"the snapshots hold {self.snapshots.array('q').shape[1]} states, the state set {len(self.stateset)}")
+            raise ValueError(
+                f"the snapshots hold {self.snapshots.array('q').shape[1]} states, the state set {len(self.stateset)}"
+            )
 
 
 def animation_data(snapshots: Snapshots, stateset: StateSet, cache: Path | str | None = None) -> AnimationData:
@@ -116,9 +123,11 @@ def describe_run(data: AnimationData, test_returns: Sequence[float], paper_episo
     """One line on a snapshot run: its episodes beside the paper's budget, its snapshots and states, and its
     mean test return (``test_returns``: the run's records), as chapters 8–10 print it."""
     snaps = data.snapshots
-    return (f"{snaps.agent} seed {snaps.seed} with snapshots, trained alone: {len(test_returns)} episodes (the paper's budget: "
-            f"{paper_episodes}), {len(snaps)} snapshots (episodes {snaps.episodes[0]}..{snaps.episodes[-1]}), "
-            f"{len(data.stateset)} states; its mean test return {np.mean(test_returns):.1f}")
+    return (
+        f"{snaps.agent} seed {snaps.seed} with snapshots, trained alone: {len(test_returns)} episodes (the paper's budget: "
+        f"{paper_episodes}), {len(snaps)} snapshots (episodes {snaps.episodes[0]}..{snaps.episodes[-1]}), "
+        f"{len(data.stateset)} states; its mean test return {np.mean(test_returns):.1f}"
+    )
 
 
 def panels(data: AnimationData) -> list[Panel]:
@@ -137,7 +146,9 @@ def panels(data: AnimationData) -> list[Panel]:
     for name in ("error", "estimate"):
         out.append(Panel(_LABELS[name], s.array(name), _CMAPS[name], shared))
     if s.agent != "baseline":
-        out.append(Panel(_LABELS["intrinsic"], s.array("intrinsic"), _CMAPS["intrinsic"], robust_limits(s.array("intrinsic"))))
+        out.append(
+            Panel(_LABELS["intrinsic"], s.array("intrinsic"), _CMAPS["intrinsic"], robust_limits(s.array("intrinsic")))
+        )
     return out
 
 
@@ -156,13 +167,21 @@ def _figure(data: AnimationData, dpi: float) -> tuple[Any, Callable[[int], None]
     import matplotlib.pyplot as plt
 
     ps = panels(data)
-    fig, axes = plt.subplots(1, len(ps), figsize=(2.9 * len(ps), 3.1), dpi=dpi, squeeze=False,
-                             layout="constrained")
+    fig, axes = plt.subplots(1, len(ps), figsize=(2.9 * len(ps), 3.1), dpi=dpi, squeeze=False, layout="constrained")
     marker = "s" if data.stateset.env == "mountaincar" else "o"
     scatters = []
     for ax, p in zip(axes[0], ps):
-        sc = ax.scatter(data.coords[:, 0], data.coords[:, 1], c=p.values[0], cmap=p.cmap, vmin=p.limits[0],
-                        vmax=p.limits[1], s=_scatter_size(len(data.coords)), marker=marker, linewidths=0)
+        sc = ax.scatter(
+            data.coords[:, 0],
+            data.coords[:, 1],
+            c=p.values[0],
+            cmap=p.cmap,
+            vmin=p.limits[0],
+            vmax=p.limits[1],
+            s=_scatter_size(len(data.coords)),
+            marker=marker,
+            linewidths=0,
+        )
         fig.colorbar(sc, ax=ax, shrink=0.85)
         ax.set_title(p.title, fontsize=9)
         ax.set_xlabel(data.axes[0], fontsize=8)
@@ -207,14 +226,29 @@ def frame_strip(data: AnimationData, frames: Sequence[int] | None = None, dpi: f
     if not frames:
         raise ValueError("frame_strip needs at least one frame")
     ps = panels(data)
-    fig, axes = plt.subplots(len(frames), len(ps), figsize=(2.7 * len(ps), 2.5 * len(frames) + 0.3), dpi=dpi,
-                             squeeze=False, layout="constrained")
+    fig, axes = plt.subplots(
+        len(frames),
+        len(ps),
+        figsize=(2.7 * len(ps), 2.5 * len(frames) + 0.3),
+        dpi=dpi,
+        squeeze=False,
+        layout="constrained",
+    )
     marker = "s" if data.stateset.env == "mountaincar" else "o"
     for r, j in enumerate(frames):
         for c, p in enumerate(ps):
             ax = axes[r, c]
-            sc = ax.scatter(data.coords[:, 0], data.coords[:, 1], c=p.values[j], cmap=p.cmap, vmin=p.limits[0],
-                            vmax=p.limits[1], s=_scatter_size(len(data.coords)) * 0.8, marker=marker, linewidths=0)
+            sc = ax.scatter(
+                data.coords[:, 0],
+                data.coords[:, 1],
+                c=p.values[j],
+                cmap=p.cmap,
+                vmin=p.limits[0],
+                vmax=p.limits[1],
+                s=_scatter_size(len(data.coords)) * 0.8,
+                marker=marker,
+                linewidths=0,
+            )
             if r == 0:
                 ax.set_title(p.title, fontsize=9)
             if r == len(frames) - 1:
@@ -224,7 +258,9 @@ def frame_strip(data: AnimationData, frames: Sequence[int] | None = None, dpi: f
                 s = data.snapshots
                 ax.set_ylabel(f"ep {s.episodes[j]} (test {s.test_return[j]:.0f})\n{data.axes[1]}", fontsize=8)
             ax.tick_params(labelsize=6)
-    fig.suptitle(f"{data.snapshots.run}: snapshots of episodes {[data.snapshots.episodes[j] for j in frames]}", fontsize=10)
+    fig.suptitle(
+        f"{data.snapshots.run}: snapshots of episodes {[data.snapshots.episodes[j] for j in frames]}", fontsize=10
+    )
     return fig
 
 
@@ -235,7 +271,9 @@ def _animation(data: AnimationData, frames: Sequence[int] | None, fps: float, dp
     if not frames:
         raise ValueError("an animation needs at least one frame")
     if min(frames) < 0 or max(frames) >= len(data.snapshots):
-        raise IndexError(f"frames {min(frames)}..{max(frames)} out of range: the run has {len(data.snapshots)} snapshots")
+        raise IndexError(
+            f"frames {min(frames)}..{max(frames)} out of range: the run has {len(data.snapshots)} snapshots"
+        )
     fig, draw = _figure(data, dpi)
     return FuncAnimation(fig, draw, frames=frames, interval=1000.0 / fps, blit=False, repeat=True), fig
 
@@ -255,8 +293,9 @@ def find_ffmpeg() -> str | None:
         return shutil.which("ffmpeg")
 
 
-def save_animation(data: AnimationData, path: Path | str, fps: float = 5.0, dpi: float = 80,
-                   frames: Sequence[int] | None = None) -> Path:
+def save_animation(
+    data: AnimationData, path: Path | str, fps: float = 5.0, dpi: float = 80, frames: Sequence[int] | None = None
+) -> Path:
     """Write the animation to ``path``: ``.mp4`` (H.264, needs ffmpeg) or ``.gif`` (Pillow)."""
     import matplotlib
     import matplotlib.pyplot as plt
@@ -276,8 +315,11 @@ def save_animation(data: AnimationData, path: Path | str, fps: float = 5.0, dpi:
         matplotlib.rcParams["animation.ffmpeg_path"] = ffmpeg
         # codec "h264": matplotlib then rounds the frame to even pixel sizes, which yuv420p (the pixel format
         # every browser plays) needs; -movflags faststart lets a browser start before the end.
-        writer = FFMpegWriter(fps=fps, codec="h264",  # type: ignore[arg-type]  # any rate works; the stubs say int
-                              extra_args=["-pix_fmt", "yuv420p", "-movflags", "+faststart"])
+        writer = FFMpegWriter(
+            fps=fps,  # type: ignore[arg-type]  # any rate works; the stubs say int
+            codec="h264",
+            extra_args=["-pix_fmt", "yuv420p", "-movflags", "+faststart"],
+        )
     else:
         writer = PillowWriter(fps=fps)  # type: ignore[arg-type]
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -303,8 +345,13 @@ class EmbeddedVideo:
         return self.html
 
 
-def embed_video(data: AnimationData, max_bytes: int = MAX_HTML_BYTES, fps: float = 5.0, dpi: float = 72,
-                frames: Sequence[int] | None = None) -> EmbeddedVideo:
+def embed_video(
+    data: AnimationData,
+    max_bytes: int = MAX_HTML_BYTES,
+    fps: float = 5.0,
+    dpi: float = 72,
+    frames: Sequence[int] | None = None,
+) -> EmbeddedVideo:
     """An HTML5 ``<video>`` of the animation, at most ``max_bytes`` of HTML: first every frame at ``dpi``;
     if that is too large, every 2nd, 4th, ... frame (each still shown 1/fps s; the size grows about
     linearly with the frames, so the stride jumps to where it should fit), then 3/4 and 1/2 of ``dpi``.
@@ -322,8 +369,10 @@ def embed_video(data: AnimationData, max_bytes: int = MAX_HTML_BYTES, fps: float
                 path = save_animation(data, Path(tmp) / "frames.mp4", fps=fps, dpi=dpi * scale, frames=chosen)
                 raw = path.read_bytes()
                 b64 = base64.b64encode(raw).decode("ascii")
-                html = (f'<video controls loop autoplay muted playsinline style="max-width:100%">'
-                        f'<source type="video/mp4" src="data:video/mp4;base64,{b64}"></video>')
+                html = (
+                    f'<video controls loop autoplay muted playsinline style="max-width:100%">'
+                    f'<source type="video/mp4" src="data:video/mp4;base64,{b64}"></video>'
+                )
                 tried.append((len(chosen), dpi * scale, len(html)))
                 if len(html) <= max_bytes:
                     return EmbeddedVideo(html, len(raw), chosen, fps, dpi * scale)
@@ -333,8 +382,13 @@ def embed_video(data: AnimationData, max_bytes: int = MAX_HTML_BYTES, fps: float
     raise ValueError(f"no version of the video fits in {max_bytes} bytes; tried (frames, dpi, bytes) {tried}")
 
 
-def show(data: AnimationData, max_bytes: int = MAX_HTML_BYTES, fps: float = 5.0, dpi: float = 72,
-         frames: Sequence[int] | None = None) -> Any:
+def show(
+    data: AnimationData,
+    max_bytes: int = MAX_HTML_BYTES,
+    fps: float = 5.0,
+    dpi: float = 72,
+    frames: Sequence[int] | None = None,
+) -> Any:
     """For a notebook: the animation as an ``IPython.display.HTML`` video within ``max_bytes``, or, when no
     ffmpeg is found, a static strip of early, middle and late frames (a matplotlib figure)."""
     if find_ffmpeg() is None:
@@ -344,6 +398,20 @@ def show(data: AnimationData, max_bytes: int = MAX_HTML_BYTES, fps: float = 5.0,
     return HTML(embed_video(data, max_bytes=max_bytes, fps=fps, dpi=dpi, frames=frames).html)
 
 
-__all__ = ["AnimationData", "Panel", "EmbeddedVideo", "animation", "animation_data", "default_frames",
-           "embed_video", "find_ffmpeg", "frame_figure", "frame_strip", "load_animation_data", "panels",
-           "robust_limits", "save_animation", "show"]
+__all__ = [
+    "AnimationData",
+    "Panel",
+    "EmbeddedVideo",
+    "animation",
+    "animation_data",
+    "default_frames",
+    "embed_video",
+    "find_ffmpeg",
+    "frame_figure",
+    "frame_strip",
+    "load_animation_data",
+    "panels",
+    "robust_limits",
+    "save_animation",
+    "show",
+]

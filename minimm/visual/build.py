@@ -51,8 +51,9 @@ class Transitions:
     episode: np.ndarray
 
 
-def record_transitions(env: str, episodes: int, seed: int = 0, agent: str = "baseline",
-                       progress: bool = False, **overrides: Any) -> Transitions:
+def record_transitions(
+    env: str, episodes: int, seed: int = 0, agent: str = "baseline", progress: bool = False, **overrides: Any
+) -> Transitions:
     """The training transitions of ``episodes`` episodes of one agent (default: the baseline) trained
     with the environment's preset, exactly as the trainer's training episodes of that seed play them
     (same environment seed, noise and updates; the test episodes, which change nothing, are skipped).
@@ -78,8 +79,13 @@ def record_transitions(env: str, episodes: int, seed: int = 0, agent: str = "bas
             learner.reset_noise(0)
             while True:
                 step = training_step(learner, population_env, obs, idx, config.bootstrap_truncation)
-                for key, value in (("states", obs), ("actions", step.action), ("next_states", step.next_obs),
-                                   ("rewards", step.reward), ("episode", np.array([episode]))):
+                for key, value in (
+                    ("states", obs),
+                    ("actions", step.action),
+                    ("next_states", step.next_obs),
+                    ("rewards", step.reward),
+                    ("episode", np.array([episode])),
+                ):
                     columns[key].append(np.asarray(value))
                 obs = step.next_obs
                 if step.terminated[0] or step.truncated[0]:
@@ -91,9 +97,13 @@ def record_transitions(env: str, episodes: int, seed: int = 0, agent: str = "bas
         if bar is not None:
             bar.close()
     cat = {k: np.concatenate(v) for k, v in columns.items()}
-    return Transitions(cat["states"].astype(np.float32), cat["actions"].astype(np.float32),
-                       cat["next_states"].astype(np.float32), cat["rewards"].astype(np.float64),
-                       cat["episode"].astype(np.int64))
+    return Transitions(
+        cat["states"].astype(np.float32),
+        cat["actions"].astype(np.float32),
+        cat["next_states"].astype(np.float32),
+        cat["rewards"].astype(np.float64),
+        cat["episode"].astype(np.int64),
+    )
 
 
 def nearest_transitions(points: np.ndarray, centres: np.ndarray) -> np.ndarray:
@@ -106,14 +116,19 @@ def nearest_transitions(points: np.ndarray, centres: np.ndarray) -> np.ndarray:
         raise ValueError(f"need points [N, d] and centres [k, d] with N >= 1, got {points.shape} and {centres.shape}")
     best = np.empty(len(centres), dtype=np.int64)
     for start in range(0, len(centres), 256):  # blocks of centres keep the distance matrix small
-        c = centres[start:start + 256]
+        c = centres[start : start + 256]
         d2 = (c * c).sum(1)[:, None] - 2.0 * c @ points.T + (points * points).sum(1)[None, :]
-        best[start:start + 256] = np.argmin(d2, axis=1)
+        best[start : start + 256] = np.argmin(d2, axis=1)
     return best
 
 
-def cluster_transitions(env: str, transitions: Transitions, clusters: int = DEFAULT_CLUSTERS, seed: int = 0,
-                        provenance: dict[str, Any] | None = None) -> StateSet:
+def cluster_transitions(
+    env: str,
+    transitions: Transitions,
+    clusters: int = DEFAULT_CLUSTERS,
+    seed: int = 0,
+    provenance: dict[str, Any] | None = None,
+) -> StateSet:
     """The k-means state set of ``transitions`` (see the module docstring): one real transition per
     cluster, the one nearest its centre, in the order of the centres; duplicates are kept once."""
     from sklearn.cluster import MiniBatchKMeans
@@ -134,14 +149,28 @@ def cluster_transitions(env: str, transitions: Transitions, clusters: int = DEFA
     nearest = nearest_transitions(z, standardise(centres, reference=states))
     _, first = np.unique(nearest, return_index=True)
     keep = nearest[np.sort(first)]
-    info = {"rule": "recorded", "method": "MiniBatchKMeans over standardised states, nearest recorded transition",
-            "clusters": clusters, "members": len(keep), "recorded_transitions": len(states), "seed": seed,
-            "rounded_dimensions": list(contacts), **(provenance or {})}
+    info = {
+        "rule": "recorded",
+        "method": "MiniBatchKMeans over standardised states, nearest recorded transition",
+        "clusters": clusters,
+        "members": len(keep),
+        "recorded_transitions": len(states),
+        "seed": seed,
+        "rounded_dimensions": list(contacts),
+        **(provenance or {}),
+    }
     return StateSet(env, transitions.states[keep], transitions.actions[keep], transitions.next_states[keep], info)
 
 
-def build_stateset(env: str, clusters: int = DEFAULT_CLUSTERS, episodes: int | None = None, seed: int = 0,
-                   grid: tuple[int, int] = (20, 20), progress: bool = False, **overrides: Any) -> StateSet:
+def build_stateset(
+    env: str,
+    clusters: int = DEFAULT_CLUSTERS,
+    episodes: int | None = None,
+    seed: int = 0,
+    grid: tuple[int, int] = (20, 20),
+    progress: bool = False,
+    **overrides: Any,
+) -> StateSet:
     """The state set of ``env``: Mountain Car's grid, or k-means over ``episodes`` baseline episodes
     (default :data:`DEFAULT_EPISODES`) of seed ``seed``. ``overrides`` go to :func:`record_transitions`."""
     if env == "mountaincar":
@@ -151,7 +180,10 @@ def build_stateset(env: str, clusters: int = DEFAULT_CLUSTERS, episodes: int | N
     episodes = DEFAULT_EPISODES[env] if episodes is None else episodes
     transitions = record_transitions(env, episodes, seed=seed, progress=progress, **overrides)
     changed = {k: v for k, v in overrides.items() if k not in NON_IDENTITY_FIELDS}  # what changes the recording
-    return cluster_transitions(env, transitions, clusters=clusters, seed=seed, provenance={
-        "env": env, "recorded_agent": "baseline", "episodes": episodes, "overrides": changed})
-
-
+    return cluster_transitions(
+        env,
+        transitions,
+        clusters=clusters,
+        seed=seed,
+        provenance={"env": env, "recorded_agent": "baseline", "episodes": episodes, "overrides": changed},
+    )

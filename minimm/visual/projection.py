@@ -39,8 +39,11 @@ def _tsne(points: np.ndarray, perplexity: float, seed: int) -> np.ndarray:
     from sklearn.manifold import TSNE
 
     perplexity = min(perplexity, (len(points) - 1) / 3.0)  # scikit-learn needs perplexity < n
-    return TSNE(n_components=2, perplexity=perplexity, init="pca", learning_rate="auto",
-                random_state=seed).fit_transform(points).astype(np.float64)
+    return (
+        TSNE(n_components=2, perplexity=perplexity, init="pca", learning_rate="auto", random_state=seed)
+        .fit_transform(points)
+        .astype(np.float64)
+    )
 
 
 def _cache_path(cache: Path | str) -> Path:
@@ -52,8 +55,9 @@ def _cache_path(cache: Path | str) -> Path:
     return cache
 
 
-def project(stateset: StateSet, cache: Path | str | None = None, perplexity: float = 30.0,
-            seed: int = 0) -> tuple[np.ndarray, tuple[str, str]]:
+def project(
+    stateset: StateSet, cache: Path | str | None = None, perplexity: float = 30.0, seed: int = 0
+) -> tuple[np.ndarray, tuple[str, str]]:
     """2-D coordinates ``[n, 2]`` of the set's states and the axis labels.
 
     Two-dimensional states are their own coordinates. Others are mapped by t-SNE, cached in ``cache`` (a
