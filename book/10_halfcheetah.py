@@ -206,7 +206,7 @@ else:
 # stops at 6,000 episodes each):
 #
 # ```bash
-# minimm replicate halfcheetah          # 3 agents × 5 seeds × 6,000 episodes, one worker per core
+# minimm replicate halfcheetah --out book/results/halfcheetah   # 3 agents × 5 seeds × 6,000 episodes, one worker per core
 # minimm table book/results/halfcheetah
 # minimm plot book/results/halfcheetah
 # ```

@@ -230,7 +230,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="start again an unfinished run whose checkpoint is lost (its records moved to "
         "DIR/unresumable/), instead of stopping with an error",
     )
-    rp.add_argument("--out", type=output_dir, default=None, help="experiment directory (default book/results/ENV)")
+    rp.add_argument(
+        "--out",
+        type=output_dir,
+        default=None,
+        help="experiment directory (default runs/ENV; the book's grids: book/results/ENV)",
+    )
     rp.add_argument("--quiet", action="store_true", help="no progress bar")
     add_config_flags(rp)
 

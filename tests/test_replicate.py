@@ -427,6 +427,12 @@ def test_run_classes_say_alone_or_stacked_and_whether_the_population_trains_moti
     assert set(run_classes(configs[:3], 1).values()) == {(True, False)}  # baselines only
 
 
+def test_a_grid_without_a_folder_goes_to_runs_env_in_the_current_directory(tmp_path):
+    grid = make_grid("lunarlander", runs=1, agents=["baseline"])
+    assert grid.out == Path("runs") / "lunarlander"
+    assert make_grid("lunarlander", runs=1, agents=["baseline"], out=tmp_path).out == tmp_path
+
+
 def test_regroup_deals_the_unfinished_runs_anew_each_in_its_class(tmp_path):
     names = lambda groups: [[(c.agent, c.seed) for c in g] for g in groups]  # noqa: E731
     grid = make_grid("mountaincar", runs=4, episodes=3, agents=["baseline", "gated"], out=tmp_path)

@@ -259,13 +259,11 @@ class PopulationAgent:
         self.updates += ddpg_mask
         position = np.full(self.population, -1, dtype=np.int64)
         position[idx] = np.arange(n)
-        actor = self.nets["actor"]
-        self._next_actions = NextActions(
+        self._next_actions = NextActions.of(
             position,
             np.array(next_obs, dtype=self.np_dtype),
             info.pop("next_action").detach().numpy()[idx].astype(self.np_dtype),
-            actor,
-            actor._version,
+            self.nets["actor"],
         )
         out = {k: v.detach().numpy()[idx].astype(np.float64) for k, v in info.items()}
         if "intrinsic" not in out:

@@ -12,6 +12,8 @@ Chapter 6 measures what it buys.
   nor a kind's ``learn`` knows of them;
 * the same graph computes each agent's greedy action in the state it has just reached, with the actor it
   has just produced; :func:`cached_greedy` hands it to the next ``act`` (every step but an episode's first);
+* a transition the modules learn online is passed to them twice (see ``FastUpdate._step``), which keeps
+  their weight gradients matrix products in the compiled graph;
 * subnormal floats are flushed to zero during the update (:func:`flush_subnormals`).
 
 Each of these computes what the plain update computes (``tests/test_agents.py``: compiled equals eager;
@@ -88,6 +90,16 @@ class NextActions:
     action: np.ndarray  # [n, action_dim]
     actor: Tensor  # the actor tensor they come from, and its version counter: any change invalidates them
     version: int
+
+    @classmethod
+    def of(cls, position: np.ndarray, obs: np.ndarray, action: np.ndarray, actor: Tensor) -> "NextActions":
+        """The cache of ``action`` for ``obs``, computed with ``actor`` as it is now.
+
+        An in-place write to the actor (chapter 6's exercise nudges one agent's weights) must invalidate
+        the cache, and only the tensor's version counter sees one without reading the weights: PyTorch has
+        no public name for it, so this module alone reads ``Tensor._version``.
+        """
+        return cls(position, obs, action, actor, actor._version)
 
 
 def cached_greedy(
@@ -176,7 +188,13 @@ class FastUpdate:
         replay = None
         if replay_rows is not None:
             replay = {k: self.motivation_buffer.gather(replay_data, r) for k, r in replay_rows.items()}
-        step = StepData(batch, current, replay, kind_codes, ddpg_mask, motivation_mask)
+        learned = current
+        if replay is None:
+            # Modules that learn online see the transition twice: the mean over two equal rows is the same
+            # loss and gradient, and the compiler then keeps each weight gradient a matrix product instead of
+            # a loop fused with Adam. The eager update (compile off) does the same, so the two stay equal.
+            learned = {k: v.expand(-1, 2, -1) for k, v in current.items()}
+        step = StepData(batch, learned, replay, kind_codes, ddpg_mask, motivation_mask)
         nets, opt, info = update(self.settings, nets, opt, step, adam_stepper(self.settings.rates, factors))
         # The next action of each agent, by the actor just updated (reused by act(), see cached_greedy).
         info["next_action"] = mlp_forward(nets["actor"], self.settings.specs["actor"], current["next_obs"])[:, 0]

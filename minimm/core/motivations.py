@@ -141,7 +141,11 @@ class Motivation:
         """One step of the modules for the agents in ``mask``, each network's by ``step(name, params, grads,
         state, mask)`` (:class:`~minimm.core.optim.OptimiserStep`: the update brings it, fast or plain); returns
         their new networks and Adam states, and the :class:`Signals` of the current transition as the modules
-        saw it before this step.
+        saw it before this step (shaped like ``current``'s rows; the update reads the first).
+
+        ``current`` is each agent's transition of this step, ``[P, B, …]`` with every row equal: B = 1, or
+        B = 2 where the compiled wrapper repeats it (:class:`minimm.core.compiled.FastUpdate`). A mean
+        loss over equal rows is the loss of one, so a kind's ``learn`` need not care which.
 
         * online (``replay`` is ``None``; Mountain Car, Lunar Lander): on the current transition, the
           meta-critic regresses onto the forward model's error *before* the forward model's own step (the
@@ -151,16 +155,14 @@ class Motivation:
           its own (chapter 10).
         """
         if replay is None:
-            # The transition twice: the mean over two equal samples is the same loss and gradient, and the
-            # compiler keeps the weight gradient a matrix product instead of a loop fused with Adam.
-            obs, action, next_obs = (current[k].expand(-1, 2, -1) for k in ("obs", "action", "next_obs"))
+            obs, action, next_obs = current["obs"], current["action"], current["next_obs"]
             g_fm, error = layerwise_grad(forward_model_loss, has_aux=True)(
                 nets["fm"], specs["fm"], obs, action, next_obs
             )
             g_mc, estimate = layerwise_grad(meta_critic_loss, has_aux=True)(nets["mc"], specs["mc"], obs, action, error)
             fm, opt_fm = step("fm", nets["fm"], g_fm, opt["fm"], mask)
             mc, opt_mc = step("mc", nets["mc"], g_mc, opt["mc"], mask)
-            return {"fm": fm, "mc": mc}, {"fm": opt_fm, "mc": opt_mc}, Signals(error[:, :1], estimate[:, :1])
+            return {"fm": fm, "mc": mc}, {"fm": opt_fm, "mc": opt_mc}, Signals(error, estimate)
         seen = self.signals(nets, specs, current["obs"], current["action"], current["next_obs"])
         b = replay["fm"]
         g_fm, _ = layerwise_grad(forward_model_loss, has_aux=True)(

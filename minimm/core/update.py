@@ -20,7 +20,7 @@ from typing import NamedTuple
 from torch import Tensor
 
 from minimm.core.ddpg import DDPGSettings, ddpg_update
-from minimm.core.motivations import PopulationMotivation
+from minimm.core.motivations import PopulationMotivation, Signals
 from minimm.core.networks import MLPSpec, Params
 from minimm.core.optim import AdamState, OptimiserStep, adam_stepper
 from minimm.core.replay import Batch
@@ -46,7 +46,7 @@ class StepData(NamedTuple):
     """The tensors one update reads besides the networks and their Adam states (chapters 2 and 6)."""
 
     batch: Batch  # the DDPG minibatch of every agent, [P, B, …]
-    current: Batch  # each agent's transition of this step, [P, 1, …]
+    current: Batch  # each agent's transition of this step, [P, B, …]: B equal rows (1, or 2 when compiled)
     replay: dict[str, Batch] | None  # the modules' minibatches "fm" and "mc" (replay training), else None
     kind_codes: Tensor  # [P], minimm.core.motivations.KIND_CODES
     ddpg_mask: Tensor  # [P] bool: agents whose DDPG learner steps now
@@ -91,6 +91,7 @@ def update(
     modules, modules_opt, seen = motivation.modules.learn(
         nets, opt, s.specs, data.current, data.replay, data.motivation_mask, step
     )
+    seen = Signals(seen.error[:, :1], seen.estimate[:, :1])  # the rows of data.current are one transition
     info["intrinsic"] = motivation.reward(data.kind_codes, seen)[:, 0]
     info["error"], info["estimate"] = seen.error[:, 0], seen.estimate[:, 0]
     return {**nets, **new_nets, **modules}, {**opt, **new_opt, **modules_opt}, info

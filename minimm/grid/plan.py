@@ -44,7 +44,9 @@ def make_grid(
 ) -> Grid:
     """The configurations of the paper's grid for ``env``: each agent with seeds 0..runs-1, or with ``seeds``
     (e.g. more runs of one agent in a folder of their own); with ``era``, the settings of that earlier
-    version of the authors' code (:data:`minimm.config.ERAS`)."""
+    version of the authors' code (:data:`minimm.config.ERAS`). The grid's folder is ``out``, by default
+    ``runs/ENV`` in the current directory, as ``minimm train``'s (the book's committed grids are trained with
+    ``out=book/results/ENV``)."""
     agents = list(agents) if agents else list(PAPER_AGENTS[env]) if env in PAPER_AGENTS else []
     if seeds is not None and runs is not None:
         raise ValueError("give runs (seeds 0..runs-1) or seeds, not both")
@@ -58,7 +60,7 @@ def make_grid(
     if episodes is not None:
         overrides["episodes"] = episodes
     configs = [preset(env, agent, era=era, seed=seed, **overrides) for agent in agents for seed in seeds]
-    return Grid(env, configs, Path(out) if out is not None else Path("book") / "results" / env)
+    return Grid(env, configs, Path(out) if out is not None else Path("runs") / env)
 
 
 def split(configs: Sequence[Config], workers: int) -> list[list[Config]]:
