@@ -20,16 +20,21 @@ from minimm.paper.facts import PAPER_TEXT_RATES
 AGENT_KINDS: tuple[str, ...] = ("baseline", "forward_model", "meta_critic", "gated")
 """The four agents of the paper's Table I."""
 
+LANDSCAPE_KINDS: tuple[str, ...] = ("rnd", "icm")
+"""Two kinds of the paper's neighbours, registered by :mod:`minimm.core.rnd` and :mod:`minimm.core.icm`: random
+network distillation (Burda et al. 2018) and the intrinsic curiosity module (Pathak et al. 2017)."""
 
-#: The one list of the kinds a configuration may name: the paper's four, then any kind a class adds with
+
+#: The one list of the kinds a configuration may name: the paper's four, the two of the landscape, then any kind
+#: a class adds with
 #: :func:`minimm.core.motivations.register`, which enters its name here (and its class in the registry beside
 #: it). The names live in this torch-free module so that a configuration is checked, and a results file read,
 #: without loading the kinds' classes.
-_KINDS: list[str] = list(AGENT_KINDS)
+_KINDS: list[str] = list(AGENT_KINDS + LANDSCAPE_KINDS)
 
 
 def agent_kinds() -> tuple[str, ...]:
-    """Every kind a configuration may name: the paper's four and any added with
+    """Every kind a configuration may name: the paper's four, ``rnd`` and ``icm``, and any added with
     :func:`minimm.core.motivations.register`."""
     return tuple(_KINDS)
 
@@ -58,7 +63,10 @@ class Config:
     """All settings of one run (one environment, one agent kind, one seed)."""
 
     env: str = _doc("environment: mountaincar, lunarlander or halfcheetah", default="mountaincar")
-    agent: str = _doc("agent kind (Table I): baseline, forward_model, meta_critic or gated", default="gated")
+    agent: str = _doc(
+        "agent kind: baseline, forward_model, meta_critic or gated (Table I), rnd or icm (the landscape)",
+        default="gated",
+    )
     seed: int = _doc("seed of every random source of the run", default=0)
     episodes: int = _doc("training episodes (each followed by a noise-free test episode)", default=1000)
 
@@ -80,9 +88,13 @@ class Config:
     lr_critic: float = _doc("critic Adam learning rate", default=2e-4)
 
     # Motivation (paper §IV, eq. 1-7)
-    fm_hidden: tuple[int, int] = _doc("forward model hidden layer sizes", default=(50, 30))
+    fm_hidden: tuple[int, int] = _doc(
+        "forward model hidden layer sizes (and those of RND's and ICM's networks)", default=(50, 30)
+    )
     mc_hidden: tuple[int, int] = _doc("meta-critic hidden layer sizes", default=(50, 30))
-    lr_fm: float = _doc("forward model Adam learning rate", default=1e-4)
+    lr_fm: float = _doc(
+        "forward model Adam learning rate (and that of RND's predictor and ICM's networks)", default=1e-4
+    )
     lr_mc: float = _doc("meta-critic Adam learning rate", default=2e-4)
     motivation_training: Literal["online", "replay"] = _doc(
         "online: forward model and meta-critic learn from the current transition every step; "
@@ -114,6 +126,8 @@ class Config:
     )
     eps_fm: float = _doc("gate scale ε_fm of eq. 7", default=1.0)
     eps_mc: float = _doc("gate scale ε_mc of eq. 7", default=1.0)
+    icm_eta: float = _doc("ICM reward scale η: the reward is η/2 ‖φ̂(s') - φ(s')‖² (Pathak et al. 2017)", default=1.0)
+    icm_beta: float = _doc("ICM loss weight β: (1 - β) inverse loss + β forward loss (Pathak et al. 2017)", default=0.2)
 
     # Exploration
     noise: Literal["ou", "gaussian"] = _doc("exploration noise: Ornstein-Uhlenbeck or Gaussian", default="ou")
@@ -148,9 +162,11 @@ class Config:
         for name in ("episodes", "batch_size", "buffer_size", "motivation_buffer_size", "motivation_batch_size"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
-        for name in ("lr_actor", "lr_critic", "lr_fm", "lr_mc", "surprise_floor", "noise_dt"):
+        for name in ("lr_actor", "lr_critic", "lr_fm", "lr_mc", "surprise_floor", "noise_dt", "icm_eta"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        if not 0 <= self.icm_beta <= 1:
+            raise ValueError(f"icm_beta must be in [0, 1], got {self.icm_beta}")
         if not 0 <= self.gamma <= 1 or not 0 < self.tau <= 1:
             raise ValueError(f"need 0 <= gamma <= 1 and 0 < tau <= 1, got gamma={self.gamma}, tau={self.tau}")
         for name in ("actor_hidden", "critic_hidden", "fm_hidden", "mc_hidden"):
@@ -255,26 +271,34 @@ PER_AGENT_FIELDS: frozenset[str] = frozenset({"agent", "seed", "episodes", "lr_a
 _SURPRISE_FIELDS = frozenset(
     {"sigma", "threshold", "surprise_floor", "negative_estimate", "surprise", "eps_fm", "eps_mc"}
 )
-_MOTIVATION_FIELDS = _SURPRISE_FIELDS | {
-    "fm_hidden",
-    "mc_hidden",
-    "lr_fm",
-    "lr_mc",
-    "squash_single",
-    "motivation_training",
-    "motivation_buffer_size",
-    "motivation_batch_size",
-}
+_ICM_FIELDS = frozenset({"icm_eta", "icm_beta"})
+_MOTIVATION_FIELDS = (
+    _SURPRISE_FIELDS
+    | _ICM_FIELDS
+    | {
+        "fm_hidden",
+        "mc_hidden",
+        "lr_fm",
+        "lr_mc",
+        "squash_single",
+        "motivation_training",
+        "motivation_buffer_size",
+        "motivation_batch_size",
+    }
+)
 
 #: Fields an agent kind never reads: its records are the same whatever their values (tested), so a stored run
 #: of that kind may be continued, or kept, under other values. A baseline reads no motivation setting; the
 #: forward-model agent nothing of the meta-critic or of eq. 5 and 7; the pure meta-critic agent no gate scale;
-#: the gate squashes both signals whatever ``squash_single`` says.
+#: the gate squashes both signals whatever ``squash_single`` says. No paper kind reads ICM's settings; RND and
+#: ICM read no meta-critic, nothing of eq. 5 and 7, and RND none of ICM's settings.
 UNUSED_FIELDS: dict[str, frozenset[str]] = {
     "baseline": _MOTIVATION_FIELDS,
-    "forward_model": _SURPRISE_FIELDS | {"mc_hidden", "lr_mc"},
-    "meta_critic": frozenset({"eps_fm", "eps_mc"}),
-    "gated": frozenset({"squash_single"}),
+    "forward_model": _SURPRISE_FIELDS | _ICM_FIELDS | {"mc_hidden", "lr_mc"},
+    "meta_critic": _ICM_FIELDS | {"eps_fm", "eps_mc"},
+    "gated": _ICM_FIELDS | {"squash_single"},
+    "rnd": _SURPRISE_FIELDS | _ICM_FIELDS | {"mc_hidden", "lr_mc"},
+    "icm": _SURPRISE_FIELDS | {"mc_hidden", "lr_mc"},
 }
 
 _PRESETS: dict[str, dict[str, Any]] = {
@@ -337,6 +361,10 @@ CODE_RATES: dict[str, dict[str, tuple[float, float]]] = {
     },
     "halfcheetah": dict.fromkeys(AGENT_KINDS, (1e-3, 2e-3)),
 }
+# RND's predictor and ICM's three networks learn where the forward model does, at its rate: each pays the error
+# of a model as the forward-model agent does, so a comparison changes the model and not its step size.
+for _rates in CODE_RATES.values():
+    _rates.update(dict.fromkeys(LANDSCAPE_KINDS, _rates["forward_model"]))
 
 
 #: Earlier versions of the authors' code, as the settings in which each differs from the preset, per

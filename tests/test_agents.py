@@ -335,11 +335,12 @@ def test_the_current_transitions_error_and_estimate_are_the_modules_before_their
     np.testing.assert_allclose(out["intrinsic"], gated_reward(e, surprise_reward(e, e_hat))[0].numpy(), rtol=1e-14)
 
 
-# ---------------------------------------------------------------- a fifth kind is one class
+# ---------------------------------------------------------------- a further kind is one class
 class RandomNetworkDistillation(Motivation):
-    """RND (Burda et al.): the reward is the error of a predictor trained to match a fixed random network."""
+    """A small RND (Burda et al.; the library's own is minimm.core.rnd): the reward is the error of a
+    predictor trained to match a fixed random network."""
 
-    name = "rnd"
+    name = "distill"
 
     @classmethod
     def networks(cls, obs_dim, action_dim, config):
@@ -366,8 +367,8 @@ class RandomNetworkDistillation(Motivation):
 @pytest.fixture
 def rnd():
     register(RandomNetworkDistillation)
-    yield "rnd"
-    unregister("rnd")
+    yield "distill"
+    unregister("distill")
 
 
 def test_a_fifth_kind_is_one_registered_class(rnd):
@@ -393,10 +394,12 @@ def test_a_fifth_kind_is_one_registered_class(rnd):
     assert errors[1] < errors[0]
 
 
-def test_kinds_that_read_different_modules_cannot_share_a_population(rnd):
-    with pytest.raises(ValueError, match="gated and rnd read different modules"):
-        PopulationAgent([preset("mountaincar", "gated", seed=0), preset("mountaincar", rnd, seed=1)], 2, 1)
-    with pytest.raises(ValueError, match="a kind needs a new name; 'rnd' is taken"):
+def test_kinds_whose_modules_name_one_network_cannot_share_a_population(rnd):
+    """Kinds that read different modules share a population (tests/test_landscape_agents.py), each set of
+    networks under its own names: two sets naming one network is an error that says which."""
+    with pytest.raises(ValueError, match="kinds rnd and distill both name a network 'rnd_target': rename one"):
+        PopulationAgent([preset("mountaincar", "rnd", seed=0), preset("mountaincar", rnd, seed=1)], 2, 1)
+    with pytest.raises(ValueError, match="a kind needs a new name; 'distill' is taken"):
         register(RandomNetworkDistillation)
 
 
@@ -411,16 +414,16 @@ def test_the_grid_tools_know_a_fifth_kind_by_its_name(rnd, tmp_path):
 
     grid = make_grid("mountaincar", runs=1, agents=[rnd, "gated", "baseline"], out=tmp_path)
     write_experiment(grid, 1.0, None, 1)
-    assert json.loads((tmp_path / "experiment.json").read_text())["agents"] == ["baseline", "gated", "rnd"]
+    assert json.loads((tmp_path / "experiment.json").read_text())["agents"] == ["baseline", "gated", "distill"]
     (tmp_path / "mountaincar-baseline-seed0.snapshots.npz").touch()
-    with pytest.raises(ValueError, match="no snapshots of agent 'rnd' with seed 0; there are: mountaincar-baseline-seed0$"):
+    with pytest.raises(ValueError, match="no snapshots of agent 'distill' with seed 0; there are: mountaincar-baseline-seed0$"):
         load_animation_data(tmp_path, rnd, 0)
 
 
 def test_an_unregistered_kind_is_unknown():
-    with pytest.raises(ValueError, match="unknown agent 'rnd'"):
-        preset("mountaincar", "rnd")
-    assert list(KIND_CODES) == ["baseline", "forward_model", "meta_critic", "gated"]
+    with pytest.raises(ValueError, match="unknown agent 'distill'"):
+        preset("mountaincar", "distill")
+    assert list(KIND_CODES) == ["baseline", "forward_model", "meta_critic", "gated", "rnd", "icm"]
 
 
 def test_a_fifth_kind_records_the_same_compiled_and_eager(rnd):

@@ -15,6 +15,7 @@ PyTorch.
 
 from __future__ import annotations
 
+import copy
 from typing import Any, Sequence
 
 import numpy as np
@@ -94,11 +95,18 @@ class PopulationAgent:
             **{name: spec for name, (spec, _) in modules.items()},
         }
         self.generators = [agent_generators(seed) for seed in self.seeds]
-        # Every agent draws its networks in this order from its own init stream, whatever its kind: agents
-        # of every kind with one seed start from the same actor and critic.
-        init = {
-            name: init_mlp(spec, [g["init"] for g in self.generators], self.dtype) for name, spec in self.specs.items()
-        }
+        # Every agent draws its networks from its own init stream, actor and critic first whatever its kind
+        # (agents of every kind with one seed start from the same actor and critic), then its own kind's
+        # modules: it starts as it would alone. Networks of other kinds' modules in the population, which it
+        # never reads, come from a copy of the stream, which goes on as it would alone.
+        rows: dict[str, list[Params]] = {name: [] for name in self.specs}
+        for g, (own, foreign) in zip(self.generators, self.motivation.draw_orders(obs_dim, action_dim, c)):
+            for name in ("actor", "critic", *own):
+                rows[name].append(init_mlp(self.specs[name], [g["init"]], self.dtype))
+            spare = copy.deepcopy(g["init"])
+            for name in foreign:
+                rows[name].append(init_mlp(self.specs[name], [spare], self.dtype))
+        init = {name: torch.cat(r) for name, r in rows.items()}
         self.nets: dict[str, Params] = {
             "actor": init["actor"],
             "critic": init["critic"],
@@ -288,7 +296,7 @@ class PopulationAgent:
             if action is not None and next_obs is not None:
                 a = torch.as_tensor(np.asarray(action, dtype=self.np_dtype)).unsqueeze(0)
                 s2 = torch.as_tensor(np.asarray(next_obs, dtype=self.np_dtype)).unsqueeze(0)
-                seen = self.motivation.modules.signals(one, self.specs, s, a, s2)
+                seen = self.motivation.agent_modules(index).signals(one, self.specs, s, a, s2)
                 r = self.motivation.reward(self.kind_codes[index : index + 1], seen)
                 out.update(error=seen.error[0].numpy(), estimate=seen.estimate[0].numpy(), intrinsic=r[0].numpy())
         return {k: v.astype(np.float64) for k, v in out.items()}

@@ -15,11 +15,16 @@ chapter 4, and the way those learn; they differ only in :meth:`Motivation.reward
 Eq. 5 where the meta-critic's estimate is ≤ 0 follows ``negative_estimate``
 (:func:`minimm.paper.formulas.surprise_reward`).
 
-A fifth kind is one more class. Random network distillation, say, pays the error of a predictor that learns
-to match a fixed random network: its class overrides :meth:`~Motivation.networks` (the two networks),
-:meth:`~Motivation.signals` (the predictor's error), :meth:`~Motivation.learn` (one step of the
-predictor, by the optimiser step it is given) and :meth:`~Motivation.reward`, and is decorated with
-:func:`register`; then ``preset("mountaincar", "rnd")`` trains it (``tests/test_agents.py`` does exactly that).
+A further kind is one more class. Random network distillation (:mod:`minimm.core.rnd`, the kind ``rnd``) pays
+the error of a predictor that learns to match a fixed random network: its class overrides
+:meth:`~Motivation.networks` (the two networks), :meth:`~Motivation.signals` (the predictor's error),
+:meth:`~Motivation.learn` (one step of the predictor, by the optimiser step it is given) and
+:meth:`~Motivation.reward`, and is decorated with :func:`register`; then ``preset("mountaincar", "rnd")``
+trains it. The intrinsic curiosity module (:mod:`minimm.core.icm`, ``icm``) is another; ``minimm.core``
+registers both after the paper's four (chapter 5b).
+
+Kinds that read different modules may share a population (:class:`PopulationMotivation`): it holds the
+networks of each, trains them all, and pays every agent by its own kind from its own kind's modules.
 """
 
 from __future__ import annotations
@@ -57,6 +62,8 @@ class MotivationSettings:
     lr_mc: float | tuple[float, ...]
     negative_estimate: str = "signed"
     surprise: str = "ratio"
+    icm_eta: float = 1.0
+    icm_beta: float = 0.2
 
     @classmethod
     def from_config(cls, c: Config) -> "MotivationSettings":
@@ -78,6 +85,8 @@ class MotivationSettings:
             tuple(x.lr_mc for x in configs),
             c.negative_estimate,
             c.surprise,
+            c.icm_eta,
+            c.icm_beta,
         )
 
 
@@ -270,10 +279,13 @@ def _modules_of(cls: type[Motivation]) -> tuple[Any, ...]:
 
 
 class PopulationMotivation:
-    """The kinds of one population: the modules they share, and each agent's reward by its own kind.
+    """The kinds of one population: their modules, and each agent's reward by its own kind.
 
-    Every kind that reads modules must read the same ones (inherit ``networks``, ``signals`` and
-    ``learn`` from one class); a baseline joins any population. Introduced in chapter 6.
+    Kinds that inherit ``networks``, ``signals`` and ``learn`` from one class read the same modules (the
+    paper's four). Where the population holds kinds that read different ones (the paper's and ``rnd``, say),
+    it holds the networks of each set (:class:`ModuleSet`), trains them all, and pays every agent by its kind
+    from its own kind's modules; a baseline joins any population. Introduced in chapter 6; chapter 5b mixes
+    the paper's kinds with RND and ICM.
     """
 
     def __init__(self, kinds: Sequence[str], settings: MotivationSettings) -> None:
@@ -282,25 +294,99 @@ class PopulationMotivation:
             raise ValueError(f"unknown agent kind(s) {unknown}; registered: {', '.join(MOTIVATIONS)}")
         present = [MOTIVATIONS[k] for k in dict.fromkeys(kinds)]
         readers = [cls for cls in present if cls.reads_modules]
-        owner = readers[0] if readers else present[0]
-        strangers = [cls.name for cls in readers if _modules_of(cls) != _modules_of(owner)]
-        if strangers:
-            raise ValueError(
-                f"kinds {owner.name} and {strangers[0]} read different modules: they cannot share a population"
-            )
-        #: The modules' networks, signals and learning, those of every kind here that reads any.
-        self.modules = owner(settings)
+        owners: list[type[Motivation]] = []  # one class per set of modules, in the order the kinds first appear
+        for cls in readers:
+            if all(_modules_of(cls) != _modules_of(o) for o in owners):
+                owners.append(cls)
+        owners = owners or [present[0]]
+        #: Each agent's set of modules, an index into the owners (a kind reading none of them: the first).
+        self.owner_of = [
+            next((j for j, o in enumerate(owners) if _modules_of(o) == _modules_of(MOTIVATIONS[k])), 0) for k in kinds
+        ]
+        #: The modules' networks, signals and learning: one kind's, or a :class:`ModuleSet` of several.
+        self.modules: Motivation | ModuleSet = (
+            owners[0](settings) if len(owners) == 1 else ModuleSet([o(settings) for o in owners], self.owner_of)
+        )
         #: Whether the population trains its modules (a population of baselines does not).
         self.trains = bool(readers)
         self.kind_codes = torch.tensor([KIND_CODES[k] for k in kinds], dtype=torch.long)
-        self._rewarders = _rewarders(owner, settings)
+        self._rewarders = [r for o in owners for r in _rewarders(o, settings)]
 
     def networks(self, obs_dim: int, action_dim: int, config: Config) -> dict[str, tuple[MLPSpec, str | None]]:
         return self.modules.networks(obs_dim, action_dim, config)
 
+    def draw_orders(self, obs_dim: int, action_dim: int, config: Config) -> list[tuple[list[str], list[str]]]:
+        """Each agent's module networks as two lists: those of its own kind's modules, in the order their
+        initial weights are drawn from its init stream (so that it starts, and its stream goes on, as alone),
+        and those of the population's other sets of modules, which it never reads."""
+        parts = self.modules.parts if isinstance(self.modules, ModuleSet) else [self.modules]
+        groups = [list(m.networks(obs_dim, action_dim, config)) for m in parts]
+        return [(groups[k], [n for j, g in enumerate(groups) if j != k for n in g]) for k in self.owner_of]
+
+    def agent_modules(self, index: int) -> Motivation:
+        """The modules agent ``index`` reads (its networks, signals and learning), for one agent's questions."""
+        if isinstance(self.modules, ModuleSet):
+            return self.modules.parts[self.owner_of[index]]
+        return self.modules
+
     def reward(self, kind_codes: Tensor, signals: Signals) -> Tensor:
         """Each agent's intrinsic reward by its kind (``kind_codes`` ``[P]``, :data:`KIND_CODES`)."""
         return _select(self._rewarders, kind_codes, signals)
+
+
+class ModuleSet:
+    """The modules of kinds that read different ones, in one population: every set's networks, each trained
+    as its kind trains them, and :class:`Signals` whose row i is what agent i's own kind's modules say.
+
+    ``owner_of[i]`` is the index in ``parts`` of agent i's modules. Every agent's row of every network is
+    trained (as a baseline's forward model is in a mixed population of the paper's kinds); what an agent is
+    paid reads only its own set, so it trains as it would alone.
+    """
+
+    def __init__(self, parts: Sequence[Motivation], owner_of: Sequence[int]) -> None:
+        self.parts = list(parts)
+        self._rows = [torch.tensor([o == k for o in owner_of]).unsqueeze(-1) for k in range(len(self.parts))]
+
+    def networks(self, obs_dim: int, action_dim: int, config: Config) -> dict[str, tuple[MLPSpec, str | None]]:
+        merged: dict[str, tuple[MLPSpec, str | None]] = {}
+        owner: dict[str, str] = {}
+        for m in self.parts:
+            for name, value in m.networks(obs_dim, action_dim, config).items():
+                if name in merged:
+                    raise ValueError(f"kinds {owner[name]} and {m.name} both name a network {name!r}: rename one")
+                merged[name], owner[name] = value, m.name
+        return merged
+
+    def _merge(self, signals: Sequence[Signals]) -> Signals:
+        error, estimate = signals[0]
+        for rows, s in zip(self._rows[1:], signals[1:]):
+            error, estimate = torch.where(rows, s.error, error), torch.where(rows, s.estimate, estimate)
+        return Signals(error, estimate)
+
+    def signals(
+        self, nets: dict[str, Params], specs: dict[str, MLPSpec], obs: Tensor, action: Tensor, next_obs: Tensor
+    ) -> Signals:
+        return self._merge([m.signals(nets, specs, obs, action, next_obs) for m in self.parts])
+
+    def learn(
+        self,
+        nets: dict[str, Params],
+        opt: dict[str, AdamState],
+        specs: dict[str, MLPSpec],
+        current: Batch,
+        replay: dict[str, Batch] | None,
+        mask: Tensor,
+        step: OptimiserStep,
+    ) -> tuple[dict[str, Params], dict[str, AdamState], Signals]:
+        new_nets: dict[str, Params] = {}
+        new_opt: dict[str, AdamState] = {}
+        seen = []
+        for m in self.parts:
+            part_nets, part_opt, part_seen = m.learn(nets, opt, specs, current, replay, mask, step)
+            new_nets.update(part_nets)
+            new_opt.update(part_opt)
+            seen.append(part_seen)
+        return new_nets, new_opt, self._merge(seen)
 
 
 def _rewarders(owner: type[Motivation], settings: MotivationSettings) -> list[tuple[int, Motivation]]:
