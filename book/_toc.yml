@@ -1,4 +1,4 @@
-# The book in three parts. Chapters are py:percent scripts (.py); the pages without code are Markdown (.md).
+# The book in four parts. Chapters are py:percent scripts (.py); the pages without code are Markdown (.md).
 # book/make_notebooks.py turns only the .py chapters into notebooks.
 format: jb-book
 root: preface
@@ -12,6 +12,10 @@ parts:
       - file: 03_forward_model
       - file: 04_meta_critic
       - file: 05_gating
+  - caption: The intrinsic-motivation landscape
+    chapters:
+      - file: 05b_landscape
+      - file: related_work
   - caption: The paper's results
     chapters:
       - file: 07_visual_analysis

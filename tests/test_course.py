@@ -41,11 +41,13 @@ def part(caption: str) -> list[str]:
 
 # --- structure -------------------------------------------------------------------------------------------
 
-def test_toc_is_in_three_parts():
-    assert [p["caption"] for p in toc()["parts"]] == ["Foundations", "The paper's results", "Appendices"]
+def test_toc_is_in_four_parts():
+    assert [p["caption"] for p in toc()["parts"]] == ["Foundations", "The intrinsic-motivation landscape",
+                                                      "The paper's results", "Appendices"]
     assert "chapters" not in toc(), "with parts, every chapter belongs to a part"
     assert part("Foundations") == ["01_environments", "01b_rl_bridge", "01c_toy_exploration", "02_ddpg",
                                    "03_forward_model", "04_meta_critic", "05_gating"]
+    assert part("The intrinsic-motivation landscape") == ["05b_landscape", "related_work"]
     assert part("The paper's results") == ["07_visual_analysis", "compare_agents", "08_mountaincar", "08b_mountaincar_gap",
                                            "09_lunarlander", "10_halfcheetah", "12_conclusions"]
 
@@ -69,7 +71,7 @@ def test_only_py_chapters_become_notebooks():
     assert all(name.endswith(".py") for name in names)
     assert not {"notation.py", "references.py", "api.py", "course_map.py"} & set(names)
     md_pages = {p.stem for p in toc_files() if p.suffix == ".md"}
-    assert {"notation", "references", "api", "course_map", "launch", "compare_agents"} <= md_pages
+    assert {"notation", "references", "api", "course_map", "launch", "compare_agents", "related_work"} <= md_pages
 
 
 # --- the exercise convention and `make student` ----------------------------------------------------------
@@ -152,7 +154,10 @@ def test_makefile_has_a_student_target():
 # --- bibliography ----------------------------------------------------------------------------------------
 
 REQUIRED_KEYS = {"pechac2020", "silver2014", "lillicrap2016", "fujimoto2018", "uhlenbeck1930", "pathak2017",
-                 "burda2019", "schmidhuber1991", "vandermaaten2008", "lloyd1982", "macqueen1967"}
+                 "burda2019", "schmidhuber1991", "vandermaaten2008", "lloyd1982", "macqueen1967",
+                 # the landscape (chapter 5b, related_work.md)
+                 "burda2018", "achiam2017", "itti2009", "schmidhuber2010", "oudeyer2007", "oudeyer2007iac",
+                 "houthooft2016", "klyubin2005", "mohamed2015", "bellemare2016", "strehl2008", "pathak2019"}
 
 
 def bib_keys() -> set[str]:

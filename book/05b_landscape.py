@@ -1,0 +1,452 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 5b. The intrinsic-motivation landscape
+#
+# Chapters 3–5 build one paper's answer to "what should an agent find interesting?": the error of a
+# forward model (eq. 2), the surprise at that error (eq. 5), and a gate of the two (eq. 7). The field has
+# many other answers, and the paper's §II sorts them. This chapter walks that map. Each family gets a
+# worked toy in numpy that runs in seconds, or a precise pointer; two neighbours of the paper's agents,
+# random network distillation {cite:p}`burda2019` and the intrinsic curiosity module
+# {cite:p}`pathak2017`, become agent kinds of `minimm` and train on Mountain Car beside the paper's. The
+# thread through all of it is the **noisy TV** {cite:p}`burda2018`: which signals keep paying for an
+# outcome that no model can learn, and which stop.
+#
+# **Learning objectives.** After this chapter you can
+#
+# - place an intrinsic reward in the paper's §II taxonomy (knowledge-based: prediction, novelty,
+#   information; competence-based; morphological) and say where eq. 2, 5 and 7 sit;
+# - compute surprisal, Bayesian surprise, information gain and learning progress for one tabular
+#   transition, and predict from each formula whether a noisy TV keeps paying it;
+# - compute n-step empowerment in a deterministic gridworld;
+# - train RND and ICM agents with `minimm` (`preset("mountaincar", "rnd")`), read their formulas in
+#   `minimm.core.rnd` and `minimm.core.icm`, and state how they differ from the paper's forward model.
+
+# %%
+import math
+
+import matplotlib.pyplot as plt
+import numpy as np
+import torch
+from IPython.display import Markdown, display
+from scipy.special import digamma, gammaln
+
+from minimm import toy
+from minimm.analysis.statistics import bootstrap_ci
+from minimm.book import budget, fast_mode
+from minimm.config import preset
+from minimm.core.icm import ICM_NETS, icm_losses
+from minimm.core.networks import mlp_forward
+from minimm.run.trainer import Trainer
+
+torch.set_num_threads(1)  # the networks are tiny: a second thread only costs synchronisation
+print("fast mode:", "on (MINIMM_FAST=1): shorter runs" if fast_mode() else "off: the full runs below")
+
+# %% [markdown]
+# ## 5b.1 The paper's map
+#
+# The paper's §II splits computational intrinsic motivation into three approaches and the first of them
+# into three groups {cite:p}`pechac2020`; {doc}`related_work` gives the full page with its references.
+#
+# | approach | group | what pays | members | in this book |
+# | --- | --- | --- | --- | --- |
+# | knowledge-based | prediction error | a forward model's error | eq. 2 (chapter 3), ICM {cite:p}`pathak2017`, curiosity {cite:p}`schmidhuber1991`, disagreement {cite:p}`pathak2019` | chapter 3; `icm` kind (5b.5) |
+# | | prediction error, second order | an error about the error | **predictive surprise, eq. 5**; learning progress {cite:p}`oudeyer2007iac,schmidhuber2010` | chapters 4–5; 5b.3 |
+# | | novelty | how rarely a state was seen | counts {cite:p}`strehl2008`, pseudo-counts {cite:p}`bellemare2016`, RND {cite:p}`burda2019` | chapter 1c; 5b.2; `rnd` kind (5b.5) |
+# | | information | what an outcome tells about a model | surprisal {cite:p}`achiam2017`, Bayesian surprise {cite:p}`itti2009`, information gain (VIME) {cite:p}`houthooft2016` | 5b.3 |
+# | competence-based | | reaching self-set goals, control | empowerment {cite:p}`klyubin2005,mohamed2015` | 5b.4 |
+# | morphological | | staying in (un)stable sensory states | synchronicity detection | a pointer: §II of the paper |
+#
+# The paper places its model among the knowledge-based, predictive methods. Eq. 5 compares the error
+# $e$ with the meta-critic's estimate $\tilde e$ of it, so it pays where the error *changes* against
+# what was expected: the same family as learning progress, which pays for a fall of the error over time
+# {cite:p}`oudeyer2007`. Eq. 7 gates a first-order signal (eq. 2) and that second-order one.
+
+# %% [markdown]
+# ## 5b.2 Six rewards on the toy world, with and without a noisy TV
+#
+# Chapter 1c runs tabular Q-learning on the four rooms, driven by one intrinsic reward alone. Here its
+# six rewards run again on 50 seeds, each in the rooms and in the rooms with a noisy TV (a cell whose
+# screen shows a random value at every step), from optimistic initial values (chapter 1c, section 7:
+# with a table starting at 0 every reward explores less than a random walk). What to read: the share of
+# free cells visited by the end, and the share of steps spent on the TV.
+
+# %%
+SEEDS = 50
+SETTINGS = toy.ExplorationSettings(steps=budget(full=3000, fast=1500), optimism=1 / (1 - 0.95))
+runs = {(w, r): toy.explore(w, r, SEEDS, SETTINGS) for w in ("rooms", "rooms_tv") for r in toy.REWARDS}
+
+
+def mean_ci(values: np.ndarray) -> str:
+    """'mean [low, high]', the interval a 95 % percentile bootstrap over seeds."""
+    low, high = bootstrap_ci(values)
+    return f"{values.mean():.2f} [{low:.2f}, {high:.2f}]"
+
+
+lines = [f"| reward | coverage at step {SETTINGS.steps}, rooms | with a TV | share of steps on the TV |",
+         "| --- | --- | --- | --- |"]
+for reward in toy.REWARDS:
+    plain, tv = runs["rooms", reward], runs["rooms_tv", reward]
+    lines.append(f"| {reward} | {mean_ci(plain.coverage[:, -1])} | {mean_ci(tv.coverage[:, -1])} | "
+                 f"{mean_ci(tv.tv_share())} |")
+display(Markdown("\n".join(lines)))
+tv_share = {r: runs["rooms_tv", r].tv_share().mean() for r in toy.REWARDS}
+assert tv_share["surprisal"] > tv_share["count"], "surprisal keeps paying on the TV; the count bonus decays"
+
+fig, ax = plt.subplots(figsize=(7, 3.2))
+x = np.arange(len(toy.REWARDS))
+ax.bar(x, [tv_share[r] for r in toy.REWARDS], color="C3")
+ax.axhline(tv_share["none"], color="0.4", lw=1, ls="--", label="random walk")
+ax.set_xticks(x, toy.REWARDS)
+ax.set_ylabel("share of steps on the TV")
+ax.set_title(f"rooms with a noisy TV, {SEEDS} seeds, {SETTINGS.steps} steps")
+ax.legend(fontsize=8)
+plt.tight_layout()
+plt.show()
+
+# %% [markdown]
+# **What to look at.** The bars: how strongly each reward pulls the agent onto the TV, against the
+# random walk's dashed line. Surprisal, $-\log \hat P(o' \mid s, a)$, is the information-theoretic twin
+# of the prediction error: it stays at about the log of the number of screen values on the TV however
+# often the agent watches, so its agent keeps coming back (the assertion holds it above the count
+# bonus, whose payment falls as $1/\sqrt{n}$ however random the screen). The paper's signals sit in
+# between: eq. 2's error on the TV never falls below the screen's variance, while eq. 5 pays where
+# the error departs from its estimate by more than σ, and a stationary noise is what a meta-critic can
+# learn to expect.
+
+# %% [markdown]
+# ## 5b.3 Surprisal, Bayesian surprise, information gain and learning progress on one transition
+#
+# One (cell, action) of the toy world, visited over and over. Its outcome is either **deterministic**
+# (an ordinary cell) or one of $k = 8$ screen values at random (the TV). The agent's model of the
+# outcome is a Dirichlet distribution with counts $\alpha$ (prior $\alpha_0 = 0.1$ for each of the
+# $k$ outcomes, as chapter 1c's smoothing). Four signals for the $n$-th visit with outcome $o$:
+#
+# - **surprisal** {cite:p}`achiam2017`: $-\log \hat P(o)$, $\hat P(o) = \alpha_o / \sum_j \alpha_j$ before the update;
+# - **Bayesian surprise** {cite:p}`itti2009`: $\mathrm{KL}\big(\mathrm{Dir}(\alpha + \mathbb 1_o)\,\|\,\mathrm{Dir}(\alpha)\big)$,
+#   how far the outcome moves the belief about the model;
+# - **information gain** {cite:p}`houthooft2016`: its expectation over outcomes drawn from $\hat P$,
+#   the mutual information between the next outcome and the model (VIME pays it for a network's
+#   weights);
+# - **learning progress** {cite:p}`oudeyer2007iac`: the fall of a predictor's mean squared error
+#   from the previous window of $w = 3$ visits to the last (0 before the first two windows) (here the tabular forward model of chapter 1c,
+#   moved half-way to each outcome).
+
+# %%
+K, PRIOR, VISITS, WINDOW = 8, 0.1, 200, 3
+
+
+def dirichlet_kl(a: np.ndarray, b: np.ndarray) -> float:
+    """KL(Dir(a) ‖ Dir(b)), closed form."""
+    a0, b0 = a.sum(), b.sum()
+    return float(gammaln(a0) - gammaln(a).sum() - gammaln(b0) + gammaln(b).sum()
+                 + ((a - b) * (digamma(a) - digamma(a0))).sum())
+
+
+def signals_of(outcomes: np.ndarray, values: np.ndarray) -> dict[str, np.ndarray]:
+    """The four signals (and the prediction error) of each visit with these outcomes, screen values ``values``."""
+    alpha, prediction = np.full(K, PRIOR), 0.0
+    out = {name: np.empty(len(outcomes)) for name in ("surprisal", "bayesian", "info_gain", "error")}
+    for n, o in enumerate(outcomes):
+        p = alpha / alpha.sum()
+        out["surprisal"][n] = -np.log(p[o])
+        out["bayesian"][n] = dirichlet_kl(alpha + np.eye(K)[o], alpha)
+        out["info_gain"][n] = sum(p[j] * dirichlet_kl(alpha + np.eye(K)[j], alpha) for j in range(K))
+        out["error"][n] = (values[o] - prediction) ** 2
+        alpha[o] += 1
+        prediction += 0.5 * (values[o] - prediction)
+    err = out["error"]
+    windows = np.convolve(err, np.ones(WINDOW) / WINDOW, mode="valid")  # mean over the last w visits
+    out["progress"] = np.concatenate([np.zeros(2 * WINDOW - 1), windows[:-WINDOW] - windows[WINDOW:]])
+    return out
+
+
+screen = np.arange(K) / (K - 1)  # the TV's screen values in [0, 1], as toy.make_world("rooms_tv")
+outcome_rng = np.random.default_rng(0)
+fixed = signals_of(np.full(VISITS, 3), screen)  # one outcome, always: an ordinary cell
+noisy = signals_of(outcome_rng.integers(0, K, VISITS), screen)  # the TV
+
+late = slice(VISITS // 2, None)
+rows = [("surprisal", "−log P̂(o)"), ("bayesian", "KL(posterior ‖ prior)"), ("info_gain", "E_o KL"),
+        ("progress", "fall of the windowed error"), ("error", "eq. 2 (squared error)")]
+lines = ["| signal | formula | ordinary cell, visits 101–200 | TV, visits 101–200 |", "| --- | --- | --- | --- |"]
+for key, formula in rows:
+    lines.append(f"| {key} | {formula} | {fixed[key][late].mean():.4f} | {noisy[key][late].mean():.4f} |")
+display(Markdown("\n".join(lines)))
+assert noisy["surprisal"][late].mean() > 0.8 * math.log(K), "surprisal on the TV stays near log k"
+assert noisy["error"][late].mean() > 0.5 * screen.var(), "the prediction error on the TV stays near its floor"
+for key in ("bayesian", "info_gain"):
+    for outcome in (fixed, noisy):
+        assert outcome[key][late].mean() < 0.1 * outcome[key][:10].mean(), f"{key} fades on both cells"
+assert fixed["progress"].max() > 0, "the ordinary cell's error falls early: progress"
+assert abs(noisy["progress"][late].mean()) < 0.1 * noisy["error"][late].mean(), "no progress on noise"
+
+fig, axes = plt.subplots(1, 4, figsize=(13, 2.9))
+for ax, key in zip(axes, ("surprisal", "bayesian", "info_gain", "progress")):
+    ax.plot(np.arange(1, VISITS + 1), noisy[key], color="C3", lw=1, label="TV")
+    ax.plot(np.arange(1, VISITS + 1), fixed[key], color="C0", lw=1, label="ordinary cell")
+    ax.set_title(key, fontsize=9)
+    ax.set_xlabel("visit")
+    ax.set_xscale("log")
+axes[0].legend(fontsize=8)
+plt.tight_layout()
+plt.show()
+
+# %% [markdown]
+# **What to look at.** The red curves, the TV. Surprisal (left) stays at about $\log 8$: it measures
+# how unlikely the outcome is, and a fair die stays unlikely. Bayesian surprise and information gain
+# fall on the TV as on the ordinary cell: each visit moves a belief that has already seen many visits
+# less and less, so a noise the agent has learnt to be noise stops paying. Learning progress on the TV
+# hovers around 0: the error is high, but it does not fall. These are the answers to the noisy TV that
+# the literature gives {cite:p}`schmidhuber2010,burda2018`; predictive surprise (eq. 5) is the paper's
+# version of the last one, paying where the error departs from what the meta-critic learnt to expect.
+
+# %% [markdown]
+# ## 5b.4 Empowerment: what the agent can do, not what it knows
+#
+# Competence-based signals ask how much the agent controls. **Empowerment** {cite:p}`klyubin2005` is
+# the channel capacity from a sequence of $n$ actions to the state they lead to,
+# $\max_{p(a_{1..n})} I(A_{1..n}; S_{t+n} \mid s_t)$. In a deterministic world the capacity is the log of
+# the number of distinct states reachable in exactly $n$ steps (a uniform choice among the action
+# sequences that reach them is optimal), which a few lines compute for every cell of the four rooms.
+# {cite:t}`mohamed2015` estimate the same quantity with variational bounds where it cannot be counted.
+
+# %%
+def empowerment(world: toy.GridWorld, n: int) -> np.ndarray:
+    """n-step empowerment (bits) of every cell of a deterministic grid world: log2 of the cells reachable
+    in exactly n steps; walls get 0."""
+    step = np.zeros((world.n_states, world.n_states), dtype=bool)  # step[s, s']: one action leads s to s'
+    for a in range(world.n_actions):
+        step[np.arange(world.n_states), world.next_cell[:, a]] = True
+    reach = np.eye(world.n_states, dtype=bool)
+    for _ in range(n):
+        reach = (reach.astype(np.int64) @ step.astype(np.int64)) > 0
+    return np.where(world.free, np.log2(reach.sum(axis=1)), 0.0)
+
+
+rooms, rooms_tv = toy.make_world("rooms"), toy.make_world("rooms_tv")
+emp = empowerment(rooms, 3)
+assert emp[rooms.start] == np.log2(10), "from the corner, three steps reach the 10 cells with row + col <= 3"
+np.testing.assert_array_equal(emp, empowerment(rooms_tv, 3))  # the screen's noise gives no control
+best = int(np.argmax(emp))
+print(f"3-step empowerment: {emp[rooms.start]:.2f} bits at the start (a corner), "
+      f"{emp[best]:.2f} bits at the most empowered cell {tuple(int(v) for v in rooms.coords(best))}")
+
+fig, ax = plt.subplots(figsize=(4.2, 3.6))
+image = ax.imshow(np.ma.masked_where(~rooms.free, emp).reshape(rooms.height, rooms.width), cmap="magma")
+fig.colorbar(image, ax=ax, shrink=0.8, label="3-step empowerment (bits)")
+ax.set_xticks([])
+ax.set_yticks([])
+ax.set_title("four rooms: where the agent has most control", fontsize=9)
+plt.show()
+
+# %% [markdown]
+# **What to look at.** The colours: open room centres are bright, corners and cells beside walls
+# darker, and doorways sit between. The TV changes nothing (the assertion): its screen is noise the
+# agent cannot steer, and empowerment counts only what the actions decide. That makes empowerment immune
+# to the noisy TV by construction, and blind to what the agent has yet to learn about the world.
+
+# %% [markdown]
+# ## 5b.5 RND and ICM as agent kinds
+#
+# Two of the paper's neighbours are kinds of `minimm`, each one registered class (chapter 5's
+# interface, `minimm.core.motivations`):
+#
+# - **`rnd`** (`minimm.core.rnd`): a predictor $\hat f$ regresses onto a fixed random network $f$;
+#   the reward is $\tanh\big(\lVert \hat f(s') - f(s')\rVert^2 / k\big)$ over its $k = 16$ outputs
+#   {cite:p}`burda2019`. It sees only the next state: novelty, not prediction of the dynamics.
+# - **`icm`** (`minimm.core.icm`): an encoder φ, an inverse model predicting $a_t$ from
+#   $(φ(s_t), φ(s_{t+1}))$ and a forward model predicting $φ(s_{t+1})$ from $(φ(s_t), a_t)$, trained on
+#   $(1-β)L_I + βL_F$ with β = 0.2; the reward is $\tanh\big(\tfrac{η}{2}\lVert \hatφ(s_{t+1}) - φ(s_{t+1})\rVert^2\big)$
+#   {cite:p}`pathak2017`, η = `icm_eta`.
+#
+# The tanh is this library's normalisation, the squash the paper's forward-model agent gets: Burda et
+# al. divide by a running standard deviation of the intrinsic return instead, which would make the
+# update carry statistics; the squash keeps every kind's reward on one scale. Both learn at the forward
+# model's rate and schedule. First, the RND reward of a few transitions by hand against the library's:
+
+# %%
+probe = preset("mountaincar", "rnd", seed=0, compile=False, dtype="float64")
+from minimm.agent.population import PopulationAgent  # noqa: E402  (only this check needs the agent itself)
+
+agent = PopulationAgent([probe], 2, 1)
+s = np.array([[-0.5, 0.0], [-1.1, 0.05], [0.4, -0.02]])
+a, s2 = np.zeros((3, 1)), s + np.array([0.01, 0.001])
+x = torch.as_tensor(s2)[None]
+by_hand = (mlp_forward(agent.nets["rnd_predictor"], agent.specs["rnd_predictor"], x)
+           - mlp_forward(agent.nets["rnd_target"], agent.specs["rnd_target"], x)).pow(2).mean(-1).tanh()[0]
+np.testing.assert_allclose(agent.evaluate(0, s, a, s2)["intrinsic"], by_hand.numpy(), rtol=1e-12)
+print("RND reward by hand:", np.round(by_hand.numpy(), 4), "= the library's")
+
+# %% [markdown]
+# Now a small population: the baseline, the forward-model agent and the two new kinds on Mountain Car,
+# trained together (kinds that read different modules share a population; each agent trains as it
+# would alone, `tests/test_landscape_agents.py`).
+
+# %%
+EPISODES = budget(full=20, fast=2)
+STEPS = budget(full=None, fast=200)  # fast mode: episodes cut at 200 steps
+KINDS = ("baseline", "forward_model", "rnd", "icm")
+demo_seeds = range(budget(full=2, fast=1))
+configs = [preset("mountaincar", k, seed=seed, episodes=EPISODES, max_episode_steps=STEPS, compile=not fast_mode(),
+                  checkpoint_every=0) for k in KINDS for seed in demo_seeds]
+demo = Trainer(configs).run()
+print(f"budget: {len(configs)} runs x {EPISODES} episodes"
+      + (f", episodes of at most {STEPS} steps" if STEPS else ", the environment's own time limit"))
+
+fig, axes = plt.subplots(1, 2, figsize=(11, 3.4))
+for run in demo:
+    r, kind = run.records, run.config.agent
+    colour, episode = f"C{KINDS.index(kind)}", np.arange(1, len(run.records["test_return"]) + 1)
+    axes[0].plot(episode, r["intrinsic_return"], color=colour, marker="o", ms=3, label=kind)
+    axes[1].plot(episode, r["test_return"], color=colour, marker="o", ms=3, label=kind)
+axes[0].set_ylabel("intrinsic return of the training episode")
+axes[1].set_ylabel("test return (no noise, no intrinsic reward)")
+for ax in axes:
+    ax.set_xlabel("episode")
+handles, labels = axes[0].get_legend_handles_labels()
+axes[0].legend(dict(zip(labels, handles)).values(), dict(zip(labels, handles)).keys(), fontsize=8)
+plt.tight_layout()
+plt.show()
+first = {run.config.agent: run.records["intrinsic_return"][0] for run in demo}
+assert first["baseline"] == 0 and all(first[k] > 0 for k in ("forward_model", "rnd", "icm"))
+
+# %% [markdown]
+# **What to look at.** Left, each kind's intrinsic return per training episode: the baseline's is 0, the
+# others' positive, and each falls as its model learns the states (RND) or the dynamics (ICM, the
+# forward model) the agent meets. Right, the test returns. With this budget the demo shows that the
+# kinds train and how their signals behave, not which explores best: that takes the grid below. In fast
+# mode there are two short episodes per run.
+#
+# **The full comparison.** Thirty seeds of each new kind at the paper's Mountain Car preset, to set
+# beside the committed runs of the paper's four (chapter 8):
+#
+# ```bash
+# minimm replicate mountaincar --agents rnd,icm --seeds 0-29 --out book/results/landscape
+# ```
+#
+# `book/results/landscape/README.md` gives its cost, measured on a short run, and how to read it.
+
+# %% [markdown]
+# ## Summary
+#
+# - The paper's §II sorts intrinsic motivation into knowledge-based (prediction error, novelty,
+#   information), competence-based and morphological approaches; eq. 2 is a prediction error, eq. 5 a
+#   second-order signal about that error, akin to learning progress, and eq. 7 gates the two.
+# - On a noisy TV, signals of how unlikely an outcome is (prediction error, surprisal) keep paying;
+#   signals of how much the agent learns (Bayesian surprise, information gain, learning progress) fade;
+#   novelty counts fade as $1/\sqrt{n}$; empowerment never sees the noise.
+# - RND and ICM are agent kinds of `minimm` (`rnd`, `icm`), one class each; they share populations with
+#   the paper's kinds and train with `minimm train --agent rnd` or `minimm replicate --agents rnd,icm`.
+
+# %% [markdown]
+# ## Exercises
+#
+# Each exercise gives you a function to complete: its body raises `NotImplementedError` until you write
+# it. The solution cell after it is hidden in the book and removed from the student notebooks; the check
+# cell below it calls your function by name and tests it against `minimm` or a known answer.
+
+# %% [markdown]
+# ### Exercise 1: information gain from entropies
+#
+# The information gain of section 5b.3 is the mutual information between the next outcome and the
+# model, which also equals $H\big[\hat P\big] - \mathbb E_{p \sim \mathrm{Dir}(\alpha)} H[p]$: the
+# entropy of the predicted outcome minus the expected entropy of the model. Complete
+# `information_gain(alpha)` with that second formula; for a Dirichlet,
+# $\mathbb E\, H[p] = \psi(\alpha_0 + 1) - \sum_j \tfrac{\alpha_j}{\alpha_0}\, \psi(\alpha_j + 1)$, with ψ the digamma
+# function (`scipy.special.digamma`) and $\alpha_0 = \sum_j \alpha_j$.
+
+# %%
+def information_gain(alpha: np.ndarray) -> float:
+    """I(next outcome; model) under Dir(alpha), from the entropy of the prediction and the expected entropy."""
+    raise NotImplementedError("Exercise 1: H[alpha / alpha.sum()] minus the expected entropy of the model")
+
+
+# %% tags=["solution", "hide-cell"]
+def information_gain(alpha: np.ndarray) -> float:
+    """I(next outcome; model) under Dir(alpha), from the entropy of the prediction and the expected entropy."""
+    alpha = np.asarray(alpha, dtype=float)
+    a0, p = alpha.sum(), alpha / alpha.sum()
+    predicted_entropy = -(p * np.log(p)).sum()
+    expected_entropy = digamma(a0 + 1) - (p * digamma(alpha + 1)).sum()
+    return float(predicted_entropy - expected_entropy)
+
+
+# %% tags=["check"]
+for alpha in (np.full(8, 0.1), np.array([5.0, 0.1, 0.1, 2.0]), np.full(8, 30.0)):
+    p = alpha / alpha.sum()
+    expected_kl = sum(p[j] * dirichlet_kl(alpha + np.eye(len(alpha))[j], alpha) for j in range(len(alpha)))
+    assert abs(information_gain(alpha) - expected_kl) < 1e-10, f"the two formulas agree for alpha = {alpha}"
+assert information_gain(np.full(8, 1000.0)) < information_gain(np.full(8, 1.0)), "a firm belief gains less"
+print("information_gain passes")
+
+# %% [markdown]
+# ### Exercise 2: one-step empowerment by hand
+#
+# Complete `one_step_empowerment(world, cell)`: the log2 of the number of distinct cells the five
+# actions lead to from `cell` (a move into a wall stays put). Then say why the start, a corner, has
+# $\log_2 3$ bits.
+
+# %%
+def one_step_empowerment(world: toy.GridWorld, cell: int) -> float:
+    """log2 of the number of distinct next cells of the five actions from ``cell``."""
+    raise NotImplementedError("Exercise 2: count the distinct cells of world.next_cell[cell]")
+
+
+# %% tags=["solution", "hide-cell"]
+def one_step_empowerment(world: toy.GridWorld, cell: int) -> float:
+    """log2 of the number of distinct next cells of the five actions from ``cell``."""
+    return float(np.log2(len(set(world.next_cell[cell].tolist()))))
+
+
+# %% tags=["check"]
+assert one_step_empowerment(rooms, rooms.start) == np.log2(3)
+one = empowerment(rooms, 1)
+for cell in np.flatnonzero(rooms.free):
+    assert one_step_empowerment(rooms, int(cell)) == one[cell], f"cell {cell}: the 1-step empowerment of 5b.4"
+print("one_step_empowerment passes")
+
+# %% [markdown] tags=["solution"]
+# :::{admonition} Solution
+# :class: dropdown
+# From the top-left corner, up and left run into the edge and stay put, as does "stay": three of the five
+# actions lead to the same cell, right and down to two others, so three distinct outcomes, $\log_2 3$
+# bits. In an open cell the five actions reach five cells, $\log_2 5$ bits.
+# :::
+
+# %% [markdown]
+# ### Exercise 3 (project): RND and ICM at scale
+#
+# Run the grid of section 5b.5 (or a part of it, `--seeds 0-9`), then compare the new kinds with the
+# paper's four with the tools of {doc}`compare_agents`: Table II's score, and the exploration endpoint of
+# {doc}`08b_mountaincar_gap` (runs that never reach the goal). Complete `fraction_that_reach(first_success)`
+# for the endpoint: given each run's first test episode that reached the goal (`-1` for none), the share
+# of runs that did.
+
+# %%
+def fraction_that_reach(first_success: np.ndarray) -> float:
+    """The share of runs whose first success is an episode (not -1)."""
+    raise NotImplementedError("Exercise 3: the share of entries that are not -1")
+
+
+# %% tags=["solution", "hide-cell"]
+def fraction_that_reach(first_success: np.ndarray) -> float:
+    """The share of runs whose first success is an episode (not -1)."""
+    return float((np.asarray(first_success) >= 0).mean())
+
+
+# %% tags=["check"]
+assert fraction_that_reach(np.array([3, -1, 40, -1])) == 0.5
+assert fraction_that_reach(np.array([-1, -1])) == 0.0
+print("fraction_that_reach passes")
