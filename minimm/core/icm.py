@@ -110,10 +110,8 @@ class CuriosityModule(Motivation):
         forward model's replay minibatch (``replay["fm"]``); the :class:`Signals` of the current transition
         before the step."""
         seen = self.signals(nets, specs, current["obs"], current["action"], current["next_obs"])
-        if replay is None:  # the transition twice, as the forward model's online step (the same gradient)
-            obs, action, next_obs = (current[k].expand(-1, 2, -1) for k in ("obs", "action", "next_obs"))
-        else:
-            obs, action, next_obs = (replay["fm"][k] for k in ("obs", "action", "next_obs"))
+        learned = current if replay is None else replay["fm"]
+        obs, action, next_obs = (learned[k] for k in ("obs", "action", "next_obs"))
         beta = self.settings.icm_beta
         # With respect to each network's layers, then flattened (why: minimm.core.networks.layerwise_grad).
         pieces = {name: layers(nets[name], specs[name]) for name in ICM_NETS}

@@ -82,9 +82,7 @@ class RandomNetworkDistillation(Motivation):
         """One step of the predictor: online on the current transition, or on the forward model's replay
         minibatch (``replay["fm"]``); the :class:`Signals` of the current transition before the step."""
         seen = self.signals(nets, specs, current["obs"], current["action"], current["next_obs"])
-        # Online, the transition twice, as the forward model's step does (the same loss and gradient; the
-        # compiler keeps the weight gradient a matrix product).
-        next_obs = current["next_obs"].expand(-1, 2, -1) if replay is None else replay["fm"]["next_obs"]
+        next_obs = current["next_obs"] if replay is None else replay["fm"]["next_obs"]
         target = mlp_forward(nets["rnd_target"], specs["rnd_target"], next_obs).detach()
         grads = layerwise_grad(rnd_loss)(nets["rnd_predictor"], specs["rnd_predictor"], next_obs, target)
         predictor, opt_predictor = step("rnd_predictor", nets["rnd_predictor"], grads, opt["rnd_predictor"], mask)
