@@ -135,12 +135,14 @@ def test_claims_on_an_equal_steps_budget():
     runs = [make_run("lunarlander", "gated", s, [-300, -300] + [150 + s] * 18, train_lengths=[100] * 20) for s in range(3)] + \
            [make_run("lunarlander", "baseline", s, [-50 - s, -60], train_lengths=[1000, 1000]) for s in range(3)]
     by_episodes = _claim(claims(runs), "gated best on Lunar Lander")
-    assert by_episodes.episodes == 2 and by_episodes.steps is None and by_episodes.verdict.startswith("contradicted")
+    assert by_episodes.episodes == 2 and by_episodes.steps is None and by_episodes.comparisons[0].difference < 0
+    # 3 runs against 3: 20 splits, so the exact permutation p is at least 1/20 = alpha; nothing rejects
+    assert by_episodes.comparisons[0].p_reverse == pytest.approx(1 / 20) and by_episodes.verdict == "inconclusive"
     by_steps = _claim(claims(runs, budget="steps"), "gated best on Lunar Lander")
     assert by_steps.steps == 2000 and by_steps.episodes == 2  # the baseline's runs have 2 episodes each
     k = by_steps.comparisons[0]
     assert k.mean_subject == pytest.approx(np.mean([(-600 + 18 * (150 + s)) / 20 for s in range(3)]))
-    assert k.difference > 0 and not by_steps.verdict.startswith("contradicted")
+    assert k.difference > 0 and by_steps.verdict != "opposite (significant)"
     assert "first 2,000 training steps" in by_steps.test
     assert "within the first 2,000 training steps, at least 2 per run" in format_claims([by_steps])
     assert "within the first 2,000 training steps" in verdict_in_words(by_steps, 4000)
@@ -256,46 +258,59 @@ def _claim(found: list[Claim], name: str) -> Claim:
     return c
 
 
-def test_claim_gated_best_supported_contradicted_and_not_supported():
+def test_claim_gated_best_supported_opposite_and_inconclusive():
     others = {"baseline": [50, 55, 60, 52, 58], "forward_model": [62, 66, 60, 64, 65], "meta_critic": [70, 65, 68, 72, 66]}
     best = claims(population("mountaincar", {**others, "gated": [90, 95, 88, 92, 94]}))
     assert [c.name for c in best] == ["gated best on Mountain Car"]  # nothing else is present
     c = best[0]
-    # 5 vs 5: exact permutation p = 1/252 per comparison, Holm × 3 (then monotone) → 3/252
-    assert c.verdict.startswith("supported") and c.p_value == pytest.approx(3 / 252)
+    # 5 vs 5, every gated run above every other: exact permutation p = 1/252 per comparison, above each
+    # Welch p; the intersection-union p is the largest raw p, 1/252; Holm × 3 (then monotone) → 3/252
+    assert c.verdict == "supported" and c.p_value == pytest.approx(1 / 252)
+    assert all(k.welch.p_value < 1 / 252 and k.p_value == pytest.approx(1 / 252) for k in c.comparisons)
+    assert all(k.p_holm == pytest.approx(3 / 252) for k in c.comparisons)
     assert len(c.comparisons) == 3 and all(k.permutation.exact for k in c.comparisons)
-    assert all(k.verdict.startswith("supported") for k in c.comparisons)
-    assert c.statistic > 0 and "Welch" in c.test and "Holm" in c.test
+    assert all(k.verdict == "supported" and k.verdict_holm == "supported" for k in c.comparisons)
+    assert c.statistic > 0 and "Welch" in c.test and "intersection-union" in c.test
+    # the difference's interval is Welch's, as scipy computes it
+    k = c.comparisons[2]
+    ci = stats.ttest_ind([90, 95, 88, 92, 94], others["meta_critic"], equal_var=False).confidence_interval(0.95)
+    assert (k.ci_low, k.ci_high) == pytest.approx((ci.low, ci.high)) and k.difference == pytest.approx(91.8 - 68.2)
+    assert k.detectable == pytest.approx(detectable_difference([90, 95, 88, 92, 94], others["meta_critic"]))
 
     worse = _claim(claims(population("mountaincar", {**others, "gated": [40, 42, 45, 38, 41]})), "gated best on Mountain Car")
-    assert worse.verdict.startswith("contradicted") and "baseline scored higher" in worse.verdict
-    assert "could be chance" not in worse.verdict  # the reverse is clear: reverse p = 3/252
-    assert all(k.p_reverse == pytest.approx(3 / 252) for k in worse.comparisons)
+    assert worse.verdict == "opposite (significant)" and "against baseline: baseline scored higher" in worse.detail
+    assert all(k.p_reverse == pytest.approx(1 / 252) for k in worse.comparisons)
+    assert all(k.p_reverse_holm == pytest.approx(3 / 252) for k in worse.comparisons)
+    assert "Holm-adjusted reverse p = 0.012" in worse.detail
 
-    # a hair below meta_critic: the wrong sign, but the reverse could be chance as well
+    # a hair below meta_critic: the wrong sign, and the reverse could be chance as well
     hair = _claim(claims(population("mountaincar", {**others, "gated": [69.5, 64.5, 67.5, 71.5, 65.5]})),
                   "gated best on Mountain Car")
-    assert hair.verdict.startswith("contradicted: meta_critic scored higher") and "which could be chance" in hair.verdict
+    assert hair.verdict == "inconclusive" and hair.detail.startswith("against meta_critic: difference -0.5")
+    assert hair.comparisons[2].verdict == "inconclusive" and hair.comparisons[2].p_reverse > 0.05
 
-    # gated a hair above meta_critic: not supported, and the verdict names the weak comparison
+    # gated a hair above meta_critic: inconclusive, and the detail names the weak comparison
     tie = _claim(claims(population("mountaincar", {**others, "gated": [70.5, 65.5, 68.5, 72.5, 66.5]})),
                  "gated best on Mountain Car")
-    assert tie.verdict.startswith("not supported at these run counts (against meta_critic")
-    assert "could be chance" in tie.verdict and tie.p_value > 0.05
+    assert tie.verdict == "inconclusive" and tie.detail.startswith("against meta_critic: difference +0.5")
+    assert tie.p_value > 0.05
 
 
 def test_verdict_in_words_follows_the_verdict_and_flags_a_partial_grid():
     others = {"baseline": [50, 55, 60, 52, 58], "forward_model": [62, 66, 60, 64, 65], "meta_critic": [70, 65, 68, 72, 66]}
     name = "gated best on Mountain Car"
     best = _claim(claims(population("mountaincar", {**others, "gated": [90, 95, 88, 92, 94]})), name)
-    assert verdict_in_words(best, paper_episodes=4).startswith("These runs support the claim: ")
+    assert verdict_in_words(best, paper_episodes=4).startswith(
+        "*Supported*: every comparison rejects chance (intersection–union test, p = 0.004); the weakest comparison")
     assert "(on the first 4 of the paper's 1,000 episodes" in verdict_in_words(best, paper_episodes=1000)
     worse = _claim(claims(population("mountaincar", {**others, "gated": [40, 42, 45, 38, 41]})), name)
     text = verdict_in_words(worse, paper_episodes=4)
-    assert "against baseline and forward model and meta-critic the ordering is the reverse" in text
-    assert text.endswith("itself unlikely to be chance.")
+    assert text.startswith("*Opposite (significant)*: against baseline and forward model and meta-critic the ordering")
+    assert "the reverse is itself unlikely to be chance" in text
     tie = _claim(claims(population("mountaincar", {**others, "gated": [70.5, 65.5, 68.5, 72.5, 66.5]})), name)
-    assert verdict_in_words(tie, paper_episodes=4).startswith("These runs agree with the paper's ordering but do not confirm it")
+    text = verdict_in_words(tie, paper_episodes=4)
+    assert text.startswith("*Inconclusive*: the weakest comparison, against meta-critic, gives difference +0.5 [95 % CI")
+    assert "detectable at 80 % power" in text and "the sign is the paper's" in text
 
 
 def test_detectable_difference_by_hand():
@@ -312,7 +327,9 @@ def test_detectable_difference_by_hand():
 def test_claims_need_two_runs_and_skip_what_is_absent():
     one = claims(population("lunarlander", {"baseline": [10, 20, 30], "gated": [100]}))
     assert [c.name for c in one] == ["gated best on Lunar Lander"]
-    assert one[0].verdict == "cannot be tested: agent gated has fewer than 2 runs" and math.isnan(one[0].p_value)
+    assert one[0].verdict == "inconclusive" and math.isnan(one[0].p_value)
+    assert one[0].detail == "cannot be tested: agent gated has fewer than 2 runs"
+    assert verdict_in_words(one[0], 4) == "*Inconclusive*: the claim cannot be tested on these runs: agent gated has fewer than 2 runs."
     assert claims(population("lunarlander", {"gated": [1, 2, 3]})) == []  # no other agent
     assert claims(population("mountaincar", {"baseline": [1, 2, 3], "forward_model": [1, 2]})) == []  # no gated
     assert "none can be tested" in format_claims([])
@@ -329,7 +346,7 @@ def test_half_cheetah_baseline_best_and_stability():
     found = claims(runs)
     assert [c.name for c in found] == ["baseline best on Half Cheetah", "motivated agents more stable on Half Cheetah"]
     best, stable = found
-    assert best.verdict.startswith("supported") and stable.verdict.startswith("supported")
+    assert best.verdict == "supported" and stable.verdict == "supported"
     assert [k.other for k in stable.comparisons] == ["forward_model", "gated"]
     assert stable.comparisons[0].mean_subject == pytest.approx(
         np.mean([instability(r.records["test_return"]) for r in runs if r.config.agent == "baseline"]))
@@ -339,7 +356,14 @@ def test_half_cheetah_baseline_best_and_stability():
     steady = [make_run("halfcheetah", "baseline", s, 800 + rng.normal(0, 1, 20)) for s in range(3)] + \
              [make_run("halfcheetah", "gated", s, 500 + 100 * np.tile([1, -1], 10)) for s in range(3)]
     stable = _claim(claims(steady), "motivated agents more stable on Half Cheetah")
-    assert stable.verdict.startswith("contradicted: baseline's returns swing less than gated's (difference")
+    # 3 runs against 3: every gated run swings more, yet the exact p of 20 splits cannot go below 1/20
+    assert stable.comparisons[0].p_reverse == pytest.approx(1 / 20) and stable.verdict == "inconclusive"
+    assert stable.detail.startswith("against gated: difference -")
+    five = [make_run("halfcheetah", "baseline", s, 800 + rng.normal(0, 1, 20)) for s in range(5)] + \
+           [make_run("halfcheetah", "gated", s, 500 + 100 * np.tile([1, -1], 10)) for s in range(5)]
+    stable = _claim(claims(five), "motivated agents more stable on Half Cheetah")
+    assert stable.verdict == "opposite (significant)" and stable.comparisons[0].p_reverse == pytest.approx(1 / 252)
+    assert stable.detail.startswith("against gated: baseline's returns swing less than gated's, Holm-adjusted reverse p")
     text = format_claims(claims(steady))
     assert "Both agents with motivation modules were more stable" in text and "permutation (exact, 20 splits)" in text
 
@@ -349,7 +373,8 @@ def test_claims_compare_runs_on_their_common_episodes():
     runs = [make_run("lunarlander", "gated", s, [10, 10] + [1000] * 8) for s in range(3)] + \
            [make_run("lunarlander", "baseline", s, [20 + s, 20 + s]) for s in range(3)]
     c = _claim(claims(runs), "gated best on Lunar Lander")
-    assert c.episodes == 2 and c.verdict.startswith("contradicted")
+    assert c.episodes == 2 and c.comparisons[0].difference == pytest.approx(10 - 21)
+    assert c.comparisons[0].p_reverse == pytest.approx(1 / 20) and c.verdict == "inconclusive"  # 20 splits: p >= 1/20
 
 
 # --- figures and command line ---------------------------------------------------------------------------
@@ -456,8 +481,8 @@ def test_key_findings_state_the_budget_the_verdicts_and_the_level():
     text = key_findings(gated + base, paper_episodes=1000, notes=["One more thing."])
     assert text.startswith(":::{admonition} Key findings") and text.endswith(":::")
     assert "runs per agent: baseline 5, meta-critic gated 5; the first 4 of the paper's 1,000 episodes" in text
-    assert "**Gated best on Mountain Car.** These runs support the claim" in text
-    assert "unlikely under chance alone (p = 0.004)." in text
+    assert "**Gated best on Mountain Car.** *Supported* (on the first 4 of the paper's 1,000 episodes" in text
+    assert "chance is rejected (p = 0.004); the comparison with baseline: difference +70 [95 % CI" in text
     # the paper's baseline 56.4 is above our interval around 12; its gated 82.9 inside the one around 82
     low, high = bootstrap_ci([10.0, 11.0, 12.0, 13.0, 14.0])
     assert f"baseline 12.0 [{low:.1f}, {high:.1f}], paper 56.4, above our interval" in text

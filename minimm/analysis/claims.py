@@ -1,14 +1,14 @@
-"""The paper's claims tested on our runs: a one-sided test for each comparison a claim makes, and the
-verdict in words.
+"""The paper's claims tested on our runs: a one-sided test for each comparison a claim makes, a dataclass
+per comparison and per claim, and the verdicts in words.
 
 The paper reports mean ± std over 10 (Mountain Car) or 5 runs and draws its conclusions by eye. Here every
 conclusion it states (:data:`minimm.paper.facts.CLAIMS`) is a :class:`Claim` made of one :class:`Comparison`
-per other agent, each tested two ways, and the verdicts say what 5-10 runs can and cannot show. Nothing here
+per other agent, each tested two ways, and the verdicts say what 5-20 runs can and cannot show. Nothing here
 needs torch: the functions read :class:`minimm.run.records.RunRecords`.
 
-The testing: :func:`claims` tests each claim, :func:`compare` its comparisons, :func:`comparison_verdict`
-and :func:`claim_verdict` give their verdicts. The words: :func:`verdict_in_words` says a verdict to a
-reader, :func:`format_claims` prints them all.
+The testing: :func:`claims` tests each claim, :func:`compare` its comparisons. The words come from
+:mod:`minimm.analysis.verdicts` (*supported*, *opposite (significant)*, *inconclusive*);
+:func:`verdict_in_words` says a claim's verdict to a reader, :func:`format_claims` prints them all.
 """
 
 from __future__ import annotations
@@ -20,7 +20,24 @@ from typing import Callable, NamedTuple, Sequence
 import numpy as np
 
 from minimm.analysis.scores import by_agent, common_steps, equal_budget, instability, run_score
-from minimm.analysis.statistics import PermutationResult, TTestResult, holm, permutation_test, welch_t_test
+from minimm.analysis.statistics import (
+    PermutationResult,
+    TTestResult,
+    detectable_difference,
+    holm,
+    permutation_test,
+    welch_interval,
+    welch_t_test,
+)
+from minimm.analysis.verdicts import (
+    INCONCLUSIVE,
+    OPPOSITE,
+    SUPPORTED,
+    claim_verdict,
+    comparison_verdict,
+    intersection_union,
+    p_text,
+)
 from minimm.paper.facts import AGENT_LABELS, CLAIMS
 from minimm.run.records import RunRecords
 
@@ -29,10 +46,15 @@ from minimm.run.records import RunRecords
 class Comparison:
     """One one-sided comparison inside a :class:`Claim`: is ``subject``'s measure greater than ``other``'s?
 
-    ``difference`` is mean(subject) − mean(other); ``welch`` and ``permutation`` are the raw tests (None
-    when an agent has fewer than 2 runs); ``p_welch`` and ``p_permutation`` are Holm-adjusted over the
-    claim's comparisons; ``p_value`` is the larger of those two. ``p_reverse`` is the same for the
-    opposite hypothesis (other's measure greater): it says whether a contradiction is more than chance.
+    ``difference`` is mean(subject) − mean(other), ``ci_low``/``ci_high`` its two-sided 95 % Welch
+    interval, ``detectable`` the smallest true difference a one-sided test at the claim's α detects with
+    80 % power at these spreads and run counts (:func:`~minimm.analysis.statistics.detectable_difference`).
+    ``welch`` and ``permutation`` are the tests (None when an agent has fewer than 2 runs); ``p_welch`` and
+    ``p_permutation`` their raw p-values; ``p_value`` the larger of the two, so a verdict needs both.
+    ``p_reverse`` is the same for the opposite hypothesis (other's measure greater). ``p_holm`` and
+    ``p_reverse_holm`` are those Holm-adjusted over the claim's comparisons, for reading each comparison
+    as a claim of its own. ``verdict`` is the word of the raw p-values (this comparison's part in the
+    claim's intersection–union test); ``verdict_holm`` the word of the Holm-adjusted ones.
     """
 
     subject: str
@@ -42,13 +64,19 @@ class Comparison:
     mean_subject: float
     mean_other: float
     difference: float
+    ci_low: float
+    ci_high: float
+    detectable: float
     welch: TTestResult | None
     permutation: PermutationResult | None
     p_welch: float
     p_permutation: float
     p_value: float
     p_reverse: float
+    p_holm: float
+    p_reverse_holm: float
     verdict: str
+    verdict_holm: str
 
 
 @dataclass(frozen=True)
@@ -62,16 +90,17 @@ class Claim:
     statement
         What the paper says, quoted, with where.
     test
-        The test used, in words: measure, tests, correction.
+        The test used, in words: measure, tests, how the comparisons combine.
     statistic
-        Welch's t of the comparison that decides the verdict (the one with the largest adjusted p-value);
-        nan when nothing could be tested.
+        Welch's t of the comparison that decides the verdict (the one with the largest raw p-value); nan
+        when nothing could be tested.
     p_value
-        That comparison's adjusted p-value: the larger of the Holm-corrected Welch and permutation
-        p-values. The claim holds only if every comparison holds, so this is the claim's p-value.
+        The intersection–union p-value: the largest raw p-value of the comparisons (nan if none tested).
     verdict
-        "supported (p = …)", "not supported at these run counts (…)", "contradicted: …" or
-        "cannot be tested: …".
+        One of *supported*, *opposite (significant)*, *inconclusive* (:mod:`minimm.analysis.verdicts`).
+    detail
+        What decided it, in one line: the deciding comparisons with their difference, 95 % interval and
+        detectable difference, or why the claim cannot be tested ("cannot be tested: …").
     comparisons
         Each comparison with its own tests.
     episodes, alpha
@@ -88,28 +117,17 @@ class Claim:
     statistic: float
     p_value: float
     verdict: str
+    detail: str
     comparisons: tuple[Comparison, ...]
     episodes: int
     alpha: float
     steps: int | None = None
 
 
-def _p_text(p: float) -> str:
-    if math.isnan(p):
-        return "p = n/a"
-    return "p < 0.001" if p < 0.001 else f"p = {p:.2g}"
-
-
 def _measure(runs: list[RunRecords], measure: str, used: Callable[[RunRecords], int]) -> np.ndarray:
     if measure == "score":
         return np.array([run_score(r, used(r)) for r in runs])
     return np.array([instability(r.records["test_return"][: used(r)]) for r in runs])
-
-
-def _contradiction(measure: str, subject: str, other: str) -> str:
-    if measure == "score":
-        return f"{other} scored higher"
-    return f"{subject}'s returns swing less than {other}'s"
 
 
 def claims(
@@ -133,16 +151,15 @@ def claims(
     environment, so that runs still training are compared on equal terms (``budget="steps"``: over the
     episodes within the fewest training steps of any run instead, :func:`equal_budget`). Two tests: Welch's t-test
     (scipy's ``ttest_ind(equal_var=False, alternative="greater")``) and a permutation test on the
-    difference of means (exact up to ``max_exact`` arrangements, else ``resamples`` seeded random ones).
-    Each test's p-values are Holm-corrected over the claim's comparisons, and a comparison's p-value is
-    the larger of the two, so a verdict needs both tests. (The claim needs every comparison to hold; for
-    such an intersection–union claim Holm is conservative, which at 5-10 runs we prefer.)
+    difference of means (exact up to ``max_exact`` arrangements, else ``resamples`` seeded random ones);
+    a comparison's p-value is the larger of the two, so a verdict needs both.
 
-    Verdicts: "cannot be tested: agent X has fewer than 2 runs"; "contradicted: …" when the observed
-    difference has the wrong sign, with the p-value of the reverse hypothesis (same tests, same
-    correction) and "which could be chance" when that is not below ``alpha`` either; "supported (p = …)"
-    when p < ``alpha``; otherwise "not supported at these run counts (p = …): the difference could be
-    chance". Not supported is not evidence against the claim: 5 runs detect only large differences.
+    The verdict (:func:`~minimm.analysis.verdicts.claim_verdict`): *supported* when every comparison's raw
+    p-value is below ``alpha`` (the intersection–union test: a claim of "best of all" is a conjunction,
+    and needs no correction); *opposite (significant)* when the reverse test of some comparison rejects
+    after Holm's correction over the claim's comparisons (a union: "some other agent is better");
+    otherwise *inconclusive*, also when an agent has fewer than 2 runs. Inconclusive is not evidence
+    against the claim: 5 runs detect only large differences, and each comparison says how large.
     """
     groups = by_agent(runs)
     found: list[Claim] = []
@@ -156,23 +173,23 @@ def claims(
         steps = common_steps(env_runs)[env] if budget == "steps" else None
         test = _test_in_words(measure, episodes, max(used(r) for r in env_runs), steps, len(present), alpha)
         if measure == "instability" and episodes < 3:
-            verdict = f"cannot be tested: the runs have only {episodes} episode{'s' if episodes > 1 else ''}"
+            detail = f"cannot be tested: the runs have only {episodes} episode{'s' if episodes > 1 else ''}"
             found.append(
-                Claim(name, env, statement, test, float("nan"), float("nan"), verdict, (), episodes, alpha, steps)
+                Claim(name, env, statement, test, math.nan, math.nan, INCONCLUSIVE, detail, (), episodes, alpha, steps)
             )
             continue
         a = _measure(groups[(env, subject)], measure, used)
         measured = {other: _measure(groups[(env, other)], measure, used) for other in present}
-        comparisons = compare(subject, a, measured, measure, alpha, seed=seed, max_exact=max_exact, resamples=resamples)
-        verdict, statistic, p_value = claim_verdict(comparisons, alpha)
+        comparisons = compare(subject, a, measured, alpha, seed=seed, max_exact=max_exact, resamples=resamples)
+        verdict, detail, statistic, p_value = _decide(comparisons, measure, alpha)
         found.append(
-            Claim(name, env, statement, test, statistic, p_value, verdict, comparisons, episodes, alpha, steps)
+            Claim(name, env, statement, test, statistic, p_value, verdict, detail, comparisons, episodes, alpha, steps)
         )
     return found
 
 
 def _test_in_words(measure: str, episodes: int, most: int, steps: int | None, comparisons: int, alpha: float) -> str:
-    """The test of a claim, in words: its measure over which episodes, the two tests and the correction."""
+    """The test of a claim, in words: its measure over which episodes, the two tests and how they combine."""
     if steps is None:
         which, half = f"episodes 1-{episodes}", f"episodes {int(episodes * 0.5) + 1}-{episodes}"
     else:
@@ -182,10 +199,14 @@ def _test_in_words(measure: str, episodes: int, most: int, steps: int | None, co
         what = f"run scores (each run's mean test return over {which})"
     else:
         what = f"each run's std of its test returns over {half} (instability)"
+    combine = (
+        f"the claim holds if each of the {comparisons} comparisons has raw p < alpha (intersection-union test)"
+        if comparisons > 1
+        else "the claim holds if p < alpha"
+    )
     return (
         f"one-sided Welch t-test and one-sided permutation test on the difference of means of {what}; "
-        f"p = the larger of the two, each Holm-corrected over {comparisons} comparison"
-        f"{'s' if comparisons > 1 else ''}; alpha = {alpha}"
+        f"p = the larger of the two; {combine}; alpha = {alpha}"
     )
 
 
@@ -200,19 +221,26 @@ class _Tests(NamedTuple):
     permutation_reverse: PermutationResult | None
 
 
+def _p(result: TTestResult | PermutationResult | None) -> float:
+    # A Welch p of nan (both samples constant and equal) is no evidence: count it as 1.
+    if result is None:
+        return math.nan
+    return 1.0 if math.isnan(result.p_value) else result.p_value
+
+
 def compare(
     subject: str,
     a: np.ndarray,
     others: dict[str, np.ndarray],
-    measure: str,
     alpha: float,
     seed: int = 0,
     max_exact: int = 20_000,
     resamples: int = 20_000,
 ) -> tuple[Comparison, ...]:
     """The comparisons of one claim: is ``subject``'s measure (``a``, one value per run) greater than each
-    other agent's (``others``)? Welch's t-test and a permutation test each way, Holm-corrected over the
-    claim's comparisons (see :func:`claims`), each with its verdict (:func:`comparison_verdict`)."""
+    other agent's (``others``)? Welch's t-test and a permutation test each way, raw and Holm-adjusted over
+    the claim's comparisons, each comparison with its difference, 95 % interval, detectable difference
+    and words (see :func:`claims`)."""
     raw: list[_Tests] = []
     for other, b in others.items():
         if len(a) >= 2 and len(b) >= 2:
@@ -227,82 +255,117 @@ def compare(
     testable = [i for i, r in enumerate(raw) if r.welch is not None]
 
     def adjusted(test: str) -> dict[int, float]:
-        # A Welch p of nan (both samples constant and equal) is no evidence: count it as 1.
-        ps = [getattr(raw[i], test).p_value for i in testable]
-        return dict(zip(testable, holm([1.0 if math.isnan(x) else x for x in ps]).tolist()))
+        ps = [_p(getattr(raw[i], test)) for i in testable]
+        return dict(zip(testable, holm(ps).tolist()))
 
     adj_w, adj_p, adj_w_rev, adj_p_rev = (
         adjusted(test) for test in ("welch", "permutation", "welch_reverse", "permutation_reverse")
     )
     comparisons = []
-    for i, (other, b, w, p, _, _) in enumerate(raw):
+    for i, (other, b, w, p, w_rev, p_rev) in enumerate(raw):
         diff = float(a.mean() - b.mean())
         if w is None:
-            short = [ag for ag, n in ((subject, len(a)), (other, len(b))) if n < 2]
-            verdict = (
-                "cannot be tested: "
-                + " and ".join(f"agent {ag}" for ag in short)
-                + (" has" if len(short) == 1 else " have")
-                + " fewer than 2 runs"
-            )
-            pw = pp = pv = prev = float("nan")
+            nan = math.nan
+            low = high = detectable = pw = pp = pv = prev = ph = prevh = nan
+            verdict = verdict_holm = INCONCLUSIVE
         else:
-            pw, pp = adj_w[i], adj_p[i]
-            pv, prev = max(pw, pp), max(adj_w_rev[i], adj_p_rev[i])
-            verdict = comparison_verdict(measure, subject, other, diff, pv, prev, alpha)
+            low, high = welch_interval(a, b)
+            detectable = detectable_difference(a, b, alpha=alpha)
+            pw, pp = _p(w), _p(p)
+            pv, prev = max(pw, pp), max(_p(w_rev), _p(p_rev))
+            ph, prevh = max(adj_w[i], adj_p[i]), max(adj_w_rev[i], adj_p_rev[i])
+            verdict = comparison_verdict(pv, prev, alpha)
+            verdict_holm = comparison_verdict(ph, prevh, alpha)
         comparisons.append(
             Comparison(
-                subject, other, len(a), len(b), float(a.mean()), float(b.mean()), diff, w, p, pw, pp, pv, prev, verdict
+                subject,
+                other,
+                len(a),
+                len(b),
+                float(a.mean()),
+                float(b.mean()),
+                diff,
+                low,
+                high,
+                detectable,
+                w,
+                p,
+                pw,
+                pp,
+                pv,
+                prev,
+                ph,
+                prevh,
+                verdict,
+                verdict_holm,
             )
         )
     return tuple(comparisons)
 
 
-def comparison_verdict(
-    measure: str, subject: str, other: str, difference: float, p_value: float, p_reverse: float, alpha: float
-) -> str:
-    """The verdict of one tested comparison, in words: "contradicted: …" when the difference has the wrong
-    sign, "supported (p = …)" when ``p_value`` < ``alpha``, else "not supported at these run counts"."""
-    if difference < 0:
-        # The wrong sign is a contradiction of the claim as stated; whether the reverse is more than chance
-        # is a separate question, answered by the reverse test.
-        chance = ", which could be chance" if p_reverse >= alpha else ""
-        return (
-            f"contradicted: {_contradiction(measure, subject, other)} "
-            f"(difference {difference:+.3g}; reverse {_p_text(p_reverse)}{chance})"
+def difference_text(k: Comparison) -> str:
+    """A comparison's numbers in one phrase: the difference, its 95 % interval, the raw p and the
+    difference detectable at 80 % power, e.g. "difference +15.1 [95 % CI −6.2, 36.4], p = 0.11;
+    detectable at 80 % power: 22.6"."""
+    if k.welch is None:
+        return f"difference {k.difference:+.3g}, untested"
+    return (
+        f"difference {k.difference:+.3g} [95 % CI {k.ci_low:.3g}, {k.ci_high:.3g}], {p_text(k.p_value)}; "
+        f"detectable at 80 % power: {k.detectable:.3g}"
+    )
+
+
+def _untestable(comparisons: Sequence[Comparison]) -> str:
+    short: list[str] = []
+    for k in comparisons:
+        if k.welch is None:
+            short += [ag for ag, n in ((k.subject, k.n_subject), (k.other, k.n_other)) if n < 2 and ag not in short]
+    return (
+        "cannot be tested: "
+        + " and ".join(f"agent {ag}" for ag in short)
+        + (" has" if len(short) == 1 else " have")
+        + " fewer than 2 runs"
+    )
+
+
+def _decide(comparisons: Sequence[Comparison], measure: str, alpha: float) -> tuple[str, str, float, float]:
+    """A claim's verdict, its detail line, and the Welch statistic and intersection–union p-value of the
+    comparison that decides it (the tested one with the largest raw p)."""
+    tested = [k for k in comparisons if k.welch is not None]
+    if len(tested) < len(comparisons):
+        return INCONCLUSIVE, _untestable(comparisons), math.nan, math.nan
+    verdict = claim_verdict([k.p_value for k in tested], [k.p_reverse_holm for k in tested], alpha)
+    _, p_value = intersection_union([k.p_value for k in tested], alpha)
+    decider = max(tested, key=lambda k: k.p_value)
+    if verdict == OPPOSITE:
+        against = [k for k in tested if k.p_reverse_holm < alpha]
+        detail = "; ".join(
+            f"against {k.other}: {_reverse(measure, k)}, Holm-adjusted reverse {p_text(k.p_reverse_holm)} "
+            f"({difference_text(k)})"
+            for k in against
         )
-    if p_value < alpha:
-        return f"supported ({_p_text(p_value)})"
-    return f"not supported at these run counts ({_p_text(p_value)}): the difference could be chance"
-
-
-def claim_verdict(comparisons: Sequence[Comparison], alpha: float) -> tuple[str, float, float]:
-    """A claim's verdict from its comparisons (it holds only if every one holds), with the Welch statistic
-    and the adjusted p-value of the comparison that decides it (the tested one with the largest p)."""
-    contradicted = [c for c in comparisons if c.verdict.startswith("contradicted")]
-    untestable = [c for c in comparisons if c.welch is None]
-    tested = [c for c in comparisons if c.welch is not None]
-    decider = max(tested, key=lambda c: c.p_value) if tested else None
-    if contradicted:
-        verdict = "contradicted: " + "; ".join(c.verdict.removeprefix("contradicted: ") for c in contradicted)
-    elif untestable:
-        verdict = "; ".join(c.verdict for c in untestable)
-    elif decider is not None and all(c.p_value < alpha for c in tested):
-        verdict = f"supported ({_p_text(decider.p_value)})"
     else:
-        assert decider is not None  # a claim has at least one comparison, each tested or untestable
-        against = f"against {decider.other}: " if len(tested) > 1 else ""
-        verdict = (
-            f"not supported at these run counts ({against}{_p_text(decider.p_value)}): the difference could be chance"
-        )
-    statistic = decider.welch.statistic if decider and decider.welch else float("nan")
-    p_value = decider.p_value if decider else float("nan")
-    return verdict, statistic, p_value
+        if verdict == INCONCLUSIVE:
+            which = f"against {decider.other}"
+        elif len(tested) == 1:
+            which = f"comparison with {decider.other}"
+        else:
+            which = f"weakest comparison, against {decider.other}"
+        detail = f"{which}: {difference_text(decider)}"
+    statistic = decider.welch.statistic if decider.welch else math.nan
+    return verdict, detail, statistic, p_value
+
+
+def _reverse(measure: str, k: Comparison) -> str:
+    if measure == "score":
+        return f"{k.other} scored higher"
+    return f"{k.subject}'s returns swing less than {k.other}'s"
 
 
 def verdict_in_words(claim: Claim, paper_episodes: int) -> str:
-    """A claim's verdict as a sentence for a reader, saying what its run counts and episodes allow
-    (``paper_episodes``: the paper's budget, to flag a grid compared before it is complete)."""
+    """A claim's verdict as a sentence for a reader: the word, the numbers that decided it and what its
+    run counts and episodes allow (``paper_episodes``: the paper's budget, to flag a grid compared before
+    it is complete)."""
     if claim.episodes >= paper_episodes:
         partial = ""
     elif claim.steps is not None:
@@ -312,34 +375,41 @@ def verdict_in_words(claim: Claim, paper_episodes: int) -> str:
         )
     else:
         partial = f" (on the first {claim.episodes:,} of the paper's {paper_episodes:,} episodes: it may change with more episodes)"
-    if claim.verdict.startswith("supported"):
+    if claim.detail.startswith("cannot be tested"):
         return (
-            f"These runs support the claim{partial}: every comparison is unlikely under chance alone "
-            f"{claim.verdict.removeprefix('supported ')}. That is evidence from one grid of seeds, not proof."
+            f"*Inconclusive*: the claim {claim.detail.replace('cannot be tested', 'cannot be tested on these runs')}."
         )
-    if claim.verdict.startswith("contradicted"):
-        against = [k for k in claim.comparisons if k.verdict.startswith("contradicted")]
-        strong = any(k.p_reverse < claim.alpha for k in against)
+    several = len(claim.comparisons) > 1
+    if claim.verdict == SUPPORTED:
+        every = "every comparison rejects chance (intersection–union test, " if several else "chance is rejected ("
+        return (
+            f"*Supported*{partial}: {every}{p_text(claim.p_value)}); the {claim.detail}. That is evidence from one "
+            "grid of seeds, not proof."
+        )
+    if claim.verdict == OPPOSITE:
+        against = [k for k in claim.comparisons if k.p_reverse_holm < claim.alpha]
         which = " and ".join(AGENT_LABELS.get(k.other, k.other) for k in against)
         return (
-            f"These runs do not bear the claim out{partial}: against {which} the ordering is the reverse of "
-            f"the paper's, and "
-            + (
-                "the reverse ordering is itself unlikely to be chance."
-                if strong
-                else "that reverse ordering could itself be chance."
-            )
+            f"*Opposite (significant)*{partial}: against {which} the ordering is the reverse of the paper's, "
+            f"and the reverse is itself unlikely to be chance ({claim.detail})."
         )
-    if claim.verdict.startswith("cannot"):
-        return f"The claim cannot be tested on these runs: {claim.verdict.removeprefix('cannot be tested: ')}."
+    decider = max(claim.comparisons, key=lambda k: k.p_value)
+    label = AGENT_LABELS.get(decider.other, decider.other)
+    which = f"the weakest comparison, against {label}," if several else f"the comparison with {label}"
+    sign = (
+        "the sign is the paper's, but the difference could be chance"
+        if decider.difference > 0
+        else "the sign is the reverse of the paper's, and that could be chance too"
+    )
     return (
-        f"These runs agree with the paper's ordering but do not confirm it{partial}: differences this "
-        f"size could be chance with these run counts. Not confirmed is not refuted."
+        f"*Inconclusive*{partial}: {which} gives {difference_text(decider)}; {sign}. "
+        "Inconclusive is not refuted: a true difference smaller than the detectable one would often go unseen."
     )
 
 
 def format_claims(found: Sequence[Claim]) -> str:
-    """The claims as text: per claim the paper's words, the test, the verdict, then each comparison."""
+    """The claims as text: per claim the paper's words, the test, the verdict, then each comparison with
+    its raw and Holm-adjusted p-values."""
     if not found:
         return (
             "Claims of the paper: none can be tested on these runs (they need gated and another agent on "
@@ -347,8 +417,9 @@ def format_claims(found: Sequence[Claim]) -> str:
         )
     lines = [
         "Claims of the paper, tested on these runs",
-        "(one-sided tests; p: the larger of Welch's t-test and a permutation test, Holm-corrected "
-        "over the claim's comparisons)",
+        "(one-sided tests; p: the larger of Welch's t-test and a permutation test, raw; a claim of several "
+        "comparisons holds if each has p < alpha, the intersection-union test; Holm-adjusted p-values are "
+        "for reading a comparison on its own)",
     ]
     for c in found:
         per_run = (
@@ -361,20 +432,20 @@ def format_claims(found: Sequence[Claim]) -> str:
             f"{c.name}  [{c.environment}, {per_run}]",
             f"  paper:   {c.statement}",
             f"  test:    {c.test}",
-            f"  verdict: {c.verdict}",
+            f"  verdict: {c.verdict} ({p_text(c.p_value)}); {c.detail}",
         ]
         for k in c.comparisons:
             head = (
                 f"    {k.subject} vs {k.other:14s} runs {k.n_subject} vs {k.n_other}   "
-                f"means {k.mean_subject:.2f} vs {k.mean_other:.2f} (difference {k.difference:+.2f})"
+                f"means {k.mean_subject:.2f} vs {k.mean_other:.2f}; {difference_text(k)}"
             )
             lines.append(head)
             if k.welch is not None and k.permutation is not None:
                 kind = "exact" if k.permutation.exact else "Monte Carlo"
                 lines.append(
-                    f"      Welch t = {k.welch.statistic:.2f} (df {k.welch.df:.1f}), p = {k.welch.p_value:.3g}, "
-                    f"Holm {k.p_welch:.3g};  permutation ({kind}, {k.permutation.arrangements} splits) "
-                    f"p = {k.permutation.p_value:.3g}, Holm {k.p_permutation:.3g}"
+                    f"      Welch t = {k.welch.statistic:.2f} (df {k.welch.df:.1f}), p = {k.p_welch:.3g};  "
+                    f"permutation ({kind}, {k.permutation.arrangements} splits) p = {k.p_permutation:.3g};  "
+                    f"reverse p = {k.p_reverse:.3g};  Holm-adjusted p = {k.p_holm:.3g}, reverse {k.p_reverse_holm:.3g}"
                 )
-            lines.append(f"      → {k.verdict}")
+            lines.append(f"      → {k.verdict} (alone, Holm-adjusted: {k.verdict_holm})")
     return "\n".join(lines)

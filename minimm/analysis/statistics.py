@@ -286,3 +286,26 @@ def detectable_difference(
         raise ValueError(f"alpha and power must lie in (0, 1), got {alpha} and {power}")
     se = math.sqrt(x.var(ddof=1) / len(x) + y.var(ddof=1) / len(y))
     return float((norm.ppf(1.0 - alpha) + norm.ppf(power)) * se)
+
+
+def welch_interval(
+    a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray, confidence: float = 0.95
+) -> tuple[float, float]:
+    """Two-sided Welch confidence interval of ``mean(a) − mean(b)``: the difference ± the t quantile at the
+    Welch–Satterthwaite degrees of freedom times the standard error (the interval scipy's
+    ``ttest_ind(a, b, equal_var=False).confidence_interval(confidence)`` gives). Two constant samples give
+    the point (difference, difference).
+    """
+    from scipy.stats import t as t_dist
+
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence}")
+    x, y = _sample(a, "a", 2), _sample(b, "b", 2)
+    va, vb = x.var(ddof=1) / len(x), y.var(ddof=1) / len(y)
+    diff = float(x.mean() - y.mean())
+    se2 = va + vb
+    if se2 == 0.0:
+        return diff, diff
+    df = se2**2 / (va**2 / (len(x) - 1) + vb**2 / (len(y) - 1))
+    half = float(t_dist.ppf(0.5 + confidence / 2, df)) * math.sqrt(se2)
+    return diff - half, diff + half
