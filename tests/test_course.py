@@ -25,7 +25,9 @@ sys.path.insert(0, str(BOOK))
 import make_student  # noqa: E402
 from make_notebooks import chapters, toc_entries, toc_files  # noqa: E402
 
-from minimm.analysis.statistics import bootstrap_ci, detectable_difference, holm, permutation_test, welch_t_test  # noqa: E402
+from minimm.analysis.statistics import bootstrap_ci, detectable_difference, holm, permutation_test, welch_interval, welch_t_test  # noqa: E402
+from minimm.analysis.aggregate import iqm, probability_of_improvement  # noqa: E402
+from minimm.analysis.verdicts import intersection_union  # noqa: E402
 
 
 def toc() -> dict:
@@ -192,7 +194,11 @@ def test_compare_agents_worked_example_matches_the_library():
     assert tuple(round(x, 1) for x in bootstrap_ci(b)) == (58.6, 73.4)
     assert round(detectable_difference(a, b), 1) == 12.9
     np.testing.assert_allclose(holm([0.01, 0.04, 0.03]), [0.03, 0.06, 0.06])
+    assert intersection_union([0.01, 0.04, 0.03]) == (True, 0.04)
     assert math.comb(20, 10) == 184_756
+    assert tuple(round(x, 1) for x in welch_interval(a, b)) == (5.6, 30.4) and "[5.6, 30.4]" in text
+    assert (iqm(a), iqm(b)) == (85.0, 65.0) and "IQMs 85.0 and 65.0" in text
+    assert probability_of_improvement(a, b) == 24 / 25 and "$P(a > b) = 0.96$" in text
 
 
 # --- the HTML build --------------------------------------------------------------------------------------
