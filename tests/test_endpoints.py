@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from minimm.config import preset
-from minimm.analysis.endpoints import (compare_first_success, compare_success_share, first_success, first_success_curve,
-                              run_life, successes)
+from minimm.analysis.endpoints import (compare_final_share, compare_first_success, compare_success_share, ends_at_least,
+                                      first_success, first_success_curve, run_life, successes)
 from minimm.run.records import RECORD_FIELDS, RunRecords
 
 
@@ -63,3 +63,20 @@ def test_the_tests_tell_an_agent_that_finds_the_goal_from_one_that_does_not():
     reverse = compare_first_success(never, early)
     assert reverse.share_p == 1.0 and reverse.logrank_p > 0.99
     assert compare_success_share(early[:4], early[4:]) == 1.0  # equal shares: no evidence either way
+
+
+def test_how_a_run_ends_reads_the_mean_of_its_last_tenth():
+    # 20 episodes: the last tenth is the last 2; a landing early does not count if the run loses it
+    kept = run([300] * 20, env="lunarlander", returns=[-100.0] * 18 + [190.0, 210.0])
+    lost = run([300] * 20, env="lunarlander", returns=[250.0] * 18 + [-50.0, 250.0])
+    assert ends_at_least(kept) and not ends_at_least(lost)  # (190 + 210)/2 = 200; (−50 + 250)/2 = 100
+    assert ends_at_least(lost, fraction=1.0)  # over every episode its mean is 235
+    assert ends_at_least(run([300] * 5, env="lunarlander", returns=[0, 0, 0, 0, 200.0]))  # at least one episode
+    with pytest.raises(ValueError, match="fraction"):
+        ends_at_least(kept, fraction=0.0)
+    # 4 of 5 against 1 of 5: Fisher's one-sided p = P(X >= 4) for X hypergeometric(10, 5, 5) = (25 + 1)/252
+    landers = [kept] * 4 + [lost]
+    crashers = [kept] + [lost] * 4
+    share = compare_final_share(landers, crashers)
+    assert share.ended == (4, 1) and share.runs == (5, 5)
+    assert share.p_value == pytest.approx(26 / 252) and share.p_reverse == pytest.approx(1 - 1 / 252)

@@ -128,7 +128,9 @@ def improvement_interval(
     return stratified_bootstrap(probability_of_improvement, x, y, confidence=confidence, resamples=resamples, seed=seed)
 
 
-def format_aggregates(scores: dict[str, Sequence[float]], reference: str, seed: int = 0, resamples: int = 10_000) -> str:
+def format_aggregates(
+    scores: dict[str, Sequence[float]], reference: str, seed: int = 0, resamples: int = 10_000
+) -> str:
     """One line per agent: its IQM [95 % interval] and P(agent > ``reference``) [95 % interval], from one
     score per run (``scores``: agent → run scores, one task)."""
     if reference not in scores:

@@ -136,3 +136,39 @@ def compare_first_success(a: Sequence[RunRecords], b: Sequence[RunRecords]) -> E
     return EndpointComparison(
         (sa, sb), (len(a), len(b)), _fisher_greater(sa, len(a), sb, len(b)), float(logrank.pvalue)
     )
+
+
+def ends_at_least(run: RunRecords, threshold: float = LANDING_RETURN, fraction: float = 0.1) -> bool:
+    """Whether ``run`` *ends* at or above ``threshold``: its mean test return over the last ``fraction`` of
+    its episodes (at least one) is at least that (Lunar Lander's default: 200, a landing policy). Where the
+    first success asks whether a run ever found the goal, this asks whether it kept it."""
+    if not 0.0 < fraction <= 1.0:
+        raise ValueError(f"fraction must lie in (0, 1], got {fraction}")
+    returns = np.asarray(run.records.get("test_return", []), dtype=np.float64)
+    if len(returns) == 0:
+        raise ValueError(f"{run_name(run.config)}: no test returns")
+    tail = max(1, int(len(returns) * fraction))
+    return bool(returns[-tail:].mean() >= threshold)
+
+
+@dataclass(frozen=True)
+class FinalShare:
+    """Two agents' runs on how they end: how many of each end at or above the threshold, and Fisher's
+    one-sided p that the first agent's share is greater (``p_reverse``: that the second's is)."""
+
+    ended: tuple[int, int]
+    runs: tuple[int, int]
+    p_value: float
+    p_reverse: float
+
+
+def compare_final_share(
+    a: Sequence[RunRecords], b: Sequence[RunRecords], threshold: float = LANDING_RETURN, fraction: float = 0.1
+) -> FinalShare:
+    """``a`` against ``b`` on :func:`ends_at_least`, with Fisher's exact test each way."""
+    if not a or not b:
+        raise ValueError("no runs")
+    sa, sb = (sum(ends_at_least(r, threshold, fraction) for r in runs) for runs in (a, b))
+    return FinalShare(
+        (sa, sb), (len(a), len(b)), _fisher_greater(sa, len(a), sb, len(b)), _fisher_greater(sb, len(b), sa, len(a))
+    )
