@@ -22,9 +22,11 @@
 # **Learning objectives.** After this chapter you can
 #
 # - state the paper's conclusions and its open questions in its own words;
-# - say, for each, what the replication's runs support, what they contradict and what they cannot decide;
+# - say, for each, what the replication's runs support, where they show the opposite and what they leave
+#   inconclusive, with the difference, its interval and the difference the runs could detect;
 # - read a summary of three replications at once without mixing up environments, run counts and budgets;
-# - name what a stronger test of each conclusion would need.
+# - name what a stronger test of each conclusion would need, and the blunt explanations an instructor would
+#   raise for what did not replicate, with the evidence for and against each.
 
 # %%
 from pathlib import Path
@@ -33,15 +35,18 @@ import matplotlib.pyplot as plt
 import numpy as np
 import torch
 from IPython.display import Markdown, display
+from scipy.stats import norm
 
 import minimm
-from minimm.analysis.claims import claims, format_claims
+from minimm.analysis.aggregate import format_aggregates
+from minimm.analysis.claims import claims, format_claims, verdict_in_words
+from minimm.analysis.endpoints import first_success
 from minimm.analysis.plots import AGENT_COLORS
 from minimm.analysis.scores import common_episodes, run_score, table
-from minimm.analysis.statistics import holm, permutation_test, welch_t_test
-from minimm.book import book_results, fast_mode, key_findings
-from minimm.config import AGENT_KINDS, ENV_NAMES
-from minimm.envs import make_population_env
+from minimm.analysis.statistics import bootstrap_ci, holm, permutation_test, welch_against_summary, welch_t_test
+from minimm.analysis.verdicts import comparison_verdict, p_text
+from minimm.book import book_results, endpoint_findings, fast_mode, key_findings
+from minimm.config import AGENT_KINDS, ENV_NAMES, preset
 from minimm.paper.facts import (  # episodes and runs per agent of each environment
     AGENT_LABELS,
     ENV_TITLES,
@@ -53,10 +58,6 @@ from minimm.run.records import load_experiment
 
 torch.set_num_threads(1)  # nothing is trained here, but keep the book's rule
 print("fast mode:", "on (MINIMM_FAST=1): no effect here, nothing is trained" if fast_mode() else "off")
-
-
-
-
 
 runs_by_env = {}
 for env in ENV_NAMES:
@@ -76,6 +77,7 @@ for env in ENV_NAMES:
 
 # %% tags=["remove-input"]
 display(Markdown(key_findings(all_runs, PAPER_EPISODES, notes=[
+    *endpoint_findings(all_runs),
     "Where a budget line above says *the first N episodes*, that grid is still training and every verdict "
     "on it may change; chapters 8–10 show each grid's state."])))
 
@@ -140,50 +142,78 @@ plt.show()
 #
 # The four claims of the paper's results section ([Settings and deviations](appendix_settings.md) lists them),
 # each tested as in chapters 8–10: one score (or one instability) per run, one-sided Welch and permutation
-# tests, Holm-corrected over the comparisons of the claim.
+# tests, the larger p-value of the two. Every verdict is one of three words: *supported* (the test rejects
+# chance in the paper's direction), *opposite (significant)* (the reverse test rejects chance) or
+# *inconclusive* (neither, whatever the sign of the difference). A claim of "best of all" holds when each of
+# its comparisons rejects at α = 0.05, raw p-values: the intersection–union test, whose p-value is the
+# largest of them ({doc}`compare_agents` explains why that needs no correction). Beside each verdict, the
+# comparison that decides it: the difference of means, its 95 % interval, and the smallest difference these
+# runs detect at 80 % power.
 
 # %%
 found = claims(all_runs) if all_runs else []
 tested = {c.name: c for c in found}
-rows = ["| claim | the paper says | episodes per run (paper) | our verdict |", "|---|---|---:|---|"]
+rows = ["| claim | the paper says | episodes per run (paper) | our verdict | what decides it |", "|---|---|---:|---|---|"]
 for name, env, statement in (
         ("gated best on Mountain Car", "mountaincar", "gated 82.9, the others at most 68.8"),
         ("gated best on Lunar Lander", "lunarlander", "gated 130.8, the others at most 79.5"),
         ("baseline best on Half Cheetah", "halfcheetah", "baseline 782.6, forward model 523.6, gated 485.3"),
         ("motivated agents more stable on Half Cheetah", "halfcheetah", "\"more stable\", no measure given")):
     c = tested.get(name)
-    verdict = c.verdict if c else "not tested: no results for this environment yet"
+    verdict = f"*{c.verdict}* ({p_text(c.p_value)})" if c else "not tested: no results for this environment"
     episodes = f"{c.episodes} ({PAPER_EPISODES[env]})" if c else "–"
-    rows.append(f"| {name} | {statement} | {episodes} | {verdict} |")
+    rows.append(f"| {name} | {statement} | {episodes} | {verdict} | {c.detail if c else ''} |")
 display(Markdown("\n".join(rows)))
 
 # %% [markdown]
-# The same verdicts in words, with what the run counts and budgets behind them allow, and then the full
-# test reports, comparison by comparison:
+# The same verdicts in words, with what the run counts and budgets behind them allow:
 
 # %%
-def plain_verdict(claim) -> str:
-    """The verdict of a claim in words, with what its run counts and episodes allow."""
-    paper_episodes = PAPER_EPISODES[claim.environment]
-    partial = "" if claim.episodes >= paper_episodes else \
-        f" (on the first {claim.episodes} of the paper's {paper_episodes} episodes)"
-    if claim.verdict.startswith("supported"):
-        return f"supported{partial}: unlikely under chance alone; evidence from one grid of seeds, not proof"
-    if claim.verdict.startswith("contradicted"):
-        strong = any(k.verdict.startswith("contradicted") and k.p_reverse < claim.alpha for k in claim.comparisons)
-        which = " and ".join(AGENT_LABELS.get(k.other, k.other) for k in claim.comparisons
-                             if k.verdict.startswith("contradicted"))
-        return (f"not borne out{partial}: against {which} the ordering is the reverse of the paper's, "
-                + ("and the reverse is unlikely to be chance" if strong else "though the reverse could be chance too"))
-    if claim.verdict.startswith("cannot"):
-        return "cannot be tested yet: " + claim.verdict.removeprefix("cannot be tested: ")
-    return f"in the paper's direction but not confirmed{partial}: the difference could be chance at these run counts"
-
-
 for c in found:
-    print(f"{c.name}: {plain_verdict(c)}")
-print()
+    print(f"{c.name}: {verdict_in_words(c, PAPER_EPISODES[c.environment])}\n")
+
+# %% [markdown]
+# **The comparisons one by one.** Read on its own ("the gated agent beats the baseline"), each comparison
+# is one of a family of two or three, and a table of them invites picking the best-looking one. So this
+# table gives each comparison's p-value Holm-adjusted over its claim's comparisons, each way, and the word
+# those adjusted values give. The claims' verdicts above do not use these numbers.
+
+# %%
+rows = ["| claim | comparison | difference [95 % CI] | detectable at 80 % power | raw p | Holm-adjusted p | "
+        "Holm-adjusted reverse p | on its own |", "|---|---|---:|---:|---:|---:|---:|---|"]
+for c in found:
+    for k in c.comparisons:
+        if k.welch is None:
+            continue
+        rows.append(f"| {c.name} | {AGENT_LABELS[k.subject]} vs {AGENT_LABELS[k.other]} | {k.difference:+.1f} "
+                    f"[{k.ci_low:.1f}, {k.ci_high:.1f}] | {k.detectable:.1f} | {k.p_value:.2g} | {k.p_holm:.2g} | "
+                    f"{k.p_reverse_holm:.2g} | *{k.verdict_holm}* |")
+display(Markdown("\n".join(rows)))
+
+# %% [markdown]
+# The full test reports, comparison by comparison:
+
+# %%
 print(format_claims(found))
+
+# %% [markdown]
+# **Aggregates that a stuck run moves less.** A mean over five runs, one of them in a crash loop, is fragile;
+# the RL evaluation literature {cite:p}`henderson2018,colas2018` recommends reporting more robust aggregates
+# with interval estimates {cite:p}`agarwal2021`. Per environment and agent: the interquartile mean of the run
+# scores (the middle half), and the probability that a run of the agent beats a run of the baseline, each
+# with a 95 % stratified-bootstrap interval ({doc}`compare_agents`, `minimm.analysis.aggregate`). An interval
+# of $P(X > \text{baseline})$ that lies above 0.5 says the agent's runs beat the baseline's more often than not.
+
+# %%
+aggregates = {}
+for env in ENV_NAMES:
+    scores = {k: [run_score(r, N[env]) for r in runs_by_env[env] if r.config.agent == k] for k in AGENT_KINDS}
+    scores = {k: v for k, v in scores.items() if len(v) >= 2}
+    if "baseline" in scores and len(scores) > 1:
+        aggregates[env] = scores
+        print(f"{ENV_TITLES[env]} (episodes 1–{N[env]})")
+        print(format_aggregates(scores, "baseline"))
+        print()
 
 # %% [markdown]
 # ## 12.3 The paper's conclusions, one by one
@@ -209,8 +239,10 @@ for env in ENV_NAMES:
 # %% [markdown]
 # **"The agents using some kind of intrinsic motivation overcame the baseline agent in the first two
 # environments"** (Fig. 3 caption). Each motivated agent against the baseline, on Mountain Car and Lunar
-# Lander: a one-sided test that its run scores are higher, with the same two tests and Holm's correction over
-# the three motivated agents of an environment.
+# Lander: a one-sided test that its run scores are higher, with the same two tests. Read as three separate
+# statements, one per agent, the p-values are Holm-adjusted over the three motivated agents of an
+# environment, each way; "motivation helps" as a claim about all three at once would be an
+# intersection–union test on the raw p-values, which the Mountain Car line of exercise 2 complements.
 
 # %%
 def one_sided(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
@@ -227,40 +259,28 @@ for env in ("mountaincar", "lunarlander"):
         print(f"{ENV_TITLES[env]}: not testable yet (needs at least 2 runs of the baseline and of a motivated agent)")
         continue
     raw = [one_sided(score[k], score["baseline"]) for k in motivated]
+    reverse = [one_sided(score["baseline"], score[k]) for k in motivated]
     p = np.maximum(holm([w for w, _ in raw]), holm([q for _, q in raw]))
-    for k, pk in zip(motivated, p):
+    p_rev = np.maximum(holm([w for w, _ in reverse]), holm([q for _, q in reverse]))
+    for k, pk, pr in zip(motivated, p, p_rev):
         diff = score[k].mean() - score["baseline"].mean()
-        word = "higher, beyond chance" if diff > 0 and pk < 0.05 else "higher, could be chance" if diff > 0 else "lower"
-        print(f"{ENV_TITLES[env]:13s} {AGENT_LABELS[k]:18s} vs baseline: difference {diff:+7.1f}, p = {pk:.2g} → {word}")
+        print(f"{ENV_TITLES[env]:13s} {AGENT_LABELS[k]:18s} vs baseline: difference {diff:+7.1f}, Holm-adjusted "
+              f"p = {pk:.2g}, reverse {pr:.2g} → {comparison_verdict(pk, pr)}")
 
 # %% [markdown]
 # **"Such large intrinsic rewards seemed to have positive effect and pushed the agent to further explore the
 # revealed subspace of state space"** (§V, visual analysis). Exploration is measurable where success is a
-# rare event. On Mountain Car a test episode that ends before the time limit reached the flag; on Lunar
-# Lander we count episodes of 200 or more, gymnasium's "solved". Per agent: how many runs ever got there, and
-# how early.
+# rare event: the exploration endpoint of `minimm.analysis.endpoints`, fixed for every environment with a
+# goal. On Mountain Car a test episode that ends before the time limit reached the flag; on Lunar Lander a
+# test return of 200 or more is a landing, gymnasium's "solved". Per agent against the baseline: how many
+# runs ever get there (Fisher's exact test), how soon (the log-rank test on the episode of first success,
+# runs that never succeed counted as censored), and, on Lunar Lander, how many *end* there (the mean of the
+# last tenth of their test episodes at least 200). The Mountain Car endpoint was chosen after seeds 0–9
+# showed it; chapter 8b tests it on the fresh seeds 10–19 alone.
 
 # %%
-for env, success_text in (("mountaincar", "reached the goal"), ("lunarlander", "solved an episode (≥ 200)")):
-    members = runs_by_env[env]
-    if not members:
-        print(f"{ENV_TITLES[env]}: no results yet")
-        continue
-    limit = make_population_env(env, [0]).max_episode_steps
-    for kind in AGENT_KINDS:
-        mine = [r for r in members if r.config.agent == kind]
-        if not mine:
-            continue
-        firsts = []
-        for r in mine:
-            ret = np.asarray(r.records["test_return"][:N[env]])
-            length = np.asarray(r.records["test_length"][:N[env]])
-            success = length < (r.config.max_episode_steps or limit) if env == "mountaincar" else ret >= 200
-            if success.any():
-                firsts.append(int(np.argmax(success)) + 1)
-        median = f", median first success at episode {int(np.median(firsts))}" if firsts else ""
-        print(f"{ENV_TITLES[env]:13s} {AGENT_LABELS[kind]:18s} {success_text} in {len(firsts)} of {len(mine)} runs "
-              f"within episodes 1–{N[env]}{median}")
+endpoints = endpoint_findings(all_runs)
+display(Markdown("\n\n".join(endpoints) if endpoints else "No Mountain Car or Lunar Lander runs on disk."))
 
 # %% [markdown]
 # **"The metacritic started to underestimate the prediction error ... It led to constant generation of an
@@ -274,6 +294,7 @@ for env, success_text in (("mountaincar", "reached the goal"), ("lunarlander", "
 # %%
 rows = ["| environment | agent | intrinsic reward per step, first tenth | last tenth | ratio last / first |",
         "|---|---|---:|---:|---:|"]
+ratios = {}
 for env in ENV_NAMES:
     for kind in ("forward_model", "meta_critic", "gated"):
         mine = [r for r in runs_by_env[env] if r.config.agent == kind]
@@ -285,6 +306,8 @@ for env in ENV_NAMES:
                              for r in mine])
         first, last = per_step[:, :tenth].mean(), per_step[:, -tenth:].mean()
         ratio = f"{last / first:.2f}" if first > 0 else "n/a"
+        if first > 0:
+            ratios[(env, kind)] = last / first
         rows.append(f"| {ENV_TITLES[env]} | {AGENT_LABELS[kind]} | {first:.2e} | {last:.2e} | {ratio} |")
 display(Markdown("\n".join(rows) if len(rows) > 2 else "No motivated runs on disk yet."))
 
@@ -293,8 +316,29 @@ display(Markdown("\n".join(rows) if len(rows) > 2 else "No motivated runs on dis
 # what the agent sees; near or above 1, it keeps flowing into the critic's target, which is the paper's
 # "constant generation". A negative mean, possible for the meta-critic agent only, would say that its
 # estimate is mostly not positive. Compare it across environments: the paper's account predicts the most persistent
-# intrinsic reward on Half Cheetah, the least on Mountain Car. A partial grid shows only the start of this.
-#
+# intrinsic reward on Half Cheetah, the least on Mountain Car, and predicts that a persistent reward costs
+# score. The cell says, per environment, which agent keeps the most of its reward and where it ranks.
+
+# %%
+persistence = []
+for env in ENV_NAMES:
+    kept = {k: r for (e, k), r in ratios.items() if e == env}
+    if not kept or (env, "baseline") not in stats:
+        continue
+    keeper = max(kept, key=kept.get)
+    ranked = sorted((k for (e, k) in stats if e == env), key=lambda k: stats[(env, k)]["mean"], reverse=True)
+    if kept[keeper] < 0.9:
+        persistence.append(f"On {ENV_TITLES[env]} every motivated agent's intrinsic reward fades: the last tenth is at "
+                           f"most {kept[keeper]:.2f} times the first ({AGENT_LABELS[keeper]}).")
+        continue
+    persistence.append(
+        f"On {ENV_TITLES[env]} the {AGENT_LABELS[keeper]} agent keeps its intrinsic reward (last tenth "
+        f"{kept[keeper]:.2f} times the first) and ranks {ranked.index(keeper) + 1} of {len(ranked)} by mean score"
+        + (", the highest: a persistent intrinsic reward goes with the best score here, against the paper's account "
+           "that it degrades performance." if ranked[0] == keeper else "."))
+display(Markdown(" ".join(persistence) if persistence else "No motivated runs on disk."))
+
+# %% [markdown]
 # **"We chose the last Half-cheetah environment to verify our hypothesis of increasing stability of the agent
 # by motivation modules"** (§V). The fourth claim of 12.2 tests it, with the measure of chapter 10. The paper
 # is of two minds here: its Fig. 3 caption says "both agents with motivation modules were more stable", its
@@ -309,11 +353,116 @@ display(Markdown("\n".join(rows) if len(rows) > 2 else "No motivated runs on dis
 # a new environment needs one entry in `minimm/envs.py` and a preset in `minimm/config.py`.
 
 # %% [markdown]
-# ## 12.4 What this replication can and cannot say
+# ## 12.4 What replicated and what did not
 #
-# - **Run counts.** Five or ten runs per agent detect only large differences (chapter 8, section 8.7, prints
-#   how large). A claim "not supported at these run counts" is not refuted; a claim "contradicted" has the
-#   wrong sign in our runs, and the reverse p-value says whether that is more than chance.
+# The paragraphs below are computed from the same runs. First what held and what did not, then three blunt
+# explanations an instructor would raise for what did not, each stated as a possibility, with what our data
+# say for and against it. None of them is shown; each needs a grid that is not in this book to settle
+# (`book/results/ablations/README.md` lists the commands).
+
+# %%
+def word_of(name: str) -> str:
+    c = tested.get(name)
+    return f"*{c.verdict}* ({c.detail})" if c else "not tested"
+
+
+mc, ll = runs_by_env["mountaincar"], runs_by_env["lunarlander"]
+scores = {env: {k: np.array([run_score(r, N[env]) for r in runs_by_env[env] if r.config.agent == k])
+                for k in AGENT_KINDS if any(r.config.agent == k for r in runs_by_env[env])} for env in ENV_NAMES}
+above = [k for k, v in scores["mountaincar"].items() if len(v) >= 2 and PAPER_TABLE_II["mountaincar"][k][0] > bootstrap_ci(v)[1]]
+paper_p = {k: welch_against_summary(v, *PAPER_TABLE_II["mountaincar"][k], PAPER_RUNS["mountaincar"])
+           for k, v in scores["mountaincar"].items() if len(v) >= 2}
+held = [
+    f"**What held.** {endpoints[0]}" if endpoints else "**What held.** No exploration endpoint could be tested.",
+    "**What did not.** The orderings of Table II: gated best on Mountain Car, " + word_of("gated best on Mountain Car")
+    + "; gated best on Lunar Lander, " + word_of("gated best on Lunar Lander") + "; on Half Cheetah (a partial grid, "
+    "another implementation of the robot) the baseline best, " + word_of("baseline best on Half Cheetah") + ". "
+    f"And the level: on Mountain Car the paper's mean lies above our 95 % interval for {len(above)} of "
+    f"{len(scores['mountaincar'])} agents (Welch's test against the paper's summary, p ≤ {max(paper_p.values()):.2g}).",
+]
+if len(endpoints) > 2:
+    held.append(f"**Against the paper's reading of Fig. 3b.** {endpoints[2]}")
+display(Markdown("\n\n".join(held)))
+
+# %%
+# 1. Selective reporting, or another code version, behind the paper's small spreads.
+MC_PRESET = preset("mountaincar", "gated")
+ratio = {env: {k: v.std(ddof=1) / PAPER_TABLE_II[env][k][1] for k, v in scores[env].items()
+               if len(v) >= 2 and PAPER_TABLE_II[env].get(k)} for env in ("mountaincar", "lunarlander")}
+mc_low = {k: int(np.sum(v < PAPER_TABLE_II["mountaincar"][k][0] - 3 * PAPER_TABLE_II["mountaincar"][k][1]))
+          for k, v in scores["mountaincar"].items()}
+first_ten = {k: np.array([run_score(r, N["mountaincar"]) for r in mc if r.config.agent == k and r.config.seed < 10])
+             for k in scores["mountaincar"]}
+later = {k: np.array([run_score(r, N["mountaincar"]) for r in mc if r.config.agent == k and r.config.seed >= 10])
+         for k in scores["mountaincar"]}
+rng = np.random.default_rng(0)
+as_tight = {k: float(np.mean(v[rng.integers(0, len(v), size=(10_000, PAPER_RUNS["mountaincar"]))].std(axis=1, ddof=1)
+                             <= PAPER_TABLE_II["mountaincar"][k][1]))
+            for k, v in scores["mountaincar"].items() if len(v) >= 2}
+same = {k: welch_t_test(first_ten[k], later[k], alternative="two-sided").p_value
+        for k in first_ten if len(first_ten[k]) >= 2 and len(later[k]) >= 2}
+mc_ratio, ll_ratio = ratio["mountaincar"], ratio["lunarlander"]
+reporting = (
+    "**1. Selective reporting or another code version behind the paper's small spreads.** "
+    f"Our Mountain Car runs spread {min(mc_ratio.values()):.1f} to {max(mc_ratio.values()):.1f} times as widely as "
+    f"the paper's (standard deviation of the run scores, agent by agent); on Lunar Lander "
+    f"{min(ll_ratio.values()):.1f} to {max(ll_ratio.values()):.1f} times. *For*: runs scoring more than three of the "
+    f"paper's standard deviations below its mean would be {norm.cdf(-3):.2%} of runs under normal spreads like its "
+    "own; we have "
+    + ", ".join(f"{mc_low[k]} of {len(scores['mountaincar'][k])} {AGENT_LABELS[k]}" for k in mc_low)
+    + f" such runs. Of 10,000 draws of {PAPER_RUNS['mountaincar']} of our runs (with replacement), the share whose "
+    "spread is at most the paper's is " + ", ".join(f"{as_tight[k]:.1%} for the {AGENT_LABELS[k]}" for k in as_tight)
+    + ". A few runs left out, or another version of the code, would give such spreads. *Against*: nothing in the paper says runs were left out; "
+    "its runs were unseeded, on an older gym, with a Table II whose formula it does not give (chapter 8b tests "
+    "the explanations its repository suggests). Our own first ten seeds and the later ones agree "
+    f"(two-sided Welch p {min(same.values()):.2g} to {max(same.values()):.2g} by agent), so ours are not an unlucky "
+    "draw of ten.") if same and mc_ratio and ll_ratio else "**1.** Not enough runs to compare spreads."
+
+# 2. DDPG with a fixed threshold σ = 0.01 (and a fixed exploration noise) being fragile.
+clamp_dir = book_results("ablations") / "negative-estimate-clamp" / "mountaincar"
+clamp = {k: np.array([run_score(r) for r in load_experiment(clamp_dir) if r.config.agent == k])
+         for k in ("meta_critic", "gated")} if clamp_dir.is_dir() else {}
+moved = "; ".join(f"{AGENT_LABELS[k]} {v.mean():.1f} ± {v.std(ddof=1):.1f} with both changed, against "
+                  f"{scores['mountaincar'][k].mean():.1f} ± {scores['mountaincar'][k].std(ddof=1):.1f}"
+                  for k, v in clamp.items() if len(v) >= 2 and k in scores["mountaincar"])
+stuck = {k: int(np.sum(v < 10)) for k, v in scores["mountaincar"].items()}
+good = {k: int(np.sum(v > 60)) for k, v in scores["mountaincar"].items()}
+fragile = (
+    f"**2. DDPG with a fixed σ = {MC_PRESET.sigma} threshold and fixed noise being fragile.** *For*: the runs of one agent "
+    "split, not spread: on Mountain Car the runs scoring below 10 and above 60 are "
+    + ", ".join(f"{AGENT_LABELS[k]} {stuck[k]} and {good[k]} of {len(scores['mountaincar'][k])}" for k in stuck)
+    + "; Lunar Lander has runs stuck in crash loops, and runs of different agents that became identical "
+    "(chapter 9). Changing how eq. 5 treats a negative estimate *and* the learning rates together (the clamp "
+    f"ablation, chapter 8: two settings at once) moves the Mountain Car scores: {moved or 'no ablation on disk'}. "
+    "If the result hinges "
+    "on such settings, that sensitivity is itself a finding. *Against*: one split into runs that find the "
+    "goal and runs that do not is what a sparse reward does to any agent; the σ sweep that would measure the "
+    "sensitivity to the threshold alone is not run here.")
+
+# 3. The baseline's deficit as a noise-design artefact.
+reached = {k: [run_score(r, N["mountaincar"]) for r in mc if r.config.agent == k and first_success(r) is not None]
+           for k in scores["mountaincar"]}
+motivated_reached = [x for k in ("forward_model", "meta_critic", "gated") for x in reached.get(k, [])]
+noise = (
+    "**3. The baseline's deficit as a noise-design artefact.** The Mountain Car preset explores with "
+    f"Ornstein–Uhlenbeck noise of mean {MC_PRESET.noise_mu}, a steady push to the right, and σ = "
+    f"{MC_PRESET.noise_sigma}. *For*: the baseline's "
+    "deficit is a deficit of discovery: its runs that ever reach the goal score "
+    f"{np.mean(reached['baseline']):.1f} on average, the motivated runs that do {np.mean(motivated_reached):.1f}, "
+    f"against {scores['mountaincar']['baseline'].mean():.1f} for all baseline runs; how often a run discovers the "
+    "goal is what the exploration noise decides, and chapter 1's exercise 2 shows that noise held for many "
+    "steps finds the flag far more often. *Against*: all four agents share that noise, and the motivated agents "
+    "find the goal more often with it, which is the paper's point; a run with OU mean μ = 0 would tell a "
+    "motivation effect from a noise effect, and it is not run here.") if reached.get("baseline") and motivated_reached \
+    else "**3.** Not enough runs that reach the goal."
+display(Markdown("\n\n".join([reporting, fragile, noise])))
+
+# %% [markdown]
+# ## 12.5 What this replication can and cannot say
+#
+# - **Run counts.** Five or ten runs per agent detect only large differences (each verdict above prints the
+#   difference its runs detect at 80 % power). An *inconclusive* claim is not refuted; a wrong sign alone is
+#   no evidence against a claim, and a claim is *opposite (significant)* only where the reverse test rejects.
 # - **Budgets.** A grid that is not complete is compared on its common prefix; the early episodes weigh more
 #   in such a score than in the paper's. The budget line of each claim above says which grids are complete
 #   at the paper's episodes and which are compared on fewer; `minimm replicate ENV` continues any grid from
@@ -331,9 +480,14 @@ display(Markdown("\n".join(rows) if len(rows) > 2 else "No motivated runs on dis
 # :class: tip
 # - The summary table and the claims table above put our results for every environment beside the paper's,
 #   with the episodes and runs they rest on.
+# - Every verdict is one of three words, *supported*, *opposite (significant)* or *inconclusive*, with the
+#   difference that decides it, its 95 % interval and the difference the runs could detect; "best of all"
+#   claims are intersection–union tests, and Holm-adjusted p-values are for comparisons read one by one.
 # - Each of the paper's conclusions maps to a measurement on the runs: the gated agent's rank, motivated
-#   against baseline, how many runs find the rare success, whether the intrinsic reward fades, and the
-#   stability measure.
+#   against baseline, the exploration endpoint (how many runs find the rare success, how soon, how many keep
+#   it), whether the intrinsic reward fades, and the stability measure; IQM and probability of improvement
+#   give aggregates that one stuck run moves less.
+# - Section 12.4 says what replicated and what did not, and weighs three blunt explanations against the data.
 # - The paper's open questions remain open; the library's flags are where to start.
 # ```
 
@@ -346,13 +500,14 @@ display(Markdown("\n".join(rows) if len(rows) > 2 else "No motivated runs on dis
 #
 # ### Exercise 1: Holm's correction, and a stricter α
 #
-# Every claim compares one agent with two or three others, and `minimm` corrects the p-values of those
-# comparisons with Holm's method. Complete `holm_adjust(p_values)`: sort the $m$ p-values,
+# Every claim compares one agent with two or three others. The claim itself needs no correction (the
+# intersection–union test of 12.2), but the table of comparisons read one by one corrects their p-values with
+# Holm's method. Complete `holm_adjust(p_values)`: sort the $m$ p-values,
 # $p_{(1)} \le \dots \le p_{(m)}$; the $k$-th smallest is multiplied by $m - k + 1$; then each adjusted value is
 # raised to the largest adjusted value before it in that order (so that the order is kept) and capped at 1;
 # return them in the order given. The check compares it with `minimm.analysis.statistics.holm`. Then test the claims
 # again with $\alpha = 0.01$ (the solution does it). Which verdicts change? Can a claim supported at 0.01 be
-# unsupported at 0.05?
+# inconclusive at 0.05?
 
 # %%
 def holm_adjust(p_values: np.ndarray) -> np.ndarray:
@@ -373,7 +528,7 @@ def holm_adjust(p_values: np.ndarray) -> np.ndarray:
 
 strict = {c.name: c for c in claims(all_runs, alpha=0.01)} if all_runs else {}
 for name, c in tested.items():
-    print(f"{name}: α = 0.05 → {c.verdict.split(' (')[0]};  α = 0.01 → {strict[name].verdict.split(' (')[0]}")
+    print(f"{name}: α = 0.05 → {c.verdict};  α = 0.01 → {strict[name].verdict}")
 
 # %% tags=["check"]
 rng_holm = np.random.default_rng(0)
@@ -385,15 +540,16 @@ np.testing.assert_allclose(holm_adjust([0.01, 0.04, 0.03]), [0.03, 0.06, 0.06], 
 strict_check = {c.name: c for c in claims(all_runs, alpha=0.01)} if all_runs else {}
 for name, c in tested.items():  # α moves the line, not the p-values
     assert np.isclose(c.p_value, strict_check[name].p_value, equal_nan=True), "α changes the verdict, not the p-value"
-    if strict_check[name].verdict.startswith("supported"):
-        assert c.verdict.startswith("supported"), "supported at 0.01 must be supported at 0.05"
+    if strict_check[name].verdict in ("supported", "opposite (significant)"):
+        assert c.verdict == strict_check[name].verdict, "a verdict reached at 0.01 must be reached at 0.05"
 
 # %% [markdown] tags=["solution"]
 # :::{admonition} Solution
 # :class: dropdown
 # The p-values do not depend on α; only the line drawn through them does. A claim supported at 0.01 has
-# p < 0.01 < 0.05 and is supported at 0.05 too; the converse fails for p between 0.01 and 0.05. A
-# contradiction stays a contradiction: it is about the sign of the difference. Holm's method is uniformly
+# p < 0.01 < 0.05 and is supported at 0.05 too; the converse fails for p between 0.01 and 0.05. The same
+# holds for *opposite (significant)*, whose line is drawn through the reverse p-values: at 0.01 fewer
+# claims earn either word, more are *inconclusive*. Holm's method is uniformly
 # more powerful than Bonferroni's (which multiplies every p-value by $m$) and, like it, keeps the chance of
 # any false "supported" among the $m$ comparisons below α.
 # :::
@@ -477,7 +633,6 @@ def intrinsic_bounds(kind: str, negative_estimate: str) -> tuple[float, float]:
 
 
 # %% tags=["check"]
-from minimm.config import preset  # noqa: E402
 from minimm.core.motivations import KIND_CODES, MotivationSettings, intrinsic_reward  # noqa: E402
 from minimm.paper.formulas import NEGATIVE_ESTIMATE_POLICIES  # noqa: E402
 

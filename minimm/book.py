@@ -17,7 +17,9 @@ from pathlib import Path
 from typing import Any, Sequence, TypeVar
 
 from minimm.analysis.claims import claims, verdict_in_words
+from minimm.analysis.endpoints import TIME_LIMITS, compare_final_share, compare_first_success, ends_at_least
 from minimm.analysis.scores import table
+from minimm.analysis.verdicts import comparison_verdict, intersection_union, p_text
 from minimm.config import ENV_NAMES, identity_differences, preset
 from minimm.paper.facts import AGENT_LABELS, ENV_TITLES, PAPER_TABLE_II
 from minimm.run.records import RunRecords, load_run
@@ -88,6 +90,60 @@ def key_findings(runs: Sequence[RunRecords], paper_episodes: int | dict[str, int
     lines += [f"- {note}" for note in notes]
     lines.append(":::")
     return "\n".join(lines)
+
+
+def _count(n: int, of: int) -> str:
+    return f"{'every one' if n == of and of > 2 else n} of {of}"
+
+
+def endpoint_findings(runs: Sequence[RunRecords], alpha: float = 0.05) -> list[str]:
+    """The exploration endpoint in sentences, one per environment with a goal (Mountain Car: the goal;
+    Lunar Lander: a landing, a test return of 200 or more), each motivated agent against the baseline: how
+    many runs ever succeed (Fisher's exact test, one-sided), how soon (log-rank, one-sided), and how many
+    end at or above 200 (Lunar Lander; Fisher each way); the words by
+    :func:`~minimm.analysis.verdicts.comparison_verdict`, and "motivation helps" over all motivated agents
+    by the intersection–union test. Introduced in chapter 12."""
+    groups: dict[str, dict[str, list[RunRecords]]] = {}
+    for r in runs:
+        if r.episodes and r.config.env in TIME_LIMITS:
+            groups.setdefault(r.config.env, {}).setdefault(r.config.agent, []).append(r)
+    found = []
+    for env in sorted(groups, key=ENV_NAMES.index):
+        by = groups[env]
+        motivated = [k for k in ("forward_model", "meta_critic", "gated") if k in by]
+        if "baseline" not in by or not motivated:
+            continue
+        base = by["baseline"]
+        tests = {k: compare_first_success(by[k], base) for k in motivated}
+        what = "reach the goal in a test episode" if env == "mountaincar" else "land (a test return of 200 or more)"
+        ever = ", ".join(f"{AGENT_LABELS[k]} {_count(t.succeeded[0], t.runs[0])}" for k, t in tests.items())
+        n_base = tests[motivated[0]].succeeded[1]
+        holds, p_all = intersection_union([t.share_p for t in tests.values()], alpha)
+        word = "supported" if holds else "inconclusive"
+        sentence = (
+            f"**Exploration endpoint** ({ENV_TITLES[env]}): runs that ever {what}: {ever}, against baseline "
+            f"{_count(n_base, len(base))} (Fisher's one-sided p "
+            + ", ".join(f"{t.share_p:.2g}" for t in tests.values())
+            + "; sooner, log-rank p "
+            + ", ".join(p_text(t.logrank_p).removeprefix("p ").removeprefix("= ") for t in tests.values())
+            + f'). "Every motivated agent more often": *{word}* (intersection–union, {p_text(p_all)}).'
+        )
+        found.append(sentence)
+        if env == "lunarlander":
+            ends = {k: compare_final_share(by[k], base) for k in motivated}
+            words = {k: comparison_verdict(e.p_value, e.p_reverse, alpha) for k, e in ends.items()}
+            n_end = sum(ends_at_least(r) for r in base)
+            found.append(
+                f"**How the runs end** ({ENV_TITLES[env]}): runs whose last tenth averages 200 or more: "
+                + ", ".join(f"{AGENT_LABELS[k]} {_count(e.ended[0], e.runs[0])}" for k, e in ends.items())
+                + f", against baseline {_count(n_end, len(base))}; against the baseline, Fisher's one-sided "
+                + "; ".join(
+                    f"{AGENT_LABELS[k]} p = {e.p_value:.2g} (reverse {e.p_reverse:.2g}): *{words[k]}*"
+                    for k, e in ends.items()
+                )
+                + "."
+            )
+    return found
 
 
 def show_committed_run(
