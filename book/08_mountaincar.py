@@ -44,16 +44,17 @@ from IPython.display import Markdown, display
 from scipy.stats import norm
 
 import minimm
+from minimm.analysis.aggregate import format_aggregates
 from minimm.analysis.claims import claims, format_claims, verdict_in_words
 from minimm.analysis.endpoints import first_success
 from minimm.analysis.plots import plot_ablation, plot_curves, plot_each_run, plot_scores
 from minimm.analysis.scores import common_episodes, curves, format_table, intrinsic_per_step, run_score, smooth, table
-from minimm.analysis.statistics import bootstrap_ci, detectable_difference, welch_against_summary, welch_t_test
-from minimm.book import book_results, budget, fast_mode, key_findings, show_committed_run, show_run_video
+from minimm.analysis.statistics import (bootstrap_ci, detectable_difference, welch_against_summary, welch_interval,
+                                       welch_t_test)
+from minimm.book import book_results, budget, endpoint_findings, fast_mode, key_findings, show_committed_run, show_run_video
 from minimm.cli import main as minimm_cli
 from minimm.config import AGENT_KINDS, CODE_RATES, identity_differences, preset
 from minimm.envs import ENV_IDS, make_population_env
-from minimm.grid.experiment import format_sessions
 from minimm.grid.local import replicate
 from minimm.grid.plan import make_grid
 from minimm.paper import facts as paper
@@ -96,15 +97,9 @@ def findings_notes() -> list[str]:
                      f"p = {paper_welch(scores, 'baseline'):.2g}). The baseline follows the authors' code, so a "
                      "gap this size says the paper's ten runs and ours are not samples of one distribution, or "
                      "that Table II was computed otherwise; chapter 8b tests the explanations.")
-    never = {k: sum(first_success(r) is None for r in runs if r.config.agent == k)
-             for k in ("baseline", "forward_model", "meta_critic", "gated")}
-    counts = {k: sum(r.config.agent == k for r in runs) for k in never}
-    if counts["baseline"]:
-        motivated = sum(never[k] for k in never if k != "baseline")
-        notes.append(f"**Escaping the idle trap**: {never['baseline']} of {counts['baseline']} baseline runs never "
-                     f"reach the goal in a test episode, against {motivated} of "
-                     f"{sum(counts[k] for k in counts if k != 'baseline')} motivated runs: the paper's hypothesis "
-                     "that motivation helps exploration, measured on its own in chapter 8b.")
+    # The paper's hypothesis that motivation helps exploration, measured on its own (section 8.8; chapter 8b
+    # tests it on fresh seeds).
+    notes += endpoint_findings(runs)
     n = min(min(r.episodes for r in runs), 100)
     for kind in ("meta_critic", "gated"):
         new = [intrinsic_per_step(r, n) for r in runs if r.config.agent == kind]
@@ -112,7 +107,8 @@ def findings_notes() -> list[str]:
         if new and old:
             notes.append(f"**{AGENT_LABELS[kind]}, eq. 5 on negative estimates**: over episodes 1–{n} it earns "
                          f"{np.mean(new):.3f} intrinsic reward per step with the authors' formula, against "
-                         f"{np.mean(old):.3f} when a negative estimate paid a maximal surprise (section 8.10).")
+                         f"{np.mean(old):.3f} in the clamp ablation, which changed two settings at once: a maximal "
+                         "surprise for a negative estimate *and* the paper's text learning rates (section 8.10).")
     return notes
 
 # %% tags=["remove-input"]
@@ -215,8 +211,10 @@ with tempfile.TemporaryDirectory() as tmp:
 #
 # The grid was trained on the machine all of the book's results were made on: 2 cores (Intel Xeon), Linux,
 # Python 3.11, torch 2.13 on CPU, as `experiment.json` records. Its state when this page was built: the
-# runs of each agent, their episodes, and the wall time and speed of each run of the command (a *session*
-# in `experiment.json`), with a note where other work shared the cores.
+# runs of each agent and their episodes. `experiment.json` also holds the wall time and speed of each run of
+# the command (a *session*), with a note where other work shared the cores; the appendix
+# [Settings and deviations](appendix_settings.md) says how to print them
+# (`minimm.grid.experiment.format_sessions`).
 
 # %%
 by_agent = {k: [r for r in runs if r.config.agent == k] for k in AGENT_KINDS if any(r.config.agent == k for r in runs)}
@@ -236,11 +234,9 @@ train_steps = sum(int(np.sum(r.records["train_length"])) for r in runs)
 test_steps = sum(int(np.sum(r.records["test_length"])) for r in runs)
 print(f"agent-steps trained (one update each): {train_steps:,}; test steps (no update): {test_steps:,}")
 experiment_file = RESULTS / "experiment.json"
-if experiment_file.exists():
-    print(format_sessions(json.loads(experiment_file.read_text())))
-    print("(a session still running is recorded when it ends; the episodes on disk may be ahead of it)")
-else:
-    print("no experiment.json yet: no run of the command has ended")
+sessions = json.loads(experiment_file.read_text())["sessions"]
+print(f"experiment.json: {len(sessions)} sessions of the command, {sum(x['wall_time_s'] for x in sessions) / 3600:.1f} h "
+      "of wall time in all")
 
 # %% [markdown]
 # ## 8.4 The learning curves (Fig. 3a)
@@ -358,10 +354,12 @@ for name in names:
 # ## 8.7 The paper's claims
 #
 # The paper's one claim about Mountain Car is that the gated agent "was the best of all". Each comparison
-# (gated against each other agent) is a one-sided test on the ten run scores per agent: Welch's t-test and
-# a permutation test, each Holm-corrected over the three comparisons, the larger p-value deciding
-# (`minimm.analysis.scores.claims`, built on `minimm.analysis.statistics`, whose docstrings give each test's formula).
-# The claim holds only if all three comparisons do.
+# (gated against each other agent) is a one-sided test on the run scores: Welch's t-test and a permutation
+# test, the larger p-value deciding (`minimm.analysis.claims.claims`, built on `minimm.analysis.statistics`,
+# whose docstrings give each test's formula). The claim holds only if all three comparisons do, each at
+# α = 0.05 on its raw p-value: an intersection–union test, which needs no correction for the three
+# ({doc}`compare_agents`). The verdict is one of three words: *supported*, *opposite (significant)* or
+# *inconclusive*. The Holm-adjusted p-values printed beside are for reading one comparison on its own.
 
 # %%
 found = [c for c in claims(runs) if c.environment == ENV]
@@ -369,22 +367,24 @@ print(format_claims(found))
 
 # %% [markdown]
 # A test that does not reject says only that the difference could be chance *at this many runs*. How large a
-# difference could ten runs per agent have detected? With the spreads measured here, the cell below
-# estimates, for each comparison, the smallest true difference that a one-sided test at the Holm-corrected
-# level would detect four times out of five (normal approximation, so a little optimistic at ten runs),
-# and then says in words what the runs show.
+# difference could these runs have detected? With the spreads measured here, the cell below gives, for each
+# comparison, the difference with its 95 % interval and the smallest true difference that a one-sided test
+# at α = 0.05 would detect four times out of five (normal approximation, so a little optimistic), then
+# says in words what the runs show, and the two aggregates of the RL evaluation literature: the
+# interquartile mean and the probability that a run beats a baseline run ({doc}`compare_agents`).
 
 # %%
 groups = {k: np.array([run_score(r, N) for r in members]) for k, members in by_agent.items()}
 for claim in found:
-    m = len(claim.comparisons)
     for k in claim.comparisons:
         if k.welch is not None:
-            need = detectable_difference(groups[k.subject], groups[k.other], claim.alpha / m)
-            print(f"{k.subject} vs {k.other}: observed difference {k.difference:+.1f}; detectable (80 % power) "
-                  f"from about {need:.0f} points")
+            assert np.isclose(k.detectable, detectable_difference(groups[k.subject], groups[k.other], claim.alpha))
+            print(f"{k.subject} vs {k.other}: difference {k.difference:+.1f} [95 % CI {k.ci_low:.1f}, {k.ci_high:.1f}]; "
+                  f"detectable (80 % power) from about {k.detectable:.0f} points → {k.verdict}")
     print()
     print(f"Verdict on '{claim.name}': {verdict_in_words(claim, PAPER_EPISODES)}")
+print()
+print(format_aggregates({k: v for k, v in groups.items()}, "baseline"))
 
 # %% [markdown]
 # ## 8.8 What is behind the numbers
@@ -465,23 +465,39 @@ print("runs that never reached the goal in episodes 1-" + str(N) + ": "
 print(f"highest Table II mean: ours {AGENT_LABELS[our_best]}, the paper's {AGENT_LABELS[paper_best]}")
 
 # %% [markdown]
-# **What we think explains the differences.** We read them from the printout above, not the other way round.
-#
-# - *The level.* The paper's standard deviations (6.2 for the gated agent, 16.6 for the baseline) leave
-#   little room for runs that never reach the goal: a run stuck at 0 for 1,000 episodes would add a score of
-#   about 0 to a mean of 56–83 and blow up the spread. If the printout shows runs of an agent that never
-#   reached the goal, or reached it only late, that alone pulls our mean below the paper's, and the
-#   correlation line says how much of a score is that count.
-# - *The ordering.* Whether an agent wins Table II here is decided by how many of its ten runs escape the
-#   "do nothing" trap and how early. Intrinsic motivation makes the actor keep pushing (the **pushing**
-#   share), which is the price of exploration and costs score in the episodes before the goal is found.
-#   A mean over all episodes charges that price in full, so an agent that explores first and then reaches
-#   the goal reliably can rank lower on it than on the level it ends at; the "highest mean" lines of
-#   section 8.6 say whether the readings disagree here.
-# - *What we cannot check.* The 2020 code set no seeds, ran on an older gym, and the paper does not say how
-#   Table II was computed (section 8.6 shows what other readings give). Ten unseeded runs of the paper
-#   and our ten seeded runs are two samples; with spreads as wide as those of section 8.6, two samples of
-#   ten can differ a lot. Section 8.9 asks that question of the baseline with ten more runs.
+# **What we think explains the differences.** We read them from the printout above, not the other way round;
+# the cell writes them out.
+
+# %%
+paper_sd = [PAPER_TABLE_II[ENV][k][1] for k in by_agent]
+best_by_reading = {name: max(by_agent, key=lambda k: np.mean([readings(r, N)[name] for r in by_agent[k]]))
+                   for name in names}
+reached_late = {k: [r for r in members if kinds_of(r, N)["goal"].any()] for k, members in by_agent.items()}
+first_goal = {k: [int(np.argmax(kinds_of(r, N)["goal"])) + 1 for r in v] for k, v in reached_late.items()}
+explained = [
+    f"- *The level.* The paper's standard deviations ({min(paper_sd)} to {max(paper_sd)}) leave little room for "
+    "runs that never reach the goal: a run stuck at 0 for 1,000 episodes would add a score of about 0 to a "
+    f"mean of {min(PAPER_TABLE_II[ENV][k][0] for k in by_agent):.0f}–{max(PAPER_TABLE_II[ENV][k][0] for k in by_agent):.0f} "
+    "and blow up the spread. Our runs that never reached the goal: "
+    + ", ".join(f"{AGENT_LABELS[k]} {v} of {len(by_agent[k])}" for k, v in never.items())
+    + "; those that did first reached it at a median episode of "
+    + ", ".join(f"{int(np.median(first_goal[k]))} ({AGENT_LABELS[k]})" for k in by_agent if first_goal[k])
+    + f". Across all {len(shares)} runs a run's share of goal episodes and its score correlate at {r_corr:.2f}: "
+    "a Mountain Car score is mostly a count of goal episodes.",
+    *(f"- {sentence}" for sentence in endpoint_findings(runs)),
+    "- *The ordering.* Whether an agent wins Table II here is decided by how many of its runs escape the "
+    "\"do nothing\" trap and how early. Intrinsic motivation makes the actor keep pushing (the **pushing** "
+    "share), the price of exploration, which a mean over all episodes charges in full. Under the four readings "
+    "of section 8.6 the highest mean goes to "
+    + ("the same agent every time, the " + AGENT_LABELS[next(iter(best_by_reading.values()))]
+       if len(set(best_by_reading.values())) == 1 else
+       ", ".join(f"the {AGENT_LABELS[k]} ({name})" for name, k in best_by_reading.items()))
+    + f"; the paper's highest is the {AGENT_LABELS[paper_best]}.",
+    "- *What we cannot check.* The 2020 code set no seeds, ran on an older gym, and the paper does not say how "
+    "Table II was computed. The paper's ten unseeded runs and ours are two samples; with spreads as wide as "
+    "ours, two samples of ten can differ a lot. Section 8.9 asks that question with the later seeds.",
+]
+display(Markdown("\n".join(explained)))
 
 # %% [markdown]
 # ## 8.9 The paper's ten seeds, and the seeds after them
@@ -512,15 +528,16 @@ for kind, members in by_agent.items():
 # a plausible mean for runs like ours. Chapter {doc}`8b <08b_mountaincar_gap>` takes the gap apart: the
 # hypotheses the authors' repository suggests, each tested with a grid, and what a run's life is made of.
 #
-# ## 8.10 The ablation: a maximal surprise for a negative estimate
+# ## 8.10 The ablation: a maximal surprise for a negative estimate, and other learning rates
 #
 # An earlier version of this replication raised a negative estimate $\tilde e$ to $e_{\min} = 10^{-6}$ inside eq. 5
 # (`negative_estimate="clamp"`), which pays a maximal surprise, $\tanh \approx +1$, exactly where the authors'
 # code paid the gated agent $\tanh(e)$ and its pure surprise agent $-1$ (chapter 4). Its meta-critic and gated
 # runs, ten of each, are kept in `book/results/ablations/negative-estimate-clamp/mountaincar/`. They also ran
 # the paper's text learning rates ($10^{-4}$ / $2\cdot10^{-4}$ for forward model and meta-critic, the code's
-# being $2\cdot10^{-4}$ / $2\cdot10^{-4}$), so what differs below is the effect of both changes together.
-# It shows how much a guard against division by a non-positive estimate can change the signal.
+# being $2\cdot10^{-4}$ / $2\cdot10^{-4}$). The ablation changes **two settings at once**, the policy for a
+# negative estimate *and* the learning rates, so what differs below is the effect of both together and
+# cannot be credited to either alone. It shows how much such settings can change the signal and the score.
 
 # %%
 n_abl = min([r.episodes for r in runs if r.config.agent in ("meta_critic", "gated")] + [1000])
@@ -538,6 +555,24 @@ for kind in ("meta_critic", "gated"):
               f"({len(new)} runs), clamp {np.mean([run_score(r, n_abl) for r in old]):.1f} ({len(old)} runs)")
 print(format_table([r for r in clamp_runs]))
 
+ablation = []
+for kind in ("meta_critic", "gated"):
+    new = np.array([run_score(r, n_abl) for r in runs if r.config.agent == kind])
+    old = np.array([run_score(r, n_abl) for r in clamp_runs if r.config.agent == kind])
+    if len(new) >= 2 and len(old) >= 2:
+        low, high = welch_interval(old, new)
+        p = welch_t_test(old, new, alternative="two-sided").p_value
+        ablation.append(f"the {AGENT_LABELS[kind]} agent scores {old.mean():.1f} ± {old.std(ddof=1):.1f} ({len(old)} "
+                        f"runs) with both settings changed against {new.mean():.1f} ± {new.std(ddof=1):.1f} "
+                        f"({len(new)} runs) as the preset runs it: difference {old.mean() - new.mean():+.1f} "
+                        f"[95 % CI {low:.1f}, {high:.1f}], two-sided Welch p = {p:.2g}, and "
+                        f"{'a narrower' if old.std(ddof=1) < new.std(ddof=1) else 'a wider'} spread")
+if ablation:
+    display(Markdown("Over episodes 1–" + str(n_abl) + ", " + "; ".join(ablation) + ". The ablation changes the "
+                     "policy for a negative estimate and the learning rates together: which of the two, or both, "
+                     "makes the difference is not measured here (`book/results/ablations/README.md` gives the "
+                     "grid that would measure the policy alone)."))
+
 # %% [markdown]
 # What to look at: on the right, how much intrinsic reward each version paid per step in the first hundred
 # episodes (log axis): the clamp's maximal surprise on every negative estimate pays far more than the
@@ -553,13 +588,15 @@ print(format_table([r for r in clamp_runs]))
 #   signals, eq. 5 on negative estimates and the code's learning rates first among them.
 # - `minimm replicate mountaincar` trains the grid resumably; `minimm table` and `minimm plot` give Table II
 #   with intervals, the claims tested and Fig. 3.
-# - Each claim gets a one-sided test on one score per run. With ten runs per agent, only differences of the
-#   size printed in section 8.7 can be detected; the verdicts say which claims these runs support.
+# - Each claim gets a one-sided test on one score per run and one of three words: *supported*, *opposite
+#   (significant)*, *inconclusive*. Only differences of the size printed in section 8.7 can be detected.
 # - A Mountain Car score is mostly the share of test episodes that reach the goal; the runs of one agent
 #   split into those that find it and those that do not, and that split explains the spread.
 # - More seeds of every agent say whether our low scores are a draw of seeds (section 8.9; chapter 8b takes
-#   the gap apart); the clamp ablation shows what paying a maximal surprise for a negative estimate does
-#   (section 8.10).
+#   the gap apart); the clamp ablation shows what paying a maximal surprise for a negative estimate *and*
+#   running the paper's text learning rates do together (section 8.10): two settings at once.
+# - The exploration endpoint, the share of runs that ever reach the goal and how soon, is the paper's own
+#   hypothesis measured on its own; the Key findings box at the top states it with its tests.
 
 # %% [markdown]
 # ## Exercises
@@ -678,7 +715,8 @@ for r in by_agent.get("gated", [])[:3]:
 # whose runs spread as `sd_a` and `sd_b` (the normal approximation of `minimm.analysis.statistics.detectable_difference`).
 # The check tests it against `detectable_difference`, then applies it to the Mountain Car comparison with
 # the smallest observed difference in favour of the gated agent (or the largest against it), at the
-# claim's Holm-corrected level, for the *paper's* difference between those two agents.
+# claim's level α (each comparison of an intersection–union test is tested at α), for the *paper's*
+# difference between those two agents.
 
 # %%
 def runs_needed(sd_a: float, sd_b: float, difference: float, alpha: float, power: float = 0.8) -> int:
@@ -713,13 +751,13 @@ if found and found[0].comparisons:
     if worst.subject in groups and worst.other in groups and min(len(groups[worst.subject]), len(groups[worst.other])) >= 2:
         a, b = groups[worst.subject], groups[worst.other]
         paper_gap = PAPER_TABLE_II[ENV][worst.subject][0] - PAPER_TABLE_II[ENV][worst.other][0]
-        n_needed = runs_needed(a.std(ddof=1), b.std(ddof=1), paper_gap, claim.alpha / len(claim.comparisons))
+        n_needed = runs_needed(a.std(ddof=1), b.std(ddof=1), paper_gap, claim.alpha)
         print(f"{worst.subject} vs {worst.other}: paper's difference {paper_gap:.1f}, our spreads {a.std(ddof=1):.1f} "
               f"and {b.std(ddof=1):.1f} (episodes 1-{N}) → about {n_needed} runs per agent")
         for other in ("baseline", "forward_model", "meta_critic"):
             sd_g, sd_o = PAPER_TABLE_II[ENV]["gated"][1], PAPER_TABLE_II[ENV][other][1]
             gap = PAPER_TABLE_II[ENV]["gated"][0] - PAPER_TABLE_II[ENV][other][0]
-            print(f"paper's spreads, gated vs {other}: {runs_needed(sd_g, sd_o, gap, claim.alpha / 3)} runs detect "
+            print(f"paper's spreads, gated vs {other}: {runs_needed(sd_g, sd_o, gap, claim.alpha)} runs detect "
                   f"the paper's difference of {gap:.1f} (the paper ran {PAPER_RUNS[ENV]})")
 
 # %% [markdown] tags=["solution"]

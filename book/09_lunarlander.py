@@ -26,7 +26,7 @@
 #
 # - list the ways this replication departs from the paper on Lunar Lander, and why;
 # - tell from the files how far a grid has come, and read a partial grid honestly (on its common prefix, and
-#   at equal training steps), and project how long a grid has left on a given machine;
+#   at equal training steps), and project how long a grid would take on a given machine;
 # - read a Lunar Lander test return: what a crash, a landing and a hover until the time limit look like;
 # - say what five runs per agent can show about "the gated agent was the best", with a test behind it.
 
@@ -42,7 +42,9 @@ import torch
 from IPython.display import Markdown, display
 
 import minimm
+from minimm.analysis.aggregate import format_aggregates
 from minimm.analysis.claims import claims, format_claims, verdict_in_words
+from minimm.analysis.endpoints import compare_final_share, ends_at_least, first_success, first_success_curve
 from minimm.analysis.plots import plot_ablation, plot_curves, plot_each_run, plot_scores
 from minimm.analysis.scores import (
     common_episodes,
@@ -55,15 +57,15 @@ from minimm.analysis.scores import (
     run_score,
     smooth,
 )
-from minimm.analysis.statistics import detectable_difference
-from minimm.book import book_results, budget, fast_mode, key_findings, show_committed_run, show_run_video
+from minimm.analysis.statistics import detectable_difference, welch_interval, welch_t_test
+from minimm.analysis.verdicts import comparison_verdict
+from minimm.book import book_results, budget, endpoint_findings, fast_mode, key_findings, show_committed_run, show_run_video
 from minimm.cli import main as minimm_cli
 from minimm.config import AGENT_KINDS, CODE_RATES, format_preset_differences, preset
 from minimm.envs import ENV_IDS, make_population_env
-from minimm.grid.experiment import format_sessions
 from minimm.grid.local import replicate
 from minimm.grid.plan import make_grid
-from minimm.grid.progress import finish_seconds, steps_left
+from minimm.grid.progress import finish_seconds
 from minimm.paper import facts as paper
 from minimm.paper.facts import AGENT_LABELS, PAPER_RUNS, PAPER_TABLE_II, PAPER_TEXT_RATES
 from minimm.run.records import load_experiment, load_run
@@ -96,7 +98,9 @@ def findings_notes() -> list[str]:
             notes.append(f"**{AGENT_LABELS[kind]}, eq. 5 on negative estimates**: over episodes 1–{n} it earns "
                          f"{np.mean([intrinsic_per_step(r, n) for r in new]):.3f} intrinsic reward per step with the "
                          f"authors' formula and rates, against {np.mean([intrinsic_per_step(r, n) for r in old]):.3f} "
-                         "in the clamp ablation (section 9.9).")
+                         "in the clamp ablation, which changed two settings at once: the policy for a negative "
+                         "estimate and the learning rates (section 9.9).")
+    notes += endpoint_findings(runs)
     missing = [AGENT_LABELS[k] for k in ("meta_critic", "gated") if not any(r.config.agent == k for r in runs)]
     if missing:
         notes.append(f"The {' and '.join(missing)} runs with the authors' formula are still to be trained: until "
@@ -174,10 +178,10 @@ with tempfile.TemporaryDirectory() as tmp:
 # %% [markdown]
 # ## 9.3 What is on disk
 #
-# The state of the grid when this page was built. If the grid is still training, every table, curve and
-# test below compares the runs on their **common prefix**: the first $N$ episodes, $N$ being the fewest any
-# run has. A mean over all of a longer run's episodes would favour it whenever returns improve with
-# training.
+# The state of the grid when this page was built. Every table, curve and test below compares the runs on
+# their **common prefix**: the first $N$ episodes, $N$ being the fewest any run has (all 4,000 for a finished
+# grid). For a grid still training, a mean over all of a longer run's episodes would favour it whenever
+# returns improve with training.
 #
 # The runs of one population drift apart in episodes: every unfinished agent takes a step each time, and
 # a lander that crashes at once ends episodes many times faster than one that hovers to the 1,000-step
@@ -209,67 +213,17 @@ else:
     per_run_steps = [int(np.sum(r.records["train_length"])) for r in runs]
     train_steps = sum(per_run_steps)
     print(f"agent-steps trained (one update each): {train_steps:,}; per run {min(per_run_steps):,}–{max(per_run_steps):,}")
-    experiment_file = RESULTS / "experiment.json"
-    if experiment_file.exists():
-        print(format_sessions(json.loads(experiment_file.read_text())))
-    else:
-        longest = max(r.records["wall_time"][-1] for r in runs)
-        print(f"no experiment.json yet (no run of the command has ended); the runs' own clocks "
-              f"show {longest / 3600:.2f} h of training so far, {train_steps / longest:,.0f} agent-steps/s")
-
-# %% [markdown]
-# ### Projecting how long a grid has left
-#
-# `progress.steps_left` estimates what each run still has to do: its remaining episodes times the mean
-# length of its last 100 training episodes, as if its episodes stayed as long as they are now (landers
-# that learn to land in a few hundred steps would shorten them; it is a projection, not a promise). How
-# long that takes depends on how the runs are dealt to processes:
-#
-# - **Populations kept to their end** (`--workers 2 --no-regroup`: two populations of ten). A population
-#   takes one step per update for all its runs, so it finishes with its longest run, and a finished run
-#   still costs its share of the update. On the machine the book's results were made on (2 cores, Intel Xeon), two populations of ten
-#   of this grid, measured from copies of its checkpoints, trained 738 agent-steps/s, 37 per run.
-# - **One process per run** (`--workers 20`). A finished run's process ends and hands its share of the
-#   cores to the others (`progress.finish_seconds`). Per agent-step that is 1.4 times dearer there (two
-#   single runs side by side: 514 agent-steps/s), but nobody waits for the longest run. With 17 such
-#   processes the grid trained about 510 agent-steps/s in all, a run alone on a core 397–436, while other
-#   work took part of the CPU time.
-# - **Populations regrouped in rounds** (`--workers 2`, the default). A worker stops once half of the runs
-#   it started with have finished, and the unfinished runs are dealt anew to populations of the workers
-#   left (`grid.regroup`), so finished runs stop costing while the rest still share batched updates. It
-#   lies between the two above: its rounds pay a restart and, for each new population size, a compilation.
-# - **A cluster** with a CPU per run (chapter 11): the grid lasts as long as its longest run alone.
-#
-# All with test episodes and checkpoints included, and with the update's subnormal floats flushed to zero
-# (2.4 times faster on these runs than without, benchmarks/README.md). On a machine shared with other work
-# the same measurement varies by tens of per cent from one hour to the next: compare rates measured side by
-# side. The cell below projects the grid with the rates above; exercise 4 measures your own machine's and
-# projects the grid there.
-
-# %%
-POPULATION_RATE_PER_RUN = 37.0  # agent-steps/s per run of the grid's 2 populations of 10 (2 cores)
-SHARED_RATE, RATE_ALONE = 510.0, 420.0  # one process per run: the whole machine, and one run alone on a core
-if HAVE and not complete:
-    left = np.array([steps_left(r, PAPER_EPISODES) for r in runs])
-    worst = runs[int(np.argmax(left))]
-    print(f"training steps still to take: {left.sum() / 1e6:.1f} M over all runs; the most for one run: "
-          f"{left.max() / 1e6:.2f} M ({AGENT_LABELS[worst.config.agent]} seed {worst.config.seed}, "
-          f"{PAPER_EPISODES - worst.episodes:,} episodes to go)")
-    hours = {
-        "2 cores, 2 populations of 10 kept to their end": left.max() / POPULATION_RATE_PER_RUN / 3600,
-        "2 cores, one process per run": finish_seconds(left, SHARED_RATE, RATE_ALONE) / 3600,
-        "a cluster, one run per CPU": left.max() / RATE_ALONE / 3600,
-    }
-    for where, h in hours.items():
-        print(f"  {where}: about {h:.1f} h more")
-elif HAVE:
-    print("the grid is complete")
+    sessions = json.loads((RESULTS / "experiment.json").read_text())["sessions"]
+    print(f"experiment.json: {len(sessions)} sessions of the command, "
+          f"{sum(x['wall_time_s'] for x in sessions) / 3600:.1f} h of wall time in all (the appendix on settings "
+          "says how to print them)")
 
 # %% [markdown]
 # The baseline and forward-model runs trained first as populations of ten or twenty runs, then as one
 # process per run once the runs had drifted far apart (the longest then had 2.45 M steps left: about 17
-# hours for its population against about 7 for single runs); the meta-critic and gated runs train in
-# populations, regrouped in rounds. `experiment.json`, printed in 9.3, lists each run of the command with
+# hours for its population against about 7 for single runs); the meta-critic and gated runs trained in
+# populations, regrouped in rounds (`--workers 2`, the default: a worker stops once half of the runs it
+# started with have finished, and the unfinished runs are dealt anew). `experiment.json` lists each run of the command with
 # its worker count and a note where other work shared the cores or the grid was paused. Single runs'
 # records do not depend on how the processes are scheduled, and their resumes are exact. A run re-dealt
 # from a population to a process of its own differs from a continuation in its population in the last
@@ -307,7 +261,7 @@ else:
 # considered a solution if it scores at least 200 points"). The paper reads its Fig. 3b as: the gated agent
 # "found optimal policy after 1500 episodes but then exhibited stable behavior compared to the baseline where
 # several runs ended in a sub-optimal policy", and the forward-model and meta-critic agents "performed
-# similarly". So look at the gated runs after episode 1,500 (if the grid is that far): do they all sit near
+# similarly". So look at the gated runs after episode 1,500: do they all sit near
 # or above 200 and stay there? And at the baseline's runs: do some of them level off lower? The printout
 # gives each mean curve at episodes 500, 1,500 and 2,500 and at its end.
 #
@@ -351,9 +305,7 @@ else:
 # %% [markdown]
 # What to look at: the paper's open squares against our filled dots and their intervals, and the faint
 # single runs: with five runs per agent, one run that crashes for a thousand episodes moves an agent's mean
-# by a fifth of its own score. If the grid is partial, our scores average the early episodes only, where
-# every agent is still crashing often, so they are expected to lie below the paper's means over 4,000
-# episodes; that is no disagreement yet.
+# by a fifth of its own score.
 #
 # **At equal experience.** The common prefix is the paper's unit, but in a partial grid whose runs drifted
 # apart it compares unequal things: the first $N$ episodes of a run that crashes in 70 steps are a tenth of
@@ -396,8 +348,9 @@ else:
 #
 # "The most effective was the agent with a gated meta-critic module" (Fig. 3 caption; Table II: 130.8
 # against at most 79.5). As for Mountain Car, each comparison is one-sided, Welch's t-test and a permutation
-# test on the run scores (with 5 against 5 runs the permutation test is exact: 252 splits), Holm-corrected
-# over the three comparisons; the claim needs all three. First on the common prefix, then, more briefly,
+# test on the run scores (with 5 against 5 runs the permutation test is exact: 252 splits), the larger
+# p-value deciding; the claim needs all three, each at α = 0.05 on its raw p-value (the intersection–union
+# test, {doc}`compare_agents`). The verdict is *supported*, *opposite (significant)* or *inconclusive*. First on the common prefix, then, more briefly,
 # at equal experience (the steps budget of 9.6).
 
 # %%
@@ -409,10 +362,13 @@ for claim in found:
     print()
     for k in claim.comparisons:
         if k.welch is not None:
-            need = detectable_difference(groups[k.subject], groups[k.other], claim.alpha / len(claim.comparisons))
-            print(f"{k.subject} vs {k.other}: observed difference {k.difference:+.1f}; detectable (80 % power) "
-                  f"from about {need:.0f} points")
+            assert np.isclose(k.detectable, detectable_difference(groups[k.subject], groups[k.other], claim.alpha))
+            print(f"{k.subject} vs {k.other}: difference {k.difference:+.1f} [95 % CI {k.ci_low:.1f}, {k.ci_high:.1f}]; "
+                  f"detectable (80 % power) from about {k.detectable:.0f} points → {k.verdict}")
     print(f"Verdict on '{claim.name}': {verdict_in_words(claim, PAPER_EPISODES)}")
+if HAVE:
+    print()
+    print(format_aggregates(groups, "baseline"))
 for claim in found_steps:
     print(f"\nAt equal experience: {claim.verdict}")
     for k in claim.comparisons:
@@ -510,6 +466,29 @@ else:
     print("no results yet")
 
 # %% [markdown]
+# **The exploration endpoint on Lunar Lander.** A landing, a test return of 200 or more, is Lunar Lander's
+# rare success, as the goal is Mountain Car's (`minimm.analysis.endpoints`). The figure is the Kaplan–Meier
+# curve of the first landing: per agent, the share of runs that have not yet landed in a test episode, by
+# episode (a run that never lands counts as censored at its last episode). Below it, in sentences: how many
+# runs ever land, how soon (log-rank), and how many *end* landing (the mean of their last tenth at least
+# 200), each motivated agent against the baseline.
+
+# %%
+if HAVE:
+    fig, ax = plt.subplots(figsize=(8, 3.8))
+    for kind, members in by_agent.items():
+        episodes_km, share_km = first_success_curve(members)
+        ax.step(np.concatenate([[0], episodes_km]), np.concatenate([[1.0], share_km]), where="post",
+                label=f"{AGENT_LABELS[kind]} ({sum(first_success(r) is not None for r in members)} of {len(members)} land)")
+    ax.set(xscale="symlog", xlabel="episode", ylabel="share of runs not yet landed",
+           title="first landing (test return ≥ 200), Kaplan–Meier")
+    ax.legend(fontsize=8)
+    plt.show()
+    display(Markdown("\n\n".join(endpoint_findings(runs))))
+else:
+    print("no results yet")
+
+# %% [markdown]
 # A stuck crash policy can be so stuck that two runs become one. Agents of different kinds with the same
 # seed start from the same actor and critic, draw the same exploration noise and meet the same
 # environments. If both actors saturate (tanh rounds to exactly ±1 in float32), they choose the same
@@ -536,29 +515,51 @@ else:
     print("no results yet")
 
 # %% [markdown]
-# **What we think explains the differences.** As in chapter 8 we read the explanation off the printout.
-#
-# - *The level.* A Lunar Lander score averages every test episode from the first, and early episodes are
-#   mostly crashes, with returns far below 0 (the "ended, negative" share). Until the grid has run most of
-#   its 4,000 episodes, our scores are dominated by that learning phase; the last-tenth means say where
-#   each agent stands now, and they are the fairer comparison with the level of the paper's curves.
-# - *The paper's reading of Fig. 3b.* "Several runs" of the baseline "ended in a sub-optimal policy":
-#   the printout counts, per agent, the runs whose last tenth averages 200 or more. With five runs per agent,
-#   one or two runs stuck in a crash or hover policy decide the ordering of the means, which is why the
-#   tests above need large differences.
-# - *What we cannot check.* The paper's v2 environment with an older Box2D, unseeded runs, and how Table
-#   II was computed.
+# **What we think explains the differences.** As in chapter 8 we read the explanation off the printout; the
+# cell writes it out.
+
+# %%
+if HAVE:
+    end_share = {k: sum(ends_at_least(r) for r in m) for k, m in by_agent.items()}
+    reverse = compare_final_share(by_agent["baseline"], by_agent["gated"]) if {"baseline", "gated"} <= set(by_agent) else None
+    early_crash = {k: np.mean([kinds_of(r, N, LIMIT)["ended, negative"][:TAIL].mean() for r in m]) for k, m in by_agent.items()}
+    explained = [
+        "- *The level.* A Lunar Lander score averages every test episode from the first, and the first tenth is "
+        "mostly crashes (the share of \"ended, negative\" episodes there: "
+        + ", ".join(f"{AGENT_LABELS[k]} {v:.0%}" for k, v in early_crash.items())
+        + f"). The last-tenth means say where each agent ended; the highest is the {AGENT_LABELS[best_end]}'s.",
+    ]
+    if reverse is not None:
+        explained.append(
+            "- *The paper's reading of Fig. 3b*, that the gated agent was stable where \"several runs\" of the "
+            f"baseline \"ended in a sub-optimal policy\", is the reverse of ours: {reverse.ended[0]} of "
+            f"{reverse.runs[0]} baseline runs end with a last-tenth mean of 200 or more, against {reverse.ended[1]} "
+            f"of {reverse.runs[1]} gated runs (Fisher's one-sided p = {reverse.p_value:.2g} for the baseline's share "
+            f"being greater: *{comparison_verdict(reverse.p_value, reverse.p_reverse)}* at five runs each). Of all "
+            "agents: " + ", ".join(f"{AGENT_LABELS[k]} {v} of {len(by_agent[k])}" for k, v in end_share.items()) + ".")
+    explained.append(
+        "- *The pure meta-critic agent* scores highest in Table II and keeps paying its intrinsic reward to the end "
+        "(chapter 12 compares the first and last tenth), against the paper's account that a persistent intrinsic "
+        "reward feeds the critic a noisy signal and degrades performance."
+        if max(by_agent, key=lambda k: groups[k].mean()) == "meta_critic" else
+        f"- *The highest Table II mean* is the {AGENT_LABELS[max(by_agent, key=lambda k: groups[k].mean())]}'s.")
+    explained.append(
+        "- *What we cannot check.* The paper's v2 environment with an older Box2D, unseeded runs, and how Table "
+        "II was computed. With five runs per agent, one or two runs stuck in a crash or hover policy decide the "
+        "ordering of the means, which is why the tests above need large differences.")
+    display(Markdown("\n".join(explained)))
 
 # %% [markdown]
-# ## 9.9 The ablation: a maximal surprise for a negative estimate
+# ## 9.9 The ablation: a maximal surprise for a negative estimate, and other learning rates
 #
 # The earlier Lunar Lander grid raised a negative estimate $\tilde e$ to $e_{\min} = 10^{-6}$ inside eq. 5
 # (`negative_estimate="clamp"`), paying a maximal surprise ($\tanh \approx +1$) where the authors' code paid
 # the gated agent $\tanh(e)$ and the pure surprise agent about $-1$, and it ran the paper's text learning
 # rates ($10^{-4}$ / $2\cdot10^{-4}$, the code's being $2\cdot10^{-4}$ / $2\cdot10^{-3}$ for these two agents). Its
 # meta-critic and gated runs, 5 × 4,000 episodes each, are kept in
-# `book/results/ablations/negative-estimate-clamp/lunarlander/`. What differs below is the effect of both
-# changes together. A *crash loop* here is a run whose test episodes over its last 400 episodes last fewer
+# `book/results/ablations/negative-estimate-clamp/lunarlander/`. The ablation changes **two settings at
+# once**, the policy and the learning rates, so what differs below is the effect of both together, credited
+# to neither alone. A *crash loop* here is a run whose test episodes over its last 400 episodes last fewer
 # than 100 steps on average and return less than 0: it crashes at once, every episode.
 
 # %%
@@ -579,7 +580,7 @@ def crash_loops(group) -> str:
     finished = all(r.episodes >= r.config.episodes for r in group)
     lengths = sorted({r.episodes for r in group})
     span = f"{lengths[0]:,}" if len(lengths) == 1 else f"{lengths[0]:,}-{lengths[-1]:,}"
-    return f"{len(seeds)} of {len(group)} runs{named}" + ("" if finished else f" so far, at {span} episodes")
+    return f"{len(seeds)} of {len(group)} runs{named}" + ("" if finished else f" (still training, at {span} episodes)")
 
 
 for kind in ("meta_critic", "gated"):
@@ -596,14 +597,29 @@ for kind in ("meta_critic", "gated"):
 if clamp_runs:
     print(format_table(clamp_runs))
 
+effects = []
+for kind in ("meta_critic", "gated"):
+    new = np.array([run_score(r) for r in runs if r.config.agent == kind])
+    old = np.array([run_score(r) for r in clamp_runs if r.config.agent == kind])
+    if len(new) >= 2 and len(old) >= 2:
+        low, high = welch_interval(old, new)
+        p = welch_t_test(old, new, alternative="two-sided").p_value
+        effects.append(f"the {AGENT_LABELS[kind]} agent scores {old.mean():.1f} ± {old.std(ddof=1):.1f} with both "
+                       f"settings changed against {new.mean():.1f} ± {new.std(ddof=1):.1f} as the preset runs it "
+                       f"(difference {old.mean() - new.mean():+.1f} [95 % CI {low:.1f}, {high:.1f}], two-sided Welch "
+                       f"p = {p:.2g}; crash loops {crash_loops(old)} against {crash_loops(new)})")
+if effects:
+    display(Markdown("Five runs each, the whole 4,000 episodes: " + "; ".join(effects) + ". The ablation changes the "
+                     "policy for a negative estimate and the learning rates together, so neither difference can be "
+                     "credited to one of them alone."))
+
 # %% [markdown]
 # What to look at: on the right, the intrinsic reward each version paid per step, on a log axis of episodes:
-# the clamp paid the surprise agents far more in their first hundreds of episodes, most of it for negative
-# estimates; the forward-model agent of section 9.4 earns a few hundredths at most. On the left, whether
-# that signal bought or cost external return where both versions have run. The printout names the runs
-# stuck in a crash loop: in the clamp grid, gated seed 4 and meta-critic seed 4, which coincide (section
-# 9.8); with the authors' formula the printout names its own, so the formula does not remove crash loops,
-# and five runs per agent cannot say whether it makes them rarer.
+# the printout gives its mean over the first episodes for each version (how much of it was paid for
+# negative estimates the records do not say). On the left, whether that signal, with the other learning
+# rates, bought or cost external return. The printout names the runs stuck in a crash loop in each version
+# (runs of one seed in a crash loop can coincide, section 9.8); five runs per agent cannot say whether one
+# version makes them rarer.
 
 # %% [markdown]
 # ## Summary
@@ -611,14 +627,17 @@ if clamp_runs:
 # - The Lunar Lander replication uses gymnasium's `LunarLanderContinuous-v3` (v2 is gone) and what the
 #   authors' 2020 code ran: its per-agent learning rates and its eq. 5 on negative estimates; section 9.1
 #   lists every setting.
-# - A partial grid is compared on its common prefix, and, because its runs drift apart in episodes, also at
-#   equal training steps; the page says how far the grid has come and what finishing it would take.
+# - Runs are compared on their common prefix and, because Lunar Lander's runs drift apart in episodes, also
+#   at equal training steps.
 # - The paper's claim that the gated agent was the most effective is tested per comparison; with five runs
 #   per agent only large differences can be told from chance, and the verdict says which case this is.
 # - Return and length of a test episode sort it into solved, landed, crashed and hovering; the end of each
 #   run shows which runs settled on a landing policy.
-# - The clamp ablation (section 9.9) shows what paying a maximal surprise for a negative estimate did: far
-#   more intrinsic reward early, and the crash loops of the earlier grid.
+# - The exploration endpoint: how many runs ever land, how soon (Kaplan–Meier, log-rank), and how many end
+#   landing; on the last, the baseline ends better than the gated agent, the reverse of the paper's reading
+#   of Fig. 3b, at five runs each.
+# - The clamp ablation (section 9.9) changes two settings at once, the policy for a negative estimate and the
+#   learning rates: its effect is that of both together.
 
 # %% [markdown]
 # ## Exercises
@@ -791,7 +810,7 @@ for name, text, ours in (("forward model", text_fm, code.lr_fm), ("meta-critic",
 # %% [markdown]
 # ### Exercise 4: the grid on your machine
 #
-# Section 9.3 projects the grid with rates measured on a 2-core machine. (a) Complete `finish_hours(steps,
+# How long would this grid take on your machine? (a) Complete `finish_hours(steps,
 # total_rate, rate_alone)`: the hours until runs of one process each, sharing a machine, have taken `steps`
 # training steps each, when the machine trains `total_rate` agent-steps/s in all and no run goes faster
 # than `rate_alone` (while $n$ runs are left, each trains at the smaller of `rate_alone` and `total_rate` / $n$;

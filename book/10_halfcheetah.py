@@ -53,11 +53,12 @@ from minimm.analysis.scores import (
     table,
 )
 from minimm.analysis.statistics import holm, permutation_test, welch_t_test
+from minimm.analysis.verdicts import claim_verdict
 from minimm.book import book_results, budget, fast_mode, key_findings, show_committed_run, show_run_video
 from minimm.cli import main as minimm_cli
 from minimm.config import format_preset_differences, preset
 from minimm.envs import ENV_IDS, make_population_env
-from minimm.grid.experiment import format_sessions, latest_measured_session
+from minimm.grid.experiment import latest_measured_session
 from minimm.grid.local import replicate
 from minimm.grid.plan import make_grid
 from minimm.paper import facts as paper
@@ -185,7 +186,8 @@ else:
     rate, rate_processes = None, 1
     if experiment_file.exists():
         experiment = json.loads(experiment_file.read_text())
-        print(format_sessions(experiment))
+        print(f"experiment.json: {len(experiment['sessions'])} sessions of the command (the appendix on settings "
+              "says how to print them)")
         last = latest_measured_session(experiment)
         if last is not None:
             rate, rate_processes = float(last["agent_steps_per_s"]), int(last["workers"])
@@ -195,7 +197,7 @@ else:
         print(f"no finished session in experiment.json yet; the runs' clocks show {longest / 3600:.2f} h of training "
               f"(assumed: one process)")
     needed = len(runs) * PAPER_EPISODES * LIMIT - train_steps
-    print(f"agent-steps trained so far: {train_steps:,}; the paper's budget for these {len(runs)} runs needs "
+    print(f"agent-steps trained: {train_steps:,}; the paper's budget for these {len(runs)} runs needs "
           f"{needed:,} more")
     if rate:
         print(f"at the measured {rate:,.0f} agent-steps/s (with the test episodes' physics on top) that is about "
@@ -320,8 +322,10 @@ else:
 # unstable (`detrend=True` measures the spread around a fitted line instead). And the measure scales with
 # the return: an agent with twice the returns may swing twice as much in absolute terms.
 #
-# Both claims are tested as before: one-sided Welch and permutation tests, Holm-corrected over the two
-# comparisons (baseline against forward model and against gated).
+# Both claims are tested as before: one-sided Welch and permutation tests, the larger p-value deciding; a
+# claim holds when both of its comparisons (baseline against forward model and against gated) reject at
+# α = 0.05 on their raw p-values (the intersection–union test), and the verdict is *supported*, *opposite
+# (significant)* or *inconclusive*.
 
 # %%
 
@@ -381,6 +385,7 @@ if HAVE and N >= 4:
 
     others = [k for k in ("forward_model", "gated") if k in by_agent]
     tail_means = {k: np.array([np.mean(r.records["test_return"][half:N]) for r in by_agent[k]]) for k in by_agent}
+    by_measure = {}
     for how in ("raw", "detrended", "relative"):
         if "baseline" not in by_agent or not others or how == "detrended" and N - half < 3:
             continue
@@ -388,15 +393,33 @@ if HAVE and N >= 4:
         tests = [(o, measure(o, how)) for o in others if len(by_agent[o]) >= 2 and len(base) >= 2]
         if not tests:
             continue
-        p_w = holm([welch_t_test(base, v).p_value for _, v in tests])
-        p_p = holm([permutation_test(base, v).p_value for _, v in tests])
+        # raw one-sided p each way, the larger of Welch and permutation (as minimm.analysis.claims does)
+        p_more = [max(welch_t_test(base, v).p_value, permutation_test(base, v).p_value) for _, v in tests]
+        p_less = [max(welch_t_test(v, base).p_value, permutation_test(v, base).p_value) for _, v in tests]
+        word = claim_verdict(p_more, holm(p_less).tolist())
+        by_measure[how] = (base.mean(), {o: v.mean() for o, v in tests}, word, max(p_more))
         line = "; ".join(f"baseline {base.mean():.3g} vs {AGENT_LABELS[o]} {v.mean():.3g}: "
-                         f"p(baseline swings more) = {max(pw, pp):.2g}"
-                         for (o, v), pw, pp in zip(tests, p_w, p_p))
-        print(f"instability ({how}): {line}")
+                         f"p(baseline swings more) = {pm:.2g}" for (o, v), pm in zip(tests, p_more))
+        print(f"instability ({how}): {line} → {word}")
     positive = all((v > 0).all() for v in tail_means.values())
     print("second-half means all positive: the relative swing is meaningful" if positive else
           "some second-half means are 0 or negative: read the relative swing with care (it divides by them)")
+    if {"raw", "relative"} <= set(by_measure):
+        def said(how: str) -> str:
+            base_mean, means, word, p = by_measure[how]
+            fewer = [AGENT_LABELS[o] for o, m in means.items() if m < base_mean]
+            return (f"on the {how} measure the baseline's {base_mean:.3g} against "
+                    + ", ".join(f"{AGENT_LABELS[o]} {m:.3g}" for o, m in means.items())
+                    + (f" ({' and '.join(fewer)} swinging less)" if fewer else " (no motivated agent swinging less)")
+                    + f", *{word}* (p = {p:.2g})")
+        agree = by_measure["raw"][2] == by_measure["relative"][2] and \
+            ({o for o, m in by_measure["raw"][1].items() if m < by_measure["raw"][0]}
+             == {o for o, m in by_measure["relative"][1].items() if m < by_measure["relative"][0]})
+        display(Markdown(
+            f"Over episodes {half + 1}–{N}: {said('raw')}; {said('relative')}. "
+            + ("The two measures tell the same story." if agree else
+               "Which agents look more stable depends on the measure, so a verdict on \"more stable\" depends "
+               "on it too; the claim's test above uses the raw measure, the paper's words read literally.")))
 else:
     print("not enough episodes for the stability measure yet" if HAVE else "no results yet")
 
@@ -405,9 +428,10 @@ else:
 # sit there, its larger instability may be partly the scale caveat, and the relative line of the printout
 # says whether the difference survives dividing by the level. Right: the boxes are the raw material of the
 # measure; a tall box or long whiskers is a run whose noise-free returns jump from episode to episode. The
-# printout repeats the stability comparison three ways (Holm over both comparisons, the larger of the Welch
-# and permutation p-values): if the verdict holds on the raw measure but not on the detrended or relative
-# one, it rests on trend or scale rather than on swing.
+# printout repeats the stability comparison three ways (raw p-values, the larger of the Welch and
+# permutation p-values, the intersection–union verdict over both comparisons), and the sentence under it
+# compares the raw and the relative measure: a verdict that holds on one but not the other rests on trend
+# or scale rather than on swing.
 #
 # **Intrinsic reward in a dense-reward task.** The paper's explanation for the motivated agents' lower
 # returns is that "motivation signals could introduce noise into the critic" where the external reward is
@@ -468,8 +492,8 @@ else:
 # **What it can show.** Whether the agents, trained with the paper's settings on this Half Cheetah, come
 # in the paper's order over the same first $N$ episodes, and whether the motivated agents' test returns
 # swing less than the baseline's over the second half of those episodes. Both are tested above on five runs
-# per agent, and the verdicts carry the budget in their wording; a claim this prefix supports or
-# contradicts is a statement about the first $N$ episodes. The printout also says how large the intrinsic
+# per agent, and the verdicts carry the budget in their wording; a claim this prefix supports, or shows the
+# opposite of, is a statement about the first $N$ episodes. The printout also says how large the intrinsic
 # reward is against the dense external one, the paper's explanation for the motivated agents' lower scores.
 #
 # **What it cannot show.**
