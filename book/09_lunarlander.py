@@ -599,15 +599,16 @@ if clamp_runs:
 
 effects = []
 for kind in ("meta_critic", "gated"):
-    new = np.array([run_score(r) for r in runs if r.config.agent == kind])
-    old = np.array([run_score(r) for r in clamp_runs if r.config.agent == kind])
+    new_runs = [r for r in runs if r.config.agent == kind]
+    old_runs = [r for r in clamp_runs if r.config.agent == kind]
+    new, old = np.array([run_score(r) for r in new_runs]), np.array([run_score(r) for r in old_runs])
     if len(new) >= 2 and len(old) >= 2:
         low, high = welch_interval(old, new)
         p = welch_t_test(old, new, alternative="two-sided").p_value
         effects.append(f"the {AGENT_LABELS[kind]} agent scores {old.mean():.1f} ± {old.std(ddof=1):.1f} with both "
                        f"settings changed against {new.mean():.1f} ± {new.std(ddof=1):.1f} as the preset runs it "
                        f"(difference {old.mean() - new.mean():+.1f} [95 % CI {low:.1f}, {high:.1f}], two-sided Welch "
-                       f"p = {p:.2g}; crash loops {crash_loops(old)} against {crash_loops(new)})")
+                       f"p = {p:.2g}; crash loops {crash_loops(old_runs)} against {crash_loops(new_runs)})")
 if effects:
     display(Markdown("Five runs each, the whole 4,000 episodes: " + "; ".join(effects) + ". The ablation changes the "
                      "policy for a negative estimate and the learning rates together, so neither difference can be "
