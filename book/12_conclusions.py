@@ -431,8 +431,9 @@ fragile = (
     f"**2. DDPG with a fixed σ = {MC_PRESET.sigma} threshold and fixed noise being fragile.** *For*: the runs of one agent "
     "split, not spread: on Mountain Car the runs scoring below 10 and above 60 are "
     + ", ".join(f"{AGENT_LABELS[k]} {stuck[k]} and {good[k]} of {len(scores['mountaincar'][k])}" for k in stuck)
-    + "; Lunar Lander has runs stuck in crash loops, and runs of different agents that became identical "
-    "(chapter 9). Changing how eq. 5 treats a negative estimate *and* the learning rates together (the clamp "
+    + "; on Lunar Lander the runs scoring below 0 are "
+    + ", ".join(f"{AGENT_LABELS[k]} {int(np.sum(v < 0))} of {len(v)}" for k, v in scores["lunarlander"].items())
+    + ", some stuck in a crash loop (chapter 9). Changing how eq. 5 treats a negative estimate *and* the learning rates together (the clamp "
     f"ablation, chapter 8: two settings at once) moves the Mountain Car scores: {moved or 'no ablation on disk'}. "
     "If the result hinges "
     "on such settings, that sensitivity is itself a finding. *Against*: one split into runs that find the "
