@@ -8,6 +8,8 @@ grid's records and lifts the exemption the day every run is complete.
 from __future__ import annotations
 
 import re
+
+import numpy as np
 from pathlib import Path
 
 import pytest
@@ -71,3 +73,47 @@ def test_a_list_of_seeds_never_prints_like_a_count():
     # "crash loops [4] of 5 runs": a seed list formatted where a number belongs
     for page in ("08_mountaincar.py", "09_lunarlander.py", "10_halfcheetah.py", "12_conclusions.py"):
         assert not re.search(r"\{[a-z_]*seeds\} of", (BOOK / page).read_text()), page
+
+
+def test_the_readmes_findings_are_the_records():
+    """The README's findings, recomputed from the committed records: its prose cannot drift from them."""
+    from minimm.analysis.claims import claims
+    from minimm.analysis.endpoints import compare_final_share, compare_first_success
+    from minimm.analysis.scores import instability
+
+    text = " ".join((ROOT / "README.md").read_text().split())
+    mc = load_experiment(BOOK / "results" / "mountaincar")
+    by = {k: [r for r in mc if r.config.agent == k] for k in ("baseline", "forward_model", "meta_critic", "gated")}
+    ends = {k: compare_first_success(by[k], by["baseline"]) for k in ("forward_model", "meta_critic", "gated")}
+    f, m, g = (e.succeeded[0] for e in ends.values())
+    assert f"{f}, {m} and {g} of 20 forward-model, meta-critic and gated runs" in text
+    assert f"against {ends['gated'].succeeded[1]} of 20 baseline runs" in text
+    assert "Fisher's one-sided p = " + ", ".join(f"{e.share_p:.2g}" for e in ends.values()) in text
+    assert f"intersection–union p = {max(e.share_p for e in ends.values()):.2g}" in text
+    assert all(e.logrank_p < 0.001 for e in ends.values()) and "log-rank p < 0.001 each" in text
+    (gated_best,) = [c for c in claims(mc) if c.name == "gated best on Mountain Car"]
+    k = {c.other: c for c in gated_best.comparisons}
+    assert gated_best.verdict == "inconclusive" and "*inconclusive* at 20 runs per agent" in text
+    assert f"baseline by {k['baseline'].difference:.1f} (one-sided p = {k['baseline'].p_value:.2f} raw; " \
+           f"{k['baseline'].p_holm:.2f} Holm-adjusted" in text
+    fm = k["forward_model"]
+    assert f"{fm.difference:.1f} [95 % CI {fm.ci_low:.1f}, {fm.ci_high:.1f}]".replace("-", "−") in text
+    assert f"about {fm.detectable:.0f} at 80 % power" in text
+
+    ll = load_experiment(BOOK / "results" / "lunarlander")
+    share = compare_final_share([r for r in ll if r.config.agent == "baseline"], [r for r in ll if r.config.agent == "gated"])
+    assert f"{share.ended[0]} of 5 baseline runs end with a last-tenth mean of 200 or more against {share.ended[1]} of 5 " \
+           f"gated runs (Fisher's one-sided p = {share.p_value:.2f}" in text
+
+    hc = load_experiment(BOOK / "results" / "halfcheetah")
+    n = min(r.episodes for r in hc)
+
+    def swing(agent: str, relative: bool) -> float:
+        values = [instability(r.records["test_return"][:n]) / (abs(np.mean(r.records["test_return"][n // 2:n]))
+                  if relative else 1.0) for r in hc if r.config.agent == agent]
+        return float(np.mean(values))
+
+    raw = [f"{swing(a, False):.0f}" for a in ("forward_model", "baseline", "gated")]
+    rel = [f"{swing(a, True):.2f}" for a in ("forward_model", "gated", "baseline")]
+    assert f"({raw[0]} against {raw[1]}) and the gated agent as much ({raw[2]})" in text
+    assert f"({rel[0]} and {rel[1]} against {rel[2]})" in text
