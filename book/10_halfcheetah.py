@@ -41,6 +41,7 @@ import torch
 from IPython.display import Markdown, display
 
 import minimm
+from minimm.analysis.aggregate import format_aggregates
 from minimm.analysis.claims import claims, format_claims, verdict_in_words
 from minimm.analysis.plots import AGENT_COLORS, plot_curves, plot_each_run
 from minimm.analysis.scores import (
@@ -90,6 +91,19 @@ if HAVE:
              "their cell of Table II is the earlier setting's."] if clamped else []
     notes.append("**The level is not comparable**: the paper's returns come from another implementation of Half "
                  "Cheetah (section 10.1), so only the ordering of the agents can be set beside the paper's.")
+    n_common = common_episodes(runs)[ENV]
+    if n_common >= 4:
+        def swing(kind: str, relative: bool) -> float:
+            values = [instability(r.records["test_return"][:n_common])
+                      / (abs(np.mean(r.records["test_return"][n_common // 2:n_common])) if relative else 1.0)
+                      for r in runs if r.config.agent == kind]
+            return float(np.mean(values))
+        kinds = [k for k in AGENTS if any(r.config.agent == k for r in runs)]
+        raw, rel = ({k: swing(k, relative) for k in kinds} for relative in (False, True))
+        notes.append("**Stability depends on the measure** (section 10.7): the spread of the test returns over the "
+                     "second half is " + ", ".join(f"{AGENT_LABELS[k]} {raw[k]:.0f}" for k in kinds)
+                     + "; divided by each run's level, " + ", ".join(f"{AGENT_LABELS[k]} {rel[k]:.2f}" for k in kinds)
+                     + ". The claim's test uses the first.")
     display(Markdown(key_findings(runs, PAPER_EPISODES, notes=notes)))
 
 # %% [markdown]
@@ -273,6 +287,10 @@ show_run_video(anim)
 # %%
 if HAVE:
     print(format_table(runs))
+    print()
+    # Aggregates a stuck run moves less (compare_agents): the interquartile mean, and P(a run beats a baseline run)
+    if "baseline" in by_agent:
+        print(format_aggregates({k: [run_score(r, N) for r in members] for k, members in by_agent.items()}, "baseline"))
     stats = table(runs)
     fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(11, 4))
     for k, kind in enumerate(by_agent):
