@@ -25,23 +25,25 @@ BOOK = ROOT / "book"
 #: p = 1 is not a contradiction), "not borne out".
 FORBIDDEN = ("if the printout", "if the grid", "so far", "contradict", "borne out")
 
-#: The pages that state results, each with the environments whose grids it reads.
+#: The pages that state results, each with the results folders it reads.
 PAGES = {
     "08_mountaincar.py": ("mountaincar",),
+    "08b_mountaincar_gap.py": ("mountaincar", "mountaincar-seeds20-29", "mountaincar-hypotheses"),
     "09_lunarlander.py": ("lunarlander",),
     "10_halfcheetah.py": ("halfcheetah",),
     "12_conclusions.py": ("mountaincar", "lunarlander", "halfcheetah"),
     "../README.md": ("mountaincar", "lunarlander", "halfcheetah"),
 }
 
-#: Pages allowed the phrases while one of their grids is partial (Half Cheetah: 1,500 of 6,000 episodes).
-MAY_HEDGE = {"10_halfcheetah.py": ("halfcheetah",)}
+#: Pages allowed the phrases while one of their grids is partial (Half Cheetah: 1,500 of 6,000 episodes;
+#: Mountain Car seeds 20-29, stopped with every run checkpointed).
+MAY_HEDGE = {"10_halfcheetah.py": ("halfcheetah",), "08b_mountaincar_gap.py": ("mountaincar-seeds20-29",)}
 
 
-def partial(env: str) -> bool:
-    """Whether the committed grid of an environment has a run short of the paper's episodes."""
-    runs = load_experiment(BOOK / "results" / env)
-    return not runs or any(r.episodes < PAPER_EPISODES[env] for r in runs)
+def partial(folder: str) -> bool:
+    """Whether a committed results folder has a run short of the paper's episodes for its environment."""
+    runs = load_experiment(BOOK / "results" / folder)
+    return not runs or any(r.episodes < PAPER_EPISODES[r.config.env] for r in runs)
 
 
 def hits(text: str) -> list[str]:
@@ -56,15 +58,16 @@ def hits(text: str) -> list[str]:
 @pytest.mark.parametrize("page", sorted(PAGES))
 def test_results_pages_say_what_was_found(page):
     text = (BOOK / page).read_text()
-    exempt = any(partial(env) for env in MAY_HEDGE.get(page, ()))
+    exempt = any(partial(folder) for folder in MAY_HEDGE.get(page, ()))
     if exempt:
         pytest.skip(f"{page} reads a grid still training: {MAY_HEDGE[page]}")
     assert not hits(text), f"{page} hedges on a finished grid or uses an old verdict word:\n" + "\n".join(hits(text))
 
 
 def test_the_exemption_is_for_a_partial_grid_only():
-    # Half Cheetah is partial as committed; the day it is complete chapter 10 loses its exemption.
-    assert partial("halfcheetah")
+    # Half Cheetah and Mountain Car seeds 20-29 are partial as committed; the day one is complete, its
+    # chapter loses the exemption.
+    assert partial("halfcheetah") and partial("mountaincar-seeds20-29")
     assert not partial("mountaincar") and not partial("lunarlander")
     assert hits("the runs so far") and hits("If the printout shows it") and not hits("the sofa")
 

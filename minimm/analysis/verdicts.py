@@ -12,8 +12,9 @@ does the testing); they say which word a set of p-values earns.
 
 A claim such as "the gated agent was the best of all" is a conjunction: gated beats each of the others.
 It holds at level α when *each* of its one-sided tests rejects at α, raw p-values, no correction: the
-intersection–union test (Berger 1982), whose p-value is the largest of the comparisons' p-values. A false
-"supported" needs every comparison to reject falsely, and each does so at most with probability α. Its
+intersection–union test (Berger 1982), whose p-value is the largest of the comparisons' p-values. The claim
+is false when at least one comparison is, and a false "supported" then needs that one to reject as well,
+which it does with probability at most α. Its
 opposite, "some other agent beats gated", is a union: any one rejection makes it, so those reverse tests
 are Holm-corrected (:func:`minimm.analysis.statistics.holm`) before one of them may say the claim is
 *opposite (significant)*.
