@@ -544,3 +544,35 @@ def test_welch_against_a_summary_equals_welch_against_the_sample_behind_it():
         welch_against_summary(ours, 56.4, 16.6, 1)
     with pytest.raises(ValueError, match="n >= 2 and std >= 0"):
         welch_against_summary(ours, 56.4, float("nan"), 10)
+
+
+def test_endpoint_findings_say_the_counts_tests_and_words():
+    from minimm.analysis.endpoints import compare_final_share, compare_first_success
+    from minimm.book import endpoint_findings
+
+    def mc(agent, seed, lengths):
+        r = make_run("mountaincar", agent, seed, [0.0] * len(lengths))
+        r.records["test_length"] = [float(x) for x in lengths]
+        return r
+
+    # every gated run reaches the goal (episode 2); two of five baseline runs never do
+    gated = [mc("gated", s, [999, 300, 300]) for s in range(5)]
+    base = [mc("baseline", s, [999, 999, 200 if s < 3 else 999]) for s in range(5)]
+    (sentence,) = endpoint_findings(gated + base)
+    e = compare_first_success(gated, base)
+    assert e.succeeded == (5, 3) and e.share_p == pytest.approx(stats.fisher_exact([[5, 0], [3, 2]], "greater").pvalue)
+    assert sentence.startswith("**Exploration endpoint** (Mountain car): runs that ever reach the goal in a test "
+                               "episode: meta-critic gated every one of 5, against baseline 3 of 5")
+    assert f"(Fisher's one-sided p {e.share_p:.2g}; sooner, log-rank p" in sentence
+    assert f"*inconclusive* (intersection–union, p = {e.share_p:.2g})" in sentence  # 5/5 against 3/5: p = 0.22
+    # Lunar Lander: landings, and how the runs end (the mean of their last tenth at least 200)
+    landers = [make_run("lunarlander", "gated", s, [-100.0] * 9 + [250.0]) for s in range(5)]
+    crashers = [make_run("lunarlander", "baseline", s, [250.0] * 9 + [-100.0]) for s in range(5)]
+    ever, end = endpoint_findings(landers + crashers)
+    assert "meta-critic gated every one of 5, against baseline every one of 5" in ever
+    share = compare_final_share(landers, crashers)
+    assert share.ended == (5, 0) and share.p_value == pytest.approx(1 / 252)
+    assert end.startswith("**How the runs end** (Lunar lander): runs whose last tenth averages 200 or more: "
+                          "meta-critic gated every one of 5, against baseline 0 of 5")
+    assert "meta-critic gated p = 0.004 (reverse 1): *supported*" in end
+    assert endpoint_findings([make_run("halfcheetah", "gated", 0, [1.0, 2.0])]) == []  # no goal to reach
