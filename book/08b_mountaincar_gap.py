@@ -361,16 +361,10 @@ found = [c for c in claims(main_runs) if c.environment == ENV]
 print(format_claims(found))
 
 
-def word(comparison, alpha=0.05):
-    """supported, opposite (significant) or inconclusive: the sign of a difference alone decides nothing."""
-    return ("supported" if comparison.p_value < alpha else
-            "opposite (significant)" if comparison.p_reverse < alpha else "inconclusive")
-
-
-verdicts = {c.other: word(c) for c in found[0].comparisons} if found else {}
-claim_word = ("supported" if verdicts and all(v == "supported" for v in verdicts.values()) else
-              "opposite (significant)" if any(v == "opposite (significant)" for v in verdicts.values()) else
-              "inconclusive")
+# The words are the library's (minimm.analysis.verdicts): each comparison's from its raw p-values, the
+# claim's by the intersection-union test over them.
+verdicts = {c.other: c.verdict for c in found[0].comparisons} if found else {}
+claim_word = found[0].verdict if found else "inconclusive"
 print("in three words, comparison by comparison:", {AGENT_LABELS[k]: v for k, v in verdicts.items()})
 gated = np.array([run_score(r) for r in grid["gated"]])
 needed = {}
