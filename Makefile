@@ -1,6 +1,7 @@
 # make book   create .venv if needed, then execute every chapter and build the HTML book
 # make test   create .venv if needed, then run every test
-# make student  the chapters as notebooks without their solutions (checks kept), in build/student
+# make student  the student edition in build/student: notebooks and HTML without solutions, quiz answers,
+#               hidden tests or check outputs, with each exercise's points (POINTS.md)
 # make bench  throughput benchmark against stable-baselines3 (installs requirements-bench.txt)
 # make clean  remove build outputs, caches and the quick-start runs (make distclean: .venv too)
 
@@ -47,7 +48,8 @@ test: $(STAMP)
 book: $(STAMP)
 	OMP_NUM_THREADS=1 $(VENV)/bin/jupyter-book build book --builder html -W --keep-going
 
-# The exercise convention (stub, hidden solution, check) is in book/make_student.py's docstring.
+# The exercise convention (points, stub, hidden solution, check, hidden tests, quiz) is in book/make_student.py's
+# docstring. The HTML keeps the demo outputs of the last `make book` (book/_build/jupyter_execute) if there is one.
 student: $(STAMP)
 	rm -rf $(STUDENT) && $(PY) book/make_student.py $(STUDENT)
 

@@ -749,7 +749,7 @@ print(f"{cars.num_envs} cars; reached the flag per w:", dict(zip(scales.tolist()
 # The numbers quoted in the solutions come from the full budgets.
 
 # %% [markdown]
-# ### Exercise 1: bang-bang's discounted return by hand
+# ### Exercise 1: bang-bang's discounted return by hand [2 points]
 #
 # Bang-bang's episode in §1.2 lasts $n$ steps: $n - 1$ steps of reward $-0.1$ and a last step of
 # $100 - 0.1$. Complete `swing_return(n)`, its discounted return $R_0$ in closed form (the costs are a
@@ -815,7 +815,7 @@ print(f"bang-bang: n = {n}, R_0 = {swing_return(n):.6f}; the first losing swing 
 # :::
 
 # %% [markdown]
-# ### Exercise 2: exploration noise that holds its action
+# ### Exercise 2: exploration noise that holds its action [2 points]
 #
 # Replace the uniform exploration of §1.6 by noise that draws an action uniform in $[-1, 1]$ and keeps it
 # for $k$ steps before drawing the next. Complete `held_noise(holds, per_hold, seed)`: it runs
@@ -865,6 +865,8 @@ for row in zip(HOLDS, hold_return, hold_success, hold_cost):
 assert len(hold_return) == len(hold_success) == len(hold_cost) == len(HOLDS), "one value per hold length k"
 assert np.allclose(hold_cost, 0.1 / 3, rtol=0.2), \
     f"the cost per step of a uniform action is 0.1/3 ≈ 0.033 whatever k; got {hold_cost.round(4)}"
+# the measured shape of the answer (which holds reach the flag) is the discussion's: hidden from the student's copy
+### BEGIN HIDDEN TESTS
 assert hold_success[0] == 0 and hold_success[-1] == 0, "single-step noise and one constant push never reach the flag"
 assert HOLDS[np.argmax(hold_success)] in (25, 50) and hold_success.max() > 0.5, \
     "holding an action for about half a swing (25-50 steps) should bring most cars to the flag"
@@ -877,6 +879,7 @@ rising, falling = HOLDS <= 25, HOLDS >= 50
 for measure in (hold_return, hold_success):
     assert np.all(np.diff(measure[rising]) > 0) and np.all(np.diff(measure[falling]) < 0), \
         "return and success should rise with k up to 25 and fall beyond 50"
+### END HIDDEN TESTS
 
 # %% [markdown] tags=["solution"]
 # :::{admonition} Solution
@@ -904,7 +907,7 @@ for measure in (hold_return, hold_success):
 # :::
 
 # %% [markdown]
-# ### Exercise 3: a shorter time limit
+# ### Exercise 3: a shorter time limit [2 points]
 #
 # Under a time limit of $T$ steps, the random policy's expected return-to-go $\mathbb{E}[R_t]$ falls
 # short of the value without a limit, $-0.1/3/(1-\gamma)$, near the end of the episode. Complete
@@ -984,7 +987,7 @@ plt.show()
 # :::
 
 # %% [markdown]
-# ### Exercise 4: hovering
+# ### Exercise 4: hovering [2 points]
 #
 # Complete `hover(height)`, a Lunar Lander policy that hovers: it keeps the lander level and its height
 # $y$ roughly constant until the 1000-step time limit. The check runs it on seeds 0, 1 and 2 and uses

@@ -448,7 +448,7 @@ display(Markdown("\n".join(f"- {line}" for line in findings)))
 # cell below it calls your function by name and tests it against `minimm` or a known answer.
 
 # %% [markdown]
-# ### Exercise 1: surprisal by counting
+# ### Exercise 1: surprisal by counting [2 points]
 #
 # Complete `surprisal_from_counts(outcomes, n_outcomes, prior)`: given the sequence of outcomes (integers
 # in `0 .. n_outcomes - 1`) that one (cell, action) produced, in order, return the surprisal paid for each
@@ -494,7 +494,7 @@ print("surprisal_from_counts passes")
 # :::
 
 # %% [markdown]
-# ### Exercise 2: coverage from a trajectory
+# ### Exercise 2: coverage from a trajectory [2 points]
 #
 # Complete `coverage_from_cells(cells, world)`: for a trajectory of cells `[steps]` (the cell each step
 # ended in), the share of the world's free cells visited after each step, the start counting as visited
@@ -526,7 +526,7 @@ for reward in ("none", "gate"):
 print("coverage_from_cells passes")
 
 # %% [markdown]
-# ### Exercise 3: who passes the gate
+# ### Exercise 3: who passes the gate [2 points]
 #
 # Complete `surprise_share(error, estimate, sigma)`: the share of steps on which the surprise signal
 # passes the gate of eq. 7 (strictly larger after $\tanh$), from arrays of errors and estimates. The check
@@ -566,7 +566,7 @@ print("surprise_share passes")
 # :::
 
 # %% [markdown]
-# ### Exercise 4 (project): a bigger screen
+# ### Exercise 4 (project): a bigger screen [10 points]
 #
 # The count bonus sees the TV as `channels` observations. Complete `tv_effect(reward, channels, seeds)`:
 # the mean over seeds of the paired coverage change (with the TV minus without) at the end of a run with

@@ -940,7 +940,7 @@ assert all(np.isfinite(r["last_test"]) for r in rows)
 # it. The solution cell after it is hidden in the book and removed from the student notebooks; the check
 # cell below it calls your function by name and tests it against `minimm` or a known answer.
 #
-# ### Exercise 1: what the baseline is missing
+# ### Exercise 1: what the baseline is missing [2 points]
 #
 # Complete `energy_pumping(obs)`, the policy $a = \mathrm{sign}(v)$ for a batch of Mountain Car
 # observations `[n, 2]` (push in the direction of motion; push right when $v = 0$), returning actions
@@ -986,7 +986,7 @@ assert (lengths < 999).all() and returns.mean() > 80, "pumping energy reaches th
 # :::
 
 # %% [markdown]
-# ### Exercise 2: how slow is a target network?
+# ### Exercise 2: how slow is a target network? [2 points]
 #
 # With $\tau = 10^{-3}$, after how many soft updates (D3) has a target network closed half of the gap to a
 # *fixed* online network? Derive it, and complete `half_gap_updates(tau)`, the smallest number of updates
@@ -1027,7 +1027,7 @@ print(f"τ = {TAU}: {half_gap_updates(TAU)} updates close half the gap")
 # :::
 
 # %% [markdown]
-# ### Exercise 3: bootstrapping at the time limit
+# ### Exercise 3: bootstrapping at the time limit [2 points]
 #
 # The paper's code sets $d = 1$ when the 999-step limit ends an episode, although the car's world goes on.
 # Complete `bootstrapped_target(actor_t, critic_t, batch, terminated, gamma)`, the critic target that
@@ -1080,7 +1080,7 @@ print("on truncated transitions the paper's convention drops γ·Q'(s', π'(s'))
 # :::
 
 # %% [markdown]
-# ### Exercise 4: the deterministic policy gradient, by the chain rule
+# ### Exercise 4: the deterministic policy gradient, by the chain rule [2 points]
 #
 # (D2) says the actor's gradient is $-\frac1B \sum_b \nabla_a Q(s_b, a)|_{a = \pi_\phi(s_b)}\,
 # \nabla_\phi \pi_\phi(s_b)$. Complete `actor_gradient_chain_rule(actor, critic, states)`: compute the
@@ -1131,7 +1131,7 @@ print("the chain rule through ∇_a Q equals the gradient of the actor's loss, f
 # :::
 
 # %% [markdown]
-# ### Exercise 5 (project): no push, $\mu = 0$
+# ### Exercise 5 (project): no push, $\mu = 0$ [10 points]
 #
 # The Mountain Car preset's OU noise has mean $\mu = 0.4$, a number from the authors' code, not from the
 # paper. **(a)** Complete `resting_point(push)`, the position where the car comes to rest under a constant

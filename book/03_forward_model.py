@@ -351,8 +351,7 @@ plt.show()
 #
 # The paper's own model does not change the forward model, and the paper does not offer it as a cure for
 # noise: chapter 4 adds a second network that learns *how large* the error usually is, and pays where the
-# error turns out far from that expectation. Whether that helps against noise is the last exercise there
-# (it does not).
+# error turns out far from that expectation. Whether that helps against noise is an exercise there.
 
 # %% [markdown]
 # ## The forward-model agent
@@ -502,7 +501,7 @@ display(Markdown(text))
 # cell below it calls your function by name and tests it against `minimm` or a known answer.
 
 # %% [markdown]
-# ### Exercise 1: when does tanh matter?
+# ### Exercise 1: when does tanh matter? [2 points]
 #
 # The code's reward $\tanh(e)$ and the text's $e$ (eq. 3) differ by less than $e^3/3$. Complete
 # `tanh_shortfall(shortfall)`: the error $e^{*}$ at which $\tanh(e)$ falls short of $e$ by the given
@@ -545,7 +544,7 @@ print(f"tanh(e) is 1% below e at e* = {e_star:.3f}; largest grid error (untraine
 # :::
 
 # %% [markdown]
-# ### Exercise 2: the noise floor
+# ### Exercise 2: the noise floor [2 points]
 #
 # Show that no prediction $c$ of $\xi \sim \mathcal N(0, \sigma_\xi^2)$ has a smaller mean squared error
 # than $c = 0$, whose error is $\sigma_\xi^2$. Then complete `per_dimension_error(model, s, a, s_next)`:
@@ -593,7 +592,7 @@ assert per_dim[2] > 10 * per_dim[:2].max(), "the noise dimension dominates the e
 # :::
 
 # %% [markdown]
-# ### Exercise 3: whose error is it?
+# ### Exercise 3: whose error is it? [2 points]
 #
 # Position spans 1.8 and velocity 0.14, so eq. 2 weighs a velocity mistake as almost nothing. Complete
 # `position_share(model, s, a, s_next)`, the share of the summed squared error of a batch that comes from

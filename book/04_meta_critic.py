@@ -25,9 +25,8 @@
 # intrinsic reward than the error itself, and that the burst speeds up learning where the external reward
 # is sparse.
 #
-# Predictive surprise is not a filter against noise. An unpredictable input makes the error scatter, and a
-# scattered error is far from any single expectation: this chapter's exercise 3 shows that surprise pays
-# white noise about forty times more than the forward model's own reward $\tanh(e)$ does.
+# Does surprise filter out noise, an input no model can predict? This chapter's exercise 3 asks you to
+# find out, with the best meta-critic there is for it.
 #
 # **Learning objectives.** After this chapter you can
 #
@@ -659,8 +658,7 @@ np.testing.assert_allclose(rules["exceeds"], log["intrinsic"], rtol=1e-5, atol=1
 #   $(e - \tilde e)^2/(e\,\tilde e)$, a function of the ratio $e/\tilde e$, with σ a threshold that
 #   $|e - \tilde e|$ must *exceed* (the text and the code; the printed "<" pays the meta-critic's noise).
 # - It is the paper's second kind of motivation, surprise rather than ignorance, meant to give a short,
-#   large burst of reward early in learning. It is not a noise filter: it pays white noise about forty
-#   times more than $\tanh(e)$ does (exercise 3).
+#   large burst of reward early in learning. What it pays for white noise is exercise 3.
 # - The meta-critic's linear output is often $\le 0$. `negative_estimate` says what eq. 5 pays there:
 #   `"signed"` (default, the authors' July 2020 code: a punishment of about $-1$ for the meta-critic agent,
 #   $\tanh(e)$ through the gate), `"zero"` (the April 2020 code: 0, $\tanh(e)$ through the gate) or
@@ -676,7 +674,7 @@ np.testing.assert_allclose(rules["exceeds"], log["intrinsic"], rtol=1e-5, atol=1
 # cell below it calls your function by name and tests it against `minimm` or a known answer.
 
 # %% [markdown]
-# ### Exercise 1: how wrong must the meta-critic be to pay 1?
+# ### Exercise 1: how wrong must the meta-critic be to pay 1? [2 points]
 #
 # Find the ratio $\rho = e/\tilde e > 1$ at which the bracket of eq. 5 equals 1, in closed form, and
 # complete `unit_surprise_ratio()` to return it. The check asks `surprise_reward` (σ = 0) whether it pays 1
@@ -714,7 +712,7 @@ torch.testing.assert_close(smaller, torch.ones_like(scales), msg="an error ρ ti
 # :::
 
 # %% [markdown]
-# ### Exercise 2: the other order
+# ### Exercise 2: the other order [2 points]
 #
 # With replay buffers (Half Cheetah) the authors' code ran the other order: the forward model steps
 # first, and the meta-critic regresses onto the *updated* model's error. Complete
@@ -781,7 +779,7 @@ assert authors_order < 1e-14 < other_order, "the library follows the authors' or
 # :::
 
 # %% [markdown]
-# ### Exercise 3: does the meta-critic cure the white-noise problem?
+# ### Exercise 3: does the meta-critic cure the white-noise problem? [2 points]
 #
 # Chapter 3 ended with a noise dimension $\xi \sim \mathcal N(0, 0.2^2)$ that keeps the forward model's
 # error at a floor forever. Take a forward model that is perfect on position and velocity, so that the
@@ -809,15 +807,21 @@ def noise_rewards(xi: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
 # %% tags=["check"]
 xi = torch.from_numpy(0.2 * np.random.default_rng(0).standard_normal(100_000))
 surprise_paid, fm_paid = noise_rewards(xi)
+assert surprise_paid.shape == fm_paid.shape == xi.shape, "one reward of each kind per draw"
+assert ((surprise_paid >= -1) & (surprise_paid <= 1)).all() and ((fm_paid >= 0) & (fm_paid < 1)).all(), \
+    "tanh of a reward lies in [-1, 1], tanh(e) of an error in [0, 1)"
+# the reference values hold the solution's formula: hidden from the student's copy
+### BEGIN HIDDEN TESTS
 e_noise = xi**2 / 3
-torch.testing.assert_close(fm_paid, torch.tanh(e_noise), msg="the forward-model reward is tanh(ξ²/3)")
+torch.testing.assert_close(fm_paid, torch.tanh(e_noise), msg="the forward-model reward differs")
 best = e_noise.mean()  # the constant that minimises the mean squared miss
 torch.testing.assert_close(surprise_paid, torch.tanh(surprise_reward(e_noise, torch.full_like(e_noise, best.item()))),
-                           msg="eq. 5 against the best constant meta-critic, the mean error, differs")
-print(f"eq. 5 pays on {(surprise_paid > 0).double().mean():.0%} of transitions, mean {surprise_paid.mean():.3f}; "
-      f"tanh(e) pays on all of them, mean {fm_paid.mean():.4f}")
+                           msg="eq. 5 against the best constant meta-critic differs")
 assert (surprise_paid > 0).double().mean() > 0.5
 assert surprise_paid.mean() > 10 * fm_paid.mean()
+### END HIDDEN TESTS
+print(f"eq. 5 pays on {(surprise_paid > 0).double().mean():.0%} of transitions, mean {surprise_paid.mean():.3f}; "
+      f"tanh(e) pays on all of them, mean {fm_paid.mean():.4f}")
 
 # %% [markdown] tags=["solution"]
 # :::{admonition} Solution
@@ -833,7 +837,7 @@ assert surprise_paid.mean() > 10 * fm_paid.mean()
 # :::
 
 # %% [markdown]
-# ### Exercise 4: the authors' formulas, transcribed
+# ### Exercise 4: the authors' formulas, transcribed [2 points]
 #
 # The policies of this chapter come from two versions of the authors' code, which computed eq. 5 with no
 # guard at all. Transcribe them as the code wrote them (the plain formula $e/\tilde e + \tilde e/e - 2$,

@@ -648,7 +648,7 @@ print("plain loop test returns:", np.round(plain["test_return"], 3).tolist(), "(
 # cell below it calls your function by name and tests it against `minimm` or a known answer. Exercises 4
 # and 5 are projects: a small checked part, and an open part to train and report on.
 #
-# ### Exercise 1: a smaller $\epsilon_{\rm mc}$
+# ### Exercise 1: a smaller $\epsilon_{\rm mc}$ [2 points]
 #
 # With $\epsilon_{\rm mc} = 0.5$ surprise can never pass more than 0.5. (a) Complete `error_always_wins(eps_mc)`:
 # the error $e^*$ above which the forward model wins the gate whatever the meta-critic says. (b) Complete
@@ -689,9 +689,13 @@ for eps in (0.5, 0.2, 0.9):
     assert gated_reward(below, huge_surprise, 1.0, eps).item() == eps, \
         f"ε_mc = {eps}: just below e* = {e_star:.3f} a huge surprise must still win"
 for eps in (1.0, 0.5):
+    assert 0.0 <= surprise_win_share(e_run, e_hat_run, eps) <= 1.0, "a share lies in [0, 1]"
+    # the reference is the gate's own comparison, the answer to (b): hidden from the student's copy
+    ### BEGIN HIDDEN TESTS
     library_wins = (gated_reward(e_run, r_imc_run, 1.0, eps) > torch.tanh(e_run)).double().mean().item()
     assert abs(surprise_win_share(e_run, e_hat_run, eps) - library_wins) < 1e-12, \
         f"ε_mc = {eps}: surprise_win_share differs from the steps on which the library's gate pays more than tanh(e)"
+    ### END HIDDEN TESTS
 print(f"e* = {error_always_wins(0.5):.3f}; surprise wins on {surprise_win_share(e_run, e_hat_run, 0.5):.1%} of the "
       f"steps with ε_mc = 0.5 (with ε_mc = 1: {surprise_win_share(e_run, e_hat_run, 1.0):.1%})")
 
@@ -706,7 +710,7 @@ print(f"e* = {error_always_wins(0.5):.3f}; surprise wins on {surprise_win_share(
 # :::
 
 # %% [markdown]
-# ### Exercise 2: eq. 5 as printed
+# ### Exercise 2: eq. 5 as printed [2 points]
 #
 # Eq. 5 as printed rewards surprise where $|e - \tilde e| < \sigma$, the opposite of the text and the
 # code (`threshold="within"` in the library). Complete `wins_within(e, e_hat)`: a boolean tensor, true on
@@ -728,10 +732,12 @@ def wins_within(e: torch.Tensor, e_hat: torch.Tensor) -> torch.Tensor:
 
 # %% tags=["check"]
 won_within = wins_within(e_run, e_hat_run)
-r_i_within = gated_reward(e_run, surprise_reward(e_run, e_hat_run, SIGMA, threshold="within"))
 assert won_within.dtype == torch.bool and won_within.shape == e_run.shape, "one boolean per recorded step"
+### BEGIN HIDDEN TESTS
+r_i_within = gated_reward(e_run, surprise_reward(e_run, e_hat_run, SIGMA, threshold="within"))
 assert torch.equal(won_within, r_i_within > torch.tanh(e_run)), "differs from where the library's gate pays more than tanh(e)"
-assert not (won_within & surprise_won).any(), "the two readings reward disjoint sets of steps"
+assert not (won_within & surprise_won).any()
+### END HIDDEN TESTS
 print(f"surprise wins on {won_within.double().mean():.1%} of the steps with 'within', "
       f"{surprise_won.double().mean():.1%} with 'exceeds'")
 
@@ -747,7 +753,7 @@ print(f"surprise wins on {won_within.double().mean():.1%} of the steps with 'wit
 # :::
 
 # %% [markdown]
-# ### Exercise 3: who pays for the gated agent
+# ### Exercise 3: who pays for the gated agent [2 points]
 #
 # Complete `reward_split(e, e_hat)`: for recorded steps `[T, P]` of $P$ gated agents, return per agent
 # the share of the steps won by surprise and the share of the agent's total intrinsic reward paid on those
@@ -771,15 +777,20 @@ def reward_split(e: torch.Tensor, e_hat: torch.Tensor) -> tuple[np.ndarray, np.n
 # %% tags=["check"]
 steps_won, paid_share = reward_split(e_run, e_hat_run)
 assert np.shape(steps_won) == np.shape(paid_share) == (P,), "one value per agent"
+assert ((0.0 <= paid_share) & (paid_share <= 1.0)).all() and ((0.0 <= steps_won) & (steps_won <= 1.0)).all(), \
+    "shares lie in [0, 1]"
+# the references are the solution's formulas: hidden from the student's copy
+### BEGIN HIDDEN TESTS
 np.testing.assert_allclose(steps_won, surprise_won.double().mean(0).numpy(), rtol=0, atol=1e-12,
                            err_msg="the share of steps won differs from the library's gate")
 np.testing.assert_allclose(paid_share, ((r_i_run * surprise_won).sum(0) / r_i_run.sum(0)).double().numpy(),
                            rtol=1e-5, atol=1e-7, err_msg="the share of the reward differs from the library's gate")
-for k, s in enumerate(GATE_SEEDS):
-    print(f"seed {s}: surprise won {steps_won[k]:.1%} of the steps and paid {paid_share[k]:.1%} of the reward")
-    assert 0.0 <= paid_share[k] <= 1.0
+for k in range(P):
     if steps_won[k] > 0:  # a step won by surprise pays more than any step paid by the error here
         assert paid_share[k] >= steps_won[k]
+### END HIDDEN TESTS
+for k, s in enumerate(GATE_SEEDS):
+    print(f"seed {s}: surprise won {steps_won[k]:.1%} of the steps and paid {paid_share[k]:.1%} of the reward")
 
 # %% [markdown] tags=["solution"]
 # :::{admonition} Solution
@@ -792,7 +803,7 @@ for k, s in enumerate(GATE_SEEDS):
 # :::
 
 # %% [markdown]
-# ### Exercise 4 (project): a fifth agent, random network distillation
+# ### Exercise 4 (project): a fifth agent, random network distillation [10 points]
 #
 # Chapter 3 named two answers to the white-noise problem, ICM and RND. RND (random network distillation)
 # pays the error of a *predictor* network trained to match a fixed, randomly initialised *target* network
@@ -904,7 +915,7 @@ assert unvisited > 2 * after, "the error must stay higher where the agent has no
 # :::
 
 # %% [markdown]
-# ### Exercise 5 (project): design a new gate
+# ### Exercise 5 (project): design a new gate [10 points]
 #
 # Eq. 7 passes the larger of two squashed signals, so on Mountain Car the gated agent is, in reward, almost
 # a pure surprise agent (exercise 3). Design another way to combine $e$ and $\tilde e$ into one intrinsic

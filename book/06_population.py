@@ -466,7 +466,7 @@ if True in rates:
 # it. The solution cell after it is hidden in the book and removed from the student notebooks; the check
 # cell below it calls your function by name and tests it against `minimm` or a known answer.
 #
-# ### Exercise 1: one agent's weights, everyone's actions
+# ### Exercise 1: one agent's weights, everyone's actions [2 points]
 #
 # Complete `changed_by_nudge(agent, states, who, delta)`: add `delta` to every actor parameter of agent
 # `who` of the population `agent` (section 6.2), compute noise-free actions for all agents on `states`
@@ -505,7 +505,7 @@ print("nudging one agent's actor changes that agent's action only:", [changed_by
                                                                     for w in range(P)])
 
 # %% [markdown]
-# ### Exercise 2: masks and step counters
+# ### Exercise 2: masks and step counters [2 points]
 #
 # Complete `masked_counters(params, masks, seed)`: starting from `adam_init(params)`, make one Adam step per
 # mask in `masks` (1 = this agent steps) with random gradients, and return each agent's step counter
@@ -551,7 +551,7 @@ assert torch.equal(critics, agent.nets["critic"]), "masked_counters must not cha
 # :::
 
 # %% [markdown]
-# ### Exercise 3: overhead and marginal cost
+# ### Exercise 3: overhead and marginal cost [2 points]
 #
 # Model the cost of one population step as $t(P) = a + bP$: $a$ is the overhead paid once per step, $b$ the
 # cost of one more agent. Complete `fit_overhead(populations, rates)`: from agent-steps/s measured at each

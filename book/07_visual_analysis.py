@@ -662,7 +662,7 @@ else:
 # it. The solution cell after it is hidden in the book and removed from the student notebooks; the check
 # cell below it calls your function by name and tests it against the library or a known answer.
 #
-# ### Exercise 1: where is the surprise?
+# ### Exercise 1: where is the surprise? [2 points]
 #
 # Complete `top_surprise(snaps, states, j)`: at snapshot `j`, the member of the state set with the
 # largest intrinsic reward, as its state and the meta-critic's miss $\tilde e - e$ there. The check applies
@@ -705,7 +705,7 @@ for j in (0, len(mc_snaps) - 1):
 # :::
 
 # %% [markdown]
-# ### Exercise 2: why not the centres?
+# ### Exercise 2: why not the centres? [2 points]
 #
 # `cluster_transitions` keeps the recorded transition nearest each k-means centre instead of the centre
 # itself. Complete `nearest_distance(points, states)`: for each point, the Euclidean distance to the nearest
@@ -749,7 +749,7 @@ assert (distance > 0).all()
 # :::
 
 # %% [markdown]
-# ### Exercise 3: coverage
+# ### Exercise 3: coverage [2 points]
 #
 # Complete `coverage(visits)`: from the visit counts `[snapshots, n]`, the fraction of the state set that
 # the agent has visited at least once up to each snapshot. The check compares it with a running set of
@@ -771,10 +771,14 @@ def coverage(visits: np.ndarray) -> np.ndarray:
 # %% tags=["check"]
 visits = mc_snaps.array("visits")
 covered = coverage(visits)
+assert np.shape(covered) == (len(visits),), "one fraction per snapshot"
+# the reference is a running set, the answer itself: hidden from the student's copy
+### BEGIN HIDDEN TESTS
 seen_so_far: set[int] = set()
 for j, row in enumerate(visits):
     seen_so_far |= set(np.flatnonzero(row > 0).tolist())
-    assert np.isclose(covered[j], len(seen_so_far) / visits.shape[1]), f"snapshot {j}: coverage differs from the running set"
+    assert np.isclose(covered[j], len(seen_so_far) / visits.shape[1]), f"snapshot {j}: coverage differs"
+### END HIDDEN TESTS
 print("coverage at the snapshots:", np.round(covered[:: max(1, len(covered) // 8)], 2).tolist(), "... final",
       round(float(covered[-1]), 2))
 assert np.all(np.diff(covered) >= 0) and 0 < covered[-1] <= 1
@@ -788,7 +792,7 @@ assert np.all(np.diff(covered) >= 0) and 0 < covered[-1] <= 1
 # :::
 
 # %% [markdown]
-# ### Exercise 4 (project): surprise ahead of first visits, across seeds
+# ### Exercise 4 (project): surprise ahead of first visits, across seeds [10 points]
 #
 # §7.5 measured it on one seed: in 30 % of 20 windows grid states carried more reward just before their
 # first visit than states already visited, although their mean over the windows was higher. One seed cannot

@@ -569,7 +569,7 @@ print(format_table([r for r in clamp_runs]))
 # cell below it calls your function by name and tests it against `minimm` or a known answer. The checks
 # use the first $N$ episodes of every run (the common prefix), so they hold on a grid still training.
 #
-# ### Exercise 1: Table II by hand
+# ### Exercise 1: Table II by hand [2 points]
 #
 # Complete `mean_and_std(members, n)`: from the records alone (`run.records["test_return"]`), each run's
 # score over its first `n` episodes, then the mean and the standard deviation of those scores. The check
@@ -607,7 +607,7 @@ for kind, members in by_agent.items():
 # :::
 
 # %% [markdown]
-# ### Exercise 2: the cost of starting the smoothing at zero
+# ### Exercise 2: the cost of starting the smoothing at zero [2 points]
 #
 # The paper smooths from $\tilde r_0 = 0$. For a run that scores a constant $c$ from the first episode,
 # $\tilde r_t = c\,(1 - (1-\lambda)^t)$. The functions of this exercise call $\lambda$ `alpha`, because the
@@ -671,7 +671,7 @@ for r in by_agent.get("gated", [])[:3]:
 # :::
 
 # %% [markdown]
-# ### Exercise 3: how many runs?
+# ### Exercise 3: how many runs? [2 points]
 #
 # Complete `runs_needed(sd_a, sd_b, difference, alpha, power)`: the smallest number of runs per agent at
 # which a one-sided test at level `alpha` detects `difference` with probability `power`, for two agents

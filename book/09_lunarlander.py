@@ -629,7 +629,7 @@ if clamp_runs:
 # use the first $N$ episodes of every run, so they hold on a grid still training, and skip an agent with
 # no runs on disk.
 #
-# ### Exercise 1: the permutation test by hand
+# ### Exercise 1: the permutation test by hand [2 points]
 #
 # With five runs against five, the permutation test enumerates all $\binom{10}{5} = 252$ ways to split the
 # ten scores into two groups. Complete `permutation_by_hand(a, b)`, the one-sided p-value of "`a` scores
@@ -689,7 +689,7 @@ print(f"smallest possible p with 5 vs 5 runs: 1/{splits} = {1 / splits:.4f}")
 # :::
 
 # %% [markdown]
-# ### Exercise 2: a threshold for "sub-optimal"
+# ### Exercise 2: a threshold for "sub-optimal" [2 points]
 #
 # The paper says several baseline runs "ended in a sub-optimal policy" without saying what sub-optimal
 # means. Complete `suboptimal_order(tail_means, threshold)`: given each agent's per-run last-tenth means,
@@ -734,7 +734,7 @@ if HAVE:
 # :::
 
 # %% [markdown]
-# ### Exercise 3: the paper's text against the code's learning rates
+# ### Exercise 3: the paper's text against the code's learning rates [2 points]
 #
 # The 2020 code trained the forward model and the meta-critic of Lunar Lander's gated agent with learning
 # rates $2\cdot10^{-4}$ and $2\cdot10^{-3}$ (the preset's defaults), where the paper's text says $10^{-4}$ and
@@ -789,7 +789,7 @@ for name, text, ours in (("forward model", text_fm, code.lr_fm), ("meta-critic",
 # :::
 
 # %% [markdown]
-# ### Exercise 4: the grid on your machine
+# ### Exercise 4: the grid on your machine [2 points]
 #
 # Section 9.3 projects the grid with rates measured on a 2-core machine. (a) Complete `finish_hours(steps,
 # total_rate, rate_alone)`: the hours until runs of one process each, sharing a machine, have taken `steps`

@@ -511,7 +511,7 @@ else:
 # cell below it calls your function by name and tests it against `minimm` or a known answer. The checks
 # use the first $N$ episodes of every run, so they hold on a grid still training.
 #
-# ### Exercise 1: the measure on made-up curves
+# ### Exercise 1: the measure on made-up curves [2 points]
 #
 # Complete `my_instability(returns, fraction, detrend)`: the sample standard deviation of the test returns
 # over the last `fraction` of the episodes, or, if `detrend`, that of their residuals from a least-squares
@@ -568,7 +568,7 @@ assert my_instability(made_up["jumping"], detrend=True) > 5 * my_instability(mad
 # :::
 
 # %% [markdown]
-# ### Exercise 2: how the window changes the verdict
+# ### Exercise 2: how the window changes the verdict [2 points]
 #
 # `instability` measures the last half by default (`fraction=0.5`). Complete `window_differences(a, b,
 # fractions)`: for two lists of runs' test returns, the difference of the mean instability of `a` minus that
@@ -615,7 +615,7 @@ else:
 # :::
 
 # %% [markdown]
-# ### Exercise 3: the price of the paper's budget
+# ### Exercise 3: the price of the paper's budget [2 points]
 #
 # A run cannot be split over processes, so with `cores` cores and one process per core the runs are dealt
 # out, $\lceil \text{runs} / \text{cores} \rceil$ to a core, and the grid lasts as long as that many runs in a

@@ -411,7 +411,7 @@ plt.show()
 # it. The solution cell after it is hidden in the book and removed from the student notebooks; the check
 # cell below it calls your function by name and tests it against `minimm` or a known answer.
 #
-# ### Exercise 1: Lunar Lander on a cluster
+# ### Exercise 1: Lunar Lander on a cluster [2 points]
 #
 # The paper's Lunar Lander grid has 4 agents × 5 seeds. The Ray backend deals a grid's runs in turn into
 # one population per CPU, at least one run each. Complete `population_sizes(runs, cpus)`: the sizes of the
@@ -454,7 +454,7 @@ for cpus in (8, 32):
 # :::
 
 # %% [markdown]
-# ### Exercise 2: what 256 cores are good for
+# ### Exercise 2: what 256 cores are good for [2 points]
 #
 # The paper ran 5 seeds per agent. Complete `seeds_in_the_same_time(cores, agents, seeds)`: with one run
 # per core, how many seeds per agent fit on `cores` cores in the time of one run, and by what factor the
@@ -496,7 +496,7 @@ print(f"{seeds_256} seeds per agent ({3 * seeds_256} runs) in {projected_hours(2
 # :::
 
 # %% [markdown]
-# ### Exercise 3: a node without the shared folder
+# ### Exercise 3: a node without the shared folder [2 points]
 #
 # A Ray task (`train_population`) refuses to train when it cannot see the marker file the driver wrote
 # into the results folder. Complete `task_without_marker(configs, out)`: call `train_population` as a node

@@ -344,7 +344,7 @@ display(Markdown("\n".join(rows) if len(rows) > 2 else "No motivated runs on dis
 # it. The solution cell after it is hidden in the book and removed from the student notebooks; the check
 # cell below it calls your function by name and tests it against `minimm` or a known answer.
 #
-# ### Exercise 1: Holm's correction, and a stricter α
+# ### Exercise 1: Holm's correction, and a stricter α [2 points]
 #
 # Every claim compares one agent with two or three others, and `minimm` corrects the p-values of those
 # comparisons with Holm's method. Complete `holm_adjust(p_values)`: sort the $m$ p-values,
@@ -399,7 +399,7 @@ for name, c in tested.items():  # α moves the line, not the p-values
 # :::
 
 # %% [markdown]
-# ### Exercise 2: one test for "motivation helps"
+# ### Exercise 2: one test for "motivation helps" [2 points]
 #
 # Section 12.3 tests each motivated agent against the baseline separately. Complete
 # `pooled_vs_baseline(runs, n)`: pool the run scores (over the first `n` episodes, `run_score`) of every
@@ -428,12 +428,16 @@ n_base = sum(r.config.agent == "baseline" for r in mc)
 if n_base >= 2 and len(mc) - n_base >= 2:
     n = N["mountaincar"]
     difference, welch_p, permutation_p = pooled_vs_baseline(mc, n)
+    assert 0 <= welch_p <= 1 and 0 <= permutation_p <= 1, "p-values lie in [0, 1]"
+    # the pooled groups are the answer itself: hidden from the student's copy
+    ### BEGIN HIDDEN TESTS
     base = np.array([run_score(r, n) for r in mc if r.config.agent == "baseline"])
     pooled = np.array([run_score(r, n) for r in mc if r.config.agent != "baseline"])
-    assert np.isclose(difference, pooled.mean() - base.mean()), "the difference of the pooled and baseline means"
+    assert np.isclose(difference, pooled.mean() - base.mean()), "the difference of the means differs"
     assert np.isclose(welch_p, welch_t_test(pooled, base).p_value), "Welch's one-sided p-value differs"
     assert np.isclose(permutation_p, permutation_test(pooled, base).p_value), "the permutation p-value differs"
-    print(f"{len(pooled)} motivated runs vs {len(base)} baseline runs: difference {difference:+.1f}, "
+    ### END HIDDEN TESTS
+    print(f"motivated runs pooled vs {n_base} baseline runs: difference {difference:+.1f}, "
           f"Welch p = {welch_p:.2g}, permutation p = {permutation_p:.2g}")
 else:
     print("Mountain Car needs at least two baseline and two motivated runs for this exercise; it has",
@@ -449,7 +453,7 @@ else:
 # :::
 
 # %% [markdown]
-# ### Exercise 3: bounds on the recorded intrinsic reward
+# ### Exercise 3: bounds on the recorded intrinsic reward [2 points]
 #
 # Every intrinsic reward here is a $\tanh$: of $e \ge 0$ for the forward-model agent, of eq. 5 for the
 # meta-critic agent, and the larger of the two for the gated agent. Eq. 5 is $\ge 0$ where $\tilde e > 0$

@@ -1,41 +1,73 @@
-"""Write the chapters as notebooks for students: every solution removed, every check kept.
+"""The student edition: the chapters as notebooks and as an HTML book, without solutions, quiz answers,
+hidden tests or check outputs, with the points of every exercise.
 
-    python book/make_student.py [OUT_DIR]      # default build/student (`make student`)
+    python book/make_student.py [OUT_DIR] [--no-html]   # default build/student (`make student`)
 
-The exercise convention of every chapter:
+``OUT_DIR`` receives one notebook per chapter (no outputs: the students run them), ``POINTS.md`` (every
+exercise and its points, for the gradebook) and, unless ``--no-html``, the student HTML book in
+``OUT_DIR/html`` (its sources in ``OUT_DIR/book``). The HTML is built with execution off from the
+instructor build's executed notebooks (``book/_build/jupyter_execute``, written by ``make book``): each
+page keeps the outputs of its demo cells and loses those of its checks, which print the answers. Without
+an instructor build the pages have no outputs at all (the script says so).
 
-1. **Stub.** A code cell that the student completes: a function whose body is ``raise NotImplementedError``
+**The exercise convention of every chapter** (``tests/test_course.py`` holds the chapters to it):
+
+1. **Heading and points.** A Markdown cell ``### Exercise k: title [N points]`` (a project:
+   ``### Exercise k (project): title [N points]``) states the task.
+2. **Stub.** A code cell that the student completes: a function whose body is ``raise NotImplementedError``
    (or ``...``), with a docstring saying what it must return. It is not tagged.
-2. **Solution.** The next cell, tagged ``solution`` and ``hide-cell``, redefines the same function with a
-   working body (``hide-cell`` folds it away in the HTML book). A text answer is a Markdown cell tagged
-   ``solution`` (a MyST dropdown inside it keeps it folded in the HTML). In jupytext py:percent::
+3. **Solution.** The next cell, tagged ``solution`` and ``hide-cell``, redefines the same function with a
+   working body (``hide-cell`` folds it away in the instructor's HTML). A text answer is a Markdown cell
+   tagged ``solution`` (a MyST dropdown inside it keeps it folded). In jupytext py:percent::
 
        # %% tags=["solution", "hide-cell"]
        # %% [markdown] tags=["solution"]
 
-3. **Check.** A code cell tagged ``check`` that calls the function and asserts its result against the
+4. **Check.** A code cell tagged ``check`` that calls the function and asserts its result against the
    library or a known answer, never against the solution's own variables::
 
        # %% tags=["check"]
 
-Order: stub, solution, check. CI (``make test``) runs the chapters *with* their solutions, so every
-check runs against a solution; the notebooks written here drop the solution cells, so in them the check
-runs against the student's own function. A check cell is never also a solution, and every check has a
-solution cell between it and the previous check (``tests/test_course.py`` holds the chapters to this).
+   A check must not give the answer away: the lines that hold the solution's formula, or whose message
+   states the answer, go between ``### BEGIN HIDDEN TESTS`` and ``### END HIDDEN TESTS`` inside the check;
+   the student's copy loses them (and keeps the rest of the check, which the student runs).
 
-The notebooks are build products, written outside book/ and never committed. They carry no outputs;
-run them from a checkout with ``minimm`` installed (``make`` does it), anywhere: the chapters find
-``book/results/`` through the installed package.
+Order: stub, solution, check. CI (``make test``) runs the chapters *with* their solutions and their hidden
+tests, so every check runs against a solution; the student notebooks drop the solution cells, so in them
+the check runs against the student's own function. A check cell is never also a solution, and every check
+has a solution cell between it and the previous check.
+
+**Quiz.** Every chapter has a Markdown cell ``## Quiz`` with 3 to 5 numbered questions (``1.``, ``2.``,
+...), followed by a Markdown cell tagged ``quiz-answers`` with as many numbered answers (in a MyST
+dropdown, folded in the instructor's HTML). The student edition drops the answers.
+
+**What this does against nbgrader.** ``nbgrader generate_assignment`` removes the code between
+``### BEGIN SOLUTION`` and ``### END SOLUTION``, removes ``### BEGIN HIDDEN TESTS`` blocks and keeps the
+points of each graded cell. Here a solution is a whole cell (so that the instructor's notebook runs the
+check against it), removed whole; the hidden-test markers are nbgrader's own; and each student notebook
+carries nbgrader's cell metadata (schema 3): the stub is an answer cell (``solution: true``), each check a
+locked, autograded cell with its exercise's points, and a text-only exercise's answer cell is a manually
+graded cell with its points. The metadata follows nbgrader's schema; this script does not run nbgrader,
+and no test runs it (it is not a dependency).
+
+The notebooks are build products, written outside book/ and never committed. Run them from a checkout
+with ``minimm`` installed (``make`` does it), anywhere: the chapters find ``book/results/`` through the
+installed package.
 """
 
 from __future__ import annotations
 
 import copy
+import re
+import shutil
+import subprocess
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import jupytext
+import nbformat
+import yaml
 from nbformat import NotebookNode
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -43,11 +75,33 @@ from make_notebooks import BOOK, chapters, read_chapter  # noqa: E402
 
 SOLUTION = "solution"
 CHECK = "check"
+QUIZ_ANSWERS = "quiz-answers"
+BEGIN_HIDDEN = "### BEGIN HIDDEN TESTS"
+END_HIDDEN = "### END HIDDEN TESTS"
+#: What the student's check holds where its hidden tests were.
+HIDDEN_NOTE = "# (hidden tests: the instructor's copy checks more here when it grades)"
+#: The cell that replaces a text answer in the student's notebook.
+ANSWER_HERE = "*Your answer here.*"
+
+EXERCISE = re.compile(r"^### Exercise (\d+)( \(project\))?: (.+?)(?: \[(\d+) points?\])?\s*$", re.M)
+QUIZ = re.compile(r"^## Quiz\s*$", re.M)
+NUMBERED = re.compile(r"^\s*(?:[-*] )?(\d+)\. ", re.M)
 
 
 def tags(cell: NotebookNode) -> list[str]:
     """The cell's tags (none: an empty list)."""
     return list(cell.get("metadata", {}).get("tags", []))
+
+
+@dataclass(frozen=True)
+class Exercise:
+    """One exercise: its number, title, points, whether it is a project, and its check cells' count."""
+
+    number: int
+    title: str
+    points: int
+    project: bool
+    checks: int
 
 
 @dataclass(frozen=True)
@@ -57,19 +111,78 @@ class Exercises:
     checks: int
     solutions: int
     problems: tuple[str, ...]
+    exercises: tuple[Exercise, ...] = ()
+    quiz_questions: int = 0
+
+    @property
+    def points(self) -> int:
+        return sum(ex.points for ex in self.exercises)
+
+
+def hidden_blocks(source: str) -> tuple[str, list[str]]:
+    """``source`` without its hidden-test blocks (each replaced by :data:`HIDDEN_NOTE`), and a list of the
+    breaks of the markers (an unclosed or unopened block)."""
+    kept: list[str] = []
+    problems: list[str] = []
+    inside = False
+    for line in source.splitlines():
+        marker = line.strip()
+        if marker == BEGIN_HIDDEN:
+            if inside:
+                problems.append(f"{BEGIN_HIDDEN!r} inside a hidden block")
+            inside = True
+            kept.append(line[: len(line) - len(line.lstrip())] + HIDDEN_NOTE)
+        elif marker == END_HIDDEN:
+            if not inside:
+                problems.append(f"{END_HIDDEN!r} with no {BEGIN_HIDDEN!r} before it")
+            inside = False
+        elif not inside:
+            kept.append(line)
+    if inside:
+        problems.append(f"{BEGIN_HIDDEN!r} never closed")
+    return "\n".join(kept), problems
+
+
+def quiz_count(source: str) -> int:
+    """The number of numbered items (``1.``, ``2.``, ...) in a Markdown source, a MyST fence's lines too."""
+    return len(NUMBERED.findall(source))
 
 
 def survey(notebook: NotebookNode, name: str = "notebook") -> Exercises:
-    """Count a notebook's check and solution cells and list every break of the convention: a check
-    cell that is Markdown or also a solution, and a check with no solution since the previous check."""
+    """Count a notebook's check and solution cells and list every break of the convention: a check cell
+    that is Markdown or also a solution, a check with no solution since the previous check, hidden-test
+    markers out of place, an exercise heading without points, and a quiz without its answers."""
     problems = []
     checks = solutions = 0
     solution_since_check = False
-    for index, cell in enumerate(notebook.cells):
+    exercises: list[dict] = []
+    quiz_questions = 0
+    cells = notebook.cells
+    for index, cell in enumerate(cells):
         t = tags(cell)
         where = f"{name} cell {index}"
+        if cell.cell_type == "markdown":
+            for found in EXERCISE.finditer(cell.source):
+                number, project, title, points = found.groups()
+                if points is None:
+                    problems.append(f"{where}: exercise {number} ({title!r}) states no points: end its heading "
+                                    "with '[N points]'")
+                exercises.append(dict(number=int(number), title=title, points=int(points or 0),
+                                      project=bool(project), checks=0))
+            if QUIZ.search(cell.source):
+                quiz_questions = quiz_count(cell.source)
+                following = cells[index + 1] if index + 1 < len(cells) else None
+                if following is None or QUIZ_ANSWERS not in tags(following):
+                    problems.append(f"{where}: a quiz with no {QUIZ_ANSWERS!r} cell right after it")
+                elif quiz_count(following.source) != quiz_questions:
+                    problems.append(f"{where}: {quiz_questions} quiz questions but "
+                                    f"{quiz_count(following.source)} answers")
+        if (BEGIN_HIDDEN in cell.source or END_HIDDEN in cell.source) and CHECK not in t:
+            problems.append(f"{where}: hidden tests outside a {CHECK!r} cell")
         if CHECK in t:
             checks += 1
+            if exercises:
+                exercises[-1]["checks"] += 1
             if cell.cell_type != "code":
                 problems.append(f"{where}: a check must be a code cell, found {cell.cell_type}")
             if SOLUTION in t:
@@ -77,45 +190,178 @@ def survey(notebook: NotebookNode, name: str = "notebook") -> Exercises:
             if not solution_since_check:
                 problems.append(f"{where}: a check with no {SOLUTION!r} cell before it (since the previous check), "
                                 "so CI would not run it against a solution")
+            problems += [f"{where}: {p}" for p in hidden_blocks(cell.source)[1]]
             solution_since_check = False
         elif SOLUTION in t:
             solutions += 1
             solution_since_check = True
-    return Exercises(checks, solutions, tuple(problems))
+        if QUIZ_ANSWERS in t and cell.cell_type != "markdown":
+            problems.append(f"{where}: quiz answers must be a Markdown cell")
+    return Exercises(checks, solutions, tuple(problems), tuple(Exercise(**ex) for ex in exercises), quiz_questions)
 
 
-def student_version(notebook: NotebookNode) -> NotebookNode:
-    """A copy of ``notebook`` without its ``solution`` cells and without outputs."""
+def _grade_id(stem: str, number: int, what: str, k: int = 0) -> str:
+    return f"{stem}-ex{number}-{what}" + (f"-{k}" if k else "")
+
+
+def _nbgrader(cell: NotebookNode, grade_id: str, *, solution: bool, grade: bool, points: float = 0) -> None:
+    meta = {"grade": grade, "grade_id": grade_id, "locked": not solution, "schema_version": 3,
+            "solution": solution, "task": False}
+    if grade:
+        meta["points"] = points
+    cell.metadata["nbgrader"] = meta
+
+
+def student_version(notebook: NotebookNode, stem: str = "chapter", keep_outputs: bool = False) -> NotebookNode:
+    """A copy of ``notebook`` for students: no ``solution`` or ``quiz-answers`` cells, no hidden tests, no
+    outputs of checks (with ``keep_outputs=False``, the default, no outputs at all), and nbgrader's cell
+    metadata on every stub, check and text answer.
+
+    A text answer (a Markdown ``solution`` cell) of an exercise without a check becomes an empty answer
+    cell worth the exercise's points; the points of an exercise with checks are split over its checks."""
     out = copy.deepcopy(notebook)
-    out.cells = [cell for cell in out.cells if SOLUTION not in tags(cell)]
+    cells: list[NotebookNode] = []
+    exercise: dict | None = None
     for cell in out.cells:
-        if cell.cell_type == "code":
+        t = tags(cell)
+        if cell.cell_type == "markdown" and (found := EXERCISE.search(cell.source)):
+            exercise = dict(number=int(found.group(1)), checks=0, answers=0)
+        if QUIZ_ANSWERS in t:
+            continue
+        if SOLUTION in t:
+            if exercise is not None and cell.cell_type == "code":
+                stub = cells[-1] if cells else None  # the convention: the stub comes right before
+                if stub is not None and stub.cell_type == "code" and CHECK not in tags(stub) and "nbgrader" not in stub.metadata:
+                    _nbgrader(stub, _grade_id(stem, exercise["number"], "answer", exercise["answers"]),
+                              solution=True, grade=False)
+                    exercise["answers"] += 1
+            elif exercise is not None and cell.cell_type == "markdown":
+                answer = nbformat.v4.new_markdown_cell(ANSWER_HERE)
+                answer.metadata["exercise"] = exercise["number"]
+                _nbgrader(answer, _grade_id(stem, exercise["number"], "text", exercise["answers"]),
+                          solution=True, grade=False)
+                exercise["answers"] += 1
+                cells.append(answer)
+            continue
+        if CHECK in t:
+            cell.source = hidden_blocks(cell.source)[0]
+            if exercise is not None:
+                exercise["checks"] += 1
+                _nbgrader(cell, _grade_id(stem, exercise["number"], "check", exercise["checks"] - 1),
+                          solution=False, grade=True)
+                cell.metadata["exercise"] = exercise["number"]
+        if cell.cell_type == "code" and (CHECK in t or not keep_outputs):
             cell.outputs = []
             cell.execution_count = None
+        cells.append(cell)
+    out.cells = cells
+    _share_points(out, survey(notebook, stem))
+    for cell in out.cells:
+        cell.metadata.pop("exercise", None)
     return out
 
 
-def main(out: Path) -> list[tuple[str, Exercises]]:
-    """Write every chapter's student notebook into ``out``; return each chapter's exercise survey.
+def _share_points(notebook: NotebookNode, found: Exercises) -> None:
+    """Put each exercise's points on its checks (shared equally), or on its text answer if it has none."""
+    points = {ex.number: ex.points for ex in found.exercises}
+    for number, total in points.items():
+        checks = [c for c in notebook.cells if c.metadata.get("exercise") == number and c.cell_type == "code"]
+        texts = [c for c in notebook.cells if c.metadata.get("exercise") == number and c.cell_type == "markdown"]
+        graded = checks or texts[:1]
+        for cell in graded:
+            cell.metadata["nbgrader"]["grade"] = True
+            cell.metadata["nbgrader"]["points"] = total / len(graded)
+
+
+def executed_notebook(stem: str, executed: Path | None) -> NotebookNode | None:
+    """The instructor build's executed notebook of a chapter, if ``executed`` holds one."""
+    if executed is None or not (executed / f"{stem}.ipynb").exists():
+        return None
+    return nbformat.read(executed / f"{stem}.ipynb", as_version=4)
+
+
+def points_table(report: list[tuple[str, Exercises]]) -> str:
+    """The gradebook: every chapter's exercises and their points, Markdown."""
+    lines = ["# Points of the exercises", "", "| chapter | exercise | points |", "|---|---|---:|"]
+    for stem, found in report:
+        for ex in found.exercises:
+            kind = " (project)" if ex.project else ""
+            lines.append(f"| {stem} | {ex.number}{kind}: {ex.title} | {ex.points} |")
+    total = sum(found.points for _, found in report)
+    lines += ["", f"Total: {total} points in {sum(len(f.exercises) for _, f in report)} exercises.", ""]
+    return "\n".join(lines)
+
+
+def main(out: Path, sources: list[Path] | None = None) -> list[tuple[str, Exercises]]:
+    """Write every chapter's student notebook (no outputs) and ``POINTS.md`` into ``out``; return each
+    chapter's exercise survey.
 
     Raises ``ValueError`` if a chapter breaks the convention (the message lists each break)."""
     out.mkdir(parents=True, exist_ok=True)
     report = []
     problems: list[str] = []
-    for source in chapters():
+    for source in sources or chapters():
         notebook = read_chapter(source)
         found = survey(notebook, source.name)
         problems += found.problems
-        jupytext.write(student_version(notebook), out / f"{source.stem}.ipynb")
+        jupytext.write(student_version(notebook, source.stem), out / f"{source.stem}.ipynb")
         report.append((source.stem, found))
     if problems:
         raise ValueError("exercise convention broken (see book/make_student.py):\n  " + "\n  ".join(problems))
+    (out / "POINTS.md").write_text(points_table(report))
     return report
 
 
+def student_book(out: Path, executed: Path | None = None, sources: list[Path] | None = None,
+                 toc: dict | None = None) -> Path:
+    """Write the student book's sources into ``out``: every page of ``book/`` but the chapters, which
+    become student notebooks keeping the outputs of the instructor build (``executed``) but those of
+    their checks; a ``_config.yml`` with execution off. Returns ``out``."""
+    if out.exists():
+        shutil.rmtree(out)
+    ignore = shutil.ignore_patterns("_build", "*.py", "*.ipynb", "results", "__pycache__")
+    shutil.copytree(BOOK, out, ignore=ignore)
+    for source in sources or chapters():
+        notebook = executed_notebook(source.stem, executed) or read_chapter(source)
+        nbformat.write(student_version(notebook, source.stem, keep_outputs=True), out / f"{source.stem}.ipynb")
+    config = yaml.safe_load((BOOK / "_config.yml").read_text())
+    config["title"] = f"{config['title']} (student edition)"
+    config["execute"]["execute_notebooks"] = "off"
+    config["exclude_patterns"] = [p for p in config["exclude_patterns"] if p != "*.ipynb"]
+    config["only_build_toc_files"] = True
+    (out / "_config.yml").write_text(yaml.safe_dump(config, sort_keys=False, allow_unicode=True))
+    if toc is not None:
+        (out / "_toc.yml").write_text(yaml.safe_dump(toc, sort_keys=False))
+    return out
+
+
+def build_html(source: Path, html_out: Path) -> Path:
+    """Build the student book in ``source`` to HTML under ``html_out``; return the folder of its pages."""
+    beside = Path(sys.executable).parent / "jupyter-book"
+    jb = str(beside) if beside.exists() else shutil.which("jupyter-book")
+    if jb is None:
+        raise RuntimeError("jupyter-book is not installed (requirements.txt installs it)")
+    result = subprocess.run([jb, "build", str(source), "--path-output", str(html_out), "--builder", "html"],
+                            capture_output=True, text=True)
+    if result.returncode != 0:
+        raise RuntimeError(f"jupyter-book build of the student edition failed:\n{(result.stdout + result.stderr)[-4000:]}")
+    return html_out / "_build" / "html"
+
+
 if __name__ == "__main__":
-    target = Path(sys.argv[1]) if len(sys.argv) > 1 else BOOK.parent / "build" / "student"
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    target = Path(args[0]) if args else BOOK.parent / "build" / "student"
     found = main(target)
     for stem, ex in found:
-        print(f"{stem:22s} {ex.checks:2d} checked exercises, {ex.solutions:2d} solution cells removed")
-    print(f"{sum(ex.checks for _, ex in found)} checked exercises in {len(found)} notebooks -> {target}")
+        print(f"{stem:22s} {ex.checks:2d} checks, {len(ex.exercises):2d} exercises ({ex.points:3d} points), "
+              f"{ex.quiz_questions} quiz questions, {ex.solutions:2d} solution cells removed")
+    print(f"{sum(ex.checks for _, ex in found)} checks, {sum(ex.points for _, ex in found)} points in "
+          f"{len(found)} notebooks -> {target} (points: {target / 'POINTS.md'})")
+    if "--no-html" not in sys.argv:
+        executed = BOOK / "_build" / "jupyter_execute"
+        if not executed.is_dir():
+            print("no instructor build (book/_build/jupyter_execute; `make book` writes it): the student HTML "
+                  "has no outputs")
+            executed = None
+        html = build_html(student_book(target / "book", executed), target / "html")
+        print(f"student HTML -> {html / 'index.html'}")

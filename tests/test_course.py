@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 import jupytext
+import nbformat
 import numpy as np
 import pytest
 import yaml
@@ -74,8 +75,23 @@ def test_only_py_chapters_become_notebooks():
 
 # --- the exercise convention and `make student` ----------------------------------------------------------
 
-TOY_CHAPTER = '''# %% [markdown]
-# ### Exercise 1: a square
+TOY_CHAPTER = """# %% [markdown]
+# ## Quiz
+#
+# 1. What is 3 squared?
+# 2. And 4 squared?
+# 3. Is squaring linear?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+# 1. Nine.
+# 2. Sixteen.
+# 3. No: (2x)² = 4x².
+# :::
+
+# %% [markdown]
+# ### Exercise 1: a square [3 points]
 #
 # Complete `square(x)`.
 
@@ -89,26 +105,69 @@ def square(x):
 
 # %% tags=["check"]
 assert square(3) == 9
+### BEGIN HIDDEN TESTS
+assert square(-7) == 49, "the answer is -7 * -7"
+### END HIDDEN TESTS
 
 # %% [markdown] tags=["solution"]
 # A text answer.
-'''
+
+# %% [markdown]
+# ### Exercise 2 (project): say why [10 points]
+
+# %% [markdown] tags=["solution"]
+# Because it is.
+"""
 
 
-def test_student_version_drops_solutions_and_keeps_stub_and_check():
-    notebook = jupytext.reads(TOY_CHAPTER, fmt="py:percent")
-    student = make_student.student_version(notebook)
+def toy() -> "jupytext.NotebookNode":
+    return jupytext.reads(TOY_CHAPTER, fmt="py:percent")
+
+
+def test_student_version_drops_solutions_quiz_answers_and_hidden_tests():
+    notebook = toy()
+    student = make_student.student_version(notebook, "toy")
     sources = [c.source for c in student.cells]
-    assert len(student.cells) == 3, sources
-    assert "raise NotImplementedError" in sources[1]
-    assert sources[2] == "assert square(3) == 9"
-    assert not any("return x * x" in s or "text answer" in s for s in sources)
-    assert len(notebook.cells) == 5, "the original is left as it was"
+    assert len(student.cells) == 7, sources  # quiz, heading, stub, check, answer, heading, answer
+    assert "raise NotImplementedError" in sources[2]
+    assert sources[3] == "assert square(3) == 9\n" + make_student.HIDDEN_NOTE
+    text = "\n".join(sources)
+    for answer in ("return x * x", "text answer", "Because it is", "Nine.", "Sixteen", "-7 * -7", "HIDDEN TESTS"):
+        assert answer not in text, f"{answer!r} is left in the student version"
+    assert sources.count(make_student.ANSWER_HERE) == 2, "each text answer becomes an empty answer cell"
+    assert len(notebook.cells) == 9, "the original is left as it was"
+    assert "square(-7)" in notebook.cells[5].source
+
+
+def test_student_version_carries_nbgrader_metadata_and_points():
+    cells = make_student.student_version(toy(), "toy").cells
+    meta = [c.metadata.get("nbgrader") for c in cells]
+    stub, check, answer, project = meta[2], meta[3], meta[4], meta[6]
+    assert stub["solution"] and not stub["grade"] and not stub["locked"], "the stub is where the student answers"
+    assert check["grade"] and check["locked"] and not check["solution"] and check["points"] == 3, check
+    assert not answer["grade"], "a discussion beside a checked exercise earns no points of its own"
+    assert project["grade"] and project["solution"] and project["points"] == 10, "a text-only exercise is graded by hand"
+    ids = [m["grade_id"] for m in meta if m]
+    assert len(ids) == len(set(ids)) == 4, ids
+
+
+def test_student_version_keeps_demo_outputs_and_drops_check_outputs():
+    notebook = toy()
+    demo = jupytext.reads("# %%\nprint('demo')\n", fmt="py:percent").cells[0]
+    demo.outputs = [nbformat.v4.new_output("stream", name="stdout", text="DEMO OUTPUT")]
+    notebook.cells.insert(0, demo)
+    notebook.cells[6].outputs = [nbformat.v4.new_output("stream", name="stdout", text="the answer is 9")]
+    kept = make_student.student_version(notebook, "toy", keep_outputs=True)
+    assert kept.cells[0].outputs[0]["text"] == "DEMO OUTPUT"
+    assert all(c.outputs == [] for c in kept.cells if "check" in make_student.tags(c))
+    assert make_student.student_version(notebook, "toy").cells[0].outputs == [], "notebooks for students carry no outputs"
 
 
 def test_survey_counts_and_flags_breaks_of_the_convention():
-    good = make_student.survey(jupytext.reads(TOY_CHAPTER, fmt="py:percent"))
-    assert (good.checks, good.solutions, good.problems) == (1, 2, ())
+    good = make_student.survey(toy())
+    assert (good.checks, good.solutions, good.problems) == (1, 3, ())
+    assert [(ex.number, ex.points, ex.project, ex.checks) for ex in good.exercises] == [(1, 3, False, 1), (2, 10, True, 0)]
+    assert (good.points, good.quiz_questions) == (13, 3)
     # a check with no solution before it, and a cell that is both
     bad = jupytext.reads('# %% tags=["check"]\nassert True\n\n# %% tags=["solution", "check"]\nx = 1\n',
                          fmt="py:percent")
@@ -116,6 +175,12 @@ def test_survey_counts_and_flags_breaks_of_the_convention():
     assert found.checks == 2
     assert any("no 'solution' cell before it" in p for p in found.problems)
     assert any("tagged both" in p for p in found.problems)
+    # no points, an unclosed hidden block, a quiz with one answer missing, hidden tests outside a check
+    broken = TOY_CHAPTER.replace(" [3 points]", "").replace("### END HIDDEN TESTS\n", "").replace("# 3. No", "# No")
+    broken += "\n# %%\n### BEGIN HIDDEN TESTS\n### END HIDDEN TESTS\n"
+    problems = make_student.survey(jupytext.reads(broken, fmt="py:percent"), "broken").problems
+    for expected in ("states no points", "never closed", "3 quiz questions but 2 answers", "outside a 'check' cell"):
+        assert any(expected in p for p in problems), f"no problem says {expected!r}: {problems}"
 
 
 def test_chapters_follow_the_exercise_convention():
@@ -130,6 +195,25 @@ def test_chapters_follow_the_exercise_convention():
     assert not problems, "\n".join(problems)
 
 
+def test_every_chapter_has_a_quiz_and_points():
+    for source in chapters():
+        if source.stem == "preface":
+            continue
+        found = make_student.survey(jupytext.read(source, fmt="py:percent"), source.name)
+        assert 3 <= found.quiz_questions <= 5, f"{source.name}: {found.quiz_questions} quiz questions (3 to 5)"
+        assert found.exercises and all(ex.points > 0 for ex in found.exercises), f"{source.name}: exercises without points"
+
+
+# Strings of the solutions that reviewers found in the student notebooks' checks, intros and summaries
+# (book-review §2.2): the formula behind a check, or the answer in the prose.
+SPOILERS = {"04_meta_critic": ["e_noise.mean()", "forty times", "(3 + math.sqrt(5)) / 2"],
+            "03_forward_model": ["(it does not)"],
+            "05_gating": ["(r_i_run * surprise_won).sum(0)", 'threshold="within"))', "gated_reward(e_run, r_imc_run, 1.0, eps)"],
+            "07_visual_analysis": ["seen_so_far"],
+            "12_conclusions": ["pooled.mean() - base.mean()"],
+            "01_environments": ["(25-50 steps) should bring most cars"]}
+
+
 def test_make_student_writes_every_chapter_without_solutions(tmp_path):
     report = make_student.main(tmp_path)
     written = sorted(p.stem for p in tmp_path.glob("*.ipynb"))
@@ -137,10 +221,46 @@ def test_make_student_writes_every_chapter_without_solutions(tmp_path):
     for stem, found in report:
         notebook = jupytext.read(tmp_path / f"{stem}.ipynb")
         tags = [make_student.tags(c) for c in notebook.cells]
-        assert not any("solution" in t for t in tags), f"{stem}: a solution cell is left"
+        assert not any("solution" in t or "quiz-answers" in t for t in tags), f"{stem}: a solution cell is left"
         assert sum("check" in t for t in tags) == found.checks, f"{stem}: a check cell was lost"
-        source_cells = jupytext.read(BOOK / f"{stem}.py", fmt="py:percent").cells
-        assert len(notebook.cells) == len(source_cells) - found.solutions
+        text = "\n".join(c.source for c in notebook.cells)
+        assert make_student.BEGIN_HIDDEN not in text and make_student.END_HIDDEN not in text
+        source = jupytext.read(BOOK / f"{stem}.py", fmt="py:percent")
+        for cell in source.cells:  # no line of a solution's body is left, unless the stub or the text has it
+            if "solution" in make_student.tags(cell) and cell.cell_type == "code":
+                body = [line.strip() for line in cell.source.splitlines() if line.strip().startswith("return ")]
+                leaked = [line for line in body if len(line) > 24 and line in text]  # short returns recur in demos
+                assert not leaked, f"{stem}: solution lines in the student notebook: {leaked}"
+        for spoiler in SPOILERS.get(stem, []):
+            assert spoiler not in text, f"{stem}: the student notebook gives away {spoiler!r}"
+        points = sum(c.metadata.get("nbgrader", {}).get("points", 0) for c in notebook.cells)
+        assert math.isclose(points, found.points), f"{stem}: the graded cells carry {points} of {found.points} points"
+    assert "| 04_meta_critic | 1: how wrong must" in (tmp_path / "POINTS.md").read_text()
+
+
+def test_student_html_holds_no_solution_and_no_check_output(tmp_path):
+    """The student HTML of one real chapter, built from a stand-in for the instructor's executed notebook
+    (the real execution is too slow for a test): demo outputs stay, check outputs, solutions and quiz
+    answers go."""
+    stem = "04_meta_critic"
+    executed = tmp_path / "executed"
+    executed.mkdir()
+    notebook = make_student.read_chapter(BOOK / f"{stem}.py")
+    for cell in notebook.cells:
+        if cell.cell_type == "code":
+            t = make_student.tags(cell)
+            text = "CHECK SAYS rho = 2.618033988749895" if "check" in t else "DEMO OUTPUT STAYS"
+            cell.outputs = [nbformat.v4.new_output("stream", name="stdout", text=text)]
+    nbformat.write(notebook, executed / f"{stem}.ipynb")
+    toc = {"format": "jb-book", "root": "preface", "chapters": [{"file": stem}]}
+    source = make_student.student_book(tmp_path / "book", executed, [BOOK / "preface.py", BOOK / f"{stem}.py"], toc)
+    html = make_student.build_html(source, tmp_path / "out")
+    page = (html / f"{stem}.html").read_text()
+    assert "DEMO OUTPUT STAYS" in page, "the demo cells' outputs are kept"
+    assert "2.618033988749895" not in page, "a check's output is left"
+    for answer in ("(3 + math.sqrt(5)) / 2", "the square of the golden ratio", "BEGIN HIDDEN", "e_noise.mean()"):
+        assert answer not in page, f"the student HTML gives away {answer!r}"
+    assert "student edition" in (html / "index.html").read_text() or "student edition" in page
 
 
 def test_makefile_has_a_student_target():
