@@ -1049,3 +1049,29 @@ display(Markdown("\n".join(rows)))
 # an agent can learn to hover rather than crash, and then it stays in the air: hovering is another
 # local optimum, with the landing bonus still out of reach.
 # :::
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. Write the return $R_t$ as a recursion. With $\gamma = 0.99$, about how many steps ahead does the agent
+#    look?
+# 2. What separates `terminated` from `truncated`, and which of the two justifies dropping the bootstrap term?
+# 3. Why does a random policy on Mountain Car earn less than doing nothing?
+# 4. What sets the fuel bill of a hovering Lunar Lander?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. $R_t = r_t + \gamma R_{t+1}$. The horizon is about $1/(1-\gamma) = 100$ steps.
+# 2. `terminated`: the MDP itself ended (a goal, a crash). `truncated`: the time limit stopped the episode.
+#    Only a termination justifies it. The paper's code, and `minimm` by default
+#    (`bootstrap_truncation=False`), also treat the time limit as terminal.
+# 3. Every action costs $0.1\,a^2$ per step, and the +100 waits behind a coordinated swing that random actions
+#    almost never make. A random policy pays the cost without the reward, so "do nothing" (return 0) is the
+#    local optimum a learner slides into.
+# 4. Gravity. Holding the lander up takes a fixed thrust on average, about 0.17 of reward per frame, however
+#    the engine is pulsed.
+# :::

@@ -623,3 +623,25 @@ print("td0_step passes")
 # target then uses a value below the maximum (and a wrong actor can also be exploited by an
 # over-optimistic critic, which TD3's fixes address, chapter 2).
 # :::
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. State the Bellman expectation equation (B1) for $V^\pi$. Why is it a linear system in a finite world?
+# 2. How does Q-learning's target differ from TD(0)'s, and why is Q-learning off-policy?
+# 3. What takes the place of the maximum over actions in DDPG's target, and when are the two targets equal?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. $V^\pi(s) = \sum_a \pi(a\mid s)\,[r(s,a) + \gamma \sum_{s'} p(s'\mid s,a)\,V^\pi(s')]$. The unknown
+#    values appear only linearly: $(I - \gamma P_\pi)V^\pi = r_\pi$.
+# 2. It uses the maximum over next actions, $r + \gamma(1-d)\max_{a'} Q(s', a')$: a sample of (B2), not of
+#    (B1). The target does not depend on the action the behaving policy takes next, so Q-learning learns $Q^*$
+#    from transitions of any exploring policy.
+# 3. The target actor's action $\pi_{\phi'}(s')$. The two targets are equal when the actor is an exact argmax
+#    of the critic.
+# :::

@@ -606,3 +606,25 @@ for reward in ("count", "surprisal"):
 # why counts in large or continuous spaces need a notion of similar observations (pseudo-counts,
 # {cite:p}`bellemare2016`) or features that ignore what the agent cannot control (ICM, chapter 3).
 # :::
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. In a Q-table that starts at zero, why does a positive intrinsic reward explore less than a random walk?
+# 2. What is a noisy TV, and why does it hold back the prediction-error agent?
+# 3. What do optimistic initial values change?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. A rewarded action gets a positive value. Untried actions stay at 0 and look worse, so the greedy agent
+#    keeps repeating what it has tried.
+# 2. A cell whose next observation is random. No model can predict it, so the error there stays at the
+#    screen's variance and keeps paying; the error agent loses coverage to it.
+# 3. Untried actions are worth more than tried ones, so every agent explores more than the random walk. The
+#    intrinsic rewards then steer the exploration instead of starting it, and by the end of the full run the
+#    TV no longer holds any agent back.
+# :::

@@ -1169,3 +1169,30 @@ for name, push in (("OU, μ = 0.4 (Mountain Car preset)", 0.4), ("OU, μ = 0", 0
     assert abs(measured - resting_point(push)) < 0.05, \
         f"{name}: the cars rock around {measured:+.3f}, resting_point({push}) = {resting_point(push):+.3f}"
     print(f"{name}: resting point {resting_point(push):+.3f}, mean position of the noise-driven cars {measured:+.3f}")
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. Write DDPG's critic target (D1). What are the target networks for?
+# 2. What does the actor follow in (D2)?
+# 3. Name TD3's three changes to DDPG.
+# 4. Why does the baseline settle on doing nothing on Mountain Car, and why does the preset's
+#    Ornstein–Uhlenbeck noise not rescue it?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. $y = r + r^{\rm i} + \gamma(1-d)\,Q_{\theta'}(s', \pi_{\phi'}(s'))$. The target networks are slowly
+#    moving copies (soft update with $\tau = 10^{-3}$), so the regression target does not move with every step
+#    of the critic.
+# 2. The critic's slope $\nabla_a Q_\theta(s, a)$ at its own action $a = \pi_\phi(s)$, taken through
+#    $\pi_\phi$ by the chain rule: the deterministic policy gradient.
+# 3. Two critics (the target takes the smaller), delayed actor updates, and smoothing noise on the target
+#    action.
+# 4. Every reward it sees says that acting costs, so the critic's slope points to $a = 0$ and the actor
+#    follows. The noise ($\mu = 0.4$) is a slow drift around a steady push: it moves the car's resting point
+#    but changes sign far too slowly to swing the car to the flag.
+# :::

@@ -631,3 +631,25 @@ assert share > 0.8
 # make a velocity mistake count as much as a position mistake, and the error map would also light up
 # along the velocity axis. The paper (and `minimm`) use no state normalisation.
 # :::
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. What is the forward model's error $e_t$ (eq. 2), and what is the forward-model agent paid?
+# 2. Why is the error a novelty signal, and why does it die out?
+# 3. What is the white-noise problem?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. The mean squared miss, over the state's dimensions, between the predicted and the actual next state. The
+#    paper pays $e_t$ (eq. 3); the authors' code and `minimm` pay $\tanh(e_t)$, the same number on Mountain
+#    Car's small errors.
+# 2. The model learns only on the transitions it is shown, so its error is small where the agent has been and
+#    large where it has not. As the agent practises, the places it visits become predictable.
+# 3. On an input no model can predict, the error stays at a floor $\sigma_\xi^2/n$ forever, so the agent keeps
+#    being paid for it. ICM and RND were designed against it.
+# :::

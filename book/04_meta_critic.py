@@ -906,3 +906,27 @@ print(f"minimm agrees with both transcriptions on the {finite.double().mean():.1
 # `"signed"` gives. Where $e = 0$ or $\tilde e = 0$ the transcriptions divide by zero (inf or NaN), which is
 # where `minimm`'s guards take over.
 # :::
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. What does the meta-critic predict, and from which input (eq. 4)?
+# 2. Through what quantity does the bracket of eq. 5 depend on $e$ and $\tilde e$? When is it zero?
+# 3. Which way does σ point in the text and the code, and what would the printed "<" pay for?
+# 4. Name the three `negative_estimate` policies and say which one the replication uses.
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. The forward model's error $e_t$, from the state and action $(s_t, a_t)$.
+# 2. Through the ratio $e/\tilde e$ only: $(e-\tilde e)^2/(e\,\tilde e) = e/\tilde e + \tilde e/e - 2$. It is
+#    zero when $e = \tilde e$.
+# 3. $|e - \tilde e|$ must exceed σ. The printed reading pays where error and estimate are close in absolute
+#    terms, that is the meta-critic's noise around small errors.
+# 4. `"signed"` (the default, the authors' July 2020 code: about $-1$ for the meta-critic agent), `"zero"`
+#    (the April 2020 code: 0) and `"clamp"` (a maximal surprise of about $+1$, kept as an ablation). The
+#    replication uses `"signed"`.
+# :::

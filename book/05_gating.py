@@ -967,3 +967,26 @@ mine_run = my_gate(e_run.double(), e_hat_run.double())
 print(f"on the recorded steps: my_gate pays {mine_run.mean():.4f} per step, eq. 7 {r_i_run.mean():.4f}; "
       f"share paid above tanh(e): {(mine_run > torch.tanh(e_run.double()) + 1e-12).double().mean():.1%} "
       f"(eq. 7: {surprise_won.double().mean():.1%})")
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. Write the gate of eq. 7.
+# 2. With $\epsilon_{\rm fm} = \epsilon_{\rm mc} = 1$, where does surprise win the gate?
+# 3. What does the gate pass where the meta-critic's estimate is $\le 0$?
+# 4. How many networks does the gated agent train, and which reward does its critic learn from?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. $r^{\rm i} = \max(\epsilon_{\rm fm}\tanh(e),\ \epsilon_{\rm mc}\tanh(r^{\rm imc}))$, with $r^{\rm imc}$
+#    the surprise of eq. 5.
+# 2. Exactly where $r^{\rm imc} > e$ ($\tanh$ is increasing).
+# 3. $\tanh(e)$ under the default `"signed"` and under `"zero"` (the authors' two codes agree for the gated
+#    agent); the `"clamp"` ablation pays a maximal surprise there instead.
+# 4. Four: actor, critic, forward model and meta-critic. The critic learns from the external reward plus the
+#    one intrinsic signal the gate passes.
+# :::

@@ -596,3 +596,25 @@ print(f"overhead / one agent's share = {a_fit / b_fit:.1f}; limit of the rate 1/
 # (measured rates at large $P$ may even dip a little, as the arrays leave the processor's caches). The
 # numbers are noisy on a shared machine; the fit can be off by tens of per cent, its shape cannot.
 # :::
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. What is the population axis?
+# 2. Why does agent $i$ of a population do what agent $i$ alone does?
+# 3. Why do agent-steps per second grow nearly in proportion to $P$ at first?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. A leading axis of $P$ agents on every tensor an agent owns: networks, Adam states, replay buffer, noise
+#    state, environment batch.
+# 2. It has its own generators; the per-agent losses are summed, so each agent gets its own gradient; updates
+#    are masked per agent; batched products keep the rows apart. In float64 the two agree to float64's
+#    rounding.
+# 3. A step costs a fixed overhead per operation plus a share per agent. While the overhead dominates, adding
+#    agents turns it into useful work almost for free.
+# :::

@@ -828,3 +828,25 @@ for wins, trials in ((11, 18), (15, 18), (0, 5), (5, 5), (30, 40)):
 if len(mc_first):
     wins = int((mc_first[:, 2] > mc_first[:, 3]).sum())
     print(f"this run: {wins} of {len(mc_first)} windows favour first visits, one-sided p = {sign_test(wins, len(mc_first)):.2f}")
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. What does the visual analysis tool evaluate on the state set $\mathcal S_V$, and when?
+# 2. For higher-dimensional states, why is a member of $\mathcal S_V$ the recorded transition nearest a
+#    k-means centre rather than the centre itself?
+# 3. Why are the Lunar Lander and Half Cheetah findings of this chapter observations rather than tests?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. The actor, the critic, the forward model's error, the meta-critic's estimate and the intrinsic reward, at
+#    the end of every $k$-th training episode, on the networks whose test return is that point of the learning
+#    curve.
+# 2. The forward model's error needs a real next state, and only a recorded transition has one.
+# 3. Each rests on one committed run, far shorter than the paper's: there is no second seed to test them
+#    against.
+# :::

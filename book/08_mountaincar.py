@@ -732,3 +732,24 @@ if found and found[0].comparisons:
 # runs look decisive; whether runs of these agents really are that alike is what a replication with wider
 # spreads calls into question.
 # :::
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. Why does each claim get one score per run, not one per episode?
+# 2. What is a Mountain Car score mostly made of?
+# 3. What does the detectable difference printed beside a comparison tell you?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. The episodes of one run are not independent draws: they share the run's networks and history. The run
+#    (its seed) is the unit that is repeated.
+# 2. The share of test episodes that reach the goal. The runs of one agent split into those that find it and
+#    those that do not, and that split makes the spread.
+# 3. The smallest true difference of means that these runs would detect at the test's level with power 0.8. A
+#    real difference smaller than it is likely to go undetected.
+# :::

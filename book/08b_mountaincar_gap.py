@@ -448,3 +448,24 @@ for r in grid["baseline"]:
     assert never_reached(r.records["test_length"]) == (run_life(r) == "never"), f"seed {r.config.seed}"
 assert never_reached([999, 999]) and not never_reached([999, 400])
 print("never_reached agrees with run_life on every baseline run")
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. Name the four hypotheses this chapter tests for the gap to the paper.
+# 2. Why was the exploration endpoint tested on seeds other than the ones that suggested it?
+# 3. Why does deciding which agent is best need far more runs than the paper's ten here?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. H1, the 2020 code's earlier networks and reward; H2, its environment; H3, a selection of runs; H4, its
+#    minibatches (drawn without replacement).
+# 2. An endpoint chosen after looking at seeds 0–9 would be tested on the data that chose it; fresh seeds give
+#    a test whose p-value means what it says.
+# 3. The runs are widely spread compared with the differences between agents, and the runs needed grow with
+#    the square of spread over difference.
+# :::

@@ -860,3 +860,23 @@ assert one_process_each >= one_cpu_each * (1 - 1e-9), "never faster than a CPU f
 # runs eager, while `minimm replicate` compiles the update, which is several times faster per step once
 # compiled.
 # :::
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. Why is a partial Lunar Lander grid also compared at equal training steps?
+# 2. Into which four kinds does the return and length of a test episode sort it?
+# 3. With five runs of each of two agents, what is the smallest one-sided p-value an exact permutation test
+#    can give?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. Its runs drift apart in episodes: a crashing run's episodes are short, a hovering run's long, so equal
+#    episodes are unequal amounts of training.
+# 2. Solved, landed, crashed and hovering (a hover lasts until the time limit).
+# 3. $1/\binom{10}{5} = 1/252 \approx 0.004$: only the observed split is as extreme.
+# :::

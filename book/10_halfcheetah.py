@@ -662,3 +662,25 @@ print(f"one run of {PAPER_EPISODES * LIMIT:,} updates at {per_core:,.0f} agent-s
 # helps: the grid's length is at least one run's. A population of several runs per process (chapter 6)
 # raises the rate per core; more machines (chapter 11) raise the number of cores only up to one per run.
 # :::
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. Why can only the ordering of the agents be compared with the paper on Half Cheetah?
+# 2. How is stability measured, and what are its two caveats?
+# 3. What can a prefix of the paper's 6,000 episodes show, and what not?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. The environment is another implementation of the robot (pybullet-envs-gymnasium's
+#    `HalfCheetahBulletEnv-v0`), so its levels of return differ from the paper's.
+# 2. The spread of a run's noise-free test returns over its second half, one number per run. A trend inflates
+#    it (a climbing run looks unstable) and so does scale (a run at higher returns swings more in absolute
+#    terms); the detrended and the relative variants check both.
+# 3. The order of the agents over the same episodes; not the paper's numbers at that episode (its text gives
+#    none), nor stability at a learnt policy.
+# :::

@@ -542,3 +542,23 @@ assert INSTALL_HINT == "pip install 'minimm[ray]'"
 
 # %%
 workdir.cleanup()  # the folders of section 11.2's two backends
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. Into how many populations does the Ray backend split a grid?
+# 2. What happens when a worker dies?
+# 3. Why does the paper's Half Cheetah grid stop speeding up at 15 cores?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. $\min(\text{runs}, \text{CPUs})$: one per CPU, at least one run each.
+# 2. Its task is retried and resumes from its checkpoints; complete runs are skipped, and the records are
+#    those of the local backend.
+# 3. A run cannot be split, so a grid is never shorter than its longest run; 15 runs on 15 cores already run
+#    one per core.
+# :::

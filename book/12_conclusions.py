@@ -518,3 +518,23 @@ print(f"checked {checked:,} training episodes of {len(all_runs)} runs")
 # episode can collect up to 1,000, the order of the external return itself. That is the scale at which
 # the paper's worry about a "noisy signal" in the critic becomes plausible.
 # :::
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. Which measurement on the runs answers "the intrinsic reward fades"?
+# 2. What does Holm's method do to a list of p-values, and why is it used for the comparison table?
+# 3. Why do five to ten runs per agent decide so few of the paper's claims here?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. The intrinsic reward per step late in each run against early in it (the last tenth against the first).
+# 2. It multiplies the sorted p-values by $m, m-1, \ldots, 1$ and makes them non-decreasing, so that the
+#    chance of any false "yes" among the $m$ comparisons stays at most α.
+# 3. The runs are spread widely compared with the differences between agents, so only large differences can be
+#    told from chance at that many runs.
+# :::
