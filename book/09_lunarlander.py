@@ -243,8 +243,8 @@ else:
 # All with test episodes and checkpoints included, and with the update's subnormal floats flushed to zero
 # (2.4 times faster on these runs than without, benchmarks/README.md). On a machine shared with other work
 # the same measurement varies by tens of per cent from one hour to the next: compare rates measured side by
-# side. The cell below projects the grid with the rates above; exercise 4 measures your own machine's and
-# projects the grid there.
+# side. The cell below projects the grid with the rates above; chapter 11's exercise 4 measures your own
+# machine's and projects the grid there.
 
 # %%
 POPULATION_RATE_PER_RUN = 37.0  # agent-steps/s per run of the grid's 2 populations of 10 (2 cores)
@@ -627,7 +627,7 @@ if clamp_runs:
 # it. The solution cell after it is hidden in the book and removed from the student notebooks; the check
 # cell below it calls your function by name and tests it against `minimm` or a known answer. The checks
 # use the first $N$ episodes of every run, so they hold on a grid still training, and skip an agent with
-# no runs on disk.
+# no runs on disk. Projecting this grid's hours on your own machine is exercise 4 of {doc}`11_scale`.
 #
 # ### Exercise 1: the permutation test by hand [2 points]
 #
@@ -786,79 +786,6 @@ for name, text, ours in (("forward model", text_fm, code.lr_fm), ("meta-critic",
 # share of steps on which surprise passes, and the summed intrinsic reward per episode (`intrinsic_return`
 # in the records). On the full grid:
 # `minimm replicate lunarlander --agents meta_critic,gated --lr-fm 1e-4 --lr-mc 2e-4 --out runs/lunarlander-text-rates`.
-# :::
-
-# %% [markdown]
-# ### Exercise 4: the grid on your machine [2 points]
-#
-# Section 9.3 projects the grid with rates measured on a 2-core machine. (a) Complete `finish_hours(steps,
-# total_rate, rate_alone)`: the hours until runs of one process each, sharing a machine, have taken `steps`
-# training steps each, when the machine trains `total_rate` agent-steps/s in all and no run goes faster
-# than `rate_alone` (while $n$ runs are left, each trains at the smaller of `rate_alone` and `total_rate` / $n$;
-# a run that finishes hands its share to the others). The check compares it with
-# `minimm.grid.progress.finish_seconds` on given numbers. (b) The cell below it measures your machine: one gated
-# Lunar Lander run alone for a few episodes gives `rate_alone`, and `rate_alone` times your number of cores
-# an optimistic total rate. The check then projects the whole grid from the start on your machine, if every
-# run took as many training steps as it did here (9.3's per-run sums), and a cluster of one CPU per run.
-
-# %%
-import os
-import time
-
-from minimm.run.trainer import Trainer
-
-probe = preset(ENV, "gated", seed=0, episodes=budget(full=3, fast=1), compile=False,
-               max_episode_steps=budget(full=None, fast=200))
-with tempfile.TemporaryDirectory() as tmp:
-    started = time.perf_counter()
-    with Trainer([probe], out=tmp) as trainer:
-        [probe_run] = trainer.run()
-    probe_seconds = time.perf_counter() - started
-rate_alone = float(np.sum(probe_run.records["train_length"])) / probe_seconds
-cores = os.cpu_count() or 1
-print(f"one run alone: {rate_alone:,.0f} agent-steps/s (eager, test episodes included); {cores} core(s)")
-
-
-def finish_hours(steps: list[float], total_rate: float, rate_alone: float) -> float:
-    """Hours until every run of one process each has taken its steps, sharing total_rate, each at most rate_alone."""
-    raise NotImplementedError("Exercise 4: project a grid of one process per run")
-
-
-# %% tags=["solution", "hide-cell"]
-def finish_hours(steps: list[float], total_rate: float, rate_alone: float) -> float:
-    """Hours until every run of one process each has taken its steps, sharing total_rate, each at most rate_alone."""
-    left = sorted(s for s in steps if s > 0)
-    seconds, done = 0.0, 0.0
-    for k, target in enumerate(left):  # the k-th shortest run finishes while len(left) - k runs are going
-        seconds += (target - done) / min(rate_alone, total_rate / (len(left) - k))
-        done = target
-    return seconds / 3600
-
-
-# %% tags=["check"]
-given = [([1e6] * 4, 500.0, 400.0), ([3e5, 1e6, 2e6], 300.0, 250.0), ([5e5, 0.0, 5e5], 2000.0, 420.0),
-         ([1.2e6, 8e5, 1.3e6, 9e5, 1.1e6], 510.0, 420.0)]
-for steps, total, alone in given:
-    assert np.isclose(finish_hours(steps, total, alone), finish_seconds(steps, total, alone) / 3600, rtol=1e-9), \
-        f"steps {steps}, rates {total}/{alone}: finish_hours differs from minimm.grid.progress.finish_seconds"
-assert np.isclose(finish_hours([3600 * 100.0] * 2, 100.0, 100.0), 2.0), "two runs share one run's rate: twice as long"
-grid_steps = per_run_steps if HAVE else [1.3e6] * 20  # no results: twenty runs of a typical length
-one_process_each = finish_hours(grid_steps, rate_alone * cores, rate_alone)
-one_cpu_each = max(grid_steps) / rate_alone / 3600
-print(f"the grid from the start: one process per run about {one_process_each:,.1f} h, "
-      f"a cluster of one CPU per run about {one_cpu_each:,.1f} h")
-assert one_process_each >= one_cpu_each * (1 - 1e-9), "never faster than a CPU for every run"
-
-# %% [markdown] tags=["solution"]
-# :::{admonition} Solution
-# :class: dropdown
-# With fewer cores than runs, the projection is the total steps over the total rate until runs start to
-# finish, then the longest runs alone: it can never beat a CPU per run, which lasts as long as the longest
-# run (the last `assert`). Three things make it optimistic: cores rarely add up (on the machine of the
-# book's results the second core added much less than the first), the probe is short (the first 64 steps do
-# no update), and episodes change length as the landers learn. One thing makes it pessimistic: the probe
-# runs eager, while `minimm replicate` compiles the update, which is several times faster per step once
-# compiled.
 # :::
 
 # %% [markdown]

@@ -509,7 +509,8 @@ else:
 # Each exercise gives you a function to complete: its body raises `NotImplementedError` until you write
 # it. The solution cell after it is hidden in the book and removed from the student notebooks; the check
 # cell below it calls your function by name and tests it against `minimm` or a known answer. The checks
-# use the first $N$ episodes of every run, so they hold on a grid still training.
+# use the first $N$ episodes of every run, so they hold on a grid still training. The cores the paper's
+# budget would take are exercise 5 of {doc}`11_scale`.
 #
 # ### Exercise 1: the measure on made-up curves [2 points]
 #
@@ -612,55 +613,6 @@ else:
 # reaches back into the learning phase and so grows with the climb that every agent makes. If the sign of
 # the difference flips between windows, the claim depends on an arbitrary choice and should not be made
 # from these runs; the window should be fixed before the data are seen, as `claims` fixes it at one half.
-# :::
-
-# %% [markdown]
-# ### Exercise 3: the price of the paper's budget [2 points]
-#
-# A run cannot be split over processes, so with `cores` cores and one process per core the runs are dealt
-# out, $\lceil \text{runs} / \text{cores} \rceil$ to a core, and the grid lasts as long as that many runs in a
-# row. Complete `cores_for(runs, run_steps, rate_per_core, hours)`: the fewest cores that finish `runs` runs
-# of `run_steps` updates each within `hours`, at `rate_per_core` agent-steps/s per core, or `None` if even
-# one run per core is too slow. The check tests it on hand-computed cases, then asks it for the paper's 15
-# runs of 6,000 episodes within a day at the rate measured in section 10.3.
-
-# %%
-def cores_for(runs: int, run_steps: float, rate_per_core: float, hours: float) -> int | None:
-    """The fewest cores c with ceil(runs / c) · run_steps / rate_per_core <= hours · 3600; None if c = runs is too slow."""
-    raise NotImplementedError("Exercise 3: cores for a deadline, one run per process")
-
-
-# %% tags=["solution", "hide-cell"]
-def cores_for(runs: int, run_steps: float, rate_per_core: float, hours: float) -> int | None:
-    """The fewest cores c with ceil(runs / c) · run_steps / rate_per_core <= hours · 3600; None if c = runs is too slow."""
-    one_run = run_steps / rate_per_core
-    in_a_row = int(hours * 3600 // one_run)  # runs one core can finish in the time
-    if in_a_row < 1:
-        return None
-    return int(np.ceil(runs / in_a_row))
-
-
-# %% tags=["check"]
-assert cores_for(15, 6e6, 1000.0, 24) == 2, "a run lasts 1.67 h: one core needs 25 h, two need 13.3 h"
-assert cores_for(15, 6e6, 1000.0, 1.7) == 15, "one run per core: the grid lasts one run"
-assert cores_for(15, 6e6, 50.0, 24) is None, "a run alone lasts 33 h: no number of cores finishes in a day"
-assert cores_for(10, 3600.0, 1.0, 3) == 4, "3 runs fit in a row: 4 cores take 3 hours"
-for c in (cores_for(15, 6e6, 300.0, 24), cores_for(7, 1e6, 123.0, 10)):
-    assert c is None or c >= 1
-per_core = rate / rate_processes if HAVE and rate else 1000.0  # nothing measured yet: an assumed rate of one core
-paper_cores = cores_for(15, PAPER_EPISODES * LIMIT, per_core, 24)
-print(f"one run of {PAPER_EPISODES * LIMIT:,} updates at {per_core:,.0f} agent-steps/s per core lasts "
-      f"{PAPER_EPISODES * LIMIT / per_core / 3600:,.0f} h; the paper's 15 runs within a day: "
-      + (f"{paper_cores} cores" if paper_cores else "impossible with one run per process, whatever the cores"))
-
-# %% [markdown] tags=["solution"]
-# :::{admonition} Solution
-# :class: dropdown
-# The grid is $15 \times 6000 \times 1000 = 9\cdot10^7$ updates, plus as many test steps of physics. A core
-# finishes $\lfloor 24\,\text{h} / t_{\rm run} \rfloor$ runs in a day, so the grid needs 15 over that many cores;
-# but if a single run of 6 million updates lasts more than a day at one core's rate, no number of cores
-# helps: the grid's length is at least one run's. A population of several runs per process (chapter 6)
-# raises the rate per core; more machines (chapter 11) raise the number of cores only up to one per run.
 # :::
 
 # %% [markdown]

@@ -544,6 +544,132 @@ assert INSTALL_HINT == "pip install 'minimm[ray]'"
 workdir.cleanup()  # the folders of section 11.2's two backends
 
 # %% [markdown]
+# ### Exercise 4: the Lunar Lander grid on your machine [2 points]
+#
+# Section 9.3 projects the Lunar Lander grid with rates measured on a 2-core machine. (a) Complete `finish_hours(steps,
+# total_rate, rate_alone)`: the hours until runs of one process each, sharing a machine, have taken `steps`
+# training steps each, when the machine trains `total_rate` agent-steps/s in all and no run goes faster
+# than `rate_alone` (while $n$ runs are left, each trains at the smaller of `rate_alone` and `total_rate` / $n$;
+# a run that finishes hands its share to the others). The check compares it with
+# `minimm.grid.progress.finish_seconds` on given numbers. (b) The cell below it measures your machine: one gated
+# Lunar Lander run alone for a few episodes gives `rate_alone`, and `rate_alone` times your number of cores
+# an optimistic total rate. The check then projects the whole grid from the start on your machine, if every
+# run took as many training steps as it did here (9.3's per-run sums), and a cluster of one CPU per run.
+
+# %%
+import time  # noqa: E402
+
+from minimm.config import preset  # noqa: E402
+from minimm.grid.progress import finish_seconds  # noqa: E402
+from minimm.run.trainer import Trainer  # noqa: E402
+
+ENV = "lunarlander"
+lunar_runs = [r for r in load_experiment(book_results(ENV)) if r.episodes] if book_results(ENV).is_dir() else []
+HAVE = bool(lunar_runs)
+per_run_steps = [int(np.sum(r.records["train_length"])) for r in lunar_runs]  # 9.3's per-run sums
+probe = preset(ENV, "gated", seed=0, episodes=budget(full=3, fast=1), compile=False,
+               max_episode_steps=budget(full=None, fast=200))
+with tempfile.TemporaryDirectory() as tmp:
+    started = time.perf_counter()
+    with Trainer([probe], out=tmp) as trainer:
+        [probe_run] = trainer.run()
+    probe_seconds = time.perf_counter() - started
+rate_alone = float(np.sum(probe_run.records["train_length"])) / probe_seconds
+cores = os.cpu_count() or 1
+print(f"one run alone: {rate_alone:,.0f} agent-steps/s (eager, test episodes included); {cores} core(s)")
+
+
+def finish_hours(steps: list[float], total_rate: float, rate_alone: float) -> float:
+    """Hours until every run of one process each has taken its steps, sharing total_rate, each at most rate_alone."""
+    raise NotImplementedError("Exercise 4: project a grid of one process per run")
+
+
+# %% tags=["solution", "hide-cell"]
+def finish_hours(steps: list[float], total_rate: float, rate_alone: float) -> float:
+    """Hours until every run of one process each has taken its steps, sharing total_rate, each at most rate_alone."""
+    left = sorted(s for s in steps if s > 0)
+    seconds, done = 0.0, 0.0
+    for k, target in enumerate(left):  # the k-th shortest run finishes while len(left) - k runs are going
+        seconds += (target - done) / min(rate_alone, total_rate / (len(left) - k))
+        done = target
+    return seconds / 3600
+
+
+# %% tags=["check"]
+given = [([1e6] * 4, 500.0, 400.0), ([3e5, 1e6, 2e6], 300.0, 250.0), ([5e5, 0.0, 5e5], 2000.0, 420.0),
+         ([1.2e6, 8e5, 1.3e6, 9e5, 1.1e6], 510.0, 420.0)]
+for steps, total, alone in given:
+    assert np.isclose(finish_hours(steps, total, alone), finish_seconds(steps, total, alone) / 3600, rtol=1e-9), \
+        f"steps {steps}, rates {total}/{alone}: finish_hours differs from minimm.grid.progress.finish_seconds"
+assert np.isclose(finish_hours([3600 * 100.0] * 2, 100.0, 100.0), 2.0), "two runs share one run's rate: twice as long"
+grid_steps = per_run_steps if HAVE else [1.3e6] * 20  # no results: twenty runs of a typical length
+one_process_each = finish_hours(grid_steps, rate_alone * cores, rate_alone)
+one_cpu_each = max(grid_steps) / rate_alone / 3600
+print(f"the grid from the start: one process per run about {one_process_each:,.1f} h, "
+      f"a cluster of one CPU per run about {one_cpu_each:,.1f} h")
+assert one_process_each >= one_cpu_each * (1 - 1e-9), "never faster than a CPU for every run"
+
+# %% [markdown] tags=["solution"]
+# :::{admonition} Solution
+# :class: dropdown
+# With fewer cores than runs, the projection is the total steps over the total rate until runs start to
+# finish, then the longest runs alone: it can never beat a CPU per run, which lasts as long as the longest
+# run (the last `assert`). Three things make it optimistic: cores rarely add up (on the machine of the
+# book's results the second core added much less than the first), the probe is short (the first 64 steps do
+# no update), and episodes change length as the landers learn. One thing makes it pessimistic: the probe
+# runs eager, while `minimm replicate` compiles the update, which is several times faster per step once
+# compiled.
+# :::
+
+# %% [markdown]
+# ### Exercise 5: the price of the paper's budget [2 points]
+#
+# A run cannot be split over processes, so with `cores` cores and one process per core the runs are dealt
+# out, $\lceil \text{runs} / \text{cores} \rceil$ to a core, and the grid lasts as long as that many runs in a
+# row. Complete `cores_for(runs, run_steps, rate_per_core, hours)`: the fewest cores that finish `runs` runs
+# of `run_steps` updates each within `hours`, at `rate_per_core` agent-steps/s per core, or `None` if even
+# one run per core is too slow. The check tests it on hand-computed cases, then asks it for the paper's 15
+# Half Cheetah runs of 6,000 episodes within a day at the rate of one run alone on one core (section 11.4).
+
+# %%
+def cores_for(runs: int, run_steps: float, rate_per_core: float, hours: float) -> int | None:
+    """The fewest cores c with ceil(runs / c) · run_steps / rate_per_core <= hours · 3600; None if c = runs is too slow."""
+    raise NotImplementedError("Exercise 5: cores for a deadline, one run per process")
+
+
+# %% tags=["solution", "hide-cell"]
+def cores_for(runs: int, run_steps: float, rate_per_core: float, hours: float) -> int | None:
+    """The fewest cores c with ceil(runs / c) · run_steps / rate_per_core <= hours · 3600; None if c = runs is too slow."""
+    one_run = run_steps / rate_per_core
+    in_a_row = int(hours * 3600 // one_run)  # runs one core can finish in the time
+    if in_a_row < 1:
+        return None
+    return int(np.ceil(runs / in_a_row))
+
+
+# %% tags=["check"]
+assert cores_for(15, 6e6, 1000.0, 24) == 2, "a run lasts 1.67 h: one core needs 25 h, two need 13.3 h"
+assert cores_for(15, 6e6, 1000.0, 1.7) == 15, "one run per core: the grid lasts one run"
+assert cores_for(15, 6e6, 50.0, 24) is None, "a run alone lasts 33 h: no number of cores finishes in a day"
+assert cores_for(10, 3600.0, 1.0, 3) == 4, "3 runs fit in a row: 4 cores take 3 hours"
+for c in (cores_for(15, 6e6, 300.0, 24), cores_for(7, 1e6, 123.0, 10)):
+    assert c is None or c >= 1
+paper_cores = cores_for(15, RUN_STEPS, HALFCHEETAH_P1, 24)
+print(f"one run of {RUN_STEPS:,} updates at {HALFCHEETAH_P1:,.0f} agent-steps/s per core lasts "
+      f"{RUN_STEPS / HALFCHEETAH_P1 / 3600:,.0f} h; the paper's 15 runs within a day: "
+      + (f"{paper_cores} cores" if paper_cores else "impossible with one run per process, whatever the cores"))
+
+# %% [markdown] tags=["solution"]
+# :::{admonition} Solution
+# :class: dropdown
+# The grid is $15 \times 6000 \times 1000 = 9\cdot10^7$ updates, plus as many test steps of physics. A core
+# finishes $\lfloor 24\,\text{h} / t_{\rm run} \rfloor$ runs in a day, so the grid needs 15 over that many cores;
+# but if a single run of 6 million updates lasts more than a day at one core's rate, no number of cores
+# helps: the grid's length is at least one run's. A population of several runs per process (chapter 6)
+# raises the rate per core; more machines (chapter 11) raise the number of cores only up to one per run.
+# :::
+
+# %% [markdown]
 # ## Quiz
 #
 # Questions to answer without running code (the answers are in the instructor's edition).

@@ -1,5 +1,8 @@
-# The book in three parts. Chapters are py:percent scripts (.py); the pages without code are Markdown (.md).
+# The book in parts. Chapters are py:percent scripts (.py); the pages without code are Markdown (.md).
 # book/make_notebooks.py turns only the .py chapters into notebooks.
+# A part "The intrinsic-motivation landscape" (chapter 05b_landscape) goes right after Foundations.
+# The appendices are lettered in the sidebar (the `title` of each entry), so that it reads 1 ... 12, A ... H;
+# chapters 6 and 11 keep their numbers inside their pages, which the other chapters cite.
 format: jb-book
 root: preface
 parts:
@@ -23,11 +26,19 @@ parts:
       - file: 12_conclusions
   - caption: Appendices
     chapters:
-      - file: 06_population
-      - file: 11_scale
-      - file: appendix_settings
-      - file: notation
-      - file: references
-      - file: api
       - file: course_map
+        title: "A. Course map"
       - file: launch
+        title: "B. Running the chapters"
+      - file: notation
+        title: "C. Notation"
+      - file: appendix_settings
+        title: "D. Settings and deviations"
+      - file: 06_population
+        title: "E. Training many agents at once (chapter 6)"
+      - file: 11_scale
+        title: "F. Replicating at scale (chapter 11)"
+      - file: api
+        title: "G. API reference"
+      - file: references
+        title: "H. References"

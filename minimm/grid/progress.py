@@ -134,7 +134,7 @@ class ProgressBar:
     it after each poll of the workers, :meth:`close` it when they end."""
 
     def __init__(self, disk: GridOnDisk, desc: str) -> None:
-        from tqdm.auto import tqdm
+        from tqdm.std import tqdm  # plain text: a notebook widget would make the HTML load scripts from a CDN
 
         self.disk, self.start, self.steps_before = disk, time.perf_counter(), disk.agent_steps()
         self.bar = tqdm(

@@ -427,7 +427,7 @@ class Trainer:
         ep_return, ep_intrinsic, ep_length = self._ep_return, self._ep_intrinsic, self._ep_length
         bar = None
         if self.progress:
-            from tqdm.auto import tqdm
+            from tqdm.std import tqdm  # plain text: a notebook widget would make the HTML load scripts from a CDN
 
             bar = tqdm(
                 total=sum(c.episodes for c in self.configs),

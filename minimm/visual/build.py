@@ -70,7 +70,7 @@ def record_transitions(
     columns: dict[str, list[np.ndarray]] = {k: [] for k in ("states", "actions", "next_states", "rewards", "episode")}
     bar = None
     if progress:
-        from tqdm.auto import tqdm
+        from tqdm.std import tqdm  # plain text: a notebook widget would make the HTML load scripts from a CDN
 
         bar = tqdm(total=episodes, desc=f"recording {env} {agent}", unit="ep", dynamic_ncols=True)
     try:
