@@ -30,7 +30,7 @@
 # - work out what random exploration costs in Mountain Car and Lunar Lander, and why "do nothing" is a trap;
 # - step a whole population of Mountain Cars at once with `minimm.envs.BatchedMountainCar`.
 
-# %%
+# %% tags=["hide-input"]
 import os
 import time
 
@@ -207,7 +207,7 @@ assert right["truncated"] and np.isclose(right["reward"].sum(), -0.1 * 999)  # f
 # episodes are *truncated* at step 999. The discount shrinks bang-bang's goal reward a lot:
 # $100 \cdot 0.99^{\approx 105} \approx 35$ seen from the start.
 
-# %%
+# %% tags=["hide-input"]
 fig, axes = plt.subplots(1, 3, figsize=(13, 3.4))
 for name, ep in mc_runs.items():
     axes[0].plot(ep["obs"][:, 0], label=name)
@@ -496,7 +496,7 @@ plt.show()
 # Before any learning, here are the returns of uniform random actions next to doing nothing, over a few
 # seeded episodes per environment. The Half Cheetah episodes are cut to the step budget above.
 
-# %%
+# %% tags=["hide-input"]
 EPISODES = {"mountaincar": budget(full=20, fast=5), "lunarlander": budget(full=20, fast=5),
             "halfcheetah": budget(full=3, fast=2)}
 envs = {"mountaincar": make_env("mountaincar"), "lunarlander": lunar, "halfcheetah": cheetah}

@@ -37,7 +37,7 @@
 # - explain the three changes from Q-learning's target to DDPG's: a critic network, target networks with
 #   a replay buffer, and an actor that stands in for the maximum over a continuum of actions.
 
-# %%
+# %% tags=["hide-input"]
 import time
 
 import matplotlib.pyplot as plt

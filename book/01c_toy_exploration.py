@@ -42,7 +42,7 @@
 # - read what the gate does in a world with no DDPG in the way, and say what such a toy can and cannot
 #   tell about the paper's agents.
 
-# %%
+# %% tags=["hide-input"]
 import time
 
 import matplotlib.pyplot as plt

@@ -27,7 +27,7 @@
 # - show the white-noise problem on a toy state and say what ICM and RND do about it;
 # - train the paper's forward-model agent and watch its intrinsic reward die out.
 
-# %%
+# %% tags=["hide-input"]
 import math
 
 import matplotlib.pyplot as plt
@@ -252,7 +252,7 @@ print(f"{N_UPDATES} online updates; median error on the grid: "
 # out of the visited cloud, while the states the car never reached (the right half, near the flag at
 # position 0.45, and the fast corners) stay bright.
 
-# %%
+# %% tags=["hide-input"]
 vmin = np.log10(min(v.min() for v in snapshots.values()))
 vmax = np.log10(max(v.max() for v in snapshots.values()))
 fig, axes = plt.subplots(1, len(snapshots), figsize=(15, 3.4), sharey=True, constrained_layout=True)

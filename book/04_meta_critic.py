@@ -41,7 +41,7 @@
 #   against `minimm`;
 # - train a meta-critic agent and read its prediction error against the meta-critic's estimate.
 
-# %%
+# %% tags=["hide-input"]
 import math
 
 import matplotlib.pyplot as plt
@@ -110,7 +110,7 @@ print("fast mode:", "on (MINIMM_FAST=1): small budgets" if fast_mode() else "off
 # $\tanh$ of eq. 5 with $\sigma = 0.01$. Look at the white corner of the right panel: where both numbers are
 # below σ, their difference cannot exceed σ, and no ratio, however wild, is paid.
 
-# %%
+# %% tags=["hide-input"]
 rho = np.logspace(-3, 3, 401)
 bracket = rho + 1 / rho - 2
 e_axis = np.logspace(-5, 0, 201)
@@ -591,7 +591,7 @@ display(Markdown(
 # "exceeds" (left, the default) and with "within" (right, the equation as printed). Red is a reward, blue a
 # punishment, grey points get nothing. The dashed lines are $\tilde e = e \pm \sigma$.
 
-# %%
+# %% tags=["hide-input"]
 rules = {rule: torch.tanh(surprise_reward(E_t, Eh_t, sigma=0.01, threshold=rule)).numpy() for rule in ("exceeds", "within")}
 fig, axes = plt.subplots(1, 2, figsize=(13, 4.6), sharey=True, constrained_layout=True)
 line = np.logspace(-9, 0, 200)

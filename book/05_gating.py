@@ -34,7 +34,7 @@
 #   surprise drives a training agent;
 # - train the four agents of Table I in one population and read a short training run honestly.
 
-# %%
+# %% tags=["hide-input"]
 import time
 
 import matplotlib.pyplot as plt
@@ -234,7 +234,7 @@ print("r_i(gated) == max(r_i(forward_model), r_i(meta_critic)) on every fixed pa
 #
 # A negative estimate cannot be drawn on log axes; the next subsection maps it on linear ones.
 
-# %%
+# %% tags=["hide-input"]
 grid = np.logspace(-5, 0, 300)
 E, H = np.meshgrid(grid, grid, indexing="xy")  # E along x (error), H along y (estimate)
 e_t, h_t = torch.tensor(E), torch.tensor(H)
@@ -433,7 +433,7 @@ print(f"surprise passed the gate on {surprise_passes.double().mean():.1%} of all
 print(f"those steps carry {from_surprise:.1%} of the gated agents' total intrinsic reward")
 print(f"(the meta-critic's estimate was negative on {(e_hat_run < 0).double().mean():.1%} of the steps)")
 
-# %%
+# %% tags=["hide-input"]
 block_steps = (np.arange(n_blocks) + 1) * BLOCK
 per_block = lambda x: x[: n_blocks * BLOCK].reshape(n_blocks, BLOCK, P)  # noqa: E731
 fig, (ax0, ax1, ax2) = plt.subplots(1, 3, figsize=(15, 4))

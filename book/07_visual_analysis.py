@@ -37,7 +37,7 @@
 # - turn the paper's two observations into measurements (surprise on first visits; $\tilde e - e$ on
 #   visited and unvisited states) and say what our runs do and do not show.
 
-# %%
+# %% tags=["hide-input"]
 import math
 import tempfile
 from pathlib import Path
@@ -293,7 +293,7 @@ print(f"mean test return {np.mean(mc_records['test_return']):.1f}; first test ep
 # blue: left), what the critic expects, the forward model's error and the meta-critic's estimate of it on
 # one colour scale, and the gated reward the agent would get for each state.
 
-# %%
+# %% tags=["hide-input"]
 fig = frame_strip(mc, dpi=80)
 plt.show()
 
@@ -510,7 +510,7 @@ print(f"{len(ll_records['test_return'])} episodes, {len(ll_snaps)} snapshots, {l
 # First the map itself, coloured by what the states are: height above the pad and whether a leg touches the
 # ground. Groups on a t-SNE map are groups of similar states; the distance between two groups means little.
 
-# %%
+# %% tags=["hide-input"]
 fig, axes = plt.subplots(1, 2, figsize=(10, 4))
 st = ll.stateset.states
 sc = axes[0].scatter(ll.coords[:, 0], ll.coords[:, 1], c=st[:, 1], cmap="viridis", s=10)
@@ -524,7 +524,7 @@ for ax in axes:
 plt.tight_layout()
 plt.show()
 
-# %%
+# %% tags=["hide-input"]
 fig = frame_strip(ll, dpi=72)
 plt.show()
 
@@ -536,7 +536,7 @@ show(ll, fps=budget(full=6, fast=3), dpi=budget(full=56, fast=44))
 # coordinates). Unlike Mountain Car, Lunar Lander's episodes *lengthen* as the agent learns to hover
 # instead of crashing, which is the paper's condition for the meta-critic's underestimation.
 
-# %%
+# %% tags=["hide-input"]
 ll_step_r = per_step_intrinsic(ll_records)
 ll_first = first_visit_table(ll_snaps)
 ll_gap = gap_table(ll_snaps, ll_records)
@@ -604,7 +604,7 @@ plt.show()
 # short baseline run and a gated run with a snapshot every 5 episodes (its episodes are printed below); the
 # frames below are read from there when present (this section trains nothing).
 
-# %%
+# %% tags=["hide-input"]
 HC_DIR = committed("halfcheetah")
 if HC_DIR is None:
     print("no committed Half Cheetah snapshots")

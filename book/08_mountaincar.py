@@ -32,7 +32,7 @@
 # - say what ten runs per agent can and cannot show about a claim, with a test behind each verdict;
 # - take a Table II number apart into what the runs did: how many reached the goal, how early, how often.
 
-# %%
+# %% tags=["hide-input"]
 import json
 import tempfile
 from pathlib import Path
@@ -251,7 +251,7 @@ else:
 # episodes towards 0 whatever the agent does (exercise 2). The right panels show each run alone, smoothed
 # the same way: a mean curve can hide that runs split into groups.
 
-# %%
+# %% tags=["hide-input"]
 fig = plt.figure(figsize=(14, 5.2), layout="constrained")
 left, right = fig.subfigures(1, 2, width_ratios=[1.1, 1])
 plot_curves(runs, ax=left.subplots())
@@ -291,7 +291,7 @@ for kind in by_agent:
 # snapshot run made with the clamp of section 8.10 shows that ablation's agent, not the grid's. Early,
 # middle and late frames, then the whole run.
 
-# %%
+# %% tags=["hide-input"]
 ANIMATION = RESULTS / "animation"  # its README.md has the command that made it
 anim = show_committed_run(ANIMATION, ENV, "gated", 0, PAPER_EPISODES)
 
@@ -310,7 +310,7 @@ show_run_video(anim)
 # %%
 print(format_table(runs))
 
-# %%
+# %% tags=["hide-input"]
 stats = table(runs)  # also read by the cells below
 fig, ax = plt.subplots(figsize=(8, 4.2))
 plot_scores(runs, ax=ax)
@@ -522,7 +522,7 @@ for kind, members in by_agent.items():
 # being $2\cdot10^{-4}$ / $2\cdot10^{-4}$), so what differs below is the effect of both changes together.
 # It shows how much a guard against division by a non-positive estimate can change the signal.
 
-# %%
+# %% tags=["hide-input"]
 n_abl = min([r.episodes for r in runs if r.config.agent in ("meta_critic", "gated")] + [1000])
 early = min(n_abl, 100)
 fig, axes = plt.subplots(1, 2, figsize=(13, 4.2), layout="constrained")

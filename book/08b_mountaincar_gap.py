@@ -42,7 +42,7 @@
 #   that exploration endpoint with a Kaplan–Meier curve, a log-rank test and Fisher's exact test;
 # - say how many runs a claim needs before it can be decided.
 
-# %%
+# %% tags=["hide-input"]
 import numpy as np
 import matplotlib.pyplot as plt
 from IPython.display import Markdown, display
@@ -191,7 +191,7 @@ for k, members in grid.items():
                  + (f" | {np.mean(solved):.1f} |" if solved else " | – |"))
 display(Markdown("\n".join(lines)))
 
-# %%
+# %% tags=["hide-input"]
 fig, axes = plt.subplots(1, 4, figsize=(13, 3), sharey=True)
 examples = {}
 for k, members in grid.items():

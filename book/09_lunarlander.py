@@ -30,7 +30,7 @@
 # - read a Lunar Lander test return: what a crash, a landing and a hover until the time limit look like;
 # - say what five runs per agent can show about "the gated agent was the best", with a test behind it.
 
-# %%
+# %% tags=["hide-input"]
 import itertools
 import json
 import tempfile
@@ -286,7 +286,7 @@ elif HAVE:
 # a few hundred episodes the smoothing is still climbing out of its zero start (chapter 8, exercise 2) and
 # the curves say more about that start than about the agents.
 
-# %%
+# %% tags=["hide-input"]
 if HAVE:
     fig = plt.figure(figsize=(14, 5.2), layout="constrained")
     left, right = fig.subfigures(1, 2, width_ratios=[1.1, 1])
@@ -322,7 +322,7 @@ else:
 # the grid's preset: a snapshot run made with the clamp of section 9.9 shows that ablation's agent, not the
 # grid's. Early, middle and late frames, then the whole run.
 
-# %%
+# %% tags=["hide-input"]
 ANIMATION = RESULTS / "animation"  # its README.md has the command that made it
 anim = show_committed_run(ANIMATION, ENV, "gated", 0, PAPER_EPISODES)
 
@@ -337,7 +337,7 @@ show_run_video(anim)
 # of the five scores as the paper reports, the 95 % bootstrap interval of the mean (with five runs it covers
 # nearer 85 % than 95 %), and the paper's values.
 
-# %%
+# %% tags=["hide-input"]
 if HAVE:
     print(format_table(runs))
     fig, ax = plt.subplots(figsize=(8, 4.2))
@@ -372,7 +372,7 @@ else:
 # leaves out most of each landing run's episodes. It answers "who learns faster at first", not the paper's
 # question; for a finished grid the paper's table is the first.
 
-# %%
+# %% tags=["hide-input"]
 if HAVE:
     S = common_steps(runs)[ENV]
     setter = runs[per_run_steps.index(S)]  # S is one run's own step count (9.3's per-run sums)

@@ -26,7 +26,7 @@
 # - read a summary of three replications at once without mixing up environments, run counts and budgets;
 # - name what a stronger test of each conclusion would need.
 
-# %%
+# %% tags=["hide-input"]
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -109,7 +109,7 @@ for env in ENV_NAMES:
         rows.append(f"| {ENV_TITLES[env]} | {AGENT_LABELS[kind]} | {n_runs} | {eps} | {ours} | {ci} | {paper_text} |")
 display(Markdown("\n".join(rows)))
 
-# %%
+# %% tags=["hide-input"]
 fig, axes = plt.subplots(1, 3, figsize=(15, 4))
 for ax, env in zip(axes, ENV_NAMES):
     kinds = [k for k in AGENT_KINDS if PAPER_TABLE_II[env].get(k) is not None]
