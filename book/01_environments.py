@@ -207,7 +207,7 @@ assert right["truncated"] and np.isclose(right["reward"].sum(), -0.1 * 999)  # f
 # episodes are *truncated* at step 999. The discount shrinks bang-bang's goal reward a lot:
 # $100 \cdot 0.99^{\approx 105} \approx 35$ seen from the start.
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Three panels of one Mountain Car episode: the car's position and velocity against the step, and the phase plane of velocity against position."}}
 fig, axes = plt.subplots(1, 3, figsize=(13, 3.4))
 for name, ep in mc_runs.items():
     axes[0].plot(ep["obs"][:, 0], label=name)
@@ -247,7 +247,7 @@ plt.show()
 # under this policy, with no time limit, is therefore about $-\frac{0.1/3}{1-\gamma} \approx -3.3$. The
 # returns that a time-limited episode actually produces tell a different story near the end:
 
-# %%
+# %% mystnb={"image": {"alt": "A random policy on Mountain Car: the position stays in the valley over the episode, and the return-to-go R_t against the step."}}
 random_ep = run_episode(env, uniform_random(env, seed=0), seed=0)
 g = returns_to_go(random_ep["reward"])
 steps = np.arange(len(g))
@@ -311,7 +311,7 @@ display(Markdown("\n".join(rows)))
 # steps into an episode: Mountain Car under bang-bang, Lunar Lander under gymnasium's hand-written landing
 # controller (below), Half Cheetah under random actions.
 
-# %%
+# %% mystnb={"image": {"alt": "One rendered frame of each environment: Mountain Car, Lunar Lander and Half Cheetah."}}
 from gymnasium.envs.box2d.lunar_lander import heuristic  # noqa: E402  # gymnasium's hand-written lander
 
 
@@ -362,7 +362,7 @@ plt.show()
 # The functions below write that reward out. The assert checks, on every episode we run, that shaping,
 # engine cost and the final reward add up to the environment's own return.
 
-# %%
+# %% mystnb={"image": {"alt": "Lunar Lander trajectories in the x-y plane for several policies, the landing pad drawn as a black bar."}}
 def lunar_shaping(obs: np.ndarray) -> np.ndarray:
     """Lunar Lander's shaping potential of an observation (closer, slower, level, legs down: higher)."""
     return (-100 * np.hypot(obs[..., 0], obs[..., 1]) - 100 * np.hypot(obs[..., 2], obs[..., 3])
@@ -438,7 +438,7 @@ plt.show()
 # 1000 steps. Its steps are slow, around half a millisecond each on an idle core (the cell below measures
 # it), so this chapter keeps Half Cheetah's episodes few, and short in fast mode.
 
-# %%
+# %% mystnb={"image": {"alt": "Half Cheetah under a random policy: torso height and pitch, torso forward velocity, and the six joint positions against the step."}}
 HC_STEPS = budget(full=1000, fast=200)
 cheetah = make_env("halfcheetah", max_episode_steps=HC_STEPS)
 COMPONENTS = ["alive", "progress", "electricity", "joints at limit", "feet collision"]
@@ -496,7 +496,7 @@ plt.show()
 # Before any learning, here are the returns of uniform random actions next to doing nothing, over a few
 # seeded episodes per environment. The Half Cheetah episodes are cut to the step budget above.
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Returns of a random policy and of doing nothing, one dot per episode, in each of the three environments."}}
 EPISODES = {"mountaincar": budget(full=20, fast=5), "lunarlander": budget(full=20, fast=5),
             "halfcheetah": budget(full=3, fast=2)}
 envs = {"mountaincar": make_env("mountaincar"), "lunarlander": lunar, "halfcheetah": cheetah}
@@ -678,7 +678,7 @@ print(f"{P_SPEED} cars: gymnasium in a loop {looped:,.0f} steps/s, BatchedMounta
 # the actions are uniform in $[-w, w]$ for seven values of the half-width $w$, with many cars per value, all
 # in one population that runs 999 steps. The analytic cost is $999 \times 0.1\,w^2/3$.
 
-# %%
+# %% mystnb={"image": {"alt": "Mountain Car with actions uniform in [-w, w]: mean return against the exploration size w, with the cost line and bars for the share of cars that reach the flag."}}
 scales = np.array([0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0])
 per_scale = budget(full=200, fast=50)
 sigma = np.repeat(scales, per_scale)  # the exploration size of every car
@@ -950,7 +950,7 @@ def clock_share(limit: int) -> float:
     return float(np.mean(np.abs(expected_return_to_go(limit) - NO_LIMIT) > 0.1 * abs(NO_LIMIT)))
 
 
-# %% tags=["check"]
+# %% tags=["check"] mystnb={"image": {"alt": "Return-to-go of a random policy on Mountain Car against the step: one episode, the mean of many with a 200-step limit, the expectations for 200 and 999 steps, and the value without a limit."}}
 assert np.shape(expected_return_to_go(200)) == (200,), "one expected return per step of the episode"
 assert np.abs(g_short.mean(axis=0) - expected_return_to_go(200)).max() < 0.3, \
     "expected_return_to_go(200) should follow the mean return-to-go of the measured 200-step episodes"

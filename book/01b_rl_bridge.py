@@ -62,7 +62,7 @@ print("fast mode:", "on (MINIMM_FAST=1): fewer learning episodes" if fast_mode()
 # $\gamma < 1$ the best an agent can do is to reach G on the shortest path. The state is the cell, and
 # the dynamics are deterministic: action $a$ in cell $s$ always leads to the same cell.
 
-# %%
+# %% mystnb={"image": {"alt": "The four-rooms gridworld, with the start cell S and the goal cell G."}}
 world = toy.make_world("rooms")
 corridor = toy.make_world("corridor")
 GAMMA = 0.9
@@ -228,7 +228,7 @@ print(f"largest error after 1, 10, 60 sweeps: {gaps[0]:.1e}, {gaps[9]:.1e}, {gap
 # Q^*(s, a)$, is optimal. On the rooms the shortest path from S to G has 20 steps (the Manhattan distance:
 # 10 down and 10 right, through two doorways), so $V^*(S) = \gamma^{19}$.
 
-# %%
+# %% mystnb={"image": {"alt": "Two maps of the four rooms: the random policy's values V^pi on a log colour scale, and the optimal values V* with the greedy action as arrows."}}
 q_star = np.zeros((world.n_states, 5))
 for sweep in range(1, 10_000):
     q_next = R + GAMMA * (1.0 - DONE) * (P @ q_star.max(axis=1))
@@ -276,7 +276,7 @@ plt.show()
 # noise floor that shrinks with $\alpha$. We run it on the corridor for the random policy, each episode
 # from a random cell, and record the error against the exact $V^\pi$ after every episode.
 
-# %%
+# %% mystnb={"image": {"alt": "TD(0) on the corridor under a random policy: the root-mean-square error of the value estimates against the episode, for step sizes 0.2 and 0.02."}}
 TD_EPISODES = budget(full=2000, fast=1000)
 
 
@@ -346,7 +346,7 @@ plt.show()
 # what allows a replay buffer: transitions from any old behaviour are valid data for (QL). TD(0), which
 # learns the value of the policy that produced the data, is on-policy.
 
-# %%
+# %% mystnb={"image": {"alt": "Q-learning on the four rooms: the share of cells where the greedy policy is optimal against the episode."}}
 QL_EPISODES = budget(full=3000, fast=1000)
 
 

@@ -69,7 +69,7 @@ print("fast mode:", "on (MINIMM_FAST=1): shorter runs, still 50 seeds" if fast_m
 # observation no model can predict: the best any predictor can do is the screen's mean, and its squared
 # error stays at the screen's variance.
 
-# %%
+# %% mystnb={"image": {"alt": "The two toy worlds: the four rooms, and the four rooms with a noisy TV cell marked T."}}
 rooms, rooms_tv = toy.make_world("rooms"), toy.make_world("rooms_tv")
 N_FREE = int(rooms.free.sum())
 tv_row, tv_col = (int(x) for x in rooms_tv.coords(rooms_tv.tv))
@@ -199,7 +199,7 @@ print(f"{len(runs)} runs x {len(SEEDS)} seeds x {SETTINGS.steps} steps in {elaps
 # mean over the 50 seeds, with a 95 % percentile-bootstrap interval of that mean (`minimm.analysis.statistics.bootstrap_ci`,
 # {doc}`compare_agents`) at 20 points in time.
 
-# %%
+# %% mystnb={"image": {"alt": "State coverage against the step for six intrinsic rewards on the rooms, the mean of 50 seeds with bootstrap bands."}}
 COLOURS = dict(zip(toy.REWARDS, ["0.5", "C0", "C1", "C3", "C2", "C4"]))
 checkpoints = np.unique(np.geomspace(10, SETTINGS.steps, 20).astype(int)) - 1
 assert len(checkpoints) == 20
@@ -319,7 +319,7 @@ assert effect["error"]["ci"][1] < 0, "the TV holds back the error agent"
 # share of steps on which $\tanh r^{\rm imc}_t > \tanh e_t$, in windows of 100 steps, with and without
 # the TV, and how often the gated agent's path is the surprise agent's (same seed, same random numbers).
 
-# %%
+# %% mystnb={"image": {"alt": "The gated toy agent: the share of steps won by surprise against the step."}}
 def surprise_wins(run: toy.ExplorationRun) -> np.ndarray:
     """[seeds, steps]: whether predictive surprise passed the gate of eq. 7 at each step."""
     s_mc = toy.surprise_reward(run.error, run.estimate, run.settings.sigma)

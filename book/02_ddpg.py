@@ -649,7 +649,7 @@ print(f"predicted resting point under a constant push of 0.4: {x_rest:+.3f}")
 # curves keep rocking with the car's own period of about 73 steps: every car starts at rest, so their
 # swings stay in step, and no noise pumps them up.
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Left: Ornstein-Uhlenbeck noise with mean 0.4 against Gaussian noise over an episode. Right: the positions of Mountain Car cars driven by the noise alone."}}
 fig, (ax_noise, ax_car) = plt.subplots(1, 2, figsize=(12, 4))
 gauss_path = np.random.default_rng(5).normal(0, 0.2, EPISODE)
 ax_noise.plot(steps, gauss_path, color="0.6", lw=0.5, label="Gaussian N(0, 0.2²)")
@@ -814,7 +814,7 @@ print(f"\n{n_nothing} of {len(rows)} seeds settled on doing nothing; "
 # return of doing nothing. A seed that found the goal would jump to about $+90$ (dashed line). On the
 # right, the mean push $|\pi_\phi(s)|$ of each actor over the whole state grid drops to about $0.1$ or less.
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Baseline DDPG on Mountain Car: the test return of each seed against the training episode, and how hard the noise-free actor pushes, falling towards zero."}}
 fig, (ax_ret, ax_push) = plt.subplots(1, 2, figsize=(12, 4))
 for i, run in enumerate(runs):
     ep = np.arange(1, run.episodes + 1)

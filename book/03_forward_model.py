@@ -252,7 +252,7 @@ print(f"{N_UPDATES} online updates; median error on the grid: "
 # out of the visited cloud, while the states the car never reached (the right half, near the flag at
 # position 0.45, and the fast corners) stay bright.
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Maps of the forward model's error over Mountain Car's position and velocity after increasing numbers of updates, on a log colour scale."}}
 vmin = np.log10(min(v.min() for v in snapshots.values()))
 vmax = np.log10(max(v.max() for v in snapshots.values()))
 fig, axes = plt.subplots(1, len(snapshots), figsize=(15, 3.4), sharey=True, constrained_layout=True)
@@ -322,7 +322,7 @@ assert noisy_error[late].mean() > 5 * np.median(online_error[late])
 # it has not met before; the noisy model's error flattens at the floor $\sigma_\xi^2/n$ (dashed) and stays
 # there however long it trains. An agent paid by eq. 3 would be paid forever for watching the noise.
 
-# %%
+# %% mystnb={"image": {"alt": "The forward model's error, a moving average of 200 transitions, against the online update, on the plain state and with a noise dimension, and the noise floor as a dashed line."}}
 def moving_average(x, window=200):
     return np.convolve(x, np.ones(window) / window, mode="valid")
 
@@ -418,7 +418,7 @@ print(intrinsic.round(3))
 #
 # The paragraph under the figure puts this run's numbers on it.
 
-# %%
+# %% mystnb={"image": {"alt": "Forward-model agents: the intrinsic return of each seed against the training episode, and the model's error where the agent goes and everywhere."}}
 episodes = np.arange(1, EPISODES + 1)
 own_error = intrinsic / np.array([run.records["train_length"] for run in runs])
 fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(12, 3.6), constrained_layout=True)

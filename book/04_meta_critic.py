@@ -110,7 +110,7 @@ print("fast mode:", "on (MINIMM_FAST=1): small budgets" if fast_mode() else "off
 # $\tanh$ of eq. 5 with $\sigma = 0.01$. Look at the white corner of the right panel: where both numbers are
 # below σ, their difference cannot exceed σ, and no ratio, however wild, is paid.
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Predictive surprise: the bracket of eq. 5 and its tanh against the ratio e over the estimate, and two maps of the surprise over the error-estimate plane, with and without the threshold."}}
 rho = np.logspace(-3, 3, 401)
 bracket = rho + 1 / rho - 2
 e_axis = np.logspace(-5, 0, 201)
@@ -218,7 +218,7 @@ assert torch.isinf(naive[0]) and torch.isinf(naive[1]) and torch.isnan(naive[2])
 # agent still gets $\tanh(e)$, too small to see on this colour scale), and the solid line is $\tilde e = 0$.
 # Look at the lower half of each panel, below the solid line.
 
-# %%
+# %% mystnb={"image": {"alt": "Maps of the intrinsic reward over the error-estimate plane, negative estimates included, for the meta-critic and gated agents under each negative-estimate policy."}}
 from minimm.paper.formulas import NEGATIVE_ESTIMATE_POLICIES, gated_reward  # noqa: E402
 
 e_lin = np.linspace(0.0, 0.04, 241)
@@ -522,7 +522,7 @@ print(f"{STEPS} steps; ẽ ≤ 0 on {np.mean(Eh <= 0):.0%} of them; |e − ẽ| 
 # the error, and the first bursts. The full budget shows the error falling to $10^{-5}$–$10^{-4}$ while
 # the estimate keeps swinging, and the later bursts.
 
-# %%
+# %% mystnb={"image": {"alt": "The forward model's error and the meta-critic's estimate against the environment step, during one online run."}}
 steps = np.arange(STEPS)
 fig, (ax0, ax1) = plt.subplots(2, 1, figsize=(12, 6), sharex=True, constrained_layout=True)
 ax0.plot(steps, Eh, lw=0.5, color="tab:orange", label=r"estimate $\tilde e_t$ (meta-critic)")
@@ -591,7 +591,7 @@ display(Markdown(
 # "exceeds" (left, the default) and with "within" (right, the equation as printed). Red is a reward, blue a
 # punishment, grey points get nothing. The dashed lines are $\tilde e = e \pm \sigma$.
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "The reward of eq. 5 on the recorded transitions, error against estimate, under the thresholds 'within' and 'exceeds', grey where nothing is paid."}}
 rules = {rule: torch.tanh(surprise_reward(E_t, Eh_t, sigma=0.01, threshold=rule)).numpy() for rule in ("exceeds", "within")}
 fig, axes = plt.subplots(1, 2, figsize=(13, 4.6), sharey=True, constrained_layout=True)
 line = np.logspace(-9, 0, 200)

@@ -95,7 +95,7 @@ print("fast mode:", "on (MINIMM_FAST=1): small training budgets" if fast_mode() 
 # missing: the baseline has no motivation module, the forward-model agent passes $e_t$ alone, the
 # meta-critic agent the surprise alone.
 
-# %%
+# %% mystnb={"image": {"alt": "Diagram of the gated agent: DDPG's actor and critic in blue, the forward model and meta-critic in orange, dashed red arrows for what trains the two predictors."}}
 from matplotlib.patches import FancyArrowPatch, FancyBboxPatch  # noqa: E402
 
 
@@ -234,7 +234,7 @@ print("r_i(gated) == max(r_i(forward_model), r_i(meta_critic)) on every fixed pa
 #
 # A negative estimate cannot be drawn on log axes; the next subsection maps it on linear ones.
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Left: the gated reward over the plane of prediction error and surprise, the diagonal border where surprise equals the error. Right: where surprise wins, over the plane of error and estimate."}}
 grid = np.logspace(-5, 0, 300)
 E, H = np.meshgrid(grid, grid, indexing="xy")  # E along x (error), H along y (estimate)
 e_t, h_t = torch.tensor(E), torch.tensor(H)
@@ -311,7 +311,7 @@ print("spot checks agree with the figure")
 # which signal passes (as in the right panel above, with a fourth colour where surprise is a punishment
 # and loses), and the contours are the gated reward $r^{\rm i}$.
 
-# %%
+# %% mystnb={"image": {"alt": "Maps over the error-estimate plane of which signal the gate passes, one per negative-estimate policy."}}
 from minimm.paper.formulas import NEGATIVE_ESTIMATE_POLICIES  # noqa: E402
 
 e_lin, eh_lin = np.meshgrid(np.linspace(0.0, 0.04, 241), np.linspace(-0.02, 0.02, 241), indexing="xy")
@@ -433,7 +433,7 @@ print(f"surprise passed the gate on {surprise_passes.double().mean():.1%} of all
 print(f"those steps carry {from_surprise:.1%} of the gated agents' total intrinsic reward")
 print(f"(the meta-critic's estimate was negative on {(e_hat_run < 0).double().mean():.1%} of the steps)")
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "A gated agent in training: the share of steps on which surprise passes and wins the gate, the modules' per-step values, and the part of the valley explored, against the training step."}}
 block_steps = (np.arange(n_blocks) + 1) * BLOCK
 per_block = lambda x: x[: n_blocks * BLOCK].reshape(n_blocks, BLOCK, P)  # noqa: E731
 fig, (ax0, ax1, ax2) = plt.subplots(1, 3, figsize=(15, 4))
@@ -523,7 +523,7 @@ print(f"{len(runs)} runs × {EPISODES} episodes in {time.perf_counter() - start:
 # start and would show nothing but the start, so below 200 episodes we draw the raw test returns: the
 # mean over seeds as a thick line, each seed as a thin one.
 
-# %%
+# %% mystnb={"image": {"alt": "The four agents of Table I: raw learning curves and the summed intrinsic reward per training episode (symlog), mean over seeds."}}
 def curve(values: np.ndarray) -> np.ndarray:
     return smooth(values) if len(values) >= 200 else np.asarray(values)
 

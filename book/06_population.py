@@ -301,7 +301,7 @@ pop32, precision = np.array(drift["float32: population vs alone"]), np.array(dri
 assert pop32.max() <= 2 * precision.max(), \
     f"float32 stacking drifts by {pop32.max():.1e}, more than float32 vs float64 ({precision.max():.1e})"
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "The largest parameter difference against the number of updates, log scale: population against lone agents in float64 and in float32, and float32 against float64 for lone agents."}}
 FLOOR = 1e-18  # a difference of exactly 0 is drawn here (before the first update nothing can differ)
 fig, ax = plt.subplots(figsize=(7, 4))
 for (label, values), style in zip(drift.items(), ["o-", "s-", "^--"]):
@@ -406,7 +406,7 @@ for compiled in COMPILE_MODES:
         rates[compiled][p] = agent_steps_per_second(p, compiled, SECONDS)
         print(f"compile={compiled!s:5s} P={p:2d}: {rates[compiled][p]:7.0f} agent-steps/s")
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Throughput in agent-steps per second, and the milliseconds per population step, against the population size P."}}
 fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(11, 4))
 for compiled, by_p in rates.items():
     ps = np.array(list(by_p))

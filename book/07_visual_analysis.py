@@ -130,7 +130,7 @@ print("grid steps equal gymnasium's:", next_states[[0, 57, 210, 399]].tolist())
 # Lander, run a seeded `MiniBatchKMeans`, and pick the nearest recorded state of each centre. The picture is
 # easiest to see in two dimensions, so here is the rule applied to a short recorded Mountain Car run.
 
-# %%
+# %% mystnb={"image": {"alt": "The recorded states of a Mountain Car baseline run over position and velocity, the k-means centres, and the kept state set: the recorded state nearest each centre."}}
 recorded = record_transitions("mountaincar", episodes=budget(full=3, fast=1), seed=0, compile=False,
                               max_episode_steps=budget(full=None, fast=300))
 demo_set = cluster_transitions("mountaincar", recorded, clusters=25, seed=0)
@@ -293,7 +293,7 @@ print(f"mean test return {np.mean(mc_records['test_return']):.1f}; first test ep
 # blue: left), what the critic expects, the forward model's error and the meta-critic's estimate of it on
 # one colour scale, and the gated reward the agent would get for each state.
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Three snapshot frames of the gated Mountain Car run, early, middle and late, each a row of maps over the state grid: actor, critic, forward-model error, meta-critic estimate and intrinsic reward."}}
 fig = frame_strip(mc, dpi=80)
 plt.show()
 
@@ -315,7 +315,7 @@ show(mc, fps=budget(full=8, fast=3), dpi=budget(full=64, fast=48))
 # surprise rewards first visits, the reward the agent's modules assign to those states just before it gets
 # there should be higher than on states it has visited before.
 
-# %%
+# %% mystnb={"image": {"alt": "The gated agent's intrinsic reward on the state set against the episode, and the reward just before a first visit against the reward of states visited before."}}
 def first_visit_table(snaps):
     """Per window j: mean intrinsic reward at snapshot j-1 on states first visited in window j, and on
     states visited before; also the count of first visits."""
@@ -405,7 +405,7 @@ if MC_DIR is not None:  # the numbers the text below gives for the committed run
 # agent has visited so far and those it has never visited, and set the gap beside the training episodes'
 # length.
 
-# %%
+# %% mystnb={"image": {"alt": "Mountain Car: the meta-critic's mean miss, estimate minus error, against the episode, beside the steps per training episode."}}
 def gap_table(snaps, records):
     """Per snapshot: mean ẽ - e on visited-so-far and never-visited states, and the mean training length of
     the episodes since the previous snapshot."""
@@ -510,7 +510,7 @@ print(f"{len(ll_records['test_return'])} episodes, {len(ll_snaps)} snapshots, {l
 # First the map itself, coloured by what the states are: height above the pad and whether a leg touches the
 # ground. Groups on a t-SNE map are groups of similar states; the distance between two groups means little.
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "The Lunar Lander state set on its t-SNE map, coloured by height and by the legs touching the ground."}}
 fig, axes = plt.subplots(1, 2, figsize=(10, 4))
 st = ll.stateset.states
 sc = axes[0].scatter(ll.coords[:, 0], ll.coords[:, 1], c=st[:, 1], cmap="viridis", s=10)
@@ -524,7 +524,7 @@ for ax in axes:
 plt.tight_layout()
 plt.show()
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Three snapshot frames of the gated Lunar Lander run on the t-SNE map, each a row of panels: actions, critic, error, estimate and intrinsic reward."}}
 fig = frame_strip(ll, dpi=72)
 plt.show()
 
@@ -536,7 +536,7 @@ show(ll, fps=budget(full=6, fast=3), dpi=budget(full=56, fast=44))
 # coordinates). Unlike Mountain Car, Lunar Lander's episodes *lengthen* as the agent learns to hover
 # instead of crashing, which is the paper's condition for the meta-critic's underestimation.
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Lunar Lander: the gated reward per training step against the episode, and the meta-critic's miss beside the episode length."}}
 ll_step_r = per_step_intrinsic(ll_records)
 ll_first = first_visit_table(ll_snaps)
 ll_gap = gap_table(ll_snaps, ll_records)
@@ -604,7 +604,7 @@ plt.show()
 # short baseline run and a gated run with a snapshot every 5 episodes (its episodes are printed below); the
 # frames below are read from there when present (this section trains nothing).
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Three snapshot frames of the gated Half Cheetah run on the t-SNE map: the six action dimensions, critic, error, estimate and intrinsic reward."}}
 HC_DIR = committed("halfcheetah")
 if HC_DIR is None:
     print("no committed Half Cheetah snapshots")

@@ -251,7 +251,7 @@ else:
 # episodes towards 0 whatever the agent does (exercise 2). The right panels show each run alone, smoothed
 # the same way: a mean curve can hide that runs split into groups.
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Mountain Car learning curves, Fig. 3a: the smoothed test return of each agent's mean against the episode, and each run alone in four small panels."}}
 fig = plt.figure(figsize=(14, 5.2), layout="constrained")
 left, right = fig.subfigures(1, 2, width_ratios=[1.1, 1])
 plot_curves(runs, ax=left.subplots())
@@ -291,7 +291,7 @@ for kind in by_agent:
 # snapshot run made with the clamp of section 8.10 shows that ablation's agent, not the grid's. Early,
 # middle and late frames, then the whole run.
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Snapshot frames of the committed gated Mountain Car run: maps of actor, critic, error, estimate and intrinsic reward over the state grid, early, middle and late."}}
 ANIMATION = RESULTS / "animation"  # its README.md has the command that made it
 anim = show_committed_run(ANIMATION, ENV, "gated", 0, PAPER_EPISODES)
 
@@ -310,7 +310,7 @@ show_run_video(anim)
 # %%
 print(format_table(runs))
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Table II for Mountain Car as a plot: each run's score, each agent's mean with its 95 % bootstrap interval, and the paper's mean and standard deviation."}}
 stats = table(runs)  # also read by the cells below
 fig, ax = plt.subplots(figsize=(8, 4.2))
 plot_scores(runs, ax=ax)
@@ -397,7 +397,7 @@ for claim in found:
 # action of 0.1 or more). The figure shows, for every run, the share of its first $N$ test episodes of each
 # kind.
 
-# %%
+# %% mystnb={"image": {"alt": "Every Mountain Car run's test episodes by outcome, one stacked bar per run, seeds in order, grouped by agent."}}
 LIMIT = make_population_env(ENV, [0]).max_episode_steps  # 999: an episode shorter than this reached the goal
 
 
@@ -522,7 +522,7 @@ for kind, members in by_agent.items():
 # being $2\cdot10^{-4}$ / $2\cdot10^{-4}$), so what differs below is the effect of both changes together.
 # It shows how much a guard against division by a non-positive estimate can change the signal.
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "The clamp ablation on Mountain Car: learning curves and scores of the authors' formula beside the clamp."}}
 n_abl = min([r.episodes for r in runs if r.config.agent in ("meta_critic", "gated")] + [1000])
 early = min(n_abl, 100)
 fig, axes = plt.subplots(1, 2, figsize=(13, 4.2), layout="constrained")

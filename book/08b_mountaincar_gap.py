@@ -191,7 +191,7 @@ for k, members in grid.items():
                  + (f" | {np.mean(solved):.1f} |" if solved else " | – |"))
 display(Markdown("\n".join(lines)))
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Four example Mountain Car runs, one of each kind of run life, their test return against the episode."}}
 fig, axes = plt.subplots(1, 4, figsize=(13, 3), sharey=True)
 examples = {}
 for k, members in grid.items():
@@ -219,7 +219,7 @@ plt.show()
 # against the baseline. This endpoint was chosen after chapter 8 printed the counts on the first ten seeds;
 # on those seeds it is exploratory. Seeds 10–29 are a fresh test of it.
 
-# %%
+# %% mystnb={"image": {"alt": "Kaplan-Meier curves: the share of runs without a first success in a test episode against the episode, one curve per agent."}}
 fig, ax = plt.subplots(figsize=(7, 3.8))
 for k, members in grid.items():
     episodes, share = first_success_curve(members)

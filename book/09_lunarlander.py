@@ -286,7 +286,7 @@ elif HAVE:
 # a few hundred episodes the smoothing is still climbing out of its zero start (chapter 8, exercise 2) and
 # the curves say more about that start than about the agents.
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Lunar Lander learning curves, Fig. 3b: the smoothed test return of each agent's mean against the episode, with the solved line at 200, and each run alone in four small panels."}}
 if HAVE:
     fig = plt.figure(figsize=(14, 5.2), layout="constrained")
     left, right = fig.subfigures(1, 2, width_ratios=[1.1, 1])
@@ -322,7 +322,7 @@ else:
 # the grid's preset: a snapshot run made with the clamp of section 9.9 shows that ablation's agent, not the
 # grid's. Early, middle and late frames, then the whole run.
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Snapshot frames of the committed gated Lunar Lander run on the t-SNE map of its state set, early, middle and late."}}
 ANIMATION = RESULTS / "animation"  # its README.md has the command that made it
 anim = show_committed_run(ANIMATION, ENV, "gated", 0, PAPER_EPISODES)
 
@@ -337,7 +337,7 @@ show_run_video(anim)
 # of the five scores as the paper reports, the 95 % bootstrap interval of the mean (with five runs it covers
 # nearer 85 % than 95 %), and the paper's values.
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Table II for Lunar Lander as a plot, equal episodes: each run's score, each agent's mean with its 95 % bootstrap interval, and the paper's mean and standard deviation."}}
 if HAVE:
     print(format_table(runs))
     fig, ax = plt.subplots(figsize=(8, 4.2))
@@ -372,7 +372,7 @@ else:
 # leaves out most of each landing run's episodes. It answers "who learns faster at first", not the paper's
 # question; for a finished grid the paper's table is the first.
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "The same scores at equal training steps instead of equal episodes."}}
 if HAVE:
     S = common_steps(runs)[ENV]
     setter = runs[per_run_steps.index(S)]  # S is one run's own step count (9.3's per-run sums)
@@ -438,7 +438,7 @@ for claim in found_steps:
 # over the last tenth of them: where each run *ended up*, which is what the paper's "stable" and
 # "sub-optimal policy" are about.
 
-# %%
+# %% mystnb={"image": {"alt": "Lunar Lander test episodes by kind (solved, landed, crashed, hovering), stacked shares per agent, over all episodes and over the last tenth."}}
 KIND_COLORS = {"solved": "tab:green", "ended, positive": "yellowgreen", "ended, negative": "tab:red",
                "time limit": "0.7"}
 
@@ -561,7 +561,7 @@ else:
 # changes together. A *crash loop* here is a run whose test episodes over its last 400 episodes last fewer
 # than 100 steps on average and return less than 0: it crashes at once, every episode.
 
-# %%
+# %% mystnb={"image": {"alt": "The clamp ablation on Lunar Lander: learning curves and scores of the authors' formula and rates beside the clamp."}}
 fig, axes = plt.subplots(1, 2, figsize=(13, 4.2), layout="constrained")
 plot_ablation(runs, clamp_runs, axes, label="authors' formula and rates", ablation_label="clamp (ablation)")
 plt.show()

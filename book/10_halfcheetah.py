@@ -222,7 +222,7 @@ else:
 # signals prevented them from finding a closer-to-optimal policy." At a reduced budget we see only the
 # first part of that picture; the printout gives the mean curves at a few episodes.
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Half Cheetah learning curves, Fig. 3c: the smoothed test return of each agent's mean against the episode, and each run alone."}}
 if HAVE:
     fig = plt.figure(figsize=(14, 4.6), layout="constrained")
     left, right = fig.subfigures(1, 2, width_ratios=[1.1, 1])
@@ -252,7 +252,7 @@ else:
 # authors' eq. 5 on negative estimates; its budget, printed below, is a small part of the paper's 6,000
 # episodes, so these frames show the first phase of learning.
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Snapshot frames of the committed gated Half Cheetah run on the t-SNE map of its state set, early, middle and late."}}
 ANIMATION = RESULTS / "animation"  # its README.md has the command that made it
 anim = show_committed_run(ANIMATION, ENV, "gated", 0, PAPER_EPISODES)
 
@@ -268,7 +268,7 @@ show_run_video(anim)
 # implementation of Half Cheetah and from 6,000 episodes: compare the *ordering* of the agents, not the
 # numbers.
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Half Cheetah scores: each run's mean test return with each agent's mean and 95 % interval, beside the paper's means and standard deviations."}}
 if HAVE:
     print(format_table(runs))
     stats = table(runs)
@@ -338,7 +338,7 @@ for claim in found:
 # instability divided by the run's mean second-half return (a relative swing; meaningful only where those
 # means are clearly positive, which the printout checks).
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Half Cheetah stability: each run's instability against its level in the second half, and box plots of each run's test returns there."}}
 if HAVE and N >= 4:
     half = N // 2
     fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(14, 4.2), gridspec_kw={"width_ratios": [1, 2]})

@@ -281,7 +281,7 @@ more_seeds = {c: c // 3 for c in CORES[1:]}  # seeds per agent that c cores trai
 print("in the same wall time, one run per core:", ", ".join(f"{c} cores train {3 * s} runs ({s} seeds per agent)"
                                                           for c, s in more_seeds.items()))
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Projected wall time in hours of the paper's Half Cheetah grid against the cores of a cluster, flat from 15 cores on."}}
 fig, ax = plt.subplots(figsize=(7, 3.8))
 cores = np.array(CORES)
 hours = np.array([projected_hours(c) for c in CORES])

@@ -109,7 +109,7 @@ for env in ENV_NAMES:
         rows.append(f"| {ENV_TITLES[env]} | {AGENT_LABELS[kind]} | {n_runs} | {eps} | {ours} | {ci} | {paper_text} |")
 display(Markdown("\n".join(rows)))
 
-# %% tags=["hide-input"]
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Our scores beside the paper's for Mountain Car, Lunar Lander and Half Cheetah: each agent's mean with its 95 % interval, and the paper's mean and standard deviation."}}
 fig, axes = plt.subplots(1, 3, figsize=(15, 4))
 for ax, env in zip(axes, ENV_NAMES):
     kinds = [k for k in AGENT_KINDS if PAPER_TABLE_II[env].get(k) is not None]

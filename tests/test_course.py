@@ -42,13 +42,31 @@ def part(caption: str) -> list[str]:
 
 # --- structure -------------------------------------------------------------------------------------------
 
-def test_toc_is_in_three_parts():
-    assert [p["caption"] for p in toc()["parts"]] == ["Foundations", "The paper's results", "Appendices"]
+LANDSCAPE = "The intrinsic-motivation landscape"
+
+
+def test_toc_is_in_parts():
+    # the landscape part (chapter 05b_landscape) is optional here, but if it is there it follows Foundations
+    captions = [p["caption"] for p in toc()["parts"]]
+    assert captions in (["Foundations", "The paper's results", "Appendices"],
+                        ["Foundations", LANDSCAPE, "The paper's results", "Appendices"]), captions
     assert "chapters" not in toc(), "with parts, every chapter belongs to a part"
     assert part("Foundations") == ["01_environments", "01b_rl_bridge", "01c_toy_exploration", "02_ddpg",
                                    "03_forward_model", "04_meta_critic", "05_gating"]
     assert part("The paper's results") == ["07_visual_analysis", "compare_agents", "08_mountaincar", "08b_mountaincar_gap",
                                            "09_lunarlander", "10_halfcheetah", "12_conclusions"]
+    if LANDSCAPE in captions:
+        assert "05b_landscape" in part(LANDSCAPE)
+
+
+def test_appendices_are_lettered_in_order():
+    entries = next(p for p in toc()["parts"] if p["caption"] == "Appendices")["chapters"]
+    letters = [entry.get("title", "")[:3] for entry in entries]
+    assert letters == [f"{chr(ord('A') + k)}. " for k in range(len(entries))], \
+        f"the sidebar titles of the appendices must read A., B., C., ... in order: {letters}"
+    titled = {entry["file"]: entry["title"] for entry in entries}
+    assert "(chapter 6)" in titled["06_population"] and "(chapter 11)" in titled["11_scale"], \
+        "chapters 6 and 11 keep their numbers, which the other chapters cite"
 
 
 def test_appendices_hold_the_course_pages():
@@ -356,6 +374,16 @@ def test_built_html_loads_no_remote_script(built):
     assert not remote, f"pages that load from the network: {remote}"
 
 
+def test_built_pages_load_the_layout_css_and_letter_the_appendices(built):
+    html, _ = built
+    page = (html / "08_mountaincar.html").read_text()
+    assert re.search(r"""<link[^>]+href=["']_static/minimm\.css""", page), "the page does not load book/_static/minimm.css"
+    assert "white-space: pre-wrap" in (html / "_static" / "minimm.css").read_text()
+    sidebar = [re.sub(r"<[^>]+>", "", m).strip() for m in re.findall(r'<a class="reference internal"[^>]*>(.*?)</a>', page)]
+    lettered = [t for t in sidebar if re.match(r"[A-H]\. ", t)]
+    assert [t[0] for t in lettered[:8]] == list("ABCDEFGH"), f"the sidebar does not letter the appendices in order: {lettered}"
+
+
 def test_equations_render_with_the_bundled_mathjax(built):
     html, _ = built
     assert (html / "_static" / "mathjax" / "tex-chtml.js").is_file(), "MathJax was not copied into the build"
@@ -384,10 +412,92 @@ def test_the_book_builds_without_warnings(built):
 
 def test_course_map_plans_every_chapter_and_times_its_demo():
     text = (BOOK / "course_map.md").read_text()
-    sessions = re.findall(r"^\| (\d+) \|", text, re.M)
-    assert 10 <= len(sessions) <= 12 and sessions == [str(i + 1) for i in range(len(sessions))], sessions
+    sessions = re.findall(r"^\| (\d+) \| (.+)$", text, re.M)
+    assert len(sessions) == 12 and [n for n, _ in sessions] == [str(i + 1) for i in range(12)], sessions
     for source in chapters():
         if source.stem != "preface":
             assert f"{{doc}}`{source.stem}`" in text, f"course_map.md does not mention {source.stem}"
-    timed = re.findall(r"^\| \{doc\}`(\w+)` \| ([^|]+) \| ([^|]+) \|$", text, re.M)
-    assert {stem for stem, _, _ in timed} == {p.stem for p in chapters()} - {"preface"}, "a chapter has no demo time"
+    timed = re.findall(r"^\| \{doc\}`(\w+)` \| ([^|]+) \| ([^|]+) \| ([^|]*) \|$", text, re.M)
+    assert {row[0] for row in timed} == {p.stem for p in chapters()} - {"preface"}, "a chapter has no demo time"
+    for stem, fast, *_ in timed:
+        assert re.fullmatch(r"\s*\d+ s\s*", fast), f"{stem}: the fast-mode time must be a measured wall time in s, got {fast!r}"
+    assert "wall time" in text and "shared" in text, "the times must say they are wall times on a shared machine"
+    # chapter 1 over two meetings, the statistics alone in one, the appendices outside the meetings
+    def meetings(stem: str) -> list[str]:
+        return [n for n, row in sessions if f"{{doc}}`{stem}`" in row.split("|")[0]]
+    assert len(meetings("01_environments")) == 2, "chapter 1 takes two meetings"
+    [stats] = meetings("compare_agents")
+    assert re.findall(r"\{doc\}`(\w+)`", sessions[int(stats) - 1][1].split("|")[0]) == ["compare_agents"], \
+        "the statistics have a meeting of their own"
+    for appendix in ("06_population", "11_scale"):
+        assert not meetings(appendix), f"{appendix} is an appendix, outside the RL track's meetings"
+    budgets = [row.rstrip(" |").rsplit("|", 1)[-1] for _, row in sessions]
+    assert all(b.strip() for b in budgets), "every meeting states its full-mode budget"
+
+
+def test_projects_have_a_rubric_and_reference_outcomes():
+    text = (BOOK / "course_map.md").read_text()
+    rubric = text[text.index("### Rubric"):text.index("### Reference outcomes")]
+    points = [int(p) for p in re.findall(r"^\| (\d+) \|", rubric, re.M)]
+    assert sum(points) == 10 and len(points) >= 4, points
+    outcomes = text[text.index("### Reference outcomes"):]
+    projects = []
+    for source in chapters():
+        found = make_student.survey(jupytext.read(source, fmt="py:percent"), source.name)
+        projects += [(source.stem, ex) for ex in found.exercises if ex.project]
+    assert projects, "the book has no project"
+    for stem, ex in projects:
+        assert ex.points == 10, f"{stem} exercise {ex.number}: a project is worth the rubric's 10 points"
+        chapter = stem.split("_")[0].lstrip("0")
+        assert re.search(rf"\*\*{chapter}, exercise {ex.number} ", outcomes), \
+            f"no reference outcome for chapter {chapter}'s exercise {ex.number} ({ex.title})"
+
+
+# --- presentation ------------------------------------------------------------------------------------------
+
+FIGURE = re.compile(r"plt\.show\(\)|frame_strip\(|show_committed_run\(")
+
+
+def test_every_figure_has_alt_text():
+    """Every cell that draws a figure names it for a screen reader (myst-nb's cell metadata
+    ``mystnb.image.alt``), instead of the hash file name the HTML would otherwise carry."""
+    missing = []
+    for source in chapters():
+        for index, cell in enumerate(jupytext.read(source, fmt="py:percent").cells):
+            if cell.cell_type == "code" and FIGURE.search(cell.source):
+                alt = cell.metadata.get("mystnb", {}).get("image", {}).get("alt", "")
+                if len(alt.split()) < 6 or re.search(r"[0-9a-f]{16}|\.png", alt):
+                    missing.append(f"{source.name} cell {index}: {alt!r}")
+    assert not missing, "figures without real alt text:\n" + "\n".join(missing)
+
+
+def test_setup_cells_hide_their_input():
+    for source in chapters():
+        if source.stem == "preface":
+            continue
+        first = next(c for c in jupytext.read(source, fmt="py:percent").cells if c.cell_type == "code")
+        assert {"hide-input", "remove-input"} & set(make_student.tags(first)), \
+            f"{source.name}: the setup cell shows its code above the chapter's first findings"
+
+
+WIDGET_MIME = "application/vnd.jupyter.widget-view+json"
+WIDGET_IMPORT = re.compile(r"\b(tqdm\.auto|tqdm\.notebook|tqdm\.autonotebook|ipywidgets)\b")
+
+
+def test_no_notebook_widget_that_loads_remote_scripts():
+    """An ipywidgets output (tqdm's notebook bar) makes the HTML page load require.js and the widget
+    embedder from a CDN. The executed build is too slow for a test, so this checks what can be checked
+    without it: no module of minimm and no chapter imports a widget (progress bars are ``tqdm.std``, plain
+    text on stderr); and, only where ``make book`` has left them, that no executed notebook in
+    ``book/_build/jupyter_execute`` holds a widget output and no page of ``book/_build/html`` loads a
+    remote script. Without a build, those last two checks do not run."""
+    sources = list((ROOT / "minimm").rglob("*.py")) + chapters()
+    importing = [str(p.relative_to(ROOT)) for p in sources if WIDGET_IMPORT.search(p.read_text())]
+    assert not importing, f"these import a notebook widget: {importing}"
+    executed = BOOK / "_build" / "jupyter_execute"
+    with_widgets = [p.name for p in executed.rglob("*.ipynb") if WIDGET_MIME in p.read_text()] if executed.is_dir() else []
+    assert not with_widgets, f"executed notebooks with widget outputs: {with_widgets}"
+    html = BOOK / "_build" / "html"
+    remote = [p.name for p in html.rglob("*.html") if re.search(r"<script[^>]+src=[\"']?(https?:)?//", p.read_text())] \
+        if html.is_dir() else []
+    assert not remote, f"pages of book/_build/html that load a remote script: {remote}"

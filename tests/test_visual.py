@@ -21,6 +21,7 @@ from minimm.run.trainer import Trainer, train
 from minimm.visual.animation import (
     describe_run,
     embed_video,
+    frame_limits,
     frame_strip,
     load_animation_data,
     panels,
@@ -462,3 +463,35 @@ def test_show_committed_run_names_the_settings_that_differ_from_the_preset(tmp_p
     printed = capsys.readouterr().out
     assert len(data.snapshots) == 1 and "2 episodes (the paper's budget: 1000)" in printed
     assert "negative_estimate 'clamp' (the preset: 'signed')" in printed and "max_episode_steps 80" in printed
+
+
+def test_frame_strip_wraps_its_panels_and_fits_each_frame(tiny_run):
+    import matplotlib.pyplot as plt
+
+    out, _ = tiny_run
+    data = load_animation_data(out, "gated", 0)
+    ps = panels(data)
+    assert len(ps) == 5  # Mountain Car: actor, critic, error, estimate, intrinsic
+    last = len(data.snapshots) - 1
+    fig = frame_strip(data, [0, last], max_columns=2)
+    scatters = [ax for ax in fig.axes if ax.collections and ax.get_label() != "<colorbar>"]
+    assert len(scatters) == 2 * 5, "one scatter per panel and frame"
+    assert sum(not ax.axison for ax in fig.axes) == 2, "each frame's third row has one empty place, switched off"
+    grid = fig.axes[0].get_gridspec()
+    assert (grid.nrows, grid.ncols) == (2 * 3, 2), "five panels in rows of two: three rows per frame"
+    plt.close(fig)
+    for j in (0, last):
+        limits = frame_limits(data, j)
+        titles = [p.title for p in ps]
+        q, e, e_hat = (titles.index(t) for t in ("critic Q(s, π(s))", "forward-model error e", "meta-critic estimate ẽ"))
+        assert limits[q] == pytest.approx(robust_limits(ps[q].values[j])), "the critic's colours fit its frame"
+        joint = robust_limits(np.concatenate([ps[e].values[j], ps[e_hat].values[j]]))
+        assert limits[e] == limits[e_hat] == pytest.approx(joint), "error and estimate share their frame's scale"
+        assert limits[0] == ps[0].limits, "the actor keeps the run's range"
+    run_wide = frame_strip(data, [0, last], scale="run")
+    assert len([ax for ax in run_wide.axes if ax.collections and ax.get_label() != "<colorbar>"]) == 2 * 5
+    plt.close(run_wide)
+    with pytest.raises(ValueError, match="scale must be 'frame' or 'run'"):
+        frame_strip(data, scale="log")
+    with pytest.raises(ValueError, match="max_columns must be at least 1"):
+        frame_strip(data, max_columns=0)

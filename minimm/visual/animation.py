@@ -217,50 +217,90 @@ def default_frames(data: AnimationData, count: int = 3) -> list[int]:
     return sorted({int(round(x)) for x in np.linspace(0, m - 1, min(count, m))})
 
 
-def frame_strip(data: AnimationData, frames: Sequence[int] | None = None, dpi: float = 80) -> Any:
+def frame_limits(data: AnimationData, j: int) -> list[tuple[float, float]]:
+    """Each panel's colour limits fitted to frame ``j`` alone (the forward model's error and the
+    meta-critic's estimate still share theirs): late frames, whose values are orders of magnitude smaller
+    than the run's early ones, keep their contrast. Actions keep the fixed [-1, 1]-like range of the run."""
+    ps = panels(data)
+    names = [p.title for p in ps]
+    pair = [k for k, title in enumerate(names) if title in (_LABELS["error"], _LABELS["estimate"])]
+    joint = robust_limits(np.concatenate([ps[k].values[j] for k in pair])) if pair else None
+    out = []
+    for k, p in enumerate(ps):
+        if k in pair and joint is not None:
+            out.append(joint)
+        elif p.title.startswith(_LABELS["action"]):
+            out.append(p.limits)
+        else:
+            out.append(robust_limits(p.values[j]))
+    return out
+
+
+def frame_strip(
+    data: AnimationData,
+    frames: Sequence[int] | None = None,
+    dpi: float = 80,
+    max_columns: int = 5,
+    scale: str = "frame",
+) -> Any:
     """Several frames as rows of one static figure (default: early, middle and late); the fallback when
-    no ffmpeg is found, and the book's printed view of an animation."""
+    no ffmpeg is found, and the book's printed view of an animation.
+
+    A frame's panels wrap after ``max_columns`` columns, so a run with many panels (Half Cheetah's six
+    actions) stays legible in a text column. ``scale="frame"`` (default) fits each panel's colours to its
+    frame, with a colour bar per panel, so that late frames are not flattened by the run's early values;
+    ``scale="run"`` uses the run-wide limits of the animation, one colour bar per column."""
     import matplotlib.pyplot as plt
 
+    if scale not in ("frame", "run"):
+        raise ValueError(f"scale must be 'frame' or 'run', got {scale!r}")
+    if max_columns < 1:
+        raise ValueError(f"max_columns must be at least 1, got {max_columns}")
     frames = default_frames(data) if frames is None else list(frames)
     if not frames:
         raise ValueError("frame_strip needs at least one frame")
     ps = panels(data)
+    columns = min(len(ps), max_columns)
+    rows_per_frame = -(-len(ps) // columns)
     fig, axes = plt.subplots(
-        len(frames),
-        len(ps),
-        figsize=(2.7 * len(ps), 2.5 * len(frames) + 0.3),
+        len(frames) * rows_per_frame,
+        columns,
+        figsize=(2.9 * columns, 2.5 * len(frames) * rows_per_frame + 0.3),
         dpi=dpi,
         squeeze=False,
         layout="constrained",
     )
     marker = "s" if data.stateset.env == "mountaincar" else "o"
-    for r, j in enumerate(frames):
-        for c, p in enumerate(ps):
+    s = data.snapshots
+    for f, j in enumerate(frames):
+        limits = frame_limits(data, j) if scale == "frame" else [p.limits for p in ps]
+        for k, p in enumerate(ps):
+            r, c = f * rows_per_frame + k // columns, k % columns
             ax = axes[r, c]
             sc = ax.scatter(
                 data.coords[:, 0],
                 data.coords[:, 1],
                 c=p.values[j],
                 cmap=p.cmap,
-                vmin=p.limits[0],
-                vmax=p.limits[1],
+                vmin=limits[k][0],
+                vmax=limits[k][1],
                 s=_scatter_size(len(data.coords)) * 0.8,
                 marker=marker,
                 linewidths=0,
             )
-            if r == 0:
-                ax.set_title(p.title, fontsize=9)
-            if r == len(frames) - 1:
-                ax.set_xlabel(data.axes[0], fontsize=8)
-                fig.colorbar(sc, ax=axes[:, c], shrink=0.6, location="bottom")
+            ax.set_title(p.title if f == 0 or scale == "frame" else "", fontsize=9)
+            if scale == "frame":
+                bar = fig.colorbar(sc, ax=ax, shrink=0.8)
+                bar.ax.tick_params(labelsize=6)
+            elif f == len(frames) - 1:  # one colour bar under the panel's column, for all frames
+                fig.colorbar(sc, ax=axes[k // columns :: rows_per_frame, c], shrink=0.6, location="bottom")
+            ax.set_xlabel(data.axes[0], fontsize=7)
             if c == 0:
-                s = data.snapshots
                 ax.set_ylabel(f"ep {s.episodes[j]} (test {s.test_return[j]:.0f})\n{data.axes[1]}", fontsize=8)
             ax.tick_params(labelsize=6)
-    fig.suptitle(
-        f"{data.snapshots.run}: snapshots of episodes {[data.snapshots.episodes[j] for j in frames]}", fontsize=10
-    )
+        for k in range(len(ps), rows_per_frame * columns):  # the empty places of a frame's last row
+            axes[f * rows_per_frame + k // columns, k % columns].set_axis_off()
+    fig.suptitle(f"{s.run}: snapshots of episodes {[s.episodes[j] for j in frames]}", fontsize=10)
     return fig
 
 
@@ -408,6 +448,7 @@ __all__ = [
     "embed_video",
     "find_ffmpeg",
     "frame_figure",
+    "frame_limits",
     "frame_strip",
     "load_animation_data",
     "panels",
