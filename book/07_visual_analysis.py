@@ -256,10 +256,14 @@ print("the last snapshot equals the networks evaluated by hand")
 # map beside the state set as `stateset.tsne.npz`, keyed by a hash of the states, so a changed set is
 # recomputed and an unchanged one is read back.
 #
-# Each frame then has one panel per quantity (two for Lunar Lander's two-dimensional action). Every panel's
-# colour scale is **fixed across frames**, from the 1st to the 99th percentile of its values over the whole
-# run, so a colour means the same number in every frame; $e$ and $\tilde e$ share one scale so that they can
-# be compared at a glance (where $\tilde e$ is darker than $e$, the meta-critic underestimates).
+# Each frame then has one panel per quantity (two for Lunar Lander's two-dimensional action). In a video every
+# panel's colour scale is **fixed across frames**, from the 1st to the 99th percentile of its values over the
+# whole run, so a colour means the same number in every frame. In the static strips of early, middle and late
+# frames each panel is **scaled to its own frame**, with its own colour bar: late errors and rewards are
+# orders of magnitude below the early ones and would be one flat colour on the run's scale, so compare
+# frames by their colour bars there. In both, $e$ and $\tilde e$ share one scale so that they can be compared
+# at a glance (where $\tilde e$ is darker than $e$, the meta-critic underestimates); the actor keeps the
+# run's range. A frame's panels wrap into rows of at most five.
 #
 # ## 7.4 Mountain Car: the gated agent
 #

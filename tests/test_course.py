@@ -412,12 +412,13 @@ def test_the_book_builds_without_warnings(built):
 
 def test_course_map_plans_every_chapter_and_times_its_demo():
     text = (BOOK / "course_map.md").read_text()
-    sessions = re.findall(r"^\| (\d+) \| (.+)$", text, re.M)
+    plan = text[text.index("## Meetings"):text.index("## Projects")]
+    sessions = re.findall(r"^\| (\d+) \| (.+)$", plan, re.M)
     assert len(sessions) == 12 and [n for n, _ in sessions] == [str(i + 1) for i in range(12)], sessions
     for source in chapters():
         if source.stem != "preface":
             assert f"{{doc}}`{source.stem}`" in text, f"course_map.md does not mention {source.stem}"
-    timed = re.findall(r"^\| \{doc\}`(\w+)` \| ([^|]+) \| ([^|]+) \| ([^|]*) \|$", text, re.M)
+    timed = re.findall(r"^\| \{doc\}`(\w+)` \|([^|]+)\|([^|]+)\|([^|]*)\|$", text, re.M)
     assert {row[0] for row in timed} == {p.stem for p in chapters()} - {"preface"}, "a chapter has no demo time"
     for stem, fast, *_ in timed:
         assert re.fullmatch(r"\s*\d+ s\s*", fast), f"{stem}: the fast-mode time must be a measured wall time in s, got {fast!r}"
