@@ -502,3 +502,16 @@ def test_no_notebook_widget_that_loads_remote_scripts():
     remote = [p.name for p in html.rglob("*.html") if re.search(r"<script[^>]+src=[\"']?(https?:)?//", p.read_text())] \
         if html.is_dir() else []
     assert not remote, f"pages of book/_build/html that load a remote script: {remote}"
+
+
+def test_the_trainers_progress_bar_is_plain_text(tmp_path, capfd):
+    """The bar is text on stderr, which the HTML build removes. Here, outside a notebook, tqdm.auto would
+    give text too: that the bar stays text inside a notebook rests on the import of tqdm.std, which
+    test_no_notebook_widget_that_loads_remote_scripts checks."""
+    from minimm.config import preset
+    from minimm.run.trainer import Trainer
+
+    config = preset("mountaincar", "baseline", seed=0, episodes=1, compile=False, max_episode_steps=20)
+    Trainer([config], out=tmp_path, progress=True).run()
+    err = capfd.readouterr().err
+    assert "1/1" in err and "ep" in err, f"no text progress bar on stderr: {err!r}"
