@@ -798,9 +798,9 @@ assert np.all(np.diff(covered) >= 0) and 0 < covered[-1] <= 1
 # %% [markdown]
 # ### Exercise 4 (project): surprise ahead of first visits, across seeds [10 points]
 #
-# §7.5 measured it on one seed: in 30 % of 20 windows grid states carried more reward just before their
-# first visit than states already visited, although their mean over the windows was higher. One seed cannot
-# decide it either way. **(a)** Complete
+# §7.5 measured it on one seed: the share of windows in which grid states carried more reward just before
+# their first visit than states already visited, and their mean over the windows, printed there. One seed
+# cannot decide it either way. **(a)** Complete
 # `sign_test(wins, trials)`, the one-sided p-value of seeing at least `wins` successes in `trials` fair
 # coin flips (a sign test of "first-visited states carry more reward"); the check compares it with
 # `scipy.stats.binomtest`. **(b)** The open part: train five or more gated Mountain Car seeds with

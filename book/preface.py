@@ -65,7 +65,8 @@ print("fast mode:", "on (MINIMM_FAST=1): small training budgets" if fast_mode() 
 #
 # The book has three parts, as its table of contents shows. The chapters keep their numbers wherever they
 # stand, so chapters 6 and 11, which are about engineering rather than the paper, are numbered among the
-# others but placed in the appendices.
+# others but placed in the appendices, lettered A to H in the sidebar (chapter 6 is appendix E, chapter 11
+# appendix F).
 #
 # **Foundations.**
 #
@@ -93,8 +94,11 @@ print("fast mode:", "on (MINIMM_FAST=1): small training budgets" if fast_mode() 
 #
 # **Appendices.**
 #
-# - **6. Training many agents at once**: the population axis, why it is exact, how fast it is. Chapters 2,
-#   3 and 5 train their agents as populations and refer to it.
-# - **11. Replicating at scale**: the same grid on a Ray cluster (by hand or on SLURM).
-# - The settings and deviations of the replication, the notation, the references, the API of `minimm`, a
-#   course map and how to launch the chapters.
+# - **A. Course map** and **B. Running the chapters**: the book as a twelve-meeting course, its student
+#   edition and projects; how to launch the chapters.
+# - **C. Notation** and **D. Settings and deviations** of the replication.
+# - **E. Training many agents at once** (chapter 6): the population axis, why it is exact, how fast it is.
+#   Chapters 2, 3 and 5 train their agents as populations and refer to it.
+# - **F. Replicating at scale** (chapter 11): the same grid on a Ray cluster (by hand or on SLURM), and what
+#   a grid costs in hours and cores.
+# - **G. The API of `minimm`** and **H. References**.
