@@ -7,6 +7,8 @@ nbval in `make test`, and in full by `make book`), so it checks what the site lo
 
 from __future__ import annotations
 
+import base64
+import html as html_lib
 import math
 import re
 import shutil
@@ -256,19 +258,27 @@ def test_make_student_writes_every_chapter_without_solutions(tmp_path):
     assert "| 04_meta_critic | 1: how wrong must" in (tmp_path / "POINTS.md").read_text()
 
 
+PNG_1X1 = base64.b64decode("iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAYAAAAfFcSJAAAADUlEQVR42mNk+M9QDwADhgGAWjR9awAAAABJRU5ErkJggg==")
+
+
 def test_student_html_holds_no_solution_and_no_check_output(tmp_path):
     """The student HTML of one real chapter, built from a stand-in for the instructor's executed notebook
-    (the real execution is too slow for a test): demo outputs stay, check outputs, solutions and quiz
-    answers go."""
+    (the real execution is too slow for a test): demo outputs stay, figures carry their cells' alt text
+    (myst-nb's ``mystnb.image.alt``), check outputs, solutions and quiz answers go."""
     stem = "04_meta_critic"
     executed = tmp_path / "executed"
     executed.mkdir()
     notebook = make_student.read_chapter(BOOK / f"{stem}.py")
+    png = base64.b64encode(PNG_1X1).decode()
+    alts = []
     for cell in notebook.cells:
         if cell.cell_type == "code":
             t = make_student.tags(cell)
             text = "CHECK SAYS rho = 2.618033988749895" if "check" in t else "DEMO OUTPUT STAYS"
             cell.outputs = [nbformat.v4.new_output("stream", name="stdout", text=text)]
+            if "alt" in cell.metadata.get("mystnb", {}).get("image", {}):  # a figure: its PNG and alt text
+                cell.outputs.append(nbformat.v4.new_output("display_data", data={"image/png": png}))
+                alts.append(cell.metadata["mystnb"]["image"]["alt"])
     nbformat.write(notebook, executed / f"{stem}.ipynb")
     toc = {"format": "jb-book", "root": "preface", "chapters": [{"file": stem}]}
     source = make_student.student_book(tmp_path / "book", executed, [BOOK / "preface.py", BOOK / f"{stem}.py"], toc)
@@ -279,6 +289,8 @@ def test_student_html_holds_no_solution_and_no_check_output(tmp_path):
     for answer in ("(3 + math.sqrt(5)) / 2", "the square of the golden ratio", "BEGIN HIDDEN", "e_noise.mean()"):
         assert answer not in page, f"the student HTML gives away {answer!r}"
     assert "student edition" in (html / "index.html").read_text() or "student edition" in page
+    shown = [html_lib.unescape(a) for a in re.findall(r'<img[^>]*\balt="([^"]*)"', page)]
+    assert alts and all(alt in shown for alt in alts), f"the figures' alt texts {alts} are not the images' {shown}"
 
 
 def test_makefile_has_a_student_target():
