@@ -46,9 +46,11 @@ dropdown, folded in the instructor's HTML). The student edition drops the answer
 points of each graded cell. Here a solution is a whole cell (so that the instructor's notebook runs the
 check against it), removed whole; the hidden-test markers are nbgrader's own; and each student notebook
 carries nbgrader's cell metadata (schema 3): the stub is an answer cell (``solution: true``), each check a
-locked, autograded cell with its exercise's points, and a text-only exercise's answer cell is a manually
-graded cell with its points. The metadata follows nbgrader's schema; this script does not run nbgrader,
-and no test runs it (it is not a dependency).
+locked, autograded cell with its exercise's points, and each text answer a manually graded cell (the
+exercise's points if it has no check, else 0). nbgrader is not a dependency and no test runs it; its
+metadata validator (nbgrader 0.9.6, ``CheckCellMetadata``) accepts the notebooks written here. They are
+nbgrader's *release* form: the instructor's notebooks hold solutions as whole cells, not between
+``### BEGIN SOLUTION`` markers, so ``nbgrader generate_assignment`` does not take them as its source.
 
 The notebooks are build products, written outside book/ and never committed. Run them from a checkout
 with ``minimm`` installed (``make`` does it), anywhere: the chapters find ``book/results/`` through the
@@ -217,8 +219,8 @@ def student_version(notebook: NotebookNode, stem: str = "chapter", keep_outputs:
     outputs of checks (with ``keep_outputs=False``, the default, no outputs at all), and nbgrader's cell
     metadata on every stub, check and text answer.
 
-    A text answer (a Markdown ``solution`` cell) of an exercise without a check becomes an empty answer
-    cell worth the exercise's points; the points of an exercise with checks are split over its checks."""
+    A text answer (a Markdown ``solution`` cell) becomes an empty answer cell, graded by hand: worth the
+    exercise's points if the exercise has no check, 0 points beside checks, which share the points."""
     out = copy.deepcopy(notebook)
     cells: list[NotebookNode] = []
     exercise: dict | None = None
@@ -238,8 +240,9 @@ def student_version(notebook: NotebookNode, stem: str = "chapter", keep_outputs:
             elif exercise is not None and cell.cell_type == "markdown":
                 answer = nbformat.v4.new_markdown_cell(ANSWER_HERE)
                 answer.metadata["exercise"] = exercise["number"]
+                # nbgrader grades every Markdown answer by hand: 0 points beside a checked exercise
                 _nbgrader(answer, _grade_id(stem, exercise["number"], "text", exercise["answers"]),
-                          solution=True, grade=False)
+                          solution=True, grade=True, points=0)
                 exercise["answers"] += 1
                 cells.append(answer)
             continue

@@ -165,7 +165,8 @@ def test_student_version_carries_nbgrader_metadata_and_points():
     stub, check, answer, project = meta[2], meta[3], meta[4], meta[6]
     assert stub["solution"] and not stub["grade"] and not stub["locked"], "the stub is where the student answers"
     assert check["grade"] and check["locked"] and not check["solution"] and check["points"] == 3, check
-    assert not answer["grade"], "a discussion beside a checked exercise earns no points of its own"
+    assert answer["grade"] and answer["solution"] and answer["points"] == 0, \
+        "a discussion beside a checked exercise is graded by hand and earns no points of its own"
     assert project["grade"] and project["solution"] and project["points"] == 10, "a text-only exercise is graded by hand"
     ids = [m["grade_id"] for m in meta if m]
     assert len(ids) == len(set(ids)) == 4, ids
