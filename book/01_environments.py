@@ -30,7 +30,7 @@
 # - work out what random exploration costs in Mountain Car and Lunar Lander, and why "do nothing" is a trap;
 # - step a whole population of Mountain Cars at once with `minimm.envs.BatchedMountainCar`.
 
-# %%
+# %% tags=["hide-input"]
 import os
 import time
 
@@ -207,7 +207,7 @@ assert right["truncated"] and np.isclose(right["reward"].sum(), -0.1 * 999)  # f
 # episodes are *truncated* at step 999. The discount shrinks bang-bang's goal reward a lot:
 # $100 \cdot 0.99^{\approx 105} \approx 35$ seen from the start.
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Three panels of one Mountain Car episode: the car's position and velocity against the step, and the phase plane of velocity against position."}}
 fig, axes = plt.subplots(1, 3, figsize=(13, 3.4))
 for name, ep in mc_runs.items():
     axes[0].plot(ep["obs"][:, 0], label=name)
@@ -247,7 +247,7 @@ plt.show()
 # under this policy, with no time limit, is therefore about $-\frac{0.1/3}{1-\gamma} \approx -3.3$. The
 # returns that a time-limited episode actually produces tell a different story near the end:
 
-# %%
+# %% mystnb={"image": {"alt": "A random policy on Mountain Car: the position stays in the valley over the episode, and the return-to-go R_t against the step."}}
 random_ep = run_episode(env, uniform_random(env, seed=0), seed=0)
 g = returns_to_go(random_ep["reward"])
 steps = np.arange(len(g))
@@ -311,7 +311,7 @@ display(Markdown("\n".join(rows)))
 # steps into an episode: Mountain Car under bang-bang, Lunar Lander under gymnasium's hand-written landing
 # controller (below), Half Cheetah under random actions.
 
-# %%
+# %% mystnb={"image": {"alt": "One rendered frame of each environment: Mountain Car, Lunar Lander and Half Cheetah."}}
 from gymnasium.envs.box2d.lunar_lander import heuristic  # noqa: E402  # gymnasium's hand-written lander
 
 
@@ -362,7 +362,7 @@ plt.show()
 # The functions below write that reward out. The assert checks, on every episode we run, that shaping,
 # engine cost and the final reward add up to the environment's own return.
 
-# %%
+# %% mystnb={"image": {"alt": "Lunar Lander trajectories in the x-y plane for several policies, the landing pad drawn as a black bar."}}
 def lunar_shaping(obs: np.ndarray) -> np.ndarray:
     """Lunar Lander's shaping potential of an observation (closer, slower, level, legs down: higher)."""
     return (-100 * np.hypot(obs[..., 0], obs[..., 1]) - 100 * np.hypot(obs[..., 2], obs[..., 3])
@@ -438,7 +438,7 @@ plt.show()
 # 1000 steps. Its steps are slow, around half a millisecond each on an idle core (the cell below measures
 # it), so this chapter keeps Half Cheetah's episodes few, and short in fast mode.
 
-# %%
+# %% mystnb={"image": {"alt": "Half Cheetah under a random policy: torso height and pitch, torso forward velocity, and the six joint positions against the step."}}
 HC_STEPS = budget(full=1000, fast=200)
 cheetah = make_env("halfcheetah", max_episode_steps=HC_STEPS)
 COMPONENTS = ["alive", "progress", "electricity", "joints at limit", "feet collision"]
@@ -496,7 +496,7 @@ plt.show()
 # Before any learning, here are the returns of uniform random actions next to doing nothing, over a few
 # seeded episodes per environment. The Half Cheetah episodes are cut to the step budget above.
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Returns of a random policy and of doing nothing, one dot per episode, in each of the three environments."}}
 EPISODES = {"mountaincar": budget(full=20, fast=5), "lunarlander": budget(full=20, fast=5),
             "halfcheetah": budget(full=3, fast=2)}
 envs = {"mountaincar": make_env("mountaincar"), "lunarlander": lunar, "halfcheetah": cheetah}
@@ -678,7 +678,7 @@ print(f"{P_SPEED} cars: gymnasium in a loop {looped:,.0f} steps/s, BatchedMounta
 # the actions are uniform in $[-w, w]$ for seven values of the half-width $w$, with many cars per value, all
 # in one population that runs 999 steps. The analytic cost is $999 \times 0.1\,w^2/3$.
 
-# %%
+# %% mystnb={"image": {"alt": "Mountain Car with actions uniform in [-w, w]: mean return against the exploration size w, with the cost line and bars for the share of cars that reach the flag."}}
 scales = np.array([0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0])
 per_scale = budget(full=200, fast=50)
 sigma = np.repeat(scales, per_scale)  # the exploration size of every car
@@ -749,7 +749,7 @@ print(f"{cars.num_envs} cars; reached the flag per w:", dict(zip(scales.tolist()
 # The numbers quoted in the solutions come from the full budgets.
 
 # %% [markdown]
-# ### Exercise 1: bang-bang's discounted return by hand
+# ### Exercise 1: bang-bang's discounted return by hand [2 points]
 #
 # Bang-bang's episode in §1.2 lasts $n$ steps: $n - 1$ steps of reward $-0.1$ and a last step of
 # $100 - 0.1$. Complete `swing_return(n)`, its discounted return $R_0$ in closed form (the costs are a
@@ -815,7 +815,7 @@ print(f"bang-bang: n = {n}, R_0 = {swing_return(n):.6f}; the first losing swing 
 # :::
 
 # %% [markdown]
-# ### Exercise 2: exploration noise that holds its action
+# ### Exercise 2: exploration noise that holds its action [2 points]
 #
 # Replace the uniform exploration of §1.6 by noise that draws an action uniform in $[-1, 1]$ and keeps it
 # for $k$ steps before drawing the next. Complete `held_noise(holds, per_hold, seed)`: it runs
@@ -865,6 +865,8 @@ for row in zip(HOLDS, hold_return, hold_success, hold_cost):
 assert len(hold_return) == len(hold_success) == len(hold_cost) == len(HOLDS), "one value per hold length k"
 assert np.allclose(hold_cost, 0.1 / 3, rtol=0.2), \
     f"the cost per step of a uniform action is 0.1/3 ≈ 0.033 whatever k; got {hold_cost.round(4)}"
+# the measured shape of the answer (which holds reach the flag) is the discussion's: hidden from the student's copy
+### BEGIN HIDDEN TESTS
 assert hold_success[0] == 0 and hold_success[-1] == 0, "single-step noise and one constant push never reach the flag"
 assert HOLDS[np.argmax(hold_success)] in (25, 50) and hold_success.max() > 0.5, \
     "holding an action for about half a swing (25-50 steps) should bring most cars to the flag"
@@ -877,6 +879,7 @@ rising, falling = HOLDS <= 25, HOLDS >= 50
 for measure in (hold_return, hold_success):
     assert np.all(np.diff(measure[rising]) > 0) and np.all(np.diff(measure[falling]) < 0), \
         "return and success should rise with k up to 25 and fall beyond 50"
+### END HIDDEN TESTS
 
 # %% [markdown] tags=["solution"]
 # :::{admonition} Solution
@@ -904,7 +907,7 @@ for measure in (hold_return, hold_success):
 # :::
 
 # %% [markdown]
-# ### Exercise 3: a shorter time limit
+# ### Exercise 3: a shorter time limit [2 points]
 #
 # Under a time limit of $T$ steps, the random policy's expected return-to-go $\mathbb{E}[R_t]$ falls
 # short of the value without a limit, $-0.1/3/(1-\gamma)$, near the end of the episode. Complete
@@ -947,7 +950,7 @@ def clock_share(limit: int) -> float:
     return float(np.mean(np.abs(expected_return_to_go(limit) - NO_LIMIT) > 0.1 * abs(NO_LIMIT)))
 
 
-# %% tags=["check"]
+# %% tags=["check"] mystnb={"image": {"alt": "Return-to-go of a random policy on Mountain Car against the step: one episode, the mean of many with a 200-step limit, the expectations for 200 and 999 steps, and the value without a limit."}}
 assert np.shape(expected_return_to_go(200)) == (200,), "one expected return per step of the episode"
 assert np.abs(g_short.mean(axis=0) - expected_return_to_go(200)).max() < 0.3, \
     "expected_return_to_go(200) should follow the mean return-to-go of the measured 200-step episodes"
@@ -984,7 +987,7 @@ plt.show()
 # :::
 
 # %% [markdown]
-# ### Exercise 4: hovering
+# ### Exercise 4: hovering [2 points]
 #
 # Complete `hover(height)`, a Lunar Lander policy that hovers: it keeps the lander level and its height
 # $y$ roughly constant until the 1000-step time limit. The check runs it on seeds 0, 1 and 2 and uses
@@ -1045,4 +1048,30 @@ display(Markdown("\n".join(rows)))
 # start, while the crash's $-100$ comes within a hundred steps and weighs about half its face value. So
 # an agent can learn to hover rather than crash, and then it stays in the air: hovering is another
 # local optimum, with the landing bonus still out of reach.
+# :::
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. Write the return $R_t$ as a recursion. With $\gamma = 0.99$, about how many steps ahead does the agent
+#    look?
+# 2. What separates `terminated` from `truncated`, and which of the two justifies dropping the bootstrap term?
+# 3. Why does a random policy on Mountain Car earn less than doing nothing?
+# 4. What sets the fuel bill of a hovering Lunar Lander?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. $R_t = r_t + \gamma R_{t+1}$. The horizon is about $1/(1-\gamma) = 100$ steps.
+# 2. `terminated`: the MDP itself ended (a goal, a crash). `truncated`: the time limit stopped the episode.
+#    Only a termination justifies it. The paper's code, and `minimm` by default
+#    (`bootstrap_truncation=False`), also treat the time limit as terminal.
+# 3. Every action costs $0.1\,a^2$ per step, and the +100 waits behind a coordinated swing that random actions
+#    almost never make. A random policy pays the cost without the reward, so "do nothing" (return 0) is the
+#    local optimum a learner slides into.
+# 4. Gravity. Holding the lander up takes a fixed thrust on average, about 0.17 of reward per frame, however
+#    the engine is pulsed.
 # :::

@@ -37,7 +37,7 @@
 # - explain the three changes from Q-learning's target to DDPG's: a critic network, target networks with
 #   a replay buffer, and an actor that stands in for the maximum over a continuum of actions.
 
-# %%
+# %% tags=["hide-input"]
 import time
 
 import matplotlib.pyplot as plt
@@ -62,7 +62,7 @@ print("fast mode:", "on (MINIMM_FAST=1): fewer learning episodes" if fast_mode()
 # $\gamma < 1$ the best an agent can do is to reach G on the shortest path. The state is the cell, and
 # the dynamics are deterministic: action $a$ in cell $s$ always leads to the same cell.
 
-# %%
+# %% mystnb={"image": {"alt": "The four-rooms gridworld, with the start cell S and the goal cell G."}}
 world = toy.make_world("rooms")
 corridor = toy.make_world("corridor")
 GAMMA = 0.9
@@ -228,7 +228,7 @@ print(f"largest error after 1, 10, 60 sweeps: {gaps[0]:.1e}, {gaps[9]:.1e}, {gap
 # Q^*(s, a)$, is optimal. On the rooms the shortest path from S to G has 20 steps (the Manhattan distance:
 # 10 down and 10 right, through two doorways), so $V^*(S) = \gamma^{19}$.
 
-# %%
+# %% mystnb={"image": {"alt": "Two maps of the four rooms: the random policy's values V^pi on a log colour scale, and the optimal values V* with the greedy action as arrows."}}
 q_star = np.zeros((world.n_states, 5))
 for sweep in range(1, 10_000):
     q_next = R + GAMMA * (1.0 - DONE) * (P @ q_star.max(axis=1))
@@ -276,7 +276,7 @@ plt.show()
 # noise floor that shrinks with $\alpha$. We run it on the corridor for the random policy, each episode
 # from a random cell, and record the error against the exact $V^\pi$ after every episode.
 
-# %%
+# %% mystnb={"image": {"alt": "TD(0) on the corridor under a random policy: the root-mean-square error of the value estimates against the episode, for step sizes 0.2 and 0.02."}}
 TD_EPISODES = budget(full=2000, fast=1000)
 
 
@@ -346,7 +346,7 @@ plt.show()
 # what allows a replay buffer: transitions from any old behaviour are valid data for (QL). TD(0), which
 # learns the value of the policy that produced the data, is on-policy.
 
-# %%
+# %% mystnb={"image": {"alt": "Q-learning on the four rooms: the share of cells where the greedy policy is optimal against the episode."}}
 QL_EPISODES = budget(full=3000, fast=1000)
 
 
@@ -494,7 +494,7 @@ print(f"(D1) by the formula equals minimm.core.ddpg.critic_target; the untrained
 # cell below it calls your function by name and tests it against `minimm` or a known answer.
 
 # %% [markdown]
-# ### Exercise 1: evaluation by sweeps
+# ### Exercise 1: evaluation by sweeps [2 points]
 #
 # Complete `evaluate_by_sweeps(p, r, policy, gamma, sweeps)`: iterative policy evaluation from $V_0 = 0$,
 # `sweeps` applications of $V \leftarrow r_\pi + \gamma P_\pi V$. The check compares it with the exact
@@ -539,7 +539,7 @@ print("evaluate_by_sweeps passes")
 # :::
 
 # %% [markdown]
-# ### Exercise 2: the target, with and without an end
+# ### Exercise 2: the target, with and without an end [2 points]
 #
 # Complete `q_target(reward, done, next_q, gamma)`: Q-learning's target (QL) for a batch, where `next_q`
 # is `[batch, n_actions]` and `done` is 1 where the step ended the episode. The check compares it with
@@ -569,7 +569,7 @@ np.testing.assert_allclose(y_b, toy.q_learning_target(r_b, d_b, q_b, 0.9),
 print("q_target passes")
 
 # %% [markdown]
-# ### Exercise 3: one TD(0) step
+# ### Exercise 3: one TD(0) step [2 points]
 #
 # Complete `td0_step(v, s, r, s_next, done, alpha, gamma)`: the value table after one TD(0) update, as a
 # new array (leave `v` unchanged). The check tests it on a step computed by hand, and then feeds it the
@@ -608,7 +608,7 @@ assert np.abs(v_walk - exact_c).max() < 0.1, "TD(0) steps on random transitions 
 print("td0_step passes")
 
 # %% [markdown]
-# ### Exercise 4: why not a maximum over actions?
+# ### Exercise 4: why not a maximum over actions? [2 points]
 #
 # Mountain Car's action is a force in $[-1, 1]$. Say what computing Q-learning's $\max_{a'} Q_{\theta'}(s',
 # a')$ for a minibatch of 64 transitions would cost, and what DDPG's actor trades for avoiding it.
@@ -622,4 +622,26 @@ print("td0_step passes")
 # trains it to follow the critic's slope. The price is that the actor is only an approximate argmax: the
 # target then uses a value below the maximum (and a wrong actor can also be exploited by an
 # over-optimistic critic, which TD3's fixes address, chapter 2).
+# :::
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. State the Bellman expectation equation (B1) for $V^\pi$. Why is it a linear system in a finite world?
+# 2. How does Q-learning's target differ from TD(0)'s, and why is Q-learning off-policy?
+# 3. What takes the place of the maximum over actions in DDPG's target, and when are the two targets equal?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. $V^\pi(s) = \sum_a \pi(a\mid s)\,[r(s,a) + \gamma \sum_{s'} p(s'\mid s,a)\,V^\pi(s')]$. The unknown
+#    values appear only linearly: $(I - \gamma P_\pi)V^\pi = r_\pi$.
+# 2. It uses the maximum over next actions, $r + \gamma(1-d)\max_{a'} Q(s', a')$: a sample of (B2), not of
+#    (B1). The target does not depend on the action the behaving policy takes next, so Q-learning learns $Q^*$
+#    from transitions of any exploring policy.
+# 3. The target actor's action $\pi_{\phi'}(s')$. The two targets are equal when the actor is an exact argmax
+#    of the critic.
 # :::

@@ -42,7 +42,7 @@
 # - read what the gate does in a world with no DDPG in the way, and say what such a toy can and cannot
 #   tell about the paper's agents.
 
-# %%
+# %% tags=["hide-input"]
 import time
 
 import matplotlib.pyplot as plt
@@ -69,7 +69,7 @@ print("fast mode:", "on (MINIMM_FAST=1): shorter runs, still 50 seeds" if fast_m
 # observation no model can predict: the best any predictor can do is the screen's mean, and its squared
 # error stays at the screen's variance.
 
-# %%
+# %% mystnb={"image": {"alt": "The two toy worlds: the four rooms, and the four rooms with a noisy TV cell marked T."}}
 rooms, rooms_tv = toy.make_world("rooms"), toy.make_world("rooms_tv")
 N_FREE = int(rooms.free.sum())
 tv_row, tv_col = (int(x) for x in rooms_tv.coords(rooms_tv.tv))
@@ -199,7 +199,7 @@ print(f"{len(runs)} runs x {len(SEEDS)} seeds x {SETTINGS.steps} steps in {elaps
 # mean over the 50 seeds, with a 95 % percentile-bootstrap interval of that mean (`minimm.analysis.statistics.bootstrap_ci`,
 # {doc}`compare_agents`) at 20 points in time.
 
-# %%
+# %% mystnb={"image": {"alt": "State coverage against the step for six intrinsic rewards on the rooms, the mean of 50 seeds with bootstrap bands."}}
 COLOURS = dict(zip(toy.REWARDS, ["0.5", "C0", "C1", "C3", "C2", "C4"]))
 checkpoints = np.unique(np.geomspace(10, SETTINGS.steps, 20).astype(int)) - 1
 assert len(checkpoints) == 20
@@ -319,7 +319,7 @@ assert effect["error"]["ci"][1] < 0, "the TV holds back the error agent"
 # share of steps on which $\tanh r^{\rm imc}_t > \tanh e_t$, in windows of 100 steps, with and without
 # the TV, and how often the gated agent's path is the surprise agent's (same seed, same random numbers).
 
-# %%
+# %% mystnb={"image": {"alt": "The gated toy agent: the share of steps won by surprise against the step."}}
 def surprise_wins(run: toy.ExplorationRun) -> np.ndarray:
     """[seeds, steps]: whether predictive surprise passed the gate of eq. 7 at each step."""
     s_mc = toy.surprise_reward(run.error, run.estimate, run.settings.sigma)
@@ -448,7 +448,7 @@ display(Markdown("\n".join(f"- {line}" for line in findings)))
 # cell below it calls your function by name and tests it against `minimm` or a known answer.
 
 # %% [markdown]
-# ### Exercise 1: surprisal by counting
+# ### Exercise 1: surprisal by counting [2 points]
 #
 # Complete `surprisal_from_counts(outcomes, n_outcomes, prior)`: given the sequence of outcomes (integers
 # in `0 .. n_outcomes - 1`) that one (cell, action) produced, in order, return the surprisal paid for each
@@ -494,7 +494,7 @@ print("surprisal_from_counts passes")
 # :::
 
 # %% [markdown]
-# ### Exercise 2: coverage from a trajectory
+# ### Exercise 2: coverage from a trajectory [2 points]
 #
 # Complete `coverage_from_cells(cells, world)`: for a trajectory of cells `[steps]` (the cell each step
 # ended in), the share of the world's free cells visited after each step, the start counting as visited
@@ -526,7 +526,7 @@ for reward in ("none", "gate"):
 print("coverage_from_cells passes")
 
 # %% [markdown]
-# ### Exercise 3: who passes the gate
+# ### Exercise 3: who passes the gate [2 points]
 #
 # Complete `surprise_share(error, estimate, sigma)`: the share of steps on which the surprise signal
 # passes the gate of eq. 7 (strictly larger after $\tanh$), from arrays of errors and estimates. The check
@@ -566,7 +566,7 @@ print("surprise_share passes")
 # :::
 
 # %% [markdown]
-# ### Exercise 4 (project): a bigger screen
+# ### Exercise 4 (project): a bigger screen [10 points]
 #
 # The count bonus sees the TV as `channels` observations. Complete `tv_effect(reward, channels, seeds)`:
 # the mean over seeds of the paired coverage change (with the TV minus without) at the end of a run with
@@ -605,4 +605,26 @@ for reward in ("count", "surprisal"):
 # and the counting model assigns each screen value probability near 0, so both are captured, which is
 # why counts in large or continuous spaces need a notion of similar observations (pseudo-counts,
 # {cite:p}`bellemare2016`) or features that ignore what the agent cannot control (ICM, chapter 3).
+# :::
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. In a Q-table that starts at zero, why does a positive intrinsic reward explore less than a random walk?
+# 2. What is a noisy TV, and why does it hold back the prediction-error agent?
+# 3. What do optimistic initial values change?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. A rewarded action gets a positive value. Untried actions stay at 0 and look worse, so the greedy agent
+#    keeps repeating what it has tried.
+# 2. A cell whose next observation is random. No model can predict it, so the error there stays at the
+#    screen's variance and keeps paying; the error agent loses coverage to it.
+# 3. Untried actions are worth more than tried ones, so every agent explores more than the random walk. The
+#    intrinsic rewards then steer the exploration instead of starting it, and by the end of the full run the
+#    TV no longer holds any agent back.
 # :::

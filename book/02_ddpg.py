@@ -31,7 +31,7 @@
 # - train the baseline on Mountain Car with `minimm`'s `Trainer`, count how many seeds settle on
 #   "do nothing", and say what a small budget can and cannot show.
 
-# %%
+# %% tags=["hide-input"]
 import copy
 import math
 import time
@@ -649,7 +649,7 @@ print(f"predicted resting point under a constant push of 0.4: {x_rest:+.3f}")
 # curves keep rocking with the car's own period of about 73 steps: every car starts at rest, so their
 # swings stay in step, and no noise pumps them up.
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Left: Ornstein-Uhlenbeck noise with mean 0.4 against Gaussian noise over an episode. Right: the positions of Mountain Car cars driven by the noise alone."}}
 fig, (ax_noise, ax_car) = plt.subplots(1, 2, figsize=(12, 4))
 gauss_path = np.random.default_rng(5).normal(0, 0.2, EPISODE)
 ax_noise.plot(steps, gauss_path, color="0.6", lw=0.5, label="Gaussian N(0, 0.2²)")
@@ -814,7 +814,7 @@ print(f"\n{n_nothing} of {len(rows)} seeds settled on doing nothing; "
 # return of doing nothing. A seed that found the goal would jump to about $+90$ (dashed line). On the
 # right, the mean push $|\pi_\phi(s)|$ of each actor over the whole state grid drops to about $0.1$ or less.
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Baseline DDPG on Mountain Car: the test return of each seed against the training episode, and how hard the noise-free actor pushes, falling towards zero."}}
 fig, (ax_ret, ax_push) = plt.subplots(1, 2, figsize=(12, 4))
 for i, run in enumerate(runs):
     ep = np.arange(1, run.episodes + 1)
@@ -940,7 +940,7 @@ assert all(np.isfinite(r["last_test"]) for r in rows)
 # it. The solution cell after it is hidden in the book and removed from the student notebooks; the check
 # cell below it calls your function by name and tests it against `minimm` or a known answer.
 #
-# ### Exercise 1: what the baseline is missing
+# ### Exercise 1: what the baseline is missing [2 points]
 #
 # Complete `energy_pumping(obs)`, the policy $a = \mathrm{sign}(v)$ for a batch of Mountain Car
 # observations `[n, 2]` (push in the direction of motion; push right when $v = 0$), returning actions
@@ -986,7 +986,7 @@ assert (lengths < 999).all() and returns.mean() > 80, "pumping energy reaches th
 # :::
 
 # %% [markdown]
-# ### Exercise 2: how slow is a target network?
+# ### Exercise 2: how slow is a target network? [2 points]
 #
 # With $\tau = 10^{-3}$, after how many soft updates (D3) has a target network closed half of the gap to a
 # *fixed* online network? Derive it, and complete `half_gap_updates(tau)`, the smallest number of updates
@@ -1027,7 +1027,7 @@ print(f"τ = {TAU}: {half_gap_updates(TAU)} updates close half the gap")
 # :::
 
 # %% [markdown]
-# ### Exercise 3: bootstrapping at the time limit
+# ### Exercise 3: bootstrapping at the time limit [2 points]
 #
 # The paper's code sets $d = 1$ when the 999-step limit ends an episode, although the car's world goes on.
 # Complete `bootstrapped_target(actor_t, critic_t, batch, terminated, gamma)`, the critic target that
@@ -1080,7 +1080,7 @@ print("on truncated transitions the paper's convention drops γ·Q'(s', π'(s'))
 # :::
 
 # %% [markdown]
-# ### Exercise 4: the deterministic policy gradient, by the chain rule
+# ### Exercise 4: the deterministic policy gradient, by the chain rule [2 points]
 #
 # (D2) says the actor's gradient is $-\frac1B \sum_b \nabla_a Q(s_b, a)|_{a = \pi_\phi(s_b)}\,
 # \nabla_\phi \pi_\phi(s_b)$. Complete `actor_gradient_chain_rule(actor, critic, states)`: compute the
@@ -1131,7 +1131,7 @@ print("the chain rule through ∇_a Q equals the gradient of the actor's loss, f
 # :::
 
 # %% [markdown]
-# ### Exercise 5 (project): no push, $\mu = 0$
+# ### Exercise 5 (project): no push, $\mu = 0$ [10 points]
 #
 # The Mountain Car preset's OU noise has mean $\mu = 0.4$, a number from the authors' code, not from the
 # paper. **(a)** Complete `resting_point(push)`, the position where the car comes to rest under a constant
@@ -1169,3 +1169,30 @@ for name, push in (("OU, μ = 0.4 (Mountain Car preset)", 0.4), ("OU, μ = 0", 0
     assert abs(measured - resting_point(push)) < 0.05, \
         f"{name}: the cars rock around {measured:+.3f}, resting_point({push}) = {resting_point(push):+.3f}"
     print(f"{name}: resting point {resting_point(push):+.3f}, mean position of the noise-driven cars {measured:+.3f}")
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. Write DDPG's critic target (D1). What are the target networks for?
+# 2. What does the actor follow in (D2)?
+# 3. Name TD3's three changes to DDPG.
+# 4. Why does the baseline settle on doing nothing on Mountain Car, and why does the preset's
+#    Ornstein–Uhlenbeck noise not rescue it?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. $y = r + r^{\rm i} + \gamma(1-d)\,Q_{\theta'}(s', \pi_{\phi'}(s'))$. The target networks are slowly
+#    moving copies (soft update with $\tau = 10^{-3}$), so the regression target does not move with every step
+#    of the critic.
+# 2. The critic's slope $\nabla_a Q_\theta(s, a)$ at its own action $a = \pi_\phi(s)$, taken through
+#    $\pi_\phi$ by the chain rule: the deterministic policy gradient.
+# 3. Two critics (the target takes the smaller), delayed actor updates, and smoothing noise on the target
+#    action.
+# 4. Every reward it sees says that acting costs, so the critic's slope points to $a = 0$ and the actor
+#    follows. The noise ($\mu = 0.4$) is a slow drift around a steady push: it moves the car's resting point
+#    but changes sign far too slowly to swing the car to the flag.
+# :::

@@ -27,7 +27,7 @@
 # - show the white-noise problem on a toy state and say what ICM and RND do about it;
 # - train the paper's forward-model agent and watch its intrinsic reward die out.
 
-# %%
+# %% tags=["hide-input"]
 import math
 
 import matplotlib.pyplot as plt
@@ -252,7 +252,7 @@ print(f"{N_UPDATES} online updates; median error on the grid: "
 # out of the visited cloud, while the states the car never reached (the right half, near the flag at
 # position 0.45, and the fast corners) stay bright.
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Maps of the forward model's error over Mountain Car's position and velocity after increasing numbers of updates, on a log colour scale."}}
 vmin = np.log10(min(v.min() for v in snapshots.values()))
 vmax = np.log10(max(v.max() for v in snapshots.values()))
 fig, axes = plt.subplots(1, len(snapshots), figsize=(15, 3.4), sharey=True, constrained_layout=True)
@@ -322,7 +322,7 @@ assert noisy_error[late].mean() > 5 * np.median(online_error[late])
 # it has not met before; the noisy model's error flattens at the floor $\sigma_\xi^2/n$ (dashed) and stays
 # there however long it trains. An agent paid by eq. 3 would be paid forever for watching the noise.
 
-# %%
+# %% mystnb={"image": {"alt": "The forward model's error, a moving average of 200 transitions, against the online update, on the plain state and with a noise dimension, and the noise floor as a dashed line."}}
 def moving_average(x, window=200):
     return np.convolve(x, np.ones(window) / window, mode="valid")
 
@@ -351,8 +351,7 @@ plt.show()
 #
 # The paper's own model does not change the forward model, and the paper does not offer it as a cure for
 # noise: chapter 4 adds a second network that learns *how large* the error usually is, and pays where the
-# error turns out far from that expectation. Whether that helps against noise is the last exercise there
-# (it does not).
+# error turns out far from that expectation. Whether that helps against noise is an exercise there.
 
 # %% [markdown]
 # ## The forward-model agent
@@ -419,7 +418,7 @@ print(intrinsic.round(3))
 #
 # The paragraph under the figure puts this run's numbers on it.
 
-# %%
+# %% mystnb={"image": {"alt": "Forward-model agents: the intrinsic return of each seed against the training episode, and the model's error where the agent goes and everywhere."}}
 episodes = np.arange(1, EPISODES + 1)
 own_error = intrinsic / np.array([run.records["train_length"] for run in runs])
 fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(12, 3.6), constrained_layout=True)
@@ -502,7 +501,7 @@ display(Markdown(text))
 # cell below it calls your function by name and tests it against `minimm` or a known answer.
 
 # %% [markdown]
-# ### Exercise 1: when does tanh matter?
+# ### Exercise 1: when does tanh matter? [2 points]
 #
 # The code's reward $\tanh(e)$ and the text's $e$ (eq. 3) differ by less than $e^3/3$. Complete
 # `tanh_shortfall(shortfall)`: the error $e^{*}$ at which $\tanh(e)$ falls short of $e$ by the given
@@ -545,7 +544,7 @@ print(f"tanh(e) is 1% below e at e* = {e_star:.3f}; largest grid error (untraine
 # :::
 
 # %% [markdown]
-# ### Exercise 2: the noise floor
+# ### Exercise 2: the noise floor [2 points]
 #
 # Show that no prediction $c$ of $\xi \sim \mathcal N(0, \sigma_\xi^2)$ has a smaller mean squared error
 # than $c = 0$, whose error is $\sigma_\xi^2$. Then complete `per_dimension_error(model, s, a, s_next)`:
@@ -593,7 +592,7 @@ assert per_dim[2] > 10 * per_dim[:2].max(), "the noise dimension dominates the e
 # :::
 
 # %% [markdown]
-# ### Exercise 3: whose error is it?
+# ### Exercise 3: whose error is it? [2 points]
 #
 # Position spans 1.8 and velocity 0.14, so eq. 2 weighs a velocity mistake as almost nothing. Complete
 # `position_share(model, s, a, s_next)`, the share of the summed squared error of a batch that comes from
@@ -631,4 +630,26 @@ assert share > 0.8
 # two states that differ only in velocity look alike to it. Scaling both dimensions to a range of 1 would
 # make a velocity mistake count as much as a position mistake, and the error map would also light up
 # along the velocity axis. The paper (and `minimm`) use no state normalisation.
+# :::
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. What is the forward model's error $e_t$ (eq. 2), and what is the forward-model agent paid?
+# 2. Why is the error a novelty signal, and why does it die out?
+# 3. What is the white-noise problem?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. The mean squared miss, over the state's dimensions, between the predicted and the actual next state. The
+#    paper pays $e_t$ (eq. 3); the authors' code and `minimm` pay $\tanh(e_t)$, the same number on Mountain
+#    Car's small errors.
+# 2. The model learns only on the transitions it is shown, so its error is small where the agent has been and
+#    large where it has not. As the agent practises, the places it visits become predictable.
+# 3. On an input no model can predict, the error stays at a floor $\sigma_\xi^2/n$ forever, so the agent keeps
+#    being paid for it. ICM and RND were designed against it.
 # :::

@@ -25,9 +25,8 @@
 # intrinsic reward than the error itself, and that the burst speeds up learning where the external reward
 # is sparse.
 #
-# Predictive surprise is not a filter against noise. An unpredictable input makes the error scatter, and a
-# scattered error is far from any single expectation: this chapter's exercise 3 shows that surprise pays
-# white noise about forty times more than the forward model's own reward $\tanh(e)$ does.
+# Does surprise filter out noise, an input no model can predict? This chapter's exercise 3 asks you to
+# find out, with the best meta-critic there is for it.
 #
 # **Learning objectives.** After this chapter you can
 #
@@ -42,7 +41,7 @@
 #   against `minimm`;
 # - train a meta-critic agent and read its prediction error against the meta-critic's estimate.
 
-# %%
+# %% tags=["hide-input"]
 import math
 
 import matplotlib.pyplot as plt
@@ -111,7 +110,7 @@ print("fast mode:", "on (MINIMM_FAST=1): small budgets" if fast_mode() else "off
 # $\tanh$ of eq. 5 with $\sigma = 0.01$. Look at the white corner of the right panel: where both numbers are
 # below σ, their difference cannot exceed σ, and no ratio, however wild, is paid.
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Predictive surprise: the bracket of eq. 5 and its tanh against the ratio e over the estimate, and two maps of the surprise over the error-estimate plane, with and without the threshold."}}
 rho = np.logspace(-3, 3, 401)
 bracket = rho + 1 / rho - 2
 e_axis = np.logspace(-5, 0, 201)
@@ -219,7 +218,7 @@ assert torch.isinf(naive[0]) and torch.isinf(naive[1]) and torch.isnan(naive[2])
 # agent still gets $\tanh(e)$, too small to see on this colour scale), and the solid line is $\tilde e = 0$.
 # Look at the lower half of each panel, below the solid line.
 
-# %%
+# %% mystnb={"image": {"alt": "Maps of the intrinsic reward over the error-estimate plane, negative estimates included, for the meta-critic and gated agents under each negative-estimate policy."}}
 from minimm.paper.formulas import NEGATIVE_ESTIMATE_POLICIES, gated_reward  # noqa: E402
 
 e_lin = np.linspace(0.0, 0.04, 241)
@@ -523,7 +522,7 @@ print(f"{STEPS} steps; ẽ ≤ 0 on {np.mean(Eh <= 0):.0%} of them; |e − ẽ| 
 # the error, and the first bursts. The full budget shows the error falling to $10^{-5}$–$10^{-4}$ while
 # the estimate keeps swinging, and the later bursts.
 
-# %%
+# %% mystnb={"image": {"alt": "The forward model's error and the meta-critic's estimate against the environment step, during one online run."}}
 steps = np.arange(STEPS)
 fig, (ax0, ax1) = plt.subplots(2, 1, figsize=(12, 6), sharex=True, constrained_layout=True)
 ax0.plot(steps, Eh, lw=0.5, color="tab:orange", label=r"estimate $\tilde e_t$ (meta-critic)")
@@ -592,7 +591,7 @@ display(Markdown(
 # "exceeds" (left, the default) and with "within" (right, the equation as printed). Red is a reward, blue a
 # punishment, grey points get nothing. The dashed lines are $\tilde e = e \pm \sigma$.
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "The reward of eq. 5 on the recorded transitions, error against estimate, under the thresholds 'within' and 'exceeds', grey where nothing is paid."}}
 rules = {rule: torch.tanh(surprise_reward(E_t, Eh_t, sigma=0.01, threshold=rule)).numpy() for rule in ("exceeds", "within")}
 fig, axes = plt.subplots(1, 2, figsize=(13, 4.6), sharey=True, constrained_layout=True)
 line = np.logspace(-9, 0, 200)
@@ -659,8 +658,7 @@ np.testing.assert_allclose(rules["exceeds"], log["intrinsic"], rtol=1e-5, atol=1
 #   $(e - \tilde e)^2/(e\,\tilde e)$, a function of the ratio $e/\tilde e$, with σ a threshold that
 #   $|e - \tilde e|$ must *exceed* (the text and the code; the printed "<" pays the meta-critic's noise).
 # - It is the paper's second kind of motivation, surprise rather than ignorance, meant to give a short,
-#   large burst of reward early in learning. It is not a noise filter: it pays white noise about forty
-#   times more than $\tanh(e)$ does (exercise 3).
+#   large burst of reward early in learning. What it pays for white noise is exercise 3.
 # - The meta-critic's linear output is often $\le 0$. `negative_estimate` says what eq. 5 pays there:
 #   `"signed"` (default, the authors' July 2020 code: a punishment of about $-1$ for the meta-critic agent,
 #   $\tanh(e)$ through the gate), `"zero"` (the April 2020 code: 0, $\tanh(e)$ through the gate) or
@@ -676,7 +674,7 @@ np.testing.assert_allclose(rules["exceeds"], log["intrinsic"], rtol=1e-5, atol=1
 # cell below it calls your function by name and tests it against `minimm` or a known answer.
 
 # %% [markdown]
-# ### Exercise 1: how wrong must the meta-critic be to pay 1?
+# ### Exercise 1: how wrong must the meta-critic be to pay 1? [2 points]
 #
 # Find the ratio $\rho = e/\tilde e > 1$ at which the bracket of eq. 5 equals 1, in closed form, and
 # complete `unit_surprise_ratio()` to return it. The check asks `surprise_reward` (σ = 0) whether it pays 1
@@ -714,7 +712,7 @@ torch.testing.assert_close(smaller, torch.ones_like(scales), msg="an error ρ ti
 # :::
 
 # %% [markdown]
-# ### Exercise 2: the other order
+# ### Exercise 2: the other order [2 points]
 #
 # With replay buffers (Half Cheetah) the authors' code ran the other order: the forward model steps
 # first, and the meta-critic regresses onto the *updated* model's error. Complete
@@ -781,7 +779,7 @@ assert authors_order < 1e-14 < other_order, "the library follows the authors' or
 # :::
 
 # %% [markdown]
-# ### Exercise 3: does the meta-critic cure the white-noise problem?
+# ### Exercise 3: does the meta-critic cure the white-noise problem? [2 points]
 #
 # Chapter 3 ended with a noise dimension $\xi \sim \mathcal N(0, 0.2^2)$ that keeps the forward model's
 # error at a floor forever. Take a forward model that is perfect on position and velocity, so that the
@@ -809,15 +807,21 @@ def noise_rewards(xi: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
 # %% tags=["check"]
 xi = torch.from_numpy(0.2 * np.random.default_rng(0).standard_normal(100_000))
 surprise_paid, fm_paid = noise_rewards(xi)
+assert surprise_paid.shape == fm_paid.shape == xi.shape, "one reward of each kind per draw"
+assert ((surprise_paid >= -1) & (surprise_paid <= 1)).all() and ((fm_paid >= 0) & (fm_paid < 1)).all(), \
+    "tanh of a reward lies in [-1, 1], tanh(e) of an error in [0, 1)"
+# the reference values hold the solution's formula: hidden from the student's copy
+### BEGIN HIDDEN TESTS
 e_noise = xi**2 / 3
-torch.testing.assert_close(fm_paid, torch.tanh(e_noise), msg="the forward-model reward is tanh(ξ²/3)")
+torch.testing.assert_close(fm_paid, torch.tanh(e_noise), msg="the forward-model reward differs")
 best = e_noise.mean()  # the constant that minimises the mean squared miss
 torch.testing.assert_close(surprise_paid, torch.tanh(surprise_reward(e_noise, torch.full_like(e_noise, best.item()))),
-                           msg="eq. 5 against the best constant meta-critic, the mean error, differs")
-print(f"eq. 5 pays on {(surprise_paid > 0).double().mean():.0%} of transitions, mean {surprise_paid.mean():.3f}; "
-      f"tanh(e) pays on all of them, mean {fm_paid.mean():.4f}")
+                           msg="eq. 5 against the best constant meta-critic differs")
 assert (surprise_paid > 0).double().mean() > 0.5
 assert surprise_paid.mean() > 10 * fm_paid.mean()
+### END HIDDEN TESTS
+print(f"eq. 5 pays on {(surprise_paid > 0).double().mean():.0%} of transitions, mean {surprise_paid.mean():.3f}; "
+      f"tanh(e) pays on all of them, mean {fm_paid.mean():.4f}")
 
 # %% [markdown] tags=["solution"]
 # :::{admonition} Solution
@@ -833,7 +837,7 @@ assert surprise_paid.mean() > 10 * fm_paid.mean()
 # :::
 
 # %% [markdown]
-# ### Exercise 4: the authors' formulas, transcribed
+# ### Exercise 4: the authors' formulas, transcribed [2 points]
 #
 # The policies of this chapter come from two versions of the authors' code, which computed eq. 5 with no
 # guard at all. Transcribe them as the code wrote them (the plain formula $e/\tilde e + \tilde e/e - 2$,
@@ -901,4 +905,28 @@ print(f"minimm agrees with both transcriptions on the {finite.double().mean():.1
 # into 0, and its gate then passes $\tanh(e)$: that is `"zero"`, and for the gated agent also what
 # `"signed"` gives. Where $e = 0$ or $\tilde e = 0$ the transcriptions divide by zero (inf or NaN), which is
 # where `minimm`'s guards take over.
+# :::
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. What does the meta-critic predict, and from which input (eq. 4)?
+# 2. Through what quantity does the bracket of eq. 5 depend on $e$ and $\tilde e$? When is it zero?
+# 3. Which way does σ point in the text and the code, and what would the printed "<" pay for?
+# 4. Name the three `negative_estimate` policies and say which one the replication uses.
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. The forward model's error $e_t$, from the state and action $(s_t, a_t)$.
+# 2. Through the ratio $e/\tilde e$ only: $(e-\tilde e)^2/(e\,\tilde e) = e/\tilde e + \tilde e/e - 2$. It is
+#    zero when $e = \tilde e$.
+# 3. $|e - \tilde e|$ must exceed σ. The printed reading pays where error and estimate are close in absolute
+#    terms, that is the meta-critic's noise around small errors.
+# 4. `"signed"` (the default, the authors' July 2020 code: about $-1$ for the meta-critic agent), `"zero"`
+#    (the April 2020 code: 0) and `"clamp"` (a maximal surprise of about $+1$, kept as an ablation). The
+#    replication uses `"signed"`.
 # :::

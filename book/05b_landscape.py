@@ -33,7 +33,7 @@
 # - train RND and ICM agents with `minimm` (`preset("mountaincar", "rnd")`), read their formulas in
 #   `minimm.core.rnd` and `minimm.core.icm`, and state how they differ from the paper's forward model.
 
-# %%
+# %% tags=["hide-input"]
 import math
 
 import matplotlib.pyplot as plt
@@ -82,7 +82,7 @@ print("fast mode:", "on (MINIMM_FAST=1): shorter runs" if fast_mode() else "off:
 # with a table starting at 0 every reward explores less than a random walk). What to read: the share of
 # free cells visited by the end, and the share of steps spent on the TV.
 
-# %%
+# %% mystnb={"image": {"alt": "Bar chart: the share of steps each of the six toy-world rewards spends on the noisy-TV cell, 50 seeds, beside the random walk's share as a dashed line."}}
 SEEDS = 50
 SETTINGS = toy.ExplorationSettings(steps=budget(full=3000, fast=1500), optimism=1 / (1 - 0.95))
 runs = {(w, r): toy.explore(w, r, SEEDS, SETTINGS) for w in ("rooms", "rooms_tv") for r in toy.REWARDS}
@@ -143,7 +143,7 @@ plt.show()
 #   from the previous window of $w = 3$ visits to the last (0 before the first two windows) (here the tabular forward model of chapter 1c,
 #   moved half-way to each outcome).
 
-# %%
+# %% mystnb={"image": {"alt": "Four panels against the visit number on a log scale: surprisal, Bayesian surprise, information gain and learning progress, each on the noisy TV and on an ordinary cell."}}
 K, PRIOR, VISITS, WINDOW = 8, 0.1, 200, 3
 
 
@@ -222,7 +222,7 @@ plt.show()
 # sequences that reach them is optimal), which a few lines compute for every cell of the four rooms.
 # {cite:t}`mohamed2015` estimate the same quantity with variational bounds where it cannot be counted.
 
-# %%
+# %% mystnb={"image": {"alt": "Map of the four rooms coloured by n-step empowerment in bits: where the agent can reach the most distinct cells and so has most control."}}
 def empowerment(world: toy.GridWorld, n: int) -> np.ndarray:
     """n-step empowerment (bits) of every cell of a deterministic grid world: log2 of the cells reachable
     in exactly n steps; walls get 0."""
@@ -294,14 +294,15 @@ print("RND reward by hand:", np.round(by_hand.numpy(), 4), "= the library's")
 # trained together (kinds that read different modules share a population; each agent trains as it
 # would alone, `tests/test_landscape_agents.py`).
 
-# %%
+# %% mystnb={"image": {"alt": "Mountain Car demo: intrinsic return of each training episode and noise-free test return per episode for the baseline, forward-model, RND and ICM agents."}}
 EPISODES = budget(full=20, fast=2)
 STEPS = budget(full=None, fast=200)  # fast mode: episodes cut at 200 steps
 KINDS = ("baseline", "forward_model", "rnd", "icm")
 demo_seeds = range(budget(full=2, fast=1))
 configs = [preset("mountaincar", k, seed=seed, episodes=EPISODES, max_episode_steps=STEPS, compile=not fast_mode(),
                   checkpoint_every=0) for k in KINDS for seed in demo_seeds]
-demo = Trainer(configs).run()
+with Trainer(configs) as trainer:
+    demo = trainer.run()
 print(f"budget: {len(configs)} runs x {EPISODES} episodes"
       + (f", episodes of at most {STEPS} steps" if STEPS else ", the environment's own time limit"))
 
@@ -358,7 +359,7 @@ assert first["baseline"] == 0 and all(first[k] > 0 for k in ("forward_model", "r
 # cell below it calls your function by name and tests it against `minimm` or a known answer.
 
 # %% [markdown]
-# ### Exercise 1: information gain from entropies
+# ### Exercise 1: information gain from entropies [2 points]
 #
 # The information gain of section 5b.3 is the mutual information between the next outcome and the
 # model, which also equals $H\big[\hat P\big] - \mathbb E_{p \sim \mathrm{Dir}(\alpha)} H[p]$: the
@@ -392,7 +393,7 @@ assert information_gain(np.full(8, 1000.0)) < information_gain(np.full(8, 1.0)),
 print("information_gain passes")
 
 # %% [markdown]
-# ### Exercise 2: one-step empowerment by hand
+# ### Exercise 2: one-step empowerment by hand [2 points]
 #
 # Complete `one_step_empowerment(world, cell)`: the log2 of the number of distinct cells the five
 # actions lead to from `cell` (a move into a wall stays put). Then say why the start, a corner, has
@@ -426,7 +427,7 @@ print("one_step_empowerment passes")
 # :::
 
 # %% [markdown]
-# ### Exercise 3 (project): RND and ICM at scale
+# ### Exercise 3 (project): RND and ICM at scale [10 points]
 #
 # Run the grid of section 5b.5 (or a part of it, `--seeds 0-9`), then compare the new kinds with the
 # paper's four with the tools of {doc}`compare_agents`: Table II's score, and the exploration endpoint of
@@ -450,3 +451,33 @@ def fraction_that_reach(first_success: np.ndarray) -> float:
 assert fraction_that_reach(np.array([3, -1, 40, -1])) == 0.5
 assert fraction_that_reach(np.array([-1, -1])) == 0.0
 print("fraction_that_reach passes")
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. In the paper's §II map, which family do the forward model's error, predictive surprise and
+#    empowerment each belong to?
+# 2. Why does a noisy TV keep paying surprisal but not the count bonus?
+# 3. What does RND's predictor learn to match, and why does its error fall on a next state seen often,
+#    however random the transition that led there?
+# 4. Which of ICM's losses trains its encoder, and what would go wrong if the forward loss alone did?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. The forward model's error and predictive surprise are knowledge-based (prediction) signals;
+#    empowerment is competence-based (control).
+# 2. The count bonus pays $1/\sqrt{N}$ of an observation's $N$ visits: with $k$ screen values each
+#    observation's count grows $k$ times more slowly, but it grows, so the bonus still falls towards 0.
+#    Surprisal pays $-\log \hat P$ of the outcome, which tends to $\log k$ for $k$ equally likely screen
+#    values and stays there.
+# 3. A fixed, randomly initialised network of the next state. Its target is a deterministic function of
+#    that state, so the error measures how new the state is, not how unpredictable the transition was:
+#    once a state has been seen often, its error is low whatever led there.
+# 4. The inverse loss, weighted $1-\beta$ (here, as in the authors' code, the forward loss too, weighted
+#    $\beta$). Trained by the forward loss alone, the encoder could map every state to one point and make
+#    the error vanish; the inverse loss keeps the features the action changes.
+# :::

@@ -30,7 +30,7 @@
 # - check that claim numerically in float64, and tell the float32 rounding drift from a real difference;
 # - measure agent-steps per second against $P$ on your machine, timing only the steady state.
 
-# %%
+# %% tags=["hide-input"]
 import time
 
 import matplotlib.pyplot as plt
@@ -301,7 +301,7 @@ pop32, precision = np.array(drift["float32: population vs alone"]), np.array(dri
 assert pop32.max() <= 2 * precision.max(), \
     f"float32 stacking drifts by {pop32.max():.1e}, more than float32 vs float64 ({precision.max():.1e})"
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "The largest parameter difference against the number of updates, log scale: population against lone agents in float64 and in float32, and float32 against float64 for lone agents."}}
 FLOOR = 1e-18  # a difference of exactly 0 is drawn here (before the first update nothing can differ)
 fig, ax = plt.subplots(figsize=(7, 4))
 for (label, values), style in zip(drift.items(), ["o-", "s-", "^--"]):
@@ -406,7 +406,7 @@ for compiled in COMPILE_MODES:
         rates[compiled][p] = agent_steps_per_second(p, compiled, SECONDS)
         print(f"compile={compiled!s:5s} P={p:2d}: {rates[compiled][p]:7.0f} agent-steps/s")
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Throughput in agent-steps per second, and the milliseconds per population step, against the population size P."}}
 fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(11, 4))
 for compiled, by_p in rates.items():
     ps = np.array(list(by_p))
@@ -466,7 +466,7 @@ if True in rates:
 # it. The solution cell after it is hidden in the book and removed from the student notebooks; the check
 # cell below it calls your function by name and tests it against `minimm` or a known answer.
 #
-# ### Exercise 1: one agent's weights, everyone's actions
+# ### Exercise 1: one agent's weights, everyone's actions [2 points]
 #
 # Complete `changed_by_nudge(agent, states, who, delta)`: add `delta` to every actor parameter of agent
 # `who` of the population `agent` (section 6.2), compute noise-free actions for all agents on `states`
@@ -505,7 +505,7 @@ print("nudging one agent's actor changes that agent's action only:", [changed_by
                                                                     for w in range(P)])
 
 # %% [markdown]
-# ### Exercise 2: masks and step counters
+# ### Exercise 2: masks and step counters [2 points]
 #
 # Complete `masked_counters(params, masks, seed)`: starting from `adam_init(params)`, make one Adam step per
 # mask in `masks` (1 = this agent steps) with random gradients, and return each agent's step counter
@@ -551,7 +551,7 @@ assert torch.equal(critics, agent.nets["critic"]), "masked_counters must not cha
 # :::
 
 # %% [markdown]
-# ### Exercise 3: overhead and marginal cost
+# ### Exercise 3: overhead and marginal cost [2 points]
 #
 # Model the cost of one population step as $t(P) = a + bP$: $a$ is the overhead paid once per step, $b$ the
 # cost of one more agent. Complete `fit_overhead(populations, rates)`: from agent-steps/s measured at each
@@ -595,4 +595,26 @@ print(f"overhead / one agent's share = {a_fit / b_fit:.1f}; limit of the rate 1/
 # once the arithmetic dominates, more agents cost proportionally more time and the rate stops growing
 # (measured rates at large $P$ may even dip a little, as the arrays leave the processor's caches). The
 # numbers are noisy on a shared machine; the fit can be off by tens of per cent, its shape cannot.
+# :::
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. What is the population axis?
+# 2. Why does agent $i$ of a population do what agent $i$ alone does?
+# 3. Why do agent-steps per second grow nearly in proportion to $P$ at first?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. A leading axis of $P$ agents on every tensor an agent owns: networks, Adam states, replay buffer, noise
+#    state, environment batch.
+# 2. It has its own generators; the per-agent losses are summed, so each agent gets its own gradient; updates
+#    are masked per agent; batched products keep the rows apart. In float64 the two agree to float64's
+#    rounding.
+# 3. A step costs a fixed overhead per operation plus a share per agent. While the overhead dominates, adding
+#    agents turns it into useful work almost for free.
 # :::

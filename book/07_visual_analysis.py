@@ -37,7 +37,7 @@
 # - turn the paper's two observations into measurements (surprise on first visits; $\tilde e - e$ on
 #   visited and unvisited states) and say what our runs do and do not show.
 
-# %%
+# %% tags=["hide-input"]
 import math
 import tempfile
 from pathlib import Path
@@ -130,7 +130,7 @@ print("grid steps equal gymnasium's:", next_states[[0, 57, 210, 399]].tolist())
 # Lander, run a seeded `MiniBatchKMeans`, and pick the nearest recorded state of each centre. The picture is
 # easiest to see in two dimensions, so here is the rule applied to a short recorded Mountain Car run.
 
-# %%
+# %% mystnb={"image": {"alt": "The recorded states of a Mountain Car baseline run over position and velocity, the k-means centres, and the kept state set: the recorded state nearest each centre."}}
 recorded = record_transitions("mountaincar", episodes=budget(full=3, fast=1), seed=0, compile=False,
                               max_episode_steps=budget(full=None, fast=300))
 demo_set = cluster_transitions("mountaincar", recorded, clusters=25, seed=0)
@@ -256,10 +256,14 @@ print("the last snapshot equals the networks evaluated by hand")
 # map beside the state set as `stateset.tsne.npz`, keyed by a hash of the states, so a changed set is
 # recomputed and an unchanged one is read back.
 #
-# Each frame then has one panel per quantity (two for Lunar Lander's two-dimensional action). Every panel's
-# colour scale is **fixed across frames**, from the 1st to the 99th percentile of its values over the whole
-# run, so a colour means the same number in every frame; $e$ and $\tilde e$ share one scale so that they can
-# be compared at a glance (where $\tilde e$ is darker than $e$, the meta-critic underestimates).
+# Each frame then has one panel per quantity (two for Lunar Lander's two-dimensional action). In a video every
+# panel's colour scale is **fixed across frames**, from the 1st to the 99th percentile of its values over the
+# whole run, so a colour means the same number in every frame. In the static strips of early, middle and late
+# frames each panel is **scaled to its own frame**, with its own colour bar: late errors and rewards are
+# orders of magnitude below the early ones and would be one flat colour on the run's scale, so compare
+# frames by their colour bars there. In both, $e$ and $\tilde e$ share one scale so that they can be compared
+# at a glance (where $\tilde e$ is darker than $e$, the meta-critic underestimates); the actor keeps the
+# run's range. A frame's panels wrap into rows of at most five.
 #
 # ## 7.4 Mountain Car: the gated agent
 #
@@ -293,7 +297,7 @@ print(f"mean test return {np.mean(mc_records['test_return']):.1f}; first test ep
 # blue: left), what the critic expects, the forward model's error and the meta-critic's estimate of it on
 # one colour scale, and the gated reward the agent would get for each state.
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Three snapshot frames of the gated Mountain Car run, early, middle and late, each a row of maps over the state grid: actor, critic, forward-model error, meta-critic estimate and intrinsic reward."}}
 fig = frame_strip(mc, dpi=80)
 plt.show()
 
@@ -315,7 +319,7 @@ show(mc, fps=budget(full=8, fast=3), dpi=budget(full=64, fast=48))
 # surprise rewards first visits, the reward the agent's modules assign to those states just before it gets
 # there should be higher than on states it has visited before.
 
-# %%
+# %% mystnb={"image": {"alt": "The gated agent's intrinsic reward on the state set against the episode, and the reward just before a first visit against the reward of states visited before."}}
 def first_visit_table(snaps):
     """Per window j: mean intrinsic reward at snapshot j-1 on states first visited in window j, and on
     states visited before; also the count of first visits."""
@@ -405,7 +409,7 @@ if MC_DIR is not None:  # the numbers the text below gives for the committed run
 # agent has visited so far and those it has never visited, and set the gap beside the training episodes'
 # length.
 
-# %%
+# %% mystnb={"image": {"alt": "Mountain Car: the meta-critic's mean miss, estimate minus error, against the episode, beside the steps per training episode."}}
 def gap_table(snaps, records):
     """Per snapshot: mean ẽ - e on visited-so-far and never-visited states, and the mean training length of
     the episodes since the previous snapshot."""
@@ -510,7 +514,7 @@ print(f"{len(ll_records['test_return'])} episodes, {len(ll_snaps)} snapshots, {l
 # First the map itself, coloured by what the states are: height above the pad and whether a leg touches the
 # ground. Groups on a t-SNE map are groups of similar states; the distance between two groups means little.
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "The Lunar Lander state set on its t-SNE map, coloured by height and by the legs touching the ground."}}
 fig, axes = plt.subplots(1, 2, figsize=(10, 4))
 st = ll.stateset.states
 sc = axes[0].scatter(ll.coords[:, 0], ll.coords[:, 1], c=st[:, 1], cmap="viridis", s=10)
@@ -524,7 +528,7 @@ for ax in axes:
 plt.tight_layout()
 plt.show()
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Three snapshot frames of the gated Lunar Lander run on the t-SNE map, each a row of panels: actions, critic, error, estimate and intrinsic reward."}}
 fig = frame_strip(ll, dpi=72)
 plt.show()
 
@@ -536,7 +540,7 @@ show(ll, fps=budget(full=6, fast=3), dpi=budget(full=56, fast=44))
 # coordinates). Unlike Mountain Car, Lunar Lander's episodes *lengthen* as the agent learns to hover
 # instead of crashing, which is the paper's condition for the meta-critic's underestimation.
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Lunar Lander: the gated reward per training step against the episode, and the meta-critic's miss beside the episode length."}}
 ll_step_r = per_step_intrinsic(ll_records)
 ll_first = first_visit_table(ll_snaps)
 ll_gap = gap_table(ll_snaps, ll_records)
@@ -604,7 +608,7 @@ plt.show()
 # short baseline run and a gated run with a snapshot every 5 episodes (its episodes are printed below); the
 # frames below are read from there when present (this section trains nothing).
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Three snapshot frames of the gated Half Cheetah run on the t-SNE map: the six action dimensions, critic, error, estimate and intrinsic reward."}}
 HC_DIR = committed("halfcheetah")
 if HC_DIR is None:
     print("no committed Half Cheetah snapshots")
@@ -662,7 +666,7 @@ else:
 # it. The solution cell after it is hidden in the book and removed from the student notebooks; the check
 # cell below it calls your function by name and tests it against the library or a known answer.
 #
-# ### Exercise 1: where is the surprise?
+# ### Exercise 1: where is the surprise? [2 points]
 #
 # Complete `top_surprise(snaps, states, j)`: at snapshot `j`, the member of the state set with the
 # largest intrinsic reward, as its state and the meta-critic's miss $\tilde e - e$ there. The check applies
@@ -705,7 +709,7 @@ for j in (0, len(mc_snaps) - 1):
 # :::
 
 # %% [markdown]
-# ### Exercise 2: why not the centres?
+# ### Exercise 2: why not the centres? [2 points]
 #
 # `cluster_transitions` keeps the recorded transition nearest each k-means centre instead of the centre
 # itself. Complete `nearest_distance(points, states)`: for each point, the Euclidean distance to the nearest
@@ -749,7 +753,7 @@ assert (distance > 0).all()
 # :::
 
 # %% [markdown]
-# ### Exercise 3: coverage
+# ### Exercise 3: coverage [2 points]
 #
 # Complete `coverage(visits)`: from the visit counts `[snapshots, n]`, the fraction of the state set that
 # the agent has visited at least once up to each snapshot. The check compares it with a running set of
@@ -771,10 +775,14 @@ def coverage(visits: np.ndarray) -> np.ndarray:
 # %% tags=["check"]
 visits = mc_snaps.array("visits")
 covered = coverage(visits)
+assert np.shape(covered) == (len(visits),), "one fraction per snapshot"
+# the reference is a running set, the answer itself: hidden from the student's copy
+### BEGIN HIDDEN TESTS
 seen_so_far: set[int] = set()
 for j, row in enumerate(visits):
     seen_so_far |= set(np.flatnonzero(row > 0).tolist())
-    assert np.isclose(covered[j], len(seen_so_far) / visits.shape[1]), f"snapshot {j}: coverage differs from the running set"
+    assert np.isclose(covered[j], len(seen_so_far) / visits.shape[1]), f"snapshot {j}: coverage differs"
+### END HIDDEN TESTS
 print("coverage at the snapshots:", np.round(covered[:: max(1, len(covered) // 8)], 2).tolist(), "... final",
       round(float(covered[-1]), 2))
 assert np.all(np.diff(covered) >= 0) and 0 < covered[-1] <= 1
@@ -788,11 +796,11 @@ assert np.all(np.diff(covered) >= 0) and 0 < covered[-1] <= 1
 # :::
 
 # %% [markdown]
-# ### Exercise 4 (project): surprise ahead of first visits, across seeds
+# ### Exercise 4 (project): surprise ahead of first visits, across seeds [10 points]
 #
-# §7.5 measured it on one seed: in 30 % of 20 windows grid states carried more reward just before their
-# first visit than states already visited, although their mean over the windows was higher. One seed cannot
-# decide it either way. **(a)** Complete
+# §7.5 measured it on one seed: the share of windows in which grid states carried more reward just before
+# their first visit than states already visited, and their mean over the windows, printed there. One seed
+# cannot decide it either way. **(a)** Complete
 # `sign_test(wins, trials)`, the one-sided p-value of seeing at least `wins` successes in `trials` fair
 # coin flips (a sign test of "first-visited states carry more reward"); the check compares it with
 # `scipy.stats.binomtest`. **(b)** The open part: train five or more gated Mountain Car seeds with
@@ -824,3 +832,25 @@ for wins, trials in ((11, 18), (15, 18), (0, 5), (5, 5), (30, 40)):
 if len(mc_first):
     wins = int((mc_first[:, 2] > mc_first[:, 3]).sum())
     print(f"this run: {wins} of {len(mc_first)} windows favour first visits, one-sided p = {sign_test(wins, len(mc_first)):.2f}")
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. What does the visual analysis tool evaluate on the state set $\mathcal S_V$, and when?
+# 2. For higher-dimensional states, why is a member of $\mathcal S_V$ the recorded transition nearest a
+#    k-means centre rather than the centre itself?
+# 3. Why are the Lunar Lander and Half Cheetah findings of this chapter observations rather than tests?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. The actor, the critic, the forward model's error, the meta-critic's estimate and the intrinsic reward, at
+#    the end of every $k$-th training episode, on the networks whose test return is that point of the learning
+#    curve.
+# 2. The forward model's error needs a real next state, and only a recorded transition has one.
+# 3. Each rests on one committed run, far shorter than the paper's: there is no second seed to test them
+#    against.
+# :::

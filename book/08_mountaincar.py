@@ -32,7 +32,7 @@
 # - say what ten runs per agent can and cannot show about a claim, with a test behind each verdict;
 # - take a Table II number apart into what the runs did: how many reached the goal, how early, how often.
 
-# %%
+# %% tags=["hide-input"]
 import json
 import tempfile
 from pathlib import Path
@@ -247,7 +247,7 @@ print(f"experiment.json: {len(sessions)} sessions of the command, {sum(x['wall_t
 # episodes towards 0 whatever the agent does (exercise 2). The right panels show each run alone, smoothed
 # the same way: a mean curve can hide that runs split into groups.
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Mountain Car learning curves, Fig. 3a: the smoothed test return of each agent's mean against the episode, and each run alone in four small panels."}}
 fig = plt.figure(figsize=(14, 5.2), layout="constrained")
 left, right = fig.subfigures(1, 2, width_ratios=[1.1, 1])
 plot_curves(runs, ax=left.subplots())
@@ -287,7 +287,7 @@ for kind in by_agent:
 # snapshot run made with the clamp of section 8.10 shows that ablation's agent, not the grid's. Early,
 # middle and late frames, then the whole run.
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Snapshot frames of the committed gated Mountain Car run: maps of actor, critic, error, estimate and intrinsic reward over the state grid, early, middle and late."}}
 ANIMATION = RESULTS / "animation"  # its README.md has the command that made it
 anim = show_committed_run(ANIMATION, ENV, "gated", 0, PAPER_EPISODES)
 
@@ -306,7 +306,7 @@ show_run_video(anim)
 # %%
 print(format_table(runs))
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Table II for Mountain Car as a plot: each run's score, each agent's mean with its 95 % bootstrap interval, and the paper's mean and standard deviation."}}
 stats = table(runs)  # also read by the cells below
 fig, ax = plt.subplots(figsize=(8, 4.2))
 plot_scores(runs, ax=ax)
@@ -397,7 +397,7 @@ print(format_aggregates({k: v for k, v in groups.items()}, "baseline"))
 # action of 0.1 or more). The figure shows, for every run, the share of its first $N$ test episodes of each
 # kind.
 
-# %%
+# %% mystnb={"image": {"alt": "Every Mountain Car run's test episodes by outcome, one stacked bar per run, seeds in order, grouped by agent."}}
 LIMIT = make_population_env(ENV, [0]).max_episode_steps  # 999: an episode shorter than this reached the goal
 
 
@@ -539,7 +539,7 @@ for kind, members in by_agent.items():
 # negative estimate *and* the learning rates, so what differs below is the effect of both together and
 # cannot be credited to either alone. It shows how much such settings can change the signal and the score.
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "The clamp ablation on Mountain Car: learning curves and scores of the authors' formula beside the clamp."}}
 n_abl = min([r.episodes for r in runs if r.config.agent in ("meta_critic", "gated")] + [1000])
 early = min(n_abl, 100)
 fig, axes = plt.subplots(1, 2, figsize=(13, 4.2), layout="constrained")
@@ -606,7 +606,7 @@ if ablation:
 # cell below it calls your function by name and tests it against `minimm` or a known answer. The checks
 # use the first $N$ episodes of every run (the common prefix), so they hold on a grid still training.
 #
-# ### Exercise 1: Table II by hand
+# ### Exercise 1: Table II by hand [2 points]
 #
 # Complete `mean_and_std(members, n)`: from the records alone (`run.records["test_return"]`), each run's
 # score over its first `n` episodes, then the mean and the standard deviation of those scores. The check
@@ -644,7 +644,7 @@ for kind, members in by_agent.items():
 # :::
 
 # %% [markdown]
-# ### Exercise 2: the cost of starting the smoothing at zero
+# ### Exercise 2: the cost of starting the smoothing at zero [2 points]
 #
 # The paper smooths from $\tilde r_0 = 0$. For a run that scores a constant $c$ from the first episode,
 # $\tilde r_t = c\,(1 - (1-\lambda)^t)$. The functions of this exercise call $\lambda$ `alpha`, because the
@@ -708,7 +708,7 @@ for r in by_agent.get("gated", [])[:3]:
 # :::
 
 # %% [markdown]
-# ### Exercise 3: how many runs?
+# ### Exercise 3: how many runs? [2 points]
 #
 # Complete `runs_needed(sd_a, sd_b, difference, alpha, power)`: the smallest number of runs per agent at
 # which a one-sided test at level `alpha` detects `difference` with probability `power`, for two agents
@@ -769,4 +769,25 @@ if found and found[0].comparisons:
 # how many the paper's own spreads would need. The paper's small standard deviations are what made its ten
 # runs look decisive; whether runs of these agents really are that alike is what a replication with wider
 # spreads calls into question.
+# :::
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. Why does each claim get one score per run, not one per episode?
+# 2. What is a Mountain Car score mostly made of?
+# 3. What does the detectable difference printed beside a comparison tell you?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. The episodes of one run are not independent draws: they share the run's networks and history. The run
+#    (its seed) is the unit that is repeated.
+# 2. The share of test episodes that reach the goal. The runs of one agent split into those that find it and
+#    those that do not, and that split makes the spread.
+# 3. The smallest true difference of means that these runs would detect at the test's level with power 0.8. A
+#    real difference smaller than it is likely to go undetected.
 # :::

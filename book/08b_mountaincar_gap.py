@@ -42,7 +42,7 @@
 #   that exploration endpoint with a Kaplan–Meier curve, a log-rank test and Fisher's exact test;
 # - say how many runs a claim needs before it can be decided.
 
-# %%
+# %% tags=["hide-input"]
 import numpy as np
 import matplotlib.pyplot as plt
 from IPython.display import Markdown, display
@@ -191,7 +191,7 @@ for k, members in grid.items():
                  + (f" | {np.mean(solved):.1f} |" if solved else " | – |"))
 display(Markdown("\n".join(lines)))
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Four example Mountain Car runs, one of each kind of run life, their test return against the episode."}}
 fig, axes = plt.subplots(1, 4, figsize=(13, 3), sharey=True)
 examples = {}
 for k, members in grid.items():
@@ -219,7 +219,7 @@ plt.show()
 # against the baseline. This endpoint was chosen after chapter 8 printed the counts on the first ten seeds;
 # on those seeds it is exploratory. Seeds 10–29 are a fresh test of it.
 
-# %%
+# %% mystnb={"image": {"alt": "Kaplan-Meier curves: the share of runs without a first success in a test episode against the episode, one curve per agent."}}
 fig, ax = plt.subplots(figsize=(7, 3.8))
 for k, members in grid.items():
     episodes, share = first_success_curve(members)
@@ -422,7 +422,7 @@ display(Markdown(summary()))
 #
 # ## Exercises
 #
-# ### Exercise 1: the idle trap by hand
+# ### Exercise 1: the idle trap by hand [2 points]
 #
 # Write `never_reached(lengths, limit=999)`, which returns True when none of a run's test episode lengths
 # is below the limit (the run never reached the goal), and check it against `minimm.analysis.endpoints.run_life` on
@@ -442,3 +442,24 @@ for r in grid["baseline"]:
     assert never_reached(r.records["test_length"]) == (run_life(r) == "never"), f"seed {r.config.seed}"
 assert never_reached([999, 999]) and not never_reached([999, 400])
 print("never_reached agrees with run_life on every baseline run")
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. Name the four hypotheses this chapter tests for the gap to the paper.
+# 2. Why was the exploration endpoint tested on seeds other than the ones that suggested it?
+# 3. Why does deciding which agent is best need far more runs than the paper's ten here?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. H1, the 2020 code's earlier networks and reward; H2, its environment; H3, a selection of runs; H4, its
+#    minibatches (drawn without replacement).
+# 2. An endpoint chosen after looking at seeds 0–9 would be tested on the data that chose it; fresh seeds give
+#    a test whose p-value means what it says.
+# 3. The runs are widely spread compared with the differences between agents, and the runs needed grow with
+#    the square of spread over difference.
+# :::

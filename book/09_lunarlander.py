@@ -30,7 +30,7 @@
 # - read a Lunar Lander test return: what a crash, a landing and a hover until the time limit look like;
 # - say what five runs per agent can show about "the gated agent was the best", with a test behind it.
 
-# %%
+# %% tags=["hide-input"]
 import itertools
 import json
 import tempfile
@@ -65,7 +65,6 @@ from minimm.config import AGENT_KINDS, CODE_RATES, format_preset_differences, pr
 from minimm.envs import ENV_IDS, make_population_env
 from minimm.grid.local import replicate
 from minimm.grid.plan import make_grid
-from minimm.grid.progress import finish_seconds
 from minimm.paper import facts as paper
 from minimm.paper.facts import AGENT_LABELS, PAPER_RUNS, PAPER_TABLE_II, PAPER_TEXT_RATES
 from minimm.run.records import load_experiment, load_run
@@ -240,7 +239,7 @@ else:
 # a few hundred episodes the smoothing is still climbing out of its zero start (chapter 8, exercise 2) and
 # the curves say more about that start than about the agents.
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Lunar Lander learning curves, Fig. 3b: the smoothed test return of each agent's mean against the episode, with the solved line at 200, and each run alone in four small panels."}}
 if HAVE:
     fig = plt.figure(figsize=(14, 5.2), layout="constrained")
     left, right = fig.subfigures(1, 2, width_ratios=[1.1, 1])
@@ -276,7 +275,7 @@ else:
 # the grid's preset: a snapshot run made with the clamp of section 9.9 shows that ablation's agent, not the
 # grid's. Early, middle and late frames, then the whole run.
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Snapshot frames of the committed gated Lunar Lander run on the t-SNE map of its state set, early, middle and late."}}
 ANIMATION = RESULTS / "animation"  # its README.md has the command that made it
 anim = show_committed_run(ANIMATION, ENV, "gated", 0, PAPER_EPISODES)
 
@@ -291,7 +290,7 @@ show_run_video(anim)
 # of the five scores as the paper reports, the 95 % bootstrap interval of the mean (with five runs it covers
 # nearer 85 % than 95 %), and the paper's values.
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Table II for Lunar Lander as a plot, equal episodes: each run's score, each agent's mean with its 95 % bootstrap interval, and the paper's mean and standard deviation."}}
 if HAVE:
     print(format_table(runs))
     fig, ax = plt.subplots(figsize=(8, 4.2))
@@ -324,7 +323,7 @@ else:
 # leaves out most of each landing run's episodes. It answers "who learns faster at first", not the paper's
 # question; for a finished grid the paper's table is the first.
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "The same scores at equal training steps instead of equal episodes."}}
 if HAVE:
     S = common_steps(runs)[ENV]
     setter = runs[per_run_steps.index(S)]  # S is one run's own step count (9.3's per-run sums)
@@ -394,7 +393,7 @@ for claim in found_steps:
 # over the last tenth of them: where each run *ended up*, which is what the paper's "stable" and
 # "sub-optimal policy" are about.
 
-# %%
+# %% mystnb={"image": {"alt": "Lunar Lander test episodes by kind (solved, landed, crashed, hovering), stacked shares per agent, over all episodes and over the last tenth."}}
 KIND_COLORS = {"solved": "tab:green", "ended, positive": "yellowgreen", "ended, negative": "tab:red",
                "time limit": "0.7"}
 
@@ -473,7 +472,7 @@ else:
 # runs ever land, how soon (log-rank), and how many *end* landing (the mean of their last tenth at least
 # 200), each motivated agent against the baseline.
 
-# %%
+# %% mystnb={"image": {"alt": "Kaplan-Meier curves of the first landing: per agent, the share of Lunar Lander runs that have not yet landed in a test episode, against the episode on a symlog axis."}}
 if HAVE:
     fig, ax = plt.subplots(figsize=(8, 3.8))
     for kind, members in by_agent.items():
@@ -562,7 +561,7 @@ if HAVE:
 # to neither alone. A *crash loop* here is a run whose test episodes over its last 400 episodes last fewer
 # than 100 steps on average and return less than 0: it crashes at once, every episode.
 
-# %%
+# %% mystnb={"image": {"alt": "The clamp ablation on Lunar Lander: learning curves and scores of the authors' formula and rates beside the clamp."}}
 fig, axes = plt.subplots(1, 2, figsize=(13, 4.2), layout="constrained")
 plot_ablation(runs, clamp_runs, axes, label="authors' formula and rates", ablation_label="clamp (ablation)")
 plt.show()
@@ -647,9 +646,9 @@ if effects:
 # it. The solution cell after it is hidden in the book and removed from the student notebooks; the check
 # cell below it calls your function by name and tests it against `minimm` or a known answer. The checks
 # use the first $N$ episodes of every run, so they hold on a grid still training, and skip an agent with
-# no runs on disk.
+# no runs on disk. Projecting this grid's hours on your own machine is exercise 4 of {doc}`11_scale`.
 #
-# ### Exercise 1: the permutation test by hand
+# ### Exercise 1: the permutation test by hand [2 points]
 #
 # With five runs against five, the permutation test enumerates all $\binom{10}{5} = 252$ ways to split the
 # ten scores into two groups. Complete `permutation_by_hand(a, b)`, the one-sided p-value of "`a` scores
@@ -709,7 +708,7 @@ print(f"smallest possible p with 5 vs 5 runs: 1/{splits} = {1 / splits:.4f}")
 # :::
 
 # %% [markdown]
-# ### Exercise 2: a threshold for "sub-optimal"
+# ### Exercise 2: a threshold for "sub-optimal" [2 points]
 #
 # The paper says several baseline runs "ended in a sub-optimal policy" without saying what sub-optimal
 # means. Complete `suboptimal_order(tail_means, threshold)`: given each agent's per-run last-tenth means,
@@ -754,7 +753,7 @@ if HAVE:
 # :::
 
 # %% [markdown]
-# ### Exercise 3: the paper's text against the code's learning rates
+# ### Exercise 3: the paper's text against the code's learning rates [2 points]
 #
 # The 2020 code trained the forward model and the meta-critic of Lunar Lander's gated agent with learning
 # rates $2\cdot10^{-4}$ and $2\cdot10^{-3}$ (the preset's defaults), where the paper's text says $10^{-4}$ and
@@ -809,74 +808,21 @@ for name, text, ours in (("forward model", text_fm, code.lr_fm), ("meta-critic",
 # :::
 
 # %% [markdown]
-# ### Exercise 4: the grid on your machine
+# ## Quiz
 #
-# How long would this grid take on your machine? (a) Complete `finish_hours(steps,
-# total_rate, rate_alone)`: the hours until runs of one process each, sharing a machine, have taken `steps`
-# training steps each, when the machine trains `total_rate` agent-steps/s in all and no run goes faster
-# than `rate_alone` (while $n$ runs are left, each trains at the smaller of `rate_alone` and `total_rate` / $n$;
-# a run that finishes hands its share to the others). The check compares it with
-# `minimm.grid.progress.finish_seconds` on given numbers. (b) The cell below it measures your machine: one gated
-# Lunar Lander run alone for a few episodes gives `rate_alone`, and `rate_alone` times your number of cores
-# an optimistic total rate. The check then projects the whole grid from the start on your machine, if every
-# run took as many training steps as it did here (9.3's per-run sums), and a cluster of one CPU per run.
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. Why is a partial Lunar Lander grid also compared at equal training steps?
+# 2. Into which four kinds does the return and length of a test episode sort it?
+# 3. With five runs of each of two agents, what is the smallest one-sided p-value an exact permutation test
+#    can give?
 
-# %%
-import os
-import time
-
-from minimm.run.trainer import Trainer
-
-probe = preset(ENV, "gated", seed=0, episodes=budget(full=3, fast=1), compile=False,
-               max_episode_steps=budget(full=None, fast=200))
-with tempfile.TemporaryDirectory() as tmp:
-    started = time.perf_counter()
-    with Trainer([probe], out=tmp) as trainer:
-        [probe_run] = trainer.run()
-    probe_seconds = time.perf_counter() - started
-rate_alone = float(np.sum(probe_run.records["train_length"])) / probe_seconds
-cores = os.cpu_count() or 1
-print(f"one run alone: {rate_alone:,.0f} agent-steps/s (eager, test episodes included); {cores} core(s)")
-
-
-def finish_hours(steps: list[float], total_rate: float, rate_alone: float) -> float:
-    """Hours until every run of one process each has taken its steps, sharing total_rate, each at most rate_alone."""
-    raise NotImplementedError("Exercise 4: project a grid of one process per run")
-
-
-# %% tags=["solution", "hide-cell"]
-def finish_hours(steps: list[float], total_rate: float, rate_alone: float) -> float:
-    """Hours until every run of one process each has taken its steps, sharing total_rate, each at most rate_alone."""
-    left = sorted(s for s in steps if s > 0)
-    seconds, done = 0.0, 0.0
-    for k, target in enumerate(left):  # the k-th shortest run finishes while len(left) - k runs are going
-        seconds += (target - done) / min(rate_alone, total_rate / (len(left) - k))
-        done = target
-    return seconds / 3600
-
-
-# %% tags=["check"]
-given = [([1e6] * 4, 500.0, 400.0), ([3e5, 1e6, 2e6], 300.0, 250.0), ([5e5, 0.0, 5e5], 2000.0, 420.0),
-         ([1.2e6, 8e5, 1.3e6, 9e5, 1.1e6], 510.0, 420.0)]
-for steps, total, alone in given:
-    assert np.isclose(finish_hours(steps, total, alone), finish_seconds(steps, total, alone) / 3600, rtol=1e-9), \
-        f"steps {steps}, rates {total}/{alone}: finish_hours differs from minimm.grid.progress.finish_seconds"
-assert np.isclose(finish_hours([3600 * 100.0] * 2, 100.0, 100.0), 2.0), "two runs share one run's rate: twice as long"
-grid_steps = per_run_steps if HAVE else [1.3e6] * 20  # no results: twenty runs of a typical length
-one_process_each = finish_hours(grid_steps, rate_alone * cores, rate_alone)
-one_cpu_each = max(grid_steps) / rate_alone / 3600
-print(f"the grid from the start: one process per run about {one_process_each:,.1f} h, "
-      f"a cluster of one CPU per run about {one_cpu_each:,.1f} h")
-assert one_process_each >= one_cpu_each * (1 - 1e-9), "never faster than a CPU for every run"
-
-# %% [markdown] tags=["solution"]
-# :::{admonition} Solution
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
 # :class: dropdown
-# With fewer cores than runs, the projection is the total steps over the total rate until runs start to
-# finish, then the longest runs alone: it can never beat a CPU per run, which lasts as long as the longest
-# run (the last `assert`). Three things make it optimistic: cores rarely add up (on the machine of the
-# book's results the second core added much less than the first), the probe is short (the first 64 steps do
-# no update), and episodes change length as the landers learn. One thing makes it pessimistic: the probe
-# runs eager, while `minimm replicate` compiles the update, which is several times faster per step once
-# compiled.
+#
+# 1. Its runs drift apart in episodes: a crashing run's episodes are short, a hovering run's long, so equal
+#    episodes are unequal amounts of training.
+# 2. Solved, landed, crashed and hovering (a hover lasts until the time limit).
+# 3. $1/\binom{10}{5} = 1/252 \approx 0.004$: only the observed split is as extreme.
 # :::

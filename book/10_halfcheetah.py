@@ -30,7 +30,7 @@
 # - define a stability measure for a learning curve, say why it is defined so, and where it misleads;
 # - test "the baseline scores higher" and "the motivated agents are more stable" on five runs per agent.
 
-# %%
+# %% tags=["hide-input"]
 import json
 import tempfile
 from pathlib import Path
@@ -238,7 +238,7 @@ else:
 # signals prevented them from finding a closer-to-optimal policy." At a reduced budget we see only the
 # first part of that picture; the printout gives the mean curves at a few episodes.
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Half Cheetah learning curves, Fig. 3c: the smoothed test return of each agent's mean against the episode, and each run alone."}}
 if HAVE:
     fig = plt.figure(figsize=(14, 4.6), layout="constrained")
     left, right = fig.subfigures(1, 2, width_ratios=[1.1, 1])
@@ -268,7 +268,7 @@ else:
 # authors' eq. 5 on negative estimates; its budget, printed below, is a small part of the paper's 6,000
 # episodes, so these frames show the first phase of learning.
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Snapshot frames of the committed gated Half Cheetah run on the t-SNE map of its state set, early, middle and late."}}
 ANIMATION = RESULTS / "animation"  # its README.md has the command that made it
 anim = show_committed_run(ANIMATION, ENV, "gated", 0, PAPER_EPISODES)
 
@@ -284,7 +284,7 @@ show_run_video(anim)
 # implementation of Half Cheetah and from 6,000 episodes: compare the *ordering* of the agents, not the
 # numbers.
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Half Cheetah scores: each run's mean test return with each agent's mean and 95 % interval, beside the paper's means and standard deviations."}}
 if HAVE:
     print(format_table(runs))
     print()
@@ -360,7 +360,7 @@ for claim in found:
 # instability divided by the run's mean second-half return (a relative swing; meaningful only where those
 # means are clearly positive, which the printout checks).
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Half Cheetah stability: each run's instability against its level in the second half, and box plots of each run's test returns there."}}
 if HAVE and N >= 4:
     half = N // 2
     fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(14, 4.2), gridspec_kw={"width_ratios": [1, 2]})
@@ -551,9 +551,10 @@ else:
 # Each exercise gives you a function to complete: its body raises `NotImplementedError` until you write
 # it. The solution cell after it is hidden in the book and removed from the student notebooks; the check
 # cell below it calls your function by name and tests it against `minimm` or a known answer. The checks
-# use the first $N$ episodes of every run, so they hold on a grid still training.
+# use the first $N$ episodes of every run, so they hold on a grid still training. The cores the paper's
+# budget would take are exercise 5 of {doc}`11_scale`.
 #
-# ### Exercise 1: the measure on made-up curves
+# ### Exercise 1: the measure on made-up curves [2 points]
 #
 # Complete `my_instability(returns, fraction, detrend)`: the sample standard deviation of the test returns
 # over the last `fraction` of the episodes, or, if `detrend`, that of their residuals from a least-squares
@@ -610,7 +611,7 @@ assert my_instability(made_up["jumping"], detrend=True) > 5 * my_instability(mad
 # :::
 
 # %% [markdown]
-# ### Exercise 2: how the window changes the verdict
+# ### Exercise 2: how the window changes the verdict [2 points]
 #
 # `instability` measures the last half by default (`fraction=0.5`). Complete `window_differences(a, b,
 # fractions)`: for two lists of runs' test returns, the difference of the mean instability of `a` minus that
@@ -657,50 +658,23 @@ else:
 # :::
 
 # %% [markdown]
-# ### Exercise 3: the price of the paper's budget
+# ## Quiz
 #
-# A run cannot be split over processes, so with `cores` cores and one process per core the runs are dealt
-# out, $\lceil \text{runs} / \text{cores} \rceil$ to a core, and the grid lasts as long as that many runs in a
-# row. Complete `cores_for(runs, run_steps, rate_per_core, hours)`: the fewest cores that finish `runs` runs
-# of `run_steps` updates each within `hours`, at `rate_per_core` agent-steps/s per core, or `None` if even
-# one run per core is too slow. The check tests it on hand-computed cases, then asks it for the paper's 15
-# runs of 6,000 episodes within a day at the rate measured in section 10.3.
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. Why can only the ordering of the agents be compared with the paper on Half Cheetah?
+# 2. How is stability measured, and what are its two caveats?
+# 3. What can a prefix of the paper's 6,000 episodes show, and what not?
 
-# %%
-def cores_for(runs: int, run_steps: float, rate_per_core: float, hours: float) -> int | None:
-    """The fewest cores c with ceil(runs / c) · run_steps / rate_per_core <= hours · 3600; None if c = runs is too slow."""
-    raise NotImplementedError("Exercise 3: cores for a deadline, one run per process")
-
-
-# %% tags=["solution", "hide-cell"]
-def cores_for(runs: int, run_steps: float, rate_per_core: float, hours: float) -> int | None:
-    """The fewest cores c with ceil(runs / c) · run_steps / rate_per_core <= hours · 3600; None if c = runs is too slow."""
-    one_run = run_steps / rate_per_core
-    in_a_row = int(hours * 3600 // one_run)  # runs one core can finish in the time
-    if in_a_row < 1:
-        return None
-    return int(np.ceil(runs / in_a_row))
-
-
-# %% tags=["check"]
-assert cores_for(15, 6e6, 1000.0, 24) == 2, "a run lasts 1.67 h: one core needs 25 h, two need 13.3 h"
-assert cores_for(15, 6e6, 1000.0, 1.7) == 15, "one run per core: the grid lasts one run"
-assert cores_for(15, 6e6, 50.0, 24) is None, "a run alone lasts 33 h: no number of cores finishes in a day"
-assert cores_for(10, 3600.0, 1.0, 3) == 4, "3 runs fit in a row: 4 cores take 3 hours"
-for c in (cores_for(15, 6e6, 300.0, 24), cores_for(7, 1e6, 123.0, 10)):
-    assert c is None or c >= 1
-per_core = rate / rate_processes if HAVE and rate else 1000.0  # nothing measured yet: an assumed rate of one core
-paper_cores = cores_for(15, PAPER_EPISODES * LIMIT, per_core, 24)
-print(f"one run of {PAPER_EPISODES * LIMIT:,} updates at {per_core:,.0f} agent-steps/s per core lasts "
-      f"{PAPER_EPISODES * LIMIT / per_core / 3600:,.0f} h; the paper's 15 runs within a day: "
-      + (f"{paper_cores} cores" if paper_cores else "impossible with one run per process, whatever the cores"))
-
-# %% [markdown] tags=["solution"]
-# :::{admonition} Solution
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
 # :class: dropdown
-# The grid is $15 \times 6000 \times 1000 = 9\cdot10^7$ updates, plus as many test steps of physics. A core
-# finishes $\lfloor 24\,\text{h} / t_{\rm run} \rfloor$ runs in a day, so the grid needs 15 over that many cores;
-# but if a single run of 6 million updates lasts more than a day at one core's rate, no number of cores
-# helps: the grid's length is at least one run's. A population of several runs per process (chapter 6)
-# raises the rate per core; more machines (chapter 11) raise the number of cores only up to one per run.
+#
+# 1. The environment is another implementation of the robot (pybullet-envs-gymnasium's
+#    `HalfCheetahBulletEnv-v0`), so its levels of return differ from the paper's.
+# 2. The spread of a run's noise-free test returns over its second half, one number per run. A trend inflates
+#    it (a climbing run looks unstable) and so does scale (a run at higher returns swings more in absolute
+#    terms); the detrended and the relative variants check both.
+# 3. The order of the agents over the same episodes; not the paper's numbers at that episode (its text gives
+#    none), nor stability at a learnt policy.
 # :::

@@ -28,7 +28,7 @@
 # - name what a stronger test of each conclusion would need, and the blunt explanations an instructor would
 #   raise for what did not replicate, with the evidence for and against each.
 
-# %%
+# %% tags=["hide-input"]
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -111,7 +111,7 @@ for env in ENV_NAMES:
         rows.append(f"| {ENV_TITLES[env]} | {AGENT_LABELS[kind]} | {n_runs} | {eps} | {ours} | {ci} | {paper_text} |")
 display(Markdown("\n".join(rows)))
 
-# %%
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Our scores beside the paper's for Mountain Car, Lunar Lander and Half Cheetah: each agent's mean with its 95 % interval, and the paper's mean and standard deviation."}}
 fig, axes = plt.subplots(1, 3, figsize=(15, 4))
 for ax, env in zip(axes, ENV_NAMES):
     kinds = [k for k in AGENT_KINDS if PAPER_TABLE_II[env].get(k) is not None]
@@ -499,7 +499,7 @@ display(Markdown("\n\n".join([reporting, fragile, noise])))
 # it. The solution cell after it is hidden in the book and removed from the student notebooks; the check
 # cell below it calls your function by name and tests it against `minimm` or a known answer.
 #
-# ### Exercise 1: Holm's correction, and a stricter α
+# ### Exercise 1: Holm's correction, and a stricter α [2 points]
 #
 # Every claim compares one agent with two or three others. The claim itself needs no correction (the
 # intersection–union test of 12.2), but the table of comparisons read one by one corrects their p-values with
@@ -556,7 +556,7 @@ for name, c in tested.items():  # α moves the line, not the p-values
 # :::
 
 # %% [markdown]
-# ### Exercise 2: one test for "motivation helps"
+# ### Exercise 2: one test for "motivation helps" [2 points]
 #
 # Section 12.3 tests each motivated agent against the baseline separately. Complete
 # `pooled_vs_baseline(runs, n)`: pool the run scores (over the first `n` episodes, `run_score`) of every
@@ -585,12 +585,16 @@ n_base = sum(r.config.agent == "baseline" for r in mc)
 if n_base >= 2 and len(mc) - n_base >= 2:
     n = N["mountaincar"]
     difference, welch_p, permutation_p = pooled_vs_baseline(mc, n)
+    assert 0 <= welch_p <= 1 and 0 <= permutation_p <= 1, "p-values lie in [0, 1]"
+    # the pooled groups are the answer itself: hidden from the student's copy
+    ### BEGIN HIDDEN TESTS
     base = np.array([run_score(r, n) for r in mc if r.config.agent == "baseline"])
     pooled = np.array([run_score(r, n) for r in mc if r.config.agent != "baseline"])
-    assert np.isclose(difference, pooled.mean() - base.mean()), "the difference of the pooled and baseline means"
+    assert np.isclose(difference, pooled.mean() - base.mean()), "the difference of the means differs"
     assert np.isclose(welch_p, welch_t_test(pooled, base).p_value), "Welch's one-sided p-value differs"
     assert np.isclose(permutation_p, permutation_test(pooled, base).p_value), "the permutation p-value differs"
-    print(f"{len(pooled)} motivated runs vs {len(base)} baseline runs: difference {difference:+.1f}, "
+    ### END HIDDEN TESTS
+    print(f"motivated runs pooled vs {n_base} baseline runs: difference {difference:+.1f}, "
           f"Welch p = {welch_p:.2g}, permutation p = {permutation_p:.2g}")
 else:
     print("Mountain Car needs at least two baseline and two motivated runs for this exercise; it has",
@@ -606,7 +610,7 @@ else:
 # :::
 
 # %% [markdown]
-# ### Exercise 3: bounds on the recorded intrinsic reward
+# ### Exercise 3: bounds on the recorded intrinsic reward [2 points]
 #
 # Every intrinsic reward here is a $\tanh$: of $e \ge 0$ for the forward-model agent, of eq. 5 for the
 # meta-critic agent, and the larger of the two for the gated agent. Eq. 5 is $\ge 0$ where $\tilde e > 0$
@@ -669,4 +673,24 @@ print(f"checked {checked:,} training episodes of {len(all_runs)} runs")
 # most 1, so per episode it is at most the episode's length: a gated agent on a 1,000-step Half Cheetah
 # episode can collect up to 1,000, the order of the external return itself. That is the scale at which
 # the paper's worry about a "noisy signal" in the critic becomes plausible.
+# :::
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. Which measurement on the runs answers "the intrinsic reward fades"?
+# 2. What does Holm's method do to a list of p-values, and why is it used for the comparison table?
+# 3. Why do five to ten runs per agent decide so few of the paper's claims here?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. The intrinsic reward per step late in each run against early in it (the last tenth against the first).
+# 2. It multiplies the sorted p-values by $m, m-1, \ldots, 1$ and makes them non-decreasing, so that the
+#    chance of any false "yes" among the $m$ comparisons stays at most α.
+# 3. The runs are spread widely compared with the differences between agents, so only large differences can be
+#    told from chance at that many runs.
 # :::

@@ -7,6 +7,8 @@ nbval in `make test`, and in full by `make book`), so it checks what the site lo
 
 from __future__ import annotations
 
+import base64
+import html as html_lib
 import math
 import re
 import shutil
@@ -15,6 +17,7 @@ import sys
 from pathlib import Path
 
 import jupytext
+import nbformat
 import numpy as np
 import pytest
 import yaml
@@ -43,15 +46,28 @@ def part(caption: str) -> list[str]:
 
 # --- structure -------------------------------------------------------------------------------------------
 
+LANDSCAPE = "The intrinsic-motivation landscape"
+
+
 def test_toc_is_in_four_parts():
-    assert [p["caption"] for p in toc()["parts"]] == ["Foundations", "The intrinsic-motivation landscape",
-                                                      "The paper's results", "Appendices"]
+    captions = [p["caption"] for p in toc()["parts"]]
+    assert captions == ["Foundations", LANDSCAPE, "The paper's results", "Appendices"], captions
     assert "chapters" not in toc(), "with parts, every chapter belongs to a part"
     assert part("Foundations") == ["01_environments", "01b_rl_bridge", "01c_toy_exploration", "02_ddpg",
                                    "03_forward_model", "04_meta_critic", "05_gating"]
-    assert part("The intrinsic-motivation landscape") == ["05b_landscape", "related_work"]
+    assert part(LANDSCAPE) == ["05b_landscape", "related_work"]
     assert part("The paper's results") == ["07_visual_analysis", "compare_agents", "08_mountaincar", "08b_mountaincar_gap",
                                            "09_lunarlander", "10_halfcheetah", "12_conclusions"]
+
+
+def test_appendices_are_lettered_in_order():
+    entries = next(p for p in toc()["parts"] if p["caption"] == "Appendices")["chapters"]
+    letters = [entry.get("title", "")[:3] for entry in entries]
+    assert letters == [f"{chr(ord('A') + k)}. " for k in range(len(entries))], \
+        f"the sidebar titles of the appendices must read A., B., C., ... in order: {letters}"
+    titled = {entry["file"]: entry["title"] for entry in entries}
+    assert "(chapter 6)" in titled["06_population"] and "(chapter 11)" in titled["11_scale"], \
+        "chapters 6 and 11 keep their numbers, which the other chapters cite"
 
 
 def test_appendices_hold_the_course_pages():
@@ -78,8 +94,23 @@ def test_only_py_chapters_become_notebooks():
 
 # --- the exercise convention and `make student` ----------------------------------------------------------
 
-TOY_CHAPTER = '''# %% [markdown]
-# ### Exercise 1: a square
+TOY_CHAPTER = """# %% [markdown]
+# ## Quiz
+#
+# 1. What is 3 squared?
+# 2. And 4 squared?
+# 3. Is squaring linear?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+# 1. Nine.
+# 2. Sixteen.
+# 3. No: (2x)² = 4x².
+# :::
+
+# %% [markdown]
+# ### Exercise 1: a square [3 points]
 #
 # Complete `square(x)`.
 
@@ -93,26 +124,70 @@ def square(x):
 
 # %% tags=["check"]
 assert square(3) == 9
+### BEGIN HIDDEN TESTS
+assert square(-7) == 49, "the answer is -7 * -7"
+### END HIDDEN TESTS
 
 # %% [markdown] tags=["solution"]
 # A text answer.
-'''
+
+# %% [markdown]
+# ### Exercise 2 (project): say why [10 points]
+
+# %% [markdown] tags=["solution"]
+# Because it is.
+"""
 
 
-def test_student_version_drops_solutions_and_keeps_stub_and_check():
-    notebook = jupytext.reads(TOY_CHAPTER, fmt="py:percent")
-    student = make_student.student_version(notebook)
+def toy() -> "jupytext.NotebookNode":
+    return jupytext.reads(TOY_CHAPTER, fmt="py:percent")
+
+
+def test_student_version_drops_solutions_quiz_answers_and_hidden_tests():
+    notebook = toy()
+    student = make_student.student_version(notebook, "toy")
     sources = [c.source for c in student.cells]
-    assert len(student.cells) == 3, sources
-    assert "raise NotImplementedError" in sources[1]
-    assert sources[2] == "assert square(3) == 9"
-    assert not any("return x * x" in s or "text answer" in s for s in sources)
-    assert len(notebook.cells) == 5, "the original is left as it was"
+    assert len(student.cells) == 7, sources  # quiz, heading, stub, check, answer, heading, answer
+    assert "raise NotImplementedError" in sources[2]
+    assert sources[3] == "assert square(3) == 9\n" + make_student.HIDDEN_NOTE
+    text = "\n".join(sources)
+    for answer in ("return x * x", "text answer", "Because it is", "Nine.", "Sixteen", "-7 * -7", "HIDDEN TESTS"):
+        assert answer not in text, f"{answer!r} is left in the student version"
+    assert sources.count(make_student.ANSWER_HERE) == 2, "each text answer becomes an empty answer cell"
+    assert len(notebook.cells) == 9, "the original is left as it was"
+    assert "square(-7)" in notebook.cells[5].source
+
+
+def test_student_version_carries_nbgrader_metadata_and_points():
+    cells = make_student.student_version(toy(), "toy").cells
+    meta = [c.metadata.get("nbgrader") for c in cells]
+    stub, check, answer, project = meta[2], meta[3], meta[4], meta[6]
+    assert stub["solution"] and not stub["grade"] and not stub["locked"], "the stub is where the student answers"
+    assert check["grade"] and check["locked"] and not check["solution"] and check["points"] == 3, check
+    assert answer["grade"] and answer["solution"] and answer["points"] == 0, \
+        "a discussion beside a checked exercise is graded by hand and earns no points of its own"
+    assert project["grade"] and project["solution"] and project["points"] == 10, "a text-only exercise is graded by hand"
+    ids = [m["grade_id"] for m in meta if m]
+    assert len(ids) == len(set(ids)) == 4, ids
+
+
+def test_student_version_keeps_demo_outputs_and_drops_check_outputs():
+    notebook = toy()
+    demo = jupytext.reads("# %%\nprint('demo')\n", fmt="py:percent").cells[0]
+    demo.outputs = [nbformat.v4.new_output("stream", name="stdout", text="DEMO OUTPUT")]
+    notebook.cells.insert(0, demo)
+    notebook.cells[6].outputs = [nbformat.v4.new_output("stream", name="stdout", text="the answer is 9")]
+    kept = make_student.student_version(notebook, "toy", keep_outputs=True)
+    assert kept.cells[0].outputs[0]["text"] == "DEMO OUTPUT"
+    assert all(c.outputs == [] for c in kept.cells if "check" in make_student.tags(c))
+    assert make_student.student_version(notebook, "toy").cells[0].outputs == [], "notebooks for students carry no outputs"
 
 
 def test_survey_counts_and_flags_breaks_of_the_convention():
-    good = make_student.survey(jupytext.reads(TOY_CHAPTER, fmt="py:percent"))
-    assert (good.checks, good.solutions, good.problems) == (1, 2, ())
+    good = make_student.survey(toy())
+    assert (good.checks, good.solutions, good.problems) == (1, 3, ())
+    assert [(ex.number, ex.points, ex.project, ex.checks) for ex in good.exercises] == [(1, 3, False, 1), (2, 10, True, 0)]
+    assert (good.points, good.quiz_questions) == (13, 3)
     # a check with no solution before it, and a cell that is both
     bad = jupytext.reads('# %% tags=["check"]\nassert True\n\n# %% tags=["solution", "check"]\nx = 1\n',
                          fmt="py:percent")
@@ -120,6 +195,12 @@ def test_survey_counts_and_flags_breaks_of_the_convention():
     assert found.checks == 2
     assert any("no 'solution' cell before it" in p for p in found.problems)
     assert any("tagged both" in p for p in found.problems)
+    # no points, an unclosed hidden block, a quiz with one answer missing, hidden tests outside a check
+    broken = TOY_CHAPTER.replace(" [3 points]", "").replace("### END HIDDEN TESTS\n", "").replace("# 3. No", "# No")
+    broken += "\n# %%\n### BEGIN HIDDEN TESTS\n### END HIDDEN TESTS\n"
+    problems = make_student.survey(jupytext.reads(broken, fmt="py:percent"), "broken").problems
+    for expected in ("states no points", "never closed", "3 quiz questions but 2 answers", "outside a 'check' cell"):
+        assert any(expected in p for p in problems), f"no problem says {expected!r}: {problems}"
 
 
 def test_chapters_follow_the_exercise_convention():
@@ -134,6 +215,25 @@ def test_chapters_follow_the_exercise_convention():
     assert not problems, "\n".join(problems)
 
 
+def test_every_chapter_has_a_quiz_and_points():
+    for source in chapters():
+        if source.stem == "preface":
+            continue
+        found = make_student.survey(jupytext.read(source, fmt="py:percent"), source.name)
+        assert 3 <= found.quiz_questions <= 5, f"{source.name}: {found.quiz_questions} quiz questions (3 to 5)"
+        assert found.exercises and all(ex.points > 0 for ex in found.exercises), f"{source.name}: exercises without points"
+
+
+# Strings of the solutions that reviewers found in the student notebooks' checks, intros and summaries
+# (book-review §2.2): the formula behind a check, or the answer in the prose.
+SPOILERS = {"04_meta_critic": ["e_noise.mean()", "forty times", "(3 + math.sqrt(5)) / 2"],
+            "03_forward_model": ["(it does not)"],
+            "05_gating": ["(r_i_run * surprise_won).sum(0)", 'threshold="within"))', "gated_reward(e_run, r_imc_run, 1.0, eps)"],
+            "07_visual_analysis": ["seen_so_far"],
+            "12_conclusions": ["pooled.mean() - base.mean()"],
+            "01_environments": ["(25-50 steps) should bring most cars"]}
+
+
 def test_make_student_writes_every_chapter_without_solutions(tmp_path):
     report = make_student.main(tmp_path)
     written = sorted(p.stem for p in tmp_path.glob("*.ipynb"))
@@ -141,10 +241,56 @@ def test_make_student_writes_every_chapter_without_solutions(tmp_path):
     for stem, found in report:
         notebook = jupytext.read(tmp_path / f"{stem}.ipynb")
         tags = [make_student.tags(c) for c in notebook.cells]
-        assert not any("solution" in t for t in tags), f"{stem}: a solution cell is left"
+        assert not any("solution" in t or "quiz-answers" in t for t in tags), f"{stem}: a solution cell is left"
         assert sum("check" in t for t in tags) == found.checks, f"{stem}: a check cell was lost"
-        source_cells = jupytext.read(BOOK / f"{stem}.py", fmt="py:percent").cells
-        assert len(notebook.cells) == len(source_cells) - found.solutions
+        text = "\n".join(c.source for c in notebook.cells)
+        assert make_student.BEGIN_HIDDEN not in text and make_student.END_HIDDEN not in text
+        source = jupytext.read(BOOK / f"{stem}.py", fmt="py:percent")
+        for cell in source.cells:  # no line of a solution's body is left, unless the stub or the text has it
+            if "solution" in make_student.tags(cell) and cell.cell_type == "code":
+                body = [line.strip() for line in cell.source.splitlines() if line.strip().startswith("return ")]
+                leaked = [line for line in body if len(line) > 24 and line in text]  # short returns recur in demos
+                assert not leaked, f"{stem}: solution lines in the student notebook: {leaked}"
+        for spoiler in SPOILERS.get(stem, []):
+            assert spoiler not in text, f"{stem}: the student notebook gives away {spoiler!r}"
+        points = sum(c.metadata.get("nbgrader", {}).get("points", 0) for c in notebook.cells)
+        assert math.isclose(points, found.points), f"{stem}: the graded cells carry {points} of {found.points} points"
+    assert "| 04_meta_critic | 1: how wrong must" in (tmp_path / "POINTS.md").read_text()
+
+
+PNG_1X1 = base64.b64decode("iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAYAAAAfFcSJAAAADUlEQVR42mNk+M9QDwADhgGAWjR9awAAAABJRU5ErkJggg==")
+
+
+def test_student_html_holds_no_solution_and_no_check_output(tmp_path):
+    """The student HTML of one real chapter, built from a stand-in for the instructor's executed notebook
+    (the real execution is too slow for a test): demo outputs stay, figures carry their cells' alt text
+    (myst-nb's ``mystnb.image.alt``), check outputs, solutions and quiz answers go."""
+    stem = "04_meta_critic"
+    executed = tmp_path / "executed"
+    executed.mkdir()
+    notebook = make_student.read_chapter(BOOK / f"{stem}.py")
+    png = base64.b64encode(PNG_1X1).decode()
+    alts = []
+    for cell in notebook.cells:
+        if cell.cell_type == "code":
+            t = make_student.tags(cell)
+            text = "CHECK SAYS rho = 2.618033988749895" if "check" in t else "DEMO OUTPUT STAYS"
+            cell.outputs = [nbformat.v4.new_output("stream", name="stdout", text=text)]
+            if "alt" in cell.metadata.get("mystnb", {}).get("image", {}):  # a figure: its PNG and alt text
+                cell.outputs.append(nbformat.v4.new_output("display_data", data={"image/png": png}))
+                alts.append(cell.metadata["mystnb"]["image"]["alt"])
+    nbformat.write(notebook, executed / f"{stem}.ipynb")
+    toc = {"format": "jb-book", "root": "preface", "chapters": [{"file": stem}]}
+    source = make_student.student_book(tmp_path / "book", executed, [BOOK / "preface.py", BOOK / f"{stem}.py"], toc)
+    html = make_student.build_html(source, tmp_path / "out")
+    page = (html / f"{stem}.html").read_text()
+    assert "DEMO OUTPUT STAYS" in page, "the demo cells' outputs are kept"
+    assert "2.618033988749895" not in page, "a check's output is left"
+    for answer in ("(3 + math.sqrt(5)) / 2", "the square of the golden ratio", "BEGIN HIDDEN", "e_noise.mean()"):
+        assert answer not in page, f"the student HTML gives away {answer!r}"
+    assert "student edition" in (html / "index.html").read_text() or "student edition" in page
+    shown = [html_lib.unescape(a) for a in re.findall(r'<img[^>]*\balt="([^"]*)"', page)]
+    assert alts and all(alt in shown for alt in alts), f"the figures' alt texts {alts} are not the images' {shown}"
 
 
 def test_makefile_has_a_student_target():
@@ -247,6 +393,16 @@ def test_built_html_loads_no_remote_script(built):
     assert not remote, f"pages that load from the network: {remote}"
 
 
+def test_built_pages_load_the_layout_css_and_letter_the_appendices(built):
+    html, _ = built
+    page = (html / "08_mountaincar.html").read_text()
+    assert re.search(r"""<link[^>]+href=["']_static/minimm\.css""", page), "the page does not load book/_static/minimm.css"
+    assert "white-space: pre-wrap" in (html / "_static" / "minimm.css").read_text()
+    sidebar = [re.sub(r"<[^>]+>", "", m).strip() for m in re.findall(r'<a class="reference internal"[^>]*>(.*?)</a>', page)]
+    lettered = [t for t in sidebar if re.match(r"[A-H]\. ", t)]
+    assert [t[0] for t in lettered[:8]] == list("ABCDEFGH"), f"the sidebar does not letter the appendices in order: {lettered}"
+
+
 def test_equations_render_with_the_bundled_mathjax(built):
     html, _ = built
     assert (html / "_static" / "mathjax" / "tex-chtml.js").is_file(), "MathJax was not copied into the build"
@@ -275,10 +431,106 @@ def test_the_book_builds_without_warnings(built):
 
 def test_course_map_plans_every_chapter_and_times_its_demo():
     text = (BOOK / "course_map.md").read_text()
-    sessions = re.findall(r"^\| (\d+) \|", text, re.M)
-    assert 10 <= len(sessions) <= 12 and sessions == [str(i + 1) for i in range(len(sessions))], sessions
+    plan = text[text.index("## Meetings"):text.index("## Projects")]
+    sessions = re.findall(r"^\| (\d+) \| (.+)$", plan, re.M)
+    assert len(sessions) == 12 and [n for n, _ in sessions] == [str(i + 1) for i in range(12)], sessions
     for source in chapters():
         if source.stem != "preface":
             assert f"{{doc}}`{source.stem}`" in text, f"course_map.md does not mention {source.stem}"
-    timed = re.findall(r"^\| \{doc\}`(\w+)` \| ([^|]+) \| ([^|]+) \|$", text, re.M)
-    assert {stem for stem, _, _ in timed} == {p.stem for p in chapters()} - {"preface"}, "a chapter has no demo time"
+    timed = re.findall(r"^\| \{doc\}`(\w+)` \|([^|]+)\|([^|]+)\|([^|]*)\|$", text, re.M)
+    assert {row[0] for row in timed} == {p.stem for p in chapters()} - {"preface"}, "a chapter has no demo time"
+    for stem, fast, *_ in timed:
+        assert re.fullmatch(r"\s*\d+ s\s*", fast), f"{stem}: the fast-mode time must be a measured wall time in s, got {fast!r}"
+    assert "wall time" in text and "shared" in text, "the times must say they are wall times on a shared machine"
+    # chapter 1 over two meetings, the statistics alone in one, the appendices outside the meetings
+    def meetings(stem: str) -> list[str]:
+        return [n for n, row in sessions if f"{{doc}}`{stem}`" in row.split("|")[0]]
+    assert len(meetings("01_environments")) == 2, "chapter 1 takes two meetings"
+    [stats] = meetings("compare_agents")
+    assert re.findall(r"\{doc\}`(\w+)`", sessions[int(stats) - 1][1].split("|")[0]) == ["compare_agents"], \
+        "the statistics have a meeting of their own"
+    for appendix in ("06_population", "11_scale"):
+        assert not meetings(appendix), f"{appendix} is an appendix, outside the RL track's meetings"
+    budgets = [row.rstrip(" |").rsplit("|", 1)[-1] for _, row in sessions]
+    assert all(b.strip() for b in budgets), "every meeting states its full-mode budget"
+
+
+def test_projects_have_a_rubric_and_reference_outcomes():
+    text = (BOOK / "course_map.md").read_text()
+    rubric = text[text.index("### Rubric"):text.index("### Reference outcomes")]
+    points = [int(p) for p in re.findall(r"^\| (\d+) \|", rubric, re.M)]
+    assert sum(points) == 10 and len(points) >= 4, points
+    outcomes = text[text.index("### Reference outcomes"):]
+    projects = []
+    for source in chapters():
+        found = make_student.survey(jupytext.read(source, fmt="py:percent"), source.name)
+        projects += [(source.stem, ex) for ex in found.exercises if ex.project]
+    assert projects, "the book has no project"
+    for stem, ex in projects:
+        assert ex.points == 10, f"{stem} exercise {ex.number}: a project is worth the rubric's 10 points"
+        chapter = stem.split("_")[0].lstrip("0")
+        assert re.search(rf"\*\*{chapter}, exercise {ex.number} ", outcomes), \
+            f"no reference outcome for chapter {chapter}'s exercise {ex.number} ({ex.title})"
+
+
+# --- presentation ------------------------------------------------------------------------------------------
+
+FIGURE = re.compile(r"plt\.show\(\)|frame_strip\(|show_committed_run\(")
+
+
+def test_every_figure_has_alt_text():
+    """Every cell that draws a figure names it for a screen reader (myst-nb's cell metadata
+    ``mystnb.image.alt``), instead of the hash file name the HTML would otherwise carry."""
+    missing = []
+    for source in chapters():
+        for index, cell in enumerate(jupytext.read(source, fmt="py:percent").cells):
+            if cell.cell_type == "code" and FIGURE.search(cell.source):
+                alt = cell.metadata.get("mystnb", {}).get("image", {}).get("alt", "")
+                if len(alt.split()) < 6 or re.search(r"[0-9a-f]{16}|\.png", alt):
+                    missing.append(f"{source.name} cell {index}: {alt!r}")
+    assert not missing, "figures without real alt text:\n" + "\n".join(missing)
+
+
+def test_setup_cells_hide_their_input():
+    for source in chapters():
+        if source.stem == "preface":
+            continue
+        first = next(c for c in jupytext.read(source, fmt="py:percent").cells if c.cell_type == "code")
+        assert {"hide-input", "remove-input"} & set(make_student.tags(first)), \
+            f"{source.name}: the setup cell shows its code above the chapter's first findings"
+
+
+WIDGET_MIME = "application/vnd.jupyter.widget-view+json"
+WIDGET_IMPORT = re.compile(r"\b(tqdm\.auto|tqdm\.notebook|tqdm\.autonotebook|ipywidgets)\b")
+
+
+def test_no_notebook_widget_that_loads_remote_scripts():
+    """An ipywidgets output (tqdm's notebook bar) makes the HTML page load require.js and the widget
+    embedder from a CDN. The executed build is too slow for a test, so this checks what can be checked
+    without it: no module of minimm and no chapter imports a widget (progress bars are ``tqdm.std``, plain
+    text on stderr); and, only where ``make book`` has left them, that no executed notebook in
+    ``book/_build/jupyter_execute`` holds a widget output and no page of ``book/_build/html`` loads a
+    remote script. Without a build, those last two checks do not run."""
+    sources = list((ROOT / "minimm").rglob("*.py")) + chapters()
+    importing = [str(p.relative_to(ROOT)) for p in sources if WIDGET_IMPORT.search(p.read_text())]
+    assert not importing, f"these import a notebook widget: {importing}"
+    executed = BOOK / "_build" / "jupyter_execute"
+    with_widgets = [p.name for p in executed.rglob("*.ipynb") if WIDGET_MIME in p.read_text()] if executed.is_dir() else []
+    assert not with_widgets, f"executed notebooks with widget outputs: {with_widgets}"
+    html = BOOK / "_build" / "html"
+    remote = [p.name for p in html.rglob("*.html") if re.search(r"<script[^>]+src=[\"']?(https?:)?//", p.read_text())] \
+        if html.is_dir() else []
+    assert not remote, f"pages of book/_build/html that load a remote script: {remote}"
+
+
+def test_the_trainers_progress_bar_is_plain_text(tmp_path, capfd):
+    """The bar is text on stderr, which the HTML build removes. Here, outside a notebook, tqdm.auto would
+    give text too: that the bar stays text inside a notebook rests on the import of tqdm.std, which
+    test_no_notebook_widget_that_loads_remote_scripts checks."""
+    from minimm.config import preset
+    from minimm.run.trainer import Trainer
+
+    config = preset("mountaincar", "baseline", seed=0, episodes=1, compile=False, max_episode_steps=20)
+    Trainer([config], out=tmp_path, progress=True).run()
+    err = capfd.readouterr().err
+    assert "1/1" in err and "ep" in err, f"no text progress bar on stderr: {err!r}"
