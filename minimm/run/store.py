@@ -5,16 +5,28 @@ both back. The checkpoint (``…seed3.ckpt``) holds what the run needs to contin
 buffers, noise, generators, environment RNG) at its last checkpointed episode boundary; it is a torch file,
 so this module, unlike :mod:`minimm.run.records`, imports torch. Checkpoints are large and are not meant to
 be committed.
+
+Each checkpoint carries a SHA-256 of its content (:func:`checkpoint_digest`: every tensor's and array's
+bytes, dtype and shape, and every other value of the file), checked when it is loaded: ``torch.load`` does
+not check the zip's CRCs, so a flipped bit inside a weight would otherwise resume the run silently with
+wrong weights. A mismatch raises :class:`ResultsError` naming the file. When a checkpoint replaces an
+earlier one, the earlier one is kept beside it as ``…seed3.ckpt.previous`` (one, the latest): the error
+offers it, and it is never used unless the user puts it in place. Checkpoints written before the digest
+existed (no ``sha256`` field) load as they are, unchecked.
 """
 
 from __future__ import annotations
 
+import errno
 import fcntl
+import hashlib
 import io
 import os
+import pickle
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 
 from minimm import __version__
@@ -23,6 +35,60 @@ from minimm.run.records import FORMAT, RECORD_FIELDS, ResultsError, RunRecords, 
 
 #: Where :meth:`RunStore.set_aside_if_unresumable` moves the records of a run that lost its checkpoint.
 UNRESUMABLE_DIR = "unresumable"
+
+#: What a run's previous checkpoint is called, after its checkpoint's name (see the module docstring).
+PREVIOUS_SUFFIX = ".previous"
+
+
+class UnresumableError(ResultsError):
+    """An unfinished run's records without the checkpoint to continue them from."""
+
+
+def _digest_into(h: Any, value: Any) -> None:
+    """Feed ``value`` (a checkpoint's content: dicts, lists, tensors, arrays, scalars) to the hash ``h``, with
+    the type and shape of every part, so that two contents hash alike only where they are equal."""
+    if isinstance(value, torch.Tensor):
+        t = value.detach().cpu().contiguous()
+        h.update(f"T{t.dtype}{tuple(t.shape)}:".encode())
+        h.update(t.reshape(-1).view(torch.uint8).numpy().tobytes())
+    elif isinstance(value, np.ndarray):
+        a = np.ascontiguousarray(value)
+        if a.dtype.hasobject:
+            h.update(b"O" + pickle.dumps(a.tolist(), protocol=4))
+        else:
+            h.update(f"A{a.dtype.str}{a.shape}:".encode())
+            h.update(a.tobytes())
+    elif isinstance(value, dict):
+        h.update(f"D{len(value)}:".encode())
+        for k in sorted(value, key=repr):
+            _digest_into(h, k)
+            _digest_into(h, value[k])
+    elif isinstance(value, (list, tuple)):
+        h.update(f"{type(value).__name__[0]}{len(value)}:".encode())
+        for v in value:
+            _digest_into(h, v)
+    elif value is None or isinstance(value, (bool, int, float, str, bytes, np.generic)):
+        text = repr(value).encode()
+        h.update(f"{type(value).__name__}{len(text)}:".encode() + text)
+    else:  # not in a checkpoint minimm writes; pickled so that the digest still covers it
+        h.update(b"P" + pickle.dumps(value, protocol=4))
+
+
+def checkpoint_digest(data: dict[str, Any]) -> str:
+    """The SHA-256 (hex) of a checkpoint's content, its ``sha256`` field left out."""
+    h = hashlib.sha256()
+    _digest_into(h, {k: v for k, v in data.items() if k != "sha256"})
+    return h.hexdigest()
+
+
+def remove_stale_temporaries(directory: Path, stem: str) -> list[Path]:
+    """Remove the hidden temporary files ``.STEM.*.tmp`` that a process killed during an atomic write
+    (:func:`~minimm.run.records.atomic_write_bytes`) left in ``directory``; returns them. Only for files
+    nobody is writing: a run's while its lock is held."""
+    stale = sorted(directory.glob(f".{stem}.*.tmp"))
+    for f in stale:
+        f.unlink(missing_ok=True)
+    return stale
 
 
 class RunStore:
@@ -33,11 +99,13 @@ class RunStore:
         self.config = config
         self.records_path = self.directory / f"{run_name(config)}.json"
         self.checkpoint_path = self.directory / f"{run_name(config)}.ckpt"
+        self.previous_checkpoint_path = self.directory / f"{run_name(config)}.ckpt{PREVIOUS_SUFFIX}"
         self._lock_file: Any = None
 
     def lock(self) -> None:
         """Claim the run for this process until it exits (or :meth:`unlock`): two processes writing one
-        run would corrupt it. Raises :class:`ResultsError` if another process holds it."""
+        run would corrupt it. Raises :class:`ResultsError` if another process holds it. Once claimed, the
+        temporary files a killed writer of this run left behind are removed (:func:`remove_stale_temporaries`)."""
         self.directory.mkdir(parents=True, exist_ok=True)
         f = open(self.directory / f".{run_name(self.config)}.lock", "w")
         try:
@@ -46,6 +114,20 @@ class RunStore:
             f.close()
             raise ResultsError(f"{self.records_path} is being trained by another process") from None
         self._lock_file = f
+        remove_stale_temporaries(self.directory, run_name(self.config))
+
+    def held_elsewhere(self) -> bool:
+        """Whether another process holds the run's lock now (a probe: the lock is not kept)."""
+        path = self.directory / f".{run_name(self.config)}.lock"
+        if not path.exists():
+            return False
+        with open(path) as f:
+            try:
+                fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                return True
+            fcntl.flock(f, fcntl.LOCK_UN)
+        return False
 
     def unlock(self) -> None:
         if self._lock_file is not None:
@@ -89,11 +171,16 @@ class RunStore:
                 # starts again and recomputes these episodes identically.
                 stored.truncate(0)
                 return stored, None
-            raise ResultsError(
+            kept = (
+                f" (its previous checkpoint {self.previous_checkpoint_path.name} is kept: move it to "
+                f"{self.checkpoint_path.name} to resume from it)"
+                if self.previous_checkpoint_path.exists()
+                else ""
+            )
+            raise UnresumableError(
                 f"{self.records_path} holds {stored.episodes} episodes but there is no "
-                f"checkpoint {self.checkpoint_path.name} to continue from; `minimm replicate "
-                f"--restart-unresumable` starts such runs anew, keeping these records in "
-                f"{UNRESUMABLE_DIR}/"
+                f"checkpoint {self.checkpoint_path.name} to continue from{kept}; move the run's files "
+                f"({run_name(self.config)}.*) aside to start it anew"
             )
         checkpoint = self.load_checkpoint()
         done = int(checkpoint["episodes"])
@@ -178,8 +265,10 @@ class RunStore:
         atomic_write_bytes(self.records_path, run.to_json().encode())
 
     def save_checkpoint(self, episodes: int, state: dict[str, Any], records: RunRecords | None = None) -> None:
-        """Write the checkpoint at ``episodes``; with ``records`` (the run's records up to it) it can also
-        stand in for a records file that a kill kept from being written."""
+        """Write the checkpoint at ``episodes``, with its digest (:func:`checkpoint_digest`); with ``records``
+        (the run's records up to it) it can also stand in for a records file that a kill kept from being
+        written. The checkpoint it replaces becomes the previous one (module docstring): a hard link made
+        before the replacement, so that at every moment the run has a complete checkpoint."""
         data = {
             "format": FORMAT + ".checkpoint",
             "run": run_name(self.config),
@@ -189,15 +278,52 @@ class RunStore:
         }
         if records is not None:
             data.update(config=self.config.to_dict(), records={k: list(v) for k, v in records.records.items()})
+        data["sha256"] = checkpoint_digest(data)
         buffer = io.BytesIO()
         torch.save(data, buffer)
+        if self.checkpoint_path.exists():
+            self._keep_as_previous()
         atomic_write_bytes(self.checkpoint_path, buffer.getvalue())
 
-    def load_checkpoint(self) -> dict[str, Any]:
+    def _keep_as_previous(self) -> None:
+        """Make the current checkpoint the previous one: linked under a temporary name, then renamed over
+        the old previous one (a kill at any point leaves the checkpoint itself in place)."""
+        tmp = self.directory / f".{run_name(self.config)}.previous-link.tmp"
+        tmp.unlink(missing_ok=True)
         try:
-            data = torch.load(self.checkpoint_path, weights_only=False)
+            os.link(self.checkpoint_path, tmp)
+        except OSError as err:
+            if err.errno not in (errno.EPERM, errno.EXDEV, errno.EMLINK, errno.ENOTSUP, errno.EOPNOTSUPP):
+                raise
+            return  # a filesystem without hard links: no previous checkpoint is kept
+        os.replace(tmp, self.previous_checkpoint_path)
+
+    def load_checkpoint(self) -> dict[str, Any]:
+        """The run's checkpoint, its digest checked (a checkpoint written without one, by minimm before the
+        digest existed, loads unchecked). Raises :class:`ResultsError` naming the file if it is unreadable,
+        not this run's, or damaged; the latter offers the previous checkpoint where a good one is kept."""
+        try:
+            return self._read_checkpoint(self.checkpoint_path)
+        except ResultsError as err:
+            offer = ""
+            if self.previous_checkpoint_path.exists():
+                try:
+                    previous = self._read_checkpoint(self.previous_checkpoint_path)
+                    offer = (
+                        f"; the previous checkpoint {self.previous_checkpoint_path.name} (episode "
+                        f"{previous['episodes']}) is intact: to resume from it, move it to {self.checkpoint_path.name}"
+                    )
+                except ResultsError:
+                    offer = f"; the previous checkpoint {self.previous_checkpoint_path.name} is damaged too"
+            raise ResultsError(f"{err}{offer}") from err
+
+    def _read_checkpoint(self, path: Path) -> dict[str, Any]:
+        try:
+            data = torch.load(path, weights_only=False)
         except Exception as err:  # torch raises many types for a damaged file
-            raise ResultsError(f"{self.checkpoint_path}: unreadable checkpoint ({type(err).__name__}: {err})") from err
+            raise ResultsError(f"{path}: unreadable checkpoint ({type(err).__name__}: {err})") from err
         if not isinstance(data, dict) or data.get("run") != run_name(self.config) or "state" not in data:
-            raise ResultsError(f"{self.checkpoint_path}: not a checkpoint of run {run_name(self.config)}")
+            raise ResultsError(f"{path}: not a checkpoint of run {run_name(self.config)}")
+        if "sha256" in data and data["sha256"] != checkpoint_digest(data):
+            raise ResultsError(f"{path}: damaged checkpoint (its content does not match its SHA-256)")
         return data
