@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import errno
+import math
 import os
 import signal
 import sys
@@ -41,8 +43,13 @@ def user_input(function: Any, *args: Any, **kwargs: Any) -> Any:
 _DEDICATED = {"env", "agent", "seed", "episodes"}
 
 
+#: The most seeds one command takes: every seed is a run of every agent, all in memory at once (a
+#: population, or a grid's workers); more is a typing slip far more often than a plan.
+MAX_SEEDS = 1000
+
+
 def parse_seeds(text: str) -> list[int]:
-    """``"0-9"`` → 0..9, ``"1,3,5"`` → [1, 3, 5], ``"0-2,7"`` → [0, 1, 2, 7]."""
+    """``"0-9"`` → 0..9, ``"1,3,5"`` → [1, 3, 5], ``"0-2,7"`` → [0, 1, 2, 7]; at most :data:`MAX_SEEDS`."""
     seeds: list[int] = []
     try:
         for part in text.split(","):
@@ -51,11 +58,17 @@ def parse_seeds(text: str) -> list[int]:
                 lo, hi = part.split("-")
                 if int(hi) < int(lo):
                     raise ValueError
+                if len(seeds) + int(hi) - int(lo) + 1 > MAX_SEEDS:  # counted before the list is built
+                    raise argparse.ArgumentTypeError(
+                        f"at most {MAX_SEEDS} seeds in one command, got {text!r}; split the runs over folders"
+                    )
                 seeds.extend(range(int(lo), int(hi) + 1))
             else:
                 seeds.append(int(part))
     except ValueError:
         raise argparse.ArgumentTypeError(f"seeds must look like 0-9 or 1,3,5; got {text!r}") from None
+    if len(seeds) > MAX_SEEDS:
+        raise argparse.ArgumentTypeError(f"at most {MAX_SEEDS} seeds in one command, got {len(seeds)}")
     if len(set(seeds)) != len(seeds) or min(seeds) < 0:
         raise argparse.ArgumentTypeError(f"seeds must be distinct non-negative integers; got {text!r}")
     return seeds
@@ -69,6 +82,9 @@ def parse_agents(text: str) -> list[str]:
         raise argparse.ArgumentTypeError(
             f"unknown agent {unknown[0]!r}; expected one of {', '.join(agent_kinds())} or all"
         )
+    twice = [a for k, a in enumerate(agents) if a in agents[:k]]
+    if twice:
+        raise argparse.ArgumentTypeError(f"agent {twice[0]!r} given twice in {text!r}")
     return agents
 
 
@@ -80,6 +96,17 @@ def positive_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def seconds(text: str) -> float:
+    """A finite number of seconds, 0 or more (``--checkpoint-seconds``)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text}")
     return value
 
 
@@ -219,7 +246,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rp.add_argument(
         "--checkpoint-seconds",
-        type=float,
+        type=seconds,
         default=None,
         help="seconds between two checkpoints of a run (default 60; 0: after every episode); "
         "a kill -9 loses at most about this much work",
@@ -455,10 +482,39 @@ def cmd_animate(args: argparse.Namespace) -> int:
     return 0
 
 
+#: OSError numbers that are the machine's state, not a fault of minimm: one line naming the path.
+OS_ERRORS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.ENOTDIR, errno.EEXIST}
+
+
+def _user_error(err: Exception) -> int | None:
+    """The exit status for an exception that is the user's or the machine's doing, after printing it as
+    one line (a grid worker's fault: its traceback first, status 1); None for a fault, to be raised.
+
+    The classes are looked up among the modules already imported: an error of a module never imported
+    cannot have been raised, and ``table`` or ``plot`` need not import torch for it."""
+    local, trainer, ray = (sys.modules.get(f"minimm.{m}") for m in ("grid.local", "run.trainer", "grid.ray_backend"))
+    if local is not None and isinstance(err, local.WorkerError):
+        if err.detail:
+            print(err.detail, file=sys.stderr, end="")
+        print(f"minimm: error: {err}", file=sys.stderr)
+        return 1 if err.detail else 2
+    if (trainer is not None and isinstance(err, trainer.TooLargeError)) or (
+        ray is not None and isinstance(err, ray.RayNotInstalledError)
+    ):
+        print(f"minimm: error: {err}", file=sys.stderr)
+        return 2
+    if isinstance(err, OSError) and err.errno in OS_ERRORS:
+        where = f"{err.filename}: " if err.filename else ""
+        print(f"minimm: error: {where}{err.strerror}", file=sys.stderr)
+        return 2
+    return None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one command. A user's error (:class:`UsageError`, an unusable results file, Ray asked for but
-    not installed) is one line on stderr and exit status 2; anything else is a fault, raised with its
-    traceback."""
+    not installed, buffers too large for the memory, a folder that cannot be written or a full disk, a
+    grid worker's error that is not a fault) is one line on stderr and exit status 2; anything else is a
+    fault, raised with its traceback (a grid worker's fault: its traceback, then one line, status 1)."""
     from minimm.run.records import ResultsError
 
     args = build_parser().parse_args(argv)
@@ -475,16 +531,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ResultsError, UsageError) as err:
         print(f"minimm: error: {err}", file=sys.stderr)
         return 2
-    except ImportError as err:
-        from minimm.grid.ray_backend import RayNotInstalledError  # here: the Ray backend imports torch
-
-        if not isinstance(err, RayNotInstalledError):
-            raise
-        print(f"minimm: error: {err}", file=sys.stderr)
-        return 2
     except KeyboardInterrupt:
         print("\nminimm: interrupted; run the same command again to resume from the last checkpoints", file=sys.stderr)
         return 130
+    except Exception as err:
+        code = _user_error(err)
+        if code is None:
+            raise
+        return code
 
 
 if __name__ == "__main__":

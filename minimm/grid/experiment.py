@@ -4,7 +4,14 @@ Every run of ``minimm replicate`` (a session) adds itself to the file when it en
 stopped: when it ended, its wall time, its workers, its agent-steps/s, the minimm version and the git commit
 it ran (:func:`code_revision`). The file also holds what the sessions share: the environment, the
 configuration, the agents, the seeds and the machine. :func:`format_sessions` says it in words, and
-:func:`latest_measured_session` gives the rate a projection of cost reads.
+:func:`latest_measured_session` gives the rate a projection of cost reads. A session whose workers all
+failed before recording anything is not added.
+
+The file also keeps the grid's ``deal``: how many workers (populations) the runs were dealt to, the agents
+and seeds, and each run's class (:func:`~minimm.grid.plan.run_classes`: alone or stacked, and whether its
+population trains motivation modules). A run's records depend on its class, so :func:`check_deal` refuses a
+resume (another ``--workers``, another agent set or seeds) that would move an unfinished run to another
+class. A file written before the deal was kept has none: the first resume by this code records its own.
 """
 
 from __future__ import annotations
@@ -56,6 +63,99 @@ def _kind_order(agents: Iterable[str]) -> list[str]:
     return sorted(agents, key=lambda a: (kinds.index(a) if a in kinds else len(kinds), a))
 
 
+def read_experiment(path: Path) -> dict[str, Any]:
+    """``experiment.json`` at ``path`` as written by :func:`write_experiment` (``{}`` where there is none yet);
+    a file that is unreadable or lacks its sessions raises :class:`ResultsError` naming it. Read before any
+    training starts, so a damaged file stops the command at once rather than hours later."""
+    if not path.exists():
+        return {}
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ResultsError(f"{path}: unreadable experiment file ({err}); it is not overwritten") from err
+    sessions = data.get("sessions") if isinstance(data, dict) else None
+    deal = data.get("deal") if isinstance(data, dict) else None
+    if (
+        not isinstance(sessions, list)
+        or not all(isinstance(s, dict) and isinstance(s.get("wall_time_s"), (int, float)) for s in sessions)
+        or not (deal is None or (isinstance(deal, dict) and isinstance(deal.get("classes"), dict)))
+    ):
+        raise ResultsError(
+            f"{path}: not an experiment file minimm replicate wrote (its sessions or deal are missing or "
+            "mangled); it is not overwritten"
+        )
+    return data
+
+
+def _describe_class(stacked: bool, motivated: bool) -> str:
+    if not stacked:
+        return "alone"
+    return "stacked, in a population that trains motivation modules" if motivated else "stacked, among baselines only"
+
+
+def check_deal(grid: Grid, workers: int, previous: dict[str, Any], episodes: dict[str, int]) -> dict[str, Any]:
+    """The deal to record for ``grid`` trained with ``workers`` populations (module docstring), given the
+    ``previous`` experiment file (:func:`read_experiment`) and each run's ``episodes`` on disk.
+
+    Raises :class:`ResultsError` where a run that has started and is unfinished would train in another
+    class than the one it started in, naming the setting and what the file records. Runs new to the grid
+    join the deal; the others keep their class.
+    """
+    from minimm.grid.plan import run_classes
+    from minimm.run.records import run_name
+
+    dealt = min(workers, len(grid.configs))
+    classes = {name: list(key) for name, key in run_classes(grid.configs, workers).items()}
+    stored = previous.get("deal")
+    if stored is None:
+        kept: dict[str, Any] = {}
+    else:
+        kept = stored["classes"]
+        for c in grid.configs:
+            name = run_name(c)
+            if name in kept and 0 < episodes.get(name, 0) < c.episodes and list(kept[name]) != classes[name]:
+                seeds = stored.get("seeds", [])
+                raise ResultsError(
+                    f"--workers {workers} with agents {','.join(_kind_order({x.agent for x in grid.configs}))} "
+                    f"would train {name} {_describe_class(*classes[name])}, but it started "
+                    f"{_describe_class(*kept[name])}, so its records would change; {grid.out / 'experiment.json'} "
+                    f"records the grid dealt to {stored.get('workers')} worker(s), agents "
+                    f"{','.join(stored.get('agents', []))}, seeds {_seed_text(seeds)}: resume with those, "
+                    "or train other runs in another folder"
+                )
+    # A run that has trained keeps the class it started in (a finished one may be extended later); the
+    # others take the class of this deal.
+    merged = {**kept, **{k: v for k, v in classes.items() if not (k in kept and episodes.get(k, 0) > 0)}}
+    return {
+        "workers": dealt,
+        "agents": _kind_order({c.agent for c in grid.configs}),
+        "seeds": sorted({c.seed for c in grid.configs}),
+        "classes": dict(sorted(merged.items())),
+    }
+
+
+def _seed_text(seeds: list[int]) -> str:
+    """``[0, 1, 2, 5]`` → ``0-2,5``, as ``--seeds`` takes them."""
+    spans: list[list[int]] = []
+    for s in sorted(seeds):
+        if spans and spans[-1][1] == s - 1:
+            spans[-1][1] = s
+        else:
+            spans.append([s, s])
+    return ",".join(f"{a}-{b}" if b > a else str(a) for a, b in spans)
+
+
+def write_deal(grid: Grid, deal: dict[str, Any]) -> None:
+    """Record ``deal`` (:func:`check_deal`) in ``experiment.json`` before the workers start, keeping the
+    sessions there (and writing nothing where the file already holds this deal)."""
+    path = grid.out / "experiment.json"
+    previous = read_experiment(path)
+    if previous.get("deal") == deal:
+        return
+    data = {**previous, "deal": deal} if previous else {"environment": grid.env, "sessions": [], "deal": deal}
+    atomic_write_bytes(path, json.dumps(data, indent=1).encode())
+
+
 def write_experiment(
     grid: Grid,
     wall_time: float,
@@ -69,12 +169,7 @@ def write_experiment(
     non-local backend (e.g. the Ray cluster), ``rounds`` how many rounds of workers :func:`~minimm.grid.local.replicate`
     started (with regrouping)."""
     path = grid.out / "experiment.json"
-    previous: dict[str, Any] = {}
-    if path.exists():
-        try:
-            previous = json.loads(path.read_text())
-        except json.JSONDecodeError as err:
-            raise ResultsError(f"{path}: unreadable experiment file ({err}); it is not overwritten") from err
+    previous = read_experiment(path)
     first = grid.configs[0].to_dict()
     shared = {k: v for k, v in first.items() if k not in ("agent", "seed")}
     sessions = previous.get("sessions", []) + [
@@ -103,6 +198,7 @@ def write_experiment(
         },
         "wall_time_s": round(sum(s["wall_time_s"] for s in sessions), 1),
         "sessions": sessions,
+        **({"deal": previous["deal"]} if "deal" in previous else {}),
     }
     atomic_write_bytes(path, json.dumps(data, indent=1).encode())
 

@@ -23,23 +23,77 @@ only runs another compiled update); both are kept (:func:`~minimm.grid.plan.run_
 While the workers train, the driver shows a progress bar (:mod:`minimm.grid.progress`); when it ends, it adds
 the session to ``experiment.json`` (:mod:`minimm.grid.experiment`): the minimm version, the configuration, the
 seeds, the machine, the wall time and the agent-steps/s.
+
+Before any worker starts, the driver checks what would otherwise fail in every worker, or hours later: the
+run files and ``experiment.json`` (corrupt or foreign ones stop it), the deal (a resume that would change a
+run's records, :func:`~minimm.grid.experiment.check_deal`), the settings, the memory the replay buffers
+need, a second ``replicate`` on the same folder (the driver holds ``DIR/.replicate.lock``) or a process
+training one of its runs, and whether the folder can be written. A worker that fails anyway reports its
+error to the driver, which raises it once as :class:`WorkerError`, saying whether starting again can help.
 """
 
 from __future__ import annotations
 
+import errno
+import fcntl
+import math
 import multiprocessing as mp
 import multiprocessing.connection as mp_connection
 import os
 import signal
+import sys
 import time
+import traceback
+from pathlib import Path
 from typing import Any, Sequence
 
 from minimm.config import Config
-from minimm.grid.experiment import code_revision, write_experiment
+from minimm.grid.experiment import check_deal, code_revision, read_experiment, write_deal, write_experiment
 from minimm.grid.plan import Grid, episodes_on_disk, populations, regroup, stop_when_training
 from minimm.grid.progress import GridOnDisk, ProgressBar
-from minimm.run.records import run_name
-from minimm.run.store import RunStore
+from minimm.run.records import ResultsError, run_name
+from minimm.run.store import RunStore, UnresumableError, remove_stale_temporaries
+
+#: The driver's lock in the experiment directory: one ``replicate`` per folder at a time.
+DRIVER_LOCK = ".replicate.lock"
+
+#: OSError numbers that a worker's retry cannot fix (the folder is read-only or not ours), and those it can
+#: once the disk has room again.
+_NOT_WRITABLE = {errno.EROFS, errno.EACCES, errno.EPERM}
+_FULL = {errno.ENOSPC, errno.EDQUOT}
+
+
+class WorkerError(RuntimeError):
+    """A worker process of :func:`replicate` failed: its error in one line (:attr:`retry` says whether
+    starting the command again can help), with the worker's traceback as :attr:`detail` where the failure is
+    a fault of the code rather than of the files, the disk or the settings."""
+
+    def __init__(self, message: str, retry: bool, detail: str | None = None) -> None:
+        super().__init__(message)
+        self.retry, self.detail = retry, detail
+
+
+def describe_failure(err: BaseException) -> dict[str, Any]:
+    """What a worker sends its driver about the error that stopped it: ``message`` (one line), ``retry``
+    (whether starting again can help) and, for a fault of the code, its ``traceback``."""
+    from minimm.run.trainer import TooLargeError
+
+    if isinstance(err, ResultsError) and "being trained by another process" in str(err):
+        return {"message": f"{err}; start again once it has ended", "retry": True, "traceback": None}
+    if isinstance(err, ResultsError):
+        return {"message": f"{err}; starting again will not help until the file is dealt with", "retry": False,
+                "traceback": None}  # fmt: skip
+    if isinstance(err, OSError) and err.errno in _FULL:
+        return {"message": f"{err.filename}: {err.strerror}; the runs resume from their last checkpoints once "
+                "there is room", "retry": True, "traceback": None}  # fmt: skip
+    if isinstance(err, OSError) and err.errno in _NOT_WRITABLE:
+        return {"message": f"{err.filename}: {err.strerror}; starting again will not help until the folder is "
+                "writable", "retry": False, "traceback": None}  # fmt: skip
+    if isinstance(err, (ValueError, TooLargeError)):
+        return {"message": f"{err}; starting again will not help with these settings", "retry": False,
+                "traceback": None}  # fmt: skip
+    detail = "".join(traceback.format_exception(type(err), err, err.__traceback__))
+    return {"message": f"{type(err).__name__}: {err}", "retry": False, "traceback": detail}
 
 
 def configure_worker_torch() -> None:
@@ -58,13 +112,33 @@ def configure_worker_torch() -> None:
 
 
 def _worker(
-    configs: list[Config], out: str, parent: int, stop_at: int = 0, checkpoint_seconds: float | None = None
+    configs: list[Config],
+    out: str,
+    parent: int,
+    stop_at: int = 0,
+    checkpoint_seconds: float | None = None,
+    report: Any = None,
 ) -> None:
     """Train one population until at most ``stop_at`` of its runs are still training (0: to the end).
 
     SIGTERM and SIGINT (Ctrl-C reaches the whole process group) stop it after it has checkpointed every
-    run at its last episode end; it exits when the parent process is gone (e.g. killed with -9).
+    run at its last episode end; it exits when the parent process is gone (e.g. killed with -9). An error
+    goes, described (:func:`describe_failure`), to the ``report`` connection, and the worker exits with
+    status 1 without printing it: the driver reports it once.
     """
+    try:
+        _train_population(configs, out, parent, stop_at, checkpoint_seconds)
+    except Exception as err:
+        if report is None:
+            raise
+        report.send(describe_failure(err))
+        report.close()
+        sys.exit(1)
+
+
+def _train_population(
+    configs: list[Config], out: str, parent: int, stop_at: int, checkpoint_seconds: float | None
+) -> None:
     from minimm.run.hooks import EachEpisode
     from minimm.run.trainer import CHECKPOINT_SECONDS, Trainer, default_hooks
 
@@ -115,23 +189,111 @@ def replicate(
     the workers' trainers' (default :data:`minimm.run.trainer.CHECKPOINT_SECONDS`). With ``restart_unresumable``,
     an unfinished run whose checkpoint is lost starts again from its first episode, its records moved aside
     (:meth:`~minimm.run.store.RunStore.set_aside_if_unresumable`); without, such a run is an error.
+
+    Raises, before any worker starts (module docstring): ValueError for settings out of range,
+    :class:`ResultsError` for an unusable file, a resume that would change records or a folder in use,
+    :class:`~minimm.run.trainer.TooLargeError` for buffers that cannot fit in memory, OSError for a folder
+    that cannot be written; :class:`WorkerError` for a worker that failed.
     """
+    if checkpoint_seconds is not None and not (math.isfinite(checkpoint_seconds) and checkpoint_seconds >= 0):
+        raise ValueError(f"checkpoint_seconds must be a finite number >= 0, got {checkpoint_seconds!r}")
+    if workers is not None and workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    names = [run_name(c) for c in grid.configs]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ValueError(f"the grid holds {', '.join(twice)} more than once")
     grid.out.mkdir(parents=True, exist_ok=True)
+    unresumable: list[RunStore] = []
     for c in grid.configs:  # refuse a corrupt or foreign file now, before any worker starts
         store = RunStore(grid.out, c)
-        if restart_unresumable:
+        try:
+            store.open()
+        except UnresumableError as err:
+            if not restart_unresumable:
+                raise UnresumableError(
+                    f"{err}; `minimm replicate --restart-unresumable` starts such runs anew, keeping their "
+                    f"records in {grid.out / 'unresumable'}/"
+                ) from err
+            unresumable.append(store)
+    experiment_path = grid.out / "experiment.json"
+    previous = read_experiment(experiment_path)
+    workers = workers or os.cpu_count() or 1
+    with _driver_lock(grid.out):
+        for store in unresumable:
+            if store.held_elsewhere():
+                raise ResultsError(f"{store.records_path} is being trained by another process")
             moved = store.set_aside_if_unresumable()
             if moved is not None:
                 print(
                     f"{store.records_path.name}: no checkpoint to continue from; starting anew, "
                     f"the records so far kept in {moved}"
                 )
-        store.open()
-    workers = workers or os.cpu_count() or 1
-    groups = regroup(grid, workers) if regroup_runs else populations(grid, workers)
-    if not groups:
-        print(f"{grid.out}: every run of the grid ({len(grid.configs)}) has its episodes; nothing left to do")
-        return
+            store.open()
+        groups = regroup(grid, workers) if regroup_runs else populations(grid, workers)
+        if not groups:
+            print(f"{grid.out}: every run of the grid ({len(grid.configs)}) has its episodes; nothing left to do")
+            return
+        busy = [RunStore(grid.out, c) for g in groups for c in g]
+        busy = [store for store in busy if store.held_elsewhere()]
+        if busy:
+            raise ResultsError(f"{busy[0].records_path} is being trained by another process; wait for it to end")
+        _check_grid_memory(grid, groups)
+        deal = check_deal(grid, workers, previous, episodes_on_disk(grid))
+        remove_stale_temporaries(grid.out, "experiment.json")
+        write_deal(grid, deal)  # before training: a driver killed with -9 still leaves it for the next start
+        _train_rounds(grid, groups, workers, progress, poll_s, regroup_runs, checkpoint_seconds)
+
+
+class _driver_lock:
+    """Hold ``DIR/.replicate.lock`` (:data:`DRIVER_LOCK`) for a ``replicate`` session: a second one on the
+    same folder is refused at once, with one line, instead of failing in every worker."""
+
+    def __init__(self, out: Path) -> None:
+        self.path = out / DRIVER_LOCK
+        self.file: Any = None
+
+    def __enter__(self) -> None:
+        self.file = open(self.path, "w")
+        try:
+            fcntl.flock(self.file, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            self.file.close()
+            raise ResultsError(
+                f"{self.path.parent} is being replicated by another process (it holds {DRIVER_LOCK}); "
+                "wait for it to end or use another --out"
+            ) from None
+
+    def __exit__(self, *exc: object) -> None:
+        self.file.close()
+
+
+def _check_grid_memory(grid: Grid, groups: Sequence[Sequence[Config]]) -> None:
+    """Refuse (:class:`~minimm.run.trainer.TooLargeError`) populations whose replay buffers, all trained at
+    once, cannot fit in the memory available."""
+    from minimm.envs import make_population_env
+    from minimm.run.trainer import check_memory, replay_bytes
+
+    env = make_population_env(grid.env, [0])
+    try:
+        dims = env.observation_dim, env.action_dim
+    finally:
+        env.close()
+    needed = sum(replay_bytes(g, *dims) for g in groups)
+    runs = sum(len(g) for g in groups)
+    check_memory(needed, f"{len(groups)} population(s) of {runs} run(s) of buffer_size {grid.configs[0].buffer_size:,}")
+
+
+def _train_rounds(
+    grid: Grid,
+    groups: list[list[Config]],
+    workers: int,
+    progress: bool,
+    poll_s: float,
+    regroup_runs: bool,
+    checkpoint_seconds: float | None,
+) -> None:
+    """The rounds of workers of :func:`replicate`, and the session's entry in ``experiment.json``."""
     code = code_revision()  # now: the files may change while the session runs
     start = time.perf_counter()
     disk = GridOnDisk(grid.configs, grid.out)
@@ -146,18 +308,24 @@ def replicate(
     ctx = mp.get_context("spawn")
     procs: list[Any] = []
     most, rounds = 0, 0
+    error: BaseException | None = None
     try:
         while groups:
             rounds += 1
             done = episodes_on_disk(grid)
             before = sum(done.values())
             stops = [stop_when_training(g, done) if regroup_runs else 0 for g in groups]
+            pipes = [ctx.Pipe(duplex=False) for _ in groups]
             procs = [
-                ctx.Process(target=_worker, args=(g, str(grid.out), os.getpid(), s, checkpoint_seconds), daemon=True)
-                for g, s in zip(groups, stops)
+                ctx.Process(
+                    target=_worker, args=(g, str(grid.out), os.getpid(), s, checkpoint_seconds, send), daemon=True
+                )
+                for g, s, (_, send) in zip(groups, stops, pipes)
             ]
             for p in procs:
                 p.start()
+            for _, send in pipes:
+                send.close()  # the worker holds its end; a worker gone without a word then reads as EOF
             most = max(most, len(procs))
             stopped: set[int] = set()
             while any(p.is_alive() for p in procs):
@@ -174,19 +342,20 @@ def replicate(
             # A worker stopped before its handler was installed (still starting) ends by the signal, having
             # written nothing: not a failure.
             failed = [
-                p.exitcode
+                k
                 for k, p in enumerate(procs)
                 if p.exitcode != 0 and not (k in stopped and p.exitcode == -signal.SIGTERM)
             ]
             if failed:
-                raise RuntimeError(
-                    f"{len(failed)} worker(s) failed (exit codes {failed}); their runs resume on the next start"
-                )
+                raise _failure(groups, procs, pipes, failed)
             if not regroup_runs:
                 break
             if sum(episodes_on_disk(grid).values()) <= before:
                 raise RuntimeError("a round of workers ended without recording an episode")
             groups = regroup(grid, workers)
+    except BaseException as err:
+        error = err
+        raise
     finally:
         procs = [p for p in procs if p.pid is not None]  # started
         for p in procs:
@@ -202,14 +371,48 @@ def replicate(
         signal.signal(signal.SIGTERM, previous_handler)
         elapsed = time.perf_counter() - start
         steps = disk.agent_steps() - steps_before
-        write_experiment(
-            grid,
-            elapsed,
-            steps / elapsed if elapsed > 0 else None,
-            most,
-            code=code,
-            rounds=rounds if regroup_runs else None,
-        )
+        # A session that failed without training a step is no session: nothing to record (its wall time
+        # would only add to the grid's). A stopped one (Ctrl-C, SIGTERM) is recorded.
+        if error is None or isinstance(error, KeyboardInterrupt) or steps > 0:
+            try:
+                write_experiment(
+                    grid,
+                    elapsed,
+                    steps / elapsed if elapsed > 0 else None,
+                    most,
+                    code=code,
+                    rounds=rounds if regroup_runs else None,
+                )
+            except (OSError, ResultsError):
+                if error is None:
+                    raise
+                # The error in flight (e.g. a full disk, which also keeps this file from being written)
+                # is the one to report.
+
+
+def _failure(
+    groups: Sequence[Sequence[Config]], procs: Sequence[Any], pipes: Sequence[Any], failed: list[int]
+) -> WorkerError:
+    """One :class:`WorkerError` for the workers ``failed`` of a round: their reports, each distinct message
+    once."""
+    reports = []
+    for k in failed:
+        receive = pipes[k][0]
+        try:
+            report = receive.recv() if receive.poll() else None
+        except (EOFError, OSError):
+            report = None
+        if report is None:  # killed (e.g. -9, out of memory) before it could say anything
+            code = procs[k].exitcode
+            how = f"was killed by {signal.Signals(-code).name}" if code < 0 else f"exited with status {code}"
+            report = {"message": f"a worker {how}; its runs resume from their last checkpoints on the next start",
+                      "retry": True, "traceback": None}  # fmt: skip
+        reports.append(report)
+    messages = list(dict.fromkeys(r["message"] for r in reports))
+    runs = [run_name(c) for k in failed for c in groups[k]]
+    head = f"{len(failed)} of {len(procs)} worker(s) failed ({', '.join(runs)})"
+    detail = next((r["traceback"] for r in reports if r["traceback"]), None)
+    return WorkerError(f"{head}: {' | '.join(messages)}", retry=all(r["retry"] for r in reports), detail=detail)
 
 
 def _round_over(disk: GridOnDisk, groups: Sequence[Sequence[Config]], procs: Sequence[Any]) -> bool:

@@ -46,6 +46,9 @@ def make_grid(
     (e.g. more runs of one agent in a folder of their own); with ``era``, the settings of that earlier
     version of the authors' code (:data:`minimm.config.ERAS`)."""
     agents = list(agents) if agents else list(PAPER_AGENTS[env]) if env in PAPER_AGENTS else []
+    twice = sorted({a for a in agents if agents.count(a) > 1})
+    if twice:
+        raise ValueError(f"agents must be distinct, got {', '.join(twice)} more than once")
     if seeds is not None and runs is not None:
         raise ValueError("give runs (seeds 0..runs-1) or seeds, not both")
     if seeds is None:

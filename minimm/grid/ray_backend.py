@@ -36,9 +36,9 @@ from pathlib import Path
 from typing import Any
 
 from minimm.config import Config
-from minimm.grid.experiment import code_revision, write_experiment
+from minimm.grid.experiment import check_deal, code_revision, read_experiment, write_deal, write_experiment
 from minimm.grid.local import configure_worker_torch, raise_keyboard_interrupt
-from minimm.grid.plan import Grid
+from minimm.grid.plan import Grid, episodes_on_disk
 from minimm.grid.plan import populations as grid_populations
 from minimm.grid.progress import GridOnDisk, ProgressBar
 from minimm.run.records import ResultsError, run_name
@@ -66,8 +66,12 @@ def import_ray() -> Any:
     return ray
 
 
+#: Local starts of Ray tried before giving up (see :func:`start_ray`).
+START_ATTEMPTS = 3
+
+
 def start_ray(
-    address: str | None = None, num_cpus: int | None = None, temp_dir: str | None = None, attempts: int = 2
+    address: str | None = None, num_cpus: int | None = None, temp_dir: str | None = None, attempts: int = START_ATTEMPTS
 ) -> bool:
     """Connect to the cluster at ``address`` (``"auto"``, ``"HOST:PORT"``; ``None`` with ``RAY_ADDRESS``
     set: that one), or else start a private local instance with ``num_cpus`` CPUs (default: all cores)
@@ -75,8 +79,11 @@ def start_ray(
     network: no dashboard, no usage statistics. If Ray is already initialised in this process it is used
     as it is. Returns whether Ray was started here (the caller then shuts it down).
 
-    Ray gives a new local instance 30 seconds to register its node; on a heavily loaded machine that can
-    run out, so a local start is tried up to ``attempts`` times.
+    Ray gives a new local instance 30 seconds to register its node, and takes no setting for it (Ray
+    2.60: ``raylet_start_wait_time_s = 30`` in ``ray/_private/node.py``); on a heavily loaded machine that
+    can run out ("The current node timed out during startup"), so a local start is tried up to ``attempts``
+    times, each after shutting down what the last one started. Any other error, or the timeout on the last
+    attempt, is raised: a Ray that cannot start still fails.
     """
     ray = import_ray()
     if ray.is_initialized():
@@ -165,11 +172,15 @@ def replicate_ray(
     grid.out.mkdir(parents=True, exist_ok=True)
     for c in grid.configs:  # refuse a corrupt or foreign file now, before any task starts
         RunStore(grid.out, c).open()
+    previous = read_experiment(grid.out / "experiment.json")  # a damaged one stops the grid now, not at its end
     out = grid.out.resolve()  # the tasks may run in another working directory, or on another node
     started = start_ray(address)
     try:
         cpus, nodes = cluster_cpus(), sum(1 for n in ray.nodes() if n.get("Alive"))
         groups = plan_populations(grid, cpus, populations)
+        count = populations if populations is not None else min(len(grid.configs), cpus)
+        if groups:  # a resume that would move a run to another class is refused (experiment.check_deal)
+            write_deal(grid, check_deal(grid, count, previous, episodes_on_disk(grid)))
     except BaseException:
         if started:
             ray.shutdown()
@@ -187,6 +198,7 @@ def replicate_ray(
     start = time.perf_counter()
     disk = GridOnDisk(grid.configs, grid.out)
     steps_before = disk.agent_steps()
+    error: BaseException | None = None
     try:
         if progress:
             bar = ProgressBar(
@@ -212,6 +224,9 @@ def replicate_ray(
             raise RuntimeError(
                 f"{len(failures)} population(s) failed; their runs resume on the next start:\n" + "\n".join(failures)
             )
+    except BaseException as err:
+        error = err
+        raise
     finally:
         for ref in pending:  # stopped early (Ctrl-C, SIGTERM): end the tasks still running
             ray.cancel(ref, force=True)
@@ -222,22 +237,30 @@ def replicate_ray(
         marker.unlink(missing_ok=True)
         elapsed = time.perf_counter() - start
         steps = disk.agent_steps() - steps_before
-        write_experiment(
-            grid,
-            elapsed,
-            steps / elapsed if elapsed > 0 else None,
-            len(groups),
-            backend={"backend": "ray", "cluster_cpus": cpus, "cluster_nodes": nodes},
-            code=code,
-        )
-        if started:
-            ray.shutdown()
+        try:
+            # As the local backend: a session that failed without a step is not recorded.
+            if error is None or isinstance(error, KeyboardInterrupt) or steps > 0:
+                write_experiment(
+                    grid,
+                    elapsed,
+                    steps / elapsed if elapsed > 0 else None,
+                    len(groups),
+                    backend={"backend": "ray", "cluster_cpus": cpus, "cluster_nodes": nodes},
+                    code=code,
+                )
+        except (OSError, ResultsError):
+            if error is None:
+                raise
+        finally:
+            if started:
+                ray.shutdown()
     return reports
 
 
 __all__ = [
     "INSTALL_HINT",
     "DEFAULT_MAX_RETRIES",
+    "START_ATTEMPTS",
     "RayNotInstalledError",
     "import_ray",
     "start_ray",

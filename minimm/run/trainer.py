@@ -59,6 +59,45 @@ CHECKPOINT_SECONDS = 60.0
 RECORDS_SECONDS = 10.0
 
 
+class TooLargeError(MemoryError):
+    """A population (or a grid's populations together) whose replay buffers cannot fit in the memory
+    available: refused before anything is allocated (:func:`check_memory`)."""
+
+
+def replay_bytes(configs: Sequence[Config], obs_dim: int, action_dim: int) -> int:
+    """The bytes of a population's replay buffer (:class:`minimm.core.replay.ReplayBuffer`): one row
+    ``[s, a, r, s', done]`` per transition, ``buffer_size`` rows per run, in the configuration's dtype. The
+    networks beside it are small (well under 1 MB per run)."""
+    itemsize = 8 if configs[0].dtype == "float64" else 4
+    return len(configs) * int(configs[0].buffer_size) * (2 * obs_dim + action_dim + 2) * itemsize
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available to new allocations now (``MemAvailable`` of ``/proc/meminfo``), or None
+    where the system does not say."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, AttributeError):
+        return None
+
+
+def check_memory(needed: int, what: str) -> None:
+    """Raise :class:`TooLargeError` where ``needed`` bytes (for ``what``) exceed the memory available."""
+    free = available_memory()
+    if free is not None and needed > free:
+        raise TooLargeError(
+            f"{what} need {needed / 2**30:,.1f} GiB of replay buffers, more than the "
+            f"{free / 2**30:,.1f} GiB of memory available; use a smaller --buffer-size or fewer runs"
+        )
+
+
 class StepResult(NamedTuple):
     """What one training step of agents ``idx`` gives (arrays over ``idx``)."""
 
@@ -280,6 +319,13 @@ class Trainer:
         limit = {} if self.config.max_episode_steps is None else {"max_episode_steps": self.config.max_episode_steps}
         self.env = make_population_env(self.config.env, [s[0] for s in seeds], **limit)
         self.test_env = make_population_env(self.config.env, [s[1] for s in seeds], **limit)
+        try:
+            needed = replay_bytes(self.configs, self.env.observation_dim, self.env.action_dim)
+            check_memory(needed, f"{len(self.configs)} run(s) of buffer_size {self.config.buffer_size:,}")
+        except BaseException:
+            self.env.close()
+            self.test_env.close()
+            raise
         self.agent = PopulationAgent(self.configs, self.env.observation_dim, self.env.action_dim)
         self.stores = [RunStore(self.out, c) for c in self.configs] if self.out is not None else None
         self.runs: list[RunRecords] = []
@@ -556,9 +602,13 @@ __all__ = [
     "StepResult",
     "Stopping",
     "TestEpisodes",
+    "TooLargeError",
     "Trainer",
     "WriteSchedule",
+    "available_memory",
+    "check_memory",
     "default_hooks",
+    "replay_bytes",
     "train",
     "training_step",
 ]
