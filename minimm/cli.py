@@ -164,8 +164,16 @@ def config_overrides(args: argparse.Namespace) -> dict[str, Any]:
     return {k: v for k, v in vars(args).items() if k in names and v is not None}
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse's parser, whose errors are one line: the problem and where the help is (the usage block
+    argparse prints above it hides the line that matters among thirty)."""
+
+    def error(self, message: str) -> typing.NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="minimm", description="Intrinsic motivation by predictive surprise: train agents and read results."
     )
     sub = parser.add_subparsers(dest="command", required=True)

@@ -146,3 +146,146 @@ def test_the_digest_covers_values_dtypes_and_shapes():
                     {"w": torch.zeros(2, 3), "n": [1, 2.5, "x", None]},
                     {"w": torch.zeros(2, 3), "n": [1, 2, "x", None]}):
         assert checkpoint_digest({**base, "state": changed}) != digest
+
+
+# ------------------------------------------------------------------ kill -9 during writes
+KILLABLE = """
+import sys
+from minimm.config import preset
+from minimm.run.trainer import Trainer
+configs = [preset("mountaincar", a, seed=0, episodes=int(sys.argv[2]), compile=False, max_episode_steps=40)
+           for a in ("baseline", "gated")]
+with Trainer(configs, out=sys.argv[1], checkpoint_seconds=0, records_seconds=0) as trainer:
+    print("training", flush=True)
+    trainer.run()
+"""
+
+
+def test_kill_9_at_random_moments_during_writes_resumes_to_the_uninterrupted_records(tmp_path):
+    """A bounded loop: each cycle starts the trainer (a checkpoint and records file after every episode),
+    waits until it is training, kills it with -9 at a random moment (many land inside a write), and
+    records what is left. The last start trains to the end: its records are those of one uninterrupted
+    run, and no temporary file of a killed write is left."""
+    episodes, rng = 12, random.Random(31)
+    configs = [preset("mountaincar", a, seed=0, episodes=episodes, **OVERRIDES) for a in ("baseline", "gated")]
+    whole = train(configs)
+    out = tmp_path / "killed"
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    states = []
+    for cycle in range(4):
+        proc = subprocess.Popen([sys.executable, "-c", KILLABLE, str(out), str(episodes)], stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True, env=env, cwd=ROOT)
+        try:
+            assert proc.stdout.readline().strip() == "training", proc.communicate(timeout=60)
+            deadline = time.monotonic() + 60
+            while not list(out.glob("*.json")) and proc.poll() is None and time.monotonic() < deadline:
+                time.sleep(0.01)  # until the first episode's files are written: then writes follow every episode
+            time.sleep(rng.uniform(0.0, 1.0))
+        finally:
+            proc.kill()
+            proc.communicate(timeout=60)
+        states.append(sorted(p.name for p in out.iterdir() if not p.name.endswith(".lock")))
+    assert any(states), states  # the kills came after the first files were written...
+    on_disk = [load_run(p).episodes for p in out.glob("*-seed*.json")]
+    assert sum(on_disk) < len(configs) * episodes, states  # ... and before the end
+    done = subprocess.run([sys.executable, "-c", KILLABLE, str(out), str(episodes)], capture_output=True, text=True,
+                          env=env, cwd=ROOT, timeout=300)
+    assert done.returncode == 0, done.stderr
+    for c, run in zip(configs, whole):
+        assert comparable(load_run(out / f"{run_name(c)}.json")) == comparable(run), (run_name(c), states)
+    assert not list(out.glob(".*.tmp")), states
+    print("after each kill:", states)
+
+
+def test_a_killed_writers_temporary_files_are_removed_when_the_run_is_claimed(tmp_path):
+    with Trainer([config(episodes=1)], out=tmp_path) as trainer:
+        trainer.run()
+    name = run_name(config())
+    stale = [tmp_path / f".{name}.ckpt.x1y2.tmp", tmp_path / f".{name}.json.abcd.tmp"]
+    other = tmp_path / f".{name}0.json.abcd.tmp"  # seed 10's, say: not this run's
+    for f in stale + [other]:
+        f.write_bytes(b"half a file")
+    with Trainer([config(episodes=1)], out=tmp_path):
+        pass
+    assert not any(f.exists() for f in stale) and other.exists()
+
+
+# ------------------------------------------------------------------ full and read-only filesystems
+@pytest.fixture
+def small_tmpfs(tmp_path):
+    """A 4 MB tmpfs mounted at tmp_path/full (root only), unmounted afterwards."""
+    mount = tmp_path / "full"
+    mount.mkdir()
+    made = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=4m", "tmpfs", str(mount)], capture_output=True,
+                          text=True)
+    if made.returncode != 0:
+        pytest.skip(f"cannot mount a small tmpfs here ({made.stderr.strip() or 'mount failed'})")
+    yield mount
+    subprocess.run(["umount", "-l", str(mount)], check=False)
+
+
+def fill(folder):
+    """Fill ``folder``'s filesystem up: a file of every byte left."""
+    fd = os.open(folder / "filler", os.O_WRONLY | os.O_CREAT)
+    try:
+        for block in (65536, 1):
+            try:
+                while True:
+                    os.write(fd, b"\0" * block)
+            except OSError:
+                pass
+    finally:
+        os.close(fd)
+    assert os.statvfs(folder).f_bavail == 0
+
+
+def test_a_full_disk_is_one_line_naming_the_file_and_the_run_resumes_after(small_tmpfs, capsys):
+    out = small_tmpfs / "runs"
+    with Trainer([config(episodes=2)], out=out) as trainer:
+        trainer.run()
+    (whole,) = train([config(episodes=4)])
+    fill(small_tmpfs)
+    before = md5s(out)
+    argv = ["train", "mountaincar", "--agent", "gated", "--episodes", "4", "--no-compile", "--max-episode-steps",
+            str(STEPS), "--out", str(out), "--quiet"]
+    code, line = one_line_error(argv, capsys)
+    assert code == 2 and "No space left on device" in line and str(out) in line, line
+    assert md5s(out) == before and not list(out.glob(".*.tmp"))
+    (small_tmpfs / "filler").unlink()
+    assert main(argv) == 0
+    assert comparable(load_run(out / f"{run_name(config())}.json")) == comparable(whole)
+
+
+@pytest.fixture
+def read_only(tmp_path):
+    """tmp_path/src with a run of 2 episodes in it, and tmp_path/ro: the same folder mounted read-only (a
+    read-only bind mount: root writes through chmod), unmounted afterwards."""
+    src, ro = tmp_path / "src", tmp_path / "ro"
+    with Trainer([config(episodes=2)], out=src) as trainer:
+        trainer.run()
+    ro.mkdir()
+    made = subprocess.run(["mount", "--bind", str(src), str(ro)], capture_output=True, text=True)
+    if made.returncode != 0:
+        pytest.skip(f"cannot bind-mount here ({made.stderr.strip() or 'mount failed'})")
+    try:
+        subprocess.run(["mount", "-o", "remount,bind,ro", str(ro)], check=True, capture_output=True)
+        yield ro
+    finally:
+        subprocess.run(["umount", "-l", str(ro)], check=False)
+
+
+@pytest.mark.parametrize("command", ["train", "replicate"])
+def test_a_read_only_output_folder_is_one_line(read_only, command, capsys):
+    before = md5s(read_only)
+    argv = [command, "mountaincar", "--no-compile", "--max-episode-steps", str(STEPS), "--episodes", "4",
+            "--out", str(read_only), "--quiet"]
+    argv += ["--agent", "gated"] if command == "train" else ["--agents", "gated", "--runs", "1", "--workers", "1"]
+    code, line = one_line_error(argv, capsys)
+    assert code == 2 and str(read_only) in line and "not writable" in line, line
+    assert md5s(read_only) == before
+
+
+def test_a_read_only_folder_met_by_the_library_names_the_file(read_only):
+    with pytest.raises(OSError, match="Read-only file system") as caught:
+        Trainer([config(episodes=4)], out=read_only)
+    assert str(read_only) in str(caught.value.filename)

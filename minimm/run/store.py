@@ -268,7 +268,8 @@ class RunStore:
         """Write the checkpoint at ``episodes``, with its digest (:func:`checkpoint_digest`); with ``records``
         (the run's records up to it) it can also stand in for a records file that a kill kept from being
         written. The checkpoint it replaces becomes the previous one (module docstring): a hard link made
-        before the replacement, so that at every moment the run has a complete checkpoint."""
+        once the new file is written and before it replaces the old one, so that at every moment the run
+        has a complete checkpoint."""
         data = {
             "format": FORMAT + ".checkpoint",
             "run": run_name(self.config),
@@ -281,13 +282,15 @@ class RunStore:
         data["sha256"] = checkpoint_digest(data)
         buffer = io.BytesIO()
         torch.save(data, buffer)
-        if self.checkpoint_path.exists():
-            self._keep_as_previous()
-        atomic_write_bytes(self.checkpoint_path, buffer.getvalue())
+        # The current checkpoint becomes the previous one only once the new one is written in full: a
+        # failed write (a full disk) leaves both as they were.
+        atomic_write_bytes(self.checkpoint_path, buffer.getvalue(), before_replace=self._keep_as_previous)
 
     def _keep_as_previous(self) -> None:
         """Make the current checkpoint the previous one: linked under a temporary name, then renamed over
         the old previous one (a kill at any point leaves the checkpoint itself in place)."""
+        if not self.checkpoint_path.exists():
+            return
         tmp = self.directory / f".{run_name(self.config)}.previous-link.tmp"
         tmp.unlink(missing_ok=True)
         try:

@@ -65,11 +65,17 @@ class TooLargeError(MemoryError):
 
 
 def replay_bytes(configs: Sequence[Config], obs_dim: int, action_dim: int) -> int:
-    """The bytes of a population's replay buffer (:class:`minimm.core.replay.ReplayBuffer`): one row
-    ``[s, a, r, s', done]`` per transition, ``buffer_size`` rows per run, in the configuration's dtype. The
-    networks beside it are small (well under 1 MB per run)."""
-    itemsize = 8 if configs[0].dtype == "float64" else 4
-    return len(configs) * int(configs[0].buffer_size) * (2 * obs_dim + action_dim + 2) * itemsize
+    """The bytes of a population's replay buffers (:class:`minimm.core.replay.ReplayBuffer`, as
+    :class:`~minimm.agent.population.PopulationAgent` makes them): one row ``[s, a, r, s', done]`` per
+    transition, ``buffer_size`` rows per run, and ``motivation_buffer_size`` more where the motivation
+    modules train on replay from a buffer of another size, in the configuration's dtype. The networks
+    beside them are small (well under 1 MB per run)."""
+    c = configs[0]
+    rows = int(c.buffer_size)
+    if c.motivation_training == "replay" and c.motivation_buffer_size != c.buffer_size:
+        rows += int(c.motivation_buffer_size)
+    itemsize = 8 if c.dtype == "float64" else 4
+    return len(configs) * rows * (2 * obs_dim + action_dim + 2) * itemsize
 
 
 def available_memory() -> int | None:
