@@ -289,3 +289,245 @@ def test_a_read_only_folder_met_by_the_library_names_the_file(read_only):
     with pytest.raises(OSError, match="Read-only file system") as caught:
         Trainer([config(episodes=4)], out=read_only)
     assert str(read_only) in str(caught.value.filename)
+
+
+# ------------------------------------------------------------------ two writers
+def test_a_second_replicate_on_the_same_folder_is_one_line_before_any_worker(tmp_path, monkeypatch, capsys):
+    import fcntl
+
+    monkeypatch.setattr(local_module.mp, "get_context", lambda *a: pytest.fail("a worker was started"))
+    with open(tmp_path / ".replicate.lock", "w") as held:  # what a first replicate's driver holds
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        code, line = one_line_error(["replicate", *GRID_ARGS, "--episodes", "1", "--out", str(tmp_path)], capsys)
+    assert code == 2 and f"{tmp_path} is being replicated by another process" in line, line
+    assert not (tmp_path / "experiment.json").exists()
+
+
+def test_a_run_trained_elsewhere_stops_replicate_before_any_worker(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(local_module.mp, "get_context", lambda *a: pytest.fail("a worker was started"))
+    with Trainer([config(episodes=1, agent="baseline", seed=1)], out=tmp_path):  # holds that run's lock
+        code, line = one_line_error(["replicate", *GRID_ARGS, "--episodes", "1", "--out", str(tmp_path)], capsys)
+    assert code == 2 and "mountaincar-baseline-seed1.json is being trained by another process" in line, line
+    assert not (tmp_path / "experiment.json").exists()  # no session for a start that trained nothing
+
+
+# ------------------------------------------------------------------ changed commands between resumes
+@pytest.fixture(scope="module")
+def two_episode_grid(tmp_path_factory):
+    """The tiny grid (2 agents × 2 seeds) replicated to 2 episodes on 2 workers."""
+    out = tmp_path_factory.mktemp("grid")
+    replicate(make_grid("mountaincar", runs=2, episodes=2, agents=["baseline", "gated"], out=out, **OVERRIDES),
+              workers=2, progress=False, poll_s=0.1)
+    return out
+
+
+@pytest.mark.parametrize("change, message", [
+    (["--workers", "4"], "--workers 4 with agents baseline,gated would train mountaincar-baseline-seed0 alone, "
+                         "but it started stacked, in a population that trains motivation modules"),
+    (["--workers", "2", "--agents", "gated"], "--workers 2 with agents gated would train mountaincar-gated-seed0 "
+                                               "alone, but it started stacked"),
+    (["--workers", "2", "--runs", "1"], "--workers 2 with agents baseline,gated would train "
+                                        "mountaincar-baseline-seed0 alone"),
+])
+def test_a_resume_that_would_change_records_is_refused_naming_the_stored_deal(
+        two_episode_grid, change, message, tmp_path, monkeypatch, capsys):
+    out = tmp_path / "copy"
+    shutil.copytree(two_episode_grid, out)
+    before = md5s(out)
+    monkeypatch.setattr(local_module.mp, "get_context", lambda *a: pytest.fail("a worker was started"))
+    argv = ["replicate", *GRID_ARGS, "--episodes", "3", "--out", str(out), *change]
+    if "--runs" in change:
+        argv.remove("--runs"), argv.remove("2")  # GRID_ARGS' own --runs 2
+    code, line = one_line_error(argv, capsys)
+    assert code == 2 and message in line, line
+    assert "experiment.json records the grid dealt to 2 worker(s), agents baseline,gated, seeds 0-1" in line, line
+    assert md5s(out) == before
+
+
+@pytest.mark.parametrize("change, field", [
+    (["--lr-actor", "0.001"], "lr_actor: 0.0001 in the file, 0.001 asked"),
+    (["--compile"], "compile: False in the file, True asked"),
+    (["--dtype", "float64"], "dtype: 'float32' in the file, 'float64' asked"),
+    (["--max-episode-steps", "30"], "max_episode_steps: 40 in the file, 30 asked"),
+])
+def test_a_resume_with_another_setting_is_refused_naming_it(two_episode_grid, change, field, tmp_path, capsys):
+    out = tmp_path / "copy"
+    shutil.copytree(two_episode_grid, out)
+    before = md5s(out)
+    argv = ["train", "mountaincar", "--agent", "gated", "--seeds", "0-1", "--episodes", "3", "--no-compile",
+            "--max-episode-steps", str(STEPS), "--out", str(out), "--quiet", *change]
+    code, line = one_line_error(argv, capsys)
+    assert code == 2 and field in line and "was made with another configuration" in line, line
+    assert md5s(out) == before
+
+
+def test_a_corrupt_experiment_file_stops_replicate_before_any_training(two_episode_grid, tmp_path, monkeypatch,
+                                                                       capsys):
+    out = tmp_path / "copy"
+    shutil.copytree(two_episode_grid, out)
+    (out / "experiment.json").write_bytes((out / "experiment.json").read_bytes()[:300])
+    before = md5s(out)
+    monkeypatch.setattr(local_module.mp, "get_context", lambda *a: pytest.fail("a worker was started"))
+    code, line = one_line_error(["replicate", *GRID_ARGS, "--episodes", "3", "--workers", "2", "--out", str(out)],
+                                capsys)
+    assert code == 2 and f"{out / 'experiment.json'}: unreadable experiment file" in line, line
+    assert md5s(out) == before
+
+
+@pytest.mark.parametrize("command", ["train", "replicate"])
+def test_a_lost_checkpoint_names_only_the_flags_of_the_command(two_episode_grid, command, tmp_path, capsys):
+    out = tmp_path / "copy"
+    shutil.copytree(two_episode_grid, out, ignore=shutil.ignore_patterns("mountaincar-gated-seed0.ckpt*"))
+    before = md5s(out)
+    argv = [command, *GRID_ARGS[:1], "--no-compile", "--max-episode-steps", str(STEPS), "--episodes", "3",
+            "--out", str(out), "--quiet"]
+    argv += ["--agent", "gated"] if command == "train" else ["--agents", "baseline,gated", "--runs", "2",
+                                                              "--workers", "2"]
+    code, line = one_line_error(argv, capsys)
+    assert code == 2 and "mountaincar-gated-seed0.json holds 2 episodes but there is no checkpoint" in line, line
+    assert ("--restart-unresumable" in line) == (command == "replicate"), line
+    assert md5s(out) == before
+
+
+# ------------------------------------------------------------------ workers that fail
+def test_a_workers_error_is_reported_once_and_a_failed_start_records_no_session(tmp_path, capsys):
+    """A damaged state set is read only by the workers (snapshots): their error comes back as one line that
+    says retrying will not help, and the start that trained nothing adds no session."""
+    (tmp_path / "stateset.npz").write_bytes(b"not an npz")
+    before = md5s(tmp_path)
+    code, line = one_line_error(["replicate", *GRID_ARGS, "--episodes", "1", "--workers", "1", "--agents", "gated",
+                                 "--runs", "1", "--snapshot-every", "1", "--out", str(tmp_path)], capsys)
+    assert code == 2, line
+    assert "1 of 1 worker(s) failed (mountaincar-gated-seed0)" in line and "stateset.npz" in line, line
+    assert "starting again will not help until the file is dealt with" in line, line
+    assert "resume on the next start" not in line
+    assert md5s(tmp_path)["stateset.npz"] == before["stateset.npz"]
+    assert json.loads((tmp_path / "experiment.json").read_text())["sessions"] == []
+
+
+@pytest.mark.parametrize("error, retry, words", [
+    (OSError(28, "No space left on device", "/x/run.ckpt"), True, "/x/run.ckpt: No space left on device; the runs "
+                                                                  "resume from their last checkpoints once there is room"),
+    (OSError(30, "Read-only file system", "/x/.run.lock"), False, "starting again will not help until the folder"),
+    (ResultsError("/x/run.json is being trained by another process"), True, "start again once it has ended"),
+    (ValueError("checkpoint_seconds must be >= 0"), False, "will not help with these settings"),
+    (KeyError("a bug"), False, "KeyError: 'a bug'"),
+])
+def test_a_worker_reports_its_error_and_whether_retrying_helps(error, retry, words, monkeypatch):
+    import multiprocessing
+
+    def fails(*args):
+        raise error
+
+    monkeypatch.setattr(local_module, "_train_population", fails)
+    receive, send = multiprocessing.Pipe(duplex=False)
+    with pytest.raises(SystemExit) as stop:
+        local_module._worker([config()], "unused", os.getpid(), report=send)
+    assert stop.value.code == 1
+    report = receive.recv()
+    assert report["retry"] is retry and words in report["message"], report
+    assert (report["traceback"] is not None) == isinstance(error, KeyError)  # a fault keeps its traceback
+
+    class Exited:
+        exitcode = 1
+
+    failure = local_module._failure([[config()]], [Exited()], [(FakeConnection(report), None)], [0])
+    assert failure.retry is retry and words in str(failure) and "\n" not in str(failure)
+
+
+class FakeConnection:
+    def __init__(self, report):
+        self.report = report
+
+    def poll(self):
+        return self.report is not None
+
+    def recv(self):
+        return self.report
+
+
+def test_a_killed_worker_says_its_runs_resume():
+    class Killed:
+        exitcode = -signal.SIGKILL
+
+    failure = local_module._failure([[config()]], [Killed()], [(FakeConnection(None), None)], [0])
+    assert failure.retry and "a worker was killed by SIGKILL; its runs resume from their last checkpoints" in str(failure)
+
+
+# ------------------------------------------------------------------ sizes
+def test_buffers_that_cannot_fit_in_memory_are_one_line_before_anything_is_allocated(tmp_path, capsys,
+                                                                                      monkeypatch):
+    monkeypatch.setattr(local_module.mp, "get_context", lambda *a: pytest.fail("a worker was started"))
+    for command, extra in (("train", ["--agent", "gated"]), ("replicate", ["--agents", "gated", "--runs", "2"])):
+        code, line = one_line_error([command, "mountaincar", *extra, "--buffer-size", "100000000000", "--episodes",
+                                     "1", "--no-compile", "--out", str(tmp_path / command), "--quiet"], capsys)
+        assert code == 2 and "GiB of replay buffers, more than the" in line and "--buffer-size" in line, line
+        assert not list((tmp_path / command).glob("*.json")) if (tmp_path / command).exists() else True
+
+
+def test_the_replay_estimate_is_the_buffers_size():
+    import dataclasses
+
+    from minimm.agent.population import PopulationAgent
+    from minimm.run.trainer import replay_bytes
+
+    for c in (config(), preset("mountaincar", "gated", buffer_size=500, motivation_buffer_size=300,
+                               motivation_training="replay", dtype="float64", compile=False)):
+        population = [c, dataclasses.replace(c, seed=1)]
+        agent = PopulationAgent(population, 2, 1)
+        buffers = {id(agent.buffer): agent.buffer, id(agent.motivation_buffer): agent.motivation_buffer}
+        held = sum(b.data.numel() * b.data.element_size() for b in buffers.values())
+        assert replay_bytes(population, 2, 1) == held
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["train", "mountaincar", "--seeds", "0-99999"], "at most 1000 seeds in one command"),
+    (["train", "mountaincar", "--seeds", "0-99999999999999"], "at most 1000 seeds in one command"),
+    (["replicate", "mountaincar", "--seeds", "0-1000"], "at most 1000 seeds in one command"),
+    (["replicate", "mountaincar", "--checkpoint-seconds", "-1"], "--checkpoint-seconds: must be a finite number >= 0"),
+    (["replicate", "mountaincar", "--checkpoint-seconds", "nan"], "--checkpoint-seconds: must be a finite number"),
+    (["replicate", "mountaincar", "--agents", "gated,gated"], "agent 'gated' given twice"),
+    (["train", "mountaincar", "--agent", "gated,gated"], "agent 'gated' given twice"),
+    (["train", "mountaincar", "--noise-sigma", "nan"], "noise_sigma must be finite, got nan"),
+    (["train", "mountaincar", "--eps-fm", "nan"], "eps_fm must be finite, got nan"),
+    (["train", "mountaincar", "--out", ""], "--out: the output folder is empty"),
+])
+def test_bad_values_are_one_line_and_write_nothing(argv, message, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    code, line = one_line_error(argv, capsys)
+    assert code == 2 and message in line, line
+    assert list(tmp_path.iterdir()) == []
+
+
+# ------------------------------------------------------------------ Ray's start under load
+def test_a_local_ray_start_that_times_out_is_tried_again_and_other_errors_are_raised(monkeypatch):
+    import minimm.grid.ray_backend as ray_backend
+
+    class FakeRay:
+        def __init__(self, errors):
+            self.errors, self.inits, self.shutdowns = list(errors), 0, 0
+
+        def is_initialized(self):
+            return False
+
+        def init(self, **kwargs):
+            self.inits += 1
+            if self.errors:
+                raise self.errors.pop(0)
+
+        def shutdown(self):
+            self.shutdowns += 1
+
+    timeout = Exception("The current node timed out during startup. This could happen because ...")
+    fake = FakeRay([timeout, timeout])
+    monkeypatch.setattr(ray_backend, "import_ray", lambda: fake)
+    assert ray_backend.start_ray(num_cpus=1) and fake.inits == 3 and fake.shutdowns == 2
+    fake = FakeRay([timeout] * ray_backend.START_ATTEMPTS)
+    monkeypatch.setattr(ray_backend, "import_ray", lambda: fake)
+    with pytest.raises(Exception, match="timed out during startup"):
+        ray_backend.start_ray(num_cpus=1)
+    fake = FakeRay([RuntimeError("no raylet binary")])
+    monkeypatch.setattr(ray_backend, "import_ray", lambda: fake)
+    with pytest.raises(RuntimeError, match="no raylet binary"):
+        ray_backend.start_ray(num_cpus=1)
+    assert fake.inits == 1  # not retried
