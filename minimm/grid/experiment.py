@@ -152,7 +152,7 @@ def write_deal(grid: Grid, deal: dict[str, Any]) -> None:
     previous = read_experiment(path)
     if previous.get("deal") == deal:
         return
-    data = {**previous, "deal": deal} if previous else {"environment": grid.env, "sessions": [], "deal": deal}
+    data = {**previous, "deal": deal} if previous else {**_header(grid, []), "deal": deal}
     atomic_write_bytes(path, json.dumps(data, indent=1).encode())
 
 
@@ -170,8 +170,6 @@ def write_experiment(
     started (with regrouping)."""
     path = grid.out / "experiment.json"
     previous = read_experiment(path)
-    first = grid.configs[0].to_dict()
-    shared = {k: v for k, v in first.items() if k not in ("agent", "seed")}
     sessions = previous.get("sessions", []) + [
         {
             "finished": time.strftime("%Y-%m-%dT%H:%M:%S"),
@@ -184,10 +182,17 @@ def write_experiment(
             **(backend or {}),
         }
     ]
-    data = {
+    data = {**_header(grid, sessions), **({"deal": previous["deal"]} if "deal" in previous else {})}
+    atomic_write_bytes(path, json.dumps(data, indent=1).encode())
+
+
+def _header(grid: Grid, sessions: list[dict[str, Any]]) -> dict[str, Any]:
+    """``experiment.json`` without its deal: what the sessions share, and the sessions."""
+    first = grid.configs[0].to_dict()
+    return {
         "environment": grid.env,
         "minimm_version": __version__,
-        "configuration": shared,
+        "configuration": {k: v for k, v in first.items() if k not in ("agent", "seed")},
         "agents": _kind_order({c.agent for c in grid.configs}),
         "seeds": sorted({c.seed for c in grid.configs}),
         "machine": {
@@ -198,9 +203,7 @@ def write_experiment(
         },
         "wall_time_s": round(sum(s["wall_time_s"] for s in sessions), 1),
         "sessions": sessions,
-        **({"deal": previous["deal"]} if "deal" in previous else {}),
     }
-    atomic_write_bytes(path, json.dumps(data, indent=1).encode())
 
 
 def format_sessions(experiment: dict[str, Any], width: int = 100) -> str:
