@@ -348,6 +348,8 @@ def _train_rounds(
             ]
             if failed:
                 raise _failure(groups, procs, pipes, failed)
+            for receive, _ in pipes:
+                receive.close()
             if not regroup_runs:
                 break
             if sum(episodes_on_disk(grid).values()) <= before:

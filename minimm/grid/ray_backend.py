@@ -37,7 +37,7 @@ from typing import Any
 
 from minimm.config import Config
 from minimm.grid.experiment import check_deal, code_revision, read_experiment, write_deal, write_experiment
-from minimm.grid.local import configure_worker_torch, raise_keyboard_interrupt
+from minimm.grid.local import WorkerError, configure_worker_torch, describe_failure, raise_keyboard_interrupt
 from minimm.grid.plan import Grid, episodes_on_disk
 from minimm.grid.plan import populations as grid_populations
 from minimm.grid.progress import GridOnDisk, ProgressBar
@@ -165,8 +165,9 @@ def replicate_ray(
     and add the session to ``experiment.json`` as :func:`minimm.grid.local.replicate` does.
 
     Returns what each population's task reported (runs, pid, node, agent-steps, seconds). Raises
-    :class:`ResultsError` for a corrupt or foreign run file before Ray starts, and RuntimeError if a
-    population failed other than by its worker dying (a dead worker's task is retried).
+    :class:`ResultsError` for a corrupt or foreign run file before Ray starts, and
+    :class:`~minimm.grid.local.WorkerError` if a population failed other than by its worker dying (a dead
+    worker's task is retried), its error once, saying whether starting again can help.
     """
     ray = import_ray()
     grid.out.mkdir(parents=True, exist_ok=True)
@@ -189,7 +190,7 @@ def replicate_ray(
     names: dict[Any, str] = {}
     pending: list[Any] = []
     reports: list[dict[str, Any]] = []
-    failures: list[str] = []
+    failures: list[tuple[str, dict[str, Any]]] = []
     bar = None
     # ray.init replaces the SIGTERM handler, so ours goes in afterwards: `kill` stops the grid like Ctrl-C.
     in_main = threading.current_thread() is threading.main_thread()
@@ -217,12 +218,17 @@ def replicate_ray(
                 try:
                     reports.append(ray.get(ref))
                 except Exception as err:  # the task's own error, re-raised here: report it, let the others finish
-                    failures.append(f"{names[ref]}: {err}")
+                    # Ray wraps the task's exception; its cause is what the task raised.
+                    failures.append((names[ref], describe_failure(getattr(err, "cause", None) or err)))
             if bar is not None:
                 bar.refresh()
         if failures:
-            raise RuntimeError(
-                f"{len(failures)} population(s) failed; their runs resume on the next start:\n" + "\n".join(failures)
+            messages = list(dict.fromkeys(report["message"] for _, report in failures))
+            raise WorkerError(
+                f"{len(failures)} of {len(groups)} population(s) failed ({', '.join(n for n, _ in failures)}): "
+                + " | ".join(messages),
+                retry=all(report["retry"] for _, report in failures),
+                detail=next((report["traceback"] for _, report in failures if report["traceback"]), None),
             )
     except BaseException as err:
         error = err
