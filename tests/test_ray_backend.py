@@ -192,3 +192,18 @@ def test_a_task_that_cannot_see_the_drivers_folder_refuses_to_train(tmp_path):
     report = train_population(configs, str(tmp_path), ".ray-written", marker_wait_s=0)
     assert report["runs"] == ["mountaincar-baseline-seed0"] and report["pid"] == os.getpid()
     assert load_run(tmp_path / "mountaincar-baseline-seed0.json").episodes == EPISODES
+
+
+def test_a_failed_population_is_reported_once_and_a_failed_start_records_no_session(ray, tmp_path):
+    from minimm.grid.local import WorkerError
+    from minimm.grid.ray_backend import replicate_ray
+
+    (tmp_path / "stateset.npz").write_bytes(b"not an npz")  # read only by the task (snapshots)
+    grid = make_grid("mountaincar", runs=1, episodes=1, agents=["gated"], out=tmp_path, compile=False,
+                     max_episode_steps=STEPS, snapshot_every=1)
+    with pytest.raises(WorkerError) as caught:
+        replicate_ray(grid, progress=False, poll_s=0.1)
+    message = str(caught.value)
+    assert message.startswith("1 of 1 population(s) failed (minimm mountaincar population 1/1): ") and "\n" not in message
+    assert "stateset.npz" in message and "starting again will not help" in message and not caught.value.retry
+    assert json.loads((tmp_path / "experiment.json").read_text())["sessions"] == []
