@@ -23,10 +23,11 @@ def comparable(run):
 
 
 def finished_folder(out: Path, agents=("baseline", "gated")) -> Path:
-    """A tiny grid trained to the end, with its checkpoints removed (as a clone of the repository has it)."""
+    """A tiny grid trained to the end, with its checkpoints (and the previous ones) removed, as a clone of
+    the repository has it."""
     replicate(make_grid("mountaincar", runs=1, episodes=2, agents=agents, out=out, **OVERRIDES), workers=1,
               progress=False, poll_s=0.05)
-    for ckpt in out.glob("*.ckpt"):
+    for ckpt in [*out.glob("*.ckpt"), *out.glob("*.ckpt.previous")]:
         ckpt.unlink()
     (out / "experiment.json").unlink()
     return out
