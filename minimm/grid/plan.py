@@ -48,6 +48,9 @@ def make_grid(
     ``runs/ENV`` in the current directory, as ``minimm train``'s (the book's committed grids are trained with
     ``out=book/results/ENV``)."""
     agents = list(agents) if agents else list(PAPER_AGENTS[env]) if env in PAPER_AGENTS else []
+    twice = sorted({a for a in agents if agents.count(a) > 1})
+    if twice:
+        raise ValueError(f"agents must be distinct, got {', '.join(twice)} more than once")
     if seeds is not None and runs is not None:
         raise ValueError("give runs (seeds 0..runs-1) or seeds, not both")
     if seeds is None:

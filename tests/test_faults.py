@@ -1,0 +1,533 @@
+"""Faults: damaged checkpoints, kills during writes, full and read-only filesystems, two writers, and
+resumes with a changed command. Each case stops with one line naming the problem and leaves the files
+that were there untouched (their md5 compared), or resumes to the records of an uninterrupted run."""
+
+import hashlib
+import io
+import json
+import os
+import random
+import shutil
+import signal
+import struct
+import subprocess
+import sys
+import time
+import zipfile
+from pathlib import Path
+
+import pytest
+import torch
+
+import minimm.grid.local as local_module
+from minimm.cli import main
+from minimm.config import preset
+from minimm.grid.local import replicate
+from minimm.grid.plan import make_grid
+from minimm.run.records import ResultsError, load_run, run_name
+from minimm.run.store import RunStore, checkpoint_digest
+from minimm.run.trainer import Trainer, train
+
+ROOT = Path(__file__).resolve().parents[1]
+STEPS = 40
+OVERRIDES = dict(compile=False, max_episode_steps=STEPS)
+GRID_ARGS = ["mountaincar", "--runs", "2", "--agents", "baseline,gated", "--no-compile",
+             "--max-episode-steps", str(STEPS), "--quiet"]
+
+
+def config(episodes=2, seed=0, agent="gated"):
+    return preset("mountaincar", agent, seed=seed, episodes=episodes, **OVERRIDES)
+
+
+def comparable(run):
+    return {k: v for k, v in run.records.items() if k != "wall_time"}
+
+
+def md5s(folder):
+    """md5 of every file below ``folder`` (hidden lock files left out: they hold nothing)."""
+    return {str(p.relative_to(folder)): hashlib.md5(p.read_bytes()).hexdigest()
+            for p in sorted(Path(folder).rglob("*")) if p.is_file() and not p.name.endswith(".lock")}
+
+
+def one_line_error(argv, capsys):
+    """Run the command line; returns (exit status, its stderr), checking that the error is one line."""
+    try:
+        code = main(argv)
+    except SystemExit as stop:
+        code = stop.code
+    err = capsys.readouterr().err
+    assert "Traceback" not in err, err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1, err
+    return code, lines[0]
+
+
+def tensor_offset(path, entry_suffix="data/0"):
+    """Where in the file the bytes of a torch zip entry (a tensor's storage) begin."""
+    with zipfile.ZipFile(path) as z:
+        info = next(i for i in z.infolist() if i.filename.endswith(entry_suffix))
+    with open(path, "rb") as f:
+        f.seek(info.header_offset)
+        header = f.read(30)
+    name_len, extra_len = struct.unpack("<HH", header[26:30])
+    return info.header_offset + 30 + name_len + extra_len, info.file_size
+
+
+# ------------------------------------------------------------------ damaged checkpoints
+def test_a_byte_flipped_inside_a_tensor_is_an_error_naming_the_file_and_offers_the_previous(tmp_path, capsys):
+    (c,) = [config(episodes=3)]
+    with Trainer([c], out=tmp_path, checkpoint_seconds=0) as trainer:
+        trainer.run()
+    ckpt = tmp_path / f"{run_name(c)}.ckpt"
+    previous = tmp_path / f"{run_name(c)}.ckpt.previous"
+    assert torch.load(previous, weights_only=False)["episodes"] == 2  # the one before the last
+    # Every tensor entry: flipping one bit of its first value breaks the digest (torch.load itself accepts it).
+    with zipfile.ZipFile(ckpt) as z:
+        entries = [i.filename.split("/", 1)[1] for i in z.infolist() if "/data/" in i.filename]
+    assert entries
+    for entry in entries[:3]:
+        damaged = tmp_path / "damaged"
+        shutil.rmtree(damaged, ignore_errors=True)
+        shutil.copytree(tmp_path, damaged, ignore=shutil.ignore_patterns("damaged", ".*.lock"))
+        offset, size = tensor_offset(damaged / ckpt.name, entry)
+        assert size > 0
+        with open(damaged / ckpt.name, "r+b") as f:
+            f.seek(offset)
+            byte = f.read(1)
+            f.seek(offset)
+            f.write(bytes([byte[0] ^ 0x40]))
+        torch.load(damaged / ckpt.name, weights_only=False)  # what the digest is for: torch sees nothing wrong
+        before = md5s(damaged)
+        code, line = one_line_error(["train", "mountaincar", "--agent", "gated", "--episodes", "5", "--no-compile",
+                                     "--max-episode-steps", str(STEPS), "--out", str(damaged), "--quiet"], capsys)
+        assert code == 2
+        assert f"{damaged / ckpt.name}: damaged checkpoint" in line, line
+        assert "previous checkpoint mountaincar-gated-seed0.ckpt.previous (episode 2) is intact" in line, line
+        assert md5s(damaged) == before  # nothing written, the previous checkpoint not used
+
+
+def test_the_previous_checkpoint_resumes_to_the_uninterrupted_records_once_put_in_place(tmp_path):
+    (whole,) = train([config(episodes=4)])
+    with Trainer([config(episodes=3)], out=tmp_path, checkpoint_seconds=0) as trainer:
+        trainer.run()
+    name = run_name(config())
+    os.replace(tmp_path / f"{name}.ckpt.previous", tmp_path / f"{name}.ckpt")  # as the error says
+    with Trainer([config(episodes=4)], out=tmp_path) as trainer:
+        assert trainer.runs[0].episodes == 2  # the previous checkpoint's episode; later records recomputed
+        (run,) = trainer.run()
+    assert comparable(run) == comparable(whole)
+
+
+def test_a_checkpoint_written_without_a_digest_still_loads(tmp_path):
+    """Checkpoints of grids started before the digest existed carry no sha256 field: they load unchecked."""
+    (whole,) = train([config(episodes=4)])
+    with Trainer([config(episodes=2)], out=tmp_path) as trainer:
+        trainer.run()
+    ckpt = tmp_path / f"{run_name(config())}.ckpt"
+    data = torch.load(ckpt, weights_only=False)
+    assert data["sha256"] == checkpoint_digest(data)
+    del data["sha256"]
+    buffer = io.BytesIO()
+    torch.save(data, buffer)
+    ckpt.write_bytes(buffer.getvalue())
+    (tmp_path / f"{run_name(config())}.ckpt.previous").unlink()
+    with Trainer([config(episodes=4)], out=tmp_path) as trainer:
+        assert trainer.runs[0].episodes == 2
+        (run,) = trainer.run()
+    assert comparable(run) == comparable(whole)
+
+
+def test_the_digest_covers_values_dtypes_and_shapes():
+    base = {"run": "r", "episodes": 2, "state": {"w": torch.zeros(2, 3), "n": [1, 2.0, "x", None]}}
+    digest = checkpoint_digest(base)
+    assert checkpoint_digest({**base, "sha256": "anything"}) == digest  # its own field is left out
+    for changed in ({"w": torch.zeros(3, 2), "n": [1, 2.0, "x", None]},
+                    {"w": torch.zeros(2, 3, dtype=torch.float64), "n": [1, 2.0, "x", None]},
+                    {"w": torch.zeros(2, 3), "n": [1, 2.5, "x", None]},
+                    {"w": torch.zeros(2, 3), "n": [1, 2, "x", None]}):
+        assert checkpoint_digest({**base, "state": changed}) != digest
+
+
+# ------------------------------------------------------------------ kill -9 during writes
+KILLABLE = """
+import sys
+from minimm.config import preset
+from minimm.run.trainer import Trainer
+configs = [preset("mountaincar", a, seed=0, episodes=int(sys.argv[2]), compile=False, max_episode_steps=40)
+           for a in ("baseline", "gated")]
+with Trainer(configs, out=sys.argv[1], checkpoint_seconds=0, records_seconds=0) as trainer:
+    print("training", flush=True)
+    trainer.run()
+"""
+
+
+def test_kill_9_at_random_moments_during_writes_resumes_to_the_uninterrupted_records(tmp_path):
+    """A bounded loop: each cycle starts the trainer (a checkpoint and records file after every episode),
+    waits until it is training, kills it with -9 at a random moment (many land inside a write), and
+    records what is left. The last start trains to the end: its records are those of one uninterrupted
+    run, and no temporary file of a killed write is left."""
+    episodes, rng = 12, random.Random(31)
+    configs = [preset("mountaincar", a, seed=0, episodes=episodes, **OVERRIDES) for a in ("baseline", "gated")]
+    whole = train(configs)
+    out = tmp_path / "killed"
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    states = []
+    for cycle in range(4):
+        proc = subprocess.Popen([sys.executable, "-c", KILLABLE, str(out), str(episodes)], stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True, env=env, cwd=ROOT)
+        try:
+            assert proc.stdout.readline().strip() == "training", proc.communicate(timeout=60)
+            deadline = time.monotonic() + 60
+            while not list(out.glob("*.json")) and proc.poll() is None and time.monotonic() < deadline:
+                time.sleep(0.01)  # until the first episode's files are written: then writes follow every episode
+            time.sleep(rng.uniform(0.0, 1.0))
+        finally:
+            proc.kill()
+            proc.communicate(timeout=60)
+        states.append(sorted(p.name for p in out.iterdir() if not p.name.endswith(".lock")))
+    assert any(states), states  # the kills came after the first files were written...
+    on_disk = [load_run(p).episodes for p in out.glob("*-seed*.json")]
+    assert sum(on_disk) < len(configs) * episodes, states  # ... and before the end
+    done = subprocess.run([sys.executable, "-c", KILLABLE, str(out), str(episodes)], capture_output=True, text=True,
+                          env=env, cwd=ROOT, timeout=300)
+    assert done.returncode == 0, done.stderr
+    for c, run in zip(configs, whole):
+        assert comparable(load_run(out / f"{run_name(c)}.json")) == comparable(run), (run_name(c), states)
+    assert not list(out.glob(".*.tmp")), states
+    print("after each kill:", states)
+
+
+def test_a_killed_writers_temporary_files_are_removed_when_the_run_is_claimed(tmp_path):
+    with Trainer([config(episodes=1)], out=tmp_path) as trainer:
+        trainer.run()
+    name = run_name(config())
+    stale = [tmp_path / f".{name}.ckpt.x1y2.tmp", tmp_path / f".{name}.json.abcd.tmp"]
+    other = tmp_path / f".{name}0.json.abcd.tmp"  # seed 10's, say: not this run's
+    for f in stale + [other]:
+        f.write_bytes(b"half a file")
+    with Trainer([config(episodes=1)], out=tmp_path):
+        pass
+    assert not any(f.exists() for f in stale) and other.exists()
+
+
+# ------------------------------------------------------------------ full and read-only filesystems
+@pytest.fixture
+def small_tmpfs(tmp_path):
+    """A 4 MB tmpfs mounted at tmp_path/full (root only), unmounted afterwards."""
+    mount = tmp_path / "full"
+    mount.mkdir()
+    made = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=4m", "tmpfs", str(mount)], capture_output=True,
+                          text=True)
+    if made.returncode != 0:
+        pytest.skip(f"cannot mount a small tmpfs here ({made.stderr.strip() or 'mount failed'})")
+    yield mount
+    subprocess.run(["umount", "-l", str(mount)], check=False)
+
+
+def fill(folder):
+    """Fill ``folder``'s filesystem up: a file of every byte left."""
+    fd = os.open(folder / "filler", os.O_WRONLY | os.O_CREAT)
+    try:
+        for block in (65536, 1):
+            try:
+                while True:
+                    os.write(fd, b"\0" * block)
+            except OSError:
+                pass
+    finally:
+        os.close(fd)
+    assert os.statvfs(folder).f_bavail == 0
+
+
+def test_a_full_disk_is_one_line_naming_the_file_and_the_run_resumes_after(small_tmpfs, capsys):
+    out = small_tmpfs / "runs"
+    with Trainer([config(episodes=2)], out=out) as trainer:
+        trainer.run()
+    (whole,) = train([config(episodes=4)])
+    fill(small_tmpfs)
+    before = md5s(out)
+    argv = ["train", "mountaincar", "--agent", "gated", "--episodes", "4", "--no-compile", "--max-episode-steps",
+            str(STEPS), "--out", str(out), "--quiet"]
+    code, line = one_line_error(argv, capsys)
+    assert code == 2 and "No space left on device" in line and str(out) in line, line
+    assert md5s(out) == before and not list(out.glob(".*.tmp"))
+    (small_tmpfs / "filler").unlink()
+    assert main(argv) == 0
+    assert comparable(load_run(out / f"{run_name(config())}.json")) == comparable(whole)
+
+
+@pytest.fixture
+def read_only(tmp_path):
+    """tmp_path/src with a run of 2 episodes in it, and tmp_path/ro: the same folder mounted read-only (a
+    read-only bind mount: root writes through chmod), unmounted afterwards."""
+    src, ro = tmp_path / "src", tmp_path / "ro"
+    with Trainer([config(episodes=2)], out=src) as trainer:
+        trainer.run()
+    ro.mkdir()
+    made = subprocess.run(["mount", "--bind", str(src), str(ro)], capture_output=True, text=True)
+    if made.returncode != 0:
+        pytest.skip(f"cannot bind-mount here ({made.stderr.strip() or 'mount failed'})")
+    try:
+        subprocess.run(["mount", "-o", "remount,bind,ro", str(ro)], check=True, capture_output=True)
+        yield ro
+    finally:
+        subprocess.run(["umount", "-l", str(ro)], check=False)
+
+
+@pytest.mark.parametrize("command", ["train", "replicate"])
+def test_a_read_only_output_folder_is_one_line(read_only, command, capsys):
+    before = md5s(read_only)
+    argv = [command, "mountaincar", "--no-compile", "--max-episode-steps", str(STEPS), "--episodes", "4",
+            "--out", str(read_only), "--quiet"]
+    argv += ["--agent", "gated"] if command == "train" else ["--agents", "gated", "--runs", "1", "--workers", "1"]
+    code, line = one_line_error(argv, capsys)
+    assert code == 2 and str(read_only) in line and "not writable" in line, line
+    assert md5s(read_only) == before
+
+
+def test_a_read_only_folder_met_by_the_library_names_the_file(read_only):
+    with pytest.raises(OSError, match="Read-only file system") as caught:
+        Trainer([config(episodes=4)], out=read_only)
+    assert str(read_only) in str(caught.value.filename)
+
+
+# ------------------------------------------------------------------ two writers
+def test_a_second_replicate_on_the_same_folder_is_one_line_before_any_worker(tmp_path, monkeypatch, capsys):
+    import fcntl
+
+    monkeypatch.setattr(local_module.mp, "get_context", lambda *a: pytest.fail("a worker was started"))
+    with open(tmp_path / ".replicate.lock", "w") as held:  # what a first replicate's driver holds
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        code, line = one_line_error(["replicate", *GRID_ARGS, "--episodes", "1", "--out", str(tmp_path)], capsys)
+    assert code == 2 and f"{tmp_path} is being replicated by another process" in line, line
+    assert not (tmp_path / "experiment.json").exists()
+
+
+def test_a_run_trained_elsewhere_stops_replicate_before_any_worker(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(local_module.mp, "get_context", lambda *a: pytest.fail("a worker was started"))
+    with Trainer([config(episodes=1, agent="baseline", seed=1)], out=tmp_path):  # holds that run's lock
+        code, line = one_line_error(["replicate", *GRID_ARGS, "--episodes", "1", "--out", str(tmp_path)], capsys)
+    assert code == 2 and "mountaincar-baseline-seed1.json is being trained by another process" in line, line
+    assert not (tmp_path / "experiment.json").exists()  # no session for a start that trained nothing
+
+
+# ------------------------------------------------------------------ changed commands between resumes
+@pytest.fixture(scope="module")
+def two_episode_grid(tmp_path_factory):
+    """The tiny grid (2 agents × 2 seeds) replicated to 2 episodes on 2 workers."""
+    out = tmp_path_factory.mktemp("grid")
+    replicate(make_grid("mountaincar", runs=2, episodes=2, agents=["baseline", "gated"], out=out, **OVERRIDES),
+              workers=2, progress=False, poll_s=0.1)
+    return out
+
+
+@pytest.mark.parametrize("change, message", [
+    (["--workers", "4"], "--workers 4 with agents baseline,gated would train mountaincar-baseline-seed0 alone, "
+                         "but it started stacked, in a population that trains motivation modules"),
+    (["--workers", "2", "--agents", "gated"], "--workers 2 with agents gated would train mountaincar-gated-seed0 "
+                                               "alone, but it started stacked"),
+    (["--workers", "2", "--runs", "1"], "--workers 2 with agents baseline,gated would train "
+                                        "mountaincar-baseline-seed0 alone"),
+])
+def test_a_resume_that_would_change_records_is_refused_naming_the_stored_deal(
+        two_episode_grid, change, message, tmp_path, monkeypatch, capsys):
+    out = tmp_path / "copy"
+    shutil.copytree(two_episode_grid, out)
+    before = md5s(out)
+    monkeypatch.setattr(local_module.mp, "get_context", lambda *a: pytest.fail("a worker was started"))
+    argv = ["replicate", *GRID_ARGS, "--episodes", "3", "--out", str(out), *change]
+    if "--runs" in change:
+        argv.remove("--runs"), argv.remove("2")  # GRID_ARGS' own --runs 2
+    code, line = one_line_error(argv, capsys)
+    assert code == 2 and message in line, line
+    assert "experiment.json records the grid dealt to 2 worker(s), agents baseline,gated, seeds 0-1" in line, line
+    assert md5s(out) == before
+
+
+@pytest.mark.parametrize("change, field", [
+    (["--lr-actor", "0.001"], "lr_actor: 0.0001 in the file, 0.001 asked"),
+    (["--compile"], "compile: False in the file, True asked"),
+    (["--dtype", "float64"], "dtype: 'float32' in the file, 'float64' asked"),
+    (["--max-episode-steps", "30"], "max_episode_steps: 40 in the file, 30 asked"),
+])
+def test_a_resume_with_another_setting_is_refused_naming_it(two_episode_grid, change, field, tmp_path, capsys):
+    out = tmp_path / "copy"
+    shutil.copytree(two_episode_grid, out)
+    before = md5s(out)
+    argv = ["train", "mountaincar", "--agent", "gated", "--seeds", "0-1", "--episodes", "3", "--no-compile",
+            "--max-episode-steps", str(STEPS), "--out", str(out), "--quiet", *change]
+    code, line = one_line_error(argv, capsys)
+    assert code == 2 and field in line and "was made with another configuration" in line, line
+    assert md5s(out) == before
+
+
+def test_a_corrupt_experiment_file_stops_replicate_before_any_training(two_episode_grid, tmp_path, monkeypatch,
+                                                                       capsys):
+    out = tmp_path / "copy"
+    shutil.copytree(two_episode_grid, out)
+    (out / "experiment.json").write_bytes((out / "experiment.json").read_bytes()[:300])
+    before = md5s(out)
+    monkeypatch.setattr(local_module.mp, "get_context", lambda *a: pytest.fail("a worker was started"))
+    code, line = one_line_error(["replicate", *GRID_ARGS, "--episodes", "3", "--workers", "2", "--out", str(out)],
+                                capsys)
+    assert code == 2 and f"{out / 'experiment.json'}: unreadable experiment file" in line, line
+    assert md5s(out) == before
+
+
+@pytest.mark.parametrize("command", ["train", "replicate"])
+def test_a_lost_checkpoint_names_only_the_flags_of_the_command(two_episode_grid, command, tmp_path, capsys):
+    out = tmp_path / "copy"
+    shutil.copytree(two_episode_grid, out, ignore=shutil.ignore_patterns("mountaincar-gated-seed0.ckpt*"))
+    before = md5s(out)
+    argv = [command, *GRID_ARGS[:1], "--no-compile", "--max-episode-steps", str(STEPS), "--episodes", "3",
+            "--out", str(out), "--quiet"]
+    argv += ["--agent", "gated"] if command == "train" else ["--agents", "baseline,gated", "--runs", "2",
+                                                              "--workers", "2"]
+    code, line = one_line_error(argv, capsys)
+    assert code == 2 and "mountaincar-gated-seed0.json holds 2 episodes but there is no checkpoint" in line, line
+    assert ("--restart-unresumable" in line) == (command == "replicate"), line
+    assert md5s(out) == before
+
+
+# ------------------------------------------------------------------ workers that fail
+def test_a_workers_error_is_reported_once_and_a_failed_start_records_no_session(tmp_path, capsys):
+    """A damaged state set is read only by the workers (snapshots): their error comes back as one line that
+    says retrying will not help, and the start that trained nothing adds no session."""
+    (tmp_path / "stateset.npz").write_bytes(b"not an npz")
+    before = md5s(tmp_path)
+    code, line = one_line_error(["replicate", *GRID_ARGS, "--episodes", "1", "--workers", "1", "--agents", "gated",
+                                 "--runs", "1", "--snapshot-every", "1", "--out", str(tmp_path)], capsys)
+    assert code == 2, line
+    assert "1 of 1 worker(s) failed (mountaincar-gated-seed0)" in line and "stateset.npz" in line, line
+    assert "starting again will not help until the file is dealt with" in line, line
+    assert "resume on the next start" not in line
+    assert md5s(tmp_path)["stateset.npz"] == before["stateset.npz"]
+    assert json.loads((tmp_path / "experiment.json").read_text())["sessions"] == []
+
+
+@pytest.mark.parametrize("error, retry, words", [
+    (OSError(28, "No space left on device", "/x/run.ckpt"), True, "/x/run.ckpt: No space left on device; the runs "
+                                                                  "resume from their last checkpoints once there is room"),
+    (OSError(30, "Read-only file system", "/x/.run.lock"), False, "starting again will not help until the folder"),
+    (ResultsError("/x/run.json is being trained by another process"), True, "start again once it has ended"),
+    (ValueError("checkpoint_seconds must be >= 0"), False, "will not help with these settings"),
+    (KeyError("a bug"), False, "KeyError: 'a bug'"),
+])
+def test_a_worker_reports_its_error_and_whether_retrying_helps(error, retry, words, monkeypatch):
+    import multiprocessing
+
+    def fails(*args):
+        raise error
+
+    monkeypatch.setattr(local_module, "_train_population", fails)
+    receive, send = multiprocessing.Pipe(duplex=False)
+    with pytest.raises(SystemExit) as stop:
+        local_module._worker([config()], "unused", os.getpid(), report=send)
+    assert stop.value.code == 1
+    report = receive.recv()
+    assert report["retry"] is retry and words in report["message"], report
+    assert (report["traceback"] is not None) == isinstance(error, KeyError)  # a fault keeps its traceback
+
+    class Exited:
+        exitcode = 1
+
+    failure = local_module._failure([[config()]], [Exited()], [(FakeConnection(report), None)], [0])
+    assert failure.retry is retry and words in str(failure) and "\n" not in str(failure)
+
+
+class FakeConnection:
+    def __init__(self, report):
+        self.report = report
+
+    def poll(self):
+        return self.report is not None
+
+    def recv(self):
+        return self.report
+
+
+def test_a_killed_worker_says_its_runs_resume():
+    class Killed:
+        exitcode = -signal.SIGKILL
+
+    failure = local_module._failure([[config()]], [Killed()], [(FakeConnection(None), None)], [0])
+    assert failure.retry and "a worker was killed by SIGKILL; its runs resume from their last checkpoints" in str(failure)
+
+
+# ------------------------------------------------------------------ sizes
+def test_buffers_that_cannot_fit_in_memory_are_one_line_before_anything_is_allocated(tmp_path, capsys,
+                                                                                      monkeypatch):
+    monkeypatch.setattr(local_module.mp, "get_context", lambda *a: pytest.fail("a worker was started"))
+    for command, extra in (("train", ["--agent", "gated"]), ("replicate", ["--agents", "gated", "--runs", "2"])):
+        code, line = one_line_error([command, "mountaincar", *extra, "--buffer-size", "100000000000", "--episodes",
+                                     "1", "--no-compile", "--out", str(tmp_path / command), "--quiet"], capsys)
+        assert code == 2 and "GiB of replay buffers, more than the" in line and "--buffer-size" in line, line
+        assert not list((tmp_path / command).glob("*.json")) if (tmp_path / command).exists() else True
+
+
+def test_the_replay_estimate_is_the_buffers_size():
+    import dataclasses
+
+    from minimm.agent.population import PopulationAgent
+    from minimm.run.trainer import replay_bytes
+
+    for c in (config(), preset("mountaincar", "gated", buffer_size=500, motivation_buffer_size=300,
+                               motivation_training="replay", dtype="float64", compile=False)):
+        population = [c, dataclasses.replace(c, seed=1)]
+        agent = PopulationAgent(population, 2, 1)
+        buffers = {id(agent.buffer): agent.buffer, id(agent.motivation_buffer): agent.motivation_buffer}
+        held = sum(b.data.numel() * b.data.element_size() for b in buffers.values())
+        assert replay_bytes(population, 2, 1) == held
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["train", "mountaincar", "--seeds", "0-99999"], "at most 1000 seeds in one command"),
+    (["train", "mountaincar", "--seeds", "0-99999999999999"], "at most 1000 seeds in one command"),
+    (["replicate", "mountaincar", "--seeds", "0-1000"], "at most 1000 seeds in one command"),
+    (["replicate", "mountaincar", "--checkpoint-seconds", "-1"], "--checkpoint-seconds: must be a finite number >= 0"),
+    (["replicate", "mountaincar", "--checkpoint-seconds", "nan"], "--checkpoint-seconds: must be a finite number"),
+    (["replicate", "mountaincar", "--agents", "gated,gated"], "agent 'gated' given twice"),
+    (["train", "mountaincar", "--agent", "gated,gated"], "agent 'gated' given twice"),
+    (["train", "mountaincar", "--noise-sigma", "nan"], "noise_sigma must be finite, got nan"),
+    (["train", "mountaincar", "--eps-fm", "nan"], "eps_fm must be finite, got nan"),
+    (["train", "mountaincar", "--out", ""], "--out: the output folder is empty"),
+])
+def test_bad_values_are_one_line_and_write_nothing(argv, message, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    code, line = one_line_error(argv, capsys)
+    assert code == 2 and message in line, line
+    assert list(tmp_path.iterdir()) == []
+
+
+# ------------------------------------------------------------------ Ray's start under load
+def test_a_local_ray_start_that_times_out_is_tried_again_and_other_errors_are_raised(monkeypatch):
+    import minimm.grid.ray_backend as ray_backend
+
+    class FakeRay:
+        def __init__(self, errors):
+            self.errors, self.inits, self.shutdowns = list(errors), 0, 0
+
+        def is_initialized(self):
+            return False
+
+        def init(self, **kwargs):
+            self.inits += 1
+            if self.errors:
+                raise self.errors.pop(0)
+
+        def shutdown(self):
+            self.shutdowns += 1
+
+    timeout = Exception("The current node timed out during startup. This could happen because ...")
+    fake = FakeRay([timeout, timeout])
+    monkeypatch.setattr(ray_backend, "import_ray", lambda: fake)
+    assert ray_backend.start_ray(num_cpus=1) and fake.inits == 3 and fake.shutdowns == 2
+    fake = FakeRay([timeout] * ray_backend.START_ATTEMPTS)
+    monkeypatch.setattr(ray_backend, "import_ray", lambda: fake)
+    with pytest.raises(Exception, match="timed out during startup"):
+        ray_backend.start_ray(num_cpus=1)
+    fake = FakeRay([RuntimeError("no raylet binary")])
+    monkeypatch.setattr(ray_backend, "import_ray", lambda: fake)
+    with pytest.raises(RuntimeError, match="no raylet binary"):
+        ray_backend.start_ray(num_cpus=1)
+    assert fake.inits == 1  # not retried
