@@ -89,14 +89,16 @@ def test_the_readmes_findings_are_the_records():
     by = {k: [r for r in mc if r.config.agent == k] for k in ("baseline", "forward_model", "meta_critic", "gated")}
     ends = {k: compare_first_success(by[k], by["baseline"]) for k in ("forward_model", "meta_critic", "gated")}
     f, m, g = (e.succeeded[0] for e in ends.values())
-    assert f"{f}, {m} and {g} of 20 forward-model, meta-critic and gated runs" in text
-    assert f"against {ends['gated'].succeeded[1]} of 20 baseline runs" in text
+    n = len(by["baseline"])
+    assert all(len(runs) == n for runs in by.values()), "the README's sentences are for equal numbers of runs"
+    assert f"{f}, {m} and {g} of {n} forward-model, meta-critic and gated runs" in text
+    assert f"against {ends['gated'].succeeded[1]} of {n} baseline runs" in text
     assert "Fisher's one-sided p = " + ", ".join(f"{e.share_p:.2g}" for e in ends.values()) in text
     assert f"intersection–union p = {max(e.share_p for e in ends.values()):.2g}" in text
     assert all(e.logrank_p < 0.001 for e in ends.values()) and "log-rank p < 0.001 each" in text
     (gated_best,) = [c for c in claims(mc) if c.name == "gated best on Mountain Car"]
     k = {c.other: c for c in gated_best.comparisons}
-    assert gated_best.verdict == "inconclusive" and "*inconclusive* at 20 runs per agent" in text
+    assert gated_best.verdict == "inconclusive" and f"*inconclusive* at {n} runs per agent" in text
     assert f"baseline by {k['baseline'].difference:.1f} (one-sided p = {k['baseline'].p_value:.2f} raw; " \
            f"{k['baseline'].p_holm:.2f} Holm-adjusted" in text
     fm = k["forward_model"]
@@ -120,3 +122,33 @@ def test_the_readmes_findings_are_the_records():
     rel = [f"{swing(a, True):.2f}" for a in ("forward_model", "gated", "baseline")]
     assert f"({raw[0]} against {raw[1]}) and the gated agent as much ({raw[2]})" in text
     assert f"({rel[0]} and {rel[1]} against {rel[2]})" in text
+
+
+def test_the_readmes_table_ii_is_the_records():
+    """Every row of the README's Table II, recomputed with ``minimm.analysis.scores.table`` from the committed
+    records (Half Cheetah on the episodes every run has): mean ± std, the bootstrap interval, the runs."""
+    from minimm.analysis.scores import table
+
+    label = {"baseline": "baseline", "forward_model": "forward model", "meta_critic": "meta-critic", "gated": "gated"}
+    number = lambda x: f"{x:,.1f}".replace("-", "−")  # noqa: E731  (the README's minus sign)
+    lines = (ROOT / "README.md").read_text().splitlines()
+    rows = [line for line in lines if line.startswith("| ") and " ± " in line]
+    env_of_row, env = {}, ""
+    for line in rows:
+        first = line.split("|")[1].strip()
+        env = first or env
+        env_of_row[line] = env
+    names = {"Mountain Car": "mountaincar", "Lunar Lander": "lunarlander", "Half Cheetah": "halfcheetah"}
+    checked = 0
+    for name, folder in names.items():
+        stats = table(load_experiment(BOOK / "results" / folder))
+        runs = {stats[key]["runs"] for key in stats}
+        assert len(runs) == 1, f"{folder}: agents with different numbers of runs {runs}"
+        mine = [line for line in rows if env_of_row[line].startswith(name)]
+        assert f"{name} ({runs.pop()} runs" in env_of_row[mine[0]], f"{name}: the row's run count is not the records'"
+        for (_, agent), s in stats.items():
+            want = (f"| {label[agent]} | {number(s['mean'])} ± {number(s['std'])} | "
+                    f"[{number(s['ci_low'])}, {number(s['ci_high'])}] |")
+            assert any(want in line for line in mine), f"{name} {agent}: README lacks {want!r}"
+            checked += 1
+    assert checked == 11
