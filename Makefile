@@ -40,7 +40,7 @@ test: $(STAMP)
 	$(PY) -m ruff format --check minimm
 	$(PY) -m mypy
 	rm -rf $(NOTEBOOKS) && $(PY) book/make_notebooks.py $(NOTEBOOKS)
-	$(TEST_ENV) $(PY) -m pytest tests
+	$(TEST_ENV) $(PY) -m pytest tests --durations=10
 	$(TEST_ENV) $(PY) -m pytest --nbval $(NOTEBOOKS) $(NBVAL_FLAGS) -p no:cacheprovider
 
 # Execute every chapter with the budgets it states and build the HTML book offline into

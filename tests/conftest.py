@@ -1,5 +1,32 @@
+from typing import Callable, Sequence
+
+import numpy as np
+import pytest
 import torch
 
 # One thread: the networks are tiny, and a second spinning thread on a shared 2-core machine slows
 # everything down many times over.
 torch.set_num_threads(1)
+
+
+@pytest.fixture
+def compiled_equals_eager() -> Callable[[Sequence[str]], list[dict]]:
+    """A check that a population of these kinds (one seed each, float64, two short Mountain Car episodes)
+    records the same compiled and eager; returns the eager records."""
+    from minimm.config import preset
+    from minimm.run.trainer import Trainer
+
+    def check(kinds: Sequence[str]) -> list[dict]:
+        records = {}
+        for compiled in (False, True):
+            configs = [preset("mountaincar", kind, seed=s, episodes=2, max_episode_steps=80, dtype="float64",
+                              compile=compiled) for s, kind in enumerate(kinds)]
+            with Trainer(configs) as trainer:
+                records[compiled] = [run.records for run in trainer.run()]
+        torch._dynamo.reset()  # each population compiles its own graph: leave the recompile limit to the tests after
+        for eager, fast in zip(records[False], records[True]):
+            for key in ("test_return", "train_return", "intrinsic_return", "updates"):
+                np.testing.assert_allclose(fast[key], eager[key], rtol=1e-9, atol=1e-9, err_msg=key)
+        return records[False]
+
+    return check

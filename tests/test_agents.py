@@ -426,16 +426,7 @@ def test_an_unregistered_kind_is_unknown():
     assert list(KIND_CODES) == ["baseline", "forward_model", "meta_critic", "gated", "rnd", "icm"]
 
 
-def test_a_fifth_kind_records_the_same_compiled_and_eager(rnd):
+def test_a_fifth_kind_records_the_same_compiled_and_eager(rnd, compiled_equals_eager):
     """Written against the optimiser step it is given, a new kind cannot miss what the compiled path needs:
     its records compiled equal its records eager (float64)."""
-    records = {}
-    for compiled in (False, True):
-        configs = [preset("mountaincar", kind, seed=s, episodes=2, max_episode_steps=80, dtype="float64", compile=compiled)
-                   for s, kind in enumerate([rnd, "baseline"])]
-        with Trainer(configs) as trainer:
-            records[compiled] = [run.records for run in trainer.run()]
-    torch._dynamo.reset()  # each population compiles its own graph: leave the recompile limit to the tests after
-    for eager, fast in zip(records[False], records[True]):
-        for key in ("test_return", "train_return", "intrinsic_return", "updates"):
-            np.testing.assert_allclose(fast[key], eager[key], rtol=1e-9, atol=1e-9, err_msg=key)
+    compiled_equals_eager([rnd, "baseline"])

@@ -156,19 +156,10 @@ def test_the_rnd_target_never_changes_and_the_predictor_learns_the_states_seen()
 
 
 # ---------------------------------------------------------------- runs: compiled, seeds, mixed populations
-def test_the_landscape_kinds_record_the_same_compiled_and_eager():
+def test_the_landscape_kinds_record_the_same_compiled_and_eager(compiled_equals_eager):
     """One population of rnd, icm and a baseline (two sets of modules), float64: compiled equals eager."""
-    records = {}
-    for compiled in (False, True):
-        configs = [preset("mountaincar", k, seed=s, episodes=2, max_episode_steps=80, dtype="float64", compile=compiled)
-                   for s, k in enumerate(["rnd", "icm", "baseline"])]
-        with Trainer(configs) as trainer:
-            records[compiled] = [run.records for run in trainer.run()]
-    torch._dynamo.reset()  # each population compiles its own graph: leave the recompile limit to the tests after
-    for eager, fast in zip(records[False], records[True]):
-        for key in ("test_return", "train_return", "intrinsic_return", "updates"):
-            np.testing.assert_allclose(fast[key], eager[key], rtol=1e-9, atol=1e-9, err_msg=key)
-    assert all(r["intrinsic_return"][0] > 0 for r in records[False][:2])
+    eager = compiled_equals_eager(["rnd", "icm", "baseline"])
+    assert all(r["intrinsic_return"][0] > 0 for r in eager[:2])
 
 
 @pytest.mark.parametrize("kind", ["rnd", "icm"])
