@@ -276,7 +276,7 @@ for env in ("mountaincar", "lunarlander"):
 # runs ever get there (Fisher's exact test), how soon (the log-rank test on the episode of first success,
 # runs that never succeed counted as censored), and, on Lunar Lander, how many *end* there (the mean of the
 # last tenth of their test episodes at least 200). The Mountain Car endpoint was chosen after seeds 0–9
-# showed it; chapter 8b tests it on the fresh seeds 10–19 alone.
+# showed it; chapter 8b tests it on the fresh seeds (10 and up) alone.
 
 # %%
 endpoints = endpoint_findings(all_runs)
