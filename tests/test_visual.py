@@ -441,7 +441,8 @@ def test_a_snapshot_run_set_aside_takes_its_snapshots_along(tmp_path):
     from minimm.run.store import RunStore
 
     train(mc_configs(agents=("gated",), episodes=2), out=tmp_path)
-    (tmp_path / "mountaincar-gated-seed0.ckpt").unlink()
+    for checkpoint in tmp_path.glob("mountaincar-gated-seed0.ckpt*"):  # lost: the checkpoint and the one before it
+        checkpoint.unlink()
     longer = mc_configs(agents=("gated",), episodes=4)[0]
     moved = RunStore(tmp_path, longer).set_aside_if_unresumable()
     assert moved == tmp_path / "unresumable" / "mountaincar-gated-seed0.2-episodes.json"
