@@ -28,16 +28,15 @@ FORBIDDEN = ("if the printout", "if the grid", "so far", "contradict", "borne ou
 #: The pages that state results, each with the results folders it reads.
 PAGES = {
     "08_mountaincar.py": ("mountaincar",),
-    "08b_mountaincar_gap.py": ("mountaincar", "mountaincar-seeds20-29", "mountaincar-hypotheses"),
+    "08b_mountaincar_gap.py": ("mountaincar", "mountaincar-hypotheses"),
     "09_lunarlander.py": ("lunarlander",),
     "10_halfcheetah.py": ("halfcheetah",),
     "12_conclusions.py": ("mountaincar", "lunarlander", "halfcheetah"),
     "../README.md": ("mountaincar", "lunarlander", "halfcheetah"),
 }
 
-#: Pages allowed the phrases while one of their grids is partial (Half Cheetah: 1,500 of 6,000 episodes;
-#: Mountain Car seeds 20-29, stopped with every run checkpointed).
-MAY_HEDGE = {"10_halfcheetah.py": ("halfcheetah",), "08b_mountaincar_gap.py": ("mountaincar-seeds20-29",)}
+#: Pages allowed the phrases while one of their grids is partial (Half Cheetah: 1,500 of 6,000 episodes).
+MAY_HEDGE = {"10_halfcheetah.py": ("halfcheetah",)}
 
 
 def partial(folder: str) -> bool:
@@ -65,9 +64,8 @@ def test_results_pages_say_what_was_found(page):
 
 
 def test_the_exemption_is_for_a_partial_grid_only():
-    # Half Cheetah and Mountain Car seeds 20-29 are partial as committed; the day one is complete, its
-    # chapter loses the exemption.
-    assert partial("halfcheetah") and partial("mountaincar-seeds20-29")
+    # Half Cheetah is partial as committed; the day it is complete, its chapter loses the exemption.
+    assert partial("halfcheetah")
     assert not partial("mountaincar") and not partial("lunarlander")
     assert hits("the runs so far") and hits("If the printout shows it") and not hits("the sofa")
 
