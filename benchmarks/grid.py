@@ -51,7 +51,6 @@ import multiprocessing as mp
 import os
 import re
 import shutil
-import signal
 import subprocess
 import sys
 import tempfile

@@ -5,13 +5,15 @@ Every agent of a population owns one environment. :class:`PopulationEnv` holds t
 ``[n, action_dim]`` action array, so the training loop never touches a single
 ``gymnasium.Env``.
 
-Two implementations exist:
+Three implementations exist:
 
 * :class:`BatchedMountainCar` -- Mountain Car (continuous) rewritten in vectorised NumPy.
   It reproduces gymnasium's ``MountainCarContinuous-v0`` bit for bit, including the
   float32/float64 promotion quirks of gymnasium's scalar code, at a fraction of the cost.
 * :class:`GymPopulationEnv` -- a list of :func:`make_env` environments stepped in a
-  Python loop (LunarLander, HalfCheetah; Mountain Car as a reference).
+  Python loop (LunarLander; HalfCheetah and Mountain Car as references).
+* :class:`BulletHalfCheetah` -- HalfCheetah's environments reset as gymnasium does and
+  stepped by asking pybullet for the same numbers in batched calls, bit for bit.
 
 Randomness. The first reset of env ``i`` seeds it with ``seeds[i]`` exactly as
 ``env.reset(seed=seeds[i])`` would; later resets continue that env's random stream.
@@ -61,6 +63,7 @@ from gymnasium.utils import seeding
 __all__ = [
     "ENV_IDS",
     "BatchedMountainCar",
+    "BulletHalfCheetah",
     "GymPopulationEnv",
     "PopulationEnv",
     "make_env",
@@ -733,6 +736,200 @@ class GymPopulationEnv(PopulationEnv):
         self._closed = True
 
 
+class _CheetahLayout:
+    """Where a HalfCheetah's numbers are in pybullet: its bodies, joints, links, feet and limits.
+
+    Read from the stock environment after its first reset (which adds the floor to its parts); the
+    same for every HalfCheetah, whatever its physics client.
+    """
+
+    def __init__(self, env: gymnasium.Env) -> None:
+        base: Any = env.unwrapped
+        robot = base.robot
+        body = robot.robot_body.bodies[robot.robot_body.bodyIndex]
+        joints = robot.ordered_joints
+        feet = robot.feet
+        if any(part.bodies[part.bodyIndex] != body for part in [*joints, *feet]):
+            raise RuntimeError("HalfCheetah's joints and feet are expected on the robot's own body")
+        self.body: int = body
+        self.joints: list[int] = [j.jointIndex for j in joints]
+        self.lower = np.array([j.lowerLimit for j in joints], dtype=np.float64)
+        self.upper = np.array([j.upperLimit for j in joints], dtype=np.float64)
+        self.power = np.array([robot.power * j.power_coef for j in joints], dtype=np.float64)
+        # a part's position is its link's, or for a base (the floor) the base's: the links are asked
+        # for in one call and the bases after them; ``order`` puts the rows back in the parts' order
+        parts = list(base.parts.values())
+        on_body = [p.bodies[p.bodyIndex] == body and p.bodyPartIndex >= 0 for p in parts]
+        self.links: list[int] = [p.bodyPartIndex for p, own in zip(parts, on_body, strict=True) if own]
+        self.bases: list[int] = [p.bodies[p.bodyIndex] for p, own in zip(parts, on_body, strict=True) if not own]
+        rank_link, rank_base = iter(range(len(self.links))), iter(range(len(self.links), len(parts)))
+        self.order = np.array([next(rank_link) if own else next(rank_base) for own in on_body])
+        torso = robot.robot_body.bodyPartIndex
+        if torso < 0:
+            raise RuntimeError("HalfCheetah's torso is expected to be a link, not the base")
+        self.torso: int = self.links.index(torso)
+        if len(base.ground_ids) != 1:
+            raise RuntimeError(f"HalfCheetah is expected to have one ground object, not {sorted(base.ground_ids)}")
+        ((self.floor, self.floor_link),) = base.ground_ids
+        self.feet: list[int] = [f.bodyPartIndex for f in feet]
+        self.dt: float = base.scene.dt
+        self.walk_target = (robot.walk_target_x, robot.walk_target_y)
+        self.costs = (base.electricity_cost, base.stall_torque_cost, base.joints_at_limit_cost)
+
+    def key(self) -> tuple:
+        """What two layouts must share for one population to step both."""
+        arrays = (self.lower, self.upper, self.power, self.order)
+        return (
+            self.body,
+            tuple(self.joints),
+            tuple(self.links),
+            tuple(self.bases),
+            self.torso,
+            self.floor,
+            self.floor_link,
+            tuple(self.feet),
+            self.dt,
+            self.walk_target,
+            self.costs,
+            *(a.tobytes() for a in arrays),
+        )
+
+
+class BulletHalfCheetah(GymPopulationEnv):
+    """``HalfCheetahBulletEnv-v0`` for a population, stepped without pybullet_envs' Python, bit-exact.
+
+    Resets, seeding and the random streams are the stock environment's (:class:`GymPopulationEnv`).
+    A step asks each environment's physics server for the numbers ``HalfCheetahBulletEnv.step``
+    reads, in six calls instead of about thirty (``getJointStates``, ``getLinkStates`` and one
+    ``getContactPoints`` against the floor, where the stock robot asks joint by joint, part by part
+    and foot by foot through ``BulletClient``), and then computes the observations and rewards of
+    all the stepped environments at once, operation for operation as the stock ``step`` does
+    (the same dtypes, the same order of floating-point operations; the two reductions whose
+    rounding depends on the library, the 2-vector norm and the 3 × 3 rotation, stay ``np.dot``
+    per environment). Observations, rewards and flags are equal to ``GymPopulationEnv("halfcheetah",
+    ...)`` seeded the same way, bit for bit (``tests/test_envs.py`` compares whole episodes, feet
+    contacts and joint limits included).
+
+    What the stock step also writes on the environment objects (its ``potential``, ``reward``, the
+    robot's ``feet_contact``, ``body_xyz``, ...) is kept here instead, so the wrapped environments
+    are only reset, never stepped, by this class.
+
+    Parameters
+    ----------
+    seeds : Sequence[int]
+        One non-negative seed per environment.
+    max_episode_steps : int or None
+        Time limit; default 1000, the registered one.
+    """
+
+    def __init__(self, seeds: Sequence[int], max_episode_steps: int | None = None) -> None:
+        import pybullet
+
+        super().__init__("halfcheetah", seeds, max_episode_steps)
+        self._pb = pybullet
+        self._layout: _CheetahLayout | None = None
+        self._potential = np.zeros(self.num_envs)  # the env's potential (progress is its change)
+        self._initial_z = np.zeros(self.num_envs)  # the torso's height after the reset
+        self._feet_contact = np.zeros((self.num_envs, 6), dtype=np.float32)  # as of the last step
+        self._clients = [-1] * self.num_envs  # each environment's physics client
+
+    def _reset_env(self, index: int, seed: int | None) -> np.ndarray:
+        obs = super()._reset_env(index, seed)
+        env: Any = self._envs[index].unwrapped
+        layout = _CheetahLayout(self._envs[index])
+        if self._layout is None:
+            self._layout = layout
+        elif layout.key() != self._layout.key():
+            raise RuntimeError(f"env {index}: its HalfCheetah is laid out unlike env 0's")
+        self._clients[index] = env.physicsClientId
+        self._potential[index] = env.potential
+        self._initial_z[index] = env.robot.initial_z
+        self._feet_contact[index] = env.robot.feet_contact
+        return obs
+
+    def _step_envs(
+        self, actions: np.ndarray, sel: slice | np.ndarray, env_ids: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        pb, lay = self._pb, self._layout
+        assert lay is not None  # PopulationEnv.step refuses an env that was never reset
+        n, body = len(env_ids), lay.body
+        # robot.apply_action: power * power_coef * float(np.clip(a[n], -1, +1)), then scene.global_step
+        torques = (lay.power * np.minimum(np.maximum(actions, -1), +1)).tolist()  # np.clip, without its wrapper
+        joint_states, positions, torso_orientation, torso_velocity, touching = [], [], [], [], []
+        clients = self._clients
+        for k, i in enumerate(env_ids.tolist()):
+            client = clients[i]
+            pb.setJointMotorControlArray(body, lay.joints, pb.TORQUE_CONTROL, forces=torques[k], physicsClientId=client)
+            pb.stepSimulation(physicsClientId=client)
+            joint_states.append([s[:2] for s in pb.getJointStates(body, lay.joints, physicsClientId=client)])
+            links = pb.getLinkStates(body, lay.links, computeLinkVelocity=1, physicsClientId=client)
+            positions.append([s[0] for s in links])
+            positions[-1] += [pb.getBasePositionAndOrientation(b, physicsClientId=client)[0] for b in lay.bases]
+            torso_orientation.append(links[lay.torso][1])
+            torso_velocity.append(links[lay.torso][6])
+            contacts = pb.getContactPoints(body, lay.floor, physicsClientId=client)
+            touching.append({c[3] for c in contacts if c[4] == lay.floor_link})
+        joints = np.array(joint_states)  # [n, joints, (position, velocity)]
+        xyz = np.array(positions)  # every part's position, links first
+        # robot.calc_state: joints scaled to [-1, 1] between their limits, speeds by 0.1
+        scaled = np.empty_like(joints)
+        scaled[:, :, 0] = 2 * (joints[:, :, 0] - lay.lower) / (lay.upper - lay.lower) - 1.0
+        scaled[:, :, 1] = 0.1 * joints[:, :, 1]
+        j = scaled.reshape(n, -1).astype(np.float32)
+        joint_speeds = j[:, 1::2]
+        joints_at_limit = np.count_nonzero(np.abs(j[:, 0::2]) > 0.99, axis=1)
+        parts = np.ascontiguousarray(xyz[:, lay.order].transpose(0, 2, 1))  # [n, xyz, parts]
+        x = np.add.reduce(parts[:, 0], axis=1) / parts.shape[2]  # each row as ndarray.mean reduces it
+        y = np.add.reduce(parts[:, 1], axis=1) / parts.shape[2]
+        z = xyz[:, lay.torso, 2]  # the torso's height, not the parts' mean
+        rpy = np.array([pb.getEulerFromQuaternion(q) for q in torso_orientation])
+        r, p, yaw = rpy[:, 0], rpy[:, 1], rpy[:, 2]
+        to_target = np.stack([lay.walk_target[1] - y, lay.walk_target[0] - x], axis=1)
+        theta = np.arctan2(to_target[:, 0], to_target[:, 1])
+        distance = np.array([np.sqrt(v.dot(v)) for v in to_target])  # np.linalg.norm's steps, row by row
+        angle_to_target = theta - yaw
+        cos, sin = np.cos(-yaw), np.sin(-yaw)
+        rotation = np.zeros((n, 3, 3))
+        rotation[:, 0, 0], rotation[:, 0, 1], rotation[:, 1, 0], rotation[:, 1, 1] = cos, -sin, sin, cos
+        rotation[:, 2, 2] = 1
+        velocity = np.array(torso_velocity)
+        v = np.array([np.dot(rotation[k], velocity[k]) for k in range(n)])  # speed in the body's frame
+        initial_z = self._initial_z[sel]
+        more = np.stack(
+            [
+                z - initial_z,
+                np.sin(angle_to_target),
+                np.cos(angle_to_target),
+                0.3 * v[:, 0],
+                0.3 * v[:, 1],
+                0.3 * v[:, 2],
+                r,
+                p,
+            ],
+            axis=1,
+        ).astype(np.float32)
+        feet_contact = self._feet_contact[sel]  # the last step's: the stock step updates it after the state
+        state = np.concatenate([more, j, feet_contact], axis=1)
+        np.minimum(np.maximum(state, -5, out=state), +5, out=state)  # np.clip(state, -5, +5)
+        # the rest of WalkerBaseBulletEnv.step, HalfCheetah.alive_bonus and HalfCheetah._isDone (False)
+        upright = (np.abs(p) < 1.0) & (feet_contact[:, [1, 2, 4, 5]] == 0).all(axis=1)
+        alive = np.where(upright, 1.0, -1.0)
+        terminated = ~np.isfinite(state).all(axis=1)
+        potential = -distance / lay.dt
+        progress = potential - self._potential[sel]
+        self._potential[sel] = potential
+        for k, link_set in enumerate(touching):
+            feet_contact[k] = [1.0 if link in link_set else 0.0 for link in lay.feet]
+        self._feet_contact[sel] = feet_contact
+        electricity, stall, at_limit = lay.costs
+        electricity_cost = electricity * (np.add.reduce(np.abs(actions * joint_speeds), axis=1) / 6).astype(np.float64)
+        electricity_cost += stall * (np.add.reduce(np.square(actions), axis=1) / 6).astype(np.float64)
+        joints_at_limit_cost = at_limit * joints_at_limit
+        reward = alive + progress + electricity_cost + joints_at_limit_cost + 0.0  # sum(self.rewards)
+        truncated = self._elapsed[sel] >= self.max_episode_steps  # gymnasium's TimeLimit
+        return state, reward, terminated, truncated
+
+
 def make_population_env(name: str, seeds: Sequence[int], max_episode_steps: int | None = None) -> PopulationEnv:
     """Create the population of environments ``name``, one per seed.
 
@@ -749,7 +946,8 @@ def make_population_env(name: str, seeds: Sequence[int], max_episode_steps: int 
     Returns
     -------
     PopulationEnv
-        :class:`BatchedMountainCar` for ``"mountaincar"``, else :class:`GymPopulationEnv`.
+        :class:`BatchedMountainCar` for ``"mountaincar"``, :class:`BulletHalfCheetah` for
+        ``"halfcheetah"``, else :class:`GymPopulationEnv`.
 
     Raises
     ------
@@ -758,4 +956,6 @@ def make_population_env(name: str, seeds: Sequence[int], max_episode_steps: int 
     """
     if _check_name(name) == "mountaincar":
         return BatchedMountainCar(seeds, max_episode_steps)
+    if name == "halfcheetah":
+        return BulletHalfCheetah(seeds, max_episode_steps)
     return GymPopulationEnv(name, seeds, max_episode_steps)

@@ -13,6 +13,7 @@ import pytest
 from minimm.envs import (
     ENV_IDS,
     BatchedMountainCar,
+    BulletHalfCheetah,
     GymPopulationEnv,
     PopulationEnv,
     make_env,
@@ -55,6 +56,7 @@ def test_make_population_env_types_and_sizes() -> None:
     assert (ll.num_envs, ll.observation_dim, ll.action_dim, ll.max_episode_steps) == (2, 8, 2, 1000)
     ll.close()
     hc = make_population_env("halfcheetah", [0])
+    assert isinstance(hc, BulletHalfCheetah) and isinstance(hc, GymPopulationEnv)
     assert (hc.num_envs, hc.observation_dim, hc.action_dim, hc.max_episode_steps) == (1, 26, 6, 1000)
     hc.close()
 
@@ -297,8 +299,9 @@ def test_lunar_lander_zero_action_crashes() -> None:
         env.close()
 
 
-def test_half_cheetah_never_terminates_and_truncates_at_1000() -> None:
-    env = GymPopulationEnv("halfcheetah", [0])
+@pytest.mark.parametrize("population", [GymPopulationEnv, BulletHalfCheetah])
+def test_half_cheetah_never_terminates_and_truncates_at_1000(population) -> None:
+    env = GymPopulationEnv("halfcheetah", [0]) if population is GymPopulationEnv else BulletHalfCheetah([0])
     try:
         env.reset(0)
         action = np.full((1, 6), 0.5, dtype=np.float32)
@@ -312,6 +315,39 @@ def test_half_cheetah_never_terminates_and_truncates_at_1000() -> None:
     finally:
         env.close()
 
+
+
+def test_bullet_half_cheetah_equals_the_stock_environment_bit_for_bit() -> None:
+    """Whole episodes with random actions, in range and beyond it, float32 and float64, on all
+    environments or a subset: observations, rewards and flags equal to pybullet_envs' own step,
+    with every foot both touching the floor and not, and joints at their limits."""
+    seeds = [3, 4]
+    stock, ours = GymPopulationEnv("halfcheetah", seeds), BulletHalfCheetah(seeds)
+    rng = np.random.default_rng(0)
+    touching = np.zeros((2, 6), dtype=int)  # steps with each foot on the floor, per env
+    at_limit = 0
+    try:
+        for episode, (scale, dtype) in enumerate([(0.5, np.float32), (2.0, np.float64)]):
+            for i in range(2):
+                assert np.array_equal(stock.reset(i), ours.reset(i)), (episode, i)
+            steps = np.zeros(2, dtype=int)
+            while (steps < 1000).any():  # a random subset of the unfinished envs at each step
+                indices = np.flatnonzero((steps < 1000) & (rng.random(2) < 0.8))
+                if not len(indices):
+                    continue
+                actions = (scale * rng.standard_normal((len(indices), 6))).astype(dtype)
+                want, got = stock.step(actions, indices), ours.step(actions, indices)
+                for name, w, g in zip(("obs", "reward", "terminated", "truncated"), want, got, strict=True):
+                    assert w.dtype == g.dtype and np.array_equal(w, g), (episode, steps, name, w, g)
+                steps[indices] += 1
+                assert np.array_equal(want[3], steps[indices] == 1000)
+                touching[indices] += want[0][:, -6:] == 1.0
+                at_limit += int((np.abs(want[0][:, 8:20:2]) > 0.99).any())
+        assert ((touching > 0) & (touching < 2000)).all(), touching
+        assert at_limit > 0
+    finally:
+        stock.close()
+        ours.close()
 
 # -------------------------------------------------------------------------------- pybullet
 def test_half_cheetahs_have_private_direct_clients_released_by_close() -> None:

@@ -40,6 +40,9 @@ GRIDS: dict[str, tuple[str, tuple[str, ...], dict[str, Any]]] = {
                                  dict(compile=False, max_episode_steps=120, motivation_training="replay",
                                       motivation_batch_size=16, motivation_buffer_size=300)),
     "lunarlander-mixed-eager": ("lunarlander", ("forward_model", "gated"), dict(compile=False, max_episode_steps=100)),
+    # the Half Cheetah preset (replay-trained modules) as its grid trains it, on a prefix of 2 short episodes
+    "halfcheetah-mixed-compiled": ("halfcheetah", ("baseline", "forward_model", "gated"),
+                                   dict(compile=True, max_episode_steps=100)),
 }
 
 
@@ -87,6 +90,9 @@ def test_a_short_grid_computes_the_committed_bits(name):
     if capability not in committed:
         pytest.skip(f"no committed bits for a {capability} CPU (have {', '.join(committed)}): "
                     "`python tests/test_records_unchanged.py --write` with the committed grids' library adds them")
+    if name not in committed[capability]:
+        pytest.skip(f"no committed bits of {name} for a {capability} CPU: "
+                    "`python tests/test_records_unchanged.py --write` with the committed grids' library adds them")
     expected = committed[capability][name]
     got = run_grid(name)
     for want, have in zip(expected, got):
@@ -97,13 +103,14 @@ def test_a_short_grid_computes_the_committed_bits(name):
 
 
 def main(argv: list[str]) -> None:
-    if argv != ["--write"]:
-        raise SystemExit("usage: python tests/test_records_unchanged.py --write")
+    if argv[:1] != ["--write"] or any(name not in GRIDS for name in argv[1:]):
+        raise SystemExit(f"usage: python tests/test_records_unchanged.py --write [NAME ...], NAME among {', '.join(GRIDS)}")
     import torch
 
     torch.set_num_threads(1)
     committed = json.loads(DATA.read_text()) if DATA.exists() else {}
-    committed[cpu_capability()] = {name: run_grid(name) for name in GRIDS}
+    names = argv[1:] or list(GRIDS)  # --write NAME ... replaces those grids' bits only
+    committed.setdefault(cpu_capability(), {}).update({name: run_grid(name) for name in names})
     DATA.parent.mkdir(exist_ok=True)
     DATA.write_text(json.dumps(committed, indent=1) + "\n")
 

@@ -128,6 +128,7 @@ def test_grid_completes_with_every_file_and_the_experiment_record(uninterrupted)
     (session,) = experiment["sessions"]
     assert session["workers"] == 2 and "backend" not in session
     assert session["code"] == code_revision()
+    assert session["cpu_capability"] == torch.backends.cpu.get_cpu_capability()  # whose float32 rounding
     assert experiment["wall_time_s"] == session["wall_time_s"] > 0
     # agent-steps/s is the training steps the records hold over the session's wall time
     steps = sum(sum(r.records["train_length"]) for r in runs.values())
@@ -339,11 +340,13 @@ def test_format_sessions_lists_every_session_with_its_note(uninterrupted):
         {**experiment["sessions"][0], "finished": "2026-01-01T12:00:00", "wall_time_s": 90.0,
          "agent_steps_per_s": None, "workers": 17, "note": "paused for a measurement " * 8},
     ]
+    del experiment["sessions"][1]["cpu_capability"]  # sessions before it was recorded
     experiment["wall_time_s"] = 690.0
     lines = format_sessions(experiment, width=60).splitlines()
     assert lines[0].startswith(f"experiment.json: minimm {__version__}, {os.cpu_count()} cores, ")
     assert lines[0].endswith("wall time 0.19 h over 2 session(s)")
-    assert lines[1] == "  session ending 2026-01-01T10:00:00: 10 min, 2 worker(s), 1,234 agent-steps/s"
+    capability = torch.backends.cpu.get_cpu_capability()
+    assert lines[1] == f"  session ending 2026-01-01T10:00:00: 10 min, 2 worker(s), 1,234 agent-steps/s, {capability}"
     assert lines[2] == "  session ending 2026-01-01T12:00:00: 2 min, 17 worker(s), n/a agent-steps/s"
     note = lines[3:]
     assert len(note) > 1 and all(len(line) <= 60 and line.startswith(" " * 6) for line in note)

@@ -156,6 +156,14 @@ def write_deal(grid: Grid, deal: dict[str, Any]) -> None:
     atomic_write_bytes(path, json.dumps(data, indent=1).encode())
 
 
+def _cpu_capability() -> str:
+    """The instruction set PyTorch's CPU kernels used (``AVX2``, ``AVX512``, ...): float32 sums round by it,
+    so two sessions' records are bit-comparable only where it is the same."""
+    import torch  # here, not at the top: reading an experiment.json must not need torch
+
+    return torch.backends.cpu.get_cpu_capability()
+
+
 def write_experiment(
     grid: Grid,
     wall_time: float,
@@ -178,6 +186,7 @@ def write_experiment(
             "workers": workers,
             "minimm_version": __version__,
             "code": code,
+            "cpu_capability": _cpu_capability(),
             **({} if rounds is None else {"rounds": rounds}),
             **(backend or {}),
         }
@@ -221,7 +230,7 @@ def format_sessions(experiment: dict[str, Any], width: int = 100) -> str:
             rate = "n/a" if s["agent_steps_per_s"] is None else f"{s['agent_steps_per_s']:,.0f}"
             lines.append(
                 f"  session ending {s['finished']}: {s['wall_time_s'] / 60:.0f} min, {s['workers']} "
-                f"worker(s), {rate} agent-steps/s"
+                f"worker(s), {rate} agent-steps/s" + (f", {s['cpu_capability']}" if s.get("cpu_capability") else "")
             )
             if s.get("note"):
                 lines.append(textwrap.fill(s["note"], width, initial_indent=" " * 6, subsequent_indent=" " * 6))
