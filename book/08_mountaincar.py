@@ -51,7 +51,9 @@ from minimm.analysis.plots import plot_ablation, plot_curves, plot_each_run, plo
 from minimm.analysis.scores import common_episodes, curves, format_table, intrinsic_per_step, run_score, smooth, table
 from minimm.analysis.statistics import (bootstrap_ci, detectable_difference, welch_against_summary, welch_interval,
                                        welch_t_test)
-from minimm.book import book_results, budget, endpoint_findings, fast_mode, key_findings, show_committed_run, show_run_video
+from minimm.analysis.ablations import ablation_sentence, compare_ablation
+from minimm.book import (ablation_findings, book_results, budget, endpoint_findings, fast_mode, key_findings,
+                         show_committed_run, show_run_video)
 from minimm.cli import main as minimm_cli
 from minimm.config import AGENT_KINDS, CODE_RATES, identity_differences, preset
 from minimm.envs import ENV_IDS, make_population_env
@@ -555,23 +557,12 @@ for kind in ("meta_critic", "gated"):
               f"({len(new)} runs), clamp {np.mean([run_score(r, n_abl) for r in old]):.1f} ({len(old)} runs)")
 print(format_table([r for r in clamp_runs]))
 
-ablation = []
-for kind in ("meta_critic", "gated"):
-    new = np.array([run_score(r, n_abl) for r in runs if r.config.agent == kind])
-    old = np.array([run_score(r, n_abl) for r in clamp_runs if r.config.agent == kind])
-    if len(new) >= 2 and len(old) >= 2:
-        low, high = welch_interval(old, new)
-        p = welch_t_test(old, new, alternative="two-sided").p_value
-        ablation.append(f"the {AGENT_LABELS[kind]} agent scores {old.mean():.1f} ± {old.std(ddof=1):.1f} ({len(old)} "
-                        f"runs) with both settings changed against {new.mean():.1f} ± {new.std(ddof=1):.1f} "
-                        f"({len(new)} runs) as the preset runs it: difference {old.mean() - new.mean():+.1f} "
-                        f"[95 % CI {low:.1f}, {high:.1f}], two-sided Welch p = {p:.2g}, and "
-                        f"{'a narrower' if old.std(ddof=1) < new.std(ddof=1) else 'a wider'} spread")
-if ablation:
-    display(Markdown("Over episodes 1–" + str(n_abl) + ", " + "; ".join(ablation) + ". The ablation changes the "
-                     "policy for a negative estimate and the learning rates together: which of the two, or both, "
-                     "makes the difference is not measured here (`book/results/ablations/README.md` gives the "
-                     "grid that would measure the policy alone)."))
+ablation = [ablation_sentence(compare_ablation([r for r in runs if r.complete], clamp_runs, kind, episodes=n_abl),
+                               label=AGENT_LABELS[kind])
+            for kind in ("meta_critic", "gated")]
+display(Markdown("\n".join(f"- {line}" for line in ablation) + "\n\nThe ablation changes the policy for a negative "
+                 "estimate and the learning rates together: which of the two, or both, makes a difference is not "
+                 "measured here; section 8.11 changes one setting at a time."))
 
 # %% [markdown]
 # What to look at: on the right, how much intrinsic reward each version paid per step in the first hundred
@@ -579,6 +570,27 @@ if ablation:
 # authors' formula, which pays the gated agent only $\tanh(e)$ there (and the pure agent a negative reward).
 # On the left, whether that extra signal bought or cost external return, at the budget both versions
 # reach. The table is the ablation's own Table II over its full 1,000 episodes.
+
+# %% [markdown]
+# ## 8.11 Ablations one setting at a time
+#
+# Each folder of `book/results/ablations/` whose name is not the clamp's changes the Mountain Car preset
+# in a single setting and keeps every other, the code's learning rates included, ten seeds × 1,000
+# episodes (the commands are in that folder's `README.md`): the clamp policy alone, the pure surprise the
+# Mountain Car code computes (0 where the estimate is not positive), the threshold σ of eq. 5, and the OU
+# mean μ = 0 instead of 0.4. The cell compares each committed, finished folder's runs with the preset's
+# runs of the same agent (all seeds) on the score of Table II, by a two-sided Welch test: there is no
+# claimed direction. Each line names the settings it changed, read from the runs' own configurations, so a
+# folder that changed more than one says so.
+
+# %%
+for line in ablation_findings(runs, ENV, skip=("negative-estimate-clamp",)):
+    display(Markdown(f"- {line}"))
+
+# %% [markdown]
+# What to look at: the word, then the interval. *Inconclusive* with a detectable difference of 30 points
+# says only that a change smaller than that could not be seen with ten runs against thirty; a Mountain Car
+# score is mostly whether a run found the goal, and the last clause of each line counts those runs.
 
 # %% [markdown]
 # ## Summary
@@ -594,7 +606,8 @@ if ablation:
 #   split into those that find it and those that do not, and that split explains the spread.
 # - More seeds of every agent say whether our low scores are a draw of seeds (section 8.9; chapter 8b takes
 #   the gap apart); the clamp ablation shows what paying a maximal surprise for a negative estimate *and*
-#   running the paper's text learning rates do together (section 8.10): two settings at once.
+#   running the paper's text learning rates do together (section 8.10): two settings at once. Section 8.11
+#   gives each committed one-setting ablation its verdict against the preset, the settings read from the runs.
 # - The exploration endpoint, the share of runs that ever reach the goal and how soon, is the paper's own
 #   hypothesis measured on its own; the Key findings box at the top states it with its tests.
 

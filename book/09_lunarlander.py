@@ -59,6 +59,7 @@ from minimm.analysis.scores import (
 )
 from minimm.analysis.statistics import detectable_difference, welch_interval, welch_t_test
 from minimm.analysis.verdicts import comparison_verdict
+from minimm.analysis.ablations import ablation_sentence, compare_ablation
 from minimm.book import book_results, budget, endpoint_findings, fast_mode, key_findings, show_committed_run, show_run_video
 from minimm.cli import main as minimm_cli
 from minimm.config import AGENT_KINDS, CODE_RATES, format_preset_differences, preset
@@ -596,22 +597,17 @@ for kind in ("meta_critic", "gated"):
 if clamp_runs:
     print(format_table(clamp_runs))
 
-effects = []
-for kind in ("meta_critic", "gated"):
-    new_runs = [r for r in runs if r.config.agent == kind]
-    old_runs = [r for r in clamp_runs if r.config.agent == kind]
-    new, old = np.array([run_score(r) for r in new_runs]), np.array([run_score(r) for r in old_runs])
-    if len(new) >= 2 and len(old) >= 2:
-        low, high = welch_interval(old, new)
-        p = welch_t_test(old, new, alternative="two-sided").p_value
-        effects.append(f"the {AGENT_LABELS[kind]} agent scores {old.mean():.1f} ± {old.std(ddof=1):.1f} with both "
-                       f"settings changed against {new.mean():.1f} ± {new.std(ddof=1):.1f} as the preset runs it "
-                       f"(difference {old.mean() - new.mean():+.1f} [95 % CI {low:.1f}, {high:.1f}], two-sided Welch "
-                       f"p = {p:.2g}; crash loops {crash_loops(old_runs)} against {crash_loops(new_runs)})")
+effects = [
+    ablation_sentence(compare_ablation(runs, clamp_runs, kind), label=f"{AGENT_LABELS[kind]}, crash loops "
+                      f"{crash_loops([r for r in clamp_runs if r.config.agent == kind])} against "
+                      f"{crash_loops([r for r in runs if r.config.agent == kind])}")
+    for kind in ("meta_critic", "gated")
+    if sum(r.config.agent == kind for r in runs) >= 2 and sum(r.config.agent == kind for r in clamp_runs) >= 2
+]
 if effects:
-    display(Markdown("Five runs each, the whole 4,000 episodes: " + "; ".join(effects) + ". The ablation changes the "
-                     "policy for a negative estimate and the learning rates together, so neither difference can be "
-                     "credited to one of them alone."))
+    display(Markdown("\n".join(f"- {line}" for line in effects) + "\n\nThe ablation changes the policy for a negative "
+                     "estimate and the learning rates together (the settings each line lists, read from the runs), "
+                     "so no difference can be credited to one of them alone."))
 
 # %% [markdown]
 # What to look at: on the right, the intrinsic reward each version paid per step, on a log axis of episodes:

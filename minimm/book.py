@@ -16,13 +16,14 @@ import os
 from pathlib import Path
 from typing import Any, Sequence, TypeVar
 
+from minimm.analysis.ablations import ablation_sentence, compare_ablation
 from minimm.analysis.claims import claims, verdict_in_words
 from minimm.analysis.endpoints import TIME_LIMITS, compare_final_share, compare_first_success, ends_at_least
 from minimm.analysis.scores import table
 from minimm.analysis.verdicts import comparison_verdict, intersection_union, p_text
 from minimm.config import ENV_NAMES, identity_differences, preset
 from minimm.paper.facts import AGENT_LABELS, ENV_TITLES, PAPER_TABLE_II
-from minimm.run.records import RunRecords, load_run
+from minimm.run.records import RunRecords, load_experiment, load_run
 from minimm.visual.animation import AnimationData, describe_run, frame_strip, load_animation_data, show
 
 T = TypeVar("T")
@@ -143,6 +144,28 @@ def endpoint_findings(runs: Sequence[RunRecords], alpha: float = 0.05) -> list[s
                 )
                 + "."
             )
+    return found
+
+
+def ablation_findings(preset_runs: Sequence[RunRecords], env: str, skip: Sequence[str] = ()) -> list[str]:
+    """One line per agent kind of every committed ablation of ``env``: each folder
+    ``book/results/ablations/NAME/ENV`` whose runs are all complete (an unfinished grid is left out),
+    in name order but those in ``skip``, against the same kind's complete runs in ``preset_runs``, over the
+    budget both reach (:func:`~minimm.analysis.ablations.ablation_sentence`: the settings it changed, read
+    from the runs, and the two-sided verdict). Introduced in chapter 8."""
+    preset_done = [r for r in preset_runs if r.complete]
+    found = []
+    root = book_results("ablations")
+    for folder in sorted(p for p in root.glob(f"*/{env}") if p.is_dir()):
+        name = folder.parent.name
+        if name in skip:
+            continue
+        runs = load_experiment(folder)
+        if not runs or not all(r.complete for r in runs):
+            continue
+        for kind in sorted({r.config.agent for r in runs}, key=list(AGENT_LABELS).index):
+            label = f"`{name}`, {AGENT_LABELS[kind]}"
+            found.append(ablation_sentence(compare_ablation(preset_done, runs, kind), label=label))
     return found
 
 
