@@ -803,7 +803,7 @@ for k, s in enumerate(GATE_SEEDS):
 # :::
 
 # %% [markdown]
-# ### Exercise 4 (project): a fifth agent, random network distillation [10 points]
+# ### Exercise 4 (project): random network distillation against white noise [10 points]
 #
 # Chapter 3 named two answers to the white-noise problem, ICM and RND. RND (random network distillation)
 # pays the error of a *predictor* network trained to match a fixed, randomly initialised *target* network
@@ -817,18 +817,17 @@ for k, s in enumerate(GATE_SEEDS):
 # on states a random policy visits, the error there must have fallen, and stay higher on the part of the
 # valley the random policy never reaches (positions above 0.1).
 #
-# **(b)** The open part: make RND a fifth agent and compare it with the forward-model and gated agents on
-# Mountain Car. `PopulationAgent` computes only the paper's four rewards, so write the loop yourself, as
-# chapter 2 did, from the library's functional pieces: `minimm.core.networks` (`actor_spec`, `critic_spec`,
-# `init_mlp`), `minimm.core.replay.ReplayBuffer`, `minimm.core.noise.OrnsteinUhlenbeckNoise`, `minimm.core.optim.adam_init`,
+# **(b)** The open part. RND is also a kind of the library, `rnd` (`minimm.core.rnd`, chapter
+# {doc}`5b <05b_landscape>`): the same error as yours on the predictor's and target's features (the check
+# asserts it), trained on the current transition as the paper's forward model is, and paid as
+# $\tanh(e_{\rm rnd})$. Train `minimm train mountaincar --agent rnd,forward_model,gated` for 5 to 10 seeds and
+# 100 to 300 episodes and compare them at that budget: the share of seeds that reach the flag, the first
+# episode that does, the test returns. Then append a white-noise dimension to the state, as in chapter 3,
+# with your own loop built from the library's functional pieces as chapter 2's is (`minimm.core.networks`,
+# `minimm.core.replay.ReplayBuffer`, `minimm.core.noise.OrnsteinUhlenbeckNoise`, `minimm.core.optim.adam_init`
 # and `minimm.core.ddpg.ddpg_update`, whose argument `intrinsic` takes the intrinsic reward of each minibatch
-# transition, `[P, B]`. Compute it with `rnd_error` on the minibatch's next states, train the predictor
-# online on the current transition (as the paper's forward model learns), and scale it as you see fit
-# (the paper's agents pay $\tanh$; RND usually divides by a running standard deviation). Train 5 to 10
-# seeds for 100 to 300 episodes and compare with `minimm train mountaincar --agent forward_model,gated`
-# at the same budget: the share of seeds that reach the flag, the first episode that does, the test
-# returns. Then append a white-noise dimension to the state, as in chapter 3, for both RND and the
-# forward-model agent: which intrinsic reward keeps paying for the noise?
+# transition, `[P, B]`), for both your RND and a forward model:
+# which intrinsic reward keeps paying for the noise?
 
 # %%
 RND_LOW, RND_HIGH = torch.tensor([-1.2, -0.07], dtype=torch.float64), torch.tensor([0.6, 0.07], dtype=torch.float64)
@@ -863,6 +862,8 @@ def rnd_error(predictor: torch.nn.Module, target: torch.nn.Module, obs: torch.Te
 # %% tags=["check"]
 import copy  # noqa: E402
 
+from minimm.core.rnd import rnd_error as minimm_rnd_error  # noqa: E402
+
 rnd_target, rnd_predictor = rnd_network(seed=1), rnd_network(seed=2)
 probe = torch.tensor([[-0.5, 0.0], [0.3, 0.05]], dtype=torch.float64)
 assert torch.equal(rnd_error(copy.deepcopy(rnd_target), rnd_target, probe), torch.zeros(2, dtype=torch.float64)), \
@@ -871,6 +872,10 @@ with torch.no_grad():
     by_hand = ((rnd_predictor(rnd_input(probe)) - rnd_target(rnd_input(probe))) ** 2).mean(-1)
 torch.testing.assert_close(rnd_error(rnd_predictor, rnd_target, probe).detach(), by_hand,
                            msg="rnd_error differs from (1/k)||f_pred - f_target||² on the scaled state")
+with torch.no_grad():  # the library's rnd kind computes the same error from the two networks' features
+    library = minimm_rnd_error(rnd_predictor(rnd_input(probe))[None], rnd_target(rnd_input(probe))[None])[0]
+torch.testing.assert_close(rnd_error(rnd_predictor, rnd_target, probe).detach(), library,
+                           msg="rnd_error differs from minimm.core.rnd.rnd_error on the same features")
 
 # states of a random policy: 50 cars, 100 steps each, from their resets
 cars = make_population_env("mountaincar", list(range(50)))
