@@ -376,8 +376,9 @@ for _rates in CODE_RATES.values():
 ERAS: dict[str, dict[str, dict[str, dict[str, Any]]]] = {
     "2020-04-10": {
         "mountaincar": {
-            "baseline": dict(actor_hidden=(400, 300), critic_hidden=(400, 300), episodes=500),
-            "forward_model": dict(actor_hidden=(400, 300), critic_hidden=(400, 300), episodes=2000),
+            # surprise is read by the gated agent alone; the others carry it so that they share its populations
+            "baseline": dict(actor_hidden=(400, 300), critic_hidden=(400, 300), surprise="exp", episodes=500),
+            "forward_model": dict(actor_hidden=(400, 300), critic_hidden=(400, 300), surprise="exp", episodes=2000),
             "gated": dict(actor_hidden=(400, 300), critic_hidden=(400, 300), surprise="exp", episodes=1000),
         }
     },

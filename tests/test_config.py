@@ -165,7 +165,13 @@ def test_the_april_2020_era_is_the_script_of_commit_8184426():
         assert meta_critic_spec(2, 1, c.mc_hidden).layer_shapes() == [(3, 50), (50, 30), (30, 1)]
         assert (c.episodes, c.seed, c.lr_actor, c.lr_critic, c.lr_fm, c.lr_mc) == (n, 2, 1e-4, 2e-4, 2e-4, 2e-4)
         assert (c.noise, c.noise_mu, c.noise_sigma, c.buffer_size, c.batch_size) == ("ou", 0.4, 0.2, 10_000, 64)
-        assert c.surprise == ("exp" if agent == "gated" else "ratio")
+        assert c.surprise == "exp"  # read by the gated agent only, carried by all so they share populations
+    from minimm.agent.population import check_population
+    from minimm.grid.plan import split
+
+    era_grid = [preset("mountaincar", a, era="2020-04-10", seed=s) for a in episodes for s in range(4)]
+    for group in split(era_grid, 2):  # a grid of the era's agents deals into populations that can be built
+        check_population(group)
     assert ERA_TRIALS["2020-04-10"]["mountaincar"] == {"baseline": 7, "forward_model": 3, "gated": 9}
     assert preset("mountaincar", "gated", era="2020-04-10", episodes=30).episodes == 30  # overrides come last
     with pytest.raises(ValueError, match="has no meta_critic agent for mountaincar"):
