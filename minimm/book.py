@@ -147,10 +147,13 @@ def endpoint_findings(runs: Sequence[RunRecords], alpha: float = 0.05) -> list[s
     return found
 
 
-def ablation_findings(preset_runs: Sequence[RunRecords], env: str, skip: Sequence[str] = ()) -> list[str]:
+def ablation_findings(
+    preset_runs: Sequence[RunRecords], env: str, skip: Sequence[str] = (), only: Sequence[str] | None = None
+) -> list[str]:
     """One line per agent kind of every committed ablation of ``env``: each folder
     ``book/results/ablations/NAME/ENV`` whose runs are all complete (an unfinished grid is left out),
-    in name order but those in ``skip``, against the same kind's complete runs in ``preset_runs``, over the
+    in name order but those in ``skip`` (and only those in ``only``, if given), against the same kind's
+    complete runs in ``preset_runs``, over the
     budget both reach (:func:`~minimm.analysis.ablations.ablation_sentence`: the settings it changed, read
     from the runs, and the two-sided verdict). Introduced in chapter 8."""
     preset_done = [r for r in preset_runs if r.complete]
@@ -158,7 +161,7 @@ def ablation_findings(preset_runs: Sequence[RunRecords], env: str, skip: Sequenc
     root = book_results("ablations")
     for folder in sorted(p for p in root.glob(f"*/{env}") if p.is_dir()):
         name = folder.parent.name
-        if name in skip:
+        if name in skip or (only is not None and name not in only):
             continue
         runs = load_experiment(folder)
         if not runs or not all(r.complete for r in runs):

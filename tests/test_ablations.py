@@ -99,3 +99,25 @@ def test_too_few_runs_or_a_budget_beyond_the_records_are_refused():
         compare_ablation(grid([1.0, 2.0]), grid([1.0, 2.0]), "baseline")
     with pytest.raises(ValueError, match="9 episodes asked, but a run has only 4"):
         compare_ablation(grid([1.0, 2.0]), grid([1.0, 2.0], sigma=0.1), "gated", episodes=9)
+
+
+def test_the_book_reads_every_finished_ablation_folder_and_leaves_unfinished_ones_out(tmp_path, monkeypatch):
+    from minimm.book import ablation_findings
+    from minimm.run.records import run_name
+
+    def write(folder, runs):
+        folder.mkdir(parents=True)
+        for r in runs:
+            (folder / f"{run_name(r.config)}.json").write_text(r.to_json())
+
+    root = tmp_path / "results" / "ablations"
+    write(root / "sigma-0.1" / "mountaincar", grid([5.0, 9.0], sigma=0.1))
+    unfinished = grid([5.0, 9.0], noise_mu=0.0)
+    unfinished[1].truncate(2)  # one run still training
+    write(root / "noise-mu-0" / "mountaincar", unfinished)
+    write(root / "sigma-0.1" / "lunarlander", [run([1.0] * 4, env="lunarlander", seed=k) for k in range(2)])
+    monkeypatch.chdir(tmp_path)  # where a chapter runs: book/, beside results/
+    lines = ablation_findings(grid([1.0, 3.0]), "mountaincar")
+    assert len(lines) == 1 and lines[0].startswith("`sigma-0.1`, meta-critic gated (one setting: sigma 0.01 → 0.1)")
+    assert ablation_findings(grid([1.0, 3.0]), "mountaincar", only=["noise-mu-0"]) == []
+    assert ablation_findings(grid([1.0, 3.0]), "mountaincar", skip=["sigma-0.1"]) == []
