@@ -13,6 +13,7 @@ BENCH_STAMP := $(VENV)/.installed-bench
 
 # The chapters' notebooks, generated from their py:percent sources for nbval (never committed).
 NOTEBOOKS := build/notebooks
+EXECUTED  := build/executed
 STUDENT   := build/student
 NBVAL_FLAGS := --nbval-current-env --nbval-cell-timeout=900 --nbval-sanitize-with book/sanitize.cfg
 
@@ -34,14 +35,17 @@ $(BENCH_STAMP): requirements-bench.txt $(STAMP)
 	$(PY) -m pip install -r requirements-bench.txt
 	@touch $@
 
-# Lint and types of the library, its tests, then every chapter executed top to bottom under nbval in fast mode.
+# Lint and types of the library, its tests, then every chapter executed top to bottom under nbval in fast mode,
+# kept with its outputs in $(EXECUTED), and the executed book built to HTML and scanned for remote scripts.
 test: $(STAMP)
 	$(PY) -m ruff check minimm
 	$(PY) -m ruff format --check minimm
 	$(PY) -m mypy
-	rm -rf $(NOTEBOOKS) && $(PY) book/make_notebooks.py $(NOTEBOOKS)
+	rm -rf $(NOTEBOOKS) $(EXECUTED) && $(PY) book/make_notebooks.py $(NOTEBOOKS)
 	$(TEST_ENV) $(PY) -m pytest tests --durations=10
-	$(TEST_ENV) $(PY) -m pytest --nbval $(NOTEBOOKS) $(NBVAL_FLAGS) -p no:cacheprovider
+	$(TEST_ENV) PYTHONPATH=book $(PY) -m pytest --nbval $(NOTEBOOKS) $(NBVAL_FLAGS) -p no:cacheprovider \
+		-p nbval_executed --executed-to $(EXECUTED)
+	MINIMM_EXECUTED=$(EXECUTED) $(PY) -m pytest tests/test_course.py -k executed_book -p no:cacheprovider
 
 # Execute every chapter with the budgets it states and build the HTML book offline into
 # book/_build/html; Sphinx warnings are errors. Execution is cached on the sources.

@@ -10,6 +10,7 @@ from __future__ import annotations
 import base64
 import html as html_lib
 import math
+import os
 import re
 import shutil
 import subprocess
@@ -502,6 +503,48 @@ def test_setup_cells_hide_their_input():
 
 WIDGET_MIME = "application/vnd.jupyter.widget-view+json"
 WIDGET_IMPORT = re.compile(r"\b(tqdm\.auto|tqdm\.notebook|tqdm\.autonotebook|ipywidgets)\b")
+
+
+#: Where ``make test``'s nbval stage leaves each chapter executed (book/nbval_executed.py); set by its last stage.
+EXECUTED = "MINIMM_EXECUTED"
+
+
+def test_the_executed_book_loads_no_remote_script(tmp_path):
+    """The book as a reader gets it, every chapter executed: the notebooks nbval ran in fast mode, with the
+    outputs their cells produced, built to HTML with execution off (so from those outputs), and every page
+    scanned for a script, stylesheet, image or frame from the network (a widget output, such as tqdm's
+    notebook bar, makes a page load require.js and the widget embedder from a CDN). Runs in ``make test``'s
+    last stage, which sets MINIMM_EXECUTED; elsewhere it is skipped."""
+    if not os.environ.get(EXECUTED):
+        pytest.skip(f"{EXECUTED} is not set: `make test` sets it after nbval has executed every chapter")
+    executed = Path(os.environ[EXECUTED])
+    sources = [p for p in toc_files() if p.suffix == ".py"]
+    missing = [p.stem for p in sources if not (executed / f"{p.stem}.ipynb").exists()]
+    assert not missing, f"{executed} lacks the executed notebook of {missing}: did nbval pass every chapter?"
+    book = tmp_path / "book"
+    shutil.copytree(BOOK, book, ignore=shutil.ignore_patterns("_build", "__pycache__"))
+    for p in sources:  # each chapter as its executed notebook, in the source's place
+        (book / p.name).unlink()
+        shutil.copy(executed / f"{p.stem}.ipynb", book / f"{p.stem}.ipynb")
+    config = yaml.safe_load((book / "_config.yml").read_text())
+    config["execute"]["execute_notebooks"] = "off"
+    config["exclude_patterns"] = [p for p in config["exclude_patterns"] if p != "*.ipynb"]  # the sources now
+    (book / "_config.yml").write_text(yaml.safe_dump(config))
+    result = subprocess.run([jupyter_book(), "build", str(book), "--path-output", str(tmp_path / "out"),
+                             "--builder", "html"], cwd=ROOT, capture_output=True, text=True, timeout=900)
+    assert result.returncode == 0, f"jupyter-book build failed:\n{(result.stdout + result.stderr)[-5000:]}"
+    html = tmp_path / "out" / "_build" / "html"
+    pages = sorted(html.glob("*.html"))
+    assert {p.stem for p in sources} <= {p.stem for p in pages}, "a chapter has no HTML page"
+    with_outputs = [p.name for p in pages if 'class="cell_output' in p.read_text()]
+    assert len(with_outputs) >= len(sources) // 2, f"only {with_outputs} show outputs: not an executed build"
+    remote = {}
+    for page in pages:
+        hits = [m.group(0) for m in REMOTE.finditer(page.read_text())
+                if m.group(1).lower() != "link" or "stylesheet" in m.group(0).lower() or "preload" in m.group(0).lower()]
+        if hits:
+            remote[page.name] = hits[:3]
+    assert not remote, f"pages of the executed book that load from the network: {remote}"
 
 
 def test_no_notebook_widget_that_loads_remote_scripts():
