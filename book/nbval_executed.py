@@ -4,10 +4,10 @@
 
 nbval runs every cell of every chapter and compares, but never saves, the outputs. With
 ``--executed-to DIR`` this plugin writes each notebook back with the outputs its cells produced, as
-``DIR/NAME.ipynb``, so that ``tests/test_executed_book.py`` can build the *executed* book to HTML (with
-execution off, from those outputs) and check every page: a cell's output decides what a page loads (a
-notebook widget makes it load require.js and the widget embedder from a CDN), and a build with execution
-off sees no outputs. A notebook is written only when none of its cells failed.
+``DIR/NAME.ipynb``, so that the executed-book test of ``tests/test_course.py`` can build the *executed*
+book to HTML (with execution off, from those outputs) and check every page: a cell's output decides what
+a page loads (a notebook widget makes it load require.js and the widget embedder from a CDN), and a build
+with execution off sees no outputs. A notebook is written only when none of its cells failed.
 """
 
 from __future__ import annotations
