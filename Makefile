@@ -35,15 +35,16 @@ $(BENCH_STAMP): requirements-bench.txt $(STAMP)
 	$(PY) -m pip install -r requirements-bench.txt
 	@touch $@
 
-# Lint and types of the library, its tests, then every chapter executed top to bottom under nbval in fast mode,
+# Lint and types of the library, its tests, then every chapter executed top to bottom under nbval in fast mode
+# (both on two worker processes: a test file, or a chapter's cells, stay on one),
 # kept with its outputs in $(EXECUTED), and the executed book built to HTML and scanned for remote scripts.
 test: $(STAMP)
 	$(PY) -m ruff check minimm
 	$(PY) -m ruff format --check minimm
 	$(PY) -m mypy
 	rm -rf $(NOTEBOOKS) $(EXECUTED) && $(PY) book/make_notebooks.py $(NOTEBOOKS)
-	$(TEST_ENV) $(PY) -m pytest tests --durations=10
-	$(TEST_ENV) PYTHONPATH=book $(PY) -m pytest --nbval $(NOTEBOOKS) $(NBVAL_FLAGS) -p no:cacheprovider \
+	$(TEST_ENV) $(PY) -m pytest tests -n 2 --dist loadfile --durations=10
+	$(TEST_ENV) PYTHONPATH=book $(PY) -m pytest --nbval $(NOTEBOOKS) -n 2 --dist loadscope $(NBVAL_FLAGS) -p no:cacheprovider \
 		-p nbval_executed --executed-to $(EXECUTED)
 	MINIMM_EXECUTED=$(EXECUTED) $(PY) -m pytest tests/test_course.py -k executed_book -p no:cacheprovider
 
