@@ -922,8 +922,12 @@ class BulletHalfCheetah(GymPopulationEnv):
             feet_contact[k] = [1.0 if link in link_set else 0.0 for link in lay.feet]
         self._feet_contact[sel] = feet_contact
         electricity, stall, at_limit = lay.costs
-        electricity_cost = electricity * (np.add.reduce(np.abs(actions * joint_speeds), axis=1) / 6).astype(np.float64)
-        electricity_cost += stall * (np.add.reduce(np.square(actions), axis=1) / 6).astype(np.float64)
+        # float(x.mean()) of the stock step: the sum in the actions' dtype, divided in it, then a float
+        joints_n = actions.shape[1]
+        electricity_cost = electricity * (np.add.reduce(np.abs(actions * joint_speeds), axis=1) / joints_n).astype(
+            float
+        )
+        electricity_cost += stall * (np.add.reduce(np.square(actions), axis=1) / joints_n).astype(float)
         joints_at_limit_cost = at_limit * joints_at_limit
         reward = alive + progress + electricity_cost + joints_at_limit_cost + 0.0  # sum(self.rewards)
         truncated = self._elapsed[sel] >= self.max_episode_steps  # gymnasium's TimeLimit
