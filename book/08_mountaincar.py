@@ -183,13 +183,13 @@ print(f"noise {c.noise}: mu={c.noise_mu}, sigma={c.noise_sigma}, theta={c.noise_
 #
 # Below, the same machinery at toy scale in a temporary folder, through the Python API (`make_grid`,
 # `replicate`) and the command line's entry point (`minimm table`). In fast mode: two seeds of each
-# agent, two episodes of 200 steps. In full mode: two seeds, five episodes of the full 999 steps. Neither
-# shows learning; they show the command.
+# agent, two episodes of 200 steps. In full mode: two seeds, three episodes of 300 steps. Neither shows
+# learning; they show the command.
 
 # %%
 LIVE_RUNS = 2
-LIVE_EPISODES = budget(full=5, fast=2)
-LIVE_STEPS = budget(full=None, fast=200)  # None: the environment's own 999 steps
+LIVE_EPISODES = budget(full=3, fast=2)
+LIVE_STEPS = budget(full=300, fast=200)  # episodes cut short: the demonstration is of the command
 with tempfile.TemporaryDirectory() as tmp:
     grid = make_grid(ENV, runs=LIVE_RUNS, episodes=LIVE_EPISODES, agents=list(AGENT_KINDS), out=tmp,
                      compile=False, max_episode_steps=LIVE_STEPS)
@@ -295,7 +295,7 @@ anim = show_committed_run(ANIMATION, ENV, "gated", 0, PAPER_EPISODES)
 
 # %% tags=["nbval-ignore-output"]
 # The whole run as a video within 2 MB.
-show_run_video(anim)
+show_run_video(anim, cache=ANIMATION)  # encoded once, kept beside the run
 
 # %% [markdown]
 # ## 8.6 Table II

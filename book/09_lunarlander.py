@@ -282,7 +282,7 @@ anim = show_committed_run(ANIMATION, ENV, "gated", 0, PAPER_EPISODES)
 
 # %% tags=["nbval-ignore-output"]
 # The whole run as a video within 2 MB.
-show_run_video(anim)
+show_run_video(anim, cache=ANIMATION)  # encoded once, kept beside the run
 
 # %% [markdown]
 # ## 9.6 Table II

@@ -11,6 +11,7 @@ The library below never imports this module: it is the chapters' glue, standing 
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 from pathlib import Path
@@ -198,11 +199,42 @@ def show_committed_run(
     return data
 
 
-def show_run_video(data: AnimationData) -> Any:
+def show_run_video(data: AnimationData, cache: Path | str | None = None) -> Any:
     """A whole snapshot run as a notebook video within 2 MB (:func:`~minimm.visual.animation.show`): every
     snapshot at 8 frames/s, or in fast mode about eight of them, small, to keep the encoding short.
-    Chapters 8–10 end their animation sections with it."""
+    Chapters 8–10 end their animation sections with it.
+
+    With ``cache`` (the run's committed results folder), the full-mode video is read from
+    ``cache/RUN.video-KEY.mp4`` where one was made from the same files (``KEY``: a digest of the run's
+    snapshots, its state set and the video's settings), and made and written there otherwise, so a
+    chapter shows the whole run without encoding it on every execution (a minute on two cores). Fast mode
+    neither reads nor writes it.
+    """
+    from IPython.display import HTML
+
+    from minimm.visual.animation import embed_video, find_ffmpeg, video_html
+
     stride = budget(full=1, fast=max(1, len(data.snapshots) // 8))
-    return show(
-        data, fps=budget(full=8, fast=3), dpi=budget(full=64, fast=48), frames=range(0, len(data.snapshots), stride)
-    )
+    frames = range(0, len(data.snapshots), stride)
+    fps, dpi = budget(full=8, fast=3), budget(full=64, fast=48)
+    if cache is None or fast_mode():
+        return show(data, fps=fps, dpi=dpi, frames=frames)
+    folder = Path(cache)
+    sources = [folder / f"{data.snapshots.run}.snapshots.npz", *sorted(folder.glob("stateset*.npz"))]
+    digest = hashlib.sha256(f"fps={fps} dpi={dpi} frames={list(frames)}".encode())
+    for source in sources:
+        digest.update(source.name.encode())
+        digest.update(source.read_bytes())
+    video = folder / f"{data.snapshots.run}.video-{digest.hexdigest()[:16]}.mp4"
+    if video.exists():
+        return HTML(video_html(video.read_bytes()))
+    if find_ffmpeg() is None:
+        return frame_strip(data)
+    made = embed_video(data, fps=fps, dpi=dpi, frames=frames)
+    try:  # a read-only checkout shows the video without keeping it
+        for old in folder.glob(f"{data.snapshots.run}.video-*.mp4"):
+            old.unlink()  # made from other files or settings: never shown again
+        video.write_bytes(made.mp4)
+    except OSError:
+        pass
+    return HTML(made.html)

@@ -342,13 +342,45 @@ def test_describe_run_gives_the_budget_snapshots_and_mean_return(tiny_run):
     assert f"{len(data.stateset)} states; its mean test return 30.0" in line
 
 
+def test_a_chapters_run_video_is_made_once_and_read_back_until_its_files_change(tiny_run, tmp_path, monkeypatch):
+    from minimm.book import show_run_video
+
+    if animation_module.find_ffmpeg() is None:
+        pytest.skip("no ffmpeg: the video is a frame strip")
+    out, _ = tiny_run
+    folder = tmp_path / "animation"
+    shutil.copytree(out, folder)
+    monkeypatch.delenv("MINIMM_FAST", raising=False)  # the full-mode video, the one a build keeps
+    data = load_animation_data(folder, "gated", 0)
+    first = show_run_video(data, cache=folder)
+    (video,) = folder.glob("mountaincar-gated-seed0.video-*.mp4")
+    assert "<video" in first.data and base64.b64encode(video.read_bytes()).decode() in first.data
+
+    def no_encoding(*args, **kwargs):
+        raise AssertionError("the video was encoded again although its files did not change")
+
+    monkeypatch.setattr(animation_module, "embed_video", no_encoding)
+    assert show_run_video(data, cache=folder).data == first.data
+    monkeypatch.undo()
+    monkeypatch.delenv("MINIMM_FAST", raising=False)
+    with open(folder / "stateset.npz", "ab") as f:  # other files: another key, the old video goes
+        f.write(b"\0")
+    show_run_video(data, cache=folder)
+    (again,) = folder.glob("mountaincar-gated-seed0.video-*.mp4")
+    assert again.name != video.name
+    monkeypatch.setenv("MINIMM_FAST", "1")  # fast mode neither reads nor writes the kept video
+    monkeypatch.setattr(animation_module, "embed_video", no_encoding)
+    with pytest.raises(AssertionError, match="encoded again"):
+        show_run_video(data, cache=folder)
+
+
 def test_embedded_video_is_an_mp4_within_its_budget(tiny_run):
     out, _ = tiny_run
     data = load_animation_data(out, "gated", 0)
     video = embed_video(data, fps=2, dpi=40)
     assert "<video" in video.html and len(video.html) <= 2 * 1024 * 1024
     mp4 = base64.b64decode(video.html.split("base64,")[1].split('"')[0])
-    assert mp4[4:8] == b"ftyp" and len(mp4) == video.mp4_bytes
+    assert mp4[4:8] == b"ftyp" and mp4 == video.mp4
     # A budget that the full version misses: fewer frames or a lower resolution, still a video.
     small = embed_video(data, max_bytes=len(video.html) - 1, fps=2, dpi=40)
     assert len(small.html) < len(video.html) and (len(small.frames) < 2 or small.dpi < 40)

@@ -376,13 +376,22 @@ class EmbeddedVideo:
     """An mp4 embedded in HTML, with the settings that made it fit its budget."""
 
     html: str
-    mp4_bytes: int
+    mp4: bytes
     frames: list[int]
     fps: float
     dpi: float
 
     def _repr_html_(self) -> str:
         return self.html
+
+
+def video_html(mp4: bytes) -> str:
+    """An HTML5 ``<video>`` holding the ``mp4`` bytes (base64), looping, muted, as wide as its page allows."""
+    b64 = base64.b64encode(mp4).decode("ascii")
+    return (
+        f'<video controls loop autoplay muted playsinline style="max-width:100%">'
+        f'<source type="video/mp4" src="data:video/mp4;base64,{b64}"></video>'
+    )
 
 
 def embed_video(
@@ -408,14 +417,10 @@ def embed_video(
                 chosen = frames[::stride]
                 path = save_animation(data, Path(tmp) / "frames.mp4", fps=fps, dpi=dpi * scale, frames=chosen)
                 raw = path.read_bytes()
-                b64 = base64.b64encode(raw).decode("ascii")
-                html = (
-                    f'<video controls loop autoplay muted playsinline style="max-width:100%">'
-                    f'<source type="video/mp4" src="data:video/mp4;base64,{b64}"></video>'
-                )
+                html = video_html(raw)
                 tried.append((len(chosen), dpi * scale, len(html)))
                 if len(html) <= max_bytes:
-                    return EmbeddedVideo(html, len(raw), chosen, fps, dpi * scale)
+                    return EmbeddedVideo(html, raw, chosen, fps, dpi * scale)
                 if len(chosen) == 1:
                     break
                 stride = max(2 * stride, int(np.ceil(1.1 * stride * len(html) / max_bytes)))
@@ -455,4 +460,5 @@ __all__ = [
     "robust_limits",
     "save_animation",
     "show",
+    "video_html",
 ]
