@@ -161,11 +161,11 @@ assert rates["lunarlander"] == (2e-4, 2e-3) and preset("lunarlander", "meta_crit
 #
 # The paper's grid is `minimm replicate halfcheetah`: with its defaults, 3 agents × 5 seeds × 6,000 episodes,
 # resumable and in parallel (chapter 8 shows the mechanics). Here it runs at toy scale in a temporary folder:
-# two seeds of each agent, two episodes, cut at 50 steps in fast mode and at the environment's 1,000 in full
-# mode. The physics is the slow part: a Half Cheetah step costs much more than a Mountain Car one.
+# two seeds of each agent, two episodes, cut at 50 steps in fast mode and at 200 in full mode. The physics
+# is the slow part: a Half Cheetah step costs much more than a Mountain Car one.
 
 # %%
-LIVE_STEPS = budget(full=None, fast=50)  # None: the environment's own 1,000 steps
+LIVE_STEPS = budget(full=200, fast=50)  # episodes cut short: the demonstration is of the command
 with tempfile.TemporaryDirectory() as tmp:
     grid = make_grid(ENV, runs=2, episodes=2, out=tmp, compile=False, max_episode_steps=LIVE_STEPS)
     print(f"{len(grid.configs)} runs ({', '.join(sorted({c.agent for c in grid.configs}))}), {grid.total_episodes} episodes")
