@@ -380,17 +380,24 @@ def built(tmp_path_factory) -> tuple[Path, str]:
 REMOTE = re.compile(r"""<(script|link|img|iframe)\b[^>]*\b(src|href)\s*=\s*["']?(https?:)?//""", re.I)
 
 
-def test_built_html_loads_no_remote_script(built):
-    html, _ = built
-    pages = sorted(html.glob("*.html"))
-    missing = {p.stem for p in toc_files()} - {p.stem for p in pages}
-    assert not missing, f"no HTML page for {sorted(missing)}"
+def remote_loads(pages: list[Path]) -> dict[str, list[str]]:
+    """Each page's first tags that load a script, stylesheet, image or frame from the network (a plain
+    ``<link>`` to another site is a hyperlink, not a load)."""
     remote = {}
     for page in pages:
         hits = [m.group(0) for m in REMOTE.finditer(page.read_text())
                 if m.group(1).lower() != "link" or "stylesheet" in m.group(0).lower() or "preload" in m.group(0).lower()]
         if hits:
             remote[page.name] = hits[:3]
+    return remote
+
+
+def test_built_html_loads_no_remote_script(built):
+    html, _ = built
+    pages = sorted(html.glob("*.html"))
+    missing = {p.stem for p in toc_files()} - {p.stem for p in pages}
+    assert not missing, f"no HTML page for {sorted(missing)}"
+    remote = remote_loads(pages)
     assert not remote, f"pages that load from the network: {remote}"
 
 
@@ -538,12 +545,7 @@ def test_the_executed_book_loads_no_remote_script(tmp_path):
     assert {p.stem for p in sources} <= {p.stem for p in pages}, "a chapter has no HTML page"
     with_outputs = [p.name for p in pages if 'class="cell_output' in p.read_text()]
     assert len(with_outputs) >= len(sources) // 2, f"only {with_outputs} show outputs: not an executed build"
-    remote = {}
-    for page in pages:
-        hits = [m.group(0) for m in REMOTE.finditer(page.read_text())
-                if m.group(1).lower() != "link" or "stylesheet" in m.group(0).lower() or "preload" in m.group(0).lower()]
-        if hits:
-            remote[page.name] = hits[:3]
+    remote = remote_loads(pages)
     assert not remote, f"pages of the executed book that load from the network: {remote}"
 
 
