@@ -24,6 +24,7 @@ import numpy as np
 from scipy import stats
 
 from minimm.analysis.endpoints import TIME_LIMITS, first_success
+from minimm.analysis.scores import run_score
 from minimm.analysis.statistics import detectable_difference, welch_interval, welch_t_test
 from minimm.analysis.verdicts import p_text
 from minimm.run.records import RunRecords
@@ -119,8 +120,6 @@ def compare_ablation(
     Raises ValueError when either side has fewer than two runs of ``agent`` or a run has fewer episodes than
     ``episodes``, and as :func:`changed_settings` does.
     """
-    from minimm.analysis.scores import run_score
-
     a = [r for r in preset if r.config.agent == agent]
     b = [r for r in ablation if r.config.agent == agent]
     if len(a) < 2 or len(b) < 2:
