@@ -586,6 +586,19 @@ display(Markdown("\n".join(f"- {line}" for line in ablation) + "\n\nThe ablation
 # %%
 for line in ablation_findings(runs, ENV, skip=("negative-estimate-clamp",)):
     display(Markdown(f"- {line}"))
+CLAMP_ALONE = book_results("ablations") / "clamp-code-rates" / ENV
+alone = [r for r in load_experiment(CLAMP_ALONE) if r.complete] if CLAMP_ALONE.is_dir() else []
+spreads = []
+for kind in ("meta_critic", "gated"):
+    groups = {"the preset": [r for r in runs if r.complete and r.config.agent == kind],
+              "the clamp alone": [r for r in alone if r.config.agent == kind],
+              "the clamp with the text rates (section 8.10)": [r for r in clamp_runs if r.config.agent == kind]}
+    if all(len(g) >= 2 for g in groups.values()):
+        spreads.append(f"{AGENT_LABELS[kind]}: " + ", ".join(
+            f"{name} {np.std([run_score(r) for r in g], ddof=1):.1f} ({len(g)} runs)" for name, g in groups.items()))
+if spreads:
+    display(Markdown("Which of the two settings of section 8.10 goes with the spread: the standard deviation of "
+                     "the run scores, " + "; ".join(spreads) + "."))
 
 # %% [markdown]
 # What to look at: the word, then the interval. *Inconclusive* with a detectable difference of 30 points
