@@ -405,6 +405,30 @@ def test_progress_postfix_projects_the_steps_left_at_this_sessions_rate():
     assert progress_postfix(runs, 1_800_000, 3600) == {"agent_steps_per_s": "500"}
 
 
+def test_the_progress_bar_counts_from_the_checkpoints_when_a_resume_drops_records(tmp_path, capsys):
+    """A resumed run first truncates its records to its last checkpoint: the bar must count from there,
+    never show a negative rate."""
+    from minimm.grid.progress import GridOnDisk, ProgressBar
+    from minimm.run.records import RECORD_FIELDS, RunRecords, run_name
+
+    config = preset("mountaincar", "baseline", seed=0, episodes=10, compile=False)
+
+    def write(episodes):
+        records = {k: [100.0] * episodes for k in RECORD_FIELDS}
+        (tmp_path / f"{run_name(config)}.json").write_text(RunRecords(config, records).to_json())
+
+    write(6)  # what the records said when the command started
+    bar = ProgressBar(GridOnDisk([config], tmp_path), "test")
+    write(4)  # the worker resumed from its checkpoint at episode 4
+    bar.refresh()
+    assert bar.bar.n == 4 and bar.steps_before == 400
+    write(5)  # one more episode of 100 training steps
+    bar.refresh()
+    assert bar.bar.n == 5 and bar.bar.postfix.startswith("agent_steps_per_s=")
+    assert int(bar.bar.postfix.split(",")[0].split("=")[1]) > 0
+    bar.close()
+
+
 def runs_of_different_lengths(out, agents, count, **kw):
     """``count`` runs cycling through ``agents`` (seeds counting up), run k with 2 + k episodes: they finish one
     after the other, so a grid of them is regrouped as it goes."""

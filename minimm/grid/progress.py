@@ -147,9 +147,14 @@ class ProgressBar:
 
     def refresh(self) -> None:
         progress = self.disk.runs()
-        self.bar.update(sum(p.episodes for p in progress.values()) - self.bar.n)
-        steps = sum(p.agent_steps for p in progress.values()) - self.steps_before
-        self.bar.set_postfix(progress_postfix(progress, steps, time.perf_counter() - self.start))
+        episodes = sum(p.episodes for p in progress.values())
+        steps = sum(p.agent_steps for p in progress.values())
+        if episodes < self.bar.n:  # a resume dropped the records past each run's last checkpoint: count from there
+            self.bar.n = self.bar.last_print_n = episodes
+        else:
+            self.bar.update(episodes - self.bar.n)
+        self.steps_before = min(self.steps_before, steps)
+        self.bar.set_postfix(progress_postfix(progress, steps - self.steps_before, time.perf_counter() - self.start))
 
     def close(self) -> None:
         self.bar.close()
