@@ -150,7 +150,7 @@ def main() -> None:
         print(f"{label}: {steps:,} agent-steps in {wall:.1f} s, {steps / wall:,.0f} agent-steps/s")
         for name, value in result["parts_s"].items():
             print(f"  {name:48s} {1e6 * value / steps:8.1f} µs per agent-step  ({100 * value / wall:4.1f} %)")
-    rate = {label: r["agent_steps"] / r["wall_s"] for label, r in results}  # the faster stock run is kept
+    rate = {label: r["agent_steps"] / r["wall_s"] for label, r in results}  # per label (a repeated one: its last)
     if set(rate) == set(names.values()):
         stock = max(r["agent_steps"] / r["wall_s"] for label, r in results if label == names["stock"])
         print(f"minimm's step / pybullet_envs' step: {rate[names['minimm']] / stock:.2f}x")

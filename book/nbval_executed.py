@@ -18,6 +18,9 @@ from typing import Any
 import nbformat
 import pytest
 
+#: Per notebook file: its nbval file item and whether each of its cells passed (or was skipped).
+_RESULTS = pytest.StashKey[dict]()
+
 
 def pytest_addoption(parser: pytest.Parser) -> None:
     parser.addoption("--executed-to", default=None, help="write each fully passing notebook with its outputs here")
@@ -42,9 +45,6 @@ def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo) -> Any:
     cells.setdefault(str(notebook.fspath), (notebook, []))[1].append(not report.failed)  # a skipped cell is no failure
     if item.test_outputs is not None:  # type: ignore[attr-defined]
         item.cell.outputs = item.test_outputs  # type: ignore[attr-defined]
-
-
-_RESULTS = pytest.StashKey[dict]()
 
 
 def pytest_sessionfinish(session: pytest.Session) -> None:
