@@ -49,9 +49,13 @@ def ray(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def local_results(tmp_path_factory):
-    """The grid on the local backend with 2 workers: the same 2 populations Ray makes on 2 CPUs."""
+    """The grid on the local backend with 2 workers: the same 2 populations Ray makes on 2 CPUs, each trained
+    to its end as Ray trains it. Not regrouped: a round that ends while the other population still trains
+    deals its runs anew, and in eager float32 on AVX2 a run that trains beside only passengers for its last
+    episodes gets other last bits (test_replicate's regrouping xfail), so which records came out would
+    depend on which worker finished first."""
     out = tmp_path_factory.mktemp("local")
-    replicate(tiny_grid(out), workers=2, progress=False, poll_s=0.1)
+    replicate(tiny_grid(out), workers=2, progress=False, poll_s=0.1, regroup_runs=False)
     return out
 
 

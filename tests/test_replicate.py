@@ -53,9 +53,13 @@ def episodes_on_disk(out):
 
 @pytest.fixture(scope="module")
 def uninterrupted(tmp_path_factory):
-    """The tiny grid trained in one go by the runner: its directory."""
+    """The tiny grid trained in one go by the runner, each population to its end: its directory. Not regrouped,
+    here and in the resumes compared with it: in eager float32 on AVX2 a regrouped run that trains its last
+    episodes beside passengers only gets other last bits
+    (test_a_regrouped_grid_gives_the_records_of_populations_that_never_change), and whether a round ends
+    early depends on which worker finishes first."""
     out = tmp_path_factory.mktemp("uninterrupted")
-    replicate(tiny_grid(out), workers=2, progress=False, poll_s=0.1)
+    replicate(tiny_grid(out), workers=2, progress=False, poll_s=0.1, regroup_runs=False)
     return out
 
 
@@ -185,7 +189,7 @@ def test_killed_mid_way_then_resumed_gives_the_uninterrupted_records(uninterrupt
     # Killed mid-way: no run was finished (so the resumed grid splits into the same populations).
     assert max(at_kill.values()) < EPISODES
     assert sum(episodes_on_disk(out).values()) < len(at_kill) * EPISODES
-    replicate(tiny_grid(out), workers=2, progress=False, poll_s=0.1)
+    replicate(tiny_grid(out), workers=2, progress=False, poll_s=0.1, regroup_runs=False)
     for c in tiny_grid(out).configs:
         resumed, whole = (load_run(d / f"{run_name(c)}.json") for d in (out, uninterrupted))
         assert resumed.episodes == EPISODES
