@@ -126,7 +126,7 @@ if HAVE:
 # | threshold of eq. 5 | printed as $\lvert e - \tilde e\rvert < \sigma$, the text says "has to be exceeded" | $>$ | $>$ (`threshold="exceeds"`), σ = 0.01 |
 # | forward-model and meta-critic agents' rewards | raw $e$ and raw eq. 5 | $\tanh$ of each | $\tanh$ (`squash_single=True`) |
 # | eq. 5 when $\tilde e \le 0$ | not discussed | the bracket with $\tilde e$'s sign: the pure surprise agent (variant 'C') is paid $\tanh(\cdot) \approx -1$, the gated one (variant 'A') $\tanh(e)$ | the same (`negative_estimate="signed"`); the earlier clamp, a maximal surprise, is kept as an ablation (section 9.9) |
-# | $e = 0$ or $\tilde e = 0$ exactly | not discussed | a division by zero: inf or NaN | $e$ and $\lvert\tilde e\rvert$ clamped below at $e_{\min} = 10^{-6}$ (`surprise_floor`), never NaN; $\tilde e = 0$ counts as negative |
+# | $e = 0$ or $\tilde e = 0$ exactly | not discussed | a division by zero: inf or NaN | $e$ and $\lvert\tilde e\rvert$ clamped below at $e_{\min} = 10^{-6}$ (`surprise_floor`), never NaN; $\tilde e = +0.0$ counts as positive (the code's $+\infty$, $\tanh$ of it $+1$: the limit from above) and $-0.0$ as negative |
 # | intrinsic reward, module training | added to the external reward; online | at replay time on each minibatch; online, one transition per step, the meta-critic before the forward model | the same |
 # | network sizes, buffer, batch, τ | not given | actor and critic 160-120, forward model and meta-critic 200-120, buffer 10,000, batch 64, τ = 0.001 | the same |
 # | exploration | Gaussian noise, scale not given | $\mathcal N(0, 0.2^2)$, no decay | the same |

@@ -150,3 +150,49 @@ def test_the_readmes_table_ii_is_the_records():
             assert any(want in line for line in mine), f"{name} {agent}: README lacks {want!r}"
             checked += 1
     assert checked == 11
+
+
+def ablation_line(name: str, result) -> str:
+    """The README's line for one agent of one finished Mountain Car ablation (the README's minus sign)."""
+    from minimm.analysis.ablations import changes_text
+    from minimm.paper.facts import AGENT_LABELS
+
+    number = lambda x: f"{x:.1f}".replace("-", "−")  # noqa: E731
+    x = result.ablation_scores
+    low, high = result.interval
+    sign = "+" if result.difference >= 0 else "−"
+    return (f"- `{name}`, {AGENT_LABELS[result.agent]} ({changes_text(result.changed)}): {number(x.mean())} ± "
+            f"{number(x.std(ddof=1))}, difference {sign}{abs(result.difference):.1f} [95 % CI {number(low)}, "
+            f"{number(high)}], two-sided p = {result.p_value:.2g}: *{result.verdict}*")
+
+
+def test_the_readme_gives_every_finished_mountain_car_ablation_its_verdict():
+    """One line per agent of every complete folder of ``book/results/ablations/*/mountaincar``, recomputed
+    against the preset's runs: a folder that finishes training fails this test until the README says what it
+    found."""
+    from minimm.analysis.ablations import compare_ablation
+
+    lines = [line.strip() for line in (ROOT / "README.md").read_text().splitlines()]
+    preset = [r for r in load_experiment(BOOK / "results" / "mountaincar") if r.complete]
+    results = []
+    for folder in sorted((BOOK / "results" / "ablations").glob("*/mountaincar")):
+        runs = load_experiment(folder)
+        if not runs or not all(r.complete for r in runs):
+            continue
+        for kind in sorted({r.config.agent for r in runs}):
+            result = compare_ablation(preset, runs, kind)
+            want = ablation_line(folder.parent.name, result)
+            assert any(line.startswith(want) for line in lines), f"README lacks {want!r}"
+            results.append((folder.parent.name, result))
+    assert len(results) >= 6  # the clamp folders (2 agents each), the text's rates, the zero policy
+    text = " ".join(lines)
+    if "None of them changes an agent's score detectably" in text:
+        assert all(r.verdict == "inconclusive" for _, r in results)
+    name, largest = max(results, key=lambda nr: abs(nr[1].difference))
+    sentence = text.split("The largest difference is ")[1].split(".")[0]
+    assert f"(`{name}`," in sentence and AGENT_WORDS[largest.agent] in sentence, sentence
+
+
+#: How the README's prose names an agent kind.
+AGENT_WORDS = {"baseline": "baseline", "forward_model": "forward-model agent", "meta_critic": "meta-critic agent",
+               "gated": "gated agent"}
