@@ -295,16 +295,16 @@ print("RND reward by hand:", np.round(by_hand.numpy(), 4), "= the library's")
 # would alone, `tests/test_landscape_agents.py`).
 
 # %% mystnb={"image": {"alt": "Mountain Car demo: intrinsic return of each training episode and noise-free test return per episode for the baseline, forward-model, RND and ICM agents."}}
-EPISODES = budget(full=20, fast=2)
-STEPS = budget(full=None, fast=200)  # fast mode: episodes cut at 200 steps
+EPISODES = budget(full=8, fast=2)
+STEPS = budget(full=300, fast=200)  # episodes cut short: the signals' shapes show within a few hundred steps
 KINDS = ("baseline", "forward_model", "rnd", "icm")
 demo_seeds = range(budget(full=2, fast=1))
-configs = [preset("mountaincar", k, seed=seed, episodes=EPISODES, max_episode_steps=STEPS, compile=not fast_mode(),
+# Eager: at this size a cold compile would cost more than it saves.
+configs = [preset("mountaincar", k, seed=seed, episodes=EPISODES, max_episode_steps=STEPS, compile=False,
                   checkpoint_every=0) for k in KINDS for seed in demo_seeds]
 with Trainer(configs) as trainer:
     demo = trainer.run()
-print(f"budget: {len(configs)} runs x {EPISODES} episodes"
-      + (f", episodes of at most {STEPS} steps" if STEPS else ", the environment's own time limit"))
+print(f"budget: {len(configs)} runs x {EPISODES} episodes of at most {STEPS} steps")
 
 fig, axes = plt.subplots(1, 2, figsize=(11, 3.4))
 for run in demo:
@@ -327,8 +327,8 @@ assert first["baseline"] == 0 and all(first[k] > 0 for k in ("forward_model", "r
 # **What to look at.** Left, each kind's intrinsic return per training episode: the baseline's is 0, the
 # others' positive, and each falls as its model learns the states (RND) or the dynamics (ICM, the
 # forward model) the agent meets. Right, the test returns. With this budget the demo shows that the
-# kinds train and how their signals behave, not which explores best: that takes the grid below. In fast
-# mode there are two short episodes per run.
+# kinds train and how their signals behave, not which explores best: that takes the grid below. Its
+# episodes are cut short, so a run rarely reaches the goal here; in fast mode there are two per run.
 #
 # **The full comparison.** Thirty seeds of each new kind at the paper's Mountain Car preset, to set
 # beside the committed runs of the paper's four (chapter 8):
