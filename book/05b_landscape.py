@@ -43,11 +43,13 @@ from IPython.display import Markdown, display
 from scipy.special import digamma, gammaln
 
 from minimm import toy
+from minimm.analysis.landscape import landscape_findings, landscape_table
 from minimm.analysis.statistics import bootstrap_ci
-from minimm.book import budget, fast_mode
+from minimm.book import book_results, budget, fast_mode
 from minimm.config import preset
 from minimm.core.icm import ICM_NETS, icm_losses
 from minimm.core.networks import mlp_forward
+from minimm.run.records import load_experiment
 from minimm.run.trainer import Trainer
 
 torch.set_num_threads(1)  # the networks are tiny: a second thread only costs synchronisation
@@ -337,7 +339,24 @@ assert first["baseline"] == 0 and all(first[k] > 0 for k in ("forward_model", "r
 # minimm replicate mountaincar --agents rnd,icm --seeds 0-29 --out book/results/landscape
 # ```
 #
-# `book/results/landscape/README.md` gives its cost, measured on a short run, and how to read it.
+# `book/results/landscape/README.md` gives its cost and how to read it. The cell below sets its runs beside
+# the paper's four agents of the same seeds (chapter 8's grid): Table II with the runs that ever reach
+# the goal, then each new kind against the baseline and the gated agent on the score (Welch's two-sided
+# test: the paper claims nothing about these kinds, so both directions count) and on the exploration
+# endpoint against the baseline (Fisher's one-sided test, as for the paper's agents in chapter 8).
+
+# %%
+LANDSCAPE = book_results("landscape")
+NEW_KINDS = ("rnd", "icm")
+landscape = load_experiment(LANDSCAPE)
+if landscape and all(r.complete for r in landscape):
+    seeds = {r.config.seed for r in landscape}
+    beside = [r for r in load_experiment(book_results("mountaincar")) if r.config.seed in seeds] + landscape
+    display(Markdown(landscape_table(beside, ("baseline", "forward_model", "meta_critic", "gated", *NEW_KINDS))))
+    display(Markdown("\n".join(f"- {line}" for line in landscape_findings(beside, NEW_KINDS))))
+else:
+    print(f"{LANDSCAPE}: {sum(r.complete for r in landscape)} of 60 runs complete; the table and the "
+          "comparisons appear here once every run has its 1,000 episodes")
 
 # %% [markdown]
 # ## Summary

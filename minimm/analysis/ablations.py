@@ -89,6 +89,27 @@ def changed_settings(preset: Sequence[RunRecords], ablation: Sequence[RunRecords
 
 
 @dataclass(frozen=True)
+class TwoSided:
+    """Two samples of run scores compared with no claimed direction: Welch's two-sided test and its words."""
+
+    difference: float  # mean of the first − mean of the second
+    interval: tuple[float, float]  # its two-sided 95 % Welch interval
+    p_value: float  # two-sided Welch
+    detectable: float  # the difference a two-sided test at α would detect with 80 % power
+    verdict: str  # one of ABLATION_VERDICTS
+
+
+def two_sided(x: np.ndarray, y: np.ndarray, alpha: float = 0.05) -> TwoSided:
+    """``x`` against ``y`` by Welch's two-sided test: *higher* or *lower (significant)* where it rejects equal
+    means at ``alpha``, else *inconclusive*, with the interval of the difference and the detectable
+    difference (at α/2 a side, as the test). Raises ValueError for fewer than two scores on a side."""
+    p = float(welch_t_test(x, y, alternative="two-sided").p_value)
+    difference = float(np.mean(x) - np.mean(y))
+    verdict = (HIGHER if difference > 0 else LOWER) if p < alpha else INCONCLUSIVE
+    return TwoSided(difference, welch_interval(x, y), p, detectable_difference(x, y, alpha=alpha / 2), verdict)
+
+
+@dataclass(frozen=True)
 class AblationResult:
     """One agent kind's runs with an ablation's settings against the preset's runs of that kind."""
 
@@ -131,12 +152,7 @@ def compare_ablation(
     changed = changed_settings(a, b)
     x = np.array([run_score(r, budget) for r in b])
     y = np.array([run_score(r, budget) for r in a])
-    p = welch_t_test(x, y, alternative="two-sided").p_value
-    difference = float(x.mean() - y.mean())
-    if p < alpha:
-        verdict = HIGHER if difference > 0 else LOWER
-    else:
-        verdict = INCONCLUSIVE
+    test = two_sided(x, y, alpha)
     reached: tuple[int, int] | None = None
     reached_p: float | None = None
     if a[0].config.env in TIME_LIMITS:
@@ -152,11 +168,11 @@ def compare_ablation(
         episodes=budget,
         preset_scores=y,
         ablation_scores=x,
-        difference=difference,
-        interval=welch_interval(x, y),
-        p_value=float(p),
-        detectable=detectable_difference(x, y, alpha=alpha / 2),
-        verdict=verdict,
+        difference=test.difference,
+        interval=test.interval,
+        p_value=test.p_value,
+        detectable=test.detectable,
+        verdict=test.verdict,
         reached=reached,
         reached_p=reached_p,
     )
