@@ -45,7 +45,7 @@ from minimm.analysis.plots import AGENT_COLORS
 from minimm.analysis.scores import common_episodes, run_score, table
 from minimm.analysis.statistics import bootstrap_ci, holm, permutation_test, welch_against_summary, welch_t_test
 from minimm.analysis.verdicts import comparison_verdict, p_text
-from minimm.book import ablation_findings, book_results, endpoint_findings, fast_mode, key_findings
+from minimm.book import ablation_results, ablation_summary, book_results, endpoint_findings, fast_mode, key_findings
 from minimm.config import AGENT_KINDS, ENV_NAMES, preset
 from minimm.paper.facts import (  # episodes and runs per agent of each environment
     AGENT_LABELS,
@@ -419,13 +419,8 @@ reporting = (
     "draw of ten.") if same and mc_ratio and ll_ratio else "**1.** Not enough runs to compare spreads."
 
 # 2. DDPG with a fixed threshold σ = 0.01 (and a fixed exploration noise) being fragile.
-clamp_dir = book_results("ablations") / "negative-estimate-clamp" / "mountaincar"
-clamp = {k: np.array([run_score(r) for r in load_experiment(clamp_dir) if r.config.agent == k])
-         for k in ("meta_critic", "gated")} if clamp_dir.is_dir() else {}
-moved = "; ".join(f"{AGENT_LABELS[k]} {v.mean():.1f} ± {v.std(ddof=1):.1f} with both changed, against "
-                  f"{scores['mountaincar'][k].mean():.1f} ± {scores['mountaincar'][k].std(ddof=1):.1f}"
-                  for k, v in clamp.items() if len(v) >= 2 and k in scores["mountaincar"])
-sweep = ablation_findings(mc, "mountaincar", only=[f"sigma-{s}" for s in ("0.003", "0.03", "0.1")])
+policy = ablation_results(mc, "mountaincar", only=["negative-estimate-clamp", "clamp-code-rates", "zero"])
+sweep = ablation_results(mc, "mountaincar", only=[f"sigma-{s}" for s in ("0.003", "0.03", "0.1")])
 stuck = {k: int(np.sum(v < 10)) for k, v in scores["mountaincar"].items()}
 good = {k: int(np.sum(v > 60)) for k, v in scores["mountaincar"].items()}
 fragile = (
@@ -434,19 +429,20 @@ fragile = (
     + ", ".join(f"{AGENT_LABELS[k]} {stuck[k]} and {good[k]} of {len(scores['mountaincar'][k])}" for k in stuck)
     + "; on Lunar Lander the runs scoring below 0 are "
     + ", ".join(f"{AGENT_LABELS[k]} {int(np.sum(v < 0))} of {len(v)}" for k, v in scores["lunarlander"].items())
-    + ", some stuck in a crash loop (chapter 9). Changing how eq. 5 treats a negative estimate *and* the learning rates together (the clamp "
-    f"ablation, chapter 8: two settings at once) moves the Mountain Car scores: {moved or 'no ablation on disk'}. "
-    "If the result hinges "
+    + ", some stuck in a crash loop (chapter 9). How eq. 5 treats a negative estimate (`negative-estimate-clamp` "
+    "changed the learning rates too; chapter 8, sections 8.10 and 8.11), each ablation's score against the "
+    "preset's runs of its agent: " + (ablation_summary(policy) + "." if policy else "no ablation on disk.")
+    + " If the result hinges "
     "on such settings, that sensitivity is itself a finding. *Against*: one split into runs that find the "
     "goal and runs that do not is what a sparse reward does to any agent. "
-    + ("The σ sweep, one setting at a time: " + " ".join(sweep) if sweep else
+    + ("The σ sweep, one setting at a time: " + ablation_summary(sweep) + "." if sweep else
        "The σ sweep that would measure the sensitivity to the threshold alone is not committed."))
 
 # 3. The baseline's deficit as a noise-design artefact.
 reached = {k: [run_score(r, N["mountaincar"]) for r in mc if r.config.agent == k and first_success(r) is not None]
            for k in scores["mountaincar"]}
 motivated_reached = [x for k in ("forward_model", "meta_critic", "gated") for x in reached.get(k, [])]
-push = ablation_findings(mc, "mountaincar", only=["noise-mu-0"])
+push = ablation_results(mc, "mountaincar", only=["noise-mu-0"])
 noise = (
     "**3. The baseline's deficit as a noise-design artefact.** The Mountain Car preset explores with "
     f"Ornstein–Uhlenbeck noise of mean {MC_PRESET.noise_mu}, a steady push to the right, and σ = "
@@ -457,7 +453,7 @@ noise = (
     "goal is what the exploration noise decides, and chapter 1's exercise 2 shows that noise held for many "
     "steps finds the flag far more often. *Against*: all four agents share that noise, and the motivated agents "
     "find the goal more often with it, which is the paper's point. "
-    + ("Without the push, OU mean μ = 0, one setting changed: " + " ".join(push) if push else
+    + ("Without the push, OU mean μ = 0, one setting changed: " + ablation_summary(push) + "." if push else
        "A grid with OU mean μ = 0, which would tell a motivation effect from a noise effect, is not committed.")
     ) if reached.get("baseline") and motivated_reached else "**3.** Not enough runs that reach the goal."
 display(Markdown("\n\n".join([reporting, fragile, noise])))

@@ -17,7 +17,7 @@ import os
 from pathlib import Path
 from typing import Any, Sequence, TypeVar
 
-from minimm.analysis.ablations import ablation_sentence, compare_ablation
+from minimm.analysis.ablations import AblationResult, ablation_sentence, compare_ablation
 from minimm.analysis.claims import claims, verdict_in_words
 from minimm.analysis.endpoints import TIME_LIMITS, compare_final_share, compare_first_success, ends_at_least
 from minimm.analysis.scores import table
@@ -148,15 +148,14 @@ def endpoint_findings(runs: Sequence[RunRecords], alpha: float = 0.05) -> list[s
     return found
 
 
-def ablation_findings(
+def ablation_results(
     preset_runs: Sequence[RunRecords], env: str, skip: Sequence[str] = (), only: Sequence[str] | None = None
-) -> list[str]:
-    """One line per agent kind of every committed ablation of ``env``: each folder
+) -> list[tuple[str, AblationResult]]:
+    """``(NAME, result)`` per agent kind of every committed ablation of ``env``: each folder
     ``book/results/ablations/NAME/ENV`` whose runs are all complete (an unfinished grid is left out),
     in name order but those in ``skip`` (and only those in ``only``, if given), against the same kind's
-    complete runs in ``preset_runs``, over the
-    budget both reach (:func:`~minimm.analysis.ablations.ablation_sentence`: the settings it changed, read
-    from the runs, and the two-sided verdict). Introduced in chapter 8."""
+    complete runs in ``preset_runs``, over the budget both reach
+    (:func:`~minimm.analysis.ablations.compare_ablation`). Introduced in chapter 8."""
     preset_done = [r for r in preset_runs if r.complete]
     found = []
     root = book_results("ablations")
@@ -168,9 +167,29 @@ def ablation_findings(
         if not runs or not all(r.complete for r in runs):
             continue
         for kind in sorted({r.config.agent for r in runs}, key=list(AGENT_LABELS).index):
-            label = f"`{name}`, {AGENT_LABELS[kind]}"
-            found.append(ablation_sentence(compare_ablation(preset_done, runs, kind), label=label))
+            found.append((name, compare_ablation(preset_done, runs, kind)))
     return found
+
+
+def ablation_findings(
+    preset_runs: Sequence[RunRecords], env: str, skip: Sequence[str] = (), only: Sequence[str] | None = None
+) -> list[str]:
+    """One line per result of :func:`ablation_results` (:func:`~minimm.analysis.ablations.ablation_sentence`:
+    the settings it changed, read from the runs, and the two-sided verdict). Introduced in chapter 8."""
+    return [
+        ablation_sentence(result, label=f"`{name}`, {AGENT_LABELS[result.agent]}")
+        for name, result in ablation_results(preset_runs, env, skip, only)
+    ]
+
+
+def ablation_summary(results: Sequence[tuple[str, AblationResult]]) -> str:
+    """:func:`ablation_results` in one clause each, for a synthesis: ``NAME`` (agent): the difference from
+    the preset with its 95 % interval, the two-sided p and the word. Introduced in chapter 12."""
+    return "; ".join(
+        f"`{name}` ({AGENT_LABELS[r.agent]}) {r.difference:+.1f} [{r.interval[0]:.1f}, {r.interval[1]:.1f}], "
+        f"{p_text(r.p_value)}, *{r.verdict}*"
+        for name, r in results
+    )
 
 
 def show_committed_run(

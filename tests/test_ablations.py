@@ -102,7 +102,7 @@ def test_too_few_runs_or_a_budget_beyond_the_records_are_refused():
 
 
 def test_the_book_reads_every_finished_ablation_folder_and_leaves_unfinished_ones_out(tmp_path, monkeypatch):
-    from minimm.book import ablation_findings
+    from minimm.book import ablation_findings, ablation_results, ablation_summary
     from minimm.run.records import run_name
 
     def write(folder, runs):
@@ -121,3 +121,8 @@ def test_the_book_reads_every_finished_ablation_folder_and_leaves_unfinished_one
     assert len(lines) == 1 and lines[0].startswith("`sigma-0.1`, meta-critic gated (one setting: sigma 0.01 → 0.1)")
     assert ablation_findings(grid([1.0, 3.0]), "mountaincar", only=["noise-mu-0"]) == []
     assert ablation_findings(grid([1.0, 3.0]), "mountaincar", skip=["sigma-0.1"]) == []
+    ((name, result),) = ablation_results(grid([1.0, 3.0]), "mountaincar")
+    low, high = result.interval
+    assert name == "sigma-0.1" and result.difference == 5.0  # means 7 and 2
+    assert ablation_summary([(name, result)]) == (f"`sigma-0.1` (meta-critic gated) +5.0 [{low:.1f}, {high:.1f}], "
+                                                  f"p = {result.p_value:.2g}, *inconclusive*")
