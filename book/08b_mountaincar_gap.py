@@ -49,10 +49,10 @@ from IPython.display import Markdown, display
 from scipy import stats
 
 from minimm.analysis.claims import claims, format_claims
-from minimm.analysis.endpoints import LIVES, compare_first_success, first_success_curve, run_life
+from minimm.analysis.endpoints import LIVES, first_success_curve, run_life
 from minimm.analysis.scores import run_score
 from minimm.analysis.statistics import bootstrap_ci, detectable_difference, welch_against_summary, welch_t_test
-from minimm.book import book_results
+from minimm.book import book_results, endpoint_findings
 from minimm.config import ERAS, format_preset_differences
 from minimm.paper.facts import AGENT_LABELS, PAPER_RUNS, PAPER_TABLE_II
 from minimm.run.records import load_experiment
@@ -233,24 +233,13 @@ plt.tight_layout()
 plt.show()
 
 
-def endpoint_lines(groups, label):
-    out = []
-    for k in ("forward_model", "meta_critic", "gated"):
-        if k in groups and "baseline" in groups:
-            c = compare_first_success(groups[k], groups["baseline"])
-            out.append(f"- {AGENT_LABELS[k]} against the baseline ({label}): {c.succeeded[0]} of {c.runs[0]} runs "
-                       f"ever succeed against {c.succeeded[1]} of {c.runs[1]} (Fisher p = {c.share_p:.2g}); "
-                       f"sooner by the log-rank test p = {c.logrank_p:.2g}")
-    return out
-
-
-fresh = by_kind([r for r in main_runs if r.config.seed >= PAPER_RUNS[ENV]])
-display(Markdown("\n".join(endpoint_lines(first_ten, "seeds 0–9, exploratory") + endpoint_lines(fresh, "seeds 10 and up, confirmatory")
-                           if fresh else endpoint_lines(first_ten, "seeds 0–9, exploratory"))))
+# the words from seeds 10 and up, the seeds after those that suggested the endpoint; every run after them
+display(Markdown("\n\n".join(endpoint_findings(main_runs))))
 
 # %% [markdown]
 # What to look at: the curves' heights at episode 1,000 (the runs that never found the goal) and how fast
-# each falls. The lines under the figure are the tests, on the exploratory seeds and on the fresh ones.
+# each falls. The lines under the figure are the tests: their words come from the fresh seeds alone, and the
+# counts over all seeds, the exploratory ones included, follow.
 
 # %% [markdown]
 # ## 8b.3 H3: which of our runs look like the paper's?

@@ -175,19 +175,22 @@ for c in found:
 # %% [markdown]
 # **The comparisons one by one.** Read on its own ("the gated agent beats the baseline"), each comparison
 # is one of a family of two or three, and a table of them invites picking the best-looking one. So this
-# table gives each comparison's p-value Holm-adjusted over its claim's comparisons, each way, and the word
-# those adjusted values give. The claims' verdicts above do not use these numbers.
+# table gives each comparison's p-value Holm-adjusted over its claim's $m$ comparisons, each way, and the
+# word those adjusted values give; its detectable difference is at level $\alpha/m$, the level Holm's first
+# step needs ({doc}`compare_agents`). The claims' verdicts above do not use these numbers.
 
 # %%
-rows = ["| claim | comparison | difference [95 % CI] | detectable at 80 % power | raw p | Holm-adjusted p | "
+rows = ["| claim | comparison | difference [95 % CI] | detectable at 80 % power, level α/m | raw p | Holm-adjusted p | "
         "Holm-adjusted reverse p | on its own |", "|---|---|---:|---:|---:|---:|---:|---|"]
+ALPHA = 0.05
 for c in found:
-    for k in c.comparisons:
-        if k.welch is None:
-            continue
+    tested_here = [k for k in c.comparisons if k.welch is not None]
+    # the detectable difference scales with z_{1-level} + z_{0.8} at a fixed standard error
+    at_holm = (norm.ppf(1 - ALPHA / len(tested_here)) + norm.ppf(0.8)) / (norm.ppf(1 - ALPHA) + norm.ppf(0.8))
+    for k in tested_here:
         rows.append(f"| {c.name} | {AGENT_LABELS[k.subject]} vs {AGENT_LABELS[k.other]} | {k.difference:+.1f} "
-                    f"[{k.ci_low:.1f}, {k.ci_high:.1f}] | {k.detectable:.1f} | {k.p_value:.2g} | {k.p_holm:.2g} | "
-                    f"{k.p_reverse_holm:.2g} | *{k.verdict_holm}* |")
+                    f"[{k.ci_low:.1f}, {k.ci_high:.1f}] | {k.detectable * at_holm:.1f} | {k.p_value:.2g} | "
+                    f"{k.p_holm:.2g} | {k.p_reverse_holm:.2g} | *{k.verdict_holm}* |")
 display(Markdown("\n".join(rows)))
 
 # %% [markdown]
@@ -276,7 +279,9 @@ for env in ("mountaincar", "lunarlander"):
 # runs ever get there (Fisher's exact test), how soon (the log-rank test on the episode of first success,
 # runs that never succeed counted as censored), and, on Lunar Lander, how many *end* there (the mean of the
 # last tenth of their test episodes at least 200). The Mountain Car endpoint was chosen after seeds 0–9
-# showed it; chapter 8b tests it on the fresh seeds (10 and up) alone.
+# showed it, so its words below come from the fresh seeds (10 and up) alone, and the counts over every seed
+# follow as exploratory numbers; every Lunar Lander run was seen before it was chosen, so there the endpoint
+# decides nothing yet.
 
 # %%
 endpoints = endpoint_findings(all_runs)

@@ -19,11 +19,18 @@ from typing import Any, Sequence, TypeVar
 
 from minimm.analysis.ablations import AblationResult, ablation_sentence, compare_ablation
 from minimm.analysis.claims import claims, verdict_in_words
-from minimm.analysis.endpoints import TIME_LIMITS, compare_final_share, compare_first_success, ends_at_least
-from minimm.analysis.scores import table
-from minimm.analysis.verdicts import comparison_verdict, intersection_union, p_text
+from minimm.analysis.endpoints import (
+    EXPLORATORY_SEEDS,
+    TIME_LIMITS,
+    compare_final_share,
+    compare_first_success,
+    ends_at_least,
+)
+from minimm.analysis.scores import run_score, table
+from minimm.analysis.statistics import holm, welch_against_summary
+from minimm.analysis.verdicts import INCONCLUSIVE, claim_verdict, comparison_verdict, intersection_union, p_text
 from minimm.config import ENV_NAMES, identity_differences, preset
-from minimm.paper.facts import AGENT_LABELS, ENV_TITLES, PAPER_TABLE_II
+from minimm.paper.facts import AGENT_LABELS, ENV_TITLES, PAPER_RUNS, PAPER_TABLE_II
 from minimm.run.records import RunRecords, load_experiment, load_run
 from minimm.visual.animation import AnimationData, describe_run, frame_strip, load_animation_data, show
 
@@ -80,14 +87,17 @@ def key_findings(runs: Sequence[RunRecords], paper_episodes: int | dict[str, int
             if paper is None or math.isnan(s["ci_low"]):
                 continue
             where = "below" if paper[0] < s["ci_low"] else "above" if paper[0] > s["ci_high"] else "inside"
+            ours = [run_score(r, int(n)) for r in present if r.config.env == env and r.config.agent == agent]
+            p = welch_against_summary(ours, paper[0], paper[1], PAPER_RUNS[env])
             level.append(
                 f"{AGENT_LABELS.get(agent, agent)} {s['mean']:.1f} [{s['ci_low']:.1f}, {s['ci_high']:.1f}], "
-                f"paper {paper[0]:.1f}, {where} our interval"
+                f"paper {paper[0]:.1f}, {where} our interval (Welch {p_text(p)})"
             )
         if level:
             lines.append(
                 f"- **Level** ({ENV_TITLES[env]}). Our mean score with its 95 % interval, beside the paper's "
-                "mean: " + "; ".join(level) + "."
+                "mean, and Welch's two-sided test of equal means from the paper's summary (its mean, standard "
+                "deviation and number of runs, a sample of its own): " + "; ".join(level) + "."
             )
     lines += [f"- {note}" for note in notes]
     lines.append(":::")
@@ -98,13 +108,58 @@ def _count(n: int, of: int) -> str:
     return f"{'every one' if n == of and of > 2 else n} of {of}"
 
 
-def endpoint_findings(runs: Sequence[RunRecords], alpha: float = 0.05) -> list[str]:
+def _seeds(runs: Sequence[RunRecords]) -> str:
+    seeds = sorted(r.config.seed for r in runs)
+    return f"seeds {seeds[0]}–{seeds[-1]}" if seeds == list(range(seeds[0], seeds[-1] + 1)) else f"{len(seeds)} seeds"
+
+
+def _endpoint_sentence(
+    by: dict[str, list[RunRecords]], motivated: Sequence[str], alpha: float, words: bool = True
+) -> str:
+    """The counts, the differences of the shares, both tests, and (``words``) the two verdicts on these runs."""
+    base = by["baseline"]
+    tests = {k: compare_first_success(by[k], base) for k in motivated}
+    ever = ", ".join(f"{AGENT_LABELS[k]} {_count(t.succeeded[0], t.runs[0])}" for k, t in tests.items())
+    shares = ", ".join(
+        f"{100 * t.share_difference:+.0f} [{100 * t.share_interval[0]:+.0f}, {100 * t.share_interval[1]:+.0f}]"
+        for t in tests.values()
+    )
+    sentence = (
+        f"{ever}, against baseline {_count(tests[motivated[0]].succeeded[1], len(base))} (the shares' differences "
+        f"{shares} percentage points, 95 % Newcombe intervals; Fisher's one-sided p "
+        + ", ".join(f"{t.share_p:.2g}" for t in tests.values())
+        + "; sooner, log-rank p "
+        + ", ".join(p_text(t.logrank_p).removeprefix("p ").removeprefix("= ") for t in tests.values())
+        + ")"
+    )
+    if not words:
+        return sentence
+    share_p, logrank_p = [t.share_p for t in tests.values()], [t.logrank_p for t in tests.values()]
+    often = claim_verdict(share_p, list(holm([t.share_p_reverse for t in tests.values()])), alpha)
+    sooner = claim_verdict(logrank_p, list(holm([t.logrank_p_reverse for t in tests.values()])), alpha)
+    return (
+        sentence + f'. "Every motivated agent more often": *{often}* (intersection–union, '
+        f'{p_text(intersection_union(share_p, alpha)[1])}); "every motivated agent sooner": *{sooner}* '
+        f"({p_text(intersection_union(logrank_p, alpha)[1])})"
+    )
+
+
+def endpoint_findings(
+    runs: Sequence[RunRecords], alpha: float = 0.05, exploratory: dict[str, int] | None = None
+) -> list[str]:
     """The exploration endpoint in sentences, one per environment with a goal (Mountain Car: the goal;
     Lunar Lander: a landing, a test return of 200 or more), each motivated agent against the baseline: how
-    many runs ever succeed (Fisher's exact test, one-sided), how soon (log-rank, one-sided), and how many
-    end at or above 200 (Lunar Lander; Fisher each way); the words by
-    :func:`~minimm.analysis.verdicts.comparison_verdict`, and "motivation helps" over all motivated agents
-    by the intersection–union test. Introduced in chapter 12."""
+    many runs ever succeed (the difference of the shares with Newcombe's interval, Fisher's exact test), how
+    soon (the log-rank test), both one-sided and each way; "every motivated agent more often" and "sooner"
+    by the intersection–union test (:func:`~minimm.analysis.verdicts.claim_verdict`, the reverse tests
+    Holm-adjusted). On Lunar Lander also how many runs end at or above 200 (Fisher each way).
+
+    The endpoint was chosen after some runs were seen (``exploratory``: per environment, the seeds below it;
+    default :data:`~minimm.analysis.endpoints.EXPLORATORY_SEEDS`, ``{}`` for none). The words come from the
+    later seeds alone, the confirmatory test; all runs are given after it as exploratory numbers, and where
+    every run is exploratory the sentence says the endpoint decides nothing on them. Introduced in chapter 12.
+    """
+    seen = EXPLORATORY_SEEDS if exploratory is None else exploratory
     groups: dict[str, dict[str, list[RunRecords]]] = {}
     for r in runs:
         if r.episodes and r.config.env in TIME_LIMITS:
@@ -115,23 +170,28 @@ def endpoint_findings(runs: Sequence[RunRecords], alpha: float = 0.05) -> list[s
         motivated = [k for k in ("forward_model", "meta_critic", "gated") if k in by]
         if "baseline" not in by or not motivated:
             continue
-        base = by["baseline"]
-        tests = {k: compare_first_success(by[k], base) for k in motivated}
         what = "reach the goal in a test episode" if env == "mountaincar" else "land (a test return of 200 or more)"
-        ever = ", ".join(f"{AGENT_LABELS[k]} {_count(t.succeeded[0], t.runs[0])}" for k, t in tests.items())
-        n_base = tests[motivated[0]].succeeded[1]
-        holds, p_all = intersection_union([t.share_p for t in tests.values()], alpha)
-        word = "supported" if holds else "inconclusive"
-        sentence = (
-            f"**Exploration endpoint** ({ENV_TITLES[env]}): runs that ever {what}: {ever}, against baseline "
-            f"{_count(n_base, len(base))} (Fisher's one-sided p "
-            + ", ".join(f"{t.share_p:.2g}" for t in tests.values())
-            + "; sooner, log-rank p "
-            + ", ".join(p_text(t.logrank_p).removeprefix("p ").removeprefix("= ") for t in tests.values())
-            + f'). "Every motivated agent more often": *{word}* (intersection–union, {p_text(p_all)}).'
-        )
+        first = seen.get(env, 0)
+        fresh = {k: [r for r in v if r.config.seed >= first] for k, v in by.items()}
+        head = f"**Exploration endpoint** ({ENV_TITLES[env]}): runs that ever {what}"
+        if not first:
+            sentence = f"{head}: {_endpoint_sentence(by, motivated, alpha)}."
+        elif all(len(fresh[k]) >= 2 for k in ["baseline", *motivated]):
+            sentence = (
+                f"{head}, tested on the seeds after those that suggested the endpoint "
+                f"({_seeds(fresh['baseline'])}): {_endpoint_sentence(fresh, motivated, alpha)}. All runs, "
+                f"{_seeds(by['baseline'])}, the exploratory seeds below {first} included: "
+                f"{_endpoint_sentence(by, motivated, alpha, words=False)}."
+            )
+        else:
+            sentence = (
+                f"{head} ({_seeds(by['baseline'])}, exploratory): "
+                f"{_endpoint_sentence(by, motivated, alpha, words=False)}. As a test of the endpoint: "
+                f"*{INCONCLUSIVE}*, every one of these runs having been seen before it was chosen."
+            )
         found.append(sentence)
         if env == "lunarlander":
+            base = by["baseline"]
             ends = {k: compare_final_share(by[k], base) for k in motivated}
             words = {k: comparison_verdict(e.p_value, e.p_reverse, alpha) for k, e in ends.items()}
             n_end = sum(ends_at_least(r) for r in base)

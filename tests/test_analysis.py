@@ -487,6 +487,9 @@ def test_key_findings_state_the_budget_the_verdicts_and_the_level():
     low, high = bootstrap_ci([10.0, 11.0, 12.0, 13.0, 14.0])
     assert f"baseline 12.0 [{low:.1f}, {high:.1f}], paper 56.4, above our interval" in text
     assert "meta-critic gated 82.0 [" in text and "paper 82.9, inside our interval" in text
+    # the paper's mean is a sample too: Welch from its summary (56.4 ± 16.6 over 10 runs), not a constant
+    welch = stats.ttest_ind_from_stats(12.0, np.std([10, 11, 12, 13, 14], ddof=1), 5, 56.4, 16.6, 10, equal_var=False)
+    assert welch.pvalue < 0.001 and "paper 56.4, above our interval (Welch p < 0.001)" in text
     assert "- One more thing." in text
     assert "**Level** (Mountain car)." in text
     with pytest.raises(ValueError, match="no run has an episode"):
@@ -558,13 +561,38 @@ def test_endpoint_findings_say_the_counts_tests_and_words():
     # every gated run reaches the goal (episode 2); two of five baseline runs never do
     gated = [mc("gated", s, [999, 300, 300]) for s in range(5)]
     base = [mc("baseline", s, [999, 999, 200 if s < 3 else 999]) for s in range(5)]
-    (sentence,) = endpoint_findings(gated + base)
+    (sentence,) = endpoint_findings(gated + base, exploratory={})  # no seed seen before the endpoint was fixed
     e = compare_first_success(gated, base)
     assert e.succeeded == (5, 3) and e.share_p == pytest.approx(stats.fisher_exact([[5, 0], [3, 2]], "greater").pvalue)
     assert sentence.startswith("**Exploration endpoint** (Mountain car): runs that ever reach the goal in a test "
-                               "episode: meta-critic gated every one of 5, against baseline 3 of 5")
-    assert f"(Fisher's one-sided p {e.share_p:.2g}; sooner, log-rank p" in sentence
+                               "episode: meta-critic gated every one of 5, against baseline 3 of 5 (the shares' "
+                               "differences +40 [")
+    assert f"Fisher's one-sided p {e.share_p:.2g}; sooner, log-rank p" in sentence
     assert f"*inconclusive* (intersection–union, p = {e.share_p:.2g})" in sentence  # 5/5 against 3/5: p = 0.22
+    # By default Mountain Car's seeds 0-9 suggested the endpoint: these five decide nothing
+    (seen,) = endpoint_findings(gated + base)
+    assert "(seeds 0–4, exploratory)" in seen and "As a test of the endpoint: *inconclusive*, every one" in seen
+    assert "intersection–union" not in seen
+    # Later seeds decide: the words come from seeds 10-14 alone, where the baseline never reaches the goal
+    later_gated = [mc("gated", 10 + s, [999, 300, 300]) for s in range(5)]
+    later_base = [mc("baseline", 10 + s, [999, 999, 999]) for s in range(5)]
+    (tested,) = endpoint_findings(gated + base + later_gated + later_base)
+    fresh = compare_first_success(later_gated, later_base)
+    assert fresh.succeeded == (5, 0) and fresh.share_p == pytest.approx(1 / 252)
+    assert "tested on the seeds after those that suggested the endpoint (seeds 10–14): meta-critic gated every one " \
+           "of 5, against baseline 0 of 5" in tested
+    assert f'"Every motivated agent more often": *supported* (intersection–union, p = {fresh.share_p:.2g})' in tested
+    # Newcombe by hand: Wilson 10/10 = [0.7225, 1], 3/10 = [0.1078, 0.6032]; 0.7 - hypot(0.2775, 0.3032) = 0.289,
+    # 0.7 + hypot(0, 0.1922) = 0.892
+    assert tested.endswith("All runs, 10 seeds, the exploratory seeds below 10 included: meta-critic gated every "
+                           f"one of 10, against baseline 3 of 10 (the shares' differences +70 [+29, +89] percentage "
+                           f"points, 95 % Newcombe intervals; Fisher's one-sided p "
+                           f"{compare_first_success(gated + later_gated, base + later_base).share_p:.2g}; sooner, "
+                           f"log-rank p < 0.001).")
+    # The reverse direction: a baseline that reaches the goal while the motivated agent never does
+    (reverse,) = endpoint_findings(later_base + [mc("baseline", s, [999, 300, 300]) for s in range(5)]
+                                   + [mc("gated", s, [999, 999, 999]) for s in range(10)], exploratory={})
+    assert '"Every motivated agent more often": *opposite (significant)*' in reverse
     # Lunar Lander: landings, and how the runs end (the mean of their last tenth at least 200)
     landers = [make_run("lunarlander", "gated", s, [-100.0] * 9 + [250.0]) for s in range(5)]
     crashers = [make_run("lunarlander", "baseline", s, [250.0] * 9 + [-100.0]) for s in range(5)]

@@ -6,7 +6,8 @@ import pytest
 
 from minimm.config import preset
 from minimm.analysis.endpoints import (compare_final_share, compare_first_success, compare_success_share, ends_at_least,
-                                      first_success, first_success_curve, run_life, successes)
+                                      first_success, first_success_curve, run_life, share_difference_interval,
+                                      successes)
 from minimm.run.records import RECORD_FIELDS, RunRecords
 
 
@@ -62,7 +63,31 @@ def test_the_tests_tell_an_agent_that_finds_the_goal_from_one_that_does_not():
     assert found.logrank_p < 1e-3
     reverse = compare_first_success(never, early)
     assert reverse.share_p == 1.0 and reverse.logrank_p > 0.99
+    # each test the other way round is the reverse comparison's
+    assert found.share_p_reverse == reverse.share_p and found.logrank_p_reverse == pytest.approx(reverse.logrank_p)
+    assert reverse.share_p_reverse == found.share_p and reverse.logrank_p_reverse == pytest.approx(found.logrank_p)
+    assert found.share_difference == 1.0 and found.share_interval == share_difference_interval(8, 8, 0, 8)
     assert compare_success_share(early[:4], early[4:]) == 1.0  # equal shares: no evidence either way
+
+
+def test_the_share_difference_interval_is_newcombes_method_10():
+    """Newcombe (1998), Statistics in Medicine 17:873-890, Table II, method 10 (hybrid score)."""
+    for (sa, na, sb, nb), (low, high) in {(56, 70, 48, 80): (0.0524, 0.3339), (9, 10, 3, 10): (0.1705, 0.8090),
+                                          (0, 10, 0, 20): (-0.1611, 0.2775), (10, 10, 0, 20): (0.6791, 1.0)}.items():
+        got = share_difference_interval(sa, na, sb, nb)
+        assert got == pytest.approx((low, high), abs=5e-5), (sa, na, sb, nb)
+
+    def wilson(s, n, z=1.959963984540054):  # the closed form, not scipy's
+        p = s / n
+        centre, half = p + z * z / (2 * n), z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+        return (centre - half) / (1 + z * z / n), (centre + half) / (1 + z * z / n)
+
+    (la, ua), (lb, ub) = wilson(18, 20), wilson(13, 20)
+    d = 0.9 - 0.65
+    by_hand = (d - np.hypot(0.9 - la, ub - 0.65), d + np.hypot(ua - 0.9, 0.65 - lb))
+    assert share_difference_interval(18, 20, 13, 20) == pytest.approx(by_hand, rel=1e-12)
+    with pytest.raises(ValueError, match="11 successes of 10 runs"):
+        share_difference_interval(11, 10, 0, 10)
 
 
 def test_how_a_run_ends_reads_the_mean_of_its_last_tenth():

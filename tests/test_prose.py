@@ -79,21 +79,38 @@ def test_a_list_of_seeds_never_prints_like_a_count():
 def test_the_readmes_findings_are_the_records():
     """The README's findings, recomputed from the committed records: its prose cannot drift from them."""
     from minimm.analysis.claims import claims
-    from minimm.analysis.endpoints import compare_final_share, compare_first_success
-    from minimm.analysis.scores import instability
+    from minimm.analysis.endpoints import EXPLORATORY_SEEDS, compare_final_share, compare_first_success
+    from minimm.analysis.scores import instability, run_score
+    from minimm.analysis.statistics import welch_against_summary
+    from minimm.analysis.verdicts import p_text
+    from minimm.paper.facts import PAPER_RUNS, PAPER_TABLE_II
 
     text = " ".join((ROOT / "README.md").read_text().split())
     mc = load_experiment(BOOK / "results" / "mountaincar")
     by = {k: [r for r in mc if r.config.agent == k] for k in ("baseline", "forward_model", "meta_critic", "gated")}
-    ends = {k: compare_first_success(by[k], by["baseline"]) for k in ("forward_model", "meta_critic", "gated")}
-    f, m, g = (e.succeeded[0] for e in ends.values())
     n = len(by["baseline"])
     assert all(len(runs) == n for runs in by.values()), "the README's sentences are for equal numbers of runs"
-    assert f"{f}, {m} and {g} of {n} forward-model, meta-critic and gated runs" in text
-    assert f"against {ends['gated'].succeeded[1]} of {n} baseline runs" in text
+    # the endpoint's test: the seeds after those that suggested it
+    first = EXPLORATORY_SEEDS["mountaincar"]
+    fresh = {k: [r for r in v if r.config.seed >= first] for k, v in by.items()}
+    motivated = ("forward_model", "meta_critic", "gated")
+    ends = {k: compare_first_success(fresh[k], fresh["baseline"]) for k in motivated}
+    assert f"so tested on seeds {first}–{n - 1} alone" in text
+    bare = [p_text(e.logrank_p).removeprefix("p = ").removeprefix("p ") for e in ends.values()]
+    assert f"log-rank one-sided p = {bare[0]}, {bare[1]} and {bare[2]} for the forward-model" in text
+    assert max(e.logrank_p for e in ends.values()) < 0.05
+    assert "sooner than the baseline: *supported* (log-rank" in text
+    assert f"intersection–union p = {max(e.logrank_p for e in ends.values()):.2g})" in text
+    f, m, g = (e.succeeded[0] for e in ends.values())
+    fresh_n = len(fresh["baseline"])
+    assert f"{f}, {m} and {g} of {fresh_n} runs against {ends['gated'].succeeded[1]} of {fresh_n}" in text
     assert "Fisher's one-sided p = " + ", ".join(f"{e.share_p:.2g}" for e in ends.values()) in text
-    assert f"intersection–union p = {max(e.share_p for e in ends.values()):.2g}" in text
-    assert all(e.logrank_p < 0.001 for e in ends.values()) and "log-rank p < 0.001 each" in text
+    often = max(e.share_p for e in ends.values())
+    assert often >= 0.05 and "more often: *inconclusive*" in text and f"intersection–union p = {often:.2g})" in text
+    everything = {k: compare_first_success(by[k], by["baseline"]) for k in motivated}
+    f, m, g = (e.succeeded[0] for e in everything.values())
+    assert f"Over all {n} seeds, the exploratory ones included, {f}, {m} and {g} of {n} runs reach the goal " \
+           f"against {everything['gated'].succeeded[1]} of {n}" in text
     (gated_best,) = [c for c in claims(mc) if c.name == "gated best on Mountain Car"]
     k = {c.other: c for c in gated_best.comparisons}
     assert gated_best.verdict == "inconclusive" and f"*inconclusive* at {n} runs per agent" in text
@@ -104,9 +121,18 @@ def test_the_readmes_findings_are_the_records():
     assert f"about {fm.detectable:.0f} at 80 % power" in text
 
     ll = load_experiment(BOOK / "results" / "lunarlander")
-    share = compare_final_share([r for r in ll if r.config.agent == "baseline"], [r for r in ll if r.config.agent == "gated"])
+    ll_by = {k: [r for r in ll if r.config.agent == k] for k in ("baseline", *motivated)}
+    share = compare_final_share(ll_by["baseline"], ll_by["gated"])
     assert f"{share.ended[0]} of 5 baseline runs end with a last-tenth mean of 200 or more against {share.ended[1]} of 5 " \
            f"gated runs (Fisher's one-sided p = {share.p_value:.2f}" in text
+    landed = {k: compare_first_success(ll_by[k], ll_by["baseline"]) for k in motivated}
+    f, m, g = (e.succeeded[0] for e in landed.values())
+    assert f"{f}, {m} and {g} of 5 forward-model, meta-critic and gated runs against " \
+           f"{landed['gated'].succeeded[1]} of 5 baseline runs, on runs seen before the endpoint was chosen" in text
+    assert max(r.config.seed for r in ll) < EXPLORATORY_SEEDS["lunarlander"]
+    scores = [run_score(r) for r in ll_by["meta_critic"]]
+    p = welch_against_summary(scores, *PAPER_TABLE_II["lunarlander"]["meta_critic"], PAPER_RUNS["lunarlander"])
+    assert f"summary p = {p:.2g}, so the paper's own spread leaves that within chance" in text and p >= 0.05
 
     hc = load_experiment(BOOK / "results" / "halfcheetah")
     n = min(r.episodes for r in hc)

@@ -107,12 +107,50 @@ def first_success_curve(runs: Sequence[RunRecords]) -> tuple[np.ndarray, np.ndar
 
 @dataclass(frozen=True)
 class EndpointComparison:
-    """An agent's runs against another's on the exploration endpoint."""
+    """An agent's runs against another's on the exploration endpoint, each test in both directions."""
 
     succeeded: tuple[int, int]  # runs with a first success, of each agent
     runs: tuple[int, int]
     share_p: float  # Fisher's exact test, one-sided: the first agent's share is greater
     logrank_p: float  # log-rank test, one-sided: the first agent succeeds sooner
+    share_p_reverse: float  # Fisher's, the other way: the second agent's share is greater
+    logrank_p_reverse: float  # log-rank, the other way: the second agent succeeds sooner
+
+    @property
+    def share_difference(self) -> float:
+        """The first agent's share of runs that ever succeed minus the second's."""
+        return self.succeeded[0] / self.runs[0] - self.succeeded[1] / self.runs[1]
+
+    @property
+    def share_interval(self) -> tuple[float, float]:
+        """The 95 % interval of :attr:`share_difference` by Newcombe's hybrid score method (his method 10,
+        from each share's Wilson interval): unlike the normal approximation it stays within [-1, 1] and
+        behaves at shares of 0 and 1, which runs that all succeed give."""
+        return share_difference_interval(self.succeeded[0], self.runs[0], self.succeeded[1], self.runs[1])
+
+
+#: Where the exploration endpoint was chosen after seeing runs: the endpoint was fixed once Mountain Car's
+#: seeds 0-9 and Lunar Lander's seeds 0-4 were trained, so those runs suggested it and a test of it rests
+#: on later seeds only (chapter 8b).
+EXPLORATORY_SEEDS: dict[str, int] = {"mountaincar": 10, "lunarlander": 5}
+
+
+def share_difference_interval(sa: int, na: int, sb: int, nb: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Newcombe's hybrid score interval (method 10) of the difference of two shares ``sa/na − sb/nb``.
+    Raises ValueError for a count outside ``0..n`` or an empty sample."""
+    for s, n in ((sa, na), (sb, nb)):
+        if n < 1 or not 0 <= s <= n:
+            raise ValueError(f"share_difference_interval: {s} successes of {n} runs")
+    la, ua = _wilson(sa, na, confidence)
+    lb, ub = _wilson(sb, nb, confidence)
+    pa, pb = sa / na, sb / nb
+    d = pa - pb
+    return d - float(np.hypot(pa - la, ub - pb)), d + float(np.hypot(ua - pa, pb - lb))
+
+
+def _wilson(s: int, n: int, confidence: float) -> tuple[float, float]:
+    ci = stats.binomtest(s, n).proportion_ci(confidence_level=confidence, method="wilson")
+    return float(ci.low), float(ci.high)
 
 
 def _fisher_greater(sa: int, na: int, sb: int, nb: int) -> float:
@@ -132,9 +170,16 @@ def compare_first_success(a: Sequence[RunRecords], b: Sequence[RunRecords]) -> E
     found_a, found_b = _first_successes(a), _first_successes(b)
     sa, sb = (sum(f is not None for f in found) for found in (found_a, found_b))
     # "greater": a's rate of first successes (scipy's failure rate) is the greater, so a succeeds sooner.
-    logrank = stats.logrank(_censored(a, found_a), _censored(b, found_b), alternative="greater")
+    censored_a, censored_b = _censored(a, found_a), _censored(b, found_b)
+    sooner = stats.logrank(censored_a, censored_b, alternative="greater")
+    later = stats.logrank(censored_a, censored_b, alternative="less")
     return EndpointComparison(
-        (sa, sb), (len(a), len(b)), _fisher_greater(sa, len(a), sb, len(b)), float(logrank.pvalue)
+        (sa, sb),
+        (len(a), len(b)),
+        _fisher_greater(sa, len(a), sb, len(b)),
+        float(sooner.pvalue),
+        _fisher_greater(sb, len(b), sa, len(a)),
+        float(later.pvalue),
     )
 
 

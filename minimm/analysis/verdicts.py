@@ -1,4 +1,4 @@
-"""The three verdict words and the rules that give them, on p-values alone.
+"""The three verdict words of a claim and the rules that give them, on p-values alone.
 
 A test of a one-sided hypothesis ("A scores higher than B") has three honest outcomes, and only three:
 
@@ -28,7 +28,8 @@ from typing import Sequence
 SUPPORTED = "supported"
 OPPOSITE = "opposite (significant)"
 INCONCLUSIVE = "inconclusive"
-#: Every verdict the library prints is one of these.
+#: Every verdict on a claim (a one-sided hypothesis) is one of these. Comparisons with no claimed direction
+#: (ablations, agent kinds the paper never ran) have their two-sided words in :mod:`minimm.analysis.ablations`.
 VERDICTS = (SUPPORTED, OPPOSITE, INCONCLUSIVE)
 
 
