@@ -1,6 +1,7 @@
 """An ablation's verdict on hand-made records: the settings it changed, the Welch comparison, the words."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -126,3 +127,16 @@ def test_the_book_reads_every_finished_ablation_folder_and_leaves_unfinished_one
     assert name == "sigma-0.1" and result.difference == 5.0  # means 7 and 2
     assert ablation_summary([(name, result)]) == (f"`sigma-0.1` (meta-critic gated) +5.0 [{low:.1f}, {high:.1f}], "
                                                   f"p = {result.p_value:.2g}, *inconclusive*")
+
+
+ABLATION_FOLDERS = sorted(p for p in (Path(__file__).resolve().parents[1] / "book" / "results" / "ablations").glob("*/*")
+                          if p.is_dir())
+
+
+@pytest.mark.parametrize("folder", ABLATION_FOLDERS, ids=lambda p: f"{p.parent.name}/{p.name}")
+def test_every_committed_ablation_folder_loads_with_minimm_table(folder, capsys):
+    from minimm.cli import main
+
+    assert main(["table", str(folder)]) == 0
+    out = capsys.readouterr().out
+    assert "95 % CI of the mean" in out and folder.name in out  # the table of that environment's runs

@@ -72,6 +72,16 @@ def test_improvement_interval_resamples_each_agent_and_says_when_one_wins():
         format_aggregates({"gated": better}, reference="nobody")
 
 
+def test_rliables_published_examples():
+    """The score matrices (runs x tasks) and values of rliable's own tests (google-research/rliable,
+    tests/rliable/metrics_test.py, ``test_aggregate_metrics``), transcribed: where rliable is not installed,
+    its published examples still check ours."""
+    x = np.array([[1, 2], [2, 2], [1, 1], [2, 1]])
+    y = np.array([[1, 1], [2, 2], [3, 3]])
+    assert iqm(x) == 1.5 and iqm(y) == 2
+    assert probability_of_improvement(x, y) == pytest.approx(1 / 3)
+
+
 def test_against_rliable_where_it_is_installed():
     rly = pytest.importorskip("rliable")
     from rliable import metrics
