@@ -12,6 +12,7 @@ from minimm.analysis.aggregate import (
     improvement_interval,
     iqm,
     iqm_interval,
+    markdown_aggregates,
     probability_of_improvement,
     stratified_bootstrap,
 )
@@ -70,6 +71,31 @@ def test_improvement_interval_resamples_each_agent_and_says_when_one_wins():
     assert "gated" in text and "P(> baseline) 1.00 [1.00, 1.00]" in text and "IQM     2.00" in text
     with pytest.raises(ValueError, match="reference agent 'nobody'"):
         format_aggregates({"gated": better}, reference="nobody")
+
+
+def test_markdown_aggregates_give_the_text_lines_numbers():
+    better, worse = [10, 11, 12, 13, 14], [0, 1, 2, 3, 4]
+    scores = {"baseline": worse, "gated": better, "meta_critic": [1, 5, 9, 2, 6]}
+    md = markdown_aggregates(scores, "baseline", resamples=200)
+    rows = md.split("\n")
+    assert rows[:2] == ["| agent | runs | IQM [95 % CI] | P(> baseline) [95 % CI] |", "|---|---:|---:|---:|"]
+    assert rows[2].startswith("| baseline | 5 | 2.00 [") and rows[2].endswith("] | – |")  # IQM of 0..4: mean of 1, 2, 3
+    assert rows[3].startswith("| gated | 5 | 12.00 [") and rows[3].endswith("] | 1.00 [1.00, 1.00] |")
+    assert rows[-1] == "IQM and probability of improvement over baseline: stratified bootstrap, 95 % intervals."
+    # every interval the table gives is the text line's, rounded alike
+    text = format_aggregates(scores, "baseline", resamples=200)
+    for agent, line in zip(scores, text.split("\n")[1:]):
+        m = iqm_interval(scores[agent], resamples=200)
+        cell = f"{m.estimate:.2f} [{m.low:.2f}, {m.high:.2f}]"
+        assert f"IQM {m.estimate:8.2f} [{m.low:.2f}, {m.high:.2f}]" in line and f"| {agent} | 5 | {cell} |" in md
+        if agent != "baseline":
+            p = improvement_interval(scores[agent], worse, resamples=200)
+            assert f"P(> baseline) {p.estimate:.2f} [{p.low:.2f}, {p.high:.2f}]" in line
+            assert f"| {p.estimate:.2f} [{p.low:.2f}, {p.high:.2f}] |" in md
+    named = markdown_aggregates(scores, "baseline", resamples=200, labels={"baseline": "DDPG", "gated": "gated MC"})
+    assert "P(> DDPG)" in named and "| gated MC | 5 |" in named and "| meta_critic | 5 |" in named
+    with pytest.raises(ValueError, match="reference agent 'nobody'"):
+        markdown_aggregates({"gated": better}, reference="nobody")
 
 
 def test_against_rliable_where_it_is_installed():

@@ -19,6 +19,8 @@ from minimm.analysis.scores import (
     format_curve_points,
     format_table,
     instability,
+    markdown_curve_points,
+    markdown_table,
     run_score,
     smooth,
     table,
@@ -531,6 +533,89 @@ def test_format_curve_points_reads_the_mean_smoothed_curve_where_it_reaches():
     # By default a quarter, a half and the end of the curve.
     assert [part.split(":")[0] for part in format_curve_points(runs).split("return ")[1].split(", ")] == \
         ["at 2", "at 4", "at 8"]
+
+
+def markdown_tables(text: str) -> list[list[list[str]]]:
+    """The Markdown tables in ``text``, each a list of rows of cells (the separator row left out); every row
+    of a table has as many cells as its header."""
+    tables: list[list[list[str]]] = []
+    previous = ""
+    for line in text.split("\n") + [""]:
+        if line.startswith("|"):
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            if not previous.startswith("|"):
+                tables.append([])
+            if not all(set(c) <= set("-:") and c for c in cells):
+                tables[-1].append(cells)
+            assert len(cells) == len(tables[-1][0]), f"a row of {len(cells)} cells under {tables[-1][0]}"
+        previous = line
+    return tables
+
+
+def test_markdown_table_gives_the_text_tables_numbers_by_hand():
+    runs = [make_run("mountaincar", "gated", 0, [1, 2, 3]), make_run("mountaincar", "gated", 1, [4, 5, 6, 7]),
+            make_run("mountaincar", "baseline", 0, [10, 20]), make_run("mountaincar", "baseline", 1, [])]
+    text, md = format_table(runs), markdown_table(runs)
+    gated = table(runs)[("mountaincar", "gated")]
+    ci = f"[{gated['ci_low']:.1f}, {gated['ci_high']:.1f}]"
+    summary, each = markdown_tables(md)
+    assert summary == [
+        ["agent", "runs", "N episodes", "ours: mean ± std", "95 % CI of the mean", "paper: mean ± std"],
+        ["baseline", "1", "2", "15.0 ± n/a", "n/a", "56.4 ± 16.6"],  # the empty seed 1 is left out
+        ["meta-critic gated", "2", "2", "3.0 ± 2.1", ci, "82.9 ± 6.2"],
+    ]
+    assert "3.0 ± 2.1" in text and ci in text and "15.0 ± n/a" in text  # the text table's numbers
+    # each run's score over the common N = 2 episodes, as the text table gives it (two decimals)
+    assert each == [["seed", "baseline", "meta-critic gated"],
+                    ["0", "15.00", "1.50 (N = 2 of 3)"],
+                    ["1", "–", "4.50 (N = 2 of 4)"]]
+    assert "1.50   (N = 2)" in text and "4.50   (N = 2)" in text and "15.00   (N = 2)" in text
+    assert md.index("**Each run's score**") < md.index("| seed |")
+    assert md.endswith("over the first N episodes. 95 % CI: percentile bootstrap of the mean of the run scores, "
+                       "10,000 resamples; with as few as 5 runs a percentile bootstrap covers nearer 85 % than 95 %.")
+    # Runs of several environments: an environment column, and one table of run scores per environment.
+    both = markdown_table(runs + [make_run("lunarlander", "gated", 3, [7, 9])])
+    summary, mc, ll = markdown_tables(both)
+    assert summary[0][0] == "environment" and [row[0] for row in summary[1:]] == ["Mountain car"] * 2 + ["Lunar lander"]
+    assert summary[-1][1:] == ["meta-critic gated", "1", "2", "8.0 ± n/a", "n/a", "130.8 ± 21.7"]
+    assert mc == each and ll == [["seed", "meta-critic gated"], ["3", "8.00"]]
+    assert "**Mountain car: each run's score**" in both and "**Lunar lander: each run's score**" in both
+    assert markdown_table(runs[3:]) == markdown_table([]) == "No run has an episode yet."
+
+
+def test_markdown_table_at_equal_steps_by_hand():
+    a = make_run("lunarlander", "gated", 0, [-100] * 10 + [50] * 11 + [200] * 4, train_lengths=[100] * 25)
+    b = make_run("lunarlander", "baseline", 0, [-20, -10, 40], train_lengths=[1000, 1000, 100])
+    c = make_run("lunarlander", "baseline", 1, [0] * 3, train_lengths=[900, 900, 900])
+    md = markdown_table([a, b, c], budget="steps")
+    summary, each = markdown_tables(md)
+    assert [row[:4] for row in summary[1:]] == [["baseline", "2", "2-3", "1.7 ± 2.4"],
+                                                ["meta-critic gated", "1", "21", "-21.4 ± n/a"]]
+    assert each == [["seed", "baseline", "meta-critic gated"],
+                    ["0", "3.33", f"{-450 / 21:.2f} (N = 21 of 25)"],
+                    ["1", "0.00 (N = 2 of 3)", "–"]]
+    assert "within the first S training steps (Lunar lander: S = 2,100)" in md
+
+
+def test_markdown_curve_points_read_the_same_points():
+    runs = [make_run("mountaincar", "gated", s, [v] * 8) for s, v in ((0, 100.0), (1, 300.0))]
+    want = {t: 200 * (1 - 0.99 ** t) for t in (2, 8)}
+    assert markdown_curve_points(runs, (2, 50)) == (
+        "| agent | episode 2 | episode 8 |\n| --- | ---: | ---: |\n"
+        f"| meta-critic gated | {want[2]:.1f} | {want[8]:.1f} |\n\n"
+        "Each agent's mean smoothed test return (its learning curve) at these episodes."
+    )
+    # A curve that ends earlier has no value at the later episodes; the numbers are the text's.
+    runs.append(make_run("mountaincar", "baseline", 0, [50.0] * 4))
+    (table_rows,) = markdown_tables(markdown_curve_points(runs, (2, 6)))
+    assert table_rows == [["agent", "episode 2", "episode 4", "episode 6", "episode 8"],
+                          ["baseline", f"{50 * (1 - 0.99 ** 2):.1f}", f"{50 * (1 - 0.99 ** 4):.1f}", "–", "–"],
+                          ["meta-critic gated", f"{want[2]:.1f}", "–", f"{200 * (1 - 0.99 ** 6):.1f}", f"{want[8]:.1f}"]]
+    text = format_curve_points(runs, (2, 6))
+    for row in table_rows[1:]:
+        assert [f"{float(v):7.1f}" for v in row[1:] if v != "–"] == \
+            [part.split(": ")[1] for part in text.split("\n")[table_rows.index(row) - 1].split("return ")[1].split(", ")]
+    assert markdown_curve_points([]) == "No run has an episode yet."
 
 
 def test_welch_against_a_summary_equals_welch_against_the_sample_behind_it():

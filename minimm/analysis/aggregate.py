@@ -18,7 +18,7 @@ shape ``(runs, tasks)``; a 1-D array is one task.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Sequence
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -133,14 +133,55 @@ def format_aggregates(
 ) -> str:
     """One line per agent: its IQM [95 % interval] and P(agent > ``reference``) [95 % interval], from one
     score per run (``scores``: agent → run scores, one task)."""
-    if reference not in scores:
-        raise ValueError(f"reference agent {reference!r} is not among {sorted(scores)}")
     lines = [f"IQM and probability of improvement over {reference} (stratified bootstrap, 95 %)"]
-    for agent, values in scores.items():
-        m = iqm_interval(values, seed=seed, resamples=resamples)
+    for agent, values, m, p in _aggregates(scores, reference, seed, resamples):
         line = f"  {agent:14s} runs {len(values):2d}  IQM {m.estimate:8.2f} [{m.low:.2f}, {m.high:.2f}]"
-        if agent != reference:
-            p = improvement_interval(values, scores[reference], seed=seed, resamples=resamples)
+        if p is not None:
             line += f"   P(> {reference}) {p.estimate:.2f} [{p.low:.2f}, {p.high:.2f}]"
         lines.append(line)
     return "\n".join(lines)
+
+
+def markdown_aggregates(
+    scores: dict[str, Sequence[float]],
+    reference: str,
+    seed: int = 0,
+    resamples: int = 10_000,
+    labels: Mapping[str, str] | None = None,
+) -> str:
+    """:func:`format_aggregates` as a Markdown table, rounded alike: one row per agent, its runs, IQM [95 %
+    interval] and P(agent > ``reference``) [95 % interval] ("–" for the reference itself). ``labels`` names
+    the agents in the table (default: the keys of ``scores``)."""
+    name = dict(labels or {})
+    ref = name.get(reference, reference)
+    rows = [
+        f"| agent | runs | IQM [95 % CI] | P(> {ref}) [95 % CI] |",
+        "|---|---:|---:|---:|",
+    ]
+    for agent, values, m, p in _aggregates(scores, reference, seed, resamples):
+        improvement = "–" if p is None else f"{p.estimate:.2f} [{p.low:.2f}, {p.high:.2f}]"
+        rows.append(
+            f"| {name.get(agent, agent)} | {len(values)} | {m.estimate:.2f} [{m.low:.2f}, {m.high:.2f}] | {improvement} |"
+        )
+    rows.append("")
+    rows.append(f"IQM and probability of improvement over {ref}: stratified bootstrap, 95 % intervals.")
+    return "\n".join(rows)
+
+
+def _aggregates(
+    scores: dict[str, Sequence[float]], reference: str, seed: int, resamples: int
+) -> list[tuple[str, Sequence[float], Interval, Interval | None]]:
+    """Per agent: its scores, IQM interval and (but for ``reference``) improvement interval over ``reference``."""
+    if reference not in scores:
+        raise ValueError(f"reference agent {reference!r} is not among {sorted(scores)}")
+    return [
+        (
+            agent,
+            values,
+            iqm_interval(values, seed=seed, resamples=resamples),
+            None
+            if agent == reference
+            else improvement_interval(values, scores[reference], seed=seed, resamples=resamples),
+        )
+        for agent, values in scores.items()
+    ]

@@ -15,7 +15,7 @@ import numpy as np
 
 from minimm.analysis.statistics import bootstrap_ci
 from minimm.config import AGENT_KINDS, ENV_NAMES
-from minimm.paper.facts import AGENT_LABELS, PAPER_TABLE_II
+from minimm.paper.facts import AGENT_LABELS, ENV_TITLES, PAPER_TABLE_II
 from minimm.run.records import RunRecords
 
 _AGENT_ORDER = {k: i for i, k in enumerate(AGENT_KINDS)}
@@ -191,20 +191,97 @@ def format_table(runs: Sequence[RunRecords], budget: str = "episodes") -> str:
     lines.append("")
     lines.append("environment  agent           runs  N episodes ours (mean ± std)    95 % CI of the mean    paper")
     for (env, agent), s in table(runs, budget=budget).items():
-        paper = PAPER_TABLE_II.get(env, {}).get(agent)
-        paper_text = f"{paper[0]:.1f} ± {paper[1]:.1f}" if paper else "–"
-        std = "n/a" if np.isnan(s["std"]) else f"{s['std']:.1f}"
-        ci = "n/a" if np.isnan(s["ci_low"]) else f"[{s['ci_low']:.1f}, {s['ci_high']:.1f}]"
-        n_text = f"{s['episodes']}" if s["episodes"] == s["episodes_max"] else f"{s['episodes']}-{s['episodes_max']}"
         lines.append(
-            f"{env:12s} {agent:14s} {s['runs']:4d}  {n_text:>8s}   "
-            f"{s['mean']:8.1f} ± {std:<8s}  {ci:<21s}  {paper_text}"
+            f"{env:12s} {agent:14s} {s['runs']:4d}  {_episodes_text(s):>8s}   "
+            f"{s['mean']:8.1f} ± {_std_text(s):<8s}  {_ci_text(s):<21s}  {_paper_text(env, agent)}"
         )
-    lines.append(
-        "(95 % CI: percentile bootstrap of the mean of the run scores, 10,000 resamples; with as few "
-        "as 5 runs a percentile bootstrap covers nearer 85 % than 95 %)"
-    )
+    lines.append(f"({_CI_NOTE})")
     return "\n".join(lines)
+
+
+_CI_NOTE = (
+    "95 % CI: percentile bootstrap of the mean of the run scores, 10,000 resamples; with as few "
+    "as 5 runs a percentile bootstrap covers nearer 85 % than 95 %"
+)
+
+
+def _std_text(s: dict[str, float]) -> str:
+    return "n/a" if np.isnan(s["std"]) else f"{s['std']:.1f}"
+
+
+def _ci_text(s: dict[str, float]) -> str:
+    return "n/a" if np.isnan(s["ci_low"]) else f"[{s['ci_low']:.1f}, {s['ci_high']:.1f}]"
+
+
+def _episodes_text(s: dict[str, float]) -> str:
+    return f"{s['episodes']}" if s["episodes"] == s["episodes_max"] else f"{s['episodes']}-{s['episodes_max']}"
+
+
+def _paper_text(env: str, agent: str) -> str:
+    paper = PAPER_TABLE_II.get(env, {}).get(agent)
+    return f"{paper[0]:.1f} ± {paper[1]:.1f}" if paper else "–"
+
+
+def _md_row(cells: Sequence[str]) -> str:
+    return "| " + " | ".join(cells) + " |"
+
+
+def markdown_table(runs: Sequence[RunRecords], budget: str = "episodes") -> str:
+    """Table II as Markdown (display it with ``IPython.display.Markdown``): the numbers of
+    :func:`format_table`, rounded alike, the per-agent summary first.
+
+    One row per (environment, agent): runs, the episodes N each run is scored on, our mean ± std, the 95 %
+    bootstrap interval of the mean and the paper's mean ± std. Then each run's score (two decimals), one row
+    per seed and one column per agent; a cell adds "N = n of m" where the run is scored on n of its m
+    episodes. An environment column, and one table of run scores per environment, appear only for runs of
+    several environments. ``budget``: see :func:`equal_budget`.
+    """
+    used = equal_budget(runs, budget)
+    stats = table(runs, budget=budget)
+    if not stats:
+        return "No run has an episode yet."
+    envs = list(dict.fromkeys(env for env, _ in stats))
+    several = len(envs) > 1
+    head = ["agent", "runs", "N episodes", "ours: mean ± std", "95 % CI of the mean", "paper: mean ± std"]
+    align = ["---", "---:", "---:", "---:", "---:", "---:"]
+    rows = [_md_row((["environment"] if several else []) + head), _md_row((["---"] if several else []) + align)]
+    for (env, agent), s in stats.items():
+        cells = [
+            AGENT_LABELS.get(agent, agent),
+            f"{s['runs']}",
+            _episodes_text(s),
+            f"{s['mean']:.1f} ± {_std_text(s)}",
+            _ci_text(s),
+            _paper_text(env, agent),
+        ]
+        rows.append(_md_row(([ENV_TITLES.get(env, env)] if several else []) + cells))
+    parts = ["\n".join(rows)]
+    groups = by_agent(runs)
+    for env in envs:
+        agents = [agent for e, agent in groups if e == env]
+        scores: dict[tuple[int, str], list[str]] = defaultdict(list)
+        for agent in agents:
+            for r in groups[(env, agent)]:
+                n = used(r)
+                note = "" if n == r.episodes else f" (N = {n} of {r.episodes})"
+                scores[(r.config.seed, agent)].append(f"{run_score(r, n):.2f}{note}")
+        seeds = sorted({seed for seed, _ in scores})
+        runs_rows = [
+            _md_row(["seed"] + [AGENT_LABELS.get(a, a) for a in agents]),
+            _md_row(["---:"] * (len(agents) + 1)),
+        ]
+        runs_rows += [
+            _md_row([str(seed)] + ["; ".join(scores.get((seed, a), ["–"])) for a in agents]) for seed in seeds
+        ]
+        title = f"**{ENV_TITLES.get(env, env)}: each run's score**" if several else "**Each run's score**"
+        parts.append(title + "\n\n" + "\n".join(runs_rows))
+    if budget == "steps":
+        per_env = "; ".join(f"{ENV_TITLES.get(env, env)}: S = {steps:,}" for env, steps in common_steps(runs).items())
+        over = f"the episodes that ended within the first S training steps ({per_env})"
+    else:
+        over = "the first N episodes"
+    parts.append(f"A run's score is its mean test return over {over}. {_CI_NOTE}.")
+    return "\n\n".join(parts)
 
 
 def curves(
@@ -239,13 +316,42 @@ def format_curve_points(runs: Sequence[RunRecords], episodes: Sequence[int] | No
     at its end, one line per (environment, agent); default a quarter, half and the whole of each curve.
     Chapters 9 and 10 print it under Fig. 3."""
     lines = []
-    for (env, agent), (_, mean, _, _) in curves(runs).items():
+    for (env, agent), at in _curve_points(runs, episodes).items():
+        label = AGENT_LABELS.get(agent, agent)
+        lines.append(f"{label:18s} mean smoothed test return " + ", ".join(f"at {e}: {v:7.1f}" for e, v in at.items()))
+    return "\n".join(lines)
+
+
+def _curve_points(
+    runs: Sequence[RunRecords], episodes: Sequence[int] | None
+) -> dict[tuple[str, str], dict[int, float]]:
+    """Per (environment, agent), episode → mean smoothed test return, at the episodes of
+    :func:`format_curve_points`."""
+    out = {}
+    for key, (_, mean, _, _) in curves(runs).items():
         n = len(mean)
         wanted = [max(1, n // 4), max(1, n // 2)] if episodes is None else list(episodes)
-        at = sorted({e for e in wanted if 1 <= e <= n} | {n})
-        label = AGENT_LABELS.get(agent, agent)
-        lines.append(f"{label:18s} mean smoothed test return " + ", ".join(f"at {e}: {mean[e - 1]:7.1f}" for e in at))
-    return "\n".join(lines)
+        out[key] = {e: float(mean[e - 1]) for e in sorted({e for e in wanted if 1 <= e <= n} | {n})}
+    return out
+
+
+def markdown_curve_points(runs: Sequence[RunRecords], episodes: Sequence[int] | None = None) -> str:
+    """:func:`format_curve_points` as a Markdown table, rounded alike: one row per (environment, agent), one
+    column per episode that some curve is read at ("–" where an agent's curve is not: it ends before, or the
+    column is another curve's end), then a line saying what the numbers are. An environment column appears only for runs of several environments."""
+    points = _curve_points(runs, episodes)
+    if not points:
+        return "No run has an episode yet."
+    columns = sorted({e for at in points.values() for e in at})
+    several = len({env for env, _ in points}) > 1
+    rows = [
+        _md_row((["environment"] if several else []) + ["agent"] + [f"episode {e}" for e in columns]),
+        _md_row((["---"] if several else []) + ["---"] + ["---:"] * len(columns)),
+    ]
+    for (env, agent), at in points.items():
+        cells = [f"{at[e]:.1f}" if e in at else "–" for e in columns]
+        rows.append(_md_row(([ENV_TITLES.get(env, env)] if several else []) + [AGENT_LABELS.get(agent, agent)] + cells))
+    return "\n".join(rows) + "\n\nEach agent's mean smoothed test return (its learning curve) at these episodes."
 
 
 def instability(returns: Sequence[float] | np.ndarray, fraction: float = 0.5, detrend: bool = False) -> float:
