@@ -44,11 +44,12 @@ from IPython.display import Markdown, display
 from scipy.stats import norm
 
 import minimm
-from minimm.analysis.aggregate import format_aggregates
+from minimm.analysis.aggregate import markdown_aggregates
 from minimm.analysis.claims import claims, format_claims, verdict_in_words
 from minimm.analysis.endpoints import first_success
 from minimm.analysis.plots import plot_ablation, plot_curves, plot_each_run, plot_scores
-from minimm.analysis.scores import common_episodes, curves, format_table, intrinsic_per_step, run_score, smooth, table
+from minimm.analysis.scores import (common_episodes, intrinsic_per_step, markdown_curve_points, markdown_table, run_score,
+                                   smooth, table)
 from minimm.analysis.statistics import (bootstrap_ci, detectable_difference, welch_against_summary, welch_interval,
                                        welch_t_test)
 from minimm.analysis.ablations import ablation_sentence, compare_ablation
@@ -271,11 +272,7 @@ plt.show()
 # episodes 200 and 400 after which it stabilized"; the printout gives each mean curve at those episodes.
 
 # %%
-data = curves(runs)
-for kind in by_agent:
-    episodes_axis, mean, low, high = data[(ENV, kind)]
-    at = {e: mean[e - 1] for e in (200, 400, len(mean)) if e <= len(mean)}
-    print(f"{AGENT_LABELS[kind]:18s} mean smoothed test return " + ", ".join(f"at {e}: {v:6.1f}" for e, v in at.items()))
+display(Markdown(markdown_curve_points(runs, (200, 400))))
 
 # %% [markdown]
 # ## 8.5 What the gated agent believes
@@ -306,7 +303,7 @@ show_run_video(anim, cache=ANIMATION)  # encoded once, kept beside the run
 # values are printed beside ours.
 
 # %%
-print(format_table(runs))
+display(Markdown(markdown_table(runs)))
 
 # %% tags=["hide-input"] mystnb={"image": {"alt": "Table II for Mountain Car as a plot: each run's score, each agent's mean with its 95 % bootstrap interval, and the paper's mean and standard deviation."}}
 stats = table(runs)  # also read by the cells below
@@ -338,16 +335,17 @@ def readings(run, n: int) -> dict[str, float]:
 
 
 names = list(readings(runs[0], N))
-print(f"{'reading (episodes 1-' + str(N) + ')':28s}" + "".join(f"{AGENT_LABELS[k]:>20s}" for k in by_agent))
+rows = [f"| reading (episodes 1-{N}) | " + " | ".join(AGENT_LABELS[k] for k in by_agent) + " |",
+        "|---|" + "---:|" * len(by_agent)]
 for name in names:
     cells = []
     for kind in by_agent:
         values = np.array([readings(r, N)[name] for r in by_agent[kind]])
-        cells.append(f"{values.mean():8.1f} ± {values.std(ddof=1) if len(values) > 1 else float('nan'):<7.1f}")
-    print(f"{name:28s}" + "".join(f"{cell:>20s}" for cell in cells))
-print(f"{'paper (Table II)':28s}" + "".join(f"{PAPER_TABLE_II[ENV][k][0]:8.1f} ± {PAPER_TABLE_II[ENV][k][1]:<7.1f}".rjust(20)
-                                          for k in by_agent))
-print()
+        cells.append(f"{values.mean():.1f} ± {values.std(ddof=1) if len(values) > 1 else float('nan'):.1f}")
+    rows.append(f"| {name} | " + " | ".join(cells) + " |")
+rows.append("| paper (Table II) | " + " | ".join(f"{PAPER_TABLE_II[ENV][k][0]:.1f} ± {PAPER_TABLE_II[ENV][k][1]:.1f}"
+                                              for k in by_agent) + " |")
+display(Markdown("\n".join(rows)))
 for name in names:
     means = {k: np.mean([readings(r, N)[name] for r in by_agent[k]]) for k in by_agent}
     print(f"highest mean under '{name}': {AGENT_LABELS[max(means, key=means.get)]}")
@@ -385,8 +383,7 @@ for claim in found:
                   f"detectable (80 % power) from about {k.detectable:.0f} points → {k.verdict}")
     print()
     print(f"Verdict on '{claim.name}': {verdict_in_words(claim, PAPER_EPISODES)}")
-print()
-print(format_aggregates({k: v for k, v in groups.items()}, "baseline"))
+display(Markdown(markdown_aggregates({k: v for k, v in groups.items()}, "baseline", labels=AGENT_LABELS)))
 
 # %% [markdown]
 # ## 8.8 What is behind the numbers
@@ -555,7 +552,7 @@ for kind in ("meta_critic", "gated"):
               f"{np.mean([intrinsic_per_step(r, early) for r in new]):.3f}, clamp {np.mean([intrinsic_per_step(r, early) for r in old]):.3f}; "
               f"score over episodes 1-{n_abl}: signed {np.mean([run_score(r, n_abl) for r in new]):.1f} "
               f"({len(new)} runs), clamp {np.mean([run_score(r, n_abl) for r in old]):.1f} ({len(old)} runs)")
-print(format_table([r for r in clamp_runs]))
+display(Markdown(markdown_table([r for r in clamp_runs])))
 
 ablation = [ablation_sentence(compare_ablation([r for r in runs if r.complete], clamp_runs, kind, episodes=n_abl),
                                label=AGENT_LABELS[kind])

@@ -42,7 +42,7 @@ import torch
 from IPython.display import Markdown, display
 
 import minimm
-from minimm.analysis.aggregate import format_aggregates
+from minimm.analysis.aggregate import markdown_aggregates
 from minimm.analysis.claims import claims, format_claims, verdict_in_words
 from minimm.analysis.endpoints import compare_final_share, ends_at_least, first_success, first_success_curve
 from minimm.analysis.plots import plot_ablation, plot_curves, plot_each_run, plot_scores
@@ -50,10 +50,10 @@ from minimm.analysis.scores import (
     common_episodes,
     common_steps,
     curves,
-    format_curve_points,
-    format_table,
     instability,
     intrinsic_per_step,
+    markdown_curve_points,
+    markdown_table,
     run_score,
     smooth,
 )
@@ -252,7 +252,7 @@ if HAVE:
     for ax in small[:, 0]:
         ax.set_ylabel("smoothed test return")
     plt.show()
-    print(format_curve_points(runs, (500, 1500, 2500)))
+    display(Markdown(markdown_curve_points(runs, (500, 1500, 2500))))
 else:
     print("no results to draw yet")
 
@@ -293,7 +293,7 @@ show_run_video(anim, cache=ANIMATION)  # encoded once, kept beside the run
 
 # %% tags=["hide-input"] mystnb={"image": {"alt": "Table II for Lunar Lander as a plot, equal episodes: each run's score, each agent's mean with its 95 % bootstrap interval, and the paper's mean and standard deviation."}}
 if HAVE:
-    print(format_table(runs))
+    display(Markdown(markdown_table(runs)))
     fig, ax = plt.subplots(figsize=(8, 4.2))
     plot_scores(runs, ax=ax)
     ax.legend(fontsize=8, loc="best")
@@ -330,7 +330,7 @@ if HAVE:
     setter = runs[per_run_steps.index(S)]  # S is one run's own step count (9.3's per-run sums)
     print(f"S = {S:,} training steps, set by {AGENT_LABELS[setter.config.agent]} seed {setter.config.seed} "
           f"({setter.episodes:,} episodes, {'finished' if setter.complete else 'still training'})")
-    print(format_table(runs, budget="steps"))
+    display(Markdown(markdown_table(runs, budget="steps")))
     fig, ax = plt.subplots(figsize=(8, 4.2))
     plot_scores(runs, ax=ax, budget="steps")
     ax.legend(fontsize=8, loc="best")
@@ -367,8 +367,7 @@ for claim in found:
                   f"detectable (80 % power) from about {k.detectable:.0f} points → {k.verdict}")
     print(f"Verdict on '{claim.name}': {verdict_in_words(claim, PAPER_EPISODES)}")
 if HAVE:
-    print()
-    print(format_aggregates(groups, "baseline"))
+    display(Markdown(markdown_aggregates(groups, "baseline", labels=AGENT_LABELS)))
 for claim in found_steps:
     print(f"\nAt equal experience: {claim.verdict}")
     for k in claim.comparisons:
@@ -595,7 +594,7 @@ for kind in ("meta_critic", "gated"):
                      f"crash loops: {crash_loops(new)}")
         print(line)
 if clamp_runs:
-    print(format_table(clamp_runs))
+    display(Markdown(markdown_table(clamp_runs)))
 
 effects = [
     ablation_sentence(compare_ablation(runs, clamp_runs, kind), label=f"{AGENT_LABELS[kind]}, crash loops "

@@ -41,15 +41,15 @@ import torch
 from IPython.display import Markdown, display
 
 import minimm
-from minimm.analysis.aggregate import format_aggregates
+from minimm.analysis.aggregate import markdown_aggregates
 from minimm.analysis.claims import claims, format_claims, verdict_in_words
 from minimm.analysis.plots import AGENT_COLORS, plot_curves, plot_each_run
 from minimm.analysis.scores import (
     common_episodes,
     curves,
-    format_curve_points,
-    format_table,
     instability,
+    markdown_curve_points,
+    markdown_table,
     run_score,
     table,
 )
@@ -249,7 +249,7 @@ if HAVE:
         ax.set_xlabel("episode")
     small[0].set_ylabel("smoothed test return")
     plt.show()
-    print(format_curve_points(runs))
+    display(Markdown(markdown_curve_points(runs)))
 else:
     print("no results to draw yet")
 
@@ -286,11 +286,11 @@ show_run_video(anim, cache=ANIMATION)  # encoded once, kept beside the run
 
 # %% tags=["hide-input"] mystnb={"image": {"alt": "Half Cheetah scores: each run's mean test return with each agent's mean and 95 % interval, beside the paper's means and standard deviations."}}
 if HAVE:
-    print(format_table(runs))
-    print()
+    display(Markdown(markdown_table(runs)))
     # Aggregates a stuck run moves less (compare_agents): the interquartile mean, and P(a run beats a baseline run)
     if "baseline" in by_agent:
-        print(format_aggregates({k: [run_score(r, N) for r in members] for k, members in by_agent.items()}, "baseline"))
+        display(Markdown(markdown_aggregates({k: [run_score(r, N) for r in members] for k, members in by_agent.items()},
+                                             "baseline", labels=AGENT_LABELS)))
     stats = table(runs)
     fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(11, 4))
     for k, kind in enumerate(by_agent):

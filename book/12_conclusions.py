@@ -38,7 +38,7 @@ from IPython.display import Markdown, display
 from scipy.stats import norm
 
 import minimm
-from minimm.analysis.aggregate import format_aggregates
+from minimm.analysis.aggregate import markdown_aggregates
 from minimm.analysis.claims import claims, format_claims, verdict_in_words
 from minimm.analysis.endpoints import first_success
 from minimm.analysis.plots import AGENT_COLORS
@@ -211,9 +211,8 @@ for env in ENV_NAMES:
     scores = {k: v for k, v in scores.items() if len(v) >= 2}
     if "baseline" in scores and len(scores) > 1:
         aggregates[env] = scores
-        print(f"{ENV_TITLES[env]} (episodes 1–{N[env]})")
-        print(format_aggregates(scores, "baseline"))
-        print()
+        display(Markdown(f"**{ENV_TITLES[env]} (episodes 1–{N[env]})**\n\n"
+                         + markdown_aggregates(scores, "baseline", labels=AGENT_LABELS)))
 
 # %% [markdown]
 # ## 12.3 The paper's conclusions, one by one
