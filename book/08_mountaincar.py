@@ -396,7 +396,7 @@ display(Markdown(markdown_aggregates({k: v for k, v in groups.items()}, "baselin
 # action of 0.1 or more). The figure shows, for every run, the share of its first $N$ test episodes of each
 # kind.
 
-# %% mystnb={"image": {"alt": "Every Mountain Car run's test episodes by outcome, one stacked bar per run, seeds in order, grouped by agent."}}
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Every Mountain Car run's test episodes by outcome, one stacked bar per run, seeds in order, grouped by agent."}}
 LIMIT = make_population_env(ENV, [0]).max_episode_steps  # 999: an episode shorter than this reached the goal
 
 

@@ -219,7 +219,7 @@ plt.show()
 # against the baseline. This endpoint was chosen after chapter 8 printed the counts on the first ten seeds;
 # on those seeds it is exploratory. Seeds 10–29 are a fresh test of it.
 
-# %% mystnb={"image": {"alt": "Kaplan-Meier curves: the share of runs without a first success in a test episode against the episode, one curve per agent."}}
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Kaplan-Meier curves: the share of runs without a first success in a test episode against the episode, one curve per agent."}}
 fig, ax = plt.subplots(figsize=(7, 3.8))
 for k, members in grid.items():
     episodes, share = first_success_curve(members)

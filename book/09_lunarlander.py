@@ -393,7 +393,7 @@ for claim in found_steps:
 # over the last tenth of them: where each run *ended up*, which is what the paper's "stable" and
 # "sub-optimal policy" are about.
 
-# %% mystnb={"image": {"alt": "Lunar Lander test episodes by kind (solved, landed, crashed, hovering), stacked shares per agent, over all episodes and over the last tenth."}}
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Lunar Lander test episodes by kind (solved, landed, crashed, hovering), stacked shares per agent, over all episodes and over the last tenth."}}
 KIND_COLORS = {"solved": "tab:green", "ended, positive": "yellowgreen", "ended, negative": "tab:red",
                "time limit": "0.7"}
 
@@ -472,7 +472,7 @@ else:
 # runs ever land, how soon (log-rank), and how many *end* landing (the mean of their last tenth at least
 # 200), each motivated agent against the baseline.
 
-# %% mystnb={"image": {"alt": "Kaplan-Meier curves of the first landing: per agent, the share of Lunar Lander runs that have not yet landed in a test episode, against the episode on a symlog axis."}}
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Kaplan-Meier curves of the first landing: per agent, the share of Lunar Lander runs that have not yet landed in a test episode, against the episode on a symlog axis."}}
 if HAVE:
     fig, ax = plt.subplots(figsize=(8, 3.8))
     for kind, members in by_agent.items():
@@ -561,7 +561,7 @@ if HAVE:
 # to neither alone. A *crash loop* here is a run whose test episodes over its last 400 episodes last fewer
 # than 100 steps on average and return less than 0: it crashes at once, every episode.
 
-# %% mystnb={"image": {"alt": "The clamp ablation on Lunar Lander: learning curves and scores of the authors' formula and rates beside the clamp."}}
+# %% tags=["hide-input"] mystnb={"image": {"alt": "The clamp ablation on Lunar Lander: learning curves and scores of the authors' formula and rates beside the clamp."}}
 fig, axes = plt.subplots(1, 2, figsize=(13, 4.2), layout="constrained")
 plot_ablation(runs, clamp_runs, axes, label="authors' formula and rates", ablation_label="clamp (ablation)")
 plt.show()

@@ -499,13 +499,40 @@ def test_every_figure_has_alt_text():
     assert not missing, "figures without real alt text:\n" + "\n".join(missing)
 
 
+#: The tags that keep a cell's code out of the reader's way in the HTML.
+HIDDEN = {"hide-input", "remove-input", "hide-cell", "remove-cell"}
+
+#: Cells of chapters 7-12 that draw a figure and still show their code: (chapter, how the cell begins) and
+#: why its code is the lesson.
+FIGURE_CELLS_SHOWN = {
+    ("07_visual_analysis.py", "recorded = record_transitions("):
+        "redoes the library's k-means state set by hand, the rule section 7.2 teaches",
+    ("07_visual_analysis.py", "def first_visit_table(snaps):"):
+        "defines the first-visit measurement that 7.5 (a) explains",
+    ("07_visual_analysis.py", "def gap_table(snaps, records):"):
+        "defines the estimate-minus-error measurement that 7.5 (b) explains",
+}
+
+
 def test_setup_cells_hide_their_input():
+    """A chapter's setup cell, and in the results chapters (7-12) every cell that draws a figure (the cells
+    ``FIGURE`` finds), hide their code, so the findings and the "What to look at" paragraphs lead; a figure
+    cell whose code is the lesson is named in ``FIGURE_CELLS_SHOWN`` with its reason."""
+    shown = set()
     for source in chapters():
         if source.stem == "preface":
             continue
-        first = next(c for c in jupytext.read(source, fmt="py:percent").cells if c.cell_type == "code")
-        assert {"hide-input", "remove-input"} & set(make_student.tags(first)), \
+        cells = [c for c in jupytext.read(source, fmt="py:percent").cells if c.cell_type == "code"]
+        assert HIDDEN & set(make_student.tags(cells[0])), \
             f"{source.name}: the setup cell shows its code above the chapter's first findings"
+        if not re.match(r"(0[7-9]|1[0-2])[a-z]?_", source.name):
+            continue
+        for cell in cells[1:]:
+            if FIGURE.search(cell.source) and not HIDDEN & set(make_student.tags(cell)):
+                allowed = [k for k in FIGURE_CELLS_SHOWN if k[0] == source.name and cell.source.startswith(k[1])]
+                assert allowed, f"{source.name}: the figure cell {cell.source[:60]!r}... shows its code; tag it hide-input"
+                shown.update(allowed)
+    assert shown == set(FIGURE_CELLS_SHOWN), f"no longer a visible figure cell: {set(FIGURE_CELLS_SHOWN) - shown}"
 
 
 WIDGET_MIME = "application/vnd.jupyter.widget-view+json"
