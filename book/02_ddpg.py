@@ -62,8 +62,9 @@ print("fast mode:", "on (MINIMM_FAST=1): tiny training budget" if fast_mode() el
 # %% [markdown]
 # ## Background: what DDPG learns
 #
-# Mountain Car's action is a real number, a force $a \in [-1, 1]$. Q-learning picks the action with
-# $\max_a Q(s, a)$, which is easy over a handful of discrete actions and hard over a continuum. DDPG
+# Mountain Car's action is a real number, a force $a \in [-1, 1]$. Q-learning ({doc}`01b_rl_bridge`,
+# sections 1b.6 and 1b.7, derives it and its target) picks the action with $\max_a Q(s, a)$, which is easy
+# over a handful of discrete actions and hard over a continuum. DDPG
 # {cite:p}`lillicrap2016` sidesteps the maximisation: it learns two networks.
 #
 # - An **actor** $\pi_\phi(s)$, a deterministic policy ($\pi(s) = a$ in the paper's §III), trained to output
