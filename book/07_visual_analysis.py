@@ -48,7 +48,7 @@ import torch
 from scipy.stats import spearmanr
 
 import minimm
-from minimm.book import book_results, budget, fast_mode
+from minimm.book import book_results, budget, fast_mode, show_run_video
 from minimm.config import preset
 from minimm.core.forward_model import forward_model_error
 from minimm.core.meta_critic import estimate_error
@@ -306,7 +306,7 @@ plt.show()
 # if needed). Without ffmpeg (`imageio-ffmpeg`) the cell shows a strip of frames instead.
 
 # %% tags=["nbval-ignore-output"]
-show(mc, fps=budget(full=8, fast=3), dpi=budget(full=64, fast=48))
+show_run_video(mc, cache=MC_DIR)  # the committed run's video is encoded once and kept beside it (chapter 8's)
 
 # %% [markdown]
 # ## 7.5 The paper's observations, measured
@@ -533,7 +533,7 @@ fig = frame_strip(ll, dpi=72)
 plt.show()
 
 # %% tags=["nbval-ignore-output"]
-show(ll, fps=budget(full=6, fast=3), dpi=budget(full=56, fast=44))
+show_run_video(ll, cache=LL_DIR)  # as above: chapter 9's video of the same committed run
 
 # %% [markdown]
 # The same two measurements on Lunar Lander's set (visits are counted at the nearest member in standardised
