@@ -593,7 +593,12 @@ def td0_step(v: np.ndarray, s: int, r: float, s_next: int, done: bool, alpha: fl
 v0 = np.array([0.5, 0.2, 0.0])
 v1 = td0_step(v0, 0, 1.0, 1, False, 0.5, 0.9)
 np.testing.assert_allclose(v0, [0.5, 0.2, 0.0], err_msg="td0_step must not change its input")
-np.testing.assert_allclose(v1, [0.5 + 0.5 * (1.0 + 0.9 * 0.2 - 0.5), 0.2, 0.0], err_msg="a step computed by hand")
+np.testing.assert_allclose(v1, [0.84, 0.2, 0.0],
+                           err_msg="a step worked by hand: V(0) moves from 0.5 to 0.84, the rest stays")
+### BEGIN HIDDEN TESTS
+np.testing.assert_allclose(v1, [0.5 + 0.5 * (1.0 + 0.9 * 0.2 - 0.5), 0.2, 0.0],
+                           err_msg="V(s) += α (r + γ V(s') - V(s))")
+### END HIDDEN TESTS
 np.testing.assert_allclose(td0_step(v0, 0, 1.0, 1, True, 0.5, 0.9), [0.75, 0.2, 0.0],
                            err_msg="a terminal step moves V(s) towards r alone")
 walk = np.random.default_rng(3)

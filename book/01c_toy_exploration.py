@@ -480,8 +480,12 @@ seen_before = np.array([(random_outcomes[:i] == o).sum() for i, o in enumerate(r
 np.testing.assert_allclose(paid, toy.surprisal(seen_before, np.arange(400), 129, 0.1),
                            err_msg="each outcome's surprisal comes from the counts before it")
 same = surprisal_from_counts(np.zeros(200, dtype=int), 129, 0.1)
+np.testing.assert_allclose(same, toy.surprisal(np.arange(200), np.arange(200), 129, 0.1),
+                           err_msg="an outcome that always repeats: its surprisal comes from the counts before it")
+### BEGIN HIDDEN TESTS
 assert (np.diff(same) < 0).all() and same[-1] < 0.1, "a deterministic outcome's surprisal falls towards 0"
 assert abs(paid[-100:].mean() - np.log(8)) < 0.2, "eight equally likely outcomes keep paying about log 8"
+### END HIDDEN TESTS
 print("surprisal_from_counts passes")
 
 # %% [markdown] tags=["solution"]
@@ -530,8 +534,9 @@ print("coverage_from_cells passes")
 #
 # Complete `surprise_share(error, estimate, sigma)`: the share of steps on which the surprise signal
 # passes the gate of eq. 7 (strictly larger after $\tanh$), from arrays of errors and estimates. The check
-# compares it with the library's torch formulas on the gated agent's run with the TV. Where in the run are
-# those steps (1c.6), and why does surprise, not the error, win so often on the TV?
+# compares it with the share that 1c.6 counts on the gated agent's run with the TV, and with five steps
+# worked by hand. Where in the run are those steps (1c.6), and why does surprise, not the error, win so
+# often on the TV?
 
 # %%
 def surprise_share(error: np.ndarray, estimate: np.ndarray, sigma: float) -> float:
@@ -547,11 +552,17 @@ def surprise_share(error: np.ndarray, estimate: np.ndarray, sigma: float) -> flo
 
 # %% tags=["check"]
 gate_run = runs["rooms_tv", "gate"]
+share = surprise_share(gate_run.error, gate_run.estimate, 0.01)
+assert abs(share - wins["rooms_tv"].mean()) < 1e-12, \
+    f"surprise_share gives {share}; 1c.6 counts {wins['rooms_tv'].mean():.4f} of the gated run's steps won by surprise"
+assert surprise_share(np.array([0.5]), np.array([0.5]), 0.01) == 0.0, "a correct estimate pays no surprise"
+by_hand = surprise_share(np.array([0.5, 0.5, 0.5, 0.05, 0.005]), np.array([0.5, 0.45, 0.1, 0.5, 0.001]), 0.01)
+assert abs(by_hand - 0.4) < 1e-12, f"two of these five steps pass the gate (eq. 5, then eq. 7, by hand), not {by_hand}"
+### BEGIN HIDDEN TESTS
 err_t, est_t = torch.tensor(gate_run.error), torch.tensor(gate_run.estimate)
 expected = (torch.tanh(surprise_reward(err_t, est_t, 0.01)) > torch.tanh(err_t)).double().mean().item()
-share = surprise_share(gate_run.error, gate_run.estimate, 0.01)
 assert abs(share - expected) < 1e-12, f"surprise_share gives {share:.4f}, the library's formulas {expected:.4f}"
-assert surprise_share(np.array([0.5]), np.array([0.5]), 0.01) == 0.0, "a correct estimate pays no surprise"
+### END HIDDEN TESTS
 print("surprise_share passes")
 
 # %% [markdown] tags=["solution"]

@@ -232,7 +232,10 @@ SPOILERS = {"04_meta_critic": ["e_noise.mean()", "forty times", "(3 + math.sqrt(
             "05_gating": ["(r_i_run * surprise_won).sum(0)", 'threshold="within"))', "gated_reward(e_run, r_imc_run, 1.0, eps)"],
             "07_visual_analysis": ["seen_so_far"],
             "12_conclusions": ["pooled.mean() - base.mean()"],
-            "01_environments": ["(25-50 steps) should bring most cars"]}
+            "01_environments": ["(25-50 steps) should bring most cars"],
+            "01b_rl_bridge": ["0.5 + 0.5 * (1.0 + 0.9 * 0.2 - 0.5)"],
+            "01c_toy_exploration": ["falls towards 0", "about log 8",
+                                    "torch.tanh(surprise_reward(err_t, est_t, 0.01)) > torch.tanh(err_t)"]}
 
 
 def test_make_student_writes_every_chapter_without_solutions(tmp_path):
