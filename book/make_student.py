@@ -41,6 +41,13 @@ has a solution cell between it and the previous check.
 ...), followed by a Markdown cell tagged ``quiz-answers`` with as many numbered answers (in a MyST
 dropdown, folded in the instructor's HTML). The student edition drops the answers.
 
+**Pages.** A Markdown page (``book/*.md``) has no cells to tag: what only the instructor may read lies
+between the lines ``<!-- BEGIN INSTRUCTOR ONLY -->`` and ``<!-- END INSTRUCTOR ONLY -->`` (HTML comments,
+so the instructor's HTML shows the block and not the markers), and the student book drops the block with
+its markers. A page's quiz is a section ``## Quiz`` with 3 to 5 numbered questions, its answers in such
+a block right after the questions, in a MyST dropdown. course_map.md's reference outcomes and
+compare_agents.md's quiz answers are held this way.
+
 **What this does against nbgrader.** ``nbgrader generate_assignment`` removes the code between
 ``### BEGIN SOLUTION`` and ``### END SOLUTION``, removes ``### BEGIN HIDDEN TESTS`` blocks and keeps the
 points of each graded cell. Here a solution is a whole cell (so that the instructor's notebook runs the
@@ -84,6 +91,9 @@ END_HIDDEN = "### END HIDDEN TESTS"
 HIDDEN_NOTE = "# (hidden tests: the instructor's copy checks more here when it grades)"
 #: The cell that replaces a text answer in the student's notebook.
 ANSWER_HERE = "*Your answer here.*"
+#: The lines around instructor-only material in a Markdown page (HTML comments: nothing shows in the HTML).
+BEGIN_INSTRUCTOR = "<!-- BEGIN INSTRUCTOR ONLY -->"
+END_INSTRUCTOR = "<!-- END INSTRUCTOR ONLY -->"
 
 EXERCISE = re.compile(r"^### Exercise (\d+)( \(project\))?: (.+?)(?: \[(\d+) points?\])?\s*$", re.M)
 QUIZ = re.compile(r"^## Quiz\s*$", re.M)
@@ -121,28 +131,65 @@ class Exercises:
         return sum(ex.points for ex in self.exercises)
 
 
-def hidden_blocks(source: str) -> tuple[str, list[str]]:
-    """``source`` without its hidden-test blocks (each replaced by :data:`HIDDEN_NOTE`), and a list of the
-    breaks of the markers (an unclosed or unopened block)."""
+def drop_blocks(source: str, begin: str, end: str, note: str | None = None) -> tuple[str, list[str]]:
+    """``source`` without the blocks between the lines ``begin`` and ``end`` (markers included; each block
+    replaced by the line ``note``, indented as its marker, if one is given), and a list of the breaks of
+    the markers (an unclosed or unopened block)."""
     kept: list[str] = []
     problems: list[str] = []
     inside = False
     for line in source.splitlines():
         marker = line.strip()
-        if marker == BEGIN_HIDDEN:
+        if marker == begin:
             if inside:
-                problems.append(f"{BEGIN_HIDDEN!r} inside a hidden block")
+                problems.append(f"{begin!r} inside a block it opens")
             inside = True
-            kept.append(line[: len(line) - len(line.lstrip())] + HIDDEN_NOTE)
-        elif marker == END_HIDDEN:
+            if note is not None:
+                kept.append(line[: len(line) - len(line.lstrip())] + note)
+        elif marker == end:
             if not inside:
-                problems.append(f"{END_HIDDEN!r} with no {BEGIN_HIDDEN!r} before it")
+                problems.append(f"{end!r} with no {begin!r} before it")
             inside = False
         elif not inside:
             kept.append(line)
     if inside:
-        problems.append(f"{BEGIN_HIDDEN!r} never closed")
+        problems.append(f"{begin!r} never closed")
     return "\n".join(kept), problems
+
+
+def hidden_blocks(source: str) -> tuple[str, list[str]]:
+    """``source`` without its hidden-test blocks (each replaced by :data:`HIDDEN_NOTE`), and a list of the
+    breaks of the markers (an unclosed or unopened block)."""
+    return drop_blocks(source, BEGIN_HIDDEN, END_HIDDEN, HIDDEN_NOTE)
+
+
+def student_page(text: str) -> tuple[str, list[str]]:
+    """A Markdown page for students: ``text`` without its instructor-only blocks, and the breaks of their
+    markers."""
+    kept, problems = drop_blocks(text, BEGIN_INSTRUCTOR, END_INSTRUCTOR)
+    return kept + ("\n" if text.endswith("\n") else ""), problems
+
+
+def page_survey(text: str, name: str = "page") -> Exercises:
+    """A Markdown page's quiz and the breaks of the pages' convention: instructor-only markers out of
+    place, and a quiz whose answers are not in the instructor-only block right after its questions, or
+    are not as many as its questions. (A page has no exercises.)"""
+    problems = [f"{name}: {p}" for p in student_page(text)[1]]
+    found = QUIZ.search(text)
+    if found is None:
+        return Exercises(0, 0, tuple(problems))
+    after = text[found.end():]
+    heading = re.search(r"^#", after, re.M)
+    section = after[: heading.start()] if heading else after  # the quiz, up to the next heading
+    begin = section.find(BEGIN_INSTRUCTOR)
+    questions = section if begin < 0 else section[:begin]
+    if begin < 0:
+        problems.append(f"{name}: a quiz with no instructor-only block of answers right after its questions")
+    else:
+        answers = section[begin: section.find(END_INSTRUCTOR, begin)]
+        if quiz_count(answers) != quiz_count(questions):
+            problems.append(f"{name}: {quiz_count(questions)} quiz questions but {quiz_count(answers)} answers")
+    return Exercises(0, 0, tuple(problems), quiz_questions=quiz_count(questions))
 
 
 def quiz_count(source: str) -> int:
@@ -317,13 +364,22 @@ def main(out: Path, sources: list[Path] | None = None) -> list[tuple[str, Exerci
 
 def student_book(out: Path, executed: Path | None = None, sources: list[Path] | None = None,
                  toc: dict | None = None) -> Path:
-    """Write the student book's sources into ``out``: every page of ``book/`` but the chapters, which
-    become student notebooks keeping the outputs of the instructor build (``executed``) but those of
-    their checks; a ``_config.yml`` with execution off. Returns ``out``."""
+    """Write the student book's sources into ``out``: every page of ``book/`` without its instructor-only
+    blocks, but the chapters, which become student notebooks keeping the outputs of the instructor build
+    (``executed``) but those of their checks; a ``_config.yml`` with execution off. Returns ``out``.
+
+    Raises ``ValueError`` if a page breaks the pages' convention (the message lists each break)."""
     if out.exists():
         shutil.rmtree(out)
     ignore = shutil.ignore_patterns("_build", "*.py", "*.ipynb", "results", "__pycache__")
     shutil.copytree(BOOK, out, ignore=ignore)
+    problems: list[str] = []
+    for page in sorted(out.rglob("*.md")):
+        text = page.read_text()
+        problems += page_survey(text, page.name).problems
+        page.write_text(student_page(text)[0])
+    if problems:
+        raise ValueError("page convention broken (see book/make_student.py):\n  " + "\n  ".join(problems))
     for source in sources or chapters():
         notebook = executed_notebook(source.stem, executed) or read_chapter(source)
         nbformat.write(student_version(notebook, source.stem, keep_outputs=True), out / f"{source.stem}.ipynb")

@@ -303,6 +303,51 @@ def test_makefile_has_a_student_target():
     assert "book/make_student.py" in makefile
 
 
+# --- instructor-only material of the pages, and their quizzes ---------------------------------------------
+
+def test_student_page_drops_instructor_only_blocks():
+    text = ("# A page\n\nFor everyone.\n\n" + make_student.BEGIN_INSTRUCTOR + "\n## Answers\n\nThe key.\n"
+            + make_student.END_INSTRUCTOR + "\n\nFor everyone too.\n")
+    kept, problems = make_student.student_page(text)
+    assert problems == [] and "For everyone." in kept and "For everyone too." in kept
+    assert "The key" not in kept and "Answers" not in kept and "INSTRUCTOR" not in kept
+    assert kept.endswith("\n")
+    unclosed = make_student.page_survey(text.replace(make_student.END_INSTRUCTOR, ""), "unclosed").problems
+    assert any("never closed" in p for p in unclosed), unclosed
+
+
+def test_page_quizzes_keep_their_answers_for_the_instructor():
+    quiz = "## Quiz\n\n1. One?\n2. Two?\n3. Three?\n\n"
+    answers = make_student.BEGIN_INSTRUCTOR + "\n:::{admonition} Answers\n:class: dropdown\n1. A.\n2. B.\n3. C.\n:::\n"
+    good = make_student.page_survey(quiz + answers + make_student.END_INSTRUCTOR + "\n", "good")
+    assert (good.quiz_questions, good.problems) == (3, ())
+    assert any("no instructor-only block" in p for p in make_student.page_survey(quiz, "bare").problems)
+    short = make_student.page_survey(quiz + answers.replace("3. C.\n", "") + make_student.END_INSTRUCTOR, "short")
+    assert any("3 quiz questions but 2 answers" in p for p in short.problems), short.problems
+    for page in sorted(BOOK.glob("*.md")):
+        found = make_student.page_survey(page.read_text(), page.name)
+        assert not found.problems, found.problems
+    assert 3 <= make_student.page_survey((BOOK / "compare_agents.md").read_text()).quiz_questions <= 5, \
+        "the statistics page, a meeting's reading (course_map.md, meeting 10), has a quiz of 3 to 5 questions"
+
+
+def test_student_book_drops_reference_outcomes_and_quiz_answers(tmp_path):
+    toc = {"format": "jb-book", "root": "preface", "chapters": [{"file": "course_map"}, {"file": "compare_agents"}]}
+    out = make_student.student_book(tmp_path / "book", None, [BOOK / "preface.py"], toc)
+    for page, secret, kept in (("course_map.md", "What the instructor can expect", "### Rubric (10 points)"),
+                               ("course_map.md", "resting_point(0)", "## Meetings"),
+                               ("compare_agents.md", "count one run's luck many times over", "## Quiz")):
+        instructor, student = (BOOK / page).read_text(), (out / page).read_text()
+        assert secret in instructor, f"the instructor's {page} no longer says {secret!r}: update this test"
+        assert secret not in student, f"the student edition's {page} gives away {secret!r}"
+        assert kept in student, f"the student edition's {page} lost {kept!r}"
+        assert "INSTRUCTOR ONLY" not in student
+    assert "### Reference outcomes" not in (out / "course_map.md").read_text()
+    assert (out / "course_map.md").read_text() == \
+        (BOOK / "course_map.md").read_text().split(make_student.BEGIN_INSTRUCTOR)[0], \
+        "the student's course map is the instructor's up to the reference outcomes"
+
+
 # --- bibliography ----------------------------------------------------------------------------------------
 
 REQUIRED_KEYS = {"pechac2020", "silver2014", "lillicrap2016", "fujimoto2018", "uhlenbeck1930", "pathak2017",
