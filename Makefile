@@ -2,6 +2,7 @@
 # make test   create .venv if needed, then run every test
 # make student  the student edition in build/student: notebooks and HTML without solutions, quiz answers,
 #               hidden tests or check outputs, with each exercise's points (POINTS.md)
+# make grade CHAPTER=12_conclusions SUBMISSION=path.ipynb   a student's notebook of that chapter, graded
 # make bench  throughput benchmark against stable-baselines3 (installs requirements-bench.txt)
 # make clean  remove build outputs, caches and the quick-start runs (make distclean: .venv too)
 
@@ -19,7 +20,7 @@ NBVAL_FLAGS := --nbval-current-env --nbval-cell-timeout=900 --nbval-sanitize-wit
 
 TEST_ENV := MINIMM_FAST=1 OMP_NUM_THREADS=1
 
-.PHONY: all test book student bench clean distclean venv
+.PHONY: all test book student grade bench clean distclean venv
 all: test
 
 venv: $(STAMP)
@@ -57,6 +58,12 @@ book: $(STAMP)
 # docstring. The HTML keeps the demo outputs of the last `make book` (book/_build/jupyter_execute) if there is one.
 student: $(STAMP)
 	rm -rf $(STUDENT) && $(PY) book/make_student.py $(STUDENT)
+
+# The instructor's checks (hidden tests included) put back into a student's notebook, run in fast mode,
+# the points of each exercise printed (book/grade.py).
+grade: $(STAMP)
+	@test -n "$(CHAPTER)" -a -n "$(SUBMISSION)" || { echo "usage: make grade CHAPTER=12_conclusions SUBMISSION=path.ipynb"; exit 2; }
+	$(PY) book/grade.py book/$(CHAPTER).py $(SUBMISSION)
 
 bench: $(BENCH_STAMP)
 	$(PY) benchmarks/throughput.py $(BENCH_ARGS)

@@ -48,16 +48,20 @@ its markers. A page's quiz is a section ``## Quiz`` with 3 to 5 numbered questio
 a block right after the questions, in a MyST dropdown. course_map.md's reference outcomes and
 compare_agents.md's quiz answers are held this way.
 
-**What this does against nbgrader.** ``nbgrader generate_assignment`` removes the code between
-``### BEGIN SOLUTION`` and ``### END SOLUTION``, removes ``### BEGIN HIDDEN TESTS`` blocks and keeps the
-points of each graded cell. Here a solution is a whole cell (so that the instructor's notebook runs the
-check against it), removed whole; the hidden-test markers are nbgrader's own; and each student notebook
-carries nbgrader's cell metadata (schema 3): the stub is an answer cell (``solution: true``), each check a
-locked, autograded cell with its exercise's points, and each text answer a manually graded cell (the
-exercise's points if it has no check, else 0). nbgrader is not a dependency and no test runs it; its
-metadata validator (nbgrader 0.9.6, ``CheckCellMetadata``) accepts the notebooks written here. They are
-nbgrader's *release* form: the instructor's notebooks hold solutions as whole cells, not between
-``### BEGIN SOLUTION`` markers, so ``nbgrader generate_assignment`` does not take them as its source.
+**Grading, and why not nbgrader.** ``make student`` does what ``nbgrader generate_assignment`` does: it
+removes the solutions and the ``### BEGIN HIDDEN TESTS`` blocks (nbgrader's own markers) and gives each
+student notebook nbgrader's cell metadata (schema 3: the stub an answer cell, each check a locked,
+autograded cell with its exercise's points, each text answer a manually graded cell, worth the
+exercise's points if it has no check, else 0), which nbgrader's validator (0.9.6, ``CheckCellMetadata``)
+accepts. ``book/grade.py`` (``make grade``) does what ``nbgrader autograde`` does: it puts the
+instructor's checks, hidden tests included, back into a submitted notebook by their ``grade_id``, runs
+it, and gives each exercise its points when its checks pass (a project, and an exercise with no check,
+are graded by hand). nbgrader itself is not a dependency and no test runs it: ``generate_assignment``
+cannot take the chapters as its source, because a solution here is a whole cell (so that the
+instructor's notebook, which CI runs, checks the solution), not code between ``### BEGIN SOLUTION``
+markers; and its database, exchange folder and course layout are more than a course of twelve notebooks
+needs. The two scripts keep the convention in one place, the chapters, and need no package that the book
+does not already install.
 
 The notebooks are build products, written outside book/ and never committed. Run them from a checkout
 with ``minimm`` installed (``make`` does it), anywhere: the chapters find ``book/results/`` through the

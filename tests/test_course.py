@@ -1,5 +1,6 @@
 """The book as a course: its table of contents in parts, the pages a course needs, the student notebooks
-without solutions, the exercise convention, the bibliography, and an HTML build that loads no remote script.
+without solutions, the exercise convention, grading a student's notebook, the bibliography, and an HTML
+build that loads no remote script.
 
 The build test runs Jupyter Book on the real sources with execution off (the chapters are executed by
 nbval in `make test`, and in full by `make book`), so it checks what the site loads, not what it computes.
@@ -26,6 +27,7 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 BOOK = ROOT / "book"
 sys.path.insert(0, str(BOOK))
+import grade  # noqa: E402
 import make_student  # noqa: E402
 from make_notebooks import chapters, toc_entries, toc_files  # noqa: E402
 
@@ -301,6 +303,7 @@ def test_makefile_has_a_student_target():
     makefile = (ROOT / "Makefile").read_text()
     assert re.search(r"^student:", makefile, re.M), "no `make student` target"
     assert "book/make_student.py" in makefile
+    assert re.search(r"^grade:", makefile, re.M) and "book/grade.py" in makefile, "no `make grade` target"
 
 
 # --- instructor-only material of the pages, and their quizzes ---------------------------------------------
@@ -346,6 +349,59 @@ def test_student_book_drops_reference_outcomes_and_quiz_answers(tmp_path):
     assert (out / "course_map.md").read_text() == \
         (BOOK / "course_map.md").read_text().split(make_student.BEGIN_INSTRUCTOR)[0], \
         "the student's course map is the instructor's up to the reference outcomes"
+
+
+# --- grading a submission (book/grade.py) ----------------------------------------------------------------
+
+def test_grade_puts_the_instructors_checks_back():
+    student = make_student.student_version(toy(), "toy")
+    [check] = [c for c in student.cells if "check" in make_student.tags(c)]
+    assert "square(-7)" not in check.source
+    check.source = "pass  # a student who empties the check"
+    restored = grade.restore_checks(student, grade.instructor_checks(toy(), "toy"))
+    [check] = [c for c in restored.cells if "check" in make_student.tags(c)]
+    assert "assert square(3) == 9" in check.source and "square(-7)" in check.source
+
+
+GRADED = "12_conclusions"
+#: Two wrong answers to chapter 12's exercises: 1's leaves the p-values uncorrected, which its check
+#: catches; 2's passes the check the student sees and fails only its hidden tests.
+WRONG = {"holm_adjust": "def holm_adjust(p_values):\n    return np.asarray(p_values, dtype=float)\n",
+         "pooled_vs_baseline": "def pooled_vs_baseline(runs, n):\n    return 0.0, 0.5, 0.5\n"}
+
+
+def submission(solved: bool, wrong: dict[str, str] | None = None) -> nbformat.NotebookNode:
+    """Chapter 12's student notebook as handed out, or with the instructor's solutions in its answer cells
+    (``solved``); ``wrong`` replaces the answer cell that defines a function (its name) by a source."""
+    instructor = make_student.read_chapter(BOOK / f"{GRADED}.py")
+    cells = instructor.cells
+    for before, cell in zip(cells, cells[1:]):
+        if solved and "solution" in make_student.tags(cell) and cell.cell_type == "code":
+            before.source = cell.source  # the stub right before its solution
+    student = make_student.student_version(instructor, GRADED)
+    for name, source in (wrong or {}).items():
+        [cell] = [c for c in student.cells if c.metadata.get("nbgrader", {}).get("solution")
+                  and c.cell_type == "code" and f"def {name}(" in c.source]
+        cell.source = source
+    return student
+
+
+@pytest.mark.parametrize("case, earned", [("handed out", [0, 0, 0]), ("solved", [2, 2, 2]),
+                                          ("two wrong", [0, 0, 2])])
+def test_grade_scores_each_exercise(tmp_path, case, earned):
+    """The student edition as handed out scores nothing, the instructor's solutions score every point, and
+    a wrong answer loses its exercise's points, not the others', also where only the hidden tests catch it."""
+    notebook = submission(solved=case != "handed out", wrong=WRONG if case == "two wrong" else None)
+    path = tmp_path / f"{GRADED}.ipynb"
+    nbformat.write(notebook, path)
+    result = grade.grade(BOOK / f"{GRADED}.py", path)
+    assert [s.earned for s in result.scores] == earned, result.report()
+    assert (result.total, result.possible) == (sum(earned), 6), result.report()
+    assert result.report().endswith(f"{GRADED}: {sum(earned)} of 6 points")
+    if case == "handed out":
+        assert all("NotImplementedError" in s.failed[0] for s in result.scores), result.report()
+    if case == "two wrong":
+        assert "AssertionError" in result.scores[1].failed[0], "exercise 2's hidden tests did not run"
 
 
 # --- bibliography ----------------------------------------------------------------------------------------
