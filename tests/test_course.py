@@ -1,5 +1,6 @@
 """The book as a course: its table of contents in parts, the pages a course needs, the student notebooks
-without solutions, the exercise convention, the bibliography, and an HTML build that loads no remote script.
+without solutions, the exercise convention, grading a student's notebook, the bibliography, and an HTML
+build that loads no remote script.
 
 The build test runs Jupyter Book on the real sources with execution off (the chapters are executed by
 nbval in `make test`, and in full by `make book`), so it checks what the site loads, not what it computes.
@@ -26,6 +27,7 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 BOOK = ROOT / "book"
 sys.path.insert(0, str(BOOK))
+import grade  # noqa: E402
 import make_student  # noqa: E402
 from make_notebooks import chapters, toc_entries, toc_files  # noqa: E402
 
@@ -232,7 +234,10 @@ SPOILERS = {"04_meta_critic": ["e_noise.mean()", "forty times", "(3 + math.sqrt(
             "05_gating": ["(r_i_run * surprise_won).sum(0)", 'threshold="within"))', "gated_reward(e_run, r_imc_run, 1.0, eps)"],
             "07_visual_analysis": ["seen_so_far"],
             "12_conclusions": ["pooled.mean() - base.mean()"],
-            "01_environments": ["(25-50 steps) should bring most cars"]}
+            "01_environments": ["(25-50 steps) should bring most cars"],
+            "01b_rl_bridge": ["0.5 + 0.5 * (1.0 + 0.9 * 0.2 - 0.5)"],
+            "01c_toy_exploration": ["falls towards 0", "about log 8",
+                                    "torch.tanh(surprise_reward(err_t, est_t, 0.01)) > torch.tanh(err_t)"]}
 
 
 def test_make_student_writes_every_chapter_without_solutions(tmp_path):
@@ -298,6 +303,105 @@ def test_makefile_has_a_student_target():
     makefile = (ROOT / "Makefile").read_text()
     assert re.search(r"^student:", makefile, re.M), "no `make student` target"
     assert "book/make_student.py" in makefile
+    assert re.search(r"^grade:", makefile, re.M) and "book/grade.py" in makefile, "no `make grade` target"
+
+
+# --- instructor-only material of the pages, and their quizzes ---------------------------------------------
+
+def test_student_page_drops_instructor_only_blocks():
+    text = ("# A page\n\nFor everyone.\n\n" + make_student.BEGIN_INSTRUCTOR + "\n## Answers\n\nThe key.\n"
+            + make_student.END_INSTRUCTOR + "\n\nFor everyone too.\n")
+    kept, problems = make_student.student_page(text)
+    assert problems == [] and "For everyone." in kept and "For everyone too." in kept
+    assert "The key" not in kept and "Answers" not in kept and "INSTRUCTOR" not in kept
+    assert kept.endswith("\n")
+    unclosed = make_student.page_survey(text.replace(make_student.END_INSTRUCTOR, ""), "unclosed").problems
+    assert any("never closed" in p for p in unclosed), unclosed
+
+
+def test_page_quizzes_keep_their_answers_for_the_instructor():
+    quiz = "## Quiz\n\n1. One?\n2. Two?\n3. Three?\n\n"
+    answers = make_student.BEGIN_INSTRUCTOR + "\n:::{admonition} Answers\n:class: dropdown\n1. A.\n2. B.\n3. C.\n:::\n"
+    good = make_student.page_survey(quiz + answers + make_student.END_INSTRUCTOR + "\n", "good")
+    assert (good.quiz_questions, good.problems) == (3, ())
+    assert any("no instructor-only block" in p for p in make_student.page_survey(quiz, "bare").problems)
+    short = make_student.page_survey(quiz + answers.replace("3. C.\n", "") + make_student.END_INSTRUCTOR, "short")
+    assert any("3 quiz questions but 2 answers" in p for p in short.problems), short.problems
+    for page in sorted(BOOK.glob("*.md")):
+        found = make_student.page_survey(page.read_text(), page.name)
+        assert not found.problems, found.problems
+    assert 3 <= make_student.page_survey((BOOK / "compare_agents.md").read_text()).quiz_questions <= 5, \
+        "the statistics page, a meeting's reading (course_map.md, meeting 10), has a quiz of 3 to 5 questions"
+
+
+def test_student_book_drops_reference_outcomes_and_quiz_answers(tmp_path):
+    toc = {"format": "jb-book", "root": "preface", "chapters": [{"file": "course_map"}, {"file": "compare_agents"}]}
+    out = make_student.student_book(tmp_path / "book", None, [BOOK / "preface.py"], toc)
+    for page, secret, kept in (("course_map.md", "What the instructor can expect", "### Rubric (10 points)"),
+                               ("course_map.md", "resting_point(0)", "## Meetings"),
+                               ("compare_agents.md", "count one run's luck many times over", "## Quiz")):
+        instructor, student = (BOOK / page).read_text(), (out / page).read_text()
+        assert secret in instructor, f"the instructor's {page} no longer says {secret!r}: update this test"
+        assert secret not in student, f"the student edition's {page} gives away {secret!r}"
+        assert kept in student, f"the student edition's {page} lost {kept!r}"
+        assert "INSTRUCTOR ONLY" not in student
+    assert "### Reference outcomes" not in (out / "course_map.md").read_text()
+    assert (out / "course_map.md").read_text() == \
+        (BOOK / "course_map.md").read_text().split(make_student.BEGIN_INSTRUCTOR)[0], \
+        "the student's course map is the instructor's up to the reference outcomes"
+
+
+# --- grading a submission (book/grade.py) ----------------------------------------------------------------
+
+def test_grade_puts_the_instructors_checks_back():
+    student = make_student.student_version(toy(), "toy")
+    [check] = [c for c in student.cells if "check" in make_student.tags(c)]
+    assert "square(-7)" not in check.source
+    check.source = "pass  # a student who empties the check"
+    restored = grade.restore_checks(student, grade.instructor_checks(toy(), "toy"))
+    [check] = [c for c in restored.cells if "check" in make_student.tags(c)]
+    assert "assert square(3) == 9" in check.source and "square(-7)" in check.source
+
+
+GRADED = "12_conclusions"
+#: Two wrong answers to chapter 12's exercises: 1's leaves the p-values uncorrected, which its check
+#: catches; 2's passes the check the student sees and fails only its hidden tests.
+WRONG = {"holm_adjust": "def holm_adjust(p_values):\n    return np.asarray(p_values, dtype=float)\n",
+         "pooled_vs_baseline": "def pooled_vs_baseline(runs, n):\n    return 0.0, 0.5, 0.5\n"}
+
+
+def submission(solved: bool, wrong: dict[str, str] | None = None) -> nbformat.NotebookNode:
+    """Chapter 12's student notebook as handed out, or with the instructor's solutions in its answer cells
+    (``solved``); ``wrong`` replaces the answer cell that defines a function (its name) by a source."""
+    instructor = make_student.read_chapter(BOOK / f"{GRADED}.py")
+    cells = instructor.cells
+    for before, cell in zip(cells, cells[1:]):
+        if solved and "solution" in make_student.tags(cell) and cell.cell_type == "code":
+            before.source = cell.source  # the stub right before its solution
+    student = make_student.student_version(instructor, GRADED)
+    for name, source in (wrong or {}).items():
+        [cell] = [c for c in student.cells if c.metadata.get("nbgrader", {}).get("solution")
+                  and c.cell_type == "code" and f"def {name}(" in c.source]
+        cell.source = source
+    return student
+
+
+@pytest.mark.parametrize("case, earned", [("handed out", [0, 0, 0]), ("solved", [2, 2, 2]),
+                                          ("two wrong", [0, 0, 2])])
+def test_grade_scores_each_exercise(tmp_path, case, earned):
+    """The student edition as handed out scores nothing, the instructor's solutions score every point, and
+    a wrong answer loses its exercise's points, not the others', also where only the hidden tests catch it."""
+    notebook = submission(solved=case != "handed out", wrong=WRONG if case == "two wrong" else None)
+    path = tmp_path / f"{GRADED}.ipynb"
+    nbformat.write(notebook, path)
+    result = grade.grade(BOOK / f"{GRADED}.py", path)
+    assert [s.earned for s in result.scores] == earned, result.report()
+    assert (result.total, result.possible) == (sum(earned), 6), result.report()
+    assert result.report().endswith(f"{GRADED}: {sum(earned)} of 6 points")
+    if case == "handed out":
+        assert all("NotImplementedError" in s.failed[0] for s in result.scores), result.report()
+    if case == "two wrong":
+        assert "AssertionError" in result.scores[1].failed[0], "exercise 2's hidden tests did not run"
 
 
 # --- bibliography ----------------------------------------------------------------------------------------
