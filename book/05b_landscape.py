@@ -297,7 +297,7 @@ print("RND reward by hand:", np.round(by_hand.numpy(), 4), "= the library's")
 # would alone, `tests/test_landscape_agents.py`).
 
 # %% mystnb={"image": {"alt": "Mountain Car demo: intrinsic return of each training episode and noise-free test return per episode for the baseline, forward-model, RND and ICM agents."}}
-EPISODES = budget(full=8, fast=2)
+EPISODES = budget(full=6, fast=2)
 STEPS = budget(full=300, fast=200)  # episodes cut short: the signals' shapes show within a few hundred steps
 KINDS = ("baseline", "forward_model", "rnd", "icm")
 demo_seeds = range(budget(full=2, fast=1))
