@@ -19,14 +19,14 @@
 # Mountain Car, the state has eight dimensions, the action two, and the reward is shaped (closer to the pad,
 # slower, upright and on its legs is better), so there is something to learn from every episode. The paper
 # trained five runs of each of its four agents and reports that the gated agent was the most effective.
-# This chapter loads the replication grid from `book/results/lunarlander/`, in whatever state it is, and
-# puts the paper's Fig. 3b, Table II and claim beside ours.
+# This chapter loads the replication grid from `book/results/lunarlander/` and puts the paper's Fig. 3b,
+# Table II and claim beside ours.
 #
 # **Learning objectives.** After this chapter you can
 #
 # - list the ways this replication departs from the paper on Lunar Lander, and why;
-# - tell from the files how far a grid has come, and read a partial grid honestly (on its common prefix, and
-#   at equal training steps), and project how long a grid would take on a given machine;
+# - tell from the files whether a grid is complete, and compare runs whose equal episodes are unequal
+#   training (on their common prefix, and at equal training steps), saying what each comparison answers;
 # - read a Lunar Lander test return: what a crash, a landing and a hover until the time limit look like;
 # - say what five runs per agent can show about "the gated agent was the best", with a test behind it.
 
@@ -50,6 +50,7 @@ from minimm.analysis.scores import (
     common_episodes,
     common_steps,
     curves,
+    equal_budget,
     format_curve_points,
     format_table,
     instability,
@@ -178,18 +179,18 @@ with tempfile.TemporaryDirectory() as tmp:
 # %% [markdown]
 # ## 9.3 What is on disk
 #
-# The state of the grid when this page was built. Every table, curve and test below compares the runs on
-# their **common prefix**: the first $N$ episodes, $N$ being the fewest any run has (all 4,000 for a finished
-# grid). For a grid still training, a mean over all of a longer run's episodes would favour it whenever
-# returns improve with training.
+# The runs of each agent and their episodes; the cell asserts that the grid is complete. Every table, curve
+# and test below compares the runs on their **common prefix**: the first $N$ episodes, $N$ being the fewest
+# any run has, here every run's 4,000 (the printout). On a grid still training the prefix matters: a mean
+# over all of a longer run's episodes would favour it whenever returns improve with training.
 #
-# The runs of one population drift apart in episodes: every unfinished agent takes a step each time, and
-# a lander that crashes at once ends episodes many times faster than one that hovers to the 1,000-step
-# limit (the printout gives each agent's range, and the range of training steps, narrow among the runs
-# still training: a finished run stops taking steps). Holding
-# the fast runs back would not help the slow ones: the batched update costs the same whether an agent
-# steps or is masked, so a waiting run only gives up work it would have had for free. Because the unfinished
-# runs have had nearly the same experience, section 9.6 also compares them at equal training steps.
+# Equal episodes are not equal experience. The runs of one population step together, every unfinished agent
+# once per step, and a lander that crashes at once ends episodes many times faster than one that hovers to
+# the 1,000-step limit, so the runs drift apart in episodes while they train and reach their 4,000 after very
+# different numbers of training steps (the printout gives the range per run). Holding the fast runs back
+# would not help the slow ones: the batched update costs the same whether an agent steps or is masked, so a
+# waiting run only gives up work it would have had for free. Section 9.6 therefore also compares the runs at
+# equal training steps.
 
 # %%
 by_agent = {k: [r for r in runs if r.config.agent == k] for k in AGENT_KINDS if any(r.config.agent == k for r in runs)}
@@ -210,6 +211,7 @@ else:
           + ("the grid is complete." if complete else
              f"the grid is NOT complete: every comparison below uses the first {N} episodes of every run, "
              f"{N / PAPER_EPISODES:.1%} of the paper's {PAPER_EPISODES}."))
+    assert complete and N == PAPER_EPISODES, "the prose of this chapter is for the complete grid"
     per_run_steps = [int(np.sum(r.records["train_length"])) for r in runs]
     train_steps = sum(per_run_steps)
     print(f"agent-steps trained (one update each): {train_steps:,}; per run {min(per_run_steps):,}–{max(per_run_steps):,}")
@@ -219,18 +221,19 @@ else:
           "says how to print them)")
 
 # %% [markdown]
-# The baseline and forward-model runs trained first as populations of ten or twenty runs, then as one
-# process per run once the runs had drifted far apart (the longest then had 2.45 M steps left: about 17
-# hours for its population against about 7 for single runs); the meta-critic and gated runs trained in
-# populations, regrouped in rounds (`--workers 2`, the default: a worker stops once half of the runs it
-# started with have finished, and the unfinished runs are dealt anew). `experiment.json` lists each run of the command with
-# its worker count and a note where other work shared the cores or the grid was paused. Single runs'
-# records do not depend on how the processes are scheduled, and their resumes are exact. A run re-dealt
-# from a population to a process of its own differs from a continuation in its population in the last
-# bits of float32; regrouping keeps every run stacked with others, so it changes nothing. On a cluster
-# (chapter 11), `minimm replicate lunarlander --backend ray --address auto --out
-# /shared/path/minimm/lunarlander` deals the runs one per CPU in the same way, and a grid run there from
-# the start lasts as long as its longest run alone.
+# How the grid was trained is recorded, not told: `experiment.json` holds each run of the command (a
+# *session*) with its worker count, wall time and speed, and a note where other work shared the cores or the
+# grid was paused; `minimm.grid.experiment.format_sessions` prints them (the appendix
+# [Settings and deviations](appendix_settings.md) shows how). What the scheduling can change in the records is
+# small and known. Because a masked run costs as much as a stepping one, a population whose runs have
+# mostly finished pays for all of them; `--workers 2`, the default, therefore regroups in rounds: a worker
+# stops once half of the runs it started with have finished, and the unfinished runs are dealt anew.
+# Regrouping keeps every run stacked with others, so it changes nothing. A single run's records do not
+# depend on how the processes are scheduled, and its resumes are exact; a run re-dealt from a population to
+# a process of its own differs from a continuation in its population in the last bits of float32. On a
+# cluster (chapter 11), `minimm replicate lunarlander --backend ray --address auto --out
+# /shared/path/minimm/lunarlander` deals the runs one per CPU in the same way, and a grid run there from the
+# start lasts as long as its longest run alone.
 
 # %% [markdown]
 # ## 9.4 The learning curves (Fig. 3b)
@@ -307,41 +310,47 @@ else:
 # single runs: with five runs per agent, one run that crashes for a thousand episodes moves an agent's mean
 # by a fifth of its own score.
 #
-# **At equal experience.** The common prefix is the paper's unit, but in a partial grid whose runs drifted
-# apart it compares unequal things: the first $N$ episodes of a run that crashes in 70 steps are a tenth of
-# the experience of a run that hovers for 1,000, and most of the fast runs' episodes are left out. So the
-# same table once more, with every run scored on the episodes that ended within its first $S$ training
-# steps, $S$ the fewest any unfinished run has (`minimm table DIR --budget steps`,
-# `minimm.analysis.scores.equal_budget`); a finished run, which has stopped taking steps, gives all its episodes.
-# The runs of one population step together, and runs of one process each share the cores about evenly, so
-# $S$ leaves out only the last few percent of most runs' steps (9.3 prints the range of training steps per
-# run). A run that got more than its share gives up the surplus here: baseline seed 4 had a larger share
-# of the cores for 25 minutes while it had the most steps left (its note in `experiment.json` says so).
-#
-# **Once the grid is finished**, every run has stopped, and $S$ is the fewest steps of any run: a run stuck
-# in a crash loop, whose 4,000 episodes of about 70 steps are the least experience of all (the cell prints
-# it). The table then compares every agent's first few hundred thousand steps, its learning phase, and
-# leaves out most of each landing run's episodes. It answers "who learns faster at first", not the paper's
-# question; for a finished grid the paper's table is the first.
+# **At equal experience.** The common prefix is the paper's unit, but its 4,000 episodes are unequal
+# experience: a run that crashes in under a hundred steps trains a fraction of the steps of one that hovers
+# for 1,000 (9.3 prints the range of training steps per run). So the same table once more, with every run
+# scored on the episodes that ended within its first $S$ training steps, $S$ the fewest steps of any run
+# (`minimm table DIR --budget steps`, `minimm.analysis.scores.equal_budget`; while a grid trains, $S$ is the
+# fewest of the unfinished runs, and a finished run gives all its episodes). Here $S$ is set by the run with
+# the shortest episodes, one that crashes almost at once episode after episode (the cell prints it, its
+# steps per episode and its score). The table therefore compares every agent's first few hundred thousand
+# steps, its learning phase, and leaves out most of each landing run's episodes (the column $N$). It answers
+# "who learns faster at first", not the paper's question, which the first table answers.
 
 # %% tags=["hide-input"] mystnb={"image": {"alt": "The same scores at equal training steps instead of equal episodes."}}
 if HAVE:
     S = common_steps(runs)[ENV]
     setter = runs[per_run_steps.index(S)]  # S is one run's own step count (9.3's per-run sums)
     print(f"S = {S:,} training steps, set by {AGENT_LABELS[setter.config.agent]} seed {setter.config.seed} "
-          f"({setter.episodes:,} episodes, {'finished' if setter.complete else 'still training'})")
+          f"({setter.episodes:,} episodes, {'finished' if setter.complete else 'still training'}; "
+          f"{S / setter.episodes:.0f} steps per episode, score {run_score(setter, N):.1f})")
+    assert S / setter.episodes < 100 and run_score(setter, N) < 0, "the prose: S is set by a run that crashes at once"
     print(format_table(runs, budget="steps"))
     fig, ax = plt.subplots(figsize=(8, 4.2))
     plot_scores(runs, ax=ax, budget="steps")
     ax.legend(fontsize=8, loc="best")
     plt.show()
+    within = equal_budget(runs, "steps")  # a run's episodes within the first S steps
+    mean_at = {"episodes": {k: np.mean([run_score(r, N) for r in m]) for k, m in by_agent.items()},
+               "steps": {k: np.mean([run_score(r, within(r)) for r in m]) for k, m in by_agent.items()}}
+    order_episodes, order_budget = (sorted(by_agent, key=lambda k: -mean_at[b][k]) for b in ("episodes", "steps"))
+    names = lambda order: ", ".join(AGENT_LABELS[k] for k in order)  # noqa: E731
+    display(Markdown(
+        f"Ordered by the mean score, highest first: on equal episodes {names(order_episodes)}; at equal "
+        f"experience {names(order_budget)}" + (" (the same order)." if order_episodes == order_budget else
+                                               " (another order).")))
 else:
     print("no results yet")
 
 # %% [markdown]
-# What to look at: how far each agent's mean moves between the two tables. Where it rises a lot, the
-# agent's fast runs (the ones that crash or land quickly) improved after the common prefix; the ordering
-# of the agents at equal experience is the better guide to where a partial grid stands.
+# What to look at: how far each agent's mean moves between the two tables, and the two orderings above.
+# Where an agent's mean falls far at equal experience, its runs learned late, in steps the fast-crashing
+# run never took; the ordering at equal experience ranks how the agents start, the first table how they do
+# over the paper's budget.
 
 # %% [markdown]
 # ## 9.7 The paper's claim
@@ -623,8 +632,8 @@ if effects:
 # - The Lunar Lander replication uses gymnasium's `LunarLanderContinuous-v3` (v2 is gone) and what the
 #   authors' 2020 code ran: its per-agent learning rates and its eq. 5 on negative estimates; section 9.1
 #   lists every setting.
-# - Runs are compared on their common prefix and, because Lunar Lander's runs drift apart in episodes, also
-#   at equal training steps.
+# - Runs are compared on their common prefix, the paper's 4,000 episodes, and, because equal episodes of
+#   Lunar Lander are very unequal numbers of training steps, also at equal training steps.
 # - The paper's claim that the gated agent was the most effective is tested per comparison; with five runs
 #   per agent only large differences can be told from chance, and the verdict says which case this is.
 # - Return and length of a test episode sort it into solved, landed, crashed and hovering; the end of each
@@ -641,8 +650,7 @@ if effects:
 # Each exercise gives you a function to complete: its body raises `NotImplementedError` until you write
 # it. The solution cell after it is hidden in the book and removed from the student notebooks; the check
 # cell below it calls your function by name and tests it against `minimm` or a known answer. The checks
-# use the first $N$ episodes of every run, so they hold on a grid still training, and skip an agent with
-# no runs on disk. Projecting this grid's hours on your own machine is exercise 4 of {doc}`11_scale`.
+# use the first $N$ episodes of every run and skip an agent with no runs on disk. Projecting this grid's hours on your own machine is exercise 4 of {doc}`11_scale`.
 #
 # ### Exercise 1: the permutation test by hand [2 points]
 #
@@ -808,7 +816,7 @@ for name, text, ours in (("forward model", text_fm, code.lr_fm), ("meta-critic",
 #
 # Questions to answer without running code (the answers are in the instructor's edition).
 #
-# 1. Why is a partial Lunar Lander grid also compared at equal training steps?
+# 1. Why is the Lunar Lander grid also compared at equal training steps?
 # 2. Into which four kinds does the return and length of a test episode sort it?
 # 3. With five runs of each of two agents, what is the smallest one-sided p-value an exact permutation test
 #    can give?
@@ -817,8 +825,8 @@ for name, text, ours in (("forward model", text_fm, code.lr_fm), ("meta-critic",
 # :::{admonition} Answers
 # :class: dropdown
 #
-# 1. Its runs drift apart in episodes: a crashing run's episodes are short, a hovering run's long, so equal
-#    episodes are unequal amounts of training.
+# 1. A crashing run's episodes are short, a hovering run's long, so equal episodes are unequal amounts of
+#    training.
 # 2. Solved, landed, crashed and hovering (a hover lasts until the time limit).
 # 3. $1/\binom{10}{5} = 1/252 \approx 0.004$: only the observed split is as extreme.
 # :::
