@@ -52,8 +52,8 @@ from minimm.analysis.scores import common_episodes, curves, format_table, intrin
 from minimm.analysis.statistics import (bootstrap_ci, detectable_difference, welch_against_summary, welch_interval,
                                        welch_t_test)
 from minimm.analysis.ablations import ablation_sentence, compare_ablation
-from minimm.book import (ablation_findings, book_results, budget, endpoint_findings, fast_mode, key_findings,
-                         show_committed_run, show_run_video)
+from minimm.book import (ablation_findings, ablation_results, book_results, budget, endpoint_findings, fast_mode,
+                         key_findings, show_committed_run, show_run_video)
 from minimm.cli import main as minimm_cli
 from minimm.config import AGENT_KINDS, CODE_RATES, identity_differences, preset
 from minimm.envs import ENV_IDS, make_population_env
@@ -300,8 +300,8 @@ show_run_video(anim, cache=ANIMATION)  # encoded once, kept beside the run
 # %% [markdown]
 # ## 8.6 Table II
 #
-# Each run's score is its mean test return over the first $N$ episodes, $N$ being the common prefix (all
-# 1,000 once the grid is complete); per agent, the mean ± standard deviation of the scores across runs, as
+# Each run's score is its mean test return over the first $N$ episodes, $N$ being the common prefix (every
+# run's 1,000 on this complete grid, as 8.3 prints); per agent, the mean ± standard deviation of the scores across runs, as
 # the paper reports, and a 95 % bootstrap interval of the mean, which the paper does not give. The paper's
 # values are printed beside ours.
 
@@ -601,8 +601,8 @@ if spreads:
                      "the run scores, " + "; ".join(spreads) + "."))
 
 # %% [markdown]
-# What to look at: the word, then the interval. *Inconclusive* with a detectable difference of 30 points
-# says only that a change smaller than that could not be seen with ten runs against thirty; a Mountain Car
+# What to look at: the word, then the interval. *Inconclusive* says only that a change smaller than the
+# detectable difference the line prints could not be seen with the runs it compares; a Mountain Car
 # score is mostly whether a run found the goal, and the last clause of each line counts those runs.
 
 # %% [markdown]
@@ -623,6 +623,23 @@ if spreads:
 #   gives each committed one-setting ablation its verdict against the preset, the settings read from the runs.
 # - The exploration endpoint, the share of runs that ever reach the goal and how soon, is the paper's own
 #   hypothesis measured on its own; the Key findings box at the top states it with its tests.
+
+# %% tags=["remove-input"]
+(gated_best,) = [c for c in claims(runs) if c.environment == ENV]
+levels = {agent: s for (env, agent), s in table(runs).items() if env == ENV}
+above = sum(PAPER_TABLE_II[ENV][agent][0] > s["ci_high"] for agent, s in levels.items())
+one_setting = ablation_results(runs, ENV, skip=("negative-estimate-clamp",))
+words = {w: sum(r.verdict == w for _, r in one_setting) for w in dict.fromkeys(r.verdict for _, r in one_setting)}
+display(Markdown("\n".join([
+    "**What the chapter finds.**",
+    "",
+    f"- *{gated_best.name[0].upper() + gated_best.name[1:]}*: *{gated_best.verdict}* (intersection–union "
+    f"p = {gated_best.p_value:.2g}, section 8.7).",
+    f"- *The level*: the paper's Table II mean lies above our 95 % interval for {above} of {len(levels)} agents.",
+    *(f"- {sentence}" for sentence in endpoint_findings(runs)),
+    f"- *One setting at a time* (section 8.11): " + ", ".join(f"{n} *{w}*" for w, n in words.items())
+    + f" of {len(one_setting)} comparisons with the preset.",
+])))
 
 # %% [markdown]
 # ## Exercises

@@ -22,8 +22,10 @@ BOOK = ROOT / "book"
 
 #: Phrases that hedge on a grid's state or use a verdict word of old: "If the printout shows…" (the
 #: chapter should say what it shows), "If the grid is partial…", "so far", "contradicted" (a wrong sign at
-#: p = 1 is not a contradiction), "not borne out".
-FORBIDDEN = ("if the printout", "if the grid", "so far", "contradict", "borne out")
+#: p = 1 is not a contradiction), "not borne out", and a grid's state told as a plan: "in a partial grid",
+#: "once the grid is finished", "until the grid is complete".
+FORBIDDEN = ("if the printout", "if the grid", "so far", "contradict", "borne out", "partial grid", "once the grid",
+             "until the grid")
 
 #: The pages that state results, each with the results folders it reads.
 PAGES = {
@@ -38,6 +40,10 @@ PAGES = {
 #: Pages allowed the phrases while one of their grids is partial (Half Cheetah: 1,500 of 6,000 episodes).
 MAY_HEDGE = {"10_halfcheetah.py": ("halfcheetah",)}
 
+#: Pages that may call a grid they read "a partial grid" while it is one, every other phrase still forbidden
+#: there (chapter 12 says so of Half Cheetah's).
+MAY_NAME_PARTIAL = {"12_conclusions.py": ("halfcheetah",)}
+
 
 def partial(folder: str) -> bool:
     """Whether a committed results folder has a run short of the paper's episodes for its environment."""
@@ -45,10 +51,10 @@ def partial(folder: str) -> bool:
     return not runs or any(r.episodes < PAPER_EPISODES[r.config.env] for r in runs)
 
 
-def hits(text: str) -> list[str]:
+def hits(text: str, allowed: tuple[str, ...] = ()) -> list[str]:
     found = []
     for n, line in enumerate(text.splitlines(), 1):
-        for phrase in FORBIDDEN:
+        for phrase in (p for p in FORBIDDEN if p not in allowed):
             if phrase in line.lower():
                 found.append(f"line {n}: {phrase!r} in {line.strip()[:100]}")
     return found
@@ -60,7 +66,9 @@ def test_results_pages_say_what_was_found(page):
     exempt = any(partial(folder) for folder in MAY_HEDGE.get(page, ()))
     if exempt:
         pytest.skip(f"{page} reads a grid still training: {MAY_HEDGE[page]}")
-    assert not hits(text), f"{page} hedges on a finished grid or uses an old verdict word:\n" + "\n".join(hits(text))
+    allowed = ("partial grid",) if any(partial(folder) for folder in MAY_NAME_PARTIAL.get(page, ())) else ()
+    found = hits(text, allowed)
+    assert not found, f"{page} hedges on a finished grid or uses an old verdict word:\n" + "\n".join(found)
 
 
 def test_the_exemption_is_for_a_partial_grid_only():
@@ -68,6 +76,8 @@ def test_the_exemption_is_for_a_partial_grid_only():
     assert partial("halfcheetah")
     assert not partial("mountaincar") and not partial("lunarlander")
     assert hits("the runs so far") and hits("If the printout shows it") and not hits("the sofa")
+    assert hits("in a partial grid") and hits("Once the grid is finished") and hits("until the grid is complete")
+    assert not hits("a partial grid", allowed=("partial grid",)) and hits("so far", allowed=("partial grid",))
 
 
 def test_a_list_of_seeds_never_prints_like_a_count():
