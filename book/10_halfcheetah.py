@@ -498,11 +498,23 @@ if HAVE and N >= 8:
     print(f"order by the Table II score (episodes 1-{N}):     {order(score)}")
     print(f"order by the last tenth (episodes {N - tenth + 1}-{N}): {order(recent)}")
     print(f"order in the paper's Table II ({PAPER_EPISODES:,} episodes): " + " > ".join(AGENT_LABELS[k] for k in paper_order))
+    climbing = {}
     for kind, members in by_agent.items():
         rises = np.array([np.mean(r.records["test_return"][N - quarter:N]) - np.mean(r.records["test_return"][N - 2 * quarter:N - quarter])
                           for r in members])
+        climbing[kind] = int(np.sum(rises > 0))
         print(f"{AGENT_LABELS[kind]:18s} last quarter against the quarter before: {np.mean(rises):+8.1f} on average, "
-              f"{int(np.sum(rises > 0))} of {len(members)} runs higher")
+              f"{climbing[kind]} of {len(members)} runs higher")
+    ours = sorted(score, key=lambda k: -score[k])
+    same = ours == sorted(recent, key=lambda k: -recent[k])
+    against_paper = ("the paper's order" if ours == paper_order else "the reverse of the paper's"
+                     if ours == paper_order[::-1] else "neither the paper's order nor its reverse")
+    display(Markdown(
+        f"On the first {N:,} episodes, {N / PAPER_EPISODES:.0%} of the paper's budget, the order by the Table II "
+        f"score ({order(score)}) is {'the' if same else 'not the'} order by the last tenth"
+        + ("" if same else f" ({order(recent)})") + f", and {against_paper}. Still climbing at episode {N:,} (a "
+        "higher mean test return in the last quarter of these episodes than in the quarter before): "
+        + ", ".join(f"{climbing[k]} of {len(m)} {AGENT_LABELS[k]} runs" for k, m in by_agent.items()) + "."))
 else:
     print("not enough episodes on disk for this section yet" if HAVE else "no results yet")
 
