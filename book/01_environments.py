@@ -875,6 +875,8 @@ assert hold_success[matched].min() > 0.6 > hold_success[~matched].max(), \
     f"holds of 10 to 50 steps should bring most cars to the flag and no other hold should; got {hold_success.round(2)}"
 assert hold_success[HOLDS == 25][0] > 0.8 and hold_success[HOLDS == 250][0] < 0.2, \
     "with k = 25 about nine cars in ten should reach the flag, with k = 250 about one in ten at most"
+assert np.isclose(hold_return[0], -999 * 0.1 / 3, rtol=0.05) and hold_return[HOLDS == 25][0] > 0, \
+    "k = 1 never reaches the flag and pays 999 steps of 0.1/3 (about -33); k = 25 reaches it and ends positive"
 rising, falling = HOLDS <= 25, HOLDS >= 50
 for measure in (hold_return, hold_success):
     assert np.all(np.diff(measure[rising]) > 0) and np.all(np.diff(measure[falling]) < 0), \
@@ -885,8 +887,9 @@ for measure in (hold_return, hold_success):
 # :::{admonition} Solution
 # :class: dropdown
 # Both rise with $k$ up to $k \approx 25$ and fall again beyond $k \approx 50$. With $k = 1$ no car
-# reaches the flag (as in §1.6). With $k = 25$ about nine cars in ten do, and the mean return jumps from
-# $-33$ to about $+78$. With $k = 999$ (one constant push per episode) none does.
+# reaches the flag (as in §1.6) and the mean return is about $-33$: 999 steps at a cost of $0.1/3$ each.
+# With $k = 25$ about nine cars in ten do, and the mean return turns positive: the flag's +100 outweighs the
+# cost. With $k = 999$ (one constant push per episode) none does.
 #
 # The cost per step is about $0.1/3$ for every $k$: each action is still uniform in $[-1, 1]$, and holding
 # it changes only how the actions are correlated in time, not how large they are. What changes is whether

@@ -15,14 +15,14 @@
 # # 8b. What Mountain Car's gap is made of
 #
 # Chapter {doc}`8 <08_mountaincar>` ends with a gap: every agent's Mountain Car score is below the paper's,
-# by 20 to 50 points, for all four agents alike. Before this chapter, the gap had two candidate causes
-# ruled out. The protocol of the authors' Mountain Car script (24 April – 30 June 2020) matches ours point
+# for all four agents alike (section 8b.1 gives its size). Two candidate causes are ruled out without a new
+# grid. The protocol of the authors' Mountain Car script (24 April – 30 June 2020) matches ours point
 # by point: the 999-step limit treated as terminal, one noise-free test episode after each training
 # episode, the Ornstein–Uhlenbeck noise reset to μ, actions clipped by the environment only, no reward
 # scaling, one update per step once the buffer holds more than 64 transitions. And the update equals an
-# agent written the authors' way (`minimm.agent.reference`) to $10^{-10}$. Two more explanations are also
-# excluded: keeping the state in float64 as the 2020 gym did changes the outcome of none of 80,000
-# episodes, and chance alone is too unlikely (section 8b.1).
+# agent written the authors' way (`minimm.agent.reference`) to $10^{-10}$. Chance alone is also too
+# unlikely (section 8b.1). One difference of the environment is left unmeasured: the 2020 gym kept the state
+# in float64 where gymnasium rounds it to float32 after every step (section 8b.6).
 #
 # This chapter tests the other explanations the authors' repository suggests, one grid each, and looks at
 # what a Mountain Car run's life is made of:
@@ -88,11 +88,11 @@ assert all(len(v) == PAPER_RUNS[ENV] for v in first_ten.values()), "the paper's 
 # %% [markdown]
 # ## 8b.1 The gap, at ten runs and at all of them
 #
-# The paper ran ten runs per agent; the main grid now holds seeds 0 to 29 as they finish, so Table II can
-# be read at the paper's ten (seeds 0–9, the same files) and at every finished run. Beside each of our
-# means: the paper's, and Welch's two-sample test of the two means from the summaries alone (the paper's
-# mean, standard deviation and ten runs), because the paper's mean is itself a mean of ten noisy runs, not a
-# known constant.
+# The paper ran ten runs per agent; the main grid holds seeds 0 to 29, so Table II can be read at the
+# paper's ten (seeds 0–9, the same files) and at every finished run. Beside each of our means: the paper's,
+# and Welch's two-sample test of the two means from the summaries alone (the paper's mean, standard
+# deviation and ten runs), because the paper's mean is itself a mean of ten noisy runs, not a known
+# constant.
 
 # %%
 def gap_rows(groups):
@@ -119,6 +119,8 @@ ten_rows, all_rows = gap_rows(first_ten), gap_rows(grid)
 display(Markdown("**Seeds 0–9, the paper's ten runs per agent**\n\n" + gap_table(ten_rows)))
 display(Markdown(f"**Every finished run (seeds 0–{max(r.config.seed for r in main_runs)})**\n\n" + gap_table(all_rows)))
 below = [row for row in all_rows if row["high"] < row["paper"]]
+gaps = [row["paper"] - row["mean"] for row in all_rows]
+assert min(gaps) > 0, "the chapter's premise: every agent scores below the paper's mean"
 
 # %% [markdown]
 # What to look at: the last column. A small p says our runs and the paper's are unlikely to be samples of
@@ -127,7 +129,8 @@ below = [row for row in all_rows if row["high"] < row["paper"]]
 # %%
 display(Markdown(
     f"With every finished run, the paper's mean lies above our 95 % interval for {len(below)} of the "
-    f"{len(all_rows)} agents; Welch's p against the paper's summary is "
+    f"{len(all_rows)} agents, and the paper's means are higher than ours by {min(gaps):.0f} to {max(gaps):.0f} "
+    "points; Welch's p against the paper's summary is "
     + ", ".join(f"{row['p']:.1g} ({AGENT_LABELS[row['kind']]}, {row['n']} runs)" for row in all_rows) + "."))
 
 # %% [markdown]
@@ -343,8 +346,8 @@ display(Markdown("\n".join([
 # - **The dynamics and the reward are gymnasium 1.4's, line for line**: the same force, gravity term,
 #   clipping of speed and position, goal test ($x \ge 0.45$, $v \ge 0$), +100 at the goal, $-0.1\,a^2$ on the
 #   unclipped action, start in $[-0.6, -0.4]$ at rest, 999-step limit. The one difference is that gym 0.17.3
-#   keeps the state in float64 where gymnasium rounds it to float32 after every step: the difference
-#   already tested and rejected (0 of 80,000 episodes change outcome).
+#   keeps the state in float64 where gymnasium rounds it to float32 after every step. No committed grid
+#   trains with a float64 state, so what that rounding changes is not measured here.
 #
 # What `set_state` could change is limited by where it is called: after the test episode and before the
 # next training episode's `env.reset()`, which sets the state and the time limit's counter afresh. Whatever
@@ -402,8 +405,8 @@ def summary():
         + ", ".join(f"against the {AGENT_LABELS[k]}: {v}" for k, v in verdicts.items()) + ")."
         + ("" if not any(needed.values()) else " Deciding it at the observed differences would take about "
            + ", ".join(f"{v} runs per agent against the {AGENT_LABELS[k]}" for k, v in needed.items() if v) + "."),
-        "- **Still unknown**: what a patched environment changed (H2), how Table II was computed, and whether the "
-        "paper's runs came from one setting.",
+        "- **Still unknown**: what a patched environment changed (H2), what the 2020 gym's float64 state changes, "
+        "how Table II was computed, and whether the paper's runs came from one setting.",
     ]
     return "\n".join(lines)
 
