@@ -79,7 +79,7 @@ print("fast mode:", "on (MINIMM_FAST=1): tiny training budget" if fast_mode() el
 #   L(\theta) = \frac{1}{B}\sum_{b=1}^{B} \big(Q_\theta(s_b, a_b) - y_b\big)^2 \tag{D1}$$
 #
 # where $d$ is the done flag the target uses: $d = 1$ when the episode ended at $s'$ (nothing to bootstrap
-# from), at the goal and, as the paper's code and the replication run it, also at the time limit
+# from), at the goal and, as the authors' 2020 code and the replication run it, also at the time limit
 # (`bootstrap_truncation=False`, exercise 3); $r^{\rm i}$ is the intrinsic
 # reward — eq. 3, 5 or 7 in the chapters to come, $0$ for the baseline of this chapter. The actor climbs the
 # critic: its loss $L_\pi(\phi)$ is minus the critic's value of its own action,
@@ -350,9 +350,10 @@ print("replay: same minibatches as minimm.core.replay.ReplayBuffer after the rin
 #
 # Three details make or break the target. It is computed with the **target** networks; it is a constant for
 # the critic's gradient (`torch.no_grad()`: we regress onto $y$, we do not move $y$ towards $Q$); and the
-# factor $(1 - d)$ cuts the bootstrap where the episode ended. The paper's code sets $d = 1$ also when the
-# 999-step time limit ends an episode, as if the world stopped there; that is not true of the MDP (the
-# proper treatment bootstraps at a time limit, exercise 3), but it is what the replication does.
+# factor $(1 - d)$ cuts the bootstrap where the episode ended. The authors' 2020 code sets $d = 1$ also when
+# the 999-step time limit ends an episode, as if the world stopped there (the paper does not say); that is
+# not true of the MDP (the proper treatment bootstraps at a time limit, exercise 3), but it is what the
+# replication does.
 #
 # We give the target networks weights different from the online ones, so that a target computed with the
 # wrong networks would fail the check.
@@ -1029,11 +1030,12 @@ print(f"τ = {TAU}: {half_gap_updates(TAU)} updates close half the gap")
 # %% [markdown]
 # ### Exercise 3: bootstrapping at the time limit [2 points]
 #
-# The paper's code sets $d = 1$ when the 999-step limit ends an episode, although the car's world goes on.
+# The authors' 2020 code sets $d = 1$ when the 999-step limit ends an episode, although the car's world goes
+# on; the paper does not discuss the time limit, so this is the code's convention, not the paper's.
 # Complete `bootstrapped_target(actor_t, critic_t, batch, terminated, gamma)`, the critic target that
 # bootstraps at a time limit: it stops the bootstrap only where `terminated` is 1 (the goal), whatever
 # `batch["done"]` says. The check compares it with `minimm.core.ddpg.critic_target` given the right `done`
-# flags. By how much does the paper's convention change $y$ on a truncated transition?
+# flags. By how much does the code's convention change $y$ on a truncated transition?
 
 # %%
 def bootstrapped_target(actor_t: Actor, critic_t: Critic, batch: dict[str, torch.Tensor],
@@ -1057,24 +1059,24 @@ terminated_flag = torch.zeros(64, dtype=DTYPE)
 terminated_flag[10:13] = 1.0  # pretend these reached the goal
 truncated_flag = torch.zeros(64, dtype=DTYPE)
 truncated_flag[:10] = 1.0     # and the time limit ended these
-paper_done = torch.maximum(terminated_flag, truncated_flag)
-y_bootstrap = bootstrapped_target(actor_t, critic_t, {**batch, "done": paper_done}, terminated_flag, GAMMA)
+code_done = torch.maximum(terminated_flag, truncated_flag)
+y_bootstrap = bootstrapped_target(actor_t, critic_t, {**batch, "done": code_done}, terminated_flag, GAMMA)
 y_lib = minimm.core.ddpg.critic_target(nets0["actor_target"], nets0["critic_target"], a_spec, c_spec,
                                   {**{k: v[None] for k, v in batch.items()}, "done": terminated_flag[None]}, 0.0, GAMMA)[0]
 torch.testing.assert_close(y_bootstrap, y_lib, rtol=0, atol=1e-14,
                            msg="bootstrapped_target differs from minimm.core.ddpg.critic_target with done = terminated")
-y_paper = critic_target(actor_t, critic_t, {**batch, "done": paper_done}, GAMMA)
+y_code = critic_target(actor_t, critic_t, {**batch, "done": code_done}, GAMMA)
 with torch.no_grad():
     next_q = critic_t(batch["next_obs"], actor_t(batch["next_obs"]))
-torch.testing.assert_close(y_bootstrap[:10] - y_paper[:10], GAMMA * next_q[:10])   # the lost bootstrap
-torch.testing.assert_close(y_bootstrap[10:], y_paper[10:])
-print("on truncated transitions the paper's convention drops γ·Q'(s', π'(s')) from y:",
+torch.testing.assert_close(y_bootstrap[:10] - y_code[:10], GAMMA * next_q[:10])   # the lost bootstrap
+torch.testing.assert_close(y_bootstrap[10:], y_code[10:])
+print("on truncated transitions the code's convention drops γ·Q'(s', π'(s')) from y:",
       (GAMMA * next_q[:3]).numpy().round(3))
 
 # %% [markdown] tags=["solution"]
 # :::{admonition} Solution
 # :class: dropdown
-# On a truncated transition the paper's convention drops exactly $\gamma\,Q_{\theta'}(s', \pi_{\phi'}(s'))$
+# On a truncated transition the code's convention drops exactly $\gamma\,Q_{\theta'}(s', \pi_{\phi'}(s'))$
 # from the target; everywhere else the two targets agree. In `minimm` the correct target is the option
 # `preset(..., bootstrap_truncation=True)`.
 # :::
