@@ -165,7 +165,7 @@ class ReferenceAgent:
         return self.noise_state.copy()
 
     def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
-        """μ(s), plus the exploration noise with ``explore``; not clipped (the environment clips)."""
+        """π(s), plus the exploration noise with ``explore``; not clipped (the environment clips)."""
         with torch.no_grad():
             action = self.actor(torch.as_tensor(obs, dtype=self.dtype)).numpy().astype(np.float64)
         return action + self.noise() if explore else action
@@ -225,7 +225,7 @@ class ReferenceAgent:
 
     # -------------------------------------------------------------- learning (chapter 2)
     def ddpg_update(self, b: Batch) -> None:
-        """Critic onto r + r_i + γ(1 - done)Q'(s', μ'(s')), then the actor under the updated critic, then the
+        """Critic onto r + r_i + γ(1 - done)Q'(s', π'(s')), then the actor under the updated critic, then the
         soft target updates. r_i is recomputed by the current modules, never stored."""
         c = self.config
         with torch.no_grad():

@@ -4,10 +4,10 @@ Chapter 2 builds it by hand and checks it against this module.
 
 One update, for every agent whose mask is set:
 
-1. critic target ``y = r + r_i + γ (1 - done) Q'(s', μ'(s'))`` with the target networks, where ``r_i`` is the
+1. critic target ``y = r + r_i + γ (1 - done) Q'(s', π'(s'))`` with the target networks, where ``r_i`` is the
    intrinsic reward recomputed on this minibatch (never stored in the buffer);
 2. one Adam step on the critic's mean squared error ``(Q(s, a) - y)²``;
-3. one Adam step on the actor, maximising ``Q(s, μ(s))`` under the critic just updated;
+3. one Adam step on the actor, maximising ``Q(s, π(s))`` under the critic just updated;
 4. soft update of both target networks with τ.
 """
 
@@ -49,7 +49,7 @@ def critic_target(
     intrinsic: Tensor | float,
     gamma: float,
 ) -> Tensor:
-    """``y = r + r_i + γ (1 - done) Q'(s', μ'(s'))``, shape ``[P, B]``, without gradient. Introduced in chapter 2."""
+    """``y = r + r_i + γ (1 - done) Q'(s', π'(s'))``, shape ``[P, B]``, without gradient. Introduced in chapter 2."""
     with torch.no_grad():
         next_action = mlp_forward(actor_target, actor_spec, batch["next_obs"])
         next_q = q_value(critic_target_params, critic_spec, batch["next_obs"], next_action)
@@ -67,7 +67,7 @@ def critic_loss(critic: Params, spec: MLPSpec, obs: Tensor, action: Tensor, targ
 
 
 def actor_loss(actor: Params, actor_spec: MLPSpec, critic: Params, critic_spec: MLPSpec, obs: Tensor) -> Tensor:
-    """``-Q(s, μ(s))`` averaged per agent, summed over agents; only the actor's parameters get a gradient.
+    """``-Q(s, π(s))`` averaged per agent, summed over agents; only the actor's parameters get a gradient.
     Introduced in chapter 2.
     """
     return -q_value(critic, critic_spec, obs, mlp_forward(actor, actor_spec, obs)).mean(dim=1).sum()

@@ -64,7 +64,7 @@ class MLPSpec:
 
 
 def actor_spec(obs_dim: int, action_dim: int, hidden: tuple[int, int]) -> MLPSpec:
-    """Actor μ(s): state → action in [-1, 1] (tanh output). Introduced in chapter 2."""
+    """Actor π(s): state → action in [-1, 1] (tanh output). Introduced in chapter 2."""
     return MLPSpec(obs_dim, hidden, action_dim, out_init=0.3, output="tanh")
 
 
