@@ -294,12 +294,12 @@ for label, values in drift.items():
     print(f"{label:30s} after {updates_axis[-1]} updates: {values[-1]:.1e}")
 pop32, precision = np.array(drift["float32: population vs alone"]), np.array(drift["float32 vs float64, alone"])
 # What holds on every processor: stacking's float32 drift is a last-bit difference amplified by training,
-# as float32's own rounding is, so it grows no larger than float32 differs from float64 for the same agent.
-# Where the kernels' last bits make the two trajectories part, both curves reach the same size and cross
-# each other; the factor 2 leaves room for that crossing. (An absolute bound would only say how soon the
-# kernels of one processor let the trajectories part.)
+# as float32's own rounding is, so it stays within a factor of two of how far float32 differs from float64
+# for the same agent. Where the kernels' last bits make the two trajectories part, both curves reach the
+# same size and cross each other; the factor 2 leaves room for that crossing. (An absolute bound would only
+# say how soon the kernels of one processor let the trajectories part.)
 assert pop32.max() <= 2 * precision.max(), \
-    f"float32 stacking drifts by {pop32.max():.1e}, more than float32 vs float64 ({precision.max():.1e})"
+    f"float32 stacking drifts by {pop32.max():.1e}, more than twice float32 vs float64 ({precision.max():.1e})"
 
 # %% tags=["hide-input"] mystnb={"image": {"alt": "The largest parameter difference against the number of updates, log scale: population against lone agents in float64 and in float32, and float32 against float64 for lone agents."}}
 FLOOR = 1e-18  # a difference of exactly 0 is drawn here (before the first update nothing can differ)
@@ -340,10 +340,10 @@ display(Markdown(
     "bit, and training amplifies any difference that appears, as it amplifies the rounding of float32 itself. "
     "On some processors the curves stay apart over the full budget; on others the population's drift grows to "
     "the size of float32 against float64 and the curves meet. What holds on every processor is "
-    "what the cells assert: in float64 stacking is exact up to rounding, and in float32 its drift grows no "
-    "larger than float32 differs from float64. So over a long float32 run \"the same\" agent alone and in a "
-    "population may take different paths, just as it would on another machine or with another BLAS library. "
-    "Statistics across seeds, which is all a paper like this one reports, are not affected."))
+    "what the cells assert: in float64 stacking is exact up to rounding, and in float32 its drift stays within "
+    "a factor of two of how far float32 differs from float64. So over a long float32 run \"the same\" agent "
+    "alone and in a population may take different paths, just as it would on another machine or with another "
+    "BLAS library. Statistics across seeds, which is all a paper like this one reports, are not affected."))
 
 # %% [markdown]
 # ## 6.4 How fast
@@ -454,8 +454,8 @@ if True in rates:
 #   batch.
 # - Agent $i$ of a population does what agent $i$ alone does: its own generators, per-agent losses summed so
 #   each gets its own gradient, masked updates, batched products that keep rows apart. In float64 the two
-#   agree to the rounding of float64; in float32 they may drift apart, by no more than float32 differs from
-#   float64.
+#   agree to the rounding of float64; in float32 they may drift apart, within a factor of two of how far
+#   float32 differs from float64.
 # - Stacking turns per-operation overhead into useful work: agent-steps per second grow nearly in
 #   proportion to $P$ at first.
 
