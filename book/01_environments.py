@@ -274,7 +274,7 @@ print(f"R_t at step 100: {g[100]:.2f}, at step {T - 10}: {g[T - 10]:.2f} (states
 # nothing different. A critic that treats the time limit as terminal is asked to fit exactly these
 # clock-dependent numbers.
 #
-# **What the paper's code did.** The authors' 2020 code was written for the old gym API, whose single
+# **What the authors' code did.** Their 2020 code was written for the old gym API, whose single
 # `done` flag covered both cases, and it treated a time limit as terminal. minimm does the same by default,
 # because the replication is about *their* results. The switch is `Config.bootstrap_truncation`
 # (`--bootstrap-truncation` on the command line):
@@ -731,7 +731,7 @@ print(f"{cars.num_envs} cars; reached the flag per w:", dict(zip(scales.tolist()
 # - A deterministic policy maps a state to an action. A stochastic one gives a distribution over actions.
 #   DDPG learns the first and explores by adding noise to it.
 # - Gymnasium separates `terminated` (the MDP ended) from `truncated` (the time limit). Only a
-#   termination justifies dropping the bootstrap term. The paper's code treated time limits as terminal,
+#   termination justifies dropping the bootstrap term. The authors' code treated time limits as terminal,
 #   and minimm does too by default (`Config.bootstrap_truncation = False`) for the replication.
 # - Mountain Car and Lunar Lander charge for every action and hide their reward behind coordinated
 #   behaviour. Random exploration earns less than doing nothing, and "do nothing" is the local optimum a
@@ -1070,7 +1070,7 @@ display(Markdown("\n".join(rows)))
 #
 # 1. $R_t = r_t + \gamma R_{t+1}$. The horizon is about $1/(1-\gamma) = 100$ steps.
 # 2. `terminated`: the MDP itself ended (a goal, a crash). `truncated`: the time limit stopped the episode.
-#    Only a termination justifies it. The paper's code, and `minimm` by default
+#    Only a termination justifies it. The authors' code, and `minimm` by default
 #    (`bootstrap_truncation=False`), also treat the time limit as terminal.
 # 3. Every action costs $0.1\,a^2$ per step, and the +100 waits behind a coordinated swing that random actions
 #    almost never make. A random policy pays the cost without the reward, so "do nothing" (return 0) is the

@@ -213,8 +213,8 @@ with tempfile.TemporaryDirectory() as tmp:
 # ## 8.3 What is on disk
 #
 # The grid was trained on the machine all of the book's results were made on: 2 cores (Intel Xeon), Linux,
-# Python 3.11, torch 2.13 on CPU, as `experiment.json` records. Its state when this page was built: the
-# runs of each agent and their episodes. `experiment.json` also holds the wall time and speed of each run of
+# Python 3.11, torch 2.13 on CPU, as `experiment.json` records. Below: the runs of each agent and their
+# episodes. `experiment.json` also holds the wall time and speed of each run of
 # the command (a *session*), with a note where other work shared the cores; the appendix
 # [Settings and deviations](appendix_settings.md) says how to print them
 # (`minimm.grid.experiment.format_sessions`).
@@ -644,7 +644,7 @@ display(Markdown("\n".join([
 # Each exercise gives you a function to complete: its body raises `NotImplementedError` until you write
 # it. The solution cell after it is hidden in the book and removed from the student notebooks; the check
 # cell below it calls your function by name and tests it against `minimm` or a known answer. The checks
-# use the first $N$ episodes of every run (the common prefix), so they hold on a grid still training.
+# use the first $N$ episodes of every run (the common prefix), so they hold on any grid, finished or not.
 #
 # ### Exercise 1: Table II by hand [2 points]
 #

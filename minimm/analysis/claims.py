@@ -371,7 +371,7 @@ def verdict_in_words(claim: Claim, paper_episodes: int) -> str:
     elif claim.steps is not None:
         partial = (
             f" (on the episodes within the first {claim.steps:,} training steps, at least {claim.episodes} per "
-            f"run, of the paper's {paper_episodes:,}: it may change with more episodes)"
+            f"run of the paper's {paper_episodes:,}: a budget of equal experience, not the paper's)"
         )
     else:
         partial = f" (on the first {claim.episodes:,} of the paper's {paper_episodes:,} episodes: it may change with more episodes)"
