@@ -410,7 +410,9 @@ REQUIRED_KEYS = {"pechac2020", "silver2014", "lillicrap2016", "fujimoto2018", "u
                  "burda2019", "schmidhuber1991", "vandermaaten2008", "lloyd1982", "macqueen1967",
                  # the landscape (chapter 5b, related_work.md)
                  "burda2018", "achiam2017", "itti2009", "schmidhuber2010", "oudeyer2007", "oudeyer2007iac",
-                 "houthooft2016", "klyubin2005", "mohamed2015", "bellemare2016", "strehl2008", "pathak2019"}
+                 "houthooft2016", "klyubin2005", "mohamed2015", "bellemare2016", "strehl2008", "pathak2019",
+                 # beyond the paper's map (related_work.md), the statistics (compare_agents.md)
+                 "badia2020ngu", "badia2020agent57", "ecoffet2021", "newcombe1998"}
 
 
 def bib_keys() -> set[str]:
