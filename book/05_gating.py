@@ -818,7 +818,7 @@ for k, s in enumerate(GATE_SEEDS):
 # valley the random policy never reaches (positions above 0.1).
 #
 # **(b)** The open part. RND is also a kind of the library, `rnd` (`minimm.core.rnd`, chapter
-# {doc}`5b <05b_landscape>`): the same error as yours on the predictor's and target's features (the check
+# {doc}`5c <05c_rnd_icm>`): the same error as yours on the predictor's and target's features (the check
 # asserts it), trained on the current transition as the paper's forward model is, and paid as
 # $\tanh(e_{\rm rnd})$. Train `minimm train mountaincar --agent rnd,forward_model,gated` for 5 to 10 seeds and
 # 100 to 300 episodes and compare them at that budget: the share of seeds that reach the flag, the first

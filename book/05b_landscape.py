@@ -17,11 +17,11 @@
 # Chapters 3–5 build one paper's answer to "what should an agent find interesting?": the error of a
 # forward model (eq. 2), the surprise at that error (eq. 5), and a gate of the two (eq. 7). The field has
 # many other answers, and the paper's §II sorts them. This chapter walks that map. Each family gets a
-# worked toy in numpy that runs in seconds, or a precise pointer; two neighbours of the paper's agents,
-# random network distillation {cite:p}`burda2019` and the intrinsic curiosity module
-# {cite:p}`pathak2017`, become agent kinds of `minimm` and train on Mountain Car beside the paper's. The
-# thread through all of it is the **noisy TV** {cite:p}`burda2018`: which signals keep paying for an
-# outcome that no model can learn, and which stop.
+# worked toy in numpy that runs in seconds, or a precise pointer. The thread through all of it is the
+# **noisy TV** {cite:p}`burda2018`: which signals keep paying for an outcome that no model can learn, and
+# which stop. Two neighbours of the paper's agents on the map, random network distillation
+# {cite:p}`burda2019` and the intrinsic curiosity module {cite:p}`pathak2017`, are agent kinds of
+# `minimm`: chapter {doc}`5c <05c_rnd_icm>` trains them on Mountain Car beside the paper's.
 #
 # **Learning objectives.** After this chapter you can
 #
@@ -29,30 +29,20 @@
 #   information; competence-based; morphological) and say where eq. 2, 5 and 7 sit;
 # - compute surprisal, Bayesian surprise, information gain and learning progress for one tabular
 #   transition, and predict from each formula whether a noisy TV keeps paying it;
-# - compute n-step empowerment in a deterministic gridworld;
-# - train RND and ICM agents with `minimm` (`preset("mountaincar", "rnd")`), read their formulas in
-#   `minimm.core.rnd` and `minimm.core.icm`, and state how they differ from the paper's forward model.
+# - compute n-step empowerment in a deterministic gridworld, and say why a noisy TV leaves it unchanged.
 
 # %% tags=["hide-input"]
 import math
 
 import matplotlib.pyplot as plt
 import numpy as np
-import torch
 from IPython.display import Markdown, display
 from scipy.special import digamma, gammaln
 
 from minimm import toy
-from minimm.analysis.landscape import landscape_findings, landscape_table
 from minimm.analysis.statistics import bootstrap_ci
-from minimm.book import book_results, budget, fast_mode
-from minimm.config import preset
-from minimm.core.icm import ICM_NETS, icm_losses
-from minimm.core.networks import mlp_forward
-from minimm.run.records import load_experiment
-from minimm.run.trainer import Trainer
+from minimm.book import budget, fast_mode
 
-torch.set_num_threads(1)  # the networks are tiny: a second thread only costs synchronisation
 print("fast mode:", "on (MINIMM_FAST=1): shorter runs" if fast_mode() else "off: the full runs below")
 
 # %% [markdown]
@@ -63,9 +53,9 @@ print("fast mode:", "on (MINIMM_FAST=1): shorter runs" if fast_mode() else "off:
 #
 # | approach | group | what pays | members | in this book |
 # | --- | --- | --- | --- | --- |
-# | knowledge-based | prediction error | a forward model's error | eq. 2 (chapter 3), ICM {cite:p}`pathak2017`, curiosity {cite:p}`schmidhuber1991`, disagreement {cite:p}`pathak2019` | chapter 3; `icm` kind (5b.5) |
+# | knowledge-based | prediction error | a forward model's error | eq. 2 (chapter 3), ICM {cite:p}`pathak2017`, curiosity {cite:p}`schmidhuber1991`, disagreement {cite:p}`pathak2019` | chapter 3; `icm` kind (chapter {doc}`5c <05c_rnd_icm>`) |
 # | | prediction error, second order | an error about the error | **predictive surprise, eq. 5**; learning progress {cite:p}`oudeyer2007iac,schmidhuber2010` | chapters 4–5; 5b.3 |
-# | | novelty | how rarely a state was seen | counts {cite:p}`strehl2008`, pseudo-counts {cite:p}`bellemare2016`, RND {cite:p}`burda2019` | chapter 1c; 5b.2; `rnd` kind (5b.5) |
+# | | novelty | how rarely a state was seen | counts {cite:p}`strehl2008`, pseudo-counts {cite:p}`bellemare2016`, RND {cite:p}`burda2019` | chapter 1c; 5b.2; `rnd` kind (chapter {doc}`5c <05c_rnd_icm>`) |
 # | | information | what an outcome tells about a model | surprisal {cite:p}`achiam2017`, Bayesian surprise {cite:p}`itti2009`, information gain (VIME) {cite:p}`houthooft2016` | 5b.3 |
 # | competence-based | | reaching self-set goals, control | empowerment {cite:p}`klyubin2005,mohamed2015` | 5b.4 |
 # | morphological | | staying in (un)stable sensory states | synchronicity detection | a pointer: §II of the paper |
@@ -84,7 +74,7 @@ print("fast mode:", "on (MINIMM_FAST=1): shorter runs" if fast_mode() else "off:
 # with a table starting at 0 every reward explores less than a random walk). What to read: the share of
 # free cells visited by the end, and the share of steps spent on the TV.
 
-# %% mystnb={"image": {"alt": "Bar chart: the share of steps each of the six toy-world rewards spends on the noisy-TV cell, 50 seeds, beside the random walk's share as a dashed line."}}
+# %%
 SEEDS = 50
 SETTINGS = toy.ExplorationSettings(steps=budget(full=3000, fast=1500), optimism=1 / (1 - 0.95))
 runs = {(w, r): toy.explore(w, r, SEEDS, SETTINGS) for w in ("rooms", "rooms_tv") for r in toy.REWARDS}
@@ -106,6 +96,7 @@ display(Markdown("\n".join(lines)))
 tv_share = {r: runs["rooms_tv", r].tv_share().mean() for r in toy.REWARDS}
 assert tv_share["surprisal"] > tv_share["count"], "surprisal keeps paying on the TV; the count bonus decays"
 
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Bar chart: the share of steps each of the six toy-world rewards spends on the noisy-TV cell, 50 seeds, beside the random walk's share as a dashed line."}}
 fig, ax = plt.subplots(figsize=(7, 3.2))
 x = np.arange(len(toy.REWARDS))
 ax.bar(x, [tv_share[r] for r in toy.REWARDS], color="C3")
@@ -145,7 +136,7 @@ plt.show()
 #   from the previous window of $w = 3$ visits to the last (0 before the first two windows) (here the tabular forward model of chapter 1c,
 #   moved half-way to each outcome).
 
-# %% mystnb={"image": {"alt": "Four panels against the visit number on a log scale: surprisal, Bayesian surprise, information gain and learning progress, each on the noisy TV and on an ordinary cell."}}
+# %%
 K, PRIOR, VISITS, WINDOW = 8, 0.1, 200, 3
 
 
@@ -194,6 +185,7 @@ for key in ("bayesian", "info_gain"):
 assert fixed["progress"].max() > 0, "the ordinary cell's error falls early: progress"
 assert abs(noisy["progress"][late].mean()) < 0.1 * noisy["error"][late].mean(), "no progress on noise"
 
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Four panels against the visit number on a log scale: surprisal, Bayesian surprise, information gain and learning progress, each on the noisy TV and on an ordinary cell."}}
 fig, axes = plt.subplots(1, 4, figsize=(13, 2.9))
 for ax, key in zip(axes, ("surprisal", "bayesian", "info_gain", "progress")):
     ax.plot(np.arange(1, VISITS + 1), noisy[key], color="C3", lw=1, label="TV")
@@ -224,7 +216,7 @@ plt.show()
 # sequences that reach them is optimal), which a few lines compute for every cell of the four rooms.
 # {cite:t}`mohamed2015` estimate the same quantity with variational bounds where it cannot be counted.
 
-# %% mystnb={"image": {"alt": "Map of the four rooms coloured by n-step empowerment in bits: where the agent can reach the most distinct cells and so has most control."}}
+# %%
 def empowerment(world: toy.GridWorld, n: int) -> np.ndarray:
     """n-step empowerment (bits) of every cell of a deterministic grid world: log2 of the cells reachable
     in exactly n steps; walls get 0."""
@@ -245,6 +237,7 @@ best = int(np.argmax(emp))
 print(f"3-step empowerment: {emp[rooms.start]:.2f} bits at the start (a corner), "
       f"{emp[best]:.2f} bits at the most empowered cell {tuple(int(v) for v in rooms.coords(best))}")
 
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Map of the four rooms coloured by n-step empowerment in bits: where the agent can reach the most distinct cells and so has most control."}}
 fig, ax = plt.subplots(figsize=(4.2, 3.6))
 image = ax.imshow(np.ma.masked_where(~rooms.free, emp).reshape(rooms.height, rooms.width), cmap="magma")
 fig.colorbar(image, ax=ax, shrink=0.8, label="3-step empowerment (bits)")
@@ -260,105 +253,6 @@ plt.show()
 # to the noisy TV by construction, and blind to what the agent has yet to learn about the world.
 
 # %% [markdown]
-# ## 5b.5 RND and ICM as agent kinds
-#
-# Two of the paper's neighbours are kinds of `minimm`, each one registered class (chapter 5's
-# interface, `minimm.core.motivations`):
-#
-# - **`rnd`** (`minimm.core.rnd`): a predictor $\hat f$ regresses onto a fixed random network $f$;
-#   the reward is $\tanh\big(\lVert \hat f(s') - f(s')\rVert^2 / k\big)$ over its $k = 16$ outputs
-#   {cite:p}`burda2019`. It sees only the next state: novelty, not prediction of the dynamics.
-# - **`icm`** (`minimm.core.icm`): an encoder φ, an inverse model predicting $a_t$ from
-#   $(φ(s_t), φ(s_{t+1}))$ and a forward model predicting $φ(s_{t+1})$ from $(φ(s_t), a_t)$, trained on
-#   $(1-β)L_I + βL_F$ with β = 0.2; the reward is $\tanh\big(\tfrac{η}{2}\lVert \hatφ(s_{t+1}) - φ(s_{t+1})\rVert^2\big)$
-#   {cite:p}`pathak2017`, η = `icm_eta`.
-#
-# The tanh is this library's normalisation, the squash the paper's forward-model agent gets: Burda et
-# al. divide by a running standard deviation of the intrinsic return instead, which would make the
-# update carry statistics; the squash keeps every kind's reward on one scale. Both learn at the forward
-# model's rate and schedule. First, the RND reward of a few transitions by hand against the library's:
-
-# %%
-probe = preset("mountaincar", "rnd", seed=0, compile=False, dtype="float64")
-from minimm.agent.population import PopulationAgent  # noqa: E402  (only this check needs the agent itself)
-
-agent = PopulationAgent([probe], 2, 1)
-s = np.array([[-0.5, 0.0], [-1.1, 0.05], [0.4, -0.02]])
-a, s2 = np.zeros((3, 1)), s + np.array([0.01, 0.001])
-x = torch.as_tensor(s2)[None]
-by_hand = (mlp_forward(agent.nets["rnd_predictor"], agent.specs["rnd_predictor"], x)
-           - mlp_forward(agent.nets["rnd_target"], agent.specs["rnd_target"], x)).pow(2).mean(-1).tanh()[0]
-np.testing.assert_allclose(agent.evaluate(0, s, a, s2)["intrinsic"], by_hand.numpy(), rtol=1e-12)
-print("RND reward by hand:", np.round(by_hand.numpy(), 4), "= the library's")
-
-# %% [markdown]
-# Now a small population: the baseline, the forward-model agent and the two new kinds on Mountain Car,
-# trained together (kinds that read different modules share a population; each agent trains as it
-# would alone, `tests/test_landscape_agents.py`).
-
-# %% mystnb={"image": {"alt": "Mountain Car demo: intrinsic return of each training episode and noise-free test return per episode for the baseline, forward-model, RND and ICM agents."}}
-EPISODES = budget(full=6, fast=2)
-STEPS = budget(full=300, fast=200)  # episodes cut short: the signals' shapes show within a few hundred steps
-KINDS = ("baseline", "forward_model", "rnd", "icm")
-demo_seeds = range(budget(full=2, fast=1))
-# Eager: at this size a cold compile would cost more than it saves.
-configs = [preset("mountaincar", k, seed=seed, episodes=EPISODES, max_episode_steps=STEPS, compile=False,
-                  checkpoint_every=0) for k in KINDS for seed in demo_seeds]
-with Trainer(configs) as trainer:
-    demo = trainer.run()
-print(f"budget: {len(configs)} runs x {EPISODES} episodes of at most {STEPS} steps")
-
-fig, axes = plt.subplots(1, 2, figsize=(11, 3.4))
-for run in demo:
-    r, kind = run.records, run.config.agent
-    colour, episode = f"C{KINDS.index(kind)}", np.arange(1, len(run.records["test_return"]) + 1)
-    axes[0].plot(episode, r["intrinsic_return"], color=colour, marker="o", ms=3, label=kind)
-    axes[1].plot(episode, r["test_return"], color=colour, marker="o", ms=3, label=kind)
-axes[0].set_ylabel("intrinsic return of the training episode")
-axes[1].set_ylabel("test return (no noise, no intrinsic reward)")
-for ax in axes:
-    ax.set_xlabel("episode")
-handles, labels = axes[0].get_legend_handles_labels()
-axes[0].legend(dict(zip(labels, handles)).values(), dict(zip(labels, handles)).keys(), fontsize=8)
-plt.tight_layout()
-plt.show()
-first = {run.config.agent: run.records["intrinsic_return"][0] for run in demo}
-assert first["baseline"] == 0 and all(first[k] > 0 for k in ("forward_model", "rnd", "icm"))
-
-# %% [markdown]
-# **What to look at.** Left, each kind's intrinsic return per training episode: the baseline's is 0, the
-# others' positive, and each falls as its model learns the states (RND) or the dynamics (ICM, the
-# forward model) the agent meets. Right, the test returns. With this budget the demo shows that the
-# kinds train and how their signals behave, not which explores best: that takes the grid below. Its
-# episodes are cut short, so a run rarely reaches the goal here; in fast mode there are two per run.
-#
-# **The full comparison.** Thirty seeds of each new kind at the paper's Mountain Car preset, to set
-# beside the committed runs of the paper's four (chapter 8):
-#
-# ```bash
-# minimm replicate mountaincar --agents rnd,icm --seeds 0-29 --out book/results/landscape
-# ```
-#
-# `book/results/landscape/README.md` gives its cost and how to read it. The cell below sets its runs beside
-# the paper's four agents of the same seeds (chapter 8's grid): Table II with the runs that ever reach
-# the goal, then each new kind against the baseline and the gated agent on the score (Welch's two-sided
-# test: the paper claims nothing about these kinds, so both directions count) and on the exploration
-# endpoint against the baseline (Fisher's one-sided test, as for the paper's agents in chapter 8).
-
-# %%
-LANDSCAPE = book_results("landscape")
-NEW_KINDS = ("rnd", "icm")
-landscape = load_experiment(LANDSCAPE)
-if landscape and all(r.complete for r in landscape):
-    seeds = {r.config.seed for r in landscape}
-    beside = [r for r in load_experiment(book_results("mountaincar")) if r.config.seed in seeds] + landscape
-    display(Markdown(landscape_table(beside, ("baseline", "forward_model", "meta_critic", "gated", *NEW_KINDS))))
-    display(Markdown("\n".join(f"- {line}" for line in landscape_findings(beside, NEW_KINDS))))
-else:
-    print(f"{LANDSCAPE}: {sum(r.complete for r in landscape)} of 60 runs complete; the table and the "
-          "comparisons appear here once every run has its 1,000 episodes")
-
-# %% [markdown]
 # ## Summary
 #
 # - The paper's §II sorts intrinsic motivation into knowledge-based (prediction error, novelty,
@@ -367,8 +261,10 @@ else:
 # - On a noisy TV, signals of how unlikely an outcome is (prediction error, surprisal) keep paying;
 #   signals of how much the agent learns (Bayesian surprise, information gain, learning progress) fade;
 #   novelty counts fade as $1/\sqrt{n}$; empowerment never sees the noise.
-# - RND and ICM are agent kinds of `minimm` (`rnd`, `icm`), one class each; they share populations with
-#   the paper's kinds and train with `minimm train --agent rnd` or `minimm replicate --agents rnd,icm`.
+# - Empowerment, the competence-based signal, is the log of the number of states the agent's actions can
+#   reach in a deterministic world: it pays for control, not for knowledge.
+# - Two members of the map, RND (novelty) and ICM (prediction error), are agent kinds of `minimm`:
+#   chapter {doc}`5c <05c_rnd_icm>` trains them.
 
 # %% [markdown]
 # ## Exercises
@@ -446,32 +342,6 @@ print("one_step_empowerment passes")
 # :::
 
 # %% [markdown]
-# ### Exercise 3 (project): RND and ICM at scale [10 points]
-#
-# Run the grid of section 5b.5 (or a part of it, `--seeds 0-9`), then compare the new kinds with the
-# paper's four with the tools of {doc}`compare_agents`: Table II's score, and the exploration endpoint of
-# {doc}`08b_mountaincar_gap` (runs that never reach the goal). Complete `fraction_that_reach(first_success)`
-# for the endpoint: given each run's first test episode that reached the goal (`-1` for none), the share
-# of runs that did.
-
-# %%
-def fraction_that_reach(first_success: np.ndarray) -> float:
-    """The share of runs whose first success is an episode (not -1)."""
-    raise NotImplementedError("Exercise 3: the share of entries that are not -1")
-
-
-# %% tags=["solution", "hide-cell"]
-def fraction_that_reach(first_success: np.ndarray) -> float:
-    """The share of runs whose first success is an episode (not -1)."""
-    return float((np.asarray(first_success) >= 0).mean())
-
-
-# %% tags=["check"]
-assert fraction_that_reach(np.array([3, -1, 40, -1])) == 0.5
-assert fraction_that_reach(np.array([-1, -1])) == 0.0
-print("fraction_that_reach passes")
-
-# %% [markdown]
 # ## Quiz
 #
 # Questions to answer without running code (the answers are in the instructor's edition).
@@ -479,9 +349,10 @@ print("fraction_that_reach passes")
 # 1. In the paper's §II map, which family do the forward model's error, predictive surprise and
 #    empowerment each belong to?
 # 2. Why does a noisy TV keep paying surprisal but not the count bonus?
-# 3. What does RND's predictor learn to match, and why does its error fall on a next state seen often,
-#    however random the transition that led there?
-# 4. Which of ICM's losses trains its encoder, and what would go wrong if the forward loss alone did?
+# 3. On the noisy TV of section 5b.3, why do Bayesian surprise and information gain fade while surprisal
+#    stays near $\log 8$?
+# 4. Why does the noisy TV leave every cell's empowerment unchanged, and what is empowerment blind to
+#    for the same reason?
 
 # %% [markdown] tags=["quiz-answers"]
 # :::{admonition} Answers
@@ -493,10 +364,14 @@ print("fraction_that_reach passes")
 #    observation's count grows $k$ times more slowly, but it grows, so the bonus still falls towards 0.
 #    Surprisal pays $-\log \hat P$ of the outcome, which tends to $\log k$ for $k$ equally likely screen
 #    values and stays there.
-# 3. A fixed, randomly initialised network of the next state. Its target is a deterministic function of
-#    that state, so the error measures how new the state is, not how unpredictable the transition was:
-#    once a state has been seen often, its error is low whatever led there.
-# 4. The inverse loss, weighted $1-\beta$ (here, as in the authors' code, the forward loss too, weighted
-#    $\beta$). Trained by the forward loss alone, the encoder could map every state to one point and make
-#    the error vanish; the inverse loss keeps the features the action changes.
+# 3. Surprisal measures how unlikely the outcome is under the model: each of the 8 equally likely screen
+#    values keeps a predicted probability near $1/8$ however many visits, so $-\log \hat P$ stays near
+#    $\log 8$. Bayesian surprise and information gain measure how far one outcome moves the belief: after
+#    $n$ visits the Dirichlet's counts sum to about $n$, one more count changes it less and less, and both
+#    fade on the TV as on the ordinary cell.
+# 4. Empowerment counts the distinct states the agent's action sequences can lead to. The screen's value
+#    is drawn at random, not chosen by the actions, so it adds no state the agent can steer to (the
+#    assertion of section 5b.4: the 3-step empowerment of the two worlds is equal). For the same reason
+#    empowerment does not see what the agent has yet to learn about the world: it pays for control, not
+#    for knowledge, and does not draw the agent to dynamics it cannot yet predict.
 # :::

@@ -17,6 +17,7 @@ parts:
   - caption: The intrinsic-motivation landscape
     chapters:
       - file: 05b_landscape
+      - file: 05c_rnd_icm
       - file: related_work
   - caption: The paper's results
     chapters:

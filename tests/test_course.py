@@ -58,7 +58,7 @@ def test_toc_is_in_four_parts():
     assert "chapters" not in toc(), "with parts, every chapter belongs to a part"
     assert part("Foundations") == ["01_environments", "01b_rl_bridge", "01c_toy_exploration", "02_ddpg",
                                    "03_forward_model", "04_meta_critic", "05_gating"]
-    assert part(LANDSCAPE) == ["05b_landscape", "related_work"]
+    assert part(LANDSCAPE) == ["05b_landscape", "05c_rnd_icm", "related_work"]
     assert part("The paper's results") == ["07_visual_analysis", "compare_agents", "08_mountaincar", "08b_mountaincar_gap",
                                            "09_lunarlander", "10_halfcheetah", "12_conclusions"]
 
@@ -408,7 +408,7 @@ def test_grade_scores_each_exercise(tmp_path, case, earned):
 
 REQUIRED_KEYS = {"pechac2020", "silver2014", "lillicrap2016", "fujimoto2018", "uhlenbeck1930", "pathak2017",
                  "burda2019", "schmidhuber1991", "vandermaaten2008", "lloyd1982", "macqueen1967",
-                 # the landscape (chapter 5b, related_work.md)
+                 # the landscape (chapters 5b and 5c, related_work.md)
                  "burda2018", "achiam2017", "itti2009", "schmidhuber2010", "oudeyer2007", "oudeyer2007iac",
                  "houthooft2016", "klyubin2005", "mohamed2015", "bellemare2016", "strehl2008", "pathak2019"}
 

@@ -1,0 +1,242 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 5c. RND and ICM as agent kinds
+#
+# Chapter {doc}`5b <05b_landscape>` walks the paper's §II map on a toy world. Two of the paper's
+# neighbours on that map are also agent kinds of `minimm`: random network distillation
+# {cite:p}`burda2019`, a novelty signal, and the intrinsic curiosity module {cite:p}`pathak2017`, a
+# prediction error in a learnt feature space. This chapter states their rewards, checks RND's reward of a
+# few transitions by hand against the library's, trains both beside the paper's agents on Mountain Car,
+# and sets out the grid that compares them with the paper's four at the paper's budget.
+#
+# **Learning objectives.** After this chapter you can
+#
+# - state the rewards of RND and ICM, and how each differs from the paper's forward model (eq. 2): what it
+#   predicts, and from what;
+# - compute RND's reward of a transition by hand from an agent's networks, and match it to the library's;
+# - train RND and ICM agents with `minimm` (`preset("mountaincar", "rnd")`) in one population with the
+#   paper's kinds, and read their intrinsic returns;
+# - read the landscape grid beside the paper's four: Table II's score and the share of runs that ever
+#   reach the goal.
+
+# %% tags=["hide-input"]
+import matplotlib.pyplot as plt
+import numpy as np
+import torch
+from IPython.display import Markdown, display
+
+from minimm.agent.population import PopulationAgent
+from minimm.analysis.landscape import landscape_findings, landscape_table
+from minimm.book import book_results, budget, fast_mode
+from minimm.config import preset
+from minimm.core.networks import mlp_forward
+from minimm.run.records import load_experiment
+from minimm.run.trainer import Trainer
+
+torch.set_num_threads(1)  # the networks are tiny: a second thread only costs synchronisation
+print("fast mode:", "on (MINIMM_FAST=1): shorter runs" if fast_mode() else "off: the full runs below")
+
+# %% [markdown]
+# ## 5c.1 Two neighbours as kinds of the library
+#
+# Each of the two is one registered class of chapter 5's interface (`minimm.core.motivations`):
+#
+# - **`rnd`** (`minimm.core.rnd`): a predictor $\hat f$ regresses onto a fixed random network $f$;
+#   the reward is $\tanh\big(\lVert \hat f(s') - f(s')\rVert^2 / k\big)$ over its $k = 16$ outputs
+#   {cite:p}`burda2019`. It sees only the next state: novelty, not prediction of the dynamics.
+# - **`icm`** (`minimm.core.icm`): an encoder φ, an inverse model predicting $a_t$ from
+#   $(φ(s_t), φ(s_{t+1}))$ and a forward model predicting $φ(s_{t+1})$ from $(φ(s_t), a_t)$, trained on
+#   $(1-β)L_I + βL_F$ with β = 0.2; the reward is $\tanh\big(\tfrac{η}{2}\lVert \hatφ(s_{t+1}) - φ(s_{t+1})\rVert^2\big)$
+#   {cite:p}`pathak2017`, η = `icm_eta`.
+#
+# The paper's forward model (chapter 3) predicts the next state itself from $(s_t, a_t)$; ICM predicts
+# only the features its inverse model needs to tell the action, and RND predicts no dynamics at all. On
+# the map of section 5b.1, ICM is a prediction error and RND a novelty signal.
+#
+# The tanh is this library's normalisation, the squash the paper's forward-model agent gets: Burda et
+# al. divide by a running standard deviation of the intrinsic return instead, which would make the
+# update carry statistics; the squash keeps every kind's reward on one scale. Both learn at the forward
+# model's rate and schedule.
+
+# %% [markdown]
+# ## 5c.2 RND's reward by hand
+#
+# The RND reward of a few transitions, computed from an agent's two networks, against the library's:
+
+# %%
+probe = preset("mountaincar", "rnd", seed=0, compile=False, dtype="float64")
+agent = PopulationAgent([probe], 2, 1)
+s = np.array([[-0.5, 0.0], [-1.1, 0.05], [0.4, -0.02]])
+a, s2 = np.zeros((3, 1)), s + np.array([0.01, 0.001])
+x = torch.as_tensor(s2)[None]
+by_hand = (mlp_forward(agent.nets["rnd_predictor"], agent.specs["rnd_predictor"], x)
+           - mlp_forward(agent.nets["rnd_target"], agent.specs["rnd_target"], x)).pow(2).mean(-1).tanh()[0]
+np.testing.assert_allclose(agent.evaluate(0, s, a, s2)["intrinsic"], by_hand.numpy(), rtol=1e-12)
+print("RND reward by hand:", np.round(by_hand.numpy(), 4), "= the library's")
+
+# %% [markdown]
+# ## 5c.3 A small population on Mountain Car
+#
+# The baseline, the forward-model agent and the two new kinds on Mountain Car, trained together (kinds
+# that read different modules share a population; each agent trains as it would alone,
+# `tests/test_landscape_agents.py`).
+
+# %%
+EPISODES = budget(full=6, fast=2)
+STEPS = budget(full=300, fast=200)  # episodes cut short: the signals' shapes show within a few hundred steps
+KINDS = ("baseline", "forward_model", "rnd", "icm")
+demo_seeds = range(budget(full=2, fast=1))
+# Eager: at this size a cold compile would cost more than it saves.
+configs = [preset("mountaincar", k, seed=seed, episodes=EPISODES, max_episode_steps=STEPS, compile=False,
+                  checkpoint_every=0) for k in KINDS for seed in demo_seeds]
+with Trainer(configs) as trainer:
+    demo = trainer.run()
+print(f"budget: {len(configs)} runs x {EPISODES} episodes of at most {STEPS} steps")
+first = {run.config.agent: run.records["intrinsic_return"][0] for run in demo}
+assert first["baseline"] == 0 and all(first[k] > 0 for k in ("forward_model", "rnd", "icm"))
+
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Mountain Car demo: intrinsic return of each training episode and noise-free test return per episode for the baseline, forward-model, RND and ICM agents."}}
+fig, axes = plt.subplots(1, 2, figsize=(11, 3.4))
+for run in demo:
+    r, kind = run.records, run.config.agent
+    colour, episode = f"C{KINDS.index(kind)}", np.arange(1, len(run.records["test_return"]) + 1)
+    axes[0].plot(episode, r["intrinsic_return"], color=colour, marker="o", ms=3, label=kind)
+    axes[1].plot(episode, r["test_return"], color=colour, marker="o", ms=3, label=kind)
+axes[0].set_ylabel("intrinsic return of the training episode")
+axes[1].set_ylabel("test return (no noise, no intrinsic reward)")
+for ax in axes:
+    ax.set_xlabel("episode")
+handles, labels = axes[0].get_legend_handles_labels()
+axes[0].legend(dict(zip(labels, handles)).values(), dict(zip(labels, handles)).keys(), fontsize=8)
+plt.tight_layout()
+plt.show()
+
+# %% [markdown]
+# **What to look at.** Left, each kind's intrinsic return per training episode: the baseline's is 0, the
+# others' positive, and each falls as its model learns the states (RND) or the dynamics (ICM, the
+# forward model) the agent meets. Right, the test returns. With this budget the demo shows that the
+# kinds train and how their signals behave, not which explores best: that takes the grid of section
+# 5c.4. Its episodes are cut short, so a run rarely reaches the goal here; in fast mode there are two
+# per run.
+
+# %% [markdown]
+# ## 5c.4 The full comparison
+#
+# Thirty seeds of each new kind at the paper's Mountain Car preset, to set beside the committed runs of
+# the paper's four (chapter 8):
+#
+# ```bash
+# minimm replicate mountaincar --agents rnd,icm --seeds 0-29 --out book/results/landscape
+# ```
+#
+# `book/results/landscape/README.md` gives its cost and how to read it. The cell below sets its runs beside
+# the paper's four agents of the same seeds (chapter 8's grid): Table II with the runs that ever reach
+# the goal, then each new kind against the baseline and the gated agent on the score (Welch's two-sided
+# test: the paper claims nothing about these kinds, so both directions count) and on the exploration
+# endpoint against the baseline (Fisher's one-sided test, as for the paper's agents in chapter 8).
+
+# %%
+LANDSCAPE = book_results("landscape")
+NEW_KINDS = ("rnd", "icm")
+landscape = load_experiment(LANDSCAPE)
+if landscape and all(r.complete for r in landscape):
+    seeds = {r.config.seed for r in landscape}
+    beside = [r for r in load_experiment(book_results("mountaincar")) if r.config.seed in seeds] + landscape
+    display(Markdown(landscape_table(beside, ("baseline", "forward_model", "meta_critic", "gated", *NEW_KINDS))))
+    display(Markdown("\n".join(f"- {line}" for line in landscape_findings(beside, NEW_KINDS))))
+else:
+    print(f"{LANDSCAPE}: {sum(r.complete for r in landscape)} of 60 runs complete; the table and the "
+          "comparisons appear here once every run has its 1,000 episodes")
+
+# %% [markdown]
+# ## Summary
+#
+# - RND pays for the novelty of the next state, the error of a predictor of a fixed random network; ICM
+#   pays for a forward model's error in a feature space that an inverse model shapes. The paper's
+#   forward model predicts the next state itself.
+# - Both are agent kinds of `minimm` (`rnd`, `icm`), one class each, their rewards squashed by tanh as the
+#   forward-model agent's; they share populations with the paper's kinds and train with
+#   `minimm train --agent rnd` or `minimm replicate --agents rnd,icm`.
+# - RND's reward by hand equals the library's. A short run shows each kind's signal fall as its model
+#   learns; which kind explores best takes the 30-seed grid, read by Table II's score and the share of
+#   runs that ever reach the goal.
+
+# %% [markdown]
+# ## Exercises
+#
+# The exercise gives you a function to complete: its body raises `NotImplementedError` until you write
+# it. The solution cell after it is hidden in the book and removed from the student notebooks; the check
+# cell below it calls your function by name and tests it against a known answer. The project's open part
+# is graded by hand against the rubric of the course map.
+
+# %% [markdown]
+# ### Exercise 1 (project): RND and ICM at scale [10 points]
+#
+# Run the grid of section 5c.4 (or a part of it, `--seeds 0-9`), then compare the new kinds with the
+# paper's four with the tools of {doc}`compare_agents`: Table II's score, and the exploration endpoint of
+# {doc}`08b_mountaincar_gap` (runs that never reach the goal). Complete `fraction_that_reach(first_success)`
+# for the endpoint: given each run's first test episode that reached the goal (`-1` for none), the share
+# of runs that did.
+
+# %%
+def fraction_that_reach(first_success: np.ndarray) -> float:
+    """The share of runs whose first success is an episode (not -1)."""
+    raise NotImplementedError("Exercise 1: the share of entries that are not -1")
+
+
+# %% tags=["solution", "hide-cell"]
+def fraction_that_reach(first_success: np.ndarray) -> float:
+    """The share of runs whose first success is an episode (not -1)."""
+    return float((np.asarray(first_success) >= 0).mean())
+
+
+# %% tags=["check"]
+assert fraction_that_reach(np.array([3, -1, 40, -1])) == 0.5
+assert fraction_that_reach(np.array([-1, -1])) == 0.0
+print("fraction_that_reach passes")
+
+# %% [markdown]
+# ## Quiz
+#
+# Questions to answer without running code (the answers are in the instructor's edition).
+#
+# 1. What does RND's predictor learn to match, and why does its error fall on a next state seen often,
+#    however random the transition that led there?
+# 2. Which of ICM's losses trains its encoder, and what would go wrong if the forward loss alone did?
+# 3. This library squashes RND's and ICM's rewards with tanh. What do Burda et al. do instead, and what
+#    does the squash buy?
+# 4. Mountain Car has no noisy TV. What can the landscape grid of section 5c.4 show about RND and ICM,
+#    and what can it not?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. A fixed, randomly initialised network of the next state. Its target is a deterministic function of
+#    that state, so the error measures how new the state is, not how unpredictable the transition was:
+#    once a state has been seen often, its error is low whatever led there.
+# 2. The inverse loss, weighted $1-\beta$ (here, as in the authors' code, the forward loss too, weighted
+#    $\beta$). Trained by the forward loss alone, the encoder could map every state to one point and make
+#    the error vanish; the inverse loss keeps the features the action changes.
+# 3. They divide the reward by a running standard deviation of the intrinsic return. That statistic would
+#    be state the update carries (and a checkpoint saves) from step to step; the tanh is a fixed function,
+#    the one the paper's forward-model agent gets, so the update stays a function of the networks alone
+#    and every kind's reward lies in $[0, 1)$, on one scale.
+# 4. Mountain Car's dynamics are deterministic and its state is observed whole, so every model's error
+#    falls where the agent has been. The grid shows how each signal drives exploration at the paper's
+#    budget (Table II's score, the share of runs that reach the goal); it cannot show either kind's
+#    defence against a noisy TV, which needs an unpredictable input added, such as chapter 3's
+#    white-noise dimension.
+# :::
