@@ -21,7 +21,7 @@ the error of a predictor that learns to match a fixed random network: its class 
 :meth:`~Motivation.learn` (one step of the predictor, by the optimiser step it is given) and
 :meth:`~Motivation.reward`, and is decorated with :func:`register`; then ``preset("mountaincar", "rnd")``
 trains it. The intrinsic curiosity module (:mod:`minimm.core.icm`, ``icm``) is another; ``minimm.core``
-registers both after the paper's four (chapter 5b).
+registers both after the paper's four (chapter 5c).
 
 Kinds that read different modules may share a population (:class:`PopulationMotivation`): it holds the
 networks of each, trains them all, and pays every agent by its own kind from its own kind's modules.
@@ -286,7 +286,7 @@ class PopulationMotivation:
     Kinds that inherit ``networks``, ``signals`` and ``learn`` from one class read the same modules (the
     paper's four). Where the population holds kinds that read different ones (the paper's and ``rnd``, say),
     it holds the networks of each set (:class:`ModuleSet`), trains them all, and pays every agent by its kind
-    from its own kind's modules; a baseline joins any population. Introduced in chapter 6; chapter 5b mixes
+    from its own kind's modules; a baseline joins any population. Introduced in chapter 6; chapter 5c mixes
     the paper's kinds with RND and ICM.
     """
 
