@@ -269,7 +269,7 @@ plt.show()
 # and runs that stay near 0 (the "do nothing" trap of chapter 1) or dive towards −100 (pushing hard for the
 # whole episode without reaching the goal). The dotted line marks the common prefix that the table and the
 # tests use. The paper describes the gated agent's curve as a "steep ascent of an external reward between
-# episodes 200 and 400 after which it stabilized"; the printout gives each mean curve at those episodes.
+# episodes 200 and 400 after which it stabilized"; the table below gives each mean curve at those episodes.
 
 # %%
 display(Markdown(markdown_curve_points(runs, (200, 400))))

@@ -236,7 +236,7 @@ else:
 # each run alone. The paper reads its Fig. 3c as: the baseline "outperformed both agents with motivation,
 # but did not reach stable policy. Both agents with motivation modules were more stable but the intrinsic
 # signals prevented them from finding a closer-to-optimal policy." At a reduced budget we see only the
-# first part of that picture; the printout gives the mean curves at a few episodes.
+# first part of that picture; the table below gives the mean curves at a few episodes.
 
 # %% tags=["hide-input"] mystnb={"image": {"alt": "Half Cheetah learning curves, Fig. 3c: the smoothed test return of each agent's mean against the episode, and each run alone."}}
 if HAVE:
