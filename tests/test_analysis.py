@@ -689,3 +689,26 @@ def test_endpoint_findings_say_the_counts_tests_and_words():
                           "meta-critic gated every one of 5, against baseline 0 of 5")
     assert "meta-critic gated p = 0.004 (reverse 1): *supported*" in end
     assert endpoint_findings([make_run("halfcheetah", "gated", 0, [1.0, 2.0])]) == []  # no goal to reach
+
+
+def test_claims_at_an_earlier_budget_read_the_first_episodes_of_every_run():
+    from minimm.analysis.claims import budget_changes, claims, claims_by_budget
+
+    # the baseline starts level with the motivated agents and pulls ahead later: "baseline best" changes
+    def hc(agent, seed):
+        late = 500.0 + 10 * seed if agent == "baseline" else 100.0 + 10 * seed
+        return make_run("halfcheetah", agent, seed, [100.0 + 10 * seed + (seed % 2)] * 4 + [late] * 12)
+
+    runs = [hc(a, s) for a in ("baseline", "forward_model", "gated") for s in range(5)]
+    by = claims_by_budget(runs, [4, 16])
+    early, late = ({c.name: c for c in by[n]} for n in (4, 16))
+    assert early["baseline best on Half Cheetah"].verdict == "inconclusive" and early["baseline best on Half Cheetah"].episodes == 4
+    assert late["baseline best on Half Cheetah"].verdict == "supported"
+    assert [c.verdict for c in by[16]] == [c.verdict for c in claims(runs)]  # the whole budget is the claims' own
+    lines = budget_changes(by)
+    assert "Baseline best on Half Cheetah: *inconclusive* at 4 episodes, *supported* at 16 episodes: changed" in lines
+    assert runs[0].episodes == 16 and runs[0].first(4).records["test_return"] == runs[0].records["test_return"][:4]
+    with pytest.raises(ValueError, match="fewer than 20"):
+        claims_by_budget(runs, [20])
+    with pytest.raises(ValueError, match="has 16 episodes, not 17"):
+        runs[0].first(17)

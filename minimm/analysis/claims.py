@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, NamedTuple, Sequence
+from typing import Any, Callable, NamedTuple, Sequence
 
 import numpy as np
 
@@ -39,7 +39,7 @@ from minimm.analysis.verdicts import (
     p_text,
 )
 from minimm.paper.facts import AGENT_LABELS, CLAIMS
-from minimm.run.records import RunRecords
+from minimm.run.records import RunRecords, run_name
 
 
 @dataclass(frozen=True)
@@ -449,3 +449,32 @@ def format_claims(found: Sequence[Claim]) -> str:
                 )
             lines.append(f"      → {k.verdict} (alone, Holm-adjusted: {k.verdict_holm})")
     return "\n".join(lines)
+
+
+def claims_by_budget(runs: Sequence[RunRecords], budgets: Sequence[int], **options: Any) -> dict[int, list[Claim]]:
+    """The claims (:func:`claims`, with ``options``) on the first ``N`` episodes of every run, for each ``N`` of
+    ``budgets``: which conclusions an earlier budget already gave. Raises ValueError for a budget that some
+    run has not reached."""
+    out = {}
+    for n in budgets:
+        short = [r for r in runs if r.episodes < n]
+        if short:
+            raise ValueError(f"{run_name(short[0].config)} has {short[0].episodes} episodes, fewer than {n}")
+        out[n] = claims([r.first(n) for r in runs], **options)
+    return out
+
+
+def budget_changes(by_budget: dict[int, list[Claim]]) -> list[str]:
+    """One line per claim of :func:`claims_by_budget`: its word at each budget, then whether it held from the
+    first budget to the last ("the same at every budget" or "changed")."""
+    budgets = sorted(by_budget)
+    names = [c.name for c in by_budget[budgets[0]]]
+    lines = []
+    for name in names:
+        words = [next(c.verdict for c in by_budget[n] if c.name == name) for n in budgets]
+        said = ", ".join(f"*{w}* at {n:,} episodes" for w, n in zip(words, budgets))
+        lines.append(
+            f"{name[0].upper() + name[1:]}: {said}: "
+            + ("the same at every budget" if len(set(words)) == 1 else "changed")
+        )
+    return lines

@@ -100,6 +100,13 @@ class RunRecords:
         for k in RECORD_FIELDS:
             del self.records[k][episodes:]
 
+    def first(self, episodes: int) -> RunRecords:
+        """A copy of the run as it stood after its first ``episodes`` episodes (the same configuration):
+        to read a verdict at an earlier budget. Raises ValueError for a number outside ``0..episodes``."""
+        if not 0 <= episodes <= self.episodes:
+            raise ValueError(f"{run_name(self.config)} has {self.episodes} episodes, not {episodes}")
+        return RunRecords(self.config, {k: list(v[:episodes]) for k, v in self.records.items()}, dict(self.meta))
+
     def to_json(self) -> str:
         return json.dumps(
             {
