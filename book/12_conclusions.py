@@ -40,7 +40,7 @@ from scipy.stats import norm
 import minimm
 from minimm.analysis.aggregate import markdown_aggregates
 from minimm.analysis.claims import claims, format_claims, verdict_in_words
-from minimm.analysis.endpoints import first_success
+from minimm.analysis.endpoints import compare_first_success, first_success
 from minimm.analysis.plots import AGENT_COLORS
 from minimm.analysis.scores import common_episodes, run_score, table
 from minimm.analysis.statistics import bootstrap_ci, holm, permutation_test, welch_against_summary, welch_t_test
@@ -447,6 +447,14 @@ reached = {k: [run_score(r, N["mountaincar"]) for r in mc if r.config.agent == k
            for k in scores["mountaincar"]}
 motivated_reached = [x for k in ("forward_model", "meta_critic", "gated") for x in reached.get(k, [])]
 push = ablation_results(mc, "mountaincar", only=["noise-mu-0"])
+within = ""
+if push:  # the grid without the push holds both agents: the endpoint between them, planned with the grid
+    mu0 = load_experiment(book_results("ablations") / "noise-mu-0" / "mountaincar")
+    e = compare_first_success([r for r in mu0 if r.config.agent == "gated"], [r for r in mu0 if r.config.agent == "baseline"])
+    within = (f" Within that grid, runs that ever reach the goal: gated {e.succeeded[0]} of {e.runs[0]}, baseline "
+              f"{e.succeeded[1]} of {e.runs[1]} (Fisher's one-sided {p_text(e.share_p)})"
+              + (": without the push the baseline never finds the goal, so its successes in the preset are the "
+                 "noise's, while the intrinsic reward still finds it." if e.succeeded[1] == 0 and e.share_p < 0.05 else "."))
 noise = (
     "**3. The baseline's deficit as a noise-design artefact.** The Mountain Car preset explores with "
     f"Ornstein–Uhlenbeck noise of mean {MC_PRESET.noise_mu}, a steady push to the right, and σ = "
@@ -457,7 +465,7 @@ noise = (
     "goal is what the exploration noise decides, and chapter 1's exercise 2 shows that noise held for many "
     "steps finds the flag far more often. *Against*: all four agents share that noise, and the motivated agents "
     "find the goal more often with it, which is the paper's point. "
-    + ("Without the push, OU mean μ = 0, one setting changed: " + ablation_summary(push) + "." if push else
+    + ("Without the push, OU mean μ = 0, one setting changed: " + ablation_summary(push) + "." + within if push else
        "A grid with OU mean μ = 0, which would tell a motivation effect from a noise effect, is not committed.")
     ) if reached.get("baseline") and motivated_reached else "**3.** Not enough runs that reach the goal."
 display(Markdown("\n\n".join([reporting, fragile, noise])))

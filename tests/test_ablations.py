@@ -37,6 +37,9 @@ def test_the_settings_that_differ_are_read_from_the_configs_and_bookkeeping_is_n
     eq5_and_rate = grid([1.0, 2.0], agent="forward_model", negative_estimate="clamp", lr_fm=1e-4)
     assert changed_settings(fm, eq5_and_rate) == {"lr_fm": (2e-4, 1e-4)}  # it never reads eq. 5
     assert changed_settings(grid([1.0], agent="baseline"), grid([1.0], agent="baseline", lr_fm=1e-4)) == {}
+    # baselines made under two motivation settings are one preset for a baseline: it reads neither
+    mixed = grid([1.0], agent="baseline") + grid([2.0], agent="baseline", lr_fm=1e-4, negative_estimate="clamp")
+    assert changed_settings(mixed, grid([1.0, 2.0], agent="baseline", noise_mu=0.0)) == {"noise_mu": (0.4, 0.0)}
     assert changes_text({"sigma": (0.01, 0.1), "noise_mu": (0.4, 0.0)}) == "sigma 0.01 → 0.1, noise_mu 0.4 → 0.0"
     assert changes_text({}) == "nothing"
 

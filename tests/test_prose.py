@@ -207,6 +207,7 @@ def test_the_readme_gives_every_finished_mountain_car_ablation_its_verdict():
     against the preset's runs: a folder that finishes training fails this test until the README says what it
     found."""
     from minimm.analysis.ablations import compare_ablation
+    from minimm.analysis.endpoints import compare_first_success
 
     lines = [line.strip() for line in (ROOT / "README.md").read_text().splitlines()]
     preset = [r for r in load_experiment(BOOK / "results" / "mountaincar") if r.complete]
@@ -222,10 +223,15 @@ def test_the_readme_gives_every_finished_mountain_car_ablation_its_verdict():
             results.append((folder.parent.name, result))
     assert len(results) >= 6  # the clamp folders (2 agents each), the text's rates, the zero policy
     text = " ".join(lines)
-    if "None of them changes an agent's score detectably" in text:
-        assert all(r.verdict == "inconclusive" for _, r in results)
-    name, largest = max(results, key=lambda nr: abs(nr[1].difference))
-    sentence = text.split("The largest difference is ")[1].split(".")[0]
+    significant = [(name, r) for name, r in results if r.verdict != "inconclusive"]
+    assert [name for name, _ in significant] == ["noise-mu-0"] and "One changes a score detectably" in text
+    (_, base), = significant
+    assert base.agent == "baseline" and base.reached[0] == 0 and "the baseline never reaches the goal" in text
+    mu0 = load_experiment(BOOK / "results" / "ablations" / "noise-mu-0" / "mountaincar")
+    e = compare_first_success([r for r in mu0 if r.config.agent == "gated"], [r for r in mu0 if r.config.agent == "baseline"])
+    assert e.succeeded == (9, 0) and f"still does in 9 of 10 runs (Fisher's one-sided p = {e.share_p:.1g} within" in text
+    name, largest = max(((n, r) for n, r in results if r.verdict == "inconclusive"), key=lambda nr: abs(nr[1].difference))
+    sentence = text.split("The largest of those differences is ")[1].split(".")[0]
     assert f"(`{name}`," in sentence and AGENT_WORDS[largest.agent] in sentence, sentence
 
 

@@ -68,23 +68,24 @@ def changed_settings(preset: Sequence[RunRecords], ablation: Sequence[RunRecords
     Raises ValueError when either side is empty or a side's runs disagree among themselves on a setting
     (then it is not one ablation), or when the two sides are runs of different environments.
     """
-    sides = {}
     for name, runs in (("preset", preset), ("ablation", ablation)):
         if not runs:
             raise ValueError(f"no {name} runs")
+    kinds = {r.config.agent for r in [*preset, *ablation]}
+    # settings no kind here reads are no difference, between the sides or among one side's runs
+    skip = _RUN_FIELDS | frozenset.intersection(*(UNREAD.get(k, frozenset()) for k in kinds))
+    sides = {}
+    for name, runs in (("preset", preset), ("ablation", ablation)):
         configs = [r.config.to_dict() for r in runs]
         first = configs[0]
         for c in configs[1:]:
-            differ = sorted(k for k in first if k not in _RUN_FIELDS and c.get(k) != first[k])
+            differ = sorted(k for k in first if k not in skip and c.get(k) != first[k])
             if differ:
                 raise ValueError(f"the {name} runs disagree among themselves on {', '.join(differ)}")
         sides[name] = first
     a, b = sides["preset"], sides["ablation"]
     if a["env"] != b["env"]:
         raise ValueError(f"preset runs are {a['env']}, ablation runs {b['env']}: not one environment")
-    kinds = {r.config.agent for r in [*preset, *ablation]}
-    unread = frozenset.intersection(*(UNREAD.get(k, frozenset()) for k in kinds))
-    skip = _RUN_FIELDS | unread
     return {k: (a.get(k), b.get(k)) for k in sorted(set(a) | set(b)) if k not in skip and a.get(k) != b.get(k)}
 
 
