@@ -110,6 +110,19 @@ def two_sided(x: np.ndarray, y: np.ndarray, alpha: float = 0.05) -> TwoSided:
     return TwoSided(difference, welch_interval(x, y), p, detectable_difference(x, y, alpha=alpha / 2), verdict)
 
 
+def scores_on_one_budget(
+    a: Sequence[RunRecords], b: Sequence[RunRecords], episodes: int | None = None, context: str = ""
+) -> tuple[int, np.ndarray, np.ndarray]:
+    """``(N, scores of a, scores of b)``: every run's score over its first N episodes, N = ``episodes`` or, by
+    default, the fewest any of the runs has. Raises ValueError (its message after ``context``) for an N some
+    run has not reached."""
+    most = min(r.episodes for r in [*a, *b])
+    budget = most if episodes is None else episodes
+    if not 1 <= budget <= most:
+        raise ValueError(f"{context}{budget} episodes asked, but a run has only {most}")
+    return budget, np.array([run_score(r, budget) for r in a]), np.array([run_score(r, budget) for r in b])
+
+
 @dataclass(frozen=True)
 class AblationResult:
     """One agent kind's runs with an ablation's settings against the preset's runs of that kind."""
@@ -146,13 +159,8 @@ def compare_ablation(
     b = [r for r in ablation if r.config.agent == agent]
     if len(a) < 2 or len(b) < 2:
         raise ValueError(f"{agent}: {len(a)} preset and {len(b)} ablation runs, need at least 2 of each")
-    most = min(r.episodes for r in [*a, *b])
-    budget = most if episodes is None else episodes
-    if not 1 <= budget <= most:
-        raise ValueError(f"{agent}: {budget} episodes asked, but a run has only {most}")
+    budget, x, y = scores_on_one_budget(b, a, episodes, f"{agent}: ")
     changed = changed_settings(a, b)
-    x = np.array([run_score(r, budget) for r in b])
-    y = np.array([run_score(r, budget) for r in a])
     test = two_sided(x, y, alpha)
     reached: tuple[int, int] | None = None
     reached_p: float | None = None

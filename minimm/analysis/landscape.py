@@ -18,9 +18,9 @@ from typing import Sequence
 
 import numpy as np
 
-from minimm.analysis.ablations import INCONCLUSIVE, TwoSided, two_sided
+from minimm.analysis.ablations import INCONCLUSIVE, TwoSided, scores_on_one_budget, two_sided
 from minimm.analysis.endpoints import TIME_LIMITS, compare_first_success, first_success
-from minimm.analysis.scores import run_score, table
+from minimm.analysis.scores import table
 from minimm.analysis.verdicts import SUPPORTED, p_text
 from minimm.paper.facts import AGENT_LABELS
 from minimm.run.records import RunRecords
@@ -70,12 +70,7 @@ def compare_kinds(
     b = [r for r in runs if r.config.agent == other]
     if len(a) < 2 or len(b) < 2:
         raise ValueError(f"{len(a)} {kind} and {len(b)} {other} runs, need at least 2 of each")
-    most = min(r.episodes for r in [*a, *b])
-    budget = most if episodes is None else episodes
-    if not 1 <= budget <= most:
-        raise ValueError(f"{budget} episodes asked, but a run has only {most}")
-    x = np.array([run_score(r, budget) for r in a])
-    y = np.array([run_score(r, budget) for r in b])
+    budget, x, y = scores_on_one_budget(a, b, episodes)
     return KindComparison(env, kind, other, budget, x, y, two_sided(x, y, alpha))
 
 
