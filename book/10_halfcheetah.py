@@ -42,7 +42,7 @@ from IPython.display import Markdown, display
 
 import minimm
 from minimm.analysis.aggregate import markdown_aggregates
-from minimm.analysis.claims import claims, format_claims, verdict_in_words
+from minimm.analysis.claims import budget_changes, claims, claims_by_budget, format_claims, verdict_in_words
 from minimm.analysis.plots import AGENT_COLORS, plot_curves, plot_each_run
 from minimm.analysis.scores import (
     common_episodes,
@@ -542,6 +542,27 @@ else:
 #   of regime.
 
 # %% [markdown]
+# ## 10.9 How the verdicts move with the budget
+#
+# A verdict on a prefix is a statement about that prefix. The cell below tests both claims again on the
+# first 500, 1,000, 1,500, 3,000 and 4,500 episodes of every run, as far as the runs reach, and on all $N$
+# (`minimm.analysis.claims.claims_by_budget`): a conclusion that holds at every budget is one the shorter
+# grid already gave; one that changes says the shorter grid could not have decided it.
+
+# %%
+if HAVE and N >= 500:
+    budgets = sorted({b for b in (500, 1000, 1500, 3000, 4500) if b <= N} | {N})
+    by_budget = claims_by_budget(runs, budgets)
+    by_budget = {n: [c for c in found_n if c.environment == ENV] for n, found_n in by_budget.items()}
+    display(Markdown("\n".join(f"- {line}" for line in budget_changes(by_budget))))
+else:
+    print("fewer than 500 episodes on disk: no budgets to compare yet" if HAVE else "no results yet")
+
+# %% [markdown]
+# What to look at: the word of each claim along the row of budgets. A word that flips between *inconclusive*
+# and a decision near the end of the row is one more budget could still change.
+
+# %% [markdown]
 # ## Summary
 #
 # - The environment itself is replaced (pybullet-envs-gymnasium's `HalfCheetahBulletEnv-v0` for pybullet-gym's
@@ -556,6 +577,8 @@ else:
 # - Both claims are tested on five runs per agent; the verdicts say what such a test can show, and
 #   section 10.8 what a prefix of the paper's 6,000 episodes can show: the order over the same episodes,
 #   not the paper's numbers at that episode (its text gives none), nor stability at a learnt policy.
+# - Section 10.9 tests both claims again on shorter prefixes of the same runs, so a verdict comes with the
+#   budgets at which it already held.
 
 # %% [markdown]
 # ## Exercises

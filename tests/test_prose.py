@@ -238,3 +238,29 @@ def test_the_readme_gives_every_finished_mountain_car_ablation_its_verdict():
 #: How the README's prose names an agent kind.
 AGENT_WORDS = {"baseline": "baseline", "forward_model": "forward-model agent", "meta_critic": "meta-critic agent",
                "gated": "gated agent"}
+
+
+#: What the README says while the landscape grid is still training.
+LANDSCAPE_TRAINING = "The landscape grid (RND and ICM, 30 seeds each, `book/results/landscape`) is still training"
+
+
+def test_the_readme_sets_the_landscape_grid_beside_the_papers_agents():
+    """Once every run of ``book/results/landscape`` is complete, the README carries chapter 5c's table of the
+    six kinds on the same seeds and one finding per new kind, recomputed here (so the grid's finishing fails
+    this test until the README says what it found); before that, it says the grid is training."""
+    from minimm.analysis.landscape import landscape_findings, landscape_table
+
+    text = (ROOT / "README.md").read_text().replace("−", "-")
+    landscape = load_experiment(BOOK / "results" / "landscape")
+    assert landscape, "book/results/landscape holds no runs"
+    if not all(r.complete for r in landscape):
+        assert LANDSCAPE_TRAINING in text
+        return
+    assert LANDSCAPE_TRAINING not in text, "the landscape grid is complete: say what it found"
+    seeds = {r.config.seed for r in landscape}
+    beside = [r for r in load_experiment(BOOK / "results" / "mountaincar") if r.config.seed in seeds] + landscape
+    kinds = ("baseline", "forward_model", "meta_critic", "gated", "rnd", "icm")
+    for row in landscape_table(beside, kinds).splitlines():
+        assert row in text, f"README lacks the landscape table's row {row!r}"
+    for line in landscape_findings(beside, ("rnd", "icm")):
+        assert line in text, f"README lacks {line!r}"
