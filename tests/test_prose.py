@@ -248,6 +248,7 @@ def test_the_readme_sets_the_landscape_grid_beside_the_papers_agents():
     """Once every run of ``book/results/landscape`` is complete, the README carries chapter 5c's table of the
     six kinds on the same seeds and one finding per new kind, recomputed here (so the grid's finishing fails
     this test until the README says what it found); before that, it says the grid is training."""
+    from minimm.analysis.endpoints import first_success
     from minimm.analysis.landscape import landscape_findings, landscape_table
 
     text = (ROOT / "README.md").read_text().replace("−", "-")
@@ -264,3 +265,7 @@ def test_the_readme_sets_the_landscape_grid_beside_the_papers_agents():
         assert row in text, f"README lacks the landscape table's row {row!r}"
     for line in landscape_findings(beside, ("rnd", "icm")):
         assert line in text, f"README lacks {line!r}"
+    reached = {kind: sum(first_success(r) is not None for r in landscape if r.config.agent == kind)
+               for kind in ("rnd", "icm")}
+    flat = " ".join(text.split())
+    assert f"RND and ICM escape the idle trap in {reached['rnd']} and {reached['icm']} of 30 runs" in flat
