@@ -38,16 +38,17 @@ $(BENCH_STAMP): requirements-bench.txt $(STAMP)
 
 # Lint and types of the library, its tests, then every chapter executed top to bottom under nbval in fast mode
 # (both on two worker processes: a test file, or a chapter's cells, stay on one),
-# kept with its outputs in $(EXECUTED), and the executed book built to HTML and scanned for remote scripts.
+# kept with its outputs in $(EXECUTED); last, the tests of the HTML build (marked book_build) on one build of
+# the executed book: no warnings, no remote scripts, the bundled MathJax, the API page.
 test: $(STAMP)
 	$(PY) -m ruff check minimm
 	$(PY) -m ruff format --check minimm
 	$(PY) -m mypy
 	rm -rf $(NOTEBOOKS) $(EXECUTED) && $(PY) book/make_notebooks.py $(NOTEBOOKS)
-	$(TEST_ENV) $(PY) -m pytest tests -n 2 --dist loadfile --durations=10
+	$(TEST_ENV) $(PY) -m pytest tests -n 2 --dist loadfile --durations=10 -m "not book_build"
 	$(TEST_ENV) PYTHONPATH=book $(PY) -m pytest --nbval $(NOTEBOOKS) -n 2 --dist loadscope $(NBVAL_FLAGS) -p no:cacheprovider \
-		-p nbval_executed --executed-to $(EXECUTED)
-	MINIMM_EXECUTED=$(EXECUTED) $(PY) -m pytest tests/test_course.py -k executed_book -p no:cacheprovider
+		-p nbval_executed --executed-to $(EXECUTED) -p nbval_longest_first
+	MINIMM_EXECUTED=$(EXECUTED) $(PY) -m pytest tests/test_course.py -m book_build -p no:cacheprovider
 
 # Execute every chapter with the budgets it states and build the HTML book offline into
 # book/_build/html; Sphinx warnings are errors. Execution is cached on the sources.

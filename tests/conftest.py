@@ -8,6 +8,17 @@ import torch
 # everything down many times over.
 torch.set_num_threads(1)
 
+#: The test files that take longest (``make test`` prints the slowest tests), collected first: xdist hands
+#: the files out in collection order, so with these first the two workers end together, instead of one
+#: running the last long file alone while the other waits.
+LONGEST_FIRST = ("test_trainer.py", "test_replicate.py", "test_reference.py", "test_faults.py", "test_ray_backend.py",
+                 "test_visual.py", "test_course.py", "test_agents.py", "test_kept_runs.py", "test_landscape_agents.py")
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # a stable sort: each file keeps its order
+
 
 @pytest.fixture
 def compiled_equals_eager() -> Callable[[Sequence[str]], list[dict]]:

@@ -468,16 +468,44 @@ def jupyter_book() -> str:
     return found
 
 
+#: Where ``make test``'s nbval stage leaves each chapter executed (book/nbval_executed.py); set by its last stage.
+EXECUTED = "MINIMM_EXECUTED"
+
+
+def executed_book(tmp: Path) -> Path:
+    """A copy of the book whose chapters are the notebooks nbval executed in fast mode, with their outputs,
+    in the sources' place, configured to build from those outputs (execution off)."""
+    executed = Path(os.environ[EXECUTED])
+    sources = [p for p in toc_files() if p.suffix == ".py"]
+    missing = [p.stem for p in sources if not (executed / f"{p.stem}.ipynb").exists()]
+    assert not missing, f"{executed} lacks the executed notebook of {missing}: did nbval pass every chapter?"
+    book = tmp / "book"
+    shutil.copytree(BOOK, book, ignore=shutil.ignore_patterns("_build", "__pycache__"))
+    for p in sources:
+        (book / p.name).unlink()
+        shutil.copy(executed / f"{p.stem}.ipynb", book / f"{p.stem}.ipynb")
+    config = yaml.safe_load((book / "_config.yml").read_text())
+    config["execute"]["execute_notebooks"] = "off"
+    config["exclude_patterns"] = [p for p in config["exclude_patterns"] if p != "*.ipynb"]  # the sources now
+    (book / "_config.yml").write_text(yaml.safe_dump(config))
+    return book
+
+
 @pytest.fixture(scope="module")
 def built(tmp_path_factory) -> tuple[Path, str]:
-    """The real book built to HTML with execution off: (html folder, build log)."""
+    """The real book built to HTML: (html folder, build log). Where ``make test``'s last stage sets
+    MINIMM_EXECUTED, the book as a reader gets it, from the chapters nbval executed (:func:`executed_book`);
+    elsewhere the sources with execution off. Either way every test below reads the one build."""
     tmp = tmp_path_factory.mktemp("book")
-    config = yaml.safe_load((BOOK / "_config.yml").read_text())
-    config["execute"]["execute_notebooks"] = "off"
-    (tmp / "_config.yml").write_text(yaml.safe_dump(config))
-    result = subprocess.run([jupyter_book(), "build", str(BOOK), "--config", str(tmp / "_config.yml"),
-                             "--path-output", str(tmp / "out"), "--builder", "html"],
-                            cwd=ROOT, capture_output=True, text=True, timeout=600)
+    if os.environ.get(EXECUTED):
+        book, args = executed_book(tmp), []
+    else:
+        config = yaml.safe_load((BOOK / "_config.yml").read_text())
+        config["execute"]["execute_notebooks"] = "off"
+        (tmp / "_config.yml").write_text(yaml.safe_dump(config))
+        book, args = BOOK, ["--config", str(tmp / "_config.yml")]
+    result = subprocess.run([jupyter_book(), "build", str(book), *args, "--path-output", str(tmp / "out"),
+                             "--builder", "html"], cwd=ROOT, capture_output=True, text=True, timeout=900)
     log = result.stdout + result.stderr
     assert result.returncode == 0, f"jupyter-book build failed:\n{log[-5000:]}"
     return tmp / "out" / "_build" / "html", log
@@ -498,6 +526,7 @@ def remote_loads(pages: list[Path]) -> dict[str, list[str]]:
     return remote
 
 
+@pytest.mark.book_build
 def test_built_html_loads_no_remote_script(built):
     html, _ = built
     pages = sorted(html.glob("*.html"))
@@ -507,6 +536,7 @@ def test_built_html_loads_no_remote_script(built):
     assert not remote, f"pages that load from the network: {remote}"
 
 
+@pytest.mark.book_build
 def test_built_pages_load_the_layout_css_and_letter_the_appendices(built):
     html, _ = built
     page = (html / "08_mountaincar.html").read_text()
@@ -517,6 +547,7 @@ def test_built_pages_load_the_layout_css_and_letter_the_appendices(built):
     assert [t[0] for t in lettered[:8]] == list("ABCDEFGH"), f"the sidebar does not letter the appendices in order: {lettered}"
 
 
+@pytest.mark.book_build
 def test_equations_render_with_the_bundled_mathjax(built):
     html, _ = built
     assert (html / "_static" / "mathjax" / "tex-chtml.js").is_file(), "MathJax was not copied into the build"
@@ -525,6 +556,7 @@ def test_equations_render_with_the_bundled_mathjax(built):
     assert not (html / "_static" / "mathjax" / "tex-chtml.js").read_text().startswith("<"), "not a script"
 
 
+@pytest.mark.book_build
 def test_api_and_bibliography_are_generated(built):
     html, _ = built
     api = (html / "api.html").read_text()
@@ -535,6 +567,7 @@ def test_api_and_bibliography_are_generated(built):
         assert author in references, f"references.html lists no work by {author}"
 
 
+@pytest.mark.book_build
 def test_the_book_builds_without_warnings(built):
     # `make book` builds with warnings as errors; this catches the same warnings in CI, without executing.
     _, log = built
@@ -645,35 +678,17 @@ WIDGET_MIME = "application/vnd.jupyter.widget-view+json"
 WIDGET_IMPORT = re.compile(r"\b(tqdm\.auto|tqdm\.notebook|tqdm\.autonotebook|ipywidgets)\b")
 
 
-#: Where ``make test``'s nbval stage leaves each chapter executed (book/nbval_executed.py); set by its last stage.
-EXECUTED = "MINIMM_EXECUTED"
-
-
-def test_the_executed_book_loads_no_remote_script(tmp_path):
+@pytest.mark.book_build
+def test_the_executed_book_loads_no_remote_script(built):
     """The book as a reader gets it, every chapter executed: the notebooks nbval ran in fast mode, with the
-    outputs their cells produced, built to HTML with execution off (so from those outputs), and every page
-    scanned for a script, stylesheet, image or frame from the network (a widget output, such as tqdm's
-    notebook bar, makes a page load require.js and the widget embedder from a CDN). Runs in ``make test``'s
-    last stage, which sets MINIMM_EXECUTED; elsewhere it is skipped."""
+    outputs their cells produced, built to HTML (the ``built`` fixture) and every page scanned for a
+    script, stylesheet, image or frame from the network (a widget output, such as tqdm's notebook bar,
+    makes a page load require.js and the widget embedder from a CDN). Runs in ``make test``'s last stage,
+    which sets MINIMM_EXECUTED; elsewhere it is skipped."""
     if not os.environ.get(EXECUTED):
         pytest.skip(f"{EXECUTED} is not set: `make test` sets it after nbval has executed every chapter")
-    executed = Path(os.environ[EXECUTED])
+    html, _ = built
     sources = [p for p in toc_files() if p.suffix == ".py"]
-    missing = [p.stem for p in sources if not (executed / f"{p.stem}.ipynb").exists()]
-    assert not missing, f"{executed} lacks the executed notebook of {missing}: did nbval pass every chapter?"
-    book = tmp_path / "book"
-    shutil.copytree(BOOK, book, ignore=shutil.ignore_patterns("_build", "__pycache__"))
-    for p in sources:  # each chapter as its executed notebook, in the source's place
-        (book / p.name).unlink()
-        shutil.copy(executed / f"{p.stem}.ipynb", book / f"{p.stem}.ipynb")
-    config = yaml.safe_load((book / "_config.yml").read_text())
-    config["execute"]["execute_notebooks"] = "off"
-    config["exclude_patterns"] = [p for p in config["exclude_patterns"] if p != "*.ipynb"]  # the sources now
-    (book / "_config.yml").write_text(yaml.safe_dump(config))
-    result = subprocess.run([jupyter_book(), "build", str(book), "--path-output", str(tmp_path / "out"),
-                             "--builder", "html"], cwd=ROOT, capture_output=True, text=True, timeout=900)
-    assert result.returncode == 0, f"jupyter-book build failed:\n{(result.stdout + result.stderr)[-5000:]}"
-    html = tmp_path / "out" / "_build" / "html"
     pages = sorted(html.glob("*.html"))
     assert {p.stem for p in sources} <= {p.stem for p in pages}, "a chapter has no HTML page"
     with_outputs = [p.name for p in pages if 'class="cell_output' in p.read_text()]
@@ -684,8 +699,8 @@ def test_the_executed_book_loads_no_remote_script(tmp_path):
 
 def test_no_notebook_widget_that_loads_remote_scripts():
     """An ipywidgets output (tqdm's notebook bar) makes the HTML page load require.js and the widget
-    embedder from a CDN. The executed build is too slow for a test, so this checks what can be checked
-    without it: no module of minimm and no chapter imports a widget (progress bars are ``tqdm.std``, plain
+    embedder from a CDN. The executed build runs only in ``make test``'s last stage, after nbval
+    (test_the_executed_book_loads_no_remote_script), so this checks what can be checked without it: no module of minimm and no chapter imports a widget (progress bars are ``tqdm.std``, plain
     text on stderr); and, only where ``make book`` has left them, that no executed notebook in
     ``book/_build/jupyter_execute`` holds a widget output and no page of ``book/_build/html`` loads a
     remote script. Without a build, those last two checks do not run."""

@@ -56,3 +56,34 @@ def test_layerwise_grad_equals_the_gradient_of_the_flat_parameters():
     assert torch.equal(aux, aux_flat)
     plain = layerwise_grad(lambda p, spec, x, y: loss(p, spec, x, y)[0])(params, spec, x, y)
     assert torch.equal(plain, by_layer)
+
+
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_the_eager_gradient_is_torch_func_grads_bit_for_bit(dtype):
+    """Outside compilation layerwise_grad takes one torch.autograd.grad; it gives torch.func.grad's bits,
+    also inside torch.no_grad (where the update runs), with a layer the loss never reads (its gradient zero)
+    and a second network that is only read, as the actor's loss reads the critic."""
+    spec = forward_model_spec(3, 2, (8, 6))
+    params, other = (init_mlp(spec, [np.random.default_rng(s + k) for s in range(3)], dtype) for k in (0, 10))
+    g = np.random.default_rng(7)
+    x, y = torch.tensor(g.normal(size=(3, 10, 5)), dtype=dtype), torch.tensor(g.normal(size=(3, 10, 3)), dtype=dtype)
+
+    def loss(pieces, spec, x, y, other):
+        out = mlp_forward(pieces, spec, x) + mlp_forward(other, spec, x)
+        err = (out - y).pow(2).mean(dim=(1, 2)) + 0.0 * pieces["b2"].sum()
+        return err.sum(), err.detach()
+
+    def skip_last_bias(pieces, spec, x, y, other):  # reads every piece but b2
+        h = torch.relu(torch.relu(x @ pieces["w0"] + pieces["b0"]) @ pieces["w1"] + pieces["b1"])
+        return (h @ pieces["w2"] - y).pow(2).sum()
+
+    with torch.no_grad():
+        eager, aux = layerwise_grad(loss, has_aux=True)(params, spec, x, y, other)
+        unused = layerwise_grad(skip_last_bias)(params, spec, x, y, other)
+    # what the compiled update traces: torch.func.grad with respect to the layers, then flattened
+    ref, ref_aux = grad(lambda pc, *a: loss(pc, spec, *a), has_aux=True)(layers(params, spec), x, y, other)
+    assert torch.equal(eager, flatten_layers(ref, spec)) and torch.equal(aux, ref_aux) and not aux.requires_grad
+    ref_unused = grad(lambda pc, *a: skip_last_bias(pc, spec, *a))(layers(params, spec), x, y, other)
+    assert torch.equal(unused, flatten_layers(ref_unused, spec))
+    assert torch.count_nonzero(layers(unused, spec)["b2"]) == 0 and torch.count_nonzero(unused) > 0
+    assert not params.requires_grad and not other.requires_grad  # nothing of the inputs is left tracking

@@ -18,8 +18,10 @@ from minimm.core.networks import layers
 from minimm.core.rng import environment_seeds
 from minimm.envs import make_population_env
 
-STEPS = 1_000
-LIMIT = 250  # episodes of 250 steps: four noise resets and terminal transitions in STEPS
+# Every path of the update is taken within 500 steps: four episode ends (noise resets, terminal transitions),
+# 436 updates, and a modules' buffer of 300 (test_replay_training_with_its_own_buffer) that wraps around.
+STEPS = 500
+LIMIT = 125  # episodes of 125 steps: four noise resets and terminal transitions in STEPS
 TOL = 1e-10
 
 

@@ -55,6 +55,13 @@ def iqm(scores: Sequence[float] | Sequence[Sequence[float]] | np.ndarray) -> flo
     return float(x[cut : len(x) - cut].mean())
 
 
+def _iqm_of_each(resampled: np.ndarray) -> np.ndarray:
+    """:func:`iqm` of each resample at once: ``resampled`` is (resamples, runs, tasks)."""
+    x = np.sort(resampled.reshape(len(resampled), -1), axis=1)
+    cut = int(0.25 * x.shape[1])
+    return x[:, cut : x.shape[1] - cut].mean(axis=1)
+
+
 def probability_of_improvement(
     x: Sequence[float] | Sequence[Sequence[float]] | np.ndarray,
     y: Sequence[float] | Sequence[Sequence[float]] | np.ndarray,
@@ -75,23 +82,48 @@ def probability_of_improvement(
     return float(np.mean(per_task))
 
 
-def _resample(x: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    # Stratified: each task's column draws its own runs, with replacement, from that task's runs.
-    rows = rng.integers(0, x.shape[0], size=x.shape)
-    return np.take_along_axis(x, rows, axis=0)
+def _improvement_of_each(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """:func:`probability_of_improvement` of each resample at once: ``x`` (resamples, runs of X, tasks), ``y``
+    (resamples, runs of Y, tasks). Wins and ties are counted, not averaged: sums of halves are exact, so each
+    value equals the one-resample function's bit for bit."""
+    if x.shape[2] != y.shape[2]:
+        raise ValueError(f"x has {x.shape[2]} tasks and y {y.shape[2]}")
+    xa, yb = x[:, :, None, :], y[:, None, :, :]
+    wins = (xa > yb).sum(axis=(1, 2)) + 0.5 * (xa == yb).sum(axis=(1, 2))  # (resamples, tasks)
+    return (wins / (x.shape[1] * y.shape[1])).mean(axis=1)
+
+
+def _draw_rows(arrays: list[np.ndarray], seed: int, resamples: int) -> list[np.ndarray]:
+    """The rows each resample takes, one (resamples, runs, tasks) array per sample: resample after
+    resample, sample after sample, each task's column drawing its own runs with replacement from that
+    task's runs. A generator's integers come out the same whether drawn in one call or many, so samples
+    of one shape are drawn in a single call."""
+    rng = np.random.default_rng(seed)
+    shapes = {x.shape for x in arrays}
+    if len(shapes) == 1:
+        [(runs, tasks)] = shapes
+        rows = rng.integers(0, runs, size=(resamples, len(arrays), runs, tasks))
+        return [rows[:, k] for k in range(len(arrays))]
+    draws = [[rng.integers(0, x.shape[0], size=x.shape) for x in arrays] for _ in range(resamples)]
+    return [np.stack(column) for column in zip(*draws)]
 
 
 def stratified_bootstrap(
-    statistic: Callable[..., float],
+    statistic: Callable[..., float] | Callable[..., np.ndarray],
     *samples: Sequence[float] | Sequence[Sequence[float]] | np.ndarray,
     confidence: float = 0.95,
     resamples: int = 10_000,
     seed: int = 0,
+    vectorized: bool = False,
 ) -> Interval:
     """``statistic(*samples)`` with a percentile interval from the stratified bootstrap: each resample
     draws, for each sample independently and within each task, as many runs as it has, with replacement;
     the interval is the ``(1 ± confidence)/2`` percentiles of the statistic over ``resamples`` resamples.
     Seeded: the same call gives the same interval.
+
+    ``vectorized``: ``statistic`` takes every resample at once, each sample stacked to an array of shape
+    (resamples, runs, tasks), and returns one value per resample. The draws are the same either way (one
+    resample after another, sample after sample), so both give the same interval for the same statistic.
     """
     if not 0.0 < confidence < 1.0:
         raise ValueError(f"confidence must be in (0, 1), got {confidence}")
@@ -100,10 +132,17 @@ def stratified_bootstrap(
     if not samples:
         raise ValueError("stratified_bootstrap needs at least one sample")
     arrays = [_scores(s, f"sample {i}") for i, s in enumerate(samples)]
-    rng = np.random.default_rng(seed)
-    values = np.array([statistic(*(_resample(x, rng) for x in arrays)) for _ in range(resamples)])
+    resampled = [
+        np.take_along_axis(x[None], rows, axis=1) for x, rows in zip(arrays, _draw_rows(arrays, seed, resamples))
+    ]
+    if vectorized:
+        values = np.asarray(statistic(*resampled), dtype=float)
+        estimate = float(np.asarray(statistic(*(x[None] for x in arrays)))[0])
+    else:
+        values = np.array([statistic(*(r[i] for r in resampled)) for i in range(resamples)])
+        estimate = float(statistic(*arrays))
     low, high = np.percentile(values, [50.0 * (1.0 - confidence), 50.0 * (1.0 + confidence)])
-    return Interval(float(statistic(*arrays)), float(low), float(high), confidence)
+    return Interval(estimate, float(low), float(high), confidence)
 
 
 def iqm_interval(
@@ -113,7 +152,9 @@ def iqm_interval(
     seed: int = 0,
 ) -> Interval:
     """The IQM of ``scores`` with its stratified-bootstrap interval."""
-    return stratified_bootstrap(iqm, scores, confidence=confidence, resamples=resamples, seed=seed)
+    return stratified_bootstrap(
+        _iqm_of_each, scores, confidence=confidence, resamples=resamples, seed=seed, vectorized=True
+    )
 
 
 def improvement_interval(
@@ -125,7 +166,9 @@ def improvement_interval(
 ) -> Interval:
     """P(X > Y) with its stratified-bootstrap interval, X's and Y's runs resampled independently. An
     interval above 0.5 says X's runs beat Y's more often than not, beyond the resampling's noise."""
-    return stratified_bootstrap(probability_of_improvement, x, y, confidence=confidence, resamples=resamples, seed=seed)
+    return stratified_bootstrap(
+        _improvement_of_each, x, y, confidence=confidence, resamples=resamples, seed=seed, vectorized=True
+    )
 
 
 def format_aggregates(

@@ -123,13 +123,33 @@ def layerwise_grad(loss: Callable[..., Any], has_aux: bool = False) -> Callable[
     """
 
     def wrapped(params: Params, spec: MLPSpec, *args: Any) -> Any:
-        result = grad(lambda pieces, *rest: loss(pieces, spec, *rest), has_aux=has_aux)(layers(params, spec), *args)
+        pieces = layers(params, spec)
+        if torch.compiler.is_compiling():
+            result = grad(lambda p, *rest: loss(p, spec, *rest), has_aux=has_aux)(pieces, *args)
+        else:
+            result = _eager_grad(loss, pieces, spec, args, has_aux)
         if has_aux:
             pieces, aux = result
             return flatten_layers(pieces, spec), aux
         return flatten_layers(result, spec)
 
     return wrapped
+
+
+def _eager_grad(loss: Callable[..., Any], pieces: Layers, spec: MLPSpec, args: tuple[Any, ...], has_aux: bool) -> Any:
+    """What ``torch.func.grad`` returns, from one plain ``torch.autograd.grad`` call: the same backward
+    kernels, so the same values, without the functional transform's wrapping of every tensor, which costs
+    the eager update (compile off: the tests, fast mode) more than its arithmetic on networks this small.
+    The compiled update traces ``torch.func.grad`` itself (:func:`layerwise_grad`)."""
+    leaves = {name: piece.detach().requires_grad_(True) for name, piece in pieces.items()}
+    with torch.enable_grad():
+        out = loss(leaves, spec, *args)
+    value, aux = out if has_aux else (out, None)
+    grads = torch.autograd.grad(value, list(leaves.values()), materialize_grads=True)
+    result = dict(zip(leaves, grads))
+    if has_aux:
+        return result, torch.utils._pytree.tree_map(lambda x: x.detach() if isinstance(x, Tensor) else x, aux)
+    return result
 
 
 def init_mlp(spec: MLPSpec, generators: Sequence[np.random.Generator], dtype: torch.dtype) -> Params:
