@@ -36,19 +36,24 @@ $(BENCH_STAMP): requirements-bench.txt $(STAMP)
 	$(PY) -m pip install -r requirements-bench.txt
 	@touch $@
 
-# Lint and types of the library, its tests, then every chapter executed top to bottom under nbval in fast mode
-# (both on two worker processes: a test file, or a chapter's cells, stay on one),
-# kept with its outputs in $(EXECUTED); last, the tests of the HTML build (marked book_build) on one build of
-# the executed book: no warnings, no remote scripts, the bundled MathJax, the API page.
+# Lint and types of the library; every chapter executed top to bottom under nbval in fast mode and kept
+# with its outputs in $(EXECUTED); then the library's tests, and beside them the tests of the HTML build
+# (marked book_build) on one build of the executed book: no warnings, no remote scripts, the bundled
+# MathJax, the API page. The tests and nbval run on two worker processes (a test file, or a chapter's
+# cells, stay on one); the HTML build, on one core, runs beside them, its output printed after theirs.
+HTML_TESTS := build/html-tests
 test: $(STAMP)
 	$(PY) -m ruff check minimm
 	$(PY) -m ruff format --check minimm
 	$(PY) -m mypy
-	rm -rf $(NOTEBOOKS) $(EXECUTED) && $(PY) book/make_notebooks.py $(NOTEBOOKS)
-	$(TEST_ENV) $(PY) -m pytest tests -n 2 --dist loadfile --durations=10 -m "not book_build"
-	$(TEST_ENV) PYTHONPATH=book $(PY) -m pytest --nbval $(NOTEBOOKS) -n 2 --dist loadscope $(NBVAL_FLAGS) -p no:cacheprovider \
+	rm -rf $(NOTEBOOKS) $(EXECUTED) $(HTML_TESTS) && $(PY) book/make_notebooks.py $(NOTEBOOKS) && mkdir -p $(HTML_TESTS)
+	$(TEST_ENV) PYTHONPATH=book $(PY) -m pytest --nbval $(NOTEBOOKS) -n 2 --dist loadscope --durations=10 $(NBVAL_FLAGS) -p no:cacheprovider \
 		-p nbval_executed --executed-to $(EXECUTED) -p nbval_longest_first
-	MINIMM_EXECUTED=$(EXECUTED) $(PY) -m pytest tests/test_course.py -m book_build -p no:cacheprovider
+	MINIMM_EXECUTED=$(EXECUTED) $(PY) -m pytest tests/test_course.py -m book_build -p no:cacheprovider \
+		--basetemp $(HTML_TESTS)/tmp > $(HTML_TESTS)/log 2>&1 & html=$$!; \
+	$(TEST_ENV) $(PY) -m pytest tests -n 2 --dist loadfile --durations=10 -m "not book_build"; unit=$$?; \
+	wait $$html; built=$$?; echo "--- the HTML build's tests ($(HTML_TESTS)/log):"; cat $(HTML_TESTS)/log; \
+	test $$unit -eq 0 && test $$built -eq 0
 
 # Execute every chapter with the budgets it states and build the HTML book offline into
 # book/_build/html; Sphinx warnings are errors. Execution is cached on the sources.

@@ -3,12 +3,12 @@
     OMP_NUM_THREADS=1 python benchmarks/eager_grad.py              # 6 blocks of 200 steps each way
     OMP_NUM_THREADS=1 python benchmarks/eager_grad.py --blocks 3
 
-Outside compilation ``minimm.core.networks.layerwise_grad`` takes one ``torch.autograd.grad`` call; the
-compiled update traces ``torch.func.grad`` (the same values: ``tests/test_networks.py``). The tests and
-the chapters in fast mode train with compile off. This script builds two identical populations (a
-baseline, a forward-model and a gated agent on Mountain Car), steps both past the replay warm-up, then
-times them in alternating blocks, one with each way of taking the gradient, and prints the time per
-population step of each and their ratio.
+Outside compilation ``minimm.core.networks.layerwise_grad`` (and ``tree_grad``) takes one
+``torch.autograd.grad`` call; the compiled update traces ``torch.func.grad`` (the same values:
+``tests/test_networks.py``). The tests and the chapters in fast mode train with compile off. This script
+builds two identical populations (a baseline, a forward-model and a gated agent on Mountain Car), steps
+both past the replay warm-up, then times them in alternating blocks, one with each way of taking the
+gradient, and prints the time per population step of each and their ratio.
 """
 
 from __future__ import annotations
@@ -26,9 +26,9 @@ from minimm.config import preset
 from minimm.envs import make_population_env
 
 
-def functional_grad(loss, pieces, spec, args, has_aux):
+def functional_grad(fn, tree, has_aux):
     """What layerwise_grad computes while compiling: torch.func.grad with respect to the layers."""
-    return networks.grad(lambda p, *rest: loss(p, spec, *rest), has_aux=has_aux)(pieces, *args)
+    return networks.grad(fn, has_aux=has_aux)(tree)
 
 
 class Population:

@@ -468,7 +468,7 @@ def jupyter_book() -> str:
     return found
 
 
-#: Where ``make test``'s nbval stage leaves each chapter executed (book/nbval_executed.py); set by its last stage.
+#: Where ``make test``'s nbval stage leaves each chapter executed (book/nbval_executed.py); set by the stage after it.
 EXECUTED = "MINIMM_EXECUTED"
 
 
@@ -493,7 +493,7 @@ def executed_book(tmp: Path) -> Path:
 
 @pytest.fixture(scope="module")
 def built(tmp_path_factory) -> tuple[Path, str]:
-    """The real book built to HTML: (html folder, build log). Where ``make test``'s last stage sets
+    """The real book built to HTML: (html folder, build log). Where ``make test``, after nbval, sets
     MINIMM_EXECUTED, the book as a reader gets it, from the chapters nbval executed (:func:`executed_book`);
     elsewhere the sources with execution off. Either way every test below reads the one build."""
     tmp = tmp_path_factory.mktemp("book")
@@ -569,7 +569,8 @@ def test_api_and_bibliography_are_generated(built):
 
 @pytest.mark.book_build
 def test_the_book_builds_without_warnings(built):
-    # `make book` builds with warnings as errors; this catches the same warnings in CI, without executing.
+    # `make book` builds with warnings as errors; this catches the same warnings in CI, on the one build
+    # (of the executed chapters in `make test`, of the sources with execution off elsewhere).
     _, log = built
     plain = re.sub(r"\x1b\[[0-9;]*m", "", log)  # Sphinx colours its messages
     warnings = [line for line in plain.splitlines() if re.search(r"\b(WARNING|ERROR|CRITICAL)\b", line)]
@@ -683,7 +684,7 @@ def test_the_executed_book_loads_no_remote_script(built):
     """The book as a reader gets it, every chapter executed: the notebooks nbval ran in fast mode, with the
     outputs their cells produced, built to HTML (the ``built`` fixture) and every page scanned for a
     script, stylesheet, image or frame from the network (a widget output, such as tqdm's notebook bar,
-    makes a page load require.js and the widget embedder from a CDN). Runs in ``make test``'s last stage,
+    makes a page load require.js and the widget embedder from a CDN). Runs in ``make test`` after nbval,
     which sets MINIMM_EXECUTED; elsewhere it is skipped."""
     if not os.environ.get(EXECUTED):
         pytest.skip(f"{EXECUTED} is not set: `make test` sets it after nbval has executed every chapter")
@@ -699,11 +700,12 @@ def test_the_executed_book_loads_no_remote_script(built):
 
 def test_no_notebook_widget_that_loads_remote_scripts():
     """An ipywidgets output (tqdm's notebook bar) makes the HTML page load require.js and the widget
-    embedder from a CDN. The executed build runs only in ``make test``'s last stage, after nbval
-    (test_the_executed_book_loads_no_remote_script), so this checks what can be checked without it: no module of minimm and no chapter imports a widget (progress bars are ``tqdm.std``, plain
-    text on stderr); and, only where ``make book`` has left them, that no executed notebook in
-    ``book/_build/jupyter_execute`` holds a widget output and no page of ``book/_build/html`` loads a
-    remote script. Without a build, those last two checks do not run."""
+    embedder from a CDN. The executed build runs only in ``make test``, after nbval
+    (test_the_executed_book_loads_no_remote_script), so this checks what can be checked without it: no
+    module of minimm and no chapter imports a widget (progress bars are ``tqdm.std``, plain text on stderr);
+    and, only where ``make book`` has left them, that no executed notebook in ``book/_build/jupyter_execute``
+    holds a widget output and no page of ``book/_build/html`` loads a remote script. Without a build, those
+    last two checks do not run."""
     sources = list((ROOT / "minimm").rglob("*.py")) + chapters()
     importing = [str(p.relative_to(ROOT)) for p in sources if WIDGET_IMPORT.search(p.read_text())]
     assert not importing, f"these import a notebook widget: {importing}"

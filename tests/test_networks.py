@@ -15,6 +15,7 @@ from minimm.core.networks import (
     layerwise_grad,
     linear,
     mlp_forward,
+    tree_grad,
 )
 
 
@@ -87,3 +88,16 @@ def test_the_eager_gradient_is_torch_func_grads_bit_for_bit(dtype):
     assert torch.equal(unused, flatten_layers(ref_unused, spec))
     assert torch.count_nonzero(layers(unused, spec)["b2"]) == 0 and torch.count_nonzero(unused) > 0
     assert not params.requires_grad and not other.requires_grad  # nothing of the inputs is left tracking
+    # two networks' layers in one dict, ICM's joint loss: tree_grad outside compilation, torch.func.grad's bits
+    nested = {"a": layers(params, spec), "b": layers(other, spec)}
+
+    def joint(trees):
+        err = (mlp_forward(trees["a"], spec, x) * mlp_forward(trees["b"], spec, x) - y).pow(2).mean(dim=(1, 2))
+        return err.sum(), (err.detach(), err.sum())
+
+    with torch.no_grad():
+        got, (got_aux, total) = tree_grad(joint, nested, has_aux=True)
+    want, (want_aux, want_total) = grad(joint, has_aux=True)(nested)
+    assert torch.equal(got_aux, want_aux) and torch.equal(total, want_total) and not total.requires_grad
+    for net in ("a", "b"):
+        assert all(torch.equal(got[net][k], want[net][k]) for k in want[net]), net

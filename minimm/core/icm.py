@@ -31,11 +31,10 @@ from typing import Mapping
 
 import torch
 from torch import Tensor
-from torch.func import grad
 
 from minimm.config import Config
 from minimm.core.motivations import Motivation, Signals, register
-from minimm.core.networks import Layers, MLPSpec, Params, flatten_layers, layers, mlp_forward
+from minimm.core.networks import Layers, MLPSpec, Params, flatten_layers, layers, mlp_forward, tree_grad
 from minimm.core.optim import AdamState, OptimiserStep
 from minimm.core.replay import Batch
 
@@ -115,7 +114,7 @@ class CuriosityModule(Motivation):
         beta = self.settings.icm_beta
         # With respect to each network's layers, then flattened (why: minimm.core.networks.layerwise_grad).
         pieces = {name: layers(nets[name], specs[name]) for name in ICM_NETS}
-        grads, _ = grad(lambda p: icm_loss(p, specs, obs, action, next_obs, beta), has_aux=True)(pieces)
+        grads, _ = tree_grad(lambda p: icm_loss(p, specs, obs, action, next_obs, beta), pieces, has_aux=True)
         new_nets, new_opt = {}, {}
         for name in ICM_NETS:
             new_nets[name], new_opt[name] = step(

@@ -24,6 +24,7 @@ import numpy as np
 import torch
 from torch import Tensor
 from torch.func import grad
+from torch.utils._pytree import tree_flatten, tree_map, tree_unflatten
 
 #: The parameters of one network for the whole population: a flat ``[P, n_params]`` tensor.
 Params = Tensor
@@ -119,6 +120,7 @@ def layerwise_grad(loss: Callable[..., Any], has_aux: bool = False) -> Callable[
     The gradient is taken with respect to each layer and then concatenated. Taken with respect to the flat
     tensor directly, autograd assembles it from six zero-padded slices, which the CPU compiler turns into
     one masked loop fused with Adam (benchmarks/README.md). The values are the same either way.
+    Outside compilation the same gradient comes from one ``torch.autograd.grad`` call (``_eager_grad``).
     Introduced in chapter 2.
     """
 
@@ -127,7 +129,7 @@ def layerwise_grad(loss: Callable[..., Any], has_aux: bool = False) -> Callable[
         if torch.compiler.is_compiling():
             result = grad(lambda p, *rest: loss(p, spec, *rest), has_aux=has_aux)(pieces, *args)
         else:
-            result = _eager_grad(loss, pieces, spec, args, has_aux)
+            result = _eager_grad(lambda p: loss(p, spec, *args), pieces, has_aux)
         if has_aux:
             pieces, aux = result
             return flatten_layers(pieces, spec), aux
@@ -136,20 +138,29 @@ def layerwise_grad(loss: Callable[..., Any], has_aux: bool = False) -> Callable[
     return wrapped
 
 
-def _eager_grad(loss: Callable[..., Any], pieces: Layers, spec: MLPSpec, args: tuple[Any, ...], has_aux: bool) -> Any:
-    """What ``torch.func.grad`` returns, from one plain ``torch.autograd.grad`` call: the same backward
-    kernels, so the same values, without the functional transform's wrapping of every tensor, which costs
-    the eager update (compile off: the tests, fast mode) more than its arithmetic on networks this small.
-    The compiled update traces ``torch.func.grad`` itself (:func:`layerwise_grad`)."""
-    leaves = {name: piece.detach().requires_grad_(True) for name, piece in pieces.items()}
+def tree_grad(fn: Callable[[Any], Any], tree: Any, has_aux: bool = False) -> Any:
+    """``torch.func.grad(fn, has_aux=has_aux)(tree)`` for a dict of tensors, or a dict of such dicts: while
+    compiling, that call itself; otherwise one ``torch.autograd.grad`` call (``_eager_grad``), the same
+    values."""
+    if torch.compiler.is_compiling():
+        return grad(fn, has_aux=has_aux)(tree)
+    return _eager_grad(fn, tree, has_aux)
+
+
+def _eager_grad(fn: Callable[[Any], Any], tree: Any, has_aux: bool) -> Any:
+    """What ``torch.func.grad(fn, has_aux=has_aux)(tree)`` returns, from one plain ``torch.autograd.grad``
+    call: the same backward kernels, so the same values, without the functional transform's wrapping of
+    every tensor, which costs the eager update (compile off: the tests, fast mode) more than its arithmetic
+    on networks this small. An auxiliary output comes back detached, as from ``torch.func.grad``."""
+    flat, structure = tree_flatten(tree)
+    leaves = [t.detach().requires_grad_(True) for t in flat]
     with torch.enable_grad():
-        out = loss(leaves, spec, *args)
+        out = fn(tree_unflatten(leaves, structure))
     value, aux = out if has_aux else (out, None)
-    grads = torch.autograd.grad(value, list(leaves.values()), materialize_grads=True)
-    result = dict(zip(leaves, grads))
-    if has_aux:
-        return result, torch.utils._pytree.tree_map(lambda x: x.detach() if isinstance(x, Tensor) else x, aux)
-    return result
+    grads = tree_unflatten(list(torch.autograd.grad(value, leaves, materialize_grads=True)), structure)
+    if not has_aux:
+        return grads
+    return grads, tree_map(lambda x: x.detach() if isinstance(x, Tensor) else x, aux)
 
 
 def init_mlp(spec: MLPSpec, generators: Sequence[np.random.Generator], dtype: torch.dtype) -> Params:
