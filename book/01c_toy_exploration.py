@@ -320,16 +320,12 @@ assert effect["error"]["ci"][1] < 0, "the TV holds back the error agent"
 # the TV, and how often the gated agent's path is the surprise agent's (same seed, same random numbers).
 
 # %% mystnb={"image": {"alt": "The gated toy agent: the share of steps won by surprise against the step."}}
-def surprise_wins(run: toy.ExplorationRun) -> np.ndarray:
-    """[seeds, steps]: whether predictive surprise passed the gate of eq. 7 at each step."""
-    s_mc = toy.surprise_reward(run.error, run.estimate, run.settings.sigma)
-    return np.tanh(s_mc) > np.tanh(run.error)
-
-
 fig, ax = plt.subplots(figsize=(6.5, 3))
 wins = {}
 for world in WORLDS:
-    wins[world] = surprise_wins(runs[world, "gate"])
+    gate_run = runs[world, "gate"]
+    # [seeds, steps]: whether predictive surprise passed the gate of eq. 7 at each step
+    wins[world] = toy.surprise_passes_gate(gate_run.error, gate_run.estimate, gate_run.settings.sigma)
     windows = wins[world].reshape(len(SEEDS), -1, 100).mean(axis=(0, 2))
     ax.plot(np.arange(len(windows)) * 100 + 50, windows, marker=".", label=world)
 ax.set_xlabel("step")

@@ -312,6 +312,20 @@ def gated_reward(
     return np.maximum(np.tanh(fm) * eps_fm, np.tanh(mc) * eps_mc)
 
 
+def surprise_passes_gate(
+    error: np.ndarray | float,
+    estimate: np.ndarray | float,
+    sigma: float = 0.01,
+    negative_estimate: str = "signed",
+) -> np.ndarray:
+    """Where the gate of eq. 7 (``ε_fm = ε_mc = 1``) passes predictive surprise rather than the error:
+    ``tanh(eq. 5) > tanh(e)``, elementwise, with eq. 5 as :func:`surprise_reward` computes it. A tie
+    passes the error. Chapter 1c counts these steps on the gated agent's runs.
+    """
+    e = np.asarray(error, dtype=float)
+    return np.tanh(surprise_reward(e, estimate, sigma, negative_estimate=negative_estimate)) > np.tanh(e)
+
+
 def count_bonus(counts: np.ndarray | float) -> np.ndarray:
     """The count-based bonus ``1/sqrt(N)`` of an observation seen ``N ≥ 1`` times, this visit included.
 

@@ -113,6 +113,18 @@ def test_surprise_reward_hand_computed():
         surprise_reward(0.1, np.nan)
 
 
+def test_where_surprise_passes_the_gate_hand_computed():
+    # e = 0.1, ẽ = 0.4: eq. 5 = 0.25 + 4 - 2 = 2.25, tanh 0.978 > tanh(0.1) = 0.0997: surprise passes
+    # e = 0.5, ẽ = 0.45: eq. 5 = 1.1111 + 0.9 - 2 = 0.0111, tanh 0.0111 < tanh(0.5) = 0.462: the error passes
+    # e = 0.2, ẽ = 0.205: |e - ẽ| = 0.005 < σ, eq. 5 pays 0: the error passes
+    # e = 0.3, ẽ = -0.1: eq. 5 is negative ("signed"): the error passes; e = ẽ = 0: a tie, the error passes
+    error, estimate = np.array([0.1, 0.5, 0.2, 0.3, 0.0]), np.array([0.4, 0.45, 0.205, -0.1, 0.0])
+    assert toy.surprise_passes_gate(error, estimate).tolist() == [True, False, False, False, False]
+    assert toy.surprise_passes_gate(0.1, 0.4, sigma=0.5).tolist() is False  # |e - ẽ| = 0.3 within σ = 0.5
+    with pytest.raises(ValueError, match="negative_estimate"):
+        toy.surprise_passes_gate(0.1, 0.4, negative_estimate="abs")
+
+
 def test_gate_and_relatives_hand_computed():
     assert gated_reward(0.5, 2.0, eps_mc=0.5) == pytest.approx(max(math.tanh(0.5), 0.5 * math.tanh(2.0)))
     assert gated_reward(0.5, -3.0) == pytest.approx(math.tanh(0.5)), "a negative surprise never passes a positive e"
