@@ -52,7 +52,8 @@ compare_agents.md's quiz answers are held this way.
 removes the solutions and the ``### BEGIN HIDDEN TESTS`` blocks (nbgrader's own markers) and gives each
 student notebook nbgrader's cell metadata (schema 3: the stub an answer cell, each check a locked,
 autograded cell with its exercise's points, each text answer a manually graded cell, worth the
-exercise's points if it has no check, else 0), which nbgrader's validator (0.9.6, ``CheckCellMetadata``)
+exercise's points if it has no check, else 0; a project's checks carry the rubric's checked part, 2
+points, and its text answer, or a report cell added after its checks, the rest), which nbgrader's validator (0.9.6, ``CheckCellMetadata``)
 accepts. ``book/grade.py`` (``make grade``) does what ``nbgrader autograde`` does: it puts the
 instructor's checks, hidden tests included, back into a submitted notebook by their ``grade_id``, runs
 it, and gives each exercise its points when its checks pass (a project, and an exercise with no check,
@@ -309,22 +310,36 @@ def student_version(notebook: NotebookNode, stem: str = "chapter", keep_outputs:
             cell.execution_count = None
         cells.append(cell)
     out.cells = cells
-    _share_points(out, survey(notebook, stem))
+    _share_points(out, survey(notebook, stem), stem)
     for cell in out.cells:
         cell.metadata.pop("exercise", None)
     return out
 
 
-def _share_points(notebook: NotebookNode, found: Exercises) -> None:
-    """Put each exercise's points on its checks (shared equally), or on its text answer if it has none."""
-    points = {ex.number: ex.points for ex in found.exercises}
-    for number, total in points.items():
-        checks = [c for c in notebook.cells if c.metadata.get("exercise") == number and c.cell_type == "code"]
-        texts = [c for c in notebook.cells if c.metadata.get("exercise") == number and c.cell_type == "markdown"]
-        graded = checks or texts[:1]
-        for cell in graded:
-            cell.metadata["nbgrader"]["grade"] = True
-            cell.metadata["nbgrader"]["points"] = total / len(graded)
+#: A project's points its checks carry: the rubric's "the checked part" (course_map.md); its text answer,
+#: graded by hand, carries the rest.
+PROJECT_CHECKED_POINTS = 2
+
+
+def _share_points(notebook: NotebookNode, found: Exercises, stem: str) -> None:
+    """Put each exercise's points on its checks (shared equally), or on its text answer if it has none; a
+    project's checks share the rubric's checked part (:data:`PROJECT_CHECKED_POINTS`) and its text answer
+    carries the rest."""
+    for ex in found.exercises:
+        checks = [c for c in notebook.cells if c.metadata.get("exercise") == ex.number and c.cell_type == "code"]
+        texts = [c for c in notebook.cells if c.metadata.get("exercise") == ex.number and c.cell_type == "markdown"]
+        shares = [(checks or texts[:1], ex.points)]
+        if ex.project and checks:
+            if not texts:  # the report, graded by hand, gets an answer cell of its own after the last check
+                report = nbformat.v4.new_markdown_cell(ANSWER_HERE)
+                _nbgrader(report, _grade_id(stem, ex.number, "report"), solution=True, grade=True)
+                notebook.cells.insert(notebook.cells.index(checks[-1]) + 1, report)
+                texts = [report]
+            shares = [(checks, PROJECT_CHECKED_POINTS), (texts[:1], ex.points - PROJECT_CHECKED_POINTS)]
+        for graded, total in shares:
+            for cell in graded:
+                cell.metadata["nbgrader"]["grade"] = True
+                cell.metadata["nbgrader"]["points"] = total / len(graded)
 
 
 def executed_notebook(stem: str, executed: Path | None) -> NotebookNode | None:

@@ -261,6 +261,12 @@ def test_make_student_writes_every_chapter_without_solutions(tmp_path):
             assert spoiler not in text, f"{stem}: the student notebook gives away {spoiler!r}"
         points = sum(c.metadata.get("nbgrader", {}).get("points", 0) for c in notebook.cells)
         assert math.isclose(points, found.points), f"{stem}: the graded cells carry {points} of {found.points} points"
+        for ex in (ex for ex in found.exercises if ex.project and ex.checks):  # the rubric's checked part
+            graded = {c.metadata["nbgrader"]["grade_id"]: c.metadata["nbgrader"].get("points", 0)
+                      for c in notebook.cells if c.metadata.get("nbgrader", {}).get("grade")}
+            checked = sum(v for k, v in graded.items() if k.startswith(f"{stem}-ex{ex.number}-check"))
+            assert math.isclose(checked, make_student.PROJECT_CHECKED_POINTS), \
+                f"{stem} exercise {ex.number}: a project's checks carry {checked} points, the rubric's checked part 2"
     assert "| 04_meta_critic | 1: how wrong must" in (tmp_path / "POINTS.md").read_text()
 
 
