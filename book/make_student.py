@@ -53,8 +53,8 @@ removes the solutions and the ``### BEGIN HIDDEN TESTS`` blocks (nbgrader's own 
 student notebook nbgrader's cell metadata (schema 3: the stub an answer cell, each check a locked,
 autograded cell with its exercise's points, each text answer a manually graded cell, worth the
 exercise's points if it has no check, else 0; a project's checks carry the rubric's checked part, 2
-points, and its text answer, or a report cell added after its checks, the rest), which nbgrader's validator (0.9.6, ``CheckCellMetadata``)
-accepts. ``book/grade.py`` (``make grade``) does what ``nbgrader autograde`` does: it puts the
+points, and its text answer, or a report cell added after its checks, the rest), which nbgrader's
+validator (0.9.6, ``CheckCellMetadata``) accepts. ``book/grade.py`` (``make grade``) does what ``nbgrader autograde`` does: it puts the
 instructor's checks, hidden tests included, back into a submitted notebook by their ``grade_id``, runs
 it, and gives each exercise its points when its checks pass (a project, and an exercise with no check,
 are graded by hand). nbgrader itself is not a dependency and no test runs it: ``generate_assignment``
@@ -323,8 +323,8 @@ PROJECT_CHECKED_POINTS = 2
 
 def _share_points(notebook: NotebookNode, found: Exercises, stem: str) -> None:
     """Put each exercise's points on its checks (shared equally), or on its text answer if it has none; a
-    project's checks share the rubric's checked part (:data:`PROJECT_CHECKED_POINTS`) and its text answer
-    carries the rest."""
+    project's checks share the rubric's checked part (:data:`PROJECT_CHECKED_POINTS`) and its text answer,
+    or a report cell added after its checks, carries the rest."""
     for ex in found.exercises:
         checks = [c for c in notebook.cells if c.metadata.get("exercise") == ex.number and c.cell_type == "code"]
         texts = [c for c in notebook.cells if c.metadata.get("exercise") == ex.number and c.cell_type == "markdown"]
