@@ -62,11 +62,12 @@ PAPER = PAPER_TABLE_II[ENV]
 KINDS = ("baseline", "forward_model", "meta_critic", "gated")
 
 
-def finished(folder):
+def finished(folder, kind=None):
     """The finished runs in a committed results folder (none if the folder is absent), and how many of its
-    runs are still training."""
+    runs are still training: all of its runs, or those of agent ``kind``."""
     path = book_results(folder)
     runs = load_experiment(path) if path.is_dir() else []
+    runs = [r for r in runs if kind is None or r.config.agent == kind]
     done = [r for r in runs if r.complete]
     return done, len(runs) - len(done)
 
@@ -280,11 +281,12 @@ for k, members in grid.items():
 
 # %%
 def compare_grid(folder, kind, against, label):
-    """One sentence: the runs of ``folder`` (agent ``kind``) against ``against``'s scores."""
-    runs, training = finished(folder)
-    ours = [r for r in runs if r.config.agent == kind]
+    """The runs of ``folder`` (agent ``kind``) against ``against``'s scores and against the paper's mean:
+    a sentence for the section, and a verdict in one line for section 8b.8."""
+    ours, training = finished(folder, kind)
     if len(ours) < 2:
-        return f"- {label}: {len(ours)} runs finished, {training} still training: not yet testable."
+        status = f"{len(ours)} runs finished, {training} still training: not yet testable"
+        return dict(sentence=f"- {label}: {status}.", verdict=f"**{label}**: {status}.")
     a = np.array([run_score(r) for r in ours])
     b = np.array([run_score(r) for r in against])
     low, high = bootstrap_ci(a)
@@ -292,17 +294,25 @@ def compare_grid(folder, kind, against, label):
     paper = PAPER[kind]
     to_paper = welch_against_summary(a, paper[0], paper[1], PAPER_RUNS[ENV])
     lives_here = [run_life(r) for r in ours]
-    return (f"- {label}: {len(a)} runs score {a.mean():.1f} ± {a.std(ddof=1):.1f} [{low:.1f}, {high:.1f}], against "
-            f"{b.mean():.1f} for the {len(b)} runs it is compared with (difference {a.mean() - b.mean():+.1f}, Welch "
-            f"p = {two_sided:.2g} two-sided, detectable difference {detectable_difference(a, b):.0f}); "
-            f"the paper's {paper[0]} is {'inside' if low <= paper[0] <= high else 'outside'} its interval "
-            f"(Welch p = {to_paper:.2g}); {lives_here.count('never')} of its runs never succeed"
-            + (f" ({training} still training)" if training else "") + ".")
+    still = f" ({training} still training)" if training else ""
+    sentence = (f"- {label}: {len(a)} runs score {a.mean():.1f} ± {a.std(ddof=1):.1f} [{low:.1f}, {high:.1f}], against "
+                f"{b.mean():.1f} for the {len(b)} runs it is compared with (difference {a.mean() - b.mean():+.1f}, Welch "
+                f"p = {two_sided:.2g} two-sided, detectable difference {detectable_difference(a, b):.0f}); "
+                f"the paper's {paper[0]} is {'inside' if low <= paper[0] <= high else 'outside'} its interval "
+                f"(Welch p = {to_paper:.2g}); {lives_here.count('never')} of its runs never succeed{still}.")
+    # the gap is closed when the paper's mean is a plausible mean of these runs: inside their interval
+    closes = low <= paper[0] <= high
+    verdict = (f"**{label}**: {'could close the gap' if closes else 'does not close the gap'}: "
+               f"{a.mean():.1f} [{low:.1f}, {high:.1f}] over {len(a)} runs{still}, the paper's {paper[0]} "
+               f"{'inside' if closes else 'outside'} that interval; against our runs {a.mean() - b.mean():+.1f} "
+               f"(p = {two_sided:.2g}).")
+    return dict(sentence=sentence, verdict=verdict)
 
 
 baselines_0_19 = [r for r in grid["baseline"] if r.config.seed < 20]
-display(Markdown(compare_grid("mountaincar-hypotheses/h4-distinct-minibatches", "baseline", baselines_0_19,
-                              "H4, distinct minibatches")))
+h4 = compare_grid("mountaincar-hypotheses/h4-distinct-minibatches", "baseline", baselines_0_19,
+                  "H4, distinct minibatches")
+display(Markdown(h4["sentence"]))
 
 # %% [markdown]
 # ## 8b.5 H1: the code of 10 April 2020
@@ -316,9 +326,9 @@ display(Markdown(compare_grid("mountaincar-hypotheses/h4-distinct-minibatches", 
 
 # %%
 print({agent: settings for agent, settings in ERAS["2020-04-10"][ENV].items()})
-display(Markdown("\n".join([
-    compare_grid("mountaincar-hypotheses/h1-april-2020", "baseline", grid["baseline"], "H1, baseline at 400-300"),
-    compare_grid("mountaincar-hypotheses/h1-april-2020", "gated", grid["gated"], "H1, gated at 400-300 (variant B)")])))
+h1 = [compare_grid("mountaincar-hypotheses/h1-april-2020", "baseline", grid["baseline"], "H1, baseline at 400-300"),
+      compare_grid("mountaincar-hypotheses/h1-april-2020", "gated", grid["gated"], "H1, gated at 400-300 (variant B)")]
+display(Markdown("\n".join(h["sentence"] for h in h1)))
 
 # %% [markdown]
 # ## 8b.6 H2: a patched environment
@@ -359,10 +369,10 @@ verdicts = {c.other: c.verdict for c in found[0].comparisons} if found else {}
 claim_word = found[0].verdict if found else "inconclusive"
 print("in three words, comparison by comparison:", {AGENT_LABELS[k]: v for k, v in verdicts.items()})
 gated = np.array([run_score(r) for r in grid["gated"]])
-needed = {}
+needed, ahead = {}, {}
 for k in ("baseline", "forward_model", "meta_critic"):
     other = np.array([run_score(r) for r in grid[k]])
-    delta = gated.mean() - other.mean()
+    delta = ahead[k] = gated.mean() - other.mean()
     pooled = np.sqrt((gated.var(ddof=1) + other.var(ddof=1)) / 2)
     # runs per agent for a one-sided test at 5 % to see this difference with probability 0.8 (normal approx.)
     needed[k] = int(np.ceil(2 * ((stats.norm.ppf(0.95) + stats.norm.ppf(0.8)) * pooled / delta) ** 2)) if delta > 0 else None
@@ -381,6 +391,7 @@ def summary():
     never_base = lives["baseline"].count("never")
     never_mot = sum(lives[k].count("never") for k in grid if k != "baseline")
     n_mot = sum(N[k] for k in grid if k != "baseline")
+    undecided = {k: v for k, v in needed.items() if v and verdicts.get(k) != "supported"}
     lines = [
         f"- **The gap is real.** With {min(N.values())}–{max(N.values())} runs per agent, the largest Welch p "
         f"against the paper's summaries is {worst['p']:.2g} ({AGENT_LABELS[worst['kind']]}); {chance_words}.",
@@ -389,11 +400,17 @@ def summary():
         f"the endpoint that measures it (section 8b.2, with its tests).",
         f"- **H3.** Our best runs look like the paper's: " + "; ".join(
             f"{AGENT_LABELS[k]}: the best {reach} of {n}" for k, n, reach, _ in h3) + " average at least its mean.",
+        f"- {h4['verdict']}",
+        *(f"- {h['verdict']}" for h in h1),
+        "- **H2.** The 2020 environment's dynamics and reward are gymnasium's, and every episode starts from "
+        "`reset` whatever `set_state` did: rejected as a cause (section 8b.6).",
         f"- **The gated agent** scores {gated_row['mean']:.1f} [{gated_row['low']:.1f}, {gated_row['high']:.1f}]; "
         f"the claim that it is best is **{claim_word}** ("
         + ", ".join(f"against the {AGENT_LABELS[k]}: {v}" for k, v in verdicts.items()) + ")."
-        + ("" if not any(needed.values()) else " Deciding it at the observed differences would take about "
-           + ", ".join(f"{v} runs per agent against the {AGENT_LABELS[k]}" for k, v in needed.items() if v) + "."),
+        + ("" if not undecided else " Deciding the rest at the observed differences would take about "
+           + ", ".join(f"{v} runs per agent against the {AGENT_LABELS[k]}" for k, v in undecided.items()) + ".")
+        + "".join(f" Against the {AGENT_LABELS[k]} the gated agent is behind ({ahead[k]:+.1f}): at that difference "
+                  "no number of runs would support the claim." for k, v in needed.items() if v is None),
         "- **Still unknown**: what a patched environment changed (H2), what the 2020 gym's float64 state changes, "
         "how Table II was computed, and whether the paper's runs came from one setting.",
     ]
