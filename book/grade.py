@@ -7,9 +7,10 @@ the student. Every check cell in it, found by its nbgrader ``grade_id``, gets th
 back: the hidden tests in place, and the check as written if the student edited it. The notebook then
 runs top to bottom with nbclient in fast mode (``MINIMM_FAST=1``), from ``book/``, a failing cell not
 stopping the cells after it. An exercise earns its ``[N points]`` when every one of its checks runs
-without an error; an exercise with no check, and a project (whose check is the rubric's "checked part",
-course_map.md), is graded by hand and earns no points here. The script prints one line per exercise, the
-error of each check that failed, and the total of the points graded here. The report is the
+without an error. A project's checks are the rubric's "checked part" (course_map.md) and earn its
+``PROJECT_CHECKED_POINTS`` here, the rest of the project being graded by hand against the rubric, as is
+an exercise with no check. The script prints one line per exercise, the error of each check that failed,
+and the total of the points graded here. The report is the
 instructor's: an error it quotes can come from a hidden test, whose message may state the answer.
 """
 
@@ -28,19 +29,25 @@ from nbformat import NotebookNode
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from make_notebooks import read_chapter  # noqa: E402
-from make_student import CHECK, EXERCISE, _grade_id, survey, tags  # noqa: E402
+from make_student import CHECK, EXERCISE, PROJECT_CHECKED_POINTS, _grade_id, survey, tags  # noqa: E402
 
 
 @dataclass(frozen=True)
 class Score:
-    """One exercise's grade: ``earned`` of ``points``; ``by_hand`` where this script does not grade it."""
+    """One exercise's grade: ``earned`` of the ``graded`` points this script grades, of ``points`` in all;
+    the rest (:attr:`by_hand`) is graded by hand."""
 
     number: int
     title: str
     points: int
     earned: int
-    by_hand: bool
+    graded: int
     failed: tuple[str, ...] = ()  # why each of its checks that failed did: the error, or that it did not run
+
+    @property
+    def by_hand(self) -> int:
+        """The points the instructor grades: a project's open part, or all of an exercise with no check."""
+        return self.points - self.graded
 
 
 @dataclass(frozen=True)
@@ -55,13 +62,14 @@ class Grade:
     @property
     def possible(self) -> int:
         """The points graded here: every exercise's but those graded by hand."""
-        return sum(s.points for s in self.scores if not s.by_hand)
+        return sum(s.graded for s in self.scores)
 
     def report(self) -> str:
         lines = []
         for s in self.scores:
-            result = "graded by hand" if s.by_hand else f"{s.earned} of {s.points}"
-            failing = "".join(f"\n    {why}" for why in s.failed) if not s.by_hand else ""
+            result = ("graded by hand" if not s.graded else f"{s.earned} of {s.points}" if not s.by_hand
+                      else f"{s.earned} of {s.graded} for the checked part, {s.by_hand} graded by hand")
+            failing = "".join(f"\n    {why}" for why in s.failed)
             lines.append(f"{self.chapter} exercise {s.number}: {s.title}: {result}{failing}")
         lines.append(f"{self.chapter}: {self.total} of {self.possible} points")
         return "\n".join(lines)
@@ -124,9 +132,8 @@ def grade(source: Path, submission: Path | NotebookNode, timeout: int = 900) -> 
     for ex in survey(instructor, source.name).exercises:
         mine = [grade_id for grade_id, (number, _) in checks.items() if number == ex.number]
         failed = tuple(f"{grade_id}: {why}" for grade_id in mine if (why := failure(cells.get(grade_id))))
-        by_hand = ex.project or not mine
-        earned = ex.points if not by_hand and not failed else 0
-        scores.append(Score(ex.number, ex.title, ex.points, earned, by_hand, failed))
+        graded = 0 if not mine else PROJECT_CHECKED_POINTS if ex.project else ex.points
+        scores.append(Score(ex.number, ex.title, ex.points, 0 if failed else graded, graded, failed))
     return Grade(source.stem, tuple(scores))
 
 

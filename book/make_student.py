@@ -56,8 +56,8 @@ exercise's points if it has no check, else 0; a project's checks carry the rubri
 points, and its text answer, or a report cell added after its checks, the rest), which nbgrader's
 validator (0.9.6, ``CheckCellMetadata``) accepts. ``book/grade.py`` (``make grade``) does what ``nbgrader autograde`` does: it puts the
 instructor's checks, hidden tests included, back into a submitted notebook by their ``grade_id``, runs
-it, and gives each exercise its points when its checks pass (a project, and an exercise with no check,
-are graded by hand). nbgrader itself is not a dependency and no test runs it: ``generate_assignment``
+it, and gives each exercise its points when its checks pass (a project's checks its checked part, the
+rest of a project, and an exercise with no check, being graded by hand). nbgrader itself is not a dependency and no test runs it: ``generate_assignment``
 cannot take the chapters as its source, because a solution here is a whole cell (so that the
 instructor's notebook, which CI runs, checks the solution), not code between ``### BEGIN SOLUTION``
 markers; and its database, exchange folder and course layout are more than a course of twelve notebooks

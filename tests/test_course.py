@@ -410,6 +410,53 @@ def test_grade_scores_each_exercise(tmp_path, case, earned):
         assert "AssertionError" in result.scores[1].failed[0], "exercise 2's hidden tests did not run"
 
 
+#: A chapter with a checked exercise, a project with a check, and a text-only exercise.
+PROJECT_CHAPTER = TOY_CHAPTER.split("# %% [markdown]\n# ### Exercise 2")[0] + """# %% [markdown]
+# ### Exercise 2 (project): cubes [10 points]
+
+# %%
+def cube(x):
+    raise NotImplementedError
+
+# %% tags=["solution", "hide-cell"]
+def cube(x):
+    return x ** 3
+
+# %% tags=["check"]
+assert cube(2) == 8
+
+# %% [markdown]
+# ### Exercise 3: say why [2 points]
+
+# %% [markdown] tags=["solution"]
+# Because it is.
+"""
+
+
+@pytest.mark.parametrize("solved", [False, True])
+def test_grade_gives_a_project_its_checked_part(tmp_path, solved):
+    """A project's passing check earns the rubric's checked part and leaves the rest to the instructor; an
+    exercise with no check is wholly graded by hand."""
+    source = tmp_path / "toy.py"
+    source.write_text(PROJECT_CHAPTER)
+    instructor = make_student.read_chapter(source)
+    if solved:
+        for before, cell in zip(instructor.cells, instructor.cells[1:]):
+            if "solution" in make_student.tags(cell) and cell.cell_type == "code":
+                before.source = cell.source
+    result = grade.grade(source, make_student.student_version(instructor, "toy"), timeout=120)
+    checked = make_student.PROJECT_CHECKED_POINTS
+    assert [(s.points, s.graded, s.by_hand) for s in result.scores] == [(3, 3, 0), (10, checked, 10 - checked), (2, 0, 2)]
+    assert [s.earned for s in result.scores] == ([3, checked, 0] if solved else [0, 0, 0]), result.report()
+    assert result.possible == 3 + checked
+    lines = [line for line in result.report().splitlines() if line.startswith("toy exercise")]
+    assert lines[1] == (f"toy exercise 2: cubes: {checked if solved else 0} of {checked} for the checked part, "
+                        f"{10 - checked} graded by hand")
+    assert lines[2] == "toy exercise 3: say why: graded by hand"
+    assert (result.scores[1].failed == ()) == solved, result.report()
+    assert solved or "NotImplementedError" in result.scores[1].failed[0], result.report()
+
+
 # --- bibliography ----------------------------------------------------------------------------------------
 
 REQUIRED_KEYS = {"pechac2020", "silver2014", "lillicrap2016", "fujimoto2018", "uhlenbeck1930", "pathak2017",
