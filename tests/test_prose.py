@@ -91,7 +91,7 @@ def test_the_readmes_findings_are_the_records():
     from minimm.analysis.claims import claims
     from minimm.analysis.endpoints import EXPLORATORY_SEEDS, compare_final_share, compare_first_success
     from minimm.analysis.scores import instability, run_score
-    from minimm.analysis.statistics import welch_against_summary
+    from minimm.analysis.statistics import bootstrap_ci, welch_against_summary, welch_t_test
     from minimm.analysis.verdicts import p_text
     from minimm.paper.facts import PAPER_RUNS, PAPER_TABLE_II
 
@@ -129,6 +129,15 @@ def test_the_readmes_findings_are_the_records():
     fm = k["forward_model"]
     assert f"{fm.difference:.1f} [95 % CI {fm.ci_low:.1f}, {fm.ci_high:.1f}]".replace("-", "−") in text
     assert f"about {fm.detectable:.0f} at 80 % power" in text
+
+    # H4, distinct minibatches, against the main grid's baselines of the same seeds (chapter 8b, section 8b.4)
+    h4 = [run_score(r) for r in load_experiment(BOOK / "results" / "mountaincar-hypotheses" / "h4-distinct-minibatches")]
+    ours = [run_score(r) for r in by["baseline"] if r.config.seed < len(h4)]
+    low, high = bootstrap_ci(np.array(h4))
+    assert f"{len(h4)} baseline runs score {np.mean(h4):.1f} [95 % CI {low:.1f}, {high:.1f}], " \
+           f"{np.mean(h4) - np.mean(ours):.1f} against our baselines of the same seeds".replace("-", "−") in text
+    assert f"two-sided p = {welch_t_test(h4, ours, 'two-sided').p_value:.2f}), and the 2020 environment" in text
+    assert not low <= PAPER_TABLE_II["mountaincar"]["baseline"][0] <= high, "H4 closes the gap: the README says it does not"
 
     ll = load_experiment(BOOK / "results" / "lunarlander")
     ll_by = {k: [r for r in ll if r.config.agent == k] for k in ("baseline", *motivated)}
