@@ -10,8 +10,8 @@ stopping the cells after it. An exercise earns its ``[N points]`` when every one
 without an error. A project's checks are the rubric's "checked part" (course_map.md) and earn its
 ``PROJECT_CHECKED_POINTS`` here, the rest of the project being graded by hand against the rubric, as is
 an exercise with no check. The script prints one line per exercise, the error of each check that failed,
-and the total of the points graded here. The report is the
-instructor's: an error it quotes can come from a hidden test, whose message may state the answer.
+and the total of the points graded here. The report is the instructor's: an error it quotes can come from
+a hidden test, whose message may state the answer.
 """
 
 from __future__ import annotations
