@@ -284,8 +284,8 @@ def compare_grid(folder, kind, against, label):
     """The runs of ``folder`` (agent ``kind``) against ``against``'s scores and against the paper's mean:
     a sentence for the section, and a verdict in one line for section 8b.8."""
     ours, training = finished(folder, kind)
-    if len(ours) < 2:
-        status = f"{len(ours)} runs finished, {training} still training: not yet testable"
+    if len(ours) < 2 or training:  # the runs that finish first are those whose episodes got short: selected
+        status = f"{len(ours)} of {len(ours) + training} runs finished: not yet testable"
         return dict(sentence=f"- {label}: {status}.", verdict=f"**{label}**: {status}.")
     a = np.array([run_score(r) for r in ours])
     b = np.array([run_score(r) for r in against])
@@ -294,16 +294,15 @@ def compare_grid(folder, kind, against, label):
     paper = PAPER[kind]
     to_paper = welch_against_summary(a, paper[0], paper[1], PAPER_RUNS[ENV])
     lives_here = [run_life(r) for r in ours]
-    still = f" ({training} still training)" if training else ""
     sentence = (f"- {label}: {len(a)} runs score {a.mean():.1f} ± {a.std(ddof=1):.1f} [{low:.1f}, {high:.1f}], against "
                 f"{b.mean():.1f} for the {len(b)} runs it is compared with (difference {a.mean() - b.mean():+.1f}, Welch "
                 f"p = {two_sided:.2g} two-sided, detectable difference {detectable_difference(a, b):.0f}); "
                 f"the paper's {paper[0]} is {'inside' if low <= paper[0] <= high else 'outside'} its interval "
-                f"(Welch p = {to_paper:.2g}); {lives_here.count('never')} of its runs never succeed{still}.")
+                f"(Welch p = {to_paper:.2g}); {lives_here.count('never')} of its runs never succeed.")
     # the gap is closed when the paper's mean is a plausible mean of these runs: inside their interval
     closes = low <= paper[0] <= high
     verdict = (f"**{label}**: {'could close the gap' if closes else 'does not close the gap'}: "
-               f"{a.mean():.1f} [{low:.1f}, {high:.1f}] over {len(a)} runs{still}, the paper's {paper[0]} "
+               f"{a.mean():.1f} [{low:.1f}, {high:.1f}] over {len(a)} runs, the paper's {paper[0]} "
                f"{'inside' if closes else 'outside'} that interval; against our runs {a.mean() - b.mean():+.1f} "
                f"(p = {two_sided:.2g}).")
     return dict(sentence=sentence, verdict=verdict)
