@@ -376,14 +376,20 @@ WRONG = {"holm_adjust": "def holm_adjust(p_values):\n    return np.asarray(p_val
          "pooled_vs_baseline": "def pooled_vs_baseline(runs, n):\n    return 0.0, 0.5, 0.5\n"}
 
 
+def fill_in_solutions(instructor: nbformat.NotebookNode) -> None:
+    """Give each exercise's stub the source of the solution cell right after it, as a student who solved
+    every exercise would hand it in (the student edition then drops the solution cells)."""
+    for before, cell in zip(instructor.cells, instructor.cells[1:]):
+        if "solution" in make_student.tags(cell) and cell.cell_type == "code":
+            before.source = cell.source
+
+
 def submission(solved: bool, wrong: dict[str, str] | None = None) -> nbformat.NotebookNode:
     """Chapter 12's student notebook as handed out, or with the instructor's solutions in its answer cells
     (``solved``); ``wrong`` replaces the answer cell that defines a function (its name) by a source."""
     instructor = make_student.read_chapter(BOOK / f"{GRADED}.py")
-    cells = instructor.cells
-    for before, cell in zip(cells, cells[1:]):
-        if solved and "solution" in make_student.tags(cell) and cell.cell_type == "code":
-            before.source = cell.source  # the stub right before its solution
+    if solved:
+        fill_in_solutions(instructor)
     student = make_student.student_version(instructor, GRADED)
     for name, source in (wrong or {}).items():
         [cell] = [c for c in student.cells if c.metadata.get("nbgrader", {}).get("solution")
@@ -441,9 +447,7 @@ def test_grade_gives_a_project_its_checked_part(tmp_path, solved):
     source.write_text(PROJECT_CHAPTER)
     instructor = make_student.read_chapter(source)
     if solved:
-        for before, cell in zip(instructor.cells, instructor.cells[1:]):
-            if "solution" in make_student.tags(cell) and cell.cell_type == "code":
-                before.source = cell.source
+        fill_in_solutions(instructor)
     result = grade.grade(source, make_student.student_version(instructor, "toy"), timeout=120)
     checked = make_student.PROJECT_CHECKED_POINTS
     assert [(s.points, s.graded, s.by_hand) for s in result.scores] == [(3, 3, 0), (10, checked, 10 - checked), (2, 0, 2)]
