@@ -344,6 +344,29 @@ def test_a_resume_that_would_change_records_is_refused_naming_the_stored_deal(
     assert md5s(out) == before
 
 
+def test_a_resume_of_some_seeds_in_their_classes_trains_them_as_the_whole_grid_would(two_episode_grid, tmp_path):
+    """The README's way to train a grid a few seeds at a time: seed 1's two runs alone, one population as
+    the whole grid dealt them ([b1 g1]), get the records the whole grid's resume gives them, seed 0 is left
+    as it was, and the deal keeps every run's class, so the whole grid's command resumes after it."""
+    whole, subset = tmp_path / "whole", tmp_path / "subset"
+    shutil.copytree(two_episode_grid, whole)
+    shutil.copytree(two_episode_grid, subset)
+    assert main(["replicate", *GRID_ARGS, "--episodes", "3", "--workers", "2", "--out", str(whole)]) in (0, None)
+    seed0_before = {p.name: p.read_bytes() for p in subset.glob("mountaincar-*-seed0.*")}
+    argv = [a for a in GRID_ARGS if a not in ("--runs", "2")]
+    assert main(["replicate", *argv, "--seeds", "1", "--episodes", "3", "--workers", "1",
+                 "--out", str(subset)]) in (0, None)
+    for agent in ("baseline", "gated"):
+        name = f"mountaincar-{agent}-seed1.json"
+        ours, theirs = load_run(subset / name), load_run(whole / name)
+        assert ours.episodes == 3 and comparable(ours) == comparable(theirs), name
+    assert {p.name: p.read_bytes() for p in subset.glob("mountaincar-*-seed0.*")} == seed0_before
+    deal = json.loads((subset / "experiment.json").read_text())["deal"]
+    assert deal["classes"] == json.loads((two_episode_grid / "experiment.json").read_text())["deal"]["classes"]
+    assert main(["replicate", *GRID_ARGS, "--episodes", "3", "--workers", "2", "--out", str(subset)]) in (0, None)
+    assert load_run(subset / "mountaincar-gated-seed0.json").episodes == 3
+
+
 @pytest.mark.parametrize("change, field", [
     (["--lr-actor", "0.001"], "lr_actor: 0.0001 in the file, 0.001 asked"),
     (["--compile"], "compile: False in the file, True asked"),
