@@ -138,6 +138,11 @@ def test_the_readmes_findings_are_the_records():
            f"{np.mean(h4) - np.mean(ours):.1f} against our baselines of the same seeds".replace("-", "−") in text
     assert f"two-sided p = {welch_t_test(h4, ours, 'two-sided').p_value:.2f}), and the 2020 environment" in text
     assert not low <= PAPER_TABLE_II["mountaincar"]["baseline"][0] <= high, "H4 closes the gap: the README says it does not"
+    # H1: the README may call it a grid still training only while one of its runs is
+    h1 = load_experiment(BOOK / "results" / "mountaincar-hypotheses" / "h1-april-2020")
+    training = "400-300 networks are a grid still training (chapter 8b, section 8b.5)" in text
+    assert training == (not all(r.complete for r in h1)), \
+        "H1's grid has finished: the README must give its verdict (chapter 8b, section 8b.8) instead"
 
     ll = load_experiment(BOOK / "results" / "lunarlander")
     ll_by = {k: [r for r in ll if r.config.agent == k] for k in ("baseline", *motivated)}
