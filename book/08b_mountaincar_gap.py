@@ -286,7 +286,7 @@ def compare_grid(folder, kind, against, label):
     ours, training = finished(folder, kind)
     if len(ours) < 2 or training:  # the runs that finish first are those whose episodes got short: selected
         status = f"{len(ours)} of {len(ours) + training} runs finished: not yet testable"
-        return dict(sentence=f"- {label}: {status}.", verdict=f"**{label}**: {status}.")
+        return dict(sentence=f"- {label}: {status}.", verdict=f"**{label}**: {status}.", lifts=False)
     a = np.array([run_score(r) for r in ours])
     b = np.array([run_score(r) for r in against])
     low, high = bootstrap_ci(a)
@@ -299,13 +299,19 @@ def compare_grid(folder, kind, against, label):
                 f"p = {two_sided:.2g} two-sided, detectable difference {detectable_difference(a, b):.0f}); "
                 f"the paper's {paper[0]} is {'inside' if low <= paper[0] <= high else 'outside'} its interval "
                 f"(Welch p = {to_paper:.2g}); {lives_here.count('never')} of its runs never succeed.")
-    # the gap is closed when the paper's mean is a plausible mean of these runs: inside their interval
+    # the gap is closed when the paper's mean is a plausible mean of these runs: inside their interval; a
+    # setting that scores significantly above ours without reaching it narrows the gap, by its share of it
     closes = low <= paper[0] <= high
-    verdict = (f"**{label}**: {'could close the gap' if closes else 'does not close the gap'}: "
+    gap, gain = paper[0] - b.mean(), a.mean() - b.mean()
+    narrows = not closes and gap > 0 and gain > 0 and two_sided < 0.05
+    effect = ("could close the gap" if closes else
+              f"narrows the gap by {gain:.1f} of its {gap:.1f} points ({gain / gap * 100:.0f} %) but does not close it"
+              if narrows else "does not close the gap")
+    verdict = (f"**{label}**: {effect}: "
                f"{a.mean():.1f} [{low:.1f}, {high:.1f}] over {len(a)} runs, the paper's {paper[0]} "
-               f"{'inside' if closes else 'outside'} that interval; against our runs {a.mean() - b.mean():+.1f} "
+               f"{'inside' if closes else 'outside'} that interval; against our runs {gain:+.1f} "
                f"(p = {two_sided:.2g}).")
-    return dict(sentence=sentence, verdict=verdict)
+    return dict(sentence=sentence, verdict=verdict, lifts=closes or narrows)
 
 
 baselines_0_19 = [r for r in grid["baseline"] if r.config.seed < 20]
@@ -322,12 +328,26 @@ display(Markdown(h4["sentence"]))
 # era="2020-04-10")` holds those settings; the grid trains ten runs of the baseline and of the gated
 # agent with them. Each run is compared with the main grid's runs of its agent, over each run's own episodes
 # (so the era's 500 baseline episodes against the preset's 1,000).
+#
+# For the gated agent the script differs from the preset in two ways at once: the networks and the surprise
+# (variant B, which has no threshold). The grid says whether that code's gated agent scores like the
+# paper's, not which of the two changes makes the difference. Below the two sentences, how each of the era's runs ends
+# (section 8b.2's four words) beside the main grid's runs of its agent: look at how many solve and keep it.
 
 # %%
 print({agent: settings for agent, settings in ERAS["2020-04-10"][ENV].items()})
 h1 = [compare_grid("mountaincar-hypotheses/h1-april-2020", "baseline", grid["baseline"], "H1, baseline at 400-300"),
       compare_grid("mountaincar-hypotheses/h1-april-2020", "gated", grid["gated"], "H1, gated at 400-300 (variant B)")]
 display(Markdown("\n".join(h["sentence"] for h in h1)))
+
+# how the era's runs end (section 8b.2's words), beside the main grid's runs of the same agent
+for kind in ("baseline", "gated"):
+    era, training = finished("mountaincar-hypotheses/h1-april-2020", kind)
+    if era and not training:
+        for name, runs in (("10 April 2020", era), ("main grid", grid[kind])):
+            ends = [run_life(r) for r in runs]
+            print(f"{AGENT_LABELS[kind]}, {name}: " + ", ".join(f"{ends.count(x)} {x}" for x in LIVES)
+                  + f" of {len(runs)}")
 
 # %% [markdown]
 # ## 8b.6 H2: a patched environment
@@ -411,7 +431,10 @@ def summary():
         + "".join(f" Against the {AGENT_LABELS[k]} the gated agent is behind ({ahead[k]:+.1f}): at that difference "
                   "no number of runs would support the claim." for k, v in needed.items() if v is None),
         "- **Still unknown**: what a patched environment changed (H2), what the 2020 gym's float64 state changes, "
-        "how Table II was computed, and whether the paper's runs came from one setting.",
+        "how Table II was computed, "
+        + ("which of the 10 April code's changes to the gated agent (its 400-300 networks or "
+           "variant B) lifts it, " if any(h["lifts"] for h in h1) else "")
+        + "and whether the paper's runs came from one setting.",
     ]
     return "\n".join(lines)
 

@@ -406,6 +406,14 @@ as_tight = {k: float(np.mean(v[rng.integers(0, len(v), size=(10_000, PAPER_RUNS[
 same = {k: welch_t_test(first_ten[k], later[k], alternative="two-sided").p_value
         for k in first_ten if len(first_ten[k]) >= 2 and len(later[k]) >= 2}
 mc_ratio, ll_ratio = ratio["mountaincar"], ratio["lunarlander"]
+# the authors' code of 10 April 2020 (chapter 8b, section 8b.5): its gated agent, once all its runs are finished
+era_dir = book_results("mountaincar-hypotheses/h1-april-2020")
+era_gated = [r for r in load_experiment(era_dir) if r.config.agent == "gated"] if era_dir.is_dir() else []
+era = np.array([run_score(r) for r in era_gated]) if era_gated and all(r.complete for r in era_gated) else None
+era_words = "" if era is None or "gated" not in scores["mountaincar"] else (
+    f" The authors' code of 10 April 2020 (400-300 networks, the surprise of variant B) lifts the gated agent from "
+    f"{scores['mountaincar']['gated'].mean():.1f} to {era.mean():.1f} over {len(era)} runs (chapter 8b, section "
+    f"8b.5), with a spread {era.std(ddof=1) / PAPER_TABLE_II['mountaincar']['gated'][1]:.1f} times the paper's.")
 reporting = (
     "**1. Selective reporting or another code version behind the paper's small spreads.** "
     f"Our Mountain Car runs spread {min(mc_ratio.values()):.1f} to {max(mc_ratio.values()):.1f} times as widely as "
@@ -416,7 +424,7 @@ reporting = (
     + ", ".join(f"{mc_low[k]} of {len(scores['mountaincar'][k])} {AGENT_LABELS[k]}" for k in mc_low)
     + f" such runs. Of 10,000 draws of {PAPER_RUNS['mountaincar']} of our runs (with replacement), the share whose "
     "spread is at most the paper's is " + ", ".join(f"{as_tight[k]:.1%} for the {AGENT_LABELS[k]}" for k in as_tight)
-    + ". A few runs left out, or another version of the code, would give such spreads. *Against*: nothing in the paper says runs were left out; "
+    + ". A few runs left out, or another version of the code, would give such spreads." + era_words + " *Against*: nothing in the paper says runs were left out; "
     "its runs were unseeded, on an older gym, with a Table II whose formula it does not give (chapter 8b tests "
     "the explanations its repository suggests). Our own first ten seeds and the later ones agree "
     f"(two-sided Welch p {min(same.values()):.2g} to {max(same.values()):.2g} by agent), so ours are not an unlucky "

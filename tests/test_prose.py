@@ -138,11 +138,24 @@ def test_the_readmes_findings_are_the_records():
            f"{np.mean(h4) - np.mean(ours):.1f} against our baselines of the same seeds".replace("-", "−") in text
     assert f"two-sided p = {welch_t_test(h4, ours, 'two-sided').p_value:.2f}), and the 2020 environment" in text
     assert not low <= PAPER_TABLE_II["mountaincar"]["baseline"][0] <= high, "H4 closes the gap: the README says it does not"
-    # H1: the README may call it a grid still training only while one of its runs is
+    # H1, the code of 10 April 2020: the gated agent's numbers against the main grid's gated runs and the
+    # paper's (chapter 8b, section 8b.5); its baseline a grid still training only while one of its runs is
     h1 = load_experiment(BOOK / "results" / "mountaincar-hypotheses" / "h1-april-2020")
-    training = "400-300 networks are a grid still training (chapter 8b, section 8b.5)" in text
-    assert training == (not all(r.complete for r in h1)), \
-        "H1's grid has finished: the README must give its verdict (chapter 8b, section 8b.8) instead"
+    h1_by = {k: [r for r in h1 if r.config.agent == k] for k in ("baseline", "gated")}
+    assert all(r.complete for r in h1_by["gated"]) and len(h1_by["gated"]) == 10
+    era = np.array([run_score(r) for r in h1_by["gated"]])
+    ours = [run_score(r) for r in by["gated"]]
+    low, high = bootstrap_ci(era)
+    paper = PAPER_TABLE_II["mountaincar"]["gated"]
+    gain, gap = era.mean() - np.mean(ours), paper[0] - np.mean(ours)
+    assert f"{len(era)} runs score {era.mean():.1f} [95 % CI {low:.1f}, {high:.1f}], {gain:+.1f} against our " \
+           f"{len(ours)} gated runs (two-sided p = {welch_t_test(era, ours, 'two-sided').p_value:.2g}), " \
+           f"{gain / gap * 100:.0f} % of the gap, the paper's {paper[0]} still above that interval" in text
+    assert high < paper[0] and gain > 0
+    assert f"(Welch's test against its summary, p = {welch_against_summary(era, *paper, PAPER_RUNS['mountaincar']):.2g})" in text
+    training = "that code's baseline is a grid still training (chapter 8b, section 8b.5)" in text
+    assert training == (not all(r.complete for r in h1_by["baseline"])), \
+        "H1's baseline has finished: the README must give its verdict (chapter 8b, section 8b.8) instead"
 
     ll = load_experiment(BOOK / "results" / "lunarlander")
     ll_by = {k: [r for r in ll if r.config.agent == k] for k in ("baseline", *motivated)}
