@@ -331,8 +331,9 @@ display(Markdown(h4["sentence"]))
 #
 # For the gated agent the script differs from the preset in two ways at once: the networks and the surprise
 # (variant B, which has no threshold). The grid says whether that code's gated agent scores like the
-# paper's, not which of the two changes makes the difference. Below the two sentences, how each of the era's runs ends
-# (section 8b.2's four words) beside the main grid's runs of its agent: look at how many solve and keep it.
+# paper's; the next grid says which of the two changes makes the difference. Below the two sentences, how
+# each of the era's runs ends (section 8b.2's four words) beside the main grid's runs of its agent: look at
+# how many solve and keep it.
 
 # %%
 print({agent: settings for agent, settings in ERAS["2020-04-10"][ENV].items()})
@@ -348,6 +349,32 @@ for kind in ("baseline", "gated"):
             ends = [run_life(r) for r in runs]
             print(f"{AGENT_LABELS[kind]}, {name}: " + ", ".join(f"{ends.count(x)} {x}" for x in LIVES)
                   + f" of {len(runs)}")
+
+# %% [markdown]
+# ### Which of the two changes (H1b)
+#
+# The grid `h1b-variant-b` trains ten gated runs with the preset's 40-30 networks and variant B
+# (`--surprise exp`), so each pair of grids differs in one setting: against the main grid's gated runs it
+# measures variant B alone, and H1's gated runs against it measure the 400-300 networks alone (both with
+# variant B). The two differences below, each with its two-sided Welch p, say which change lifts the gated
+# agent; the cell after them says how its runs end.
+
+# %%
+h1b = compare_grid("mountaincar-hypotheses/h1b-variant-b", "gated", grid["gated"], "H1b, gated at 40-30 (variant B)")
+display(Markdown(h1b["sentence"]))
+variant_b, b_training = finished("mountaincar-hypotheses/h1b-variant-b", "gated")
+era_gated, era_training = finished("mountaincar-hypotheses/h1-april-2020", "gated")
+changes = None  # (change, difference, p) for each of the two changes, once both grids are finished
+if len(variant_b) >= 2 and not b_training and len(era_gated) >= 2 and not era_training:
+    main_b, only_b, both = (np.array([run_score(r) for r in runs]) for runs in (grid["gated"], variant_b, era_gated))
+    changes = [("variant B at 40-30 against the preset", only_b.mean() - main_b.mean(),
+                welch_t_test(only_b, main_b, "two-sided").p_value),
+               ("400-300 networks against 40-30, both with variant B", both.mean() - only_b.mean(),
+                welch_t_test(both, only_b, "two-sided").p_value)]
+    for change, difference, p in changes:
+        print(f"{change}: {difference:+.1f} (p = {p:.2g})")
+    ends = [run_life(r) for r in variant_b]
+    print("H1b's runs: " + ", ".join(f"{ends.count(x)} {x}" for x in LIVES) + f" of {len(variant_b)}")
 
 # %% [markdown]
 # ## 8b.6 H2: a patched environment
@@ -404,6 +431,16 @@ for k in ("baseline", "forward_model", "meta_critic"):
 # The summary below is generated from the cells above.
 
 # %%
+def which_change(changes):
+    """In words, what each of H1's two changes does to the gated agent, read at α = 0.05 two-sided."""
+    (_, d_b, p_b), (_, d_n, p_n) = changes
+    words = []
+    for name, verb, d, p in (("variant B", "s", d_b, p_b), ("the 400-300 networks", "", d_n, p_n)):
+        effect = ("lift" if d > 0 else "lower") + verb + " it" if p < 0.05 else "make" + verb + " no difference these runs can detect"
+        words.append(f"{name} {effect}")
+    return "; ".join(words)
+
+
 def summary():
     gated_row = next(row for row in all_rows if row["kind"] == "gated")
     worst = max(all_rows, key=lambda row: row["p"])
@@ -421,6 +458,10 @@ def summary():
             f"{AGENT_LABELS[k]}: the best {reach} of {n}" for k, n, reach, _ in h3) + " average at least its mean.",
         f"- {h4['verdict']}",
         *(f"- {h['verdict']}" for h in h1),
+        f"- {h1b['verdict']}",
+        *([] if changes is None else ["- **Which change lifts the gated agent**: " + "; ".join(
+            f"{change}, {difference:+.1f} (p = {p:.2g})" for change, difference, p in changes) + ": "
+            + which_change(changes) + "."]),
         "- **H2.** The 2020 environment's dynamics and reward are gymnasium's, and every episode starts from "
         "`reset` whatever `set_state` did: rejected as a cause (section 8b.6).",
         f"- **The gated agent** scores {gated_row['mean']:.1f} [{gated_row['low']:.1f}, {gated_row['high']:.1f}]; "
@@ -433,7 +474,7 @@ def summary():
         "- **Still unknown**: what a patched environment changed (H2), what the 2020 gym's float64 state changes, "
         "how Table II was computed, "
         + ("which of the 10 April code's changes to the gated agent (its 400-300 networks or "
-           "variant B) lifts it, " if any(h["lifts"] for h in h1) else "")
+           "variant B) lifts it, " if any(h["lifts"] for h in h1) and changes is None else "")
         + "and whether the paper's runs came from one setting.",
     ]
     return "\n".join(lines)
