@@ -491,6 +491,8 @@ display(Markdown(summary()))
 # - A Mountain Car run is mostly its first success and whether it keeps it; the exploration endpoint
 #   measures that directly, and it is where motivation shows an effect.
 # - Whether one agent is "best" needs far more runs than the paper's ten when runs are as spread as ours.
+# - A gap can come from one line of the authors' code: section 8b.8 says which of H1's changes moves the
+#   gated agent, and how much of its gap that change accounts for.
 #
 # ## Exercises
 #
