@@ -357,7 +357,7 @@ for kind in ("baseline", "gated"):
 # (`--surprise exp`), so each pair of grids differs in one setting: against the main grid's gated runs it
 # measures variant B alone, and H1's gated runs against it measure the 400-300 networks alone (both with
 # variant B). The two differences below, each with its two-sided Welch p, say which change lifts the gated
-# agent; the cell after them says how its runs end.
+# agent, and the last line how its runs end.
 
 # %%
 h1b = compare_grid("mountaincar-hypotheses/h1b-variant-b", "gated", grid["gated"], "H1b, gated at 40-30 (variant B)")
