@@ -414,13 +414,14 @@ era = np.array([run_score(r) for r in era_gated]) if era_gated and all(r.complet
 b_dir = book_results("mountaincar-hypotheses/h1b-variant-b")
 b_gated = load_experiment(b_dir) if b_dir.is_dir() else []
 only_b = np.array([run_score(r) for r in b_gated]) if b_gated and all(r.complete for r in b_gated) else None
-era_words = "" if era is None or "gated" not in scores["mountaincar"] else (
+ours_gated, paper_gated = scores["mountaincar"].get("gated"), PAPER_TABLE_II["mountaincar"]["gated"]
+era_words = "" if era is None or ours_gated is None else (
     f" The authors' code of 10 April 2020 (400-300 networks, the surprise of variant B) lifts the gated agent from "
-    f"{scores['mountaincar']['gated'].mean():.1f} to {era.mean():.1f} over {len(era)} runs (chapter 8b, section "
-    f"8b.5), with a spread {era.std(ddof=1) / PAPER_TABLE_II['mountaincar']['gated'][1]:.1f} times the paper's"
+    f"{ours_gated.mean():.1f} to {era.mean():.1f} over {len(era)} runs (chapter 8b, section 8b.5), with a spread "
+    f"{era.std(ddof=1) / paper_gated[1]:.1f} times the paper's"
     + ("." if only_b is None else f"; variant B with our networks scores {only_b.mean():.1f}, so the surprise the "
        "code computed in place of eq. 5 accounts for "
-       f"{(only_b.mean() - scores['mountaincar']['gated'].mean()) / (PAPER_TABLE_II['mountaincar']['gated'][0] - scores['mountaincar']['gated'].mean()) * 100:.0f} % "
+       f"{(only_b.mean() - ours_gated.mean()) / (paper_gated[0] - ours_gated.mean()) * 100:.0f} % "
        "of the gated agent's gap, at the means."))
 reporting = (
     "**1. Selective reporting or another code version behind the paper's small spreads.** "

@@ -158,12 +158,13 @@ def test_the_readmes_findings_are_the_records():
     assert all(r.complete for r in h1b) and len(h1b) == 10 and {r.config.surprise for r in h1b} == {"exp"}
     only_b = np.array([run_score(r) for r in h1b])
     low, high = bootstrap_ci(only_b)
+    surprise = welch_t_test(only_b, ours, "two-sided").p_value
     assert f"variant B with our 40-30 networks scores {only_b.mean():.1f} [95 % CI {low:.1f}, {high:.1f}] over " \
            f"{len(only_b)} runs, {only_b.mean() - np.mean(ours):+.1f} against our gated runs (two-sided p = " \
-           f"{welch_t_test(only_b, ours, 'two-sided').p_value:.2g})" in text
+           f"{surprise:.2g})" in text
     networks = welch_t_test(era, only_b, "two-sided").p_value
     assert f"the 400-300 networks add {era.mean() - only_b.mean():+.1f} (p = {networks:.2f})" in text
-    assert networks >= 0.05 and welch_t_test(only_b, ours, "two-sided").p_value < 0.05, "the README says the surprise does it"
+    assert networks >= 0.05 and surprise < 0.05, "the README says the surprise does it"
     training = "That code's baseline is a grid still training (chapter 8b, section 8b.5)" in text
     assert training == (not all(r.complete for r in h1_by["baseline"])), \
         "H1's baseline has finished: the README must give its verdict (chapter 8b, section 8b.8) instead"
