@@ -285,8 +285,9 @@ def compare_grid(folder, kind, against, label):
     a sentence for the section, and a verdict in one line for section 8b.8."""
     ours, training = finished(folder, kind)
     if len(ours) < 2 or training:  # the runs that finish first are those whose episodes got short: selected
-        status = f"{len(ours)} of {len(ours) + training} runs finished: not yet testable"
-        return dict(sentence=f"- {label}: {status}.", verdict=f"**{label}**: {status}.", lifts=False)
+        status = (f"{len(ours)} of {len(ours) + training} runs finished: not yet testable" if ours or training
+                  else f"no runs committed in `book/results/{folder}`")
+        return dict(sentence=f"- {label}: {status}.", verdict=f"**{label}**: {status}.", lifts=False, tested=False)
     a = np.array([run_score(r) for r in ours])
     b = np.array([run_score(r) for r in against])
     low, high = bootstrap_ci(a)
@@ -311,7 +312,7 @@ def compare_grid(folder, kind, against, label):
                f"{a.mean():.1f} [{low:.1f}, {high:.1f}] over {len(a)} runs, the paper's {paper[0]} "
                f"{'inside' if closes else 'outside'} that interval; against our runs {gain:+.1f} "
                f"(p = {two_sided:.2g}).")
-    return dict(sentence=sentence, verdict=verdict, lifts=closes or narrows)
+    return dict(sentence=sentence, verdict=verdict, lifts=closes or narrows, tested=True)
 
 
 baselines_0_19 = [r for r in grid["baseline"] if r.config.seed < 20]
@@ -475,6 +476,8 @@ def summary():
         "how Table II was computed, "
         + ("which of the 10 April code's changes to the gated agent (its 400-300 networks or "
            "variant B) lifts it, " if any(h["lifts"] for h in h1) and changes is None else "")
+        + ("what lifts the paper's baseline, which the 10 April code's does not, "
+           if h1[0]["tested"] and not h1[0]["lifts"] else "")
         + "and whether the paper's runs came from one setting.",
     ]
     return "\n".join(lines)

@@ -415,6 +415,26 @@ b_dir = book_results("mountaincar-hypotheses/h1b-variant-b")
 b_gated = load_experiment(b_dir) if b_dir.is_dir() else []
 only_b = np.array([run_score(r) for r in b_gated]) if b_gated and all(r.complete for r in b_gated) else None
 ours_gated, paper_gated = scores["mountaincar"].get("gated"), PAPER_TABLE_II["mountaincar"]["gated"]
+# and that code's baseline, which speaks against the other version explaining the whole table
+era_base = [r for r in load_experiment(era_dir) if r.config.agent == "baseline"] if era_dir.is_dir() else []
+base = np.array([run_score(r) for r in era_base]) if era_base and all(r.complete for r in era_base) else None
+ours_base, paper_base = scores["mountaincar"].get("baseline"), PAPER_TABLE_II["mountaincar"]["baseline"]
+
+
+def lifted(runs, ours, paper_mean):
+    """As chapter 8b reads a grid: the paper's mean inside the runs' interval, or the runs significantly above
+    ours (two-sided Welch at 0.05)."""
+    low, high = bootstrap_ci(runs)
+    above = runs.mean() > ours.mean() and welch_t_test(runs, ours, "two-sided").p_value < 0.05
+    return low <= paper_mean <= high or above
+
+
+base_lifted = base is not None and ours_base is not None and lifted(base, ours_base, paper_base[0])
+era_against = "" if base is None or ours_base is None else (
+    f" The same code's baseline scores {base.mean():.1f} over {len(base)} runs of "
+    f"{max(r.config.episodes for r in era_base):,} episodes, against our {ours_base.mean():.1f} and the paper's "
+    f"{paper_base[0]}: " + ("that version of the code lifts the baseline too." if base_lifted else
+                            "that version of the code lifts the gated agent, not the whole table."))
 era_words = "" if era is None or ours_gated is None else (
     f" The authors' code of 10 April 2020 (400-300 networks, the surprise of variant B) lifts the gated agent from "
     f"{ours_gated.mean():.1f} to {era.mean():.1f} over {len(era)} runs (chapter 8b, section 8b.5), with a spread "
@@ -437,7 +457,7 @@ reporting = (
     "its runs were unseeded, on an older gym, with a Table II whose formula it does not give (chapter 8b tests "
     "the explanations its repository suggests). Our own first ten seeds and the later ones agree "
     f"(two-sided Welch p {min(same.values()):.2g} to {max(same.values()):.2g} by agent), so ours are not an unlucky "
-    "draw of ten.") if same and mc_ratio and ll_ratio else "**1.** Not enough runs to compare spreads."
+    "draw of ten." + era_against) if same and mc_ratio and ll_ratio else "**1.** Not enough runs to compare spreads."
 
 # 2. DDPG with a fixed threshold σ = 0.01 (and a fixed exploration noise) being fragile.
 policy = ablation_results(mc, "mountaincar", only=["negative-estimate-clamp", "clamp-code-rates", "zero"])
