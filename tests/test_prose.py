@@ -8,10 +8,9 @@ grid's records and lifts the exemption the day every run is complete.
 from __future__ import annotations
 
 import re
-
-import numpy as np
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from minimm.paper.facts import PAPER_EPISODES
@@ -86,35 +85,10 @@ def test_a_list_of_seeds_never_prints_like_a_count():
         assert not re.search(r"\{[a-z_]*seeds\} of", (BOOK / page).read_text()), page
 
 
-def h1_baseline_sentence(era: list, ours: list) -> str:
-    """The README's sentence on H1's baseline once its grid is complete, read as chapter 8b's section 8b.8
-    reads it: the gap closed when the paper's mean is inside the era's interval, narrowed when the era scores
-    significantly above our baselines without reaching it."""
-    from minimm.analysis.endpoints import run_life
-    from minimm.analysis.scores import run_score
-    from minimm.analysis.statistics import bootstrap_ci, welch_t_test
-    from minimm.paper.facts import PAPER_TABLE_II
-
-    a, b = np.array([run_score(r) for r in era]), np.array([run_score(r) for r in ours])
-    low, high = bootstrap_ci(a)
-    paper = PAPER_TABLE_II["mountaincar"]["baseline"][0]
-    p = welch_t_test(a, b, "two-sided").p_value
-    gain, gap = a.mean() - b.mean(), paper - b.mean()
-    closes = low <= paper <= high
-    effect = ("could close its gap" if closes else f"narrows its gap by {gain / gap * 100:.0f} % but does not close it"
-              if gain > 0 and p < 0.05 else "does not close its gap")
-    never = sum(run_life(r) == "never" for r in era)
-    episodes = {r.config.episodes for r in era}
-    numbers = f"{a.mean():.1f} [95 % CI {low:.1f}, {high:.1f}], {gain:+.1f}".replace("-", "−")
-    return (f"That code's baseline {effect}: {len(a)} runs of {max(episodes):,} episodes score {numbers} against "
-            f"our {len(b)} baselines (two-sided p = {p:.2g}), the paper's {paper} {'inside' if closes else 'outside'} "
-            f"that interval; {never} of the {len(a)} never reach the goal.")
-
-
 def test_the_readmes_findings_are_the_records():
     """The README's findings, recomputed from the committed records: its prose cannot drift from them."""
     from minimm.analysis.claims import claims
-    from minimm.analysis.endpoints import EXPLORATORY_SEEDS, compare_final_share, compare_first_success
+    from minimm.analysis.endpoints import EXPLORATORY_SEEDS, compare_final_share, compare_first_success, run_life
     from minimm.analysis.scores import instability, run_score
     from minimm.analysis.statistics import bootstrap_ci, welch_against_summary, welch_t_test
     from minimm.analysis.verdicts import p_text
@@ -164,7 +138,7 @@ def test_the_readmes_findings_are_the_records():
     assert f"two-sided p = {welch_t_test(h4, ours, 'two-sided').p_value:.2f}), and the 2020 environment" in text
     assert not low <= PAPER_TABLE_II["mountaincar"]["baseline"][0] <= high, "H4 closes the gap: the README says it does not"
     # H1, the code of 10 April 2020: the gated agent's numbers against the main grid's gated runs and the
-    # paper's (chapter 8b, section 8b.5); its baseline a grid still training only while one of its runs is
+    # paper's (chapter 8b, section 8b.5)
     h1 = load_experiment(BOOK / "results" / "mountaincar-hypotheses" / "h1-april-2020")
     h1_by = {k: [r for r in h1 if r.config.agent == k] for k in ("baseline", "gated")}
     assert all(r.complete for r in h1_by["gated"]) and len(h1_by["gated"]) == 10
@@ -190,14 +164,21 @@ def test_the_readmes_findings_are_the_records():
     networks = welch_t_test(era, only_b, "two-sided").p_value
     assert f"the 400-300 networks add {era.mean() - only_b.mean():+.1f} (p = {networks:.2f})" in text
     assert networks >= 0.05 and surprise < 0.05, "the README says the surprise does it"
-    # H1's baseline: a grid still training until every run is complete, then its verdict in the README
-    training = "That code's baseline is a grid still training (chapter 8b, section 8b.5)" in text
-    if not all(r.complete for r in h1_by["baseline"]):
-        assert training, "H1's baseline is still training: the README must say so"
-    else:
-        sentence = h1_baseline_sentence(h1_by["baseline"], by["baseline"])
-        assert not training and sentence in text, \
-            f"H1's baseline has finished: the README must give its verdict (chapter 8b, section 8b.8): {sentence!r}"
+    # H1's baseline, the era's 500 episodes at 400-300, against our baselines, read as chapter 8b's section 8b.8
+    # reads it: its gap is not closed (the paper's mean outside its interval) nor narrowed (not significantly above)
+    assert len(h1_by["baseline"]) == 10 and all(r.complete for r in h1_by["baseline"])
+    assert {r.config.episodes for r in h1_by["baseline"]} == {500}
+    base = np.array([run_score(r) for r in h1_by["baseline"]])
+    ours_base = [run_score(r) for r in by["baseline"]]
+    low, high = bootstrap_ci(base)
+    p = welch_t_test(base, ours_base, "two-sided").p_value
+    never = sum(run_life(r) == "never" for r in h1_by["baseline"])
+    numbers = f"{base.mean():.1f} [95 % CI {low:.1f}, {high:.1f}], {base.mean() - np.mean(ours_base):+.1f}".replace("-", "−")
+    assert f"That code's baseline does not close its gap: {len(base)} runs of 500 episodes score {numbers} against our " \
+           f"{len(ours_base)} baselines (two-sided p = {p:.2g}), the paper's 56.4 outside that interval; {never} of the " \
+           f"{len(base)} never reach the goal." in text
+    assert not low <= PAPER_TABLE_II["mountaincar"]["baseline"][0] <= high
+    assert base.mean() <= np.mean(ours_base) or p >= 0.05, "the README says it does not narrow the gap either"
 
     ll = load_experiment(BOOK / "results" / "lunarlander")
     ll_by = {k: [r for r in ll if r.config.agent == k] for k in ("baseline", *motivated)}
