@@ -160,4 +160,7 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    from minimm import kernels
+
+    kernels.apply()  # a grid worker's kernels (minimm.kernels), before torch computes; its children inherit them
     main()

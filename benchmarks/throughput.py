@@ -248,4 +248,7 @@ def main(argv: list[str] | None = None) -> int:
     return 1 if failed else 0
 
 if __name__ == "__main__":
+    from minimm import kernels
+
+    kernels.apply()  # a grid worker's kernels (minimm.kernels), before torch computes; its children inherit them
     sys.exit(main())

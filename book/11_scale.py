@@ -130,6 +130,25 @@ assert [len(plans[c]) for c in (1, 8, 16, 256)] == [1, 8, 15, 15]
 # motivation modules (the compiled kernels differ; chapter 6), not on which other runs share it: a grid
 # resumed with the same worker count keeps every run in its class, on Ray as with regrouping.
 #
+# **The same bits on every machine.** A cluster's nodes, or the machines a long grid is resumed on, are
+# rarely one kind of CPU, and PyTorch, MKL and oneDNN each pick their kernels for the CPU they find: an
+# AVX-512 kernel adds the terms of a sum in another order than an AVX2 one, and the runs part ways within
+# their first episode. `minimm replicate` and `minimm train` therefore pin every worker, Ray's included
+# (through the tasks' `runtime_env`), to AVX2 kernels before its torch computes; importing `minimm` as a
+# library changes nothing in the caller's process. `--native-kernels` leaves the libraries their own choice,
+# for the last few per cent of speed where no bits are compared. The pin gives one set of bits on every
+# Intel CPU with AVX2; MKL honours its AVX2 branch on Intel CPUs only, so on an AMD CPU the matmuls run MKL's
+# own branch and their last bits differ. Each session records in `experiment.json` what set its bits, MKL's
+# branch included, and a grid refuses to resume unfinished runs on kernels that would change their records.
+
+# %%
+from minimm import kernels  # noqa: E402
+
+print("the pin, set before torch computes in each worker:", kernels.PORTABLE)
+print("this process:", kernels.capability(), "kernels of ATen; MKL's branch:", kernels.mkl_branch(),
+      "on", kernels.cpu_vendor() or "this CPU")
+
+# %% [markdown]
 # The library's tests (`tests/test_ray_backend.py`) kill a Ray worker with `SIGKILL` in the middle of its
 # task and check that the grid still ends complete and with the same records as the local backend.
 #

@@ -18,6 +18,12 @@ from typing import Any
 import nbformat
 import pytest
 
+from minimm import kernels
+
+# The chapters' kernels (nbval starts them from this process) run the portable instruction set, as the
+# tests do: their printed numbers are then the same on every x86-64 CPU.
+kernels.apply()
+
 #: Per notebook file: its nbval file item and whether each of its cells passed (or was skipped).
 _RESULTS = pytest.StashKey[dict]()
 

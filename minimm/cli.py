@@ -18,6 +18,7 @@ import typing
 from pathlib import Path
 from typing import Any, Sequence
 
+from minimm import kernels
 from minimm.analysis.scores import BUDGETS
 from minimm.config import AGENT_KINDS, ENV_NAMES, ERAS, Config, agent_kinds, field_types, preset
 
@@ -136,6 +137,16 @@ def _pair(text: str) -> tuple[int, int]:
     return a, b
 
 
+def add_kernels_flag(parser: argparse.ArgumentParser) -> None:
+    """``--native-kernels``: the libraries' own kernels instead of the portable ones (:mod:`minimm.kernels`)."""
+    parser.add_argument(
+        "--native-kernels",
+        action="store_true",
+        help="let PyTorch, MKL and oneDNN pick their kernels for this CPU (a few per cent faster on AVX-512; "
+        "records are then not bit-comparable with other CPUs'); default: portable AVX2 kernels",
+    )
+
+
 def add_config_flags(parser: argparse.ArgumentParser) -> None:
     """One ``--flag`` per configuration field (default: the preset's value)."""
     types = field_types()
@@ -198,6 +209,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="the settings of an earlier version of the authors' code (e.g. 2020-04-10: 400-300 networks)",
     )
     tr.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_kernels_flag(tr)
     add_config_flags(tr)
 
     rp = sub.add_parser(
@@ -272,6 +284,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="experiment directory (default runs/ENV; the book's grids: book/results/ENV)",
     )
     rp.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_kernels_flag(rp)
     add_config_flags(rp)
 
     tb = sub.add_parser(
@@ -401,7 +414,13 @@ def cmd_replicate(args: argparse.Namespace) -> int:
         if local_only:
             raise UsageError(f"{', '.join(local_only)}: only with the local backend (--backend local)")
 
-        replicate_ray(grid, address=args.address, populations=args.workers, progress=not args.quiet)
+        replicate_ray(
+            grid,
+            address=args.address,
+            populations=args.workers,
+            progress=not args.quiet,
+            native_kernels=args.native_kernels,
+        )
     elif args.address is not None:
         raise UsageError("--address is the Ray cluster's address: it needs --backend ray")
     else:
@@ -412,6 +431,7 @@ def cmd_replicate(args: argparse.Namespace) -> int:
             regroup_runs=not args.no_regroup,
             checkpoint_seconds=args.checkpoint_seconds,
             restart_unresumable=args.restart_unresumable,
+            native_kernels=args.native_kernels,
         )
     print(f"results in {grid.out}")
     print(format_table(load_experiment(grid.out)))
@@ -540,6 +560,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             "stateset": cmd_stateset,
             "animate": cmd_animate,
         }
+        if args.command in ("train", "replicate"):  # the bits it trains are compared: portable kernels
+            with kernels.use(native=args.native_kernels):
+                return commands[args.command](args)
         return commands[args.command](args)
     except (ResultsError, UsageError) as err:
         print(f"minimm: error: {err}", file=sys.stderr)

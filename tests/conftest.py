@@ -1,8 +1,14 @@
 from typing import Callable, Sequence
 
-import numpy as np
-import pytest
-import torch
+from minimm import kernels
+
+# The portable kernels, before torch computes anything (and for every process a test starts, nbval's
+# kernels and grid workers included): the committed bits are theirs, on any x86-64 CPU.
+kernels.apply()
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+import torch  # noqa: E402
 
 # One thread: the networks are tiny, and a second spinning thread on a shared 2-core machine slows
 # everything down many times over.

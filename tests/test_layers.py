@@ -20,10 +20,12 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "minimm"
 
 #: The layers, from the bottom up, each with the layers it may import besides its own. ``version`` is the
-#: package's ``__init__`` (its ``__version__``), which any layer may read. ``toy`` is the place of a
+#: package's ``__init__`` (its ``__version__``), which any layer may read. ``kernels`` is the instruction-set
+#: pin, which must run before torch loads and so imports nothing. ``toy`` is the place of a
 #: torch-free tabular world: the paper's facts and nothing else.
 BELOW: dict[str, set[str]] = {
     "version": set(),
+    "kernels": set(),
     "paper": set(),
     "envs": set(),
     "config": {"paper"},
@@ -32,17 +34,18 @@ BELOW: dict[str, set[str]] = {
     "agent": {"paper", "config", "envs", "core"},
     "run": {"paper", "config", "envs", "core", "agent"},
     "analysis": {"paper", "config", "run"},
-    "grid": {"paper", "config", "envs", "core", "agent", "run", "analysis"},
+    "grid": {"kernels", "paper", "config", "envs", "core", "agent", "run", "analysis"},
     "visual": {"paper", "config", "envs", "core", "agent", "run", "analysis"},
-    "top": {"paper", "config", "envs", "toy", "core", "agent", "run", "analysis", "grid", "visual"},
+    "top": {"kernels", "paper", "config", "envs", "toy", "core", "agent", "run", "analysis", "grid", "visual"},
 }
 
 #: Layers that never load torch, directly or through what they import (``minimm table`` and ``minimm plot``
 #: run on the analysis alone).
-TORCH_FREE = {"version", "config", "toy", "analysis"}
+TORCH_FREE = {"version", "kernels", "config", "toy", "analysis"}
 
 #: Modules of no folder, by the layer they stand in.
-SINGLE = {"minimm": "version", "minimm.config": "config", "minimm.envs": "envs", "minimm.toy": "toy",
+SINGLE = {"minimm": "version", "minimm.kernels": "kernels", "minimm.config": "config", "minimm.envs": "envs",
+          "minimm.toy": "toy",
           "minimm.cli": "top", "minimm.book": "top", "minimm.__main__": "top"}
 
 

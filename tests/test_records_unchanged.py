@@ -6,10 +6,10 @@ and eq. 5 policy) and a digest of every agent's final networks and Adam moments 
 bit, what ``tests/data/short_grid_records.json`` holds. That file is written by this module's ``main``
 (``python tests/test_records_unchanged.py --write``) with the library the committed grids were trained with.
 
-The bits are those of one kind of CPU: PyTorch's kernels differ by instruction set (AVX2 and AVX-512 round
-float32 sums differently, eager and compiled alike), so the file holds one set of records per
-``torch.backends.cpu.get_cpu_capability()``, and ``--write`` adds or replaces the current CPU's. On a CPU
-with no committed set the test is skipped and says how to add one.
+The bits are those of the portable kernels (:mod:`minimm.kernels`): PyTorch's kernels differ by instruction
+set (AVX2 and AVX-512 round float32 sums differently, eager and compiled alike), and every process whose
+bits the project commits runs AVX2's, on any x86-64 CPU. The file holds that one set. On a CPU without
+AVX2 the test is skipped and says why.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from bits import needs_portable_bits
 
 DATA = Path(__file__).parent / "data" / "short_grid_records.json"
 
@@ -76,24 +77,20 @@ def run_grid(name: str) -> list[dict[str, Any]]:
     return out
 
 
-def cpu_capability() -> str:
-    """The instruction set PyTorch's CPU kernels use here (``AVX2``, ``AVX512``, …): the records' key."""
-    import torch
+def read_committed() -> dict[str, Any]:
+    """The committed bits by grid; a file of another setting (or of the one-set-per-CPU format) is an error."""
+    from minimm import kernels
 
-    return torch.backends.cpu.get_cpu_capability()
+    committed = json.loads(DATA.read_text())
+    if committed.get("kernels") != kernels.PORTABLE_NAME:
+        raise AssertionError(f"{DATA}: not the {kernels.PORTABLE_NAME} kernels' bits (kernels: {committed.get('kernels')!r})")
+    return committed["grids"]
 
 
+@needs_portable_bits
 @pytest.mark.parametrize("name", list(GRIDS))
 def test_a_short_grid_computes_the_committed_bits(name):
-    committed = json.loads(DATA.read_text())
-    capability = cpu_capability()
-    if capability not in committed:
-        pytest.skip(f"no committed bits for a {capability} CPU (have {', '.join(committed)}): "
-                    "`python tests/test_records_unchanged.py --write` with the committed grids' library adds them")
-    if name not in committed[capability]:
-        pytest.skip(f"no committed bits of {name} for a {capability} CPU: "
-                    "`python tests/test_records_unchanged.py --write` with the committed grids' library adds them")
-    expected = committed[capability][name]
+    expected = read_committed()[name]
     got = run_grid(name)
     for want, have in zip(expected, got):
         assert (have["agent"], have["seed"]) == (want["agent"], want["seed"])
@@ -105,12 +102,17 @@ def test_a_short_grid_computes_the_committed_bits(name):
 def main(argv: list[str]) -> None:
     if argv[:1] != ["--write"] or any(name not in GRIDS for name in argv[1:]):
         raise SystemExit(f"usage: python tests/test_records_unchanged.py --write [NAME ...], NAME among {', '.join(GRIDS)}")
+    from minimm import kernels
+
+    kernels.apply()  # before torch computes: the portable kernels' bits, whatever this CPU's best
     import torch
 
+    if torch.backends.cpu.get_cpu_capability() != "AVX2":
+        raise SystemExit(f"this CPU cannot run the portable AVX2 kernels ({torch.backends.cpu.get_cpu_capability()})")
     torch.set_num_threads(1)
-    committed = json.loads(DATA.read_text()) if DATA.exists() else {}
+    committed = {"kernels": kernels.PORTABLE_NAME, "grids": read_committed() if DATA.exists() else {}}
     names = argv[1:] or list(GRIDS)  # --write NAME ... replaces those grids' bits only
-    committed.setdefault(cpu_capability(), {}).update({name: run_grid(name) for name in names})
+    committed["grids"].update({name: run_grid(name) for name in names})
     DATA.parent.mkdir(exist_ok=True)
     DATA.write_text(json.dumps(committed, indent=1) + "\n")
 

@@ -10,11 +10,12 @@ from pathlib import Path
 
 import pytest
 import torch
+from bits import needs_portable_bits
 
 import minimm
 import minimm.grid.local as replicate_module
 import minimm.grid.progress as progress_module
-from minimm import __version__
+from minimm import __version__, kernels
 from minimm.cli import main
 from minimm.config import preset
 from minimm.grid.experiment import code_revision
@@ -133,6 +134,9 @@ def test_grid_completes_with_every_file_and_the_experiment_record(uninterrupted)
     assert session["workers"] == 2 and "backend" not in session
     assert session["code"] == code_revision()
     assert session["cpu_capability"] == torch.backends.cpu.get_cpu_capability()  # whose float32 rounding
+    assert session["kernels"] == kernels.PORTABLE_NAME and session["cpu_best"] in ("AVX512", "AVX2", "DEFAULT")
+    assert session["MKL_CBWR"] == session["MKL_ENABLE_INSTRUCTIONS"] == session["ONEDNN_MAX_CPU_ISA"] == "AVX2"
+    assert session["mkl_branch"] == kernels.mkl_branch() and session["cpu_vendor"] == kernels.cpu_vendor()
     assert experiment["wall_time_s"] == session["wall_time_s"] > 0
     # agent-steps/s is the training steps the records hold over the session's wall time
     steps = sum(sum(r.records["train_length"]) for r in runs.values())
@@ -493,10 +497,11 @@ def test_regroup_keeps_runs_that_split_deals_alone_alone(tmp_path):
     assert [[c.seed for c in g] for g in regroup(grid3, 2)] == [[1], [0, 2]]
 
 
-@pytest.mark.xfail(torch.backends.cpu.get_cpu_capability() != "AVX512", strict=True,
-                   reason="measured: on an AVX2 CPU the eager update's float32 records of a run depend on its "
-                          "population's size, so regrouping changes their last bits (the compiled update's do not: "
-                          "test_compiled_records_do_not_depend_on_who_else_is_in_the_population)")
+@needs_portable_bits
+@pytest.mark.xfail(strict=True,
+                   reason="measured: with the portable AVX2 kernels the eager update's float32 records of a run depend "
+                          "on its population's size, so regrouping changes their last bits (the compiled update's do "
+                          "not: test_compiled_records_do_not_depend_on_who_else_is_in_the_population)")
 def test_a_regrouped_grid_gives_the_records_of_populations_that_never_change(tmp_path):
     """Rounds change who shares a population and its size, not a run's records."""
     from minimm.run.trainer import train
@@ -510,6 +515,7 @@ def test_a_regrouped_grid_gives_the_records_of_populations_that_never_change(tmp
             assert comparable(load_run(tmp_path / f"{run_name(run.config)}.json")) == comparable(run), run_name(run.config)
 
 
+@needs_portable_bits
 def test_a_regrouped_grid_of_baselines_gives_the_records_of_the_code_before_regrouping(tmp_path):
     """A golden: the digest of these records as minimm computed them before checkpoints by time and regrouping
     (populations trained to the end, a checkpoint after every episode). A baselines-only grid, so that the
@@ -520,14 +526,8 @@ def test_a_regrouped_grid_of_baselines_gives_the_records_of_the_code_before_regr
     replicate(grid, workers=2, progress=False, poll_s=0.1)
     assert json.loads((tmp_path / "experiment.json").read_text())["sessions"][0]["rounds"] >= 2
     records = {run_name(c): comparable(load_run(tmp_path / f"{run_name(c)}.json")) for c in grid.configs}
-    # One golden per instruction set: PyTorch's kernels round float32 differently on AVX2 and AVX-512
-    # (tests/test_records_unchanged.py); both were computed by the code before regrouping.
-    golden = {"AVX512": (-0.003951919280822922, "db7e14077878f6c930d9f1da66188edb71c95d5312f367951c230fbf46f63a75"),
-              "AVX2": (-0.0039519193206768895, "a9c922e0d6bc14b89fc30e365f0f23fc83fcff2e96b525df9cef85f35e44f110")}
-    capability = torch.backends.cpu.get_cpu_capability()
-    if capability not in golden:
-        pytest.skip(f"no golden digest for a {capability} CPU")
-    last, expected = golden[capability]
+    # The portable kernels' golden (tests/test_records_unchanged.py), computed by the code before regrouping.
+    last, expected = -0.0039519193206768895, "a9c922e0d6bc14b89fc30e365f0f23fc83fcff2e96b525df9cef85f35e44f110"
     assert records["mountaincar-baseline-seed3"]["test_return"][-1] == last
     digest = hashlib.sha256(json.dumps(records, sort_keys=True).encode()).hexdigest()
     assert digest == expected

@@ -25,7 +25,7 @@ import time
 from pathlib import Path
 from typing import Any, Iterable
 
-from minimm import __version__
+from minimm import __version__, kernels
 from minimm.config import agent_kinds
 from minimm.grid.plan import Grid
 from minimm.run.records import ResultsError, atomic_write_bytes
@@ -134,6 +134,36 @@ def check_deal(grid: Grid, workers: int, previous: dict[str, Any], episodes: dic
     }
 
 
+#: What a session's ``experiment.json`` entry holds that sets the bits: two sessions whose values differ
+#: compute different records from the same checkpoint (:func:`kernels_record`).
+BITS_KEYS = ("cpu_capability", "kernels", "MKL_ENABLE_INSTRUCTIONS", "MKL_CBWR", "ONEDNN_MAX_CPU_ISA", "mkl_branch")
+
+
+def check_kernels(grid: Grid, previous: dict[str, Any], episodes: dict[str, int], now: dict[str, Any]) -> None:
+    """Refuse a resume whose kernels (``now``, :func:`kernels_record`) would compute other bits than the
+    last session's (``previous``'s), where a run has started and is unfinished: its records would change
+    from the episode it resumes at. Sessions from before the kernels were recorded are not compared.
+
+    Raises :class:`ResultsError` naming what differs."""
+    sessions = [s for s in previous.get("sessions", []) if "kernels" in s]
+    if not sessions:
+        return
+    last = sessions[-1]
+    differs = [k for k in BITS_KEYS if last.get(k) is not None and now.get(k) is not None and last[k] != now[k]]
+    from minimm.run.records import run_name
+
+    started = [run_name(c) for c in grid.configs if 0 < episodes.get(run_name(c), 0) < c.episodes]
+    if differs and started:
+        what = ", ".join(f"{k} {last[k]} then, {now[k]} now" for k in differs)
+        raise ResultsError(
+            f"{grid.out / 'experiment.json'}: this CPU's kernels compute other bits than the last session's "
+            f"({what}), so the records of {started[0]}"
+            + (f" and {len(started) - 1} other unfinished run(s)" if len(started) > 1 else "")
+            + " would change where they resume; resume on a CPU with the same kernels (MKL runs its AVX2 branch "
+            "on Intel CPUs only), with the same --native-kernels setting, or train in another folder"
+        )
+
+
 def _seed_text(seeds: list[int]) -> str:
     """``[0, 1, 2, 5]`` → ``0-2,5``, as ``--seeds`` takes them."""
     spans: list[list[int]] = []
@@ -156,12 +186,30 @@ def write_deal(grid: Grid, deal: dict[str, Any]) -> None:
     atomic_write_bytes(path, json.dumps(data, indent=1).encode())
 
 
-def _cpu_capability() -> str:
-    """The instruction set PyTorch's CPU kernels used (``AVX2``, ``AVX512``, ...): float32 sums round by it,
-    so two sessions' records are bit-comparable only where it is the same."""
+def kernels_record(native: bool = False) -> dict[str, Any]:
+    """What set the bits of processes started from here with this setting (:mod:`minimm.kernels`): the
+    setting, the capability of ATen's kernels (``AVX2``, ``AVX512``, …; float32 sums round by it), the MKL
+    and oneDNN variables, the branch MKL runs (``AVX2`` on an Intel CPU, its own ``AUTO`` elsewhere; ``None``
+    where this process is not the workers' setting), and the CPU's best instruction set and vendor. Two
+    sessions' records are bit-comparable where the capability, the variables and MKL's branch are the same."""
     import torch  # here, not at the top: reading an experiment.json must not need torch
 
-    return torch.backends.cpu.get_cpu_capability()
+    env = dict(os.environ)
+    kernels.apply(native, env)
+    if os.environ.get(kernels.SETTING_VARIABLE) == env[kernels.SETTING_VARIABLE]:
+        aten = torch.backends.cpu.get_cpu_capability()  # this process runs the setting: ask torch
+        mkl = kernels.mkl_branch()
+    else:  # a library caller's process, not pinned itself: what its workers run
+        aten = kernels.capability(env)
+        mkl = None  # MKL read this process's variables, not the workers'
+    return {
+        "cpu_capability": aten,
+        "kernels": env[kernels.SETTING_VARIABLE],
+        **{name: env.get(name) for name in kernels.PORTABLE if name != "ATEN_CPU_CAPABILITY"},
+        "mkl_branch": mkl,
+        "cpu_best": kernels.capability({}),
+        "cpu_vendor": kernels.cpu_vendor(),
+    }
 
 
 def write_experiment(
@@ -172,6 +220,7 @@ def write_experiment(
     backend: dict[str, Any] | None = None,
     code: str | None = None,
     rounds: int | None = None,
+    native_kernels: bool = False,
 ) -> None:
     """Add the ending session (one run of the command) to ``experiment.json``; ``backend`` describes a
     non-local backend (e.g. the Ray cluster), ``rounds`` how many rounds of workers :func:`~minimm.grid.local.replicate`
@@ -186,7 +235,7 @@ def write_experiment(
             "workers": workers,
             "minimm_version": __version__,
             "code": code,
-            "cpu_capability": _cpu_capability(),
+            **kernels_record(native_kernels),
             **({} if rounds is None else {"rounds": rounds}),
             **(backend or {}),
         }

@@ -47,8 +47,17 @@ import traceback
 from pathlib import Path
 from typing import Any, Sequence
 
+from minimm import kernels
 from minimm.config import Config
-from minimm.grid.experiment import check_deal, code_revision, read_experiment, write_deal, write_experiment
+from minimm.grid.experiment import (
+    check_deal,
+    check_kernels,
+    code_revision,
+    kernels_record,
+    read_experiment,
+    write_deal,
+    write_experiment,
+)
 from minimm.grid.plan import Grid, episodes_on_disk, populations, regroup, stop_when_training
 from minimm.grid.progress import GridOnDisk, ProgressBar
 from minimm.run.records import ResultsError, run_name
@@ -181,8 +190,12 @@ def replicate(
     regroup_runs: bool = True,
     checkpoint_seconds: float | None = None,
     restart_unresumable: bool = False,
+    native_kernels: bool = False,
 ) -> None:
     """Train every run of ``grid`` that is not finished, ``workers`` populations in parallel.
+
+    The workers run the portable kernels (:mod:`minimm.kernels`), so that a grid resumed on another CPU
+    keeps its bits; ``native_kernels`` leaves the libraries their own choice for this session.
 
     With ``regroup_runs`` (the default) in rounds whose populations :func:`~minimm.grid.plan.regroup` deals;
     without, each population of :func:`~minimm.grid.plan.populations` trains to its end. ``checkpoint_seconds``:
@@ -239,10 +252,11 @@ def replicate(
         if busy:
             raise ResultsError(f"{busy[0].records_path} is being trained by another process; wait for it to end")
         _check_grid_memory(grid, groups)
+        check_kernels(grid, previous, episodes_on_disk(grid), kernels_record(native_kernels))
         deal = check_deal(grid, workers, previous, episodes_on_disk(grid))
         remove_stale_temporaries(grid.out, "experiment.json")
         write_deal(grid, deal)  # before training: a driver killed with -9 still leaves it for the next start
-        _train_rounds(grid, groups, workers, progress, poll_s, regroup_runs, checkpoint_seconds)
+        _train_rounds(grid, groups, workers, progress, poll_s, regroup_runs, checkpoint_seconds, native_kernels)
 
 
 class _driver_lock:
@@ -292,6 +306,7 @@ def _train_rounds(
     poll_s: float,
     regroup_runs: bool,
     checkpoint_seconds: float | None,
+    native_kernels: bool = False,
 ) -> None:
     """The rounds of workers of :func:`replicate`, and the session's entry in ``experiment.json``."""
     code = code_revision()  # now: the files may change while the session runs
@@ -322,8 +337,9 @@ def _train_rounds(
                 )
                 for g, s, (_, send) in zip(groups, stops, pipes)
             ]
-            for p in procs:
-                p.start()
+            with kernels.use(native_kernels):
+                for p in procs:
+                    p.start()
             for _, send in pipes:
                 send.close()  # the worker holds its end; a worker gone without a word then reads as EOF
             most = max(most, len(procs))
@@ -384,6 +400,7 @@ def _train_rounds(
                     most,
                     code=code,
                     rounds=rounds if regroup_runs else None,
+                    native_kernels=native_kernels,
                 )
             except (OSError, ResultsError):
                 if error is None:

@@ -35,8 +35,17 @@ import time
 from pathlib import Path
 from typing import Any
 
+from minimm import kernels
 from minimm.config import Config
-from minimm.grid.experiment import check_deal, code_revision, read_experiment, write_deal, write_experiment
+from minimm.grid.experiment import (
+    check_deal,
+    check_kernels,
+    code_revision,
+    kernels_record,
+    read_experiment,
+    write_deal,
+    write_experiment,
+)
 from minimm.grid.local import WorkerError, configure_worker_torch, describe_failure, raise_keyboard_interrupt
 from minimm.grid.plan import Grid, episodes_on_disk
 from minimm.grid.plan import populations as grid_populations
@@ -160,9 +169,11 @@ def replicate_ray(
     progress: bool = True,
     poll_s: float = 5.0,
     max_retries: int = DEFAULT_MAX_RETRIES,
+    native_kernels: bool = False,
 ) -> list[dict[str, Any]]:
     """Train every unfinished run of ``grid`` as Ray tasks, one per population (:func:`plan_populations`),
-    and add the session to ``experiment.json`` as :func:`minimm.grid.local.replicate` does.
+    and add the session to ``experiment.json`` as :func:`minimm.grid.local.replicate` does. The tasks run
+    the portable kernels (their ``runtime_env``), or with ``native_kernels`` the libraries' own choice.
 
     Returns what each population's task reported (runs, pid, node, agent-steps, seconds). Raises
     :class:`ResultsError` for a corrupt or foreign run file before Ray starts, and
@@ -181,6 +192,7 @@ def replicate_ray(
         groups = plan_populations(grid, cpus, populations)
         count = populations if populations is not None else min(len(grid.configs), cpus)
         if groups:  # a resume that would move a run to another class is refused (experiment.check_deal)
+            check_kernels(grid, previous, episodes_on_disk(grid), kernels_record(native_kernels))
             write_deal(grid, check_deal(grid, count, previous, episodes_on_disk(grid)))
     except BaseException:
         if started:
@@ -206,7 +218,8 @@ def replicate_ray(
                 disk, f"replicate {grid.env} on Ray ({len(grid.configs)} runs, {len(groups)} populations, {cpus} CPUs)"
             )
         marker.write_text(f"written by the minimm replicate driver on {platform.node()}, pid {os.getpid()}\n")
-        task = ray.remote(num_cpus=1, max_retries=max_retries)(train_population)
+        runtime_env = {"env_vars": kernels.variables(native_kernels)}  # set before the task's torch computes
+        task = ray.remote(num_cpus=1, max_retries=max_retries, runtime_env=runtime_env)(train_population)
         for k, g in enumerate(groups):
             name = f"minimm {grid.env} population {k + 1}/{len(groups)}"  # also the worker's process title
             ref = task.options(name=name).remote(g, str(out), marker.name)
@@ -253,6 +266,7 @@ def replicate_ray(
                     len(groups),
                     backend={"backend": "ray", "cluster_cpus": cpus, "cluster_nodes": nodes},
                     code=code,
+                    native_kernels=native_kernels,
                 )
         except (OSError, ResultsError):
             if error is None:
