@@ -154,8 +154,8 @@ def endpoint_findings(
     by the intersection–union test (:func:`~minimm.analysis.verdicts.claim_verdict`, the reverse tests
     Holm-adjusted). On Lunar Lander also how many runs end at or above 200 (Fisher each way).
 
-    The endpoint was chosen after some runs were seen (``exploratory``: per environment, the seeds below it;
-    default :data:`~minimm.analysis.endpoints.EXPLORATORY_SEEDS`, ``{}`` for none). The words come from the
+    The endpoint and its tests were fixed after some runs were seen (``exploratory``: per environment, the
+    seeds below it; default :data:`~minimm.analysis.endpoints.EXPLORATORY_SEEDS`, ``{}`` for none). The words come from the
     later seeds alone, the confirmatory test; all runs are given after it as exploratory numbers, and where
     every run is exploratory the sentence says the endpoint decides nothing on them. Introduced in chapter 12.
     """
@@ -178,7 +178,7 @@ def endpoint_findings(
             sentence = f"{head}: {_endpoint_sentence(by, motivated, alpha)}."
         elif all(len(fresh[k]) >= 2 for k in ["baseline", *motivated]):
             sentence = (
-                f"{head}, tested on the seeds after those that suggested the endpoint "
+                f"{head}, tested on the seeds after those seen before its tests were fixed "
                 f"({_seeds(fresh['baseline'])}): {_endpoint_sentence(fresh, motivated, alpha)}. All runs, "
                 f"{_seeds(by['baseline'])}, the exploratory seeds below {first} included: "
                 f"{_endpoint_sentence(by, motivated, alpha, words=False)}."
@@ -187,7 +187,7 @@ def endpoint_findings(
             sentence = (
                 f"{head} ({_seeds(by['baseline'])}, exploratory): "
                 f"{_endpoint_sentence(by, motivated, alpha, words=False)}. As a test of the endpoint: "
-                f"*{INCONCLUSIVE}*, every one of these runs having been seen before it was chosen."
+                f"*{INCONCLUSIVE}*, every one of these runs having been seen before its tests were fixed."
             )
         found.append(sentence)
         if env == "lunarlander":

@@ -654,22 +654,25 @@ def test_endpoint_findings_say_the_counts_tests_and_words():
                                "differences +40 [")
     assert f"Fisher's one-sided p {e.share_p:.2g}; sooner, log-rank p" in sentence
     assert f"*inconclusive* (intersection–union, p = {e.share_p:.2g})" in sentence  # 5/5 against 3/5: p = 0.22
-    # By default Mountain Car's seeds 0-9 suggested the endpoint: these five decide nothing
+    # By default Mountain Car's seeds 0-19 were seen before the endpoint's tests were fixed: these decide nothing
     (seen,) = endpoint_findings(gated + base)
     assert "(seeds 0–4, exploratory)" in seen and "As a test of the endpoint: *inconclusive*, every one" in seen
     assert "intersection–union" not in seen
-    # Later seeds decide: the words come from seeds 10-14 alone, where the baseline never reaches the goal
-    later_gated = [mc("gated", 10 + s, [999, 300, 300]) for s in range(5)]
-    later_base = [mc("baseline", 10 + s, [999, 999, 999]) for s in range(5)]
+    (seen,) = endpoint_findings([mc("gated", 19, [999, 300]), mc("gated", 18, [300, 300]),
+                                 mc("baseline", 19, [999, 999]), mc("baseline", 18, [999, 999])])
+    assert "(seeds 18–19, exploratory)" in seen, "seeds 10-19 ran before the tests were written: exploratory"
+    # Later seeds decide: the words come from seeds 20-24 alone, where the baseline never reaches the goal
+    later_gated = [mc("gated", 20 + s, [999, 300, 300]) for s in range(5)]
+    later_base = [mc("baseline", 20 + s, [999, 999, 999]) for s in range(5)]
     (tested,) = endpoint_findings(gated + base + later_gated + later_base)
     fresh = compare_first_success(later_gated, later_base)
     assert fresh.succeeded == (5, 0) and fresh.share_p == pytest.approx(1 / 252)
-    assert "tested on the seeds after those that suggested the endpoint (seeds 10–14): meta-critic gated every one " \
-           "of 5, against baseline 0 of 5" in tested
+    assert "tested on the seeds after those seen before its tests were fixed (seeds 20–24): meta-critic gated " \
+           "every one of 5, against baseline 0 of 5" in tested
     assert f'"Every motivated agent more often": *supported* (intersection–union, p = {fresh.share_p:.2g})' in tested
     # Newcombe by hand: Wilson 10/10 = [0.7225, 1], 3/10 = [0.1078, 0.6032]; 0.7 - hypot(0.2775, 0.3032) = 0.289,
     # 0.7 + hypot(0, 0.1922) = 0.892
-    assert tested.endswith("All runs, 10 seeds, the exploratory seeds below 10 included: meta-critic gated every "
+    assert tested.endswith("All runs, 10 seeds, the exploratory seeds below 20 included: meta-critic gated every "
                            f"one of 10, against baseline 3 of 10 (the shares' differences +70 [+29, +89] percentage "
                            f"points, 95 % Newcombe intervals; Fisher's one-sided p "
                            f"{compare_first_success(gated + later_gated, base + later_base).share_p:.2g}; sooner, "

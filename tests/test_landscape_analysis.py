@@ -48,6 +48,9 @@ def test_the_table_counts_runs_that_reach_the_goal_and_their_median_first_succes
     assert lines[0].startswith("| agent | runs | score (mean ± std) | 95 % CI | reach the goal |")
     assert lines[2].startswith("| ICM | 3 | 5.0 ± 0.0 | [5.0, 5.0] | 3 of 3 | 1 |")
     assert lines[3].startswith("| RND | 3 | 2.0 ± 1.0 |") and lines[3].endswith("| 2 of 3 | 3 |")
+    # an even count of first successes: the median between two episodes, never truncated to the lower one
+    (row,) = landscape_table(kind("rnd", [1.0, 2.0], goals=[2, 3]), ["rnd"]).splitlines()[2:]
+    assert row.endswith("| 2 of 2 | 2.5 |"), row
     with pytest.raises(ValueError, match="no gated runs"):
         landscape_table(runs, ["gated"])
 

@@ -3,7 +3,8 @@
 The paper's hypothesis is that intrinsic motivation helps an agent explore: on Mountain Car, escape the
 trap of standing still (every push costs reward, and the goal is far). Table II's mean return mixes that
 with how well a run drives once it has found the goal. This module measures the exploration part on its
-own, from the records every run keeps, fixed in advance for every environment where reaching is defined:
+own, from the records every run keeps, one definition for every environment where reaching is defined
+(written after some runs were seen: :data:`EXPLORATORY_SEEDS` says which):
 
 * **Mountain Car**: a test episode *reaches the goal* when it ends before its time limit (999 steps, or
   ``max_episode_steps``): the goal is the only way to end it early.
@@ -129,10 +130,12 @@ class EndpointComparison:
         return share_difference_interval(self.succeeded[0], self.runs[0], self.succeeded[1], self.runs[1])
 
 
-#: Where the exploration endpoint was chosen after seeing runs: the endpoint was fixed once Mountain Car's
-#: seeds 0-9 and Lunar Lander's seeds 0-4 were trained, so those runs suggested it and a test of it rests
-#: on later seeds only (chapter 8b).
-EXPLORATORY_SEEDS: dict[str, int] = {"mountaincar": 10, "lunarlander": 5}
+#: Per environment, the seeds below which runs were seen before the endpoint and its tests were fixed; a
+#: test of the endpoint rests on the later seeds only (chapter 8b). Mountain Car: seeds 0-9 suggested the
+#: endpoint (chapter 8 printed how many of their runs never reach the goal), and seeds 10-19 were trained
+#: and committed before this module's tests (Fisher's and the log-rank) were written, so seeds 20-29, the
+#: only ones trained after both, are the confirmatory set. Lunar Lander: every one of its five runs was seen.
+EXPLORATORY_SEEDS: dict[str, int] = {"mountaincar": 20, "lunarlander": 5}
 
 
 def share_difference_interval(sa: int, na: int, sb: int, nb: int, confidence: float = 0.95) -> tuple[float, float]:

@@ -98,7 +98,8 @@ def landscape_table(runs: Sequence[RunRecords], kinds: Sequence[str]) -> str:
         if goal:
             found = [first_success(r) for r in runs if r.config.agent == kind]
             hit = [f for f in found if f is not None]
-            row += f" {len(hit)} of {len(found)} | {int(np.median(hit)) if hit else '–'} |"
+            # the median of an even count can fall between two episodes (196.5): printed as it is, not truncated
+            row += f" {len(hit)} of {len(found)} | {f'{np.median(hit):g}' if hit else '–'} |"
         rows.append(row)
     return "\n".join(rows)
 
