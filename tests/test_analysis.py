@@ -634,6 +634,20 @@ def test_welch_against_a_summary_equals_welch_against_the_sample_behind_it():
         welch_against_summary(ours, 56.4, float("nan"), 10)
 
 
+def test_a_margin_against_the_papers_margin_by_hand():
+    """Our difference of two agents' means beside the paper's, with the four variances of the means."""
+    from minimm.analysis.statistics import margin_against_summaries
+
+    a, b = np.array([70.0, 74.0, 78.0]), np.array([20.0, 22.0, 24.0, 26.0])  # variances 16 and 20/3
+    m = margin_against_summaries(a, b, (82.0, 6.0), (56.0, 8.0), 10)
+    se = math.sqrt(16 / 3 + (20 / 3) / 4 + 36 / 10 + 64 / 10)  # 4.0552
+    assert m.ours == pytest.approx(74.0 - 23.0) and m.paper == pytest.approx(26.0)
+    assert m.z == pytest.approx(25.0 / se) and m.p_value == pytest.approx(2 * stats.norm.sf(25.0 / se))
+    assert margin_against_summaries(b, a, (56.0, 8.0), (82.0, 6.0), 10).z == pytest.approx(-m.z)  # the sign follows
+    with pytest.raises(ValueError, match="n >= 2 and std >= 0"):
+        margin_against_summaries(a, b, (82.0, 6.0), (56.0, float("nan")), 10)
+
+
 def test_endpoint_findings_say_the_counts_tests_and_words():
     from minimm.analysis.endpoints import compare_final_share, compare_first_success
     from minimm.book import endpoint_findings

@@ -309,3 +309,38 @@ def welch_interval(
     df = se2**2 / (va**2 / (len(x) - 1) + vb**2 / (len(y) - 1))
     half = float(t_dist.ppf(0.5 + confidence / 2, df)) * math.sqrt(se2)
     return diff - half, diff + half
+
+
+@dataclass(frozen=True)
+class MarginResult:
+    """A difference of two of our agents' means beside the same difference in a paper's summaries."""
+
+    ours: float  # mean of a minus mean of b
+    paper: float  # the paper's mean of a minus its mean of b
+    z: float  # (ours - paper) / its standard error
+    p_value: float  # two-sided, normal approximation
+
+
+def margin_against_summaries(
+    a: Sequence[float] | np.ndarray,
+    b: Sequence[float] | np.ndarray,
+    paper_a: tuple[float, float],
+    paper_b: tuple[float, float],
+    n: int,
+) -> MarginResult:
+    """Whether the margin between two agents, ``mean(a) − mean(b)``, is the paper's margin between them,
+    ``paper_a[0] − paper_b[0]`` (each paper summary a ``(mean, std)`` over ``n`` runs). The four means are
+    independent, so the standard error of the two margins' difference is
+    ``sqrt(s_a²/n_a + s_b²/n_b + σ_a²/n + σ_b²/n)``; the p-value is two-sided, by the normal approximation
+    (a t with Welch's degrees of freedom would be a little wider at ten runs). A margin can fit a paper whose
+    levels do not: it asks which of two versions of an agent the paper's orderings resemble.
+    """
+    from scipy.stats import norm
+
+    x, y = _sample(a, "a", minimum=2), _sample(b, "b", minimum=2)
+    if n < 2 or not (paper_a[1] >= 0 and paper_b[1] >= 0):
+        raise ValueError(f"the summaries need n >= 2 and std >= 0, got n = {n}, stds {paper_a[1]}, {paper_b[1]}")
+    ours, paper = float(x.mean() - y.mean()), float(paper_a[0] - paper_b[0])
+    se = math.sqrt(x.var(ddof=1) / len(x) + y.var(ddof=1) / len(y) + (paper_a[1] ** 2 + paper_b[1] ** 2) / n)
+    z = (ours - paper) / se
+    return MarginResult(ours, paper, float(z), float(2 * norm.sf(abs(z))))
