@@ -49,27 +49,21 @@ from IPython.display import Markdown, display
 from scipy import stats
 
 from minimm.analysis.claims import claims, format_claims
-from minimm.analysis.endpoints import LIVES, first_success_curve, run_life
+from minimm.analysis.endpoints import EXPLORATORY_SEEDS, LIVES, compare_first_success, first_success_curve, run_life
 from minimm.analysis.scores import run_score
-from minimm.analysis.statistics import bootstrap_ci, detectable_difference, welch_against_summary, welch_t_test
-from minimm.book import book_results, endpoint_findings
-from minimm.config import ERAS, format_preset_differences
+from minimm.analysis.statistics import (bootstrap_ci, holm, margin_against_summaries, welch_against_summary,
+                                       welch_interval, welch_t_test)
+from minimm.analysis.verdicts import claim_verdict, intersection_union
+from minimm.book import compare_hypothesis, endpoint_findings, finished_runs
+from minimm.config import ERAS, GATED_SURPRISE_HISTORY, format_preset_differences
 from minimm.paper.facts import AGENT_LABELS, PAPER_RUNS, PAPER_TABLE_II
-from minimm.run.records import load_experiment
 
 ENV = "mountaincar"
 PAPER = PAPER_TABLE_II[ENV]
 KINDS = ("baseline", "forward_model", "meta_critic", "gated")
 
 
-def finished(folder, kind=None):
-    """The finished runs in a committed results folder (none if the folder is absent), and how many of its
-    runs are still training: all of its runs, or those of agent ``kind``."""
-    path = book_results(folder)
-    runs = load_experiment(path) if path.is_dir() else []
-    runs = [r for r in runs if kind is None or r.config.agent == kind]
-    done = [r for r in runs if r.complete]
-    return done, len(runs) - len(done)
+finished = finished_runs  # the complete runs of a committed folder, and how many are still training
 
 
 def by_kind(runs):
@@ -183,8 +177,7 @@ if len(pairs) > 2:
 # test episode that ends before its 999th step a **success** (the goal is the only early end), and sorts a
 # run by its last 100 test episodes: **solved** (at least 90 % successes), **collapsed** (it succeeded once,
 # but at most 10 % of its last episodes do), **unsettled** (in between) or **never** (no success at all:
-# the idle trap). These definitions are fixed in advance for every grid of the book, so that they cannot be
-# tuned to a result.
+# the idle trap). One definition serves every grid of the book, so that it cannot be tuned grid by grid.
 
 # %%
 lives = {k: [run_life(r) for r in members] for k, members in grid.items()}
@@ -220,8 +213,11 @@ plt.show()
 # the trap. That is a statement about the first success, not about the mean return, so it gets its own
 # test: the share of runs that ever succeed (Fisher's exact test, one-sided) and how soon they first do (a
 # Kaplan–Meier curve of the runs not yet successful, and a one-sided log-rank test), each motivated agent
-# against the baseline. This endpoint was chosen after chapter 8 printed the counts on the first ten seeds;
-# on those seeds it is exploratory. Seeds 10–29 are a fresh test of it.
+# against the baseline. What was fixed when decides which runs can test it. The endpoint was suggested by
+# seeds 0–9: chapter 8 printed how many of their runs never reach the goal. Seeds 10–19 were trained and
+# committed next, and only then were its two tests (Fisher's and the log-rank) written into
+# `minimm.analysis.endpoints`. Seeds 20–29 are the only runs trained after both, so they alone are the
+# confirmatory test (`EXPLORATORY_SEEDS`); seeds 0–19 are exploratory.
 
 # %% tags=["hide-input"] mystnb={"image": {"alt": "Kaplan-Meier curves: the share of runs without a first success in a test episode against the episode, one curve per agent."}}
 fig, ax = plt.subplots(figsize=(7, 3.8))
@@ -237,13 +233,35 @@ plt.tight_layout()
 plt.show()
 
 
-# the words from seeds 10 and up, the seeds after those that suggested the endpoint; every run after them
+# the words from seeds 20-29 alone, trained after the endpoint and its tests were fixed; every run after them
 display(Markdown("\n\n".join(endpoint_findings(main_runs))))
 
 # %% [markdown]
 # What to look at: the curves' heights at episode 1,000 (the runs that never found the goal) and how fast
-# each falls. The lines under the figure are the tests: their words come from the fresh seeds alone, and the
-# counts over all seeds, the exploratory ones included, follow.
+# each falls. The lines under the figure are the tests: their words come from seeds 20–29 alone, and the
+# counts over all seeds, the exploratory ones included, follow. The cell below puts the confirmatory verdict
+# beside the one seeds 10–29 would give, so that the effect of the choice is in plain view.
+
+# %%
+def endpoint_words(first):
+    """The two endpoint claims' words and intersection-union p-values on seeds ``first`` and up."""
+    fresh = {k: [r for r in v if r.config.seed >= first] for k, v in grid.items()}
+    tests = {k: compare_first_success(fresh[k], fresh["baseline"]) for k in KINDS[1:]}
+    out = {}
+    for claim, attr in (("sooner", "logrank_p"), ("more often", "share_p")):
+        ps = [getattr(t, attr) for t in tests.values()]
+        reverse = list(holm([getattr(t, attr.replace("_p", "_p_reverse")) for t in tests.values()]))
+        out[claim] = (claim_verdict(ps, reverse), intersection_union(ps)[1], ps)
+    return out, len(fresh["baseline"])
+
+
+confirm, n_confirm = endpoint_words(EXPLORATORY_SEEDS[ENV])
+wider, n_wider = endpoint_words(10)
+for claim in ("sooner", "more often"):
+    (word, p, ps), (word10, p10, _) = confirm[claim], wider[claim]
+    print(f"every motivated agent {claim}: seeds {EXPLORATORY_SEEDS[ENV]}-29 ({n_confirm} runs per agent) "
+          f"{word} (intersection-union p = {p:.2g}; " + ", ".join(f"{AGENT_LABELS[k]} {q:.2g}" for k, q in zip(KINDS[1:], ps))
+          + f"); seeds 10-29 ({n_wider} runs) would say {word10} (p = {p10:.2g})")
 
 # %% [markdown]
 # ## 8b.3 H3: which of our runs look like the paper's?
@@ -261,13 +279,22 @@ for k, members in grid.items():
     spread = scores[:reach].std(ddof=1) if reach > 1 else float("nan")
     h3.append((k, len(scores), reach, spread))
     print(f"{AGENT_LABELS[k]:18s} the best {reach} of {len(scores)} runs average at least the paper's {PAPER[k][0]}"
-          + (f" (their std {spread:.1f}, the paper's {PAPER[k][1]})" if reach > 1 else "")
-          + f"; the best ten average {scores[:10].mean():.1f} ± {scores[:10].std(ddof=1):.1f}")
+          + (f" (their std {spread:.1f}, the paper's {PAPER[k][1]})" if reach > 1 else ""))
+
+# the paper's ten runs per agent beside the best ten of ours: level and spread
+best_ten = {}
+for k, members in grid.items():
+    top = np.sort([run_score(r) for r in members])[::-1][:PAPER_RUNS[ENV]]
+    best_ten[k] = (top.mean(), top.std(ddof=1), len(members))
+display(Markdown("| agent | our best ten of | mean ± std | the paper's ten |\n|---|---:|---:|---:|\n" + "\n".join(
+    f"| {AGENT_LABELS[k]} | {n} | {m:.1f} ± {sd:.1f} | {PAPER[k][0]} ± {PAPER[k][1]} |"
+    for k, (m, sd, n) in best_ten.items())))
 
 # %% [markdown]
-# Other readings of all the runs (training returns, the last tenth, the smoothed curve) are in chapter 8,
-# section 8.6: none reaches the paper's level. What does is keeping only the best runs, and only for some
-# agents. That is a description, not an accusation: the paper says nothing about discarding runs, and its
+# What to look at: the table's last two columns. The best ten of our runs of each agent have the paper's
+# level and its spread, for all four agents at once. Other readings of all the runs (training returns, the
+# last tenth, the smoothed curve) are in chapter 8, section 8.6: none reaches the paper's level. That is a
+# description, not an accusation: the paper says nothing about discarding runs, and its
 # §IV says network sizes were varied, so Table II may come from runs of several settings (H1 tests the one
 # other setting the repository records).
 
@@ -280,45 +307,16 @@ for k, members in grid.items():
 # `--replay-sampling distinct`, against the 20 baseline runs of seeds 0–19 of the main grid.
 
 # %%
-def compare_grid(folder, kind, against, label):
-    """The runs of ``folder`` (agent ``kind``) against ``against``'s scores and against the paper's mean:
-    a sentence for the section, and a verdict in one line for section 8b.8."""
-    ours, training = finished(folder, kind)
-    if len(ours) < 2 or training:  # the runs that finish first are those whose episodes got short: selected
-        status = (f"{len(ours)} of {len(ours) + training} runs finished: not yet testable" if ours or training
-                  else f"no runs committed in `book/results/{folder}`")
-        return dict(sentence=f"- {label}: {status}.", verdict=f"**{label}**: {status}.", lifts=False, tested=False)
-    a = np.array([run_score(r) for r in ours])
-    b = np.array([run_score(r) for r in against])
-    low, high = bootstrap_ci(a)
-    two_sided = welch_t_test(a, b, "two-sided").p_value
-    paper = PAPER[kind]
-    to_paper = welch_against_summary(a, paper[0], paper[1], PAPER_RUNS[ENV])
-    lives_here = [run_life(r) for r in ours]
-    sentence = (f"- {label}: {len(a)} runs score {a.mean():.1f} ± {a.std(ddof=1):.1f} [{low:.1f}, {high:.1f}], against "
-                f"{b.mean():.1f} for the {len(b)} runs it is compared with (difference {a.mean() - b.mean():+.1f}, Welch "
-                f"p = {two_sided:.2g} two-sided, detectable difference {detectable_difference(a, b):.0f}); "
-                f"the paper's {paper[0]} is {'inside' if low <= paper[0] <= high else 'outside'} its interval "
-                f"(Welch p = {to_paper:.2g}); {lives_here.count('never')} of its runs never succeed.")
-    # the gap is closed when the paper's mean is a plausible mean of these runs: inside their interval; a
-    # setting that scores significantly above ours without reaching it narrows the gap, by its share of it
-    closes = low <= paper[0] <= high
-    gap, gain = paper[0] - b.mean(), a.mean() - b.mean()
-    narrows = not closes and gap > 0 and gain > 0 and two_sided < 0.05
-    effect = ("could close the gap" if closes else
-              f"narrows the gap by {gain:.1f} of its {gap:.1f} points ({gain / gap * 100:.0f} %) but does not close it"
-              if narrows else "does not close the gap")
-    verdict = (f"**{label}**: {effect}: "
-               f"{a.mean():.1f} [{low:.1f}, {high:.1f}] over {len(a)} runs, the paper's {paper[0]} "
-               f"{'inside' if closes else 'outside'} that interval; against our runs {gain:+.1f} "
-               f"(p = {two_sided:.2g}).")
-    return dict(sentence=sentence, verdict=verdict, lifts=closes or narrows, tested=True)
+def compare_grid(folder, kind, against, label, seeds=None):
+    """``minimm.book.compare_hypothesis``: the grid's runs against ours over the episodes both have, and
+    against the paper's mean over the grid's own episodes; "not trained" or "verdict pending" until every
+    run is finished."""
+    return compare_hypothesis(f"mountaincar-hypotheses/{folder}", kind, against, label, seeds)
 
 
 baselines_0_19 = [r for r in grid["baseline"] if r.config.seed < 20]
-h4 = compare_grid("mountaincar-hypotheses/h4-distinct-minibatches", "baseline", baselines_0_19,
-                  "H4, distinct minibatches")
-display(Markdown(h4["sentence"]))
+h4 = compare_grid("h4-distinct-minibatches", "baseline", baselines_0_19, "H4, distinct minibatches")
+display(Markdown(h4.sentence))
 
 # %% [markdown]
 # ## 8b.5 H1: the code of 10 April 2020
@@ -327,8 +325,10 @@ display(Markdown(h4["sentence"]))
 # episodes (seven trials), and its gated agent 1,000 episodes (nine trials) on another surprise,
 # $\max(\tanh e, \exp\lvert e - \tilde e\rvert - 1)$, with no threshold. `preset(env, agent,
 # era="2020-04-10")` holds those settings; the grid trains ten runs of the baseline and of the gated
-# agent with them. Each run is compared with the main grid's runs of its agent, over each run's own episodes
-# (so the era's 500 baseline episodes against the preset's 1,000).
+# agent with them, with minimm's minibatches (drawn with replacement) and gymnasium's float32 state: minimm
+# with that code's settings, not the code itself. Each grid is compared with the main grid's runs of its
+# agent over the episodes both have (the era's 500 baseline episodes against the first 500 of ours), and
+# with the paper's mean over its own episodes.
 #
 # For the gated agent the script differs from the preset in two ways at once: the networks and the surprise
 # (variant B, which has no threshold). The grid says whether that code's gated agent scores like the
@@ -338,9 +338,9 @@ display(Markdown(h4["sentence"]))
 
 # %%
 print({agent: settings for agent, settings in ERAS["2020-04-10"][ENV].items()})
-h1 = [compare_grid("mountaincar-hypotheses/h1-april-2020", "baseline", grid["baseline"], "H1, baseline at 400-300"),
-      compare_grid("mountaincar-hypotheses/h1-april-2020", "gated", grid["gated"], "H1, gated at 400-300 (variant B)")]
-display(Markdown("\n".join(h["sentence"] for h in h1)))
+h1 = [compare_grid("h1-april-2020", "baseline", grid["baseline"], "H1, baseline at 400-300"),
+      compare_grid("h1-april-2020", "gated", grid["gated"], "H1, gated at 400-300 (variant B)")]
+display(Markdown("\n".join(h.sentence for h in h1)))
 
 # how the era's runs end (section 8b.2's words), beside the main grid's runs of the same agent
 for kind in ("baseline", "gated"):
@@ -354,28 +354,134 @@ for kind in ("baseline", "gated"):
 # %% [markdown]
 # ### Which of the two changes (H1b)
 #
-# The grid `h1b-variant-b` trains ten gated runs with the preset's 40-30 networks and variant B
+# The grid `h1b-variant-b` trains ten gated runs (seeds 0–9) with the preset's 40-30 networks and variant B
 # (`--surprise exp`), so each pair of grids differs in one setting: against the main grid's gated runs it
 # measures variant B alone, and H1's gated runs against it measure the 400-300 networks alone (both with
-# variant B). The two differences below, each with its two-sided Welch p, say which change lifts the gated
-# agent, and the last line how its runs end.
+# variant B). This agent is not only a hybrid of two grids: it is the gated agent the authors' script ran
+# from 27 to 30 June 2020 (the table below, from the repository's history). The two differences below, each
+# with its two-sided Welch p and 95 % interval, say which change lifts the gated agent, and the last line how
+# its runs end. Seeds 10–29 of the same agent, where committed, follow.
 
 # %%
-h1b = compare_grid("mountaincar-hypotheses/h1b-variant-b", "gated", grid["gated"], "H1b, gated at 40-30 (variant B)")
-display(Markdown(h1b["sentence"]))
-variant_b, b_training = finished("mountaincar-hypotheses/h1b-variant-b", "gated")
+display(Markdown("| commit | from | until | the gated agent's surprise | actor, critic |\n|---|---|---|---|---|\n"
+                 + "\n".join(f"| `{c}` | {a} | {b} | {'variant B' if v == 'exp' else 'eq. 5 (variant A)'} | "
+                              f"{h[0]}-{h[1]} |" for c, a, b, v, h in GATED_SURPRISE_HISTORY)))
+h1b = compare_grid("h1b-variant-b", "gated", grid["gated"], "H1b, gated at 40-30 (variant B)", seeds=range(10))
+display(Markdown(h1b.sentence))
+variant_b, b_training = finished("mountaincar-hypotheses/h1b-variant-b", "gated", range(10))
 era_gated, era_training = finished("mountaincar-hypotheses/h1-april-2020", "gated")
-changes = None  # (change, difference, p) for each of the two changes, once both grids are finished
+changes = None  # (change, difference, p, interval) for each of the two changes, once both grids are finished
 if len(variant_b) >= 2 and not b_training and len(era_gated) >= 2 and not era_training:
     main_b, only_b, both = (np.array([run_score(r) for r in runs]) for runs in (grid["gated"], variant_b, era_gated))
     changes = [("variant B at 40-30 against the preset", only_b.mean() - main_b.mean(),
-                welch_t_test(only_b, main_b, "two-sided").p_value),
+                welch_t_test(only_b, main_b, "two-sided").p_value, welch_interval(only_b, main_b)),
                ("400-300 networks against 40-30, both with variant B", both.mean() - only_b.mean(),
-                welch_t_test(both, only_b, "two-sided").p_value)]
-    for change, difference, p in changes:
-        print(f"{change}: {difference:+.1f} (p = {p:.2g})")
+                welch_t_test(both, only_b, "two-sided").p_value, welch_interval(both, only_b))]
+    for change, difference, p, (low, high) in changes:
+        print(f"{change}: {difference:+.1f} [95 % CI {low:.1f}, {high:.1f}] (p = {p:.2g})")
     ends = [run_life(r) for r in variant_b]
     print("H1b's runs: " + ", ".join(f"{ends.count(x)} {x}" for x in LIVES) + f" of {len(variant_b)}")
+h1b_more = compare_grid("h1b-variant-b", "gated", grid["gated"], "H1b, seeds 10–29", seeds=range(10, 30))
+print(h1b_more.sentence.removeprefix("- "))
+
+# %% [markdown]
+# ### Variant B for the pure meta-critic (H1c)
+#
+# Had the paper's Mountain Car row been made with variant B, its pure meta-critic column would have paid
+# variant B's surprise too. No script of 2020 has that agent; the grid `h1c-meta-critic-variant-b` trains ten
+# pure meta-critic runs with `--surprise exp`, so that the paper's margin of the gated agent over the
+# meta-critic can be read with both agents on variant B (the next section).
+
+# %%
+h1c = compare_grid("h1c-meta-critic-variant-b", "meta_critic", grid["meta_critic"], "H1c, meta-critic (variant B)")
+display(Markdown(h1c.sentence))
+
+# %% [markdown]
+# ### Which surprise produced Table II?
+#
+# Variant B lifts *our* gated agent. Whether the paper's 82.9 came from it is another question, and three
+# things bear on it. **The code's history** (the table above): the gated agent computed variant B in the
+# commits of 10 April and of 27 June, eq. 5's form from 24 April to 27 June, and the paper's text gives
+# eq. 5. **The levels**: every agent of ours is below the paper, the three that variant B cannot touch
+# included (section 8b.1), so a cause common to all four is needed anyway. **The margins**: a version of an
+# agent can be told by the paper's differences between its agents as well as by its level. The cell sets
+# the paper's margins of the gated agent over each other agent beside ours with the gated agent on eq. 5
+# (the main grid) and on variant B (H1b), each with the normal-approximation z of our margin against the
+# paper's (`margin_against_summaries`: the four means independent; the paper's ten runs each).
+
+# %%
+def margins(gated_scores, others):
+    return {k: margin_against_summaries(gated_scores, others[k], PAPER["gated"], PAPER[k], PAPER_RUNS[ENV])
+            for k in others}
+
+
+score_of = {k: np.array([run_score(r) for r in members]) for k, members in grid.items()}
+others = {k: score_of[k] for k in ("baseline", "forward_model", "meta_critic")}
+fits = {"eq. 5": margins(score_of["gated"], others)}
+if h1b.tested:
+    fits["variant B"] = margins(np.array([run_score(r) for r in variant_b]), others)
+    if h1c.tested:  # the meta-critic on variant B too
+        h1c_runs, _ = finished("mountaincar-hypotheses/h1c-meta-critic-variant-b", "meta_critic")
+        fits["variant B, meta-critic on B"] = margins(np.array([run_score(r) for r in variant_b]),
+                                                      {"meta_critic": np.array([run_score(r) for r in h1c_runs])})
+lines = ["| gated minus | paper | " + " | ".join(f"ours, gated on {v} (z)" for v in fits) + " |",
+         "|---|---:|" + "---:|" * len(fits)]
+for k in others:
+    lines.append(f"| {AGENT_LABELS[k]} | {fits['eq. 5'][k].paper:+.1f} | " + " | ".join(
+        f"{m[k].ours:+.1f} ({m[k].z:+.2f})" if k in m else "–" for m in fits.values()) + " |")
+display(Markdown("\n".join(lines)))
+
+
+def fitting(m):
+    """The agents whose margin under one variant is within chance of the paper's (|z| < 1.96)."""
+    return [k for k, x in m.items() if abs(x.z) < 1.96]
+
+
+# %% [markdown]
+# What to look at: the z columns. A margin within about two of the paper's (|z| < 1.96) fits it. The
+# sentence below is computed from the table; the verdict on which variant produced Table II stays
+# *undetermined* whatever it says, because the margins are indirect evidence and no run log of the paper's
+# runs is in the authors' repository.
+
+# %%
+def margin_words(name, m):
+    fit, miss = fitting(m), [k for k in m if k not in fitting(m)]
+    return (f"With the gated agent on {name}, the paper's margins over the "
+            + (" and the ".join(AGENT_LABELS[k] for k in fit) if fit else "none of the agents") + " fit ours"
+            + ("" if not miss else ", and those over the " + " and the ".join(
+                f"{AGENT_LABELS[k]} ({m[k].ours:+.1f} against {m[k].paper:+.1f}, z = {m[k].z:+.2f})" for k in miss)
+               + " do not"))
+
+
+history = {v: [(c, a, b) for c, a, b, x, _ in GATED_SURPRISE_HISTORY if x == v] for v in ("exp", "eq5")}
+which_variant = (
+    "**Which surprise produced Table II: undetermined.** "
+    + (f"Variant B lifts our gated agent by {changes[0][1]:+.1f} (p = {changes[0][2]:.2g}). " if changes else "")
+    + "The authors' gated agent computed variant B in the commits of "
+    + " and ".join(f"{a} (`{c}`)" for c, a, _ in history["exp"]) + ", eq. 5's form from "
+    + " to ".join(x for c, a, b in history["eq5"] for x in (a, b)) + "; the paper's text gives eq. 5. "
+    + ". ".join(margin_words(name, m) for name, m in fits.items()) + ". "
+    + f"Every agent is below the paper (by {min(gaps):.0f} to {max(gaps):.0f} points), the three that variant B "
+    "cannot touch included, so a common cause is needed anyway; and the best ten of our thirty eq.-5 gated runs "
+    f"score {best_ten['gated'][0]:.1f} ± {best_ten['gated'][1]:.1f}, the paper's {PAPER['gated'][0]} ± "
+    f"{PAPER['gated'][1]}.")
+display(Markdown(which_variant))
+
+# %% [markdown]
+# ### A longer budget for the forward model (H5)
+#
+# The one budget the authors' code wrote down and no grid here has tried is the forward-model agent's 2,000
+# episodes (10 and 24 April; from 24 May the budgets came from the command line and are not recorded). Our
+# forward-model runs still climb over their 1,000 episodes, so a longer run scores more on average. The grid
+# `h5-forward-model-2000` trains ten forward-model runs of 2,000 episodes; they are compared with ours over
+# their first 1,000 episodes (equal budgets), and with the paper's 64.4 over all 2,000.
+
+# %%
+h5 = compare_grid("h5-forward-model-2000", "forward_model", grid["forward_model"], "H5, forward model, 2,000 episodes")
+display(Markdown(h5.sentence))
+quarters = np.array([[np.mean(q) for q in np.array_split(r.records["test_return"], 4)] for r in grid["forward_model"]])
+print("our forward-model runs by quarter of their 1,000 episodes: "
+      + ", ".join(f"{q:.1f}" for q in quarters.mean(axis=0)))
 
 # %% [markdown]
 # ## 8b.6 H2: a patched environment
@@ -397,8 +503,9 @@ if len(variant_b) >= 2 and not b_training and len(era_gated) >= 2 and not era_tr
 #
 # What `set_state` could change is limited by where it is called: after the test episode and before the
 # next training episode's `env.reset()`, which sets the state and the time limit's counter afresh. Whatever
-# the patch set, the next episode started from `reset`. **H2 is rejected as a cause of the gap**, with one
-# thing left unknowable: what else a patched environment changed.
+# the patch set, the next episode started from `reset`. **H2: no evidence for it**: the dynamics and the
+# reward are identical, and the baseline's loop never calls `set_state`; but no grid tested it, so two things
+# stay untested: the float64 state, and whatever else the unknown patch changed.
 
 # %% [markdown]
 # ## 8b.7 The claim "gated best", at every finished run
@@ -427,14 +534,14 @@ for k in ("baseline", "forward_model", "meta_critic"):
           + (f"runs per agent to detect it with power 0.8: {needed[k]}" if delta > 0 else "the gated agent is not ahead"))
 
 # %% [markdown]
-# ## 8b.8 What we now know, and what we do not
+# ## 8b.8 What we now know, and what is left
 #
 # The summary below is generated from the cells above.
 
 # %%
 def which_change(changes):
     """In words, what each of H1's two changes does to the gated agent, read at α = 0.05 two-sided."""
-    (_, d_b, p_b), (_, d_n, p_n) = changes
+    (_, d_b, p_b, _), (_, d_n, p_n, _) = changes
     words = []
     for name, verb, d, p in (("variant B", "s", d_b, p_b), ("the 400-300 networks", "", d_n, p_n)):
         effect = ("lift" if d > 0 else "lower") + verb + " it" if p < 0.05 else "make" + verb + " no difference these runs can detect"
@@ -443,42 +550,38 @@ def which_change(changes):
 
 
 def summary():
-    gated_row = next(row for row in all_rows if row["kind"] == "gated")
     worst = max(all_rows, key=lambda row: row["p"])
     never_base = lives["baseline"].count("never")
     never_mot = sum(lives[k].count("never") for k in grid if k != "baseline")
     n_mot = sum(N[k] for k in grid if k != "baseline")
     undecided = {k: v for k, v in needed.items() if v and verdicts.get(k) != "supported"}
+    sooner, often = confirm["sooner"], confirm["more often"]
     lines = [
         f"- **The gap is real.** With {min(N.values())}–{max(N.values())} runs per agent, the largest Welch p "
         f"against the paper's summaries is {worst['p']:.2g} ({AGENT_LABELS[worst['kind']]}); {chance_words}.",
         f"- **Escaping the trap.** {never_base} of {N['baseline']} baseline runs never reach the goal, against "
-        f"{never_mot} of {n_mot} motivated runs: the paper's hypothesis that motivation helps exploration, on "
-        f"the endpoint that measures it (section 8b.2, with its tests).",
-        f"- **H3.** Our best runs look like the paper's: " + "; ".join(
-            f"{AGENT_LABELS[k]}: the best {reach} of {n}" for k, n, reach, _ in h3) + " average at least its mean.",
-        f"- {h4['verdict']}",
-        *(f"- {h['verdict']}" for h in h1),
-        f"- {h1b['verdict']}",
+        f"{never_mot} of {n_mot} motivated runs (all seeds, exploratory). On the confirmatory seeds "
+        f"{EXPLORATORY_SEEDS[ENV]}–29 ({n_confirm} runs per agent), every motivated agent sooner: *{sooner[0]}* "
+        f"(intersection–union p = {sooner[1]:.2g}); more often: *{often[0]}* (p = {often[1]:.2g}) (section 8b.2).",
+        f"- {h4.verdict}",
+        *(f"- {h.verdict}" for h in h1),
+        f"- {h1b.verdict}",
         *([] if changes is None else ["- **Which change lifts the gated agent**: " + "; ".join(
-            f"{change}, {difference:+.1f} (p = {p:.2g})" for change, difference, p in changes) + ": "
-            + which_change(changes) + "."]),
-        "- **H2.** The 2020 environment's dynamics and reward are gymnasium's, and every episode starts from "
-        "`reset` whatever `set_state` did: rejected as a cause (section 8b.6).",
-        f"- **The gated agent** scores {gated_row['mean']:.1f} [{gated_row['low']:.1f}, {gated_row['high']:.1f}]; "
-        f"the claim that it is best is **{claim_word}** ("
-        + ", ".join(f"against the {AGENT_LABELS[k]}: {v}" for k, v in verdicts.items()) + ")."
+            f"{change}, {difference:+.1f} [95 % CI {low:.1f}, {high:.1f}] (p = {p:.2g})"
+            for change, difference, p, (low, high) in changes) + ": " + which_change(changes) + "."]),
+        f"- {h1b_more.verdict}",
+        f"- {h1c.verdict}",
+        "- **Which surprise produced Table II**: undetermined (section 8b.5, the margins and the code's history).",
+        f"- {h5.verdict}",
+        "- **H2.** No evidence for it: the 2020 environment's dynamics and reward are gymnasium's, and every "
+        "episode starts from `reset` whatever `set_state` did; the float64 state and the patch are untested "
+        "(section 8b.6).",
+        f"- **The gated agent** scores {score_of['gated'].mean():.1f}; the claim that it is best is "
+        f"**{claim_word}** (" + ", ".join(f"against the {AGENT_LABELS[k]}: {v}" for k, v in verdicts.items()) + ")."
         + ("" if not undecided else " Deciding the rest at the observed differences would take about "
            + ", ".join(f"{v} runs per agent against the {AGENT_LABELS[k]}" for k, v in undecided.items()) + ".")
         + "".join(f" Against the {AGENT_LABELS[k]} the gated agent is behind ({ahead[k]:+.1f}): at that difference "
                   "no number of runs would support the claim." for k, v in needed.items() if v is None),
-        "- **Still unknown**: what a patched environment changed (H2), what the 2020 gym's float64 state changes, "
-        "how Table II was computed, "
-        + ("which of the 10 April code's changes to the gated agent (its 400-300 networks or "
-           "variant B) lifts it, " if any(h["lifts"] for h in h1) and changes is None else "")
-        + ("what lifts the paper's baseline, which the 10 April code's does not, "
-           if h1[0]["tested"] and not h1[0]["lifts"] else "")
-        + "and whether the paper's runs came from one setting.",
     ]
     return "\n".join(lines)
 
@@ -486,16 +589,46 @@ def summary():
 display(Markdown(summary()))
 
 # %% [markdown]
+# **What is left.** Once every cause that a grid can test has been tested, the gap's explanations that
+# remain, most plausible first, each with its evidence, are below (generated from the cells above). One thing
+# would decide between them: the authors' run logs, or the script and command lines that made Table II's
+# Mountain Car row. Appendix {doc}`I <report_to_authors>` asks for them.
+
+# %%
+fm_gap = PAPER["forward_model"][0] - score_of["forward_model"].mean()
+late = quarters.mean(axis=0)[-1]  # the forward model's last-quarter level, held for 1,000 more episodes
+fm_2000 = (score_of["forward_model"].mean() + late) / 2
+left = [
+    "1. **The reported runs are a subset, or a better batch, of more runs.** Our best ten of thirty reproduce the "
+    "paper's whole row, level and spread, for all four agents: " + "; ".join(
+        f"{AGENT_LABELS[k]} {m:.1f} ± {sd:.1f} (paper {PAPER[k][0]} ± {PAPER[k][1]})" for k, (m, sd, _) in best_ten.items())
+    + ". The code ran its trials in batches whose counts changed (7, 3 and 9; then 5; then from the command line), "
+    "and no log is committed. Nothing in the paper says runs were left out.",
+    "2. **The row came from code not in the repository.** Its pure meta-critic column has no code in any 2020 "
+    "commit; after 30 June the committed Mountain Car script cannot run its motivated agents; the paper's other "
+    "rows use code of July and August. Such code could explain any level.",
+    "3. **Longer budgets.** The forward model's 2,000 episodes are the one budget the code wrote down; "
+    + (h5.verdict.split(": ", 1)[1] if h5.tested else
+       f"{h5.status}. If our forward model held its last-quarter level ({late:.1f}) for 1,000 more episodes it "
+       f"would average about {fm_2000:.0f} over 2,000, {(fm_2000 - score_of['forward_model'].mean()) / fm_gap * 100:.0f} % "
+       f"of its {fm_gap:.1f}-point gap to the paper's {PAPER['forward_model'][0]}"),
+    "4. **The 2020 environment's float64 state** (H2, low plausibility): the dynamics are identical and the "
+    "baseline never calls `set_state`; no grid has trained on a float64 state.",
+]
+display(Markdown("\n".join(left)))
+
+# %% [markdown]
 # ## Summary
 #
 # - A gap to a paper is a list of hypotheses, each with a grid that can reject it; this chapter's are the
-#   2020 code's earlier networks and reward (H1), its environment (H2), a selection of runs (H3) and its
-#   minibatches (H4).
+#   2020 code's earlier networks and reward (H1, H1b, H1c), its environment (H2), a selection of runs (H3),
+#   its minibatches (H4) and its longer budgets (H5).
 # - A Mountain Car run is mostly its first success and whether it keeps it; the exploration endpoint
-#   measures that directly, and it is where motivation shows an effect.
+#   measures that directly, and its confirmatory test rests on the runs trained after it was fixed.
 # - Whether one agent is "best" needs far more runs than the paper's ten when runs are as spread as ours.
-# - A gap can come from one line of the authors' code: section 8b.8 says which of H1's changes moves the
-#   gated agent, and how much of its gap that change accounts for.
+# - A change that moves our agent towards the paper's number is not thereby the paper's setting: section
+#   8b.5 sets the paper's margins between agents beside ours to ask which surprise it ran, and leaves the
+#   answer undetermined.
 #
 # ## Exercises
 #
@@ -525,7 +658,7 @@ print("never_reached agrees with run_life on every baseline run")
 #
 # Questions to answer without running code (the answers are in the instructor's edition).
 #
-# 1. Name the four hypotheses this chapter tests for the gap to the paper.
+# 1. Name the hypotheses this chapter tests for the gap to the paper.
 # 2. Why was the exploration endpoint tested on seeds other than the ones that suggested it?
 # 3. Why does deciding which agent is best need far more runs than the paper's ten here?
 
@@ -533,10 +666,11 @@ print("never_reached agrees with run_life on every baseline run")
 # :::{admonition} Answers
 # :class: dropdown
 #
-# 1. H1, the 2020 code's earlier networks and reward; H2, its environment; H3, a selection of runs; H4, its
-#    minibatches (drawn without replacement).
-# 2. An endpoint chosen after looking at seeds 0–9 would be tested on the data that chose it; fresh seeds give
-#    a test whose p-value means what it says.
+# 1. H1, the 2020 code's earlier networks and reward (H1b and H1c take its surprise alone); H2, its
+#    environment; H3, a selection of runs; H4, its minibatches (drawn without replacement); H5, the forward
+#    model's longer budget.
+# 2. An endpoint, or a test of it, chosen after looking at runs would be tested on the data that chose it;
+#    only runs trained after both were fixed (seeds 20–29) give a test whose p-value means what it says.
 # 3. The runs are widely spread compared with the differences between agents, and the runs needed grow with
 #    the square of spread over difference.
 # :::

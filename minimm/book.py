@@ -14,8 +14,11 @@ from __future__ import annotations
 import hashlib
 import math
 import os
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence, TypeVar
+
+import numpy as np
 
 from minimm.analysis.ablations import AblationResult, ablation_sentence, compare_ablation
 from minimm.analysis.claims import claims, verdict_in_words
@@ -25,9 +28,16 @@ from minimm.analysis.endpoints import (
     compare_final_share,
     compare_first_success,
     ends_at_least,
+    run_life,
 )
 from minimm.analysis.scores import run_score, table
-from minimm.analysis.statistics import holm, welch_against_summary
+from minimm.analysis.statistics import (
+    bootstrap_ci,
+    detectable_difference,
+    holm,
+    welch_against_summary,
+    welch_t_test,
+)
 from minimm.analysis.verdicts import INCONCLUSIVE, claim_verdict, comparison_verdict, intersection_union, p_text
 from minimm.config import ENV_NAMES, identity_differences, preset
 from minimm.paper.facts import AGENT_LABELS, ENV_TITLES, PAPER_RUNS, PAPER_TABLE_II
@@ -206,6 +216,118 @@ def endpoint_findings(
                 + "."
             )
     return found
+
+
+def finished_runs(
+    folder: str, kind: str | None = None, seeds: Sequence[int] | None = None
+) -> tuple[list[RunRecords], int]:
+    """The complete runs of the committed results folder ``book/results/FOLDER`` (none where it is absent),
+    of agent ``kind`` and among ``seeds`` if given, and how many such runs are still training. Introduced in
+    chapter 8b."""
+    path = book_results(folder)
+    runs = load_experiment(path) if path.is_dir() else []
+    runs = [r for r in runs if (kind is None or r.config.agent == kind) and (seeds is None or r.config.seed in seeds)]
+    done = [r for r in runs if r.complete]
+    return done, len(runs) - len(done)
+
+
+@dataclass(frozen=True)
+class HypothesisResult:
+    """One hypothesis grid's runs of one agent against the main grid's runs of that agent and against the
+    paper's mean (:func:`compare_hypothesis`). ``tested`` is False while the grid is absent or training, and
+    then only ``label``, ``status``, ``sentence`` and ``verdict`` mean anything."""
+
+    label: str
+    tested: bool
+    status: str  # "not trained", "N of M runs finished, verdict pending", or "" once tested
+    sentence: str
+    verdict: str
+    runs: int = 0
+    episodes: int = 0  # each of the grid's runs' episodes
+    budget: int = 0  # the episodes both sides of the comparison with our runs have: equal budgets
+    score: float = math.nan  # the grid's mean over its runs' own episodes, against the paper
+    low: float = math.nan
+    high: float = math.nan
+    paper: float = math.nan
+    paper_p: float = math.nan
+    at_budget: float = math.nan  # the grid's mean over the first ``budget`` episodes
+    against: float = math.nan  # our runs' mean over the first ``budget`` episodes
+    against_runs: int = 0
+    difference: float = math.nan
+    p_value: float = math.nan
+    detectable: float = math.nan
+    never: int = 0
+    closes: bool = False
+    narrows: bool = False
+
+    @property
+    def lifts(self) -> bool:
+        return self.closes or self.narrows
+
+
+def compare_hypothesis(
+    folder: str, kind: str, against: Sequence[RunRecords], label: str, seeds: Sequence[int] | None = None
+) -> HypothesisResult:
+    """The complete runs of ``folder`` (agent ``kind``, among ``seeds``) against ``against``, the main grid's
+    runs of that agent, and against the paper's Mountain Car mean of ``kind``, in a sentence for chapter 8b's
+    section and a one-line verdict for its conclusion.
+
+    The comparison with our runs is over the episodes both have (a 500-episode grid against our runs' first
+    500, a 2,000-episode grid's first 1,000 against our 1,000), so that a grid's setting and its budget are
+    never mixed in one difference; the comparison with the paper is over the grid's own episodes. The gap is
+    *closed* where the paper's mean lies inside the grid's 95 % interval, and *narrowed* where the grid
+    scores significantly above our runs (two-sided Welch at 0.05) without reaching it. While any run of the
+    grid is training nothing is compared: the runs that finish first are those whose episodes got short, a
+    selected sample. Introduced in chapter 8b."""
+    ours, training = finished_runs(folder, kind, seeds)
+    if len(ours) < 2 or training:
+        status = (
+            f"{len(ours)} of {len(ours) + training} runs finished, verdict pending"
+            if ours or training
+            else f"not trained (no {kind} runs{'' if seeds is None else ' of these seeds'} in `book/results/{folder}`)"
+        )
+        return HypothesisResult(label, False, status, f"- {label}: {status}.", f"**{label}**: {status}.")
+    episodes = min(r.episodes for r in ours)
+    budget = min(episodes, *(r.episodes for r in against))
+    full = np.array([run_score(r) for r in ours])
+    a = np.array([run_score(r, budget) for r in ours])
+    b = np.array([run_score(r, budget) for r in against])
+    low, high = bootstrap_ci(full)
+    two_sided = welch_t_test(a, b, "two-sided").p_value
+    paper = PAPER_TABLE_II["mountaincar"][kind]
+    if paper is None:
+        raise ValueError(f"the paper's Mountain Car row has no {kind} agent")
+    to_paper = welch_against_summary(full, paper[0], paper[1], PAPER_RUNS["mountaincar"])
+    never = sum(run_life(r) == "never" for r in ours)
+    closes = bool(low <= paper[0] <= high)
+    gap, gain = paper[0] - b.mean(), a.mean() - b.mean()
+    narrows = bool(not closes and gap > 0 and gain > 0 and two_sided < 0.05)
+    where = "inside" if closes else "outside"
+    same = "the same" if budget == episodes else "their first"
+    sentence = (
+        f"- {label}: {len(full)} runs of {episodes:,} episodes score {full.mean():.1f} ± {full.std(ddof=1):.1f} "
+        f"[{low:.1f}, {high:.1f}]; the paper's {paper[0]} is {where} that interval (Welch p = {to_paper:.2g}). "
+        f"Over {same} {budget:,} episodes they score {a.mean():.1f} against {b.mean():.1f} for the {len(b)} runs "
+        f"they are compared with over those episodes (difference {gain:+.1f}, Welch p = {two_sided:.2g} two-sided, "
+        f"detectable difference {detectable_difference(a, b):.0f}); {never} of its runs never succeed."
+    )
+    effect = (
+        "could close the gap"
+        if closes
+        else f"narrows the gap by {gain:.1f} of its {gap:.1f} points ({gain / gap * 100:.0f} %) but does not close it"
+        if narrows
+        else "does not close the gap"
+    )
+    verdict = (
+        f"**{label}**: {effect}: {full.mean():.1f} [{low:.1f}, {high:.1f}] over {len(full)} runs of {episodes:,} "
+        f"episodes, the paper's {paper[0]} {where} that interval; against our runs over the same {budget:,} "
+        f"episodes {gain:+.1f} (p = {two_sided:.2g})."
+    )
+    return HypothesisResult(
+        label, True, "", sentence, verdict, len(full), episodes, budget, float(full.mean()), low, high, paper[0],
+        to_paper, float(a.mean()), float(b.mean()), len(b), float(gain), two_sided,
+        detectable_difference(a, b), never, closes, narrows,
+    )  # fmt: skip
 
 
 def ablation_results(
