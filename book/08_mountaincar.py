@@ -97,9 +97,10 @@ def findings_notes() -> list[str]:
         where = "inside" if low <= PAPER_TABLE_II[ENV]["baseline"][0] <= high else "outside"
         notes.append(f"**{len(scores)} baseline runs** score {scores.mean():.1f} [{low:.1f}, {high:.1f}]; the "
                      f"paper's 56.4 is {where} that interval (Welch's test against the paper's summary, "
-                     f"p = {paper_welch(scores, 'baseline'):.2g}). The baseline follows the authors' code, so a "
-                     "gap this size says the paper's ten runs and ours are not samples of one distribution, or "
-                     "that Table II was computed otherwise; chapter 8b tests the explanations.")
+                     f"p = {paper_welch(scores, 'baseline'):.2g}). The baseline follows the authors' code of 24 "
+                     "April – 30 June 2020, so a gap this size says the paper's ten runs and ours are not "
+                     "samples of one distribution: Table II was computed otherwise, made with other code or "
+                     "other budgets, or from a selection of the runs; chapter 8b tests the explanations.")
     # The paper's hypothesis that motivation helps exploration, measured on its own (section 8.8; chapter 8b
     # tests it on fresh seeds).
     notes += endpoint_findings(runs)
@@ -141,7 +142,7 @@ display(Markdown(key_findings(runs, PAPER_EPISODES, notes=findings_notes())))
 # | network sizes, buffer, batch, τ | not given | actor and critic 40-30, forward model and meta-critic 50-30, buffer 10,000, batch 64, τ = 0.001, Xavier init | the same |
 # | exploration | Ornstein–Uhlenbeck, parameters not given | $\mu = 0.4$, $\sigma_x = 0.2$, $\kappa = 0.15$ (`noise_theta`), $dt = 0.01$, reset to $\mu$ each episode | the same (note $\mu \ne 0$: a steady push to the right) |
 # | time limit | not discussed | terminal: no bootstrap at the 999th step | the same (`bootstrap_truncation=False`) |
-# | episodes per run | not stated for Mountain Car | 1,000 | 1,000 |
+# | episodes per run | not stated for Mountain Car | 500 (baseline, 10 April), 1,000 (gated agent from 10 April, baseline from 24 April), 2,000 (forward model, 10 and 24 April); from 24 May read from the command line, not recorded | 1,000 for every agent |
 # | what a curve point is | "average cumulative external reward for each episode" | a noise-free test episode after every training episode | the same |
 # | how Table II was computed | "average cumulative reward per episode", no more | not in the code | each run's mean test return over its episodes, then mean ± std across runs (section 8.6 tries other readings) |
 # | seeds | not given | none set | seeds 0–9 for each agent (the paper's ten), more seeds beyond; every run is reproducible |

@@ -638,8 +638,8 @@ if effects:
 # - Return and length of a test episode sort it into solved, landed, crashed and hovering; the end of each
 #   run shows which runs settled on a landing policy.
 # - The exploration endpoint: how many runs ever land, how soon (Kaplan–Meier, log-rank), and how many end
-#   landing; on the last, the baseline ends better than the gated agent, the reverse of the paper's reading
-#   of Fig. 3b, at five runs each.
+#   landing; on the last, more baseline runs than gated runs end landing, the reverse of the paper's reading
+#   of Fig. 3b, but at five runs each the test is inconclusive.
 # - The clamp ablation (section 9.9) changes two settings at once, the policy for a negative estimate and the
 #   learning rates: its effect is that of both together.
 

@@ -277,9 +277,9 @@ for env in ("mountaincar", "lunarlander"):
 # test return of 200 or more is a landing, gymnasium's "solved". Per agent against the baseline: how many
 # runs ever get there (Fisher's exact test), how soon (the log-rank test on the episode of first success,
 # runs that never succeed counted as censored), and, on Lunar Lander, how many *end* there (the mean of the
-# last tenth of their test episodes at least 200). The Mountain Car endpoint was chosen after seeds 0–9
-# showed it, so its words below come from the fresh seeds (10 and up) alone, and the counts over every seed
-# follow as exploratory numbers; every Lunar Lander run was seen before it was chosen, so there the endpoint
+# last tenth of their test episodes at least 200). The Mountain Car endpoint was suggested by seeds 0–9 and
+# its tests written after seeds 10–19 were trained, so its words below come from seeds 20–29 alone, and the
+# counts over every seed follow as exploratory numbers; every Lunar Lander run was seen before it was chosen, so there the endpoint
 # decides nothing yet.
 
 # %%
@@ -377,7 +377,9 @@ above = [k for k, v in scores["mountaincar"].items() if len(v) >= 2 and PAPER_TA
 paper_p = {k: welch_against_summary(v, *PAPER_TABLE_II["mountaincar"][k], PAPER_RUNS["mountaincar"])
            for k, v in scores["mountaincar"].items() if len(v) >= 2}
 held = [
-    f"**What held.** {endpoints[0]}" if endpoints else "**What held.** No exploration endpoint could be tested.",
+    (f"**What held.** {endpoints[0]}" if "*supported*" in endpoints[0] else
+     f"**The exploration endpoint, on the runs that can test it.** {endpoints[0]}")
+    if endpoints else "**What held.** No exploration endpoint could be tested.",
     "**What did not.** The orderings of Table II: gated best on Mountain Car, " + word_of("gated best on Mountain Car")
     + "; gated best on Lunar Lander, " + word_of("gated best on Lunar Lander") + "; on Half Cheetah (a partial grid, "
     "another implementation of the robot) the baseline best, " + word_of("baseline best on Half Cheetah") + ". "
@@ -429,20 +431,27 @@ def lifted(runs, ours, paper_mean):
     return low <= paper_mean <= high or above
 
 
-base_lifted = base is not None and ours_base is not None and lifted(base, ours_base, paper_base[0])
-era_against = "" if base is None or ours_base is None else (
-    f" The same code's baseline scores {base.mean():.1f} over {len(base)} runs of "
-    f"{max(r.config.episodes for r in era_base):,} episodes, against our {ours_base.mean():.1f} and the paper's "
+# at equal budgets: the era's baseline ran 500 episodes, so ours are read over their first 500
+era_budget = None if base is None else min(r.episodes for r in era_base)
+ours_base_at = None if base is None else np.array(
+    [run_score(r, era_budget) for r in mc if r.config.agent == "baseline"])
+base_lifted = base is not None and ours_base_at is not None and lifted(base, ours_base_at, paper_base[0])
+era_against = "" if base is None or ours_base_at is None else (
+    f" The same code's baseline scores {base.mean():.1f} over {len(base)} runs of {era_budget:,} episodes, "
+    f"against {ours_base_at.mean():.1f} for ours over the same {era_budget:,} episodes, and the paper's "
     f"{paper_base[0]}: " + ("that version of the code lifts the baseline too." if base_lifted else
-                            "that version of the code lifts the gated agent, not the whole table."))
+                            "that version of the code does not lift the baseline."))
 era_words = "" if era is None or ours_gated is None else (
     f" The authors' code of 10 April 2020 (400-300 networks, the surprise of variant B) lifts the gated agent from "
     f"{ours_gated.mean():.1f} to {era.mean():.1f} over {len(era)} runs (chapter 8b, section 8b.5), with a spread "
     f"{era.std(ddof=1) / paper_gated[1]:.1f} times the paper's"
-    + ("." if only_b is None else f"; variant B with our networks scores {only_b.mean():.1f}, so the surprise the "
-       "code computed in place of eq. 5 accounts for "
+    + ("." if only_b is None else f"; variant B with our networks scores {only_b.mean():.1f}, so in our runs that "
+       "surprise, which the code computed on 10 April and from 27 to 30 June (eq. 5's form from 24 April to 27 "
+       "June), moves our gated agent "
        f"{(only_b.mean() - ours_gated.mean()) / (paper_gated[0] - ours_gated.mean()) * 100:.0f} % "
-       "of the gated agent's gap, at the means."))
+       "of the way to the paper's mean. Whether the paper's number came from it is undetermined: it overshoots "
+       "the paper's margins of the gated agent over the baseline and the meta-critic, where eq. 5 fits them "
+       "(chapter 8b, section 8b.5)."))
 reporting = (
     "**1. Selective reporting or another code version behind the paper's small spreads.** "
     f"Our Mountain Car runs spread {min(mc_ratio.values()):.1f} to {max(mc_ratio.values()):.1f} times as widely as "
@@ -485,7 +494,7 @@ reached = {k: [run_score(r, N["mountaincar"]) for r in mc if r.config.agent == k
 motivated_reached = [x for k in ("forward_model", "meta_critic", "gated") for x in reached.get(k, [])]
 push = ablation_results(mc, "mountaincar", only=["noise-mu-0"])
 within = ""
-if push:  # the grid without the push holds both agents: the endpoint between them, planned with the grid
+if push:  # the grid without the push holds both agents (so planned); the test between them came with its result
     mu0 = load_experiment(book_results("ablations") / "noise-mu-0" / "mountaincar")
     e = compare_first_success([r for r in mu0 if r.config.agent == "gated"], [r for r in mu0 if r.config.agent == "baseline"])
     within = (f" Within that grid, runs that ever reach the goal: gated {e.succeeded[0]} of {e.runs[0]}, baseline "

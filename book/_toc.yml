@@ -28,6 +28,7 @@ parts:
       - file: 09_lunarlander
       - file: 10_halfcheetah
       - file: 12_conclusions
+      - file: findings
   - caption: Appendices
     chapters:
       - file: course_map
@@ -46,3 +47,5 @@ parts:
         title: "G. API reference"
       - file: references
         title: "H. References"
+      - file: report_to_authors
+        title: "I. A report to the authors"

@@ -60,7 +60,7 @@ def test_toc_is_in_four_parts():
                                    "03_forward_model", "04_meta_critic", "05_gating"]
     assert part(LANDSCAPE) == ["05b_landscape", "05c_rnd_icm", "related_work"]
     assert part("The paper's results") == ["07_visual_analysis", "compare_agents", "08_mountaincar", "08b_mountaincar_gap",
-                                           "09_lunarlander", "10_halfcheetah", "12_conclusions"]
+                                           "09_lunarlander", "10_halfcheetah", "12_conclusions", "findings"]
 
 
 def test_appendices_are_lettered_in_order():

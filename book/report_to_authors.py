@@ -1,0 +1,103 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # A report to the authors
+#
+# A note for the authors' repository (github.com/Iskandor/MotivationModels), as an issue would carry it. Its
+# numbers are generated from the committed runs of `book/results/`.
+
+# %% tags=["hide-input"]
+import numpy as np
+from IPython.display import Markdown, display
+
+from minimm.analysis.scores import run_score
+from minimm.book import book_results, compare_hypothesis
+from minimm.paper.facts import AGENT_LABELS, PAPER_RUNS, PAPER_TABLE_II
+from minimm.run.records import load_experiment
+
+KINDS = ("baseline", "forward_model", "meta_critic", "gated")
+PAPER = PAPER_TABLE_II["mountaincar"]
+runs = load_experiment(book_results("mountaincar"))
+score = {k: np.array([run_score(r) for r in runs if r.config.agent == k]) for k in KINDS}
+n = len(score["baseline"])
+h1b = compare_hypothesis("mountaincar-hypotheses/h1b-variant-b", "gated", [r for r in runs if r.config.agent == "gated"],
+                         "variant B", seeds=range(10))
+best = {k: np.sort(v)[::-1][:PAPER_RUNS["mountaincar"]] for k, v in score.items()}
+
+# %%
+ours = "; ".join(f"{AGENT_LABELS[k]} {v.mean():.1f} ± {v.std(ddof=1):.1f} (yours {PAPER[k][0]} ± {PAPER[k][1]})"
+                 for k, v in score.items())
+display(Markdown(f"""**Title: Reproducing Table II's Mountain Car row: could you share the run logs or the command lines?**
+
+Dear authors, thank you for publishing your code with the paper; it let us replicate far more than the text
+alone would have. We re-implemented the four agents of Table I from the paper and your code of 24 April –
+30 June 2020 (`DDPG_MountainCar.py`: 40-30 networks, your learning rates, the Ornstein–Uhlenbeck noise with
+μ = 0.4, the time limit as terminal, one noise-free test episode after each training episode), and checked
+our update against an agent written your code's way.
+
+**What matched.** Every protocol item we could read in the script (noise, reset, reward, time limit, test
+protocol, warm-up, batch, τ, γ, initialisation, action bounds). On Lunar Lander our forward-model agent's mean
+is yours.
+
+**What did not.** On Mountain Car every agent scores below Table II. Over {n} runs of 1,000 episodes per
+agent: {ours}. The surprise of 10 April and 27–30 June (max(tanh e, exp|e − ẽ| − 1)) lifts our gated agent
+{'to ' + format(h1b.score, '.1f') if h1b.tested else 'towards yours'}, but the margins between your agents fit
+eq. 5 better, so we cannot tell which of the two produced the table. The best ten of our {n} runs of each agent
+come close to your whole row: """ + "; ".join(f"{AGENT_LABELS[k]} {v.mean():.1f} ± {v.std(ddof=1):.1f}"
+                                               for k, v in best.items()) + """.
+
+**What we would need.** Any of: the logs (or the saved returns) of the runs behind Table II's Mountain Car
+row; the command lines, with the episodes per run (from 24 May they come from the command line); the code of
+the pure meta-critic agent of that row, which no 2020 commit has; and whether the reported runs were all the
+runs made, or a selection. Our findings, with every test, are in chapter 8b of this book. Thank you."""))
+
+# %% [markdown]
+# ## Exercises
+#
+# ### Exercise 1: what a log would settle [2 points]
+#
+# Write `best_k(scores, k)`, the mean and standard deviation (ddof 1) of the `k` highest of `scores`, and
+# check it on our gated runs against the report's numbers.
+
+# %%
+def best_k(scores, k):
+    """Mean and std (ddof 1) of the k highest scores."""
+    raise NotImplementedError
+
+# %% tags=["solution", "hide-cell"]
+def best_k(scores, k):
+    top = np.sort(np.asarray(scores))[::-1][:k]
+    return top.mean(), top.std(ddof=1)
+
+# %% tags=["check"]
+m, sd = best_k(score["gated"], 10)
+assert np.isclose(m, best["gated"].mean()) and np.isclose(sd, best["gated"].std(ddof=1))
+print(f"the best ten gated runs: {m:.1f} ± {sd:.1f}")
+
+# %% [markdown]
+# ## Quiz
+#
+# 1. Why does the report ask for the run logs rather than for more code?
+# 2. What would it mean if the paper's runs were a selection of the runs made?
+# 3. Why does the report say what matched as well as what did not?
+
+# %% [markdown] tags=["quiz-answers"]
+# :::{admonition} Answers
+# :class: dropdown
+#
+# 1. Every protocol item of the code matches ours; what is left (a selection of runs, other code, other
+#    budgets) is recorded only in the logs and command lines.
+# 2. That Table II describes the best runs, not a typical one: our best ten of thirty come close to it.
+# 3. So that the authors know what is settled and need answer only what is not.
+# :::
