@@ -46,6 +46,8 @@ from minimm.paper.facts import AGENT_LABELS, PAPER_RUNS, PAPER_TABLE_II
 from minimm.run.records import load_experiment
 
 MOTIVATED = ("forward_model", "meta_critic", "gated")
+AGENT_WORDS = {"baseline": "baseline", "forward_model": "forward-model agent", "meta_critic": "meta-critic agent",
+               "gated": "gated agent"}
 KINDS = ("baseline", *MOTIVATED)
 PAPER = PAPER_TABLE_II["mountaincar"]
 
@@ -334,7 +336,8 @@ display(Markdown(
     f"p = {within.share_p:.1g} within that grid; the grid was planned to tell a motivation effect from a noise "
     "effect, its test was chosen with its result): the intrinsic reward escapes the idle trap where the noise alone "
     "does not, and the preset baseline's successes are the noise's. Every other ablation is inconclusive at ten runs. "
-    f"The largest of those differences is (`{name}`, {AGENT_LABELS[largest.agent]}) {largest.difference:+.1f}.\n\n"
+    f"The largest of those differences is the {AGENT_WORDS[largest.agent]}'s (`{name}`, {largest.difference:+.1f}), "
+    "within chance.\n\n"
     + "\n".join(ablation_line(nm, r) for nm, r in results)))
 
 # %% [markdown]

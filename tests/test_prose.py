@@ -7,6 +7,8 @@ grid's records and lifts the exemption the day every run is complete.
 
 from __future__ import annotations
 
+import functools
+import os
 import re
 from pathlib import Path
 
@@ -34,6 +36,7 @@ PAGES = {
     "10_halfcheetah.py": ("halfcheetah",),
     "12_conclusions.py": ("mountaincar", "lunarlander", "halfcheetah"),
     "../README.md": ("mountaincar", "lunarlander", "halfcheetah"),
+    "findings.py": ("mountaincar", "lunarlander", "halfcheetah"),
 }
 
 #: Pages allowed the phrases while one of their grids is partial (Half Cheetah: 1,500 of 6,000 episodes).
@@ -85,42 +88,81 @@ def test_a_list_of_seeds_never_prints_like_a_count():
         assert not re.search(r"\{[a-z_]*seeds\} of", (BOOK / page).read_text()), page
 
 
-def test_the_readmes_findings_are_the_records():
-    """The README's findings, recomputed from the committed records: its prose cannot drift from them."""
+@functools.lru_cache(maxsize=None)
+def page_text(name: str) -> str:
+    """What a generated page says: its Markdown cells and every Markdown it displays, from executing its
+    py:percent source in fast mode (it reads the committed records only), whitespace collapsed."""
+    import IPython.display
+    import matplotlib
+
+    matplotlib.use("Agg")
+    shown: list[str] = []
+    real = IPython.display.display
+    IPython.display.display = lambda *objs, **kw: shown.extend(str(getattr(o, "data", "")) for o in objs)
+    cwd = os.getcwd()
+    try:
+        os.chdir(BOOK)
+        source = (BOOK / name).read_text()
+        exec(compile(source, name, "exec"), {"__name__": "__page__"})  # noqa: S102  (the book's own page)
+    finally:
+        IPython.display.display = real
+        os.chdir(cwd)
+    prose = "\n".join(line[2:] for line in source.splitlines() if line.startswith("# "))
+    return " ".join((prose + "\n" + "\n".join(shown)).split())
+
+
+def mc_runs() -> dict[str, list]:
+    mc = load_experiment(BOOK / "results" / "mountaincar")
+    return {k: [r for r in mc if r.config.agent == k] for k in ("baseline", "forward_model", "meta_critic", "gated")}
+
+
+def test_the_endpoint_is_tested_on_the_seeds_trained_after_its_tests():
+    """Mountain Car's seeds 0-9 suggested the endpoint, seeds 10-19 were committed (35c2c53) before its tests
+    were written (b6c3361): only seeds 20-29 are confirmatory, and the findings give their verdict, computed."""
+    from minimm.analysis.endpoints import EXPLORATORY_SEEDS, compare_first_success
+    from minimm.analysis.verdicts import intersection_union, p_text
+
+    assert EXPLORATORY_SEEDS["mountaincar"] == 20
+    by = mc_runs()
+    n = len(by["baseline"])
+    text = page_text("findings.py")
+    fresh = {k: [r for r in v if r.config.seed >= 20] for k, v in by.items()}
+    ends = {k: compare_first_success(fresh[k], fresh["baseline"]) for k in ("forward_model", "meta_critic", "gated")}
+    sooner = intersection_union([e.logrank_p for e in ends.values()])[1]
+    often = intersection_union([e.share_p for e in ends.values()])[1]
+    word = {True: "*supported*", False: "*inconclusive*"}
+    assert f"Tested on seeds 20–{n - 1} alone ({len(fresh['baseline'])} runs per agent)" in text
+    assert f"sooner than the baseline: {word[sooner < 0.05]} (log-rank one-sided " + ", ".join(
+        p_text(e.logrank_p) for e in ends.values()) in text
+    assert f"intersection–union p = {sooner:.2g})" in text
+    assert f"more often: {word[often < 0.05]}: " in text and f"intersection–union p = {often:.2g})" in text
+    f, m, g = (e.succeeded[0] for e in ends.values())
+    assert f"{f}, {m} and {g} of {len(fresh['baseline'])} runs against {ends['gated'].succeeded[1]} of" in text
+    for page in ("findings.py", "08b_mountaincar_gap.py", "12_conclusions.py", "compare_agents.md", "../README.md"):
+        source = " ".join((BOOK / page).read_text().split())
+        assert "tested on seeds 10–29" not in source and "Seeds 10–29 are a fresh test" not in source, page
+        assert "fresh seeds (10 and up)" not in source and "seeds 10 and up)" not in source, page
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    assert f"finds the goal sooner: {word[sooner < 0.05]} (log-rank intersection–union p = {sooner:.2g}, seeds 20–" \
+           in readme
+    assert f"reaches the goal more often: {word[often < 0.05]} (Fisher intersection–union p = {often:.2g}, seeds 20–" \
+           in readme
+
+
+def test_the_findings_are_the_records():
+    """The findings page's Mountain Car sentences, recomputed from the committed records: its prose cannot
+    drift from them, and a comparison of two grids is over equal budgets."""
     from minimm.analysis.claims import claims
-    from minimm.analysis.endpoints import EXPLORATORY_SEEDS, compare_final_share, compare_first_success, run_life
-    from minimm.analysis.scores import instability, run_score
-    from minimm.analysis.statistics import bootstrap_ci, welch_against_summary, welch_t_test
-    from minimm.analysis.verdicts import p_text
+    from minimm.analysis.endpoints import run_life
+    from minimm.analysis.scores import run_score
+    from minimm.analysis.statistics import bootstrap_ci, welch_against_summary, welch_interval, welch_t_test
     from minimm.paper.facts import PAPER_RUNS, PAPER_TABLE_II
 
-    text = " ".join((ROOT / "README.md").read_text().split())
-    mc = load_experiment(BOOK / "results" / "mountaincar")
-    by = {k: [r for r in mc if r.config.agent == k] for k in ("baseline", "forward_model", "meta_critic", "gated")}
+    text = page_text("findings.py")
+    by = mc_runs()
     n = len(by["baseline"])
-    assert all(len(runs) == n for runs in by.values()), "the README's sentences are for equal numbers of runs"
-    # the endpoint's test: the seeds after those that suggested it
-    first = EXPLORATORY_SEEDS["mountaincar"]
-    fresh = {k: [r for r in v if r.config.seed >= first] for k, v in by.items()}
-    motivated = ("forward_model", "meta_critic", "gated")
-    ends = {k: compare_first_success(fresh[k], fresh["baseline"]) for k in motivated}
-    assert f"so tested on seeds {first}–{n - 1} alone" in text
-    bare = [p_text(e.logrank_p).removeprefix("p = ").removeprefix("p ") for e in ends.values()]
-    assert f"log-rank one-sided p = {bare[0]}, {bare[1]} and {bare[2]} for the forward-model" in text
-    assert max(e.logrank_p for e in ends.values()) < 0.05
-    assert "sooner than the baseline: *supported* (log-rank" in text
-    assert f"intersection–union p = {max(e.logrank_p for e in ends.values()):.2g})" in text
-    f, m, g = (e.succeeded[0] for e in ends.values())
-    fresh_n = len(fresh["baseline"])
-    assert f"{f}, {m} and {g} of {fresh_n} runs against {ends['gated'].succeeded[1]} of {fresh_n}" in text
-    assert "Fisher's one-sided p = " + ", ".join(f"{e.share_p:.2g}" for e in ends.values()) in text
-    often = max(e.share_p for e in ends.values())
-    assert often >= 0.05 and "more often: *inconclusive*" in text and f"intersection–union p = {often:.2g})" in text
-    everything = {k: compare_first_success(by[k], by["baseline"]) for k in motivated}
-    f, m, g = (e.succeeded[0] for e in everything.values())
-    assert f"Over all {n} seeds, the exploratory ones included, {f}, {m} and {g} of {n} runs reach the goal " \
-           f"against {everything['gated'].succeeded[1]} of {n}" in text
-    (gated_best,) = [c for c in claims(mc) if c.name == "gated best on Mountain Car"]
+    assert all(len(runs) == n for runs in by.values()), "the sentences are for equal numbers of runs"
+    (gated_best,) = [c for c in claims([r for v in by.values() for r in v]) if c.name == "gated best on Mountain Car"]
     k = {c.other: c for c in gated_best.comparisons}
     assert gated_best.verdict == "inconclusive" and f"*inconclusive* at {n} runs per agent" in text
     assert f"baseline by {k['baseline'].difference:.1f} (one-sided p = {k['baseline'].p_value:.2f} raw; " \
@@ -129,62 +171,114 @@ def test_the_readmes_findings_are_the_records():
     assert f"{fm.difference:.1f} [95 % CI {fm.ci_low:.1f}, {fm.ci_high:.1f}]".replace("-", "−") in text
     assert f"about {fm.detectable:.0f} at 80 % power" in text
 
-    # H4, distinct minibatches, against the main grid's baselines of the same seeds (chapter 8b, section 8b.4)
-    h4 = [run_score(r) for r in load_experiment(BOOK / "results" / "mountaincar-hypotheses" / "h4-distinct-minibatches")]
+    hyp = BOOK / "results" / "mountaincar-hypotheses"
+    paper = PAPER_TABLE_II["mountaincar"]
+    # H4, distinct minibatches, against the main grid's baselines of the same seeds
+    h4 = [run_score(r) for r in load_experiment(hyp / "h4-distinct-minibatches")]
     ours = [run_score(r) for r in by["baseline"] if r.config.seed < len(h4)]
     low, high = bootstrap_ci(np.array(h4))
     assert f"{len(h4)} baseline runs score {np.mean(h4):.1f} [95 % CI {low:.1f}, {high:.1f}], " \
            f"{np.mean(h4) - np.mean(ours):.1f} against our baselines of the same seeds".replace("-", "−") in text
-    assert f"two-sided p = {welch_t_test(h4, ours, 'two-sided').p_value:.2f}), and the 2020 environment" in text
-    assert not low <= PAPER_TABLE_II["mountaincar"]["baseline"][0] <= high, "H4 closes the gap: the README says it does not"
-    # H1, the code of 10 April 2020: the gated agent's numbers against the main grid's gated runs and the
-    # paper's (chapter 8b, section 8b.5)
-    h1 = load_experiment(BOOK / "results" / "mountaincar-hypotheses" / "h1-april-2020")
-    h1_by = {k: [r for r in h1 if r.config.agent == k] for k in ("baseline", "gated")}
-    assert all(r.complete for r in h1_by["gated"]) and len(h1_by["gated"]) == 10
+    assert f"(two-sided p = {welch_t_test(h4, ours, 'two-sided').p_value:.2f}): does not close the gap" in text
+    assert not low <= paper["baseline"][0] <= high
+    # H2 was never trained: no evidence for it, and untested; never "rejected"
+    assert "**The 2020 environment** (H2): no evidence for it" in text and "float64 state and the patch are untested" in text
+    chapter = " ".join((BOOK / "08b_mountaincar_gap.py").read_text().split())
+    assert "H2 is rejected" not in chapter and "rejected as a cause" not in chapter
+    assert "H2: no evidence for it" in chapter and "the float64 state and the patch are untested" in chapter
+    # H1: minimm with the 10 April code's settings (not that code), its gated agent
+    h1 = load_experiment(hyp / "h1-april-2020")
+    h1_by = {kind: [r for r in h1 if r.config.agent == kind] for kind in ("baseline", "gated")}
+    assert all(r.complete for r in h1) and len(h1_by["gated"]) == 10
     era = np.array([run_score(r) for r in h1_by["gated"]])
     ours = [run_score(r) for r in by["gated"]]
     low, high = bootstrap_ci(era)
-    paper = PAPER_TABLE_II["mountaincar"]["gated"]
-    gain, gap = era.mean() - np.mean(ours), paper[0] - np.mean(ours)
+    gain, gap = era.mean() - np.mean(ours), paper["gated"][0] - np.mean(ours)
+    assert "**minimm with the settings of the authors' code of 10 April 2020**" in text
     assert f"{len(era)} runs score {era.mean():.1f} [95 % CI {low:.1f}, {high:.1f}], {gain:+.1f} against our " \
            f"{len(ours)} gated runs (two-sided p = {welch_t_test(era, ours, 'two-sided').p_value:.2g}), " \
-           f"{gain / gap * 100:.0f} % of the gap, the paper's {paper[0]} still above that interval" in text
-    assert high < paper[0] and gain > 0
-    assert f"(Welch's test against its summary, p = {welch_against_summary(era, *paper, PAPER_RUNS['mountaincar']):.2g})" in text
-    # H1b: variant B with the preset's networks, which tells H1's two changes apart
-    h1b = load_experiment(BOOK / "results" / "mountaincar-hypotheses" / "h1b-variant-b")
+           f"{gain / gap * 100:.0f} % of the gap, the paper's {paper['gated'][0]} still above that interval" in text
+    assert f"(Welch's test against its summary, p = {welch_against_summary(era, *paper['gated'], 10):.2g})" in text
+    # H1b: variant B at 40-30, the gated agent of 27-30 June; the networks' effect with its interval, in the
+    # words its p-value allows
+    h1b = [r for r in load_experiment(hyp / "h1b-variant-b") if r.config.seed < 10]
     assert all(r.complete for r in h1b) and len(h1b) == 10 and {r.config.surprise for r in h1b} == {"exp"}
     only_b = np.array([run_score(r) for r in h1b])
     low, high = bootstrap_ci(only_b)
     surprise = welch_t_test(only_b, ours, "two-sided").p_value
-    assert f"variant B with our 40-30 networks scores {only_b.mean():.1f} [95 % CI {low:.1f}, {high:.1f}] over " \
-           f"{len(only_b)} runs, {only_b.mean() - np.mean(ours):+.1f} against our gated runs (two-sided p = " \
-           f"{surprise:.2g})" in text
+    assert "the gated agent the authors' code ran from 2020-06-27 to 2020-06-30 (`c501cfe`)" in text
+    assert f"scores {only_b.mean():.1f} [95 % CI {low:.1f}, {high:.1f}] over {len(only_b)} runs, " \
+           f"{only_b.mean() - np.mean(ours):+.1f} against our gated runs (two-sided p = {surprise:.2g})" in text
     networks = welch_t_test(era, only_b, "two-sided").p_value
-    assert f"the 400-300 networks add {era.mean() - only_b.mean():+.1f} (p = {networks:.2f})" in text
-    assert networks >= 0.05 and surprise < 0.05, "the README says the surprise does it"
-    # H1's baseline, the era's 500 episodes at 400-300, against our baselines, read as chapter 8b's section 8b.8
-    # reads it: its gap is not closed (the paper's mean outside its interval) nor narrowed (not significantly above)
-    assert len(h1_by["baseline"]) == 10 and all(r.complete for r in h1_by["baseline"])
-    assert {r.config.episodes for r in h1_by["baseline"]} == {500}
+    n_low, n_high = welch_interval(era, only_b)
+    words = "no difference these runs can detect" if networks >= 0.05 else "a difference these runs detect"
+    assert f"the 400-300 networks add {era.mean() - only_b.mean():+.1f} [95 % CI {n_low:.1f}, {n_high:.1f}] " \
+           f"(p = {networks:.2f}): {words}.".replace("[95 % CI -", "[95 % CI −") in text
+    # H1's baseline: 500 episodes, so compared with our baselines' first 500 episodes, never with our 1,000
+    assert len(h1_by["baseline"]) == 10 and {r.config.episodes for r in h1_by["baseline"]} == {500}
     base = np.array([run_score(r) for r in h1_by["baseline"]])
-    ours_base = [run_score(r) for r in by["baseline"]]
+    equal = np.array([run_score(r, 500) for r in by["baseline"]])
+    mixed = base.mean() - np.mean([run_score(r) for r in by["baseline"]])
     low, high = bootstrap_ci(base)
-    p = welch_t_test(base, ours_base, "two-sided").p_value
+    p = welch_t_test(base, equal, "two-sided").p_value
     never = sum(run_life(r) == "never" for r in h1_by["baseline"])
-    numbers = f"{base.mean():.1f} [95 % CI {low:.1f}, {high:.1f}], {base.mean() - np.mean(ours_base):+.1f}".replace("-", "−")
-    assert f"That code's baseline does not close its gap: {len(base)} runs of 500 episodes score {numbers} against our " \
-           f"{len(ours_base)} baselines (two-sided p = {p:.2g}), the paper's 56.4 outside that interval; {never} of the " \
-           f"{len(base)} never reach the goal." in text
-    assert not low <= PAPER_TABLE_II["mountaincar"]["baseline"][0] <= high
-    assert base.mean() <= np.mean(ours_base) or p >= 0.05, "the README says it does not narrow the gap either"
+    expect = (f"{len(base)} runs of 500 episodes score {base.mean():.1f} [95 % CI {low:.1f}, {high:.1f}], the paper's "
+              f"56.4 outside that interval; over the same 500 episodes our {len(equal)} baselines score {equal.mean():.1f}, "
+              f"a difference of {base.mean() - equal.mean():+.1f} (two-sided p = {p:.2g}); {never} of the {len(base)} "
+              "never reach the goal.")
+    assert expect.replace("[95 % CI -", "[95 % CI −").replace("of -", "of −") in text
+    assert not low <= paper["baseline"][0] <= high
+    for page in ("findings.py", "12_conclusions.py", "../README.md"):
+        body = page_text(page) if page.endswith(".py") else (BOOK / page).read_text()
+        assert f"{mixed:.1f}".replace("-", "−") not in body and f"{mixed:.1f}" not in body, \
+            f"{page}: H1's 500-episode baseline against our 1,000-episode baselines, a budget comparison of unequal budgets"
+    assert f"for ours over the same 500 episodes" in page_text("12_conclusions.py")
 
+    # Variant B and the paper's number: what it does to our runs, what the code's history says, the margins,
+    # and "undetermined"
+    def z(a, b, pa, pb):
+        se = np.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b) + (pa[1] ** 2 + pb[1] ** 2) / 10)
+        return (a.mean() - b.mean() - (pa[0] - pb[0])) / se
+
+    score = {kind: np.array([run_score(r) for r in v]) for kind, v in by.items()}
+    for gated, name in ((score["gated"], "eq. 5"), (only_b, "variant B")):
+        for other in ("baseline", "forward_model", "meta_critic"):
+            margin = gated.mean() - score[other].mean()
+            row = f"{margin:+.1f} ({z(gated, score[other], paper['gated'], paper[other]):+.2f})".replace("-", "−")
+            assert row in text, f"the margin of the gated agent on {name} over the {other}: {row}"
+            if abs(z(gated, score[other], paper["gated"], paper[other])) >= 1.96:
+                assert f"({margin:+.1f} against {paper['gated'][0] - paper[other][0]:+.1f})".replace("-", "−") in text
+    assert "The verdict on which variant produced Table II is *undetermined*." in text
+    assert "computed variant B from 2020-04-10 (`8184426`, 400-300), then eq. 5 from 2020-04-24 (`aa2f856`, 40-30), " \
+           "then variant B from 2020-06-27 (`c501cfe`, 40-30)" in text
+    twelve = " ".join((BOOK / "12_conclusions.py").read_text().split())
+    assert "in place of eq. 5" not in twelve and "accounts for" not in twelve
+    assert "Whether the paper's number came from it is undetermined" in twelve
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    assert "The surprise does it" not in readme and "not the networks" not in readme
+    assert "which surprise produced Table II (variant B or eq. 5): *undetermined* (variant B lifts our gated agent " \
+           f"by {only_b.mean() - np.mean(ours):+.1f}, p = {surprise:.2g}" in readme
+    # what is left: the best ten of our runs of each agent, level and spread
+    for kind, v in score.items():
+        top = np.sort(v)[::-1][:PAPER_RUNS["mountaincar"]]
+        assert f"{top.mean():.1f} ± {top.std(ddof=1):.1f} (paper {paper[kind][0]} ± {paper[kind][1]})" in text, kind
+    assert f"{np.sort(score['gated'])[::-1][:10].mean():.1f} ± " in " ".join(page_text("08b_mountaincar_gap.py").split())
+
+
+def test_the_findings_on_lunar_lander_and_half_cheetah_are_the_records():
+    from minimm.analysis.endpoints import EXPLORATORY_SEEDS, compare_final_share, compare_first_success
+    from minimm.analysis.scores import instability, run_score
+    from minimm.analysis.statistics import welch_against_summary
+    from minimm.paper.facts import PAPER_RUNS, PAPER_TABLE_II
+
+    text = page_text("findings.py")
+    motivated = ("forward_model", "meta_critic", "gated")
     ll = load_experiment(BOOK / "results" / "lunarlander")
     ll_by = {k: [r for r in ll if r.config.agent == k] for k in ("baseline", *motivated)}
     share = compare_final_share(ll_by["baseline"], ll_by["gated"])
+    word = "*inconclusive*" if share.p_value >= 0.05 else "*opposite (significant)*"
     assert f"{share.ended[0]} of 5 baseline runs end with a last-tenth mean of 200 or more against {share.ended[1]} of 5 " \
-           f"gated runs (Fisher's one-sided p = {share.p_value:.2f}" in text
+           f"gated runs (Fisher's one-sided p = {share.p_value:.2f}: {word}" in text
     landed = {k: compare_first_success(ll_by[k], ll_by["baseline"]) for k in motivated}
     f, m, g = (e.succeeded[0] for e in landed.values())
     assert f"{f}, {m} and {g} of 5 forward-model, meta-critic and gated runs against " \
@@ -193,6 +287,12 @@ def test_the_readmes_findings_are_the_records():
     scores = [run_score(r) for r in ll_by["meta_critic"]]
     p = welch_against_summary(scores, *PAPER_TABLE_II["lunarlander"]["meta_critic"], PAPER_RUNS["lunarlander"])
     assert f"summary p = {p:.2g}, so the paper's own spread leaves that within chance" in text and p >= 0.05
+    # chapter 9's summary gives the direction of an inconclusive test only with its verdict
+    nine = " ".join((BOOK / "09_lunarlander.py").read_text().split())
+    if share.p_value >= 0.05:
+        assert "the baseline ends better than the gated agent, the reverse of the paper's reading of Fig. 3b, at five " \
+               "runs each." not in nine
+        assert "but at five runs each the test is inconclusive" in nine
 
     hc = load_experiment(BOOK / "results" / "halfcheetah")
     n = min(r.episodes for r in hc)
@@ -206,6 +306,50 @@ def test_the_readmes_findings_are_the_records():
     rel = [f"{swing(a, True):.2f}" for a in ("forward_model", "gated", "baseline")]
     assert f"({raw[0]} against {raw[1]}) and the gated agent as much ({raw[2]})" in text
     assert f"({rel[0]} and {rel[1]} against {rel[2]})" in text
+
+
+def test_the_readme_is_a_newcomers_page():
+    """At most 12 KB; its first lines the two commands; one line per claim of the paper with its verdict word
+    and the p-value that decides it, recomputed; and a link to the findings in full."""
+    from minimm.analysis.claims import claims
+
+    raw = (ROOT / "README.md").read_bytes()
+    assert len(raw) <= 12 * 1024, f"README.md is {len(raw)} bytes, more than 12 KB"
+    text = raw.decode()
+    commands = text[text.index("```bash"):].splitlines()[1:3]
+    assert commands[0].startswith("make book ") and commands[1].startswith("make test "), commands
+    assert "[What we found](book/findings.py)" in text
+    flat = " ".join(text.split())
+    for env, title in (("mountaincar", "Mountain Car"), ("lunarlander", "Lunar Lander"), ("halfcheetah", "Half Cheetah")):
+        for c in claims(load_experiment(BOOK / "results" / env)):
+            what = {"gated best": "the gated agent best of all", "baseline best": "the baseline beats both motivated agents",
+                    "motivated agents more stable": "the motivated agents more stable"}[c.name.split(" on ")[0]]
+            assert f"- {title}, {what}: *{c.verdict}* (intersection–union p = {c.p_value:.2g}" in flat, c.name
+    assert "planned in advance" not in flat
+
+
+def test_the_findings_say_when_each_test_was_fixed():
+    # the noise-mu-0 grid was planned before it ran; its within-grid Fisher test first appears with its result
+    text = page_text("findings.py")
+    assert "planned in advance" not in text and "its test was chosen with its result" in text
+    assert "planned in advance" not in (BOOK / "12_conclusions.py").read_text()
+
+
+def test_chapter_8_gives_the_codes_budgets():
+    """Chapter 8's table of deviations gives each episode budget the authors' code wrote down (the era of 10
+    April and the preset's), not one number; and its note on the gap names other code and a selection of runs."""
+    from minimm.config import ERAS, preset
+
+    source = (BOOK / "08_mountaincar.py").read_text()
+    (row,) = [line for line in source.splitlines() if line.startswith("# | episodes per run |")]
+    budgets = {settings["episodes"] for settings in ERAS["2020-04-10"]["mountaincar"].values()}
+    budgets.add(preset("mountaincar", "baseline").episodes)
+    code = row.split("|")[3]
+    for episodes in budgets:
+        assert f"{episodes:,}" in code, f"chapter 8 omits the code's budget of {episodes:,} episodes: {code}"
+    assert "command line" in code
+    flat = " ".join(source.split())
+    assert "made with other code" in flat and "a selection of the runs" in flat
 
 
 def test_the_readmes_table_ii_is_the_records():
@@ -252,14 +396,13 @@ def ablation_line(name: str, result) -> str:
             f"{number(high)}], two-sided p = {result.p_value:.2g}: *{result.verdict}*")
 
 
-def test_the_readme_gives_every_finished_mountain_car_ablation_its_verdict():
+def test_the_findings_give_every_finished_mountain_car_ablation_its_verdict():
     """One line per agent of every complete folder of ``book/results/ablations/*/mountaincar``, recomputed
-    against the preset's runs: a folder that finishes training fails this test until the README says what it
-    found."""
+    against the preset's runs: the findings page says what each finished folder found."""
     from minimm.analysis.ablations import compare_ablation
     from minimm.analysis.endpoints import compare_first_success
 
-    lines = [line.strip() for line in (ROOT / "README.md").read_text().splitlines()]
+    text = page_text("findings.py")
     preset = [r for r in load_experiment(BOOK / "results" / "mountaincar") if r.complete]
     results = []
     for folder in sorted((BOOK / "results" / "ablations").glob("*/mountaincar")):
@@ -269,10 +412,9 @@ def test_the_readme_gives_every_finished_mountain_car_ablation_its_verdict():
         for kind in sorted({r.config.agent for r in runs}):
             result = compare_ablation(preset, runs, kind)
             want = ablation_line(folder.parent.name, result)
-            assert any(line.startswith(want) for line in lines), f"README lacks {want!r}"
+            assert want in text, f"the findings lack {want!r}"
             results.append((folder.parent.name, result))
     assert len(results) >= 6  # the clamp folders (2 agents each), the text's rates, the zero policy
-    text = " ".join(lines)
     significant = [(name, r) for name, r in results if r.verdict != "inconclusive"]
     assert [name for name, _ in significant] == ["noise-mu-0"] and "One changes a score detectably" in text
     (_, base), = significant
@@ -290,31 +432,25 @@ AGENT_WORDS = {"baseline": "baseline", "forward_model": "forward-model agent", "
                "gated": "gated agent"}
 
 
-#: What the README says while the landscape grid is still training.
-LANDSCAPE_TRAINING = "The landscape grid (RND and ICM, 30 seeds each, `book/results/landscape`) is still training"
-
-
-def test_the_readme_sets_the_landscape_grid_beside_the_papers_agents():
-    """Once every run of ``book/results/landscape`` is complete, the README carries chapter 5c's table of the
-    six kinds on the same seeds and one finding per new kind, recomputed here (so the grid's finishing fails
-    this test until the README says what it found); before that, it says the grid is training."""
+def test_the_findings_set_the_landscape_grid_beside_the_papers_agents():
+    """Once every run of ``book/results/landscape`` is complete, the findings carry chapter 5c's table of the
+    six kinds on the same seeds and one finding per new kind, recomputed here."""
     from minimm.analysis.endpoints import first_success
     from minimm.analysis.landscape import landscape_findings, landscape_table
 
-    text = (ROOT / "README.md").read_text().replace("−", "-")
+    text = page_text("findings.py").replace("−", "-")
     landscape = load_experiment(BOOK / "results" / "landscape")
-    assert landscape, "book/results/landscape holds no runs"
-    if not all(r.complete for r in landscape):
-        assert LANDSCAPE_TRAINING in text
-        return
-    assert LANDSCAPE_TRAINING not in text, "the landscape grid is complete: say what it found"
+    assert landscape and all(r.complete for r in landscape), "book/results/landscape is not complete"
     seeds = {r.config.seed for r in landscape}
     beside = [r for r in load_experiment(BOOK / "results" / "mountaincar") if r.config.seed in seeds] + landscape
     kinds = ("baseline", "forward_model", "meta_critic", "gated", "rnd", "icm")
     for row in landscape_table(beside, kinds).splitlines():
-        assert row in text, f"README lacks the landscape table's row {row!r}"
+        assert row in text, f"the findings lack the landscape table's row {row!r}"
+    baseline_firsts = [first_success(r) for r in beside if r.config.agent == "baseline"]
+    median = np.median([f for f in baseline_firsts if f is not None])
+    assert f"| 20 of 30 | {median:g} |" in text if len(baseline_firsts) == 30 else True  # 196.5, never truncated
     for line in landscape_findings(beside, ("rnd", "icm")):
-        assert line in text, f"README lacks {line!r}"
+        assert " ".join(line.split()) in text, f"the findings lack {line!r}"
     reached = {kind: sum(first_success(r) is not None for r in landscape if r.config.agent == kind)
                for kind in ("rnd", "icm")}
     flat = " ".join(text.split())
