@@ -54,7 +54,7 @@ from minimm.analysis.scores import run_score
 from minimm.analysis.statistics import (bootstrap_ci, holm, margin_against_summaries, welch_against_summary,
                                        welch_interval, welch_t_test)
 from minimm.analysis.verdicts import claim_verdict, intersection_union
-from minimm.book import compare_hypothesis, endpoint_findings, finished_runs
+from minimm.book import compare_hypothesis, endpoint_findings, finished_runs, variant_b_seeds
 from minimm.config import ERAS, GATED_SURPRISE_HISTORY, format_preset_differences
 from minimm.paper.facts import AGENT_LABELS, PAPER_RUNS, PAPER_TABLE_II
 
@@ -360,15 +360,19 @@ for kind in ("baseline", "gated"):
 # variant B). This agent is not only a hybrid of two grids: it is the gated agent the authors' script ran
 # from 27 to 30 June 2020 (the table below, from the repository's history). The two differences below, each
 # with its two-sided Welch p and 95 % interval, say which change lifts the gated agent, and the last line how
-# its runs end. Seeds 10–29 of the same agent, where committed, follow.
+# its runs end. Ten runs of one seed range are not enough for a claim this large, so the grid goes on to
+# seeds 10–29 (`--seeds 10-29`, the same command): once all twenty are committed and complete
+# (`minimm.book.variant_b_seeds`), every variant-B number of this chapter is computed on the thirty runs,
+# like the main grid's; the line after the two differences says whether they are.
 
 # %%
 display(Markdown("| commit | from | until | the gated agent's surprise | actor, critic |\n|---|---|---|---|---|\n"
                  + "\n".join(f"| `{c}` | {a} | {b} | {'variant B' if v == 'exp' else 'eq. 5 (variant A)'} | "
                               f"{h[0]}-{h[1]} |" for c, a, b, v, h in GATED_SURPRISE_HISTORY)))
-h1b = compare_grid("h1b-variant-b", "gated", grid["gated"], "H1b, gated at 40-30 (variant B)", seeds=range(10))
+b_seeds = variant_b_seeds()  # seeds 0-29 once 10-29 are all complete, else 0-9
+h1b = compare_grid("h1b-variant-b", "gated", grid["gated"], "H1b, gated at 40-30 (variant B)", seeds=b_seeds)
 display(Markdown(h1b.sentence))
-variant_b, b_training = finished("mountaincar-hypotheses/h1b-variant-b", "gated", range(10))
+variant_b, b_training = finished("mountaincar-hypotheses/h1b-variant-b", "gated", b_seeds)
 era_gated, era_training = finished("mountaincar-hypotheses/h1-april-2020", "gated")
 changes = None  # (change, difference, p, interval) for each of the two changes, once both grids are finished
 if len(variant_b) >= 2 and not b_training and len(era_gated) >= 2 and not era_training:
@@ -383,6 +387,7 @@ if len(variant_b) >= 2 and not b_training and len(era_gated) >= 2 and not era_tr
     print("H1b's runs: " + ", ".join(f"{ends.count(x)} {x}" for x in LIVES) + f" of {len(variant_b)}")
 h1b_more = compare_grid("h1b-variant-b", "gated", grid["gated"], "H1b, seeds 10–29", seeds=range(10, 30))
 print(h1b_more.sentence.removeprefix("- "))
+print(f"variant B's numbers in this chapter: seeds {b_seeds[0]}-{b_seeds[-1]}, {len(variant_b)} runs")
 
 # %% [markdown]
 # ### Variant B for the pure meta-critic (H1c)

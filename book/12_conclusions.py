@@ -43,9 +43,11 @@ from minimm.analysis.claims import claims, format_claims, verdict_in_words
 from minimm.analysis.endpoints import compare_first_success, first_success
 from minimm.analysis.plots import AGENT_COLORS
 from minimm.analysis.scores import common_episodes, run_score, table
-from minimm.analysis.statistics import bootstrap_ci, holm, permutation_test, welch_against_summary, welch_t_test
+from minimm.analysis.statistics import (bootstrap_ci, holm, margin_against_summaries, permutation_test,
+                                       welch_against_summary, welch_t_test)
 from minimm.analysis.verdicts import comparison_verdict, p_text
-from minimm.book import ablation_results, ablation_summary, book_results, endpoint_findings, fast_mode, key_findings
+from minimm.book import (VARIANT_B_GRID, ablation_results, ablation_summary, book_results, endpoint_findings,
+                         fast_mode, finished_runs, key_findings, variant_b_seeds)
 from minimm.config import AGENT_KINDS, ENV_NAMES, preset
 from minimm.paper.facts import (  # episodes and runs per agent of each environment
     AGENT_LABELS,
@@ -413,9 +415,8 @@ era_dir = book_results("mountaincar-hypotheses/h1-april-2020")
 era_gated = [r for r in load_experiment(era_dir) if r.config.agent == "gated"] if era_dir.is_dir() else []
 era = np.array([run_score(r) for r in era_gated]) if era_gated and all(r.complete for r in era_gated) else None
 # and variant B alone, with the preset's networks
-b_dir = book_results("mountaincar-hypotheses/h1b-variant-b")
-b_gated = load_experiment(b_dir) if b_dir.is_dir() else []
-only_b = np.array([run_score(r) for r in b_gated]) if b_gated and all(r.complete for r in b_gated) else None
+b_gated, b_training = finished_runs(VARIANT_B_GRID, "gated", variant_b_seeds())  # 30 runs once seeds 10-29 are in
+only_b = np.array([run_score(r) for r in b_gated]) if len(b_gated) >= 2 and not b_training else None
 ours_gated, paper_gated = scores["mountaincar"].get("gated"), PAPER_TABLE_II["mountaincar"]["gated"]
 # and that code's baseline, which speaks against the other version explaining the whole table
 era_base = [r for r in load_experiment(era_dir) if r.config.agent == "baseline"] if era_dir.is_dir() else []
@@ -429,6 +430,18 @@ def lifted(runs, ours, paper_mean):
     low, high = bootstrap_ci(runs)
     above = runs.mean() > ours.mean() and welch_t_test(runs, ours, "two-sided").p_value < 0.05
     return low <= paper_mean <= high or above
+
+
+def margins_fit(gated_scores, name):
+    """Over which of the other three agents the paper's margin of its gated agent fits ours with the gated
+    agent's scores ``gated_scores`` (|z| < 1.96 by ``margin_against_summaries``, as chapter 8b reads it), in
+    words: "for 2 of 3 agents with the gated agent on eq. 5 (the baseline and the meta-critic)"."""
+    others = ("baseline", "forward_model", "meta_critic")
+    fit = [k for k in others if abs(margin_against_summaries(
+        gated_scores, scores["mountaincar"][k], paper_gated, PAPER_TABLE_II["mountaincar"][k],
+        PAPER_RUNS["mountaincar"]).z) < 1.96]
+    return (f"for {len(fit)} of {len(others)} agents with the gated agent on {name}"
+            + (f" (the {' and the '.join(AGENT_LABELS[k] for k in fit)})" if fit else ""))
 
 
 # at equal budgets: the era's baseline ran 500 episodes, so ours are read over their first 500
@@ -449,9 +462,10 @@ era_words = "" if era is None or ours_gated is None else (
        "surprise, which the code computed on 10 April and from 27 to 30 June (eq. 5's form from 24 April to 27 "
        "June), moves our gated agent "
        f"{(only_b.mean() - ours_gated.mean()) / (paper_gated[0] - ours_gated.mean()) * 100:.0f} % "
-       "of the way to the paper's mean. Whether the paper's number came from it is undetermined: it overshoots "
-       "the paper's margins of the gated agent over the baseline and the meta-critic, where eq. 5 fits them "
-       "(chapter 8b, section 8b.5)."))
+       "of the way to the paper's mean. Whether the paper's number came from it is undetermined: the paper's "
+       "margins of its gated agent over the other three fit ours (|z| < 1.96) " + margins_fit(ours_gated, "eq. 5")
+       + " and " + margins_fit(only_b, "variant B") + ", and no run log says which ran (chapter 8b, section "
+       "8b.5)."))
 reporting = (
     "**1. Selective reporting or another code version behind the paper's small spreads.** "
     f"Our Mountain Car runs spread {min(mc_ratio.values()):.1f} to {max(mc_ratio.values()):.1f} times as widely as "

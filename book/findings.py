@@ -40,7 +40,7 @@ from minimm.analysis.scores import instability, run_score, table
 from minimm.analysis.statistics import (bootstrap_ci, holm, margin_against_summaries, welch_against_summary,
                                        welch_interval, welch_t_test)
 from minimm.analysis.verdicts import claim_verdict, intersection_union, p_text
-from minimm.book import book_results, compare_hypothesis, finished_runs
+from minimm.book import VARIANT_B_GRID, book_results, compare_hypothesis, finished_runs, variant_b_seeds
 from minimm.config import GATED_SURPRISE_HISTORY
 from minimm.paper.facts import AGENT_LABELS, PAPER_RUNS, PAPER_TABLE_II
 from minimm.run.records import load_experiment
@@ -108,7 +108,8 @@ def hyp(folder, kind, label, seeds=None, against=None):
 h4 = hyp("h4-distinct-minibatches", "baseline", "H4", against=[r for r in mc["baseline"] if r.config.seed < 20])
 h1_base = hyp("h1-april-2020", "baseline", "H1 baseline")
 h1_gated = hyp("h1-april-2020", "gated", "H1 gated")
-h1b = hyp("h1b-variant-b", "gated", "H1b", seeds=range(10))
+b_seeds = variant_b_seeds()  # all thirty once seeds 10-29 are complete, else seeds 0-9
+h1b = hyp("h1b-variant-b", "gated", "H1b", seeds=b_seeds)
 h1b_more = hyp("h1b-variant-b", "gated", "H1b, seeds 10–29", seeds=range(10, 30))
 h1c = hyp("h1c-meta-critic-variant-b", "meta_critic", "H1c, the pure meta-critic on variant B")
 h5 = hyp("h5-forward-model-2000", "forward_model", "H5, the forward model over 2,000 episodes")
@@ -133,7 +134,7 @@ if h1_gated.tested:
         f"interval (Welch's test against its summary, p = {h1_gated.paper_p:.2g})."))
 changes = None
 if h1b.tested and h1_gated.tested:
-    only_b = np.array([run_score(r) for r in finished_runs("mountaincar-hypotheses/h1b-variant-b", "gated", range(10))[0]])
+    only_b = np.array([run_score(r) for r in finished_runs(VARIANT_B_GRID, "gated", b_seeds)[0]])
     era = np.array([run_score(r) for r in finished_runs("mountaincar-hypotheses/h1-april-2020", "gated")[0]])
     nets_low, nets_high = welch_interval(era, only_b)
     nets_p = welch_t_test(era, only_b, "two-sided").p_value
@@ -401,8 +402,9 @@ print(f"gated minus baseline, z = {z:+.2f}")
 #
 # 1. Seeds 0–9 suggested the endpoint and seeds 10–19 were trained before its tests were written; only runs
 #    trained after both give a p-value that means what it says.
-# 2. It moves our agent; the paper's margins between its agents fit eq. 5 better for two of three comparisons,
-#    every agent is below the paper (a common cause is needed anyway), and no run log says what ran.
+# 2. A lift of our agent says what variant B does to our runs, not what the paper ran: the paper's margins
+#    between its agents are other evidence and do not single out variant B (the table above), every agent is
+#    below the paper (a common cause is needed anyway), and no run log says what ran.
 # 3. A Mountain Car run still climbs: its mean over 1,000 episodes is higher than over its first 500, so a
 #    difference of budgets would be read as a difference of settings.
 # :::

@@ -231,6 +231,19 @@ def finished_runs(
     return done, len(runs) - len(done)
 
 
+#: Variant B's grid of gated runs (chapter 8b, H1b): seeds 0-9 first, seeds 10-29 so that its claim rests on
+#: thirty runs like the main grid's.
+VARIANT_B_GRID = "mountaincar-hypotheses/h1b-variant-b"
+
+
+def variant_b_seeds(folder: str = VARIANT_B_GRID, kind: str = "gated") -> range:
+    """The seeds of variant B's grid that the book's variant-B sentences read: all thirty (0-29) once every
+    run of seeds 10-29 is committed and complete, else the ten of seeds 0-9 (while any of 10-29 is training,
+    the runs that finish first are a selected sample, so they are left out whole). Introduced in chapter 8b."""
+    more, training = finished_runs(folder, kind, range(10, 30))
+    return range(30) if len(more) == 20 and not training else range(10)
+
+
 @dataclass(frozen=True)
 class HypothesisResult:
     """One hypothesis grid's runs of one agent against the main grid's runs of that agent and against the

@@ -729,3 +729,29 @@ def test_claims_at_an_earlier_budget_read_the_first_episodes_of_every_run():
         claims_by_budget(runs, [20])
     with pytest.raises(ValueError, match="has 16 episodes, not 17"):
         runs[0].first(17)
+
+
+def test_variant_b_seeds_are_thirty_only_once_seeds_10_to_29_are_all_complete(tmp_path, monkeypatch):
+    """The book reads variant B's ten first runs until all twenty of seeds 10-29 are finished: a folder with
+    19 of them, or with one still training, is read on seeds 0-9."""
+    from minimm.book import variant_b_seeds
+
+    monkeypatch.chdir(tmp_path)  # book_results("x") is results/x where that folder exists
+    folder = tmp_path / "results" / "h1b"
+    folder.mkdir(parents=True)
+
+    def write(seed: int, episodes: int = 3, target: int = 3) -> None:
+        run = make_run("mountaincar", "gated", seed, [1.0] * episodes, target=target)
+        RunStore(folder, run.config).write_records(run)
+
+    for seed in range(10):
+        write(seed)
+    assert variant_b_seeds("h1b") == range(10)
+    for seed in range(10, 29):
+        write(seed)
+    assert variant_b_seeds("h1b") == range(10)  # 19 of the 20
+    write(29, episodes=2)  # still training: 2 of its 3 episodes
+    assert variant_b_seeds("h1b") == range(10)
+    write(29)
+    assert variant_b_seeds("h1b") == range(30)
+    assert variant_b_seeds("h1b", kind="meta_critic") == range(10)  # no runs of that kind

@@ -144,6 +144,7 @@ def test_the_endpoint_is_tested_on_the_seeds_trained_after_its_tests():
         assert "fresh seeds (10 and up)" not in source and "seeds 10 and up)" not in source, page
     readme = " ".join((ROOT / "README.md").read_text().split())
     assert f"finds the goal sooner: {word[sooner < 0.05]} (log-rank intersection–union p = {sooner:.2g}, seeds 20–" \
+           f"{n - 1}: seeds 0–9 suggested the endpoint and seeds 10–19 were trained before its tests were written)" \
            in readme
     assert f"reaches the goal more often: {word[often < 0.05]} (Fisher intersection–union p = {often:.2g}, seeds 20–" \
            in readme
@@ -201,8 +202,12 @@ def test_the_findings_are_the_records():
     assert f"(Welch's test against its summary, p = {welch_against_summary(era, *paper['gated'], 10):.2g})" in text
     # H1b: variant B at 40-30, the gated agent of 27-30 June; the networks' effect with its interval, in the
     # words its p-value allows
-    h1b = [r for r in load_experiment(hyp / "h1b-variant-b") if r.config.seed < 10]
-    assert all(r.complete for r in h1b) and len(h1b) == 10 and {r.config.surprise for r in h1b} == {"exp"}
+    from minimm.book import variant_b_seeds
+
+    # on seeds 0-9 until all of 10-29 are complete, then on the thirty
+    seeds = variant_b_seeds()
+    h1b = [r for r in load_experiment(hyp / "h1b-variant-b") if r.config.seed in seeds]
+    assert all(r.complete for r in h1b) and len(h1b) == len(seeds) and {r.config.surprise for r in h1b} == {"exp"}
     only_b = np.array([run_score(r) for r in h1b])
     low, high = bootstrap_ci(only_b)
     surprise = welch_t_test(only_b, ours, "two-sided").p_value
@@ -232,7 +237,7 @@ def test_the_findings_are_the_records():
         body = page_text(page) if page.endswith(".py") else (BOOK / page).read_text()
         assert f"{mixed:.1f}".replace("-", "−") not in body and f"{mixed:.1f}" not in body, \
             f"{page}: H1's 500-episode baseline against our 1,000-episode baselines, a budget comparison of unequal budgets"
-    assert f"for ours over the same 500 episodes" in page_text("12_conclusions.py")
+    assert "for ours over the same 500 episodes" in page_text("12_conclusions.py")
 
     # Variant B and the paper's number: what it does to our runs, what the code's history says, the margins,
     # and "undetermined"
@@ -254,10 +259,25 @@ def test_the_findings_are_the_records():
     twelve = " ".join((BOOK / "12_conclusions.py").read_text().split())
     assert "in place of eq. 5" not in twelve and "accounts for" not in twelve
     assert "Whether the paper's number came from it is undetermined" in twelve
+    # how many of the three margins fit each variant, in chapter 12, the README and the report
+    fit = {name: [o for o in ("baseline", "forward_model", "meta_critic")
+                  if abs(z(g, score[o], paper["gated"], paper[o])) < 1.96]
+           for g, name in ((score["gated"], "eq. 5"), (only_b, "variant B"))}
+    label = {"baseline": "baseline", "forward_model": "forward model", "meta_critic": "meta-critic"}
+    named = {name: " and the ".join(label[o] for o in v) for name, v in fit.items()}
+    generated = page_text("12_conclusions.py")
+    for name in fit:
+        assert f"for {len(fit[name])} of 3 agents with the gated agent on {name} (the {named[name]})" in generated, name
     readme = " ".join((ROOT / "README.md").read_text().split())
     assert "The surprise does it" not in readme and "not the networks" not in readme
     assert "which surprise produced Table II (variant B or eq. 5): *undetermined* (variant B lifts our gated agent " \
-           f"by {only_b.mean() - np.mean(ours):+.1f}, p = {surprise:.2g}" in readme
+           f"by {only_b.mean() - np.mean(ours):+.1f}, p = {surprise:.2g}, but the paper's margins between its agents " \
+           f"fit eq. 5 for {len(fit['eq. 5'])} of 3 agents, variant B for {len(fit['variant B'])} of 3; no run log " \
+           "says which ran)" in readme
+    report = page_text("report_to_authors.py")
+    assert f"fit ours with eq. 5 for {len(fit['eq. 5'])} of the 3 others (the {named['eq. 5']}) and with that " \
+           f"surprise for {len(fit['variant B'])} of the 3 others (the {named['variant B']})" in report
+    assert f"lifts our gated agent to {only_b.mean():.1f}" in report
     # what is left: the best ten of our runs of each agent, level and spread
     for kind, v in score.items():
         top = np.sort(v)[::-1][:PAPER_RUNS["mountaincar"]]
