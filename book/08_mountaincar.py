@@ -102,7 +102,7 @@ def findings_notes() -> list[str]:
                      "samples of one distribution: Table II was computed otherwise, made with other code or "
                      "other budgets, or from a selection of the runs; chapter 8b tests the explanations.")
     # The paper's hypothesis that motivation helps exploration, measured on its own (section 8.8; chapter 8b
-    # tests it on fresh seeds).
+    # tests it on seeds 20-29, the only ones trained after its tests were written).
     notes += endpoint_findings(runs)
     n = min(min(r.episodes for r in runs), 100)
     for kind in ("meta_critic", "gated"):

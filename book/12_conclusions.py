@@ -455,7 +455,8 @@ era_against = "" if base is None or ours_base_at is None else (
     f"{paper_base[0]}: " + ("that version of the code lifts the baseline too." if base_lifted else
                             "that version of the code does not lift the baseline."))
 era_words = "" if era is None or ours_gated is None else (
-    f" The authors' code of 10 April 2020 (400-300 networks, the surprise of variant B) lifts the gated agent from "
+    f" minimm with the settings of the authors' code of 10 April 2020 (400-300 networks, the surprise of variant B) "
+    f"lifts the gated agent from "
     f"{ours_gated.mean():.1f} to {era.mean():.1f} over {len(era)} runs (chapter 8b, section 8b.5), with a spread "
     f"{era.std(ddof=1) / paper_gated[1]:.1f} times the paper's"
     + ("." if only_b is None else f"; variant B with our networks scores {only_b.mean():.1f}, so in our runs that "

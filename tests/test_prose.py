@@ -259,6 +259,8 @@ def test_the_findings_are_the_records():
     twelve = " ".join((BOOK / "12_conclusions.py").read_text().split())
     assert "in place of eq. 5" not in twelve and "accounts for" not in twelve
     assert "Whether the paper's number came from it is undetermined" in twelve
+    assert "The authors' code of 10 April 2020 (400-300" not in twelve, "minimm runs with that code's settings"
+    assert "minimm with the settings of the authors' code of 10 April 2020" in twelve
     # how many of the three margins fit each variant, in chapter 12, the README and the report
     fit = {name: [o for o in ("baseline", "forward_model", "meta_critic")
                   if abs(z(g, score[o], paper["gated"], paper[o])) < 1.96]
