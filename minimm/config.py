@@ -392,8 +392,8 @@ ERA_TRIALS: dict[str, dict[str, dict[str, int]]] = {
 
 #: The surprise the gated agent of the authors' Mountain Car script computed, commit by commit (their
 #: repository's history, 2020): ``(commit, first day, day the next of these commits replaced it, surprise,
-#: actor and critic hidden sizes)``. ``"exp"`` is variant B, max(tanh e, exp|e − ẽ| − 1) (``surprise="exp"``);
-#: ``"eq5"`` is eq. 5's form inside the gate, max(tanh(e/ẽ + ẽ/e − 2)·[|e − ẽ| > σ], 0) (the preset). From
+#: actor and critic hidden sizes)``. ``"exp"`` is variant B, ``max(tanh e, exp|e − ẽ| − 1)`` (``surprise="exp"``);
+#: ``"eq5"`` is eq. 5's form inside the gate, ``max(tanh(e/ẽ + ẽ/e − 2)·[|e − ẽ| > σ], 0)`` (the preset). From
 #: ``4c655e4`` (30 June) the committed script cannot run its motivated agents until November, and no script
 #: of 2020 has a pure meta-critic agent; no run log says which of these produced Table II.
 GATED_SURPRISE_HISTORY: tuple[tuple[str, str, str, str, tuple[int, int]], ...] = (
