@@ -634,6 +634,20 @@ def test_welch_against_a_summary_equals_welch_against_the_sample_behind_it():
         welch_against_summary(ours, 56.4, float("nan"), 10)
 
 
+def test_a_margin_against_the_papers_margin_by_hand():
+    """Our difference of two agents' means beside the paper's, with the four variances of the means."""
+    from minimm.analysis.statistics import margin_against_summaries
+
+    a, b = np.array([70.0, 74.0, 78.0]), np.array([20.0, 22.0, 24.0, 26.0])  # variances 16 and 20/3
+    m = margin_against_summaries(a, b, (82.0, 6.0), (56.0, 8.0), 10)
+    se = math.sqrt(16 / 3 + (20 / 3) / 4 + 36 / 10 + 64 / 10)  # 4.0552
+    assert m.ours == pytest.approx(74.0 - 23.0) and m.paper == pytest.approx(26.0)
+    assert m.z == pytest.approx(25.0 / se) and m.p_value == pytest.approx(2 * stats.norm.sf(25.0 / se))
+    assert margin_against_summaries(b, a, (56.0, 8.0), (82.0, 6.0), 10).z == pytest.approx(-m.z)  # the sign follows
+    with pytest.raises(ValueError, match="n >= 2 and std >= 0"):
+        margin_against_summaries(a, b, (82.0, 6.0), (56.0, float("nan")), 10)
+
+
 def test_endpoint_findings_say_the_counts_tests_and_words():
     from minimm.analysis.endpoints import compare_final_share, compare_first_success
     from minimm.book import endpoint_findings
@@ -654,22 +668,25 @@ def test_endpoint_findings_say_the_counts_tests_and_words():
                                "differences +40 [")
     assert f"Fisher's one-sided p {e.share_p:.2g}; sooner, log-rank p" in sentence
     assert f"*inconclusive* (intersection–union, p = {e.share_p:.2g})" in sentence  # 5/5 against 3/5: p = 0.22
-    # By default Mountain Car's seeds 0-9 suggested the endpoint: these five decide nothing
+    # By default Mountain Car's seeds 0-19 were seen before the endpoint's tests were fixed: these decide nothing
     (seen,) = endpoint_findings(gated + base)
     assert "(seeds 0–4, exploratory)" in seen and "As a test of the endpoint: *inconclusive*, every one" in seen
     assert "intersection–union" not in seen
-    # Later seeds decide: the words come from seeds 10-14 alone, where the baseline never reaches the goal
-    later_gated = [mc("gated", 10 + s, [999, 300, 300]) for s in range(5)]
-    later_base = [mc("baseline", 10 + s, [999, 999, 999]) for s in range(5)]
+    (seen,) = endpoint_findings([mc("gated", 19, [999, 300]), mc("gated", 18, [300, 300]),
+                                 mc("baseline", 19, [999, 999]), mc("baseline", 18, [999, 999])])
+    assert "(seeds 18–19, exploratory)" in seen, "seeds 10-19 ran before the tests were written: exploratory"
+    # Later seeds decide: the words come from seeds 20-24 alone, where the baseline never reaches the goal
+    later_gated = [mc("gated", 20 + s, [999, 300, 300]) for s in range(5)]
+    later_base = [mc("baseline", 20 + s, [999, 999, 999]) for s in range(5)]
     (tested,) = endpoint_findings(gated + base + later_gated + later_base)
     fresh = compare_first_success(later_gated, later_base)
     assert fresh.succeeded == (5, 0) and fresh.share_p == pytest.approx(1 / 252)
-    assert "tested on the seeds after those that suggested the endpoint (seeds 10–14): meta-critic gated every one " \
-           "of 5, against baseline 0 of 5" in tested
+    assert "tested on the seeds after those seen before its tests were fixed (seeds 20–24): meta-critic gated " \
+           "every one of 5, against baseline 0 of 5" in tested
     assert f'"Every motivated agent more often": *supported* (intersection–union, p = {fresh.share_p:.2g})' in tested
     # Newcombe by hand: Wilson 10/10 = [0.7225, 1], 3/10 = [0.1078, 0.6032]; 0.7 - hypot(0.2775, 0.3032) = 0.289,
     # 0.7 + hypot(0, 0.1922) = 0.892
-    assert tested.endswith("All runs, 10 seeds, the exploratory seeds below 10 included: meta-critic gated every "
+    assert tested.endswith("All runs, 10 seeds, the exploratory seeds below 20 included: meta-critic gated every "
                            f"one of 10, against baseline 3 of 10 (the shares' differences +70 [+29, +89] percentage "
                            f"points, 95 % Newcombe intervals; Fisher's one-sided p "
                            f"{compare_first_success(gated + later_gated, base + later_base).share_p:.2g}; sooner, "
@@ -712,3 +729,29 @@ def test_claims_at_an_earlier_budget_read_the_first_episodes_of_every_run():
         claims_by_budget(runs, [20])
     with pytest.raises(ValueError, match="has 16 episodes, not 17"):
         runs[0].first(17)
+
+
+def test_variant_b_seeds_are_thirty_only_once_seeds_10_to_29_are_all_complete(tmp_path, monkeypatch):
+    """The book reads variant B's ten first runs until all twenty of seeds 10-29 are finished: a folder with
+    19 of them, or with one still training, is read on seeds 0-9."""
+    from minimm.book import variant_b_seeds
+
+    monkeypatch.chdir(tmp_path)  # book_results("x") is results/x where that folder exists
+    folder = tmp_path / "results" / "h1b"
+    folder.mkdir(parents=True)
+
+    def write(seed: int, episodes: int = 3, target: int = 3) -> None:
+        run = make_run("mountaincar", "gated", seed, [1.0] * episodes, target=target)
+        RunStore(folder, run.config).write_records(run)
+
+    for seed in range(10):
+        write(seed)
+    assert variant_b_seeds("h1b") == range(10)
+    for seed in range(10, 29):
+        write(seed)
+    assert variant_b_seeds("h1b") == range(10)  # 19 of the 20
+    write(29, episodes=2)  # still training: 2 of its 3 episodes
+    assert variant_b_seeds("h1b") == range(10)
+    write(29)
+    assert variant_b_seeds("h1b") == range(30)
+    assert variant_b_seeds("h1b", kind="meta_critic") == range(10)  # no runs of that kind
