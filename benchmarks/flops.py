@@ -1,41 +1,53 @@
-"""The update's floating-point work against what this CPU's matrix products attain, on one core in float32.
+"""The update's floating-point work against what this CPU's matrix products attain, in float32.
 
-For each configuration (the Half Cheetah preset's three agent kinds in populations of 1, 5 and 15, and the
+For each configuration (by default the Half Cheetah preset's four agent kinds in populations of 15, as a
+grid's worker holds them; ``--full`` adds populations of 1 and 5, the grid's mixed population and the
 Mountain Car gated agent at P = 40, ``throughput.py``'s configuration):
 
 * **FLOPs per agent-step**, counted by ``torch.utils.flop_counter.FlopCounterMode`` on one eager update of
   the population (what ``PopulationAgent.observe`` hands to ``FastUpdate``): the DDPG critic (its target
   and its fit), the actor, the modules' forward pass on the DDPG minibatch (the intrinsic reward), the
-  modules' own step, and the acting forward pass the update makes for the next action. Each part is counted
-  on its own by calling the functions the update composes, and the parts must add up to the whole count.
-  FlopCounterMode counts matrix products only; Adam and the soft target updates (elementwise) are estimated
-  by hand beside them. Mountain Car's first layers (2 or 3 inputs) are broadcast products, not matrix
-  products (``minimm.core.networks.linear``), so they are not in the count; the count with them computed as
-  matrix products is given beside it.
-* **The attainable rate**: ``torch.mm`` of two 2048 × 2048 matrices (the peak), and the update's own batched
+  modules' own step, and the acting forward pass the update makes for the next action, forward and
+  backward, at the preset's minibatches (64 rows each). Each part is counted on its own by calling the
+  functions the update composes, and the parts must add up to the whole count. FlopCounterMode counts
+  matrix products only; Adam and the soft target updates (elementwise) are estimated by hand beside them.
+  Mountain Car's first layers (2 or 3 inputs) are broadcast products, not matrix products
+  (``minimm.core.networks.linear``), so they are not in the count; the count with them computed as matrix
+  products is given beside it. ``tests/test_flops.py`` checks the counts against the formulas by hand.
+* **The attainable rate**: ``torch.mm`` of two 1024 × 1024 matrices (the peak), and the update's own batched
   matrix products (every ``torch.bmm`` one eager update makes, recorded with their shapes and strides,
-  replayed one after the other into preallocated outputs: what those shapes attain called one by one).
-  The forward product of each layer, ``[P, 64, in] @ [P, in, out]``, is timed on its own too.
-* **The achieved rate**: those FLOPs over the measured time of one update per agent, compiled (as the grid's
-  workers run it: ``configure_worker_torch``, inductor's C++ launcher) and eager; ``observe``, which adds the
-  host side (storing the transition, drawing the rows, copies), beside it.
+  replayed one after the other into preallocated outputs: what those shapes attain called one by one), on
+  one intra-op thread and on two. The forward product of each layer, ``[P, 64, in] @ [P, in, out]``, is
+  timed on its own too (one thread).
+* **The bound and the achieved rate**: the update's FLOPs at its replayed products' rate is the time below
+  which the update cannot go with these kernels (per agent-step: on one thread; two threads of one process;
+  two workers of one thread, as a grid runs on two cores). Against it: the measured time of one update per
+  agent, compiled (as the grid's workers run it: ``configure_worker_torch``, inductor's C++ launcher) and
+  eager; ``observe``, which adds the host side (storing the transition, drawing the rows, copies) and is
+  what ``halfcheetah_profile.py`` reports as the update. Where the rest goes: the eager update's operators
+  that run a kernel (counted with a dispatch mode), the time beyond the products per such operator, the cost
+  of one dispatch (a 1 × 1 product), dynamo's guards, and for the ``--profile`` cases ``torch.profiler``
+  over the compiled update with every generated kernel an event of its own: time and launches per update,
+  per operator.
 
 All measurements of a configuration are interleaved: each round times the peak, the replayed products and
 the updates one after another, and the ratios are taken within a round, then their median over rounds.
-With ``--isa both`` (the default) two worker processes take turns round by round: one with the kernels
-pinned to AVX2 (the environment variables the project's committed records need), one with PyTorch's native
-choice (AVX-512 on a CPU that has it); the native one compiles only the configurations of
-``--native-compiled``. Where the compiled update reaches less than half the rate of its replayed products,
-``torch.profiler`` gives where its time goes, per operator.
+With ``--isa both`` two worker processes take turns round by round: one with the kernels pinned to AVX2
+(the environment variables the project's committed records need; the default alone), one with PyTorch's
+native choice (AVX-512 on a CPU that has it); the native one compiles only the configurations of
+``--native-compiled``.
 
-Usage::
+Usage (measure with nothing else running: timings under load are not the code's rate)::
 
-    nice -n -5 python benchmarks/flops.py          # writes benchmarks/results/flops.json
-    python benchmarks/flops.py --quick             # smoke check: two small configurations, two rounds
-    python benchmarks/flops.py --table             # the README's tables from benchmarks/results/flops.json
+    python benchmarks/flops.py                 # about 2 minutes once inductor's cache holds the kernels
+    python benchmarks/flops.py --quick         # smoke check: gated P = 1, two short rounds
+    python benchmarks/flops.py --quick --no-compile   # the tests' check: eager only, no compilation
+    python benchmarks/flops.py --full --isa both      # the issue's whole table, many minutes
+    python benchmarks/flops.py --table         # the README's tables from benchmarks/results/flops.json
 
-Cold, ``torch.compile`` of each configuration takes a minute or more; inductor's cache
-(``TORCHINDUCTOR_CACHE_DIR``) keeps it for the next run.
+Cold, ``torch.compile`` of each configuration takes a minute or more (twice for a profiled one, whose
+kernels are compiled again to be profiled); inductor's cache (``TORCHINDUCTOR_CACHE_DIR``) keeps them for
+the next run.
 """
 
 from __future__ import annotations
@@ -62,7 +74,7 @@ PIN = {"ATEN_CPU_CAPABILITY": "avx2", "MKL_ENABLE_INSTRUCTIONS": "AVX2", "MKL_CB
 #: Rows in each agent's replay buffer before timing: beyond both minibatches, and enough that a gather
 #: reads rows spread over megabytes, as in a grid's buffers.
 FILLED_ROWS = 5000
-PEAK_SIZE = 2048
+PEAK_SIZE = 1024
 #: FLOPs of Adam per parameter (``minimm.core.optim.adam_step``: lerp 3, second moment 4, denominator 3,
 #: step 3; the ``where`` selects none) and of a soft target update per target parameter (one lerp).
 ADAM_FLOPS_PER_PARAM = 13
@@ -99,12 +111,18 @@ def parse_cases(text: str) -> list[Case]:
 
 
 MIXED = ("baseline", "forward_model", "gated")
-DEFAULT_CASES = ("halfcheetah:baseline:1,5,15;halfcheetah:forward_model:1,5,15;halfcheetah:gated:1,5,15;"
-                 "halfcheetah:mixed:15;mountaincar:gated:40")
+#: The Half Cheetah preset's four agent kinds in a population of 15, as a grid's worker holds them.
+DEFAULT_CASES = ("halfcheetah:baseline:15;halfcheetah:forward_model:15;halfcheetah:meta_critic:15;"
+                 "halfcheetah:gated:15")
+#: ``--full``: the four kinds at P = 1, 5 and 15, the grid's mixed population, Mountain Car gated at P = 40.
+FULL_CASES = ("halfcheetah:baseline:1,5,15;halfcheetah:forward_model:1,5,15;halfcheetah:meta_critic:1,5,15;"
+              "halfcheetah:gated:1,5,15;halfcheetah:mixed:15;mountaincar:gated:40")
 DEFAULT_NATIVE_COMPILED = "halfcheetah:gated:15;halfcheetah:mixed:15;mountaincar:gated:40"
-#: Cases profiled whatever their ratio (the others only where under half their products' rate).
-DEFAULT_PROFILED = "halfcheetah:gated:15;mountaincar:gated:40"
-QUICK_CASES = "halfcheetah:gated:1;mountaincar:gated:5"
+#: Cases profiled per operator and kernel (a compilation of their own, with every kernel a profiler event).
+DEFAULT_PROFILED = "halfcheetah:gated:15"
+QUICK_CASES = "halfcheetah:gated:1"
+#: Thread counts at which the products (the peak and the update's replayed products) are timed.
+THREADS = (1, 2)
 
 
 # ------------------------------------------------------------------------------------------ the agents
@@ -239,7 +257,8 @@ def count_parts(agent: Any, call: tuple[Any, ...]) -> dict[str, int]:
 def elementwise_estimate(agent: Any) -> int:
     """FLOPs of Adam over every optimised network and of the two soft target updates, one update of the
     population, by hand (ADAM_FLOPS_PER_PARAM, SOFT_UPDATE_FLOPS_PER_PARAM)."""
-    adam = sum(agent.nets[name].numel() for name in agent.opt)
+    trained = agent.opt if agent.fast.settings.motivation.trains else ("actor", "critic")  # modules idle
+    adam = sum(agent.nets[name].numel() for name in trained)
     soft = agent.nets["actor_target"].numel() + agent.nets["critic_target"].numel()
     return ADAM_FLOPS_PER_PARAM * adam + SOFT_UPDATE_FLOPS_PER_PARAM * soft
 
@@ -279,6 +298,31 @@ def matmul_calls(fn: Callable[[], Any]) -> list[dict[str, Any]]:
     with torch.no_grad(), Record():
         fn()
     return calls
+
+
+#: Operators that only describe a tensor anew (no kernel runs for them).
+VIEW_OPS = frozenset({"view", "_unsafe_view", "expand", "t", "transpose", "permute", "unsqueeze", "squeeze", "slice",
+                      "select", "as_strided", "alias", "detach", "unbind", "split", "split_with_sizes", "chunk",
+                      "narrow", "reshape", "lift_fresh", "_reshape_alias"})
+
+
+def dispatched_ops(fn: Callable[[], Any]) -> dict[str, int]:
+    """How many ATen operators ``fn()`` dispatches, by name: in the eager update each is a kernel of its own,
+    its cost one dispatch at least (see ``"dispatch"`` in :class:`Worker`)."""
+    import torch
+    from torch.utils._python_dispatch import TorchDispatchMode
+
+    counts: dict[str, int] = {}
+
+    class Count(TorchDispatchMode):
+        def __torch_dispatch__(self, func, types, args=(), kwargs=None):  # noqa: ANN001
+            name = func.overloadpacket.__name__
+            counts[name] = counts.get(name, 0) + 1
+            return func(*args, **(kwargs or {}))
+
+    with torch.no_grad(), Count():
+        fn()
+    return dict(sorted(counts.items(), key=lambda kv: -kv[1]))
 
 
 #: The smallest product, [1, 1, 1] @ [1, 1, 1]: its time is the cost of one call from Python.
@@ -396,12 +440,18 @@ class Worker:
                 info["elementwise_estimate"] = elementwise_estimate(eager_agent)
                 info["params_per_agent"] = {n: int(p.shape[1]) for n, p in eager_agent.nets.items()}
             calls = matmul_calls(lambda: eager_agent.fast(*call))
+            ops = dispatched_ops(lambda: eager_agent.fast(*call))
+            info["eager_ops"] = sum(ops.values())
+            info["eager_kernels"] = sum(n for k, n in ops.items() if k not in VIEW_OPS)
+            info["eager_ops_by_name"] = ops
             info["matmuls"] = len(calls)
             info["matmul_flops"] = sum(bmm_flops(*c["shapes"]) for c in calls)
             layers = sorted({(case.population, fi, fo) for spec in eager_agent.specs.values()
                              for fi, fo in spec.layer_shapes() if fi > 4})
-            items: dict[str, Callable[[], Any]] = {"peak": self.peak, "replay": replayer(calls),
-                                                   "dispatch": replayer([TINY])}
+            replay = replayer(calls)
+            items: dict[str, Callable[[], Any]] = {"peak": self.peak, "replay": replay, "dispatch": replayer([TINY])}
+            for n in THREADS[1:]:
+                items[f"peak, {n} threads"], items[f"replay, {n} threads"] = self.peak, replay
             items.update({f"layer {k}": v for k, v in layer_products(layers).items()})
             if eager:
                 items["update eager"] = lambda a=eager_agent, c=call: a.fast(*c)
@@ -424,15 +474,22 @@ class Worker:
                 for case, items in self.items.items()}
 
     def time(self, name: str, fn: Callable[[], Any]) -> float:
-        if name == "peak":  # one product of a fraction of a second, its operands hot from the last round
-            return seconds_per_call(fn, 0.0, warm=False)
-        if name.startswith("layer "):
-            return seconds_per_call(fn, self.min_seconds / 3)
-        return seconds_per_call(fn, self.min_seconds)
+        """Seconds per call of the item ``name``; ``"…, N threads"`` on N intra-op threads, the others on one."""
+        import torch
+
+        threads = int(name.split(", ")[1].split()[0]) if name.endswith(" threads") else 1
+        torch.set_num_threads(threads)
+        try:
+            if name.startswith("peak"):  # one product of a fraction of a second, its operands hot from the last call
+                return seconds_per_call(fn, 0.0)
+            if name.startswith("layer "):
+                return seconds_per_call(fn, self.min_seconds / 3)
+            return seconds_per_call(fn, self.min_seconds)
+        finally:
+            torch.set_num_threads(1)
 
     def profile(self, label: str, calls: int) -> list[dict[str, Any]]:
         """torch.profiler over ``calls`` compiled updates of the case ``label``: per operator, self time."""
-        import torch
         from torch.profiler import ProfilerActivity, profile
 
         case = next(c for c in self.items if c.label == label)
@@ -547,6 +604,26 @@ def summarise(info: dict[str, Any], rounds: list[dict[str, dict[str, float]]], c
                     (flops / r[item]) / (info["cases"][label]["matmul_flops"] / r["replay"]) for r in per_round)
                 case[f"{key}_vs_peak"] = statistics.median((flops / r[item]) / (peak_flops / r["peak"])
                                                            for r in per_round)
+        for n in THREADS[1:]:
+            case[f"peak_{n}t_gflops"] = statistics.median(peak_flops / r[f"peak, {n} threads"] / 1e9 for r in per_round)
+            case[f"replay_{n}t_gflops"] = statistics.median(
+                info["cases"][label]["matmul_flops"] / r[f"replay, {n} threads"] / 1e9 for r in per_round)
+        # the bound: the update's products at the rate the same products attain called one by one, per
+        # agent-step; on one thread, on N threads of one process, and on N workers of one thread each
+        bound_1t = statistics.median(r["replay"] for r in per_round) * flops / info["cases"][label]["matmul_flops"]
+        case["bound_us_per_agent_step"] = {"1 thread": 1e6 * bound_1t / p}
+        for n in THREADS[1:]:
+            bound = statistics.median(r[f"replay, {n} threads"] for r in per_round) * flops / info["cases"][label][
+                "matmul_flops"]
+            case["bound_us_per_agent_step"][f"{n} threads"] = 1e6 * bound / p
+            case["bound_us_per_agent_step"][f"{n} workers of 1 thread"] = 1e6 * bound_1t / p / n
+        # what the update spends beyond its products' time; eager, per operator that runs a kernel
+        for item, key in (("update compiled", "compiled"), ("update eager", "eager")):
+            if item in per_round[0]:
+                case[f"{key}_beyond_products_us_per_update"] = 1e6 * (case["seconds"][item] - bound_1t)
+        if "update eager" in per_round[0]:
+            case["eager_beyond_products_us_per_kernel"] = (case["eager_beyond_products_us_per_update"]
+                                                           / info["cases"][label]["eager_kernels"])
         case["layers_gflops"] = {}
         if "update compiled, guards skipped" in per_round[0]:
             case["guards_us_per_update"] = statistics.median(
@@ -564,9 +641,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--cases", default=DEFAULT_CASES, help="env:kind:P,P;… (default: the Half Cheetah "
-                        "preset's three kinds at P = 1, 5, 15 and Mountain Car gated at P = 40)")
-    parser.add_argument("--isa", choices=("avx2", "native", "both"), default="both",
-                        help="kernels pinned to AVX2, PyTorch's native choice, or both taking turns (default)")
+                        "preset's four kinds at P = 15)")
+    parser.add_argument("--full", action="store_true", help=f"the cases {FULL_CASES}")
+    parser.add_argument("--isa", choices=("avx2", "native", "both"), default="avx2",
+                        help="kernels pinned to AVX2 (default, as the committed records run), PyTorch's native "
+                        "choice, or both taking turns")
     parser.add_argument("--native-compiled", default=DEFAULT_NATIVE_COMPILED,
                         help="the cases the native worker compiles (the others: eager only)")
     parser.add_argument("--native-cache-dir", default="/tmp/inductor-flops-native",
@@ -574,18 +653,25 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rounds", type=int, default=5, help="interleaved rounds (default 5)")
     parser.add_argument("--seconds", type=float, default=0.12, help="timed seconds per item per round")
     parser.add_argument("--no-eager", action="store_true", help="time the compiled update only")
+    parser.add_argument("--no-compile", action="store_true",
+                        help="time the eager update only (no compilation, no profile): the tests' smoke check")
     parser.add_argument("--profile-calls", type=int, default=200, help="updates profiled per case")
-    parser.add_argument("--profile", default=DEFAULT_PROFILED, help="cases profiled whatever their ratio")
-    parser.add_argument("--quick", action="store_true", help="smoke check: two small cases, two rounds")
+    parser.add_argument("--profile", default=DEFAULT_PROFILED,
+                        help="cases profiled per operator and kernel ('' for none; default: gated P = 15)")
+    parser.add_argument("--quick", action="store_true", help="smoke check: gated P = 1, two short rounds")
     parser.add_argument("--json", default=str(DEFAULT_JSON), help="where to write the results")
     parser.add_argument("--table", action="store_true", help="print the README's tables from --json and stop")
     args = parser.parse_args(argv)
     if args.table:
         print(tables(json.loads(Path(args.json).read_text())))
         return 0
+    if args.full:
+        args.cases = FULL_CASES
     if args.quick:
         args.cases, args.native_compiled, args.profile = QUICK_CASES, QUICK_CASES, QUICK_CASES
-        args.rounds, args.seconds = 2, 0.05
+        args.rounds, args.seconds, args.profile_calls = 2, 0.05, min(args.profile_calls, 20)
+    if args.no_compile:
+        args.native_compiled, args.profile, args.no_eager = "", "", False
     if not os.environ.get("TORCHINDUCTOR_CACHE_DIR"):
         print("note: TORCHINDUCTOR_CACHE_DIR is not set; inductor's default cache serves the pinned worker",
               file=sys.stderr)
@@ -597,7 +683,8 @@ def main(argv: list[str] | None = None) -> int:
     workers: dict[str, Remote] = {}
     if args.isa in ("avx2", "both"):
         print("building and compiling the pinned (AVX2) worker's cases ...", file=sys.stderr, flush=True)
-        workers["avx2"] = Remote("avx2", dict(PIN), (cases, cases, not args.no_eager, True, args.seconds))
+        compiled = [] if args.no_compile else cases
+        workers["avx2"] = Remote("avx2", dict(PIN), (cases, compiled, not args.no_eager, True, args.seconds))
         workers["avx2"].info = workers["avx2"].ask()
     if args.isa in ("native", "both"):
         print("building and compiling the native worker's cases ...", file=sys.stderr, flush=True)
@@ -624,13 +711,10 @@ def main(argv: list[str] | None = None) -> int:
     result["counts"] = {label: {k: v for k, v in c.items() if k != "setup_s"} for label, c in counts.items()}
     for w in workers.values():
         w.stop()
-    # where the compiled update reaches less than half its products' rate: the profile, per operator, in a
-    # worker whose compiled kernels are each a profiler event (inductor's Python launcher)
+    # where the compiled update's time goes: the profile, per operator, in a worker whose compiled kernels
+    # are each a profiler event (inductor's Python launcher)
     result["profiles"] = {}
-    pinned = result["workers"].get("avx2") or result["workers"]["native"]
-    always = {c.label for c in parse_cases(args.profile)}
-    profiled = [c for c in cases if "update_compiled_vs_replay" in pinned["cases"][c.label]
-                and (pinned["cases"][c.label]["update_compiled_vs_replay"] < 0.5 or c.label in always)]
+    profiled = [c for c in parse_cases(args.profile) if c in cases]
     if profiled and args.profile_calls > 0:
         print(f"profiling {', '.join(c.label for c in profiled)} ...", file=sys.stderr, flush=True)
         env = dict(PIN) if "avx2" in workers else {**{k: None for k in PIN},
@@ -663,13 +747,48 @@ def profile_category(op: str) -> str:
     return "other operators (allocation, views, copies)"
 
 
-def profile_summary(rows: list[dict[str, Any]]) -> dict[str, float]:
-    """Self time per update by :func:`profile_category`, µs."""
-    out: dict[str, float] = {}
+def profile_summary(rows: list[dict[str, Any]]) -> dict[str, tuple[float, float]]:
+    """Self time (µs) and events (calls) per update by :func:`profile_category`."""
+    out: dict[str, tuple[float, float]] = {}
     for r in rows[1:]:
         k = profile_category(r["op"])
-        out[k] = out.get(k, 0.0) + r["self_us"]
-    return dict(sorted(out.items(), key=lambda kv: -kv[1]))
+        us, calls = out.get(k, (0.0, 0.0))
+        out[k] = (us + r["self_us"], calls + r["calls"])
+    return dict(sorted(out.items(), key=lambda kv: -kv[1][0]))
+
+
+def where_it_sits(name: str, w: dict[str, Any], counts: dict[str, Any], profiles: dict[str, Any]) -> list[str]:
+    """The table of each case's update against its bound: the time its products take at the rate they
+    attain called one by one, on one thread, two threads of one process, and two workers of one thread."""
+    n = THREADS[-1]
+    lines = ["", f"The update against its products, {name} worker: µs per agent-step; the bound is the update's "
+             f"FLOPs at the rate its own products attain replayed (1 thread; {n} threads of one process; {n} workers "
+             "of one thread); kernels per update: eager operators that run a kernel (of them products), and "
+             "the compiled update's launches where profiled:", "",
+             f"| configuration | MFLOP | products, GFLOP/s (1 / {n} threads) | bound (1 / {n} threads / {n} workers) | "
+             "compiled update | × bound (1 thread) | observe | kernels per update (eager, products; compiled) | "
+             "eager beyond products, µs per kernel |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for label, c in w["cases"].items():
+        p = int(label.split("P=")[1])
+        b = c["bound_us_per_agent_step"]
+        compiled = c.get("update_compiled_us_per_agent_step")
+        launches = "–"
+        if label in profiles:
+            summary = profile_summary(profiles[label])
+            launches = f"{sum(k for cat, (_, k) in summary.items() if cat.startswith(('matrix', 'generated'))):,.0f}"
+        info = counts[label]
+        lines.append(" | ".join([
+            f"| {label}", f"{counts[label]['flops']['update'] / p / 1e6:.2f}",
+            f"{c['replay_gflops']:.1f} / {c[f'replay_{n}t_gflops']:.1f}",
+            f"{b['1 thread']:,.0f} / {b[f'{n} threads']:,.0f} / {b[f'{n} workers of 1 thread']:,.0f}",
+            "–" if compiled is None else f"{compiled:,.0f}",
+            "–" if compiled is None else f"{compiled / b['1 thread']:.1f}",
+            f"{c['observe_compiled_us_per_agent_step']:,.0f}" if "observe_compiled_us_per_agent_step" in c else "–",
+            f"{info['eager_kernels']:,} ({info['matmuls']:,}); {launches}",
+            f"{c['eager_beyond_products_us_per_kernel']:.1f}" if "eager_beyond_products_us_per_kernel" in c else "–",
+        ]) + " |")
+    return lines
 
 
 def tables(result: dict[str, Any]) -> str:
@@ -694,9 +813,11 @@ def tables(result: dict[str, Any]) -> str:
         lines.append(f"| {label} | {' | '.join(cells)} | **{f['update'] / p / 1e6:.2f}**{extra} | "
                      f"{c['elementwise_estimate'] / p / 1e6:.2f} |")
     for name, w in result["workers"].items():
+        lines += where_it_sits(name, w, result["counts"], result.get("profiles", {}))
+    for name, w in result["workers"].items():
         lines += ["", f"Rates, {name} worker ({w['capability']} kernels, {w['threads']} thread), GFLOP/s; medians "
                   "over rounds of ratios taken within a round:", "",
-                  "| configuration | peak (2048² mm) | update's bmm replayed | compiled update | µs per agent-step "
+                  f"| configuration | peak ({PEAK_SIZE}² mm; {THREADS[-1]} threads) | update's bmm replayed | compiled update | µs per agent-step "
                   "| / replayed | / peak | guards, µs per update | eager update | / replayed | observe, µs per "
                   "agent-step |",
                   "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
@@ -705,7 +826,8 @@ def tables(result: dict[str, Any]) -> str:
                 return format(c[key], fmt) if key in c else "–"
 
             lines.append(" | ".join([
-                f"| {label}", f"{c['peak_gflops']:.1f}", f"{c['replay_gflops']:.1f}",
+                f"| {label}", f"{c['peak_gflops']:.1f}; {c[f'peak_{THREADS[-1]}t_gflops']:.1f}",
+                f"{c['replay_gflops']:.1f}",
                 cell("update_compiled_gflops", ".1f"), cell("update_compiled_us_per_agent_step", ",.0f"),
                 cell("update_compiled_vs_replay", ".2f"), cell("update_compiled_vs_peak", ".2f"),
                 cell("guards_us_per_update", ",.0f"), cell("update_eager_gflops", ".1f"),
@@ -725,7 +847,11 @@ def tables(result: dict[str, Any]) -> str:
         total = sum(r["self_us"] for r in rows[1:])
         lines += ["", f"Profile of the compiled update, {label} (Python launcher, kernels as events): "
                   f"{rows[0]['self_us']:,.0f} µs per update with the profiler on, events {total:,.0f} µs:", ""]
-        lines += [f"- {k}: {v:,.0f} µs ({100 * v / total:.0f} %)" for k, v in profile_summary(rows).items()]
+        summary = profile_summary(rows)
+        lines += [f"- {k}: {us:,.0f} µs ({100 * us / total:.0f} %), {calls:,.0f} events"
+                  for k, (us, calls) in summary.items()]
+        launches = sum(calls for k, (_, calls) in summary.items() if k.startswith(("matrix", "generated")))
+        lines += ["", f"  kernels launched per update (products and generated kernels): {launches:,.0f}"]
         lines += ["", "  largest events: " + "; ".join(
             f"{r['op'][:40]} ×{r['calls']:.0f} {r['self_us']:,.0f} µs" for r in rows[1:9])]
     return "\n".join(lines)

@@ -5,6 +5,8 @@ backward twice that (the gradient of the weights and that of the input, one prod
 from __future__ import annotations
 
 import importlib.util
+import json
+import subprocess
 import sys
 from pathlib import Path
 
@@ -101,3 +103,57 @@ def test_the_replayed_products_are_those_of_the_update():
     assert {c["op"] for c in calls} == {"bmm"}
     assert sum(flops.bmm_flops(*c["shapes"]) for c in calls) == flops.count_parts(agent, call)["update"]
     assert 2 * 34_617_216 == flops.count_parts(agent, call)["update"]  # P agents, P times one agent's work
+
+
+def test_adam_and_soft_updates_are_estimated_on_the_networks_the_update_trains():
+    actor = 26 * 128 + 128 + 128 * 64 + 64 + 64 * 6 + 6  # weights and biases
+    critic = 26 * 128 + 128 + 134 * 64 + 64 + 64 + 1
+    fm = 32 * 128 + 128 + 128 * 128 + 128 + 128 * 26 + 26
+    mc = 32 * 128 + 128 + 128 * 64 + 64 + 64 + 1
+    soft = flops.SOFT_UPDATE_FLOPS_PER_PARAM * (actor + critic)
+    agent, _ = halfcheetah("baseline", 2)  # a population of baselines carries the modules but trains none
+    assert flops.elementwise_estimate(agent) == 2 * (flops.ADAM_FLOPS_PER_PARAM * (actor + critic) + soft)
+    agent, _ = halfcheetah("gated", 2)
+    assert flops.elementwise_estimate(agent) == 2 * (flops.ADAM_FLOPS_PER_PARAM * (actor + critic + fm + mc) + soft)
+
+
+def test_the_dispatched_operators_of_a_layer_are_its_product_and_its_bias():
+    x, w, b = torch.randn(3, B, 26), torch.randn(3, 26, 128), torch.randn(3, 1, 128)
+    assert flops.dispatched_ops(lambda: linear(x, w, b)) == {"bmm": 1, "add": 1}
+    agent, call = halfcheetah("baseline", 1)
+    ops = flops.dispatched_ops(lambda: agent.fast(*call))
+    assert ops["bmm"] == len(flops.matmul_calls(lambda: agent.fast(*call)))
+
+
+def test_the_bound_is_the_updates_flops_at_its_replayed_products_rate():
+    # one update of 15 agents: 15 GFLOP of products, replayed in 1 s on one thread and 0.6 s on two; the
+    # compiled update takes 3 s and the eager one 5 s, its 100 kernels costing 1 µs each to dispatch
+    info = {"cases": {"halfcheetah gated P=15": dict(matmul_flops=15 * 10**9, matmuls=60, eager_kernels=100)}}
+    counts = {"halfcheetah gated P=15": {"flops": {"update": 15 * 10**9}}}
+    rounds = [{"halfcheetah gated P=15": {"peak": 2 * 1024**3 / 20e9, "peak, 2 threads": 2 * 1024**3 / 40e9,
+                                          "replay": r, "replay, 2 threads": 0.6, "dispatch": 1e-6,
+                                          "update compiled": 3.0, "update eager": 5.0}} for r in (0.9, 1.0, 1.2)]
+    c = flops.summarise(info, rounds, counts, {"halfcheetah gated P=15": 15})["halfcheetah gated P=15"]
+    assert c["peak_gflops"] == pytest.approx(20) and c["peak_2t_gflops"] == pytest.approx(40)
+    assert c["replay_gflops"] == pytest.approx(15) and c["replay_2t_gflops"] == pytest.approx(25)
+    assert c["bound_us_per_agent_step"] == pytest.approx(
+        {"1 thread": 1e6 / 15, "2 threads": 0.6e6 / 15, "2 workers of 1 thread": 0.5e6 / 15})
+    assert c["update_compiled_us_per_agent_step"] == pytest.approx(3e6 / 15)
+    assert c["update_compiled_vs_replay"] == pytest.approx(1 / 3)  # the median of 0.9/3, 1/3, 1.2/3
+    assert c["compiled_beyond_products_us_per_update"] == pytest.approx(2e6)
+    assert c["eager_beyond_products_us_per_kernel"] == pytest.approx(4e6 / 100)
+    assert c["dispatch_us"] == pytest.approx(1)
+
+
+def test_the_quick_eager_run_writes_its_counts_and_tables(tmp_path):
+    out = tmp_path / "flops.json"
+    done = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "flops.py"), "--quick", "--no-compile",
+                           "--seconds", "0.01", "--json", str(out)], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    result = json.loads(out.read_text())
+    counts = result["counts"]["halfcheetah gated P=1"]
+    assert counts["flops"]["update"] == 34_617_216 and counts["matmuls"] == 61
+    case = result["workers"]["avx2"]["cases"]["halfcheetah gated P=1"]
+    assert "update_compiled_gflops" not in case and case["update_eager_gflops"] > 0
+    assert set(case["bound_us_per_agent_step"]) == {"1 thread", "2 threads", "2 workers of 1 thread"}
+    assert "| halfcheetah gated P=1 | 34.62 |" in done.stdout  # the table of the update against its products
