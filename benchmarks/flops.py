@@ -764,19 +764,23 @@ def where_it_sits(name: str, w: dict[str, Any], counts: dict[str, Any], profiles
     lines = ["", f"The update against its products, {name} worker: µs per agent-step; the bound is the update's "
              f"FLOPs at the rate its own products attain replayed (1 thread; {n} threads of one process; {n} workers "
              "of one thread); kernels per update: eager operators that run a kernel (of them products), and "
-             "the compiled update's launches where profiled:", "",
+             "the compiled update's launches where profiled; beyond products: the update's time less its "
+             "bound (1 thread), per eager kernel and per compiled launch:", "",
              f"| configuration | MFLOP | products, GFLOP/s (1 / {n} threads) | bound (1 / {n} threads / {n} workers) | "
              "compiled update | × bound (1 thread) | observe | kernels per update (eager, products; compiled) | "
-             "eager beyond products, µs per kernel |",
+             "beyond products, µs per kernel (eager; compiled) |",
              "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for label, c in w["cases"].items():
         p = int(label.split("P=")[1])
         b = c["bound_us_per_agent_step"]
         compiled = c.get("update_compiled_us_per_agent_step")
-        launches = "–"
+        launches, per_launch = "–", "–"
         if label in profiles:
             summary = profile_summary(profiles[label])
-            launches = f"{sum(k for cat, (_, k) in summary.items() if cat.startswith(('matrix', 'generated'))):,.0f}"
+            k = sum(k for cat, (_, k) in summary.items() if cat.startswith(("matrix", "generated")))
+            launches = f"{k:,.0f}"
+            if "compiled_beyond_products_us_per_update" in c:
+                per_launch = f"{c['compiled_beyond_products_us_per_update'] / k:.1f}"
         info = counts[label]
         lines.append(" | ".join([
             f"| {label}", f"{counts[label]['flops']['update'] / p / 1e6:.2f}",
@@ -786,7 +790,8 @@ def where_it_sits(name: str, w: dict[str, Any], counts: dict[str, Any], profiles
             "–" if compiled is None else f"{compiled / b['1 thread']:.1f}",
             f"{c['observe_compiled_us_per_agent_step']:,.0f}" if "observe_compiled_us_per_agent_step" in c else "–",
             f"{info['eager_kernels']:,} ({info['matmuls']:,}); {launches}",
-            f"{c['eager_beyond_products_us_per_kernel']:.1f}" if "eager_beyond_products_us_per_kernel" in c else "–",
+            (f"{c['eager_beyond_products_us_per_kernel']:.1f}" if "eager_beyond_products_us_per_kernel" in c
+             else "–") + f"; {per_launch}",
         ]) + " |")
     return lines
 
@@ -817,7 +822,7 @@ def tables(result: dict[str, Any]) -> str:
     for name, w in result["workers"].items():
         lines += ["", f"Rates, {name} worker ({w['capability']} kernels, {w['threads']} thread), GFLOP/s; medians "
                   "over rounds of ratios taken within a round:", "",
-                  f"| configuration | peak ({PEAK_SIZE}² mm; {THREADS[-1]} threads) | update's bmm replayed | compiled update | µs per agent-step "
+                  f"| configuration | peak, {PEAK_SIZE}² mm (1 thread; {THREADS[-1]}) | update's bmm replayed | compiled update | µs per agent-step "
                   "| / replayed | / peak | guards, µs per update | eager update | / replayed | observe, µs per "
                   "agent-step |",
                   "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
