@@ -39,7 +39,7 @@ native choice (AVX-512 on a CPU that has it); the native one compiles only the c
 
 Usage (measure with nothing else running: timings under load are not the code's rate)::
 
-    python benchmarks/flops.py                 # about 2 minutes once inductor's cache holds the kernels
+    python benchmarks/flops.py                 # 2-3 minutes of CPU with compilation, less from inductor's cache
     python benchmarks/flops.py --quick         # smoke check: gated P = 1, two short rounds
     python benchmarks/flops.py --quick --no-compile   # the tests' check: eager only, no compilation
     python benchmarks/flops.py --full --isa both      # the issue's whole table, many minutes
