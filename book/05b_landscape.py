@@ -39,7 +39,7 @@ import numpy as np
 from IPython.display import Markdown, display
 from scipy.special import digamma, gammaln
 
-from minimm import toy
+from minimm import toy, toy_families
 from minimm.analysis.statistics import bootstrap_ci
 from minimm.book import budget, fast_mode
 
@@ -253,6 +253,121 @@ plt.show()
 # to the noisy TV by construction, and blind to what the agent has yet to learn about the world.
 
 # %% [markdown]
+# ## 5b.5 Every family as an agent, with and without the TV
+#
+# Sections 5b.3 and 5b.4 pay one transition. Here every family drives an agent of the four rooms, and
+# the question is the literature's {cite:p}`burda2018`: whose exploration does a noisy TV capture? For
+# the answer to mean something the learner must be sound, and exploration must matter. Section 5b.2's
+# Q-learner is neither here: from values of 0 every reward explores less than a random walk (chapter
+# 1c.4), and with values of $1/(1 - \gamma) = 20$ an untried action outweighs anything a TV pays, so no
+# TV effect survives (1c.7). `minimm.toy_families` gives every family one **model-based learner**
+# instead. It remembers where each tried (cell, action) led and the reward it paid (the first reward,
+# then moved half-way to each later one), values an untried pair at 6 (the return of a reward of 0.3 at
+# every step), and acts greedily on the values of one sweep of value iteration per step, with a random
+# action 5 % of the time. It goes where its family's reward model says the return is: to the frontier of
+# what it knows, or to a cell that keeps paying more than the frontier is worth.
+#
+# | family | reward of a step | group of 5b.1 |
+# | --- | --- | --- |
+# | none | 0: the learner's optimism alone | |
+# | count | $1/\sqrt{N(o')}$ | novelty |
+# | pseudo_count | $1/\sqrt{\hat N + 1}$, $\hat N = \rho(1-\rho')/(\rho'-\rho)$ from a density over row, column and screen {cite:p}`bellemare2016` | novelty |
+# | rnd | a predictor table's error on a fixed random target of $o'$ {cite:p}`burda2019` | novelty |
+# | error | $\tanh e$, eq. 2 | prediction error |
+# | icm | the forward error in features trained by an inverse model {cite:p}`pathak2017` | prediction error |
+# | surprisal | $-\log \hat P(o' \mid s, a) / \log \lvert O\rvert$ | information |
+# | surprise, gate | $\tanh$ of eq. 5; eq. 7 | the paper's |
+# | bayesian_surprise | $\mathrm{KL}(\mathrm{Dir}(\alpha + 1_{o'}) \,\|\, \mathrm{Dir}(\alpha))$, over its untried value | information |
+# | information_gain | its expectation under $\hat P$, paid before the outcome {cite:p}`houthooft2016` | information |
+# | learning_progress | the fall of the pair's mean error from its previous 2 visits to its last 2 | learning progress |
+# | empowerment | the next cell's 3-step empowerment over its maximum (5b.4) | competence |
+#
+# What to read in the table: coverage at the end, the steps until the agent first stands on the goal
+# corner G (never reaching it counts as the run's length, so those means are lower bounds), and the share
+# of steps spent on the TV; each with and without the TV, on the same 50 seeds.
+
+# %%
+FAMILY_SETTINGS = toy_families.FamilySettings(steps=budget(full=3000, fast=400))
+family_runs = {(w, f): toy_families.explore_family(w, f, SEEDS, FAMILY_SETTINGS)
+               for w in ("rooms", "rooms_tv") for f in toy_families.FAMILIES}
+display(Markdown(toy_families.family_table(family_runs)))
+measures = {f: toy_families.family_summary(family_runs["rooms", f], family_runs["rooms_tv", f])
+            for f in toy_families.FAMILIES}
+for blind in ("none", "empowerment"):  # rewards that do not see the screen walk the same steps in both worlds
+    np.testing.assert_array_equal(family_runs["rooms", blind].cells, family_runs["rooms_tv", blind].cells)
+tv_mean = {f: m["tv_share"].mean() for f, m in measures.items()}
+assert tv_mean["surprisal"] > 2 * tv_mean["learning_progress"], "the TV holds surprisal more than learning progress"
+assert tv_mean["surprise"] > 2 * tv_mean["rnd"], "the TV holds eq. 5 more than RND"
+
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Bar chart with 95 percent intervals: the share of steps each of thirteen intrinsic-motivation families spends on the noisy TV, on the model-based learner, 50 seeds, beside the learner with no reward."}}
+fig, ax = plt.subplots(figsize=(9, 3.2))
+names = list(toy_families.FAMILIES)
+cis = np.array([bootstrap_ci(measures[f]["tv_share"], resamples=2000) for f in names])
+means = np.array([tv_mean[f] for f in names])
+ax.bar(np.arange(len(names)), means, yerr=[means - cis[:, 0], cis[:, 1] - means], color="C3", capsize=2)
+ax.axhline(tv_mean["none"], color="0.4", lw=1, ls="--", label="no reward (optimism alone)")
+ax.set_xticks(np.arange(len(names)), names, rotation=40, ha="right", fontsize=8)
+ax.set_ylabel("share of steps on the TV")
+ax.set_title(f"rooms with a noisy TV, {SEEDS} seeds, {FAMILY_SETTINGS.steps} steps, model-based learner", fontsize=9)
+ax.legend(fontsize=8)
+plt.tight_layout()
+plt.show()
+
+# %%
+def tv_in_words(family: str) -> str:
+    """What the TV does to one family's agent, from the paired intervals of coverage and time to the goal."""
+    m = measures[family]
+    parts = []
+    for key, what, digits in (("coverage", "coverage", 2), ("goal", "steps to the goal", 0)):
+        diff = m[f"{key}_tv"] - m[key]
+        low, high = bootstrap_ci(diff)
+        if low > 0 or high < 0:
+            parts.append(f"{what} {'+' if diff.mean() > 0 else '−'}{abs(diff.mean()):.{digits}f} "
+                         f"[{low:.{digits}f}, {high:.{digits}f}]")
+    share = f"{tv_mean[family]:.1%} of its steps on the TV (no reward: {tv_mean['none']:.1%})"
+    return f"**{family}**: " + (", ".join(parts) + "; " if parts else "no change of coverage or time to the goal "
+                                "beyond its interval; ") + share
+
+
+display(Markdown("\n".join(f"- {tv_in_words(f)}" for f in toy_families.FAMILIES)))
+
+# %%
+held = ("surprisal", "surprise", "gate")
+assert all(tv_mean[f] > 3 * tv_mean["none"] for f in held), "the TV holds surprisal, eq. 5 and the gate"
+assert all(tv_mean[f] < 0.05 for f in ("learning_progress", "empowerment")), "rewards the screen cannot reach"
+if not fast_mode():  # fast mode's run ends before most agents have left the first room
+    assert FAMILY_SETTINGS.steps == 3000
+    assert tv_mean["icm"] < 0.05, "ICM's encoder drops the screen"
+    assert all(tv_mean[f] < min(tv_mean[g] for g in held) for f in ("count", "rnd", "bayesian_surprise", "information_gain"))
+    assert tv_mean["pseudo_count"] > tv_mean["count"], "the factored density sees the screen as a feature of its own"
+    assert all(measures[f]["coverage"].mean() < measures["none"]["coverage"].mean() for f in ("count", "information_gain"))
+
+# %% [markdown]
+# **What to look at.** The list says, family by family, what the TV changed beyond the 95 % interval of
+# the paired difference, and how long each agent watched it; the cell above asserts the groups below in
+# full mode (3,000 steps). Fast mode's 400 steps end before most agents have left the first room, and
+# there the groups blur.
+#
+# - **Held by the TV**: surprisal, eq. 5 and the gate spend several times the share of steps on the TV
+#   that the learner with no reward does. Each keeps paying for an outcome no model can learn: surprisal
+#   stays near $\log 8$ there (5b.3), and eq. 5 compares each single error with an expectation, which a
+#   screen's errors miss by more than σ at most steps (chapter 4's exercise 3). The paper's signal is
+#   exposed to a noisy TV like surprisal, not protected like learning progress.
+# - **Paid for a while**: the count, RND's predictor and the Dirichlet families (Bayesian surprise,
+#   information gain) pay the TV's eight screen values until each is familiar, and are held less than
+#   the first group. The pseudo-count is held longer than the count: its density model treats the
+#   screen as a feature of its own, and a rarely seen screen value keeps the pseudo-count low.
+# - **Not reached by the screen**: learning progress (the error on the TV does not fall), ICM (its encoder
+#   learns to drop what does not tell the action) and empowerment (the screen is no control) spend under
+#   5 % of their steps there; empowerment's agent walks the same steps in both worlds.
+#
+# Two limits. The learner's value of an untried pair, 6, is this section's choice: at 20 (chapter 1c.7)
+# an untried pair outweighs anything a TV pays and no TV effect survives; at 1 the dense rewards keep
+# their agents among familiar cells. And the count and information gain explore less than the learner
+# with no reward, even without a TV: they go on paying for familiar cells, and a table does not
+# generalise from one cell to the next.
+
+# %% [markdown]
 # ## Summary
 #
 # - The paper's §II sorts intrinsic motivation into knowledge-based (prediction error, novelty,
@@ -263,6 +378,9 @@ plt.show()
 #   novelty counts fade as $1/\sqrt{n}$; empowerment never sees the noise.
 # - Empowerment, the competence-based signal, is the log of the number of states the agent's actions can
 #   reach in a deterministic world: it pays for control, not for knowledge.
+# - Run as agents of one sound model-based learner (5b.5), surprisal, eq. 5 and the gate are held by a
+#   noisy TV; counts, RND and the Dirichlet families are held for a while; learning progress, ICM and
+#   empowerment are not reached by it.
 # - Two members of the map, RND (novelty) and ICM (prediction error), are agent kinds of `minimm`:
 #   chapter {doc}`5c <05c_rnd_icm>` trains them.
 
@@ -342,6 +460,50 @@ print("one_step_empowerment passes")
 # :::
 
 # %% [markdown]
+# ### Exercise 3 (project): count pairs, not observations [10 points]
+#
+# MBIE-EB {cite:p}`strehl2008` counts (state, action) pairs, not observations: to it the TV's eight
+# screen values are one outcome of one pair. Complete `pair_count_reward(cells, actions, n_states,
+# n_actions)`: for one agent's sequence of (cell, action) steps, the bonus $1/\sqrt{N(s, a)}$ of each
+# step, $N$ counting this visit. Then write a `toy_families.Family` subclass that pays it (its `pay`
+# gets arrays of one entry per seed), run it with `toy_families.explore_family(world, YourFamily, 50,
+# FAMILY_SETTINGS)` in both worlds, and report its row of the table of 5b.5 beside the count's, with
+# intervals. Predict from the formula, before running, whether the TV holds it more or less than the
+# count of observations; then say what the runs show, and name one world in which counting pairs
+# would miss what counting observations sees.
+
+# %%
+def pair_count_reward(cells: np.ndarray, actions: np.ndarray, n_states: int, n_actions: int) -> np.ndarray:
+    """1/sqrt(N(s, a)) of each step of one agent's sequence, N the visits of that pair so far, this one included."""
+    raise NotImplementedError("Exercise 3: count each (cell, action) pair as it comes")
+
+
+# %% tags=["solution", "hide-cell"]
+def pair_count_reward(cells: np.ndarray, actions: np.ndarray, n_states: int, n_actions: int) -> np.ndarray:
+    """1/sqrt(N(s, a)) of each step of one agent's sequence, N the visits of that pair so far, this one included."""
+    seen = np.zeros((n_states, n_actions))
+    out = np.empty(len(cells))
+    for t, (c, a) in enumerate(zip(cells, actions)):
+        seen[c, a] += 1
+        out[t] = 1 / np.sqrt(seen[c, a])
+    return out
+
+
+# %% tags=["check"]
+paid = pair_count_reward(np.array([3, 3, 4, 3, 3]), np.array([1, 1, 1, 2, 1]), rooms.n_states, 5)
+np.testing.assert_allclose(paid, [1, 1 / np.sqrt(2), 1, 1, 1 / np.sqrt(3)], err_msg="worked by hand")
+ex_rng = np.random.default_rng(3)
+cells_seq, actions_seq = ex_rng.integers(0, 6, 300), ex_rng.integers(0, 5, 300)
+paid = pair_count_reward(cells_seq, actions_seq, rooms.n_states, 5)
+assert np.shape(paid) == (300,) and (np.diff(paid[(cells_seq == 2) & (actions_seq == 4)]) < 0).all()
+### BEGIN HIDDEN TESTS
+pair = cells_seq * 5 + actions_seq
+visits = np.array([(pair[: t + 1] == pair[t]).sum() for t in range(300)])
+np.testing.assert_allclose(paid, toy.count_bonus(visits))
+### END HIDDEN TESTS
+print("pair_count_reward passes")
+
+# %% [markdown]
 # ## Quiz
 #
 # Questions to answer without running code (the answers are in the instructor's edition).
@@ -353,6 +515,7 @@ print("one_step_empowerment passes")
 #    stays near $\log 8$?
 # 4. Why does the noisy TV leave every cell's empowerment unchanged, and what is empowerment blind to
 #    for the same reason?
+# 5. In section 5b.5, why does the learner's value of an untried pair decide whether a TV effect can show?
 
 # %% [markdown] tags=["quiz-answers"]
 # :::{admonition} Answers
@@ -374,4 +537,8 @@ print("one_step_empowerment passes")
 #    assertion of section 5b.4: the 3-step empowerment of the two worlds is equal). For the same reason
 #    empowerment does not see what the agent has yet to learn about the world: it pays for control, not
 #    for knowledge, and does not draw the agent to dynamics it cannot yet predict.
+# 5. The agent compares what the TV keeps paying, discounted over the steps it could stay, with what the
+#    nearest untried pair is worth. Valued at $1/(1-\gamma)$, an untried pair beats any stream of rewards
+#    of at most 1, so the agent explores everything before the TV can hold it; valued low, the TV's
+#    stream wins whenever the frontier is a few steps away, for the rewards that keep paying there.
 # :::

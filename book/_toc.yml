@@ -8,6 +8,7 @@ parts:
   - caption: Foundations
     chapters:
       - file: 01_environments
+      - file: 01a_bandits
       - file: 01b_rl_bridge
       - file: 01c_toy_exploration
       - file: 02_ddpg

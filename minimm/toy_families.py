@@ -10,8 +10,10 @@ learnt. It is a small model-based learner (Dyna-like value iteration on a learnt
   deterministic);
 - its **model of the reward** ``r̂(s, a)`` is the first intrinsic reward that pair paid, then moved a share
   ``reward_rate`` towards each later one;
-- an **untried pair** is expected to pay ``untried`` (1, about the most any family pays on a first visit)
-  once, with nothing known after it: mild optimism, worth one step, not ``1/(1 - γ)``;
+- an **untried pair** is valued at ``untried`` (6: the return of a reward of 0.3 at every step with
+  γ = 0.95), with nothing known after it: optimism between one step's reward (about 1, the most a
+  family pays on a first visit) and chapter 1c.7's ``1/(1 - γ) = 20``, which outweighs anything a TV
+  pays;
 - its values ``Q(s, a) = r̂(s, a) + γ V(s')`` (tried pairs) are refreshed by ``sweeps`` sweeps of value
   iteration after each step, warm-started from the last ones; it acts greedily on them (ties at random),
   with a random action with probability ``epsilon``.
@@ -22,21 +24,18 @@ to a cell that keeps paying. A noisy TV that keeps paying more than the nearest 
 The families (:data:`FAMILIES`), each a class with a ``pay`` method that returns the reward of one step
 for every seed (tests hold each against hand values):
 
-==================== ===================================================================================
-``none``             0: the learner's optimism about untried pairs alone
-``count``            ``1/sqrt(N(o'))`` of the next observation (:func:`minimm.toy.count_bonus`)
-``pseudo_count``     ``1/sqrt(N̂ + 1)``, Bellemare et al.'s (2016) pseudo-count from a factored density
-``error``            ``tanh(e)``, eq. 2, a forward-model table as in :func:`minimm.toy.explore`
-``surprisal``        ``-log P̂(o' | s, a) / log |O|`` (:func:`minimm.toy.surprisal`)
-``bayesian_surprise``KL(posterior ‖ prior) of a Dirichlet transition model, over its untried value
-``information_gain`` the expectation of that KL under the model's prediction (VIME's reward)
-``learning_progress``the fall of the forward model's windowed mean error of the pair
-``surprise``         ``tanh`` of eq. 5 (the paper's predictive surprise)
-``gate``             eq. 7, ``max(tanh e, tanh eq. 5)``
-``rnd``              a predictor table's squared error on a fixed random target of the observation
-``icm``              the forward error in the features of a linear encoder trained by an inverse model
-``empowerment``      the next cell's n-step empowerment (log2 of the cells reachable), over its maximum
-==================== ===================================================================================
+- ``none``: 0, the learner's optimism about untried pairs alone;
+- ``count``: ``1/sqrt(N(o'))`` of the next observation (:func:`minimm.toy.count_bonus`);
+- ``pseudo_count``: ``1/sqrt(N̂ + 1)``, Bellemare et al.'s (2016) pseudo-count from a factored density;
+- ``rnd``: a predictor table's squared error on a fixed random target of the observation;
+- ``error``: ``tanh(e)``, eq. 2, a forward-model table as in :func:`minimm.toy.explore`;
+- ``icm``: the forward error in the features of a linear encoder trained by an inverse model;
+- ``surprisal``: ``-log P̂(o' | s, a) / log |O|`` (:func:`minimm.toy.surprisal`);
+- ``surprise``: ``tanh`` of eq. 5 (the paper's predictive surprise); ``gate``: eq. 7;
+- ``bayesian_surprise``: KL(posterior ‖ prior) of a Dirichlet transition model, over its untried value;
+- ``information_gain``: the expectation of that KL under the model's prediction (VIME's reward);
+- ``learning_progress``: the fall of the forward model's windowed mean error of the pair;
+- ``empowerment``: the next cell's n-step empowerment (log2 of the cells reachable), over its maximum.
 
 :func:`explore_family` runs one family on many seeds, vectorised over them; each seed draws its random
 numbers from ``numpy.random.default_rng(seed)`` before the run, the same for every family and both worlds
@@ -85,8 +84,8 @@ class FamilySettings:
     gamma, epsilon
         The discount of the intrinsic return, and the probability of a uniformly random action.
     reward_rate, untried, sweeps
-        The reward model's step size, what an untried (cell, action) is expected to pay, and the sweeps
-        of value iteration after each step.
+        The reward model's step size, the value of an untried (cell, action), and the sweeps of value
+        iteration after each step.
     fm_rate, mc_rate, mc_init, sigma
         The forward model's and meta-critic's step sizes, the meta-critic's first estimate and eq. 5's
         threshold, as in :class:`minimm.toy.ExplorationSettings`.
@@ -109,7 +108,7 @@ class FamilySettings:
     gamma: float = 0.95
     epsilon: float = 0.05
     reward_rate: float = 0.5
-    untried: float = 1.0
+    untried: float = 6.0
     sweeps: int = 1
     fm_rate: float = 0.5
     mc_rate: float = 0.5
@@ -470,15 +469,22 @@ _CLASSES: dict[str, type[Family]] = {
 }
 
 
-def make_family(name: str, world: GridWorld, seeds: Sequence[int], settings: FamilySettings | None = None) -> Family:
-    """The reward of family ``name`` (one of :data:`FAMILIES`) for one agent per seed, its models fresh.
+def make_family(
+    name: str | type[Family], world: GridWorld, seeds: Sequence[int], settings: FamilySettings | None = None
+) -> Family:
+    """The reward of family ``name`` (one of :data:`FAMILIES`, or a subclass of :class:`Family` of one's own)
+    for one agent per seed, its models fresh.
 
     Raises ``ValueError`` naming the known families for any other name.
     """
-    if name not in _CLASSES:
-        raise ValueError(f"unknown family {name!r}; known families: {', '.join(FAMILIES)}")
+    if isinstance(name, type) and issubclass(name, Family):
+        cls = name
+    elif isinstance(name, str) and name in _CLASSES:
+        cls = _CLASSES[name]
+    else:
+        raise ValueError(f"unknown family {name!r}; known families: {', '.join(FAMILIES)}, or a Family subclass")
     seed_list = tuple(seeds)
-    return _CLASSES[name](world, len(seed_list), settings or FamilySettings(), seed_list)
+    return cls(world, len(seed_list), settings or FamilySettings(), seed_list)
 
 
 # --- the base learner ---------------------------------------------------------------------------------------
@@ -528,12 +534,15 @@ def _seeds(seeds: Sequence[int] | int) -> tuple[int, ...]:
 
 
 def explore_family(
-    world: GridWorld | str, family: str, seeds: Sequence[int] | int, settings: FamilySettings | None = None
+    world: GridWorld | str,
+    family: str | type[Family],
+    seeds: Sequence[int] | int,
+    settings: FamilySettings | None = None,
 ) -> FamilyRun:
     """Run the model-based learner of this module driven by ``family``'s reward alone, one agent per seed.
 
-    ``world`` is a :class:`minimm.toy.GridWorld` or a name of :func:`minimm.toy.make_world`; ``seeds`` a
-    sequence of seeds or a count. Raises ``ValueError`` for an unknown world or family, or no seeds.
+    ``world`` is a :class:`minimm.toy.GridWorld` or a name of :func:`minimm.toy.make_world`; ``family`` a
+    name of :data:`FAMILIES` or a :class:`Family` subclass; ``seeds`` a sequence of seeds or a count. Raises ``ValueError`` for an unknown world or family, or no seeds.
     """
     w = make_world(world) if isinstance(world, str) else world
     cfg = settings or FamilySettings()
@@ -548,7 +557,7 @@ def explore_family(
 
     idx = np.arange(n)
     # the planner's tables are [seeds, actions, cells], so that the maximum over actions is over a middle axis
-    r_hat = np.full((n, n_actions, w.n_states), cfg.untried)
+    r_hat = np.zeros((n, n_actions, w.n_states))
     tried = np.zeros((n, n_actions, w.n_states), dtype=bool)
     successor = np.ascontiguousarray(w.next_cell.T)  # [A, S]
     v = np.zeros((n, w.n_states))
@@ -578,8 +587,9 @@ def explore_family(
         visited[idx, nxt] = True
         cells[:, t], coverage[:, t], intrinsic[:, t] = nxt, covered / n_free, r
         state = np.full(n, w.start) if (t + 1) % cfg.episode_length == 0 else nxt
+    name = family if isinstance(family, str) else family.__name__
     return FamilyRun(
-        world=w, family=family, seeds=seed_list, settings=cfg, cells=cells, coverage=coverage, intrinsic=intrinsic
+        world=w, family=name, seeds=seed_list, settings=cfg, cells=cells, coverage=coverage, intrinsic=intrinsic
     )
 
 

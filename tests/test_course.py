@@ -56,7 +56,7 @@ def test_toc_is_in_four_parts():
     captions = [p["caption"] for p in toc()["parts"]]
     assert captions == ["Foundations", LANDSCAPE, "The paper's results", "Appendices"], captions
     assert "chapters" not in toc(), "with parts, every chapter belongs to a part"
-    assert part("Foundations") == ["01_environments", "01b_rl_bridge", "01c_toy_exploration", "02_ddpg",
+    assert part("Foundations") == ["01_environments", "01a_bandits", "01b_rl_bridge", "01c_toy_exploration", "02_ddpg",
                                    "03_forward_model", "04_meta_critic", "05_gating"]
     assert part(LANDSCAPE) == ["05b_landscape", "05c_rnd_icm", "related_work"]
     assert part("The paper's results") == ["07_visual_analysis", "compare_agents", "08_mountaincar", "08b_mountaincar_gap",
