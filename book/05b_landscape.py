@@ -29,7 +29,9 @@
 #   information; competence-based; morphological) and say where eq. 2, 5 and 7 sit;
 # - compute surprisal, Bayesian surprise, information gain and learning progress for one tabular
 #   transition, and predict from each formula whether a noisy TV keeps paying it;
-# - compute n-step empowerment in a deterministic gridworld, and say why a noisy TV leaves it unchanged.
+# - compute n-step empowerment in a deterministic gridworld, and say why a noisy TV leaves it unchanged;
+# - run every family as an agent of one learner, with and without a noisy TV, and say from the table
+#   whose exploration the TV captures and why.
 
 # %% tags=["hide-input"]
 import math
@@ -54,16 +56,19 @@ print("fast mode:", "on (MINIMM_FAST=1): shorter runs" if fast_mode() else "off:
 # | approach | group | what pays | members | in this book |
 # | --- | --- | --- | --- | --- |
 # | knowledge-based | prediction error | a forward model's error | eq. 2 (chapter 3), ICM {cite:p}`pathak2017`, curiosity {cite:p}`schmidhuber1991`, disagreement {cite:p}`pathak2019` | chapter 3; `icm` kind (chapter {doc}`5c <05c_rnd_icm>`) |
-# | | prediction error, second order | an error about the error | **predictive surprise, eq. 5**; learning progress {cite:p}`oudeyer2007iac,schmidhuber2010` | chapters 4–5; 5b.3 |
+# | | prediction error, second order (this book's grouping) | an error about the error | **predictive surprise, eq. 5**; learning progress {cite:p}`oudeyer2007iac,schmidhuber2010` | chapters 4–5; 5b.3 |
 # | | novelty | how rarely a state was seen | counts {cite:p}`strehl2008`, pseudo-counts {cite:p}`bellemare2016`, RND {cite:p}`burda2019` | chapter 1c; 5b.2; `rnd` kind (chapter {doc}`5c <05c_rnd_icm>`) |
 # | | information | what an outcome tells about a model | surprisal {cite:p}`achiam2017`, Bayesian surprise {cite:p}`itti2009`, information gain (VIME) {cite:p}`houthooft2016` | 5b.3 |
 # | competence-based | | reaching self-set goals, control | empowerment {cite:p}`klyubin2005,mohamed2015` | 5b.4 |
 # | morphological | | staying in (un)stable sensory states | synchronicity detection | a pointer: §II of the paper |
 #
-# The paper places its model among the knowledge-based, predictive methods. Eq. 5 compares the error
-# $e$ with the meta-critic's estimate $\tilde e$ of it, so it pays where the error *changes* against
-# what was expected: the same family as learning progress, which pays for a fall of the error over time
-# {cite:p}`oudeyer2007`. Eq. 7 gates a first-order signal (eq. 2) and that second-order one.
+# The paper places its model among the knowledge-based, predictive methods. Eq. 5 compares each single
+# error $e$ with the meta-critic's estimate $\tilde e$ of it, and pays where the two differ by more than
+# σ. Learning progress compares windowed means of the error over time and pays for a fall
+# {cite:p}`oudeyer2007`. The row "second order" groups the two because both read the error of an error;
+# the grouping is this book's, not the paper's, and the two part on noise: a stationary noise's single
+# errors keep missing their expectation, while their windowed mean does not fall (section 5b.5 measures
+# it on agents). Eq. 7 gates a first-order signal (eq. 2) and eq. 5.
 
 # %% [markdown]
 # ## 5b.2 Six rewards on the toy world, with and without a noisy TV
@@ -113,10 +118,10 @@ plt.show()
 # random walk's dashed line. Surprisal, $-\log \hat P(o' \mid s, a)$, is the information-theoretic twin
 # of the prediction error: it stays at about the log of the number of screen values on the TV however
 # often the agent watches, so its agent keeps coming back (the assertion holds it above the count
-# bonus, whose payment falls as $1/\sqrt{n}$ however random the screen). The paper's signals sit in
-# between: eq. 2's error on the TV never falls below the screen's variance, while eq. 5 pays where
-# the error departs from its estimate by more than σ, and a stationary noise is what a meta-critic can
-# learn to expect.
+# bonus, whose payment falls as $1/\sqrt{n}$ however random the screen). With optimism worth
+# $1/(1 - \gamma)$ an untried action outweighs anything the TV pays, so every bar stays small (chapter
+# 1c.7: the TV barely changes any end coverage); section 5b.5 gives every family a learner for which
+# the TV matters.
 
 # %% [markdown]
 # ## 5b.3 Surprisal, Bayesian surprise, information gain and learning progress on one transition
@@ -203,8 +208,10 @@ plt.show()
 # fall on the TV as on the ordinary cell: each visit moves a belief that has already seen many visits
 # less and less, so a noise the agent has learnt to be noise stops paying. Learning progress on the TV
 # hovers around 0: the error is high, but it does not fall. These are the answers to the noisy TV that
-# the literature gives {cite:p}`schmidhuber2010,burda2018`; predictive surprise (eq. 5) is the paper's
-# version of the last one, paying where the error departs from what the meta-critic learnt to expect.
+# the literature gives {cite:p}`schmidhuber2010,burda2018`. Predictive surprise (eq. 5) is not one of
+# them: it pays where a single error departs from what the meta-critic learnt to expect, and a screen's
+# single errors scatter beyond σ at most steps (chapter 4's exercise 3); section 5b.5 shows its agent
+# held by the TV.
 
 # %% [markdown]
 # ## 5b.4 Empowerment: what the agent can do, not what it knows
@@ -340,6 +347,7 @@ if not fast_mode():  # fast mode's run ends before most agents have left the fir
     assert tv_mean["icm"] < 0.05, "ICM's encoder drops the screen"
     assert all(tv_mean[f] < min(tv_mean[g] for g in held) for f in ("count", "rnd", "bayesian_surprise", "information_gain"))
     assert tv_mean["pseudo_count"] > tv_mean["count"], "the factored density sees the screen as a feature of its own"
+    assert tv_mean["none"] < tv_mean["error"] < min(tv_mean[g] for g in held), "eq. 2 is held a little"
     assert all(measures[f]["coverage"].mean() < measures["none"]["coverage"].mean() for f in ("count", "information_gain"))
 
 # %% [markdown]
@@ -357,6 +365,8 @@ if not fast_mode():  # fast mode's run ends before most agents have left the fir
 #   information gain) pay the TV's eight screen values until each is familiar, and are held less than
 #   the first group. The pseudo-count is held longer than the count: its density model treats the
 #   screen as a feature of its own, and a rarely seen screen value keeps the pseudo-count low.
+# - The error of eq. 2 is held a little more than the learner with no reward: its error on the TV, about
+#   0.05 (chapter 1c.5), is small beside what a first move pays (1/3), so its agent explores the rest first.
 # - **Not reached by the screen**: learning progress (the error on the TV does not fall), ICM (its encoder
 #   learns to drop what does not tell the action) and empowerment (the screen is no control) spend under
 #   5 % of their steps there; empowerment's agent walks the same steps in both worlds.
@@ -372,7 +382,8 @@ if not fast_mode():  # fast mode's run ends before most agents have left the fir
 #
 # - The paper's §II sorts intrinsic motivation into knowledge-based (prediction error, novelty,
 #   information), competence-based and morphological approaches; eq. 2 is a prediction error, eq. 5 a
-#   second-order signal about that error, akin to learning progress, and eq. 7 gates the two.
+#   signal about that error which, unlike learning progress, keeps paying on a noisy TV, and eq. 7
+#   gates the two.
 # - On a noisy TV, signals of how unlikely an outcome is (prediction error, surprisal) keep paying;
 #   signals of how much the agent learns (Bayesian surprise, information gain, learning progress) fade;
 #   novelty counts fade as $1/\sqrt{n}$; empowerment never sees the noise.
