@@ -297,7 +297,7 @@ plt.show()
 FAMILY_SETTINGS = toy_families.FamilySettings(steps=budget(full=3000, fast=400))
 family_runs = {(w, f): toy_families.explore_family(w, f, SEEDS, FAMILY_SETTINGS)
                for w in ("rooms", "rooms_tv") for f in toy_families.FAMILIES}
-display(Markdown(toy_families.family_table(family_runs)))
+display(Markdown(toy_families.family_table(family_runs, lambda v: bootstrap_ci(v, resamples=2000))))
 measures = {f: toy_families.family_summary(family_runs["rooms", f], family_runs["rooms_tv", f])
             for f in toy_families.FAMILIES}
 for blind in ("none", "empowerment"):  # rewards that do not see the screen walk the same steps in both worlds

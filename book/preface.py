@@ -72,6 +72,8 @@ print("fast mode:", "on (MINIMM_FAST=1): small training budgets" if fast_mode() 
 #
 # - **1. Reinforcement learning and the three environments**: MDPs, returns, policies; gymnasium's API;
 #   Mountain Car, Lunar Lander and Half Cheetah, and why two of them punish exploration.
+# - **1a. Bandits**: exploration in a single state; ε-greedy, UCB1 and Thompson sampling, their regret
+#   over many seeds against Auer et al.'s bound, and the optimism that links UCB1 to count bonuses.
 # - **1b. The RL bridge**: value functions, the Bellman equations, TD(0) and Q-learning on a small
 #   gridworld, up to DDPG's critic target.
 # - **1c. Exploration in a toy world**: tabular agents driven by the paper's intrinsic rewards, a count bonus

@@ -40,19 +40,19 @@ for every seed (tests hold each against hand values):
 :func:`explore_family` runs one family on many seeds, vectorised over them; each seed draws its random
 numbers from ``numpy.random.default_rng(seed)`` before the run, the same for every family and both worlds
 (paired runs), and the families with random parts (RND's target, ICM's encoder) draw them from
-``default_rng([seed, 2])``. :func:`family_table` is the side-by-side table of chapter 5b.
+``default_rng([seed, 2])``. :func:`family_table` is the side-by-side table of chapter 5b. The module stands in the toy layer: NumPy
+and SciPy, no torch, nothing of minimm but :mod:`minimm.toy`.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.special import digamma
 
-from minimm.analysis.statistics import bootstrap_ci
 from minimm.toy import GridWorld, _error, _surprisal, _surprise, make_world, observation_id, observe
 
 #: The families :func:`explore_family` knows, in the order of chapter 5b's table.
@@ -596,8 +596,12 @@ def explore_family(
 # --- the side-by-side table ------------------------------------------------------------------------------
 
 
-def _mean_ci(values: np.ndarray, digits: int) -> str:
-    low, high = bootstrap_ci(values, resamples=2000)
+#: An interval of the mean of one value per seed: ``values -> (low, high)``.
+Interval = Callable[[np.ndarray], tuple[float, float]]
+
+
+def _mean_ci(values: np.ndarray, digits: int, interval: Interval) -> str:
+    low, high = interval(values)
     return f"{values.mean():.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
 
 
@@ -621,11 +625,12 @@ def family_summary(plain: FamilyRun, tv: FamilyRun) -> dict[str, np.ndarray]:
     }
 
 
-def family_table(runs: dict[tuple[str, str], FamilyRun], families: Sequence[str] = FAMILIES) -> str:
+def family_table(runs: dict[tuple[str, str], FamilyRun], interval: Interval, families: Sequence[str] = FAMILIES) -> str:
     """Chapter 5b's table: for each family, coverage and time to the goal without and with the TV, the
-    paired change of coverage, and the share of steps on the TV; each a mean over seeds with a 95 %
-    percentile-bootstrap interval. ``runs`` maps ``(world, family)`` to a run, the worlds ``"rooms"`` and
-    ``"rooms_tv"``."""
+    paired change of coverage, and the share of steps on the TV; each a mean over seeds with its
+    ``interval`` (chapter 5b passes :func:`minimm.analysis.statistics.bootstrap_ci`, the 95 % percentile
+    bootstrap; the toy layer does not import the analysis). ``runs`` maps ``(world, family)`` to a run,
+    the worlds ``"rooms"`` and ``"rooms_tv"``."""
     steps = runs["rooms", families[0]].settings.steps
     lines = [
         f"| family | coverage at step {steps} | with the TV | change from the TV | steps to the goal | "
@@ -635,8 +640,8 @@ def family_table(runs: dict[tuple[str, str], FamilyRun], families: Sequence[str]
     for name in families:
         m = family_summary(runs["rooms", name], runs["rooms_tv", name])
         lines.append(
-            f"| {name} | {_mean_ci(m['coverage'], 2)} | {_mean_ci(m['coverage_tv'], 2)} | "
-            f"{_mean_ci(m['coverage_tv'] - m['coverage'], 2)} | {_mean_ci(m['goal'], 0)} | "
-            f"{_mean_ci(m['goal_tv'], 0)} | {_mean_ci(m['tv_share'], 3)} |"
+            f"| {name} | {_mean_ci(m['coverage'], 2, interval)} | {_mean_ci(m['coverage_tv'], 2, interval)} | "
+            f"{_mean_ci(m['coverage_tv'] - m['coverage'], 2, interval)} | {_mean_ci(m['goal'], 0, interval)} | "
+            f"{_mean_ci(m['goal_tv'], 0, interval)} | {_mean_ci(m['tv_share'], 3, interval)} |"
         )
     return "\n".join(lines)

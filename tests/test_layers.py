@@ -43,6 +43,7 @@ TORCH_FREE = {"version", "config", "toy", "analysis"}
 
 #: Modules of no folder, by the layer they stand in.
 SINGLE = {"minimm": "version", "minimm.config": "config", "minimm.envs": "envs", "minimm.toy": "toy",
+          "minimm.bandits": "toy", "minimm.toy_families": "toy",
           "minimm.cli": "top", "minimm.book": "top", "minimm.__main__": "top"}
 
 

@@ -10,6 +10,7 @@ import pytest
 from scipy.special import digamma, gammaln
 
 from minimm import toy, toy_families as tf
+from minimm.analysis.statistics import bootstrap_ci
 
 WORLD = toy.make_world("rooms_tv")
 SETTINGS = tf.FamilySettings()
@@ -218,7 +219,7 @@ def test_family_table_has_a_row_per_family():
     cfg = tf.FamilySettings(steps=60)
     names = ("none", "count")
     runs = {(w, n): tf.explore_family(w, n, 4, cfg) for w in ("rooms", "rooms_tv") for n in names}
-    table = tf.family_table(runs, names)
+    table = tf.family_table(runs, bootstrap_ci, names)
     lines = table.splitlines()
     assert len(lines) == 2 + len(names) and lines[2].startswith("| none |") and lines[3].startswith("| count |")
     assert all(line.count("|") == 8 for line in lines)
