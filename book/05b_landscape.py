@@ -373,9 +373,9 @@ if not fast_mode():  # fast mode's run ends before most agents have left the fir
 #
 # Two limits. The learner's value of an untried pair, 6, is this section's choice. Valued at 20, chapter
 # 1c.7's optimism (`toy_families.FamilySettings(untried=20)`), an untried pair outweighs any stream of
-# TV rewards while untried pairs are near: every agent of this list explores the whole of the rooms
-# first, the TV changes no coverage or time to the goal, and surprisal's agent watches the TV only once
-# the rooms are explored. Valued at 1, the dense rewards, the count and information gain, keep their
+# TV rewards while untried pairs are near: the agents of surprisal, eq. 5, the gate and the error then
+# explore the whole of the rooms first, the TV changes none of their coverage or time to the goal, and
+# surprisal's agent watches the TV only once the rooms are explored. Valued at 1, the dense rewards, the count and information gain, keep their
 # agents among familiar cells, in a small part of the rooms. And the count and information gain explore less than the learner
 # with no reward, even without a TV: they go on paying for familiar cells, and a table does not
 # generalise from one cell to the next.
