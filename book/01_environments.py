@@ -815,7 +815,7 @@ print(f"bang-bang: n = {n}, R_0 = {swing_return(n):.6f}; the first losing swing 
 # :::
 
 # %% [markdown]
-# ### Exercise 2: exploration noise that holds its action [2 points]
+# ### Exercise 2: exploration noise that holds its action [3 points]
 #
 # Replace the uniform exploration of §1.6 by noise that draws an action uniform in $[-1, 1]$ and keeps it
 # for $k$ steps before drawing the next. Complete `held_noise(holds, per_hold, seed)`: it runs
@@ -990,7 +990,7 @@ plt.show()
 # :::
 
 # %% [markdown]
-# ### Exercise 4: hovering [2 points]
+# ### Exercise 4: hovering [4 points]
 #
 # Complete `hover(height)`, a Lunar Lander policy that hovers: it keeps the lander level and its height
 # $y$ roughly constant until the 1000-step time limit. The check runs it on seeds 0, 1 and 2 and uses

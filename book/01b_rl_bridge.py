@@ -494,7 +494,7 @@ print(f"(D1) by the formula equals minimm.core.ddpg.critic_target; the untrained
 # cell below it calls your function by name and tests it against `minimm` or a known answer.
 
 # %% [markdown]
-# ### Exercise 1: evaluation by sweeps [2 points]
+# ### Exercise 1: evaluation by sweeps [3 points]
 #
 # Complete `evaluate_by_sweeps(p, r, policy, gamma, sweeps)`: iterative policy evaluation from $V_0 = 0$,
 # `sweeps` applications of $V \leftarrow r_\pi + \gamma P_\pi V$. The check compares it with the exact
@@ -539,7 +539,7 @@ print("evaluate_by_sweeps passes")
 # :::
 
 # %% [markdown]
-# ### Exercise 2: the target, with and without an end [2 points]
+# ### Exercise 2: the target, with and without an end [1 points]
 #
 # Complete `q_target(reward, done, next_q, gamma)`: Q-learning's target (QL) for a batch, where `next_q`
 # is `[batch, n_actions]` and `done` is 1 where the step ended the episode. The check compares it with
@@ -569,7 +569,7 @@ np.testing.assert_allclose(y_b, toy.q_learning_target(r_b, d_b, q_b, 0.9),
 print("q_target passes")
 
 # %% [markdown]
-# ### Exercise 3: one TD(0) step [2 points]
+# ### Exercise 3: one TD(0) step [1 points]
 #
 # Complete `td0_step(v, s, r, s_next, done, alpha, gamma)`: the value table after one TD(0) update, as a
 # new array (leave `v` unchanged). The check tests it on a step computed by hand, and then feeds it the
@@ -613,7 +613,7 @@ assert np.abs(v_walk - exact_c).max() < 0.1, "TD(0) steps on random transitions 
 print("td0_step passes")
 
 # %% [markdown]
-# ### Exercise 4: why not a maximum over actions? [2 points]
+# ### Exercise 4: why not a maximum over actions? [3 points]
 #
 # Mountain Car's action is a force in $[-1, 1]$. Say what computing Q-learning's $\max_{a'} Q_{\theta'}(s',
 # a')$ for a minibatch of 64 transitions would cost, and what DDPG's actor trades for avoiding it.

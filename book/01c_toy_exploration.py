@@ -494,7 +494,7 @@ print("surprisal_from_counts passes")
 # :::
 
 # %% [markdown]
-# ### Exercise 2: coverage from a trajectory [2 points]
+# ### Exercise 2: coverage from a trajectory [1 points]
 #
 # Complete `coverage_from_cells(cells, world)`: for a trajectory of cells `[steps]` (the cell each step
 # ended in), the share of the world's free cells visited after each step, the start counting as visited
@@ -526,7 +526,7 @@ for reward in ("none", "gate"):
 print("coverage_from_cells passes")
 
 # %% [markdown]
-# ### Exercise 3: who passes the gate [2 points]
+# ### Exercise 3: who passes the gate [3 points]
 #
 # Complete `surprise_share(error, estimate, sigma)`: the share of steps on which the surprise signal
 # passes the gate of eq. 7 (strictly larger after $\tanh$), from arrays of errors and estimates. The check

@@ -1029,7 +1029,7 @@ print(f"τ = {TAU}: {half_gap_updates(TAU)} updates close half the gap")
 # :::
 
 # %% [markdown]
-# ### Exercise 3: bootstrapping at the time limit [2 points]
+# ### Exercise 3: bootstrapping at the time limit [3 points]
 #
 # The authors' 2020 code sets $d = 1$ when the 999-step limit ends an episode, although the car's world goes
 # on; the paper does not discuss the time limit, so this is the code's convention, not the paper's.
@@ -1083,7 +1083,7 @@ print("on truncated transitions the code's convention drops γ·Q'(s', π'(s')) 
 # :::
 
 # %% [markdown]
-# ### Exercise 4: the deterministic policy gradient, by the chain rule [2 points]
+# ### Exercise 4: the deterministic policy gradient, by the chain rule [4 points]
 #
 # (D2) says the actor's gradient is $-\frac1B \sum_b \nabla_a Q(s_b, a)|_{a = \pi_\phi(s_b)}\,
 # \nabla_\phi \pi_\phi(s_b)$. Complete `actor_gradient_chain_rule(actor, critic, states)`: compute the

@@ -544,7 +544,7 @@ print(f"tanh(e) is 1% below e at e* = {e_star:.3f}; largest grid error (untraine
 # :::
 
 # %% [markdown]
-# ### Exercise 2: the noise floor [2 points]
+# ### Exercise 2: the noise floor [3 points]
 #
 # Show that no prediction $c$ of $\xi \sim \mathcal N(0, \sigma_\xi^2)$ has a smaller mean squared error
 # than $c = 0$, whose error is $\sigma_\xi^2$. Then complete `per_dimension_error(model, s, a, s_next)`:
@@ -592,7 +592,7 @@ assert per_dim[2] > 10 * per_dim[:2].max(), "the noise dimension dominates the e
 # :::
 
 # %% [markdown]
-# ### Exercise 3: whose error is it? [2 points]
+# ### Exercise 3: whose error is it? [3 points]
 #
 # Position spans 1.8 and velocity 0.14, so eq. 2 weighs a velocity mistake as almost nothing. Complete
 # `position_share(model, s, a, s_next)`, the share of the summed squared error of a batch that comes from

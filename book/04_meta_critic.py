@@ -674,7 +674,7 @@ np.testing.assert_allclose(rules["exceeds"], log["intrinsic"], rtol=1e-5, atol=1
 # cell below it calls your function by name and tests it against `minimm` or a known answer.
 
 # %% [markdown]
-# ### Exercise 1: how wrong must the meta-critic be to pay 1? [2 points]
+# ### Exercise 1: how wrong must the meta-critic be to pay 1? [3 points]
 #
 # Find the ratio $\rho = e/\tilde e > 1$ at which the bracket of eq. 5 equals 1, in closed form, and
 # complete `unit_surprise_ratio()` to return it. The check asks `surprise_reward` (σ = 0) whether it pays 1
@@ -712,7 +712,7 @@ torch.testing.assert_close(smaller, torch.ones_like(scales), msg="an error ρ ti
 # :::
 
 # %% [markdown]
-# ### Exercise 2: the other order [2 points]
+# ### Exercise 2: the other order [3 points]
 #
 # With replay buffers (Half Cheetah) the authors' code ran the other order: the forward model steps
 # first, and the meta-critic regresses onto the *updated* model's error. Complete
@@ -779,7 +779,7 @@ assert authors_order < 1e-14 < other_order, "the library follows the authors' or
 # :::
 
 # %% [markdown]
-# ### Exercise 3: does the meta-critic cure the white-noise problem? [2 points]
+# ### Exercise 3: does the meta-critic cure the white-noise problem? [3 points]
 #
 # Chapter 3 ended with a noise dimension $\xi \sim \mathcal N(0, 0.2^2)$ that keeps the forward model's
 # error at a floor forever. Take a forward model that is perfect on position and velocity, so that the
@@ -837,7 +837,7 @@ print(f"eq. 5 pays on {(surprise_paid > 0).double().mean():.0%} of transitions, 
 # :::
 
 # %% [markdown]
-# ### Exercise 4: the authors' formulas, transcribed [2 points]
+# ### Exercise 4: the authors' formulas, transcribed [4 points]
 #
 # The policies of this chapter come from two versions of the authors' code, which computed eq. 5 with no
 # guard at all. Transcribe them as the code wrote them (the plain formula $e/\tilde e + \tilde e/e - 2$,

@@ -710,7 +710,7 @@ print(f"e* = {error_always_wins(0.5):.3f}; surprise wins on {surprise_win_share(
 # :::
 
 # %% [markdown]
-# ### Exercise 2: eq. 5 as printed [2 points]
+# ### Exercise 2: eq. 5 as printed [3 points]
 #
 # Eq. 5 as printed rewards surprise where $|e - \tilde e| < \sigma$, the opposite of the text and the
 # code (`threshold="within"` in the library). Complete `wins_within(e, e_hat)`: a boolean tensor, true on
@@ -753,7 +753,7 @@ print(f"surprise wins on {won_within.double().mean():.1%} of the steps with 'wit
 # :::
 
 # %% [markdown]
-# ### Exercise 3: who pays for the gated agent [2 points]
+# ### Exercise 3: who pays for the gated agent [3 points]
 #
 # Complete `reward_split(e, e_hat)`: for recorded steps `[T, P]` of $P$ gated agents, return per agent
 # the share of the steps won by surprise and the share of the agent's total intrinsic reward paid on those

@@ -308,7 +308,7 @@ assert information_gain(np.full(8, 1000.0)) < information_gain(np.full(8, 1.0)),
 print("information_gain passes")
 
 # %% [markdown]
-# ### Exercise 2: one-step empowerment by hand [2 points]
+# ### Exercise 2: one-step empowerment by hand [4 points]
 #
 # Complete `one_step_empowerment(world, cell)`: the log2 of the number of distinct cells the five
 # actions lead to from `cell` (a move into a wall stays put). Then say why the start, a corner, has

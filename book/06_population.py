@@ -505,7 +505,7 @@ print("nudging one agent's actor changes that agent's action only:", [changed_by
                                                                     for w in range(P)])
 
 # %% [markdown]
-# ### Exercise 2: masks and step counters [2 points]
+# ### Exercise 2: masks and step counters [3 points]
 #
 # Complete `masked_counters(params, masks, seed)`: starting from `adam_init(params)`, make one Adam step per
 # mask in `masks` (1 = this agent steps) with random gradients, and return each agent's step counter

@@ -666,7 +666,7 @@ else:
 # it. The solution cell after it is hidden in the book and removed from the student notebooks; the check
 # cell below it calls your function by name and tests it against the library or a known answer.
 #
-# ### Exercise 1: where is the surprise? [2 points]
+# ### Exercise 1: where is the surprise? [3 points]
 #
 # Complete `top_surprise(snaps, states, j)`: at snapshot `j`, the member of the state set with the
 # largest intrinsic reward, as its state and the meta-critic's miss $\tilde e - e$ there. The check applies
@@ -709,7 +709,7 @@ for j in (0, len(mc_snaps) - 1):
 # :::
 
 # %% [markdown]
-# ### Exercise 2: why not the centres? [2 points]
+# ### Exercise 2: why not the centres? [3 points]
 #
 # `cluster_transitions` keeps the recorded transition nearest each k-means centre instead of the centre
 # itself. Complete `nearest_distance(points, states)`: for each point, the Euclidean distance to the nearest

@@ -646,7 +646,7 @@ display(Markdown("\n".join([
 # cell below it calls your function by name and tests it against `minimm` or a known answer. The checks
 # use the first $N$ episodes of every run (the common prefix), so they hold on any grid, finished or not.
 #
-# ### Exercise 1: Table II by hand [2 points]
+# ### Exercise 1: Table II by hand [3 points]
 #
 # Complete `mean_and_std(members, n)`: from the records alone (`run.records["test_return"]`), each run's
 # score over its first `n` episodes, then the mean and the standard deviation of those scores. The check
@@ -684,7 +684,7 @@ for kind, members in by_agent.items():
 # :::
 
 # %% [markdown]
-# ### Exercise 2: the cost of starting the smoothing at zero [2 points]
+# ### Exercise 2: the cost of starting the smoothing at zero [3 points]
 #
 # The paper smooths from $\tilde r_0 = 0$. For a run that scores a constant $c$ from the first episode,
 # $\tilde r_t = c\,(1 - (1-\lambda)^t)$. The functions of this exercise call $\lambda$ `alpha`, because the
@@ -748,7 +748,7 @@ for r in by_agent.get("gated", [])[:3]:
 # :::
 
 # %% [markdown]
-# ### Exercise 3: how many runs? [2 points]
+# ### Exercise 3: how many runs? [4 points]
 #
 # Complete `runs_needed(sd_a, sd_b, difference, alpha, power)`: the smallest number of runs per agent at
 # which a one-sided test at level `alpha` detects `difference` with probability `power`, for two agents

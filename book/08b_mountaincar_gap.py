@@ -499,7 +499,7 @@ display(Markdown(summary()))
 #
 # ## Exercises
 #
-# ### Exercise 1: the idle trap by hand [2 points]
+# ### Exercise 1: the idle trap by hand [1 points]
 #
 # Write `never_reached(lengths, limit=999)`, which returns True when none of a run's test episode lengths
 # is below the limit (the run never reached the goal), and check it against `minimm.analysis.endpoints.run_life` on

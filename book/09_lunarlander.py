@@ -651,7 +651,7 @@ if effects:
 # cell below it calls your function by name and tests it against `minimm` or a known answer. The checks
 # use the first $N$ episodes of every run and skip an agent with no runs on disk. Projecting this grid's hours on your own machine is exercise 4 of {doc}`11_scale`.
 #
-# ### Exercise 1: the permutation test by hand [2 points]
+# ### Exercise 1: the permutation test by hand [4 points]
 #
 # With five runs against five, the permutation test enumerates all $\binom{10}{5} = 252$ ways to split the
 # ten scores into two groups. Complete `permutation_by_hand(a, b)`, the one-sided p-value of "`a` scores
@@ -711,7 +711,7 @@ print(f"smallest possible p with 5 vs 5 runs: 1/{splits} = {1 / splits:.4f}")
 # :::
 
 # %% [markdown]
-# ### Exercise 2: a threshold for "sub-optimal" [2 points]
+# ### Exercise 2: a threshold for "sub-optimal" [3 points]
 #
 # The paper says several baseline runs "ended in a sub-optimal policy" without saying what sub-optimal
 # means. Complete `suboptimal_order(tail_means, threshold)`: given each agent's per-run last-tenth means,

@@ -589,7 +589,7 @@ else:
 # use the first $N$ episodes of every run, so they hold on a grid still training. The cores the paper's
 # budget would take are exercise 5 of {doc}`11_scale`.
 #
-# ### Exercise 1: the measure on made-up curves [2 points]
+# ### Exercise 1: the measure on made-up curves [3 points]
 #
 # Complete `my_instability(returns, fraction, detrend)`: the sample standard deviation of the test returns
 # over the last `fraction` of the episodes, or, if `detrend`, that of their residuals from a least-squares
@@ -646,7 +646,7 @@ assert my_instability(made_up["jumping"], detrend=True) > 5 * my_instability(mad
 # :::
 
 # %% [markdown]
-# ### Exercise 2: how the window changes the verdict [2 points]
+# ### Exercise 2: how the window changes the verdict [3 points]
 #
 # `instability` measures the last half by default (`fraction=0.5`). Complete `window_differences(a, b,
 # fractions)`: for two lists of runs' test returns, the difference of the mean instability of `a` minus that

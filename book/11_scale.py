@@ -496,7 +496,7 @@ print(f"{seeds_256} seeds per agent ({3 * seeds_256} runs) in {projected_hours(2
 # :::
 
 # %% [markdown]
-# ### Exercise 3: a node without the shared folder [2 points]
+# ### Exercise 3: a node without the shared folder [3 points]
 #
 # A Ray task (`train_population`) refuses to train when it cannot see the marker file the driver wrote
 # into the results folder. Complete `task_without_marker(configs, out)`: call `train_population` as a node
@@ -544,7 +544,7 @@ assert INSTALL_HINT == "pip install 'minimm[ray]'"
 workdir.cleanup()  # the folders of section 11.2's two backends
 
 # %% [markdown]
-# ### Exercise 4: the Lunar Lander grid on your machine [2 points]
+# ### Exercise 4: the Lunar Lander grid on your machine [3 points]
 #
 # Section 9.3 projects the Lunar Lander grid with rates measured on a 2-core machine. (a) Complete `finish_hours(steps,
 # total_rate, rate_alone)`: the hours until runs of one process each, sharing a machine, have taken `steps`

@@ -548,7 +548,7 @@ display(Markdown("\n\n".join([reporting, fragile, noise])))
 # it. The solution cell after it is hidden in the book and removed from the student notebooks; the check
 # cell below it calls your function by name and tests it against `minimm` or a known answer.
 #
-# ### Exercise 1: Holm's correction, and a stricter α [2 points]
+# ### Exercise 1: Holm's correction, and a stricter α [3 points]
 #
 # Every claim compares one agent with two or three others. The claim itself needs no correction (the
 # intersection–union test of 12.2), but the table of comparisons read one by one corrects their p-values with
@@ -605,7 +605,7 @@ for name, c in tested.items():  # α moves the line, not the p-values
 # :::
 
 # %% [markdown]
-# ### Exercise 2: one test for "motivation helps" [2 points]
+# ### Exercise 2: one test for "motivation helps" [3 points]
 #
 # Section 12.3 tests each motivated agent against the baseline separately. Complete
 # `pooled_vs_baseline(runs, n)`: pool the run scores (over the first `n` episodes, `run_score`) of every
@@ -659,7 +659,7 @@ else:
 # :::
 
 # %% [markdown]
-# ### Exercise 3: bounds on the recorded intrinsic reward [2 points]
+# ### Exercise 3: bounds on the recorded intrinsic reward [4 points]
 #
 # Every intrinsic reward here is a $\tanh$: of $e \ge 0$ for the forward-model agent, of eq. 5 for the
 # meta-critic agent, and the larger of the two for the gated agent. Eq. 5 is $\ge 0$ where $\tilde e > 0$

@@ -119,6 +119,7 @@ class Exercise:
     points: int
     project: bool
     checks: int
+    texts: int = 0  # its written answers (Markdown ``solution`` cells)
 
 
 @dataclass(frozen=True)
@@ -222,7 +223,7 @@ def survey(notebook: NotebookNode, name: str = "notebook") -> Exercises:
                     problems.append(f"{where}: exercise {number} ({title!r}) states no points: end its heading "
                                     "with '[N points]'")
                 exercises.append(dict(number=int(number), title=title, points=int(points or 0),
-                                      project=bool(project), checks=0))
+                                      project=bool(project), checks=0, texts=0))
             if QUIZ.search(cell.source):
                 quiz_questions = quiz_count(cell.source)
                 following = cells[index + 1] if index + 1 < len(cells) else None
@@ -231,6 +232,8 @@ def survey(notebook: NotebookNode, name: str = "notebook") -> Exercises:
                 elif quiz_count(following.source) != quiz_questions:
                     problems.append(f"{where}: {quiz_questions} quiz questions but "
                                     f"{quiz_count(following.source)} answers")
+        if cell.cell_type == "markdown" and (BEGIN_INSTRUCTOR in cell.source or END_INSTRUCTOR in cell.source):
+            problems += [f"{where}: {p}" for p in drop_blocks(cell.source, BEGIN_INSTRUCTOR, END_INSTRUCTOR)[1]]
         if (BEGIN_HIDDEN in cell.source or END_HIDDEN in cell.source) and CHECK not in t:
             problems.append(f"{where}: hidden tests outside a {CHECK!r} cell")
         if CHECK in t:
@@ -249,6 +252,8 @@ def survey(notebook: NotebookNode, name: str = "notebook") -> Exercises:
         elif SOLUTION in t:
             solutions += 1
             solution_since_check = True
+            if cell.cell_type == "markdown" and exercises:
+                exercises[-1]["texts"] += 1
         if QUIZ_ANSWERS in t and cell.cell_type != "markdown":
             problems.append(f"{where}: quiz answers must be a Markdown cell")
     return Exercises(checks, solutions, tuple(problems), tuple(Exercise(**ex) for ex in exercises), quiz_questions)
@@ -272,7 +277,10 @@ def student_version(notebook: NotebookNode, stem: str = "chapter", keep_outputs:
     metadata on every stub, check and text answer.
 
     A text answer (a Markdown ``solution`` cell) becomes an empty answer cell, graded by hand: worth the
-    exercise's points if the exercise has no check, 0 points beside checks, which share the points."""
+    exercise's points if the exercise has no check, :data:`TEXT_POINTS` beside checks, which share the
+    rest. A Markdown cell loses what lies between ``<!-- BEGIN INSTRUCTOR ONLY -->`` and ``<!-- END
+    INSTRUCTOR ONLY -->`` (prose that answers an exercise), and a cell tagged ``answer-output`` its
+    outputs (a demo whose printout answers one)."""
     out = copy.deepcopy(notebook)
     cells: list[NotebookNode] = []
     exercise: dict | None = None
@@ -305,7 +313,9 @@ def student_version(notebook: NotebookNode, stem: str = "chapter", keep_outputs:
                 _nbgrader(cell, _grade_id(stem, exercise["number"], "check", exercise["checks"] - 1),
                           solution=False, grade=True)
                 cell.metadata["exercise"] = exercise["number"]
-        if cell.cell_type == "code" and (CHECK in t or not keep_outputs):
+        if cell.cell_type == "markdown" and BEGIN_INSTRUCTOR in cell.source:
+            cell.source = drop_blocks(cell.source, BEGIN_INSTRUCTOR, END_INSTRUCTOR)[0]
+        if cell.cell_type == "code" and (CHECK in t or ANSWER_OUTPUT in t or not keep_outputs):
             cell.outputs = []
             cell.execution_count = None
         cells.append(cell)
@@ -319,16 +329,100 @@ def student_version(notebook: NotebookNode, stem: str = "chapter", keep_outputs:
 #: A project's points its checks carry: the rubric's "the checked part" (course_map.md); its text answer,
 #: graded by hand, carries the rest.
 PROJECT_CHECKED_POINTS = 2
+#: A project's points, whatever its difficulty (course_map.md's rubric).
+PROJECT_POINTS = 10
+#: Where every exercise's difficulty is declared, and the library names a re-implementation must not call.
+DECLARED = BOOK / "exercises.yml"
+#: The points of an exercise's checks by its declared difficulty (exercises.yml says what each level means).
+CHECK_POINTS = {"easy": 1, "medium": 2, "hard": 3}
+#: The points of a written answer (a Markdown ``solution`` cell), graded by hand; beside checks they are
+#: added to the checks' points, and an exercise with no check is worth its level's points plus these.
+TEXT_POINTS = 1
+#: A demo cell whose output answers an exercise: the student edition (its HTML too) drops the output.
+ANSWER_OUTPUT = "answer-output"
+
+
+@dataclass(frozen=True)
+class Declared:
+    """One exercise's declaration in :data:`DECLARED`: its difficulty (a key of :data:`CHECK_POINTS`, or
+    ``project``) and the library names that its answer must not call, because it re-implements them."""
+
+    difficulty: str
+    reimplements: tuple[str, ...] = ()
+
+
+def declarations(path: Path = DECLARED) -> dict[str, dict[int, Declared]]:
+    """Every chapter's declared exercises, by chapter stem and exercise number.
+
+    Raises ``ValueError`` naming the entry if a difficulty is not one of the levels."""
+    raw = yaml.safe_load(path.read_text()) or {}
+    out: dict[str, dict[int, Declared]] = {}
+    for stem, exercises in raw.items():
+        for number, entry in (exercises or {}).items():
+            entry = entry if isinstance(entry, dict) else {"difficulty": entry}
+            declared = Declared(str(entry.get("difficulty")), tuple(entry.get("reimplements", ())))
+            if declared.difficulty not in (*CHECK_POINTS, "project"):
+                raise ValueError(f"{path.name}: {stem} exercise {number}: difficulty {declared.difficulty!r} is not "
+                                 f"one of {', '.join((*CHECK_POINTS, 'project'))}")
+            out.setdefault(str(stem), {})[int(number)] = declared
+    return out
+
+
+def planned_points(ex: Exercise, declared: Declared) -> tuple[int, int]:
+    """(the points its checks carry, the points graded by hand) of an exercise of this declaration: a
+    project's checks carry the rubric's checked part and its report the rest; an exercise's checks carry
+    its level's points and a written answer :data:`TEXT_POINTS` more; with no check, the written answer
+    carries both."""
+    if declared.difficulty == "project":
+        checked = PROJECT_CHECKED_POINTS if ex.checks else 0
+        return checked, PROJECT_POINTS - checked
+    level = CHECK_POINTS[declared.difficulty]
+    if not ex.checks:
+        return 0, level + TEXT_POINTS
+    return level, TEXT_POINTS if ex.texts else 0
+
+
+def declaration_problems(found: Exercises, stem: str, declared: dict[str, dict[int, Declared]]) -> list[str]:
+    """The breaks between a chapter's exercises and :data:`DECLARED`: an exercise with no declared
+    difficulty, a declared one the chapter lacks, a project declared otherwise (or the reverse), and a
+    heading whose ``[N points]`` is not what the difficulty gives."""
+    mine = declared.get(stem, {})
+    problems = [f"{stem}: exercise {n} is declared in {DECLARED.name} but not in the chapter"
+                for n in sorted(set(mine) - {ex.number for ex in found.exercises})]
+    for ex in found.exercises:
+        d = mine.get(ex.number)
+        if d is None:
+            problems.append(f"{stem}: exercise {ex.number} ({ex.title!r}) has no difficulty in {DECLARED.name}")
+        elif (d.difficulty == "project") != ex.project:
+            problems.append(f"{stem}: exercise {ex.number} is {'a' if ex.project else 'not a'} project, "
+                            f"{DECLARED.name} says {d.difficulty!r}")
+        elif sum(planned_points(ex, d)) != ex.points:
+            checked, by_hand = planned_points(ex, d)
+            problems.append(f"{stem}: exercise {ex.number}'s heading says [{ex.points} points], its difficulty "
+                            f"({d.difficulty}) gives {checked + by_hand} ({checked} checked, {by_hand} by hand)")
+    return problems
+
+
+def rubric(solution: str, points: float) -> str:
+    """What earns a written answer's ``points``, for the instructor: the solution's conclusion, quoted."""
+    text = " ".join(line for line in solution.splitlines() if not line.strip().startswith((":::", ":class:")))
+    text = re.sub(r"\s+", " ", text).strip()
+    quoted = text if len(text) <= 240 else text[:240].rsplit(" ", 1)[0] + " …"
+    return (f"{points:g} point{'s' if points != 1 else ''} for the solution's conclusion with its reason, "
+            f"half for the conclusion alone, none without it. The solution: «{quoted}»")
 
 
 def _share_points(notebook: NotebookNode, found: Exercises, stem: str) -> None:
-    """Put each exercise's points on its checks (shared equally), or on its text answer if it has none; a
-    project's checks share the rubric's checked part (:data:`PROJECT_CHECKED_POINTS`) and its text answer,
-    or a report cell added after its checks, carries the rest."""
+    """Put each exercise's points on its checks (shared equally) and :data:`TEXT_POINTS` on its first text
+    answer, or all on its text answer if it has no check; a project's checks share the rubric's checked
+    part (:data:`PROJECT_CHECKED_POINTS`) and its text answer, or a report cell added after its checks,
+    carries the rest."""
     for ex in found.exercises:
         checks = [c for c in notebook.cells if c.metadata.get("exercise") == ex.number and c.cell_type == "code"]
         texts = [c for c in notebook.cells if c.metadata.get("exercise") == ex.number and c.cell_type == "markdown"]
         shares = [(checks or texts[:1], ex.points)]
+        if checks and texts and not ex.project:  # the written answer beside the checks: graded by hand
+            shares = [(checks, ex.points - TEXT_POINTS), (texts[:1], TEXT_POINTS)]
         if ex.project and checks:
             if not texts:  # the report, graded by hand, gets an answer cell of its own after the last check
                 report = nbformat.v4.new_markdown_cell(ANSWER_HERE)
@@ -349,13 +443,27 @@ def executed_notebook(stem: str, executed: Path | None) -> NotebookNode | None:
     return nbformat.read(executed / f"{stem}.ipynb", as_version=4)
 
 
-def points_table(report: list[tuple[str, Exercises]]) -> str:
-    """The gradebook: every chapter's exercises and their points, Markdown."""
-    lines = ["# Points of the exercises", "", "| chapter | exercise | points |", "|---|---|---:|"]
+def points_table(report: list[tuple[str, Exercises]], declared: dict[str, dict[int, Declared]] | None = None) -> str:
+    """The gradebook: every chapter's exercises, their declared difficulty and their points (those the
+    checks carry, graded by ``book/grade.py``, and those graded by hand), Markdown, with the reasoning."""
+    declared = declarations() if declared is None else declared
+    lines = ["# Points of the exercises", "",
+             "Each exercise's points follow from its difficulty, declared in `book/exercises.yml`: its checks "
+             f"carry {', '.join(f'{v} for {k}' for k, v in CHECK_POINTS.items())} (a one-line formula is not "
+             "worth what a controller or a derivation is), and a written answer beside them "
+             f"{TEXT_POINTS} more, graded by hand (the reasoning is part of the exercise). An exercise with no "
+             "check is all written: its level's points plus the written answer's. A project is worth "
+             f"{PROJECT_POINTS}: {PROJECT_CHECKED_POINTS} for its checked part, the rest for its report "
+             "(course_map.md's rubric). `book/grade.py` grades the checked points and lists the others as "
+             "to grade by hand, with a rubric.", "",
+             "| chapter | exercise | difficulty | checked | by hand | points |", "|---|---|---|---:|---:|---:|"]
     for stem, found in report:
         for ex in found.exercises:
             kind = " (project)" if ex.project else ""
-            lines.append(f"| {stem} | {ex.number}{kind}: {ex.title} | {ex.points} |")
+            d = declared.get(stem, {}).get(ex.number)
+            checked, by_hand = planned_points(ex, d) if d else (0, ex.points)
+            lines.append(f"| {stem} | {ex.number}{kind}: {ex.title} | {d.difficulty if d else '?'} | {checked} | "
+                         f"{by_hand} | {ex.points} |")
     total = sum(found.points for _, found in report)
     lines += ["", f"Total: {total} points in {sum(len(f.exercises) for _, f in report)} exercises.", ""]
     return "\n".join(lines)
@@ -369,15 +477,16 @@ def main(out: Path, sources: list[Path] | None = None) -> list[tuple[str, Exerci
     out.mkdir(parents=True, exist_ok=True)
     report = []
     problems: list[str] = []
+    declared = declarations()
     for source in sources or chapters():
         notebook = read_chapter(source)
         found = survey(notebook, source.name)
-        problems += found.problems
+        problems += found.problems + declaration_problems(found, source.stem, declared)
         jupytext.write(student_version(notebook, source.stem), out / f"{source.stem}.ipynb")
         report.append((source.stem, found))
     if problems:
         raise ValueError("exercise convention broken (see book/make_student.py):\n  " + "\n  ".join(problems))
-    (out / "POINTS.md").write_text(points_table(report))
+    (out / "POINTS.md").write_text(points_table(report, declared))
     return report
 
 

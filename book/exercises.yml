@@ -1,0 +1,83 @@
+# The declared difficulty of every exercise, from which book/make_student.py computes its points
+# (POINTS.md gives the table and the reasoning), and, for an exercise that asks to re-implement a
+# library function, the names of the library the answer must not call (book/grade.py checks the answer
+# cell's syntax tree for them). Projects are worth 10 points whatever their difficulty (the rubric of
+# course_map.md); they are listed as "project".
+#
+#   easy:   one formula or a few lines that the chapter's text spells out        (check: 1 point)
+#   medium: a computation the text describes but does not write out              (check: 2 points)
+#   hard:   a derivation, a controller or a transcription the student must build (check: 3 points)
+#   and a written answer beside a check earns 1 point more, graded by hand.
+01_environments:
+  1: easy
+  2: medium
+  3: easy
+  4: hard
+01b_rl_bridge:
+  1: medium
+  2: easy
+  3: easy
+  4: medium
+01c_toy_exploration:
+  1: easy
+  2: easy
+  3: medium
+  4: project
+02_ddpg:
+  1: easy
+  2: easy
+  3: medium
+  4: hard
+  5: project
+03_forward_model:
+  1: easy
+  2: medium
+  3: medium
+04_meta_critic:
+  1: medium
+  2: medium
+  3: medium
+  4: hard
+05_gating:
+  1: easy
+  2: medium
+  3: medium
+  4: project
+  5: project
+05b_landscape:
+  1: medium
+  2: hard
+05c_rnd_icm:
+  1: project
+06_population:
+  1: medium
+  2: medium
+  3: easy
+07_visual_analysis:
+  1: medium
+  2: medium
+  3: easy
+  4: project
+08_mountaincar:
+  1: medium
+  2: medium
+  3: hard
+08b_mountaincar_gap:
+  1: easy
+09_lunarlander:
+  1: {difficulty: hard, reimplements: [permutation_test]}
+  2: medium
+  3: easy
+10_halfcheetah:
+  1: medium
+  2: medium
+11_scale:
+  1: easy
+  2: easy
+  3: medium
+  4: medium
+  5: easy
+12_conclusions:
+  1: {difficulty: medium, reimplements: [holm]}
+  2: medium
+  3: hard
