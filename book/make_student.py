@@ -382,6 +382,16 @@ def planned_points(ex: Exercise, declared: Declared) -> tuple[int, int]:
     return level, TEXT_POINTS if ex.texts else 0
 
 
+def split_points(ex: Exercise) -> tuple[float, float]:
+    """(the points its checks carry, the points graded by hand) of an exercise, from its heading's points:
+    what :func:`student_version` puts on its cells (for a declared exercise, :func:`planned_points`)."""
+    if not ex.checks:
+        return 0, ex.points
+    if ex.project:
+        return PROJECT_CHECKED_POINTS, ex.points - PROJECT_CHECKED_POINTS
+    return (ex.points - TEXT_POINTS, TEXT_POINTS) if ex.texts else (ex.points, 0)
+
+
 def declaration_problems(found: Exercises, stem: str, declared: dict[str, dict[int, Declared]]) -> list[str]:
     """The breaks between a chapter's exercises and :data:`DECLARED`: an exercise with no declared
     difficulty, a declared one the chapter lacks, a project declared otherwise (or the reverse), and a
