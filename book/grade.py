@@ -459,7 +459,7 @@ def run(cells: list[dict], workdir: Path, timeout: float, deadline: float, sourc
                     current, started, interrupted = cell, time.monotonic(), 0.0
                     continue
                 if interrupted and event.get("interrupted"):  # it answered SIGINT: the timeout stands, go on
-                    interrupted = 0.0
+                    current, interrupted = None, 0.0
                     continue
                 if cell["kind"] == "check":
                     outcome.checks[cell["id"]] = None if event.get("passed") else event.get("error", "failed")
@@ -477,15 +477,17 @@ def run(cells: list[dict], workdir: Path, timeout: float, deadline: float, sourc
 
 # --- grading ---------------------------------------------------------------------------------------------------
 
-def grade(source: Path, submission: Path | NotebookNode, timeout: float = 900, total: float = 3600) -> Grade:
+def grade(source: Path, submission: Path | NotebookNode, timeout: float = 900, total: float = 3600,
+          declared: dict[int, Declared] | None = None) -> Grade:
     """Grade ``submission`` (a path or a notebook) against the instructor's chapter ``source``: each cell
-    under ``timeout`` seconds, the whole under ``total``.
+    under ``timeout`` seconds, the whole under ``total``; ``declared``, the chapter's exercises as
+    declared (by default its entries of ``book/exercises.yml``), says what each answer must not call.
 
     Raises :class:`BadInput` for a submission or chapter refused before anything runs."""
     source = source.resolve()
     instructor = chapter_source(source)
     notebook = load_submission(submission, source.stem)
-    declared = declarations().get(source.stem, {})
+    declared = declarations().get(source.stem, {}) if declared is None else declared
     found = survey(instructor, source.name)
     by_number = parts(instructor, source.stem)
     deadline = time.monotonic() + total

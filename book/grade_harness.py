@@ -12,6 +12,7 @@ closure, out of the cells' names (``grade.py`` screens the answers for the ways 
 
 from __future__ import annotations
 
+import importlib
 import json
 import os
 import sys
@@ -29,6 +30,11 @@ def first_line(error: BaseException) -> str:
 
 
 def snapshot() -> dict[str, tuple[types.ModuleType, dict]]:
+    """The watched packages' modules and their names, the testing modules that numpy and torch load
+    lazily imported first (a module loaded after the snapshot would not be watched)."""
+    for package in ("numpy", "torch"):
+        if package in sys.modules:
+            importlib.import_module(f"{package}.testing")
     return {name: (module, dict(vars(module))) for name, module in list(sys.modules.items())
             if module is not None and name.split(".")[0] in WATCHED}
 
