@@ -491,7 +491,7 @@ def main(out: Path, sources: list[Path] | None = None) -> list[tuple[str, Exerci
     for source in sources or chapters():
         notebook = read_chapter(source)
         found = survey(notebook, source.name)
-        problems += found.problems + declaration_problems(found, source.stem, declared)
+        problems += [*found.problems, *declaration_problems(found, source.stem, declared)]
         jupytext.write(student_version(notebook, source.stem), out / f"{source.stem}.ipynb")
         report.append((source.stem, found))
     if problems:

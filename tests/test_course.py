@@ -166,9 +166,9 @@ def test_student_version_carries_nbgrader_metadata_and_points():
     meta = [c.metadata.get("nbgrader") for c in cells]
     stub, check, answer, project = meta[2], meta[3], meta[4], meta[6]
     assert stub["solution"] and not stub["grade"] and not stub["locked"], "the stub is where the student answers"
-    assert check["grade"] and check["locked"] and not check["solution"] and check["points"] == 3, check
-    assert answer["grade"] and answer["solution"] and answer["points"] == 0, \
-        "a discussion beside a checked exercise is graded by hand and earns no points of its own"
+    assert check["grade"] and check["locked"] and not check["solution"] and check["points"] == 3 - make_student.TEXT_POINTS, check
+    assert answer["grade"] and answer["solution"] and answer["points"] == make_student.TEXT_POINTS, \
+        "a discussion beside a checked exercise is graded by hand and earns points of its own"
     assert project["grade"] and project["solution"] and project["points"] == 10, "a text-only exercise is graded by hand"
     ids = [m["grade_id"] for m in meta if m]
     assert len(ids) == len(set(ids)) == 4, ids
@@ -359,14 +359,20 @@ def test_student_book_drops_reference_outcomes_and_quiz_answers(tmp_path):
 
 # --- grading a submission (book/grade.py) ----------------------------------------------------------------
 
-def test_grade_puts_the_instructors_checks_back():
-    student = make_student.student_version(toy(), "toy")
+def test_grade_runs_the_instructors_checks_and_the_students_answer():
+    instructor = toy()
+    student = make_student.student_version(instructor, "toy")
     [check] = [c for c in student.cells if "check" in make_student.tags(c)]
     assert "square(-7)" not in check.source
     check.source = "pass  # a student who empties the check"
-    restored = grade.restore_checks(student, grade.instructor_checks(toy(), "toy"))
-    [check] = [c for c in restored.cells if "check" in make_student.tags(c)]
-    assert "assert square(3) == 9" in check.source and "square(-7)" in check.source
+    [stub] = [c for c in student.cells if c.metadata.get("nbgrader", {}).get("grade_id") == "toy-ex1-answer"]
+    stub.source = "def square(x):\n    return x ** 2\n"
+    part = grade.parts(instructor, "toy")[1]
+    cells = grade.program(instructor, part, grade.answers(student, "toy", 1)[0], part.checks[-1][0])
+    assert [c["kind"] for c in cells] == ["answer", "check"], cells
+    assert cells[0]["source"] == stub.source and "raise NotImplementedError" not in str(cells)
+    assert "assert square(3) == 9" in cells[1]["source"] and "square(-7)" in cells[1]["source"]
+    assert "return x * x" not in str(cells), "the solution is left out"
 
 
 GRADED = "12_conclusions"
@@ -398,8 +404,8 @@ def submission(solved: bool, wrong: dict[str, str] | None = None) -> nbformat.No
     return student
 
 
-@pytest.mark.parametrize("case, earned", [("handed out", [0, 0, 0]), ("solved", [2, 2, 2]),
-                                          ("two wrong", [0, 0, 2])])
+@pytest.mark.parametrize("case, earned", [("handed out", [0, 0, 0]), ("solved", [2, 2, 3]),
+                                          ("two wrong", [0, 0, 3])])
 def test_grade_scores_each_exercise(tmp_path, case, earned):
     """The student edition as handed out scores nothing, the instructor's solutions score every point, and
     a wrong answer loses its exercise's points, not the others', also where only the hidden tests catch it."""
@@ -408,8 +414,9 @@ def test_grade_scores_each_exercise(tmp_path, case, earned):
     nbformat.write(notebook, path)
     result = grade.grade(BOOK / f"{GRADED}.py", path)
     assert [s.earned for s in result.scores] == earned, result.report()
-    assert (result.total, result.possible) == (sum(earned), 6), result.report()
-    assert result.report().endswith(f"{GRADED}: {sum(earned)} of 6 points")
+    assert (result.total, result.possible, result.pending) == (sum(earned), 7, 3), result.report()
+    assert result.report().endswith(f"{GRADED}: {sum(earned)} of 7 points checked, 3 to grade by hand (pending), "
+                                    "of 10 in all"), result.report()
     if case == "handed out":
         assert all("NotImplementedError" in s.failed[0] for s in result.scores), result.report()
     if case == "two wrong":
@@ -449,14 +456,15 @@ def test_grade_gives_a_project_its_checked_part(tmp_path, solved):
     if solved:
         fill_in_solutions(instructor)
     result = grade.grade(source, make_student.student_version(instructor, "toy"), timeout=120)
-    checked = make_student.PROJECT_CHECKED_POINTS
-    assert [(s.points, s.graded, s.by_hand) for s in result.scores] == [(3, 3, 0), (10, checked, 10 - checked), (2, 0, 2)]
-    assert [s.earned for s in result.scores] == ([3, checked, 0] if solved else [0, 0, 0]), result.report()
-    assert result.possible == 3 + checked
+    checked, text = make_student.PROJECT_CHECKED_POINTS, make_student.TEXT_POINTS
+    assert [(s.points, s.graded, s.by_hand) for s in result.scores] == \
+        [(3, 3 - text, text), (10, checked, 10 - checked), (2, 0, 2)]
+    assert [s.earned for s in result.scores] == ([3 - text, checked, 0] if solved else [0, 0, 0]), result.report()
+    assert (result.possible, result.pending) == (3 - text + checked, text + 10 - checked + 2)
     lines = [line for line in result.report().splitlines() if line.startswith("toy exercise")]
-    assert lines[1] == (f"toy exercise 2: cubes: {checked if solved else 0} of {checked} for the checked part, "
-                        f"{10 - checked} graded by hand")
-    assert lines[2] == "toy exercise 3: say why: graded by hand"
+    assert lines[1] == (f"toy exercise 2: cubes: {checked if solved else 0} of {checked} checked; "
+                        f"to grade by hand: {10 - checked} points")
+    assert lines[2] == "toy exercise 3: say why: to grade by hand: 2 points"
     assert (result.scores[1].failed == ()) == solved, result.report()
     assert solved or "NotImplementedError" in result.scores[1].failed[0], result.report()
 
