@@ -116,11 +116,14 @@ def output_dir(text: str) -> Path:
     if not text.strip():
         raise argparse.ArgumentTypeError("the output folder is empty; name a folder")
     path = Path(text)
-    if path.exists() and not path.is_dir():
-        raise argparse.ArgumentTypeError(f"{text} is a file, not a folder")
-    existing = path
-    while not existing.exists():
-        existing = existing.parent
+    try:
+        if path.exists() and not path.is_dir():
+            raise argparse.ArgumentTypeError(f"{text} is a file, not a folder")
+        existing = path
+        while not existing.exists():
+            existing = existing.parent
+    except OSError as err:  # a name too long for the file system (ENAMETOOLONG), a loop of links
+        raise argparse.ArgumentTypeError(f"{_shortened(text)}: {err.strerror}") from None
     if not existing.is_dir():
         raise argparse.ArgumentTypeError(f"{existing} is a file, so {text} cannot be a folder")
     if not os.access(existing, os.W_OK | os.X_OK):
@@ -128,11 +131,27 @@ def output_dir(text: str) -> Path:
     return path
 
 
+def _shortened(text: str, keep: int = 60) -> str:
+    """``text`` as it can be read in one line of an error: its first and last characters around an ellipsis."""
+    return text if len(text) <= 2 * keep else f"{text[:keep]}…{text[-keep:]}"
+
+
 def _pair(text: str) -> tuple[int, int]:
     try:
         a, b = (int(x) for x in text.split(","))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected two layer sizes like 40,30; got {text!r}") from None
+    return a, b
+
+
+def grid_size(text: str) -> tuple[int, int]:
+    """``--grid P,V`` of ``stateset``: two whole numbers of at least 2 (a grid needs two points per axis)."""
+    try:
+        a, b = (int(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected two whole numbers like 20,20; got {text!r}") from None
+    if min(a, b) < 2:
+        raise argparse.ArgumentTypeError(f"the grid needs at least 2 × 2 points, got {a} × {b}")
     return a, b
 
 
@@ -308,7 +327,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="baseline training episodes to record (default 40 for lunarlander, 10 for halfcheetah)",
     )
     st.add_argument("--seed", type=int, default=0, help="seed of the recorded baseline run and of k-means (default 0)")
-    st.add_argument("--grid", type=_pair, default=(20, 20), metavar="P,V", help="Mountain Car grid (default 20,20)")
+    st.add_argument("--grid", type=grid_size, default=(20, 20), metavar="P,V", help="Mountain Car grid (default 20,20)")
     st.add_argument("--max-episode-steps", type=int, default=None, help="time limit of the recorded episodes")
     st.add_argument(
         "--compile",
@@ -496,7 +515,8 @@ def cmd_animate(args: argparse.Namespace) -> int:
 
 
 #: OSError numbers that are the machine's state, not a fault of minimm: one line naming the path.
-OS_ERRORS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.ENOTDIR, errno.EEXIST}
+OS_ERRORS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.ENOTDIR, errno.EEXIST,
+             errno.ENAMETOOLONG}
 
 
 def _user_error(err: Exception) -> int | None:

@@ -514,6 +514,12 @@ def test_the_replay_estimate_is_the_buffers_size():
     (["train", "mountaincar", "--noise-sigma", "nan"], "noise_sigma must be finite, got nan"),
     (["train", "mountaincar", "--eps-fm", "nan"], "eps_fm must be finite, got nan"),
     (["train", "mountaincar", "--out", ""], "--out: the output folder is empty"),
+    (["train", "mountaincar", "--out", "x" * 300], f"--out: {'x' * 60}…{'x' * 60}: File name too long"),
+    (["replicate", "mountaincar", "--out", "/".join(["y" * 200] * 25)], "File name too long"),
+    (["stateset", "mountaincar", "--out", "s", "--grid", "0,0"], "the grid needs at least 2 × 2 points, got 0 × 0"),
+    (["stateset", "mountaincar", "--out", "s", "--grid", "1,5"], "the grid needs at least 2 × 2 points, got 1 × 5"),
+    (["stateset", "mountaincar", "--out", "s", "--grid=-5,3"], "the grid needs at least 2 × 2 points, got -5 × 3"),
+    (["stateset", "mountaincar", "--out", "s", "--grid", "a,b"], "--grid: expected two whole numbers like 20,20"),
 ])
 def test_bad_values_are_one_line_and_write_nothing(argv, message, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
