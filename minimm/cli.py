@@ -515,8 +515,16 @@ def cmd_animate(args: argparse.Namespace) -> int:
 
 
 #: OSError numbers that are the machine's state, not a fault of minimm: one line naming the path.
-OS_ERRORS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.ENOTDIR, errno.EEXIST,
-             errno.ENAMETOOLONG}
+OS_ERRORS = {
+    errno.ENOSPC,
+    errno.EDQUOT,
+    errno.EROFS,
+    errno.EACCES,
+    errno.EPERM,
+    errno.ENOTDIR,
+    errno.EEXIST,
+    errno.ENAMETOOLONG,
+}
 
 
 def _user_error(err: Exception) -> int | None:
