@@ -412,6 +412,57 @@ def test_a_lost_checkpoint_names_only_the_flags_of_the_command(two_episode_grid,
     assert md5s(out) == before
 
 
+# ------------------------------------------------------------------ a results folder counts each run once
+def _copied(folder, name):
+    shutil.copy(folder / "mountaincar-gated-seed0.json", folder / name)
+
+
+def _relabelled(field, value):
+    def edit(folder, _):
+        path = folder / "mountaincar-gated-seed0.json"
+        data = json.loads(path.read_text())
+        data["config"][field] = value
+        path.write_text(json.dumps(data))
+    return edit
+
+
+@pytest.mark.parametrize("command", ["table", "plot"])
+@pytest.mark.parametrize("edit, name, message", [
+    (_copied, "mountaincar-gated-seed0 (copy).json",
+     "mountaincar-gated-seed0 (copy).json: holds the run mountaincar-gated-seed0, whose file is "
+     "mountaincar-gated-seed0.json (a copy or a renamed file would count that run twice)"),
+    (_copied, "old-mountaincar-gated-seed1.json", "old-mountaincar-gated-seed1.json: holds the run "
+                                                  "mountaincar-gated-seed0, whose file is mountaincar-gated-seed0.json"),
+    (_relabelled("agent", "baseline"), None, "mountaincar-gated-seed0.json: its configuration is the run "
+                                             "mountaincar-baseline-seed0, its 'run' field says 'mountaincar-gated-seed0'"),
+    (_relabelled("seed", 1), None, "its configuration is the run mountaincar-gated-seed1, its 'run' field says "
+                                   "'mountaincar-gated-seed0'"),
+])
+def test_a_copied_or_relabelled_run_file_is_refused_naming_it(two_episode_grid, command, edit, name, message,
+                                                             tmp_path, capsys):
+    """Each run counts once: a copy of a run file, or a file whose configuration names another run, is
+    refused by ``table`` and ``plot`` before anything is counted (the grid has 2 gated runs, never 4)."""
+    out = tmp_path / "copy"
+    shutil.copytree(two_episode_grid, out)
+    edit(out, name)
+    before = md5s(out)
+    code, line = one_line_error([command, str(out)], capsys)
+    assert code == 2 and message in line and "move it out of the folder" in line, line
+    assert md5s(out) == before
+
+
+def test_a_resume_next_to_a_relabelled_file_is_refused_and_changes_nothing(two_episode_grid, tmp_path, capsys):
+    out = tmp_path / "copy"
+    shutil.copytree(two_episode_grid, out)
+    _relabelled("seed", 1)(out, None)
+    before = md5s(out)
+    argv = ["train", "mountaincar", "--agent", "gated", "--seeds", "0", "--episodes", "3", "--no-compile",
+            "--max-episode-steps", str(STEPS), "--out", str(out), "--quiet"]
+    code, line = one_line_error(argv, capsys)
+    assert code == 2 and "its configuration is the run mountaincar-gated-seed1" in line, line
+    assert md5s(out) == before
+
+
 # ------------------------------------------------------------------ workers that fail
 def test_a_workers_error_is_reported_once_and_a_failed_start_records_no_session(tmp_path, capsys):
     """A damaged state set is read only by the workers (snapshots): their error comes back as one line that

@@ -167,7 +167,27 @@ def load_run(path: Path | str) -> RunRecords:
     bad = [k for k, v in records.items() if any(not math.isfinite(x) for x in v)]
     if bad:
         raise ResultsError(f"{path}: corrupt results file, non-finite values in {bad}")
+    check_identity(path, config, data.get("run"))
     return RunRecords(config=config, records=records, meta=dict(data.get("meta", {})))
+
+
+def check_identity(path: Path, config: Config, labelled: Any) -> None:
+    """A run file holds the run its configuration names, ``{env}-{agent}-seed{seed}``, under that name:
+    its ``run`` field and its file name both. A copy (``… (copy).json``), a renamed file or a configuration
+    edited to another agent or seed would otherwise count one run twice in a folder's tables and tests;
+    each raises :class:`ResultsError` naming the file and the run it holds. The identity read is the one
+    inside the file (its configuration), so two files of one run can never both be read from one folder."""
+    name = run_name(config)
+    if labelled is not None and labelled != name:  # a file written by hand may leave the field out
+        raise ResultsError(
+            f"{path}: its configuration is the run {name}, its 'run' field says {labelled!r}; "
+            "an edited results file: restore it or move it out of the folder"
+        )
+    if path.stem != name:
+        raise ResultsError(
+            f"{path}: holds the run {name}, whose file is {name}.json (a copy or a renamed file would count "
+            "that run twice); move it out of the folder"
+        )
 
 
 def load_experiment(directory: Path | str) -> list[RunRecords]:
