@@ -367,6 +367,67 @@ def test_a_resume_of_some_seeds_in_their_classes_trains_them_as_the_whole_grid_w
     assert load_run(subset / "mountaincar-gated-seed0.json").episodes == 3
 
 
+TRAIN_ARGS = ["train", "mountaincar", "--no-compile", "--max-episode-steps", str(STEPS), "--quiet"]
+
+
+@pytest.fixture(scope="module")
+def two_episode_population(tmp_path_factory):
+    """One population of 4 (gated and baseline, seeds 0 and 1) trained by ``train`` to 2 of 3 episodes."""
+    out = tmp_path_factory.mktemp("population")
+    assert main([*TRAIN_ARGS, "--agent", "gated,baseline", "--seeds", "0-1", "--episodes", "2",
+                 "--out", str(out)]) == 0
+    for path in out.glob("*-seed*.json"):
+        data = json.loads(path.read_text())
+        data["config"]["episodes"] = 3  # unfinished: the resumes below continue them
+        path.write_text(json.dumps(data))
+    return out
+
+
+def test_a_run_records_the_population_it_starts_in(two_episode_population):
+    meta = load_run(two_episode_population / "mountaincar-baseline-seed1.json").meta
+    names = [f"mountaincar-{a}-seed{s}" for a in ("gated", "baseline") for s in (0, 1)]
+    assert meta["started_in"] == {"stacked": True, "motivated": True, "population": names}
+    assert meta["population"] == 4
+
+
+@pytest.mark.parametrize("change, message", [
+    (["--agent", "gated", "--seeds", "0"], "this command would train mountaincar-gated-seed0 alone, but it started "
+                                           "stacked, in a population that trains motivation modules"),
+    (["--agent", "baseline", "--seeds", "0-1"], "this command would train mountaincar-baseline-seed0 stacked, among "
+                                                "baselines only, but it started stacked, in a population that trains"),
+    (["--agent", "gated,baseline", "--seeds", "1,7"], "mountaincar-gated-seed1 is an eager run (--no-compile), whose "
+                                                      "records depend on every run of its population"),
+    (["--agent", "baseline,gated", "--seeds", "0-1"], "it started in [mountaincar-gated-seed0, mountaincar-gated-seed1, "
+                                                      "mountaincar-baseline-seed0, mountaincar-baseline-seed1], this "
+                                                      "command would train it in [mountaincar-baseline-seed0"),
+])
+def test_train_refuses_a_resume_in_another_population_and_keeps_the_files(two_episode_population, change, message,
+                                                                          tmp_path, capsys):
+    """``train`` refuses, as ``replicate`` does, to resume a started run in another class (B4: compiled or eager),
+    and an eager run beside other runs (B5: same size, other seeds; or the same runs in another order), before
+    anything is written: ``meta.population`` and every record stay as they were."""
+    out = tmp_path / "copy"
+    shutil.copytree(two_episode_population, out)
+    before = md5s(out)
+    code, line = one_line_error([*TRAIN_ARGS, "--episodes", "3", "--out", str(out), *change], capsys)
+    assert code == 2 and message in line and "resume it with the runs it started with" in line, line
+    assert md5s(out) == before
+
+
+def test_an_eager_grid_resumed_with_other_workers_is_refused_before_any_worker(two_episode_grid, tmp_path,
+                                                                             monkeypatch, capsys):
+    """B5: with 1 worker instead of 2 every run keeps its class (stacked, motivated), so the deal accepts it,
+    but an eager run's records depend on who shares its population: refused, nothing changed."""
+    out = tmp_path / "copy"
+    shutil.copytree(two_episode_grid, out)
+    before = md5s(out)
+    monkeypatch.setattr(local_module.mp, "get_context", lambda *a: pytest.fail("a worker was started"))
+    argv = ["replicate", *GRID_ARGS, "--episodes", "3", "--workers", "1", "--out", str(out)]
+    code, line = one_line_error(argv, capsys)
+    assert code == 2 and "is an eager run (--no-compile)" in line and "this command would train it in [" in line, line
+    assert md5s(out) == before
+
+
 @pytest.mark.parametrize("change, field", [
     (["--lr-actor", "0.001"], "lr_actor: 0.0001 in the file, 0.001 asked"),
     (["--compile"], "compile: False in the file, True asked"),

@@ -134,6 +134,24 @@ def check_deal(grid: Grid, workers: int, previous: dict[str, Any], episodes: dic
     }
 
 
+def check_populations(grid: Grid, groups: list[list[Any]]) -> None:
+    """Refuse (:class:`ResultsError`, before any worker starts) to train the populations ``groups`` of ``grid``
+    where a started, unfinished eager run (``compile=False``) would train beside other runs than those it
+    started with (its records file's ``meta.started_in``): the eager update's records depend on them. The
+    compiled update's depend only on the class, which :func:`check_deal` checks."""
+    from minimm.run.records import load_run, run_name
+    from minimm.run.trainer import check_started_in, started_in
+
+    for group in groups:
+        here = started_in(group)
+        for c in group:
+            path = grid.out / f"{run_name(c)}.json"
+            if not c.compile and path.exists():
+                run = load_run(path)
+                run.config = c  # the budget asked: a finished run given more episodes resumes too
+                check_started_in(path, run, here)
+
+
 def _seed_text(seeds: list[int]) -> str:
     """``[0, 1, 2, 5]`` → ``0-2,5``, as ``--seeds`` takes them."""
     spans: list[list[int]] = []

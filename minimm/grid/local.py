@@ -48,7 +48,14 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from minimm.config import Config
-from minimm.grid.experiment import check_deal, code_revision, read_experiment, write_deal, write_experiment
+from minimm.grid.experiment import (
+    check_deal,
+    check_populations,
+    code_revision,
+    read_experiment,
+    write_deal,
+    write_experiment,
+)
 from minimm.grid.plan import Grid, episodes_on_disk, populations, regroup, stop_when_training
 from minimm.grid.progress import GridOnDisk, ProgressBar
 from minimm.run.records import ResultsError, run_name
@@ -166,6 +173,7 @@ def _train_population(
         out=out,
         hooks=[*default_hooks(configs), EachEpisode(orphan_check), EachEpisode(round_over)],
         checkpoint_seconds=CHECKPOINT_SECONDS if checkpoint_seconds is None else checkpoint_seconds,
+        exact_population=False,  # the driver checked the session's first populations (check_populations)
     ) as trainer:
         stop.insert(0, trainer)
         if len(stop) > 1:  # signalled while the trainer was being built
@@ -231,6 +239,15 @@ def replicate(
                 )
             store.open()
         groups = regroup(grid, workers) if regroup_runs else populations(grid, workers)
+        if regroup_runs and groups and not grid.configs[0].compile:
+            # An eager run's records depend on every run beside it: where the populations first dealt give
+            # each started run the population it started in, the session starts with them.
+            first = populations(grid, workers)
+            try:
+                check_populations(grid, first)
+                groups = first
+            except ResultsError:
+                pass  # refused below, naming a run
         if not groups:
             print(f"{grid.out}: every run of the grid ({len(grid.configs)}) has its episodes; nothing left to do")
             return
@@ -240,6 +257,7 @@ def replicate(
             raise ResultsError(f"{busy[0].records_path} is being trained by another process; wait for it to end")
         _check_grid_memory(grid, groups)
         deal = check_deal(grid, workers, previous, episodes_on_disk(grid))
+        check_populations(grid, groups)
         remove_stale_temporaries(grid.out, "experiment.json")
         write_deal(grid, deal)  # before training: a driver killed with -9 still leaves it for the next start
         _train_rounds(grid, groups, workers, progress, poll_s, regroup_runs, checkpoint_seconds)

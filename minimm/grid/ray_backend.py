@@ -36,7 +36,14 @@ from pathlib import Path
 from typing import Any
 
 from minimm.config import Config
-from minimm.grid.experiment import check_deal, code_revision, read_experiment, write_deal, write_experiment
+from minimm.grid.experiment import (
+    check_deal,
+    check_populations,
+    code_revision,
+    read_experiment,
+    write_deal,
+    write_experiment,
+)
 from minimm.grid.local import WorkerError, configure_worker_torch, describe_failure, raise_keyboard_interrupt
 from minimm.grid.plan import Grid, episodes_on_disk
 from minimm.grid.plan import populations as grid_populations
@@ -181,7 +188,9 @@ def replicate_ray(
         groups = plan_populations(grid, cpus, populations)
         count = populations if populations is not None else min(len(grid.configs), cpus)
         if groups:  # a resume that would move a run to another class is refused (experiment.check_deal)
-            write_deal(grid, check_deal(grid, count, previous, episodes_on_disk(grid)))
+            deal = check_deal(grid, count, previous, episodes_on_disk(grid))
+            check_populations(grid, groups)
+            write_deal(grid, deal)
     except BaseException:
         if started:
             ray.shutdown()

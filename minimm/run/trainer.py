@@ -271,6 +271,57 @@ class Stopping:
         return self.requested or (max_agent_steps is not None and steps_taken >= max_agent_steps)
 
 
+def started_in(configs: Sequence[Config]) -> dict[str, Any]:
+    """The population a run trains in, as its records file keeps it from its first episode: whether it is
+    stacked with others, whether the population trains motivation modules (its class: with the compiled
+    update a run's records depend on nothing else, :func:`minimm.grid.plan.run_classes`), and the runs, in
+    their order (the eager update's records depend on them too)."""
+    from minimm.core.motivations import MOTIVATIONS
+    from minimm.run.records import run_name
+
+    return {
+        "stacked": len(configs) > 1,
+        "motivated": any(MOTIVATIONS[c.agent].reads_modules for c in configs),
+        "population": [run_name(c) for c in configs],
+    }
+
+
+def _describe(where: dict[str, Any]) -> str:
+    if not where["stacked"]:
+        return "alone"
+    return (
+        "stacked, in a population that trains motivation modules"
+        if where["motivated"]
+        else ("stacked, among baselines only")
+    )
+
+
+def check_started_in(path: Path, run: RunRecords, here: dict[str, Any], exact_population: bool = True) -> None:
+    """Refuse (:class:`~minimm.run.records.ResultsError` naming ``path``) to train a started, unfinished
+    ``run`` in population ``here`` (:func:`started_in`) where its records would change: another class than
+    the one it started in, or, for an eager run (``compile=False``) with ``exact_population``, other runs
+    beside it or another order. A run recorded before the population was kept is not checked."""
+    from minimm.run.records import ResultsError, run_name
+
+    stored = run.meta.get("started_in")
+    if not (0 < run.episodes < run.config.episodes) or not isinstance(stored, dict):
+        return
+    name = run_name(run.config)
+    first = ", ".join(stored.get("population", []))
+    if (stored.get("stacked"), stored.get("motivated")) != (here["stacked"], here["motivated"]):
+        raise ResultsError(
+            f"{path}: this command would train {name} {_describe(here)}, but it started {_describe(stored)} "
+            f"(beside {first}), so its records would change; resume it with the runs it started with, "
+            "or train these runs in another folder"
+        )
+    if exact_population and not run.config.compile and stored.get("population") != here["population"]:
+        raise ResultsError(
+            f"{path}: {name} is an eager run (--no-compile), whose records depend on every run of its "
+            f"population; it started in [{first}], this command would train it in [{', '.join(here['population'])}]; "
+            "resume it with the runs it started with, in that order, or train these runs in another folder"
+        )
+
+
 class Trainer:
     """A population of runs (one per configuration) trained together.
 
@@ -295,6 +346,15 @@ class Trainer:
     checkpoint_seconds, records_seconds:
         With ``out``: at least this long between two checkpoints of a run, and between two writes of its
         records file (module docstring). 0 writes both after every episode.
+    exact_population:
+        Refuse to resume an eager run (``compile=False``) in another population than the one it started in
+        (:func:`check_started_in`); ``replicate``'s workers, whose regrouping rounds move runs between
+        populations of their class, pass False and check the populations of a session's start themselves.
+
+    A run records at its first episode the population it starts in (:func:`started_in`, ``meta.started_in``).
+    A started, unfinished run that this trainer would train in another class (alone or stacked, and whether
+    its population trains motivation modules), or an eager run in another population, is refused with a
+    :class:`~minimm.run.records.ResultsError` before anything is written: its records would change.
     """
 
     def __init__(
@@ -307,6 +367,7 @@ class Trainer:
         checkpoint_seconds: float = CHECKPOINT_SECONDS,
         records_seconds: float = RECORDS_SECONDS,
         hooks: Sequence[TrainerHook] | None = None,
+        exact_population: bool = True,
     ) -> None:
         if not (checkpoint_seconds >= 0 and records_seconds >= 0):  # also refuses NaN
             raise ValueError(
@@ -351,6 +412,13 @@ class Trainer:
         except BaseException:
             self.close()
             raise
+        self._started_in = started_in(self.configs)
+        for store, run in zip(self.stores or [], self.runs):
+            try:
+                check_started_in(store.records_path, run, self._started_in, exact_population)
+            except BaseException:
+                self.close()
+                raise
         self._finished_when_opened = [r.complete for r in self.runs]
         #: When each run's files are written (``None`` for a trainer without ``out``).
         self.schedule = (
@@ -393,6 +461,8 @@ class Trainer:
         episode (and of its test), if it may become the checkpoint, and ``hook_values`` what each hook's
         ``on_episode_end`` returned when its training episode ended."""
         run = self.runs[i]
+        if run.episodes == 0:
+            run.meta["started_in"] = self._started_in
         run.append(**record)
         self._trained_here[i] = True
         for hook, value in zip(self.hooks, hook_values):
@@ -552,9 +622,12 @@ class Trainer:
         for i, run in enumerate(self.runs):
             if self._finished_when_opened[i] or not self._trained_here[i]:
                 continue  # a kept run (e.g. a committed one, or a finished one sharing the population) is left as written
+            first = run.meta.get("population", P)  # the population's size of the run's first sitting, kept
             run.meta.update(
-                agent_steps_per_s=rate, population=P, cores=os.cpu_count(), torch_threads=torch.get_num_threads()
+                agent_steps_per_s=rate, population=first, cores=os.cpu_count(), torch_threads=torch.get_num_threads()
             )
+            if P != first:  # a compiled run resumed in a population of another size (and of its class)
+                run.meta["resumed_in_population"] = P
             if self.schedule is not None:
                 self.schedule.write_records(i)
         return self.runs
