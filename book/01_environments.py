@@ -575,8 +575,8 @@ print(f"reward of the action 2.0: {overshoot_reward:.2f} (it pushes no harder th
 # cost. (The 50 % floor of the throttle does not bind: a controller can fire on some frames and not on
 # others.) The cell below computes the price from the lander's mass and the engine's power: about 0.17 per
 # frame, so over a 1000-step episode hovering's fuel alone comes to about $-170$, more than the $-100$ of a
-# crash. (The shaping reward for coming down and slowing pays part of that back, so hovering is not worse
-# than crashing overall: it is another local optimum, as Exercise 4 shows.)
+# crash. (The shaping reward for coming down and slowing pays part of that back: whether hovering ends up
+# better or worse than crashing overall is Exercise 4's question.)
 
 # %%
 random_fuel_per_frame = 0.5 * 0.75 * 0.3 + 0.5 * 0.75 * 0.03
@@ -958,9 +958,11 @@ assert np.shape(expected_return_to_go(200)) == (200,), "one expected return per 
 assert np.abs(g_short.mean(axis=0) - expected_return_to_go(200)).max() < 0.3, \
     "expected_return_to_go(200) should follow the mean return-to-go of the measured 200-step episodes"
 assert abs(expected_return_to_go(100_000)[0] - NO_LIMIT) < 1e-9, "a very long limit gives the value without one"
+### BEGIN HIDDEN TESTS
 # γ^(steps left) > 0.1 for the last ⌊ln 0.1 / ln γ⌋ = 229 steps of an episode
 assert clock_share(999) == 229 / 999 and clock_share(200) == 1.0, \
     f"clock_share(999) = {clock_share(999)} (expected 229/999), clock_share(200) = {clock_share(200)} (expected 1)"
+### END HIDDEN TESTS
 print(f"clock-dependent steps: {clock_share(200):.0%} with a 200-step limit, {clock_share(999):.0%} with 999 steps")
 print(f"E[R_0] with 200 steps: {expected_return_to_go(200)[0]:.2f}; without a limit: {NO_LIMIT:.2f}")
 

@@ -1067,12 +1067,14 @@ y_lib = minimm.core.ddpg.critic_target(nets0["actor_target"], nets0["critic_targ
 torch.testing.assert_close(y_bootstrap, y_lib, rtol=0, atol=1e-14,
                            msg="bootstrapped_target differs from minimm.core.ddpg.critic_target with done = terminated")
 y_code = critic_target(actor_t, critic_t, {**batch, "done": code_done}, GAMMA)
+print("y (bootstrapped) - y (the code's convention) on the first truncated transitions:",
+      (y_bootstrap[:3] - y_code[:3]).numpy().round(3))
+### BEGIN HIDDEN TESTS
 with torch.no_grad():
     next_q = critic_t(batch["next_obs"], actor_t(batch["next_obs"]))
 torch.testing.assert_close(y_bootstrap[:10] - y_code[:10], GAMMA * next_q[:10])   # the lost bootstrap
 torch.testing.assert_close(y_bootstrap[10:], y_code[10:])
-print("on truncated transitions the code's convention drops γ·Q'(s', π'(s')) from y:",
-      (GAMMA * next_q[:3]).numpy().round(3))
+### END HIDDEN TESTS
 
 # %% [markdown] tags=["solution"]
 # :::{admonition} Solution

@@ -478,7 +478,7 @@ display(Markdown(text))
 # and where the outcome is random it never falls at all (the white-noise section). So eq. 3 cannot tell a
 # state that is new from one that is merely hard or noisy. Chapter 4 does not fix that. It adds a second
 # network that learns how large the error usually is, and pays for *surprise*: an error far from what was
-# expected, larger or smaller. That is a different signal, not a noise filter (chapter 4's exercise 3).
+# expected, larger or smaller. That is a different signal; whether it filters noise is chapter 4's exercise 3.
 #
 # ```{admonition} Summary
 # :class: tip

@@ -428,9 +428,7 @@ surprise_won = surprise_passes & (torch.tanh(r_imc_run) > torch.tanh(e_run))
 n_blocks = GATE_STEPS // BLOCK
 share_pass = surprise_passes[: n_blocks * BLOCK].reshape(n_blocks, BLOCK, P).double().mean(1).numpy()
 share_win = surprise_won[: n_blocks * BLOCK].reshape(n_blocks, BLOCK, P).double().mean(1).numpy()
-from_surprise = (r_i_run * surprise_won).sum() / r_i_run.sum()
-print(f"surprise passed the gate on {surprise_passes.double().mean():.1%} of all steps and won on {surprise_won.double().mean():.1%};")
-print(f"those steps carry {from_surprise:.1%} of the gated agents' total intrinsic reward")
+print(f"surprise passed the gate on {surprise_passes.double().mean():.1%} of all steps and won on {surprise_won.double().mean():.1%}")
 print(f"(the meta-critic's estimate was negative on {(e_hat_run < 0).double().mean():.1%} of the steps)")
 
 # %% tags=["hide-input"] mystnb={"image": {"alt": "A gated agent in training: the share of steps on which surprise passes and wins the gate, the modules' per-step values, and the part of the valley explored, against the training step."}}
@@ -484,10 +482,8 @@ plt.show()
 #   (Fig. 4): very large intrinsic rewards early on, and later "when the agent visits an unusual state which
 #   differs from the previous ones for the first time". In the full run many bursts have no new extreme
 #   position behind them: a new speed, or the two modules drifting apart, also open the gap.
-# - **The printout.** Steps won by surprise are a minority, about one in eight in the full run, yet they
-#   carry nearly all of the intrinsic reward, because each pays up to 1 against $\tanh(e) \approx
-#   10^{-4}$: in reward, the gated agent is mostly a surprise agent, which the error keeps gently busy in
-#   between.
+# - **The printout.** Steps won by surprise are a minority, about one in eight in the full run. What share
+#   of the intrinsic reward they carry, and why, is Exercise 3's question.
 #
 # These shares are from two seeds and a short run: a different seed gives different bursts. Exercise 2 asks
 # what happens with eq. 5's threshold read as printed.
@@ -633,8 +629,8 @@ print("plain loop test returns:", np.round(plain["test_return"], 3).tolist(), "(
 #   `"signed"` and under `"zero"` (the authors' two codes agree on this for the gated agent); `"clamp"`,
 #   the ablation, pays a maximal surprise there instead.
 # - On Mountain Car's small errors, a positive surprise that exceeds $\sigma$ nearly always wins. It passes
-#   on many steps while the modules are new, then in bursts; those few steps carry nearly all of the
-#   intrinsic reward.
+#   on many steps while the modules are new, then in bursts (the share of the intrinsic reward those steps
+#   carry is Exercise 3's).
 # - All four agents of Table I train together in one `Trainer`; a few dozen episodes show the machinery,
 #   not the paper's result.
 # - `minimm.agent.reference.train` is the same agent and protocol as a plain loop, one agent at a time.

@@ -693,12 +693,13 @@ for a, b in samples:
     p_hand = permutation_by_hand(a, b)
     p_lib = permutation_test(a, b, alternative="greater").p_value
     assert np.isclose(p_hand, p_lib), f"p by hand {p_hand:.4f}, library {p_lib:.4f} ({len(a)} vs {len(b)} scores)"
+### BEGIN HIDDEN TESTS
 splits = math.comb(10, 5)
 assert np.isclose(permutation_by_hand(made_up_a + 1000, made_up_b), 1 / splits), \
     "when every score of a is above every score of b only the observed split is as extreme"
+### END HIDDEN TESTS
 if "gated" in groups and "baseline" in groups:
     print(f"gated vs baseline (episodes 1-{N}): p = {permutation_by_hand(groups['gated'], groups['baseline']):.4f}")
-print(f"smallest possible p with 5 vs 5 runs: 1/{splits} = {1 / splits:.4f}")
 
 # %% [markdown] tags=["solution"]
 # :::{admonition} Solution

@@ -586,12 +586,14 @@ for trial in range(200):
     p = rng_holm.uniform(0, 0.2, size=int(rng_holm.integers(1, 6)))
     np.testing.assert_allclose(holm_adjust(p), holm(p), rtol=0, atol=1e-15,
                                err_msg=f"holm_adjust differs from minimm.analysis.statistics.holm on {p}")
+### BEGIN HIDDEN TESTS
 np.testing.assert_allclose(holm_adjust([0.01, 0.04, 0.03]), [0.03, 0.06, 0.06], atol=1e-15)  # by hand
 strict_check = {c.name: c for c in claims(all_runs, alpha=0.01)} if all_runs else {}
 for name, c in tested.items():  # α moves the line, not the p-values
     assert np.isclose(c.p_value, strict_check[name].p_value, equal_nan=True), "α changes the verdict, not the p-value"
     if strict_check[name].verdict in ("supported", "opposite (significant)"):
         assert c.verdict == strict_check[name].verdict, "a verdict reached at 0.01 must be reached at 0.05"
+### END HIDDEN TESTS
 
 # %% [markdown] tags=["solution"]
 # :::{admonition} Solution

@@ -794,3 +794,101 @@ def test_the_trainers_progress_bar_is_plain_text(tmp_path, capfd):
     Trainer([config], out=tmp_path, progress=True).run()
     err = capfd.readouterr().err
     assert "1/1" in err and "ep" in err, f"no text progress bar on stderr: {err!r}"
+
+
+# --- the student edition gives no answer away (N19) ------------------------------------------------------
+
+#: A number an answer states: digits with an optional decimal part (thousands separators removed first).
+ANSWER_NUMBER = re.compile(r"(?<![\w.])\d+(?:\.\d+)?(?![\w])")
+
+
+def _code_lines(source: str) -> set[str]:
+    """The statements of a code cell worth hiding, whitespace-normalised: at least 25 characters, not a
+    comment, a docstring, a signature, an import or a decorator."""
+    kept = set()
+    for line in source.splitlines():
+        text = " ".join(line.split())
+        if len(text) >= 25 and not text.startswith(("#", "def ", '"""', "import ", "from ", "@", "class ")) \
+                and not text.endswith('"""'):
+            kept.add(text)
+    return kept
+
+
+def _numbers(text: str) -> set[str]:
+    """The numbers of three or more significant digits that ``text`` states (``6,000`` read as 6000)."""
+    return {n for n in ANSWER_NUMBER.findall(re.sub(r"(?<=\d),(?=\d{3})", "", text))
+            if len(n.replace(".", "").lstrip("0")) >= 3}
+
+
+def answers_of(instructor: nbformat.NotebookNode) -> tuple[set[str], set[str]]:
+    """What a chapter's solutions give away, generated from them: (the statements of its code solutions and
+    hidden tests that no demo cell or stub shares, the numbers its written solutions and quiz answers state
+    that neither the exercises' and quiz's statements nor the lesson's prose before the first exercise give:
+    the environment's constants and the lesson's results are the student's to use)."""
+    code, shared, numbers, given = set(), set(), set(), set()
+    exercises = False
+    for cell in instructor.cells:
+        t = make_student.tags(cell)
+        exercises = exercises or bool(cell.cell_type == "markdown" and make_student.EXERCISE.search(cell.source))
+        if cell.cell_type == "code" and make_student.SOLUTION in t:
+            code |= _code_lines(cell.source)
+        elif cell.cell_type == "code" and make_student.CHECK in t:
+            hidden = re.findall(re.escape(make_student.BEGIN_HIDDEN) + "(.*?)" + re.escape(make_student.END_HIDDEN),
+                                cell.source, re.S)
+            code |= set().union(*map(_code_lines, hidden))
+        elif cell.cell_type == "code":
+            shared |= _code_lines(cell.source)  # demo cells and stubs: what the student is meant to see
+        elif make_student.SOLUTION in t or make_student.QUIZ_ANSWERS in t:
+            numbers |= _numbers(cell.source)
+        elif make_student.EXERCISE.search(cell.source) or make_student.QUIZ.search(cell.source) or not exercises:
+            given |= _numbers(cell.source)  # what the question states, or what the lesson taught before it
+    return code - shared, numbers - given
+
+
+def student_text(student: nbformat.NotebookNode) -> tuple[set[str], str]:
+    """The student notebook's code lines (whitespace-normalised) and all its text: every cell's source and
+    the text of the outputs it keeps (the student HTML shows those)."""
+    lines, parts = set(), []
+    for cell in student.cells:
+        lines |= {" ".join(line.split()) for line in cell.source.splitlines()}
+        parts.append(cell.source)
+        for output in cell.get("outputs", []):
+            parts.append(str(output.get("text", "")))
+            parts.append(str(output.get("data", {}).get("text/plain", "")))
+    return lines, re.sub(r"(?<=\d),(?=\d{3})", "", "\n".join(parts))
+
+
+@pytest.mark.parametrize("source", chapters(), ids=lambda p: p.stem)
+def test_the_student_edition_contains_none_of_the_answers(source):
+    """Generated from each chapter's solutions, not a list kept by hand: no statement of a code solution or
+    of a hidden test (that a demo cell or a stub does not share) is in the student notebook, and no number of
+    three or more significant digits that a written solution or a quiz answer states, and that the
+    exercises' statements do not give, is in its cells or in the outputs the student HTML keeps (those of
+    the instructor build's executed notebook, where ``make book`` left one in book/_build/jupyter_execute or
+    ``make test`` in MINIMM_EXECUTED; elsewhere the notebook without outputs)."""
+    instructor = make_student.read_chapter(source)
+    code, numbers = answers_of(instructor)
+    where = [Path(os.environ[EXECUTED])] if os.environ.get(EXECUTED) else []
+    executed = make_student.executed_notebook(source.stem, next(iter(where), BOOK / "_build" / "jupyter_execute"))
+    student = make_student.student_version(executed or instructor, source.stem, keep_outputs=executed is not None)
+    lines, text = student_text(student)
+    assert not code & lines, f"{source.name}: the student edition holds solution lines {sorted(code & lines)}"
+    shown = sorted(n for n in numbers if re.search(rf"(?<![\w.]){re.escape(n)}(?![\w])", text))
+    assert not shown, f"{source.name}: the student edition states the answers' numbers {shown}"
+
+
+def test_the_answer_finder_finds_a_check_that_gives_the_answer():
+    """The generator above on a chapter of one exercise whose check states the solution's number and
+    repeats its formula: both are found (so a pass above means something)."""
+    instructor = toy()
+    [solution] = [c for c in instructor.cells if make_student.SOLUTION in make_student.tags(c)
+                  and c.cell_type == "code"][:1]
+    solution.source += "\n\ndef cube_total(n):\n    total = sum(k ** 3 for k in range(1, n + 1))\n    return total\n"
+    [check] = [c for c in instructor.cells if make_student.CHECK in make_student.tags(c)][:1]
+    check.source += "\nn = 10\ntotal = sum(k ** 3 for k in range(1, n + 1))\nassert total == 3025\n"
+    instructor.cells.append(nbformat.v4.new_markdown_cell("Solution: the total is 3025.",
+                                                          metadata={"tags": [make_student.SOLUTION]}))
+    code, numbers = answers_of(instructor)
+    lines, text = student_text(make_student.student_version(instructor, "toy"))
+    assert code & lines == {"total = sum(k ** 3 for k in range(1, n + 1))"}, (code, lines)
+    assert "3025" in numbers and "3025" in text
