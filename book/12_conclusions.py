@@ -572,7 +572,7 @@ display(Markdown("\n\n".join([reporting, fragile, noise])))
 # it. The solution cell after it is hidden in the book and removed from the student notebooks; the check
 # cell below it calls your function by name and tests it against `minimm` or a known answer.
 #
-# ### Exercise 1: Holm's correction, and a stricter α [2 points]
+# ### Exercise 1: Holm's correction, and a stricter α [3 points]
 #
 # Every claim compares one agent with two or three others. The claim itself needs no correction (the
 # intersection–union test of 12.2), but the table of comparisons read one by one corrects their p-values with
@@ -610,12 +610,14 @@ for trial in range(200):
     p = rng_holm.uniform(0, 0.2, size=int(rng_holm.integers(1, 6)))
     np.testing.assert_allclose(holm_adjust(p), holm(p), rtol=0, atol=1e-15,
                                err_msg=f"holm_adjust differs from minimm.analysis.statistics.holm on {p}")
+### BEGIN HIDDEN TESTS
 np.testing.assert_allclose(holm_adjust([0.01, 0.04, 0.03]), [0.03, 0.06, 0.06], atol=1e-15)  # by hand
 strict_check = {c.name: c for c in claims(all_runs, alpha=0.01)} if all_runs else {}
 for name, c in tested.items():  # α moves the line, not the p-values
     assert np.isclose(c.p_value, strict_check[name].p_value, equal_nan=True), "α changes the verdict, not the p-value"
     if strict_check[name].verdict in ("supported", "opposite (significant)"):
         assert c.verdict == strict_check[name].verdict, "a verdict reached at 0.01 must be reached at 0.05"
+### END HIDDEN TESTS
 
 # %% [markdown] tags=["solution"]
 # :::{admonition} Solution
@@ -629,7 +631,7 @@ for name, c in tested.items():  # α moves the line, not the p-values
 # :::
 
 # %% [markdown]
-# ### Exercise 2: one test for "motivation helps" [2 points]
+# ### Exercise 2: one test for "motivation helps" [3 points]
 #
 # Section 12.3 tests each motivated agent against the baseline separately. Complete
 # `pooled_vs_baseline(runs, n)`: pool the run scores (over the first `n` episodes, `run_score`) of every
@@ -683,7 +685,7 @@ else:
 # :::
 
 # %% [markdown]
-# ### Exercise 3: bounds on the recorded intrinsic reward [2 points]
+# ### Exercise 3: bounds on the recorded intrinsic reward [4 points]
 #
 # Every intrinsic reward here is a $\tanh$: of $e \ge 0$ for the forward-model agent, of eq. 5 for the
 # meta-critic agent, and the larger of the two for the gated agent. Eq. 5 is $\ge 0$ where $\tilde e > 0$

@@ -367,6 +367,67 @@ def test_a_resume_of_some_seeds_in_their_classes_trains_them_as_the_whole_grid_w
     assert load_run(subset / "mountaincar-gated-seed0.json").episodes == 3
 
 
+TRAIN_ARGS = ["train", "mountaincar", "--no-compile", "--max-episode-steps", str(STEPS), "--quiet"]
+
+
+@pytest.fixture(scope="module")
+def two_episode_population(tmp_path_factory):
+    """One population of 4 (gated and baseline, seeds 0 and 1) trained by ``train`` to 2 of 3 episodes."""
+    out = tmp_path_factory.mktemp("population")
+    assert main([*TRAIN_ARGS, "--agent", "gated,baseline", "--seeds", "0-1", "--episodes", "2",
+                 "--out", str(out)]) == 0
+    for path in out.glob("*-seed*.json"):
+        data = json.loads(path.read_text())
+        data["config"]["episodes"] = 3  # unfinished: the resumes below continue them
+        path.write_text(json.dumps(data))
+    return out
+
+
+def test_a_run_records_the_population_it_starts_in(two_episode_population):
+    meta = load_run(two_episode_population / "mountaincar-baseline-seed1.json").meta
+    names = [f"mountaincar-{a}-seed{s}" for a in ("gated", "baseline") for s in (0, 1)]
+    assert meta["started_in"] == {"stacked": True, "motivated": True, "population": names}
+    assert meta["population"] == 4
+
+
+@pytest.mark.parametrize("change, message", [
+    (["--agent", "gated", "--seeds", "0"], "this command would train mountaincar-gated-seed0 alone, but it started "
+                                           "stacked, in a population that trains motivation modules"),
+    (["--agent", "baseline", "--seeds", "0-1"], "this command would train mountaincar-baseline-seed0 stacked, among "
+                                                "baselines only, but it started stacked, in a population that trains"),
+    (["--agent", "gated,baseline", "--seeds", "1,7"], "mountaincar-gated-seed1 is an eager run (--no-compile), whose "
+                                                      "records depend on every run of its population"),
+    (["--agent", "baseline,gated", "--seeds", "0-1"], "it started in [mountaincar-gated-seed0, mountaincar-gated-seed1, "
+                                                      "mountaincar-baseline-seed0, mountaincar-baseline-seed1], this "
+                                                      "command would train it in [mountaincar-baseline-seed0"),
+])
+def test_train_refuses_a_resume_in_another_population_and_keeps_the_files(two_episode_population, change, message,
+                                                                          tmp_path, capsys):
+    """``train`` refuses, as ``replicate`` does, to resume a started run in another class (B4: compiled or eager),
+    and an eager run beside other runs (B5: same size, other seeds; or the same runs in another order), before
+    anything is written: ``meta.population`` and every record stay as they were."""
+    out = tmp_path / "copy"
+    shutil.copytree(two_episode_population, out)
+    before = md5s(out)
+    code, line = one_line_error([*TRAIN_ARGS, "--episodes", "3", "--out", str(out), *change], capsys)
+    assert code == 2 and message in line and "resume it with the runs it started with" in line, line
+    assert md5s(out) == before
+
+
+def test_an_eager_grid_resumed_with_other_workers_is_refused_before_any_worker(two_episode_grid, tmp_path,
+                                                                             monkeypatch, capsys):
+    """B5: with 1 worker instead of 2 every run keeps its class (stacked, motivated), so the deal accepts it,
+    but an eager run's records depend on who shares its population: refused, nothing changed."""
+    out = tmp_path / "copy"
+    shutil.copytree(two_episode_grid, out)
+    before = md5s(out)
+    monkeypatch.setattr(local_module.mp, "get_context", lambda *a: pytest.fail("a worker was started"))
+    argv = ["replicate", *GRID_ARGS, "--episodes", "3", "--workers", "1", "--out", str(out)]
+    code, line = one_line_error(argv, capsys)
+    assert code == 2 and "is an eager run (--no-compile)" in line and "this command would train it in [" in line, line
+    assert md5s(out) == before
+
+
 @pytest.mark.parametrize("change, field", [
     (["--lr-actor", "0.001"], "lr_actor: 0.0001 in the file, 0.001 asked"),
     (["--compile"], "compile: False in the file, True asked"),
@@ -409,6 +470,57 @@ def test_a_lost_checkpoint_names_only_the_flags_of_the_command(two_episode_grid,
     code, line = one_line_error(argv, capsys)
     assert code == 2 and "mountaincar-gated-seed0.json holds 2 episodes but there is no checkpoint" in line, line
     assert ("--restart-unresumable" in line) == (command == "replicate"), line
+    assert md5s(out) == before
+
+
+# ------------------------------------------------------------------ a results folder counts each run once
+def _copied(folder, name):
+    shutil.copy(folder / "mountaincar-gated-seed0.json", folder / name)
+
+
+def _relabelled(field, value):
+    def edit(folder, _):
+        path = folder / "mountaincar-gated-seed0.json"
+        data = json.loads(path.read_text())
+        data["config"][field] = value
+        path.write_text(json.dumps(data))
+    return edit
+
+
+@pytest.mark.parametrize("command", ["table", "plot"])
+@pytest.mark.parametrize("edit, name, message", [
+    (_copied, "mountaincar-gated-seed0 (copy).json",
+     "mountaincar-gated-seed0 (copy).json: holds the run mountaincar-gated-seed0, whose file is "
+     "mountaincar-gated-seed0.json (a copy or a renamed file would count that run twice)"),
+    (_copied, "old-mountaincar-gated-seed1.json", "old-mountaincar-gated-seed1.json: holds the run "
+                                                  "mountaincar-gated-seed0, whose file is mountaincar-gated-seed0.json"),
+    (_relabelled("agent", "baseline"), None, "mountaincar-gated-seed0.json: its configuration is the run "
+                                             "mountaincar-baseline-seed0, its 'run' field says 'mountaincar-gated-seed0'"),
+    (_relabelled("seed", 1), None, "its configuration is the run mountaincar-gated-seed1, its 'run' field says "
+                                   "'mountaincar-gated-seed0'"),
+])
+def test_a_copied_or_relabelled_run_file_is_refused_naming_it(two_episode_grid, command, edit, name, message,
+                                                             tmp_path, capsys):
+    """Each run counts once: a copy of a run file, or a file whose configuration names another run, is
+    refused by ``table`` and ``plot`` before anything is counted (the grid has 2 gated runs, never 4)."""
+    out = tmp_path / "copy"
+    shutil.copytree(two_episode_grid, out)
+    edit(out, name)
+    before = md5s(out)
+    code, line = one_line_error([command, str(out)], capsys)
+    assert code == 2 and message in line and "move it out of the folder" in line, line
+    assert md5s(out) == before
+
+
+def test_a_resume_next_to_a_relabelled_file_is_refused_and_changes_nothing(two_episode_grid, tmp_path, capsys):
+    out = tmp_path / "copy"
+    shutil.copytree(two_episode_grid, out)
+    _relabelled("seed", 1)(out, None)
+    before = md5s(out)
+    argv = ["train", "mountaincar", "--agent", "gated", "--seeds", "0", "--episodes", "3", "--no-compile",
+            "--max-episode-steps", str(STEPS), "--out", str(out), "--quiet"]
+    code, line = one_line_error(argv, capsys)
+    assert code == 2 and "its configuration is the run mountaincar-gated-seed1" in line, line
     assert md5s(out) == before
 
 
@@ -514,6 +626,12 @@ def test_the_replay_estimate_is_the_buffers_size():
     (["train", "mountaincar", "--noise-sigma", "nan"], "noise_sigma must be finite, got nan"),
     (["train", "mountaincar", "--eps-fm", "nan"], "eps_fm must be finite, got nan"),
     (["train", "mountaincar", "--out", ""], "--out: the output folder is empty"),
+    (["train", "mountaincar", "--out", "x" * 300], f"--out: {'x' * 60}…{'x' * 60}: File name too long"),
+    (["replicate", "mountaincar", "--out", "/".join(["y" * 200] * 25)], "File name too long"),
+    (["stateset", "mountaincar", "--out", "s", "--grid", "0,0"], "the grid needs at least 2 × 2 points, got 0 × 0"),
+    (["stateset", "mountaincar", "--out", "s", "--grid", "1,5"], "the grid needs at least 2 × 2 points, got 1 × 5"),
+    (["stateset", "mountaincar", "--out", "s", "--grid=-5,3"], "the grid needs at least 2 × 2 points, got -5 × 3"),
+    (["stateset", "mountaincar", "--out", "s", "--grid", "a,b"], "--grid: expected two whole numbers like 20,20"),
 ])
 def test_bad_values_are_one_line_and_write_nothing(argv, message, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)

@@ -52,6 +52,7 @@ from minimm.config import Config
 from minimm.grid.experiment import (
     check_deal,
     check_kernels,
+    check_populations,
     code_revision,
     kernels_record,
     read_experiment,
@@ -175,6 +176,7 @@ def _train_population(
         out=out,
         hooks=[*default_hooks(configs), EachEpisode(orphan_check), EachEpisode(round_over)],
         checkpoint_seconds=CHECKPOINT_SECONDS if checkpoint_seconds is None else checkpoint_seconds,
+        exact_population=False,  # the driver checked the session's first populations (check_populations)
     ) as trainer:
         stop.insert(0, trainer)
         if len(stop) > 1:  # signalled while the trainer was being built
@@ -244,6 +246,15 @@ def replicate(
                 )
             store.open()
         groups = regroup(grid, workers) if regroup_runs else populations(grid, workers)
+        if regroup_runs and groups and not grid.configs[0].compile:
+            # An eager run's records depend on every run beside it: where the populations first dealt give
+            # each started run the population it started in, the session starts with them.
+            first = populations(grid, workers)
+            try:
+                check_populations(grid, first)
+                groups = first
+            except ResultsError:
+                pass  # refused below, naming a run
         if not groups:
             print(f"{grid.out}: every run of the grid ({len(grid.configs)}) has its episodes; nothing left to do")
             return
@@ -254,6 +265,7 @@ def replicate(
         _check_grid_memory(grid, groups)
         check_kernels(grid, previous, episodes_on_disk(grid), kernels_record(native_kernels))
         deal = check_deal(grid, workers, previous, episodes_on_disk(grid))
+        check_populations(grid, groups)
         remove_stale_temporaries(grid.out, "experiment.json")
         write_deal(grid, deal)  # before training: a driver killed with -9 still leaves it for the next start
         _train_rounds(grid, groups, workers, progress, poll_s, regroup_runs, checkpoint_seconds, native_kernels)

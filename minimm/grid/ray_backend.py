@@ -40,6 +40,7 @@ from minimm.config import Config
 from minimm.grid.experiment import (
     check_deal,
     check_kernels,
+    check_populations,
     code_revision,
     kernels_record,
     read_experiment,
@@ -193,7 +194,9 @@ def replicate_ray(
         count = populations if populations is not None else min(len(grid.configs), cpus)
         if groups:  # a resume that would move a run to another class is refused (experiment.check_deal)
             check_kernels(grid, previous, episodes_on_disk(grid), kernels_record(native_kernels))
-            write_deal(grid, check_deal(grid, count, previous, episodes_on_disk(grid)))
+            deal = check_deal(grid, count, previous, episodes_on_disk(grid))
+            check_populations(grid, groups)
+            write_deal(grid, deal)
     except BaseException:
         if started:
             ray.shutdown()
