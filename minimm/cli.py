@@ -330,12 +330,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_train(args: argparse.Namespace) -> int:
-    import torch
-
     from minimm.analysis.scores import format_table
     from minimm.run.trainer import Trainer
 
-    torch.set_num_threads(args.threads)
     overrides = config_overrides(args)
     if args.episodes is not None:
         overrides["episodes"] = args.episodes
@@ -346,7 +343,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     ]
     out = args.out if args.out is not None else Path("runs") / args.env
     stopped: list[int] = []
-    with Trainer(configs, out=out, progress=not args.quiet) as trainer:
+    with Trainer(configs, out=out, progress=not args.quiet, threads=args.threads) as trainer:
 
         def on_sigterm(signum: int, frame: Any) -> None:  # `kill`, `timeout`: stop as Ctrl-C does, checkpointed
             stopped.append(signum)

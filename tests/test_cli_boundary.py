@@ -84,3 +84,17 @@ def test_train_checkpoints_and_exits_on_sigterm(tmp_path):
                              timeout=300)
     assert resumed.returncode == 0, resumed.stderr
     assert json.loads(records.read_text())["episodes"] == stopped_at + 3
+
+
+def test_train_runs_on_the_threads_it_is_given(tmp_path, capsys):
+    import torch
+
+    from minimm.run.records import load_run
+
+    before = torch.get_num_threads()
+    out = tmp_path / "runs"
+    code = main(["train", "mountaincar", "--agent", "baseline", "--episodes", "1", "--no-compile",
+                 "--max-episode-steps", "5", "--threads", "2", "--out", str(out), "--quiet"])
+    assert code == 0, capsys.readouterr().err
+    assert load_run(out / "mountaincar-baseline-seed0.json").meta["torch_threads"] == 2
+    assert torch.get_num_threads() == before  # restored after the run

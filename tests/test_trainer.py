@@ -383,3 +383,18 @@ def test_each_episode_hooks_run_after_the_record_is_written(tmp_path):
 
     train(configs(episodes=2), out=tmp_path, hooks=[EachEpisode(look)], checkpoint_seconds=0)
     assert sorted(seen) == [(0, 1, 1), (0, 2, 2), (1, 1, 1), (1, 2, 2)]
+
+
+def test_bootstrapping_at_the_time_limit_is_what_the_reference_loop_does():
+    """With ``bootstrap_truncation=True`` a time limit is not terminal: the trainer records what the
+    reference's plain loop records under that setting, and other numbers than with a terminal time limit."""
+    from minimm.agent.reference import train as reference_train
+
+    kw = dict(seeds=(1,), agents=("gated",), episodes=3, dtype="float64", max_episode_steps=120)
+    (bootstrapped,) = train(configs(**kw, bootstrap_truncation=True))
+    (terminal,) = train(configs(**kw, bootstrap_truncation=False))
+    ours = reference_train(configs(**kw, bootstrap_truncation=True)[0])
+    assert set(bootstrapped.records["train_length"]) == {120}  # every episode ends at the time limit
+    for key in ("train_return", "intrinsic_return", "test_return"):
+        np.testing.assert_allclose(ours[key], bootstrapped.records[key], rtol=0, atol=1e-8, err_msg=key)
+    assert bootstrapped.records["test_return"] != terminal.records["test_return"]
