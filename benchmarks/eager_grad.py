@@ -22,7 +22,7 @@ import torch
 
 import minimm.core.networks as networks
 from minimm.agent.population import PopulationAgent
-from minimm.config import preset
+from minimm.presets import preset
 from minimm.envs import make_population_env
 
 

@@ -329,7 +329,8 @@ def regrouped_seconds(steps: list[float], redo: list[float], rate: Any, workers:
 def project(ctx: Any, directory: Path, ratio: float, seconds: float, restart: float, compile_s: float) -> int:
     import numpy as np
 
-    from minimm.config import AGENT_KINDS, preset
+    from minimm.kinds import AGENT_KINDS
+    from minimm.presets import preset
     from minimm.run.records import load_experiment
 
     # in the order make_grid deals them: agent by agent, seed by seed

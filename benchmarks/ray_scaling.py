@@ -151,7 +151,7 @@ def _warm_worker() -> int:
 def halfcheetah_rate(population: int, pause: str | None, warm_steps: int = 150, timed_steps: int = 600) -> dict[str, Any]:
     """Agent-steps/s of P Half Cheetah runs in one process on one thread (P = 1: one gated run; 15: the grid),
     with PyTorch set up as in a grid's worker."""
-    from minimm.config import preset
+    from minimm.presets import preset
     from minimm.grid.local import configure_worker_torch
     from minimm.grid.plan import make_grid
     from minimm.run.trainer import Trainer

@@ -78,7 +78,7 @@ class _MinimmLoop:
         import numpy as np
 
         from minimm.agent.population import PopulationAgent
-        from minimm.config import preset
+        from minimm.presets import preset
         from minimm.envs import make_population_env
         from minimm.run.trainer import training_step
 

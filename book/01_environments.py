@@ -41,7 +41,8 @@ import numpy as np
 from IPython.display import Markdown, display
 
 from minimm.book import budget, fast_mode
-from minimm.config import Config, preset
+from minimm.config import Config
+from minimm.presets import preset
 from minimm.envs import ENV_IDS, BatchedMountainCar, GymPopulationEnv, make_env
 
 GAMMA = 0.99  # the paper's discount factor, in all three environments

@@ -48,7 +48,7 @@ import minimm.core.noise
 import minimm.core.replay
 from minimm.agent.population import PopulationAgent
 from minimm.book import budget, fast_mode
-from minimm.config import preset
+from minimm.presets import preset
 from minimm.core.networks import actor_spec, critic_spec, init_mlp, layers, mlp_forward
 from minimm.core.optim import adam_init, soft_update
 from minimm.core.rng import BlockStream, agent_generators, environment_seeds

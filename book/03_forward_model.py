@@ -37,7 +37,7 @@ import torch
 torch.set_num_threads(1)  # tiny networks: a second thread only costs synchronisation
 
 from minimm.book import budget, fast_mode
-from minimm.config import preset
+from minimm.presets import preset
 from minimm.core.forward_model import forward_model_error, predict_next_state
 from minimm.core.motivations import KIND_CODES, MotivationSettings, intrinsic_reward
 from minimm.core.networks import forward_model_spec, layers
@@ -368,7 +368,7 @@ plt.show()
 # %%
 codes = torch.tensor([KIND_CODES["forward_model"]])
 errors = torch.tensor([[1e-4, 1e-3, 1e-2, 0.1, 1.0]], dtype=torch.float64)
-mot = dict(sigma=0.01, threshold="exceeds", floor=1e-6, eps_fm=1.0, eps_mc=1.0, lr_fm=1e-4, lr_mc=2e-4)
+mot = dict(sigma=0.01, threshold="exceeds", surprise_floor=1e-6, eps_fm=1.0, eps_mc=1.0)
 code_reward = intrinsic_reward(codes, errors, errors, MotivationSettings(squash_single=True, **mot))
 text_reward = intrinsic_reward(codes, errors, errors, MotivationSettings(squash_single=False, **mot))
 for e, rc, rt in zip(errors[0], code_reward[0], text_reward[0]):

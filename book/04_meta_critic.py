@@ -53,12 +53,13 @@ torch.set_num_threads(1)  # tiny networks: a second thread only costs synchronis
 
 from minimm.agent.population import PopulationAgent
 from minimm.book import budget, fast_mode
-from minimm.config import preset
+from minimm.presets import preset
 from minimm.core.forward_model import forward_model_error
 from minimm.core.meta_critic import estimate_error, meta_critic_loss
 from minimm.core.networks import layers
 from minimm.envs import make_population_env
-from minimm.paper.formulas import SURPRISE_FLOOR, surprise_reward
+from minimm.paper.facts import SURPRISE_FLOOR
+from minimm.paper.formulas import surprise_reward
 
 print("fast mode:", "on (MINIMM_FAST=1): small budgets" if fast_mode() else "off: the full budgets of this chapter")
 
@@ -219,7 +220,8 @@ assert torch.isinf(naive[0]) and torch.isinf(naive[1]) and torch.isnan(naive[2])
 # Look at the lower half of each panel, below the solid line.
 
 # %% mystnb={"image": {"alt": "Maps of the intrinsic reward over the error-estimate plane, negative estimates included, for the meta-critic and gated agents under each negative-estimate policy."}}
-from minimm.paper.formulas import NEGATIVE_ESTIMATE_POLICIES, gated_reward  # noqa: E402
+from minimm.paper.facts import NEGATIVE_ESTIMATE_POLICIES  # noqa: E402
+from minimm.paper.formulas import gated_reward  # noqa: E402
 
 e_lin = np.linspace(0.0, 0.04, 241)
 eh_lin = np.linspace(-0.02, 0.02, 241)
@@ -878,7 +880,8 @@ def april_gated(e: torch.Tensor, e_hat: torch.Tensor, sigma: float = 0.01) -> to
 
 
 # %% tags=["check"]
-from minimm.core.motivations import KIND_CODES, MotivationSettings, intrinsic_reward  # noqa: E402
+from minimm.agent.population import motivation_settings  # noqa: E402
+from minimm.core.motivations import KIND_CODES, intrinsic_reward  # noqa: E402
 
 g = torch.Generator().manual_seed(4)
 e_pairs = torch.rand(1, 20_000, generator=g, dtype=torch.float64) * 0.05
@@ -889,7 +892,7 @@ july, april = july_meta_critic(e_pairs, e_hat_pairs), april_gated(e_pairs, e_hat
 finite = torch.isfinite(e_pairs / e_hat_pairs + e_hat_pairs / e_pairs)
 assert finite.double().mean() > 0.99 and not finite[0, :100].any()
 for kind, policy, theirs in (("meta_critic", "signed", july), ("gated", "zero", april)):
-    settings = MotivationSettings.from_config(preset("mountaincar", kind, negative_estimate=policy))
+    settings = motivation_settings([preset("mountaincar", kind, negative_estimate=policy)])
     ours = intrinsic_reward(torch.tensor([KIND_CODES[kind]]), e_pairs, e_hat_pairs, settings)
     torch.testing.assert_close(ours[finite], theirs[finite], rtol=1e-9, atol=1e-9,
                                msg=f"the {kind} agent under '{policy}' differs from your transcription")

@@ -43,11 +43,12 @@ import torch
 from matplotlib.colors import ListedColormap, LogNorm
 from matplotlib.ticker import MaxNLocator
 
-from minimm.agent.population import PopulationAgent
+from minimm.agent.population import PopulationAgent, motivation_settings
 from minimm.analysis.scores import format_table, smooth
 from minimm.book import budget, fast_mode
-from minimm.config import AGENT_KINDS, preset
-from minimm.core.motivations import KIND_CODES, MotivationSettings, intrinsic_reward
+from minimm.kinds import AGENT_KINDS
+from minimm.presets import preset
+from minimm.core.motivations import KIND_CODES, intrinsic_reward
 from minimm.envs import make_population_env
 from minimm.paper.facts import PAPER_TABLE_II
 from minimm.paper.formulas import gated_reward, surprise_reward
@@ -192,7 +193,7 @@ e_fixed, e_hat_fixed = e_fixed.reshape(1, -1), e_hat_fixed.reshape(1, -1)  # [P=
 
 ours = gate_by_hand(e_fixed, e_hat_fixed)
 library_gate = gated_reward(e_fixed, surprise_reward(e_fixed, e_hat_fixed, SIGMA))
-settings = MotivationSettings.from_config(preset("mountaincar", "gated"))
+settings = motivation_settings([preset("mountaincar", "gated")])
 gated_code = torch.tensor([KIND_CODES["gated"]])
 library_agent = intrinsic_reward(gated_code, e_fixed, e_hat_fixed, settings)
 
@@ -312,7 +313,7 @@ print("spot checks agree with the figure")
 # and loses), and the contours are the gated reward $r^{\rm i}$.
 
 # %% mystnb={"image": {"alt": "Maps over the error-estimate plane of which signal the gate passes, one per negative-estimate policy."}}
-from minimm.paper.formulas import NEGATIVE_ESTIMATE_POLICIES  # noqa: E402
+from minimm.paper.facts import NEGATIVE_ESTIMATE_POLICIES  # noqa: E402
 
 e_lin, eh_lin = np.meshgrid(np.linspace(0.0, 0.04, 241), np.linspace(-0.02, 0.02, 241), indexing="xy")
 e_lin_t, eh_lin_t = torch.tensor(e_lin), torch.tensor(eh_lin)

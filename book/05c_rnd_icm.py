@@ -40,7 +40,7 @@ from IPython.display import Markdown, display
 from minimm.agent.population import PopulationAgent
 from minimm.analysis.landscape import landscape_findings, landscape_table
 from minimm.book import book_results, budget, fast_mode
-from minimm.config import preset
+from minimm.presets import preset
 from minimm.core.networks import mlp_forward
 from minimm.run.records import load_experiment
 from minimm.run.trainer import Trainer

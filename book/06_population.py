@@ -39,7 +39,8 @@ import torch
 
 from minimm.agent.population import PopulationAgent
 from minimm.book import budget, fast_mode
-from minimm.config import AGENT_KINDS, preset
+from minimm.kinds import AGENT_KINDS
+from minimm.presets import preset
 from minimm.core.networks import init_mlp, layers, linear, mlp_forward
 from minimm.core.optim import adam_init, adam_step
 from minimm.core.rng import STREAMS, agent_generators

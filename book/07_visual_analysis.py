@@ -49,7 +49,7 @@ from scipy.stats import spearmanr
 
 import minimm
 from minimm.book import book_results, budget, fast_mode, show_run_video
-from minimm.config import preset
+from minimm.presets import preset
 from minimm.core.forward_model import forward_model_error
 from minimm.core.meta_critic import estimate_error
 from minimm.core.networks import mlp_forward

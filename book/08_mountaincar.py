@@ -56,12 +56,15 @@ from minimm.analysis.ablations import ablation_sentence, compare_ablation
 from minimm.book import (ablation_findings, ablation_results, book_results, budget, endpoint_findings, fast_mode,
                          key_findings, show_committed_run, show_run_video)
 from minimm.cli import main as minimm_cli
-from minimm.config import AGENT_KINDS, CODE_RATES, identity_differences, preset
+from minimm.config import identity_differences
+from minimm.kinds import AGENT_KINDS
+from minimm.presets import CODE_RATES, preset
 from minimm.envs import ENV_IDS, make_population_env
 from minimm.grid.local import replicate
 from minimm.grid.plan import make_grid
 from minimm.paper import facts as paper
-from minimm.paper.facts import AGENT_LABELS, PAPER_RUNS, PAPER_TABLE_II, PAPER_TEXT_RATES
+from minimm.kinds import AGENT_LABELS
+from minimm.paper.facts import PAPER_RUNS, PAPER_TABLE_II, PAPER_TEXT_RATES
 from minimm.run.records import load_experiment, load_run
 
 torch.set_num_threads(1)  # tiny networks: a second thread only adds synchronisation

@@ -53,8 +53,9 @@ from minimm.analysis.endpoints import LIVES, first_success_curve, run_life
 from minimm.analysis.scores import run_score
 from minimm.analysis.statistics import bootstrap_ci, detectable_difference, welch_against_summary, welch_t_test
 from minimm.book import book_results, endpoint_findings
-from minimm.config import ERAS, format_preset_differences
-from minimm.paper.facts import AGENT_LABELS, PAPER_RUNS, PAPER_TABLE_II
+from minimm.presets import ERAS, format_preset_differences
+from minimm.kinds import AGENT_LABELS
+from minimm.paper.facts import PAPER_RUNS, PAPER_TABLE_II
 from minimm.run.records import load_experiment
 
 ENV = "mountaincar"

@@ -57,13 +57,14 @@ from minimm.analysis.statistics import holm, permutation_test, welch_t_test
 from minimm.analysis.verdicts import claim_verdict
 from minimm.book import book_results, budget, fast_mode, key_findings, show_committed_run, show_run_video
 from minimm.cli import main as minimm_cli
-from minimm.config import format_preset_differences, preset
+from minimm.presets import format_preset_differences, preset
 from minimm.envs import ENV_IDS, make_population_env
 from minimm.grid.experiment import latest_measured_session
 from minimm.grid.local import replicate
 from minimm.grid.plan import make_grid
 from minimm.paper import facts as paper
-from minimm.paper.facts import AGENT_LABELS, PAPER_AGENTS, PAPER_RUNS, PAPER_TABLE_II
+from minimm.kinds import AGENT_LABELS
+from minimm.paper.facts import PAPER_AGENTS, PAPER_RUNS, PAPER_TABLE_II
 from minimm.run.records import load_experiment, load_run
 
 torch.set_num_threads(1)  # tiny networks: a second thread only adds synchronisation

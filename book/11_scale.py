@@ -559,7 +559,7 @@ workdir.cleanup()  # the folders of section 11.2's two backends
 # %%
 import time  # noqa: E402
 
-from minimm.config import preset  # noqa: E402
+from minimm.presets import preset  # noqa: E402
 from minimm.grid.progress import finish_seconds  # noqa: E402
 from minimm.run.trainer import Trainer  # noqa: E402
 

@@ -46,9 +46,10 @@ from minimm.analysis.scores import common_episodes, run_score, table
 from minimm.analysis.statistics import bootstrap_ci, holm, permutation_test, welch_against_summary, welch_t_test
 from minimm.analysis.verdicts import comparison_verdict, p_text
 from minimm.book import ablation_results, ablation_summary, book_results, endpoint_findings, fast_mode, key_findings
-from minimm.config import AGENT_KINDS, ENV_NAMES, preset
+from minimm.config import ENV_NAMES
+from minimm.kinds import AGENT_KINDS, AGENT_LABELS
+from minimm.presets import preset
 from minimm.paper.facts import (  # episodes and runs per agent of each environment
-    AGENT_LABELS,
     ENV_TITLES,
     PAPER_EPISODES,
     PAPER_RUNS,
@@ -354,7 +355,7 @@ display(Markdown(" ".join(persistence) if persistence else "No motivated runs on
 # not answer them, but the library is built to ask them: the gate's scales `eps_fm` and `eps_mc` (eq. 7), the
 # threshold `sigma` and its direction `threshold` (eq. 5), and the raw or squashed single signals
 # (`squash_single`) are command-line flags (`minimm replicate mountaincar --eps-mc 0.5 --out runs/eps-mc`), and
-# a new environment needs one entry in `minimm/envs.py` and a preset in `minimm/config.py`.
+# a new environment needs one entry in `minimm/envs.py` and a preset in `minimm/presets.py`.
 
 # %% [markdown]
 # ## 12.4 What replicated and what did not
@@ -687,8 +688,9 @@ def intrinsic_bounds(kind: str, negative_estimate: str) -> tuple[float, float]:
 
 
 # %% tags=["check"]
-from minimm.core.motivations import KIND_CODES, MotivationSettings, intrinsic_reward  # noqa: E402
-from minimm.paper.formulas import NEGATIVE_ESTIMATE_POLICIES  # noqa: E402
+from minimm.agent.population import motivation_settings  # noqa: E402
+from minimm.core.motivations import KIND_CODES, intrinsic_reward  # noqa: E402
+from minimm.paper.facts import NEGATIVE_ESTIMATE_POLICIES  # noqa: E402
 
 g = torch.Generator().manual_seed(0)
 e_random = torch.rand(1, 50_000, generator=g, dtype=torch.float64) ** 3 * 5  # errors from 0 to 5, most small
@@ -696,7 +698,7 @@ e_hat_random = torch.rand(1, 50_000, generator=g, dtype=torch.float64) * 0.2 - 0
 for policy in NEGATIVE_ESTIMATE_POLICIES:
     for kind in AGENT_KINDS:
         low, high = intrinsic_bounds(kind, policy)
-        settings = MotivationSettings.from_config(preset("mountaincar", kind, negative_estimate=policy))
+        settings = motivation_settings([preset("mountaincar", kind, negative_estimate=policy)])
         r = intrinsic_reward(torch.tensor([KIND_CODES[kind]]), e_random, e_hat_random, settings)
         assert low <= r.min().item() and r.max().item() <= high, \
             f"{kind}, {policy}: minimm pays from {r.min().item():.3f} to {r.max().item():.3f}, outside [{low}, {high}]"

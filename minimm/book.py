@@ -29,8 +29,10 @@ from minimm.analysis.endpoints import (
 from minimm.analysis.scores import run_score, table
 from minimm.analysis.statistics import holm, welch_against_summary
 from minimm.analysis.verdicts import INCONCLUSIVE, claim_verdict, comparison_verdict, intersection_union, p_text
-from minimm.config import ENV_NAMES, identity_differences, preset
-from minimm.paper.facts import AGENT_LABELS, ENV_TITLES, PAPER_RUNS, PAPER_TABLE_II
+from minimm.config import ENV_NAMES, identity_differences
+from minimm.kinds import AGENT_LABELS, MOTIVATED_KINDS
+from minimm.paper.facts import ENV_TITLES, PAPER_RUNS, PAPER_TABLE_II
+from minimm.presets import preset
 from minimm.run.records import RunRecords, load_experiment, load_run
 from minimm.visual.animation import AnimationData, describe_run, frame_strip, load_animation_data, show
 
@@ -167,7 +169,7 @@ def endpoint_findings(
     found = []
     for env in sorted(groups, key=ENV_NAMES.index):
         by = groups[env]
-        motivated = [k for k in ("forward_model", "meta_critic", "gated") if k in by]
+        motivated = [k for k in MOTIVATED_KINDS if k in by]
         if "baseline" not in by or not motivated:
             continue
         what = "reach the goal in a test episode" if env == "mountaincar" else "land (a test return of 200 or more)"

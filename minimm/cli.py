@@ -19,7 +19,9 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from minimm.analysis.scores import BUDGETS
-from minimm.config import AGENT_KINDS, ENV_NAMES, ERAS, Config, agent_kinds, field_types, preset
+from minimm.config import ENV_NAMES, Config, field_types
+from minimm.kinds import AGENT_KINDS, agent_kinds
+from minimm.presets import ERAS, preset
 
 
 class UsageError(Exception):
@@ -29,7 +31,7 @@ class UsageError(Exception):
 
 
 def user_input(function: Any, *args: Any, **kwargs: Any) -> Any:
-    """``function(*args, **kwargs)`` on what the user asked for (:func:`~minimm.config.preset`,
+    """``function(*args, **kwargs)`` on what the user asked for (:func:`~minimm.presets.preset`,
     :func:`~minimm.grid.plan.make_grid`, :func:`~minimm.visual.animation.load_animation_data`), with the
     ValueError by which it refuses the arguments as a :class:`UsageError`. It must not train or compute: a
     ValueError from there would be a fault, and is raised with its traceback."""
@@ -418,7 +420,7 @@ def cmd_replicate(args: argparse.Namespace) -> int:
 def cmd_table(args: argparse.Namespace) -> int:
     from minimm.analysis.claims import claims, format_claims
     from minimm.analysis.scores import format_table
-    from minimm.config import format_preset_differences
+    from minimm.presets import format_preset_differences
     from minimm.run.records import load_experiment
 
     runs = load_experiment(args.directory)

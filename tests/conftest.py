@@ -24,7 +24,7 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
 def compiled_equals_eager() -> Callable[[Sequence[str]], list[dict]]:
     """A check that a population of these kinds (one seed each, float64, two short Mountain Car episodes)
     records the same compiled and eager; returns the eager records."""
-    from minimm.config import preset
+    from minimm.presets import preset
     from minimm.run.trainer import Trainer
 
     def check(kinds: Sequence[str]) -> list[dict]:

@@ -9,7 +9,7 @@ from scipy import stats
 
 from minimm.analysis.ablations import (ABLATION_VERDICTS, HIGHER, INCONCLUSIVE, LOWER, ablation_sentence,
                                        changed_settings, changes_text, compare_ablation)
-from minimm.config import preset
+from minimm.presets import preset
 from minimm.run.records import RECORD_FIELDS, RunRecords
 
 
@@ -42,6 +42,22 @@ def test_the_settings_that_differ_are_read_from_the_configs_and_bookkeeping_is_n
     assert changed_settings(mixed, grid([1.0, 2.0], agent="baseline", noise_mu=0.0)) == {"noise_mu": (0.4, 0.0)}
     assert changes_text({"sigma": (0.01, 0.1), "noise_mu": (0.4, 0.0)}) == "sigma 0.01 → 0.1, noise_mu 0.4 → 0.0"
     assert changes_text({}) == "nothing"
+
+
+def test_an_ablation_of_a_setting_its_agent_never_reads_is_no_change():
+    """The gate squashes both signals whatever squash_single says, the pure meta-critic agent reads no gate
+    scale, and no kind of the paper's reads ICM's settings: ablations of those change nothing for its runs, and
+    the same field is a change for a kind that reads it."""
+    assert changed_settings(grid([1.0, 2.0]), grid([1.0, 2.0], squash_single=False)) == {}
+    meta = grid([1.0, 2.0], agent="meta_critic")
+    assert changed_settings(meta, grid([1.0, 2.0], agent="meta_critic", eps_fm=0.5, eps_mc=2.0)) == {}
+    assert changed_settings(meta, grid([1.0, 2.0], agent="meta_critic", icm_eta=0.5)) == {}
+    squash = changed_settings(meta, grid([1.0, 2.0], agent="meta_critic", squash_single=False))
+    assert squash == {"squash_single": (True, False)}
+    assert changed_settings(grid([1.0, 2.0]), grid([1.0, 2.0], eps_mc=2.0)) == {"eps_mc": (1.0, 2.0)}
+    rnd = grid([1.0, 2.0], agent="rnd")
+    assert changed_settings(rnd, grid([1.0, 2.0], agent="rnd", sigma=0.1, icm_beta=0.5)) == {}
+    assert changed_settings(rnd, grid([1.0, 2.0], agent="rnd", lr_fm=1e-3)) == {"lr_fm": (2e-4, 1e-3)}
 
 
 def test_runs_that_disagree_among_themselves_or_another_environment_are_refused():

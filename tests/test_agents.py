@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from minimm.agent.population import PopulationAgent
-from minimm.config import preset
+from minimm.presets import preset
 from minimm.core.forward_model import forward_model_error, forward_model_loss
 from minimm.core.meta_critic import estimate_error, meta_critic_loss
 from minimm.core.motivations import (
@@ -26,7 +26,7 @@ from minimm.run.trainer import Trainer, training_step
 
 
 def settings(**kw):
-    base = dict(sigma=0.01, threshold="exceeds", floor=1e-6, squash_single=True, eps_fm=1.0, eps_mc=1.0, lr_fm=1e-4, lr_mc=2e-4)
+    base = dict(sigma=0.01, threshold="exceeds", surprise_floor=1e-6, squash_single=True, eps_fm=1.0, eps_mc=1.0)
     return MotivationSettings(**{**base, **kw})
 
 
@@ -342,9 +342,8 @@ class RandomNetworkDistillation(Motivation):
 
     name = "distill"
 
-    @classmethod
-    def networks(cls, obs_dim, action_dim, config):
-        spec = MLPSpec(obs_dim, config.fm_hidden, 4, out_init=0.3)
+    def networks(self, obs_dim, action_dim):
+        spec = MLPSpec(obs_dim, self.settings.fm_hidden, 4, out_init=0.3)
         return {"rnd_target": (spec, None), "rnd": (spec, "lr_fm")}  # the target is never trained
 
     def signals(self, nets, specs, obs, action, next_obs):

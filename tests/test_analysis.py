@@ -28,7 +28,7 @@ from minimm.analysis.scores import (
 from minimm.analysis.statistics import (bootstrap_ci, detectable_difference, holm, permutation_test, welch_against_summary,
                                         welch_t_test)
 from minimm.cli import main
-from minimm.config import preset
+from minimm.presets import preset
 from minimm.run.records import RECORD_FIELDS, RunRecords
 from minimm.run.store import RunStore
 

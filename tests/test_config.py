@@ -6,7 +6,8 @@ import dataclasses
 import pytest
 
 from minimm.cli import build_parser, config_overrides
-from minimm.config import Config, differences, format_preset_differences, identity_differences, preset
+from minimm.config import Config, differences, identity_differences
+from minimm.presets import format_preset_differences, preset
 from minimm.paper.facts import PAPER_TEXT_RATES
 
 
@@ -152,7 +153,7 @@ def test_the_april_2020_era_is_the_script_of_commit_8184426():
     """DDPG_MountainCar.py at 8184426: actor and critic Linear(2, 400), Linear(400 [+ 1], 300), Linear(300, ·)
     with output weights U(±0.3) and U(±3e-3); forward model and meta-critic 50-30; 500 baseline episodes,
     2,000 forward-model and 1,000 gated ones, the gated agent on exp(|e - ẽ|) - 1."""
-    from minimm.config import ERA_TRIALS, era_settings
+    from minimm.presets import ERA_TRIALS, era_settings
     from minimm.core.networks import actor_spec, critic_spec, forward_model_spec, meta_critic_spec
 
     episodes = {"baseline": 500, "forward_model": 2000, "gated": 1000}

@@ -779,7 +779,7 @@ def test_the_trainers_progress_bar_is_plain_text(tmp_path, capfd):
     """The bar is text on stderr, which the HTML build removes. Here, outside a notebook, tqdm.auto would
     give text too: that the bar stays text inside a notebook rests on the import of tqdm.std, which
     test_no_notebook_widget_that_loads_remote_scripts checks."""
-    from minimm.config import preset
+    from minimm.presets import preset
     from minimm.run.trainer import Trainer
 
     config = preset("mountaincar", "baseline", seed=0, episodes=1, compile=False, max_episode_steps=20)

@@ -4,7 +4,7 @@ the two tests."""
 import numpy as np
 import pytest
 
-from minimm.config import preset
+from minimm.presets import preset
 from minimm.analysis.endpoints import (compare_final_share, compare_first_success, compare_success_share, ends_at_least,
                                       first_success, first_success_curve, run_life, share_difference_interval,
                                       successes)

@@ -21,7 +21,7 @@ import torch
 
 import minimm.grid.local as local_module
 from minimm.cli import main
-from minimm.config import preset
+from minimm.presets import preset
 from minimm.grid.local import replicate
 from minimm.grid.plan import make_grid
 from minimm.run.records import ResultsError, load_run, run_name
@@ -151,7 +151,7 @@ def test_the_digest_covers_values_dtypes_and_shapes():
 # ------------------------------------------------------------------ kill -9 during writes
 KILLABLE = """
 import sys
-from minimm.config import preset
+from minimm.presets import preset
 from minimm.run.trainer import Trainer
 configs = [preset("mountaincar", a, seed=0, episodes=int(sys.argv[2]), compile=False, max_episode_steps=40)
            for a in ("baseline", "gated")]

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from minimm.cli import main
-from minimm.config import preset
+from minimm.presets import preset
 from minimm.grid.local import replicate
 from minimm.grid.plan import make_grid
 from minimm.run.records import ResultsError, load_run, run_name

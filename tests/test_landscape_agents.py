@@ -8,7 +8,8 @@ import torch
 
 from minimm.agent.population import PopulationAgent
 from minimm.cli import parse_agents
-from minimm.config import CODE_RATES, agent_kinds, preset
+from minimm.kinds import agent_kinds
+from minimm.presets import CODE_RATES, preset
 from minimm.core.icm import ICM_FEATURES, ICM_NETS, forward_loss, icm_losses, inverse_loss
 from minimm.core.motivations import KIND_CODES
 from minimm.core.networks import layers, mlp_forward

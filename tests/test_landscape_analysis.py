@@ -9,7 +9,7 @@ from scipy import stats
 from minimm.analysis.ablations import HIGHER, INCONCLUSIVE, LOWER
 from minimm.analysis.landscape import compare_kinds, landscape_findings, landscape_table
 from minimm.analysis.verdicts import p_text
-from minimm.config import preset
+from minimm.presets import preset
 from minimm.run.records import RECORD_FIELDS, RunRecords
 
 

@@ -25,25 +25,28 @@ PACKAGE = ROOT / "minimm"
 BELOW: dict[str, set[str]] = {
     "version": set(),
     "paper": set(),
+    "kinds": {"paper"},
     "envs": set(),
-    "config": {"paper"},
+    "config": {"paper", "kinds"},
+    "presets": {"paper", "kinds", "config"},
     "toy": {"paper"},
-    "core": {"paper", "config"},
-    "agent": {"paper", "config", "envs", "core"},
-    "run": {"paper", "config", "envs", "core", "agent"},
-    "analysis": {"paper", "config", "run"},
-    "grid": {"paper", "config", "envs", "core", "agent", "run", "analysis"},
-    "visual": {"paper", "config", "envs", "core", "agent", "run", "analysis"},
-    "top": {"paper", "config", "envs", "toy", "core", "agent", "run", "analysis", "grid", "visual"},
+    "core": {"paper", "kinds"},
+    "agent": {"paper", "kinds", "config", "envs", "core"},
+    "run": {"paper", "kinds", "config", "presets", "envs", "core", "agent"},
+    "analysis": {"paper", "kinds", "config", "presets", "run"},
+    "grid": {"paper", "kinds", "config", "presets", "envs", "core", "agent", "run", "analysis"},
+    "visual": {"paper", "kinds", "config", "presets", "envs", "core", "agent", "run", "analysis"},
+    "top": {"paper", "kinds", "config", "presets", "envs", "toy", "core", "agent", "run", "analysis", "grid", "visual"},
 }
 
 #: Layers that never load torch, directly or through what they import (``minimm table`` and ``minimm plot``
 #: run on the analysis alone).
-TORCH_FREE = {"version", "config", "toy", "analysis"}
+TORCH_FREE = {"version", "kinds", "config", "presets", "toy", "analysis"}
 
 #: Modules of no folder, by the layer they stand in.
-SINGLE = {"minimm": "version", "minimm.config": "config", "minimm.envs": "envs", "minimm.toy": "toy",
-          "minimm.cli": "top", "minimm.book": "top", "minimm.__main__": "top"}
+SINGLE = {"minimm": "version", "minimm.kinds": "kinds", "minimm.config": "config", "minimm.presets": "presets",
+          "minimm.envs": "envs", "minimm.toy": "toy", "minimm.cli": "top", "minimm.book": "top",
+          "minimm.__main__": "top"}
 
 
 def layer_of(module: str) -> str:
@@ -170,7 +173,7 @@ def test_the_reference_agent_stands_on_the_paper_and_the_core_alone():
     """The teaching anchor reads in one sitting: the paper's formulas, the settings, the environments and the
     core, nothing of the population agent beside it."""
     edges, _ = graph(package_sources())
-    assert {layer_of(m) for m in edges["minimm.agent.reference"]} <= {"paper", "config", "envs", "core"}
+    assert {layer_of(m) for m in edges["minimm.agent.reference"]} <= {"paper", "kinds", "config", "envs", "core"}
 
 
 @pytest.mark.parametrize("planted, says", [
@@ -180,6 +183,10 @@ def test_the_reference_agent_stands_on_the_paper_and_the_core_alone():
     ({"minimm.paper.facts": "def f():\n    from minimm.core.networks import Params\n"}, "minimm.paper.facts (paper) imports"),
     # the same, under TYPE_CHECKING and as a relative import
     ({"minimm.config": "if TYPE_CHECKING:\n    from .core.motivations import MOTIVATIONS\n"}, "minimm.config (config) imports minimm.core.motivations"),
+    # the core reading the configuration (it takes its own settings objects)
+    ({"minimm.core.motivations": "from minimm.config import Config\n"}, "minimm.core.motivations (core) imports minimm.config"),
+    # the kinds' table loading a kind's class
+    ({"minimm.kinds": "from minimm.core.rnd import RandomNetworkDistillation\n"}, "minimm.kinds (kinds) imports"),
     # two modules of one layer importing each other
     ({"minimm.core.networks": "import minimm.core.update\n"}, "import circle: "),
     # torch in the analysis, directly and through the store

@@ -12,7 +12,7 @@ eager, episodes of 300 steps).
 import numpy as np
 import pytest
 
-from minimm.config import preset
+from minimm.presets import preset
 from minimm.run.trainer import train
 
 SEEDS = range(10)

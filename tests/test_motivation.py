@@ -176,7 +176,10 @@ def test_the_reward_equals_a_transcription_of_the_authors_code(pairs):
     codes = torch.tensor([KIND_CODES["meta_critic"], KIND_CODES["gated"]])
 
     def ours(policy: str) -> torch.Tensor:
-        s = MotivationSettings(0.01, "exceeds", 1e-6, True, 1.0, 1.0, 2e-4, 2e-3, negative_estimate=policy)
+        s = MotivationSettings(
+            sigma=0.01, threshold="exceeds", surprise_floor=1e-6, squash_single=True, eps_fm=1.0, eps_mc=1.0,
+            negative_estimate=policy,
+        )
         return intrinsic_reward(codes, e.expand(2, -1), e_hat.expand(2, -1), s)
 
     expected = {("signed", 0): july_2020(e, e_hat, "C"), ("signed", 1): july_2020(e, e_hat, "A"),
@@ -198,7 +201,10 @@ def test_a_zero_estimate_pays_what_the_code_paid():
     codes = torch.tensor([KIND_CODES["meta_critic"], KIND_CODES["gated"]])
     for policy, theirs in (("signed", (july_2020(e, e_hat, "C"), july_2020(e, e_hat, "A"))),
                            ("zero", (None, april_2020_gated(e, e_hat)))):
-        s = MotivationSettings(0.01, "exceeds", 1e-6, True, 1.0, 1.0, 2e-4, 2e-3, negative_estimate=policy)
+        s = MotivationSettings(
+            sigma=0.01, threshold="exceeds", surprise_floor=1e-6, squash_single=True, eps_fm=1.0, eps_mc=1.0,
+            negative_estimate=policy,
+        )
         ours = intrinsic_reward(codes, e.expand(2, -1), e_hat.expand(2, -1), s)
         for row, expected in enumerate(theirs):
             if expected is not None:

@@ -241,7 +241,7 @@ def test_the_readmes_table_ii_is_the_records():
 def ablation_line(name: str, result) -> str:
     """The README's line for one agent of one finished Mountain Car ablation (the README's minus sign)."""
     from minimm.analysis.ablations import changes_text
-    from minimm.paper.facts import AGENT_LABELS
+    from minimm.kinds import AGENT_LABELS
 
     number = lambda x: f"{x:.1f}".replace("-", "−")  # noqa: E731
     x = result.ablation_scores

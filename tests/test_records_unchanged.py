@@ -61,7 +61,7 @@ def digest(state: dict[str, Any]) -> str:
 
 def run_grid(name: str) -> list[dict[str, Any]]:
     """Each run of grid ``name``: its records (but wall time) and the digest of its final state."""
-    from minimm.config import preset
+    from minimm.presets import preset
     from minimm.run.trainer import Trainer
 
     env, kinds, settings = GRIDS[name]

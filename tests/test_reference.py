@@ -13,7 +13,7 @@ import torch
 
 from minimm.agent.population import PopulationAgent
 from minimm.agent.reference import ReferenceAgent
-from minimm.config import preset
+from minimm.presets import preset
 from minimm.core.networks import layers
 from minimm.core.rng import environment_seeds
 from minimm.envs import make_population_env

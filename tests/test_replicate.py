@@ -16,7 +16,7 @@ import minimm.grid.local as replicate_module
 import minimm.grid.progress as progress_module
 from minimm import __version__
 from minimm.cli import main
-from minimm.config import preset
+from minimm.presets import preset
 from minimm.grid.experiment import code_revision
 from minimm.grid.local import replicate
 from minimm.grid.plan import Grid, make_grid, populations, regroup, run_classes, split
@@ -269,7 +269,7 @@ TRAIN_ONE = """
 import json, sys
 import torch
 import torch._inductor.config as inductor_config
-from minimm.config import preset
+from minimm.presets import preset
 from minimm.grid.local import configure_worker_torch
 from minimm.run.trainer import train
 if sys.argv[1] == "worker":

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from minimm.cli import main, parse_seeds
-from minimm.config import preset
+from minimm.presets import preset
 from minimm.run.hooks import EachEpisode, TrainerHook
 from minimm.run.records import RECORD_FIELDS, ResultsError, load_run
 from minimm.run.store import RunStore

@@ -12,7 +12,7 @@ import pytest
 import minimm.visual.animation as animation_module
 import minimm.visual.projection as projection_module
 from minimm.cli import main
-from minimm.config import preset
+from minimm.presets import preset
 from minimm.core.networks import layers
 from minimm.run.records import ResultsError
 from minimm.run.snapshots import QUANTITIES, load_snapshots, snapshot_path

@@ -16,6 +16,7 @@ PyTorch.
 from __future__ import annotations
 
 import copy
+import dataclasses
 from typing import Any, Sequence
 
 import numpy as np
@@ -47,6 +48,13 @@ def check_population(configs: Sequence[Config]) -> Config:
         if diff:
             raise ValueError(f"configurations 0 and {i} cannot share a population; they differ in {diff}")
     return first
+
+
+def motivation_settings(configs: Sequence[Config]) -> MotivationSettings:
+    """The :class:`~minimm.core.motivations.MotivationSettings` of a population: each of its fields from the
+    configuration's setting of the same name (shared by the population's configurations,
+    :func:`check_population`)."""
+    return MotivationSettings(**{f.name: getattr(configs[0], f.name) for f in dataclasses.fields(MotivationSettings)})
 
 
 def _check_finite(name: str, value: np.ndarray, indices: np.ndarray) -> None:
@@ -85,10 +93,10 @@ class PopulationAgent:
         self.obs_dim, self.action_dim = obs_dim, action_dim
         self.dtype = torch.float64 if c.dtype == "float64" else torch.float32
         self.np_dtype: type[np.floating[Any]] = np.float64 if c.dtype == "float64" else np.float32
-        self.motivation_settings = MotivationSettings.from_configs(configs)
+        self.motivation_settings = motivation_settings(configs)
         self.motivation = PopulationMotivation(self.kinds, self.motivation_settings)
         self.kind_codes = self.motivation.kind_codes
-        modules = self.motivation.networks(obs_dim, action_dim, c)
+        modules = self.motivation.networks(obs_dim, action_dim)
         self.specs: dict[str, MLPSpec] = {
             "actor": actor_spec(obs_dim, action_dim, c.actor_hidden),
             "critic": critic_spec(obs_dim, action_dim, c.critic_hidden),
@@ -100,7 +108,7 @@ class PopulationAgent:
         # modules: it starts as it would alone. Networks of other kinds' modules in the population, which it
         # never reads, come from a copy of the stream, which goes on as it would alone.
         rows: dict[str, list[Params]] = {name: [] for name in self.specs}
-        for g, (own, foreign) in zip(self.generators, self.motivation.draw_orders(obs_dim, action_dim, c)):
+        for g, (own, foreign) in zip(self.generators, self.motivation.draw_orders(obs_dim, action_dim)):
             for name in ("actor", "critic", *own):
                 rows[name].append(init_mlp(self.specs[name], [g["init"]], self.dtype))
             spare = copy.deepcopy(g["init"])
@@ -114,14 +122,19 @@ class PopulationAgent:
             "critic_target": init["critic"].clone(),
             **{name: init[name] for name in modules},
         }
-        rate_fields = {
-            "actor": "lr_actor",
-            "critic": "lr_critic",
-            **{n: f for n, (_, f) in modules.items() if f is not None},
-        }
-        self.opt: dict[str, AdamState] = {name: adam_init(self.nets[name]) for name in rate_fields}
-        rates = np.array([[getattr(x, field) for x in configs] for field in rate_fields.values()])
-        self.clock = AdamClock(self.opt, list(rate_fields), rates, self.dtype)
+        # Each learning rate, one per agent, has one holder: DDPG's settings the actor's and critic's, the
+        # update's settings those of the modules' optimised networks (each names its configuration field).
+        ddpg = DDPGSettings(
+            gamma=c.gamma,
+            tau=c.tau,
+            lr_actor=tuple(x.lr_actor for x in configs),
+            lr_critic=tuple(x.lr_critic for x in configs),
+        )
+        module_rates = {n: tuple(getattr(x, f) for x in configs) for n, (_, f) in modules.items() if f is not None}
+        settings = UpdateSettings(specs=self.specs, ddpg=ddpg, motivation=self.motivation, module_rates=module_rates)
+        optimised = list(settings.rates)
+        self.opt: dict[str, AdamState] = {name: adam_init(self.nets[name]) for name in optimised}
+        self.clock = AdamClock(self.opt, settings.rates, self.dtype)
         # One storage where the capacities agree: sampled by separate generators, it equals separate buffers.
         self.buffer = self.motivation_buffer = ReplayBuffer(
             self.population, c.buffer_size, obs_dim, action_dim, self.dtype
@@ -146,13 +159,7 @@ class PopulationAgent:
             )
         }
         self.updates = np.zeros(self.population, dtype=np.int64)
-        ddpg = DDPGSettings(c.gamma, c.tau, tuple(rates[0]), tuple(rates[1]))
-        settings = UpdateSettings(
-            self.specs, ddpg, self.motivation, {name: tuple(r) for name, r in zip(rate_fields, rates)}
-        )
-        self.fast = FastUpdate(
-            settings, self.buffer, self.motivation_buffer, list(rate_fields), c.compile, host_adam_factors
-        )
+        self.fast = FastUpdate(settings, self.buffer, self.motivation_buffer, optimised, c.compile, host_adam_factors)
         self._next_actions: NextActions | None = None
 
     @property

@@ -30,10 +30,11 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
-from minimm.config import AGENT_KINDS, Config
+from minimm.config import Config
 from minimm.core.networks import MLPSpec, actor_spec, critic_spec, forward_model_spec, meta_critic_spec
 from minimm.core.rng import agent_generators, environment_seeds
 from minimm.envs import make_population_env
+from minimm.kinds import AGENT_KINDS
 from minimm.paper.formulas import exp_surprise_reward, gated_reward, prediction_error, surprise_reward
 
 Batch = dict[str, Tensor]
@@ -115,7 +116,7 @@ class ReferenceAgent:
     Parameters
     ----------
     config:
-        The agent's settings (:func:`minimm.config.preset`).
+        The agent's settings (:func:`minimm.presets.preset`).
     obs_dim, action_dim:
         Sizes of the environment's state and action.
     """

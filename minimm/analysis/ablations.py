@@ -26,44 +26,23 @@ from scipy import stats
 from minimm.analysis.endpoints import TIME_LIMITS, first_success
 from minimm.analysis.scores import run_score
 from minimm.analysis.statistics import detectable_difference, welch_interval, welch_t_test
-from minimm.analysis.verdicts import p_text
+from minimm.analysis.verdicts import INCONCLUSIVE, p_text
+from minimm.config import NON_IDENTITY_FIELDS, unused_fields
 from minimm.run.records import RunRecords
 
 HIGHER = "higher (significant)"
 LOWER = "lower (significant)"
-INCONCLUSIVE = "inconclusive"
 #: Every word an ablation's verdict can have.
 ABLATION_VERDICTS = (HIGHER, LOWER, INCONCLUSIVE)
-#: Configuration fields that tell runs of a grid apart rather than settings: never an ablation's change.
-_RUN_FIELDS = frozenset({"agent", "seed", "episodes", "compile", "checkpoint_every", "snapshot_every"})
-_EQ5 = frozenset({"sigma", "threshold", "surprise_floor", "surprise", "negative_estimate"})
-_META_CRITIC = frozenset({"mc_hidden", "lr_mc", "eps_mc"}) | _EQ5
-_FORWARD_MODEL = frozenset(
-    {
-        "fm_hidden",
-        "lr_fm",
-        "eps_fm",
-        "squash_single",
-        "motivation_training",
-        "motivation_buffer_size",
-        "motivation_batch_size",
-    }
-)
-_ICM = frozenset({"icm_eta", "icm_beta"})
-#: The settings a kind of the paper's never reads (its reward does not depend on them), so a difference in
-#: them is no change for its runs: a forward-model run with another eq. 5 policy is the same run.
-UNREAD: dict[str, frozenset[str]] = {
-    "baseline": _FORWARD_MODEL | _META_CRITIC | _ICM,
-    "forward_model": _META_CRITIC | _ICM,
-    "meta_critic": _ICM,
-    "gated": _ICM,
-}
+#: Configuration fields that tell runs of a grid apart rather than settings, or change none of their numbers
+#: beyond rounding (``compile``): never an ablation's change.
+_RUN_FIELDS = frozenset({"agent", "seed", "compile"}) | NON_IDENTITY_FIELDS
 
 
 def changed_settings(preset: Sequence[RunRecords], ablation: Sequence[RunRecords]) -> dict[str, tuple[Any, Any]]:
     """The settings in which the ``ablation`` runs differ from the ``preset`` runs: ``{field: (preset value,
     ablation value)}``, over the fields of :class:`~minimm.config.Config` that are settings (not the agent,
-    seed, episode budget or bookkeeping) and that the runs' agent kinds read (:data:`UNREAD`).
+    seed, episode budget or bookkeeping) and that the runs' agent kinds read (:func:`~minimm.config.unused_fields`).
 
     Raises ValueError when either side is empty or a side's runs disagree among themselves on a setting
     (then it is not one ablation), or when the two sides are runs of different environments.
@@ -73,7 +52,7 @@ def changed_settings(preset: Sequence[RunRecords], ablation: Sequence[RunRecords
             raise ValueError(f"no {name} runs")
     kinds = {r.config.agent for r in [*preset, *ablation]}
     # settings no kind here reads are no difference, between the sides or among one side's runs
-    skip = _RUN_FIELDS | frozenset.intersection(*(UNREAD.get(k, frozenset()) for k in kinds))
+    skip = _RUN_FIELDS | frozenset.intersection(*(unused_fields(k) for k in kinds))
     sides = {}
     for name, runs in (("preset", preset), ("ablation", ablation)):
         configs = [r.config.to_dict() for r in runs]

@@ -38,7 +38,8 @@ from minimm.analysis.verdicts import (
     intersection_union,
     p_text,
 )
-from minimm.paper.facts import AGENT_LABELS, CLAIMS
+from minimm.kinds import AGENT_LABELS
+from minimm.paper.facts import CLAIMS
 from minimm.run.records import RunRecords, run_name
 
 

@@ -22,11 +22,8 @@ from minimm.analysis.ablations import INCONCLUSIVE, TwoSided, scores_on_one_budg
 from minimm.analysis.endpoints import TIME_LIMITS, compare_first_success, first_success
 from minimm.analysis.scores import table
 from minimm.analysis.verdicts import SUPPORTED, p_text
-from minimm.paper.facts import AGENT_LABELS
+from minimm.kinds import AGENT_LABELS
 from minimm.run.records import RunRecords
-
-#: How the book names every agent kind: the paper's four, and the landscape's.
-KIND_LABELS: dict[str, str] = {**AGENT_LABELS, "rnd": "RND", "icm": "ICM"}
 
 
 @dataclass(frozen=True)
@@ -92,7 +89,7 @@ def landscape_table(runs: Sequence[RunRecords], kinds: Sequence[str]) -> str:
             raise ValueError(f"no {kind} runs among the runs")
         s = stats[(env, kind)]
         row = (
-            f"| {KIND_LABELS.get(kind, kind)} | {s['runs']} | {s['mean']:.1f} ± {s['std']:.1f} | "
+            f"| {AGENT_LABELS.get(kind, kind)} | {s['runs']} | {s['mean']:.1f} ± {s['std']:.1f} | "
             f"[{s['ci_low']:.1f}, {s['ci_high']:.1f}] |"
         )
         if goal:
@@ -106,7 +103,7 @@ def landscape_table(runs: Sequence[RunRecords], kinds: Sequence[str]) -> str:
 def _against(c: KindComparison) -> str:
     low, high = c.test.interval
     line = (
-        f"against the {KIND_LABELS.get(c.other, c.other)} ({c.other_scores.mean():.1f}) "
+        f"against the {AGENT_LABELS.get(c.other, c.other)} ({c.other_scores.mean():.1f}) "
         f"{c.test.difference:+.1f} [95 % CI {low:.1f}, {high:.1f}], two-sided Welch {p_text(c.test.p_value)}: "
         f"*{c.test.verdict}*"
     )
@@ -132,7 +129,7 @@ def landscape_findings(
         comparisons = [compare_kinds(runs, kind, other, alpha=alpha) for other in against]
         first = comparisons[0]
         sentence = (
-            f"**{KIND_LABELS.get(kind, kind)}** ({len(first.scores)} runs, {first.scores.mean():.1f} ± "
+            f"**{AGENT_LABELS.get(kind, kind)}** ({len(first.scores)} runs, {first.scores.mean():.1f} ± "
             f"{first.scores.std(ddof=1):.1f} over episodes 1–{first.episodes}): "
             + "; ".join(_against(c) for c in comparisons)
         )

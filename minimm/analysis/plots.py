@@ -14,8 +14,9 @@ from typing import TYPE_CHECKING, Any, Sequence
 import numpy as np
 
 from minimm.analysis.scores import curves, equal_budget, run_score, smooth, table
-from minimm.config import AGENT_KINDS, ENV_NAMES
-from minimm.paper.facts import AGENT_LABELS, ENV_TITLES, PAPER_TABLE_II
+from minimm.config import ENV_NAMES
+from minimm.kinds import AGENT_KINDS, AGENT_LABELS
+from minimm.paper.facts import ENV_TITLES, PAPER_TABLE_II
 from minimm.run.records import RunRecords, load_experiment
 
 if TYPE_CHECKING:

@@ -14,8 +14,9 @@ from typing import Callable, Sequence
 import numpy as np
 
 from minimm.analysis.statistics import bootstrap_ci
-from minimm.config import AGENT_KINDS, ENV_NAMES
-from minimm.paper.facts import AGENT_LABELS, ENV_TITLES, PAPER_TABLE_II
+from minimm.config import ENV_NAMES
+from minimm.kinds import AGENT_KINDS, AGENT_LABELS
+from minimm.paper.facts import ENV_TITLES, PAPER_TABLE_II
 from minimm.run.records import RunRecords
 
 _AGENT_ORDER = {k: i for i, k in enumerate(AGENT_KINDS)}

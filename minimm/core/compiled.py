@@ -25,7 +25,7 @@ from __future__ import annotations
 
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any, Callable, Iterator, Sequence
+from typing import Any, Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 import torch
@@ -58,11 +58,15 @@ class AdamClock:
     Introduced in chapter 6.
 
     Reading the N counter tensors back from the update would cost more than the rest of its work.
-    ``names`` are the optimised networks in row order; ``rates`` ``[N, P]`` their learning rates per agent.
+    ``rates`` holds every optimised network's learning rate, per agent or one for all, by name (the rows in
+    its order): the update's own (:attr:`minimm.core.update.UpdateSettings.rates`).
     """
 
-    def __init__(self, opt: dict[str, AdamState], names: Sequence[str], rates: np.ndarray, dtype: torch.dtype) -> None:
-        self.names, self.rates, self.dtype = tuple(names), rates, dtype
+    def __init__(
+        self, opt: dict[str, AdamState], rates: Mapping[str, float | Sequence[float]], dtype: torch.dtype
+    ) -> None:
+        self.names, self.dtype = tuple(rates), dtype
+        self.rates = np.array([np.broadcast_to(rates[name], (len(opt[name]["t"]),)) for name in self.names])
         self.steps = np.stack([opt[name]["t"].numpy().astype(np.float64) for name in self.names])
 
     def after(self, masks: dict[str, np.ndarray]) -> np.ndarray:

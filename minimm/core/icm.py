@@ -32,7 +32,6 @@ from typing import Mapping
 import torch
 from torch import Tensor
 
-from minimm.config import Config
 from minimm.core.motivations import Motivation, Signals, register
 from minimm.core.networks import Layers, MLPSpec, Params, flatten_layers, layers, mlp_forward, tree_grad
 from minimm.core.optim import AdamState, OptimiserStep
@@ -80,9 +79,8 @@ class CuriosityModule(Motivation):
 
     name = "icm"
 
-    @classmethod
-    def networks(cls, obs_dim: int, action_dim: int, config: Config) -> dict[str, tuple[MLPSpec, str | None]]:
-        k, hidden = ICM_FEATURES, config.fm_hidden
+    def networks(self, obs_dim: int, action_dim: int) -> dict[str, tuple[MLPSpec, str | None]]:
+        k, hidden = ICM_FEATURES, self.settings.fm_hidden
         return {
             "icm_encoder": (MLPSpec(obs_dim, hidden, k, out_init=0.3), "lr_fm"),
             "icm_inverse": (MLPSpec(2 * k, hidden, action_dim, out_init=0.3, output="tanh"), "lr_fm"),

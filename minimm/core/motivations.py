@@ -36,58 +36,38 @@ from typing import Any, ClassVar, NamedTuple, Sequence, TypeVar
 import torch
 from torch import Tensor
 
-from minimm.config import Config, drop_kind, enter_kind
 from minimm.core.forward_model import forward_model_error, forward_model_loss
 from minimm.core.meta_critic import estimate_error, meta_critic_loss
 from minimm.core.networks import MLPSpec, Params, forward_model_spec, layerwise_grad, meta_critic_spec
 from minimm.core.optim import AdamState, OptimiserStep
 from minimm.core.replay import Batch
+from minimm.kinds import KINDS, KindInfo, add_kind, remove_kind
+from minimm.paper.facts import NegativeEstimate, SurpriseForm, Threshold
 from minimm.paper.formulas import exp_surprise_reward, gated_reward, surprise_reward
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class MotivationSettings:
-    """How e and ẽ become each kind's intrinsic reward, and how the two modules learn (chapters 3–5).
+    """How e and ẽ become each kind's intrinsic reward, and the sizes of the modules' networks (chapters 3–5).
 
-    ``lr_fm`` and ``lr_mc`` are one rate for every agent, or one per agent of the population.
+    Each field is the configuration's setting of the same name, one of those only some kinds read
+    (:data:`minimm.kinds.KINDS`); the agent fills them by name
+    (:func:`minimm.agent.population.motivation_settings`). The modules' learning rates are not among them:
+    the update holds every network's rate (:class:`minimm.core.update.UpdateSettings`).
     """
 
     sigma: float
-    threshold: str
-    floor: float
+    threshold: Threshold
+    surprise_floor: float
     squash_single: bool
     eps_fm: float
     eps_mc: float
-    lr_fm: float | tuple[float, ...]
-    lr_mc: float | tuple[float, ...]
-    negative_estimate: str = "signed"
-    surprise: str = "ratio"
+    negative_estimate: NegativeEstimate = "signed"
+    surprise: SurpriseForm = "ratio"
     icm_eta: float = 1.0
     icm_beta: float = 0.2
-
-    @classmethod
-    def from_config(cls, c: Config) -> "MotivationSettings":
-        return cls.from_configs([c])
-
-    @classmethod
-    def from_configs(cls, configs: Sequence[Config]) -> "MotivationSettings":
-        """The settings of a population: shared fields from the first configuration, the learning rates
-        per agent."""
-        c = configs[0]
-        return cls(
-            c.sigma,
-            c.threshold,
-            c.surprise_floor,
-            c.squash_single,
-            c.eps_fm,
-            c.eps_mc,
-            tuple(x.lr_fm for x in configs),
-            tuple(x.lr_mc for x in configs),
-            c.negative_estimate,
-            c.surprise,
-            c.icm_eta,
-            c.icm_beta,
-        )
+    fm_hidden: tuple[int, int] = (50, 30)
+    mc_hidden: tuple[int, int] = (50, 30)
 
 
 class Signals(NamedTuple):
@@ -119,13 +99,13 @@ class Motivation:
     def __init__(self, settings: MotivationSettings) -> None:
         self.settings = settings
 
-    @classmethod
-    def networks(cls, obs_dim: int, action_dim: int, config: Config) -> dict[str, tuple[MLPSpec, str | None]]:
+    def networks(self, obs_dim: int, action_dim: int) -> dict[str, tuple[MLPSpec, str | None]]:
         """The modules' networks, in the order their initial weights are drawn, each with the configuration
         field of its Adam learning rate (``None``: never trained). Introduced in chapters 3 and 4."""
+        s = self.settings
         return {
-            "fm": (forward_model_spec(obs_dim, action_dim, config.fm_hidden), "lr_fm"),
-            "mc": (meta_critic_spec(obs_dim, action_dim, config.mc_hidden), "lr_mc"),
+            "fm": (forward_model_spec(obs_dim, action_dim, s.fm_hidden), "lr_fm"),
+            "mc": (meta_critic_spec(obs_dim, action_dim, s.mc_hidden), "lr_mc"),
         }
 
     def signals(
@@ -196,12 +176,7 @@ class Motivation:
         if s.surprise == "exp":
             return exp_surprise_reward(signals.error, signals.estimate)
         return surprise_reward(
-            signals.error,
-            signals.estimate,
-            s.sigma,
-            s.threshold,  # type: ignore[arg-type]
-            s.floor,
-            s.negative_estimate,  # type: ignore[arg-type]
+            signals.error, signals.estimate, s.sigma, s.threshold, s.surprise_floor, s.negative_estimate
         )
 
 
@@ -215,10 +190,13 @@ M = TypeVar("M", bound=type[Motivation])
 
 def register(cls: M) -> M:
     """Class decorator: make ``cls`` the kind named ``cls.name`` (a configuration may then name it);
-    chapter 5's exercise 4 registers a fifth kind."""
+    chapter 5's exercise 4 registers a fifth kind. The kind's row in :data:`minimm.kinds.KINDS` (its label
+    and the settings it reads) is added first with :func:`minimm.kinds.add_kind`; without one, the kind
+    gets a row that reads every setting."""
     if not cls.name or cls.name in MOTIVATIONS:
         raise ValueError(f"a kind needs a new name; {cls.name!r} is {'taken' if cls.name else 'empty'}")
-    enter_kind(cls.name)
+    if cls.name not in KINDS:
+        add_kind(KindInfo(cls.name, cls.name, paper=False, reads=None))
     KIND_CODES[cls.name] = max(KIND_CODES.values(), default=-1) + 1
     MOTIVATIONS[cls.name] = cls
     return cls
@@ -227,7 +205,7 @@ def register(cls: M) -> M:
 def unregister(name: str) -> None:
     """Remove the kind ``name`` added by :func:`register` (the others keep their codes); chapter 5."""
     del MOTIVATIONS[name], KIND_CODES[name]
-    drop_kind(name)
+    remove_kind(name)
 
 
 @register
@@ -314,15 +292,15 @@ class PopulationMotivation:
         self.kind_codes = torch.tensor([KIND_CODES[k] for k in kinds], dtype=torch.long)
         self._rewarders = [r for o in owners for r in _rewarders(o, settings)]
 
-    def networks(self, obs_dim: int, action_dim: int, config: Config) -> dict[str, tuple[MLPSpec, str | None]]:
-        return self.modules.networks(obs_dim, action_dim, config)
+    def networks(self, obs_dim: int, action_dim: int) -> dict[str, tuple[MLPSpec, str | None]]:
+        return self.modules.networks(obs_dim, action_dim)
 
-    def draw_orders(self, obs_dim: int, action_dim: int, config: Config) -> list[tuple[list[str], list[str]]]:
+    def draw_orders(self, obs_dim: int, action_dim: int) -> list[tuple[list[str], list[str]]]:
         """Each agent's module networks as two lists: those of its own kind's modules, in the order their
         initial weights are drawn from its init stream (so that it starts, and its stream goes on, as alone),
         and those of the population's other sets of modules, which it never reads."""
         parts = self.modules.parts if isinstance(self.modules, ModuleSet) else [self.modules]
-        groups = [list(m.networks(obs_dim, action_dim, config)) for m in parts]
+        groups = [list(m.networks(obs_dim, action_dim)) for m in parts]
         return [(groups[k], [n for j, g in enumerate(groups) if j != k for n in g]) for k in self.owner_of]
 
     def agent_modules(self, index: int) -> Motivation:
@@ -349,11 +327,11 @@ class ModuleSet:
         self.parts = list(parts)
         self._rows = [torch.tensor([o == k for o in owner_of]).unsqueeze(-1) for k in range(len(self.parts))]
 
-    def networks(self, obs_dim: int, action_dim: int, config: Config) -> dict[str, tuple[MLPSpec, str | None]]:
+    def networks(self, obs_dim: int, action_dim: int) -> dict[str, tuple[MLPSpec, str | None]]:
         merged: dict[str, tuple[MLPSpec, str | None]] = {}
         owner: dict[str, str] = {}
         for m in self.parts:
-            for name, value in m.networks(obs_dim, action_dim, config).items():
+            for name, value in m.networks(obs_dim, action_dim).items():
                 if name in merged:
                     raise ValueError(f"kinds {owner[name]} and {m.name} both name a network {name!r}: rename one")
                 merged[name], owner[name] = value, m.name

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 from torch import Tensor
 
-from minimm.config import Config
 from minimm.core.motivations import Motivation, Signals, register
 from minimm.core.networks import MLPSpec, Params, layerwise_grad, mlp_forward
 from minimm.core.optim import AdamState, OptimiserStep
@@ -57,9 +56,8 @@ class RandomNetworkDistillation(Motivation):
 
     name = "rnd"
 
-    @classmethod
-    def networks(cls, obs_dim: int, action_dim: int, config: Config) -> dict[str, tuple[MLPSpec, str | None]]:
-        spec = MLPSpec(obs_dim, config.fm_hidden, RND_FEATURES, out_init=0.3)
+    def networks(self, obs_dim: int, action_dim: int) -> dict[str, tuple[MLPSpec, str | None]]:
+        spec = MLPSpec(obs_dim, self.settings.fm_hidden, RND_FEATURES, out_init=0.3)
         # The target is drawn first and never trained (no learning rate: no Adam state, no step).
         return {"rnd_target": (spec, None), "rnd_predictor": (spec, "lr_fm")}
 

@@ -33,13 +33,19 @@ DDPG_OPTIMISED: tuple[str, ...] = ("actor", "critic")
 @dataclass(frozen=True)
 class UpdateSettings:
     """What an update needs besides tensors: the networks' shapes, DDPG's settings and the population's kinds
-    (chapters 2 and 6)."""
+    (chapters 2 and 6). The actor's and critic's learning rates are DDPG's settings'; ``module_rates`` holds
+    those of the modules' optimised networks by name, one per agent; :attr:`rates` reads both."""
 
     specs: dict[str, MLPSpec]
     ddpg: DDPGSettings
     motivation: PopulationMotivation
-    #: The learning rate of every optimised network by name, one per agent.
-    rates: dict[str, tuple[float, ...]]
+    module_rates: dict[str, tuple[float, ...]]
+
+    @property
+    def rates(self) -> dict[str, float | tuple[float, ...]]:
+        """The learning rate of every optimised network by name (actor and critic first), one per agent or
+        one for all."""
+        return {"actor": self.ddpg.lr_actor, "critic": self.ddpg.lr_critic, **self.module_rates}
 
 
 class StepData(NamedTuple):

@@ -26,8 +26,8 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from minimm import __version__
-from minimm.config import agent_kinds
 from minimm.grid.plan import Grid
+from minimm.kinds import agent_kinds
 from minimm.run.records import ResultsError, atomic_write_bytes
 
 
@@ -56,7 +56,7 @@ def code_revision() -> str | None:
 
 
 def _kind_order(agents: Iterable[str]) -> list[str]:
-    """``agents`` in the registry's order (:func:`minimm.config.agent_kinds`): the paper's four, then the
+    """``agents`` in the registry's order (:func:`minimm.kinds.agent_kinds`): the paper's four, then the
     kinds added with :func:`minimm.core.motivations.register` in the order they were added; a kind no longer
     registered comes last."""
     kinds = agent_kinds()

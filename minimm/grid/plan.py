@@ -13,9 +13,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
-from minimm.config import Config, preset
+from minimm.config import Config
 from minimm.grid.progress import GridOnDisk
 from minimm.paper.facts import PAPER_AGENTS, PAPER_RUNS
+from minimm.presets import preset
 from minimm.run.records import ResultsError, run_name
 
 
@@ -44,7 +45,7 @@ def make_grid(
 ) -> Grid:
     """The configurations of the paper's grid for ``env``: each agent with seeds 0..runs-1, or with ``seeds``
     (e.g. more runs of one agent in a folder of their own); with ``era``, the settings of that earlier
-    version of the authors' code (:data:`minimm.config.ERAS`). The grid's folder is ``out``, by default
+    version of the authors' code (:data:`minimm.presets.ERAS`). The grid's folder is ``out``, by default
     ``runs/ENV`` in the current directory, as ``minimm train``'s (the book's committed grids are trained with
     ``out=book/results/ENV``)."""
     agents = list(agents) if agents else list(PAPER_AGENTS[env]) if env in PAPER_AGENTS else []

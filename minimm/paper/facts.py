@@ -1,14 +1,31 @@
 """The paper's facts in one place: its Table II, its runs and episodes per environment, its agents, its
-claims, and the learning rates its text gives. Everything that compares our runs with the paper reads them
-from here (chapters 8-10 and 12, :mod:`minimm.analysis.scores`, :mod:`minimm.config`, :mod:`minimm.grid.plan`).
+claims, the learning rates its text gives and the choices its equations leave open. Everything that compares
+our runs with the paper reads them from here (chapters 8-10 and 12, :mod:`minimm.analysis.scores`,
+:mod:`minimm.presets`, :mod:`minimm.grid.plan`).
 
 The settings the authors' code ran, where it differs from the text, are the presets' defaults
-(:data:`minimm.config.CODE_RATES`); the book's settings appendix lists both with their sources.
+(:data:`minimm.presets.CODE_RATES`); the book's settings appendix lists both with their sources.
 """
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Literal, NamedTuple, get_args
+
+#: Where eq. 5 pays a surprise: where ``|e - ẽ|`` exceeds σ (the text and the code) or is within σ (eq. 5 as
+#: printed).
+Threshold = Literal["exceeds", "within"]
+#: What eq. 5 pays where the meta-critic's estimate ẽ is zero or negative
+#: (:func:`minimm.paper.formulas.surprise_reward`).
+NegativeEstimate = Literal["signed", "zero", "clamp"]
+#: The forms of the surprise signal: eq. 5's ratio (the paper) and the April 2020 code's ``exp(|e - ẽ|) - 1``.
+SurpriseForm = Literal["ratio", "exp"]
+
+SURPRISE_FORMS: tuple[str, ...] = get_args(SurpriseForm)
+NEGATIVE_ESTIMATE_POLICIES: tuple[str, ...] = get_args(NegativeEstimate)
+
+#: Lower bound applied to ``e`` and ``|ẽ|`` inside eq. 5 (:func:`minimm.paper.formulas.surprise_reward`). Small
+#: next to Mountain Car's errors (~1e-4..1e-2) so the reward stays large where ẽ is near 0 and e is not.
+SURPRISE_FLOOR = 1e-6
 
 #: The paper's Table II (average cumulative reward per episode), mean ± std across runs, or None for an
 #: agent the paper did not run.
@@ -54,24 +71,18 @@ PAPER_TEXT_RATES: dict[str, tuple[float, float]] = {
     "halfcheetah": (1e-3, 2e-3),
 }
 
-#: The paper's names of the environments (Fig. 3 panel titles) and of the agents (Table I).
+#: The paper's names of the environments (Fig. 3 panel titles); those of the agents are in :mod:`minimm.kinds`.
 ENV_TITLES: dict[str, str] = {
     "mountaincar": "Mountain car",
     "lunarlander": "Lunar lander",
     "halfcheetah": "Half cheetah",
-}
-AGENT_LABELS: dict[str, str] = {
-    "baseline": "baseline",
-    "forward_model": "forward model",
-    "meta_critic": "meta-critic",
-    "gated": "meta-critic gated",
 }
 
 
 class PaperClaim(NamedTuple):
     """One claim of the paper's results: ``subject`` is better than each of ``others`` on ``measure``
     (``"score"``: the run score of Table II; ``"instability"``: the subject's returns swing more), in the
-    paper's ``words``. :func:`minimm.analysis.scores.claims` tests them."""
+    paper's ``words``. :func:`minimm.analysis.claims.claims` tests them."""
 
     name: str
     environment: str

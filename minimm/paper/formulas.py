@@ -8,24 +8,10 @@ shape, so the same code serves one transition, a minibatch, or a population of m
 
 from __future__ import annotations
 
-from typing import Literal
-
 import torch
 from torch import Tensor
 
-Threshold = Literal["exceeds", "within"]
-NegativeEstimate = Literal["signed", "zero", "clamp"]
-SurpriseForm = Literal["ratio", "exp"]
-
-#: The forms of the surprise signal: eq. 5's ratio (the paper) and the April 2020 code's ``exp(|e - ẽ|) - 1``.
-SURPRISE_FORMS: tuple[str, ...] = ("ratio", "exp")
-
-#: What :func:`surprise_reward` pays where the meta-critic's estimate ẽ is zero or negative.
-NEGATIVE_ESTIMATE_POLICIES: tuple[str, ...] = ("signed", "zero", "clamp")
-
-#: Lower bound applied to ``e`` and ``|ẽ|`` inside :func:`surprise_reward`. Small next to Mountain Car's errors
-#: (~1e-4..1e-2) so the reward stays large where ẽ is near 0 and e is not.
-SURPRISE_FLOOR = 1e-6
+from minimm.paper.facts import NEGATIVE_ESTIMATE_POLICIES, SURPRISE_FLOOR, NegativeEstimate, Threshold
 
 
 def prediction_error(predicted: Tensor, actual: Tensor) -> Tensor:

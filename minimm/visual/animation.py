@@ -25,7 +25,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from minimm.config import agent_kinds
+from minimm.kinds import agent_kinds
 from minimm.run.records import ResultsError
 from minimm.run.snapshots import Snapshots, load_snapshots
 from minimm.run.statesets import StateSet, load_stateset

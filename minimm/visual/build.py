@@ -23,9 +23,10 @@ from typing import Any
 import numpy as np
 
 from minimm.agent.population import PopulationAgent
-from minimm.config import ENV_NAMES, NON_IDENTITY_FIELDS, preset
+from minimm.config import ENV_NAMES, NON_IDENTITY_FIELDS
 from minimm.core.rng import environment_seeds
 from minimm.envs import make_population_env
+from minimm.presets import preset
 from minimm.run.statesets import DIMENSIONS, StateSet, mountain_car_grid, standardise
 from minimm.run.trainer import training_step
 
