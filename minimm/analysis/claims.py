@@ -43,7 +43,7 @@ from minimm.paper.facts import CLAIMS
 from minimm.run.records import RunRecords, run_name
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Comparison:
     """One one-sided comparison inside a :class:`Claim`: is ``subject``'s measure greater than ``other``'s?
 
@@ -279,26 +279,26 @@ def compare(
             verdict_holm = comparison_verdict(ph, prevh, alpha)
         comparisons.append(
             Comparison(
-                subject,
-                other,
-                len(a),
-                len(b),
-                float(a.mean()),
-                float(b.mean()),
-                diff,
-                low,
-                high,
-                detectable,
-                w,
-                p,
-                pw,
-                pp,
-                pv,
-                prev,
-                ph,
-                prevh,
-                verdict,
-                verdict_holm,
+                subject=subject,
+                other=other,
+                n_subject=len(a),
+                n_other=len(b),
+                mean_subject=float(a.mean()),
+                mean_other=float(b.mean()),
+                difference=diff,
+                ci_low=low,
+                ci_high=high,
+                detectable=detectable,
+                welch=w,
+                permutation=p,
+                p_welch=pw,
+                p_permutation=pp,
+                p_value=pv,
+                p_reverse=prev,
+                p_holm=ph,
+                p_reverse_holm=prevh,
+                verdict=verdict,
+                verdict_holm=verdict_holm,
             )
         )
     return tuple(comparisons)
