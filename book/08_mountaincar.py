@@ -691,7 +691,7 @@ for kind, members in by_agent.items():
 #
 # The paper smooths from $\tilde r_0 = 0$. For a run that scores a constant $c$ from the first episode,
 # $\tilde r_t = c\,(1 - (1-\lambda)^t)$. The functions of this exercise call $\lambda$ `alpha`, because the
-# library's `minimm.analysis.smooth(values, alpha)`, which the checks compare with, names it so; in the text
+# library's `minimm.analysis.scores.smooth(values, alpha)`, which the checks compare with, names it so; in the text
 # $\alpha$ alone is the level of a test, as in Exercise 3. (a) Complete `episodes_to_within(fraction, alpha)`: the first
 # episode $t$ at which that curve is within `fraction` of $c$. (b) Complete `smooth_from_first(returns,
 # alpha)`: the same filter started at $\tilde r_0 = r_1$ instead of 0. The checks compare (a) with

@@ -214,7 +214,7 @@ def bootstrap_ci(
     With 5 runs the percentile interval is too narrow: the bootstrap spread of the mean is the sample
     std × sqrt((n − 1)/n) / sqrt(n), and the percentiles of a normal replace Student's t with 4 degrees
     of freedom, so the true coverage is nearer 85 % than 95 %. Read the intervals of Table II as a rough
-    guide and the tests in :func:`minimm.analysis.scores.claims` as the evidence.
+    guide and the tests in :func:`minimm.analysis.claims.claims` as the evidence.
     """
     if not 0.0 < confidence < 1.0:
         raise ValueError(f"confidence must be in (0, 1), got {confidence}")

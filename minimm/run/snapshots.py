@@ -9,7 +9,7 @@ the state set S_n (:mod:`minimm.run.statesets`):
 ``error``      the forward model's error e on the set's transitions (eq. 2)
 ``estimate``   the meta-critic's estimate ẽ(s, a) of that error (eq. 4)
 ``intrinsic``  the agent's own intrinsic reward from e and ẽ (Table I; zero for the baseline), computed
-               by :func:`minimm.core.motivations.intrinsic_reward`, the function the updates use
+               by :meth:`minimm.core.motivations.PopulationMotivation.reward`, as the updates compute it
 =============  ===================================================================================
 
 all through :meth:`minimm.agent.population.PopulationAgent.evaluate`. Beside them each snapshot keeps ``visits``:

@@ -277,7 +277,8 @@ class Trainer:
     Parameters
     ----------
     configs:
-        One per run; they may differ only in ``agent``, ``seed`` and ``episodes``.
+        One per run; they may differ only in the fields that may differ between the agents of one population
+        (:data:`minimm.config.PER_AGENT_FIELDS`: ``agent``, ``seed``, ``episodes`` and the learning rates).
     out:
         Experiment directory for records and checkpoints, or ``None`` to keep everything in memory.
     progress:
