@@ -25,13 +25,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from minimm.paper.facts import SURPRISE_FLOOR
+
 #: The moves of the five actions as (row change, column change).
 ACTIONS: tuple[tuple[int, int], ...] = ((-1, 0), (0, 1), (1, 0), (0, -1), (0, 0))
 #: The actions' names, in the order of :data:`ACTIONS`.
 ACTION_NAMES: tuple[str, ...] = ("up", "right", "down", "left", "stay")
 
-#: Lower bound on ``e`` and the estimate's size inside :func:`surprise_reward`, as in :mod:`minimm.paper.formulas`.
-SURPRISE_FLOOR = 1e-6
 
 # Four rooms joined by four doorways; start top left, goal bottom right.
 _FOUR_ROOMS: tuple[str, ...] = (

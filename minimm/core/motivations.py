@@ -15,7 +15,8 @@ chapter 4, and the way those learn; they differ only in :meth:`Motivation.reward
 Eq. 5 where the meta-critic's estimate is ≤ 0 follows ``negative_estimate``
 (:func:`minimm.paper.formulas.surprise_reward`).
 
-A further kind is one more class. Random network distillation (:mod:`minimm.core.rnd`, the kind ``rnd``) pays
+A further kind is one more class and one row of :data:`minimm.kinds.KINDS` (its label and the settings it
+reads). Random network distillation (:mod:`minimm.core.rnd`, the kind ``rnd``) pays
 the error of a predictor that learns to match a fixed random network: its class overrides
 :meth:`~Motivation.networks` (the two networks), :meth:`~Motivation.signals` (the predictor's error),
 :meth:`~Motivation.learn` (one step of the predictor, by the optimiser step it is given) and
@@ -189,8 +190,8 @@ M = TypeVar("M", bound=type[Motivation])
 
 
 def register(cls: M) -> M:
-    """Class decorator: make ``cls`` the kind named ``cls.name`` (a configuration may then name it);
-    chapter 5's exercise 4 registers a fifth kind. The kind's row in :data:`minimm.kinds.KINDS` (its label
+    """Class decorator: make ``cls`` the kind named ``cls.name`` (a configuration may then name it;
+    ``tests/test_kinds.py`` registers a toy kind). The kind's row in :data:`minimm.kinds.KINDS` (its label
     and the settings it reads) is added first with :func:`minimm.kinds.add_kind`; without one, the kind
     gets a row that reads every setting."""
     if not cls.name or cls.name in MOTIVATIONS:
@@ -203,7 +204,7 @@ def register(cls: M) -> M:
 
 
 def unregister(name: str) -> None:
-    """Remove the kind ``name`` added by :func:`register` (the others keep their codes); chapter 5."""
+    """Remove the kind ``name`` added by :func:`register` (the others keep their codes)."""
     del MOTIVATIONS[name], KIND_CODES[name]
     remove_kind(name)
 
