@@ -504,13 +504,13 @@ def _user_error(err: Exception) -> int | None:
 
     The classes are looked up among the modules already imported: an error of a module never imported
     cannot have been raised, and ``table`` or ``plot`` need not import torch for it."""
-    local, trainer, ray = (sys.modules.get(f"minimm.{m}") for m in ("grid.local", "run.trainer", "grid.ray_backend"))
+    local, memory, ray = (sys.modules.get(f"minimm.{m}") for m in ("grid.local", "run.memory", "grid.ray_backend"))
     if local is not None and isinstance(err, local.WorkerError):
         if err.detail:
             print(err.detail, file=sys.stderr, end="")
         print(f"minimm: error: {err}", file=sys.stderr)
         return 1 if err.detail else 2
-    if (trainer is not None and isinstance(err, trainer.TooLargeError)) or (
+    if (memory is not None and isinstance(err, memory.TooLargeError)) or (
         ray is not None and isinstance(err, ray.RayNotInstalledError)
     ):
         print(f"minimm: error: {err}", file=sys.stderr)

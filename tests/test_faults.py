@@ -492,7 +492,7 @@ def test_the_replay_estimate_is_the_buffers_size():
     import dataclasses
 
     from minimm.agent.population import PopulationAgent
-    from minimm.run.trainer import replay_bytes
+    from minimm.run.memory import replay_bytes
 
     for c in (config(), preset("mountaincar", "gated", buffer_size=500, motivation_buffer_size=300,
                                motivation_training="replay", dtype="float64", compile=False)):

@@ -76,7 +76,7 @@ class WorkerError(RuntimeError):
 def describe_failure(err: BaseException) -> dict[str, Any]:
     """What a worker sends its driver about the error that stopped it: ``message`` (one line), ``retry``
     (whether starting again can help) and, for a fault of the code, its ``traceback``."""
-    from minimm.run.trainer import TooLargeError
+    from minimm.run.memory import TooLargeError
 
     if isinstance(err, ResultsError) and "being trained by another process" in str(err):
         return {"message": f"{err}; start again once it has ended", "retry": True, "traceback": None}
@@ -192,7 +192,7 @@ def replicate(
 
     Raises, before any worker starts (module docstring): ValueError for settings out of range,
     :class:`ResultsError` for an unusable file, a resume that would change records or a folder in use,
-    :class:`~minimm.run.trainer.TooLargeError` for buffers that cannot fit in memory, OSError for a folder
+    :class:`~minimm.run.memory.TooLargeError` for buffers that cannot fit in memory, OSError for a folder
     that cannot be written; :class:`WorkerError` for a worker that failed.
     """
     if checkpoint_seconds is not None and not (math.isfinite(checkpoint_seconds) and checkpoint_seconds >= 0):
@@ -269,10 +269,10 @@ class _driver_lock:
 
 
 def _check_grid_memory(grid: Grid, groups: Sequence[Sequence[Config]]) -> None:
-    """Refuse (:class:`~minimm.run.trainer.TooLargeError`) populations whose replay buffers, all trained at
+    """Refuse (:class:`~minimm.run.memory.TooLargeError`) populations whose replay buffers, all trained at
     once, cannot fit in the memory available."""
     from minimm.envs import make_population_env
-    from minimm.run.trainer import check_memory, replay_bytes
+    from minimm.run.memory import check_memory, replay_bytes
 
     env = make_population_env(grid.env, [0])
     try:

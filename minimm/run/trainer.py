@@ -25,8 +25,9 @@ their own carried in every checkpoint. The visual analysis tool's snapshots are 
 (:class:`minimm.run.snapshots.SnapshotRecorder`), which a configuration with ``snapshot_every`` = k > 0
 gets by default.
 
-:class:`Trainer` keeps the loop; the test episodes (:class:`TestEpisodes`), when the files are written
-(:class:`WriteSchedule`) and when to stop (:class:`Stopping`) are small classes of their own. Use a trainer
+:class:`Trainer` keeps the loop; the test episodes (:class:`minimm.run.evaluation.TestEpisodes`), when the
+files are written (:class:`minimm.run.schedule.WriteSchedule`), whether the replay buffers fit
+(:mod:`minimm.run.memory`) and when to stop (:class:`Stopping`) are small pieces of their own. Use a trainer
 as a context manager (``with Trainer(configs) as trainer:``): it closes its environments at the end.
 """
 
@@ -44,9 +45,12 @@ import torch
 from minimm.agent.population import PopulationAgent, check_population
 from minimm.config import Config
 from minimm.core.rng import environment_seeds
-from minimm.envs import PopulationEnv, make_population_env
+from minimm.envs import make_population_env
+from minimm.run.evaluation import TestEpisodes
 from minimm.run.hooks import TrainerHook
+from minimm.run.memory import check_memory, replay_bytes
 from minimm.run.records import RunRecords
+from minimm.run.schedule import WriteSchedule
 from minimm.run.snapshots import SnapshotRecorder
 from minimm.run.statesets import StateSet
 from minimm.run.store import RunStore
@@ -57,51 +61,6 @@ CHECKPOINT_SECONDS = 60.0
 #: Default seconds between two writes of a run's records file between checkpoints (what a reader of a
 #: grid in progress, e.g. its progress bar, sees).
 RECORDS_SECONDS = 10.0
-
-
-class TooLargeError(MemoryError):
-    """A population (or a grid's populations together) whose replay buffers cannot fit in the memory
-    available: refused before anything is allocated (:func:`check_memory`)."""
-
-
-def replay_bytes(configs: Sequence[Config], obs_dim: int, action_dim: int) -> int:
-    """The bytes of a population's replay buffers (:class:`minimm.core.replay.ReplayBuffer`, as
-    :class:`~minimm.agent.population.PopulationAgent` makes them): one row ``[s, a, r, s', done]`` per
-    transition, ``buffer_size`` rows per run, and ``motivation_buffer_size`` more where the motivation
-    modules train on replay from a buffer of another size, in the configuration's dtype. The networks
-    beside them are small (well under 1 MB per run)."""
-    c = configs[0]
-    rows = int(c.buffer_size)
-    if c.motivation_training == "replay" and c.motivation_buffer_size != c.buffer_size:
-        rows += int(c.motivation_buffer_size)
-    itemsize = 8 if c.dtype == "float64" else 4
-    return len(configs) * rows * (2 * obs_dim + action_dim + 2) * itemsize
-
-
-def available_memory() -> int | None:
-    """Bytes of memory available to new allocations now (``MemAvailable`` of ``/proc/meminfo``), or None
-    where the system does not say."""
-    try:
-        with open("/proc/meminfo") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    try:
-        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (OSError, ValueError, AttributeError):
-        return None
-
-
-def check_memory(needed: int, what: str) -> None:
-    """Raise :class:`TooLargeError` where ``needed`` bytes (for ``what``) exceed the memory available."""
-    free = available_memory()
-    if free is not None and needed > free:
-        raise TooLargeError(
-            f"{what} need {needed / 2**30:,.1f} GiB of replay buffers, more than the "
-            f"{free / 2**30:,.1f} GiB of memory available; use a smaller --buffer-size or fewer runs"
-        )
 
 
 class StepResult(NamedTuple):
@@ -138,126 +97,6 @@ def default_hooks(configs: Sequence[Config], stateset: StateSet | None = None) -
     if not configs[0].snapshot_every:
         return []
     return [SnapshotRecorder(stateset)]
-
-
-class TestEpisodes:
-    """The noise-free test episodes of a population: each is played by a copy of its agent's actor taken
-    when the agent's training episode ended, in the agent's own test environment, one step at a time beside
-    the training that goes on (see the module docstring).
-
-    :meth:`start` begins agent ``i``'s test; :attr:`pending` keeps, until it ends, what the trainer hands it
-    (the episode's training record); :meth:`step` plays one step of every running test.
-    """
-
-    def __init__(self, agent: PopulationAgent, env: PopulationEnv) -> None:
-        self.agent, self.env = agent, env
-        P = agent.population
-        self.running = np.zeros(P, dtype=bool)
-        self.actor = agent.nets["actor"].clone()
-        self.obs = np.zeros((P, env.observation_dim), dtype=np.float32)
-        self.returns = np.zeros(P)
-        self.lengths = np.zeros(P, dtype=np.int64)
-        self.pending: dict[int, Any] = {}
-
-    def start(self, i: int) -> None:
-        """Begin agent ``i``'s test episode on its actor as it is now (a test of ``i`` still running must
-        have been played to its end first)."""
-        self.actor[i] = self.agent.nets["actor"][i]
-        self.obs[i] = self.env.reset(i)
-        self.returns[i] = 0.0
-        self.lengths[i] = 0
-        self.running[i] = True
-
-    def step(self, only: int | None = None) -> list[tuple[int, float, int, Any]]:
-        """One step of every running test (or, with ``only``, agent ``only``'s test to its end). Returns, for
-        each test that ended, in order: the agent, its test return, its length and what was pending for it."""
-        ended: list[tuple[int, float, int, Any]] = []
-        while True:
-            idx = (
-                np.flatnonzero(self.running)
-                if only is None
-                else np.array([only] if self.running[only] else [], dtype=np.int64)
-            )
-            if len(idx) == 0:
-                return ended
-            action = self.agent.greedy_actions(self.actor, self.obs[idx], idx)
-            next_obs, reward, terminated, truncated = self.env.step(action, idx)
-            self.returns[idx] += reward
-            self.lengths[idx] += 1
-            self.obs[idx] = next_obs
-            for i in idx[terminated | truncated]:
-                i = int(i)
-                self.running[i] = False
-                ended.append((i, self.returns[i], self.lengths[i], self.pending.pop(i)))
-            if only is None:
-                return ended
-
-
-class WriteSchedule:
-    """When a trainer writes each run's files (see the module docstring): the state at the end of every
-    ``checkpoint_every``-th episode is kept in memory, and written as the run's checkpoint at its first such
-    episode, then once ``checkpoint_seconds`` have passed since its last one, at its last episode, and when
-    the trainer stops; the records file is rewritten with each checkpoint and at most every
-    ``records_seconds`` in between.
-    """
-
-    def __init__(
-        self,
-        stores: Sequence[RunStore],
-        configs: Sequence[Config],
-        runs: Sequence[RunRecords],
-        checkpoint_seconds: float,
-        records_seconds: float,
-    ) -> None:
-        self.stores, self.configs, self.runs = stores, configs, runs
-        self.checkpoint_seconds, self.records_seconds = float(checkpoint_seconds), float(records_seconds)
-        # The last episode-end state of each run not yet on disk, as (episodes, state), and when each run's
-        # checkpoint and records file were last written (None: no checkpoint written by this trainer yet).
-        self._unsaved: dict[int, tuple[int, dict[str, Any]]] = {}
-        self._checkpoint_time: list[float | None] = [None] * len(stores)
-        self._records_time = [time.perf_counter()] * len(stores)
-
-    def checkpointable(self, i: int, episodes: int) -> bool:
-        """Whether the state at the end of run ``i``'s episode ``episodes`` may become its checkpoint."""
-        every = self.configs[i].checkpoint_every
-        return bool(every) and (episodes % every == 0 or episodes >= self.configs[i].episodes)
-
-    def recorded(self, i: int, state: dict[str, Any] | None) -> None:
-        """Run ``i`` recorded an episode; ``state``: the state at its end, if it may become the checkpoint.
-        Writes what is due."""
-        now = time.perf_counter()
-        if state is not None:
-            self._unsaved[i] = (self.runs[i].episodes, state)
-        if i in self._unsaved and self._checkpoint_due(i, now):
-            self._save(i)
-        elif now - self._records_time[i] >= self.records_seconds:
-            self.write_records(i)
-
-    def _checkpoint_due(self, i: int, now: float) -> bool:
-        last = self._checkpoint_time[i]
-        return last is None or now - last >= self.checkpoint_seconds or self.runs[i].complete
-
-    def _save(self, i: int) -> None:
-        """Write run ``i``'s last episode-end state as its checkpoint (with a copy of the records up to it),
-        then its records file."""
-        episodes, state = self._unsaved[i]
-        run = self.runs[i]
-        upto = RunRecords(run.config, records={k: v[:episodes] for k, v in run.records.items()})
-        # Checkpoint first, with its records: if we die between the two writes, the checkpoint's copy
-        # stands in for the records file that was not written (RunStore.open).
-        self.stores[i].save_checkpoint(episodes, state, records=upto)
-        del self._unsaved[i]
-        self._checkpoint_time[i] = time.perf_counter()
-        self.write_records(i)
-
-    def write_records(self, i: int) -> None:
-        self.stores[i].write_records(self.runs[i])
-        self._records_time[i] = time.perf_counter()
-
-    def save_unsaved(self) -> None:
-        """Write every run's last episode-end state not yet on disk (when stopping)."""
-        for i in sorted(self._unsaved):
-            self._save(i)
 
 
 class Stopping:
@@ -432,7 +271,7 @@ class Trainer:
         self._tests.pending[i] = (record, state, hook_values)
 
     def _record_tests(self, ended: list[tuple[int, float, int, Any]]) -> list[int]:
-        """Record the episodes whose test ended (what :meth:`TestEpisodes.step` returns); returns their agents."""
+        """Record the episodes whose test ended (what :meth:`~minimm.run.evaluation.TestEpisodes.step` returns); returns their agents."""
         for i, test_return, test_length, (record, state, hook_values) in ended:
             record.update(test_return=test_return, test_length=test_length)
             if state is not None:
@@ -608,14 +447,8 @@ __all__ = [
     "RECORDS_SECONDS",
     "StepResult",
     "Stopping",
-    "TestEpisodes",
-    "TooLargeError",
     "Trainer",
-    "WriteSchedule",
-    "available_memory",
-    "check_memory",
     "default_hooks",
-    "replay_bytes",
     "train",
     "training_step",
 ]
