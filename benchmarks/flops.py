@@ -142,7 +142,7 @@ def make_agent(case: Case, dims: tuple[int, int], compile: bool, seed: int = 0) 
     import numpy as np
 
     from minimm.agent.population import PopulationAgent
-    from minimm.config import preset
+    from minimm.presets import preset
 
     configs = [preset(case.env, kind, seed=s, compile=compile) for s, kind in enumerate(case.kinds())]
     agent = PopulationAgent(configs, *dims)

@@ -41,7 +41,7 @@ def child(args: argparse.Namespace) -> None:
     kernels.apply(native=args.child == "native")
     import torch
 
-    from minimm.config import preset
+    from minimm.presets import preset
     from minimm.grid.local import configure_worker_torch
     from minimm.run.trainer import Trainer
 

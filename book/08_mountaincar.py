@@ -56,12 +56,15 @@ from minimm.analysis.ablations import ablation_sentence, compare_ablation
 from minimm.book import (ablation_findings, ablation_results, book_results, budget, endpoint_findings, fast_mode,
                          key_findings, show_committed_run, show_run_video)
 from minimm.cli import main as minimm_cli
-from minimm.config import AGENT_KINDS, CODE_RATES, identity_differences, preset
+from minimm.config import identity_differences
+from minimm.kinds import AGENT_KINDS
+from minimm.presets import CODE_RATES, preset
 from minimm.envs import ENV_IDS, make_population_env
 from minimm.grid.local import replicate
 from minimm.grid.plan import make_grid
 from minimm.paper import facts as paper
-from minimm.paper.facts import AGENT_LABELS, PAPER_RUNS, PAPER_TABLE_II, PAPER_TEXT_RATES
+from minimm.kinds import AGENT_LABELS
+from minimm.paper.facts import PAPER_RUNS, PAPER_TABLE_II, PAPER_TEXT_RATES
 from minimm.run.records import load_experiment, load_run
 
 torch.set_num_threads(1)  # tiny networks: a second thread only adds synchronisation
@@ -689,7 +692,7 @@ for kind, members in by_agent.items():
 #
 # The paper smooths from $\tilde r_0 = 0$. For a run that scores a constant $c$ from the first episode,
 # $\tilde r_t = c\,(1 - (1-\lambda)^t)$. The functions of this exercise call $\lambda$ `alpha`, because the
-# library's `minimm.analysis.smooth(values, alpha)`, which the checks compare with, names it so; in the text
+# library's `minimm.analysis.scores.smooth(values, alpha)`, which the checks compare with, names it so; in the text
 # $\alpha$ alone is the level of a test, as in Exercise 3. (a) Complete `episodes_to_within(fraction, alpha)`: the first
 # episode $t$ at which that curve is within `fraction` of $c$. (b) Complete `smooth_from_first(returns,
 # alpha)`: the same filter started at $\tilde r_0 = r_1$ instead of 0. The checks compare (a) with

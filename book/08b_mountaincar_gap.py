@@ -55,8 +55,9 @@ from minimm.analysis.statistics import (bootstrap_ci, holm, margin_against_summa
                                        welch_interval, welch_t_test)
 from minimm.analysis.verdicts import claim_verdict, intersection_union
 from minimm.book import compare_hypothesis, endpoint_findings, finished_runs, variant_b_seeds
-from minimm.config import ERAS, GATED_SURPRISE_HISTORY, format_preset_differences
-from minimm.paper.facts import AGENT_LABELS, PAPER_RUNS, PAPER_TABLE_II
+from minimm.kinds import AGENT_LABELS
+from minimm.paper.facts import PAPER_RUNS, PAPER_TABLE_II
+from minimm.presets import ERAS, GATED_SURPRISE_HISTORY, format_preset_differences
 
 ENV = "mountaincar"
 PAPER = PAPER_TABLE_II[ENV]

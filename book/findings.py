@@ -41,8 +41,9 @@ from minimm.analysis.statistics import (bootstrap_ci, holm, margin_against_summa
                                        welch_interval, welch_t_test)
 from minimm.analysis.verdicts import claim_verdict, intersection_union, p_text
 from minimm.book import VARIANT_B_GRID, book_results, compare_hypothesis, finished_runs, variant_b_seeds
-from minimm.config import GATED_SURPRISE_HISTORY
-from minimm.paper.facts import AGENT_LABELS, PAPER_RUNS, PAPER_TABLE_II
+from minimm.kinds import AGENT_LABELS
+from minimm.paper.facts import PAPER_RUNS, PAPER_TABLE_II
+from minimm.presets import GATED_SURPRISE_HISTORY
 from minimm.run.records import load_experiment
 
 MOTIVATED = ("forward_model", "meta_critic", "gated")

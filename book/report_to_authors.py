@@ -24,7 +24,8 @@ from IPython.display import Markdown, display
 from minimm.analysis.scores import run_score
 from minimm.analysis.statistics import margin_against_summaries, welch_against_summary
 from minimm.book import VARIANT_B_GRID, book_results, compare_hypothesis, variant_b_seeds
-from minimm.paper.facts import AGENT_LABELS, PAPER_RUNS, PAPER_TABLE_II
+from minimm.kinds import AGENT_LABELS
+from minimm.paper.facts import PAPER_RUNS, PAPER_TABLE_II
 from minimm.run.records import load_experiment
 
 KINDS = ("baseline", "forward_model", "meta_critic", "gated")

@@ -20,7 +20,9 @@ from typing import Any, Sequence
 
 from minimm import kernels
 from minimm.analysis.scores import BUDGETS
-from minimm.config import AGENT_KINDS, ENV_NAMES, ERAS, Config, agent_kinds, field_types, preset
+from minimm.config import ENV_NAMES, Config, field_types
+from minimm.kinds import AGENT_KINDS, agent_kinds
+from minimm.presets import ERAS, preset
 
 
 class UsageError(Exception):
@@ -30,7 +32,7 @@ class UsageError(Exception):
 
 
 def user_input(function: Any, *args: Any, **kwargs: Any) -> Any:
-    """``function(*args, **kwargs)`` on what the user asked for (:func:`~minimm.config.preset`,
+    """``function(*args, **kwargs)`` on what the user asked for (:func:`~minimm.presets.preset`,
     :func:`~minimm.grid.plan.make_grid`, :func:`~minimm.visual.animation.load_animation_data`), with the
     ValueError by which it refuses the arguments as a :class:`UsageError`. It must not train or compute: a
     ValueError from there would be a fault, and is raised with its traceback."""
@@ -362,12 +364,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_train(args: argparse.Namespace) -> int:
-    import torch
-
     from minimm.analysis.scores import format_table
     from minimm.run.trainer import Trainer
 
-    torch.set_num_threads(args.threads)
     overrides = config_overrides(args)
     if args.episodes is not None:
         overrides["episodes"] = args.episodes
@@ -378,7 +377,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     ]
     out = args.out if args.out is not None else Path("runs") / args.env
     stopped: list[int] = []
-    with Trainer(configs, out=out, progress=not args.quiet) as trainer:
+    with Trainer(configs, out=out, progress=not args.quiet, threads=args.threads) as trainer:
 
         def on_sigterm(signum: int, frame: Any) -> None:  # `kill`, `timeout`: stop as Ctrl-C does, checkpointed
             stopped.append(signum)
@@ -460,7 +459,7 @@ def cmd_replicate(args: argparse.Namespace) -> int:
 def cmd_table(args: argparse.Namespace) -> int:
     from minimm.analysis.claims import claims, format_claims
     from minimm.analysis.scores import format_table
-    from minimm.config import format_preset_differences
+    from minimm.presets import format_preset_differences
     from minimm.run.records import load_experiment
 
     runs = load_experiment(args.directory)
@@ -553,13 +552,13 @@ def _user_error(err: Exception) -> int | None:
 
     The classes are looked up among the modules already imported: an error of a module never imported
     cannot have been raised, and ``table`` or ``plot`` need not import torch for it."""
-    local, trainer, ray = (sys.modules.get(f"minimm.{m}") for m in ("grid.local", "run.trainer", "grid.ray_backend"))
+    local, memory, ray = (sys.modules.get(f"minimm.{m}") for m in ("grid.local", "run.memory", "grid.ray_backend"))
     if local is not None and isinstance(err, local.WorkerError):
         if err.detail:
             print(err.detail, file=sys.stderr, end="")
         print(f"minimm: error: {err}", file=sys.stderr)
         return 1 if err.detail else 2
-    if (trainer is not None and isinstance(err, trainer.TooLargeError)) or (
+    if (memory is not None and isinstance(err, memory.TooLargeError)) or (
         ray is not None and isinstance(err, ray.RayNotInstalledError)
     ):
         print(f"minimm: error: {err}", file=sys.stderr)

@@ -13,7 +13,7 @@ import pytest
 
 import minimm.grid.local as local
 from minimm import kernels
-from minimm.config import preset
+from minimm.presets import preset
 from minimm.grid.plan import Grid
 
 PIN = tuple(kernels.PORTABLE)

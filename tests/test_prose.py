@@ -360,7 +360,7 @@ def test_the_findings_say_when_each_test_was_fixed():
 def test_chapter_8_gives_the_codes_budgets():
     """Chapter 8's table of deviations gives each episode budget the authors' code wrote down (the era of 10
     April and the preset's), not one number; and its note on the gap names other code and a selection of runs."""
-    from minimm.config import ERAS, preset
+    from minimm.presets import ERAS, preset
 
     source = (BOOK / "08_mountaincar.py").read_text()
     (row,) = [line for line in source.splitlines() if line.startswith("# | episodes per run |")]
@@ -407,7 +407,7 @@ def test_the_readmes_table_ii_is_the_records():
 def ablation_line(name: str, result) -> str:
     """The README's line for one agent of one finished Mountain Car ablation (the README's minus sign)."""
     from minimm.analysis.ablations import changes_text
-    from minimm.paper.facts import AGENT_LABELS
+    from minimm.kinds import AGENT_LABELS
 
     number = lambda x: f"{x:.1f}".replace("-", "−")  # noqa: E731
     x = result.ablation_scores
