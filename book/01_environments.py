@@ -35,6 +35,10 @@ import os
 import time
 
 os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")  # pygame draws gymnasium's frames; keep it quiet
+# The frames are drawn off screen: SDL's dummy drivers keep pygame from probing a display (Wayland prints
+# "XDG_RUNTIME_DIR is invalid" where there is none) and a sound card (ALSA's errors) it never uses.
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 
 import matplotlib.pyplot as plt
 import numpy as np

@@ -269,7 +269,7 @@ plt.show()
 
 # %% [markdown]
 # The right panel is the gate as the agent meets it. Below $e \approx \sigma$ the band around the diagonal
-# is wide on log axes: an estimate can be off by a factor of 100 (say $e = 10^{-4}$, $\tilde e = 5 \cdot
+# is wide on log axes: an estimate can be off by a factor of 50 (say $e = 10^{-4}$, $\tilde e = 5 \cdot
 # 10^{-3}$) and still pay nothing, because the gap is under $\sigma$. So on Mountain Car, where errors are
 # small, surprise needs an estimate or an error above about 0.01. Where surprise does pass, it nearly
 # always wins, and its reward $\tanh(r^{\rm imc})$ is then usually close to 1, four orders of magnitude more

@@ -235,7 +235,7 @@ print("fraction_that_reach passes")
 # 1. A fixed, randomly initialised network of the next state. Its target is a deterministic function of
 #    that state, so the error measures how new the state is, not how unpredictable the transition was:
 #    once a state has been seen often, its error is low whatever led there.
-# 2. The inverse loss, weighted $1-\beta$ (here, as in the authors' code, the forward loss too, weighted
+# 2. The inverse loss, weighted $1-\beta$ (here, as in Pathak et al.'s code, the forward loss too, weighted
 #    $\beta$). Trained by the forward loss alone, the encoder could map every state to one point and make
 #    the error vanish; the inverse loss keeps the features the action changes.
 # 3. They divide the reward by a running standard deviation of the intrinsic return. That statistic would

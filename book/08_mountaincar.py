@@ -14,7 +14,8 @@
 # %% [markdown]
 # # 8. Replicating Mountain Car
 #
-# Chapters 1 to 6 built every piece of the paper's four agents and trained them for a few dozen episodes.
+# Chapters 1 to 5 built every piece of the paper's four agents and trained them for a few dozen episodes
+# (chapters 5b and 5c placed them among their neighbours, and appendix E trains many at once).
 # This chapter is the first of three that put them to the paper's own test: Mountain Car at the paper's
 # scale, the four agents of Table I, each run 1,000 training episodes, each training episode followed by a
 # noise-free test episode: the paper's ten runs per agent (seeds 0–9), and more seeds of every agent beyond

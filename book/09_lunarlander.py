@@ -60,7 +60,7 @@ from minimm.analysis.scores import (
 )
 from minimm.analysis.statistics import detectable_difference, welch_interval, welch_t_test
 from minimm.analysis.verdicts import comparison_verdict
-from minimm.analysis.ablations import ablation_sentence, compare_ablation
+from minimm.analysis.ablations import UNREAD, ablation_sentence, changed_settings, compare_ablation
 from minimm.book import book_results, budget, endpoint_findings, fast_mode, key_findings, show_committed_run, show_run_video
 from minimm.cli import main as minimm_cli
 from minimm.config import AGENT_KINDS, CODE_RATES, format_preset_differences, preset
@@ -89,6 +89,12 @@ HAVE = bool(runs)
 print("results:", RESULTS, "" if HAVE else "(none yet)")
 
 
+def settings_count(preset_runs, ablation_runs) -> str:
+    """How many settings an ablation changed, read from the runs' configurations: "3 settings"."""
+    n = len(changed_settings(preset_runs, ablation_runs))
+    return "1 setting" if n == 1 else f"{n} settings"
+
+
 def findings_notes() -> list[str]:
     notes = []
     for kind in ("meta_critic", "gated"):
@@ -99,8 +105,8 @@ def findings_notes() -> list[str]:
             notes.append(f"**{AGENT_LABELS[kind]}, eq. 5 on negative estimates**: over episodes 1–{n} it earns "
                          f"{np.mean([intrinsic_per_step(r, n) for r in new]):.3f} intrinsic reward per step with the "
                          f"authors' formula and rates, against {np.mean([intrinsic_per_step(r, n) for r in old]):.3f} "
-                         "in the clamp ablation, which changed two settings at once: the policy for a negative "
-                         "estimate and the learning rates (section 9.9).")
+                         f"in the clamp ablation, which changed {settings_count(new, old)} at once: the policy for a "
+                         "negative estimate and the learning rates (section 9.9).")
     notes += endpoint_findings(runs)
     missing = [AGENT_LABELS[k] for k in ("meta_critic", "gated") if not any(r.config.agent == k for r in runs)]
     if missing:
@@ -149,9 +155,10 @@ if HAVE:
           f"noise {c.noise} σₓ = {c.noise_sigma}")
     for kind in sorted({r.config.agent for r in runs}, key=AGENT_KINDS.index):
         k = next(r.config for r in runs if r.config.agent == kind)
+        # negative_estimate is printed only for the kinds with a meta-critic, the only ones that read it
+        policy = f"negative_estimate={k.negative_estimate!r} " if "negative_estimate" not in UNREAD[kind] else ""
         print(f"  {kind:14s} lr actor/critic/fm/mc = {k.lr_actor}/{k.lr_critic}/{k.lr_fm}/{k.lr_mc}, "
-              f"negative_estimate={k.negative_estimate!r} (code's lr_fm/lr_mc {CODE_RATES[ENV][kind]}, "
-              f"the paper's text {PAPER_TEXT_RATES[ENV]})")
+              f"{policy}(code's lr_fm/lr_mc {CODE_RATES[ENV][kind]}, the paper's text {PAPER_TEXT_RATES[ENV]})")
 else:
     c = preset(ENV, "gated")
     print(f"no runs on disk; the preset they will use: lr fm/mc = {c.lr_fm}/{c.lr_mc}, noise {c.noise} σₓ = {c.noise_sigma}")
@@ -319,7 +326,9 @@ else:
 # the shortest episodes, one that crashes almost at once episode after episode (the cell prints it, its
 # steps per episode and its score). The table therefore compares every agent's first few hundred thousand
 # steps, its learning phase, and leaves out most of each landing run's episodes (the column $N$). It answers
-# "who learns faster at first", not the paper's question, which the first table answers.
+# "who learns faster at equal experience", which is the paper's hypothesis (§IV: "significant improvement
+# in the training speed"): this table is the test of speed, the first the test of the level reached per
+# episode.
 
 # %% tags=["hide-input"] mystnb={"image": {"alt": "The same scores at equal training steps instead of equal episodes."}}
 if HAVE:
@@ -565,9 +574,9 @@ if HAVE:
 # the gated agent $\tanh(e)$ and the pure surprise agent about $-1$, and it ran the paper's text learning
 # rates ($10^{-4}$ / $2\cdot10^{-4}$, the code's being $2\cdot10^{-4}$ / $2\cdot10^{-3}$ for these two agents). Its
 # meta-critic and gated runs, 5 × 4,000 episodes each, are kept in
-# `book/results/ablations/negative-estimate-clamp/lunarlander/`. The ablation changes **two settings at
-# once**, the policy and the learning rates, so what differs below is the effect of both together, credited
-# to neither alone. A *crash loop* here is a run whose test episodes over its last 400 episodes last fewer
+# `book/results/ablations/negative-estimate-clamp/lunarlander/`. The ablation changes **three settings at
+# once**, the policy and the forward model's and meta-critic's learning rates (the verdicts below list them,
+# read from the runs), so what differs below is the effect of all together, credited to none alone. A *crash loop* here is a run whose test episodes over its last 400 episodes last fewer
 # than 100 steps on average and return less than 0: it crashes at once, every episode.
 
 # %% tags=["hide-input"] mystnb={"image": {"alt": "The clamp ablation on Lunar Lander: learning curves and scores of the authors' formula and rates beside the clamp."}}
@@ -640,8 +649,8 @@ if effects:
 # - The exploration endpoint: how many runs ever land, how soon (Kaplan–Meier, log-rank), and how many end
 #   landing; on the last, the baseline ends better than the gated agent, the reverse of the paper's reading
 #   of Fig. 3b, at five runs each.
-# - The clamp ablation (section 9.9) changes two settings at once, the policy for a negative estimate and the
-#   learning rates: its effect is that of both together.
+# - The clamp ablation (section 9.9) changes three settings at once, the policy for a negative estimate and the
+#   forward model's and meta-critic's learning rates: its effect is that of all three together.
 
 # %% [markdown]
 # ## Exercises
@@ -704,10 +713,11 @@ print(f"smallest possible p with 5 vs 5 runs: 1/{splits} = {1 / splits:.4f}")
 # :::{admonition} Solution
 # :class: dropdown
 # The p-value is the share of the 252 splits whose difference of means is at least the observed one; the
-# observed split is one of them, so p ≥ 1/252 ≈ 0.004 whatever the data. After Holm's correction over three
-# comparisons the smallest claim-level p-value is 3/252 ≈ 0.012: five runs per agent *can* support a claim
-# at α = 0.05, but only when the gated agent's five runs all score above every run of the other agent, or
-# nearly.
+# observed split is one of them, so p ≥ 1/252 ≈ 0.004 whatever the data. The claim "best of all" is read
+# with the intersection–union test, whose p-value is the largest of the three raw ones, so its floor is
+# also 1/252; Holm's correction, for reading each comparison on its own, raises that floor to 3/252 ≈ 0.012.
+# Either way five runs per agent *can* support a claim at α = 0.05, but only when the gated agent's five
+# runs all score above every run of the other agent, or nearly.
 # :::
 
 # %% [markdown]

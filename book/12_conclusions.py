@@ -499,8 +499,8 @@ noise = (
     "deficit is a deficit of discovery: its runs that ever reach the goal score "
     f"{np.mean(reached['baseline']):.1f} on average, the motivated runs that do {np.mean(motivated_reached):.1f}, "
     f"against {scores['mountaincar']['baseline'].mean():.1f} for all baseline runs; how often a run discovers the "
-    "goal is what the exploration noise decides, and chapter 1's exercise 2 shows that noise held for many "
-    "steps finds the flag far more often. *Against*: all four agents share that noise, and the motivated agents "
+    "goal is what the exploration noise decides, and chapter 1's exercise 2 shows that noise held for about "
+    "half a swing (10–50 steps) finds the flag far more often, while holds of 250 steps or more do not. *Against*: all four agents share that noise, and the motivated agents "
     "find the goal more often with it, which is the paper's point. "
     + ("Without the push, OU mean μ = 0, one setting changed: " + ablation_summary(push) + "." + within if push else
        "A grid with OU mean μ = 0, which would tell a motivation effect from a noise effect, is not committed.")
