@@ -298,7 +298,7 @@ print(f"mean test return {np.mean(mc_records['test_return']):.1f}; first test ep
 # one colour scale, and the gated reward the agent would get for each state.
 
 # %% tags=["hide-input"] mystnb={"image": {"alt": "Three snapshot frames of the gated Mountain Car run, early, middle and late, each a row of maps over the state grid: actor, critic, forward-model error, meta-critic estimate and intrinsic reward."}}
-fig = frame_strip(mc, dpi=80)
+fig = frame_strip(mc)
 plt.show()
 
 # %% [markdown]
@@ -529,7 +529,7 @@ plt.tight_layout()
 plt.show()
 
 # %% tags=["hide-input"] mystnb={"image": {"alt": "Three snapshot frames of the gated Lunar Lander run on the t-SNE map, each a row of panels: actions, critic, error, estimate and intrinsic reward."}}
-fig = frame_strip(ll, dpi=72)
+fig = frame_strip(ll)
 plt.show()
 
 # %% tags=["nbval-ignore-output"]
@@ -630,7 +630,7 @@ else:
     print(f"ẽ - e on visited states: negative (the meta-critic underestimates) in {under.mean():.0%} of "
           f"{len(under)} snapshots; mean gap {np.nanmean(hc_gap[:, 1]):+.3f} where the mean e over the set is "
           f"{hc_e.mean():.3f} (first snapshot {hc_e[0]:.3f}, last {hc_e[-1]:.3f})")
-    fig = frame_strip(hc, frames=[0, len(hc.snapshots) // 2, len(hc.snapshots) - 1], dpi=60)
+    fig = frame_strip(hc, frames=[0, len(hc.snapshots) // 2, len(hc.snapshots) - 1])
     plt.show()
 
 # %% [markdown]

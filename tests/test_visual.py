@@ -28,6 +28,7 @@ from minimm.visual.animation import (
     robust_limits,
     save_animation,
     show,
+    strip_columns,
 )
 from minimm.visual.build import Transitions, cluster_transitions, nearest_transitions, record_transitions
 from minimm.visual.projection import TSNE_FILE, project
@@ -496,6 +497,61 @@ def test_show_committed_run_names_the_settings_that_differ_from_the_preset(tmp_p
     printed = capsys.readouterr().out
     assert len(data.snapshots) == 1 and "2 episodes (the paper's budget: 1000)" in printed
     assert "negative_estimate 'clamp' (the preset: 'signed')" in printed and "max_episode_steps 80" in printed
+
+
+def test_strip_columns_spread_the_panels_evenly_over_the_rows():
+    # Mountain Car 5, Lunar Lander 6, Half Cheetah 10 panels, in rows of at most four
+    assert [strip_columns(n, 4) for n in (5, 6, 10)] == [3, 3, 4]
+    assert strip_columns(6, 5) == 3, "six panels: 3 + 3, not 5 + 1"
+    assert strip_columns(4, 4) == 4 and strip_columns(1, 4) == 1 and strip_columns(5, 2) == 2
+    for n in range(1, 13):
+        for most in (2, 3, 4, 5):
+            c = strip_columns(n, most)
+            rows = -(-n // c)
+            assert c <= most and rows == -(-n // most), f"{n} panels, at most {most}: as few rows as allowed"
+            assert n - (rows - 1) * c >= c - (rows - 1), f"{n} panels, at most {most}: the last row is not left short"
+    with pytest.raises(ValueError, match="n_panels >= 1 and max_columns >= 1"):
+        strip_columns(0, 4)
+
+
+def _smallest_text_in_column(fig, column_px=700):
+    """The smallest visible text of ``fig``, in points as a reader sees it in the book's 700 px column: the
+    figure is saved as the notebook shows it (PNG, tight box, its own dpi), shrunk to the column if wider,
+    and a point counted at 100 dpi. Returns (that size, the PNG's width in pixels)."""
+    import matplotlib.image
+    from matplotlib.text import Text
+
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", bbox_inches="tight", dpi=fig.dpi)
+    buffer.seek(0)
+    width = matplotlib.image.imread(buffer).shape[1]
+    shown = min(1.0, column_px / width) * fig.dpi / 100.0
+    sizes = [
+        t.get_fontsize() * shown
+        for t in fig.findobj(Text)
+        if t.get_visible() and t.get_text().strip() and (t.axes is None or t.axes.axison)
+    ]
+    return min(sizes), width
+
+
+def test_frame_strip_text_is_at_least_9_points_in_the_books_column(tiny_run):
+    import matplotlib.pyplot as plt
+
+    out, _ = tiny_run
+    data = load_animation_data(out, "gated", 0)
+    for dpi in (100, 200):  # dpi changes the resolution, not what the column shows
+        fig = frame_strip(data, dpi=dpi)
+        smallest, width = _smallest_text_in_column(fig)
+        assert smallest >= 9, f"dpi {dpi}: a text of {smallest:.1f} pt in the 700 px column"
+        assert width <= 1.05 * 7 * dpi, f"dpi {dpi}: the strip is {width} px wide, wider than the column"
+        grid = fig.axes[0].get_gridspec()
+        assert grid.ncols == 3, "five panels: 3 + 2"
+        plt.close(fig)
+    wide, ax = plt.subplots(figsize=(14, 3), dpi=100)  # the measure can fail: 9 pt in twice the column's width
+    ax.tick_params(labelsize=9)
+    ax.set_title("title", fontsize=12)
+    assert _smallest_text_in_column(wide)[0] < 6, "shrunk to the column, 9 pt ticks read as about 5 pt"
+    plt.close(wide)
 
 
 def test_frame_strip_wraps_its_panels_and_fits_each_frame(tiny_run):

@@ -33,6 +33,10 @@ from minimm.visual.projection import project
 
 #: Default size budget of an embedded video, in bytes of HTML.
 MAX_HTML_BYTES = 2 * 1024 * 1024
+#: The book's text column: 700 px, drawn as 7 inches at 100 dpi, so that a font's points are its size there.
+COLUMN_INCHES, COLUMN_DPI = 7.0, 100.0
+#: The smallest text of a frame strip, in points at the column's width (ticks, labels, colour bars).
+STRIP_FONT = 9.0
 
 _LABELS = {
     "action": "actor π(s)",
@@ -236,21 +240,34 @@ def frame_limits(data: AnimationData, j: int) -> list[tuple[float, float]]:
     return out
 
 
+def strip_columns(n_panels: int, max_columns: int) -> int:
+    """The columns of a frame of ``n_panels`` panels in rows of at most ``max_columns``, balanced: as few
+    rows as ``max_columns`` allows, and the panels spread evenly over them, so that no row holds a lone
+    panel under full ones (six panels in rows of at most four: 3 + 3, not 4 + 2 or 5 + 1)."""
+    if n_panels < 1 or max_columns < 1:
+        raise ValueError(f"strip_columns needs n_panels >= 1 and max_columns >= 1, got {n_panels}, {max_columns}")
+    rows = -(-n_panels // max_columns)
+    return -(-n_panels // rows)
+
+
 def frame_strip(
     data: AnimationData,
     frames: Sequence[int] | None = None,
-    dpi: float = 80,
-    max_columns: int = 5,
+    dpi: float = COLUMN_DPI,
+    max_columns: int = 4,
     scale: str = "frame",
 ) -> Any:
     """Several frames as rows of one static figure (default: early, middle and late); the fallback when
     no ffmpeg is found, and the book's printed view of an animation.
 
-    A frame's panels wrap after ``max_columns`` columns, so a run with many panels (Half Cheetah's six
-    actions) stays legible in a text column. ``scale="frame"`` (default) fits each panel's colours to its
+    The figure is the text column's width (:data:`COLUMN_INCHES`), its smallest text :data:`STRIP_FONT`
+    points there; ``dpi`` sets only the resolution. A frame's panels wrap after ``max_columns`` columns,
+    spread evenly over the rows (:func:`strip_columns`), so a run with many panels (Half Cheetah's six
+    actions) stays legible. ``scale="frame"`` (default) fits each panel's colours to its
     frame, with a colour bar per panel, so that late frames are not flattened by the run's early values;
     ``scale="run"`` uses the run-wide limits of the animation, one colour bar per column."""
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
     if scale not in ("frame", "run"):
         raise ValueError(f"scale must be 'frame' or 'run', got {scale!r}")
@@ -260,16 +277,19 @@ def frame_strip(
     if not frames:
         raise ValueError("frame_strip needs at least one frame")
     ps = panels(data)
-    columns = min(len(ps), max_columns)
+    columns = strip_columns(len(ps), max_columns)
     rows_per_frame = -(-len(ps) // columns)
+    panel = COLUMN_INCHES / columns
     fig, axes = plt.subplots(
         len(frames) * rows_per_frame,
         columns,
-        figsize=(2.9 * columns, 2.5 * len(frames) * rows_per_frame + 0.3),
+        # a little under the column: the saved tight box takes in what overhangs the edge (colour bar ticks)
+        figsize=(COLUMN_INCHES - 0.2, (0.8 * panel + 0.5) * len(frames) * rows_per_frame + 0.4),
         dpi=dpi,
         squeeze=False,
         layout="constrained",
     )
+    small = STRIP_FONT
     marker = "s" if data.stateset.env == "mountaincar" else "o"
     s = data.snapshots
     for f, j in enumerate(frames):
@@ -288,19 +308,26 @@ def frame_strip(
                 marker=marker,
                 linewidths=0,
             )
-            ax.set_title(p.title if f == 0 or scale == "frame" else "", fontsize=9)
+            ax.set_title(p.title if f == 0 or scale == "frame" else "", fontsize=small)
             if scale == "frame":
                 bar = fig.colorbar(sc, ax=ax, shrink=0.8)
-                bar.ax.tick_params(labelsize=6)
             elif f == len(frames) - 1:  # one colour bar under the panel's column, for all frames
-                fig.colorbar(sc, ax=axes[k // columns :: rows_per_frame, c], shrink=0.6, location="bottom")
-            ax.set_xlabel(data.axes[0], fontsize=7)
+                bar = fig.colorbar(sc, ax=axes[k // columns :: rows_per_frame, c], shrink=0.6, location="bottom")
+            if scale == "frame" or f == len(frames) - 1:
+                bar.ax.tick_params(labelsize=small)
+                bar.locator = MaxNLocator(3)  # three ticks fit a narrow bar at a legible size
+                bar.update_ticks()
+                bar.ax.yaxis.get_offset_text().set_fontsize(small)
+                bar.ax.xaxis.get_offset_text().set_fontsize(small)
+            ax.set_xlabel(data.axes[0], fontsize=small)
             if c == 0:
-                ax.set_ylabel(f"ep {s.episodes[j]} (test {s.test_return[j]:.0f})\n{data.axes[1]}", fontsize=8)
-            ax.tick_params(labelsize=6)
+                ax.set_ylabel(f"ep {s.episodes[j]} (test {s.test_return[j]:.0f})\n{data.axes[1]}", fontsize=small)
+            ax.tick_params(labelsize=small)
+            ax.xaxis.set_major_locator(MaxNLocator(3))
+            ax.yaxis.set_major_locator(MaxNLocator(3))
         for k in range(len(ps), rows_per_frame * columns):  # the empty places of a frame's last row
             axes[f * rows_per_frame + k // columns, k % columns].set_axis_off()
-    fig.suptitle(f"{s.run}: snapshots of episodes {[s.episodes[j] for j in frames]}", fontsize=10)
+    fig.suptitle(f"{s.run}: snapshots of episodes {[s.episodes[j] for j in frames]}", fontsize=small + 1)
     return fig
 
 
