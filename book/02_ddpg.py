@@ -40,6 +40,7 @@ import gymnasium
 import matplotlib.pyplot as plt
 import numpy as np
 import torch
+from IPython.display import Markdown, display
 from matplotlib.ticker import MaxNLocator
 from torch import nn
 
@@ -795,13 +796,16 @@ for i, run in enumerate(runs):
                      mean_test=rec["test_return"].mean(), rms_last=rms_last, push=push_on_grid[i][-1],
                      nothing=(not last_goal) and rms_last < 0.1))
 
-print(f"budget: {'fast' if fast_mode() else 'full'}, {episodes} episodes of at most {max_steps} steps per seed\n")
-print("seed  train eps at goal  test eps at goal  first test R  last test R  mean test R  "
-      "RMS action (last test)  mean |π(s)| on grid  settled on doing nothing")
+print(f"budget: {'fast' if fast_mode() else 'full'}, {episodes} episodes of at most {max_steps} steps per seed")
+# a Markdown table: its columns stay aligned however narrow the page
+table = ["| seed | train episodes at goal | test episodes at goal | first test R | last test R | mean test R | "
+         "RMS action (last test) | mean \\|π(s)\\| on grid | settled on doing nothing |",
+         "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
 for r in rows:
-    print(f"{r['seed']:4d}  {r['train_goals']:8d}/{episodes:<8d} {r['test_goals']:7d}/{episodes:<8d} "
-          f"{r['first_test']:12.1f} {r['last_test']:12.2f} {r['mean_test']:12.2f} {r['rms_last']:17.3f} "
-          f"{r['push']:20.3f}       {'yes' if r['nothing'] else 'no'}")
+    table.append(f"| {r['seed']} | {r['train_goals']}/{episodes} | {r['test_goals']}/{episodes} | "
+                 f"{r['first_test']:.1f} | {r['last_test']:.2f} | {r['mean_test']:.2f} | {r['rms_last']:.3f} | "
+                 f"{r['push']:.3f} | {'yes' if r['nothing'] else 'no'} |")
+display(Markdown("\n".join(table)))
 n_nothing = sum(r["nothing"] for r in rows)
 n_goal = sum(r["train_goals"] + r["test_goals"] > 0 for r in rows)
 print(f"\n{n_nothing} of {len(rows)} seeds settled on doing nothing; "
@@ -910,7 +914,7 @@ display(Markdown(text))
 # The next chapters add the intrinsic reward $r^{\rm i}$ of (D1), which is exactly what the critic is
 # missing here: a reason, other than the distant $+100$, to value states the agent has not been to.
 
-# %%
+# %% tags=["remove-input"]
 if not fast_mode():
     # The full budget's finding, checked: most seeds do nothing within 30 episodes.
     assert n_nothing >= len(rows) // 2, f"only {n_nothing} of {len(rows)} seeds settled on doing nothing"

@@ -263,7 +263,7 @@ print("the last snapshot equals the networks evaluated by hand")
 # orders of magnitude below the early ones and would be one flat colour on the run's scale, so compare
 # frames by their colour bars there. In both, $e$ and $\tilde e$ share one scale so that they can be compared
 # at a glance (where $\tilde e$ is darker than $e$, the meta-critic underestimates); the actor keeps the
-# run's range. A frame's panels wrap into rows of at most five.
+# run's range. A frame's panels wrap into rows of at most four, spread evenly (six panels: 3 + 3).
 #
 # ## 7.4 Mountain Car: the gated agent
 #
@@ -398,6 +398,8 @@ in_first_ten = mc_step_r[:first_ten].sum() / mc_step_r[:tenth].sum()
 print(f"of the reward received in the first {tenth} episodes, {in_first_ten:.0%} came in the first {first_ten}; "
       f"snapshots up to episode {tenth} (the first at episode {mc_snaps.episodes[0]}): surprise paid "
       f"{early_share:.1%} of the gated reward on visited grid states")
+
+# %% tags=["remove-input"]
 if MC_DIR is not None:  # the numbers the text below gives for the committed run
     assert f"{mc_step_r[:tenth].mean():.3g} {mc_step_r[tenth:].mean():.3g}" == "0.0273 4.46e-05"
     assert (tenth, mc_snaps.episodes[0], f"{in_first_ten:.0%}", f"{early_share:.1%}") == (100, 10, "60%", "99.8%")
