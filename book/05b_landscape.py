@@ -50,20 +50,30 @@ print("fast mode:", "on (MINIMM_FAST=1): shorter runs" if fast_mode() else "off:
 #
 # The paper's §II splits computational intrinsic motivation into three approaches and the first of them
 # into three groups {cite:p}`pechac2020`; {doc}`related_work` gives the full page with its references.
+# The table adds one row of its own, learning progress, which the paper does not list as a group.
 #
 # | approach | group | what pays | members | in this book |
 # | --- | --- | --- | --- | --- |
-# | knowledge-based | prediction error | a forward model's error | eq. 2 (chapter 3), ICM {cite:p}`pathak2017`, curiosity {cite:p}`schmidhuber1991`, disagreement {cite:p}`pathak2019` | chapter 3; `icm` kind (chapter {doc}`5c <05c_rnd_icm>`) |
-# | | prediction error, second order | an error about the error | **predictive surprise, eq. 5**; learning progress {cite:p}`oudeyer2007iac,schmidhuber2010` | chapters 4–5; 5b.3 |
+# | knowledge-based | prediction error | a forward model's error, or its departure from an expected error | eq. 2 (chapter 3), **predictive surprise, eq. 5** (chapter 4), ICM {cite:p}`pathak2017`, curiosity {cite:p}`schmidhuber1991`, disagreement {cite:p}`pathak2019` | chapters 3–5; 5b.3; `icm` kind (chapter {doc}`5c <05c_rnd_icm>`) |
+# | | learning progress (this book's row, not the paper's) | the fall of an error over time | learning progress {cite:p}`oudeyer2007iac,schmidhuber2010` | 5b.3 |
 # | | novelty | how rarely a state was seen | counts {cite:p}`strehl2008`, pseudo-counts {cite:p}`bellemare2016`, RND {cite:p}`burda2019` | chapter 1c; 5b.2; `rnd` kind (chapter {doc}`5c <05c_rnd_icm>`) |
 # | | information | what an outcome tells about a model | surprisal {cite:p}`achiam2017`, Bayesian surprise {cite:p}`itti2009`, information gain (VIME) {cite:p}`houthooft2016` | 5b.3 |
 # | competence-based | | reaching self-set goals, control | empowerment {cite:p}`klyubin2005,mohamed2015` | 5b.4 |
 # | morphological | | staying in (un)stable sensory states | synchronicity detection | a pointer: §II of the paper |
 #
-# The paper places its model among the knowledge-based, predictive methods. Eq. 5 compares the error
-# $e$ with the meta-critic's estimate $\tilde e$ of it, so it pays where the error *changes* against
-# what was expected: the same family as learning progress, which pays for a fall of the error over time
-# {cite:p}`oudeyer2007`. Eq. 7 gates a first-order signal (eq. 2) and that second-order one.
+# The paper places its model among the knowledge-based, predictive methods. Eq. 5 compares each single
+# error $e$ with the meta-critic's estimate $\tilde e$ of its expectation, and pays where the two differ
+# by more than σ. It can look like a relative of learning progress {cite:p}`oudeyer2007`, which also
+# reads an error against what came before, but the two compare different things, and that decides how
+# each meets a noise no model can learn. Learning progress compares *windowed means* of the error over
+# time: under a stationary noise the mean does not move, so it stops paying. Eq. 5 compares *one error*
+# with an expectation: under a stationary noise the single errors scatter around their mean, and a
+# squared error scatters widely (the square of a Gaussian error, a $\chi^2_1$ variable, has a standard
+# deviation $\sqrt 2$ times its mean), so wherever that spread exceeds σ eq. 5 keeps paying however well
+# the meta-critic has learnt the mean. **Eq. 5 is exposed to a noisy TV as surprisal and the prediction
+# error are.** That is a finding of this book's measurements, not a claim of the paper: chapter 4's
+# exercise 3 (the best constant meta-critic on pure noise), chapter 1c's noisy TV (section 1c.5), and
+# sections 5b.2 and 5b.3 below. Eq. 7 gates eq. 2 and eq. 5, so it inherits the exposure of both.
 
 # %% [markdown]
 # ## 5b.2 Six rewards on the toy world, with and without a noisy TV
@@ -96,10 +106,12 @@ display(Markdown("\n".join(lines)))
 tv_share = {r: runs["rooms_tv", r].tv_share().mean() for r in toy.REWARDS}
 assert tv_share["surprisal"] > tv_share["count"], "surprisal keeps paying on the TV; the count bonus decays"
 
-# %% tags=["hide-input"] mystnb={"image": {"alt": "Bar chart: the share of steps each of the six toy-world rewards spends on the noisy-TV cell, 50 seeds, beside the random walk's share as a dashed line."}}
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Bar chart: the share of steps each of the six toy-world rewards spends on the noisy-TV cell, 50 seeds, with 95 % bootstrap intervals, beside the random walk's share as a dashed line."}}
 fig, ax = plt.subplots(figsize=(7, 3.2))
 x = np.arange(len(toy.REWARDS))
-ax.bar(x, [tv_share[r] for r in toy.REWARDS], color="C3")
+tv_ci = {r: bootstrap_ci(runs["rooms_tv", r].tv_share()) for r in toy.REWARDS}
+errors = np.array([[tv_share[r] - tv_ci[r][0], tv_ci[r][1] - tv_share[r]] for r in toy.REWARDS]).T
+ax.bar(x, [tv_share[r] for r in toy.REWARDS], color="C3", yerr=errors, capsize=3)
 ax.axhline(tv_share["none"], color="0.4", lw=1, ls="--", label="random walk")
 ax.set_xticks(x, toy.REWARDS)
 ax.set_ylabel("share of steps on the TV")
@@ -110,21 +122,47 @@ plt.show()
 
 # %% [markdown]
 # **What to look at.** The bars: how strongly each reward pulls the agent onto the TV, against the
-# random walk's dashed line. Surprisal, $-\log \hat P(o' \mid s, a)$, is the information-theoretic twin
-# of the prediction error: it stays at about the log of the number of screen values on the TV however
-# often the agent watches, so its agent keeps coming back (the assertion holds it above the count
-# bonus, whose payment falls as $1/\sqrt{n}$ however random the screen). The paper's signals sit in
-# between: eq. 2's error on the TV never falls below the screen's variance, while eq. 5 pays where
-# the error departs from its estimate by more than σ, and a stationary noise is what a meta-critic can
-# learn to expect.
+# random walk's dashed line (the error bars are 95 % bootstrap intervals over the seeds). Surprisal,
+# $-\log \hat P(o' \mid s, a)$, is the information-theoretic twin of the prediction error: it stays at
+# about the log of the number of screen values on the TV however often the agent watches, so its agent
+# keeps coming back, while the count bonus's payment falls as $1/\sqrt{n}$ however random the screen.
+# The sentence below reads the bars for the paper's three signals.
+
+# %% tags=["hide-input"]
+def share_text(reward: str) -> str:
+    low, high = tv_ci[reward]
+    return f"{tv_share[reward]:.3f} [{low:.3f}, {high:.3f}]"
+
+
+def beside_surprisal(reward: str) -> str:
+    """How a reward's TV share stands against surprisal's: tied (intervals overlap), above or below."""
+    low, high = tv_ci[reward]
+    if low <= tv_ci["surprisal"][1] and high >= tv_ci["surprisal"][0]:
+        return "as many as surprisal's agent (the intervals overlap)"
+    return "more than surprisal's agent" if low > tv_ci["surprisal"][1] else "fewer than surprisal's agent"
+
+
+walk = tv_share["none"]
+display(Markdown(
+    f"Surprisal's agent spends a share {share_text('surprisal')} of its steps on the TV, "
+    f"{tv_share['surprisal'] / walk:.1f} times the random walk's {walk:.3f}. Eq. 5's surprise agent spends "
+    f"{share_text('surprise')}, {beside_surprisal('surprise')}, and the gate of eq. 7 {share_text('gate')}, "
+    f"{beside_surprisal('gate')}. The forward model's error (eq. 2) spends {share_text('error')}, "
+    f"{tv_share['error'] / walk:.2f} times the random walk, and the count bonus {share_text('count')}. "
+    "The error on the TV is large for a table (the screen's variance over three coordinates), but its "
+    "tanh is small beside the optimistic values the agent starts from; eq. 5 pays nearly 1 on many visits "
+    "to the TV, because each single error there departs from the meta-critic's estimate of the mean by "
+    "more than σ (section 5b.3 measures it on one transition). Optimistic values keep these shares small: "
+    "chapter 1c, section 7, shows that with them every effect of the TV on coverage is small, so the bars "
+    "measure the pull of each reward, not the harm it does."))
 
 # %% [markdown]
-# ## 5b.3 Surprisal, Bayesian surprise, information gain and learning progress on one transition
+# ## 5b.3 Surprisal, Bayesian surprise, information gain, learning progress and eq. 5 on one transition
 #
 # One (cell, action) of the toy world, visited over and over. Its outcome is either **deterministic**
 # (an ordinary cell) or one of $k = 8$ screen values at random (the TV). The agent's model of the
 # outcome is a Dirichlet distribution with counts $\alpha$ (prior $\alpha_0 = 0.1$ for each of the
-# $k$ outcomes, as chapter 1c's smoothing). Four signals for the $n$-th visit with outcome $o$:
+# $k$ outcomes, as chapter 1c's smoothing). Five signals for the $n$-th visit with outcome $o$:
 #
 # - **surprisal** {cite:p}`achiam2017`: $-\log \hat P(o)$, $\hat P(o) = \alpha_o / \sum_j \alpha_j$ before the update;
 # - **Bayesian surprise** {cite:p}`itti2009`: $\mathrm{KL}\big(\mathrm{Dir}(\alpha + \mathbb 1_o)\,\|\,\mathrm{Dir}(\alpha)\big)$,
@@ -134,7 +172,11 @@ plt.show()
 #   weights);
 # - **learning progress** {cite:p}`oudeyer2007iac`: the fall of a predictor's mean squared error
 #   from the previous window of $w = 3$ visits to the last (0 before the first two windows) (here the tabular forward model of chapter 1c,
-#   moved half-way to each outcome).
+#   moved half-way to each outcome);
+# - **predictive surprise**, eq. 5, as chapter 1c's agents are paid it: $\tanh$ of eq. 5 of the same
+#   error $e$ against the estimate $\tilde e$ of chapter 1c's tabular meta-critic (moved a share
+#   `mc_rate` towards each error, starting at `mc_init`, with chapter 1c's σ), read before it learns
+#   from the visit.
 
 # %%
 K, PRIOR, VISITS, WINDOW = 8, 0.1, 200, 3
@@ -147,19 +189,25 @@ def dirichlet_kl(a: np.ndarray, b: np.ndarray) -> float:
                  + ((a - b) * (digamma(a) - digamma(a0))).sum())
 
 
+TABLE = toy.ExplorationSettings()  # chapter 1c's meta-critic: its rate, its first estimate and σ
+
+
 def signals_of(outcomes: np.ndarray, values: np.ndarray) -> dict[str, np.ndarray]:
-    """The four signals (and the prediction error) of each visit with these outcomes, screen values ``values``."""
-    alpha, prediction = np.full(K, PRIOR), 0.0
-    out = {name: np.empty(len(outcomes)) for name in ("surprisal", "bayesian", "info_gain", "error")}
+    """The five signals (and the prediction error) of each visit with these outcomes, screen values ``values``."""
+    alpha, prediction, expected = np.full(K, PRIOR), 0.0, TABLE.mc_init
+    out = {name: np.empty(len(outcomes)) for name in ("surprisal", "bayesian", "info_gain", "error", "estimate")}
     for n, o in enumerate(outcomes):
         p = alpha / alpha.sum()
         out["surprisal"][n] = -np.log(p[o])
         out["bayesian"][n] = dirichlet_kl(alpha + np.eye(K)[o], alpha)
         out["info_gain"][n] = sum(p[j] * dirichlet_kl(alpha + np.eye(K)[j], alpha) for j in range(K))
         out["error"][n] = (values[o] - prediction) ** 2
+        out["estimate"][n] = expected  # the meta-critic's estimate of this visit's error, before it learns
         alpha[o] += 1
         prediction += 0.5 * (values[o] - prediction)
+        expected += TABLE.mc_rate * (out["error"][n] - expected)
     err = out["error"]
+    out["surprise"] = np.tanh(toy.surprise_reward(err, out["estimate"], TABLE.sigma))  # eq. 5, as 1c pays it
     windows = np.convolve(err, np.ones(WINDOW) / WINDOW, mode="valid")  # mean over the last w visits
     out["progress"] = np.concatenate([np.zeros(2 * WINDOW - 1), windows[:-WINDOW] - windows[WINDOW:]])
     return out
@@ -172,7 +220,8 @@ noisy = signals_of(outcome_rng.integers(0, K, VISITS), screen)  # the TV
 
 late = slice(VISITS // 2, None)
 rows = [("surprisal", "−log P̂(o)"), ("bayesian", "KL(posterior ‖ prior)"), ("info_gain", "E_o KL"),
-        ("progress", "fall of the windowed error"), ("error", "eq. 2 (squared error)")]
+        ("progress", "fall of the windowed error"), ("surprise", "tanh(eq. 5), tabular meta-critic"),
+        ("error", "eq. 2 (squared error)")]
 lines = ["| signal | formula | ordinary cell, visits 101–200 | TV, visits 101–200 |", "| --- | --- | --- | --- |"]
 for key, formula in rows:
     lines.append(f"| {key} | {formula} | {fixed[key][late].mean():.4f} | {noisy[key][late].mean():.4f} |")
@@ -184,10 +233,16 @@ for key in ("bayesian", "info_gain"):
         assert outcome[key][late].mean() < 0.1 * outcome[key][:10].mean(), f"{key} fades on both cells"
 assert fixed["progress"].max() > 0, "the ordinary cell's error falls early: progress"
 assert abs(noisy["progress"][late].mean()) < 0.1 * noisy["error"][late].mean(), "no progress on noise"
+assert noisy["surprise"][late].mean() > 0.3 and fixed["surprise"][late].max() == 0, "eq. 5 pays on the TV alone"
+spread = noisy["error"][late].std() / noisy["error"][late].mean()
+print(f"on the TV, visits 101-200: the error's standard deviation is {spread:.2f} times its mean, "
+      f"{noisy['error'][late].std() / TABLE.sigma:.0f} times σ = {TABLE.sigma}; eq. 5 pays on "
+      f"{(noisy['surprise'][late] > 0).mean():.0%} of the visits, learning progress averages "
+      f"{noisy['progress'][late].mean():+.4f}")
 
-# %% tags=["hide-input"] mystnb={"image": {"alt": "Four panels against the visit number on a log scale: surprisal, Bayesian surprise, information gain and learning progress, each on the noisy TV and on an ordinary cell."}}
-fig, axes = plt.subplots(1, 4, figsize=(13, 2.9))
-for ax, key in zip(axes, ("surprisal", "bayesian", "info_gain", "progress")):
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Five panels against the visit number on a log scale: surprisal, Bayesian surprise, information gain, learning progress and tanh of eq. 5, each on the noisy TV and on an ordinary cell."}}
+fig, axes = plt.subplots(1, 5, figsize=(15, 2.9))
+for ax, key in zip(axes, ("surprisal", "bayesian", "info_gain", "progress", "surprise")):
     ax.plot(np.arange(1, VISITS + 1), noisy[key], color="C3", lw=1, label="TV")
     ax.plot(np.arange(1, VISITS + 1), fixed[key], color="C0", lw=1, label="ordinary cell")
     ax.set_title(key, fontsize=9)
@@ -202,9 +257,13 @@ plt.show()
 # how unlikely the outcome is, and a fair die stays unlikely. Bayesian surprise and information gain
 # fall on the TV as on the ordinary cell: each visit moves a belief that has already seen many visits
 # less and less, so a noise the agent has learnt to be noise stops paying. Learning progress on the TV
-# hovers around 0: the error is high, but it does not fall. These are the answers to the noisy TV that
-# the literature gives {cite:p}`schmidhuber2010,burda2018`; predictive surprise (eq. 5) is the paper's
-# version of the last one, paying where the error departs from what the meta-critic learnt to expect.
+# hovers around 0: the error is high, but its windowed mean does not fall. These are the answers to the
+# noisy TV that the literature gives {cite:p}`schmidhuber2010,burda2018`. Predictive surprise (right) is
+# not one of them: on the ordinary cell it pays for the first few visits and then, once $e$ and
+# $\tilde e$ are both within σ of 0, nothing; on the TV it keeps paying, because the meta-critic learns
+# the *mean* error and each single error still departs from that mean by more than σ (the printout: the
+# error's spread against its mean and against σ). Eq. 5 meets the TV as surprisal does, for a different
+# reason: surprisal pays because the outcome is unlikely, eq. 5 because the error is unlike its mean.
 
 # %% [markdown]
 # ## 5b.4 Empowerment: what the agent can do, not what it knows
@@ -229,10 +288,41 @@ def empowerment(world: toy.GridWorld, n: int) -> np.ndarray:
     return np.where(world.free, np.log2(reach.sum(axis=1)), 0.0)
 
 
+def observed_information(world: toy.GridWorld, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """I(A; O) in bits of every free cell, O the observation (cell, screen) after n steps, under the
+    capacity-achieving choice for the cells (one action sequence per reachable cell, uniformly), and the
+    entropy H(O) of that observation. A step ending on the TV shows one of ``world.channels`` screen
+    values at random, so it adds log2(channels) to H(O) and the same to H(O | A): I = H(O) - H(O | A)."""
+    step = np.zeros((world.n_states, world.n_states), dtype=bool)
+    for a in range(world.n_actions):
+        step[np.arange(world.n_states), world.next_cell[:, a]] = True
+    reach = np.eye(world.n_states, dtype=bool)
+    for _ in range(n):
+        reach = (reach.astype(np.int64) @ step.astype(np.int64)) > 0
+    info, entropy = np.zeros(world.n_states), np.zeros(world.n_states)
+    screen_bits = np.log2(world.channels)
+    for cell in np.flatnonzero(world.free):
+        ends = np.flatnonzero(reach[cell])
+        p_end = 1.0 / len(ends)  # each reachable cell, equally likely
+        tv = world.tv >= 0 and bool(np.isin(world.tv, ends))
+        # H(O): each ordinary end one outcome of mass p_end, the TV `channels` outcomes of mass p_end / channels
+        h_o = -(len(ends) - tv) * p_end * np.log2(p_end)
+        if tv:
+            h_o -= world.channels * (p_end / world.channels) * np.log2(p_end / world.channels)
+        h_o_given_a = p_end * screen_bits if tv else 0.0  # only the sequence that ends on the TV is uncertain
+        info[cell], entropy[cell] = h_o - h_o_given_a, h_o
+    return info, entropy
+
+
 rooms, rooms_tv = toy.make_world("rooms"), toy.make_world("rooms_tv")
 emp = empowerment(rooms, 3)
 assert emp[rooms.start] == np.log2(10), "from the corner, three steps reach the 10 cells with row + col <= 3"
-np.testing.assert_array_equal(emp, empowerment(rooms_tv, 3))  # the screen's noise gives no control
+info_tv, seen_tv = observed_information(rooms_tv, 3)
+near_tv = rooms_tv.free & (seen_tv > emp + 1e-9)  # cells from which three steps can end on the TV
+np.testing.assert_allclose(info_tv, emp, atol=1e-12)  # the screen's bits cancel: no control gained
+print(f"from {int(near_tv.sum())} cells three steps can end on the TV: the screen adds up to "
+      f"{(seen_tv - emp)[near_tv].max():.2f} bits to the entropy of what the agent sees there, and exactly as "
+      f"much to its entropy given the actions, so I(A; O) equals the empowerment of the rooms without a TV")
 best = int(np.argmax(emp))
 print(f"3-step empowerment: {emp[rooms.start]:.2f} bits at the start (a corner), "
       f"{emp[best]:.2f} bits at the most empowered cell {tuple(int(v) for v in rooms.coords(best))}")
@@ -248,8 +338,11 @@ plt.show()
 
 # %% [markdown]
 # **What to look at.** The colours: open room centres are bright, corners and cells beside walls
-# darker, and doorways sit between. The TV changes nothing (the assertion): its screen is noise the
-# agent cannot steer, and empowerment counts only what the actions decide. That makes empowerment immune
+# darker, and doorways sit between. The TV changes nothing (the assertion, on the observation with its
+# screen): the screen makes what the agent sees after a sequence that ends on the TV less predictable,
+# which raises $H(O)$, but it raises $H(O \mid A)$ by as much, because the actions do not choose the
+# screen; their difference, the information the actions carry, is the empowerment of the rooms without a
+# TV. Empowerment counts only what the actions decide. That makes empowerment immune
 # to the noisy TV by construction, and blind to what the agent has yet to learn about the world.
 
 # %% [markdown]
@@ -257,9 +350,11 @@ plt.show()
 #
 # - The paper's §II sorts intrinsic motivation into knowledge-based (prediction error, novelty,
 #   information), competence-based and morphological approaches; eq. 2 is a prediction error, eq. 5 a
-#   second-order signal about that error, akin to learning progress, and eq. 7 gates the two.
-# - On a noisy TV, signals of how unlikely an outcome is (prediction error, surprisal) keep paying;
-#   signals of how much the agent learns (Bayesian surprise, information gain, learning progress) fade;
+#   signal about that error (one error against the meta-critic's expectation of it), and eq. 7 gates the two.
+# - On a noisy TV, signals of how unlikely an outcome is (prediction error, surprisal) keep paying, and
+#   so does eq. 5: it compares each single error with an expected one, and the errors of a stationary
+#   noise scatter around their mean by more than σ. Signals of how much the agent learns (Bayesian
+#   surprise, information gain, and learning progress, which compares windowed means over time) fade;
 #   novelty counts fade as $1/\sqrt{n}$; empowerment never sees the noise.
 # - Empowerment, the competence-based signal, is the log of the number of states the agent's actions can
 #   reach in a deterministic world: it pays for control, not for knowledge.
@@ -353,6 +448,8 @@ print("one_step_empowerment passes")
 #    stays near $\log 8$?
 # 4. Why does the noisy TV leave every cell's empowerment unchanged, and what is empowerment blind to
 #    for the same reason?
+# 5. Learning progress and eq. 5 both read the error against what came before. Why does only learning
+#    progress stop paying on the noisy TV?
 
 # %% [markdown] tags=["quiz-answers"]
 # :::{admonition} Answers
@@ -374,4 +471,9 @@ print("one_step_empowerment passes")
 #    assertion of section 5b.4: the 3-step empowerment of the two worlds is equal). For the same reason
 #    empowerment does not see what the agent has yet to learn about the world: it pays for control, not
 #    for knowledge, and does not draw the agent to dynamics it cannot yet predict.
+# 5. Learning progress compares the mean error of one window of visits with the next: a stationary noise
+#    leaves the mean where it is, so the difference hovers around 0. Eq. 5 compares each single error with
+#    the meta-critic's estimate of the mean: the errors of a noise scatter around that mean (a squared
+#    Gaussian error's standard deviation is $\sqrt 2$ times its mean), and wherever the scatter exceeds σ
+#    most single errors pass the threshold and pay, however well the mean is learnt.
 # :::
