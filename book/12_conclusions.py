@@ -293,7 +293,12 @@ display(Markdown("\n\n".join(endpoints) if endpoints else "No Mountain Car or Lu
 # have more dimensions. The records hold the intrinsic reward summed over each training episode; divided by
 # the episode's length it is the mean intrinsic reward per step: between 0 and 1 for the forward-model and
 # gated agents, between −1 and 1 for the meta-critic agent, whose surprise pays about −1 where its estimate
-# is not positive (exercise 3). Does it die out as the models learn, or stay?
+# is not positive (exercise 3). Does it die out as the models learn, or stay? A mean answers that only for a
+# reward that is never negative, where the mean is the mean size: the forward-model and gated agents. The
+# meta-critic agent's reward is signed, and its +1s and −1s cancel in a mean (chapter 4 finds it paid about
+# +1 on some of its transitions and about −1 on nearly as many), so a mean near 0 says nothing about how
+# much it is paid. The records keep only the signed sum per episode, not its size, so for that agent the
+# table gives the signed means and no ratio.
 
 # %%
 rows = ["| environment | agent | intrinsic reward per step, first tenth | last tenth | ratio last / first |",
@@ -309,8 +314,9 @@ for env in ENV_NAMES:
         per_step = np.array([np.asarray(r.records["intrinsic_return"][:n]) / np.asarray(r.records["train_length"][:n])
                              for r in mine])
         first, last = per_step[:, :tenth].mean(), per_step[:, -tenth:].mean()
-        ratio = f"{last / first:.2f}" if first > 0 else "n/a"
-        if first > 0:
+        signed = kind == "meta_critic"  # +1s and -1s cancel: its mean is not its size
+        ratio = "n/a (signed)" if signed else f"{last / first:.2f}" if first > 0 else "n/a"
+        if first > 0 and not signed:
             ratios[(env, kind)] = last / first
         rows.append(f"| {ENV_TITLES[env]} | {AGENT_LABELS[kind]} | {first:.2e} | {last:.2e} | {ratio} |")
 display(Markdown("\n".join(rows) if len(rows) > 2 else "No motivated runs on disk yet."))
@@ -318,8 +324,8 @@ display(Markdown("\n".join(rows) if len(rows) > 2 else "No motivated runs on dis
 # %% [markdown]
 # Read the ratio: well below 1, the intrinsic reward fades as the forward model and the meta-critic learn
 # what the agent sees; near or above 1, it keeps flowing into the critic's target, which is the paper's
-# "constant generation". A negative mean, possible for the meta-critic agent only, would say that its
-# estimate is mostly not positive. Compare it across environments: the paper's account predicts the most persistent
+# "constant generation". For the meta-critic agent the signed means tell only which sign dominates (a
+# negative mean: its estimate is mostly not positive), not whether it fades. Compare it across environments: the paper's account predicts the most persistent
 # intrinsic reward on Half Cheetah, the least on Mountain Car, and predicts that a persistent reward costs
 # score. The cell says, per environment, which agent keeps the most of its reward and where it ranks.
 
@@ -332,8 +338,9 @@ for env in ENV_NAMES:
     keeper = max(kept, key=kept.get)
     ranked = sorted((k for (e, k) in stats if e == env), key=lambda k: stats[(env, k)]["mean"], reverse=True)
     if kept[keeper] < 0.9:
-        persistence.append(f"On {ENV_TITLES[env]} every motivated agent's intrinsic reward fades: the last tenth is at "
-                           f"most {kept[keeper]:.2f} times the first ({AGENT_LABELS[keeper]}).")
+        persistence.append(f"On {ENV_TITLES[env]} the intrinsic reward of every agent whose reward is never negative "
+                           f"fades: the last tenth is at most {kept[keeper]:.2f} times the first "
+                           f"({AGENT_LABELS[keeper]}).")
         continue
     persistence.append(
         f"On {ENV_TITLES[env]} the {AGENT_LABELS[keeper]} agent keeps its intrinsic reward (last tenth "
@@ -525,6 +532,14 @@ display(Markdown("\n\n".join([reporting, fragile, noise])))
 # - **What the paper leaves open.** How Table II was computed, the direction of eq. 5's threshold, the
 #   squashing of the single signals, the guard of eq. 5 against $\tilde e \le 0$: each is a choice listed in
 #   chapters 8–10 and a flag of the library, so each can be tried the other way.
+# - **What the signal is exposed to.** Eq. 5 pays where one error departs from the meta-critic's expectation
+#   of it by more than σ. The single errors of a stationary noise scatter around their mean (a squared
+#   Gaussian error's standard deviation is $\sqrt 2$ times its mean), so wherever that scatter exceeds σ
+#   eq. 5 keeps paying, however well the meta-critic has learnt the mean: a noisy TV pays it as it pays
+#   surprisal. The book measures this on pure noise (chapter 4, exercise 3), on the toy world's noisy TV
+#   (chapter 1c, section 1c.5) and on one transition beside learning progress, which stops paying there
+#   (chapter 5b, section 5b.3). It is the book's finding, not the paper's: none of the paper's three
+#   environments has an input no model can learn, so its results say nothing about the exposure either way.
 #
 # ```{admonition} Summary
 # :class: tip
@@ -538,6 +553,8 @@ display(Markdown("\n\n".join([reporting, fragile, noise])))
 #   it), whether the intrinsic reward fades, and the stability measure; IQM and probability of improvement
 #   give aggregates that one stuck run moves less.
 # - Section 12.4 says what replicated and what did not, and weighs three blunt explanations against the data.
+# - Eq. 5 compares each single error with an expected one, so a stationary noise larger than σ keeps
+#   paying it, unlike learning progress; the paper's environments do not test this.
 # - The paper's open questions remain open; the library's flags are where to start.
 # ```
 
