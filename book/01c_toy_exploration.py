@@ -578,8 +578,9 @@ print("surprise_share passes")
 # The count bonus sees the TV as `channels` observations. Complete `tv_effect(reward, channels, seeds)`:
 # the mean over seeds of the paired coverage change (with the TV minus without) at the end of a run with
 # this chapter's settings, for a TV with `channels` screen values. Run it for the count bonus and
-# surprisal with 8, 64 and 512 channels, and explain what you see from the two formulas. What would a
-# continuous screen do to each?
+# surprisal with 8, 64 and 512 channels on 50 seeds (the check prints each change with its 95 % bootstrap
+# interval), say what the runs show, and set it against what the two formulas suggest. Where the runs
+# and the formulas disagree, say why. What would a continuous screen do to each?
 
 # %%
 def tv_effect(reward: str, channels: int, seeds: range) -> float:
@@ -596,19 +597,38 @@ def tv_effect(reward: str, channels: int, seeds: range) -> float:
 
 
 # %% tags=["check"]
-check_seeds = range(budget(full=10, fast=5))
 assert abs(tv_effect("count", 8, range(50)) - effect["count"]["diff"].mean()) < 1e-12, \
     "with 8 channels and 50 seeds this is the count bonus's change in the table of 1c.5"
+plain_end = {r: toy.explore("rooms", r, 50, SETTINGS).coverage[:, -1] for r in ("count", "surprisal")}
 for reward in ("count", "surprisal"):
-    print(reward, {k: round(tv_effect(reward, k, check_seeds), 3) for k in (8, 64, 512)})
+    changes = []
+    for k in (8, 64, 512):
+        paired = toy.explore(toy.make_world("rooms_tv", k), reward, 50, SETTINGS).coverage[:, -1] - plain_end[reward]
+        assert abs(tv_effect(reward, k, range(50)) - paired.mean()) < 1e-12, f"{reward}, {k} channels: the paired mean"
+        low, high = bootstrap_ci(paired)
+        changes.append(f"{k}: {paired.mean():+.3f} [{low:+.3f}, {high:+.3f}]")
+    print(f"{reward}, coverage change with the TV, 50 seeds: " + "; ".join(changes))
 
 # %% [markdown] tags=["solution"]
 # :::{admonition} Solution
 # :class: dropdown
-# A count bonus pays $1/\sqrt{N}$ per observation, so a screen with $k$ values keeps paying until each
-# value has been seen often: the TV's pull grows with $k$ but is finite for any finite $k$. Surprisal
-# tends to $\log k$ on the TV whatever the counts, so more channels make the TV pay more, for ever. A
-# continuous screen never repeats an observation: the count bonus then pays 1 on every TV step for ever,
+# **What the formulas suggest.** A count bonus pays $1/\sqrt{N}$ per observation, so a screen with $k$
+# values keeps paying until each value has been seen often: the TV's pull grows with $k$ but is finite for
+# any finite $k$. Surprisal tends to $\log k$ on the TV whatever the counts, so more channels should make
+# the TV pay more, for ever.
+#
+# **What the runs show.** Not that. Every change is a few hundredths of the coverage at most, and most
+# intervals include 0; the count bonus's loss grows a little with $k$, and surprisal's does not grow
+# steadily (its largest loss is not at 512 channels). Three reasons the formulas' prediction does not
+# carry over to these runs: (1) the table starts at 0, so any positive reward makes the agent repeat what
+# it has tried (section 1c.4), and the TV, one cell of the rooms, is reached in few runs often enough to
+# matter; (2) the TV is visited a few dozen to a few hundred times in a run, so with 64 or 512 channels
+# almost every screen value is new on every visit: the count bonus pays about 1 there in both cases, and
+# the difference between $k$ values cannot show; (3) surprisal's smoothing adds a prior of 0.1 to each of
+# the $|O|$ outcomes of every (cell, action), a mass of $0.1\,|O|$ that grows with $k$, so with many
+# channels *every* pair's observed outcome looks unlikely for its first visits, not only the TV's, and the
+# reward is divided by $\log |O|$, which grows with $k$ too. The formulas describe the limit of many
+# visits; these runs are far from it. A continuous screen never repeats an observation: the count bonus then pays 1 on every TV step for ever,
 # and the counting model assigns each screen value probability near 0, so both are captured, which is
 # why counts in large or continuous spaces need a notion of similar observations (pseudo-counts,
 # {cite:p}`bellemare2016`) or features that ignore what the agent cannot control (ICM, chapter 3).
