@@ -89,8 +89,6 @@ if HAVE:
     notes = [f"**The gated runs on disk predate the authors' eq. 5 on negative estimates** ({', '.join(clamped)}: "
              "`negative_estimate='clamp'`, a maximal surprise where the meta-critic's estimate is not positive); "
              "their cell of Table II is the earlier setting's."] if clamped else []
-    notes.append("**The level is not comparable**: the paper's returns come from another implementation of Half "
-                 "Cheetah (section 10.1), so only the ordering of the agents can be set beside the paper's.")
     n_common = common_episodes(runs)[ENV]
     if n_common >= 4:
         def swing(kind: str, relative: bool) -> float:

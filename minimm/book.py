@@ -37,6 +37,13 @@ from minimm.visual.animation import AnimationData, describe_run, frame_strip, lo
 T = TypeVar("T")
 
 FAST_ENV = "MINIMM_FAST"
+#: Environments whose return level is not tested against the paper's, and why (the Key findings say so instead):
+#: Half Cheetah runs another package's port of the robot, whose dynamics have not been compared with the paper's.
+LEVEL_NOT_COMPARED: dict[str, str] = {
+    "halfcheetah": "not tested against the paper's: its returns come from pybullet-gym's Half Cheetah and ours "
+    "from pybullet-envs-gymnasium's, two ports whose dynamics have not been compared (chapter 10, section 10.1), "
+    "so only the ordering of the agents is set beside the paper's",
+}
 
 
 def fast_mode() -> bool:
@@ -60,7 +67,8 @@ def book_results(name: str) -> Path:
 def key_findings(runs: Sequence[RunRecords], paper_episodes: int | dict[str, int], notes: Sequence[str] = ()) -> str:
     """The "Key findings" box of a replication chapter, as MyST Markdown (display it with
     ``IPython.display.Markdown``): what budget the runs reach, each claim's verdict in words
-    (:func:`~minimm.analysis.claims.verdict_in_words`), where the paper's Table II means fall against our 95 % intervals, and any
+    (:func:`~minimm.analysis.claims.verdict_in_words`), where the paper's Table II means fall against our 95 %
+    intervals (except in the environments of :data:`LEVEL_NOT_COMPARED`, where it says why not), and any
     ``notes`` (one sentence each). Computed from the runs, so it is right for a partial grid too.
     ``paper_episodes``: the paper's episodes per run, one number or one per environment. Introduced in
     chapter 8."""
@@ -81,6 +89,9 @@ def key_findings(runs: Sequence[RunRecords], paper_episodes: int | dict[str, int
         for claim in found:
             if claim.environment == env:
                 lines.append(f"- **{claim.name[0].upper() + claim.name[1:]}.** {verdict_in_words(claim, episodes)}")
+        if env in LEVEL_NOT_COMPARED:
+            lines.append(f"- **Level** ({ENV_TITLES[env]}): {LEVEL_NOT_COMPARED[env]}.")
+            continue
         level = []
         for agent, s in cells.items():
             paper = PAPER_TABLE_II.get(env, {}).get(agent)

@@ -498,6 +498,17 @@ def test_key_findings_state_the_budget_the_verdicts_and_the_level():
         key_findings([], 1000)
 
 
+def test_key_findings_do_not_test_the_half_cheetah_level_and_say_why():
+    from minimm.book import key_findings
+
+    runs = [make_run("halfcheetah", kind, s, [900.0 + 10 * s] * 4) for kind in ("baseline", "gated") for s in range(5)]
+    text = key_findings(runs, paper_episodes=6000)
+    level = [line for line in text.splitlines() if line.startswith("- **Level**")]
+    assert level == [level[0]] and level[0].startswith("- **Level** (Half cheetah): not tested against the paper's")
+    assert "two ports whose dynamics have not been compared" in level[0]
+    assert "Welch" not in level[0] and "our interval" not in text, "no test of a level that is not comparable"
+
+
 def test_intrinsic_per_step_divides_the_summed_reward_by_the_steps():
     from minimm.analysis.scores import intrinsic_per_step
 
