@@ -42,7 +42,9 @@ import numpy as np
 import torch
 from matplotlib.colors import ListedColormap, LogNorm
 from matplotlib.ticker import MaxNLocator
+from IPython.display import Markdown, display
 
+from minimm import toy
 from minimm.agent.population import PopulationAgent
 from minimm.analysis.scores import format_table, smooth
 from minimm.book import budget, fast_mode
@@ -50,7 +52,7 @@ from minimm.config import AGENT_KINDS, preset
 from minimm.core.motivations import KIND_CODES, MotivationSettings, intrinsic_reward
 from minimm.envs import make_population_env
 from minimm.paper.facts import PAPER_TABLE_II
-from minimm.paper.formulas import gated_reward, surprise_reward
+from minimm.paper.formulas import exp_surprise_reward, gated_reward, surprise_reward
 from minimm.run.trainer import Trainer, training_step
 
 torch.set_num_threads(1)  # tiny networks: a second thread only adds synchronisation
@@ -622,6 +624,100 @@ for key in ("train_return", "test_return"):
 print("plain loop test returns:", np.round(plain["test_return"], 3).tolist(), "(the trainer's: the same)")
 
 # %% [markdown]
+# ## 5.7 Variant B beside eq. 7: what the largest lift of chapter 8b pays
+#
+# Chapter {doc}`8b <08b_mountaincar_gap>` finds that the largest single lift of the gated agent on
+# Mountain Car comes from an earlier form of its reward, the one the authors' Mountain Car script of
+# 10 April 2020 paid ("variant B", `surprise="exp"` in `minimm`):
+#
+# $$r^{\rm i}_B = \max\big(\tanh(e),\ \exp(|e - \tilde e|) - 1\big).$$
+#
+# Against eq. 7 with eq. 5 it drops three things: the threshold σ, the ratio $e/\tilde e + \tilde e/e - 2$
+# (and with it the sign of $\tilde e$), and the $\tanh$ of the surprise. Since $\exp(x) - 1 \approx x$ for
+# small $x$, its surprise is about the meta-critic's miss $|e - \tilde e|$ itself. The two maps below put
+# both rewards on the plane of the error and the estimate, on one colour scale; the printout reads them at
+# Mountain Car's scales, where chapter 4 finds errors of about $10^{-4}$ and estimates swinging by about
+# $\pm 10^{-2}$.
+
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Two maps over the plane of prediction error and meta-critic estimate, on log axes and one colour scale: the gated reward of eq. 7 with eq. 5, and variant B's reward, which grows smoothly with the gap between error and estimate."}}
+def variant_b(e: np.ndarray, e_hat: np.ndarray) -> np.ndarray:
+    """Variant B's gated reward, max(tanh(e), exp(|e - ẽ|) - 1), with the library's exp_surprise_reward."""
+    return np.maximum(np.tanh(e), exp_surprise_reward(torch.tensor(e), torch.tensor(e_hat)).numpy())
+
+
+def eq7(e: np.ndarray, e_hat: np.ndarray) -> np.ndarray:
+    """The gated reward of eq. 7 with eq. 5 as the replication runs it (negative_estimate="signed")."""
+    return gated_reward(torch.tensor(e), surprise_reward(torch.tensor(e), torch.tensor(e_hat), SIGMA)).numpy()
+
+
+plane = np.logspace(-6, 0, 240)
+PE, PH = np.meshgrid(plane, plane, indexing="xy")  # error along x, estimate along y
+maps = {"eq. 7 with eq. 5": eq7(PE, PH), "variant B": variant_b(PE, PH)}
+fig, axes = plt.subplots(1, 2, figsize=(7, 3.4), layout="constrained")
+for ax, (title, values) in zip(axes, maps.items()):
+    mesh = ax.pcolormesh(PE, PH, np.maximum(values, 1e-6), shading="auto", cmap="viridis", norm=LogNorm(1e-6, 1.7))
+    ax.plot(plane, plane, "w:", lw=1)
+    ax.set(xscale="log", yscale="log", xlabel=r"error $e$", title=title)
+    ax.tick_params(labelsize=9)
+axes[0].set_ylabel(r"estimate $\tilde e$")
+fig.colorbar(mesh, ax=axes, label=r"$r^{\rm i}$")
+plt.show()
+
+spots = [(1e-4, h) for h in (2e-4, 5e-3, 2e-2, -5e-3, -2e-2)]
+rows = ["| e | ẽ | eq. 7 with eq. 5 | variant B |", "| ---: | ---: | ---: | ---: |"]
+for e, h in spots:
+    rows.append(f"| {e:.0e} | {h:+.0e} | {eq7(np.array(e), np.array(h)):.2e} | {variant_b(np.array(e), np.array(h)):.2e} |")
+display(Markdown("\n".join(rows)))
+small = PE <= 1e-3  # Mountain Car's errors
+passes = np.abs(PE - PH) > SIGMA
+b_wins = (variant_b(PE, PH) > np.tanh(PE))[small].mean()
+eq7_wins = (maps["eq. 7 with eq. 5"] > np.tanh(PE))[small].mean()
+print(f"where e <= 1e-3: variant B's surprise beats tanh(e) on {b_wins:.0%} of the plane, eq. 5's on {eq7_wins:.0%}; "
+      f"where eq. 5 passes σ, eq. 7 pays {np.median(maps['eq. 7 with eq. 5'][small & passes]):.2f} (median) and "
+      f"variant B {np.median(maps['variant B'][small & passes]):.3f}")
+
+# %% [markdown]
+# **What to look at.** Eq. 7 (left) is a plateau of nearly 1 outside the band $|e - \tilde e| \le \sigma$,
+# and $\tanh(e)$, about $e$, inside it: at Mountain Car's scales it pays either about $10^{-4}$ or about
+# 1, and which one depends on whether one error misses its estimate by more than σ. Variant B (right) has
+# no band and no plateau: it grows smoothly with the miss, so an estimate off by $2 \cdot 10^{-2}$ pays
+# about $2 \cdot 10^{-2}$ (the table's third row), two hundred times the error's reward and a fiftieth of
+# eq. 5's, and a negative estimate pays its size (the rows with $\tilde e < 0$: eq. 7 passes $\tanh(e)$ there). So variant B is a *dense* reward of
+# the meta-critic's miss, paid on almost every step in small amounts, where eq. 5 is a *sparse* one, paid in
+# saturated bursts. Chapter 8b measures that the dense one lifts the gated agent on Mountain Car; these maps
+# say only how differently the two pay, not why the dense one helps.
+#
+# The same comparison on chapter 1c's toy world, on the transitions of the gated agent of eq. 7 (50 seeds,
+# the rooms with a noisy TV): what each reward pays on those transitions. Variant B's column is what it
+# *would* pay on the same steps, not a run driven by it, which would visit other cells.
+
+# %%
+toy_run = toy.explore("rooms_tv", "gate", 50, toy.ExplorationSettings(steps=budget(full=3000, fast=1500)))
+e_toy, h_toy = toy_run.error, toy_run.estimate
+paid = {"eq. 7 with eq. 5": toy_run.intrinsic,
+        "variant B": np.maximum(np.tanh(e_toy), np.expm1(np.abs(e_toy - h_toy)))}
+on_tv = toy_run.cells == toy_run.world.tv
+rows = ["| reward | surprise beats tanh(e) | mean paid on the TV | mean paid elsewhere | share of the pay from steps paid > 0.5 |",
+        "| --- | ---: | ---: | ---: | ---: |"]
+for name, r in paid.items():
+    rows.append(f"| {name} | {(r > np.tanh(e_toy)).mean():.1%} | {r[on_tv].mean():.3f} | {r[~on_tv].mean():.4f} | "
+                f"{r[r > 0.5].sum() / r.sum():.0%} |")
+display(Markdown("\n".join(rows)))
+assert np.allclose(paid["eq. 7 with eq. 5"], toy.gated_reward(e_toy, toy.surprise_reward(e_toy, h_toy))), "eq. 7 as recorded"
+tv_ratio = {name: r[on_tv].mean() / r[~on_tv].mean() for name, r in paid.items()}
+display(Markdown(
+    "The toy world's errors are larger than Mountain Car's (a move changes a coordinate by a whole cell), so "
+    f"both rewards pay sizeable amounts here. Variant B's surprise beats $\\tanh(e)$ on "
+    f"{(paid['variant B'] > np.tanh(e_toy)).mean():.0%} of the steps, eq. 5's on "
+    f"{(paid['eq. 7 with eq. 5'] > np.tanh(e_toy)).mean():.0%}; "
+    f"{paid['eq. 7 with eq. 5'][paid['eq. 7 with eq. 5'] > 0.5].sum() / paid['eq. 7 with eq. 5'].sum():.0%} of eq. 7's "
+    f"pay comes in payments above 0.5, against {paid['variant B'][paid['variant B'] > 0.5].sum() / paid['variant B'].sum():.0%} "
+    "of variant B's: the sparse bursts and the dense trickle of the maps above. On the noisy TV each pays "
+    f"{tv_ratio['eq. 7 with eq. 5']:.1f} (eq. 7) and {tv_ratio['variant B']:.1f} (variant B) times what it pays "
+    "elsewhere: both compare a single error with an expected one, so the scatter of the screen's errors pays "
+    "both, but variant B pays about the size of the miss where eq. 5's ratio saturates near 1."))
+
+# %% [markdown]
 # ```{admonition} Summary
 # :class: tip
 # - The gated agent is four networks: actor and critic (DDPG), forward model and meta-critic (the
@@ -638,6 +734,8 @@ print("plain loop test returns:", np.round(plain["test_return"], 3).tolist(), "(
 # - All four agents of Table I train together in one `Trainer`; a few dozen episodes show the machinery,
 #   not the paper's result.
 # - `minimm.agent.reference.train` is the same agent and protocol as a plain loop, one agent at a time.
+# - Variant B, the reward of chapter 8b's largest lift, pays about the meta-critic's miss $|e - \tilde e|$
+#   on nearly every step, with no threshold: a dense signal, where eq. 7 pays $\tanh(e)$ or a burst near 1.
 # ```
 
 # %% [markdown]
