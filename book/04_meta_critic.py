@@ -167,13 +167,38 @@ assert exceeds[3] == 0 and within[3] > 90  # tiny errors: only the printed versi
 # perfect ($e = 10^{-4}$) and a meta-critic that expects even less: the printed rule pays it almost 100.
 # Below, on data from a trained agent, we will see which of the two cases is common.
 #
-# ## Never NaN, never inf
+# ## Never NaN, never inf, and a negative estimate
+#
+# Taken literally, eq. 5 breaks on numbers the networks do produce: $e = 0$ (a perfect prediction, or an
+# underflow) and $\tilde e = 0$ divide by zero, and a negative estimate, which a linear output can give,
+# turns the bracket into a punishment, $\frac{(e - \tilde e)^2}{e\,\tilde e} \le -4$ wherever the miss
+# exceeds σ. The paper does not say what to pay there, and the authors' code had no guard. `minimm`'s
+# `surprise_reward` floors $e$ and $|\tilde e|$ at $e_{\min} = 10^{-6}$, computes the bracket as a
+# product of two capped factors, so that it is never NaN or inf, and offers three policies for
+# $\tilde e \le 0$ (the field `negative_estimate`):
+#
+# | policy | eq. 5 where $\tilde e \le 0$ and $\lvert e - \tilde e\rvert > \sigma$ | meta-critic agent, $\tanh(r^\text{imc})$ | gated agent, eq. 7 | where it comes from |
+# |---|---|---|---|---|
+# | `"signed"` (default) | the bracket with $\tilde e$'s own sign, $\le -4$ | $\approx -1$ | $\tanh(e)$ | the authors' July 2020 code, which ran Lunar Lander |
+# | `"zero"` | 0 | 0 | $\tanh(e)$ | the authors' April–June 2020 code, which ran Mountain Car: $\max(\tanh(\cdot), 0)$ |
+# | `"clamp"` | $\tilde e$ raised to the floor $e_{\min} = 10^{-6}$ first: huge | $\approx +1$, a maximal surprise | $\approx +1$ | no code of the authors: `minimm`'s earlier behaviour, kept for an ablation |
+#
+# The replication uses `"signed"`, what the authors' code computed where their results came from; for the
+# gated agent it pays the same as `"zero"`. The **replication notes** below, folded, give the details: the
+# edge cases of the printed formula, maps of each policy over $(e, \tilde e)$, why the default is what it is,
+# and the guards rebuilt by hand and compared with the library bit for bit. The rest of the chapter needs
+# only the table above.
+
+# %% [markdown]
+# :::{admonition} Replication notes: the printed formula on edge cases
+# :class: dropdown
 #
 # Taken literally, eq. 5 breaks on numbers the networks do produce. $e = 0$ happens (a perfect
 # prediction, or an underflow); $\tilde e = 0$ and $\tilde e < 0$ happen because the meta-critic's output
 # is linear. The authors' code had no guard. Here is the formula as written:
+# :::
 
-# %%
+# %% tags=["hide-cell"]
 def naive_surprise(e, e_hat):
     """e/ẽ + ẽ/e - 2, exactly as printed: no guard."""
     return e / e_hat + e_hat / e - 2
@@ -189,9 +214,10 @@ print("naive:", naive.tolist())
 assert torch.isinf(naive[0]) and torch.isinf(naive[1]) and torch.isnan(naive[2]) and (naive[3:] < 0).all()
 
 # %% [markdown]
-# ## Where the estimate is zero or negative
+# :::{admonition} Replication notes: where the estimate is zero or negative
+# :class: dropdown
 #
-# The last two rows are not numerical accidents. A meta-critic that outputs $\tilde e \le 0$ says "I
+# The last two rows of the edge cases are not numerical accidents. A meta-critic that outputs $\tilde e \le 0$ says "I
 # expect no error at all, or less than none", and eq. 5 was not written for that case. For $\tilde e < 0$
 # the identity above still holds and turns negative,
 #
@@ -199,17 +225,9 @@ assert torch.isinf(naive[0]) and torch.isinf(naive[1]) and torch.isnan(naive[2])
 #   = -\frac{(e + |\tilde e|)^2}{e\,|\tilde e|} \;\le\; -4,$$
 #
 # a punishment of at least 4 wherever the miss exceeds σ, and $\tilde e = 0$ divides by zero. The paper
-# does not say what to pay there. `minimm` offers three policies, the configuration field
-# `negative_estimate` (`--negative-estimate` on the command line) and the argument of the same name of
-# `surprise_reward`:
-#
-# | policy | eq. 5 where $\tilde e \le 0$ and $\lvert e - \tilde e\rvert > \sigma$ | meta-critic agent, $\tanh(r^\text{imc})$ | gated agent, eq. 7 | where it comes from |
-# |---|---|---|---|---|
-# | `"signed"` (default) | the bracket with $\tilde e$'s own sign, $\le -4$ | $\approx -1$ | $\tanh(e)$ | the authors' July 2020 code, which ran Lunar Lander |
-# | `"zero"` | 0 | 0 | $\tanh(e)$ | the authors' April–June 2020 code, which ran Mountain Car: $\max(\tanh(\cdot), 0)$ |
-# | `"clamp"` | $\tilde e$ raised to the floor $e_{\min} = 10^{-6}$ first: huge | $\approx +1$, a maximal surprise | $\approx +1$ | no code of the authors: `minimm`'s earlier behaviour, kept for an ablation |
-#
-# Where $\tilde e > 0$ the three agree. At $\tilde e = +0$ exactly the code's $e/\tilde e$ is $+\infty$ and its
+# does not say what to pay there. `minimm`'s three policies, in the table above, are the configuration
+# field `negative_estimate` (`--negative-estimate` on the command line) and the argument of the same name
+# of `surprise_reward`. Where $\tilde e > 0$ the three agree. At $\tilde e = +0$ exactly the code's $e/\tilde e$ is $+\infty$ and its
 # $\tanh$ pays $+1$: minimm takes that limit from above under every policy (and $-0$ as negative, the code's
 # $-\infty$). The maps below show the reward over $(e, \tilde e)$ with $\tilde e$
 # from $-0.02$ to $0.02$, the range a Mountain Car meta-critic visits (the agent run below): the top row
@@ -217,8 +235,9 @@ assert torch.isinf(naive[0]) and torch.isinf(naive[1]) and torch.isnan(naive[2])
 # chapter 5). The dashed lines are $\tilde e = e \pm \sigma$: between them eq. 5 pays nothing (the gated
 # agent still gets $\tanh(e)$, too small to see on this colour scale), and the solid line is $\tilde e = 0$.
 # Look at the lower half of each panel, below the solid line.
+# :::
 
-# %% mystnb={"image": {"alt": "Maps of the intrinsic reward over the error-estimate plane, negative estimates included, for the meta-critic and gated agents under each negative-estimate policy."}}
+# %% tags=["hide-cell"] mystnb={"image": {"alt": "Maps of the intrinsic reward over the error-estimate plane, negative estimates included, for the meta-critic and gated agents under each negative-estimate policy."}}
 from minimm.paper.formulas import NEGATIVE_ESTIMATE_POLICIES, gated_reward  # noqa: E402
 
 e_lin = np.linspace(0.0, 0.04, 241)
@@ -261,6 +280,9 @@ assert np.array_equal(signed["gated agent"][negative], torch.tanh(E_lin_t).numpy
 print("where ẽ > 0 the three policies agree; for the gated agent 'signed' and 'zero' agree everywhere")
 
 # %% [markdown]
+# :::{admonition} Replication notes: why the default is signed
+# :class: dropdown
+#
 # Under `"signed"` (left) the meta-critic agent is punished, $\approx -1$, wherever its meta-critic dips
 # below zero by more than σ, and the gated agent falls back on $\tanh(e)$ there: the gate of eq. 7 lets the
 # larger signal through, and a punishment is never the larger. Under `"zero"` (middle) the meta-critic
@@ -280,14 +302,22 @@ print("where ẽ > 0 the three policies agree; for the gated agent 'signed' and 
 # below counts how often it happens here. The runs trained with `"clamp"` are kept as an ablation
 # (`book/results/ablations/negative-estimate-clamp/`), which chapters 8 and 9 compare with the
 # replication.
+# :::
 
 # %% [markdown]
+# :::{admonition} Replication notes: the library's guards
+# :class: dropdown
+#
 # `minimm.paper.formulas.surprise_reward` is written so that this cannot happen. Its docstring says how:
+# :::
 
-# %%
+# %% tags=["hide-cell"]
 print(surprise_reward.__doc__)
 
 # %% [markdown]
+# :::{admonition} Replication notes: the guards, one by one
+# :class: dropdown
+#
 # Three guards, in order:
 #
 # 1. **A floor.** $e$ and $|\tilde e|$ are clamped below at $e_{\min}$ = `SURPRISE_FLOOR` $= 10^{-6}$, small
@@ -305,8 +335,9 @@ print(surprise_reward.__doc__)
 # and compare with the library on the edge cases, on a few thousand random pairs (a quarter of them with
 # a negative estimate), and in float32, where the cap is needed first
 # ($\sqrt{3.4\cdot10^{38}} \approx 1.8\cdot10^{19}$):
+# :::
 
-# %%
+# %% tags=["hide-cell"]
 def surprise_by_hand(e, e_hat, sigma=0.01, threshold="exceeds", floor=SURPRISE_FLOOR, negative_estimate="signed"):
     """Eq. 5 with minimm's three guards, and its three policies where ẽ is negative (ẽ = +0.0 counts as
     positive: the code's e/ẽ is +inf there, the limit from above; -0.0 as negative)."""
@@ -356,12 +387,16 @@ print("float32, e = 1e35, ẽ = 0: uncapped factor", uncapped.item(), "| library
 assert torch.isinf(uncapped).all() and all(torch.isfinite(v).all() for v in capped.values())
 
 # %% [markdown]
+# :::{admonition} Replication notes: accuracy where e and ẽ are close
+# :class: dropdown
+#
 # The square form also buys accuracy where the two numbers are close. In float32, $e = 0.3$ and
 # $\tilde e = 0.3001$ or $0.2999$: the true bracket is $1.1\cdot10^{-7}$ either way, the naive form
 # gives 0 for one and twice the truth for the other. (These values are far below σ and are never paid;
 # the point is that the library's number is the right one wherever it is used.)
+# :::
 
-# %%
+# %% tags=["hide-cell"]
 e32 = torch.tensor([0.3, 0.3])
 eh32 = torch.tensor([0.3001, 0.2999])
 truth = ((e32.double() - eh32.double()) ** 2 / (e32.double() * eh32.double()))
