@@ -109,8 +109,10 @@ def findings_notes() -> list[str]:
         new = [intrinsic_per_step(r, n) for r in runs if r.config.agent == kind]
         old = [intrinsic_per_step(r, n) for r in clamp_runs if r.config.agent == kind]
         if new and old:
-            notes.append(f"**{AGENT_LABELS[kind]}, eq. 5 on negative estimates**: over episodes 1–{n} it earns "
-                         f"{np.mean(new):.3f} intrinsic reward per step with the authors' formula, against "
+            signed = (" (a signed mean: this agent is paid about +1 and about −1 on similar shares of its "
+                      "transitions, chapter 4, so a mean near 0 is not a small reward)") if kind == "meta_critic" else ""
+            notes.append(f"**{AGENT_LABELS[kind]}, eq. 5 on negative estimates**: over episodes 1–{n} its intrinsic "
+                         f"reward averages {np.mean(new):.3f} per step with the authors' formula{signed}, against "
                          f"{np.mean(old):.3f} in the clamp ablation, which changed two settings at once: a maximal "
                          "surprise for a negative estimate *and* the paper's text learning rates (section 8.10).")
     return notes

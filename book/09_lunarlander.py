@@ -102,9 +102,10 @@ def findings_notes() -> list[str]:
         old = [r for r in clamp_runs if r.config.agent == kind]
         if new and old:
             n = min(500, min(r.episodes for r in new))
-            notes.append(f"**{AGENT_LABELS[kind]}, eq. 5 on negative estimates**: over episodes 1–{n} it earns "
-                         f"{np.mean([intrinsic_per_step(r, n) for r in new]):.3f} intrinsic reward per step with the "
-                         f"authors' formula and rates, against {np.mean([intrinsic_per_step(r, n) for r in old]):.3f} "
+            signed = " (a signed mean, in which its +1s and −1s cancel)" if kind == "meta_critic" else ""
+            notes.append(f"**{AGENT_LABELS[kind]}, eq. 5 on negative estimates**: over episodes 1–{n} its intrinsic "
+                         f"reward averages {np.mean([intrinsic_per_step(r, n) for r in new]):.3f} per step{signed} "
+                         f"with the authors' formula and rates, against {np.mean([intrinsic_per_step(r, n) for r in old]):.3f} "
                          f"in the clamp ablation, which changed {settings_count(new, old)} at once: the policy for a "
                          "negative estimate and the learning rates (section 9.9).")
     notes += endpoint_findings(runs)
