@@ -263,7 +263,7 @@ print("the last snapshot equals the networks evaluated by hand")
 # orders of magnitude below the early ones and would be one flat colour on the run's scale, so compare
 # frames by their colour bars there. In both, $e$ and $\tilde e$ share one scale so that they can be compared
 # at a glance (where $\tilde e$ is darker than $e$, the meta-critic underestimates); the actor keeps the
-# run's range. A frame's panels wrap into rows of at most five.
+# run's range. A frame's panels wrap into rows of at most four, spread evenly (six panels: 3 + 3).
 #
 # ## 7.4 Mountain Car: the gated agent
 #
@@ -298,7 +298,7 @@ print(f"mean test return {np.mean(mc_records['test_return']):.1f}; first test ep
 # one colour scale, and the gated reward the agent would get for each state.
 
 # %% tags=["hide-input"] mystnb={"image": {"alt": "Three snapshot frames of the gated Mountain Car run, early, middle and late, each a row of maps over the state grid: actor, critic, forward-model error, meta-critic estimate and intrinsic reward."}}
-fig = frame_strip(mc, dpi=80)
+fig = frame_strip(mc)
 plt.show()
 
 # %% [markdown]
@@ -398,6 +398,8 @@ in_first_ten = mc_step_r[:first_ten].sum() / mc_step_r[:tenth].sum()
 print(f"of the reward received in the first {tenth} episodes, {in_first_ten:.0%} came in the first {first_ten}; "
       f"snapshots up to episode {tenth} (the first at episode {mc_snaps.episodes[0]}): surprise paid "
       f"{early_share:.1%} of the gated reward on visited grid states")
+
+# %% tags=["remove-input"]
 if MC_DIR is not None:  # the numbers the text below gives for the committed run
     assert f"{mc_step_r[:tenth].mean():.3g} {mc_step_r[tenth:].mean():.3g}" == "0.0273 4.46e-05"
     assert (tenth, mc_snaps.episodes[0], f"{in_first_ten:.0%}", f"{early_share:.1%}") == (100, 10, "60%", "99.8%")
@@ -529,7 +531,7 @@ plt.tight_layout()
 plt.show()
 
 # %% tags=["hide-input"] mystnb={"image": {"alt": "Three snapshot frames of the gated Lunar Lander run on the t-SNE map, each a row of panels: actions, critic, error, estimate and intrinsic reward."}}
-fig = frame_strip(ll, dpi=72)
+fig = frame_strip(ll)
 plt.show()
 
 # %% tags=["nbval-ignore-output"]
@@ -630,7 +632,7 @@ else:
     print(f"ẽ - e on visited states: negative (the meta-critic underestimates) in {under.mean():.0%} of "
           f"{len(under)} snapshots; mean gap {np.nanmean(hc_gap[:, 1]):+.3f} where the mean e over the set is "
           f"{hc_e.mean():.3f} (first snapshot {hc_e[0]:.3f}, last {hc_e[-1]:.3f})")
-    fig = frame_strip(hc, frames=[0, len(hc.snapshots) // 2, len(hc.snapshots) - 1], dpi=60)
+    fig = frame_strip(hc, frames=[0, len(hc.snapshots) // 2, len(hc.snapshots) - 1])
     plt.show()
 
 # %% [markdown]

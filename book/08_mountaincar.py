@@ -14,7 +14,8 @@
 # %% [markdown]
 # # 8. Replicating Mountain Car
 #
-# Chapters 1 to 6 built every piece of the paper's four agents and trained them for a few dozen episodes.
+# Chapters 1 to 5 built every piece of the paper's four agents and trained them for a few dozen episodes
+# (chapters 5b and 5c placed them among their neighbours, and appendix E trains many at once).
 # This chapter is the first of three that put them to the paper's own test: Mountain Car at the paper's
 # scale, the four agents of Table I, each run 1,000 training episodes, each training episode followed by a
 # noise-free test episode: the paper's ten runs per agent (seeds 0–9), and more seeds of every agent beyond
@@ -112,8 +113,10 @@ def findings_notes() -> list[str]:
         new = [intrinsic_per_step(r, n) for r in runs if r.config.agent == kind]
         old = [intrinsic_per_step(r, n) for r in clamp_runs if r.config.agent == kind]
         if new and old:
-            notes.append(f"**{AGENT_LABELS[kind]}, eq. 5 on negative estimates**: over episodes 1–{n} it earns "
-                         f"{np.mean(new):.3f} intrinsic reward per step with the authors' formula, against "
+            signed = (" (a signed mean: this agent is paid about +1 and about −1 on similar shares of its "
+                      "transitions, chapter 4, so a mean near 0 is not a small reward)") if kind == "meta_critic" else ""
+            notes.append(f"**{AGENT_LABELS[kind]}, eq. 5 on negative estimates**: over episodes 1–{n} its intrinsic "
+                         f"reward averages {np.mean(new):.3f} per step with the authors' formula{signed}, against "
                          f"{np.mean(old):.3f} in the clamp ablation, which changed two settings at once: a maximal "
                          "surprise for a negative estimate *and* the paper's text learning rates (section 8.10).")
     return notes
