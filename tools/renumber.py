@@ -1,0 +1,355 @@
+"""Renumber the book's chapters 1 ... 17 in reading order, and its appendices A ... H.
+
+Run once, from the repository root, on a tree that still has the old numbering (1, 1b, 1c, 2, 3, 4, 5, 5b,
+5c, 7, 8, 8b, 9, 10, 12, with chapters 6 and 11 as appendices E and F)::
+
+    python tools/renumber.py [--exclude PATH ...]
+
+It renames the chapter files with ``git mv`` and rewrites, in every tracked text file (except this script,
+``tests/test_numbering.py`` and the ``--exclude`` paths), the file names, the ToC, the chapters' and
+sections' headings and every cross-reference in prose ("chapter 8b", "section 5b.3", "§1c.5", "chapters
+3–5", "ch. 6", ``{doc}`5c <05c_rnd_icm>```). All the rewriting is one pass over the old text, so a
+reference is never mapped twice. It refuses to run on a tree that is already renumbered.
+``tests/test_numbering.py`` then checks that every reference resolves against the ToC.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+BOOK = ROOT / "book"
+
+#: Old chapter number (or page) -> new number, in reading order. Chapters 6 and 11 were appendices already.
+CHAPTERS: dict[str, str] = {
+    "1": "1", "1b": "2", "1c": "3", "2": "4", "3": "5", "4": "6", "5": "7", "5b": "8", "5c": "9",
+    "7": "11", "8": "13", "8b": "14", "9": "15", "10": "16", "12": "17", "6": "E", "11": "F",
+}
+#: Old file stem -> new file stem. related_work (10) and compare_agents (12) were unnumbered pages.
+STEMS: dict[str, str] = {
+    "01_environments": "01_environments",
+    "01b_rl_bridge": "02_rl_bridge",
+    "01c_toy_exploration": "03_toy_exploration",
+    "02_ddpg": "04_ddpg",
+    "03_forward_model": "05_forward_model",
+    "04_meta_critic": "06_meta_critic",
+    "05_gating": "07_gating",
+    "05b_landscape": "08_landscape",
+    "05c_rnd_icm": "09_rnd_icm",
+    "related_work": "10_related_work",
+    "07_visual_analysis": "11_visual_analysis",
+    "compare_agents": "12_compare_agents",
+    "08_mountaincar": "13_mountaincar",
+    "08b_mountaincar_gap": "14_mountaincar_gap",
+    "09_lunarlander": "15_lunarlander",
+    "10_halfcheetah": "16_halfcheetah",
+    "12_conclusions": "17_conclusions",
+    "06_population": "appendix_e_population",
+    "11_scale": "appendix_f_scale",
+}
+#: The chapters whose sections had no numbers.
+UNNUMBERED_SECTIONS = ("02_ddpg", "03_forward_model", "04_meta_critic")
+#: The new chapter number of each page that had none.
+STEM_CHAPTER = {"related_work": "10", "compare_agents": "12"}
+
+TOC = """\
+# The book in parts. Chapters are py:percent scripts (.py); the pages without code are Markdown (.md).
+# book/make_notebooks.py turns only the .py chapters into notebooks.
+# The chapters are numbered 1 ... 17 in reading order, their files named by their number; the appendices
+# are lettered A ... H (the `title` of each entry, and the headings of appendices E and F).
+# tests/test_numbering.py checks that every reference of the prose to a chapter, a section or an appendix
+# resolves against this table.
+format: jb-book
+root: preface
+parts:
+  - caption: Foundations
+    chapters:
+      - file: 01_environments
+      - file: 02_rl_bridge
+      - file: 03_toy_exploration
+      - file: 04_ddpg
+      - file: 05_forward_model
+      - file: 06_meta_critic
+      - file: 07_gating
+  - caption: The intrinsic-motivation landscape
+    chapters:
+      - file: 08_landscape
+      - file: 09_rnd_icm
+      - file: 10_related_work
+  - caption: The paper's results
+    chapters:
+      - file: 11_visual_analysis
+      - file: 12_compare_agents
+      - file: 13_mountaincar
+      - file: 14_mountaincar_gap
+      - file: 15_lunarlander
+      - file: 16_halfcheetah
+      - file: 17_conclusions
+  - caption: Appendices
+    chapters:
+      - file: course_map
+        title: "A. Course map"
+      - file: launch
+        title: "B. Running the chapters"
+      - file: notation
+        title: "C. Notation"
+      - file: appendix_settings
+        title: "D. Settings and deviations"
+      - file: appendix_e_population
+        title: "E. Training many agents at once"
+      - file: appendix_f_scale
+        title: "F. Replicating at scale"
+      - file: api
+        title: "G. API reference"
+      - file: references
+        title: "H. References"
+"""
+
+#: Exact phrases whose generic mapping would read wrong (a list of chapters with an appendix in it, a
+#: section cited without its chapter, a bare section number, another book's chapters); each is replaced
+#: on the old text and kept out of the generic pass (a value equal to its key only protects it).
+PHRASES: dict[str, str] = {
+    "The appendices (chapters 6 and 11 among them, the engineering)":
+        "The appendices (E and F among them, the engineering)",
+    "chapters 6 and 11": "appendices E and F",
+    "chapters 5b and 5c, and 5.7 to 9.3": "chapters 8 and 9, and between 5.7 and 9.3",
+    "chapter 1c, section 7": "section 3.7",
+    "(chapters 6, 7)": "(appendix E, chapter 11)",
+    "Chapters 3 (eq. 2-3), 4 (eq. 5) and 5 (eq. 7)": "Chapters 5 (eq. 2-3), 6 (eq. 5) and 7 (eq. 7)",
+    "as 8.3 prints": "as 13.3 prints",
+    "(9.3 prints": "(15.3 prints",
+    "(9.3's per-run sums)": "(15.3's per-run sums)",
+    "steps budget of 9.6": "steps budget of 15.6",
+    "and 12.2 tests them": "and 17.2 tests them",
+    "claim of 12.2": "claim of 17.2",
+    "printed in 12.2": "printed in 17.2",
+    "test of 12.2": "test of 17.2",
+    "Sutton and Barto's section 2.6": "Sutton and Barto's section 2.6",
+    "chapters 3–6 {cite:p}`sutton2018`": "chapters 3–6 {cite:p}`sutton2018`",
+    "book-review §2.2": "book-review §2.2",
+    "**E. Training many agents at once** (chapter 6)": "**E. Training many agents at once**",
+    "**F. Replicating at scale** (chapter 11)": "**F. Replicating at scale**",
+    "**How we compare agents**": "**12. How we compare agents**",
+    "# The book has three parts, as its table of contents shows. The chapters keep their numbers wherever they\n"
+    "# stand, so chapters 6 and 11, which are about engineering rather than the paper, are numbered among the\n"
+    "# others but placed in the appendices, lettered A to H in the sidebar (chapter 6 is appendix E, chapter 11\n"
+    "# appendix F).":
+        "# The book has three parts, as its table of contents shows, numbered 1 to 17 in reading order, and the\n"
+        "# appendices A to H: the course's pages, and the engineering that is not the paper's (E and F).",
+    "# - **5. Gating** (eq. 7) and the four agents side by side.\n":
+        "# - **7. Gating** (eq. 7) and the four agents side by side.\n"
+        "#\n"
+        "# **The intrinsic-motivation landscape.**\n"
+        "#\n"
+        "# - **8. The intrinsic-motivation landscape**: the paper's map of the field, and its neighbours computed on\n"
+        "#   the toy world: surprisal, Bayesian surprise, information gain, learning progress, empowerment.\n"
+        "# - **9. RND and ICM as agent kinds** of the library, on Mountain Car.\n"
+        "# - **10. Related work**: where the paper stands, and what came after it.\n",
+}
+#: Per-file replacements for what names the old numbering itself (tests and ToC comments).
+FILE_PHRASES: dict[str, dict[str, str]] = {
+    "tests/test_course.py": {
+        '    assert "(chapter 6)" in titled["06_population"] and "(chapter 11)" in titled["11_scale"], \\\n'
+        '        "chapters 6 and 11 keep their numbers, which the other chapters cite"\n':
+            '    for stem, letter in (("06_population", "E"), ("11_scale", "F")):\n'
+            '        heading = next(line for line in (BOOK / f"{stem}.py").read_text().splitlines()\n'
+            '                       if line.startswith("# # "))\n'
+            '        assert titled[stem].startswith(f"{letter}. ") and heading.startswith(f"# # {letter}. "), \\\n'
+            '            f"appendix {letter}\'s page is headed by its letter: {heading}"\n',
+        'if not re.match(r"(0[7-9]|1[0-2])[a-z]?_", source.name):': 'if not re.match(r"1[1-7]_|appendix_f_", source.name):',
+        "in the results chapters (7-12)": "in the results chapters (11-17)",
+    },
+    "README.md": {
+        "Q-learning), 1c exploration": "Q-learning), 3 exploration",
+        "2 DDPG from\n  scratch, 3 the forward model, 4 the meta-critic and predictive surprise, 5 gating":
+            "4 DDPG from\n  scratch, 5 the forward model, 6 the meta-critic and predictive surprise, 7 gating",
+        "landscape**: 5b the paper's": "landscape**: 8 the paper's",
+        "5c RND and ICM\n  as agent kinds": "9 RND and ICM\n  as agent kinds",
+        "the 30-seed grid); a\n  related-work page.": "the 30-seed grid); 10 related work.",
+        "results**: 7 the visual analysis tool, how agents are compared, 8 Mountain Car, 8b what\n"
+        "  Mountain Car's gap to the paper is made of, 9 Lunar Lander, 10 Half Cheetah, 12 conclusions.":
+            "results**: 11 the visual analysis tool, 12 how agents are compared, 13 Mountain Car, 14 what\n"
+            "  Mountain Car's gap to the paper is made of, 15 Lunar Lander, 16 Half Cheetah, 17 conclusions.",
+        "- **Appendices** (A–H): a course map, running the chapters on Binder or Colab, notation, settings and\n"
+        "  deviations, 6 training many agents at once, 11 replicating at scale (Ray, SLURM), the API of `minimm`,\n"
+        "  references.":
+            "- **Appendices**: A a course map, B running the chapters on Binder or Colab, C notation, D settings\n"
+            "  and deviations, E training many agents at once, F replicating at scale (Ray, SLURM), G the API of\n"
+            "  `minimm`, H references.",
+    },
+}
+#: Bare chapter numbers in lists: the preface's "**N. Title**", the course map's "**N, exercise K".
+FILE_ITEMS: dict[str, re.Pattern[str]] = {
+    "book/preface.py": re.compile(r"(?<=\*\*)(\d{1,2}[bc]?)(?=\. )"),
+    "book/course_map.md": re.compile(r"(?<=\*\*)(\d{1,2}[bc]?)(?=, exercise )"),
+}
+
+TOKEN = r"(?:\d{1,2}[bc]?(?:\.\d{1,2})?)"
+SEP = r"(?:,\s+and\s+|,\s+|\s+and\s+|\s+or\s+|\s*[–-]\s*|\s+to\s+)"
+#: A keyword and the list of chapter or section numbers after it. Singular keywords take one number or a
+#: range; plural ones (and the tables' "ch.") a list.
+PLURAL = re.compile(rf"\b(chapters|Chapters|sections|Sections|ch\.)(\s+)({TOKEN}(?:{SEP}{TOKEN})*)")
+SINGULAR = re.compile(rf"(\b(?:chapter|Chapter|section|Section)\s+|§)({TOKEN}(?:\s*[–-]\s*{TOKEN})?)(?![\w.]\d)")
+#: A lettered chapter or section number on its own ("5b.3" in a table, "1c's", "in 8b").
+BARE = re.compile(r"(?<![\w.§/-])(?<!xercise )(?<!xercises )(1b|1c|5b|5c|8b)((?:\.\d{1,2})?)(?![\w])")
+DOC_TITLED = re.compile(r"\{doc\}`([^`<]*?)\s*<([^>`]+)>`")
+
+
+def map_token(token: str, section_only: bool = False) -> str:
+    """One old chapter or section number in the new numbering; unknown numbers stay."""
+    chapter, dot, rest = token.partition(".")
+    if chapter not in CHAPTERS or (section_only and not dot):
+        return token
+    return CHAPTERS[chapter] + dot + rest
+
+
+def is_appendix(token: str) -> bool:
+    return token.partition(".")[0] in ("6", "11")
+
+
+def rewrite_refs(text: str, items: re.Pattern[str] | None = None) -> str:
+    """Every chapter and section reference of ``text`` mapped, in one pass over the old text; ``items``
+    matches further bare chapter numbers to map (the preface's list)."""
+    kept: list[str] = []
+
+    def keep(new: str) -> str:
+        kept.append(new)
+        return f"\x00{len(kept) - 1}\x00"
+
+    for old, new in sorted(PHRASES.items(), key=lambda item: -len(item[0])):  # the longest first
+        if old in text:
+            text = text.replace(old, keep(new))
+    if items is not None:
+        text = items.sub(lambda m: keep(map_token(m.group(1))), text)
+
+    def doc_titled(m: re.Match[str]) -> str:
+        title, target = m.group(1), m.group(2)
+        return f"{{doc}}`{BARE.sub(lambda b: CHAPTERS[b.group(1)] + b.group(2), title)} <{target}>`"
+
+    def plural(m: re.Match[str]) -> str:
+        word, space, items = m.groups()
+        parts = re.split(f"({SEP})", items)
+        tokens = parts[::2]
+        if word == "ch.":
+            mapped = [("app. " if is_appendix(t) and len(tokens) == 1 else "") + map_token(t) for t in tokens]
+            if len(tokens) == 1 and is_appendix(tokens[0]):
+                return mapped[0]
+        else:
+            appendices = [t for t in tokens if is_appendix(t)]
+            if appendices and len(appendices) < len(tokens) and word in ("chapters", "Chapters") \
+                    and all(re.fullmatch(r",\s+|\s+and\s+|,\s+and\s+", sep) for sep in parts[1::2]):
+                chapters = [map_token(t) for t in tokens if not is_appendix(t)]
+                letters = [map_token(t) for t in appendices]
+
+                def join(items: list[str]) -> str:
+                    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+                return (f"{word[:-1] if len(chapters) == 1 else word}{space}{join(chapters)} and "
+                        f"{'appendix' if len(letters) == 1 else 'appendices'} {join(letters)}")
+            if appendices and len(appendices) == len(tokens):
+                word = {"chapters": "appendices", "Chapters": "Appendices"}.get(word, word)
+            mapped = [map_token(t) for t in tokens]
+        parts[::2] = mapped
+        return word + space + "".join(parts)
+
+    def singular(m: re.Match[str]) -> str:
+        word, items = m.groups()
+        parts = re.split(r"(\s*[–-]\s*)", items)
+        if word.strip() in ("chapter", "Chapter") and all(is_appendix(t) for t in parts[::2]):
+            word = word.replace("chapter", "appendix").replace("Chapter", "Appendix")
+        section_only = word.strip() in ("§", "section", "Section")  # "section 7" names no chapter
+        parts[::2] = [map_token(t, section_only) for t in parts[::2]]
+        return word + "".join(parts)
+
+    text = DOC_TITLED.sub(doc_titled, text)
+    # The keyword lists and the bare lettered numbers are found on the old text in one scan, so that no
+    # reference is mapped twice.
+    combined = re.compile(f"(?P<plural>{PLURAL.pattern})|(?P<singular>{SINGULAR.pattern})|(?P<bare>{BARE.pattern})")
+
+    def any_ref(m: re.Match[str]) -> str:
+        whole = m.group(0)
+        if m.group("plural"):
+            return plural(PLURAL.fullmatch(whole))  # type: ignore[arg-type]
+        if m.group("singular"):
+            return singular(SINGULAR.fullmatch(whole))  # type: ignore[arg-type]
+        bare = BARE.fullmatch(whole)
+        assert bare is not None
+        return CHAPTERS[bare.group(1)] + bare.group(2)
+
+    text = combined.sub(any_ref, text)
+    return re.sub(r"\x00(\d+)\x00", lambda m: kept[int(m.group(1))], text)
+
+
+def rewrite_stems(text: str) -> str:
+    """Every old file stem (``05b_landscape``, ``book/05b_landscape.py``) replaced by its new one."""
+    names = sorted(STEMS, key=len, reverse=True)
+    pattern = re.compile(r"(?<![\w-])(" + "|".join(map(re.escape, names)) + r")(?![\w-])")
+    return pattern.sub(lambda m: STEMS[m.group(1)], text)
+
+
+def rewrite_headings(path: Path, text: str) -> str:
+    """The title and section headings of a chapter in its new number (``# 5b.`` -> ``# 8.``, ``## 5b.3``)."""
+    stem = path.stem
+    prefix = "# " if path.suffix == ".py" else ""
+    if stem in STEM_CHAPTER:  # a page without a number gets its new one
+        return re.sub(rf"^({prefix}# )(?=\S)", rf"\g<1>{STEM_CHAPTER[stem]}. ", text, count=1, flags=re.M)
+    old = re.match(r"\d+[bc]?", stem).group(0).lstrip("0")  # type: ignore[union-attr]
+    new = CHAPTERS[old]
+    if stem in UNNUMBERED_SECTIONS:  # their sections get numbers, as every other chapter's have
+        count = iter(range(1, 100))
+        text = re.sub(r"^# ## (?!\d|Exercises$|Quiz$|Summary$)(?=\S)", lambda m: f"# ## {new}.{next(count)} ",
+                      text, flags=re.M)
+    return re.sub(rf"^({prefix}#+ ){re.escape(old)}(\.\d*)", rf"\g<1>{new}\g<2>", text, flags=re.M)
+
+
+def tracked_text_files(exclude: set[str]) -> list[Path]:
+    listed = subprocess.run(["git", "ls-files"], cwd=ROOT, check=True, capture_output=True, text=True).stdout
+    skip = {"tools/renumber.py", "tests/test_numbering.py"} | exclude
+    out = []
+    for name in listed.split():
+        if name in skip or not name.endswith((".py", ".md", ".yml", ".yaml", ".cfg", ".toml", ".txt", ".ini", ".bib")) \
+                and Path(name).name != "Makefile":
+            continue
+        if name.startswith("book/results/") and not name.endswith(".md"):
+            continue
+        out.append(ROOT / name)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--exclude", nargs="*", default=[], help="paths (from the root) to leave unchanged")
+    args = parser.parse_args(argv)
+    if not (BOOK / "01b_rl_bridge.py").exists():
+        print("renumber: book/01b_rl_bridge.py is missing: the tree is renumbered already", file=sys.stderr)
+        return 1
+    for path in tracked_text_files(set(args.exclude)):
+        text = path.read_text()
+        new = text
+        if path.parent == BOOK and path.stem in STEMS and path.stem not in ("06_population", "11_scale") \
+                or path.parent == BOOK and path.stem in STEM_CHAPTER:
+            new = rewrite_headings(path, new)
+        if path.parent == BOOK and path.stem in ("06_population", "11_scale"):
+            old = "6" if path.stem == "06_population" else "11"
+            new = re.sub(rf"^(# #+ ){old}(\.\d*)", rf"\g<1>{CHAPTERS[old]}\g<2>", new, flags=re.M)
+        rel = path.relative_to(ROOT).as_posix()
+        for old, repl in FILE_PHRASES.get(rel, {}).items():
+            new = new.replace(old, repl)
+        new = rewrite_stems(rewrite_refs(new, FILE_ITEMS.get(rel)))
+        if rel == "book/_toc.yml":
+            new = TOC
+        if new != text:
+            path.write_text(new)
+    for old, new in STEMS.items():
+        for suffix in (".py", ".md"):
+            if (BOOK / f"{old}{suffix}").exists() and old != new:
+                subprocess.run(["git", "mv", f"book/{old}{suffix}", f"book/{new}{suffix}"], cwd=ROOT, check=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
