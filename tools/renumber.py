@@ -1,7 +1,7 @@
-"""Renumber the book's chapters 1 ... 17 in reading order, and its appendices A ... H.
+"""Renumber the book's chapters 1 ... 19 in reading order, and its appendices A ... I.
 
-Run once, from the repository root, on a tree that still has the old numbering (1, 1b, 1c, 2, 3, 4, 5, 5b,
-5c, 7, 8, 8b, 9, 10, 12, with chapters 6 and 11 as appendices E and F)::
+Run once, from the repository root, on a tree that still has the old numbering (1, 1a, 1b, 1c, 2, 3, 4, 5,
+5b, 5c, 7, 8, 8b, 9, 10, 12, with chapters 6 and 11 as appendices E and F)::
 
     python tools/renumber.py [--exclude PATH ...]
 
@@ -26,41 +26,44 @@ BOOK = ROOT / "book"
 
 #: Old chapter number (or page) -> new number, in reading order. Chapters 6 and 11 were appendices already.
 CHAPTERS: dict[str, str] = {
-    "1": "1", "1b": "2", "1c": "3", "2": "4", "3": "5", "4": "6", "5": "7", "5b": "8", "5c": "9",
-    "7": "11", "8": "13", "8b": "14", "9": "15", "10": "16", "12": "17", "6": "E", "11": "F",
+    "1": "1", "1a": "2", "1b": "3", "1c": "4", "2": "5", "3": "6", "4": "7", "5": "8", "5b": "9", "5c": "10",
+    "7": "12", "8": "14", "8b": "15", "9": "16", "10": "17", "12": "18", "6": "E", "11": "F",
 }
-#: Old file stem -> new file stem. related_work (10) and compare_agents (12) were unnumbered pages.
+#: Old file stem -> new file stem. related_work (11), compare_agents (13) and findings (19) were unnumbered
+#: pages.
 STEMS: dict[str, str] = {
     "01_environments": "01_environments",
-    "01b_rl_bridge": "02_rl_bridge",
-    "01c_toy_exploration": "03_toy_exploration",
-    "02_ddpg": "04_ddpg",
-    "03_forward_model": "05_forward_model",
-    "04_meta_critic": "06_meta_critic",
-    "05_gating": "07_gating",
-    "05b_landscape": "08_landscape",
-    "05c_rnd_icm": "09_rnd_icm",
-    "related_work": "10_related_work",
-    "07_visual_analysis": "11_visual_analysis",
-    "compare_agents": "12_compare_agents",
-    "08_mountaincar": "13_mountaincar",
-    "08b_mountaincar_gap": "14_mountaincar_gap",
-    "09_lunarlander": "15_lunarlander",
-    "10_halfcheetah": "16_halfcheetah",
-    "12_conclusions": "17_conclusions",
+    "01a_bandits": "02_bandits",
+    "01b_rl_bridge": "03_rl_bridge",
+    "01c_toy_exploration": "04_toy_exploration",
+    "02_ddpg": "05_ddpg",
+    "03_forward_model": "06_forward_model",
+    "04_meta_critic": "07_meta_critic",
+    "05_gating": "08_gating",
+    "05b_landscape": "09_landscape",
+    "05c_rnd_icm": "10_rnd_icm",
+    "related_work": "11_related_work",
+    "07_visual_analysis": "12_visual_analysis",
+    "compare_agents": "13_compare_agents",
+    "08_mountaincar": "14_mountaincar",
+    "08b_mountaincar_gap": "15_mountaincar_gap",
+    "09_lunarlander": "16_lunarlander",
+    "10_halfcheetah": "17_halfcheetah",
+    "12_conclusions": "18_conclusions",
+    "findings": "19_findings",
     "06_population": "appendix_e_population",
     "11_scale": "appendix_f_scale",
 }
 #: The chapters whose sections had no numbers.
 UNNUMBERED_SECTIONS = ("02_ddpg", "03_forward_model", "04_meta_critic")
 #: The new chapter number of each page that had none.
-STEM_CHAPTER = {"related_work": "10", "compare_agents": "12"}
+STEM_CHAPTER = {"related_work": "11", "compare_agents": "13", "findings": "19"}
 
 TOC = """\
 # The book in parts. Chapters are py:percent scripts (.py); the pages without code are Markdown (.md).
 # book/make_notebooks.py turns only the .py chapters into notebooks.
-# The chapters are numbered 1 ... 17 in reading order, their files named by their number; the appendices
-# are lettered A ... H (the `title` of each entry, and the headings of appendices E and F).
+# The chapters are numbered 1 ... 19 in reading order, their files named by their number; the appendices
+# are lettered A ... I (the `title` of each entry, and the headings of appendices E, F and I).
 # tests/test_numbering.py checks that every reference of the prose to a chapter, a section or an appendix
 # resolves against this table.
 format: jb-book
@@ -69,26 +72,28 @@ parts:
   - caption: Foundations
     chapters:
       - file: 01_environments
-      - file: 02_rl_bridge
-      - file: 03_toy_exploration
-      - file: 04_ddpg
-      - file: 05_forward_model
-      - file: 06_meta_critic
-      - file: 07_gating
+      - file: 02_bandits
+      - file: 03_rl_bridge
+      - file: 04_toy_exploration
+      - file: 05_ddpg
+      - file: 06_forward_model
+      - file: 07_meta_critic
+      - file: 08_gating
   - caption: The intrinsic-motivation landscape
     chapters:
-      - file: 08_landscape
-      - file: 09_rnd_icm
-      - file: 10_related_work
+      - file: 09_landscape
+      - file: 10_rnd_icm
+      - file: 11_related_work
   - caption: The paper's results
     chapters:
-      - file: 11_visual_analysis
-      - file: 12_compare_agents
-      - file: 13_mountaincar
-      - file: 14_mountaincar_gap
-      - file: 15_lunarlander
-      - file: 16_halfcheetah
-      - file: 17_conclusions
+      - file: 12_visual_analysis
+      - file: 13_compare_agents
+      - file: 14_mountaincar
+      - file: 15_mountaincar_gap
+      - file: 16_lunarlander
+      - file: 17_halfcheetah
+      - file: 18_conclusions
+      - file: 19_findings
   - caption: Appendices
     chapters:
       - file: course_map
@@ -107,6 +112,8 @@ parts:
         title: "G. API reference"
       - file: references
         title: "H. References"
+      - file: report_to_authors
+        title: "I. A report to the authors"
 """
 
 #: Exact phrases whose generic mapping would read wrong (a list of chapters with an appendix in it, a
@@ -116,39 +123,39 @@ PHRASES: dict[str, str] = {
     "The appendices (chapters 6 and 11 among them, the engineering)":
         "The appendices (E and F among them, the engineering)",
     "chapters 6 and 11": "appendices E and F",
-    "chapters 5b and 5c, and 5.7 to 9.3": "chapters 8 and 9, and between 5.7 and 9.3",
-    "chapter 1c, section 7": "section 3.7",
-    "(chapters 6, 7)": "(appendix E, chapter 11)",
-    "Chapters 3 (eq. 2-3), 4 (eq. 5) and 5 (eq. 7)": "Chapters 5 (eq. 2-3), 6 (eq. 5) and 7 (eq. 7)",
-    "as 8.3 prints": "as 13.3 prints",
-    "(9.3 prints": "(15.3 prints",
-    "(9.3's per-run sums)": "(15.3's per-run sums)",
-    "steps budget of 9.6": "steps budget of 15.6",
-    "and 12.2 tests them": "and 17.2 tests them",
-    "claim of 12.2": "claim of 17.2",
-    "printed in 12.2": "printed in 17.2",
-    "test of 12.2": "test of 17.2",
+    "chapters 5b and 5c, and 5.7 to 9.3": "chapters 9 and 10, and between 5.7 and 9.3",
+    "chapter 1c, section 7": "section 4.7",
+    "(chapters 6, 7)": "(appendix E, chapter 12)",
+    "Chapters 3 (eq. 2-3), 4 (eq. 5) and 5 (eq. 7)": "Chapters 6 (eq. 2-3), 7 (eq. 5) and 8 (eq. 7)",
+    "as 8.3 prints": "as 14.3 prints",
+    "(9.3 prints": "(16.3 prints",
+    "(9.3's per-run sums)": "(16.3's per-run sums)",
+    "steps budget of 9.6": "steps budget of 16.6",
+    "and 12.2 tests them": "and 18.2 tests them",
+    "claim of 12.2": "claim of 18.2",
+    "printed in 12.2": "printed in 18.2",
+    "test of 12.2": "test of 18.2",
     "Sutton and Barto's section 2.6": "Sutton and Barto's section 2.6",
     "chapters 3–6 {cite:p}`sutton2018`": "chapters 3–6 {cite:p}`sutton2018`",
     "book-review §2.2": "book-review §2.2",
     "**E. Training many agents at once** (chapter 6)": "**E. Training many agents at once**",
     "**F. Replicating at scale** (chapter 11)": "**F. Replicating at scale**",
-    "**How we compare agents**": "**12. How we compare agents**",
+    "**How we compare agents**": "**13. How we compare agents**",
     "# The book has three parts, as its table of contents shows. The chapters keep their numbers wherever they\n"
     "# stand, so chapters 6 and 11, which are about engineering rather than the paper, are numbered among the\n"
     "# others but placed in the appendices, lettered A to H in the sidebar (chapter 6 is appendix E, chapter 11\n"
     "# appendix F).":
-        "# The book has three parts, as its table of contents shows, numbered 1 to 17 in reading order, and the\n"
-        "# appendices A to H: the course's pages, and the engineering that is not the paper's (E and F).",
+        "# The book has three parts, as its table of contents shows, numbered 1 to 19 in reading order, and the\n"
+        "# appendices A to I: the course's pages, and the engineering that is not the paper's (E and F).",
     "# - **5. Gating** (eq. 7) and the four agents side by side.\n":
-        "# - **7. Gating** (eq. 7) and the four agents side by side.\n"
+        "# - **8. Gating** (eq. 7) and the four agents side by side.\n"
         "#\n"
         "# **The intrinsic-motivation landscape.**\n"
         "#\n"
-        "# - **8. The intrinsic-motivation landscape**: the paper's map of the field, and its neighbours computed on\n"
+        "# - **9. The intrinsic-motivation landscape**: the paper's map of the field, and its neighbours computed on\n"
         "#   the toy world: surprisal, Bayesian surprise, information gain, learning progress, empowerment.\n"
-        "# - **9. RND and ICM as agent kinds** of the library, on Mountain Car.\n"
-        "# - **10. Related work**: where the paper stands, and what came after it.\n",
+        "# - **10. RND and ICM as agent kinds** of the library, on Mountain Car.\n"
+        "# - **11. Related work**: where the paper stands, and what came after it.\n",
 }
 #: Per-file replacements for what names the old numbering itself (tests and ToC comments).
 FILE_PHRASES: dict[str, dict[str, str]] = {
@@ -160,42 +167,25 @@ FILE_PHRASES: dict[str, dict[str, str]] = {
             '                       if line.startswith("# # "))\n'
             '        assert titled[stem].startswith(f"{letter}. ") and heading.startswith(f"# # {letter}. "), \\\n'
             '            f"appendix {letter}\'s page is headed by its letter: {heading}"\n',
-        'if not re.match(r"(0[7-9]|1[0-2])[a-z]?_", source.name):': 'if not re.match(r"1[1-7]_|appendix_f_", source.name):',
-        "in the results chapters (7-12)": "in the results chapters (11-17)",
+        'if not re.match(r"(0[7-9]|1[0-2])[a-z]?_", source.name):': 'if not re.match(r"1[2-9]_|appendix_f_", source.name):',
+        "in the results chapters (7-12)": "in the results chapters (12-19)",
     },
-    "README.md": {
-        "Q-learning), 1c exploration": "Q-learning), 3 exploration",
-        "2 DDPG from\n  scratch, 3 the forward model, 4 the meta-critic and predictive surprise, 5 gating":
-            "4 DDPG from\n  scratch, 5 the forward model, 6 the meta-critic and predictive surprise, 7 gating",
-        "landscape**: 5b the paper's": "landscape**: 8 the paper's",
-        "5c RND and ICM\n  as agent kinds": "9 RND and ICM\n  as agent kinds",
-        "the 30-seed grid); a\n  related-work page.": "the 30-seed grid); 10 related work.",
-        "results**: 7 the visual analysis tool, how agents are compared, 8 Mountain Car, 8b what\n"
-        "  Mountain Car's gap to the paper is made of, 9 Lunar Lander, 10 Half Cheetah, 12 conclusions.":
-            "results**: 11 the visual analysis tool, 12 how agents are compared, 13 Mountain Car, 14 what\n"
-            "  Mountain Car's gap to the paper is made of, 15 Lunar Lander, 16 Half Cheetah, 17 conclusions.",
-        "- **Appendices** (A–H): a course map, running the chapters on Binder or Colab, notation, settings and\n"
-        "  deviations, 6 training many agents at once, 11 replicating at scale (Ray, SLURM), the API of `minimm`,\n"
-        "  references.":
-            "- **Appendices**: A a course map, B running the chapters on Binder or Colab, C notation, D settings\n"
-            "  and deviations, E training many agents at once, F replicating at scale (Ray, SLURM), G the API of\n"
-            "  `minimm`, H references.",
-    },
+    "book/report_to_authors.py": {"# # A report to the authors": "# # I. A report to the authors"},
 }
 #: Bare chapter numbers in lists: the preface's "**N. Title**", the course map's "**N, exercise K".
 FILE_ITEMS: dict[str, re.Pattern[str]] = {
-    "book/preface.py": re.compile(r"(?<=\*\*)(\d{1,2}[bc]?)(?=\. )"),
-    "book/course_map.md": re.compile(r"(?<=\*\*)(\d{1,2}[bc]?)(?=, exercise )"),
+    "book/preface.py": re.compile(r"(?<=\*\*)(\d{1,2}[abc]?)(?=\. )"),
+    "book/course_map.md": re.compile(r"(?<=\*\*)(\d{1,2}[abc]?)(?=, exercise )"),
 }
 
-TOKEN = r"(?:\d{1,2}[bc]?(?:\.\d{1,2})?)"
+TOKEN = r"(?:\d{1,2}[abc]?(?:\.\d{1,2})?)"
 SEP = r"(?:,\s+and\s+|,\s+|\s+and\s+|\s+or\s+|\s*[–-]\s*|\s+to\s+)"
 #: A keyword and the list of chapter or section numbers after it. Singular keywords take one number or a
 #: range; plural ones (and the tables' "ch.") a list.
 PLURAL = re.compile(rf"\b(chapters|Chapters|sections|Sections|ch\.)(\s+)({TOKEN}(?:{SEP}{TOKEN})*)")
 SINGULAR = re.compile(rf"(\b(?:chapter|Chapter|section|Section)\s+|§)({TOKEN}(?:\s*[–-]\s*{TOKEN})?)(?![\w.]\d)")
 #: A lettered chapter or section number on its own ("5b.3" in a table, "1c's", "in 8b").
-BARE = re.compile(r"(?<![\w.§/-])(?<!xercise )(?<!xercises )(1b|1c|5b|5c|8b)((?:\.\d{1,2})?)(?![\w])")
+BARE = re.compile(r"(?<![\w.§/-])(?<!xercise )(?<!xercises )(1a|1b|1c|5b|5c|8b)((?:\.\d{1,2})?)(?![\w])")
 DOC_TITLED = re.compile(r"\{doc\}`([^`<]*?)\s*<([^>`]+)>`")
 
 
@@ -297,7 +287,7 @@ def rewrite_headings(path: Path, text: str) -> str:
     prefix = "# " if path.suffix == ".py" else ""
     if stem in STEM_CHAPTER:  # a page without a number gets its new one
         return re.sub(rf"^({prefix}# )(?=\S)", rf"\g<1>{STEM_CHAPTER[stem]}. ", text, count=1, flags=re.M)
-    old = re.match(r"\d+[bc]?", stem).group(0).lstrip("0")  # type: ignore[union-attr]
+    old = re.match(r"\d+[abc]?", stem).group(0).lstrip("0")  # type: ignore[union-attr]
     new = CHAPTERS[old]
     if stem in UNNUMBERED_SECTIONS:  # their sections get numbers, as every other chapter's have
         count = iter(range(1, 100))
