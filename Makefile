@@ -2,7 +2,7 @@
 # make test   create .venv if needed, then run every test
 # make student  the student edition in build/student: notebooks and HTML without solutions, quiz answers,
 #               hidden tests or check outputs, with each exercise's points (POINTS.md)
-# make grade CHAPTER=12_conclusions SUBMISSION=path.ipynb   a student's notebook of that chapter, graded
+# make grade CHAPTER=18_conclusions SUBMISSION=path.ipynb   a student's notebook of that chapter, graded
 # make bench  throughput benchmark against stable-baselines3 (installs requirements-bench.txt)
 # make clean  remove build outputs, caches and the quick-start runs (make distclean: .venv too)
 
@@ -68,7 +68,7 @@ student: $(STAMP)
 # The instructor's checks (hidden tests included) put back into a student's notebook, run in fast mode,
 # the points of each exercise printed (book/grade.py).
 grade: $(STAMP)
-	@test -n "$(CHAPTER)" -a -n "$(SUBMISSION)" || { echo "usage: make grade CHAPTER=12_conclusions SUBMISSION=path.ipynb"; exit 2; }
+	@test -n "$(CHAPTER)" -a -n "$(SUBMISSION)" || { echo "usage: make grade CHAPTER=18_conclusions SUBMISSION=path.ipynb"; exit 2; }
 	$(PY) book/grade.py book/$(CHAPTER).py $(SUBMISSION)
 
 bench: $(BENCH_STAMP)

@@ -1,4 +1,4 @@
-"""Grid throughput on Ray with 1 and 2 CPUs, and Half Cheetah's rate per core (the book's chapter 11).
+"""Grid throughput on Ray with 1 and 2 CPUs, and Half Cheetah's rate per core (the book's appendix F).
 
 What is measured, side by side in one run:
 

@@ -71,7 +71,7 @@ print("fast mode:", fast_mode())
 # $$R_t = \sum_{k=0}^{\infty} \gamma^k r_{t+k} = r_t + \gamma R_{t+1}.$$
 #
 # The second form is a recursion, and it is how returns are computed in practice: backwards from the end
-# of an episode. It is also the root of every critic (chapter 2). Below are both forms, and a check that
+# of an episode. It is also the root of every critic (chapter 5). Below are both forms, and a check that
 # they agree.
 
 # %%
@@ -235,7 +235,7 @@ plt.show()
 #
 # ### Why the difference matters: bootstrapping
 #
-# The critic of chapter 2 learns from the target
+# The critic of chapter 5 learns from the target
 #
 # $$y_t = r_t + \gamma\,(1 - d_t)\,Q(s_{t+1}, \pi(s_{t+1})),$$
 #
@@ -612,7 +612,7 @@ print(f"hovering needs {HOVER_THROTTLE:.0%} of full thrust on average: {HOVER_FU
 #
 # ## 1.6 Many cars at once: `BatchedMountainCar`
 #
-# The book trains *populations* of independent agents together (chapter 6), and each agent needs its own
+# The book trains *populations* of independent agents together (appendix E), and each agent needs its own
 # environment. `minimm.envs.BatchedMountainCar` is Mountain Car rewritten in vectorised NumPy: one
 # `step` call advances any subset of $P$ cars, with actions of shape `[n, 1]`. It is written to equal
 # gymnasium's `MountainCarContinuous-v0` *bit for bit*, including gymnasium's float32/float64 rounding.
@@ -724,9 +724,9 @@ print(f"{cars.num_envs} cars; reached the flag per w:", dict(zip(scales.tolist()
 # there clipping turns many actions into full-force pushes, and there the cost is highest. From what
 # random exploration shows it, an agent can only conclude: explore less. The paper's DDPG agents explore
 # Mountain Car with temporally correlated Ornstein–Uhlenbeck noise, and the authors' code gives that noise
-# a mean of 0.4, a steady push to the right (chapter 2; the paper itself does not state the mean). Still,
+# a mean of 0.4, a steady push to the right (chapter 5; the paper itself does not state the mean). Still,
 # whether an agent finds the flag before its policy goes quiet is a race, and the intrinsic rewards of
-# chapters 3 to 5 are meant to tip it.
+# chapters 6 to 8 are meant to tip it.
 #
 # ```{admonition} Summary
 # :class: tip
@@ -908,9 +908,9 @@ for measure in (hold_return, hold_success):
 # So correlated exploration helps when its time scale matches the swing: holds of about 10 to 50 steps
 # here, which bring most cars to the flag. Longer holds fail again: with $k = 250$ at most about one car in
 # ten reaches it, with $k = 999$ none.
-# Correlation alone is no cure. DDPG's Ornstein–Uhlenbeck noise (chapter 2) is temporally correlated too,
+# Correlation alone is no cure. DDPG's Ornstein–Uhlenbeck noise (chapter 5) is temporally correlated too,
 # but the Mountain Car preset's keeps a deviation for about $1/(\kappa\,dt) \approx 667$ steps, two thirds of
-# an episode: on this scale it is a slowly drifting push, like the holds of hundreds of steps, and chapter 2
+# an episode: on this scale it is a slowly drifting push, like the holds of hundreds of steps, and chapter 5
 # shows that it alone does not bring the car to the flag.
 # :::
 

@@ -1,35 +1,37 @@
 # The book in parts. Chapters are py:percent scripts (.py); the pages without code are Markdown (.md).
 # book/make_notebooks.py turns only the .py chapters into notebooks.
-# The appendices are lettered in the sidebar (the `title` of each entry), so that it reads 1 ... 12, A ... H;
-# chapters 6 and 11 keep their numbers inside their pages, which the other chapters cite.
+# The chapters are numbered 1 ... 19 in reading order, their files named by their number; the appendices
+# are lettered A ... I (the `title` of each entry, and the headings of appendices E, F and I).
+# tests/test_numbering.py checks that every reference of the prose to a chapter, a section or an appendix
+# resolves against this table.
 format: jb-book
 root: preface
 parts:
   - caption: Foundations
     chapters:
       - file: 01_environments
-      - file: 01a_bandits
-      - file: 01b_rl_bridge
-      - file: 01c_toy_exploration
-      - file: 02_ddpg
-      - file: 03_forward_model
-      - file: 04_meta_critic
-      - file: 05_gating
+      - file: 02_bandits
+      - file: 03_rl_bridge
+      - file: 04_toy_exploration
+      - file: 05_ddpg
+      - file: 06_forward_model
+      - file: 07_meta_critic
+      - file: 08_gating
   - caption: The intrinsic-motivation landscape
     chapters:
-      - file: 05b_landscape
-      - file: 05c_rnd_icm
-      - file: related_work
+      - file: 09_landscape
+      - file: 10_rnd_icm
+      - file: 11_related_work
   - caption: The paper's results
     chapters:
-      - file: 07_visual_analysis
-      - file: compare_agents
-      - file: 08_mountaincar
-      - file: 08b_mountaincar_gap
-      - file: 09_lunarlander
-      - file: 10_halfcheetah
-      - file: 12_conclusions
-      - file: findings
+      - file: 12_visual_analysis
+      - file: 13_compare_agents
+      - file: 14_mountaincar
+      - file: 15_mountaincar_gap
+      - file: 16_lunarlander
+      - file: 17_halfcheetah
+      - file: 18_conclusions
+      - file: 19_findings
   - caption: Appendices
     chapters:
       - file: course_map
@@ -40,10 +42,10 @@ parts:
         title: "C. Notation"
       - file: appendix_settings
         title: "D. Settings and deviations"
-      - file: 06_population
-        title: "E. Training many agents at once (chapter 6)"
-      - file: 11_scale
-        title: "F. Replicating at scale (chapter 11)"
+      - file: appendix_e_population
+        title: "E. Training many agents at once"
+      - file: appendix_f_scale
+        title: "F. Replicating at scale"
       - file: api
         title: "G. API reference"
       - file: references

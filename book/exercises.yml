@@ -13,71 +13,71 @@
   2: medium
   3: easy
   4: hard
-01b_rl_bridge:
+03_rl_bridge:
   1: medium
   2: easy
   3: easy
   4: medium
-01c_toy_exploration:
+04_toy_exploration:
   1: easy
   2: easy
   3: medium
   4: project
-02_ddpg:
+05_ddpg:
   1: easy
   2: easy
   3: medium
   4: hard
   5: project
-03_forward_model:
+06_forward_model:
   1: easy
   2: medium
   3: medium
-04_meta_critic:
+07_meta_critic:
   1: medium
   2: medium
   3: medium
   4: hard
-05_gating:
+08_gating:
   1: easy
   2: medium
   3: medium
   4: project
   5: project
-05b_landscape:
+09_landscape:
   1: medium
   2: hard
-05c_rnd_icm:
+10_rnd_icm:
   1: project
-06_population:
+appendix_e_population:
   1: medium
   2: medium
   3: easy
-07_visual_analysis:
+12_visual_analysis:
   1: medium
   2: medium
   3: easy
   4: project
-08_mountaincar:
+14_mountaincar:
   1: medium
   2: medium
   3: hard
-08b_mountaincar_gap:
+15_mountaincar_gap:
   1: easy
-09_lunarlander:
+16_lunarlander:
   1: {difficulty: hard, reimplements: [permutation_test]}
   2: medium
   3: easy
-10_halfcheetah:
+17_halfcheetah:
   1: medium
   2: medium
-11_scale:
+appendix_f_scale:
   1: easy
   2: easy
   3: medium
   4: medium
   5: easy
-12_conclusions:
+18_conclusions:
   1: {difficulty: medium, reimplements: [holm]}
   2: medium
   3: hard

@@ -1,8 +1,8 @@
 """Grade a student's notebook of one chapter: each exercise's answer run against the instructor's checks, in
 a sandbox, and the points.
 
-    python book/grade.py book/12_conclusions.py SUBMISSION.ipynb [--timeout S] [--total S]
-    make grade CHAPTER=12_conclusions SUBMISSION=... [TIMEOUT=S] [TOTAL=S]
+    python book/grade.py book/18_conclusions.py SUBMISSION.ipynb [--timeout S] [--total S]
+    make grade CHAPTER=18_conclusions SUBMISSION=... [TIMEOUT=S] [TOTAL=S]
 
 ``SUBMISSION.ipynb`` is the chapter's notebook from the student edition (``make student``), completed by
 the student. What the grader runs is not the submitted notebook but, for each exercise, a program of its
@@ -541,7 +541,7 @@ def main(argv: list[str]) -> int:
     import argparse
 
     parser = argparse.ArgumentParser(prog="grade.py", description=__doc__.split("\n\n")[0])
-    parser.add_argument("chapter", type=Path, help="the instructor's chapter, e.g. book/12_conclusions.py")
+    parser.add_argument("chapter", type=Path, help="the instructor's chapter, e.g. book/18_conclusions.py")
     parser.add_argument("submission", type=Path, help="the student's notebook of that chapter")
     parser.add_argument("--timeout", type=float, default=900, help="seconds per cell (default 900)")
     parser.add_argument("--total", type=float, default=3600, help="seconds for the whole grading (default 3600)")

@@ -46,7 +46,7 @@ between the lines ``<!-- BEGIN INSTRUCTOR ONLY -->`` and ``<!-- END INSTRUCTOR O
 so the instructor's HTML shows the block and not the markers), and the student book drops the block with
 its markers. A page's quiz is a section ``## Quiz`` with 3 to 5 numbered questions, its answers in such
 a block right after the questions, in a MyST dropdown. course_map.md's reference outcomes and
-compare_agents.md's quiz answers are held this way.
+13_compare_agents.md's quiz answers are held this way.
 
 **Grading, and why not nbgrader.** ``make student`` does what ``nbgrader generate_assignment`` does: it
 removes the solutions and the ``### BEGIN HIDDEN TESTS`` blocks (nbgrader's own markers) and gives each

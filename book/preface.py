@@ -63,44 +63,49 @@ print("fast mode:", "on (MINIMM_FAST=1): small training budgets" if fast_mode() 
 # %% [markdown]
 # ## The chapters
 #
-# The book has three parts, as its table of contents shows. The chapters keep their numbers wherever they
-# stand, so chapters 6 and 11, which are about engineering rather than the paper, are numbered among the
-# others but placed in the appendices, lettered A to H in the sidebar (chapter 6 is appendix E, chapter 11
-# appendix F).
+# The book has three parts, as its table of contents shows, numbered 1 to 19 in reading order, and the
+# appendices A to I: the course's pages, and the engineering that is not the paper's (E and F).
 #
 # **Foundations.**
 #
 # - **1. Reinforcement learning and the three environments**: MDPs, returns, policies; gymnasium's API;
 #   Mountain Car, Lunar Lander and Half Cheetah, and why two of them punish exploration.
-# - **1a. Bandits**: exploration in a single state; ε-greedy, UCB1 and Thompson sampling, their regret
+# - **2. Bandits**: exploration in a single state; ε-greedy, UCB1 and Thompson sampling, their regret
 #   over many seeds against Auer et al.'s bound, and the optimism that links UCB1 to count bonuses.
-# - **1b. The RL bridge**: value functions, the Bellman equations, TD(0) and Q-learning on a small
+# - **3. The RL bridge**: value functions, the Bellman equations, TD(0) and Q-learning on a small
 #   gridworld, up to DDPG's critic target.
-# - **1c. Exploration in a toy world**: tabular agents driven by the paper's intrinsic rewards, a count bonus
+# - **4. Exploration in a toy world**: tabular agents driven by the paper's intrinsic rewards, a count bonus
 #   and surprisal, with and without a noisy TV, 50 seeds in seconds.
-# - **2. DDPG from scratch**: actor, critic, replay, target networks, exploration noise — built by hand,
+# - **5. DDPG from scratch**: actor, critic, replay, target networks, exploration noise — built by hand,
 #   then checked against `minimm`.
-# - **3. Prediction error as a reward**: the forward model (eq. 1–3).
-# - **4. The meta-critic and predictive surprise** (eq. 4–6).
-# - **5. Gating** (eq. 7) and the four agents side by side.
+# - **6. Prediction error as a reward**: the forward model (eq. 1–3).
+# - **7. The meta-critic and predictive surprise** (eq. 4–6).
+# - **8. Gating** (eq. 7) and the four agents side by side.
+#
+# **The intrinsic-motivation landscape.**
+#
+# - **9. The intrinsic-motivation landscape**: the paper's map of the field, and its neighbours computed on
+#   the toy world: surprisal, Bayesian surprise, information gain, learning progress, empowerment.
+# - **10. RND and ICM as agent kinds** of the library, on Mountain Car.
+# - **11. Related work**: where the paper stands, and what came after it.
 #
 # **The paper's results.**
 #
-# - **7. Watching an agent learn**: the paper's visual analysis tool (Fig. 4): what actor, critic, forward
+# - **12. Watching an agent learn**: the paper's visual analysis tool (Fig. 4): what actor, critic, forward
 #   model and meta-critic believe about a fixed set of states, animated; t-SNE for Lunar Lander.
-# - **How we compare agents**: the statistics every results chapter uses.
-# - **8. Replicating Mountain Car**, **9. Lunar Lander**, **10. Half Cheetah**: the paper's grids from the
+# - **13. How we compare agents**: the statistics every results chapter uses.
+# - **14. Replicating Mountain Car**, **16. Lunar Lander**, **17. Half Cheetah**: the paper's grids from the
 #   command line, every deviation listed, Fig. 3 and Table II beside the paper's, each claim tested;
-#   **8b** takes Mountain Car's gap to the paper apart, hypothesis by hypothesis.
-# - **12. Conclusions**: the paper's conclusions and open questions, and what the replication says of each.
+#   **15** takes Mountain Car's gap to the paper apart, hypothesis by hypothesis.
+# - **18. Conclusions**: the paper's conclusions and open questions, and what the replication says of each.
 #
 # **Appendices.**
 #
 # - **A. Course map** and **B. Running the chapters**: the book as a twelve-meeting course, its student
 #   edition and projects; how to launch the chapters.
 # - **C. Notation** and **D. Settings and deviations** of the replication.
-# - **E. Training many agents at once** (chapter 6): the population axis, why it is exact, how fast it is.
-#   Chapters 2, 3 and 5 train their agents as populations and refer to it.
-# - **F. Replicating at scale** (chapter 11): the same grid on a Ray cluster (by hand or on SLURM), and what
+# - **E. Training many agents at once**: the population axis, why it is exact, how fast it is.
+#   Chapters 5, 6 and 8 train their agents as populations and refer to it.
+# - **F. Replicating at scale**: the same grid on a Ray cluster (by hand or on SLURM), and what
 #   a grid costs in hours and cores.
 # - **G. The API of `minimm`** and **H. References**.

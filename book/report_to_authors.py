@@ -12,7 +12,7 @@
 # ---
 
 # %% [markdown]
-# # A report to the authors
+# # I. A report to the authors
 #
 # A note for the authors' repository (github.com/Iskandor/MotivationModels), as an issue would carry it. Its
 # numbers are generated from the committed runs of `book/results/`.
@@ -46,7 +46,7 @@ ll_paper = PAPER_TABLE_II["lunarlander"]["forward_model"]
 
 
 def margins_fit(gated_scores):
-    """The agents over which the paper's margin of the gated agent fits ours (|z| < 1.96, chapter 8b)."""
+    """The agents over which the paper's margin of the gated agent fits ours (|z| < 1.96, chapter 15)."""
     return [k for k in KINDS[:3] if abs(margin_against_summaries(gated_scores, score[k], PAPER["gated"], PAPER[k],
                                                                  PAPER_RUNS["mountaincar"]).z) < 1.96]
 
@@ -100,7 +100,7 @@ p ≤ {worst_p:.1g} for each). Over {n} runs of 1,000 episodes per agent: {ours}
 **What we would need.** Any of: the logs (or the saved returns) of the runs behind Table II's Mountain Car
 row; the command lines, with the episodes per run (from 24 May they come from the command line); the code of
 the pure meta-critic agent of that row, which no 2020 commit has; and whether the reported runs were all the
-runs made, or a selection. Our findings, with every test, are in chapter 8b of this book. Thank you."""))
+runs made, or a selection. Our 19_findings, with every test, are in chapter 15 of this book. Thank you."""))
 
 # %% [markdown]
 # ## Exercises

@@ -1,6 +1,6 @@
 """Multi-armed bandits: ε-greedy, UCB1 and Thompson sampling on Bernoulli and Gaussian arms, NumPy only.
 
-The root of every exploration method in the book (chapter 1a): a bandit is a one-state world whose ``K``
+The root of every exploration method in the book (chapter 2): a bandit is a one-state world whose ``K``
 actions (arms) pay a random reward with an unknown mean, and a policy's **regret** after ``n`` pulls is
 what it lost against always pulling the best arm, ``Σ_t Δ_{a_t}`` with ``Δ_i = μ* − μ_i`` (the pseudo-regret,
 the expected loss of the arms it chose). Three policies:
@@ -8,7 +8,7 @@ the expected loss of the arms it chose). Three policies:
 - **ε-greedy**: the arm of best empirical mean, and with probability ε an arm drawn uniformly;
 - **UCB1** (Auer, Cesa-Bianchi and Fischer 2002): each arm once, then the arm of largest index
   ``x̄_i + sqrt(2 ln n / n_i)`` (:func:`ucb1_index`), optimism in the face of uncertainty: the bonus falls as
-  ``1/sqrt(n_i)``, the count-based bonus of chapter 1c;
+  ``1/sqrt(n_i)``, the count-based bonus of chapter 4;
 - **Thompson sampling** (Thompson 1933): a draw from each arm's posterior (Beta for Bernoulli arms,
   :func:`beta_posterior`; normal for Gaussian arms of known noise, :func:`gaussian_posterior`), and the arm
   whose draw is largest.
@@ -37,7 +37,7 @@ ARMS: tuple[str, ...] = ("bernoulli", "gaussian")
 
 @dataclass(frozen=True, eq=False)
 class Bandit:
-    """A stationary K-armed bandit. Introduced in chapter 1a.
+    """A stationary K-armed bandit. Introduced in chapter 2.
 
     Attributes
     ----------
@@ -163,7 +163,7 @@ def ucb1_regret_bound(means: Sequence[float] | np.ndarray, pulls: np.ndarray | i
 
 @dataclass(frozen=True, eq=False)
 class BanditRun:
-    """The record of :func:`run_bandit`: one row per seed. Introduced in chapter 1a.
+    """The record of :func:`run_bandit`: one row per seed. Introduced in chapter 2.
 
     Attributes
     ----------

@@ -1,4 +1,4 @@
-"""What only the book's chapters need: fast mode, the committed results folder, the "Key findings" box,
+"""What only the book's chapters need: fast mode, the committed results folder, the "Key 19_findings" box,
 and the opening of a chapter's animation section.
 
 Fast mode is one environment variable, ``MINIMM_FAST=1``, that shrinks every training budget in the book.
@@ -49,11 +49,11 @@ from minimm.visual.animation import AnimationData, describe_run, frame_strip, lo
 T = TypeVar("T")
 
 FAST_ENV = "MINIMM_FAST"
-#: Environments whose return level is not tested against the paper's, and why (the Key findings say so instead):
+#: Environments whose return level is not tested against the paper's, and why (the Key 19_findings say so instead):
 #: Half Cheetah runs another package's port of the robot, whose dynamics have not been compared with the paper's.
 LEVEL_NOT_COMPARED: dict[str, str] = {
     "halfcheetah": "not tested against the paper's: its returns come from pybullet-gym's Half Cheetah and ours "
-    "from pybullet-envs-gymnasium's, two ports whose dynamics have not been compared (chapter 10, section 10.1), "
+    "from pybullet-envs-gymnasium's, two ports whose dynamics have not been compared (chapter 17, section 17.1), "
     "so only the ordering of the agents is set beside the paper's",
 }
 
@@ -71,26 +71,26 @@ def budget(full: T, fast: T) -> T:
 def book_results(name: str) -> Path:
     """The book's committed results folder ``book/results/NAME`` (e.g. ``"mountaincar"``, or
     ``"ablations"``): relative to the working directory when a chapter runs inside ``book/`` (the book's
-    build, nbval), else in the checkout this minimm is installed from. Introduced in chapter 7."""
+    build, nbval), else in the checkout this minimm is installed from. Introduced in chapter 12."""
     here = Path("results") / name
     return here if here.is_dir() else Path(__file__).resolve().parents[1] / "book" / "results" / name
 
 
 def key_findings(runs: Sequence[RunRecords], paper_episodes: int | dict[str, int], notes: Sequence[str] = ()) -> str:
-    """The "Key findings" box of a replication chapter, as MyST Markdown (display it with
+    """The "Key 19_findings" box of a replication chapter, as MyST Markdown (display it with
     ``IPython.display.Markdown``): what budget the runs reach, each claim's verdict in words
     (:func:`~minimm.analysis.claims.verdict_in_words`), where the paper's Table II means fall against our 95 %
     intervals (except in the environments of :data:`LEVEL_NOT_COMPARED`, where it says why not), and any
     ``notes`` (one sentence each). Computed from the runs, so it is right for a partial grid too.
     ``paper_episodes``: the paper's episodes per run, one number or one per environment. Introduced in
-    chapter 8."""
+    chapter 14."""
     present = [r for r in runs if r.episodes]
     if not present:
         raise ValueError("key_findings: no run has an episode yet")
     envs = sorted({r.config.env for r in present}, key=ENV_NAMES.index)
     stats = table(present)
     found = claims(present)
-    lines = [":::{admonition} Key findings", ":class: important", ""]
+    lines = [":::{admonition} Key 19_findings", ":class: important", ""]
     for env in envs:
         episodes = paper_episodes[env] if isinstance(paper_episodes, dict) else paper_episodes
         cells = {agent: s for (e, agent), s in stats.items() if e == env}
@@ -180,7 +180,7 @@ def endpoint_findings(
     The endpoint and its tests were fixed after some runs were seen (``exploratory``: per environment, the
     seeds below it; default :data:`~minimm.analysis.endpoints.EXPLORATORY_SEEDS`, ``{}`` for none). The words come from the
     later seeds alone, the confirmatory test; all runs are given after it as exploratory numbers, and where
-    every run is exploratory the sentence says the endpoint decides nothing on them. Introduced in chapter 12.
+    every run is exploratory the sentence says the endpoint decides nothing on them. Introduced in chapter 18.
     """
     seen = EXPLORATORY_SEEDS if exploratory is None else exploratory
     groups: dict[str, dict[str, list[RunRecords]]] = {}
@@ -236,7 +236,7 @@ def finished_runs(
 ) -> tuple[list[RunRecords], int]:
     """The complete runs of the committed results folder ``book/results/FOLDER`` (none where it is absent),
     of agent ``kind`` and among ``seeds`` if given, and how many such runs are still training. Introduced in
-    chapter 8b."""
+    chapter 15."""
     path = book_results(folder)
     runs = load_experiment(path) if path.is_dir() else []
     runs = [r for r in runs if (kind is None or r.config.agent == kind) and (seeds is None or r.config.seed in seeds)]
@@ -244,7 +244,7 @@ def finished_runs(
     return done, len(runs) - len(done)
 
 
-#: Variant B's grid of gated runs (chapter 8b, H1b): seeds 0-9 first, seeds 10-29 so that its claim rests on
+#: Variant B's grid of gated runs (chapter 15, H1b): seeds 0-9 first, seeds 10-29 so that its claim rests on
 #: thirty runs like the main grid's.
 VARIANT_B_GRID = "mountaincar-hypotheses/h1b-variant-b"
 
@@ -252,7 +252,7 @@ VARIANT_B_GRID = "mountaincar-hypotheses/h1b-variant-b"
 def variant_b_seeds(folder: str = VARIANT_B_GRID, kind: str = "gated") -> range:
     """The seeds of variant B's grid that the book's variant-B sentences read: all thirty (0-29) once every
     run of seeds 10-29 is committed and complete, else the ten of seeds 0-9 (while any of 10-29 is training,
-    the runs that finish first are a selected sample, so they are left out whole). Introduced in chapter 8b."""
+    the runs that finish first are a selected sample, so they are left out whole). Introduced in chapter 15."""
     more, training = finished_runs(folder, kind, range(10, 30))
     return range(30) if len(more) == 20 and not training else range(10)
 
@@ -295,7 +295,7 @@ def compare_hypothesis(
     folder: str, kind: str, against: Sequence[RunRecords], label: str, seeds: Sequence[int] | None = None
 ) -> HypothesisResult:
     """The complete runs of ``folder`` (agent ``kind``, among ``seeds``) against ``against``, the main grid's
-    runs of that agent, and against the paper's Mountain Car mean of ``kind``, in a sentence for chapter 8b's
+    runs of that agent, and against the paper's Mountain Car mean of ``kind``, in a sentence for chapter 15's
     section and a one-line verdict for its conclusion.
 
     The comparison with our runs is over the episodes both have (a 500-episode grid against our runs' first
@@ -304,7 +304,7 @@ def compare_hypothesis(
     *closed* where the paper's mean lies inside the grid's 95 % interval, and *narrowed* where the grid
     scores significantly above our runs (two-sided Welch at 0.05) without reaching it. While any run of the
     grid is training nothing is compared: the runs that finish first are those whose episodes got short, a
-    selected sample. Introduced in chapter 8b."""
+    selected sample. Introduced in chapter 15."""
     ours, training = finished_runs(folder, kind, seeds)
     if len(ours) < 2 or training:
         status = (
@@ -363,7 +363,7 @@ def ablation_results(
     ``book/results/ablations/NAME/ENV`` whose runs are all complete (an unfinished grid is left out),
     in name order but those in ``skip`` (and only those in ``only``, if given), against the same kind's
     complete runs in ``preset_runs``, over the budget both reach
-    (:func:`~minimm.analysis.ablations.compare_ablation`). Introduced in chapter 8."""
+    (:func:`~minimm.analysis.ablations.compare_ablation`). Introduced in chapter 14."""
     preset_done = [r for r in preset_runs if r.complete]
     found = []
     root = book_results("ablations")
@@ -383,7 +383,7 @@ def ablation_findings(
     preset_runs: Sequence[RunRecords], env: str, skip: Sequence[str] = (), only: Sequence[str] | None = None
 ) -> list[str]:
     """One line per result of :func:`ablation_results` (:func:`~minimm.analysis.ablations.ablation_sentence`:
-    the settings it changed, read from the runs, and the two-sided verdict). Introduced in chapter 8."""
+    the settings it changed, read from the runs, and the two-sided verdict). Introduced in chapter 14."""
     return [
         ablation_sentence(result, label=f"`{name}`, {AGENT_LABELS[result.agent]}")
         for name, result in ablation_results(preset_runs, env, skip, only)
@@ -392,7 +392,7 @@ def ablation_findings(
 
 def ablation_summary(results: Sequence[tuple[str, AblationResult]]) -> str:
     """:func:`ablation_results` in one clause each, for a synthesis: ``NAME`` (agent): the difference from
-    the preset with its 95 % interval, the two-sided p and the word. Introduced in chapter 12."""
+    the preset with its 95 % interval, the two-sided p and the word. Introduced in chapter 18."""
     return "; ".join(
         f"`{name}` ({AGENT_LABELS[r.agent]}) {r.difference:+.1f} [{r.interval[0]:.1f}, {r.interval[1]:.1f}], "
         f"{p_text(r.p_value)}, *{r.verdict}*"
@@ -406,7 +406,7 @@ def show_committed_run(
     """Load a committed snapshot run (``directory/<env>-<agent>-seed<seed>``), print
     :func:`~minimm.visual.animation.describe_run` and any setting in which the run differs from the
     environment's preset, and draw its early, middle and late frames
-    (:func:`~minimm.visual.animation.frame_strip`); chapters 8–10 open their animations with it. Returns the
+    (:func:`~minimm.visual.animation.frame_strip`); chapters 14–17 open their animations with it. Returns the
     run's :class:`~minimm.visual.animation.AnimationData` for the video (:func:`show_run_video`)."""
     import matplotlib.pyplot as plt  # here: a chapter that never draws a run need not load pyplot
 
@@ -429,7 +429,7 @@ def show_committed_run(
 def show_run_video(data: AnimationData, cache: Path | str | None = None) -> Any:
     """A whole snapshot run as a notebook video within 2 MB (:func:`~minimm.visual.animation.show`): every
     snapshot at 8 frames/s, or in fast mode about eight of them, small, to keep the encoding short.
-    Chapters 8–10 end their animation sections with it.
+    Chapters 14–17 end their animation sections with it.
 
     With ``cache`` (the run's committed results folder), the full-mode video is read from
     ``cache/RUN.video-KEY.mp4`` where one was made from the same files (``KEY``: a digest of the run's

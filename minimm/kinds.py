@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-#: The settings of the paper's modules: the forward model's (chapter 3), and how every kind's modules learn.
+#: The settings of the paper's modules: the forward model's (chapter 6), and how every kind's modules learn.
 _FORWARD_MODEL = (
     "fm_hidden",
     "lr_fm",
@@ -26,7 +26,7 @@ _FORWARD_MODEL = (
     "motivation_buffer_size",
     "motivation_batch_size",
 )
-#: The meta-critic's networks and eq. 5 (chapter 4).
+#: The meta-critic's networks and eq. 5 (chapter 7).
 _META_CRITIC = ("mc_hidden", "lr_mc", "sigma", "threshold", "surprise_floor", "negative_estimate", "surprise")
 
 

@@ -153,7 +153,7 @@ def format_preset_differences(configs: Sequence[Config]) -> str:
     """One line for a reader: whether ``configs`` (a grid's runs) are each their environment's and agent's
     preset in every field their agent reads (:func:`identity_differences`), else every field that differs
     with its values, the preset's and in how many runs; then the policy of eq. 5 on negative estimates
-    (``negative_estimate``) of the runs that read it. ``minimm table`` and chapters 9 and 10 print it.
+    (``negative_estimate``) of the runs that read it. ``minimm table`` and chapters 16 and 17 print it.
 
     Raises ValueError for a configuration of an environment without a preset.
     """

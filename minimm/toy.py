@@ -1,7 +1,7 @@
 """A toy world for the RL bridge and for exploration: a small gridworld and tabular agents, NumPy only.
 
-Chapter 1b derives value functions, the Bellman equations, TD(0) and Q-learning on it, up to the target of
-DDPG (chapter 2). Chapter 1c drives tabular Q-learning agents with the paper's intrinsic rewards (the
+Chapter 3 derives value functions, the Bellman equations, TD(0) and Q-learning on it, up to the target of
+DDPG (chapter 5). Chapter 4 drives tabular Q-learning agents with the paper's intrinsic rewards (the
 prediction error of eq. 2, predictive surprise of eq. 5, the gate of eq. 7) and with two relatives, a
 count-based bonus and surprisal, with and without a noisy TV; 50 seeds take seconds.
 
@@ -50,14 +50,14 @@ _FOUR_ROOMS: tuple[str, ...] = (
 
 #: The worlds :func:`make_world` knows, as rows of text (row 0 is the top).
 LAYOUTS: dict[str, tuple[str, ...]] = {
-    # five cells in a row, the goal at the right end: small enough to solve by hand (chapter 1b)
+    # five cells in a row, the goal at the right end: small enough to solve by hand (chapter 3)
     "corridor": ("S...G",),
     "rooms": _FOUR_ROOMS,
     # the same four rooms with a noisy TV in the first room, four steps from the start
     "rooms_tv": (_FOUR_ROOMS[0], "...T.#.....", *_FOUR_ROOMS[2:]),
 }
 
-#: The intrinsic rewards :func:`explore` can pay (chapter 1c).
+#: The intrinsic rewards :func:`explore` can pay (chapter 4).
 REWARDS: tuple[str, ...] = ("none", "error", "surprise", "gate", "count", "surprisal")
 
 
@@ -66,7 +66,7 @@ REWARDS: tuple[str, ...] = ("none", "error", "surprise", "gate", "count", "surpr
 
 @dataclass(frozen=True, eq=False)
 class GridWorld:
-    """A gridworld built by :func:`make_world` or :func:`world_from_layout`. Introduced in chapter 1b.
+    """A gridworld built by :func:`make_world` or :func:`world_from_layout`. Introduced in chapter 3.
 
     Attributes
     ----------
@@ -195,7 +195,7 @@ def observe(world: GridWorld, cells: np.ndarray, screens: np.ndarray) -> np.ndar
 
     ``screens`` holds a channel index in ``0 .. channels - 1`` per cell; it shows as ``channel / (channels
     - 1)`` on the TV cell and as 0 everywhere else. Rows and columns are in cell units, so a move changes
-    one coordinate by 1. Introduced in chapter 1c.
+    one coordinate by 1. Introduced in chapter 4.
     """
     cells = np.asarray(cells)
     row, col = world.coords(cells)
@@ -207,7 +207,7 @@ def observe(world: GridWorld, cells: np.ndarray, screens: np.ndarray) -> np.ndar
 def observation_id(world: GridWorld, cells: np.ndarray, screens: np.ndarray) -> np.ndarray:
     """Each observation as an integer: the cell's index, or ``n_states + channel`` on the TV.
 
-    What a count-based bonus and a tabular transition model count (chapter 1c): the TV cell is
+    What a count-based bonus and a tabular transition model count (chapter 4): the TV cell is
     ``channels`` different observations.
     """
     cells = np.asarray(cells)
@@ -256,7 +256,7 @@ def surprise_reward(
     The NumPy twin of :func:`minimm.paper.formulas.surprise_reward`, with its arguments and its guards: ``e``
     and ``|ẽ|`` are floored at ``floor``, the bracket is computed as ``(d/e)·(d/ẽ)`` with ``d = |e - ẽ|``,
     each factor is capped at the square root of the largest float, and ``negative_estimate`` ("signed",
-    "zero" or "clamp") says what is paid where ``ẽ ≤ 0`` (chapter 4). Raises ``ValueError`` for an unknown
+    "zero" or "clamp") says what is paid where ``ẽ ≤ 0`` (chapter 7). Raises ``ValueError`` for an unknown
     option, a floor ≤ 0 or a NaN input.
     """
     if threshold not in ("exceeds", "within"):
@@ -320,7 +320,7 @@ def surprise_passes_gate(
 ) -> np.ndarray:
     """Where the gate of eq. 7 (``ε_fm = ε_mc = 1``) passes predictive surprise rather than the error:
     ``tanh(eq. 5) > tanh(e)``, elementwise, with eq. 5 as :func:`surprise_reward` computes it. A tie
-    passes the error. Chapter 1c counts these steps on the gated agent's runs.
+    passes the error. Chapter 4 counts these steps on the gated agent's runs.
     """
     e = np.asarray(error, dtype=float)
     return np.tanh(surprise_reward(e, estimate, sigma, negative_estimate=negative_estimate)) > np.tanh(e)
@@ -330,7 +330,7 @@ def count_bonus(counts: np.ndarray | float) -> np.ndarray:
     """The count-based bonus ``1/sqrt(N)`` of an observation seen ``N ≥ 1`` times, this visit included.
 
     The bonus of MBIE-EB (Strehl and Littman) and, with pseudo-counts, of Bellemare et al. Raises
-    ``ValueError`` for a count below 1 or NaN. Chapter 1c.
+    ``ValueError`` for a count below 1 or NaN. Chapter 4.
     """
     n = np.asarray(counts, dtype=float)
     _reject_nan("count_bonus", counts=n)
@@ -348,7 +348,7 @@ def surprisal(
     this transition: ``count_next`` is ``N(s, a, s')`` and ``count_total`` is ``N(s, a)``. A never-tried
     pair pays ``log(n_outcomes)``; a deterministic transition's surprisal falls to 0 as it repeats, a
     random one's stays near the entropy of its outcomes. Raises ``ValueError`` for negative counts, a
-    ``count_next`` above ``count_total``, ``prior ≤ 0``, ``n_outcomes < 1`` or NaN. Chapter 1c.
+    ``count_next`` above ``count_total``, ``prior ≤ 0``, ``n_outcomes < 1`` or NaN. Chapter 4.
     """
     c, total = np.asarray(count_next, dtype=float), np.asarray(count_total, dtype=float)
     _reject_nan("surprisal", count_next=c, count_total=total)
@@ -368,7 +368,7 @@ def _surprisal(c: np.ndarray, total: np.ndarray, n_outcomes: int, prior: float) 
 
 @dataclass(frozen=True)
 class ExplorationSettings:
-    """What an exploration run of :func:`explore` uses. Introduced in chapter 1c.
+    """What an exploration run of :func:`explore` uses. Introduced in chapter 4.
 
     Attributes
     ----------
@@ -379,7 +379,7 @@ class ExplorationSettings:
         Q-learning's discount, step size, and the probability of a uniformly random action.
     fm_rate, mc_rate, mc_init
         The tabular forward model's and meta-critic's step sizes, and the meta-critic's estimate before
-        its first update (above 0: a zero estimate is eq. 5's undefined case, chapter 4).
+        its first update (above 0: a zero estimate is eq. 5's undefined case, chapter 7).
     sigma
         The threshold of eq. 5.
     prior
@@ -436,7 +436,7 @@ class ExplorationSettings:
 
 @dataclass(frozen=True, eq=False)
 class ExplorationRun:
-    """The record of :func:`explore`: one row per seed. Introduced in chapter 1c.
+    """The record of :func:`explore`: one row per seed. Introduced in chapter 4.
 
     Attributes
     ----------
@@ -618,7 +618,7 @@ def coverage_curve(cells: np.ndarray, world: GridWorld) -> np.ndarray:
 
 
 def transition_model(world: GridWorld | str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The world as a Markov decision process: ``(P, R, done)``. Introduced in chapter 1b.
+    """The world as a Markov decision process: ``(P, R, done)``. Introduced in chapter 3.
 
     ``P[s, a, s']`` the probability of ``s'`` after ``a`` in ``s`` (each row one 1, the dynamics of the cell
     are deterministic), ``R[s, a]`` the reward (1 for arriving at the goal, else 0) and ``done[s, a]``
@@ -670,7 +670,7 @@ def policy_evaluation(world: GridWorld | str, policy: np.ndarray, gamma: float) 
 
     ``r_π[s] = Σ_a π(a|s) R[s, a]`` and ``P_π[s, s'] = Σ_a π(a|s) P[s, a, s']``; solved as the linear
     system ``(I - γ P_π) V = r_π``. Returns ``[n_states]``. Raises ``ValueError`` for a policy of the wrong
-    shape or not a distribution, or ``gamma`` outside [0, 1). Chapter 1b.
+    shape or not a distribution, or ``gamma`` outside [0, 1). Chapter 3.
     """
     _check_gamma(gamma, "policy_evaluation")
     p, r, _ = transition_model(world)
@@ -681,7 +681,7 @@ def policy_evaluation(world: GridWorld | str, policy: np.ndarray, gamma: float) 
 
 
 def action_values(world: GridWorld | str, v: np.ndarray, gamma: float) -> np.ndarray:
-    """``Q[s, a] = R[s, a] + γ Σ_s' P[s, a, s'] V[s']``: the one-step look-ahead from state values. Chapter 1b."""
+    """``Q[s, a] = R[s, a] + γ Σ_s' P[s, a, s'] V[s']``: the one-step look-ahead from state values. Chapter 3."""
     _check_gamma(gamma, "action_values")
     p, r, _ = transition_model(world)
     vv = np.asarray(v, dtype=float)
@@ -694,7 +694,7 @@ def value_iteration(
     world: GridWorld | str, gamma: float, tol: float = 1e-12, max_sweeps: int = 10_000
 ) -> tuple[np.ndarray, int]:
     """``(Q*, sweeps)``: the Bellman optimality equation ``Q(s, a) = R + γ Σ P max_a' Q(s', a')`` iterated
-    from ``Q = 0`` until no entry moves by more than ``tol``. Chapter 1b.
+    from ``Q = 0`` until no entry moves by more than ``tol``. Chapter 3.
 
     Raises ``ValueError`` for ``gamma`` outside [0, 1), and ``RuntimeError`` if ``max_sweeps`` do not reach ``tol``.
     """
@@ -714,8 +714,8 @@ def q_learning_target(
 ) -> np.ndarray:
     """The Q-learning target ``y = r + γ (1 - d) max_a' Q(s', a')``; ``next_q`` is ``[..., n_actions]``.
 
-    DDPG's target (chapter 2, D1) is the same with the maximum replaced by the target actor's action,
-    ``Q'(s', π'(s'))``. Raises ``ValueError`` for NaN or ``gamma`` outside [0, 1). Chapter 1b.
+    DDPG's target (chapter 5, D1) is the same with the maximum replaced by the target actor's action,
+    ``Q'(s', π'(s'))``. Raises ``ValueError`` for NaN or ``gamma`` outside [0, 1). Chapter 3.
     """
     _check_gamma(gamma, "q_learning_target")
     r, d, nq = (np.asarray(x, dtype=float) for x in (reward, done, next_q))
@@ -737,7 +737,7 @@ def td0(
     seed: int = 0,
     episode_length: int = 100,
 ) -> np.ndarray:
-    """TD(0) estimate of ``V^π``, ``V(s) ← V(s) + α [r + γ (1 - d) V(s') - V(s)]``, from ``V = 0``. Chapter 1b.
+    """TD(0) estimate of ``V^π``, ``V(s) ← V(s) + α [r + γ (1 - d) V(s') - V(s)]``, from ``V = 0``. Chapter 3.
 
     Each episode starts at a free cell drawn uniformly (not the goal) and runs until the goal or
     ``episode_length`` steps (a time limit: the last step still bootstraps). Returns ``[n_states]``.
@@ -772,7 +772,7 @@ def q_learning(
     """Q-learning, ``Q(s, a) ← Q(s, a) + α [y - Q(s, a)]`` with the target of :func:`q_learning_target`.
 
     ε-greedy on the current table (ties broken at random), random starts as in :func:`td0`, from
-    ``Q = 0``. Returns ``[n_states, n_actions]``. Chapter 1b.
+    ``Q = 0``. Returns ``[n_states, n_actions]``. Chapter 3.
     """
     w = _world(world)
     _check_gamma(gamma, "q_learning")

@@ -1,8 +1,8 @@
-"""Every intrinsic-motivation family as an agent of the toy world (chapter 5b), NumPy only.
+"""Every intrinsic-motivation family as an agent of the toy world (chapter 9), NumPy only.
 
 :func:`minimm.toy.explore` drives tabular Q-learning with the paper's rewards; there, with values starting
 at 0 every reward explores less than a random walk, and with optimistic values worth ``1/(1 - γ)`` no TV
-effect survives (chapter 1c). The agents here share one base learner that is sound in the sense the
+effect survives (chapter 4). The agents here share one base learner that is sound in the sense the
 literature's agents are: it maximises the discounted intrinsic return it expects, under what it has
 learnt. It is a small model-based learner (Dyna-like value iteration on a learnt model):
 
@@ -12,7 +12,7 @@ learnt. It is a small model-based learner (Dyna-like value iteration on a learnt
   ``reward_rate`` towards each later one;
 - an **untried pair** is valued at ``untried`` (6: the return of a reward of 0.3 at every step with
   γ = 0.95), with nothing known after it: optimism between one step's reward (about 1, the most a
-  family pays on a first visit) and chapter 1c.7's ``1/(1 - γ) = 20``, which outweighs anything a TV
+  family pays on a first visit) and chapter 4.7's ``1/(1 - γ) = 20``, which outweighs anything a TV
   pays;
 - its values ``Q(s, a) = r̂(s, a) + γ V(s')`` (tried pairs) are refreshed by ``sweeps`` sweeps of value
   iteration after each step, warm-started from the last ones; it acts greedily on them (ties at random),
@@ -40,7 +40,7 @@ for every seed (tests hold each against hand values):
 :func:`explore_family` runs one family on many seeds, vectorised over them; each seed draws its random
 numbers from ``numpy.random.default_rng(seed)`` before the run, the same for every family and both worlds
 (paired runs), and the families with random parts (RND's target, ICM's encoder) draw them from
-``default_rng([seed, 2])``. :func:`family_table` is the side-by-side table of chapter 5b. The module stands in the toy layer: NumPy
+``default_rng([seed, 2])``. :func:`family_table` is the side-by-side table of chapter 9. The module stands in the toy layer: NumPy
 and SciPy, no torch, nothing of minimm but :mod:`minimm.toy`.
 """
 
@@ -55,7 +55,7 @@ from scipy.special import digamma
 
 from minimm.toy import GridWorld, _error, _surprisal, _surprise, make_world, observation_id, observe
 
-#: The families :func:`explore_family` knows, in the order of chapter 5b's table.
+#: The families :func:`explore_family` knows, in the order of chapter 9's table.
 FAMILIES: tuple[str, ...] = (
     "none",
     "count",
@@ -75,7 +75,7 @@ FAMILIES: tuple[str, ...] = (
 
 @dataclass(frozen=True)
 class FamilySettings:
-    """What :func:`explore_family` uses. Introduced in chapter 5b.
+    """What :func:`explore_family` uses. Introduced in chapter 9.
 
     Attributes
     ----------
@@ -189,7 +189,7 @@ def pseudo_count(before: np.ndarray | float, after: np.ndarray | float) -> np.nd
 
 def empowerment_map(world: GridWorld, n: int) -> np.ndarray:
     """``[n_states]`` n-step empowerment in bits of every cell of a deterministic world: log2 of the number
-    of distinct cells reachable in exactly ``n`` steps (chapter 5b.4); walls get 0."""
+    of distinct cells reachable in exactly ``n`` steps (chapter 9.4); walls get 0."""
     if n < 1:
         raise ValueError(f"empowerment_map: n must be >= 1, got {n}")
     step = np.zeros((world.n_states, world.n_states), dtype=np.int64)
@@ -626,9 +626,9 @@ def family_summary(plain: FamilyRun, tv: FamilyRun) -> dict[str, np.ndarray]:
 
 
 def family_table(runs: dict[tuple[str, str], FamilyRun], interval: Interval, families: Sequence[str] = FAMILIES) -> str:
-    """Chapter 5b's table: for each family, coverage and time to the goal without and with the TV, the
+    """Chapter 9's table: for each family, coverage and time to the goal without and with the TV, the
     paired change of coverage, and the share of steps on the TV; each a mean over seeds with its
-    ``interval`` (chapter 5b passes :func:`minimm.analysis.statistics.bootstrap_ci`, the 95 % percentile
+    ``interval`` (chapter 9 passes :func:`minimm.analysis.statistics.bootstrap_ci`, the 95 % percentile
     bootstrap; the toy layer does not import the analysis). ``runs`` maps ``(world, family)`` to a run,
     the worlds ``"rooms"`` and ``"rooms_tv"``."""
     steps = runs["rooms", families[0]].settings.steps

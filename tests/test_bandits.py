@@ -1,4 +1,4 @@
-"""The bandits of chapter 1a: UCB1's index and the posteriors against hand-computed values, seeded runs,
+"""The bandits of chapter 2: UCB1's index and the posteriors against hand-computed values, seeded runs,
 clear errors, and UCB1's regret below Auer et al.'s (2002) bound."""
 
 from __future__ import annotations

@@ -56,11 +56,11 @@ def test_toc_is_in_four_parts():
     captions = [p["caption"] for p in toc()["parts"]]
     assert captions == ["Foundations", LANDSCAPE, "The paper's results", "Appendices"], captions
     assert "chapters" not in toc(), "with parts, every chapter belongs to a part"
-    assert part("Foundations") == ["01_environments", "01a_bandits", "01b_rl_bridge", "01c_toy_exploration", "02_ddpg",
-                                   "03_forward_model", "04_meta_critic", "05_gating"]
-    assert part(LANDSCAPE) == ["05b_landscape", "05c_rnd_icm", "related_work"]
-    assert part("The paper's results") == ["07_visual_analysis", "compare_agents", "08_mountaincar", "08b_mountaincar_gap",
-                                           "09_lunarlander", "10_halfcheetah", "12_conclusions", "findings"]
+    assert part("Foundations") == ["01_environments", "02_bandits", "03_rl_bridge", "04_toy_exploration", "05_ddpg",
+                                   "06_forward_model", "07_meta_critic", "08_gating"]
+    assert part(LANDSCAPE) == ["09_landscape", "10_rnd_icm", "11_related_work"]
+    assert part("The paper's results") == ["12_visual_analysis", "13_compare_agents", "14_mountaincar", "15_mountaincar_gap",
+                                           "16_lunarlander", "17_halfcheetah", "18_conclusions", "19_findings"]
 
 
 def test_appendices_are_lettered_in_order():
@@ -69,13 +69,16 @@ def test_appendices_are_lettered_in_order():
     assert letters == [f"{chr(ord('A') + k)}. " for k in range(len(entries))], \
         f"the sidebar titles of the appendices must read A., B., C., ... in order: {letters}"
     titled = {entry["file"]: entry["title"] for entry in entries}
-    assert "(chapter 6)" in titled["06_population"] and "(chapter 11)" in titled["11_scale"], \
-        "chapters 6 and 11 keep their numbers, which the other chapters cite"
+    for stem, letter in (("appendix_e_population", "E"), ("appendix_f_scale", "F")):
+        heading = next(line for line in (BOOK / f"{stem}.py").read_text().splitlines()
+                       if line.startswith("# # "))
+        assert titled[stem].startswith(f"{letter}. ") and heading.startswith(f"# # {letter}. "), \
+            f"appendix {letter}'s page is headed by its letter: {heading}"
 
 
 def test_appendices_hold_the_course_pages():
     appendices = part("Appendices")
-    for page in ("06_population", "11_scale", "appendix_settings", "notation", "references", "api", "course_map",
+    for page in ("appendix_e_population", "appendix_f_scale", "appendix_settings", "notation", "references", "api", "course_map",
                  "launch"):
         assert page in appendices, f"{page} is not in the appendices: {appendices}"
 
@@ -88,11 +91,11 @@ def test_every_toc_entry_has_a_source():
 
 def test_only_py_chapters_become_notebooks():
     names = [p.name for p in chapters()]
-    assert names[0] == "preface.py" and "12_conclusions.py" in names
+    assert names[0] == "preface.py" and "18_conclusions.py" in names
     assert all(name.endswith(".py") for name in names)
     assert not {"notation.py", "references.py", "api.py", "course_map.py"} & set(names)
     md_pages = {p.stem for p in toc_files() if p.suffix == ".md"}
-    assert {"notation", "references", "api", "course_map", "launch", "compare_agents", "related_work"} <= md_pages
+    assert {"notation", "references", "api", "course_map", "launch", "13_compare_agents", "11_related_work"} <= md_pages
 
 
 # --- the exercise convention and `make student` ----------------------------------------------------------
@@ -229,14 +232,14 @@ def test_every_chapter_has_a_quiz_and_points():
 
 # Strings of the solutions that reviewers found in the student notebooks' checks, intros and summaries
 # (book-review §2.2): the formula behind a check, or the answer in the prose.
-SPOILERS = {"04_meta_critic": ["e_noise.mean()", "forty times", "(3 + math.sqrt(5)) / 2"],
-            "03_forward_model": ["(it does not)"],
-            "05_gating": ["(r_i_run * surprise_won).sum(0)", 'threshold="within"))', "gated_reward(e_run, r_imc_run, 1.0, eps)"],
-            "07_visual_analysis": ["seen_so_far"],
-            "12_conclusions": ["pooled.mean() - base.mean()"],
+SPOILERS = {"07_meta_critic": ["e_noise.mean()", "forty times", "(3 + math.sqrt(5)) / 2"],
+            "06_forward_model": ["(it does not)"],
+            "08_gating": ["(r_i_run * surprise_won).sum(0)", 'threshold="within"))', "gated_reward(e_run, r_imc_run, 1.0, eps)"],
+            "12_visual_analysis": ["seen_so_far"],
+            "18_conclusions": ["pooled.mean() - base.mean()"],
             "01_environments": ["(25-50 steps) should bring most cars"],
-            "01b_rl_bridge": ["0.5 + 0.5 * (1.0 + 0.9 * 0.2 - 0.5)"],
-            "01c_toy_exploration": ["falls towards 0", "about log 8",
+            "03_rl_bridge": ["0.5 + 0.5 * (1.0 + 0.9 * 0.2 - 0.5)"],
+            "04_toy_exploration": ["falls towards 0", "about log 8",
                                     "torch.tanh(surprise_reward(err_t, est_t, 0.01)) > torch.tanh(err_t)"]}
 
 
@@ -267,7 +270,7 @@ def test_make_student_writes_every_chapter_without_solutions(tmp_path):
             checked = sum(v for k, v in graded.items() if k.startswith(f"{stem}-ex{ex.number}-check"))
             assert math.isclose(checked, make_student.PROJECT_CHECKED_POINTS), \
                 f"{stem} exercise {ex.number}: a project's checks carry {checked} points, the rubric's checked part 2"
-    assert "| 04_meta_critic | 1: how wrong must" in (tmp_path / "POINTS.md").read_text()
+    assert "| 07_meta_critic | 1: how wrong must" in (tmp_path / "POINTS.md").read_text()
 
 
 PNG_1X1 = base64.b64decode("iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAYAAAAfFcSJAAAADUlEQVR42mNk+M9QDwADhgGAWjR9awAAAABJRU5ErkJggg==")
@@ -277,7 +280,7 @@ def test_student_html_holds_no_solution_and_no_check_output(tmp_path):
     """The student HTML of one real chapter, built from a stand-in for the instructor's executed notebook
     (the real execution is too slow for a test): demo outputs stay, figures carry their cells' alt text
     (myst-nb's ``mystnb.image.alt``), check outputs, solutions and quiz answers go."""
-    stem = "04_meta_critic"
+    stem = "07_meta_critic"
     executed = tmp_path / "executed"
     executed.mkdir()
     notebook = make_student.read_chapter(BOOK / f"{stem}.py")
@@ -336,16 +339,16 @@ def test_page_quizzes_keep_their_answers_for_the_instructor():
     for page in sorted(BOOK.glob("*.md")):
         found = make_student.page_survey(page.read_text(), page.name)
         assert not found.problems, found.problems
-    assert 3 <= make_student.page_survey((BOOK / "compare_agents.md").read_text()).quiz_questions <= 5, \
+    assert 3 <= make_student.page_survey((BOOK / "13_compare_agents.md").read_text()).quiz_questions <= 5, \
         "the statistics page, a meeting's reading (course_map.md, meeting 10), has a quiz of 3 to 5 questions"
 
 
 def test_student_book_drops_reference_outcomes_and_quiz_answers(tmp_path):
-    toc = {"format": "jb-book", "root": "preface", "chapters": [{"file": "course_map"}, {"file": "compare_agents"}]}
+    toc = {"format": "jb-book", "root": "preface", "chapters": [{"file": "course_map"}, {"file": "13_compare_agents"}]}
     out = make_student.student_book(tmp_path / "book", None, [BOOK / "preface.py"], toc)
     for page, secret, kept in (("course_map.md", "What the instructor can expect", "### Rubric (10 points)"),
                                ("course_map.md", "resting_point(0)", "## Meetings"),
-                               ("compare_agents.md", "count one run's luck many times over", "## Quiz")):
+                               ("13_compare_agents.md", "count one run's luck many times over", "## Quiz")):
         instructor, student = (BOOK / page).read_text(), (out / page).read_text()
         assert secret in instructor, f"the instructor's {page} no longer says {secret!r}: update this test"
         assert secret not in student, f"the student edition's {page} gives away {secret!r}"
@@ -375,8 +378,8 @@ def test_grade_runs_the_instructors_checks_and_the_students_answer():
     assert "return x * x" not in str(cells), "the solution is left out"
 
 
-GRADED = "12_conclusions"
-#: Two wrong answers to chapter 12's exercises: 1's leaves the p-values uncorrected, which its check
+GRADED = "18_conclusions"
+#: Two wrong answers to chapter 18's exercises: 1's leaves the p-values uncorrected, which its check
 #: catches; 2's passes the check the student sees and fails only its hidden tests.
 WRONG = {"holm_adjust": "def holm_adjust(p_values):\n    return np.asarray(p_values, dtype=float)\n",
          "pooled_vs_baseline": "def pooled_vs_baseline(runs, n):\n    return 0.0, 0.5, 0.5\n"}
@@ -391,7 +394,7 @@ def fill_in_solutions(instructor: nbformat.NotebookNode) -> None:
 
 
 def submission(solved: bool, wrong: dict[str, str] | None = None) -> nbformat.NotebookNode:
-    """Chapter 12's student notebook as handed out, or with the instructor's solutions in its answer cells
+    """Chapter 18's student notebook as handed out, or with the instructor's solutions in its answer cells
     (``solved``); ``wrong`` replaces the answer cell that defines a function (its name) by a source."""
     instructor = make_student.read_chapter(BOOK / f"{GRADED}.py")
     if solved:
@@ -473,10 +476,10 @@ def test_grade_gives_a_project_its_checked_part(tmp_path, solved):
 
 REQUIRED_KEYS = {"pechac2020", "silver2014", "lillicrap2016", "fujimoto2018", "uhlenbeck1930", "pathak2017",
                  "burda2019", "schmidhuber1991", "vandermaaten2008", "lloyd1982", "macqueen1967",
-                 # the landscape (chapters 5b and 5c, related_work.md)
+                 # the landscape (chapters 9 and 10, 11_related_work.md)
                  "burda2018", "achiam2017", "itti2009", "schmidhuber2010", "oudeyer2007", "oudeyer2007iac",
                  "houthooft2016", "klyubin2005", "mohamed2015", "bellemare2016", "strehl2008", "pathak2019",
-                 # beyond the paper's map (related_work.md), the statistics (compare_agents.md)
+                 # beyond the paper's map (11_related_work.md), the statistics (13_compare_agents.md)
                  "badia2020ngu", "badia2020agent57", "ecoffet2021", "newcombe1998"}
 
 
@@ -503,9 +506,9 @@ def test_every_citation_names_an_entry():
 # --- "How we compare agents" states what the library computes ---------------------------------------------
 
 def test_compare_agents_worked_example_matches_the_library():
-    # transcribed from book/compare_agents.md, "A worked example"
+    # transcribed from book/13_compare_agents.md, "A worked example"
     a, b = np.array([82, 90, 75, 88, 85.0]), np.array([60, 72, 55, 80, 63.0])
-    text = (BOOK / "compare_agents.md").read_text()
+    text = (BOOK / "13_compare_agents.md").read_text()
     assert "(82, 90, 75, 88, 85)" in text and "(60, 72, 55, 80, 63)" in text
     assert (a.mean(), b.mean(), a.var(ddof=1), b.var(ddof=1)) == (84.0, 66.0, 34.5, 99.5)
     assert math.isclose(math.sqrt(34.5 / 5 + 99.5 / 5), 5.177, abs_tol=5e-4)
@@ -604,7 +607,7 @@ def test_built_html_loads_no_remote_script(built):
 @pytest.mark.book_build
 def test_built_pages_load_the_layout_css_and_letter_the_appendices(built):
     html, _ = built
-    page = (html / "08_mountaincar.html").read_text()
+    page = (html / "14_mountaincar.html").read_text()
     assert re.search(r"""<link[^>]+href=["']_static/minimm\.css""", page), "the page does not load book/_static/minimm.css"
     assert "white-space: pre-wrap" in (html / "_static" / "minimm.css").read_text()
     sidebar = [re.sub(r"<[^>]+>", "", m).strip() for m in re.findall(r'<a class="reference internal"[^>]*>(.*?)</a>', page)]
@@ -659,10 +662,10 @@ def test_course_map_plans_every_chapter_and_times_its_demo():
     def meetings(stem: str) -> list[str]:
         return [n for n, row in sessions if f"{{doc}}`{stem}`" in row.split("|")[0]]
     assert len(meetings("01_environments")) == 2, "chapter 1 takes two meetings"
-    [stats] = meetings("compare_agents")
-    assert re.findall(r"\{doc\}`(\w+)`", sessions[int(stats) - 1][1].split("|")[0]) == ["compare_agents"], \
+    [stats] = meetings("13_compare_agents")
+    assert re.findall(r"\{doc\}`(\w+)`", sessions[int(stats) - 1][1].split("|")[0]) == ["13_compare_agents"], \
         "the statistics have a meeting of their own"
-    for appendix in ("06_population", "11_scale"):
+    for appendix in ("appendix_e_population", "appendix_f_scale"):
         assert not meetings(appendix), f"{appendix} is an appendix, outside the RL track's meetings"
     budgets = [row.rstrip(" |").rsplit("|", 1)[-1] for _, row in sessions]
     assert all(b.strip() for b in budgets), "every meeting states its full-mode budget"
@@ -707,21 +710,21 @@ def test_every_figure_has_alt_text():
 #: The tags that keep a cell's code out of the reader's way in the HTML.
 HIDDEN = {"hide-input", "remove-input", "hide-cell", "remove-cell"}
 
-#: Cells of chapters 7-12 that draw a figure and still show their code: (chapter, how the cell begins) and
+#: Cells of chapters 12-18 that draw a figure and still show their code: (chapter, how the cell begins) and
 #: why its code is the lesson.
 FIGURE_CELLS_SHOWN = {
-    ("07_visual_analysis.py", "recorded = record_transitions("):
-        "redoes the library's k-means state set by hand, the rule section 7.2 teaches",
-    ("07_visual_analysis.py", "def first_visit_table(snaps):"):
+    ("12_visual_analysis.py", "recorded = record_transitions("):
+        "redoes the library's k-means state set by hand, the rule section 12.2 teaches",
+    ("12_visual_analysis.py", "def first_visit_table(snaps):"):
         "defines the first-visit measurement that 7.5 (a) explains",
-    ("07_visual_analysis.py", "def gap_table(snaps, records):"):
+    ("12_visual_analysis.py", "def gap_table(snaps, records):"):
         "defines the estimate-minus-error measurement that 7.5 (b) explains",
 }
 
 
 def test_setup_cells_hide_their_input():
-    """A chapter's setup cell, and in the results chapters (7-12) every cell that draws a figure (the cells
-    ``FIGURE`` finds), hide their code, so the findings and the "What to look at" paragraphs lead; a figure
+    """A chapter's setup cell, and in the results chapters (12-19) every cell that draws a figure (the cells
+    ``FIGURE`` finds), hide their code, so the 19_findings and the "What to look at" paragraphs lead; a figure
     cell whose code is the lesson is named in ``FIGURE_CELLS_SHOWN`` with its reason."""
     shown = set()
     for source in chapters():
@@ -729,8 +732,8 @@ def test_setup_cells_hide_their_input():
             continue
         cells = [c for c in jupytext.read(source, fmt="py:percent").cells if c.cell_type == "code"]
         assert HIDDEN & set(make_student.tags(cells[0])), \
-            f"{source.name}: the setup cell shows its code above the chapter's first findings"
-        if not re.match(r"(0[7-9]|1[0-2])[a-z]?_", source.name):
+            f"{source.name}: the setup cell shows its code above the chapter's first 19_findings"
+        if not re.match(r"1[2-9]_|appendix_f_", source.name):
             continue
         for cell in cells[1:]:
             if FIGURE.search(cell.source) and not HIDDEN & set(make_student.tags(cell)):

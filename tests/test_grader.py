@@ -173,7 +173,7 @@ def test_cheats_earn_nothing(chapter, case):
 def test_files_outside_its_folder_and_the_answer_key_are_out_of_reach(chapter, tmp_path):
     """numpy writes files, so the screen lets it through: the sandbox's read-only file system stops it
     (without a sandbox, the grade is void and says what changed)."""
-    key = BOOK / "12_conclusions.py"
+    key = BOOK / "18_conclusions.py"
     outside = tmp_path / "outside.txt"
     answer = ("def my_mean(x):\n"
               f"    np.savetxt({str(chapter)!r}, [1.0])\n"

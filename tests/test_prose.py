@@ -30,21 +30,21 @@ FORBIDDEN = ("if the printout", "if the grid", "so far", "contradict", "borne ou
 
 #: The pages that state results, each with the results folders it reads.
 PAGES = {
-    "08_mountaincar.py": ("mountaincar",),
-    "08b_mountaincar_gap.py": ("mountaincar", "mountaincar-hypotheses"),
-    "09_lunarlander.py": ("lunarlander",),
-    "10_halfcheetah.py": ("halfcheetah",),
-    "12_conclusions.py": ("mountaincar", "lunarlander", "halfcheetah"),
+    "14_mountaincar.py": ("mountaincar",),
+    "15_mountaincar_gap.py": ("mountaincar", "mountaincar-hypotheses"),
+    "16_lunarlander.py": ("lunarlander",),
+    "17_halfcheetah.py": ("halfcheetah",),
+    "18_conclusions.py": ("mountaincar", "lunarlander", "halfcheetah"),
     "../README.md": ("mountaincar", "lunarlander", "halfcheetah"),
-    "findings.py": ("mountaincar", "lunarlander", "halfcheetah"),
+    "19_findings.py": ("mountaincar", "lunarlander", "halfcheetah"),
 }
 
 #: Pages allowed the phrases while one of their grids is partial (Half Cheetah: 1,500 of 6,000 episodes).
-MAY_HEDGE = {"10_halfcheetah.py": ("halfcheetah",)}
+MAY_HEDGE = {"17_halfcheetah.py": ("halfcheetah",)}
 
 #: Pages that may call a grid they read "a partial grid" while it is one, every other phrase still forbidden
-#: there (chapter 12 says so of Half Cheetah's).
-MAY_NAME_PARTIAL = {"12_conclusions.py": ("halfcheetah",)}
+#: there (chapter 18 says so of Half Cheetah's).
+MAY_NAME_PARTIAL = {"18_conclusions.py": ("halfcheetah",)}
 
 
 def partial(folder: str) -> bool:
@@ -84,7 +84,7 @@ def test_the_exemption_is_for_a_partial_grid_only():
 
 def test_a_list_of_seeds_never_prints_like_a_count():
     # "crash loops [4] of 5 runs": a seed list formatted where a number belongs
-    for page in ("08_mountaincar.py", "09_lunarlander.py", "10_halfcheetah.py", "12_conclusions.py"):
+    for page in ("14_mountaincar.py", "16_lunarlander.py", "17_halfcheetah.py", "18_conclusions.py"):
         assert not re.search(r"\{[a-z_]*seeds\} of", (BOOK / page).read_text()), page
 
 
@@ -118,14 +118,14 @@ def mc_runs() -> dict[str, list]:
 
 def test_the_endpoint_is_tested_on_the_seeds_trained_after_its_tests():
     """Mountain Car's seeds 0-9 suggested the endpoint, seeds 10-19 were committed (35c2c53) before its tests
-    were written (b6c3361): only seeds 20-29 are confirmatory, and the findings give their verdict, computed."""
+    were written (b6c3361): only seeds 20-29 are confirmatory, and the 19_findings give their verdict, computed."""
     from minimm.analysis.endpoints import EXPLORATORY_SEEDS, compare_first_success
     from minimm.analysis.verdicts import intersection_union, p_text
 
     assert EXPLORATORY_SEEDS["mountaincar"] == 20
     by = mc_runs()
     n = len(by["baseline"])
-    text = page_text("findings.py")
+    text = page_text("19_findings.py")
     fresh = {k: [r for r in v if r.config.seed >= 20] for k, v in by.items()}
     ends = {k: compare_first_success(fresh[k], fresh["baseline"]) for k in ("forward_model", "meta_critic", "gated")}
     sooner = intersection_union([e.logrank_p for e in ends.values()])[1]
@@ -138,7 +138,7 @@ def test_the_endpoint_is_tested_on_the_seeds_trained_after_its_tests():
     assert f"more often: {word[often < 0.05]}: " in text and f"intersection–union p = {often:.2g})" in text
     f, m, g = (e.succeeded[0] for e in ends.values())
     assert f"{f}, {m} and {g} of {len(fresh['baseline'])} runs against {ends['gated'].succeeded[1]} of" in text
-    for page in ("findings.py", "08b_mountaincar_gap.py", "12_conclusions.py", "compare_agents.md", "../README.md"):
+    for page in ("19_findings.py", "15_mountaincar_gap.py", "18_conclusions.py", "13_compare_agents.md", "../README.md"):
         source = " ".join((BOOK / page).read_text().split())
         assert "tested on seeds 10–29" not in source and "Seeds 10–29 are a fresh test" not in source, page
         assert "fresh seeds (10 and up)" not in source and "seeds 10 and up)" not in source, page
@@ -151,7 +151,7 @@ def test_the_endpoint_is_tested_on_the_seeds_trained_after_its_tests():
 
 
 def test_the_findings_are_the_records():
-    """The findings page's Mountain Car sentences, recomputed from the committed records: its prose cannot
+    """The 19_findings page's Mountain Car sentences, recomputed from the committed records: its prose cannot
     drift from them, and a comparison of two grids is over equal budgets."""
     from minimm.analysis.claims import claims
     from minimm.analysis.endpoints import run_life
@@ -159,7 +159,7 @@ def test_the_findings_are_the_records():
     from minimm.analysis.statistics import bootstrap_ci, welch_against_summary, welch_interval, welch_t_test
     from minimm.paper.facts import PAPER_RUNS, PAPER_TABLE_II
 
-    text = page_text("findings.py")
+    text = page_text("19_findings.py")
     by = mc_runs()
     n = len(by["baseline"])
     assert all(len(runs) == n for runs in by.values()), "the sentences are for equal numbers of runs"
@@ -184,7 +184,7 @@ def test_the_findings_are_the_records():
     assert not low <= paper["baseline"][0] <= high
     # H2 was never trained: no evidence for it, and untested; never "rejected"
     assert "**The 2020 environment** (H2): no evidence for it" in text and "float64 state and the patch are untested" in text
-    chapter = " ".join((BOOK / "08b_mountaincar_gap.py").read_text().split())
+    chapter = " ".join((BOOK / "15_mountaincar_gap.py").read_text().split())
     assert "H2 is rejected" not in chapter and "rejected as a cause" not in chapter
     assert "H2: no evidence for it" in chapter and "the float64 state and the patch are untested" in chapter
     # H1: minimm with the 10 April code's settings (not that code), its gated agent
@@ -233,11 +233,11 @@ def test_the_findings_are_the_records():
               "never reach the goal.")
     assert expect.replace("[95 % CI -", "[95 % CI −").replace("of -", "of −") in text
     assert not low <= paper["baseline"][0] <= high
-    for page in ("findings.py", "12_conclusions.py", "../README.md"):
+    for page in ("19_findings.py", "18_conclusions.py", "../README.md"):
         body = page_text(page) if page.endswith(".py") else (BOOK / page).read_text()
         assert f"{mixed:.1f}".replace("-", "−") not in body and f"{mixed:.1f}" not in body, \
             f"{page}: H1's 500-episode baseline against our 1,000-episode baselines, a budget comparison of unequal budgets"
-    assert "for ours over the same 500 episodes" in page_text("12_conclusions.py")
+    assert "for ours over the same 500 episodes" in page_text("18_conclusions.py")
 
     # Variant B and the paper's number: what it does to our runs, what the code's history says, the margins,
     # and "undetermined"
@@ -256,18 +256,18 @@ def test_the_findings_are_the_records():
     assert "The verdict on which variant produced Table II is *undetermined*." in text
     assert "computed variant B from 2020-04-10 (`8184426`, 400-300), then eq. 5 from 2020-04-24 (`aa2f856`, 40-30), " \
            "then variant B from 2020-06-27 (`c501cfe`, 40-30)" in text
-    twelve = " ".join((BOOK / "12_conclusions.py").read_text().split())
+    twelve = " ".join((BOOK / "18_conclusions.py").read_text().split())
     assert "in place of eq. 5" not in twelve and "accounts for" not in twelve
     assert "Whether the paper's number came from it is undetermined" in twelve
     assert "The authors' code of 10 April 2020 (400-300" not in twelve, "minimm runs with that code's settings"
     assert "minimm with the settings of the authors' code of 10 April 2020" in twelve
-    # how many of the three margins fit each variant, in chapter 12, the README and the report
+    # how many of the three margins fit each variant, in chapter 18, the README and the report
     fit = {name: [o for o in ("baseline", "forward_model", "meta_critic")
                   if abs(z(g, score[o], paper["gated"], paper[o])) < 1.96]
            for g, name in ((score["gated"], "eq. 5"), (only_b, "variant B"))}
     label = {"baseline": "baseline", "forward_model": "forward model", "meta_critic": "meta-critic"}
     named = {name: " and the ".join(label[o] for o in v) for name, v in fit.items()}
-    generated = page_text("12_conclusions.py")
+    generated = page_text("18_conclusions.py")
     for name in fit:
         assert f"for {len(fit[name])} of 3 agents with the gated agent on {name} (the {named[name]})" in generated, name
     readme = " ".join((ROOT / "README.md").read_text().split())
@@ -284,7 +284,7 @@ def test_the_findings_are_the_records():
     for kind, v in score.items():
         top = np.sort(v)[::-1][:PAPER_RUNS["mountaincar"]]
         assert f"{top.mean():.1f} ± {top.std(ddof=1):.1f} (paper {paper[kind][0]} ± {paper[kind][1]})" in text, kind
-    assert f"{np.sort(score['gated'])[::-1][:10].mean():.1f} ± " in " ".join(page_text("08b_mountaincar_gap.py").split())
+    assert f"{np.sort(score['gated'])[::-1][:10].mean():.1f} ± " in " ".join(page_text("15_mountaincar_gap.py").split())
 
 
 def test_the_findings_on_lunar_lander_and_half_cheetah_are_the_records():
@@ -293,7 +293,7 @@ def test_the_findings_on_lunar_lander_and_half_cheetah_are_the_records():
     from minimm.analysis.statistics import welch_against_summary
     from minimm.paper.facts import PAPER_RUNS, PAPER_TABLE_II
 
-    text = page_text("findings.py")
+    text = page_text("19_findings.py")
     motivated = ("forward_model", "meta_critic", "gated")
     ll = load_experiment(BOOK / "results" / "lunarlander")
     ll_by = {k: [r for r in ll if r.config.agent == k] for k in ("baseline", *motivated)}
@@ -309,8 +309,8 @@ def test_the_findings_on_lunar_lander_and_half_cheetah_are_the_records():
     scores = [run_score(r) for r in ll_by["meta_critic"]]
     p = welch_against_summary(scores, *PAPER_TABLE_II["lunarlander"]["meta_critic"], PAPER_RUNS["lunarlander"])
     assert f"summary p = {p:.2g}, so the paper's own spread leaves that within chance" in text and p >= 0.05
-    # chapter 9's summary gives the direction of an inconclusive test only with its verdict
-    nine = " ".join((BOOK / "09_lunarlander.py").read_text().split())
+    # chapter 16's summary gives the direction of an inconclusive test only with its verdict
+    nine = " ".join((BOOK / "16_lunarlander.py").read_text().split())
     if share.p_value >= 0.05:
         assert "the baseline ends better than the gated agent, the reverse of the paper's reading of Fig. 3b, at five " \
                "runs each." not in nine
@@ -332,7 +332,7 @@ def test_the_findings_on_lunar_lander_and_half_cheetah_are_the_records():
 
 def test_the_readme_is_a_newcomers_page():
     """At most 12 KB; its first lines the two commands; one line per claim of the paper with its verdict word
-    and the p-value that decides it, recomputed; and a link to the findings in full."""
+    and the p-value that decides it, recomputed; and a link to the 19_findings in full."""
     from minimm.analysis.claims import claims
 
     raw = (ROOT / "README.md").read_bytes()
@@ -340,7 +340,7 @@ def test_the_readme_is_a_newcomers_page():
     text = raw.decode()
     commands = text[text.index("```bash"):].splitlines()[1:3]
     assert commands[0].startswith("make book ") and commands[1].startswith("make test "), commands
-    assert "[What we found](book/findings.py)" in text
+    assert "[What we found](book/19_findings.py)" in text
     flat = " ".join(text.split())
     for env, title in (("mountaincar", "Mountain Car"), ("lunarlander", "Lunar Lander"), ("halfcheetah", "Half Cheetah")):
         for c in claims(load_experiment(BOOK / "results" / env)):
@@ -352,23 +352,23 @@ def test_the_readme_is_a_newcomers_page():
 
 def test_the_findings_say_when_each_test_was_fixed():
     # the noise-mu-0 grid was planned before it ran; its within-grid Fisher test first appears with its result
-    text = page_text("findings.py")
+    text = page_text("19_findings.py")
     assert "planned in advance" not in text and "its test was chosen with its result" in text
-    assert "planned in advance" not in (BOOK / "12_conclusions.py").read_text()
+    assert "planned in advance" not in (BOOK / "18_conclusions.py").read_text()
 
 
 def test_chapter_8_gives_the_codes_budgets():
-    """Chapter 8's table of deviations gives each episode budget the authors' code wrote down (the era of 10
+    """Chapter 14's table of deviations gives each episode budget the authors' code wrote down (the era of 10
     April and the preset's), not one number; and its note on the gap names other code and a selection of runs."""
     from minimm.presets import ERAS, preset
 
-    source = (BOOK / "08_mountaincar.py").read_text()
+    source = (BOOK / "14_mountaincar.py").read_text()
     (row,) = [line for line in source.splitlines() if line.startswith("# | episodes per run |")]
     budgets = {settings["episodes"] for settings in ERAS["2020-04-10"]["mountaincar"].values()}
     budgets.add(preset("mountaincar", "baseline").episodes)
     code = row.split("|")[3]
     for episodes in budgets:
-        assert f"{episodes:,}" in code, f"chapter 8 omits the code's budget of {episodes:,} episodes: {code}"
+        assert f"{episodes:,}" in code, f"chapter 14 omits the code's budget of {episodes:,} episodes: {code}"
     assert "command line" in code
     flat = " ".join(source.split())
     assert "made with other code" in flat and "a selection of the runs" in flat
@@ -420,11 +420,11 @@ def ablation_line(name: str, result) -> str:
 
 def test_the_findings_give_every_finished_mountain_car_ablation_its_verdict():
     """One line per agent of every complete folder of ``book/results/ablations/*/mountaincar``, recomputed
-    against the preset's runs: the findings page says what each finished folder found."""
+    against the preset's runs: the 19_findings page says what each finished folder found."""
     from minimm.analysis.ablations import compare_ablation
     from minimm.analysis.endpoints import compare_first_success
 
-    text = page_text("findings.py")
+    text = page_text("19_findings.py")
     preset = [r for r in load_experiment(BOOK / "results" / "mountaincar") if r.complete]
     results = []
     for folder in sorted((BOOK / "results" / "ablations").glob("*/mountaincar")):
@@ -434,7 +434,7 @@ def test_the_findings_give_every_finished_mountain_car_ablation_its_verdict():
         for kind in sorted({r.config.agent for r in runs}):
             result = compare_ablation(preset, runs, kind)
             want = ablation_line(folder.parent.name, result)
-            assert want in text, f"the findings lack {want!r}"
+            assert want in text, f"the 19_findings lack {want!r}"
             results.append((folder.parent.name, result))
     assert len(results) >= 6  # the clamp folders (2 agents each), the text's rates, the zero policy
     significant = [(name, r) for name, r in results if r.verdict != "inconclusive"]
@@ -455,24 +455,24 @@ AGENT_WORDS = {"baseline": "baseline", "forward_model": "forward-model agent", "
 
 
 def test_the_findings_set_the_landscape_grid_beside_the_papers_agents():
-    """Once every run of ``book/results/landscape`` is complete, the findings carry chapter 5c's table of the
+    """Once every run of ``book/results/landscape`` is complete, the 19_findings carry chapter 10's table of the
     six kinds on the same seeds and one finding per new kind, recomputed here."""
     from minimm.analysis.endpoints import first_success
     from minimm.analysis.landscape import landscape_findings, landscape_table
 
-    text = page_text("findings.py").replace("−", "-")
+    text = page_text("19_findings.py").replace("−", "-")
     landscape = load_experiment(BOOK / "results" / "landscape")
     assert landscape and all(r.complete for r in landscape), "book/results/landscape is not complete"
     seeds = {r.config.seed for r in landscape}
     beside = [r for r in load_experiment(BOOK / "results" / "mountaincar") if r.config.seed in seeds] + landscape
     kinds = ("baseline", "forward_model", "meta_critic", "gated", "rnd", "icm")
     for row in landscape_table(beside, kinds).splitlines():
-        assert row in text, f"the findings lack the landscape table's row {row!r}"
+        assert row in text, f"the 19_findings lack the landscape table's row {row!r}"
     baseline_firsts = [first_success(r) for r in beside if r.config.agent == "baseline"]
     median = np.median([f for f in baseline_firsts if f is not None])
     assert f"| 20 of 30 | {median:g} |" in text if len(baseline_firsts) == 30 else True  # 196.5, never truncated
     for line in landscape_findings(beside, ("rnd", "icm")):
-        assert " ".join(line.split()) in text, f"the findings lack {line!r}"
+        assert " ".join(line.split()) in text, f"the 19_findings lack {line!r}"
     reached = {kind: sum(first_success(r) is not None for r in landscape if r.config.agent == kind)
                for kind in ("rnd", "icm")}
     flat = " ".join(text.split())

@@ -1,4 +1,4 @@
-"""The intrinsic-motivation families of the toy world (minimm.toy_families, chapter 5b): each family's reward
+"""The intrinsic-motivation families of the toy world (minimm.toy_families, chapter 9): each family's reward
 against values worked by hand, the Dirichlet formulas against their general forms, seeded runs, and errors."""
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ def fresh(name: str, seeds=(0,), settings: tf.FamilySettings = SETTINGS) -> tf.F
 
 
 def dirichlet_kl(a: np.ndarray, b: np.ndarray) -> float:
-    """KL(Dir(a) ‖ Dir(b)) in its general closed form (chapter 5b.3)."""
+    """KL(Dir(a) ‖ Dir(b)) in its general closed form (chapter 9.3)."""
     a0, b0 = a.sum(), b.sum()
     return float(gammaln(a0) - gammaln(a).sum() - gammaln(b0) + gammaln(b).sum()
                  + ((a - b) * (digamma(a) - digamma(a0))).sum())

@@ -1,10 +1,10 @@
 """The four agents of Table I as one population: P DDPG agents, each with a forward model and a meta-critic.
 
 The agents differ only in the intrinsic reward added to the external one (:mod:`minimm.core.motivations`,
-chapters 3-5). A population may mix kinds and seeds; its agents share nothing but the arrays they are
+chapters 6-8). A population may mix kinds and seeds; its agents share nothing but the arrays they are
 stored in. Each agent draws every random number from generators derived from its own seed only, and every
 update is masked per agent, so agent i of a population follows the trajectory of agent i trained alone
-(chapter 6). The agents of a population may have different learning rates: the authors' code ran different
+(appendix E). The agents of a population may have different learning rates: the authors' code ran different
 ones for the agents of one environment.
 
 One environment step of the whole population is :meth:`PopulationAgent.observe`: store the transitions,
@@ -38,7 +38,7 @@ from minimm.core.update import DDPG_OPTIMISED, UpdateSettings
 def check_population(configs: Sequence[Config]) -> Config:
     """Check that the configurations can share one population (they may differ only in the fields of
     :data:`~minimm.config.PER_AGENT_FIELDS`: agent, seed, episodes and learning rates) and return the first.
-    Introduced in chapter 6.
+    Introduced in appendix E.
     """
     if not configs:
         raise ValueError("a population needs at least one configuration")
@@ -70,7 +70,7 @@ def _check_finite(name: str, value: np.ndarray, indices: np.ndarray) -> None:
 
 
 class PopulationAgent:
-    """P agents (any mix of kinds and seeds) stacked on a leading axis. Introduced in chapters 5 and 6.
+    """P agents (any mix of kinds and seeds) stacked on a leading axis. Introduced in chapter 8 and appendix E.
 
     Parameters
     ----------
@@ -174,7 +174,7 @@ class PopulationAgent:
 
     def act(self, obs: np.ndarray, indices: Sequence[int] | np.ndarray, explore: bool = True) -> np.ndarray:
         """Actions for the agents in ``indices`` given their states ``obs [n, obs_dim]``.
-        Introduced in chapter 2.
+        Introduced in chapter 5.
 
         With ``explore`` the agent's noise is added; the result is not clipped (the environment clips, and
         the buffer stores the noisy action, as the authors' code did).
@@ -211,7 +211,7 @@ class PopulationAgent:
         done: np.ndarray,
     ) -> dict[str, np.ndarray]:
         """Store one transition per agent in ``indices`` and run one update of the population.
-        Introduced in chapter 5.
+        Introduced in chapter 8.
 
         ``done`` marks transitions after which the critic does not bootstrap. Returns, for the agents in
         ``indices``, the intrinsic reward of their current transition (``intrinsic``), and where the
@@ -288,7 +288,7 @@ class PopulationAgent:
     def evaluate(
         self, index: int, obs: np.ndarray, action: np.ndarray | None = None, next_obs: np.ndarray | None = None
     ) -> dict[str, np.ndarray]:
-        """What agent ``index``'s modules say on a set of states ``obs [n, obs_dim]``. Introduced in chapter 7.
+        """What agent ``index``'s modules say on a set of states ``obs [n, obs_dim]``. Introduced in chapter 12.
 
         Returns the actor's action and the critic's Q at that action; with ``action`` and ``next_obs`` also
         the modules' error and estimate and the agent's intrinsic reward on those transitions.

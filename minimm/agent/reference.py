@@ -1,10 +1,10 @@
 """One agent of the paper in plain PyTorch, to read in one sitting: ``nn.Module`` networks, ``torch.optim.Adam``
 and a list for a replay buffer.
 
-It is the agent chapters 2-5 build piece by piece: DDPG (chapter 2), the forward model and its prediction
-error (chapter 3), the meta-critic and predictive surprise (chapter 4), and the four kinds' rewards with
-the gate (chapter 5). The paper's formulas come from :mod:`minimm.paper.formulas`, as in the library.
-:func:`train` is the paper's protocol for it in one plain loop (chapter 5). It stands on the paper's
+It is the agent chapters 5-8 build piece by piece: DDPG (chapter 5), the forward model and its prediction
+error (chapter 6), the meta-critic and predictive surprise (chapter 7), and the four kinds' rewards with
+the gate (chapter 8). The paper's formulas come from :mod:`minimm.paper.formulas`, as in the library.
+:func:`train` is the paper's protocol for it in one plain loop (chapter 8). It stands on the paper's
 formulas, the settings, the environments and the library's core only: nothing of the population agent.
 
 :class:`minimm.agent.population.PopulationAgent` computes the same thing for many agents at once, with the speed
@@ -42,7 +42,7 @@ Batch = dict[str, Tensor]
 
 class MLP(nn.Module):
     """Two hidden ReLU layers; an optional side input joins after the first (the critic's action).
-    Introduced in chapter 2.
+    Introduced in chapter 5.
 
     The weights follow the authors' code: Xavier-uniform hidden weights, output weights uniform in
     ±``spec.out_init``, biases uniform in ±1/sqrt(fan_in), all drawn from ``rng``.
@@ -71,7 +71,7 @@ class MLP(nn.Module):
 
 
 class RingBuffer:
-    """The last ``capacity`` transitions in a list; a new one overwrites the oldest. Introduced in chapter 2."""
+    """The last ``capacity`` transitions in a list; a new one overwrites the oldest. Introduced in chapter 5."""
 
     def __init__(self, capacity: int) -> None:
         self.capacity, self.next = capacity, 0
@@ -111,7 +111,7 @@ class RingBuffer:
 class ReferenceAgent:
     """One agent of kind ``config.agent``, one of the paper's four (baseline, forward_model, meta_critic,
     gated); any other kind is a ValueError.
-    Introduced in chapters 2-5.
+    Introduced in chapters 5-8.
 
     Parameters
     ----------
@@ -149,7 +149,7 @@ class ReferenceAgent:
         self.distinct = c.replay_sampling == "distinct"
         self.reset_noise()
 
-    # -------------------------------------------------------------- acting (chapter 2)
+    # -------------------------------------------------------------- acting (chapter 5)
     def reset_noise(self) -> None:
         """Start an episode: the Ornstein-Uhlenbeck state returns to μ."""
         self.noise_state = np.full(self.action_dim, self.config.noise_mu)
@@ -171,17 +171,17 @@ class ReferenceAgent:
             action = self.actor(torch.as_tensor(obs, dtype=self.dtype)).numpy().astype(np.float64)
         return action + self.noise() if explore else action
 
-    # -------------------------------------------------------------- the modules (chapters 3-5)
+    # -------------------------------------------------------------- the modules (chapters 6-8)
     def error(self, obs: Tensor, action: Tensor, next_obs: Tensor) -> Tensor:
-        """The forward model's prediction error e, eq. 2 (chapter 3)."""
+        """The forward model's prediction error e, eq. 2 (chapter 6)."""
         return prediction_error(self.fm(torch.cat([obs, action], dim=-1)), next_obs)
 
     def estimate(self, obs: Tensor, action: Tensor) -> Tensor:
-        """The meta-critic's estimate ẽ of that error, eq. 4 (chapter 4)."""
+        """The meta-critic's estimate ẽ of that error, eq. 4 (chapter 7)."""
         return self.mc(torch.cat([obs, action], dim=-1)).squeeze(-1)
 
     def intrinsic_reward(self, obs: Tensor, action: Tensor, next_obs: Tensor) -> Tensor:
-        """This kind's reward (chapter 5): none, tanh(e), tanh(eq. 5) or the gate of eq. 7."""
+        """This kind's reward (chapter 8): none, tanh(e), tanh(eq. 5) or the gate of eq. 7."""
         c = self.config
         e = self.error(obs, action, next_obs)
         if c.agent == "baseline":
@@ -209,7 +209,7 @@ class ReferenceAgent:
     def learn_modules(self, current: Batch) -> None:
         """Online: on the current transition, the meta-critic regresses onto the forward model's error before
         the model's own step. Replay: the forward model steps on its minibatch, then the meta-critic regresses
-        onto the updated model's error on its own minibatch (chapter 4)."""
+        onto the updated model's error on its own minibatch (chapter 7)."""
         c = self.config
         if c.motivation_training == "online":
             e = self.error(current["obs"], current["action"], current["next_obs"])
@@ -224,7 +224,7 @@ class ReferenceAgent:
                 e = self.error(mc_batch["obs"], mc_batch["action"], mc_batch["next_obs"])
             self.step("mc", (self.estimate(mc_batch["obs"], mc_batch["action"]) - e).pow(2).mean())
 
-    # -------------------------------------------------------------- learning (chapter 2)
+    # -------------------------------------------------------------- learning (chapter 5)
     def ddpg_update(self, b: Batch) -> None:
         """Critic onto r + r_i + γ(1 - done)Q'(s', π'(s')), then the actor under the updated critic, then the
         soft target updates. r_i is recomputed by the current modules, never stored."""
@@ -263,7 +263,7 @@ class ReferenceAgent:
 def train(config: Config) -> dict[str, list[float]]:
     """Train one agent by the paper's protocol and return its per-episode returns: each training episode
     (with exploration noise, learning at every step) is followed by a noise-free test episode of the actor
-    as it is then, in an environment of its own. Chapter 5 runs it.
+    as it is then, in an environment of its own. Chapter 8 runs it.
 
     The environments are seeded from the agent's seed (:func:`minimm.core.rng.environment_seeds`) as the
     trainer seeds them, and a time limit ends an episode as a terminal state unless

@@ -1,4 +1,4 @@
-"""The exploration endpoint: whether, and when, a run first reaches its environment's goal. Chapter 8b.
+"""The exploration endpoint: whether, and when, a run first reaches its environment's goal. Chapter 15.
 
 The paper's hypothesis is that intrinsic motivation helps an agent explore: on Mountain Car, escape the
 trap of standing still (every push costs reward, and the goal is far). Table II's mean return mixes that
@@ -131,8 +131,8 @@ class EndpointComparison:
 
 
 #: Per environment, the seeds below which runs were seen before the endpoint and its tests were fixed; a
-#: test of the endpoint rests on the later seeds only (chapter 8b). Mountain Car: seeds 0-9 suggested the
-#: endpoint (chapter 8 printed how many of their runs never reach the goal), and seeds 10-19 were trained
+#: test of the endpoint rests on the later seeds only (chapter 15). Mountain Car: seeds 0-9 suggested the
+#: endpoint (chapter 14 printed how many of their runs never reach the goal), and seeds 10-19 were trained
 #: and committed before this module's tests (Fisher's and the log-rank) were written, so seeds 20-29, the
 #: only ones trained after both, are the confirmatory set. Lunar Lander: every one of its five runs was seen.
 EXPLORATORY_SEEDS: dict[str, int] = {"mountaincar": 20, "lunarlander": 5}

@@ -1,4 +1,4 @@
-"""Agent kinds beyond the paper's four, set beside its agents on one environment (chapter 5c).
+"""Agent kinds beyond the paper's four, set beside its agents on one environment (chapter 10).
 
 The paper makes no claim about random network distillation (``rnd``) or the intrinsic curiosity module
 (``icm``), so a new kind's runs are compared with a paper agent's runs as an ablation is with the preset

@@ -223,7 +223,7 @@ def plot_ablation(
     label: str = "replication",
     ablation_label: str = "ablation",
 ) -> None:
-    """Two versions of the same agents side by side (chapters 8 and 9): on ``axes[0]`` each kind's mean
+    """Two versions of the same agents side by side (chapters 14 and 16): on ``axes[0]`` each kind's mean
     smoothed test return, on ``axes[1]`` its mean intrinsic reward per training step (smoothed, log axis of
     episodes), solid for ``runs``, dashed for ``ablation``, each over the episodes all its runs have."""
     for kind in kinds:

@@ -315,7 +315,7 @@ def curves(
 def format_curve_points(runs: Sequence[RunRecords], episodes: Sequence[int] | None = None) -> str:
     """Each agent's mean smoothed test return (:func:`curves`) at ``episodes`` that its curve reaches and
     at its end, one line per (environment, agent); default a quarter, half and the whole of each curve.
-    Chapters 9 and 10 print it under Fig. 3."""
+    Chapters 16 and 17 print it under Fig. 3."""
     lines = []
     for (env, agent), at in _curve_points(runs, episodes).items():
         label = AGENT_LABELS.get(agent, agent)
@@ -397,7 +397,7 @@ def instability(returns: Sequence[float] | np.ndarray, fraction: float = 0.5, de
 
 def intrinsic_per_step(run: RunRecords, episodes: int | None = None) -> float:
     """A run's intrinsic reward per training step over its first ``episodes`` episodes (all by default):
-    what its motivation paid on average, comparable across episode lengths. Introduced in chapter 8."""
+    what its motivation paid on average, comparable across episode lengths. Introduced in chapter 14."""
     n = run.episodes if episodes is None else episodes
     steps = float(np.sum(run.records["train_length"][:n]))
     if steps == 0:

@@ -1,6 +1,6 @@
 """What makes the update fast on a CPU, kept apart from the mathematics (:mod:`minimm.core.update`).
 
-Chapter 6 measures what it buys.
+Appendix E measures what it buys.
 
 :class:`FastUpdate` wraps the pure update:
 
@@ -39,7 +39,7 @@ from minimm.core.update import StepData, UpdateSettings, update
 
 @contextmanager
 def flush_subnormals() -> Iterator[None]:
-    """Flush subnormal floats (``|x| < 1.2e-38`` in float32) to zero inside the block. Introduced in chapter 11.
+    """Flush subnormal floats (``|x| < 1.2e-38`` in float32) to zero inside the block. Introduced in appendix F.
 
     The Adam moments of weights whose gradient stays zero (dead ReLU units, a meta-critic whose error is
     tiny) decay into that range and stick there, and a CPU computes on subnormals far more slowly.
@@ -55,7 +55,7 @@ def flush_subnormals() -> Iterator[None]:
 
 class AdamClock:
     """Host copies of every optimised network's Adam step counts, ``[N, P]``, and the factors they give.
-    Introduced in chapter 6.
+    Introduced in appendix E.
 
     Reading the N counter tensors back from the update would cost more than the rest of its work.
     ``rates`` holds every optimised network's learning rate, per agent or one for all, by name (the rows in
@@ -86,7 +86,7 @@ class AdamClock:
 @dataclass(frozen=True)
 class NextActions:
     """Greedy actions the last update computed, with its new actor, for the states it ended in.
-    Introduced in chapter 6.
+    Introduced in appendix E.
     """
 
     position: np.ndarray  # [P]: row of each agent in the arrays below, -1 for agents not in that update
@@ -99,7 +99,7 @@ class NextActions:
     def of(cls, position: np.ndarray, obs: np.ndarray, action: np.ndarray, actor: Tensor) -> "NextActions":
         """The cache of ``action`` for ``obs``, computed with ``actor`` as it is now.
 
-        An in-place write to the actor (chapter 6's exercise nudges one agent's weights) must invalidate
+        An in-place write to the actor (appendix E's exercise nudges one agent's weights) must invalidate
         the cache, and only the tensor's version counter sees one without reading the weights: PyTorch has
         no public name for it, so this module alone reads ``Tensor._version``.
         """
@@ -115,7 +115,7 @@ def cached_greedy(
 ) -> np.ndarray:
     """Greedy actions of ``actor`` for the agents ``idx`` in states ``obs``: from ``cache`` where an agent's
     state is the one its last update ended in and the actor is unchanged, else by ``compute(actor, obs, idx)``.
-    Introduced in chapter 6.
+    Introduced in appendix E.
     """
     if (
         cache is None
@@ -137,7 +137,7 @@ def cached_greedy(
 
 class FastUpdate:
     """The population's update and actor, compiled as one graph each where ``compile`` is set.
-    Introduced in chapter 6.
+    Introduced in appendix E.
 
     ``settings`` are the update's; ``buffer`` and ``motivation_buffer`` the population's replay buffers
     (their :attr:`~minimm.core.replay.ReplayBuffer.data` is passed to each call); ``optimised`` the networks

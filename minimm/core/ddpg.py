@@ -1,6 +1,6 @@
 """DDPG (Lillicrap et al.), the learner under all four agents, as pure functions over a population.
 
-Chapter 2 builds it by hand and checks it against this module.
+Chapter 5 builds it by hand and checks it against this module.
 
 One update, for every agent whose mask is set:
 
@@ -26,7 +26,7 @@ from minimm.core.replay import Batch
 @dataclass(frozen=True)
 class DDPGSettings:
     """The hyperparameters one update needs; a learning rate is one for every agent or one per agent.
-    Introduced in chapter 2.
+    Introduced in chapter 5.
     """
 
     gamma: float
@@ -36,7 +36,7 @@ class DDPGSettings:
 
 
 def q_value(critic: Params, spec: MLPSpec, obs: Tensor, action: Tensor) -> Tensor:
-    """Q(s, a), shape ``[P, B]``. Introduced in chapter 2."""
+    """Q(s, a), shape ``[P, B]``. Introduced in chapter 5."""
     return mlp_forward(critic, spec, obs, side=action).squeeze(-1)
 
 
@@ -49,7 +49,7 @@ def critic_target(
     intrinsic: Tensor | float,
     gamma: float,
 ) -> Tensor:
-    """``y = r + r_i + γ (1 - done) Q'(s', π'(s'))``, shape ``[P, B]``, without gradient. Introduced in chapter 2."""
+    """``y = r + r_i + γ (1 - done) Q'(s', π'(s'))``, shape ``[P, B]``, without gradient. Introduced in chapter 5."""
     with torch.no_grad():
         next_action = mlp_forward(actor_target, actor_spec, batch["next_obs"])
         next_q = q_value(critic_target_params, critic_spec, batch["next_obs"], next_action)
@@ -58,7 +58,7 @@ def critic_target(
 
 def critic_loss(critic: Params, spec: MLPSpec, obs: Tensor, action: Tensor, target: Tensor) -> tuple[Tensor, Tensor]:
     """Mean squared TD error per agent, summed over agents (so each agent gets its own gradient).
-    Introduced in chapter 2.
+    Introduced in chapter 5.
 
     Returns the sum and, as an auxiliary output, the per-agent losses ``[P]`` (detached).
     """
@@ -68,7 +68,7 @@ def critic_loss(critic: Params, spec: MLPSpec, obs: Tensor, action: Tensor, targ
 
 def actor_loss(actor: Params, actor_spec: MLPSpec, critic: Params, critic_spec: MLPSpec, obs: Tensor) -> Tensor:
     """``-Q(s, π(s))`` averaged per agent, summed over agents; only the actor's parameters get a gradient.
-    Introduced in chapter 2.
+    Introduced in chapter 5.
     """
     return -q_value(critic, critic_spec, obs, mlp_forward(actor, actor_spec, obs)).mean(dim=1).sum()
 
@@ -83,7 +83,7 @@ def ddpg_update(
     settings: DDPGSettings,
     step: OptimiserStep | None = None,
 ) -> tuple[dict[str, Params], dict[str, AdamState], Tensor]:
-    """One DDPG update (steps 1-4 above) for the agents in ``mask``. Introduced in chapter 2.
+    """One DDPG update (steps 1-4 above) for the agents in ``mask``. Introduced in chapter 5.
 
     ``nets`` holds ``actor``, ``critic``, ``actor_target``, ``critic_target``; ``opt`` the Adam states of
     ``actor`` and ``critic``; ``step`` makes their optimiser steps (:class:`~minimm.core.optim.OptimiserStep`;

@@ -22,7 +22,7 @@ the features from collapsing to a constant. The agent is paid
 
 η being ``icm_eta``, then squashed by tanh as the paper's forward-model agent (raw with ``squash_single=False``;
 :mod:`minimm.core.rnd` says why a squash). The networks learn at ``lr_fm``, where and when the paper's forward
-model would (online on the current transition, or from the ``"fm"`` replay minibatch). Chapter 5c.
+model would (online on the current transition, or from the ``"fm"`` replay minibatch). Chapter 10.
 """
 
 from __future__ import annotations

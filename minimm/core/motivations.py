@@ -1,9 +1,9 @@
 """The agent kinds of Table I behind one small interface: each kind's intrinsic reward, and how its modules
-learn (chapters 3-5).
+learn (chapters 6-8).
 
 A kind is a :class:`Motivation` subclass registered under its name, the ``agent`` field of a configuration.
-The paper's four kinds share their modules, the forward model of chapter 3 and the meta-critic of
-chapter 4, and the way those learn; they differ only in :meth:`Motivation.reward`:
+The paper's four kinds share their modules, the forward model of chapter 6 and the meta-critic of
+chapter 7, and the way those learn; they differ only in :meth:`Motivation.reward`:
 
 =================  ==============================================================
 ``baseline``       none
@@ -22,7 +22,7 @@ the error of a predictor that learns to match a fixed random network: its class 
 :meth:`~Motivation.learn` (one step of the predictor, by the optimiser step it is given) and
 :meth:`~Motivation.reward`, and is decorated with :func:`register`; then ``preset("mountaincar", "rnd")``
 trains it. The intrinsic curiosity module (:mod:`minimm.core.icm`, ``icm``) is another; ``minimm.core``
-registers both after the paper's four (chapter 5c).
+registers both after the paper's four (chapter 10).
 
 Kinds that read different modules may share a population (:class:`PopulationMotivation`): it holds the
 networks of each, trains them all, and pays every agent by its own kind from its own kind's modules.
@@ -49,7 +49,7 @@ from minimm.paper.formulas import exp_surprise_reward, gated_reward, surprise_re
 
 @dataclass(frozen=True, kw_only=True)
 class MotivationSettings:
-    """How e and ẽ become each kind's intrinsic reward, and the sizes of the modules' networks (chapters 3–5).
+    """How e and ẽ become each kind's intrinsic reward, and the sizes of the modules' networks (chapters 6–8).
 
     Each field is the configuration's setting of the same name, one of those only some kinds read
     (:data:`minimm.kinds.KINDS`); the agent fills them by name
@@ -73,7 +73,7 @@ class MotivationSettings:
 
 class Signals(NamedTuple):
     """What the modules say about transitions, each ``[P, B]``: the forward model's error e (eq. 2) and the
-    meta-critic's estimate ẽ of it (eq. 4); chapters 3 and 4."""
+    meta-critic's estimate ẽ of it (eq. 4); chapters 6 and 7."""
 
     error: Tensor
     estimate: Tensor
@@ -83,8 +83,8 @@ class Motivation:
     """One agent kind: the modules it reads, how they learn (the paper's, below) and its reward.
 
     Every method is a pure function of tensors over a population ``[P, …]``, called inside the update
-    (:func:`minimm.core.update.update`). Introduced in chapter 3 (forward model), chapter 4 (meta-critic) and
-    chapter 5 (the gate and the four kinds side by side).
+    (:func:`minimm.core.update.update`). Introduced in chapter 6 (forward model), chapter 7 (meta-critic) and
+    chapter 8 (the gate and the four kinds side by side).
 
     Parameters
     ----------
@@ -102,7 +102,7 @@ class Motivation:
 
     def networks(self, obs_dim: int, action_dim: int) -> dict[str, tuple[MLPSpec, str | None]]:
         """The modules' networks, in the order their initial weights are drawn, each with the configuration
-        field of its Adam learning rate (``None``: never trained). Introduced in chapters 3 and 4."""
+        field of its Adam learning rate (``None``: never trained). Introduced in chapters 6 and 7."""
         s = self.settings
         return {
             "fm": (forward_model_spec(obs_dim, action_dim, s.fm_hidden), "lr_fm"),
@@ -112,7 +112,7 @@ class Motivation:
     def signals(
         self, nets: dict[str, Params], specs: dict[str, MLPSpec], obs: Tensor, action: Tensor, next_obs: Tensor
     ) -> Signals:
-        """e and ẽ of the transitions ``obs, action, next_obs`` ``[P, B, …]``. Introduced in chapters 3 and 4."""
+        """e and ẽ of the transitions ``obs, action, next_obs`` ``[P, B, …]``. Introduced in chapters 6 and 7."""
         return Signals(
             forward_model_error(nets["fm"], specs["fm"], obs, action, next_obs),
             estimate_error(nets["mc"], specs["mc"], obs, action),
@@ -139,10 +139,10 @@ class Motivation:
 
         * online (``replay`` is ``None``; Mountain Car, Lunar Lander): on the current transition, the
           meta-critic regresses onto the forward model's error *before* the forward model's own step (the
-          authors' order; chapter 4);
+          authors' order; chapter 7);
         * replay (``replay`` holds the minibatches ``"fm"`` and ``"mc"``; Half Cheetah): the forward model
           steps on its minibatch first, then the meta-critic regresses onto the *updated* model's error on
-          its own (chapter 10).
+          its own (chapter 17).
         """
         if replay is None:
             obs, action, next_obs = current["obs"], current["action"], current["next_obs"]
@@ -171,7 +171,7 @@ class Motivation:
         raise NotImplementedError
 
     def surprise(self, signals: Signals) -> Tensor:
-        """Predictive surprise, eq. 5, under these settings (chapter 4); with ``surprise="exp"`` the April
+        """Predictive surprise, eq. 5, under these settings (chapter 7); with ``surprise="exp"`` the April
         2020 code's ``exp(|e - ẽ|) - 1`` instead (:func:`minimm.paper.formulas.exp_surprise_reward`)."""
         s = self.settings
         if s.surprise == "exp":
@@ -211,7 +211,7 @@ def unregister(name: str) -> None:
 
 @register
 class Baseline(Motivation):
-    """DDPG alone (chapter 2): no intrinsic reward."""
+    """DDPG alone (chapter 5): no intrinsic reward."""
 
     name = "baseline"
     reads_modules = False
@@ -222,7 +222,7 @@ class Baseline(Motivation):
 
 @register
 class ForwardModel(Motivation):
-    """The forward model's error as reward, eqs. 2-3 (chapter 3)."""
+    """The forward model's error as reward, eqs. 2-3 (chapter 6)."""
 
     name = "forward_model"
 
@@ -232,7 +232,7 @@ class ForwardModel(Motivation):
 
 @register
 class MetaCritic(Motivation):
-    """Predictive surprise as reward, eq. 5 (chapter 4)."""
+    """Predictive surprise as reward, eq. 5 (chapter 7)."""
 
     name = "meta_critic"
 
@@ -243,7 +243,7 @@ class MetaCritic(Motivation):
 
 @register
 class Gated(Motivation):
-    """The gate of eq. 7 between the two signals (chapter 5)."""
+    """The gate of eq. 7 between the two signals (chapter 8)."""
 
     name = "gated"
 
@@ -265,7 +265,7 @@ class PopulationMotivation:
     Kinds that inherit ``networks``, ``signals`` and ``learn`` from one class read the same modules (the
     paper's four). Where the population holds kinds that read different ones (the paper's and ``rnd``, say),
     it holds the networks of each set (:class:`ModuleSet`), trains them all, and pays every agent by its kind
-    from its own kind's modules; a baseline joins any population. Introduced in chapter 6; chapter 5c mixes
+    from its own kind's modules; a baseline joins any population. Introduced in appendix E; chapter 10 mixes
     the paper's kinds with RND and ICM.
     """
 
@@ -391,6 +391,6 @@ def _select(rewarders: list[tuple[int, Motivation]], kind_codes: Tensor, signals
 def intrinsic_reward(kind_codes: Tensor, error: Tensor, estimate: Tensor, s: MotivationSettings) -> Tensor:
     """Each agent's intrinsic reward (table above) from the prediction error and its estimate, ``[P, B]``.
 
-    ``kind_codes`` is ``[P]`` with :data:`KIND_CODES` values of the paper's kinds. Introduced in chapters 3-5.
+    ``kind_codes`` is ``[P]`` with :data:`KIND_CODES` values of the paper's kinds. Introduced in chapters 6-8.
     """
     return _select(_rewarders(Motivation, s), kind_codes, Signals(error, estimate))

@@ -1,6 +1,6 @@
 """The four networks of the paper (actor, critic, forward model, meta-critic) with a population axis.
 
-Chapter 2 introduces the networks, chapter 6 the population axis.
+Chapter 5 introduces the networks, appendix E the population axis.
 
 Every network is a two-hidden-layer perceptron (paper §V, "two-layer neural networks"). All its
 parameters live in one flat tensor ``[P, n_params]`` stacked on a leading population axis ``P``; the
@@ -34,7 +34,7 @@ Layers = dict[str, Tensor]
 
 @dataclass(frozen=True)
 class MLPSpec:
-    """Shape of one network. Introduced in chapter 2.
+    """Shape of one network. Introduced in chapter 5.
 
     Attributes
     ----------
@@ -65,30 +65,30 @@ class MLPSpec:
 
 
 def actor_spec(obs_dim: int, action_dim: int, hidden: tuple[int, int]) -> MLPSpec:
-    """Actor π(s): state → action in [-1, 1] (tanh output). Introduced in chapter 2."""
+    """Actor π(s): state → action in [-1, 1] (tanh output). Introduced in chapter 5."""
     return MLPSpec(obs_dim, hidden, action_dim, out_init=0.3, output="tanh")
 
 
 def critic_spec(obs_dim: int, action_dim: int, hidden: tuple[int, int]) -> MLPSpec:
-    """Critic Q(s, a): the state passes the first layer, the action joins its output. Introduced in chapter 2."""
+    """Critic Q(s, a): the state passes the first layer, the action joins its output. Introduced in chapter 5."""
     return MLPSpec(obs_dim, hidden, 1, out_init=3e-3, side_dim=action_dim)
 
 
 def forward_model_spec(obs_dim: int, action_dim: int, hidden: tuple[int, int]) -> MLPSpec:
-    """Forward model Π(s, a) = ŝ' (eq. 1): predicts the next state itself, from [s, a]. Introduced in chapter 3."""
+    """Forward model Π(s, a) = ŝ' (eq. 1): predicts the next state itself, from [s, a]. Introduced in chapter 6."""
     return MLPSpec(obs_dim + action_dim, hidden, obs_dim, out_init=0.3)
 
 
 def meta_critic_spec(obs_dim: int, action_dim: int, hidden: tuple[int, int]) -> MLPSpec:
     """Meta-critic MetaΠ(s, a) = ẽ (eq. 4): estimates the forward model's error, linear output.
-    Introduced in chapter 4.
+    Introduced in chapter 7.
     """
     return MLPSpec(obs_dim + action_dim, hidden, 1, out_init=0.3)
 
 
 def layers(params: Params, spec: MLPSpec) -> dict[str, Tensor]:
     """Views ``w0, b0, w1, b1, w2, b2`` into the flat parameters: weights ``[P, in, out]``, biases
-    ``[P, 1, out]``. Introduced in chapter 2."""
+    ``[P, 1, out]``. Introduced in chapter 5."""
     if params.dim() != 2 or params.shape[1] != spec.n_params:
         raise ValueError(f"parameters have shape {tuple(params.shape)}, expected (P, {spec.n_params})")
     out: dict[str, Tensor] = {}
@@ -102,7 +102,7 @@ def layers(params: Params, spec: MLPSpec) -> dict[str, Tensor]:
 
 
 def flatten_layers(pieces: Layers, spec: MLPSpec) -> Params:
-    """The inverse of :func:`layers`: one flat ``[P, n_params]`` tensor from the six pieces. Introduced in chapter 2."""
+    """The inverse of :func:`layers`: one flat ``[P, n_params]`` tensor from the six pieces. Introduced in chapter 5."""
     population = pieces["w0"].shape[0]
     flat = torch.cat(
         [pieces[f"{kind}{k}"].reshape(population, -1) for k in range(len(spec.layer_shapes())) for kind in ("w", "b")],
@@ -121,7 +121,7 @@ def layerwise_grad(loss: Callable[..., Any], has_aux: bool = False) -> Callable[
     tensor directly, autograd assembles it from six zero-padded slices, which the CPU compiler turns into
     one masked loop fused with Adam (benchmarks/README.md). The values are the same either way.
     Outside compilation the same gradient comes from one ``torch.autograd.grad`` call (``_eager_grad``).
-    Introduced in chapter 2.
+    Introduced in chapter 5.
     """
 
     def wrapped(params: Params, spec: MLPSpec, *args: Any) -> Any:
@@ -165,7 +165,7 @@ def _eager_grad(fn: Callable[[Any], Any], tree: Any, has_aux: bool) -> Any:
 
 def init_mlp(spec: MLPSpec, generators: Sequence[np.random.Generator], dtype: torch.dtype) -> Params:
     """Stacked parameters ``[len(generators), n_params]``, agent i drawn from ``generators[i]``.
-    Introduced in chapter 2.
+    Introduced in chapter 5.
 
     Values are drawn in float64 and then cast, so a float32 and a float64 run start from the same weights
     up to rounding.
@@ -189,7 +189,7 @@ POINTWISE_MAX_FAN_IN = 4
 
 def linear(x: Tensor, w: Tensor, b: Tensor) -> Tensor:
     """``x @ w + b`` for every agent: ``x [P, B, in]``, ``w [P, in, out]``, ``b [P, 1, out]``.
-    Introduced in chapter 6.
+    Introduced in appendix E.
 
     Two choices for the CPU (measured in benchmarks/README.md): ``bmm`` then a bias add rather than
     ``baddbmm``, which first copies the bias into its output (compiled, the add fuses into the next ReLU);
@@ -208,7 +208,7 @@ def linear(x: Tensor, w: Tensor, b: Tensor) -> Tensor:
 
 def mlp_forward(params: Params | Layers, spec: MLPSpec, x: Tensor, side: Tensor | None = None) -> Tensor:
     """Apply the network to ``x`` of shape ``[P, B, in_dim]``; ``side`` is ``[P, B, side_dim]``.
-    Introduced in chapter 2.
+    Introduced in chapter 5.
 
     ``params`` is the flat tensor or its :func:`layers`. Returns ``[P, B, out_dim]``.
     """

@@ -1,6 +1,6 @@
 """Exploration noise added to the actor's output, one independent process per agent of a population.
 
-Chapter 2 introduces it.
+Chapter 5 introduces it.
 
 Each agent draws from its own ``numpy.random.Generator`` (in blocks, :class:`minimm.core.rng.BlockStream`), so
 agent i's noise is the same whether it is trained alone or in a population of any size.
@@ -20,7 +20,7 @@ NOISE_BLOCK = 256
 
 
 class Noise(abc.ABC):
-    """Noise for P agents with ``action_dim`` actions each. Introduced in chapter 2."""
+    """Noise for P agents with ``action_dim`` actions each. Introduced in chapter 5."""
 
     def __init__(self, generators: Sequence[np.random.Generator], action_dim: int) -> None:
         if action_dim < 1:
@@ -52,7 +52,7 @@ class Noise(abc.ABC):
 
 class GaussianNoise(Noise):
     """Independent N(0, σ²) per action and step (Lunar Lander and Half Cheetah: σ = 0.2, no decay).
-    Introduced in chapter 2.
+    Introduced in chapter 5.
     """
 
     def __init__(self, generators: Sequence[np.random.Generator], action_dim: int, sigma: float = 0.2) -> None:
@@ -70,7 +70,7 @@ class GaussianNoise(Noise):
 
 class OrnsteinUhlenbeckNoise(Noise):
     """Ornstein–Uhlenbeck process ``x ← x + θ(μ − x)dt + σ√dt·N(0, 1)``, reset to μ at each episode.
-    Introduced in chapter 2.
+    Introduced in chapter 5.
 
     Mountain Car uses μ = 0.4, σ = 0.2, θ = 0.15, dt = 0.01 (the authors' code): with μ ≠ 0 the noise is a
     steady push to the right, which matters for how often a plain DDPG agent finds the goal.

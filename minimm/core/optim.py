@@ -1,6 +1,6 @@
 """Adam written as tensor operations over a population, so one update can be compiled as a single graph.
 
-Chapter 6 checks it against ``torch.optim.Adam``.
+Appendix E checks it against ``torch.optim.Adam``.
 
 It computes exactly what ``torch.optim.Adam`` computes (same order of operations), for P agents at once.
 Each agent has its own step counter, and a boolean ``mask`` says which agents take a step now: the others
@@ -21,7 +21,7 @@ from minimm.core.networks import Params
 
 class AdamState(TypedDict):
     """First and second moments (shaped like the parameters) and the step count per agent ``[P]``.
-    Introduced in chapter 2.
+    Introduced in chapter 5.
     """
 
     m: Tensor
@@ -33,7 +33,7 @@ class AdamState(TypedDict):
 
 class AdamFactors(NamedTuple):
     """The per-agent scalars of one Adam step ``[P]``: ``step_size`` = lr / (1 − β₁ᵗ) and
-    ``bias2_sqrt`` = √(1 − β₂ᵗ), with t the agent's step count after this step. Introduced in chapter 6."""
+    ``bias2_sqrt`` = √(1 − β₂ᵗ), with t the agent's step count after this step. Introduced in appendix E."""
 
     step_size: Tensor
     bias2_sqrt: Tensor
@@ -48,7 +48,7 @@ def adam_factors(
     """Adam's bias corrections for step counts ``steps_after`` ``[P]``, computed in float64 as
     ``torch.optim.Adam`` computes them (Python floats), then cast to ``dtype``. Any shape works, with
     ``lr`` broadcast against it (several networks at once: ``[N, P]`` counts, ``[N, 1]`` rates).
-    Introduced in chapter 6.
+    Introduced in appendix E.
 
     Agents at t = 0 (never stepped, masked now) get t = 1: their step is discarded anyway.
 
@@ -65,7 +65,7 @@ def adam_factors(
 
 
 def adam_init(params: Params) -> AdamState:
-    """Zero moments and zero steps for every agent. Introduced in chapter 2."""
+    """Zero moments and zero steps for every agent. Introduced in chapter 5."""
     return AdamState(
         m=torch.zeros_like(params), v=torch.zeros_like(params), t=torch.zeros(params.shape[0], dtype=params.dtype)
     )
@@ -87,7 +87,7 @@ def adam_step(
     factors: AdamFactors | None = None,
 ) -> tuple[Params, AdamState]:
     """One Adam step for the agents where ``mask`` (bool ``[P]``) is true; returns new params and state.
-    Introduced in chapter 2.
+    Introduced in chapter 5.
 
     ``lr`` is one rate for every agent or one per agent.
 
@@ -113,7 +113,7 @@ def adam_step(
 
 def soft_update(target: Params, online: Params, tau: float, mask: Tensor) -> Params:
     """Polyak averaging of target networks, θ' ← θ' + τ(θ − θ'), for the agents in ``mask``.
-    Introduced in chapter 2.
+    Introduced in chapter 5.
     """
     return torch.where(_per_agent(mask, target), torch.lerp(target, online, tau), target)
 
@@ -122,7 +122,7 @@ class OptimiserStep(Protocol):
     """One optimiser step of the network ``name`` for the agents in ``mask``: new parameters and state from
     the old ones and the gradients. The update hands one to every piece that learns (the DDPG update, a
     kind's :meth:`~minimm.core.motivations.Motivation.learn`), so that none of them needs to know how the
-    step is made fast. Introduced in chapter 6."""
+    step is made fast. Introduced in appendix E."""
 
     def __call__(
         self, name: str, params: Params, grads: Tensor, state: AdamState, mask: Tensor
@@ -137,7 +137,7 @@ def adam_stepper(
     With ``factors``, each network's bias corrections (:func:`adam_factors`): the compiled update passes
     them (:class:`minimm.core.compiled.FastUpdate`), since inside the graph the step cannot compute them.
     A network without factors has its step compute its own from its state's count (eager code only).
-    Introduced in chapter 6.
+    Introduced in appendix E.
     """
     given = dict(factors or {})
 

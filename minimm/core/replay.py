@@ -1,6 +1,6 @@
 """Experience replay with a population axis: agent i's transitions live in slice i of each array.
 
-Chapter 2 introduces it.
+Chapter 5 introduces it.
 
 The buffer is a ring of ``capacity`` transitions per agent. Sampling is uniform, with replacement or
 (``replay_sampling="distinct"``, as the authors' code) without, each agent drawing its indices from its own
@@ -60,7 +60,7 @@ def distinct_rows(u: np.ndarray, sizes: np.ndarray) -> np.ndarray:
 
 
 class ReplayBuffer:
-    """Transitions ``(s, a, r, s', done)`` for P agents. Introduced in chapter 2.
+    """Transitions ``(s, a, r, s', done)`` for P agents. Introduced in chapter 5.
 
     ``done`` is the flag that stops bootstrapping in the critic's target: 1 for a terminal state (and, as
     the authors' code did, for a time limit unless truncation is bootstrapped), else 0.

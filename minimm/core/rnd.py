@@ -6,9 +6,9 @@ paid the predictor's error on the next state,
 
 the mean over the k outputs (Burda et al.'s code takes the mean; their paper prints the squared norm, the same
 reward up to the constant k). The error is high on states like none seen before and falls on familiar ones: a
-count of visits in disguise, blind to the action and to how predictable the world is (chapter 5c).
+count of visits in disguise, blind to the action and to how predictable the world is (chapter 10).
 
-Two choices of this library, both documented in chapter 5c:
+Two choices of this library, both documented in chapter 10:
 
 * the reward is ``tanh(e_rnd)`` (raw with ``squash_single=False``), the squash the paper's forward-model agent
   gets. Burda et al. divide the reward by a running standard deviation of the intrinsic return and feed

@@ -14,7 +14,7 @@ import numpy as np
 
 class BlockStream:
     """Uniform [0, 1) or standard-normal numbers for P agents, ``block`` at a time per agent.
-    Introduced in chapter 2.
+    Introduced in chapter 5.
     """
 
     def __init__(
@@ -69,7 +69,7 @@ STREAMS: tuple[str, ...] = ("init", "noise", "replay", "fm_replay", "mc_replay")
 
 def agent_generators(seed: int) -> dict[str, np.random.Generator]:
     """One generator per purpose for the agent with this seed (stream k uses spawn key k).
-    Introduced in chapter 6.
+    Introduced in appendix E.
     """
     return {
         name: np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(k,))))
@@ -78,7 +78,7 @@ def agent_generators(seed: int) -> dict[str, np.random.Generator]:
 
 
 def environment_seeds(seed: int) -> tuple[int, int]:
-    """Seeds of the agent's training and test environments, derived from its seed. Introduced in chapter 6."""
+    """Seeds of the agent's training and test environments, derived from its seed. Introduced in appendix E."""
     train = np.random.SeedSequence(seed, spawn_key=(100,)).generate_state(1)[0]
     test = np.random.SeedSequence(seed, spawn_key=(101,)).generate_state(1)[0]
     return int(train), int(test)

@@ -1,11 +1,11 @@
 """One update of a population of agents, as a pure function: new tensors from old ones, nothing changed in place.
 
-Per agent whose mask is set, in this order (chapter 5 assembles it; :mod:`minimm.agent.reference` is the same
+Per agent whose mask is set, in this order (chapter 8 assembles it; :mod:`minimm.agent.reference` is the same
 step for one agent in plain PyTorch):
 
 1. the intrinsic reward r_i of every transition of the DDPG minibatch, recomputed by the modules as they
    are now (:meth:`~minimm.core.motivations.PopulationMotivation.reward`; never stored in the buffer);
-2. the DDPG update with the reward r + r_i (chapter 2, :func:`minimm.core.ddpg.ddpg_update`);
+2. the DDPG update with the reward r + r_i (chapter 5, :func:`minimm.core.ddpg.ddpg_update`);
 3. the modules' own step (:meth:`~minimm.core.motivations.Motivation.learn`: online or from replay).
 
 What makes it fast (the gathers inside one compiled graph, the Adam factors from the host inside the
@@ -33,7 +33,7 @@ DDPG_OPTIMISED: tuple[str, ...] = ("actor", "critic")
 @dataclass(frozen=True)
 class UpdateSettings:
     """What an update needs besides tensors: the networks' shapes, DDPG's settings and the population's kinds
-    (chapters 2 and 6). The actor's and critic's learning rates are DDPG's settings'; ``module_rates`` holds
+    (chapter 5 and appendix E). The actor's and critic's learning rates are DDPG's settings'; ``module_rates`` holds
     those of the modules' optimised networks by name, one per agent; :attr:`rates` reads both."""
 
     specs: dict[str, MLPSpec]
@@ -49,7 +49,7 @@ class UpdateSettings:
 
 
 class StepData(NamedTuple):
-    """The tensors one update reads besides the networks and their Adam states (chapters 2 and 6)."""
+    """The tensors one update reads besides the networks and their Adam states (chapter 5 and appendix E)."""
 
     batch: Batch  # the DDPG minibatch of every agent, [P, B, …]
     current: Batch  # each agent's transition of this step, [P, B, …]: B equal rows (1, or 2 when compiled)
@@ -66,7 +66,7 @@ def update(
     data: StepData,
     step: OptimiserStep | None = None,
 ) -> tuple[dict[str, Params], dict[str, AdamState], dict[str, Tensor]]:
-    """One update of every agent (steps 1-3 above). Introduced in chapter 5.
+    """One update of every agent (steps 1-3 above). Introduced in chapter 8.
 
     ``step`` makes every optimiser step (:class:`~minimm.core.optim.OptimiserStep`); by default Adam at
     ``s.rates``, each step computing its own bias corrections (eager code only; the compiled wrapper passes

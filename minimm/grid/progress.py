@@ -2,7 +2,7 @@
 
 :class:`GridOnDisk` reads each run's episodes and training steps from the records the workers write;
 :func:`steps_left` projects the steps a run has still to take, :func:`finish_seconds` the time runs of one
-process each take for them on a shared machine (chapter 9); :class:`ProgressBar` is the bar the drivers of
+process each take for them on a shared machine (chapter 16); :class:`ProgressBar` is the bar the drivers of
 :mod:`minimm.grid.local` and :mod:`minimm.grid.ray_backend` show, with :func:`progress_postfix` beside it.
 """
 

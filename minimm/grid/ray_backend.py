@@ -16,7 +16,7 @@ a grid of 15 runs). With fewer CPUs than runs, every CPU gets a population. ``po
 it, e.g. to spend fewer CPU-hours on fewer, larger populations. The split is dealt from the whole grid
 (finished runs stay in their population, idle), so a resumed grid trains the populations it started with
 and its records do not change: a population's records depend in the last bits of float arithmetic on who
-is in it (chapter 6).
+is in it (appendix E).
 
 Ray runs its workers at niceness 15 by default (``RAY_worker_niceness`` in the environment of ``ray start``
 changes it): on a machine shared with other programs they give way, as the local backend's do not.

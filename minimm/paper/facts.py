@@ -1,6 +1,6 @@
 """The paper's facts in one place: its Table II, its runs and episodes per environment, its agents, its
 claims, the learning rates its text gives and the choices its equations leave open. Everything that compares
-our runs with the paper reads them from here (chapters 8-10 and 12, :mod:`minimm.analysis.scores`,
+our runs with the paper reads them from here (chapters 14-17 and 18, :mod:`minimm.analysis.scores`,
 :mod:`minimm.presets`, :mod:`minimm.grid.plan`).
 
 The settings the authors' code ran, where it differs from the text, are the presets' defaults

@@ -1,6 +1,6 @@
 """The paper's intrinsic rewards: prediction error (eq. 2-3), predictive surprise (eq. 5), the gate (eq. 7).
 
-Chapters 3 (eq. 2-3), 4 (eq. 5) and 5 (eq. 7) derive them.
+Chapters 6 (eq. 2-3), 7 (eq. 5) and 8 (eq. 7) derive them.
 
 These three functions are the whole of the paper's new mathematics. They are pure tensor functions of any
 shape, so the same code serves one transition, a minibatch, or a population of minibatches.
@@ -15,7 +15,7 @@ from minimm.paper.facts import NEGATIVE_ESTIMATE_POLICIES, SURPRISE_FLOOR, Negat
 
 
 def prediction_error(predicted: Tensor, actual: Tensor) -> Tensor:
-    """Forward-model prediction error, eq. 2: ``e = (1/n) ||s' - ŝ'||²``. Introduced in chapter 3.
+    """Forward-model prediction error, eq. 2: ``e = (1/n) ||s' - ŝ'||²``. Introduced in chapter 6.
 
     The mean over the last dimension (the n state dimensions) of the squared difference; every leading
     dimension (population, batch) is kept. Used as the forward model's reward ``r^ifm = e`` (eq. 3).
@@ -43,7 +43,7 @@ def surprise_reward(
 ) -> Tensor:
     """Predictive surprise, eq. 5: ``e/ẽ + ẽ/e - 2`` where the meta-critic's estimate ẽ misses e.
 
-    Introduced in chapter 4. ``threshold="exceeds"`` (default) rewards only where ``|e - ẽ| > σ``: the
+    Introduced in chapter 7. ``threshold="exceeds"`` (default) rewards only where ``|e - ẽ| > σ``: the
     paper's text ("a threshold σ which has to be exceeded") and every version of the authors' code.
     ``threshold="within"`` gives the formula as printed in eq. 5, ``|e - ẽ| < σ``.
 
@@ -113,7 +113,7 @@ def surprise_reward(
 
 
 def exp_surprise_reward(error: Tensor | float, estimate: Tensor | float) -> Tensor:
-    """The surprise of the authors' code of April 2020 ("variant B"): ``exp(|e - ẽ|) - 1``. Chapter 8.
+    """The surprise of the authors' code of April 2020 ("variant B"): ``exp(|e - ẽ|) - 1``. Chapter 14.
 
     Before eq. 5 took its final form, the Mountain Car script of 10 April 2020 paid this to its gated agent,
     ``max(tanh(e), exp(|e - ẽ|) - 1)``: no threshold σ, no ratio, no sign of ẽ, and not squashed by tanh.
@@ -129,7 +129,7 @@ def exp_surprise_reward(error: Tensor | float, estimate: Tensor | float) -> Tens
 
 
 def gated_reward(r_fm: Tensor, r_mc: Tensor, eps_fm: float = 1.0, eps_mc: float = 1.0) -> Tensor:
-    """The gate, eq. 7: ``r^i = max(tanh(r^ifm)·ε_fm, tanh(r^imc)·ε_mc)``. Introduced in chapter 5.
+    """The gate, eq. 7: ``r^i = max(tanh(r^ifm)·ε_fm, tanh(r^imc)·ε_mc)``. Introduced in chapter 8.
 
     Each signal is squashed to (-1, 1) by tanh and scaled by its ε; the larger passes. The paper uses
     ε_fm = ε_mc = 1.

@@ -78,7 +78,7 @@ class StepResult(NamedTuple):
 def training_step(
     agent: PopulationAgent, env: Any, obs: np.ndarray, idx: np.ndarray, bootstrap_truncation: bool = False
 ) -> StepResult:
-    """One training step of the agents ``idx`` of a population in their environments (chapter 5): act with
+    """One training step of the agents ``idx`` of a population in their environments (chapter 8): act with
     exploration noise in states ``obs [len(idx), obs_dim]``, step the environments, store the transitions
     and update (:meth:`PopulationAgent.observe`).
 

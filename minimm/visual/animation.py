@@ -125,7 +125,7 @@ def robust_limits(values: np.ndarray, low: float = 1.0, high: float = 99.0) -> t
 
 def describe_run(data: AnimationData, test_returns: Sequence[float], paper_episodes: int) -> str:
     """One line on a snapshot run: its episodes beside the paper's budget, its snapshots and states, and its
-    mean test return (``test_returns``: the run's records), as chapters 8–10 print it."""
+    mean test return (``test_returns``: the run's records), as chapters 14–17 print it."""
     snaps = data.snapshots
     return (
         f"{snaps.agent} seed {snaps.seed} with snapshots, trained alone: {len(test_returns)} episodes (the paper's budget: "

@@ -12,17 +12,17 @@
 # ---
 
 # %% [markdown]
-# # 8b. What Mountain Car's gap is made of
+# # 15. What Mountain Car's gap is made of
 #
-# Chapter {doc}`8 <08_mountaincar>` ends with a gap: every agent's Mountain Car score is below the paper's,
-# for all four agents alike (section 8b.1 gives its size). Two candidate causes are ruled out without a new
+# Chapter {doc}`8 <14_mountaincar>` ends with a gap: every agent's Mountain Car score is below the paper's,
+# for all four agents alike (section 15.1 gives its size). Two candidate causes are ruled out without a new
 # grid. The protocol of the authors' Mountain Car script (24 April – 30 June 2020) matches ours point
 # by point: the 999-step limit treated as terminal, one noise-free test episode after each training
 # episode, the Ornstein–Uhlenbeck noise reset to μ, actions clipped by the environment only, no reward
 # scaling, one update per step once the buffer holds more than 64 transitions. And the update equals an
 # agent written the authors' way (`minimm.agent.reference`) to $10^{-10}$. Chance alone is also too
-# unlikely (section 8b.1). One difference of the environment is left unmeasured: the 2020 gym kept the state
-# in float64 where gymnasium rounds it to float32 after every step (section 8b.6).
+# unlikely (section 15.1). One difference of the environment is left unmeasured: the 2020 gym kept the state
+# in float64 where gymnasium rounds it to float32 after every step (section 15.6).
 #
 # This chapter tests the other explanations the authors' repository suggests, one grid each, and looks at
 # what a Mountain Car run's life is made of:
@@ -82,7 +82,7 @@ print(format_preset_differences([r.config for r in main_runs]))
 assert all(len(v) == PAPER_RUNS[ENV] for v in first_ten.values()), "the paper's ten seeds 0-9 must all be there"
 
 # %% [markdown]
-# ## 8b.1 The gap, at ten runs and at all of them
+# ## 15.1 The gap, at ten runs and at all of them
 #
 # The paper ran ten runs per agent; the main grid holds seeds 0 to 29, so Table II can be read at the
 # paper's ten (seeds 0–9, the same files) and at every finished run. Beside each of our means: the paper's,
@@ -149,7 +149,7 @@ chance_words = (f"no set of ten of our {len(base)} baseline runs reaches the pap
 # %% [markdown]
 # **A seed fixes the random numbers, not the outcome.** Baseline seeds 10–19 were also trained in a
 # population of baselines only (`book/results/mountaincar-baseline-seeds10-19`). Such a population runs
-# other compiled kernels (chapter {doc}`6 <06_population>`), so the same seed's run differs from its twin in
+# other compiled kernels (chapter {doc}`6 <appendix_e_population>`), so the same seed's run differs from its twin in
 # the main grid only in the last bits of float32 rounding, from the first update on. The cell puts the twins
 # side by side.
 
@@ -167,10 +167,10 @@ if len(pairs) > 2:
                      f"scores is {r_twins:.2f}, and the two sets of ten average {here.mean():.1f} and "
                      f"{there.mean():.1f}. Which run of a seed escapes the trap is decided by rounding: a gap of "
                      "tens of points between two sets of ten runs needs no code difference to explain it, but a "
-                     "gap of the whole distribution, as section 8b.1 measures, does."))
+                     "gap of the whole distribution, as section 15.1 measures, does."))
 
 # %% [markdown]
-# ## 8b.2 A run's life
+# ## 15.2 A run's life
 #
 # A Mountain Car test return is mostly a count: an episode that reaches the flag is worth about 100 minus
 # the pushing, one that does not is worth 0 (standing still) down to −100 (pushing in vain). So a run's
@@ -215,7 +215,7 @@ plt.show()
 # test: the share of runs that ever succeed (Fisher's exact test, one-sided) and how soon they first do (a
 # Kaplan–Meier curve of the runs not yet successful, and a one-sided log-rank test), each motivated agent
 # against the baseline. What was fixed when decides which runs can test it. The endpoint was suggested by
-# seeds 0–9: chapter 8 printed how many of their runs never reach the goal. Seeds 10–19 were trained and
+# seeds 0–9: chapter 14 printed how many of their runs never reach the goal. Seeds 10–19 were trained and
 # committed next, and only then were its two tests (Fisher's and the log-rank) written into
 # `minimm.analysis.endpoints`. Seeds 20–29 are the only runs trained after both, so they alone are the
 # confirmatory test (`EXPLORATORY_SEEDS`); seeds 0–19 are exploratory.
@@ -265,7 +265,7 @@ for claim in ("sooner", "more often"):
           + f"); seeds 10-29 ({n_wider} runs) would say {word10} (p = {p10:.2g})")
 
 # %% [markdown]
-# ## 8b.3 H3: which of our runs look like the paper's?
+# ## 15.3 H3: which of our runs look like the paper's?
 #
 # The paper's gated agent scored 82.9 ± 6.2 over ten runs. The order statistics of our runs say which
 # selection of them would look like that: for each agent, the mean and standard deviation of our best $k$
@@ -294,13 +294,13 @@ display(Markdown("| agent | our best ten of | mean ± std | the paper's ten |\n|
 # %% [markdown]
 # What to look at: the table's last two columns. The best ten of our runs of each agent have the paper's
 # level and its spread, for all four agents at once. Other readings of all the runs (training returns, the
-# last tenth, the smoothed curve) are in chapter 8, section 8.6: none reaches the paper's level. That is a
+# last tenth, the smoothed curve) are in chapter 14, section 14.6: none reaches the paper's level. That is a
 # description, not an accusation: the paper says nothing about discarding runs, and its
 # §IV says network sizes were varied, so Table II may come from runs of several settings (H1 tests the one
 # other setting the repository records).
 
 # %% [markdown]
-# ## 8b.4 H4: minibatches without replacement
+# ## 15.4 H4: minibatches without replacement
 #
 # The code drew each minibatch with Python's `random.sample`, 64 distinct transitions; minimm draws with
 # replacement (`replay_sampling="replacement"`). With 10,000 transitions about one minibatch in five holds a
@@ -320,7 +320,7 @@ h4 = compare_grid("h4-distinct-minibatches", "baseline", baselines_0_19, "H4, di
 display(Markdown(h4.sentence))
 
 # %% [markdown]
-# ## 8b.5 H1: the code of 10 April 2020
+# ## 15.5 H1: the code of 10 April 2020
 #
 # Until commit `8184426` the script's actor and critic had 400 and 300 units, its baseline ran 500
 # episodes (seven trials), and its gated agent 1,000 episodes (nine trials) on another surprise,
@@ -334,7 +334,7 @@ display(Markdown(h4.sentence))
 # For the gated agent the script differs from the preset in two ways at once: the networks and the surprise
 # (variant B, which has no threshold). The grid says whether that code's gated agent scores like the
 # paper's; the next grid says which of the two changes makes the difference. Below the two sentences, how
-# each of the era's runs ends (section 8b.2's four words) beside the main grid's runs of its agent: look at
+# each of the era's runs ends (section 15.2's four words) beside the main grid's runs of its agent: look at
 # how many solve and keep it.
 
 # %%
@@ -343,7 +343,7 @@ h1 = [compare_grid("h1-april-2020", "baseline", grid["baseline"], "H1, baseline 
       compare_grid("h1-april-2020", "gated", grid["gated"], "H1, gated at 400-300 (variant B)")]
 display(Markdown("\n".join(h.sentence for h in h1)))
 
-# how the era's runs end (section 8b.2's words), beside the main grid's runs of the same agent
+# how the era's runs end (section 15.2's words), beside the main grid's runs of the same agent
 for kind in ("baseline", "gated"):
     era, training = finished("mountaincar-hypotheses/h1-april-2020", kind)
     if era and not training:
@@ -409,7 +409,7 @@ display(Markdown(h1c.sentence))
 # things bear on it. **The code's history** (the table above): the gated agent computed variant B in the
 # commits of 10 April and of 27 June, eq. 5's form from 24 April to 27 June, and the paper's text gives
 # eq. 5. **The levels**: every agent of ours is below the paper, the three that variant B cannot touch
-# included (section 8b.1), so a cause common to all four is needed anyway. **The margins**: a version of an
+# included (section 15.1), so a cause common to all four is needed anyway. **The margins**: a version of an
 # agent can be told by the paper's differences between its agents as well as by its level. The cell sets
 # the paper's margins of the gated agent over each other agent beside ours with the gated agent on eq. 5
 # (the main grid) and on variant B (H1b), each with the normal-approximation z of our margin against the
@@ -490,7 +490,7 @@ print("our forward-model runs by quarter of their 1,000 episodes: "
       + ", ".join(f"{q:.1f}" for q in quarters.mean(axis=0)))
 
 # %% [markdown]
-# ## 8b.6 H2: a patched environment
+# ## 15.6 H2: a patched environment
 #
 # The visualisers of the 2020 Mountain Car script, and from 24 April its gated agent's training loop
 # (`visualize_metalearner_model`, called after every test episode), call `env.set_state(s)`. Reading the
@@ -514,7 +514,7 @@ print("our forward-model runs by quarter of their 1,000 episodes: "
 # stay untested: the float64 state, and whatever else the unknown patch changed.
 
 # %% [markdown]
-# ## 8b.7 The claim "gated best", at every finished run
+# ## 15.7 The claim "gated best", at every finished run
 #
 # The paper's claim is that the gated agent is the best of the four. With every finished run per agent:
 
@@ -540,7 +540,7 @@ for k in ("baseline", "forward_model", "meta_critic"):
           + (f"runs per agent to detect it with power 0.8: {needed[k]}" if delta > 0 else "the gated agent is not ahead"))
 
 # %% [markdown]
-# ## 8b.8 What we now know, and what is left
+# ## 15.8 What we now know, and what is left
 #
 # The summary below is generated from the cells above.
 
@@ -568,7 +568,7 @@ def summary():
         f"- **Escaping the trap.** {never_base} of {N['baseline']} baseline runs never reach the goal, against "
         f"{never_mot} of {n_mot} motivated runs (all seeds, exploratory). On the confirmatory seeds "
         f"{EXPLORATORY_SEEDS[ENV]}–29 ({n_confirm} runs per agent), every motivated agent sooner: *{sooner[0]}* "
-        f"(intersection–union p = {sooner[1]:.2g}); more often: *{often[0]}* (p = {often[1]:.2g}) (section 8b.2).",
+        f"(intersection–union p = {sooner[1]:.2g}); more often: *{often[0]}* (p = {often[1]:.2g}) (section 15.2).",
         f"- {h4.verdict}",
         *(f"- {h.verdict}" for h in h1),
         f"- {h1b.verdict}",
@@ -577,11 +577,11 @@ def summary():
             for change, difference, p, (low, high) in changes) + ": " + which_change(changes) + "."]),
         f"- {h1b_more.verdict}",
         f"- {h1c.verdict}",
-        "- **Which surprise produced Table II**: undetermined (section 8b.5, the margins and the code's history).",
+        "- **Which surprise produced Table II**: undetermined (section 15.5, the margins and the code's history).",
         f"- {h5.verdict}",
         "- **H2.** No evidence for it: the 2020 environment's dynamics and reward are gymnasium's, and every "
         "episode starts from `reset` whatever `set_state` did; the float64 state and the patch are untested "
-        "(section 8b.6).",
+        "(section 15.6).",
         f"- **The gated agent** scores {score_of['gated'].mean():.1f}; the claim that it is best is "
         f"**{claim_word}** (" + ", ".join(f"against the {AGENT_LABELS[k]}: {v}" for k, v in verdicts.items()) + ")."
         + ("" if not undecided else " Deciding the rest at the observed differences would take about "
@@ -633,7 +633,7 @@ display(Markdown("\n".join(left)))
 #   measures that directly, and its confirmatory test rests on the runs trained after it was fixed.
 # - Whether one agent is "best" needs far more runs than the paper's ten when runs are as spread as ours.
 # - A change that moves our agent towards the paper's number is not thereby the paper's setting: section
-#   8b.5 sets the paper's margins between agents beside ours to ask which surprise it ran, and leaves the
+#   15.5 sets the paper's margins between agents beside ours to ask which surprise it ran, and leaves the
 #   answer undetermined.
 #
 # ## Exercises

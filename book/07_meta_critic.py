@@ -12,9 +12,9 @@
 # ---
 
 # %% [markdown]
-# # 4. The meta-critic and predictive surprise
+# # 7. The meta-critic and predictive surprise
 #
-# The forward model of chapter 3 pays the agent where its error is large: it rewards *not knowing*. The
+# The forward model of chapter 6 pays the agent where its error is large: it rewards *not knowing*. The
 # paper adds a second kind of motivation, taken from the psychology of cognitive dissonance and
 # incongruity: being *surprised*, meeting an outcome that differs from what one expected. Expectations
 # need a second predictor, the **meta-critic**, which learns how large the forward model's error usually is
@@ -64,7 +64,7 @@ from minimm.paper.formulas import surprise_reward
 print("fast mode:", "on (MINIMM_FAST=1): small budgets" if fast_mode() else "off: the full budgets of this chapter")
 
 # %% [markdown]
-# ## The meta-critic (eq. 4) and what it learns
+# ## 7.1 The meta-critic (eq. 4) and what it learns
 #
 # The meta-critic has its own parameters $\theta_\text{mc}$, the same input as the forward model — the
 # state and the action — and one output, an estimate of the forward model's error (eq. 4):
@@ -87,7 +87,7 @@ print("fast mode:", "on (MINIMM_FAST=1): small budgets" if fast_mode() else "off
 # mean *squared* error.) The meta-critic's output layer is linear, so nothing stops $\tilde e_t$ from
 # being zero or negative, although $e_t$ never is. Remember that; it matters below.
 #
-# ## Predictive surprise (eq. 5)
+# ## 7.2 Predictive surprise (eq. 5)
 #
 # The meta-critic's reward compares the two numbers (eq. 5, with the threshold's sign discussed in the
 # next section):
@@ -139,7 +139,7 @@ for ax, title in zip(axes[1:], ["the bracket of eq. 5", "eq. 5 as minimm pays it
 plt.show()
 
 # %% [markdown]
-# ## The threshold σ: which way?
+# ## 7.3 The threshold σ: which way?
 #
 # The paper prints eq. 5 with $|e_t - \tilde e_t| < \sigma$: pay the surprise only where the meta-critic
 # was *close*. The paragraph under it says the opposite: "To prevent cases where the estimated error and
@@ -168,7 +168,7 @@ assert exceeds[3] == 0 and within[3] > 90  # tiny errors: only the printed versi
 # perfect ($e = 10^{-4}$) and a meta-critic that expects even less: the printed rule pays it almost 100.
 # Below, on data from a trained agent, we will see which of the two cases is common.
 #
-# ## Never NaN, never inf, and a negative estimate
+# ## 7.4 Never NaN, never inf, and a negative estimate
 #
 # Taken literally, eq. 5 breaks on numbers the networks do produce: $e = 0$ (a perfect prediction, or an
 # underflow) and $\tilde e = 0$ divide by zero, and a negative estimate, which a linear output can give,
@@ -233,7 +233,7 @@ assert torch.isinf(naive[0]) and torch.isinf(naive[1]) and torch.isnan(naive[2])
 # $-\infty$). The maps below show the reward over $(e, \tilde e)$ with $\tilde e$
 # from $-0.02$ to $0.02$, the range a Mountain Car meta-critic visits (the agent run below): the top row
 # the meta-critic agent's $\tanh(r^\text{imc})$, the bottom row the gated agent's $r^\text{i}$ (eq. 7,
-# chapter 5). The dashed lines are $\tilde e = e \pm \sigma$: between them eq. 5 pays nothing (the gated
+# chapter 8). The dashed lines are $\tilde e = e \pm \sigma$: between them eq. 5 pays nothing (the gated
 # agent still gets $\tanh(e)$, too small to see on this colour scale), and the solid line is $\tilde e = 0$.
 # Look at the lower half of each panel, below the solid line.
 # :::
@@ -302,7 +302,7 @@ print("where ẽ > 0 the three policies agree; for the gated agent 'signed' and 
 # that is not rare. On the minibatches of a Mountain Car gated run trained that way, up to two thirds of
 # the transitions of episodes 1 to 100 were paid $\approx 1$ only because $\tilde e \le 0$; the agent run
 # below counts how often it happens here. The runs trained with `"clamp"` are kept as an ablation
-# (`book/results/ablations/negative-estimate-clamp/`), which chapters 8 and 9 compare with the
+# (`book/results/ablations/negative-estimate-clamp/`), which chapters 14 and 16 compare with the
 # replication.
 # :::
 
@@ -408,7 +408,7 @@ print("exact:", truth.tolist())
 torch.testing.assert_close(surprise_reward(e32, eh32, sigma=0.0).double(), truth, rtol=1e-3, atol=0)
 
 # %% [markdown]
-# ## The meta-critic by hand, and one online step
+# ## 7.5 The meta-critic by hand, and one online step
 #
 # The meta-critic has the forward model's shape — two hidden ReLU layers (50 and 30 units on Mountain
 # Car), input $[s, a]$, linear output — with one output instead of $n$. One class serves both.
@@ -504,7 +504,7 @@ print("largest difference, library vs hand, after the step:", moved)
 print("intrinsic reward of this transition: tanh(eq. 5) =", info["intrinsic"][0])
 
 # %% [markdown]
-# ## A meta-critic agent
+# ## 7.6 A meta-critic agent
 #
 # Now the paper's third agent of Table I: DDPG plus the reward of eq. 5 (in the code's form,
 # $\tanh(r^\text{imc})$; `squash_single=False` gives the raw value), with the default policy
@@ -620,7 +620,7 @@ display(Markdown(
     + ("nearly cancel." if abs(mean_paid["signed"]) < 0.2 * mean_paid["zero"] else "partly cancel.")))
 
 # %% [markdown]
-# ## The threshold on real data
+# ## 7.7 The threshold on real data
 #
 # Now the two readings of σ on the pairs $(e_t, \tilde e_t)$ this agent actually met. Each panel shows
 # every transition of the run at its error and estimate (the estimate on a symlog axis again, to show the
@@ -681,7 +681,7 @@ np.testing.assert_allclose(rules["exceeds"], log["intrinsic"], rtol=1e-5, atol=1
 # %% [markdown]
 # The last line checks that the "exceeds" colours are exactly what the agent was paid during training.
 #
-# Chapter 5 puts the two signals together: the gate of eq. 7 passes whichever of $\tanh(e)$ and
+# Chapter 8 puts the two signals together: the gate of eq. 7 passes whichever of $\tanh(e)$ and
 # $\tanh(r^\text{imc})$ is larger, so that an agent is driven by novelty when nothing surprises it, and
 # by surprise when something does. A punishment never passes the gate, so under the default policy the
 # gated agent is never punished for a negative estimate.
@@ -818,7 +818,7 @@ assert authors_order < 1e-14 < other_order, "the library follows the authors' or
 # %% [markdown]
 # ### Exercise 3: does the meta-critic cure the white-noise problem? [3 points]
 #
-# Chapter 3 ended with a noise dimension $\xi \sim \mathcal N(0, 0.2^2)$ that keeps the forward model's
+# Chapter 6 ended with a noise dimension $\xi \sim \mathcal N(0, 0.2^2)$ that keeps the forward model's
 # error at a floor forever. Take a forward model that is perfect on position and velocity, so that the
 # error of a transition is $e_t = \xi_{t+1}^2 / 3$, and the best meta-critic there is for it: the one
 # that predicts the mean error of the transitions, the same $\tilde e$ for every one (it minimises the
@@ -870,7 +870,7 @@ print(f"eq. 5 pays on {(surprise_paid > 0).double().mean():.0%} of transitions, 
 # whenever $\xi$ is large *or* near 0: the noise pays a reward of about 0.5 per step, some forty times
 # what $\tanh(e)$ pays. Predictive surprise, transition by transition, is not a cure for white noise, and
 # the paper does not offer it as one; only a model that stops predicting the unpredictable is (ICM, RND,
-# chapter 3).
+# chapter 6).
 # :::
 
 # %% [markdown]

@@ -12,9 +12,9 @@
 # ---
 
 # %% [markdown]
-# # 5c. RND and ICM as agent kinds
+# # 10. RND and ICM as agent kinds
 #
-# Chapter {doc}`5b <05b_landscape>` walks the paper's §II map on a toy world. Two of the paper's
+# Chapter {doc}`9 <09_landscape>` walks the paper's §II map on a toy world. Two of the paper's
 # neighbours on that map are also agent kinds of `minimm`: random network distillation
 # {cite:p}`burda2019`, a novelty signal, and the intrinsic curiosity module {cite:p}`pathak2017`, a
 # prediction error in a learnt feature space. This chapter states their rewards, checks RND's reward of a
@@ -49,9 +49,9 @@ torch.set_num_threads(1)  # the networks are tiny: a second thread only costs sy
 print("fast mode:", "on (MINIMM_FAST=1): shorter runs" if fast_mode() else "off: the full runs below")
 
 # %% [markdown]
-# ## 5c.1 Two neighbours as kinds of the library
+# ## 10.1 Two neighbours as kinds of the library
 #
-# Each of the two is one registered class of chapter 5's interface (`minimm.core.motivations`):
+# Each of the two is one registered class of chapter 8's interface (`minimm.core.motivations`):
 #
 # - **`rnd`** (`minimm.core.rnd`): a predictor $\hat f$ regresses onto a fixed random network $f$;
 #   the reward is $\tanh\big(\lVert \hat f(s') - f(s')\rVert^2 / k\big)$ over its $k = 16$ outputs
@@ -61,9 +61,9 @@ print("fast mode:", "on (MINIMM_FAST=1): shorter runs" if fast_mode() else "off:
 #   $(1-β)L_I + βL_F$ with β = 0.2; the reward is $\tanh\big(\tfrac{η}{2}\lVert \hatφ(s_{t+1}) - φ(s_{t+1})\rVert^2\big)$
 #   {cite:p}`pathak2017`, η = `icm_eta`.
 #
-# The paper's forward model (chapter 3) predicts the next state itself from $(s_t, a_t)$; ICM predicts
+# The paper's forward model (chapter 6) predicts the next state itself from $(s_t, a_t)$; ICM predicts
 # only the features its inverse model needs to tell the action, and RND predicts no dynamics at all. On
-# the map of section 5b.1, ICM is a prediction error and RND a novelty signal.
+# the map of section 9.1, ICM is a prediction error and RND a novelty signal.
 #
 # The tanh is this library's normalisation, the squash the paper's forward-model agent gets: Burda et
 # al. divide by a running standard deviation of the intrinsic return instead, which would make the
@@ -71,7 +71,7 @@ print("fast mode:", "on (MINIMM_FAST=1): shorter runs" if fast_mode() else "off:
 # model's rate and schedule.
 
 # %% [markdown]
-# ## 5c.2 RND's reward by hand
+# ## 10.2 RND's reward by hand
 #
 # The RND reward of a few transitions, computed from an agent's two networks, against the library's:
 
@@ -87,7 +87,7 @@ np.testing.assert_allclose(agent.evaluate(0, s, a, s2)["intrinsic"], by_hand.num
 print("RND reward by hand:", np.round(by_hand.numpy(), 4), "= the library's")
 
 # %% [markdown]
-# ## 5c.3 A small population on Mountain Car
+# ## 10.3 A small population on Mountain Car
 #
 # The baseline, the forward-model agent and the two new kinds on Mountain Car, trained together (kinds
 # that read different modules share a population; each agent trains as it would alone,
@@ -128,24 +128,24 @@ plt.show()
 # others' positive, and each falls as its model learns the states (RND) or the dynamics (ICM, the
 # forward model) the agent meets. Right, the test returns. With this budget the demo shows that the
 # kinds train and how their signals behave, not which explores best: that takes the grid of section
-# 5c.4. Its episodes are cut short, so a run rarely reaches the goal here; in fast mode there are two
+# 10.4. Its episodes are cut short, so a run rarely reaches the goal here; in fast mode there are two
 # per run.
 
 # %% [markdown]
-# ## 5c.4 The full comparison
+# ## 10.4 The full comparison
 #
 # Thirty seeds of each new kind at the paper's Mountain Car preset, to set beside the committed runs of
-# the paper's four (chapter 8):
+# the paper's four (chapter 14):
 #
 # ```bash
 # minimm replicate mountaincar --agents rnd,icm --seeds 0-29 --out book/results/landscape
 # ```
 #
 # `book/results/landscape/README.md` gives its cost and how to read it. The cell below sets its runs beside
-# the paper's four agents of the same seeds (chapter 8's grid): Table II with the runs that ever reach
+# the paper's four agents of the same seeds (chapter 14's grid): Table II with the runs that ever reach
 # the goal, then each new kind against the baseline and the gated agent on the score (Welch's two-sided
 # test: the paper claims nothing about these kinds, so both directions count) and on the exploration
-# endpoint against the baseline (Fisher's one-sided test, as for the paper's agents in chapter 8).
+# endpoint against the baseline (Fisher's one-sided test, as for the paper's agents in chapter 14).
 
 # %%
 LANDSCAPE = book_results("landscape")
@@ -163,7 +163,7 @@ else:
 # %% [markdown]
 # What to look at: the column of runs that ever reach the goal. The paper's hypothesis is that an intrinsic
 # reward helps the agent escape the trap of standing still; compare the two new kinds' count with the
-# baseline's and with the paper's three motivated agents', then read the findings under the table for
+# baseline's and with the paper's three motivated agents', then read the 19_findings under the table for
 # whether a difference is decided at these thirty runs. Each new kind runs at one setting of its reward,
 # untuned for Mountain Car, so a kind that escapes less often here says how that setting behaves, not how
 # the method would with a scale chosen for this task.
@@ -192,9 +192,9 @@ else:
 # %% [markdown]
 # ### Exercise 1 (project): RND and ICM at scale [10 points]
 #
-# Run the grid of section 5c.4 (or a part of it, `--seeds 0-9`), then compare the new kinds with the
-# paper's four with the tools of {doc}`compare_agents`: Table II's score, and the exploration endpoint of
-# {doc}`08b_mountaincar_gap` (runs that never reach the goal). Complete `fraction_that_reach(first_success)`
+# Run the grid of section 10.4 (or a part of it, `--seeds 0-9`), then compare the new kinds with the
+# paper's four with the tools of {doc}`13_compare_agents`: Table II's score, and the exploration endpoint of
+# {doc}`15_mountaincar_gap` (runs that never reach the goal). Complete `fraction_that_reach(first_success)`
 # for the endpoint: given each run's first test episode that reached the goal (`-1` for none), the share
 # of runs that did.
 
@@ -225,7 +225,7 @@ print("fraction_that_reach passes")
 # 2. Which of ICM's losses trains its encoder, and what would go wrong if the forward loss alone did?
 # 3. This library squashes RND's and ICM's rewards with tanh. What do Burda et al. do instead, and what
 #    does the squash buy?
-# 4. Mountain Car has no noisy TV. What can the landscape grid of section 5c.4 show about RND and ICM,
+# 4. Mountain Car has no noisy TV. What can the landscape grid of section 10.4 show about RND and ICM,
 #    and what can it not?
 
 # %% [markdown] tags=["quiz-answers"]
@@ -245,6 +245,6 @@ print("fraction_that_reach passes")
 # 4. Mountain Car's dynamics are deterministic and its state is observed whole, so every model's error
 #    falls where the agent has been. The grid shows how each signal drives exploration at the paper's
 #    budget (Table II's score, the share of runs that reach the goal); it cannot show either kind's
-#    defence against a noisy TV, which needs an unpredictable input added, such as chapter 3's
+#    defence against a noisy TV, which needs an unpredictable input added, such as chapter 6's
 #    white-noise dimension.
 # :::

@@ -12,7 +12,7 @@
 # ---
 
 # %% [markdown]
-# # 10. Replicating Half Cheetah
+# # 17. Replicating Half Cheetah
 #
 # The paper's third environment is the odd one out. Half Cheetah is a two-legged planar runner in the
 # PyBullet physics engine; its reward is dense (forward progress at every step, minus the cost of the
@@ -99,14 +99,14 @@ if HAVE:
             return float(np.mean(values))
         kinds = [k for k in AGENTS if any(r.config.agent == k for r in runs)]
         raw, rel = ({k: swing(k, relative) for k in kinds} for relative in (False, True))
-        notes.append("**Stability depends on the measure** (section 10.7): the spread of the test returns over the "
+        notes.append("**Stability depends on the measure** (section 17.7): the spread of the test returns over the "
                      "second half is " + ", ".join(f"{AGENT_LABELS[k]} {raw[k]:.0f}" for k in kinds)
                      + "; divided by each run's level, " + ", ".join(f"{AGENT_LABELS[k]} {rel[k]:.2f}" for k in kinds)
                      + ". The claim's test uses the first.")
     display(Markdown(key_findings(runs, PAPER_EPISODES, notes=notes)))
 
 # %% [markdown]
-# ## 10.1 The setup, and every deviation from the paper
+# ## 17.1 The setup, and every deviation from the paper
 #
 # The appendix [Settings and deviations](appendix_settings.md) gives every setting of the three environments
 # with its source. For Half Cheetah:
@@ -114,7 +114,7 @@ if HAVE:
 # | | paper | the authors' 2020 code | this replication |
 # |---|---|---|---|
 # | environment | "Half cheetah from PyBullet Gym": pybullet-gym's `HalfCheetahPyBulletEnv-v0` | the same | `HalfCheetahBulletEnv-v0` from PyPI's `pybullet-envs-gymnasium` 0.6 (pybullet 3.2.7), 1,000 steps per episode: pybullet-gym is not on PyPI. Both are ports of Roboschool's Half Cheetah and their sources define the same robot (26-dimensional state, 6 torques, the same joint powers and alive bonus), but they are separate packages of different ages on different pybullet versions, and we have not compared their dynamics: **returns are not directly comparable with the paper's**, only the ordering of the agents is |
-# | episodes | 6,000 | 6,000 | a reduced budget, the largest reachable on that 2-core machine (section 10.3 says how many) |
+# | episodes | 6,000 | 6,000 | a reduced budget, the largest reachable on that 2-core machine (section 17.3 says how many) |
 # | agents | baseline, forward model, gated (no meta-critic-only run: "–" in Table II) | the same | the same |
 # | forward model and meta-critic | learnt from replay buffers, learning rates $10^{-3}$ and $2\cdot10^{-3}$ | buffers of 100,000, minibatch 64, one step of each per environment step; the forward model steps first and the meta-critic regresses onto the *updated* model's error on its own minibatch | the same (`motivation_training="replay"`) |
 # | threshold of eq. 5 | printed as $\lvert e - \tilde e\rvert < \sigma$, the text says "has to be exceeded" | $>$ | $>$ (`threshold="exceeds"`), σ = 0.01 |
@@ -125,7 +125,7 @@ if HAVE:
 # | exploration | Gaussian noise | $\mathcal N(0, 0.2^2)$, no decay | the same |
 # | time limit, test episodes | not discussed | a time limit is terminal; a noise-free test episode after each training episode | the same; this Half Cheetah never terminates before the limit (its `_isDone` is always false), so every episode is 1,000 steps |
 # | how Table II was computed | "average cumulative reward per episode" | not in the code | each run's mean test return over its episodes, then mean ± std across runs |
-# | "more stable" | not defined | not in the code | the standard deviation of a run's test returns over the second half of its episodes (section 10.7) |
+# | "more stable" | not defined | not in the code | the standard deviation of a run's test returns over the second half of its episodes (section 17.7) |
 # | seeds | not given | none set | seeds 0–4 for each agent, reproducible |
 #
 # The cell below lists every field in which the runs on disk differ from the library's Half Cheetah preset
@@ -156,10 +156,10 @@ assert all(np.isclose(hc, 10 * text) for env in ("mountaincar", "lunarlander")
 assert rates["lunarlander"] == (2e-4, 2e-3) and preset("lunarlander", "meta_critic").lr_mc == rates[ENV][1]
 
 # %% [markdown]
-# ## 10.2 The command, live and tiny
+# ## 17.2 The command, live and tiny
 #
 # The paper's grid is `minimm replicate halfcheetah`: with its defaults, 3 agents × 5 seeds × 6,000 episodes,
-# resumable and in parallel (chapter 8 shows the mechanics). Here it runs at toy scale in a temporary folder:
+# resumable and in parallel (chapter 14 shows the mechanics). Here it runs at toy scale in a temporary folder:
 # two seeds of each agent, two episodes, cut at 50 steps in fast mode and at 200 in full mode. The physics
 # is the slow part: a Half Cheetah step costs much more than a Mountain Car one.
 
@@ -174,7 +174,7 @@ with tempfile.TemporaryDirectory() as tmp:
     assert minimm_cli(["table", tmp]) == 0  # `minimm table DIR`: Table II and the claims
 
 # %% [markdown]
-# ## 10.3 What is on disk, and what the paper's budget would cost
+# ## 17.3 What is on disk, and what the paper's budget would cost
 #
 # The Half Cheetah grid could not reach the paper's 6,000 episodes on that machine: one Half Cheetah run of
 # 6,000 episodes is 6 million updates and 12 million physics steps, and the grid has fifteen. The cell below
@@ -226,10 +226,10 @@ else:
 # minimm plot book/results/halfcheetah
 # ```
 #
-# On a cluster, chapter 11 ("Replicating at scale") describes a Ray backend that spreads the runs over many
+# On a cluster, appendix F ("Replicating at scale") describes a Ray backend that spreads the runs over many
 # machines.
 #
-# ## 10.4 The learning curves (Fig. 3c)
+# ## 17.4 The learning curves (Fig. 3c)
 #
 # The paper's smoothing, the mean over runs and a band of one standard deviation across runs; on the right
 # each run alone. The paper reads its Fig. 3c as: the baseline "outperformed both agents with motivation,
@@ -255,12 +255,12 @@ else:
 # %% [markdown]
 # What to look at: whether the baseline's mean curve lies above the other two, and, for the stability claim,
 # how ragged the single runs are once they have risen. A smoothed curve hides most of the episode-to-episode
-# swing that "stable" is about: with $\lambda = 0.01$ it averages about a hundred episodes. Section 10.7 measures
+# swing that "stable" is about: with $\lambda = 0.01$ it averages about a hundred episodes. Section 17.7 measures
 # the swing on the raw test returns.
 #
-# ## 10.5 What the gated agent believes
+# ## 17.5 What the gated agent believes
 #
-# Chapter 7's visual analysis tool on one gated agent: its actor (first joint), critic, forward model,
+# Chapter 12's visual analysis tool on one gated agent: its actor (first joint), critic, forward model,
 # meta-critic and gated reward on a fixed set of Half Cheetah states (the recorded transitions nearest
 # k-means centres of a baseline run, on their t-SNE map). The snapshots come from a separate run of gated
 # seed 0 with a snapshot every 5 episodes, committed in `book/results/halfcheetah/animation/`, with the
@@ -276,7 +276,7 @@ anim = show_committed_run(ANIMATION, ENV, "gated", 0, PAPER_EPISODES)
 show_run_video(anim, cache=ANIMATION)  # encoded once, kept beside the run
 
 # %% [markdown]
-# ## 10.6 Table II
+# ## 17.6 Table II
 #
 # Each run's score is its mean test return over the common prefix, then mean ± std over the five runs, the
 # 95 % bootstrap interval of the mean, and the paper's values. The paper's returns come from another
@@ -286,7 +286,7 @@ show_run_video(anim, cache=ANIMATION)  # encoded once, kept beside the run
 # %% tags=["hide-input"] mystnb={"image": {"alt": "Half Cheetah scores: each run's mean test return with each agent's mean and 95 % interval, beside the paper's means and standard deviations."}}
 if HAVE:
     display(Markdown(markdown_table(runs)))
-    # Aggregates a stuck run moves less (compare_agents): the interquartile mean, and P(a run beats a baseline run)
+    # Aggregates a stuck run moves less (13_compare_agents): the interquartile mean, and P(a run beats a baseline run)
     if "baseline" in by_agent:
         display(Markdown(markdown_aggregates({k: [run_score(r, N) for r in members] for k, members in by_agent.items()},
                                              "baseline", labels=AGENT_LABELS)))
@@ -322,7 +322,7 @@ else:
 # baseline the highest in both? Is the forward-model agent ahead of the gated one, as in the paper?
 
 # %% [markdown]
-# ## 10.7 The two claims: higher, and more stable
+# ## 17.7 The two claims: higher, and more stable
 #
 # **The stability measure.** The paper never defines "stable". We measure, per run, the **standard
 # deviation of its test returns over the second half of its episodes** (`minimm.analysis.scores.instability`;
@@ -473,9 +473,9 @@ else:
 # intrinsic reward which fed the critic with a noisy signal".
 
 # %% [markdown]
-# ## 10.8 What this budget can and cannot show
+# ## 17.8 What this budget can and cannot show
 #
-# The paper's Half Cheetah numbers describe 6,000 episodes; ours stop at the $N$ printed in section 10.3.
+# The paper's Half Cheetah numbers describe 6,000 episodes; ours stop at the $N$ printed in section 17.3.
 # Three facts decide what such a prefix can say about the paper's claims, and the cell below measures them:
 # how large a share of the paper's budget it is; whether the agents come in the same order by the
 # Table II score (all $N$ episodes) as by their most recent episodes (the last tenth), since a score over a
@@ -531,17 +531,17 @@ else:
 #   its text names no value on them, so this book has no paper value at episode $N$ to put beside ours.
 #   Its Table II values are means over all 6,000 episodes, most of them long after the climb; ours are
 #   means over the first $N$, which a run still climbing has not finished. And the level is not comparable
-#   in any case (section 10.1).
+#   in any case (section 17.1).
 # - *The long-run ordering.* Where the order by the last tenth differs from the order by the score, the
 #   ranking is still moving, and the paper's 6,000 episodes may rank the agents differently again.
 # - *Stability at a learnt policy.* The paper's reading is that the baseline "did not reach stable policy"
 #   while the motivated agents settled. Where most runs are still climbing at $N$, their second half is still
 #   learning, and the instability measured on it says how ragged the climb is, not how stable the policy
-#   the agent converges to is. The detrended variant of section 10.7 removes a steady climb, not a change
+#   the agent converges to is. The detrended variant of section 17.7 removes a steady climb, not a change
 #   of regime.
 
 # %% [markdown]
-# ## 10.9 How the verdicts move with the budget
+# ## 17.9 How the verdicts move with the budget
 #
 # A verdict on a prefix is a statement about that prefix. The cell below tests both claims again on the
 # first 500, 1,000, 1,500, 3,000 and 4,500 episodes of every run, as far as the runs reach, and on all $N$
@@ -566,7 +566,7 @@ else:
 #
 # - The environment itself is replaced (pybullet-envs-gymnasium's `HalfCheetahBulletEnv-v0` for pybullet-gym's
 #   `HalfCheetahPyBulletEnv-v0`), so only the ordering of the agents can be compared with the paper; the
-#   budget is reduced, and section 10.3 says by how much and what the rest would cost.
+#   budget is reduced, and section 17.3 says by how much and what the rest would cost.
 # - The forward model and the meta-critic learn from their own replay buffers here, at learning rates
 #   $10^{-3}$ and $2\cdot10^{-3}$: ten times those the paper's text gives for Mountain Car and Lunar Lander.
 #   The authors' code narrows the step: its Lunar Lander meta-critic and gated agents already run the same
@@ -574,9 +574,9 @@ else:
 # - Stability is measured as the spread of a run's noise-free test returns over its second half, one number
 #   per run; its two caveats (trend, scale) are checked by a detrended and a relative variant.
 # - Both claims are tested on five runs per agent; the verdicts say what such a test can show, and
-#   section 10.8 what a prefix of the paper's 6,000 episodes can show: the order over the same episodes,
+#   section 17.8 what a prefix of the paper's 6,000 episodes can show: the order over the same episodes,
 #   not the paper's numbers at that episode (its text gives none), nor stability at a learnt policy.
-# - Section 10.9 tests both claims again on shorter prefixes of the same runs, so a verdict comes with the
+# - Section 17.9 tests both claims again on shorter prefixes of the same runs, so a verdict comes with the
 #   budgets at which it already held.
 
 # %% [markdown]
@@ -586,7 +586,7 @@ else:
 # it. The solution cell after it is hidden in the book and removed from the student notebooks; the check
 # cell below it calls your function by name and tests it against `minimm` or a known answer. The checks
 # use the first $N$ episodes of every run, so they hold on a grid still training. The cores the paper's
-# budget would take are exercise 5 of {doc}`11_scale`.
+# budget would take are exercise 5 of {doc}`appendix_f_scale`.
 #
 # ### Exercise 1: the measure on made-up curves [3 points]
 #
@@ -607,7 +607,7 @@ made_up = {"flat + noise": 1000 + noise, "climbing + noise": 500 + 5 * t + noise
 
 def my_instability(returns, fraction: float = 0.5, detrend: bool = False) -> float:
     """Std (ddof = 1) of the last ``fraction`` of ``returns``; if ``detrend``, std (ddof = 2) of its residuals from a line."""
-    raise NotImplementedError("Exercise 1: the instability measure of section 10.6")
+    raise NotImplementedError("Exercise 1: the instability measure of section 17.6")
 
 
 # %% tags=["solution", "hide-cell"]

@@ -12,16 +12,16 @@
 # ---
 
 # %% [markdown]
-# # 5b. The intrinsic-motivation landscape
+# # 9. The intrinsic-motivation landscape
 #
-# Chapters 3–5 build one paper's answer to "what should an agent find interesting?": the error of a
+# Chapters 6–8 build one paper's answer to "what should an agent find interesting?": the error of a
 # forward model (eq. 2), the surprise at that error (eq. 5), and a gate of the two (eq. 7). The field has
 # many other answers, and the paper's §II sorts them. This chapter walks that map. Each family gets a
 # worked toy in numpy that runs in seconds, or a precise pointer. The thread through all of it is the
 # **noisy TV** {cite:p}`burda2018`: which signals keep paying for an outcome that no model can learn, and
 # which stop. Two neighbours of the paper's agents on the map, random network distillation
 # {cite:p}`burda2019` and the intrinsic curiosity module {cite:p}`pathak2017`, are agent kinds of
-# `minimm`: chapter {doc}`5c <05c_rnd_icm>` trains them on Mountain Car beside the paper's.
+# `minimm`: chapter {doc}`10 <10_rnd_icm>` trains them on Mountain Car beside the paper's.
 #
 # **Learning objectives.** After this chapter you can
 #
@@ -48,19 +48,19 @@ from minimm.book import budget, fast_mode
 print("fast mode:", "on (MINIMM_FAST=1): shorter runs" if fast_mode() else "off: the full runs below")
 
 # %% [markdown]
-# ## 5b.1 The paper's map
+# ## 9.1 The paper's map
 #
 # The paper's §II splits computational intrinsic motivation into three approaches and the first of them
-# into three groups {cite:p}`pechac2020`; {doc}`related_work` gives the full page with its references.
+# into three groups {cite:p}`pechac2020`; {doc}`11_related_work` gives the full page with its references.
 # The table adds one row of its own, learning progress, which the paper does not list as a group.
 #
 # | approach | group | what pays | members | in this book |
 # | --- | --- | --- | --- | --- |
-# | knowledge-based | prediction error | a forward model's error, or its departure from an expected error | eq. 2 (chapter 3), **predictive surprise, eq. 5** (chapter 4), ICM {cite:p}`pathak2017`, curiosity {cite:p}`schmidhuber1991`, disagreement {cite:p}`pathak2019` | chapters 3–5; 5b.3; `icm` kind (chapter {doc}`5c <05c_rnd_icm>`) |
-# | | learning progress (this book's row, not the paper's) | the fall of an error over time | learning progress {cite:p}`oudeyer2007iac,schmidhuber2010` | 5b.3 |
-# | | novelty | how rarely a state was seen | counts {cite:p}`strehl2008`, pseudo-counts {cite:p}`bellemare2016`, RND {cite:p}`burda2019` | chapter 1c; 5b.2; `rnd` kind (chapter {doc}`5c <05c_rnd_icm>`) |
-# | | information | what an outcome tells about a model | surprisal {cite:p}`achiam2017`, Bayesian surprise {cite:p}`itti2009`, information gain (VIME) {cite:p}`houthooft2016` | 5b.3 |
-# | competence-based | | reaching self-set goals, control | empowerment {cite:p}`klyubin2005,mohamed2015` | 5b.4 |
+# | knowledge-based | prediction error | a forward model's error, or its departure from an expected error | eq. 2 (chapter 6), **predictive surprise, eq. 5** (chapter 7), ICM {cite:p}`pathak2017`, curiosity {cite:p}`schmidhuber1991`, disagreement {cite:p}`pathak2019` | chapters 6–8; 9.3; `icm` kind (chapter {doc}`10 <10_rnd_icm>`) |
+# | | learning progress (this book's row, not the paper's) | the fall of an error over time | learning progress {cite:p}`oudeyer2007iac,schmidhuber2010` | 9.3 |
+# | | novelty | how rarely a state was seen | counts {cite:p}`strehl2008`, pseudo-counts {cite:p}`bellemare2016`, RND {cite:p}`burda2019` | chapter 4; 9.2; `rnd` kind (chapter {doc}`10 <10_rnd_icm>`) |
+# | | information | what an outcome tells about a model | surprisal {cite:p}`achiam2017`, Bayesian surprise {cite:p}`itti2009`, information gain (VIME) {cite:p}`houthooft2016` | 9.3 |
+# | competence-based | | reaching self-set goals, control | empowerment {cite:p}`klyubin2005,mohamed2015` | 9.4 |
 # | morphological | | staying in (un)stable sensory states | synchronicity detection | a pointer: §II of the paper |
 #
 # The paper places its model among the knowledge-based, predictive methods. Eq. 5 compares each single
@@ -73,16 +73,16 @@ print("fast mode:", "on (MINIMM_FAST=1): shorter runs" if fast_mode() else "off:
 # squared error scatters widely (the square of a Gaussian error, a $\chi^2_1$ variable, has a standard
 # deviation $\sqrt 2$ times its mean), so wherever that spread exceeds σ eq. 5 keeps paying however well
 # the meta-critic has learnt the mean. **Eq. 5 is exposed to a noisy TV as surprisal and the prediction
-# error are.** That is a finding of this book's measurements, not a claim of the paper: chapter 4's
-# exercise 3 (the best constant meta-critic on pure noise), chapter 1c's noisy TV (section 1c.5), and
-# sections 5b.2, 5b.3 and 5b.5 below. Eq. 7 gates eq. 2 and eq. 5, so it inherits the exposure of both.
+# error are.** That is a finding of this book's measurements, not a claim of the paper: chapter 7's
+# exercise 3 (the best constant meta-critic on pure noise), chapter 4's noisy TV (section 4.5), and
+# sections 9.2, 9.3 and 9.5 below. Eq. 7 gates eq. 2 and eq. 5, so it inherits the exposure of both.
 
 # %% [markdown]
-# ## 5b.2 Six rewards on the toy world, with and without a noisy TV
+# ## 9.2 Six rewards on the toy world, with and without a noisy TV
 #
-# Chapter 1c runs tabular Q-learning on the four rooms, driven by one intrinsic reward alone. Here its
+# Chapter 4 runs tabular Q-learning on the four rooms, driven by one intrinsic reward alone. Here its
 # six rewards run again on 50 seeds, each in the rooms and in the rooms with a noisy TV (a cell whose
-# screen shows a random value at every step), from optimistic initial values (chapter 1c, section 7:
+# screen shows a random value at every step), from optimistic initial values (section 4.7:
 # with a table starting at 0 every reward explores less than a random walk). What to read: the share of
 # free cells visited by the end, and the share of steps spent on the TV.
 
@@ -154,18 +154,18 @@ display(Markdown(
     "The error on the TV is large for a table (the screen's variance over three coordinates), but its "
     "tanh is small beside the optimistic values the agent starts from; eq. 5 pays nearly 1 on many visits "
     "to the TV, because each single error there departs from the meta-critic's estimate of the mean by "
-    "more than σ (section 5b.3 measures it on one transition). Optimistic values keep these shares small: "
-    "chapter 1c, section 7, shows that with them every effect of the TV on coverage is small, so the bars "
-    "measure the pull of each reward, not the harm it does; section 5b.5 gives every family a learner for "
+    "more than σ (section 9.3 measures it on one transition). Optimistic values keep these shares small: "
+    "section 4.7, shows that with them every effect of the TV on coverage is small, so the bars "
+    "measure the pull of each reward, not the harm it does; section 9.5 gives every family a learner for "
     "which the TV matters."))
 
 # %% [markdown]
-# ## 5b.3 Surprisal, Bayesian surprise, information gain, learning progress and eq. 5 on one transition
+# ## 9.3 Surprisal, Bayesian surprise, information gain, learning progress and eq. 5 on one transition
 #
 # One (cell, action) of the toy world, visited over and over. Its outcome is either **deterministic**
 # (an ordinary cell) or one of $k = 8$ screen values at random (the TV). The agent's model of the
 # outcome is a Dirichlet distribution with counts $\alpha$ (prior $\alpha_0 = 0.1$ for each of the
-# $k$ outcomes, as chapter 1c's smoothing). Five signals for the $n$-th visit with outcome $o$:
+# $k$ outcomes, as chapter 4's smoothing). Five signals for the $n$-th visit with outcome $o$:
 #
 # - **surprisal** {cite:p}`achiam2017`: $-\log \hat P(o)$, $\hat P(o) = \alpha_o / \sum_j \alpha_j$ before the update;
 # - **Bayesian surprise** {cite:p}`itti2009`: $\mathrm{KL}\big(\mathrm{Dir}(\alpha + \mathbb 1_o)\,\|\,\mathrm{Dir}(\alpha)\big)$,
@@ -174,11 +174,11 @@ display(Markdown(
 #   the mutual information between the next outcome and the model (VIME pays it for a network's
 #   weights);
 # - **learning progress** {cite:p}`oudeyer2007iac`: the fall of a predictor's mean squared error
-#   from the previous window of $w = 3$ visits to the last (0 before the first two windows) (here the tabular forward model of chapter 1c,
+#   from the previous window of $w = 3$ visits to the last (0 before the first two windows) (here the tabular forward model of chapter 4,
 #   moved half-way to each outcome);
-# - **predictive surprise**, eq. 5, as chapter 1c's agents are paid it: $\tanh$ of eq. 5 of the same
-#   error $e$ against the estimate $\tilde e$ of chapter 1c's tabular meta-critic (moved a share
-#   `mc_rate` towards each error, starting at `mc_init`, with chapter 1c's σ), read before it learns
+# - **predictive surprise**, eq. 5, as chapter 4's agents are paid it: $\tanh$ of eq. 5 of the same
+#   error $e$ against the estimate $\tilde e$ of chapter 4's tabular meta-critic (moved a share
+#   `mc_rate` towards each error, starting at `mc_init`, with chapter 4's σ), read before it learns
 #   from the visit.
 
 # %%
@@ -192,7 +192,7 @@ def dirichlet_kl(a: np.ndarray, b: np.ndarray) -> float:
                  + ((a - b) * (digamma(a) - digamma(a0))).sum())
 
 
-TABLE = toy.ExplorationSettings()  # chapter 1c's meta-critic: its rate, its first estimate and σ
+TABLE = toy.ExplorationSettings()  # chapter 4's meta-critic: its rate, its first estimate and σ
 
 
 def signals_of(outcomes: np.ndarray, values: np.ndarray) -> dict[str, np.ndarray]:
@@ -210,7 +210,7 @@ def signals_of(outcomes: np.ndarray, values: np.ndarray) -> dict[str, np.ndarray
         prediction += 0.5 * (values[o] - prediction)
         expected += TABLE.mc_rate * (out["error"][n] - expected)
     err = out["error"]
-    out["surprise"] = np.tanh(toy.surprise_reward(err, out["estimate"], TABLE.sigma))  # eq. 5, as 1c pays it
+    out["surprise"] = np.tanh(toy.surprise_reward(err, out["estimate"], TABLE.sigma))  # eq. 5, as 4 pays it
     windows = np.convolve(err, np.ones(WINDOW) / WINDOW, mode="valid")  # mean over the last w visits
     out["progress"] = np.concatenate([np.zeros(2 * WINDOW - 1), windows[:-WINDOW] - windows[WINDOW:]])
     return out
@@ -267,10 +267,10 @@ plt.show()
 # the *mean* error and each single error still departs from that mean by more than σ (the printout: the
 # error's spread against its mean and against σ). Eq. 5 meets the TV as surprisal does, for a different
 # reason: surprisal pays because the outcome is unlikely, eq. 5 because the error is unlike its mean.
-# Section 5b.5 shows its agent held by the TV.
+# Section 9.5 shows its agent held by the TV.
 
 # %% [markdown]
-# ## 5b.4 Empowerment: what the agent can do, not what it knows
+# ## 9.4 Empowerment: what the agent can do, not what it knows
 #
 # Competence-based signals ask how much the agent controls. **Empowerment** {cite:p}`klyubin2005` is
 # the channel capacity from a sequence of $n$ actions to the state they lead to,
@@ -350,21 +350,21 @@ plt.show()
 # to the noisy TV by construction, and blind to what the agent has yet to learn about the world.
 
 # %% [markdown]
-# ## 5b.5 Every family as an agent, with and without the TV
+# ## 9.5 Every family as an agent, with and without the TV
 #
-# Sections 5b.3 and 5b.4 pay one transition. Here every family drives an agent of the four rooms, and
+# Sections 9.3 and 9.4 pay one transition. Here every family drives an agent of the four rooms, and
 # the question is the literature's {cite:p}`burda2018`: whose exploration does a noisy TV capture? For
-# the answer to mean something the learner must be sound, and exploration must matter. Section 5b.2's
+# the answer to mean something the learner must be sound, and exploration must matter. Section 9.2's
 # Q-learner is neither here: from values of 0 every reward explores less than a random walk (chapter
-# 1c.4), and with values of $1/(1 - \gamma) = 20$ an untried action outweighs anything a TV pays, so no
-# TV effect survives (1c.7). `minimm.toy_families` gives every family one **model-based learner**
+# 4.4), and with values of $1/(1 - \gamma) = 20$ an untried action outweighs anything a TV pays, so no
+# TV effect survives (4.7). `minimm.toy_families` gives every family one **model-based learner**
 # instead. It remembers where each tried (cell, action) led and the reward it paid (the first reward,
 # then moved half-way to each later one), values an untried pair at 6 (the return of a reward of 0.3 at
 # every step), and acts greedily on the values of one sweep of value iteration per step, with a random
 # action 5 % of the time. It goes where its family's reward model says the return is: to the frontier of
 # what it knows, or to a cell that keeps paying more than the frontier is worth.
 #
-# | family | reward of a step | group of 5b.1 |
+# | family | reward of a step | group of 9.1 |
 # | --- | --- | --- |
 # | none | 0: the learner's optimism alone | |
 # | count | $1/\sqrt{N(o')}$ | novelty |
@@ -377,7 +377,7 @@ plt.show()
 # | bayesian_surprise | $\mathrm{KL}(\mathrm{Dir}(\alpha + 1_{o'}) \,\|\, \mathrm{Dir}(\alpha))$, over its untried value | information |
 # | information_gain | its expectation under $\hat P$, paid before the outcome {cite:p}`houthooft2016` | information |
 # | learning_progress | the fall of the pair's mean error from its previous 2 visits to its last 2 | learning progress |
-# | empowerment | the next cell's 3-step empowerment over its maximum (5b.4) | competence |
+# | empowerment | the next cell's 3-step empowerment over its maximum (9.4) | competence |
 #
 # What to read in the table: coverage at the end, the steps until the agent first stands on the goal
 # corner G (never reaching it counts as the run's length, so those means are lower bounds), and the share
@@ -448,21 +448,21 @@ if not fast_mode():  # fast mode's run ends before most agents have left the fir
 #
 # - **Held by the TV**: surprisal, eq. 5 and the gate spend several times the share of steps on the TV
 #   that the learner with no reward does. Each keeps paying for an outcome no model can learn: surprisal
-#   stays near $\log 8$ there (5b.3), and eq. 5 compares each single error with an expectation, which a
-#   screen's errors miss by more than σ at most steps (chapter 4's exercise 3). The paper's signal is
+#   stays near $\log 8$ there (9.3), and eq. 5 compares each single error with an expectation, which a
+#   screen's errors miss by more than σ at most steps (chapter 7's exercise 3). The paper's signal is
 #   exposed to a noisy TV like surprisal, not protected like learning progress.
 # - **Paid for a while**: the count, RND's predictor and the Dirichlet families (Bayesian surprise,
 #   information gain) pay the TV's eight screen values until each is familiar, and are held less than
 #   the first group. The pseudo-count is held longer than the count: its density model treats the
 #   screen as a feature of its own, and a rarely seen screen value keeps the pseudo-count low.
 # - The error of eq. 2 is held a little more than the learner with no reward: its error on the TV, about
-#   0.05 (chapter 1c.5), is small beside what a first move pays (1/3), so its agent explores the rest first.
+#   0.05 (chapter 4.5), is small beside what a first move pays (1/3), so its agent explores the rest first.
 # - **Not reached by the screen**: learning progress (the error on the TV does not fall), ICM (its encoder
 #   learns to drop what does not tell the action) and empowerment (the screen is no control) spend under
 #   5 % of their steps there; empowerment's agent walks the same steps in both worlds.
 #
 # Two limits. The learner's value of an untried pair, 6, is this section's choice. Valued at 20, chapter
-# 1c.7's optimism (`toy_families.FamilySettings(untried=20)`), an untried pair outweighs any stream of
+# 4.7's optimism (`toy_families.FamilySettings(untried=20)`), an untried pair outweighs any stream of
 # TV rewards while untried pairs are near: the agents of surprisal, eq. 5, the gate and the error then
 # explore the whole of the rooms first, the TV changes none of their coverage or time to the goal, and
 # surprisal's agent watches the TV only once the rooms are explored. Valued at 1, the dense rewards, the count and information gain, keep their
@@ -483,11 +483,11 @@ if not fast_mode():  # fast mode's run ends before most agents have left the fir
 #   novelty counts fade as $1/\sqrt{n}$; empowerment never sees the noise.
 # - Empowerment, the competence-based signal, is the log of the number of states the agent's actions can
 #   reach in a deterministic world: it pays for control, not for knowledge.
-# - Run as agents of one sound model-based learner (5b.5), surprisal, eq. 5 and the gate are held by a
+# - Run as agents of one sound model-based learner (9.5), surprisal, eq. 5 and the gate are held by a
 #   noisy TV; counts, RND and the Dirichlet families are held for a while; learning progress, ICM and
 #   empowerment are not reached by it.
 # - Two members of the map, RND (novelty) and ICM (prediction error), are agent kinds of `minimm`:
-#   chapter {doc}`5c <05c_rnd_icm>` trains them.
+#   chapter {doc}`10 <10_rnd_icm>` trains them.
 
 # %% [markdown]
 # ## Exercises
@@ -499,7 +499,7 @@ if not fast_mode():  # fast mode's run ends before most agents have left the fir
 # %% [markdown]
 # ### Exercise 1: information gain from entropies [2 points]
 #
-# The information gain of section 5b.3 is the mutual information between the next outcome and the
+# The information gain of section 9.3 is the mutual information between the next outcome and the
 # model, which also equals $H\big[\hat P\big] - \mathbb E_{p \sim \mathrm{Dir}(\alpha)} H[p]$: the
 # entropy of the predicted outcome minus the expected entropy of the model. Complete
 # `information_gain(alpha)` with that second formula; for a Dirichlet,
@@ -553,7 +553,7 @@ def one_step_empowerment(world: toy.GridWorld, cell: int) -> float:
 assert one_step_empowerment(rooms, rooms.start) == np.log2(3)
 one = empowerment(rooms, 1)
 for cell in np.flatnonzero(rooms.free):
-    assert one_step_empowerment(rooms, int(cell)) == one[cell], f"cell {cell}: the 1-step empowerment of 5b.4"
+    assert one_step_empowerment(rooms, int(cell)) == one[cell], f"cell {cell}: the 1-step empowerment of 9.4"
 print("one_step_empowerment passes")
 
 # %% [markdown] tags=["solution"]
@@ -572,7 +572,7 @@ print("one_step_empowerment passes")
 # n_actions)`: for one agent's sequence of (cell, action) steps, the bonus $1/\sqrt{N(s, a)}$ of each
 # step, $N$ counting this visit. Then write a `toy_families.Family` subclass that pays it (its `pay`
 # gets arrays of one entry per seed), run it with `toy_families.explore_family(world, YourFamily, 50,
-# FAMILY_SETTINGS)` in both worlds, and report its row of the table of 5b.5 beside the count's, with
+# FAMILY_SETTINGS)` in both worlds, and report its row of the table of 9.5 beside the count's, with
 # intervals. Predict from the formula, before running, whether the TV holds it more or less than the
 # count of observations; then say what the runs show, and name one world in which counting pairs
 # would miss what counting observations sees.
@@ -616,11 +616,11 @@ print("pair_count_reward passes")
 # 1. In the paper's §II map, which family do the forward model's error, predictive surprise and
 #    empowerment each belong to?
 # 2. Why does a noisy TV keep paying surprisal but not the count bonus?
-# 3. On the noisy TV of section 5b.3, why do Bayesian surprise and information gain fade while surprisal
+# 3. On the noisy TV of section 9.3, why do Bayesian surprise and information gain fade while surprisal
 #    stays near $\log 8$?
 # 4. Why does the noisy TV leave every cell's empowerment unchanged, and what is empowerment blind to
 #    for the same reason?
-# 5. In section 5b.5, why does the learner's value of an untried pair decide whether a TV effect can show?
+# 5. In section 9.5, why does the learner's value of an untried pair decide whether a TV effect can show?
 # 6. Learning progress and eq. 5 both read the error against what came before. Why does only learning
 #    progress stop paying on the noisy TV?
 
@@ -641,7 +641,7 @@ print("pair_count_reward passes")
 #    fade on the TV as on the ordinary cell.
 # 4. Empowerment counts the distinct states the agent's action sequences can lead to. The screen's value
 #    is drawn at random, not chosen by the actions, so it adds no state the agent can steer to (the
-#    assertion of section 5b.4: the 3-step empowerment of the two worlds is equal). For the same reason
+#    assertion of section 9.4: the 3-step empowerment of the two worlds is equal). For the same reason
 #    empowerment does not see what the agent has yet to learn about the world: it pays for control, not
 #    for knowledge, and does not draw the agent to dynamics it cannot yet predict.
 # 5. The agent compares what the TV keeps paying, discounted over the steps it could stay, with what the

@@ -12,7 +12,7 @@
 # ---
 
 # %% [markdown]
-# # 7. Watching an agent learn: the visual analysis tool
+# # 12. Watching an agent learn: the visual analysis tool
 #
 # A learning curve says *how well* an agent does, episode after episode; it does not say *what its modules
 # believe*. The paper's authors built a tool for that (§IV, "Visual analysis of agent learning", and Fig. 4):
@@ -85,7 +85,7 @@ WORK = tempfile.TemporaryDirectory()  # everything this chapter trains goes here
 work = Path(WORK.name)
 
 # %% [markdown]
-# ## 7.1 The state set $\mathcal S_V$
+# ## 12.1 The state set $\mathcal S_V$
 #
 # Every frame must show the *same* states, or a change of colour could be a change of state rather than a
 # change of mind. So the tool first fixes a set $\mathcal S_V$ of states (the paper's $S_n$) that covers
@@ -187,7 +187,7 @@ for env_name in ("lunarlander", "halfcheetah"):
 print("default clusters:", DEFAULT_CLUSTERS)
 
 # %% [markdown]
-# ## 7.2 Snapshots: what is recorded, and when
+# ## 12.2 Snapshots: what is recorded, and when
 #
 # A snapshot evaluates, for one agent, on every member of $\mathcal S_V$:
 #
@@ -246,7 +246,7 @@ assert snap.array("visits")[-1].sum() == tiny.runs[0].records["train_length"][-1
 print("the last snapshot equals the networks evaluated by hand")
 
 # %% [markdown]
-# ## 7.3 Where each state is drawn
+# ## 12.3 Where each state is drawn
 #
 # Mountain Car's frames use its own axes: position across, velocity up. For Lunar Lander and Half Cheetah
 # the members are mapped to the plane once by t-SNE {cite:p}`vandermaaten2008` (the paper's choice: it
@@ -265,7 +265,7 @@ print("the last snapshot equals the networks evaluated by hand")
 # at a glance (where $\tilde e$ is darker than $e$, the meta-critic underestimates); the actor keeps the
 # run's range. A frame's panels wrap into rows of at most four, spread evenly (six panels: 3 + 3).
 #
-# ## 7.4 Mountain Car: the gated agent
+# ## 12.4 Mountain Car: the gated agent
 #
 # The committed run is `minimm train mountaincar --agent gated --seeds 0 --snapshot-every 10` into
 # `book/results/mountaincar/animation/` (its `README.md` there gives the exact commands and the budget). In
@@ -306,10 +306,10 @@ plt.show()
 # if needed). Without ffmpeg (`imageio-ffmpeg`) the cell shows a strip of frames instead.
 
 # %% tags=["nbval-ignore-output"]
-show_run_video(mc, cache=MC_DIR)  # the committed run's video is encoded once and kept beside it (chapter 8's)
+show_run_video(mc, cache=MC_DIR)  # the committed run's video is encoded once and kept beside it (chapter 14's)
 
 # %% [markdown]
-# ## 7.5 The paper's observations, measured
+# ## 12.5 The paper's observations, measured
 #
 # **(a) "Large values of an intrinsic signal ... mainly ... at the beginning of the training ... then when the
 # agent visits an unusual state ... for the first time."** Two measurements. The first is the intrinsic reward
@@ -379,7 +379,7 @@ plt.show()
 # keep one sum per episode and cannot say; the snapshots can, on the grid. At each snapshot a grid state's
 # gated reward was won by surprise where it exceeds $\tanh(e)$, what the gate passes otherwise. Weighting
 # each state by how often the agent visited it since the previous snapshot gives the share of the reward on
-# visited states that surprise paid, the share chapter 5 measures step by step on its own runs.
+# visited states that surprise paid, the share chapter 8 measures step by step on its own runs.
 
 # %%
 def surprise_share(snaps, until: int) -> float:
@@ -466,7 +466,7 @@ plt.show()
 #   episodes' reward came in the first 10. Weighted by the agent's visits, surprise paid 99.8 % of the gated
 #   reward on the grid states it visited, in the snapshots up to episode 100. The first snapshot is taken
 #   at episode 10, so this share covers the later 40 % of that early reward, not the first 60 %; for the
-#   very first episodes chapter 5's step-by-step share on its own runs is the evidence. The grid panels say
+#   very first episodes chapter 8's step-by-step share on its own runs is the evidence. The grid panels say
 #   why the reward stops: once the forward model is accurate everywhere the agent goes, $e$ is of order
 #   $10^{-4}$. Where the meta-critic's estimate is positive, $\lvert e - \tilde e\rvert$ then stays below $\sigma = 0.01$ and eq. 5 gives 0;
 #   where it is not (98 % of the grid at the last snapshot), the gate passes $\tanh(e)$. Either way what is
@@ -486,7 +486,7 @@ plt.show()
 #   "longer trajectories" from "earlier in training". Lunar Lander, whose episodes lengthen as an agent
 #   learns, is the better test.
 #
-# ## 7.6 Lunar Lander through t-SNE
+# ## 12.6 Lunar Lander through t-SNE
 #
 # The committed Lunar Lander data are a state set from a short baseline run (`minimm stateset lunarlander`)
 # and a gated run with a snapshot every 5th episode (`book/results/lunarlander/animation/README.md` gives the
@@ -535,7 +535,7 @@ fig = frame_strip(ll)
 plt.show()
 
 # %% tags=["nbval-ignore-output"]
-show_run_video(ll, cache=LL_DIR)  # as above: chapter 9's video of the same committed run
+show_run_video(ll, cache=LL_DIR)  # as above: chapter 16's video of the same committed run
 
 # %% [markdown]
 # The same two measurements on Lunar Lander's set (visits are counted at the nearest member in standardised
@@ -604,7 +604,7 @@ plt.show()
 #   in the last 60 episodes, so here too the long episodes are also the late ones; one seed of 300 episodes
 #   is an observation, not a test.
 #
-# ## 7.7 Half Cheetah
+# ## 12.7 Half Cheetah
 #
 # Half Cheetah's committed data (`book/results/halfcheetah/animation/`) are a 26-dimensional state set from a
 # short baseline run and a gated run with a snapshot every 5 episodes (its episodes are printed below); the
@@ -800,7 +800,7 @@ assert np.all(np.diff(covered) >= 0) and 0 < covered[-1] <= 1
 # %% [markdown]
 # ### Exercise 4 (project): surprise ahead of first visits, across seeds [10 points]
 #
-# §7.5 measured it on one seed: the share of windows in which grid states carried more reward just before
+# §12.5 measured it on one seed: the share of windows in which grid states carried more reward just before
 # their first visit than states already visited, and their mean over the windows, printed there. One seed
 # cannot decide it either way. **(a)** Complete
 # `sign_test(wins, trials)`, the one-sided p-value of seeing at least `wins` successes in `trials` fair
@@ -843,7 +843,7 @@ if len(mc_first):
 # 1. What does the visual analysis tool evaluate on the state set $\mathcal S_V$, and when?
 # 2. For higher-dimensional states, why is a member of $\mathcal S_V$ the recorded transition nearest a
 #    k-means centre rather than the centre itself?
-# 3. Why are the Lunar Lander and Half Cheetah findings of this chapter observations rather than tests?
+# 3. Why are the Lunar Lander and Half Cheetah 19_findings of this chapter observations rather than tests?
 
 # %% [markdown] tags=["quiz-answers"]
 # :::{admonition} Answers

@@ -12,7 +12,7 @@
 # ---
 
 # %% [markdown]
-# # 9. Replicating Lunar Lander
+# # 16. Replicating Lunar Lander
 #
 # The second environment of the paper is a harder exploration problem. The lander pays for every frame an
 # engine fires, so, as in Mountain Car, an agent that finds no reward soon can learn to do little; unlike
@@ -84,7 +84,7 @@ PAPER_EPISODES = paper.PAPER_EPISODES[ENV]  # the authors' run script (the paper
 
 
 RESULTS = book_results(ENV)
-CLAMP = book_results("ablations") / "negative-estimate-clamp" / ENV  # the superseded eq. 5 (section 9.9)
+CLAMP = book_results("ablations") / "negative-estimate-clamp" / ENV  # the superseded eq. 5 (section 16.9)
 runs = [r for r in load_experiment(RESULTS) if r.episodes] if RESULTS.is_dir() else []
 clamp_runs = load_experiment(CLAMP) if CLAMP.is_dir() else []
 HAVE = bool(runs)
@@ -109,7 +109,7 @@ def findings_notes() -> list[str]:
                          f"reward averages {np.mean([intrinsic_per_step(r, n) for r in new]):.3f} per step{signed} "
                          f"with the authors' formula and rates, against {np.mean([intrinsic_per_step(r, n) for r in old]):.3f} "
                          f"in the clamp ablation, which changed {settings_count(new, old)} at once: the policy for a "
-                         "negative estimate and the learning rates (section 9.9).")
+                         "negative estimate and the learning rates (section 16.9).")
     notes += endpoint_findings(runs)
     missing = [AGENT_LABELS[k] for k in ("meta_critic", "gated") if not any(r.config.agent == k for r in runs)]
     if missing:
@@ -122,7 +122,7 @@ if HAVE:
     display(Markdown(key_findings(runs, PAPER_EPISODES, notes=findings_notes())))
 
 # %% [markdown]
-# ## 9.1 The setup, and every deviation from the paper
+# ## 16.1 The setup, and every deviation from the paper
 #
 # The paper gives the learning rates, $\gamma$, the noise type and the number of runs; the rest comes from
 # the authors' 2020 code (the appendix [Settings and deviations](appendix_settings.md) gives every setting with
@@ -135,7 +135,7 @@ if HAVE:
 # | forward model and meta-critic learning rates | $10^{-4}$ and $2\cdot10^{-4}$ | $10^{-4}$ for the forward-model agent; $2\cdot10^{-4}$ and $2\cdot10^{-3}$ for the meta-critic and gated agents | the code's (`CODE_RATES`), per agent: a replication reproduces what was run; `--lr-fm 1e-4 --lr-mc 2e-4` gives the text's |
 # | threshold of eq. 5 | printed as $\lvert e - \tilde e\rvert < \sigma$, the text says "has to be exceeded" | $>$ | $>$ (`threshold="exceeds"`), σ = 0.01 |
 # | forward-model and meta-critic agents' rewards | raw $e$ and raw eq. 5 | $\tanh$ of each | $\tanh$ (`squash_single=True`) |
-# | eq. 5 when $\tilde e \le 0$ | not discussed | the bracket with $\tilde e$'s sign: the pure surprise agent (variant 'C') is paid $\tanh(\cdot) \approx -1$, the gated one (variant 'A') $\tanh(e)$ | the same (`negative_estimate="signed"`); the earlier clamp, a maximal surprise, is kept as an ablation (section 9.9) |
+# | eq. 5 when $\tilde e \le 0$ | not discussed | the bracket with $\tilde e$'s sign: the pure surprise agent (variant 'C') is paid $\tanh(\cdot) \approx -1$, the gated one (variant 'A') $\tanh(e)$ | the same (`negative_estimate="signed"`); the earlier clamp, a maximal surprise, is kept as an ablation (section 16.9) |
 # | $e = 0$ or $\tilde e = 0$ exactly | not discussed | a division by zero: inf or NaN | $e$ and $\lvert\tilde e\rvert$ clamped below at $e_{\min} = 10^{-6}$ (`surprise_floor`), never NaN; $\tilde e = +0.0$ counts as positive (the code's $+\infty$, $\tanh$ of it $+1$: the limit from above) and $-0.0$ as negative |
 # | intrinsic reward, module training | added to the external reward; online | at replay time on each minibatch; online, one transition per step, the meta-critic before the forward model | the same |
 # | network sizes, buffer, batch, τ | not given | actor and critic 160-120, forward model and meta-critic 200-120, buffer 10,000, batch 64, τ = 0.001 | the same |
@@ -167,7 +167,7 @@ else:
     print(f"no runs on disk; the preset they will use: lr fm/mc = {c.lr_fm}/{c.lr_mc}, noise {c.noise} σₓ = {c.noise_sigma}")
 
 # %% [markdown]
-# ## 9.2 The command, live and tiny
+# ## 16.2 The command, live and tiny
 #
 # `minimm replicate lunarlander` trains the paper's 4 agents × 5 seeds × 4,000 episodes, resumably (chapter
 # 8 shows the mechanics). The cell below runs the same machinery at toy scale in a temporary folder: two
@@ -187,7 +187,7 @@ with tempfile.TemporaryDirectory() as tmp:
     assert minimm_cli(["table", tmp]) == 0  # `minimm table DIR`: Table II and the claims
 
 # %% [markdown]
-# ## 9.3 What is on disk
+# ## 16.3 What is on disk
 #
 # The runs of each agent and their episodes; the cell asserts that the grid is complete. Every table, curve
 # and test below compares the runs on their **common prefix**: the first $N$ episodes, $N$ being the fewest
@@ -199,7 +199,7 @@ with tempfile.TemporaryDirectory() as tmp:
 # the 1,000-step limit, so the runs drift apart in episodes while they train and reach their 4,000 after very
 # different numbers of training steps (the printout gives the range per run). Holding the fast runs back
 # would not help the slow ones: the batched update costs the same whether an agent steps or is masked, so a
-# waiting run only gives up work it would have had for free. Section 9.6 therefore also compares the runs at
+# waiting run only gives up work it would have had for free. Section 16.6 therefore also compares the runs at
 # equal training steps.
 
 # %%
@@ -241,16 +241,16 @@ else:
 # Regrouping keeps every run stacked with others, so it changes nothing. A single run's records do not
 # depend on how the processes are scheduled, and its resumes are exact; a run re-dealt from a population to
 # a process of its own differs from a continuation in its population in the last bits of float32. On a
-# cluster (chapter 11), `minimm replicate lunarlander --backend ray --address auto --out
+# cluster (appendix F), `minimm replicate lunarlander --backend ray --address auto --out
 # /shared/path/minimm/lunarlander` deals the runs one per CPU in the same way, and a grid run there from the
 # start lasts as long as its longest run alone.
 
 # %% [markdown]
-# ## 9.4 The learning curves (Fig. 3b)
+# ## 16.4 The learning curves (Fig. 3b)
 #
 # The paper's smoothing ($\tilde r_t = (1-\lambda)\,\tilde r_{t-1} + \lambda\,r_t$, $\lambda = 0.01$, from $\tilde r_0 = 0$), the mean over
 # an agent's runs and a band of one standard deviation across them; on the right each run alone. Below
-# a few hundred episodes the smoothing is still climbing out of its zero start (chapter 8, exercise 2) and
+# a few hundred episodes the smoothing is still climbing out of its zero start (chapter 14, exercise 2) and
 # the curves say more about that start than about the agents.
 
 # %% tags=["hide-input"] mystnb={"image": {"alt": "Lunar Lander learning curves, Fig. 3b: the smoothed test return of each agent's mean against the episode, with the solved line at 200, and each run alone in four small panels."}}
@@ -278,15 +278,15 @@ else:
 # or above 200 and stay there? And at the baseline's runs: do some of them level off lower? The printout
 # gives each mean curve at episodes 500, 1,500 and 2,500 and at its end.
 #
-# ## 9.5 What the gated agent believes
+# ## 16.5 What the gated agent believes
 #
-# Chapter 7's visual analysis tool on one gated agent: its actor (main engine), critic, forward model,
+# Chapter 12's visual analysis tool on one gated agent: its actor (main engine), critic, forward model,
 # meta-critic and gated reward on a fixed set of Lunar Lander states (the recorded transitions nearest
 # k-means centres of a baseline run, drawn on their t-SNE map, as in the paper's Fig. 4). The snapshots
 # come from a separate, shorter run of gated seed 0 with `--snapshot-every 5`, committed in
 # `book/results/lunarlander/animation/` (its budget is printed below: far from the paper's 4,000 episodes,
 # so these frames show early learning only). The printout also names any setting in which it differs from
-# the grid's preset: a snapshot run made with the clamp of section 9.9 shows that ablation's agent, not the
+# the grid's preset: a snapshot run made with the clamp of section 16.9 shows that ablation's agent, not the
 # grid's. Early, middle and late frames, then the whole run.
 
 # %% tags=["hide-input"] mystnb={"image": {"alt": "Snapshot frames of the committed gated Lunar Lander run on the t-SNE map of its state set, early, middle and late."}}
@@ -298,7 +298,7 @@ anim = show_committed_run(ANIMATION, ENV, "gated", 0, PAPER_EPISODES)
 show_run_video(anim, cache=ANIMATION)  # encoded once, kept beside the run
 
 # %% [markdown]
-# ## 9.6 Table II
+# ## 16.6 Table II
 #
 # Each run's score is its mean test return over the common prefix; per agent, the mean ± standard deviation
 # of the five scores as the paper reports, the 95 % bootstrap interval of the mean (with five runs it covers
@@ -322,7 +322,7 @@ else:
 #
 # **At equal experience.** The common prefix is the paper's unit, but its 4,000 episodes are unequal
 # experience: a run that crashes in under a hundred steps trains a fraction of the steps of one that hovers
-# for 1,000 (9.3 prints the range of training steps per run). So the same table once more, with every run
+# for 1,000 (16.3 prints the range of training steps per run). So the same table once more, with every run
 # scored on the episodes that ended within its first $S$ training steps, $S$ the fewest steps of any run
 # (`minimm table DIR --budget steps`, `minimm.analysis.scores.equal_budget`; while a grid trains, $S$ is the
 # fewest of the unfinished runs, and a finished run gives all its episodes). Here $S$ is set by the run with
@@ -336,7 +336,7 @@ else:
 # %% tags=["hide-input"] mystnb={"image": {"alt": "The same scores at equal training steps instead of equal episodes."}}
 if HAVE:
     S = common_steps(runs)[ENV]
-    setter = runs[per_run_steps.index(S)]  # S is one run's own step count (9.3's per-run sums)
+    setter = runs[per_run_steps.index(S)]  # S is one run's own step count (16.3's per-run sums)
     print(f"S = {S:,} training steps, set by {AGENT_LABELS[setter.config.agent]} seed {setter.config.seed} "
           f"({setter.episodes:,} episodes, {'finished' if setter.complete else 'still training'}; "
           f"{S / setter.episodes:.0f} steps per episode, score {run_score(setter, N):.1f})")
@@ -365,14 +365,14 @@ else:
 # over the paper's budget.
 
 # %% [markdown]
-# ## 9.7 The paper's claim
+# ## 16.7 The paper's claim
 #
 # "The most effective was the agent with a gated meta-critic module" (Fig. 3 caption; Table II: 130.8
 # against at most 79.5). As for Mountain Car, each comparison is one-sided, Welch's t-test and a permutation
 # test on the run scores (with 5 against 5 runs the permutation test is exact: 252 splits), the larger
 # p-value deciding; the claim needs all three, each at α = 0.05 on its raw p-value (the intersection–union
-# test, {doc}`compare_agents`). The verdict is *supported*, *opposite (significant)* or *inconclusive*. First on the common prefix, then, more briefly,
-# at equal experience (the steps budget of 9.6).
+# test, {doc}`13_compare_agents`). The verdict is *supported*, *opposite (significant)* or *inconclusive*. First on the common prefix, then, more briefly,
+# at equal experience (the steps budget of 16.6).
 
 # %%
 found = [c for c in claims(runs) if c.environment == ENV] if HAVE else []
@@ -396,7 +396,7 @@ for claim in found_steps:
     print(f"Verdict at equal experience: {verdict_in_words(claim, PAPER_EPISODES)}")
 
 # %% [markdown]
-# ## 9.8 What is behind the numbers
+# ## 16.8 What is behind the numbers
 #
 # The records hold each test episode's return and length, not how it ended, but on Lunar Lander the two
 # together say a lot. An episode that runs the full 1,000 steps ended by the **time limit**: the lander
@@ -535,7 +535,7 @@ else:
     print("no results yet")
 
 # %% [markdown]
-# **What we think explains the differences.** As in chapter 8 we read the explanation off the printout; the
+# **What we think explains the differences.** As in chapter 14 we read the explanation off the printout; the
 # cell writes it out.
 
 # %%
@@ -559,7 +559,7 @@ if HAVE:
             "agents: " + ", ".join(f"{AGENT_LABELS[k]} {v} of {len(by_agent[k])}" for k, v in end_share.items()) + ".")
     explained.append(
         "- *The pure meta-critic agent* scores highest in Table II and keeps paying its intrinsic reward to the end "
-        "(chapter 12 compares the first and last tenth), against the paper's account that a persistent intrinsic "
+        "(chapter 18 compares the first and last tenth), against the paper's account that a persistent intrinsic "
         "reward feeds the critic a noisy signal and degrades performance."
         if max(by_agent, key=lambda k: groups[k].mean()) == "meta_critic" else
         f"- *The highest Table II mean* is the {AGENT_LABELS[max(by_agent, key=lambda k: groups[k].mean())]}'s.")
@@ -570,7 +570,7 @@ if HAVE:
     display(Markdown("\n".join(explained)))
 
 # %% [markdown]
-# ## 9.9 The ablation: a maximal surprise for a negative estimate, and other learning rates
+# ## 16.9 The ablation: a maximal surprise for a negative estimate, and other learning rates
 #
 # The earlier Lunar Lander grid raised a negative estimate $\tilde e$ to $e_{\min} = 10^{-6}$ inside eq. 5
 # (`negative_estimate="clamp"`), paying a maximal surprise ($\tanh \approx +1$) where the authors' code paid
@@ -634,14 +634,14 @@ if effects:
 # the printout gives its mean over the first episodes for each version (how much of it was paid for
 # negative estimates the records do not say). On the left, whether that signal, with the other learning
 # rates, bought or cost external return. The printout names the runs stuck in a crash loop in each version
-# (runs of one seed in a crash loop can coincide, section 9.8); five runs per agent cannot say whether one
+# (runs of one seed in a crash loop can coincide, section 16.8); five runs per agent cannot say whether one
 # version makes them rarer.
 
 # %% [markdown]
 # ## Summary
 #
 # - The Lunar Lander replication uses gymnasium's `LunarLanderContinuous-v3` (v2 is gone) and what the
-#   authors' 2020 code ran: its per-agent learning rates and its eq. 5 on negative estimates; section 9.1
+#   authors' 2020 code ran: its per-agent learning rates and its eq. 5 on negative estimates; section 16.1
 #   lists every setting.
 # - Runs are compared on their common prefix, the paper's 4,000 episodes, and, because equal episodes of
 #   Lunar Lander are very unequal numbers of training steps, also at equal training steps.
@@ -652,7 +652,7 @@ if effects:
 # - The exploration endpoint: how many runs ever land, how soon (Kaplan–Meier, log-rank), and how many end
 #   landing; on the last, more baseline runs than gated runs end landing, the reverse of the paper's reading
 #   of Fig. 3b, but at five runs each the test is inconclusive.
-# - The clamp ablation (section 9.9) changes three settings at once, the policy for a negative estimate and the
+# - The clamp ablation (section 16.9) changes three settings at once, the policy for a negative estimate and the
 #   forward model's and meta-critic's learning rates: its effect is that of all three together.
 
 # %% [markdown]
@@ -661,7 +661,7 @@ if effects:
 # Each exercise gives you a function to complete: its body raises `NotImplementedError` until you write
 # it. The solution cell after it is hidden in the book and removed from the student notebooks; the check
 # cell below it calls your function by name and tests it against `minimm` or a known answer. The checks
-# use the first $N$ episodes of every run and skip an agent with no runs on disk. Projecting this grid's hours on your own machine is exercise 4 of {doc}`11_scale`.
+# use the first $N$ episodes of every run and skip an agent with no runs on disk. Projecting this grid's hours on your own machine is exercise 4 of {doc}`appendix_f_scale`.
 #
 # ### Exercise 1: the permutation test by hand [4 points]
 #
@@ -731,7 +731,7 @@ if "gated" in groups and "baseline" in groups:
 # means. Complete `suboptimal_order(tail_means, threshold)`: given each agent's per-run last-tenth means,
 # return the agents ordered from the smallest share of runs below `threshold` to the largest (ties in the
 # order given). The check tests it on made-up numbers, then prints the order for the thresholds 200, 100
-# and 0 on section 9.7's runs. Does the ordering of the agents depend on the threshold you pick?
+# and 0 on section 16.7's runs. Does the ordering of the agents depend on the threshold you pick?
 
 # %%
 def suboptimal_order(tail_means: dict[str, np.ndarray], threshold: float) -> list[str]:
@@ -818,7 +818,7 @@ for name, text, ours in (("forward model", text_fm, code.lr_fm), ("meta-critic",
 # whatever the gradient's scale. The code's rates make the forward model twice and the meta-critic ten times
 # as fast as the text's. A meta-critic that learns ten times faster tracks the error more closely, so
 # $\lvert e - \tilde e\rvert$ falls below σ sooner and surprise (eq. 5) passes the gate less often. To measure
-# it, train two small populations of gated agents (chapter 5's loop) with the two settings and compare the
+# it, train two small populations of gated agents (chapter 8's loop) with the two settings and compare the
 # share of steps on which surprise passes, and the summed intrinsic reward per episode (`intrinsic_return`
 # in the records). On the full grid:
 # `minimm replicate lunarlander --agents meta_critic,gated --lr-fm 1e-4 --lr-mc 2e-4 --out runs/lunarlander-text-rates`.

@@ -12,9 +12,9 @@
 # ---
 
 # %% [markdown]
-# # 5. Gating
+# # 8. Gating
 #
-# Chapters 3 and 4 built two intrinsic rewards from the same two numbers: the forward model's prediction
+# Chapters 6 and 7 built two intrinsic rewards from the same two numbers: the forward model's prediction
 # error $e_t$ and the meta-critic's estimate of it, $\tilde e_t$. The first reward is steady and small; the
 # second is zero most of the time and very large when the meta-critic is caught out. The paper's last
 # agent, *meta-critic gated*, does not add them: at every step it lets **one** of them through, whichever is
@@ -62,7 +62,7 @@ np.random.seed(0)
 print("fast mode:", "on (MINIMM_FAST=1): small training budgets" if fast_mode() else "off: the full budgets below")
 
 # %% [markdown]
-# ## 5.1 Background: two signals, one reward
+# ## 8.1 Background: two signals, one reward
 #
 # The forward model's reward (eq. 3) is its prediction error, $r^{\rm ifm}_t = e_t$. On Mountain Car,
 # once the model has seen a few hundred transitions, $e_t$ is of order $10^{-4}$ to $10^{-2}$: a small,
@@ -70,7 +70,7 @@ print("fast mode:", "on (MINIMM_FAST=1): small training budgets" if fast_mode() 
 #
 # The meta-critic's reward (eq. 5) is *predictive surprise*. It compares the error with its estimate and
 # pays only where the two differ by more than a threshold $\sigma$ (the library's default follows the
-# paper's text and the authors' code: the gap has to *exceed* $\sigma = 0.01$, see chapter 4):
+# paper's text and the authors' code: the gap has to *exceed* $\sigma = 0.01$, see chapter 7):
 #
 # $$r^{\rm imc}_t = \begin{cases} \dfrac{e_t}{\tilde e_t} + \dfrac{\tilde e_t}{e_t} - 2, & |e_t - \tilde e_t| > \sigma \\[4pt] 0, & \text{otherwise.} \end{cases} \tag{5}$$
 #
@@ -89,9 +89,9 @@ print("fast mode:", "on (MINIMM_FAST=1): small training budgets" if fast_mode() 
 # ### The agent at a glance
 #
 # Four networks make the gated agent, as in the paper's Fig. 1 and 2. The **actor** picks the action,
-# the **critic** rates it and the actor follows the critic's slope (chapter 2); the **forward model**
-# predicts the next state and its miss is the prediction error (chapter 3); the **meta-critic** predicts
-# that error, and the two numbers make the surprise (chapter 4). The gate passes one of the two intrinsic
+# the **critic** rates it and the actor follows the critic's slope (chapter 5); the **forward model**
+# predicts the next state and its miss is the prediction error (chapter 6); the **meta-critic** predicts
+# that error, and the two numbers make the surprise (chapter 7). The gate passes one of the two intrinsic
 # signals, and the critic learns from the external reward plus that one. The dashed red arrows are the
 # two predictors' training signals: the error is the forward model's loss and the meta-critic's
 # regression target (eq. 6). The other three agents of Table I are the same picture with a piece
@@ -161,9 +161,9 @@ ax.set_title("the gated agent: DDPG (blue) and the motivation module (orange); d
 plt.show()
 
 # %% [markdown]
-# ## 5.2 The gate by hand
+# ## 8.2 The gate by hand
 #
-# Eq. 7 is one line on top of eq. 3 and eq. 5. We take eq. 5 from the library (chapter 4 built it by hand,
+# Eq. 7 is one line on top of eq. 3 and eq. 5. We take eq. 5 from the library (chapter 7 built it by hand,
 # with its guards against $\tilde e \le 0$ and $e = 0$ and its three policies for $\tilde e \le 0$) and
 # write the gate ourselves.
 
@@ -221,7 +221,7 @@ assert torch.equal(reward_of["baseline"], torch.zeros_like(e_fixed))
 print("r_i(gated) == max(r_i(forward_model), r_i(meta_critic)) on every fixed pair")
 
 # %% [markdown]
-# ## 5.3 Where each signal wins
+# ## 8.3 Where each signal wins
 #
 # The left panel below is the gate over the plane of its two inputs, $e$ and $r^{\rm imc}$: the colour is
 # $r^{\rm i}$, and the dashed diagonal $r^{\rm imc} = e$ is the border between the two signals. The right
@@ -298,9 +298,9 @@ print("spot checks agree with the figure")
 # ### Where the estimate is zero or negative
 #
 # The meta-critic's output layer is linear, and early in training its estimate is often zero or negative
-# (chapter 4 counts how often). Eq. 5 was not written for $\tilde e \le 0$: its bracket is then $\le -4$,
+# (chapter 7 counts how often). Eq. 5 was not written for $\tilde e \le 0$: its bracket is then $\le -4$,
 # and at $\tilde e = 0$ it divides by zero. What the gate passes there depends on the policy chosen with
-# `negative_estimate` (chapter 4 explains the three and where each comes from):
+# `negative_estimate` (chapter 7 explains the three and where each comes from):
 #
 # - `"signed"` (the default, the authors' July 2020 code): $r^{\rm imc} \le -4$, so $\tanh(r^{\rm imc})
 #   \approx -1$, a punishment, and the gate passes the larger signal, $\tanh(e)$;
@@ -357,18 +357,18 @@ print("gated agent: 'signed' == 'zero' everywhere; tanh(e) wherever ẽ ≤ 0; '
 # `"signed"`, the authors' code; for the gated agent it is also the April code's `"zero"`. Under `"clamp"`,
 # on the minibatches of a Mountain Car gated run, up to two thirds of the transitions of episodes 1 to 100
 # were paid about 1 only because $\tilde e \le 0$; the runs trained that way are kept as an ablation
-# (`book/results/ablations/negative-estimate-clamp/`), and chapters 8 and 9 compare them with the
+# (`book/results/ablations/negative-estimate-clamp/`), and chapters 14 and 16 compare them with the
 # replication.
 
 # %% [markdown]
-# ## 5.4 When each signal wins during training
+# ## 8.4 When each signal wins during training
 #
 # The figure says where surprise *can* win; training decides where the agent *is*. Early on the forward
 # model and the meta-critic are both new and disagree; as they learn, the gap $|e - \tilde e|$ shrinks below
 # $\sigma$ on familiar states and surprise should fall silent, except when the agent reaches somewhere new.
 #
 # To watch that we need the error and the estimate of every transition an agent learns from. The
-# `Trainer` hides its loop, so we write the loop ourselves around the step chapter 4 wrote by hand, which
+# `Trainer` hides its loop, so we write the loop ourselves around the step chapter 7 wrote by hand, which
 # the library has as `minimm.run.trainer.training_step` (the trainer steps with it too): act with exploration
 # noise, step the environments, and hand the transitions to `PopulationAgent.observe`, which stores them
 # and makes one update. For a population with motivation modules, `observe` returns (in the step's `info`)
@@ -398,7 +398,7 @@ record = {"error": np.zeros((GATE_STEPS, P)), "estimate": np.zeros((GATE_STEPS, 
           "intrinsic": np.zeros((GATE_STEPS, P)), "position": np.zeros((GATE_STEPS, P))}
 start = time.perf_counter()
 for t in range(GATE_STEPS):
-    # Chapter 4's step (act with noise, step, observe; a time limit is terminal), as the library has it.
+    # Chapter 7's step (act with noise, step, observe; a time limit is terminal), as the library has it.
     step = training_step(agent, env, obs, everyone)
     for key in ("error", "estimate", "intrinsic"):
         record[key][t] = step.info[key]
@@ -492,10 +492,10 @@ plt.show()
 # what happens with eq. 5's threshold read as printed.
 
 # %% [markdown]
-# ## 5.5 The four agents of Table I side by side
+# ## 8.5 The four agents of Table I side by side
 #
 # Table I of the paper lists four agents that differ only in their intrinsic reward: `baseline` (none),
-# `forward_model` (eq. 3), `meta_critic` (eq. 5) and `gated` (eq. 7). Chapter 6 shows that any mix of
+# `forward_model` (eq. 3), `meta_critic` (eq. 5) and `gated` (eq. 7). Appendix E shows that any mix of
 # kinds and seeds can share one population without changing what any of them computes, so we train all
 # of them at once with one `Trainer`. After every training episode the trainer runs one noise-free test
 # episode with the current actor; its return is what the paper's curves (Fig. 3) and Table II report.
@@ -569,10 +569,10 @@ plt.show()
 # **Right** (symlog scale, so that negative sums show; the baseline's intrinsic reward is 0 by definition
 # and is left out). The forward-model agent's intrinsic reward, the sum of $\tanh(e)$ over an episode,
 # starts at a few units and falls by more than an order of magnitude as its model learns. The gated agent
-# collects far more, tens to hundreds per episode, from the few steps where surprise passes (section 5.4),
+# collects far more, tens to hundreds per episode, from the few steps where surprise passes (section 8.4),
 # and its sums jump from episode to episode with the bursts. The meta-critic agent's sums take both signs:
 # under the default policy `"signed"` a surprise pays about $+1$, but a negative estimate that misses by
-# more than σ costs about $-1$ (chapter 4), and the two nearly cancel, leaving sums that swing between
+# more than σ costs about $-1$ (chapter 7), and the two nearly cancel, leaving sums that swing between
 # about $-80$ and $+90$ in the full run. Its critic learns from a large reward of either sign, the gated
 # agent's from a large positive one.
 #
@@ -598,7 +598,7 @@ print("paper, Table II (Mountain car):",
 # this chapter only shows the machinery working and what the intrinsic rewards look like early on.
 
 # %% [markdown]
-# ## 5.6 The whole agent in plain PyTorch
+# ## 8.6 The whole agent in plain PyTorch
 #
 # Everything above runs through the population machinery: P agents in one tensor, one compiled update.
 # `minimm.agent.reference` is the same agent written for one agent at a time, with `nn.Module` networks,
@@ -621,9 +621,9 @@ for key in ("train_return", "test_return"):
 print("plain loop test returns:", np.round(plain["test_return"], 3).tolist(), "(the trainer's: the same)")
 
 # %% [markdown]
-# ## 5.7 Variant B beside eq. 7: what the largest lift of chapter 8b pays
+# ## 8.7 Variant B beside eq. 7: what the largest lift of chapter 15 pays
 #
-# Chapter {doc}`8b <08b_mountaincar_gap>` finds that the largest single lift of the gated agent on
+# Chapter {doc}`15 <15_mountaincar_gap>` finds that the largest single lift of the gated agent on
 # Mountain Car comes from an earlier form of its reward, the one the authors' Mountain Car script of
 # 10 April 2020 paid ("variant B", `surprise="exp"` in `minimm`):
 #
@@ -633,7 +633,7 @@ print("plain loop test returns:", np.round(plain["test_return"], 3).tolist(), "(
 # (and with it the sign of $\tilde e$), and the $\tanh$ of the surprise. Since $\exp(x) - 1 \approx x$ for
 # small $x$, its surprise is about the meta-critic's miss $|e - \tilde e|$ itself. The two maps below put
 # both rewards on the plane of the error and the estimate, on one colour scale; the printout reads them at
-# Mountain Car's scales, where chapter 4 finds errors of about $10^{-4}$ and estimates swinging by about
+# Mountain Car's scales, where chapter 7 finds errors of about $10^{-4}$ and estimates swinging by about
 # $\pm 10^{-2}$.
 
 # %% tags=["hide-input"] mystnb={"image": {"alt": "Two maps over the plane of prediction error and meta-critic estimate, on log axes and one colour scale: the gated reward of eq. 7 with eq. 5, and variant B's reward, which grows smoothly with the gap between error and estimate."}}
@@ -681,10 +681,10 @@ print(f"where e <= 1e-3: variant B's surprise beats tanh(e) on {b_wins:.0%} of t
 # about $2 \cdot 10^{-2}$ (the table's third row), two hundred times the error's reward and a fiftieth of
 # eq. 5's, and a negative estimate pays its size (the rows with $\tilde e < 0$: eq. 7 passes $\tanh(e)$ there). So variant B is a *dense* reward of
 # the meta-critic's miss, paid on almost every step in small amounts, where eq. 5 is a *sparse* one, paid in
-# saturated bursts. Chapter 8b measures that the dense one lifts the gated agent on Mountain Car; these maps
+# saturated bursts. Chapter 15 measures that the dense one lifts the gated agent on Mountain Car; these maps
 # say only how differently the two pay, not why the dense one helps.
 #
-# The same comparison on chapter 1c's toy world, on the transitions of the gated agent of eq. 7 (50 seeds,
+# The same comparison on chapter 4's toy world, on the transitions of the gated agent of eq. 7 (50 seeds,
 # the rooms with a noisy TV): what each reward pays on those transitions. Variant B's column is what it
 # *would* pay on the same steps, not a run driven by it, which would visit other cells.
 
@@ -731,7 +731,7 @@ display(Markdown(
 # - All four agents of Table I train together in one `Trainer`; a few dozen episodes show the machinery,
 #   not the paper's result.
 # - `minimm.agent.reference.train` is the same agent and protocol as a plain loop, one agent at a time.
-# - Variant B, the reward of chapter 8b's largest lift, pays about the meta-critic's miss $|e - \tilde e|$
+# - Variant B, the reward of chapter 15's largest lift, pays about the meta-critic's miss $|e - \tilde e|$
 #   on nearly every step, with no threshold: a dense signal, where eq. 7 pays $\tanh(e)$ or a burst near 1.
 # ```
 
@@ -750,7 +750,7 @@ display(Markdown(
 # `surprise_win_share(e, e_hat, eps_mc)`: on steps with errors `e` and estimates `e_hat`, the share on which
 # surprise wins the gate (its branch is strictly larger than $\tanh(e)\,\epsilon_{\rm fm}$, with
 # $\epsilon_{\rm fm} = 1$). The check tests (a) with `gated_reward` and (b) on the steps recorded in
-# section 5.4 against what the library's gate pays.
+# section 8.4 against what the library's gate pays.
 
 # %%
 def error_always_wins(eps_mc: float) -> float:
@@ -900,7 +900,7 @@ for k, s in enumerate(GATE_SEEDS):
 # %% [markdown]
 # ### Exercise 4 (project): random network distillation against white noise [10 points]
 #
-# Chapter 3 named two answers to the white-noise problem, ICM and RND. RND (random network distillation)
+# Chapter 6 named two answers to the white-noise problem, ICM and RND. RND (random network distillation)
 # pays the error of a *predictor* network trained to match a fixed, randomly initialised *target* network
 # on the next state: $r^{\rm rnd}_t = \frac1k \lVert f_{\rm pred}(s_{t+1}) - f_{\rm target}(s_{t+1})\rVert^2$
 # with $k$ outputs. The target is a deterministic function of what is observed, so the error falls wherever
@@ -913,12 +913,12 @@ for k, s in enumerate(GATE_SEEDS):
 # valley the random policy never reaches (positions above 0.1).
 #
 # **(b)** The open part. RND is also a kind of the library, `rnd` (`minimm.core.rnd`, chapter
-# {doc}`5c <05c_rnd_icm>`): the same error as yours on the predictor's and target's features (the check
+# {doc}`10 <10_rnd_icm>`): the same error as yours on the predictor's and target's features (the check
 # asserts it), trained on the current transition as the paper's forward model is, and paid as
 # $\tanh(e_{\rm rnd})$. Train `minimm train mountaincar --agent rnd,forward_model,gated` for 5 to 10 seeds and
 # 100 to 300 episodes and compare them at that budget: the share of seeds that reach the flag, the first
-# episode that does, the test returns. Then append a white-noise dimension to the state, as in chapter 3,
-# with your own loop built from the library's functional pieces as chapter 2's is (`minimm.core.networks`,
+# episode that does, the test returns. Then append a white-noise dimension to the state, as in chapter 6,
+# with your own loop built from the library's functional pieces as chapter 5's is (`minimm.core.networks`,
 # `minimm.core.replay.ReplayBuffer`, `minimm.core.noise.OrnsteinUhlenbeckNoise`, `minimm.core.optim.adam_init`
 # and `minimm.core.ddpg.ddpg_update`, whose argument `intrinsic` takes the intrinsic reward of each minibatch
 # transition, `[P, B]`), for both your RND and a forward model:
@@ -1026,11 +1026,11 @@ assert unvisited > 2 * after, "the error must stay higher where the agent has no
 # **(a)** Complete `my_gate(e, e_hat)` with your design. The check holds it to the contract every intrinsic
 # reward of this library keeps: the shape of its inputs, finite values for every finite input (including
 # $e = 0$, $\tilde e = 0$, $\tilde e < 0$ and huge numbers), values in $[-1, 1]$, and $\tanh(e)$ when the
-# meta-critic is exactly right. It then prints, on the steps recorded in section 5.4, what your gate pays
+# meta-critic is exactly right. It then prints, on the steps recorded in section 8.4, what your gate pays
 # beside eq. 7. **(b)** The open part: train it. As in exercise 4, write the loop with
 # `minimm.core.ddpg.ddpg_update` and pass your gate's reward as `intrinsic`, with the forward model and
 # meta-critic trained as the library trains them (`minimm.core.forward_model.forward_model_loss`,
-# `minimm.core.meta_critic.meta_critic_loss`, the authors' order of chapter 4). Compare it with the gated agent
+# `minimm.core.meta_critic.meta_critic_loss`, the authors' order of chapter 7). Compare it with the gated agent
 # on Mountain Car at equal budgets, and say in a paragraph what your gate was meant to change and whether
 # the runs show it.
 

@@ -12,7 +12,7 @@
 # ---
 
 # %% [markdown]
-# # 6. Training many agents at once
+# # E. Training many agents at once
 #
 # The paper's Mountain Car table alone needs 40 training runs (four agents, ten seeds), each of 1,000
 # episodes of up to 999 steps with one update per step. Run one after the other, each agent spends most of
@@ -54,7 +54,7 @@ np.random.seed(0)
 print("fast mode:", "on (MINIMM_FAST=1): small budgets" if fast_mode() else "off: the full budgets below")
 
 # %% [markdown]
-# ## 6.1 Background: where one agent's time goes
+# ## E.1 Background: where one agent's time goes
 #
 # One DDPG update of a Mountain Car agent with a forward model and a meta-critic is a few hundred tensor
 # operations (forward passes, gradients, four Adam steps, two soft updates) on matrices of at most
@@ -68,7 +68,7 @@ print("fast mode:", "on (MINIMM_FAST=1): small budgets" if fast_mode() else "off
 # nothing but the arrays they are stored in.
 
 # %% [markdown]
-# ## 6.2 The population axis
+# ## E.2 The population axis
 #
 # A population is a list of configurations, one per agent; they may differ in `agent` (the kind of
 # Table I), `seed` and `episodes`, and must agree on everything else. Here is a small mixed one: one agent
@@ -127,7 +127,7 @@ batch = agent.buffer.data.new_zeros(P, 64, 2)                     # [P, B, 2]: a
 print("actor on a minibatch each:", list(mlp_forward(agent.nets["actor"], agent.specs["actor"], batch).shape))
 
 # %% [markdown]
-# ## 6.3 Why it is exact
+# ## E.3 Why it is exact
 #
 # "Agent $i$ of a population does what agent $i$ alone does" rests on three things.
 #
@@ -347,7 +347,7 @@ display(Markdown(
     "BLAS library. Statistics across seeds, which is all a paper like this one reports, are not affected."))
 
 # %% [markdown]
-# ## 6.4 How fast
+# ## E.4 How fast
 #
 # Now the payoff. We time the training loop of a population of $P$ gated agents (the most expensive kind:
 # DDPG plus forward model plus meta-critic at every step), as the trainer runs it (`training_step`): act
@@ -470,7 +470,7 @@ if True in rates:
 # ### Exercise 1: one agent's weights, everyone's actions [2 points]
 #
 # Complete `changed_by_nudge(agent, states, who, delta)`: add `delta` to every actor parameter of agent
-# `who` of the population `agent` (section 6.2), compute noise-free actions for all agents on `states`
+# `who` of the population `agent` (section E.2), compute noise-free actions for all agents on `states`
 # (one state per agent), put the population back as it was, and return the indices of the agents whose
 # action changed. The check nudges several agents in turn: only the nudged one may move.
 
@@ -557,7 +557,7 @@ assert torch.equal(critics, agent.nets["critic"]), "masked_counters must not cha
 # Model the cost of one population step as $t(P) = a + bP$: $a$ is the overhead paid once per step, $b$ the
 # cost of one more agent. Complete `fit_overhead(populations, rates)`: from agent-steps/s measured at each
 # $P$, fit $a$ and $b$ by least squares on the seconds per population step $P / \text{rate}$. The check
-# tests it on rates made from a known $a$ and $b$ and then fits the eager measurements of section 6.4. How
+# tests it on rates made from a known $a$ and $b$ and then fits the eager measurements of section E.4. How
 # large is the overhead compared with the cost of one agent, and what rate does the model predict as $P$
 # grows without bound?
 

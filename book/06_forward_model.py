@@ -12,7 +12,7 @@
 # ---
 
 # %% [markdown]
-# # 3. Prediction error as a reward
+# # 6. Prediction error as a reward
 #
 # Mountain Car punishes every push and pays only at the flag. An agent that has never seen the flag
 # learns that the cheapest thing to do is nothing. One of the oldest cures is curiosity
@@ -49,7 +49,7 @@ from minimm.run.trainer import Trainer
 print("fast mode:", "on (MINIMM_FAST=1): small budgets" if fast_mode() else "off: the full budgets of this chapter")
 
 # %% [markdown]
-# ## The forward model and its error
+# ## 6.1 The forward model and its error
 #
 # A **forward model** with parameters $\theta_\text{fm}$ takes the state and the action and predicts the
 # next state (eq. 1):
@@ -66,7 +66,7 @@ print("fast mode:", "on (MINIMM_FAST=1): small budgets" if fast_mode() else "off
 # $$r^\text{ifm}_t = e_t \tag{3}$$
 #
 # The model learns by making $e_t$ small on the transitions it sees (the first term of eq. 6, which
-# chapter 4 completes). So the same number is the model's loss and the agent's reward: the model works
+# chapter 7 completes). So the same number is the model's loss and the agent's reward: the model works
 # to kill the reward, and the agent works to find the transitions where it is still alive.
 #
 # Two details that are easy to miss. The model predicts the next state *itself*, not the change
@@ -120,7 +120,7 @@ class HandForwardModel:
 # ### Checking it against `minimm`
 #
 # `minimm` stores all parameters of a network in one flat tensor `[P, n_params]` (a leading population
-# axis, chapter 6); `minimm.core.networks.layers(params, spec)` returns *views* into it: weights `[P, in, out]`
+# axis, appendix E); `minimm.core.networks.layers(params, spec)` returns *views* into it: weights `[P, in, out]`
 # used as `x @ W + b`, biases `[P, 1, out]`. Writing our weights into those views fills the flat tensor,
 # and then the library's forward model must compute exactly our error. We check in float64 on random
 # inputs, with the library's `prediction_error` (eq. 2) on our prediction and its `forward_model_error`
@@ -160,12 +160,12 @@ print("our e:   ", ours.numpy().round(5))
 print("minimm e:", theirs_fm.numpy().round(5))
 
 # %% [markdown]
-# ## Where is the error high?
+# ## 6.2 Where is the error high?
 #
 # To see what the model knows we need the true next state of many states, not only of the states an
 # agent happens to visit. Mountain Car's state is two numbers, position in $[-1.2, 0.6]$ and velocity in
 # $[-0.07, 0.07]$, so a $20\times 20$ grid covers it (the paper's visual tool covers it by a grid too, and
-# the authors' code's is $20 \times 20$, chapter 7). For each grid state we take a fixed action, $a = 0$
+# the authors' code's is $20 \times 20$, chapter 12). For each grid state we take a fixed action, $a = 0$
 # (no push), and ask `BatchedMountainCar` — the library's bit-exact copy of gymnasium's
 # `MountainCarContinuous-v0` — for the next state.
 #
@@ -200,7 +200,7 @@ for k in (0, 137, 399):
 print("grid:", grid.shape, "next states agree with gymnasium's MountainCarContinuous-v0")
 
 # %% [markdown]
-# ## Training it online on a random policy
+# ## 6.3 Training it online on a random policy
 #
 # We let a random policy (actions uniform in $[-1, 1]$, one per step) drive the car and record its
 # transitions. Then the model learns **online**, as in the paper's Mountain Car runs: one Adam step on
@@ -284,7 +284,7 @@ plt.show()
 # ~0.05), so $e$ is almost all position error (exercise 3).
 
 # %% [markdown]
-# ## The white-noise problem
+# ## 6.4 The white-noise problem
 #
 # Novelty is not the only thing that keeps a prediction error high. Randomness does too. Suppose part of
 # what the agent observes is pure noise — a TV showing static, leaves in the wind. No model can predict
@@ -350,11 +350,11 @@ plt.show()
 #   there is no irreducible error: the error falls wherever the agent has been, as a pseudo-count.
 #
 # The paper's own model does not change the forward model, and the paper does not offer it as a cure for
-# noise: chapter 4 adds a second network that learns *how large* the error usually is, and pays where the
+# noise: chapter 7 adds a second network that learns *how large* the error usually is, and pays where the
 # error turns out far from that expectation. Whether that helps against noise is an exercise there.
 
 # %% [markdown]
-# ## The forward-model agent
+# ## 6.5 The forward-model agent
 #
 # Now the paper's second agent of Table I: DDPG with the forward model's error added to the external
 # reward. `minimm` computes the intrinsic reward at replay time, on each minibatch, with the current
@@ -377,7 +377,7 @@ assert torch.equal(text_reward, errors) and torch.allclose(code_reward, torch.ta
 
 # %% [markdown]
 # We train three forward-model agents (seeds 0, 1, 2) as one population — `Trainer` steps them together
-# and they share nothing (chapter 6) — because one seed is an anecdote. After every episode a `Trainer`
+# and they share nothing (appendix E) — because one seed is an anecdote. After every episode a `Trainer`
 # hook, `EachEpisode(function)`, calls `function(trainer, agent_index, run_records)`, which asks the agent's forward model for
 # its error on our grid through `PopulationAgent.evaluate(index, states, actions, next_states)`.
 #
@@ -472,13 +472,13 @@ display(Markdown(text))
 
 # %% [markdown]
 # A reward that dies out is the point: it is an exploration bonus, not a goal. Whether it lasts long
-# enough to carry the car to the flag is the question chapter 5 answers with the full learning curves.
+# enough to carry the car to the flag is the question chapter 8 answers with the full learning curves.
 # But the error is not a clean visit count either. It falls where the agent practises and can grow again
 # elsewhere, once the model drifts on states the agent no longer visits;
 # and where the outcome is random it never falls at all (the white-noise section). So eq. 3 cannot tell a
-# state that is new from one that is merely hard or noisy. Chapter 4 does not fix that. It adds a second
+# state that is new from one that is merely hard or noisy. Chapter 7 does not fix that. It adds a second
 # network that learns how large the error usually is, and pays for *surprise*: an error far from what was
-# expected, larger or smaller. That is a different signal; whether it filters noise is chapter 4's exercise 3.
+# expected, larger or smaller. That is a different signal; whether it filters noise is chapter 7's exercise 3.
 #
 # ```{admonition} Summary
 # :class: tip

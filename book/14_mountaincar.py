@@ -12,10 +12,10 @@
 # ---
 
 # %% [markdown]
-# # 8. Replicating Mountain Car
+# # 14. Replicating Mountain Car
 #
-# Chapters 1 to 5 built every piece of the paper's four agents and trained them for a few dozen episodes
-# (chapters 5b and 5c placed them among their neighbours, and appendix E trains many at once).
+# Chapters 1 to 8 built every piece of the paper's four agents and trained them for a few dozen episodes
+# (chapters 9 and 10 placed them among their neighbours, and appendix E trains many at once).
 # This chapter is the first of three that put them to the paper's own test: Mountain Car at the paper's
 # scale, the four agents of Table I, each run 1,000 training episodes, each training episode followed by a
 # noise-free test episode: the paper's ten runs per agent (seeds 0–9), and more seeds of every agent beyond
@@ -79,7 +79,7 @@ PAPER_EPISODES = paper.PAPER_EPISODES[ENV]  # the authors' run script: the paper
 
 
 RESULTS = book_results(ENV)
-CLAMP = book_results("ablations") / "negative-estimate-clamp" / ENV  # the superseded eq. 5 (section 8.10)
+CLAMP = book_results("ablations") / "negative-estimate-clamp" / ENV  # the superseded eq. 5 (section 14.10)
 print("results:", RESULTS)
 runs = [r for r in load_experiment(RESULTS) if r.episodes]
 assert runs, f"{RESULTS} holds no run with episodes: the committed Mountain Car results are missing"
@@ -104,8 +104,8 @@ def findings_notes() -> list[str]:
                      f"p = {paper_welch(scores, 'baseline'):.2g}). The baseline follows the authors' code of 24 "
                      "April – 30 June 2020, so a gap this size says the paper's ten runs and ours are not "
                      "samples of one distribution: Table II was computed otherwise, made with other code or "
-                     "other budgets, or from a selection of the runs; chapter 8b tests the explanations.")
-    # The paper's hypothesis that motivation helps exploration, measured on its own (section 8.8; chapter 8b
+                     "other budgets, or from a selection of the runs; chapter 15 tests the explanations.")
+    # The paper's hypothesis that motivation helps exploration, measured on its own (section 14.8; chapter 15
     # tests it on seeds 20-29, the only ones trained after its tests were written).
     notes += endpoint_findings(runs)
     n = min(min(r.episodes for r in runs), 100)
@@ -114,18 +114,18 @@ def findings_notes() -> list[str]:
         old = [intrinsic_per_step(r, n) for r in clamp_runs if r.config.agent == kind]
         if new and old:
             signed = (" (a signed mean: this agent is paid about +1 and about −1 on similar shares of its "
-                      "transitions, chapter 4, so a mean near 0 is not a small reward)") if kind == "meta_critic" else ""
+                      "transitions, chapter 7, so a mean near 0 is not a small reward)") if kind == "meta_critic" else ""
             notes.append(f"**{AGENT_LABELS[kind]}, eq. 5 on negative estimates**: over episodes 1–{n} its intrinsic "
                          f"reward averages {np.mean(new):.3f} per step with the authors' formula{signed}, against "
                          f"{np.mean(old):.3f} in the clamp ablation, which changed two settings at once: a maximal "
-                         "surprise for a negative estimate *and* the paper's text learning rates (section 8.10).")
+                         "surprise for a negative estimate *and* the paper's text learning rates (section 14.10).")
     return notes
 
 # %% tags=["remove-input"]
 display(Markdown(key_findings(runs, PAPER_EPISODES, notes=findings_notes())))
 
 # %% [markdown]
-# ## 8.1 The setup, and every deviation from the paper
+# ## 14.1 The setup, and every deviation from the paper
 #
 # The paper gives its learning rates, $\gamma$, the noise type and the number of runs; "more
 # hyper-parameters and further details of learning process can be found in our source codes". The
@@ -138,8 +138,8 @@ display(Markdown(key_findings(runs, PAPER_EPISODES, notes=findings_notes())))
 # |---|---|---|---|
 # | environment | OpenAI Gym's Mountain Car (continuous), version not given | gym's `MountainCarContinuous-v0` | gymnasium 1.4's `MountainCarContinuous-v0` (999 steps), re-implemented in NumPy for a population and checked bit for bit against gymnasium's (chapter 1) |
 # | threshold of eq. 5 | printed as $\lvert e - \tilde e\rvert < \sigma$, but the text says σ "has to be exceeded" | $\lvert e - \tilde e\rvert > \sigma$ | $>$ (`threshold="exceeds"`), σ = 0.01 |
-# | forward-model and meta-critic agents' rewards | raw $e$ (eq. 3) and raw eq. 5 | $\tanh$ of each | $\tanh$ (`squash_single=True`), so the gated reward is the max of the other two (chapter 5) |
-# | eq. 5 when $\tilde e \le 0$ | not discussed | the bracket with $\tilde e$'s own sign, negative: the April–June 2020 code (Mountain Car) paid $\max(\tanh(\cdot), 0) = 0$ as surprise and $\tanh(e)$ through the gate; the July 2020 code's pure surprise agent paid $\tanh(\cdot) \approx -1$ | `negative_estimate="signed"`: the July formula, which gives the gated agent exactly the April code's $\tanh(e)$; the pure meta-critic agent has no Mountain Car code (below), so it takes the July agent's $\approx -1$. The earlier clamp ($\tilde e$ raised to $e_{\min} = 10^{-6}$: a maximal surprise) is kept as an ablation, section 8.10 |
+# | forward-model and meta-critic agents' rewards | raw $e$ (eq. 3) and raw eq. 5 | $\tanh$ of each | $\tanh$ (`squash_single=True`), so the gated reward is the max of the other two (chapter 8) |
+# | eq. 5 when $\tilde e \le 0$ | not discussed | the bracket with $\tilde e$'s own sign, negative: the April–June 2020 code (Mountain Car) paid $\max(\tanh(\cdot), 0) = 0$ as surprise and $\tanh(e)$ through the gate; the July 2020 code's pure surprise agent paid $\tanh(\cdot) \approx -1$ | `negative_estimate="signed"`: the July formula, which gives the gated agent exactly the April code's $\tanh(e)$; the pure meta-critic agent has no Mountain Car code (below), so it takes the July agent's $\approx -1$. The earlier clamp ($\tilde e$ raised to $e_{\min} = 10^{-6}$: a maximal surprise) is kept as an ablation, section 14.10 |
 # | $e = 0$ or $\tilde e = 0$ exactly | not discussed | a division by zero: inf or NaN | $e$ and $\lvert\tilde e\rvert$ clamped below at $e_{\min} = 10^{-6}$ inside eq. 5 (`surprise_floor`), never NaN; $\tilde e = +0.0$ counts as positive (the code's $+\infty$, $\tanh$ of it $+1$: the limit from above) and $-0.0$ as negative |
 # | the pure meta-critic agent | a Table II column | none: the Mountain Car script has baseline, forward-model and gated agents only | the July 2020 'C' formula, as on Lunar Lander |
 # | learning rates of forward model / meta-critic | $10^{-4}$ / $2\cdot10^{-4}$ | $2\cdot10^{-4}$ / $2\cdot10^{-4}$ for every motivated agent | the code's (`CODE_RATES`): a replication reproduces what was run; `--lr-fm 1e-4` gives the text's |
@@ -150,7 +150,7 @@ display(Markdown(key_findings(runs, PAPER_EPISODES, notes=findings_notes())))
 # | time limit | not discussed | terminal: no bootstrap at the 999th step | the same (`bootstrap_truncation=False`) |
 # | episodes per run | not stated for Mountain Car | 500 (baseline, 10 April), 1,000 (gated agent from 10 April, baseline from 24 April), 2,000 (forward model, 10 and 24 April); from 24 May read from the command line, not recorded | 1,000 for every agent |
 # | what a curve point is | "average cumulative external reward for each episode" | a noise-free test episode after every training episode | the same |
-# | how Table II was computed | "average cumulative reward per episode", no more | not in the code | each run's mean test return over its episodes, then mean ± std across runs (section 8.6 tries other readings) |
+# | how Table II was computed | "average cumulative reward per episode", no more | not in the code | each run's mean test return over its episodes, then mean ± std across runs (section 14.6 tries other readings) |
 # | seeds | not given | none set | seeds 0–9 for each agent (the paper's ten), more seeds beyond; every run is reproducible |
 # | numerics | not given | PyTorch, float32 | PyTorch 2.13 on CPU, float32, the update compiled with `torch.compile` |
 #
@@ -178,10 +178,10 @@ print(f"noise {c.noise}: mu={c.noise_mu}, sigma={c.noise_sigma}, theta={c.noise_
       f"buffer {c.buffer_size}, batch {c.batch_size}, tau {c.tau}, gamma {c.gamma}")
 
 # %% [markdown]
-# ## 8.2 The command, live and tiny
+# ## 14.2 The command, live and tiny
 #
 # The whole grid is one command. `minimm replicate mountaincar` builds the 4 × 10 configurations with the
-# preset, deals them to one worker process per core (each a population, chapter 6), keeps every run's
+# preset, deals them to one worker process per core (each a population, appendix E), keeps every run's
 # records and a checkpoint beside them (written about once a minute; the records every few seconds), deals
 # the unfinished runs anew each time half of a worker's runs have finished, and records the machine and the
 # wall time in `experiment.json`. Stopped with Ctrl-C or `kill`, the workers first checkpoint every run;
@@ -217,7 +217,7 @@ with tempfile.TemporaryDirectory() as tmp:
 # the agents: whatever the verdicts print, runs this short are no evidence of which agent is better. The
 # rest of the chapter reads the real grid.
 #
-# ## 8.3 What is on disk
+# ## 14.3 What is on disk
 #
 # The grid was trained on the machine all of the book's results were made on: 2 cores (Intel Xeon), Linux,
 # Python 3.11, torch 2.13 on CPU, as `experiment.json` records. Below: the runs of each agent and their
@@ -249,7 +249,7 @@ print(f"experiment.json: {len(sessions)} sessions of the command, {sum(x['wall_t
       "of wall time in all")
 
 # %% [markdown]
-# ## 8.4 The learning curves (Fig. 3a)
+# ## 14.4 The learning curves (Fig. 3a)
 #
 # As in the paper, each run's test returns are smoothed with $\tilde r_t = (1-\lambda)\,\tilde r_{t-1} + \lambda\,r_t$,
 # $\lambda = 0.01$, from $\tilde r_0 = 0$; the line is the mean over the runs of an agent and the band one standard deviation
@@ -282,15 +282,15 @@ plt.show()
 display(Markdown(markdown_curve_points(runs, (200, 400))))
 
 # %% [markdown]
-# ## 8.5 What the gated agent believes
+# ## 14.5 What the gated agent believes
 #
-# Chapter 7's visual analysis tool on one gated agent: its actor, critic, forward model, meta-critic and
+# Chapter 12's visual analysis tool on one gated agent: its actor, critic, forward model, meta-critic and
 # gated reward on the 20 × 20 grid of Mountain Car's state plane, episode after episode (the panels are
-# read as in chapter 7). The snapshots come from a separate run of gated seed 0 with `--snapshot-every 10`,
+# read as in chapter 12). The snapshots come from a separate run of gated seed 0 with `--snapshot-every 10`,
 # committed in `book/results/mountaincar/animation/`: trained alone rather than in the grid's population,
-# its float32 trajectory differs in detail from the grid's gated seed 0 (chapter 6), so its return is
+# its float32 trajectory differs in detail from the grid's gated seed 0 (appendix E), so its return is
 # printed beside it. The printout also names any setting in which it differs from the grid's preset: a
-# snapshot run made with the clamp of section 8.10 shows that ablation's agent, not the grid's. Early,
+# snapshot run made with the clamp of section 14.10 shows that ablation's agent, not the grid's. Early,
 # middle and late frames, then the whole run.
 
 # %% tags=["hide-input"] mystnb={"image": {"alt": "Snapshot frames of the committed gated Mountain Car run: maps of actor, critic, error, estimate and intrinsic reward over the state grid, early, middle and late."}}
@@ -302,10 +302,10 @@ anim = show_committed_run(ANIMATION, ENV, "gated", 0, PAPER_EPISODES)
 show_run_video(anim, cache=ANIMATION)  # encoded once, kept beside the run
 
 # %% [markdown]
-# ## 8.6 Table II
+# ## 14.6 Table II
 #
 # Each run's score is its mean test return over the first $N$ episodes, $N$ being the common prefix (every
-# run's 1,000 on this complete grid, as 8.3 prints); per agent, the mean ± standard deviation of the scores across runs, as
+# run's 1,000 on this complete grid, as 14.3 prints); per agent, the mean ± standard deviation of the scores across runs, as
 # the paper reports, and a 95 % bootstrap interval of the mean, which the paper does not give. The paper's
 # values are printed beside ours.
 
@@ -358,14 +358,14 @@ for name in names:
     print(f"highest mean under '{name}': {AGENT_LABELS[max(means, key=means.get)]}")
 
 # %% [markdown]
-# ## 8.7 The paper's claims
+# ## 14.7 The paper's claims
 #
 # The paper's one claim about Mountain Car is that the gated agent "was the best of all". Each comparison
 # (gated against each other agent) is a one-sided test on the run scores: Welch's t-test and a permutation
 # test, the larger p-value deciding (`minimm.analysis.claims.claims`, built on `minimm.analysis.statistics`,
 # whose docstrings give each test's formula). The claim holds only if all three comparisons do, each at
 # α = 0.05 on its raw p-value: an intersection–union test, which needs no correction for the three
-# ({doc}`compare_agents`). The verdict is one of three words: *supported*, *opposite (significant)* or
+# ({doc}`13_compare_agents`). The verdict is one of three words: *supported*, *opposite (significant)* or
 # *inconclusive*. The Holm-adjusted p-values printed beside are for reading one comparison on its own.
 
 # %%
@@ -378,7 +378,7 @@ print(format_claims(found))
 # comparison, the difference with its 95 % interval and the smallest true difference that a one-sided test
 # at α = 0.05 would detect four times out of five (normal approximation, so a little optimistic), then
 # says in words what the runs show, and the two aggregates of the RL evaluation literature: the
-# interquartile mean and the probability that a run beats a baseline run ({doc}`compare_agents`).
+# interquartile mean and the probability that a run beats a baseline run ({doc}`13_compare_agents`).
 
 # %%
 groups = {k: np.array([run_score(r, N) for r in members]) for k, members in by_agent.items()}
@@ -393,7 +393,7 @@ for claim in found:
 display(Markdown(markdown_aggregates({k: v for k, v in groups.items()}, "baseline", labels=AGENT_LABELS)))
 
 # %% [markdown]
-# ## 8.8 What is behind the numbers
+# ## 14.8 What is behind the numbers
 #
 # A Mountain Car test return is easy to take apart. Every step costs $0.1\,a^2$ and reaching the flag pays
 # 100 and ends the episode, so a test episode that ends before the 999th step reached the goal. Any
@@ -494,19 +494,19 @@ explained = [
     "- *The ordering.* Whether an agent wins Table II here is decided by how many of its runs escape the "
     "\"do nothing\" trap and how early. Intrinsic motivation makes the actor keep pushing (the **pushing** "
     "share), the price of exploration, which a mean over all episodes charges in full. Under the four readings "
-    "of section 8.6 the highest mean goes to "
+    "of section 14.6 the highest mean goes to "
     + ("the same agent every time, the " + AGENT_LABELS[next(iter(best_by_reading.values()))]
        if len(set(best_by_reading.values())) == 1 else
        ", ".join(f"the {AGENT_LABELS[k]} ({name})" for name, k in best_by_reading.items()))
     + f"; the paper's highest is the {AGENT_LABELS[paper_best]}.",
     "- *What we cannot check.* The 2020 code set no seeds, ran on an older gym, and the paper does not say how "
     "Table II was computed. The paper's ten unseeded runs and ours are two samples; with spreads as wide as "
-    "ours, two samples of ten can differ a lot. Section 8.9 asks that question with the later seeds.",
+    "ours, two samples of ten can differ a lot. Section 14.9 asks that question with the later seeds.",
 ]
 display(Markdown("\n".join(explained)))
 
 # %% [markdown]
-# ## 8.9 The paper's ten seeds, and the seeds after them
+# ## 14.9 The paper's ten seeds, and the seeds after them
 #
 # The paper ran ten runs per agent; the grid holds more seeds of every agent (seeds 10 and up), trained
 # with the same command and the same code. If seeds 10 and up scored like seeds 0–9, the gap to the paper
@@ -531,14 +531,14 @@ for kind, members in by_agent.items():
 # %% [markdown]
 # What to look at: the first Welch p-value says whether the later seeds could come from the same
 # distribution as the first ten (a large p: nothing tells them apart); the last whether the paper's mean is
-# a plausible mean for runs like ours. Chapter {doc}`8b <08b_mountaincar_gap>` takes the gap apart: the
+# a plausible mean for runs like ours. Chapter {doc}`15 <15_mountaincar_gap>` takes the gap apart: the
 # hypotheses the authors' repository suggests, each tested with a grid, and what a run's life is made of.
 #
-# ## 8.10 The ablation: a maximal surprise for a negative estimate, and other learning rates
+# ## 14.10 The ablation: a maximal surprise for a negative estimate, and other learning rates
 #
 # An earlier version of this replication raised a negative estimate $\tilde e$ to $e_{\min} = 10^{-6}$ inside eq. 5
 # (`negative_estimate="clamp"`), which pays a maximal surprise, $\tanh \approx +1$, exactly where the authors'
-# code paid the gated agent $\tanh(e)$ and its pure surprise agent $-1$ (chapter 4). Its meta-critic and gated
+# code paid the gated agent $\tanh(e)$ and its pure surprise agent $-1$ (chapter 7). Its meta-critic and gated
 # runs, ten of each, are kept in `book/results/ablations/negative-estimate-clamp/mountaincar/`. They also ran
 # the paper's text learning rates ($10^{-4}$ / $2\cdot10^{-4}$ for forward model and meta-critic, the code's
 # being $2\cdot10^{-4}$ / $2\cdot10^{-4}$). The ablation changes **two settings at once**, the policy for a
@@ -566,7 +566,7 @@ ablation = [ablation_sentence(compare_ablation([r for r in runs if r.complete], 
             for kind in ("meta_critic", "gated")]
 display(Markdown("\n".join(f"- {line}" for line in ablation) + "\n\nThe ablation changes the policy for a negative "
                  "estimate and the learning rates together: which of the two, or both, makes a difference is not "
-                 "measured here; section 8.11 changes one setting at a time."))
+                 "measured here; section 14.11 changes one setting at a time."))
 
 # %% [markdown]
 # What to look at: on the right, how much intrinsic reward each version paid per step in the first hundred
@@ -576,7 +576,7 @@ display(Markdown("\n".join(f"- {line}" for line in ablation) + "\n\nThe ablation
 # reach. The table is the ablation's own Table II over its full 1,000 episodes.
 
 # %% [markdown]
-# ## 8.11 Ablations one setting at a time
+# ## 14.11 Ablations one setting at a time
 #
 # Each folder of `book/results/ablations/` whose name is not the clamp's changes the Mountain Car preset
 # in a single setting and keeps every other, the code's learning rates included, ten seeds × 1,000
@@ -596,12 +596,12 @@ spreads = []
 for kind in ("meta_critic", "gated"):
     groups = {"the preset": [r for r in runs if r.complete and r.config.agent == kind],
               "the clamp alone": [r for r in alone if r.config.agent == kind],
-              "the clamp with the text rates (section 8.10)": [r for r in clamp_runs if r.config.agent == kind]}
+              "the clamp with the text rates (section 14.10)": [r for r in clamp_runs if r.config.agent == kind]}
     if all(len(g) >= 2 for g in groups.values()):
         spreads.append(f"{AGENT_LABELS[kind]}: " + ", ".join(
             f"{name} {np.std([run_score(r) for r in g], ddof=1):.1f} ({len(g)} runs)" for name, g in groups.items()))
 if spreads:
-    display(Markdown("Which of the two settings of section 8.10 goes with the spread: the standard deviation of "
+    display(Markdown("Which of the two settings of section 14.10 goes with the spread: the standard deviation of "
                      "the run scores, " + "; ".join(spreads) + "."))
 
 # %% [markdown]
@@ -613,20 +613,20 @@ if spreads:
 # ## Summary
 #
 # - The replication runs what the authors' 2020 code ran, and the paper's values where the code is silent;
-#   the table of section 8.1 lists every choice: the threshold direction of eq. 5, the $\tanh$ on the single
+#   the table of section 14.1 lists every choice: the threshold direction of eq. 5, the $\tanh$ on the single
 #   signals, eq. 5 on negative estimates and the code's learning rates first among them.
 # - `minimm replicate mountaincar` trains the grid resumably; `minimm table` and `minimm plot` give Table II
 #   with intervals, the claims tested and Fig. 3.
 # - Each claim gets a one-sided test on one score per run and one of three words: *supported*, *opposite
-#   (significant)*, *inconclusive*. Only differences of the size printed in section 8.7 can be detected.
+#   (significant)*, *inconclusive*. Only differences of the size printed in section 14.7 can be detected.
 # - A Mountain Car score is mostly the share of test episodes that reach the goal; the runs of one agent
 #   split into those that find it and those that do not, and that split explains the spread.
-# - More seeds of every agent say whether our low scores are a draw of seeds (section 8.9; chapter 8b takes
+# - More seeds of every agent say whether our low scores are a draw of seeds (section 14.9; chapter 15 takes
 #   the gap apart); the clamp ablation shows what paying a maximal surprise for a negative estimate *and*
-#   running the paper's text learning rates do together (section 8.10): two settings at once. Section 8.11
+#   running the paper's text learning rates do together (section 14.10): two settings at once. Section 14.11
 #   gives each committed one-setting ablation its verdict against the preset, the settings read from the runs.
 # - The exploration endpoint, the share of runs that ever reach the goal and how soon, is the paper's own
-#   hypothesis measured on its own; the Key findings box at the top states it with its tests.
+#   hypothesis measured on its own; the Key 19_findings box at the top states it with its tests.
 
 # %% tags=["remove-input"]
 (gated_best,) = [c for c in claims(runs) if c.environment == ENV]
@@ -638,10 +638,10 @@ display(Markdown("\n".join([
     "**What the chapter finds.**",
     "",
     f"- *{gated_best.name[0].upper() + gated_best.name[1:]}*: *{gated_best.verdict}* (intersection–union "
-    f"p = {gated_best.p_value:.2g}, section 8.7).",
+    f"p = {gated_best.p_value:.2g}, section 14.7).",
     f"- *The level*: the paper's Table II mean lies above our 95 % interval for {above} of {len(levels)} agents.",
     *(f"- {sentence}" for sentence in endpoint_findings(runs)),
-    f"- *One setting at a time* (section 8.11): " + ", ".join(f"{n} *{w}*" for w, n in words.items())
+    f"- *One setting at a time* (section 14.11): " + ", ".join(f"{n} *{w}*" for w, n in words.items())
     + f" of {len(one_setting)} comparisons with the preset.",
 ])))
 

@@ -12,9 +12,9 @@
 # ---
 
 # %% [markdown]
-# # 1b. The RL bridge: from values to DDPG's target
+# # 3. The RL bridge: from values to DDPG's target
 #
-# Chapter 1 defined a Markov decision process, the return and a policy. Chapter 2 trains a critic by
+# Chapter 1 defined a Markov decision process, the return and a policy. Chapter 5 trains a critic by
 # regressing it onto
 #
 # $$y = r + \gamma\,(1 - d)\,Q_{\theta'}\big(s', \pi_{\phi'}(s')\big), \tag{D1}$$
@@ -22,7 +22,7 @@
 # and this chapter derives that target from the definitions, one step at a time: the value of a policy,
 # the two Bellman equations, the two sample-based rules that solve them (TD(0) and Q-learning), and
 # the three changes that turn Q-learning's target into DDPG's. Everything runs on a gridworld small enough
-# to solve exactly, so each learning rule can be checked against the true answer; chapter 1c explores the
+# to solve exactly, so each learning rule can be checked against the true answer; chapter 4 explores the
 # same world with the paper's intrinsic rewards. The material is the core of Sutton and Barto's
 # chapters 3–6 {cite:p}`sutton2018`, which a reader who wants the longer story should read.
 #
@@ -54,7 +54,7 @@ torch.set_num_threads(1)  # tiny networks: a second thread only costs synchronis
 print("fast mode:", "on (MINIMM_FAST=1): fewer learning episodes" if fast_mode() else "off: the budgets below")
 
 # %% [markdown]
-# ## 1b.1 The world
+# ## 3.1 The world
 #
 # A grid of four rooms joined by four doorways. The agent starts in the top-left corner (S); arriving at
 # the bottom-right corner (G) pays a reward of 1 and ends the episode; every other step pays 0. Five
@@ -130,7 +130,7 @@ print(f"P {P.shape}, R {R.shape}, done {DONE.shape}: equal to minimm.toy.transit
       f"{int(DONE.sum())} (state, action) pairs reach the goal")
 
 # %% [markdown]
-# ## 1b.2 The value of a policy
+# ## 3.2 The value of a policy
 #
 # A policy $\pi(a \mid s)$ gives each action's probability in each state. Its **state value** is the
 # expected return from $s$ on,
@@ -166,7 +166,7 @@ np.testing.assert_allclose(by_rollout, [GAMMA**3, GAMMA**2, GAMMA, 1.0, 0.0], rt
 print("corridor, always right: V =", by_rollout.round(4))
 
 # %% [markdown]
-# ## 1b.3 The Bellman expectation equation
+# ## 3.3 The Bellman expectation equation
 #
 # The return has a recursion, $R_t = r_t + \gamma R_{t+1}$: what you get from now on is this step's
 # reward plus, discounted, what you get from the next state on. Take the expectation under $\pi$, given
@@ -214,7 +214,7 @@ assert (gaps[1:] <= GAMMA * gaps[:-1] + 1e-15).all(), "each sweep shrinks the er
 print(f"largest error after 1, 10, 60 sweeps: {gaps[0]:.1e}, {gaps[9]:.1e}, {gaps[59]:.1e}")
 
 # %% [markdown]
-# ## 1b.4 The Bellman optimality equation
+# ## 3.4 The Bellman optimality equation
 #
 # A policy is better than another if its value is at least as large in every state. The optimal values
 # $V^*(s) = \max_\pi V^\pi(s)$ and $Q^*(s, a) = \max_\pi Q^\pi(s, a)$ satisfy (B1) for the policy that
@@ -261,7 +261,7 @@ plt.show()
 # such a path from every cell.
 
 # %% [markdown]
-# ## 1b.5 TD(0): the expectation equation from samples
+# ## 3.5 TD(0): the expectation equation from samples
 #
 # Everything so far used $P$ and $R$. An agent does not have them; it has transitions $(s, a, r, s', d)$
 # as it acts. **TD(0)** replaces the expectation in (B1) by the one sample it just saw, and moves its
@@ -328,11 +328,11 @@ plt.show()
 
 # %% [markdown]
 # **What to look at.** The large step learns fast and then jitters at a high floor: every sample moves
-# the estimate by a fifth of its TD error. The small step starts slowly and ends lower. Chapter 2's
+# the estimate by a fifth of its TD error. The small step starts slowly and ends lower. Chapter 5's
 # critic has the same trade-off in its learning rate.
 
 # %% [markdown]
-# ## 1b.6 Q-learning: the optimality equation from samples
+# ## 3.6 Q-learning: the optimality equation from samples
 #
 # Sampling (B2) instead of (B1) gives **Q-learning** {cite:p}`watkins1992`:
 #
@@ -399,10 +399,10 @@ plt.show()
 # **What to look at.** The share rises as (QL) carries the goal's reward back, one step per update,
 # along the paths the agent happens to take: the reward is found only by steps that reach G, and far from
 # the goal an $\varepsilon$-greedy agent finds G only by luck; this is the sparse-reward problem that the
-# paper's intrinsic rewards address, and chapter 1c measures how well each of them explores this world.
+# paper's intrinsic rewards address, and chapter 4 measures how well each of them explores this world.
 
 # %% [markdown]
-# ## 1b.7 From Q-learning to DDPG's target
+# ## 3.7 From Q-learning to DDPG's target
 #
 # Three changes turn (QL) into DDPG's critic target (D1).
 #
@@ -411,7 +411,7 @@ plt.show()
 #    y)^2$ with $y$ held fixed (a *semi-gradient*: no gradient flows through the target).
 # 2. **Target networks and a replay buffer.** A network's update moves its values everywhere, the target
 #    included, and consecutive transitions are strongly correlated. DDPG computes $y$ with slowly moving
-#    copies $Q_{\theta'}, \pi_{\phi'}$ (chapter 2's D3) and trains on random minibatches of old
+#    copies $Q_{\theta'}, \pi_{\phi'}$ (chapter 5's D3) and trains on random minibatches of old
 #    transitions; being off-policy, as Q-learning is, is what makes old transitions valid data.
 # 3. **An actor in place of the maximum.** With a continuous action, $\max_{a'} Q(s', a')$ is an
 #    optimisation problem at every step. DDPG learns a deterministic policy $\pi_\phi(s)$, the **actor**,
@@ -484,7 +484,7 @@ print(f"(D1) by the formula equals minimm.core.ddpg.critic_target; the untrained
 #   in place of the maximum over actions; with an exact argmax actor the two targets are equal.
 # - On the rooms, Q-learning's greedy policy becomes optimal from more and more cells as the goal's
 #   reward is carried back; where the agent finds that reward depends on how it explores, the question
-#   chapter 1c takes up.
+#   chapter 4 takes up.
 # ```
 #
 # ## Exercises
@@ -622,11 +622,11 @@ print("td0_step passes")
 # :::{admonition} Solution
 # :class: dropdown
 # The maximum of a network over a continuous input has no closed form: each of the 64 next states needs
-# its own optimisation (a grid search, as in the last cell of 1b.7, or gradient ascent on $a'$), at every
+# its own optimisation (a grid search, as in the last cell of 3.7, or gradient ascent on $a'$), at every
 # update. The actor amortises that search: one forward pass gives an action for every state, and (D2)
 # trains it to follow the critic's slope. The price is that the actor is only an approximate argmax: the
 # target then uses a value below the maximum (and a wrong actor can also be exploited by an
-# over-optimistic critic, which TD3's fixes address, chapter 2).
+# over-optimistic critic, which TD3's fixes address, chapter 5).
 # :::
 
 # %% [markdown]

@@ -12,7 +12,7 @@
 # ---
 
 # %% [markdown]
-# # 2. DDPG from scratch
+# # 5. DDPG from scratch
 #
 # All four agents of the paper are DDPG agents; they differ only in the reward the critic learns from. This
 # chapter builds DDPG by hand, one piece at a time, checks every piece against `minimm`, and then trains
@@ -61,10 +61,10 @@ torch.set_num_threads(1)  # tiny networks: a second thread only costs synchronis
 print("fast mode:", "on (MINIMM_FAST=1): tiny training budget" if fast_mode() else "off: the full budget of this chapter")
 
 # %% [markdown]
-# ## Background: what DDPG learns
+# ## 5.1 Background: what DDPG learns
 #
-# Mountain Car's action is a real number, a force $a \in [-1, 1]$. Q-learning ({doc}`01b_rl_bridge`,
-# sections 1b.6 and 1b.7, derives it and its target) picks the action with $\max_a Q(s, a)$, which is easy
+# Mountain Car's action is a real number, a force $a \in [-1, 1]$. Q-learning ({doc}`03_rl_bridge`,
+# sections 3.6 and 3.7, derives it and its target) picks the action with $\max_a Q(s, a)$, which is easy
 # over a handful of discrete actions and hard over a continuum. DDPG
 # {cite:p}`lillicrap2016` sidesteps the maximisation: it learns two networks.
 #
@@ -151,7 +151,7 @@ print("fast mode:", "on (MINIMM_FAST=1): tiny training budget" if fast_mode() el
 # Each piece below is built by hand and then compared with `minimm` on the same inputs.
 
 # %% [markdown]
-# ## The actor
+# ## 5.2 The actor
 #
 # Two hidden layers of 40 and 30 ReLU units for Mountain Car (the paper's §V says "two-layer neural
 # networks"; the sizes are those of the authors' code), and a $\tanh$ output, since every action space of
@@ -188,7 +188,7 @@ class Actor(nn.Module):
 
 # %% [markdown]
 # `minimm` keeps the parameters of a whole *population* of networks in one flat tensor of shape
-# `[P, n_params]` (chapter 6 says why). `minimm.core.networks.layers(params, spec)` returns views into it:
+# `[P, n_params]` (appendix E says why). `minimm.core.networks.layers(params, spec)` returns views into it:
 # weights `[P, in, out]`, used as `x @ W + b`, and biases `[P, 1, out]`. An `nn.Linear` stores its weight the
 # other way round, `[out, in]`, and computes `x @ W.T + b`: the easy-to-miss step in copying is the
 # transpose.
@@ -233,7 +233,7 @@ for i in range(2):
 print("actor: both modules match minimm's rows; actions of agent 0:", lib_actions[0, :4, 0].numpy().round(3))
 
 # %% [markdown]
-# ## The critic: the action joins after the first layer
+# ## 5.3 The critic: the action joins after the first layer
 #
 # The critic does not read $[s, a]$ at its input. As in the DDPG paper and the authors' code, the state
 # passes the first hidden layer alone, and the action is concatenated to that layer's output:
@@ -274,7 +274,7 @@ torch.testing.assert_close(mine_critic(states, actions), lib_q, rtol=0, atol=1e-
 print("critic matches minimm.core.ddpg.q_value; Q of a fresh critic:", lib_q[:4].numpy().round(4))
 
 # %% [markdown]
-# ## The replay buffer
+# ## 5.4 The replay buffer
 #
 # DDPG is *off-policy*: any transition, from any earlier version of the actor, is a valid sample of the
 # environment's dynamics for (D1); for the actor's step (D2) the buffer's states stand in for the states the
@@ -348,7 +348,7 @@ for _ in range(3):
 print("replay: same minibatches as minimm.core.replay.ReplayBuffer after the ring wrapped around")
 
 # %% [markdown]
-# ## The critic's target (D1)
+# ## 5.5 The critic's target (D1)
 #
 # Three details make or break the target. It is computed with the **target** networks; it is a constant for
 # the critic's gradient (`torch.no_grad()`: we regress onto $y$, we do not move $y$ towards $Q$); and the
@@ -391,7 +391,7 @@ torch.testing.assert_close(y_mine[:8], batch["reward"][:8])   # terminal: y = r,
 print("critic target matches minimm.core.ddpg.critic_target; y[:4] =", y_mine[:4].numpy().round(4))
 
 # %% [markdown]
-# ## One update: critic, then actor, then the targets
+# ## 5.6 One update: critic, then actor, then the targets
 #
 # The order matters and is easy to get wrong:
 #
@@ -482,7 +482,7 @@ print("soft update matches; the target moved", float((lib_soft - target).norm() 
       "of the distance (τ =", TAU, ")")
 
 # %% [markdown]
-# ## Exploration noise
+# ## 5.7 Exploration noise
 #
 # A deterministic actor never tries anything new, so during training DDPG acts with $a_t = \pi_\phi(s_t) + x_t$
 # (D4). The action stored in the buffer is this noisy one, unclipped; the environment clips the force it
@@ -681,7 +681,7 @@ pos_ou = np.nanmean(rollouts["OU, μ = 0.4 (Mountain Car preset)"][0][-300:])
 assert abs(pos_ou - x_rest) < 0.05 and pos_ou > np.nanmean(rollouts["OU, μ = 0"][0][-300:])
 
 # %% [markdown]
-# ## The whole agent, step by step, against minimm's
+# ## 5.8 The whole agent, step by step, against minimm's
 #
 # Every piece agrees on fixed inputs; does the assembled agent also *behave* like `minimm`'s? We run our
 # hand-built DDPG on gymnasium's own Mountain Car and `minimm.agent.population.PopulationAgent` (float64, not compiled)
@@ -731,12 +731,12 @@ print(f"{STEPS} steps, {lib_agent.updates[0]} updates: same actions, states and 
       f"({time.perf_counter() - started:.1f} s)")
 
 # %% [markdown]
-# ## Training the baseline on Mountain Car
+# ## 5.9 Training the baseline on Mountain Car
 #
 # Now the real thing, with `minimm`'s `Trainer`: the paper's protocol is one training episode (with noise and
 # updates), then one noise-free **test** episode with the current actor, whose return is the learning curve.
 # The agents are the paper's baseline, `preset("mountaincar", "baseline", seed=s)`, several seeds trained
-# together as one population (chapter 6 shows that this changes only the speed: each agent follows the
+# together as one population (appendix E shows that this changes only the speed: each agent follows the
 # trajectory it would follow alone).
 #
 # **Budgets.** The full budget trains 10 seeds (the paper's number of runs) for 30 episodes each, compiled:
@@ -853,7 +853,7 @@ plt.show()
 # about 100 steps and earns about $+90$ (exercise 1).
 #
 # How honest is this? The paragraph below is written by the cell from the table above and from the
-# committed Mountain Car grid of chapter 8, so its numbers are those of the run you are reading.
+# committed Mountain Car grid of chapter 14, so its numbers are those of the run you are reading.
 
 # %%
 from IPython.display import Markdown, display  # noqa: E402
@@ -885,7 +885,7 @@ text = (f"In this run ({'fast' if fast_mode() else 'full'} budget) **{n_nothing}
            "No seed lies between 0.08 and 0.12, near the threshold of 0.1. ")
         + "The last test returns in the table are the same measure without a threshold.")
 if all(grid_runs.values()):
-    text += (f"\n\nThe committed Mountain Car grid of chapter 8 shows the start of its runs over the full budget's "
+    text += (f"\n\nThe committed Mountain Car grid of chapter 14 shows the start of its runs over the full budget's "
              f"{FULL_EPISODES} episodes: {reached['baseline', 'train_length']} of {len(grid_runs['baseline'])} baseline "
              f"runs and {reached['gated', 'train_length']} of {len(grid_runs['gated'])} gated runs reached the goal in a "
              f"training episode, with the noise, and "
@@ -936,7 +936,7 @@ assert all(np.isfinite(r["last_test"]) for r in rows)
 #   noise changes sign far too slowly to swing the car: noise alone does not reach the flag.
 # - Every reward the baseline sees says that acting costs, so its critic's slope points to $a = 0$ and
 #   the actor follows: in the full budget most seeds settle on doing nothing within 30 episodes. That is
-#   the local optimum the intrinsic rewards of chapters 3 to 5 are meant to break.
+#   the local optimum the intrinsic rewards of chapters 6 to 8 are meant to break.
 # ```
 
 # %% [markdown]

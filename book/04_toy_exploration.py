@@ -12,12 +12,12 @@
 # ---
 
 # %% [markdown]
-# # 1c. Exploration in a toy world
+# # 4. Exploration in a toy world
 #
-# Chapters 3–5 build the paper's intrinsic rewards and test them through DDPG on Mountain Car. There,
+# Chapters 6–8 build the paper's intrinsic rewards and test them through DDPG on Mountain Car. There,
 # whatever a reward does to exploration is mixed with DDPG's own instability and with the design of its
 # exploration noise, and one run takes minutes. This chapter takes those confounds away. The learner is
-# tabular Q-learning (chapter 1b) on the four rooms, driven by an intrinsic reward alone, with no
+# tabular Q-learning (chapter 3) on the four rooms, driven by an intrinsic reward alone, with no
 # extrinsic reward at all; fifty seeds of every reward run in seconds, and what we measure is how much of
 # the world each reward makes the agent visit, step by step. We compare six rewards: none (a random
 # walk), the paper's prediction error (eq. 2–3), predictive surprise (eq. 5) and the gate (eq. 7), and
@@ -27,7 +27,7 @@
 # each reward. A last section gives every agent an optimistic start and runs it all again: in a table,
 # what an untried action is worth turns out to matter as much as the reward.
 #
-# The forward model and the meta-critic here are tables, not networks; chapters 3 and 4 derive the
+# The forward model and the meta-critic here are tables, not networks; chapters 6 and 7 derive the
 # formulas for the networks the paper uses, and this chapter only needs the formulas.
 #
 # **Learning objectives.** After this chapter you can
@@ -59,9 +59,9 @@ torch.set_num_threads(1)  # the torch formulas below run on a handful of numbers
 print("fast mode:", "on (MINIMM_FAST=1): shorter runs, still 50 seeds" if fast_mode() else "off: the full runs below")
 
 # %% [markdown]
-# ## 1c.1 The world and the noisy TV
+# ## 4.1 The world and the noisy TV
 #
-# The four rooms of chapter 1b (S the start, G a corner far away, here an ordinary cell: there is no
+# The four rooms of chapter 3 (S the start, G a corner far away, here an ordinary cell: there is no
 # extrinsic reward) and a copy with a TV, T, four steps from the start. What the agent observes after a
 # step is $(\text{row}, \text{column}, \text{screen})$, in cell units, so a move changes one coordinate
 # by 1. The screen is 0 everywhere but on the TV, where it shows one of `channels` values in $[0, 1]$,
@@ -104,9 +104,9 @@ draw_world(axes[1], rooms_tv, title="rooms with a noisy TV (T)")
 plt.show()
 
 # %% [markdown]
-# ## 1c.2 Six rewards for one learner
+# ## 4.2 Six rewards for one learner
 #
-# Every agent is the Q-learner of chapter 1b with target $y = r^{\rm i} + \gamma \max_{a'} Q(s', a')$,
+# Every agent is the Q-learner of chapter 3 with target $y = r^{\rm i} + \gamma \max_{a'} Q(s', a')$,
 # $\gamma = 0.95$, step $\alpha = 0.5$, a random action with probability $\varepsilon = 0.05$, ties
 # between equally valued actions broken at random, and $Q = 0$ at the start. Episodes last 100 steps and
 # then the agent returns to S; the target bootstraps through that time limit (chapter 1), since the world
@@ -121,7 +121,7 @@ plt.show()
 # | count | $1/\sqrt{N(o_{t+1})}$ | how often each observation was seen, this one included |
 # | surprisal | $-\log \hat P(o_{t+1} \mid s_t, a_t) / \log\lvert O\rvert$ | counts of each outcome per (cell, action), smoothed: $\hat P = (N(s,a,o') + 0.1)/(N(s,a) + 0.1\,\lvert O\rvert)$ |
 #
-# $\tanh$ on the paper's signals follows the library's agents (chapter 3). Surprisal is divided by
+# $\tanh$ on the paper's signals follows the library's agents (chapter 6). Surprisal is divided by
 # $\log \lvert O \rvert$, what an untried (cell, action) pays ($\lvert O \rvert$ is the number of distinct
 # observations), so that an untried pair pays 1 under the count bonus and under surprisal alike. With
 # $Q = 0$ at the start the rewards' scales do not matter at all: multiplying every reward by a constant
@@ -168,7 +168,7 @@ print(f"e = {e:.4f}, surprise = {r_mc:.1f}, gate = {r_gate:.4f}, count = {r_coun
 # The first visit pays every reward. What separates them is what happens on later visits, and here the
 # TV differs from every other cell: the forward model's error of a step onto the TV never falls below
 # the screen's variance divided by $n = 3$ (and a table that keeps moving half-way to each outcome sits
-# a third above that floor, chapter 3's exercise 2 gives the floor), while the surprisal model's
+# a third above that floor, chapter 6's exercise 2 gives the floor), while the surprisal model's
 # probability of any one screen value never rises above about $1/\text{channels}$.
 
 # %%
@@ -177,7 +177,7 @@ print(f"screen variance {screen_variance:.4f}: the forward model's error on the 
       f"surprisal there stays near log({w.channels}) = {np.log(w.channels):.2f}")
 
 # %% [markdown]
-# ## 1c.3 Fifty seeds of every reward
+# ## 4.3 Fifty seeds of every reward
 #
 # `minimm.toy.explore` runs all seeds of one reward in one world at once, vectorised over the seeds. Each
 # seed draws all its random numbers before the run, the same ones in both worlds and for every reward:
@@ -193,11 +193,11 @@ elapsed = time.perf_counter() - started
 print(f"{len(runs)} runs x {len(SEEDS)} seeds x {SETTINGS.steps} steps in {elapsed:.1f} s")
 
 # %% [markdown]
-# ## 1c.4 Coverage over time
+# ## 4.4 Coverage over time
 #
 # The coverage of a run after $t$ steps is the share of the world's free cells it has visited. Below, the
 # mean over the 50 seeds, with a 95 % percentile-bootstrap interval of that mean (`minimm.analysis.statistics.bootstrap_ci`,
-# {doc}`compare_agents`) at 20 points in time.
+# {doc}`13_compare_agents`) at 20 points in time.
 
 # %% mystnb={"image": {"alt": "State coverage against the step for six intrinsic rewards on the rooms, the mean of 50 seeds with bootstrap bands."}}
 COLOURS = dict(zip(toy.REWARDS, ["0.5", "C0", "C1", "C3", "C2", "C4"]))
@@ -225,7 +225,7 @@ plt.show()
 # the rewards: an action tried once has been paid something positive, so its value is above 0, while an
 # untried action's value is still exactly 0. The greedy choice then prefers any tried action, however
 # dull, to an untried one, and the agent goes round what it knows, leaving only through the random
-# actions and the restarts. Section 1c.7 changes what an untried action is worth. The table gives the
+# actions and the restarts. Section 4.7 changes what an untried action is worth. The table gives the
 # end points and the share of steps spent on the TV.
 
 # %%
@@ -257,7 +257,7 @@ assert all(summary[r]["end"].mean() < summary["none"]["end"].mean() for r in toy
 np.testing.assert_array_equal(runs["rooms", "none"].cells, runs["rooms_tv", "none"].cells)  # the TV moves nobody
 
 # %% [markdown]
-# ## 1c.5 What the noisy TV does to each reward
+# ## 4.5 What the noisy TV does to each reward
 #
 # Each seed meets the same random numbers in both worlds (the random walk takes the very same steps in
 # both), so the TV's effect on a reward is measured seed by seed: the coverage with the TV minus the
@@ -313,7 +313,7 @@ assert effect["error"]["ci"][1] < 0, "the TV holds back the error agent"
 # this regime, with untried actions worth 0, little.
 
 # %% [markdown]
-# ## 1c.6 The gate without DDPG
+# ## 4.6 The gate without DDPG
 #
 # The gate passes whichever signal is larger. In these runs, how often does surprise win it? Below, the
 # share of steps on which $\tanh r^{\rm imc}_t > \tanh e_t$, in windows of 100 steps, with and without
@@ -349,13 +349,13 @@ assert all(abs(gate_gap[w].mean()) < 0.02 for w in WORLDS), "the gated agent cov
 # **What to look at.** Surprise wins the gate on a minority of steps, more often with the TV, whose
 # random errors keep missing the meta-critic's estimate. Yet the gated agent and the surprise agent
 # explore alike: where surprise loses the gate, both signals are small and the greedy choice rarely
-# changes. In this world, eq. 7 makes the agent a surprise agent, not an error agent; chapter 5 asks the
+# changes. In this world, eq. 7 makes the agent a surprise agent, not an error agent; chapter 8 asks the
 # same question of the DDPG agents, where the answer depends on the networks' errors and estimates.
 
 # %% [markdown]
-# ## 1c.7 Optimism: what an untried action is worth
+# ## 4.7 Optimism: what an untried action is worth
 #
-# Section 1c.4 found every reward below the random walk, because an untried action was worth 0. The
+# Section 4.4 found every reward below the random walk, because an untried action was worth 0. The
 # classical remedy in a table is **optimistic initialisation** (Sutton and Barto's section 2.6
 # {cite:p}`sutton2018`): start every value at $1/(1 - \gamma)$, the return of a reward of 1 at every
 # step, so that an untried action looks at least as good as anything the agent has been paid. The
@@ -391,12 +391,12 @@ if not fast_mode():  # the full run is long enough for optimism to reach everyth
 # could let the TV pull again.
 
 # %% [markdown]
-# ## 1c.8 What these runs show, and what they cannot
+# ## 4.8 What these runs show, and what they cannot
 #
-# The cell below states the measured findings; the text after it says how far they carry.
+# The cell below states the measured 19_findings; the text after it says how far they carry.
 
 # %%
-findings = [
+19_findings = [
     f"With every value starting at 0, every intrinsic reward covers less of the rooms by step {SETTINGS.steps} "
     f"than the random walk ({mean_ci(summary['none']['end'])}); the best of them is "
     f"{max(toy.REWARDS[1:], key=lambda k: summary[k]['end'].mean())}.",
@@ -408,7 +408,7 @@ findings = [
     f"order is {', '.join(ranked)} (optimism alone is 'none'); the TV changes no agent's end coverage by more than "
     f"{largest_tv_effect:.3f} (the widest bound of the 95 % intervals).",
 ]
-display(Markdown("\n".join(f"- {line}" for line in findings)))
+display(Markdown("\n".join(f"- {line}" for line in 19_findings)))
 
 # %% [markdown]
 # How far this carries. The toy takes DDPG, the OU noise and the networks' generalisation out, so a
@@ -430,7 +430,7 @@ display(Markdown("\n".join(f"- {line}" for line in findings)))
 #   agent explores more than the random walk, and the rewards steer rather than start the exploration.
 # - A noisy TV, a cell whose next observation is random, pays every reward more than the familiar rest of
 #   the world; the prediction error stays at the screen's variance there, and the error agent loses
-#   coverage to it. The tables of 1c.5 and 1c.7 give each reward's measured change.
+#   coverage to it. The tables of 4.5 and 4.7 give each reward's measured change.
 # - The gate of eq. 7 passes surprise on a minority of the steps, yet in this world the gated agent
 #   explores like the surprise agent, not like the error agent.
 # - With optimistic initial values the TV no longer holds any agent back by the end of the full run:
@@ -530,8 +530,8 @@ print("coverage_from_cells passes")
 #
 # Complete `surprise_share(error, estimate, sigma)`: the share of steps on which the surprise signal
 # passes the gate of eq. 7 (strictly larger after $\tanh$), from arrays of errors and estimates. The check
-# compares it with the share that 1c.6 counts on the gated agent's run with the TV, and with five steps
-# worked by hand. Where in the run are those steps (1c.6), and why does surprise, not the error, win so
+# compares it with the share that 4.6 counts on the gated agent's run with the TV, and with five steps
+# worked by hand. Where in the run are those steps (4.6), and why does surprise, not the error, win so
 # often on the TV?
 
 # %%
@@ -550,7 +550,7 @@ def surprise_share(error: np.ndarray, estimate: np.ndarray, sigma: float) -> flo
 gate_run = runs["rooms_tv", "gate"]
 share = surprise_share(gate_run.error, gate_run.estimate, 0.01)
 assert abs(share - wins["rooms_tv"].mean()) < 1e-12, \
-    f"surprise_share gives {share}; 1c.6 counts {wins['rooms_tv'].mean():.4f} of the gated run's steps won by surprise"
+    f"surprise_share gives {share}; 4.6 counts {wins['rooms_tv'].mean():.4f} of the gated run's steps won by surprise"
 assert surprise_share(np.array([0.5]), np.array([0.5]), 0.01) == 0.0, "a correct estimate pays no surprise"
 by_hand = surprise_share(np.array([0.5, 0.5, 0.5, 0.05, 0.005]), np.array([0.5, 0.45, 0.1, 0.5, 0.001]), 0.01)
 assert abs(by_hand - 0.4) < 1e-12, f"two of these five steps pass the gate (eq. 5, then eq. 7, by hand), not {by_hand}"
@@ -598,7 +598,7 @@ def tv_effect(reward: str, channels: int, seeds: range) -> float:
 
 # %% tags=["check"]
 assert abs(tv_effect("count", 8, range(50)) - effect["count"]["diff"].mean()) < 1e-12, \
-    "with 8 channels and 50 seeds this is the count bonus's change in the table of 1c.5"
+    "with 8 channels and 50 seeds this is the count bonus's change in the table of 4.5"
 plain_end = {r: toy.explore("rooms", r, 50, SETTINGS).coverage[:, -1] for r in ("count", "surprisal")}
 for reward in ("count", "surprisal"):
     changes = []
@@ -621,7 +621,7 @@ for reward in ("count", "surprisal"):
 # intervals include 0; the count bonus's loss grows a little with $k$, and surprisal's does not grow
 # steadily (its largest loss is not at 512 channels). Three reasons the formulas' prediction does not
 # carry over to these runs: (1) the table starts at 0, so any positive reward makes the agent repeat what
-# it has tried (section 1c.4), and the TV, one cell of the rooms, is reached in few runs often enough to
+# it has tried (section 4.4), and the TV, one cell of the rooms, is reached in few runs often enough to
 # matter; (2) the TV is visited a few dozen to a few hundred times in a run, so with 64 or 512 channels
 # almost every screen value is new on every visit: the count bonus pays about 1 there in both cases, and
 # the difference between $k$ values cannot show; (3) surprisal's smoothing adds a prior of 0.1 to each of
@@ -631,7 +631,7 @@ for reward in ("count", "surprisal"):
 # visits; these runs are far from it. A continuous screen never repeats an observation: the count bonus then pays 1 on every TV step for ever,
 # and the counting model assigns each screen value probability near 0, so both are captured, which is
 # why counts in large or continuous spaces need a notion of similar observations (pseudo-counts,
-# {cite:p}`bellemare2016`) or features that ignore what the agent cannot control (ICM, chapter 3).
+# {cite:p}`bellemare2016`) or features that ignore what the agent cannot control (ICM, chapter 6).
 # :::
 
 # %% [markdown]

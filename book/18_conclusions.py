@@ -12,7 +12,7 @@
 # ---
 
 # %% [markdown]
-# # 12. Conclusions
+# # 18. Conclusions
 #
 # The paper ends with a short list of conclusions and one of plans. This chapter takes each of them, and
 # the claims of its results section, and puts beside it what our replication says, computed from the
@@ -82,15 +82,15 @@ for env in ENV_NAMES:
 display(Markdown(key_findings(all_runs, PAPER_EPISODES, notes=[
     *endpoint_findings(all_runs),
     "Where a budget line above says *the first N episodes*, that grid is still training and every verdict "
-    "on it may change; chapters 8–10 show each grid's state."])))
+    "on it may change; chapters 14–17 show each grid's state."])))
 
 # %% [markdown]
-# ## 12.1 The summary table
+# ## 18.1 The summary table
 #
 # Our Table II beside the paper's, for every environment with results: per agent the number of runs, the
 # episodes each run is scored on (the common prefix of its environment), the mean ± std of the run scores,
 # the 95 % bootstrap interval of the mean, and the paper's mean ± std. The Half Cheetah numbers come from a
-# different implementation of the environment (chapter 10) and are comparable with the paper's only in their
+# different implementation of the environment (chapter 17) and are comparable with the paper's only in their
 # ordering; a partial grid's scores average its early episodes only.
 
 # %%
@@ -141,15 +141,15 @@ plt.show()
 # whether they come in the paper's order. The panels have their own scales; on Half Cheetah only the order
 # means anything.
 #
-# ## 12.2 The claims, side by side
+# ## 18.2 The claims, side by side
 #
 # The four claims of the paper's results section ([Settings and deviations](appendix_settings.md) lists them),
-# each tested as in chapters 8–10: one score (or one instability) per run, one-sided Welch and permutation
+# each tested as in chapters 14–17: one score (or one instability) per run, one-sided Welch and permutation
 # tests, the larger p-value of the two. Every verdict is one of three words: *supported* (the test rejects
 # chance in the paper's direction), *opposite (significant)* (the reverse test rejects chance) or
 # *inconclusive* (neither, whatever the sign of the difference). A claim of "best of all" holds when each of
 # its comparisons rejects at α = 0.05, raw p-values: the intersection–union test, whose p-value is the
-# largest of them ({doc}`compare_agents` explains why that needs no correction). Beside each verdict, the
+# largest of them ({doc}`13_compare_agents` explains why that needs no correction). Beside each verdict, the
 # comparison that decides it: the difference of means, its 95 % interval, and the smallest difference these
 # runs detect at 80 % power.
 
@@ -180,7 +180,7 @@ for c in found:
 # is one of a family of two or three, and a table of them invites picking the best-looking one. So this
 # table gives each comparison's p-value Holm-adjusted over its claim's $m$ comparisons, each way, and the
 # word those adjusted values give; its detectable difference is at level $\alpha/m$, the level Holm's first
-# step needs ({doc}`compare_agents`). The claims' verdicts above do not use these numbers.
+# step needs ({doc}`13_compare_agents`). The claims' verdicts above do not use these numbers.
 
 # %%
 rows = ["| claim | comparison | difference [95 % CI] | detectable at 80 % power, level α/m | raw p | Holm-adjusted p | "
@@ -207,7 +207,7 @@ print(format_claims(found))
 # the RL evaluation literature {cite:p}`henderson2018,colas2018` recommends reporting more robust aggregates
 # with interval estimates {cite:p}`agarwal2021`. Per environment and agent: the interquartile mean of the run
 # scores (the middle half), and the probability that a run of the agent beats a run of the baseline, each
-# with a 95 % stratified-bootstrap interval ({doc}`compare_agents`, `minimm.analysis.aggregate`). An interval
+# with a 95 % stratified-bootstrap interval ({doc}`13_compare_agents`, `minimm.analysis.aggregate`). An interval
 # of $P(X > \text{baseline})$ that lies above 0.5 says the agent's runs beat the baseline's more often than not.
 
 # %%
@@ -221,11 +221,11 @@ for env in ENV_NAMES:
                          + markdown_aggregates(scores, "baseline", labels=AGENT_LABELS)))
 
 # %% [markdown]
-# ## 12.3 The paper's conclusions, one by one
+# ## 18.3 The paper's conclusions, one by one
 #
 # **"With the last approach [gating] we obtained the best results for tested environments"** (§VI). This is
 # stronger than the paper's own Table II, in which the gated agent is the *lowest* of three on Half
-# Cheetah (485.3 against 782.6 and 523.6); the claims of §V are the careful version, and 12.2 tests them.
+# Cheetah (485.3 against 782.6 and 523.6); the claims of §V are the careful version, and 18.2 tests them.
 # Here the plain question: where does the gated agent rank in each of our tables, against its rank in the
 # paper's?
 
@@ -298,7 +298,7 @@ display(Markdown("\n\n".join(endpoints) if endpoints else "No Mountain Car or Lu
 # gated agents, between −1 and 1 for the meta-critic agent, whose surprise pays about −1 where its estimate
 # is not positive (exercise 3). Does it die out as the models learn, or stay? A mean answers that only for a
 # reward that is never negative, where the mean is the mean size: the forward-model and gated agents. The
-# meta-critic agent's reward is signed, and its +1s and −1s cancel in a mean (chapter 4 finds it paid about
+# meta-critic agent's reward is signed, and its +1s and −1s cancel in a mean (chapter 7 finds it paid about
 # +1 on some of its transitions and about −1 on nearly as many), so a mean near 0 says nothing about how
 # much it is paid. The records keep only the signed sum per episode, not its size, so for that agent the
 # table gives the signed means and no ratio.
@@ -354,10 +354,10 @@ display(Markdown(" ".join(persistence) if persistence else "No motivated runs on
 
 # %% [markdown]
 # **"We chose the last Half-cheetah environment to verify our hypothesis of increasing stability of the agent
-# by motivation modules"** (§V). The fourth claim of 12.2 tests it, with the measure of chapter 10. The paper
+# by motivation modules"** (§V). The fourth claim of 18.2 tests it, with the measure of chapter 17. The paper
 # is of two minds here: its Fig. 3 caption says "both agents with motivation modules were more stable", its
 # text that the forward-model agent "was able to stabilize it's policy" while the gated agent's "stability
-# was very similar" to the baseline's. The claim's two comparisons, printed in 12.2, answer both readings.
+# was very similar" to the baseline's. The claim's two comparisons, printed in 18.2, answer both readings.
 #
 # **The open questions** (§VI): "to elaborate the gating mechanism in a more detail and perform tests on
 # challenging environments with very sparse reward and high-dimensional state space". The replication does
@@ -367,12 +367,12 @@ display(Markdown(" ".join(persistence) if persistence else "No motivated runs on
 # a new environment needs one entry in `minimm/envs.py` and a preset in `minimm/presets.py`.
 
 # %% [markdown]
-# ## 12.4 What replicated and what did not
+# ## 18.4 What replicated and what did not
 #
 # The paragraphs below are computed from the same runs. First what held and what did not, then three blunt
 # explanations an instructor would raise for what did not, each stated as a possibility, with what our data
 # say for and against it, and the verdict of each committed one-setting ablation that tests it
-# (`book/results/ablations/README.md` lists the commands; chapter 8, section 8.11, all of them).
+# (`book/results/ablations/README.md` lists the commands; chapter 14, section 14.11, all of them).
 
 # %%
 def word_of(name: str) -> str:
@@ -418,7 +418,7 @@ as_tight = {k: float(np.mean(v[rng.integers(0, len(v), size=(10_000, PAPER_RUNS[
 same = {k: welch_t_test(first_ten[k], later[k], alternative="two-sided").p_value
         for k in first_ten if len(first_ten[k]) >= 2 and len(later[k]) >= 2}
 mc_ratio, ll_ratio = ratio["mountaincar"], ratio["lunarlander"]
-# the authors' code of 10 April 2020 (chapter 8b, section 8b.5): its gated agent, once all its runs are finished
+# the authors' code of 10 April 2020 (chapter 15, section 15.5): its gated agent, once all its runs are finished
 era_dir = book_results("mountaincar-hypotheses/h1-april-2020")
 era_gated = [r for r in load_experiment(era_dir) if r.config.agent == "gated"] if era_dir.is_dir() else []
 era = np.array([run_score(r) for r in era_gated]) if era_gated and all(r.complete for r in era_gated) else None
@@ -433,7 +433,7 @@ ours_base, paper_base = scores["mountaincar"].get("baseline"), PAPER_TABLE_II["m
 
 
 def lifted(runs, ours, paper_mean):
-    """As chapter 8b reads a grid: the paper's mean inside the runs' interval, or the runs significantly above
+    """As chapter 15 reads a grid: the paper's mean inside the runs' interval, or the runs significantly above
     ours (two-sided Welch at 0.05)."""
     low, high = bootstrap_ci(runs)
     above = runs.mean() > ours.mean() and welch_t_test(runs, ours, "two-sided").p_value < 0.05
@@ -442,7 +442,7 @@ def lifted(runs, ours, paper_mean):
 
 def margins_fit(gated_scores, name):
     """Over which of the other three agents the paper's margin of its gated agent fits ours with the gated
-    agent's scores ``gated_scores`` (|z| < 1.96 by ``margin_against_summaries``, as chapter 8b reads it), in
+    agent's scores ``gated_scores`` (|z| < 1.96 by ``margin_against_summaries``, as chapter 15 reads it), in
     words: "for 2 of 3 agents with the gated agent on eq. 5 (the baseline and the meta-critic)"."""
     others = ("baseline", "forward_model", "meta_critic")
     fit = [k for k in others if abs(margin_against_summaries(
@@ -465,7 +465,7 @@ era_against = "" if base is None or ours_base_at is None else (
 era_words = "" if era is None or ours_gated is None else (
     f" minimm with the settings of the authors' code of 10 April 2020 (400-300 networks, the surprise of variant B) "
     f"lifts the gated agent from "
-    f"{ours_gated.mean():.1f} to {era.mean():.1f} over {len(era)} runs (chapter 8b, section 8b.5), with a spread "
+    f"{ours_gated.mean():.1f} to {era.mean():.1f} over {len(era)} runs (chapter 15, section 15.5), with a spread "
     f"{era.std(ddof=1) / paper_gated[1]:.1f} times the paper's"
     + ("." if only_b is None else f"; variant B with our networks scores {only_b.mean():.1f}, so in our runs that "
        "surprise, which the code computed on 10 April and from 27 to 30 June (eq. 5's form from 24 April to 27 "
@@ -473,8 +473,8 @@ era_words = "" if era is None or ours_gated is None else (
        f"{(only_b.mean() - ours_gated.mean()) / (paper_gated[0] - ours_gated.mean()) * 100:.0f} % "
        "of the way to the paper's mean. Whether the paper's number came from it is undetermined: the paper's "
        "margins of its gated agent over the other three fit ours (|z| < 1.96) " + margins_fit(ours_gated, "eq. 5")
-       + " and " + margins_fit(only_b, "variant B") + ", and no run log says which ran (chapter 8b, section "
-       "8b.5)."))
+       + " and " + margins_fit(only_b, "variant B") + ", and no run log says which ran (chapter 15, section "
+       "15.5)."))
 reporting = (
     "**1. Selective reporting or another code version behind the paper's small spreads.** "
     f"Our Mountain Car runs spread {min(mc_ratio.values()):.1f} to {max(mc_ratio.values()):.1f} times as widely as "
@@ -486,7 +486,7 @@ reporting = (
     + f" such runs. Of 10,000 draws of {PAPER_RUNS['mountaincar']} of our runs (with replacement), the share whose "
     "spread is at most the paper's is " + ", ".join(f"{as_tight[k]:.1%} for the {AGENT_LABELS[k]}" for k in as_tight)
     + ". A few runs left out, or another version of the code, would give such spreads." + era_words + " *Against*: nothing in the paper says runs were left out; "
-    "its runs were unseeded, on an older gym, with a Table II whose formula it does not give (chapter 8b tests "
+    "its runs were unseeded, on an older gym, with a Table II whose formula it does not give (chapter 15 tests "
     "the explanations its repository suggests). Our own first ten seeds and the later ones agree "
     f"(two-sided Welch p {min(same.values()):.2g} to {max(same.values()):.2g} by agent), so ours are not an unlucky "
     "draw of ten." + era_against) if same and mc_ratio and ll_ratio else "**1.** Not enough runs to compare spreads."
@@ -502,8 +502,8 @@ fragile = (
     + ", ".join(f"{AGENT_LABELS[k]} {stuck[k]} and {good[k]} of {len(scores['mountaincar'][k])}" for k in stuck)
     + "; on Lunar Lander the runs scoring below 0 are "
     + ", ".join(f"{AGENT_LABELS[k]} {int(np.sum(v < 0))} of {len(v)}" for k, v in scores["lunarlander"].items())
-    + ", some stuck in a crash loop (chapter 9). How eq. 5 treats a negative estimate (`negative-estimate-clamp` "
-    "changed the learning rates too; chapter 8, sections 8.10 and 8.11), each ablation's score against the "
+    + ", some stuck in a crash loop (chapter 16). How eq. 5 treats a negative estimate (`negative-estimate-clamp` "
+    "changed the learning rates too; chapter 14, sections 14.10 and 14.11), each ablation's score against the "
     "preset's runs of its agent: " + (ablation_summary(policy) + "." if policy else "no ablation on disk.")
     + " If the result hinges "
     "on such settings, that sensitivity is itself a finding. *Against*: one split into runs that find the "
@@ -540,7 +540,7 @@ noise = (
 display(Markdown("\n\n".join([reporting, fragile, noise])))
 
 # %% [markdown]
-# ## 12.5 What this replication can and cannot say
+# ## 18.5 What this replication can and cannot say
 #
 # - **Run counts.** Five or ten runs per agent detect only large differences (each verdict above prints the
 #   difference its runs detect at 80 % power). An *inconclusive* claim is not refuted; a wrong sign alone is
@@ -548,22 +548,22 @@ display(Markdown("\n\n".join([reporting, fragile, noise])))
 # - **Budgets.** A grid that is not complete is compared on its common prefix; the early episodes weigh more
 #   in such a score than in the paper's. The budget line of each claim above says which grids are complete
 #   at the paper's episodes and which are compared on fewer; `minimm replicate ENV` continues any grid from
-#   what is committed (and its checkpoints, where they survive), and chapter 11 describes how to spread Half
+#   what is committed (and its checkpoints, where they survive), and appendix F describes how to spread Half
 #   Cheetah's 6,000 episodes over a cluster. Lunar
 #   Lander's runs drifted far apart in episodes (a crash ends an episode in 70 steps, a hover lasts 1,000),
-#   so chapter 9 also compares them at equal training steps (`minimm table DIR --budget steps`).
+#   so chapter 16 also compares them at equal training steps (`minimm table DIR --budget steps`).
 # - **Environments.** Lunar Lander is gymnasium's v3 (the paper's v2 is gone); Half Cheetah is another
 #   package's port of the same robot, so its returns are not comparable in level.
 # - **What the paper leaves open.** How Table II was computed, the direction of eq. 5's threshold, the
 #   squashing of the single signals, the guard of eq. 5 against $\tilde e \le 0$: each is a choice listed in
-#   chapters 8–10 and a flag of the library, so each can be tried the other way.
+#   chapters 14–17 and a flag of the library, so each can be tried the other way.
 # - **What the signal is exposed to.** Eq. 5 pays where one error departs from the meta-critic's expectation
 #   of it by more than σ. The single errors of a stationary noise scatter around their mean (a squared
 #   Gaussian error's standard deviation is $\sqrt 2$ times its mean), so wherever that scatter exceeds σ
 #   eq. 5 keeps paying, however well the meta-critic has learnt the mean: a noisy TV pays it as it pays
-#   surprisal. The book measures this on pure noise (chapter 4, exercise 3), on the toy world's noisy TV
-#   (chapter 1c, section 1c.5) and on one transition beside learning progress, which stops paying there
-#   (chapter 5b, section 5b.3). It is the book's finding, not the paper's: none of the paper's three
+#   surprisal. The book measures this on pure noise (chapter 7, exercise 3), on the toy world's noisy TV
+#   (chapter 4, section 4.5) and on one transition beside learning progress, which stops paying there
+#   (chapter 9, section 9.3). It is the book's finding, not the paper's: none of the paper's three
 #   environments has an input no model can learn, so its results say nothing about the exposure either way.
 #
 # ```{admonition} Summary
@@ -577,7 +577,7 @@ display(Markdown("\n\n".join([reporting, fragile, noise])))
 #   against baseline, the exploration endpoint (how many runs find the rare success, how soon, how many keep
 #   it), whether the intrinsic reward fades, and the stability measure; IQM and probability of improvement
 #   give aggregates that one stuck run moves less.
-# - Section 12.4 says what replicated and what did not, and weighs three blunt explanations against the data.
+# - Section 18.4 says what replicated and what did not, and weighs three blunt explanations against the data.
 # - Eq. 5 compares each single error with an expected one, so a stationary noise larger than σ keeps
 #   paying it, unlike learning progress; the paper's environments do not test this.
 # - The paper's open questions remain open; the library's flags are where to start.
@@ -593,7 +593,7 @@ display(Markdown("\n\n".join([reporting, fragile, noise])))
 # ### Exercise 1: Holm's correction, and a stricter α [3 points]
 #
 # Every claim compares one agent with two or three others. The claim itself needs no correction (the
-# intersection–union test of 12.2), but the table of comparisons read one by one corrects their p-values with
+# intersection–union test of 18.2), but the table of comparisons read one by one corrects their p-values with
 # Holm's method. Complete `holm_adjust(p_values)`: sort the $m$ p-values,
 # $p_{(1)} \le \dots \le p_{(m)}$; the $k$-th smallest is multiplied by $m - k + 1$; then each adjusted value is
 # raised to the largest adjusted value before it in that order (so that the order is kept) and capped at 1;
@@ -651,7 +651,7 @@ for name, c in tested.items():  # α moves the line, not the p-values
 # %% [markdown]
 # ### Exercise 2: one test for "motivation helps" [3 points]
 #
-# Section 12.3 tests each motivated agent against the baseline separately. Complete
+# Section 18.3 tests each motivated agent against the baseline separately. Complete
 # `pooled_vs_baseline(runs, n)`: pool the run scores (over the first `n` episodes, `run_score`) of every
 # motivated agent in `runs` into one group and test it once against the baseline's, one-sided; return the
 # difference of the means and the raw Welch and permutation p-values. The check applies it to Mountain Car
@@ -708,7 +708,7 @@ else:
 # Every intrinsic reward here is a $\tanh$: of $e \ge 0$ for the forward-model agent, of eq. 5 for the
 # meta-critic agent, and the larger of the two for the gated agent. Eq. 5 is $\ge 0$ where $\tilde e > 0$
 # (since $x + 1/x \ge 2$ for $x > 0$), but what it pays where $\tilde e \le 0$ depends on the run's
-# `negative_estimate` policy (chapter 4). Complete `intrinsic_bounds(kind, negative_estimate)`: the
+# `negative_estimate` policy (chapter 7). Complete `intrinsic_bounds(kind, negative_estimate)`: the
 # smallest interval $[\text{low}, \text{high}]$ that holds every per-step intrinsic reward of that agent
 # kind under that policy. The check compares your bounds with `minimm.core.motivations.intrinsic_reward` on random
 # $(e, \tilde e)$, negative estimates included, and then with the records: each run's intrinsic reward per

@@ -12,11 +12,11 @@
 # ---
 
 # %% [markdown]
-# # 11. Replicating at scale
+# # F. Replicating at scale
 #
 # A replication of the paper is a grid of runs, every agent with every seed; on one core of the machine the
 # book's results were made on (2 cores, Intel Xeon) the paper's Half Cheetah grid would take days (section
-# 11.5). The work is easy to share out,
+# F.5). The work is easy to share out,
 # because the runs are independent, but a single run cannot be shared: each of its steps starts from the
 # update before it.
 #
@@ -59,10 +59,10 @@ os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # Ray sends nothing anywh
 print("fast mode:", "on (MINIMM_FAST=1): a tiny grid" if fast_mode() else "off: the full budgets below")
 
 # %% [markdown]
-# ## 11.1 What the paper's grids cost
+# ## F.1 What the paper's grids cost
 #
 # A grid is every agent of Table II trained with every seed; one agent-step is one environment step and one
-# update of that agent (chapter 6). Each training episode is followed by a test episode, so the physics
+# update of that agent (appendix E). Each training episode is followed by a test episode, so the physics
 # runs about twice as many steps again, but the updates are what cost most. The most a grid can take is
 # runs × episodes × the environment's time limit:
 
@@ -82,7 +82,7 @@ assert HALFCHEETAH_STEPS == 5 * 3 * 6000 * 1000  # 90 M: Half Cheetah's episodes
 # Mountain Car and Lunar Lander episodes usually end early once an agent has learnt; Half Cheetah's never
 # do, so its 90 million agent-steps are exact.
 #
-# ## 11.2 One population, one Ray task
+# ## F.2 One population, one Ray task
 #
 # The local backend (`minimm replicate ENV`) deals the runs into one population per core and trains each
 # population in a worker process on one torch thread. The Ray backend (`--backend ray`) makes each
@@ -93,7 +93,7 @@ assert HALFCHEETAH_STEPS == 5 * 3 * 6000 * 1000  # 90 M: Half Cheetah's episodes
 # if it does not (exercise 3).
 #
 # **How many populations?** A population of $P$ runs on one core trains more agent-steps per second than
-# one run (chapter 6), but each of its runs moves $P$ times more slowly than the population's steps. With
+# one run (appendix E), but each of its runs moves $P$ times more slowly than the population's steps. With
 # a cluster, cores are the cheap part, so the backend takes the split that finishes first: one population
 # per CPU, with at least one run each, that is $\min(\text{runs}, \text{CPUs})$ populations. Past 15 CPUs
 # the Half Cheetah grid does not change any more: 15 runs, 15 populations of one run.
@@ -104,7 +104,7 @@ assert HALFCHEETAH_STEPS == 5 * 3 * 6000 * 1000  # 90 M: Half Cheetah's episodes
 # population kept to its end would then have needed about 17 more hours, set by its longest run, while its
 # finished runs still cost their share of every batched update. The local backend therefore trains in
 # **rounds**: a worker stops (checkpointing every run) once half of the runs it started with have finished,
-# and the unfinished runs are dealt anew to populations of the workers left (`grid.regroup`; chapter 9
+# and the unfinished runs are dealt anew to populations of the workers left (`grid.regroup`; chapter 16
 # and benchmarks/README.md). The Ray backend keeps each population to its end: with a CPU per run there is
 # nothing to regroup.
 
@@ -127,7 +127,7 @@ assert [len(plans[c]) for c in (1, 8, 16, 256)] == [1, 8, 15, 15]
 # the whole grid, finished runs included (they sit idle in their population), so a grid started again on a
 # cluster of the same size trains the populations it began with. In float32 a run's records depend, in the
 # last bits, on whether it trains alone or stacked with others, and on whether its population trains
-# motivation modules (the compiled kernels differ; chapter 6), not on which other runs share it: a grid
+# motivation modules (the compiled kernels differ; appendix E), not on which other runs share it: a grid
 # resumed with the same worker count keeps every run in its class, on Ray as with regrouping.
 #
 # **The same bits on every machine.** A cluster's nodes, or the machines a long grid is resumed on, are
@@ -152,7 +152,7 @@ print("this process:", kernels.capability(), "kernels of ATen; MKL's branch:", k
 # The library's tests (`tests/test_ray_backend.py`) kill a Ray worker with `SIGKILL` in the middle of its
 # task and check that the grid still ends complete and with the same records as the local backend.
 #
-# ## 11.3 The same records on Ray
+# ## F.3 The same records on Ray
 #
 # A tiny grid on both backends: the local one with two worker processes, then Ray on a local instance of
 # two CPUs (`ray.init(num_cpus=2)`, no dashboard). Both split it into the same two populations, so the
@@ -197,7 +197,7 @@ for a, b in zip(local_runs, ray_runs):
 print("every record of every run is identical on both backends (wall_time aside)")
 
 # %% [markdown]
-# ## 11.4 What two workers buy here, and one core of Half Cheetah
+# ## F.4 What two workers buy here, and one core of Half Cheetah
 #
 # Two measurements, taken on that 2-vCPU machine (Intel Xeon, torch 2.13.0, Ray 2.60.0) with
 # `benchmarks/ray_scaling.py`:
@@ -248,14 +248,14 @@ print(f"Half Cheetah on one core (set C, the mean of two): one run {HALFCHEETAH_
 # PyBullet step per agent and per test episode, is not), but each of its 15 runs then advances at a
 # fifteenth of that.
 #
-# ## 11.5 The paper-scale Half Cheetah grid: a projection
+# ## F.5 The paper-scale Half Cheetah grid: a projection
 #
 # With those rates, on paper. On $C$ cores the backend makes $\min(15, C)$ populations. On one core the
 # whole grid is one population of 15 runs at the P = 15 rate: $9 \cdot 10^7$ agent-steps at that rate. From
 # 15 cores on, each run has a core of its own and the grid lasts as long as one run alone: $6 \cdot 10^6$
 # agent-steps at the P = 1 rate. Between the two, populations of 2 to 8 runs, which were not measured. The
 # projection assumes every core is as fast as one of that machine's and that cores do not slow each other
-# down (section 11.4 shows that its two vCPUs do); it leaves out the minutes Ray takes to start
+# down (section F.4 shows that its two vCPUs do); it leaves out the minutes Ray takes to start
 # workers and the time to write checkpoints. The rates come from runs of 3 episodes. In long runs Adam's
 # moments decay into subnormal floats, which the CPU computes on many times slower: before the update
 # flushed them to zero (benchmarks/README.md) they had slowed the committed Half Cheetah
@@ -323,13 +323,13 @@ plt.show()
 # %% [markdown]
 # What to look at: the wall time falls from 1 core to 16 and is flat after that. In between, the one measured
 # point is the grid's own rate on 2 vCPUs, where they exist: two vCPUs of that machine are less than two
-# free cores (section 11.4), so that point need not be half of one core's time. Sixteen, 64 and 256 cores finish the paper's grid in the same time, the time of one run
+# free cores (section F.4), so that point need not be half of one core's time. Sixteen, 64 and 256 cores finish the paper's grid in the same time, the time of one run
 # alone, because a grid of 15 runs can use at most 15 cores. Beyond that, more cores pay only for more runs:
 # more seeds per agent (tighter confidence intervals in Table II) at no extra wall time, or the other
 # environments' grids at once. A single run gets faster only on a faster core, or with several environments
 # per agent, which would change the paper's protocol of one environment step per update.
 #
-# ## 11.6 Running it on a cluster
+# ## F.6 Running it on a cluster
 #
 # Install the package with the Ray extra in the same environment (same Python, same paths) on every node:
 #
@@ -362,7 +362,7 @@ plt.show()
 #
 # The `replicate` line is the paper's grid as it stands: the Half Cheetah preset, its 5 seeds and 3
 # agents (the paper ran no meta-critic-only agent there) and 6,000 episodes, as `make_grid("halfcheetah")`
-# builds it in section 11.1. The same commands with `--num-cpus=2` and a tiny grid start Ray on one machine,
+# builds it in section F.1. The same commands with `--num-cpus=2` and a tiny grid start Ray on one machine,
 # train on it and stop it again: a first test of the setup.
 #
 # **On SLURM**, one job holds the nodes, starts Ray on them and runs the grid from the first node, where
@@ -374,7 +374,7 @@ plt.show()
 # #SBATCH --nodes=2                      # 2 × 8 = 16 CPUs: one per run, and one spare
 # #SBATCH --ntasks-per-node=1
 # #SBATCH --cpus-per-task=8
-# #SBATCH --time=2-00:00:00              # more than section 11.5's projection; resubmitting resumes
+# #SBATCH --time=2-00:00:00              # more than section F.5's projection; resubmitting resumes
 # set -euo pipefail
 # source ~/venvs/minimm/bin/activate     # the environment with pip install 'minimm[ray]', on every node
 # export RAY_USAGE_STATS_ENABLED=0 RAY_AUTH_MODE=token
@@ -478,7 +478,7 @@ for cpus in (8, 32):
 # The paper ran 5 seeds per agent. Complete `seeds_in_the_same_time(cores, agents, seeds)`: with one run
 # per core, how many seeds per agent fit on `cores` cores in the time of one run, and by what factor the
 # 95 % confidence interval of a mean over that many runs is narrower than over `seeds`, if it shrinks like
-# $1/\sqrt{n}$. The check tests it against section 11.5's projection (`projected_hours`) and a simulation.
+# $1/\sqrt{n}$. The check tests it against section F.5's projection (`projected_hours`) and a simulation.
 
 # %%
 def seeds_in_the_same_time(cores: int, agents: int = 3, seeds: int = 5) -> tuple[int, float]:
@@ -511,7 +511,7 @@ print(f"{seeds_256} seeds per agent ({3 * seeds_256} runs) in {projected_hours(2
 # :class: dropdown
 # $\lfloor 256 / 3 \rfloor = 85$ seeds per agent, 255 runs, each on its own core: the wall time is still that
 # of one run. The interval narrows by $\sqrt{85 / 5} \approx 4.1$. Whether the paper's differences between
-# agents survive at that precision is exactly what five seeds cannot say (chapters 8 to 10).
+# agents survive at that precision is exactly what five seeds cannot say (chapters 14 to 17).
 # :::
 
 # %% [markdown]
@@ -560,12 +560,12 @@ assert INSTALL_HINT == "pip install 'minimm[ray]'"
 # :::
 
 # %%
-workdir.cleanup()  # the folders of section 11.2's two backends
+workdir.cleanup()  # the folders of section F.2's two backends
 
 # %% [markdown]
 # ### Exercise 4: the Lunar Lander grid on your machine [3 points]
 #
-# Section 9.3 projects the Lunar Lander grid with rates measured on a 2-core machine. (a) Complete `finish_hours(steps,
+# Section 16.3 projects the Lunar Lander grid with rates measured on a 2-core machine. (a) Complete `finish_hours(steps,
 # total_rate, rate_alone)`: the hours until runs of one process each, sharing a machine, have taken `steps`
 # training steps each, when the machine trains `total_rate` agent-steps/s in all and no run goes faster
 # than `rate_alone` (while $n$ runs are left, each trains at the smaller of `rate_alone` and `total_rate` / $n$;
@@ -573,7 +573,7 @@ workdir.cleanup()  # the folders of section 11.2's two backends
 # `minimm.grid.progress.finish_seconds` on given numbers. (b) The cell below it measures your machine: one gated
 # Lunar Lander run alone for a few episodes gives `rate_alone`, and `rate_alone` times your number of cores
 # an optimistic total rate. The check then projects the whole grid from the start on your machine, if every
-# run took as many training steps as it did here (9.3's per-run sums), and a cluster of one CPU per run.
+# run took as many training steps as it did here (16.3's per-run sums), and a cluster of one CPU per run.
 
 # %%
 import time  # noqa: E402
@@ -648,7 +648,7 @@ assert one_process_each >= one_cpu_each * (1 - 1e-9), "never faster than a CPU f
 # row. Complete `cores_for(runs, run_steps, rate_per_core, hours)`: the fewest cores that finish `runs` runs
 # of `run_steps` updates each within `hours`, at `rate_per_core` agent-steps/s per core, or `None` if even
 # one run per core is too slow. The check tests it on hand-computed cases, then asks it for the paper's 15
-# Half Cheetah runs of 6,000 episodes within a day at the rate of one run alone on one core (section 11.4).
+# Half Cheetah runs of 6,000 episodes within a day at the rate of one run alone on one core (section F.4).
 
 # %%
 def cores_for(runs: int, run_steps: float, rate_per_core: float, hours: float) -> int | None:
@@ -684,8 +684,8 @@ print(f"one run of {RUN_STEPS:,} updates at {HALFCHEETAH_P1:,.0f} agent-steps/s 
 # The grid is $15 \times 6000 \times 1000 = 9\cdot10^7$ updates, plus as many test steps of physics. A core
 # finishes $\lfloor 24\,\text{h} / t_{\rm run} \rfloor$ runs in a day, so the grid needs 15 over that many cores;
 # but if a single run of 6 million updates lasts more than a day at one core's rate, no number of cores
-# helps: the grid's length is at least one run's. A population of several runs per process (chapter 6)
-# raises the rate per core; more machines (chapter 11) raise the number of cores only up to one per run.
+# helps: the grid's length is at least one run's. A population of several runs per process (appendix E)
+# raises the rate per core; more machines (appendix F) raise the number of cores only up to one per run.
 # :::
 
 # %% [markdown]

@@ -12,12 +12,12 @@
 # ---
 
 # %% [markdown]
-# # What we found
+# # 19. What we found
 #
-# This page is the replication's findings in one place, each sentence that carries a number generated from
-# the committed runs of `book/results/` (nothing is trained here). Chapters {doc}`8 <08_mountaincar>`,
-# {doc}`8b <08b_mountaincar_gap>`, {doc}`9 <09_lunarlander>`, {doc}`10 <10_halfcheetah>` and
-# {doc}`12 <12_conclusions>` show how each number is made; {doc}`compare_agents` explains the tests.
+# This page is the replication's 19_findings in one place, each sentence that carries a number generated from
+# the committed runs of `book/results/` (nothing is trained here). Chapters {doc}`8 <14_mountaincar>`,
+# {doc}`15 <15_mountaincar_gap>`, {doc}`9 <16_lunarlander>`, {doc}`10 <17_halfcheetah>` and
+# {doc}`12 <18_conclusions>` show how each number is made; {doc}`13_compare_agents` explains the tests.
 #
 # Every claim of the paper is tested with one-sided tests on one score per run (each run's mean test return
 # over its episodes; Welch and permutation, the larger p-value deciding). Every verdict is one of three
@@ -96,7 +96,7 @@ gated_best = minus(
 display(Markdown(gated_best))
 
 # %% [markdown]
-# ## Mountain Car: what the gap is made of (chapter 8b)
+# ## Mountain Car: what the gap is made of (chapter 15)
 #
 # Each hypothesis grid is minimm with one setting of the authors' 2020 code, compared with the main grid's
 # runs of its agent over the episodes both have, and with the paper's mean over its own episodes.
@@ -201,7 +201,7 @@ verdict_b = minus(
 display(Markdown(verdict_b))
 
 # %% [markdown]
-# **What is left**, most plausible first (chapter 8b, section 8b.8, with each item's evidence): (1) the reported
+# **What is left**, most plausible first (chapter 15, section 15.8, with each item's evidence): (1) the reported
 # runs are a subset or a better batch of more runs; (2) the row came from code not in the authors' repository
 # (its pure meta-critic column has no code there); (3) longer budgets, the forward model's 2,000 episodes being
 # the one budget the code wrote down; (4) the 2020 environment's float64 state. The first needs no grid:
@@ -218,7 +218,7 @@ display(Markdown(
 # ## Mountain Car: motivation helps the agent escape the trap of standing still
 #
 # The exploration endpoint: how many runs ever reach the goal, and how soon. It was suggested by seeds 0–9
-# (chapter 8 printed how many of their runs never reach the goal); seeds 10–19 were trained before its two
+# (chapter 14 printed how many of their runs never reach the goal); seeds 10–19 were trained before its two
 # tests (Fisher's and the log-rank) were written; so only seeds 20–29 test it.
 
 # %%
@@ -262,7 +262,7 @@ landed = {kind: compare_first_success(ll[kind], ll["baseline"]) for kind in MOTI
 crash = min(ll["gated"], key=run_score)
 fl, ml, gl = (e.succeeded[0] for e in landed.values())
 lunar = minus(
-    f"**Lunar Lander, the gated agent best**: *{ll_best.verdict}* (chapter 9). The meta-critic agent scores highest, "
+    f"**Lunar Lander, the gated agent best**: *{ll_best.verdict}* (chapter 16). The meta-critic agent scores highest, "
     f"its interval above the paper's {PAPER_TABLE_II['lunarlander']['meta_critic'][0]} (Welch's two-sided test from "
     f"the paper's summary p = {ll_p:.2g}, so the paper's own spread leaves that within chance). The gated agent's "
     f"mean is pulled down by one of its five runs, stuck in a crash loop (seed {crash.config.seed}, episodes of about "
@@ -291,7 +291,7 @@ baseline_best = hc_claims["baseline best on Half Cheetah"]
 stable = hc_claims["motivated agents more stable on Half Cheetah"]
 cheetah = (
     f"**Half Cheetah, the baseline beats both motivated agents**: *{baseline_best.verdict}* over the first {hc_n:,} "
-    f"of 6,000 episodes (chapter 10). Both motivated agents score above the baseline (by {hc_diff[0]:.0f} and "
+    f"of 6,000 episodes (chapter 17). Both motivated agents score above the baseline (by {hc_diff[0]:.0f} and "
     f"{hc_diff[1]:.0f}), the reverse of the paper's ordering, which could be chance (one-sided p = "
     f"{max(c.p_value for c in baseline_best.comparisons):.2f} for the weakest comparison). Most runs of every agent "
     "are still climbing at that point, so the verdict may change as the grid goes on; Half Cheetah's level is not "
@@ -343,7 +343,7 @@ display(Markdown(
     + "\n".join(ablation_line(nm, r) for nm, r in results)))
 
 # %% [markdown]
-# ## Beyond the paper's agents: RND and ICM (chapter 5c)
+# ## Beyond the paper's agents: RND and ICM (chapter 10)
 
 # %%
 landscape = load_experiment(book_results("landscape"))

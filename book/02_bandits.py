@@ -12,7 +12,7 @@
 # ---
 
 # %% [markdown]
-# # 1a. Bandits: exploration in a single state
+# # 2. Bandits: exploration in a single state
 #
 # Before an agent can explore a world it has to solve a simpler problem: which of a few actions to try
 # when each pays a random reward of unknown mean. This is the **multi-armed bandit**, a world with one
@@ -22,7 +22,7 @@
 # Gaussian bandits over many seeds: ε-greedy, UCB1 {cite:p}`auer2002` and Thompson sampling
 # {cite:p}`thompson1933`. One idea links UCB1 to the rest of the book: **optimism in the face of
 # uncertainty**. It adds a bonus to what is little known, and the bonus falls as $1/\sqrt{n}$, the
-# count-based bonus of chapter {doc}`1c <01c_toy_exploration>` and of chapter 5b's landscape.
+# count-based bonus of chapter {doc}`4 <04_toy_exploration>` and of chapter 9's landscape.
 #
 # **Learning objectives.** After this chapter you can
 #
@@ -46,7 +46,7 @@ from minimm.book import budget, fast_mode
 print("fast mode:", "on (MINIMM_FAST=1): shorter runs, fewer seeds" if fast_mode() else "off: the full runs below")
 
 # %% [markdown]
-# ## 1a.1 A bandit and its regret
+# ## 2.1 A bandit and its regret
 #
 # A $K$-armed bandit has arms $i = 1, \dots, K$ with unknown mean rewards $\mu_i$. At each step $t$ the
 # policy pulls an arm $a_t$ and sees its reward, drawn afresh: 1 with probability $\mu_i$ for a
@@ -67,7 +67,7 @@ for name, b in (("Bernoulli", BERNOULLI), ("Gaussian", GAUSSIAN)):
 np.testing.assert_allclose(BERNOULLI.gaps, [0.4, 0.2, 0.1, 0.0])
 
 # %% [markdown]
-# ## 1a.2 Three policies, one step each by hand
+# ## 2.2 Three policies, one step each by hand
 #
 # - **ε-greedy**: pull the arm of best empirical mean $\bar x_i$; with probability ε an arm drawn
 #   uniformly instead. It keeps exploring at the same rate for ever.
@@ -103,7 +103,7 @@ assert abs(float(mean) - 0.5) < 1e-15 and abs(float(std) - 1 / math.sqrt(3)) < 1
 # and UCB1 tries it. Its index says "this arm could plausibly be this good", and UCB1 acts as if it were.
 
 # %% [markdown]
-# ## 1a.3 Regret over many seeds
+# ## 2.3 Regret over many seeds
 #
 # `minimm.bandits.run_bandit` runs one policy on many seeds at once. Each seed draws every reward of
 # every arm before the run, the same numbers for every policy, so the comparisons are paired. Below, the
@@ -188,15 +188,15 @@ display(Markdown(f"In the second half of the run UCB1's regret is {order} ε-gre
 # sampling has the lowest regret of the three here, as in most empirical comparisons {cite:p}`chapelle2011`.
 
 # %% [markdown]
-# ## 1a.4 The optimism principle, from bandits to counts
+# ## 2.4 The optimism principle, from bandits to counts
 #
 # UCB1's bonus $\sqrt{2 \ln n / n_i}$ is, for a fixed total $n$, a constant times $1/\sqrt{n_i}$: the
-# count-based bonus $1/\sqrt{N}$ that chapter {doc}`1c <01c_toy_exploration>` pays a Q-learner for an
+# count-based bonus $1/\sqrt{N}$ that chapter {doc}`4 <04_toy_exploration>` pays a Q-learner for an
 # observation seen $N$ times, and that MBIE-EB adds to a state–action value {cite:p}`strehl2008`. The
 # reason is the same: after $N$ samples an average is uncertain by about $\sigma/\sqrt N$, so valuing an
 # action at its mean plus a multiple of that uncertainty is optimism of the right size. The $\ln n$ makes
 # the bonus of an arm not pulled grow slowly, so no arm is given up for ever. Optimistic initial values
-# (chapter 1c, section 7) are the crudest form of the same principle: every untried action looks good.
+# (section 4.7) are the crudest form of the same principle: every untried action looks good.
 # Thompson sampling is optimistic in another way: a little-known arm has a wide posterior, so its draw is
 # often high.
 
@@ -219,7 +219,7 @@ np.testing.assert_allclose(ratio, math.sqrt(2 * math.log(10_000)))  # parallel l
 # %% [markdown]
 # **What to look at.** The lines are parallel on log axes: each UCB1 bonus is the count bonus times
 # $\sqrt{2 \ln n}$, which grows by a factor of only 1.7 from a hundred pulls to a million. What the
-# toy world adds (chapters 1c and 5b) is many states: a count bonus there pays for reaching rarely seen
+# toy world adds (chapters 4 and 9) is many states: a count bonus there pays for reaching rarely seen
 # observations, not only for pulling rarely tried arms, and what an observation *is* decides which
 # states count as new, which is where a noisy TV enters.
 
@@ -232,7 +232,7 @@ np.testing.assert_allclose(ratio, math.sqrt(2 * math.log(10_000)))  # parallel l
 #   UCB1's mean regret stays below Auer et al.'s bound at every point checked. A logarithmic regret can
 #   still be the larger one for a while: UCB1's constant is large when the gaps are small.
 # - UCB1 values an arm at its mean plus a bonus proportional to $1/\sqrt{n_i}$: optimism in the face of
-#   uncertainty, the root of the count-based bonus of chapter 1c and of optimistic initial values.
+#   uncertainty, the root of the count-based bonus of chapter 4 and of optimistic initial values.
 # - Thompson sampling explores by drawing from a posterior, and here has the lowest regret.
 # ```
 #
@@ -247,7 +247,7 @@ np.testing.assert_allclose(ratio, math.sqrt(2 * math.log(10_000)))  # parallel l
 #
 # Complete `ucb_index(sums, counts, n)`: UCB1's index of every arm from the arms' summed rewards, their
 # pulls and the total pulls $n$, with `inf` for an arm never pulled. Then say which arm UCB1 pulls after
-# the ten pulls of section 1a.2 if the next pull of arm 0 pays 1.
+# the ten pulls of section 2.2 if the next pull of arm 0 pays 1.
 
 # %%
 def ucb_index(sums: np.ndarray, counts: np.ndarray, n: int) -> np.ndarray:
@@ -397,7 +397,7 @@ print({c: round(float(ucb_regret(c, 1000, range(budget(full=100, fast=20))).mean
 #
 # 1. Why does ε-greedy with a fixed ε have regret that grows linearly in the number of pulls?
 # 2. Which arm does UCB1 pull first, and why can it not give up an arm for ever?
-# 3. How is UCB1's bonus related to the count-based bonus $1/\sqrt{N}$ of chapter 1c?
+# 3. How is UCB1's bonus related to the count-based bonus $1/\sqrt{N}$ of chapter 4?
 # 4. An arm has paid 3 successes in 4 pulls. What is its posterior under the prior Beta(1, 1), and its mean?
 
 # %% [markdown] tags=["quiz-answers"]
