@@ -48,6 +48,9 @@ from minimm.book import budget, fast_mode
 from minimm.config import Config
 from minimm.presets import preset
 from minimm.envs import ENV_IDS, BatchedMountainCar, GymPopulationEnv, make_env
+from minimm.figures import use_column_figures
+
+use_column_figures()  # every figure at the column's width, its text at least 9 pt
 
 GAMMA = 0.99  # the paper's discount factor, in all three environments
 print("fast mode:", fast_mode())

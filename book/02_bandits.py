@@ -42,6 +42,9 @@ from IPython.display import Markdown, display
 from minimm import bandits
 from minimm.analysis.statistics import bootstrap_ci
 from minimm.book import budget, fast_mode
+from minimm.figures import use_column_figures
+
+use_column_figures()  # every figure at the column's width, its text at least 9 pt
 
 print("fast mode:", "on (MINIMM_FAST=1): shorter runs, fewer seeds" if fast_mode() else "off: the full runs below")
 

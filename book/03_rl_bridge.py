@@ -49,6 +49,9 @@ import minimm.core.ddpg
 from minimm import toy
 from minimm.book import budget, fast_mode
 from minimm.core.networks import actor_spec, critic_spec, init_mlp, mlp_forward
+from minimm.figures import use_column_figures
+
+use_column_figures()  # every figure at the column's width, its text at least 9 pt
 
 torch.set_num_threads(1)  # tiny networks: a second thread only costs synchronisation
 print("fast mode:", "on (MINIMM_FAST=1): fewer learning episodes" if fast_mode() else "off: the budgets below")

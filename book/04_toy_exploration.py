@@ -54,6 +54,9 @@ from minimm import toy
 from minimm.book import budget, fast_mode
 from minimm.paper.formulas import gated_reward, prediction_error, surprise_reward
 from minimm.analysis.statistics import bootstrap_ci
+from minimm.figures import use_column_figures
+
+use_column_figures()  # every figure at the column's width, its text at least 9 pt
 
 torch.set_num_threads(1)  # the torch formulas below run on a handful of numbers
 print("fast mode:", "on (MINIMM_FAST=1): shorter runs, still 50 seeds" if fast_mode() else "off: the full runs below")

@@ -56,6 +56,9 @@ from minimm.core.rng import BlockStream, agent_generators, environment_seeds
 from minimm.envs import make_population_env
 from minimm.run.hooks import EachEpisode
 from minimm.run.trainer import Trainer
+from minimm.figures import use_column_figures
+
+use_column_figures()  # every figure at the column's width, its text at least 9 pt
 
 torch.set_num_threads(1)  # tiny networks: a second thread only costs synchronisation
 print("fast mode:", "on (MINIMM_FAST=1): tiny training budget" if fast_mode() else "off: the full budget of this chapter")

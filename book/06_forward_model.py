@@ -45,6 +45,9 @@ from minimm.envs import BatchedMountainCar, make_env
 from minimm.paper.formulas import prediction_error
 from minimm.run.hooks import EachEpisode
 from minimm.run.trainer import Trainer
+from minimm.figures import use_column_figures
+
+use_column_figures()  # every figure at the column's width, its text at least 9 pt
 
 print("fast mode:", "on (MINIMM_FAST=1): small budgets" if fast_mode() else "off: the full budgets of this chapter")
 

@@ -60,6 +60,9 @@ from minimm.core.networks import layers
 from minimm.envs import make_population_env
 from minimm.paper.facts import SURPRISE_FLOOR
 from minimm.paper.formulas import surprise_reward
+from minimm.figures import use_column_figures
+
+use_column_figures()  # every figure at the column's width, its text at least 9 pt
 
 print("fast mode:", "on (MINIMM_FAST=1): small budgets" if fast_mode() else "off: the full budgets of this chapter")
 

@@ -55,6 +55,9 @@ from minimm.envs import make_population_env
 from minimm.paper.facts import PAPER_TABLE_II
 from minimm.paper.formulas import exp_surprise_reward, gated_reward, surprise_reward
 from minimm.run.trainer import Trainer, training_step
+from minimm.figures import use_column_figures
+
+use_column_figures()  # every figure at the column's width, its text at least 9 pt
 
 torch.set_num_threads(1)  # tiny networks: a second thread only adds synchronisation
 torch.manual_seed(0)
@@ -100,6 +103,8 @@ print("fast mode:", "on (MINIMM_FAST=1): small training budgets" if fast_mode() 
 
 # %% mystnb={"image": {"alt": "Diagram of the gated agent: DDPG's actor and critic in blue, the forward model and meta-critic in orange, dashed red arrows for what trains the two predictors."}}
 from matplotlib.patches import FancyArrowPatch, FancyBboxPatch  # noqa: E402
+
+from minimm.figures import keep_as_drawn  # noqa: E402
 
 
 def draw_agent(ax) -> None:
@@ -156,6 +161,7 @@ def draw_agent(ax) -> None:
 
 
 fig, ax = plt.subplots(figsize=(14, 7))
+keep_as_drawn(fig, "a diagram laid out in data coordinates: its labels do not fit its boxes at 7 inches")
 draw_agent(ax)
 ax.set_title("the gated agent: DDPG (blue) and the motivation module (orange); dashed red: what trains the two predictors")
 plt.show()

@@ -44,6 +44,9 @@ from scipy.special import digamma, gammaln
 from minimm import toy, toy_families
 from minimm.analysis.statistics import bootstrap_ci
 from minimm.book import budget, fast_mode
+from minimm.figures import use_column_figures
+
+use_column_figures()  # every figure at the column's width, its text at least 9 pt
 
 print("fast mode:", "on (MINIMM_FAST=1): shorter runs" if fast_mode() else "off: the full runs below")
 
@@ -243,20 +246,20 @@ print(f"on the TV, visits 101-200: the error's standard deviation is {spread:.2f
       f"{(noisy['surprise'][late] > 0).mean():.0%} of the visits, learning progress averages "
       f"{noisy['progress'][late].mean():+.4f}")
 
-# %% tags=["hide-input"] mystnb={"image": {"alt": "Five panels against the visit number on a log scale: surprisal, Bayesian surprise, information gain, learning progress and tanh of eq. 5, each on the noisy TV and on an ordinary cell."}}
-fig, axes = plt.subplots(1, 5, figsize=(15, 2.9))
-for ax, key in zip(axes, ("surprisal", "bayesian", "info_gain", "progress", "surprise")):
+# %% tags=["hide-input"] mystnb={"image": {"alt": "Five panels (two rows) against the visit number on a log scale: surprisal, Bayesian surprise, information gain, learning progress and tanh of eq. 5, each on the noisy TV and on an ordinary cell."}}
+fig, axes = plt.subplots(2, 3, figsize=(7, 4.6), layout="constrained")
+for ax, key in zip(axes.flat, ("surprisal", "bayesian", "info_gain", "progress", "surprise")):
     ax.plot(np.arange(1, VISITS + 1), noisy[key], color="C3", lw=1, label="TV")
     ax.plot(np.arange(1, VISITS + 1), fixed[key], color="C0", lw=1, label="ordinary cell")
-    ax.set_title(key, fontsize=9)
+    ax.set_title(key)
     ax.set_xlabel("visit")
     ax.set_xscale("log")
-axes[0].legend(fontsize=8)
-plt.tight_layout()
+axes.flat[5].axis("off")  # five signals: the sixth place holds the legend
+axes.flat[5].legend(*axes.flat[0].get_legend_handles_labels(), loc="center")
 plt.show()
 
 # %% [markdown]
-# **What to look at.** The red curves, the TV. Surprisal (left) stays at about $\log 8$: it measures
+# **What to look at.** The red curves, the TV. Surprisal (top left) stays at about $\log 8$: it measures
 # how unlikely the outcome is, and a fair die stays unlikely. Bayesian surprise and information gain
 # fall on the TV as on the ordinary cell: each visit moves a belief that has already seen many visits
 # less and less, so a noise the agent has learnt to be noise stops paying. Learning progress on the TV

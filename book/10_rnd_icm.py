@@ -44,6 +44,9 @@ from minimm.presets import preset
 from minimm.core.networks import mlp_forward
 from minimm.run.records import load_experiment
 from minimm.run.trainer import Trainer
+from minimm.figures import use_column_figures
+
+use_column_figures()  # every figure at the column's width, its text at least 9 pt
 
 torch.set_num_threads(1)  # the networks are tiny: a second thread only costs synchronisation
 print("fast mode:", "on (MINIMM_FAST=1): shorter runs" if fast_mode() else "off: the full runs below")

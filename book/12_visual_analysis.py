@@ -66,6 +66,9 @@ from minimm.visual.build import (
     nearest_transitions,
     record_transitions,
 )
+from minimm.figures import use_column_figures
+
+use_column_figures()  # every figure at the column's width, its text at least 9 pt
 
 torch.set_num_threads(1)  # one thread: these networks are too small for a second one to help
 np.random.seed(0)

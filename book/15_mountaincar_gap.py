@@ -58,6 +58,9 @@ from minimm.book import compare_hypothesis, endpoint_findings, finished_runs, va
 from minimm.kinds import AGENT_LABELS
 from minimm.paper.facts import PAPER_RUNS, PAPER_TABLE_II
 from minimm.presets import ERAS, GATED_SURPRISE_HISTORY, format_preset_differences
+from minimm.figures import use_column_figures
+
+use_column_figures()  # every figure at the column's width, its text at least 9 pt
 
 ENV = "mountaincar"
 PAPER = PAPER_TABLE_II[ENV]

@@ -72,6 +72,9 @@ from minimm.paper import facts as paper
 from minimm.kinds import AGENT_LABELS
 from minimm.paper.facts import PAPER_RUNS, PAPER_TABLE_II, PAPER_TEXT_RATES
 from minimm.run.records import load_experiment, load_run
+from minimm.figures import use_column_figures
+
+use_column_figures()  # every figure at the column's width, its text at least 9 pt
 
 torch.set_num_threads(1)  # tiny networks: a second thread only adds synchronisation
 np.random.seed(0)

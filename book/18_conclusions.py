@@ -58,6 +58,9 @@ from minimm.paper.facts import (  # episodes and runs per agent of each environm
     PAPER_TABLE_II,
 )
 from minimm.run.records import load_experiment
+from minimm.figures import use_column_figures
+
+use_column_figures()  # every figure at the column's width, its text at least 9 pt
 
 torch.set_num_threads(1)  # nothing is trained here, but keep the book's rule
 print("fast mode:", "on (MINIMM_FAST=1): no effect here, nothing is trained" if fast_mode() else "off")

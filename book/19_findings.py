@@ -45,6 +45,9 @@ from minimm.kinds import AGENT_LABELS
 from minimm.paper.facts import PAPER_RUNS, PAPER_TABLE_II
 from minimm.presets import GATED_SURPRISE_HISTORY
 from minimm.run.records import load_experiment
+from minimm.figures import use_column_figures
+
+use_column_figures()  # every figure at the column's width, its text at least 9 pt
 
 MOTIVATED = ("forward_model", "meta_critic", "gated")
 AGENT_WORDS = {"baseline": "baseline", "forward_model": "forward-model agent", "meta_critic": "meta-critic agent",

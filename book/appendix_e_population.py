@@ -47,6 +47,9 @@ from minimm.core.rng import STREAMS, agent_generators
 from minimm.envs import make_population_env
 from minimm.run.hooks import EachEpisode
 from minimm.run.trainer import Trainer, training_step
+from minimm.figures import use_column_figures
+
+use_column_figures()  # every figure at the column's width, its text at least 9 pt
 
 torch.set_num_threads(1)  # one thread: these networks are too small for a second one to help
 torch.manual_seed(0)

@@ -52,6 +52,9 @@ from minimm.grid.plan import make_grid
 from minimm.grid.ray_backend import INSTALL_HINT, plan_populations, replicate_ray, start_ray, train_population
 from minimm.paper.facts import PAPER_AGENTS
 from minimm.run.records import ResultsError, load_experiment, run_name
+from minimm.figures import use_column_figures
+
+use_column_figures()  # every figure at the column's width, its text at least 9 pt
 
 torch.set_num_threads(1)  # one thread: these networks are too small for a second one to help
 np.random.seed(0)

@@ -27,6 +27,9 @@ from minimm.book import VARIANT_B_GRID, book_results, compare_hypothesis, varian
 from minimm.kinds import AGENT_LABELS
 from minimm.paper.facts import PAPER_RUNS, PAPER_TABLE_II
 from minimm.run.records import load_experiment
+from minimm.figures import use_column_figures
+
+use_column_figures()  # every figure at the column's width, its text at least 9 pt
 
 KINDS = ("baseline", "forward_model", "meta_critic", "gated")
 PAPER = PAPER_TABLE_II["mountaincar"]

@@ -48,7 +48,8 @@ TORCH_FREE = {"version", "kernels", "kinds", "config", "presets", "toy", "analys
 #: Modules of no folder, by the layer they stand in.
 SINGLE = {"minimm": "version", "minimm.kernels": "kernels", "minimm.kinds": "kinds", "minimm.config": "config",
           "minimm.presets": "presets", "minimm.envs": "envs", "minimm.toy": "toy", "minimm.bandits": "toy",
-          "minimm.toy_families": "toy", "minimm.cli": "top", "minimm.book": "top", "minimm.__main__": "top"}
+          "minimm.toy_families": "toy", "minimm.cli": "top", "minimm.book": "top", "minimm.figures": "top",
+          "minimm.__main__": "top"}
 
 
 def layer_of(module: str) -> str:
