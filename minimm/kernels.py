@@ -135,16 +135,16 @@ def cpu_vendor() -> str:
 def mkl_branch() -> str | None:
     """The branch MKL's matmuls run in this process (``AVX2`` where the pin took effect, ``AUTO`` on a
     non-Intel CPU whatever ``MKL_CBWR`` says, ``OFF`` without a branch), or ``None`` where PyTorch carries
-    no MKL whose branch can be read. Loads torch and runs one small matmul, so that MKL has read its
-    variables: call it where torch may compute."""
+    no MKL whose branch can be read. It asks the MKL linked into PyTorch's library, which reads its
+    variables on that first call, without importing torch; in a process whose torch is loaded it is the
+    same library, so the answer is the branch torch computes with."""
     import ctypes
+    import importlib.util
 
-    import torch
-
-    if not torch.backends.mkl.is_available():
+    spec = importlib.util.find_spec("torch")
+    if spec is None or spec.origin is None:
         return None
-    torch.ones(2, 2) @ torch.ones(2, 2)
-    library = Path(torch.__file__).parent / "lib" / "libtorch_cpu.so"  # MKL is linked into it (Linux wheels)
+    library = Path(spec.origin).parent / "lib" / "libtorch_cpu.so"  # MKL is linked into it (Linux wheels)
     try:
         get = ctypes.CDLL(str(library)).mkl_serv_cbwr_get
     except (AttributeError, OSError):
