@@ -139,7 +139,7 @@ assert [len(plans[c]) for c in (1, 8, 16, 256)] == [1, 8, 15, 15]
 # their first episode. `minimm replicate` and `minimm train` therefore pin every worker, Ray's included
 # (through the tasks' `runtime_env`), to AVX2 kernels before its torch computes; importing `minimm` as a
 # library changes nothing in the caller's process. `--native-kernels` leaves the libraries their own choice,
-# for the last few per cent of speed where no bits are compared. The pin gives one set of bits on every
+# where no bits are compared (on the CPUs measured it is no faster: `benchmarks/README.md`). The pin gives one set of bits on every
 # Intel CPU with AVX2; MKL honours its AVX2 branch on Intel CPUs only, so on an AMD CPU the matmuls run MKL's
 # own branch and their last bits differ. Each session records in `experiment.json` what set its bits, MKL's
 # branch included, and a grid refuses to resume unfinished runs on kernels that would change their records.

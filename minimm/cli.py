@@ -152,8 +152,8 @@ def add_kernels_flag(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--native-kernels",
         action="store_true",
-        help="let PyTorch, MKL and oneDNN pick their kernels for this CPU (a few per cent faster on AVX-512; "
-        "records are then not bit-comparable with other CPUs'); default: portable AVX2 kernels",
+        help="let PyTorch, MKL and oneDNN pick their kernels for this CPU (records are then not bit-comparable "
+        "with other CPUs'; benchmarks/kernels.py measures whether it is faster); default: portable AVX2 kernels",
     )
 
 

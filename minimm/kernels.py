@@ -19,8 +19,8 @@ compare committed bits run only where it is AVX2.
 The pin is a set of environment variables, read by each library when it first computes. Importing
 ``minimm`` as a library never sets them: :func:`apply` is called where minimm starts a process of its
 own (the ``minimm`` command, a grid's workers, Ray's) and by the test configuration. ``--native-kernels``
-(or ``apply(native=True)``) leaves the libraries to their own choice, for a few per cent of speed where no
-bits are compared.
+(or ``apply(native=True)``) leaves the libraries to their own choice, where no bits are compared (whether that is
+faster depends on the CPU: ``benchmarks/kernels.py`` measures it).
 
 Inductor's compiled code is cached on disk under a key that holds the graph, its inputs, inductor's
 settings and the torch version, but not the vector instruction set it generated the code for, so a graph
