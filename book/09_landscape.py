@@ -619,12 +619,10 @@ print("pair_count_reward passes")
 # 1. In the paper's §II map, which family do the forward model's error, predictive surprise and
 #    empowerment each belong to?
 # 2. Why does a noisy TV keep paying surprisal but not the count bonus?
-# 3. On the noisy TV of section 9.3, why do Bayesian surprise and information gain fade while surprisal
-#    stays near $\log 8$?
-# 4. Why does the noisy TV leave every cell's empowerment unchanged, and what is empowerment blind to
+# 3. Why does the noisy TV leave every cell's empowerment unchanged, and what is empowerment blind to
 #    for the same reason?
-# 5. In section 9.5, why does the learner's value of an untried pair decide whether a TV effect can show?
-# 6. Learning progress and eq. 5 both read the error against what came before. Why does only learning
+# 4. In section 9.5, why does the learner's value of an untried pair decide whether a TV effect can show?
+# 5. Learning progress and eq. 5 both read the error against what came before. Why does only learning
 #    progress stop paying on the noisy TV?
 
 # %% [markdown] tags=["quiz-answers"]
@@ -637,21 +635,16 @@ print("pair_count_reward passes")
 #    observation's count grows $k$ times more slowly, but it grows, so the bonus still falls towards 0.
 #    Surprisal pays $-\log \hat P$ of the outcome, which tends to $\log k$ for $k$ equally likely screen
 #    values and stays there.
-# 3. Surprisal measures how unlikely the outcome is under the model: each of the 8 equally likely screen
-#    values keeps a predicted probability near $1/8$ however many visits, so $-\log \hat P$ stays near
-#    $\log 8$. Bayesian surprise and information gain measure how far one outcome moves the belief: after
-#    $n$ visits the Dirichlet's counts sum to about $n$, one more count changes it less and less, and both
-#    fade on the TV as on the ordinary cell.
-# 4. Empowerment counts the distinct states the agent's action sequences can lead to. The screen's value
+# 3. Empowerment counts the distinct states the agent's action sequences can lead to. The screen's value
 #    is drawn at random, not chosen by the actions, so it adds no state the agent can steer to (the
 #    assertion of section 9.4: the 3-step empowerment of the two worlds is equal). For the same reason
 #    empowerment does not see what the agent has yet to learn about the world: it pays for control, not
 #    for knowledge, and does not draw the agent to dynamics it cannot yet predict.
-# 5. The agent compares what the TV keeps paying, discounted over the steps it could stay, with what the
+# 4. The agent compares what the TV keeps paying, discounted over the steps it could stay, with what the
 #    nearest untried pair is worth. Valued at $1/(1-\gamma)$, an untried pair beats any stream of rewards
 #    of at most 1, so the agent explores everything before the TV can hold it; valued low, the TV's
 #    stream wins whenever the frontier is a few steps away, for the rewards that keep paying there.
-# 6. Learning progress compares the mean error of one window of visits with the next: a stationary noise
+# 5. Learning progress compares the mean error of one window of visits with the next: a stationary noise
 #    leaves the mean where it is, so the difference hovers around 0. Eq. 5 compares each single error with
 #    the meta-critic's estimate of the mean: the errors of a noise scatter around that mean (a squared
 #    Gaussian error's standard deviation is $\sqrt 2$ times its mean), and wherever the scatter exceeds σ
