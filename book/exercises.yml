@@ -13,6 +13,11 @@
   2: medium
   3: easy
   4: hard
+02_bandits:
+  1: easy
+  2: easy
+  3: medium
+  4: project
 03_rl_bridge:
   1: medium
   2: easy
@@ -47,6 +52,7 @@
 09_landscape:
   1: medium
   2: hard
+  3: project
 10_rnd_icm:
   1: project
 appendix_e_population:
@@ -81,3 +87,7 @@ appendix_f_scale:
   1: {difficulty: medium, reimplements: [holm]}
   2: medium
   3: hard
+19_findings:
+  1: medium
+report_to_authors:
+  1: medium
