@@ -465,20 +465,32 @@ class ExplorationRun:
 
     def tv_share(self) -> np.ndarray:
         """``[seeds]`` the share of steps that ended on the TV (0 in a world without one)."""
-        return (self.cells == self.world.tv).mean(axis=1)
+        return tv_share(self.world, self.cells)
 
     def goal_step(self) -> np.ndarray:
         """``[seeds]`` the first step (counted from 1) that reached the goal cell, ``-1`` where none did."""
-        hit = self.cells == self.world.goal
-        return np.where(hit.any(axis=1), hit.argmax(axis=1) + 1, -1)
+        return goal_step(self.world, self.cells)
 
 
-def _seeds(seeds: Sequence[int] | int) -> tuple[int, ...]:
+def tv_share(world: GridWorld, cells: np.ndarray) -> np.ndarray:
+    """``[seeds]`` the share of the steps of ``cells`` (``[seeds, steps]``) that ended on the TV."""
+    return (cells == world.tv).mean(axis=1)
+
+
+def goal_step(world: GridWorld, cells: np.ndarray) -> np.ndarray:
+    """``[seeds]`` the first step (counted from 1) of ``cells`` that reached the goal, ``-1`` where none did."""
+    hit = cells == world.goal
+    return np.where(hit.any(axis=1), hit.argmax(axis=1) + 1, -1)
+
+
+def seed_tuple(seeds: Sequence[int] | int, caller: str) -> tuple[int, ...]:
+    """``seeds`` as a tuple (an int ``n`` is ``0 … n-1``); ValueError, naming ``caller``, where there are
+    none or one repeats."""
     out = tuple(range(seeds)) if isinstance(seeds, int) else tuple(int(s) for s in seeds)
     if not out:
-        raise ValueError("explore: no seeds given")
+        raise ValueError(f"{caller}: no seeds given")
     if len(set(out)) != len(out):
-        raise ValueError(f"explore: seeds repeat: {sorted(s for s in set(out) if out.count(s) > 1)}")
+        raise ValueError(f"{caller}: seeds repeat: {sorted(s for s in set(out) if out.count(s) > 1)}")
     return out
 
 
@@ -506,7 +518,7 @@ def explore(
     if reward not in REWARDS:
         raise ValueError(f"explore: unknown reward {reward!r}; known rewards: {', '.join(REWARDS)}")
     cfg = settings or ExplorationSettings()
-    seed_list = _seeds(seeds)
+    seed_list = seed_tuple(seeds, "explore")
     n, steps, n_actions = len(seed_list), cfg.steps, w.n_actions
     draws = [np.random.default_rng(s) for s in seed_list]
     u_explore = np.stack([g.random(steps) for g in draws])
