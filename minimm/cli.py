@@ -379,23 +379,29 @@ def cmd_train(args: argparse.Namespace) -> int:
     stopped: list[int] = []
     with Trainer(configs, out=out, progress=not args.quiet, threads=args.threads) as trainer:
 
-        def on_sigterm(signum: int, frame: Any) -> None:  # `kill`, `timeout`: stop as Ctrl-C does, checkpointed
+        def on_signal(signum: int, frame: Any) -> None:
+            # Ctrl-C, `kill`, `timeout`: the trainer stops at the step under way and checkpoints every run
+            # at its last episode end. A second Ctrl-C only asks again: it cannot cut those writes short.
             stopped.append(signum)
             trainer.request_stop()
 
-        previous = signal.signal(signal.SIGTERM, on_sigterm)
+        handled = [signal.SIGTERM]
+        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:  # an ignored Ctrl-C stays ignored
+            handled.append(signal.SIGINT)
+        previous = {signum: signal.signal(signum, on_signal) for signum in handled}
         try:
             runs = trainer.run()
         finally:
-            signal.signal(signal.SIGTERM, previous)
+            for signum, handler in previous.items():
+                signal.signal(signum, handler)
     print(f"results in {out}")
     if stopped:
+        how = "interrupted" if stopped[0] == signal.SIGINT else "stopped by SIGTERM"
         print(
-            "minimm: stopped by SIGTERM; every run is checkpointed at its last episode end: run the same "
-            "command again to resume",
+            f"minimm: {how}; every run is checkpointed at its last episode end: run the same command again to resume",
             file=sys.stderr,
         )
-        return 128 + signal.SIGTERM
+        return 128 + stopped[0]
     print(format_table(runs))
     return 0
 
@@ -404,7 +410,7 @@ def cmd_replicate(args: argparse.Namespace) -> int:
     from minimm.analysis.scores import format_table
     from minimm.grid.local import replicate
     from minimm.grid.plan import make_grid
-    from minimm.run.records import load_experiment
+    from minimm.run.records import load_runs, run_name
 
     grid = user_input(
         make_grid,
@@ -452,7 +458,7 @@ def cmd_replicate(args: argparse.Namespace) -> int:
             native_kernels=args.native_kernels,
         )
     print(f"results in {grid.out}")
-    print(format_table(load_experiment(grid.out)))
+    print(format_table(load_runs(grid.out, [run_name(c) for c in grid.configs])))  # the grid's own runs
     return 0
 
 
@@ -460,20 +466,52 @@ def cmd_table(args: argparse.Namespace) -> int:
     from minimm.analysis.claims import claims, format_claims
     from minimm.analysis.scores import format_table
     from minimm.presets import format_preset_differences
-    from minimm.run.records import load_experiment
+    from minimm.run.records import left_out, load_experiment
 
     runs = load_experiment(args.directory)
-    if not runs:
-        print(f"{args.directory}: no run files (*-seed*.json)", file=sys.stderr)
+    counted = [r for r in runs if r.episodes]
+    note = _left_out_note(left_out(args.directory, runs))
+    if not counted:
+        what = "no run files with episodes" if runs else "no run files"
+        print(f"{args.directory}: {what} (*-seed*.json), nothing counted{note}", file=sys.stderr)
         return 1
-    print(format_table(runs, budget=args.budget))
     try:
-        print(format_preset_differences([r.config for r in runs]))
-    except ValueError as err:  # an environment registered without a preset
-        print(f"settings: not compared with a preset ({err})")
-    print()
-    print(format_claims(claims(runs, budget=args.budget)))
+        print(format_table(counted, budget=args.budget))
+        try:
+            print(format_preset_differences([r.config for r in counted]))
+        except ValueError as err:  # an environment registered without a preset
+            print(f"settings: not compared with a preset ({err})")
+        print()
+        print(format_claims(claims(counted, budget=args.budget)))
+        sys.stdout.flush()  # here, where a closed pipe can be answered, not at the interpreter's exit
+    except BrokenPipeError:
+        return _reader_gone()
+    if note:
+        print(f"minimm: table of {len(counted)} run file(s){note}", file=sys.stderr)
     return 0
+
+
+def _left_out_note(entries: list[str], show: int = 4) -> str:
+    """``; left out N file(s): …`` for what a table does not count (:func:`~minimm.run.records.left_out`),
+    the first ``show`` named; ``""`` for nothing."""
+    if not entries:
+        return ""
+    named = ", ".join(entries[:show]) + (f" and {len(entries) - show} more" if len(entries) > show else "")
+    return f"; left out {len(entries)} file(s): {named}"
+
+
+def _reader_gone() -> int:
+    """The reader of stdout has closed it (``minimm table DIR | head -1``): the rest of the output goes
+    nowhere, quietly (stdout now writes to the null device, so that Python's own flush at exit raises
+    nothing), and the status is that of a process a closed pipe ends, 128 + SIGPIPE. Nothing is printed:
+    the reader asked for no more."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):  # a stdout without a file descriptor (captured): nothing to redirect
+        pass
+    return 128 + signal.SIGPIPE
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
@@ -485,7 +523,11 @@ def cmd_plot(args: argparse.Namespace) -> int:
         print(f"{args.directory}: no run files with episodes (*-seed*.json)", file=sys.stderr)
         return 1
     out = args.out if args.out is not None else args.directory / "curves.png"
-    print(plot_experiment(args.directory, out))
+    try:
+        print(plot_experiment(args.directory, out))
+        sys.stdout.flush()
+    except BrokenPipeError:
+        return _reader_gone()
     return 0
 
 

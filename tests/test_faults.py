@@ -2,11 +2,13 @@
 resumes with a changed command. Each case stops with one line naming the problem and leaves the files
 that were there untouched (their md5 compared), or resumes to the records of an uninterrupted run."""
 
+import errno
 import hashlib
 import io
 import json
 import os
 import random
+import re
 import shutil
 import signal
 import struct
@@ -522,6 +524,289 @@ def test_a_resume_next_to_a_relabelled_file_is_refused_and_changes_nothing(two_e
     code, line = one_line_error(argv, capsys)
     assert code == 2 and "its configuration is the run mountaincar-gated-seed1" in line, line
     assert md5s(out) == before
+
+
+def test_two_files_of_one_run_are_refused_naming_both(two_episode_grid, tmp_path, capsys):
+    out = tmp_path / "copy"
+    shutil.copytree(two_episode_grid, out)
+    _copied(out, "mountaincar-gated-seed0 (copy).json")
+    before = md5s(out)
+    code, line = one_line_error(["table", str(out)], capsys)
+    assert code == 2, line
+    assert f"{out / 'mountaincar-gated-seed0 (copy).json'}: holds the run mountaincar-gated-seed0" in line, line
+    assert f"{out / 'mountaincar-gated-seed0.json'} holds that run too; move it out of the folder" in line, line
+    assert md5s(out) == before
+
+
+def _record_edited(folder, field, episode, raw):
+    """Write ``raw`` (JSON text) as ``field`` of ``episode`` (counted from 1) in gated seed 0's run file."""
+    path = folder / "mountaincar-gated-seed0.json"
+    data = json.loads(path.read_text())
+    data["records"][field][episode - 1] = "@@"
+    path.write_text(json.dumps(data).replace('"@@"', raw))
+
+
+@pytest.mark.parametrize("command", ["table", "train"])
+@pytest.mark.parametrize("field, raw, words", [
+    ("test_return", '"1.5"', 'test_return of episode 2 is "1.5", not a number'),
+    ("updates", "null", "updates of episode 2 is null, not a number"),
+    ("train_length", "true", "train_length of episode 2 is true, not a number"),
+    ("wall_time", "[1.0]", "wall_time of episode 2 is [1.0], not a number"),
+    ("test_return", "NaN", "non-finite values in ['test_return'] (test_return of episode 2 is NaN; the format "
+                           "holds finite numbers only)"),
+    ("intrinsic_return", "-Infinity", "intrinsic_return of episode 2 is -Infinity; the format holds finite numbers"),
+    ("test_return", "1e400", "test_return of episode 2 is Infinity; the format holds finite numbers only"),
+])
+def test_a_value_that_is_no_finite_number_is_refused_naming_the_file_and_the_field(
+        two_episode_population, command, field, raw, words, tmp_path, capsys):
+    """The format holds finite JSON numbers only (minimm writes every value as a float, with
+    ``allow_nan=False``): a string, a boolean, null, a list, NaN or an infinity is an edited file, which
+    neither a table counts nor a resume rewrites (``float("1.5")`` and ``float(True)`` would pass)."""
+    out = tmp_path / "copy"
+    shutil.copytree(two_episode_population, out)
+    _record_edited(out, field, 2, raw)
+    before = md5s(out)
+    argv = ["table", str(out)] if command == "table" else [*TRAIN_ARGS, "--agent", "gated,baseline", "--seeds",
+                                                            "0-1", "--episodes", "3", "--out", str(out)]
+    code, line = one_line_error(argv, capsys)
+    assert code == 2 and f"{out / 'mountaincar-gated-seed0.json'}: corrupt results file, " in line, line
+    assert words in line, line
+    assert md5s(out) == before
+
+
+def test_a_records_file_edited_after_its_checkpoint_is_refused_on_resume_naming_both(two_episode_population,
+                                                                                    tmp_path, capsys):
+    """A valid number changed by hand (which would move a table's mean without a word) differs from the copy
+    of the records the checkpoint carries: the resume is refused, naming both files, and nothing is written."""
+    out = tmp_path / "copy"
+    shutil.copytree(two_episode_population, out)
+    original = load_run(out / "mountaincar-gated-seed0.json").records["test_return"][0]
+    _record_edited(out, "test_return", 1, "1234.5")
+    before = md5s(out)
+    code, line = one_line_error([*TRAIN_ARGS, "--agent", "gated,baseline", "--seeds", "0-1", "--episodes", "3",
+                                 "--out", str(out)], capsys)
+    assert code == 2, line
+    assert (f"{out / 'mountaincar-gated-seed0.json'}: its records differ from the copy its checkpoint "
+            f"mountaincar-gated-seed0.ckpt carries (test_return of episode 1: 1234.5 in the file, {original!r} "
+            "in the checkpoint), so the file was edited") in line, line
+    assert md5s(out) == before
+
+
+def _emptied(folder, *names):
+    for name in names:
+        path = folder / f"{name}.json"
+        data = json.loads(path.read_text())
+        data["records"] = {k: [] for k in data["records"]}
+        data["episodes"] = 0
+        path.write_text(json.dumps(data))
+
+
+def test_table_says_which_files_it_left_out(two_episode_grid, tmp_path, capsys):
+    """A run file without episodes is not counted, and the table says so in one line on stderr."""
+    out = tmp_path / "copy"
+    shutil.copytree(two_episode_grid, out)
+    _emptied(out, "mountaincar-baseline-seed1")
+    before = md5s(out)
+    assert main(["table", str(out)]) == 0
+    captured = capsys.readouterr()
+    assert captured.err.splitlines() == ["minimm: table of 3 run file(s); left out 1 file(s): "
+                                         "mountaincar-baseline-seed1.json (no episodes yet)"], captured.err
+    assert re.search(r"mountaincar\s+baseline\s+seed 0 ", captured.out), captured.out
+    assert not re.search(r"mountaincar\s+baseline\s+seed 1 ", captured.out), captured.out  # not counted
+    assert md5s(out) == before
+
+
+def test_table_that_counts_nothing_says_why_and_returns_1(two_episode_grid, tmp_path, capsys):
+    out = tmp_path / "copy"
+    shutil.copytree(two_episode_grid, out)
+    _emptied(out, *(f"mountaincar-{a}-seed{s}" for a in ("baseline", "gated") for s in (0, 1)))
+    before = md5s(out)
+    code, line = one_line_error(["table", str(out)], capsys)
+    assert code == 1 and capsys.readouterr().out == "", line
+    assert line == (f"{out}: no run files with episodes (*-seed*.json), nothing counted; left out 4 file(s): "
+                    "mountaincar-baseline-seed0.json (no episodes yet), mountaincar-baseline-seed1.json (no episodes "
+                    "yet), mountaincar-gated-seed0.json (no episodes yet), mountaincar-gated-seed1.json (no episodes "
+                    "yet)"), line
+    assert md5s(out) == before
+
+
+# ------------------------------------------------------------------ the other cases of the review, one line each
+def test_stray_files_in_a_results_folder_are_one_line_and_not_counted(two_episode_grid, tmp_path, capsys):
+    """``notes.txt`` holds no results and is not mentioned; a ``foo.json`` could be results under another
+    name: the table counts the 4 runs and names it in one line."""
+    out = tmp_path / "copy"
+    shutil.copytree(two_episode_grid, out)
+    (out / "notes.txt").write_text("seed 1 was slow\n")
+    (out / "foo.json").write_text('{"a": 1}')
+    before = md5s(out)
+    assert main(["table", str(out)]) == 0
+    captured = capsys.readouterr()
+    assert captured.err.splitlines() == ["minimm: table of 4 run file(s); left out 1 file(s): foo.json (not a run "
+                                         "file: its name is not ENV-AGENT-seedN.json)"], captured.err
+    assert "Traceback" not in captured.err and "baseline" in captured.out
+    assert md5s(out) == before
+
+
+def test_replicate_reports_its_own_runs_whatever_else_lies_in_its_folder(two_episode_grid, tmp_path, capsys):
+    """A stray ``notes-seed1.json`` (a name like a run file's, no run inside) is no run of the grid: the table
+    ``replicate`` ends with is of the grid's own runs, so a successful session ends with status 0."""
+    out = tmp_path / "copy"
+    shutil.copytree(two_episode_grid, out)
+    (out / "notes-seed1.json").write_text("[1, 2]")
+    (out / "notes.txt").write_text("hello\n")
+    before = md5s(out)
+    assert main(["replicate", *GRID_ARGS, "--episodes", "2", "--workers", "2", "--out", str(out)]) == 0
+    captured = capsys.readouterr()
+    assert captured.err == "", captured.err
+    assert "every run of the grid (4) has its episodes; nothing left to do" in captured.out
+    assert md5s(out) == before
+
+
+@pytest.mark.parametrize("edit, words", [
+    (lambda deal: deal["classes"].update({"mountaincar-gated-seed0": "x"}),
+     'its deal gives mountaincar-gated-seed0 the class "x", not two booleans [stacked, motivated]'),
+    (lambda deal: deal["classes"].update({"mountaincar-gated-seed0": [True]}),
+     "its deal gives mountaincar-gated-seed0 the class [true], not two booleans [stacked, motivated]"),
+    (lambda deal: deal.update(seeds="0-1"), 'its deal gives as its seeds "0-1", not a list of whole numbers'),
+    (lambda deal: deal.update(workers=None, agents=[1]), "its deal gives as its agents [1], not a list of names"),
+])
+def test_a_mangled_deal_is_one_line_before_any_worker(two_episode_grid, edit, words, tmp_path, monkeypatch, capsys):
+    """A class replaced by ``"x"`` in ``experiment.json`` (or other mangled fields of the deal) is refused
+    naming the field, before the deal is read for a resume."""
+    out = tmp_path / "copy"
+    shutil.copytree(two_episode_grid, out)
+    data = json.loads((out / "experiment.json").read_text())
+    edit(data["deal"])
+    (out / "experiment.json").write_text(json.dumps(data, indent=1))
+    before = md5s(out)
+    monkeypatch.setattr(local_module.mp, "get_context", lambda *a: pytest.fail("a worker was started"))
+    code, line = one_line_error(["replicate", *GRID_ARGS, "--episodes", "3", "--workers", "2", "--out", str(out)],
+                                capsys)
+    assert code == 2 and f"{out / 'experiment.json'}: not an experiment file minimm replicate wrote" in line, line
+    assert words in line and "it is not overwritten" in line, line
+    assert md5s(out) == before
+
+
+@pytest.mark.parametrize("command", ["table", "plot"])
+def test_a_closed_pipe_ends_quietly(two_episode_grid, command, tmp_path):
+    """``minimm table DIR | head -1``: the reader here is gone before anything is written (so every write
+    meets the closed pipe): no traceback, nothing on stderr, the status of a process a closed pipe ends
+    (128 + SIGPIPE), files as they were."""
+    out = tmp_path / "copy"
+    shutil.copytree(two_episode_grid, out)
+    argv = [command, str(out)] + (["--out", str(tmp_path / "curves.png")] if command == "plot" else [])
+    before = md5s(out)
+    read, write = os.pipe()
+    os.close(read)
+    try:
+        done = subprocess.run([sys.executable, "-m", "minimm", *argv], stdout=write, stderr=subprocess.PIPE,
+                              text=True, cwd=ROOT, timeout=300, env={**os.environ, "OMP_NUM_THREADS": "1"})
+    finally:
+        os.close(write)
+    assert done.returncode == 128 + signal.SIGPIPE and done.stderr == "", done.stderr
+    assert md5s(out) == before
+
+
+def test_a_refused_replace_names_the_file_not_its_temporary(tmp_path, monkeypatch):
+    """An immutable records file (``chattr +i``) refuses the rename that would rewrite it: the error (the
+    command's one line, ``FILE: Operation not permitted``) names that file, not the hidden temporary one, and
+    no temporary is left."""
+    from minimm.run.records import atomic_write_bytes
+
+    path = tmp_path / "mountaincar-gated-seed0.json"
+    path.write_bytes(b"old")
+
+    def refused(src, dst):
+        raise PermissionError(errno.EPERM, "Operation not permitted", src, dst)
+
+    monkeypatch.setattr(os, "replace", refused)
+    with pytest.raises(PermissionError) as caught:
+        atomic_write_bytes(path, b"new")
+    monkeypatch.undo()
+    assert caught.value.filename == str(path) and caught.value.strerror == "Operation not permitted"
+    assert path.read_bytes() == b"old" and list(tmp_path.iterdir()) == [path]
+
+
+CTRL_C = ("import runpy, signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+          "sys.argv = ['minimm', *sys.argv[1:]]; runpy.run_module('minimm', run_name='__main__')")
+
+
+def start_minimm(argv):
+    """``python -m minimm ARGV`` in a process group of its own, with Ctrl-C's default handler whatever the
+    test runner's (a background job's ignores it)."""
+    return subprocess.Popen([sys.executable, "-c", CTRL_C, *argv], cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            env={**os.environ, "OMP_NUM_THREADS": "1"})
+
+
+def wait_for_runs(proc, out, names, timeout=180.0):
+    deadline = time.monotonic() + timeout
+    while not all((out / f"{n}.json").exists() for n in names):
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "no run files appeared"
+        time.sleep(0.05)
+
+
+def ctrl_c_twice(proc, gap):
+    os.killpg(proc.pid, signal.SIGINT)  # a terminal's Ctrl-C reaches the whole process group
+    time.sleep(gap)
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGINT)
+    try:
+        return proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+
+
+def checkpointed_at_the_stop(out, configs, together=True):
+    """Each run's checkpoint holds the episodes its records file holds, past the first checkpoint (episode 1):
+    the stop-time checkpoints were written. ``together``: one population, whose 40-step episodes end
+    together, so every run stopped at the same episode."""
+    at = {}
+    for c in configs:
+        records = load_run(out / f"{run_name(c)}.json").episodes
+        checkpoint = int(RunStore(out, c).load_checkpoint()["episodes"])
+        assert records == checkpoint, (run_name(c), records, checkpoint)
+        at[run_name(c)] = records
+    assert min(at.values()) >= 2 and (len(set(at.values())) == 1 or not together), at
+    return at
+
+
+POPULATION = [preset("mountaincar", a, seed=s, episodes=400, **OVERRIDES) for a in ("gated", "baseline") for s in (0, 1)]
+
+
+@pytest.mark.parametrize("gap", [0.02, 0.2])
+def test_a_second_ctrl_c_on_train_cannot_cut_the_stop_time_checkpoints_short(gap, tmp_path):
+    """Ctrl-C asks the trainer to stop, and a second one only asks again: it cannot interrupt the stop-time
+    checkpoints, which every run gets."""
+    out = tmp_path / "train"
+    proc = start_minimm([*TRAIN_ARGS[:2], "--agent", "gated,baseline", "--seeds", "0-1", "--episodes", "400",
+                         *TRAIN_ARGS[2:], "--out", str(out)])
+    wait_for_runs(proc, out, [run_name(c) for c in POPULATION])
+    time.sleep(2.0)  # some episodes after the first checkpoint (episode 1); the next is due at the stop
+    _, stderr = ctrl_c_twice(proc, gap)
+    assert proc.returncode == 130, stderr
+    lines = [line for line in stderr.splitlines() if line.strip()]
+    assert lines == ["minimm: interrupted; every run is checkpointed at its last episode end: run the same command "
+                     "again to resume"], stderr
+    checkpointed_at_the_stop(out, POPULATION)
+
+
+def test_a_second_ctrl_c_on_replicate_still_records_the_sitting(tmp_path):
+    """The driver ignores every signal after the first until the session is recorded: a second Ctrl-C cannot
+    interrupt its wait for the workers' checkpoints, nor keep the sitting out of ``experiment.json``."""
+    out = tmp_path / "grid"
+    proc = start_minimm(["replicate", *GRID_ARGS, "--episodes", "400", "--workers", "2", "--out", str(out)])
+    wait_for_runs(proc, out, [run_name(c) for c in POPULATION])
+    time.sleep(2.0)
+    _, stderr = ctrl_c_twice(proc, 0.2)
+    assert proc.returncode == 130, stderr
+    lines = [line for line in stderr.splitlines() if line.strip()]
+    assert lines == ["minimm: interrupted; run the same command again to resume from the last checkpoints"], stderr
+    (session,) = json.loads((out / "experiment.json").read_text())["sessions"]
+    assert session["wall_time_s"] > 0 and session["agent_steps_per_s"] > 0
+    checkpointed_at_the_stop(out, POPULATION, together=False)  # two populations of 2
 
 
 # ------------------------------------------------------------------ workers that fail

@@ -23,7 +23,7 @@ import subprocess
 import textwrap
 import time
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Iterable, NoReturn
 
 from minimm import __version__, kernels
 from minimm.grid.plan import Grid
@@ -84,7 +84,34 @@ def read_experiment(path: Path) -> dict[str, Any]:
             f"{path}: not an experiment file minimm replicate wrote (its sessions or deal are missing or "
             "mangled); it is not overwritten"
         )
+    if deal is not None:
+        _check_deal_fields(path, deal)
     return data
+
+
+def _check_deal_fields(path: Path, deal: dict[str, Any]) -> None:
+    """Refuse (:class:`ResultsError`, naming the file and the field) a deal whose fields are not as
+    :func:`check_deal` writes them: each run's class two booleans ``[stacked, motivated]``, the workers a
+    whole number, the agents names and the seeds whole numbers. :func:`check_deal` compares the classes and
+    quotes the rest in its message; a mangled value would otherwise be a fault in the middle of a resume."""
+
+    def refuse(what: str, value: Any, expected: str) -> NoReturn:
+        text = json.dumps(value)
+        raise ResultsError(
+            f"{path}: not an experiment file minimm replicate wrote (its deal gives {what} "
+            f"{text if len(text) <= 40 else text[:40] + '…'}, not {expected}); it is not overwritten"
+        )
+
+    for name, key in deal["classes"].items():
+        if not (isinstance(key, list) and len(key) == 2 and all(isinstance(x, bool) for x in key)):
+            refuse(f"{name} the class", key, "two booleans [stacked, motivated]")
+    workers = deal.get("workers")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)):
+        refuse("as its workers", workers, "a whole number")
+    for field, kind in (("agents", str), ("seeds", int)):
+        values = deal.get(field, [])
+        if not (isinstance(values, list) and all(isinstance(v, kind) and not isinstance(v, bool) for v in values)):
+            refuse(f"as its {field}", values, f"a list of {'names' if kind is str else 'whole numbers'}")
 
 
 def _describe_class(stacked: bool, motivated: bool) -> str:

@@ -330,8 +330,14 @@ def _train_rounds(
         if progress
         else None
     )
-    # `kill` (SIGTERM) stops the grid like Ctrl-C: workers end, experiment.json records the session.
-    previous_handler = signal.signal(signal.SIGTERM, raise_keyboard_interrupt)
+    # `kill` (SIGTERM) stops the grid like Ctrl-C: workers end, experiment.json records the session. The
+    # first of them stops it; later ones are ignored until the session is recorded (StopOnce).
+    stop_once = StopOnce()
+    previous_handlers = {
+        signum: signal.signal(signum, stop_once)
+        for signum in (signal.SIGTERM, signal.SIGINT)
+        if signum != signal.SIGINT or signal.getsignal(signum) is signal.default_int_handler  # an ignored one stays so
+    }
     ctx = mp.get_context("spawn")
     procs: list[Any] = []
     most, rounds = 0, 0
@@ -387,38 +393,42 @@ def _train_rounds(
         error = err
         raise
     finally:
-        procs = [p for p in procs if p.pid is not None]  # started
-        for p in procs:
-            if p.is_alive():
-                p.terminate()
-        for p in procs:
-            p.join(timeout=300)
-            if p.is_alive():  # not stopping (e.g. stuck): what it checkpointed stays
-                p.kill()
-                p.join()
-        if bar is not None:
-            bar.close()
-        signal.signal(signal.SIGTERM, previous_handler)
-        elapsed = time.perf_counter() - start
-        steps = disk.agent_steps() - steps_before
-        # A session that failed without training a step is no session: nothing to record (its wall time
-        # would only add to the grid's). A stopped one (Ctrl-C, SIGTERM) is recorded.
-        if error is None or isinstance(error, KeyboardInterrupt) or steps > 0:
-            try:
-                write_experiment(
-                    grid,
-                    elapsed,
-                    steps / elapsed if elapsed > 0 else None,
-                    most,
-                    code=code,
-                    rounds=rounds if regroup_runs else None,
-                    native_kernels=native_kernels,
-                )
-            except (OSError, ResultsError):
-                if error is None:
-                    raise
-                # The error in flight (e.g. a full disk, which also keeps this file from being written)
-                # is the one to report.
+        stop_once.signalled = True  # stopping now: a signal from here on would only cut the stop short
+        try:
+            procs = [p for p in procs if p.pid is not None]  # started
+            for p in procs:
+                if p.is_alive():
+                    p.terminate()
+            for p in procs:
+                p.join(timeout=300)
+                if p.is_alive():  # not stopping (e.g. stuck): what it checkpointed stays
+                    p.kill()
+                    p.join()
+            if bar is not None:
+                bar.close()
+            elapsed = time.perf_counter() - start
+            steps = disk.agent_steps() - steps_before
+            # A session that failed without training a step is no session: nothing to record (its wall time
+            # would only add to the grid's). A stopped one (Ctrl-C, SIGTERM) is recorded.
+            if error is None or isinstance(error, KeyboardInterrupt) or steps > 0:
+                try:
+                    write_experiment(
+                        grid,
+                        elapsed,
+                        steps / elapsed if elapsed > 0 else None,
+                        most,
+                        code=code,
+                        rounds=rounds if regroup_runs else None,
+                        native_kernels=native_kernels,
+                    )
+                except (OSError, ResultsError):
+                    if error is None:
+                        raise
+                    # The error in flight (e.g. a full disk, which also keeps this file from being written)
+                    # is the one to report.
+        finally:
+            for signum, handler in previous_handlers.items():
+                signal.signal(signum, handler)
 
 
 def _failure(
@@ -458,6 +468,22 @@ def _round_over(disk: GridOnDisk, groups: Sequence[Sequence[Config]], procs: Seq
     if any(unfinished[k] for k in ended):
         return True
     return any(unfinished[k] >= 2 for k, p in enumerate(procs) if p.is_alive())
+
+
+class StopOnce:
+    """The driver's handler of SIGINT and SIGTERM while its workers train: the first signal stops the grid
+    as Ctrl-C does (:class:`KeyboardInterrupt`: the workers checkpoint and end, ``experiment.json`` records
+    the session); every later one is ignored. A second Ctrl-C, pressed while the driver waits for its
+    workers' stop-time checkpoints, would otherwise interrupt that wait and keep the session out of
+    ``experiment.json`` (the workers, which get Ctrl-C too, only ask their trainers to stop again)."""
+
+    def __init__(self) -> None:
+        self.signalled = False
+
+    def __call__(self, signum: int, frame: Any) -> None:
+        if not self.signalled:
+            self.signalled = True
+            raise KeyboardInterrupt
 
 
 def raise_keyboard_interrupt(signum: int, frame: Any) -> None:

@@ -66,7 +66,9 @@ def atomic_write_bytes(path: Path, data: bytes, before_replace: Callable[[], Non
     except BaseException as err:
         if os.path.exists(tmp):
             os.unlink(tmp)
-        if isinstance(err, OSError) and err.filename is None:  # a failed write names no file: name it
+        # A failed write names no file, a refused replace (an immutable file) the hidden temporary one:
+        # name the file the user knows.
+        if isinstance(err, OSError) and err.filename in (None, tmp):
             raise OSError(err.errno, err.strerror, str(path)) from err
         raise
 
@@ -158,17 +160,60 @@ def load_run(path: Path | str) -> RunRecords:
     check_header(path, data, "minimm results file", FORMAT, FORMAT_VERSION)
     try:
         config = Config.from_dict(data["config"])
-        records = {k: [float(x) for x in data["records"][k]] for k in RECORD_FIELDS}
     except (KeyError, TypeError, ValueError) as err:
         raise ResultsError(f"{path}: corrupt results file ({type(err).__name__}: {err})") from err
+    records = _record_columns(path, data.get("records"))
     lengths = {k: len(v) for k, v in records.items()}
     if len(set(lengths.values())) != 1:
         raise ResultsError(f"{path}: corrupt results file, record columns have different lengths {lengths}")
-    bad = [k for k, v in records.items() if any(not math.isfinite(x) for x in v)]
-    if bad:
-        raise ResultsError(f"{path}: corrupt results file, non-finite values in {bad}")
+    meta = data.get("meta", {})
+    if not isinstance(meta, dict):
+        raise ResultsError(f"{path}: corrupt results file, its 'meta' is {_json_text(meta)}, not an object")
     check_identity(path, config, data.get("run"))
-    return RunRecords(config=config, records=records, meta=dict(data.get("meta", {})))
+    return RunRecords(config=config, records=records, meta=dict(meta))
+
+
+def _json_text(value: Any, keep: int = 40) -> str:
+    """``value`` as JSON writes it, shortened to one readable piece of an error line."""
+    text = json.dumps(value, allow_nan=True)
+    return text if len(text) <= keep else f"{text[:keep]}…"
+
+
+def _record_columns(path: Path, records: Any) -> dict[str, list[float]]:
+    """The record columns of the run file at ``path`` (its ``records`` object), each value checked.
+
+    The format holds finite JSON numbers only: :meth:`RunRecords.to_json` writes every value as a float
+    and refuses NaN and infinities (``allow_nan=False``), so a string, ``true``/``false``, ``null``, a
+    list, ``NaN``, ``Infinity`` or a number too large for a float (``1e400``) is an edited or foreign file.
+    Python's JSON reader would accept most of them (``float("1.5")``, ``float(True)``, NaN); each raises
+    :class:`ResultsError` naming the file, the field and the episode instead. An integer (a file written by
+    hand) is read as the float it equals."""
+    if not isinstance(records, dict):
+        raise ResultsError(f"{path}: corrupt results file, its 'records' is {_json_text(records)}, not an object")
+    columns: dict[str, list[float]] = {}
+    for k in RECORD_FIELDS:
+        column = records.get(k)
+        if not isinstance(column, list):
+            what = "missing" if k not in records else f"{_json_text(column)}, not a list"
+            raise ResultsError(f"{path}: corrupt results file, its records field {k!r} is {what}")
+        values: list[float] = []
+        for n, x in enumerate(column):
+            if isinstance(x, bool) or not isinstance(x, (int, float)):
+                raise ResultsError(
+                    f"{path}: corrupt results file, {k} of episode {n + 1} is {_json_text(x)}, not a number"
+                )
+            try:
+                value = float(x)
+            except OverflowError:  # an integer beyond any float
+                value = math.inf
+            if not math.isfinite(value):
+                raise ResultsError(
+                    f"{path}: corrupt results file, non-finite values in [{k!r}] ({k} of episode {n + 1} is "
+                    f"{_json_text(x)}; the format holds finite numbers only)"
+                )
+            values.append(value)
+        columns[k] = values
+    return columns
 
 
 def check_identity(path: Path, config: Config, labelled: Any) -> None:
@@ -184,16 +229,52 @@ def check_identity(path: Path, config: Config, labelled: Any) -> None:
             "an edited results file: restore it or move it out of the folder"
         )
     if path.stem != name:
+        own = path.parent / f"{name}.json"
+        also = f": {own} holds that run too" if own.exists() else ""
         raise ResultsError(
             f"{path}: holds the run {name}, whose file is {name}.json (a copy or a renamed file would count "
-            "that run twice); move it out of the folder"
+            f"that run twice){also}; move it out of the folder"
         )
 
 
+#: The files of a results folder read as run files (:func:`load_experiment`).
+RUN_FILES = "*-seed*.json"
+
+#: The JSON file of a results folder that is no run file and belongs there: the grid's record
+#: (:mod:`minimm.grid.experiment`).
+EXPERIMENT_FILE = "experiment.json"
+
+
 def load_experiment(directory: Path | str) -> list[RunRecords]:
-    """Every run file in ``directory``, sorted by environment, agent and seed."""
+    """Every run file in ``directory`` (:data:`RUN_FILES`), sorted by environment, agent and seed. Each is
+    checked by :func:`load_run`, which also makes every run count once (:func:`check_identity`)."""
     directory = Path(directory)
     if not directory.is_dir():
         raise ResultsError(f"{directory}: no such results directory")
-    runs = [load_run(p) for p in sorted(directory.glob("*-seed*.json"))]
+    runs = [load_run(p) for p in sorted(directory.glob(RUN_FILES))]
     return sorted(runs, key=lambda r: (r.config.env, r.config.agent, r.config.seed))
+
+
+def load_runs(directory: Path | str, names: list[str]) -> list[RunRecords]:
+    """The run files of the runs ``names`` (:func:`run_name`) that exist in ``directory``, and no other:
+    what a grid's command reports on, whatever else lies in its folder."""
+    paths = [Path(directory) / f"{name}.json" for name in names]
+    runs = [load_run(p) for p in paths if p.exists()]
+    return sorted(runs, key=lambda r: (r.config.env, r.config.agent, r.config.seed))
+
+
+def left_out(directory: Path | str, runs: list[RunRecords]) -> list[str]:
+    """What a table of ``runs`` (:func:`load_experiment` of ``directory``) does not count, one entry per
+    file with the reason: a run file without episodes yet (a run stopped before its first record), and a
+    JSON file that is neither a run file nor :data:`EXPERIMENT_FILE` (results written under another name
+    would otherwise vanish from a table without a word). Other files (checkpoints, images, notes) hold no
+    results and are not listed."""
+    directory = Path(directory)
+    empty = [f"{run_name(r.config)}.json (no episodes yet)" for r in runs if not r.episodes]
+    named = {p.name for p in directory.glob(RUN_FILES)} | {EXPERIMENT_FILE}
+    stray = [
+        f"{p.name} (not a run file: its name is not ENV-AGENT-seedN.json)"
+        for p in sorted(directory.glob("*.json"))
+        if p.name not in named and p.is_file()
+    ]
+    return empty + stray

@@ -13,6 +13,10 @@ wrong weights. A mismatch raises :class:`ResultsError` naming the file. When a c
 earlier one, the earlier one is kept beside it as ``…seed3.ckpt.previous`` (one, the latest): the error
 offers it, and it is never used unless the user puts it in place. Checkpoints written before the digest
 existed (no ``sha256`` field) load as they are, unchecked.
+
+A checkpoint also carries the run's records up to its episode. They stand in for a records file a kill kept
+from being written, and a resume checks the records file against them: a records file edited by hand (a
+value changed) is refused naming both files, rather than continued and counted.
 """
 
 from __future__ import annotations
@@ -184,8 +188,10 @@ class RunStore:
             )
         checkpoint = self.load_checkpoint()
         done = int(checkpoint["episodes"])
+        carried = self._records_in_checkpoint(checkpoint)
+        if carried is not None:
+            self._check_against_checkpoint(stored, carried, min(done, stored.episodes))
         if done > stored.episodes:
-            carried = self._records_in_checkpoint(checkpoint)
             if carried is None:
                 raise ResultsError(
                     f"{self.checkpoint_path} is at episode {done} but {self.records_path.name} "
@@ -195,6 +201,22 @@ class RunStore:
             return carried, checkpoint
         stored.truncate(done)
         return stored, checkpoint
+
+    def _check_against_checkpoint(self, stored: RunRecords, carried: RunRecords, episodes: int) -> None:
+        """Refuse (:class:`ResultsError`, naming both files) records whose first ``episodes`` differ from the
+        copy the checkpoint carries (:meth:`save_checkpoint`): both are written from the same values, and a
+        JSON float reads back bit for bit, so a difference is an edit of the records file after it was
+        written. Resumed, the run would keep the edited values, and a table would count them."""
+        for k in RECORD_FIELDS:
+            ours, theirs = stored.records[k][:episodes], carried.records[k][:episodes]
+            if ours != theirs:
+                n = next(j for j, (a, b) in enumerate(zip(ours, theirs)) if a != b)
+                raise ResultsError(
+                    f"{self.records_path}: its records differ from the copy its checkpoint "
+                    f"{self.checkpoint_path.name} carries ({k} of episode {n + 1}: {ours[n]!r} in the file, "
+                    f"{theirs[n]!r} in the checkpoint), so the file was edited; restore it, or move the run's "
+                    f"files ({run_name(self.config)}.*) aside to start it anew"
+                )
 
     def set_aside_if_unresumable(self) -> Path | None:
         """Move the records of an unfinished run that lost its checkpoint to ``UNRESUMABLE_DIR/`` of the
