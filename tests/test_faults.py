@@ -885,6 +885,22 @@ def test_buffers_that_cannot_fit_in_memory_are_one_line_before_anything_is_alloc
         assert not list((tmp_path / command).glob("*.json")) if (tmp_path / command).exists() else True
 
 
+def test_a_replicate_refused_for_memory_leaves_no_folder_it_made(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(local_module.mp, "get_context", lambda *a: pytest.fail("a worker was started"))
+    out = tmp_path / "new" / "grid"
+    code, line = one_line_error(["replicate", "mountaincar", "--agents", "gated", "--runs", "2", "--buffer-size",
+                                 "100000000000", "--episodes", "1", "--no-compile", "--out", str(out), "--quiet"],
+                                capsys)
+    assert code == 2 and "GiB of replay buffers, more than the" in line, line
+    assert not out.exists() and list((tmp_path / "new").iterdir()) == []
+    existing = tmp_path / "existing"  # a folder that was there stays, and so does its lock file
+    existing.mkdir()
+    code, line = one_line_error(["replicate", "mountaincar", "--agents", "gated", "--runs", "2", "--buffer-size",
+                                 "100000000000", "--episodes", "1", "--no-compile", "--out", str(existing), "--quiet"],
+                                capsys)
+    assert code == 2 and existing.is_dir()
+
+
 def test_the_replay_estimate_is_the_buffers_size():
     import dataclasses
 

@@ -218,6 +218,7 @@ def replicate(
     twice = sorted({n for n in names if names.count(n) > 1})
     if twice:
         raise ValueError(f"the grid holds {', '.join(twice)} more than once")
+    created = not grid.out.exists()
     grid.out.mkdir(parents=True, exist_ok=True)
     unresumable: list[RunStore] = []
     for c in grid.configs:  # refuse a corrupt or foreign file now, before any worker starts
@@ -234,7 +235,7 @@ def replicate(
     experiment_path = grid.out / "experiment.json"
     previous = read_experiment(experiment_path)
     workers = workers or os.cpu_count() or 1
-    with _driver_lock(grid.out):
+    with _driver_lock(grid.out, created):
         for store in unresumable:
             if store.held_elsewhere():
                 raise ResultsError(f"{store.records_path} is being trained by another process")
@@ -273,10 +274,13 @@ def replicate(
 
 class _driver_lock:
     """Hold ``DIR/.replicate.lock`` (:data:`DRIVER_LOCK`) for a ``replicate`` session: a second one on the
-    same folder is refused at once, with one line, instead of failing in every worker."""
+    same folder is refused at once, with one line, instead of failing in every worker. With ``created`` (the
+    session made the folder), a session refused before it wrote anything (e.g. buffers too large for the
+    memory) removes the lock and the folder again: a refused command leaves the disk as it was."""
 
-    def __init__(self, out: Path) -> None:
+    def __init__(self, out: Path, created: bool = False) -> None:
         self.path = out / DRIVER_LOCK
+        self.created = created
         self.file: Any = None
 
     def __enter__(self) -> None:
@@ -290,8 +294,14 @@ class _driver_lock:
                 "wait for it to end or use another --out"
             ) from None
 
-    def __exit__(self, *exc: object) -> None:
+    def __exit__(self, kind: object, *exc: object) -> None:
         self.file.close()
+        if kind is not None and self.created and os.listdir(self.path.parent) == [DRIVER_LOCK]:
+            self.path.unlink(missing_ok=True)
+            try:
+                self.path.parent.rmdir()
+            except OSError:  # something appeared in it meanwhile: it stays
+                pass
 
 
 def _check_grid_memory(grid: Grid, groups: Sequence[Sequence[Config]]) -> None:
