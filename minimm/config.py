@@ -122,6 +122,17 @@ class Config:
     icm_beta: float = _setting(
         "ICM loss weight β: (1 - β) inverse loss + β forward loss (Pathak et al. 2017)", default=0.2
     )
+    count_bits: int = _setting(
+        "count kind: bits k of the SimHash code sgn(A g(s)), A a k × D Gaussian matrix (Tang et al. 2017); "
+        "the counts are a table of 2^k per agent",
+        default=16,
+    )
+    count_beta: float = _setting("count kind: reward scale β of β / sqrt(n(φ(s'))) (Tang et al. 2017)", default=0.1)
+    count_normalise: bool = _setting(
+        "count kind: hash the state standardised by the running mean and std of the states counted (Mountain "
+        "Car's velocity spans ±0.07 against its position's 1.8); false: the raw state",
+        default=True,
+    )
 
     # Exploration
     noise: Literal["ou", "gaussian"] = _doc("exploration noise: Ornstein-Uhlenbeck or Gaussian", default="ou")
@@ -133,6 +144,11 @@ class Config:
     # Protocol and numerics
     max_episode_steps: int | None = _doc(
         "time limit of an episode (default: the environment's own, 999 or 1000 steps)", default=None
+    )
+    noisy_tv: int = _doc(
+        "Mountain Car only: this many extra observation dimensions, each uniform in [-1, 1] at every step, "
+        "from a stream of the environment's seed (a noisy TV; 0: none)",
+        default=0,
     )
     bootstrap_truncation: bool = _doc(
         "bootstrap the critic's target at a time limit (false: a time limit is terminal, as the 2020 code)",
@@ -165,10 +181,17 @@ class Config:
 
     def _check_ranges(self) -> None:
         """Every number in the range its meaning allows."""
-        for name in ("episodes", "batch_size", "buffer_size", "motivation_buffer_size", "motivation_batch_size"):
+        for name in (
+            "episodes",
+            "batch_size",
+            "buffer_size",
+            "motivation_buffer_size",
+            "motivation_batch_size",
+            "count_bits",
+        ):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
-        for name in ("lr_actor", "lr_critic", "lr_fm", "lr_mc", "surprise_floor", "noise_dt", "icm_eta"):
+        for name in ("lr_actor", "lr_critic", "lr_fm", "lr_mc", "surprise_floor", "noise_dt", "icm_eta", "count_beta"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
         if not 0 <= self.icm_beta <= 1:
@@ -177,9 +200,11 @@ class Config:
             raise ValueError(f"need 0 <= gamma <= 1 and 0 < tau <= 1, got gamma={self.gamma}, tau={self.tau}")
         if self.max_episode_steps is not None and self.max_episode_steps < 1:
             raise ValueError(f"max_episode_steps must be >= 1, got {self.max_episode_steps}")
-        for name in ("checkpoint_every", "snapshot_every", "seed", "sigma", "noise_sigma", "noise_theta"):
+        for name in ("checkpoint_every", "snapshot_every", "seed", "sigma", "noise_sigma", "noise_theta", "noisy_tv"):
             if getattr(self, name) < 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+        if self.noisy_tv and self.env != "mountaincar":
+            raise ValueError(f"noisy_tv is an option of Mountain Car only; {self.env} has none (got {self.noisy_tv})")
 
     def _check_types(self) -> None:
         """Every field of the type it is declared with, every number finite and every choice one of its type's:

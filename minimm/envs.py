@@ -10,6 +10,7 @@ Three implementations exist:
 * :class:`BatchedMountainCar` -- Mountain Car (continuous) rewritten in vectorised NumPy.
   It reproduces gymnasium's ``MountainCarContinuous-v0`` bit for bit, including the
   float32/float64 promotion quirks of gymnasium's scalar code, at a fraction of the cost.
+  With ``noisy_tv=d`` its observations carry ``d`` more components of pure noise (a noisy TV).
 * :class:`GymPopulationEnv` -- a list of :func:`make_env` environments stepped in a
   Python loop (LunarLander; HalfCheetah and Mountain Car as references).
 * :class:`BulletHalfCheetah` -- HalfCheetah's environments reset as gymnasium does and
@@ -471,6 +472,16 @@ def _r32(x: np.ndarray) -> np.ndarray:
     return x.astype(np.float32).astype(np.float64)
 
 
+#: Spawn key of a Mountain Car's noisy-TV stream, derived from the environment's seed.
+NOISY_TV_STREAM = 0x7456
+
+
+def noisy_tv_generator(seed: int) -> np.random.Generator:
+    """The noisy TV's own random stream for the environment seeded ``seed``: apart from the car's (gymnasium's
+    ``np_random``), so that the car's start states, and so its episodes, are those of the plain environment."""
+    return np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(NOISY_TV_STREAM,))))
+
+
 class BatchedMountainCar(PopulationEnv):
     """``MountainCarContinuous-v0`` for a population, vectorised in NumPy, bit-exact.
 
@@ -480,6 +491,13 @@ class BatchedMountainCar(PopulationEnv):
     ``gymnasium.make("MountainCarContinuous-v0")`` seeded the same way, for float32 and
     float64 actions, in range or not. Episodes are truncated after 999 steps.
 
+    With ``noisy_tv=d > 0`` every observation (a reset's and a step's) is the car's
+    ``[position, velocity]`` followed by ``d`` numbers uniform in [-1, 1], new at every
+    observation, independent of the car and of the action: a noisy TV that is always on. They
+    come from a stream of their own per environment (:func:`noisy_tv_generator`), so the
+    first two components, the rewards and the flags are the plain environment's, and the
+    TV's stream is part of :meth:`get_state`. With ``d = 0`` nothing is drawn.
+
     Parameters
     ----------
     seeds : Sequence[int]
@@ -487,12 +505,18 @@ class BatchedMountainCar(PopulationEnv):
     max_episode_steps : int or None
         Time limit; default 999, gymnasium's (another value is what
         ``gymnasium.make(..., max_episode_steps=...)`` gives).
+    noisy_tv : int
+        Extra observation components of noise (default 0: the plain environment).
     """
 
-    def __init__(self, seeds: Sequence[int], max_episode_steps: int | None = None) -> None:
+    def __init__(self, seeds: Sequence[int], max_episode_steps: int | None = None, noisy_tv: int = 0) -> None:
         limit = 999 if max_episode_steps is None else _check_limit(max_episode_steps)
-        super().__init__("mountaincar", seeds, observation_dim=2, action_dim=1, max_episode_steps=limit)
+        if isinstance(noisy_tv, bool) or not isinstance(noisy_tv, int | np.integer) or noisy_tv < 0:
+            raise ValueError(f"noisy_tv must be a whole number of extra dimensions >= 0, got {noisy_tv!r}")
+        self.noisy_tv = int(noisy_tv)
+        super().__init__("mountaincar", seeds, observation_dim=2 + self.noisy_tv, action_dim=1, max_episode_steps=limit)
         self._rngs: list[np.random.Generator | None] = [None] * self.num_envs
+        self._tv_rngs: list[np.random.Generator | None] = [None] * self.num_envs
         # gymnasium's self.state: a float32 [position, velocity] after a step, but the
         # float64 array [uniform(...), 0] right after a reset, whose position is kept
         # unrounded in _start_pos while _fresh is set.
@@ -508,7 +532,22 @@ class BatchedMountainCar(PopulationEnv):
         self._start_pos[index] = rng.uniform(low=-0.6, high=-0.4)
         self._state[index] = (self._start_pos[index], 0.0)
         self._fresh[index] = True
-        return self._state[index].copy()
+        if not self.noisy_tv:
+            return self._state[index].copy()
+        if seed is not None:
+            self._tv_rngs[index] = noisy_tv_generator(seed)
+        return self._with_tv(self._state[index : index + 1], np.array([index]))[0]
+
+    def _with_tv(self, car: np.ndarray, env_ids: np.ndarray) -> np.ndarray:
+        """The observations ``[n, 2 + noisy_tv]``: the cars' states ``car [n, 2]``, then each env's next
+        ``noisy_tv`` numbers uniform in [-1, 1] from its TV's stream (float32, as the car's)."""
+        obs = np.empty((len(env_ids), 2 + self.noisy_tv), dtype=np.float32)
+        obs[:, :2] = car
+        for row, i in enumerate(env_ids):
+            tv = self._tv_rngs[i]
+            assert tv is not None
+            obs[row, 2:] = tv.uniform(-1.0, 1.0, self.noisy_tv)
+        return obs
 
     def place(self, states: np.ndarray) -> None:
         """Put every car at a given ``[position, velocity]`` (``[num_envs, 2]``), as if a step had taken it
@@ -546,6 +585,8 @@ class BatchedMountainCar(PopulationEnv):
         self._state[sel] = obs
         self._fresh[sel] = False
         truncated = self._elapsed[sel] >= self.max_episode_steps
+        if self.noisy_tv:
+            obs = self._with_tv(obs, env_ids)
         return obs, reward, terminated, truncated
 
     @staticmethod
@@ -636,6 +677,33 @@ class BatchedMountainCar(PopulationEnv):
             self._rngs[index] = rng
         else:
             self._rngs[index] = None
+
+    def get_state(self, index: int) -> dict:
+        """:meth:`PopulationEnv.get_state`, and with a noisy TV its stream's state too (``tv_rng_state``,
+        None before the first reset)."""
+        state = super().get_state(index)
+        if self.noisy_tv:
+            tv = self._tv_rngs[self._check_index(index)]
+            state["tv_rng_state"] = None if tv is None else copy.deepcopy(dict(tv.bit_generator.state))
+        return state
+
+    def set_state(self, index: int, state: dict) -> None:
+        """:meth:`PopulationEnv.set_state`; with a noisy TV, ``state`` must hold its stream's state
+        (``tv_rng_state``, from an environment with a noisy TV), and without one it must not."""
+        if not isinstance(state, dict):
+            super().set_state(index, state)  # its error
+        if ("tv_rng_state" in state) != bool(self.noisy_tv):
+            has = "with" if "tv_rng_state" in state else "without"
+            raise ValueError(f"state is of a Mountain Car {has} a noisy TV; this one has noisy_tv={self.noisy_tv}")
+        if self.noisy_tv and (state["tv_rng_state"] is None) == bool(state.get("has_reset")):
+            raise ValueError("state['tv_rng_state'] must be a dict exactly when state['has_reset'] is True")
+        super().set_state(index, {k: v for k, v in state.items() if k != "tv_rng_state"})
+        if self.noisy_tv:
+            tv = None
+            if state["tv_rng_state"] is not None:
+                tv = noisy_tv_generator(self._seeds[index])
+                tv.bit_generator.state = copy.deepcopy(state["tv_rng_state"])
+            self._tv_rngs[index] = tv
 
     def close(self) -> None:
         """Nothing to release; marks the population closed."""
@@ -934,7 +1002,9 @@ class BulletHalfCheetah(GymPopulationEnv):
         return state, reward, terminated, truncated
 
 
-def make_population_env(name: str, seeds: Sequence[int], max_episode_steps: int | None = None) -> PopulationEnv:
+def make_population_env(
+    name: str, seeds: Sequence[int], max_episode_steps: int | None = None, noisy_tv: int = 0
+) -> PopulationEnv:
     """Create the population of environments ``name``, one per seed.
 
     Parameters
@@ -946,6 +1016,8 @@ def make_population_env(name: str, seeds: Sequence[int], max_episode_steps: int 
     max_episode_steps : int or None
         Time limit of an episode; default: the environment's own (999 for Mountain Car,
         1000 for LunarLander and HalfCheetah).
+    noisy_tv : int
+        Mountain Car only: extra observation components of noise (:class:`BatchedMountainCar`).
 
     Returns
     -------
@@ -959,7 +1031,9 @@ def make_population_env(name: str, seeds: Sequence[int], max_episode_steps: int 
         If ``name`` is unknown; the message lists the known names.
     """
     if _check_name(name) == "mountaincar":
-        return BatchedMountainCar(seeds, max_episode_steps)
+        return BatchedMountainCar(seeds, max_episode_steps, noisy_tv)
+    if noisy_tv:
+        raise ValueError(f"noisy_tv is an option of Mountain Car only; {name} has none (got {noisy_tv})")
     if name == "halfcheetah":
         return BulletHalfCheetah(seeds, max_episode_steps)
     return GymPopulationEnv(name, seeds, max_episode_steps)

@@ -61,6 +61,11 @@ KINDS: dict[str, KindInfo] = {
         KindInfo("rnd", "RND", False, (*_FORWARD_MODEL, "squash_single")),
         # the intrinsic curiosity module (Pathak et al. 2017): three networks of the forward model's sizes
         KindInfo("icm", "ICM", False, (*_FORWARD_MODEL, "squash_single", "icm_eta", "icm_beta")),
+        # SimHash counts (Tang et al. 2017): no network; a state is counted when the modules would learn (the
+        # forward model's settings but its sizes and rate)
+        KindInfo(
+            "count", "SimHash counts", False, (*_FORWARD_MODEL[2:], "count_bits", "count_beta", "count_normalise")
+        ),
     )
 }
 

@@ -107,20 +107,27 @@ class PopulationAgent:
         # (agents of every kind with one seed start from the same actor and critic), then its own kind's
         # modules: it starts as it would alone. Networks of other kinds' modules in the population, which it
         # never reads, come from a copy of the stream, which goes on as it would alone.
-        rows: dict[str, list[Params]] = {name: [] for name in self.specs}
+        # A kind's tables (state that is no network, minimm.core.motivations.TableSpec) are drawn the same way.
+        tables = self.motivation.tables(obs_dim, action_dim)
+        rows: dict[str, list[Params]] = {name: [] for name in (*self.specs, *tables)}
+
+        def draw(name: str, rng: np.random.Generator) -> Params:
+            spec = tables.get(name)
+            return init_mlp(self.specs[name], [rng], self.dtype) if spec is None else spec.init([rng], self.dtype)
+
         for g, (own, foreign) in zip(self.generators, self.motivation.draw_orders(obs_dim, action_dim)):
             for name in ("actor", "critic", *own):
-                rows[name].append(init_mlp(self.specs[name], [g["init"]], self.dtype))
+                rows[name].append(draw(name, g["init"]))
             spare = copy.deepcopy(g["init"])
             for name in foreign:
-                rows[name].append(init_mlp(self.specs[name], [spare], self.dtype))
+                rows[name].append(draw(name, spare))
         init = {name: torch.cat(r) for name, r in rows.items()}
         self.nets: dict[str, Params] = {
             "actor": init["actor"],
             "critic": init["critic"],
             "actor_target": init["actor"].clone(),
             "critic_target": init["critic"].clone(),
-            **{name: init[name] for name in modules},
+            **{name: init[name] for name in (*modules, *tables)},
         }
         # Each learning rate, one per agent, has one holder: DDPG's settings the actor's and critic's, the
         # update's settings those of the modules' optimised networks (each names its configuration field).

@@ -271,8 +271,8 @@ def train(config: Config) -> dict[str, list[float]]:
     same configuration (to rounding; ``tests/test_reference.py``).
     """
     train_seed, test_seed = environment_seeds(config.seed)
-    env = make_population_env(config.env, [train_seed], max_episode_steps=config.max_episode_steps)
-    test_env = make_population_env(config.env, [test_seed], max_episode_steps=config.max_episode_steps)
+    env = make_population_env(config.env, [train_seed], config.max_episode_steps, config.noisy_tv)
+    test_env = make_population_env(config.env, [test_seed], config.max_episode_steps, config.noisy_tv)
     agent = ReferenceAgent(config, env.observation_dim, env.action_dim)
     only = np.zeros(1, dtype=np.int64)  # the one environment of each population of one
     returns: dict[str, list[float]] = {"train_return": [], "intrinsic_return": [], "test_return": []}

@@ -24,6 +24,10 @@ the error of a predictor that learns to match a fixed random network: its class 
 trains it. The intrinsic curiosity module (:mod:`minimm.core.icm`, ``icm``) is another; ``minimm.core``
 registers both after the paper's four (chapter 10).
 
+A kind whose modules keep state that is no network (the visit counts of :mod:`minimm.core.count`, the
+kind ``count``) declares it as tables (:meth:`Motivation.tables`, :class:`TableSpec`): tensors held and
+checkpointed beside the networks, never given an optimiser, changed only by the kind's own ``learn``.
+
 Kinds that read different modules may share a population (:class:`PopulationMotivation`): it holds the
 networks of each, trains them all, and pays every agent by its own kind from its own kind's modules.
 """
@@ -32,8 +36,9 @@ from __future__ import annotations
 
 import inspect
 from dataclasses import dataclass
-from typing import Any, ClassVar, NamedTuple, Sequence, TypeVar
+from typing import Any, ClassVar, Literal, NamedTuple, Sequence, TypeVar
 
+import numpy as np
 import torch
 from torch import Tensor
 
@@ -67,8 +72,32 @@ class MotivationSettings:
     surprise: SurpriseForm = "ratio"
     icm_eta: float = 1.0
     icm_beta: float = 0.2
+    count_bits: int = 16
+    count_beta: float = 0.1
+    count_normalise: bool = True
     fm_hidden: tuple[int, int] = (50, 30)
     mc_hidden: tuple[int, int] = (50, 30)
+
+
+@dataclass(frozen=True)
+class TableSpec:
+    """A module's state that is no network: ``size`` numbers per agent, drawn once at the start as ``draw``
+    says (``"zeros"``, or ``"normal"``: standard normal), then changed only by its kind's ``learn``.
+
+    The population holds a table beside the networks, under its name in the same dictionary, so that a
+    checkpoint carries it and an update returns it as it returns the networks; a table has no optimiser.
+    """
+
+    size: int
+    draw: Literal["zeros", "normal"]
+
+    def init(self, generators: Sequence[np.random.Generator], dtype: torch.dtype) -> Tensor:
+        """The table of each agent, ``[len(generators), size]``, agent i's from ``generators[i]`` (drawn in
+        float64, then cast, as :func:`minimm.core.networks.init_mlp` draws weights)."""
+        if self.draw == "zeros":
+            return torch.zeros(len(generators), self.size, dtype=dtype)
+        rows = np.stack([rng.standard_normal(self.size) for rng in generators])
+        return torch.as_tensor(rows, dtype=dtype)
 
 
 class Signals(NamedTuple):
@@ -108,6 +137,11 @@ class Motivation:
             "fm": (forward_model_spec(obs_dim, action_dim, s.fm_hidden), "lr_fm"),
             "mc": (meta_critic_spec(obs_dim, action_dim, s.mc_hidden), "lr_mc"),
         }
+
+    def tables(self, obs_dim: int, action_dim: int) -> dict[str, TableSpec]:
+        """The modules' state that is no network, in the order it is drawn, after the networks (none for
+        the paper's kinds)."""
+        return {}
 
     def signals(
         self, nets: dict[str, Params], specs: dict[str, MLPSpec], obs: Tensor, action: Tensor, next_obs: Tensor
@@ -255,8 +289,8 @@ class Gated(Motivation):
 
 
 def _modules_of(cls: type[Motivation]) -> tuple[Any, ...]:
-    """What decides a kind's modules: the definitions of its networks, signals and learning."""
-    return tuple(inspect.getattr_static(cls, name) for name in ("networks", "signals", "learn"))
+    """What decides a kind's modules: the definitions of its networks, tables, signals and learning."""
+    return tuple(inspect.getattr_static(cls, name) for name in ("networks", "tables", "signals", "learn"))
 
 
 class PopulationMotivation:
@@ -296,12 +330,15 @@ class PopulationMotivation:
     def networks(self, obs_dim: int, action_dim: int) -> dict[str, tuple[MLPSpec, str | None]]:
         return self.modules.networks(obs_dim, action_dim)
 
+    def tables(self, obs_dim: int, action_dim: int) -> dict[str, TableSpec]:
+        return self.modules.tables(obs_dim, action_dim)
+
     def draw_orders(self, obs_dim: int, action_dim: int) -> list[tuple[list[str], list[str]]]:
-        """Each agent's module networks as two lists: those of its own kind's modules, in the order their
-        initial weights are drawn from its init stream (so that it starts, and its stream goes on, as alone),
-        and those of the population's other sets of modules, which it never reads."""
+        """Each agent's module networks and tables as two lists: those of its own kind's modules, in the
+        order their initial values are drawn from its init stream (so that it starts, and its stream goes on,
+        as alone), and those of the population's other sets of modules, which it never reads."""
         parts = self.modules.parts if isinstance(self.modules, ModuleSet) else [self.modules]
-        groups = [list(m.networks(obs_dim, action_dim)) for m in parts]
+        groups = [[*m.networks(obs_dim, action_dim), *m.tables(obs_dim, action_dim)] for m in parts]
         return [(groups[k], [n for j, g in enumerate(groups) if j != k for n in g]) for k in self.owner_of]
 
     def agent_modules(self, index: int) -> Motivation:
@@ -336,6 +373,16 @@ class ModuleSet:
                 if name in merged:
                     raise ValueError(f"kinds {owner[name]} and {m.name} both name a network {name!r}: rename one")
                 merged[name], owner[name] = value, m.name
+        return merged
+
+    def tables(self, obs_dim: int, action_dim: int) -> dict[str, TableSpec]:
+        merged: dict[str, TableSpec] = {}
+        taken = set(self.networks(obs_dim, action_dim))
+        for m in self.parts:
+            for name, table in m.tables(obs_dim, action_dim).items():
+                if name in merged or name in taken:
+                    raise ValueError(f"two of the kinds' modules name a network or table {name!r}: rename one")
+                merged[name] = table
         return merged
 
     def _merge(self, signals: Sequence[Signals]) -> Signals:

@@ -300,7 +300,7 @@ def _check_grid_memory(grid: Grid, groups: Sequence[Sequence[Config]]) -> None:
     from minimm.envs import make_population_env
     from minimm.run.memory import check_memory, replay_bytes
 
-    env = make_population_env(grid.env, [0])
+    env = make_population_env(grid.env, [0], noisy_tv=grid.configs[0].noisy_tv)
     try:
         dims = env.observation_dim, env.action_dim
     finally:

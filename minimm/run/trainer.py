@@ -223,7 +223,9 @@ class Trainer:
         self.progress = progress
         self.threads = threads
         seeds = [environment_seeds(c.seed) for c in self.configs]
-        limit = {} if self.config.max_episode_steps is None else {"max_episode_steps": self.config.max_episode_steps}
+        limit: dict[str, int] = {"noisy_tv": self.config.noisy_tv} if self.config.noisy_tv else {}
+        if self.config.max_episode_steps is not None:
+            limit["max_episode_steps"] = self.config.max_episode_steps
         self.env = make_population_env(self.config.env, [s[0] for s in seeds], **limit)
         self.test_env = make_population_env(self.config.env, [s[1] for s in seeds], **limit)
         try:

@@ -64,7 +64,9 @@ def record_transitions(
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     config = preset(env, agent, seed=seed, episodes=episodes, **overrides)
-    limit = {} if config.max_episode_steps is None else {"max_episode_steps": config.max_episode_steps}
+    limit: dict[str, int] = {"noisy_tv": config.noisy_tv} if config.noisy_tv else {}
+    if config.max_episode_steps is not None:
+        limit["max_episode_steps"] = config.max_episode_steps
     population_env = make_population_env(env, [environment_seeds(seed)[0]], **limit)
     learner = PopulationAgent([config], population_env.observation_dim, population_env.action_dim)
     idx = np.zeros(1, dtype=np.int64)
