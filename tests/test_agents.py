@@ -422,7 +422,7 @@ def test_the_grid_tools_know_a_fifth_kind_by_its_name(rnd, tmp_path):
 def test_an_unregistered_kind_is_unknown():
     with pytest.raises(ValueError, match="unknown agent 'distill'"):
         preset("mountaincar", "distill")
-    assert list(KIND_CODES) == ["baseline", "forward_model", "meta_critic", "gated", "rnd", "icm"]
+    assert list(KIND_CODES) == ["baseline", "forward_model", "meta_critic", "gated", "rnd", "icm", "count"]
 
 
 def test_a_fifth_kind_records_the_same_compiled_and_eager(rnd, compiled_equals_eager):

@@ -18,7 +18,7 @@ from minimm.run.records import RunRecords
 OTHER = dict(fm_hidden=(20, 10), mc_hidden=(20, 10), lr_fm=1e-3, lr_mc=1e-3, motivation_training="replay",
              motivation_buffer_size=500, motivation_batch_size=32, sigma=0.05, threshold="within",
              surprise_floor=1e-3, surprise="exp", negative_estimate="clamp", squash_single=False, eps_fm=0.5,
-             eps_mc=2.0, icm_eta=0.5, icm_beta=0.5)
+             eps_mc=2.0, icm_eta=0.5, icm_beta=0.5, count_bits=8, count_beta=0.5, count_normalise=False)
 SHORT = dict(max_episode_steps=60, episodes=3, compile=False)
 
 
@@ -32,22 +32,25 @@ def test_every_setting_a_row_names_is_a_kinds_setting_and_each_is_read_by_some_k
 def test_the_lists_and_labels_come_from_the_rows():
     assert AGENT_KINDS == ("baseline", "forward_model", "meta_critic", "gated")
     assert MOTIVATED_KINDS == ("forward_model", "meta_critic", "gated")
-    assert agent_kinds() == (*AGENT_KINDS, "rnd", "icm")
+    assert agent_kinds() == (*AGENT_KINDS, "rnd", "icm", "count")
     assert AGENT_LABELS == {"baseline": "baseline", "forward_model": "forward model", "meta_critic": "meta-critic",
-                            "gated": "meta-critic gated", "rnd": "RND", "icm": "ICM"}
+                            "gated": "meta-critic gated", "rnd": "RND", "icm": "ICM", "count": "SimHash counts"}
 
 
 def test_what_each_kind_never_reads():
     """Transcribed from the classes: the gate squashes both signals whatever squash_single says; the pure
-    meta-critic agent reads no gate scale; no kind but ICM reads ICM's settings; the forward-model agent, RND
-    and ICM read nothing of the meta-critic or of eq. 5 and 7."""
+    meta-critic agent reads no gate scale; no kind but ICM reads ICM's settings, none but the count kind its
+    own; the forward-model agent, RND and ICM read nothing of the meta-critic or of eq. 5 and 7; the count kind
+    reads no network's setting and no squash, only when the modules learn."""
     icm = {"icm_eta", "icm_beta"}
+    count = {"count_bits", "count_beta", "count_normalise"}
     eq5 = {"sigma", "threshold", "surprise_floor", "surprise", "negative_estimate"}
     assert unused_fields("baseline") == KIND_SETTINGS
-    assert unused_fields("gated") == icm | {"squash_single"}
-    assert unused_fields("meta_critic") == icm | {"eps_fm", "eps_mc"}
-    assert unused_fields("forward_model") == unused_fields("rnd") == icm | eq5 | {"mc_hidden", "lr_mc", "eps_fm", "eps_mc"}
-    assert unused_fields("icm") == eq5 | {"mc_hidden", "lr_mc", "eps_fm", "eps_mc"}
+    assert unused_fields("gated") == icm | count | {"squash_single"}
+    assert unused_fields("meta_critic") == icm | count | {"eps_fm", "eps_mc"}
+    assert unused_fields("forward_model") == unused_fields("rnd") == icm | count | eq5 | {"mc_hidden", "lr_mc", "eps_fm", "eps_mc"}
+    assert unused_fields("icm") == count | eq5 | {"mc_hidden", "lr_mc", "eps_fm", "eps_mc"}
+    assert unused_fields("count") == icm | eq5 | {"fm_hidden", "mc_hidden", "lr_fm", "lr_mc", "squash_single", "eps_fm", "eps_mc"}
 
 
 def test_the_modules_settings_are_the_configurations_kind_settings_by_name():
@@ -70,15 +73,18 @@ def comparable(run):
 @pytest.mark.parametrize("kind", list(KINDS))
 def test_a_setting_its_row_does_not_name_does_not_change_a_kinds_records(kind):
     """The rule behind the resume rules and the ablations' verdicts, for every kind: its records are the same
-    whatever the settings it never reads (all changed together); a setting it reads does change them."""
+    whatever the settings it never reads (all changed together); a setting it reads does change them (the
+    forward model's rate, or for a kind without networks its first own setting)."""
     from minimm.run.trainer import Trainer
 
     plain = preset("mountaincar", kind, seed=0, **SHORT)
     changed = plain.replace(**{name: OTHER[name] for name in unused_fields(kind)})
     (a,), (b,) = Trainer([plain]).run(), Trainer([changed]).run()
     assert comparable(a) == comparable(b)
-    if KINDS[kind].reads:
-        (c,) = Trainer([plain.replace(lr_fm=1e-2)]).run()
+    reads = KINDS[kind].reads
+    if reads:
+        read = {"lr_fm": 1e-2} if "lr_fm" in reads else {n: OTHER[n] for n in reads if n.startswith(kind)}
+        (c,) = Trainer([plain.replace(**read)]).run()
         assert comparable(c) != comparable(a)
 
 

@@ -196,7 +196,7 @@ def test_a_population_member_of_any_kind_follows_the_agent_trained_alone():
 
 # ---------------------------------------------------------------- settings and names
 def test_the_kinds_are_named_everywhere_and_learn_at_the_forward_models_rate():
-    assert agent_kinds()[-2:] == ("rnd", "icm") and list(KIND_CODES)[4:6] == ["rnd", "icm"]
+    assert agent_kinds()[4:6] == ("rnd", "icm") and list(KIND_CODES)[4:6] == ["rnd", "icm"]
     assert parse_agents("rnd,icm") == ["rnd", "icm"]
     for env, rates in CODE_RATES.items():
         for kind in ("rnd", "icm"):
