@@ -396,10 +396,10 @@ if not fast_mode():  # the full run is long enough for optimism to reach everyth
 # %% [markdown]
 # ## 4.8 What these runs show, and what they cannot
 #
-# The cell below states the measured 19_findings; the text after it says how far they carry.
+# The cell below states the measured findings; the text after it says how far they carry.
 
 # %%
-19_findings = [
+findings = [
     f"With every value starting at 0, every intrinsic reward covers less of the rooms by step {SETTINGS.steps} "
     f"than the random walk ({mean_ci(summary['none']['end'])}); the best of them is "
     f"{max(toy.REWARDS[1:], key=lambda k: summary[k]['end'].mean())}.",
@@ -411,7 +411,7 @@ if not fast_mode():  # the full run is long enough for optimism to reach everyth
     f"order is {', '.join(ranked)} (optimism alone is 'none'); the TV changes no agent's end coverage by more than "
     f"{largest_tv_effect:.3f} (the widest bound of the 95 % intervals).",
 ]
-display(Markdown("\n".join(f"- {line}" for line in 19_findings)))
+display(Markdown("\n".join(f"- {line}" for line in findings)))
 
 # %% [markdown]
 # How far this carries. The toy takes DDPG, the OU noise and the networks' generalisation out, so a

@@ -166,7 +166,7 @@ else:
 # %% [markdown]
 # What to look at: the column of runs that ever reach the goal. The paper's hypothesis is that an intrinsic
 # reward helps the agent escape the trap of standing still; compare the two new kinds' count with the
-# baseline's and with the paper's three motivated agents', then read the 19_findings under the table for
+# baseline's and with the paper's three motivated agents', then read the findings under the table for
 # whether a difference is decided at these thirty runs. Each new kind runs at one setting of its reward,
 # untuned for Mountain Car, so a kind that escapes less often here says how that setting behaves, not how
 # the method would with a scale chosen for this task.

@@ -846,7 +846,7 @@ if len(mc_first):
 # 1. What does the visual analysis tool evaluate on the state set $\mathcal S_V$, and when?
 # 2. For higher-dimensional states, why is a member of $\mathcal S_V$ the recorded transition nearest a
 #    k-means centre rather than the centre itself?
-# 3. Why are the Lunar Lander and Half Cheetah 19_findings of this chapter observations rather than tests?
+# 3. Why are the Lunar Lander and Half Cheetah findings of this chapter observations rather than tests?
 
 # %% [markdown] tags=["quiz-answers"]
 # :::{admonition} Answers

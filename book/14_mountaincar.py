@@ -629,7 +629,7 @@ if spreads:
 #   running the paper's text learning rates do together (section 14.10): two settings at once. Section 14.11
 #   gives each committed one-setting ablation its verdict against the preset, the settings read from the runs.
 # - The exploration endpoint, the share of runs that ever reach the goal and how soon, is the paper's own
-#   hypothesis measured on its own; the Key 19_findings box at the top states it with its tests.
+#   hypothesis measured on its own; the Key findings box at the top states it with its tests.
 
 # %% tags=["remove-input"]
 (gated_best,) = [c for c in claims(runs) if c.environment == ENV]

@@ -14,7 +14,7 @@
 # %% [markdown]
 # # 19. What we found
 #
-# This page is the replication's 19_findings in one place, each sentence that carries a number generated from
+# This page is the replication's findings in one place, each sentence that carries a number generated from
 # the committed runs of `book/results/` (nothing is trained here). Chapters {doc}`8 <14_mountaincar>`,
 # {doc}`15 <15_mountaincar_gap>`, {doc}`9 <16_lunarlander>`, {doc}`10 <17_halfcheetah>` and
 # {doc}`12 <18_conclusions>` show how each number is made; {doc}`13_compare_agents` explains the tests.

@@ -103,7 +103,7 @@ p ≤ {worst_p:.1g} for each). Over {n} runs of 1,000 episodes per agent: {ours}
 **What we would need.** Any of: the logs (or the saved returns) of the runs behind Table II's Mountain Car
 row; the command lines, with the episodes per run (from 24 May they come from the command line); the code of
 the pure meta-critic agent of that row, which no 2020 commit has; and whether the reported runs were all the
-runs made, or a selection. Our 19_findings, with every test, are in chapter 15 of this book. Thank you."""))
+runs made, or a selection. Our findings, with every test, are in chapter 15 of this book. Thank you."""))
 
 # %% [markdown]
 # ## Exercises

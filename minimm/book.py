@@ -1,4 +1,4 @@
-"""What only the book's chapters need: fast mode, the committed results folder, the "Key 19_findings" box,
+"""What only the book's chapters need: fast mode, the committed results folder, the "Key findings" box,
 and the opening of a chapter's animation section.
 
 Fast mode is one environment variable, ``MINIMM_FAST=1``, that shrinks every training budget in the book.
@@ -49,7 +49,7 @@ from minimm.visual.animation import AnimationData, describe_run, frame_strip, lo
 T = TypeVar("T")
 
 FAST_ENV = "MINIMM_FAST"
-#: Environments whose return level is not tested against the paper's, and why (the Key 19_findings say so instead):
+#: Environments whose return level is not tested against the paper's, and why (the Key findings say so instead):
 #: Half Cheetah runs another package's port of the robot, whose dynamics have not been compared with the paper's.
 LEVEL_NOT_COMPARED: dict[str, str] = {
     "halfcheetah": "not tested against the paper's: its returns come from pybullet-gym's Half Cheetah and ours "
@@ -77,7 +77,7 @@ def book_results(name: str) -> Path:
 
 
 def key_findings(runs: Sequence[RunRecords], paper_episodes: int | dict[str, int], notes: Sequence[str] = ()) -> str:
-    """The "Key 19_findings" box of a replication chapter, as MyST Markdown (display it with
+    """The "Key findings" box of a replication chapter, as MyST Markdown (display it with
     ``IPython.display.Markdown``): what budget the runs reach, each claim's verdict in words
     (:func:`~minimm.analysis.claims.verdict_in_words`), where the paper's Table II means fall against our 95 %
     intervals (except in the environments of :data:`LEVEL_NOT_COMPARED`, where it says why not), and any
@@ -90,7 +90,7 @@ def key_findings(runs: Sequence[RunRecords], paper_episodes: int | dict[str, int
     envs = sorted({r.config.env for r in present}, key=ENV_NAMES.index)
     stats = table(present)
     found = claims(present)
-    lines = [":::{admonition} Key 19_findings", ":class: important", ""]
+    lines = [":::{admonition} Key findings", ":class: important", ""]
     for env in envs:
         episodes = paper_episodes[env] if isinstance(paper_episodes, dict) else paper_episodes
         cells = {agent: s for (e, agent), s in stats.items() if e == env}

@@ -481,7 +481,7 @@ def test_key_findings_state_the_budget_the_verdicts_and_the_level():
     gated = [make_run("mountaincar", "gated", s, [80.0 + s] * 4) for s in range(5)]
     base = [make_run("mountaincar", "baseline", s, [10.0 + s] * 4) for s in range(5)]
     text = key_findings(gated + base, paper_episodes=1000, notes=["One more thing."])
-    assert text.startswith(":::{admonition} Key 19_findings") and text.endswith(":::")
+    assert text.startswith(":::{admonition} Key findings") and text.endswith(":::")
     assert "runs per agent: baseline 5, meta-critic gated 5; the first 4 of the paper's 1,000 episodes" in text
     assert "**Gated best on Mountain Car.** *Supported* (on the first 4 of the paper's 1,000 episodes" in text
     assert "chance is rejected (p = 0.004); the comparison with baseline: difference +70 [95 % CI" in text

@@ -724,7 +724,7 @@ FIGURE_CELLS_SHOWN = {
 
 def test_setup_cells_hide_their_input():
     """A chapter's setup cell, and in the results chapters (12-19) every cell that draws a figure (the cells
-    ``FIGURE`` finds), hide their code, so the 19_findings and the "What to look at" paragraphs lead; a figure
+    ``FIGURE`` finds), hide their code, so the findings and the "What to look at" paragraphs lead; a figure
     cell whose code is the lesson is named in ``FIGURE_CELLS_SHOWN`` with its reason."""
     shown = set()
     for source in chapters():
@@ -732,7 +732,7 @@ def test_setup_cells_hide_their_input():
             continue
         cells = [c for c in jupytext.read(source, fmt="py:percent").cells if c.cell_type == "code"]
         assert HIDDEN & set(make_student.tags(cells[0])), \
-            f"{source.name}: the setup cell shows its code above the chapter's first 19_findings"
+            f"{source.name}: the setup cell shows its code above the chapter's first findings"
         if not re.match(r"1[2-9]_|appendix_f_", source.name):
             continue
         for cell in cells[1:]:

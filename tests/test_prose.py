@@ -118,7 +118,7 @@ def mc_runs() -> dict[str, list]:
 
 def test_the_endpoint_is_tested_on_the_seeds_trained_after_its_tests():
     """Mountain Car's seeds 0-9 suggested the endpoint, seeds 10-19 were committed (35c2c53) before its tests
-    were written (b6c3361): only seeds 20-29 are confirmatory, and the 19_findings give their verdict, computed."""
+    were written (b6c3361): only seeds 20-29 are confirmatory, and the findings give their verdict, computed."""
     from minimm.analysis.endpoints import EXPLORATORY_SEEDS, compare_first_success
     from minimm.analysis.verdicts import intersection_union, p_text
 
@@ -151,7 +151,7 @@ def test_the_endpoint_is_tested_on_the_seeds_trained_after_its_tests():
 
 
 def test_the_findings_are_the_records():
-    """The 19_findings page's Mountain Car sentences, recomputed from the committed records: its prose cannot
+    """The findings page's Mountain Car sentences, recomputed from the committed records: its prose cannot
     drift from them, and a comparison of two grids is over equal budgets."""
     from minimm.analysis.claims import claims
     from minimm.analysis.endpoints import run_life
@@ -332,7 +332,7 @@ def test_the_findings_on_lunar_lander_and_half_cheetah_are_the_records():
 
 def test_the_readme_is_a_newcomers_page():
     """At most 12 KB; its first lines the two commands; one line per claim of the paper with its verdict word
-    and the p-value that decides it, recomputed; and a link to the 19_findings in full."""
+    and the p-value that decides it, recomputed; and a link to the findings in full."""
     from minimm.analysis.claims import claims
 
     raw = (ROOT / "README.md").read_bytes()
@@ -420,7 +420,7 @@ def ablation_line(name: str, result) -> str:
 
 def test_the_findings_give_every_finished_mountain_car_ablation_its_verdict():
     """One line per agent of every complete folder of ``book/results/ablations/*/mountaincar``, recomputed
-    against the preset's runs: the 19_findings page says what each finished folder found."""
+    against the preset's runs: the findings page says what each finished folder found."""
     from minimm.analysis.ablations import compare_ablation
     from minimm.analysis.endpoints import compare_first_success
 
@@ -434,7 +434,7 @@ def test_the_findings_give_every_finished_mountain_car_ablation_its_verdict():
         for kind in sorted({r.config.agent for r in runs}):
             result = compare_ablation(preset, runs, kind)
             want = ablation_line(folder.parent.name, result)
-            assert want in text, f"the 19_findings lack {want!r}"
+            assert want in text, f"the findings lack {want!r}"
             results.append((folder.parent.name, result))
     assert len(results) >= 6  # the clamp folders (2 agents each), the text's rates, the zero policy
     significant = [(name, r) for name, r in results if r.verdict != "inconclusive"]
@@ -455,7 +455,7 @@ AGENT_WORDS = {"baseline": "baseline", "forward_model": "forward-model agent", "
 
 
 def test_the_findings_set_the_landscape_grid_beside_the_papers_agents():
-    """Once every run of ``book/results/landscape`` is complete, the 19_findings carry chapter 10's table of the
+    """Once every run of ``book/results/landscape`` is complete, the findings carry chapter 10's table of the
     six kinds on the same seeds and one finding per new kind, recomputed here."""
     from minimm.analysis.endpoints import first_success
     from minimm.analysis.landscape import landscape_findings, landscape_table
@@ -467,12 +467,12 @@ def test_the_findings_set_the_landscape_grid_beside_the_papers_agents():
     beside = [r for r in load_experiment(BOOK / "results" / "mountaincar") if r.config.seed in seeds] + landscape
     kinds = ("baseline", "forward_model", "meta_critic", "gated", "rnd", "icm")
     for row in landscape_table(beside, kinds).splitlines():
-        assert row in text, f"the 19_findings lack the landscape table's row {row!r}"
+        assert row in text, f"the findings lack the landscape table's row {row!r}"
     baseline_firsts = [first_success(r) for r in beside if r.config.agent == "baseline"]
     median = np.median([f for f in baseline_firsts if f is not None])
     assert f"| 20 of 30 | {median:g} |" in text if len(baseline_firsts) == 30 else True  # 196.5, never truncated
     for line in landscape_findings(beside, ("rnd", "icm")):
-        assert " ".join(line.split()) in text, f"the 19_findings lack {line!r}"
+        assert " ".join(line.split()) in text, f"the findings lack {line!r}"
     reached = {kind: sum(first_success(r) is not None for r in landscape if r.config.agent == kind)
                for kind in ("rnd", "icm")}
     flat = " ".join(text.split())

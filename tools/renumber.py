@@ -274,11 +274,21 @@ def rewrite_refs(text: str, items: re.Pattern[str] | None = None) -> str:
     return re.sub(r"\x00(\d+)\x00", lambda m: kept[int(m.group(1))], text)
 
 
+#: Old stems that are also English words: renamed only where they name the file (``findings.py``,
+#: ``{doc}`findings```, ``file: findings``, ``"findings"``, a key ``findings:``), never in prose.
+WORD_STEMS = ("findings",)
+
+
 def rewrite_stems(text: str) -> str:
     """Every old file stem (``05b_landscape``, ``book/05b_landscape.py``) replaced by its new one."""
-    names = sorted(STEMS, key=len, reverse=True)
+    names = sorted((n for n in STEMS if n not in WORD_STEMS), key=len, reverse=True)
     pattern = re.compile(r"(?<![\w-])(" + "|".join(map(re.escape, names)) + r")(?![\w-])")
-    return pattern.sub(lambda m: STEMS[m.group(1)], text)
+    text = pattern.sub(lambda m: STEMS[m.group(1)], text)
+    for word in WORD_STEMS:
+        named = re.compile(rf"(?<![\w-]){word}(?=\.py|\.ipynb|\.html)|(?<=\{{doc\}}`){word}(?=`)"
+                           rf"|(?<=file: ){word}\b|(?<=\"){word}(?=\")|^{word}(?=:)", re.M)
+        text = named.sub(STEMS[word], text)
+    return text
 
 
 def rewrite_headings(path: Path, text: str) -> str:
