@@ -21,14 +21,28 @@ from minimm.paper.facts import SURPRISE_FLOOR, NegativeEstimate, SurpriseForm, T
 ENV_NAMES: tuple[str, ...] = ("mountaincar", "lunarlander", "halfcheetah")
 
 
+#: ``absent`` of a field whose absence from a stored configuration means its default.
+_DEFAULT = object()
+
+
 def _doc(
-    text: str, *, per_agent: bool = False, identity: bool = True, kind_setting: bool = False, **kwargs: Any
+    text: str,
+    *,
+    per_agent: bool = False,
+    identity: bool = True,
+    kind_setting: bool = False,
+    absent: Any = _DEFAULT,
+    **kwargs: Any,
 ) -> Any:
     """A dataclass field with a one-line description (shown by ``--help``) and its roles: ``per_agent``, it
     may differ between the agents of one population (:data:`PER_AGENT_FIELDS`); ``identity=False``, it
     does not change what a run computes (:data:`NON_IDENTITY_FIELDS`); ``kind_setting``, only the kinds whose
-    row in :data:`minimm.kinds.KINDS` names it read it (:func:`unused_fields`)."""
+    row in :data:`minimm.kinds.KINDS` names it read it (:func:`unused_fields`); ``absent``, the value a
+    stored configuration without the field read as (:data:`ABSENT_MEANS`): what the runs written before the
+    field existed computed, where that is not its default."""
     roles = {"per_agent": per_agent, "identity": identity, "kind_setting": kind_setting}
+    if absent is not _DEFAULT:
+        roles["absent"] = absent
     return field(metadata={"help": text, **roles}, **kwargs)
 
 
@@ -79,7 +93,8 @@ class Config:
     )
     mc_hidden: tuple[int, int] = _setting("meta-critic hidden layer sizes", default=(50, 30))
     lr_fm: float = _setting(
-        "forward model Adam learning rate (and that of RND's predictor and ICM's networks)",
+        "forward model Adam learning rate (and that of RND's predictor and ICM's networks; ICM's preset: 10x "
+        "the actor's)",
         default=1e-4,
         per_agent=True,
     )
@@ -108,6 +123,7 @@ class Config:
         "tanh pays about -1, the gate passes tanh(e)), zero (pays 0, the April 2020 code) or clamp (ẽ raised "
         "to the floor: a maximal surprise, an ablation)",
         default="signed",
+        absent="clamp",  # before the field, eq. 5 always clamped ẽ
     )
     squash_single: bool = _setting(
         "tanh on the forward-model and meta-critic agents' rewards (the 2020 code); false: raw e and eq. 5 "
@@ -117,10 +133,29 @@ class Config:
     eps_fm: float = _setting("gate scale ε_fm of eq. 7", default=1.0)
     eps_mc: float = _setting("gate scale ε_mc of eq. 7", default=1.0)
     icm_eta: float = _setting(
-        "ICM reward scale η: the reward is η/2 ‖φ̂(s') - φ(s')‖² (Pathak et al. 2017)", default=1.0
+        "ICM reward scale η: the reward is η/2 ‖φ̂(s') - φ(s')‖² (0.01, Pathak et al.'s PREDICTION_BETA)",
+        default=0.01,
     )
     icm_beta: float = _setting(
         "ICM loss weight β: (1 - β) inverse loss + β forward loss (Pathak et al. 2017)", default=0.2
+    )
+    icm_actions: Literal["executed", "stored"] = _setting(
+        "the action ICM's inverse model predicts and its forward model reads: executed (the stored action "
+        "clipped to the action space [-1, 1], as the environment ran it) or stored (actor + noise, unclipped)",
+        default="executed",
+        absent="stored",  # before the field, ICM read the stored action
+    )
+    rnd_obs_norm: Literal["running", "none"] = _setting(
+        "RND's input: running (the next state whitened by the running mean and std of the states seen, "
+        "clipped to ±5, Burda et al. 2018) or none (the state as it is)",
+        default="running",
+        absent="none",  # before the field, RND read the state as it is
+    )
+    rnd_reward_norm: Literal["return_std", "squash"] = _setting(
+        "RND's reward: return_std (the error over the running std of its discounted sum, Burda et al. 2018) "
+        "or squash (tanh of the error, the raw error with squash_single false)",
+        default="return_std",
+        absent="squash",  # before the field, RND's reward was squashed
     )
 
     # Exploration
@@ -218,14 +253,16 @@ class Config:
     def from_dict(cls, data: dict[str, Any]) -> "Config":
         """Inverse of :meth:`to_dict`; unknown keys are an error (a file from another version).
 
-        A configuration without ``negative_estimate`` was written before the field existed, when eq. 5
-        always clamped ẽ: it reads as ``"clamp"``, what that run computed.
+        A field missing from ``data`` was added after the configuration was written: it reads as what that
+        run computed, :data:`ABSENT_MEANS` where that is not the field's default (``negative_estimate``:
+        eq. 5 clamping ẽ; RND's and ICM's settings: the kinds as the committed landscape grid computed them,
+        :data:`minimm.presets.LANDSCAPE_GRID_SETTINGS`), else the default.
         """
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(data) - known)
         if unknown:
             raise ValueError(f"unknown configuration fields {unknown}; known fields are {sorted(known)}")
-        return cls(**{"negative_estimate": "clamp", **data})
+        return cls(**{**ABSENT_MEANS, **data})
 
 
 def _field_kind(annotation: Any) -> str:
@@ -271,6 +308,10 @@ PER_AGENT_FIELDS: frozenset[str] = _with_role("per_agent", True)
 
 #: Fields that only some kinds read: those of the modules and the intrinsic rewards.
 KIND_SETTINGS: frozenset[str] = _with_role("kind_setting", True)
+
+#: What a stored configuration without a field read as, for the fields whose absence is not their default:
+#: the value the runs written before the field existed computed with (:meth:`Config.from_dict`).
+ABSENT_MEANS: dict[str, Any] = {f.name: f.metadata["absent"] for f in fields(Config) if "absent" in f.metadata}
 
 
 def unused_fields(kind: str) -> frozenset[str]:

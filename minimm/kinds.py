@@ -57,10 +57,10 @@ KINDS: dict[str, KindInfo] = {
         KindInfo("meta_critic", "meta-critic", True, (*_FORWARD_MODEL, *_META_CRITIC, "squash_single")),
         KindInfo("gated", "meta-critic gated", True, (*_FORWARD_MODEL, *_META_CRITIC, "eps_fm", "eps_mc")),
         # random network distillation (Burda et al. 2018): a predictor and a fixed random network of the
-        # forward model's sizes, at its rate
-        KindInfo("rnd", "RND", False, (*_FORWARD_MODEL, "squash_single")),
+        # forward model's sizes, at its rate; squash_single only with rnd_reward_norm="squash"
+        KindInfo("rnd", "RND", False, (*_FORWARD_MODEL, "squash_single", "rnd_obs_norm", "rnd_reward_norm")),
         # the intrinsic curiosity module (Pathak et al. 2017): three networks of the forward model's sizes
-        KindInfo("icm", "ICM", False, (*_FORWARD_MODEL, "squash_single", "icm_eta", "icm_beta")),
+        KindInfo("icm", "ICM", False, (*_FORWARD_MODEL, "squash_single", "icm_eta", "icm_beta", "icm_actions")),
     )
 }
 

@@ -1,5 +1,5 @@
-"""The paper's presets, the learning rates the authors' code ran, and the earlier versions of that code (the
-book's settings appendix).
+"""The paper's presets, the learning rates the authors' code ran, the earlier versions of that code (the
+book's settings appendix), and the settings of the committed landscape grid of ``rnd`` and ``icm`` (chapter 10).
 
 ``preset(env, agent)`` gives the configuration the replication uses for that pair; any field can be
 overridden from code (``preset("mountaincar", "gated", lr_actor=3e-4)``) or from the command line
@@ -82,6 +82,15 @@ CODE_RATES: dict[str, dict[str, tuple[float, float]]] = {
 for _rates in CODE_RATES.values():
     _rates.update({k.name: _rates["forward_model"] for k in KINDS.values() if not k.paper})
 
+#: ICM's networks learn at this multiple of the actor's rate: Pathak et al.'s ``PREDICTION_LR_SCALE`` ("scale
+#: lr of predictor wrt to policy network"; the paper's λ = 0.1 weighs the policy's loss against the module's).
+#: Their code applies it as a factor on the module's loss under one Adam, which by itself leaves Adam's step
+#: nearly unchanged (it acts through their gradient-norm clip); the preset takes the constant at its stated
+#: meaning, a rate. ``lr_fm`` set to the forward model's rate gives the ICM of the committed landscape runs.
+ICM_LR_SCALE = 10.0
+for _rates in CODE_RATES.values():
+    _rates["icm"] = (ICM_LR_SCALE * Config.lr_actor, _rates["forward_model"][1])
+
 
 #: Earlier versions of the authors' code, as the settings in which each differs from the preset, per
 #: environment and agent. ``"2020-04-10"`` is the Mountain Car script of commit 8184426 (10 April 2020,
@@ -117,6 +126,27 @@ GATED_SURPRISE_HISTORY: tuple[tuple[str, str, str, str, tuple[int, int]], ...] =
     ("aa2f856", "2020-04-24", "2020-06-27", "eq5", (40, 30)),
     ("c501cfe", "2020-06-27", "2020-06-30", "exp", (40, 30)),
 )
+
+
+#: Where the committed landscape grid's runs (``book/results/landscape``, chapter 10) differ from the presets,
+#: besides ICM's rate (:func:`landscape_grid_settings`): RND on the raw state, its reward squashed; ICM paid
+#: η = 1, reading the stored action. Every run of the grid carries all four, so that the two kinds share
+#: populations; each kind reads its own.
+LANDSCAPE_GRID_SETTINGS: dict[str, Any] = dict(
+    rnd_obs_norm="none", rnd_reward_norm="squash", icm_eta=1.0, icm_actions="stored"
+)
+
+
+def landscape_grid_settings(env: str, kind: str) -> dict[str, Any]:
+    """The overrides that make ``preset(env, kind)`` a run of the committed landscape grid: the settings of
+    :data:`LANDSCAPE_GRID_SETTINGS` and, for ``icm``, the forward model's learning rate. Raises ValueError for
+    a kind other than ``rnd`` and ``icm`` or an unknown environment."""
+    if kind not in ("rnd", "icm"):
+        raise ValueError(f"the landscape grid has rnd and icm agents, not {kind!r}")
+    if env not in CODE_RATES:
+        raise ValueError(f"unknown environment {env!r}; expected one of {', '.join(ENV_NAMES)}")
+    rate = {"lr_fm": CODE_RATES[env]["forward_model"][0]} if kind == "icm" else {}
+    return {**LANDSCAPE_GRID_SETTINGS, **rate}
 
 
 def era_settings(era: str, env: str, agent: str) -> dict[str, Any]:

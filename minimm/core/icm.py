@@ -20,9 +20,24 @@ the features from collapsing to a constant. The agent is paid
 
     r_icm = η/2·‖φ̂(s_{t+1}) − φ(s_{t+1})‖² = η·L_F,
 
-η being ``icm_eta``, then squashed by tanh as the paper's forward-model agent (raw with ``squash_single=False``;
-:mod:`minimm.core.rnd` says why a squash). The networks learn at ``lr_fm``, where and when the paper's forward
-model would (online on the current transition, or from the ``"fm"`` replay minibatch). Chapter 10.
+η being ``icm_eta``, then squashed by tanh as the paper's forward-model agent (raw with ``squash_single=False``).
+The networks learn at ``lr_fm``, where and when the paper's forward model would (online on the current
+transition, or from the ``"fm"`` replay minibatch). Chapter 10.
+
+The defaults are Pathak et al.'s released code's constants and its action:
+
+* η = 0.01 (``icm_eta``, their ``PREDICTION_BETA``). Their reward is η·L_F itself; the tanh kept here
+  changes it by under 1 % wherever η·L_F < 0.17 (tanh x ≈ x − x³/3);
+* the action both models read is the one the environment executed, the stored action clipped to the
+  action space [−1, 1] (``icm_actions="executed"``; every environment of :mod:`minimm.envs` has that
+  space). The buffer stores the actor's action plus its exploration noise, unclipped, which exceeds 1 where
+  the actor saturates: a tanh inverse model could not fit it, and the forward model would read a
+  difference the environment never saw. Their model reads the action taken;
+* the presets give ``lr_fm`` ten times the actor's rate (:data:`minimm.presets.ICM_LR_SCALE`, their
+  ``PREDICTION_LR_SCALE``).
+
+``icm_eta=1.0``, ``icm_actions="stored"`` and ``lr_fm`` at the forward model's rate give the ICM of the
+committed landscape runs.
 """
 
 from __future__ import annotations
@@ -41,6 +56,13 @@ from minimm.core.replay import Batch
 ICM_FEATURES = 16
 #: The module's networks, in the order their initial weights are drawn.
 ICM_NETS: tuple[str, ...] = ("icm_encoder", "icm_inverse", "icm_forward")
+#: Every action component lies in [−ICM_ACTION_BOUND, ICM_ACTION_BOUND] in the environments' action spaces.
+ICM_ACTION_BOUND = 1.0
+
+
+def executed_action(action: Tensor) -> Tensor:
+    """The action as the environment executes it: the stored one clipped to the action space [−1, 1]."""
+    return action.clamp(-ICM_ACTION_BOUND, ICM_ACTION_BOUND)
 
 
 def forward_loss(predicted: Tensor, features: Tensor) -> Tensor:
@@ -87,10 +109,14 @@ class CuriosityModule(Motivation):
             "icm_forward": (MLPSpec(k + action_dim, hidden, k, out_init=0.3), "lr_fm"),
         }
 
+    def _action(self, action: Tensor) -> Tensor:
+        """The action the two models read (``icm_actions``): the executed one, or the stored one."""
+        return executed_action(action) if self.settings.icm_actions == "executed" else action
+
     def signals(
         self, nets: dict[str, Params], specs: dict[str, MLPSpec], obs: Tensor, action: Tensor, next_obs: Tensor
     ) -> Signals:
-        _, forward = icm_losses(nets, specs, obs, action, next_obs)
+        _, forward = icm_losses(nets, specs, obs, self._action(action), next_obs)
         return Signals(forward, forward.new_zeros(forward.shape))  # no estimate: ICM has no meta-critic
 
     def learn(
@@ -108,7 +134,7 @@ class CuriosityModule(Motivation):
         before the step."""
         seen = self.signals(nets, specs, current["obs"], current["action"], current["next_obs"])
         learned = current if replay is None else replay["fm"]
-        obs, action, next_obs = (learned[k] for k in ("obs", "action", "next_obs"))
+        obs, action, next_obs = learned["obs"], self._action(learned["action"]), learned["next_obs"]
         beta = self.settings.icm_beta
         # With respect to each network's layers, then flattened (why: minimm.core.networks.layerwise_grad).
         pieces = {name: layers(nets[name], specs[name]) for name in ICM_NETS}

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import inspect
 from dataclasses import dataclass
-from typing import Any, ClassVar, NamedTuple, Sequence, TypeVar
+from typing import Any, ClassVar, Literal, NamedTuple, Sequence, TypeVar
 
 import torch
 from torch import Tensor
@@ -65,8 +65,11 @@ class MotivationSettings:
     eps_mc: float
     negative_estimate: NegativeEstimate = "signed"
     surprise: SurpriseForm = "ratio"
-    icm_eta: float = 1.0
+    icm_eta: float = 0.01
     icm_beta: float = 0.2
+    icm_actions: Literal["executed", "stored"] = "executed"
+    rnd_obs_norm: Literal["running", "none"] = "running"
+    rnd_reward_norm: Literal["return_std", "squash"] = "return_std"
     fm_hidden: tuple[int, int] = (50, 30)
     mc_hidden: tuple[int, int] = (50, 30)
 

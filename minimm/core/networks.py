@@ -64,6 +64,30 @@ class MLPSpec:
         return sum(fi * fo + fo for fi, fo in self.layer_shapes())
 
 
+@dataclass(frozen=True)
+class StateSpec(MLPSpec):
+    """Not a network: values a module carries from step to step beside its networks (RND's running
+    statistics, :mod:`minimm.core.rnd`), ``len(initial)`` per agent. Listed among a kind's networks with no
+    learning rate, they are stored, checkpointed and handed to its ``learn`` as the networks are; they start
+    at ``initial`` in float64 (as running statistics are kept in their authors' code), nothing is drawn for
+    them, so the init stream goes on as without them, and only the module's own ``learn`` changes them."""
+
+    in_dim: int = 0
+    hidden: tuple[int, int] = (0, 0)
+    out_dim: int = 0
+    out_init: float = 0.0
+    initial: tuple[float, ...] = ()
+
+    def layer_shapes(self) -> list[tuple[int, int]]:
+        """None: no layers."""
+        return []
+
+    @property
+    def n_params(self) -> int:
+        """Values per agent."""
+        return len(self.initial)
+
+
 def actor_spec(obs_dim: int, action_dim: int, hidden: tuple[int, int]) -> MLPSpec:
     """Actor π(s): state → action in [-1, 1] (tanh output). Introduced in chapter 5."""
     return MLPSpec(obs_dim, hidden, action_dim, out_init=0.3, output="tanh")
@@ -168,8 +192,10 @@ def init_mlp(spec: MLPSpec, generators: Sequence[np.random.Generator], dtype: to
     Introduced in chapter 5.
 
     Values are drawn in float64 and then cast, so a float32 and a float64 run start from the same weights
-    up to rounding.
+    up to rounding. A :class:`StateSpec` gives its initial values instead, in float64, drawing nothing.
     """
+    if isinstance(spec, StateSpec):  # a module's state, not weights: nothing drawn
+        return torch.tensor([spec.initial] * len(generators), dtype=torch.float64)
     shapes = spec.layer_shapes()
     rows = []
     for rng in generators:
