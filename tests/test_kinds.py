@@ -18,7 +18,8 @@ from minimm.run.records import RunRecords
 OTHER = dict(fm_hidden=(20, 10), mc_hidden=(20, 10), lr_fm=1e-3, lr_mc=1e-3, motivation_training="replay",
              motivation_buffer_size=500, motivation_batch_size=32, sigma=0.05, threshold="within",
              surprise_floor=1e-3, surprise="exp", negative_estimate="clamp", squash_single=False, eps_fm=0.5,
-             eps_mc=2.0, icm_eta=0.5, icm_beta=0.5)
+             eps_mc=2.0, icm_eta=0.5, icm_beta=0.5, icm_actions="stored", rnd_obs_norm="none",
+             rnd_reward_norm="squash")
 SHORT = dict(max_episode_steps=60, episodes=3, compile=False)
 
 
@@ -39,15 +40,17 @@ def test_the_lists_and_labels_come_from_the_rows():
 
 def test_what_each_kind_never_reads():
     """Transcribed from the classes: the gate squashes both signals whatever squash_single says; the pure
-    meta-critic agent reads no gate scale; no kind but ICM reads ICM's settings; the forward-model agent, RND
-    and ICM read nothing of the meta-critic or of eq. 5 and 7."""
-    icm = {"icm_eta", "icm_beta"}
+    meta-critic agent reads no gate scale; no kind but ICM reads ICM's settings, and none but RND RND's; the
+    forward-model agent, RND and ICM read nothing of the meta-critic or of eq. 5 and 7."""
+    icm = {"icm_eta", "icm_beta", "icm_actions"}
+    rnd = {"rnd_obs_norm", "rnd_reward_norm"}
     eq5 = {"sigma", "threshold", "surprise_floor", "surprise", "negative_estimate"}
     assert unused_fields("baseline") == KIND_SETTINGS
-    assert unused_fields("gated") == icm | {"squash_single"}
-    assert unused_fields("meta_critic") == icm | {"eps_fm", "eps_mc"}
-    assert unused_fields("forward_model") == unused_fields("rnd") == icm | eq5 | {"mc_hidden", "lr_mc", "eps_fm", "eps_mc"}
-    assert unused_fields("icm") == eq5 | {"mc_hidden", "lr_mc", "eps_fm", "eps_mc"}
+    assert unused_fields("gated") == icm | rnd | {"squash_single"}
+    assert unused_fields("meta_critic") == icm | rnd | {"eps_fm", "eps_mc"}
+    assert unused_fields("forward_model") == icm | rnd | eq5 | {"mc_hidden", "lr_mc", "eps_fm", "eps_mc"}
+    assert unused_fields("rnd") == icm | eq5 | {"mc_hidden", "lr_mc", "eps_fm", "eps_mc"}
+    assert unused_fields("icm") == rnd | eq5 | {"mc_hidden", "lr_mc", "eps_fm", "eps_mc"}
 
 
 def test_the_modules_settings_are_the_configurations_kind_settings_by_name():
@@ -138,6 +141,6 @@ def test_a_class_registered_without_a_row_reads_every_setting():
     try:
         assert KINDS["renamed_gate"].reads is None and unused_fields("renamed_gate") == frozenset()
         config = preset("mountaincar", "renamed_gate")
-        assert identity_differences(config, config.replace(icm_eta=0.5)) == {"icm_eta": (1.0, 0.5)}
+        assert identity_differences(config, config.replace(icm_eta=0.5)) == {"icm_eta": (config.icm_eta, 0.5)}
     finally:
         unregister("renamed_gate")

@@ -9,7 +9,7 @@ import torch
 from minimm.agent.population import PopulationAgent
 from minimm.cli import parse_agents
 from minimm.kinds import agent_kinds
-from minimm.presets import CODE_RATES, preset
+from minimm.presets import CODE_RATES, landscape_grid_settings, preset
 from minimm.core.icm import ICM_FEATURES, ICM_NETS, forward_loss, icm_losses, inverse_loss
 from minimm.core.motivations import KIND_CODES
 from minimm.core.networks import layers, mlp_forward
@@ -35,8 +35,13 @@ def test_rnd_error_is_the_mean_squared_distance_to_the_target():
     assert rnd_error(predicted, target).tolist() == [[2.5, 0.5]]
 
 
+#: RND as the committed landscape grid computes it: the raw state in, the reward squashed (its paper's version,
+#: the default, is tests/test_rnd_icm_papers.py's).
+GRID_RND = landscape_grid_settings("mountaincar", "rnd")
+
+
 def test_rnd_reward_transcribes_burda_et_al():
-    agent = PopulationAgent([preset("mountaincar", "rnd", seed=3, dtype="float64", compile=False)], 2, 1)
+    agent = PopulationAgent([preset("mountaincar", "rnd", seed=3, dtype="float64", compile=False, **GRID_RND)], 2, 1)
     assert agent.specs["rnd_target"].out_dim == agent.specs["rnd_predictor"].out_dim == RND_FEATURES
     g = np.random.default_rng(0)
     s, a, s2 = g.normal(size=(5, 2)), g.uniform(-1, 1, (5, 1)), g.normal(size=(5, 2))
@@ -47,7 +52,8 @@ def test_rnd_reward_transcribes_burda_et_al():
     np.testing.assert_allclose(out["error"], e, rtol=1e-12)
     np.testing.assert_allclose(out["intrinsic"], np.tanh(e), rtol=1e-12)
     np.testing.assert_array_equal(out["estimate"], np.zeros(5))
-    raw = PopulationAgent([preset("mountaincar", "rnd", seed=3, dtype="float64", compile=False, squash_single=False)], 2, 1)
+    raw = PopulationAgent([preset("mountaincar", "rnd", seed=3, dtype="float64", compile=False, squash_single=False,
+                                  **GRID_RND)], 2, 1)
     np.testing.assert_allclose(raw.evaluate(0, s, a, s2)["intrinsic"], e, rtol=1e-12)
 
 
@@ -126,7 +132,8 @@ def _by_hand(agent, kind, obs, action, next_obs, seed):
 def test_the_modules_learn_as_autograd_and_adam_on_the_published_loss(kind, training):
     seed = 4
     config = preset("mountaincar", kind, seed=seed, dtype="float64", compile=False, motivation_training=training,
-                    motivation_batch_size=4, motivation_buffer_size=40, icm_beta=0.3)
+                    motivation_batch_size=4, motivation_buffer_size=40, icm_beta=0.3,
+                    **(GRID_RND if kind == "rnd" else {}))
     agent = PopulationAgent([config], 2, 1)
     start = {n: v.clone() for n, v in agent.nets.items()}
     obs, action, next_obs = _transitions(30)  # fewer than a DDPG minibatch: only the modules learn
@@ -145,7 +152,8 @@ def test_the_modules_learn_as_autograd_and_adam_on_the_published_loss(kind, trai
 
 
 def test_the_rnd_target_never_changes_and_the_predictor_learns_the_states_seen():
-    configs = [preset("mountaincar", "rnd", seed=s, episodes=2, max_episode_steps=100, compile=False) for s in (0, 1)]
+    configs = [preset("mountaincar", "rnd", seed=s, episodes=2, max_episode_steps=100, compile=False, **GRID_RND)
+               for s in (0, 1)]
     trainer = Trainer(configs)
     trainer.run()
     fresh = PopulationAgent(configs, 2, 1)
@@ -182,7 +190,7 @@ def test_a_population_member_of_any_kind_follows_the_agent_trained_alone():
     configs = [preset("mountaincar", k, seed=20 + i, dtype="float64", compile=False) for i, k in enumerate(kinds)]
     together = Trainer(configs)
     together.run(max_agent_steps=len(kinds) * 300)
-    reads = {"baseline": [], "rnd": ["rnd_target", "rnd_predictor"], "icm": list(ICM_NETS),
+    reads = {"baseline": [], "rnd": ["rnd_target", "rnd_predictor", "rnd_stats"], "icm": list(ICM_NETS),
              "forward_model": ["fm", "mc"], "gated": ["fm", "mc"]}
     for i, config in enumerate(configs):
         alone = Trainer([config])
@@ -196,12 +204,14 @@ def test_a_population_member_of_any_kind_follows_the_agent_trained_alone():
 
 # ---------------------------------------------------------------- settings and names
 def test_the_kinds_are_named_everywhere_and_learn_at_the_forward_models_rate():
+    """RND at the forward model's rate; ICM at it with the grid's settings (its preset's: ten times the
+    actor's, tests/test_rnd_icm_papers.py)."""
     assert agent_kinds()[-2:] == ("rnd", "icm") and list(KIND_CODES)[4:6] == ["rnd", "icm"]
     assert parse_agents("rnd,icm") == ["rnd", "icm"]
     for env, rates in CODE_RATES.items():
         for kind in ("rnd", "icm"):
-            assert preset(env, kind).lr_fm == rates["forward_model"][0]
-    c = preset("mountaincar", "icm")
+            assert preset(env, kind, **landscape_grid_settings(env, kind)).lr_fm == rates["forward_model"][0]
+    c = preset("mountaincar", "icm", **landscape_grid_settings("mountaincar", "icm"))
     assert (c.icm_eta, c.icm_beta) == (1.0, 0.2)
 
 
