@@ -920,8 +920,9 @@ for k, s in enumerate(GATE_SEEDS):
 #
 # **(b)** The open part. RND is also a kind of the library, `rnd` (`minimm.core.rnd`, chapter
 # {doc}`10 <10_rnd_icm>`): the same error as yours on the predictor's and target's features (the check
-# asserts it), trained on the current transition as the paper's forward model is, and paid as
-# $\tanh(e_{\rm rnd})$. Train `minimm train mountaincar --agent rnd,forward_model,gated` for 5 to 10 seeds and
+# asserts it), trained on the current transition as the paper's forward model is, its input whitened by
+# running statistics and its reward divided by a running scale (chapter 10 gives both).
+# Train `minimm train mountaincar --agent rnd,forward_model,gated` for 5 to 10 seeds and
 # 100 to 300 episodes and compare them at that budget: the share of seeds that reach the flag, the first
 # episode that does, the test returns. Then append a white-noise dimension to the state, as in chapter 6,
 # with your own loop built from the library's functional pieces as chapter 5's is (`minimm.core.networks`,

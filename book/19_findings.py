@@ -357,7 +357,7 @@ display(Markdown(
     f"Random network distillation and the intrinsic curiosity module run as two more agent kinds at the Mountain "
     f"Car preset, on the same seeds as the paper's four. RND and ICM escape the idle trap in {reached['rnd']} and "
     f"{reached['icm']} of {len(seeds)} runs, each at one untuned setting of its reward, squashed by tanh as the "
-    "forward model's.\n\n"
+    "forward model's: the grid's versions of the two kinds, not their papers' (the kinds' defaults, chapter 10).\n\n"
     + landscape_table(beside, ("baseline", "forward_model", "meta_critic", "gated", "rnd", "icm")) + "\n\n"
     + "\n".join(f"- {line}" for line in landscape_findings(beside, ("rnd", "icm")))))
 
