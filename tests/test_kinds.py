@@ -18,7 +18,8 @@ from minimm.run.records import RunRecords
 OTHER = dict(fm_hidden=(20, 10), mc_hidden=(20, 10), lr_fm=1e-3, lr_mc=1e-3, motivation_training="replay",
              motivation_buffer_size=500, motivation_batch_size=32, sigma=0.05, threshold="within",
              surprise_floor=1e-3, surprise="exp", negative_estimate="clamp", squash_single=False, eps_fm=0.5,
-             eps_mc=2.0, icm_eta=0.5, icm_beta=0.5, count_bits=8, count_beta=0.5, count_normalise=False)
+             eps_mc=2.0, icm_eta=0.5, icm_beta=0.5, icm_actions="stored", rnd_obs_norm="none",
+             rnd_reward_norm="squash", count_bits=8, count_beta=0.5, count_normalise=False)
 SHORT = dict(max_episode_steps=60, episodes=3, compile=False)
 
 
@@ -39,18 +40,21 @@ def test_the_lists_and_labels_come_from_the_rows():
 
 def test_what_each_kind_never_reads():
     """Transcribed from the classes: the gate squashes both signals whatever squash_single says; the pure
-    meta-critic agent reads no gate scale; no kind but ICM reads ICM's settings, none but the count kind its
-    own; the forward-model agent, RND and ICM read nothing of the meta-critic or of eq. 5 and 7; the count kind
-    reads no network's setting and no squash, only when the modules learn."""
-    icm = {"icm_eta", "icm_beta"}
+    meta-critic agent reads no gate scale; no kind but ICM reads ICM's settings, none but RND RND's, and none
+    but the count kind its own; the forward-model agent, RND and ICM read nothing of the meta-critic or of eq. 5
+    and 7; the count kind reads no network's setting and no squash, only when the modules learn."""
+    icm = {"icm_eta", "icm_beta", "icm_actions"}
+    rnd = {"rnd_obs_norm", "rnd_reward_norm"}
     count = {"count_bits", "count_beta", "count_normalise"}
     eq5 = {"sigma", "threshold", "surprise_floor", "surprise", "negative_estimate"}
     assert unused_fields("baseline") == KIND_SETTINGS
-    assert unused_fields("gated") == icm | count | {"squash_single"}
-    assert unused_fields("meta_critic") == icm | count | {"eps_fm", "eps_mc"}
-    assert unused_fields("forward_model") == unused_fields("rnd") == icm | count | eq5 | {"mc_hidden", "lr_mc", "eps_fm", "eps_mc"}
-    assert unused_fields("icm") == count | eq5 | {"mc_hidden", "lr_mc", "eps_fm", "eps_mc"}
-    assert unused_fields("count") == icm | eq5 | {"fm_hidden", "mc_hidden", "lr_fm", "lr_mc", "squash_single", "eps_fm", "eps_mc"}
+    assert unused_fields("gated") == icm | rnd | count | {"squash_single"}
+    assert unused_fields("meta_critic") == icm | rnd | count | {"eps_fm", "eps_mc"}
+    assert unused_fields("forward_model") == icm | rnd | count | eq5 | {"mc_hidden", "lr_mc", "eps_fm", "eps_mc"}
+    assert unused_fields("rnd") == icm | count | eq5 | {"mc_hidden", "lr_mc", "eps_fm", "eps_mc"}
+    assert unused_fields("icm") == rnd | count | eq5 | {"mc_hidden", "lr_mc", "eps_fm", "eps_mc"}
+    assert unused_fields("count") == icm | rnd | eq5 | {"fm_hidden", "mc_hidden", "lr_fm", "lr_mc", "squash_single",
+                                                        "eps_fm", "eps_mc"}
 
 
 def test_the_modules_settings_are_the_configurations_kind_settings_by_name():
@@ -144,6 +148,6 @@ def test_a_class_registered_without_a_row_reads_every_setting():
     try:
         assert KINDS["renamed_gate"].reads is None and unused_fields("renamed_gate") == frozenset()
         config = preset("mountaincar", "renamed_gate")
-        assert identity_differences(config, config.replace(icm_eta=0.5)) == {"icm_eta": (1.0, 0.5)}
+        assert identity_differences(config, config.replace(icm_eta=0.5)) == {"icm_eta": (config.icm_eta, 0.5)}
     finally:
         unregister("renamed_gate")

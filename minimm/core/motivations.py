@@ -70,8 +70,11 @@ class MotivationSettings:
     eps_mc: float
     negative_estimate: NegativeEstimate = "signed"
     surprise: SurpriseForm = "ratio"
-    icm_eta: float = 1.0
+    icm_eta: float = 0.01
     icm_beta: float = 0.2
+    icm_actions: Literal["executed", "stored"] = "executed"
+    rnd_obs_norm: Literal["running", "none"] = "running"
+    rnd_reward_norm: Literal["return_std", "squash"] = "return_std"
     count_bits: int = 16
     count_beta: float = 0.1
     count_normalise: bool = True
