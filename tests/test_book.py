@@ -11,7 +11,8 @@ BOOK = ROOT / "book"
 sys.path.insert(0, str(BOOK))
 from make_notebooks import chapters  # noqa: E402
 
-NOT_CHAPTERS = {"make_notebooks.py", "make_student.py", "nbval_executed.py", "nbval_longest_first.py", "grade.py"}  # the book's tools
+NOT_CHAPTERS = {"make_notebooks.py", "make_student.py", "nbval_executed.py", "nbval_longest_first.py", "grade.py",
+                "grade_harness.py"}  # the book's tools
 
 
 def test_every_chapter_in_the_toc_exists():
