@@ -181,8 +181,8 @@ class Trainer:
         With the default hooks and ``snapshot_every`` > 0, the states of the visual analysis tool's
         snapshots (:class:`minimm.run.snapshots.SnapshotRecorder`).
     hooks:
-        :class:`~minimm.run.hooks.TrainerHook` objects; default :func:`default_hooks`. The snapshot recorder among them is
-        also :attr:`snapshots`.
+        The :class:`~minimm.run.hooks.TrainerHook` objects; default :func:`default_hooks`. The snapshot recorder
+        among them is also :attr:`snapshots`.
     checkpoint_seconds, records_seconds:
         With ``out``: at least this long between two checkpoints of a run, and between two writes of its
         records file (module docstring). 0 writes both after every episode.
