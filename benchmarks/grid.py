@@ -207,7 +207,7 @@ def grid_rate(ctx: Any, name: str, runs: int, seconds: float, base: Path) -> dic
 
 
 def _safe(out: Path, grid: Any) -> list:
-    from minimm.run.records import ResultsError
+    from minimm.errors import ResultsError
 
     try:
         return _records(out, grid)

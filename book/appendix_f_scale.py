@@ -46,12 +46,13 @@ import torch
 
 from minimm.book import book_results, budget, fast_mode
 from minimm.envs import make_population_env
+from minimm.errors import ResultsError
 from minimm.grid.experiment import latest_measured_session
 from minimm.grid.local import replicate
 from minimm.grid.plan import make_grid
 from minimm.grid.ray_backend import INSTALL_HINT, plan_populations, replicate_ray, start_ray, train_population
 from minimm.paper.facts import PAPER_AGENTS
-from minimm.run.records import ResultsError, load_experiment, run_name
+from minimm.run.records import load_experiment, run_name
 from minimm.figures import use_column_figures
 
 use_column_figures()  # every figure at the column's width, its text at least 9 pt

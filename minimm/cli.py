@@ -21,14 +21,9 @@ from typing import Any, Sequence
 from minimm import kernels
 from minimm.analysis.scores import BUDGETS
 from minimm.config import ENV_NAMES, Config, field_types
+from minimm.errors import RayNotInstalledError, ResultsError, TooLargeError, UsageError, WorkerError
 from minimm.kinds import AGENT_KINDS, agent_kinds
 from minimm.presets import ERAS, preset
-
-
-class UsageError(Exception):
-    """A command asked for something it cannot do as given (a setting out of range, flags that do not go
-    together): printed as one line, without a traceback. Any other exception is a fault and shows its
-    traceback."""
 
 
 def user_input(function: Any, *args: Any, **kwargs: Any) -> Any:
@@ -490,7 +485,6 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 
 def cmd_stateset(args: argparse.Namespace) -> int:
-    from minimm.run.records import ResultsError
     from minimm.run.statesets import STATESET_FILE
     from minimm.visual.build import DEFAULT_CLUSTERS, build_stateset
     from minimm.visual.projection import project
@@ -548,19 +542,13 @@ OS_ERRORS = {
 
 def _user_error(err: Exception) -> int | None:
     """The exit status for an exception that is the user's or the machine's doing, after printing it as
-    one line (a grid worker's fault: its traceback first, status 1); None for a fault, to be raised.
-
-    The classes are looked up among the modules already imported: an error of a module never imported
-    cannot have been raised, and ``table`` or ``plot`` need not import torch for it."""
-    local, memory, ray = (sys.modules.get(f"minimm.{m}") for m in ("grid.local", "run.memory", "grid.ray_backend"))
-    if local is not None and isinstance(err, local.WorkerError):
+    one line (a grid worker's fault: its traceback first, status 1); None for a fault, to be raised."""
+    if isinstance(err, WorkerError):
         if err.detail:
             print(err.detail, file=sys.stderr, end="")
         print(f"minimm: error: {err}", file=sys.stderr)
         return 1 if err.detail else 2
-    if (memory is not None and isinstance(err, memory.TooLargeError)) or (
-        ray is not None and isinstance(err, ray.RayNotInstalledError)
-    ):
+    if isinstance(err, (ResultsError, UsageError, TooLargeError, RayNotInstalledError)):
         print(f"minimm: error: {err}", file=sys.stderr)
         return 2
     if isinstance(err, OSError) and err.errno in OS_ERRORS:
@@ -575,8 +563,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     not installed, buffers too large for the memory, a folder that cannot be written or a full disk, a
     grid worker's error that is not a fault) is one line on stderr and exit status 2; anything else is a
     fault, raised with its traceback (a grid worker's fault: its traceback, then one line, status 1)."""
-    from minimm.run.records import ResultsError
-
     args = build_parser().parse_args(argv)
     try:
         commands = {
@@ -591,9 +577,6 @@ def main(argv: Sequence[str] | None = None) -> int:
             with kernels.use(native=args.native_kernels):
                 return commands[args.command](args)
         return commands[args.command](args)
-    except (ResultsError, UsageError) as err:
-        print(f"minimm: error: {err}", file=sys.stderr)
-        return 2
     except KeyboardInterrupt:
         print("\nminimm: interrupted; run the same command again to resume from the last checkpoints", file=sys.stderr)
         return 130

@@ -21,10 +21,11 @@ import torch
 
 import minimm.grid.local as local_module
 from minimm.cli import main
+from minimm.errors import ResultsError
 from minimm.presets import preset
 from minimm.grid.local import replicate
 from minimm.grid.plan import make_grid
-from minimm.run.records import ResultsError, load_run, run_name
+from minimm.run.records import load_run, run_name
 from minimm.run.store import RunStore, checkpoint_digest
 from minimm.run.trainer import Trainer, train
 

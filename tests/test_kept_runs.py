@@ -7,10 +7,11 @@ from pathlib import Path
 import pytest
 
 from minimm.cli import main
+from minimm.errors import ResultsError
 from minimm.presets import preset
 from minimm.grid.local import replicate
 from minimm.grid.plan import make_grid
-from minimm.run.records import ResultsError, load_run, run_name
+from minimm.run.records import load_run, run_name
 from minimm.run.trainer import Trainer
 
 ROOT = Path(__file__).resolve().parents[1]

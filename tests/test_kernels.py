@@ -164,8 +164,9 @@ def kernels_session(**changes):
 
 
 def test_a_resume_on_kernels_that_compute_other_bits_is_refused(tmp_path):
+    from minimm.errors import ResultsError
     from minimm.grid.experiment import check_kernels
-    from minimm.run.records import ResultsError, run_name
+    from minimm.run.records import run_name
 
     configs = [preset("mountaincar", "baseline", seed=s, episodes=10) for s in range(2)]
     grid = Grid("mountaincar", configs, tmp_path)

@@ -20,11 +20,13 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "minimm"
 
 #: The layers, from the bottom up, each with the layers it may import besides its own. ``version`` is the
-#: package's ``__init__`` (its ``__version__``), which any layer may read. ``kernels`` is the instruction-set
+#: package's ``__init__`` (its ``__version__``), and ``errors`` the error classes (:mod:`minimm.errors`),
+#: which any layer may read (:data:`EVERYWHERE`); both import nothing of minimm. ``kernels`` is the instruction-set
 #: pin, which must run before torch loads and so imports nothing. ``toy`` is the place of a
 #: torch-free tabular world: the paper's facts and nothing else.
 BELOW: dict[str, set[str]] = {
     "version": set(),
+    "errors": set(),
     "kernels": set(),
     "paper": set(),
     "kinds": {"paper"},
@@ -41,12 +43,15 @@ BELOW: dict[str, set[str]] = {
     "top": {"kernels", "paper", "kinds", "config", "presets", "envs", "toy", "core", "agent", "run", "analysis", "grid", "visual"},
 }
 
+#: The layers every layer may import: they import nothing of minimm (not even each other).
+EVERYWHERE = {"version", "errors"}
+
 #: Layers that never load torch, directly or through what they import (``minimm table`` and ``minimm plot``
 #: run on the analysis alone).
-TORCH_FREE = {"version", "kernels", "kinds", "config", "presets", "toy", "analysis"}
+TORCH_FREE = {"version", "errors", "kernels", "kinds", "config", "presets", "toy", "analysis"}
 
 #: Modules of no folder, by the layer they stand in.
-SINGLE = {"minimm": "version", "minimm.kernels": "kernels", "minimm.kinds": "kinds", "minimm.config": "config",
+SINGLE = {"minimm": "version", "minimm.errors": "errors", "minimm.kernels": "kernels", "minimm.kinds": "kinds", "minimm.config": "config",
           "minimm.presets": "presets", "minimm.envs": "envs", "minimm.toy": "toy", "minimm.bandits": "toy",
           "minimm.toy_families": "toy", "minimm.cli": "top", "minimm.book": "top", "minimm.figures": "top",
           "minimm.__main__": "top"}
@@ -141,7 +146,7 @@ def violations(sources: dict[str, str]) -> list[str]:
     for module, targets in sorted(edges.items()):
         layer = layer_of(module)
         for target in sorted(targets):
-            allowed = BELOW[layer] | {layer, "version"}
+            allowed = BELOW[layer] | {layer} | (EVERYWHERE if layer not in EVERYWHERE else set())
             if layer_of(target) not in allowed:
                 found.append(f"{module} ({layer}) imports {target} ({layer_of(target)}), a layer above its own")
     if (loop := circle(edges)) is not None:
@@ -188,6 +193,9 @@ def test_the_reference_agent_stands_on_the_paper_and_the_core_alone():
     ({"minimm.config": "if TYPE_CHECKING:\n    from .core.motivations import MOTIVATIONS\n"}, "minimm.config (config) imports minimm.core.motivations"),
     # the core reading the configuration (it takes its own settings objects)
     ({"minimm.core.motivations": "from minimm.config import Config\n"}, "minimm.core.motivations (core) imports minimm.config"),
+    # the error classes reading anything of the package, even the version
+    ({"minimm.errors": "from minimm.config import Config\n"}, "minimm.errors (errors) imports minimm.config"),
+    ({"minimm.errors": "from minimm import __version__\n"}, "minimm.errors (errors) imports minimm (version)"),
     # the kinds' table loading a kind's class
     ({"minimm.kinds": "from minimm.core.rnd import RandomNetworkDistillation\n"}, "minimm.kinds (kinds) imports"),
     # two modules of one layer importing each other
@@ -210,7 +218,7 @@ def run_python(code: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
 
 def test_the_analysis_and_the_settings_load_without_torch():
     code = ("import sys, minimm.analysis, minimm.analysis.scores, minimm.analysis.claims, minimm.analysis.plots, "
-            "minimm.analysis.statistics, minimm.config, minimm.run.records\n"
+            "minimm.analysis.statistics, minimm.config, minimm.errors, minimm.run.records\n"
             "assert 'torch' not in sys.modules, 'torch was loaded'")
     done = run_python(code)
     assert done.returncode == 0, done.stderr

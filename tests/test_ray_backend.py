@@ -11,10 +11,11 @@ from pathlib import Path
 import pytest
 
 from minimm.cli import main
+from minimm.errors import RayNotInstalledError, ResultsError
 from minimm.grid.local import replicate
 from minimm.grid.plan import make_grid
-from minimm.grid.ray_backend import INSTALL_HINT, RayNotInstalledError, plan_populations
-from minimm.run.records import ResultsError, load_run, run_name
+from minimm.grid.ray_backend import INSTALL_HINT, plan_populations
+from minimm.run.records import load_run, run_name
 
 # 2 runs × 2 agents of short episodes: the same grid on both backends.
 AGENTS, RUNS, EPISODES, STEPS = ("baseline", "gated"), 2, 6, 40
@@ -199,7 +200,7 @@ def test_a_task_that_cannot_see_the_drivers_folder_refuses_to_train(tmp_path):
 
 
 def test_a_failed_population_is_reported_once_and_a_failed_start_records_no_session(ray, tmp_path):
-    from minimm.grid.local import WorkerError
+    from minimm.errors import WorkerError
     from minimm.grid.ray_backend import replicate_ray
 
     (tmp_path / "stateset.npz").write_bytes(b"not an npz")  # read only by the task (snapshots)

@@ -17,11 +17,12 @@ import minimm.grid.local as replicate_module
 import minimm.grid.progress as progress_module
 from minimm import __version__, kernels
 from minimm.cli import main
+from minimm.errors import ResultsError
 from minimm.presets import preset
 from minimm.grid.experiment import code_revision
 from minimm.grid.local import replicate
 from minimm.grid.plan import Grid, make_grid, populations, regroup, run_classes, split
-from minimm.run.records import RECORD_FIELDS, ResultsError, RunRecords, load_run, run_name
+from minimm.run.records import RECORD_FIELDS, RunRecords, load_run, run_name
 from minimm.run.store import RunStore
 
 ROOT = Path(__file__).resolve().parents[1]

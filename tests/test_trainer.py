@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from minimm.cli import main, parse_seeds
+from minimm.errors import ResultsError
 from minimm.presets import preset
 from minimm.run.hooks import EachEpisode, TrainerHook
-from minimm.run.records import RECORD_FIELDS, ResultsError, load_run
+from minimm.run.records import RECORD_FIELDS, load_run
 from minimm.run.store import RunStore
 from minimm.run.trainer import Trainer, train, training_step
 

@@ -12,9 +12,9 @@ import pytest
 import minimm.visual.animation as animation_module
 import minimm.visual.projection as projection_module
 from minimm.cli import main
+from minimm.errors import ResultsError
 from minimm.presets import preset
 from minimm.core.networks import layers
-from minimm.run.records import ResultsError
 from minimm.run.snapshots import QUANTITIES, load_snapshots, snapshot_path
 from minimm.run.statesets import StateSet, load_stateset, mountain_car_grid, mountain_car_next_states
 from minimm.run.trainer import Trainer, train

@@ -192,7 +192,7 @@ def plot_experiment(directory: Path | str, out_path: Path | str, smoothing: floa
 
     Raises
     ------
-    minimm.run.records.ResultsError
+    minimm.errors.ResultsError
         For a missing directory or an unreadable run file.
     ValueError
         When the directory holds no run with episodes.

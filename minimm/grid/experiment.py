@@ -26,9 +26,10 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from minimm import __version__, kernels
+from minimm.errors import ResultsError
 from minimm.grid.plan import Grid
 from minimm.kinds import agent_kinds
-from minimm.run.records import ResultsError, atomic_write_bytes
+from minimm.run.records import atomic_write_bytes
 
 
 def code_revision() -> str | None:

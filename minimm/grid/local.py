@@ -49,6 +49,7 @@ from typing import Any, Sequence
 
 from minimm import kernels
 from minimm.config import Config
+from minimm.errors import ResultsError, TooLargeError, UnresumableError, WorkerError
 from minimm.grid.experiment import (
     check_deal,
     check_kernels,
@@ -61,8 +62,8 @@ from minimm.grid.experiment import (
 )
 from minimm.grid.plan import Grid, episodes_on_disk, populations, regroup, stop_when_training
 from minimm.grid.progress import GridOnDisk, ProgressBar
-from minimm.run.records import ResultsError, run_name
-from minimm.run.store import RunStore, UnresumableError, remove_stale_temporaries
+from minimm.run.records import run_name
+from minimm.run.store import RunStore, remove_stale_temporaries
 
 #: The driver's lock in the experiment directory: one ``replicate`` per folder at a time.
 DRIVER_LOCK = ".replicate.lock"
@@ -73,21 +74,9 @@ _NOT_WRITABLE = {errno.EROFS, errno.EACCES, errno.EPERM}
 _FULL = {errno.ENOSPC, errno.EDQUOT}
 
 
-class WorkerError(RuntimeError):
-    """A worker process of :func:`replicate` failed: its error in one line (:attr:`retry` says whether
-    starting the command again can help), with the worker's traceback as :attr:`detail` where the failure is
-    a fault of the code rather than of the files, the disk or the settings."""
-
-    def __init__(self, message: str, retry: bool, detail: str | None = None) -> None:
-        super().__init__(message)
-        self.retry, self.detail = retry, detail
-
-
 def describe_failure(err: BaseException) -> dict[str, Any]:
     """What a worker sends its driver about the error that stopped it: ``message`` (one line), ``retry``
     (whether starting again can help) and, for a fault of the code, its ``traceback``."""
-    from minimm.run.memory import TooLargeError
-
     if isinstance(err, ResultsError) and "being trained by another process" in str(err):
         return {"message": f"{err}; start again once it has ended", "retry": True, "traceback": None}
     if isinstance(err, ResultsError):
@@ -207,7 +196,7 @@ def replicate(
 
     Raises, before any worker starts (module docstring): ValueError for settings out of range,
     :class:`ResultsError` for an unusable file, a resume that would change records or a folder in use,
-    :class:`~minimm.run.memory.TooLargeError` for buffers that cannot fit in memory, OSError for a folder
+    :class:`~minimm.errors.TooLargeError` for buffers that cannot fit in memory, OSError for a folder
     that cannot be written; :class:`WorkerError` for a worker that failed.
     """
     if checkpoint_seconds is not None and not (math.isfinite(checkpoint_seconds) and checkpoint_seconds >= 0):
@@ -295,7 +284,7 @@ class _driver_lock:
 
 
 def _check_grid_memory(grid: Grid, groups: Sequence[Sequence[Config]]) -> None:
-    """Refuse (:class:`~minimm.run.memory.TooLargeError`) populations whose replay buffers, all trained at
+    """Refuse (:class:`~minimm.errors.TooLargeError`) populations whose replay buffers, all trained at
     once, cannot fit in the memory available."""
     from minimm.envs import make_population_env
     from minimm.run.memory import check_memory, replay_bytes

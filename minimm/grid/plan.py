@@ -14,10 +14,11 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from minimm.config import Config
+from minimm.errors import ResultsError
 from minimm.grid.progress import GridOnDisk
 from minimm.paper.facts import PAPER_AGENTS, PAPER_RUNS
 from minimm.presets import preset
-from minimm.run.records import ResultsError, run_name
+from minimm.run.records import run_name
 
 
 @dataclass

@@ -16,7 +16,8 @@ from typing import Sequence
 import numpy as np
 
 from minimm.config import Config
-from minimm.run.records import ResultsError, RunRecords, load_run, run_name
+from minimm.errors import ResultsError
+from minimm.run.records import RunRecords, load_run, run_name
 
 
 def steps_left(run: RunRecords, episodes: int | None = None, window: int = 100) -> float:

@@ -37,6 +37,7 @@ from typing import Any
 
 from minimm import kernels
 from minimm.config import Config
+from minimm.errors import RayNotInstalledError, ResultsError, WorkerError
 from minimm.grid.experiment import (
     check_deal,
     check_kernels,
@@ -47,11 +48,11 @@ from minimm.grid.experiment import (
     write_deal,
     write_experiment,
 )
-from minimm.grid.local import WorkerError, configure_worker_torch, describe_failure, raise_keyboard_interrupt
+from minimm.grid.local import configure_worker_torch, describe_failure, raise_keyboard_interrupt
 from minimm.grid.plan import Grid, episodes_on_disk
 from minimm.grid.plan import populations as grid_populations
 from minimm.grid.progress import GridOnDisk, ProgressBar
-from minimm.run.records import ResultsError, run_name
+from minimm.run.records import run_name
 from minimm.run.store import RunStore
 
 #: How to get Ray, said by every error about its absence.
@@ -59,10 +60,6 @@ INSTALL_HINT = "pip install 'minimm[ray]'"
 
 #: Retries of a population whose worker process (or node) died; each retry resumes from the checkpoints.
 DEFAULT_MAX_RETRIES = 3
-
-
-class RayNotInstalledError(ImportError):
-    """The Ray backend was asked for, but Ray cannot be imported."""
 
 
 def import_ray() -> Any:
@@ -178,7 +175,7 @@ def replicate_ray(
 
     Returns what each population's task reported (runs, pid, node, agent-steps, seconds). Raises
     :class:`ResultsError` for a corrupt or foreign run file before Ray starts, and
-    :class:`~minimm.grid.local.WorkerError` if a population failed other than by its worker dying (a dead
+    :class:`~minimm.errors.WorkerError` if a population failed other than by its worker dying (a dead
     worker's task is retried), its error once, saying whether starting again can help.
     """
     ray = import_ray()
@@ -284,7 +281,6 @@ __all__ = [
     "INSTALL_HINT",
     "DEFAULT_MAX_RETRIES",
     "START_ATTEMPTS",
-    "RayNotInstalledError",
     "import_ray",
     "start_ray",
     "cluster_cpus",

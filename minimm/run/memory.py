@@ -10,11 +10,7 @@ import os
 from typing import Sequence
 
 from minimm.config import Config
-
-
-class TooLargeError(MemoryError):
-    """A population (or a grid's populations together) whose replay buffers cannot fit in the memory
-    available: refused before anything is allocated (:func:`check_memory`)."""
+from minimm.errors import TooLargeError
 
 
 def replay_bytes(configs: Sequence[Config], obs_dim: int, action_dim: int) -> int:

@@ -23,6 +23,7 @@ import numpy as np
 
 from minimm import __version__
 from minimm.config import Config
+from minimm.errors import ResultsError
 
 FORMAT = "minimm.run"
 FORMAT_VERSION = 1
@@ -37,10 +38,6 @@ RECORD_FIELDS: tuple[str, ...] = (
     "updates",  # DDPG updates made so far
     "wall_time",  # seconds of training so far (cumulative over resumptions)
 )
-
-
-class ResultsError(RuntimeError):
-    """A results or checkpoint file that cannot be used as asked."""
 
 
 def run_name(config: Config) -> str:

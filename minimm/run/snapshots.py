@@ -28,7 +28,7 @@ records), so it ends with exactly the snapshots of an uninterrupted run. Values 
 int32): a Mountain Car run of 1,000 episodes at ``snapshot_every=10`` holds 100 snapshots × 400 states ×
 (5 values + 1 count), 0.96 MB of arrays, 0.57 MB on disk (compressed; measured on the committed run).
 A file that is corrupt, of another run, another state set or another ``snapshot_every`` raises
-:class:`minimm.run.records.ResultsError` and is never overwritten.
+:class:`minimm.errors.ResultsError` and is never overwritten.
 """
 
 from __future__ import annotations
@@ -43,8 +43,9 @@ import numpy as np
 
 from minimm.agent.population import PopulationAgent
 from minimm.config import Config
+from minimm.errors import ResultsError
 from minimm.run.hooks import TrainerHook, TrainerView
-from minimm.run.records import ResultsError, RunRecords, atomic_write_bytes, check_header, read_npz, run_name
+from minimm.run.records import RunRecords, atomic_write_bytes, check_header, read_npz, run_name
 from minimm.run.statesets import StateSet, default_stateset, mountain_car_next_states, standardise
 
 FORMAT = "minimm.snapshots"
@@ -145,7 +146,7 @@ class Snapshots:
 
 
 def load_snapshots(path: Path | str) -> Snapshots:
-    """Read and check a snapshot file; any problem raises :class:`minimm.run.records.ResultsError` naming it."""
+    """Read and check a snapshot file; any problem raises :class:`minimm.errors.ResultsError` naming it."""
     path = Path(path)
     arrays, meta = read_npz(path, "minimm snapshot file")
     check_header(path, meta, "minimm snapshot file", FORMAT, FORMAT_VERSION)

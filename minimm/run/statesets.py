@@ -36,7 +36,8 @@ from typing import Any
 import numpy as np
 
 from minimm.config import ENV_NAMES
-from minimm.run.records import ResultsError, atomic_write_bytes, check_header, read_npz
+from minimm.errors import ResultsError
+from minimm.run.records import atomic_write_bytes, check_header, read_npz
 
 FORMAT = "minimm.stateset"
 FORMAT_VERSION = 1
@@ -155,7 +156,7 @@ class StateSet:
 
 def load_stateset(path: Path | str) -> StateSet:
     """Read a state set (a file, or a directory holding :data:`STATESET_FILE`); any problem raises
-    :class:`minimm.run.records.ResultsError` naming the file."""
+    :class:`minimm.errors.ResultsError` naming the file."""
     path = Path(path)
     if path.is_dir():
         path = path / STATESET_FILE

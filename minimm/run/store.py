@@ -31,17 +31,14 @@ import torch
 
 from minimm import __version__
 from minimm.config import Config, identity_differences
-from minimm.run.records import FORMAT, RECORD_FIELDS, ResultsError, RunRecords, atomic_write_bytes, load_run, run_name
+from minimm.errors import ResultsError, UnresumableError
+from minimm.run.records import FORMAT, RECORD_FIELDS, RunRecords, atomic_write_bytes, load_run, run_name
 
 #: Where :meth:`RunStore.set_aside_if_unresumable` moves the records of a run that lost its checkpoint.
 UNRESUMABLE_DIR = "unresumable"
 
 #: What a run's previous checkpoint is called, after its checkpoint's name (see the module docstring).
 PREVIOUS_SUFFIX = ".previous"
-
-
-class UnresumableError(ResultsError):
-    """An unfinished run's records without the checkpoint to continue them from."""
 
 
 def _digest_into(h: Any, value: Any) -> None:

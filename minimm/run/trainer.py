@@ -136,11 +136,12 @@ def _describe(where: dict[str, Any]) -> str:
 
 
 def check_started_in(path: Path, run: RunRecords, here: dict[str, Any], exact_population: bool = True) -> None:
-    """Refuse (:class:`~minimm.run.records.ResultsError` naming ``path``) to train a started, unfinished
+    """Refuse (:class:`~minimm.errors.ResultsError` naming ``path``) to train a started, unfinished
     ``run`` in population ``here`` (:func:`started_in`) where its records would change: another class than
     the one it started in, or, for an eager run (``compile=False``) with ``exact_population``, other runs
     beside it or another order. A run recorded before the population was kept is not checked."""
-    from minimm.run.records import ResultsError, run_name
+    from minimm.errors import ResultsError
+    from minimm.run.records import run_name
 
     stored = run.meta.get("started_in")
     if not (0 < run.episodes < run.config.episodes) or not isinstance(stored, dict):
@@ -194,7 +195,7 @@ class Trainer:
     A run records at its first episode the population it starts in (:func:`started_in`, ``meta.started_in``).
     A started, unfinished run that this trainer would train in another class (alone or stacked, and whether
     its population trains motivation modules), or an eager run in another population, is refused with a
-    :class:`~minimm.run.records.ResultsError` before anything is written: its records would change.
+    :class:`~minimm.errors.ResultsError` before anything is written: its records would change.
     """
 
     def __init__(

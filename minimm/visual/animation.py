@@ -25,8 +25,8 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from minimm.errors import ResultsError
 from minimm.kinds import agent_kinds
-from minimm.run.records import ResultsError
 from minimm.run.snapshots import Snapshots, load_snapshots
 from minimm.run.statesets import StateSet, load_stateset
 from minimm.visual.projection import project
