@@ -918,7 +918,7 @@ def april_gated(e: torch.Tensor, e_hat: torch.Tensor, sigma: float = 0.01) -> to
 
 
 # %% tags=["check"]
-from minimm.agent.population import motivation_settings  # noqa: E402
+from minimm.agent.settings import motivation_settings  # noqa: E402
 from minimm.core.motivations import KIND_CODES, intrinsic_reward  # noqa: E402
 
 g = torch.Generator().manual_seed(4)

@@ -45,7 +45,8 @@ from matplotlib.ticker import MaxNLocator
 from IPython.display import Markdown, display
 
 from minimm import toy
-from minimm.agent.population import PopulationAgent, motivation_settings
+from minimm.agent.population import PopulationAgent
+from minimm.agent.settings import motivation_settings
 from minimm.analysis.scores import format_table, smooth
 from minimm.book import budget, fast_mode
 from minimm.kinds import AGENT_KINDS

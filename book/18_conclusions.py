@@ -734,7 +734,7 @@ def intrinsic_bounds(kind: str, negative_estimate: str) -> tuple[float, float]:
 
 
 # %% tags=["check"]
-from minimm.agent.population import motivation_settings  # noqa: E402
+from minimm.agent.settings import motivation_settings  # noqa: E402
 from minimm.core.motivations import KIND_CODES, intrinsic_reward  # noqa: E402
 from minimm.paper.facts import NEGATIVE_ESTIMATE_POLICIES  # noqa: E402
 

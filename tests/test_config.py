@@ -167,7 +167,7 @@ def test_the_april_2020_era_is_the_script_of_commit_8184426():
         assert (c.episodes, c.seed, c.lr_actor, c.lr_critic, c.lr_fm, c.lr_mc) == (n, 2, 1e-4, 2e-4, 2e-4, 2e-4)
         assert (c.noise, c.noise_mu, c.noise_sigma, c.buffer_size, c.batch_size) == ("ou", 0.4, 0.2, 10_000, 64)
         assert c.surprise == "exp"  # read by the gated agent only, carried by all so they share populations
-    from minimm.agent.population import check_population
+    from minimm.agent.settings import check_population
     from minimm.grid.plan import split
 
     era_grid = [preset("mountaincar", a, era="2020-04-10", seed=s) for a in episodes for s in range(4)]

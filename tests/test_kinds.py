@@ -53,7 +53,7 @@ def test_what_each_kind_never_reads():
 def test_the_modules_settings_are_the_configurations_kind_settings_by_name():
     """MotivationSettings holds kinds' settings only, each under its configuration field's name, and the agent
     fills every one of them from the configuration (no learning rate: the update holds those)."""
-    from minimm.agent.population import motivation_settings
+    from minimm.agent.settings import motivation_settings
     from minimm.core.motivations import MotivationSettings
 
     names = {f.name for f in dataclasses.fields(MotivationSettings)}

@@ -53,7 +53,7 @@ class MotivationSettings:
 
     Each field is the configuration's setting of the same name, one of those only some kinds read
     (:data:`minimm.kinds.KINDS`); the agent fills them by name
-    (:func:`minimm.agent.population.motivation_settings`). The modules' learning rates are not among them:
+    (:func:`minimm.agent.settings.motivation_settings`). The modules' learning rates are not among them:
     the update holds every network's rate (:class:`minimm.core.update.UpdateSettings`).
     """
 

@@ -42,7 +42,8 @@ from typing import Any, NamedTuple, Sequence
 import numpy as np
 import torch
 
-from minimm.agent.population import PopulationAgent, check_population
+from minimm.agent.population import PopulationAgent
+from minimm.agent.settings import check_population
 from minimm.config import Config
 from minimm.core.rng import environment_seeds
 from minimm.envs import make_population_env
