@@ -434,8 +434,35 @@ class ExplorationSettings:
             )
 
 
+class CellVisits:
+    """What a record of the cell each step ended in (``cells [seeds, steps]`` in ``world``) says about the TV
+    and the goal: read the same way from :class:`ExplorationRun` and :class:`minimm.toy_families.FamilyRun`."""
+
+    world: GridWorld
+    cells: np.ndarray
+
+    def tv_share(self) -> np.ndarray:
+        """``[seeds]`` the share of steps that ended on the TV (0 in a world without one)."""
+        return (self.cells == self.world.tv).mean(axis=1)
+
+    def goal_step(self) -> np.ndarray:
+        """``[seeds]`` the first step (counted from 1) that reached the goal cell, ``-1`` where none did."""
+        hit = self.cells == self.world.goal
+        return np.where(hit.any(axis=1), hit.argmax(axis=1) + 1, -1)
+
+
+def seed_tuple(seeds: Sequence[int] | int, caller: str) -> tuple[int, ...]:
+    """``seeds`` as a tuple (an int n: 0..n-1); ValueError, naming ``caller``, for none or a repeated one."""
+    out = tuple(range(seeds)) if isinstance(seeds, int) else tuple(int(s) for s in seeds)
+    if not out:
+        raise ValueError(f"{caller}: no seeds given")
+    if len(set(out)) != len(out):
+        raise ValueError(f"{caller}: seeds repeat: {sorted(s for s in set(out) if out.count(s) > 1)}")
+    return out
+
+
 @dataclass(frozen=True, eq=False)
-class ExplorationRun:
+class ExplorationRun(CellVisits):
     """The record of :func:`explore`: one row per seed. Introduced in chapter 4.
 
     Attributes
@@ -463,24 +490,6 @@ class ExplorationRun:
     error: np.ndarray = field(repr=False)
     estimate: np.ndarray = field(repr=False)
 
-    def tv_share(self) -> np.ndarray:
-        """``[seeds]`` the share of steps that ended on the TV (0 in a world without one)."""
-        return (self.cells == self.world.tv).mean(axis=1)
-
-    def goal_step(self) -> np.ndarray:
-        """``[seeds]`` the first step (counted from 1) that reached the goal cell, ``-1`` where none did."""
-        hit = self.cells == self.world.goal
-        return np.where(hit.any(axis=1), hit.argmax(axis=1) + 1, -1)
-
-
-def _seeds(seeds: Sequence[int] | int) -> tuple[int, ...]:
-    out = tuple(range(seeds)) if isinstance(seeds, int) else tuple(int(s) for s in seeds)
-    if not out:
-        raise ValueError("explore: no seeds given")
-    if len(set(out)) != len(out):
-        raise ValueError(f"explore: seeds repeat: {sorted(s for s in set(out) if out.count(s) > 1)}")
-    return out
-
 
 def explore(
     world: GridWorld | str, reward: str, seeds: Sequence[int] | int, settings: ExplorationSettings | None = None
@@ -506,7 +515,7 @@ def explore(
     if reward not in REWARDS:
         raise ValueError(f"explore: unknown reward {reward!r}; known rewards: {', '.join(REWARDS)}")
     cfg = settings or ExplorationSettings()
-    seed_list = _seeds(seeds)
+    seed_list = seed_tuple(seeds, "explore")
     n, steps, n_actions = len(seed_list), cfg.steps, w.n_actions
     draws = [np.random.default_rng(s) for s in seed_list]
     u_explore = np.stack([g.random(steps) for g in draws])

@@ -53,7 +53,17 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.special import digamma
 
-from minimm.toy import GridWorld, _error, _surprisal, _surprise, make_world, observation_id, observe
+from minimm.toy import (
+    CellVisits,
+    GridWorld,
+    _error,
+    _surprisal,
+    _surprise,
+    make_world,
+    observation_id,
+    observe,
+    seed_tuple,
+)
 
 #: The families :func:`explore_family` knows, in the order of chapter 9's table.
 FAMILIES: tuple[str, ...] = (
@@ -491,7 +501,7 @@ def make_family(
 
 
 @dataclass(frozen=True, eq=False)
-class FamilyRun:
+class FamilyRun(CellVisits):
     """The record of :func:`explore_family`: one row per seed.
 
     Attributes
@@ -514,24 +524,6 @@ class FamilyRun:
     coverage: np.ndarray = field(repr=False)
     intrinsic: np.ndarray = field(repr=False)
 
-    def tv_share(self) -> np.ndarray:
-        """``[seeds]`` the share of steps that ended on the TV (0 in a world without one)."""
-        return (self.cells == self.world.tv).mean(axis=1)
-
-    def goal_step(self) -> np.ndarray:
-        """``[seeds]`` the first step (from 1) that reached the goal cell, ``-1`` where none did."""
-        hit = self.cells == self.world.goal
-        return np.where(hit.any(axis=1), hit.argmax(axis=1) + 1, -1)
-
-
-def _seeds(seeds: Sequence[int] | int) -> tuple[int, ...]:
-    out = tuple(range(seeds)) if isinstance(seeds, int) else tuple(int(s) for s in seeds)
-    if not out:
-        raise ValueError("explore_family: no seeds given")
-    if len(set(out)) != len(out):
-        raise ValueError(f"explore_family: seeds repeat: {sorted(s for s in set(out) if out.count(s) > 1)}")
-    return out
-
 
 def explore_family(
     world: GridWorld | str,
@@ -546,7 +538,7 @@ def explore_family(
     """
     w = make_world(world) if isinstance(world, str) else world
     cfg = settings or FamilySettings()
-    seed_list = _seeds(seeds)
+    seed_list = seed_tuple(seeds, "explore_family")
     pay = make_family(family, w, seed_list, cfg)
     n, steps, n_actions = len(seed_list), cfg.steps, w.n_actions
     draws = [np.random.default_rng(s) for s in seed_list]
