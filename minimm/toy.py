@@ -434,8 +434,35 @@ class ExplorationSettings:
             )
 
 
+class CellVisits:
+    """What a record of the cell each step ended in (``cells [seeds, steps]`` in ``world``) says about the TV
+    and the goal: read the same way from :class:`ExplorationRun` and :class:`minimm.toy_families.FamilyRun`."""
+
+    world: GridWorld
+    cells: np.ndarray
+
+    def tv_share(self) -> np.ndarray:
+        """``[seeds]`` the share of steps that ended on the TV (0 in a world without one)."""
+        return (self.cells == self.world.tv).mean(axis=1)
+
+    def goal_step(self) -> np.ndarray:
+        """``[seeds]`` the first step (counted from 1) that reached the goal cell, ``-1`` where none did."""
+        hit = self.cells == self.world.goal
+        return np.where(hit.any(axis=1), hit.argmax(axis=1) + 1, -1)
+
+
+def seed_tuple(seeds: Sequence[int] | int, caller: str) -> tuple[int, ...]:
+    """``seeds`` as a tuple (an int n: 0..n-1); ValueError, naming ``caller``, for none or a repeated one."""
+    out = tuple(range(seeds)) if isinstance(seeds, int) else tuple(int(s) for s in seeds)
+    if not out:
+        raise ValueError(f"{caller}: no seeds given")
+    if len(set(out)) != len(out):
+        raise ValueError(f"{caller}: seeds repeat: {sorted(s for s in set(out) if out.count(s) > 1)}")
+    return out
+
+
 @dataclass(frozen=True, eq=False)
-class ExplorationRun:
+class ExplorationRun(CellVisits):
     """The record of :func:`explore`: one row per seed. Introduced in chapter 4.
 
     Attributes
@@ -462,36 +489,6 @@ class ExplorationRun:
     intrinsic: np.ndarray = field(repr=False)
     error: np.ndarray = field(repr=False)
     estimate: np.ndarray = field(repr=False)
-
-    def tv_share(self) -> np.ndarray:
-        """``[seeds]`` the share of steps that ended on the TV (0 in a world without one)."""
-        return tv_share(self.world, self.cells)
-
-    def goal_step(self) -> np.ndarray:
-        """``[seeds]`` the first step (counted from 1) that reached the goal cell, ``-1`` where none did."""
-        return goal_step(self.world, self.cells)
-
-
-def tv_share(world: GridWorld, cells: np.ndarray) -> np.ndarray:
-    """``[seeds]`` the share of the steps of ``cells`` (``[seeds, steps]``) that ended on the TV."""
-    return (cells == world.tv).mean(axis=1)
-
-
-def goal_step(world: GridWorld, cells: np.ndarray) -> np.ndarray:
-    """``[seeds]`` the first step (counted from 1) of ``cells`` that reached the goal, ``-1`` where none did."""
-    hit = cells == world.goal
-    return np.where(hit.any(axis=1), hit.argmax(axis=1) + 1, -1)
-
-
-def seed_tuple(seeds: Sequence[int] | int, caller: str) -> tuple[int, ...]:
-    """``seeds`` as a tuple (an int ``n`` is ``0 … n-1``); ValueError, naming ``caller``, where there are
-    none or one repeats."""
-    out = tuple(range(seeds)) if isinstance(seeds, int) else tuple(int(s) for s in seeds)
-    if not out:
-        raise ValueError(f"{caller}: no seeds given")
-    if len(set(out)) != len(out):
-        raise ValueError(f"{caller}: seeds repeat: {sorted(s for s in set(out) if out.count(s) > 1)}")
-    return out
 
 
 def explore(

@@ -54,16 +54,15 @@ import numpy as np
 from scipy.special import digamma
 
 from minimm.toy import (
+    CellVisits,
     GridWorld,
     _error,
     _surprisal,
     _surprise,
-    goal_step,
     make_world,
     observation_id,
     observe,
     seed_tuple,
-    tv_share,
 )
 
 #: The families :func:`explore_family` knows, in the order of chapter 9's table.
@@ -502,7 +501,7 @@ def make_family(
 
 
 @dataclass(frozen=True, eq=False)
-class FamilyRun:
+class FamilyRun(CellVisits):
     """The record of :func:`explore_family`: one row per seed.
 
     Attributes
@@ -524,14 +523,6 @@ class FamilyRun:
     cells: np.ndarray = field(repr=False)
     coverage: np.ndarray = field(repr=False)
     intrinsic: np.ndarray = field(repr=False)
-
-    def tv_share(self) -> np.ndarray:
-        """``[seeds]`` the share of steps that ended on the TV (0 in a world without one)."""
-        return tv_share(self.world, self.cells)
-
-    def goal_step(self) -> np.ndarray:
-        """``[seeds]`` the first step (from 1) that reached the goal cell, ``-1`` where none did."""
-        return goal_step(self.world, self.cells)
 
 
 def explore_family(
