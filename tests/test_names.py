@@ -120,7 +120,7 @@ def test_every_dotted_name_resolves():
         ("minimm.core.motivations.Motivation.reward", None),
         ("minimm.config.Config.seed", None),  # a dataclass field
         ("minimm.core.replay.ReplayBuffer.data", None),  # set in __init__
-        ("minimm.run.records.load_runs", "minimm.run.records has no 'load_runs'"),
+        ("minimm.run.records.load_everything", "minimm.run.records has no 'load_everything'"),
         ("minimm.nowhere.thing", "minimm has no 'nowhere'"),
         ("minimm.core.replay.ReplayBuffer.data.shape", "minimm.core.replay.ReplayBuffer has no 'data'"),
     ],
