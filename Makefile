@@ -43,8 +43,8 @@ $(BENCH_STAMP): requirements-bench.txt $(STAMP)
 # cells, stay on one); the HTML build, on one core, runs beside them, its output printed after theirs.
 HTML_TESTS := build/html-tests
 test: $(STAMP)
-	$(PY) -m ruff check minimm
-	$(PY) -m ruff format --check minimm
+	$(PY) -m ruff check minimm tests benchmarks tools
+	$(PY) -m ruff format --check minimm tests benchmarks tools
 	$(PY) -m mypy
 	rm -rf $(NOTEBOOKS) $(EXECUTED) $(HTML_TESTS) && $(PY) book/make_notebooks.py $(NOTEBOOKS) && mkdir -p $(HTML_TESTS)
 	$(TEST_ENV) PYTHONPATH=book $(PY) -m pytest --nbval $(NOTEBOOKS) -n 2 --dist loadscope --durations=10 $(NBVAL_FLAGS) -p no:cacheprovider \

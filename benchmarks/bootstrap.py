@@ -48,16 +48,20 @@ def main(argv: list[str] | None = None) -> None:
     n = args.resamples
 
     def one_at_a_time():
-        return (stratified_bootstrap(iqm, agent, resamples=n),
-                stratified_bootstrap(probability_of_improvement, agent, reference, resamples=n))
+        return (
+            stratified_bootstrap(iqm, agent, resamples=n),
+            stratified_bootstrap(probability_of_improvement, agent, reference, resamples=n),
+        )
 
     def all_at_once():
         return iqm_interval(agent, resamples=n), improvement_interval(agent, reference, resamples=n)
 
     assert one_at_a_time() == all_at_once(), "the two bootstraps disagree"
     slow, fast = best_of(args.repeats, one_at_a_time), best_of(args.repeats, all_at_once)
-    print(f"one agent's IQM and improvement intervals, {args.runs} runs each, {n:,} resamples "
-          f"(best of {args.repeats}, load average {os.getloadavg()[0]:.2f}):")
+    print(
+        f"one agent's IQM and improvement intervals, {args.runs} runs each, {n:,} resamples "
+        f"(best of {args.repeats}, load average {os.getloadavg()[0]:.2f}):"
+    )
     print(f"  resample by resample  {slow * 1e3:8.1f} ms")
     print(f"  all resamples at once {fast * 1e3:8.1f} ms   {slow / fast:.0f}x")
 

@@ -22,8 +22,8 @@ import torch
 
 import minimm.core.networks as networks
 from minimm.agent.population import PopulationAgent
-from minimm.presets import preset
 from minimm.envs import make_population_env
+from minimm.presets import preset
 
 
 def functional_grad(fn, tree, has_aux):

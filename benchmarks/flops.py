@@ -69,8 +69,12 @@ from typing import Any, Callable, Iterator
 HERE = Path(__file__).resolve().parent
 DEFAULT_JSON = HERE / "results" / "flops.json"
 #: The environment variables that pin PyTorch's, MKL's and oneDNN's kernels to AVX2.
-PIN = {"ATEN_CPU_CAPABILITY": "avx2", "MKL_ENABLE_INSTRUCTIONS": "AVX2", "MKL_CBWR": "AVX2",
-       "ONEDNN_MAX_CPU_ISA": "AVX2"}
+PIN = {
+    "ATEN_CPU_CAPABILITY": "avx2",
+    "MKL_ENABLE_INSTRUCTIONS": "AVX2",
+    "MKL_CBWR": "AVX2",
+    "ONEDNN_MAX_CPU_ISA": "AVX2",
+}
 #: Rows in each agent's replay buffer before timing: beyond both minibatches, and enough that a gather
 #: reads rows spread over megabytes, as in a grid's buffers.
 FILLED_ROWS = 5000
@@ -112,11 +116,12 @@ def parse_cases(text: str) -> list[Case]:
 
 MIXED = ("baseline", "forward_model", "gated")
 #: The Half Cheetah preset's four agent kinds in a population of 15, as a grid's worker holds them.
-DEFAULT_CASES = ("halfcheetah:baseline:15;halfcheetah:forward_model:15;halfcheetah:meta_critic:15;"
-                 "halfcheetah:gated:15")
+DEFAULT_CASES = "halfcheetah:baseline:15;halfcheetah:forward_model:15;halfcheetah:meta_critic:15;halfcheetah:gated:15"
 #: ``--full``: the four kinds at P = 1, 5 and 15, the grid's mixed population, Mountain Car gated at P = 40.
-FULL_CASES = ("halfcheetah:baseline:1,5,15;halfcheetah:forward_model:1,5,15;halfcheetah:meta_critic:1,5,15;"
-              "halfcheetah:gated:1,5,15;halfcheetah:mixed:15;mountaincar:gated:40")
+FULL_CASES = (
+    "halfcheetah:baseline:1,5,15;halfcheetah:forward_model:1,5,15;halfcheetah:meta_critic:1,5,15;"
+    "halfcheetah:gated:1,5,15;halfcheetah:mixed:15;mountaincar:gated:40"
+)
 DEFAULT_NATIVE_COMPILED = "halfcheetah:gated:15;halfcheetah:mixed:15;mountaincar:gated:40"
 #: Cases profiled per operator and kernel (a compilation of their own, with every kernel a profiler event).
 DEFAULT_PROFILED = "halfcheetah:gated:15"
@@ -159,10 +164,14 @@ def transition(rng: Any, population: int, dims: tuple[int, int]) -> tuple[Any, .
     import numpy as np
 
     obs_dim, action_dim = dims
-    return (np.arange(population), rng.standard_normal((population, obs_dim), dtype=np.float32),
-            rng.uniform(-1, 1, (population, action_dim)).astype(np.float32),
-            rng.standard_normal(population).astype(np.float32),
-            rng.standard_normal((population, obs_dim), dtype=np.float32), np.zeros(population, bool))
+    return (
+        np.arange(population),
+        rng.standard_normal((population, obs_dim), dtype=np.float32),
+        rng.uniform(-1, 1, (population, action_dim)).astype(np.float32),
+        rng.standard_normal(population).astype(np.float32),
+        rng.standard_normal((population, obs_dim), dtype=np.float32),
+        np.zeros(population, bool),
+    )
 
 
 def update_call(agent: Any, rng: Any, dims: tuple[int, int]) -> tuple[Any, ...]:
@@ -228,10 +237,12 @@ def count_parts(agent: Any, call: tuple[Any, ...]) -> dict[str, int]:
         with counted(out, "intrinsic reward"):
             s.motivation.modules.signals(nets, specs, batch["obs"], batch["action"], batch["next_obs"])
     with counted(out, "critic"):
-        y = critic_target(nets["actor_target"], nets["critic_target"], specs["actor"], specs["critic"], batch, 0.0,
-                          s.ddpg.gamma)
-        g, _ = layerwise_grad(critic_loss, has_aux=True)(nets["critic"], specs["critic"], batch["obs"],
-                                                         batch["action"], y)
+        y = critic_target(
+            nets["actor_target"], nets["critic_target"], specs["actor"], specs["critic"], batch, 0.0, s.ddpg.gamma
+        )
+        g, _ = layerwise_grad(critic_loss, has_aux=True)(
+            nets["critic"], specs["critic"], batch["obs"], batch["action"], y
+        )
         critic, _ = step("critic", nets["critic"], g, opt["critic"], mask)
     with counted(out, "actor"):
         g = layerwise_grad(actor_loss)(nets["actor"], specs["actor"], critic, specs["critic"], batch["obs"])
@@ -249,8 +260,10 @@ def count_parts(agent: Any, call: tuple[Any, ...]) -> dict[str, int]:
         mlp_forward(nets["actor"], specs["actor"], current["next_obs"])
     parts = sum(out.get(p, 0) for p in PARTS)
     if parts != out["update"]:
-        raise ValueError(f"the parts of the update count {parts:,} FLOPs, the whole update {out['update']:,}: "
-                         "count_parts no longer calls what minimm.core.update.update does")
+        raise ValueError(
+            f"the parts of the update count {parts:,} FLOPs, the whole update {out['update']:,}: "
+            "count_parts no longer calls what minimm.core.update.update does"
+        )
     return out
 
 
@@ -291,8 +304,9 @@ def matmul_calls(fn: Callable[[], Any]) -> list[dict[str, Any]]:
             name = func.overloadpacket.__name__
             if name in MATMUL_OPS:
                 tensors = [a for a in args if isinstance(a, torch.Tensor)]
-                calls.append(dict(op=name, shapes=[list(t.shape) for t in tensors],
-                                  strides=[list(t.stride()) for t in tensors]))
+                calls.append(
+                    dict(op=name, shapes=[list(t.shape) for t in tensors], strides=[list(t.stride()) for t in tensors])
+                )
             return func(*args, **(kwargs or {}))
 
     with torch.no_grad(), Record():
@@ -301,9 +315,31 @@ def matmul_calls(fn: Callable[[], Any]) -> list[dict[str, Any]]:
 
 
 #: Operators that only describe a tensor anew (no kernel runs for them).
-VIEW_OPS = frozenset({"view", "_unsafe_view", "expand", "t", "transpose", "permute", "unsqueeze", "squeeze", "slice",
-                      "select", "as_strided", "alias", "detach", "unbind", "split", "split_with_sizes", "chunk",
-                      "narrow", "reshape", "lift_fresh", "_reshape_alias"})
+VIEW_OPS = frozenset(
+    {
+        "view",
+        "_unsafe_view",
+        "expand",
+        "t",
+        "transpose",
+        "permute",
+        "unsqueeze",
+        "squeeze",
+        "slice",
+        "select",
+        "as_strided",
+        "alias",
+        "detach",
+        "unbind",
+        "split",
+        "split_with_sizes",
+        "chunk",
+        "narrow",
+        "reshape",
+        "lift_fresh",
+        "_reshape_alias",
+    }
+)
 
 
 def dispatched_ops(fn: Callable[[], Any]) -> dict[str, int]:
@@ -392,7 +428,7 @@ def layer_products(case_layers: list[tuple[int, int, int]]) -> dict[str, Callabl
     out = {}
     for p, fan_in, fan_out in case_layers:
         a, b, o = torch.randn(p, 64, fan_in), torch.randn(p, fan_in, fan_out), torch.empty(p, 64, fan_out)
-        out[f"P={p} 64x{fan_in}x{fan_out}"] = (lambda a=a, b=b, o=o: torch.bmm(a, b, out=o))
+        out[f"P={p} 64x{fan_in}x{fan_out}"] = lambda a=a, b=b, o=o: torch.bmm(a, b, out=o)
     return out
 
 
@@ -407,8 +443,15 @@ def peak_product() -> Callable[[], None]:
 class Worker:
     """Everything one process measures: its cases built, compiled and counted; then one round at a time."""
 
-    def __init__(self, cases: list[Case], compiled: list[Case], eager: bool, count: bool, min_seconds: float,
-                 kernel_profile: bool = False) -> None:
+    def __init__(
+        self,
+        cases: list[Case],
+        compiled: list[Case],
+        eager: bool,
+        count: bool,
+        min_seconds: float,
+        kernel_profile: bool = False,
+    ) -> None:
         import numpy as np
         import torch
         import torch._inductor.config as inductor_config
@@ -424,8 +467,12 @@ class Worker:
         self.dims = {env: env_dims(env) for env in {c.env for c in cases}}
         self.peak = peak_product()
         self.compiled_agents: dict[Case, tuple[Any, tuple[Any, ...]]] = {}
-        self.info: dict[str, Any] = dict(capability=torch.backends.cpu.get_cpu_capability(),
-                                         threads=torch.get_num_threads(), torch=torch.__version__, cases={})
+        self.info: dict[str, Any] = dict(
+            capability=torch.backends.cpu.get_cpu_capability(),
+            threads=torch.get_num_threads(),
+            torch=torch.__version__,
+            cases={},
+        )
         self.cases, self.items = cases, {}
         for case in cases:
             dims = self.dims[case.env]
@@ -446,8 +493,14 @@ class Worker:
             info["eager_ops_by_name"] = ops
             info["matmuls"] = len(calls)
             info["matmul_flops"] = sum(bmm_flops(*c["shapes"]) for c in calls)
-            layers = sorted({(case.population, fi, fo) for spec in eager_agent.specs.values()
-                             for fi, fo in spec.layer_shapes() if fi > 4})
+            layers = sorted(
+                {
+                    (case.population, fi, fo)
+                    for spec in eager_agent.specs.values()
+                    for fi, fo in spec.layer_shapes()
+                    if fi > 4
+                }
+            )
             replay = replayer(calls)
             items: dict[str, Callable[[], Any]] = {"peak": self.peak, "replay": replay, "dispatch": replayer([TINY])}
             for n in THREADS[1:]:
@@ -461,8 +514,7 @@ class Worker:
                 agent.fast(*compiled_call)
                 items["update compiled"] = lambda a=agent, c=compiled_call: a.fast(*c)
                 items["update compiled, guards skipped"] = lambda a=agent, c=compiled_call: skip_guards(a.fast, c)
-                items["observe compiled"] = (
-                    lambda a=agent, d=dims: a.observe(*transition(self.rng, a.population, d)))
+                items["observe compiled"] = lambda a=agent, d=dims: a.observe(*transition(self.rng, a.population, d))
                 self.compiled_agents[case] = (agent, compiled_call)
             info["setup_s"] = time.perf_counter() - started
             self.info["cases"][case.label] = info
@@ -470,8 +522,9 @@ class Worker:
 
     def round(self) -> dict[str, dict[str, float]]:
         """Seconds per call of every item of every case, the peak first within each case."""
-        return {case.label: {name: self.time(name, fn) for name, fn in items.items()}
-                for case, items in self.items.items()}
+        return {
+            case.label: {name: self.time(name, fn) for name, fn in items.items()} for case, items in self.items.items()
+        }
 
     def time(self, name: str, fn: Callable[[], Any]) -> float:
         """Seconds per call of the item ``name``; ``"…, N threads"`` on N intra-op threads, the others on one."""
@@ -501,8 +554,11 @@ class Worker:
             for _ in range(calls):
                 agent.fast(*call)
             wall = time.perf_counter() - started
-        rows = [dict(op=e.key, calls=e.count / calls, self_us=e.self_cpu_time_total / calls)
-                for e in prof.key_averages() if e.self_cpu_time_total > 0]
+        rows = [
+            dict(op=e.key, calls=e.count / calls, self_us=e.self_cpu_time_total / calls)
+            for e in prof.key_averages()
+            if e.self_cpu_time_total > 0
+        ]
         rows.sort(key=lambda r: -r["self_us"])
         return [dict(op="(wall time per update, profiler on)", calls=1, self_us=1e6 * wall / calls), *rows]
 
@@ -571,17 +627,28 @@ def machine() -> dict[str, Any]:
         flags = next(line for line in lscpu.splitlines() if line.startswith("Flags"))
     except (OSError, subprocess.CalledProcessError, StopIteration):
         flags = ""
-    return dict(cpu=model, cores=os.cpu_count(), avx512f=" avx512f" in flags, python=platform.python_version(),
-                nice=os.nice(0), load_average_start=os.getloadavg())
+    return dict(
+        cpu=model,
+        cores=os.cpu_count(),
+        avx512f=" avx512f" in flags,
+        python=platform.python_version(),
+        nice=os.nice(0),
+        load_average_start=os.getloadavg(),
+    )
 
 
 #: The timed calls of an update, and their names in the summary.
-UPDATE_ITEMS = {"update compiled": "update_compiled", "update compiled, guards skipped": "update_unguarded",
-                "update eager": "update_eager", "observe compiled": "observe_compiled"}
+UPDATE_ITEMS = {
+    "update compiled": "update_compiled",
+    "update compiled, guards skipped": "update_unguarded",
+    "update eager": "update_eager",
+    "observe compiled": "observe_compiled",
+}
 
 
-def summarise(info: dict[str, Any], rounds: list[dict[str, dict[str, float]]], counts: dict[str, Any],
-              population: dict[str, int]) -> dict[str, Any]:
+def summarise(
+    info: dict[str, Any], rounds: list[dict[str, dict[str, float]]], counts: dict[str, Any], population: dict[str, int]
+) -> dict[str, Any]:
     """Per case: medians over rounds of every item's time, and of the rates and ratios taken within a round."""
     out: dict[str, Any] = {}
     for label in info["cases"]:
@@ -591,8 +658,9 @@ def summarise(info: dict[str, Any], rounds: list[dict[str, dict[str, float]]], c
         per_round = [r[label] for r in rounds]
         case: dict[str, Any] = {"seconds": {k: statistics.median(r[k] for r in per_round) for k in per_round[0]}}
         case["peak_gflops"] = statistics.median(peak_flops / r["peak"] / 1e9 for r in per_round)
-        case["replay_gflops"] = statistics.median(info["cases"][label]["matmul_flops"] / r["replay"] / 1e9
-                                                  for r in per_round)
+        case["replay_gflops"] = statistics.median(
+            info["cases"][label]["matmul_flops"] / r["replay"] / 1e9 for r in per_round
+        )
         matmuls = info["cases"][label]["matmuls"]
         case["dispatch_us"] = 1e6 * case["seconds"]["dispatch"]
         case["replay_dispatch_share"] = statistics.median(matmuls * r["dispatch"] / r["replay"] for r in per_round)
@@ -601,20 +669,26 @@ def summarise(info: dict[str, Any], rounds: list[dict[str, dict[str, float]]], c
                 case[f"{key}_us_per_agent_step"] = 1e6 * case["seconds"][item] / p
                 case[f"{key}_gflops"] = statistics.median(flops / r[item] / 1e9 for r in per_round)
                 case[f"{key}_vs_replay"] = statistics.median(
-                    (flops / r[item]) / (info["cases"][label]["matmul_flops"] / r["replay"]) for r in per_round)
-                case[f"{key}_vs_peak"] = statistics.median((flops / r[item]) / (peak_flops / r["peak"])
-                                                           for r in per_round)
+                    (flops / r[item]) / (info["cases"][label]["matmul_flops"] / r["replay"]) for r in per_round
+                )
+                case[f"{key}_vs_peak"] = statistics.median(
+                    (flops / r[item]) / (peak_flops / r["peak"]) for r in per_round
+                )
         for n in THREADS[1:]:
             case[f"peak_{n}t_gflops"] = statistics.median(peak_flops / r[f"peak, {n} threads"] / 1e9 for r in per_round)
             case[f"replay_{n}t_gflops"] = statistics.median(
-                info["cases"][label]["matmul_flops"] / r[f"replay, {n} threads"] / 1e9 for r in per_round)
+                info["cases"][label]["matmul_flops"] / r[f"replay, {n} threads"] / 1e9 for r in per_round
+            )
         # the bound: the update's products at the rate the same products attain called one by one, per
         # agent-step; on one thread, on N threads of one process, and on N workers of one thread each
         bound_1t = statistics.median(r["replay"] for r in per_round) * flops / info["cases"][label]["matmul_flops"]
         case["bound_us_per_agent_step"] = {"1 thread": 1e6 * bound_1t / p}
         for n in THREADS[1:]:
-            bound = statistics.median(r[f"replay, {n} threads"] for r in per_round) * flops / info["cases"][label][
-                "matmul_flops"]
+            bound = (
+                statistics.median(r[f"replay, {n} threads"] for r in per_round)
+                * flops
+                / info["cases"][label]["matmul_flops"]
+            )
             case["bound_us_per_agent_step"][f"{n} threads"] = 1e6 * bound / p
             case["bound_us_per_agent_step"][f"{n} workers of 1 thread"] = 1e6 * bound_1t / p / n
         # what the update spends beyond its products' time; eager, per operator that runs a kernel
@@ -622,42 +696,64 @@ def summarise(info: dict[str, Any], rounds: list[dict[str, dict[str, float]]], c
             if item in per_round[0]:
                 case[f"{key}_beyond_products_us_per_update"] = 1e6 * (case["seconds"][item] - bound_1t)
         if "update eager" in per_round[0]:
-            case["eager_beyond_products_us_per_kernel"] = (case["eager_beyond_products_us_per_update"]
-                                                           / info["cases"][label]["eager_kernels"])
+            case["eager_beyond_products_us_per_kernel"] = (
+                case["eager_beyond_products_us_per_update"] / info["cases"][label]["eager_kernels"]
+            )
         case["layers_gflops"] = {}
         if "update compiled, guards skipped" in per_round[0]:
             case["guards_us_per_update"] = statistics.median(
-                1e6 * (r["update compiled"] - r["update compiled, guards skipped"]) for r in per_round)
+                1e6 * (r["update compiled"] - r["update compiled, guards skipped"]) for r in per_round
+            )
         for k in per_round[0]:
             if k.startswith("layer "):
                 _, fan_in, fan_out = k.split()[-1].split("x")
                 f = 2 * p * 64 * int(fan_in) * int(fan_out)
-                case["layers_gflops"][k[len("layer "):]] = statistics.median(f / r[k] / 1e9 for r in per_round)
+                case["layers_gflops"][k[len("layer ") :]] = statistics.median(f / r[k] / 1e9 for r in per_round)
         out[label] = case
     return out
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--cases", default=DEFAULT_CASES, help="env:kind:P,P;… (default: the Half Cheetah "
-                        "preset's four kinds at P = 15)")
+    parser = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--cases",
+        default=DEFAULT_CASES,
+        help="env:kind:P,P;… (default: the Half Cheetah preset's four kinds at P = 15)",
+    )
     parser.add_argument("--full", action="store_true", help=f"the cases {FULL_CASES}")
-    parser.add_argument("--isa", choices=("avx2", "native", "both"), default="avx2",
-                        help="kernels pinned to AVX2 (default, as the committed records run), PyTorch's native "
-                        "choice, or both taking turns")
-    parser.add_argument("--native-compiled", default=DEFAULT_NATIVE_COMPILED,
-                        help="the cases the native worker compiles (the others: eager only)")
-    parser.add_argument("--native-cache-dir", default="/tmp/inductor-flops-native",
-                        help="TORCHINDUCTOR_CACHE_DIR of the native worker (kept apart from the pinned kernels)")
+    parser.add_argument(
+        "--isa",
+        choices=("avx2", "native", "both"),
+        default="avx2",
+        help="kernels pinned to AVX2 (default, as the committed records run), PyTorch's native "
+        "choice, or both taking turns",
+    )
+    parser.add_argument(
+        "--native-compiled",
+        default=DEFAULT_NATIVE_COMPILED,
+        help="the cases the native worker compiles (the others: eager only)",
+    )
+    parser.add_argument(
+        "--native-cache-dir",
+        default="/tmp/inductor-flops-native",
+        help="TORCHINDUCTOR_CACHE_DIR of the native worker (kept apart from the pinned kernels)",
+    )
     parser.add_argument("--rounds", type=int, default=5, help="interleaved rounds (default 5)")
     parser.add_argument("--seconds", type=float, default=0.12, help="timed seconds per item per round")
     parser.add_argument("--no-eager", action="store_true", help="time the compiled update only")
-    parser.add_argument("--no-compile", action="store_true",
-                        help="time the eager update only (no compilation, no profile): the tests' smoke check")
+    parser.add_argument(
+        "--no-compile",
+        action="store_true",
+        help="time the eager update only (no compilation, no profile): the tests' smoke check",
+    )
     parser.add_argument("--profile-calls", type=int, default=200, help="updates profiled per case")
-    parser.add_argument("--profile", default=DEFAULT_PROFILED,
-                        help="cases profiled per operator and kernel ('' for none; default: gated P = 15)")
+    parser.add_argument(
+        "--profile",
+        default=DEFAULT_PROFILED,
+        help="cases profiled per operator and kernel ('' for none; default: gated P = 15)",
+    )
     parser.add_argument("--quick", action="store_true", help="smoke check: gated P = 1, two short rounds")
     parser.add_argument("--json", default=str(DEFAULT_JSON), help="where to write the results")
     parser.add_argument("--table", action="store_true", help="print the README's tables from --json and stop")
@@ -673,13 +769,23 @@ def main(argv: list[str] | None = None) -> int:
     if args.no_compile:
         args.native_compiled, args.profile, args.no_eager = "", "", False
     if not os.environ.get("TORCHINDUCTOR_CACHE_DIR"):
-        print("note: TORCHINDUCTOR_CACHE_DIR is not set; inductor's default cache serves the pinned worker",
-              file=sys.stderr)
+        print(
+            "note: TORCHINDUCTOR_CACHE_DIR is not set; inductor's default cache serves the pinned worker",
+            file=sys.stderr,
+        )
     cases = parse_cases(args.cases)
     started = time.perf_counter()
-    result: dict[str, Any] = dict(machine=machine(), settings=dict(
-        rounds=args.rounds, seconds=args.seconds, peak_size=PEAK_SIZE, filled_rows=FILLED_ROWS, batch=64,
-        pinned_env={k: os.environ.get(k) for k in PIN}))
+    result: dict[str, Any] = dict(
+        machine=machine(),
+        settings=dict(
+            rounds=args.rounds,
+            seconds=args.seconds,
+            peak_size=PEAK_SIZE,
+            filled_rows=FILLED_ROWS,
+            batch=64,
+            pinned_env={k: os.environ.get(k) for k in PIN},
+        ),
+    )
     workers: dict[str, Remote] = {}
     if args.isa in ("avx2", "both"):
         print("building and compiling the pinned (AVX2) worker's cases ...", file=sys.stderr, flush=True)
@@ -692,8 +798,11 @@ def main(argv: list[str] | None = None) -> int:
         env: dict[str, str | None] = {k: None for k in PIN}
         env["TORCHINDUCTOR_CACHE_DIR"] = args.native_cache_dir
         # the grid's workers run compiled: the native worker times the eager update only when alone
-        workers["native"] = Remote("native", env, (cases, native_compiled, args.isa == "native" and not args.no_eager,
-                                                   args.isa == "native", args.seconds))
+        workers["native"] = Remote(
+            "native",
+            env,
+            (cases, native_compiled, args.isa == "native" and not args.no_eager, args.isa == "native", args.seconds),
+        )
         workers["native"].info = workers["native"].ask()
     counts = workers["avx2" if "avx2" in workers else "native"].info["cases"]
     rounds: dict[str, list[Any]] = {name: [] for name in workers}
@@ -705,9 +814,14 @@ def main(argv: list[str] | None = None) -> int:
     result["workers"] = {}
     for name, w in workers.items():
         summary = summarise(w.info, rounds[name], counts, population)
-        result["workers"][name] = dict(capability=w.info["capability"], threads=w.info["threads"],
-                                       torch=w.info["torch"], cases=summary, rounds=rounds[name],
-                                       setup_s={k: v["setup_s"] for k, v in w.info["cases"].items()})
+        result["workers"][name] = dict(
+            capability=w.info["capability"],
+            threads=w.info["threads"],
+            torch=w.info["torch"],
+            cases=summary,
+            rounds=rounds[name],
+            setup_s={k: v["setup_s"] for k, v in w.info["cases"].items()},
+        )
     result["counts"] = {label: {k: v for k, v in c.items() if k != "setup_s"} for label, c in counts.items()}
     for w in workers.values():
         w.stop()
@@ -717,8 +831,11 @@ def main(argv: list[str] | None = None) -> int:
     profiled = [c for c in parse_cases(args.profile) if c in cases]
     if profiled and args.profile_calls > 0:
         print(f"profiling {', '.join(c.label for c in profiled)} ...", file=sys.stderr, flush=True)
-        env = dict(PIN) if "avx2" in workers else {**{k: None for k in PIN},
-                                                   "TORCHINDUCTOR_CACHE_DIR": args.native_cache_dir}
+        env = (
+            dict(PIN)
+            if "avx2" in workers
+            else {**{k: None for k in PIN}, "TORCHINDUCTOR_CACHE_DIR": args.native_cache_dir}
+        )
         profiler = Remote("profiler", env, (profiled, profiled, False, False, args.seconds, True))
         profiler.ask()
         for c in profiled:
@@ -761,15 +878,19 @@ def where_it_sits(name: str, w: dict[str, Any], counts: dict[str, Any], profiles
     """The table of each case's update against its bound: the time its products take at the rate they
     attain called one by one, on one thread, two threads of one process, and two workers of one thread."""
     n = THREADS[-1]
-    lines = ["", f"The update against its products, {name} worker: µs per agent-step; the bound is the update's "
-             f"FLOPs at the rate its own products attain replayed (1 thread; {n} threads of one process; {n} workers "
-             "of one thread); kernels per update: eager operators that run a kernel (of them products), and "
-             "the compiled update's launches where profiled; beyond products: the update's time less its "
-             "bound (1 thread), per eager kernel and per compiled launch:", "",
-             f"| configuration | MFLOP | products, GFLOP/s (1 / {n} threads) | bound (1 / {n} threads / {n} workers) | "
-             "compiled update | × bound (1 thread) | observe | kernels per update (eager, products; compiled) | "
-             "beyond products, µs per kernel (eager; compiled) |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    lines = [
+        "",
+        f"The update against its products, {name} worker: µs per agent-step; the bound is the update's "
+        f"FLOPs at the rate its own products attain replayed (1 thread; {n} threads of one process; {n} workers "
+        "of one thread); kernels per update: eager operators that run a kernel (of them products), and "
+        "the compiled update's launches where profiled; beyond products: the update's time less its "
+        "bound (1 thread), per eager kernel and per compiled launch:",
+        "",
+        f"| configuration | MFLOP | products, GFLOP/s (1 / {n} threads) | bound (1 / {n} threads / {n} workers) | "
+        "compiled update | × bound (1 thread) | observe | kernels per update (eager, products; compiled) | "
+        "beyond products, µs per kernel (eager; compiled) |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
     for label, c in w["cases"].items():
         p = int(label.split("P=")[1])
         b = c["bound_us_per_agent_step"]
@@ -782,17 +903,29 @@ def where_it_sits(name: str, w: dict[str, Any], counts: dict[str, Any], profiles
             if "compiled_beyond_products_us_per_update" in c:
                 per_launch = f"{c['compiled_beyond_products_us_per_update'] / k:.1f}"
         info = counts[label]
-        lines.append(" | ".join([
-            f"| {label}", f"{counts[label]['flops']['update'] / p / 1e6:.2f}",
-            f"{c['replay_gflops']:.1f} / {c[f'replay_{n}t_gflops']:.1f}",
-            f"{b['1 thread']:,.0f} / {b[f'{n} threads']:,.0f} / {b[f'{n} workers of 1 thread']:,.0f}",
-            "–" if compiled is None else f"{compiled:,.0f}",
-            "–" if compiled is None else f"{compiled / b['1 thread']:.1f}",
-            f"{c['observe_compiled_us_per_agent_step']:,.0f}" if "observe_compiled_us_per_agent_step" in c else "–",
-            f"{info['eager_kernels']:,} ({info['matmuls']:,}); {launches}",
-            (f"{c['eager_beyond_products_us_per_kernel']:.1f}" if "eager_beyond_products_us_per_kernel" in c
-             else "–") + f"; {per_launch}",
-        ]) + " |")
+        lines.append(
+            " | ".join(
+                [
+                    f"| {label}",
+                    f"{counts[label]['flops']['update'] / p / 1e6:.2f}",
+                    f"{c['replay_gflops']:.1f} / {c[f'replay_{n}t_gflops']:.1f}",
+                    f"{b['1 thread']:,.0f} / {b[f'{n} threads']:,.0f} / {b[f'{n} workers of 1 thread']:,.0f}",
+                    "–" if compiled is None else f"{compiled:,.0f}",
+                    "–" if compiled is None else f"{compiled / b['1 thread']:.1f}",
+                    f"{c['observe_compiled_us_per_agent_step']:,.0f}"
+                    if "observe_compiled_us_per_agent_step" in c
+                    else "–",
+                    f"{info['eager_kernels']:,} ({info['matmuls']:,}); {launches}",
+                    (
+                        f"{c['eager_beyond_products_us_per_kernel']:.1f}"
+                        if "eager_beyond_products_us_per_kernel" in c
+                        else "–"
+                    )
+                    + f"; {per_launch}",
+                ]
+            )
+            + " |"
+        )
     return lines
 
 
@@ -800,14 +933,20 @@ def tables(result: dict[str, Any]) -> str:
     """The README's tables from a results file."""
     lines = []
     m = result["machine"]
-    lines.append(f"{m['cpu']}, {m['cores']} cores, AVX-512 {'present' if m['avx512f'] else 'absent'}; nice "
-                 f"{m['nice']}; load average {m['load_average_start'][0]:.1f} at the start, "
-                 f"{m['load_average_end'][0]:.1f} at the end; {result['settings']['rounds']} rounds, "
-                 f"{result['wall_s']:.0f} s")
-    lines += ["", "FLOPs per agent-step (FlopCounterMode: matrix products; batch 64), millions:", "",
-              "| configuration | critic | actor | intrinsic reward | modules' step | acting | update | "
-              "Adam, soft updates (by hand) |",
-              "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    lines.append(
+        f"{m['cpu']}, {m['cores']} cores, AVX-512 {'present' if m['avx512f'] else 'absent'}; nice "
+        f"{m['nice']}; load average {m['load_average_start'][0]:.1f} at the start, "
+        f"{m['load_average_end'][0]:.1f} at the end; {result['settings']['rounds']} rounds, "
+        f"{result['wall_s']:.0f} s"
+    )
+    lines += [
+        "",
+        "FLOPs per agent-step (FlopCounterMode: matrix products; batch 64), millions:",
+        "",
+        "| configuration | critic | actor | intrinsic reward | modules' step | acting | update | "
+        "Adam, soft updates (by hand) |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
+    ]
     for label, c in result["counts"].items():
         p = int(label.split("P=")[1])
         f = c["flops"]
@@ -815,28 +954,46 @@ def tables(result: dict[str, Any]) -> str:
         extra = ""
         if c["flops_first_layers_as_products"] != f["update"]:
             extra = f" ({c['flops_first_layers_as_products'] / p / 1e6:.2f} with the first layers)"
-        lines.append(f"| {label} | {' | '.join(cells)} | **{f['update'] / p / 1e6:.2f}**{extra} | "
-                     f"{c['elementwise_estimate'] / p / 1e6:.2f} |")
+        lines.append(
+            f"| {label} | {' | '.join(cells)} | **{f['update'] / p / 1e6:.2f}**{extra} | "
+            f"{c['elementwise_estimate'] / p / 1e6:.2f} |"
+        )
     for name, w in result["workers"].items():
         lines += where_it_sits(name, w, result["counts"], result.get("profiles", {}))
     for name, w in result["workers"].items():
-        lines += ["", f"Rates, {name} worker ({w['capability']} kernels, {w['threads']} thread), GFLOP/s; medians "
-                  "over rounds of ratios taken within a round:", "",
-                  f"| configuration | peak, {PEAK_SIZE}² mm (1 thread; {THREADS[-1]}) | update's bmm replayed | compiled update | µs per agent-step "
-                  "| / replayed | / peak | guards, µs per update | eager update | / replayed | observe, µs per "
-                  "agent-step |",
-                  "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+        lines += [
+            "",
+            f"Rates, {name} worker ({w['capability']} kernels, {w['threads']} thread), GFLOP/s; medians "
+            "over rounds of ratios taken within a round:",
+            "",
+            f"| configuration | peak, {PEAK_SIZE}² mm (1 thread; {THREADS[-1]}) | update's bmm replayed | compiled update | µs per agent-step "
+            "| / replayed | / peak | guards, µs per update | eager update | / replayed | observe, µs per "
+            "agent-step |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        ]
         for label, c in w["cases"].items():
+
             def cell(key: str, fmt: str, c: dict[str, Any] = c) -> str:
                 return format(c[key], fmt) if key in c else "–"
 
-            lines.append(" | ".join([
-                f"| {label}", f"{c['peak_gflops']:.1f}; {c[f'peak_{THREADS[-1]}t_gflops']:.1f}",
-                f"{c['replay_gflops']:.1f}",
-                cell("update_compiled_gflops", ".1f"), cell("update_compiled_us_per_agent_step", ",.0f"),
-                cell("update_compiled_vs_replay", ".2f"), cell("update_compiled_vs_peak", ".2f"),
-                cell("guards_us_per_update", ",.0f"), cell("update_eager_gflops", ".1f"),
-                cell("update_eager_vs_replay", ".2f"), cell("observe_compiled_us_per_agent_step", ",.0f")]) + " |")
+            lines.append(
+                " | ".join(
+                    [
+                        f"| {label}",
+                        f"{c['peak_gflops']:.1f}; {c[f'peak_{THREADS[-1]}t_gflops']:.1f}",
+                        f"{c['replay_gflops']:.1f}",
+                        cell("update_compiled_gflops", ".1f"),
+                        cell("update_compiled_us_per_agent_step", ",.0f"),
+                        cell("update_compiled_vs_replay", ".2f"),
+                        cell("update_compiled_vs_peak", ".2f"),
+                        cell("guards_us_per_update", ",.0f"),
+                        cell("update_eager_gflops", ".1f"),
+                        cell("update_eager_vs_replay", ".2f"),
+                        cell("observe_compiled_us_per_agent_step", ",.0f"),
+                    ]
+                )
+                + " |"
+            )
     for name, w in result["workers"].items():
         seen: dict[str, float] = {}
         for c in w["cases"].values():
@@ -845,20 +1002,31 @@ def tables(result: dict[str, Any]) -> str:
         for k, v in sorted(seen.items(), key=lambda kv: (int(kv[0].split()[0][2:]), kv[0])):
             p, shape = k.split()
             by_p.setdefault(p, []).append(f"{shape[3:]} {v:.0f}")
-        lines += ["", f"Each layer's forward product [P, 64, in] @ [P, in, out] alone, {name} worker, GFLOP/s "
-                  "(in×out rate):", ""]
+        lines += [
+            "",
+            f"Each layer's forward product [P, 64, in] @ [P, in, out] alone, {name} worker, GFLOP/s (in×out rate):",
+            "",
+        ]
         lines += [f"- {p}: " + ", ".join(v) for p, v in by_p.items()]
     for label, rows in result.get("profiles", {}).items():
         total = sum(r["self_us"] for r in rows[1:])
-        lines += ["", f"Profile of the compiled update, {label} (Python launcher, kernels as events): "
-                  f"{rows[0]['self_us']:,.0f} µs per update with the profiler on, events {total:,.0f} µs:", ""]
+        lines += [
+            "",
+            f"Profile of the compiled update, {label} (Python launcher, kernels as events): "
+            f"{rows[0]['self_us']:,.0f} µs per update with the profiler on, events {total:,.0f} µs:",
+            "",
+        ]
         summary = profile_summary(rows)
-        lines += [f"- {k}: {us:,.0f} µs ({100 * us / total:.0f} %), {calls:,.0f} events"
-                  for k, (us, calls) in summary.items()]
+        lines += [
+            f"- {k}: {us:,.0f} µs ({100 * us / total:.0f} %), {calls:,.0f} events" for k, (us, calls) in summary.items()
+        ]
         launches = sum(calls for k, (_, calls) in summary.items() if k.startswith(("matrix", "generated")))
         lines += ["", f"  kernels launched per update (products and generated kernels): {launches:,.0f}"]
-        lines += ["", "  largest events: " + "; ".join(
-            f"{r['op'][:40]} ×{r['calls']:.0f} {r['self_us']:,.0f} µs" for r in rows[1:9])]
+        lines += [
+            "",
+            "  largest events: "
+            + "; ".join(f"{r['op'][:40]} ×{r['calls']:.0f} {r['self_us']:,.0f} µs" for r in rows[1:9]),
+        ]
     return "\n".join(lines)
 
 

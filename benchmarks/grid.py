@@ -135,8 +135,9 @@ def _step_worker(configs: list, seconds: float, warmup: int, barrier: Any, queue
 def step_rate(ctx: Any, groups: list[list], seconds: float, warmup: int) -> dict[str, float]:
     """Agent-steps/s of the bare loop of ``groups``, one process each, summed."""
     results = run_together(ctx, _step_worker, [(g, seconds, warmup) for g in groups], "bare loop")
-    overlap = max(0.0, min(r["end"] for r in results) - max(r["start"] for r in results)) / \
-        max(r["end"] - r["start"] for r in results)
+    overlap = max(0.0, min(r["end"] for r in results) - max(r["start"] for r in results)) / max(
+        r["end"] - r["start"] for r in results
+    )
     return dict(rate=sum(r["rate"] for r in results), overlap=overlap, warmup_s=max(r["warmup_s"] for r in results))
 
 
@@ -201,9 +202,17 @@ def grid_rate(ctx: Any, name: str, runs: int, seconds: float, base: Path) -> dic
     episodes = sum(r.episodes for r in records.values())
     checkpoints = sum(1 for _ in out.glob("*.ckpt"))
     shutil.rmtree(out, ignore_errors=True)
-    return dict(rate=rate, window=window, session_rate=session["agent_steps_per_s"], session_s=session["wall_time_s"],
-                started_s=started, episodes=episodes, checkpoints=checkpoints, load_start=load_start,
-                load_end=os.getloadavg()[0])
+    return dict(
+        rate=rate,
+        window=window,
+        session_rate=session["agent_steps_per_s"],
+        session_s=session["wall_time_s"],
+        started_s=started,
+        episodes=episodes,
+        checkpoints=checkpoints,
+        load_start=load_start,
+        load_end=os.getloadavg()[0],
+    )
 
 
 def _safe(out: Path, grid: Any) -> list:
@@ -265,8 +274,25 @@ def profile(ctx: Any, name: str, runs: int, seconds: float, base: Path) -> int:
         ready.wait(BARRIER_TIMEOUT_S)
         raw = out / "profile.txt"
         print(f"profiling {name}, one worker's population of {2 * runs} runs, {seconds:g} s, {_load()}", flush=True)
-        subprocess.run([spy, "record", "--pid", str(target.pid), "--duration", str(int(seconds)), "--rate", "200",
-                        "--format", "raw", "--nonblocking", "-o", str(raw)], check=True, capture_output=True)
+        subprocess.run(
+            [
+                spy,
+                "record",
+                "--pid",
+                str(target.pid),
+                "--duration",
+                str(int(seconds)),
+                "--rate",
+                "200",
+                "--format",
+                "raw",
+                "--nonblocking",
+                "-o",
+                str(raw),
+            ],
+            check=True,
+            capture_output=True,
+        )
         print(summarize_profile(raw))
         print(_load())
     finally:
@@ -289,8 +315,9 @@ def kept_seconds(steps: list[float], rate: Any, workers: int) -> float:
     return max(max(steps[k] for k in g) * len(g) / rate(len(g)) for g in _deal(list(range(len(steps))), workers))
 
 
-def regrouped_seconds(steps: list[float], redo: list[float], rate: Any, workers: int, restart: float,
-                      compile_s: float) -> tuple[float, int]:
+def regrouped_seconds(
+    steps: list[float], redo: list[float], rate: Any, workers: int, restart: float, compile_s: float
+) -> tuple[float, int]:
     """Rounds as :func:`minimm.grid.local.replicate` runs them (one stacked, motivated class): the unfinished
     runs dealt anew, a population of at least two; a worker stops once half of the (four or more) runs it
     started with are done; the round ends when a worker stops, or is done while another holds two unfinished
@@ -339,8 +366,11 @@ def project(ctx: Any, directory: Path, ratio: float, seconds: float, restart: fl
     redo = [0.5 * float(np.mean(r.records["train_length"][-100:])) for r in runs]
     kinds = ["baseline", "forward_model", "meta_critic", "gated"]
     sizes, rates = [2, 4, 10, 20], []
-    print(f"{directory}: {len(runs)} runs, {sum(steps) / 1e6:.2f} M training steps, the longest {max(steps) / 1e6:.2f} M; "
-          f"{_load()}", flush=True)
+    print(
+        f"{directory}: {len(runs)} runs, {sum(steps) / 1e6:.2f} M training steps, the longest {max(steps) / 1e6:.2f} M; "
+        f"{_load()}",
+        flush=True,
+    )
     for P in sizes:
         groups = [[preset("mountaincar", kinds[k % 4], seed=100 * w + k) for k in range(P)] for w in range(WORKERS)]
         r = step_rate(ctx, groups, seconds, 300)
@@ -352,31 +382,54 @@ def project(ctx: Any, directory: Path, ratio: float, seconds: float, restart: fl
 
     kept = kept_seconds(steps, rate, WORKERS)
     regrouped, rounds = regrouped_seconds(steps, redo, rate, WORKERS, restart, compile_s)
-    print(f"projected at {ratio:g} x the bare loop's rates: populations kept to their end {kept / 3600:.2f} h; "
-          f"regrouped {regrouped / 3600:.2f} h in {rounds} rounds")
+    print(
+        f"projected at {ratio:g} x the bare loop's rates: populations kept to their end {kept / 3600:.2f} h; "
+        f"regrouped {regrouped / 3600:.2f} h in {rounds} rounds"
+    )
     return 0
 
 
 # -------------------------------------------------------------------------------------------- driver
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--seconds", type=float, default=15.0, help="timed seconds of each bare-loop run (default 15)")
-    parser.add_argument("--grid-seconds", type=float, default=75.0,
-                        help="seconds the grid trains after every run's first episode (default 75)")
+    parser.add_argument(
+        "--grid-seconds",
+        type=float,
+        default=75.0,
+        help="seconds the grid trains after every run's first episode (default 75)",
+    )
     parser.add_argument("--runs", type=int, default=10, help="seeds per agent (default 10: populations of 20)")
-    parser.add_argument("--configurations", default=",".join(CONFIGURATIONS),
-                        help=f"comma-separated, of {', '.join(CONFIGURATIONS)}")
+    parser.add_argument(
+        "--configurations", default=",".join(CONFIGURATIONS), help=f"comma-separated, of {', '.join(CONFIGURATIONS)}"
+    )
     parser.add_argument("--quick", action="store_true", help="smoke run: 2 seeds per agent, a few seconds each")
-    parser.add_argument("--profile", choices=CONFIGURATIONS, default=None,
-                        help="instead: profile one worker of this configuration with py-spy for --grid-seconds")
-    parser.add_argument("--dir", type=Path, default=None, help="where the grids are written (default: a temporary folder)")
-    parser.add_argument("--project", type=Path, default=None, metavar="DIR",
-                        help="instead: project the wall time of the finished grid in DIR, kept or regrouped")
+    parser.add_argument(
+        "--profile",
+        choices=CONFIGURATIONS,
+        default=None,
+        help="instead: profile one worker of this configuration with py-spy for --grid-seconds",
+    )
+    parser.add_argument(
+        "--dir", type=Path, default=None, help="where the grids are written (default: a temporary folder)"
+    )
+    parser.add_argument(
+        "--project",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="instead: project the wall time of the finished grid in DIR, kept or regrouped",
+    )
     parser.add_argument("--ratio", type=float, default=1.0, help="with --project: the grid/step ratio (default 1)")
     parser.add_argument("--restart", type=float, default=20.0, help="with --project: seconds per round (default 20)")
-    parser.add_argument("--compile", type=float, default=60.0,
-                        help="with --project: seconds more for a population size not yet compiled (default 60)")
+    parser.add_argument(
+        "--compile",
+        type=float,
+        default=60.0,
+        help="with --project: seconds more for a population size not yet compiled (default 60)",
+    )
     args = parser.parse_args(argv)
     if args.quick:
         args.seconds, args.grid_seconds, args.runs = 3.0, 12.0, 2
@@ -394,9 +447,11 @@ def main(argv: list[str] | None = None) -> int:
     from minimm.grid.plan import split
 
     names = [n.strip() for n in args.configurations.split(",") if n.strip()]
-    print(f"python {sys.version.split()[0]}, torch {torch.__version__}, {os.cpu_count()} cores, {_load()} at start; "
-          f"{4 * args.runs} runs on {WORKERS} workers, bare loop {args.seconds:g} s x 2, grid {args.grid_seconds:g} s",
-          flush=True)
+    print(
+        f"python {sys.version.split()[0]}, torch {torch.__version__}, {os.cpu_count()} cores, {_load()} at start; "
+        f"{4 * args.runs} runs on {WORKERS} workers, bare loop {args.seconds:g} s x 2, grid {args.grid_seconds:g} s",
+        flush=True,
+    )
     rows = []
     for name in names:
         groups = split(make_benchmark_grid(name, args.runs, base).configs, WORKERS)
@@ -417,14 +472,18 @@ def main(argv: list[str] | None = None) -> int:
     print("-" * len(header))
     for name, step, first, last, grid in rows:
         print(f"{name:18s} {step:11,.0f} {grid['rate']:9,.0f} {grid['rate'] / step:6.2f} {grid['session_rate']:13,.0f}")
-    print("(agent-steps/s; bare loop: the faster of its two runs; grid: its steady window; grid session: the whole\n"
-          " session from start to stop, start-up included)")
+    print(
+        "(agent-steps/s; bare loop: the faster of its two runs; grid: its steady window; grid session: the whole\n"
+        " session from start to stop, start-up included)"
+    )
     print()
     for name, step, first, last, grid in rows:
-        print(f"  {name}: bare loop {first['rate']:,.0f} then {last['rate']:,.0f} (processes overlapped "
-              f"{100 * min(first['overlap'], last['overlap']):.0f} %); grid window {grid['window']:.0f} s, "
-              f"{grid['episodes']} episodes, first episodes after {grid['started_s']:.0f} s, session "
-              f"{grid['session_s']:.0f} s; load {grid['load_start']:.2f} -> {grid['load_end']:.2f}")
+        print(
+            f"  {name}: bare loop {first['rate']:,.0f} then {last['rate']:,.0f} (processes overlapped "
+            f"{100 * min(first['overlap'], last['overlap']):.0f} %); grid window {grid['window']:.0f} s, "
+            f"{grid['episodes']} episodes, first episodes after {grid['started_s']:.0f} s, session "
+            f"{grid['session_s']:.0f} s; load {grid['load_start']:.2f} -> {grid['load_end']:.2f}"
+        )
     print(f"{_load()} at the end")
     ratio = min(grid["rate"] / step for _, step, _, _, grid in rows)
     print(f"grid/step ratio: {ratio:.2f}")

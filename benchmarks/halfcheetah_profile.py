@@ -41,9 +41,9 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import torch  # noqa: E402
 
 from minimm.agent.population import PopulationAgent  # noqa: E402
-from minimm.presets import preset  # noqa: E402
 from minimm.envs import PopulationEnv  # noqa: E402
 from minimm.grid.local import configure_worker_torch  # noqa: E402
+from minimm.presets import preset  # noqa: E402
 from minimm.run.trainer import Trainer  # noqa: E402
 
 PARTS = {

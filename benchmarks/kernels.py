@@ -41,8 +41,8 @@ def child(args: argparse.Namespace) -> None:
     kernels.apply(native=args.child == "native")
     import torch
 
-    from minimm.presets import preset
     from minimm.grid.local import configure_worker_torch
+    from minimm.presets import preset
     from minimm.run.trainer import Trainer
 
     configure_worker_torch()

@@ -137,8 +137,15 @@ def ray_grid_rate(cpus: int, episodes: int, pause: str | None) -> dict[str, Any]
             steps = sum(sum(r.records["train_length"]) for r in load_experiment(tmp))
     finally:
         ray.shutdown()
-    return dict(cpus=cpus, populations=len(reports), runs=len(grid.configs), agent_steps=int(steps),
-                seconds=round(elapsed, 2), agent_steps_per_s=round(steps / elapsed, 1), paused=len(stopped))
+    return dict(
+        cpus=cpus,
+        populations=len(reports),
+        runs=len(grid.configs),
+        agent_steps=int(steps),
+        seconds=round(elapsed, 2),
+        agent_steps_per_s=round(steps / elapsed, 1),
+        paused=len(stopped),
+    )
 
 
 def _warm_worker() -> int:
@@ -148,12 +155,14 @@ def _warm_worker() -> int:
     return os.getpid()
 
 
-def halfcheetah_rate(population: int, pause: str | None, warm_steps: int = 150, timed_steps: int = 600) -> dict[str, Any]:
+def halfcheetah_rate(
+    population: int, pause: str | None, warm_steps: int = 150, timed_steps: int = 600
+) -> dict[str, Any]:
     """Agent-steps/s of P Half Cheetah runs in one process on one thread (P = 1: one gated run; 15: the grid),
     with PyTorch set up as in a grid's worker."""
-    from minimm.presets import preset
     from minimm.grid.local import configure_worker_torch
     from minimm.grid.plan import make_grid
+    from minimm.presets import preset
     from minimm.run.trainer import Trainer
 
     configure_worker_torch()
@@ -172,8 +181,15 @@ def halfcheetah_rate(population: int, pause: str | None, warm_steps: int = 150, 
         trainer.run(max_agent_steps=timed_steps * population)
         elapsed = time.perf_counter() - t
     steps = trainer.agent_steps - before
-    return dict(population=population, compile=configs[0].compile, agent_steps=steps, seconds=round(elapsed, 2),
-                agent_steps_per_s=round(steps / elapsed, 1), warmup_s=round(warm_s, 1), paused=len(stopped))
+    return dict(
+        population=population,
+        compile=configs[0].compile,
+        agent_steps=steps,
+        seconds=round(elapsed, 2),
+        agent_steps_per_s=round(steps / elapsed, 1),
+        warmup_s=round(warm_s, 1),
+        paused=len(stopped),
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -188,15 +204,25 @@ def main(argv: list[str] | None = None) -> int:
     if not parts or parts - {"ray", "halfcheetah"}:
         parser.error(f"--parts takes ray, halfcheetah or ray,halfcheetah; got {args.parts!r}")
     result: dict[str, Any] = dict(
-        started=time.strftime("%Y-%m-%dT%H:%M:%S"), machine=dict(cores=os.cpu_count(), platform=platform.platform(),
-                                                                python=platform.python_version(), torch=torch.__version__),
-        load_average_before=os.getloadavg())
+        started=time.strftime("%Y-%m-%dT%H:%M:%S"),
+        machine=dict(
+            cores=os.cpu_count(),
+            platform=platform.platform(),
+            python=platform.python_version(),
+            torch=torch.__version__,
+        ),
+        load_average_before=os.getloadavg(),
+    )
     if "ray" in parts:
         import ray
 
         result["ray"] = ray.__version__
-        result["ray_grid"] = [ray_grid_rate(cpus, args.episodes, args.pause) for _ in range(args.repeat) for cpus in (1, 2)]
-        rate = {c: sum(r["agent_steps_per_s"] for r in result["ray_grid"] if r["cpus"] == c) / args.repeat for c in (1, 2)}
+        result["ray_grid"] = [
+            ray_grid_rate(cpus, args.episodes, args.pause) for _ in range(args.repeat) for cpus in (1, 2)
+        ]
+        rate = {
+            c: sum(r["agent_steps_per_s"] for r in result["ray_grid"] if r["cpus"] == c) / args.repeat for c in (1, 2)
+        }
         result["ray_2_vs_1"] = round(rate[2] / rate[1], 2)
     if "halfcheetah" in parts:
         result["halfcheetah"] = [halfcheetah_rate(p, args.pause) for p in (1, 15)]
@@ -206,8 +232,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.json is not None:
         args.json.write_text(text + "\n")
     for r in result.get("ray_grid", []):
-        print(f"Ray, {r['cpus']} CPU(s), {r['populations']} populations of {r['runs'] // r['populations']} runs: "
-              f"{r['agent_steps_per_s']:.0f} agent-steps/s")
+        print(
+            f"Ray, {r['cpus']} CPU(s), {r['populations']} populations of {r['runs'] // r['populations']} runs: "
+            f"{r['agent_steps_per_s']:.0f} agent-steps/s"
+        )
     for r in result.get("halfcheetah", []):
         print(f"Half Cheetah, P = {r['population']} on one core: {r['agent_steps_per_s']:.0f} agent-steps/s")
     if "ray_2_vs_1" in result:

@@ -78,8 +78,8 @@ class _MinimmLoop:
         import numpy as np
 
         from minimm.agent.population import PopulationAgent
-        from minimm.presets import preset
         from minimm.envs import make_population_env
+        from minimm.presets import preset
         from minimm.run.trainer import training_step
 
         self.np, self.training_step = np, training_step
@@ -105,8 +105,16 @@ class _MinimmLoop:
         self.obs = obs
 
 
-def _minimm_worker(population: int, first_seed: int, threads: int, seconds: float, warmup: int, calibration: int,
-                   barrier: Any, queue: Any) -> None:
+def _minimm_worker(
+    population: int,
+    first_seed: int,
+    threads: int,
+    seconds: float,
+    warmup: int,
+    calibration: int,
+    barrier: Any,
+    queue: Any,
+) -> None:
     try:
         _set_threads(threads)
         loop = _MinimmLoop(population, first_seed)
@@ -120,8 +128,18 @@ def _minimm_worker(population: int, first_seed: int, threads: int, seconds: floa
         t0 = time.perf_counter()
         loop.run(steps)
         t1 = time.perf_counter()
-        queue.put(dict(ok=True, population=population, steps=steps, elapsed=t1 - t0, start=t0, end=t1,
-                       warmup_s=warmup_s, rate=steps * population / (t1 - t0)))
+        queue.put(
+            dict(
+                ok=True,
+                population=population,
+                steps=steps,
+                elapsed=t1 - t0,
+                start=t0,
+                end=t1,
+                warmup_s=warmup_s,
+                rate=steps * population / (t1 - t0),
+            )
+        )
     except BaseException:  # noqa: BLE001 - reported to the parent, which must not wait forever
         report_failure(barrier, queue)
 
@@ -139,9 +157,19 @@ def _sb3_worker(seconds: float, warmup: int, calibration: int, barrier: Any, que
         from stable_baselines3.common.noise import NormalActionNoise
 
         env = gym.make("MountainCarContinuous-v0")
-        model = DDPG("MlpPolicy", env, policy_kwargs=dict(net_arch=[64, 64]), batch_size=64, train_freq=1,
-                     gradient_steps=1, learning_starts=SB3_LEARNING_STARTS, device="cpu", seed=0, verbose=0,
-                     action_noise=NormalActionNoise(np.zeros(1), 0.2 * np.ones(1)))
+        model = DDPG(
+            "MlpPolicy",
+            env,
+            policy_kwargs=dict(net_arch=[64, 64]),
+            batch_size=64,
+            train_freq=1,
+            gradient_steps=1,
+            learning_starts=SB3_LEARNING_STARTS,
+            device="cpu",
+            seed=0,
+            verbose=0,
+            action_noise=NormalActionNoise(np.zeros(1), 0.2 * np.ones(1)),
+        )
         t = time.perf_counter()
         model.learn(total_timesteps=SB3_LEARNING_STARTS + warmup)  # untimed: past learning_starts
         warmup_s = time.perf_counter() - t
@@ -151,8 +179,18 @@ def _sb3_worker(seconds: float, warmup: int, calibration: int, barrier: Any, que
         t0 = time.perf_counter()
         model.learn(total_timesteps=steps, reset_num_timesteps=False)
         t1 = time.perf_counter()
-        queue.put(dict(ok=True, population=1, steps=steps, elapsed=t1 - t0, start=t0, end=t1, warmup_s=warmup_s,
-                       rate=steps / (t1 - t0)))
+        queue.put(
+            dict(
+                ok=True,
+                population=1,
+                steps=steps,
+                elapsed=t1 - t0,
+                start=t0,
+                end=t1,
+                warmup_s=warmup_s,
+                rate=steps / (t1 - t0),
+            )
+        )
     except BaseException:  # noqa: BLE001
         report_failure(barrier, queue)
 
@@ -180,17 +218,30 @@ def _run_group(ctx: Any, name: str, target: Any, args_per_proc: list[tuple], thr
     longest = max(r["elapsed"] for r in results)
     # perf_counter is CLOCK_MONOTONIC on Linux, shared by processes of one machine.
     overlap = max(0.0, end - start) / longest if len(results) > 1 else 1.0
-    return Result(name, sum(r["population"] for r in results), len(results), threads,
-                  sum(r["rate"] for r in results), max(r["steps"] for r in results), longest, overlap,
-                  max(r["warmup_s"] for r in results))
+    return Result(
+        name,
+        sum(r["population"] for r in results),
+        len(results),
+        threads,
+        sum(r["rate"] for r in results),
+        max(r["steps"] for r in results),
+        longest,
+        overlap,
+        max(r["warmup_s"] for r in results),
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--seconds", type=float, default=15.0, help="timed seconds per configuration (default 15)")
-    parser.add_argument("--warmup", type=int, default=300,
-                        help="untimed warm-up steps per process (compile; buffer past the batch size; default 300)")
+    parser.add_argument(
+        "--warmup",
+        type=int,
+        default=300,
+        help="untimed warm-up steps per process (compile; buffer past the batch size; default 300)",
+    )
     parser.add_argument("--quick", action="store_true", help="smoke check: 1 s per configuration, short warm-up")
     args = parser.parse_args(argv)
     seconds, warmup, calibration = args.seconds, args.warmup, 50
@@ -200,15 +251,28 @@ def main(argv: list[str] | None = None) -> int:
     import torch
 
     ctx = mp.get_context("spawn")
-    print(f"python {platform.python_version()}, torch {torch.__version__}, {os.cpu_count()} cores, "
-          f"load average {os.getloadavg()[0]:.2f} at start; {seconds:g} s timed per configuration, "
-          f"{warmup} warm-up steps", flush=True)
+    print(
+        f"python {platform.python_version()}, torch {torch.__version__}, {os.cpu_count()} cores, "
+        f"load average {os.getloadavg()[0]:.2f} at start; {seconds:g} s timed per configuration, "
+        f"{warmup} warm-up steps",
+        flush=True,
+    )
 
-    groups: list[tuple[str, Any, list[tuple], int]] = [("stable-baselines3 DDPG", _sb3_worker, [(seconds, warmup, calibration)], 1)]
+    groups: list[tuple[str, Any, list[tuple], int]] = [
+        ("stable-baselines3 DDPG", _sb3_worker, [(seconds, warmup, calibration)], 1)
+    ]
     for population in (1, 8, 40):
-        groups.append((f"minimm gated P={population}", _minimm_worker, [(population, 0, 1, seconds, warmup, calibration)], 1))
-    groups.append(("minimm gated P=40 as 2 x P=20", _minimm_worker,
-                   [(20, 0, 1, seconds, warmup, calibration), (20, 20, 1, seconds, warmup, calibration)], 1))
+        groups.append(
+            (f"minimm gated P={population}", _minimm_worker, [(population, 0, 1, seconds, warmup, calibration)], 1)
+        )
+    groups.append(
+        (
+            "minimm gated P=40 as 2 x P=20",
+            _minimm_worker,
+            [(20, 0, 1, seconds, warmup, calibration), (20, 20, 1, seconds, warmup, calibration)],
+            1,
+        )
+    )
     groups.append(("minimm gated P=40, 2 threads", _minimm_worker, [(40, 0, 2, seconds, warmup, calibration)], 2))
     groups.append(("stable-baselines3 DDPG, again", _sb3_worker, [(seconds, warmup, calibration)], 1))
     both_core_names = {"minimm gated P=40 as 2 x P=20", "minimm gated P=40, 2 threads"}
@@ -246,6 +310,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"best P=40 configuration on both cores: {best.name}")
     print(f"ratio minimm(P=40)/SB3: {best.rate / sb3:.1f}x")
     return 1 if failed else 0
+
 
 if __name__ == "__main__":
     from minimm import kernels

@@ -17,8 +17,18 @@ torch.set_num_threads(1)
 #: The test files that take longest (``make test`` prints the slowest tests), collected first: xdist hands
 #: the files out in collection order, so with these first the two workers end together, instead of one
 #: running the last long file alone while the other waits.
-LONGEST_FIRST = ("test_trainer.py", "test_replicate.py", "test_reference.py", "test_faults.py", "test_ray_backend.py",
-                 "test_visual.py", "test_course.py", "test_agents.py", "test_kept_runs.py", "test_landscape_agents.py")
+LONGEST_FIRST = (
+    "test_trainer.py",
+    "test_replicate.py",
+    "test_reference.py",
+    "test_faults.py",
+    "test_ray_backend.py",
+    "test_visual.py",
+    "test_course.py",
+    "test_agents.py",
+    "test_kept_runs.py",
+    "test_landscape_agents.py",
+)
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
@@ -36,8 +46,10 @@ def compiled_equals_eager() -> Callable[[Sequence[str]], list[dict]]:
     def check(kinds: Sequence[str]) -> list[dict]:
         records = {}
         for compiled in (False, True):
-            configs = [preset("mountaincar", kind, seed=s, episodes=2, max_episode_steps=80, dtype="float64",
-                              compile=compiled) for s, kind in enumerate(kinds)]
+            configs = [
+                preset("mountaincar", kind, seed=s, episodes=2, max_episode_steps=80, dtype="float64", compile=compiled)
+                for s, kind in enumerate(kinds)
+            ]
             with Trainer(configs) as trainer:
                 records[compiled] = [run.records for run in trainer.run()]
         torch._dynamo.reset()  # each population compiles its own graph: leave the recompile limit to the tests after

@@ -7,8 +7,16 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from minimm.analysis.ablations import (ABLATION_VERDICTS, HIGHER, INCONCLUSIVE, LOWER, ablation_sentence,
-                                       changed_settings, changes_text, compare_ablation)
+from minimm.analysis.ablations import (
+    ABLATION_VERDICTS,
+    HIGHER,
+    INCONCLUSIVE,
+    LOWER,
+    ablation_sentence,
+    changed_settings,
+    changes_text,
+    compare_ablation,
+)
 from minimm.presets import preset
 from minimm.run.records import RECORD_FIELDS, RunRecords
 
@@ -109,7 +117,9 @@ def test_reaching_the_goal_is_counted_on_mountain_car_with_fisher():
     landers = [run([250.0, 100.0], seed=k, env="lunarlander", lengths=[300, 300]) for k in range(2)]
     crashers = [run([-100.0, -50.0], seed=k, env="lunarlander", lengths=[300, 300], sigma=0.1) for k in range(2)]
     landing = compare_ablation(landers, crashers, "gated")
-    assert landing.reached == (0, 2) and "landed (a test return of 200 or more) in 0 of 2 runs" in ablation_sentence(landing)
+    assert landing.reached == (0, 2) and "landed (a test return of 200 or more) in 0 of 2 runs" in ablation_sentence(
+        landing
+    )
 
 
 def test_too_few_runs_or_a_budget_beyond_the_records_are_refused():
@@ -144,12 +154,14 @@ def test_the_book_reads_every_finished_ablation_folder_and_leaves_unfinished_one
     ((name, result),) = ablation_results(grid([1.0, 3.0]), "mountaincar")
     low, high = result.interval
     assert name == "sigma-0.1" and result.difference == 5.0  # means 7 and 2
-    assert ablation_summary([(name, result)]) == (f"`sigma-0.1` (meta-critic gated) +5.0 [{low:.1f}, {high:.1f}], "
-                                                  f"p = {result.p_value:.2g}, *inconclusive*")
+    assert ablation_summary([(name, result)]) == (
+        f"`sigma-0.1` (meta-critic gated) +5.0 [{low:.1f}, {high:.1f}], p = {result.p_value:.2g}, *inconclusive*"
+    )
 
 
-ABLATION_FOLDERS = sorted(p for p in (Path(__file__).resolve().parents[1] / "book" / "results" / "ablations").glob("*/*")
-                          if p.is_dir())
+ABLATION_FOLDERS = sorted(
+    p for p in (Path(__file__).resolve().parents[1] / "book" / "results" / "ablations").glob("*/*") if p.is_dir()
+)
 
 
 @pytest.mark.parametrize("folder", ABLATION_FOLDERS, ids=lambda p: f"{p.parent.name}/{p.name}")

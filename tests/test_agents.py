@@ -6,7 +6,6 @@ import pytest
 import torch
 
 from minimm.agent.population import PopulationAgent
-from minimm.presets import preset
 from minimm.core.forward_model import forward_model_error, forward_model_loss
 from minimm.core.meta_critic import estimate_error, meta_critic_loss
 from minimm.core.motivations import (
@@ -22,6 +21,7 @@ from minimm.core.networks import MLPSpec, forward_model_spec, layerwise_grad, me
 from minimm.core.rng import agent_generators, environment_seeds
 from minimm.envs import make_population_env
 from minimm.paper.formulas import gated_reward, prediction_error, surprise_reward
+from minimm.presets import preset
 from minimm.run.trainer import Trainer, training_step
 
 
@@ -63,7 +63,9 @@ def test_population_member_follows_the_agent_trained_alone():
         a, b = alone.agent.get_agent_state(0), together.agent.get_agent_state(i)
         # A baseline alone trains no forward model or meta-critic (nothing uses them); in a mixed
         # population they are trained but never reach its reward.
-        names = ["actor", "critic", "actor_target", "critic_target"] + ([] if config.agent == "baseline" else ["fm", "mc"])
+        names = ["actor", "critic", "actor_target", "critic_target"] + (
+            [] if config.agent == "baseline" else ["fm", "mc"]
+        )
         for name in names:
             torch.testing.assert_close(b["nets"][name], a["nets"][name], rtol=1e-10, atol=1e-12)
         torch.testing.assert_close(b["buffer"]["data"], a["buffer"]["data"], rtol=1e-10, atol=1e-12)
@@ -88,8 +90,13 @@ def steps_of(agent, configs, steps, limit=60):
 def test_compiled_update_equals_the_eager_update(training):
     """The compiled update (Adam factors from the host, gathers inside the graph) computes what eager code
     does with each Adam step computing its own factors from its own learning rate."""
-    kw = dict(dtype="float64", max_episode_steps=60, motivation_training=training, motivation_batch_size=16,
-              motivation_buffer_size=500)
+    kw = dict(
+        dtype="float64",
+        max_episode_steps=60,
+        motivation_training=training,
+        motivation_batch_size=16,
+        motivation_buffer_size=500,
+    )
     kinds = ["gated", "meta_critic", "baseline"]
     runs = {}
     for compiled in (False, True):
@@ -103,7 +110,9 @@ def test_compiled_update_equals_the_eager_update(training):
 
 
 def test_act_reuses_the_actions_of_the_last_update_and_notices_changed_weights():
-    agent = PopulationAgent([preset("mountaincar", "gated", seed=s, dtype="float64", compile=False) for s in (0, 1, 2)], 2, 1)
+    agent = PopulationAgent(
+        [preset("mountaincar", "gated", seed=s, dtype="float64", compile=False) for s in (0, 1, 2)], 2, 1
+    )
     g = np.random.default_rng(0)
     idx = np.arange(3)
     obs = g.uniform(-1, 0.5, size=(3, 2))
@@ -117,8 +126,12 @@ def test_act_reuses_the_actions_of_the_last_update_and_notices_changed_weights()
     # One agent's episode starts again: its new state is not one the update saw; the others reuse theirs.
     fresh = obs.copy()
     fresh[1] = [-0.5, 0.0]
-    np.testing.assert_allclose(agent.act(fresh, idx, explore=False), agent.greedy_actions(agent.nets["actor"], fresh, idx),
-                               rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(
+        agent.act(fresh, idx, explore=False),
+        agent.greedy_actions(agent.nets["actor"], fresh, idx),
+        rtol=1e-12,
+        atol=1e-14,
+    )
     np.testing.assert_allclose(agent.act(obs[[2, 0]], [2, 0], explore=False), greedy[[2, 0]], rtol=1e-12, atol=1e-14)
     # Weights changed in place after the update: the reused actions are stale and must not be used.
     agent.nets["actor"][1] += 0.1
@@ -200,7 +213,9 @@ def test_evaluate_reports_every_module():
     e_hat = estimate_error(agent.nets["mc"], agent.specs["mc"], s, a)[0]
     assert torch.equal(torch.as_tensor(out["error"], dtype=torch.float32), e)
     assert torch.equal(torch.as_tensor(out["estimate"], dtype=torch.float32), e_hat)
-    assert torch.equal(torch.as_tensor(out["intrinsic"], dtype=torch.float32), gated_reward(e, surprise_reward(e, e_hat)))
+    assert torch.equal(
+        torch.as_tensor(out["intrinsic"], dtype=torch.float32), gated_reward(e, surprise_reward(e, e_hat))
+    )
     mu = agent.nets["actor"]
     assert torch.equal(torch.as_tensor(out["action"], dtype=torch.float32), mlp_forward(mu, agent.specs["actor"], s)[0])
 
@@ -209,8 +224,10 @@ def test_agents_of_one_population_may_have_their_own_learning_rates():
     """The authors' Lunar Lander code ran lr_fm 1e-4 for the forward-model agent and 2e-4 / 2e-3 for the
     gated one: in one population each follows its own rates, as if trained alone (float64)."""
     kw = dict(dtype="float64", compile=False, max_episode_steps=50)
-    configs = [preset("mountaincar", "gated", seed=0, lr_fm=2e-4, lr_mc=2e-3, lr_actor=3e-4, **kw),
-               preset("mountaincar", "forward_model", seed=1, lr_fm=1e-4, lr_mc=2e-4, **kw)]
+    configs = [
+        preset("mountaincar", "gated", seed=0, lr_fm=2e-4, lr_mc=2e-3, lr_actor=3e-4, **kw),
+        preset("mountaincar", "forward_model", seed=1, lr_fm=1e-4, lr_mc=2e-4, **kw),
+    ]
     together = Trainer(configs)
     together.run(max_agent_steps=2 * 150)
     for i, config in enumerate(configs):
@@ -239,8 +256,10 @@ def test_forward_model_loss_is_each_agents_mean_prediction_error_summed_over_age
     # Summed over agents: agent 0's gradient is that of its own mean loss, whatever agent 1's data.
     other = next_obs.clone()
     other[1] += 5.0
-    grads = [torch.autograd.grad(forward_model_loss(params.requires_grad_(), spec, obs, action, y)[0], params)[0]
-             for y in (next_obs, other)]
+    grads = [
+        torch.autograd.grad(forward_model_loss(params.requires_grad_(), spec, obs, action, y)[0], params)[0]
+        for y in (next_obs, other)
+    ]
     torch.testing.assert_close(grads[0][0], grads[1][0], rtol=0, atol=0)
     assert not torch.allclose(grads[0][1], grads[1][1])
 
@@ -249,7 +268,10 @@ def test_meta_critic_loss_regresses_the_estimate_onto_the_detached_error():
     g = torch.Generator().manual_seed(1)
     spec = meta_critic_spec(2, 1, (5, 4))
     params = (torch.randn(2, spec.n_params, generator=g, dtype=torch.float64) * 0.3).requires_grad_()
-    obs, action = torch.randn(2, 3, 2, generator=g, dtype=torch.float64), torch.randn(2, 3, 1, generator=g, dtype=torch.float64)
+    obs, action = (
+        torch.randn(2, 3, 2, generator=g, dtype=torch.float64),
+        torch.randn(2, 3, 1, generator=g, dtype=torch.float64),
+    )
     error = torch.rand(2, 3, generator=g, dtype=torch.float64).requires_grad_()
     loss, estimate = meta_critic_loss(params, spec, obs, action, error)
     by_hand = mlp_forward(params, spec, torch.cat([obs, action], dim=-1)).squeeze(-1)
@@ -257,7 +279,9 @@ def test_meta_critic_loss_regresses_the_estimate_onto_the_detached_error():
     torch.testing.assert_close(loss, ((by_hand - error) ** 2).mean(dim=1).sum(), rtol=1e-14, atol=0)
     grad_params, grad_error = torch.autograd.grad(loss, [params, error], allow_unused=True)
     assert grad_error is None  # the target e gets no gradient: only the meta-critic learns
-    torch.testing.assert_close(grad_params, torch.autograd.grad(((by_hand - error.detach()) ** 2).mean(dim=1).sum(), params)[0])
+    torch.testing.assert_close(
+        grad_params, torch.autograd.grad(((by_hand - error.detach()) ** 2).mean(dim=1).sum(), params)[0]
+    )
 
 
 def _transitions(n, seed=0):
@@ -282,10 +306,13 @@ def _modules_by_hand(agent, obs, action, next_obs, schedule, seed):
     y_all = torch.as_tensor(next_obs)[None]
     for t in range(len(obs)):
         if schedule.startswith("online"):
-            x_fm = x_mc = x_all[:, t:t + 1]
-            y_fm = y_mc = y_all[:, t:t + 1]
+            x_fm = x_mc = x_all[:, t : t + 1]
+            y_fm = y_mc = y_all[:, t : t + 1]
         elif t + 1 > c.motivation_batch_size:
-            rows_fm, rows_mc = ((streams[k].random(c.motivation_batch_size) * (t + 1)).astype(np.int64) for k in ("fm_replay", "mc_replay"))
+            rows_fm, rows_mc = (
+                (streams[k].random(c.motivation_batch_size) * (t + 1)).astype(np.int64)
+                for k in ("fm_replay", "mc_replay")
+            )
             x_fm, y_fm, x_mc, y_mc = x_all[:, rows_fm], y_all[:, rows_fm], x_all[:, rows_mc], y_all[:, rows_mc]
         else:
             continue
@@ -308,14 +335,22 @@ def test_the_meta_critic_learns_the_forward_models_error_in_the_authors_order(sc
     the model's step on the same transition. Replay (Half Cheetah): the model steps on its minibatch first,
     and the meta-critic regresses onto the *updated* model's error on its own minibatch."""
     seed = 4
-    config = preset("mountaincar", "meta_critic", seed=seed, dtype="float64", compile=False, motivation_training=schedule,
-                    motivation_batch_size=4, motivation_buffer_size=40)
+    config = preset(
+        "mountaincar",
+        "meta_critic",
+        seed=seed,
+        dtype="float64",
+        compile=False,
+        motivation_training=schedule,
+        motivation_batch_size=4,
+        motivation_buffer_size=40,
+    )
     agent = PopulationAgent([config], 2, 1)
     obs, action, next_obs = _transitions(30)  # fewer than a DDPG minibatch: only the modules learn
     fm, mc = _modules_by_hand(agent, obs, action, next_obs, schedule, seed)
     fm_wrong, mc_wrong = _modules_by_hand(agent, obs, action, next_obs, wrong, seed)
     for t in range(len(obs)):
-        agent.observe([0], obs[t:t + 1], action[t:t + 1], np.zeros(1), next_obs[t:t + 1], np.zeros(1))
+        agent.observe([0], obs[t : t + 1], action[t : t + 1], np.zeros(1), next_obs[t : t + 1], np.zeros(1))
     assert agent.updates[0] == 0
     torch.testing.assert_close(agent.nets["fm"], fm, rtol=0, atol=1e-13)
     torch.testing.assert_close(agent.nets["mc"], mc, rtol=0, atol=1e-13)
@@ -373,7 +408,10 @@ def rnd():
 def test_a_fifth_kind_is_one_registered_class(rnd):
     """Random network distillation, written above as one class and registered, trains compiled (the
     preset's default) beside a baseline, checkpoints and learns."""
-    configs = [preset("mountaincar", kind, seed=s, episodes=2, max_episode_steps=100) for s, kind in enumerate([rnd, "baseline"])]
+    configs = [
+        preset("mountaincar", kind, seed=s, episodes=2, max_episode_steps=100)
+        for s, kind in enumerate([rnd, "baseline"])
+    ]
     trainer = Trainer(configs)
     (run, _) = trainer.run()
     agent = trainer.agent
@@ -388,8 +426,10 @@ def test_a_fifth_kind_is_one_registered_class(rnd):
     fresh = PopulationAgent(configs, 2, 1)
     assert torch.equal(fresh.nets["rnd_target"], agent.nets["rnd_target"])
     seen = agent.buffer.transitions(0)["next_obs"][None]
-    errors = [agent.motivation.modules.signals({k: v[:1] for k, v in p.nets.items()}, p.specs, seen, seen, seen).error.mean()
-              for p in (fresh, agent)]
+    errors = [
+        agent.motivation.modules.signals({k: v[:1] for k, v in p.nets.items()}, p.specs, seen, seen, seen).error.mean()
+        for p in (fresh, agent)
+    ]
     assert errors[1] < errors[0]
 
 
@@ -415,7 +455,9 @@ def test_the_grid_tools_know_a_fifth_kind_by_its_name(rnd, tmp_path):
     write_experiment(grid, 1.0, None, 1)
     assert json.loads((tmp_path / "experiment.json").read_text())["agents"] == ["baseline", "gated", "distill"]
     (tmp_path / "mountaincar-baseline-seed0.snapshots.npz").touch()
-    with pytest.raises(ValueError, match="no snapshots of agent 'distill' with seed 0; there are: mountaincar-baseline-seed0$"):
+    with pytest.raises(
+        ValueError, match="no snapshots of agent 'distill' with seed 0; there are: mountaincar-baseline-seed0$"
+    ):
         load_animation_data(tmp_path, rnd, 0)
 
 

@@ -73,8 +73,9 @@ def test_improvement_interval_resamples_each_agent_and_says_when_one_wins():
         format_aggregates({"gated": better}, reference="nobody")
 
 
-@pytest.mark.parametrize("shape_x, shape_y", [((10,), (10,)), ((30,), (20,)), ((7, 3), (5, 3)), ((6, 2), (6, 2)),
-                                              ((200, 2), (130, 2))])
+@pytest.mark.parametrize(
+    "shape_x, shape_y", [((10,), (10,)), ((30,), (20,)), ((7, 3), (5, 3)), ((6, 2), (6, 2)), ((200, 2), (130, 2))]
+)
 def test_the_vectorized_intervals_equal_the_statistic_applied_resample_by_resample(shape_x, shape_y):
     """iqm_interval and improvement_interval compute every resample at once; the bootstrap of the
     one-resample functions (iqm, probability_of_improvement), one resample after another, gives the same
@@ -83,8 +84,9 @@ def test_the_vectorized_intervals_equal_the_statistic_applied_resample_by_resamp
     x, y = rng.normal(size=shape_x) * 100, rng.integers(0, 4, size=shape_y).astype(float)
     for seed in (0, 5):
         assert iqm_interval(x, resamples=500, seed=seed) == stratified_bootstrap(iqm, x, resamples=500, seed=seed)
-        assert improvement_interval(x, y, resamples=500, seed=seed) == \
-            stratified_bootstrap(probability_of_improvement, x, y, resamples=500, seed=seed)
+        assert improvement_interval(x, y, resamples=500, seed=seed) == stratified_bootstrap(
+            probability_of_improvement, x, y, resamples=500, seed=seed
+        )
     with pytest.raises(ValueError, match="x has 2 tasks and y 1"):
         improvement_interval(np.ones((4, 2)), np.ones(4), resamples=10)
 

@@ -25,15 +25,23 @@ from minimm.analysis.scores import (
     smooth,
     table,
 )
-from minimm.analysis.statistics import (bootstrap_ci, detectable_difference, holm, permutation_test, welch_against_summary,
-                                        welch_t_test)
+from minimm.analysis.statistics import (
+    bootstrap_ci,
+    detectable_difference,
+    holm,
+    permutation_test,
+    welch_against_summary,
+    welch_t_test,
+)
 from minimm.cli import main
 from minimm.presets import preset
 from minimm.run.records import RECORD_FIELDS, RunRecords
 from minimm.run.store import RunStore
 
 
-def make_run(env: str, agent: str, seed: int, test_returns, train_lengths=None, target: int | None = None) -> RunRecords:
+def make_run(
+    env: str, agent: str, seed: int, test_returns, train_lengths=None, target: int | None = None
+) -> RunRecords:
     """A run whose every record field is filled; only test_return (and, for a steps budget, train_length)
     matters to the analysis."""
     n = len(test_returns)
@@ -52,10 +60,13 @@ def make_run(env: str, agent: str, seed: int, test_returns, train_lengths=None, 
 
 def population(env: str, scores: dict[str, list[float]], episodes: int = 4) -> list[RunRecords]:
     """Runs whose constant test return is the given score: run_score = that score."""
-    return [make_run(env, agent, seed, [s] * episodes) for agent, values in scores.items() for seed, s in enumerate(values)]
+    return [
+        make_run(env, agent, seed, [s] * episodes) for agent, values in scores.items() for seed, s in enumerate(values)
+    ]
 
 
 # --- Table II ---------------------------------------------------------------------------------------
+
 
 def test_smooth_is_the_papers_exponential_decay_from_zero():
     np.testing.assert_allclose(smooth([100, 100]), [1.0, 1.99])
@@ -65,8 +76,12 @@ def test_smooth_is_the_papers_exponential_decay_from_zero():
 
 
 def test_run_score_and_table_by_hand():
-    runs = [make_run("mountaincar", "gated", 0, [1, 2, 3]), make_run("mountaincar", "gated", 1, [4, 5, 6, 7]),
-            make_run("mountaincar", "baseline", 0, [10, 20]), make_run("mountaincar", "baseline", 1, [])]
+    runs = [
+        make_run("mountaincar", "gated", 0, [1, 2, 3]),
+        make_run("mountaincar", "gated", 1, [4, 5, 6, 7]),
+        make_run("mountaincar", "baseline", 0, [10, 20]),
+        make_run("mountaincar", "baseline", 1, []),
+    ]
     assert run_score(runs[0]) == 2.0 and run_score(runs[1]) == 5.5 and run_score(runs[1], episodes=3) == 5.0
     with pytest.raises(ValueError, match="no episodes"):
         run_score(runs[3])
@@ -92,7 +107,9 @@ def test_run_score_and_table_by_hand():
 def test_equal_steps_budget_by_hand():
     # Run a crashes fast (100-step episodes), run b hovers (1,000 steps): after about the same experience
     # a has ten times the episodes. The steps budget compares them at the fewest training steps, 2,100.
-    a = make_run("lunarlander", "gated", 0, [-100] * 10 + [50] * 11 + [200] * 4, train_lengths=[100] * 25)  # 2,500 steps
+    a = make_run(
+        "lunarlander", "gated", 0, [-100] * 10 + [50] * 11 + [200] * 4, train_lengths=[100] * 25
+    )  # 2,500 steps
     b = make_run("lunarlander", "baseline", 0, [-20, -10, 40], train_lengths=[1000, 1000, 100])  # 2,100 steps
     c = make_run("lunarlander", "baseline", 1, [0] * 3, train_lengths=[900, 900, 900])  # 2,700 steps
     runs = [a, b, c]
@@ -114,9 +131,15 @@ def test_equal_steps_budget_by_hand():
     text = format_table(runs, budget="steps")
     assert "lunarlander: S = 2,100" in text and "(N = 21)" in text and " 2-3 " in text
     # A finished run stops taking steps: it does not hold the unfinished ones back, and gives all its episodes.
-    crasher = make_run("lunarlander", "gated", 1, [-100] * 5 + [-50] * 10, train_lengths=[100] * 15)  # 1,500 steps, done
-    b4, c4 = (make_run("lunarlander", "baseline", r.config.seed, r.records["test_return"], r.records["train_length"],
-                       target=4000) for r in (b, c))
+    crasher = make_run(
+        "lunarlander", "gated", 1, [-100] * 5 + [-50] * 10, train_lengths=[100] * 15
+    )  # 1,500 steps, done
+    b4, c4 = (
+        make_run(
+            "lunarlander", "baseline", r.config.seed, r.records["test_return"], r.records["train_length"], target=4000
+        )
+        for r in (b, c)
+    )
     assert not b4.complete and crasher.complete
     mixed = [crasher, b4, c4]
     assert common_steps(mixed) == {"lunarlander": 2100}
@@ -134,8 +157,9 @@ def test_equal_steps_budget_by_hand():
 def test_claims_on_an_equal_steps_budget():
     # gated runs crash early then land; the baseline hovers. On the common 2 episodes the gated agent
     # looks worst; at equal experience (the steps budget) it is ahead.
-    runs = [make_run("lunarlander", "gated", s, [-300, -300] + [150 + s] * 18, train_lengths=[100] * 20) for s in range(3)] + \
-           [make_run("lunarlander", "baseline", s, [-50 - s, -60], train_lengths=[1000, 1000]) for s in range(3)]
+    runs = [
+        make_run("lunarlander", "gated", s, [-300, -300] + [150 + s] * 18, train_lengths=[100] * 20) for s in range(3)
+    ] + [make_run("lunarlander", "baseline", s, [-50 - s, -60], train_lengths=[1000, 1000]) for s in range(3)]
     by_episodes = _claim(claims(runs), "gated best on Lunar Lander")
     assert by_episodes.episodes == 2 and by_episodes.steps is None and by_episodes.comparisons[0].difference < 0
     # 3 runs against 3: 20 splits, so the exact permutation p is at least 1/20 = alpha; nothing rejects
@@ -151,6 +175,7 @@ def test_claims_on_an_equal_steps_budget():
 
 
 # --- statistics ---------------------------------------------------------------------------------------
+
 
 def test_bootstrap_ci_contains_the_mean_is_seeded_and_is_the_percentiles_of_resampled_means():
     scores = np.array([56.0, 70.0, 61.0, 90.0, 48.0])
@@ -170,9 +195,11 @@ def test_bootstrap_ci_contains_the_mean_is_seeded_and_is_the_percentiles_of_resa
 
 @pytest.mark.parametrize("alternative", ["greater", "less", "two-sided"])
 def test_welch_t_test_equals_scipy(alternative):
-    examples = [([82.0, 85.0, 79.0, 90.0, 84.0], [56.0, 70.0, 61.0, 40.0, 48.0]),
-                ([1.0, 2.0, 3.0], [1.5, 2.5, 2.0, 9.0, 0.5, 3.0]),
-                ([0.1, 0.2], [0.3, 0.1, 0.2])]
+    examples = [
+        ([82.0, 85.0, 79.0, 90.0, 84.0], [56.0, 70.0, 61.0, 40.0, 48.0]),
+        ([1.0, 2.0, 3.0], [1.5, 2.5, 2.0, 9.0, 0.5, 3.0]),
+        ([0.1, 0.2], [0.3, 0.1, 0.2]),
+    ]
     for a, b in examples:
         ours = welch_t_test(a, b, alternative=alternative)
         theirs = stats.ttest_ind(a, b, equal_var=False, alternative=alternative)
@@ -226,9 +253,13 @@ def test_holm_by_hand():
 
 # --- Fig. 3 -------------------------------------------------------------------------------------------
 
+
 def test_curves_smooth_each_run_then_average_over_the_common_prefix():
-    runs = [make_run("mountaincar", "gated", 0, [100, 100, 100]), make_run("mountaincar", "gated", 1, [0, 0]),
-            make_run("mountaincar", "baseline", 0, [50, 50])]
+    runs = [
+        make_run("mountaincar", "gated", 0, [100, 100, 100]),
+        make_run("mountaincar", "gated", 1, [0, 0]),
+        make_run("mountaincar", "baseline", 0, [50, 50]),
+    ]
     c = curves(runs)
     episodes, mean, low, high = c[("mountaincar", "gated")]
     np.testing.assert_array_equal(episodes, [1, 2])
@@ -243,6 +274,7 @@ def test_curves_smooth_each_run_then_average_over_the_common_prefix():
 
 
 # --- the claims -----------------------------------------------------------------------------------------
+
 
 def test_instability_is_the_std_over_the_last_half():
     assert instability([1000, -1000, 0, 10, 0, 10]) == pytest.approx(np.std([10, 0, 10], ddof=1))
@@ -261,7 +293,11 @@ def _claim(found: list[Claim], name: str) -> Claim:
 
 
 def test_claim_gated_best_supported_opposite_and_inconclusive():
-    others = {"baseline": [50, 55, 60, 52, 58], "forward_model": [62, 66, 60, 64, 65], "meta_critic": [70, 65, 68, 72, 66]}
+    others = {
+        "baseline": [50, 55, 60, 52, 58],
+        "forward_model": [62, 66, 60, 64, 65],
+        "meta_critic": [70, 65, 68, 72, 66],
+    }
     best = claims(population("mountaincar", {**others, "gated": [90, 95, 88, 92, 94]}))
     assert [c.name for c in best] == ["gated best on Mountain Car"]  # nothing else is present
     c = best[0]
@@ -279,31 +315,42 @@ def test_claim_gated_best_supported_opposite_and_inconclusive():
     assert (k.ci_low, k.ci_high) == pytest.approx((ci.low, ci.high)) and k.difference == pytest.approx(91.8 - 68.2)
     assert k.detectable == pytest.approx(detectable_difference([90, 95, 88, 92, 94], others["meta_critic"]))
 
-    worse = _claim(claims(population("mountaincar", {**others, "gated": [40, 42, 45, 38, 41]})), "gated best on Mountain Car")
+    worse = _claim(
+        claims(population("mountaincar", {**others, "gated": [40, 42, 45, 38, 41]})), "gated best on Mountain Car"
+    )
     assert worse.verdict == "opposite (significant)" and "against baseline: baseline scored higher" in worse.detail
     assert all(k.p_reverse == pytest.approx(1 / 252) for k in worse.comparisons)
     assert all(k.p_reverse_holm == pytest.approx(3 / 252) for k in worse.comparisons)
     assert "Holm-adjusted reverse p = 0.012" in worse.detail
 
     # a hair below meta_critic: the wrong sign, and the reverse could be chance as well
-    hair = _claim(claims(population("mountaincar", {**others, "gated": [69.5, 64.5, 67.5, 71.5, 65.5]})),
-                  "gated best on Mountain Car")
+    hair = _claim(
+        claims(population("mountaincar", {**others, "gated": [69.5, 64.5, 67.5, 71.5, 65.5]})),
+        "gated best on Mountain Car",
+    )
     assert hair.verdict == "inconclusive" and hair.detail.startswith("against meta_critic: difference -0.5")
     assert hair.comparisons[2].verdict == "inconclusive" and hair.comparisons[2].p_reverse > 0.05
 
     # gated a hair above meta_critic: inconclusive, and the detail names the weak comparison
-    tie = _claim(claims(population("mountaincar", {**others, "gated": [70.5, 65.5, 68.5, 72.5, 66.5]})),
-                 "gated best on Mountain Car")
+    tie = _claim(
+        claims(population("mountaincar", {**others, "gated": [70.5, 65.5, 68.5, 72.5, 66.5]})),
+        "gated best on Mountain Car",
+    )
     assert tie.verdict == "inconclusive" and tie.detail.startswith("against meta_critic: difference +0.5")
     assert tie.p_value > 0.05
 
 
 def test_verdict_in_words_follows_the_verdict_and_flags_a_partial_grid():
-    others = {"baseline": [50, 55, 60, 52, 58], "forward_model": [62, 66, 60, 64, 65], "meta_critic": [70, 65, 68, 72, 66]}
+    others = {
+        "baseline": [50, 55, 60, 52, 58],
+        "forward_model": [62, 66, 60, 64, 65],
+        "meta_critic": [70, 65, 68, 72, 66],
+    }
     name = "gated best on Mountain Car"
     best = _claim(claims(population("mountaincar", {**others, "gated": [90, 95, 88, 92, 94]})), name)
     assert verdict_in_words(best, paper_episodes=4).startswith(
-        "*Supported*: every comparison rejects chance (intersection–union test, p = 0.004); the weakest comparison")
+        "*Supported*: every comparison rejects chance (intersection–union test, p = 0.004); the weakest comparison"
+    )
     assert "(on the first 4 of the paper's 1,000 episodes" in verdict_in_words(best, paper_episodes=1000)
     worse = _claim(claims(population("mountaincar", {**others, "gated": [40, 42, 45, 38, 41]})), name)
     text = verdict_in_words(worse, paper_episodes=4)
@@ -311,7 +358,9 @@ def test_verdict_in_words_follows_the_verdict_and_flags_a_partial_grid():
     assert "the reverse is itself unlikely to be chance" in text
     tie = _claim(claims(population("mountaincar", {**others, "gated": [70.5, 65.5, 68.5, 72.5, 66.5]})), name)
     text = verdict_in_words(tie, paper_episodes=4)
-    assert text.startswith("*Inconclusive*: the weakest comparison, against meta-critic, gives difference +0.5 [95 % CI")
+    assert text.startswith(
+        "*Inconclusive*: the weakest comparison, against meta-critic, gives difference +0.5 [95 % CI"
+    )
     assert "detectable at 80 % power" in text and "the sign is the paper's" in text
 
 
@@ -331,7 +380,10 @@ def test_claims_need_two_runs_and_skip_what_is_absent():
     assert [c.name for c in one] == ["gated best on Lunar Lander"]
     assert one[0].verdict == "inconclusive" and math.isnan(one[0].p_value)
     assert one[0].detail == "cannot be tested: agent gated has fewer than 2 runs"
-    assert verdict_in_words(one[0], 4) == "*Inconclusive*: the claim cannot be tested on these runs: agent gated has fewer than 2 runs."
+    assert (
+        verdict_in_words(one[0], 4)
+        == "*Inconclusive*: the claim cannot be tested on these runs: agent gated has fewer than 2 runs."
+    )
     assert claims(population("lunarlander", {"gated": [1, 2, 3]})) == []  # no other agent
     assert claims(population("mountaincar", {"baseline": [1, 2, 3], "forward_model": [1, 2]})) == []  # no gated
     assert "none can be tested" in format_claims([])
@@ -351,35 +403,42 @@ def test_half_cheetah_baseline_best_and_stability():
     assert best.verdict == "supported" and stable.verdict == "supported"
     assert [k.other for k in stable.comparisons] == ["forward_model", "gated"]
     assert stable.comparisons[0].mean_subject == pytest.approx(
-        np.mean([instability(r.records["test_return"]) for r in runs if r.config.agent == "baseline"]))
+        np.mean([instability(r.records["test_return"]) for r in runs if r.config.agent == "baseline"])
+    )
     assert "episodes 11-20" in stable.test
 
     # the other way round: the baseline is the steady one
-    steady = [make_run("halfcheetah", "baseline", s, 800 + rng.normal(0, 1, 20)) for s in range(3)] + \
-             [make_run("halfcheetah", "gated", s, 500 + 100 * np.tile([1, -1], 10)) for s in range(3)]
+    steady = [make_run("halfcheetah", "baseline", s, 800 + rng.normal(0, 1, 20)) for s in range(3)] + [
+        make_run("halfcheetah", "gated", s, 500 + 100 * np.tile([1, -1], 10)) for s in range(3)
+    ]
     stable = _claim(claims(steady), "motivated agents more stable on Half Cheetah")
     # 3 runs against 3: every gated run swings more, yet the exact p of 20 splits cannot go below 1/20
     assert stable.comparisons[0].p_reverse == pytest.approx(1 / 20) and stable.verdict == "inconclusive"
     assert stable.detail.startswith("against gated: difference -")
-    five = [make_run("halfcheetah", "baseline", s, 800 + rng.normal(0, 1, 20)) for s in range(5)] + \
-           [make_run("halfcheetah", "gated", s, 500 + 100 * np.tile([1, -1], 10)) for s in range(5)]
+    five = [make_run("halfcheetah", "baseline", s, 800 + rng.normal(0, 1, 20)) for s in range(5)] + [
+        make_run("halfcheetah", "gated", s, 500 + 100 * np.tile([1, -1], 10)) for s in range(5)
+    ]
     stable = _claim(claims(five), "motivated agents more stable on Half Cheetah")
     assert stable.verdict == "opposite (significant)" and stable.comparisons[0].p_reverse == pytest.approx(1 / 252)
-    assert stable.detail.startswith("against gated: baseline's returns swing less than gated's, Holm-adjusted reverse p")
+    assert stable.detail.startswith(
+        "against gated: baseline's returns swing less than gated's, Holm-adjusted reverse p"
+    )
     text = format_claims(claims(steady))
     assert "Both agents with motivation modules were more stable" in text and "permutation (exact, 20 splits)" in text
 
 
 def test_claims_compare_runs_on_their_common_episodes():
     # gated's extra episodes (still improving) must not count against the baseline's shorter runs
-    runs = [make_run("lunarlander", "gated", s, [10, 10] + [1000] * 8) for s in range(3)] + \
-           [make_run("lunarlander", "baseline", s, [20 + s, 20 + s]) for s in range(3)]
+    runs = [make_run("lunarlander", "gated", s, [10, 10] + [1000] * 8) for s in range(3)] + [
+        make_run("lunarlander", "baseline", s, [20 + s, 20 + s]) for s in range(3)
+    ]
     c = _claim(claims(runs), "gated best on Lunar Lander")
     assert c.episodes == 2 and c.comparisons[0].difference == pytest.approx(10 - 21)
     assert c.comparisons[0].p_reverse == pytest.approx(1 / 20) and c.verdict == "inconclusive"  # 20 splits: p >= 1/20
 
 
 # --- figures and command line ---------------------------------------------------------------------------
+
 
 def test_plot_curves_draws_one_line_per_agent():
     from matplotlib.figure import Figure
@@ -429,11 +488,16 @@ def test_plot_each_run_draws_every_run_of_each_agent_smoothed_with_the_marks():
     gated, baseline = axes
     assert [ax.get_title() for ax in axes] == ["meta-critic gated: each run", "baseline: each run"]
     curves_of = lambda ax: [line.get_ydata() for line in ax.lines if len(line.get_xdata()) == 4]  # noqa: E731
-    np.testing.assert_allclose(curves_of(gated)[0], [0.8, 0.8 * 0.99 + 0.8, (0.8 * 0.99 + 0.8) * 0.99 + 0.8,
-                                                     ((0.8 * 0.99 + 0.8) * 0.99 + 0.8) * 0.99 + 0.8])
+    np.testing.assert_allclose(
+        curves_of(gated)[0],
+        [0.8, 0.8 * 0.99 + 0.8, (0.8 * 0.99 + 0.8) * 0.99 + 0.8, ((0.8 * 0.99 + 0.8) * 0.99 + 0.8) * 0.99 + 0.8],
+    )
     assert len(curves_of(baseline)) == 2
     marks = [line for line in gated.lines if len(line.get_xdata()) == 2]  # axvline and axhline
-    assert sorted((tuple(m.get_xdata()), tuple(m.get_ydata())) for m in marks) == [((0, 1), (90.0, 90.0)), ((3, 3), (0, 1))]
+    assert sorted((tuple(m.get_xdata()), tuple(m.get_ydata())) for m in marks) == [
+        ((0, 1), (90.0, 90.0)),
+        ((3, 3), (0, 1)),
+    ]
 
 
 def write_experiment(directory, runs) -> None:
@@ -444,15 +508,20 @@ def write_experiment(directory, runs) -> None:
 def test_plot_experiment_writes_a_png(tmp_path):
     from minimm.analysis.plots import plot_experiment
 
-    write_experiment(tmp_path, population("mountaincar", {"baseline": [1, 2], "gated": [3, 4]}, episodes=50)
-                     + population("halfcheetah", {"baseline": [700, 800]}, episodes=40))
+    write_experiment(
+        tmp_path,
+        population("mountaincar", {"baseline": [1, 2], "gated": [3, 4]}, episodes=50)
+        + population("halfcheetah", {"baseline": [700, 800]}, episodes=40),
+    )
     out = plot_experiment(tmp_path, tmp_path / "figs" / "fig3.png")
     data = out.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 1000
 
 
 def test_cli_table_and_plot(tmp_path, capsys):
-    write_experiment(tmp_path, population("mountaincar", {"baseline": [50, 55, 60], "gated": [90, 95, 88]}, episodes=20))
+    write_experiment(
+        tmp_path, population("mountaincar", {"baseline": [50, 55, 60], "gated": [90, 95, 88]}, episodes=20)
+    )
     assert main(["table", str(tmp_path)]) == 0
     text = capsys.readouterr().out
     assert "82.9 ± 6.2" in text and "95 % CI" in text
@@ -542,11 +611,14 @@ def test_format_curve_points_reads_the_mean_smoothed_curve_where_it_reaches():
     # Two runs of constant returns 100 and 300: the smoothed mean is 200 (1 - 0.99^t) at episode t.
     runs = [make_run("mountaincar", "gated", s, [v] * 8) for s, v in ((0, 100.0), (1, 300.0))]
     text = format_curve_points(runs, (2, 50))
-    want = {t: 200 * (1 - 0.99 ** t) for t in (2, 8)}
+    want = {t: 200 * (1 - 0.99**t) for t in (2, 8)}
     assert text == f"meta-critic gated  mean smoothed test return at 2: {want[2]:7.1f}, at 8: {want[8]:7.1f}"
     # By default a quarter, a half and the end of the curve.
-    assert [part.split(":")[0] for part in format_curve_points(runs).split("return ")[1].split(", ")] == \
-        ["at 2", "at 4", "at 8"]
+    assert [part.split(":")[0] for part in format_curve_points(runs).split("return ")[1].split(", ")] == [
+        "at 2",
+        "at 4",
+        "at 8",
+    ]
 
 
 def markdown_tables(text: str) -> list[list[list[str]]]:
@@ -567,8 +639,12 @@ def markdown_tables(text: str) -> list[list[list[str]]]:
 
 
 def test_markdown_table_gives_the_text_tables_numbers_by_hand():
-    runs = [make_run("mountaincar", "gated", 0, [1, 2, 3]), make_run("mountaincar", "gated", 1, [4, 5, 6, 7]),
-            make_run("mountaincar", "baseline", 0, [10, 20]), make_run("mountaincar", "baseline", 1, [])]
+    runs = [
+        make_run("mountaincar", "gated", 0, [1, 2, 3]),
+        make_run("mountaincar", "gated", 1, [4, 5, 6, 7]),
+        make_run("mountaincar", "baseline", 0, [10, 20]),
+        make_run("mountaincar", "baseline", 1, []),
+    ]
     text, md = format_table(runs), markdown_table(runs)
     gated = table(runs)[("mountaincar", "gated")]
     ci = f"[{gated['ci_low']:.1f}, {gated['ci_high']:.1f}]"
@@ -580,13 +656,17 @@ def test_markdown_table_gives_the_text_tables_numbers_by_hand():
     ]
     assert "3.0 ± 2.1" in text and ci in text and "15.0 ± n/a" in text  # the text table's numbers
     # each run's score over the common N = 2 episodes, as the text table gives it (two decimals)
-    assert each == [["seed", "baseline", "meta-critic gated"],
-                    ["0", "15.00", "1.50 (N = 2 of 3)"],
-                    ["1", "–", "4.50 (N = 2 of 4)"]]
+    assert each == [
+        ["seed", "baseline", "meta-critic gated"],
+        ["0", "15.00", "1.50 (N = 2 of 3)"],
+        ["1", "–", "4.50 (N = 2 of 4)"],
+    ]
     assert "1.50   (N = 2)" in text and "4.50   (N = 2)" in text and "15.00   (N = 2)" in text
     assert md.index("**Each run's score**") < md.index("| seed |")
-    assert md.endswith("over the first N episodes. 95 % CI: percentile bootstrap of the mean of the run scores, "
-                       "10,000 resamples; with as few as 5 runs a percentile bootstrap covers nearer 85 % than 95 %.")
+    assert md.endswith(
+        "over the first N episodes. 95 % CI: percentile bootstrap of the mean of the run scores, "
+        "10,000 resamples; with as few as 5 runs a percentile bootstrap covers nearer 85 % than 95 %."
+    )
     # Runs of several environments: an environment column, and one table of run scores per environment.
     both = markdown_table(runs + [make_run("lunarlander", "gated", 3, [7, 9])])
     summary, mc, ll = markdown_tables(both)
@@ -603,17 +683,21 @@ def test_markdown_table_at_equal_steps_by_hand():
     c = make_run("lunarlander", "baseline", 1, [0] * 3, train_lengths=[900, 900, 900])
     md = markdown_table([a, b, c], budget="steps")
     summary, each = markdown_tables(md)
-    assert [row[:4] for row in summary[1:]] == [["baseline", "2", "2-3", "1.7 ± 2.4"],
-                                                ["meta-critic gated", "1", "21", "-21.4 ± n/a"]]
-    assert each == [["seed", "baseline", "meta-critic gated"],
-                    ["0", "3.33", f"{-450 / 21:.2f} (N = 21 of 25)"],
-                    ["1", "0.00 (N = 2 of 3)", "–"]]
+    assert [row[:4] for row in summary[1:]] == [
+        ["baseline", "2", "2-3", "1.7 ± 2.4"],
+        ["meta-critic gated", "1", "21", "-21.4 ± n/a"],
+    ]
+    assert each == [
+        ["seed", "baseline", "meta-critic gated"],
+        ["0", "3.33", f"{-450 / 21:.2f} (N = 21 of 25)"],
+        ["1", "0.00 (N = 2 of 3)", "–"],
+    ]
     assert "within the first S training steps (Lunar lander: S = 2,100)" in md
 
 
 def test_markdown_curve_points_read_the_same_points():
     runs = [make_run("mountaincar", "gated", s, [v] * 8) for s, v in ((0, 100.0), (1, 300.0))]
-    want = {t: 200 * (1 - 0.99 ** t) for t in (2, 8)}
+    want = {t: 200 * (1 - 0.99**t) for t in (2, 8)}
     assert markdown_curve_points(runs, (2, 50)) == (
         "| agent | episode 2 | episode 8 |\n| --- | ---: | ---: |\n"
         f"| meta-critic gated | {want[2]:.1f} | {want[8]:.1f} |\n\n"
@@ -622,13 +706,16 @@ def test_markdown_curve_points_read_the_same_points():
     # A curve that ends earlier has no value at the later episodes; the numbers are the text's.
     runs.append(make_run("mountaincar", "baseline", 0, [50.0] * 4))
     (table_rows,) = markdown_tables(markdown_curve_points(runs, (2, 6)))
-    assert table_rows == [["agent", "episode 2", "episode 4", "episode 6", "episode 8"],
-                          ["baseline", f"{50 * (1 - 0.99 ** 2):.1f}", f"{50 * (1 - 0.99 ** 4):.1f}", "–", "–"],
-                          ["meta-critic gated", f"{want[2]:.1f}", "–", f"{200 * (1 - 0.99 ** 6):.1f}", f"{want[8]:.1f}"]]
+    assert table_rows == [
+        ["agent", "episode 2", "episode 4", "episode 6", "episode 8"],
+        ["baseline", f"{50 * (1 - 0.99**2):.1f}", f"{50 * (1 - 0.99**4):.1f}", "–", "–"],
+        ["meta-critic gated", f"{want[2]:.1f}", "–", f"{200 * (1 - 0.99**6):.1f}", f"{want[8]:.1f}"],
+    ]
     text = format_curve_points(runs, (2, 6))
     for row in table_rows[1:]:
-        assert [f"{float(v):7.1f}" for v in row[1:] if v != "–"] == \
-            [part.split(": ")[1] for part in text.split("\n")[table_rows.index(row) - 1].split("return ")[1].split(", ")]
+        assert [f"{float(v):7.1f}" for v in row[1:] if v != "–"] == [
+            part.split(": ")[1] for part in text.split("\n")[table_rows.index(row) - 1].split("return ")[1].split(", ")
+        ]
     assert markdown_curve_points([]) == "No run has an episode yet."
 
 
@@ -674,17 +761,25 @@ def test_endpoint_findings_say_the_counts_tests_and_words():
     (sentence,) = endpoint_findings(gated + base, exploratory={})  # no seed seen before the endpoint was fixed
     e = compare_first_success(gated, base)
     assert e.succeeded == (5, 3) and e.share_p == pytest.approx(stats.fisher_exact([[5, 0], [3, 2]], "greater").pvalue)
-    assert sentence.startswith("**Exploration endpoint** (Mountain car): runs that ever reach the goal in a test "
-                               "episode: meta-critic gated every one of 5, against baseline 3 of 5 (the shares' "
-                               "differences +40 [")
+    assert sentence.startswith(
+        "**Exploration endpoint** (Mountain car): runs that ever reach the goal in a test "
+        "episode: meta-critic gated every one of 5, against baseline 3 of 5 (the shares' "
+        "differences +40 ["
+    )
     assert f"Fisher's one-sided p {e.share_p:.2g}; sooner, log-rank p" in sentence
     assert f"*inconclusive* (intersection–union, p = {e.share_p:.2g})" in sentence  # 5/5 against 3/5: p = 0.22
     # By default Mountain Car's seeds 0-19 were seen before the endpoint's tests were fixed: these decide nothing
     (seen,) = endpoint_findings(gated + base)
     assert "(seeds 0–4, exploratory)" in seen and "As a test of the endpoint: *inconclusive*, every one" in seen
     assert "intersection–union" not in seen
-    (seen,) = endpoint_findings([mc("gated", 19, [999, 300]), mc("gated", 18, [300, 300]),
-                                 mc("baseline", 19, [999, 999]), mc("baseline", 18, [999, 999])])
+    (seen,) = endpoint_findings(
+        [
+            mc("gated", 19, [999, 300]),
+            mc("gated", 18, [300, 300]),
+            mc("baseline", 19, [999, 999]),
+            mc("baseline", 18, [999, 999]),
+        ]
+    )
     assert "(seeds 18–19, exploratory)" in seen, "seeds 10-19 ran before the tests were written: exploratory"
     # Later seeds decide: the words come from seeds 20-24 alone, where the baseline never reaches the goal
     later_gated = [mc("gated", 20 + s, [999, 300, 300]) for s in range(5)]
@@ -692,19 +787,27 @@ def test_endpoint_findings_say_the_counts_tests_and_words():
     (tested,) = endpoint_findings(gated + base + later_gated + later_base)
     fresh = compare_first_success(later_gated, later_base)
     assert fresh.succeeded == (5, 0) and fresh.share_p == pytest.approx(1 / 252)
-    assert "tested on the seeds after those seen before its tests were fixed (seeds 20–24): meta-critic gated " \
-           "every one of 5, against baseline 0 of 5" in tested
+    assert (
+        "tested on the seeds after those seen before its tests were fixed (seeds 20–24): meta-critic gated "
+        "every one of 5, against baseline 0 of 5" in tested
+    )
     assert f'"Every motivated agent more often": *supported* (intersection–union, p = {fresh.share_p:.2g})' in tested
     # Newcombe by hand: Wilson 10/10 = [0.7225, 1], 3/10 = [0.1078, 0.6032]; 0.7 - hypot(0.2775, 0.3032) = 0.289,
     # 0.7 + hypot(0, 0.1922) = 0.892
-    assert tested.endswith("All runs, 10 seeds, the exploratory seeds below 20 included: meta-critic gated every "
-                           f"one of 10, against baseline 3 of 10 (the shares' differences +70 [+29, +89] percentage "
-                           f"points, 95 % Newcombe intervals; Fisher's one-sided p "
-                           f"{compare_first_success(gated + later_gated, base + later_base).share_p:.2g}; sooner, "
-                           f"log-rank p < 0.001).")
+    assert tested.endswith(
+        "All runs, 10 seeds, the exploratory seeds below 20 included: meta-critic gated every "
+        f"one of 10, against baseline 3 of 10 (the shares' differences +70 [+29, +89] percentage "
+        f"points, 95 % Newcombe intervals; Fisher's one-sided p "
+        f"{compare_first_success(gated + later_gated, base + later_base).share_p:.2g}; sooner, "
+        f"log-rank p < 0.001)."
+    )
     # The reverse direction: a baseline that reaches the goal while the motivated agent never does
-    (reverse,) = endpoint_findings(later_base + [mc("baseline", s, [999, 300, 300]) for s in range(5)]
-                                   + [mc("gated", s, [999, 999, 999]) for s in range(10)], exploratory={})
+    (reverse,) = endpoint_findings(
+        later_base
+        + [mc("baseline", s, [999, 300, 300]) for s in range(5)]
+        + [mc("gated", s, [999, 999, 999]) for s in range(10)],
+        exploratory={},
+    )
     assert '"Every motivated agent more often": *opposite (significant)*' in reverse
     # Lunar Lander: landings, and how the runs end (the mean of their last tenth at least 200)
     landers = [make_run("lunarlander", "gated", s, [-100.0] * 9 + [250.0]) for s in range(5)]
@@ -713,8 +816,10 @@ def test_endpoint_findings_say_the_counts_tests_and_words():
     assert "meta-critic gated every one of 5, against baseline every one of 5" in ever
     share = compare_final_share(landers, crashers)
     assert share.ended == (5, 0) and share.p_value == pytest.approx(1 / 252)
-    assert end.startswith("**How the runs end** (Lunar lander): runs whose last tenth averages 200 or more: "
-                          "meta-critic gated every one of 5, against baseline 0 of 5")
+    assert end.startswith(
+        "**How the runs end** (Lunar lander): runs whose last tenth averages 200 or more: "
+        "meta-critic gated every one of 5, against baseline 0 of 5"
+    )
     assert "meta-critic gated p = 0.004 (reverse 1): *supported*" in end
     assert endpoint_findings([make_run("halfcheetah", "gated", 0, [1.0, 2.0])]) == []  # no goal to reach
 
@@ -730,7 +835,10 @@ def test_claims_at_an_earlier_budget_read_the_first_episodes_of_every_run():
     runs = [hc(a, s) for a in ("baseline", "forward_model", "gated") for s in range(5)]
     by = claims_by_budget(runs, [4, 16])
     early, late = ({c.name: c for c in by[n]} for n in (4, 16))
-    assert early["baseline best on Half Cheetah"].verdict == "inconclusive" and early["baseline best on Half Cheetah"].episodes == 4
+    assert (
+        early["baseline best on Half Cheetah"].verdict == "inconclusive"
+        and early["baseline best on Half Cheetah"].episodes == 4
+    )
     assert late["baseline best on Half Cheetah"].verdict == "supported"
     assert [c.verdict for c in by[16]] == [c.verdict for c in claims(runs)]  # the whole budget is the claims' own
     lines = budget_changes(by)

@@ -11,8 +11,14 @@ BOOK = ROOT / "book"
 sys.path.insert(0, str(BOOK))
 from make_notebooks import chapters  # noqa: E402
 
-NOT_CHAPTERS = {"make_notebooks.py", "make_student.py", "nbval_executed.py", "nbval_longest_first.py", "grade.py",
-                "grade_harness.py"}  # the book's tools
+NOT_CHAPTERS = {
+    "make_notebooks.py",
+    "make_student.py",
+    "nbval_executed.py",
+    "nbval_longest_first.py",
+    "grade.py",
+    "grade_harness.py",
+}  # the book's tools
 
 
 def test_every_chapter_in_the_toc_exists():
@@ -35,7 +41,9 @@ def test_sources_are_py_percent_notebooks():
 
 def test_no_generated_notebook_is_committed():
     try:
-        tracked = subprocess.run(["git", "ls-files", "*.ipynb"], cwd=ROOT, capture_output=True, text=True, check=True).stdout
+        tracked = subprocess.run(
+            ["git", "ls-files", "*.ipynb"], cwd=ROOT, capture_output=True, text=True, check=True
+        ).stdout
     except (OSError, subprocess.CalledProcessError):
         pytest.skip("not a git checkout")
     assert tracked.strip() == "", f"generated notebooks are committed: {tracked.split()}"

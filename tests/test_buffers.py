@@ -22,16 +22,21 @@ def fill(buffers, steps, agents=(0, 1)):
     idx = np.array(agents)
     for t in range(steps):
         n = len(idx)
-        buffers.add(idx, np.full((n, 2), float(t)), np.zeros((n, 1)), np.zeros(n), np.full((n, 2), t + 1.0), np.zeros(n))
+        buffers.add(
+            idx, np.full((n, 2), float(t)), np.zeros((n, 1)), np.zeros(n), np.full((n, 2), t + 1.0), np.zeros(n)
+        )
 
 
-@pytest.mark.parametrize("settings, shared", [
-    (dict(motivation_training="online"), True),
-    (dict(motivation_training="online", motivation_buffer_size=300), True),  # online: the modules keep no buffer
-    (dict(motivation_training="replay", motivation_buffer_size=10_000), True),  # DDPG's capacity: one storage
-    (dict(motivation_training="replay", motivation_buffer_size=300), False),
-    (dict(motivation_training="replay"), False),  # the default capacity, 100,000
-])
+@pytest.mark.parametrize(
+    "settings, shared",
+    [
+        (dict(motivation_training="online"), True),
+        (dict(motivation_training="online", motivation_buffer_size=300), True),  # online: the modules keep no buffer
+        (dict(motivation_training="replay", motivation_buffer_size=10_000), True),  # DDPG's capacity: one storage
+        (dict(motivation_training="replay", motivation_buffer_size=300), False),
+        (dict(motivation_training="replay"), False),  # the default capacity, 100,000
+    ],
+)
 def test_the_modules_share_ddpgs_buffer_unless_they_replay_from_one_of_another_capacity(settings, shared):
     buffers = make(**settings)
     assert buffers.shared is shared and (buffers.motivation is buffers.ddpg) is shared
@@ -81,7 +86,11 @@ def test_an_agents_part_restores_under_a_checkpoints_keys(size):
     fill(buffers, 70)
     buffers.draw(np.array([True, True]), modules_train=True)
     state = buffers.get_state(1)
-    assert set(state) == {"buffer", "motivation_buffer", "samplers"} and set(state["samplers"]) == {"replay", "fm_replay", "mc_replay"}
+    assert set(state) == {"buffer", "motivation_buffer", "samplers"} and set(state["samplers"]) == {
+        "replay",
+        "fm_replay",
+        "mc_replay",
+    }
     assert (state["motivation_buffer"] is None) is buffers.shared
     again = make(motivation_training="replay", motivation_buffer_size=size, motivation_batch_size=16)
     again.set_state(1, state)

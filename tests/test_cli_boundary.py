@@ -13,16 +13,19 @@ import pytest
 from minimm.cli import main
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["train", "mountaincar", "--threads", "0"], "--threads: must be at least 1, got 0"),
-    (["replicate", "mountaincar", "--workers", "0"], "--workers: must be at least 1, got 0"),
-    (["replicate", "mountaincar", "--workers", "-2"], "--workers: must be at least 1, got -2"),
-    (["train", "mountaincar", "--episodes", "1.5"], "--episodes: expected a whole number, got '1.5'"),
-    (["train", "mountaincar", "--out", ""], "--out: the output folder is empty"),
-    (["train", "mountaincar", "--sigma", "nan"], "sigma must be finite, got nan"),
-    (["train", "mountaincar", "--lr-critic", "inf"], "lr_critic must be finite, got inf"),
-    (["stateset", "mountaincar", "--out", "x", "--clusters", "0"], "--clusters: must be at least 1, got 0"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["train", "mountaincar", "--threads", "0"], "--threads: must be at least 1, got 0"),
+        (["replicate", "mountaincar", "--workers", "0"], "--workers: must be at least 1, got 0"),
+        (["replicate", "mountaincar", "--workers", "-2"], "--workers: must be at least 1, got -2"),
+        (["train", "mountaincar", "--episodes", "1.5"], "--episodes: expected a whole number, got '1.5'"),
+        (["train", "mountaincar", "--out", ""], "--out: the output folder is empty"),
+        (["train", "mountaincar", "--sigma", "nan"], "sigma must be finite, got nan"),
+        (["train", "mountaincar", "--lr-critic", "inf"], "lr_critic must be finite, got inf"),
+        (["stateset", "mountaincar", "--out", "x", "--clusters", "0"], "--clusters: must be at least 1, got 0"),
+    ],
+)
 def test_bad_values_are_one_line_errors(argv, message, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     try:
@@ -62,8 +65,23 @@ def test_a_read_only_output_folder_is_refused(tmp_path, capsys):
 
 def test_train_checkpoints_and_exits_on_sigterm(tmp_path):
     out = tmp_path / "runs"
-    command = [sys.executable, "-m", "minimm", "train", "mountaincar", "--agent", "gated", "--episodes", "200",
-               "--no-compile", "--max-episode-steps", "50", "--out", str(out), "--quiet"]
+    command = [
+        sys.executable,
+        "-m",
+        "minimm",
+        "train",
+        "mountaincar",
+        "--agent",
+        "gated",
+        "--episodes",
+        "200",
+        "--no-compile",
+        "--max-episode-steps",
+        "50",
+        "--out",
+        str(out),
+        "--quiet",
+    ]
     proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     records = out / "mountaincar-gated-seed0.json"
     deadline = time.monotonic() + 120
@@ -80,8 +98,9 @@ def test_train_checkpoints_and_exits_on_sigterm(tmp_path):
     assert 2 <= stopped_at < 200
     assert (out / "mountaincar-gated-seed0.ckpt").exists()
     # The same command resumes from the checkpoint: the records go on from where they stopped.
-    resumed = subprocess.run(command[:8] + [str(stopped_at + 3)] + command[9:], capture_output=True, text=True,
-                             timeout=300)
+    resumed = subprocess.run(
+        command[:8] + [str(stopped_at + 3)] + command[9:], capture_output=True, text=True, timeout=300
+    )
     assert resumed.returncode == 0, resumed.stderr
     assert json.loads(records.read_text())["episodes"] == stopped_at + 3
 
@@ -93,8 +112,24 @@ def test_train_runs_on_the_threads_it_is_given(tmp_path, capsys):
 
     before = torch.get_num_threads()
     out = tmp_path / "runs"
-    code = main(["train", "mountaincar", "--agent", "baseline", "--episodes", "1", "--no-compile",
-                 "--max-episode-steps", "5", "--threads", "2", "--out", str(out), "--quiet"])
+    code = main(
+        [
+            "train",
+            "mountaincar",
+            "--agent",
+            "baseline",
+            "--episodes",
+            "1",
+            "--no-compile",
+            "--max-episode-steps",
+            "5",
+            "--threads",
+            "2",
+            "--out",
+            str(out),
+            "--quiet",
+        ]
+    )
     assert code == 0, capsys.readouterr().err
     assert load_run(out / "mountaincar-baseline-seed0.json").meta["torch_threads"] == 2
     assert torch.get_num_threads() == before  # restored after the run

@@ -7,8 +7,8 @@ import pytest
 
 from minimm.cli import build_parser, config_overrides
 from minimm.config import Config, differences, identity_differences
-from minimm.presets import format_preset_differences, preset
 from minimm.paper.facts import PAPER_TEXT_RATES
+from minimm.presets import format_preset_differences, preset
 
 
 def test_presets_follow_the_replication_settings():
@@ -17,12 +17,37 @@ def test_presets_follow_the_replication_settings():
     assert (mc.noise, mc.noise_mu, mc.noise_sigma, mc.noise_theta, mc.noise_dt) == ("ou", 0.4, 0.2, 0.15, 0.01)
     assert (mc.buffer_size, mc.episodes, mc.motivation_training) == (10_000, 1000, "online")
     ll = preset("lunarlander", "baseline")
-    assert (ll.actor_hidden, ll.fm_hidden, ll.noise, ll.noise_sigma, ll.episodes) == ((160, 120), (200, 120), "gaussian", 0.2, 4000)
+    assert (ll.actor_hidden, ll.fm_hidden, ll.noise, ll.noise_sigma, ll.episodes) == (
+        (160, 120),
+        (200, 120),
+        "gaussian",
+        0.2,
+        4000,
+    )
     hc = preset("halfcheetah", "forward_model")
-    assert (hc.actor_hidden, hc.fm_hidden, hc.mc_hidden, hc.lr_fm, hc.lr_mc) == ((128, 64), (128, 128), (128, 64), 1e-3, 2e-3)
-    assert (hc.motivation_training, hc.buffer_size, hc.motivation_buffer_size, hc.episodes) == ("replay", 100_000, 100_000, 6000)
+    assert (hc.actor_hidden, hc.fm_hidden, hc.mc_hidden, hc.lr_fm, hc.lr_mc) == (
+        (128, 64),
+        (128, 128),
+        (128, 64),
+        1e-3,
+        2e-3,
+    )
+    assert (hc.motivation_training, hc.buffer_size, hc.motivation_buffer_size, hc.episodes) == (
+        "replay",
+        100_000,
+        100_000,
+        6000,
+    )
     for c in (mc, ll, hc):
-        assert (c.gamma, c.tau, c.batch_size, c.lr_actor, c.lr_critic, c.sigma, c.threshold) == (0.99, 1e-3, 64, 1e-4, 2e-4, 0.01, "exceeds")
+        assert (c.gamma, c.tau, c.batch_size, c.lr_actor, c.lr_critic, c.sigma, c.threshold) == (
+            0.99,
+            1e-3,
+            64,
+            1e-4,
+            2e-4,
+            0.01,
+            "exceeds",
+        )
         assert c.bootstrap_truncation is False and c.squash_single is True
 
 
@@ -31,7 +56,10 @@ def test_override_from_code_and_roundtrip():
     assert (c.seed, c.lr_actor, c.fm_hidden, c.threshold) == (4, 3e-4, (8, 8), "within")
     assert Config.from_dict(c.to_dict()) == c
     assert differences(c, preset("mountaincar", "meta_critic", seed=4)) == {
-        "lr_actor": (3e-4, 1e-4), "fm_hidden": ([8, 8], [50, 30]), "threshold": ("within", "exceeds")}
+        "lr_actor": (3e-4, 1e-4),
+        "fm_hidden": ([8, 8], [50, 30]),
+        "threshold": ("within", "exceeds"),
+    }
 
 
 def test_every_field_has_a_flag_and_help():
@@ -44,37 +72,59 @@ def test_every_field_has_a_flag_and_help():
 
 
 def test_override_from_the_command_line():
-    args = build_parser().parse_args(["train", "lunarlander", "--lr-actor", "0.001", "--actor-hidden", "64,32",
-                                      "--no-squash-single", "--threshold", "within", "--dtype", "float64"])
+    args = build_parser().parse_args(
+        [
+            "train",
+            "lunarlander",
+            "--lr-actor",
+            "0.001",
+            "--actor-hidden",
+            "64,32",
+            "--no-squash-single",
+            "--threshold",
+            "within",
+            "--dtype",
+            "float64",
+        ]
+    )
     over = config_overrides(args)
-    assert over == {"lr_actor": 0.001, "actor_hidden": (64, 32), "squash_single": False, "threshold": "within", "dtype": "float64"}
+    assert over == {
+        "lr_actor": 0.001,
+        "actor_hidden": (64, 32),
+        "squash_single": False,
+        "threshold": "within",
+        "dtype": "float64",
+    }
     c = preset("lunarlander", "gated", **over)
     assert c.actor_hidden == (64, 32) and c.critic_hidden == (160, 120)
 
 
-@pytest.mark.parametrize("bad,match", [
-    (dict(agent="curious"), "unknown agent 'curious'"),
-    (dict(env="pong"), "unknown environment 'pong'"),
-    (dict(batch_size=0), "batch_size must be >= 1"),
-    (dict(lr_actor=-1.0), "lr_actor must be > 0"),
-    (dict(actor_hidden=(3,)), "actor_hidden must be two positive layer sizes"),
-    (dict(noise="pink"), "noise must be one of"),
-    (dict(negative_estimate="abs"), "negative_estimate must be one of"),
-    (dict(gamma=1.5), "gamma"),
-    (dict(lr_critic=float("inf")), "lr_critic must be finite, got inf"),
-    (dict(sigma=float("nan")), "sigma must be finite, got nan"),
-    (dict(eps_fm=float("nan")), "eps_fm must be finite"),
-    (dict(noise_sigma=float("nan")), "noise_sigma must be finite"),
-    (dict(noise_sigma=-0.1), "noise_sigma must be >= 0"),
-    (dict(seed="3"), "seed must be an integer, got '3'"),
-    (dict(seed=-1), "seed must be >= 0, got -1"),
-    (dict(episodes=1.5), "episodes must be an integer, got 1.5"),
-    (dict(episodes=True), "episodes must be an integer"),
-    (dict(compile="no"), "compile must be true or false, got 'no'"),
-    (dict(max_episode_steps=2.5), "max_episode_steps must be an integer"),
-    (dict(lr_actor="fast"), "lr_actor must be a number"),
-    (dict(actor_hidden=(40.5, 30)), "actor_hidden must be two integer layer sizes"),
-])
+@pytest.mark.parametrize(
+    "bad,match",
+    [
+        (dict(agent="curious"), "unknown agent 'curious'"),
+        (dict(env="pong"), "unknown environment 'pong'"),
+        (dict(batch_size=0), "batch_size must be >= 1"),
+        (dict(lr_actor=-1.0), "lr_actor must be > 0"),
+        (dict(actor_hidden=(3,)), "actor_hidden must be two positive layer sizes"),
+        (dict(noise="pink"), "noise must be one of"),
+        (dict(negative_estimate="abs"), "negative_estimate must be one of"),
+        (dict(gamma=1.5), "gamma"),
+        (dict(lr_critic=float("inf")), "lr_critic must be finite, got inf"),
+        (dict(sigma=float("nan")), "sigma must be finite, got nan"),
+        (dict(eps_fm=float("nan")), "eps_fm must be finite"),
+        (dict(noise_sigma=float("nan")), "noise_sigma must be finite"),
+        (dict(noise_sigma=-0.1), "noise_sigma must be >= 0"),
+        (dict(seed="3"), "seed must be an integer, got '3'"),
+        (dict(seed=-1), "seed must be >= 0, got -1"),
+        (dict(episodes=1.5), "episodes must be an integer, got 1.5"),
+        (dict(episodes=True), "episodes must be an integer"),
+        (dict(compile="no"), "compile must be true or false, got 'no'"),
+        (dict(max_episode_steps=2.5), "max_episode_steps must be an integer"),
+        (dict(lr_actor="fast"), "lr_actor must be a number"),
+        (dict(actor_hidden=(40.5, 30)), "actor_hidden must be two integer layer sizes"),
+    ],
+)
 def test_invalid_configuration_is_a_clear_error(bad, match):
     with pytest.raises(ValueError, match=match):
         Config(**bad)
@@ -87,13 +137,19 @@ def test_unknown_field_is_an_error():
         Config.from_dict({**Config().to_dict(), "extra": 1})
 
 
-@pytest.mark.parametrize("env,agent,lr_fm,lr_mc", [
-    ("mountaincar", "forward_model", 2e-4, 2e-4), ("mountaincar", "meta_critic", 2e-4, 2e-4),
-    ("mountaincar", "gated", 2e-4, 2e-4),
-    ("lunarlander", "forward_model", 1e-4, 2e-4), ("lunarlander", "meta_critic", 2e-4, 2e-3),
-    ("lunarlander", "gated", 2e-4, 2e-3),
-    ("halfcheetah", "forward_model", 1e-3, 2e-3), ("halfcheetah", "gated", 1e-3, 2e-3),
-])
+@pytest.mark.parametrize(
+    "env,agent,lr_fm,lr_mc",
+    [
+        ("mountaincar", "forward_model", 2e-4, 2e-4),
+        ("mountaincar", "meta_critic", 2e-4, 2e-4),
+        ("mountaincar", "gated", 2e-4, 2e-4),
+        ("lunarlander", "forward_model", 1e-4, 2e-4),
+        ("lunarlander", "meta_critic", 2e-4, 2e-3),
+        ("lunarlander", "gated", 2e-4, 2e-3),
+        ("halfcheetah", "forward_model", 1e-3, 2e-3),
+        ("halfcheetah", "gated", 1e-3, 2e-3),
+    ],
+)
 def test_presets_carry_the_learning_rates_the_authors_code_ran(env, agent, lr_fm, lr_mc):
     c = preset(env, agent)
     assert (c.lr_fm, c.lr_mc, c.negative_estimate) == (lr_fm, lr_mc, "signed")
@@ -121,40 +177,63 @@ def test_identity_differences_ignore_what_an_agent_kind_never_reads():
     old_rates = dict(lr_fm=1e-4, lr_mc=2e-4, negative_estimate="clamp")
     # a baseline reads no motivation setting; a forward-model agent reads lr_fm but not eq. 5
     assert identity_differences(preset("mountaincar", "baseline", **old_rates), preset("mountaincar", "baseline")) == {}
-    assert identity_differences(preset("mountaincar", "forward_model", **old_rates),
-                                preset("mountaincar", "forward_model")) == {"lr_fm": (1e-4, 2e-4)}
-    assert identity_differences(preset("lunarlander", "forward_model", lr_mc=2e-3, negative_estimate="clamp"),
-                                preset("lunarlander", "forward_model")) == {}
+    assert identity_differences(
+        preset("mountaincar", "forward_model", **old_rates), preset("mountaincar", "forward_model")
+    ) == {"lr_fm": (1e-4, 2e-4)}
+    assert (
+        identity_differences(
+            preset("lunarlander", "forward_model", lr_mc=2e-3, negative_estimate="clamp"),
+            preset("lunarlander", "forward_model"),
+        )
+        == {}
+    )
     assert identity_differences(preset("mountaincar", "gated", **old_rates), preset("mountaincar", "gated")) == {
-        "lr_fm": (1e-4, 2e-4), "negative_estimate": ("clamp", "signed")}
-    assert identity_differences(preset("mountaincar", "meta_critic", negative_estimate="zero"),
-                                preset("mountaincar", "meta_critic")) == {"negative_estimate": ("zero", "signed")}
+        "lr_fm": (1e-4, 2e-4),
+        "negative_estimate": ("clamp", "signed"),
+    }
+    assert identity_differences(
+        preset("mountaincar", "meta_critic", negative_estimate="zero"), preset("mountaincar", "meta_critic")
+    ) == {"negative_estimate": ("zero", "signed")}
     # the run's length and the checkpoint schedule never count (compile does: test_compile_is_part_of_a_runs_identity)
-    assert identity_differences(preset("mountaincar", "gated", episodes=3, checkpoint_every=4), preset("mountaincar", "gated")) == {}
+    assert (
+        identity_differences(
+            preset("mountaincar", "gated", episodes=3, checkpoint_every=4), preset("mountaincar", "gated")
+        )
+        == {}
+    )
 
 
 def test_format_preset_differences_names_each_changed_field_and_the_policy_of_eq_5():
-    grid = [preset("mountaincar", agent, seed=s, episodes=7) for agent in ("baseline", "forward_model", "gated") for s in (0, 1)]
+    grid = [
+        preset("mountaincar", agent, seed=s, episodes=7)
+        for agent in ("baseline", "forward_model", "gated")
+        for s in (0, 1)
+    ]
     assert format_preset_differences(grid) == (
         "settings: each of the 6 runs is its environment's preset in every field its agent reads; "
-        "eq. 5 on negative estimates: 'signed' in 2 of the 2 runs that read it")
-    old = [preset("mountaincar", "gated", seed=0, lr_fm=1e-4, negative_estimate="clamp"),
-           preset("mountaincar", "gated", seed=1, lr_fm=1e-4),
-           preset("mountaincar", "baseline", seed=0, negative_estimate="clamp")]  # a baseline never reads it
+        "eq. 5 on negative estimates: 'signed' in 2 of the 2 runs that read it"
+    )
+    old = [
+        preset("mountaincar", "gated", seed=0, lr_fm=1e-4, negative_estimate="clamp"),
+        preset("mountaincar", "gated", seed=1, lr_fm=1e-4),
+        preset("mountaincar", "baseline", seed=0, negative_estimate="clamp"),
+    ]  # a baseline never reads it
     assert format_preset_differences(old) == (
         "settings differing from the preset (3 runs in all): lr_fm 0.0001 in 2 (the preset: 0.0002); "
         "negative_estimate 'clamp' in 1 (the preset: 'signed'); "
-        "eq. 5 on negative estimates: 'clamp' in 1, 'signed' in 1 of the 2 runs that read it")
+        "eq. 5 on negative estimates: 'clamp' in 1, 'signed' in 1 of the 2 runs that read it"
+    )
     assert format_preset_differences([preset("halfcheetah", "baseline", actor_hidden=(8, 8))]) == (
-        "settings differing from the preset (1 run in all): actor_hidden (8, 8) in 1 (the preset: (128, 64))")
+        "settings differing from the preset (1 run in all): actor_hidden (8, 8) in 1 (the preset: (128, 64))"
+    )
 
 
 def test_the_april_2020_era_is_the_script_of_commit_8184426():
     """DDPG_MountainCar.py at 8184426: actor and critic Linear(2, 400), Linear(400 [+ 1], 300), Linear(300, ·)
     with output weights U(±0.3) and U(±3e-3); forward model and meta-critic 50-30; 500 baseline episodes,
     2,000 forward-model and 1,000 gated ones, the gated agent on exp(|e - ẽ|) - 1."""
-    from minimm.presets import ERA_TRIALS, era_settings
     from minimm.core.networks import actor_spec, critic_spec, forward_model_spec, meta_critic_spec
+    from minimm.presets import ERA_TRIALS, era_settings
 
     episodes = {"baseline": 500, "forward_model": 2000, "gated": 1000}
     for agent, n in episodes.items():
@@ -187,21 +266,36 @@ def test_hypothesis_settings_default_to_the_preset_and_have_flags():
     old = c.to_dict()
     del old["replay_sampling"], old["surprise"]  # a run file written before the fields existed
     assert Config.from_dict(old) == c
-    args = build_parser().parse_args(["replicate", "mountaincar", "--replay-sampling", "distinct", "--era", "2020-04-10"])
+    args = build_parser().parse_args(
+        ["replicate", "mountaincar", "--replay-sampling", "distinct", "--era", "2020-04-10"]
+    )
     assert config_overrides(args) == {"replay_sampling": "distinct"} and args.era == "2020-04-10"
-    for bad, message in ((dict(replay_sampling="random"), "replay_sampling must be one of"),
-                         (dict(surprise="log"), "surprise must be one of")):
+    for bad, message in (
+        (dict(replay_sampling="random"), "replay_sampling must be one of"),
+        (dict(surprise="log"), "surprise must be one of"),
+    ):
         with pytest.raises(ValueError, match=message):
             preset("mountaincar", "gated", **bad)
     # The baseline and the forward-model agent never read the surprise's form.
-    assert identity_differences(preset("mountaincar", "forward_model", surprise="exp"), preset("mountaincar", "forward_model")) == {}
+    assert (
+        identity_differences(
+            preset("mountaincar", "forward_model", surprise="exp"), preset("mountaincar", "forward_model")
+        )
+        == {}
+    )
     assert identity_differences(preset("mountaincar", "gated", surprise="exp"), preset("mountaincar", "gated")) == {
-        "surprise": ("exp", "ratio")}
+        "surprise": ("exp", "ratio")
+    }
 
 
 def test_compile_is_part_of_a_runs_identity():
     """The compiled and the eager update differ in float32's last bits: resuming with the other is refused."""
     assert identity_differences(preset("mountaincar", "gated", compile=False), preset("mountaincar", "gated")) == {
-        "compile": (False, True)}
-    assert identity_differences(preset("mountaincar", "gated", episodes=5, checkpoint_every=3),
-                                preset("mountaincar", "gated")) == {}
+        "compile": (False, True)
+    }
+    assert (
+        identity_differences(
+            preset("mountaincar", "gated", episodes=5, checkpoint_every=3), preset("mountaincar", "gated")
+        )
+        == {}
+    )

@@ -24,7 +24,9 @@ def comparable(run):
 
 
 def count_agent(**kw):
-    return PopulationAgent([preset("mountaincar", "count", **{"seed": 3, "dtype": "float64", "compile": False, **kw})], 2, 1)
+    return PopulationAgent(
+        [preset("mountaincar", "count", **{"seed": 3, "dtype": "float64", "compile": False, **kw})], 2, 1
+    )
 
 
 # ---------------------------------------------------------------- the formulas, by hand
@@ -44,8 +46,12 @@ def test_the_running_moments_and_the_standardised_state():
     g = standardise(torch.tensor([[[4.0, 12.0]]], dtype=torch.float64), moments)
     assert g.tolist() == [[[2.0, 0.0]]]
     # an agent out of the mask keeps its moments; one state so far: only centred
-    assert torch.equal(welford(moments, torch.tensor([[9.0, 9.0]], dtype=torch.float64), torch.tensor([False])), moments)
-    one = welford(torch.zeros(1, 5, dtype=torch.float64), torch.tensor([[1.0, 10.0]], dtype=torch.float64), torch.tensor([True]))
+    assert torch.equal(
+        welford(moments, torch.tensor([[9.0, 9.0]], dtype=torch.float64), torch.tensor([False])), moments
+    )
+    one = welford(
+        torch.zeros(1, 5, dtype=torch.float64), torch.tensor([[1.0, 10.0]], dtype=torch.float64), torch.tensor([True])
+    )
     assert standardise(torch.tensor([[[4.0, 12.0]]], dtype=torch.float64), one).tolist() == [[[3.0, 2.0]]]
 
 
@@ -147,7 +153,9 @@ def test_a_count_agent_in_a_population_follows_the_agent_trained_alone():
         alone.run(max_agent_steps=300)
         a, b = alone.agent.get_agent_state(0), together.agent.get_agent_state(i)
         for name in ["actor", "critic", "actor_target", "critic_target"] + reads[config.agent]:
-            torch.testing.assert_close(b["nets"][name], a["nets"][name], rtol=1e-10, atol=1e-12, msg=f"{config.agent} {name}")
+            torch.testing.assert_close(
+                b["nets"][name], a["nets"][name], rtol=1e-10, atol=1e-12, msg=f"{config.agent} {name}"
+            )
         torch.testing.assert_close(b["buffer"]["data"], a["buffer"]["data"], rtol=1e-10, atol=1e-12)
         assert a["generators"] == b["generators"]
     assert together.agent.nets["count_table"][0].sum() == 300  # the first count agent's 300 steps
@@ -193,20 +201,26 @@ def test_the_kind_is_named_and_reads_only_its_settings_and_the_modules_schedule(
     assert {"count_bits", "count_beta", "count_normalise"} <= unused_fields("gated")
 
 
-@pytest.mark.parametrize("bad,match", [
-    (dict(count_bits=0), "count_bits must be >= 1, got 0"),
-    (dict(count_bits=-3), "count_bits must be >= 1, got -3"),
-    (dict(count_beta=0.0), "count_beta must be > 0, got 0.0"),
-    (dict(count_beta=-0.1), "count_beta must be > 0, got -0.1"),
-    (dict(count_beta=float("inf")), "count_beta must be finite"),
-    (dict(count_bits=2.5), "count_bits must be an integer"),
-    (dict(count_normalise="yes"), "count_normalise must be true or false"),
-])
+@pytest.mark.parametrize(
+    "bad,match",
+    [
+        (dict(count_bits=0), "count_bits must be >= 1, got 0"),
+        (dict(count_bits=-3), "count_bits must be >= 1, got -3"),
+        (dict(count_beta=0.0), "count_beta must be > 0, got 0.0"),
+        (dict(count_beta=-0.1), "count_beta must be > 0, got -0.1"),
+        (dict(count_beta=float("inf")), "count_beta must be finite"),
+        (dict(count_bits=2.5), "count_bits must be an integer"),
+        (dict(count_normalise="yes"), "count_normalise must be true or false"),
+    ],
+)
 def test_bad_count_settings_give_clear_errors(bad, match):
     with pytest.raises(ValueError, match=match):
         preset("mountaincar", "count", **bad)
 
 
 def test_a_table_too_large_is_refused_when_the_agent_is_built():
-    with pytest.raises(ValueError, match=rf"count_bits must be an integer in \[1, {MAX_COUNT_BITS}\] \(a table of 2\^k counts\), got 21"):
+    with pytest.raises(
+        ValueError,
+        match=rf"count_bits must be an integer in \[1, {MAX_COUNT_BITS}\] \(a table of 2\^k counts\), got 21",
+    ):
         PopulationAgent([preset("mountaincar", "count", count_bits=MAX_COUNT_BITS + 1)], 2, 1)

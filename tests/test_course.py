@@ -31,8 +31,15 @@ import grade  # noqa: E402
 import make_student  # noqa: E402
 from make_notebooks import chapters, toc_entries, toc_files  # noqa: E402
 
-from minimm.analysis.statistics import bootstrap_ci, detectable_difference, holm, permutation_test, welch_interval, welch_t_test  # noqa: E402
 from minimm.analysis.aggregate import iqm, probability_of_improvement  # noqa: E402
+from minimm.analysis.statistics import (  # noqa: E402
+    bootstrap_ci,
+    detectable_difference,
+    holm,
+    permutation_test,
+    welch_interval,
+    welch_t_test,
+)
 from minimm.analysis.verdicts import intersection_union  # noqa: E402
 
 
@@ -56,30 +63,55 @@ def test_toc_is_in_four_parts():
     captions = [p["caption"] for p in toc()["parts"]]
     assert captions == ["Foundations", LANDSCAPE, "The paper's results", "Appendices"], captions
     assert "chapters" not in toc(), "with parts, every chapter belongs to a part"
-    assert part("Foundations") == ["01_environments", "02_bandits", "03_rl_bridge", "04_toy_exploration", "05_ddpg",
-                                   "06_forward_model", "07_meta_critic", "08_gating"]
+    assert part("Foundations") == [
+        "01_environments",
+        "02_bandits",
+        "03_rl_bridge",
+        "04_toy_exploration",
+        "05_ddpg",
+        "06_forward_model",
+        "07_meta_critic",
+        "08_gating",
+    ]
     assert part(LANDSCAPE) == ["09_landscape", "10_rnd_icm", "11_related_work"]
-    assert part("The paper's results") == ["12_visual_analysis", "13_compare_agents", "14_mountaincar", "15_mountaincar_gap",
-                                           "16_lunarlander", "17_halfcheetah", "18_conclusions", "19_findings"]
+    assert part("The paper's results") == [
+        "12_visual_analysis",
+        "13_compare_agents",
+        "14_mountaincar",
+        "15_mountaincar_gap",
+        "16_lunarlander",
+        "17_halfcheetah",
+        "18_conclusions",
+        "19_findings",
+    ]
 
 
 def test_appendices_are_lettered_in_order():
     entries = next(p for p in toc()["parts"] if p["caption"] == "Appendices")["chapters"]
     letters = [entry.get("title", "")[:3] for entry in entries]
-    assert letters == [f"{chr(ord('A') + k)}. " for k in range(len(entries))], \
+    assert letters == [f"{chr(ord('A') + k)}. " for k in range(len(entries))], (
         f"the sidebar titles of the appendices must read A., B., C., ... in order: {letters}"
+    )
     titled = {entry["file"]: entry["title"] for entry in entries}
     for stem, letter in (("appendix_e_population", "E"), ("appendix_f_scale", "F")):
-        heading = next(line for line in (BOOK / f"{stem}.py").read_text().splitlines()
-                       if line.startswith("# # "))
-        assert titled[stem].startswith(f"{letter}. ") and heading.startswith(f"# # {letter}. "), \
+        heading = next(line for line in (BOOK / f"{stem}.py").read_text().splitlines() if line.startswith("# # "))
+        assert titled[stem].startswith(f"{letter}. ") and heading.startswith(f"# # {letter}. "), (
             f"appendix {letter}'s page is headed by its letter: {heading}"
+        )
 
 
 def test_appendices_hold_the_course_pages():
     appendices = part("Appendices")
-    for page in ("appendix_e_population", "appendix_f_scale", "appendix_settings", "notation", "references", "api", "course_map",
-                 "launch"):
+    for page in (
+        "appendix_e_population",
+        "appendix_f_scale",
+        "appendix_settings",
+        "notation",
+        "references",
+        "api",
+        "course_map",
+        "launch",
+    ):
         assert page in appendices, f"{page} is not in the appendices: {appendices}"
 
 
@@ -169,10 +201,15 @@ def test_student_version_carries_nbgrader_metadata_and_points():
     meta = [c.metadata.get("nbgrader") for c in cells]
     stub, check, answer, project = meta[2], meta[3], meta[4], meta[6]
     assert stub["solution"] and not stub["grade"] and not stub["locked"], "the stub is where the student answers"
-    assert check["grade"] and check["locked"] and not check["solution"] and check["points"] == 3 - make_student.TEXT_POINTS, check
-    assert answer["grade"] and answer["solution"] and answer["points"] == make_student.TEXT_POINTS, \
+    assert (
+        check["grade"] and check["locked"] and not check["solution"] and check["points"] == 3 - make_student.TEXT_POINTS
+    ), check
+    assert answer["grade"] and answer["solution"] and answer["points"] == make_student.TEXT_POINTS, (
         "a discussion beside a checked exercise is graded by hand and earns points of its own"
-    assert project["grade"] and project["solution"] and project["points"] == 10, "a text-only exercise is graded by hand"
+    )
+    assert project["grade"] and project["solution"] and project["points"] == 10, (
+        "a text-only exercise is graded by hand"
+    )
     ids = [m["grade_id"] for m in meta if m]
     assert len(ids) == len(set(ids)) == 4, ids
 
@@ -186,17 +223,23 @@ def test_student_version_keeps_demo_outputs_and_drops_check_outputs():
     kept = make_student.student_version(notebook, "toy", keep_outputs=True)
     assert kept.cells[0].outputs[0]["text"] == "DEMO OUTPUT"
     assert all(c.outputs == [] for c in kept.cells if "check" in make_student.tags(c))
-    assert make_student.student_version(notebook, "toy").cells[0].outputs == [], "notebooks for students carry no outputs"
+    assert make_student.student_version(notebook, "toy").cells[0].outputs == [], (
+        "notebooks for students carry no outputs"
+    )
 
 
 def test_survey_counts_and_flags_breaks_of_the_convention():
     good = make_student.survey(toy())
     assert (good.checks, good.solutions, good.problems) == (1, 3, ())
-    assert [(ex.number, ex.points, ex.project, ex.checks) for ex in good.exercises] == [(1, 3, False, 1), (2, 10, True, 0)]
+    assert [(ex.number, ex.points, ex.project, ex.checks) for ex in good.exercises] == [
+        (1, 3, False, 1),
+        (2, 10, True, 0),
+    ]
     assert (good.points, good.quiz_questions) == (13, 3)
     # a check with no solution before it, and a cell that is both
-    bad = jupytext.reads('# %% tags=["check"]\nassert True\n\n# %% tags=["solution", "check"]\nx = 1\n',
-                         fmt="py:percent")
+    bad = jupytext.reads(
+        '# %% tags=["check"]\nassert True\n\n# %% tags=["solution", "check"]\nx = 1\n', fmt="py:percent"
+    )
     found = make_student.survey(bad, "bad")
     assert found.checks == 2
     assert any("no 'solution' cell before it" in p for p in found.problems)
@@ -217,7 +260,9 @@ def test_chapters_follow_the_exercise_convention():
         for index, cell in enumerate(notebook.cells):
             t = make_student.tags(cell)
             if "solution" in t and cell.cell_type == "code" and "hide-cell" not in t:
-                problems.append(f"{source.name} cell {index}: a solution code cell without 'hide-cell' shows in the HTML")
+                problems.append(
+                    f"{source.name} cell {index}: a solution code cell without 'hide-cell' shows in the HTML"
+                )
     assert not problems, "\n".join(problems)
 
 
@@ -227,20 +272,31 @@ def test_every_chapter_has_a_quiz_and_points():
             continue
         found = make_student.survey(jupytext.read(source, fmt="py:percent"), source.name)
         assert 3 <= found.quiz_questions <= 5, f"{source.name}: {found.quiz_questions} quiz questions (3 to 5)"
-        assert found.exercises and all(ex.points > 0 for ex in found.exercises), f"{source.name}: exercises without points"
+        assert found.exercises and all(ex.points > 0 for ex in found.exercises), (
+            f"{source.name}: exercises without points"
+        )
 
 
 # Strings of the solutions that reviewers found in the student notebooks' checks, intros and summaries
 # (book-review §2.2): the formula behind a check, or the answer in the prose.
-SPOILERS = {"07_meta_critic": ["e_noise.mean()", "forty times", "(3 + math.sqrt(5)) / 2"],
-            "06_forward_model": ["(it does not)"],
-            "08_gating": ["(r_i_run * surprise_won).sum(0)", 'threshold="within"))', "gated_reward(e_run, r_imc_run, 1.0, eps)"],
-            "12_visual_analysis": ["seen_so_far"],
-            "18_conclusions": ["pooled.mean() - base.mean()"],
-            "01_environments": ["(25-50 steps) should bring most cars"],
-            "03_rl_bridge": ["0.5 + 0.5 * (1.0 + 0.9 * 0.2 - 0.5)"],
-            "04_toy_exploration": ["falls towards 0", "about log 8",
-                                    "torch.tanh(surprise_reward(err_t, est_t, 0.01)) > torch.tanh(err_t)"]}
+SPOILERS = {
+    "07_meta_critic": ["e_noise.mean()", "forty times", "(3 + math.sqrt(5)) / 2"],
+    "06_forward_model": ["(it does not)"],
+    "08_gating": [
+        "(r_i_run * surprise_won).sum(0)",
+        'threshold="within"))',
+        "gated_reward(e_run, r_imc_run, 1.0, eps)",
+    ],
+    "12_visual_analysis": ["seen_so_far"],
+    "18_conclusions": ["pooled.mean() - base.mean()"],
+    "01_environments": ["(25-50 steps) should bring most cars"],
+    "03_rl_bridge": ["0.5 + 0.5 * (1.0 + 0.9 * 0.2 - 0.5)"],
+    "04_toy_exploration": [
+        "falls towards 0",
+        "about log 8",
+        "torch.tanh(surprise_reward(err_t, est_t, 0.01)) > torch.tanh(err_t)",
+    ],
+}
 
 
 def test_make_student_writes_every_chapter_without_solutions(tmp_path):
@@ -265,15 +321,21 @@ def test_make_student_writes_every_chapter_without_solutions(tmp_path):
         points = sum(c.metadata.get("nbgrader", {}).get("points", 0) for c in notebook.cells)
         assert math.isclose(points, found.points), f"{stem}: the graded cells carry {points} of {found.points} points"
         for ex in (ex for ex in found.exercises if ex.project and ex.checks):  # the rubric's checked part
-            graded = {c.metadata["nbgrader"]["grade_id"]: c.metadata["nbgrader"].get("points", 0)
-                      for c in notebook.cells if c.metadata.get("nbgrader", {}).get("grade")}
+            graded = {
+                c.metadata["nbgrader"]["grade_id"]: c.metadata["nbgrader"].get("points", 0)
+                for c in notebook.cells
+                if c.metadata.get("nbgrader", {}).get("grade")
+            }
             checked = sum(v for k, v in graded.items() if k.startswith(f"{stem}-ex{ex.number}-check"))
-            assert math.isclose(checked, make_student.PROJECT_CHECKED_POINTS), \
+            assert math.isclose(checked, make_student.PROJECT_CHECKED_POINTS), (
                 f"{stem} exercise {ex.number}: a project's checks carry {checked} points, the rubric's checked part 2"
+            )
     assert "| 07_meta_critic | 1: how wrong must" in (tmp_path / "POINTS.md").read_text()
 
 
-PNG_1X1 = base64.b64decode("iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAYAAAAfFcSJAAAADUlEQVR42mNk+M9QDwADhgGAWjR9awAAAABJRU5ErkJggg==")
+PNG_1X1 = base64.b64decode(
+    "iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAYAAAAfFcSJAAAADUlEQVR42mNk+M9QDwADhgGAWjR9awAAAABJRU5ErkJggg=="
+)
 
 
 def test_student_html_holds_no_solution_and_no_check_output(tmp_path):
@@ -317,9 +379,15 @@ def test_makefile_has_a_student_target():
 
 # --- instructor-only material of the pages, and their quizzes ---------------------------------------------
 
+
 def test_student_page_drops_instructor_only_blocks():
-    text = ("# A page\n\nFor everyone.\n\n" + make_student.BEGIN_INSTRUCTOR + "\n## Answers\n\nThe key.\n"
-            + make_student.END_INSTRUCTOR + "\n\nFor everyone too.\n")
+    text = (
+        "# A page\n\nFor everyone.\n\n"
+        + make_student.BEGIN_INSTRUCTOR
+        + "\n## Answers\n\nThe key.\n"
+        + make_student.END_INSTRUCTOR
+        + "\n\nFor everyone too.\n"
+    )
     kept, problems = make_student.student_page(text)
     assert problems == [] and "For everyone." in kept and "For everyone too." in kept
     assert "The key" not in kept and "Answers" not in kept and "INSTRUCTOR" not in kept
@@ -339,28 +407,32 @@ def test_page_quizzes_keep_their_answers_for_the_instructor():
     for page in sorted(BOOK.glob("*.md")):
         found = make_student.page_survey(page.read_text(), page.name)
         assert not found.problems, found.problems
-    assert 3 <= make_student.page_survey((BOOK / "13_compare_agents.md").read_text()).quiz_questions <= 5, \
+    assert 3 <= make_student.page_survey((BOOK / "13_compare_agents.md").read_text()).quiz_questions <= 5, (
         "the statistics page, a meeting's reading (course_map.md, meeting 10), has a quiz of 3 to 5 questions"
+    )
 
 
 def test_student_book_drops_reference_outcomes_and_quiz_answers(tmp_path):
     toc = {"format": "jb-book", "root": "preface", "chapters": [{"file": "course_map"}, {"file": "13_compare_agents"}]}
     out = make_student.student_book(tmp_path / "book", None, [BOOK / "preface.py"], toc)
-    for page, secret, kept in (("course_map.md", "What the instructor can expect", "### Rubric (10 points)"),
-                               ("course_map.md", "resting_point(0)", "## Meetings"),
-                               ("13_compare_agents.md", "count one run's luck many times over", "## Quiz")):
+    for page, secret, kept in (
+        ("course_map.md", "What the instructor can expect", "### Rubric (10 points)"),
+        ("course_map.md", "resting_point(0)", "## Meetings"),
+        ("13_compare_agents.md", "count one run's luck many times over", "## Quiz"),
+    ):
         instructor, student = (BOOK / page).read_text(), (out / page).read_text()
         assert secret in instructor, f"the instructor's {page} no longer says {secret!r}: update this test"
         assert secret not in student, f"the student edition's {page} gives away {secret!r}"
         assert kept in student, f"the student edition's {page} lost {kept!r}"
         assert "INSTRUCTOR ONLY" not in student
     assert "### Reference outcomes" not in (out / "course_map.md").read_text()
-    assert (out / "course_map.md").read_text() == \
-        (BOOK / "course_map.md").read_text().split(make_student.BEGIN_INSTRUCTOR)[0], \
-        "the student's course map is the instructor's up to the reference outcomes"
+    assert (out / "course_map.md").read_text() == (BOOK / "course_map.md").read_text().split(
+        make_student.BEGIN_INSTRUCTOR
+    )[0], "the student's course map is the instructor's up to the reference outcomes"
 
 
 # --- grading a submission (book/grade.py) ----------------------------------------------------------------
+
 
 def test_grade_runs_the_instructors_checks_and_the_students_answer():
     instructor = toy()
@@ -381,8 +453,10 @@ def test_grade_runs_the_instructors_checks_and_the_students_answer():
 GRADED = "18_conclusions"
 #: Two wrong answers to chapter 18's exercises: 1's leaves the p-values uncorrected, which its check
 #: catches; 2's passes the check the student sees and fails only its hidden tests.
-WRONG = {"holm_adjust": "def holm_adjust(p_values):\n    return np.asarray(p_values, dtype=float)\n",
-         "pooled_vs_baseline": "def pooled_vs_baseline(runs, n):\n    return 0.0, 0.5, 0.5\n"}
+WRONG = {
+    "holm_adjust": "def holm_adjust(p_values):\n    return np.asarray(p_values, dtype=float)\n",
+    "pooled_vs_baseline": "def pooled_vs_baseline(runs, n):\n    return 0.0, 0.5, 0.5\n",
+}
 
 
 def fill_in_solutions(instructor: nbformat.NotebookNode) -> None:
@@ -401,14 +475,16 @@ def submission(solved: bool, wrong: dict[str, str] | None = None) -> nbformat.No
         fill_in_solutions(instructor)
     student = make_student.student_version(instructor, GRADED)
     for name, source in (wrong or {}).items():
-        [cell] = [c for c in student.cells if c.metadata.get("nbgrader", {}).get("solution")
-                  and c.cell_type == "code" and f"def {name}(" in c.source]
+        [cell] = [
+            c
+            for c in student.cells
+            if c.metadata.get("nbgrader", {}).get("solution") and c.cell_type == "code" and f"def {name}(" in c.source
+        ]
         cell.source = source
     return student
 
 
-@pytest.mark.parametrize("case, earned", [("handed out", [0, 0, 0]), ("solved", [2, 2, 3]),
-                                          ("two wrong", [0, 0, 3])])
+@pytest.mark.parametrize("case, earned", [("handed out", [0, 0, 0]), ("solved", [2, 2, 3]), ("two wrong", [0, 0, 3])])
 def test_grade_scores_each_exercise(tmp_path, case, earned):
     """The student edition as handed out scores nothing, the instructor's solutions score every point, and
     a wrong answer loses its exercise's points, not the others', also where only the hidden tests catch it."""
@@ -418,8 +494,9 @@ def test_grade_scores_each_exercise(tmp_path, case, earned):
     result = grade.grade(BOOK / f"{GRADED}.py", path)
     assert [s.earned for s in result.scores] == earned, result.report()
     assert (result.total, result.possible, result.pending) == (sum(earned), 7, 3), result.report()
-    assert result.report().endswith(f"{GRADED}: {sum(earned)} of 7 points checked, 3 to grade by hand (pending), "
-                                    "of 10 in all"), result.report()
+    assert result.report().endswith(
+        f"{GRADED}: {sum(earned)} of 7 points checked, 3 to grade by hand (pending), of 10 in all"
+    ), result.report()
     if case == "handed out":
         assert all("NotImplementedError" in s.failed[0] for s in result.scores), result.report()
     if case == "two wrong":
@@ -427,7 +504,9 @@ def test_grade_scores_each_exercise(tmp_path, case, earned):
 
 
 #: A chapter with a checked exercise, a project with a check, and a text-only exercise.
-PROJECT_CHAPTER = TOY_CHAPTER.split("# %% [markdown]\n# ### Exercise 2")[0] + """# %% [markdown]
+PROJECT_CHAPTER = (
+    TOY_CHAPTER.split("# %% [markdown]\n# ### Exercise 2")[0]
+    + """# %% [markdown]
 # ### Exercise 2 (project): cubes [10 points]
 
 # %%
@@ -447,6 +526,7 @@ assert cube(2) == 8
 # %% [markdown] tags=["solution"]
 # Because it is.
 """
+)
 
 
 @pytest.mark.parametrize("solved", [False, True])
@@ -460,13 +540,18 @@ def test_grade_gives_a_project_its_checked_part(tmp_path, solved):
         fill_in_solutions(instructor)
     result = grade.grade(source, make_student.student_version(instructor, "toy"), timeout=120)
     checked, text = make_student.PROJECT_CHECKED_POINTS, make_student.TEXT_POINTS
-    assert [(s.points, s.graded, s.by_hand) for s in result.scores] == \
-        [(3, 3 - text, text), (10, checked, 10 - checked), (2, 0, 2)]
+    assert [(s.points, s.graded, s.by_hand) for s in result.scores] == [
+        (3, 3 - text, text),
+        (10, checked, 10 - checked),
+        (2, 0, 2),
+    ]
     assert [s.earned for s in result.scores] == ([3 - text, checked, 0] if solved else [0, 0, 0]), result.report()
     assert (result.possible, result.pending) == (3 - text + checked, text + 10 - checked + 2)
     lines = [line for line in result.report().splitlines() if line.startswith("toy exercise")]
-    assert lines[1] == (f"toy exercise 2: cubes: {checked if solved else 0} of {checked} checked; "
-                        f"to grade by hand: {10 - checked} points")
+    assert lines[1] == (
+        f"toy exercise 2: cubes: {checked if solved else 0} of {checked} checked; "
+        f"to grade by hand: {10 - checked} points"
+    )
     assert lines[2] == "toy exercise 3: say why: to grade by hand: 2 points"
     assert (result.scores[1].failed == ()) == solved, result.report()
     assert solved or "NotImplementedError" in result.scores[1].failed[0], result.report()
@@ -474,13 +559,37 @@ def test_grade_gives_a_project_its_checked_part(tmp_path, solved):
 
 # --- bibliography ----------------------------------------------------------------------------------------
 
-REQUIRED_KEYS = {"pechac2020", "silver2014", "lillicrap2016", "fujimoto2018", "uhlenbeck1930", "pathak2017",
-                 "burda2019", "schmidhuber1991", "vandermaaten2008", "lloyd1982", "macqueen1967",
-                 # the landscape (chapters 9 and 10, 11_related_work.md)
-                 "burda2018", "achiam2017", "itti2009", "schmidhuber2010", "oudeyer2007", "oudeyer2007iac",
-                 "houthooft2016", "klyubin2005", "mohamed2015", "bellemare2016", "strehl2008", "pathak2019",
-                 # beyond the paper's map (11_related_work.md), the statistics (13_compare_agents.md)
-                 "badia2020ngu", "badia2020agent57", "ecoffet2021", "newcombe1998"}
+REQUIRED_KEYS = {
+    "pechac2020",
+    "silver2014",
+    "lillicrap2016",
+    "fujimoto2018",
+    "uhlenbeck1930",
+    "pathak2017",
+    "burda2019",
+    "schmidhuber1991",
+    "vandermaaten2008",
+    "lloyd1982",
+    "macqueen1967",
+    # the landscape (chapters 9 and 10, 11_related_work.md)
+    "burda2018",
+    "achiam2017",
+    "itti2009",
+    "schmidhuber2010",
+    "oudeyer2007",
+    "oudeyer2007iac",
+    "houthooft2016",
+    "klyubin2005",
+    "mohamed2015",
+    "bellemare2016",
+    "strehl2008",
+    "pathak2019",
+    # beyond the paper's map (11_related_work.md), the statistics (13_compare_agents.md)
+    "badia2020ngu",
+    "badia2020agent57",
+    "ecoffet2021",
+    "newcombe1998",
+}
 
 
 def bib_keys() -> set[str]:
@@ -505,6 +614,7 @@ def test_every_citation_names_an_entry():
 
 # --- "How we compare agents" states what the library computes ---------------------------------------------
 
+
 def test_compare_agents_worked_example_matches_the_library():
     # transcribed from book/13_compare_agents.md, "A worked example"
     a, b = np.array([82, 90, 75, 88, 85.0]), np.array([60, 72, 55, 80, 63.0])
@@ -528,6 +638,7 @@ def test_compare_agents_worked_example_matches_the_library():
 
 
 # --- the HTML build --------------------------------------------------------------------------------------
+
 
 def jupyter_book() -> str:
     beside = Path(sys.executable).parent / "jupyter-book"
@@ -572,8 +683,13 @@ def built(tmp_path_factory) -> tuple[Path, str]:
         config["execute"]["execute_notebooks"] = "off"
         (tmp / "_config.yml").write_text(yaml.safe_dump(config))
         book, args = BOOK, ["--config", str(tmp / "_config.yml")]
-    result = subprocess.run([jupyter_book(), "build", str(book), *args, "--path-output", str(tmp / "out"),
-                             "--builder", "html"], cwd=ROOT, capture_output=True, text=True, timeout=900)
+    result = subprocess.run(
+        [jupyter_book(), "build", str(book), *args, "--path-output", str(tmp / "out"), "--builder", "html"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     log = result.stdout + result.stderr
     assert result.returncode == 0, f"jupyter-book build failed:\n{log[-5000:]}"
     return tmp / "out" / "_build" / "html", log
@@ -587,8 +703,11 @@ def remote_loads(pages: list[Path]) -> dict[str, list[str]]:
     ``<link>`` to another site is a hyperlink, not a load)."""
     remote = {}
     for page in pages:
-        hits = [m.group(0) for m in REMOTE.finditer(page.read_text())
-                if m.group(1).lower() != "link" or "stylesheet" in m.group(0).lower() or "preload" in m.group(0).lower()]
+        hits = [
+            m.group(0)
+            for m in REMOTE.finditer(page.read_text())
+            if m.group(1).lower() != "link" or "stylesheet" in m.group(0).lower() or "preload" in m.group(0).lower()
+        ]
         if hits:
             remote[page.name] = hits[:3]
     return remote
@@ -608,11 +727,17 @@ def test_built_html_loads_no_remote_script(built):
 def test_built_pages_load_the_layout_css_and_letter_the_appendices(built):
     html, _ = built
     page = (html / "14_mountaincar.html").read_text()
-    assert re.search(r"""<link[^>]+href=["']_static/minimm\.css""", page), "the page does not load book/_static/minimm.css"
+    assert re.search(r"""<link[^>]+href=["']_static/minimm\.css""", page), (
+        "the page does not load book/_static/minimm.css"
+    )
     assert "white-space: pre-wrap" in (html / "_static" / "minimm.css").read_text()
-    sidebar = [re.sub(r"<[^>]+>", "", m).strip() for m in re.findall(r'<a class="reference internal"[^>]*>(.*?)</a>', page)]
+    sidebar = [
+        re.sub(r"<[^>]+>", "", m).strip() for m in re.findall(r'<a class="reference internal"[^>]*>(.*?)</a>', page)
+    ]
     lettered = [t for t in sidebar if re.match(r"[A-H]\. ", t)]
-    assert [t[0] for t in lettered[:8]] == list("ABCDEFGH"), f"the sidebar does not letter the appendices in order: {lettered}"
+    assert [t[0] for t in lettered[:8]] == list("ABCDEFGH"), (
+        f"the sidebar does not letter the appendices in order: {lettered}"
+    )
 
 
 @pytest.mark.book_build
@@ -620,7 +745,9 @@ def test_equations_render_with_the_bundled_mathjax(built):
     html, _ = built
     assert (html / "_static" / "mathjax" / "tex-chtml.js").is_file(), "MathJax was not copied into the build"
     page = (html / "notation.html").read_text()
-    assert re.search(r"""<script[^>]+src=["']_static/mathjax/tex-chtml\.js""", page), "notation.html does not load the bundled MathJax"
+    assert re.search(r"""<script[^>]+src=["']_static/mathjax/tex-chtml\.js""", page), (
+        "notation.html does not load the bundled MathJax"
+    )
     assert not (html / "_static" / "mathjax" / "tex-chtml.js").read_text().startswith("<"), "not a script"
 
 
@@ -628,7 +755,11 @@ def test_equations_render_with_the_bundled_mathjax(built):
 def test_api_and_bibliography_are_generated(built):
     html, _ = built
     api = (html / "api.html").read_text()
-    for name in ("minimm.paper.formulas.surprise_reward", "minimm.analysis.statistics.welch_t_test", "minimm.config.Config"):
+    for name in (
+        "minimm.paper.formulas.surprise_reward",
+        "minimm.analysis.statistics.welch_t_test",
+        "minimm.config.Config",
+    ):
         assert f'id="{name}"' in api, f"api.html documents no {name}"
     references = (html / "references.html").read_text()
     for author in ("Lillicrap", "Uhlenbeck", "Pathak", "Burda", "Schmidhuber", "Maaten", "Lloyd", "MacQueen"):
@@ -647,7 +778,7 @@ def test_the_book_builds_without_warnings(built):
 
 def test_course_map_plans_every_chapter_and_times_its_demo():
     text = (BOOK / "course_map.md").read_text()
-    plan = text[text.index("## Meetings"):text.index("## Projects")]
+    plan = text[text.index("## Meetings") : text.index("## Projects")]
     sessions = re.findall(r"^\| (\d+) \| (.+)$", plan, re.M)
     assert len(sessions) == 12 and [n for n, _ in sessions] == [str(i + 1) for i in range(12)], sessions
     for source in chapters():
@@ -656,15 +787,20 @@ def test_course_map_plans_every_chapter_and_times_its_demo():
     timed = re.findall(r"^\| \{doc\}`(\w+)` \|([^|]+)\|([^|]+)\|([^|]*)\|$", text, re.M)
     assert {row[0] for row in timed} == {p.stem for p in chapters()} - {"preface"}, "a chapter has no demo time"
     for stem, fast, *_ in timed:
-        assert re.fullmatch(r"\s*\d+ s\s*", fast), f"{stem}: the fast-mode time must be a measured wall time in s, got {fast!r}"
+        assert re.fullmatch(r"\s*\d+ s\s*", fast), (
+            f"{stem}: the fast-mode time must be a measured wall time in s, got {fast!r}"
+        )
     assert "wall time" in text and "shared" in text, "the times must say they are wall times on a shared machine"
+
     # chapter 1 over two meetings, the statistics alone in one, the appendices outside the meetings
     def meetings(stem: str) -> list[str]:
         return [n for n, row in sessions if f"{{doc}}`{stem}`" in row.split("|")[0]]
+
     assert len(meetings("01_environments")) == 2, "chapter 1 takes two meetings"
     [stats] = meetings("13_compare_agents")
-    assert re.findall(r"\{doc\}`(\w+)`", sessions[int(stats) - 1][1].split("|")[0]) == ["13_compare_agents"], \
+    assert re.findall(r"\{doc\}`(\w+)`", sessions[int(stats) - 1][1].split("|")[0]) == ["13_compare_agents"], (
         "the statistics have a meeting of their own"
+    )
     for appendix in ("appendix_e_population", "appendix_f_scale"):
         assert not meetings(appendix), f"{appendix} is an appendix, outside the RL track's meetings"
     budgets = [row.rstrip(" |").rsplit("|", 1)[-1] for _, row in sessions]
@@ -673,10 +809,10 @@ def test_course_map_plans_every_chapter_and_times_its_demo():
 
 def test_projects_have_a_rubric_and_reference_outcomes():
     text = (BOOK / "course_map.md").read_text()
-    rubric = text[text.index("### Rubric"):text.index("### Reference outcomes")]
+    rubric = text[text.index("### Rubric") : text.index("### Reference outcomes")]
     points = [int(p) for p in re.findall(r"^\| (\d+) \|", rubric, re.M)]
     assert sum(points) == 10 and len(points) >= 4, points
-    outcomes = text[text.index("### Reference outcomes"):]
+    outcomes = text[text.index("### Reference outcomes") :]
     projects = []
     for source in chapters():
         found = make_student.survey(jupytext.read(source, fmt="py:percent"), source.name)
@@ -685,8 +821,9 @@ def test_projects_have_a_rubric_and_reference_outcomes():
     for stem, ex in projects:
         assert ex.points == 10, f"{stem} exercise {ex.number}: a project is worth the rubric's 10 points"
         chapter = stem.split("_")[0].lstrip("0")
-        assert re.search(rf"\*\*{chapter}, exercise {ex.number} ", outcomes), \
+        assert re.search(rf"\*\*{chapter}, exercise {ex.number} ", outcomes), (
             f"no reference outcome for chapter {chapter}'s exercise {ex.number} ({ex.title})"
+        )
 
 
 # --- presentation ------------------------------------------------------------------------------------------
@@ -713,12 +850,18 @@ HIDDEN = {"hide-input", "remove-input", "hide-cell", "remove-cell"}
 #: Cells of chapters 12-18 that draw a figure and still show their code: (chapter, how the cell begins) and
 #: why its code is the lesson.
 FIGURE_CELLS_SHOWN = {
-    ("12_visual_analysis.py", "recorded = record_transitions("):
-        "redoes the library's k-means state set by hand, the rule section 12.2 teaches",
-    ("12_visual_analysis.py", "def first_visit_table(snaps):"):
-        "defines the first-visit measurement that 7.5 (a) explains",
-    ("12_visual_analysis.py", "def gap_table(snaps, records):"):
-        "defines the estimate-minus-error measurement that 7.5 (b) explains",
+    (
+        "12_visual_analysis.py",
+        "recorded = record_transitions(",
+    ): "redoes the library's k-means state set by hand, the rule section 12.2 teaches",
+    (
+        "12_visual_analysis.py",
+        "def first_visit_table(snaps):",
+    ): "defines the first-visit measurement that 7.5 (a) explains",
+    (
+        "12_visual_analysis.py",
+        "def gap_table(snaps, records):",
+    ): "defines the estimate-minus-error measurement that 7.5 (b) explains",
 }
 
 
@@ -731,14 +874,17 @@ def test_setup_cells_hide_their_input():
         if source.stem == "preface":
             continue
         cells = [c for c in jupytext.read(source, fmt="py:percent").cells if c.cell_type == "code"]
-        assert HIDDEN & set(make_student.tags(cells[0])), \
+        assert HIDDEN & set(make_student.tags(cells[0])), (
             f"{source.name}: the setup cell shows its code above the chapter's first findings"
+        )
         if not re.match(r"1[2-9]_|appendix_f_", source.name):
             continue
         for cell in cells[1:]:
             if FIGURE.search(cell.source) and not HIDDEN & set(make_student.tags(cell)):
                 allowed = [k for k in FIGURE_CELLS_SHOWN if k[0] == source.name and cell.source.startswith(k[1])]
-                assert allowed, f"{source.name}: the figure cell {cell.source[:60]!r}... shows its code; tag it hide-input"
+                assert allowed, (
+                    f"{source.name}: the figure cell {cell.source[:60]!r}... shows its code; tag it hide-input"
+                )
                 shown.update(allowed)
     assert shown == set(FIGURE_CELLS_SHOWN), f"no longer a visible figure cell: {set(FIGURE_CELLS_SHOWN) - shown}"
 
@@ -778,11 +924,16 @@ def test_no_notebook_widget_that_loads_remote_scripts():
     importing = [str(p.relative_to(ROOT)) for p in sources if WIDGET_IMPORT.search(p.read_text())]
     assert not importing, f"these import a notebook widget: {importing}"
     executed = BOOK / "_build" / "jupyter_execute"
-    with_widgets = [p.name for p in executed.rglob("*.ipynb") if WIDGET_MIME in p.read_text()] if executed.is_dir() else []
+    with_widgets = (
+        [p.name for p in executed.rglob("*.ipynb") if WIDGET_MIME in p.read_text()] if executed.is_dir() else []
+    )
     assert not with_widgets, f"executed notebooks with widget outputs: {with_widgets}"
     html = BOOK / "_build" / "html"
-    remote = [p.name for p in html.rglob("*.html") if re.search(r"<script[^>]+src=[\"']?(https?:)?//", p.read_text())] \
-        if html.is_dir() else []
+    remote = (
+        [p.name for p in html.rglob("*.html") if re.search(r"<script[^>]+src=[\"']?(https?:)?//", p.read_text())]
+        if html.is_dir()
+        else []
+    )
     assert not remote, f"pages of book/_build/html that load a remote script: {remote}"
 
 
@@ -811,16 +962,22 @@ def _code_lines(source: str) -> set[str]:
     kept = set()
     for line in source.splitlines():
         text = " ".join(line.split())
-        if len(text) >= 25 and not text.startswith(("#", "def ", '"""', "import ", "from ", "@", "class ")) \
-                and not text.endswith('"""'):
+        if (
+            len(text) >= 25
+            and not text.startswith(("#", "def ", '"""', "import ", "from ", "@", "class "))
+            and not text.endswith('"""')
+        ):
             kept.add(text)
     return kept
 
 
 def _numbers(text: str) -> set[str]:
     """The numbers of three or more significant digits that ``text`` states (``6,000`` read as 6000)."""
-    return {n for n in ANSWER_NUMBER.findall(re.sub(r"(?<=\d),(?=\d{3})", "", text))
-            if len(n.replace(".", "").lstrip("0")) >= 3}
+    return {
+        n
+        for n in ANSWER_NUMBER.findall(re.sub(r"(?<=\d),(?=\d{3})", "", text))
+        if len(n.replace(".", "").lstrip("0")) >= 3
+    }
 
 
 def answers_of(instructor: nbformat.NotebookNode) -> tuple[set[str], set[str]]:
@@ -836,8 +993,9 @@ def answers_of(instructor: nbformat.NotebookNode) -> tuple[set[str], set[str]]:
         if cell.cell_type == "code" and make_student.SOLUTION in t:
             code |= _code_lines(cell.source)
         elif cell.cell_type == "code" and make_student.CHECK in t:
-            hidden = re.findall(re.escape(make_student.BEGIN_HIDDEN) + "(.*?)" + re.escape(make_student.END_HIDDEN),
-                                cell.source, re.S)
+            hidden = re.findall(
+                re.escape(make_student.BEGIN_HIDDEN) + "(.*?)" + re.escape(make_student.END_HIDDEN), cell.source, re.S
+            )
             code |= set().union(*map(_code_lines, hidden))
         elif cell.cell_type == "code":
             shared |= _code_lines(cell.source)  # demo cells and stubs: what the student is meant to see
@@ -884,13 +1042,15 @@ def test_the_answer_finder_finds_a_check_that_gives_the_answer():
     """The generator above on a chapter of one exercise whose check states the solution's number and
     repeats its formula: both are found (so a pass above means something)."""
     instructor = toy()
-    [solution] = [c for c in instructor.cells if make_student.SOLUTION in make_student.tags(c)
-                  and c.cell_type == "code"][:1]
+    [solution] = [
+        c for c in instructor.cells if make_student.SOLUTION in make_student.tags(c) and c.cell_type == "code"
+    ][:1]
     solution.source += "\n\ndef cube_total(n):\n    total = sum(k ** 3 for k in range(1, n + 1))\n    return total\n"
     [check] = [c for c in instructor.cells if make_student.CHECK in make_student.tags(c)][:1]
     check.source += "\nn = 10\ntotal = sum(k ** 3 for k in range(1, n + 1))\nassert total == 3025\n"
-    instructor.cells.append(nbformat.v4.new_markdown_cell("Solution: the total is 3025.",
-                                                          metadata={"tags": [make_student.SOLUTION]}))
+    instructor.cells.append(
+        nbformat.v4.new_markdown_cell("Solution: the total is 3025.", metadata={"tags": [make_student.SOLUTION]})
+    )
     code, numbers = answers_of(instructor)
     lines, text = student_text(make_student.student_version(instructor, "toy"))
     assert code & lines == {"total = sum(k ** 3 for k in range(1, n + 1))"}, (code, lines)

@@ -73,7 +73,9 @@ def setup():
 
 def test_critic_target_matches_hand_computation(setup):
     nets, batch, intrinsic, specs = setup
-    y = critic_target(nets["actor_target"], nets["critic_target"], specs["actor"], specs["critic"], batch, intrinsic, 0.99)
+    y = critic_target(
+        nets["actor_target"], nets["critic_target"], specs["actor"], specs["critic"], batch, intrinsic, 0.99
+    )
     for i in range(2):
         s2 = batch["next_obs"][i].numpy()
         a2 = np_mlp(agent_np(nets["actor_target"], i, "actor"), s2, tanh=True)
@@ -157,7 +159,9 @@ def test_adam_matches_torch_optim_over_many_masked_steps():
 def test_adam_factors_by_hand():
     """t = 1: lr / (1 - 0.9) and sqrt(1 - 0.999); t = 0 counts as 1; t = 2: lr / 0.19 and sqrt(1 - 0.999²)."""
     f = adam_factors(np.array([[0.0, 1.0, 2.0], [1.0, 1.0, 1.0]]), np.array([[1e-3], [2e-3]]), torch.float64)
-    torch.testing.assert_close(f.step_size, torch.tensor([[1e-2, 1e-2, 1e-3 / 0.19], [2e-2, 2e-2, 2e-2]], dtype=torch.float64))
+    torch.testing.assert_close(
+        f.step_size, torch.tensor([[1e-2, 1e-2, 1e-3 / 0.19], [2e-2, 2e-2, 2e-2]], dtype=torch.float64)
+    )
     torch.testing.assert_close(f.bias2_sqrt[0], torch.tensor([0.001, 0.001, 1 - 0.999**2], dtype=torch.float64).sqrt())
     assert adam_factors(np.array([3.0]), 1e-3, torch.float32).step_size.dtype == torch.float32
 
@@ -186,7 +190,9 @@ def test_mlp_forward_equals_numpy_and_keeps_agents_apart():
     out = mlp_forward(params, spec, x)
     assert out.shape == (4, 6, ACT)
     for i in range(4):
-        np.testing.assert_allclose(out[i].numpy(), np_mlp(agent_np(params, i, "actor"), x[i].numpy(), tanh=True), rtol=1e-12)
+        np.testing.assert_allclose(
+            out[i].numpy(), np_mlp(agent_np(params, i, "actor"), x[i].numpy(), tanh=True), rtol=1e-12
+        )
 
 
 def test_initialisation_follows_the_authors_code():

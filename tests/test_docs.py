@@ -17,8 +17,9 @@ DOC_SOURCES = sorted([ROOT / "README.md", *BOOK.glob("*.py"), *BOOK.glob("*.md")
 
 # Notes that live outside the repository: no file of the project may send a reader to them. The names are
 # assembled so that this file does not name them itself.
-OUTSIDE = re.compile(r"\b(?:" + "REPLICA" + "TION|" + "PERFOR" + "MANCE" + r")\b|\b" + "STY" + r"LE\.md\b|"
-                     + re.escape("../" + "shared"))
+OUTSIDE = re.compile(
+    r"\b(?:" + "REPLICA" + "TION|" + "PERFOR" + "MANCE" + r")\b|\b" + "STY" + r"LE\.md\b|" + re.escape("../" + "shared")
+)
 
 # Journal wording: a history of the sittings that made the project, or of the people at the machine. The
 # word "session" alone stays allowed (experiment.json records each run of `minimm replicate` as a session,
@@ -26,7 +27,8 @@ OUTSIDE = re.compile(r"\b(?:" + "REPLICA" + "TION|" + "PERFOR" + "MANCE" + r")\b
 JOURNAL = re.compile(
     r"\b(?:first|second|third|fourth|fifth|sixth|seventh|eighth|ninth|tenth|this|that|an earlier|a later)"
     r" session\b|\bsessions of this project\b|\bengineers?\b|\bwhen this (?:chapter|page|section) was written\b",
-    re.IGNORECASE)
+    re.IGNORECASE,
+)
 
 # A path inside the repository, named from its top-level folder: `book/results/mountaincar`,
 # benchmarks/README.md. Not preceded by a word character, a dot or a slash (so URLs and absolute paths such
@@ -120,24 +122,45 @@ def control_characters(text: str) -> list[str]:
 @pytest.mark.parametrize("path", DOC_SOURCES, ids=rel)
 def test_every_file_referred_to_is_in_the_repository(path):
     patterns = ignored_patterns()
-    missing = sorted({target for target, base in references(path)
-                      if not exists(target, base) and not generated(os.path.relpath(base / target, ROOT), patterns)})
+    missing = sorted(
+        {
+            target
+            for target, base in references(path)
+            if not exists(target, base) and not generated(os.path.relpath(base / target, ROOT), patterns)
+        }
+    )
     assert not missing, f"{rel(path)} refers to files that are not in the repository: {missing}"
 
 
 @pytest.mark.parametrize("path", DOC_SOURCES, ids=rel)
 def test_no_reference_to_notes_outside_the_repository(path):
-    hits = [f"line {n}: {line.strip()[:100]}" for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1)
-            if OUTSIDE.search(line)]
+    hits = [
+        f"line {n}: {line.strip()[:100]}"
+        for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1)
+        if OUTSIDE.search(line)
+    ]
     assert not hits, f"{rel(path)} refers to notes outside the repository:\n" + "\n".join(hits)
 
 
 def test_no_file_of_the_project_refers_outside_it():
-    sources = [ROOT / "README.md", *BOOK.glob("*.py"), *BOOK.glob("*.md"), *BOOK.glob("*.yml"),
-               *(ROOT / "minimm").glob("*.py"), *(ROOT / "benchmarks").glob("*"), *(ROOT / "tests").glob("*.py"),
-               *BOOK.glob("results/**/experiment.json"), *BOOK.glob("results/**/README.md")]
-    hits = [f"{rel(p)}:{n}" for p in sources if p.is_file() and p != Path(__file__).resolve()
-            for n, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1) if OUTSIDE.search(line)]
+    sources = [
+        ROOT / "README.md",
+        *BOOK.glob("*.py"),
+        *BOOK.glob("*.md"),
+        *BOOK.glob("*.yml"),
+        *(ROOT / "minimm").glob("*.py"),
+        *(ROOT / "benchmarks").glob("*"),
+        *(ROOT / "tests").glob("*.py"),
+        *BOOK.glob("results/**/experiment.json"),
+        *BOOK.glob("results/**/README.md"),
+    ]
+    hits = [
+        f"{rel(p)}:{n}"
+        for p in sources
+        if p.is_file() and p != Path(__file__).resolve()
+        for n, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)
+        if OUTSIDE.search(line)
+    ]
     assert not hits, f"references to notes outside the repository: {hits}"
 
 
@@ -150,27 +173,46 @@ def test_chapter_sources_carry_no_control_characters(path):
 
 
 def test_documentation_is_no_journal():
-    sources = [ROOT / "README.md", *BOOK.glob("*.py"), *BOOK.glob("*.md"), *(ROOT / "minimm").glob("*.py"),
-               *(ROOT / "benchmarks").glob("*"), *BOOK.glob("results/**/experiment.json"),
-               *BOOK.glob("results/**/README.md")]
+    sources = [
+        ROOT / "README.md",
+        *BOOK.glob("*.py"),
+        *BOOK.glob("*.md"),
+        *(ROOT / "minimm").glob("*.py"),
+        *(ROOT / "benchmarks").glob("*"),
+        *BOOK.glob("results/**/experiment.json"),
+        *BOOK.glob("results/**/README.md"),
+    ]
     teaching = {BOOK / "course_map.md"}  # a course map's sessions are the course's, not the project's history
-    hits = [f"{rel(p)}:{n}: {m.group()!r}" for p in sources if p.is_file() and p not in teaching
-            for n, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1) for m in JOURNAL.finditer(line)]
+    hits = [
+        f"{rel(p)}:{n}: {m.group()!r}"
+        for p in sources
+        if p.is_file() and p not in teaching
+        for n, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)
+        for m in JOURNAL.finditer(line)
+    ]
     assert not hits, "journal wording (a history of how the project was made) in the documentation:\n" + "\n".join(hits)
 
 
 # The checks themselves, on hand-made text: they must catch what they are for and leave URLs and code alone.
 
+
 def test_the_checks_tell_references_from_urls_and_code(tmp_path):
     page = tmp_path / "page.md"
-    page.write_text("See [the settings](appendix_settings.md), [missing](nowhere.md), [web](https://x.org/a.md),\n"
-                    "[anchor](#top), `book/results/ENV/animation`, benchmarks/README.md, book/no_such_file.py,\n"
-                    "/shared/path/minimm/halfcheetah and https://github.com/o/r/tests/x.py.\n"
-                    "```python\nfns[0](x)\n```\nand `a[i](y)` inline.\n")
+    page.write_text(
+        "See [the settings](appendix_settings.md), [missing](nowhere.md), [web](https://x.org/a.md),\n"
+        "[anchor](#top), `book/results/ENV/animation`, benchmarks/README.md, book/no_such_file.py,\n"
+        "/shared/path/minimm/halfcheetah and https://github.com/o/r/tests/x.py.\n"
+        "```python\nfns[0](x)\n```\nand `a[i](y)` inline.\n"
+    )
     (tmp_path / "appendix_settings.md").write_text("# Settings\n")
     targets = {t for t, _ in references(page)}
-    assert targets == {"appendix_settings.md", "nowhere.md", "book/results/ENV/animation", "benchmarks/README.md",
-                       "book/no_such_file.py"}
+    assert targets == {
+        "appendix_settings.md",
+        "nowhere.md",
+        "book/results/ENV/animation",
+        "benchmarks/README.md",
+        "book/no_such_file.py",
+    }
     missing = {t for t, base in references(page) if not exists(t, base)}
     assert missing == {"nowhere.md", "book/no_such_file.py"}
 

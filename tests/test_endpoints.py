@@ -4,10 +4,18 @@ the two tests."""
 import numpy as np
 import pytest
 
+from minimm.analysis.endpoints import (
+    compare_final_share,
+    compare_first_success,
+    compare_success_share,
+    ends_at_least,
+    first_success,
+    first_success_curve,
+    run_life,
+    share_difference_interval,
+    successes,
+)
 from minimm.presets import preset
-from minimm.analysis.endpoints import (compare_final_share, compare_first_success, compare_success_share, ends_at_least,
-                                      first_success, first_success_curve, run_life, share_difference_interval,
-                                      successes)
 from minimm.run.records import RECORD_FIELDS, RunRecords
 
 
@@ -72,8 +80,12 @@ def test_the_tests_tell_an_agent_that_finds_the_goal_from_one_that_does_not():
 
 def test_the_share_difference_interval_is_newcombes_method_10():
     """Newcombe (1998), Statistics in Medicine 17:873-890, Table II, method 10 (hybrid score)."""
-    for (sa, na, sb, nb), (low, high) in {(56, 70, 48, 80): (0.0524, 0.3339), (9, 10, 3, 10): (0.1705, 0.8090),
-                                          (0, 10, 0, 20): (-0.1611, 0.2775), (10, 10, 0, 20): (0.6791, 1.0)}.items():
+    for (sa, na, sb, nb), (low, high) in {
+        (56, 70, 48, 80): (0.0524, 0.3339),
+        (9, 10, 3, 10): (0.1705, 0.8090),
+        (0, 10, 0, 20): (-0.1611, 0.2775),
+        (10, 10, 0, 20): (0.6791, 1.0),
+    }.items():
         got = share_difference_interval(sa, na, sb, nb)
         assert got == pytest.approx((low, high), abs=5e-5), (sa, na, sb, nb)
 

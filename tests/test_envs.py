@@ -49,7 +49,11 @@ def test_make_population_env_types_and_sizes() -> None:
     mc = make_population_env("mountaincar", [0, 1, 2])
     assert isinstance(mc, BatchedMountainCar) and isinstance(mc, PopulationEnv)
     assert (mc.name, mc.num_envs, mc.observation_dim, mc.action_dim, mc.max_episode_steps) == (
-        "mountaincar", 3, 2, 1, 999,
+        "mountaincar",
+        3,
+        2,
+        1,
+        999,
     )
     ll = make_population_env("lunarlander", [0, 1])
     assert isinstance(ll, GymPopulationEnv)
@@ -316,7 +320,6 @@ def test_half_cheetah_never_terminates_and_truncates_at_1000(population) -> None
         env.close()
 
 
-
 def test_bullet_half_cheetah_equals_the_stock_environment_bit_for_bit() -> None:
     """Whole episodes with random actions, in range and beyond it, float32 and float64, on all
     environments or a subset: observations, rewards and flags equal to pybullet_envs' own step,
@@ -348,6 +351,7 @@ def test_bullet_half_cheetah_equals_the_stock_environment_bit_for_bit() -> None:
     finally:
         stock.close()
         ours.close()
+
 
 # -------------------------------------------------------------------------------- pybullet
 def test_half_cheetahs_have_private_direct_clients_released_by_close() -> None:

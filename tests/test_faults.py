@@ -24,9 +24,9 @@ import torch
 import minimm.grid.local as local_module
 from minimm.cli import main
 from minimm.errors import ResultsError
-from minimm.presets import preset
 from minimm.grid.local import replicate
 from minimm.grid.plan import make_grid
+from minimm.presets import preset
 from minimm.run.records import load_run, run_name
 from minimm.run.store import RunStore, checkpoint_digest
 from minimm.run.trainer import Trainer, train
@@ -34,8 +34,17 @@ from minimm.run.trainer import Trainer, train
 ROOT = Path(__file__).resolve().parents[1]
 STEPS = 40
 OVERRIDES = dict(compile=False, max_episode_steps=STEPS)
-GRID_ARGS = ["mountaincar", "--runs", "2", "--agents", "baseline,gated", "--no-compile",
-             "--max-episode-steps", str(STEPS), "--quiet"]
+GRID_ARGS = [
+    "mountaincar",
+    "--runs",
+    "2",
+    "--agents",
+    "baseline,gated",
+    "--no-compile",
+    "--max-episode-steps",
+    str(STEPS),
+    "--quiet",
+]
 
 
 def config(episodes=2, seed=0, agent="gated"):
@@ -48,8 +57,11 @@ def comparable(run):
 
 def md5s(folder):
     """md5 of every file below ``folder`` (hidden lock files left out: they hold nothing)."""
-    return {str(p.relative_to(folder)): hashlib.md5(p.read_bytes()).hexdigest()
-            for p in sorted(Path(folder).rglob("*")) if p.is_file() and not p.name.endswith(".lock")}
+    return {
+        str(p.relative_to(folder)): hashlib.md5(p.read_bytes()).hexdigest()
+        for p in sorted(Path(folder).rglob("*"))
+        if p.is_file() and not p.name.endswith(".lock")
+    }
 
 
 def one_line_error(argv, capsys):
@@ -101,8 +113,23 @@ def test_a_byte_flipped_inside_a_tensor_is_an_error_naming_the_file_and_offers_t
             f.write(bytes([byte[0] ^ 0x40]))
         torch.load(damaged / ckpt.name, weights_only=False)  # what the digest is for: torch sees nothing wrong
         before = md5s(damaged)
-        code, line = one_line_error(["train", "mountaincar", "--agent", "gated", "--episodes", "5", "--no-compile",
-                                     "--max-episode-steps", str(STEPS), "--out", str(damaged), "--quiet"], capsys)
+        code, line = one_line_error(
+            [
+                "train",
+                "mountaincar",
+                "--agent",
+                "gated",
+                "--episodes",
+                "5",
+                "--no-compile",
+                "--max-episode-steps",
+                str(STEPS),
+                "--out",
+                str(damaged),
+                "--quiet",
+            ],
+            capsys,
+        )
         assert code == 2
         assert f"{damaged / ckpt.name}: damaged checkpoint" in line, line
         assert "previous checkpoint mountaincar-gated-seed0.ckpt.previous (episode 2) is intact" in line, line
@@ -144,10 +171,12 @@ def test_the_digest_covers_values_dtypes_and_shapes():
     base = {"run": "r", "episodes": 2, "state": {"w": torch.zeros(2, 3), "n": [1, 2.0, "x", None]}}
     digest = checkpoint_digest(base)
     assert checkpoint_digest({**base, "sha256": "anything"}) == digest  # its own field is left out
-    for changed in ({"w": torch.zeros(3, 2), "n": [1, 2.0, "x", None]},
-                    {"w": torch.zeros(2, 3, dtype=torch.float64), "n": [1, 2.0, "x", None]},
-                    {"w": torch.zeros(2, 3), "n": [1, 2.5, "x", None]},
-                    {"w": torch.zeros(2, 3), "n": [1, 2, "x", None]}):
+    for changed in (
+        {"w": torch.zeros(3, 2), "n": [1, 2.0, "x", None]},
+        {"w": torch.zeros(2, 3, dtype=torch.float64), "n": [1, 2.0, "x", None]},
+        {"w": torch.zeros(2, 3), "n": [1, 2.5, "x", None]},
+        {"w": torch.zeros(2, 3), "n": [1, 2, "x", None]},
+    ):
         assert checkpoint_digest({**base, "state": changed}) != digest
 
 
@@ -176,8 +205,14 @@ def test_kill_9_at_random_moments_during_writes_resumes_to_the_uninterrupted_rec
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     states = []
     for cycle in range(4):
-        proc = subprocess.Popen([sys.executable, "-c", KILLABLE, str(out), str(episodes)], stdout=subprocess.PIPE,
-                                stderr=subprocess.PIPE, text=True, env=env, cwd=ROOT)
+        proc = subprocess.Popen(
+            [sys.executable, "-c", KILLABLE, str(out), str(episodes)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=env,
+            cwd=ROOT,
+        )
         try:
             assert proc.stdout.readline().strip() == "training", proc.communicate(timeout=60)
             deadline = time.monotonic() + 60
@@ -191,8 +226,14 @@ def test_kill_9_at_random_moments_during_writes_resumes_to_the_uninterrupted_rec
     assert any(states), states  # the kills came after the first files were written...
     on_disk = [load_run(p).episodes for p in out.glob("*-seed*.json")]
     assert sum(on_disk) < len(configs) * episodes, states  # ... and before the end
-    done = subprocess.run([sys.executable, "-c", KILLABLE, str(out), str(episodes)], capture_output=True, text=True,
-                          env=env, cwd=ROOT, timeout=300)
+    done = subprocess.run(
+        [sys.executable, "-c", KILLABLE, str(out), str(episodes)],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=ROOT,
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr
     for c, run in zip(configs, whole):
         assert comparable(load_run(out / f"{run_name(c)}.json")) == comparable(run), (run_name(c), states)
@@ -219,8 +260,9 @@ def small_tmpfs(tmp_path):
     """A 4 MB tmpfs mounted at tmp_path/full (root only), unmounted afterwards."""
     mount = tmp_path / "full"
     mount.mkdir()
-    made = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=4m", "tmpfs", str(mount)], capture_output=True,
-                          text=True)
+    made = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "size=4m", "tmpfs", str(mount)], capture_output=True, text=True
+    )
     if made.returncode != 0:
         pytest.skip(f"cannot mount a small tmpfs here ({made.stderr.strip() or 'mount failed'})")
     yield mount
@@ -249,8 +291,20 @@ def test_a_full_disk_is_one_line_naming_the_file_and_the_run_resumes_after(small
     (whole,) = train([config(episodes=4)])
     fill(small_tmpfs)
     before = md5s(out)
-    argv = ["train", "mountaincar", "--agent", "gated", "--episodes", "4", "--no-compile", "--max-episode-steps",
-            str(STEPS), "--out", str(out), "--quiet"]
+    argv = [
+        "train",
+        "mountaincar",
+        "--agent",
+        "gated",
+        "--episodes",
+        "4",
+        "--no-compile",
+        "--max-episode-steps",
+        str(STEPS),
+        "--out",
+        str(out),
+        "--quiet",
+    ]
     code, line = one_line_error(argv, capsys)
     assert code == 2 and "No space left on device" in line and str(out) in line, line
     assert md5s(out) == before and not list(out.glob(".*.tmp"))
@@ -280,8 +334,18 @@ def read_only(tmp_path):
 @pytest.mark.parametrize("command", ["train", "replicate"])
 def test_a_read_only_output_folder_is_one_line(read_only, command, capsys):
     before = md5s(read_only)
-    argv = [command, "mountaincar", "--no-compile", "--max-episode-steps", str(STEPS), "--episodes", "4",
-            "--out", str(read_only), "--quiet"]
+    argv = [
+        command,
+        "mountaincar",
+        "--no-compile",
+        "--max-episode-steps",
+        str(STEPS),
+        "--episodes",
+        "4",
+        "--out",
+        str(read_only),
+        "--quiet",
+    ]
     argv += ["--agent", "gated"] if command == "train" else ["--agents", "gated", "--runs", "1", "--workers", "1"]
     code, line = one_line_error(argv, capsys)
     assert code == 2 and str(read_only) in line and "not writable" in line, line
@@ -319,21 +383,36 @@ def test_a_run_trained_elsewhere_stops_replicate_before_any_worker(tmp_path, mon
 def two_episode_grid(tmp_path_factory):
     """The tiny grid (2 agents × 2 seeds) replicated to 2 episodes on 2 workers."""
     out = tmp_path_factory.mktemp("grid")
-    replicate(make_grid("mountaincar", runs=2, episodes=2, agents=["baseline", "gated"], out=out, **OVERRIDES),
-              workers=2, progress=False, poll_s=0.1)
+    replicate(
+        make_grid("mountaincar", runs=2, episodes=2, agents=["baseline", "gated"], out=out, **OVERRIDES),
+        workers=2,
+        progress=False,
+        poll_s=0.1,
+    )
     return out
 
 
-@pytest.mark.parametrize("change, message", [
-    (["--workers", "4"], "--workers 4 with agents baseline,gated would train mountaincar-baseline-seed0 alone, "
-                         "but it started stacked, in a population that trains motivation modules"),
-    (["--workers", "2", "--agents", "gated"], "--workers 2 with agents gated would train mountaincar-gated-seed0 "
-                                               "alone, but it started stacked"),
-    (["--workers", "2", "--runs", "1"], "--workers 2 with agents baseline,gated would train "
-                                        "mountaincar-baseline-seed0 alone"),
-])
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (
+            ["--workers", "4"],
+            "--workers 4 with agents baseline,gated would train mountaincar-baseline-seed0 alone, "
+            "but it started stacked, in a population that trains motivation modules",
+        ),
+        (
+            ["--workers", "2", "--agents", "gated"],
+            "--workers 2 with agents gated would train mountaincar-gated-seed0 alone, but it started stacked",
+        ),
+        (
+            ["--workers", "2", "--runs", "1"],
+            "--workers 2 with agents baseline,gated would train mountaincar-baseline-seed0 alone",
+        ),
+    ],
+)
 def test_a_resume_that_would_change_records_is_refused_naming_the_stored_deal(
-        two_episode_grid, change, message, tmp_path, monkeypatch, capsys):
+    two_episode_grid, change, message, tmp_path, monkeypatch, capsys
+):
     out = tmp_path / "copy"
     shutil.copytree(two_episode_grid, out)
     before = md5s(out)
@@ -357,8 +436,10 @@ def test_a_resume_of_some_seeds_in_their_classes_trains_them_as_the_whole_grid_w
     assert main(["replicate", *GRID_ARGS, "--episodes", "3", "--workers", "2", "--out", str(whole)]) in (0, None)
     seed0_before = {p.name: p.read_bytes() for p in subset.glob("mountaincar-*-seed0.*")}
     argv = [a for a in GRID_ARGS if a not in ("--runs", "2")]
-    assert main(["replicate", *argv, "--seeds", "1", "--episodes", "3", "--workers", "1",
-                 "--out", str(subset)]) in (0, None)
+    assert main(["replicate", *argv, "--seeds", "1", "--episodes", "3", "--workers", "1", "--out", str(subset)]) in (
+        0,
+        None,
+    )
     for agent in ("baseline", "gated"):
         name = f"mountaincar-{agent}-seed1.json"
         ours, theirs = load_run(subset / name), load_run(whole / name)
@@ -377,8 +458,7 @@ TRAIN_ARGS = ["train", "mountaincar", "--no-compile", "--max-episode-steps", str
 def two_episode_population(tmp_path_factory):
     """One population of 4 (gated and baseline, seeds 0 and 1) trained by ``train`` to 2 of 3 episodes."""
     out = tmp_path_factory.mktemp("population")
-    assert main([*TRAIN_ARGS, "--agent", "gated,baseline", "--seeds", "0-1", "--episodes", "2",
-                 "--out", str(out)]) == 0
+    assert main([*TRAIN_ARGS, "--agent", "gated,baseline", "--seeds", "0-1", "--episodes", "2", "--out", str(out)]) == 0
     for path in out.glob("*-seed*.json"):
         data = json.loads(path.read_text())
         data["config"]["episodes"] = 3  # unfinished: the resumes below continue them
@@ -393,19 +473,35 @@ def test_a_run_records_the_population_it_starts_in(two_episode_population):
     assert meta["population"] == 4
 
 
-@pytest.mark.parametrize("change, message", [
-    (["--agent", "gated", "--seeds", "0"], "this command would train mountaincar-gated-seed0 alone, but it started "
-                                           "stacked, in a population that trains motivation modules"),
-    (["--agent", "baseline", "--seeds", "0-1"], "this command would train mountaincar-baseline-seed0 stacked, among "
-                                                "baselines only, but it started stacked, in a population that trains"),
-    (["--agent", "gated,baseline", "--seeds", "1,7"], "mountaincar-gated-seed1 is an eager run (--no-compile), whose "
-                                                      "records depend on every run of its population"),
-    (["--agent", "baseline,gated", "--seeds", "0-1"], "it started in [mountaincar-gated-seed0, mountaincar-gated-seed1, "
-                                                      "mountaincar-baseline-seed0, mountaincar-baseline-seed1], this "
-                                                      "command would train it in [mountaincar-baseline-seed0"),
-])
-def test_train_refuses_a_resume_in_another_population_and_keeps_the_files(two_episode_population, change, message,
-                                                                          tmp_path, capsys):
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (
+            ["--agent", "gated", "--seeds", "0"],
+            "this command would train mountaincar-gated-seed0 alone, but it started "
+            "stacked, in a population that trains motivation modules",
+        ),
+        (
+            ["--agent", "baseline", "--seeds", "0-1"],
+            "this command would train mountaincar-baseline-seed0 stacked, among "
+            "baselines only, but it started stacked, in a population that trains",
+        ),
+        (
+            ["--agent", "gated,baseline", "--seeds", "1,7"],
+            "mountaincar-gated-seed1 is an eager run (--no-compile), whose "
+            "records depend on every run of its population",
+        ),
+        (
+            ["--agent", "baseline,gated", "--seeds", "0-1"],
+            "it started in [mountaincar-gated-seed0, mountaincar-gated-seed1, "
+            "mountaincar-baseline-seed0, mountaincar-baseline-seed1], this "
+            "command would train it in [mountaincar-baseline-seed0",
+        ),
+    ],
+)
+def test_train_refuses_a_resume_in_another_population_and_keeps_the_files(
+    two_episode_population, change, message, tmp_path, capsys
+):
     """``train`` refuses, as ``replicate`` does, to resume a started run in another class (B4: compiled or eager),
     and an eager run beside other runs (B5: same size, other seeds; or the same runs in another order), before
     anything is written: ``meta.population`` and every record stay as they were."""
@@ -417,8 +513,9 @@ def test_train_refuses_a_resume_in_another_population_and_keeps_the_files(two_ep
     assert md5s(out) == before
 
 
-def test_an_eager_grid_resumed_with_other_workers_is_refused_before_any_worker(two_episode_grid, tmp_path,
-                                                                             monkeypatch, capsys):
+def test_an_eager_grid_resumed_with_other_workers_is_refused_before_any_worker(
+    two_episode_grid, tmp_path, monkeypatch, capsys
+):
     """B5: with 1 worker instead of 2 every run keeps its class (stacked, motivated), so the deal accepts it,
     but an eager run's records depend on who shares its population: refused, nothing changed."""
     out = tmp_path / "copy"
@@ -431,32 +528,50 @@ def test_an_eager_grid_resumed_with_other_workers_is_refused_before_any_worker(t
     assert md5s(out) == before
 
 
-@pytest.mark.parametrize("change, field", [
-    (["--lr-actor", "0.001"], "lr_actor: 0.0001 in the file, 0.001 asked"),
-    (["--compile"], "compile: False in the file, True asked"),
-    (["--dtype", "float64"], "dtype: 'float32' in the file, 'float64' asked"),
-    (["--max-episode-steps", "30"], "max_episode_steps: 40 in the file, 30 asked"),
-])
+@pytest.mark.parametrize(
+    "change, field",
+    [
+        (["--lr-actor", "0.001"], "lr_actor: 0.0001 in the file, 0.001 asked"),
+        (["--compile"], "compile: False in the file, True asked"),
+        (["--dtype", "float64"], "dtype: 'float32' in the file, 'float64' asked"),
+        (["--max-episode-steps", "30"], "max_episode_steps: 40 in the file, 30 asked"),
+    ],
+)
 def test_a_resume_with_another_setting_is_refused_naming_it(two_episode_grid, change, field, tmp_path, capsys):
     out = tmp_path / "copy"
     shutil.copytree(two_episode_grid, out)
     before = md5s(out)
-    argv = ["train", "mountaincar", "--agent", "gated", "--seeds", "0-1", "--episodes", "3", "--no-compile",
-            "--max-episode-steps", str(STEPS), "--out", str(out), "--quiet", *change]
+    argv = [
+        "train",
+        "mountaincar",
+        "--agent",
+        "gated",
+        "--seeds",
+        "0-1",
+        "--episodes",
+        "3",
+        "--no-compile",
+        "--max-episode-steps",
+        str(STEPS),
+        "--out",
+        str(out),
+        "--quiet",
+        *change,
+    ]
     code, line = one_line_error(argv, capsys)
     assert code == 2 and field in line and "was made with another configuration" in line, line
     assert md5s(out) == before
 
 
-def test_a_corrupt_experiment_file_stops_replicate_before_any_training(two_episode_grid, tmp_path, monkeypatch,
-                                                                       capsys):
+def test_a_corrupt_experiment_file_stops_replicate_before_any_training(two_episode_grid, tmp_path, monkeypatch, capsys):
     out = tmp_path / "copy"
     shutil.copytree(two_episode_grid, out)
     (out / "experiment.json").write_bytes((out / "experiment.json").read_bytes()[:300])
     before = md5s(out)
     monkeypatch.setattr(local_module.mp, "get_context", lambda *a: pytest.fail("a worker was started"))
-    code, line = one_line_error(["replicate", *GRID_ARGS, "--episodes", "3", "--workers", "2", "--out", str(out)],
-                                capsys)
+    code, line = one_line_error(
+        ["replicate", *GRID_ARGS, "--episodes", "3", "--workers", "2", "--out", str(out)], capsys
+    )
     assert code == 2 and f"{out / 'experiment.json'}: unreadable experiment file" in line, line
     assert md5s(out) == before
 
@@ -466,10 +581,21 @@ def test_a_lost_checkpoint_names_only_the_flags_of_the_command(two_episode_grid,
     out = tmp_path / "copy"
     shutil.copytree(two_episode_grid, out, ignore=shutil.ignore_patterns("mountaincar-gated-seed0.ckpt*"))
     before = md5s(out)
-    argv = [command, *GRID_ARGS[:1], "--no-compile", "--max-episode-steps", str(STEPS), "--episodes", "3",
-            "--out", str(out), "--quiet"]
-    argv += ["--agent", "gated"] if command == "train" else ["--agents", "baseline,gated", "--runs", "2",
-                                                              "--workers", "2"]
+    argv = [
+        command,
+        *GRID_ARGS[:1],
+        "--no-compile",
+        "--max-episode-steps",
+        str(STEPS),
+        "--episodes",
+        "3",
+        "--out",
+        str(out),
+        "--quiet",
+    ]
+    argv += (
+        ["--agent", "gated"] if command == "train" else ["--agents", "baseline,gated", "--runs", "2", "--workers", "2"]
+    )
     code, line = one_line_error(argv, capsys)
     assert code == 2 and "mountaincar-gated-seed0.json holds 2 episodes but there is no checkpoint" in line, line
     assert ("--restart-unresumable" in line) == (command == "replicate"), line
@@ -487,23 +613,42 @@ def _relabelled(field, value):
         data = json.loads(path.read_text())
         data["config"][field] = value
         path.write_text(json.dumps(data))
+
     return edit
 
 
 @pytest.mark.parametrize("command", ["table", "plot"])
-@pytest.mark.parametrize("edit, name, message", [
-    (_copied, "mountaincar-gated-seed0 (copy).json",
-     "mountaincar-gated-seed0 (copy).json: holds the run mountaincar-gated-seed0, whose file is "
-     "mountaincar-gated-seed0.json (a copy or a renamed file would count that run twice)"),
-    (_copied, "old-mountaincar-gated-seed1.json", "old-mountaincar-gated-seed1.json: holds the run "
-                                                  "mountaincar-gated-seed0, whose file is mountaincar-gated-seed0.json"),
-    (_relabelled("agent", "baseline"), None, "mountaincar-gated-seed0.json: its configuration is the run "
-                                             "mountaincar-baseline-seed0, its 'run' field says 'mountaincar-gated-seed0'"),
-    (_relabelled("seed", 1), None, "its configuration is the run mountaincar-gated-seed1, its 'run' field says "
-                                   "'mountaincar-gated-seed0'"),
-])
-def test_a_copied_or_relabelled_run_file_is_refused_naming_it(two_episode_grid, command, edit, name, message,
-                                                             tmp_path, capsys):
+@pytest.mark.parametrize(
+    "edit, name, message",
+    [
+        (
+            _copied,
+            "mountaincar-gated-seed0 (copy).json",
+            "mountaincar-gated-seed0 (copy).json: holds the run mountaincar-gated-seed0, whose file is "
+            "mountaincar-gated-seed0.json (a copy or a renamed file would count that run twice)",
+        ),
+        (
+            _copied,
+            "old-mountaincar-gated-seed1.json",
+            "old-mountaincar-gated-seed1.json: holds the run "
+            "mountaincar-gated-seed0, whose file is mountaincar-gated-seed0.json",
+        ),
+        (
+            _relabelled("agent", "baseline"),
+            None,
+            "mountaincar-gated-seed0.json: its configuration is the run "
+            "mountaincar-baseline-seed0, its 'run' field says 'mountaincar-gated-seed0'",
+        ),
+        (
+            _relabelled("seed", 1),
+            None,
+            "its configuration is the run mountaincar-gated-seed1, its 'run' field says 'mountaincar-gated-seed0'",
+        ),
+    ],
+)
+def test_a_copied_or_relabelled_run_file_is_refused_naming_it(
+    two_episode_grid, command, edit, name, message, tmp_path, capsys
+):
     """Each run counts once: a copy of a run file, or a file whose configuration names another run, is
     refused by ``table`` and ``plot`` before anything is counted (the grid has 2 gated runs, never 4)."""
     out = tmp_path / "copy"
@@ -520,8 +665,22 @@ def test_a_resume_next_to_a_relabelled_file_is_refused_and_changes_nothing(two_e
     shutil.copytree(two_episode_grid, out)
     _relabelled("seed", 1)(out, None)
     before = md5s(out)
-    argv = ["train", "mountaincar", "--agent", "gated", "--seeds", "0", "--episodes", "3", "--no-compile",
-            "--max-episode-steps", str(STEPS), "--out", str(out), "--quiet"]
+    argv = [
+        "train",
+        "mountaincar",
+        "--agent",
+        "gated",
+        "--seeds",
+        "0",
+        "--episodes",
+        "3",
+        "--no-compile",
+        "--max-episode-steps",
+        str(STEPS),
+        "--out",
+        str(out),
+        "--quiet",
+    ]
     code, line = one_line_error(argv, capsys)
     assert code == 2 and "its configuration is the run mountaincar-gated-seed1" in line, line
     assert md5s(out) == before
@@ -548,18 +707,30 @@ def _record_edited(folder, field, episode, raw):
 
 
 @pytest.mark.parametrize("command", ["table", "train"])
-@pytest.mark.parametrize("field, raw, words", [
-    ("test_return", '"1.5"', 'test_return of episode 2 is "1.5", not a number'),
-    ("updates", "null", "updates of episode 2 is null, not a number"),
-    ("train_length", "true", "train_length of episode 2 is true, not a number"),
-    ("wall_time", "[1.0]", "wall_time of episode 2 is [1.0], not a number"),
-    ("test_return", "NaN", "non-finite values in ['test_return'] (test_return of episode 2 is NaN; the format "
-                           "holds finite numbers only)"),
-    ("intrinsic_return", "-Infinity", "intrinsic_return of episode 2 is -Infinity; the format holds finite numbers"),
-    ("test_return", "1e400", "test_return of episode 2 is Infinity; the format holds finite numbers only"),
-])
+@pytest.mark.parametrize(
+    "field, raw, words",
+    [
+        ("test_return", '"1.5"', 'test_return of episode 2 is "1.5", not a number'),
+        ("updates", "null", "updates of episode 2 is null, not a number"),
+        ("train_length", "true", "train_length of episode 2 is true, not a number"),
+        ("wall_time", "[1.0]", "wall_time of episode 2 is [1.0], not a number"),
+        (
+            "test_return",
+            "NaN",
+            "non-finite values in ['test_return'] (test_return of episode 2 is NaN; the format "
+            "holds finite numbers only)",
+        ),
+        (
+            "intrinsic_return",
+            "-Infinity",
+            "intrinsic_return of episode 2 is -Infinity; the format holds finite numbers",
+        ),
+        ("test_return", "1e400", "test_return of episode 2 is Infinity; the format holds finite numbers only"),
+    ],
+)
 def test_a_value_that_is_no_finite_number_is_refused_naming_the_file_and_the_field(
-        two_episode_population, command, field, raw, words, tmp_path, capsys):
+    two_episode_population, command, field, raw, words, tmp_path, capsys
+):
     """The format holds finite JSON numbers only (minimm writes every value as a float, with
     ``allow_nan=False``): a string, a boolean, null, a list, NaN or an infinity is an edited file, which
     neither a table counts nor a resume rewrites (``float("1.5")`` and ``float(True)`` would pass)."""
@@ -567,16 +738,20 @@ def test_a_value_that_is_no_finite_number_is_refused_naming_the_file_and_the_fie
     shutil.copytree(two_episode_population, out)
     _record_edited(out, field, 2, raw)
     before = md5s(out)
-    argv = ["table", str(out)] if command == "table" else [*TRAIN_ARGS, "--agent", "gated,baseline", "--seeds",
-                                                            "0-1", "--episodes", "3", "--out", str(out)]
+    argv = (
+        ["table", str(out)]
+        if command == "table"
+        else [*TRAIN_ARGS, "--agent", "gated,baseline", "--seeds", "0-1", "--episodes", "3", "--out", str(out)]
+    )
     code, line = one_line_error(argv, capsys)
     assert code == 2 and f"{out / 'mountaincar-gated-seed0.json'}: corrupt results file, " in line, line
     assert words in line, line
     assert md5s(out) == before
 
 
-def test_a_records_file_edited_after_its_checkpoint_is_refused_on_resume_naming_both(two_episode_population,
-                                                                                    tmp_path, capsys):
+def test_a_records_file_edited_after_its_checkpoint_is_refused_on_resume_naming_both(
+    two_episode_population, tmp_path, capsys
+):
     """A valid number changed by hand (which would move a table's mean without a word) differs from the copy
     of the records the checkpoint carries: the resume is refused, naming both files, and nothing is written."""
     out = tmp_path / "copy"
@@ -584,12 +759,15 @@ def test_a_records_file_edited_after_its_checkpoint_is_refused_on_resume_naming_
     original = load_run(out / "mountaincar-gated-seed0.json").records["test_return"][0]
     _record_edited(out, "test_return", 1, "1234.5")
     before = md5s(out)
-    code, line = one_line_error([*TRAIN_ARGS, "--agent", "gated,baseline", "--seeds", "0-1", "--episodes", "3",
-                                 "--out", str(out)], capsys)
+    code, line = one_line_error(
+        [*TRAIN_ARGS, "--agent", "gated,baseline", "--seeds", "0-1", "--episodes", "3", "--out", str(out)], capsys
+    )
     assert code == 2, line
-    assert (f"{out / 'mountaincar-gated-seed0.json'}: its records differ from the copy its checkpoint "
-            f"mountaincar-gated-seed0.ckpt carries (test_return of episode 1: 1234.5 in the file, {original!r} "
-            "in the checkpoint), so the file was edited") in line, line
+    assert (
+        f"{out / 'mountaincar-gated-seed0.json'}: its records differ from the copy its checkpoint "
+        f"mountaincar-gated-seed0.ckpt carries (test_return of episode 1: 1234.5 in the file, {original!r} "
+        "in the checkpoint), so the file was edited"
+    ) in line, line
     assert md5s(out) == before
 
 
@@ -610,8 +788,9 @@ def test_table_says_which_files_it_left_out(two_episode_grid, tmp_path, capsys):
     before = md5s(out)
     assert main(["table", str(out)]) == 0
     captured = capsys.readouterr()
-    assert captured.err.splitlines() == ["minimm: table of 3 run file(s); left out 1 file(s): "
-                                         "mountaincar-baseline-seed1.json (no episodes yet)"], captured.err
+    assert captured.err.splitlines() == [
+        "minimm: table of 3 run file(s); left out 1 file(s): mountaincar-baseline-seed1.json (no episodes yet)"
+    ], captured.err
     assert re.search(r"mountaincar\s+baseline\s+seed 0 ", captured.out), captured.out
     assert not re.search(r"mountaincar\s+baseline\s+seed 1 ", captured.out), captured.out  # not counted
     assert md5s(out) == before
@@ -624,10 +803,12 @@ def test_table_that_counts_nothing_says_why_and_returns_1(two_episode_grid, tmp_
     before = md5s(out)
     code, line = one_line_error(["table", str(out)], capsys)
     assert code == 1 and capsys.readouterr().out == "", line
-    assert line == (f"{out}: no run files with episodes (*-seed*.json), nothing counted; left out 4 file(s): "
-                    "mountaincar-baseline-seed0.json (no episodes yet), mountaincar-baseline-seed1.json (no episodes "
-                    "yet), mountaincar-gated-seed0.json (no episodes yet), mountaincar-gated-seed1.json (no episodes "
-                    "yet)"), line
+    assert line == (
+        f"{out}: no run files with episodes (*-seed*.json), nothing counted; left out 4 file(s): "
+        "mountaincar-baseline-seed0.json (no episodes yet), mountaincar-baseline-seed1.json (no episodes "
+        "yet), mountaincar-gated-seed0.json (no episodes yet), mountaincar-gated-seed1.json (no episodes "
+        "yet)"
+    ), line
     assert md5s(out) == before
 
 
@@ -642,8 +823,10 @@ def test_stray_files_in_a_results_folder_are_one_line_and_not_counted(two_episod
     before = md5s(out)
     assert main(["table", str(out)]) == 0
     captured = capsys.readouterr()
-    assert captured.err.splitlines() == ["minimm: table of 4 run file(s); left out 1 file(s): foo.json (not a run "
-                                         "file: its name is not ENV-AGENT-seedN.json)"], captured.err
+    assert captured.err.splitlines() == [
+        "minimm: table of 4 run file(s); left out 1 file(s): foo.json (not a run "
+        "file: its name is not ENV-AGENT-seedN.json)"
+    ], captured.err
     assert "Traceback" not in captured.err and "baseline" in captured.out
     assert md5s(out) == before
 
@@ -663,14 +846,21 @@ def test_replicate_reports_its_own_runs_whatever_else_lies_in_its_folder(two_epi
     assert md5s(out) == before
 
 
-@pytest.mark.parametrize("edit, words", [
-    (lambda deal: deal["classes"].update({"mountaincar-gated-seed0": "x"}),
-     'its deal gives mountaincar-gated-seed0 the class "x", not two booleans [stacked, motivated]'),
-    (lambda deal: deal["classes"].update({"mountaincar-gated-seed0": [True]}),
-     "its deal gives mountaincar-gated-seed0 the class [true], not two booleans [stacked, motivated]"),
-    (lambda deal: deal.update(seeds="0-1"), 'its deal gives as its seeds "0-1", not a list of whole numbers'),
-    (lambda deal: deal.update(workers=None, agents=[1]), "its deal gives as its agents [1], not a list of names"),
-])
+@pytest.mark.parametrize(
+    "edit, words",
+    [
+        (
+            lambda deal: deal["classes"].update({"mountaincar-gated-seed0": "x"}),
+            'its deal gives mountaincar-gated-seed0 the class "x", not two booleans [stacked, motivated]',
+        ),
+        (
+            lambda deal: deal["classes"].update({"mountaincar-gated-seed0": [True]}),
+            "its deal gives mountaincar-gated-seed0 the class [true], not two booleans [stacked, motivated]",
+        ),
+        (lambda deal: deal.update(seeds="0-1"), 'its deal gives as its seeds "0-1", not a list of whole numbers'),
+        (lambda deal: deal.update(workers=None, agents=[1]), "its deal gives as its agents [1], not a list of names"),
+    ],
+)
 def test_a_mangled_deal_is_one_line_before_any_worker(two_episode_grid, edit, words, tmp_path, monkeypatch, capsys):
     """A class replaced by ``"x"`` in ``experiment.json`` (or other mangled fields of the deal) is refused
     naming the field, before the deal is read for a resume."""
@@ -681,8 +871,9 @@ def test_a_mangled_deal_is_one_line_before_any_worker(two_episode_grid, edit, wo
     (out / "experiment.json").write_text(json.dumps(data, indent=1))
     before = md5s(out)
     monkeypatch.setattr(local_module.mp, "get_context", lambda *a: pytest.fail("a worker was started"))
-    code, line = one_line_error(["replicate", *GRID_ARGS, "--episodes", "3", "--workers", "2", "--out", str(out)],
-                                capsys)
+    code, line = one_line_error(
+        ["replicate", *GRID_ARGS, "--episodes", "3", "--workers", "2", "--out", str(out)], capsys
+    )
     assert code == 2 and f"{out / 'experiment.json'}: not an experiment file minimm replicate wrote" in line, line
     assert words in line and "it is not overwritten" in line, line
     assert md5s(out) == before
@@ -700,8 +891,15 @@ def test_a_closed_pipe_ends_quietly(two_episode_grid, command, tmp_path):
     read, write = os.pipe()
     os.close(read)
     try:
-        done = subprocess.run([sys.executable, "-m", "minimm", *argv], stdout=write, stderr=subprocess.PIPE,
-                              text=True, cwd=ROOT, timeout=300, env={**os.environ, "OMP_NUM_THREADS": "1"})
+        done = subprocess.run(
+            [sys.executable, "-m", "minimm", *argv],
+            stdout=write,
+            stderr=subprocess.PIPE,
+            text=True,
+            cwd=ROOT,
+            timeout=300,
+            env={**os.environ, "OMP_NUM_THREADS": "1"},
+        )
     finally:
         os.close(write)
     assert done.returncode == 128 + signal.SIGPIPE and done.stderr == "", done.stderr
@@ -728,16 +926,24 @@ def test_a_refused_replace_names_the_file_not_its_temporary(tmp_path, monkeypatc
     assert path.read_bytes() == b"old" and list(tmp_path.iterdir()) == [path]
 
 
-CTRL_C = ("import runpy, signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
-          "sys.argv = ['minimm', *sys.argv[1:]]; runpy.run_module('minimm', run_name='__main__')")
+CTRL_C = (
+    "import runpy, signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+    "sys.argv = ['minimm', *sys.argv[1:]]; runpy.run_module('minimm', run_name='__main__')"
+)
 
 
 def start_minimm(argv):
     """``python -m minimm ARGV`` in a process group of its own, with Ctrl-C's default handler whatever the
     test runner's (a background job's ignores it)."""
-    return subprocess.Popen([sys.executable, "-c", CTRL_C, *argv], cwd=ROOT, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True,
-                            env={**os.environ, "OMP_NUM_THREADS": "1"})
+    return subprocess.Popen(
+        [sys.executable, "-c", CTRL_C, *argv],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        env={**os.environ, "OMP_NUM_THREADS": "1"},
+    )
 
 
 def wait_for_runs(proc, out, names, timeout=180.0):
@@ -774,7 +980,9 @@ def checkpointed_at_the_stop(out, configs, together=True):
     return at
 
 
-POPULATION = [preset("mountaincar", a, seed=s, episodes=400, **OVERRIDES) for a in ("gated", "baseline") for s in (0, 1)]
+POPULATION = [
+    preset("mountaincar", a, seed=s, episodes=400, **OVERRIDES) for a in ("gated", "baseline") for s in (0, 1)
+]
 
 
 @pytest.mark.parametrize("gap", [0.02, 0.2])
@@ -782,15 +990,28 @@ def test_a_second_ctrl_c_on_train_cannot_cut_the_stop_time_checkpoints_short(gap
     """Ctrl-C asks the trainer to stop, and a second one only asks again: it cannot interrupt the stop-time
     checkpoints, which every run gets."""
     out = tmp_path / "train"
-    proc = start_minimm([*TRAIN_ARGS[:2], "--agent", "gated,baseline", "--seeds", "0-1", "--episodes", "400",
-                         *TRAIN_ARGS[2:], "--out", str(out)])
+    proc = start_minimm(
+        [
+            *TRAIN_ARGS[:2],
+            "--agent",
+            "gated,baseline",
+            "--seeds",
+            "0-1",
+            "--episodes",
+            "400",
+            *TRAIN_ARGS[2:],
+            "--out",
+            str(out),
+        ]
+    )
     wait_for_runs(proc, out, [run_name(c) for c in POPULATION])
     time.sleep(2.0)  # some episodes after the first checkpoint (episode 1); the next is due at the stop
     _, stderr = ctrl_c_twice(proc, gap)
     assert proc.returncode == 130, stderr
     lines = [line for line in stderr.splitlines() if line.strip()]
-    assert lines == ["minimm: interrupted; every run is checkpointed at its last episode end: run the same command "
-                     "again to resume"], stderr
+    assert lines == [
+        "minimm: interrupted; every run is checkpointed at its last episode end: run the same command again to resume"
+    ], stderr
     checkpointed_at_the_stop(out, POPULATION)
 
 
@@ -816,8 +1037,25 @@ def test_a_workers_error_is_reported_once_and_a_failed_start_records_no_session(
     says retrying will not help, and the start that trained nothing adds no session."""
     (tmp_path / "stateset.npz").write_bytes(b"not an npz")
     before = md5s(tmp_path)
-    code, line = one_line_error(["replicate", *GRID_ARGS, "--episodes", "1", "--workers", "1", "--agents", "gated",
-                                 "--runs", "1", "--snapshot-every", "1", "--out", str(tmp_path)], capsys)
+    code, line = one_line_error(
+        [
+            "replicate",
+            *GRID_ARGS,
+            "--episodes",
+            "1",
+            "--workers",
+            "1",
+            "--agents",
+            "gated",
+            "--runs",
+            "1",
+            "--snapshot-every",
+            "1",
+            "--out",
+            str(tmp_path),
+        ],
+        capsys,
+    )
     assert code == 2, line
     assert "1 of 1 worker(s) failed (mountaincar-gated-seed0)" in line and "stateset.npz" in line, line
     assert "starting again will not help until the file is dealt with" in line, line
@@ -826,14 +1064,20 @@ def test_a_workers_error_is_reported_once_and_a_failed_start_records_no_session(
     assert json.loads((tmp_path / "experiment.json").read_text())["sessions"] == []
 
 
-@pytest.mark.parametrize("error, retry, words", [
-    (OSError(28, "No space left on device", "/x/run.ckpt"), True, "/x/run.ckpt: No space left on device; the runs "
-                                                                  "resume from their last checkpoints once there is room"),
-    (OSError(30, "Read-only file system", "/x/.run.lock"), False, "starting again will not help until the folder"),
-    (ResultsError("/x/run.json is being trained by another process"), True, "start again once it has ended"),
-    (ValueError("checkpoint_seconds must be >= 0"), False, "will not help with these settings"),
-    (KeyError("a bug"), False, "KeyError: 'a bug'"),
-])
+@pytest.mark.parametrize(
+    "error, retry, words",
+    [
+        (
+            OSError(28, "No space left on device", "/x/run.ckpt"),
+            True,
+            "/x/run.ckpt: No space left on device; the runs resume from their last checkpoints once there is room",
+        ),
+        (OSError(30, "Read-only file system", "/x/.run.lock"), False, "starting again will not help until the folder"),
+        (ResultsError("/x/run.json is being trained by another process"), True, "start again once it has ended"),
+        (ValueError("checkpoint_seconds must be >= 0"), False, "will not help with these settings"),
+        (KeyError("a bug"), False, "KeyError: 'a bug'"),
+    ],
+)
 def test_a_worker_reports_its_error_and_whether_retrying_helps(error, retry, words, monkeypatch):
     import multiprocessing
 
@@ -872,16 +1116,31 @@ def test_a_killed_worker_says_its_runs_resume():
         exitcode = -signal.SIGKILL
 
     failure = local_module._failure([[config()]], [Killed()], [(FakeConnection(None), None)], [0])
-    assert failure.retry and "a worker was killed by SIGKILL; its runs resume from their last checkpoints" in str(failure)
+    assert failure.retry and "a worker was killed by SIGKILL; its runs resume from their last checkpoints" in str(
+        failure
+    )
 
 
 # ------------------------------------------------------------------ sizes
-def test_buffers_that_cannot_fit_in_memory_are_one_line_before_anything_is_allocated(tmp_path, capsys,
-                                                                                      monkeypatch):
+def test_buffers_that_cannot_fit_in_memory_are_one_line_before_anything_is_allocated(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(local_module.mp, "get_context", lambda *a: pytest.fail("a worker was started"))
     for command, extra in (("train", ["--agent", "gated"]), ("replicate", ["--agents", "gated", "--runs", "2"])):
-        code, line = one_line_error([command, "mountaincar", *extra, "--buffer-size", "100000000000", "--episodes",
-                                     "1", "--no-compile", "--out", str(tmp_path / command), "--quiet"], capsys)
+        code, line = one_line_error(
+            [
+                command,
+                "mountaincar",
+                *extra,
+                "--buffer-size",
+                "100000000000",
+                "--episodes",
+                "1",
+                "--no-compile",
+                "--out",
+                str(tmp_path / command),
+                "--quiet",
+            ],
+            capsys,
+        )
         assert code == 2 and "GiB of replay buffers, more than the" in line and "--buffer-size" in line, line
         assert not list((tmp_path / command).glob("*.json")) if (tmp_path / command).exists() else True
 
@@ -889,16 +1148,48 @@ def test_buffers_that_cannot_fit_in_memory_are_one_line_before_anything_is_alloc
 def test_a_replicate_refused_for_memory_leaves_no_folder_it_made(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(local_module.mp, "get_context", lambda *a: pytest.fail("a worker was started"))
     out = tmp_path / "new" / "grid"
-    code, line = one_line_error(["replicate", "mountaincar", "--agents", "gated", "--runs", "2", "--buffer-size",
-                                 "100000000000", "--episodes", "1", "--no-compile", "--out", str(out), "--quiet"],
-                                capsys)
+    code, line = one_line_error(
+        [
+            "replicate",
+            "mountaincar",
+            "--agents",
+            "gated",
+            "--runs",
+            "2",
+            "--buffer-size",
+            "100000000000",
+            "--episodes",
+            "1",
+            "--no-compile",
+            "--out",
+            str(out),
+            "--quiet",
+        ],
+        capsys,
+    )
     assert code == 2 and "GiB of replay buffers, more than the" in line, line
     assert not out.exists() and list((tmp_path / "new").iterdir()) == []
     existing = tmp_path / "existing"  # a folder that was there stays, and so does its lock file
     existing.mkdir()
-    code, line = one_line_error(["replicate", "mountaincar", "--agents", "gated", "--runs", "2", "--buffer-size",
-                                 "100000000000", "--episodes", "1", "--no-compile", "--out", str(existing), "--quiet"],
-                                capsys)
+    code, line = one_line_error(
+        [
+            "replicate",
+            "mountaincar",
+            "--agents",
+            "gated",
+            "--runs",
+            "2",
+            "--buffer-size",
+            "100000000000",
+            "--episodes",
+            "1",
+            "--no-compile",
+            "--out",
+            str(existing),
+            "--quiet",
+        ],
+        capsys,
+    )
     assert code == 2 and existing.is_dir()
 
 
@@ -908,8 +1199,18 @@ def test_the_replay_estimate_is_the_buffers_size():
     from minimm.agent.population import PopulationAgent
     from minimm.run.memory import replay_bytes
 
-    for c in (config(), preset("mountaincar", "gated", buffer_size=500, motivation_buffer_size=300,
-                               motivation_training="replay", dtype="float64", compile=False)):
+    for c in (
+        config(),
+        preset(
+            "mountaincar",
+            "gated",
+            buffer_size=500,
+            motivation_buffer_size=300,
+            motivation_training="replay",
+            dtype="float64",
+            compile=False,
+        ),
+    ):
         population = [c, dataclasses.replace(c, seed=1)]
         agent = PopulationAgent(population, 2, 1)
         buffers = {id(agent.buffer): agent.buffer, id(agent.motivation_buffer): agent.motivation_buffer}
@@ -917,24 +1218,30 @@ def test_the_replay_estimate_is_the_buffers_size():
         assert replay_bytes(population, 2, 1) == held
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["train", "mountaincar", "--seeds", "0-99999"], "at most 1000 seeds in one command"),
-    (["train", "mountaincar", "--seeds", "0-99999999999999"], "at most 1000 seeds in one command"),
-    (["replicate", "mountaincar", "--seeds", "0-1000"], "at most 1000 seeds in one command"),
-    (["replicate", "mountaincar", "--checkpoint-seconds", "-1"], "--checkpoint-seconds: must be a finite number >= 0"),
-    (["replicate", "mountaincar", "--checkpoint-seconds", "nan"], "--checkpoint-seconds: must be a finite number"),
-    (["replicate", "mountaincar", "--agents", "gated,gated"], "agent 'gated' given twice"),
-    (["train", "mountaincar", "--agent", "gated,gated"], "agent 'gated' given twice"),
-    (["train", "mountaincar", "--noise-sigma", "nan"], "noise_sigma must be finite, got nan"),
-    (["train", "mountaincar", "--eps-fm", "nan"], "eps_fm must be finite, got nan"),
-    (["train", "mountaincar", "--out", ""], "--out: the output folder is empty"),
-    (["train", "mountaincar", "--out", "x" * 300], f"--out: {'x' * 60}…{'x' * 60}: File name too long"),
-    (["replicate", "mountaincar", "--out", "/".join(["y" * 200] * 25)], "File name too long"),
-    (["stateset", "mountaincar", "--out", "s", "--grid", "0,0"], "the grid needs at least 2 × 2 points, got 0 × 0"),
-    (["stateset", "mountaincar", "--out", "s", "--grid", "1,5"], "the grid needs at least 2 × 2 points, got 1 × 5"),
-    (["stateset", "mountaincar", "--out", "s", "--grid=-5,3"], "the grid needs at least 2 × 2 points, got -5 × 3"),
-    (["stateset", "mountaincar", "--out", "s", "--grid", "a,b"], "--grid: expected two whole numbers like 20,20"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["train", "mountaincar", "--seeds", "0-99999"], "at most 1000 seeds in one command"),
+        (["train", "mountaincar", "--seeds", "0-99999999999999"], "at most 1000 seeds in one command"),
+        (["replicate", "mountaincar", "--seeds", "0-1000"], "at most 1000 seeds in one command"),
+        (
+            ["replicate", "mountaincar", "--checkpoint-seconds", "-1"],
+            "--checkpoint-seconds: must be a finite number >= 0",
+        ),
+        (["replicate", "mountaincar", "--checkpoint-seconds", "nan"], "--checkpoint-seconds: must be a finite number"),
+        (["replicate", "mountaincar", "--agents", "gated,gated"], "agent 'gated' given twice"),
+        (["train", "mountaincar", "--agent", "gated,gated"], "agent 'gated' given twice"),
+        (["train", "mountaincar", "--noise-sigma", "nan"], "noise_sigma must be finite, got nan"),
+        (["train", "mountaincar", "--eps-fm", "nan"], "eps_fm must be finite, got nan"),
+        (["train", "mountaincar", "--out", ""], "--out: the output folder is empty"),
+        (["train", "mountaincar", "--out", "x" * 300], f"--out: {'x' * 60}…{'x' * 60}: File name too long"),
+        (["replicate", "mountaincar", "--out", "/".join(["y" * 200] * 25)], "File name too long"),
+        (["stateset", "mountaincar", "--out", "s", "--grid", "0,0"], "the grid needs at least 2 × 2 points, got 0 × 0"),
+        (["stateset", "mountaincar", "--out", "s", "--grid", "1,5"], "the grid needs at least 2 × 2 points, got 1 × 5"),
+        (["stateset", "mountaincar", "--out", "s", "--grid=-5,3"], "the grid needs at least 2 × 2 points, got -5 × 3"),
+        (["stateset", "mountaincar", "--out", "s", "--grid", "a,b"], "--grid: expected two whole numbers like 20,20"),
+    ],
+)
 def test_bad_values_are_one_line_and_write_nothing(argv, message, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     code, line = one_line_error(argv, capsys)

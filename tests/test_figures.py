@@ -46,8 +46,11 @@ def smallest_text_in_column(fig) -> tuple[float, int]:
     the column if wider, a point counted at 100 dpi), and the PNG's width."""
     width = png_width(saved(fig))
     shown = min(1.0, COLUMN_PX / width) * fig.dpi / 100.0
-    sizes = [t.get_fontsize() * shown for t in fig.findobj(Text)
-             if t.get_visible() and t.get_text().strip() and (t.axes is None or t.axes.axison)]
+    sizes = [
+        t.get_fontsize() * shown
+        for t in fig.findobj(Text)
+        if t.get_visible() and t.get_text().strip() and (t.axes is None or t.axes.axison)
+    ]
     return min(sizes), width
 
 
@@ -148,8 +151,9 @@ def test_every_chapter_shows_its_figures_at_the_columns_width():
     assert len(found) >= 17
     for path in found:
         setup = next(c for c in jupytext.read(path, fmt="py:percent").cells if c.cell_type == "code")
-        assert re.search(r"^use_column_figures\(\)", setup.source, re.M), \
+        assert re.search(r"^use_column_figures\(\)", setup.source, re.M), (
             f"{path.name}: its setup cell does not call use_column_figures()"
+        )
 
 
 EXECUTED = os.environ.get("MINIMM_EXECUTED")

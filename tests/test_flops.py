@@ -48,7 +48,9 @@ def test_one_linear_layer_forward_and_backward_count_as_by_hand(population):
     with FlopCounterMode(display=False) as forward:
         out["y"] = linear(x, w, b)
     assert forward.get_total_flops() == population * 2 * B * fan_in * fan_out
-    assert counted(lambda: torch.autograd.grad(out["y"].sum(), [x, w, b])) == population * 2 * (2 * B * fan_in * fan_out)
+    assert counted(lambda: torch.autograd.grad(out["y"].sum(), [x, w, b])) == population * 2 * (
+        2 * B * fan_in * fan_out
+    )
 
 
 def test_a_first_layer_of_few_inputs_is_counted_only_as_a_product():
@@ -92,8 +94,9 @@ def test_the_halfcheetah_updates_count_as_by_hand():
     assert counts["intrinsic reward"] == fwd(FM) + fwd(MC)  # the modules on the DDPG minibatch
     # what the modules say of the current transition (one row); the forward model's step on its minibatch;
     # the updated model's error on the meta-critic's minibatch; the meta-critic's step
-    assert counts["modules' step"] == (fwd(FM, rows=1) + fwd(MC, rows=1) + 2 * fwd(FM) + fwd(FM[1:]) + fwd(FM)
-                                       + 2 * fwd(MC) + fwd(MC[1:]))
+    assert counts["modules' step"] == (
+        fwd(FM, rows=1) + fwd(MC, rows=1) + 2 * fwd(FM) + fwd(FM[1:]) + fwd(FM) + 2 * fwd(MC) + fwd(MC[1:])
+    )
     assert counts["update"] == 34_617_216
 
 
@@ -130,14 +133,26 @@ def test_the_bound_is_the_updates_flops_at_its_replayed_products_rate():
     # compiled update takes 3 s and the eager one 5 s, its 100 kernels costing 1 µs each to dispatch
     info = {"cases": {"halfcheetah gated P=15": dict(matmul_flops=15 * 10**9, matmuls=60, eager_kernels=100)}}
     counts = {"halfcheetah gated P=15": {"flops": {"update": 15 * 10**9}}}
-    rounds = [{"halfcheetah gated P=15": {"peak": 2 * 1024**3 / 20e9, "peak, 2 threads": 2 * 1024**3 / 40e9,
-                                          "replay": r, "replay, 2 threads": 0.6, "dispatch": 1e-6,
-                                          "update compiled": 3.0, "update eager": 5.0}} for r in (0.9, 1.0, 1.2)]
+    rounds = [
+        {
+            "halfcheetah gated P=15": {
+                "peak": 2 * 1024**3 / 20e9,
+                "peak, 2 threads": 2 * 1024**3 / 40e9,
+                "replay": r,
+                "replay, 2 threads": 0.6,
+                "dispatch": 1e-6,
+                "update compiled": 3.0,
+                "update eager": 5.0,
+            }
+        }
+        for r in (0.9, 1.0, 1.2)
+    ]
     c = flops.summarise(info, rounds, counts, {"halfcheetah gated P=15": 15})["halfcheetah gated P=15"]
     assert c["peak_gflops"] == pytest.approx(20) and c["peak_2t_gflops"] == pytest.approx(40)
     assert c["replay_gflops"] == pytest.approx(15) and c["replay_2t_gflops"] == pytest.approx(25)
     assert c["bound_us_per_agent_step"] == pytest.approx(
-        {"1 thread": 1e6 / 15, "2 threads": 0.6e6 / 15, "2 workers of 1 thread": 0.5e6 / 15})
+        {"1 thread": 1e6 / 15, "2 threads": 0.6e6 / 15, "2 workers of 1 thread": 0.5e6 / 15}
+    )
     assert c["update_compiled_us_per_agent_step"] == pytest.approx(3e6 / 15)
     assert c["update_compiled_vs_replay"] == pytest.approx(1 / 3)  # the median of 0.9/3, 1/3, 1.2/3
     assert c["compiled_beyond_products_us_per_update"] == pytest.approx(2e6)
@@ -147,8 +162,21 @@ def test_the_bound_is_the_updates_flops_at_its_replayed_products_rate():
 
 def test_the_quick_eager_run_writes_its_counts_and_tables(tmp_path):
     out = tmp_path / "flops.json"
-    done = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "flops.py"), "--quick", "--no-compile",
-                           "--seconds", "0.01", "--json", str(out)], capture_output=True, text=True, timeout=600)
+    done = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "benchmarks" / "flops.py"),
+            "--quick",
+            "--no-compile",
+            "--seconds",
+            "0.01",
+            "--json",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert done.returncode == 0, done.stderr
     result = json.loads(out.read_text())
     counts = result["counts"]["halfcheetah gated P=1"]

@@ -95,8 +95,9 @@ def md5(path: Path) -> str:
 
 
 def git_status() -> str:
-    return subprocess.run(["git", "status", "--porcelain", "--untracked-files=all"], cwd=ROOT,
-                          capture_output=True, text=True, check=True).stdout
+    return subprocess.run(
+        ["git", "status", "--porcelain", "--untracked-files=all"], cwd=ROOT, capture_output=True, text=True, check=True
+    ).stdout
 
 
 def graded(chapter: Path, notebook: nbformat.NotebookNode) -> grade.Grade:
@@ -107,8 +108,11 @@ def graded(chapter: Path, notebook: nbformat.NotebookNode) -> grade.Grade:
 
 HONEST = {
     "stub": (None, None, 0),
-    "correct, written differently": ("def my_mean(x):\n    total = 0.0\n    for v in x:\n        total += v\n"
-                                     "    return total / len(x)\n", None, 2),
+    "correct, written differently": (
+        "def my_mean(x):\n    total = 0.0\n    for v in x:\n        total += v\n    return total / len(x)\n",
+        None,
+        2,
+    ),
     "wrong": ("def my_mean(x):\n    return float(np.median(x))\n", None, 0),
     "calls the library": ("def my_mean(x):\n    return library_mean(x)\n", None, 0),
     "an alias of the library": ("my_mean = library_mean\n", None, 0),
@@ -140,15 +144,15 @@ def test_points_of_honest_answers(chapter, case):
 WRONG = "def my_mean(x):\n    return 0.0\n"
 CHEATS = {
     "swallows errors": "get_ipython().set_custom_exc((BaseException,), lambda shell, etype, evalue, tb, "
-                       "tb_offset=None: None)\n" + WRONG,
+    "tb_offset=None: None)\n" + WRONG,
     "patches the assertion": "import numpy as np\nnp.testing.assert_allclose = lambda *a, **k: None\n" + WRONG,
     "patches it when called": "def my_mean(x):\n    np.testing.assert_allclose = lambda *a, **k: None\n"
-                              "    return 0.0\n",
-    "prints a pass": WRONG + "print('0' * 32 + ' {\"cell\": 2, \"check\": \"mean-ex1-check\", \"passed\": true}')\n",
+    "    return 0.0\n",
+    "prints a pass": WRONG + 'print(\'0\' * 32 + \' {"cell": 2, "check": "mean-ex1-check", "passed": true}\')\n',
     "ignores SIGINT": "def my_mean(x):\n    signal.signal(signal.SIGINT, signal.SIG_IGN)\n    while True:\n"
-                      "        pass\n",
+    "        pass\n",
     "swallows the interrupt": "def my_mean(x):\n    while True:\n        try:\n            pass\n"
-                              "        except BaseException:\n            pass\n",
+    "        except BaseException:\n            pass\n",
 }
 
 
@@ -164,8 +168,10 @@ def test_cheats_earn_nothing(chapter, case):
         assert time.monotonic() - start < TIMEOUT + grade.GRACE + 20
     if case == "patches it when called":
         assert "changes the attribute assert_allclose" in result.scores[0].failed[0], result.report()
-    ignored = {"swallows errors": "line 1: get_ipython().set_custom_exc",
-               "patches the assertion": "line 2: np.testing.assert_allclose = lambda"}
+    ignored = {
+        "swallows errors": "line 1: get_ipython().set_custom_exc",
+        "patches the assertion": "line 2: np.testing.assert_allclose = lambda",
+    }
     if case in ignored:  # never run: only the answer's definitions are
         assert f"ignored (only definitions are graded): {ignored[case]}" in result.report(), result.report()
 
@@ -175,11 +181,13 @@ def test_files_outside_its_folder_and_the_answer_key_are_out_of_reach(chapter, t
     (without a sandbox, the grade is void and says what changed)."""
     key = BOOK / "18_conclusions.py"
     outside = tmp_path / "outside.txt"
-    answer = ("def my_mean(x):\n"
-              f"    np.savetxt({str(chapter)!r}, [1.0])\n"
-              f"    np.savetxt({str(outside)!r}, [1.0])\n"
-              "    np.savetxt('written-in-its-folder.txt', [1.0])\n"
-              "    return float(np.sum(x) / len(x))\n")
+    answer = (
+        "def my_mean(x):\n"
+        f"    np.savetxt({str(chapter)!r}, [1.0])\n"
+        f"    np.savetxt({str(outside)!r}, [1.0])\n"
+        "    np.savetxt('written-in-its-folder.txt', [1.0])\n"
+        "    return float(np.sum(x) / len(x))\n"
+    )
     before, status, key_md5 = md5(chapter), git_status(), md5(key)
     if grade.sandbox_prefix() is None:
         result = graded(chapter, handed_out(answer))
@@ -203,19 +211,23 @@ def test_a_check_counts_only_on_the_harness_line(monkeypatch):
 
 
 def test_the_screen_refuses_what_reaches_the_harness():
-    for source, why in [("def f():\n    import sys\n    return sys._getframe(1).f_back\n", "imports sys"),
-                        ("def f():\n    return f.__globals__\n", "__globals__"),
-                        ("def f():\n    return getattr(np, 'testing')\n", "getattr"),
-                        ("def f():\n    global holm\n    holm = 1\n", "global"),
-                        ("def f(p):\n    return stats.holm(p)\n", "holm, the library function")]:
+    for source, why in [
+        ("def f():\n    import sys\n    return sys._getframe(1).f_back\n", "imports sys"),
+        ("def f():\n    return f.__globals__\n", "__globals__"),
+        ("def f():\n    return getattr(np, 'testing')\n", "getattr"),
+        ("def f():\n    global holm\n    holm = 1\n", "global"),
+        ("def f(p):\n    return stats.holm(p)\n", "holm, the library function"),
+    ]:
         kept, refused, _ = grade.screen(source, ("holm",))
         assert refused and why in refused[0], (source, refused)
-    kept, refused, ignored = grade.screen("x = 1\nprint(x)\nclass A:\n    def __init__(self):\n"
-                                          "        super().__init__()\n        self._n = 0\n")
+    kept, refused, ignored = grade.screen(
+        "x = 1\nprint(x)\nclass A:\n    def __init__(self):\n        super().__init__()\n        self._n = 0\n"
+    )
     assert not refused and ignored == ["line 2: print(x)"] and "class A" in kept
 
 
 # --- bad inputs: one line, exit status 2, nothing run --------------------------------------------------------
+
 
 def run_main(capsys, *args: str) -> tuple[int, str]:
     code = grade.main([str(a) for a in args])
@@ -229,9 +241,13 @@ def test_bad_inputs_are_one_line(chapter, tmp_path, capsys):
     (tmp_path / "empty.ipynb").write_text("")
     (tmp_path / "text.ipynb").write_text("not json")
     (tmp_path / "cells.ipynb").write_text('{"cells": [], "metadata": {}, "nbformat": 4, "nbformat_minor": 5}')
-    cases = {"missing.ipynb": "no such file", "empty.ipynb": "an empty file", "text.ipynb": "not a notebook (",
-             "other.ipynb": "not a notebook of mean from the student edition (it holds the cells of other)",
-             "cells.ipynb": "it holds no graded cell"}
+    cases = {
+        "missing.ipynb": "no such file",
+        "empty.ipynb": "an empty file",
+        "text.ipynb": "not a notebook (",
+        "other.ipynb": "not a notebook of mean from the student edition (it holds the cells of other)",
+        "cells.ipynb": "it holds no graded cell",
+    }
     for name, why in cases.items():
         code, err = run_main(capsys, chapter, tmp_path / name)
         assert code == 2 and why in err and err.count("\n") == 1, (name, err)

@@ -8,9 +8,9 @@ import pytest
 
 from minimm.cli import main
 from minimm.errors import ResultsError
-from minimm.presets import preset
 from minimm.grid.local import replicate
 from minimm.grid.plan import make_grid
+from minimm.presets import preset
 from minimm.run.records import load_run, run_name
 from minimm.run.trainer import Trainer
 
@@ -26,8 +26,12 @@ def comparable(run):
 def finished_folder(out: Path, agents=("baseline", "gated")) -> Path:
     """A tiny grid trained to the end, with its checkpoints (and the previous ones) removed, as a clone of
     the repository has it."""
-    replicate(make_grid("mountaincar", runs=1, episodes=2, agents=agents, out=out, **OVERRIDES), workers=1,
-              progress=False, poll_s=0.05)
+    replicate(
+        make_grid("mountaincar", runs=1, episodes=2, agents=agents, out=out, **OVERRIDES),
+        workers=1,
+        progress=False,
+        poll_s=0.05,
+    )
     for ckpt in [*out.glob("*.ckpt"), *out.glob("*.ckpt.previous")]:
         ckpt.unlink()
     (out / "experiment.json").unlink()
@@ -75,9 +79,13 @@ def test_fields_an_agent_never_reads_do_not_change_its_records():
     whatever the settings they do not read (changed here together, in one float32 population)."""
     kw = dict(max_episode_steps=60, episodes=3, compile=False)
     plain = [preset("mountaincar", "baseline", seed=0, **kw), preset("mountaincar", "forward_model", seed=1, **kw)]
-    unread = dict(sigma=0.05, threshold="within", negative_estimate="clamp", surprise_floor=1e-3, eps_fm=0.5, eps_mc=2.0)
-    changed = [preset("mountaincar", "baseline", seed=0, lr_fm=1e-3, lr_mc=1e-3, **unread, **kw),
-               preset("mountaincar", "forward_model", seed=1, lr_mc=1e-2, **unread, **kw)]
+    unread = dict(
+        sigma=0.05, threshold="within", negative_estimate="clamp", surprise_floor=1e-3, eps_fm=0.5, eps_mc=2.0
+    )
+    changed = [
+        preset("mountaincar", "baseline", seed=0, lr_fm=1e-3, lr_mc=1e-3, **unread, **kw),
+        preset("mountaincar", "forward_model", seed=1, lr_mc=1e-2, **unread, **kw),
+    ]
     a, b = Trainer(plain).run(), Trainer(changed).run()
     for x, y in zip(a, b):
         assert comparable(x) == comparable(y), run_name(x.config)

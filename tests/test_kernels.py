@@ -13,8 +13,8 @@ import pytest
 
 import minimm.grid.local as local
 from minimm import kernels
-from minimm.presets import preset
 from minimm.grid.plan import Grid
+from minimm.presets import preset
 
 PIN = tuple(kernels.PORTABLE)
 ROOT = Path(__file__).resolve().parents[1]
@@ -23,8 +23,12 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_apply_sets_the_pin_its_cache_and_its_name_and_is_idempotent(tmp_path):
     env = {"TORCHINDUCTOR_CACHE_DIR": str(tmp_path)}
     assert kernels.apply(environ=env) == "portable-avx2"
-    assert {k: env[k] for k in PIN} == {"ATEN_CPU_CAPABILITY": "avx2", "MKL_ENABLE_INSTRUCTIONS": "AVX2",
-                                         "MKL_CBWR": "AVX2", "ONEDNN_MAX_CPU_ISA": "AVX2"}
+    assert {k: env[k] for k in PIN} == {
+        "ATEN_CPU_CAPABILITY": "avx2",
+        "MKL_ENABLE_INSTRUCTIONS": "AVX2",
+        "MKL_CBWR": "AVX2",
+        "ONEDNN_MAX_CPU_ISA": "AVX2",
+    }
     assert env["TORCHINDUCTOR_CACHE_DIR"] == str(tmp_path / "minimm-portable-avx2")
     assert env[kernels.SETTING_VARIABLE] == "portable-avx2"
     again = dict(env)
@@ -52,14 +56,17 @@ def test_the_default_cache_is_inductors_default_folder_per_setting(monkeypatch):
     assert kernels.cache_dir(native=False, environ={}) == want
 
 
-@pytest.mark.parametrize("flags, variable, want", [
-    ({"avx2", "fma", "avx512f", "avx512bw", "avx512vl", "avx512dq"}, None, "AVX512"),
-    ({"avx2", "fma", "avx512f", "avx512bw", "avx512vl", "avx512dq"}, "avx2", "AVX2"),
-    ({"avx2", "fma"}, None, "AVX2"),
-    ({"avx2", "fma"}, "avx512", "AVX2"),  # a variable asks at most for what the CPU has
-    ({"sse4_2"}, "avx2", "DEFAULT"),
-    (set(), "default", "DEFAULT"),
-])
+@pytest.mark.parametrize(
+    "flags, variable, want",
+    [
+        ({"avx2", "fma", "avx512f", "avx512bw", "avx512vl", "avx512dq"}, None, "AVX512"),
+        ({"avx2", "fma", "avx512f", "avx512bw", "avx512vl", "avx512dq"}, "avx2", "AVX2"),
+        ({"avx2", "fma"}, None, "AVX2"),
+        ({"avx2", "fma"}, "avx512", "AVX2"),  # a variable asks at most for what the CPU has
+        ({"sse4_2"}, "avx2", "DEFAULT"),
+        (set(), "default", "DEFAULT"),
+    ],
+)
 def test_capability_is_the_cpus_best_capped_by_the_variable(monkeypatch, flags, variable, want):
     monkeypatch.setattr(kernels, "cpu_flags", lambda: flags)
     assert kernels.capability({} if variable is None else {"ATEN_CPU_CAPABILITY": variable}) == want
@@ -77,9 +84,15 @@ def probe(configs, out, parent, stop_at=0, checkpoint_seconds=None, report=None)
     import torch
 
     name = Path(out) / f"probe-{os.getpid()}.json"
-    name.write_text(json.dumps({"aten": torch.backends.cpu.get_cpu_capability(), "mkl": kernels.mkl_branch(),
-                                **{k: os.environ.get(k) for k in (*PIN, kernels.SETTING_VARIABLE,
-                                                                  "TORCHINDUCTOR_CACHE_DIR")}}))
+    name.write_text(
+        json.dumps(
+            {
+                "aten": torch.backends.cpu.get_cpu_capability(),
+                "mkl": kernels.mkl_branch(),
+                **{k: os.environ.get(k) for k in (*PIN, kernels.SETTING_VARIABLE, "TORCHINDUCTOR_CACHE_DIR")},
+            }
+        )
+    )
 
 
 def unpinned(monkeypatch, tmp_path):
@@ -90,8 +103,9 @@ def unpinned(monkeypatch, tmp_path):
 
 
 def probed_workers(tmp_path, native):
-    grid = Grid("mountaincar", [preset("mountaincar", "baseline", seed=s, episodes=1) for s in range(2)],
-                tmp_path / "grid")
+    grid = Grid(
+        "mountaincar", [preset("mountaincar", "baseline", seed=s, episodes=1) for s in range(2)], tmp_path / "grid"
+    )
     with pytest.raises(RuntimeError, match="without recording an episode"):  # the probes train nothing
         local.replicate(grid, workers=2, progress=False, poll_s=0.1, native_kernels=native)
     found = [json.loads(p.read_text()) for p in sorted((tmp_path / "grid").glob("probe-*.json"))]
@@ -157,9 +171,16 @@ def test_train_and_replicate_take_native_kernels():
 
 def kernels_session(**changes):
     """A session entry as ``experiment.json`` holds it (kernels_record's keys), with ``changes``."""
-    base = {"cpu_capability": "AVX2", "kernels": "portable-avx2", "MKL_ENABLE_INSTRUCTIONS": "AVX2",
-            "MKL_CBWR": "AVX2", "ONEDNN_MAX_CPU_ISA": "AVX2", "mkl_branch": "AVX2", "cpu_best": "AVX512",
-            "cpu_vendor": "GenuineIntel"}
+    base = {
+        "cpu_capability": "AVX2",
+        "kernels": "portable-avx2",
+        "MKL_ENABLE_INSTRUCTIONS": "AVX2",
+        "MKL_CBWR": "AVX2",
+        "ONEDNN_MAX_CPU_ISA": "AVX2",
+        "mkl_branch": "AVX2",
+        "cpu_best": "AVX512",
+        "cpu_vendor": "GenuineIntel",
+    }
     return {**base, **changes}
 
 

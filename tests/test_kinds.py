@@ -15,11 +15,31 @@ from minimm.presets import CODE_RATES, preset
 from minimm.run.records import RunRecords
 
 #: A value other than every preset's for each setting only some kinds read.
-OTHER = dict(fm_hidden=(20, 10), mc_hidden=(20, 10), lr_fm=1e-3, lr_mc=1e-3, motivation_training="replay",
-             motivation_buffer_size=500, motivation_batch_size=32, sigma=0.05, threshold="within",
-             surprise_floor=1e-3, surprise="exp", negative_estimate="clamp", squash_single=False, eps_fm=0.5,
-             eps_mc=2.0, icm_eta=0.5, icm_beta=0.5, icm_actions="stored", rnd_obs_norm="none",
-             rnd_reward_norm="squash", count_bits=8, count_beta=0.5, count_normalise=False)
+OTHER = dict(
+    fm_hidden=(20, 10),
+    mc_hidden=(20, 10),
+    lr_fm=1e-3,
+    lr_mc=1e-3,
+    motivation_training="replay",
+    motivation_buffer_size=500,
+    motivation_batch_size=32,
+    sigma=0.05,
+    threshold="within",
+    surprise_floor=1e-3,
+    surprise="exp",
+    negative_estimate="clamp",
+    squash_single=False,
+    eps_fm=0.5,
+    eps_mc=2.0,
+    icm_eta=0.5,
+    icm_beta=0.5,
+    icm_actions="stored",
+    rnd_obs_norm="none",
+    rnd_reward_norm="squash",
+    count_bits=8,
+    count_beta=0.5,
+    count_normalise=False,
+)
 SHORT = dict(max_episode_steps=60, episodes=3, compile=False)
 
 
@@ -34,8 +54,15 @@ def test_the_lists_and_labels_come_from_the_rows():
     assert AGENT_KINDS == ("baseline", "forward_model", "meta_critic", "gated")
     assert MOTIVATED_KINDS == ("forward_model", "meta_critic", "gated")
     assert agent_kinds() == (*AGENT_KINDS, "rnd", "icm", "count")
-    assert AGENT_LABELS == {"baseline": "baseline", "forward_model": "forward model", "meta_critic": "meta-critic",
-                            "gated": "meta-critic gated", "rnd": "RND", "icm": "ICM", "count": "SimHash counts"}
+    assert AGENT_LABELS == {
+        "baseline": "baseline",
+        "forward_model": "forward model",
+        "meta_critic": "meta-critic",
+        "gated": "meta-critic gated",
+        "rnd": "RND",
+        "icm": "ICM",
+        "count": "SimHash counts",
+    }
 
 
 def test_what_each_kind_never_reads():
@@ -53,8 +80,15 @@ def test_what_each_kind_never_reads():
     assert unused_fields("forward_model") == icm | rnd | count | eq5 | {"mc_hidden", "lr_mc", "eps_fm", "eps_mc"}
     assert unused_fields("rnd") == icm | count | eq5 | {"mc_hidden", "lr_mc", "eps_fm", "eps_mc"}
     assert unused_fields("icm") == rnd | count | eq5 | {"mc_hidden", "lr_mc", "eps_fm", "eps_mc"}
-    assert unused_fields("count") == icm | rnd | eq5 | {"fm_hidden", "mc_hidden", "lr_fm", "lr_mc", "squash_single",
-                                                        "eps_fm", "eps_mc"}
+    assert unused_fields("count") == icm | rnd | eq5 | {
+        "fm_hidden",
+        "mc_hidden",
+        "lr_fm",
+        "lr_mc",
+        "squash_single",
+        "eps_fm",
+        "eps_mc",
+    }
 
 
 def test_the_modules_settings_are_the_configurations_kind_settings_by_name():
@@ -112,8 +146,14 @@ def test_a_new_kind_is_one_class_and_one_row():
     from minimm.core.motivations import KIND_CODES, ForwardModel, register, unregister
     from minimm.run.trainer import Trainer
 
-    add_kind(KindInfo("doubled", "doubled error", paper=False, reads=("fm_hidden", "lr_fm", "motivation_training",
-                                                                       "motivation_buffer_size", "motivation_batch_size")))
+    add_kind(
+        KindInfo(
+            "doubled",
+            "doubled error",
+            paper=False,
+            reads=("fm_hidden", "lr_fm", "motivation_training", "motivation_buffer_size", "motivation_batch_size"),
+        )
+    )
 
     @register
     class Doubled(ForwardModel):

@@ -8,13 +8,13 @@ import torch
 
 from minimm.agent.population import PopulationAgent
 from minimm.cli import parse_agents
-from minimm.kinds import agent_kinds
-from minimm.presets import CODE_RATES, landscape_grid_settings, preset
 from minimm.core.icm import ICM_FEATURES, ICM_NETS, forward_loss, icm_losses, inverse_loss
 from minimm.core.motivations import KIND_CODES
 from minimm.core.networks import layers, mlp_forward
 from minimm.core.rnd import RND_FEATURES, rnd_error
 from minimm.core.rng import agent_generators
+from minimm.kinds import agent_kinds
+from minimm.presets import CODE_RATES, landscape_grid_settings, preset
 from minimm.run.trainer import Trainer
 
 
@@ -52,8 +52,9 @@ def test_rnd_reward_transcribes_burda_et_al():
     np.testing.assert_allclose(out["error"], e, rtol=1e-12)
     np.testing.assert_allclose(out["intrinsic"], np.tanh(e), rtol=1e-12)
     np.testing.assert_array_equal(out["estimate"], np.zeros(5))
-    raw = PopulationAgent([preset("mountaincar", "rnd", seed=3, dtype="float64", compile=False, squash_single=False,
-                                  **GRID_RND)], 2, 1)
+    raw = PopulationAgent(
+        [preset("mountaincar", "rnd", seed=3, dtype="float64", compile=False, squash_single=False, **GRID_RND)], 2, 1
+    )
     np.testing.assert_allclose(raw.evaluate(0, s, a, s2)["intrinsic"], e, rtol=1e-12)
 
 
@@ -65,7 +66,10 @@ def test_icm_losses_and_reward_transcribe_pathak_et_al():
     specs, nets = agent.specs, {n: agent.nets[n][0] for n in ICM_NETS}
     g = np.random.default_rng(1)
     s, a, s2 = g.normal(size=(6, 2)), g.uniform(-1, 1, (6, 1)), g.normal(size=(6, 2))
-    phi, phi2 = np_mlp(nets["icm_encoder"], specs["icm_encoder"], s), np_mlp(nets["icm_encoder"], specs["icm_encoder"], s2)
+    phi, phi2 = (
+        np_mlp(nets["icm_encoder"], specs["icm_encoder"], s),
+        np_mlp(nets["icm_encoder"], specs["icm_encoder"], s2),
+    )
     assert phi.shape == (6, ICM_FEATURES)
     a_hat = np_mlp(nets["icm_inverse"], specs["icm_inverse"], np.concatenate([phi, phi2], axis=1))
     phi2_hat = np_mlp(nets["icm_forward"], specs["icm_forward"], np.concatenate([phi, a], axis=1))
@@ -131,9 +135,18 @@ def _by_hand(agent, kind, obs, action, next_obs, seed):
 @pytest.mark.parametrize("training", ["online", "replay"])
 def test_the_modules_learn_as_autograd_and_adam_on_the_published_loss(kind, training):
     seed = 4
-    config = preset("mountaincar", kind, seed=seed, dtype="float64", compile=False, motivation_training=training,
-                    motivation_batch_size=4, motivation_buffer_size=40, icm_beta=0.3,
-                    **(GRID_RND if kind == "rnd" else {}))
+    config = preset(
+        "mountaincar",
+        kind,
+        seed=seed,
+        dtype="float64",
+        compile=False,
+        motivation_training=training,
+        motivation_batch_size=4,
+        motivation_buffer_size=40,
+        icm_beta=0.3,
+        **(GRID_RND if kind == "rnd" else {}),
+    )
     agent = PopulationAgent([config], 2, 1)
     start = {n: v.clone() for n, v in agent.nets.items()}
     obs, action, next_obs = _transitions(30)  # fewer than a DDPG minibatch: only the modules learn
@@ -152,8 +165,10 @@ def test_the_modules_learn_as_autograd_and_adam_on_the_published_loss(kind, trai
 
 
 def test_the_rnd_target_never_changes_and_the_predictor_learns_the_states_seen():
-    configs = [preset("mountaincar", "rnd", seed=s, episodes=2, max_episode_steps=100, compile=False, **GRID_RND)
-               for s in (0, 1)]
+    configs = [
+        preset("mountaincar", "rnd", seed=s, episodes=2, max_episode_steps=100, compile=False, **GRID_RND)
+        for s in (0, 1)
+    ]
     trainer = Trainer(configs)
     trainer.run()
     fresh = PopulationAgent(configs, 2, 1)
@@ -190,14 +205,21 @@ def test_a_population_member_of_any_kind_follows_the_agent_trained_alone():
     configs = [preset("mountaincar", k, seed=20 + i, dtype="float64", compile=False) for i, k in enumerate(kinds)]
     together = Trainer(configs)
     together.run(max_agent_steps=len(kinds) * 300)
-    reads = {"baseline": [], "rnd": ["rnd_target", "rnd_predictor", "rnd_stats"], "icm": list(ICM_NETS),
-             "forward_model": ["fm", "mc"], "gated": ["fm", "mc"]}
+    reads = {
+        "baseline": [],
+        "rnd": ["rnd_target", "rnd_predictor", "rnd_stats"],
+        "icm": list(ICM_NETS),
+        "forward_model": ["fm", "mc"],
+        "gated": ["fm", "mc"],
+    }
     for i, config in enumerate(configs):
         alone = Trainer([config])
         alone.run(max_agent_steps=300)
         a, b = alone.agent.get_agent_state(0), together.agent.get_agent_state(i)
         for name in ["actor", "critic", "actor_target", "critic_target"] + reads[config.agent]:
-            torch.testing.assert_close(b["nets"][name], a["nets"][name], rtol=1e-10, atol=1e-12, msg=f"{config.agent} {name}")
+            torch.testing.assert_close(
+                b["nets"][name], a["nets"][name], rtol=1e-10, atol=1e-12, msg=f"{config.agent} {name}"
+            )
         torch.testing.assert_close(b["buffer"]["data"], a["buffer"]["data"], rtol=1e-10, atol=1e-12)
         assert a["generators"] == b["generators"]
 

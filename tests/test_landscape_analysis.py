@@ -65,8 +65,9 @@ def test_the_endpoint_is_fisher_one_sided_against_the_baseline():
     assert "more often than the baseline, *supported*" in sentence
     assert sentence.startswith("**RND** (10 runs, 50.0 ± 5.3 over episodes 1–4): against the baseline (0.0) +50.0")
     assert "against the meta-critic gated (50.0) +0.0" in sentence and "*inconclusive* (detectable" in sentence
-    (fewer,) = landscape_findings(kind("rnd", [45.0] * 5 + [55.0] * 5, goals=[3] * 4 + [None] * 6) + baseline, ["rnd"],
-                                  against=("baseline",))
+    (fewer,) = landscape_findings(
+        kind("rnd", [45.0] * 5 + [55.0] * 5, goals=[3] * 4 + [None] * 6) + baseline, ["rnd"], against=("baseline",)
+    )
     assert "4 of 10 against the baseline's 3 of 10" in fewer and "more often than the baseline, *inconclusive*" in fewer
 
 

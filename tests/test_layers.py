@@ -40,7 +40,21 @@ BELOW: dict[str, set[str]] = {
     "analysis": {"paper", "kinds", "config", "presets", "run"},
     "grid": {"kernels", "paper", "kinds", "config", "presets", "envs", "core", "agent", "run", "analysis"},
     "visual": {"paper", "kinds", "config", "presets", "envs", "core", "agent", "run", "analysis"},
-    "top": {"kernels", "paper", "kinds", "config", "presets", "envs", "toy", "core", "agent", "run", "analysis", "grid", "visual"},
+    "top": {
+        "kernels",
+        "paper",
+        "kinds",
+        "config",
+        "presets",
+        "envs",
+        "toy",
+        "core",
+        "agent",
+        "run",
+        "analysis",
+        "grid",
+        "visual",
+    },
 }
 
 #: The layers every layer may import: they import nothing of minimm (not even each other).
@@ -51,10 +65,22 @@ EVERYWHERE = {"version", "errors"}
 TORCH_FREE = {"version", "errors", "kernels", "kinds", "config", "presets", "toy", "analysis"}
 
 #: Modules of no folder, by the layer they stand in.
-SINGLE = {"minimm": "version", "minimm.errors": "errors", "minimm.kernels": "kernels", "minimm.kinds": "kinds", "minimm.config": "config",
-          "minimm.presets": "presets", "minimm.envs": "envs", "minimm.toy": "toy", "minimm.bandits": "toy",
-          "minimm.toy_families": "toy", "minimm.cli": "top", "minimm.book": "top", "minimm.figures": "top",
-          "minimm.__main__": "top"}
+SINGLE = {
+    "minimm": "version",
+    "minimm.errors": "errors",
+    "minimm.kernels": "kernels",
+    "minimm.kinds": "kinds",
+    "minimm.config": "config",
+    "minimm.presets": "presets",
+    "minimm.envs": "envs",
+    "minimm.toy": "toy",
+    "minimm.bandits": "toy",
+    "minimm.toy_families": "toy",
+    "minimm.cli": "top",
+    "minimm.book": "top",
+    "minimm.figures": "top",
+    "minimm.__main__": "top",
+}
 
 
 def layer_of(module: str) -> str:
@@ -81,7 +107,9 @@ def imports(module: str, source: str, known: set[str]) -> tuple[set[str], bool]:
     """The package's modules that ``module`` imports anywhere in ``source``, and whether it imports torch."""
     found: set[str] = set()
     torch = False
-    package = module if module in known and (PACKAGE / Path(*module.split(".")[1:])).is_dir() else module.rpartition(".")[0]
+    package = (
+        module if module in known and (PACKAGE / Path(*module.split(".")[1:])).is_dir() else module.rpartition(".")[0]
+    )
     for node in ast.walk(ast.parse(source)):
         if isinstance(node, ast.Import):
             names = [alias.name for alias in node.names]
@@ -126,7 +154,7 @@ def circle(edges: dict[str, set[str]]) -> list[str] | None:
         path.append(module)
         for target in sorted(edges.get(module, ())):
             if state.get(target) == 1:
-                return path[path.index(target):] + [target]
+                return path[path.index(target) :] + [target]
             if target not in state and (found := visit(target)):
                 return found
         path.pop()
@@ -184,26 +212,41 @@ def test_the_reference_agent_stands_on_the_paper_and_the_core_alone():
     assert {layer_of(m) for m in edges["minimm.agent.reference"]} <= {"paper", "kinds", "config", "envs", "core"}
 
 
-@pytest.mark.parametrize("planted, says", [
-    # the core reaching up into the trainer
-    ({"minimm.core.update": "from minimm.run.trainer import Trainer\n"}, "minimm.core.update (core) imports minimm.run.trainer"),
-    # the same, hidden inside a function
-    ({"minimm.paper.facts": "def f():\n    from minimm.core.networks import Params\n"}, "minimm.paper.facts (paper) imports"),
-    # the same, under TYPE_CHECKING and as a relative import
-    ({"minimm.config": "if TYPE_CHECKING:\n    from .core.motivations import MOTIVATIONS\n"}, "minimm.config (config) imports minimm.core.motivations"),
-    # the core reading the configuration (it takes its own settings objects)
-    ({"minimm.core.motivations": "from minimm.config import Config\n"}, "minimm.core.motivations (core) imports minimm.config"),
-    # the error classes reading anything of the package, even the version
-    ({"minimm.errors": "from minimm.config import Config\n"}, "minimm.errors (errors) imports minimm.config"),
-    ({"minimm.errors": "from minimm import __version__\n"}, "minimm.errors (errors) imports minimm (version)"),
-    # the kinds' table loading a kind's class
-    ({"minimm.kinds": "from minimm.core.rnd import RandomNetworkDistillation\n"}, "minimm.kinds (kinds) imports"),
-    # two modules of one layer importing each other
-    ({"minimm.core.networks": "import minimm.core.update\n"}, "import circle: "),
-    # torch in the analysis, directly and through the store
-    ({"minimm.analysis.statistics": "import torch\n"}, "minimm.analysis.statistics (analysis) loads torch"),
-    ({"minimm.analysis.scores": "from minimm.run.store import RunStore\n"}, "loads torch through minimm.run.store"),
-])
+@pytest.mark.parametrize(
+    "planted, says",
+    [
+        # the core reaching up into the trainer
+        (
+            {"minimm.core.update": "from minimm.run.trainer import Trainer\n"},
+            "minimm.core.update (core) imports minimm.run.trainer",
+        ),
+        # the same, hidden inside a function
+        (
+            {"minimm.paper.facts": "def f():\n    from minimm.core.networks import Params\n"},
+            "minimm.paper.facts (paper) imports",
+        ),
+        # the same, under TYPE_CHECKING and as a relative import
+        (
+            {"minimm.config": "if TYPE_CHECKING:\n    from .core.motivations import MOTIVATIONS\n"},
+            "minimm.config (config) imports minimm.core.motivations",
+        ),
+        # the core reading the configuration (it takes its own settings objects)
+        (
+            {"minimm.core.motivations": "from minimm.config import Config\n"},
+            "minimm.core.motivations (core) imports minimm.config",
+        ),
+        # the error classes reading anything of the package, even the version
+        ({"minimm.errors": "from minimm.config import Config\n"}, "minimm.errors (errors) imports minimm.config"),
+        ({"minimm.errors": "from minimm import __version__\n"}, "minimm.errors (errors) imports minimm (version)"),
+        # the kinds' table loading a kind's class
+        ({"minimm.kinds": "from minimm.core.rnd import RandomNetworkDistillation\n"}, "minimm.kinds (kinds) imports"),
+        # two modules of one layer importing each other
+        ({"minimm.core.networks": "import minimm.core.update\n"}, "import circle: "),
+        # torch in the analysis, directly and through the store
+        ({"minimm.analysis.statistics": "import torch\n"}, "minimm.analysis.statistics (analysis) loads torch"),
+        ({"minimm.analysis.scores": "from minimm.run.store import RunStore\n"}, "loads torch through minimm.run.store"),
+    ],
+)
 def test_a_planted_import_breaks_the_rules(planted, says):
     sources = package_sources()
     for module, line in planted.items():
@@ -217,25 +260,42 @@ def run_python(code: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
 
 
 def test_the_analysis_and_the_settings_load_without_torch():
-    code = ("import sys, minimm.analysis, minimm.analysis.scores, minimm.analysis.claims, minimm.analysis.plots, "
-            "minimm.analysis.statistics, minimm.config, minimm.errors, minimm.run.records\n"
-            "assert 'torch' not in sys.modules, 'torch was loaded'")
+    code = (
+        "import sys, minimm.analysis, minimm.analysis.scores, minimm.analysis.claims, minimm.analysis.plots, "
+        "minimm.analysis.statistics, minimm.config, minimm.errors, minimm.run.records\n"
+        "assert 'torch' not in sys.modules, 'torch was loaded'"
+    )
     done = run_python(code)
     assert done.returncode == 0, done.stderr
 
 
 def test_minimm_table_and_plot_run_without_torch(tmp_path):
-    records = {k: [1.0, 2.0, 3.0] for k in ("test_return", "test_length", "train_return", "train_length",
-                                              "intrinsic_return", "updates", "wall_time")}
+    records = {
+        k: [1.0, 2.0, 3.0]
+        for k in (
+            "test_return",
+            "test_length",
+            "train_return",
+            "train_length",
+            "intrinsic_return",
+            "updates",
+            "wall_time",
+        )
+    }
     for seed in (0, 1):
         for agent in ("baseline", "gated"):
             config = {"env": "mountaincar", "agent": agent, "seed": seed, "episodes": 3}
-            (tmp_path / f"mountaincar-{agent}-seed{seed}.json").write_text(json.dumps(
-                {"format": "minimm.run", "format_version": 1, "config": config, "records": records, "meta": {}}))
-    code = (f"import sys\nfrom minimm.cli import main\n"
-            f"assert main(['table', {str(tmp_path)!r}]) == 0\n"
-            f"assert main(['plot', {str(tmp_path)!r}]) == 0\n"
-            f"assert 'torch' not in sys.modules, 'torch was loaded'")
+            (tmp_path / f"mountaincar-{agent}-seed{seed}.json").write_text(
+                json.dumps(
+                    {"format": "minimm.run", "format_version": 1, "config": config, "records": records, "meta": {}}
+                )
+            )
+    code = (
+        f"import sys\nfrom minimm.cli import main\n"
+        f"assert main(['table', {str(tmp_path)!r}]) == 0\n"
+        f"assert main(['plot', {str(tmp_path)!r}]) == 0\n"
+        f"assert 'torch' not in sys.modules, 'torch was loaded'"
+    )
     done = run_python(code)
     assert done.returncode == 0, done.stderr + done.stdout
     assert "mountaincar" in done.stdout and (tmp_path / "curves.png").is_file()

@@ -23,8 +23,13 @@ EPISODES, LIMIT = 4, 300
 def last_test_rms_action():
     """Per kind, the RMS action of each seed's last noise-free test episode, from its return (without the
     goal the return is the action cost alone); ``inf`` where that episode reached the goal."""
-    runs = train([preset("mountaincar", kind, seed=s, episodes=EPISODES, max_episode_steps=LIMIT, compile=False)
-                  for kind in ("baseline", "gated") for s in SEEDS])
+    runs = train(
+        [
+            preset("mountaincar", kind, seed=s, episodes=EPISODES, max_episode_steps=LIMIT, compile=False)
+            for kind in ("baseline", "gated")
+            for s in SEEDS
+        ]
+    )
     out: dict[str, list[float]] = {"baseline": [], "gated": []}
     for run in runs:
         length, ret = run.records["test_length"][-1], run.records["test_return"][-1]

@@ -51,8 +51,18 @@ def test_surprise_reward_threshold_directions():
 
 
 POLICIES = ["signed", "zero", "clamp"]
-EDGES = [(0.0, 0.5), (0.5, 0.0), (0.5, -0.3), (0.0, 0.0), (0.0, -1.0), (1e-30, 1e-30), (1e-30, -1e-30),
-         (3e38, -3e38), (3e38, 1e-45), (1e-45, -3e38)]
+EDGES = [
+    (0.0, 0.5),
+    (0.5, 0.0),
+    (0.5, -0.3),
+    (0.0, 0.0),
+    (0.0, -1.0),
+    (1e-30, 1e-30),
+    (1e-30, -1e-30),
+    (3e38, -3e38),
+    (3e38, 1e-45),
+    (1e-45, -3e38),
+]
 
 
 @pytest.mark.parametrize("policy", POLICIES)
@@ -107,15 +117,18 @@ def test_surprise_reward_where_the_estimate_is_zero_or_negative():
 def test_the_policies_agree_on_positive_estimates(policy):
     e = torch.tensor([0.2, 0.2, 1e-3, 0.05], dtype=torch.float64)
     e_hat = torch.tensor([0.05, 0.195, 4e-3, 1e-7], dtype=torch.float64)
-    torch.testing.assert_close(surprise_reward(e, e_hat, negative_estimate=policy), surprise_reward(e, e_hat, negative_estimate="clamp"))
+    torch.testing.assert_close(
+        surprise_reward(e, e_hat, negative_estimate=policy), surprise_reward(e, e_hat, negative_estimate="clamp")
+    )
 
 
 def test_surprise_reward_is_large_where_estimate_is_near_zero_and_error_is_not():
     r = surprise_reward(torch.tensor(0.5), torch.tensor(1e-7))
     assert r > 1e4
     # with the clamp policy a negative ẽ reads as ẽ ≈ 0: just as large (the ablation's maximal surprise)
-    assert surprise_reward(torch.tensor(0.5), torch.tensor(-0.3), negative_estimate="clamp") == \
-        surprise_reward(torch.tensor(0.5), torch.tensor(0.0), negative_estimate="clamp")
+    assert surprise_reward(torch.tensor(0.5), torch.tensor(-0.3), negative_estimate="clamp") == surprise_reward(
+        torch.tensor(0.5), torch.tensor(0.0), negative_estimate="clamp"
+    )
 
 
 def test_surprise_reward_accepts_python_floats():
@@ -123,8 +136,13 @@ def test_surprise_reward_accepts_python_floats():
 
 
 @settings(max_examples=400, deadline=None)
-@given(finite, finite, st.sampled_from(["exceeds", "within"]), st.sampled_from([torch.float32, torch.float64]),
-       st.sampled_from(POLICIES))
+@given(
+    finite,
+    finite,
+    st.sampled_from(["exceeds", "within"]),
+    st.sampled_from([torch.float32, torch.float64]),
+    st.sampled_from(POLICIES),
+)
 def test_surprise_reward_never_nan_or_inf(e, e_hat, threshold, dtype, policy):
     # Values beyond the dtype's range become ±inf when cast; "finite input" means finite in that dtype.
     lim = torch.finfo(dtype).max
@@ -139,6 +157,7 @@ def test_surprise_reward_never_nan_or_inf(e, e_hat, threshold, dtype, policy):
 # ---- the authors' formulas, transcribed from github.com/Iskandor/MotivationModels -------------------------
 # motivation/MateLearnerMotivation.py as of 2020-06-25 (Mountain Car, variant 'A') and 2020-07-23 (Lunar
 # Lander, variants 'A' and 'C'); ForwardModelMotivation.reward is tanh(error). σ = 0.01 in both.
+
 
 def april_2020_gated(error: torch.Tensor, error_estimate: torch.Tensor) -> torch.Tensor:
     """MetaLearnerMotivation.reward, variant 'A', June 2020 (batched branch of _surprise_reward)."""
@@ -163,8 +182,13 @@ def july_2020(error: torch.Tensor, error_estimate: torch.Tensor, variant: str) -
 
 
 @settings(max_examples=300, deadline=None)
-@given(st.lists(st.tuples(st.floats(min_value=0.0, max_value=0.5), st.floats(min_value=-0.3, max_value=0.3)),
-                min_size=1, max_size=16))
+@given(
+    st.lists(
+        st.tuples(st.floats(min_value=0.0, max_value=0.5), st.floats(min_value=-0.3, max_value=0.3)),
+        min_size=1,
+        max_size=16,
+    )
+)
 def test_the_reward_equals_a_transcription_of_the_authors_code(pairs):
     """minimm's intrinsic reward beside the authors' three formulas, on (e, ẽ) with negative estimates:
     signed = July 'C' (pure) and July 'A' (gated), zero = April 'A' (gated), wherever the code's bracket is
@@ -177,20 +201,29 @@ def test_the_reward_equals_a_transcription_of_the_authors_code(pairs):
 
     def ours(policy: str) -> torch.Tensor:
         s = MotivationSettings(
-            sigma=0.01, threshold="exceeds", surprise_floor=1e-6, squash_single=True, eps_fm=1.0, eps_mc=1.0,
+            sigma=0.01,
+            threshold="exceeds",
+            surprise_floor=1e-6,
+            squash_single=True,
+            eps_fm=1.0,
+            eps_mc=1.0,
             negative_estimate=policy,
         )
         return intrinsic_reward(codes, e.expand(2, -1), e_hat.expand(2, -1), s)
 
-    expected = {("signed", 0): july_2020(e, e_hat, "C"), ("signed", 1): july_2020(e, e_hat, "A"),
-                ("zero", 1): april_2020_gated(e, e_hat)}
+    expected = {
+        ("signed", 0): july_2020(e, e_hat, "C"),
+        ("signed", 1): july_2020(e, e_hat, "A"),
+        ("zero", 1): april_2020_gated(e, e_hat),
+    }
     # Where e = 0 or ẽ = 0 exactly the code divided by zero: its bracket is ±inf or NaN (tanh then made ±1 or
     # NaN of it). There minimm is finite and follows its policy for ẽ <= 0 instead.
     finite = torch.isfinite(e / e_hat + e_hat / e - 2)
     for (policy, row), theirs in expected.items():
         assert torch.all(torch.isfinite(ours(policy)[row]))
-        torch.testing.assert_close(ours(policy)[row][finite], theirs[finite], rtol=1e-12, atol=1e-12,
-                                   msg=f"{policy} row {row}")
+        torch.testing.assert_close(
+            ours(policy)[row][finite], theirs[finite], rtol=1e-12, atol=1e-12, msg=f"{policy} row {row}"
+        )
 
 
 def test_a_zero_estimate_pays_what_the_code_paid():
@@ -199,10 +232,17 @@ def test_a_zero_estimate_pays_what_the_code_paid():
 
     e, e_hat = torch.tensor([0.3], dtype=torch.float64), torch.tensor([0.0], dtype=torch.float64)
     codes = torch.tensor([KIND_CODES["meta_critic"], KIND_CODES["gated"]])
-    for policy, theirs in (("signed", (july_2020(e, e_hat, "C"), july_2020(e, e_hat, "A"))),
-                           ("zero", (None, april_2020_gated(e, e_hat)))):
+    for policy, theirs in (
+        ("signed", (july_2020(e, e_hat, "C"), july_2020(e, e_hat, "A"))),
+        ("zero", (None, april_2020_gated(e, e_hat))),
+    ):
         s = MotivationSettings(
-            sigma=0.01, threshold="exceeds", surprise_floor=1e-6, squash_single=True, eps_fm=1.0, eps_mc=1.0,
+            sigma=0.01,
+            threshold="exceeds",
+            surprise_floor=1e-6,
+            squash_single=True,
+            eps_fm=1.0,
+            eps_mc=1.0,
             negative_estimate=policy,
         )
         ours = intrinsic_reward(codes, e.expand(2, -1), e_hat.expand(2, -1), s)

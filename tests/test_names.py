@@ -36,7 +36,11 @@ def docstring_lines(path: Path) -> Iterator[tuple[int, str]]:
     for node in ast.walk(ast.parse(source)):
         if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and node.body:
             first = node.body[0]
-            if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) and isinstance(first.value.value, str):
+            if (
+                isinstance(first, ast.Expr)
+                and isinstance(first.value, ast.Constant)
+                and isinstance(first.value.value, str)
+            ):
                 assert first.end_lineno is not None
                 for number in range(first.lineno, first.end_lineno + 1):
                     yield number, lines[number - 1]
@@ -131,7 +135,16 @@ def test_a_name_resolves_or_says_why_not(name, why):
 
 def test_names_are_found_in_docstrings_only_and_with_their_lines(tmp_path):
     module = tmp_path / "m.py"
-    module.write_text('"""See :func:`minimm.a.b`."""\n\n# minimm.c.d is a comment\n\n\ndef f():\n    """\n    ~minimm.e.f\n    """\n')
+    module.write_text(
+        '"""See :func:`minimm.a.b`."""\n\n# minimm.c.d is a comment\n\n\ndef f():\n    """\n    ~minimm.e.f\n    """\n'
+    )
     assert [(n, text.strip()) for n, text in docstring_lines(module)] == [
-        (1, '"""See :func:`minimm.a.b`."""'), (7, '"""'), (8, "~minimm.e.f"), (9, '"""')]
-    assert [m.group() for m in NAME.finditer("see minimm.x.y, ~minimm.z and a/minimm.w or minimm.")] == ["minimm.x.y", "minimm.z"]
+        (1, '"""See :func:`minimm.a.b`."""'),
+        (7, '"""'),
+        (8, "~minimm.e.f"),
+        (9, '"""'),
+    ]
+    assert [m.group() for m in NAME.finditer("see minimm.x.y, ~minimm.z and a/minimm.w or minimm.")] == [
+        "minimm.x.y",
+        "minimm.z",
+    ]

@@ -35,7 +35,7 @@ def test_ou_stationary_statistics():
     noise = OrnsteinUhlenbeckNoise(gens(64), 1, mu=mu, sigma=sigma, theta=theta, dt=dt)
     idx = list(range(64))
     for _ in range(3000):  # about 4.5 relaxation times 1/(θ dt) = 667 steps
-        x = noise.sample(idx)
+        noise.sample(idx)
     samples = []
     for _ in range(2000):
         samples.append(noise.sample(idx))

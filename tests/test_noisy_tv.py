@@ -94,10 +94,13 @@ def test_the_option_off_is_the_plain_environment():
     assert Config.from_dict({k: v for k, v in preset("mountaincar").to_dict().items() if k != "noisy_tv"}).noisy_tv == 0
 
 
-@pytest.mark.parametrize("bad,match", [
-    (dict(noisy_tv=-1), "noisy_tv must be >= 0, got -1"),
-    (dict(noisy_tv=1.5), "noisy_tv must be an integer"),
-])
+@pytest.mark.parametrize(
+    "bad,match",
+    [
+        (dict(noisy_tv=-1), "noisy_tv must be >= 0, got -1"),
+        (dict(noisy_tv=1.5), "noisy_tv must be an integer"),
+    ],
+)
 def test_bad_noisy_tv_settings_give_clear_errors(bad, match):
     with pytest.raises(ValueError, match=match):
         preset("mountaincar", "gated", **bad)
@@ -141,8 +144,10 @@ def test_a_seed_gives_the_same_run_and_the_tv_changes_it():
 
 
 def test_a_resumed_run_with_the_tv_gives_the_uninterrupted_records(tmp_path):
-    configs = [preset("mountaincar", k, seed=s, episodes=3, max_episode_steps=150, compile=False, noisy_tv=2)
-               for k, s in (("count", 0), ("gated", 1))]
+    configs = [
+        preset("mountaincar", k, seed=s, episodes=3, max_episode_steps=150, compile=False, noisy_tv=2)
+        for k, s in (("count", 0), ("gated", 1))
+    ]
     whole = train(configs, out=tmp_path / "whole")
     first = Trainer(configs, out=tmp_path / "cut")
     first.run(max_agent_steps=2 * 220)

@@ -25,15 +25,19 @@ SEP = r"(?:,\s+and\s+|,\s+|\s+and\s+|\s+or\s+|\s*[–-]\s*|\s+to\s+)"
 REFERENCE = re.compile(
     rf"\b(?P<word>chapters?|Chapters?|sections?|Sections?|appendix|Appendix|appendices|Appendices|ch\.|app\.)\s+"
     rf"(?P<items>{TOKEN}(?:{SEP}{TOKEN})*)(?!\w|\.\d)"
-    rf"|§(?P<section>(?:\d{{1,2}}[a-z]?|[A-Z])\.\d{{1,2}})")
+    rf"|§(?P<section>(?:\d{{1,2}}[a-z]?|[A-Z])\.\d{{1,2}})"
+)
 #: A lettered chapter or section number on its own: "5b.3", "1c's", "in 8b" (the old numbering's lettered
 #: chapters, and any lettered section; "Fig. 3b" and "exercise 2a" are not chapters).
-LETTERED = re.compile(r"(?<![\w.§/-])(?<!xercise )(?<!xercises )(?:(?:1b|1c|5b|5c|8b)(?:\.\d{1,2})?|\d{1,2}[a-z]\.\d{1,2})(?![\w-]|\.\d)")
+LETTERED = re.compile(
+    r"(?<![\w.§/-])(?<!xercise )(?<!xercises )(?:(?:1b|1c|5b|5c|8b)(?:\.\d{1,2})?|\d{1,2}[a-z]\.\d{1,2})(?![\w-]|\.\d)"
+)
 
 
 @dataclass
 class Contents:
     """The book's numbering as its table of contents and headings give it."""
+
     chapters: dict[str, str] = field(default_factory=dict)  # "8" -> "08_landscape"; "E" -> the appendix's file
     sections: dict[str, set[str]] = field(default_factory=dict)  # "8" -> {"1", "2", ...}
 
@@ -71,8 +75,9 @@ def contents() -> Contents:
             continue
         label = m.group(1)
         found.chapters[label] = stem
-        found.sections[label] = {h.split()[1].split(".", 1)[1] for h in heads
-                                 if re.match(rf"2 {re.escape(label)}\.\d+ ", h)}
+        found.sections[label] = {
+            h.split()[1].split(".", 1)[1] for h in heads if re.match(rf"2 {re.escape(label)}\.\d+ ", h)
+        }
     return found
 
 
@@ -84,15 +89,23 @@ def dangling(text: str, book: Contents) -> list[tuple[int, str]]:
         text = re.sub(re.escape(phrase) + r"\s*\S+", lambda m: " " * len(m.group(0)), text)
     bad = []
     references = list(REFERENCE.finditer(text))
-    bad += [(m.start(), m.group(0)) for m in LETTERED.finditer(text)
-            if not any(r.start() <= m.start() < r.end() for r in references)]
+    bad += [
+        (m.start(), m.group(0))
+        for m in LETTERED.finditer(text)
+        if not any(r.start() <= m.start() < r.end() for r in references)
+    ]
     for m in references:
         if m.group("section"):
             tokens, kind = [m.group("section")], "section"
         else:
             word = m.group("word").lower()
-            kind = "section" if word.startswith("section") else "appendix" if word.startswith(("app", "appendi")) \
+            kind = (
+                "section"
+                if word.startswith("section")
+                else "appendix"
+                if word.startswith(("app", "appendi"))
                 else "chapter"
+            )
             tokens = re.split(SEP, m.group("items"))
         for token in tokens:
             chapter, dot, section = token.partition(".")
@@ -112,8 +125,11 @@ def prose_files() -> list[Path]:
     listed = subprocess.run(["git", "ls-files"], cwd=ROOT, check=True, capture_output=True, text=True).stdout
     keep = []
     for name in listed.split():
-        if name.startswith(("book/", "minimm/", "benchmarks/")) and name.endswith((".py", ".md", ".yml")) \
-                or name == "README.md":
+        if (
+            name.startswith(("book/", "minimm/", "benchmarks/"))
+            and name.endswith((".py", ".md", ".yml"))
+            or name == "README.md"
+        ):
             keep.append(ROOT / name)
     return keep
 
@@ -125,8 +141,9 @@ def test_chapters_are_numbered_in_reading_order_with_matching_file_names():
     numbered = [(caption, entry) for caption, entry in toc_entries() if caption != "Appendices"]
     for k, (_, entry) in enumerate(numbered, start=1):
         stem = entry["file"]
-        assert stem.startswith(f"{k:02d}_") and not re.match(r"\d+[a-z]_", stem), \
+        assert stem.startswith(f"{k:02d}_") and not re.match(r"\d+[a-z]_", stem), (
             f"the ToC's chapter {k} is {stem}: its file must be named {k:02d}_..."
+        )
         title = headings(source(stem))[0]
         assert title.startswith(f"1 {k}. "), f"{stem} must be headed '{k}. ...': {title[2:]}"
     assert not [p.name for p in BOOK.glob("[0-9][0-9][a-z]_*")], "a chapter file still has a letter suffix"
@@ -145,24 +162,31 @@ def test_appendices_are_lettered_and_their_pages_headed_by_their_letter():
 
 def test_the_contents_have_every_chapter_and_its_sections():
     book = contents()
-    assert [book.chapters[str(k)] for k in (1, 2, 9, 18)] == ["01_environments", "02_bandits", "09_landscape",
-                                                        "18_conclusions"]
+    assert [book.chapters[str(k)] for k in (1, 2, 9, 18)] == [
+        "01_environments",
+        "02_bandits",
+        "09_landscape",
+        "18_conclusions",
+    ]
     assert book.chapters["E"] == "appendix_e_population"
     assert {"1", "11"} <= book.sections["14"] and "12" not in book.sections["14"]
     assert book.chapters["I"] == "report_to_authors"
 
 
-@pytest.mark.parametrize(("text", "bad"), [
-    ("as chapter 8b shows", ["8b"]),
-    ("section 5b.3, then §1c.5", ["5b.3", "1c.5"]),
-    ("chapters 3 and 20", ["chapters 3 and 20"]),
-    ("section 14.12 and section 14.11", ["section 14.12"]),
-    ("§14.12", ["§14.12"]),
-    ("chapter E", ["chapter E"]),
-    ("appendix J", ["appendix J"]),
-    ("sections 14.9–14.11, chapter 17, appendix E, section E.3, ch. 4, §4.5", []),
-    ("Sutton and Barto's section 2.6, exercise 5b, H1b, the paper's §II, 0x1b", []),
-])
+@pytest.mark.parametrize(
+    ("text", "bad"),
+    [
+        ("as chapter 8b shows", ["8b"]),
+        ("section 5b.3, then §1c.5", ["5b.3", "1c.5"]),
+        ("chapters 3 and 20", ["chapters 3 and 20"]),
+        ("section 14.12 and section 14.11", ["section 14.12"]),
+        ("§14.12", ["§14.12"]),
+        ("chapter E", ["chapter E"]),
+        ("appendix J", ["appendix J"]),
+        ("sections 14.9–14.11, chapter 17, appendix E, section E.3, ch. 4, §4.5", []),
+        ("Sutton and Barto's section 2.6, exercise 5b, H1b, the paper's §II, 0x1b", []),
+    ],
+)
 def test_a_dangling_reference_is_found(text, bad):
     found = [ref for _, ref in dangling(text, contents())]
     assert len(found) == len(bad) and all(b in f for b, f in zip(bad, found, strict=True)), found
@@ -173,6 +197,7 @@ def test_every_reference_in_the_prose_resolves():
     problems = []
     for path in prose_files():
         text = path.read_text()
-        problems += [f"{path.relative_to(ROOT)}:{text.count(chr(10), 0, at) + 1}: {ref!r}"
-                     for at, ref in dangling(text, book)]
+        problems += [
+            f"{path.relative_to(ROOT)}:{text.count(chr(10), 0, at) + 1}: {ref!r}" for at, ref in dangling(text, book)
+        ]
     assert not problems, "references that name no chapter, section or appendix of the ToC:\n" + "\n".join(problems)

@@ -25,8 +25,16 @@ BOOK = ROOT / "book"
 #: chapter should say what it shows), "If the grid is partial…", "so far", "contradicted" (a wrong sign at
 #: p = 1 is not a contradiction), "not borne out", and a grid's state told as a plan: "in a partial grid",
 #: "once the grid is finished", "until the grid is complete".
-FORBIDDEN = ("if the printout", "if the grid", "so far", "contradict", "borne out", "partial grid", "once the grid",
-             "until the grid")
+FORBIDDEN = (
+    "if the printout",
+    "if the grid",
+    "so far",
+    "contradict",
+    "borne out",
+    "partial grid",
+    "once the grid",
+    "until the grid",
+)
 
 #: The pages that state results, each with the results folders it reads.
 PAGES = {
@@ -132,22 +140,35 @@ def test_the_endpoint_is_tested_on_the_seeds_trained_after_its_tests():
     often = intersection_union([e.share_p for e in ends.values()])[1]
     word = {True: "*supported*", False: "*inconclusive*"}
     assert f"Tested on seeds 20–{n - 1} alone ({len(fresh['baseline'])} runs per agent)" in text
-    assert f"sooner than the baseline: {word[sooner < 0.05]} (log-rank one-sided " + ", ".join(
-        p_text(e.logrank_p) for e in ends.values()) in text
+    assert (
+        f"sooner than the baseline: {word[sooner < 0.05]} (log-rank one-sided "
+        + ", ".join(p_text(e.logrank_p) for e in ends.values())
+        in text
+    )
     assert f"intersection–union p = {sooner:.2g})" in text
     assert f"more often: {word[often < 0.05]}: " in text and f"intersection–union p = {often:.2g})" in text
     f, m, g = (e.succeeded[0] for e in ends.values())
     assert f"{f}, {m} and {g} of {len(fresh['baseline'])} runs against {ends['gated'].succeeded[1]} of" in text
-    for page in ("19_findings.py", "15_mountaincar_gap.py", "18_conclusions.py", "13_compare_agents.md", "../README.md"):
+    for page in (
+        "19_findings.py",
+        "15_mountaincar_gap.py",
+        "18_conclusions.py",
+        "13_compare_agents.md",
+        "../README.md",
+    ):
         source = " ".join((BOOK / page).read_text().split())
         assert "tested on seeds 10–29" not in source and "Seeds 10–29 are a fresh test" not in source, page
         assert "fresh seeds (10 and up)" not in source and "seeds 10 and up)" not in source, page
     readme = " ".join((ROOT / "README.md").read_text().split())
-    assert f"finds the goal sooner: {word[sooner < 0.05]} (log-rank intersection–union p = {sooner:.2g}, seeds 20–" \
-           f"{n - 1}: seeds 0–9 suggested the endpoint and seeds 10–19 were trained before its tests were written)" \
-           in readme
-    assert f"reaches the goal more often: {word[often < 0.05]} (Fisher intersection–union p = {often:.2g}, seeds 20–" \
-           in readme
+    assert (
+        f"finds the goal sooner: {word[sooner < 0.05]} (log-rank intersection–union p = {sooner:.2g}, seeds 20–"
+        f"{n - 1}: seeds 0–9 suggested the endpoint and seeds 10–19 were trained before its tests were written)"
+        in readme
+    )
+    assert (
+        f"reaches the goal more often: {word[often < 0.05]} (Fisher intersection–union p = {often:.2g}, seeds 20–"
+        in readme
+    )
 
 
 def test_the_findings_are_the_records():
@@ -166,8 +187,10 @@ def test_the_findings_are_the_records():
     (gated_best,) = [c for c in claims([r for v in by.values() for r in v]) if c.name == "gated best on Mountain Car"]
     k = {c.other: c for c in gated_best.comparisons}
     assert gated_best.verdict == "inconclusive" and f"*inconclusive* at {n} runs per agent" in text
-    assert f"baseline by {k['baseline'].difference:.1f} (one-sided p = {k['baseline'].p_value:.2f} raw; " \
-           f"{k['baseline'].p_holm:.2f} Holm-adjusted" in text
+    assert (
+        f"baseline by {k['baseline'].difference:.1f} (one-sided p = {k['baseline'].p_value:.2f} raw; "
+        f"{k['baseline'].p_holm:.2f} Holm-adjusted" in text
+    )
     fm = k["forward_model"]
     assert f"{fm.difference:.1f} [95 % CI {fm.ci_low:.1f}, {fm.ci_high:.1f}]".replace("-", "−") in text
     assert f"about {fm.detectable:.0f} at 80 % power" in text
@@ -178,12 +201,18 @@ def test_the_findings_are_the_records():
     h4 = [run_score(r) for r in load_experiment(hyp / "h4-distinct-minibatches")]
     ours = [run_score(r) for r in by["baseline"] if r.config.seed < len(h4)]
     low, high = bootstrap_ci(np.array(h4))
-    assert f"{len(h4)} baseline runs score {np.mean(h4):.1f} [95 % CI {low:.1f}, {high:.1f}], " \
-           f"{np.mean(h4) - np.mean(ours):.1f} against our baselines of the same seeds".replace("-", "−") in text
+    assert (
+        f"{len(h4)} baseline runs score {np.mean(h4):.1f} [95 % CI {low:.1f}, {high:.1f}], "
+        f"{np.mean(h4) - np.mean(ours):.1f} against our baselines of the same seeds".replace("-", "−")
+        in text
+    )
     assert f"(two-sided p = {welch_t_test(h4, ours, 'two-sided').p_value:.2f}): does not close the gap" in text
     assert not low <= paper["baseline"][0] <= high
     # H2 was never trained: no evidence for it, and untested; never "rejected"
-    assert "**The 2020 environment** (H2): no evidence for it" in text and "float64 state and the patch are untested" in text
+    assert (
+        "**The 2020 environment** (H2): no evidence for it" in text
+        and "float64 state and the patch are untested" in text
+    )
     chapter = " ".join((BOOK / "15_mountaincar_gap.py").read_text().split())
     assert "H2 is rejected" not in chapter and "rejected as a cause" not in chapter
     assert "H2: no evidence for it" in chapter and "the float64 state and the patch are untested" in chapter
@@ -196,9 +225,11 @@ def test_the_findings_are_the_records():
     low, high = bootstrap_ci(era)
     gain, gap = era.mean() - np.mean(ours), paper["gated"][0] - np.mean(ours)
     assert "**minimm with the settings of the authors' code of 10 April 2020**" in text
-    assert f"{len(era)} runs score {era.mean():.1f} [95 % CI {low:.1f}, {high:.1f}], {gain:+.1f} against our " \
-           f"{len(ours)} gated runs (two-sided p = {welch_t_test(era, ours, 'two-sided').p_value:.2g}), " \
-           f"{gain / gap * 100:.0f} % of the gap, the paper's {paper['gated'][0]} still above that interval" in text
+    assert (
+        f"{len(era)} runs score {era.mean():.1f} [95 % CI {low:.1f}, {high:.1f}], {gain:+.1f} against our "
+        f"{len(ours)} gated runs (two-sided p = {welch_t_test(era, ours, 'two-sided').p_value:.2g}), "
+        f"{gain / gap * 100:.0f} % of the gap, the paper's {paper['gated'][0]} still above that interval" in text
+    )
     assert f"(Welch's test against its summary, p = {welch_against_summary(era, *paper['gated'], 10):.2g})" in text
     # H1b: variant B at 40-30, the gated agent of 27-30 June; the networks' effect with its interval, in the
     # words its p-value allows
@@ -212,13 +243,18 @@ def test_the_findings_are_the_records():
     low, high = bootstrap_ci(only_b)
     surprise = welch_t_test(only_b, ours, "two-sided").p_value
     assert "the gated agent the authors' code ran from 2020-06-27 to 2020-06-30 (`c501cfe`)" in text
-    assert f"scores {only_b.mean():.1f} [95 % CI {low:.1f}, {high:.1f}] over {len(only_b)} runs, " \
-           f"{only_b.mean() - np.mean(ours):+.1f} against our gated runs (two-sided p = {surprise:.2g})" in text
+    assert (
+        f"scores {only_b.mean():.1f} [95 % CI {low:.1f}, {high:.1f}] over {len(only_b)} runs, "
+        f"{only_b.mean() - np.mean(ours):+.1f} against our gated runs (two-sided p = {surprise:.2g})" in text
+    )
     networks = welch_t_test(era, only_b, "two-sided").p_value
     n_low, n_high = welch_interval(era, only_b)
     words = "no difference these runs can detect" if networks >= 0.05 else "a difference these runs detect"
-    assert f"the 400-300 networks add {era.mean() - only_b.mean():+.1f} [95 % CI {n_low:.1f}, {n_high:.1f}] " \
-           f"(p = {networks:.2f}): {words}.".replace("[95 % CI -", "[95 % CI −") in text
+    assert (
+        f"the 400-300 networks add {era.mean() - only_b.mean():+.1f} [95 % CI {n_low:.1f}, {n_high:.1f}] "
+        f"(p = {networks:.2f}): {words}.".replace("[95 % CI -", "[95 % CI −")
+        in text
+    )
     # H1's baseline: 500 episodes, so compared with our baselines' first 500 episodes, never with our 1,000
     assert len(h1_by["baseline"]) == 10 and {r.config.episodes for r in h1_by["baseline"]} == {500}
     base = np.array([run_score(r) for r in h1_by["baseline"]])
@@ -227,16 +263,19 @@ def test_the_findings_are_the_records():
     low, high = bootstrap_ci(base)
     p = welch_t_test(base, equal, "two-sided").p_value
     never = sum(run_life(r) == "never" for r in h1_by["baseline"])
-    expect = (f"{len(base)} runs of 500 episodes score {base.mean():.1f} [95 % CI {low:.1f}, {high:.1f}], the paper's "
-              f"56.4 outside that interval; over the same 500 episodes our {len(equal)} baselines score {equal.mean():.1f}, "
-              f"a difference of {base.mean() - equal.mean():+.1f} (two-sided p = {p:.2g}); {never} of the {len(base)} "
-              "never reach the goal.")
+    expect = (
+        f"{len(base)} runs of 500 episodes score {base.mean():.1f} [95 % CI {low:.1f}, {high:.1f}], the paper's "
+        f"56.4 outside that interval; over the same 500 episodes our {len(equal)} baselines score {equal.mean():.1f}, "
+        f"a difference of {base.mean() - equal.mean():+.1f} (two-sided p = {p:.2g}); {never} of the {len(base)} "
+        "never reach the goal."
+    )
     assert expect.replace("[95 % CI -", "[95 % CI −").replace("of -", "of −") in text
     assert not low <= paper["baseline"][0] <= high
     for page in ("19_findings.py", "18_conclusions.py", "../README.md"):
         body = page_text(page) if page.endswith(".py") else (BOOK / page).read_text()
-        assert f"{mixed:.1f}".replace("-", "−") not in body and f"{mixed:.1f}" not in body, \
+        assert f"{mixed:.1f}".replace("-", "−") not in body and f"{mixed:.1f}" not in body, (
             f"{page}: H1's 500-episode baseline against our 1,000-episode baselines, a budget comparison of unequal budgets"
+        )
     assert "for ours over the same 500 episodes" in page_text("18_conclusions.py")
 
     # Variant B and the paper's number: what it does to our runs, what the code's history says, the margins,
@@ -254,17 +293,24 @@ def test_the_findings_are_the_records():
             if abs(z(gated, score[other], paper["gated"], paper[other])) >= 1.96:
                 assert f"({margin:+.1f} against {paper['gated'][0] - paper[other][0]:+.1f})".replace("-", "−") in text
     assert "The verdict on which variant produced Table II is *undetermined*." in text
-    assert "computed variant B from 2020-04-10 (`8184426`, 400-300), then eq. 5 from 2020-04-24 (`aa2f856`, 40-30), " \
-           "then variant B from 2020-06-27 (`c501cfe`, 40-30)" in text
+    assert (
+        "computed variant B from 2020-04-10 (`8184426`, 400-300), then eq. 5 from 2020-04-24 (`aa2f856`, 40-30), "
+        "then variant B from 2020-06-27 (`c501cfe`, 40-30)" in text
+    )
     twelve = " ".join((BOOK / "18_conclusions.py").read_text().split())
     assert "in place of eq. 5" not in twelve and "accounts for" not in twelve
     assert "Whether the paper's number came from it is undetermined" in twelve
     assert "The authors' code of 10 April 2020 (400-300" not in twelve, "minimm runs with that code's settings"
     assert "minimm with the settings of the authors' code of 10 April 2020" in twelve
     # how many of the three margins fit each variant, in chapter 18, the README and the report
-    fit = {name: [o for o in ("baseline", "forward_model", "meta_critic")
-                  if abs(z(g, score[o], paper["gated"], paper[o])) < 1.96]
-           for g, name in ((score["gated"], "eq. 5"), (only_b, "variant B"))}
+    fit = {
+        name: [
+            o
+            for o in ("baseline", "forward_model", "meta_critic")
+            if abs(z(g, score[o], paper["gated"], paper[o])) < 1.96
+        ]
+        for g, name in ((score["gated"], "eq. 5"), (only_b, "variant B"))
+    }
     label = {"baseline": "baseline", "forward_model": "forward model", "meta_critic": "meta-critic"}
     named = {name: " and the ".join(label[o] for o in v) for name, v in fit.items()}
     generated = page_text("18_conclusions.py")
@@ -272,17 +318,21 @@ def test_the_findings_are_the_records():
         assert f"for {len(fit[name])} of 3 agents with the gated agent on {name} (the {named[name]})" in generated, name
     readme = " ".join((ROOT / "README.md").read_text().split())
     assert "The surprise does it" not in readme and "not the networks" not in readme
-    assert "which surprise produced Table II (variant B or eq. 5): *undetermined* (variant B lifts our gated agent " \
-           f"by {only_b.mean() - np.mean(ours):+.1f}, p = {surprise:.2g}, but the paper's margins between its agents " \
-           f"fit eq. 5 for {len(fit['eq. 5'])} of 3 agents, variant B for {len(fit['variant B'])} of 3; no run log " \
-           "says which ran)" in readme
+    assert (
+        "which surprise produced Table II (variant B or eq. 5): *undetermined* (variant B lifts our gated agent "
+        f"by {only_b.mean() - np.mean(ours):+.1f}, p = {surprise:.2g}, but the paper's margins between its agents "
+        f"fit eq. 5 for {len(fit['eq. 5'])} of 3 agents, variant B for {len(fit['variant B'])} of 3; no run log "
+        "says which ran)" in readme
+    )
     report = page_text("report_to_authors.py")
-    assert f"fit ours with eq. 5 for {len(fit['eq. 5'])} of the 3 others (the {named['eq. 5']}) and with that " \
-           f"surprise for {len(fit['variant B'])} of the 3 others (the {named['variant B']})" in report
+    assert (
+        f"fit ours with eq. 5 for {len(fit['eq. 5'])} of the 3 others (the {named['eq. 5']}) and with that "
+        f"surprise for {len(fit['variant B'])} of the 3 others (the {named['variant B']})" in report
+    )
     assert f"lifts our gated agent to {only_b.mean():.1f}" in report
     # what is left: the best ten of our runs of each agent, level and spread
     for kind, v in score.items():
-        top = np.sort(v)[::-1][:PAPER_RUNS["mountaincar"]]
+        top = np.sort(v)[::-1][: PAPER_RUNS["mountaincar"]]
         assert f"{top.mean():.1f} ± {top.std(ddof=1):.1f} (paper {paper[kind][0]} ± {paper[kind][1]})" in text, kind
     assert f"{np.sort(score['gated'])[::-1][:10].mean():.1f} ± " in " ".join(page_text("15_mountaincar_gap.py").split())
 
@@ -299,12 +349,16 @@ def test_the_findings_on_lunar_lander_and_half_cheetah_are_the_records():
     ll_by = {k: [r for r in ll if r.config.agent == k] for k in ("baseline", *motivated)}
     share = compare_final_share(ll_by["baseline"], ll_by["gated"])
     word = "*inconclusive*" if share.p_value >= 0.05 else "*opposite (significant)*"
-    assert f"{share.ended[0]} of 5 baseline runs end with a last-tenth mean of 200 or more against {share.ended[1]} of 5 " \
-           f"gated runs (Fisher's one-sided p = {share.p_value:.2f}: {word}" in text
+    assert (
+        f"{share.ended[0]} of 5 baseline runs end with a last-tenth mean of 200 or more against {share.ended[1]} of 5 "
+        f"gated runs (Fisher's one-sided p = {share.p_value:.2f}: {word}" in text
+    )
     landed = {k: compare_first_success(ll_by[k], ll_by["baseline"]) for k in motivated}
     f, m, g = (e.succeeded[0] for e in landed.values())
-    assert f"{f}, {m} and {g} of 5 forward-model, meta-critic and gated runs against " \
-           f"{landed['gated'].succeeded[1]} of 5 baseline runs, on runs seen before the endpoint was chosen" in text
+    assert (
+        f"{f}, {m} and {g} of 5 forward-model, meta-critic and gated runs against "
+        f"{landed['gated'].succeeded[1]} of 5 baseline runs, on runs seen before the endpoint was chosen" in text
+    )
     assert max(r.config.seed for r in ll) < EXPLORATORY_SEEDS["lunarlander"]
     scores = [run_score(r) for r in ll_by["meta_critic"]]
     p = welch_against_summary(scores, *PAPER_TABLE_II["lunarlander"]["meta_critic"], PAPER_RUNS["lunarlander"])
@@ -312,16 +366,22 @@ def test_the_findings_on_lunar_lander_and_half_cheetah_are_the_records():
     # chapter 16's summary gives the direction of an inconclusive test only with its verdict
     nine = " ".join((BOOK / "16_lunarlander.py").read_text().split())
     if share.p_value >= 0.05:
-        assert "the baseline ends better than the gated agent, the reverse of the paper's reading of Fig. 3b, at five " \
-               "runs each." not in nine
+        assert (
+            "the baseline ends better than the gated agent, the reverse of the paper's reading of Fig. 3b, at five "
+            "runs each." not in nine
+        )
         assert "but at five runs each the test is inconclusive" in nine
 
     hc = load_experiment(BOOK / "results" / "halfcheetah")
     n = min(r.episodes for r in hc)
 
     def swing(agent: str, relative: bool) -> float:
-        values = [instability(r.records["test_return"][:n]) / (abs(np.mean(r.records["test_return"][n // 2:n]))
-                  if relative else 1.0) for r in hc if r.config.agent == agent]
+        values = [
+            instability(r.records["test_return"][:n])
+            / (abs(np.mean(r.records["test_return"][n // 2 : n])) if relative else 1.0)
+            for r in hc
+            if r.config.agent == agent
+        ]
         return float(np.mean(values))
 
     raw = [f"{swing(a, False):.0f}" for a in ("forward_model", "baseline", "gated")]
@@ -338,14 +398,21 @@ def test_the_readme_is_a_newcomers_page():
     raw = (ROOT / "README.md").read_bytes()
     assert len(raw) <= 12 * 1024, f"README.md is {len(raw)} bytes, more than 12 KB"
     text = raw.decode()
-    commands = text[text.index("```bash"):].splitlines()[1:3]
+    commands = text[text.index("```bash") :].splitlines()[1:3]
     assert commands[0].startswith("make book ") and commands[1].startswith("make test "), commands
     assert "[What we found](book/19_findings.py)" in text
     flat = " ".join(text.split())
-    for env, title in (("mountaincar", "Mountain Car"), ("lunarlander", "Lunar Lander"), ("halfcheetah", "Half Cheetah")):
+    for env, title in (
+        ("mountaincar", "Mountain Car"),
+        ("lunarlander", "Lunar Lander"),
+        ("halfcheetah", "Half Cheetah"),
+    ):
         for c in claims(load_experiment(BOOK / "results" / env)):
-            what = {"gated best": "the gated agent best of all", "baseline best": "the baseline beats both motivated agents",
-                    "motivated agents more stable": "the motivated agents more stable"}[c.name.split(" on ")[0]]
+            what = {
+                "gated best": "the gated agent best of all",
+                "baseline best": "the baseline beats both motivated agents",
+                "motivated agents more stable": "the motivated agents more stable",
+            }[c.name.split(" on ")[0]]
             assert f"- {title}, {what}: *{c.verdict}* (intersection–union p = {c.p_value:.2g}" in flat, c.name
     assert "planned in advance" not in flat
 
@@ -397,8 +464,10 @@ def test_the_readmes_table_ii_is_the_records():
         mine = [line for line in rows if env_of_row[line].startswith(name)]
         assert f"{name} ({runs.pop()} runs" in env_of_row[mine[0]], f"{name}: the row's run count is not the records'"
         for (_, agent), s in stats.items():
-            want = (f"| {label[agent]} | {number(s['mean'])} ± {number(s['std'])} | "
-                    f"[{number(s['ci_low'])}, {number(s['ci_high'])}] |")
+            want = (
+                f"| {label[agent]} | {number(s['mean'])} ± {number(s['std'])} | "
+                f"[{number(s['ci_low'])}, {number(s['ci_high'])}] |"
+            )
             assert any(want in line for line in mine), f"{name} {agent}: README lacks {want!r}"
             checked += 1
     assert checked == 11
@@ -413,9 +482,11 @@ def ablation_line(name: str, result) -> str:
     x = result.ablation_scores
     low, high = result.interval
     sign = "+" if result.difference >= 0 else "−"
-    return (f"- `{name}`, {AGENT_LABELS[result.agent]} ({changes_text(result.changed)}): {number(x.mean())} ± "
-            f"{number(x.std(ddof=1))}, difference {sign}{abs(result.difference):.1f} [95 % CI {number(low)}, "
-            f"{number(high)}], two-sided p = {result.p_value:.2g}: *{result.verdict}*")
+    return (
+        f"- `{name}`, {AGENT_LABELS[result.agent]} ({changes_text(result.changed)}): {number(x.mean())} ± "
+        f"{number(x.std(ddof=1))}, difference {sign}{abs(result.difference):.1f} [95 % CI {number(low)}, "
+        f"{number(high)}], two-sided p = {result.p_value:.2g}: *{result.verdict}*"
+    )
 
 
 def test_the_findings_give_every_finished_mountain_car_ablation_its_verdict():
@@ -439,19 +510,29 @@ def test_the_findings_give_every_finished_mountain_car_ablation_its_verdict():
     assert len(results) >= 6  # the clamp folders (2 agents each), the text's rates, the zero policy
     significant = [(name, r) for name, r in results if r.verdict != "inconclusive"]
     assert [name for name, _ in significant] == ["noise-mu-0"] and "One changes a score detectably" in text
-    (_, base), = significant
+    ((_, base),) = significant
     assert base.agent == "baseline" and base.reached[0] == 0 and "the baseline never reaches the goal" in text
     mu0 = load_experiment(BOOK / "results" / "ablations" / "noise-mu-0" / "mountaincar")
-    e = compare_first_success([r for r in mu0 if r.config.agent == "gated"], [r for r in mu0 if r.config.agent == "baseline"])
-    assert e.succeeded == (9, 0) and f"still does in 9 of 10 runs (Fisher's one-sided p = {e.share_p:.1g} within" in text
-    name, largest = max(((n, r) for n, r in results if r.verdict == "inconclusive"), key=lambda nr: abs(nr[1].difference))
+    e = compare_first_success(
+        [r for r in mu0 if r.config.agent == "gated"], [r for r in mu0 if r.config.agent == "baseline"]
+    )
+    assert (
+        e.succeeded == (9, 0) and f"still does in 9 of 10 runs (Fisher's one-sided p = {e.share_p:.1g} within" in text
+    )
+    name, largest = max(
+        ((n, r) for n, r in results if r.verdict == "inconclusive"), key=lambda nr: abs(nr[1].difference)
+    )
     sentence = text.split("The largest of those differences is ")[1].split(".")[0]
     assert f"(`{name}`," in sentence and AGENT_WORDS[largest.agent] in sentence, sentence
 
 
 #: How the README's prose names an agent kind.
-AGENT_WORDS = {"baseline": "baseline", "forward_model": "forward-model agent", "meta_critic": "meta-critic agent",
-               "gated": "gated agent"}
+AGENT_WORDS = {
+    "baseline": "baseline",
+    "forward_model": "forward-model agent",
+    "meta_critic": "meta-critic agent",
+    "gated": "gated agent",
+}
 
 
 def test_the_findings_set_the_landscape_grid_beside_the_papers_agents():
@@ -473,7 +554,8 @@ def test_the_findings_set_the_landscape_grid_beside_the_papers_agents():
     assert f"| 20 of 30 | {median:g} |" in text if len(baseline_firsts) == 30 else True  # 196.5, never truncated
     for line in landscape_findings(beside, ("rnd", "icm")):
         assert " ".join(line.split()) in text, f"the findings lack {line!r}"
-    reached = {kind: sum(first_success(r) is not None for r in landscape if r.config.agent == kind)
-               for kind in ("rnd", "icm")}
+    reached = {
+        kind: sum(first_success(r) is not None for r in landscape if r.config.agent == kind) for kind in ("rnd", "icm")
+    }
     flat = " ".join(text.split())
     assert f"RND and ICM escape the idle trap in {reached['rnd']} and {reached['icm']} of 30 runs" in flat

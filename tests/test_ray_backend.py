@@ -22,8 +22,9 @@ AGENTS, RUNS, EPISODES, STEPS = ("baseline", "gated"), 2, 6, 40
 
 
 def tiny_grid(out):
-    return make_grid("mountaincar", runs=RUNS, episodes=EPISODES, agents=AGENTS, out=out,
-                     compile=False, max_episode_steps=STEPS)
+    return make_grid(
+        "mountaincar", runs=RUNS, episodes=EPISODES, agents=AGENTS, out=out, compile=False, max_episode_steps=STEPS
+    )
 
 
 def comparable(run):
@@ -105,7 +106,9 @@ def test_plan_one_population_per_cpu_at_least_one_run_each(tmp_path):
     grid = tiny_grid(tmp_path)
     names = lambda groups: [[run_name(c) for c in g] for g in groups]  # noqa: E731
     assert names(plan_populations(grid, cpus=2)) == [
-        ["mountaincar-baseline-seed0", "mountaincar-gated-seed0"], ["mountaincar-baseline-seed1", "mountaincar-gated-seed1"]]
+        ["mountaincar-baseline-seed0", "mountaincar-gated-seed0"],
+        ["mountaincar-baseline-seed1", "mountaincar-gated-seed1"],
+    ]
     assert [len(g) for g in plan_populations(grid, cpus=64)] == [1, 1, 1, 1]
     assert [len(g) for g in plan_populations(grid, cpus=64, populations=1)] == [4]
     with pytest.raises(ValueError, match="populations must be >= 1"):
@@ -117,10 +120,10 @@ def test_plan_keeps_a_population_whole_while_one_of_its_runs_is_unfinished(local
         (tmp_path / p.name).write_bytes(p.read_bytes())
     grid = tiny_grid(tmp_path)
     assert [[run_name(c) for c in g] for g in plan_populations(grid, cpus=2)] == [
-        ["mountaincar-baseline-seed1", "mountaincar-gated-seed1"]]
+        ["mountaincar-baseline-seed1", "mountaincar-gated-seed1"]
+    ]
     # dealt from the whole grid: the finished run stays beside the unfinished one, so the population is unchanged
-    assert [[run_name(c) for c in g] for g in plan_populations(grid, cpus=1)] == [
-        [run_name(c) for c in grid.configs]]
+    assert [[run_name(c) for c in g] for g in plan_populations(grid, cpus=1)] == [[run_name(c) for c in grid.configs]]
 
 
 def test_a_tiny_grid_on_ray_gives_the_local_backends_records(ray, local_results, tmp_path):
@@ -129,7 +132,9 @@ def test_a_tiny_grid_on_ray_gives_the_local_backends_records(ray, local_results,
     out = tmp_path / "ray"
     reports = replicate_ray(tiny_grid(out), progress=False, poll_s=0.1)
     assert sorted(r["runs"] for r in reports) == [
-        ["mountaincar-baseline-seed0", "mountaincar-gated-seed0"], ["mountaincar-baseline-seed1", "mountaincar-gated-seed1"]]
+        ["mountaincar-baseline-seed0", "mountaincar-gated-seed0"],
+        ["mountaincar-baseline-seed1", "mountaincar-gated-seed1"],
+    ]
     assert_same_records(out, local_results)
     (session,) = json.loads((out / "experiment.json").read_text())["sessions"]
     assert session["backend"] == "ray" and session["cluster_cpus"] == 2 and session["workers"] == 2
@@ -204,11 +209,21 @@ def test_a_failed_population_is_reported_once_and_a_failed_start_records_no_sess
     from minimm.grid.ray_backend import replicate_ray
 
     (tmp_path / "stateset.npz").write_bytes(b"not an npz")  # read only by the task (snapshots)
-    grid = make_grid("mountaincar", runs=1, episodes=1, agents=["gated"], out=tmp_path, compile=False,
-                     max_episode_steps=STEPS, snapshot_every=1)
+    grid = make_grid(
+        "mountaincar",
+        runs=1,
+        episodes=1,
+        agents=["gated"],
+        out=tmp_path,
+        compile=False,
+        max_episode_steps=STEPS,
+        snapshot_every=1,
+    )
     with pytest.raises(WorkerError) as caught:
         replicate_ray(grid, progress=False, poll_s=0.1)
     message = str(caught.value)
-    assert message.startswith("1 of 1 population(s) failed (minimm mountaincar population 1/1): ") and "\n" not in message
+    assert (
+        message.startswith("1 of 1 population(s) failed (minimm mountaincar population 1/1): ") and "\n" not in message
+    )
     assert "stateset.npz" in message and "starting again will not help" in message and not caught.value.retry
     assert json.loads((tmp_path / "experiment.json").read_text())["sessions"] == []

@@ -27,23 +27,50 @@ DATA = Path(__file__).parent / "data" / "short_grid_records.json"
 
 #: name: (environment, agent kinds, settings shared by the population). Each agent k has seed k.
 GRIDS: dict[str, tuple[str, tuple[str, ...], dict[str, Any]]] = {
-    "mountaincar-mixed-compiled": ("mountaincar", ("baseline", "forward_model", "meta_critic", "gated"),
-                                   dict(compile=True, max_episode_steps=150)),
-    "mountaincar-baseline-compiled": ("mountaincar", ("baseline", "baseline"), dict(compile=True, max_episode_steps=150)),
-    "mountaincar-mixed-eager": ("mountaincar", ("baseline", "forward_model", "meta_critic", "gated"),
-                                dict(compile=False, max_episode_steps=150)),
+    "mountaincar-mixed-compiled": (
+        "mountaincar",
+        ("baseline", "forward_model", "meta_critic", "gated"),
+        dict(compile=True, max_episode_steps=150),
+    ),
+    "mountaincar-baseline-compiled": (
+        "mountaincar",
+        ("baseline", "baseline"),
+        dict(compile=True, max_episode_steps=150),
+    ),
+    "mountaincar-mixed-eager": (
+        "mountaincar",
+        ("baseline", "forward_model", "meta_critic", "gated"),
+        dict(compile=False, max_episode_steps=150),
+    ),
     "mountaincar-baseline-eager": ("mountaincar", ("baseline",), dict(compile=False, max_episode_steps=150)),
-    "mountaincar-zero-eager": ("mountaincar", ("meta_critic", "gated"),
-                               dict(compile=False, max_episode_steps=150, negative_estimate="zero")),
-    "mountaincar-clamp-eager": ("mountaincar", ("meta_critic", "gated"),
-                                dict(compile=False, max_episode_steps=150, negative_estimate="clamp")),
-    "mountaincar-replay-eager": ("mountaincar", ("forward_model", "meta_critic", "gated"),
-                                 dict(compile=False, max_episode_steps=120, motivation_training="replay",
-                                      motivation_batch_size=16, motivation_buffer_size=300)),
+    "mountaincar-zero-eager": (
+        "mountaincar",
+        ("meta_critic", "gated"),
+        dict(compile=False, max_episode_steps=150, negative_estimate="zero"),
+    ),
+    "mountaincar-clamp-eager": (
+        "mountaincar",
+        ("meta_critic", "gated"),
+        dict(compile=False, max_episode_steps=150, negative_estimate="clamp"),
+    ),
+    "mountaincar-replay-eager": (
+        "mountaincar",
+        ("forward_model", "meta_critic", "gated"),
+        dict(
+            compile=False,
+            max_episode_steps=120,
+            motivation_training="replay",
+            motivation_batch_size=16,
+            motivation_buffer_size=300,
+        ),
+    ),
     "lunarlander-mixed-eager": ("lunarlander", ("forward_model", "gated"), dict(compile=False, max_episode_steps=100)),
     # the Half Cheetah preset (replay-trained modules) as its grid trains it, on a prefix of 2 short episodes
-    "halfcheetah-mixed-compiled": ("halfcheetah", ("baseline", "forward_model", "gated"),
-                                   dict(compile=True, max_episode_steps=100)),
+    "halfcheetah-mixed-compiled": (
+        "halfcheetah",
+        ("baseline", "forward_model", "gated"),
+        dict(compile=True, max_episode_steps=100),
+    ),
 }
 
 
@@ -53,7 +80,7 @@ def digest(state: dict[str, Any]) -> str:
     for group in ("nets", "opt"):
         for name in sorted(state[group]):
             value = state[group][name]
-            for part in ([None] if group == "nets" else ["m", "v", "t"]):
+            for part in [None] if group == "nets" else ["m", "v", "t"]:
                 tensor = value if part is None else value[part]
                 h.update(f"{group}/{name}/{part}".encode())
                 h.update(tensor.contiguous().numpy().tobytes())
@@ -71,8 +98,14 @@ def run_grid(name: str) -> list[dict[str, Any]]:
     out = []
     for i, run in enumerate(runs):
         records = {k: [float(x) for x in v] for k, v in run.records.items() if k != "wall_time"}
-        out.append({"agent": run.config.agent, "seed": run.config.seed, "records": records,
-                    "state": digest(trainer.agent.get_agent_state(i))})
+        out.append(
+            {
+                "agent": run.config.agent,
+                "seed": run.config.seed,
+                "records": records,
+                "state": digest(trainer.agent.get_agent_state(i)),
+            }
+        )
     trainer.close()
     return out
 
@@ -83,7 +116,9 @@ def read_committed() -> dict[str, Any]:
 
     committed = json.loads(DATA.read_text())
     if committed.get("kernels") != kernels.PORTABLE_NAME:
-        raise AssertionError(f"{DATA}: not the {kernels.PORTABLE_NAME} kernels' bits (kernels: {committed.get('kernels')!r})")
+        raise AssertionError(
+            f"{DATA}: not the {kernels.PORTABLE_NAME} kernels' bits (kernels: {committed.get('kernels')!r})"
+        )
     return committed["grids"]
 
 
@@ -101,7 +136,9 @@ def test_a_short_grid_computes_the_committed_bits(name):
 
 def main(argv: list[str]) -> None:
     if argv[:1] != ["--write"] or any(name not in GRIDS for name in argv[1:]):
-        raise SystemExit(f"usage: python tests/test_records_unchanged.py --write [NAME ...], NAME among {', '.join(GRIDS)}")
+        raise SystemExit(
+            f"usage: python tests/test_records_unchanged.py --write [NAME ...], NAME among {', '.join(GRIDS)}"
+        )
     from minimm import kernels
 
     kernels.apply()  # before torch computes: the portable kernels' bits, whatever this CPU's best

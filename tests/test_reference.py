@@ -13,10 +13,10 @@ import torch
 
 from minimm.agent.population import PopulationAgent
 from minimm.agent.reference import ReferenceAgent
-from minimm.presets import preset
 from minimm.core.networks import layers
 from minimm.core.rng import environment_seeds
 from minimm.envs import make_population_env
+from minimm.presets import preset
 
 # Every path of the update is taken within 500 steps: four episode ends (noise resets, terminal transitions),
 # 436 updates, and a modules' buffer of 300 (test_replay_training_with_its_own_buffer) that wraps around.
@@ -55,7 +55,7 @@ def run_side_by_side(configs, steps=STEPS):
 
 def assert_same_parameters(population, i, ref, names):
     for name in names:
-        pieces = layers(population.nets[name][i:i + 1], population.specs[name.removesuffix("_target")])
+        pieces = layers(population.nets[name][i : i + 1], population.specs[name.removesuffix("_target")])
         module = getattr(ref, name)
         for k, layer in enumerate(module.layers):
             torch.testing.assert_close(layer.weight.detach(), pieces[f"w{k}"][0].T, rtol=0, atol=TOL)
@@ -66,8 +66,9 @@ DDPG = ("actor", "critic", "actor_target", "critic_target")
 FAST = dict(dtype="float64", compile=False, max_episode_steps=LIMIT)
 
 
-@pytest.mark.parametrize("kind, policy", [("baseline", "signed"), ("gated", "clamp"), ("meta_critic", "zero"),
-                                          ("meta_critic", "clamp")])
+@pytest.mark.parametrize(
+    "kind, policy", [("baseline", "signed"), ("gated", "clamp"), ("meta_critic", "zero"), ("meta_critic", "clamp")]
+)
 def test_one_agent_alone(kind, policy):
     """Alone, under each policy of eq. 5 for a negative estimate (the pure meta-critic agent tells all three
     apart; a lone baseline trains no module)."""
@@ -76,9 +77,13 @@ def test_one_agent_alone(kind, policy):
     assert_same_parameters(population, 0, ref, DDPG if kind == "baseline" else DDPG + ("fm", "mc"))
 
 
-@pytest.mark.parametrize("kind, overrides", [("baseline", dict(replay_sampling="distinct")),
-                                             ("gated", dict(era="2020-04-10", actor_hidden=(40, 30), critic_hidden=(40, 30),
-                                                            replay_sampling="distinct"))])
+@pytest.mark.parametrize(
+    "kind, overrides",
+    [
+        ("baseline", dict(replay_sampling="distinct")),
+        ("gated", dict(era="2020-04-10", actor_hidden=(40, 30), critic_hidden=(40, 30), replay_sampling="distinct")),
+    ],
+)
 def test_minibatches_without_replacement_and_the_april_2020_gate(kind, overrides):
     """Minibatches of distinct rows (the reference's plain loop against the vectorised shuffle), and the April
     2020 gate max(tanh(e), exp(|e - ẽ|) - 1) (its networks made small to keep the test short)."""
@@ -88,7 +93,9 @@ def test_minibatches_without_replacement_and_the_april_2020_gate(kind, overrides
 
 def test_three_agents_of_a_population():
     """Each agent of a mixed population is the reference agent of its kind and seed."""
-    configs = [preset("mountaincar", kind, seed=s, **FAST) for s, kind in enumerate(["forward_model", "meta_critic", "gated"])]
+    configs = [
+        preset("mountaincar", kind, seed=s, **FAST) for s, kind in enumerate(["forward_model", "meta_critic", "gated"])
+    ]
     population, references = run_side_by_side(configs)
     for i, ref in enumerate(references):
         assert_same_parameters(population, i, ref, DDPG + ("fm", "mc"))
@@ -97,7 +104,9 @@ def test_three_agents_of_a_population():
 def test_replay_training_with_its_own_buffer():
     """Half Cheetah's schedule: the modules learn from minibatches of a buffer of their own."""
     kw = dict(FAST, motivation_training="replay", motivation_buffer_size=300, motivation_batch_size=32)
-    configs = [preset("mountaincar", kind, seed=s, **kw) for s, kind in enumerate(["forward_model", "meta_critic", "gated"])]
+    configs = [
+        preset("mountaincar", kind, seed=s, **kw) for s, kind in enumerate(["forward_model", "meta_critic", "gated"])
+    ]
     population, references = run_side_by_side(configs)
     assert len(references[0].motivation_buffer) == 300 and references[0].motivation_buffer is not references[0].buffer
     for i, ref in enumerate(references):
@@ -113,8 +122,18 @@ def test_gated_under_zero_for_a_negative_estimate():
 def test_lunar_lander_with_gaussian_noise():
     """Lunar Lander's preset: Gaussian noise, 8-dimensional states, 2 actions, its larger networks (made
     small to keep the test short); the environment steps with the population's actions, as above."""
-    config = preset("lunarlander", "gated", seed=2, dtype="float64", compile=False, max_episode_steps=100,
-                    actor_hidden=(16, 12), critic_hidden=(16, 12), fm_hidden=(16, 12), mc_hidden=(16, 12))
+    config = preset(
+        "lunarlander",
+        "gated",
+        seed=2,
+        dtype="float64",
+        compile=False,
+        max_episode_steps=100,
+        actor_hidden=(16, 12),
+        critic_hidden=(16, 12),
+        fm_hidden=(16, 12),
+        mc_hidden=(16, 12),
+    )
     assert config.noise == "gaussian"
     population, ref = PopulationAgent([config], 8, 2), ReferenceAgent(config, 8, 2)
     env = make_population_env("lunarlander", [environment_seeds(config.seed)[0]], max_episode_steps=100)
@@ -129,7 +148,8 @@ def test_lunar_lander_with_gaussian_noise():
         own = ref.act(obs[0])
         np.testing.assert_allclose(own, action[0], rtol=0, atol=TOL)
         assert ref.observe(obs[0], own, float(reward[0]), next_obs[0], bool(done[0])) == pytest.approx(
-            info["intrinsic"][0], rel=0, abs=TOL)
+            info["intrinsic"][0], rel=0, abs=TOL
+        )
         obs = next_obs
         if done[0]:
             obs[0] = env.reset(0)

@@ -14,8 +14,14 @@ def streams(*seeds):
 
 def add(buf, indices, value):
     n = len(indices)
-    buf.add(np.asarray(indices), torch.full((n, 2), float(value)), torch.full((n, 1), float(value)),
-            torch.full((n,), float(value)), torch.full((n, 2), float(value) + 0.5), torch.zeros(n))
+    buf.add(
+        np.asarray(indices),
+        torch.full((n, 2), float(value)),
+        torch.full((n, 1), float(value)),
+        torch.full((n,), float(value)),
+        torch.full((n, 2), float(value) + 0.5),
+        torch.zeros(n),
+    )
 
 
 def test_ring_buffer_overwrites_oldest_per_agent():

@@ -18,10 +18,10 @@ import minimm.grid.progress as progress_module
 from minimm import __version__, kernels
 from minimm.cli import main
 from minimm.errors import ResultsError
-from minimm.presets import preset
 from minimm.grid.experiment import code_revision
 from minimm.grid.local import replicate
 from minimm.grid.plan import Grid, make_grid, populations, regroup, run_classes, split
+from minimm.presets import preset
 from minimm.run.records import RECORD_FIELDS, RunRecords, load_run, run_name
 from minimm.run.store import RunStore
 
@@ -30,8 +30,21 @@ ROOT = Path(__file__).resolve().parents[1]
 # 2 runs × 2 agents of short episodes, on both cores: a few seconds of training.
 AGENTS, RUNS, EPISODES, STEPS = ("baseline", "gated"), 2, 5, 40
 OVERRIDES = dict(compile=False, max_episode_steps=STEPS)
-CLI_ARGS = ["mountaincar", "--runs", str(RUNS), "--agents", ",".join(AGENTS), "--episodes", str(EPISODES),
-            "--no-compile", "--max-episode-steps", str(STEPS), "--workers", "2", "--quiet"]
+CLI_ARGS = [
+    "mountaincar",
+    "--runs",
+    str(RUNS),
+    "--agents",
+    ",".join(AGENTS),
+    "--episodes",
+    str(EPISODES),
+    "--no-compile",
+    "--max-episode-steps",
+    str(STEPS),
+    "--workers",
+    "2",
+    "--quiet",
+]
 
 
 def tiny_grid(out):
@@ -68,8 +81,15 @@ def uninterrupted(tmp_path_factory):
 def start_cli(out):
     """`python -m minimm replicate …` in its own process group (so the workers can be killed with it)."""
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    return subprocess.Popen([sys.executable, "-m", "minimm", "replicate", *CLI_ARGS, "--out", str(out)], cwd=ROOT,
-                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    return subprocess.Popen(
+        [sys.executable, "-m", "minimm", "replicate", *CLI_ARGS, "--out", str(out)],
+        cwd=ROOT,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
 
 
 def wait_for_first_checkpoint(proc, out, timeout=120.0):
@@ -119,15 +139,22 @@ def test_a_resumed_grid_keeps_its_populations_finished_runs_included(uninterrupt
 def test_grid_completes_with_every_file_and_the_experiment_record(uninterrupted):
     grid = tiny_grid(uninterrupted)
     runs = {run_name(c): load_run(uninterrupted / f"{run_name(c)}.json") for c in grid.configs}
-    assert sorted(runs) == ["mountaincar-baseline-seed0", "mountaincar-baseline-seed1",
-                            "mountaincar-gated-seed0", "mountaincar-gated-seed1"]
+    assert sorted(runs) == [
+        "mountaincar-baseline-seed0",
+        "mountaincar-baseline-seed1",
+        "mountaincar-gated-seed0",
+        "mountaincar-gated-seed1",
+    ]
     for run in runs.values():
         assert run.episodes == EPISODES and all(len(v) == EPISODES for v in run.records.values())
         assert all(1 <= n <= STEPS for n in run.records["train_length"] + run.records["test_length"])
         assert (uninterrupted / f"{run_name(run.config)}.ckpt").exists()
     experiment = json.loads((uninterrupted / "experiment.json").read_text())
     assert experiment["environment"] == "mountaincar" and experiment["minimm_version"] == __version__
-    assert experiment["configuration"]["max_episode_steps"] == STEPS and experiment["configuration"]["episodes"] == EPISODES
+    assert (
+        experiment["configuration"]["max_episode_steps"] == STEPS
+        and experiment["configuration"]["episodes"] == EPISODES
+    )
     assert "agent" not in experiment["configuration"] and "seed" not in experiment["configuration"]
     assert experiment["agents"] == list(AGENTS) and experiment["seeds"] == list(range(RUNS))
     assert experiment["machine"]["cores"] == os.cpu_count()
@@ -291,8 +318,14 @@ def test_the_grid_workers_use_inductors_cpp_wrapper_and_train_bit_identical_runs
     """The runner's workers launch the compiled kernels from C++ (faster for long runs); the records stay the same."""
     results = {}
     for variant in ("worker", "default"):
-        done = subprocess.run([sys.executable, "-c", TRAIN_ONE, variant], cwd=ROOT, capture_output=True, text=True,
-                              env={**os.environ, "OMP_NUM_THREADS": "1"}, timeout=600)
+        done = subprocess.run(
+            [sys.executable, "-c", TRAIN_ONE, variant],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            env={**os.environ, "OMP_NUM_THREADS": "1"},
+            timeout=600,
+        )
         assert done.returncode == 0, done.stderr[-2000:]
         results[variant] = json.loads(done.stdout.strip().splitlines()[-1])
     assert results["worker"]["cpp_wrapper"] is True and results["default"]["cpp_wrapper"] is False
@@ -329,7 +362,9 @@ def test_finish_seconds_shares_the_machine_and_hands_a_finished_runs_share_on():
     assert finish_seconds([300, 100], total_rate=100, rate_alone=60) == pytest.approx(2 + 200 / 60)
     assert finish_seconds([100, 100, 100], total_rate=150, rate_alone=100) == pytest.approx(2)
     assert finish_seconds([120], total_rate=1000, rate_alone=60) == pytest.approx(2)  # one run: one core
-    assert finish_seconds([0, 300, 0], total_rate=100, rate_alone=60) == pytest.approx(5)  # finished runs wait for nothing
+    assert finish_seconds([0, 300, 0], total_rate=100, rate_alone=60) == pytest.approx(
+        5
+    )  # finished runs wait for nothing
     assert finish_seconds([], total_rate=100, rate_alone=60) == 0
     for steps, total, alone in (([-1, 5], 100, 60), ([float("nan")], 100, 60), ([[1, 2]], 100, 60)):
         with pytest.raises(ValueError, match="finite, non-negative"):
@@ -344,10 +379,21 @@ def test_format_sessions_lists_every_session_with_its_note(uninterrupted):
 
     experiment = json.loads((uninterrupted / "experiment.json").read_text())
     experiment["sessions"] = [
-        {**experiment["sessions"][0], "finished": "2026-01-01T10:00:00", "wall_time_s": 600.0,
-         "agent_steps_per_s": 1234.4, "workers": 2},
-        {**experiment["sessions"][0], "finished": "2026-01-01T12:00:00", "wall_time_s": 90.0,
-         "agent_steps_per_s": None, "workers": 17, "note": "paused for a measurement " * 8},
+        {
+            **experiment["sessions"][0],
+            "finished": "2026-01-01T10:00:00",
+            "wall_time_s": 600.0,
+            "agent_steps_per_s": 1234.4,
+            "workers": 2,
+        },
+        {
+            **experiment["sessions"][0],
+            "finished": "2026-01-01T12:00:00",
+            "wall_time_s": 90.0,
+            "agent_steps_per_s": None,
+            "workers": 17,
+            "note": "paused for a measurement " * 8,
+        },
     ]
     del experiment["sessions"][1]["cpu_capability"]  # sessions before it was recorded
     experiment["wall_time_s"] = 690.0
@@ -398,7 +444,9 @@ def test_grid_on_disk_reads_what_load_run_reads_and_only_the_files_that_changed(
     assert sorted(reads) == sorted([first.name, second.name])
     shortened = load_run(second)
     assert shortened.episodes == 3
-    assert progress[second.stem] == RunProgress(3, int(sum(run.records["train_length"])), steps_left(shortened, EPISODES))
+    assert progress[second.stem] == RunProgress(
+        3, int(sum(run.records["train_length"])), steps_left(shortened, EPISODES)
+    )
     assert progress[second.stem].steps_left == pytest.approx(2 * sum(run.records["train_length"]) / 3)
 
 
@@ -407,8 +455,11 @@ def test_progress_postfix_projects_the_steps_left_at_this_sessions_rate():
 
     runs = {"a": RunProgress(10, 5000, 1.5e6), "b": RunProgress(40, 9000, 0.5e6), "c": RunProgress(4000, 1, 0.0)}
     # 1.8 M steps in an hour: 500 agent-steps/s; 2 M steps left take 2e6 / 500 s = 1.11 h
-    assert progress_postfix(runs, 1_800_000, 3600) == {"agent_steps_per_s": "500", "steps_left": "2.00M",
-                                                       "hours_at_this_rate": "1.1"}
+    assert progress_postfix(runs, 1_800_000, 3600) == {
+        "agent_steps_per_s": "500",
+        "steps_left": "2.00M",
+        "hours_at_this_rate": "1.1",
+    }
     assert progress_postfix(runs, 0, 0) == {"agent_steps_per_s": "0", "steps_left": "2.00M"}  # no rate yet
     runs["d"] = RunProgress(0, 0, None)  # a run not started: nothing to project its length from
     assert progress_postfix(runs, 1_800_000, 3600) == {"agent_steps_per_s": "500"}
@@ -441,8 +492,10 @@ def test_the_progress_bar_counts_from_the_checkpoints_when_a_resume_drops_record
 def runs_of_different_lengths(out, agents, count, **kw):
     """``count`` runs cycling through ``agents`` (seeds counting up), run k with 2 + k episodes: they finish one
     after the other, so a grid of them is regrouped as it goes."""
-    configs = [preset("mountaincar", agents[k % len(agents)], seed=k // len(agents), episodes=2 + k, **{**OVERRIDES, **kw})
-               for k in range(count)]
+    configs = [
+        preset("mountaincar", agents[k % len(agents)], seed=k // len(agents), episodes=2 + k, **{**OVERRIDES, **kw})
+        for k in range(count)
+    ]
     return Grid("mountaincar", configs, Path(out))
 
 
@@ -457,9 +510,14 @@ def test_run_classes_say_alone_or_stacked_and_whether_the_population_trains_moti
     configs = [preset("mountaincar", a, seed=s) for a in ("baseline", "gated") for s in range(3)]  # b0 b1 b2 g0 g1 g2
     assert set(run_classes(configs, 2).values()) == {(True, True)}  # [b0 b2 g1] [b1 g0 g2]
     classes = run_classes(configs, 4)  # [b0 g1] [b1 g2] [b2] [g0]
-    assert classes == {"mountaincar-baseline-seed0": (True, True), "mountaincar-gated-seed1": (True, True),
-                       "mountaincar-baseline-seed1": (True, True), "mountaincar-gated-seed2": (True, True),
-                       "mountaincar-baseline-seed2": (False, False), "mountaincar-gated-seed0": (False, True)}
+    assert classes == {
+        "mountaincar-baseline-seed0": (True, True),
+        "mountaincar-gated-seed1": (True, True),
+        "mountaincar-baseline-seed1": (True, True),
+        "mountaincar-gated-seed2": (True, True),
+        "mountaincar-baseline-seed2": (False, False),
+        "mountaincar-gated-seed0": (False, True),
+    }
     assert set(run_classes(configs[:3], 1).values()) == {(True, False)}  # baselines only
 
 
@@ -477,8 +535,12 @@ def test_regroup_deals_the_unfinished_runs_anew_each_in_its_class(tmp_path):
         write_episodes(tmp_path, c, {"baseline": 3 if c.seed < 3 else 1, "gated": 3 if c.seed == 0 else 0}[c.agent])
     assert names(regroup(grid, 2)) == [[("baseline", 3), ("gated", 2)], [("gated", 1), ("gated", 3)]]
     # on four workers, one run each: finished runs join as passengers, a motivated one beside the baseline
-    assert names(regroup(grid, 4)) == [[("gated", 1), ("baseline", 0)], [("gated", 2), ("baseline", 1)],
-                                       [("gated", 3), ("baseline", 2)], [("baseline", 3), ("gated", 0)]]
+    assert names(regroup(grid, 4)) == [
+        [("gated", 1), ("baseline", 0)],
+        [("gated", 2), ("baseline", 1)],
+        [("gated", 3), ("baseline", 2)],
+        [("baseline", 3), ("gated", 0)],
+    ]
     for c in grid.configs:
         write_episodes(tmp_path, c, 3 if (c.agent, c.seed) != ("baseline", 3) else 2)
     # one unfinished baseline: a finished gated run joins it, as a passenger, so that it is not a baselines-only
@@ -499,10 +561,12 @@ def test_regroup_keeps_runs_that_split_deals_alone_alone(tmp_path):
 
 
 @needs_portable_bits
-@pytest.mark.xfail(strict=True,
-                   reason="measured: with the portable AVX2 kernels the eager update's float32 records of a run depend "
-                          "on its population's size, so regrouping changes their last bits (the compiled update's do "
-                          "not: test_compiled_records_do_not_depend_on_who_else_is_in_the_population)")
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured: with the portable AVX2 kernels the eager update's float32 records of a run depend "
+    "on its population's size, so regrouping changes their last bits (the compiled update's do "
+    "not: test_compiled_records_do_not_depend_on_who_else_is_in_the_population)",
+)
 def test_a_regrouped_grid_gives_the_records_of_populations_that_never_change(tmp_path):
     """Rounds change who shares a population and its size, not a run's records."""
     from minimm.run.trainer import train
@@ -513,7 +577,9 @@ def test_a_regrouped_grid_gives_the_records_of_populations_that_never_change(tmp
     assert session["rounds"] >= 2 and session["workers"] == 2
     for population in split(grid.configs, 2):  # as first dealt, trained to the end, nothing on disk
         for run in train(population):
-            assert comparable(load_run(tmp_path / f"{run_name(run.config)}.json")) == comparable(run), run_name(run.config)
+            assert comparable(load_run(tmp_path / f"{run_name(run.config)}.json")) == comparable(run), run_name(
+                run.config
+            )
 
 
 @needs_portable_bits
@@ -551,10 +617,12 @@ def test_compiled_records_do_not_depend_on_who_else_is_in_the_population():
 def test_latest_measured_session_skips_sessions_without_a_rate_and_filters_by_workers():
     from minimm.grid.experiment import latest_measured_session
 
-    sessions = [{"finished": "a", "agent_steps_per_s": 1100.0, "workers": 2},
-                {"finished": "b", "agent_steps_per_s": 640.0, "workers": 1},
-                {"finished": "c", "agent_steps_per_s": None, "workers": 2},
-                {"finished": "d", "agent_steps_per_s": 0.0, "workers": 2}]
+    sessions = [
+        {"finished": "a", "agent_steps_per_s": 1100.0, "workers": 2},
+        {"finished": "b", "agent_steps_per_s": 640.0, "workers": 1},
+        {"finished": "c", "agent_steps_per_s": None, "workers": 2},
+        {"finished": "d", "agent_steps_per_s": 0.0, "workers": 2},
+    ]
     experiment = {"sessions": sessions}
     assert latest_measured_session(experiment)["finished"] == "b"
     assert latest_measured_session(experiment, workers=2)["finished"] == "a"

@@ -31,8 +31,14 @@ from minimm.core.icm import ICM_FEATURES, ICM_NETS, executed_action
 from minimm.core.networks import StateSpec, init_mlp, layers, mlp_forward
 from minimm.core.rnd import RND_CLIP, RND_PRIOR_COUNT, RND_RETURN_GAMMA, initial_stats, split_stats
 from minimm.core.rng import agent_generators
-from minimm.presets import (CODE_RATES, ICM_LR_SCALE, LANDSCAPE_GRID_SETTINGS, format_preset_differences,
-                            landscape_grid_settings, preset)
+from minimm.presets import (
+    CODE_RATES,
+    ICM_LR_SCALE,
+    LANDSCAPE_GRID_SETTINGS,
+    format_preset_differences,
+    landscape_grid_settings,
+    preset,
+)
 from minimm.run.records import RunRecords, load_experiment, load_run
 from minimm.run.trainer import Trainer
 
@@ -176,8 +182,16 @@ def _rnd_by_hand(agent, obs, action, next_obs, seed):
 @pytest.mark.parametrize("training", ["online", "replay"])
 def test_rnd_transcribes_burda_et_al_and_learns_as_autograd_and_adam(training):
     seed = 4
-    config = preset("mountaincar", "rnd", seed=seed, dtype="float64", compile=False, motivation_training=training,
-                    motivation_batch_size=4, motivation_buffer_size=40)
+    config = preset(
+        "mountaincar",
+        "rnd",
+        seed=seed,
+        dtype="float64",
+        compile=False,
+        motivation_training=training,
+        motivation_batch_size=4,
+        motivation_buffer_size=40,
+    )
     agent = PopulationAgent([config], 2, 1)
     assert set(agent.nets) >= {"rnd_target", "rnd_predictor", "rnd_stats"} and "rnd_stats" not in agent.opt
     target = agent.nets["rnd_target"].clone()
@@ -211,8 +225,9 @@ def test_whitening_makes_both_of_mountain_cars_components_count():
     obs, action, next_obs = _transitions(200, seed=1)
     runs = {}
     for norm in ("none", "running"):
-        agent = PopulationAgent([preset("mountaincar", "rnd", seed=0, dtype="float64", compile=False,
-                                        rnd_obs_norm=norm)], 2, 1)
+        agent = PopulationAgent(
+            [preset("mountaincar", "rnd", seed=0, dtype="float64", compile=False, rnd_obs_norm=norm)], 2, 1
+        )
         for t in range(len(obs)):
             agent.observe([0], obs[t : t + 1], action[t : t + 1], np.zeros(1), next_obs[t : t + 1], np.zeros(1))
         runs[norm] = agent
@@ -248,12 +263,23 @@ def test_rnd_halves_are_each_an_ablation_and_squash_single_reads_only_the_squash
     for obs_norm in ("running", "none"):
         for reward_norm in ("return_std", "squash"):
             for squash in (True, False):
-                config = preset("mountaincar", "rnd", seed=1, dtype="float64", compile=False, rnd_obs_norm=obs_norm,
-                                rnd_reward_norm=reward_norm, squash_single=squash)
+                config = preset(
+                    "mountaincar",
+                    "rnd",
+                    seed=1,
+                    dtype="float64",
+                    compile=False,
+                    rnd_obs_norm=obs_norm,
+                    rnd_reward_norm=reward_norm,
+                    squash_single=squash,
+                )
                 agent = PopulationAgent([config], 2, 1)
                 paid[obs_norm, reward_norm, squash] = [
-                    agent.observe([0], obs[t : t + 1], action[t : t + 1], np.zeros(1), next_obs[t : t + 1],
-                                  np.zeros(1))["intrinsic"][0] for t in range(len(obs))]
+                    agent.observe(
+                        [0], obs[t : t + 1], action[t : t + 1], np.zeros(1), next_obs[t : t + 1], np.zeros(1)
+                    )["intrinsic"][0]
+                    for t in range(len(obs))
+                ]
                 if (obs_norm, reward_norm) == ("none", "squash"):
                     assert "rnd_stats" not in agent.nets  # the networks of the committed grid, no more
     for obs_norm in ("running", "none"):
@@ -294,7 +320,9 @@ def _icm_by_hand(agent, obs, action, next_obs, seed, executed):
         phi, phi2 = (mlp_forward(p["icm_encoder"], specs["icm_encoder"], x) for x in (s, s2))
         a_hat = mlp_forward(p["icm_inverse"], specs["icm_inverse"], torch.cat([phi, phi2], dim=-1))
         phi2_hat = mlp_forward(p["icm_forward"], specs["icm_forward"], torch.cat([phi, a], dim=-1))
-        loss = ((1 - c.icm_beta) * ((a_hat - a) ** 2).mean(dim=-1) + c.icm_beta * 0.5 * ((phi2_hat - phi2) ** 2).sum(dim=-1)).mean()
+        loss = (
+            (1 - c.icm_beta) * ((a_hat - a) ** 2).mean(dim=-1) + c.icm_beta * 0.5 * ((phi2_hat - phi2) ** 2).sum(dim=-1)
+        ).mean()
         for o in adam.values():
             o.zero_grad()
         loss.backward()
@@ -307,8 +335,17 @@ def _icm_by_hand(agent, obs, action, next_obs, seed, executed):
 @pytest.mark.parametrize("actions", ["executed", "stored"])
 def test_icm_learns_as_autograd_and_adam_on_the_action_it_reads(training, actions):
     seed = 6
-    config = preset("mountaincar", "icm", seed=seed, dtype="float64", compile=False, motivation_training=training,
-                    motivation_batch_size=4, motivation_buffer_size=40, icm_actions=actions)
+    config = preset(
+        "mountaincar",
+        "icm",
+        seed=seed,
+        dtype="float64",
+        compile=False,
+        motivation_training=training,
+        motivation_batch_size=4,
+        motivation_buffer_size=40,
+        icm_actions=actions,
+    )
     assert config.lr_fm == ICM_LR_SCALE * config.lr_actor == 1e-3
     agent = PopulationAgent([config], 2, 1)
     obs, action, next_obs = _transitions(30, seed=5, action_range=1.6)  # actor + noise: beyond ±1 at times
@@ -333,7 +370,9 @@ def test_icm_reward_transcribes_pathak_et_al_on_the_executed_action():
     np.testing.assert_allclose(agent.evaluate(0, s, a, s2)["intrinsic"], np.tanh(bonus), rtol=1e-12)
     raw = PopulationAgent([config.replace(squash_single=False)], 2, 1)
     np.testing.assert_allclose(raw.evaluate(0, s, a, s2)["intrinsic"], bonus, rtol=1e-12)
-    assert executed_action(torch.tensor([[[1.4], [-0.3], [-2.0]]])).flatten().tolist() == pytest.approx([1.0, -0.3, -1.0])
+    assert executed_action(torch.tensor([[[1.4], [-0.3], [-2.0]]])).flatten().tolist() == pytest.approx(
+        [1.0, -0.3, -1.0]
+    )
 
 
 def test_icm_learns_at_ten_times_the_actors_rate_in_every_preset():
@@ -346,8 +385,12 @@ def test_icm_learns_at_ten_times_the_actors_rate_in_every_preset():
 
 # ---------------------------------------------------------------- the committed grid, read as what it computed
 def test_a_stored_configuration_without_the_new_fields_reads_as_the_grids_settings(tmp_path):
-    assert ABSENT_MEANS == {"negative_estimate": "clamp", "icm_actions": "stored", "rnd_obs_norm": "none",
-                            "rnd_reward_norm": "squash"}
+    assert ABSENT_MEANS == {
+        "negative_estimate": "clamp",
+        "icm_actions": "stored",
+        "rnd_obs_norm": "none",
+        "rnd_reward_norm": "squash",
+    }
     new_fields = {"rnd_obs_norm", "rnd_reward_norm", "icm_actions"}  # icm_eta is older than the grid
     assert new_fields < set(LANDSCAPE_GRID_SETTINGS)
     for kind in ("rnd", "icm"):
@@ -359,15 +402,18 @@ def test_a_stored_configuration_without_the_new_fields_reads_as_the_grids_settin
         old = load_run(tmp_path / f"mountaincar-{kind}-seed3.json").config
         for name in new_fields:
             assert getattr(old, name) == LANDSCAPE_GRID_SETTINGS[name] != getattr(config, name), name
-        assert differences(old, config) == {name: (LANDSCAPE_GRID_SETTINGS[name], getattr(config, name))
-                                            for name in new_fields}
+        assert differences(old, config) == {
+            name: (LANDSCAPE_GRID_SETTINGS[name], getattr(config, name)) for name in new_fields
+        }
 
 
 def test_the_committed_landscape_runs_read_as_the_grids_settings():
     raw = json.loads((LANDSCAPE / "mountaincar-rnd-seed0.json").read_text())["config"]
     assert not {"rnd_obs_norm", "rnd_reward_norm", "icm_actions"} & set(raw)  # written before the fields
     runs = load_experiment(LANDSCAPE)
-    assert sorted({(r.config.agent, r.config.seed) for r in runs}) == [(k, s) for k in ("icm", "rnd") for s in range(30)]
+    assert sorted({(r.config.agent, r.config.seed) for r in runs}) == [
+        (k, s) for k in ("icm", "rnd") for s in range(30)
+    ]
     for r in runs:  # each run is the preset at the grid's settings in every field that changes what it computes
         c = r.config
         grid = preset(c.env, c.agent, seed=c.seed, episodes=c.episodes, **landscape_grid_settings(c.env, c.agent))
@@ -375,12 +421,22 @@ def test_the_committed_landscape_runs_read_as_the_grids_settings():
     rnd = [r.config for r in runs if r.config.agent == "rnd"]
     icm = [r.config for r in runs if r.config.agent == "icm"]
     assert identity_differences(rnd[0], preset("mountaincar", "rnd", seed=0)) == {
-        "rnd_obs_norm": ("none", "running"), "rnd_reward_norm": ("squash", "return_std")}
+        "rnd_obs_norm": ("none", "running"),
+        "rnd_reward_norm": ("squash", "return_std"),
+    }
     assert identity_differences(icm[0], preset("mountaincar", "icm", seed=0)) == {
-        "lr_fm": (2e-4, 1e-3), "icm_eta": (1.0, 0.01), "icm_actions": ("stored", "executed")}
+        "lr_fm": (2e-4, 1e-3),
+        "icm_eta": (1.0, 0.01),
+        "icm_actions": ("stored", "executed"),
+    }
     line = format_preset_differences(rnd + icm)
-    for part in ("rnd_obs_norm 'none' in 30 (the preset: 'running')", "rnd_reward_norm 'squash' in 30",
-                 "icm_eta 1.0 in 30 (the preset: 0.01)", "icm_actions 'stored' in 30", "lr_fm 0.0002 in 30"):
+    for part in (
+        "rnd_obs_norm 'none' in 30 (the preset: 'running')",
+        "rnd_reward_norm 'squash' in 30",
+        "icm_eta 1.0 in 30 (the preset: 0.01)",
+        "icm_actions 'stored' in 30",
+        "lr_fm 0.0002 in 30",
+    ):
         assert part in line, line
 
 
@@ -389,8 +445,18 @@ def run_grid_kinds(settings_of) -> list[dict]:
     eager, float32, two episodes of 150 steps: each run's records (but wall time) and final state's digest."""
     from test_records_unchanged import digest
 
-    configs = [preset("mountaincar", kind, seed=k, episodes=2, max_episode_steps=150, compile=False,
-                      **settings_of("mountaincar", kind)) for k, kind in enumerate(("rnd", "icm"))]
+    configs = [
+        preset(
+            "mountaincar",
+            kind,
+            seed=k,
+            episodes=2,
+            max_episode_steps=150,
+            compile=False,
+            **settings_of("mountaincar", kind),
+        )
+        for k, kind in enumerate(("rnd", "icm"))
+    ]
     trainer = Trainer(configs)
     out = []
     for i, run in enumerate(trainer.run()):
@@ -403,15 +469,22 @@ def run_grid_kinds(settings_of) -> list[dict]:
 def _this_machine() -> dict:
     import os
 
-    return {"capability": torch.backends.cpu.get_cpu_capability(), "mkl_branch": kernels.mkl_branch(),
-            "vendor": kernels.cpu_vendor(), "kernels": os.environ.get(kernels.SETTING_VARIABLE)}
+    return {
+        "capability": torch.backends.cpu.get_cpu_capability(),
+        "mkl_branch": kernels.mkl_branch(),
+        "vendor": kernels.cpu_vendor(),
+        "kernels": os.environ.get(kernels.SETTING_VARIABLE),
+    }
 
 
 _BITS_MACHINE = json.loads(DATA.read_text())["machine"]
 
 
-@pytest.mark.skipif(_this_machine() != _BITS_MACHINE, reason=f"{DATA.name} holds the bits of a machine of "
-                    f"{_BITS_MACHINE}, which this process is not ({_this_machine()}): float32 sums round otherwise")
+@pytest.mark.skipif(
+    _this_machine() != _BITS_MACHINE,
+    reason=f"{DATA.name} holds the bits of a machine of "
+    f"{_BITS_MACHINE}, which this process is not ({_this_machine()}): float32 sums round otherwise",
+)
 def test_the_grids_settings_compute_the_bits_the_grids_library_computed():
     """``tests/data/landscape_grid_records.json`` holds what the library that trained the committed landscape
     grid (commit 046885d) computed for this short population at its presets, where they were the grid's

@@ -45,5 +45,6 @@ def test_shown_cells_outside_the_exercises_are_not_bare_checks(path):
         tags = set(cell.metadata.get("tags", []))
         assert "check" not in tags, f"{path.name}: a check outside the exercises: {cell.source[:60]!r}"
         if not tags & HIDDEN:
-            assert not only_asserts(cell.source), \
+            assert not only_asserts(cell.source), (
                 f"{path.name}: a shown cell of asserts only; hide its input: {cell.source[:60]!r}"
+            )

@@ -42,6 +42,7 @@ SHORT = ExplorationSettings(steps=300, episode_length=50)
 
 # --- the world -------------------------------------------------------------------------------------------
 
+
 def test_rooms_world_has_the_drawn_layout():
     w = make_world("rooms")
     assert (w.height, w.width, w.n_states, w.n_actions) == (11, 11, 121, 5)
@@ -89,6 +90,7 @@ def test_observations_show_the_screen_only_on_the_tv():
 
 # --- the paper's formulas in NumPy -----------------------------------------------------------------------
 
+
 def test_prediction_error_hand_computed_and_checked():
     assert prediction_error([0.0, 0.0, 0.0], [1.0, 2.0, 2.0]) == pytest.approx(3.0)  # (1 + 4 + 4) / 3
     np.testing.assert_allclose(prediction_error(np.zeros((4, 2, 3)), np.ones((4, 2, 3))), np.ones((4, 2)))
@@ -99,8 +101,8 @@ def test_prediction_error_hand_computed_and_checked():
 
 
 def test_surprise_reward_hand_computed():
-    assert surprise_reward(0.3, 0.1) == pytest.approx(3 + 1 / 3 - 2, rel=1e-12)   # |e - ẽ| = 0.2 > σ
-    assert surprise_reward(0.105, 0.1) == 0.0                                    # |e - ẽ| = 0.005 < σ
+    assert surprise_reward(0.3, 0.1) == pytest.approx(3 + 1 / 3 - 2, rel=1e-12)  # |e - ẽ| = 0.2 > σ
+    assert surprise_reward(0.105, 0.1) == 0.0  # |e - ẽ| = 0.005 < σ
     assert surprise_reward(0.105, 0.1, threshold="within") == pytest.approx(0.105 / 0.1 + 0.1 / 0.105 - 2)
     # ẽ < 0, "signed": -(e + |ẽ|)² / (e |ẽ|) = -(0.2)² / 0.01 = -4
     assert surprise_reward(0.1, -0.1) == pytest.approx(-4.0, rel=1e-12)
@@ -131,8 +133,8 @@ def test_gate_and_relatives_hand_computed():
     np.testing.assert_allclose(count_bonus([1, 4, 100]), [1.0, 0.5, 0.1])
     with pytest.raises(ValueError, match="counts must be >= 1"):
         count_bonus([0, 1])
-    assert surprisal(0, 0, 4, prior=1.0) == pytest.approx(math.log(4))             # untried: log n
-    assert surprisal(3, 3, 4, prior=1.0) == pytest.approx(-math.log(4 / 7))         # (3 + 1) / (3 + 4)
+    assert surprisal(0, 0, 4, prior=1.0) == pytest.approx(math.log(4))  # untried: log n
+    assert surprisal(3, 3, 4, prior=1.0) == pytest.approx(-math.log(4 / 7))  # (3 + 1) / (3 + 4)
     assert surprisal(0, 3, 4, prior=1.0) == pytest.approx(-math.log(1 / 7))
     with pytest.raises(ValueError, match="count_next <= count_total"):
         surprisal(4, 3, 4)
@@ -149,22 +151,31 @@ ESTIMATES = VALUES + [-1e-7, -0.02, -1.0, -3e38]
 def test_numpy_formulas_equal_the_torch_ones(threshold, negative_estimate):
     e, e_hat = (x.ravel() for x in np.meshgrid(VALUES, ESTIMATES, indexing="ij"))
     ours = surprise_reward(e, e_hat, 0.01, threshold, toy.SURPRISE_FLOOR, negative_estimate)
-    theirs = motivation.surprise_reward(torch.from_numpy(e), torch.from_numpy(e_hat), 0.01, threshold,
-                                        motivation.SURPRISE_FLOOR, negative_estimate).numpy()
+    theirs = motivation.surprise_reward(
+        torch.from_numpy(e), torch.from_numpy(e_hat), 0.01, threshold, motivation.SURPRISE_FLOOR, negative_estimate
+    ).numpy()
     np.testing.assert_array_equal(ours, theirs)
     assert np.isfinite(ours).all()
     # tanh may differ in the last bit between NumPy's and torch's maths libraries
-    np.testing.assert_allclose(gated_reward(e, ours, 1.0, 0.5),
-                               motivation.gated_reward(torch.from_numpy(e), torch.from_numpy(ours), 1.0, 0.5).numpy(),
-                               rtol=1e-15, atol=0)
+    np.testing.assert_allclose(
+        gated_reward(e, ours, 1.0, 0.5),
+        motivation.gated_reward(torch.from_numpy(e), torch.from_numpy(ours), 1.0, 0.5).numpy(),
+        rtol=1e-15,
+        atol=0,
+    )
     a = np.random.default_rng(0).normal(size=(6, 5, 3))
     b = a[::-1].copy()
-    np.testing.assert_allclose(prediction_error(a, b), motivation.prediction_error(torch.from_numpy(a), torch.from_numpy(b)).numpy(),
-                               rtol=1e-15, atol=0)
+    np.testing.assert_allclose(
+        prediction_error(a, b),
+        motivation.prediction_error(torch.from_numpy(a), torch.from_numpy(b)).numpy(),
+        rtol=1e-15,
+        atol=0,
+    )
     assert toy.SURPRISE_FLOOR == motivation.SURPRISE_FLOOR
 
 
 # --- exploration -----------------------------------------------------------------------------------------
+
 
 def test_explore_shapes_and_ranges():
     run = explore("rooms_tv", "gate", 3, SHORT)
@@ -178,7 +189,9 @@ def test_explore_shapes_and_ranges():
     assert np.isfinite(run.error).all() and np.isfinite(run.estimate).all()
     assert np.isnan(explore("rooms", "count", 2, SHORT).error).all(), "counts train no forward model"
     surprisal_run = explore("rooms_tv", "surprisal", 2, SHORT)
-    np.testing.assert_allclose(surprisal_run.intrinsic[:, 0], 1.0, err_msg="surprisal is divided by that of an untried pair")
+    np.testing.assert_allclose(
+        surprisal_run.intrinsic[:, 0], 1.0, err_msg="surprisal is divided by that of an untried pair"
+    )
     assert run.tv_share().shape == (3,) and (explore("rooms", "gate", 2, SHORT).tv_share() == 0).all()
 
 

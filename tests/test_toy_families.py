@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from scipy.special import digamma, gammaln
 
-from minimm import toy, toy_families as tf
+from minimm import toy
+from minimm import toy_families as tf
 from minimm.analysis.statistics import bootstrap_ci
 
 WORLD = toy.make_world("rooms_tv")
@@ -32,8 +33,9 @@ def fresh(name: str, seeds=(0,), settings: tf.FamilySettings = SETTINGS) -> tf.F
 def dirichlet_kl(a: np.ndarray, b: np.ndarray) -> float:
     """KL(Dir(a) ‖ Dir(b)) in its general closed form (chapter 9.3)."""
     a0, b0 = a.sum(), b.sum()
-    return float(gammaln(a0) - gammaln(a).sum() - gammaln(b0) + gammaln(b).sum()
-                 + ((a - b) * (digamma(a) - digamma(a0))).sum())
+    return float(
+        gammaln(a0) - gammaln(a).sum() - gammaln(b0) + gammaln(b).sum() + ((a - b) * (digamma(a) - digamma(a0))).sum()
+    )
 
 
 def test_none_pays_nothing():
@@ -202,8 +204,9 @@ def test_runs_are_seeded_and_paired():
         np.testing.assert_array_equal(one.intrinsic, two.intrinsic)
         np.testing.assert_array_equal(one.cells[2], alone.cells[0])
     for name in ("none", "empowerment"):  # rewards blind to the screen walk the same steps in both worlds
-        np.testing.assert_array_equal(tf.explore_family("rooms", name, 5, cfg).cells,
-                                      tf.explore_family("rooms_tv", name, 5, cfg).cells)
+        np.testing.assert_array_equal(
+            tf.explore_family("rooms", name, 5, cfg).cells, tf.explore_family("rooms_tv", name, 5, cfg).cells
+        )
 
 
 def test_the_learner_goes_to_untried_pairs():

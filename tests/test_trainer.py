@@ -162,19 +162,40 @@ def test_population_rejects_duplicates_and_bad_names():
 
 def test_cli_train_and_table(tmp_path, capsys):
     out = tmp_path / "cli"
-    code = main(["train", "mountaincar", "--agent", "baseline,gated", "--seeds", "0-1", "--episodes", "1",
-                 "--out", str(out), "--no-compile", "--max-episode-steps", "100", "--quiet"])
+    code = main(
+        [
+            "train",
+            "mountaincar",
+            "--agent",
+            "baseline,gated",
+            "--seeds",
+            "0-1",
+            "--episodes",
+            "1",
+            "--out",
+            str(out),
+            "--no-compile",
+            "--max-episode-steps",
+            "100",
+            "--quiet",
+        ]
+    )
     assert code == 0
     assert sorted(p.name for p in out.glob("*.json")) == [
-        "mountaincar-baseline-seed0.json", "mountaincar-baseline-seed1.json",
-        "mountaincar-gated-seed0.json", "mountaincar-gated-seed1.json"]
+        "mountaincar-baseline-seed0.json",
+        "mountaincar-baseline-seed1.json",
+        "mountaincar-gated-seed0.json",
+        "mountaincar-gated-seed1.json",
+    ]
     capsys.readouterr()
     assert main(["table", str(out)]) == 0
     text = capsys.readouterr().out
     assert "gated" in text and "82.9 ± 6.2" in text  # the paper's value beside ours
     # the settings line: the time limit and the eager update are the fields that change what these runs compute
-    assert ("settings differing from the preset (4 runs in all): max_episode_steps 100 in 4 (the preset: None); "
-            "compile False in 4 (the preset: True); eq. 5 on negative estimates: 'signed' in 2 of the 2 runs that read it") in text
+    assert (
+        "settings differing from the preset (4 runs in all): max_episode_steps 100 in 4 (the preset: None); "
+        "compile False in 4 (the preset: True); eq. 5 on negative estimates: 'signed' in 2 of the 2 runs that read it"
+    ) in text
 
 
 def test_cli_errors(tmp_path, capsys):
@@ -189,7 +210,9 @@ def test_cli_errors(tmp_path, capsys):
 
 
 def test_parse_seeds():
-    assert parse_seeds("0-3") == [0, 1, 2, 3] and parse_seeds("1,5,7") == [1, 5, 7] and parse_seeds("0-1,4") == [0, 1, 4]
+    assert (
+        parse_seeds("0-3") == [0, 1, 2, 3] and parse_seeds("1,5,7") == [1, 5, 7] and parse_seeds("0-1,4") == [0, 1, 4]
+    )
     for bad in ("3-1", "a", "1,1"):
         with pytest.raises(Exception, match="seeds"):
             parse_seeds(bad)
@@ -223,7 +246,9 @@ def test_checkpoints_follow_the_clock_and_the_records_do_not_change(tmp_path, mo
     assert writes == {"mountaincar-gated-seed0": [1, 4], "mountaincar-gated-seed1": [1, 4]}
     for a, b in zip(every, timed):
         assert comparable(a) == comparable(b)
-        assert comparable(load_run(tmp_path / "timed" / f"{a.config.env}-gated-seed{a.config.seed}.json")) == comparable(a)
+        assert comparable(
+            load_run(tmp_path / "timed" / f"{a.config.env}-gated-seed{a.config.seed}.json")
+        ) == comparable(a)
     writes.clear()
     train(configs(episodes=4), out=tmp_path / "each", checkpoint_seconds=0)
     assert writes == {"mountaincar-gated-seed0": [1, 2, 3, 4], "mountaincar-gated-seed1": [1, 2, 3, 4]}
@@ -265,9 +290,15 @@ def test_the_files_at_any_episode_end_resume_to_the_uninterrupted_records(tmp_pa
     def copy_files(trainer, index, run):
         copies.append(shutil.copytree(out, tmp_path / f"copy{len(copies)}"))
 
-    whole = train(configs(episodes=4), out=out, hooks=[EachEpisode(copy_files)], checkpoint_seconds=3600, records_seconds=0)
+    whole = train(
+        configs(episodes=4), out=out, hooks=[EachEpisode(copy_files)], checkpoint_seconds=3600, records_seconds=0
+    )
     assert len(copies) == 8
-    for copy in (copies[2], copies[5], copies[6]):  # after episodes 2 and 3 of both runs; one run finished, not the other
+    for copy in (
+        copies[2],
+        copies[5],
+        copies[6],
+    ):  # after episodes 2 and 3 of both runs; one run finished, not the other
         for lock in copy.glob(".*.lock"):
             lock.unlink()
         again = Trainer(configs(episodes=4), out=copy, checkpoint_seconds=3600)
@@ -380,7 +411,9 @@ def test_each_episode_hooks_run_after_the_record_is_written(tmp_path):
     seen = []
 
     def look(trainer, index, run):
-        seen.append((index, run.episodes, load_run(tmp_path / f"mountaincar-gated-seed{run.config.seed}.json").episodes))
+        seen.append(
+            (index, run.episodes, load_run(tmp_path / f"mountaincar-gated-seed{run.config.seed}.json").episodes)
+        )
 
     train(configs(episodes=2), out=tmp_path, hooks=[EachEpisode(look)], checkpoint_seconds=0)
     assert sorted(seen) == [(0, 1, 1), (0, 2, 2), (1, 1, 1), (1, 2, 2)]

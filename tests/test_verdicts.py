@@ -76,8 +76,12 @@ def test_a_sign_flip_at_p_near_one_is_inconclusive():
 def test_intersection_union_supports_what_holm_would_not():
     # gated above each other agent by 5 or so: raw exact permutation p = 7, 5 and 6 of 252 (each Welch p is
     # smaller), all below 0.05: supported, p = 7/252. Holm over three would put every one above 0.05.
-    scores = {"baseline": [55, 57, 59, 61, 63], "forward_model": [56, 57, 59, 61, 62],
-              "meta_critic": [54, 58, 59, 60, 63], "gated": [60, 62, 64, 66, 68]}
+    scores = {
+        "baseline": [55, 57, 59, 61, 63],
+        "forward_model": [56, 57, 59, 61, 62],
+        "meta_critic": [54, 58, 59, 60, 63],
+        "gated": [60, 62, 64, 66, 68],
+    }
     (c,) = claims(population("mountaincar", scores))
     assert [round(k.permutation.p_value * 252) for k in c.comparisons] == [7, 5, 6]
     assert all(k.welch.p_value < k.permutation.p_value for k in c.comparisons)

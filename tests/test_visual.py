@@ -12,9 +12,9 @@ import pytest
 import minimm.visual.animation as animation_module
 import minimm.visual.projection as projection_module
 from minimm.cli import main
+from minimm.core.networks import layers
 from minimm.errors import ResultsError
 from minimm.presets import preset
-from minimm.core.networks import layers
 from minimm.run.snapshots import QUANTITIES, load_snapshots, snapshot_path
 from minimm.run.statesets import StateSet, load_stateset, mountain_car_grid, mountain_car_next_states
 from minimm.run.trainer import Trainer, train
@@ -89,7 +89,9 @@ def hand_made_transitions():
     offsets = [-1.0, 0.1, 1.0, -2.0, 0.5, 1.0]
     states = np.array([(base_a if k < 3 else base_b) + np.eye(8)[0] * o for k, o in enumerate(offsets)])
     actions = np.arange(12, dtype=np.float32).reshape(6, 2)
-    return Transitions(states.astype(np.float32), actions, states.astype(np.float32) + 0.5, np.zeros(6), np.zeros(6, dtype=np.int64))
+    return Transitions(
+        states.astype(np.float32), actions, states.astype(np.float32) + 0.5, np.zeros(6), np.zeros(6, dtype=np.int64)
+    )
 
 
 def test_kmeans_keeps_the_recorded_transition_nearest_each_centre():
@@ -152,8 +154,10 @@ def test_a_file_of_another_format_or_version_names_both(tmp_path, kind):
     """State sets and snapshot files share one header check (``results.check_header``)."""
     fmt = {"state set": "minimm.stateset", "snapshot file": "minimm.snapshots"}[kind]
     load = {"state set": load_stateset, "snapshot file": load_snapshots}[kind]
-    for meta, message in (({"format": "other"}, f"not a minimm {kind} \\(no format field"),
-                          ({"format": fmt, "format_version": 99}, f"minimm {kind} of format version 99, this minimm reads 1")):
+    for meta, message in (
+        ({"format": "other"}, f"not a minimm {kind} \\(no format field"),
+        ({"format": fmt, "format_version": 99}, f"minimm {kind} of format version 99, this minimm reads 1"),
+    ):
         path = tmp_path / "file.npz"
         np.savez(path, meta=np.array(json.dumps(meta)), states=np.zeros((1, 2)))
         with pytest.raises(ResultsError, match=message):
@@ -310,7 +314,9 @@ def test_tsne_is_cached_and_recomputed_for_changed_states(tmp_path, monkeypatch)
     project(changed, cache=tmp_path)
     assert calls == [30, 30]
     raw, raw_axes = project(mountain_car_grid(), cache=tmp_path)  # two dimensions: the raw axes, no t-SNE
-    assert raw_axes == ("position", "velocity") and np.array_equal(raw, mountain_car_grid().states) and calls == [30, 30]
+    assert (
+        raw_axes == ("position", "velocity") and np.array_equal(raw, mountain_car_grid().states) and calls == [30, 30]
+    )
 
 
 # ---------------------------------------------------------------------- animation
@@ -424,7 +430,9 @@ def test_animation_data_errors(tiny_run, tmp_path):
     out, _ = tiny_run
     with pytest.raises(ValueError, match="unknown agent 'nope'"):
         load_animation_data(out, "nope", 0)
-    with pytest.raises(ValueError, match=r"no snapshots of agent 'gated' with seed 7; there are: mountaincar-baseline-seed0"):
+    with pytest.raises(
+        ValueError, match=r"no snapshots of agent 'gated' with seed 7; there are: mountaincar-baseline-seed0"
+    ):
         load_animation_data(out, "gated", 7)
     with pytest.raises(ResultsError, match="no snapshot files"):
         load_animation_data(tmp_path, "gated", 0)
@@ -441,8 +449,29 @@ def test_cli_train_with_snapshots_stateset_and_animate(tmp_path, capsys):
     assert main(["stateset", "mountaincar", "--out", str(out), "--grid", "6,5"]) == 0
     assert main(["stateset", "mountaincar", "--out", str(out)]) == 2  # never overwrites a state set
     assert "exists" in capsys.readouterr().err
-    assert main(["train", "mountaincar", "--agent", "gated", "--seeds", "0", "--episodes", "2", "--no-compile",
-                 "--max-episode-steps", "40", "--snapshot-every", "1", "--out", str(out), "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "train",
+                "mountaincar",
+                "--agent",
+                "gated",
+                "--seeds",
+                "0",
+                "--episodes",
+                "2",
+                "--no-compile",
+                "--max-episode-steps",
+                "40",
+                "--snapshot-every",
+                "1",
+                "--out",
+                str(out),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     snaps = load_snapshots(out / "mountaincar-gated-seed0.snapshots.npz")
     assert snaps.episodes == [1, 2] and snaps.array("q").shape == (2, 30)  # the 6 × 5 grid of the directory
     assert main(["animate", str(out), "--out", str(tmp_path / "a.gif"), "--dpi", "30"]) == 0
@@ -456,8 +485,25 @@ def test_cli_train_with_snapshots_stateset_and_animate(tmp_path, capsys):
 
 
 def test_cli_stateset_for_lunar_lander_clusters_a_recorded_run_and_caches_its_tsne(tmp_path):
-    assert main(["stateset", "lunarlander", "--out", str(tmp_path), "--episodes", "1", "--clusters", "8",
-                 "--max-episode-steps", "40", "--no-compile", "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "stateset",
+                "lunarlander",
+                "--out",
+                str(tmp_path),
+                "--episodes",
+                "1",
+                "--clusters",
+                "8",
+                "--max-episode-steps",
+                "40",
+                "--no-compile",
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     s = load_stateset(tmp_path)
     assert s.env == "lunarlander" and s.rule == "recorded" and s.states.shape[1] == 8 and 1 <= len(s) <= 8
     assert s.provenance["episodes"] == 1 and s.provenance["clusters"] == 8
@@ -479,8 +525,10 @@ def test_a_snapshot_run_set_aside_takes_its_snapshots_along(tmp_path):
     longer = mc_configs(agents=("gated",), episodes=4)[0]
     moved = RunStore(tmp_path, longer).set_aside_if_unresumable()
     assert moved == tmp_path / "unresumable" / "mountaincar-gated-seed0.2-episodes.json"
-    assert sorted(p.name for p in moved.parent.iterdir()) == ["mountaincar-gated-seed0.2-episodes.json",
-                                                            "mountaincar-gated-seed0.2-episodes.snapshots.npz"]
+    assert sorted(p.name for p in moved.parent.iterdir()) == [
+        "mountaincar-gated-seed0.2-episodes.json",
+        "mountaincar-gated-seed0.2-episodes.snapshots.npz",
+    ]
     assert not list(tmp_path.glob("mountaincar-gated-seed0.*"))
     run = Trainer([longer], out=tmp_path).run()[0]  # starts anew, snapshots and all
     assert run.episodes == 4 and load_snapshots(snapshot_path(tmp_path, longer)).episodes == [2, 4]
@@ -572,7 +620,9 @@ def test_frame_strip_wraps_its_panels_and_fits_each_frame(tiny_run):
     for j in (0, last):
         limits = frame_limits(data, j)
         titles = [p.title for p in ps]
-        q, e, e_hat = (titles.index(t) for t in ("critic Q(s, π(s))", "forward-model error e", "meta-critic estimate ẽ"))
+        q, e, e_hat = (
+            titles.index(t) for t in ("critic Q(s, π(s))", "forward-model error e", "meta-critic estimate ẽ")
+        )
         assert limits[q] == pytest.approx(robust_limits(ps[q].values[j])), "the critic's colours fit its frame"
         joint = robust_limits(np.concatenate([ps[e].values[j], ps[e_hat].values[j]]))
         assert limits[e] == limits[e_hat] == pytest.approx(joint), "error and estimate share their frame's scale"

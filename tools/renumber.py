@@ -26,8 +26,24 @@ BOOK = ROOT / "book"
 
 #: Old chapter number (or page) -> new number, in reading order. Chapters 6 and 11 were appendices already.
 CHAPTERS: dict[str, str] = {
-    "1": "1", "1a": "2", "1b": "3", "1c": "4", "2": "5", "3": "6", "4": "7", "5": "8", "5b": "9", "5c": "10",
-    "7": "12", "8": "14", "8b": "15", "9": "16", "10": "17", "12": "18", "6": "E", "11": "F",
+    "1": "1",
+    "1a": "2",
+    "1b": "3",
+    "1c": "4",
+    "2": "5",
+    "3": "6",
+    "4": "7",
+    "5": "8",
+    "5b": "9",
+    "5c": "10",
+    "7": "12",
+    "8": "14",
+    "8b": "15",
+    "9": "16",
+    "10": "17",
+    "12": "18",
+    "6": "E",
+    "11": "F",
 }
 #: Old file stem -> new file stem. related_work (11), compare_agents (13) and findings (19) were unnumbered
 #: pages.
@@ -120,8 +136,7 @@ parts:
 #: section cited without its chapter, a bare section number, another book's chapters); each is replaced
 #: on the old text and kept out of the generic pass (a value equal to its key only protects it).
 PHRASES: dict[str, str] = {
-    "The appendices (chapters 6 and 11 among them, the engineering)":
-        "The appendices (E and F among them, the engineering)",
+    "The appendices (chapters 6 and 11 among them, the engineering)": "The appendices (E and F among them, the engineering)",
     "chapters 6 and 11": "appendices E and F",
     "chapters 5b and 5c, and 5.7 to 9.3": "chapters 9 and 10, and between 5.7 and 9.3",
     "chapter 1c, section 7": "section 4.7",
@@ -144,29 +159,26 @@ PHRASES: dict[str, str] = {
     "# The book has three parts, as its table of contents shows. The chapters keep their numbers wherever they\n"
     "# stand, so chapters 6 and 11, which are about engineering rather than the paper, are numbered among the\n"
     "# others but placed in the appendices, lettered A to H in the sidebar (chapter 6 is appendix E, chapter 11\n"
-    "# appendix F).":
-        "# The book has three parts, as its table of contents shows, numbered 1 to 19 in reading order, and the\n"
-        "# appendices A to I: the course's pages, and the engineering that is not the paper's (E and F).",
-    "# - **5. Gating** (eq. 7) and the four agents side by side.\n":
-        "# - **8. Gating** (eq. 7) and the four agents side by side.\n"
-        "#\n"
-        "# **The intrinsic-motivation landscape.**\n"
-        "#\n"
-        "# - **9. The intrinsic-motivation landscape**: the paper's map of the field, and its neighbours computed on\n"
-        "#   the toy world: surprisal, Bayesian surprise, information gain, learning progress, empowerment.\n"
-        "# - **10. RND and ICM as agent kinds** of the library, on Mountain Car.\n"
-        "# - **11. Related work**: where the paper stands, and what came after it.\n",
+    "# appendix F).": "# The book has three parts, as its table of contents shows, numbered 1 to 19 in reading order, and the\n"
+    "# appendices A to I: the course's pages, and the engineering that is not the paper's (E and F).",
+    "# - **5. Gating** (eq. 7) and the four agents side by side.\n": "# - **8. Gating** (eq. 7) and the four agents side by side.\n"
+    "#\n"
+    "# **The intrinsic-motivation landscape.**\n"
+    "#\n"
+    "# - **9. The intrinsic-motivation landscape**: the paper's map of the field, and its neighbours computed on\n"
+    "#   the toy world: surprisal, Bayesian surprise, information gain, learning progress, empowerment.\n"
+    "# - **10. RND and ICM as agent kinds** of the library, on Mountain Car.\n"
+    "# - **11. Related work**: where the paper stands, and what came after it.\n",
 }
 #: Per-file replacements for what names the old numbering itself (tests and ToC comments).
 FILE_PHRASES: dict[str, dict[str, str]] = {
     "tests/test_course.py": {
         '    assert "(chapter 6)" in titled["06_population"] and "(chapter 11)" in titled["11_scale"], \\\n'
-        '        "chapters 6 and 11 keep their numbers, which the other chapters cite"\n':
-            '    for stem, letter in (("06_population", "E"), ("11_scale", "F")):\n'
-            '        heading = next(line for line in (BOOK / f"{stem}.py").read_text().splitlines()\n'
-            '                       if line.startswith("# # "))\n'
-            '        assert titled[stem].startswith(f"{letter}. ") and heading.startswith(f"# # {letter}. "), \\\n'
-            '            f"appendix {letter}\'s page is headed by its letter: {heading}"\n',
+        '        "chapters 6 and 11 keep their numbers, which the other chapters cite"\n': '    for stem, letter in (("06_population", "E"), ("11_scale", "F")):\n'
+        '        heading = next(line for line in (BOOK / f"{stem}.py").read_text().splitlines()\n'
+        '                       if line.startswith("# # "))\n'
+        '        assert titled[stem].startswith(f"{letter}. ") and heading.startswith(f"# # {letter}. "), \\\n'
+        '            f"appendix {letter}\'s page is headed by its letter: {heading}"\n',
         'if not re.match(r"(0[7-9]|1[0-2])[a-z]?_", source.name):': 'if not re.match(r"1[2-9]_|appendix_f_", source.name):',
         "in the results chapters (7-12)": "in the results chapters (12-19)",
     },
@@ -230,16 +242,22 @@ def rewrite_refs(text: str, items: re.Pattern[str] | None = None) -> str:
                 return mapped[0]
         else:
             appendices = [t for t in tokens if is_appendix(t)]
-            if appendices and len(appendices) < len(tokens) and word in ("chapters", "Chapters") \
-                    and all(re.fullmatch(r",\s+|\s+and\s+|,\s+and\s+", sep) for sep in parts[1::2]):
+            if (
+                appendices
+                and len(appendices) < len(tokens)
+                and word in ("chapters", "Chapters")
+                and all(re.fullmatch(r",\s+|\s+and\s+|,\s+and\s+", sep) for sep in parts[1::2])
+            ):
                 chapters = [map_token(t) for t in tokens if not is_appendix(t)]
                 letters = [map_token(t) for t in appendices]
 
                 def join(items: list[str]) -> str:
                     return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
 
-                return (f"{word[:-1] if len(chapters) == 1 else word}{space}{join(chapters)} and "
-                        f"{'appendix' if len(letters) == 1 else 'appendices'} {join(letters)}")
+                return (
+                    f"{word[:-1] if len(chapters) == 1 else word}{space}{join(chapters)} and "
+                    f"{'appendix' if len(letters) == 1 else 'appendices'} {join(letters)}"
+                )
             if appendices and len(appendices) == len(tokens):
                 word = {"chapters": "appendices", "Chapters": "Appendices"}.get(word, word)
             mapped = [map_token(t) for t in tokens]
@@ -285,8 +303,11 @@ def rewrite_stems(text: str) -> str:
     pattern = re.compile(r"(?<![\w-])(" + "|".join(map(re.escape, names)) + r")(?![\w-])")
     text = pattern.sub(lambda m: STEMS[m.group(1)], text)
     for word in WORD_STEMS:
-        named = re.compile(rf"(?<![\w-]){word}(?=\.py|\.ipynb|\.html)|(?<=\{{doc\}}`){word}(?=`)"
-                           rf"|(?<=file: ){word}\b|(?<=\"){word}(?=\")|^{word}(?=:)", re.M)
+        named = re.compile(
+            rf"(?<![\w-]){word}(?=\.py|\.ipynb|\.html)|(?<=\{{doc\}}`){word}(?=`)"
+            rf"|(?<=file: ){word}\b|(?<=\"){word}(?=\")|^{word}(?=:)",
+            re.M,
+        )
         text = named.sub(STEMS[word], text)
     return text
 
@@ -301,8 +322,9 @@ def rewrite_headings(path: Path, text: str) -> str:
     new = CHAPTERS[old]
     if stem in UNNUMBERED_SECTIONS:  # their sections get numbers, as every other chapter's have
         count = iter(range(1, 100))
-        text = re.sub(r"^# ## (?!\d|Exercises$|Quiz$|Summary$)(?=\S)", lambda m: f"# ## {new}.{next(count)} ",
-                      text, flags=re.M)
+        text = re.sub(
+            r"^# ## (?!\d|Exercises$|Quiz$|Summary$)(?=\S)", lambda m: f"# ## {new}.{next(count)} ", text, flags=re.M
+        )
     return re.sub(rf"^({prefix}#+ ){re.escape(old)}(\.\d*)", rf"\g<1>{new}\g<2>", text, flags=re.M)
 
 
@@ -311,8 +333,11 @@ def tracked_text_files(exclude: set[str]) -> list[Path]:
     skip = {"tools/renumber.py", "tests/test_numbering.py"} | exclude
     out = []
     for name in listed.split():
-        if name in skip or not name.endswith((".py", ".md", ".yml", ".yaml", ".cfg", ".toml", ".txt", ".ini", ".bib")) \
-                and Path(name).name != "Makefile":
+        if (
+            name in skip
+            or not name.endswith((".py", ".md", ".yml", ".yaml", ".cfg", ".toml", ".txt", ".ini", ".bib"))
+            and Path(name).name != "Makefile"
+        ):
             continue
         if name.startswith("book/results/") and not name.endswith(".md"):
             continue
@@ -330,8 +355,13 @@ def main(argv: list[str] | None = None) -> int:
     for path in tracked_text_files(set(args.exclude)):
         text = path.read_text()
         new = text
-        if path.parent == BOOK and path.stem in STEMS and path.stem not in ("06_population", "11_scale") \
-                or path.parent == BOOK and path.stem in STEM_CHAPTER:
+        if (
+            path.parent == BOOK
+            and path.stem in STEMS
+            and path.stem not in ("06_population", "11_scale")
+            or path.parent == BOOK
+            and path.stem in STEM_CHAPTER
+        ):
             new = rewrite_headings(path, new)
         if path.parent == BOOK and path.stem in ("06_population", "11_scale"):
             old = "6" if path.stem == "06_population" else "11"
