@@ -33,7 +33,7 @@ def test_make_env_constructs_and_steps(name: str) -> None:
         assert obs.shape == env.observation_space.shape
         obs, reward, terminated, truncated, _ = env.step(np.zeros(env.action_space.shape, np.float32))
         assert obs.shape == env.observation_space.shape and np.isfinite(obs).all()
-        assert np.isfinite(reward) and not truncated
+        assert np.isfinite(float(reward)) and not truncated
     finally:
         env.close()
 
@@ -107,7 +107,7 @@ def test_batched_mountain_car_equals_gymnasium(policy, dtype) -> None:
         truncations += int(truncated.sum())
         obs = obs.copy()
         for i in np.flatnonzero(terminated | truncated):
-            obs[i] = batched.reset(i)
+            obs[i] = batched.reset(int(i))
             assert np.array_equal(obs[i], gym_envs[i].reset()[0])  # continued RNG stream
             resets += 1
     assert resets >= 10 and out_of_range > 1000
@@ -191,7 +191,7 @@ def test_batched_mountain_car_single_steps_from_edge_states(dtype) -> None:
         actions = np.where(rng.random(n) < 0.5, rng.choice(edges_a, n), rng.uniform(-2, 2, n))
         actions = actions.astype(dtype)[:, None]
         landing = {}
-        for i in np.flatnonzero(~fresh & (rng.random(n) < 0.5)):
+        for i in np.flatnonzero(~fresh & (rng.random(n) < 0.5)).tolist():
             target = rng.choice(list(_F32_TARGETS))
             found = _landing_state(rng, dtype, target)
             if found is not None:
@@ -258,7 +258,7 @@ def test_termination_on_last_step_sets_both_flags_like_gymnasium() -> None:
         ref.step(zero[0])
     near_goal = np.array([0.449, 0.05], dtype=np.float32)
     batched._state[0] = near_goal  # drive both to the goal exactly at step 999
-    ref.unwrapped.state = near_goal.copy()
+    ref.unwrapped.state = near_goal.copy()  # type: ignore[attr-defined]  # gymnasium's MountainCarEnv
     _, reward, terminated, truncated = batched.step(zero + 1.0)
     _, r, te, tr, _ = ref.step(zero[0] + 1.0)
     assert (terminated[0], truncated[0], reward[0]) == (te, tr, r) == (True, True, 100.0 - 0.1)
@@ -358,7 +358,7 @@ def test_half_cheetahs_have_private_direct_clients_released_by_close() -> None:
     env = GymPopulationEnv("halfcheetah", [0, 1, 2])
     for i in range(3):
         env.reset(i)
-    clients = [e.unwrapped.physicsClientId for e in env._envs]
+    clients = [e.unwrapped.physicsClientId for e in env._envs]  # type: ignore[attr-defined]  # pybullet_envs
     assert len(set(clients)) == 3 and min(clients) >= 0
     for c in clients:
         info = pybullet.getConnectionInfo(physicsClientId=c)

@@ -17,6 +17,7 @@ import sys
 import time
 import zipfile
 from pathlib import Path
+from typing import Any
 
 import pytest
 import torch
@@ -33,7 +34,7 @@ from minimm.run.trainer import Trainer, train
 
 ROOT = Path(__file__).resolve().parents[1]
 STEPS = 40
-OVERRIDES = dict(compile=False, max_episode_steps=STEPS)
+OVERRIDES: dict[str, Any] = dict(compile=False, max_episode_steps=STEPS)
 GRID_ARGS = [
     "mountaincar",
     "--runs",

@@ -19,6 +19,7 @@ from minimm.core.networks import linear
 
 ROOT = Path(__file__).resolve().parents[1]
 _spec = importlib.util.spec_from_file_location("flops_benchmark", ROOT / "benchmarks" / "flops.py")
+assert _spec is not None and _spec.loader is not None
 flops = importlib.util.module_from_spec(_spec)
 sys.modules[_spec.name] = flops  # dataclasses look their module up there
 _spec.loader.exec_module(flops)

@@ -3,6 +3,7 @@ still to train; fields an agent kind never reads may differ from the preset; any
 
 import json
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -15,7 +16,7 @@ from minimm.run.records import load_run, run_name
 from minimm.run.trainer import Trainer
 
 ROOT = Path(__file__).resolve().parents[1]
-OVERRIDES = dict(compile=False, max_episode_steps=30)
+OVERRIDES: dict[str, Any] = dict(compile=False, max_episode_steps=30)
 CLI = ["--runs", "1", "--episodes", "2", "--no-compile", "--max-episode-steps", "30", "--workers", "1", "--quiet"]
 
 

@@ -7,6 +7,7 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from minimm.paper.facts import NegativeEstimate
 from minimm.paper.formulas import gated_reward, prediction_error, surprise_reward
 
 finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
@@ -199,7 +200,7 @@ def test_the_reward_equals_a_transcription_of_the_authors_code(pairs):
     e_hat = torch.tensor([p[1] for p in pairs], dtype=torch.float64)
     codes = torch.tensor([KIND_CODES["meta_critic"], KIND_CODES["gated"]])
 
-    def ours(policy: str) -> torch.Tensor:
+    def ours(policy: NegativeEstimate) -> torch.Tensor:
         s = MotivationSettings(
             sigma=0.01,
             threshold="exceeds",

@@ -147,9 +147,10 @@ def main(argv: list[str]) -> None:
     if torch.backends.cpu.get_cpu_capability() != "AVX2":
         raise SystemExit(f"this CPU cannot run the portable AVX2 kernels ({torch.backends.cpu.get_cpu_capability()})")
     torch.set_num_threads(1)
-    committed = {"kernels": kernels.PORTABLE_NAME, "grids": read_committed() if DATA.exists() else {}}
+    grids: dict[str, Any] = read_committed() if DATA.exists() else {}
+    committed = {"kernels": kernels.PORTABLE_NAME, "grids": grids}
     names = argv[1:] or list(GRIDS)  # --write NAME ... replaces those grids' bits only
-    committed["grids"].update({name: run_grid(name) for name in names})
+    grids.update({name: run_grid(name) for name in names})
     DATA.parent.mkdir(exist_ok=True)
     DATA.write_text(json.dumps(committed, indent=1) + "\n")
 
