@@ -60,9 +60,10 @@ from minimm.analysis.scores import (
 )
 from minimm.analysis.statistics import detectable_difference, welch_interval, welch_t_test
 from minimm.analysis.verdicts import comparison_verdict
-from minimm.analysis.ablations import UNREAD, ablation_sentence, changed_settings, compare_ablation
+from minimm.analysis.ablations import ablation_sentence, changed_settings, compare_ablation
 from minimm.book import book_results, budget, endpoint_findings, fast_mode, key_findings, show_committed_run, show_run_video
 from minimm.cli import main as minimm_cli
+from minimm.config import unused_fields
 from minimm.kinds import AGENT_KINDS
 from minimm.presets import CODE_RATES, format_preset_differences, preset
 from minimm.envs import ENV_IDS, make_population_env
@@ -162,7 +163,7 @@ if HAVE:
     for kind in sorted({r.config.agent for r in runs}, key=AGENT_KINDS.index):
         k = next(r.config for r in runs if r.config.agent == kind)
         # negative_estimate is printed only for the kinds with a meta-critic, the only ones that read it
-        policy = f"negative_estimate={k.negative_estimate!r} " if "negative_estimate" not in UNREAD[kind] else ""
+        policy = f"negative_estimate={k.negative_estimate!r} " if "negative_estimate" not in unused_fields(kind) else ""
         print(f"  {kind:14s} lr actor/critic/fm/mc = {k.lr_actor}/{k.lr_critic}/{k.lr_fm}/{k.lr_mc}, "
               f"{policy}(code's lr_fm/lr_mc {CODE_RATES[ENV][kind]}, the paper's text {PAPER_TEXT_RATES[ENV]})")
 else:
