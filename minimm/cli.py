@@ -387,8 +387,10 @@ def cmd_train(args: argparse.Namespace) -> int:
         try:
             runs = trainer.run()
         finally:
+            # Once a stop is asked, later signals stay ignored until the command ends: a second Ctrl-C that
+            # lands just after the stop has finished must not turn the clean exit into an interrupt.
             for signum, handler in previous.items():
-                signal.signal(signum, handler)
+                signal.signal(signum, signal.SIG_IGN if stopped else handler)
     print(f"results in {out}")
     if stopped:
         how = "interrupted" if stopped[0] == signal.SIGINT else "stopped by SIGTERM"

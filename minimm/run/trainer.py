@@ -193,6 +193,8 @@ class Trainer:
         (:func:`check_started_in`); ``replicate``'s workers, whose regrouping rounds move runs between
         populations of their class, pass False and check the populations of a session's start themselves.
 
+    Notes
+    -----
     A run records at its first episode the population it starts in (:func:`started_in`, ``meta.started_in``).
     A started, unfinished run that this trainer would train in another class (alone or stacked, and whether
     its population trains motivation modules), or an eager run in another population, is refused with a
