@@ -168,9 +168,10 @@ BITS_KEYS = ("cpu_capability", "kernels", "MKL_ENABLE_INSTRUCTIONS", "MKL_CBWR",
 
 
 def check_kernels(grid: Grid, previous: dict[str, Any], episodes: dict[str, int], now: dict[str, Any]) -> None:
-    """Refuse a resume whose kernels (``now``, :func:`kernels_record`) would compute other bits than the
-    last session's (``previous``'s), where a run has started and is unfinished: its records would change
-    from the episode it resumes at. Sessions from before the kernels were recorded are not compared.
+    """Refuse a resume whose kernels (``now``, :func:`kernels_record`) would compute other bits than those
+    the grid last trained with (the last entry of ``previous["sessions"]`` that records them), where a run
+    has started and is unfinished: its records would change from the episode it resumes at. Entries that
+    record no kernels are not compared.
 
     Raises :class:`ResultsError` naming what differs."""
     sessions = [s for s in previous.get("sessions", []) if "kernels" in s]
@@ -184,8 +185,8 @@ def check_kernels(grid: Grid, previous: dict[str, Any], episodes: dict[str, int]
     if differs and started:
         what = ", ".join(f"{k} {last[k]} then, {now[k]} now" for k in differs)
         raise ResultsError(
-            f"{grid.out / 'experiment.json'}: this CPU's kernels compute other bits than the last session's "
-            f"({what}), so the records of {started[0]}"
+            f"{grid.out / 'experiment.json'}: this CPU's kernels compute other bits than those "
+            f"the grid last trained with ({what}), so the records of {started[0]}"
             + (f" and {len(started) - 1} other unfinished run(s)" if len(started) > 1 else "")
             + " would change where they resume; resume on a CPU with the same kernels (MKL runs its AVX2 branch "
             "on Intel CPUs only), with the same --native-kernels setting, or train in another folder"
